@@ -1,0 +1,5 @@
+"""`python -m authoring` runs the authoring CLI."""
+
+from authoring.cli import main
+
+raise SystemExit(main())

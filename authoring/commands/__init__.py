@@ -1,0 +1,1 @@
+"""Subcommands of the `authoring` CLI, one module each (see authoring.cli)."""

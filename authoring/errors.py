@@ -1,0 +1,32 @@
+"""The authoring package's exception tree.
+
+    AuthoringError
+    ├── CalibrationError   a calibration input that cannot constrain the camera model
+    ├── ModelError         an articulated model or DOF table that cannot be read or is invalid
+    ├── AnimationError     keyframes, tracks or warps that are invalid
+    └── ProjectError       an authoring project file that cannot be read or written
+"""
+
+from __future__ import annotations
+
+__all__ = ["AnimationError", "AuthoringError", "CalibrationError", "ModelError", "ProjectError"]
+
+
+class AuthoringError(Exception):
+    """Base of every error raised by the authoring package."""
+
+
+class CalibrationError(AuthoringError):
+    """Calibration or triangulation input that cannot be used; the message says what is needed."""
+
+
+class ModelError(AuthoringError):
+    """An articulated model, DOF table or pose that is invalid."""
+
+
+class AnimationError(AuthoringError):
+    """Keyframes, tracks, retargeting or warps that are invalid."""
+
+
+class ProjectError(AuthoringError):
+    """An authoring project file that cannot be read, is of an unknown version, or cannot be saved."""

@@ -1,0 +1,1 @@
+"""Subcommands of the `presenter` CLI, one module each (see presenter.cli)."""

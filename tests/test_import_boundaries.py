@@ -1,0 +1,52 @@
+"""The package boundaries of DESIGN.md: presenter and authoring depend only on protocol (and never
+on each other); protocol depends on neither, nor on GL, windows or video decoding."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+FORBIDDEN: dict[str, set[str]] = {
+    "presenter": {"authoring"},
+    "authoring": {"presenter"},
+    "protocol": {"presenter", "authoring", "moderngl", "glfw", "glcontext", "av", "cv2"},
+}
+
+
+def imported_top_level(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_package_imports_stay_inside_its_boundary(package: str) -> None:
+    files = sorted((ROOT / package).rglob("*.py"))
+    assert files, f"no Python files found in {package}/"
+    crossings = {
+        str(path.relative_to(ROOT)): sorted(imported_top_level(path) & FORBIDDEN[package]) for path in files
+    }
+    crossings = {path: names for path, names in crossings.items() if names}
+    assert crossings == {}, f"{package} imports across its boundary: {crossings}"
+
+
+def test_boundary_checker_sees_a_crossing(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.py"
+    bad.write_text("import os\nfrom authoring.model import Hand\nimport moderngl as mgl\n", encoding="utf-8")
+    assert imported_top_level(bad) == {"os", "authoring", "moderngl"}
+
+
+def test_presenter_core_is_pure() -> None:
+    pure_forbidden = {"moderngl", "glfw", "glcontext", "zmq", "av", "cv2", "authoring"}
+    files = sorted((ROOT / "presenter" / "core").rglob("*.py"))
+    crossings = {str(p.relative_to(ROOT)): sorted(imported_top_level(p) & pure_forbidden) for p in files}
+    assert {p: n for p, n in crossings.items() if n} == {}
