@@ -1,16 +1,30 @@
 """The protocol package's exception tree.
 
     ProtocolError
-    ├── DecodeError          bytes that are not a message at all (not UTF-8, not JSON, oversize)
-    ├── ValidationError      a message or file whose fields break the schema (carries code and field)
-    └── StimulusFormatError  a stimulus manifest or catalog that cannot be read or is invalid
+    ├── ValidationError          a message or file whose fields break the schema
+    │   │                        (carries code, field, allowed and the request id when known)
+    │   └── DecodeError          bytes that are not a message at all (not UTF-8, not JSON, oversize)
+    ├── StimulusFormatError      a stimulus manifest or catalog that cannot be read or is invalid
+    ├── TagError                 no valid test-pattern tag in an image, or a tag that cannot be drawn
+    └── ClientError              the controller client (`protocol.client`) could not do what was asked
+        ├── CommandError         the presenter answered a command with an error reply
+        └── RequestTimeoutError  no reply (or no awaited event) within the timeout
 
 Every error message names what was attempted, the bad value and what is allowed.
 """
 
 from __future__ import annotations
 
-__all__ = ["DecodeError", "ProtocolError", "StimulusFormatError", "ValidationError"]
+__all__ = [
+    "ClientError",
+    "CommandError",
+    "DecodeError",
+    "ProtocolError",
+    "RequestTimeoutError",
+    "StimulusFormatError",
+    "TagError",
+    "ValidationError",
+]
 
 
 class ProtocolError(Exception):
@@ -22,13 +36,24 @@ class ValidationError(ProtocolError):
 
     `code` is one of `protocol.messages.ErrorCode`'s values, `field` the dotted path of the offending
     field ("" for the message as a whole) and `allowed` a human-readable description of what is allowed.
+    `request_id` is the id of the request the bad message belongs to, where the decoder could read one
+    (so that a service can answer the right request), else None.
     """
 
-    def __init__(self, message: str, *, code: str, field: str = "", allowed: str = "") -> None:
+    def __init__(
+        self,
+        message: str,
+        *,
+        code: str,
+        field: str = "",
+        allowed: str = "",
+        request_id: int | str | None = None,
+    ) -> None:
         super().__init__(message)
         self.code = code
         self.field = field
         self.allowed = allowed
+        self.request_id = request_id
 
 
 class DecodeError(ValidationError):
@@ -37,3 +62,42 @@ class DecodeError(ValidationError):
 
 class StimulusFormatError(ProtocolError):
     """A stimulus manifest or catalog file that is missing, unreadable or invalid."""
+
+
+class TagError(ProtocolError):
+    """No valid test-pattern tag in an image, or a tag asked for with a bad eye, index or frame size.
+
+    Raised by `protocol.testpattern`: nothing tag-like found, a wrong check value or structure, copies
+    that disagree; never a wrong tag returned in its place.
+    """
+
+
+class ClientError(ProtocolError):
+    """The controller client could not do what was asked (not connected, bad reply, ...)."""
+
+
+class CommandError(ClientError):
+    """The presenter refused a command: carries the error reply's code, message, field and allowed."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        cmd: str,
+        request_id: int | str | None,
+        code: str,
+        reason: str,
+        field: str = "",
+        allowed: str = "",
+    ) -> None:
+        super().__init__(message)
+        self.cmd = cmd
+        self.request_id = request_id
+        self.code = code
+        self.reason = reason  # the presenter's own message, without the client's framing
+        self.field = field
+        self.allowed = allowed
+
+
+class RequestTimeoutError(ClientError):
+    """No reply to a request (or no awaited event) arrived within the timeout."""
