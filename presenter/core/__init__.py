@@ -1,4 +1,67 @@
 """The presenter's pure core: state machine, frame schedule, vsync bookkeeping, trial log, clocks.
 
-No GL, zmq or glfw imports here; this is tested without a screen.
+No GL, zmq or glfw imports here; this is tested without a screen. The service loop drives it once per
+refresh (see `presenter.core.clock` for the loop and `presenter.core.core` for the states):
+
+    target = clock.next_vsync(); plan = core.plan(target); draw(plan); events = core.record_flip(clock.swap())
+
+Modules: `clock` (Clock protocol, VirtualClock, PacedClock), `core` (PresenterCore), `schedule`
+(rate check and frame holds), `plan` (FramePlan), `trial` (one trial and its timing policy), `vsync`
+(vsync counting and missed refreshes), `events` (event data and the trial log), `errors` (CoreError).
 """
+
+from presenter.core.clock import Clock, Flip, PacedClock, VirtualClock, VsyncTarget
+from presenter.core.core import ArmResult, CoreConfig, CoreStatus, PlayResult, PresenterCore, State, StimulusInfo
+from presenter.core.errors import CoreError, CoreErrorCode
+from presenter.core.events import (
+    CoreEvent,
+    EndReason,
+    FrameFlip,
+    FrameMissed,
+    StimulusLoaded,
+    TrialEnd,
+    TrialLog,
+    TrialOnset,
+)
+from presenter.core.plan import Content, FixationState, FramePlan, TrialId
+from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule
+from presenter.core.trial import OnEnd
+from presenter.core.vsync import CountedFlip, VsyncTracker, vsyncs_elapsed
+
+__all__ = [
+    "RATE_TOLERANCE",
+    "ArmResult",
+    "Clock",
+    "Content",
+    "CoreConfig",
+    "CoreError",
+    "CoreErrorCode",
+    "CoreEvent",
+    "CoreStatus",
+    "CountedFlip",
+    "EndReason",
+    "FixationState",
+    "Flip",
+    "FrameFlip",
+    "FrameMissed",
+    "FramePlan",
+    "FrameRate",
+    "OnEnd",
+    "PacedClock",
+    "PlayResult",
+    "PresenterCore",
+    "Schedule",
+    "State",
+    "StimulusInfo",
+    "StimulusLoaded",
+    "TrialEnd",
+    "TrialId",
+    "TrialLog",
+    "TrialOnset",
+    "VirtualClock",
+    "VsyncTarget",
+    "VsyncTracker",
+    "check_rate",
+    "make_schedule",
+    "vsyncs_elapsed",
+]

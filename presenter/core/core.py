@@ -1,0 +1,434 @@
+"""`PresenterCore`: the presenter's state machine and per-refresh planner, pure Python over plain data.
+
+States (`PresenterCore.state`, highest applicable first):
+
+    playing  a trial is scheduled or on screen (from `play` until its last frame's plan)
+    armed    a resident stimulus is armed with its range and loops; `play` starts it
+    loading  no trial, nothing armed, a load is in progress
+    idle     none of the above (stimuli may be resident)
+
+Loading is not exclusive: `begin_load`/`finish_load` are accepted in every state (the service decodes
+in worker threads), so loading one stimulus while another plays never stalls the loop. Refusals are
+`CoreError`s with a code: `arm` while playing is `busy`, `play` before `arm` (or with another trial id
+than the armed one) is `not_armed`, `arm` of a stimulus that is not resident is `not_loaded`, `unload`
+of the armed or playing stimulus is `busy`. `stop` and `blank` with nothing playing succeed and change
+nothing else (a controller's stop racing a trial's natural end is not an error).
+
+The service loop calls, once per refresh and in this order (see `presenter.core.clock`):
+commands (`play`, `stop`, ... with `t_received = clock.now()`), `plan(clock.next_vsync())`, draw,
+`record_flip(clock.swap())`. A command takes effect on the next plan: `play` now starts on that
+vsync, `stop` blanks (or holds) on it, fixation changes appear on it. `play(at=t)` starts on the
+vsync nearest `t` (the first whose predicted time is >= t - period/2; see `VsyncTarget.vsync_for`);
+an `at` already past starts on the next vsync and says so in the reply's warnings. `play` consumes the
+arming: each trial is armed, then played. How a trial's frames follow the vsync count, and how missed
+refreshes are attributed, is `presenter.core.trial`'s docstring.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from presenter.core.clock import Flip, VsyncTarget
+from presenter.core.errors import BAD_STATE, BUSY, NOT_ARMED, NOT_LOADED, CoreError
+from presenter.core.events import CoreEvent, StimulusLoaded
+from presenter.core.plan import FixationState, FramePlan, TrialId
+from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
+from presenter.core.trial import OnEnd, TrialRun
+from presenter.core.vsync import VsyncTracker
+
+__all__ = ["ArmResult", "CoreConfig", "CoreStatus", "PlayResult", "PresenterCore", "State", "StimulusInfo"]
+
+State = Literal["idle", "loading", "armed", "playing"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CoreConfig:
+    """What the core takes from the rig (`presenter.rig.core_config` builds it)."""
+
+    refresh_hz: float
+    allow_resample: bool = False
+    fixation: FixationState = field(default_factory=FixationState)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StimulusInfo:
+    """What the core needs to know about a resident stimulus."""
+
+    stimulus_id: str
+    frame_count: int
+    fps: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ArmResult:
+    trial_id: TrialId
+    stimulus_id: str
+    start_frame: int
+    end_frame: int  # inclusive
+    frames: int  # frames per loop
+    loops: int
+    on_end: OnEnd
+    refreshes_per_frame: float  # exact when held whole; the mean when resampled
+    hold_refreshes: int | None  # None when resampled
+    total_refreshes: int
+    duration_s: float
+    warnings: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PlayResult:
+    trial_id: TrialId
+    stimulus_id: str
+    target_vsync: int
+    t_target: float  # predicted onset time
+    late: bool  # `at` was already past; the onset is on the next vsync instead
+    warnings: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CoreStatus:
+    state: State
+    resident: tuple[StimulusInfo, ...]
+    loading: tuple[str, ...]
+    armed: ArmResult | None
+    trial_id: TrialId | None  # the trial playing (or scheduled)
+    playing_stimulus_id: str | None
+    frame: int | None  # the stimulus frame on screen (a trial's or a held one); None when blank
+    holding_stimulus_id: str | None
+    fixation: FixationState
+    last_vsync: int | None
+    last_t_flip: float | None
+    flips: int
+    missed_refreshes: int  # all missed refreshes since start, in trials or not
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Hold:
+    stimulus_id: str
+    frame: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Inflight:
+    plan: FramePlan
+    run: TrialRun | None  # the trial whose frame the plan shows
+    ending: tuple[TrialRun, ...]  # trials whose frames leave the screen with this plan
+
+
+class PresenterCore:
+    """See the module docstring. Not thread-safe: one thread (the GL thread) calls it."""
+
+    def __init__(self, config: CoreConfig) -> None:
+        self._config = config
+        self._tracker = VsyncTracker(1.0 / config.refresh_hz)
+        self._resident: dict[str, StimulusInfo] = {}
+        self._loading: set[str] = set()
+        self._armed: tuple[Schedule, ArmResult] | None = None
+        self._run: TrialRun | None = None
+        self._stopping: list[TrialRun] = []
+        self._hold: _Hold | None = None
+        self._fixation = config.fixation
+        self._inflight: _Inflight | None = None
+        self._last_plan: FramePlan | None = None
+
+    # --- state ------------------------------------------------------------------------------------
+
+    @property
+    def state(self) -> State:
+        if self._run is not None:
+            return "playing"
+        if self._armed is not None:
+            return "armed"
+        return "loading" if self._loading else "idle"
+
+    @property
+    def fixation(self) -> FixationState:
+        return self._fixation
+
+    def is_resident(self, stimulus_id: str) -> bool:
+        return stimulus_id in self._resident
+
+    def status(self) -> CoreStatus:
+        run = self._run
+        return CoreStatus(
+            state=self.state,
+            resident=tuple(self._resident[key] for key in sorted(self._resident)),
+            loading=tuple(sorted(self._loading)),
+            armed=None if self._armed is None else self._armed[1],
+            trial_id=None if run is None else run.trial_id,
+            playing_stimulus_id=None if run is None else run.stimulus_id,
+            frame=self._frame_on_screen(),
+            holding_stimulus_id=None if self._hold is None else self._hold.stimulus_id,
+            fixation=self._fixation,
+            last_vsync=self._tracker.last_vsync,
+            last_t_flip=self._tracker.last_t_flip,
+            flips=self._tracker.flips,
+            missed_refreshes=self._tracker.missed_total,
+        )
+
+    # --- loading ----------------------------------------------------------------------------------
+
+    def frame_rate(self, stimulus_id: str, fps: float) -> FrameRate:
+        """The rate check for this rig; CoreError `bad_rate` when it cannot be shown."""
+        return check_rate(
+            stimulus_id=stimulus_id,
+            fps=fps,
+            refresh_hz=self._config.refresh_hz,
+            allow_resample=self._config.allow_resample,
+        )
+
+    def begin_load(self, stimulus_id: str, *, fps: float | None = None) -> tuple[str, ...]:
+        """Accept a load (in any state); `fps`, when known before decoding, is checked up front.
+
+        Returns the rate warnings for the reply.
+        """
+        if stimulus_id in self._loading:
+            raise CoreError(f"load {stimulus_id!r}: it is already loading", code=BUSY)
+        if stimulus_id in self._resident:
+            raise CoreError(f"load {stimulus_id!r}: it is already loaded; unload it first to reload", code=BAD_STATE)
+        warning = None if fps is None else self.frame_rate(stimulus_id, fps).warning
+        self._loading.add(stimulus_id)
+        return () if warning is None else (warning,)
+
+    def finish_load(self, info: StimulusInfo) -> StimulusLoaded:
+        """The decoder and the GPU upload are done: the stimulus is resident."""
+        if info.stimulus_id not in self._loading:
+            raise CoreError(f"finish_load {info.stimulus_id!r}: no load of it is in progress", code=BAD_STATE)
+        self._loading.discard(info.stimulus_id)
+        self._resident[info.stimulus_id] = info
+        return StimulusLoaded(stimulus_id=info.stimulus_id, frame_count=info.frame_count, fps=info.fps)
+
+    def fail_load(self, stimulus_id: str) -> None:
+        """A load failed (the service reports why); what was resident before is untouched."""
+        if stimulus_id not in self._loading:
+            raise CoreError(f"fail_load {stimulus_id!r}: no load of it is in progress", code=BAD_STATE)
+        self._loading.discard(stimulus_id)
+
+    def unload(self, stimulus_id: str) -> None:
+        """Forget a resident stimulus (the service frees its textures after this returns)."""
+        if stimulus_id in self._loading:
+            raise CoreError(f"unload {stimulus_id!r}: it is still loading", code=BUSY)
+        if stimulus_id not in self._resident:
+            raise CoreError(f"unload {stimulus_id!r}: not loaded; loaded: {self._names()}", code=NOT_LOADED)
+        if self._run is not None and self._run.stimulus_id == stimulus_id:
+            raise CoreError(f"unload {stimulus_id!r}: trial {self._run.trial_id!r} is playing it; stop first", code=BUSY)
+        if self._armed is not None and self._armed[1].stimulus_id == stimulus_id:
+            raise CoreError(f"unload {stimulus_id!r}: it is armed; stop (disarm) or arm another first", code=BUSY)
+        del self._resident[stimulus_id]
+        if self._hold is not None and self._hold.stimulus_id == stimulus_id:
+            self._hold = None
+        for run in self._stopping:
+            if run.stimulus_id == stimulus_id:
+                run.on_end = "blank"  # its textures are gone: it cannot be held
+
+    # --- trials -----------------------------------------------------------------------------------
+
+    def arm(
+        self,
+        stimulus_id: str,
+        *,
+        trial_id: TrialId,
+        start_frame: int = 0,
+        end_frame: int | None = None,
+        loops: int = 1,
+        on_end: OnEnd = "blank",
+    ) -> ArmResult:
+        """Prepare the next trial (replaces what was armed); refused while a trial plays.
+
+        `end_frame` is inclusive (None: the last frame); `on_end` is what the screen shows after the
+        trial completes: the background, or its last frame held.
+        """
+        if self._run is not None:
+            raise CoreError(
+                f"arm trial {trial_id!r} ({stimulus_id!r}): trial {self._run.trial_id!r} is playing; "
+                "stop it or wait for its trial.end",
+                code=BUSY,
+            )
+        info = self._resident.get(stimulus_id)
+        if info is None:
+            why = "it is still loading" if stimulus_id in self._loading else f"loaded: {self._names()}"
+            raise CoreError(f"arm trial {trial_id!r}: stimulus {stimulus_id!r} is not loaded; {why}", code=NOT_LOADED)
+        rate = self.frame_rate(stimulus_id, info.fps)
+        schedule = make_schedule(
+            stimulus_id=stimulus_id,
+            rate=rate,
+            frame_count=info.frame_count,
+            start_frame=start_frame,
+            end_frame=end_frame,
+            loops=loops,
+        )
+        result = ArmResult(
+            trial_id=trial_id,
+            stimulus_id=stimulus_id,
+            start_frame=schedule.start_frame,
+            end_frame=schedule.end_frame,
+            frames=schedule.frames_per_loop,
+            loops=schedule.loops,
+            on_end=on_end,
+            refreshes_per_frame=float(rate.refreshes_per_frame),
+            hold_refreshes=rate.hold_refreshes,
+            total_refreshes=schedule.total_refreshes,
+            duration_s=schedule.duration_s,
+            warnings=() if rate.warning is None else (rate.warning,),
+        )
+        self._armed = (schedule, result)
+        return result
+
+    def play(
+        self,
+        trial_id: TrialId | None = None,
+        *,
+        t_received: float,
+        next_vsync: VsyncTarget,
+        at: float | None = None,
+    ) -> PlayResult:
+        """Start the armed trial on `next_vsync` (now) or on the vsync for `at`; consumes the arming.
+
+        `trial_id`, when given, must be the armed trial's (a guard against playing the wrong trial).
+        """
+        if self._run is not None:
+            raise CoreError(f"play: trial {self._run.trial_id!r} is playing", code=BUSY)
+        if self._armed is None:
+            raise CoreError("play: nothing is armed; arm a loaded stimulus first", code=NOT_ARMED)
+        schedule, armed = self._armed
+        if trial_id is not None and trial_id != armed.trial_id:
+            raise CoreError(f"play trial {trial_id!r}: the armed trial is {armed.trial_id!r}", code=NOT_ARMED)
+        target = next_vsync.vsync
+        warnings: tuple[str, ...] = ()
+        if at is not None:
+            wanted = next_vsync.vsync_for(at)
+            if wanted < target:
+                warnings = (
+                    f"play trial {armed.trial_id!r} at {at:.6f} s: already past (its vsync {wanted} was at "
+                    f"{next_vsync.time_of(wanted):.6f} s); starting on the next vsync {target} at "
+                    f"{next_vsync.t_predicted:.6f} s",
+                )
+            target = max(target, wanted)
+        self._armed = None
+        self._run = TrialRun(
+            trial_id=armed.trial_id,
+            schedule=schedule,
+            t_received=t_received,
+            at=at,
+            target_vsync=target,
+            t_target=next_vsync.time_of(target),
+            on_end=armed.on_end,
+        )
+        return PlayResult(
+            trial_id=armed.trial_id,
+            stimulus_id=schedule.stimulus_id,
+            target_vsync=target,
+            t_target=next_vsync.time_of(target),
+            late=bool(warnings),
+            warnings=warnings,
+        )
+
+    def stop(self, *, t_received: float | None = None, then: OnEnd = "blank") -> TrialId | None:
+        """End the playing (or scheduled) trial on the next vsync, then show the background or hold
+        its last frame. Returns the stopped trial's id; None (and no change) when none plays."""
+        run = self._run
+        if run is None:
+            return None
+        run.stop(then=then, t_received=t_received)
+        self._stopping.append(run)
+        self._run = None
+        return run.trial_id
+
+    def blank(self, *, t_received: float | None = None) -> TrialId | None:
+        """Background only from the next vsync: stops a playing trial, disarms, drops a held frame.
+
+        Returns the stopped trial's id, None when none played.
+        """
+        self._hold = None
+        self._armed = None
+        return self.stop(t_received=t_received, then="blank")
+
+    def set_fixation(self, fixation: FixationState) -> None:
+        """Show this fixation spot from the next vsync (e.g. `core.fixation.changed(dimmed=True)`)."""
+        self._fixation = fixation
+
+    # --- the frame path -----------------------------------------------------------------------------
+
+    def plan(self, target: VsyncTarget) -> FramePlan:
+        """What to draw for the vsync the next swap will land on."""
+        if self._inflight is not None:
+            raise CoreError(f"plan(vsync {target.vsync}): the previous plan was not flipped yet", code=BAD_STATE)
+        ending = list(self._stopping)
+        self._stopping.clear()
+        run = self._run
+        refresh = None if run is None else run.refresh_at(target.vsync)
+        if run is not None and refresh is not None and refresh >= run.schedule.total_refreshes:
+            ending.append(run)
+            self._run = run = None
+        for done in ending:
+            done.end_plan_vsync = target.vsync
+            if done.on_end == "hold" and done.last_planned is not None:
+                self._hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
+        if run is not None and refresh is not None:
+            self._hold = None  # a new trial's frames replace a held frame
+            plan = self._frame_plan(run, target, refresh)
+        else:
+            run = None  # no trial, or its onset is still ahead
+            plan = self._idle_plan(target)
+        self._inflight = _Inflight(plan=plan, run=run, ending=tuple(ending))
+        self._last_plan = plan
+        return plan
+
+    def record_flip(self, flip: Flip) -> tuple[CoreEvent, ...]:
+        """The planned frame reached the screen; returns the events to publish, in order."""
+        inflight = self._inflight
+        if inflight is None:
+            raise CoreError(f"record_flip at t={flip.t_flip:.6f} s: no plan was made for it", code=BAD_STATE)
+        self._inflight = None
+        counted = self._tracker.count(flip, planned_vsync=inflight.plan.vsync)
+        events: list[CoreEvent] = []
+        for done in inflight.ending:
+            events.extend(done.finish(counted))
+        if inflight.run is not None:
+            events.extend(inflight.run.record(counted, inflight.plan))
+        return tuple(events)
+
+    # --- helpers ------------------------------------------------------------------------------------
+
+    def _frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int) -> FramePlan:
+        schedule = run.schedule
+        position = schedule.position_at(refresh)
+        frame = schedule.frame_of(position)
+        run.last_planned = (position, frame)
+        return FramePlan(
+            vsync=target.vsync,
+            t_target=target.t_predicted,
+            content="frame",
+            stimulus_id=run.stimulus_id,
+            trial_id=run.trial_id,
+            left_frame=frame,
+            right_frame=frame,
+            position=position,
+            loop=schedule.loop_of(position),
+            onset=run.onset_vsync is None,
+            photodiode=schedule.photodiode_at(refresh),
+            fixation=self._fixation,
+        )
+
+    def _idle_plan(self, target: VsyncTarget) -> FramePlan:
+        hold = self._hold
+        if hold is None:
+            return FramePlan(vsync=target.vsync, t_target=target.t_predicted, content="blank", fixation=self._fixation)
+        return FramePlan(
+            vsync=target.vsync,
+            t_target=target.t_predicted,
+            content="hold",
+            stimulus_id=hold.stimulus_id,
+            left_frame=hold.frame,
+            right_frame=hold.frame,
+            fixation=self._fixation,
+        )
+
+    def _frame_on_screen(self) -> int | None:
+        """The stimulus frame of the last plan (what is on screen once it flipped)."""
+        plan = self._last_plan
+        return None if plan is None else plan.left_frame
+
+    def _names(self) -> str:
+        return ", ".join(sorted(self._resident)) or "(none)"
