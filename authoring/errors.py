@@ -4,7 +4,8 @@
     ├── CalibrationError   a calibration input that cannot constrain the camera model
     ├── ModelError         an articulated model or DOF table that cannot be read or is invalid
     ├── AnimationError     keyframes, tracks or warps that are invalid
-    └── ProjectError       an authoring project file that cannot be read or written
+    ├── ProjectError       an authoring project file that cannot be read or written
+    └── ExportError        frames or settings that cannot be written as a stimulus (authoring.export.errors)
 """
 
 from __future__ import annotations

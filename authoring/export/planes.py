@@ -1,0 +1,92 @@
+"""Decode side of the frame checksum: tight plane arrays of decoded frames, and per-stream digests.
+
+`frame_planes` turns a decoded `av.VideoFrame` into the planes that `protocol.stimulus` defines the
+checksum over (native pixel format, line padding removed); `image_rgb` reads an image-folder frame as
+the definition says. `stream_digests` / `stimulus_digests` decode a written stimulus back and return
+the digests its manifest lists. The presenter has its own reader, written against the definition.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import av
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from authoring.export.errors import ExportError
+from protocol.stimulus import (
+    Layout,
+    Media,
+    StreamSource,
+    frame_digest,
+    image_digest,
+    list_image_frames,
+    plane_shapes,
+    stream_sources,
+)
+
+__all__ = ["frame_planes", "image_rgb", "pick_video_stream", "stimulus_digests", "stream_digests"]
+
+
+def frame_planes(frame: av.VideoFrame) -> list[npt.NDArray[np.uint8]]:
+    """The frame's planes in native order as C-contiguous uint8 arrays without line padding.
+
+    yuv4xxp: [Y (H, W), U (CH, CW), V (CH, CW)]; gray: [(H, W)]; rgb24/bgr24: [(H, W, 3)]. Other pixel
+    formats raise `StimulusFormatError` (they have no checksum definition).
+    """
+    shapes = plane_shapes(frame.format.name, frame.width, frame.height)
+    if len(shapes) != len(frame.planes):
+        raise ExportError(f"{frame.format.name} frame has {len(frame.planes)} planes: expected {len(shapes)}")
+    planes: list[npt.NDArray[np.uint8]] = []
+    for plane, shape in zip(frame.planes, shapes, strict=True):
+        rows, row_bytes, line = shape[0], math.prod(shape[1:]), plane.line_size
+        data = np.frombuffer(memoryview(plane), dtype=np.uint8)
+        if line < row_bytes or data.size < line * (rows - 1) + row_bytes:
+            raise ExportError(f"{frame.format.name} plane of {data.size} bytes is too small for shape {shape}")
+        padded = np.lib.stride_tricks.as_strided(data, shape=(rows, row_bytes), strides=(line, 1), writeable=False)
+        planes.append(np.ascontiguousarray(padded).reshape(shape))
+    return planes
+
+
+def image_rgb(path: Path) -> npt.NDArray[np.uint8]:
+    """An image file decoded as the checksum definition says: 8-bit (H, W, 3) in R, G, B order."""
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ExportError(f"image '{path}' cannot be decoded by OpenCV")
+    return np.ascontiguousarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
+
+
+def pick_video_stream(container: av.container.InputContainer, title: str | None, path: Path) -> av.VideoStream:
+    """The video stream titled `title` ("left"/"right"; case-insensitive), else by position (see the format)."""
+    videos = list(container.streams.video)
+    if not videos:
+        raise ExportError(f"'{path}' has no video stream")
+    if title is None:
+        return videos[0]
+    titles = [str(stream.metadata.get("title", "")).strip().lower() for stream in videos]
+    matches = [stream for stream, name in zip(videos, titles, strict=True) if name == title]
+    if len(matches) == 1:
+        return matches[0]
+    if len(matches) > 1:
+        raise ExportError(f"'{path}' has {len(matches)} video streams titled {title!r}: expected one")
+    if {"left", "right"} & set(titles) or len(videos) < 2:
+        raise ExportError(f"'{path}' has no video stream titled {title!r} (titles: {titles})")
+    return videos[0 if title == "left" else 1]
+
+
+def stream_digests(source: StreamSource) -> list[str]:
+    """Decode one stored stream (video or image folder) and return one digest per frame, in order."""
+    if source.kind == "images":
+        return [image_digest(image_rgb(path)) for path in list_image_frames(source.path)]
+    with av.open(str(source.path)) as container:
+        stream = pick_video_stream(container, source.title, source.path)
+        stream.thread_type = "AUTO"
+        return [frame_digest(frame_planes(frame)) for frame in container.decode(stream)]
+
+
+def stimulus_digests(base_dir: Path, layout: Layout, media: Media) -> dict[str, list[str]]:
+    """Role -> digests of every stored stream of a stimulus whose media paths are relative to `base_dir`."""
+    return {source.role: stream_digests(source) for source in stream_sources(base_dir, layout, media)}

@@ -1,0 +1,198 @@
+"""Frame checksums of stimulus files: pure functions over numpy arrays.
+
+This module implements the checksum that `protocol.stimulus` defines (its module docstring is the
+normative text; read it there). In short, for algorithm `sha256-planes-v1`:
+
+    header = "<n>" + ";<dtype>:<d0>x<d1>[x<d2>]" for each plane + "\\n"   (ASCII)
+    digest = sha256(header + tight bytes of plane 0 + ... + plane n-1).hexdigest()[:16]
+
+with planes in the decoder's native order (`plane_shapes` gives the shape of each plane for every
+supported pixel format). `find_mismatch` and `verify_stream` compare computed digests with the ones a
+manifest lists and name the stream and the first bad frame.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from protocol.errors import StimulusFormatError
+
+__all__ = [
+    "CHECKSUM_ALGORITHM",
+    "CHECKSUM_ALGORITHMS",
+    "DIGEST_HEX_DIGITS",
+    "PIXEL_FORMATS",
+    "ChecksumMismatch",
+    "ChecksumMismatchError",
+    "find_mismatch",
+    "frame_digest",
+    "image_digest",
+    "is_digest",
+    "plane_header",
+    "plane_shapes",
+    "verify_stream",
+]
+
+CHECKSUM_ALGORITHM = "sha256-planes-v1"
+CHECKSUM_ALGORITHMS: tuple[str, ...] = (CHECKSUM_ALGORITHM,)
+DIGEST_HEX_DIGITS = 16
+
+_DIGEST_RE = re.compile(r"^[0-9a-f]{16}$")
+_PLANE_DTYPES: dict[str, np.dtype[np.generic]] = {
+    "uint8": np.dtype(np.uint8),
+    "uint16": np.dtype("<u2"),
+}
+
+# pixel format -> (horizontal chroma shift, vertical chroma shift) for the planar YUV formats
+_YUV_SHIFTS: dict[str, tuple[int, int]] = {
+    "yuv420p": (1, 1),
+    "yuvj420p": (1, 1),
+    "yuv422p": (1, 0),
+    "yuvj422p": (1, 0),
+    "yuv444p": (0, 0),
+    "yuvj444p": (0, 0),
+}
+_PACKED: dict[str, int] = {"rgb24": 3, "bgr24": 3}
+PIXEL_FORMATS: tuple[str, ...] = tuple(sorted([*_YUV_SHIFTS, *_PACKED, "gray"]))
+
+
+def plane_shapes(pix_fmt: str, width: int, height: int) -> tuple[tuple[int, ...], ...]:
+    """The numpy shape of every plane, in native order, of a decoded `pix_fmt` frame of width x height.
+
+    yuv4xxp / yuvj4xxp: Y (H, W), U and V (ceil(H / 2^sy), ceil(W / 2^sx)); gray: (H, W);
+    rgb24 / bgr24: one (H, W, 3) plane in the format's own byte order. Raises for other formats.
+    """
+    if width < 1 or height < 1:
+        raise StimulusFormatError(f"frame size {width}x{height}: expected a positive width and height")
+    if pix_fmt in _YUV_SHIFTS:
+        sx, sy = _YUV_SHIFTS[pix_fmt]
+        chroma = (-(-height >> sy), -(-width >> sx))
+        return ((height, width), chroma, chroma)
+    if pix_fmt in _PACKED:
+        return ((height, width, _PACKED[pix_fmt]),)
+    if pix_fmt == "gray":
+        return ((height, width),)
+    raise StimulusFormatError(
+        f"pixel format {pix_fmt!r} has no checksum definition: expected one of {', '.join(PIXEL_FORMATS)}"
+    )
+
+
+def plane_header(planes: Sequence[npt.NDArray[np.generic]]) -> bytes:
+    """The ASCII header hashed before the plane bytes, e.g. b"3;uint8:48x64;uint8:24x32;uint8:24x32\\n"."""
+    if not planes:
+        raise StimulusFormatError("frame checksum of 0 planes: expected at least one plane")
+    parts = [str(len(planes))]
+    for index, plane in enumerate(planes):
+        name = plane.dtype.name
+        if name not in _PLANE_DTYPES:
+            raise StimulusFormatError(
+                f"frame checksum plane {index} has dtype {name!r}: expected one of {', '.join(_PLANE_DTYPES)}"
+            )
+        if plane.ndim not in (2, 3) or 0 in plane.shape:
+            raise StimulusFormatError(
+                f"frame checksum plane {index} has shape {plane.shape}: expected 2 or 3 non-zero dimensions"
+            )
+        parts.append(f";{name}:{'x'.join(str(d) for d in plane.shape)}")
+    return ("".join(parts) + "\n").encode("ascii")
+
+
+def frame_digest(planes: Sequence[npt.NDArray[np.generic]]) -> str:
+    """The checksum of one decoded frame: 16 lower-case hex digits (see the module docstring)."""
+    hasher = hashlib.sha256(plane_header(planes))
+    for plane in planes:
+        tight = np.ascontiguousarray(plane, dtype=_PLANE_DTYPES[plane.dtype.name])
+        hasher.update(tight.data)
+    return hasher.hexdigest()[:DIGEST_HEX_DIGITS]
+
+
+def image_digest(rgb: npt.NDArray[np.uint8]) -> str:
+    """The checksum of one image-folder frame: its decoded (H, W, 3) uint8 RGB array as a single plane."""
+    if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise StimulusFormatError(
+            f"image frame of shape {rgb.shape} and dtype {rgb.dtype}: expected an (H, W, 3) uint8 RGB array"
+        )
+    return frame_digest([rgb])
+
+
+def is_digest(value: object) -> bool:
+    """Whether `value` is a well-formed digest: a string of 16 lower-case hex digits."""
+    return isinstance(value, str) and _DIGEST_RE.fullmatch(value) is not None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ChecksumMismatch:
+    """The first disagreement between computed and expected digests of one stream.
+
+    `frame_index` is the first frame whose digest differs, or where one list ends before the other
+    (then `computed` or `expected` is None for the missing side).
+    """
+
+    stream: str
+    frame_index: int
+    expected: str | None
+    computed: str | None
+    expected_count: int
+    computed_count: int
+
+    def describe(self) -> str:
+        if self.expected is None:
+            return (
+                f"stream {self.stream!r} has {self.computed_count} frames but the manifest lists "
+                f"{self.expected_count} checksums; first extra frame is {self.frame_index}"
+            )
+        if self.computed is None:
+            return (
+                f"stream {self.stream!r} has {self.computed_count} frames but the manifest lists "
+                f"{self.expected_count} checksums; first missing frame is {self.frame_index}"
+            )
+        return (
+            f"stream {self.stream!r} frame {self.frame_index}: checksum {self.computed} "
+            f"but the manifest lists {self.expected}"
+        )
+
+
+class ChecksumMismatchError(StimulusFormatError):
+    """Decoded frames whose checksums disagree with the manifest; `.mismatch` says where."""
+
+    def __init__(self, message: str, *, mismatch: ChecksumMismatch) -> None:
+        super().__init__(message)
+        self.mismatch = mismatch
+
+
+def find_mismatch(stream: str, computed: Sequence[str], expected: Sequence[str]) -> ChecksumMismatch | None:
+    """The first frame of `stream` whose computed digest differs from the expected one, or None."""
+    for index, (got, want) in enumerate(zip(computed, expected, strict=False)):
+        if got != want:
+            return ChecksumMismatch(
+                stream=stream,
+                frame_index=index,
+                expected=want,
+                computed=got,
+                expected_count=len(expected),
+                computed_count=len(computed),
+            )
+    if len(computed) == len(expected):
+        return None
+    index = min(len(computed), len(expected))
+    return ChecksumMismatch(
+        stream=stream,
+        frame_index=index,
+        expected=expected[index] if index < len(expected) else None,
+        computed=computed[index] if index < len(computed) else None,
+        expected_count=len(expected),
+        computed_count=len(computed),
+    )
+
+
+def verify_stream(stream: str, computed: Sequence[str], expected: Sequence[str], *, source: str = "") -> None:
+    """Raise `ChecksumMismatchError` naming `source` (a file), the stream and the first bad frame."""
+    mismatch = find_mismatch(stream, computed, expected)
+    if mismatch is not None:
+        where = f"stimulus {source!r}: " if source else ""
+        raise ChecksumMismatchError(f"{where}checksum mismatch: {mismatch.describe()}", mismatch=mismatch)

@@ -1,0 +1,177 @@
+"""The stimulus file format: the `<name>.stim.toml` manifest, its layouts and its frame checksums.
+
+This docstring is the normative definition; `protocol.stimulus_model` holds the dataclasses and their
+validation, `protocol.stimulus_io` the TOML reading and writing, `protocol.checksum` the digest code.
+
+Manifest (TOML, UTF-8; paths relative to the manifest's folder)::
+
+    schema_version = 1
+    id = "grasp-01"              # [A-Za-z0-9][A-Za-z0-9._-]{0,127}
+    layout = "separate"          # see Layouts
+    swap_eyes = false            # optional, default false
+    fps = 25                     # stereo pairs (frames per eye) per second: 25, 50, "30000/1001"
+    frame_count = 250            # frames per eye, >= 1
+    eye_size = [768, 288]        # [width, height] of one eye's picture after splitting the layout
+    display_aspect = "4/3"       # width / height at which one eye's picture is shown
+    color_matrix = "bt601"       # bt601 | bt709: the YUV->RGB matrix of YUV media
+    color_range = "limited"      # full | limited (ignored for RGB media such as image folders)
+    codec = "mjpeg"              # informational: mjpeg, ffv1, h264, png, ...
+
+    [media]
+    file = "grasp-01.mkv"        # or: left = "...", right = "..." (see Layouts)
+
+    [checksums]                  # optional
+    algorithm = "sha256-planes-v1"
+    left = ["3f1c0a9e5b7d2e41", ...]    # one digest per decoded frame of each stored stream
+    right = ["...", ...]
+
+    [provenance]                 # optional flat table of strings, numbers and booleans
+    tool = "mirrorstim.authoring.export"
+    tool_version = "0.1.0"
+    created = "2026-12-13T19:00:00+00:00"
+
+`fps` is stored exactly (an integer, an exactly representable float such as 12.5, or a string "num" /
+"num/den"). `display_aspect` is written as a string "num/den" and read like `fps`. Unknown keys are an
+error naming file, section and key; a value out of range names file, key, value and what is allowed.
+
+Layouts. Stored streams are named by role; eye order below is *before* `swap_eyes`, which, when true,
+exchanges the eyes after splitting (the stream titled `left` is then shown to the right eye).
+
+- `separate`: media `file` = one Matroska file with two video streams whose `title` is `left` and
+  `right` (compared case-insensitively; when no stream has such a title the first two video streams, in
+  index order, are left and right); roles `left`, `right`. Or media `left` and `right` = two files, each
+  using its first video stream; roles `left`, `right`. Stored frame = eye_size.
+- `side-by-side`: media `file`; role `frames`; stored frame [2w, h], left eye in columns 0..w-1.
+  (A half-width "squeezed" side-by-side is the same layout with eye_size [w, h] and its display_aspect.)
+- `top-bottom`: media `file`; role `frames`; stored frame [w, 2h], left eye in rows 0..h-1.
+- `row-interleaved`: media `file`; role `frames`; stored frame [w, 2h]; key `left_rows` = "even" | "odd"
+  (required): stored row r (0 = top) is row r // 2 of the left eye when r % 2 matches left_rows
+  (even: 0, odd: 1), otherwise row r // 2 of the right eye.
+- `frame-sequential`: media `file`; role `frames`; 2 * frame_count stored frames at 2 * fps; key
+  `first_eye` = "left" | "right" (required): stored frame 2k is first_eye's frame k, 2k + 1 the other's.
+- `image-folders`: media `left` and `right` = two folders; roles `left`, `right`. A folder's frames are
+  its files (not names starting with ".") whose suffix is .png, .jpg, .jpeg, .bmp, .tif or .tiff
+  (any case), ordered by file name as plain strings (so zero-pad the numbers: 000000.png, 000001.png).
+
+Frame checksums, algorithm "sha256-planes-v1". For each stored stream (role), decode the stream and take
+its frames in the order the decoder returns them (presentation order; every frame, before any layout
+splitting, eye swapping, scaling or colour conversion). For each frame build its planes, the decoder's
+native planes with line padding removed, as numpy arrays:
+
+- yuv420p, yuvj420p, yuv422p, yuvj422p, yuv444p, yuvj444p: three uint8 planes Y (H, W), U and V
+  (ceil(H / 2^sy), ceil(W / 2^sx)), with (sx, sy) = (1, 1) for 4:2:0, (1, 0) for 4:2:2, (0, 0) for 4:4:4;
+- gray: one uint8 plane (H, W); rgb24 / bgr24: one uint8 plane (H, W, 3) in the format's byte order;
+- image-folder frames: the file decoded to 8-bit RGB as OpenCV's IMREAD_COLOR does (grey expanded to
+  three channels, alpha dropped), channels in R, G, B order: one uint8 plane (H, W, 3).
+
+Other pixel formats have no v1 checksum. Then
+
+    header = ASCII( str(n_planes) + "".join(f";{dtype}:{'x'.join(shape)}" for each plane) + "\\n" )
+    digest = SHA-256(header || bytes(plane_0) || ... || bytes(plane_n-1)).hexdigest()[:16]
+
+where `dtype` is numpy's name ("uint8"; "uint16" planes are hashed little-endian), `shape` is the numpy
+shape (rows first) and bytes(plane) are its samples in C (row-major) order without padding. Example:
+a 64x48 yuv420p frame has header b"3;uint8:48x64;uint8:24x32;uint8:24x32\\n". Digests are 16 lower-case
+hex digits; the manifest lists them per role, one per stored frame (frame_count for every layout but
+`frame-sequential`, which has 2 * frame_count).
+"""
+
+from __future__ import annotations
+
+from protocol.checksum import (
+    CHECKSUM_ALGORITHM,
+    CHECKSUM_ALGORITHMS,
+    PIXEL_FORMATS,
+    ChecksumMismatch,
+    ChecksumMismatchError,
+    find_mismatch,
+    frame_digest,
+    image_digest,
+    plane_header,
+    plane_shapes,
+    verify_stream,
+)
+from protocol.stimulus_io import (
+    MANIFEST_SUFFIX,
+    manifest_from_toml,
+    manifest_to_toml,
+    read_manifest,
+    verify_checksums,
+    write_manifest,
+)
+from protocol.stimulus_model import (
+    COLOR_MATRICES,
+    COLOR_RANGES,
+    EYES,
+    IMAGE_SUFFIXES,
+    LAYOUTS,
+    ROW_PARITIES,
+    SCHEMA_VERSION,
+    Checksums,
+    ColorMatrix,
+    ColorRange,
+    Description,
+    Eye,
+    Layout,
+    LayoutKind,
+    Manifest,
+    Media,
+    ProvenanceValue,
+    RowParity,
+    StreamRole,
+    StreamSource,
+    list_image_frames,
+    resolve_media,
+    stored_frame_size,
+    stream_frame_count,
+    stream_roles,
+    stream_sources,
+    validate_manifest,
+)
+
+__all__ = [
+    "CHECKSUM_ALGORITHM",
+    "CHECKSUM_ALGORITHMS",
+    "COLOR_MATRICES",
+    "COLOR_RANGES",
+    "EYES",
+    "IMAGE_SUFFIXES",
+    "LAYOUTS",
+    "MANIFEST_SUFFIX",
+    "PIXEL_FORMATS",
+    "ROW_PARITIES",
+    "SCHEMA_VERSION",
+    "ChecksumMismatch",
+    "ChecksumMismatchError",
+    "Checksums",
+    "ColorMatrix",
+    "ColorRange",
+    "Description",
+    "Eye",
+    "Layout",
+    "LayoutKind",
+    "Manifest",
+    "Media",
+    "ProvenanceValue",
+    "RowParity",
+    "StreamRole",
+    "StreamSource",
+    "find_mismatch",
+    "frame_digest",
+    "image_digest",
+    "list_image_frames",
+    "manifest_from_toml",
+    "manifest_to_toml",
+    "plane_header",
+    "plane_shapes",
+    "read_manifest",
+    "resolve_media",
+    "stored_frame_size",
+    "stream_frame_count",
+    "stream_roles",
+    "stream_sources",
+    "validate_manifest",
+    "verify_checksums",
+    "verify_stream",
+    "write_manifest",
+]

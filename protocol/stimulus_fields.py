@@ -1,0 +1,229 @@
+"""Shared machinery of the stimulus manifest and the catalog: TOML in and out, typed field readers.
+
+`Table` wraps one TOML table of one file and turns every problem into a `StimulusFormatError` that
+names the file, the section, the key, the bad value and what is allowed, e.g.
+
+    stimulus manifest 'grasp.stim.toml' fps = -25: expected a positive frame rate up to 1000
+
+`write_toml_atomic` writes a file so that a reader never sees it half-written: a temporary file in the
+same folder, flushed and fsynced, then `os.replace`d over the target.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import stat
+import tempfile
+import tomllib
+from collections.abc import Iterable, Mapping
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, TypeVar
+
+from protocol.errors import StimulusFormatError
+
+__all__ = [
+    "Table",
+    "format_fraction",
+    "inline_short_arrays",
+    "load_toml",
+    "parse_fraction_text",
+    "show",
+    "write_toml_atomic",
+]
+
+T = TypeVar("T", bound=str)
+
+_FRACTION_RE = re.compile(r"^\s*(\d+)\s*(?:/\s*(\d+))?\s*$")
+_MAX_DENOMINATOR = 1_000_000
+
+
+def show(value: object) -> str:
+    """A value as it would read in the TOML file (fractions as their "num/den" text)."""
+    if isinstance(value, Fraction):
+        return str(value.numerator) if value.denominator == 1 else repr(format_fraction(value))
+    if isinstance(value, tuple):
+        return "[" + ", ".join(show(v) for v in value) + "]"
+    return repr(value)
+
+
+def format_fraction(value: Fraction) -> str:
+    """'25' for 25/1, '30000/1001' otherwise."""
+    return str(value.numerator) if value.denominator == 1 else f"{value.numerator}/{value.denominator}"
+
+
+def parse_fraction_text(text: str) -> Fraction | None:
+    """'25' or '30000/1001' as an exact Fraction; None when the text is not of that form or divides by 0."""
+    match = _FRACTION_RE.fullmatch(text)
+    if match is None:
+        return None
+    num, den = int(match.group(1)), int(match.group(2) or 1)
+    if den == 0 or den > _MAX_DENOMINATOR:
+        return None
+    return Fraction(num, den)
+
+
+def load_toml(path: Path, kind: str) -> dict[str, Any]:
+    """Read a TOML file; a missing, unreadable or malformed file is a `StimulusFormatError`."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise StimulusFormatError(f"{kind} '{path}': file not found") from None
+    except OSError as exc:
+        raise StimulusFormatError(f"{kind} '{path}': cannot be read ({exc.strerror})") from None
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise StimulusFormatError(f"{kind} '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise StimulusFormatError(f"{kind} '{path}': not valid TOML ({exc})") from None
+
+
+_SHORT_ARRAY_RE = re.compile(r"= \[\n((?:    [-0-9.]+,\n){1,4})\]")
+
+
+def inline_short_arrays(text: str) -> str:
+    """Put tomli_w's one-number-per-line arrays of up to four numbers on one line: [64, 48]."""
+
+    def one_line(match: re.Match[str]) -> str:
+        items = [item.strip().rstrip(",") for item in match.group(1).splitlines()]
+        return "= [" + ", ".join(items) + "]"
+
+    return _SHORT_ARRAY_RE.sub(one_line, text)
+
+
+def write_toml_atomic(path: Path, text: str) -> None:
+    """Write `text` to `path` atomically: temp file in the same folder, flush, fsync, os.replace."""
+    folder = path.parent
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    tmp = Path(tmp_name)
+    replaced = False
+    try:
+        # mkstemp makes the file private (0600); give it the mode a plain open() would, or the old file's
+        os.fchmod(fd, stat.S_IMODE(path.stat().st_mode) if path.exists() else 0o644)
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+        replaced = True
+    finally:
+        if not replaced:
+            tmp.unlink(missing_ok=True)
+    _fsync_folder(folder)
+
+
+def _fsync_folder(folder: Path) -> None:
+    # Makes the rename itself durable; not every platform can open a folder, and that is fine.
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+class Table:
+    """One TOML table of one file, read key by key with type checks and file/section/key messages."""
+
+    def __init__(self, data: Mapping[str, Any], *, kind: str, path: Path | str, section: str = "") -> None:
+        self.data = data
+        self.kind = kind
+        self.path = path
+        self.section = section
+
+    def where(self) -> str:
+        section = f" [{self.section}]" if self.section else ""
+        return f"{self.kind} '{self.path}'{section}"
+
+    def error(self, key: str, value: object, allowed: str) -> StimulusFormatError:
+        return StimulusFormatError(f"{self.where()} {key} = {show(value)}: expected {allowed}")
+
+    def problem(self, text: str) -> StimulusFormatError:
+        return StimulusFormatError(f"{self.where()}: {text}")
+
+    def child(self, key: str, *, section: str | None = None) -> Table:
+        value = self.data[key]
+        name = section or (f"{self.section}.{key}" if self.section else key)
+        if not isinstance(value, Mapping):
+            raise self.error(key, value, "a table")
+        return Table(value, kind=self.kind, path=self.path, section=name)
+
+    def reject_unknown(self, allowed: Iterable[str]) -> None:
+        allowed_set = set(allowed)
+        for key in self.data:
+            if key not in allowed_set:
+                raise self.problem(f"unknown key {key!r}; allowed keys: {', '.join(sorted(allowed_set))}")
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def require(self, key: str, why: str = "") -> Any:
+        if key not in self.data:
+            raise self.problem(f"missing key {key!r}" + (f" ({why})" if why else ""))
+        return self.data[key]
+
+    def string(self, key: str, allowed: str = "a string") -> str:
+        value = self.require(key)
+        if not isinstance(value, str):
+            raise self.error(key, value, allowed)
+        return value
+
+    def choice(self, key: str, options: tuple[T, ...]) -> T:
+        value = self.require(key)
+        return check_choice(self, key, value, options)
+
+    def boolean(self, key: str, default: bool) -> bool:
+        value = self.data.get(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, value, "true or false")
+        return value
+
+    def integer(self, key: str, allowed: str) -> int:
+        value = self.require(key)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, value, allowed)
+        return value
+
+    def fraction(self, key: str, allowed: str) -> Fraction:
+        """An exact rational: an integer, an exactly representable float, or a string '25' / '30000/1001'."""
+        value = self.require(key)
+        if isinstance(value, bool):
+            raise self.error(key, value, allowed)
+        if isinstance(value, int):
+            return Fraction(value)
+        if isinstance(value, float):
+            exact = Fraction(value) if math.isfinite(value) else None
+            if exact is None or exact.denominator > 1000:
+                raise self.error(key, value, f"{allowed}; write inexact rates as a string like '30000/1001'")
+            return exact
+        if isinstance(value, str):
+            parsed = parse_fraction_text(value)
+            if parsed is not None:
+                return parsed
+        raise self.error(key, value, allowed)
+
+    def size(self, key: str, allowed: str) -> tuple[int, int]:
+        value = self.require(key)
+        ok = (
+            isinstance(value, list)
+            and len(value) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+        )
+        if not ok:
+            raise self.error(key, value, allowed)
+        return (int(value[0]), int(value[1]))
+
+
+def check_choice(table: Table, key: str, value: object, options: tuple[T, ...]) -> T:
+    """`value` if it is one of `options` (narrowed to their Literal type), else the file/key error."""
+    for option in options:
+        if value == option:
+            return option
+    raise table.error(key, value, "one of " + ", ".join(options))
