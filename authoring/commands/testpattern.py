@@ -1,0 +1,85 @@
+"""`authoring testpattern`: write the tagged test-pattern stimulus into a catalog.
+
+Every eye-frame carries the machine-readable tag of `protocol.testpattern` (eye, frame index, check
+value) and a readable L/R and frame number, so a presenter, a test or an operator at a rig can prove
+which eye got which frame. The default is the paper's case: 768x288 fields at 50 fps shown at 4:3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+from typing import Any
+
+from authoring.errors import AuthoringError
+from authoring.export import CODECS, Encoding, write_stimulus
+from protocol.stimulus import LAYOUTS, Layout
+from protocol.testpattern import iter_stereo_frames
+
+log = logging.getLogger(__name__)
+
+
+def _size(text: str) -> tuple[int, int]:
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.isdigit() or not height.isdigit():
+        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 768x288")
+    return int(width), int(height)
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "testpattern",
+        help="write the tagged test-pattern stimulus into a catalog",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--catalog", required=True, type=Path, help="catalog folder (created if missing)")
+    parser.add_argument("--id", default="testpattern", help="stimulus id (default: testpattern)")
+    parser.add_argument("--frames", type=int, default=500, help="frames per eye (default: 500 = 10 s at 50 fps)")
+    parser.add_argument("--fps", default="50", help="frame rate, e.g. 50 or 30000/1001 (default: 50)")
+    parser.add_argument("--size", type=_size, default=(768, 288), help="per-eye size WxH (default: 768x288)")
+    parser.add_argument("--aspect", default="4/3", help="per-eye display aspect (default: 4/3, PAL fields)")
+    parser.add_argument("--codec", choices=CODECS, default="mjpeg", help="video codec (default: mjpeg)")
+    parser.add_argument(
+        "--layout",
+        choices=LAYOUTS,
+        default="separate",
+        help="stimulus layout (default: separate, two streams in one Matroska file); row-interleaved puts "
+        "the left eye in even rows, frame-sequential shows the left eye first",
+    )
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing stimulus of that id")
+    parser.set_defaults(func=run)
+
+
+def _layout(kind: str) -> Layout:
+    if kind == "row-interleaved":
+        return Layout(kind="row-interleaved", left_rows="even")
+    if kind == "frame-sequential":
+        return Layout(kind="frame-sequential", first_eye="left")
+    return Layout(kind=kind)  # type: ignore[arg-type]  # argparse restricted it to LAYOUTS
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.frames < 1:
+        raise AuthoringError(f"testpattern --frames {args.frames}: expected at least 1 frame")
+    width, height = args.size
+    written = write_stimulus(
+        args.catalog,
+        args.id,
+        (left for left, _ in iter_stereo_frames(args.frames, width, height)),
+        (right for _, right in iter_stereo_frames(args.frames, width, height)),
+        fps=args.fps,
+        layout=_layout(args.layout),
+        encoding=Encoding(codec=args.codec),
+        display_aspect=args.aspect,
+        provenance={"source_recording": "synthetic test pattern (protocol.testpattern)"},
+        overwrite=args.overwrite,
+        catalog=args.catalog,
+    )
+    manifest = written.manifest
+    print(
+        f"wrote stimulus {manifest.id!r}: {manifest.frame_count} frames per eye at {manifest.fps:g} fps, "
+        f"{width}x{height} per eye, {args.codec}, layout {args.layout} -> {written.manifest_path}"
+    )
+    return 0
