@@ -1,0 +1,455 @@
+"""`PresenterClient`: what an experiment script imports to drive a presenter.
+
+    from protocol.client import PresenterClient
+    from protocol.messages import StimulusLoaded, TrialEnd
+
+    with PresenterClient("tcp://127.0.0.1:5555", "tcp://127.0.0.1:5556") as presenter:
+        presenter.hello("my-task")
+        sync = presenter.sync_time(n=16)               # offset and round trip, best of 16
+        presenter.load("grasp-01")
+        presenter.wait_event(StimulusLoaded, match=lambda e: e.stimulus == "grasp-01", timeout_s=30)
+        presenter.arm("grasp-01", trial_id=1)
+        started = presenter.play()                      # the first vsync after the presenter reads it
+        end = presenter.wait_event(TrialEnd, timeout_s=10)
+        onset_local = sync.to_local(started.t_target)   # presenter times on this machine's clock
+
+Commands go over a ZeroMQ DEALER socket to the presenter's ROUTER, one request at a time; events
+arrive on a SUB socket from its PUB. Every command method returns the command's typed result
+(`protocol.messages`); a refusal raises `CommandError` (code, message, field, allowed). A request
+unanswered within `timeout_s` raises `RequestTimeoutError` naming the endpoint and command, and the
+DEALER is closed and recreated, so the next request reaches a restarted presenter; replies that do
+not carry the current request's id are discarded. Events are checked for per-topic `seq` gaps,
+which are logged and kept in `gaps` (never hidden). Local times are `time.monotonic()`. A client is
+not thread-safe: use it from one thread (ZeroMQ sockets are not shareable).
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import math
+import time
+from collections.abc import Callable, Iterable, Iterator
+from types import TracebackType
+from typing import NoReturn, TypeVar
+
+import zmq
+
+from protocol.client_clock import ClockSync, TimeSample, estimate_offset
+from protocol.client_events import SeqGap, SeqTracker
+from protocol.codec import decode_event, decode_reply, encode_request
+from protocol.errors import ClientError, CommandError, RequestTimeoutError, ValidationError
+from protocol.messages import (
+    TOPICS,
+    Arm,
+    ArmResult,
+    Blank,
+    BlankResult,
+    Catalog,
+    CatalogEntry,
+    CatalogResult,
+    Command,
+    ErrorReply,
+    Event,
+    Fixation,
+    FixationState,
+    Hello,
+    HelloResult,
+    Layout,
+    Load,
+    LoadResult,
+    OnEnd,
+    Play,
+    PlayResult,
+    Reply,
+    Request,
+    Result,
+    Shutdown,
+    Status,
+    StatusResult,
+    Stop,
+    StopResult,
+    Time,
+    TimeResult,
+    TrialId,
+    Unload,
+    UnloadResult,
+)
+from protocol.stimulus_model import Eye, RowParity
+
+__all__ = ["DEFAULT_COMMANDS", "DEFAULT_EVENTS", "ClockSync", "PresenterClient", "SeqGap"]
+
+DEFAULT_COMMANDS = "tcp://127.0.0.1:5555"
+DEFAULT_EVENTS = "tcp://127.0.0.1:5556"
+EVENT_QUEUE = 100_000  # events ZeroMQ keeps for a slow reader before it drops (and seq shows the gap)
+
+logger = logging.getLogger(__name__)
+
+_R = TypeVar("_R", bound=Result)
+_E = TypeVar("_E", bound=Event)
+
+
+class PresenterClient:
+    """A connection to one presenter: its command endpoint and (optionally) its event endpoint.
+
+    `topics` chooses the event topics to receive (default all; `events=None` receives none).
+    `timeout_s` is the default wait for a reply and for `wait_event`.
+    """
+
+    def __init__(
+        self,
+        commands: str = DEFAULT_COMMANDS,
+        events: str | None = DEFAULT_EVENTS,
+        *,
+        timeout_s: float = 2.0,
+        topics: Iterable[str] | None = None,
+    ) -> None:
+        _check_timeout("PresenterClient", timeout_s)
+        chosen = tuple(TOPICS) if topics is None else tuple(topics)
+        unknown = [topic for topic in chosen if topic not in TOPICS]
+        if unknown:
+            raise ClientError(f"PresenterClient topics {unknown!r}: expected some of {', '.join(TOPICS)}")
+        self.commands = commands
+        self.events = events
+        self.timeout_s = float(timeout_s)
+        self.topics: frozenset[str] = frozenset(chosen) if events is not None else frozenset()
+        self._context: zmq.Context[zmq.Socket[bytes]] | None = None
+        self._dealer: zmq.Socket[bytes] | None = None
+        self._sub: zmq.Socket[bytes] | None = None
+        self._last_id = 0
+        self._pending: collections.deque[Event] = collections.deque()
+        self._tracker = SeqTracker()
+        self._gaps: list[SeqGap] = []
+        self._clock_sync: ClockSync | None = None
+
+    # ------------------------------------------------------------------------------ connection
+
+    def connect(self) -> PresenterClient:
+        """Open the sockets (connecting is asynchronous: the presenter may start later)."""
+        if self._context is not None:
+            return self
+        self._context = zmq.Context()
+        try:
+            self._dealer = self._open_dealer()
+            if self.events is not None:
+                sub = self._context.socket(zmq.SUB)
+                sub.setsockopt(zmq.LINGER, 0)
+                sub.setsockopt(zmq.RCVHWM, EVENT_QUEUE)
+                for topic in sorted(self.topics):
+                    sub.setsockopt(zmq.SUBSCRIBE, topic.encode("ascii"))
+                self._sub = sub
+                _connect(sub, self.events, "events")
+        except ClientError:
+            self.close()
+            raise
+        return self
+
+    def close(self) -> None:
+        """Close the sockets; pending events are dropped. Safe to call twice."""
+        for sock in (self._dealer, self._sub):
+            if sock is not None:
+                sock.close(linger=0)
+        self._dealer = self._sub = None
+        if self._context is not None:
+            self._context.term()
+            self._context = None
+
+    def __enter__(self) -> PresenterClient:
+        return self.connect()
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+    def _open_dealer(self) -> zmq.Socket[bytes]:
+        if self._context is None:
+            raise ClientError("PresenterClient is not connected: call connect() or use it in a with-block")
+        dealer = self._context.socket(zmq.DEALER)
+        dealer.setsockopt(zmq.LINGER, 0)
+        _connect(dealer, self.commands, "commands")
+        return dealer
+
+    # -------------------------------------------------------------------------------- requests
+
+    def request(self, command: Command, *, timeout_s: float | None = None) -> Result:
+        """Send any command and return its result (an instance of `command.RESULT`)."""
+        if self._dealer is None:
+            raise ClientError(f"cannot send '{command.CMD}': the client is not connected (call connect())")
+        timeout = self.timeout_s if timeout_s is None else _check_timeout(f"request '{command.CMD}'", timeout_s)
+        self._last_id += 1
+        request_id = self._last_id
+        data = encode_request(Request(id=request_id, command=command))
+        deadline = time.monotonic() + timeout
+        try:
+            self._dealer.send(data, zmq.NOBLOCK)
+        except zmq.Again:
+            self._time_out(command, request_id, timeout)
+        while True:
+            remaining_ms = math.ceil((deadline - time.monotonic()) * 1000.0)
+            if remaining_ms <= 0 or not self._dealer.poll(remaining_ms, zmq.POLLIN):
+                self._time_out(command, request_id, timeout)
+            frames = self._dealer.recv_multipart()
+            reply = self._match_reply(frames[-1], command, request_id)
+            if reply is None:
+                continue
+            if isinstance(reply, ErrorReply):
+                error = reply.error
+                raise CommandError(
+                    f"presenter at {self.commands} refused '{command.CMD}' (request id {request_id}): {error.message}",
+                    cmd=command.CMD,
+                    request_id=request_id,
+                    code=error.code,
+                    reason=error.message,
+                    field=error.field,
+                    allowed=error.allowed,
+                )
+            return reply.result
+
+    def _match_reply(self, body: bytes, command: Command, request_id: int) -> Reply | None:
+        """The reply to this request, or None for a stale one (another id)."""
+        try:
+            reply = decode_reply(body, type(command))
+        except ValidationError as exc:
+            if exc.request_id is not None and exc.request_id != request_id:
+                logger.debug("discarding an invalid stale reply (request id %r): %s", exc.request_id, exc)
+                return None
+            raise ClientError(
+                f"invalid reply to '{command.CMD}' (request id {request_id}) from {self.commands}: {exc}"
+            ) from exc
+        if reply.id is not None and reply.id != request_id:
+            logger.debug("discarding a stale reply to request id %r while waiting for %d", reply.id, request_id)
+            return None
+        return reply  # an error reply without id answers the one request in flight
+
+    def _time_out(self, command: Command, request_id: int, timeout: float) -> NoReturn:
+        # A lost request's reply may still come: a fresh DEALER (new identity) never receives it.
+        if self._dealer is not None:
+            self._dealer.close(linger=0)
+            self._dealer = None
+        self._dealer = self._open_dealer()
+        raise RequestTimeoutError(
+            f"no reply from the presenter at {self.commands} to '{command.CMD}' (request id {request_id}) "
+            f"within {timeout:g} s; the command connection was reset and the next request will try again"
+        )
+
+    def _call(self, command: Command, result_type: type[_R], timeout_s: float | None = None) -> _R:
+        result = self.request(command, timeout_s=timeout_s)
+        if not isinstance(result, result_type):  # decode_reply guarantees it; keep mypy and readers sure
+            raise ClientError(
+                f"reply to '{command.CMD}' holds {type(result).__name__}: expected {result_type.__name__}"
+            )
+        return result
+
+    # ------------------------------------------------------------------------- the commands
+
+    def hello(self, name: str = "controller") -> HelloResult:
+        """Introduce this controller; returns the presenter's software, rig, refresh rate and clock."""
+        return self._call(Hello(client=name), HelloResult)
+
+    def time(self) -> float:
+        """The presenter's clock now (one round trip; see `sync_time` for an offset estimate)."""
+        return self._call(Time(), TimeResult).t
+
+    def sync_time(self, n: int = 16) -> ClockSync:
+        """Estimate the presenter-minus-local clock offset from `n` `time` round trips (shortest wins)."""
+        if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+            raise ClientError(f"sync_time n = {n!r}: expected an integer >= 1")
+        samples = []
+        for _ in range(n):
+            t_send = time.monotonic()
+            t_presenter = self._call(Time(), TimeResult).t
+            samples.append(TimeSample(t_send=t_send, t_presenter=t_presenter, t_receive=time.monotonic()))
+        self._clock_sync = estimate_offset(samples)
+        logger.info(
+            "clock offset to %s: %+.6f s +- %.6f s (best of %d)",
+            self.commands,
+            self._clock_sync.offset_s,
+            self._clock_sync.uncertainty_s,
+            n,
+        )
+        return self._clock_sync
+
+    @property
+    def clock_sync(self) -> ClockSync | None:
+        """The last `sync_time` estimate, or None."""
+        return self._clock_sync
+
+    def to_local(self, t_presenter: float) -> float:
+        """A presenter time on the local `time.monotonic()` clock (after `sync_time`)."""
+        return self._require_sync("to_local").to_local(t_presenter)
+
+    def to_presenter(self, t_local: float) -> float:
+        """A local `time.monotonic()` time on the presenter's clock (after `sync_time`)."""
+        return self._require_sync("to_presenter").to_presenter(t_local)
+
+    def _require_sync(self, what: str) -> ClockSync:
+        if self._clock_sync is None:
+            raise ClientError(f"{what}() needs a clock offset: call sync_time() first")
+        return self._clock_sync
+
+    def catalog(self) -> tuple[CatalogEntry, ...]:
+        """The stimuli the presenter can load."""
+        return self._call(Catalog(), CatalogResult).stimuli
+
+    def load(
+        self,
+        stimulus: str,
+        *,
+        layout: Layout | None = None,
+        left_rows: RowParity | None = None,
+        first_eye: Eye | None = None,
+        swap_eyes: bool | None = None,
+    ) -> LoadResult:
+        """Start loading a stimulus; a `StimulusLoaded` event reports when it is ready (or failed)."""
+        command = Load(stimulus=stimulus, layout=layout, left_rows=left_rows, first_eye=first_eye, swap_eyes=swap_eyes)
+        return self._call(command, LoadResult)
+
+    def unload(self, stimulus: str) -> UnloadResult:
+        """Release a loaded stimulus."""
+        return self._call(Unload(stimulus=stimulus), UnloadResult)
+
+    def arm(
+        self,
+        stimulus: str,
+        trial_id: TrialId,
+        *,
+        start_frame: int = 0,
+        end_frame: int | None = None,
+        loops: int = 1,
+        on_end: OnEnd = "blank",
+    ) -> ArmResult:
+        """Prepare a trial of frames start_frame..end_frame (inclusive; None = the last), `loops` times."""
+        command = Arm(
+            stimulus=stimulus,
+            trial_id=trial_id,
+            start_frame=start_frame,
+            end_frame=end_frame,
+            loops=loops,
+            on_end=on_end,
+        )
+        return self._call(command, ArmResult)
+
+    def play(self, trial_id: TrialId | None = None, *, at: float | None = None) -> PlayResult:
+        """Start the armed trial: now (the first vsync after the presenter reads this) or at presenter time `at`."""
+        return self._call(Play(trial_id=trial_id, at=at), PlayResult)
+
+    def stop(self, then: OnEnd = "blank") -> StopResult:
+        """Stop the playing trial at the next vsync; then show the background or hold the last frame."""
+        return self._call(Stop(then=then), StopResult)
+
+    def blank(self) -> BlankResult:
+        """Stop and disarm; show only the background from the next vsync."""
+        return self._call(Blank(), BlankResult)
+
+    def fixation(
+        self,
+        *,
+        visible: bool | None = None,
+        x: float | None = None,
+        y: float | None = None,
+        radius: float | None = None,
+        luminance: float | None = None,
+        dim_luminance: float | None = None,
+        dimmed: bool | None = None,
+    ) -> FixationState:
+        """Change the fixation spot (None keeps a value); returns the whole spot as it now is."""
+        command = Fixation(
+            visible=visible, x=x, y=y, radius=radius, luminance=luminance, dim_luminance=dim_luminance, dimmed=dimmed
+        )
+        return self._call(command, FixationState)
+
+    def status(self) -> StatusResult:
+        """The presenter's state now (what a late subscriber reads instead of past events)."""
+        return self._call(Status(), StatusResult)
+
+    def shutdown(self) -> None:
+        """Ask the presenter to exit (it replies first)."""
+        self.request(Shutdown())
+
+    # ---------------------------------------------------------------------------------- events
+
+    @property
+    def gaps(self) -> tuple[SeqGap, ...]:
+        """Every seq gap or presenter restart seen on the event stream, oldest first."""
+        return tuple(self._gaps)
+
+    def next_event(self, timeout_s: float | None = None) -> Event | None:
+        """The next event (events kept back by `wait_event` first); None after `timeout_s` (None: wait)."""
+        if self._pending:
+            return self._pending.popleft()
+        return self._receive_event(timeout_s)
+
+    def iter_events(self, timeout_s: float | None = None) -> Iterator[Event]:
+        """Events as they come; the iteration ends when none arrives within `timeout_s` (None: never)."""
+        while (event := self.next_event(timeout_s)) is not None:
+            yield event
+
+    def wait_event(
+        self, event_type: type[_E], *, timeout_s: float | None = None, match: Callable[[_E], bool] | None = None
+    ) -> _E:
+        """The first event of `event_type` (for which `match` is true); other events are kept for `next_event`."""
+        if event_type.TOPIC not in self.topics:
+            raise ClientError(
+                f"cannot wait for '{event_type.TOPIC}' events: not subscribed (topics {sorted(self.topics)})"
+            )
+        for index, event in enumerate(self._pending):
+            if isinstance(event, event_type) and (match is None or match(event)):
+                del self._pending[index]
+                return event
+        timeout = self.timeout_s if timeout_s is None else _check_timeout("wait_event", timeout_s)
+        deadline = time.monotonic() + timeout
+        while (remaining := deadline - time.monotonic()) > 0:
+            received = self._receive_event(remaining)
+            if received is None:
+                break
+            if isinstance(received, event_type) and (match is None or match(received)):
+                return received
+            self._pending.append(received)
+        which = "" if match is None else " matching the condition"
+        raise RequestTimeoutError(
+            f"no '{event_type.TOPIC}' event{which} from the presenter at {self.events} within {timeout:g} s"
+        )
+
+    def _receive_event(self, timeout_s: float | None) -> Event | None:
+        if self._sub is None:
+            raise ClientError("no event socket: the client is not connected or was made with events=None")
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
+            if deadline is None:
+                wait_ms: int | None = None
+            else:
+                wait_ms = max(0, math.ceil((deadline - time.monotonic()) * 1000.0))
+            if not self._sub.poll(wait_ms, zmq.POLLIN):
+                return None
+            frames = self._sub.recv_multipart()
+            if len(frames) != 2:
+                raise ClientError(f"event from {self.events} with {len(frames)} frames: expected 2 (topic, body)")
+            if frames[0].decode("ascii", errors="replace") not in self.topics:
+                continue  # SUB matches prefixes: 'frame' also brings 'frame.missed'
+            try:
+                event = decode_event(frames[0], frames[1])
+            except ValidationError as exc:
+                raise ClientError(f"invalid event from {self.events}: {exc}") from exc
+            gap = self._tracker.observe(event.TOPIC, event.seq, event.t)
+            if gap is not None:
+                self._gaps.append(gap)
+                logger.warning("%s", gap.describe())
+            return event
+
+
+def _check_timeout(what: str, timeout_s: float) -> float:
+    if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not 0 < timeout_s < math.inf:
+        raise ClientError(f"{what} timeout_s = {timeout_s!r}: expected a finite number > 0 (seconds)")
+    return float(timeout_s)
+
+
+def _connect(sock: zmq.Socket[bytes], endpoint: str, role: str) -> None:
+    try:
+        sock.connect(endpoint)
+    except zmq.ZMQError as exc:
+        sock.close(linger=0)
+        raise ClientError(
+            f"cannot connect to the presenter's {role} endpoint {endpoint!r}: {exc} "
+            "(expected e.g. 'tcp://127.0.0.1:5555')"
+        ) from exc

@@ -1,0 +1,265 @@
+"""Encode and decode the wire messages: bytes <-> `protocol.messages` dataclasses, validated.
+
+    encode_request(Request) -> bytes          decode_request(bytes) -> Request
+    encode_reply(OkReply | ErrorReply) -> bytes   decode_reply(bytes, CommandClass) -> OkReply | ErrorReply
+    encode_event(Event) -> (topic, body)      decode_event(topic, body) -> Event
+    error_reply(ValidationError) -> ErrorReply   (what a service sends back for a refused request)
+
+Decoding never lets anything but `ValidationError` (or its subclass `DecodeError`) escape, whatever
+the bytes: not UTF-8, not JSON, NaN/Infinity, nesting too deep, a key twice in one object (refused:
+JSON readers disagree which one wins), integers too long to parse, not an object, oversize, a wrong
+or missing version, unknown command/topic/field, missing field, wrong type, out of range. A request's
+error carries `request_id` when the id could be read, so the service can answer the right request.
+Encoding enforces the same size limit. The JSON written is compact UTF-8 with the envelope keys first.
+"""
+
+from __future__ import annotations
+
+import json
+import typing
+from typing import Any, NoReturn
+
+from protocol.errors import DecodeError, ValidationError
+from protocol.messages import (
+    COMMANDS,
+    EVENTS,
+    PROTOCOL_VERSION,
+    Command,
+    ErrorInfo,
+    ErrorReply,
+    Event,
+    OkReply,
+    Reply,
+    Request,
+    RequestId,
+)
+from protocol.msg_schema import ID, ErrorCode, Maybe, from_wire, show, to_wire
+
+__all__ = [
+    "MAX_MESSAGE_BYTES",
+    "decode_event",
+    "decode_reply",
+    "decode_request",
+    "encode_event",
+    "encode_reply",
+    "encode_request",
+    "error_reply",
+]
+
+MAX_MESSAGE_BYTES = 64 * 1024  # a command, reply or event body; larger ones are refused both ways
+MAX_TOPIC_BYTES = 64
+
+_REQUEST_ENVELOPE = frozenset({"v", "id", "cmd"})
+_EVENT_ENVELOPE = frozenset({"v"})
+
+
+# ------------------------------------------------------------------------------------------- encoding
+
+
+def encode_request(request: Request) -> bytes:
+    """The request as one JSON frame: {"v": 1, "id": .., "cmd": .., <fields>}."""
+    body = {"v": PROTOCOL_VERSION, "id": request.id, "cmd": request.command.CMD}
+    body.update(to_wire(request.command))
+    return _dump(body, f"request '{request.command.CMD}'")
+
+
+def encode_reply(reply: Reply) -> bytes:
+    """The reply as one JSON frame: ok with `result`, or not ok with `error`."""
+    body: dict[str, Any] = {"v": PROTOCOL_VERSION, "id": reply.id}
+    if isinstance(reply, OkReply):
+        body.update(ok=True, result=to_wire(reply.result))
+    else:
+        body.update(ok=False, error=to_wire(reply.error))
+    return _dump(body, f"reply to request {show(reply.id)}")
+
+
+def encode_event(event: Event) -> tuple[bytes, bytes]:
+    """The event as its two frames: topic and JSON body {"v": 1, "seq": .., "t": .., <fields>}."""
+    body = {"v": PROTOCOL_VERSION}
+    body.update(to_wire(event))
+    return event.TOPIC.encode("ascii"), _dump(body, f"event '{event.TOPIC}'")
+
+
+def error_reply(error: ValidationError) -> ErrorReply:
+    """The error reply for a refused request (to the request's id when the decoder could read it)."""
+    return ErrorReply(id=error.request_id, error=ErrorInfo.from_error(error))
+
+
+def _dump(body: dict[str, Any], what: str) -> bytes:
+    data = json.dumps(body, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode("utf-8")
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise ValidationError(
+            f"encoding {what}: {len(data)} bytes, more than the limit of {MAX_MESSAGE_BYTES}",
+            code=ErrorCode.OVERSIZE,
+            allowed=f"at most {MAX_MESSAGE_BYTES} bytes",
+        )
+    return data
+
+
+# ------------------------------------------------------------------------------------------- decoding
+
+
+def decode_request(data: bytes) -> Request:
+    """A validated request, or ValidationError (with `request_id` set when the id was readable)."""
+    obj = _parse(data, "request")
+    request_id = _readable_id(obj)
+    try:
+        _check_version(obj)
+        _require(obj, "id")
+        ID.coerce(obj["id"], "id")
+        _require(obj, "cmd")
+        name = obj["cmd"]
+        if not isinstance(name, str):
+            _fail(f"field 'cmd' = {show(name)}: expected a command name", ErrorCode.BAD_TYPE, "cmd", _COMMAND_NAMES)
+        command_type = COMMANDS.get(name)
+        if command_type is None:
+            _fail(f"unknown command {show(name)}: expected one of {_COMMAND_NAMES}", ErrorCode.UNKNOWN_COMMAND,
+                  "cmd", _COMMAND_NAMES)
+        command = from_wire(command_type, obj, envelope=_REQUEST_ENVELOPE)
+        return Request(id=typing.cast(RequestId, obj["id"]), command=command)
+    except ValidationError as exc:
+        exc.request_id = request_id
+        raise
+
+
+def decode_reply(data: bytes, command_type: type[Command]) -> Reply:
+    """A validated reply to a `command_type` request (its result decoded as `command_type.RESULT`)."""
+    obj = _parse(data, "reply")
+    request_id = _readable_id(obj)
+    try:
+        _check_version(obj)
+        _require(obj, "id")
+        _require(obj, "ok")
+        ok = obj["ok"]
+        if not isinstance(ok, bool):
+            _fail(f"field 'ok' = {show(ok)}: expected true or false", ErrorCode.BAD_TYPE, "ok", "true or false")
+        payload = "result" if ok else "error"
+        for key in obj:
+            if key not in ("v", "id", "ok", payload):
+                allowed = f"v, id, ok, {payload}"
+                _fail(f"unknown field {show(key)} in a reply with ok = {str(ok).lower()}: allowed fields are "
+                      f"{allowed}", ErrorCode.UNKNOWN_FIELD, key, allowed)
+        _require(obj, payload)
+        body = obj[payload]
+        if not isinstance(body, dict):
+            _fail(f"field '{payload}' = {show(body)}: expected an object", ErrorCode.BAD_TYPE, payload, "an object")
+        if ok:
+            ID.coerce(obj["id"], "id")
+            result = from_wire(command_type.RESULT, body, path="result")
+            return OkReply(id=typing.cast(RequestId, obj["id"]), result=result)
+        Maybe(ID).coerce(obj["id"], "id")
+        return ErrorReply(id=typing.cast("RequestId | None", obj["id"]), error=from_wire(ErrorInfo, body, path="error"))
+    except ValidationError as exc:
+        exc.request_id = request_id
+        raise
+
+
+def decode_event(topic: bytes, body: bytes) -> Event:
+    """A validated event from its two frames."""
+    if not isinstance(topic, (bytes, bytearray, memoryview)) or len(topic) > MAX_TOPIC_BYTES:
+        _fail(f"event topic {show(topic)}: expected one of {_TOPIC_NAMES} as bytes", ErrorCode.UNKNOWN_TOPIC,
+              "topic", _TOPIC_NAMES)
+    event_type = EVENTS.get(bytes(topic).decode("ascii", errors="replace"))
+    if event_type is None:
+        _fail(f"unknown event topic {show(bytes(topic))}: expected one of {_TOPIC_NAMES}", ErrorCode.UNKNOWN_TOPIC,
+              "topic", _TOPIC_NAMES)
+    obj = _parse(body, f"event '{event_type.TOPIC}'")
+    _check_version(obj)
+    return from_wire(event_type, obj, envelope=_EVENT_ENVELOPE)
+
+
+_COMMAND_NAMES = ", ".join(COMMANDS)
+_TOPIC_NAMES = ", ".join(EVENTS)
+
+
+def _fail(message: str, code: ErrorCode, field: str, allowed: str) -> NoReturn:
+    raise ValidationError(message, code=code, field=field, allowed=allowed)
+
+
+def _require(obj: dict[str, object], key: str) -> None:
+    if key not in obj:
+        _fail(f"missing field '{key}'", ErrorCode.MISSING_FIELD, key, _ENVELOPE_ALLOWED[key])
+
+
+_ENVELOPE_ALLOWED = {
+    "id": ID.describe(),
+    "cmd": _COMMAND_NAMES,
+    "ok": "true or false",
+    "result": "an object",
+    "error": "an object",
+}
+
+
+def _check_version(obj: dict[str, object]) -> None:
+    allowed = str(PROTOCOL_VERSION)
+    if "v" not in obj:
+        _fail(f"missing protocol version field 'v': expected {allowed}", ErrorCode.BAD_VERSION, "v", allowed)
+    version = obj["v"]
+    if type(version) is not int or version != PROTOCOL_VERSION:
+        _fail(f"protocol version 'v' = {show(version)}: this side speaks version {allowed}",
+              ErrorCode.BAD_VERSION, "v", allowed)
+
+
+def _readable_id(obj: dict[str, object]) -> RequestId | None:
+    try:
+        return typing.cast(RequestId, ID.coerce(obj.get("id"), "id"))
+    except ValidationError:
+        return None
+
+
+def _parse(data: object, what: str) -> dict[str, object]:
+    """One JSON object from bytes, or DecodeError."""
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise DecodeError(f"{what} of type {type(data).__name__}: expected bytes", code=ErrorCode.BAD_JSON,
+                          allowed="bytes holding a UTF-8 JSON object")
+    raw = bytes(data)
+    if len(raw) > MAX_MESSAGE_BYTES:
+        raise DecodeError(f"{what} of {len(raw)} bytes: more than the limit of {MAX_MESSAGE_BYTES}",
+                          code=ErrorCode.OVERSIZE, allowed=f"at most {MAX_MESSAGE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DecodeError(f"{what} is not UTF-8: byte {exc.start} is {raw[exc.start:exc.start + 1]!r}",
+                          code=ErrorCode.BAD_JSON, allowed="a UTF-8 JSON object") from None
+    try:
+        obj = json.loads(text, object_pairs_hook=_object_without_duplicates, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as exc:
+        raise DecodeError(f"{what} is not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
+                          code=ErrorCode.BAD_JSON, allowed="a UTF-8 JSON object") from None
+    except RecursionError:
+        raise DecodeError(f"{what} is nested too deeply to parse", code=ErrorCode.BAD_JSON,
+                          allowed="a JSON object nested at most a few levels") from None
+    except ValueError:  # an integer literal longer than Python's int_max_str_digits (4300)
+        raise DecodeError(f"{what} holds a number literal too long to parse", code=ErrorCode.BAD_JSON,
+                          allowed="a UTF-8 JSON object with numbers of ordinary length") from None
+    if not isinstance(obj, dict):
+        raise DecodeError(f"{what} is a JSON {_json_kind(obj)}: expected a JSON object", code=ErrorCode.BAD_JSON,
+                          allowed="a JSON object")
+    return obj
+
+
+def _object_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    obj: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in obj:
+            raise DecodeError(f"key {show(key)} appears twice in one JSON object", code=ErrorCode.BAD_JSON,
+                              field=key, allowed="each key at most once per object")
+        obj[key] = value
+    return obj
+
+
+def _refuse_constant(name: str) -> NoReturn:
+    raise DecodeError(f"{name} is not a JSON number", code=ErrorCode.BAD_JSON,
+                      allowed="finite numbers (no NaN, Infinity, -Infinity)")
+
+
+def _json_kind(value: object) -> str:
+    if isinstance(value, list):
+        return "array"
+    if isinstance(value, str):
+        return "string"
+    if isinstance(value, bool):
+        return "boolean"
+    if value is None:
+        return "null"
+    return "number"
