@@ -1,0 +1,130 @@
+"""`authoring calibrate POINTS.json --out CAMERA.json`: calibrate one camera from a known object."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from typing import Any
+
+import numpy as np
+
+from authoring import project as projects
+from authoring.geometry.calibration import METHODS, Calibration, CalibrationOptions, calibrate
+from authoring.geometry.camera import Camera
+from authoring.errors import ProjectError
+from authoring.geometry.files import covariance_from_json, read_camera, read_points, write_json
+from authoring.geometry.model import ParameterCovariance
+from authoring.geometry.stereo_error import predicted_stereo_error
+from authoring.tracking.marks import EYES, Eye
+
+__all__ = ["register", "run"]
+
+logger = logging.getLogger(__name__)
+
+_DESCRIPTION = """\
+Calibrate one camera from >= 7 clicked matches between known 3D points of a calibration object
+(metres) and their pixels (image origin top-left, v down; (0, 0) = centre of the top-left pixel).
+
+POINTS.json:  {"image_size": [W, H], "points": [{"xyz": [x, y, z], "uv": [u, v]}, ...]}
+CAMERA.json:  K, R (world to camera), t, fov_deg (horizontal), principal_point, euler_deg, position,
+              distortion, opencv {camera_matrix, dist_coeffs, rvec, tvec}, rms_px, residuals_px
+              (per point), uncertainty (1 sigma per parameter), covariance, warnings.
+
+Methods: fast (default; linear DLT start + Levenberg-Marquardt, a few ms) or paper (the paper's
+conjugate gradient from starting points on a sphere around the object, keeping the best; seconds;
+also warns when distinct camera poses fit almost equally well). Both are deterministic.
+
+With --stereo-with OTHER_CAMERA.json (or --project, once both eyes are calibrated) it also predicts
+the 3D error of the stereo pair at the object's centre for clicks of --click-noise-px.
+"""
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "calibrate", help="calibrate a camera from 2D-3D matches of a known object",
+        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("points", metavar="POINTS.json", help="the clicked 2D-3D matches")
+    parser.add_argument("--out", required=True, metavar="CAMERA.json", help="where to write the camera")
+    parser.add_argument("--method", choices=METHODS, default="fast", help="minimiser (default: fast)")
+    parser.add_argument("--fix-principal-point", action="store_true",
+                        help="keep the principal point fixed (image centre unless --principal-point); "
+                             "needed for a planar object")
+    parser.add_argument("--principal-point", nargs=2, type=float, metavar=("CX", "CY"),
+                        help="the fixed principal point in pixels (implies --fix-principal-point)")
+    parser.add_argument("--distortion", action="store_true", help="also estimate radial distortion k1, k2")
+    parser.add_argument("--starts", type=int, default=24, metavar="N",
+                        help="starting points on the sphere (paper method; default 24)")
+    parser.add_argument("--fov-guess-deg", type=float, default=50.0, metavar="DEG",
+                        help="starting horizontal field of view on the sphere (default 50)")
+    parser.add_argument("--stereo-with", metavar="OTHER_CAMERA.json",
+                        help="the other eye's camera: predict the pair's 3D error at the object's centre")
+    parser.add_argument("--click-noise-px", type=float, default=0.5, metavar="PX",
+                        help="click noise for the predicted 3D error (default 0.5)")
+    parser.add_argument("--project", metavar="PROJECT.json", help="also store matches and camera in this project")
+    parser.add_argument("--eye", choices=EYES,
+                        help="which eye this camera is (needed with --project; with --stereo-with, default left)")
+    parser.set_defaults(func=run)
+
+
+def _prediction(
+    this: Calibration,
+    other: Camera,
+    other_cov: ParameterCovariance | None,
+    eye: str,
+    centre: np.ndarray,
+    noise_px: float,
+) -> dict[str, Any]:
+    pair = (this.camera, other) if eye != "right" else (other, this.camera)
+    covs = (this.parameter_covariance, other_cov) if eye != "right" else (other_cov, this.parameter_covariance)
+    pred = predicted_stereo_error(pair[0], pair[1], centre, click_noise_px=noise_px,
+                                  left_covariance=covs[0], right_covariance=covs[1])
+    print(f"predicted 3D error at the object's centre {np.round(centre, 4).tolist()} m for {noise_px:g} px clicks: "
+          f"rms {pred.rms_m * 1000:.2f} mm (depth {pred.depth_std_m * 1000:.2f} mm, lateral "
+          f"{pred.lateral_std_m * 1000:.2f} mm; from clicks {pred.click_rms_m * 1000:.2f} mm, from calibration "
+          f"{pred.calibration_rms_m * 1000:.2f} mm)")
+    return pred.to_json()
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.project and not args.eye:
+        raise ProjectError(f"--project {args.project}: needs --eye left or right (which camera this is)")
+    size, xyz, uv = read_points(args.points)
+    options = CalibrationOptions(
+        method=args.method, fix_principal_point=bool(args.fix_principal_point or args.principal_point),
+        principal_point=None if args.principal_point is None else tuple(args.principal_point),
+        distortion=args.distortion, n_starts=args.starts, fov_guess_deg=args.fov_guess_deg,
+    )
+    result = calibrate(xyz, uv, size, options)
+    out: dict[str, Any] = {**result.camera.to_json(), **result.report_json()}
+    cam, unc = result.camera, result.uncertainty
+    print(f"calibrated ({result.method}) from {len(xyz)} points: rms {result.rms_px:.3f} px, max "
+          f"{result.residuals_px.max():.3f} px; fov {cam.fov_deg:.3f} +- {unc['fov_deg']:.3f} deg; position "
+          f"{np.round(cam.position, 4).tolist()} m +- {np.round([unc['x_m'], unc['y_m'], unc['z_m']], 4).tolist()}")
+    centre = 0.5 * (xyz.min(axis=0) + xyz.max(axis=0))
+    project = None
+    if args.project:
+        project, new = projects.load_or_new(args.project)
+        if new:
+            print(f"created project {args.project}")
+    other_eye: Eye = "left" if args.eye == "right" else "right"
+    if args.stereo_with:
+        other, other_cov = read_camera(args.stereo_with)
+        out["stereo_prediction"] = _prediction(
+            result, other, other_cov, args.eye or "left", centre, args.click_noise_px
+        )
+    elif project is not None and other_eye in project.cameras:
+        project_other = project.camera(other_eye)
+        other_cov = covariance_from_json(project.cameras[other_eye], f"project camera {other_eye!r}")
+        if project_other is not None:
+            out["stereo_prediction"] = _prediction(
+                result, project_other, other_cov, args.eye, centre, args.click_noise_px
+            )
+    write_json(args.out, out, "camera file")
+    if project is not None:
+        project = project.with_camera(args.eye, out).with_correspondences(
+            args.eye, projects.Correspondences(image_size=size, xyz=xyz, uv=uv)
+        )
+        projects.save(project, args.project)
+        print(f"stored the {args.eye} camera and its matches in {args.project}")
+    return 0

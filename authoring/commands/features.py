@@ -1,0 +1,261 @@
+"""`authoring features ...`: mark named features, propagate marks, sample their 3D splines."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from authoring import project as projects
+from authoring.errors import CalibrationError, ProjectError
+from authoring.geometry.camera import Camera
+from authoring.geometry.files import read_camera, read_json
+from authoring.tracking.export import CSV_COLUMNS, write_trajectories
+from authoring.tracking.features import feature_points, sample_trajectory
+from authoring.tracking.marks import EYES, Eye, Mark, check_feature_name
+from authoring.tracking.spline import SPLINE_KINDS
+
+__all__ = ["register", "run"]
+
+_DESCRIPTION = """\
+Named features (e.g. index_tip) are marked at (frame, eye, u, v) in a few frames of the stereo movie
+and stored in the project file; every frame marked in both eyes gives a 3D point, and an interpolating
+spline over time joins them (PCHIP by default: no overshoot between unevenly spaced marks).
+Pixels: image origin top-left, v down. Frames: 0-based. 3D: metres in the calibration object's frame.
+
+  mark       add or replace one mark          features mark P.json index_tip --frame 12 --eye left --uv 301.5 122
+  unmark     remove marks                     features unmark P.json index_tip --frame 12
+  import     add marks from a JSON file       features import P.json marks.json
+             ({"marks": [{"feature": ..., "frame": ..., "eye": ..., "uv": [u, v]}, ...]})
+  list       features, marks and 3D points    features list P.json
+  spline     choose a feature's spline        features spline P.json index_tip pchip
+  propagate  track a mark by Lucas-Kanade     features propagate P.json index_tip --from 12 --to 30 \\
+                                                  --left-frames L/ --right-frames R/
+  sample     sampled trajectories to a file   features sample P.json --frames 0:100 --fps 50 --out traj.csv
+
+Cameras come from the project (authoring calibrate --project P.json --eye left|right) or from
+--left/--right CAMERA.json files.
+"""
+
+
+def _add_cameras(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--left", metavar="L.json", help="left camera (default: the project's)")
+    parser.add_argument("--right", metavar="R.json", help="right camera (default: the project's)")
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "features", help="mark, propagate and sample tracked 3D features",
+        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="features_command", metavar="SUBCOMMAND", required=True)
+
+    p = sub.add_parser("mark", help="add or replace a mark (creates the project if missing)")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("feature")
+    p.add_argument("--frame", type=int, required=True)
+    p.add_argument("--eye", choices=EYES, required=True)
+    p.add_argument("--uv", type=float, nargs=2, required=True, metavar=("U", "V"))
+
+    p = sub.add_parser("unmark", help="remove a feature's marks (all, one frame, or one eye of a frame)")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("feature")
+    p.add_argument("--frame", type=int)
+    p.add_argument("--eye", choices=EYES)
+
+    p = sub.add_parser("import", help="add marks from a JSON file")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("marks", metavar="MARKS.json")
+
+    p = sub.add_parser("list", help="list features, their marks and 3D points")
+    p.add_argument("project", metavar="PROJECT.json")
+    _add_cameras(p)
+
+    p = sub.add_parser("spline", help="choose the spline of a feature")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("feature")
+    p.add_argument("kind", choices=SPLINE_KINDS)
+
+    p = sub.add_parser("propagate", help="propagate a mark to later or earlier frames by Lucas-Kanade")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("feature")
+    p.add_argument("--from", dest="start", type=int, required=True, metavar="FRAME", help="a marked frame")
+    p.add_argument("--to", dest="stop", type=int, required=True, metavar="FRAME", help="last frame to reach")
+    p.add_argument("--left-frames", required=True, metavar="DIR", help="folder of the left eye's numbered images")
+    p.add_argument("--right-frames", required=True, metavar="DIR", help="folder of the right eye's numbered images")
+    p.add_argument("--first-frame", type=int, default=0, help="frame number of the first image (default 0)")
+    p.add_argument("--fb-max-px", type=float, default=1.0, help="forward-backward limit (default 1 px)")
+    p.add_argument("--epipolar-max-px", type=float, default=2.0, help="epipolar limit (default 2 px)")
+    p.add_argument("--keep-going", action="store_true", help="continue past untrusted frames (still flagged)")
+    _add_cameras(p)
+
+    p = sub.add_parser(
+        "sample", help="sample the features' splines to a CSV or JSON file",
+        description="Sample each feature's 3D spline at the given frames and reproject it into both views. "
+                    f"CSV columns: {', '.join(CSV_COLUMNS)} (metres, pixels, seconds; is_mark = a triangulated "
+                    "mark, extrapolated = outside the marked range, position held). JSON: per feature its "
+                    "triangulated marks and the samples (see authoring.tracking.export).",
+    )
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("--out", required=True, metavar="traj.csv|traj.json", help="output file; the suffix picks the format")
+    p.add_argument("--feature", action="append", help="only this feature (repeatable; default: all)")
+    p.add_argument("--frames", metavar="START:STOP[:STEP]",
+                   help="frames to sample, inclusive, STEP may be fractional (default: each feature's marked range)")
+    p.add_argument("--fps", type=float, help="frame rate for t_s (default: the project's source fps)")
+    p.add_argument("--spline", choices=SPLINE_KINDS, help="override the features' stored spline kinds")
+    p.add_argument("--include-untrusted", action="store_true", help="also use marks flagged by propagation")
+    _add_cameras(p)
+    parser.set_defaults(func=run)
+
+
+def _cameras(args: argparse.Namespace, project: projects.Project) -> tuple[Camera, Camera]:
+    out = []
+    for eye in EYES:
+        path = getattr(args, eye, None)
+        cam = read_camera(path)[0] if path else project.camera(eye)
+        if cam is None:
+            raise ProjectError(
+                f"features {args.features_command}: no {eye} camera: calibrate it into the project "
+                f"(authoring calibrate ... --project {args.project} --eye {eye}) or pass --{eye} CAMERA.json"
+            )
+        out.append(cam)
+    return out[0], out[1]
+
+
+def _frames(spec: str | None, first: float, last: float) -> np.ndarray:
+    if spec is None:
+        return np.arange(math.ceil(first), math.floor(last) + 1, dtype=float)
+    parts = spec.split(":")
+    try:
+        nums = [float(x) for x in parts]
+    except ValueError:
+        nums = []
+    if len(nums) not in (2, 3) or (len(nums) == 3 and nums[2] <= 0) or nums[1] < nums[0]:
+        raise ProjectError(f"--frames {spec!r}: expected START:STOP or START:STOP:STEP with STOP >= START and STEP > 0")
+    step = nums[2] if len(nums) == 3 else 1.0
+    count = int(math.floor((nums[1] - nums[0]) / step + 1e-9)) + 1
+    return nums[0] + step * np.arange(count)
+
+
+def _mark_from_json(obj: Any, i: int, where: str) -> Mark:
+    if not isinstance(obj, dict) or set(obj) - {"feature", "frame", "eye", "uv"} or not isinstance(obj.get("uv"), list):
+        raise ProjectError(f"{where} mark {i}: expected {{'feature', 'frame', 'eye', 'uv': [u, v]}}, got {obj!r}")
+    uv = obj["uv"]
+    if len(uv) != 2:
+        raise ProjectError(f"{where} mark {i}: uv = {uv!r}: expected [u, v]")
+    feature: Any = obj.get("feature")
+    frame: Any = obj.get("frame")
+    eye: Any = obj.get("eye")
+    return Mark(feature=feature, frame=frame, eye=eye, uv=(uv[0], uv[1]))
+
+
+def _list(project: projects.Project, args: argparse.Namespace) -> None:
+    have_cameras = (args.left or "left" in project.cameras) and (args.right or "right" in project.cameras)
+    cams = _cameras(args, project) if have_cameras else None
+    if not project.marks.features():
+        print("no features marked")
+    for name in project.marks.features():
+        marks = project.marks.of(name)
+        untrusted = [m for m in marks if not m.trusted]
+        print(f"{name}: {len(marks)} marks ({len(untrusted)} untrusted), spline {project.spline_of(name)}")
+        if cams is None:
+            print("  (no cameras: calibrate both eyes to see 3D points)")
+            continue
+        try:
+            pts = feature_points(project.marks, name, *cams)
+        except CalibrationError as exc:
+            print(f"  {exc}")
+            continue
+        for f, xyz, err in zip(pts.frames, pts.xyz, pts.reprojection_px, strict=True):
+            print(f"  frame {int(f):6d}  xyz {np.round(xyz, 4).tolist()} m  "
+                  f"reprojection {err[0]:.2f} / {err[1]:.2f} px")
+        for m in untrusted:
+            print(f"  untrusted: frame {m.frame} {m.eye}: {m.note}")
+
+
+def _propagate(project: projects.Project, args: argparse.Namespace) -> projects.Project:
+    from authoring.tracking.frames import ImageFolderSource
+    from authoring.tracking.propagate import PropagationOptions, propagate_mark
+
+    start_uv: dict[Eye, tuple[float, float]] = {}
+    for eye in EYES:
+        m = project.marks.get(args.feature, args.start, eye)
+        if m is not None:
+            start_uv[eye] = m.uv
+    if not start_uv:
+        raise ProjectError(f"features propagate: {args.feature!r} is not marked at frame {args.start}: mark it first")
+    have_cameras = (args.left or "left" in project.cameras) and (args.right or "right" in project.cameras)
+    cams = _cameras(args, project) if have_cameras else None
+    source = ImageFolderSource(args.left_frames, args.right_frames, first_frame=args.first_frame)
+    options = PropagationOptions(fb_max_px=args.fb_max_px, epipolar_max_px=args.epipolar_max_px,
+                                 stop_at_untrusted=not args.keep_going)
+    new = propagate_mark(args.feature, args.start, start_uv, args.stop, source, cameras=cams, options=options)
+    manual = {m.key for m in project.marks.of(args.feature) if m.source == "manual"}
+    kept = [m for m in new if m.key not in manual]  # never overwrite a person's click
+    frames = sorted({m.frame for m in kept})
+    flagged = sorted({m.frame for m in kept if not m.trusted})
+    print(f"propagated {args.feature} to {len(frames)} frame(s)"
+          + (f" {frames[0]}..{frames[-1]}" if frames else "")
+          + (f"; untrusted: {flagged} ({next(m.note for m in kept if not m.trusted)})" if flagged else ""))
+    if not cams and len(start_uv) == 2:
+        print("no cameras: the epipolar check was skipped")
+    return project.with_marks(project.marks.with_marks(kept))
+
+
+def _sample(project: projects.Project, args: argparse.Namespace) -> None:
+    left, right = _cameras(args, project)
+    names = args.feature or list(project.marks.features())
+    if not names:
+        raise ProjectError(f"features sample: {args.project} has no marked features")
+    fps = args.fps if args.fps is not None else (project.source.fps if project.source else None)
+    if fps is not None and not fps > 0:
+        raise ProjectError(f"--fps {fps!r}: expected a positive frame rate")
+    trajs, pts_all = [], []
+    for name in names:
+        check_feature_name(name)
+        pts = feature_points(project.marks, name, left, right, include_untrusted=args.include_untrusted)
+        frames = _frames(args.frames, float(pts.frames[0]), float(pts.frames[-1]))
+        kind = args.spline or project.spline_of(name)
+        trajs.append(sample_trajectory(pts, frames, left, right, spline=kind))
+        pts_all.append(pts)
+    fmt = write_trajectories(args.out, trajs, pts_all, fps)
+    total = sum(len(t.frames) for t in trajs)
+    print(f"wrote {total} samples of {len(trajs)} feature(s) to {args.out} ({fmt})")
+
+
+def run(args: argparse.Namespace) -> int:
+    command = args.features_command
+    if command == "mark":
+        project, new = projects.load_or_new(args.project)
+        mark = Mark(feature=args.feature, frame=args.frame, eye=args.eye, uv=(args.uv[0], args.uv[1]))
+        project = project.with_marks(project.marks.with_marks([mark]))
+        projects.save(project, args.project)
+        created = f"created project {args.project}; " if new else ""
+        print(f"{created}marked {args.feature} frame {args.frame} {args.eye}")
+        return 0
+    project = projects.load(args.project)
+    if command == "unmark":
+        before = len(project.marks)
+        project = project.with_marks(project.marks.without(args.feature, args.frame, args.eye))
+        print(f"removed {before - len(project.marks)} mark(s)")
+    elif command == "import":
+        items = read_json(args.marks, "marks file")
+        if not isinstance(items, dict) or not isinstance(items.get("marks"), list):
+            raise ProjectError(f"marks file {args.marks!r}: expected {{'marks': [...]}}")
+        marks = [_mark_from_json(m, i, f"marks file {args.marks!r}") for i, m in enumerate(items["marks"])]
+        project = project.with_marks(project.marks.with_marks(marks))
+        print(f"imported {len(marks)} mark(s)")
+    elif command == "spline":
+        project = project.with_spline(check_feature_name(args.feature), args.kind)
+    elif command == "propagate":
+        project = _propagate(project, args)
+    elif command == "list":
+        _list(project, args)
+        return 0
+    else:
+        _sample(project, args)
+        return 0
+    projects.save(project, args.project)
+    return 0

@@ -1,0 +1,198 @@
+"""JSON files of the geometry tools: POINTS.json, CAMERA.json, MATCHES.json and the triangulated XYZ.
+
+Formats (metres and pixels; image origin top-left, v down):
+
+- POINTS.json: ``{"image_size": [W, H], "points": [{"xyz": [x, y, z], "uv": [u, v]}, ...]}``
+- CAMERA.json: the camera (`Camera.to_json`: image_size, fov_deg, principal_point, euler_deg, position,
+  distortion, K, R, t, opencv) plus, after calibration, its report (`Calibration.report_json`: rms_px,
+  residuals_px, uncertainty, covariance, ...). Reading uses the paper's parameters when present (and
+  checks that K, R, t agree with them), otherwise K, R, t and image_size.
+- MATCHES.json: ``{"matches": [{"left": [u, v], "right": [u, v]}, ...]}``
+- XYZ.json: ``{"points": [{"xyz": [x, y, z], "reprojection_px": [el, er]}, ...]}``
+
+Writes are atomic (temporary file in the same folder, fsync, rename): `write_text_atomic`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from authoring.errors import CalibrationError
+from authoring.geometry.camera import Camera
+from authoring.geometry.checks import check_image_size
+from authoring.geometry.model import DISPLAY_NAMES, ParameterCovariance
+
+__all__ = [
+    "camera_from_json",
+    "covariance_from_json",
+    "read_camera",
+    "read_json",
+    "read_matches",
+    "read_points",
+    "write_json",
+    "write_json_atomic",
+    "write_text_atomic",
+]
+
+Array = NDArray[np.float64]
+
+# K, R, t written next to the paper's parameters must agree with them to this tolerance.
+_AGREE = 1e-6
+
+
+def read_json(path: str | os.PathLike[str], what: str) -> Any:
+    """Parse a JSON file, or `CalibrationError` naming the file and the problem."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            return json.load(handle)
+    except OSError as exc:
+        raise CalibrationError(f"reading {what} {str(path)!r}: {exc.strerror or exc}") from exc
+    except json.JSONDecodeError as exc:
+        raise CalibrationError(
+            f"reading {what} {str(path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})"
+        ) from exc
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write a text file so that a crash leaves either the old file or the new one, never half of one:
+    a temporary file in the same folder, fsync, rename over the target, fsync of the folder."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def write_json_atomic(path: str | os.PathLike[str], obj: Any) -> None:
+    """`write_text_atomic` of indented JSON (NaN and infinity refused: they are not JSON)."""
+    write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def write_json(path: str | os.PathLike[str], obj: Any, what: str) -> None:
+    """`write_json_atomic`, with failures as `CalibrationError` naming the file."""
+    try:
+        write_json_atomic(path, obj)
+    except (OSError, ValueError) as exc:
+        raise CalibrationError(f"writing {what} {str(path)!r}: {exc}") from exc
+
+
+def _array(obj: Any, key: str, shape: tuple[int, ...], where: str) -> Array:
+    if not isinstance(obj, dict) or key not in obj:
+        raise CalibrationError(f"{where}: missing {key!r}")
+    try:
+        arr = np.asarray(obj[key], dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise CalibrationError(f"{where}: {key} = {obj[key]!r}: expected numbers of shape {list(shape)}") from exc
+    if arr.shape != shape:
+        raise CalibrationError(f"{where}: {key} has shape {list(arr.shape)}: expected {list(shape)}")
+    return arr
+
+
+def _list_of_objects(obj: Any, key: str, where: str) -> list[Any]:
+    if not isinstance(obj, dict) or not isinstance(obj.get(key), list):
+        raise CalibrationError(f"{where}: expected an object with a list {key!r}")
+    items: list[Any] = obj[key]
+    return items
+
+
+def read_points(path: str | os.PathLike[str]) -> tuple[tuple[int, int], Array, Array]:
+    """POINTS.json -> (image_size, xyz (N, 3), uv (N, 2))."""
+    where = f"points file {str(path)!r}"
+    obj = read_json(path, "points file")
+    if not isinstance(obj, dict) or "image_size" not in obj:
+        raise CalibrationError(f"{where}: missing 'image_size' ([W, H] in pixels)")
+    size = check_image_size(obj["image_size"], where)
+    items = _list_of_objects(obj, "points", where)
+    xyz = np.array([_array(p, "xyz", (3,), f"{where} point {i}") for i, p in enumerate(items)]).reshape(-1, 3)
+    uv = np.array([_array(p, "uv", (2,), f"{where} point {i}") for i, p in enumerate(items)]).reshape(-1, 2)
+    return size, xyz, uv
+
+
+def read_matches(path: str | os.PathLike[str]) -> tuple[Array, Array]:
+    """MATCHES.json -> (uv_left (N, 2), uv_right (N, 2))."""
+    where = f"matches file {str(path)!r}"
+    items = _list_of_objects(read_json(path, "matches file"), "matches", where)
+    if not items:
+        raise CalibrationError(
+            f"{where}: 'matches' is empty: expected at least one {{'left': [u, v], 'right': [u, v]}}"
+        )
+    left = np.array([_array(m, "left", (2,), f"{where} match {i}") for i, m in enumerate(items)])
+    right = np.array([_array(m, "right", (2,), f"{where} match {i}") for i, m in enumerate(items)])
+    return left, right
+
+
+def camera_from_json(obj: Any, where: str) -> Camera:
+    """A `Camera` from a CAMERA.json object (see the module docstring)."""
+    if not isinstance(obj, dict) or "image_size" not in obj:
+        raise CalibrationError(f"{where}: missing 'image_size' ([W, H] in pixels)")
+    size = check_image_size(obj["image_size"], where)
+    distortion = obj.get("distortion", {})
+    if not isinstance(distortion, dict) or set(distortion) - {"k1", "k2"}:
+        raise CalibrationError(f"{where}: distortion = {distortion!r}: expected {{'k1': ..., 'k2': ...}}")
+    k1, k2 = float(distortion.get("k1", 0.0)), float(distortion.get("k2", 0.0))
+    paper_keys = ("fov_deg", "principal_point", "euler_deg", "position")
+    if all(key in obj for key in paper_keys):
+        camera = Camera(
+            image_size=size,
+            fov_deg=float(_array(obj, "fov_deg", (), where)),
+            principal_point=tuple(_array(obj, "principal_point", (2,), where)),
+            euler_deg=tuple(_array(obj, "euler_deg", (3,), where)),
+            position=tuple(_array(obj, "position", (3,), where)),
+            k1=k1,
+            k2=k2,
+        )
+        for key, value in (("K", camera.K), ("R", camera.R), ("t", camera.t)):
+            if key in obj:
+                given = _array(obj, key, value.shape, where)
+                if np.abs(given - value).max() > _AGREE * max(1.0, float(np.abs(value).max())):
+                    raise CalibrationError(
+                        f"{where}: {key} = {given.tolist()} disagrees with fov_deg, principal_point, euler_deg "
+                        f"and position (which give {np.round(value, 9).tolist()}): remove one or make them agree"
+                    )
+        return camera
+    if all(key in obj for key in ("K", "R", "t")):
+        return Camera.from_krt(
+            _array(obj, "K", (3, 3), where), _array(obj, "R", (3, 3), where), _array(obj, "t", (3,), where),
+            image_size=size, k1=k1, k2=k2,
+        )
+    raise CalibrationError(f"{where}: expected either {', '.join(paper_keys)} or K, R, t (with image_size)")
+
+
+def covariance_from_json(obj: Any, where: str) -> ParameterCovariance | None:
+    """The calibration's parameter covariance of a CAMERA.json object, or None where it has none."""
+    cov = obj.get("covariance") if isinstance(obj, dict) else None
+    if cov is None:
+        return None
+    names = cov.get("parameters") if isinstance(cov, dict) else None
+    if not isinstance(names, list) or not names or any(name not in DISPLAY_NAMES for name in names):
+        raise CalibrationError(
+            f"{where}: covariance.parameters = {names!r}: expected names from {', '.join(DISPLAY_NAMES)}"
+        )
+    matrix = _array(cov, "matrix", (len(names), len(names)), f"{where} covariance")
+    return ParameterCovariance(names=tuple(names), matrix=matrix)
+
+
+def read_camera(path: str | os.PathLike[str]) -> tuple[Camera, ParameterCovariance | None]:
+    """CAMERA.json -> (camera, its parameter covariance or None)."""
+    where = f"camera file {str(path)!r}"
+    obj = read_json(path, "camera file")
+    return camera_from_json(obj, where), covariance_from_json(obj, where)
