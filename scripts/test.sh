@@ -5,4 +5,4 @@
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 echo "mirrorstim: mypy --strict protocol presenter/core" >&2
 .venv/bin/python -m mypy --strict protocol presenter/core
-exec xvfb-run -a -s "-screen 0 1920x1080x24" .venv/bin/python -m pytest "$@"
+exec xvfb-run -a -s "-screen 0 1920x1080x24 -noreset" .venv/bin/python -m pytest "$@"
