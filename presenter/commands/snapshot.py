@@ -1,0 +1,108 @@
+"""`presenter snapshot STIMULUS --rig RIG --frame N --out DIR`: one PNG per physical buffer.
+
+Preloads the stimulus into an offscreen EGL output built from the rig (its mode, eye transforms,
+overlays; `--mode` overrides the mode) and writes exactly what each physical buffer receives for
+stimulus frame N: `left.png` and `right.png` for quad-buffer and dual-projector (two buffers),
+`screen.png` for every single-buffer mode. The fixation spot is drawn when the rig shows it, and the
+photodiode patch is in the state it has when frame N is shown in a trial that starts at frame 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+import cv2
+
+from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
+from presenter.errors import OutputError, PresenterError, StimulusError
+from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
+from presenter.gpu.plan import StereoPlan
+from presenter.gpu.preload import PreloadTask
+from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, budget_bytes_from_rig
+from presenter.media.decode import open_stimulus
+from presenter.output.offscreen import OffscreenOutput
+from presenter.rig import load_rig, resolve_rig, with_mode
+from presenter.rig_schema import Rig
+
+__all__ = ["register", "run"]
+
+log = logging.getLogger(__name__)
+
+_PROGRESS_BYTES = 8_000_000  # upload slice between progress updates
+
+
+def _size(text: str) -> tuple[int, int]:
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.isdigit() or not height.isdigit():
+        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 1024x768")
+    return int(width), int(height)
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "snapshot",
+        help="write what each output buffer receives for one stimulus frame, as PNGs",
+        description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[1],
+        epilog="examples:\n"
+        "  presenter snapshot stimuli/grasp-01.stim.toml --rig offscreen --frame 12 --out /tmp/shots\n"
+        "  presenter snapshot grasp-01 --catalog stimuli --rig quad-buffer --size 1024x768 --frame 0 --out shots",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_stimulus_arguments(parser)
+    parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
+    parser.add_argument("--frame", type=int, required=True, metavar="N", help="stimulus frame, 0-based")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the PNGs (created)")
+    parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
+    parser.add_argument("--size", type=_size, metavar="WxH", help="buffer size, for rigs without [display] size_px")
+    parser.add_argument("--no-verify", action="store_true", help="skip the manifest's frame checksums")
+    parser.set_defaults(func=run)
+
+
+def _rig(args: argparse.Namespace) -> Rig:
+    rig = load_rig(resolve_rig(args.rig))
+    return with_mode(rig, args.mode) if args.mode else rig
+
+
+def _overlays(rig: Rig, frame: int) -> OverlayState:
+    return OverlayState(fixation=fixation_spot(rig.overlays.fixation), photodiode_white=photodiode_white(frame))
+
+
+def _preload(output: OffscreenOutput, args: argparse.Namespace) -> str:
+    decoder = open_stimulus(spec_from_args(args), verify_checksums=not args.no_verify)
+    description = decoder.description
+    if not 0 <= args.frame < description.frame_count:
+        decoder.close()
+        raise StimulusError(
+            f"stimulus {description.stimulus_id!r}: --frame {args.frame}: expected 0..{description.frame_count - 1}"
+        )
+    task = PreloadTask(output.residency, decoder)
+    show = sys.stderr.isatty()
+    while not task.step(_PROGRESS_BYTES, block=True):
+        if show:
+            sys.stderr.write(f"\rpreloading {description.stimulus_id}: {task.fraction_done:5.1%}")
+    if show:
+        sys.stderr.write(f"\rpreloading {description.stimulus_id}: done  \n")
+    return description.stimulus_id
+
+
+def run(args: argparse.Namespace) -> int:
+    rig = _rig(args)
+    settings = CompositorSettings.from_rig(rig, size_px=args.size)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PresenterError(f"--out '{args.out}': cannot create the folder: {exc.strerror}") from exc
+    with OffscreenOutput(settings, budget_bytes=budget_bytes_from_rig(rig)) as output:
+        stimulus_id = _preload(output, args)
+        output.render(StereoPlan.of(stimulus_id, args.frame, _overlays(rig, args.frame)))
+        for name, image in output.read_all().items():
+            path = args.out / f"{name}.png"
+            if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+                raise OutputError(f"writing '{path}' failed")
+            sys.stdout.write(f"{path}\n")
+    log.info("snapshot of %r frame %d in mode %s", stimulus_id, args.frame, settings.mode)
+    return 0

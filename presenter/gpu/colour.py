@@ -1,0 +1,70 @@
+"""Colour maths the shaders use, computed on the CPU: YUV->RGB matrices and anaglyph matrices.
+
+`yuv_to_rgb(matrix, range)` returns (M, offset) such that, for texture values in [0, 1]
+(8-bit code / 255), `rgb = M @ (y, u, v) + offset`, derived from the standard's luma coefficients
+(Kr, Kb) and the range's code levels (limited: luma 16-235, chroma 16-240 around 128; full: 0-255).
+
+Anaglyph matrices map (left rgb, right rgb) to the output rgb: `out = L @ left + R @ right`, clamped to
+[0, 1]. As in FFmpeg's `stereo3d` filter and Bino they act on the gamma-encoded values.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from presenter.media.frames import ColorMatrix, ColorRange
+
+__all__ = ["ANAGLYPH_MODES", "AnaglyphMode", "anaglyph_matrices", "glsl_mat3", "yuv_to_rgb"]
+
+AnaglyphMode = Literal["dubois", "red-cyan"]
+ANAGLYPH_MODES: tuple[AnaglyphMode, ...] = ("dubois", "red-cyan")
+
+_LUMA_COEFFICIENTS: dict[str, tuple[float, float]] = {"bt601": (0.299, 0.114), "bt709": (0.2126, 0.0722)}
+
+# Dubois' least-squares red-cyan matrices (E. Dubois, "A projection method to generate anaglyph
+# stereo images", ICASSP 2001; the values his web page publishes for red-cyan).
+_DUBOIS_LEFT = np.array([[0.456, 0.500, 0.176], [-0.040, -0.038, -0.016], [-0.015, -0.021, -0.005]])
+_DUBOIS_RIGHT = np.array([[-0.043, -0.088, -0.002], [0.378, 0.734, -0.018], [-0.072, -0.113, 1.226]])
+
+
+def yuv_to_rgb(matrix: ColorMatrix, color_range: ColorRange) -> tuple[np.ndarray, np.ndarray]:
+    """(M (3, 3), offset (3,)) with rgb = M @ yuv + offset, all in [0, 1] texture units."""
+    if matrix not in _LUMA_COEFFICIENTS:
+        raise ValueError(f"colour matrix {matrix!r}: expected one of {', '.join(_LUMA_COEFFICIENTS)}")
+    if color_range not in ("full", "limited"):
+        raise ValueError(f"colour range {color_range!r}: expected full or limited")
+    kr, kb = _LUMA_COEFFICIENTS[matrix]
+    kg = 1.0 - kr - kb
+    # (y, cb, cr) from texture values t = code / 255: y = sy * t + oy, c = sc * t + oc
+    if color_range == "full":
+        sy, oy, sc = 1.0, 0.0, 1.0
+    else:
+        sy, oy, sc = 255.0 / 219.0, -16.0 / 219.0, 255.0 / 224.0
+    oc = -128.0 / 255.0 * sc
+    # rgb from (y, cb, cr)
+    from_ycc = np.array(
+        [
+            [1.0, 0.0, 2.0 * (1.0 - kr)],
+            [1.0, -2.0 * kb * (1.0 - kb) / kg, -2.0 * kr * (1.0 - kr) / kg],
+            [1.0, 2.0 * (1.0 - kb), 0.0],
+        ]
+    )
+    scale = np.diag([sy, sc, sc])
+    offset_ycc = np.array([oy, oc, oc])
+    return from_ycc @ scale, from_ycc @ offset_ycc
+
+
+def anaglyph_matrices(mode: AnaglyphMode) -> tuple[np.ndarray, np.ndarray]:
+    """(L, R), each (3, 3): out = clip(L @ left_rgb + R @ right_rgb, 0, 1)."""
+    if mode == "dubois":
+        return _DUBOIS_LEFT.copy(), _DUBOIS_RIGHT.copy()
+    if mode == "red-cyan":
+        return np.diag([1.0, 0.0, 0.0]), np.diag([0.0, 1.0, 1.0])
+    raise ValueError(f"anaglyph {mode!r}: expected one of {', '.join(ANAGLYPH_MODES)}")
+
+
+def glsl_mat3(matrix: np.ndarray) -> tuple[float, ...]:
+    """A row-major numpy (3, 3) as the 9 column-major floats a GLSL mat3 uniform takes."""
+    return tuple(float(value) for value in np.asarray(matrix, dtype=float).T.ravel())

@@ -1,0 +1,169 @@
+"""Overlays drawn over the stimulus: fixation spot, photodiode patch, eye/frame tag.
+
+The descriptions are plain frozen data: `FixationSpot` and the per-refresh `OverlayState` travel in
+a `StereoPlan`; the static `PhotodiodePatch` (corner, size) is part of the compositor settings.
+`OverlayPainter` draws them with the compositor's programs.
+
+- Fixation spot: a disc at the same place in both displayed eyes' views (normalised [-1, 1], +y up,
+  radius a fraction of the view height, as in the rig and presenter.core), following the eye's scale,
+  offset and mirror; `dim_luminance` replaces `luminance` while dimmed.
+- Photodiode patch: a square in a corner of every physical buffer, white on a trial's onset frame and
+  then toggling with every stimulus frame (`photodiode_white(k)`), so a photodiode sees each change.
+- Tag: the test pattern's machine-readable eye/frame tag (`protocol.testpattern`) for the displayed
+  eye and the frame shown, at the top-left of each eye image, for checking a rig by eye or by camera.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol, get_args
+
+import numpy as np
+
+from presenter.errors import PresenterError, RigError
+from presenter.gpu.geometry import Rect
+from presenter.gpu.programs import Programs
+from presenter.media.frames import Eye
+from protocol.testpattern import MIN_HEIGHT_PX, MIN_WIDTH_PX, make_frame
+
+__all__ = [
+    "CORNERS",
+    "Corner",
+    "FixationLike",
+    "FixationSpot",
+    "OverlayPainter",
+    "OverlayState",
+    "PhotodiodePatch",
+    "fixation_spot",
+    "photodiode_white",
+]
+
+class FixationLike(Protocol):
+    """What a rig's FixationConfig and the core's FixationState both have."""
+
+    @property
+    def visible(self) -> bool: ...
+    @property
+    def x(self) -> float: ...
+    @property
+    def y(self) -> float: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def luminance(self) -> float: ...
+    @property
+    def dim_luminance(self) -> float: ...
+
+
+Corner = Literal["top-left", "top-right", "bottom-left", "bottom-right"]
+CORNERS: tuple[Corner, ...] = get_args(Corner)
+
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FixationSpot:
+    """A fixation disc in each eye's view (the eye's region): `x`, `y` in [-1, 1] of the view (centre 0,
+    +x right, +y up), `radius` a fraction of the view height; grey levels in [0, 1]."""
+
+    x: float = 0.0
+    y: float = 0.0
+    radius: float = 0.01
+    luminance: float = 1.0
+    dim_luminance: float = 0.3
+
+    def __post_init__(self) -> None:
+        values = (self.x, self.y, self.radius, self.luminance, self.dim_luminance)
+        if not all(math.isfinite(v) for v in values):
+            raise PresenterError(f"fixation spot {values}: expected finite numbers")
+        if not 0.0 < self.radius <= 0.5:
+            raise PresenterError(f"fixation radius {self.radius}: expected 0 < radius <= 0.5 (of the view height)")
+        for name in ("luminance", "dim_luminance"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise PresenterError(f"fixation {name} {value}: expected a grey level in [0, 1]")
+
+
+def fixation_spot(fixation: FixationLike) -> FixationSpot | None:
+    """The spot of a rig's [overlays.fixation] or the core's FixationState; None where not visible."""
+    if not fixation.visible:
+        return None
+    return FixationSpot(
+        x=fixation.x, y=fixation.y, radius=fixation.radius,
+        luminance=fixation.luminance, dim_luminance=fixation.dim_luminance,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PhotodiodePatch:
+    """The photodiode square: which corner of each physical buffer, and its side in pixels."""
+
+    corner: Corner = "bottom-left"
+    size_px: int = 40
+
+    def __post_init__(self) -> None:
+        if self.corner not in CORNERS:
+            raise RigError(f"photodiode corner {self.corner!r}: expected one of {', '.join(CORNERS)}")
+        if self.size_px < 1:
+            raise RigError(f"photodiode size {self.size_px} px: expected >= 1")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OverlayState:
+    """Overlays of one refresh: `fixation=None` hides the spot; the photodiode patch (when the settings
+    have one) is white when `photodiode_white`, black otherwise."""
+
+    fixation: FixationSpot | None = None
+    fixation_dimmed: bool = False
+    photodiode_white: bool = False
+
+
+def photodiode_white(frames_since_onset: int) -> bool:
+    """The patch on the k-th stimulus frame of a trial: white at onset (k = 0), then toggling."""
+    if frames_since_onset < 0:
+        raise PresenterError(f"frames since onset {frames_since_onset}: expected >= 0")
+    return frames_since_onset % 2 == 0
+
+
+class OverlayPainter:
+    """Draws overlays into the current framebuffer with the compositor's programs."""
+
+    def __init__(self, ctx: Any, programs: Programs) -> None:
+        self.ctx = ctx
+        self.programs = programs
+        self._tag_textures: dict[tuple[int, int], Any] = {}
+        self._tag_sampler = ctx.sampler(repeat_x=False, repeat_y=False)
+        self._tag_sampler.filter = (ctx.NEAREST, ctx.NEAREST)
+
+    def fixation(self, drawn: Rect, spot: FixationSpot, *, dimmed: bool, surface_height: int) -> None:
+        """The spot inscribed in `drawn` (its bounding square in buffer space)."""
+        level = spot.dim_luminance if dimmed else spot.luminance
+        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=1)
+
+    def patch(self, drawn: Rect, *, white: bool, surface_height: int) -> None:
+        level = 1.0 if white else 0.0
+        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=0)
+
+    def tag(
+        self, drawn: Rect, *, eye: Eye, frame: int, mirror: tuple[bool, bool], surface_height: int
+    ) -> None:
+        """The test-pattern tag of (`eye`, `frame`) filling `drawn` (mirrored with the eye)."""
+        _, _, width, height = drawn.pixels()
+        if width < MIN_WIDTH_PX or height < MIN_HEIGHT_PX:
+            return  # too small for a test-pattern frame: the eye image itself is tiny
+
+        image = np.ascontiguousarray(make_frame(eye=eye, index=frame, width=width, height=height), dtype=np.uint8)
+        texture = self._tag_textures.get((width, height))
+        if texture is None:
+            texture = self.ctx.texture_array((width, height, 1), 3, dtype="f1")
+            self._tag_textures[(width, height)] = texture
+        texture.write(image, viewport=(0, 0, 0, width, height, 1))
+        texture.use(0)
+        self._tag_sampler.use(0)
+        self.programs.draw("eye_rgb", drawn.gl(surface_height), mirror=mirror, layer=0.0)
+
+    def release(self) -> None:
+        for texture in self._tag_textures.values():
+            texture.release()
+        self._tag_textures.clear()
+        self._tag_sampler.release()

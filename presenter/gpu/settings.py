@@ -1,0 +1,153 @@
+"""What the compositor is set to draw: output mode, buffer size, per-eye transforms, overlays.
+
+These are the rig's display settings in the shape the compositor needs (`CompositorSettings.from_rig`
+builds them from a `presenter.rig.Rig`); they change rarely (rig load, a key in the preview window),
+unlike the per-refresh `StereoPlan`.
+
+Coordinates: pixels of a physical buffer, origin at its top-left, x right, y down; but offsets, as in
+the rig, are +x right, +y up. An eye's transform acts in what the viewer sees (letterbox, then scale
+about the eye region's centre, then offset); the mirror flips the whole eye region last, so a rear
+projection or a mirror shows it the right way round.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal, get_args
+
+from presenter.errors import RigError
+from presenter.gpu.colour import ANAGLYPH_MODES, AnaglyphMode
+from presenter.gpu.overlays import Corner, PhotodiodePatch
+
+if TYPE_CHECKING:
+    from presenter.rig_schema import EyeConfig, Rig
+
+__all__ = [
+    "budget_bytes_from_rig",
+    "OUTPUT_MODES",
+    "CompositorSettings",
+    "DualProjectorLayout",
+    "EyeTransform",
+    "OutputMode",
+    "RowParity",
+]
+
+OutputMode = Literal[
+    "quad-buffer", "dual-projector", "side-by-side", "top-bottom", "row-interleaved", "anaglyph",
+    "mono-left", "mono-right",
+]  # fmt: skip
+OUTPUT_MODES: tuple[OutputMode, ...] = get_args(OutputMode)
+DualProjectorLayout = Literal["two-buffers", "spanning"]
+RowParity = Literal["even", "odd"]
+TextureFilter = Literal["linear", "nearest"]
+
+_RIG_CORNERS: dict[str, Corner] = {"tl": "top-left", "tr": "top-right", "bl": "bottom-left", "br": "bottom-right"}
+_RIG_DUAL: dict[str, DualProjectorLayout] = {"two-windows": "two-buffers", "spanning": "spanning"}
+
+
+def _check_choice(what: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise RigError(f"{what} {value!r}: expected one of {', '.join(allowed)}")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EyeTransform:
+    """Projector alignment of one displayed eye: scale (factor), offset (pixels, +x right, +y up), mirror."""
+
+    mirror_h: bool = False
+    mirror_v: bool = False
+    offset_px: tuple[float, float] = (0.0, 0.0)
+    scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not (self.scale > 0 and math.isfinite(self.scale)):
+            raise RigError(f"eye scale {self.scale}: expected a positive number")
+        if len(self.offset_px) != 2 or not all(math.isfinite(v) for v in self.offset_px):
+            raise RigError(f"eye offset {self.offset_px}: expected two finite numbers (x, y) in pixels")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CompositorSettings:
+    """Everything static about how stereo frames become buffer pixels.
+
+    `size_px` is the size of each physical buffer: of each projector's buffer for quad-buffer and
+    dual-projector "two-buffers", of the whole (spanning) buffer otherwise. `left`/`right` are the
+    transforms of the displayed eyes. `swap_eyes` shows the stimulus' left eye to the right eye.
+    """
+
+    mode: OutputMode = "mono-left"
+    size_px: tuple[int, int] = (1024, 768)
+    dual_projector: DualProjectorLayout = "two-buffers"
+    left: EyeTransform = field(default_factory=EyeTransform)
+    right: EyeTransform = field(default_factory=EyeTransform)
+    swap_eyes: bool = False
+    background_rgb: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    left_row_parity: RowParity = "even"
+    anaglyph: AnaglyphMode = "dubois"
+    texture_filter: TextureFilter = "linear"
+    photodiode: PhotodiodePatch | None = None
+    tag_overlay: bool = False
+
+    def __post_init__(self) -> None:
+        _check_choice("output mode", self.mode, OUTPUT_MODES)
+        _check_choice("dual-projector layout", self.dual_projector, get_args(DualProjectorLayout))
+        _check_choice("left-eye row parity", self.left_row_parity, get_args(RowParity))
+        _check_choice("anaglyph", self.anaglyph, ANAGLYPH_MODES)
+        _check_choice("texture filter", self.texture_filter, get_args(TextureFilter))
+        width, height = self.size_px
+        if width < 2 or height < 2:
+            raise RigError(f"buffer size {width}x{height}: expected at least 2x2 pixels")
+        if len(self.background_rgb) != 3 or not all(0.0 <= c <= 1.0 for c in self.background_rgb):
+            raise RigError(f"background {self.background_rgb}: expected three numbers in [0, 1]")
+
+    @classmethod
+    def from_rig(
+        cls, rig: Rig, *, size_px: tuple[int, int] | None = None, texture_filter: TextureFilter = "linear"
+    ) -> CompositorSettings:
+        """The compositor settings of a `presenter.rig.Rig`. `size_px` (a fullscreen window's size)
+        overrides the rig's [display] size_px, which a rig without a window size must be given."""
+        size = size_px or rig.display.size_px
+        if size is None:
+            raise RigError(
+                f"rig {rig.source!r} [display] size_px: not set and no window size given: expected "
+                f"[width, height] of the output buffer"
+            )
+        photodiode = rig.overlays.photodiode
+        return cls(
+            mode=rig.output.mode,
+            size_px=(int(size[0]), int(size[1])),
+            dual_projector=_RIG_DUAL[rig.output.dual_projector],
+            left=_eye_transform(rig.eyes.left),
+            right=_eye_transform(rig.eyes.right),
+            swap_eyes=rig.eyes.swap_eyes,
+            background_rgb=rig.output.background_rgb,
+            left_row_parity=rig.output.left_rows,
+            anaglyph=rig.output.anaglyph,
+            texture_filter=texture_filter,
+            photodiode=(
+                PhotodiodePatch(corner=_RIG_CORNERS[photodiode.corner], size_px=photodiode.size_px)
+                if photodiode.enabled
+                else None
+            ),
+            tag_overlay=rig.overlays.tag,
+        )
+
+    def transform(self, display_eye: str) -> EyeTransform:
+        return self.left if display_eye == "left" else self.right
+
+    @property
+    def surface_names(self) -> tuple[str, ...]:
+        """The physical buffers this mode draws: ('left', 'right') or ('screen',)."""
+        if self.mode == "quad-buffer" or (self.mode == "dual-projector" and self.dual_projector == "two-buffers"):
+            return ("left", "right")
+        return ("screen",)
+
+
+def _eye_transform(eye: EyeConfig) -> EyeTransform:
+    return EyeTransform(mirror_h=eye.mirror_h, mirror_v=eye.mirror_v, offset_px=eye.offset_px, scale=eye.scale)
+
+
+def budget_bytes_from_rig(rig: Rig) -> int:
+    """The rig's GPU memory budget in bytes ([gpu] memory_budget_mb, 1 MB = 10^6 bytes)."""
+    return int(rig.gpu.memory_budget_mb) * 1_000_000

@@ -1,0 +1,275 @@
+"""Decoding a whole stimulus in worker threads: `StereoDecoder`, a `FrameSource` for the GPU upload.
+
+One thread per stored stream (both eyes of a two-stream or two-file stimulus decode in parallel;
+PyAV releases the GIL while it decodes, and SHA-256 while it hashes); single-stream layouts use one
+thread with FFmpeg's own threading (`thread_type = "AUTO"`). `open_stimulus` starts the threads, so
+decoding overlaps the GPU allocation. Each thread decodes its stream's frames
+into their native planes, checks each frame's checksum as it comes (refusing at the first bad frame),
+converts and splits them into eye frames and puts them on one bounded queue, so memory stays small
+whatever the clip length. At the end the counts are checked: a stream that stops before its
+container's declared duration is truncated; eyes that disagree, or disagree with the manifest, are a
+count mismatch.
+
+    decoder = open_stimulus(spec_from_manifest("grasp-01.stim.toml"))
+    decoder.description                      # allocate from this
+    frame = decoder.take(block=True)         # EyeFrame ... None once finished (then .finished)
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import av
+import cv2
+import numpy as np
+
+from presenter.errors import StimulusError
+from presenter.media.frames import EyeFrame, StimulusDescription
+from presenter.media.layouts import gpu_planes
+from presenter.media.probe import ProbedStimulus, StreamProbe, open_container, pick_stream, probe
+from presenter.media.spec import StimulusSpec
+from protocol.stimulus import PIXEL_FORMATS, frame_digest, image_digest
+
+__all__ = ["StereoDecoder", "native_planes", "open_stimulus"]
+
+log = logging.getLogger(__name__)
+
+QUEUE_FRAMES = 32  # eye frames in flight between the decoders and the upload
+
+
+@dataclass(frozen=True, slots=True)
+class _StreamDone:
+    role: str
+    count: int
+
+
+@dataclass(frozen=True, slots=True)
+class _StreamFailed:
+    error: BaseException
+
+
+class _Stopped(Exception):
+    """The consumer closed the decoder: the worker ends quietly."""
+
+
+def native_planes(frame: av.VideoFrame) -> tuple[np.ndarray, ...]:
+    """A decoded frame's planes in its native format, as tight uint8 arrays (views where unpadded)."""
+    fmt = frame.format.name
+    width, height = frame.width, frame.height
+    if fmt in ("rgb24", "bgr24"):
+        shapes: tuple[tuple[int, ...], ...] = ((height, width, 3),)
+    elif fmt == "gray":
+        shapes = ((height, width),)
+    else:
+        chroma_w = frame.planes[1].width
+        chroma_h = frame.planes[1].height
+        shapes = ((height, width), (chroma_h, chroma_w), (chroma_h, chroma_w))
+    planes = []
+    for plane, shape in zip(frame.planes, shapes, strict=True):
+        rows, row_bytes, line = shape[0], math.prod(shape[1:]), plane.line_size
+        data = np.frombuffer(memoryview(plane), dtype=np.uint8)
+        if line == row_bytes:
+            planes.append(data[: rows * row_bytes].reshape(shape))
+        else:
+            padded = np.lib.stride_tricks.as_strided(data, shape=(rows, row_bytes), strides=(line, 1), writeable=False)
+            planes.append(np.ascontiguousarray(padded).reshape(shape))
+    return tuple(planes)
+
+
+class StereoDecoder:
+    """Decodes a probed stimulus in threads; a `FrameSource` (see `presenter.media.frames`)."""
+
+    def __init__(self, probed: ProbedStimulus, *, verify_checksums: bool = True) -> None:
+        self.probed = probed
+        self.verify_checksums = verify_checksums and probed.spec.checksums is not None
+        self._queue: queue.Queue[EyeFrame | _StreamDone | _StreamFailed] = queue.Queue(maxsize=QUEUE_FRAMES)
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._done: dict[str, int] = {}
+        self._finished = False
+        self._failed: BaseException | None = None
+
+    @property
+    def description(self) -> StimulusDescription:
+        return self.probed.description
+
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
+    def start(self) -> None:
+        """Start the decoding threads (idempotent; `take` starts them too)."""
+        if self._threads or self._stop.is_set():
+            return
+        for stream in self.probed.streams:
+            worker = _images_worker if stream.source.kind == "images" else _video_worker
+            thread = threading.Thread(
+                target=self._run,
+                args=(worker, stream),
+                name=f"decode-{self.description.stimulus_id}-{stream.source.role}",
+                daemon=True,
+            )
+            self._threads.append(thread)
+            thread.start()
+
+    def _run(self, worker: Callable[[StereoDecoder, StreamProbe], int], stream: StreamProbe) -> None:
+        try:
+            count = worker(self, stream)
+            self._put(_StreamDone(stream.source.role, count))
+        except _Stopped:
+            return
+        except Exception as exc:  # forwarded to the consumer, which re-raises it: never lost in the thread
+            try:
+                self._put(_StreamFailed(exc))
+            except _Stopped:
+                return
+
+    def _put(self, item: EyeFrame | _StreamDone | _StreamFailed) -> None:
+        while True:
+            if self._stop.is_set():
+                raise _Stopped
+            try:
+                self._queue.put(item, timeout=0.05)
+                return
+            except queue.Full:
+                continue
+
+    def emit(self, role: str, index: int, planes: tuple[np.ndarray, ...]) -> None:
+        """Split stored frame `index` of `role` into eye frames and queue them (worker threads)."""
+        for eye, eye_index, eye_planes in self.probed.split.split(role, index, planes):
+            self._put(EyeFrame(eye=eye, index=eye_index, planes=eye_planes))
+
+    def check_digest(self, role: str, index: int, digest: str) -> None:
+        expected = (self.probed.spec.checksums or {}).get(role)
+        if expected is not None and index < len(expected) and digest != expected[index]:
+            raise StimulusError(
+                f"{self.probed.spec.where}: checksum mismatch: stream {role!r} frame {index}: decoded {digest}, "
+                f"the manifest lists {expected[index]}"
+            )
+
+    def take(self, *, block: bool) -> EyeFrame | None:
+        if self._failed is not None:
+            raise self._failed
+        if self._finished or self._stop.is_set():
+            return None
+        self.start()
+        while True:
+            try:
+                item = self._queue.get(block=block)
+            except queue.Empty:
+                return None
+            if isinstance(item, EyeFrame):
+                return item
+            if isinstance(item, _StreamFailed):
+                self._failed = item.error
+                self.close()
+                raise item.error
+            self._done[item.role] = item.count
+            if len(self._done) == len(self.probed.streams):
+                self._check_counts()
+                self._finished = True
+                return None
+
+    def _check_counts(self) -> None:
+        where = self.probed.spec.where
+        for stream in self.probed.streams:
+            count = self._done[stream.source.role]
+            if stream.declared_frames is not None and count < stream.declared_frames:
+                self._fail(
+                    f"{where}: truncated: the {stream.source.role} stream of '{stream.source.path}' ends after "
+                    f"{count} frames; its container declares {stream.declared_frames}"
+                )
+        counts = {stream.source.role: self._done[stream.source.role] for stream in self.probed.streams}
+        if len(set(counts.values())) > 1:
+            shown = ", ".join(f"{role} {count}" for role, count in counts.items())
+            self._fail(f"{where}: frame count mismatch between eyes: {shown} frames")
+        count = next(iter(counts.values()))
+        if count != self.probed.stream_frames:
+            said = self.probed.spec.origin or "the probe"
+            self._fail(
+                f"{where}: frame count mismatch: decoded {count} stored frames, {said} says {self.probed.stream_frames}"
+            )
+
+    def _fail(self, message: str) -> None:
+        self._failed = StimulusError(message)
+        raise self._failed
+
+    def close(self) -> None:
+        self._stop.set()
+        while True:  # wake producers blocked on a full queue
+            try:
+                self._queue.get_nowait()
+            except queue.Empty:
+                break
+        for thread in self._threads:
+            if thread is not threading.current_thread():
+                thread.join(timeout=5.0)
+
+
+def _video_worker(decoder: StereoDecoder, stream: StreamProbe) -> int:
+    source = stream.source
+    where = decoder.probed.spec.where
+    checksums = decoder.verify_checksums
+    if checksums and stream.pix_fmt not in PIXEL_FORMATS:
+        raise StimulusError(
+            f"{where}: pixel format {stream.pix_fmt!r} has no checksum definition, but the manifest lists checksums"
+        )
+    convert = stream.decode_format != stream.pix_fmt
+    index = 0
+    with open_container(source.path, where) as container:
+        video = pick_stream(container, source, where)
+        if len(decoder.probed.streams) == 1:  # one stream for both eyes: let FFmpeg use the cores
+            video.thread_type = "AUTO"
+        try:
+            for frame in container.decode(video):
+                if (frame.width, frame.height) != (stream.width, stream.height):
+                    raise StimulusError(
+                        f"{where}: size mismatch: {source.role} frame {index} is {frame.width}x{frame.height}, "
+                        f"the stream started at {stream.width}x{stream.height}"
+                    )
+                if checksums:
+                    decoder.check_digest(source.role, index, frame_digest(native_planes(frame)))
+                if convert:
+                    frame = frame.reformat(format=stream.decode_format)
+                decoder.emit(source.role, index, gpu_planes(stream.decode_format, native_planes(frame)))
+                index += 1
+        except av.error.FFmpegError as exc:
+            raise StimulusError(
+                f"{where}: truncated or corrupt: decoding the {source.role} stream of '{source.path}' failed "
+                f"at frame {index}: {exc}"
+            ) from exc
+    return index
+
+
+def _images_worker(decoder: StereoDecoder, stream: StreamProbe) -> int:
+    where = decoder.probed.spec.where
+    checksums = decoder.verify_checksums
+    for index, path in enumerate(stream.images):
+        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise StimulusError(f"{where}: not a video: '{path}' is not an image OpenCV can read")
+        if bgr.shape[:2] != (stream.height, stream.width):
+            raise StimulusError(
+                f"{where}: size mismatch: '{path}' is {bgr.shape[1]}x{bgr.shape[0]}, the folder started at "
+                f"{stream.width}x{stream.height}"
+            )
+        rgb = np.ascontiguousarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8)
+        if checksums:
+            decoder.check_digest(stream.source.role, index, image_digest(rgb))
+        decoder.emit(stream.source.role, index, (rgb,))
+    return len(stream.images)
+
+
+def open_stimulus(spec: StimulusSpec, *, verify_checksums: bool = True) -> StereoDecoder:
+    """Probe `spec` and start decoding it (threads run ahead of the upload by at most a short queue).
+
+    `verify_checksums=False` skips the manifest's frame checksums (counts are always checked).
+    """
+    decoder = StereoDecoder(probe(spec), verify_checksums=verify_checksums)
+    decoder.start()
+    return decoder

@@ -1,0 +1,166 @@
+"""Stored frames -> eye frames: which pixel formats the presenter takes, and how each layout splits.
+
+Pure numpy over decoded planes (see `presenter.media.frames` for the plane shapes). Pixel formats:
+
+    native YUV   yuv420p yuvj420p yuv422p yuvj422p yuv444p yuvj444p   kept as Y/U/V planes
+    native RGB   rgb24 bgr24 gray                                      one (H, W, 3) RGB plane
+    converted    nv12 nv21 -> yuv420p; yuv440p yuv411p yuv410p -> yuv444p (j: yuvj444p);
+                 rgba bgra argb abgr rgb0 bgr0 0rgb 0bgr gbrp pal8 -> rgb24 (alpha dropped)
+
+Anything else (10-bit and deeper, YUV with alpha, ...) is refused. Splitting a 4:2:0 or 4:2:2 stored
+frame keeps the planes when the split falls on chroma boundaries; otherwise the stream is decoded as
+4:4:4 first (`needs_444`). Row-interleaved 4:2:0 has chroma rows that each cover one row of each eye,
+so both eyes get that same chroma plane at their own height (4:2:2 per eye): exactly what is stored.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from presenter.errors import StimulusError
+from presenter.media.frames import ColorMatrix, ColorRange, Eye, PlaneFormat
+from protocol.stimulus import Layout
+
+__all__ = [
+    "CONVERTED_FORMATS",
+    "NATIVE_RGB_FORMATS",
+    "NATIVE_YUV_FORMATS",
+    "SplitPlan",
+    "decode_format",
+    "gpu_planes",
+]
+
+# pixel format -> (horizontal, vertical) chroma shift
+NATIVE_YUV_FORMATS: dict[str, tuple[int, int]] = {
+    "yuv420p": (1, 1), "yuvj420p": (1, 1), "yuv422p": (1, 0), "yuvj422p": (1, 0), "yuv444p": (0, 0), "yuvj444p": (0, 0),
+}  # fmt: skip
+NATIVE_RGB_FORMATS: tuple[str, ...] = ("rgb24", "bgr24", "gray")
+CONVERTED_FORMATS: dict[str, str] = {
+    "nv12": "yuv420p", "nv21": "yuv420p",
+    "yuv440p": "yuv444p", "yuvj440p": "yuvj444p", "yuv411p": "yuv444p", "yuv410p": "yuv444p",
+    "rgba": "rgb24", "bgra": "rgb24", "argb": "rgb24", "abgr": "rgb24", "rgb0": "rgb24", "bgr0": "rgb24",
+    "0rgb": "rgb24", "0bgr": "rgb24", "gbrp": "rgb24", "pal8": "rgb24",
+}  # fmt: skip
+_OTHER: dict[Eye, Eye] = {"left": "right", "right": "left"}
+Planes = tuple[np.ndarray, ...]
+
+
+def _supported() -> str:
+    return ", ".join([*NATIVE_YUV_FORMATS, *NATIVE_RGB_FORMATS, *CONVERTED_FORMATS])
+
+
+def _aligned(layout: Layout, pix_fmt: str, width: int, height: int) -> bool:
+    sx, sy = NATIVE_YUV_FORMATS[pix_fmt]
+    if layout.kind == "side-by-side":
+        return (width // 2) % (1 << sx) == 0
+    if layout.kind == "top-bottom":
+        return (height // 2) % (1 << sy) == 0
+    return True
+
+
+def decode_format(pix_fmt: str, layout: Layout, width: int, height: int, *, where: str) -> str:
+    """The pixel format frames of a stored stream are taken in (itself, or what it is converted to)."""
+    if pix_fmt in NATIVE_RGB_FORMATS:
+        return pix_fmt
+    target = CONVERTED_FORMATS.get(pix_fmt, pix_fmt)
+    if target not in NATIVE_YUV_FORMATS and target not in NATIVE_RGB_FORMATS:
+        raise StimulusError(f"{where}: unsupported pixel format {pix_fmt!r}: expected one of {_supported()}")
+    if target in NATIVE_YUV_FORMATS and not _aligned(layout, target, width, height):
+        return "yuvj444p" if target.startswith("yuvj") else "yuv444p"
+    return target
+
+
+def gpu_planes(pix_fmt: str, native: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
+    """Native planes of a frame in `pix_fmt` (a decode format) as the GPU kind's planes."""
+    if pix_fmt in NATIVE_YUV_FORMATS or pix_fmt == "rgb24":
+        return tuple(native)
+    if pix_fmt == "bgr24":
+        return (np.ascontiguousarray(native[0][..., ::-1]),)
+    if pix_fmt == "gray":
+        return (np.repeat(native[0][..., None], 3, axis=2),)
+    raise StimulusError(f"pixel format {pix_fmt!r} has no GPU planes: expected one of {_supported()}")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SplitPlan:
+    """How the stored frames of a layout become eye frames (`swap_eyes` applied after splitting)."""
+
+    layout: Layout
+    pix_fmt: str  # the decode format
+    swap_eyes: bool = False
+
+    @property
+    def kind(self) -> str:
+        return "yuv" if self.pix_fmt in NATIVE_YUV_FORMATS else "rgb"
+
+    def check_stored_size(self, width: int, height: int, *, where: str) -> None:
+        kind = self.layout.kind
+        if kind == "side-by-side" and width % 2:
+            raise StimulusError(
+                f"{where}: side-by-side frame {width}x{height}: the width must be even to split in halves"
+            )
+        if kind in ("top-bottom", "row-interleaved") and height % 2:
+            raise StimulusError(f"{where}: {kind} frame {width}x{height}: the height must be even to split")
+
+    def eye_format(
+        self, width: int, height: int, *, matrix: ColorMatrix = "bt601", color_range: ColorRange = "full"
+    ) -> PlaneFormat:
+        """The eye frames' format for stored frames of width x height."""
+        kind = self.layout.kind
+        eye_w = width // 2 if kind == "side-by-side" else width
+        eye_h = height // 2 if kind in ("top-bottom", "row-interleaved") else height
+        if self.kind == "rgb":
+            return PlaneFormat(kind="rgb", width=eye_w, height=eye_h)
+        sx, sy = NATIVE_YUV_FORMATS[self.pix_fmt]
+        chroma_w, chroma_h = -(-width >> sx), -(-height >> sy)
+        if kind == "side-by-side":
+            chroma_w //= 2
+        if kind == "top-bottom" or (kind == "row-interleaved" and sy == 0):
+            chroma_h //= 2
+        return PlaneFormat(
+            kind="yuv", width=eye_w, height=eye_h, chroma_width=chroma_w, chroma_height=chroma_h,
+            matrix=matrix, range=color_range,
+        )  # fmt: skip
+
+    def split(self, role: str, stored_index: int, planes: Planes) -> list[tuple[Eye, int, Planes]]:
+        """(eye, eye frame index, planes) for each eye frame in stored frame `stored_index` of `role`."""
+        kind = self.layout.kind
+        if kind in ("separate", "image-folders"):
+            own: Eye = "left" if role == "left" else "right"
+            pieces: list[tuple[Eye, int, Planes]] = [(own, stored_index, planes)]
+        elif kind == "frame-sequential":
+            first: Eye = self.layout.first_eye or "left"
+            eye = first if stored_index % 2 == 0 else _OTHER[first]
+            pieces = [(eye, stored_index // 2, planes)]
+        else:
+            left, right = self._halves(planes)
+            pieces = [("left", stored_index, left), ("right", stored_index, right)]
+        if self.swap_eyes:
+            return [(_OTHER[eye], index, eye_planes) for eye, index, eye_planes in pieces]
+        return pieces
+
+    def _halves(self, planes: Planes) -> tuple[Planes, Planes]:
+        kind = self.layout.kind
+        if kind == "side-by-side":
+            cut = [plane.shape[1] // 2 for plane in planes]
+            return (
+                tuple(np.ascontiguousarray(p[:, :c]) for p, c in zip(planes, cut, strict=True)),
+                tuple(np.ascontiguousarray(p[:, c:]) for p, c in zip(planes, cut, strict=True)),
+            )
+        if kind == "top-bottom":
+            cut = [plane.shape[0] // 2 for plane in planes]
+            top = tuple(p[:c] for p, c in zip(planes, cut, strict=True))
+            return top, tuple(p[c:] for p, c in zip(planes, cut, strict=True))
+        # row-interleaved: stored row r is the left eye's when r % 2 == parity
+        parity = 0 if self.layout.left_rows in (None, "even") else 1
+        luma_rows = planes[0].shape[0]
+
+        def rows(plane: np.ndarray, start: int) -> np.ndarray:
+            if plane.shape[0] == luma_rows:
+                return np.ascontiguousarray(plane[start::2])
+            return plane  # 4:2:0 chroma: one row per row pair, shared by both eyes
+
+        return tuple(rows(p, parity) for p in planes), tuple(rows(p, 1 - parity) for p in planes)

@@ -1,0 +1,145 @@
+"""Offscreen output: an EGL context with no display, the compositor, and readback of every buffer.
+
+    output = OffscreenOutput(settings)                  # its own standalone EGL context
+    output.preload(source)                              # or output.residency / PreloadTask for slices
+    output.render(StereoPlan.of("walk", 12))
+    images = output.read_all()                          # {"left": (H, W, 3) uint8, ...}, row 0 at the top
+
+Each physical buffer of the mode is an RGBA8 framebuffer named like the compositor's surfaces
+('left'/'right' for quad-buffer, its emulation, and dual-projector; 'screen' otherwise). Pass `ctx` to
+share an existing context (the test suite's single EGL context); the output then never releases it.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import moderngl
+import numpy as np
+
+from presenter.errors import OutputError
+from presenter.gpu.compositor import Compositor, Surface
+from presenter.gpu.plan import StereoPlan
+from presenter.gpu.preload import preload
+from presenter.gpu.programs import unbind_framebuffer
+from presenter.gpu.residency import Residency, ResidentStimulus
+from presenter.gpu.settings import CompositorSettings
+from presenter.media.frames import FrameSource
+
+__all__ = ["APT_HINT", "OffscreenOutput", "create_offscreen_context"]
+
+log = logging.getLogger(__name__)
+
+APT_HINT = "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri"
+
+# What glcontext's EGL backend says, and what is missing then.
+_KNOWN_FAILURES = (
+    ("libGL", "the GL libraries are not installed (libGL.so not loaded)"),
+    ("libEGL", "the EGL library is not installed (libEGL.so not loaded)"),
+    ("eglInitialize failed", "EGL found no Mesa driver (eglInitialize failed)"),
+)
+
+
+def create_offscreen_context() -> moderngl.Context:
+    """A standalone EGL OpenGL 3.3+ context; OutputError with the apt command when GL is missing."""
+    try:
+        return moderngl.create_standalone_context(backend="egl", require=330)  # type: ignore[arg-type]
+    except Exception as exc:  # glcontext raises plain Exception; anything else is re-raised below
+        message = str(exc)
+        for needle, meaning in _KNOWN_FAILURES:
+            if needle in message:
+                raise OutputError(
+                    f"cannot open an offscreen EGL OpenGL context: {meaning}: {message}; install them with "
+                    f"`sudo {APT_HINT}`"
+                ) from exc
+        if type(exc) is Exception or isinstance(exc, moderngl.Error):
+            raise OutputError(f"cannot open an offscreen EGL OpenGL 3.3 context: {message}") from exc
+        raise
+
+
+class OffscreenOutput:
+    """The compositor drawing into framebuffers, one per physical buffer of the output mode."""
+
+    def __init__(
+        self,
+        settings: CompositorSettings,
+        *,
+        ctx: Any = None,
+        budget_bytes: int | None = None,
+        max_layers: int | None = None,
+    ) -> None:
+        self._owns_context = ctx is None
+        self.ctx = create_offscreen_context() if ctx is None else ctx
+        self.residency = Residency(self.ctx, budget_bytes=budget_bytes, max_layers=max_layers)
+        self.compositor = Compositor(self.ctx, settings, self.residency)
+        self._surfaces: dict[str, Surface] = {}
+        self._textures: list[Any] = []
+        self._build_surfaces()
+
+    @property
+    def settings(self) -> CompositorSettings:
+        return self.compositor.settings
+
+    @settings.setter
+    def settings(self, settings: CompositorSettings) -> None:
+        self.compositor.settings = settings
+        self._build_surfaces()
+
+    @property
+    def surface_names(self) -> tuple[str, ...]:
+        return tuple(self._surfaces)
+
+    def _build_surfaces(self) -> None:
+        self._release_surfaces()
+        size = self.settings.size_px
+        for name in self.settings.surface_names:
+            texture = self.ctx.texture(size, 4)
+            self._textures.append(texture)
+            self._surfaces[name] = Surface(name=name, framebuffer=self.ctx.framebuffer(color_attachments=[texture]))
+
+    def preload(self, source: FrameSource) -> ResidentStimulus:
+        """Decode and upload a whole stimulus (blocking)."""
+        return preload(self.residency, source)
+
+    def render(self, plan: StereoPlan) -> None:
+        self.compositor.render(plan, self._surfaces)
+        error = self.ctx.error
+        if error != "GL_NO_ERROR":
+            raise OutputError(f"rendering into the offscreen buffers failed: {error}")
+
+    def read(self, name: str) -> np.ndarray:
+        """The buffer `name` as an (H, W, 3) uint8 array, row 0 at the top."""
+        if name not in self._surfaces:
+            raise OutputError(f"offscreen buffer {name!r}: this mode has {', '.join(self._surfaces)}")
+        width, height = self.settings.size_px
+        data = self._surfaces[name].framebuffer.read(components=3, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(height, width, 3)[::-1].copy()
+
+    def read_all(self) -> dict[str, np.ndarray]:
+        return {name: self.read(name) for name in self._surfaces}
+
+    def _release_surfaces(self) -> None:
+        if self._surfaces:
+            unbind_framebuffer(self.ctx)
+        for surface in self._surfaces.values():
+            surface.framebuffer.release()
+        for texture in self._textures:
+            texture.release()
+        self._surfaces.clear()
+        self._textures.clear()
+
+    def close(self) -> None:
+        """Free every GL object; a context this output created is made not current and released."""
+        self._release_surfaces()
+        self.compositor.release()
+        self.residency.release()
+        if self._owns_context:
+            self.ctx.__exit__(None, None, None)  # not current before release (see PLATFORM.md)
+            self.ctx.release()
+
+    def __enter__(self) -> OffscreenOutput:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()

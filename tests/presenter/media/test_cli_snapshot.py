@@ -1,0 +1,78 @@
+"""`presenter snapshot`, run as a child process (it opens its own EGL context), read back from its PNGs."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from protocol.testpattern import Tag, decode_tag
+from tests.presenter.media.conftest import Written
+
+
+def snapshot(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "presenter", "snapshot", *args],
+        capture_output=True, text=True, check=False, timeout=120, env={**os.environ, **(env or {})},
+    )  # fmt: skip
+
+
+def png(path: Path) -> np.ndarray:
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    assert image is not None, path
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
+
+def test_quad_buffer_writes_left_and_right(written: Written, tmp_path: Path) -> None:
+    done = snapshot(str(written.manifest("separate")), "--rig", "quad-buffer", "--size", "320x240",
+                    "--frame", "3", "--out", str(tmp_path))  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == [str(tmp_path / "left.png"), str(tmp_path / "right.png")]
+    for eye in ("left", "right"):
+        image = png(tmp_path / f"{eye}.png")
+        assert image.shape == (240, 320, 3)
+        assert decode_tag(image) == Tag(eye=eye, index=3, mirrored_h=False, mirrored_v=False)
+
+
+def test_mode_override_and_catalog_id(written: Written, tmp_path: Path) -> None:
+    done = snapshot("foreign", "--catalog", str(written.folder), "--rig", "offscreen", "--mode", "top-bottom",
+                    "--size", "320x240", "--frame", "4", "--out", str(tmp_path))  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    screen = png(tmp_path / "screen.png")
+    assert not (tmp_path / "left.png").exists()
+    assert decode_tag(screen[:120]) == Tag(eye="left", index=4, mirrored_h=False, mirrored_v=False)
+    assert decode_tag(screen[120:]) == Tag(eye="right", index=4, mirrored_h=False, mirrored_v=False)
+    # the offscreen rig's photodiode patch (bottom-left, 40 px) is black on an odd frame... here frame 4: white
+    assert np.all(screen[-10:, :10] == 255)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--frame", "9"], "presenter snapshot: stimulus 'separate': --frame 9: expected 0..4"),
+        (["--frame", "0", "--rig", "nowhere"], "presenter snapshot: rig 'nowhere': no such file"),
+        (["--frame", "0", "--size", "big"], "argument --size: size 'big': expected WIDTHxHEIGHT"),
+    ],
+)
+def test_refusals_are_one_line(written: Written, tmp_path: Path, args: list[str], message: str) -> None:
+    base = [str(written.manifest("separate")), "--out", str(tmp_path)]
+    if "--rig" not in args:
+        base += ["--rig", "offscreen"]
+    done = snapshot(*base, *args)
+    assert done.returncode in (1, 2)
+    assert message in done.stderr
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_without_a_gl_driver_the_message_names_the_apt_command(written: Written, tmp_path: Path) -> None:
+    done = snapshot(str(written.manifest("separate")), "--rig", "offscreen", "--frame", "0", "--out", str(tmp_path),
+                    env={"LIBGL_DRIVERS_PATH": str(tmp_path / "no-drivers"), "EGL_LOG_LEVEL": "fatal"})  # fmt: skip
+    assert done.returncode == 1
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("presenter snapshot: cannot open an offscreen EGL OpenGL context: EGL found no Mesa driver")
+    assert "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri" in last

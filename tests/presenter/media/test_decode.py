@@ -1,0 +1,80 @@
+"""The decoder: both eyes in parallel threads, bounded memory, clean stop, probing foreign movies."""
+
+from __future__ import annotations
+
+import pytest
+
+from presenter.gpu.preload import PreloadTask
+from presenter.gpu.residency import Residency
+from presenter.media import open_stimulus, probe, spec_from_manifest, spec_from_movie
+from presenter.media.decode import QUEUE_FRAMES
+from tests.presenter.media.conftest import Written
+
+
+def _drain(decoder: object) -> list[tuple[str, int]]:
+    taken = []
+    while (frame := decoder.take(block=True)) is not None:  # type: ignore[attr-defined]
+        taken.append((frame.eye, frame.index))
+    return taken
+
+
+def test_two_stream_stimuli_decode_each_eye_in_its_own_thread(written: Written) -> None:
+    for name in ("separate", "two-files", "image-folders"):
+        decoder = open_stimulus(spec_from_manifest(written.manifest(name)))
+        assert sorted(t.name for t in decoder._threads) == [f"decode-{name}-left", f"decode-{name}-right"]
+        taken = _drain(decoder)
+        assert decoder.finished
+        for eye in ("left", "right"):  # each eye in frame order, however the threads interleave
+            assert [index for e, index in taken if e == eye] == list(range(written.frames))
+
+
+def test_single_stream_layouts_use_one_thread(written: Written) -> None:
+    decoder = open_stimulus(spec_from_manifest(written.manifest("frame-sequential")))
+    assert [t.name for t in decoder._threads] == ["decode-frame-sequential-frames"]
+    assert sorted(_drain(decoder)) == [(eye, k) for eye in ("left", "right") for k in range(written.frames)]
+
+
+def test_close_stops_the_threads_mid_stream(written: Written) -> None:
+    decoder = open_stimulus(spec_from_manifest(written.manifest("separate")))
+    assert decoder.take(block=True) is not None
+    decoder.close()
+    assert not any(t.is_alive() for t in decoder._threads)
+    assert not decoder.finished
+    assert decoder._queue.maxsize == QUEUE_FRAMES
+
+
+@pytest.mark.gl
+def test_sliced_preload_from_a_decoder(gl_ctx: object, written: Written) -> None:
+    residency = Residency(gl_ctx, max_layers=2)
+    task = PreloadTask(residency, open_stimulus(spec_from_manifest(written.manifest("two-files"))))
+    frame_bytes = task.source.description.pixels.frame_bytes  # 160x120 4:2:0: 28800
+    slices = 1
+    while not task.step(max_bytes=3 * frame_bytes, block=True):
+        slices += 1
+    # 10 eye frames (288000 bytes) plus their arrays of 2, 2 and 1 layers per eye (288000 bytes), in
+    # slices of at least 86400 bytes that stop after the frame that reaches it (at most 86400 more)
+    assert 4 <= slices <= 7
+    assert residency.get("two-files").description.frame_count == written.frames
+    residency.release()
+
+
+def test_foreign_movie_probe_counts_frames_and_picks_aspects(written: Written) -> None:
+    probed = probe(spec_from_movie(written.folder / "row-interleaved.mkv", layout="row-interleaved", left_rows="odd"))
+    assert probed.stream_frames == written.frames
+    assert probed.description.frame_count == written.frames and probed.description.fps == 25.0
+    # a field-multiplexed frame shows each field at the frame's aspect (768x576 PAL -> 4:3 fields)
+    assert probed.description.display_aspect == pytest.approx(160 / 240)
+    side = probe(spec_from_movie(written.folder / "side-by-side.mkv", layout="side-by-side")).description
+    assert (side.pixels.width, side.pixels.height, side.display_aspect) == (160, 120, pytest.approx(4 / 3))
+
+
+def test_manifest_values_win_over_the_probe(written: Written) -> None:
+    description = probe(spec_from_manifest(written.manifest("row-interleaved"))).description
+    assert description.display_aspect == pytest.approx(4 / 3)
+    assert (description.pixels.matrix, description.pixels.range) == ("bt601", "full")
+
+
+def test_take_after_close_returns_none(written: Written) -> None:
+    decoder = open_stimulus(spec_from_manifest(written.manifest("separate")))
+    decoder.close()
+    assert decoder.take(block=True) is None and not decoder.finished
