@@ -1,0 +1,432 @@
+"""Window outputs (glfw): the rig's windows, the compositor drawing into them, swap, keys, readback.
+
+    output = WindowOutput(rig)                   # OutputError: no display, no monitor, no stereo visual
+    task = PreloadTask(output.residency, source)  # stimuli go into output.residency, as offscreen
+    choice = pick_clock(rig, output)              # presenter.output.swap_clock: SwapClock or PacedClock
+    while not output.should_close:
+        keys = output.poll()                      # glfw events; key names pressed since the last poll
+        output.render(plan)                       # StereoPlan -> every surface of the mode, every window
+        flip = choice.clock.swap()                # the clock calls output.present() (and finish)
+    output.close()
+
+What the rig opens (`presenter.output.window_layout`): one window, fullscreen on the rig's monitor (by
+name or index) or windowed and resizable; a quad-buffer stereo window (`quad_buffer = "native"`:
+GL_BACK_LEFT and GL_BACK_RIGHT); or, for dual-projector "two-windows", one window per projector, the
+second sharing the first one's objects. `WindowOutput(rig, preview=True)` is the preview's single
+resizable window, where two-buffer modes (quad-buffer, dual-projector two-windows) show their two
+buffers side by side.
+
+The compositor always draws in the first window's context: a surface is that window's back buffer
+(or its left or right back buffer), or a texture that is then copied pixel for pixel into its window
+(`presenter.output.open_window`), in that window's own context for the second projector's. Buffers
+follow the window size: `poll` notices a resize and the compositor's `size_px` changes with it (the
+caller's `settings.size_px` is ignored). The output has the methods of the service loop's
+`ServiceOutput` (render, render_standby, promote_standby, present, finish, read_back, close).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from typing import Any
+
+import glfw
+import numpy as np
+
+from presenter.errors import OutputError
+from presenter.gpu.compositor import Compositor, Surface
+from presenter.gpu.plan import StereoPlan
+from presenter.gpu.preload import preload
+from presenter.gpu.programs import unbind_framebuffer
+from presenter.gpu.quadbuffer import quad_buffer_surfaces
+from presenter.gpu.residency import Residency, ResidentStimulus
+from presenter.gpu.settings import CompositorSettings
+from presenter.media.frames import FrameSource
+from presenter.output.displays import MonitorInfo, read_monitors
+from presenter.output.glfw_windows import (
+    GL_BACK,
+    GL_BACK_LEFT,
+    GL_BACK_RIGHT,
+    WindowRequest,
+    create_window,
+    glfw_session,
+    key_name,
+    window_context,
+)
+from presenter.output.open_window import OpenWindow
+from presenter.output.window_layout import SurfaceLayout, WindowPlan, plan_routes, plan_windows
+from presenter.rig_schema import Rig
+
+__all__ = ["WindowOutput"]
+
+log = logging.getLogger(__name__)
+
+class WindowOutput:
+    """The compositor drawing into the rig's windows; see the module docstring.
+
+    It has the methods of `presenter.service.output.ServiceOutput`: `keeps_images` is False (a back
+    buffer is undefined after a swap); the standby image is a set of textures that `promote_standby`
+    copies into the back buffers (the standby image itself stays as it was).
+    """
+
+    keeps_images = False
+    supports_standby = True
+
+    def __init__(
+        self,
+        rig: Rig,
+        *,
+        preview: bool = False,
+        title: str = "mirrorstim",
+        budget_bytes: int | None = None,
+        visible: bool = True,
+    ) -> None:
+        self.rig = rig
+        self._windows: list[OpenWindow] = []
+        self._keys: list[str] = []
+        self._resized = False
+        self._windowed_box: tuple[int, int, int, int] | None = None
+        self._textures: dict[str, tuple[Any, Any]] = {}  # texture surfaces: (texture, framebuffer)
+        self._standby: dict[str, tuple[Any, Any]] = {}  # the standby image, per surface
+        self._standby_plan: StereoPlan | None = None
+        self._surfaces: dict[str, Surface] = {}
+        self._compositor: Compositor | None = None
+        self._residency: Residency | None = None
+        self._layout = SurfaceLayout(buffer_size_px=(0, 0), routes=())
+        glfw_session.acquire()
+        try:
+            self.monitors: tuple[MonitorInfo, ...] = read_monitors()
+            for plan in plan_windows(rig, self.monitors, preview=preview):
+                self._open_window(plan, title, visible)
+            self.ctx = self._windows[0].ctx
+            self._windows[0].make_current()
+            self._residency = Residency(self.ctx, budget_bytes=budget_bytes)
+            layout = self._plan_routes(CompositorSettings.from_rig(rig, size_px=self._windows[0].size_px))
+            settings = CompositorSettings.from_rig(rig, size_px=layout.buffer_size_px)
+            self._compositor = Compositor(self.ctx, settings, self._residency)
+            self._build(layout)
+        except BaseException:
+            self.close()
+            raise
+        log.info("opened %s", "; ".join(w.plan.describe() for w in self._windows))
+
+    # --- opening ------------------------------------------------------------------------------------
+
+    def _open_window(self, plan: WindowPlan, title: str, visible: bool) -> None:
+        monitor = plan.monitor if plan.fullscreen else None
+        request = WindowRequest(
+            title=f"{title} ({plan.role} eye)" if plan.role in ("left", "right") else title,
+            size_px=plan.size_px, position_px=plan.position_px, stereo=plan.stereo, resizable=plan.resizable,
+            decorated=plan.decorated, visible=visible, monitor=None if monitor is None else monitor.handle,
+            refresh_hz=None if monitor is None else monitor.current.refresh_hz or None,
+        )  # fmt: skip
+        handle = create_window(request, share=self._windows[0].handle if self._windows else None)
+        try:
+            ctx = window_context(handle)
+            glfw.swap_interval(1)
+        except BaseException:
+            glfw.destroy_window(handle)
+            raise
+        self._windows.append(OpenWindow(handle, ctx, plan))
+        glfw.set_key_callback(handle, self._on_key)
+        glfw.set_framebuffer_size_callback(handle, self._on_resize)
+
+    def _on_key(self, window: Any, key: int, scancode: int, action: int, mods: int) -> None:
+        name = key_name(key, action)
+        if name is not None:
+            self._keys.append(name)
+
+    def _on_resize(self, window: Any, width: int, height: int) -> None:
+        self._resized = True
+
+    def _plan_routes(self, settings: CompositorSettings) -> SurfaceLayout:
+        sizes = [window.size_px for window in self._windows]
+        return plan_routes(settings.surface_names, sizes, stereo=self._windows[0].plan.stereo)
+
+    def _texture(self) -> tuple[Any, Any]:
+        texture = self.ctx.texture(self._layout.buffer_size_px, 4)
+        return texture, self.ctx.framebuffer(color_attachments=[texture])
+
+    def _build(self, layout: SurfaceLayout) -> None:
+        """(Re)create the surfaces of the compositor's mode for `layout` (first context current)."""
+        self._release_surfaces()
+        self._layout = layout
+        for route in layout.routes:
+            if route.kind == "window":
+                self._surfaces[route.surface] = Surface(name=route.surface, framebuffer=self.ctx.screen)
+            elif route.kind == "texture":
+                self._textures[route.surface] = self._texture()
+                self._surfaces[route.surface] = Surface(name=route.surface, framebuffer=self._textures[route.surface][1])
+        if any(route.kind.startswith("stereo") for route in layout.routes):
+            self._surfaces.update(quad_buffer_surfaces(self.ctx, glfw.get_proc_address))
+        for route in layout.routes:
+            if route.kind == "texture" and route.window > 0:
+                window = self._windows[route.window]
+                window.make_current()
+                glo = self._textures[route.surface][0].glo
+                window.textures[route.surface] = window.ctx.external_texture(glo, layout.buffer_size_px, 4, 0, "f1")
+                self._windows[0].make_current()
+
+    # --- state ------------------------------------------------------------------------------------------
+
+    @property
+    def compositor(self) -> Compositor:
+        if self._compositor is None:
+            raise OutputError("the window output is closed")
+        return self._compositor
+
+    @property
+    def residency(self) -> Residency:
+        if self._residency is None:
+            raise OutputError("the window output is closed")
+        return self._residency
+
+    @property
+    def settings(self) -> CompositorSettings:
+        return self.compositor.settings
+
+    @settings.setter
+    def settings(self, settings: CompositorSettings) -> None:
+        """New settings (mode, eyes, overlays); `size_px` is set from the windows."""
+        layout = self._plan_routes(settings)
+        self.compositor.settings = dataclasses.replace(settings, size_px=layout.buffer_size_px)
+        self._build(layout)
+
+    @property
+    def surfaces(self) -> dict[str, Surface]:
+        """The compositor's surfaces now (they change with the mode and the window size)."""
+        return dict(self._surfaces)
+
+    @property
+    def surface_names(self) -> tuple[str, ...]:
+        return tuple(self._surfaces)
+
+    @property
+    def layout(self) -> SurfaceLayout:
+        """The buffer size and where each surface goes in which window."""
+        return self._layout
+
+    @property
+    def window_count(self) -> int:
+        return len(self._windows)
+
+    def window_size(self, index: int = 0) -> tuple[int, int]:
+        """Framebuffer size of window `index` in pixels."""
+        return self._windows[index].size_px
+
+    @property
+    def monitor_refresh_hz(self) -> int:
+        """The refresh the first window's monitor reports (0: not reported, e.g. Xvfb)."""
+        window = self._windows[0]
+        handle = glfw.get_window_monitor(window.handle) or (
+            window.plan.monitor.handle if window.plan.monitor is not None else glfw.get_primary_monitor()
+        )
+        mode = glfw.get_video_mode(handle) if handle else None
+        return int(mode.refresh_rate) if mode else 0
+
+    @property
+    def should_close(self) -> bool:
+        """A window's close button was pressed (or the window manager asked it to close)."""
+        return any(glfw.window_should_close(window.handle) for window in self._windows)
+
+    @property
+    def fullscreen(self) -> bool:
+        return bool(glfw.get_window_monitor(self._windows[0].handle))
+
+    # --- per refresh --------------------------------------------------------------------------------
+
+    def poll(self) -> list[str]:
+        """Process window events; the key names (`presenter.output.keys`) pressed since the last poll.
+        A changed window size resizes the compositor's buffers here."""
+        glfw.poll_events()
+        if self._resized:
+            self.sync_size()
+        keys, self._keys = self._keys, []
+        return keys
+
+    def sync_size(self) -> None:
+        """Re-read the window sizes and resize the buffers if they changed (a minimised window: no change)."""
+        self._resized = False
+        if all(min(window.size_px) >= 2 for window in self._windows):
+            layout = self._plan_routes(self.settings)
+            if layout != self._layout:
+                log.info("window size %dx%d: buffers now %dx%d", *self._windows[0].size_px, *layout.buffer_size_px)
+                self.settings = self.settings
+
+    def preload(self, source: FrameSource) -> ResidentStimulus:
+        """Decode and upload a whole stimulus (blocking); `PreloadTask(output.residency, ...)` slices it."""
+        return preload(self.residency, source)
+
+    def render(self, plan: StereoPlan) -> None:
+        """Draw `plan` into every surface and copy texture surfaces into their windows (not swapped)."""
+        self.compositor.render(plan, self._surfaces)
+        self._forward()
+
+    def render_standby(self, plan: StereoPlan) -> None:
+        """Draw `plan` into the standby image (textures), for a later `promote_standby`."""
+        if not self._standby:
+            self._standby = {name: self._texture() for name in self._surfaces}
+        surfaces = {name: Surface(name=name, framebuffer=framebuffer) for name, (_, framebuffer) in self._standby.items()}
+        self.compositor.render(plan, surfaces)
+        self._check("drawing the standby image")
+        self._standby_plan = plan
+
+    def promote_standby(self) -> None:
+        """Copy the standby image into the windows' back buffers: the next `present` shows it."""
+        if self._standby_plan is None:
+            raise OutputError("promote_standby: no standby image was drawn (render_standby first)")
+        if not self._standby:  # dropped by a resize or a mode change: draw it again at the new size
+            self.render_standby(self._standby_plan)
+        first = self._windows[0]
+        height = self._layout.buffer_size_px[1]
+        for route in self._layout.routes:
+            texture = self._standby[route.surface][0]
+            if route.kind == "texture":
+                self._textures[route.surface][1].use()
+                first.copy(texture, (0, 0, *self._layout.buffer_size_px), target_height=height)
+            else:
+                self._surfaces[route.surface].use()  # the window's back buffer (left or right of a stereo one)
+                self.ctx.scissor = None
+                first.copy(texture, route.viewport_px)
+        self._forward()
+
+    def _forward(self) -> None:
+        """Copy the texture surfaces into the windows that show them."""
+        first = self._windows[0]
+        own = [route for route in self._layout.routes if route.kind == "texture" and route.window == 0]
+        if own:
+            self.ctx.screen.use()
+            self.ctx.scissor = None
+            self.ctx.clear(*self.settings.background_rgb, 1.0)  # around the buffers
+            for route in own:
+                first.copy(self._textures[route.surface][0], route.viewport_px)
+        others = [route for route in self._layout.routes if route.window > 0]
+        if others:
+            first.raw.flush()  # drawing in the first context must reach the shared textures
+            for route in others:
+                window = self._windows[route.window]
+                window.make_current()
+                window.ctx.screen.use()
+                window.copy(window.textures[route.surface], route.viewport_px)
+            first.make_current()
+        self._check("rendering into the window")
+
+    def _check(self, what: str) -> None:
+        error = self.ctx.error
+        if error != "GL_NO_ERROR":
+            raise OutputError(f"{what} failed: {error}")
+
+    def present(self) -> None:
+        """Swap every window's buffers (swap interval 1: on the next vsync where the display has one)."""
+        for window in reversed(self._windows):  # the first window last: its context stays current
+            window.make_current()
+            glfw.swap_buffers(window.handle)
+
+    def finish(self) -> None:
+        """glFinish in the compositor's context: returns once drawing and the last swap are done."""
+        self.ctx.finish()
+
+    def _single(self, what: str) -> OpenWindow:
+        if len(self._windows) != 1:
+            raise OutputError(f"{what} needs a single-window output; this one has {len(self._windows)} windows")
+        return self._windows[0]
+
+    def set_fullscreen(self, on: bool) -> None:
+        """Fullscreen on the window's monitor (the rig's, else the primary) or back to its windowed box."""
+        window = self._single("fullscreen toggling")
+        if on == self.fullscreen:
+            return
+        if on:
+            x, y = glfw.get_window_pos(window.handle)
+            width, height = glfw.get_window_size(window.handle)
+            self._windowed_box = (x, y, width, height)
+            monitor = window.plan.monitor.handle if window.plan.monitor is not None else glfw.get_primary_monitor()
+            mode = glfw.get_video_mode(monitor)
+            refresh = mode.refresh_rate or glfw.DONT_CARE
+            glfw.set_window_monitor(window.handle, monitor, 0, 0, mode.size.width, mode.size.height, refresh)
+        else:
+            x, y, width, height = self._windowed_box or (0, 0, *window.plan.size_px)
+            glfw.set_window_monitor(window.handle, None, x, y, width, height, glfw.DONT_CARE)  # type: ignore[arg-type]
+        self.sync_size()
+
+    def set_window_size(self, size_px: tuple[int, int]) -> None:
+        """Resize a windowed single-window output (the buffers follow)."""
+        glfw.set_window_size(self._single("resizing").handle, *size_px)
+        self.sync_size()
+
+    # --- readback -----------------------------------------------------------------------------------
+
+    def read(self, name: str) -> np.ndarray:
+        """Surface `name` as drawn (before the swap), (H, W, 3) uint8, row 0 at the top."""
+        route = self._layout.route(name)
+        width, height = self._layout.buffer_size_px
+        if route.kind == "texture":
+            data = self._textures[name][1].read(components=3, alignment=1)
+            return np.frombuffer(data, dtype=np.uint8).reshape(height, width, 3)[::-1].copy()
+        buffer = {"stereo-left": GL_BACK_LEFT, "stereo-right": GL_BACK_RIGHT}.get(route.kind, GL_BACK)
+        return self._read_window(0, buffer)[:height, :width].copy()
+
+    def read_all(self) -> dict[str, np.ndarray]:
+        """Every surface as drawn for the next swap, by surface name (as `OffscreenOutput.read_all`)."""
+        return {name: self.read(name) for name in self._surfaces}
+
+    def read_back(self) -> dict[str, np.ndarray]:
+        """`read_all`, under the name of `presenter.service.output.ServiceOutput`."""
+        return self.read_all()
+
+    def read_window(self, index: int = 0) -> np.ndarray:
+        """What window `index` will show at the next swap: its back buffer, (H, W, 3) uint8, top row first."""
+        return self._read_window(index, GL_BACK_LEFT if self._windows[index].plan.stereo else GL_BACK)
+
+    def _read_window(self, index: int, buffer: int) -> np.ndarray:
+        window = self._windows[index]
+        if index:
+            window.make_current()
+        try:
+            bound = getattr(window.ctx.fbo, "glo", 0)
+            return window.raw.read_back(window.size_px, buffer=buffer, restore_glo=bound)
+        finally:
+            if index:
+                self._windows[0].make_current()
+
+    # --- closing ------------------------------------------------------------------------------------
+
+    def _release_surfaces(self) -> None:
+        if not self._windows:
+            return
+        for window in self._windows[1:]:
+            if window.textures:
+                window.make_current()
+                window.release_textures()
+        self._windows[0].make_current()
+        if self._textures or self._standby:
+            unbind_framebuffer(self.ctx)
+        for texture, framebuffer in (*self._textures.values(), *self._standby.values()):
+            framebuffer.release()
+            texture.release()
+        self._textures.clear()
+        self._standby.clear()
+        self._surfaces.clear()
+
+    def close(self) -> None:
+        """Free every GL object and close the windows (safe to call twice); glfw stays initialised."""
+        if self._windows:
+            self._release_surfaces()
+            if self._compositor is not None:
+                self._compositor.release()
+            if self._residency is not None:
+                self._residency.release()
+            for window in reversed(self._windows):
+                window.make_current()
+                window.release()
+                glfw.make_context_current(None)  # type: ignore[arg-type]
+                glfw.destroy_window(window.handle)
+            self._windows.clear()
+        self._compositor = None
+        self._residency = None
+
+    def __enter__(self) -> WindowOutput:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()

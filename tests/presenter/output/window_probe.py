@@ -1,0 +1,78 @@
+"""Child process for the window tests: open each scenario's rig as a WindowOutput, draw one frame of the
+test pattern, and write what every window and surface holds (run as `python -m`, under X).
+
+    python -m tests.presenter.output.window_probe OUT_DIR SCENARIOS_JSON
+
+SCENARIOS_JSON is a list of {"name", "rig", "frame"}. For each scenario OUT_DIR/<name>.json says what
+was opened (or the OutputError that refused it), OUT_DIR/<name>-window<i>.npy is window i's back buffer
+and OUT_DIR/<name>-<surface>.npy each compositor surface. Then frame + 1 goes into the standby image,
+frame is drawn again, the standby image is promoted: OUT_DIR/<name>-standby-window<i>.npy. The GL work must stay out of the pytest
+process, which holds the shared EGL context (PLATFORM.md: EGL and GLX in one thread break).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from presenter.errors import OutputError
+from presenter.gpu.plan import StereoPlan
+from presenter.media.frames import ArraySource
+from presenter.output.window import WindowOutput
+from presenter.rig import load_rig
+from protocol.testpattern import make_stereo_frames
+
+FRAMES = 4
+EYE_SIZE = (160, 120)
+
+
+def stimulus() -> ArraySource:
+    left, right = make_stereo_frames(FRAMES, *EYE_SIZE)
+    return ArraySource.from_rgb(np.stack(list(left)), np.stack(list(right)), stimulus_id="pattern", fps=25)
+
+
+def probe(out: Path, name: str, rig_path: str, frame: int) -> dict[str, Any]:
+    try:
+        output = WindowOutput(load_rig(rig_path), title=f"probe {name}")
+    except OutputError as exc:
+        return {"error": str(exc)}
+    with output:
+        output.preload(stimulus())
+        output.render(StereoPlan.of("pattern", frame))
+        for index in range(output.window_count):
+            np.save(out / f"{name}-window{index}.npy", output.read_window(index))
+        for surface, image in output.read_all().items():
+            np.save(out / f"{name}-{surface}.npy", image)
+        facts = {
+            "windows": output.window_count,
+            "window_sizes": [list(output.window_size(i)) for i in range(output.window_count)],
+            "fullscreen": output.fullscreen,
+            "surfaces": list(output.surface_names),
+            "buffer_size_px": list(output.settings.size_px),
+            "monitor_refresh_hz": output.monitor_refresh_hz,
+            "routes": [[r.surface, r.window, r.kind, list(r.viewport_px)] for r in output.layout.routes],
+        }
+        output.present()
+        output.render_standby(StereoPlan.of("pattern", frame + 1))
+        output.render(StereoPlan.of("pattern", frame))
+        output.promote_standby()
+        for index in range(output.window_count):
+            np.save(out / f"{name}-standby-window{index}.npy", output.read_window(index))
+        output.present()
+        return facts
+
+
+def main() -> int:
+    out = Path(sys.argv[1])
+    for scenario in json.loads(sys.argv[2]):
+        facts = probe(out, scenario["name"], scenario["rig"], scenario["frame"])
+        (out / f"{scenario['name']}.json").write_text(json.dumps(facts), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
