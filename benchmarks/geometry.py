@@ -14,6 +14,14 @@ run-to-run determinism; triangulation throughput against cv2.triangulatePoints; 
 calibration points. Usage::
 
     .venv/bin/python benchmarks/geometry.py [--trials 200] [--paper-trials 20] [--json]
+
+Opt-in joint refinements (`authoring.geometry.stereo_refine`, `authoring calibrate-stereo`), same trials,
+same clicks, same held-out points and the same true-camera baseline; the extra information each uses is
+drawn from its own random stream, so the trials above are unchanged: a principal-point prior (10 px
+around the image centre; the rig's true offsets are up to 8 px), a baseline measured with a ruler
+(true 120 mm plus N(0, 1 mm) measurement error, sigma 1 mm), and stereo matches of --matches other
+scene points (uniform in the object's 200 mm cube, independent of the held-out points, 0.5 px clicks,
+their 3D never used).
 """
 
 from __future__ import annotations
@@ -30,6 +38,8 @@ import numpy as np
 
 from authoring.geometry import CalibrationOptions, Camera, calibrate, predicted_stereo_error, triangulate
 from authoring.geometry import projection as pj
+from authoring.geometry.priors import CalibrationPriors
+from authoring.geometry.stereo_refine import refine_calibration, refine_stereo
 
 SIZE = (768, 576)
 NOISE_PX = 0.5
@@ -83,6 +93,50 @@ def _cv2_calibrate(obj: np.ndarray, uv: np.ndarray) -> None:
 def _errors(trial: dict[str, Any], cams: list[Camera]) -> np.ndarray:
     result = triangulate(cams[0], cams[1], trial["uv_held"][0], trial["uv_held"][1])
     return np.asarray(np.linalg.norm(result.xyz - trial["held"], axis=1), dtype=float)
+
+
+BASELINE_SIGMA_M = 0.001
+PP_SIGMA_PX = 10.0
+# name -> (number of scene matches (0: none; None: --matches), principal-point prior, baseline prior)
+REFINEMENTS: dict[str, tuple[int | None, bool, bool]] = {
+    "pp_prior": (0, True, False),
+    "pp_baseline_priors": (0, True, True),
+    "matches": (None, False, False),
+    "matches_pp_prior": (None, True, False),
+    "matches_pp_baseline_priors": (None, True, True),
+}
+
+
+def _refined_cameras(t: dict[str, Any], seed: int, fits: list[Any], n_matches: int, pp: bool, base: bool) -> list[Camera]:
+    """The trial's pair refined with what a lab could add: matches of other scene points, priors."""
+    rng = np.random.default_rng([seed, 77])  # its own stream: trial_setup's draws are untouched
+    centre = 0.5 * (t["obj"].min(axis=0) + t["obj"].max(axis=0))
+    scene = centre + rng.uniform(-0.1, 0.1, (n_matches, 3))
+    scene_uv = [c.project(scene) + rng.normal(0, NOISE_PX, (n_matches, 2)) for c in t["cams"]]
+    true_base = float(np.linalg.norm(np.subtract(t["cams"][0].position, t["cams"][1].position)))
+    measured = true_base + float(np.random.default_rng([seed, 88]).normal(0.0, BASELINE_SIGMA_M))
+    priors = CalibrationPriors(click_noise_px=NOISE_PX, principal_point_sigma_px=PP_SIGMA_PX if pp else None,
+                               baseline_m=measured if base else None, baseline_sigma_m=BASELINE_SIGMA_M if base else None)
+    if n_matches == 0 and not base:
+        return [refine_calibration(fits[k], t["obj"], t["uv_cal"][k], priors).camera for k in range(2)]
+    ref = refine_stereo(fits[0], fits[1], t["obj"], t["uv_cal"][0], t["obj"], t["uv_cal"][1],
+                        scene_uv_left=scene_uv[0] if n_matches else None,
+                        scene_uv_right=scene_uv[1] if n_matches else None, priors=priors)
+    return [ref.left.camera, ref.right.camera]
+
+
+def run_refinements(trials: int, n_matches: int) -> dict[str, float]:
+    """Ratio (median 3D error, refined / true cameras, same held-out clicks) of each opt-in refinement."""
+    err_true: list[np.ndarray] = []
+    err: dict[str, list[np.ndarray]] = {name: [] for name in REFINEMENTS}
+    for seed in range(trials):
+        t = trial_setup(seed)
+        fits = [calibrate(t["obj"], t["uv_cal"][k], SIZE) for k in range(2)]
+        err_true.append(_errors(t, t["cams"]))
+        for name, (m, pp, base) in REFINEMENTS.items():
+            err[name].append(_errors(t, _refined_cameras(t, seed, fits, n_matches if m is None else m, pp, base)))
+    med_true = float(np.median(np.concatenate(err_true)))
+    return {name: float(np.median(np.concatenate(e))) / med_true for name, e in err.items()}
 
 
 def run(trials: int, paper_trials: int, sweep_trials: int) -> dict[str, Any]:
@@ -173,10 +227,27 @@ def run(trials: int, paper_trials: int, sweep_trials: int) -> dict[str, Any]:
         out["error_ratio_paper"] = float(np.median(np.concatenate(err_paper)) / np.median(np.concatenate(err_true_paper)))
     out["targets"] = {
         "error_ratio_le_1.10": out["error_ratio_fast"] <= 1.10,
+        "error_ratio_le_1.10_opt_in_matches_pp_baseline": None,
         "identical_across_runs": deterministic,
         "fast_under_50_ms_per_camera": out["calibration_ms_per_camera_max"]["fast"] < 50.0,
     }
     return out
+
+
+def _refinement_rows(r: dict[str, Any]) -> list[tuple[str, str]]:
+    ref = r.get("error_ratio_opt_in")
+    if not ref:
+        return []
+    m = r["opt_in_matches"]
+    labels = {
+        "pp_prior": f"opt-in: principal-point prior {PP_SIGMA_PX:g} px",
+        "pp_baseline_priors": f"opt-in: + baseline prior {BASELINE_SIGMA_M * 1000:g} mm",
+        "matches": f"opt-in: {m} stereo matches (joint)",
+        "matches_pp_prior": f"opt-in: {m} matches + pp prior",
+        "matches_pp_baseline_priors": f"opt-in: {m} matches + pp + baseline",
+    }
+    return [(labels[k], f"{v:.3f}" + ("  (target <= 1.10)" if k == "matches_pp_baseline_priors" else ""))
+            for k, v in ref.items()]
 
 
 def _table(r: dict[str, Any]) -> str:
@@ -191,6 +262,7 @@ def _table(r: dict[str, Any]) -> str:
         ("ratio predicted at the centre (1st order)", f"{r['error_ratio_predicted_at_centre']:.3f}"),
         ("ratio, principal point fixed at centre", f"{r['error_ratio_fixed_principal_point']:.3f}"),
         ("ratio with 24 / 48 points", f"{r['error_ratio_by_points']['24']:.3f} / {r['error_ratio_by_points']['48']:.3f}"),
+        *_refinement_rows(r),
         ("calibration, fast (median / max)", f"{ms['fast']:.2f} / {mx['fast']:.2f} ms per camera  (target < 50)"),
         ("calibration, paper (median / max)", f"{ms.get('paper', float('nan')):.0f} / {mx.get('paper', float('nan')):.0f} ms per camera"),
         ("calibration, cv2.calibrateCamera", f"{ms['opencv']:.2f} ms per camera (fast / cv2 = {ms['fast'] / ms['opencv']:.1f}x)"),
@@ -204,7 +276,8 @@ def _table(r: dict[str, Any]) -> str:
     ]
     width = max(len(k) for k, _ in rows)
     lines = [f"{k:<{width}}  {v}" for k, v in rows]
-    lines.append("targets: " + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in r["targets"].items()))
+    lines.append("targets: " + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in r["targets"].items()
+                                         if v is not None))
     return "\n".join(lines)
 
 
@@ -213,10 +286,20 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=200)
     parser.add_argument("--paper-trials", type=int, default=20, help="trials also calibrated by the paper's method")
     parser.add_argument("--sweep-trials", type=int, default=50, help="trials per point count of the sweep")
+    parser.add_argument("--refine-trials", type=int, default=None,
+                        help="trials of the opt-in joint refinements (default: --trials; 0: skip)")
+    parser.add_argument("--matches", type=int, default=100, help="stereo matches per trial for the refinements")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     args = parser.parse_args()
     logging.basicConfig(level=logging.ERROR)  # calibration warnings are counted in the results instead
     result = run(args.trials, min(args.paper_trials, args.trials), args.sweep_trials)
+    refine_trials = args.trials if args.refine_trials is None else args.refine_trials
+    if refine_trials > 0:
+        ratios = run_refinements(refine_trials, args.matches)
+        result["refine_trials"], result["opt_in_matches"], result["error_ratio_opt_in"] = refine_trials, args.matches, ratios
+        result["targets"]["error_ratio_le_1.10_opt_in_matches_pp_baseline"] = ratios["matches_pp_baseline_priors"] <= 1.10
+    else:
+        del result["targets"]["error_ratio_le_1.10_opt_in_matches_pp_baseline"]
     print(json.dumps(result, indent=2) if args.json else _table(result))
 
 

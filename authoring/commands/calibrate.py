@@ -11,10 +11,12 @@ import numpy as np
 from authoring import project as projects
 from authoring.geometry.calibration import METHODS, Calibration, CalibrationOptions, calibrate
 from authoring.geometry.camera import Camera
-from authoring.errors import ProjectError
+from authoring.errors import CalibrationError, ProjectError
 from authoring.geometry.files import covariance_from_json, read_camera, read_points, write_json
 from authoring.geometry.model import ParameterCovariance
+from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_error import predicted_stereo_error
+from authoring.geometry.stereo_refine import refine_calibration
 from authoring.tracking.marks import EYES, Eye
 
 __all__ = ["register", "run"]
@@ -33,6 +35,10 @@ CAMERA.json:  K, R (world to camera), t, fov_deg (horizontal), principal_point, 
 Methods: fast (default; linear DLT start + Levenberg-Marquardt, a few ms) or paper (the paper's
 conjugate gradient from starting points on a sphere around the object, keeping the best; seconds;
 also warns when distinct camera poses fit almost equally well). Both are deterministic.
+
+With --principal-point-sigma PX the fit adds a prior: the principal point lies within PX (1 sigma)
+of the image centre (assumes a lens without shift; weighed against clicks of --click-noise-px). For
+both cameras at once, with stereo matches and a measured baseline, see `authoring calibrate-stereo`.
 
 With --stereo-with OTHER_CAMERA.json (or --project, once both eyes are calibrated) it also predicts
 the 3D error of the stereo pair at the object's centre for clicks of --click-noise-px.
@@ -61,6 +67,8 @@ def register(subparsers: Any) -> None:
                         help="the other eye's camera: predict the pair's 3D error at the object's centre")
     parser.add_argument("--click-noise-px", type=float, default=0.5, metavar="PX",
                         help="click noise for the predicted 3D error (default 0.5)")
+    parser.add_argument("--principal-point-sigma", type=float, metavar="PX",
+                        help="prior: the principal point is within PX (1 sigma) of the image centre")
     parser.add_argument("--project", metavar="PROJECT.json", help="also store matches and camera in this project")
     parser.add_argument("--eye", choices=EYES,
                         help="which eye this camera is (needed with --project; with --stereo-with, default left)")
@@ -89,6 +97,11 @@ def _prediction(
 def run(args: argparse.Namespace) -> int:
     if args.project and not args.eye:
         raise ProjectError(f"--project {args.project}: needs --eye left or right (which camera this is)")
+    if args.principal_point_sigma is not None and (args.fix_principal_point or args.principal_point):
+        raise CalibrationError(
+            f"--principal-point-sigma {args.principal_point_sigma:g} with a fixed principal point: choose one "
+            "(a prior lets the principal point move within the sigma; fixing it does not)"
+        )
     size, xyz, uv = read_points(args.points)
     options = CalibrationOptions(
         method=args.method, fix_principal_point=bool(args.fix_principal_point or args.principal_point),
@@ -96,7 +109,12 @@ def run(args: argparse.Namespace) -> int:
         distortion=args.distortion, n_starts=args.starts, fov_guess_deg=args.fov_guess_deg,
     )
     result = calibrate(xyz, uv, size, options)
+    if args.principal_point_sigma is not None:
+        priors = CalibrationPriors(click_noise_px=args.click_noise_px, principal_point_sigma_px=args.principal_point_sigma)
+        result = refine_calibration(result, xyz, uv, priors, options)
     out: dict[str, Any] = {**result.camera.to_json(), **result.report_json()}
+    if args.principal_point_sigma is not None:
+        out["priors"] = priors.to_json()
     cam, unc = result.camera, result.uncertainty
     print(f"calibrated ({result.method}) from {len(xyz)} points: rms {result.rms_px:.3f} px, max "
           f"{result.residuals_px.max():.3f} px; fov {cam.fov_deg:.3f} +- {unc['fov_deg']:.3f} deg; position "
