@@ -18,7 +18,7 @@ from presenter.errors import PresenterError
 from protocol.errors import ProtocolError
 
 # Module names under presenter.commands, in the order `--help` lists them.
-COMMANDS: tuple[str, ...] = ("snapshot", "inspect", "displays", "preview")
+COMMANDS: tuple[str, ...] = ("snapshot", "inspect", "displays", "preview", "serve", "selftest")
 
 
 def build_parser() -> argparse.ArgumentParser:

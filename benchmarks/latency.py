@@ -1,0 +1,416 @@
+"""Benchmark: trigger-to-onset latency, command round trips and a soak, on a served presenter (issue 4).
+
+A presenter runs in a child process (`presenter serve`, paced offscreen clock at 60 Hz, side-by-side,
+--size per eye pair) and this process is the controller (protocol.client):
+
+- triggers: `--triggers` trials armed, then played after a random delay (uniform over one period, so
+  the receipt falls at a random phase); (onset flip - trigger receipt) in ms and refreshes, and the
+  share on the first vsync after receipt among receipts >= 2 ms before that vsync (target >= 99.9 %);
+- at: `--at` trials played with `at` 40-90 ms ahead on the presenter clock (via sync_time); the share
+  whose onset flipped on the reply's target vsync (target 100 %);
+- round trip: `time` and `status` requests idle and while a trial plays (median, p99), beside a raw
+  pyzmq DEALER/ROUTER echo of the same bytes, served by a child process, measured in the same run
+  (targets: median <= 2x the echo; p99 < one refresh while playing);
+- soak: a trial plays for `--minutes` (default 10) while another stimulus is loaded and unloaded every
+  5 s and a child process floods the presenter with `status` requests at 1 kHz; missed refreshes
+  (target 0), load times, requests answered. Beside it, over the same minutes, a child process that
+  only sleeps to 1 ms before each 60 Hz vsync counts how often the machine itself woke it late: the
+  baseline for missed refreshes on a shared or virtual machine.
+
+`--priority realtime` runs the presenter's frame thread on SCHED_FIFO (and the baseline probe too);
+`--llvmpipe-threads 0` makes Mesa's software renderer draw on that thread.
+
+    .venv/bin/python benchmarks/latency.py                 # the full run (10-minute soak)
+    .venv/bin/python benchmarks/latency.py --minutes 1     # a shorter soak
+    .venv/bin/python benchmarks/latency.py --quick         # for development: fewer of everything
+    .venv/bin/python benchmarks/latency.py --json          # one JSON object instead of the table
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+REFRESH_HZ = 60.0
+PERIOD_S = 1.0 / REFRESH_HZ
+FIRST_VSYNC_LEAD_S = 0.002  # the target's condition: receipt at least this long before the vsync
+READY = re.compile(r"presenter serve: ready; commands (\S+); events (\S+); log (\S+)")
+ECHO = """
+import sys, zmq
+ctx = zmq.Context(); sock = ctx.socket(zmq.ROUTER); port = sock.bind_to_random_port("tcp://127.0.0.1")
+print(port, flush=True)
+while True:
+    frames = sock.recv_multipart()
+    if frames[-1] == b"quit":
+        break
+    sock.send_multipart(frames)
+"""
+PROBE = """
+import os, sys, time
+seconds, lead = float(sys.argv[1]), float(sys.argv[2])
+if sys.argv[3] == "realtime":
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
+period = 1 / 60; start = time.monotonic(); late = over = k = 0; worst = 0.0
+while (k := k + 1) * period < seconds:
+    deadline = start + k * period - lead
+    while (left := deadline - time.monotonic()) > 0:
+        time.sleep(left)
+    woke = time.monotonic() - deadline
+    late += woke > lead; over += woke > period; worst = max(worst, woke)
+print(k - 1, late, over, worst, flush=True)
+"""
+FLOOD = """
+import sys, time, zmq
+endpoint, seconds = sys.argv[1], float(sys.argv[2])
+ctx = zmq.Context(); sock = ctx.socket(zmq.DEALER); sock.setsockopt(zmq.LINGER, 0); sock.connect(endpoint)
+sent = answered = 0
+start = time.monotonic(); due = start
+while (now := time.monotonic()) < start + seconds:
+    if now >= due:
+        sent += 1
+        sock.send(b'{"v":1,"id":%d,"cmd":"status"}' % sent, zmq.NOBLOCK)
+        due += 0.001
+    while sock.poll(0):
+        sock.recv(); answered += 1
+    time.sleep(max(0.0, min(due - time.monotonic(), 0.0005)))
+end = time.monotonic() + 2.0
+while answered < sent and sock.poll(max(1, int((end - time.monotonic()) * 1000))):
+    sock.recv(); answered += 1
+print(sent, answered, flush=True)
+"""
+
+
+def percentile(values: list[float], share: float) -> float:
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, max(0, round(share * (len(ordered) - 1))))]
+
+
+def write_catalog(folder: Path) -> Path:
+    """Test-pattern stimuli at the paper's eye size: one to play, one to load and unload, one frame to trigger."""
+    from authoring.export import write_stimulus
+    from protocol.testpattern import make_stereo_frames
+
+    left, right = make_stereo_frames(60, 768, 288)
+    for stimulus_id, frames, fps in (("play", 60, 30), ("swap", 60, 30), ("trigger", 2, 60)):
+        if not (folder / f"{stimulus_id}.stim.toml").exists():
+            write_stimulus(folder, stimulus_id, list(left[:frames]), list(right[:frames]), fps=fps, catalog=folder,
+                           display_aspect="4/3")  # fmt: skip
+    return folder
+
+
+def write_rig(folder: Path, size: tuple[int, int]) -> Path:
+    path = folder / "bench-rig.toml"
+    path.write_text(
+        "schema_version = 1\n[output]\nmode = \"side-by-side\"\n[display]\nkind = \"offscreen\"\n"
+        f"refresh_hz = {REFRESH_HZ}\nsize_px = [{size[0]}, {size[1]}]\n[overlays.photodiode]\nenabled = true\n"
+        "[clock]\nkind = \"paced\"\n",
+        encoding="utf-8",
+    )
+    return path
+
+
+class Presenter:
+    """`presenter serve` in a child process."""
+
+    def __init__(self, rig: Path, catalog: Path, log_dir: Path, priority: str, llvmpipe_threads: int | None) -> None:
+        self.priority = priority
+        env = dict(os.environ)
+        if llvmpipe_threads is not None:
+            env["LP_NUM_THREADS"] = str(llvmpipe_threads)
+        argv = [sys.executable, "-m", "presenter", "serve", "--rig", str(rig), "--catalog", str(catalog),
+                "--commands", "tcp://127.0.0.1:*", "--events", "tcp://127.0.0.1:*", "--log-dir", str(log_dir),
+                "--priority", priority]  # fmt: skip
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.stderr_path = log_dir / "presenter-stderr.txt"
+        with self.stderr_path.open("w", encoding="utf-8") as stderr:  # a file: a full pipe would stall it
+            self.process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=stderr, text=True, cwd=ROOT, env=env)
+        line = self.process.stdout.readline() if self.process.stdout else ""
+        match = READY.match(line)
+        if match is None:
+            self.process.kill()
+            self.process.communicate()
+            raise SystemExit(f"presenter did not start: {line!r} {self.stderr_path.read_text(encoding='utf-8')[-2000:]}")
+        self.commands, self.events = match[1], match[2]
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            self.process.communicate(timeout=60)
+
+
+def measure_echo(samples: int) -> list[float]:
+    """Round trips of the raw pyzmq DEALER/ROUTER echo (a child process), seconds."""
+    import zmq
+
+    echo = subprocess.Popen([sys.executable, "-c", ECHO], stdout=subprocess.PIPE, text=True)
+    port = int(echo.stdout.readline()) if echo.stdout else 0
+    ctx = zmq.Context()
+    sock = ctx.socket(zmq.DEALER)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.connect(f"tcp://127.0.0.1:{port}")
+    body = b'{"v":1,"id":1,"cmd":"time"}'
+    rtts = []
+    for _ in range(samples + 50):
+        start = time.perf_counter()
+        sock.send(body)
+        sock.recv()
+        rtts.append(time.perf_counter() - start)
+    sock.send(b"quit")
+    sock.close()
+    ctx.term()
+    echo.wait(timeout=30)
+    return rtts[50:]
+
+
+def round_trips(client: Any, command: Any, samples: int) -> list[float]:
+    rtts = []
+    for _ in range(samples):
+        start = time.perf_counter()
+        client.request(command)
+        rtts.append(time.perf_counter() - start)
+    return rtts
+
+
+def stats_ms(values: list[float]) -> dict[str, float]:
+    return {"median_ms": statistics.median(values) * 1e3, "p99_ms": percentile(values, 0.99) * 1e3,
+            "max_ms": max(values) * 1e3, "n": len(values)}  # fmt: skip
+
+
+def run_triggers(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
+    from protocol.messages import TrialEnd, TrialOnset
+
+    latencies, eligible, first = [], 0, 0
+    for index in range(count):
+        client.arm("trigger", f"trg-{index}", end_frame=0)
+        time.sleep(rng.random() * PERIOD_S)  # a random phase of the refresh
+        played = client.play()
+        onset = client.wait_event(TrialOnset, timeout_s=5, match=lambda e, i=index: e.trial_id == f"trg-{i}")
+        client.wait_event(TrialEnd, timeout_s=5, match=lambda e, i=index: e.trial_id == f"trg-{i}")
+        latency = onset.t_flip - played.t_receipt
+        latencies.append(latency)
+        to_first = latency - (latency // PERIOD_S) * PERIOD_S  # receipt to the first vsync after it
+        if to_first >= FIRST_VSYNC_LEAD_S:
+            eligible += 1
+            first += latency < PERIOD_S
+        while client.next_event(0) is not None:
+            pass
+    return {
+        "n": count,
+        "latency_ms": stats_ms(latencies) | {"min_ms": min(latencies) * 1e3},
+        "latency_refreshes_median": statistics.median(latencies) / PERIOD_S,
+        "latency_refreshes_max": max(latencies) / PERIOD_S,
+        "eligible": eligible,
+        "on_first_vsync": first,
+        "share_first_vsync": first / eligible if eligible else 0.0,
+    }
+
+
+def run_at(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
+    from protocol.messages import TrialEnd, TrialOnset
+
+    on_target, errors = 0, []
+    for index in range(count):
+        if index % 50 == 0:
+            client.sync_time(8)
+        client.arm("trigger", f"at-{index}", end_frame=0)
+        at = client.to_presenter(time.monotonic()) + 0.040 + rng.random() * 0.050
+        played = client.play(at=at)
+        onset = client.wait_event(TrialOnset, timeout_s=5, match=lambda e, i=index: e.trial_id == f"at-{i}")
+        client.wait_event(TrialEnd, timeout_s=5, match=lambda e, i=index: e.trial_id == f"at-{i}")
+        on_target += onset.vsync == played.target_vsync and not played.late
+        errors.append(abs(onset.t_flip - at))
+        while client.next_event(0) is not None:
+            pass
+    return {"n": count, "on_target": on_target, "share_on_target": on_target / count,
+            "max_abs_onset_minus_at_ms": max(errors) * 1e3}  # fmt: skip
+
+
+def run_soak(presenter: Presenter, client: Any, minutes: float, *, loads: bool = True, flood: bool = True) -> dict[str, Any]:
+    from protocol.messages import FrameMissed, StimulusLoaded, TrialEnd, TrialOnset
+
+    seconds = minutes * 60.0
+    missed_before = client.status().missed_refreshes
+    client.arm("play", "soak", loops=1_000_000)
+    client.play()
+    onset = client.wait_event(TrialOnset, timeout_s=10, match=lambda e: e.trial_id == "soak")
+    flooding = subprocess.Popen([sys.executable, "-c", FLOOD, presenter.commands, str(seconds if flood else 0)],
+                                stdout=subprocess.PIPE, text=True)  # fmt: skip
+    # The machine's own wake-up jitter over the same minutes: a sleep loop at 60 Hz that wakes 1 ms
+    # (the presenter's switch lead) before each vsync; a wake-up later than that is a refresh the
+    # presenter could not have made either.
+    probe = subprocess.Popen([sys.executable, "-c", PROBE, str(seconds), "0.001", presenter.priority],
+                             stdout=subprocess.PIPE, text=True)  # fmt: skip
+    load_times, cycles, missed_events, missed_at = [], 0, 0, []
+    start = time.monotonic()
+    while time.monotonic() - start < seconds:
+        cycle_start = time.monotonic()
+        if loads:
+            client.load("swap")
+            loaded = client.wait_event(StimulusLoaded, timeout_s=30, match=lambda e: e.stimulus == "swap")
+            load_times.append(time.monotonic() - cycle_start)
+            if not loaded.ok:
+                raise SystemExit(f"soak: loading 'swap' failed: {loaded.error_message}")
+            client.unload("swap")
+            cycles += 1
+        while (event := client.next_event(max(0.0, cycle_start + 5.0 - time.monotonic()))) is not None:
+            if isinstance(event, FrameMissed):
+                missed_events += 1
+                missed_at.append(round(client.to_local(event.t_flip) - cycle_start, 3))
+            if time.monotonic() >= cycle_start + 5.0:
+                break
+    client.stop()
+    end = client.wait_event(TrialEnd, timeout_s=10, match=lambda e: e.trial_id == "soak")
+    sent, answered = (int(v) for v in (flooding.communicate(timeout=60)[0].split() or ["0", "0"]))
+    wakeups, late, over, worst = probe.communicate(timeout=60)[0].split()
+    return {
+        "minutes": minutes,
+        "refreshes": end.vsync - onset.vsync,
+        "missed_refreshes_trial": end.missed_refreshes,
+        "missed_refreshes_total": client.status().missed_refreshes - missed_before,
+        "frame_missed_events": missed_events,
+        "load_unload_cycles": cycles,
+        "load_s_median": statistics.median(load_times) if load_times else 0.0,
+        "load_s_max": max(load_times) if load_times else 0.0,
+        "missed_s_into_cycle": missed_at[:50],
+        "status_sent": sent,
+        "status_answered": answered,
+        "probe_wakeups": int(wakeups),
+        "probe_late_1ms": int(late),
+        "probe_late_1_refresh": int(over),
+        "probe_worst_ms": float(worst) * 1e3,
+    }
+
+
+def run(args: argparse.Namespace) -> dict[str, Any]:
+    from protocol.client import PresenterClient
+    from protocol.messages import StimulusLoaded, Status, Time
+
+    rng = random.Random(4)
+    workdir = Path(args.workdir or tempfile.mkdtemp(prefix="latency-"))
+    catalog = write_catalog(workdir / "catalog")
+    presenter = Presenter(write_rig(workdir, args.size), catalog, workdir / "logs", args.priority, args.llvmpipe_threads)
+    result: dict[str, Any] = {"size_px": list(args.size), "refresh_hz": REFRESH_HZ, "cpus": os.cpu_count(),
+                              "priority": args.priority, "llvmpipe_threads": args.llvmpipe_threads,
+                              "load_average": os.getloadavg()[0]}  # fmt: skip
+    try:
+        with PresenterClient(presenter.commands, presenter.events, timeout_s=10) as client:
+            client.hello("latency-benchmark")
+            for stimulus in ("play", "trigger"):
+                if client.load(stimulus).state == "loading":
+                    client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e, s=stimulus: e.stimulus == s)
+            client.sync_time(16)
+            result["echo"] = stats_ms(measure_echo(args.round_trips))
+            result["rtt_time_idle"] = stats_ms(round_trips(client, Time(), args.round_trips))
+            result["rtt_status_idle"] = stats_ms(round_trips(client, Status(), args.round_trips))
+            client.arm("play", "rtt", loops=1_000_000)
+            client.play()
+            result["rtt_time_playing"] = stats_ms(round_trips(client, Time(), args.round_trips))
+            result["rtt_status_playing"] = stats_ms(round_trips(client, Status(), args.round_trips))
+            client.stop()
+            while client.next_event(0.2) is not None:
+                pass
+            result["triggers"] = run_triggers(client, args.triggers, rng)
+            result["at"] = run_at(client, args.at, rng)
+            result["soak"] = run_soak(presenter, client, args.minutes, loads=not args.no_loads, flood=not args.no_flood)
+            client.shutdown()
+    finally:
+        presenter.close()
+    return result
+
+
+def targets(result: dict[str, Any]) -> list[tuple[str, str, bool]]:
+    period_ms = PERIOD_S * 1e3
+    echo = result["echo"]["median_ms"]
+    return [
+        (">= 99.9% of onsets on the first vsync (receipt >= 2 ms before it)",
+         f"{result['triggers']['share_first_vsync']:.2%} of {result['triggers']['eligible']}",
+         result["triggers"]["share_first_vsync"] >= 0.999),
+        ("`at` onsets on the target vsync 100%", f"{result['at']['share_on_target']:.2%} of {result['at']['n']}",
+         result["at"]["share_on_target"] == 1.0),
+        ("round trip median <= 2x raw echo (time, idle)", f"{result['rtt_time_idle']['median_ms'] / echo:.2f}x",
+         result["rtt_time_idle"]["median_ms"] <= 2 * echo),
+        ("round trip median <= 2x raw echo (time, playing)", f"{result['rtt_time_playing']['median_ms'] / echo:.2f}x",
+         result["rtt_time_playing"]["median_ms"] <= 2 * echo),
+        ("round trip p99 < one refresh while playing (status)", f"{result['rtt_status_playing']['p99_ms']:.2f} ms",
+         result["rtt_status_playing"]["p99_ms"] < period_ms),
+        (f"0 missed refreshes in the {result['soak']['minutes']:g}-minute soak",
+         str(result["soak"]["missed_refreshes_total"]), result["soak"]["missed_refreshes_total"] == 0),
+    ]  # fmt: skip
+
+
+def print_table(result: dict[str, Any]) -> None:
+    w, h = result["size_px"]
+    print(f"latency benchmark: paced offscreen {result['refresh_hz']:g} Hz, side-by-side {w}x{h}, priority "
+          f"{result['priority']}, LP_NUM_THREADS {result['llvmpipe_threads']}, "
+          f"{result['cpus']} CPUs (load average {result['load_average']:.2f} at start)")  # fmt: skip
+    print(f"{'round trip (ms)':34} {'median':>8} {'p99':>8} {'max':>8} {'ratio':>7}")
+    echo = result["echo"]["median_ms"]
+    for key, label in (("echo", "raw pyzmq DEALER/ROUTER echo"), ("rtt_time_idle", "time, idle"),
+                       ("rtt_status_idle", "status, idle"), ("rtt_time_playing", "time, playing"),
+                       ("rtt_status_playing", "status, playing")):  # fmt: skip
+        row = result[key]
+        print(f"{label:34} {row['median_ms']:8.3f} {row['p99_ms']:8.3f} {row['max_ms']:8.3f} {row['median_ms'] / echo:6.2f}x")
+    t = result["triggers"]
+    lat = t["latency_ms"]
+    print(f"triggers ({t['n']}): onset - receipt median {lat['median_ms']:.2f} ms, p99 {lat['p99_ms']:.2f}, "
+          f"min {lat['min_ms']:.2f}, max {lat['max_ms']:.2f} ms ({t['latency_refreshes_max']:.2f} refreshes); "
+          f"first vsync {t['on_first_vsync']}/{t['eligible']}")  # fmt: skip
+    a = result["at"]
+    print(f"at ({a['n']}): on target {a['on_target']}/{a['n']}, |onset - at| max {a['max_abs_onset_minus_at_ms']:.2f} ms")
+    s = result["soak"]
+    print(f"soak {s['minutes']:g} min: missed refreshes {s['missed_refreshes_total']} (in the trial {s['missed_refreshes_trial']}), "
+          f"{s['load_unload_cycles']} load/unload cycles (load median {s['load_s_median']:.2f} s, max {s['load_s_max']:.2f} s), "
+          f"status flood {s['status_answered']}/{s['status_sent']} answered")  # fmt: skip
+    print(f"  machine baseline over the soak: a {result['priority']} 60 Hz sleep loop woke > 1 ms late "
+          f"{s['probe_late_1ms']} of {s['probe_wakeups']} times, > 1 refresh late {s['probe_late_1_refresh']}, "
+          f"worst {s['probe_worst_ms']:.1f} ms")  # fmt: skip
+    print("targets:")
+    for name, value, met in targets(result):
+        print(f"  [{'met' if met else 'NOT met'}] {name}: {value}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--minutes", type=float, default=10.0, help="soak length (default 10)")
+    parser.add_argument("--triggers", type=int, default=1000)
+    parser.add_argument("--at", type=int, default=200)
+    parser.add_argument("--round-trips", type=int, default=2000)
+    parser.add_argument("--size", type=lambda s: tuple(int(v) for v in s.split("x")), default=(1536, 576),
+                        help="framebuffer WxH (default 1536x576, the offscreen rig's)")  # fmt: skip
+    parser.add_argument("--priority", choices=("normal", "realtime"), default="normal",
+                        help="the presenter's frame thread priority (presenter serve --priority)")
+    parser.add_argument("--llvmpipe-threads", type=int, help="LP_NUM_THREADS for the presenter (0: Mesa's software "
+                        "renderer draws on the frame thread, at its priority)")
+    parser.add_argument("--quick", action="store_true", help="100 triggers, 50 at, 300 round trips, 0.25-minute soak")
+    parser.add_argument("--no-loads", action="store_true", help="soak without the load/unload cycle (diagnosis)")
+    parser.add_argument("--no-flood", action="store_true", help="soak without the status flood (diagnosis)")
+    parser.add_argument("--workdir", help="keep the stimuli and logs here (default: a temporary folder)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    args = parser.parse_args()
+    if args.quick:
+        args.triggers, args.at, args.round_trips, args.minutes = 100, 50, 300, min(args.minutes, 0.25)
+    result = run(args)
+    result["targets"] = [{"target": n, "measured": v, "met": m} for n, v, m in targets(result)]
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print_table(result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+"""`presenter selftest --rig RIG`: present the test pattern, time the refresh, read back, give a verdict.
+
+Opens the rig's output, presents tagged test-pattern frames (generated in memory) for `--seconds` on
+the rig's clock while timing every refresh, then draws each frame again and reads back every buffer
+the output can, decoding which eye and which frame each displayed eye shows
+(presenter.service.selftest). Prints the figures and `verdict: PASS` or `verdict: FAIL` with the
+reasons; exits 0 on PASS, 1 on FAIL.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from presenter.gpu.settings import OUTPUT_MODES
+from presenter.commands.serve import rig_from_args
+from presenter.rig_schema import CLOCK_KINDS
+from presenter.service.selftest import run_selftest
+
+__all__ = ["register", "run"]
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0.1 <= value <= 600:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number of seconds in 0.1..600")
+    return value
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "selftest",
+        help="check a rig: refresh timing and what each eye receives (PASS/FAIL)",
+        description=__doc__.split("\n\n")[1],
+        epilog="examples:\n  presenter selftest --rig offscreen\n  presenter selftest --rig lab2.toml --seconds 10",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
+    parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
+    parser.add_argument("--clock", choices=CLOCK_KINDS, help="override the rig's clock (virtual: no timing, tests)")
+    parser.add_argument("--seconds", type=_seconds, default=2.0, help="how long to time the refresh (default 2)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    report = run_selftest(rig_from_args(args), seconds=args.seconds)
+    sys.stdout.write(report.text() + "\n")
+    return 0 if report.passed else 1

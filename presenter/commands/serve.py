@@ -1,0 +1,130 @@
+"""`presenter serve --rig RIG --catalog DIR`: present stimuli on network triggers until told to stop.
+
+Binds a ZeroMQ ROUTER for commands and a PUB for events (127.0.0.1 unless the rig or the flags
+say otherwise; `tcp://127.0.0.1:*` takes any free port), reads the catalog, and runs the service loop
+(presenter.service.server) until a `shutdown` command, SIGINT or SIGTERM; then it stops a playing
+trial, closes the session log and exits 0. When ready it prints one line to stdout:
+
+    presenter serve: ready; commands tcp://127.0.0.1:5555; events tcp://127.0.0.1:5556; log DIR/ses-..._events.tsv
+
+so a script can wait for it instead of sleeping. Protocol: protocol/PROTOCOL.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from presenter.gpu.settings import OUTPUT_MODES
+from presenter.rig import load_rig, resolve_rig, with_mode, with_overrides
+from presenter.rig_schema import CLOCK_KINDS, Rig
+from presenter.service.app import ServeOptions, build_service
+from presenter.service.errors import ServiceError
+from presenter.service.priority import realtime_priority
+
+__all__ = ["register", "rig_from_args", "run"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_LOG_DIR = Path("presenter-logs")
+# The loop thread must get the GIL back quickly from decoder and writer threads (default: 5 ms).
+SWITCH_INTERVAL_S = 0.0005
+
+
+def _positive(text: str) -> int:
+    value = int(text) if text.isdigit() else -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 0")
+    return value
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "serve",
+        help="present stimuli on ZeroMQ triggers from an experiment controller",
+        description="\n\n".join(__doc__.split("\n\n")[1:]),
+        epilog="examples:\n"
+        "  presenter serve --rig offscreen --catalog stimuli\n"
+        "  presenter serve --rig offscreen --catalog stimuli --clock virtual --log-dir logs --verify-tags 1\n"
+        "  presenter serve --rig lab2.toml --catalog /data/stimuli --commands tcp://0.0.0.0:5555",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
+    parser.add_argument("--catalog", type=Path, required=True, metavar="DIR", help="the catalog folder (catalog.toml)")
+    parser.add_argument("--commands", metavar="ENDPOINT", help="ROUTER endpoint (default: the rig's, tcp://127.0.0.1:5555)")
+    parser.add_argument("--events", metavar="ENDPOINT", help="PUB endpoint (default: the rig's, tcp://127.0.0.1:5556)")
+    parser.add_argument(
+        "--clock",
+        choices=CLOCK_KINDS,
+        help="virtual: deterministic lockstep (tests); paced: wall clock (offscreen, Xvfb); swap: a display's vsync",
+    )
+    parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
+    parser.add_argument(
+        "--log-dir", type=Path, default=DEFAULT_LOG_DIR, metavar="DIR",
+        help=f"folder for the session's events.tsv (default: ./{DEFAULT_LOG_DIR})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--verify-tags", type=_positive, default=0, metavar="N",
+        help="read back every N-th refresh of each trial and log the eye tags it shows (tests; costs time)",
+    )  # fmt: skip
+    parser.add_argument("--no-verify", action="store_true", help="skip the manifests' frame checksums when loading")
+    parser.add_argument(
+        "--priority", choices=("normal", "realtime"), default="normal",
+        help="realtime: run the frame thread on SCHED_FIFO (Linux; needs CAP_SYS_NICE or an rtprio limit)",
+    )  # fmt: skip
+    parser.set_defaults(func=run)
+
+
+def rig_from_args(args: argparse.Namespace) -> Rig:
+    """The rig named by --rig, with --mode and --clock applied (validated like the file)."""
+    rig = load_rig(resolve_rig(args.rig))
+    if args.mode:
+        rig = with_mode(rig, args.mode)
+    if args.clock:
+        rig = with_overrides(rig, {"clock.kind": args.clock}, origin="--clock")
+    return rig
+
+
+def run(args: argparse.Namespace) -> int:
+    rig = rig_from_args(args)
+    options = ServeOptions(
+        rig=rig,
+        catalog=args.catalog,
+        commands=args.commands,
+        events=args.events,
+        log_dir=args.log_dir,
+        verify_tags_every=args.verify_tags,
+        verify_checksums=not args.no_verify,
+    )
+    service = build_service(options)
+    if args.priority == "realtime":
+        try:
+            realtime_priority()
+        except ServiceError:
+            service.close()
+            raise
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        log.info("signal %s: shutting down", signal.Signals(signum).name)
+        service.request_shutdown()
+
+    previous = {signum: signal.signal(signum, stop) for signum in (signal.SIGINT, signal.SIGTERM)}
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+    log_path = service.event_log.events_path if service.event_log is not None else "none"
+    sys.stdout.write(
+        f"presenter serve: ready; commands {service.transport.commands_endpoint}; "
+        f"events {service.transport.events_endpoint}; log {log_path}\n"
+    )
+    sys.stdout.flush()
+    try:
+        service.run()
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    sys.stdout.write(f"presenter serve: stopped after {service.refreshes} refreshes; log {log_path}\n")
+    return 0

@@ -1,0 +1,29 @@
+"""The real-time presenter service: ZeroMQ commands in, frames out, events and a session log back.
+
+    service = build_service(ServeOptions(rig=rig, catalog=Path("stimuli")))
+    service.run()
+
+Modules: `server` (the loop: one thread owns GL; its docstring is the timing policy), `handlers`
+(command -> core/loader/GPU -> reply), `transport` (the only zmq import: ROUTER + PUB), `publisher`
+(events, numbered per topic), `loader` (decoding in worker threads, GPU upload in slices), `stimuli`
+(the served catalog), `eventlog` (BIDS-style events.tsv from a writer thread), `readback` (eye tags of
+presented images), `output` (the `ServiceOutput` protocol and its offscreen implementation), `wire`
+(core data <-> protocol messages), `app` (assembly from a rig), `errors` (ServiceError).
+"""
+
+from presenter.service.app import ServeOptions, build_service, make_clock, make_output
+from presenter.service.errors import ServiceError
+from presenter.service.output import OffscreenServiceOutput, ServiceOutput
+from presenter.service.server import LoopConfig, Service
+
+__all__ = [
+    "LoopConfig",
+    "OffscreenServiceOutput",
+    "ServeOptions",
+    "Service",
+    "ServiceError",
+    "ServiceOutput",
+    "build_service",
+    "make_clock",
+    "make_output",
+]

@@ -1,0 +1,195 @@
+"""The session log: a BIDS-style `events.tsv` (one row per trial) written by a writer thread.
+
+    log = EventLog.open(Path("logs"), t_origin=clock.now(), rig="offscreen", refresh_hz=60.0)
+    log.trial(trial_log, stim_file="grasp-01.mkv")   # from the frame loop: a queue put, nothing else
+    log.tag_sample(sample)                            # --verify-tags: decoded here, in the writer thread
+    log.close()                                       # drains the queue, closes the files
+
+Files, in the log folder, for session `ses-YYYYmmddTHHMMSS` (the wall-clock start):
+
+    <session>_events.tsv    onset duration trial_type stim_file trial_id missed_refreshes, then extras
+    <session>_events.json   the BIDS sidecar: what each column means, and the session's time origin
+    <session>_tags.tsv      with --verify-tags: what each displayed eye showed (presenter.service.readback)
+
+`onset` is seconds from the session's time origin (`t_origin`, presenter clock, in the sidecar) to
+the trial's first flip; `t_onset` etc. are the raw presenter-clock times. A trial stopped before its
+onset has `onset` at its target time, `duration` 0 and `onset_vsync` n/a. Each row is flushed when
+written, so a crash loses at most the trial in flight. Write errors are logged, never raised into
+the frame loop.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import logging
+import queue
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO
+
+from presenter.core import TrialLog
+from presenter.service.errors import ServiceError
+from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
+
+__all__ = ["EVENT_COLUMNS", "EventLog", "format_value"]
+
+log = logging.getLogger(__name__)
+
+EVENT_COLUMNS: dict[str, str] = {
+    "onset": "seconds from the session's time origin (t_origin_s) to the trial's first flip",
+    "duration": "seconds from the first flip to the first flip without the trial's frames",
+    "trial_type": "the stimulus id",
+    "stim_file": "the stimulus media file(s), relative to the catalog folder",
+    "trial_id": "the controller's trial id",
+    "missed_refreshes": "display refreshes missed during the trial",
+    "t_onset": "presenter clock (s) of the first flip",
+    "t_receipt": "presenter clock (s) when the play command was read",
+    "t_target": "presenter clock (s) the onset was scheduled for",
+    "target_vsync": "vsync the onset was scheduled for",
+    "onset_vsync": "vsync of the first flip",
+    "end_vsync": "first vsync without the trial's frames",
+    "frames_shown": "stimulus frames that reached the screen (all loops)",
+    "start_frame": "first stimulus frame played (0-based)",
+    "end_frame": "last stimulus frame played (inclusive)",
+    "loops": "times the frames were played",
+    "reason": "completed, or stopped (stop, blank or shutdown)",
+}
+
+
+def format_value(value: object) -> str:
+    """A TSV cell: n/a for None, six decimals for floats, lower-case booleans."""
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6f}"
+    return str(value).replace("\t", " ").replace("\n", " ")
+
+
+@dataclass(frozen=True, slots=True)
+class _TrialItem:
+    log: TrialLog
+    stim_file: str
+
+
+class EventLog:
+    """The writer thread and its files (see the module docstring)."""
+
+    def __init__(self, events: IO[str], tags: IO[str] | None, *, t_origin: float, paths: tuple[Path, ...]) -> None:
+        self._events = events
+        self._tags = tags
+        self._t_origin = t_origin
+        self.paths = paths
+        self._queue: queue.SimpleQueue[_TrialItem | TagSample | None] = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._write_all, name="event-log", daemon=True)
+        self._closed = False
+        self._thread.start()
+
+    @classmethod
+    def open(
+        cls,
+        folder: Path,
+        *,
+        t_origin: float,
+        rig: str,
+        refresh_hz: float,
+        tags: bool = False,
+        session: str | None = None,
+    ) -> EventLog:
+        """Create the session's files in `folder` (created); ServiceError when that is impossible."""
+        session = session or dt.datetime.now().strftime("ses-%Y%m%dT%H%M%S")
+        events_path = folder / f"{session}_events.tsv"
+        sidecar = folder / f"{session}_events.json"
+        tags_path = folder / f"{session}_tags.tsv"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if events_path.exists():
+                raise ServiceError(f"--log-dir '{folder}': session log '{events_path.name}' exists already")
+            description = {name: {"Description": text} for name, text in EVENT_COLUMNS.items()}
+            description["t_origin_s"] = {"Description": "presenter clock (s) that onset counts from", "Value": t_origin}  # type: ignore[dict-item]
+            description["rig"] = {"Description": "the display rig", "Value": rig}  # type: ignore[dict-item]
+            description["refresh_hz"] = {"Description": "display refresh rate", "Value": refresh_hz}  # type: ignore[dict-item]
+            sidecar.write_text(json.dumps(description, indent=2) + "\n", encoding="utf-8")
+            events = events_path.open("x", encoding="utf-8", newline="\n")
+            tag_file = tags_path.open("x", encoding="utf-8", newline="\n") if tags else None
+        except OSError as exc:
+            raise ServiceError(f"--log-dir '{folder}': cannot write the session log: {exc}") from exc
+        events.write("\t".join(EVENT_COLUMNS) + "\n")
+        events.flush()
+        if tag_file is not None:
+            tag_file.write("\t".join(TAG_COLUMNS) + "\n")
+            tag_file.flush()
+        paths = (events_path, sidecar) + ((tags_path,) if tags else ())
+        return cls(events, tag_file, t_origin=t_origin, paths=paths)
+
+    @property
+    def events_path(self) -> Path:
+        return self.paths[0]
+
+    @property
+    def tags_path(self) -> Path | None:
+        return self.paths[2] if len(self.paths) > 2 else None
+
+    def trial(self, trial_log: TrialLog, *, stim_file: str) -> None:
+        """Queue one finished trial (from the frame loop: never blocks)."""
+        self._queue.put(_TrialItem(trial_log, stim_file))
+
+    def tag_sample(self, sample: TagSample) -> None:
+        """Queue a read-back refresh for tag decoding (ignored when the log has no tags file)."""
+        if self._tags is not None:
+            self._queue.put(sample)
+
+    def close(self) -> None:
+        """Write what is queued, then close the files (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._queue.put(None)
+        self._thread.join()
+        for handle in (self._events, self._tags):
+            if handle is not None:
+                handle.close()
+
+    # --- the writer thread ------------------------------------------------------------------------
+
+    def _write_all(self) -> None:
+        while (item := self._queue.get()) is not None:
+            try:
+                if isinstance(item, _TrialItem):
+                    self._write(self._events, self._trial_row(item))
+                elif self._tags is not None:
+                    for reading in read_tags(item):
+                        self._write(self._tags, reading.row())
+            except OSError as exc:
+                log.error("session log: writing failed: %s", exc)
+
+    @staticmethod
+    def _write(handle: IO[str], values: tuple[object, ...]) -> None:
+        handle.write("\t".join(format_value(value) for value in values) + "\n")
+        handle.flush()
+
+    def _trial_row(self, item: _TrialItem) -> tuple[object, ...]:
+        trial = item.log
+        t_onset = trial.t_onset if trial.t_onset is not None else trial.t_target
+        return (
+            t_onset - self._t_origin,
+            trial.duration_s,
+            trial.stimulus_id,
+            item.stim_file,
+            trial.trial_id,
+            trial.missed_refreshes,
+            trial.t_onset,
+            trial.t_received,
+            trial.t_target,
+            trial.target_vsync,
+            trial.onset_vsync,
+            trial.end_vsync,
+            trial.frames_shown,
+            trial.start_frame,
+            trial.end_frame,
+            trial.loops,
+            trial.reason,
+        )

@@ -1,0 +1,267 @@
+"""One command in, one reply out: what each protocol command does to the core, the loader and the GPU.
+
+    commands = Commands(context)
+    reply = commands.handle(request, t_received=clock.now())    # OkReply or ErrorReply, never raises
+
+Every refusal is an error reply naming what was attempted, the bad value and what is allowed:
+the core's `CoreError`s keep their code (`busy`, `not_armed`, ...; `bad_rate` becomes the nearest code
+of the protocol in use, see `presenter.service.wire`), ids the catalog does not list are
+`unknown_stimulus`. A command that fails for a reason nobody foresaw (a presenter bug) is answered
+`internal` and logged with its traceback; the service goes on.
+
+`play` takes its target from `context.next_target()`: the first vsync whose image is not drawn yet.
+`load` of a loaded stimulus with the same options is a no-op (`loaded`); with other options it is
+reloaded unless it is armed or playing (`busy`).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from typing import Protocol
+
+from presenter.core import CoreError, PresenterCore, VsyncTarget
+from presenter.errors import PresenterError
+from presenter.gpu.residency import Residency
+from presenter.service import wire
+from presenter.service.loader import Loader
+from presenter.service.stimuli import LoadOptions, ServedCatalog
+from protocol import messages as msg
+from protocol.errors import ProtocolError
+from protocol.msg_schema import MAX_LIST_ITEMS
+
+__all__ = ["SOFTWARE", "Commands", "Refusal", "ServiceContext"]
+
+log = logging.getLogger(__name__)
+
+SOFTWARE = "mirrorstim presenter 0.1.0"
+
+
+class Refusal(PresenterError):
+    """A command the service refuses for a reason of its own (not the core's): code, field, allowed."""
+
+    def __init__(self, message: str, *, code: msg.ErrorCode, field: str = "", allowed: str = "") -> None:
+        super().__init__(message)
+        self.code = code
+        self.field = field
+        self.allowed = allowed
+
+
+class ServiceContext(Protocol):
+    """What the commands act on (the service loop provides it)."""
+
+    core: PresenterCore
+    catalog: ServedCatalog
+    loader: Loader
+    rig_name: str
+    refresh_hz: float
+
+    @property
+    def residency(self) -> Residency: ...
+
+    def now(self) -> float: ...
+
+    def next_target(self) -> VsyncTarget: ...
+
+    def notice(self, level: msg.LogLevel, message: str) -> None: ...
+
+    def forget_images(self, stimulus_id: str) -> None: ...
+
+    def request_shutdown(self) -> None: ...
+
+
+class Commands:
+    """Dispatches requests to one method per command (see the module docstring)."""
+
+    def __init__(self, context: ServiceContext) -> None:
+        self.context = context
+        self.options: dict[str, LoadOptions] = {}  # the options each loaded or loading stimulus has
+        self._handlers: dict[type[msg.Command], Callable[[msg.Command, float], msg.Result]] = {
+            msg.Hello: self._hello,  # type: ignore[dict-item]
+            msg.Time: self._time,  # type: ignore[dict-item]
+            msg.Catalog: self._catalog,  # type: ignore[dict-item]
+            msg.Load: self._load,  # type: ignore[dict-item]
+            msg.Unload: self._unload,  # type: ignore[dict-item]
+            msg.Arm: self._arm,  # type: ignore[dict-item]
+            msg.Play: self._play,  # type: ignore[dict-item]
+            msg.Stop: self._stop,  # type: ignore[dict-item]
+            msg.Blank: self._blank,  # type: ignore[dict-item]
+            msg.Fixation: self._fixation,  # type: ignore[dict-item]
+            msg.Status: self._status,  # type: ignore[dict-item]
+            msg.Shutdown: self._shutdown,  # type: ignore[dict-item]
+        }
+
+    def handle(self, request: msg.Request, *, t_received: float) -> msg.Reply:
+        command = request.command
+        handler = self._handlers.get(type(command))
+        try:
+            if handler is None:
+                raise Refusal(f"command {command.CMD!r}: this presenter cannot do it yet", code=msg.ErrorCode.UNKNOWN_COMMAND)
+            return msg.OkReply(id=request.id, result=handler(command, t_received))
+        except CoreError as exc:
+            return msg.ErrorReply(id=request.id, error=wire.error_info(wire.refusal_code(exc), str(exc)))
+        except Refusal as exc:
+            info = wire.error_info(exc.code, str(exc), field=exc.field, allowed=exc.allowed)
+            return msg.ErrorReply(id=request.id, error=info)
+        except (PresenterError, ProtocolError) as exc:
+            return msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, f"{command.CMD}: {exc}"))
+        except Exception as exc:  # the request boundary: a bug answers `internal`, the service keeps running
+            log.exception("command %r (request id %r) failed", command.CMD, request.id)
+            text = f"{command.CMD}: presenter bug: {type(exc).__name__}: {exc}"
+            return msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.INTERNAL, text))
+
+    # --- the commands ---------------------------------------------------------------------------------
+
+    def _hello(self, command: msg.Hello, t_received: float) -> msg.HelloResult:
+        context = self.context
+        context.notice("info", f"controller {command.client!r} said hello")  # also a handshake for subscribers
+        return msg.HelloResult(software=SOFTWARE, rig=context.rig_name, refresh_hz=context.refresh_hz, t=context.now())
+
+    def _time(self, command: msg.Time, t_received: float) -> msg.TimeResult:
+        return msg.TimeResult(t=self.context.now())
+
+    def _catalog(self, command: msg.Catalog, t_received: float) -> msg.CatalogResult:
+        core = self.context.core
+        entries = tuple(
+            msg.CatalogEntry(stimulus=item.stimulus_id, frames=item.frames, fps=item.fps,
+                             loaded=core.is_resident(item.stimulus_id))
+            for item in self.context.catalog.items()
+        )  # fmt: skip
+        return msg.CatalogResult(stimuli=entries[:MAX_LIST_ITEMS])
+
+    def _known(self, stimulus_id: str, what: str) -> None:
+        if self.context.catalog.get(stimulus_id) is None:
+            catalog = self.context.catalog
+            raise Refusal(
+                f"{what} stimulus {stimulus_id!r}: not in the catalog ({catalog.listing()})",
+                code=msg.ErrorCode.UNKNOWN_STIMULUS,
+                field="stimulus",
+                allowed=catalog.listing(2048),
+            )
+
+    def _load(self, command: msg.Load, t_received: float) -> msg.LoadResult:
+        stimulus_id = command.stimulus
+        self._known(stimulus_id, "load")
+        options = LoadOptions(
+            layout=command.layout, left_rows=command.left_rows, first_eye=command.first_eye, swap_eyes=command.swap_eyes
+        )
+        core = self.context.core
+        if core.is_resident(stimulus_id):
+            if self.options.get(stimulus_id, LoadOptions()) == options:
+                return msg.LoadResult(stimulus=stimulus_id, state="loaded")
+            self._unload_resident(stimulus_id, what=f"load {stimulus_id!r} with other options")
+        core.begin_load(stimulus_id)
+        self.context.loader.start(stimulus_id, options)
+        self.options[stimulus_id] = options
+        item = self.context.catalog.get(stimulus_id)
+        if item is not None:
+            try:
+                rate = core.frame_rate(stimulus_id, item.fps)
+            except CoreError as exc:
+                self.context.notice("warning", f"load {stimulus_id!r}: it will not arm on this display: {exc}")
+            else:
+                if rate.warning is not None:
+                    self.context.notice("warning", rate.warning)
+        return msg.LoadResult(stimulus=stimulus_id, state="loading")
+
+    def _unload_resident(self, stimulus_id: str, *, what: str) -> int:
+        try:
+            self.context.core.unload(stimulus_id)
+        except CoreError as exc:
+            if exc.code == "busy":
+                raise CoreError(f"{what}: {exc}", code="busy") from exc
+            raise
+        self.context.forget_images(stimulus_id)
+        self.options.pop(stimulus_id, None)
+        return self.context.residency.unload(stimulus_id)
+
+    def _unload(self, command: msg.Unload, t_received: float) -> msg.UnloadResult:
+        self._known(command.stimulus, "unload")
+        freed = self._unload_resident(command.stimulus, what=f"unload {command.stimulus!r}")
+        return msg.UnloadResult(stimulus=command.stimulus, bytes_freed=freed)
+
+    def _arm(self, command: msg.Arm, t_received: float) -> msg.ArmResult:
+        self._known(command.stimulus, "arm")
+        armed = self.context.core.arm(
+            command.stimulus,
+            trial_id=command.trial_id,
+            start_frame=command.start_frame,
+            end_frame=command.end_frame,
+            loops=command.loops,
+            on_end=command.on_end,
+        )
+        return wire.build(
+            msg.ArmResult,
+            trial_id=armed.trial_id,
+            stimulus=armed.stimulus_id,
+            start_frame=armed.start_frame,
+            end_frame=armed.end_frame,
+            frames=armed.frames,
+            loops=armed.loops,
+            refreshes_per_frame=armed.refreshes_per_frame,
+            total_refreshes=armed.total_refreshes,
+            duration_s=armed.duration_s,
+            warnings=armed.warnings,
+        )
+
+    def _play(self, command: msg.Play, t_received: float) -> msg.PlayResult:
+        started = self.context.core.play(
+            command.trial_id, t_received=t_received, next_vsync=self.context.next_target(), at=command.at
+        )
+        for warning in started.warnings:
+            self.context.notice("warning", warning)
+        return wire.build(
+            msg.PlayResult,
+            trial_id=started.trial_id,
+            t_receipt=t_received,
+            target_vsync=started.target_vsync,
+            t_target=started.t_target,
+            late=started.late,
+            warnings=started.warnings,
+        )
+
+    def _stop(self, command: msg.Stop, t_received: float) -> msg.StopResult:
+        stopped = self.context.core.stop(t_received=t_received, then=command.then)
+        return msg.StopResult(trial_id=stopped, target_vsync=self.context.next_target().vsync)
+
+    def _blank(self, command: msg.Blank, t_received: float) -> msg.BlankResult:
+        self.context.core.blank(t_received=t_received)
+        return msg.BlankResult(target_vsync=self.context.next_target().vsync)
+
+    def _fixation(self, command: msg.Fixation, t_received: float) -> msg.FixationState:
+        core = self.context.core
+        core.set_fixation(
+            core.fixation.changed(
+                visible=command.visible,
+                x=command.x,
+                y=command.y,
+                radius=command.radius,
+                luminance=command.luminance,
+                dim_luminance=command.dim_luminance,
+                dimmed=command.dimmed,
+            )
+        )
+        return wire.fixation_result(core.fixation)
+
+    def _status(self, command: msg.Status, t_received: float) -> msg.StatusResult:
+        status = self.context.core.status()
+        armed = status.armed
+        trial_id = status.trial_id if status.trial_id is not None else (armed.trial_id if armed else None)
+        stimulus = status.playing_stimulus_id or (armed.stimulus_id if armed else None) or status.holding_stimulus_id
+        return msg.StatusResult(
+            state=status.state,
+            t=self.context.now(),
+            vsync=status.last_vsync,  # None only before the first flip, which comes before any command
+            refresh_hz=self.context.refresh_hz,
+            trial_id=trial_id,
+            stimulus=stimulus,
+            frame=status.frame,
+            loaded=tuple(info.stimulus_id for info in status.resident),
+            loading=status.loading,
+            missed_refreshes=status.missed_refreshes,
+            fixation=wire.fixation_result(status.fixation),
+        )
+
+    def _shutdown(self, command: msg.Shutdown, t_received: float) -> msg.ShutdownResult:
+        self.context.request_shutdown()
+        return msg.ShutdownResult()

@@ -1,0 +1,178 @@
+"""The rig self-test: present the test pattern, time the refreshes, read back and decode every eye.
+
+    report = run_selftest(rig)              # the rig's output and clock; `clock=` / `ctx=` for tests
+    print(report.text()); exit(0 if report.passed else 1)
+
+Two phases, so that reading back never disturbs the timing:
+
+1. timing: a looped trial of test-pattern frames (one frame per refresh, generated in memory with
+   `protocol.testpattern`) runs through the real core and clock for `seconds`; the flip times give
+   the measured refresh period and its jitter, the core counts missed refreshes, and the draw times
+   say how much of the period drawing takes;
+2. readback: each of the frames is drawn once more and every buffer read back (where the output can);
+   each displayed eye's tag must name that eye (the other with `swap_eyes`), that frame, and the
+   rig's mirroring of that eye.
+
+It passes when no refresh was missed, the measured refresh is within the rig's `refresh_tolerance`
+of `refresh_hz`, and every readable eye showed what it should. Modes whose pixels mix both eyes
+(anaglyph) are reported as not readable, not as failures.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from presenter.core import Clock, PresenterCore, StimulusInfo
+from presenter.gpu.overlays import OverlayState
+from presenter.gpu.plan import StereoPlan, plan_from_frame_plan
+from presenter.gpu.preload import preload
+from presenter.media.frames import ArraySource
+from presenter.rig import core_config
+from presenter.rig_schema import Rig
+from presenter.service.app import make_clock, make_output, rig_name
+from presenter.service.readback import TagReading, TagSample, read_tags
+from protocol.testpattern import make_stereo_frames
+
+__all__ = ["SelftestReport", "run_selftest"]
+
+STIMULUS = "selftest-pattern"
+FRAMES = 12
+EYE_SIZE = (320, 240)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SelftestReport:
+    rig: str
+    mode: str
+    renderer: str
+    clock: str
+    refresh_hz: float
+    refreshes: int
+    missed_refreshes: int
+    period_s: tuple[float, float]  # measured mean and standard deviation
+    draw_s: tuple[float, float]  # median and maximum draw time
+    readings: tuple[TagReading, ...]
+    expected_mirror: dict[str, tuple[bool, bool]] = field(default_factory=dict)
+    tolerance: float = 0.01
+
+    def mirror_ok(self, reading: TagReading) -> bool:
+        expected = self.expected_mirror.get(reading.display_eye, (False, False))
+        return (reading.mirrored_h, reading.mirrored_v) == expected
+
+    @property
+    def reasons(self) -> list[str]:
+        """Why it fails (empty: it passes)."""
+        reasons = []
+        if self.missed_refreshes:
+            reasons.append(
+                f"{self.missed_refreshes} of {self.refreshes} refreshes missed (drawing took up to "
+                f"{self.draw_s[1] * 1e3:.1f} ms of a {1e3 / self.refresh_hz:.1f} ms period)"
+            )
+        measured = 1.0 / self.period_s[0] if self.period_s[0] > 0 else 0.0
+        if abs(measured - self.refresh_hz) > self.tolerance * self.refresh_hz:
+            reasons.append(f"measured refresh {measured:.3f} Hz is not within {self.tolerance:.1%} of {self.refresh_hz:g} Hz")
+        for reading in self.readings:
+            if reading.error and reading.tag_eye is None and "no tag to read" in reading.error:
+                continue
+            where = f"{reading.surface} buffer, {reading.display_eye} eye, frame {reading.frame}"
+            if reading.tag_eye is None:
+                reasons.append(f"{where}: no tag read: {reading.error}")
+            elif not reading.ok:
+                reasons.append(f"{where}: shows the {reading.tag_eye} eye's frame {reading.tag_index}, expected the "
+                               f"{reading.expected_eye} eye's frame {reading.frame}")  # fmt: skip
+            elif not self.mirror_ok(reading):
+                reasons.append(f"{where}: mirrored h={reading.mirrored_h} v={reading.mirrored_v}, the rig says "
+                               f"h={self.expected_mirror[reading.display_eye][0]} v={self.expected_mirror[reading.display_eye][1]}")  # fmt: skip
+        return reasons
+
+    @property
+    def passed(self) -> bool:
+        return not self.reasons
+
+    def text(self) -> str:
+        mean, sd = self.period_s
+        lines = [
+            f"rig {self.rig}: mode {self.mode}, renderer {self.renderer}, clock {self.clock}",
+            f"refresh: {self.refreshes} refreshes, measured {1.0 / mean if mean else 0:.3f} Hz "
+            f"(period {mean * 1e3:.3f} ms, sd {sd * 1e3:.3f} ms; rig {self.refresh_hz:g} Hz), "
+            f"{self.missed_refreshes} missed",
+            f"drawing: median {self.draw_s[0] * 1e3:.2f} ms, max {self.draw_s[1] * 1e3:.2f} ms per refresh",
+        ]
+        readable = [r for r in self.readings if r.tag_eye is not None]
+        lines.append(f"readback: {len(readable)} of {len(self.readings)} eye images decoded")
+        for eye in sorted({r.display_eye for r in self.readings}):
+            mine = [r for r in self.readings if r.display_eye == eye]
+            good = sum(1 for r in mine if r.ok and self.mirror_ok(r))
+            lines.append(f"  {eye} eye: {good} of {len(mine)} frames correct" + (f" ({mine[0].error})" if not good and mine[0].error else ""))
+        lines.append("verdict: PASS" if self.passed else "verdict: FAIL")
+        lines.extend(f"  - {reason}" for reason in self.reasons)
+        return "\n".join(lines)
+
+
+def _period(flips: list[tuple[int, float]]) -> tuple[float, float]:
+    """Mean period per vsync over the run, and the sd of each flip interval divided by its vsyncs."""
+    if len(flips) < 2 or flips[-1][0] == flips[0][0]:
+        return 0.0, 0.0
+    mean = (flips[-1][1] - flips[0][1]) / (flips[-1][0] - flips[0][0])
+    steps = [(t1 - t0) / (v1 - v0) for (v0, t0), (v1, t1) in zip(flips, flips[1:]) if v1 > v0]
+    return mean, statistics.pstdev(steps) if len(steps) > 1 else 0.0
+
+
+def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, ctx: Any = None) -> SelftestReport:
+    """Run both phases on the rig's output (see the module docstring)."""
+    output = make_output(rig, ctx=ctx)
+    try:
+        refresh_hz = rig.display.refresh_hz
+        clock = clock or make_clock(rig.clock.kind, rig, output)
+        left, right = make_stereo_frames(FRAMES, *EYE_SIZE)
+        preload(output.residency, ArraySource.from_rgb(left, right, stimulus_id=STIMULUS, fps=refresh_hz))
+        core = PresenterCore(core_config(rig))
+        core.begin_load(STIMULUS)
+        core.finish_load(StimulusInfo(stimulus_id=STIMULUS, frame_count=FRAMES, fps=refresh_hz))
+        refreshes = max(2, round(seconds * refresh_hz))
+        core.arm(STIMULUS, trial_id="selftest", loops=-(-refreshes // FRAMES))
+        core.play(t_received=clock.now(), next_vsync=clock.next_vsync())
+        flips: list[tuple[int, float]] = []
+        draws: list[float] = []
+        for _ in range(refreshes):
+            plan = core.plan(clock.next_vsync())
+            started = time.perf_counter()
+            output.render(plan_from_frame_plan(plan))
+            output.finish()
+            draws.append(time.perf_counter() - started)
+            flip = clock.swap()
+            core.record_flip(flip)
+            last = core.status().last_vsync
+            flips.append((last if last is not None else len(flips), flip.t_flip))
+        missed = core.status().missed_refreshes
+        readings: list[TagReading] = []
+        for frame in range(FRAMES):
+            output.render(StereoPlan.of(STIMULUS, frame, OverlayState()))
+            output.finish()
+            images = output.read_back()
+            if images is not None:
+                readings.extend(read_tags(TagSample(vsync=0, trial_id=None, frame=frame, images=images,
+                                                    settings=output.settings)))  # fmt: skip
+        settings = output.settings
+        gl = getattr(output, "ctx", None)
+        renderer = str(gl.info.get("GL_RENDERER", "unknown")) if gl is not None else "unknown"
+    finally:
+        output.close()
+    mean, sd = _period(flips)
+    return SelftestReport(
+        rig=rig_name(rig),
+        mode=settings.mode,
+        renderer=renderer,
+        clock=type(clock).__name__,
+        refresh_hz=refresh_hz,
+        refreshes=refreshes,
+        missed_refreshes=missed,
+        period_s=(mean, sd),
+        draw_s=(statistics.median(draws), max(draws)),
+        readings=tuple(readings),
+        expected_mirror={eye: (settings.transform(eye).mirror_h, settings.transform(eye).mirror_v) for eye in ("left", "right")},
+        tolerance=rig.display.refresh_tolerance,
+    )

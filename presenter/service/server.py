@@ -1,0 +1,364 @@
+"""The service loop: one thread owns GL and, once per refresh, reads commands, draws, swaps, reports.
+
+One refresh, for the vsync `k+1` after the flip on `k` (all times on the presenter clock):
+
+    1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`)
+    2. draw       playing: `core.plan(k+1)` and draw it now, as early as possible. Otherwise (idle or
+                  armed): draw the image the core will plan if nothing happens into the shown image,
+                  and the armed trial's first frame into the standby image (each only when changed)
+    3. upload     slices of stimuli being loaded, while time is left before the vsync
+    4. wait       for commands until `switch_lead_s` before the vsync, never longer. While idle or
+                  armed only `play` and read-only commands act now; the others wait for step 1
+    5. choose     idle or armed: `core.plan(k+1)` now; it is the drawn image, or the standby one (a
+                  `play` arrived: promote it), or, rarely, something else, which is drawn late
+    6. swap       the clock presents, waits for the vsync, timestamps; `core.record_flip`; events
+                  are published and finished trials queued for the log writer
+
+So a `play` read until `switch_lead_s` before a vsync starts on that vsync however long drawing
+takes, and a playing trial's frames are drawn a whole refresh ahead of their vsync. Nothing in the
+loop waits on the network: the only waits are the transport's bounded `wait` and the clock's swap.
+
+On the virtual clock (`lockstep`) nothing waits: each refresh applies what has arrived, plans, draws
+and swaps, and virtual time moves one period, as if locked to a display. Commands then always act
+at a vsync boundary, so onsets, holds and frame counts are exact to the vsync; when nothing is
+happening the loop waits up to `idle_wait_s` of wall time for a command (`loading_wait_s` while a load
+decodes, so the decoder threads get the CPU), which costs no virtual time.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+from dataclasses import dataclass
+
+from presenter.core import Clock, FramePlan, PresenterCore, StimulusInfo, TrialEnd, VsyncTarget
+from presenter.gpu.plan import StereoPlan, plan_from_frame_plan
+from presenter.gpu.residency import Residency
+from presenter.media.decode import open_stimulus
+from presenter.media.frames import FrameSource
+from presenter.service import wire
+from presenter.service.collector import Collector
+from presenter.service.eventlog import EventLog
+from presenter.service.handlers import Commands
+from presenter.service.loader import LoadDone, Loader, UploadBudget
+from presenter.service.output import ServiceOutput
+from presenter.service.publisher import Publisher
+from presenter.service.readback import TagSample
+from presenter.service.stimuli import LoadOptions, ServedCatalog
+from presenter.service.transport import Incoming, Transport
+from protocol import messages as msg
+from protocol.codec import decode_request, encode_reply, error_reply
+from protocol.errors import ValidationError
+
+__all__ = ["LoopConfig", "SAFE_COMMANDS", "Service"]
+
+log = logging.getLogger(__name__)
+
+# What may act in the last moments before a vsync while idle or armed: nothing that changes the image.
+SAFE_COMMANDS: frozenset[type[msg.Command]] = frozenset({msg.Play, msg.Time, msg.Status, msg.Hello, msg.Catalog})
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LoopConfig:
+    """How the loop paces itself (see the module docstring)."""
+
+    lockstep: bool = False  # the virtual clock: never wait
+    switch_lead_s: float = 0.001  # the image for a vsync is chosen this long before it
+    upload_margin_s: float = 0.002  # uploads stop this long before the switch
+    upload_bytes_per_refresh: int = 8_000_000
+    idle_wait_s: float = 0.05  # lockstep only: wall-clock wait for a command when nothing happens
+    loading_wait_s: float = 0.002  # lockstep only: the same while a load decodes (it is not signalled)
+    max_commands_per_refresh: int = 1000
+    verify_tags_every: int = 0  # read back every N-th refresh of a trial and log its tags (0: never)
+    verify_checksums: bool = True
+    speculate: bool = True  # keep the armed onset drawn in the standby image
+
+
+class Service:
+    """The presenter service (see the module docstring); `run()` returns after shutdown, closed."""
+
+    def __init__(
+        self,
+        *,
+        core: PresenterCore,
+        clock: Clock,
+        output: ServiceOutput,
+        transport: Transport,
+        catalog: ServedCatalog,
+        event_log: EventLog | None,
+        rig_name: str,
+        config: LoopConfig,
+    ) -> None:
+        self.core = core
+        self.clock = clock
+        self.output = output
+        self.transport = transport
+        self.catalog = catalog
+        self.event_log = event_log
+        self.rig_name = rig_name
+        self.refresh_hz = 1.0 / clock.period_s
+        self.config = config
+        self.loader = Loader(output.residency, self._open_source)
+        self.commands = Commands(self)
+        self.publisher = Publisher(transport, now=clock.now)
+        self.collector = Collector()  # takes over Python's garbage collector while `run` runs
+        self.refreshes = 0
+        self.late_draws = 0  # idle/armed refreshes whose plan matched no prepared image
+        self._deferred: collections.deque[tuple[Incoming, msg.Request, float]] = collections.deque()
+        self._inflight: VsyncTarget | None = None
+        self._shown: StereoPlan | None = None  # what the shown image holds
+        self._standby: StereoPlan | None = None
+        self._last_content = "blank"
+        self._trial_refresh = 0
+        self._active = False  # something happened this refresh (lockstep idle detection)
+        self._shutdown = False
+        self._closed = False
+
+    # --- ServiceContext (presenter.service.handlers) --------------------------------------------------
+
+    @property
+    def residency(self) -> Residency:
+        return self.output.residency
+
+    def now(self) -> float:
+        return self.clock.now()
+
+    def next_target(self) -> VsyncTarget:
+        """The first vsync whose plan is not made yet (the one after the in-flight plan, if any)."""
+        inflight = self._inflight
+        if inflight is None:
+            return self.clock.next_vsync()
+        vsync = inflight.vsync + 1
+        return VsyncTarget(vsync=vsync, t_predicted=inflight.time_of(vsync), period_s=inflight.period_s)
+
+    def notice(self, level: msg.LogLevel, message: str) -> None:
+        log.log(logging.WARNING if level in ("warning", "error") else logging.INFO, "%s", message)
+        self.publisher.log(level, message)
+
+    def forget_images(self, stimulus_id: str) -> None:
+        for name in ("_shown", "_standby"):
+            plan: StereoPlan | None = getattr(self, name)
+            if plan is not None and stimulus_id in {ref.stimulus_id for ref in (plan.left, plan.right) if ref}:
+                setattr(self, name, None)
+
+    def request_shutdown(self) -> None:
+        """Finish the current refresh, stop a playing trial, close the log and return from `run`.
+        Safe to call from a signal handler (it only sets a flag)."""
+        self._shutdown = True
+
+    # --- running --------------------------------------------------------------------------------------
+
+    def run(self) -> None:
+        self.collector.start()
+        try:
+            self.refresh()  # a first flip before any command: status always has a vsync
+            while not self._shutdown:
+                self.refresh()
+            if self.core.state == "playing" or self._last_content == "frame":
+                self.core.stop(t_received=self.clock.now(), then="blank")
+            self.refresh()  # the stopped trial's trial.end goes out and into the log
+        finally:
+            self.collector.stop()
+            self.close()
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self.loader.close()
+        if self.event_log is not None:
+            self.event_log.close()
+        self.transport.close()
+        self.output.close()
+
+    def refresh(self) -> None:
+        """One refresh of the loop (see the module docstring)."""
+        config = self.config
+        self._active = False
+        self._apply_waiting()
+        target = self.clock.next_vsync()
+        speculate = (
+            config.speculate
+            and not config.lockstep
+            and self.output.supports_standby
+            and self.core.state != "playing"
+            and self._last_content != "frame"
+        )
+        plan: FramePlan | None = None
+        if speculate:
+            self._prepare()
+        else:
+            plan = self._plan(target)
+            self._choose(plan_from_frame_plan(plan), late=False)
+        switch_at = target.t_predicted - config.switch_lead_s
+        self._upload(switch_at - config.upload_margin_s)
+        if not config.lockstep:
+            self._wait_until(switch_at, final=speculate)
+        if plan is None:
+            plan = self._plan(self.clock.next_vsync())
+            self._choose(plan_from_frame_plan(plan), late=True)
+        self._sample(plan)
+        flip = self.clock.swap()
+        self._inflight = None
+        if not self.output.keeps_images:
+            self._shown = None
+        events = self.core.record_flip(flip)
+        self.refreshes += 1
+        self._last_content = plan.content
+        self.publisher.core_events(events)
+        for event in events:
+            self._active = True
+            if isinstance(event, TrialEnd) and self.event_log is not None:
+                item = self.catalog.get(event.stimulus_id)
+                self.event_log.trial(event.log, stim_file=item.stim_file if item else "n/a")
+        quiet = self.core.state in ("idle", "armed") and not self.loader.busy and self._last_content != "frame"
+        self.collector.after_swap(now=flip.t_flip, quiet=quiet)
+        if config.lockstep and self._idle():
+            # Virtual time does not pass while waiting; the wait only leaves the CPU to the decoder
+            # threads (while loading) and ends at once when a command arrives.
+            self.transport.wait(config.loading_wait_s if self.loader.busy else config.idle_wait_s)
+
+    # --- the steps ------------------------------------------------------------------------------------
+
+    def _plan(self, target: VsyncTarget) -> FramePlan:
+        plan = self.core.plan(target)
+        self._inflight = target
+        return plan
+
+    def _prepare(self) -> None:
+        """Idle or armed: the shown image as the core will plan it if nothing happens; the onset in standby."""
+        status = self.core.status()
+        fixation = self.core.fixation
+        if status.holding_stimulus_id is not None and status.frame is not None:
+            idle = FramePlan(vsync=0, t_target=0.0, content="hold", stimulus_id=status.holding_stimulus_id,
+                             left_frame=status.frame, right_frame=status.frame, fixation=fixation)  # fmt: skip
+        else:
+            idle = FramePlan(vsync=0, t_target=0.0, content="blank", fixation=fixation)
+        self._draw_shown(plan_from_frame_plan(idle))
+        armed = status.armed
+        if armed is not None:
+            onset = FramePlan(vsync=0, t_target=0.0, content="frame", stimulus_id=armed.stimulus_id,
+                              trial_id=armed.trial_id, left_frame=armed.start_frame, right_frame=armed.start_frame,
+                              position=0, loop=0, onset=True, photodiode=True, fixation=fixation)  # fmt: skip
+            stereo = plan_from_frame_plan(onset)
+            if stereo != self._standby:
+                self.output.render_standby(stereo)
+                self.output.finish()
+                self._standby = stereo
+
+    def _draw_shown(self, stereo: StereoPlan) -> None:
+        if stereo != self._shown:
+            self.output.render(stereo)
+            self.output.finish()
+            self._shown = stereo
+
+    def _choose(self, stereo: StereoPlan, *, late: bool) -> None:
+        """Show `stereo`: the shown image if it holds it, the standby one if that does, else draw it."""
+        if stereo == self._shown:
+            return
+        if stereo == self._standby:
+            self.output.promote_standby()
+            self._shown, self._standby = self._standby, None  # what the standby image holds now is undefined
+            return
+        self.late_draws += late
+        self._draw_shown(stereo)
+
+    def _upload(self, deadline: float) -> None:
+        if not self.loader.busy:
+            return
+        config = self.config
+        budget = UploadBudget(max_bytes=config.upload_bytes_per_refresh)
+        if not config.lockstep:
+            budget.deadline, budget.now = deadline, self.clock.now
+        for outcome in self.loader.step(budget):
+            self._active = True
+            stimulus_id = outcome.stimulus_id
+            if isinstance(outcome, LoadDone):
+                description = outcome.resident.description
+                self.forget_images(stimulus_id)
+                info = StimulusInfo(stimulus_id=stimulus_id, frame_count=description.frame_count, fps=description.fps)
+                self.core.finish_load(info)
+                self.publisher.loaded(stimulus_id, frames=info.frame_count, fps=info.fps,
+                                      gpu_bytes=outcome.resident.gpu_bytes)  # fmt: skip
+                log.info("loaded %r: %d frames at %g fps", stimulus_id, info.frame_count, info.fps)
+            else:
+                self.core.fail_load(stimulus_id)
+                self.commands.options.pop(stimulus_id, None)
+                code = msg.ErrorCode.INTERNAL if outcome.internal else msg.ErrorCode.LOAD_FAILED
+                self.publisher.loaded(stimulus_id, error_code=code, error_message=outcome.message)
+                log.warning("loading %r failed: %s", stimulus_id, outcome.message)
+
+    def _sample(self, plan: FramePlan) -> None:
+        every = self.config.verify_tags_every
+        if not every or plan.content != "frame" or self.event_log is None or plan.left_frame is None:
+            return
+        self._trial_refresh = 0 if plan.onset else self._trial_refresh + 1
+        if self._trial_refresh % every:
+            return
+        images = self.output.read_back()
+        if images is not None:
+            sample = TagSample(vsync=plan.vsync, trial_id=plan.trial_id, frame=plan.left_frame, images=images,
+                               settings=self.output.settings)  # fmt: skip
+            self.event_log.tag_sample(sample)
+
+    def _idle(self) -> bool:
+        """Nothing on screen changes unless a command arrives (a load may be decoding)."""
+        return not (
+            self._active or self._deferred or self._last_content == "frame" or self.core.state == "playing"
+        )  # fmt: skip
+
+    # --- commands -------------------------------------------------------------------------------------
+
+    def _apply_waiting(self) -> None:
+        """Step 1: the commands deferred by the last refresh, then what the socket holds (bounded)."""
+        while self._deferred:
+            incoming, request, t_received = self._deferred.popleft()
+            self._answer(incoming, request, t_received)
+        for _ in range(self.config.max_commands_per_refresh):
+            waiting = self.transport.receive()
+            if waiting is None:
+                return
+            self._process(waiting, final=False)
+
+    def _wait_until(self, deadline: float, *, final: bool) -> None:
+        """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`)."""
+        while (remaining := deadline - self.clock.now()) > 0 and not self._shutdown:
+            incoming = self.transport.receive()
+            if incoming is not None:
+                self._process(incoming, final=final)
+            else:
+                self.transport.wait(remaining)
+
+    def _process(self, incoming: Incoming, *, final: bool) -> None:
+        t_received = self.clock.now()
+        self._active = True
+        try:
+            request = decode_request(incoming.body)
+        except ValidationError as exc:
+            self._send(incoming, error_reply(exc))
+            return
+        if final and type(request.command) not in SAFE_COMMANDS:
+            self._deferred.append((incoming, request, t_received))
+            return
+        self._answer(incoming, request, t_received)
+
+    def _answer(self, incoming: Incoming, request: msg.Request, t_received: float) -> None:
+        if self._shutdown and not isinstance(request.command, msg.Shutdown):
+            text = f"{request.command.CMD}: the presenter is shutting down"
+            self._send(incoming, msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, text)))
+            return
+        self._send(incoming, self.commands.handle(request, t_received=t_received))
+
+    def _send(self, incoming: Incoming, reply: msg.Reply) -> None:
+        try:
+            body = encode_reply(reply)
+        except ValidationError as exc:
+            text = f"the reply to request {reply.id!r} could not be sent: {exc}"
+            info = msg.ErrorInfo(code=msg.ErrorCode.INTERNAL, message=text[:4096])
+            body = encode_reply(msg.ErrorReply(id=reply.id, error=info))
+        self.transport.reply(incoming.envelope, body)
+
+    def _open_source(self, stimulus_id: str, options: LoadOptions) -> FrameSource:
+        """In a loader worker thread: read the catalog entry and start decoding."""
+        spec = self.catalog.spec(stimulus_id, options)
+        return open_stimulus(spec, verify_checksums=self.config.verify_checksums)

@@ -1,0 +1,50 @@
+"""A presenter restarted while a controller waits; SIGTERM and SIGINT end it cleanly (exit 0, log closed)."""
+
+from __future__ import annotations
+
+import re
+import signal
+from pathlib import Path
+
+import pytest
+
+from protocol.errors import RequestTimeoutError
+from tests.e2e.served import ServedPresenter, handshake
+from tests.presenter.service.catalog_files import write_catalog, write_rig
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_client_times_out_clearly_and_reconnects_to_the_restarted_presenter(tmp_path: Path) -> None:
+    rig, catalog = write_rig(tmp_path), write_catalog(tmp_path / "catalog", broken=False)
+    first = ServedPresenter.start(rig, catalog, tmp_path / "logs-1")
+    second = None
+    client = first.connect("patient", timeout_s=1.0)
+    try:
+        for _ in range(3):  # the old presenter's log events get to seq 3 or more
+            handshake(client, "patient")
+        assert client.status().state == "idle"
+        first.signal(signal.SIGTERM)
+        status, out, err = first.finish()
+        assert status == 0, err
+        assert "presenter serve: stopped after" in out
+        assert first.log_path.read_text(encoding="utf-8").startswith("onset\tduration\ttrial_type")
+        with pytest.raises(RequestTimeoutError) as lost:
+            client.status()
+        message = str(lost.value)
+        assert f"no reply from the presenter at {first.commands} to 'status'" in message
+        assert "within 1 s" in message and "the next request will try again" in message
+        second = ServedPresenter.start(rig, catalog, tmp_path / "logs-2", commands=first.commands, events=first.events)
+        assert client.status().state == "idle"  # the same client, reconnected
+        handshake(client, "patient")  # the event subscription reconnected too
+        restarted = [gap for gap in client.gaps if gap.restarted]
+        assert restarted and restarted[0].topic == "log"  # seq went back: numbered afresh by the new presenter
+        second.signal(signal.SIGINT)
+        status, out, err = second.finish()
+        assert status == 0, err
+        assert re.search(r"stopped after \d+ refreshes", out)
+    finally:
+        client.close()
+        first.kill()
+        if second is not None:
+            second.kill()

@@ -1,0 +1,60 @@
+"""The frame thread's helpers: the garbage collector under the loop's control, real-time scheduling."""
+
+from __future__ import annotations
+
+import gc
+import os
+import threading
+
+import pytest
+
+from presenter.service.collector import Collector
+from presenter.service.errors import ServiceError
+from presenter.service.priority import normal_priority, realtime_priority
+
+
+def test_the_collector_is_frozen_off_and_given_back() -> None:
+    assert gc.isenabled()
+    collector = Collector(full_every_s=10.0)
+    collector.start()
+    try:
+        assert not gc.isenabled() and gc.get_freeze_count() > 0
+        garbage = []
+        for _ in range(gc.get_threshold()[0] + 10):  # cycles only a collection can free
+            cycle: list[object] = []
+            cycle.append(cycle)
+            garbage.append(cycle)
+        del garbage, cycle
+        collector.after_swap(now=0.0, quiet=False)
+        assert gc.get_count()[0] < gc.get_threshold()[0]  # the young generation was collected
+        collector.after_swap(now=1.0, quiet=True)
+        collector.after_swap(now=2.0, quiet=True)  # not again within full_every_s
+        collector.after_swap(now=11.5, quiet=True)
+        assert collector.full_collections == 2
+    finally:
+        collector.stop()
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setscheduler"), reason="Linux scheduling only")
+def test_realtime_applies_to_the_calling_thread_and_workers_drop_it() -> None:
+    seen: list[object] = []
+
+    def frame_thread() -> None:
+        try:
+            realtime_priority(10)
+        except ServiceError as exc:  # no CAP_SYS_NICE here: the refusal must say what to do
+            seen.append(str(exc))
+            return
+        seen.append(os.sched_getscheduler(0))
+        normal_priority()  # what the loader's worker threads run first
+        seen.append(os.sched_getscheduler(0))
+
+    thread = threading.Thread(target=frame_thread)
+    thread.start()
+    thread.join()
+    if isinstance(seen[0], str):
+        assert "CAP_SYS_NICE" in seen[0] and "--priority normal" in seen[0]
+    else:
+        assert seen == [os.SCHED_FIFO, os.SCHED_OTHER]
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the test's own thread never changed

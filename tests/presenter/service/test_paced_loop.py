@@ -1,0 +1,163 @@
+"""The service loop on a paced (wall) clock, with scripted time: when commands act, what is drawn when.
+
+No GL and no sockets: `FakeOutput` charges `draw_s` of scripted time per render and `FakeTransport`
+delivers requests at chosen times, so each test places a command at an exact phase of a refresh.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from presenter.core import CoreConfig, PacedClock, PresenterCore
+from presenter.service.server import LoopConfig, Service
+from protocol import messages as msg
+from tests.presenter.service.fakes import FakeOutput, FakeTransport, ScriptedTime, make_resident, served_catalog
+
+T0 = 100.0
+HZ = 60.0
+PERIOD = 1.0 / HZ
+
+
+def vsync_time(k: int) -> float:
+    return T0 + k * PERIOD
+
+
+def make_service(draw_s: float = 0.008, *, speculate: bool = True, window: bool = False) -> tuple[Service, FakeTransport, FakeOutput]:
+    time = ScriptedTime(T0)
+    output = FakeOutput(time=time, draw_s=draw_s, keeps_images=not window, copies_standby=window)
+    transport = FakeTransport(time=time)
+    clock = PacedClock(HZ, time_fn=time.now, sleep_fn=time.sleep, t0_s=T0, present=output.present)
+    core = PresenterCore(CoreConfig(refresh_hz=HZ))
+    make_resident(core, "tp", 10, 30.0)
+    service = Service(
+        core=core, clock=clock, output=output, transport=transport, catalog=served_catalog(("tp", 10, 30.0)),
+        event_log=None, rig_name="test", config=LoopConfig(speculate=speculate),
+    )  # fmt: skip
+    service.refresh()  # vsync 1
+    return service, transport, output
+
+
+def run_until(service: Service, transport: FakeTransport, kind: type[msg.Event], limit: int = 200) -> msg.Event:
+    for _ in range(limit):
+        service.refresh()
+        found = transport.of(kind)
+        if found:
+            return found[-1]
+    raise AssertionError(f"no {kind.TOPIC} within {limit} refreshes")
+
+
+def test_a_play_read_3_ms_before_a_vsync_starts_on_it_though_drawing_takes_8_ms() -> None:
+    service, transport, output = make_service(draw_s=0.008)
+    transport.send(msg.Arm(stimulus="tp", trial_id="a"), request_id=1)
+    transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.003)
+    onset = run_until(service, transport, msg.TrialOnset)
+    played = transport.reply_to(2)["result"]
+    assert played["t_receipt"] == vsync_time(3) - 0.003
+    assert played["target_vsync"] == 3 and played["t_target"] == vsync_time(3)
+    assert (onset.vsync, onset.t_flip) == (3, vsync_time(3))
+    assert service.late_draws == 0  # the onset had been drawn in the standby image since the arm
+    assert output.presented[2] is not None and output.presented[2].overlays.photodiode_white
+
+
+def test_a_play_read_after_the_switch_point_starts_one_vsync_later() -> None:
+    service, transport, _ = make_service(draw_s=0.008)
+    transport.send(msg.Arm(stimulus="tp", trial_id="b"), request_id=1)
+    transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.0005)  # inside the last millisecond
+    onset = run_until(service, transport, msg.TrialOnset)
+    played = transport.reply_to(2)["result"]
+    assert played["t_receipt"] == vsync_time(3)  # read right after the flip on vsync 3
+    assert played["target_vsync"] == 4 and onset.vsync == 4 and onset.t_flip == vsync_time(4)
+
+
+def test_commands_that_change_the_image_wait_out_the_last_moments_before_a_vsync() -> None:
+    service, transport, output = make_service(draw_s=0.008)
+    transport.send(msg.Arm(stimulus="tp", trial_id="c"), request_id=1)
+    service.refresh()  # vsync 2: armed
+    transport.send(msg.Fixation(visible=True), request_id=2, at=vsync_time(3) - 0.003)
+    service.refresh()  # vsync 3
+    assert [body["id"] for _, body in transport.replies] == [1]  # deferred, not lost
+    service.refresh()  # vsync 4
+    assert transport.reply_to(2)["result"]["visible"] is True
+    assert output.presented[2] is not None and output.presented[2].overlays.fixation is None  # vsync 3
+    assert output.presented[3] is not None and output.presented[3].overlays.fixation is not None  # vsync 4
+
+
+@pytest.mark.parametrize("speculate", [True, False])
+def test_a_trials_frames_are_drawn_a_refresh_ahead_so_a_12_ms_draw_misses_nothing(speculate: bool) -> None:
+    service, transport, _ = make_service(draw_s=0.012, speculate=speculate)
+    transport.send(msg.Arm(stimulus="tp", trial_id="d", loops=2), request_id=1)
+    transport.send(msg.Play(), request_id=2)
+    end = run_until(service, transport, msg.TrialEnd)
+    frames = transport.of(msg.FrameShown)
+    assert end.missed_refreshes == 0 and end.frames_shown == 20
+    assert [f.frame for f in frames] == [k // 2 % 10 for k in range(40)]  # each frame held 2 refreshes
+    assert [f.vsync for f in frames] == list(range(frames[0].vsync, frames[0].vsync + 40))
+    assert not transport.of(msg.FrameMissed)
+
+
+def test_a_draw_longer_than_a_refresh_is_reported_with_the_frames_it_hit() -> None:
+    service, transport, output = make_service(draw_s=0.004)
+    transport.send(msg.Arm(stimulus="tp", trial_id="e"), request_id=1)
+    transport.send(msg.Play(), request_id=2)
+    run_until(service, transport, msg.TrialOnset)
+    service.refresh()  # frame 0 again: its image is unchanged, nothing is drawn
+    output.draw_s = 0.020  # drawing frame 1 overruns its vsync
+    service.refresh()
+    output.draw_s = 0.004
+    end = run_until(service, transport, msg.TrialEnd)
+    missed = transport.of(msg.FrameMissed)
+    assert len(missed) == 1 and missed[0].missed_refreshes == 1 and missed[0].frames == (1,)
+    assert end.missed_refreshes == 1
+    warnings = [e.message for e in transport.of(msg.LogEvent) if e.level == "warning"]
+    assert any("1 refresh(es) missed" in text and "trial 'e'" in text for text in warnings)
+
+
+def test_bad_messages_during_playback_are_answered_and_the_trial_plays_on() -> None:
+    service, transport, _ = make_service(draw_s=0.004)
+    transport.send(msg.Arm(stimulus="tp", trial_id="f"), request_id=1)
+    transport.send(msg.Play(), request_id=2)
+    run_until(service, transport, msg.TrialOnset)
+    t = vsync_time(8)
+    transport.send(b"not json {", at=t)
+    transport.send(b'{"v":1,"id":7,"cmd":"dance"}', at=t + 0.001)
+    transport.send(b'{"v":1,"id":8,"cmd":"status","verbose":true}', at=t + 0.002)
+    transport.send(b'{"v":2,"id":9,"cmd":"status"}', at=t + 0.003)
+    transport.send(b'{"v":1,"id":10,"cmd":"time","pad":"' + b"x" * 70_000 + b'"}', at=t + 0.004)
+    end = run_until(service, transport, msg.TrialEnd)
+    errors = {(body["id"], body["error"]["code"]) for _, body in transport.replies if not body["ok"]}
+    assert errors == {(None, "bad_json"), (7, "unknown_command"), (8, "unknown_field"), (9, "bad_version"),
+                      (None, "oversize")}  # fmt: skip
+    assert end.missed_refreshes == 0 and end.frames_shown == 10 and end.reason == "completed"
+
+
+def test_stop_and_blank_name_the_first_vsync_without_the_trial() -> None:
+    service, transport, _ = make_service(draw_s=0.004)
+    transport.send(msg.Arm(stimulus="tp", trial_id="g", on_end="hold"), request_id=1)
+    transport.send(msg.Play(), request_id=2)
+    onset = run_until(service, transport, msg.TrialOnset)
+    transport.send(msg.Stop(then="hold"), request_id=3, at=vsync_time(onset.vsync + 2) + 0.004)
+    end = run_until(service, transport, msg.TrialEnd)
+    stopped = transport.reply_to(3)["result"]
+    assert stopped["trial_id"] == "g" and stopped["target_vsync"] == end.vsync == onset.vsync + 4
+    assert end.reason == "stopped" and end.frames_shown == 2
+    transport.send(msg.Blank(), request_id=4)
+    service.refresh()
+    assert transport.reply_to(4)["result"]["target_vsync"] == service.core.status().last_vsync
+
+
+def test_on_a_window_like_output_every_refresh_presents_exactly_what_the_core_planned() -> None:
+    service, transport, output = make_service(draw_s=0.003, window=True)  # back buffers lost at each swap
+    for trial in range(3):
+        transport.send(msg.Arm(stimulus="tp", trial_id=trial, end_frame=1), request_id=10 * trial + 1)
+        service.refresh()
+        transport.send(msg.Play(), request_id=10 * trial + 2, at=service.clock.next_vsync().t_predicted - 0.003)
+        while len(transport.of(msg.TrialEnd)) <= trial:
+            service.refresh()
+        service.refresh()
+    frames = {(e.trial_id, e.vsync): e.frame for e in transport.of(msg.FrameShown)}
+    for vsync, image in enumerate(output.presented, start=1):
+        shown = {ref.frame for ref in (image.left, image.right) if ref} if image is not None else {"nothing"}
+        expected = {frames[key] for key in frames if key[1] == vsync}
+        assert shown == expected, (vsync, image)  # trial frames where planned, blank everywhere else
+    assert len(transport.of(msg.TrialOnset)) == 3 and service.late_draws == 0
+

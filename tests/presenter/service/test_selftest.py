@@ -1,0 +1,65 @@
+"""`presenter selftest`: the verdict from timing and readback, in-process and as a command."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from presenter.core import VirtualClock
+from presenter.rig import load_rig
+from presenter.service.selftest import run_selftest
+from tests.presenter.service.catalog_files import write_rig
+
+
+@pytest.mark.gl
+def test_a_good_rig_passes_with_every_eye_and_frame_read_back(gl_ctx: Any, tmp_path: Path) -> None:
+    rig = load_rig(write_rig(tmp_path, "[eyes.right]\nmirror_h = true\n"))
+    report = run_selftest(rig, seconds=0.5, clock=VirtualClock(60.0), ctx=gl_ctx)
+    assert report.passed, report.text()
+    assert report.refreshes == 30 and report.missed_refreshes == 0
+    assert report.period_s == (pytest.approx(1 / 60), pytest.approx(0.0, abs=1e-12))
+    assert len(report.readings) == 24 and all(r.ok for r in report.readings)
+    assert {r.mirrored_h for r in report.readings if r.display_eye == "right"} == {True}  # as the rig says
+    text = report.text()
+    assert "left eye: 12 of 12 frames correct" in text and text.endswith("verdict: PASS")
+
+
+@pytest.mark.gl
+def test_swapped_eyes_and_missed_refreshes_fail_with_reasons(gl_ctx: Any, tmp_path: Path) -> None:
+    rig = load_rig(write_rig(tmp_path, "[eyes]\nswap_eyes = true\n"))
+    clock = VirtualClock(60.0)
+    clock.inject_slow(10, 2)
+    report = run_selftest(rig, seconds=0.5, clock=clock, ctx=gl_ctx)
+    assert all(r.ok and r.tag_eye != r.display_eye for r in report.readings)  # swapped, as the rig says
+    assert not report.passed and report.missed_refreshes == 2
+    assert report.reasons[0].startswith("2 of 30 refreshes missed")
+
+
+@pytest.mark.gl
+def test_an_eye_mirrored_other_than_the_rig_says_fails(gl_ctx: Any, tmp_path: Path) -> None:
+    rig = load_rig(write_rig(tmp_path, "[eyes.left]\nmirror_v = true\n"))
+    report = run_selftest(rig, seconds=0.2, clock=VirtualClock(60.0), ctx=gl_ctx)
+    assert report.passed  # mirrored as configured
+    broken = dataclasses.replace(report, expected_mirror={"left": (False, False), "right": (False, False)})
+    assert not broken.passed and "verdict: FAIL" in broken.text()
+    assert "left eye, frame 0: mirrored h=False v=True, the rig says h=False v=False" in broken.reasons[0]
+
+
+def test_the_command_prints_a_verdict_and_exits_by_it(tmp_path: Path) -> None:
+    rig = write_rig(tmp_path)
+    done = subprocess.run(
+        [sys.executable, "-m", "presenter", "selftest", "--rig", str(rig), "--clock", "virtual", "--seconds", "0.2"],
+        capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "readback: 24 of 24 eye images decoded" in done.stdout and "verdict: PASS" in done.stdout
+    bad = subprocess.run(
+        [sys.executable, "-m", "presenter", "selftest", "--rig", str(rig), "--seconds", "0"],
+        capture_output=True, text=True, timeout=60, check=False,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "expected a number of seconds in 0.1..600" in bad.stderr

@@ -1,0 +1,124 @@
+"""The ZeroMQ edge over tcp loopback: envelopes, never blocking, dead controllers, bind errors."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+import zmq
+
+from presenter.service.errors import ServiceError
+from presenter.service.transport import ZmqTransport
+
+ANY_PORT = "tcp://127.0.0.1:*"
+WAIT_S = 5.0  # a handshake bound, never reached when things work
+
+
+@pytest.fixture
+def transport() -> Iterator[ZmqTransport]:
+    bound = ZmqTransport.bind(ANY_PORT, ANY_PORT)
+    yield bound
+    bound.close()
+
+
+class Controllers:
+    """Controller-side sockets, all closed after the test."""
+
+    def __init__(self) -> None:
+        self.context: Controllers = zmq.Context()
+        self.sockets: list[zmq.Socket[bytes]] = []
+
+    def socket(self, kind: int, endpoint: str) -> zmq.Socket[bytes]:
+        sock = self.context.socket(kind)
+        sock.setsockopt(zmq.LINGER, 0)
+        sock.connect(endpoint)
+        self.sockets.append(sock)
+        return sock
+
+    def close(self) -> None:
+        for sock in self.sockets:
+            sock.close(linger=0)
+        self.context.term()
+
+
+@pytest.fixture
+def context() -> Iterator[Controllers]:
+    controllers = Controllers()
+    yield controllers
+    controllers.close()
+
+
+def _socket(context: Controllers, kind: int, endpoint: str) -> zmq.Socket[bytes]:
+    return context.socket(kind, endpoint)
+
+
+def _receive(transport: ZmqTransport):  # type: ignore[no-untyped-def]
+    assert transport.wait(WAIT_S)
+    incoming = transport.receive()
+    assert incoming is not None
+    return incoming
+
+
+def test_binds_loopback_and_reports_the_ports_it_got(transport: ZmqTransport) -> None:
+    for endpoint in (transport.commands_endpoint, transport.events_endpoint):
+        assert endpoint.startswith("tcp://127.0.0.1:") and not endpoint.endswith(":*")
+    assert transport.commands_endpoint != transport.events_endpoint
+
+
+def test_dealer_and_req_controllers_each_get_their_own_reply(
+    transport: ZmqTransport, context: Controllers
+) -> None:
+    dealer = _socket(context, zmq.DEALER, transport.commands_endpoint)
+    req = _socket(context, zmq.REQ, transport.commands_endpoint)
+    dealer.send(b"from dealer")
+    req.send(b"from req")
+    seen = {}
+    for _ in range(2):
+        incoming = _receive(transport)
+        seen[incoming.body] = incoming
+        transport.reply(incoming.envelope, b"re: " + incoming.body)
+    assert len(seen[b"from dealer"].envelope) == 1  # identity only
+    assert seen[b"from req"].envelope[1:] == (b"",)  # identity and REQ's empty delimiter
+    assert dealer.poll(int(WAIT_S * 1000)) and dealer.recv_multipart() == [b"re: from dealer"]
+    assert req.poll(int(WAIT_S * 1000)) and req.recv() == b"re: from req"
+
+
+def test_receive_never_blocks_and_wait_times_out(transport: ZmqTransport) -> None:
+    assert transport.receive() is None
+    assert transport.wait(0.0) is False
+    assert transport.wait(0.0004) is False  # below zmq's millisecond: a non-blocking check
+
+
+def test_a_reply_to_a_controller_that_has_gone_is_dropped_quietly(
+    transport: ZmqTransport, context: Controllers
+) -> None:
+    dealer = _socket(context, zmq.DEALER, transport.commands_endpoint)
+    dealer.send(b"hello")
+    incoming = _receive(transport)
+    dealer.close(linger=0)
+    transport.reply(incoming.envelope, b"nobody listens")  # no error, no block
+    transport.reply((b"no such identity",), b"nobody at all")
+    assert transport.dropped == (0, 0)
+
+
+def test_events_reach_a_subscriber_by_topic(transport: ZmqTransport, context: Controllers) -> None:
+    sub = _socket(context, zmq.SUB, transport.events_endpoint)
+    sub.setsockopt(zmq.SUBSCRIBE, b"trial.")
+    for _ in range(int(WAIT_S * 1000)):  # handshake: publish until the subscription has arrived
+        transport.publish(b"trial.onset", b"{}")
+        if sub.poll(1):
+            break
+    assert sub.recv_multipart() == [b"trial.onset", b"{}"]
+    transport.publish(b"frame", b"{}")
+    transport.publish(b"trial.end", b'{"x":1}')
+    frames = sub.recv_multipart()
+    while frames[0] == b"trial.onset":  # the handshake's extra copies
+        frames = sub.recv_multipart()
+    assert frames == [b"trial.end", b'{"x":1}']
+
+
+def test_an_endpoint_in_use_is_refused_with_the_endpoint_named(transport: ZmqTransport) -> None:
+    with pytest.raises(ServiceError, match=r"cannot bind the commands \(ROUTER\) socket to 'tcp://127\.0\.0\.1:\d+'"):
+        ZmqTransport.bind(transport.commands_endpoint, ANY_PORT)
+    with pytest.raises(ServiceError, match="expected a free local endpoint"):
+        ZmqTransport.bind("nonsense://x", ANY_PORT)

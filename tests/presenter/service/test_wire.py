@@ -1,0 +1,40 @@
+"""Core data as protocol messages: field filtering, error codes, event mapping."""
+
+from __future__ import annotations
+
+import pytest
+
+from presenter.core import CoreError, FixationState
+from presenter.core import events as core_events
+from presenter.service import wire
+from protocol import messages as msg
+
+
+def test_build_passes_only_the_fields_a_message_declares_and_misses_none_it_needs() -> None:
+    result = wire.build(msg.TimeResult, t=1.5, not_a_field=3)
+    assert result == msg.TimeResult(t=1.5)
+    with pytest.raises(TypeError, match="t"):
+        wire.build(msg.TimeResult, not_a_field=3)
+
+
+def test_core_refusals_keep_their_code_and_unknown_codes_are_internal() -> None:
+    assert wire.refusal_code(CoreError("x", code="busy")) == msg.ErrorCode.BUSY
+    bad_rate = wire.refusal_code(CoreError("x", code="bad_rate"))
+    assert bad_rate.value in ("bad_rate", "out_of_range")  # the protocol in use may not have bad_rate yet
+    assert wire.error_code("no-such-code") == msg.ErrorCode.INTERNAL
+    info = wire.error_info(msg.ErrorCode.BUSY, "bad\x00text " + "y" * 5000)
+    assert info.code == msg.ErrorCode.BUSY and "\\x00" in info.message and len(info.message) == 4096
+
+
+def test_core_events_become_protocol_events() -> None:
+    flip = core_events.FrameFlip(trial_id=3, stimulus_id="s", vsync=9, t_flip=0.15, planned_vsync=9, frame=4,
+                                 position=6, loop=1, photodiode=False)  # fmt: skip
+    shown = wire.frame_event(flip, seq=2, t=0.151)
+    assert (shown.seq, shown.trial_id, shown.frame, shown.loop, shown.vsync, shown.t_flip) == (2, 3, 4, 1, 9, 0.15)
+    missed = core_events.FrameMissed(trial_id=3, stimulus_id="s", vsync=12, t_flip=0.2, missed_vsyncs=(10, 11),
+                                     frames_hit=(5, 6), positions_hit=(7, 8))  # fmt: skip
+    event = wire.missed_event(missed, seq=0, t=0.2)
+    assert (event.missed_refreshes, event.frames) == (2, (5, 6))
+    assert wire.missed_message(missed) == "trial 3: 2 refresh(es) missed before vsync 12 (frames 5, 6)"
+    spot = wire.fixation_result(FixationState(visible=True, x=0.5, dimmed=True))
+    assert (spot.visible, spot.x, spot.dimmed, spot.dim_luminance) == (True, 0.5, True, 0.3)
