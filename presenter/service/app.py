@@ -53,14 +53,32 @@ def _offscreen(rig: Rig, ctx: Any) -> ServiceOutput:
     )
 
 
-# Display kind -> output; window kinds are added by the window outputs (presenter.output).
-OUTPUT_FACTORIES: dict[str, OutputFactory] = {"offscreen": _offscreen}
+def _window(rig: Rig, ctx: Any) -> ServiceOutput:
+    if ctx is not None:
+        raise ServiceError("a window output makes its own GL context; it cannot share the given one")
+    from presenter.output.window import WindowOutput  # glfw only where a window is asked for
+
+    return WindowOutput(rig, budget_bytes=budget_bytes_from_rig(rig))
+
+
+def _swap_clock(rig: Rig, output: ServiceOutput) -> Clock:
+    from presenter.output.swap_clock import pick_clock
+
+    choice = pick_clock(rig, output)  # type: ignore[arg-type]  # only window outputs reach here
+    log.info("clock: %s (%s)", choice.kind, choice.reason)
+    return choice.clock
+
+
+# Display kind -> output.
+OUTPUT_FACTORIES: dict[str, OutputFactory] = {"offscreen": _offscreen, "window": _window, "fullscreen": _window}
 
 # Clock kind -> clock, given the rig (its refresh_hz, its tolerance) and the output whose present()
-# the swap calls; "swap" is added with the window outputs (presenter.output.swap_clock.pick_clock).
+# the swap calls; "swap" measures a window's vsync (presenter.output.swap_clock.pick_clock) and falls
+# back to pacing where swaps do not wait (Xvfb).
 CLOCK_FACTORIES: dict[str, ClockFactory] = {
     "virtual": lambda rig, output: VirtualClock(rig.display.refresh_hz, present=output.present),
     "paced": lambda rig, output: PacedClock(rig.display.refresh_hz, present=output.present),
+    "swap": _swap_clock,
 }
 
 

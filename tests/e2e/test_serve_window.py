@@ -1,0 +1,66 @@
+"""`presenter serve` on a window output under Xvfb: the window kinds are wired into the service.
+
+Xvfb has no vsync, so the swap clock must fall back to pacing and say so; the trial must still play
+every frame, and the tag read-back of the window's buffer must show each eye its own frame.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+import pytest
+
+from protocol.messages import StimulusLoaded, TrialEnd, TrialOnset
+from tests.e2e.served import ServedPresenter
+from tests.presenter.service.catalog_files import STIMULI, write_catalog
+
+pytestmark = [pytest.mark.window, pytest.mark.slow]
+
+WINDOW_RIG = """\
+schema_version = 1
+description = "side-by-side window for the service test"
+[output]
+mode = "side-by-side"
+[display]
+kind = "window"
+refresh_hz = 60.0
+size_px = [640, 240]
+[clock]
+kind = "swap"
+"""
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X display (the test command runs Xvfb)")
+def test_serve_in_a_window_plays_a_trial_with_each_eye_its_own_frames(tmp_path: Path) -> None:
+    catalog = write_catalog(tmp_path / "catalog", broken=False)
+    rig = tmp_path / "window.toml"
+    rig.write_text(WINDOW_RIG, encoding="utf-8")
+    served = ServedPresenter.start(rig, catalog, tmp_path / "logs", "--verify-tags", "1")
+    try:
+        client = served.connect("window-test")
+        assert client.load("tp30").state in ("loading", "loaded")
+        loaded = client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e: e.stimulus == "tp30")
+        assert loaded.ok, loaded.error_message
+        client.arm("tp30", trial_id="w1")
+        client.play("w1")
+        onset = client.wait_event(TrialOnset, timeout_s=30)
+        end = client.wait_event(TrialEnd, timeout_s=30)
+        assert (onset.trial_id, end.trial_id, end.reason) == ("w1", "w1", "completed")
+        assert end.frames_shown == STIMULI["tp30"][0]
+        client.shutdown()
+        client.close()
+        status, _, err = served.finish()
+    finally:
+        served.kill()
+    assert status == 0, err
+    assert "paced" in err  # the fallback from the swap clock is logged with its reason
+    tags = next(served.log_path.parent.glob("*_tags.tsv"))
+    with tags.open(encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle, delimiter="\t"))
+    assert rows, "no tag read-back rows"
+    assert {row["display_eye"] for row in rows} == {"left", "right"}
+    for row in rows:
+        assert row["ok"] == "true", row
+        assert (row["tag_eye"], row["tag_index"]) == (row["expected_eye"], row["frame"]), row
