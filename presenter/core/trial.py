@@ -118,7 +118,13 @@ class TrialRun:
             if late:
                 events.append(self._missed(flip, late, (plan.position,)))
         elif flip.missed:
-            events.append(self._missed(flip, flip.missed, self._positions_at(flip.missed)))
+            # The image drawn for a missed vsync lands on this flip's vsync, so the frame scheduled
+            # here loses (some or all of) its refreshes too: it is hit as well, and reported, never
+            # dropped in silence.
+            hit = self._positions_at(flip.missed)
+            here = self._positions_at((flip.vsync,))
+            hit += tuple(p for p in here if p != plan.position and p not in hit)
+            events.append(self._missed(flip, flip.missed, hit))
         shown = FrameFlip(
             trial_id=self.trial_id,
             stimulus_id=self.stimulus_id,

@@ -312,3 +312,22 @@ def test_on_end_hold_keeps_the_last_frame_after_a_completed_trial() -> None:
     assert [(s.plan.content, s.plan.left_frame) for s in [steps[-1], *after]] == [("hold", 7)] * 3
     status = core.status()
     assert (status.state, status.frame, status.holding_stimulus_id) == ("idle", 7, "grasp")
+
+
+def test_with_one_refresh_per_frame_a_late_flip_reports_the_late_frame_and_the_one_it_pushed_out() -> None:
+    # 50 fps on a 50 Hz display (the paper's PAL fields): a frame that lands a vsync late takes the
+    # only refresh of the next frame, which is never shown; both must be named by frame.missed.
+    clock = VirtualClock(50.0)
+    core = make_core(StimulusInfo(stimulus_id="pal", frame_count=10, fps=50.0), refresh_hz=50.0)
+    run(core, clock, 3)
+    core.arm("pal", trial_id="t1")
+    core.play("t1", t_received=clock.now(), next_vsync=clock.next_vsync())
+    clock.inject_slow(clock.swaps + 4, 1)  # frame 4 lands on frame 5's vsync
+    steps, end = run_until_end(core, clock)
+    (miss,) = [e for s in steps for e in s.events if isinstance(e, FrameMissed)]
+    assert isinstance(miss, FrameMissed)
+    assert miss.frames_hit == (4, 5)
+    shown = shown_frames(steps)
+    assert shown == [0, 1, 2, 3, 4, 6, 7, 8, 9]
+    assert set(shown) | set(miss.frames_hit) == set(range(10))  # nothing dropped unreported
+    assert (end.frames_shown, end.missed_refreshes) == (9, 1)
