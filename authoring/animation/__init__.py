@@ -1,0 +1,11 @@
+"""Key-framed animation: DOF and root tracks, interpolation, editing, JSON and glTF I/O.
+
+`tracks` (Track, RootTrack, Animation), `interpolate` (step, linear, Catmull-Rom, Kochanek-Bartels;
+slerp, squad), `keys` (joint keys from feature trajectories by IK), `retarget` (by DOF name),
+`warp` (time warps, motion warps), `io` (JSON), `gltf_anim` (glTF animation export).
+"""
+
+from authoring.animation.io import load_animation, save_animation
+from authoring.animation.tracks import Animation, PoseSamples, RootTrack, Track
+
+__all__ = ["Animation", "PoseSamples", "RootTrack", "Track", "load_animation", "save_animation"]

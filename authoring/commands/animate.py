@@ -1,0 +1,268 @@
+"""`authoring animate ACTION`: key-framed animations (JSON: seconds, radians, metres, [w, x, y, z]).
+
+    new       an empty animation (every DOF at rest) of N frames at FPS
+    key       add a key of every DOF (and the root) at a time, from a POSE.json (`authoring ik --out`)
+    show      tracks, keys and timeline
+    sample    poses (and optionally tip positions) at every frame, at the animation's or another fps
+    solve     joint keys at chosen frames by IK from 3D feature trajectories (FEATURES.json)
+    retarget  the same tracks on another model, by DOF name; reports missing/extra DOFs and clamping
+    export    a glTF animation of the model (baked per frame)
+
+FEATURES.json: {"fps": 50, "features": {"name": [[x, y, z] or null per frame]},
+"tips": {"feature": "tip name"} (default: features named like tips), "root": a pose's root
+{"position", "quaternion"} or a list of keys [{"time_s", "position", "quaternion"}] (default identity)}.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from authoring.animation.gltf_anim import export_gltf_animation
+from authoring.animation.interpolate import INTERPOLATIONS
+from authoring.animation.io import load_animation, save_animation
+from authoring.animation.keys import solve_keys
+from authoring.animation.retarget import prefix_rename, retarget
+from authoring.animation.tracks import Animation, RootTrack, frame_count_for
+from authoring.commands.ik import add_cost_arguments, cost_params
+from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
+from authoring.errors import AnimationError
+from authoring.model.fk import Kinematics
+from authoring.model.files import dumps, read_json, write_json
+from authoring.model.library import load_model
+from authoring.model.model import Model, pose_from_json, root_from_json
+from authoring.model.rotations import rigid_transform
+
+
+def animation_summary(anim: Animation) -> dict[str, Any]:
+    return {
+        "model": anim.model, "fps": anim.fps, "frame_count": anim.frame_count, "duration_s": anim.duration_s,
+        "dofs": {n: {"keys": int(t.times_s.size), "interpolation": t.interpolation} for n, t in anim.dofs.items()},
+        "root_keys": 0 if anim.root is None else int(anim.root.times_s.size),
+    }  # fmt: skip
+
+
+def _model_for(args: argparse.Namespace, anim: Animation) -> Model:
+    return load_model(args.model or anim.model)
+
+
+def _new(args: argparse.Namespace) -> int:
+    model = load_model(args.model)
+    if args.frames is None and args.duration_s is None:
+        raise AnimationError("animate new: give --frames or --duration-s")
+    frames = args.frames if args.frames is not None else frame_count_for(args.duration_s, args.fps)
+    anim = Animation(model=model.name, fps=args.fps, frame_count=frames)
+    save_animation(anim, args.out)
+    print(dumps({"out": args.out, "model": model.name, "fps": anim.fps, "frame_count": frames, "duration_s": anim.duration_s}))
+    return 0
+
+
+def _key(args: argparse.Namespace) -> int:
+    anim = load_animation(args.animation)
+    model = _model_for(args, anim)
+    data = read_json(args.pose, "pose file")
+    pose = pose_from_json(model, data, what=f"pose {args.pose!r}")
+    root = (pose.position_m, pose.quaternion_wxyz) if isinstance(data, dict) and data.get("root") is not None else None
+    anim = anim.with_key(model, args.time_s, pose.dofs_rad, root=root, interpolation=args.interpolation)
+    out = args.out or args.animation
+    save_animation(anim, out)
+    keys = sorted({float(t) for track in anim.dofs.values() for t in track.times_s})
+    summary = {"out": out, "time_s": args.time_s, "frame_count": anim.frame_count, "tracks": len(anim.dofs)}
+    print(dumps({**summary, "key_times_s": keys}))
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    summary = animation_summary(load_animation(args.animation))
+    if args.json:
+        print(dumps(summary))
+        return 0
+    frames, fps, seconds = summary["frame_count"], summary["fps"], summary["duration_s"]
+    print(f"animation for {summary['model']}: {frames} frames at {fps} fps ({seconds:.3f} s)")
+    print(f"root keys: {summary['root_keys']}")
+    for name, info in summary["dofs"].items():
+        print(f"  {name:<24} {info['keys']:>4} keys  {info['interpolation']}")
+    return 0
+
+
+def _sample(args: argparse.Namespace) -> int:
+    anim = load_animation(args.animation)
+    model = _model_for(args, anim)
+    poses = anim.frames(model, args.fps)
+    tips = None
+    if args.tips:
+        tips = Kinematics(model, nodes="tips").tips(poses.dofs_rad, rigid_transform(poses.positions_m, poses.quaternions_wxyz))
+    frames = []
+    for i, t in enumerate(poses.times_s):
+        frame: dict[str, Any] = {
+            "t": float(t),
+            "root": {"position": poses.positions_m[i].tolist(), "quaternion": poses.quaternions_wxyz[i].tolist()},
+            "dofs": {n: float(v) for n, v in zip(model.dofs.names, poses.dofs_rad[i], strict=True)},
+        }
+        if tips is not None:
+            frame["tips"] = {n: tips[i, k].tolist() for k, n in enumerate(model.tips)}
+        frames.append(frame)
+    out = {"model": model.name, "fps": args.fps or anim.fps, "frames": frames}
+    if args.out:
+        write_json(args.out, out, "poses")
+        print(dumps({"frames": len(frames), "out": args.out}))
+    else:
+        print(dumps(out))
+    return 0
+
+
+def _root_track(data: Any, what: str) -> RootTrack | None:
+    if data is None:
+        return None
+    if isinstance(data, dict):
+        position, quat = root_from_json(data, what=what)
+        return RootTrack(times_s=np.array([0.0]), positions_m=position[None], quaternions_wxyz=quat[None])
+    if not isinstance(data, list) or not data:
+        raise AnimationError(f"{what}: expected a root pose or a list of keys with time_s, position, quaternion")
+    times, positions, quats = [], [], []
+    for i, key in enumerate(data):
+        if not isinstance(key, dict) or "time_s" not in key:
+            raise AnimationError(f"{what}[{i}]: expected an object with time_s, position, quaternion")
+        position, quat = root_from_json({k: v for k, v in key.items() if k != "time_s"}, what=f"{what}[{i}]")
+        times.append(float(key["time_s"]))
+        positions.append(position)
+        quats.append(quat)
+    return RootTrack(times_s=np.array(times), positions_m=np.array(positions), quaternions_wxyz=np.array(quats))
+
+
+def _frames(spec: str, n_frames: int) -> list[int]:
+    if spec == "all":
+        return list(range(n_frames))
+    try:
+        return [int(x) for x in spec.split(",") if x.strip()]
+    except ValueError as exc:
+        raise AnimationError(f"--frames {spec!r}: expected 'all' or comma-separated frame numbers") from exc
+
+
+def _solve(args: argparse.Namespace) -> int:
+    model = load_model(args.model)
+    data = read_json(args.features, "features file")
+    if not isinstance(data, dict):
+        raise AnimationError(f"features {args.features!r}: expected a JSON object with fps and features")
+    unknown = sorted(set(data) - {"fps", "features", "tips", "root"})
+    if unknown:
+        raise AnimationError(f"features {args.features!r}: unknown key {unknown[0]!r}; allowed keys are features, fps, root, tips")
+    raw = data.get("features")
+    if not isinstance(raw, dict) or not raw:
+        raise AnimationError(f"features {args.features!r}: features: expected an object of name -> list of [x, y, z] or null")
+    try:
+        features = {
+            name: np.array([[np.nan] * 3 if p is None else p for p in traj], dtype=np.float64) for name, traj in raw.items()
+        }
+    except (TypeError, ValueError) as exc:
+        raise AnimationError(f"features {args.features!r}: each trajectory must be a list of [x, y, z] or null ({exc})") from exc
+    tips = data.get("tips") or {n: n for n in raw if n in model.tips}
+    fps = data.get("fps")
+    if isinstance(fps, bool) or not isinstance(fps, int | float):
+        raise AnimationError(f"features {args.features!r}: fps = {fps!r}: expected a frame rate")
+    n_frames = len(next(iter(features.values())))
+    anim, keyed = solve_keys(
+        model, features, tips, fps=float(fps), frames=_frames(args.frames, n_frames),
+        root=_root_track(data.get("root"), f"features {args.features!r} root"), solver=args.solver,
+        params=cost_params(args), interpolation=args.interpolation,
+    )  # fmt: skip
+    save_animation(anim, args.out)
+    report = {
+        "out": args.out, "keys": len(keyed),
+        "frames": [
+            {"frame": k.frame, "cost": k.result.cost, "residual_m": k.result.residual_m, "iterations": k.result.iterations}
+            for k in keyed
+        ],
+    }  # fmt: skip
+    print(dumps(report))
+    return 0
+
+
+def _retarget(args: argparse.Namespace) -> int:
+    anim = load_animation(args.animation)
+    target = load_model(args.model)
+    rename = None
+    if args.rename_prefix:
+        old, sep, new = args.rename_prefix.partition(":")
+        if not sep:
+            raise AnimationError(f"--rename-prefix {args.rename_prefix!r}: expected OLD:NEW, e.g. r_:l_")
+        rename = prefix_rename(tuple(anim.dofs), old, new)
+    out, report = retarget(anim, target, rename=rename)
+    save_animation(out, args.out)
+    print(
+        dumps(
+            {
+                "target": report.target, "mapped": list(report.mapped), "missing": list(report.missing),
+                "extra": list(report.extra),
+                "clamped": [
+                    {"dof": c.dof, "keys": c.keys, "max_excess_rad": c.max_excess_rad, "first_s": c.first_s, "last_s": c.last_s}
+                    for c in report.clamped
+                ],
+            }  # fmt: skip
+        )
+    )
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    anim = load_animation(args.animation)
+    model = _model_for(args, anim)
+    frames = export_gltf_animation(model, anim, args.out, fps=args.fps, interpolation="STEP" if args.step else "LINEAR")
+    print(dumps({"out": args.out, "frames": frames, "fps": args.fps or anim.fps}))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    help_text = "key-framed animations: new, key, show, sample, solve, retarget, export"
+    parser = command_parser(subparsers, "animate", help_text, __doc__)
+    sub = parser.add_subparsers(dest="animate_command", metavar="ACTION")
+    p = sub.add_parser("new", help="an empty animation (all DOFs at rest)")
+    p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
+    p.add_argument("--fps", type=float, required=True, help="frame rate of the timeline")
+    p.add_argument("--frames", type=int, help="number of frames")
+    p.add_argument("--duration-s", type=float, help="or: seconds from the first to the last frame")
+    p.add_argument("--out", required=True, metavar="ANIM.json")
+    p.set_defaults(action=_new)
+    p = sub.add_parser("key", help="add a key of every DOF (and the root) from POSE.json")
+    p.add_argument("animation", metavar="ANIM.json")
+    p.add_argument("pose", metavar="POSE.json", help="a pose ({root, dofs}); 'authoring ik --out' writes one")
+    p.add_argument("--time-s", type=float, required=True, help="key time in seconds")
+    p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
+    p.add_argument("--interpolation", choices=INTERPOLATIONS, default="catmull-rom", help="for new tracks")
+    p.add_argument("--out", metavar="OUT.json", help="default: update ANIM.json in place")
+    p.set_defaults(action=_key)
+    p = sub.add_parser("show", help="tracks, keys and timeline")
+    p.add_argument("animation", metavar="ANIM.json")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(action=_show)
+    p = sub.add_parser("sample", help="poses at every frame")
+    p.add_argument("animation", metavar="ANIM.json")
+    p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
+    p.add_argument("--fps", type=float, help="sampling rate (default: the animation's)")
+    p.add_argument("--tips", action="store_true", help="include tip world positions")
+    p.add_argument("--out", metavar="POSES.json", help="write here instead of standard output")
+    p.set_defaults(action=_sample)
+    p = sub.add_parser("solve", help="joint keys by IK from feature trajectories")
+    p.add_argument("features", metavar="FEATURES.json")
+    p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
+    p.add_argument("--frames", default="all", help="'all' or comma-separated frame numbers to key")
+    p.add_argument("--interpolation", choices=INTERPOLATIONS, default="catmull-rom")
+    p.add_argument("--out", required=True, metavar="ANIM.json")
+    add_cost_arguments(p)
+    p.set_defaults(action=_solve)
+    p = sub.add_parser("retarget", help="the tracks on another model, by DOF name")
+    p.add_argument("animation", metavar="ANIM.json")
+    p.add_argument("--model", required=True, metavar="TARGET", help=MODEL_HELP)
+    p.add_argument("--rename-prefix", metavar="OLD:NEW", help="rename DOF prefixes first, e.g. r_:l_ for a left hand")
+    p.add_argument("--out", required=True, metavar="OUT.json")
+    p.set_defaults(action=_retarget)
+    p = sub.add_parser("export", help="a glTF animation of the model")
+    p.add_argument("animation", metavar="ANIM.json")
+    p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
+    p.add_argument("--out", required=True, metavar="OUT.glb", help=".glb or .gltf")
+    p.add_argument("--fps", type=float, help="bake rate (default: the animation's)")
+    p.add_argument("--step", action="store_true", help="STEP samplers instead of LINEAR")
+    p.set_defaults(action=_export)
+    parser.set_defaults(func=dispatcher(parser))

@@ -1,0 +1,52 @@
+"""`authoring fk --model MODEL POSE.json`: world positions of the model's tips for a pose.
+
+POSE.json (metres, radians, quaternion [w, x, y, z]; root optional, missing DOFs at rest):
+
+    {"root": {"position": [x, y, z], "quaternion": [w, x, y, z]}, "dofs": {"name": radians, ...}}
+
+Prints {"model", "tips": {tip: [x, y, z]}} (with --nodes also every node's world position and
+orientation). DOF values outside the model's limits are refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from authoring.commands.model import MODEL_HELP, command_parser
+from authoring.model.fk import Kinematics
+from authoring.model.files import dumps, read_json
+from authoring.model.library import load_model
+from authoring.model.model import Model, Pose, pose_from_json
+from authoring.model.rotations import quaternion_from_matrix
+
+
+def fk_json(model: Model, pose: Pose, *, nodes: bool = False) -> dict[str, Any]:
+    kin = Kinematics(model)
+    world = kin.world(pose.dofs_rad, pose.world_from_model())[0]
+    index = {n: i for i, n in enumerate(kin.node_names)}
+    out: dict[str, Any] = {
+        "model": model.name,
+        "tips": {t: world[index[t], :3, 3].tolist() for t in model.tips},
+    }
+    if nodes:
+        out["nodes"] = {
+            n: {"position": world[i, :3, 3].tolist(), "quaternion": quaternion_from_matrix(world[i, :3, :3]).tolist()}
+            for i, n in enumerate(kin.node_names)
+        }
+    return out
+
+
+def _run(args: argparse.Namespace) -> int:
+    model = load_model(args.model)
+    pose = pose_from_json(model, read_json(args.pose, "pose file"), what=f"pose {args.pose!r}")
+    print(dumps(fk_json(model, pose, nodes=args.nodes)))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    parser = command_parser(subparsers, "fk", "forward kinematics: tip positions of a pose", __doc__)
+    parser.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
+    parser.add_argument("pose", metavar="POSE.json", help="the pose ('-' reads standard input)")
+    parser.add_argument("--nodes", action="store_true", help="also print every node's world position and quaternion")
+    parser.set_defaults(func=_run)

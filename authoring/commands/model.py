@@ -1,0 +1,106 @@
+"""`authoring model show|export`: inspect an articulated model, or write it as glTF + DOF table.
+
+MODEL is a built-in name (hand-right, hand-left, gripper), a `*.dofs.toml` naming its graph, or a
+graph file (.glb, .gltf, .wrl) with `<stem>.dofs.toml` beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+from authoring.model.files import dumps
+from authoring.model.library import BUILTIN_MODELS, load_model, save_model
+from authoring.model.model import Model
+
+MODEL_HELP = f"model: built-in name ({', '.join(BUILTIN_MODELS)}), NAME.dofs.toml, or .glb/.gltf/.wrl with NAME.dofs.toml"
+
+
+def model_summary(model: Model) -> dict[str, Any]:
+    """The JSON of `model show`: DOFs with limits, rest, sigma (radians; null sigma = no prior); tips."""
+
+    def rad(x: float) -> float | None:
+        return x if math.isfinite(x) else None
+
+    return {
+        "name": model.name,
+        "nodes": len(model.graph.nodes),
+        "meshes": sum(1 for n in model.graph.nodes if n.mesh is not None),
+        "roots": [n.name for n in model.graph.nodes if n.parent is None],
+        "dofs": [
+            {
+                "name": d.name, "node": d.node, "axis": list(d.axis), "min_rad": d.min_rad, "max_rad": d.max_rad,
+                "rest_rad": d.rest_rad, "sigma_rad": rad(d.sigma_rad),
+            }  # fmt: skip
+            for d in model.dofs.dofs
+        ],
+        "tips": list(model.tips),
+        "sources": list(model.dofs.sources),
+    }
+
+
+def _show(args: argparse.Namespace) -> int:
+    model = load_model(args.model)
+    summary = model_summary(model)
+    if args.json:
+        print(dumps(summary))
+        return 0
+    print(
+        f"model {model.name}: {summary['nodes']} nodes ({summary['meshes']} with meshes), {len(model.dofs)} dofs, "
+        f"tips {', '.join(model.tips)}"
+    )
+    print(f"{'dof':<22} {'node':<16} {'min deg':>8} {'max deg':>8} {'rest deg':>8} {'sigma deg':>9}")
+    for d in model.dofs.dofs:
+        sigma = f"{math.degrees(d.sigma_rad):9.1f}" if math.isfinite(d.sigma_rad) else f"{'inf':>9}"
+        print(
+            f"{d.name:<22} {d.node:<16} {math.degrees(d.min_rad):8.1f} {math.degrees(d.max_rad):8.1f} "
+            f"{math.degrees(d.rest_rad):8.1f} {sigma}"
+        )
+    for source in model.dofs.sources:
+        print(f"source: {source}")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    graph_path, table_path = save_model(load_model(args.model), args.out)
+    print(dumps({"graph": str(graph_path), "dofs": str(table_path)}))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    parser = command_parser(subparsers, "model", "show an articulated model's DOFs and tips, or export it as glTF", __doc__)
+    sub = parser.add_subparsers(dest="model_command", metavar="ACTION")
+    show = sub.add_parser("show", help="list DOFs (limits, rest, sigma) and tips", description="List a model's DOFs and tips.")
+    show.add_argument("model", metavar="MODEL", help=MODEL_HELP)
+    show.add_argument("--json", action="store_true", help="print JSON (radians) instead of a table (degrees)")
+    show.set_defaults(action=_show)
+    export = sub.add_parser(
+        "export", help="write MODEL as OUT.glb/.gltf plus OUT's .dofs.toml", description="Write a model as glTF + DOF table."
+    )
+    export.add_argument("model", metavar="MODEL", help=MODEL_HELP)
+    export.add_argument("out", metavar="OUT", help="output .glb or .gltf; the DOF table goes beside it as <stem>.dofs.toml")
+    export.set_defaults(action=_export)
+    parser.set_defaults(func=dispatcher(parser))
+
+
+def command_parser(subparsers: Any, name: str, help_text: str, doc: str | None) -> argparse.ArgumentParser:
+    """The parser of one top-level command, its module docstring as the description."""
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        name, help=help_text, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    return parser
+
+
+def dispatcher(parser: argparse.ArgumentParser) -> Any:
+    """A `func` running the chosen sub-action (`action` default), or printing help without one."""
+
+    def run(args: argparse.Namespace) -> int:
+        action = getattr(args, "action", None)
+        if action is None:
+            parser.print_help(sys.stderr)
+            return 2
+        return int(action(args))
+
+    return run

@@ -1,0 +1,154 @@
+"""Node graphs to and from glTF 2.0 (.glb binary or .gltf with embedded buffers), through trimesh.
+
+Each graph node becomes a glTF node of the same name (trimesh's scene root `world` is not written);
+meshes keep their vertices in the node's frame and their colour as a PBR base colour. The GLB
+container helpers (`unpack_glb`, `pack_glb`) let `authoring.animation.gltf_anim` append animations to
+what trimesh writes, since trimesh writes no animations.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import struct
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+from trimesh.visual.material import PBRMaterial
+
+from authoring.errors import ModelError
+from authoring.model.files import write_atomic
+from authoring.model.graph import MeshData, Node, NodeGraph
+
+__all__ = ["gltf_document", "load_graph", "pack_glb", "save_graph", "unpack_glb", "write_gltf_document"]
+
+_WORLD = "world"
+_GLB_MAGIC, _JSON_CHUNK, _BIN_CHUNK = 0x46546C67, 0x4E4F534A, 0x004E4942
+
+
+def _scene(graph: NodeGraph) -> trimesh.Scene:
+    if _WORLD in graph:
+        raise ModelError(f"saving glTF: node name {_WORLD!r} is reserved for the scene root; rename that node")
+    scene = trimesh.Scene(base_frame=_WORLD)
+    for node in graph.nodes:
+        parent = node.parent or _WORLD
+        if node.mesh is None:
+            scene.graph.update(frame_from=parent, frame_to=node.name, matrix=node.parent_from_node)
+            continue
+        rgba = np.round(np.array(node.mesh.color_rgba) * 255).astype(np.uint8)
+        material = PBRMaterial(name=node.name, baseColorFactor=rgba)  # type: ignore[no-untyped-call]
+        visual = trimesh.visual.TextureVisuals(material=material)  # type: ignore[no-untyped-call]
+        mesh = trimesh.Trimesh(vertices=node.mesh.vertices_m, faces=node.mesh.faces, visual=visual, process=False)
+        scene.add_geometry(
+            mesh, node_name=node.name, geom_name=f"{node.name}-mesh", parent_node_name=parent, transform=node.parent_from_node
+        )
+    return scene
+
+
+def unpack_glb(data: bytes) -> tuple[dict[str, Any], bytes]:
+    """The JSON document and the binary buffer of a GLB file."""
+    if len(data) < 20:
+        raise ModelError(f"reading GLB: {len(data)} bytes is too short for a GLB header")
+    magic, version, length = struct.unpack_from("<III", data, 0)
+    if magic != _GLB_MAGIC or version != 2 or length > len(data):
+        raise ModelError(f"reading GLB: bad header (magic {magic:#x}, version {version}); expected glTF 2.0 binary")
+    doc: dict[str, Any] | None = None
+    binary = b""
+    offset = 12
+    while offset + 8 <= length:
+        chunk_len, chunk_type = struct.unpack_from("<II", data, offset)
+        chunk = data[offset + 8 : offset + 8 + chunk_len]
+        if chunk_type == _JSON_CHUNK:
+            doc = json.loads(chunk.decode("utf-8"))
+        elif chunk_type == _BIN_CHUNK:
+            binary = bytes(chunk)
+        offset += 8 + chunk_len
+    if doc is None:
+        raise ModelError("reading GLB: no JSON chunk")
+    return doc, binary
+
+
+def pack_glb(doc: dict[str, Any], binary: bytes) -> bytes:
+    """A GLB file from a JSON document and its single binary buffer (both padded to 4 bytes)."""
+    js = json.dumps(doc, separators=(",", ":")).encode("utf-8")
+    js += b" " * (-len(js) % 4)
+    binary = binary + b"\0" * (-len(binary) % 4)
+    total = 12 + 8 + len(js) + (8 + len(binary) if binary else 0)
+    out = struct.pack("<III", _GLB_MAGIC, 2, total) + struct.pack("<II", len(js), _JSON_CHUNK) + js
+    if binary:
+        out += struct.pack("<II", len(binary), _BIN_CHUNK) + binary
+    return out
+
+
+def gltf_document(graph: NodeGraph) -> tuple[dict[str, Any], bytes]:
+    """The glTF JSON document and binary buffer trimesh writes for `graph`."""
+    return unpack_glb(_scene(graph).export(file_type="glb"))  # type: ignore[no-untyped-call]
+
+
+def write_gltf_document(doc: dict[str, Any], binary: bytes, path: str | Path) -> None:
+    """Write `.glb`, or `.gltf` with the buffer embedded as a base64 data URI (atomic rename)."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".glb":
+        payload = pack_glb(doc, binary)
+    elif suffix == ".gltf":
+        doc = json.loads(json.dumps(doc))
+        if binary:
+            uri = "data:application/octet-stream;base64," + base64.b64encode(binary).decode("ascii")
+            doc["buffers"] = [{"byteLength": len(binary), "uri": uri}]
+        payload = json.dumps(doc, indent=1).encode("utf-8")
+    else:
+        raise ModelError(f"writing glTF {str(p)!r}: suffix {p.suffix!r}: expected .glb or .gltf")
+    write_atomic(p, payload, "glTF")
+
+
+def save_graph(graph: NodeGraph, path: str | Path) -> None:
+    """Write the node graph as `.glb` or `.gltf`."""
+    doc, binary = gltf_document(graph)
+    write_gltf_document(doc, binary, path)
+
+
+def _color(geom: trimesh.Trimesh) -> tuple[float, float, float, float]:
+    material = getattr(geom.visual, "material", None)
+    factor = getattr(material, "baseColorFactor", None)
+    if factor is None:
+        rgba = np.asarray(geom.visual.to_color().main_color, dtype=np.float64)  # type: ignore[union-attr]
+    else:
+        rgba = np.asarray(factor, dtype=np.float64)
+    rgba = rgba / 255.0 if rgba.max() > 1.0 or rgba.dtype.kind in "ui" else rgba
+    return (float(rgba[0]), float(rgba[1]), float(rgba[2]), float(rgba[3]) if len(rgba) > 3 else 1.0)
+
+
+def load_graph(path: str | Path) -> NodeGraph:
+    """Read a `.glb` / `.gltf` file's node graph (names, parents, rest transforms, meshes)."""
+    p = Path(path)
+    if p.suffix.lower() not in (".glb", ".gltf"):
+        raise ModelError(f"reading glTF {str(p)!r}: suffix {p.suffix!r}: expected .glb or .gltf")
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise ModelError(f"reading glTF {str(p)!r}: {exc.strerror}") from exc
+    try:
+        scene = trimesh.load_scene(io.BytesIO(data), file_type=p.suffix.lower()[1:], process=False)
+    except (ValueError, KeyError, IndexError, TypeError, json.JSONDecodeError, struct.error) as exc:
+        raise ModelError(f"reading glTF {str(p)!r}: not a readable glTF 2.0 file ({exc})") from exc
+    doc = unpack_glb(data)[0] if p.suffix.lower() == ".glb" else json.loads(data.decode("utf-8"))
+    order = {str(n.get("name")): i for i, n in enumerate(doc.get("nodes", []))}  # keep the file's sibling order
+    base = scene.graph.base_frame
+    parents = scene.graph.transforms.parents
+    nodes = []
+    for name in sorted(scene.graph.nodes, key=lambda n: order.get(str(n), len(order))):
+        if name == base:
+            continue
+        parent = parents.get(name)
+        matrix, geom_name = scene.graph.get(frame_to=name, frame_from=parent)
+        mesh = None
+        if geom_name is not None and isinstance(scene.geometry.get(geom_name), trimesh.Trimesh):
+            geom = scene.geometry[geom_name]
+            mesh = MeshData(vertices_m=np.asarray(geom.vertices), faces=np.asarray(geom.faces), color_rgba=_color(geom))
+        parent_name = None if parent in (None, base) else str(parent)
+        nodes.append(Node(name=str(name), parent=parent_name, parent_from_node=matrix, mesh=mesh))
+    return NodeGraph.from_unordered(nodes)
