@@ -37,7 +37,7 @@ class FastSettings:
     """Stopping rules and damping schedule of the Levenberg-Marquardt loop."""
 
     max_iterations: int = 100
-    ftol: float = 1e-9
+    ftol: float = 1e-8
     xtol_rad: float = 1e-10
     gtol: float = 1e-9
     lambda_start: float = 1e-3

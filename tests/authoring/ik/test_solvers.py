@@ -91,7 +91,7 @@ def test_both_solvers_minimise_the_same_cost_and_agree() -> None:
     for r in (fast, paper):
         assert r.converged
         assert r.cost == problem.cost(r.dofs_rad)  # the reported cost is the problem's cost
-    assert paper.cost == pytest.approx(fast.cost, rel=1e-8)  # both stop at ~1e-9 relative
+    assert paper.cost == pytest.approx(fast.cost, rel=1e-7)  # both stop within ~1e-8 relative
     np.testing.assert_allclose(paper.dofs_rad, fast.dofs_rad, atol=1e-4)
 
 
