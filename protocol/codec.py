@@ -19,6 +19,8 @@ import json
 import typing
 from typing import Any, NoReturn
 
+import msgspec
+
 from protocol.errors import DecodeError, ValidationError
 from protocol.messages import (
     COMMANDS,
@@ -85,8 +87,14 @@ def error_reply(error: ValidationError) -> ErrorReply:
     return ErrorReply(id=error.request_id, error=ErrorInfo.from_error(error))
 
 
+# msgspec writes compact UTF-8 JSON many times faster than the json module (a command's round trip is
+# mostly codec). It would write NaN as null, but no message holds one: every float field is checked
+# finite when the message is made (protocol.msg_schema), and only messages are encoded.
+_ENCODER = msgspec.json.Encoder()
+
+
 def _dump(body: dict[str, Any], what: str) -> bytes:
-    data = json.dumps(body, ensure_ascii=False, allow_nan=False, separators=(",", ":")).encode("utf-8")
+    data = _ENCODER.encode(body)
     if len(data) > MAX_MESSAGE_BYTES:
         raise ValidationError(
             f"encoding {what}: {len(data)} bytes, more than the limit of {MAX_MESSAGE_BYTES}",
@@ -216,6 +224,32 @@ def _parse(data: object, what: str) -> dict[str, object]:
     if len(raw) > MAX_MESSAGE_BYTES:
         raise DecodeError(f"{what} of {len(raw)} bytes: more than the limit of {MAX_MESSAGE_BYTES}",
                           code=ErrorCode.OVERSIZE, allowed=f"at most {MAX_MESSAGE_BYTES} bytes")
+    # The fast reader takes what is certainly well formed; anything it refuses, anything not an object,
+    # and any object that might name a key twice (fewer keys than colons: a duplicate, or a colon
+    # inside a string) is read again by the strict reader, which says exactly what is wrong.
+    try:
+        obj = _FAST_DECODER.decode(raw)
+    except (msgspec.MsgspecError, RecursionError):
+        return _parse_strictly(raw, what)
+    if type(obj) is not dict or raw.count(b":") != _count_keys(obj):
+        return _parse_strictly(raw, what)
+    return obj
+
+
+_FAST_DECODER = msgspec.json.Decoder()
+
+
+def _count_keys(value: object) -> int:
+    """How many object keys `value` holds, nested ones included."""
+    if type(value) is dict:
+        return len(value) + sum(_count_keys(item) for item in value.values() if type(item) in (dict, list))
+    if type(value) is list:
+        return sum(_count_keys(item) for item in value if type(item) in (dict, list))
+    return 0
+
+
+def _parse_strictly(raw: bytes, what: str) -> dict[str, object]:
+    """One JSON object from bytes with the json module, refusing duplicate keys, or DecodeError."""
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -239,12 +273,14 @@ def _parse(data: object, what: str) -> dict[str, object]:
 
 
 def _object_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    obj: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in obj:
-            raise DecodeError(f"key {show(key)} appears twice in one JSON object", code=ErrorCode.BAD_JSON,
-                              field=key, allowed="each key at most once per object")
-        obj[key] = value
+    obj = dict(pairs)
+    if len(obj) != len(pairs):
+        seen: set[str] = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise DecodeError(f"key {show(key)} appears twice in one JSON object", code=ErrorCode.BAD_JSON,
+                                  field=key, allowed="each key at most once per object")
+            seen.add(key)
     return obj
 
 

@@ -19,7 +19,6 @@ import enum
 import math
 import re
 import typing
-import unicodedata
 from collections.abc import Mapping
 from typing import Any
 
@@ -104,7 +103,7 @@ class Spec:
 
 
 def _is_int(value: object) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+    return type(value) is int or (isinstance(value, int) and not isinstance(value, bool))
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -117,7 +116,7 @@ class Int(Spec):
     def coerce(self, value: object, path: str) -> object:
         if not _is_int(value):
             raise _refuse(path, value, ErrorCode.BAD_TYPE, self.describe())
-        if not self.lo <= typing.cast(int, value) <= self.hi:
+        if not self.lo <= value <= self.hi:  # type: ignore[operator]  # an int, as checked
             raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe())
         return value
 
@@ -134,14 +133,17 @@ class Float(Spec):
     lo_open: bool = False
 
     def coerce(self, value: object, path: str) -> object:
-        if not (_is_int(value) or isinstance(value, float)):
+        if type(value) is float:
+            number = value
+        elif _is_int(value) or isinstance(value, float):
+            try:
+                number = float(value)  # type: ignore[arg-type]  # an int or float, as checked
+            except OverflowError:
+                raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe()) from None
+        else:
             raise _refuse(path, value, ErrorCode.BAD_TYPE, self.describe())
-        try:
-            number = float(typing.cast(float, value))
-        except OverflowError:
-            raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe()) from None
-        below = number <= self.lo if self.lo_open else number < self.lo
-        if not math.isfinite(number) or below or number > self.hi:
+        inside = (self.lo < number <= self.hi) if self.lo_open else (self.lo <= number <= self.hi)
+        if not (inside and math.isfinite(number)):  # NaN fails every comparison
             raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe())
         return number
 
@@ -163,6 +165,19 @@ class Bool(Spec):
         return "true or false"
 
 
+# Unicode category Cc is exactly U+0000-U+001F and U+007F-U+009F; a lone surrogate cannot be UTF-8.
+_FORBIDDEN = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff]")
+_FORBIDDEN_IN_LINES = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\ud800-\udfff]")  # tab and newline allowed
+_PATTERNS: dict[str, re.Pattern[str]] = {}
+
+
+def _compiled(pattern: str) -> re.Pattern[str]:
+    compiled = _PATTERNS.get(pattern)
+    if compiled is None:
+        _PATTERNS[pattern] = compiled = re.compile(pattern)
+    return compiled
+
+
 @dataclasses.dataclass(frozen=True, slots=True)
 class Text(Spec):
     """A string of min_len..max_len characters: valid Unicode, no control characters unless `lines`.
@@ -182,17 +197,13 @@ class Text(Spec):
         if not self.min_len <= len(value) <= self.max_len:
             raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe(), f"{len(value)} characters")
         if self.pattern:
-            if re.fullmatch(self.pattern, value) is None:
+            if _compiled(self.pattern).fullmatch(value) is None:
                 raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe())
             return value
-        try:
-            value.encode("utf-8")
-        except UnicodeEncodeError:
-            raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe(), "lone surrogate") from None
-        allowed_controls = "\t\n" if self.lines else ""
-        for char in value:
-            if unicodedata.category(char) == "Cc" and char not in allowed_controls:
-                raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe(), "control character")
+        bad = (_FORBIDDEN_IN_LINES if self.lines else _FORBIDDEN).search(value)
+        if bad is not None:
+            what = "lone surrogate" if "\ud800" <= bad.group() <= "\udfff" else "control character"
+            raise _refuse(path, value, ErrorCode.OUT_OF_RANGE, self.describe(), what)
         return value
 
     def describe(self) -> str:
@@ -318,11 +329,14 @@ class Nested(Spec):
 
 @dataclasses.dataclass(frozen=True, slots=True)
 class FieldInfo:
-    """One message field: its name, spec and whether the wire must carry it (no default)."""
+    """One message field: its name, spec and whether the wire must carry it (no default).
+
+    `default` is the default value as the spec normalises it (None for a required field)."""
 
     name: str
     spec: Spec
     required: bool
+    default: object = None
 
 
 def fields_of(message_type: type[Message]) -> tuple[FieldInfo, ...]:
@@ -336,13 +350,26 @@ def fields_of(message_type: type[Message]) -> tuple[FieldInfo, ...]:
         specs = [meta for meta in getattr(hints[field.name], "__metadata__", ()) if isinstance(meta, Spec)]
         if len(specs) != 1:
             raise TypeError(f"{message_type.__name__}.{field.name} needs exactly one Spec in Annotated[...]")
-        required = field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING
-        infos.append(FieldInfo(name=field.name, spec=specs[0], required=required))
+        if field.default_factory is not dataclasses.MISSING:
+            raise TypeError(f"{message_type.__name__}.{field.name}: messages take plain defaults, not factories")
+        required = field.default is dataclasses.MISSING
+        default = None if required else specs[0].coerce(field.default, field.name)
+        infos.append(FieldInfo(name=field.name, spec=specs[0], required=required, default=default))
     _FIELDS[message_type] = result = tuple(infos)
     return result
 
 
 _FIELDS: dict[type[Message], tuple[FieldInfo, ...]] = {}
+
+
+def _field_names(message_type: type[Message]) -> frozenset[str]:
+    names = _NAMES.get(message_type)
+    if names is None:
+        _NAMES[message_type] = names = frozenset(info.name for info in fields_of(message_type))
+    return names
+
+
+_NAMES: dict[type[Message], frozenset[str]] = {}
 
 
 class Message:
@@ -362,9 +389,17 @@ class Message:
         """Cross-field rules (end after start, ...); raise ValidationError. Override where needed."""
 
 
+# Values that go onto the wire as they are (an enum member or a tuple is converted; see _wire_value).
+_PLAIN_TYPES = frozenset({int, float, str, bool, type(None)})
+
+
 def to_wire(message: Message) -> dict[str, Any]:
     """The message as a JSON-ready dict (tuples as lists, nested messages as dicts, enums as values)."""
-    return {info.name: _wire_value(getattr(message, info.name)) for info in fields_of(type(message))}
+    wire: dict[str, Any] = {}
+    for info in fields_of(type(message)):
+        value = getattr(message, info.name)
+        wire[info.name] = value if type(value) in _PLAIN_TYPES else _wire_value(value)
+    return wire
 
 
 def _wire_value(value: object) -> object:
@@ -390,10 +425,12 @@ def from_wire(
     """Build `message_type` from a decoded JSON object, ignoring the `envelope` keys.
 
     Unknown keys are refused first (a misspelt field is reported as itself, not as the field it
-    misses), then missing required fields, then each value against its spec.
+    misses), then missing required fields, then each value against its spec, then the cross-field
+    rules (`check`). Each value is checked once: the message is assembled from the checked values
+    without running the constructor's validation a second time.
     """
     infos = fields_of(message_type)
-    names = {info.name for info in infos}
+    names = _field_names(message_type)
     prefix = f"{path}." if path else ""
     for key in obj:
         if key not in names and key not in envelope:
@@ -404,24 +441,27 @@ def from_wire(
                 field=f"{prefix}{key}",
                 allowed=allowed,
             )
-    values: dict[str, object] = {}
+    message = object.__new__(message_type)
     for info in infos:
-        if info.name not in obj:
-            if info.required:
-                raise ValidationError(
-                    f"missing field '{prefix}{info.name}' in {_label(message_type)}: expected {info.spec.describe()}",
-                    code=ErrorCode.MISSING_FIELD,
-                    field=f"{prefix}{info.name}",
-                    allowed=info.spec.describe(),
-                )
-            continue
-        values[info.name] = info.spec.coerce(obj[info.name], f"{prefix}{info.name}")
+        if info.name in obj:
+            value = info.spec.coerce(obj[info.name], f"{prefix}{info.name}")
+        elif info.required:
+            raise ValidationError(
+                f"missing field '{prefix}{info.name}' in {_label(message_type)}: expected {info.spec.describe()}",
+                code=ErrorCode.MISSING_FIELD,
+                field=f"{prefix}{info.name}",
+                allowed=info.spec.describe(),
+            )
+        else:
+            value = info.default
+        object.__setattr__(message, info.name, value)
     try:
-        return message_type(**values)
+        message.check()
     except ValidationError as exc:  # a cross-field rule: put the nested path in front
         if prefix and not exc.field.startswith(prefix):
             exc.field = f"{prefix}{exc.field}"
         raise
+    return message
 
 
 def _label(message_type: type[Message]) -> str:

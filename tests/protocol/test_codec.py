@@ -28,6 +28,7 @@ from protocol.messages import (
     Fixation,
     FixationState,
     FrameMissed,
+    Hello,
     LogEvent,
     OkReply,
     Play,
@@ -99,6 +100,9 @@ REQUEST_REFUSALS: list[tuple[bytes, type[ValidationError], str, str, str, object
      "request holds a number literal too long to parse", None),
     (b'{"v":1,"id":1,"id":2,"cmd":"time"}', DecodeError, "bad_json", "id", "key 'id' appears twice in one JSON object",
      None),
+    # The same key spelt with an escape is the same key.
+    (b'{"v":1,"id":1,"\\u0069d":2,"cmd":"time"}', DecodeError, "bad_json", "id", "key 'id' appears twice", None),
+    (b'{"v":1,"id":1,"cmd":"fixation","x":0.1,"x":0.2}', DecodeError, "bad_json", "x", "key 'x' appears twice", None),
     (b"[" * 20000 + b"]" * 20000, DecodeError, "bad_json", "", "request is nested too deeply to parse", None),
     (b'{"a":' * 10000 + b"1" + b"}" * 10000, DecodeError, "bad_json", "", "nested too deeply", None),
     (b" " * (MAX_MESSAGE_BYTES + 1), DecodeError, "oversize", "",
@@ -154,6 +158,14 @@ def test_every_request_refusal_names_code_field_and_what_is_allowed(
     reply = error_reply(error)  # what a service sends back: always encodable, to the right request
     assert reply.id == request_id and reply.error.code == code
     assert decode_reply(encode_reply(reply), Time) == reply
+
+
+def test_colons_inside_strings_do_not_hide_or_fake_a_duplicate_key() -> None:
+    # The fast reader hands anything with more colons than keys to the strict one; both must agree.
+    request = decode_request(b'{"v":1,"id":"a:b","cmd":"hello","client":"rig 3: left {\\"x\\":1}"}')
+    assert request.id == "a:b" and request.command == Hello(client='rig 3: left {"x":1}')
+    with pytest.raises(DecodeError, match="key 'client' appears twice"):
+        decode_request(b'{"v":1,"id":1,"cmd":"hello","client":"a:b","client":"c"}')
 
 
 def test_non_bytes_input_is_a_decode_error() -> None:
