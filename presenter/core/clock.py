@@ -6,7 +6,9 @@ The service loop, one refresh (commands are polled and applied between `record_f
     target = clock.next_vsync()        # the vsync the next swap is expected to land on
     plan = core.plan(target)           # what to draw there (pure)
     output.draw(plan)                  # GL, outside the core
-    flip = clock.swap()                # present, wait until it is shown, timestamp -> Flip
+    clock.queue()                      # optional: the image is final; a display flips it on the next vsync
+    ...                                # (commands, uploads: nothing that changes this image)
+    flip = clock.swap()                # present (unless queued), wait until it is shown, timestamp -> Flip
     events = core.record_flip(flip)    # bookkeeping; events for the publisher
 
 Vsyncs are counted from 0 on a grid of period `period_s`; vsync k is at `t0 + k * period_s` on the
@@ -16,10 +18,15 @@ virtual and paced clocks. All times are seconds on the presenter's monotonic clo
   `t0 + k * period`; `now()` moves only when a test advances it (or a swap returns), so a test can put
   a command's receipt at any phase of the refresh. Faults: a slow frame (the swap lands `n` vsyncs
   late) or a stall (the thread is blocked for `s` seconds before its swap) at a chosen swap.
-- `PacedClock`: the wall clock (`time.monotonic`) for offscreen and Xvfb, which have no vsync: a swap
-  sleeps until the next period boundary. It reports the boundary's time as the flip time (as a real
-  display reports its vblank time, not when the call returned) and a wake-up past later boundaries as
-  missed vsyncs. Time source and sleep are injectable, so it is tested without wall-clock assertions.
+- `PacedClock`: the wall clock (`time.monotonic`) for offscreen and Xvfb, which have no vsync. It
+  behaves as a display that flips to a finished image on the first period boundary after it was
+  finished: `queue()` (or `swap()`, if nothing was queued) presents the image and fixes that boundary,
+  and `swap()` sleeps until it and reports the boundary's time as the flip time (as a real display
+  reports its vblank time, not when the call returned). An image finished after a boundary lands on a
+  later one, and the skipped boundaries are missed refreshes; a thread that wakes up late from its
+  sleep misses nothing, since the flip was fixed before it slept (a display flips a queued buffer
+  whether or not the program is running), but it starts its next image late. Time source and sleep
+  are injectable, so it is tested without wall-clock assertions.
 - The swap clock for real displays lives with the window code. It implements the same protocol:
   `present` is the window's buffer swap (swap interval 1) followed by glFinish, `now()` is
   `time.monotonic()`, the period is measured at start (and a mismatch with the rig beyond its
@@ -31,6 +38,7 @@ from __future__ import annotations
 
 import math
 import time
+import typing
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
@@ -91,8 +99,14 @@ class Clock(Protocol):
         """The vsync that a swap issued now would land on, and its predicted time."""
         ...
 
+    def queue(self) -> None:
+        """The drawn frame is final: present it now, so that it flips on the next vsync even if this
+        thread reaches `swap()` late (a display flips a queued buffer while the program does other
+        work). Optional: a clock may do nothing here and present in `swap()`."""
+        ...
+
     def swap(self) -> Flip:
-        """Present the drawn frame, wait until it is on screen and say when and on which vsync."""
+        """Present the drawn frame (unless queued), wait until it is on screen and say when and on which vsync."""
         ...
 
 
@@ -207,6 +221,9 @@ class VirtualClock:
     def next_vsync(self) -> VsyncTarget:
         return self._grid.target(self._now)
 
+    def queue(self) -> None:
+        """Nothing: each swap lands from the time it is made, so injected stalls model a late thread."""
+
     def swap(self) -> Flip:
         index = self._swaps
         self._swaps += 1
@@ -238,6 +255,7 @@ class PacedClock:
         self._sleep = sleep_fn
         self._grid = _Grid(time_fn() if t0_s is None else t0_s, _check_refresh(refresh_hz))
         self._present = present
+        self._queued: int | None = None  # the vsync a queued image flips on
 
     @property
     def period_s(self) -> float:
@@ -251,17 +269,24 @@ class PacedClock:
         return self._time()
 
     def next_vsync(self) -> VsyncTarget:
+        if self._queued is not None:  # what is drawn now goes on screen after the queued image
+            vsync = self._queued + 1
+            return VsyncTarget(vsync=vsync, t_predicted=self._grid.time_of(vsync), period_s=self._grid.period_s)
         return self._grid.target(self._time())
 
+    def queue(self) -> None:
+        if self._queued is None:
+            if self._present is not None:
+                self._present()
+            self._queued = self._grid.first_after(self._time())
+
     def swap(self) -> Flip:
-        if self._present is not None:
-            self._present()
-        target = self._grid.first_after(self._time())
-        deadline = self._grid.time_of(target)
+        self.queue()
+        vsync = typing.cast(int, self._queued)
+        self._queued = None
+        deadline = self._grid.time_of(vsync)
         while (remaining := deadline - self._time()) > 0:
             self._sleep(remaining)
-        woke = self._time()
-        # A wake-up past later boundaries means those vsyncs went by with the old image on screen.
-        vsync = max(target, math.floor((woke - self._grid.t0) / self._grid.period_s))
+        # However late this thread woke, the image was finished before `deadline`: it flipped then.
         self._grid.last_vsync = vsync
-        return Flip(t_flip=self._grid.time_of(vsync), vsync=vsync)
+        return Flip(t_flip=deadline, vsync=vsync)

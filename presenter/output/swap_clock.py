@@ -153,6 +153,9 @@ class SwapClock:
             vsync=self._last_vsync + steps, t_predicted=self._last_t + steps * self._period_s, period_s=self._period_s
         )
 
+    def queue(self) -> None:
+        """Nothing: the buffer swap and its timestamp belong together in `swap()` on a real display."""
+
     def swap(self) -> Flip:
         self._present()
         self._finish()

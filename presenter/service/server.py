@@ -3,16 +3,20 @@
 One refresh, for the vsync `k+1` after the flip on `k` (all times on the presenter clock):
 
     1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`)
-    2. draw       playing: `core.plan(k+1)` and draw it now, as early as possible. Otherwise (idle or
-                  armed): draw the image the core will plan if nothing happens into the shown image,
-                  and the armed trial's first frame into the standby image (each only when changed)
+    2. draw       playing: `core.plan(k+1)` and draw it now, as early as possible, and queue it with
+                  the clock (the image is final: a display flips it on `k+1` even if this thread is
+                  late to the swap). Otherwise (idle or armed): draw the image the core will plan if
+                  nothing happens into the shown image, and the armed trial's first frame into the
+                  standby image (each only when changed)
     3. upload     slices of stimuli being loaded, while time is left before the vsync
     4. wait       for commands until `switch_lead_s` before the vsync, never longer. While idle or
-                  armed only `play` and read-only commands act now; the others wait for step 1
+                  armed only `play` and read-only commands act now; the others wait for step 1.
+                  While armed, the last `spin_s` of the wait polls without sleeping, so that a late
+                  wake-up from sleep (a busy or virtual machine) cannot push the choice past the vsync
     5. choose     idle or armed: `core.plan(k+1)` now; it is the drawn image, or the standby one (a
                   `play` arrived: promote it), or, rarely, something else, which is drawn late
-    6. swap       the clock presents, waits for the vsync, timestamps; `core.record_flip`; events
-                  are published and finished trials queued for the log writer
+    6. swap       the clock presents (unless queued), waits for the vsync, timestamps;
+                  `core.record_flip`; events are published and finished trials queued for the log writer
 
 So a `play` read until `switch_lead_s` before a vsync starts on that vsync however long drawing
 takes, and a playing trial's frames are drawn a whole refresh ahead of their vsync. Nothing in the
@@ -64,6 +68,7 @@ class LoopConfig:
 
     lockstep: bool = False  # the virtual clock: never wait
     switch_lead_s: float = 0.001  # the image for a vsync is chosen this long before it
+    spin_s: float = 0.003  # while armed, the wait's last stretch before the switch polls without sleeping
     upload_margin_s: float = 0.002  # uploads stop this long before the switch
     upload_bytes_per_refresh: int = 8_000_000
     idle_wait_s: float = 0.05  # lockstep only: wall-clock wait for a command when nothing happens
@@ -190,6 +195,7 @@ class Service:
         else:
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=False)
+            self.clock.queue()
         switch_at = target.t_predicted - config.switch_lead_s
         self._upload(switch_at - config.upload_margin_s)
         if not config.lockstep:
@@ -321,13 +327,20 @@ class Service:
             self._process(waiting, final=False)
 
     def _wait_until(self, deadline: float, *, final: bool) -> None:
-        """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`)."""
+        """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`).
+
+        Before the switch of an armed trial the last `spin_s` are spent polling: the thread stays
+        on the CPU instead of sleeping, so the scheduler's wake-up latency cannot make it late."""
+        spin = final and self.core.state == "armed"
+        sleep_until = deadline - self.config.spin_s if spin else deadline
         while (remaining := deadline - self.clock.now()) > 0 and not self._shutdown:
             incoming = self.transport.receive()
             if incoming is not None:
                 self._process(incoming, final=final)
+            elif (asleep := sleep_until - self.clock.now()) > 0:
+                self.transport.wait(min(asleep, remaining))
             else:
-                self.transport.wait(remaining)
+                self.transport.spin(remaining)
 
     def _process(self, incoming: Incoming, *, final: bool) -> None:
         t_received = self.clock.now()

@@ -2,6 +2,7 @@
 
     transport = ZmqTransport.bind("tcp://127.0.0.1:5555", "tcp://127.0.0.1:5556")
     if transport.wait(0.004):                 # block at most 4 ms for a command (the loop's idle time)
+                                              # (transport.spin(0.002): the same without sleeping)
         while (incoming := transport.receive()) is not None:   # never blocks
             transport.reply(incoming.envelope, answer(incoming.body))
     transport.publish(b"frame", body)         # never blocks; a slow subscriber loses events (seq shows it)
@@ -57,6 +58,11 @@ class Transport(Protocol):
 
     def wait(self, timeout_s: float) -> bool:
         """Block up to `timeout_s` seconds for a command; True if one is waiting."""
+        ...
+
+    def spin(self, timeout_s: float) -> bool:
+        """Like `wait`, but polling without sleeping: the thread stays on the CPU, so no scheduler
+        wake-up latency can make it late for what follows. For the last moments before a deadline."""
         ...
 
     def receive(self) -> Incoming | None:
@@ -130,6 +136,13 @@ class ZmqTransport:
         if timeout_s > 0 and not self._poller.poll(0):
             time.sleep(timeout_s)
         return bool(self._poller.poll(0))
+
+    def spin(self, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while not self._poller.poll(0):
+            if time.monotonic() >= deadline:
+                return False
+        return True
 
     def receive(self) -> Incoming | None:
         try:

@@ -93,16 +93,40 @@ def test_paced_clock_sleeps_to_the_next_boundary_and_counts_vsyncs() -> None:
     assert all(s > 0 for s in fake.sleeps)
 
 
-def test_paced_clock_reports_a_late_wakeup_as_missed_vsyncs() -> None:
+def test_paced_clock_flips_on_the_boundary_fixed_before_a_late_wakeup() -> None:
+    # A display flips a finished image on the next vblank whether or not the program is running:
+    # oversleeping delays the thread, not that flip; the image after it is what comes late.
     fake = FakeTime(0.0)
     clock = PacedClock(60.0, time_fn=fake.time, sleep_fn=fake.sleep)
     assert clock.swap().vsync == 1
-    fake.oversleep = 2.2 * P  # the process was descheduled while it slept
+    fake.oversleep = 2.2 * P  # the process was descheduled while it slept towards vsync 2
     late = clock.swap()
-    assert late.vsync == 4  # woke 2.2 periods after vsync 2: vsyncs 2 and 3 went by with the old image
-    assert late.t_flip == clock.period_s * 4
+    assert (late.vsync, late.t_flip) == (2, clock.period_s * 2)
+    assert fake.t > clock.period_s * 4  # it woke after vsync 4's time
     fake.oversleep = 0.0
-    assert clock.swap().vsync == 5
+    assert clock.swap().vsync == 5  # the next image could only make vsync 5: 3 and 4 are missed refreshes
+
+
+def test_paced_clock_queued_image_flips_on_time_while_the_thread_works_past_the_boundary() -> None:
+    presented: list[float] = []
+    fake = FakeTime(0.0)
+    clock = PacedClock(60.0, time_fn=fake.time, sleep_fn=fake.sleep, t0_s=0.0, present=lambda: presented.append(fake.t))
+    clock.swap()  # vsync 1
+    fake.t += 0.004
+    clock.queue()  # drawn 4 ms into the period: final, presented now
+    clock.queue()  # a second call changes nothing
+    assert presented == [0.0, P + 0.004]  # the first swap presented at once
+    assert clock.next_vsync().vsync == 3  # an image drawn now follows the queued one
+    fake.t += 1.2 * P  # commands and uploads ran past vsync 2
+    flip = clock.swap()
+    assert (flip.vsync, flip.t_flip) == (2, 2 * P) and len(presented) == 2  # not presented again
+    assert clock.next_vsync().vsync == 3 and clock.swap().vsync == 3
+
+
+def test_paced_clock_image_finished_after_a_boundary_lands_on_the_next() -> None:
+    fake = FakeTime(0.0)
+    clock = PacedClock(60.0, time_fn=fake.time, sleep_fn=fake.sleep, t0_s=0.0, present=lambda: fake.sleep(1.3 * P))
+    assert clock.swap().vsync == 2  # presenting (finishing the drawing) took until after vsync 1
 
 
 def test_paced_clock_work_past_a_boundary_moves_the_target() -> None:

@@ -49,6 +49,8 @@ class FakeTransport:
     inbox: list[tuple[float | None, Incoming]] = field(default_factory=list)
     replies: list[tuple[tuple[bytes, ...], dict[str, Any]]] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
+    spins: list[float] = field(default_factory=list)  # the timeouts of every spin
+    oversleep: float = 0.0  # each wait (not spin) wakes this late: a busy or virtual machine
     closed: bool = False
 
     def send(self, command: Command | bytes, *, request_id: int | str = 1, at: float | None = None,
@@ -68,10 +70,18 @@ class FakeTransport:
         arrival = self.inbox[0][0] if self.inbox else None
         deadline = self.time.now() + max(0.0, timeout_s)
         if arrival is not None and arrival <= deadline:
-            self.time.t = arrival
+            self.time.t = arrival + self.oversleep
             return True
-        self.time.t = deadline
+        self.time.t = deadline + self.oversleep
         return False
+
+    def spin(self, timeout_s: float) -> bool:
+        self.spins.append(timeout_s)
+        oversleep, self.oversleep = self.oversleep, 0.0  # a spinning thread is never woken late
+        try:
+            return self.wait(timeout_s)
+        finally:
+            self.oversleep = oversleep
 
     def receive(self) -> Incoming | None:
         if not self._due():

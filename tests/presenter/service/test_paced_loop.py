@@ -69,6 +69,33 @@ def test_a_play_read_after_the_switch_point_starts_one_vsync_later() -> None:
     assert played["target_vsync"] == 4 and onset.vsync == 4 and onset.t_flip == vsync_time(4)
 
 
+def test_while_armed_the_last_moments_are_spun_so_late_wakeups_do_not_delay_the_onset() -> None:
+    service, transport, _ = make_service(draw_s=0.008)
+    transport.oversleep = 0.0025  # every sleep ends 2.5 ms late (spin_s is 3 ms)
+    transport.send(msg.Arm(stimulus="tp", trial_id="s"), request_id=1)
+    transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.002)
+    onset = run_until(service, transport, msg.TrialOnset)
+    assert transport.reply_to(2)["result"]["target_vsync"] == 3 and onset.vsync == 3
+    assert transport.spins  # the wait before vsync 3 ended polling, not sleeping
+    spun = len(transport.spins)
+    run_until(service, transport, msg.TrialEnd)
+    assert len(transport.spins) == spun  # playing and idle refreshes sleep
+
+
+def test_a_queued_frame_flips_on_its_vsync_though_the_thread_wakes_late() -> None:
+    # Playing, each frame is final once drawn: the clock holds its vsync while the loop waits for
+    # commands, so a wait that ends after the vsync (a descheduled thread) costs no refresh.
+    service, transport, _ = make_service(draw_s=0.004)
+    transport.send(msg.Arm(stimulus="tp", trial_id="q"), request_id=1)
+    transport.send(msg.Play(), request_id=2)
+    run_until(service, transport, msg.TrialOnset)
+    transport.oversleep = 0.0015  # each wait ends 0.5 ms after the vsync it was meant to precede
+    end = run_until(service, transport, msg.TrialEnd)
+    assert end.missed_refreshes == 0 and end.frames_shown == 10
+    frames = transport.of(msg.FrameShown)
+    assert [f.vsync for f in frames] == list(range(frames[0].vsync, frames[0].vsync + 20))
+
+
 def test_commands_that_change_the_image_wait_out_the_last_moments_before_a_vsync() -> None:
     service, transport, output = make_service(draw_s=0.008)
     transport.send(msg.Arm(stimulus="tp", trial_id="c"), request_id=1)

@@ -89,6 +89,19 @@ def test_receive_never_blocks_and_wait_times_out(transport: ZmqTransport) -> Non
     assert transport.wait(0.0004) is False  # below zmq's millisecond: a non-blocking check
 
 
+def test_spin_times_out_empty_and_sees_a_command_that_is_waiting(
+    transport: ZmqTransport, context: Controllers
+) -> None:
+    assert transport.spin(0.0) is False
+    assert transport.spin(0.002) is False
+    dealer = _socket(context, zmq.DEALER, transport.commands_endpoint)
+    dealer.send(b"now")
+    assert transport.wait(WAIT_S)  # it has arrived (connecting takes a moment)
+    assert transport.spin(0.0) is True and transport.spin(1.0) is True  # a waiting command ends it at once
+    incoming = transport.receive()
+    assert incoming is not None and incoming.body == b"now"
+
+
 def test_a_reply_to_a_controller_that_has_gone_is_dropped_quietly(
     transport: ZmqTransport, context: Controllers
 ) -> None:
