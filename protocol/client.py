@@ -115,6 +115,7 @@ class PresenterClient:
         self.topics: frozenset[str] = frozenset(chosen) if events is not None else frozenset()
         self._context: zmq.Context[zmq.Socket[bytes]] | None = None
         self._dealer: zmq.Socket[bytes] | None = None
+        self._receive_timeout: tuple[zmq.Socket[bytes], int] | None = None  # the dealer's RCVTIMEO
         self._sub: zmq.Socket[bytes] | None = None
         self._last_id = 0
         self._pending: collections.deque[Event] = collections.deque()
@@ -150,6 +151,7 @@ class PresenterClient:
             if sock is not None:
                 sock.close(linger=0)
         self._dealer = self._sub = None
+        self._receive_timeout = None
         if self._context is not None:
             self._context.term()
             self._context = None
@@ -185,13 +187,17 @@ class PresenterClient:
             self._dealer.send(data, zmq.NOBLOCK)
         except zmq.Again:
             self._time_out(command, request_id, timeout)
+        wait_ms = math.ceil(timeout * 1000.0)
         while True:
-            remaining_ms = math.ceil((deadline - time.monotonic()) * 1000.0)
-            if remaining_ms <= 0 or not self._dealer.poll(remaining_ms, zmq.POLLIN):
+            try:
+                body = self._receive_reply(self._dealer, wait_ms)
+            except zmq.Again:
                 self._time_out(command, request_id, timeout)
-            frames = self._dealer.recv_multipart()
-            reply = self._match_reply(frames[-1], command, request_id)
-            if reply is None:
+            reply = self._match_reply(body, command, request_id)
+            if reply is None:  # a stale reply: wait on for this one
+                wait_ms = math.ceil((deadline - time.monotonic()) * 1000.0)
+                if wait_ms <= 0:
+                    self._time_out(command, request_id, timeout)
                 continue
             if isinstance(reply, ErrorReply):
                 error = reply.error
@@ -205,6 +211,19 @@ class PresenterClient:
                     allowed=error.allowed,
                 )
             return reply.result
+
+    def _receive_reply(self, dealer: zmq.Socket[bytes], timeout_ms: int) -> bytes:
+        """The body (last frame) of the next reply, waiting at most `timeout_ms`; zmq.Again if none came.
+
+        A blocking receive with a receive timeout: one call per reply (a poll and then a receive cost
+        a good part of a loopback round trip). The timeout is set only when it changes."""
+        if self._receive_timeout != (dealer, timeout_ms):
+            dealer.setsockopt(zmq.RCVTIMEO, timeout_ms)
+            self._receive_timeout = (dealer, timeout_ms)
+        body = dealer.recv()
+        while dealer.getsockopt(zmq.RCVMORE):
+            body = dealer.recv()
+        return body
 
     def _match_reply(self, body: bytes, command: Command, request_id: int) -> Reply | None:
         """The reply to this request, or None for a stale one (another id)."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import typing
+from collections.abc import Iterable
 from typing import Any, NoReturn
 
 import msgspec
@@ -113,8 +114,9 @@ def decode_request(data: bytes) -> Request:
     request_id = _readable_id(obj)
     try:
         _check_version(obj)
-        _require(obj, "id")
-        ID.coerce(obj["id"], "id")
+        if request_id is None:  # missing or invalid: say which
+            _require(obj, "id")
+            ID.coerce(obj["id"], "id")
         _require(obj, "cmd")
         name = obj["cmd"]
         if not isinstance(name, str):
@@ -124,7 +126,7 @@ def decode_request(data: bytes) -> Request:
             _fail(f"unknown command {show(name)}: expected one of {_COMMAND_NAMES}", ErrorCode.UNKNOWN_COMMAND,
                   "cmd", _COMMAND_NAMES)
         command = from_wire(command_type, obj, envelope=_REQUEST_ENVELOPE)
-        return Request(id=typing.cast(RequestId, obj["id"]), command=command)
+        return Request(id=typing.cast(RequestId, request_id), command=command)
     except ValidationError as exc:
         exc.request_id = request_id
         raise
@@ -152,9 +154,10 @@ def decode_reply(data: bytes, command_type: type[Command]) -> Reply:
         if not isinstance(body, dict):
             _fail(f"field '{payload}' = {show(body)}: expected an object", ErrorCode.BAD_TYPE, payload, "an object")
         if ok:
-            ID.coerce(obj["id"], "id")
+            if request_id is None:  # missing or invalid: say which
+                ID.coerce(obj["id"], "id")
             result = from_wire(command_type.RESULT, body, path="result")
-            return OkReply(id=typing.cast(RequestId, obj["id"]), result=result)
+            return OkReply(id=typing.cast(RequestId, request_id), result=result)
         Maybe(ID).coerce(obj["id"], "id")
         return ErrorReply(id=typing.cast("RequestId | None", obj["id"]), error=from_wire(ErrorInfo, body, path="error"))
     except ValidationError as exc:
@@ -239,13 +242,18 @@ def _parse(data: object, what: str) -> dict[str, object]:
 _FAST_DECODER = msgspec.json.Decoder()
 
 
-def _count_keys(value: object) -> int:
+def _count_keys(value: dict[str, object] | list[object]) -> int:
     """How many object keys `value` holds, nested ones included."""
+    count = 0
     if type(value) is dict:
-        return len(value) + sum(_count_keys(item) for item in value.values() if type(item) in (dict, list))
-    if type(value) is list:
-        return sum(_count_keys(item) for item in value if type(item) in (dict, list))
-    return 0
+        count = len(value)
+        items: Iterable[object] = value.values()
+    else:
+        items = value
+    for item in items:
+        if type(item) is dict or type(item) is list:
+            count += _count_keys(item)
+    return count
 
 
 def _parse_strictly(raw: bytes, what: str) -> dict[str, object]:

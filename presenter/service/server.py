@@ -3,18 +3,19 @@
 One refresh, for the vsync `k+1` after the flip on `k` (all times on the presenter clock):
 
     1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`)
-    2. draw       playing: `core.plan(k+1)` and draw it now, as early as possible, and queue it with
-                  the clock (the image is final: a display flips it on `k+1` even if this thread is
-                  late to the swap). Otherwise (idle or armed): draw the image the core will plan if
-                  nothing happens into the shown image, and the armed trial's first frame into the
-                  standby image (each only when changed)
+    2. draw       armed: draw the image the core will plan if nothing happens into the shown image,
+                  and the armed trial's first frame into the standby image (each only when changed).
+                  Otherwise (playing, idle): `core.plan(k+1)` and draw it now, as early as possible,
+                  and queue it with the clock (the image is final: a display flips it on `k+1` even
+                  if this thread is late to the swap)
     3. upload     slices of stimuli being loaded, while time is left before the vsync
-    4. wait       for commands until `switch_lead_s` before the vsync, never longer. While idle or
-                  armed only `play` and read-only commands act now; the others wait for step 1.
-                  While armed, the last `spin_s` of the wait polls without sleeping, so that a late
-                  wake-up from sleep (a busy or virtual machine) cannot push the choice past the vsync
-    5. choose     idle or armed: `core.plan(k+1)` now; it is the drawn image, or the standby one (a
-                  `play` arrived: promote it), or, rarely, something else, which is drawn late
+    4. wait       for commands: armed, until `switch_lead_s` before the vsync; with a queued image,
+                  until the vsync. While idle or armed only `play` and read-only commands act now;
+                  the others wait for step 1. While armed, the last `spin_s` of the wait polls
+                  without sleeping, so that a late wake-up from sleep (a busy or virtual machine)
+                  cannot push the choice past the vsync
+    5. choose     armed: `core.plan(k+1)` now; it is the drawn image, or the standby one (a `play`
+                  arrived: promote it), or, rarely, something else, which is drawn late
     6. swap       the clock presents (unless queued), waits for the vsync, timestamps;
                   `core.record_flip`; events are published and finished trials queued for the log writer
 
@@ -190,16 +191,17 @@ class Service:
             and self._last_content != "frame"
         )
         plan: FramePlan | None = None
-        if speculate:
-            self._prepare()
+        if speculate and self.core.state == "armed":
+            self._prepare()  # the image is chosen at the switch: a play may come
         else:
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=False)
-            self.clock.queue()
+            self.clock.queue()  # final: nothing read from now on changes it
         switch_at = target.t_predicted - config.switch_lead_s
         self._upload(switch_at - config.upload_margin_s)
         if not config.lockstep:
-            self._wait_until(switch_at, final=speculate)
+            # A queued image needs no switch: commands are read until its vsync.
+            self._wait_until(switch_at if plan is None else target.t_predicted, final=speculate)
         if plan is None:
             plan = self._plan(self.clock.next_vsync())
             self._choose(plan_from_frame_plan(plan), late=True)
