@@ -9,7 +9,8 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
 - at: `--at` trials played with `at` 40-90 ms ahead on the presenter clock (via sync_time); the share
   whose onset flipped on the reply's target vsync (target 100 %);
 - round trip: `time` and `status` requests idle and while a trial plays (median, p99), beside a raw
-  pyzmq DEALER/ROUTER echo of the same bytes, served by a child process, measured in the same run
+  pyzmq DEALER/ROUTER echo of the same bytes, served by a child process; echo, `time` and `status`
+  alternate in blocks of 100, so each ratio compares samples taken under the same load
   (targets: median <= 2x the echo; p99 < one refresh while playing);
 - soak: a trial plays for `--minutes` (default 10) while another stimulus is loaded and unloaded every
   5 s and a child process floods the presenter with `status` requests at 1 kHz; missed refreshes
@@ -152,28 +153,36 @@ class Presenter:
             self.process.communicate(timeout=60)
 
 
-def measure_echo(samples: int) -> list[float]:
-    """Round trips of the raw pyzmq DEALER/ROUTER echo (a child process), seconds."""
-    import zmq
+class Echo:
+    """The raw pyzmq DEALER/ROUTER echo of the same bytes, served by a child process."""
 
-    echo = subprocess.Popen([sys.executable, "-c", ECHO], stdout=subprocess.PIPE, text=True)
-    port = int(echo.stdout.readline()) if echo.stdout else 0
-    ctx = zmq.Context()
-    sock = ctx.socket(zmq.DEALER)
-    sock.setsockopt(zmq.LINGER, 0)
-    sock.connect(f"tcp://127.0.0.1:{port}")
-    body = b'{"v":1,"id":1,"cmd":"time"}'
-    rtts = []
-    for _ in range(samples + 50):
-        start = time.perf_counter()
-        sock.send(body)
-        sock.recv()
-        rtts.append(time.perf_counter() - start)
-    sock.send(b"quit")
-    sock.close()
-    ctx.term()
-    echo.wait(timeout=30)
-    return rtts[50:]
+    BODY = b'{"v":1,"id":1,"cmd":"time"}'
+
+    def __init__(self) -> None:
+        import zmq
+
+        self.process = subprocess.Popen([sys.executable, "-c", ECHO], stdout=subprocess.PIPE, text=True)
+        port = int(self.process.stdout.readline()) if self.process.stdout else 0
+        self.context = zmq.Context()
+        self.sock = self.context.socket(zmq.DEALER)
+        self.sock.setsockopt(zmq.LINGER, 0)
+        self.sock.connect(f"tcp://127.0.0.1:{port}")
+        self.round_trips(50)  # connect and warm up
+
+    def round_trips(self, samples: int) -> list[float]:
+        rtts = []
+        for _ in range(samples):
+            start = time.perf_counter()
+            self.sock.send(self.BODY)
+            self.sock.recv()
+            rtts.append(time.perf_counter() - start)
+        return rtts
+
+    def close(self) -> None:
+        self.sock.send(b"quit")
+        self.sock.close()
+        self.context.term()
+        self.process.wait(timeout=30)
 
 
 def round_trips(client: Any, command: Any, samples: int) -> list[float]:
@@ -183,6 +192,21 @@ def round_trips(client: Any, command: Any, samples: int) -> list[float]:
         client.request(command)
         rtts.append(time.perf_counter() - start)
     return rtts
+
+
+def interleaved_round_trips(client: Any, echo: Echo, samples: int, block: int = 100) -> dict[str, list[float]]:
+    """Echo, `time` and `status` round trips in alternating blocks, so that each ratio compares samples
+    taken under the same machine load (a shared machine drifts over seconds)."""
+    from protocol.messages import Status, Time
+
+    out: dict[str, list[float]] = {"echo": [], "time": [], "status": []}
+    client.request(Time())
+    while len(out["echo"]) < samples:
+        n = min(block, samples - len(out["echo"]))
+        out["echo"] += echo.round_trips(n)
+        out["time"] += round_trips(client, Time(), n)
+        out["status"] += round_trips(client, Status(), n)
+    return out
 
 
 def stats_ms(values: list[float]) -> dict[str, float]:
@@ -297,7 +321,7 @@ def run_soak(presenter: Presenter, client: Any, minutes: float, *, loads: bool =
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from protocol.client import PresenterClient
-    from protocol.messages import StimulusLoaded, Status, Time
+    from protocol.messages import StimulusLoaded
 
     rng = random.Random(4)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="latency-"))
@@ -313,14 +337,18 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 if client.load(stimulus).state == "loading":
                     client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e, s=stimulus: e.stimulus == s)
             client.sync_time(16)
-            result["echo"] = stats_ms(measure_echo(args.round_trips))
-            result["rtt_time_idle"] = stats_ms(round_trips(client, Time(), args.round_trips))
-            result["rtt_status_idle"] = stats_ms(round_trips(client, Status(), args.round_trips))
-            client.arm("play", "rtt", loops=1_000_000)
-            client.play()
-            result["rtt_time_playing"] = stats_ms(round_trips(client, Time(), args.round_trips))
-            result["rtt_status_playing"] = stats_ms(round_trips(client, Status(), args.round_trips))
-            client.stop()
+            echo = Echo()
+            try:
+                idle = interleaved_round_trips(client, echo, args.round_trips)
+                client.arm("play", "rtt", loops=1_000_000)
+                client.play()
+                playing = interleaved_round_trips(client, echo, args.round_trips)
+                client.stop()
+            finally:
+                echo.close()
+            for phase, rtts in (("idle", idle), ("playing", playing)):
+                for key in ("echo", "time", "status"):
+                    result[f"rtt_{key}_{phase}"] = stats_ms(rtts[key])
             while client.next_event(0.2) is not None:
                 pass
             result["triggers"] = run_triggers(client, args.triggers, rng)
@@ -332,19 +360,22 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     return result
 
 
+def ratio(result: dict[str, Any], key: str, phase: str) -> float:
+    """A command's median round trip over the echo's median measured beside it."""
+    return float(result[f"rtt_{key}_{phase}"]["median_ms"] / result[f"rtt_echo_{phase}"]["median_ms"])
+
+
 def targets(result: dict[str, Any]) -> list[tuple[str, str, bool]]:
     period_ms = PERIOD_S * 1e3
-    echo = result["echo"]["median_ms"]
+    idle, playing = ratio(result, "time", "idle"), ratio(result, "time", "playing")
     return [
         (">= 99.9% of onsets on the first vsync (receipt >= 2 ms before it)",
          f"{result['triggers']['share_first_vsync']:.2%} of {result['triggers']['eligible']}",
          result["triggers"]["share_first_vsync"] >= 0.999),
         ("`at` onsets on the target vsync 100%", f"{result['at']['share_on_target']:.2%} of {result['at']['n']}",
          result["at"]["share_on_target"] == 1.0),
-        ("round trip median <= 2x raw echo (time, idle)", f"{result['rtt_time_idle']['median_ms'] / echo:.2f}x",
-         result["rtt_time_idle"]["median_ms"] <= 2 * echo),
-        ("round trip median <= 2x raw echo (time, playing)", f"{result['rtt_time_playing']['median_ms'] / echo:.2f}x",
-         result["rtt_time_playing"]["median_ms"] <= 2 * echo),
+        ("round trip median <= 2x raw echo (time, idle)", f"{idle:.2f}x", idle <= 2.0),
+        ("round trip median <= 2x raw echo (time, playing)", f"{playing:.2f}x", playing <= 2.0),
         ("round trip p99 < one refresh while playing (status)", f"{result['rtt_status_playing']['p99_ms']:.2f} ms",
          result["rtt_status_playing"]["p99_ms"] < period_ms),
         (f"0 missed refreshes in the {result['soak']['minutes']:g}-minute soak",
@@ -357,13 +388,12 @@ def print_table(result: dict[str, Any]) -> None:
     print(f"latency benchmark: paced offscreen {result['refresh_hz']:g} Hz, side-by-side {w}x{h}, priority "
           f"{result['priority']}, LP_NUM_THREADS {result['llvmpipe_threads']}, "
           f"{result['cpus']} CPUs (load average {result['load_average']:.2f} at start)")  # fmt: skip
-    print(f"{'round trip (ms)':34} {'median':>8} {'p99':>8} {'max':>8} {'ratio':>7}")
-    echo = result["echo"]["median_ms"]
-    for key, label in (("echo", "raw pyzmq DEALER/ROUTER echo"), ("rtt_time_idle", "time, idle"),
-                       ("rtt_status_idle", "status, idle"), ("rtt_time_playing", "time, playing"),
-                       ("rtt_status_playing", "status, playing")):  # fmt: skip
-        row = result[key]
-        print(f"{label:34} {row['median_ms']:8.3f} {row['p99_ms']:8.3f} {row['max_ms']:8.3f} {row['median_ms'] / echo:6.2f}x")
+    print(f"{'round trip (ms), interleaved blocks':38} {'median':>8} {'p99':>8} {'max':>8} {'ratio':>7}")
+    for phase in ("idle", "playing"):
+        for key, label in (("echo", "raw pyzmq DEALER/ROUTER echo"), ("time", "time"), ("status", "status")):
+            row = result[f"rtt_{key}_{phase}"]
+            print(f"{label + ', ' + phase:38} {row['median_ms']:8.3f} {row['p99_ms']:8.3f} {row['max_ms']:8.3f} "
+                  f"{ratio(result, key, phase):6.2f}x")
     t = result["triggers"]
     lat = t["latency_ms"]
     print(f"triggers ({t['n']}): onset - receipt median {lat['median_ms']:.2f} ms, p99 {lat['p99_ms']:.2f}, "
