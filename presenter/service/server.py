@@ -5,19 +5,19 @@ One refresh, for the vsync `k+1` after the flip on `k` (all times on the present
     1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`)
     2. draw       armed: draw the image the core will plan if nothing happens into the shown image,
                   and the armed trial's first frame into the standby image (each only when changed).
-                  Otherwise (playing, idle): `core.plan(k+1)` and draw it now, as early as possible,
-                  and queue it with the clock (the image is final: a display flips it on `k+1` even
-                  if this thread is late to the swap)
+                  Otherwise (playing, idle): `core.plan(k+1)` and draw it now, as early as possible
     3. upload     slices of stimuli being loaded, while time is left before the vsync
-    4. wait       for commands: armed, until `switch_lead_s` before the vsync; with a queued image,
-                  until the vsync. While idle or armed only `play` and read-only commands act now;
-                  the others wait for step 1. While armed, the last `spin_s` of the wait polls
-                  without sleeping, so that a late wake-up from sleep (a busy or virtual machine)
-                  cannot push the choice past the vsync
-    5. choose     armed: `core.plan(k+1)` now; it is the drawn image, or the standby one (a `play`
-                  arrived: promote it), or, rarely, something else, which is drawn late
-    6. swap       the clock presents (unless queued), waits for the vsync, timestamps;
-                  `core.record_flip`; events are published and finished trials queued for the log writer
+    4. switch     armed only: wait for commands until `switch_lead_s` before the vsync, or until a
+                  `play` is accepted; only `play` and read-only commands act now, the others wait
+                  for step 1. The last `spin_s` of this wait polls without sleeping, so that a late
+                  wake-up (a busy or virtual machine) cannot push the choice past the vsync. Then
+                  `core.plan(k+1)`: the drawn image, or the standby one (a `play` arrived: promote
+                  it), or, rarely, something else, which is drawn late
+    5. queue      the image for `k+1` is final: the clock has it flip there even if this thread is
+                  late to the swap (as a display flips a queued buffer); commands are read until the
+                  vsync (while idle, those that change the image wait for step 1 of the next refresh)
+    6. swap       the clock waits for the vsync, timestamps; `core.record_flip`; events are
+                  published and finished trials queued for the log writer
 
 So a `play` read until `switch_lead_s` before a vsync starts on that vsync however long drawing
 takes, and a playing trial's frames are drawn a whole refresh ahead of their vsync. Nothing in the
@@ -190,21 +190,25 @@ class Service:
             and self.core.state != "playing"
             and self._last_content != "frame"
         )
-        plan: FramePlan | None = None
-        if speculate and self.core.state == "armed":
-            self._prepare()  # the image is chosen at the switch: a play may come
+        switch_at = target.t_predicted - config.switch_lead_s
+        choosing = speculate and self.core.state == "armed"
+        if choosing:  # the image is chosen at the switch: a play may come
+            self._prepare()
+            self._upload(switch_at - config.upload_margin_s)
+            if not config.lockstep:
+                self._wait_until(switch_at, final=True, until_played=True)
+            target = self.clock.next_vsync()
+            plan = self._plan(target)
+            self._choose(plan_from_frame_plan(plan), late=True)
         else:
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=False)
-            self.clock.queue()  # final: nothing read from now on changes it
-        switch_at = target.t_predicted - config.switch_lead_s
-        self._upload(switch_at - config.upload_margin_s)
+            self._upload(switch_at - config.upload_margin_s)
+        self.clock.queue()  # the image is final: nothing read from now on changes it
         if not config.lockstep:
-            # A queued image needs no switch: commands are read until its vsync.
-            self._wait_until(switch_at if plan is None else target.t_predicted, final=speculate)
-        if plan is None:
-            plan = self._plan(self.clock.next_vsync())
-            self._choose(plan_from_frame_plan(plan), late=True)
+            # Commands are read until its vsync; while idle, those that change the image wait for the
+            # next refresh (once a play is read the next image to plan is the one after this one).
+            self._wait_until(target.t_predicted, final=speculate and not choosing)
         self._sample(plan)
         flip = self.clock.swap()
         self._inflight = None
@@ -328,8 +332,9 @@ class Service:
                 return
             self._process(waiting, final=False)
 
-    def _wait_until(self, deadline: float, *, final: bool) -> None:
-        """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`).
+    def _wait_until(self, deadline: float, *, final: bool, until_played: bool = False) -> None:
+        """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`),
+        or, with `until_played`, until a `play` is accepted (its onset can be chosen at once).
 
         Before the switch of an armed trial the last `spin_s` are spent polling: the thread stays
         on the CPU instead of sleeping, so the scheduler's wake-up latency cannot make it late."""
@@ -339,6 +344,8 @@ class Service:
             incoming = self.transport.receive()
             if incoming is not None:
                 self._process(incoming, final=final)
+                if until_played and self.core.state == "playing":
+                    return
             elif (asleep := sleep_until - self.clock.now()) > 0:
                 self.transport.wait(min(asleep, remaining))
             else:

@@ -65,7 +65,7 @@ def test_a_play_read_after_the_switch_point_starts_one_vsync_later() -> None:
     transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.0005)  # inside the last millisecond
     onset = run_until(service, transport, msg.TrialOnset)
     played = transport.reply_to(2)["result"]
-    assert played["t_receipt"] == vsync_time(3)  # read right after the flip on vsync 3
+    assert played["t_receipt"] == vsync_time(3) - 0.0005  # read at once: vsync 3's image was final
     assert played["target_vsync"] == 4 and onset.vsync == 4 and onset.t_flip == vsync_time(4)
 
 
@@ -80,6 +80,17 @@ def test_while_armed_the_last_moments_are_spun_so_late_wakeups_do_not_delay_the_
     spun = len(transport.spins)
     run_until(service, transport, msg.TrialEnd)
     assert len(transport.spins) == spun  # playing and idle refreshes sleep
+
+
+def test_a_play_read_early_queues_its_onset_at_once_so_a_late_wakeup_costs_nothing() -> None:
+    service, transport, _ = make_service(draw_s=0.008)
+    transport.send(msg.Arm(stimulus="tp", trial_id="p"), request_id=1)
+    service.refresh()  # vsync 2: armed, the onset drawn in standby during vsync 3's refresh
+    transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.006)
+    transport.oversleep = 0.007  # the wait after the play ends 1 ms after vsync 3 (no spin could help)
+    onset = run_until(service, transport, msg.TrialOnset)
+    assert transport.reply_to(2)["result"]["target_vsync"] == 3
+    assert (onset.vsync, onset.t_flip) == (3, vsync_time(3))
 
 
 def test_a_queued_frame_flips_on_its_vsync_though_the_thread_wakes_late() -> None:
