@@ -27,7 +27,7 @@ from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
 from presenter.media.frames import FrameSource
 
-__all__ = ["APT_HINT", "OffscreenOutput", "create_offscreen_context"]
+__all__ = ["APT_HINT", "OffscreenGL", "OffscreenOutput", "SurfaceSet", "create_offscreen_context"]
 
 log = logging.getLogger(__name__)
 
@@ -58,8 +58,46 @@ def create_offscreen_context() -> moderngl.Context:
         raise
 
 
-class OffscreenOutput:
-    """The compositor drawing into framebuffers, one per physical buffer of the output mode."""
+class SurfaceSet:
+    """RGBA8 framebuffers, one per physical buffer of an output mode (named as the compositor's
+    surfaces), and their readback."""
+
+    def __init__(self, ctx: Any, settings: CompositorSettings) -> None:
+        self.ctx = ctx
+        self.size_px = settings.size_px
+        self.surfaces: dict[str, Surface] = {}
+        self._textures: list[Any] = []
+        for name in settings.surface_names:
+            texture = ctx.texture(self.size_px, 4)
+            self._textures.append(texture)
+            self.surfaces[name] = Surface(name=name, framebuffer=ctx.framebuffer(color_attachments=[texture]))
+
+    def read(self, name: str) -> np.ndarray:
+        """The buffer `name` as an (H, W, 3) uint8 array, row 0 at the top."""
+        if name not in self.surfaces:
+            raise OutputError(f"offscreen buffer {name!r}: this mode has {', '.join(self.surfaces)}")
+        width, height = self.size_px
+        data = self.surfaces[name].framebuffer.read(components=3, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(height, width, 3)[::-1].copy()
+
+    def read_all(self) -> dict[str, np.ndarray]:
+        return {name: self.read(name) for name in self.surfaces}
+
+    def release(self) -> None:
+        if self.surfaces:
+            unbind_framebuffer(self.ctx)
+        for surface in self.surfaces.values():
+            surface.framebuffer.release()
+        for texture in self._textures:
+            texture.release()
+        self.surfaces.clear()
+        self._textures.clear()
+
+
+class OffscreenGL:
+    """What every offscreen output holds: the EGL context (its own, or a shared one it never releases),
+    the stimuli resident in it and the compositor. Subclasses make their framebuffers in
+    `_open_surfaces` (called last here) and release them before `_release_gl`."""
 
     def __init__(
         self,
@@ -71,11 +109,40 @@ class OffscreenOutput:
     ) -> None:
         self._owns_context = ctx is None
         self.ctx = create_offscreen_context() if ctx is None else ctx
-        self.residency = Residency(self.ctx, budget_bytes=budget_bytes, max_layers=max_layers)
-        self.compositor = Compositor(self.ctx, settings, self.residency)
-        self._surfaces: dict[str, Surface] = {}
-        self._textures: list[Any] = []
-        self._build_surfaces()
+        self._residency = Residency(self.ctx, budget_bytes=budget_bytes, max_layers=max_layers)
+        self.compositor = Compositor(self.ctx, settings, self._residency)
+        self._open_surfaces(settings)
+
+    def _open_surfaces(self, settings: CompositorSettings) -> None:
+        raise NotImplementedError
+
+    @property
+    def residency(self) -> Residency:
+        return self._residency
+
+    def _draw(self, plan: StereoPlan, surfaces: dict[str, Surface]) -> None:
+        self.compositor.render(plan, surfaces)
+        error = self.ctx.error
+        if error != "GL_NO_ERROR":
+            raise OutputError(f"rendering into the offscreen buffers failed: {error}")
+
+    def _release_gl(self) -> None:
+        """Free the compositor and the stimuli; a context this output created is made not current and
+        released. Subclasses release their framebuffers first."""
+        self.compositor.release()
+        self._residency.release()
+        if self._owns_context:
+            self.ctx.__exit__(None, None, None)  # not current before release (see PLATFORM.md)
+            self.ctx.release()
+
+
+class OffscreenOutput(OffscreenGL):
+    """The compositor drawing into framebuffers, one per physical buffer of the output mode.
+
+    `OffscreenOutput(settings, ctx=None, budget_bytes=None, max_layers=None)` (see `OffscreenGL`)."""
+
+    def _open_surfaces(self, settings: CompositorSettings) -> None:
+        self._set = SurfaceSet(self.ctx, settings)
 
     @property
     def settings(self) -> CompositorSettings:
@@ -84,59 +151,31 @@ class OffscreenOutput:
     @settings.setter
     def settings(self, settings: CompositorSettings) -> None:
         self.compositor.settings = settings
-        self._build_surfaces()
+        self._set.release()
+        self._set = SurfaceSet(self.ctx, settings)
 
     @property
     def surface_names(self) -> tuple[str, ...]:
-        return tuple(self._surfaces)
-
-    def _build_surfaces(self) -> None:
-        self._release_surfaces()
-        size = self.settings.size_px
-        for name in self.settings.surface_names:
-            texture = self.ctx.texture(size, 4)
-            self._textures.append(texture)
-            self._surfaces[name] = Surface(name=name, framebuffer=self.ctx.framebuffer(color_attachments=[texture]))
+        return tuple(self._set.surfaces)
 
     def preload(self, source: FrameSource) -> ResidentStimulus:
         """Decode and upload a whole stimulus (blocking)."""
         return preload(self.residency, source)
 
     def render(self, plan: StereoPlan) -> None:
-        self.compositor.render(plan, self._surfaces)
-        error = self.ctx.error
-        if error != "GL_NO_ERROR":
-            raise OutputError(f"rendering into the offscreen buffers failed: {error}")
+        self._draw(plan, self._set.surfaces)
 
     def read(self, name: str) -> np.ndarray:
         """The buffer `name` as an (H, W, 3) uint8 array, row 0 at the top."""
-        if name not in self._surfaces:
-            raise OutputError(f"offscreen buffer {name!r}: this mode has {', '.join(self._surfaces)}")
-        width, height = self.settings.size_px
-        data = self._surfaces[name].framebuffer.read(components=3, alignment=1)
-        return np.frombuffer(data, dtype=np.uint8).reshape(height, width, 3)[::-1].copy()
+        return self._set.read(name)
 
     def read_all(self) -> dict[str, np.ndarray]:
-        return {name: self.read(name) for name in self._surfaces}
-
-    def _release_surfaces(self) -> None:
-        if self._surfaces:
-            unbind_framebuffer(self.ctx)
-        for surface in self._surfaces.values():
-            surface.framebuffer.release()
-        for texture in self._textures:
-            texture.release()
-        self._surfaces.clear()
-        self._textures.clear()
+        return self._set.read_all()
 
     def close(self) -> None:
         """Free every GL object; a context this output created is made not current and released."""
-        self._release_surfaces()
-        self.compositor.release()
-        self.residency.release()
-        if self._owns_context:
-            self.ctx.__exit__(None, None, None)  # not current before release (see PLATFORM.md)
-            self.ctx.release()
+        self._set.release()
+        self._release_gl()
 
     def __enter__(self) -> OffscreenOutput:
         return self

@@ -24,17 +24,14 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 
-from presenter.errors import OutputError
-from presenter.gpu.compositor import Compositor, Surface
 from presenter.gpu.plan import StereoPlan
-from presenter.gpu.programs import unbind_framebuffer
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
-from presenter.output.offscreen import create_offscreen_context
+from presenter.output.offscreen import OffscreenGL, SurfaceSet
 
 __all__ = ["OffscreenServiceOutput", "ServiceOutput"]
 
@@ -71,28 +68,12 @@ class ServiceOutput(Protocol):
     def close(self) -> None: ...
 
 
-class OffscreenServiceOutput:
+class OffscreenServiceOutput(OffscreenGL):
     """Offscreen EGL: a shown and a standby set of framebuffers, swapped by `promote_standby`."""
 
-    def __init__(
-        self,
-        settings: CompositorSettings,
-        *,
-        ctx: Any = None,
-        budget_bytes: int | None = None,
-        max_layers: int | None = None,
-    ) -> None:
-        self._owns_context = ctx is None
-        self.ctx = create_offscreen_context() if ctx is None else ctx
-        self._residency = Residency(self.ctx, budget_bytes=budget_bytes, max_layers=max_layers)
-        self.compositor = Compositor(self.ctx, settings, self._residency)
-        self._textures: list[Any] = []
-        self._sets = (self._surfaces(), self._surfaces())
+    def _open_surfaces(self, settings: CompositorSettings) -> None:
+        self._sets = (SurfaceSet(self.ctx, settings), SurfaceSet(self.ctx, settings))
         self._shown = 0
-
-    @property
-    def residency(self) -> Residency:
-        return self._residency
 
     @property
     def settings(self) -> CompositorSettings:
@@ -106,26 +87,11 @@ class OffscreenServiceOutput:
     def keeps_images(self) -> bool:
         return True
 
-    def _surfaces(self) -> dict[str, Surface]:
-        size = self.settings.size_px
-        surfaces = {}
-        for name in self.settings.surface_names:
-            texture = self.ctx.texture(size, 4)
-            self._textures.append(texture)
-            surfaces[name] = Surface(name=name, framebuffer=self.ctx.framebuffer(color_attachments=[texture]))
-        return surfaces
-
-    def _draw(self, plan: StereoPlan, surfaces: dict[str, Surface]) -> None:
-        self.compositor.render(plan, surfaces)
-        error = self.ctx.error
-        if error != "GL_NO_ERROR":
-            raise OutputError(f"rendering into the offscreen buffers failed: {error}")
-
     def render(self, plan: StereoPlan) -> None:
-        self._draw(plan, self._sets[self._shown])
+        self._draw(plan, self._sets[self._shown].surfaces)
 
     def render_standby(self, plan: StereoPlan) -> None:
-        self._draw(plan, self._sets[1 - self._shown])
+        self._draw(plan, self._sets[1 - self._shown].surfaces)
 
     def promote_standby(self) -> None:
         self._shown = 1 - self._shown
@@ -138,23 +104,10 @@ class OffscreenServiceOutput:
 
     def read_back(self) -> dict[str, np.ndarray]:
         """The shown buffers as (H, W, 3) uint8 arrays, row 0 at the top."""
-        width, height = self.settings.size_px
-        images = {}
-        for name, surface in self._sets[self._shown].items():
-            data = surface.framebuffer.read(components=3, alignment=1)
-            images[name] = np.frombuffer(data, dtype=np.uint8).reshape(height, width, 3)[::-1].copy()
-        return images
+        return self._sets[self._shown].read_all()
 
     def close(self) -> None:
         """Free every GL object; a context this output created is made not current and released."""
-        unbind_framebuffer(self.ctx)
         for surfaces in self._sets:
-            for surface in surfaces.values():
-                surface.framebuffer.release()
-        for texture in self._textures:
-            texture.release()
-        self.compositor.release()
-        self._residency.release()
-        if self._owns_context:
-            self.ctx.__exit__(None, None, None)  # not current before release (see PLATFORM.md)
-            self.ctx.release()
+            surfaces.release()
+        self._release_gl()
