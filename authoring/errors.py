@@ -2,6 +2,7 @@
 
     AuthoringError
     ├── CalibrationError   a calibration input that cannot constrain the camera model
+    ├── TrackingError      marks, splines or propagation settings that cannot be used
     ├── ModelError         an articulated model or DOF table that cannot be read or is invalid
     ├── AnimationError     keyframes, tracks or warps that are invalid
     ├── ProjectError       an authoring project file that cannot be read or written
@@ -10,7 +11,7 @@
 
 from __future__ import annotations
 
-__all__ = ["AnimationError", "AuthoringError", "CalibrationError", "ModelError", "ProjectError"]
+__all__ = ["AnimationError", "AuthoringError", "CalibrationError", "ModelError", "ProjectError", "TrackingError"]
 
 
 class AuthoringError(Exception):
@@ -19,6 +20,10 @@ class AuthoringError(Exception):
 
 class CalibrationError(AuthoringError):
     """Calibration or triangulation input that cannot be used; the message says what is needed."""
+
+
+class TrackingError(AuthoringError):
+    """Feature marks, splines or propagation settings that are invalid, or a feature with too few marks."""
 
 
 class ModelError(AuthoringError):

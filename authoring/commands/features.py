@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from authoring import project as projects
-from authoring.errors import CalibrationError, ProjectError
+from authoring.errors import CalibrationError, ProjectError, TrackingError
 from authoring.geometry.camera import Camera
 from authoring.geometry.files import read_camera, read_json
 from authoring.tracking.export import CSV_COLUMNS, write_trajectories
@@ -165,7 +165,7 @@ def _list(project: projects.Project, args: argparse.Namespace) -> None:
             continue
         try:
             pts = feature_points(project.marks, name, *cams)
-        except CalibrationError as exc:
+        except (CalibrationError, TrackingError) as exc:
             print(f"  {exc}")
             continue
         for f, xyz, err in zip(pts.frames, pts.xyz, pts.reprojection_px, strict=True):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 from authoring.geometry.camera import Camera
 from authoring.geometry.triangulation import triangulate
 from authoring.tracking.marks import MarkSet
@@ -56,13 +56,13 @@ def feature_points(
     """Triangulate ``feature`` at every frame it is marked in both eyes (trusted marks only, by default)."""
     own = [m for m in marks.of(feature) if include_untrusted or m.trusted]
     if not own:
-        raise CalibrationError(f"feature {feature!r}: no {'' if include_untrusted else 'trusted '}marks")
+        raise TrackingError(f"feature {feature!r}: no {'' if include_untrusted else 'trusted '}marks")
     by_frame: dict[int, dict[str, tuple[float, float]]] = {}
     for m in own:
         by_frame.setdefault(m.frame, {})[m.eye] = m.uv
     frames = np.array(sorted(f for f, eyes in by_frame.items() if len(eyes) == 2), dtype=np.int64)
     if frames.size == 0:
-        raise CalibrationError(
+        raise TrackingError(
             f"feature {feature!r}: marked at frames {sorted(by_frame)} but never in both eyes of one frame: a 3D "
             "point needs the feature marked in the left and the right view of the same frame"
         )
@@ -71,7 +71,7 @@ def feature_points(
     result = triangulate(left, right, uv_l, uv_r)
     behind = np.flatnonzero(~result.in_front)
     if behind.size:
-        raise CalibrationError(
+        raise TrackingError(
             f"feature {feature!r} frame {int(frames[behind[0]])}: the marks triangulate behind a camera: check "
             "that left and right marks are the same point and the cameras are not swapped"
         )
@@ -84,7 +84,7 @@ def sample_trajectory(
     """The feature's spline sampled at ``frames`` (K,) and reprojected into both views."""
     f = np.asarray(frames, dtype=float).reshape(-1)
     if f.size == 0 or not np.all(np.isfinite(f)):
-        raise CalibrationError(f"sampling feature {points.feature!r}: expected one or more finite frames")
+        raise TrackingError(f"sampling feature {points.feature!r}: expected one or more finite frames")
     curve = FeatureSpline(frames=points.frames.astype(float), xyz=points.xyz, kind=spline)
     xyz = curve(f)
     return Trajectory(

@@ -14,7 +14,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 
 __all__ = ["EYES", "SOURCES", "Eye", "Mark", "MarkSet", "MarkSource", "check_feature_name"]
 
@@ -29,7 +29,7 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]{0,63}$")
 def check_feature_name(name: str) -> str:
     """A feature name such as ``index_tip``: a letter or _, then letters, digits, _ . -, at most 64."""
     if not isinstance(name, str) or not _NAME.match(name):
-        raise CalibrationError(
+        raise TrackingError(
             f"feature name {name!r}: expected a letter or '_' followed by letters, digits, '_', '.' or '-' "
             "(at most 64 characters), e.g. 'index_tip'"
         )
@@ -51,17 +51,17 @@ class Mark:
     def __post_init__(self) -> None:
         check_feature_name(self.feature)
         if isinstance(self.frame, bool) or not isinstance(self.frame, int) or self.frame < 0:
-            raise CalibrationError(f"mark {self.feature!r}: frame = {self.frame!r}: expected an integer >= 0")
+            raise TrackingError(f"mark {self.feature!r}: frame = {self.frame!r}: expected an integer >= 0")
         if self.eye not in EYES:
-            raise CalibrationError(
+            raise TrackingError(
                 f"mark {self.feature!r} frame {self.frame}: eye = {self.eye!r}: expected left or right"
             )
         if self.source not in SOURCES:
-            raise CalibrationError(
+            raise TrackingError(
                 f"mark {self.feature!r}: source = {self.source!r}: expected one of {', '.join(SOURCES)}"
             )
         if len(self.uv) != 2 or not all(isinstance(c, (int, float)) and math.isfinite(c) for c in self.uv):
-            raise CalibrationError(
+            raise TrackingError(
                 f"mark {self.feature!r} frame {self.frame} {self.eye}: uv = {self.uv!r}: expected two finite numbers"
             )
         object.__setattr__(self, "uv", (float(self.uv[0]), float(self.uv[1])))
@@ -81,7 +81,7 @@ class MarkSet:
         by_key: dict[tuple[str, int, Eye], Mark] = {}
         for mark in self.marks:
             if mark.key in by_key:
-                raise CalibrationError(
+                raise TrackingError(
                     f"marks: two marks for feature {mark.feature!r}, frame {mark.frame}, {mark.eye} eye"
                 )
             by_key[mark.key] = mark

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 from authoring.geometry.camera import Camera
 from authoring.geometry.epipolar import epipolar_distance
 from authoring.tracking import lk
@@ -53,7 +53,7 @@ class PropagationOptions:
         for name in ("fb_max_px", "epipolar_max_px"):
             value = getattr(self, name)
             if not value > 0:
-                raise CalibrationError(f"propagation {name} = {value!r}: expected a positive number of pixels")
+                raise TrackingError(f"propagation {name} = {value!r}: expected a positive number of pixels")
 
 
 def _inside(uv: NDArray[np.float64], image: NDArray[np.uint8]) -> bool:
@@ -80,11 +80,11 @@ def propagate_mark(
     opts = options or PropagationOptions()
     eyes = [eye for eye in EYES if eye in start_uv]
     if not eyes or set(start_uv) - set(EYES):
-        raise CalibrationError(f"propagating {feature!r}: start_uv keys {sorted(start_uv)}: expected left and/or right")
+        raise TrackingError(f"propagating {feature!r}: start_uv keys {sorted(start_uv)}: expected left and/or right")
     first, last = frames.frame_range
     for name, frame in (("start", start_frame), ("stop", stop_frame)):
         if not first <= frame <= last:
-            raise CalibrationError(f"propagating {feature!r}: {name} frame {frame} outside the frames {first}..{last}")
+            raise TrackingError(f"propagating {feature!r}: {name} frame {frame} outside the frames {first}..{last}")
     step = 1 if stop_frame >= start_frame else -1
     current = {eye: np.asarray(start_uv[eye], dtype=float) for eye in eyes}
     images = {eye: frames.gray(start_frame, eye) for eye in eyes}

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 
 __all__ = ["SPLINE_KINDS", "FeatureSpline", "SplineKind"]
 
@@ -55,17 +55,17 @@ class FeatureSpline:
 
     def __post_init__(self) -> None:
         if self.kind not in SPLINE_KINDS:
-            raise CalibrationError(f"spline kind = {self.kind!r}: expected one of {', '.join(SPLINE_KINDS)}")
+            raise TrackingError(f"spline kind = {self.kind!r}: expected one of {', '.join(SPLINE_KINDS)}")
         frames = np.asarray(self.frames, dtype=float).reshape(-1)
         xyz = np.asarray(self.xyz, dtype=float)
         if len(frames) == 0 or xyz.shape != (len(frames), 3):
-            raise CalibrationError(
+            raise TrackingError(
                 f"spline: {len(frames)} frames and xyz of shape {xyz.shape}: expected at least one point, (M, 3)"
             )
         if not (np.all(np.isfinite(frames)) and np.all(np.isfinite(xyz))):
-            raise CalibrationError("spline: frames and xyz must be finite")
+            raise TrackingError("spline: frames and xyz must be finite")
         if np.any(np.diff(frames) <= 0):
-            raise CalibrationError(f"spline: frames {frames.tolist()} must be strictly increasing")
+            raise TrackingError(f"spline: frames {frames.tolist()} must be strictly increasing")
         object.__setattr__(self, "frames", frames)
         object.__setattr__(self, "xyz", xyz)
 
@@ -86,7 +86,7 @@ class FeatureSpline:
         """Positions (K, 3) metres at ``frames`` (K,), which may be fractional."""
         f = np.clip(np.asarray(frames, dtype=float).reshape(-1), self.first_frame, self.last_frame)
         if not np.all(np.isfinite(f)):
-            raise CalibrationError("spline: sample frames must be finite")
+            raise TrackingError("spline: sample frames must be finite")
         n = len(self.frames)
         if n == 1:
             return np.repeat(self.xyz, len(f), axis=0)

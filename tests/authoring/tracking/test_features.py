@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 from authoring.tracking.features import feature_points, sample_trajectory
 from authoring.tracking.marks import Mark, MarkSet
 from tests.authoring.geometry.synthetic import rig
@@ -71,12 +71,12 @@ def test_untrusted_marks_are_left_out_unless_asked() -> None:
 
 def test_refusals() -> None:
     left, right = rig(0)
-    with pytest.raises(CalibrationError, match="feature 'thumb_tip': no trusted marks"):
+    with pytest.raises(TrackingError, match="feature 'thumb_tip': no trusted marks"):
         feature_points(_marks(), "thumb_tip", left, right)
-    with pytest.raises(CalibrationError, match=r"marked at frames \[0, 8\] but never in both eyes of one frame"):
+    with pytest.raises(TrackingError, match=r"marked at frames \[0, 8\] but never in both eyes of one frame"):
         feature_points(_marks((0, 8), right_missing=(0, 8)), "index_tip", left, right)
     pts = feature_points(_marks(), "index_tip", left, right)
-    with pytest.raises(CalibrationError, match="expected one or more finite frames"):
+    with pytest.raises(TrackingError, match="expected one or more finite frames"):
         sample_trajectory(pts, [], left, right)
 
 
@@ -87,5 +87,5 @@ def test_marks_that_meet_behind_the_cameras_are_refused() -> None:
         Mark(feature="index_tip", frame=3, eye=eye, uv=tuple(cam.project(behind)[0]))  # type: ignore[arg-type]
         for eye, cam in (("left", left), ("right", right))
     ))
-    with pytest.raises(CalibrationError, match="feature 'index_tip' frame 3: the marks triangulate behind a camera"):
+    with pytest.raises(TrackingError, match="feature 'index_tip' frame 3: the marks triangulate behind a camera"):
         feature_points(marks, "index_tip", left, right)

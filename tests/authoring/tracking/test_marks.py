@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 from authoring.tracking.marks import Mark, MarkSet, check_feature_name
 
 
@@ -27,7 +27,7 @@ def test_mark_set_sorts_replaces_and_removes() -> None:
 
 
 def test_two_marks_at_one_key_are_refused() -> None:
-    with pytest.raises(CalibrationError, match="two marks for feature 'index_tip', frame 5, left eye"):
+    with pytest.raises(TrackingError, match="two marks for feature 'index_tip', frame 5, left eye"):
         MarkSet(marks=(_mark(5), _mark(5, uv=(3.0, 3.0))))
 
 
@@ -41,11 +41,11 @@ def test_two_marks_at_one_key_are_refused() -> None:
 )
 def test_invalid_marks_are_refused(kwargs: dict[str, object], message: str) -> None:
     base: dict[str, object] = {"feature": "index_tip", "frame": 0, "eye": "left", "uv": (1.0, 2.0)}
-    with pytest.raises(CalibrationError, match=message):
+    with pytest.raises(TrackingError, match=message):
         Mark(**{**base, **kwargs})  # type: ignore[arg-type]
 
 
 def test_feature_names() -> None:
     assert check_feature_name("l_index3.tip-2") == "l_index3.tip-2"
-    with pytest.raises(CalibrationError, match="at most 64 characters"):
+    with pytest.raises(TrackingError, match="at most 64 characters"):
         check_feature_name("x" * 65)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 from authoring.tracking.lk import track_points
 from authoring.tracking.propagate import PropagationOptions, propagate_mark
 from tests.authoring.tracking.movie import SyntheticMovie
@@ -93,9 +93,9 @@ def test_each_check_flags_with_its_reason(result: tuple[float, float], ok: bool,
 
 def test_refusals() -> None:
     movie = SyntheticMovie(n_frames=3)
-    with pytest.raises(CalibrationError, match="stop frame 9 outside the frames 0..2"):
+    with pytest.raises(TrackingError, match="stop frame 9 outside the frames 0..2"):
         propagate_mark("index_tip", 0, {"left": (1.0, 1.0)}, 9, movie)  # type: ignore[arg-type]
-    with pytest.raises(CalibrationError, match="expected left and/or right"):
+    with pytest.raises(TrackingError, match="expected left and/or right"):
         propagate_mark("index_tip", 0, {}, 2, movie)  # type: ignore[arg-type]
-    with pytest.raises(CalibrationError, match="fb_max_px = 0: expected a positive number of pixels"):
+    with pytest.raises(TrackingError, match="fb_max_px = 0: expected a positive number of pixels"):
         PropagationOptions(fb_max_px=0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from authoring.errors import CalibrationError
+from authoring.errors import TrackingError
 from authoring.tracking.spline import SPLINE_KINDS, FeatureSpline
 
 # Unevenly spaced marks: a long approach, then a quick grasp (the case that makes C2 splines overshoot).
@@ -72,5 +72,5 @@ def test_one_and_two_marks() -> None:
      ([0.0, 1.0], XYZ[:2], "bezier", "spline kind = 'bezier': expected one of pchip, makima, cubic, linear")],
 )
 def test_refusals(frames: list[float], xyz: np.ndarray, kind: str, message: str) -> None:
-    with pytest.raises(CalibrationError, match=message):
+    with pytest.raises(TrackingError, match=message):
         FeatureSpline(frames=np.array(frames), xyz=xyz, kind=kind)  # type: ignore[arg-type]
