@@ -63,7 +63,7 @@ from protocol.msg_events import (
     TrialEnd,
     TrialOnset,
 )
-from protocol.msg_schema import ID, MESSAGE_TEXT, EnumOf, ErrorCode, Maybe, Message, Text, show
+from protocol.msg_schema import ID, MESSAGE_TEXT, EnumOf, ErrorCode, Maybe, Message, Text, prepare, show
 
 __all__ = [
     "COMMANDS",
@@ -211,3 +211,6 @@ class ErrorReply:
 
 
 Reply = OkReply | ErrorReply
+
+
+prepare(*COMMANDS.values(), *(command.RESULT for command in COMMANDS.values()), *EVENTS.values(), ErrorInfo)

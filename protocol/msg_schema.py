@@ -42,6 +42,7 @@ __all__ = [
     "TupleOf",
     "fields_of",
     "from_wire",
+    "prepare",
     "show",
     "to_wire",
 ]
@@ -360,6 +361,20 @@ def fields_of(message_type: type[Message]) -> tuple[FieldInfo, ...]:
 
 
 _FIELDS: dict[type[Message], tuple[FieldInfo, ...]] = {}
+
+
+def prepare(*message_types: type[Message]) -> None:
+    """Compute now the field tables of these classes and of every message nested in them, so that the
+    first message of a kind is read as fast as the rest (a session's first `play` must not pay for
+    type introspection)."""
+    for message_type in message_types:
+        for info in fields_of(message_type):
+            spec = info.spec
+            while isinstance(spec, (Maybe, TupleOf)):
+                spec = spec.inner
+            if isinstance(spec, Nested):
+                prepare(spec.message_type)
+        _field_names(message_type)
 
 
 def _field_names(message_type: type[Message]) -> frozenset[str]:

@@ -250,3 +250,13 @@ def test_encoding_refuses_messages_over_the_size_limit() -> None:
     assert len(encode_reply(fits)) <= MAX_MESSAGE_BYTES
     big_log = LogEvent(seq=0, t=0.0, level="info", message="\u2603" * 4096)  # 3 bytes each in UTF-8
     assert len(encode_event(big_log)[1]) < MAX_MESSAGE_BYTES
+
+
+def test_every_message_class_is_prepared_at_import() -> None:
+    # A session's first `play` must not pay for type introspection inside the frame loop.
+    from protocol import msg_schema
+    from protocol.messages import COMMANDS, EVENTS
+
+    classes = [*COMMANDS.values(), *(c.RESULT for c in COMMANDS.values()), *EVENTS.values(), ErrorInfo]
+    assert all(c in msg_schema._FIELDS for c in classes)
+    assert FixationState in msg_schema._FIELDS and CatalogEntry in msg_schema._FIELDS  # nested ones too
