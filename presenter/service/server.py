@@ -111,6 +111,8 @@ class Service:
         self.refreshes = 0
         self.late_draws = 0  # idle/armed refreshes whose plan matched no prepared image
         self._deferred: collections.deque[tuple[Incoming, msg.Request, float]] = collections.deque()
+        self._hold_arms = False  # step 1 of a speculating refresh: arm replies wait for the standby image
+        self._held: list[tuple[Incoming, msg.Reply]] = []
         self._inflight: VsyncTarget | None = None
         self._shown: StereoPlan | None = None  # what the shown image holds
         self._standby: StereoPlan | None = None
@@ -181,7 +183,11 @@ class Service:
         """One refresh of the loop (see the module docstring)."""
         config = self.config
         self._active = False
-        self._apply_waiting()
+        self._hold_arms = config.speculate and not config.lockstep and self.output.supports_standby
+        try:
+            self._apply_waiting()
+        finally:
+            self._hold_arms = False
         target = self.clock.next_vsync()
         speculate = (
             config.speculate
@@ -191,12 +197,17 @@ class Service:
             and self._last_content != "frame"
         )
         switch_at = target.t_predicted - config.switch_lead_s
-        choosing = speculate and self.core.state == "armed"
+        # A trial armed in step 1 cannot be played in this refresh by the controller that armed it (its
+        # reply waits for the swap): the refresh draws the onset into standby and queues the shown image,
+        # so the long draw never shares a refresh with the choice at the switch.
+        choosing = speculate and self.core.state == "armed" and not self._held
+        if speculate and self._held:
+            self._prepare()
         if choosing:  # the image is chosen at the switch: a play may come
             self._prepare()
             self._upload(switch_at - config.upload_margin_s)
             if not config.lockstep:
-                self._wait_until(switch_at, final=True, until_played=True)
+                self._wait_until(switch_at, final=True, until_played=True, spin=True)
             target = self.clock.next_vsync()
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=True)
@@ -212,6 +223,9 @@ class Service:
         self._sample(plan)
         flip = self.clock.swap()
         self._inflight = None
+        held, self._held = self._held, []
+        for incoming, reply in held:  # the armed onset is drawn: the controller may play it now
+            self._send(incoming, reply)
         if not self.output.keeps_images:
             self._shown = None
         events = self.core.record_flip(flip)
@@ -332,13 +346,12 @@ class Service:
                 return
             self._process(waiting, final=False)
 
-    def _wait_until(self, deadline: float, *, final: bool, until_played: bool = False) -> None:
+    def _wait_until(self, deadline: float, *, final: bool, until_played: bool = False, spin: bool = False) -> None:
         """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`),
         or, with `until_played`, until a `play` is accepted (its onset can be chosen at once).
 
-        Before the switch of an armed trial the last `spin_s` are spent polling: the thread stays
-        on the CPU instead of sleeping, so the scheduler's wake-up latency cannot make it late."""
-        spin = final and self.core.state == "armed"
+        With `spin` (before the switch of an armed trial) the last `spin_s` are spent polling: the thread
+        stays on the CPU instead of sleeping, so the scheduler's wake-up latency cannot make it late."""
         sleep_until = deadline - self.config.spin_s if spin else deadline
         while (remaining := deadline - self.clock.now()) > 0 and not self._shutdown:
             incoming = self.transport.receive()
@@ -369,7 +382,11 @@ class Service:
             text = f"{request.command.CMD}: the presenter is shutting down"
             self._send(incoming, msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, text)))
             return
-        self._send(incoming, self.commands.handle(request, t_received=t_received))
+        reply = self.commands.handle(request, t_received=t_received)
+        if self._hold_arms and isinstance(request.command, msg.Arm) and isinstance(reply, msg.OkReply):
+            self._held.append((incoming, reply))
+            return
+        self._send(incoming, reply)
 
     def _send(self, incoming: Incoming, reply: msg.Reply) -> None:
         try:

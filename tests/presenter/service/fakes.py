@@ -50,7 +50,7 @@ class FakeTransport:
     replies: list[tuple[tuple[bytes, ...], dict[str, Any]]] = field(default_factory=list)
     events: list[Event] = field(default_factory=list)
     spins: list[float] = field(default_factory=list)  # the timeouts of every spin
-    oversleep: float = 0.0  # each wait (not spin) that times out wakes this late: a busy or virtual machine
+    oversleep: float = 0.0  # each wait (not spin) wakes this late: a busy or virtual machine
     closed: bool = False
 
     def send(self, command: Command | bytes, *, request_id: int | str = 1, at: float | None = None,
@@ -70,7 +70,7 @@ class FakeTransport:
         arrival = self.inbox[0][0] if self.inbox else None
         deadline = self.time.now() + max(0.0, timeout_s)
         if arrival is not None and arrival <= deadline:
-            self.time.t = arrival
+            self.time.t = arrival + self.oversleep
             return True
         self.time.t = deadline + self.oversleep
         return False

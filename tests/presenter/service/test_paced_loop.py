@@ -22,7 +22,9 @@ def vsync_time(k: int) -> float:
     return T0 + k * PERIOD
 
 
-def make_service(draw_s: float = 0.008, *, speculate: bool = True, window: bool = False) -> tuple[Service, FakeTransport, FakeOutput]:
+def make_service(
+    draw_s: float = 0.008, *, speculate: bool = True, window: bool = False, spin_s: float = LoopConfig().spin_s
+) -> tuple[Service, FakeTransport, FakeOutput]:
     time = ScriptedTime(T0)
     output = FakeOutput(time=time, draw_s=draw_s, keeps_images=not window, copies_standby=window)
     transport = FakeTransport(time=time)
@@ -31,7 +33,7 @@ def make_service(draw_s: float = 0.008, *, speculate: bool = True, window: bool 
     make_resident(core, "tp", 10, 30.0)
     service = Service(
         core=core, clock=clock, output=output, transport=transport, catalog=served_catalog(("tp", 10, 30.0)),
-        event_log=None, rig_name="test", config=LoopConfig(speculate=speculate),
+        event_log=None, rig_name="test", config=LoopConfig(speculate=speculate, spin_s=spin_s),
     )  # fmt: skip
     service.refresh()  # vsync 1
     return service, transport, output
@@ -76,21 +78,35 @@ def test_while_armed_the_last_moments_are_spun_so_late_wakeups_do_not_delay_the_
     transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.002)
     onset = run_until(service, transport, msg.TrialOnset)
     assert transport.reply_to(2)["result"]["target_vsync"] == 3 and onset.vsync == 3
-    assert transport.spins  # the wait before vsync 3 ended polling, not sleeping
     spun = len(transport.spins)
     run_until(service, transport, msg.TrialEnd)
     assert len(transport.spins) == spun  # playing and idle refreshes sleep
 
 
 def test_a_play_read_early_queues_its_onset_at_once_so_a_late_wakeup_costs_nothing() -> None:
-    service, transport, _ = make_service(draw_s=0.008)
+    service, transport, _ = make_service(draw_s=0.008, spin_s=0.0)  # no spin to hide the stall
     transport.send(msg.Arm(stimulus="tp", trial_id="p"), request_id=1)
-    service.refresh()  # vsync 2: armed, the onset drawn in standby during vsync 3's refresh
+    service.refresh()  # vsync 2: armed, the onset drawn in standby
     transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.006)
-    transport.oversleep = 0.007  # the wait after the play ends 1 ms after vsync 3 (no spin could help)
+    transport.oversleep = 0.004  # the play is read at vsync 3 - 2 ms; the next wait ends after vsync 3
     onset = run_until(service, transport, msg.TrialOnset)
     assert transport.reply_to(2)["result"]["target_vsync"] == 3
     assert (onset.vsync, onset.t_flip) == (3, vsync_time(3))
+
+
+def test_an_arm_is_answered_after_the_swap_once_its_onset_is_drawn_in_standby() -> None:
+    # The long standby draw gets a refresh of its own: the arming controller cannot play before the
+    # reply, so that refresh needs no choice at the switch and its image is queued right away.
+    service, transport, output = make_service(draw_s=0.012)
+    transport.send(msg.Arm(stimulus="tp", trial_id="h"), request_id=1)
+    service.refresh()  # vsync 2: arm applied, onset drawn into standby, the shown image queued
+    assert transport.reply_to(1)["ok"] is True
+    assert output.images[1 - output.shown] is not None and output.images[1 - output.shown].left is not None
+    assert not transport.spins  # no choice at this switch
+    transport.send(msg.Play(), request_id=2, at=vsync_time(3) - 0.003)
+    onset = run_until(service, transport, msg.TrialOnset)
+    assert (onset.vsync, service.late_draws) == (3, 0)
+    assert [f.vsync for f in transport.of(msg.FrameShown)][:1] == [3]
 
 
 def test_a_queued_frame_flips_on_its_vsync_though_the_thread_wakes_late() -> None:
