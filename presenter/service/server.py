@@ -200,11 +200,11 @@ class Service:
         # A trial armed in step 1 cannot be played in this refresh by the controller that armed it (its
         # reply waits for the swap): the refresh draws the onset into standby and queues the shown image,
         # so the long draw never shares a refresh with the choice at the switch.
-        choosing = speculate and self.core.state == "armed" and not self._held
-        if speculate and self._held:
+        armed = speculate and self.core.state == "armed"
+        if armed:
             self._prepare()
+        choosing = armed and not self._held
         if choosing:  # the image is chosen at the switch: a play may come
-            self._prepare()
             self._upload(switch_at - config.upload_margin_s)
             if not config.lockstep:
                 self._wait_until(switch_at, final=True, until_played=True, spin=True)
