@@ -16,6 +16,7 @@ from presenter.core.errors import CoreError, CoreErrorCode
 from presenter.core.events import (
     CoreEvent,
     EndReason,
+    FlipLog,
     FrameFlip,
     FrameMissed,
     StimulusLoaded,
@@ -42,6 +43,7 @@ __all__ = [
     "EndReason",
     "FixationState",
     "Flip",
+    "FlipLog",
     "FrameFlip",
     "FrameMissed",
     "FramePlan",

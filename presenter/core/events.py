@@ -8,14 +8,18 @@ the clock's counts.
 
 from __future__ import annotations
 
+from array import array
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, overload
 
+from presenter.core.errors import BAD_STATE, CoreError
 from presenter.core.plan import TrialId
 
 __all__ = [
     "CoreEvent",
     "EndReason",
+    "FlipLog",
     "FrameFlip",
     "FrameMissed",
     "StimulusLoaded",
@@ -64,6 +68,100 @@ class FrameFlip:
     photodiode: bool
 
 
+class FlipLog(Sequence[FrameFlip]):
+    """A trial's flips in order, kept as columns of numbers; items are read back as `FrameFlip`s.
+
+    A 10-minute trial at 60 Hz has 36,000 flips. As objects they would stay tracked by Python's
+    garbage collector until the log is written and dropped, and each full collection between trials
+    would walk them (13 ms measured on the development VM, a missed refresh); arrays of numbers are
+    not walked at all. `frames_shown` is counted as flips are added: positions never go back in a
+    trial (the schedule follows the vsync count), so a position not seen before is greater than the last.
+    """
+
+    __slots__ = ("_frame", "_loop", "_photodiode", "_planned", "_position", "_sealed", "_shown", "_t_flip",
+                 "_vsync", "stimulus_id", "trial_id")  # fmt: skip
+
+    def __init__(self, *, trial_id: TrialId, stimulus_id: str) -> None:
+        self.trial_id = trial_id
+        self.stimulus_id = stimulus_id
+        self._vsync = array("q")
+        self._t_flip = array("d")
+        self._planned = array("q")
+        self._frame = array("q")
+        self._position = array("q")
+        self._loop = array("q")
+        self._photodiode = array("b")
+        self._shown = 0
+        self._sealed = False
+
+    @property
+    def frames_shown(self) -> int:
+        """Distinct positions of the played sequence among the flips."""
+        return self._shown
+
+    def append(self, flip: FrameFlip) -> None:
+        if self._sealed:
+            raise CoreError(f"trial {self.trial_id!r}: its flip log is sealed (the trial ended)", code=BAD_STATE)
+        if not self._position or flip.position > self._position[-1]:
+            self._shown += 1
+        self._vsync.append(flip.vsync)
+        self._t_flip.append(flip.t_flip)
+        self._planned.append(flip.planned_vsync)
+        self._frame.append(flip.frame)
+        self._position.append(flip.position)
+        self._loop.append(flip.loop)
+        self._photodiode.append(flip.photodiode)
+
+    def seal(self) -> FlipLog:
+        """No more flips: the trial has ended and hands its log on (without a copy, which for a long
+        trial costs a refresh's worth of page faults); returns the log."""
+        self._sealed = True
+        return self
+
+    def __len__(self) -> int:
+        return len(self._vsync)
+
+    @overload
+    def __getitem__(self, index: int) -> FrameFlip: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> tuple[FrameFlip, ...]: ...
+
+    def __getitem__(self, index: int | slice) -> FrameFlip | tuple[FrameFlip, ...]:
+        if isinstance(index, slice):
+            return tuple(self._item(i) for i in range(*index.indices(len(self))))
+        return self._item(range(len(self))[index])  # range indexing: negative indices, IndexError
+
+    def __iter__(self) -> Iterator[FrameFlip]:
+        return (self._item(i) for i in range(len(self)))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, FlipLog):
+            return NotImplemented
+        return (self.trial_id, self.stimulus_id) == (other.trial_id, other.stimulus_id) and all(
+            getattr(self, name) == getattr(other, name)
+            for name in ("_vsync", "_t_flip", "_planned", "_frame", "_position", "_loop", "_photodiode")
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # appended to while the trial runs
+
+    def __repr__(self) -> str:
+        return f"FlipLog(trial_id={self.trial_id!r}, stimulus_id={self.stimulus_id!r}, flips={len(self)})"
+
+    def _item(self, i: int) -> FrameFlip:
+        return FrameFlip(
+            trial_id=self.trial_id,
+            stimulus_id=self.stimulus_id,
+            vsync=self._vsync[i],
+            t_flip=self._t_flip[i],
+            planned_vsync=self._planned[i],
+            frame=self._frame[i],
+            position=self._position[i],
+            loop=self._loop[i],
+            photodiode=bool(self._photodiode[i]),
+        )
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FrameMissed:
     """Refreshes at which a trial's scheduled image did not reach the screen.
@@ -104,7 +202,7 @@ class TrialLog:
     t_target: float
     onset_vsync: int | None  # None when stopped before the onset
     t_onset: float | None
-    flips: tuple[FrameFlip, ...]  # every flip of the trial, as published on the `frame` topic
+    flips: FlipLog  # every flip of the trial, as published on the `frame` topic
     misses: tuple[FrameMissed, ...]
     end_vsync: int  # the first vsync on which the trial's frames were no longer shown
     t_end: float
@@ -119,7 +217,7 @@ class TrialLog:
     @property
     def frames_shown(self) -> int:
         """Distinct positions of the played sequence that reached the screen."""
-        return len({flip.position for flip in self.flips})
+        return self.flips.frames_shown
 
     @property
     def duration_s(self) -> float:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from typing import Literal
 
 from presenter.core.errors import BAD_STATE, CoreError
-from presenter.core.events import CoreEvent, EndReason, FrameFlip, FrameMissed, TrialEnd, TrialLog, TrialOnset
+from presenter.core.events import CoreEvent, EndReason, FlipLog, FrameFlip, FrameMissed, TrialEnd, TrialLog, TrialOnset
 from presenter.core.plan import FramePlan, TrialId
 from presenter.core.schedule import Schedule
 from presenter.core.vsync import CountedFlip
@@ -71,7 +71,7 @@ class TrialRun:
         self.reason: EndReason = "completed"
         self.on_end: OnEnd = on_end
         self.t_stop_received: float | None = None
-        self._flips: list[FrameFlip] = []
+        self._flips = FlipLog(trial_id=trial_id, stimulus_id=schedule.stimulus_id)
         self._misses: list[FrameMissed] = []
 
     @property
@@ -163,7 +163,7 @@ class TrialRun:
             t_target=self.t_target,
             onset_vsync=self.onset_vsync,
             t_onset=self.t_onset,
-            flips=tuple(self._flips),
+            flips=self._flips.seal(),
             misses=tuple(self._misses),
             end_vsync=flip.vsync,
             t_end=flip.t_flip,
