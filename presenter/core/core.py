@@ -375,6 +375,18 @@ class PresenterCore:
         self._last_plan = plan
         return plan
 
+    def peek(self, target: VsyncTarget) -> FramePlan | None:
+        """What `plan(target)` will return for the vsync after the plan in flight, if that plan flips
+        on its vsync and no command comes first; None unless it is a frame of the running trial.
+        Changes nothing: the service draws it ahead, and draws again should the real plan differ."""
+        run = self._run
+        if run is None or self._stopping:
+            return None
+        ahead = run.refresh_ahead(target.vsync)
+        if ahead is None or ahead[0] >= run.schedule.total_refreshes:
+            return None
+        return self._make_frame_plan(run, target, ahead[0], onset=ahead[1])
+
     def record_flip(self, flip: Flip) -> tuple[CoreEvent, ...]:
         """The planned frame reached the screen; returns the events to publish, in order."""
         inflight = self._inflight
@@ -392,10 +404,14 @@ class PresenterCore:
     # --- helpers ------------------------------------------------------------------------------------
 
     def _frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int) -> FramePlan:
+        position = run.schedule.position_at(refresh)
+        run.last_planned = (position, run.schedule.frame_of(position))
+        return self._make_frame_plan(run, target, refresh, onset=run.onset_vsync is None)
+
+    def _make_frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int, *, onset: bool) -> FramePlan:
         schedule = run.schedule
         position = schedule.position_at(refresh)
         frame = schedule.frame_of(position)
-        run.last_planned = (position, frame)
         return FramePlan(
             vsync=target.vsync,
             t_target=target.t_predicted,
@@ -406,7 +422,7 @@ class PresenterCore:
             right_frame=frame,
             position=position,
             loop=schedule.loop_of(position),
-            onset=run.onset_vsync is None,
+            onset=onset,
             photodiode=schedule.photodiode_at(refresh),
             fixation=self._fixation,
         )

@@ -87,6 +87,13 @@ class TrialRun:
             return 0
         return vsync - self._anchor
 
+    def refresh_ahead(self, vsync: int) -> tuple[int, bool] | None:
+        """What `refresh_at(vsync)` will say once the plan in flight has flipped, and whether that
+        refresh is the onset; changes nothing (None while the onset is still ahead of `vsync`)."""
+        if self._anchor is None:
+            return (0, True) if vsync >= self.target_vsync else None
+        return vsync - self._anchor, False
+
     def stop(self, *, then: OnEnd, t_received: float | None) -> None:
         self.reason = "stopped"
         self.on_end = then

@@ -5,8 +5,9 @@ One refresh, for the vsync `k+1` after the flip on `k` (all times on the present
     1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`)
     2. draw       armed: draw the image the core will plan if nothing happens into the shown image,
                   and the armed trial's first frame into the standby image (each only when changed).
-                  Otherwise (playing, idle): `core.plan(k+1)` and draw it now, as early as possible
-    3. upload     slices of stimuli being loaded, while time is left before the vsync
+                  Otherwise (playing, idle): `core.plan(k+1)`: the shown or the standby image when
+                  one holds it (the standby one is promoted), else it is drawn now
+    3. upload     armed: slices of stimuli being loaded, while time is left before the switch
     4. switch     armed only: wait for commands until `switch_lead_s` before the vsync, or until a
                   `play` is accepted; only `play` and read-only commands act now, the others wait
                   for step 1. The last `spin_s` of this wait polls without sleeping, so that a late
@@ -14,14 +15,21 @@ One refresh, for the vsync `k+1` after the flip on `k` (all times on the present
                   `core.plan(k+1)`: the drawn image, or the standby one (a `play` arrived: promote
                   it), or, rarely, something else, which is drawn late
     5. queue      the image for `k+1` is final: the clock has it flip there even if this thread is
-                  late to the swap (as a display flips a queued buffer); commands are read until the
-                  vsync (while idle, those that change the image wait for step 1 of the next refresh)
+                  late to the swap (as a display flips a queued buffer). Playing, the frame the core
+                  will plan for `k+2` if nothing changes (`core.peek`) is drawn into the standby image
+                  now, when it differs from this one; not armed, uploads run here (as in step 3).
+                  Commands are read until the vsync (while idle, those that change the image wait
+                  for step 1 of the next refresh)
     6. swap       the clock waits for the vsync, timestamps; `core.record_flip`; events are
                   published and finished trials queued for the log writer
 
 So a `play` read until `switch_lead_s` before a vsync starts on that vsync however long drawing
-takes, and a playing trial's frames are drawn a whole refresh ahead of their vsync. Nothing in the
-loop waits on the network: the only waits are the transport's bounded `wait` and the clock's swap.
+takes, and a playing trial's frames are drawn a refresh before the refresh that shows them: one draw
+may take up to about two refreshes (a frame held two refreshes leaves its second refresh to the next
+frame's draw), while drawing every refresh must take less than one. A `stop`, a fixation change or a
+missed vsync makes the next plan differ from what was drawn ahead; that plan is then drawn in its own
+refresh. Nothing in the loop waits on the network: the only waits are the transport's bounded `wait`
+and the clock's swap.
 
 On the virtual clock (`lockstep`) nothing waits: each refresh applies what has arrived, plans, draws
 and swaps, and virtual time moves one period, as if locked to a display. Commands then always act
@@ -77,7 +85,7 @@ class LoopConfig:
     max_commands_per_refresh: int = 1000
     verify_tags_every: int = 0  # read back every N-th refresh of a trial and log its tags (0: never)
     verify_checksums: bool = True
-    speculate: bool = True  # keep the armed onset drawn in the standby image
+    speculate: bool = True  # draw ahead into the standby image: the armed onset, a playing trial's next frame
 
 
 class Service:
@@ -211,11 +219,14 @@ class Service:
             target = self.clock.next_vsync()
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=True)
+            self.clock.queue()  # the image is final: nothing read from now on changes it
         else:
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=False)
+            self.clock.queue()
+            if config.speculate and not config.lockstep and self.output.supports_standby:
+                self._draw_ahead(target)
             self._upload(switch_at - config.upload_margin_s)
-        self.clock.queue()  # the image is final: nothing read from now on changes it
         if not config.lockstep:
             # Commands are read until its vsync; while idle, those that change the image wait for the
             # next refresh (once a play is read the next image to plan is the one after this one).
@@ -271,6 +282,21 @@ class Service:
                 self.output.render_standby(stereo)
                 self.output.finish()
                 self._standby = stereo
+
+    def _draw_ahead(self, target: VsyncTarget) -> None:
+        """Playing: the frame the core will plan for the vsync after `target` if nothing changes, drawn
+        into the standby image now, while this refresh's image waits for its vsync (see step 5)."""
+        ahead = self.clock.next_vsync()  # a clock with a queue knows where the queued image lands
+        if ahead.vsync <= target.vsync:
+            ahead = self.next_target()
+        upcoming = self.core.peek(ahead)
+        if upcoming is None:
+            return
+        stereo = plan_from_frame_plan(upcoming)
+        if stereo != self._shown and stereo != self._standby:
+            self.output.render_standby(stereo)
+            self.output.finish()  # drawn now, not when the next refresh flushes (llvmpipe draws on flush)
+            self._standby = stereo
 
     def _draw_shown(self, stereo: StereoPlan) -> None:
         if stereo != self._shown:

@@ -124,6 +124,7 @@ class FakeOutput:
     shown: int = 0
     renders: int = 0
     presented: list[StereoPlan | None] = field(default_factory=list)
+    standby_drawn: list[StereoPlan] = field(default_factory=list)  # every render_standby, in order
     supports_standby: bool = True
     keeps_images: bool = True
     copies_standby: bool = False  # promote copies the standby image (a window's back buffer) instead of swapping
@@ -141,6 +142,7 @@ class FakeOutput:
     def render_standby(self, plan: StereoPlan) -> None:
         self._cost()
         self.images[1 - self.shown] = plan
+        self.standby_drawn.append(plan)
 
     def promote_standby(self) -> None:
         if self.copies_standby:

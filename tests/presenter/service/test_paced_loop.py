@@ -149,18 +149,40 @@ def test_a_trials_frames_are_drawn_a_refresh_ahead_so_a_12_ms_draw_misses_nothin
     assert not transport.of(msg.FrameMissed)
 
 
-def test_a_draw_longer_than_a_refresh_is_reported_with_the_frames_it_hit() -> None:
+@pytest.mark.parametrize("speculate", [True, False])
+def test_held_frames_are_drawn_ahead_in_standby_so_a_25_ms_draw_misses_nothing(speculate: bool) -> None:
+    # Each frame is held 2 refreshes: drawn into standby in the refresh before its own, a draw may take
+    # up to two refreshes. Without standby images a frame is drawn in its own refresh: 25 ms misses.
+    service, transport, output = make_service(draw_s=0.025, speculate=speculate)
+    transport.send(msg.Arm(stimulus="tp", trial_id="g"), request_id=1)
+    service.refresh()
+    service.refresh()  # the arm is answered: the controller plays
+    transport.send(msg.Play(), request_id=2, at=service.clock.now() + 0.002)
+    end = run_until(service, transport, msg.TrialEnd)
+    if speculate:
+        frames = transport.of(msg.FrameShown)
+        assert end.missed_refreshes == 0 and end.frames_shown == 10
+        assert [f.frame for f in frames] == [k // 2 for k in range(20)]
+        assert [f.vsync for f in frames] == list(range(frames[0].vsync, frames[0].vsync + 20))
+        assert [plan.left.frame for plan in output.standby_drawn if plan.left] == list(range(10))  # onset too
+    else:
+        assert end.missed_refreshes > 0
+
+
+def test_a_draw_longer_than_two_refreshes_is_reported_with_the_frames_it_hit() -> None:
     service, transport, output = make_service(draw_s=0.004)
     transport.send(msg.Arm(stimulus="tp", trial_id="e"), request_id=1)
     transport.send(msg.Play(), request_id=2)
-    run_until(service, transport, msg.TrialOnset)
-    service.refresh()  # frame 0 again: its image is unchanged, nothing is drawn
-    output.draw_s = 0.020  # drawing frame 1 overruns its vsync
+    onset = run_until(service, transport, msg.TrialOnset)
+    service.refresh()  # onset + 1: frame 0 again; frame 1 is drawn ahead
+    service.refresh()  # onset + 2: frame 1, promoted; frame 1 is next too: nothing to draw
+    output.draw_s = 0.040  # onset + 3: frame 2 drawn ahead, until past the vsync of onset + 4
     service.refresh()
     output.draw_s = 0.004
     end = run_until(service, transport, msg.TrialEnd)
     missed = transport.of(msg.FrameMissed)
-    assert len(missed) == 1 and missed[0].missed_refreshes == 1 and missed[0].frames == (1,)
+    assert len(missed) == 1 and missed[0].missed_refreshes == 1
+    assert missed[0].vsync == onset.vsync + 5 and missed[0].frames == (2,)  # vsync onset + 4 missed
     assert end.missed_refreshes == 1
     warnings = [e.message for e in transport.of(msg.LogEvent) if e.level == "warning"]
     assert any("1 refresh(es) missed" in text and "trial 'e'" in text for text in warnings)
