@@ -2,9 +2,11 @@
 
 One refresh, for the vsync `k+1` after the flip on `k` (all times on the presenter clock):
 
-    1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`)
+    1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`), while the
+                  vsync is more than `apply_lead_s` away (what is left is read in step 5)
     2. draw       armed: draw the image the core will plan if nothing happens into the shown image,
-                  and the armed trial's first frame into the standby image (each only when changed).
+                  and the armed trial's first frame into the standby image (each only when changed;
+                  in the refresh that applied the `arm`, the onset is drawn after step 5's queue).
                   Otherwise (playing, idle): `core.plan(k+1)`: the shown or the standby image when
                   one holds it (the standby one is promoted), else it is drawn now
     3. upload     armed: slices of stimuli being loaded, while time is left before the switch
@@ -17,7 +19,7 @@ One refresh, for the vsync `k+1` after the flip on `k` (all times on the present
     5. queue      the image for `k+1` is final: the clock has it flip there even if this thread is
                   late to the swap (as a display flips a queued buffer). Playing, the frame the core
                   will plan for `k+2` if nothing changes (`core.peek`) is drawn into the standby image
-                  now, when it differs from this one; not armed, uploads run here (as in step 3).
+                  now, when it differs from this one; unless choosing at a switch, uploads run here.
                   Commands are read until the vsync (while idle, those that change the image wait
                   for step 1 of the next refresh)
     6. swap       the clock waits for the vsync, timestamps; `core.record_flip`; events are
@@ -77,6 +79,7 @@ class LoopConfig:
 
     lockstep: bool = False  # the virtual clock: never wait
     switch_lead_s: float = 0.001  # the image for a vsync is chosen this long before it
+    apply_lead_s: float = 0.004  # step 1 reads the socket until this long before the vsync (then step 5 does)
     spin_s: float = 0.003  # while armed, the wait's last stretch before the switch polls without sleeping
     upload_margin_s: float = 0.002  # uploads stop this long before the switch
     upload_bytes_per_refresh: int = 8_000_000
@@ -191,28 +194,24 @@ class Service:
         """One refresh of the loop (see the module docstring)."""
         config = self.config
         self._active = False
-        self._hold_arms = config.speculate and not config.lockstep and self.output.supports_standby
+        standby = config.speculate and not config.lockstep and self.output.supports_standby
+        self._hold_arms = standby
         try:
-            self._apply_waiting()
+            self._apply_waiting(None if config.lockstep else self.clock.next_vsync().t_predicted - config.apply_lead_s)
         finally:
             self._hold_arms = False
         target = self.clock.next_vsync()
-        speculate = (
-            config.speculate
-            and not config.lockstep
-            and self.output.supports_standby
-            and self.core.state != "playing"
-            and self._last_content != "frame"
-        )
+        speculate = standby and self.core.state != "playing" and self._last_content != "frame"
         switch_at = target.t_predicted - config.switch_lead_s
-        # A trial armed in step 1 cannot be played in this refresh by the controller that armed it (its
-        # reply waits for the swap): the refresh draws the onset into standby and queues the shown image,
-        # so the long draw never shares a refresh with the choice at the switch.
         armed = speculate and self.core.state == "armed"
         if armed:
-            self._prepare()
+            self._draw_idle()
+        # A trial armed in step 1 cannot be played in this refresh by the controller that armed it (its
+        # reply waits for the swap): the refresh queues the shown image, then draws the onset into
+        # standby, so the long draw never shares a refresh with the choice at the switch.
         choosing = armed and not self._held
         if choosing:  # the image is chosen at the switch: a play may come
+            self._draw_onset()  # drawn since the arm unless something changed (a fixation command)
             self._upload(switch_at - config.upload_margin_s)
             if not config.lockstep:
                 self._wait_until(switch_at, final=True, until_played=True, spin=True)
@@ -224,7 +223,9 @@ class Service:
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=False)
             self.clock.queue()
-            if config.speculate and not config.lockstep and self.output.supports_standby:
+            if armed:
+                self._draw_onset()
+            elif standby:
                 self._draw_ahead(target)
             self._upload(switch_at - config.upload_margin_s)
         if not config.lockstep:
@@ -262,8 +263,8 @@ class Service:
         self._inflight = target
         return plan
 
-    def _prepare(self) -> None:
-        """Idle or armed: the shown image as the core will plan it if nothing happens; the onset in standby."""
+    def _draw_idle(self) -> None:
+        """Armed: the shown image as the core will plan it if nothing happens (blank or a held frame)."""
         status = self.core.status()
         fixation = self.core.fixation
         if status.holding_stimulus_id is not None and status.frame is not None:
@@ -272,16 +273,15 @@ class Service:
         else:
             idle = FramePlan(vsync=0, t_target=0.0, content="blank", fixation=fixation)
         self._draw_shown(plan_from_frame_plan(idle))
-        armed = status.armed
+
+    def _draw_onset(self) -> None:
+        """Armed: the armed trial's first frame, into the standby image."""
+        armed = self.core.status().armed
         if armed is not None:
             onset = FramePlan(vsync=0, t_target=0.0, content="frame", stimulus_id=armed.stimulus_id,
                               trial_id=armed.trial_id, left_frame=armed.start_frame, right_frame=armed.start_frame,
-                              position=0, loop=0, onset=True, photodiode=True, fixation=fixation)  # fmt: skip
-            stereo = plan_from_frame_plan(onset)
-            if stereo != self._standby:
-                self.output.render_standby(stereo)
-                self.output.finish()
-                self._standby = stereo
+                              position=0, loop=0, onset=True, photodiode=True, fixation=self.core.fixation)  # fmt: skip
+            self._draw_standby(plan_from_frame_plan(onset))
 
     def _draw_ahead(self, target: VsyncTarget) -> None:
         """Playing: the frame the core will plan for the vsync after `target` if nothing changes, drawn
@@ -290,10 +290,13 @@ class Service:
         if ahead.vsync <= target.vsync:
             ahead = self.next_target()
         upcoming = self.core.peek(ahead)
-        if upcoming is None:
-            return
-        stereo = plan_from_frame_plan(upcoming)
-        if stereo != self._shown and stereo != self._standby:
+        if upcoming is not None:
+            stereo = plan_from_frame_plan(upcoming)
+            if stereo != self._shown:
+                self._draw_standby(stereo)
+
+    def _draw_standby(self, stereo: StereoPlan) -> None:
+        if stereo != self._standby:
             self.output.render_standby(stereo)
             self.output.finish()  # drawn now, not when the next refresh flushes (llvmpipe draws on flush)
             self._standby = stereo
@@ -361,12 +364,17 @@ class Service:
 
     # --- commands -------------------------------------------------------------------------------------
 
-    def _apply_waiting(self) -> None:
-        """Step 1: the commands deferred by the last refresh, then what the socket holds (bounded)."""
+    def _apply_waiting(self, deadline: float | None) -> None:
+        """Step 1: the commands deferred by the last refresh, then what the socket holds: at most
+        `max_commands_per_refresh`, and after the first only until `deadline`. A backlog (a flood of
+        requests while the machine stalled the loop) is then read after this refresh's image is
+        queued (step 5), in order, instead of pushing it past its vsync."""
         while self._deferred:
             incoming, request, t_received = self._deferred.popleft()
             self._answer(incoming, request, t_received)
-        for _ in range(self.config.max_commands_per_refresh):
+        for read in range(self.config.max_commands_per_refresh):
+            if read and deadline is not None and self.clock.now() >= deadline:
+                return
             waiting = self.transport.receive()
             if waiting is None:
                 return

@@ -51,6 +51,7 @@ class FakeTransport:
     events: list[Event] = field(default_factory=list)
     spins: list[float] = field(default_factory=list)  # the timeouts of every spin
     oversleep: float = 0.0  # each wait (not spin) wakes this late: a busy or virtual machine
+    reply_s: float = 0.0  # scripted time each reply costs (a starved process answers slowly)
     closed: bool = False
 
     def send(self, command: Command | bytes, *, request_id: int | str = 1, at: float | None = None,
@@ -90,6 +91,8 @@ class FakeTransport:
 
     def reply(self, envelope: tuple[bytes, ...], body: bytes) -> None:
         self.replies.append((envelope, json.loads(body)))
+        if self.time is not None:
+            self.time.advance(self.reply_s)
 
     def publish(self, topic: bytes, body: bytes) -> None:
         self.events.append(decode_event(topic, body))

@@ -109,6 +109,18 @@ def test_an_arm_is_answered_after_the_swap_once_its_onset_is_drawn_in_standby() 
     assert [f.vsync for f in transport.of(msg.FrameShown)][:1] == [3]
 
 
+def test_the_arm_refresh_queues_its_image_before_drawing_the_onset_so_a_long_draw_misses_nothing() -> None:
+    service, transport, output = make_service(draw_s=0.025)
+    v = service.clock.last_vsync
+    missed = service.core.status().missed_refreshes  # the first blank image took 25 ms to draw
+    transport.send(msg.Arm(stimulus="tp", trial_id="l"), request_id=1)
+    service.refresh()  # the blank image is queued, then the onset drawn until past that vsync
+    assert service.clock.last_vsync == v + 1 and service.clock.now() > vsync_time(v + 1)
+    assert [plan.left.frame for plan in output.standby_drawn if plan.left] == [0]
+    service.refresh()  # armed, nothing to draw
+    assert service.clock.last_vsync == v + 2 and service.core.status().missed_refreshes == missed
+
+
 def test_a_queued_frame_flips_on_its_vsync_though_the_thread_wakes_late() -> None:
     # Playing, each frame is final once drawn: the clock holds its vsync while the loop waits for
     # commands, so a wait that ends after the vsync (a descheduled thread) costs no refresh.
@@ -121,6 +133,23 @@ def test_a_queued_frame_flips_on_its_vsync_though_the_thread_wakes_late() -> Non
     assert end.missed_refreshes == 0 and end.frames_shown == 10
     frames = transport.of(msg.FrameShown)
     assert [f.vsync for f in frames] == list(range(frames[0].vsync, frames[0].vsync + 20))
+
+
+def test_a_backlog_of_requests_is_answered_after_the_image_is_queued_not_before() -> None:
+    # A stalled loop finds a pile of requests (a 1 kHz status flood) when it wakes; answering them all
+    # before queueing its image would push that image past its vsync.
+    service, transport, _ = make_service(draw_s=0.004)
+    transport.send(msg.Arm(stimulus="tp", trial_id="b"), request_id=1)
+    transport.send(msg.Play(), request_id=2)
+    run_until(service, transport, msg.TrialOnset)
+    service.refresh()
+    transport.reply_s = 0.0005  # each reply costs 0.5 ms: 40 of them take more than a refresh
+    for request_id in range(100, 140):
+        transport.send(msg.Status(), request_id=request_id)
+    end = run_until(service, transport, msg.TrialEnd)
+    assert end.missed_refreshes == 0
+    answered = [body["id"] for _, body in transport.replies if isinstance(body["id"], int) and body["id"] >= 100]
+    assert answered == list(range(100, 140))  # all of them, in order
 
 
 def test_commands_that_change_the_image_wait_out_the_last_moments_before_a_vsync() -> None:
