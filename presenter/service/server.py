@@ -13,7 +13,8 @@ One refresh, for the vsync `k+1` after the flip on `k` (all times on the present
     4. switch     armed only: wait for commands until `switch_lead_s` before the vsync, or until a
                   `play` is accepted; only `play` and read-only commands act now, the others wait
                   for step 1. The last `spin_s` of this wait polls without sleeping, so that a late
-                  wake-up (a busy or virtual machine) cannot push the choice past the vsync. Then
+                  wake-up (a busy or virtual machine) cannot push the choice past the vsync; a wait
+                  that a stall still pushed past it goes on to the next vsync's switch point. Then
                   `core.plan(k+1)`: the drawn image, or the standby one (a `play` arrived: promote
                   it), or, rarely, something else, which is drawn late
     5. queue      the image for `k+1` is final: the clock has it flip there even if this thread is
@@ -213,9 +214,7 @@ class Service:
         if choosing:  # the image is chosen at the switch: a play may come
             self._draw_onset()  # drawn since the arm unless something changed (a fixation command)
             self._upload(switch_at - config.upload_margin_s)
-            if not config.lockstep:
-                self._wait_until(switch_at, final=True, until_played=True, spin=True)
-            target = self.clock.next_vsync()
+            target = self._switch(target)
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=True)
             self.clock.queue()  # the image is final: nothing read from now on changes it
@@ -262,6 +261,20 @@ class Service:
         plan = self.core.plan(target)
         self._inflight = target
         return plan
+
+    def _switch(self, target: VsyncTarget) -> VsyncTarget:
+        """Step 4: wait for a `play` until `target`'s switch point; returns the vsync to plan for.
+
+        A wait that ends past its vsync (the machine stalled the thread, even while it spun) goes on
+        to the next vsync's switch point: a `play` that came during the stall then starts on the first
+        vsync after it is read, instead of after an image chosen without it."""
+        while not self.config.lockstep:
+            self._wait_until(target.t_predicted - self.config.switch_lead_s, final=True, until_played=True, spin=True)
+            after = self.clock.next_vsync()
+            if after.vsync == target.vsync or self.core.state == "playing" or self._shutdown:
+                return after
+            target = after
+        return self.clock.next_vsync()
 
     def _draw_idle(self) -> None:
         """Armed: the shown image as the core will plan it if nothing happens (blank or a held frame)."""

@@ -52,6 +52,7 @@ class FakeTransport:
     spins: list[float] = field(default_factory=list)  # the timeouts of every spin
     oversleep: float = 0.0  # each wait (not spin) wakes this late: a busy or virtual machine
     reply_s: float = 0.0  # scripted time each reply costs (a starved process answers slowly)
+    spin_overrun: float = 0.0  # the next spin ends this long after its deadline (once)
     closed: bool = False
 
     def send(self, command: Command | bytes, *, request_id: int | str = 1, at: float | None = None,
@@ -78,6 +79,10 @@ class FakeTransport:
 
     def spin(self, timeout_s: float) -> bool:
         self.spins.append(timeout_s)
+        if self.spin_overrun and self.time is not None:  # descheduled while spinning, through the deadline
+            self.time.advance(timeout_s + self.spin_overrun)
+            self.spin_overrun = 0.0
+            return self._due()
         oversleep, self.oversleep = self.oversleep, 0.0  # a spinning thread is never woken late
         try:
             return self.wait(timeout_s)

@@ -83,6 +83,19 @@ def test_while_armed_the_last_moments_are_spun_so_late_wakeups_do_not_delay_the_
     assert len(transport.spins) == spun  # playing and idle refreshes sleep
 
 
+def test_a_play_that_came_while_a_stall_overran_the_vsync_starts_on_the_next_one() -> None:
+    service, transport, _ = make_service(draw_s=0.008)
+    transport.send(msg.Arm(stimulus="tp", trial_id="o"), request_id=1)
+    service.refresh()  # vsync 2: armed, the onset drawn in standby
+    transport.spin_overrun = 0.003  # the spin before vsync 3's switch ends 2 ms after vsync 3
+    transport.send(msg.Play(), request_id=2, at=vsync_time(3) + 0.0005)  # arrives during the stall
+    onset = run_until(service, transport, msg.TrialOnset)
+    played = transport.reply_to(2)["result"]
+    assert played["t_receipt"] == pytest.approx(vsync_time(3) + 0.002)
+    assert played["target_vsync"] == 4 and (onset.vsync, onset.t_flip) == (4, vsync_time(4))
+    assert service.late_draws == 0
+
+
 def test_a_play_read_early_queues_its_onset_at_once_so_a_late_wakeup_costs_nothing() -> None:
     service, transport, _ = make_service(draw_s=0.008, spin_s=0.0)  # no spin to hide the stall
     transport.send(msg.Arm(stimulus="tp", trial_id="p"), request_id=1)
