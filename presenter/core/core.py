@@ -16,7 +16,8 @@ nothing else (a controller's stop racing a trial's natural end is not an error).
 
 The service loop calls, once per refresh and in this order (see `presenter.core.clock`):
 commands (`play`, `stop`, ... with `t_received = clock.now()`), `plan(clock.next_vsync())`, draw,
-`record_flip(clock.swap())`. A command takes effect on the next plan: `play` now starts on that
+`record_flip(clock.swap())`; between `plan` and `record_flip` it may `peek` at the next vsync's plan
+to draw it ahead. A command takes effect on the next plan: `play` now starts on that
 vsync, `stop` blanks (or holds) on it, fixation changes appear on it. `play(at=t)` starts on the
 vsync nearest `t` (the first whose predicted time is >= t - period/2; see `VsyncTarget.vsync_for`);
 an `at` already past starts on the next vsync and says so in the reply's warnings. `play` consumes the
