@@ -47,7 +47,7 @@ import collections
 import logging
 from dataclasses import dataclass
 
-from presenter.core import Clock, FramePlan, PresenterCore, StimulusInfo, TrialEnd, VsyncTarget
+from presenter.core import Clock, CoreStatus, FramePlan, PresenterCore, StimulusInfo, TrialEnd, VsyncTarget
 from presenter.gpu.plan import StereoPlan, plan_from_frame_plan
 from presenter.gpu.residency import Residency
 from presenter.media.decode import open_stimulus
@@ -205,14 +205,15 @@ class Service:
         speculate = standby and self.core.state != "playing" and self._last_content != "frame"
         switch_at = target.t_predicted - config.switch_lead_s
         armed = speculate and self.core.state == "armed"
-        if armed:
-            self._draw_idle()
+        status = self.core.status() if armed else None
+        if status is not None:
+            self._draw_idle(status)
         # A trial armed in step 1 cannot be played in this refresh by the controller that armed it (its
         # reply waits for the swap): the refresh queues the shown image, then draws the onset into
         # standby, so the long draw never shares a refresh with the choice at the switch.
         choosing = armed and not self._held
-        if choosing:  # the image is chosen at the switch: a play may come
-            self._draw_onset()  # drawn since the arm unless something changed (a fixation command)
+        if status is not None and choosing:  # the image is chosen at the switch: a play may come
+            self._draw_onset(status)  # drawn since the arm unless something changed (a fixation command)
             self._upload(switch_at - config.upload_margin_s)
             target = self._switch(target)
             plan = self._plan(target)
@@ -222,8 +223,8 @@ class Service:
             plan = self._plan(target)
             self._choose(plan_from_frame_plan(plan), late=False)
             self.clock.queue()
-            if armed:
-                self._draw_onset()
+            if status is not None:
+                self._draw_onset(status)
             elif standby:
                 self._draw_ahead(target)
             self._upload(switch_at - config.upload_margin_s)
@@ -276,10 +277,9 @@ class Service:
             target = after
         return self.clock.next_vsync()
 
-    def _draw_idle(self) -> None:
+    def _draw_idle(self, status: CoreStatus) -> None:
         """Armed: the shown image as the core will plan it if nothing happens (blank or a held frame)."""
-        status = self.core.status()
-        fixation = self.core.fixation
+        fixation = status.fixation
         if status.holding_stimulus_id is not None and status.frame is not None:
             idle = FramePlan(vsync=0, t_target=0.0, content="hold", stimulus_id=status.holding_stimulus_id,
                              left_frame=status.frame, right_frame=status.frame, fixation=fixation)  # fmt: skip
@@ -287,13 +287,13 @@ class Service:
             idle = FramePlan(vsync=0, t_target=0.0, content="blank", fixation=fixation)
         self._draw_shown(plan_from_frame_plan(idle))
 
-    def _draw_onset(self) -> None:
+    def _draw_onset(self, status: CoreStatus) -> None:
         """Armed: the armed trial's first frame, into the standby image."""
-        armed = self.core.status().armed
+        armed = status.armed
         if armed is not None:
             onset = FramePlan(vsync=0, t_target=0.0, content="frame", stimulus_id=armed.stimulus_id,
                               trial_id=armed.trial_id, left_frame=armed.start_frame, right_frame=armed.start_frame,
-                              position=0, loop=0, onset=True, photodiode=True, fixation=self.core.fixation)  # fmt: skip
+                              position=0, loop=0, onset=True, photodiode=True, fixation=status.fixation)  # fmt: skip
             self._draw_standby(plan_from_frame_plan(onset))
 
     def _draw_ahead(self, target: VsyncTarget) -> None:
