@@ -29,7 +29,7 @@ from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
 from presenter.errors import OutputError, PresenterError
 from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.media.decode import open_stimulus

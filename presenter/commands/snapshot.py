@@ -23,7 +23,7 @@ from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
 from presenter.errors import OutputError, PresenterError, StimulusError
 from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, budget_bytes_from_rig
 from presenter.media.decode import StereoDecoder

@@ -6,7 +6,7 @@ refresh (see `presenter.core.clock` for the loop and `presenter.core.core` for t
     target = clock.next_vsync(); plan = core.plan(target); draw(plan); events = core.record_flip(clock.swap())
 
 Modules: `clock` (Clock protocol, VirtualClock, PacedClock), `core` (PresenterCore), `schedule`
-(rate check and frame holds), `plan` (FramePlan), `trial` (one trial and its timing policy), `vsync`
+(rate check and frame holds), `frame_plan` (FramePlan), `trial` (one trial and its timing policy), `vsync`
 (vsync counting and missed refreshes), `events` (event data and the trial log), `owner` (whose trial
 it is: Controller and the rules for two controllers), `errors` (CoreError).
 """
@@ -26,7 +26,7 @@ from presenter.core.events import (
     TrialOnset,
 )
 from presenter.core.owner import Controller
-from presenter.core.plan import Content, FixationState, FramePlan, TrialId
+from presenter.core.frame_plan import Content, FixationState, FramePlan, TrialId
 from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule
 from presenter.core.trial import OnEnd
 from presenter.core.vsync import CountedFlip, VsyncTracker, vsyncs_elapsed

@@ -38,7 +38,7 @@ from presenter.core.clock import Flip, VsyncTarget
 from presenter.core.errors import BAD_STATE, BUSY, NOT_ARMED, NOT_LOADED, CoreError
 from presenter.core.events import CoreEvent, StimulusLoaded
 from presenter.core.owner import Controller, check_owner
-from presenter.core.plan import FixationState, FramePlan, TrialId
+from presenter.core.frame_plan import FixationState, FramePlan, TrialId
 from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
 from presenter.core.trial import OnEnd, TrialRun
 from presenter.core.vsync import VsyncTracker

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Literal, overload
 
 from presenter.core.errors import BAD_STATE, CoreError
-from presenter.core.plan import TrialId
+from presenter.core.frame_plan import TrialId
 
 __all__ = [
     "CoreEvent",

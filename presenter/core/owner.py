@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from presenter.core.errors import NOT_OWNER, CoreError
-from presenter.core.plan import TrialId
+from presenter.core.frame_plan import TrialId
 
 __all__ = ["Controller", "check_owner"]
 

@@ -16,7 +16,7 @@ from typing import Literal
 from presenter.core.errors import BAD_STATE, CoreError
 from presenter.core.events import CoreEvent, EndReason, FlipLog, FrameFlip, FrameMissed, TrialEnd, TrialLog, TrialOnset
 from presenter.core.owner import Controller
-from presenter.core.plan import FramePlan, TrialId
+from presenter.core.frame_plan import FramePlan, TrialId
 from presenter.core.schedule import Schedule
 from presenter.core.vsync import CountedFlip
 

@@ -11,7 +11,7 @@ Surfaces are the physical buffers of the output mode (`settings.surface_names`):
 
 from presenter.gpu.colour import ANAGLYPH_MODES, AnaglyphMode, anaglyph_matrices, yuv_to_rgb
 from presenter.gpu.compositor import Compositor, Surface
-from presenter.gpu.geometry import COMBINED_MODES, EyeRegion, Rect, eye_regions, image_rect
+from presenter.gpu.screen_regions import COMBINED_MODES, EyeRegion, Rect, eye_regions, image_rect
 from presenter.gpu.overlays import (
     CORNERS,
     Corner,
@@ -21,7 +21,7 @@ from presenter.gpu.overlays import (
     fixation_spot,
     photodiode_white,
 )
-from presenter.gpu.plan import LayerRef, StereoPlan, plan_from_frame_plan
+from presenter.gpu.stereo_plan import LayerRef, StereoPlan, plan_from_frame_plan
 from presenter.gpu.preload import PreloadTask, preload
 from presenter.gpu.quadbuffer import (
     GL_BACK_LEFT,

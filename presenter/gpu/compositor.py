@@ -22,7 +22,7 @@ from typing import Any
 
 from presenter.errors import OutputError
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
-from presenter.gpu.geometry import (
+from presenter.gpu.screen_regions import (
     COMBINED_MODES,
     EyeRegion,
     Rect,
@@ -34,7 +34,7 @@ from presenter.gpu.geometry import (
     tag_rect,
 )
 from presenter.gpu.overlays import OverlayPainter
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.programs import Programs, unbind_framebuffer
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings

@@ -22,7 +22,7 @@ from typing import Any, Literal, Protocol, get_args
 import numpy as np
 
 from presenter.errors import PresenterError, RigError
-from presenter.gpu.geometry import Rect
+from presenter.gpu.screen_regions import Rect
 from presenter.gpu.programs import Programs
 from presenter.media.frames import Eye
 from protocol.testpattern import MIN_HEIGHT_PX, MIN_WIDTH_PX, make_frame

@@ -20,7 +20,7 @@ import numpy as np
 
 from presenter.errors import OutputError
 from presenter.gpu.compositor import Compositor, Surface
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.preload import preload
 from presenter.gpu.programs import unbind_framebuffer
 from presenter.gpu.residency import Residency, ResidentStimulus

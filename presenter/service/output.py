@@ -28,7 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
 from presenter.output.offscreen import OffscreenGL, SurfaceSet

@@ -3,7 +3,7 @@
 The service reads back the buffers of sampled refreshes on the GL thread (`--verify-tags N`: every N-th
 refresh of a trial) and hands a `TagSample` to the event-log writer thread, which decodes it with
 `read_tags` and writes one row per displayed eye to `<session>_tags.tsv`. For each eye region of the
-output mode (`presenter.gpu.geometry.eye_regions`) it crops the region, or for row-interleaved takes
+output mode (`presenter.gpu.screen_regions.eye_regions`) it crops the region, or for row-interleaved takes
 that eye's rows, decodes the tag and compares it with what the plan said: the stimulus eye meant for
 that displayed eye (the other one with `swap_eyes`) and the stimulus frame. Anaglyph mixes both eyes
 in every pixel, but each eye's filter passes its own channels: the tag of the eye behind the red filter
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from presenter.gpu.colour import anaglyph_channels
-from presenter.gpu.geometry import EyeRegion, eye_regions
+from presenter.gpu.screen_regions import EyeRegion, eye_regions
 from presenter.gpu.settings import CompositorSettings
 from presenter.media.frames import Eye
 from protocol.errors import TagError

@@ -53,7 +53,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from presenter.core import Clock, CoreError, CoreEvent, CoreStatus, FramePlan, PresenterCore, StimulusInfo, TrialEnd, VsyncTarget
-from presenter.gpu.plan import StereoPlan, plan_from_frame_plan
+from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.gpu.residency import Residency
 from presenter.media.decode import open_stimulus
 from presenter.media.frames import FrameSource

@@ -12,7 +12,7 @@ import pytest
 from presenter.errors import OutputError, StimulusError
 from presenter.gpu.compositor import Surface
 from presenter.gpu.overlays import OverlayState
-from presenter.gpu.plan import LayerRef, StereoPlan
+from presenter.gpu.stereo_plan import LayerRef, StereoPlan
 from presenter.gpu.quadbuffer import egl_proc_address, has_stereo_visual, quad_buffer_surfaces
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransform
 from presenter.media.frames import ArraySource

@@ -7,7 +7,7 @@ import pytest
 
 from presenter.errors import PresenterError
 from presenter.gpu.overlays import FixationSpot, OverlayState, PhotodiodePatch, photodiode_white
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings, EyeTransform
 from presenter.output.offscreen import OffscreenOutput
 from protocol.testpattern import Tag, decode_tag

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from presenter.errors import StimulusError
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.preload import PreloadTask, preload
 from presenter.gpu.residency import (
     CHUNK_BYTES,

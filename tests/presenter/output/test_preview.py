@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings
 from presenter.media.decode import open_stimulus
 from presenter.media.spec import spec_from_manifest

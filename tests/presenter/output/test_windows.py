@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings
 from presenter.output.offscreen import OffscreenOutput
 from presenter.rig import load_rig, resolve_rig

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from presenter.errors import OutputError
-from presenter.gpu.plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.output.window import WindowOutput
 from presenter.rig import load_rig

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from presenter.gpu.colour import ANAGLYPH_MODES, anaglyph_matrices
-from presenter.gpu.geometry import eye_regions
+from presenter.gpu.screen_regions import eye_regions
 from presenter.gpu.settings import CompositorSettings
 from presenter.service.readback import TagSample, eye_image, read_tags
 from protocol.testpattern import make_frame
