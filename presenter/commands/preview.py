@@ -27,11 +27,12 @@ import numpy as np
 
 from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
+from presenter.core import photodiode_white
 from presenter.errors import OutputError, PresenterError
-from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
-from presenter.gpu.stereo_plan import StereoPlan
+from presenter.gpu.overlays import OverlayState, fixation_spot
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.decode import open_stimulus
 from presenter.output.keys import PreviewState, ScriptStep, parse_script
 from presenter.output.swap_clock import pick_clock

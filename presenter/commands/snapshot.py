@@ -21,11 +21,12 @@ import cv2
 
 from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
+from presenter.core import photodiode_white
 from presenter.errors import OutputError, PresenterError, StimulusError
-from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
-from presenter.gpu.stereo_plan import StereoPlan
+from presenter.gpu.overlays import OverlayState, fixation_spot
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, budget_bytes_from_rig
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.decode import StereoDecoder
 from presenter.media.probe import probe
 from presenter.output.offscreen import OffscreenOutput

@@ -25,9 +25,9 @@ from presenter.core.events import (
     TrialLog,
     TrialOnset,
 )
+from presenter.core.frame_plan import Content, FixationState, FramePlan, Picture, TrialId
 from presenter.core.owner import Controller
-from presenter.core.frame_plan import Content, FixationState, FramePlan, TrialId
-from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule
+from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule, photodiode_white
 from presenter.core.trial import OnEnd
 from presenter.core.vsync import CountedFlip, VsyncTracker, vsyncs_elapsed
 
@@ -53,6 +53,7 @@ __all__ = [
     "FrameRate",
     "OnEnd",
     "PacedClock",
+    "Picture",
     "PlayResult",
     "PresenterCore",
     "Schedule",
@@ -68,5 +69,6 @@ __all__ = [
     "VsyncTracker",
     "check_rate",
     "make_schedule",
+    "photodiode_white",
     "vsyncs_elapsed",
 ]

@@ -37,8 +37,8 @@ from typing import Literal
 from presenter.core.clock import Flip, VsyncTarget
 from presenter.core.errors import BAD_STATE, BUSY, NOT_ARMED, NOT_LOADED, CoreError
 from presenter.core.events import CoreEvent, StimulusLoaded
-from presenter.core.owner import Controller, check_owner
 from presenter.core.frame_plan import FixationState, FramePlan, TrialId
+from presenter.core.owner import Controller, check_owner
 from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
 from presenter.core.trial import OnEnd, TrialRun
 from presenter.core.vsync import VsyncTracker
@@ -116,6 +116,15 @@ class CoreStatus:
 class _Hold:
     stimulus_id: str
     frame: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Next:
+    plan: FramePlan
+    run: TrialRun | None  # the trial whose frame the plan shows
+    ending: tuple[TrialRun, ...]  # trials whose frames leave the screen with this plan
+    hold: _Hold | None  # the held frame once this plan is made
+    completed: bool  # the running trial ends with this plan (its last frame was planned before)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -396,38 +405,32 @@ class PresenterCore:
         """What to draw for the vsync the next swap will land on."""
         if self._inflight is not None:
             raise CoreError(f"plan(vsync {target.vsync}): the previous plan was not flipped yet", code=BAD_STATE)
-        ending = list(self._stopping)
+        step = self._next(target)
         self._stopping.clear()
-        run = self._run
-        refresh = None if run is None else run.refresh_at(target.vsync)
-        if run is not None and refresh is not None and refresh >= run.schedule.total_refreshes:
-            ending.append(run)
-            self._run = run = None
-        for done in ending:
+        if step.completed:
+            self._run = None
+        for done in step.ending:
             done.end_plan_vsync = target.vsync
-            if done.on_end == "hold" and done.last_planned is not None:
-                self._hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
-        if run is not None and refresh is not None:
-            self._hold = None  # a new trial's frames replace a held frame
-            plan = self._frame_plan(run, target, refresh)
-        else:
-            run = None  # no trial, or its onset is still ahead
-            plan = self._idle_plan(target)
-        self._inflight = _Inflight(plan=plan, run=run, ending=tuple(ending))
-        self._last_plan = plan
-        return plan
+        self._hold = step.hold
+        if step.run is not None:
+            step.run.planned(step.plan)
+        self._inflight = _Inflight(plan=step.plan, run=step.run, ending=step.ending)
+        self._last_plan = step.plan
+        return step.plan
 
-    def peek(self, target: VsyncTarget) -> FramePlan | None:
-        """What `plan(target)` will return for the vsync after the plan in flight, if that plan flips
-        on its vsync and no command comes first; None unless it is a frame of the running trial.
-        Changes nothing: the service draws it ahead, and draws again should the real plan differ."""
-        run = self._run
-        if run is None or self._stopping:
+    def peek(self, target: VsyncTarget) -> FramePlan:
+        """What `plan(target)` will return if no command comes first and, while a plan is in flight
+        (`target` is then a later vsync), that plan flips on its vsync. Changes nothing: the scheduler
+        draws it ahead, and draws again should the real plan differ."""
+        return self._next(target).plan
+
+    def peek_onset(self, target: VsyncTarget) -> FramePlan | None:
+        """What `plan(target)` will return if the armed trial is played now to start on `target`
+        (its first frame); None when nothing is armed. Changes nothing."""
+        if self._armed is None:
             return None
-        ahead = run.refresh_ahead(target.vsync)
-        if ahead is None or ahead[0] >= run.schedule.total_refreshes:
-            return None
-        return self._make_frame_plan(run, target, ahead[0], onset=ahead[1])
+        schedule, armed = self._armed
+        return self._frame_plan(armed.trial_id, schedule, target, 0, onset=True)
 
     def record_flip(self, flip: Flip) -> tuple[CoreEvent, ...]:
         """The planned frame reached the screen; returns the events to publish, in order."""
@@ -445,21 +448,34 @@ class PresenterCore:
 
     # --- helpers ------------------------------------------------------------------------------------
 
-    def _frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int) -> FramePlan:
-        position = run.schedule.position_at(refresh)
-        run.last_planned = (position, run.schedule.frame_of(position))
-        return self._make_frame_plan(run, target, refresh, onset=run.onset_vsync is None)
+    def _next(self, target: VsyncTarget) -> _Next:
+        """The plan for `target` and what making it changes, computed without changing anything."""
+        ending = list(self._stopping)
+        run = self._run
+        ahead = None if run is None else run.refresh_for(target.vsync)
+        completed = False
+        if run is not None and ahead is not None and ahead[0] >= run.schedule.total_refreshes:
+            ending.append(run)
+            run, completed = None, True
+        hold = self._hold
+        for done in ending:
+            if done.on_end == "hold" and done.last_planned is not None:
+                hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
+        if run is None or ahead is None:  # no trial, or its onset is still ahead
+            return _Next(plan=self._idle_plan(target, hold), run=None, ending=tuple(ending), hold=hold, completed=completed)
+        refresh, onset = ahead
+        plan = self._frame_plan(run.trial_id, run.schedule, target, refresh, onset=onset)
+        return _Next(plan=plan, run=run, ending=tuple(ending), hold=None, completed=False)  # frames replace a hold
 
-    def _make_frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int, *, onset: bool) -> FramePlan:
-        schedule = run.schedule
+    def _frame_plan(self, trial_id: TrialId, schedule: Schedule, target: VsyncTarget, refresh: int, *, onset: bool) -> FramePlan:
         position = schedule.position_at(refresh)
         frame = schedule.frame_of(position)
         return FramePlan(
             vsync=target.vsync,
             t_target=target.t_predicted,
             content="frame",
-            stimulus_id=run.stimulus_id,
-            trial_id=run.trial_id,
+            stimulus_id=schedule.stimulus_id,
+            trial_id=trial_id,
             left_frame=frame,
             right_frame=frame,
             position=position,
@@ -469,8 +485,7 @@ class PresenterCore:
             fixation=self._fixation,
         )
 
-    def _idle_plan(self, target: VsyncTarget) -> FramePlan:
-        hold = self._hold
+    def _idle_plan(self, target: VsyncTarget, hold: _Hold | None) -> FramePlan:
         if hold is None:
             return FramePlan(vsync=target.vsync, t_target=target.t_predicted, content="blank", fixation=self._fixation)
         return FramePlan(

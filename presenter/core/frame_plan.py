@@ -3,6 +3,9 @@
 The core makes one `FramePlan` per refresh (`PresenterCore.plan`); the compositor draws it without
 consulting anything else that changes during playback. Content is `blank` (background only),
 `frame` (a trial's frame) or `hold` (the last frame of a trial stopped with hold, outside any trial).
+A plan's `picture` is what its image shows, whatever vsync or trial it is for: the scheduler
+(`presenter.core.scheduler`) keeps track of which picture each image holds, and draws only what no
+image holds yet.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from typing import Literal
 
 from presenter.core.errors import OUT_OF_RANGE, CoreError
 
-__all__ = ["Content", "FixationState", "FramePlan", "TrialId"]
+__all__ = ["Content", "FixationState", "FramePlan", "Picture", "TrialId"]
 
 Content = Literal["blank", "frame", "hold"]
 TrialId = int | str
@@ -42,10 +45,6 @@ class FixationState:
             low_ok = value > low if name == "radius" else value >= low
             if not (math.isfinite(value) and low_ok and value <= high):
                 raise CoreError(f"fixation {name} = {value!r}; allowed {allowed}", code=OUT_OF_RANGE)
-
-    @property
-    def current_luminance(self) -> float:
-        return self.dim_luminance if self.dimmed else self.luminance
 
     def changed(
         self,
@@ -101,3 +100,27 @@ class FramePlan:
     onset: bool = False
     photodiode: bool = False
     fixation: FixationState
+
+    @property
+    def picture(self) -> Picture:
+        """What this plan's image shows (the same pixels for every plan with the same picture)."""
+        shown = None if self.content == "blank" else self.stimulus_id
+        return Picture(
+            stimulus_id=shown,
+            left_frame=None if shown is None else self.left_frame,
+            right_frame=None if shown is None else self.right_frame,
+            photodiode=self.photodiode,
+            fixation=self.fixation if self.fixation.visible else None,
+        )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Picture:
+    """The content of one image: the stimulus' frame per eye (None: background only), the photodiode
+    patch (True: white) and the fixation spot (None: not shown)."""
+
+    stimulus_id: str | None = None
+    left_frame: int | None = None
+    right_frame: int | None = None
+    photodiode: bool = False
+    fixation: FixationState | None = None

@@ -19,7 +19,7 @@ from fractions import Fraction
 
 from presenter.core.errors import BAD_RATE, OUT_OF_RANGE, CoreError
 
-__all__ = ["MAX_LOOPS", "RATE_TOLERANCE", "FrameRate", "Schedule", "check_rate", "make_schedule"]
+__all__ = ["MAX_LOOPS", "RATE_TOLERANCE", "FrameRate", "Schedule", "check_rate", "make_schedule", "photodiode_white"]
 
 RATE_TOLERANCE = 0.002  # relative: covers 1000/1001 (NTSC) rate labels, e.g. 29.97 fps held 2 at 60 Hz
 MAX_LOOPS = 1_000_000
@@ -130,9 +130,17 @@ class Schedule:
         return position // self.frames_per_loop
 
     def photodiode_at(self, refresh: int) -> bool:
-        """The photodiode patch: white on the onset refresh, toggling at every frame change."""
-        changes = self.position_at(refresh) if self.rate.refreshes_per_frame >= 1 else refresh
-        return changes % 2 == 0
+        """The photodiode patch at a refresh: white on the onset, toggling at every frame change (at
+        every refresh where frames change faster than the display refreshes)."""
+        return photodiode_white(self.position_at(refresh) if self.rate.refreshes_per_frame >= 1 else refresh)
+
+
+def photodiode_white(changes: int) -> bool:
+    """The photodiode rule: after `changes` image changes since a trial's onset, the patch is white
+    (at the onset, 0) or black, toggling at every change so that a photodiode sees each one."""
+    if changes < 0:
+        raise CoreError(f"photodiode after {changes} changes since the onset: expected >= 0", code=OUT_OF_RANGE)
+    return changes % 2 == 0
 
 
 def make_schedule(

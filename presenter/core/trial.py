@@ -15,8 +15,8 @@ from typing import Literal
 
 from presenter.core.errors import BAD_STATE, CoreError
 from presenter.core.events import CoreEvent, EndReason, FlipLog, FrameFlip, FrameMissed, TrialEnd, TrialLog, TrialOnset
-from presenter.core.owner import Controller
 from presenter.core.frame_plan import FramePlan, TrialId
+from presenter.core.owner import Controller
 from presenter.core.schedule import Schedule
 from presenter.core.vsync import CountedFlip
 
@@ -82,21 +82,20 @@ class TrialRun:
     def stimulus_id(self) -> str:
         return self.schedule.stimulus_id
 
-    def refresh_at(self, vsync: int) -> int | None:
-        """The trial refresh (0 = onset) that a plan for `vsync` shows; None while the onset is ahead."""
-        if self._anchor is None:
-            if vsync < self.target_vsync:
-                return None
-            self._anchor = vsync
-            return 0
-        return vsync - self._anchor
-
-    def refresh_ahead(self, vsync: int) -> tuple[int, bool] | None:
-        """What `refresh_at(vsync)` will say once the plan in flight has flipped, and whether that
-        refresh is the onset; changes nothing (None while the onset is still ahead of `vsync`)."""
+    def refresh_for(self, vsync: int) -> tuple[int, bool] | None:
+        """The trial refresh (0 = onset) a plan for `vsync` shows, and whether it is the onset; None
+        while the onset is still ahead. With the onset's plan in flight, as if it flips on its vsync."""
         if self._anchor is None:
             return (0, True) if vsync >= self.target_vsync else None
         return vsync - self._anchor, False
+
+    def planned(self, plan: FramePlan) -> None:
+        """A plan for one of this trial's frames was made: the first anchors the schedule (provisionally,
+        until it has flipped: `record` anchors it on the vsync it flipped on)."""
+        if self._anchor is None:
+            self._anchor = plan.vsync
+        if plan.position is not None and plan.left_frame is not None:
+            self.last_planned = (plan.position, plan.left_frame)
 
     def stop(self, *, then: OnEnd, t_received: float | None) -> None:
         self.reason = "stopped"

@@ -19,7 +19,6 @@ from presenter.gpu.overlays import (
     OverlayState,
     PhotodiodePatch,
     fixation_spot,
-    photodiode_white,
 )
 from presenter.gpu.stereo_plan import LayerRef, StereoPlan, plan_from_frame_plan
 from presenter.gpu.preload import PreloadTask, preload
@@ -88,7 +87,6 @@ __all__ = [
     "has_stereo_visual",
     "image_rect",
     "layers_per_chunk",
-    "photodiode_white",
     "plan_from_frame_plan",
     "preload",
     "quad_buffer_surfaces",

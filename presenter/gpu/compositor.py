@@ -34,10 +34,10 @@ from presenter.gpu.screen_regions import (
     tag_rect,
 )
 from presenter.gpu.overlays import OverlayPainter
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.programs import Programs, unbind_framebuffer
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ColorMatrix, ColorRange, Eye, PlaneFormat
 
 __all__ = ["Compositor", "Surface"]

@@ -7,8 +7,9 @@ a `StereoPlan`; the static `PhotodiodePatch` (corner, size) is part of the compo
 - Fixation spot: a disc at the same place in both displayed eyes' views (normalised [-1, 1], +y up,
   radius a fraction of the view height, as in the rig and presenter.core), following the eye's scale,
   offset and mirror; `dim_luminance` replaces `luminance` while dimmed.
-- Photodiode patch: a square in a corner of every physical buffer, white on a trial's onset frame and
-  then toggling with every stimulus frame (`photodiode_white(k)`), so a photodiode sees each change.
+- Photodiode patch: a square in a corner of every physical buffer, white or black as the plan says
+  (the rule, white at a trial's onset and toggling with every frame, is the core's:
+  `presenter.core.photodiode_white`).
 - Tag: the test pattern's machine-readable eye/frame tag (`protocol.testpattern`) for the displayed
   eye and the frame shown, at the top-left of each eye image, for checking a rig by eye or by camera.
 """
@@ -22,8 +23,8 @@ from typing import Any, Literal, Protocol, get_args
 import numpy as np
 
 from presenter.errors import PresenterError, RigError
-from presenter.gpu.screen_regions import Rect
 from presenter.gpu.programs import Programs
+from presenter.gpu.screen_regions import Rect
 from presenter.media.frames import Eye
 from protocol.testpattern import MIN_HEIGHT_PX, MIN_WIDTH_PX, make_frame
 
@@ -36,7 +37,6 @@ __all__ = [
     "OverlayState",
     "PhotodiodePatch",
     "fixation_spot",
-    "photodiode_white",
 ]
 
 class FixationLike(Protocol):
@@ -116,13 +116,6 @@ class OverlayState:
     fixation: FixationSpot | None = None
     fixation_dimmed: bool = False
     photodiode_white: bool = False
-
-
-def photodiode_white(frames_since_onset: int) -> bool:
-    """The patch on the k-th stimulus frame of a trial: white at onset (k = 0), then toggling."""
-    if frames_since_onset < 0:
-        raise PresenterError(f"frames since onset {frames_since_onset}: expected >= 0")
-    return frames_since_onset % 2 == 0
 
 
 class OverlayPainter:

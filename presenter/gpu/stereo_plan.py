@@ -1,7 +1,7 @@
 """The per-refresh input of the compositor: which layer each eye shows, and the overlay state.
 
-A `StereoPlan` is plain frozen data (the service's frame schedule produces one per refresh); the
-compositor executes it and decides nothing. `left`/`right` name the stimulus' left- and right-eye
+A `StereoPlan` is plain frozen data (one per image the scheduler has drawn, made from the picture
+of a `presenter.core.FramePlan`); the compositor executes it and decides nothing. `left`/`right` name the stimulus' left- and right-eye
 layers; which displayed eye gets which is the compositor settings' `swap_eyes`.
 """
 
@@ -50,15 +50,18 @@ class StereoPlan:
 
 
 def plan_from_frame_plan(frame_plan: FramePlan) -> StereoPlan:
-    """The compositor's plan for one `presenter.core.FramePlan` (blank, a trial frame, or a held frame)."""
+    """The compositor's plan for the picture of one `presenter.core.FramePlan` (blank, a trial frame,
+    or a held frame): plans with the same picture give the same StereoPlan."""
+    picture = frame_plan.picture
+    fixation = picture.fixation
     overlays = OverlayState(
-        fixation=fixation_spot(frame_plan.fixation),
-        fixation_dimmed=frame_plan.fixation.dimmed,
-        photodiode_white=frame_plan.photodiode,
+        fixation=None if fixation is None else fixation_spot(fixation),
+        fixation_dimmed=fixation is not None and fixation.dimmed,
+        photodiode_white=picture.photodiode,
     )
-    stimulus_id = frame_plan.stimulus_id
-    if frame_plan.content == "blank" or stimulus_id is None:
+    stimulus_id = picture.stimulus_id
+    if stimulus_id is None:
         return StereoPlan(overlays=overlays)
-    left = None if frame_plan.left_frame is None else LayerRef(stimulus_id=stimulus_id, frame=frame_plan.left_frame)
-    right = None if frame_plan.right_frame is None else LayerRef(stimulus_id=stimulus_id, frame=frame_plan.right_frame)
+    left = None if picture.left_frame is None else LayerRef(stimulus_id=stimulus_id, frame=picture.left_frame)
+    right = None if picture.right_frame is None else LayerRef(stimulus_id=stimulus_id, frame=picture.right_frame)
     return StereoPlan(left=left, right=right, overlays=overlays)

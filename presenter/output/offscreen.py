@@ -20,11 +20,11 @@ import numpy as np
 
 from presenter.errors import OutputError
 from presenter.gpu.compositor import Compositor, Surface
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.preload import preload
 from presenter.gpu.programs import unbind_framebuffer
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import FrameSource
 
 __all__ = ["APT_HINT", "OffscreenGL", "OffscreenOutput", "SurfaceSet", "create_offscreen_context"]

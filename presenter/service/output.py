@@ -28,9 +28,9 @@ from typing import Protocol
 
 import numpy as np
 
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.output.offscreen import OffscreenGL, SurfaceSet
 
 __all__ = ["OffscreenServiceOutput", "ServiceOutput"]

@@ -30,8 +30,8 @@ from typing import Any
 
 from presenter.core import Clock, PresenterCore, StimulusInfo
 from presenter.gpu.overlays import OverlayState
-from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.gpu.preload import preload
+from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.media.frames import ArraySource
 from presenter.rig import core_config
 from presenter.rig_schema import Rig

@@ -53,8 +53,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from presenter.core import Clock, CoreError, CoreEvent, CoreStatus, FramePlan, PresenterCore, StimulusInfo, TrialEnd, VsyncTarget
-from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.gpu.residency import Residency
+from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.media.decode import open_stimulus
 from presenter.media.frames import FrameSource
 from presenter.service import wire

@@ -1,4 +1,4 @@
-"""`PresenterCore.peek`: the next refresh's plan, known one refresh ahead, without changing anything."""
+"""`PresenterCore.peek` and `peek_onset`: a plan known before it is made, without changing anything."""
 
 from __future__ import annotations
 
@@ -26,20 +26,31 @@ def _run_peeking(core: PresenterCore, clock: VirtualClock, refreshes: int) -> li
     return pairs
 
 
-def test_peek_foretells_every_frame_of_a_trial_and_nothing_after_it() -> None:
+def test_peek_foretells_every_frame_of_a_trial_and_the_blank_after_it() -> None:
     clock = VirtualClock(60.0)
     core = make_core(GRASP)
     refresh(core, clock)
     core.arm("grasp", trial_id="t", loops=2)
     core.play("t", t_received=clock.now(), next_vsync=clock.next_vsync())
     pairs = _run_peeking(core, clock, 19)  # 16 trial refreshes, then blank
-    frames = [(plan, peeked) for plan, peeked in pairs if plan.content == "frame"]
-    assert len(frames) == 16
-    assert frames[0][1] is None  # the onset: nothing was playing the refresh before
-    for plan, peeked in frames[1:]:
+    assert pairs[0][1] is None  # the first refresh here: nothing was peeked before it
+    for plan, peeked in pairs[1:]:
         assert peeked == plan
-    assert [plan.left_frame for plan, _ in frames] == [0, 0, 1, 1, 2, 2, 3, 3] * 2
-    assert [peeked for plan, peeked in pairs if plan.content == "blank"] == [None, None, None]
+    frames = [plan for plan, _ in pairs if plan.content == "frame"]
+    assert [plan.left_frame for plan in frames] == [0, 0, 1, 1, 2, 2, 3, 3] * 2
+    assert frames[0].onset and not any(plan.onset for plan in frames[1:])
+    assert [plan.content for plan, _ in pairs[16:]] == ["blank"] * 3
+
+
+def test_peek_foretells_the_frame_a_trial_ends_on_held() -> None:
+    clock = VirtualClock(60.0)
+    core = make_core(GRASP)
+    refresh(core, clock)
+    core.arm("grasp", trial_id="t", end_frame=1, on_end="hold")
+    core.play("t", t_received=clock.now(), next_vsync=clock.next_vsync())
+    pairs = _run_peeking(core, clock, 7)  # 4 trial refreshes, then frame 1 held
+    assert all(peeked == plan for plan, peeked in pairs[1:])
+    assert [(plan.content, plan.left_frame, plan.photodiode) for plan, _ in pairs[4:]] == [("hold", 1, False)] * 3
 
 
 def test_peek_foretells_a_timed_onset_in_the_refresh_before_it() -> None:
@@ -52,7 +63,8 @@ def test_peek_foretells_a_timed_onset_in_the_refresh_before_it() -> None:
     onset, peeked = pairs[-1]
     assert (onset.vsync, onset.onset, onset.left_frame) == (6, True, 0)
     assert peeked == onset
-    assert all(peeked is None for _, peeked in pairs[:-1])  # vsyncs 2-5 are blank, foretold as nothing
+    assert [plan.content for plan, _ in pairs[:-1]] == ["blank"] * 4  # vsyncs 2-5, foretold as blank
+    assert all(peeked == plan for plan, peeked in pairs[1:])
 
 
 def test_peek_changes_nothing() -> None:
@@ -93,5 +105,19 @@ def test_after_a_stop_or_a_missed_vsync_the_plan_differs_from_the_peek() -> None
     peeked = core.peek(_next(clock, later))
     core.record_flip(clock.swap())
     core.stop(t_received=clock.now())
-    assert peeked is not None and core.plan(clock.next_vsync()).content == "blank"
-    assert core.peek(VsyncTarget(vsync=99, t_predicted=0.0, period_s=P)) is None
+    assert peeked.content == "frame" and core.peek(clock.next_vsync()).content == "blank"  # the stop is seen
+    assert core.plan(clock.next_vsync()).content == "blank"
+
+
+def test_peek_onset_is_the_armed_trials_first_frame_and_play_plans_exactly_it() -> None:
+    clock = VirtualClock(60.0)
+    core = make_core(GRASP)
+    refresh(core, clock)
+    assert core.peek_onset(clock.next_vsync()) is None  # nothing armed
+    core.arm("grasp", trial_id="t", start_frame=2)
+    target = clock.next_vsync()
+    onset = core.peek_onset(target)
+    assert onset is not None and (onset.left_frame, onset.position, onset.onset, onset.photodiode) == (2, 0, True, True)
+    assert core.peek(target).content == "blank"  # until a play comes
+    core.play("t", t_received=clock.now(), next_vsync=target)
+    assert core.peek(target) == onset and core.plan(target) == onset

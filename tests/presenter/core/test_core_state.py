@@ -199,10 +199,10 @@ def test_fixation_values_are_checked_and_apply_from_the_next_vsync() -> None:
     assert not refresh(core, clock).plan.fixation.visible
     core.set_fixation(core.fixation.changed(visible=True, x=-0.5, y=0.25, luminance=0.8, dim_luminance=0.2))
     shown = refresh(core, clock).plan.fixation
-    assert (shown.visible, shown.x, shown.y, shown.current_luminance) == (True, -0.5, 0.25, 0.8)
+    assert (shown.visible, shown.x, shown.y, shown.luminance, shown.dimmed) == (True, -0.5, 0.25, 0.8, False)
     core.set_fixation(core.fixation.changed(dimmed=True))
     dimmed = refresh(core, clock).plan.fixation
-    assert dimmed.current_luminance == 0.2 and (dimmed.x, dimmed.y) == (-0.5, 0.25)
+    assert (dimmed.dimmed, dimmed.dim_luminance, dimmed.x, dimmed.y) == (True, 0.2, -0.5, 0.25)
 
 
 def test_status_reports_what_a_late_subscriber_needs() -> None:

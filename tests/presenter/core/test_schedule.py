@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import pytest
 
-from presenter.core import CoreError, Flip, Schedule, VsyncTracker, check_rate, make_schedule, vsyncs_elapsed
+from presenter.core import (
+    CoreError,
+    Flip,
+    Schedule,
+    VsyncTracker,
+    check_rate,
+    make_schedule,
+    photodiode_white,
+    vsyncs_elapsed,
+)
 
 
 def _frames(refreshes: int, schedule: Schedule) -> list[int]:
@@ -19,6 +28,12 @@ def test_whole_ratio_holds_each_frame_that_many_refreshes(fps: float, refresh_hz
     assert schedule.total_refreshes == 5 * hold
     assert _frames(schedule.total_refreshes, schedule) == [f for f in range(5) for _ in range(hold)]
     assert schedule.duration_s == pytest.approx(5 / fps)
+
+
+def test_the_photodiode_is_white_at_the_onset_then_toggles_at_each_change() -> None:
+    assert [photodiode_white(k) for k in range(5)] == [True, False, True, False, True]
+    with pytest.raises(CoreError, match=r"^photodiode after -1 changes since the onset: expected >= 0$"):
+        photodiode_white(-1)
 
 
 def test_a_non_integer_ratio_is_refused_with_the_figures() -> None:

@@ -12,9 +12,9 @@ import pytest
 from presenter.errors import OutputError, StimulusError
 from presenter.gpu.compositor import Surface
 from presenter.gpu.overlays import OverlayState
-from presenter.gpu.stereo_plan import LayerRef, StereoPlan
 from presenter.gpu.quadbuffer import egl_proc_address, has_stereo_visual, quad_buffer_surfaces
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransform
+from presenter.gpu.stereo_plan import LayerRef, StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.output.offscreen import OffscreenOutput
 from tests.presenter.gpu.eyes import decoded_tags, expected_tags, tagged_source

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from presenter.errors import OutputError
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings, EyeTransform
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.output.offscreen import OffscreenOutput
 

@@ -6,18 +6,12 @@ import numpy as np
 import pytest
 
 from presenter.errors import PresenterError
-from presenter.gpu.overlays import FixationSpot, OverlayState, PhotodiodePatch, photodiode_white
-from presenter.gpu.stereo_plan import StereoPlan
+from presenter.gpu.overlays import FixationSpot, OverlayState, PhotodiodePatch
 from presenter.gpu.settings import CompositorSettings, EyeTransform
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.output.offscreen import OffscreenOutput
 from protocol.testpattern import Tag, decode_tag
 from tests.presenter.gpu.eyes import tagged_source
-
-
-def test_photodiode_is_white_at_onset_then_toggles() -> None:
-    assert [photodiode_white(k) for k in range(5)] == [True, False, True, False, True]
-    with pytest.raises(PresenterError, match="frames since onset -1: expected >= 0"):
-        photodiode_white(-1)
 
 
 @pytest.mark.parametrize(
@@ -77,7 +71,7 @@ def test_photodiode_patch_in_every_buffer(gl_ctx: object, mode: str) -> None:
     with OffscreenOutput(settings, ctx=gl_ctx) as output:
         output.preload(tagged_source(3, stimulus_id="t"))
         for k in range(3):
-            output.render(StereoPlan.of("t", k, OverlayState(photodiode_white=photodiode_white(k))))
+            output.render(StereoPlan.of("t", k, OverlayState(photodiode_white=k % 2 == 0)))
             for image in output.read_all().values():
                 level = 255 if k % 2 == 0 else 0
                 assert np.all(image[:16, 320 - 16 :] == level), (mode, k)

@@ -7,8 +7,8 @@ import pytest
 from presenter.core import FixationState, FramePlan
 from presenter.errors import RigError
 from presenter.gpu.overlays import FixationSpot, OverlayState, PhotodiodePatch, fixation_spot
-from presenter.gpu.stereo_plan import LayerRef, StereoPlan, plan_from_frame_plan
 from presenter.gpu.settings import CompositorSettings, EyeTransform, budget_bytes_from_rig
+from presenter.gpu.stereo_plan import LayerRef, StereoPlan, plan_from_frame_plan
 from presenter.rig import load_rig, resolve_rig, with_overrides
 
 

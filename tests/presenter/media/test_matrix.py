@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransform
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media import open_stimulus, spec_from_catalog, spec_from_manifest, spec_from_movie
 from presenter.media.spec import StimulusSpec
 from presenter.output.offscreen import OffscreenOutput

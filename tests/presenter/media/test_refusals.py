@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from presenter.errors import StimulusError
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media import open_stimulus, spec_from_manifest, spec_from_movie
 from presenter.media.spec import StimulusSpec
 from presenter.output.offscreen import OffscreenOutput

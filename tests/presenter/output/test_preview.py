@@ -11,9 +11,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from presenter.gpu.overlays import OverlayState, fixation_spot, photodiode_white
-from presenter.gpu.stereo_plan import StereoPlan
+from presenter.core import photodiode_white
+from presenter.gpu.overlays import OverlayState, fixation_spot
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.decode import open_stimulus
 from presenter.media.spec import spec_from_manifest
 from presenter.output.offscreen import OffscreenOutput

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.output.offscreen import OffscreenOutput
 from presenter.rig import load_rig, resolve_rig
 from protocol.testpattern import Tag, decode_tag

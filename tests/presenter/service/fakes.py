@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from presenter.core import PresenterCore, StimulusInfo
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.service.stimuli import ServedCatalog, ServedStimulus
 from presenter.service.transport import Incoming
 from protocol.catalog import ManifestEntry
