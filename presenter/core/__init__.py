@@ -28,11 +28,14 @@ from presenter.core.events import (
 from presenter.core.frame_plan import Content, FixationState, FramePlan, Picture, TrialId
 from presenter.core.owner import Controller
 from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule, photodiode_white
+from presenter.core.scheduler import SAFE_COMMANDS, Answer, Image, LoopPort, Pacing, Received, Scheduler
 from presenter.core.trial import OnEnd
 from presenter.core.vsync import CountedFlip, VsyncTracker, vsyncs_elapsed
 
 __all__ = [
     "RATE_TOLERANCE",
+    "SAFE_COMMANDS",
+    "Answer",
     "ArmResult",
     "Clock",
     "Content",
@@ -51,12 +54,17 @@ __all__ = [
     "FrameMissed",
     "FramePlan",
     "FrameRate",
+    "Image",
+    "LoopPort",
     "OnEnd",
     "PacedClock",
+    "Pacing",
     "Picture",
     "PlayResult",
     "PresenterCore",
+    "Received",
     "Schedule",
+    "Scheduler",
     "State",
     "StimulusInfo",
     "StimulusLoaded",

@@ -1,60 +1,50 @@
-"""The service loop: one thread owns GL and, once per refresh, reads commands, draws, swaps, reports.
+"""The service: one thread owns GL and, once per refresh, carries out what the scheduler decides.
 
-One refresh, for the vsync `k+1` after the flip on `k` (all times on the presenter clock):
+    service = Service(core=..., clock=..., output=..., transport=..., catalog=..., event_log=..., ...)
+    service.run()                     # refreshes until a `shutdown` command (or a signal); then closed
 
-    1. apply      the commands waiting (decoded, answered; `t_received = clock.now()`), while the
-                  vsync is more than `apply_lead_s` away (what is left is read in step 5)
-    2. draw       armed: draw the image the core will plan if nothing happens into the shown image,
-                  and the armed trial's first frame into the standby image (each only when changed;
-                  in the refresh that applied the `arm`, the onset is drawn after step 5's queue).
-                  Otherwise (playing, idle): `core.plan(k+1)`: the shown or the standby image when
-                  one holds it (the standby one is promoted), else it is drawn now
-    3. upload     armed: slices of stimuli being loaded, while time is left before the switch
-    4. switch     armed only: wait for commands until `switch_lead_s` before the vsync, or until a
-                  `play` is accepted; only `play` and read-only commands act now, the others wait
-                  for step 1. The last `spin_s` of this wait polls without sleeping, so that a late
-                  wake-up (a busy or virtual machine) cannot push the choice past the vsync; a wait
-                  that a stall still pushed past it goes on to the next vsync's switch point. Then
-                  `core.plan(k+1)`: the drawn image, or the standby one (a `play` arrived: promote
-                  it), or, rarely, something else, which is drawn late
-    5. queue      the image for `k+1` is final: the clock has it flip there even if this thread is
-                  late to the swap (as a display flips a queued buffer). Playing, the frame the core
-                  will plan for `k+2` if nothing changes (`core.peek`) is drawn into the standby image
-                  now, when it differs from this one; unless choosing at a switch, uploads run here.
-                  Commands are read until the vsync (while idle, those that change the image wait
-                  for step 1 of the next refresh)
-    6. swap       the clock waits for the vsync, timestamps; `core.record_flip`; events are
-                  published and finished trials queued for the log writer (their `trial.end` is
-                  published once the writer has their row on disk, in a later refresh)
+The refresh policy (when commands act, what is drawn into which image, when a held reply goes out,
+what is drawn ahead) is `presenter.core.scheduler`'s, pure and tested on the virtual clock; its module
+docstring describes the refresh step by step. The service is that scheduler's `LoopPort`: requests come
+from the transport (decoded here, answered by `presenter.service.handlers`), pictures are drawn by the
+output, loading stimuli are uploaded in the slots the scheduler leaves them. Around each refresh it
+adds what is no concern of the image: a finished catalog rescan is taken up, the transport is allowed
+`max_bytes_per_refresh` of requests (what a flood sends beyond that waits in ZeroMQ's queue for later
+refreshes; requests with an envelope no controller sends are refused unread, see
+`presenter.service.transport`), every N-th refresh of a trial can be read back and its tags logged,
+events are published after the swap and finished trials queued for the log writer (their `trial.end`
+is published once the writer has their row on disk, in a later refresh). Nothing waits on the network:
+the only waits are the transport's bounded `wait` and `spin` and the clock's swap.
 
-So a `play` read until `switch_lead_s` before a vsync starts on that vsync however long drawing
-takes, and a playing trial's frames are drawn a refresh before the refresh that shows them: one draw
-may take up to about two refreshes (a frame held two refreshes leaves its second refresh to the next
-frame's draw), while drawing every refresh must take less than one. A `stop`, a fixation change or a
-missed vsync makes the next plan differ from what was drawn ahead; that plan is then drawn in its own
-refresh. Nothing in the loop waits on the network: the only waits are the transport's bounded `wait`
-and the clock's swap. What the network can cost a refresh is bounded too: each refresh allows the
-transport `max_bytes_per_refresh` of requests (`Transport.allow`); what a flood sends beyond that
-waits in ZeroMQ's queue for later refreshes, and requests with an envelope no controller sends are
-refused unread (see `presenter.service.transport`).
-
-On the virtual clock (`lockstep`) nothing waits: each refresh applies what has arrived, plans, draws
-and swaps, and virtual time moves one period, as if locked to a display. Commands then always act
-at a vsync boundary, so onsets, holds and frame counts are exact to the vsync; when nothing is
-happening the loop waits up to `idle_wait_s` of wall time for a command (`loading_wait_s` while a load
-decodes, so the decoder threads get the CPU), which costs no virtual time.
+On the virtual clock (`lockstep`) nothing waits for a vsync and virtual time moves one period per
+refresh, as if locked to a display; when nothing is happening the loop waits up to `idle_wait_s` of
+wall time for a command (`loading_wait_s` while a load decodes, so the decoder threads get the CPU),
+which costs no virtual time.
 """
 
 from __future__ import annotations
 
-import collections
 import logging
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from presenter.core import Clock, CoreError, CoreEvent, CoreStatus, FramePlan, PresenterCore, StimulusInfo, TrialEnd, VsyncTarget
+from presenter.core import (
+    Answer,
+    Clock,
+    CoreError,
+    CoreEvent,
+    FramePlan,
+    Image,
+    Pacing,
+    PresenterCore,
+    Received,
+    Scheduler,
+    StimulusInfo,
+    TrialEnd,
+    VsyncTarget,
+)
 from presenter.gpu.residency import Residency
-from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
+from presenter.gpu.stereo_plan import plan_from_frame_plan
 from presenter.media.decode import open_stimulus
 from presenter.media.frames import FrameSource
 from presenter.service import wire
@@ -72,33 +62,21 @@ from protocol.codec import decode_request, encode_reply, error_reply
 from protocol.errors import ValidationError
 from protocol.msg_schema import MAX_LIST_ITEMS
 
-__all__ = ["LoopConfig", "SAFE_COMMANDS", "Service"]
+__all__ = ["LoopConfig", "Service"]
 
 log = logging.getLogger(__name__)
 
-# What may act in the last moments before a vsync while idle or armed: nothing that changes the image.
-SAFE_COMMANDS: frozenset[type[msg.Command]] = frozenset(
-    {msg.Play, msg.Time, msg.Status, msg.Hello, msg.Catalog, msg.Rescan}
-)
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class LoopConfig:
-    """How the loop paces itself (see the module docstring)."""
+class LoopConfig(Pacing):
+    """How the scheduler paces a refresh (`presenter.core.Pacing`), and what the service adds to it."""
 
-    lockstep: bool = False  # the virtual clock: never wait
-    switch_lead_s: float = 0.001  # the image for a vsync is chosen this long before it
-    apply_lead_s: float = 0.004  # step 1 reads the socket until this long before the vsync (then step 5 does)
-    spin_s: float = 0.003  # while armed, the wait's last stretch before the switch polls without sleeping
-    upload_margin_s: float = 0.002  # uploads stop this long before the switch
-    upload_bytes_per_refresh: int = 8_000_000
+    upload_bytes_per_refresh: int = 8_000_000  # the most one upload slot sends to the GPU
     idle_wait_s: float = 0.05  # lockstep only: wall-clock wait for a command when nothing happens
     loading_wait_s: float = 0.002  # lockstep only: the same while a load decodes (it is not signalled)
-    max_commands_per_refresh: int = 1000
     max_bytes_per_refresh: int = 2 * MAX_RECEIVE_BYTES  # received per refresh (a flood waits in ZeroMQ's queue)
     verify_tags_every: int = 0  # read back every N-th refresh of a trial and log its tags (0: never)
     verify_checksums: bool = True
-    speculate: bool = True  # draw ahead into the standby image: the armed onset, a playing trial's next frame
 
 
 class Service:
@@ -132,19 +110,16 @@ class Service:
         self.rescanner = rescan if rescan is not None else CatalogRescan(catalog)
         self.publisher = Publisher(transport, now=clock.now, markers=markers)
         self.collector = Collector()  # takes over Python's garbage collector while `run` runs
+        self.scheduler = Scheduler(core=core, clock=clock, port=self, pacing=config)
         self.refreshes = 0
-        self.late_draws = 0  # idle/armed refreshes whose plan matched no prepared image
-        self._deferred: collections.deque[tuple[Incoming, msg.Request, float]] = collections.deque()
-        self._hold_arms = False  # step 1 of a speculating refresh: arm replies wait for the standby image
-        self._held: list[tuple[Incoming, msg.Reply]] = []
-        self._inflight: VsyncTarget | None = None
-        self._shown: StereoPlan | None = None  # what the shown image holds
-        self._standby: StereoPlan | None = None
-        self._last_content = "blank"
         self._trial_refresh = 0
         self._active = False  # something happened this refresh (lockstep idle detection)
-        self._shutdown = False
         self._closed = False
+
+    @property
+    def late_draws(self) -> int:
+        """Refreshes whose plan, chosen at a switch, no image held: it was drawn late."""
+        return self.scheduler.late_draws
 
     # --- ServiceContext (presenter.service.handlers) --------------------------------------------------
 
@@ -156,22 +131,14 @@ class Service:
         return self.clock.now()
 
     def next_target(self) -> VsyncTarget:
-        """The first vsync whose plan is not made yet (the one after the in-flight plan, if any)."""
-        inflight = self._inflight
-        if inflight is None:
-            return self.clock.next_vsync()
-        vsync = inflight.vsync + 1
-        return VsyncTarget(vsync=vsync, t_predicted=inflight.time_of(vsync), period_s=inflight.period_s)
+        return self.scheduler.next_target()
 
     def notice(self, level: msg.LogLevel, message: str) -> None:
         log.log(logging.WARNING if level in ("warning", "error") else logging.INFO, "%s", message)
         self.publisher.log(level, message)
 
     def forget_images(self, stimulus_id: str) -> None:
-        for name in ("_shown", "_standby"):
-            plan: StereoPlan | None = getattr(self, name)
-            if plan is not None and stimulus_id in {ref.stimulus_id for ref in (plan.left, plan.right) if ref}:
-                setattr(self, name, None)
+        self.scheduler.forget_images(stimulus_id)
 
     def start_rescan(self) -> bool:
         return self.rescanner.start()
@@ -179,7 +146,7 @@ class Service:
     def request_shutdown(self) -> None:
         """Finish the current refresh, stop a playing trial, close the log and return from `run`.
         Safe to call from a signal handler (it only sets a flag)."""
-        self._shutdown = True
+        self.scheduler.shutting_down = True
 
     # --- running --------------------------------------------------------------------------------------
 
@@ -190,9 +157,9 @@ class Service:
         self._warn_rates(self.catalog.items())
         try:
             self.refresh()  # a first flip before any command: status always has a vsync
-            while not self._shutdown:
+            while not self.scheduler.shutting_down:
                 self.refresh()
-            if self.core.state == "playing" or self._last_content == "frame":
+            if self.core.state == "playing" or self.scheduler.last_content == "frame":
                 self.core.stop(t_received=self.clock.now(), then="blank")
             self.refresh()  # the stopped trial's trial.end goes out and into the log
         finally:
@@ -212,70 +179,28 @@ class Service:
         self.output.close()
 
     def refresh(self) -> None:
-        """One refresh of the loop (see the module docstring)."""
+        """One refresh: the scheduler's steps 1-5, the swap, its step 6, then the reports."""
         config = self.config
         self._active = False
         self._apply_rescan()
         self.transport.allow(config.max_bytes_per_refresh)
-        standby = config.speculate and not config.lockstep and self.output.supports_standby
-        self._hold_arms = standby
-        try:
-            self._apply_waiting(None if config.lockstep else self.clock.next_vsync().t_predicted - config.apply_lead_s)
-        finally:
-            self._hold_arms = False
-        target = self.clock.next_vsync()
-        speculate = standby and self.core.state != "playing" and self._last_content != "frame"
-        switch_at = target.t_predicted - config.switch_lead_s
-        armed = speculate and self.core.state == "armed"
-        status = self.core.status() if armed else None
-        if status is not None:
-            self._draw_idle(status)
-        # A trial armed in step 1 cannot be played in this refresh by the controller that armed it (its
-        # reply waits for the swap): the refresh queues the shown image, then draws the onset into
-        # standby, so the long draw never shares a refresh with the choice at the switch.
-        choosing = armed and not self._held
-        if status is not None and choosing:  # the image is chosen at the switch: a play may come
-            self._draw_onset(status)  # drawn since the arm unless something changed (a fixation command)
-            self._upload(switch_at - config.upload_margin_s)
-            target = self._switch(target)
-            plan = self._plan(target)
-            self._choose(plan_from_frame_plan(plan), late=True)
-            self.clock.queue()  # the image is final: nothing read from now on changes it
-        else:
-            plan = self._plan(target)
-            self._choose(plan_from_frame_plan(plan), late=False)
-            self.clock.queue()
-            if status is not None:
-                self._draw_onset(status)
-            elif standby:
-                self._draw_ahead(target)
-            self._upload(switch_at - config.upload_margin_s)
-        if not config.lockstep:
-            # Commands are read until its vsync; while idle, those that change the image wait for the
-            # next refresh (once a play is read the next image to plan is the one after this one).
-            self._wait_until(target.t_predicted, final=speculate and not choosing)
+        plan = self.scheduler.prepare()
         self._sample(plan)
         flip = self.clock.swap()
-        self._inflight = None
-        held, self._held = self._held, []
-        for incoming, reply in held:  # the armed onset is drawn: the controller may play it now
-            self._send(incoming, reply)
-        if not self.output.keeps_images:
-            self._shown = None
-        events = self.core.record_flip(flip)
+        events = self.scheduler.flipped(flip)
         self.refreshes += 1
-        self._last_content = plan.content
         self._report(events)
-        quiet = self.core.state in ("idle", "armed") and not self.loader.busy and self._last_content != "frame"
+        showing = self.scheduler.last_content == "frame"
+        quiet = self.core.state in ("idle", "armed") and not self.loader.busy and not showing
         self.collector.after_swap(now=flip.t_flip, quiet=quiet)
-        if config.lockstep and self._idle():
+        if config.lockstep and not self._active and self.scheduler.quiet:
             # Virtual time does not pass while waiting; the wait only leaves the CPU to the decoder
             # threads (while loading) and ends at once when a command arrives.
             busy = self.loader.busy or (self.event_log is not None and self.event_log.pending)
             self.transport.wait(config.loading_wait_s if busy else config.idle_wait_s)
 
     def _report(self, events: tuple[CoreEvent, ...]) -> None:
-        """Step 6's events: published at once, except that a `trial.end` waits until its row is on disk
+        """The flip's events: published at once, except that a `trial.end` waits until its row is on disk
         (the session log hands it back from its writer thread, usually in the next refresh)."""
         event_log = self.event_log
         self.publisher.core_events(e for e in events if event_log is None or not isinstance(e, TrialEnd))
@@ -349,87 +274,61 @@ class Service:
         if len(problems) > limit:
             self.notice("warning", f"catalog: {len(problems) - limit} more stimuli whose rate does not fit the display")
 
-    # --- the steps ------------------------------------------------------------------------------------
+    # --- LoopPort (presenter.core.scheduler): the scheduler's decisions, carried out ----------------------
 
-    def _plan(self, target: VsyncTarget) -> FramePlan:
-        plan = self.core.plan(target)
-        self._inflight = target
-        return plan
+    @property
+    def supports_standby(self) -> bool:
+        return self.output.supports_standby
 
-    def _switch(self, target: VsyncTarget) -> VsyncTarget:
-        """Step 4: wait for a `play` until `target`'s switch point; returns the vsync to plan for.
+    @property
+    def keeps_images(self) -> bool:
+        return self.output.keeps_images
 
-        A wait that ends past its vsync (the machine stalled the thread, even while it spun) goes on
-        to the next vsync's switch point: a `play` that came during the stall then starts on the first
-        vsync after it is read, instead of after an image chosen without it."""
-        while not self.config.lockstep:
-            self._wait_until(target.t_predicted - self.config.switch_lead_s, final=True, until_played=True, spin=True)
-            after = self.clock.next_vsync()
-            if after.vsync == target.vsync or self.core.state == "playing" or self._shutdown:
-                return after
-            target = after
-        return self.clock.next_vsync()
+    def receive(self) -> Received | None:
+        """The next request from the transport, decoded; one that cannot be is answered at once."""
+        incoming = self.transport.receive()
+        if incoming is None:
+            return None
+        t_received = self.clock.now()
+        self._active = True
+        if incoming.refused is not None:  # answered to the sender alone, without its envelope
+            refusal = ValidationError(incoming.refused, code=msg.ErrorCode.BAD_ENVELOPE,
+                                      allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
+            self._send(incoming, error_reply(refusal))
+            return Received(command=None, t_received=t_received, act=_answered)
+        try:
+            request = decode_request(incoming.body)
+        except ValidationError as exc:
+            self._send(incoming, error_reply(exc))
+            return Received(command=None, t_received=t_received, act=_answered)
+        return Received(command=request.command.CMD, t_received=t_received,
+                        act=lambda: self._answer(incoming, request, t_received))  # fmt: skip
 
-    def _draw_idle(self, status: CoreStatus) -> None:
-        """Armed: the shown image as the core will plan it if nothing happens (blank or a held frame)."""
-        fixation = status.fixation
-        if status.holding_stimulus_id is not None and status.frame is not None:
-            idle = FramePlan(vsync=0, t_target=0.0, content="hold", stimulus_id=status.holding_stimulus_id,
-                             left_frame=status.frame, right_frame=status.frame, fixation=fixation)  # fmt: skip
-        else:
-            idle = FramePlan(vsync=0, t_target=0.0, content="blank", fixation=fixation)
-        self._draw_shown(plan_from_frame_plan(idle))
+    def wait(self, timeout_s: float) -> None:
+        self.transport.wait(timeout_s)
 
-    def _draw_onset(self, status: CoreStatus) -> None:
-        """Armed: the armed trial's first frame, into the standby image."""
-        armed = status.armed
-        if armed is not None:
-            onset = FramePlan(vsync=0, t_target=0.0, content="frame", stimulus_id=armed.stimulus_id,
-                              trial_id=armed.trial_id, left_frame=armed.start_frame, right_frame=armed.start_frame,
-                              position=0, loop=0, onset=True, photodiode=True, fixation=status.fixation)  # fmt: skip
-            self._draw_standby(plan_from_frame_plan(onset))
+    def spin(self, timeout_s: float) -> None:
+        self.transport.spin(timeout_s)
 
-    def _draw_ahead(self, target: VsyncTarget) -> None:
-        """Playing: the frame the core will plan for the vsync after `target` if nothing changes, drawn
-        into the standby image now, while this refresh's image waits for its vsync (see step 5)."""
-        ahead = self.clock.next_vsync()  # a clock with a queue knows where the queued image lands
-        if ahead.vsync <= target.vsync:
-            ahead = self.next_target()
-        upcoming = self.core.peek(ahead)
-        if upcoming is not None:
-            stereo = plan_from_frame_plan(upcoming)
-            if stereo != self._shown:
-                self._draw_standby(stereo)
-
-    def _draw_standby(self, stereo: StereoPlan) -> None:
-        if stereo != self._standby:
-            self.output.render_standby(stereo)
-            self.output.finish()  # drawn now, not when the next refresh flushes (llvmpipe draws on flush)
-            self._standby = stereo
-
-    def _draw_shown(self, stereo: StereoPlan) -> None:
-        if stereo != self._shown:
+    def draw(self, image: Image, plan: FramePlan) -> None:
+        stereo = plan_from_frame_plan(plan)
+        if image == "shown":
             self.output.render(stereo)
-            self.output.finish()
-            self._shown = stereo
+        else:
+            self.output.render_standby(stereo)
+        self.output.finish()  # drawn now, not when the next refresh flushes (llvmpipe draws on flush)
 
-    def _choose(self, stereo: StereoPlan, *, late: bool) -> None:
-        """Show `stereo`: the shown image if it holds it, the standby one if that does, else draw it."""
-        if stereo == self._shown:
-            return
-        if stereo == self._standby:
-            self.output.promote_standby()
-            self._shown, self._standby = self._standby, None  # what the standby image holds now is undefined
-            return
-        self.late_draws += late
-        self._draw_shown(stereo)
+    def promote(self) -> None:
+        self.output.promote_standby()
 
-    def _upload(self, deadline: float) -> None:
+    def image_final(self, plan: FramePlan) -> None:
+        pass
+
+    def upload(self, deadline: float | None) -> None:
         if not self.loader.busy:
             return
-        config = self.config
-        budget = UploadBudget(max_bytes=config.upload_bytes_per_refresh)
-        if not config.lockstep:
+        budget = UploadBudget(max_bytes=self.config.upload_bytes_per_refresh)
+        if deadline is not None:
             budget.deadline, budget.now = deadline, self.clock.now
         for outcome in self.loader.step(budget):
             self._active = True
@@ -449,6 +348,8 @@ class Service:
                 self.publisher.loaded(stimulus_id, error_code=code, error_message=outcome.message)
                 log.warning("loading %r failed: %s", stimulus_id, outcome.message)
 
+    # --- the rest of a refresh ------------------------------------------------------------------------
+
     def _sample(self, plan: FramePlan) -> None:
         every = self.config.verify_tags_every
         if not every or plan.content != "frame" or self.event_log is None or plan.left_frame is None:
@@ -462,77 +363,16 @@ class Service:
                                settings=self.output.settings)  # fmt: skip
             self.event_log.tag_sample(sample)
 
-    def _idle(self) -> bool:
-        """Nothing on screen changes unless a command arrives (a load may be decoding)."""
-        return not (
-            self._active or self._deferred or self._last_content == "frame" or self.core.state == "playing"
-        )  # fmt: skip
-
     # --- commands -------------------------------------------------------------------------------------
 
-    def _apply_waiting(self, deadline: float | None) -> None:
-        """Step 1: the commands deferred by the last refresh, then what the socket holds: at most
-        `max_commands_per_refresh`, and after the first only until `deadline`. A backlog (a flood of
-        requests while the machine stalled the loop) is then read after this refresh's image is
-        queued (step 5), in order, instead of pushing it past its vsync."""
-        while self._deferred:
-            incoming, request, t_received = self._deferred.popleft()
-            self._answer(incoming, request, t_received)
-        for read in range(self.config.max_commands_per_refresh):
-            if read and deadline is not None and self.clock.now() >= deadline:
-                return
-            waiting = self.transport.receive()
-            if waiting is None:
-                return
-            self._process(waiting, final=False)
-
-    def _wait_until(self, deadline: float, *, final: bool, until_played: bool = False, spin: bool = False) -> None:
-        """Step 4: answer commands as they come until `deadline` (deferring unsafe ones when `final`),
-        or, with `until_played`, until a `play` is accepted (its onset can be chosen at once).
-
-        With `spin` (before the switch of an armed trial) the last `spin_s` are spent polling: the thread
-        stays on the CPU instead of sleeping, so the scheduler's wake-up latency cannot make it late."""
-        sleep_until = deadline - self.config.spin_s if spin else deadline
-        while (remaining := deadline - self.clock.now()) > 0 and not self._shutdown:
-            incoming = self.transport.receive()
-            if incoming is not None:
-                self._process(incoming, final=final)
-                if until_played and self.core.state == "playing":
-                    return
-            elif (asleep := sleep_until - self.clock.now()) > 0:
-                self.transport.wait(min(asleep, remaining))
-            else:
-                self.transport.spin(remaining)
-
-    def _process(self, incoming: Incoming, *, final: bool) -> None:
-        t_received = self.clock.now()
-        self._active = True
-        if incoming.refused is not None:  # answered to the sender alone, without its envelope
-            refusal = ValidationError(incoming.refused, code=msg.ErrorCode.BAD_ENVELOPE,
-                                      allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
-            self._send(incoming, error_reply(refusal))
-            return
-        try:
-            request = decode_request(incoming.body)
-        except ValidationError as exc:
-            self._send(incoming, error_reply(exc))
-            return
-        if final and type(request.command) not in SAFE_COMMANDS:
-            self._deferred.append((incoming, request, t_received))
-            return
-        self._answer(incoming, request, t_received)
-
-    def _answer(self, incoming: Incoming, request: msg.Request, t_received: float) -> None:
-        if self._shutdown and not isinstance(request.command, msg.Shutdown):
+    def _answer(self, incoming: Incoming, request: msg.Request, t_received: float) -> Answer:
+        if self.scheduler.shutting_down and not isinstance(request.command, msg.Shutdown):
             text = f"{request.command.CMD}: the presenter is shutting down"
-            self._send(incoming, msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, text)))
-            return
-        sender = incoming.envelope[0] if incoming.envelope else b""  # the ROUTER's routing id: the connection
-        reply = self.commands.handle(request, t_received=t_received, sender=sender)
-        if self._hold_arms and isinstance(request.command, msg.Arm) and isinstance(reply, msg.OkReply):
-            self._held.append((incoming, reply))
-            return
-        self._send(incoming, reply)
+            reply: msg.Reply = msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, text))
+        else:
+            sender = incoming.envelope[0] if incoming.envelope else b""  # the ROUTER's routing id: the connection
+            reply = self.commands.handle(request, t_received=t_received, sender=sender)
+        return Answer(accepted=isinstance(reply, msg.OkReply), send=lambda: self._send(incoming, reply))
 
     def _send(self, incoming: Incoming, reply: msg.Reply) -> None:
         try:
@@ -547,3 +387,8 @@ class Service:
         """In a loader worker thread: read the catalog entry and start decoding."""
         spec = self.catalog.spec(stimulus_id, options)
         return open_stimulus(spec, verify_checksums=self.config.verify_checksums)
+
+
+def _answered() -> Answer:
+    """The `act` of a request answered when it was read: nothing more to do."""
+    return Answer(accepted=False, send=lambda: None)
