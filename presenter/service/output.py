@@ -18,6 +18,8 @@ standby framebuffer in `present`).
 
 `OffscreenServiceOutput` draws into two sets of RGBA8 framebuffers (one per surface of the mode each)
 on a standalone EGL context (or a given one: the test suite's shared context, never released here).
+`OutputPort` carries out the scheduler's drawing decisions on an output: the part of a
+`presenter.core.LoopPort` that the service, the selftest and the preview share.
 """
 
 from __future__ import annotations
@@ -28,12 +30,13 @@ from typing import Protocol
 
 import numpy as np
 
+from presenter.core import FramePlan, Image
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
-from presenter.gpu.stereo_plan import StereoPlan
+from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.output.offscreen import OffscreenGL, SurfaceSet
 
-__all__ = ["OffscreenServiceOutput", "ServiceOutput"]
+__all__ = ["OffscreenServiceOutput", "OutputPort", "ServiceOutput"]
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +69,37 @@ class ServiceOutput(Protocol):
     def read_back(self) -> Mapping[str, np.ndarray] | None: ...
 
     def close(self) -> None: ...
+
+
+class OutputPort:
+    """The drawing half of a `presenter.core.LoopPort`: the scheduler's images are this output's."""
+
+    def __init__(self, output: ServiceOutput) -> None:
+        self.output = output
+
+    @property
+    def supports_standby(self) -> bool:
+        return self.output.supports_standby
+
+    @property
+    def keeps_images(self) -> bool:
+        return self.output.keeps_images
+
+    def draw(self, image: Image, plan: FramePlan) -> None:
+        """`plan`'s picture into the shown or the standby image, drawn now (not when the next refresh
+        flushes: llvmpipe draws on flush)."""
+        stereo = plan_from_frame_plan(plan)
+        if image == "shown":
+            self.output.render(stereo)
+        else:
+            self.output.render_standby(stereo)
+        self.output.finish()
+
+    def promote(self) -> None:
+        self.output.promote_standby()
+
+    def image_final(self, plan: FramePlan) -> None:
+        pass
 
 
 class OffscreenServiceOutput(OffscreenGL):

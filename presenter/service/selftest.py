@@ -6,9 +6,11 @@
 Two phases, so that reading back never disturbs the timing:
 
 1. timing: a looped trial of test-pattern frames (one frame per refresh, generated in memory with
-   `protocol.testpattern`) runs through the real core and clock for `seconds`; the flip times give
-   the measured refresh period and its jitter, the core counts missed refreshes, and the draw times
-   say how much of the period drawing takes;
+   `protocol.testpattern`) runs through the real core, scheduler and clock for `seconds` (the
+   scheduler in lockstep: no controller's `play` is waited for, so each refresh plans, draws and
+   swaps, and the clock's swap paces it); the flip times give the measured refresh period and its
+   jitter, the core counts missed refreshes, and the draw times say how much of the period drawing
+   takes;
 2. readback: each of the frames is drawn once more and every buffer read back (where the output can);
    each displayed eye's tag must name that eye (the other with `swap_eyes`), that frame, and the
    rig's mirroring of that eye.
@@ -28,14 +30,15 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from presenter.core import Clock, PresenterCore, StimulusInfo
+from presenter.core import Clock, FramePlan, Image, Pacing, PresenterCore, Received, Scheduler, StimulusInfo
 from presenter.gpu.overlays import OverlayState
 from presenter.gpu.preload import preload
-from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.rig import core_config
 from presenter.rig_schema import Rig
 from presenter.service.app import make_clock, make_output, rig_name
+from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.readback import TagReading, TagSample, read_tags
 from protocol.testpattern import make_stereo_frames
 
@@ -138,6 +141,32 @@ def _period(flips: list[tuple[int, float]]) -> tuple[float, float]:
     return mean, statistics.pstdev(steps) if len(steps) > 1 else 0.0
 
 
+class _TimedDraws(OutputPort):
+    """The scheduler's `LoopPort` for the timing phase: no controllers, nothing to upload; every draw
+    is timed."""
+
+    def __init__(self, output: ServiceOutput) -> None:
+        super().__init__(output)
+        self.draws_s: list[float] = []
+
+    def receive(self) -> Received | None:
+        return None
+
+    def wait(self, timeout_s: float) -> None:
+        time.sleep(timeout_s)
+
+    def spin(self, timeout_s: float) -> None:
+        time.sleep(0)
+
+    def draw(self, image: Image, plan: FramePlan) -> None:
+        started = time.perf_counter()
+        super().draw(image, plan)
+        self.draws_s.append(time.perf_counter() - started)
+
+    def upload(self, deadline: float | None) -> None:
+        pass  # the test pattern is resident before the loop starts
+
+
 def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, ctx: Any = None) -> SelftestReport:
     """Run both phases on the rig's output (see the module docstring)."""
     output = make_output(rig, ctx=ctx)
@@ -150,20 +179,18 @@ def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, 
         core.begin_load(STIMULUS)
         core.finish_load(StimulusInfo(stimulus_id=STIMULUS, frame_count=FRAMES, fps=refresh_hz))
         refreshes = max(2, round(seconds * refresh_hz))
+        port = _TimedDraws(output)
+        scheduler = Scheduler(core=core, clock=clock, port=port, pacing=Pacing(lockstep=True))
         core.arm(STIMULUS, trial_id="selftest", loops=-(-refreshes // FRAMES))
-        core.play(t_received=clock.now(), next_vsync=clock.next_vsync())
+        core.play(t_received=clock.now(), next_vsync=scheduler.next_target())
         flips: list[tuple[int, float]] = []
-        draws: list[float] = []
         for _ in range(refreshes):
-            plan = core.plan(clock.next_vsync())
-            started = time.perf_counter()
-            output.render(plan_from_frame_plan(plan))
-            output.finish()
-            draws.append(time.perf_counter() - started)
+            scheduler.prepare()
             flip = clock.swap()
-            core.record_flip(flip)
+            scheduler.flipped(flip)
             last = core.status().last_vsync
             flips.append((last if last is not None else len(flips), flip.t_flip))
+        draws = port.draws_s
         missed = core.status().missed_refreshes
         readings: list[TagReading] = []
         for frame in range(FRAMES):
@@ -188,7 +215,7 @@ def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, 
         refreshes=refreshes,
         missed_refreshes=missed,
         period_s=(mean, sd),
-        draw_s=(statistics.median(draws), max(draws)),
+        draw_s=(statistics.median(draws), max(draws)) if draws else (0.0, 0.0),
         readings=tuple(readings),
         expected_mirror={eye: (settings.transform(eye).mirror_h, settings.transform(eye).mirror_v) for eye in ("left", "right")},
         tolerance=rig.display.refresh_tolerance,

@@ -34,7 +34,6 @@ from presenter.core import (
     CoreError,
     CoreEvent,
     FramePlan,
-    Image,
     Pacing,
     PresenterCore,
     Received,
@@ -44,7 +43,6 @@ from presenter.core import (
     VsyncTarget,
 )
 from presenter.gpu.residency import Residency
-from presenter.gpu.stereo_plan import plan_from_frame_plan
 from presenter.media.decode import open_stimulus
 from presenter.media.frames import FrameSource
 from presenter.service import wire
@@ -52,7 +50,7 @@ from presenter.service.collector import Collector
 from presenter.service.eventlog import EventLog
 from presenter.service.handlers import Commands
 from presenter.service.loader import LoadDone, Loader, UploadBudget
-from presenter.service.output import ServiceOutput
+from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
 from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
@@ -79,7 +77,7 @@ class LoopConfig(Pacing):
     verify_checksums: bool = True
 
 
-class Service:
+class Service(OutputPort):
     """The presenter service (see the module docstring); `run()` returns after shutdown, closed."""
 
     def __init__(
@@ -96,9 +94,9 @@ class Service:
         rescan: CatalogRescan | None = None,
         markers: MarkerSink | None = None,
     ) -> None:
+        super().__init__(output)
         self.core = core
         self.clock = clock
-        self.output = output
         self.transport = transport
         self.catalog = catalog
         self.event_log = event_log
@@ -274,15 +272,7 @@ class Service:
         if len(problems) > limit:
             self.notice("warning", f"catalog: {len(problems) - limit} more stimuli whose rate does not fit the display")
 
-    # --- LoopPort (presenter.core.scheduler): the scheduler's decisions, carried out ----------------------
-
-    @property
-    def supports_standby(self) -> bool:
-        return self.output.supports_standby
-
-    @property
-    def keeps_images(self) -> bool:
-        return self.output.keeps_images
+    # --- LoopPort (presenter.core.scheduler; the drawing is OutputPort's): requests and uploads ---------
 
     def receive(self) -> Received | None:
         """The next request from the transport, decoded; one that cannot be is answered at once."""
@@ -309,20 +299,6 @@ class Service:
 
     def spin(self, timeout_s: float) -> None:
         self.transport.spin(timeout_s)
-
-    def draw(self, image: Image, plan: FramePlan) -> None:
-        stereo = plan_from_frame_plan(plan)
-        if image == "shown":
-            self.output.render(stereo)
-        else:
-            self.output.render_standby(stereo)
-        self.output.finish()  # drawn now, not when the next refresh flushes (llvmpipe draws on flush)
-
-    def promote(self) -> None:
-        self.output.promote_standby()
-
-    def image_final(self, plan: FramePlan) -> None:
-        pass
 
     def upload(self, deadline: float | None) -> None:
         if not self.loader.busy:
