@@ -5,11 +5,15 @@ compositor settings (mode, eye transforms, overlays; the rig's window kind and m
 the preview is always one window). Keys: space play/pause, left/right arrows step a frame (paused),
 e swap eyes, m cycle output modes, f toggle fullscreen, q or Esc quit. Two-buffer modes (quad-buffer,
 dual-projector two-windows) show their two buffers side by side. Playback follows the display's
-measured refresh (paced on the wall clock where there is no vsync, as under Xvfb).
+measured refresh (paced on the wall clock where there is no vsync, as under Xvfb), through the
+presenter's own core and scheduler: the keys are a controller's commands
+(`presenter.output.keys.PreviewController`), so each refresh shows the frame, hold and photodiode
+patch the presenter would (a rate that does not divide the refresh is resampled, as a rig with
+`allow_resample` would).
 
 For tests and demos, `--script` plays keys without a keyboard and `--screenshot-dir` keeps what the
 window showed on each `shot` (its back buffer, read before the swap) as PNGs plus `shots.json`, which
-says per shot the stimulus frame, mode, eyes and where each buffer lies in the window.
+says per shot the stimulus frame, the photodiode patch, mode, eyes and where each buffer lies in the window.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import dataclasses
 import json
 import logging
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -27,18 +32,26 @@ import numpy as np
 
 from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
-from presenter.core import photodiode_white
+from presenter.core import (
+    Answer,
+    Clock,
+    FramePlan,
+    Pacing,
+    PresenterCore,
+    Received,
+    Scheduler,
+    StimulusInfo,
+)
 from presenter.errors import OutputError, PresenterError
-from presenter.gpu.overlays import OverlayState, fixation_spot
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES
-from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.decode import open_stimulus
-from presenter.output.keys import PreviewState, ScriptStep, parse_script
+from presenter.output.keys import PreviewCommand, PreviewController, ScriptStep, action_for_key, parse_script
 from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
-from presenter.rig import load_rig, resolve_rig, with_mode, with_overrides
+from presenter.rig import core_config, load_rig, resolve_rig, with_mode, with_overrides
 from presenter.rig_schema import Rig
+from presenter.service.output import OutputPort
 
 __all__ = ["register", "run"]
 
@@ -104,20 +117,74 @@ def _preload(output: WindowOutput, args: argparse.Namespace) -> tuple[str, int, 
     return description.stimulus_id, description.frame_count, description.fps
 
 
-def _shot_record(output: WindowOutput, state: PreviewState, frame: int, vsync: int, index: int) -> dict[str, Any]:
+def _shot_record(output: WindowOutput, preview: PreviewController, plan: FramePlan, index: int) -> dict[str, Any]:
     settings = output.settings
     return {
         "file": f"shot-{index:03d}.png",
-        "frame": frame,
-        "vsync": vsync,
+        "frame": plan.left_frame,
+        "photodiode": plan.photodiode,
+        "vsync": plan.vsync,
         "mode": settings.mode,
         "swap_eyes": settings.swap_eyes,
-        "playing": state.playing,
+        "playing": preview.playing,
         "fullscreen": output.fullscreen,
         "window_size_px": list(output.window_size()),
         "buffer_size_px": list(settings.size_px),
         "surfaces": {route.surface: list(route.viewport_px) for route in output.layout.routes},
     }
+
+
+class _PreviewPort(OutputPort):
+    """The scheduler's `LoopPort` for the preview: the commands are the controller's (keys), the
+    images the window's; the shot of a scripted refresh is read before its image is queued."""
+
+    def __init__(self, output: WindowOutput, preview: PreviewController, clock: Clock) -> None:
+        super().__init__(output)
+        self.window = output
+        self.preview = preview
+        self.clock = clock
+        self.scheduler: Scheduler | None = None
+        self.shoot = False  # keep a screenshot of this refresh
+        self.shots: list[tuple[np.ndarray, dict[str, Any]]] = []
+
+    def receive(self) -> Received | None:
+        command = self.preview.take()
+        if command is None:
+            return None
+        now = self.clock.now()
+        return Received(command=command, t_received=now, act=lambda: self._act(command, now))
+
+    def _act(self, command: PreviewCommand, now: float) -> Answer:
+        scheduler = self.scheduler
+        target = self.clock.next_vsync() if scheduler is None else scheduler.next_target()
+        before = (self.preview.mode, self.preview.swap_eyes, self.preview.fullscreen)
+        if self.preview.act(command, now=now, target=target):
+            self._apply_view(before)
+            if scheduler is not None:
+                scheduler.forget_images()  # drawn with the old settings
+        return Answer(accepted=True, send=lambda: None)
+
+    def _apply_view(self, before: tuple[str, bool, bool]) -> None:
+        """Carry a view change into the window: mode, eyes, fullscreen."""
+        preview, output = self.preview, self.window
+        if (preview.mode, preview.swap_eyes) != before[:2]:
+            output.settings = dataclasses.replace(output.settings, mode=preview.mode, swap_eyes=preview.swap_eyes)
+            log.info("preview: mode %s, eyes %s", preview.mode, "swapped" if preview.swap_eyes else "as stored")
+        if preview.fullscreen != before[2]:
+            output.set_fullscreen(preview.fullscreen)
+
+    def wait(self, timeout_s: float) -> None:
+        time.sleep(timeout_s)
+
+    def spin(self, timeout_s: float) -> None:
+        time.sleep(0)
+
+    def upload(self, deadline: float | None) -> None:
+        pass  # the stimulus was preloaded
+
+    def image_final(self, plan: FramePlan) -> None:
+        if self.shoot:
+            self.shots.append((self.window.read_window(), _shot_record(self.window, self.preview, plan, len(self.shots))))
 
 
 def _make_folder(folder: Path) -> None:
@@ -136,15 +203,6 @@ def _write_shots(folder: Path, shots: list[tuple[np.ndarray, dict[str, Any]]]) -
     (folder / "shots.json").write_text(json.dumps([record for _, record in shots], indent=1) + "\n", encoding="utf-8")
 
 
-def _apply(output: WindowOutput, before: PreviewState, after: PreviewState) -> None:
-    """Carry a state change into the window: mode, eyes, fullscreen."""
-    if (after.mode, after.swap_eyes) != (before.mode, before.swap_eyes):
-        output.settings = dataclasses.replace(output.settings, mode=after.mode, swap_eyes=after.swap_eyes)
-        log.info("preview: mode %s, eyes %s", after.mode, "swapped" if after.swap_eyes else "as stored")
-    if after.fullscreen != before.fullscreen:
-        output.set_fullscreen(after.fullscreen)
-
-
 def run(args: argparse.Namespace) -> int:
     if args.script and any(step.shot for step in args.script) and args.screenshot_dir is None:
         raise PresenterError("--script has shot tokens: expected --screenshot-dir DIR for the screenshots")
@@ -153,40 +211,38 @@ def run(args: argparse.Namespace) -> int:
     rig = _rig(args)
     if args.screenshot_dir is not None:
         _make_folder(args.screenshot_dir)
-    script = list(args.script or ())
-    shots: list[tuple[np.ndarray, dict[str, Any]]] = []
+    script: list[ScriptStep] = list(args.script or ())
     with WindowOutput(rig, preview=True, title="mirrorstim preview") as output:
         stimulus_id, frame_count, fps = _preload(output, args)
         # A preview plays at the desktop's rate, whatever the rig says (a mismatch is logged, not refused).
         clock = pick_clock(rig, output, allow_refresh_mismatch=True).clock
-        fixation = fixation_spot(rig.overlays.fixation)
-        state = PreviewState.start(
-            frame_count=frame_count, frames_per_vsync=fps * clock.period_s, mode=output.settings.mode,
-            swap_eyes=output.settings.swap_eyes, vsync=clock.next_vsync().vsync,
-        )  # fmt: skip
+        config = dataclasses.replace(core_config(rig), refresh_hz=1.0 / clock.period_s, allow_resample=True)
+        core = PresenterCore(config)
+        for warning in core.begin_load(stimulus_id, fps=fps):
+            log.info("preview: %s", warning)
+        core.finish_load(StimulusInfo(stimulus_id=stimulus_id, frame_count=frame_count, fps=fps))
+        preview = PreviewController(core, stimulus_id=stimulus_id, frame_count=frame_count,
+                                    mode=output.settings.mode, swap_eyes=output.settings.swap_eyes)  # fmt: skip
+        port = _PreviewPort(output, preview, clock)
+        # Lockstep: the keys are read once a refresh, and the clock's swap paces the loop.
+        scheduler = port.scheduler = Scheduler(core=core, clock=clock, port=port, pacing=Pacing(lockstep=True))
         refreshes = 0
         while True:
             step = script.pop(0) if script else None
             if step is not None and step.resize_px is not None:
                 output.set_window_size(step.resize_px)
             keys = output.poll() + list(step.keys if step is not None else ())
-            target = clock.next_vsync()
-            before = state
-            for key in keys:
-                state = state.on_key(key, vsync=target.vsync)
-            if state.quit or output.should_close:
+            if output.should_close or any(action_for_key(key) == "quit" for key in keys):
                 break
-            _apply(output, before, state)
-            frame = state.frame_at(target.vsync)
-            overlays = OverlayState(fixation=fixation, photodiode_white=photodiode_white(frame))
-            output.render(StereoPlan.of(stimulus_id, frame, overlays))
-            if step is not None and step.shot:
-                shots.append((output.read_window(), _shot_record(output, state, frame, target.vsync, len(shots))))
-            clock.swap()
+            for key in keys:
+                preview.press(key)
+            port.shoot = step is not None and step.shot
+            preview.planned(scheduler.prepare())
+            preview.flipped(scheduler.flipped(clock.swap()))
             refreshes += 1
             if (args.script and not script) or (args.frames is not None and refreshes >= args.frames):
                 break
-    if shots:
-        _write_shots(args.screenshot_dir, shots)
+    if port.shots:
+        _write_shots(args.screenshot_dir, port.shots)
     log.info("preview of %r: %d refreshes", stimulus_id, refreshes)
     return 0

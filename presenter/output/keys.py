@@ -1,28 +1,38 @@
-"""The preview window's keys and playback state: a pure state machine, no glfw, no GL.
+"""The preview's keys and the controller they drive: pure, no glfw, no GL.
 
-    state = PreviewState.start(frame_count=250, frames_per_vsync=25 / 60, mode="anaglyph")
-    state = state.on_key("space", vsync=target.vsync)     # pause at the frame shown on that vsync
-    frame = state.frame_at(target.vsync)                    # the stimulus frame to draw there
+    preview = PreviewController(core, stimulus_id="grasp-01", frame_count=250, mode="anaglyph")
+    preview.press("space")                                    # queued: the scheduler reads it as a command
+    action = preview.take()                                   # what the preview's loop port hands on
+    view_changed = preview.act(action, now=clock.now(), target=scheduler.next_target())
+    preview.flipped(events)                                   # after each swap: the clip loops on
+
+A preview is a controller whose commands are keys: it drives a `presenter.core.PresenterCore` (with
+the stimulus resident) through the same scheduler as the service, so it shows exactly the frame the
+presenter would. Playing is a trial of the whole clip, looped (`MAX_LOOPS`); space pauses it
+(`stop`, holding the frame on screen) and plays on from the held frame (a trial from it to the last
+frame, after which the whole clip loops again: that first wrap holds the last frame one refresh longer,
+as it would for a controller that arms the next trial on `trial.end`); the arrows step a frame while
+paused (a one-frame trial from which that frame is held, so its first refresh shows the photodiode
+patch white, as a trial's onset does). Which refresh shows which frame, held how long (resampled
+where the stimulus rate does not divide the display's), and the photodiode patch, are all the core's.
 
 Keys (`KEY_ACTIONS`): space play/pause, left/right arrows step one frame back/forward (only while
-paused; stepping wraps around the loop), e swaps the eyes, m cycles the output modes, f toggles
+paused; stepping wraps around the clip), e swaps the eyes, m cycles the output modes, f toggles
 fullscreen, q or Esc quits. A key script (`parse_script`, the preview's `--script`) drives the same
 keys without a keyboard, for tests and demos. The window turns its key codes into these names
-(`presenter.output.glfw_windows`); the preview loop compares the state before and after a key to
-apply what changed (mode, eyes, fullscreen, quit).
-
-While playing, the stimulus loops: the frame on vsync v is the anchor frame plus
-`floor((v - anchor_vsync) * frames_per_vsync)`, modulo the frame count, so playback follows the
-display's vsyncs (a missed refresh skips ahead rather than slowing the movie down).
+(`presenter.output.glfw_windows`); the preview applies the view (mode, eyes, fullscreen) to the window.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
+import collections
+import itertools
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal, get_args
 
+from presenter.core import CoreEvent, FramePlan, PresenterCore, TrialEnd, TrialId, VsyncTarget
+from presenter.core.schedule import MAX_LOOPS
 from presenter.errors import PresenterError
 from presenter.gpu.settings import OUTPUT_MODES, OutputMode
 
@@ -31,7 +41,8 @@ __all__ = [
     "KEY_NAMES",
     "Action",
     "KeyName",
-    "PreviewState",
+    "PreviewCommand",
+    "PreviewController",
     "ScriptStep",
     "action_for_key",
     "parse_script",
@@ -40,6 +51,7 @@ __all__ = [
 KeyName = Literal["space", "left", "right", "e", "m", "f", "q", "escape"]
 KEY_NAMES: tuple[KeyName, ...] = get_args(KeyName)
 Action = Literal["play-pause", "step-back", "step-forward", "swap-eyes", "next-mode", "fullscreen", "quit"]
+PreviewCommand = Action | Literal["start", "loop"]  # and the controller's own: start playing, loop the clip on
 
 KEY_ACTIONS: dict[KeyName, Action] = {
     "space": "play-pause",
@@ -51,8 +63,7 @@ KEY_ACTIONS: dict[KeyName, Action] = {
     "q": "quit",
     "escape": "quit",
 }
-
-_EPSILON = 1e-9  # keeps floor() of an exact ratio (e.g. 5 * 12/60) from rounding down a frame
+_VIEW: tuple[Action, ...] = ("swap-eyes", "next-mode", "fullscreen")
 
 
 def action_for_key(key: str) -> Action:
@@ -62,87 +73,117 @@ def action_for_key(key: str) -> Action:
     return KEY_ACTIONS[key]
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PreviewState:
-    """Where playback is and what the preview shows; every change makes a new state.
+class PreviewController:
+    """The preview's controller (see the module docstring); it starts playing from frame 0.
 
-    `frames_per_vsync` is the stimulus rate over the display's refresh rate (25 fps at 60 Hz: 25/60).
-    `anchor_frame` is the frame shown on `anchor_vsync` (playing) or the frame held (paused).
+    `mode`, `swap_eyes` and `fullscreen` are the view the window should have; `paused_at` is the
+    frame held while paused (None while playing).
     """
 
-    frame_count: int
-    frames_per_vsync: float
-    modes: tuple[OutputMode, ...] = OUTPUT_MODES
-    mode: OutputMode = "mono-left"
-    swap_eyes: bool = False
-    fullscreen: bool = False
-    playing: bool = True
-    anchor_frame: int = 0
-    anchor_vsync: int = 0
-    quit: bool = False
-
-    def __post_init__(self) -> None:
-        if self.frame_count < 1:
-            raise PresenterError(f"preview frame count {self.frame_count}: expected >= 1")
-        if not (math.isfinite(self.frames_per_vsync) and self.frames_per_vsync > 0):
-            raise PresenterError(f"preview frames per vsync {self.frames_per_vsync!r}: expected a number > 0")
-        if not self.modes or self.mode not in self.modes:
-            raise PresenterError(
-                f"preview mode {self.mode!r}: expected one of the modes cycled, {', '.join(self.modes) or '(none)'}"
-            )
-        if not 0 <= self.anchor_frame < self.frame_count:
-            raise PresenterError(f"preview frame {self.anchor_frame}: expected 0..{self.frame_count - 1}")
-
-    @classmethod
-    def start(
-        cls,
+    def __init__(
+        self,
+        core: PresenterCore,
         *,
+        stimulus_id: str,
         frame_count: int,
-        frames_per_vsync: float,
         mode: OutputMode,
-        swap_eyes: bool = False,
-        vsync: int = 0,
         modes: tuple[OutputMode, ...] = OUTPUT_MODES,
-    ) -> PreviewState:
-        """Playing from frame 0 on `vsync`, in `mode` (one of `modes`, the cycle of the m key)."""
-        return cls(
-            frame_count=frame_count, frames_per_vsync=frames_per_vsync, modes=modes, mode=mode,
-            swap_eyes=swap_eyes, anchor_vsync=vsync,
-        )  # fmt: skip
+        swap_eyes: bool = False,
+    ) -> None:
+        if frame_count < 1:
+            raise PresenterError(f"preview frame count {frame_count}: expected >= 1")
+        if not modes or mode not in modes:
+            raise PresenterError(f"preview mode {mode!r}: expected one of the modes cycled, {', '.join(modes) or '(none)'}")
+        self.core = core
+        self.stimulus_id = stimulus_id
+        self.frame_count = frame_count
+        self.modes = modes
+        self.mode = mode
+        self.swap_eyes = swap_eyes
+        self.fullscreen = False
+        self.quit = False
+        self.paused_at: int | None = None
+        self._pending: collections.deque[PreviewCommand] = collections.deque(["start"])
+        self._trial_ids = itertools.count()
+        self._trial: TrialId | None = None  # the preview's trial now (playing, or the one held)
+        self._first_frame = 0  # of that trial
+        self._last_plan: FramePlan | None = None
 
-    def frame_at(self, vsync: int) -> int:
-        """The stimulus frame shown on `vsync` (vsyncs before the anchor show the anchor frame)."""
-        if not self.playing:
-            return self.anchor_frame
-        elapsed = max(0, vsync - self.anchor_vsync)
-        return (self.anchor_frame + math.floor(elapsed * self.frames_per_vsync + _EPSILON)) % self.frame_count
+    @property
+    def playing(self) -> bool:
+        return self.paused_at is None
 
-    def on_key(self, key: str, *, vsync: int) -> PreviewState:
-        """The state after `key` is pressed before drawing `vsync`."""
-        return self.apply(action_for_key(key), vsync=vsync)
+    def press(self, key: str) -> None:
+        """A key was pressed: its action waits for the scheduler to read it (`take`)."""
+        self._pending.append(action_for_key(key))
 
-    def apply(self, action: Action, *, vsync: int) -> PreviewState:
-        """The state after `action`, taken before drawing `vsync`."""
-        replace = dataclasses.replace
-        if action == "play-pause":
-            if self.playing:
-                return replace(self, playing=False, anchor_frame=self.frame_at(vsync), anchor_vsync=vsync)
-            return replace(self, playing=True, anchor_vsync=vsync)
-        if action in ("step-back", "step-forward"):
-            if self.playing:
-                return self
-            step = 1 if action == "step-forward" else -1
-            return replace(self, anchor_frame=(self.anchor_frame + step) % self.frame_count)
-        if action == "swap-eyes":
-            return replace(self, swap_eyes=not self.swap_eyes)
-        if action == "next-mode":
-            index = self.modes.index(self.mode)
-            return replace(self, mode=self.modes[(index + 1) % len(self.modes)])
-        if action == "fullscreen":
-            return replace(self, fullscreen=not self.fullscreen)
-        if action == "quit":
-            return replace(self, quit=True)
-        raise PresenterError(f"preview action {action!r}: expected one of {', '.join(get_args(Action))}")
+    def take(self) -> PreviewCommand | None:
+        """The next command waiting (a key's action, or the controller's own), or None."""
+        return self._pending.popleft() if self._pending else None
+
+    def act(self, command: PreviewCommand, *, now: float, target: VsyncTarget) -> bool:
+        """Carry `command` out on the core (`target`: where a trial played now starts); True when
+        the view changed (the window's mode, eyes or fullscreen)."""
+        if command in _VIEW:
+            if command == "swap-eyes":
+                self.swap_eyes = not self.swap_eyes
+            elif command == "next-mode":
+                self.mode = self.modes[(self.modes.index(self.mode) + 1) % len(self.modes)]
+            else:
+                self.fullscreen = not self.fullscreen
+            return True
+        if command == "quit":
+            self.quit = True
+        elif command == "start" or (command == "loop" and self.playing):
+            self._play_from(0, now=now, target=target)
+        elif command == "play-pause":
+            if self.paused_at is None:
+                self._pause(now=now, target=target)
+            else:
+                self._play_from(self.paused_at, now=now, target=target)
+        elif command in ("step-back", "step-forward") and self.paused_at is not None:
+            step = 1 if command == "step-forward" else -1
+            self._show((self.paused_at + step) % self.frame_count, now=now, target=target)
+        return False
+
+    def planned(self, plan: FramePlan) -> None:
+        """The plan the scheduler made for the next vsync (what the pause holds, if it comes next)."""
+        self._last_plan = plan
+
+    def flipped(self, events: Iterable[CoreEvent]) -> None:
+        """After a swap: when the trial playing the clip has completed, the clip loops on from frame 0."""
+        for event in events:
+            if isinstance(event, TrialEnd) and event.trial_id == self._trial and event.reason == "completed":
+                if self.playing:
+                    self._pending.append("loop")
+
+    # --- commands to the core -------------------------------------------------------------------------
+
+    def _pause(self, *, now: float, target: VsyncTarget) -> None:
+        last = self._last_plan
+        self.core.stop(t_received=now, then="hold")  # the core holds the frame on screen
+        if last is not None and last.left_frame is not None:
+            self.paused_at = last.left_frame
+        else:  # nothing was shown yet: hold the trial's first frame
+            self._show(self._first_frame, now=now, target=target)
+
+    def _show(self, frame: int, *, now: float, target: VsyncTarget) -> None:
+        self._start(frame, frame, 1, now=now, target=target)
+        self.paused_at = frame
+
+    def _play_from(self, frame: int, *, now: float, target: VsyncTarget) -> None:
+        # From frame 0 the trial is the clip looped; from another, the rest of the clip, then `loop`.
+        self._start(frame, self.frame_count - 1, MAX_LOOPS if frame == 0 else 1, now=now, target=target)
+        self.paused_at = None
+
+    def _start(self, first: int, last: int, loops: int, *, now: float, target: VsyncTarget) -> None:
+        core = self.core
+        if core.state == "playing":
+            core.stop(t_received=now, then="hold")
+        trial_id = next(self._trial_ids)
+        core.arm(self.stimulus_id, trial_id=trial_id, start_frame=first, end_frame=last, loops=loops, on_end="hold")
+        core.play(trial_id, t_received=now, next_vsync=target)
+        self._trial, self._first_frame = trial_id, first
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -7,63 +7,157 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from presenter.core import (
+    Answer,
+    CoreConfig,
+    Pacing,
+    PresenterCore,
+    Received,
+    Scheduler,
+    StimulusInfo,
+    VirtualClock,
+    check_rate,
+    make_schedule,
+)
+from presenter.core.events import CoreEvent
+from presenter.core.frame_plan import FramePlan
 from presenter.errors import PresenterError
 from presenter.gpu.settings import OutputMode
 from presenter.output.glfw_windows import key_name
-from presenter.output.keys import KEY_NAMES, PreviewState, ScriptStep, action_for_key, parse_script
+from presenter.output.keys import KEY_NAMES, PreviewController, ScriptStep, action_for_key, parse_script
 
 MODES: tuple[OutputMode, ...] = ("side-by-side", "anaglyph", "mono-left")
 
 
-def state(**changes: object) -> PreviewState:
-    base: dict[str, object] = {"frame_count": 10, "frames_per_vsync": 25 / 50, "modes": MODES, "mode": "anaglyph"}
-    return PreviewState(**{**base, **changes})  # type: ignore[arg-type]
+class Preview:
+    """The preview's loop without a window: its controller, the core and the scheduler (lockstep) on
+    the virtual clock. `refresh(keys)` presses the keys, then makes one refresh; `plans` are its plans."""
+
+    def __init__(self, *, frames: int = 10, fps: float = 25.0, refresh_hz: float = 50.0) -> None:
+        self.clock = VirtualClock(refresh_hz)
+        self.core = PresenterCore(CoreConfig(refresh_hz=refresh_hz, allow_resample=True))
+        self.core.begin_load("clip")
+        self.core.finish_load(StimulusInfo(stimulus_id="clip", frame_count=frames, fps=fps))
+        self.controller = PreviewController(self.core, stimulus_id="clip", frame_count=frames, mode="anaglyph",
+                                            modes=MODES)  # fmt: skip
+        self.scheduler = Scheduler(core=self.core, clock=self.clock, port=self, pacing=Pacing(lockstep=True))
+        self.plans: list[FramePlan] = []
+        self.views = 0
+
+    # the LoopPort: commands from the controller, images that hold whatever is drawn
+    supports_standby = True
+    keeps_images = True
+
+    def receive(self) -> Received | None:
+        command = self.controller.take()
+        if command is None:
+            return None
+
+        def act() -> Answer:
+            self.views += self.controller.act(command, now=self.clock.now(), target=self.scheduler.next_target())
+            return Answer(accepted=True, send=lambda: None)
+
+        return Received(command=command, t_received=self.clock.now(), act=act)
+
+    def wait(self, timeout_s: float) -> None:
+        raise AssertionError("lockstep never waits")
+
+    spin = wait
+
+    def draw(self, image: object, plan: FramePlan) -> None:
+        pass
+
+    def promote(self) -> None:
+        pass
+
+    def upload(self, deadline: float | None) -> None:
+        pass
+
+    def image_final(self, plan: FramePlan) -> None:
+        pass
+
+    def refresh(self, *keys: str) -> FramePlan:
+        for key in keys:
+            self.controller.press(key)
+        plan = self.scheduler.prepare()
+        self.controller.planned(plan)
+        events: tuple[CoreEvent, ...] = self.scheduler.flipped(self.clock.swap())
+        self.controller.flipped(events)
+        self.plans.append(plan)
+        return plan
+
+    def frames(self, refreshes: int) -> list[int | None]:
+        return [self.refresh().left_frame for _ in range(refreshes)]
 
 
-def test_playing_follows_the_vsyncs_and_loops() -> None:
-    playing = PreviewState.start(frame_count=10, frames_per_vsync=25 / 50, mode="anaglyph", vsync=100, modes=MODES)
-    assert [playing.frame_at(v) for v in range(100, 106)] == [0, 0, 1, 1, 2, 2]  # 25 fps at 50 Hz: held 2
-    assert playing.frame_at(119) == 9 and playing.frame_at(120) == 0  # loops after frame 9
-    assert playing.frame_at(90) == 0  # before the anchor: the anchor frame
+def test_playing_follows_the_cores_schedule_and_loops_the_clip() -> None:
+    preview = Preview()  # 25 fps at 50 Hz: each frame held 2 refreshes
+    frames = preview.frames(24)
+    assert frames[:6] == [0, 0, 1, 1, 2, 2] and frames[18:22] == [9, 9, 0, 0]  # loops after frame 9
+    assert preview.plans[0].onset and preview.plans[0].photodiode and not preview.plans[2].photodiode
+
+
+def test_a_rate_that_does_not_divide_the_refresh_is_resampled_exactly_as_the_presenter_does() -> None:
+    preview = Preview(frames=100, fps=24.0, refresh_hz=60.0)
+    rate = check_rate(stimulus_id="clip", fps=24.0, refresh_hz=60.0, allow_resample=True)
+    schedule = make_schedule(stimulus_id="clip", rate=rate, frame_count=100)
+    expected = [schedule.frame_of(schedule.position_at(r)) for r in range(30)]
+    assert preview.frames(30) == expected  # holds 3, 2, 3, 2, ...: the nearest vsync, as the core rounds
+    assert [plan.photodiode for plan in preview.plans] == [schedule.photodiode_at(r) for r in range(30)]
 
 
 def test_exact_ratios_do_not_lose_a_frame_to_rounding() -> None:
-    playing = PreviewState.start(frame_count=100, frames_per_vsync=12 / 60, mode="anaglyph", modes=MODES)
-    assert [playing.frame_at(v) for v in (4, 5, 9, 10, 15)] == [0, 1, 1, 2, 3]
+    preview = Preview(frames=100, fps=12.0, refresh_hz=60.0)
+    frames = preview.frames(16)
+    assert [frames[v] for v in (4, 5, 9, 10, 15)] == [0, 1, 1, 2, 3]
 
 
-def test_space_pauses_on_the_frame_shown_and_resumes_from_it() -> None:
-    playing = state(anchor_vsync=0)
-    paused = playing.on_key("space", vsync=7)  # frame 3 is on screen at vsync 7
-    assert not paused.playing and paused.frame_at(7) == 3 and paused.frame_at(500) == 3
-    resumed = paused.on_key("space", vsync=40)
-    assert resumed.playing and [resumed.frame_at(v) for v in (40, 41, 42)] == [3, 3, 4]
+def test_space_pauses_on_the_frame_shown_and_plays_on_from_it() -> None:
+    preview = Preview()
+    assert preview.frames(7)[-1] == 3
+    paused = preview.refresh("space")
+    assert not preview.controller.playing and preview.controller.paused_at == 3
+    assert (paused.content, paused.left_frame, paused.photodiode) == ("hold", 3, False)
+    assert preview.frames(20) == [3] * 20
+    assert preview.refresh("space").left_frame == 3 and preview.controller.playing
+    frames = preview.frames(16)
+    assert frames[:3] == [3, 4, 4] and frames[-2:] == [0, 0]  # on to frame 9, then the clip loops from 0
+    assert frames[frames.index(0) - 3 : frames.index(0)] == [9, 9, 9]  # the first wrap holds frame 9 once more
+
+
+def test_a_pause_before_anything_was_shown_holds_the_first_frame() -> None:
+    preview = Preview()
+    plan = preview.refresh("space")
+    assert (plan.left_frame, plan.onset) == (0, True) and preview.controller.paused_at == 0
+    assert preview.frames(5) == [0] * 5
 
 
 def test_arrows_step_one_frame_only_while_paused_and_wrap() -> None:
-    paused = state(playing=False, anchor_frame=0)
-    assert paused.on_key("right", vsync=0).frame_at(0) == 1
-    assert paused.on_key("left", vsync=0).frame_at(0) == 9  # wraps to the last frame
-    assert paused.on_key("right", vsync=0).on_key("right", vsync=1).on_key("left", vsync=2).frame_at(3) == 1
-    playing = state()
-    assert playing.on_key("right", vsync=5) == playing and playing.on_key("left", vsync=5) == playing
+    preview = Preview()
+    preview.refresh("space")
+    stepped = preview.refresh("right")
+    assert (stepped.left_frame, stepped.onset, stepped.photodiode) == (1, True, True)  # shown as a trial's onset
+    assert preview.frames(3) == [1, 1, 1] and preview.plans[-1].content == "hold"  # then held
+    assert preview.refresh("left", "left").left_frame == 9  # wraps to the last frame
+    assert preview.refresh("right", "right", "left").left_frame == 0
+    assert preview.controller.paused_at == 0
+    preview.refresh("space")
+    preview.frames(4)
+    trial = preview.plans[-1].trial_id
+    assert preview.refresh("right").trial_id == trial and preview.controller.playing  # ignored while playing
 
 
-def test_e_swaps_the_eyes_and_m_cycles_the_modes() -> None:
-    s = state()
-    assert s.on_key("e", vsync=0).swap_eyes is True
-    assert s.on_key("e", vsync=0).on_key("e", vsync=0).swap_eyes is False
-    modes = [s.mode]
-    for _ in range(3):
-        s = s.on_key("m", vsync=0)
-        modes.append(s.mode)
-    assert modes == ["anaglyph", "mono-left", "side-by-side", "anaglyph"]
-
-
-def test_f_toggles_fullscreen_and_q_or_escape_quit() -> None:
-    s = state()
-    assert s.on_key("f", vsync=0).fullscreen and not s.on_key("f", vsync=0).on_key("f", vsync=0).fullscreen
-    assert s.on_key("q", vsync=0).quit and s.on_key("escape", vsync=0).quit and not s.quit
+def test_e_swaps_the_eyes_m_cycles_the_modes_f_toggles_fullscreen_and_q_quits() -> None:
+    preview = Preview()
+    preview.refresh("e")
+    assert preview.controller.swap_eyes is True and preview.views == 1
+    preview.refresh("e", "m", "m", "m", "f")
+    controller = preview.controller
+    assert (controller.swap_eyes, controller.mode, controller.fullscreen) == (False, "anaglyph", True)
+    preview.refresh("m")
+    assert controller.mode == "mono-left" and preview.views == 7
+    assert not controller.quit and preview.refresh("q") is not None and controller.quit
+    assert preview.frames(3) and controller.playing  # the view keys leave playback alone
 
 
 def test_keys_map_to_the_documented_actions() -> None:
@@ -75,29 +169,31 @@ def test_keys_map_to_the_documented_actions() -> None:
 
 def test_refusals_name_the_value_and_what_is_allowed() -> None:
     with pytest.raises(PresenterError, match=r"preview key 'x': expected one of space, left, right, e, m, f, q, escape"):
-        state().on_key("x", vsync=0)
+        Preview().controller.press("x")
+    core = PresenterCore(CoreConfig(refresh_hz=60.0))
     with pytest.raises(PresenterError, match=r"preview mode 'top-bottom': expected one of the modes cycled, side-by-side"):
-        state(mode="top-bottom")
-    with pytest.raises(PresenterError, match=r"preview frame 10: expected 0..9"):
-        state(anchor_frame=10)
+        PreviewController(core, stimulus_id="clip", frame_count=10, mode="top-bottom", modes=MODES)
     with pytest.raises(PresenterError, match=r"preview frame count 0: expected >= 1"):
-        state(frame_count=0)
-    with pytest.raises(PresenterError, match=r"preview frames per vsync 0: expected a number > 0"):
-        state(frames_per_vsync=0)
+        PreviewController(core, stimulus_id="clip", frame_count=0, mode="anaglyph", modes=MODES)
 
 
-@given(st.lists(st.tuples(st.sampled_from(KEY_NAMES), st.integers(0, 5)), max_size=30))
-def test_any_key_sequence_keeps_the_frame_in_range_and_time_forward(presses: list[tuple[str, int]]) -> None:
-    s, vsync = state(), 0
+@given(st.lists(st.tuples(st.sampled_from([k for k in KEY_NAMES if k not in ("q", "escape")]), st.integers(0, 5)),
+                max_size=30))  # fmt: skip
+def test_any_key_sequence_shows_frames_in_range_and_pauses_on_what_was_shown(presses: list[tuple[str, int]]) -> None:
+    preview = Preview()
     for key, gap in presses:
-        vsync += gap
-        before = s.frame_at(vsync)
-        s = s.on_key(key, vsync=vsync)
-        assert 0 <= s.frame_at(vsync) < s.frame_count
-        if key in ("left", "right") and not s.playing:
-            assert s.frame_at(vsync) == (before + (1 if key == "right" else -1)) % s.frame_count
-        else:
-            assert s.frame_at(vsync) == before  # only the arrows, while paused, change the frame shown now
+        preview.frames(gap)
+        before = preview.plans[-1].left_frame if preview.plans else None
+        was_playing = preview.controller.playing
+        plan = preview.refresh(key)
+        assert plan.left_frame is not None and 0 <= plan.left_frame < 10
+        paused_at = preview.controller.paused_at
+        if key in ("left", "right") and not was_playing and before is not None:
+            assert plan.left_frame == paused_at == (before + (1 if key == "right" else -1)) % 10
+        elif key == "space" and was_playing:
+            assert plan.left_frame == paused_at == (0 if before is None else before)  # the frame on screen
+        elif not was_playing and key != "space":
+            assert plan.left_frame == before == paused_at  # paused: only the arrows change the frame
 
 
 def test_script_tokens_become_refreshes() -> None:

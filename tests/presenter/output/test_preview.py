@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-from presenter.core import photodiode_white
 from presenter.gpu.overlays import OverlayState, fixation_spot
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
@@ -66,6 +65,10 @@ def test_the_keys_act_on_what_the_window_shows(scripted: Run) -> None:
     assert [s["playing"] for s in shots] == [False] * 7 + [True]  # space pauses, space plays
     frames = [s["frame"] for s in shots]
     assert frames[1] == frames[0] and frames[2] == (frames[0] + 2) % 6 and frames[2:7] == [frames[2]] * 5
+    # A paused frame is shown as a one-frame trial, then held: white patch at its onset, black when held
+    # (two refreshes later at the latest: 25 fps at 60 Hz holds a frame 2 or 3 refreshes).
+    assert (shots[0]["photodiode"], shots[2]["photodiode"]) == (True, True)
+    assert [s["photodiode"] for s in shots[4:7]] == [False] * 3
     assert shots[7]["vsync"] >= shots[6]["vsync"] + 5  # playing again, on later vsyncs
     assert shots[0]["surfaces"] == {"left": [0, 0, 320, 240], "right": [320, 0, 320, 240]}
     assert shots[0]["buffer_size_px"] == [320, 240] and shots[3]["buffer_size_px"] == [640, 240]
@@ -98,7 +101,7 @@ def test_each_screenshot_shows_the_right_eyes_and_equals_the_offscreen_render(
                 CompositorSettings.from_rig(with_mode(rig, shot["mode"]), size_px=size), swap_eyes=shot["swap_eyes"]
             )
             offscreen.settings = settings
-            overlays = OverlayState(fixation=fixation, photodiode_white=photodiode_white(shot["frame"]))
+            overlays = OverlayState(fixation=fixation, photodiode_white=shot["photodiode"])
             offscreen.render(StereoPlan.of("pattern", shot["frame"], overlays))
             surfaces = {}
             for name, (x, y, w, h) in shot["surfaces"].items():
