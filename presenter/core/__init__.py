@@ -12,7 +12,7 @@ it is: Controller and the rules for two controllers), `errors` (CoreError).
 """
 
 from presenter.core.clock import Clock, Flip, PacedClock, VirtualClock, VsyncTarget
-from presenter.core.core import ArmResult, CoreConfig, CoreStatus, PlayResult, PresenterCore, State, StimulusInfo
+from presenter.core.core import CoreConfig, CoreStatus, PresenterCore, State, StimulusInfo
 from presenter.core.errors import CoreError, CoreErrorCode
 from presenter.core.events import (
     CoreEvent,
@@ -36,7 +36,6 @@ __all__ = [
     "RATE_TOLERANCE",
     "SAFE_COMMANDS",
     "Answer",
-    "ArmResult",
     "Clock",
     "Content",
     "Controller",
@@ -60,7 +59,6 @@ __all__ = [
     "PacedClock",
     "Pacing",
     "Picture",
-    "PlayResult",
     "PresenterCore",
     "Received",
     "Schedule",

@@ -42,8 +42,9 @@ from presenter.core.owner import Controller, check_owner
 from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
 from presenter.core.trial import OnEnd, TrialRun
 from presenter.core.vsync import VsyncTracker
+from protocol import messages as msg
 
-__all__ = ["ArmResult", "CoreConfig", "CoreStatus", "PlayResult", "PresenterCore", "State", "StimulusInfo"]
+__all__ = ["CoreConfig", "CoreStatus", "PresenterCore", "State", "StimulusInfo"]
 
 State = Literal["idle", "loading", "armed", "playing"]
 
@@ -68,38 +69,11 @@ class StimulusInfo:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ArmResult:
-    trial_id: TrialId
-    stimulus_id: str
-    start_frame: int
-    end_frame: int  # inclusive
-    frames: int  # frames per loop
-    loops: int
-    on_end: OnEnd
-    refreshes_per_frame: float  # exact when held whole; the mean when resampled
-    hold_refreshes: int | None  # None when resampled
-    total_refreshes: int
-    duration_s: float
-    warnings: tuple[str, ...]
-    owner: Controller | None = None  # the controller that armed it (None: the presenter itself)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PlayResult:
-    trial_id: TrialId
-    stimulus_id: str
-    target_vsync: int
-    t_target: float  # predicted onset time
-    late: bool  # `at` was already past; the onset is on the next vsync instead
-    warnings: tuple[str, ...]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class CoreStatus:
     state: State
     resident: tuple[StimulusInfo, ...]
     loading: tuple[str, ...]
-    armed: ArmResult | None
+    armed: msg.ArmResult | None  # what `arm` answered, until the trial is played or disarmed
     trial_id: TrialId | None  # the trial playing (or scheduled)
     playing_stimulus_id: str | None
     frame: int | None  # the stimulus frame on screen (a trial's or a held one); None when blank
@@ -110,6 +84,18 @@ class CoreStatus:
     flips: int
     missed_refreshes: int  # all missed refreshes since start, in trials or not
     owner: Controller | None = None  # whose the playing (else the armed) trial is
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Armed:
+    schedule: Schedule
+    result: msg.ArmResult
+    on_end: OnEnd
+    owner: Controller | None  # the controller that armed it (None: the presenter itself)
+
+    @property
+    def trial_id(self) -> TrialId:
+        return self.result.trial_id
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -142,7 +128,7 @@ class PresenterCore:
         self._tracker = VsyncTracker(1.0 / config.refresh_hz)
         self._resident: dict[str, StimulusInfo] = {}
         self._loading: set[str] = set()
-        self._armed: tuple[Schedule, ArmResult] | None = None
+        self._armed: _Armed | None = None
         self._run: TrialRun | None = None
         self._stopping: list[TrialRun] = []
         self._hold: _Hold | None = None
@@ -173,7 +159,7 @@ class PresenterCore:
             state=self.state,
             resident=tuple(self._resident[key] for key in sorted(self._resident)),
             loading=tuple(sorted(self._loading)),
-            armed=None if self._armed is None else self._armed[1],
+            armed=None if self._armed is None else self._armed.result,
             trial_id=None if run is None else run.trial_id,
             playing_stimulus_id=None if run is None else run.stimulus_id,
             frame=self._frame_on_screen(),
@@ -183,7 +169,7 @@ class PresenterCore:
             last_t_flip=self._tracker.last_t_flip,
             flips=self._tracker.flips,
             missed_refreshes=self._tracker.missed_total,
-            owner=run.owner if run is not None else None if self._armed is None else self._armed[1].owner,
+            owner=run.owner if run is not None else None if self._armed is None else self._armed.owner,
         )
 
     # --- loading ----------------------------------------------------------------------------------
@@ -232,7 +218,7 @@ class PresenterCore:
             raise CoreError(f"unload {stimulus_id!r}: not loaded; loaded: {self._names()}", code=NOT_LOADED)
         if self._run is not None and self._run.stimulus_id == stimulus_id:
             raise CoreError(f"unload {stimulus_id!r}: trial {self._run.trial_id!r} is playing it; stop first", code=BUSY)
-        if self._armed is not None and self._armed[1].stimulus_id == stimulus_id:
+        if self._armed is not None and self._armed.schedule.stimulus_id == stimulus_id:
             raise CoreError(f"unload {stimulus_id!r}: it is armed; stop (disarm) or arm another first", code=BUSY)
         del self._resident[stimulus_id]
         if self._hold is not None and self._hold.stimulus_id == stimulus_id:
@@ -253,7 +239,7 @@ class PresenterCore:
         loops: int = 1,
         on_end: OnEnd = "blank",
         by: Controller | None = None,
-    ) -> ArmResult:
+    ) -> msg.ArmResult:
         """Prepare the next trial of controller `by` (replaces what it armed); refused while a trial
         plays, and over another controller's armed trial unless the config allows takeover.
 
@@ -266,7 +252,7 @@ class PresenterCore:
                 "stop it or wait for its trial.end",
                 code=BUSY,
             )
-        armed = None if self._armed is None else self._armed[1]
+        armed = self._armed
         if armed is not None and armed.owner is not None and by is not None and not armed.owner.same(by):
             if not self._config.allow_takeover:
                 raise CoreError(
@@ -288,22 +274,19 @@ class PresenterCore:
             end_frame=end_frame,
             loops=loops,
         )
-        result = ArmResult(
+        result = msg.ArmResult(
             trial_id=trial_id,
-            stimulus_id=stimulus_id,
+            stimulus=stimulus_id,
             start_frame=schedule.start_frame,
             end_frame=schedule.end_frame,
             frames=schedule.frames_per_loop,
             loops=schedule.loops,
-            on_end=on_end,
-            refreshes_per_frame=float(rate.refreshes_per_frame),
-            hold_refreshes=rate.hold_refreshes,
+            refreshes_per_frame=float(rate.refreshes_per_frame),  # the mean where resampled
             total_refreshes=schedule.total_refreshes,
             duration_s=schedule.duration_s,
             warnings=() if rate.warning is None else (rate.warning,),
-            owner=by,
         )
-        self._armed = (schedule, result)
+        self._armed = _Armed(schedule=schedule, result=result, on_end=on_end, owner=by)
         return result
 
     def play(
@@ -314,7 +297,7 @@ class PresenterCore:
         next_vsync: VsyncTarget,
         at: float | None = None,
         by: Controller | None = None,
-    ) -> PlayResult:
+    ) -> msg.PlayResult:
         """Start the armed trial on `next_vsync` (now) or on the vsync for `at`; consumes the arming.
 
         `trial_id`, when given, must be the armed trial's (a guard against playing the wrong trial);
@@ -324,7 +307,8 @@ class PresenterCore:
             raise CoreError(f"play: trial {self._run.trial_id!r} is playing", code=BUSY)
         if self._armed is None:
             raise CoreError("play: nothing is armed; arm a loaded stimulus first", code=NOT_ARMED)
-        schedule, armed = self._armed
+        armed = self._armed
+        schedule = armed.schedule
         if trial_id is not None and trial_id != armed.trial_id:
             raise CoreError(f"play trial {trial_id!r}: the armed trial is {armed.trial_id!r}", code=NOT_ARMED)
         check_owner("play", armed.trial_id, armed.owner, by=by, named=trial_id)
@@ -350,9 +334,9 @@ class PresenterCore:
             on_end=armed.on_end,
             owner=armed.owner,
         )
-        return PlayResult(
+        return msg.PlayResult(
             trial_id=armed.trial_id,
-            stimulus_id=schedule.stimulus_id,
+            t_receipt=t_received,
             target_vsync=target,
             t_target=next_vsync.time_of(target),
             late=bool(warnings),
@@ -388,7 +372,7 @@ class PresenterCore:
         Returns the stopped trial's id, None when none played. Another controller's armed or playing
         trial must be named (`trial_id`), or nothing changes (`not_owner`).
         """
-        current = self._run if self._run is not None else None if self._armed is None else self._armed[1]
+        current = self._run if self._run is not None else self._armed
         if current is not None:
             check_owner("blank", current.trial_id, current.owner, by=by, named=trial_id)
         self._hold = None
@@ -429,8 +413,7 @@ class PresenterCore:
         (its first frame); None when nothing is armed. Changes nothing."""
         if self._armed is None:
             return None
-        schedule, armed = self._armed
-        return self._frame_plan(armed.trial_id, schedule, target, 0, onset=True)
+        return self._frame_plan(self._armed.trial_id, self._armed.schedule, target, 0, onset=True)
 
     def record_flip(self, flip: Flip) -> tuple[CoreEvent, ...]:
         """The planned frame reached the screen; returns the events to publish, in order."""

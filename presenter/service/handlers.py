@@ -4,8 +4,8 @@
     reply = commands.handle(request, t_received=clock.now(), sender=routing_id)   # OkReply or ErrorReply
 
 Every refusal is an error reply naming what was attempted, the bad value and what is allowed:
-the core's `CoreError`s keep their code (`busy`, `not_armed`, ...; `bad_rate` becomes the nearest code
-of the protocol in use, see `presenter.service.wire`), ids the catalog does not list are
+the core's `CoreError`s keep their code (`busy`, `not_armed`, `bad_rate`, ...: each is a protocol
+error code), `arm` and `play` answer the core's results as they are, ids the catalog does not list are
 `unknown_stimulus`, and those it lists but cannot serve (a missing media file) answer its error:
 `load_failed` for `load`, `not_loaded` for `arm` and `unload`. A command that fails for a reason nobody foresaw (a presenter bug) is answered
 `internal` and logged with its traceback; the service goes on.
@@ -119,7 +119,7 @@ class Commands:
                 raise Refusal(f"command {command.CMD!r}: this presenter cannot do it yet", code=msg.ErrorCode.UNKNOWN_COMMAND)
             return msg.OkReply(id=request.id, result=handler(command, t_received))
         except CoreError as exc:
-            info = wire.error_info(wire.refusal_code(exc), str(exc), field=exc.field, allowed=exc.allowed)
+            info = wire.error_info(msg.ErrorCode(exc.code), str(exc), field=exc.field, allowed=exc.allowed)
             return msg.ErrorReply(id=request.id, error=info)
         except Refusal as exc:
             info = wire.error_info(exc.code, str(exc), field=exc.field, allowed=exc.allowed)
@@ -245,7 +245,7 @@ class Commands:
 
     def _arm(self, command: msg.Arm, t_received: float) -> msg.ArmResult:
         self._known(command.stimulus, "arm")
-        armed = self.context.core.arm(
+        return self.context.core.arm(
             command.stimulus,
             trial_id=command.trial_id,
             start_frame=command.start_frame,
@@ -253,19 +253,6 @@ class Commands:
             loops=command.loops,
             on_end=command.on_end,
             by=self._sender,
-        )
-        return wire.build(
-            msg.ArmResult,
-            trial_id=armed.trial_id,
-            stimulus=armed.stimulus_id,
-            start_frame=armed.start_frame,
-            end_frame=armed.end_frame,
-            frames=armed.frames,
-            loops=armed.loops,
-            refreshes_per_frame=armed.refreshes_per_frame,
-            total_refreshes=armed.total_refreshes,
-            duration_s=armed.duration_s,
-            warnings=armed.warnings,
         )
 
     def _play(self, command: msg.Play, t_received: float) -> msg.PlayResult:
@@ -275,15 +262,7 @@ class Commands:
         )
         for warning in started.warnings:
             self.context.notice("warning", warning)
-        return wire.build(
-            msg.PlayResult,
-            trial_id=started.trial_id,
-            t_receipt=t_received,
-            target_vsync=started.target_vsync,
-            t_target=started.t_target,
-            late=started.late,
-            warnings=started.warnings,
-        )
+        return started
 
     def _stop(self, command: msg.Stop, t_received: float) -> msg.StopResult:
         stopped = self.context.core.stop(t_received=t_received, then=command.then, trial_id=command.trial_id,
@@ -313,7 +292,7 @@ class Commands:
         status = self.context.core.status()
         armed = status.armed
         trial_id = status.trial_id if status.trial_id is not None else (armed.trial_id if armed else None)
-        stimulus = status.playing_stimulus_id or (armed.stimulus_id if armed else None) or status.holding_stimulus_id
+        stimulus = status.playing_stimulus_id or (armed.stimulus if armed else None) or status.holding_stimulus_id
         return msg.StatusResult(
             state=status.state,
             t=self.context.now(),

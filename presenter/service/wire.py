@@ -1,67 +1,34 @@
-"""Between the core and the wire: core results and events as protocol messages, refusals as error replies.
+"""Between the core and the wire: core events and state as protocol messages, refusals as error replies.
 
-    reply = refusal(core_error)                          # CoreError / StimulusError -> ErrorReply body
     event = onset_event(core_onset, seq=3, t=now)        # presenter.core events -> protocol.messages
+    info = error_info(ErrorCode.BUSY, message)           # an error reply's body, cut to the limits
 
-`build(MessageClass, **values)` passes a message class only the fields it declares: PROTOCOL.md is the
-contract, and `protocol/messages.py` may lag behind it by a field (an `at`, a `position`); values it
-does not define yet are left out rather than refused, and a field it requires but is not given is a
-bug (TypeError). Error codes the protocol has not got yet (`bad_rate`) map to the nearest one it has.
+Where the core's own data is a protocol message (`arm` and `play` results) the core returns that
+message and nothing here copies it. The events are the core's, richer than their messages (the log
+needs the planned vsync, the photodiode, the positions a miss hit, the whole trial log) and without
+the publisher's `seq` and `t`; the fixation spot is the core's state with its rig defaults and ranges.
+Those are mapped here, each by the protocol class's own constructor, so a field either message
+renames or drops is a TypeError (and a mypy error), never a value passed over in silence. The core's
+refusal codes are protocol error codes: `ErrorCode(error.code)` (a test checks every one).
 """
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any, TypeVar
-
-from presenter.core import CoreError, FixationState
+from presenter.core import FixationState
 from presenter.core import events as core_events
 from protocol import messages as wire
 from protocol.errors import ValidationError
 from protocol.msg_schema import MAX_LIST_ITEMS
 
 __all__ = [
-    "build",
     "error_info",
     "fixation_result",
     "frame_event",
     "missed_event",
+    "missed_message",
     "onset_event",
-    "refusal_code",
     "trial_end_event",
 ]
-
-_M = TypeVar("_M")
-
-_CORE_CODES: dict[str, str] = {
-    "not_loaded": "not_loaded",
-    "not_armed": "not_armed",
-    "busy": "busy",
-    "bad_state": "bad_state",
-    "bad_rate": "bad_rate",
-    "out_of_range": "out_of_range",
-    "not_owner": "not_owner",
-}
-# Where the protocol in use lacks a code, the nearest one it has.
-_FALLBACK_CODES: dict[str, wire.ErrorCode] = {"bad_rate": wire.ErrorCode.OUT_OF_RANGE}
-
-
-def build(message_type: type[_M], **values: Any) -> _M:
-    """`message_type(**values)` with only the fields the class declares (see the module docstring)."""
-    names = {field.name for field in dataclasses.fields(message_type)}  # type: ignore[arg-type]
-    return message_type(**{name: value for name, value in values.items() if name in names})
-
-
-def error_code(code: str) -> wire.ErrorCode:
-    """The protocol's error code for a core or service code (`internal` for one it cannot place)."""
-    try:
-        return wire.ErrorCode(code)
-    except ValueError:
-        return _FALLBACK_CODES.get(code, wire.ErrorCode.INTERNAL)
-
-
-def refusal_code(error: CoreError) -> wire.ErrorCode:
-    return error_code(_CORE_CODES.get(error.code, "internal"))
 
 
 def error_info(code: wire.ErrorCode, message: str, *, field: str = "", allowed: str = "") -> wire.ErrorInfo:
@@ -82,8 +49,7 @@ def fixation_result(fixation: FixationState) -> wire.FixationState:
 
 
 def onset_event(event: core_events.TrialOnset, *, seq: int, t: float) -> wire.TrialOnset:
-    return build(
-        wire.TrialOnset,
+    return wire.TrialOnset(
         seq=seq,
         t=t,
         trial_id=event.trial_id,
@@ -98,8 +64,7 @@ def onset_event(event: core_events.TrialOnset, *, seq: int, t: float) -> wire.Tr
 
 
 def frame_event(event: core_events.FrameFlip, *, seq: int, t: float) -> wire.FrameShown:
-    return build(
-        wire.FrameShown,
+    return wire.FrameShown(
         seq=seq,
         t=t,
         trial_id=event.trial_id,
@@ -112,8 +77,7 @@ def frame_event(event: core_events.FrameFlip, *, seq: int, t: float) -> wire.Fra
 
 
 def missed_event(event: core_events.FrameMissed, *, seq: int, t: float) -> wire.FrameMissed:
-    return build(
-        wire.FrameMissed,
+    return wire.FrameMissed(
         seq=seq,
         t=t,
         trial_id=event.trial_id,
@@ -125,8 +89,7 @@ def missed_event(event: core_events.FrameMissed, *, seq: int, t: float) -> wire.
 
 
 def trial_end_event(event: core_events.TrialEnd, *, seq: int, t: float) -> wire.TrialEnd:
-    return build(
-        wire.TrialEnd,
+    return wire.TrialEnd(
         seq=seq,
         t=t,
         trial_id=event.trial_id,

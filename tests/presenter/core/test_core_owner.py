@@ -38,13 +38,14 @@ def test_arming_over_another_controllers_trial_is_busy_and_names_its_owner() -> 
     status = core.status()
     assert status.armed is not None and status.armed.trial_id == "A1" and status.owner == A  # A1 still armed
     assert core.arm("tp", trial_id="A2", by=A).trial_id == "A2"  # its own controller may replace it
-    assert core.arm("tp", trial_id="A3", by=Controller(key=A.key, name="renamed")).owner == Controller(key=A.key, name="renamed")
+    core.arm("tp", trial_id="A3", by=Controller(key=A.key, name="renamed"))
+    assert core.status().owner == Controller(key=A.key, name="renamed")
 
 
 def test_a_rig_that_allows_takeover_lets_another_controller_arm_over_it() -> None:
     core, _ = make(allow_takeover=True)
     core.arm("tp", trial_id="A1", by=A)
-    assert core.arm("tp", trial_id="B1", by=B).owner == B and core.status().owner == B
+    assert core.arm("tp", trial_id="B1", by=B).trial_id == "B1" and core.status().owner == B
 
 
 def test_play_from_another_controller_needs_the_trial_id() -> None:
@@ -91,7 +92,8 @@ def test_the_presenter_itself_may_do_anything_and_its_trials_belong_to_no_one() 
     run_until_end(core, clock)
     core.arm("tp", trial_id="sys")
     assert core.status().owner is None
-    assert core.arm("tp", trial_id="B1", by=B).owner == B  # nobody's trial: anyone may replace it
+    core.arm("tp", trial_id="B1", by=B)  # nobody's trial: anyone may replace it
+    assert core.status().owner == B
     core.blank()
     core.arm("tp", trial_id="sys2")
     assert core.play(t_received=clock.now(), next_vsync=clock.next_vsync(), by=B).trial_id == "sys2"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from presenter.core import CoreError, FixationState, StimulusInfo, TrialEnd, VirtualClock
+from protocol import messages as msg
 from tests.presenter.core.driver import make_core, refresh, run, run_until_end
 
 GRASP = StimulusInfo(stimulus_id="grasp", frame_count=10, fps=30.0)
@@ -70,9 +71,9 @@ def test_arm_refusals() -> None:
 def test_arm_reports_the_schedule_for_the_reply() -> None:
     core = make_core(GRASP)
     armed = core.arm("grasp", trial_id="t1", start_frame=2, end_frame=5, loops=3, on_end="hold")
-    assert (armed.trial_id, armed.stimulus_id, armed.frames, armed.loops, armed.on_end) == ("t1", "grasp", 4, 3, "hold")
-    assert (armed.refreshes_per_frame, armed.hold_refreshes, armed.total_refreshes) == (2.0, 2, 24)
-    assert armed.duration_s == pytest.approx(0.4) and armed.warnings == ()
+    assert armed == msg.ArmResult(trial_id="t1", stimulus="grasp", start_frame=2, end_frame=5, frames=4, loops=3,
+                                  refreshes_per_frame=2.0, total_refreshes=24, duration_s=armed.duration_s)  # fmt: skip
+    assert armed.duration_s == pytest.approx(0.4) and armed.warnings == ()  # the reply, as the protocol has it
     again = core.arm("grasp", trial_id="t2")  # arming again replaces what was armed
     assert core.status().armed == again
 
@@ -172,7 +173,7 @@ def test_resample_rigs_accept_with_a_warning_for_the_reply() -> None:
     core.finish_load(StimulusInfo(stimulus_id="movie", frame_count=48, fps=24.0))
     armed = core.arm("movie", trial_id="t1")
     assert armed.warnings == (warning,)
-    assert armed.hold_refreshes is None and armed.total_refreshes == 120 and armed.duration_s == 2.0
+    assert armed.refreshes_per_frame == 2.5 and armed.total_refreshes == 120 and armed.duration_s == 2.0
 
 
 def test_plan_and_record_must_alternate() -> None:

@@ -121,7 +121,7 @@ def test_refusals_say_what_was_attempted_and_what_is_allowed(gl_ctx: Any, catalo
         warning = [e.message for e in transport.of(msg.LogEvent) if "tp25" in e.message]
         assert warning and "will not arm on this display" in warning[0]
         bad_rate = error(msg.Arm(stimulus="tp25", trial_id=2), 8)
-        assert bad_rate["code"] in ("bad_rate", "out_of_range")
+        assert bad_rate["code"] == "bad_rate"
         assert "at 25 fps on a 60 Hz display: 2.4 refreshes per frame" in bad_rate["message"]
         assert bad_rate["field"] == "[display] allow_resample" and "allow_resample = true" in bad_rate["allowed"]
         assert load(service, transport, "tp30", 9).ok

@@ -1,27 +1,21 @@
-"""Core data as protocol messages: field filtering, error codes, event mapping."""
+"""Core data as protocol messages: error codes, event mapping."""
 
 from __future__ import annotations
 
-import pytest
+import typing
 
-from presenter.core import CoreError, FixationState
+from presenter.core import CoreErrorCode, FixationState
 from presenter.core import events as core_events
 from presenter.service import wire
 from protocol import messages as msg
 
 
-def test_build_passes_only_the_fields_a_message_declares_and_misses_none_it_needs() -> None:
-    result = wire.build(msg.TimeResult, t=1.5, not_a_field=3)
-    assert result == msg.TimeResult(t=1.5)
-    with pytest.raises(TypeError, match="t"):
-        wire.build(msg.TimeResult, not_a_field=3)
+def test_every_core_refusal_code_is_a_protocol_error_code() -> None:
+    for code in typing.get_args(CoreErrorCode):
+        assert msg.ErrorCode(code).value == code
 
 
-def test_core_refusals_keep_their_code_and_unknown_codes_are_internal() -> None:
-    assert wire.refusal_code(CoreError("x", code="busy")) == msg.ErrorCode.BUSY
-    bad_rate = wire.refusal_code(CoreError("x", code="bad_rate"))
-    assert bad_rate.value in ("bad_rate", "out_of_range")  # the protocol in use may not have bad_rate yet
-    assert wire.error_code("no-such-code") == msg.ErrorCode.INTERNAL
+def test_error_bodies_are_cut_and_escaped_to_the_protocols_limits() -> None:
     info = wire.error_info(msg.ErrorCode.BUSY, "bad\x00text " + "y" * 5000)
     assert info.code == msg.ErrorCode.BUSY and "\\x00" in info.message and len(info.message) == 4096
 
