@@ -1,14 +1,19 @@
-"""The presenter's pure core: state machine, frame schedule, vsync bookkeeping, trial log, clocks.
+"""The presenter's pure core: state machine, frame schedule, refresh policy, vsync bookkeeping, trial log, clocks.
 
-No GL, zmq or glfw imports here; this is tested without a screen. The service loop drives it once per
-refresh (see `presenter.core.clock` for the loop and `presenter.core.core` for the states):
+No GL, zmq or glfw imports here; this is tested without a screen. The scheduler runs the core once per
+refresh against a clock, through a port that carries its decisions out (the service, the preview and
+the selftest each provide one):
 
-    target = clock.next_vsync(); plan = core.plan(target); draw(plan); events = core.record_flip(clock.swap())
+    scheduler = Scheduler(core=core, clock=clock, port=port, pacing=Pacing())
+    plan = scheduler.prepare()                   # commands act, images are drawn, the plan is queued
+    events = scheduler.flipped(clock.swap())     # held replies go out; the core records the flip
 
-Modules: `clock` (Clock protocol, VirtualClock, PacedClock), `core` (PresenterCore), `schedule`
-(rate check and frame holds), `frame_plan` (FramePlan), `trial` (one trial and its timing policy), `vsync`
-(vsync counting and missed refreshes), `events` (event data and the trial log), `owner` (whose trial
-it is: Controller and the rules for two controllers), `errors` (CoreError).
+Modules: `clock` (Clock protocol, VirtualClock, PacedClock), `core` (PresenterCore: the states and
+every plan), `scheduler` (Scheduler: when commands act, what is drawn into which image, when),
+`schedule` (rate check, frame holds, the photodiode rule), `frame_plan` (FramePlan and the Picture
+an image holds), `trial` (one trial and its timing policy), `vsync` (vsync counting and missed
+refreshes), `events` (event data and the trial log), `owner` (whose trial it is: Controller and the
+rules for two controllers), `errors` (CoreError).
 """
 
 from presenter.core.clock import Clock, Flip, PacedClock, VirtualClock, VsyncTarget

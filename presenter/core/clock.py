@@ -1,13 +1,12 @@
 """Clocks: where presenter time and vsyncs come from, behind one small `Clock` protocol.
 
-The service loop, one refresh (commands are polled and applied between `record_flip` and the next
-`next_vsync`, each with `t_received = clock.now()`):
+What the scheduler (`presenter.core.scheduler`) asks of a clock in one refresh (commands carry
+`t_received = clock.now()`):
 
     target = clock.next_vsync()        # the vsync the next swap is expected to land on
-    plan = core.plan(target)           # what to draw there (pure)
-    output.draw(plan)                  # GL, outside the core
+    plan = core.plan(target)           # what to draw there (pure), then drawn by the scheduler's port
     clock.queue()                      # optional: the image is final; a display flips it on the next vsync
-    ...                                # (commands, uploads: nothing that changes this image)
+    ...                                # (commands, uploads, drawing ahead: nothing that changes this image)
     flip = clock.swap()                # present (unless queued), wait until it is shown, timestamp -> Flip
     events = core.record_flip(flip)    # bookkeeping; events for the publisher
 
@@ -84,7 +83,7 @@ class VsyncTarget:
 
 
 class Clock(Protocol):
-    """What the service loop needs from a clock (see the module docstring for the loop)."""
+    """What the scheduler needs from a clock (see the module docstring for one refresh)."""
 
     @property
     def period_s(self) -> float:

@@ -14,15 +14,19 @@ than the armed one) is `not_armed`, `arm` of a stimulus that is not resident is 
 of the armed or playing stimulus is `busy`. `stop` and `blank` with nothing playing succeed and change
 nothing else (a controller's stop racing a trial's natural end is not an error).
 
-The service loop calls, once per refresh and in this order (see `presenter.core.clock`):
-commands (`play`, `stop`, ... with `t_received = clock.now()`), `plan(clock.next_vsync())`, draw,
-`record_flip(clock.swap())`; between `plan` and `record_flip` it may `peek` at the next vsync's plan
-to draw it ahead. A command takes effect on the next plan: `play` now starts on that
-vsync, `stop` blanks (or holds) on it, fixation changes appear on it. `play(at=t)` starts on the
-vsync nearest `t` (the first whose predicted time is >= t - period/2; see `VsyncTarget.vsync_for`);
-an `at` already past starts on the next vsync and says so in the reply's warnings. `play` consumes the
-arming: each trial is armed, then played. How a trial's frames follow the vsync count, and how missed
-refreshes are attributed, is `presenter.core.trial`'s docstring.
+The scheduler (`presenter.core.scheduler`) calls, once per refresh and in this order: commands
+(`play`, `stop`, ... with `t_received = clock.now()`), `plan(target)` for the vsync the next swap lands
+on, `record_flip(flip)`; commands that arrive after the plan act on the next one. To draw ahead it asks
+what a plan will be before it is made: `peek(target)` (what `plan` will return if no command comes
+first) and `peek_onset(target)` (the armed trial's first frame, were it played now); both change
+nothing, and every plan, peeked or made, comes from the same code. A command takes effect on the next
+plan: `play` now starts on that vsync, `stop` blanks (or holds) on it, fixation changes appear on it.
+`play(at=t)` starts on the vsync nearest `t` (the first whose predicted time is >= t - period/2; see
+`VsyncTarget.vsync_for`); an `at` already past starts on the next vsync and says so in the reply's
+warnings. `arm` and `play` return the protocol's results (`protocol.messages.ArmResult`,
+`PlayResult`), which the service answers as they are. `play` consumes the arming: each trial is armed,
+then played. How a trial's frames follow the vsync count, and how missed refreshes are attributed, is
+`presenter.core.trial`'s docstring.
 
 `arm`, `play`, `stop` and `blank` take the controller that asks (`by`): a trial belongs to the one
 that armed it, and another may play, stop or blank it only by naming it, or arm over it only where

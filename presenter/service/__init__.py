@@ -3,13 +3,14 @@
     service = build_service(ServeOptions(rig=rig, catalog=Path("stimuli")))
     service.run()
 
-Modules: `server` (the loop: one thread owns GL; its docstring is the timing policy), `handlers`
+Modules: `server` (the loop: one thread owns GL and carries out the decisions of
+`presenter.core.scheduler`, whose docstring is the timing policy), `handlers`
 (command -> core/loader/GPU -> reply), `transport` (ROUTER + PUB, what a request may cost), `curve`
 (CURVE keys for a presenter on a network; with `transport` the only zmq imports), `publisher` (events,
 numbered per topic), `loader` (decoding in worker threads, GPU upload in slices), `stimuli` (the
 served catalog), `eventlog` (BIDS-style events.tsv from a writer thread), `tsv` (its cells), `readback`
-(eye tags of presented images), `output` (the `ServiceOutput` protocol and its offscreen
-implementation), `wire` (core data <-> protocol messages), `app` (assembly from a rig), `errors`
+(eye tags of presented images), `output` (the `ServiceOutput` protocol, its offscreen implementation,
+and `OutputPort`, the scheduler's drawing on an output), `wire` (core events and state -> protocol messages), `app` (assembly from a rig), `errors`
 (ServiceError).
 """
 

@@ -2,9 +2,10 @@
 
 An output holds the GL context's stimuli (`residency`), draws a `StereoPlan` into the image that the
 next `present()` shows (`render`), and optionally into a second, *standby* image (`render_standby`)
-that `promote_standby()` makes the shown one. The loop uses the standby image to keep the armed
-trial's first frame drawn ahead of time, so that a `play` read just before a vsync still starts on
-it however long drawing takes (see `presenter.service.server`). The clock calls `present()` inside
+that `promote_standby()` makes the shown one. The scheduler uses the standby image to keep the armed
+trial's first frame, or a playing trial's next frame, drawn ahead of time, so that a `play` read just
+before a vsync still starts on it however long drawing takes (see `presenter.core.scheduler`). The
+clock calls `present()` inside
 its `swap()`; `finish()` waits until drawing is done; `read_back()` returns what was presented last,
 by surface name (for `--verify-tags` and selftest); outputs that cannot read back return None.
 
