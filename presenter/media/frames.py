@@ -225,44 +225,6 @@ class ArraySource:
             right=[(np.ascontiguousarray(frame),) for frame in right],
         )
 
-    @classmethod
-    def from_yuv(
-        cls,
-        left: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
-        right: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
-        *,
-        stimulus_id: str = "arrays",
-        fps: float = 50.0,
-        matrix: ColorMatrix = "bt601",
-        color_range: ColorRange = "limited",
-        display_aspect: float | None = None,
-    ) -> ArraySource:
-        """A source over per-frame (Y, U, V) plane tuples; the display aspect defaults to W/H."""
-        if not left:
-            raise StimulusError("yuv arrays: expected at least one frame")
-        y, u, _ = left[0]
-        pixels = PlaneFormat(
-            kind="yuv",
-            width=y.shape[1],
-            height=y.shape[0],
-            chroma_width=u.shape[1],
-            chroma_height=u.shape[0],
-            matrix=matrix,
-            range=color_range,
-        )
-        description = StimulusDescription(
-            stimulus_id=stimulus_id,
-            sources=(),
-            layout="separate",
-            frame_count=len(left),
-            fps=fps,
-            pixels=pixels,
-            display_aspect=display_aspect or y.shape[1] / y.shape[0],
-            codec="rawvideo",
-            pixel_format=f"yuv{pixels.subsampling.replace(':', '')}p",
-        )
-        return cls(description=description, left=list(left), right=list(right))
-
     @property
     def finished(self) -> bool:
         return self._finished

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from presenter.gpu.settings import CompositorSettings
-from presenter.media.frames import ArraySource
+from presenter.media.frames import ArraySource, ColorMatrix, ColorRange, PlaneFormat, StimulusDescription
 from protocol.testpattern import Tag, decode_tag, make_stereo_frames
 
 OTHER = {"left": "right", "right": "left"}
@@ -83,10 +85,30 @@ def tagged_source(
     left, right = make_stereo_frames(frames, width, height)
     if kind == "rgb":
         return ArraySource.from_rgb(left, right, stimulus_id=stimulus_id)
-    return ArraySource.from_yuv(
+    return yuv_source(
         [rgb_to_yuv420(frame) for frame in left],
         [rgb_to_yuv420(frame) for frame in right],
         stimulus_id=stimulus_id,
         matrix="bt601",
         color_range="limited",
     )
+
+
+def yuv_source(
+    left: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    right: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    *,
+    stimulus_id: str = "arrays",
+    fps: float = 50.0,
+    matrix: ColorMatrix = "bt601",
+    color_range: ColorRange = "limited",
+) -> ArraySource:
+    """A source over per-frame (Y, U, V) plane tuples, as a decoder of a 4:2:0 movie hands them on."""
+    y, u, _ = left[0]
+    pixels = PlaneFormat(kind="yuv", width=y.shape[1], height=y.shape[0], chroma_width=u.shape[1],
+                         chroma_height=u.shape[0], matrix=matrix, range=color_range)  # fmt: skip
+    description = StimulusDescription(
+        stimulus_id=stimulus_id, sources=(), layout="separate", frame_count=len(left), fps=fps, pixels=pixels,
+        display_aspect=y.shape[1] / y.shape[0], codec="rawvideo", pixel_format=f"yuv{pixels.subsampling.replace(':', '')}p",
+    )  # fmt: skip
+    return ArraySource(description=description, left=list(left), right=list(right))

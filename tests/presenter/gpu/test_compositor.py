@@ -17,7 +17,7 @@ from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransfor
 from presenter.gpu.stereo_plan import LayerRef, StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.output.offscreen import OffscreenOutput
-from tests.presenter.gpu.eyes import decoded_tags, expected_tags, tagged_source
+from tests.presenter.gpu.eyes import decoded_tags, expected_tags, tagged_source, yuv_source
 
 SIZE = (320, 240)
 MAX_LAYERS = 2  # 5 frames per eye -> chunks of 2, 2, 1: frames 1|2 and 3|4 straddle array boundaries
@@ -149,7 +149,7 @@ def test_yuv_conversion_matches_numpy(gl_ctx: object, matrix: str, color_range: 
     y = np.kron(blocks_y, np.ones((block, block))).astype(np.uint8)
     u = np.kron(blocks_u, np.ones((block // 2, block // 2))).astype(np.uint8)
     v = np.kron(blocks_v, np.ones((block // 2, block // 2))).astype(np.uint8)
-    source = ArraySource.from_yuv([(y, u, v)], [(y, u, v)], stimulus_id="yuv", matrix=matrix, color_range=color_range)
+    source = yuv_source([(y, u, v)], [(y, u, v)], stimulus_id="yuv", matrix=matrix, color_range=color_range)
     with OffscreenOutput(CompositorSettings(mode="mono-left", size_px=(width, height)), ctx=gl_ctx) as output:
         output.preload(source)
         output.render(StereoPlan.of("yuv", 0))
