@@ -220,7 +220,8 @@ class Scheduler:
         if choosing:  # the image is chosen at the switch: a play may come
             self._draw_onset(target)  # drawn since the arm unless something changed (a fixation command)
             self._upload(upload_until)
-            plan = self._queue(self._switch(target), late=True)
+            target = self._switch(target)  # a stall may have pushed the choice on to a later vsync
+            plan = self._queue(target, late=True)
         else:
             plan = self._queue(target, late=False)
             if armed:

@@ -67,6 +67,7 @@ class ScriptedPort:
     harness: Harness | None = None
     inbox: list[tuple[float, str, Effect]] = field(default_factory=list)
     log: list[tuple[object, ...]] = field(default_factory=list)
+    spin_overrun: float = 0.0  # the next spin ends this long after its deadline (the thread stalled), once
     images: dict[Image, Picture | None] = field(default_factory=lambda: {"shown": None, "standby": None})
     presented: list[Picture | None] = field(default_factory=list)
 
@@ -100,6 +101,10 @@ class ScriptedPort:
 
     def spin(self, timeout_s: float) -> None:
         self.log.append(("spin", timeout_s))
+        if self.spin_overrun and self.time is not None:
+            self.time.t += timeout_s + self.spin_overrun
+            self.spin_overrun = 0.0
+            return
         self.wait(timeout_s)
 
     def draw(self, image: Image, plan: FramePlan) -> None:
@@ -231,6 +236,18 @@ def test_a_play_after_the_switch_starts_on_the_next_vsync() -> None:
     h.port.send("play", play, at=vsync_time(3) - 0.0005)  # after the switch point of vsync 3
     onset = h.run_until(TrialOnset)
     assert isinstance(onset, TrialOnset) and onset.vsync == onset.target_vsync == 4
+
+
+def test_a_choice_a_stall_pushed_past_its_vsync_is_made_for_the_next_and_commands_are_read_until_it() -> None:
+    h = harness(draw_s=0.004)
+    h.port.send("arm", arm())
+    h.refresh()  # vsync 2: armed
+    h.port.spin_overrun = 0.003  # the spin before vsync 3's switch ends 2 ms after vsync 3
+    h.port.send("status", lambda _: True, at=vsync_time(4) - 0.0005)  # after vsync 4's switch point
+    plan = h.refresh()
+    assert plan.vsync == 4 and plan.content == "blank"
+    assert [entry[1] for entry in h.port.of("acted")] == ["arm", "status"]  # read before that vsync's swap
+    assert h.port.of("acted")[-1][2] < vsync_time(4)
 
 
 def test_near_a_vsync_only_safe_commands_act_the_others_wait_for_the_next_refresh() -> None:
