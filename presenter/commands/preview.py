@@ -184,7 +184,8 @@ class _PreviewPort(OutputPort):
 
     def image_final(self, plan: FramePlan) -> None:
         if self.shoot:
-            self.shots.append((self.window.read_window(), _shot_record(self.window, self.preview, plan, len(self.shots))))
+            record = _shot_record(self.window, self.preview, plan, len(self.shots))
+            self.shots.append((self.window.read_window(), record))
 
 
 def _make_folder(folder: Path) -> None:

@@ -449,12 +449,15 @@ class PresenterCore:
             if done.on_end == "hold" and done.last_planned is not None:
                 hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
         if run is None or ahead is None:  # no trial, or its onset is still ahead
-            return _Next(plan=self._idle_plan(target, hold), run=None, ending=tuple(ending), hold=hold, completed=completed)
+            plan = self._idle_plan(target, hold)
+            return _Next(plan=plan, run=None, ending=tuple(ending), hold=hold, completed=completed)
         refresh, onset = ahead
         plan = self._frame_plan(run.trial_id, run.schedule, target, refresh, onset=onset)
         return _Next(plan=plan, run=run, ending=tuple(ending), hold=None, completed=False)  # frames replace a hold
 
-    def _frame_plan(self, trial_id: TrialId, schedule: Schedule, target: VsyncTarget, refresh: int, *, onset: bool) -> FramePlan:
+    def _frame_plan(
+        self, trial_id: TrialId, schedule: Schedule, target: VsyncTarget, refresh: int, *, onset: bool
+    ) -> FramePlan:
         position = schedule.position_at(refresh)
         frame = schedule.frame_of(position)
         return FramePlan(

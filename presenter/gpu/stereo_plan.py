@@ -1,8 +1,9 @@
 """The per-refresh input of the compositor: which layer each eye shows, and the overlay state.
 
 A `StereoPlan` is plain frozen data (one per image the scheduler has drawn, made from the picture
-of a `presenter.core.FramePlan`); the compositor executes it and decides nothing. `left`/`right` name the stimulus' left- and right-eye
-layers; which displayed eye gets which is the compositor settings' `swap_eyes`.
+of a `presenter.core.FramePlan`); the compositor executes it and decides nothing. `left`/`right`
+name the stimulus' left- and right-eye layers; which displayed eye gets which is the compositor
+settings' `swap_eyes`.
 """
 
 from __future__ import annotations

@@ -93,7 +93,8 @@ class PreviewController:
         if frame_count < 1:
             raise PresenterError(f"preview frame count {frame_count}: expected >= 1")
         if not modes or mode not in modes:
-            raise PresenterError(f"preview mode {mode!r}: expected one of the modes cycled, {', '.join(modes) or '(none)'}")
+            cycled = ", ".join(modes) or "(none)"
+            raise PresenterError(f"preview mode {mode!r}: expected one of the modes cycled, {cycled}")
         self.core = core
         self.stimulus_id = stimulus_id
         self.frame_count = frame_count

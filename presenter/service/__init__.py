@@ -4,14 +4,14 @@
     service.run()
 
 Modules: `server` (the loop: one thread owns GL and carries out the decisions of
-`presenter.core.scheduler`, whose docstring is the timing policy), `handlers`
-(command -> core/loader/GPU -> reply), `transport` (ROUTER + PUB, what a request may cost), `curve`
-(CURVE keys for a presenter on a network; with `transport` the only zmq imports), `publisher` (events,
-numbered per topic), `loader` (decoding in worker threads, GPU upload in slices), `stimuli` (the
-served catalog), `eventlog` (BIDS-style events.tsv from a writer thread), `tsv` (its cells), `readback`
-(eye tags of presented images), `output` (the `ServiceOutput` protocol, its offscreen implementation,
-and `OutputPort`, the scheduler's drawing on an output), `wire` (core events and state -> protocol messages), `app` (assembly from a rig), `errors`
-(ServiceError).
+`presenter.core.scheduler`, whose docstring is the timing policy), `handlers` (command ->
+core/loader/GPU -> reply), `transport` (ROUTER + PUB, what a request may cost), `curve` (CURVE keys
+for a presenter on a network; with `transport` the only zmq imports), `publisher` (events, numbered
+per topic), `loader` (decoding in worker threads, GPU upload in slices), `stimuli` (the served
+catalog), `eventlog` (BIDS-style events.tsv from a writer thread), `tsv` (its cells), `readback` (eye
+tags of presented images), `output` (the `ServiceOutput` protocol, its offscreen implementation, and
+`OutputPort`, the scheduler's drawing on an output), `wire` (core events and state -> protocol
+messages), `app` (assembly from a rig), `errors` (ServiceError).
 """
 
 from presenter.service.app import ServeOptions, build_service, make_clock, make_output

@@ -109,6 +109,7 @@ def yuv_source(
                          chroma_height=u.shape[0], matrix=matrix, range=color_range)  # fmt: skip
     description = StimulusDescription(
         stimulus_id=stimulus_id, sources=(), layout="separate", frame_count=len(left), fps=fps, pixels=pixels,
-        display_aspect=y.shape[1] / y.shape[0], codec="rawvideo", pixel_format=f"yuv{pixels.subsampling.replace(':', '')}p",
+        display_aspect=y.shape[1] / y.shape[0], codec="rawvideo",
+        pixel_format=f"yuv{pixels.subsampling.replace(':', '')}p",
     )  # fmt: skip
     return ArraySource(description=description, left=list(left), right=list(right))

@@ -8,7 +8,15 @@ import pytest
 
 from presenter.errors import RigError
 from presenter.gpu.overlays import FixationSpot, PhotodiodePatch
-from presenter.gpu.screen_regions import Rect, eye_regions, fixation_rect, image_rect, mirror_rect, photodiode_rect, tag_rect
+from presenter.gpu.screen_regions import (
+    Rect,
+    eye_regions,
+    fixation_rect,
+    image_rect,
+    mirror_rect,
+    photodiode_rect,
+    tag_rect,
+)
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransform
 
 
