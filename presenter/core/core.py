@@ -14,15 +14,19 @@ than the armed one) is `not_armed`, `arm` of a stimulus that is not resident is 
 of the armed or playing stimulus is `busy`. `stop` and `blank` with nothing playing succeed and change
 nothing else (a controller's stop racing a trial's natural end is not an error).
 
-The service loop calls, once per refresh and in this order (see `presenter.core.clock`):
-commands (`play`, `stop`, ... with `t_received = clock.now()`), `plan(clock.next_vsync())`, draw,
-`record_flip(clock.swap())`; between `plan` and `record_flip` it may `peek` at the next vsync's plan
-to draw it ahead. A command takes effect on the next plan: `play` now starts on that
-vsync, `stop` blanks (or holds) on it, fixation changes appear on it. `play(at=t)` starts on the
-vsync nearest `t` (the first whose predicted time is >= t - period/2; see `VsyncTarget.vsync_for`);
-an `at` already past starts on the next vsync and says so in the reply's warnings. `play` consumes the
-arming: each trial is armed, then played. How a trial's frames follow the vsync count, and how missed
-refreshes are attributed, is `presenter.core.trial`'s docstring.
+The scheduler (`presenter.core.scheduler`) calls, once per refresh and in this order: commands
+(`play`, `stop`, ... with `t_received = clock.now()`), `plan(target)` for the vsync the next swap lands
+on, `record_flip(flip)`; commands that arrive after the plan act on the next one. To draw ahead it asks
+what a plan will be before it is made: `peek(target)` (what `plan` will return if no command comes
+first) and `peek_onset(target)` (the armed trial's first frame, were it played now); both change
+nothing, and every plan, peeked or made, comes from the same code. A command takes effect on the next
+plan: `play` now starts on that vsync, `stop` blanks (or holds) on it, fixation changes appear on it.
+`play(at=t)` starts on the vsync nearest `t` (the first whose predicted time is >= t - period/2; see
+`VsyncTarget.vsync_for`); an `at` already past starts on the next vsync and says so in the reply's
+warnings. `arm` and `play` return the protocol's results (`protocol.messages.ArmResult`,
+`PlayResult`), which the service answers as they are. `play` consumes the arming: each trial is armed,
+then played. How a trial's frames follow the vsync count, and how missed refreshes are attributed, is
+`presenter.core.trial`'s docstring.
 
 `arm`, `play`, `stop` and `blank` take the controller that asks (`by`): a trial belongs to the one
 that armed it, and another may play, stop or blank it only by naming it, or arm over it only where
@@ -37,13 +41,14 @@ from typing import Literal
 from presenter.core.clock import Flip, VsyncTarget
 from presenter.core.errors import BAD_STATE, BUSY, NOT_ARMED, NOT_LOADED, CoreError
 from presenter.core.events import CoreEvent, StimulusLoaded
+from presenter.core.frame_plan import FixationState, FramePlan, TrialId
 from presenter.core.owner import Controller, check_owner
-from presenter.core.plan import FixationState, FramePlan, TrialId
 from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
 from presenter.core.trial import OnEnd, TrialRun
 from presenter.core.vsync import VsyncTracker
+from protocol import messages as msg
 
-__all__ = ["ArmResult", "CoreConfig", "CoreStatus", "PlayResult", "PresenterCore", "State", "StimulusInfo"]
+__all__ = ["CoreConfig", "CoreStatus", "PresenterCore", "State", "StimulusInfo"]
 
 State = Literal["idle", "loading", "armed", "playing"]
 
@@ -68,38 +73,11 @@ class StimulusInfo:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ArmResult:
-    trial_id: TrialId
-    stimulus_id: str
-    start_frame: int
-    end_frame: int  # inclusive
-    frames: int  # frames per loop
-    loops: int
-    on_end: OnEnd
-    refreshes_per_frame: float  # exact when held whole; the mean when resampled
-    hold_refreshes: int | None  # None when resampled
-    total_refreshes: int
-    duration_s: float
-    warnings: tuple[str, ...]
-    owner: Controller | None = None  # the controller that armed it (None: the presenter itself)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PlayResult:
-    trial_id: TrialId
-    stimulus_id: str
-    target_vsync: int
-    t_target: float  # predicted onset time
-    late: bool  # `at` was already past; the onset is on the next vsync instead
-    warnings: tuple[str, ...]
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class CoreStatus:
     state: State
     resident: tuple[StimulusInfo, ...]
     loading: tuple[str, ...]
-    armed: ArmResult | None
+    armed: msg.ArmResult | None  # what `arm` answered, until the trial is played or disarmed
     trial_id: TrialId | None  # the trial playing (or scheduled)
     playing_stimulus_id: str | None
     frame: int | None  # the stimulus frame on screen (a trial's or a held one); None when blank
@@ -113,9 +91,30 @@ class CoreStatus:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class _Armed:
+    schedule: Schedule
+    result: msg.ArmResult
+    on_end: OnEnd
+    owner: Controller | None  # the controller that armed it (None: the presenter itself)
+
+    @property
+    def trial_id(self) -> TrialId:
+        return self.result.trial_id
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class _Hold:
     stimulus_id: str
     frame: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Next:
+    plan: FramePlan
+    run: TrialRun | None  # the trial whose frame the plan shows
+    ending: tuple[TrialRun, ...]  # trials whose frames leave the screen with this plan
+    hold: _Hold | None  # the held frame once this plan is made
+    completed: bool  # the running trial ends with this plan (its last frame was planned before)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,7 +132,7 @@ class PresenterCore:
         self._tracker = VsyncTracker(1.0 / config.refresh_hz)
         self._resident: dict[str, StimulusInfo] = {}
         self._loading: set[str] = set()
-        self._armed: tuple[Schedule, ArmResult] | None = None
+        self._armed: _Armed | None = None
         self._run: TrialRun | None = None
         self._stopping: list[TrialRun] = []
         self._hold: _Hold | None = None
@@ -164,7 +163,7 @@ class PresenterCore:
             state=self.state,
             resident=tuple(self._resident[key] for key in sorted(self._resident)),
             loading=tuple(sorted(self._loading)),
-            armed=None if self._armed is None else self._armed[1],
+            armed=None if self._armed is None else self._armed.result,
             trial_id=None if run is None else run.trial_id,
             playing_stimulus_id=None if run is None else run.stimulus_id,
             frame=self._frame_on_screen(),
@@ -174,7 +173,7 @@ class PresenterCore:
             last_t_flip=self._tracker.last_t_flip,
             flips=self._tracker.flips,
             missed_refreshes=self._tracker.missed_total,
-            owner=run.owner if run is not None else None if self._armed is None else self._armed[1].owner,
+            owner=run.owner if run is not None else None if self._armed is None else self._armed.owner,
         )
 
     # --- loading ----------------------------------------------------------------------------------
@@ -223,7 +222,7 @@ class PresenterCore:
             raise CoreError(f"unload {stimulus_id!r}: not loaded; loaded: {self._names()}", code=NOT_LOADED)
         if self._run is not None and self._run.stimulus_id == stimulus_id:
             raise CoreError(f"unload {stimulus_id!r}: trial {self._run.trial_id!r} is playing it; stop first", code=BUSY)
-        if self._armed is not None and self._armed[1].stimulus_id == stimulus_id:
+        if self._armed is not None and self._armed.schedule.stimulus_id == stimulus_id:
             raise CoreError(f"unload {stimulus_id!r}: it is armed; stop (disarm) or arm another first", code=BUSY)
         del self._resident[stimulus_id]
         if self._hold is not None and self._hold.stimulus_id == stimulus_id:
@@ -244,7 +243,7 @@ class PresenterCore:
         loops: int = 1,
         on_end: OnEnd = "blank",
         by: Controller | None = None,
-    ) -> ArmResult:
+    ) -> msg.ArmResult:
         """Prepare the next trial of controller `by` (replaces what it armed); refused while a trial
         plays, and over another controller's armed trial unless the config allows takeover.
 
@@ -257,7 +256,7 @@ class PresenterCore:
                 "stop it or wait for its trial.end",
                 code=BUSY,
             )
-        armed = None if self._armed is None else self._armed[1]
+        armed = self._armed
         if armed is not None and armed.owner is not None and by is not None and not armed.owner.same(by):
             if not self._config.allow_takeover:
                 raise CoreError(
@@ -279,22 +278,19 @@ class PresenterCore:
             end_frame=end_frame,
             loops=loops,
         )
-        result = ArmResult(
+        result = msg.ArmResult(
             trial_id=trial_id,
-            stimulus_id=stimulus_id,
+            stimulus=stimulus_id,
             start_frame=schedule.start_frame,
             end_frame=schedule.end_frame,
             frames=schedule.frames_per_loop,
             loops=schedule.loops,
-            on_end=on_end,
-            refreshes_per_frame=float(rate.refreshes_per_frame),
-            hold_refreshes=rate.hold_refreshes,
+            refreshes_per_frame=float(rate.refreshes_per_frame),  # the mean where resampled
             total_refreshes=schedule.total_refreshes,
             duration_s=schedule.duration_s,
             warnings=() if rate.warning is None else (rate.warning,),
-            owner=by,
         )
-        self._armed = (schedule, result)
+        self._armed = _Armed(schedule=schedule, result=result, on_end=on_end, owner=by)
         return result
 
     def play(
@@ -305,7 +301,7 @@ class PresenterCore:
         next_vsync: VsyncTarget,
         at: float | None = None,
         by: Controller | None = None,
-    ) -> PlayResult:
+    ) -> msg.PlayResult:
         """Start the armed trial on `next_vsync` (now) or on the vsync for `at`; consumes the arming.
 
         `trial_id`, when given, must be the armed trial's (a guard against playing the wrong trial);
@@ -315,7 +311,8 @@ class PresenterCore:
             raise CoreError(f"play: trial {self._run.trial_id!r} is playing", code=BUSY)
         if self._armed is None:
             raise CoreError("play: nothing is armed; arm a loaded stimulus first", code=NOT_ARMED)
-        schedule, armed = self._armed
+        armed = self._armed
+        schedule = armed.schedule
         if trial_id is not None and trial_id != armed.trial_id:
             raise CoreError(f"play trial {trial_id!r}: the armed trial is {armed.trial_id!r}", code=NOT_ARMED)
         check_owner("play", armed.trial_id, armed.owner, by=by, named=trial_id)
@@ -341,9 +338,9 @@ class PresenterCore:
             on_end=armed.on_end,
             owner=armed.owner,
         )
-        return PlayResult(
+        return msg.PlayResult(
             trial_id=armed.trial_id,
-            stimulus_id=schedule.stimulus_id,
+            t_receipt=t_received,
             target_vsync=target,
             t_target=next_vsync.time_of(target),
             late=bool(warnings),
@@ -379,7 +376,7 @@ class PresenterCore:
         Returns the stopped trial's id, None when none played. Another controller's armed or playing
         trial must be named (`trial_id`), or nothing changes (`not_owner`).
         """
-        current = self._run if self._run is not None else None if self._armed is None else self._armed[1]
+        current = self._run if self._run is not None else self._armed
         if current is not None:
             check_owner("blank", current.trial_id, current.owner, by=by, named=trial_id)
         self._hold = None
@@ -396,38 +393,31 @@ class PresenterCore:
         """What to draw for the vsync the next swap will land on."""
         if self._inflight is not None:
             raise CoreError(f"plan(vsync {target.vsync}): the previous plan was not flipped yet", code=BAD_STATE)
-        ending = list(self._stopping)
+        step = self._next(target)
         self._stopping.clear()
-        run = self._run
-        refresh = None if run is None else run.refresh_at(target.vsync)
-        if run is not None and refresh is not None and refresh >= run.schedule.total_refreshes:
-            ending.append(run)
-            self._run = run = None
-        for done in ending:
+        if step.completed:
+            self._run = None
+        for done in step.ending:
             done.end_plan_vsync = target.vsync
-            if done.on_end == "hold" and done.last_planned is not None:
-                self._hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
-        if run is not None and refresh is not None:
-            self._hold = None  # a new trial's frames replace a held frame
-            plan = self._frame_plan(run, target, refresh)
-        else:
-            run = None  # no trial, or its onset is still ahead
-            plan = self._idle_plan(target)
-        self._inflight = _Inflight(plan=plan, run=run, ending=tuple(ending))
-        self._last_plan = plan
-        return plan
+        self._hold = step.hold
+        if step.run is not None:
+            step.run.planned(step.plan)
+        self._inflight = _Inflight(plan=step.plan, run=step.run, ending=step.ending)
+        self._last_plan = step.plan
+        return step.plan
 
-    def peek(self, target: VsyncTarget) -> FramePlan | None:
-        """What `plan(target)` will return for the vsync after the plan in flight, if that plan flips
-        on its vsync and no command comes first; None unless it is a frame of the running trial.
-        Changes nothing: the service draws it ahead, and draws again should the real plan differ."""
-        run = self._run
-        if run is None or self._stopping:
+    def peek(self, target: VsyncTarget) -> FramePlan:
+        """What `plan(target)` will return if no command comes first and, while a plan is in flight
+        (`target` is then a later vsync), that plan flips on its vsync. Changes nothing: the scheduler
+        draws it ahead, and draws again should the real plan differ."""
+        return self._next(target).plan
+
+    def peek_onset(self, target: VsyncTarget) -> FramePlan | None:
+        """What `plan(target)` will return if the armed trial is played now to start on `target`
+        (its first frame); None when nothing is armed. Changes nothing."""
+        if self._armed is None:
             return None
-        ahead = run.refresh_ahead(target.vsync)
-        if ahead is None or ahead[0] >= run.schedule.total_refreshes:
-            return None
-        return self._make_frame_plan(run, target, ahead[0], onset=ahead[1])
+        return self._frame_plan(self._armed.trial_id, self._armed.schedule, target, 0, onset=True)
 
     def record_flip(self, flip: Flip) -> tuple[CoreEvent, ...]:
         """The planned frame reached the screen; returns the events to publish, in order."""
@@ -445,21 +435,37 @@ class PresenterCore:
 
     # --- helpers ------------------------------------------------------------------------------------
 
-    def _frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int) -> FramePlan:
-        position = run.schedule.position_at(refresh)
-        run.last_planned = (position, run.schedule.frame_of(position))
-        return self._make_frame_plan(run, target, refresh, onset=run.onset_vsync is None)
+    def _next(self, target: VsyncTarget) -> _Next:
+        """The plan for `target` and what making it changes, computed without changing anything."""
+        ending = list(self._stopping)
+        run = self._run
+        ahead = None if run is None else run.refresh_for(target.vsync)
+        completed = False
+        if run is not None and ahead is not None and ahead[0] >= run.schedule.total_refreshes:
+            ending.append(run)
+            run, completed = None, True
+        hold = self._hold
+        for done in ending:
+            if done.on_end == "hold" and done.last_planned is not None:
+                hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
+        if run is None or ahead is None:  # no trial, or its onset is still ahead
+            plan = self._idle_plan(target, hold)
+            return _Next(plan=plan, run=None, ending=tuple(ending), hold=hold, completed=completed)
+        refresh, onset = ahead
+        plan = self._frame_plan(run.trial_id, run.schedule, target, refresh, onset=onset)
+        return _Next(plan=plan, run=run, ending=tuple(ending), hold=None, completed=False)  # frames replace a hold
 
-    def _make_frame_plan(self, run: TrialRun, target: VsyncTarget, refresh: int, *, onset: bool) -> FramePlan:
-        schedule = run.schedule
+    def _frame_plan(
+        self, trial_id: TrialId, schedule: Schedule, target: VsyncTarget, refresh: int, *, onset: bool
+    ) -> FramePlan:
         position = schedule.position_at(refresh)
         frame = schedule.frame_of(position)
         return FramePlan(
             vsync=target.vsync,
             t_target=target.t_predicted,
             content="frame",
-            stimulus_id=run.stimulus_id,
-            trial_id=run.trial_id,
+            stimulus_id=schedule.stimulus_id,
+            trial_id=trial_id,
             left_frame=frame,
             right_frame=frame,
             position=position,
@@ -469,8 +475,7 @@ class PresenterCore:
             fixation=self._fixation,
         )
 
-    def _idle_plan(self, target: VsyncTarget) -> FramePlan:
-        hold = self._hold
+    def _idle_plan(self, target: VsyncTarget, hold: _Hold | None) -> FramePlan:
         if hold is None:
             return FramePlan(vsync=target.vsync, t_target=target.t_predicted, content="blank", fixation=self._fixation)
         return FramePlan(

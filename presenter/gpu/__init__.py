@@ -11,7 +11,6 @@ Surfaces are the physical buffers of the output mode (`settings.surface_names`):
 
 from presenter.gpu.colour import ANAGLYPH_MODES, AnaglyphMode, anaglyph_matrices, yuv_to_rgb
 from presenter.gpu.compositor import Compositor, Surface
-from presenter.gpu.geometry import COMBINED_MODES, EyeRegion, Rect, eye_regions, image_rect
 from presenter.gpu.overlays import (
     CORNERS,
     Corner,
@@ -19,9 +18,7 @@ from presenter.gpu.overlays import (
     OverlayState,
     PhotodiodePatch,
     fixation_spot,
-    photodiode_white,
 )
-from presenter.gpu.plan import LayerRef, StereoPlan, plan_from_frame_plan
 from presenter.gpu.preload import PreloadTask, preload
 from presenter.gpu.quadbuffer import (
     GL_BACK_LEFT,
@@ -40,6 +37,7 @@ from presenter.gpu.residency import (
     layers_per_chunk,
     stimulus_gpu_bytes,
 )
+from presenter.gpu.screen_regions import COMBINED_MODES, EyeRegion, Rect, eye_regions, image_rect
 from presenter.gpu.settings import (
     OUTPUT_MODES,
     CompositorSettings,
@@ -49,6 +47,7 @@ from presenter.gpu.settings import (
     RowParity,
     budget_bytes_from_rig,
 )
+from presenter.gpu.stereo_plan import LayerRef, StereoPlan, plan_from_frame_plan
 
 __all__ = [
     "ANAGLYPH_MODES",
@@ -88,7 +87,6 @@ __all__ = [
     "has_stereo_visual",
     "image_rect",
     "layers_per_chunk",
-    "photodiode_white",
     "plan_from_frame_plan",
     "preload",
     "quad_buffer_surfaces",

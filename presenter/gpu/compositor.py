@@ -22,7 +22,10 @@ from typing import Any
 
 from presenter.errors import OutputError
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
-from presenter.gpu.geometry import (
+from presenter.gpu.overlays import OverlayPainter
+from presenter.gpu.programs import Programs, unbind_framebuffer
+from presenter.gpu.residency import Residency
+from presenter.gpu.screen_regions import (
     COMBINED_MODES,
     EyeRegion,
     Rect,
@@ -33,11 +36,8 @@ from presenter.gpu.geometry import (
     photodiode_rect,
     tag_rect,
 )
-from presenter.gpu.overlays import OverlayPainter
-from presenter.gpu.plan import StereoPlan
-from presenter.gpu.programs import Programs, unbind_framebuffer
-from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ColorMatrix, ColorRange, Eye, PlaneFormat
 
 __all__ = ["Compositor", "Surface"]

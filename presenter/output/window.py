@@ -35,12 +35,12 @@ import numpy as np
 
 from presenter.errors import OutputError
 from presenter.gpu.compositor import Compositor, Surface
-from presenter.gpu.plan import StereoPlan
 from presenter.gpu.preload import preload
 from presenter.gpu.programs import unbind_framebuffer
 from presenter.gpu.quadbuffer import quad_buffer_surfaces
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import FrameSource
 from presenter.output.displays import MonitorInfo, read_monitors
 from presenter.output.glfw_windows import (

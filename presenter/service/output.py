@@ -2,9 +2,10 @@
 
 An output holds the GL context's stimuli (`residency`), draws a `StereoPlan` into the image that the
 next `present()` shows (`render`), and optionally into a second, *standby* image (`render_standby`)
-that `promote_standby()` makes the shown one. The loop uses the standby image to keep the armed
-trial's first frame drawn ahead of time, so that a `play` read just before a vsync still starts on
-it however long drawing takes (see `presenter.service.server`). The clock calls `present()` inside
+that `promote_standby()` makes the shown one. The scheduler uses the standby image to keep the armed
+trial's first frame, or a playing trial's next frame, drawn ahead of time, so that a `play` read just
+before a vsync still starts on it however long drawing takes (see `presenter.core.scheduler`). The
+clock calls `present()` inside
 its `swap()`; `finish()` waits until drawing is done; `read_back()` returns what was presented last,
 by surface name (for `--verify-tags` and selftest); outputs that cannot read back return None.
 
@@ -18,6 +19,8 @@ standby framebuffer in `present`).
 
 `OffscreenServiceOutput` draws into two sets of RGBA8 framebuffers (one per surface of the mode each)
 on a standalone EGL context (or a given one: the test suite's shared context, never released here).
+`OutputPort` carries out the scheduler's drawing decisions on an output: the part of a
+`presenter.core.LoopPort` that the service, the selftest and the preview share.
 """
 
 from __future__ import annotations
@@ -28,12 +31,13 @@ from typing import Protocol
 
 import numpy as np
 
-from presenter.gpu.plan import StereoPlan
+from presenter.core import FramePlan, Image
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
 from presenter.output.offscreen import OffscreenGL, SurfaceSet
 
-__all__ = ["OffscreenServiceOutput", "ServiceOutput"]
+__all__ = ["OffscreenServiceOutput", "OutputPort", "ServiceOutput"]
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +70,37 @@ class ServiceOutput(Protocol):
     def read_back(self) -> Mapping[str, np.ndarray] | None: ...
 
     def close(self) -> None: ...
+
+
+class OutputPort:
+    """The drawing half of a `presenter.core.LoopPort`: the scheduler's images are this output's."""
+
+    def __init__(self, output: ServiceOutput) -> None:
+        self.output = output
+
+    @property
+    def supports_standby(self) -> bool:
+        return self.output.supports_standby
+
+    @property
+    def keeps_images(self) -> bool:
+        return self.output.keeps_images
+
+    def draw(self, image: Image, plan: FramePlan) -> None:
+        """`plan`'s picture into the shown or the standby image, drawn now (not when the next refresh
+        flushes: llvmpipe draws on flush)."""
+        stereo = plan_from_frame_plan(plan)
+        if image == "shown":
+            self.output.render(stereo)
+        else:
+            self.output.render_standby(stereo)
+        self.output.finish()
+
+    def promote(self) -> None:
+        self.output.promote_standby()
+
+    def image_final(self, plan: FramePlan) -> None:
+        pass
 
 
 class OffscreenServiceOutput(OffscreenGL):

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from presenter.errors import StimulusError
-from presenter.gpu.plan import StereoPlan
 from presenter.gpu.preload import PreloadTask, preload
 from presenter.gpu.residency import (
     CHUNK_BYTES,
@@ -19,6 +18,7 @@ from presenter.gpu.residency import (
     stimulus_gpu_bytes,
 )
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource, PlaneFormat
 from presenter.output.offscreen import OffscreenOutput
 from protocol.testpattern import decode_tag
