@@ -1,17 +1,17 @@
 """The authoring package's exception tree.
 
-    AuthoringError
-    ├── CalibrationError   a calibration input that cannot constrain the camera model
-    ├── TrackingError      marks, splines or propagation settings that cannot be used
-    ├── ModelError         an articulated model or DOF table that cannot be read or is invalid
-    ├── AnimationError     keyframes, tracks or warps that are invalid
-    ├── ProjectError       an authoring project file that cannot be read or written
-    ├── CatalogError       a catalog entry whose media cannot be probed, or a catalog command's bad input
-    ├── MovieError         a recorded stereo movie that cannot be found, read or decoded
-    ├── RenderError        a scene file, camera or render setting that cannot be rendered
-    ├── BatchError         a batch spec that cannot be read, or a variant that cannot be built
-    ├── AcquisitionError   a capture source that cannot be opened or read, or a recording that cannot be paired
-    └── ExportError        frames or settings that cannot be written as a stimulus (authoring.export.errors)
+AuthoringError
+├── CalibrationError   a calibration input that cannot constrain the camera model
+├── TrackingError      marks, splines or propagation settings that cannot be used
+├── ModelError         an articulated model or DOF table that cannot be read or is invalid
+├── AnimationError     keyframes, tracks or warps that are invalid
+├── ProjectError       an authoring project file that cannot be read or written
+├── CatalogError       a catalog entry whose media cannot be probed, or a catalog command's bad input
+├── MovieError         a recorded stereo movie that cannot be found, read or decoded
+├── RenderError        a scene file, camera or render setting that cannot be rendered
+├── BatchError         a batch spec that cannot be read, or a variant that cannot be built
+├── AcquisitionError   a capture source that cannot be opened or read, or a recording that cannot be paired
+└── ExportError        frames or settings that cannot be written as a stimulus (authoring.export.errors)
 """
 
 from __future__ import annotations

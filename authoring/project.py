@@ -171,23 +171,35 @@ def _source_from_json(obj: Any, where: str) -> SourceMovie | None:
     size_ok = isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and v > 0 for v in size)
     _need(size is None or size_ok, where, f"image_size = {size!r}: expected [W, H], two positive integers")
     fps = d.get("fps")
-    _need(fps is None or (isinstance(fps, (int, float)) and fps > 0), where,
-          f"fps = {fps!r}: expected a positive number")
+    _need(
+        fps is None or (isinstance(fps, (int, float)) and fps > 0), where, f"fps = {fps!r}: expected a positive number"
+    )
     count = d.get("frame_count")
-    _need(count is None or (isinstance(count, int) and count >= 0), where,
-          f"frame_count = {count!r}: expected an integer >= 0")
+    _need(
+        count is None or (isinstance(count, int) and count >= 0),
+        where,
+        f"frame_count = {count!r}: expected an integer >= 0",
+    )
     for key in ("movie", "layout", "catalog"):
         _need(d.get(key) is None or isinstance(d[key], str), where, f"{key} = {d.get(key)!r}: expected a string")
-    return SourceMovie(movie=d.get("movie"), layout=d.get("layout"), catalog=d.get("catalog"),
-                       fps=None if fps is None else float(fps),
-                       frame_count=count, image_size=None if size is None else (size[0], size[1]))
+    return SourceMovie(
+        movie=d.get("movie"),
+        layout=d.get("layout"),
+        catalog=d.get("catalog"),
+        fps=None if fps is None else float(fps),
+        frame_count=count,
+        image_size=None if size is None else (size[0], size[1]),
+    )
 
 
 def _correspondences_from_json(obj: Any, where: str) -> Correspondences:
     d = _keys(obj, {"image_size", "points"}, where)
     size: Any = d.get("image_size")
-    _need(isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) for v in size), where,
-          f"image_size = {size!r}: expected [W, H]")
+    _need(
+        isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) for v in size),
+        where,
+        f"image_size = {size!r}: expected [W, H]",
+    )
     points: Any = d.get("points")
     _need(isinstance(points, list), where, "points: expected a list of {'xyz': [x, y, z], 'uv': [u, v]}")
     try:
@@ -217,9 +229,17 @@ def _features_from_json(obj: Any, where: str) -> tuple[MarkSet, dict[str, Spline
             eye: Any = md.get("eye")
             _need(isinstance(uv, list) and len(uv) == 2, f"{here} mark {i}", f"uv = {uv!r}: expected [u, v]")
             try:
-                marks.append(Mark(feature=name, frame=frame, eye=eye, uv=(uv[0], uv[1]),
-                                  source=md.get("source", "manual"), trusted=bool(md.get("trusted", True)),
-                                  note=str(md.get("note", ""))))
+                marks.append(
+                    Mark(
+                        feature=name,
+                        frame=frame,
+                        eye=eye,
+                        uv=(uv[0], uv[1]),
+                        source=md.get("source", "manual"),
+                        trusted=bool(md.get("trusted", True)),
+                        note=str(md.get("note", "")),
+                    )
+                )
             except AuthoringError as exc:
                 raise ProjectError(f"{here} mark {i}: {exc}") from exc
     try:
@@ -230,14 +250,23 @@ def _features_from_json(obj: Any, where: str) -> tuple[MarkSet, dict[str, Spline
 
 def _upgrade(obj: dict[str, Any], where: str) -> dict[str, Any]:
     version: Any = obj.get("schema_version")
-    _need(isinstance(version, int) and not isinstance(version, bool), where,
-          f"schema_version = {version!r}: expected an integer (this mirrorstim writes {CURRENT_VERSION})")
-    _need(version <= CURRENT_VERSION, where,
-          f"schema_version {version} is newer than this mirrorstim reads (up to {CURRENT_VERSION}): upgrade mirrorstim")
+    _need(
+        isinstance(version, int) and not isinstance(version, bool),
+        where,
+        f"schema_version = {version!r}: expected an integer (this mirrorstim writes {CURRENT_VERSION})",
+    )
+    _need(
+        version <= CURRENT_VERSION,
+        where,
+        f"schema_version {version} is newer than this mirrorstim reads (up to {CURRENT_VERSION}): upgrade mirrorstim",
+    )
     while version < CURRENT_VERSION:
-        _need(version in MIGRATIONS, where,
-              f"schema_version {version} cannot be read: this mirrorstim upgrades versions "
-              f"{sorted(MIGRATIONS) or 'none'} to {CURRENT_VERSION}")
+        _need(
+            version in MIGRATIONS,
+            where,
+            f"schema_version {version} cannot be read: this mirrorstim upgrades versions "
+            f"{sorted(MIGRATIONS) or 'none'} to {CURRENT_VERSION}",
+        )
         obj = MIGRATIONS[version](obj)
         version += 1
         obj["schema_version"] = version
@@ -248,8 +277,9 @@ def _upgrade(obj: dict[str, Any], where: str) -> dict[str, Any]:
 def from_json(obj: Any, where: str = "project") -> Project:
     """A `Project` from its JSON object (any supported version)."""
     _need(isinstance(obj, dict), where, "expected a JSON object")
-    _need(obj.get("format") == FORMAT, where,
-          f"format = {obj.get('format')!r}: expected {FORMAT!r} (not a project file?)")
+    _need(
+        obj.get("format") == FORMAT, where, f"format = {obj.get('format')!r}: expected {FORMAT!r} (not a project file?)"
+    )
     obj = _upgrade(dict(obj), where)
     d = _keys(obj, _TOP_KEYS, where)
     cameras = _eye_map(d.get("cameras"), f"{where} cameras")
@@ -258,13 +288,21 @@ def from_json(obj: Any, where: str = "project") -> Project:
             camera_from_json(cam, f"{where} camera {eye!r}")
         except AuthoringError as exc:
             raise ProjectError(str(exc)) from exc
-    corr = {eye: _correspondences_from_json(c, f"{where} correspondences {eye!r}")
-            for eye, c in _eye_map(d.get("correspondences"), f"{where} correspondences").items()}
+    corr = {
+        eye: _correspondences_from_json(c, f"{where} correspondences {eye!r}")
+        for eye, c in _eye_map(d.get("correspondences"), f"{where} correspondences").items()
+    }
     marks, splines = _features_from_json(d.get("features", {}), f"{where} features")
     animation = d.get("animation", {})
     _need(isinstance(animation, dict), where, f"animation: expected an object, got {type(animation).__name__}")
-    return Project(source=_source_from_json(d.get("source"), f"{where} source"), cameras=cameras,
-                   correspondences=corr, marks=marks, splines=splines, animation=animation)
+    return Project(
+        source=_source_from_json(d.get("source"), f"{where} source"),
+        cameras=cameras,
+        correspondences=corr,
+        marks=marks,
+        splines=splines,
+        animation=animation,
+    )
 
 
 def to_json(project: Project) -> dict[str, Any]:
@@ -273,22 +311,38 @@ def to_json(project: Project) -> dict[str, Any]:
     for name in sorted(set(project.marks.features()) | set(project.splines)):
         features[name] = {
             "spline": project.spline_of(name),
-            "marks": [{"frame": m.frame, "eye": m.eye, "uv": list(m.uv), "source": m.source,
-                       "trusted": m.trusted, "note": m.note} for m in project.marks.of(name)],
+            "marks": [
+                {
+                    "frame": m.frame,
+                    "eye": m.eye,
+                    "uv": list(m.uv),
+                    "source": m.source,
+                    "trusted": m.trusted,
+                    "note": m.note,
+                }
+                for m in project.marks.of(name)
+            ],
         }
     src = project.source
     return {
         "format": FORMAT,
         "schema_version": CURRENT_VERSION,
-        "source": None if src is None else {
-            "movie": src.movie, "layout": src.layout, "catalog": src.catalog, "fps": src.fps,
+        "source": None
+        if src is None
+        else {
+            "movie": src.movie,
+            "layout": src.layout,
+            "catalog": src.catalog,
+            "fps": src.fps,
             "frame_count": src.frame_count,
             "image_size": None if src.image_size is None else list(src.image_size),
         },
         "cameras": {eye: dict(obj) for eye, obj in sorted(project.cameras.items())},
         "correspondences": {
-            eye: {"image_size": list(c.image_size),
-                  "points": [{"xyz": x.tolist(), "uv": u.tolist()} for x, u in zip(c.xyz, c.uv, strict=True)]}
+            eye: {
+                "image_size": list(c.image_size),
+                "points": [{"xyz": x.tolist(), "uv": u.tolist()} for x, u in zip(c.xyz, c.uv, strict=True)],
+            }
             for eye, c in sorted(project.correspondences.items())
         },
         "features": features,

@@ -113,7 +113,9 @@ def main() -> int:
         print(json.dumps(result))
         return 0
     print(f"batch of {variants} variants x {frames} frames (768x288, M-JPEG), {os.cpu_count()} CPUs")
-    print("| round | workers | seconds | variants/s | pairs/s | start-up s | cores the workers used | variants per CPU s | load after |")
+    print(
+        "| round | workers | seconds | variants/s | pairs/s | start-up s | cores the workers used | variants per CPU s | load after |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for i, run in enumerate(runs):
         print(f"| {i // 2 + 1} | {run['workers']} | {run['seconds']:.2f} | {run['variants_per_s']:.3f} | "

@@ -46,14 +46,21 @@ NOISE_PX = 0.5
 HELD_OUT = 50
 
 
-def _look_at(position: np.ndarray, target: np.ndarray, fov_deg: float, pp: tuple[float, float], roll_deg: float) -> Camera:
+def _look_at(
+    position: np.ndarray, target: np.ndarray, fov_deg: float, pp: tuple[float, float], roll_deg: float
+) -> Camera:
     z = target - position
     z /= np.linalg.norm(z)
     x = np.cross([0.0, -1.0, 0.0], z)
     x /= np.linalg.norm(x)
     rot = pj.rotation_from_rotvec(np.array([0.0, 0.0, math.radians(roll_deg)])) @ np.stack([x, np.cross(z, x), z])
-    return Camera(image_size=SIZE, fov_deg=fov_deg, principal_point=pp,
-                  euler_deg=tuple(np.degrees(pj.euler_from_rotation(rot))), position=tuple(position))
+    return Camera(
+        image_size=SIZE,
+        fov_deg=fov_deg,
+        principal_point=pp,
+        euler_deg=tuple(np.degrees(pj.euler_from_rotation(rot))),
+        position=tuple(position),
+    )
 
 
 def trial_setup(seed: int, n_points: int = 12) -> dict[str, Any]:
@@ -62,8 +69,13 @@ def trial_setup(seed: int, n_points: int = 12) -> dict[str, Any]:
     centre = rng.normal(0.0, 0.01, 3)
     base = np.array([0.0, 0.05, 0.8]) + rng.normal(0.0, 0.02, 3)
     cams = [
-        _look_at(base + [side * 0.06, 0.0, 0.0], centre, float(rng.uniform(40, 50)),
-                 (383.5 + rng.uniform(-8, 8), 287.5 + rng.uniform(-8, 8)), float(rng.normal(0, 1)))
+        _look_at(
+            base + [side * 0.06, 0.0, 0.0],
+            centre,
+            float(rng.uniform(40, 50)),
+            (383.5 + rng.uniform(-8, 8), 287.5 + rng.uniform(-8, 8)),
+            float(rng.normal(0, 1)),
+        )
         for side in (-1.0, 1.0)
     ]
     obj = centre + rng.uniform(-0.1, 0.1, (n_points, 3))
@@ -85,8 +97,14 @@ def _timed(fn: Any, *args: Any) -> tuple[Any, float]:
 
 def _cv2_calibrate(obj: np.ndarray, uv: np.ndarray) -> None:
     guess = np.array([[700.0, 0.0, 383.5], [0.0, 700.0, 287.5], [0.0, 0.0, 1.0]])
-    flags = (cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_ASPECT_RATIO | cv2.CALIB_ZERO_TANGENT_DIST
-             | cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3)
+    flags = (
+        cv2.CALIB_USE_INTRINSIC_GUESS
+        | cv2.CALIB_FIX_ASPECT_RATIO
+        | cv2.CALIB_ZERO_TANGENT_DIST
+        | cv2.CALIB_FIX_K1
+        | cv2.CALIB_FIX_K2
+        | cv2.CALIB_FIX_K3
+    )
     cv2.calibrateCamera([obj.astype(np.float32)], [uv.astype(np.float32)], SIZE, guess, np.zeros(5), flags=flags)
 
 
@@ -107,7 +125,9 @@ REFINEMENTS: dict[str, tuple[int | None, bool, bool]] = {
 }
 
 
-def _refined_cameras(t: dict[str, Any], seed: int, fits: list[Any], n_matches: int, pp: bool, base: bool) -> list[Camera]:
+def _refined_cameras(
+    t: dict[str, Any], seed: int, fits: list[Any], n_matches: int, pp: bool, base: bool
+) -> list[Camera]:
     """The trial's pair refined with what a lab could add: matches of other scene points, priors."""
     rng = np.random.default_rng([seed, 77])  # its own stream: trial_setup's draws are untouched
     centre = 0.5 * (t["obj"].min(axis=0) + t["obj"].max(axis=0))
@@ -115,13 +135,25 @@ def _refined_cameras(t: dict[str, Any], seed: int, fits: list[Any], n_matches: i
     scene_uv = [c.project(scene) + rng.normal(0, NOISE_PX, (n_matches, 2)) for c in t["cams"]]
     true_base = float(np.linalg.norm(np.subtract(t["cams"][0].position, t["cams"][1].position)))
     measured = true_base + float(np.random.default_rng([seed, 88]).normal(0.0, BASELINE_SIGMA_M))
-    priors = CalibrationPriors(click_noise_px=NOISE_PX, principal_point_sigma_px=PP_SIGMA_PX if pp else None,
-                               baseline_m=measured if base else None, baseline_sigma_m=BASELINE_SIGMA_M if base else None)
+    priors = CalibrationPriors(
+        click_noise_px=NOISE_PX,
+        principal_point_sigma_px=PP_SIGMA_PX if pp else None,
+        baseline_m=measured if base else None,
+        baseline_sigma_m=BASELINE_SIGMA_M if base else None,
+    )
     if n_matches == 0 and not base:
         return [refine_calibration(fits[k], t["obj"], t["uv_cal"][k], priors).camera for k in range(2)]
-    ref = refine_stereo(fits[0], fits[1], t["obj"], t["uv_cal"][0], t["obj"], t["uv_cal"][1],
-                        scene_uv_left=scene_uv[0] if n_matches else None,
-                        scene_uv_right=scene_uv[1] if n_matches else None, priors=priors)
+    ref = refine_stereo(
+        fits[0],
+        fits[1],
+        t["obj"],
+        t["uv_cal"][0],
+        t["obj"],
+        t["uv_cal"][1],
+        scene_uv_left=scene_uv[0] if n_matches else None,
+        scene_uv_right=scene_uv[1] if n_matches else None,
+        priors=priors,
+    )
     return [ref.left.camera, ref.right.camera]
 
 
@@ -140,8 +172,11 @@ def run_refinements(trials: int, n_matches: int) -> dict[str, float]:
 
 
 def run(trials: int, paper_trials: int, sweep_trials: int) -> dict[str, Any]:
-    opts = {"fast": CalibrationOptions(), "paper": CalibrationOptions(method="paper"),
-            "fixed_pp": CalibrationOptions(fix_principal_point=True)}
+    opts = {
+        "fast": CalibrationOptions(),
+        "paper": CalibrationOptions(method="paper"),
+        "fixed_pp": CalibrationOptions(fix_principal_point=True),
+    }
     err_true, err_est, err_fixed, err_paper, err_true_paper, predicted_ratio = [], [], [], [], [], []
     paper_warned = 0
     times: dict[str, list[float]] = {"fast": [], "paper": [], "opencv": []}
@@ -156,11 +191,18 @@ def run(trials: int, paper_trials: int, sweep_trials: int) -> dict[str, Any]:
             times["opencv"].append(_timed(_cv2_calibrate, t["obj"], t["uv_cal"][k])[1])
         err_true.append(_errors(t, t["cams"]))
         err_est.append(_errors(t, [f.camera for f in fits]))
-        err_fixed.append(_errors(t, [calibrate(t["obj"], t["uv_cal"][k], SIZE, opts["fixed_pp"]).camera for k in range(2)]))
+        err_fixed.append(
+            _errors(t, [calibrate(t["obj"], t["uv_cal"][k], SIZE, opts["fixed_pp"]).camera for k in range(2)])
+        )
         centre = 0.5 * (t["obj"].min(axis=0) + t["obj"].max(axis=0))
-        with_cal = predicted_stereo_error(fits[0].camera, fits[1].camera, centre, click_noise_px=NOISE_PX,
-                                          left_covariance=fits[0].parameter_covariance,
-                                          right_covariance=fits[1].parameter_covariance)
+        with_cal = predicted_stereo_error(
+            fits[0].camera,
+            fits[1].camera,
+            centre,
+            click_noise_px=NOISE_PX,
+            left_covariance=fits[0].parameter_covariance,
+            right_covariance=fits[1].parameter_covariance,
+        )
         predicted_ratio.append(with_cal.rms_m / with_cal.click_rms_m)
         if seed < paper_trials:
             paper = []
@@ -224,7 +266,9 @@ def run(trials: int, paper_trials: int, sweep_trials: int) -> dict[str, Any]:
         "triangulation_points_per_s": {k: n_tri / v for k, v in tri.items()},
     }
     if err_paper:
-        out["error_ratio_paper"] = float(np.median(np.concatenate(err_paper)) / np.median(np.concatenate(err_true_paper)))
+        out["error_ratio_paper"] = float(
+            np.median(np.concatenate(err_paper)) / np.median(np.concatenate(err_true_paper))
+        )
     out["targets"] = {
         "error_ratio_le_1.10": out["error_ratio_fast"] <= 1.10,
         "error_ratio_le_1.10_opt_in_matches_pp_baseline": None,
@@ -246,8 +290,10 @@ def _refinement_rows(r: dict[str, Any]) -> list[tuple[str, str]]:
         "matches_pp_prior": f"opt-in: {m} matches + pp prior",
         "matches_pp_baseline_priors": f"opt-in: {m} matches + pp + baseline",
     }
-    return [(labels[k], f"{v:.3f}" + ("  (target <= 1.10)" if k == "matches_pp_baseline_priors" else ""))
-            for k, v in ref.items()]
+    return [
+        (labels[k], f"{v:.3f}" + ("  (target <= 1.10)" if k == "matches_pp_baseline_priors" else ""))
+        for k, v in ref.items()
+    ]
 
 
 def _table(r: dict[str, Any]) -> str:
@@ -261,13 +307,25 @@ def _table(r: dict[str, Any]) -> str:
         ("ratio, paper's method", f"{r.get('error_ratio_paper', float('nan')):.3f}"),
         ("ratio predicted at the centre (1st order)", f"{r['error_ratio_predicted_at_centre']:.3f}"),
         ("ratio, principal point fixed at centre", f"{r['error_ratio_fixed_principal_point']:.3f}"),
-        ("ratio with 24 / 48 points", f"{r['error_ratio_by_points']['24']:.3f} / {r['error_ratio_by_points']['48']:.3f}"),
+        (
+            "ratio with 24 / 48 points",
+            f"{r['error_ratio_by_points']['24']:.3f} / {r['error_ratio_by_points']['48']:.3f}",
+        ),
         *_refinement_rows(r),
         ("calibration, fast (median / max)", f"{ms['fast']:.2f} / {mx['fast']:.2f} ms per camera  (target < 50)"),
-        ("calibration, paper (median / max)", f"{ms.get('paper', float('nan')):.0f} / {mx.get('paper', float('nan')):.0f} ms per camera"),
-        ("calibration, cv2.calibrateCamera", f"{ms['opencv']:.2f} ms per camera (fast / cv2 = {ms['fast'] / ms['opencv']:.1f}x)"),
+        (
+            "calibration, paper (median / max)",
+            f"{ms.get('paper', float('nan')):.0f} / {mx.get('paper', float('nan')):.0f} ms per camera",
+        ),
+        (
+            "calibration, cv2.calibrateCamera",
+            f"{ms['opencv']:.2f} ms per camera (fast / cv2 = {ms['fast'] / ms['opencv']:.1f}x)",
+        ),
         ("paper vs fast, max position gap", f"{r['paper_vs_fast_max_position_gap_m'] * 1000:.4f} mm"),
-        ("paper: cameras with a minima warning", f"{r['paper_cameras_with_ambiguity_warning']} of {2 * r['paper_trials']}"),
+        (
+            "paper: cameras with a minima warning",
+            f"{r['paper_cameras_with_ambiguity_warning']} of {2 * r['paper_trials']}",
+        ),
         ("identical across runs", str(r["deterministic"])),
         ("triangulation, paper + refinement", f"{tri['paper_refined']:,.0f} points/s"),
         ("triangulation, paper iterative", f"{tri['paper_iterative']:,.0f} points/s"),
@@ -276,8 +334,9 @@ def _table(r: dict[str, Any]) -> str:
     ]
     width = max(len(k) for k, _ in rows)
     lines = [f"{k:<{width}}  {v}" for k, v in rows]
-    lines.append("targets: " + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in r["targets"].items()
-                                         if v is not None))
+    lines.append(
+        "targets: " + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in r["targets"].items() if v is not None)
+    )
     return "\n".join(lines)
 
 
@@ -286,8 +345,12 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=200)
     parser.add_argument("--paper-trials", type=int, default=20, help="trials also calibrated by the paper's method")
     parser.add_argument("--sweep-trials", type=int, default=50, help="trials per point count of the sweep")
-    parser.add_argument("--refine-trials", type=int, default=None,
-                        help="trials of the opt-in joint refinements (default: --trials; 0: skip)")
+    parser.add_argument(
+        "--refine-trials",
+        type=int,
+        default=None,
+        help="trials of the opt-in joint refinements (default: --trials; 0: skip)",
+    )
     parser.add_argument("--matches", type=int, default=100, help="stereo matches per trial for the refinements")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     args = parser.parse_args()
@@ -296,8 +359,14 @@ def main() -> None:
     refine_trials = args.trials if args.refine_trials is None else args.refine_trials
     if refine_trials > 0:
         ratios = run_refinements(refine_trials, args.matches)
-        result["refine_trials"], result["opt_in_matches"], result["error_ratio_opt_in"] = refine_trials, args.matches, ratios
-        result["targets"]["error_ratio_le_1.10_opt_in_matches_pp_baseline"] = ratios["matches_pp_baseline_priors"] <= 1.10
+        result["refine_trials"], result["opt_in_matches"], result["error_ratio_opt_in"] = (
+            refine_trials,
+            args.matches,
+            ratios,
+        )
+        result["targets"]["error_ratio_le_1.10_opt_in_matches_pp_baseline"] = (
+            ratios["matches_pp_baseline_priors"] <= 1.10
+        )
     else:
         del result["targets"]["error_ratio_le_1.10_opt_in_matches_pp_baseline"]
     print(json.dumps(result, indent=2) if args.json else _table(result))

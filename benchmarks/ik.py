@@ -58,7 +58,12 @@ def sequence(model: Model, frames: int, seed: int) -> tuple[np.ndarray, np.ndarr
 
 
 def run_solver(
-    model: Model, goals: np.ndarray, roots: np.ndarray, solver: str, frames: int, active: list[str] | None = None,
+    model: Model,
+    goals: np.ndarray,
+    roots: np.ndarray,
+    solver: str,
+    frames: int,
+    active: list[str] | None = None,
     start: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Warm-started solves of the first `frames` frames; per-frame seconds, cost, iterations, converged."""
@@ -66,7 +71,9 @@ def run_solver(
     seconds, cost, iterations, converged, solutions = [], [], [], [], []
     for f in range(frames):
         t0 = time.perf_counter()  # the frame's whole cost: building the problem, solving, the report
-        problem = IKProblem(model, dict(zip(model.tips, goals[f], strict=True)), world_from_model=roots[f], active=active)
+        problem = IKProblem(
+            model, dict(zip(model.tips, goals[f], strict=True)), world_from_model=roots[f], active=active
+        )
         result = solve(problem, solver=solver, start=x)  # type: ignore[arg-type]
         seconds.append(time.perf_counter() - t0)
         x = result.dofs_rad
@@ -100,9 +107,15 @@ def dof_scaling(
         q = q_true[:frames].copy()
         idle = np.array([n not in active for n in model.dofs.names])
         q[:, idle] = model.dofs.rest()[idle]
-        goals = kin.tips(q, roots[:frames]) + np.random.default_rng(seed + 1).normal(0, NOISE_M, (frames, len(model.tips), 3))
+        goals = kin.tips(q, roots[:frames]) + np.random.default_rng(seed + 1).normal(
+            0, NOISE_M, (frames, len(model.tips), 3)
+        )
         fast = run_solver(model, goals, roots, "fast", frames, active)
-        row: dict[str, Any] = {"chains": label, "dofs": len(active), "fast_median_ms": float(np.median(fast["seconds"]) * 1e3)}
+        row: dict[str, Any] = {
+            "chains": label,
+            "dofs": len(active),
+            "fast_median_ms": float(np.median(fast["seconds"]) * 1e3),
+        }
         if paper_frames:
             paper = run_solver(model, goals, roots, "paper", min(paper_frames, frames), active)
             row["paper_median_ms"] = float(np.median(paper["seconds"]) * 1e3)
@@ -116,7 +129,9 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=500)
     parser.add_argument("--paper-frames", type=int, default=500, help="frames for the paper's (slow) solver")
     parser.add_argument("--dof-frames", type=int, default=100, help="frames per row of the DOF-count table")
-    parser.add_argument("--dof-paper-frames", type=int, default=20, help="paper-solver frames per DOF-count row (0: skip)")
+    parser.add_argument(
+        "--dof-paper-frames", type=int, default=20, help="paper-solver frames per DOF-count row (0: skip)"
+    )
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
@@ -136,7 +151,9 @@ def main() -> int:
     same_start = []
     for f in range(1, min(50, args.frames)):
         problem = IKProblem(model, dict(zip(model.tips, goals[f], strict=True)), world_from_model=roots[f])
-        same_start.append((solve(problem, solver="paper", start=fast["dofs"][f - 1]).cost - fast["cost"][f]) / fast["cost"][f])
+        same_start.append(
+            (solve(problem, solver="paper", start=fast["dofs"][f - 1]).cost - fast["cost"][f]) / fast["cost"][f]
+        )
     residual_fast = np.linalg.norm(Kinematics(model).tips(fast["dofs"], roots) - goals, axis=-1) * 1e3
     result: dict[str, Any] = {
         "machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
@@ -178,8 +195,10 @@ def main() -> int:
             f"{s['median_iterations']:>7.0f}{s['converged_share']:>10.1%}"
         )
     c = result["comparison"]
-    print(f"fast/paper cost on the same {c['frames']} frames: median {c['cost_ratio_fast_over_paper_median']:.4f}, "
-          f"max {c['cost_ratio_fast_over_paper_max']:.4f}; fast no higher on {c['share_fast_no_higher']:.1%} of frames")
+    print(
+        f"fast/paper cost on the same {c['frames']} frames: median {c['cost_ratio_fast_over_paper_median']:.4f}, "
+        f"max {c['cost_ratio_fast_over_paper_max']:.4f}; fast no higher on {c['share_fast_no_higher']:.1%} of frames"
+    )
     print(
         f"paper's solver stops {c['paper_gap_over_fast_median']:.2%} (median, p99 {c['paper_gap_over_fast_p99']:.2%}) "
         f"above the fast cost (from the fast solver's own start: {c.get('paper_same_start_gap_median', float('nan')):.2%})"
@@ -190,8 +209,10 @@ def main() -> int:
     )
     print(f"{'chains':<10}{'dofs':>5}{'fast ms':>9}{'paper ms':>10}{'cost fast/paper':>17}")
     for row in result["dof_scaling"]:
-        print(f"{row['chains']:<10}{row['dofs']:>5}{row['fast_median_ms']:>9.2f}{row.get('paper_median_ms', float('nan')):>10.1f}"
-              f"{row.get('cost_ratio_fast_over_paper', float('nan')):>17.4f}")
+        print(
+            f"{row['chains']:<10}{row['dofs']:>5}{row['fast_median_ms']:>9.2f}{row.get('paper_median_ms', float('nan')):>10.1f}"
+            f"{row.get('cost_ratio_fast_over_paper', float('nan')):>17.4f}"
+        )
     print("targets: " + ", ".join(f"{k}={v}" for k, v in result["targets"].items()))
     return 0
 

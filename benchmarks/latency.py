@@ -150,9 +150,9 @@ def write_catalog(folder: Path) -> Path:
 def write_rig(folder: Path, size: tuple[int, int]) -> Path:
     path = folder / "bench-rig.toml"
     path.write_text(
-        "schema_version = 1\n[output]\nmode = \"side-by-side\"\n[display]\nkind = \"offscreen\"\n"
+        'schema_version = 1\n[output]\nmode = "side-by-side"\n[display]\nkind = "offscreen"\n'
         f"refresh_hz = {REFRESH_HZ}\nsize_px = [{size[0]}, {size[1]}]\n[overlays.photodiode]\nenabled = true\n"
-        "[clock]\nkind = \"paced\"\n",
+        '[clock]\nkind = "paced"\n',
         encoding="utf-8",
     )
     return path
@@ -178,7 +178,9 @@ class Presenter:
         if match is None:
             self.process.kill()
             self.process.communicate()
-            raise SystemExit(f"presenter did not start: {line!r} {self.stderr_path.read_text(encoding='utf-8')[-2000:]}")
+            raise SystemExit(
+                f"presenter did not start: {line!r} {self.stderr_path.read_text(encoding='utf-8')[-2000:]}"
+            )
         self.commands, self.events = match[1], match[2]
 
     def close(self) -> None:
@@ -297,7 +299,9 @@ def run_at(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
             "max_abs_onset_minus_at_ms": max(errors) * 1e3}  # fmt: skip
 
 
-def run_soak(presenter: Presenter, client: Any, minutes: float, *, loads: bool = True, flood: bool = True) -> dict[str, Any]:
+def run_soak(
+    presenter: Presenter, client: Any, minutes: float, *, loads: bool = True, flood: bool = True
+) -> dict[str, Any]:
     from protocol.messages import FrameMissed, StimulusLoaded, TrialEnd, TrialOnset
 
     seconds = minutes * 60.0
@@ -435,7 +439,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     rng = random.Random(4)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="latency-"))
     catalog = write_catalog(workdir / "catalog")
-    presenter = Presenter(write_rig(workdir, args.size), catalog, workdir / "logs", args.priority, args.llvmpipe_threads)
+    presenter = Presenter(
+        write_rig(workdir, args.size), catalog, workdir / "logs", args.priority, args.llvmpipe_threads
+    )
     result: dict[str, Any] = {"size_px": list(args.size), "refresh_hz": REFRESH_HZ, "cpus": os.cpu_count(),
                               "priority": args.priority, "llvmpipe_threads": args.llvmpipe_threads,
                               "load_average": os.getloadavg()[0]}  # fmt: skip
@@ -447,7 +453,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e, s=stimulus: e.stimulus == s)
             client.sync_time(16)
             if args.only_flood:
-                result["flood"] = run_flood(presenter, client, args.flood_oversize, args.flood_multipart, args.flood_quiet_s)
+                result["flood"] = run_flood(
+                    presenter, client, args.flood_oversize, args.flood_multipart, args.flood_quiet_s
+                )
                 client.shutdown()
                 return result
             echo = Echo()
@@ -467,7 +475,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             result["triggers"] = run_triggers(client, args.triggers, rng)
             result["at"] = run_at(client, args.at, rng)
             result["soak"] = run_soak(presenter, client, args.minutes, loads=not args.no_loads, flood=not args.no_flood)
-            result["flood"] = run_flood(presenter, client, args.flood_oversize, args.flood_multipart, args.flood_quiet_s)
+            result["flood"] = run_flood(
+                presenter, client, args.flood_oversize, args.flood_multipart, args.flood_quiet_s
+            )
             client.shutdown()
     finally:
         presenter.close()
@@ -537,15 +547,19 @@ def print_latency(result: dict[str, Any]) -> None:
     for phase in ("idle", "playing"):
         for key, label in (("echo", "raw pyzmq DEALER/ROUTER echo"), ("time", "time"), ("status", "status")):
             row = result[f"rtt_{key}_{phase}"]
-            print(f"{label + ', ' + phase:38} {row['median_ms']:8.3f} {row['p99_ms']:8.3f} {row['max_ms']:8.3f} "
-                  f"{ratio(result, key, phase):6.2f}x")
+            print(
+                f"{label + ', ' + phase:38} {row['median_ms']:8.3f} {row['p99_ms']:8.3f} {row['max_ms']:8.3f} "
+                f"{ratio(result, key, phase):6.2f}x"
+            )
     t = result["triggers"]
     lat = t["latency_ms"]
     print(f"triggers ({t['n']}): onset - receipt median {lat['median_ms']:.2f} ms, p99 {lat['p99_ms']:.2f}, "
           f"min {lat['min_ms']:.2f}, max {lat['max_ms']:.2f} ms ({t['latency_refreshes_max']:.2f} refreshes); "
           f"first vsync {t['on_first_vsync']}/{t['eligible']}")  # fmt: skip
     a = result["at"]
-    print(f"at ({a['n']}): on target {a['on_target']}/{a['n']}, |onset - at| max {a['max_abs_onset_minus_at_ms']:.2f} ms")
+    print(
+        f"at ({a['n']}): on target {a['on_target']}/{a['n']}, |onset - at| max {a['max_abs_onset_minus_at_ms']:.2f} ms"
+    )
     s = result["soak"]
     print(f"soak {s['minutes']:g} min: missed refreshes {s['missed_refreshes_total']} (in the trial {s['missed_refreshes_trial']}), "
           f"{s['load_unload_cycles']} load/unload cycles (load median {s['load_s_median']:.2f} s, max {s['load_s_max']:.2f} s), "
@@ -563,15 +577,25 @@ def main() -> int:
     parser.add_argument("--round-trips", type=int, default=2000)
     parser.add_argument("--size", type=lambda s: tuple(int(v) for v in s.split("x")), default=(1536, 576),
                         help="framebuffer WxH (default 1536x576, the offscreen rig's)")  # fmt: skip
-    parser.add_argument("--priority", choices=("normal", "realtime"), default="normal",
-                        help="the presenter's frame thread priority (presenter serve --priority)")
-    parser.add_argument("--llvmpipe-threads", type=int, help="LP_NUM_THREADS for the presenter (0: Mesa's software "
-                        "renderer draws on the frame thread, at its priority)")
+    parser.add_argument(
+        "--priority",
+        choices=("normal", "realtime"),
+        default="normal",
+        help="the presenter's frame thread priority (presenter serve --priority)",
+    )
+    parser.add_argument(
+        "--llvmpipe-threads",
+        type=int,
+        help="LP_NUM_THREADS for the presenter (0: Mesa's software "
+        "renderer draws on the frame thread, at its priority)",
+    )
     parser.add_argument("--quick", action="store_true", help="100 triggers, 50 at, 300 round trips, 0.25-minute soak")
     parser.add_argument("--no-loads", action="store_true", help="soak without the load/unload cycle (diagnosis)")
     parser.add_argument("--no-flood", action="store_true", help="soak without the status flood (diagnosis)")
     parser.add_argument("--flood-oversize", type=int, default=20_000, help="requests of 70,000 bytes in the flood case")
-    parser.add_argument("--flood-multipart", type=int, default=500, help="multipart requests of ~1 MB in the flood case")
+    parser.add_argument(
+        "--flood-multipart", type=int, default=500, help="multipart requests of ~1 MB in the flood case"
+    )
     parser.add_argument("--flood-quiet-s", type=float, default=15.0, help="the flood case's baseline before it (s)")
     parser.add_argument("--only-flood", action="store_true", help="run only the flood case (after loading)")
     parser.add_argument("--workdir", help="keep the stimuli and logs here (default: a temporary folder)")

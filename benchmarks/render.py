@@ -107,9 +107,7 @@ def _job(folder: Path, frames: int, msaa: int, background: bool, hand: str = "sk
     scene = load_scene(scene_path)
     output = dataclasses.replace(scene.output, msaa=msaa)
     if background:
-        output = dataclasses.replace(
-            output, background_stimulus="recording", background_catalog=folder / "recording"
-        )
+        output = dataclasses.replace(output, background_stimulus="recording", background_catalog=folder / "recording")
     return prepare(dataclasses.replace(scene, output=output))
 
 
@@ -118,11 +116,15 @@ def _baseline(pairs: list[Any], folder: Path) -> float:
     target = folder / "baseline"
     shutil.rmtree(target, ignore_errors=True)
     started = time.perf_counter()
-    write_stimulus(target, "baseline", [p[0] for p in pairs], [p[1] for p in pairs], fps=50, encoding=Encoding(codec="mjpeg"))
+    write_stimulus(
+        target, "baseline", [p[0] for p in pairs], [p[1] for p in pairs], fps=50, encoding=Encoding(codec="mjpeg")
+    )
     return len(pairs) / (time.perf_counter() - started)
 
 
-def run_case(folder: Path, frames: int, msaa: int, background: bool, repeat: int, hand: str = "skinned") -> dict[str, Any]:
+def run_case(
+    folder: Path, frames: int, msaa: int, background: bool, repeat: int, hand: str = "skinned"
+) -> dict[str, Any]:
     job = _job(folder, frames, msaa, background, hand)
     sample = list(render_frames(job, 0, min(frames, 50)))
     pairs = (sample * (frames // len(sample) + 1))[:frames]
@@ -197,7 +199,9 @@ def draw_only(folder: Path, frames: int, repeat: int) -> dict[str, Any]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quick", action="store_true", help="50 pairs, one run")
     parser.add_argument("--frames", type=int, help="stereo pairs per case (default 200, --quick 50)")
@@ -213,7 +217,9 @@ def main() -> int:
         with tempfile.TemporaryDirectory(prefix="mirrorstim-bench-render-") as tmp:
             only = draw_only(Path(tmp), frames, repeat)
         after = os.getloadavg()
-        only["load_average"] = f"load average (1 min) {before[0]:.2f} before, {after[0]:.2f} after ({os.cpu_count()} CPUs)"
+        only["load_average"] = (
+            f"load average (1 min) {before[0]:.2f} before, {after[0]:.2f} after ({os.cpu_count()} CPUs)"
+        )
         print(json.dumps(only) if args.json else
               f"draw + read-back only, {frames} pairs of 768x288, msaa 4, best of {repeat}: skinned {only['skinned']} pairs/s, "
               f"rigid mannequin {only['rigid']} pairs/s, skinned / rigid {only['skinned_over_rigid']}; {only['load_average']}")  # fmt: skip
@@ -224,7 +230,7 @@ def main() -> int:
         write_stimulus(folder / "recording", "recording", [p[0] for p in recording], [p[1] for p in recording], fps=50,
                        catalog=folder / "recording")  # fmt: skip
         cases = []
-        for msaa in ((1, 2, 4) if args.msaa_sweep else (4,)):
+        for msaa in (1, 2, 4) if args.msaa_sweep else (4,):
             for background in (False, True):
                 for hand in ("skinned", "rigid"):
                     cases.append(run_case(folder, frames, msaa, background, repeat, hand))
@@ -237,8 +243,11 @@ def main() -> int:
         "cases": cases,
         "skinned_over_rigid": {
             (a["msaa"], a["background"]): round(a["pairs_per_second"] / b["pairs_per_second"], 3)
-            for a in cases for b in cases
-            if a["hand"] == "skinned" and b["hand"] == "rigid" and (a["msaa"], a["background"]) == (b["msaa"], b["background"])
+            for a in cases
+            for b in cases
+            if a["hand"] == "skinned"
+            and b["hand"] == "rigid"
+            and (a["msaa"], a["background"]) == (b["msaa"], b["background"])
         },  # fmt: skip
         "target_pairs_per_second": TARGET_PAIRS_PER_S,
         "load_average": f"load average (1 min) {before[0]:.2f} before, {after[0]:.2f} after ({os.cpu_count()} CPUs)",

@@ -88,7 +88,9 @@ def known_grasp(frames: int) -> Animation:
     times = duration * np.array([0.0, 0.17, 0.38, 0.55, 0.72, 0.86, 1.0])
     phase = times / duration
     pos, quat = base.root.sample(times)  # type: ignore[union-attr]
-    pos = pos + np.stack([np.zeros_like(phase), 0.02 * np.sin(np.pi * phase), 0.015 * np.sin(2 * np.pi * phase)], axis=1)
+    pos = pos + np.stack(
+        [np.zeros_like(phase), 0.02 * np.sin(np.pi * phase), 0.015 * np.sin(2 * np.pi * phase)], axis=1
+    )
     twist = quaternion_from_axis_angle([0.0, 1.0, 0.0], np.radians(14.0) * np.sin(np.pi * phase))
     quat = np.array([quaternion_multiply(t, q) for t, q in zip(twist, quat, strict=True)])
     model = load_model("hand-right")
@@ -105,7 +107,11 @@ def known_grasp(frames: int) -> Animation:
 def _sphere(folder: Path) -> Path:
     mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.003)
     data = MeshData(vertices_m=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces), color_rgba=(1.0, 1.0, 1.0, 1.0))
-    model = Model(name="dot", graph=NodeGraph(nodes=(Node(name="dot", parent=None, mesh=data),)), dofs=DofTable(name="dot", dofs=()))
+    model = Model(
+        name="dot",
+        graph=NodeGraph(nodes=(Node(name="dot", parent=None, mesh=data),)),
+        dofs=DofTable(name="dot", dofs=()),
+    )
     glb, _ = save_model(model, folder / "dot.glb")
     return glb
 
@@ -115,7 +121,9 @@ def calibration_clicks(folder: Path, cameras: tuple[Camera, Camera], rng: np.ran
     _sphere(folder)
     actors = []
     for k, centre in enumerate(OBJECT_M):
-        write_json(folder / f"p{k}.pose.json", {"root": {"position": centre.tolist(), "quaternion": [1, 0, 0, 0]}}, "pose")
+        write_json(
+            folder / f"p{k}.pose.json", {"root": {"position": centre.tolist(), "quaternion": [1, 0, 0, 0]}}, "pose"
+        )
         actors.append(f'[[actor]]\nname = "p{k}"\nmodel = "dot.glb"\npose = "p{k}.pose.json"\n'
                       'material = { base_rgb = [1.0, 1.0, 1.0], shading = "unlit" }\n')  # fmt: skip
     (folder / "OBJECT.toml").write_text(
@@ -212,7 +220,9 @@ def _image_difference(folder: Path, job: Any, replica: Animation) -> tuple[float
     replica_job = prepare(job.scene, animations={"hand": replica})
     total, over, count = 0.0, 0, 0
     try:
-        for (rec_l, rec_r), (rep_l, rep_r) in zip(recorded, render_frames(replica_job, 0, job.frame_count), strict=True):
+        for (rec_l, rec_r), (rep_l, rep_r) in zip(
+            recorded, render_frames(replica_job, 0, job.frame_count), strict=True
+        ):
             for a, b in ((rec_l, rep_l), (rec_r, rep_r)):
                 diff = np.abs(a.astype(np.int16) - b.astype(np.int16))
                 total += float(diff.mean())
@@ -260,7 +270,10 @@ def run(frames: int, ks: list[int], seed: int) -> dict[str, Any]:
                 "joint_rms_deg": round(math.degrees(float(np.sqrt(np.mean((dofs - dofs_true) ** 2)))), 3),
                 "image_mean_abs_diff": round(mean_diff, 3), "image_pixels_over_32": round(share_over, 4),
             })  # fmt: skip
-    calib_rms = [float(np.sqrt(np.mean(np.sum((c.project(OBJECT_M) - uv) ** 2, axis=1)))) for c, uv in zip(cams, clicks, strict=True)]
+    calib_rms = [
+        float(np.sqrt(np.mean(np.sum((c.project(OBJECT_M) - uv) ** 2, axis=1))))
+        for c, uv in zip(cams, clicks, strict=True)
+    ]
     return {
         "frames": frames, "fps": FPS, "duration_s": (frames - 1) / FPS, "eye_size": list(cams_true[0].image_size),
         "seed": seed, "recording_render_s": round(render_s, 2), "calibration_rms_px": [round(r, 3) for r in calib_rms],
@@ -281,7 +294,9 @@ def main() -> int:
     print(f"replica of a {result['duration_s']:g} s grasp, {result['frames']} frames at {FPS:g} fps, "
           f"{result['eye_size'][0]}x{result['eye_size'][1]} per eye; calibration rms "
           f"{result['calibration_rms_px'][0]:.3f} / {result['calibration_rms_px'][1]:.3f} px")  # fmt: skip
-    print("| K | clicks | LK tracked | fingertip RMS / max mm | spline RMS mm | root RMS mm | joint RMS deg | image mean abs diff | pixels > 32 |")
+    print(
+        "| K | clicks | LK tracked | fingertip RMS / max mm | spline RMS mm | root RMS mm | joint RMS deg | image mean abs diff | pixels > 32 |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for r in result["rows"]:
         print(f"| {r['keyframes']} | {r['clicks']} | {100 * r['lk_tracked']:.1f}% | {r['fingertip_rms_mm']:.2f} / "

@@ -45,23 +45,38 @@ def measure(poses: int, seed: int) -> dict[str, Any]:
         d = tip_distances_m(model, q, method)  # type: ignore[arg-type]
         out[f"tip_max_mm_{method}"] = round(float(d.max()) * 1000, 4)
         out[f"tip_p99_mm_{method}"] = round(float(np.percentile(d, 99)) * 1000, 4)
-        out[f"tip_max_mm_per_tip_{method}"] = {t: round(float(v) * 1000, 4) for t, v in zip(model.tips, d.max(axis=0), strict=True)}
-    joints = ["r_thumb1", "r_thumb2", "r_thumb3"] + [f"r_{f}{k}" for f in ("index", "middle", "ring", "pinky") for k in (1, 2, 3)]
+        out[f"tip_max_mm_per_tip_{method}"] = {
+            t: round(float(v) * 1000, 4) for t, v in zip(model.tips, d.max(axis=0), strict=True)
+        }
+    joints = ["r_thumb1", "r_thumb2", "r_thumb3"] + [
+        f"r_{f}{k}" for f in ("index", "middle", "ring", "pinky") for k in (1, 2, 3)
+    ]
     rest = joint_volumes_m3(model, np.zeros((1, len(lo))), joints)[0]
     sample = q[: min(poses, 200)]
     for method in ("linear", "dual-quaternion"):
         kept = (joint_volumes_m3(model, sample, joints, method) / rest).min(axis=0)  # type: ignore[arg-type]
         out[f"volume_kept_min_{method}"] = {j: round(float(v), 3) for j, v in zip(joints, kept, strict=True)}
     fist = fist_animation(model, frames=25).frames(model).dofs_rad
-    pairs = [("index", "middle"), ("middle", "ring"), ("ring", "pinky"), ("pinky", "ring"), ("thumb", "index"), ("thumb", "middle")]
-    out["fist_penetration_mm"] = {f"{a}>{b}": round(float(penetration_m(model, fist, a, b).max()) * 1000, 2) for a, b in pairs}
+    pairs = [
+        ("index", "middle"),
+        ("middle", "ring"),
+        ("ring", "pinky"),
+        ("pinky", "ring"),
+        ("thumb", "index"),
+        ("thumb", "middle"),
+    ]
+    out["fist_penetration_mm"] = {
+        f"{a}>{b}": round(float(penetration_m(model, fist, a, b).max()) * 1000, 2) for a, b in pairs
+    }
     mesh = model.graph.node(SKIN_NODE).mesh
     assert mesh is not None
     out["skin_vertices"], out["skin_faces"] = len(mesh.vertices_m), len(mesh.faces)
     builds = [float(subprocess.run([sys.executable, "-c", _BUILD], capture_output=True, text=True, check=True, cwd=ROOT).stdout)
               for _ in range(3)]  # fmt: skip
     out["build_seconds_best_of_3"] = round(min(builds), 3)
-    out["tip_target_met"] = out["tip_max_mm_linear"] <= TARGET_TIP_M * 1000 and out["tip_max_mm_dual-quaternion"] <= TARGET_TIP_M * 1000
+    out["tip_target_met"] = (
+        out["tip_max_mm_linear"] <= TARGET_TIP_M * 1000 and out["tip_max_mm_dual-quaternion"] <= TARGET_TIP_M * 1000
+    )
     return out
 
 
@@ -78,12 +93,20 @@ def main() -> int:
     print(f"skin benchmark: hand-right, {args.poses} random poses within the limits (seed {args.seed}); "
           f"skin {result['skin_vertices']} vertices, {result['skin_faces']} faces; built in {result['build_seconds_best_of_3']} s")  # fmt: skip
     for method in ("linear", "dual-quaternion"):
-        print(f"tip-to-skin distance, {method}: max {result[f'tip_max_mm_{method}']} mm, p99 {result[f'tip_p99_mm_{method}']} mm")
+        print(
+            f"tip-to-skin distance, {method}: max {result[f'tip_max_mm_{method}']} mm, p99 {result[f'tip_p99_mm_{method}']} mm"
+        )
     print(f"target <= 1 mm over every pose: {'met' if result['tip_target_met'] else 'NOT met'}")
     for method in ("linear", "dual-quaternion"):
         kept = result[f"volume_kept_min_{method}"]
-        print(f"joint regions, smallest share of rest volume kept ({method}): " + ", ".join(f"{j} {v:.0%}" for j, v in kept.items()))
-    print("fingers into fingers, rest to fist (mm): " + ", ".join(f"{k} {v}" for k, v in result["fist_penetration_mm"].items()))
+        print(
+            f"joint regions, smallest share of rest volume kept ({method}): "
+            + ", ".join(f"{j} {v:.0%}" for j, v in kept.items())
+        )
+    print(
+        "fingers into fingers, rest to fist (mm): "
+        + ", ".join(f"{k} {v}" for k, v in result["fist_penetration_mm"].items())
+    )
     return 0
 
 

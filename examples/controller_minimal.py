@@ -27,5 +27,7 @@ with PresenterClient(args.commands, args.events) as presenter:
     started = presenter.play("trial-1")  # onset at the first vsync after the presenter reads it
     onset = presenter.wait_event(TrialOnset, timeout_s=10)
     end = presenter.wait_event(TrialEnd, timeout_s=600)
-    print(f"trial-1: onset at {sync.to_local(onset.t_flip):.4f} s on this clock (vsync {onset.vsync}), "
-          f"{end.frames_shown} frames shown, {end.missed_refreshes} missed refreshes, {end.reason}")
+    print(
+        f"trial-1: onset at {sync.to_local(onset.t_flip):.4f} s on this clock (vsync {onset.vsync}), "
+        f"{end.frames_shown} frames shown, {end.missed_refreshes} missed refreshes, {end.reason}"
+    )

@@ -57,8 +57,10 @@ with PresenterClient(args.commands, args.events) as presenter:
             "target_vsync": started.target_vsync, "frames_shown": end.frames_shown,
             "missed_refreshes": end.missed_refreshes, "reason": end.reason,
         })  # fmt: skip
-        print(f"{trial['trial_id']}: onset vsync {onset.vsync} (target {started.target_vsync}), "
-              f"{end.frames_shown} frames, {end.missed_refreshes} missed, {end.reason}")
+        print(
+            f"{trial['trial_id']}: onset vsync {onset.vsync} (target {started.target_vsync}), "
+            f"{end.frames_shown} frames, {end.missed_refreshes} missed, {end.reason}"
+        )
 
 with args.out.open("w", newline="", encoding="utf-8") as handle:
     writer = csv.DictWriter(handle, fieldnames=list(results[0]))

@@ -69,9 +69,7 @@ _YUV_SHIFTS: dict[str, tuple[int, int]] = {
     "yuvj444p": (0, 0),
 }
 # high bit depth (10 and 12 bits in 16-bit little-endian samples): the same planes, uint16
-_DEEP: dict[str, str] = {
-    f"{base}{bits}le": base for base in ("yuv420p", "yuv422p", "yuv444p") for bits in ("10", "12")
-}
+_DEEP: dict[str, str] = {f"{base}{bits}le": base for base in ("yuv420p", "yuv422p", "yuv444p") for bits in ("10", "12")}
 _PACKED: dict[str, int] = {"rgb24": 3, "bgr24": 3}
 PIXEL_FORMATS: tuple[str, ...] = tuple(sorted([*_YUV_SHIFTS, *_DEEP, *_PACKED, "gray"]))
 

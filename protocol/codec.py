@@ -125,8 +125,12 @@ def decode_request(data: bytes | memoryview) -> Request:
             _fail(f"field 'cmd' = {show(name)}: expected a command name", ErrorCode.BAD_TYPE, "cmd", _COMMAND_NAMES)
         command_type = COMMANDS.get(name)
         if command_type is None:
-            _fail(f"unknown command {show(name)}: expected one of {_COMMAND_NAMES}", ErrorCode.UNKNOWN_COMMAND,
-                  "cmd", _COMMAND_NAMES)
+            _fail(
+                f"unknown command {show(name)}: expected one of {_COMMAND_NAMES}",
+                ErrorCode.UNKNOWN_COMMAND,
+                "cmd",
+                _COMMAND_NAMES,
+            )
         command = from_wire(command_type, obj, envelope=_REQUEST_ENVELOPE)
         return Request(id=typing.cast(RequestId, request_id), command=command)
     except ValidationError as exc:
@@ -149,8 +153,12 @@ def decode_reply(data: bytes, command_type: type[Command]) -> Reply:
         for key in obj:
             if key not in ("v", "id", "ok", payload):
                 allowed = f"v, id, ok, {payload}"
-                _fail(f"unknown field {show(key)} in a reply with ok = {str(ok).lower()}: allowed fields are "
-                      f"{allowed}", ErrorCode.UNKNOWN_FIELD, key, allowed)
+                _fail(
+                    f"unknown field {show(key)} in a reply with ok = {str(ok).lower()}: allowed fields are {allowed}",
+                    ErrorCode.UNKNOWN_FIELD,
+                    key,
+                    allowed,
+                )
         _require(obj, payload)
         body = obj[payload]
         if not isinstance(body, dict):
@@ -170,12 +178,20 @@ def decode_reply(data: bytes, command_type: type[Command]) -> Reply:
 def decode_event(topic: bytes, body: bytes) -> Event:
     """A validated event from its two frames."""
     if not isinstance(topic, (bytes, bytearray, memoryview)) or len(topic) > MAX_TOPIC_BYTES:
-        _fail(f"event topic {show(topic)}: expected one of {_TOPIC_NAMES} as bytes", ErrorCode.UNKNOWN_TOPIC,
-              "topic", _TOPIC_NAMES)
+        _fail(
+            f"event topic {show(topic)}: expected one of {_TOPIC_NAMES} as bytes",
+            ErrorCode.UNKNOWN_TOPIC,
+            "topic",
+            _TOPIC_NAMES,
+        )
     event_type = EVENTS.get(bytes(topic).decode("ascii", errors="replace"))
     if event_type is None:
-        _fail(f"unknown event topic {show(bytes(topic))}: expected one of {_TOPIC_NAMES}", ErrorCode.UNKNOWN_TOPIC,
-              "topic", _TOPIC_NAMES)
+        _fail(
+            f"unknown event topic {show(bytes(topic))}: expected one of {_TOPIC_NAMES}",
+            ErrorCode.UNKNOWN_TOPIC,
+            "topic",
+            _TOPIC_NAMES,
+        )
     obj = _parse(body, f"event '{event_type.TOPIC}'")
     _check_version(obj)
     return from_wire(event_type, obj, envelope=_EVENT_ENVELOPE)
@@ -209,8 +225,12 @@ def _check_version(obj: dict[str, object]) -> None:
         _fail(f"missing protocol version field 'v': expected {allowed}", ErrorCode.BAD_VERSION, "v", allowed)
     version = obj["v"]
     if type(version) is not int or version != PROTOCOL_VERSION:
-        _fail(f"protocol version 'v' = {show(version)}: this side speaks version {allowed}",
-              ErrorCode.BAD_VERSION, "v", allowed)
+        _fail(
+            f"protocol version 'v' = {show(version)}: this side speaks version {allowed}",
+            ErrorCode.BAD_VERSION,
+            "v",
+            allowed,
+        )
 
 
 def _readable_id(obj: dict[str, object]) -> RequestId | None:
@@ -223,12 +243,18 @@ def _readable_id(obj: dict[str, object]) -> RequestId | None:
 def _parse(data: object, what: str) -> dict[str, object]:
     """One JSON object from bytes, or DecodeError."""
     if not isinstance(data, (bytes, bytearray, memoryview)):
-        raise DecodeError(f"{what} of type {type(data).__name__}: expected bytes", code=ErrorCode.BAD_JSON,
-                          allowed="bytes holding a UTF-8 JSON object")
+        raise DecodeError(
+            f"{what} of type {type(data).__name__}: expected bytes",
+            code=ErrorCode.BAD_JSON,
+            allowed="bytes holding a UTF-8 JSON object",
+        )
     size = data.nbytes if isinstance(data, memoryview) else len(data)
     if size > MAX_MESSAGE_BYTES:  # before any copy: a refused megabyte costs nothing
-        raise DecodeError(f"{what} of {size} bytes: more than the limit of {MAX_MESSAGE_BYTES}",
-                          code=ErrorCode.OVERSIZE, allowed=f"at most {MAX_MESSAGE_BYTES} bytes")
+        raise DecodeError(
+            f"{what} of {size} bytes: more than the limit of {MAX_MESSAGE_BYTES}",
+            code=ErrorCode.OVERSIZE,
+            allowed=f"at most {MAX_MESSAGE_BYTES} bytes",
+        )
     raw = bytes(data)
     # The fast reader takes what is certainly well formed; anything it refuses, anything not an object,
     # and any object that might name a key twice (fewer keys than colons: a duplicate, or a colon
@@ -264,22 +290,37 @@ def _parse_strictly(raw: bytes, what: str) -> dict[str, object]:
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise DecodeError(f"{what} is not UTF-8: byte {exc.start} is {raw[exc.start:exc.start + 1]!r}",
-                          code=ErrorCode.BAD_JSON, allowed="a UTF-8 JSON object") from None
+        raise DecodeError(
+            f"{what} is not UTF-8: byte {exc.start} is {raw[exc.start : exc.start + 1]!r}",
+            code=ErrorCode.BAD_JSON,
+            allowed="a UTF-8 JSON object",
+        ) from None
     try:
         obj = json.loads(text, object_pairs_hook=_object_without_duplicates, parse_constant=_refuse_constant)
     except json.JSONDecodeError as exc:
-        raise DecodeError(f"{what} is not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
-                          code=ErrorCode.BAD_JSON, allowed="a UTF-8 JSON object") from None
+        raise DecodeError(
+            f"{what} is not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
+            code=ErrorCode.BAD_JSON,
+            allowed="a UTF-8 JSON object",
+        ) from None
     except RecursionError:
-        raise DecodeError(f"{what} is nested too deeply to parse", code=ErrorCode.BAD_JSON,
-                          allowed="a JSON object nested at most a few levels") from None
+        raise DecodeError(
+            f"{what} is nested too deeply to parse",
+            code=ErrorCode.BAD_JSON,
+            allowed="a JSON object nested at most a few levels",
+        ) from None
     except ValueError:  # an integer literal longer than Python's int_max_str_digits (4300)
-        raise DecodeError(f"{what} holds a number literal too long to parse", code=ErrorCode.BAD_JSON,
-                          allowed="a UTF-8 JSON object with numbers of ordinary length") from None
+        raise DecodeError(
+            f"{what} holds a number literal too long to parse",
+            code=ErrorCode.BAD_JSON,
+            allowed="a UTF-8 JSON object with numbers of ordinary length",
+        ) from None
     if not isinstance(obj, dict):
-        raise DecodeError(f"{what} is a JSON {_json_kind(obj)}: expected a JSON object", code=ErrorCode.BAD_JSON,
-                          allowed="a JSON object")
+        raise DecodeError(
+            f"{what} is a JSON {_json_kind(obj)}: expected a JSON object",
+            code=ErrorCode.BAD_JSON,
+            allowed="a JSON object",
+        )
     return obj
 
 
@@ -289,15 +330,20 @@ def _object_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
         seen: set[str] = set()
         for key, _ in pairs:
             if key in seen:
-                raise DecodeError(f"key {show(key)} appears twice in one JSON object", code=ErrorCode.BAD_JSON,
-                                  field=key, allowed="each key at most once per object")
+                raise DecodeError(
+                    f"key {show(key)} appears twice in one JSON object",
+                    code=ErrorCode.BAD_JSON,
+                    field=key,
+                    allowed="each key at most once per object",
+                )
             seen.add(key)
     return obj
 
 
 def _refuse_constant(name: str) -> NoReturn:
-    raise DecodeError(f"{name} is not a JSON number", code=ErrorCode.BAD_JSON,
-                      allowed="finite numbers (no NaN, Infinity, -Infinity)")
+    raise DecodeError(
+        f"{name} is not a JSON number", code=ErrorCode.BAD_JSON, allowed="finite numbers (no NaN, Infinity, -Infinity)"
+    )
 
 
 def _json_kind(value: object) -> str:

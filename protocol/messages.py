@@ -137,7 +137,8 @@ COMMANDS: dict[str, type[Command]] = {
     for command in (Hello, Time, Catalog, Rescan, Load, Unload, Arm, Play, Stop, Blank, Fixation, Status, Shutdown)
 }
 EVENTS: dict[str, type[Event]] = {
-    event.TOPIC: event for event in (TrialOnset, FrameShown, FrameMissed, TrialEnd, StimulusLoaded, CatalogRescanned, LogEvent)
+    event.TOPIC: event
+    for event in (TrialOnset, FrameShown, FrameMissed, TrialEnd, StimulusLoaded, CatalogRescanned, LogEvent)
 }
 TOPICS: tuple[str, ...] = tuple(EVENTS)
 

@@ -350,6 +350,7 @@ class Load(Command):
 
 _LAYOUT_OPTIONS = (("left_rows", LEFT_ROWS, "row-interleaved"), ("first_eye", FIRST_EYE, "frame-sequential"))
 
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Unload(Command):
     """Release a loaded stimulus's frames."""
@@ -376,8 +377,7 @@ class Arm(Command):
         if self.end_frame is not None and self.end_frame < self.start_frame:
             allowed = f"an integer in [{self.start_frame}, {FRAME_INDEX.hi}] (at or after start_frame), or null"
             raise ValidationError(
-                f"field 'end_frame' = {self.end_frame} is before start_frame = {self.start_frame}: "
-                f"expected {allowed}",
+                f"field 'end_frame' = {self.end_frame} is before start_frame = {self.start_frame}: expected {allowed}",
                 code=ErrorCode.OUT_OF_RANGE,
                 field="end_frame",
                 allowed=allowed,

@@ -138,8 +138,7 @@ class StimulusLoaded(Event):
         for name, allowed, broken in rules:
             if broken:
                 raise ValidationError(
-                    f"stimulus.loaded field '{name}' = {getattr(self, name)!r} with ok = {self.ok}: "
-                    f"expected {allowed}",
+                    f"stimulus.loaded field '{name}' = {getattr(self, name)!r} with ok = {self.ok}: expected {allowed}",
                     code=ErrorCode.OUT_OF_RANGE,
                     field=name,
                     allowed=allowed,

@@ -125,12 +125,18 @@ def eye_streams(titles: tuple[str, ...] | list[str]) -> tuple[int, int, str]:
                                       f"ambiguous; retitle the streams or give the eyes as two files")  # fmt: skip
     left, right = found["left"], found["right"]
     if left and right:
-        return left[0], right[0], f"stream {left[0]} is titled {titles[left[0]]!r}, stream {right[0]} {titles[right[0]]!r}"
+        return (
+            left[0],
+            right[0],
+            f"stream {left[0]} is titled {titles[left[0]]!r}, stream {right[0]} {titles[right[0]]!r}",
+        )
     if len(titles) < 2:
         raise StimulusFormatError(f"{len(titles)} video stream: a separate-eye file needs two (titles: {shown})")
     if left or right:
         if len(titles) != 2:
-            raise StimulusFormatError(f"only one of {len(titles)} video streams is titled for an eye (titles: {shown}): ambiguous")
+            raise StimulusFormatError(
+                f"only one of {len(titles)} video streams is titled for an eye (titles: {shown}): ambiguous"
+            )
         known = (left or right)[0]
         other = 1 - known
         if left:
@@ -166,7 +172,9 @@ def _half_or_full(kind: LayoutKind, facts: MovieFacts, half: bool | None, reason
             reasons.append(f"the {facts.width}x{facts.height} frame (aspect {float(frame_aspect):.3g}) is {word}: "
                            f"half {'width' if kind == 'side-by-side' else 'height'}, each eye shown at the frame's aspect")  # fmt: skip
         else:
-            reasons.append(f"the {facts.width}x{facts.height} frame (aspect {float(frame_aspect):.3g}) is not {word}: full size eyes")
+            reasons.append(
+                f"the {facts.width}x{facts.height} frame (aspect {float(frame_aspect):.3g}) is not {word}: full size eyes"
+            )
     return frame_aspect if half else None
 
 
@@ -194,7 +202,9 @@ def detect_layout(facts: MovieFacts) -> Detection:
         aspect = _half_or_full(kind, facts, half, reasons)
         return Detection(layout=Layout(kind=kind), swap_eyes=swap, display_aspect=aspect, reasons=tuple(reasons))
     if len(facts.video_titles) >= 2:
-        reasons.append(f"{len(facts.video_titles)} video streams: separate eyes; {describe_eye_streams(facts.video_titles)}")
+        reasons.append(
+            f"{len(facts.video_titles)} video streams: separate eyes; {describe_eye_streams(facts.video_titles)}"
+        )
         return Detection(layout=Layout(kind="separate"), reasons=tuple(reasons))
     raise StimulusFormatError(
         f"cannot tell the stereo layout of '{facts.name}': one video stream, no Matroska StereoMode, no layout hint "

@@ -42,7 +42,15 @@ from protocol.stimulus_model import (
     stream_sources,
 )
 
-__all__ = ["LAYOUT_KINDS", "StimulusRef", "ref_from_catalog", "ref_from_foreign", "ref_from_manifest", "ref_from_movie", "resolve_stimulus"]
+__all__ = [
+    "LAYOUT_KINDS",
+    "StimulusRef",
+    "ref_from_catalog",
+    "ref_from_foreign",
+    "ref_from_manifest",
+    "ref_from_movie",
+    "resolve_stimulus",
+]
 
 LAYOUT_KINDS: tuple[LayoutKind, ...] = get_args(LayoutKind)
 
@@ -123,7 +131,9 @@ def ref_from_movie(
             raise StimulusFormatError(f"layout image-folders needs the right eye's folder too (left: '{path}')")
         media = Media(left=str(path.resolve()), right=str(Path(right).resolve()))
     elif right is not None:
-        raise StimulusFormatError(f"layout {layout} stores both eyes in one file: no right eye file ('{right}') expected")
+        raise StimulusFormatError(
+            f"layout {layout} stores both eyes in one file: no right eye file ('{right}') expected"
+        )
     else:
         media = Media(file=str(path.resolve()))
     return StimulusRef(

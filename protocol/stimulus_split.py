@@ -55,9 +55,7 @@ def pick_eye_stream(titles: Sequence[str], eye: Eye | None) -> int:
     return left if eye == "left" else right
 
 
-def split_stored(
-    layout: Layout, *, swap_eyes: bool, role: str, stored_index: int, planes: Planes
-) -> list[EyePlanes]:
+def split_stored(layout: Layout, *, swap_eyes: bool, role: str, stored_index: int, planes: Planes) -> list[EyePlanes]:
     """The eye frames in stored frame `stored_index` of stream `role`, `swap_eyes` applied after splitting.
 
     separate / image-folders: the stream's own eye, same index; frame-sequential: `first_eye` on even

@@ -106,9 +106,7 @@ class Tag:
 def _check_size(width: object, height: object) -> None:
     for name, value, low in (("width", width, MIN_WIDTH_PX), ("height", height, MIN_HEIGHT_PX)):
         if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= MAX_SIZE_PX:
-            raise TagError(
-                f"test pattern: {name} = {value!r}: expected an int in {low}..{MAX_SIZE_PX} pixels"
-            )
+            raise TagError(f"test pattern: {name} = {value!r}: expected an int in {low}..{MAX_SIZE_PX} pixels")
 
 
 def _check_index(index: object) -> None:
@@ -165,9 +163,7 @@ def _check_run(n: object, start: object, width: object, height: object) -> None:
     _check_size(width, height)
 
 
-def _iter_pairs(
-    n: int, width: int, height: int, start: int
-) -> Iterator[tuple[NDArray[np.uint8], NDArray[np.uint8]]]:
+def _iter_pairs(n: int, width: int, height: int, start: int) -> Iterator[tuple[NDArray[np.uint8], NDArray[np.uint8]]]:
     for index in range(start, start + n):
         yield (
             make_frame(eye="left", index=index, width=width, height=height),
@@ -217,9 +213,7 @@ def decode_tag(image: NDArray[np.generic]) -> Tag:
         )
     tags = {Tag(eye=r.eye, index=r.index, mirrored_h=r.mirrored_h, mirrored_v=r.mirrored_v) for r in readings}
     if len(tags) > 1:
-        found = ", ".join(
-            sorted(f"{t.eye} {t.index} (mirrored h={t.mirrored_h}, v={t.mirrored_v})" for t in tags)
-        )
+        found = ", ".join(sorted(f"{t.eye} {t.index} (mirrored h={t.mirrored_h}, v={t.mirrored_v})" for t in tags))
         raise TagError(
             f"decode_tag: the {size} image holds disagreeing tags: {found}; expected one eye-frame "
             "(use find_tags for images that hold several)"

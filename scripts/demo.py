@@ -89,7 +89,9 @@ class Steps:
     def run(self, *argv: str | Path, quiet: bool = True) -> str:
         shown = " ".join(_shown(str(a)) for a in argv)
         self.say(f"$ {shown}")
-        command = [sys.executable, "-m", *map(str, argv)] if argv[0] in ("authoring", "presenter") else list(map(str, argv))
+        command = (
+            [sys.executable, "-m", *map(str, argv)] if argv[0] in ("authoring", "presenter") else list(map(str, argv))
+        )
         done = subprocess.run(command, capture_output=quiet, text=True, check=False, cwd=ROOT)
         if done.returncode != 0:
             detail = (done.stderr or "").strip().splitlines()[-3:] if quiet else []
@@ -145,7 +147,9 @@ def present(steps: Steps, out: Path, rig: Path, trials: int) -> dict:  # type: i
         line = server.stdout.readline()
         ready = re.match(r"presenter serve: ready; commands (\S+); events (\S+); log (\S+)", line)
         if ready is None:
-            raise DemoError(f"presenter serve did not start: {(line + server.communicate(timeout=30)[1]).strip()[-600:]}")
+            raise DemoError(
+                f"presenter serve did not start: {(line + server.communicate(timeout=30)[1]).strip()[-600:]}"
+            )
         steps.say(f"presenter ready: commands {ready[1]}, events {ready[2]}")
         results = out / "controller-results.json"
         steps.run(sys.executable, ROOT / "examples" / "controller_demo.py", "--commands", ready[1], "--events", ready[2],
@@ -165,9 +169,15 @@ def timing_report(results: dict, out: Path) -> list[str]:  # type: ignore[type-a
     problems = []
     print(f"\nclock offset {results['clock']['offset_ms']:+.3f} ms, best round trip {results['clock']['round_trip_ms']:.3f} ms "
           f"({results['presenter']['software']}, rig {results['presenter']['rig']}, {results['presenter']['refresh_hz']:g} Hz)")  # fmt: skip
-    print(f"{'trial':9} {'stimulus':14} {'start':5} {'trigger->onset':>15} {'late':>5} {'frames':>9} {'missed':>6}  dim")
+    print(
+        f"{'trial':9} {'stimulus':14} {'start':5} {'trigger->onset':>15} {'late':>5} {'frames':>9} {'missed':>6}  dim"
+    )
     for trial in results["trials"]:
-        onset = f"{trial['trigger_to_onset_ms']:.1f} ms" if trial["start"] == "now" else f"at {trial['onset_error_ms']:+.1f} ms"
+        onset = (
+            f"{trial['trigger_to_onset_ms']:.1f} ms"
+            if trial["start"] == "now"
+            else f"at {trial['onset_error_ms']:+.1f} ms"
+        )
         print(f"{trial['trial_id']:9} {trial['stimulus']:14} {trial['start']:5} {onset:>15} {trial['late_refreshes']:>5} "
               f"{trial['frames_shown']:>4}/{trial['frames']:<4} {trial['missed_refreshes']:>6}  {'yes' if trial['dimmed'] else ''}")  # fmt: skip
         if not trial["accounted"]:
@@ -187,8 +197,10 @@ def timing_report(results: dict, out: Path) -> list[str]:  # type: ignore[type-a
     with tags_path.open(encoding="utf-8") as handle:
         rows = [row for row in csv.DictReader(handle, delimiter="\t") if row["trial_id"] in tested]
     bad = [row for row in rows if row["ok"] != "true"]
-    print(f"read-back: the presenter decoded {len(rows)} eye images of test-pattern trials from its output; "
-          f"{len(rows) - len(bad)} showed the right eye and frame")
+    print(
+        f"read-back: the presenter decoded {len(rows)} eye images of test-pattern trials from its output; "
+        f"{len(rows) - len(bad)} showed the right eye and frame"
+    )
     if tested and (not rows or bad):
         problems.append(f"read-back: {len(bad)} of {len(rows)} eye images wrong ({tags_path})")
     return problems
@@ -209,9 +221,15 @@ def contact_sheet(steps: Steps, out: Path, rig: Path, stimuli: list[str], frame_
             if any(image is None for image in eyes):
                 raise DemoError(f"presenter snapshot of {stimulus} frame {frame}: no PNGs in '{folder}'")
             pair = np.hstack([cv2.resize(image, (384, 144), interpolation=cv2.INTER_AREA) for image in eyes])
-            cells.append(_label(np.pad(pair, ((22, 4), (4, 4), (0, 0)), constant_values=255), f"frame {frame}: left | right"))
+            cells.append(
+                _label(np.pad(pair, ((22, 4), (4, 4), (0, 0)), constant_values=255), f"frame {frame}: left | right")
+            )
         row = np.hstack(cells)
-        rows.append(_label(np.pad(row, ((26, 0), (0, 0), (0, 0)), constant_values=255), f"{stimulus} ({count} frames)", scale=0.7))
+        rows.append(
+            _label(
+                np.pad(row, ((26, 0), (0, 0), (0, 0)), constant_values=255), f"{stimulus} ({count} frames)", scale=0.7
+            )
+        )
     width = max(row.shape[1] for row in rows)
     sheet = np.vstack([np.pad(row, ((0, 0), (0, width - row.shape[1]), (0, 0)), constant_values=255) for row in rows])
     path = out / "contact-sheet.png"
@@ -235,9 +253,13 @@ def anaglyph(steps: Steps, out: Path, rig: Path, stimulus: str, frame: int) -> P
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("demo-output"), help="where everything is kept (default demo-output/)")
+    parser.add_argument(
+        "--out", type=Path, default=Path("demo-output"), help="where everything is kept (default demo-output/)"
+    )
     parser.add_argument("--rig", type=Path, help="a rig file to present on (default: the demo's 50 Hz offscreen rig)")
-    parser.add_argument("--frames", type=int, default=100, help="frames of the grasp and the test pattern (default 100 = 2 s)")
+    parser.add_argument(
+        "--frames", type=int, default=100, help="frames of the grasp and the test pattern (default 100 = 2 s)"
+    )
     parser.add_argument("--trials", type=int, default=10, help="trials the controller runs (default 10)")
     parser.add_argument("--quick", action="store_true", help="the reduced demo the tests run (24 frames, 4 trials)")
     args = parser.parse_args()
@@ -266,8 +288,10 @@ def main() -> int:
     if problems:
         print("demo: FAIL: " + "; ".join(problems), file=sys.stderr)
         return 1
-    print(f"demo: PASS in {time.monotonic() - steps.t0:.0f} s; everything is in {out}/ (catalog/, logs/, "
-          f"{Path(session['report']).name}, contact-sheet.png, anaglyph.png)")
+    print(
+        f"demo: PASS in {time.monotonic() - steps.t0:.0f} s; everything is in {out}/ (catalog/, logs/, "
+        f"{Path(session['report']).name}, contact-sheet.png, anaglyph.png)"
+    )
     return 0
 
 

@@ -38,11 +38,17 @@ def test_readme_lists_every_subcommand(package: str) -> None:
     assert listed == set(subparsers.choices)
 
 
-@pytest.mark.parametrize(("argv", "message"), [
-    (["presenter", "serve", "--rig", "offscreen", "--catalog", ".", "--bogus"], "presenter: unrecognized arguments: --bogus"),
-    (["authoring", "render", "--frame", "many"], "authoring render: argument --frame: invalid"),
-    (["authoring", "nonsense"], "authoring: argument COMMAND: invalid choice: 'nonsense'"),
-])
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["presenter", "serve", "--rig", "offscreen", "--catalog", ".", "--bogus"],
+            "presenter: unrecognized arguments: --bogus",
+        ),
+        (["authoring", "render", "--frame", "many"], "authoring render: argument --frame: invalid"),
+        (["authoring", "nonsense"], "authoring: argument COMMAND: invalid choice: 'nonsense'"),
+    ],
+)
 def test_a_bad_option_is_one_line_and_exit_1(argv: list[str], message: str) -> None:
     done = subprocess.run([sys.executable, "-m", *argv], capture_output=True, text=True, check=False)
     assert done.returncode == 1 and done.stderr.startswith(message), done.stderr

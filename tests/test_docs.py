@@ -467,7 +467,7 @@ def test_a_command_not_run_must_still_parse_with_the_options_it_shows(tmp_path: 
 
 def _schema_keys() -> set[tuple[str, str]]:
     """Every (section, key) a rig file may hold, from the schema's dataclasses."""
-    from presenter.rig_schema import Rig
+    from presenter.rig import Rig
 
     keys = {("(top)", "schema_version"), ("(top)", "description")}
 

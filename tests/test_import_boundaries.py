@@ -32,9 +32,7 @@ def imported_top_level(path: Path) -> set[str]:
 def test_package_imports_stay_inside_its_boundary(package: str) -> None:
     files = sorted((ROOT / package).rglob("*.py"))
     assert files, f"no Python files found in {package}/"
-    crossings = {
-        str(path.relative_to(ROOT)): sorted(imported_top_level(path) & FORBIDDEN[package]) for path in files
-    }
+    crossings = {str(path.relative_to(ROOT)): sorted(imported_top_level(path) & FORBIDDEN[package]) for path in files}
     crossings = {path: names for path, names in crossings.items() if names}
     assert crossings == {}, f"{package} imports across its boundary: {crossings}"
 

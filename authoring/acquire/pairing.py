@@ -108,7 +108,9 @@ class Pairer(Generic[T]):
     def push(self, eye: Eye, t_s: float, item: T) -> list[Pair[T]]:
         last = self._last_t.get(eye)
         if last is not None and t_s < last:
-            raise ValueError(f"{eye} frame {self.report.frames[eye]} at {t_s} s is earlier than the one before ({last} s)")
+            raise ValueError(
+                f"{eye} frame {self.report.frames[eye]} at {t_s} s is earlier than the one before ({last} s)"
+            )
         self._last_t[eye] = t_s
         self.report.first_s.setdefault(eye, t_s)
         self._queues[eye].append((t_s, self.report.frames[eye], item))

@@ -40,7 +40,9 @@ class PreviewWindow:
 
     def __init__(self, title: str, eye_size: tuple[int, int], *, max_hz: float = 25.0) -> None:
         if not glfw.init():
-            raise AcquisitionError("--preview: glfw cannot start (no X display? set DISPLAY, or record without --preview)")
+            raise AcquisitionError(
+                "--preview: glfw cannot start (no X display? set DISPLAY, or record without --preview)"
+            )
         width, height = eye_size[0] * 2, eye_size[1]
         scale = min(1.0, MAX_WINDOW_WIDTH / width)
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)

@@ -37,7 +37,9 @@ def _trs(matrix: Array, name: str) -> tuple[Array, Array, float]:
     s = float(np.cbrt(np.linalg.det(m)))
     r = m / s
     if s <= 0 or not np.allclose(r.T @ r, np.eye(3), atol=1e-6):
-        raise ModelError(f"glTF animation: node {name!r} rest transform shears or scales non-uniformly; it cannot be animated")
+        raise ModelError(
+            f"glTF animation: node {name!r} rest transform shears or scales non-uniformly; it cannot be animated"
+        )
     return matrix[:3, 3].copy(), quaternion_from_matrix(r), s
 
 

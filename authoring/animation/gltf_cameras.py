@@ -79,7 +79,9 @@ class CameraExport:
     def __post_init__(self) -> None:
         near, far = self.znear_m, self.zfar_m
         if not (math.isfinite(near) and math.isfinite(far) and 0.0 < near < far):
-            raise AnimationError(f"glTF cameras znear_m = {near!r}, zfar_m = {far!r}: expected 0 < znear < zfar, finite")
+            raise AnimationError(
+                f"glTF cameras znear_m = {near!r}, zfar_m = {far!r}: expected 0 < znear < zfar, finite"
+            )
         if not self.cameras:
             raise AnimationError("glTF cameras: no camera given (expected left and right)")
 
@@ -181,10 +183,14 @@ def read_gltf_cameras(path: str | Path) -> dict[str, GltfCamera]:
         name = str(node.get("name", i))
         index = node["camera"]
         if not isinstance(index, int) or not 0 <= index < len(cameras):
-            raise AnimationError(f"glTF {str(path)!r} node {name!r}: camera = {index!r}: expected 0..{len(cameras) - 1}")
+            raise AnimationError(
+                f"glTF {str(path)!r} node {name!r}: camera = {index!r}: expected 0..{len(cameras) - 1}"
+            )
         camera = cameras[index]
         if camera.get("type") != "perspective":
-            raise AnimationError(f"glTF {str(path)!r} camera {index}: type {camera.get('type')!r}: expected 'perspective'")
+            raise AnimationError(
+                f"glTF {str(path)!r} camera {index}: type {camera.get('type')!r}: expected 'perspective'"
+            )
         perspective = camera["perspective"]
         out[name] = GltfCamera(
             node=name,

@@ -76,7 +76,9 @@ def check_keys(times_s: ArrayLike, what: str) -> Array:
         raise AnimationError(f"{what}: key times must be a non-empty list of finite seconds, got {np.shape(ts)}")
     if np.any(np.diff(ts) <= 0):
         i = int(np.flatnonzero(np.diff(ts) <= 0)[0])
-        raise AnimationError(f"{what}: key times must increase strictly; key {i + 1} at {ts[i + 1]} s follows {ts[i]} s")
+        raise AnimationError(
+            f"{what}: key times must increase strictly; key {i + 1} at {ts[i + 1]} s follows {ts[i]} s"
+        )
     return ts
 
 
@@ -157,7 +159,9 @@ def interpolate_quaternions(
     if q.shape[0] != ts.size:
         raise AnimationError(f"interpolate orientation: {q.shape[0]} quaternions for {ts.size} key times")
     if kind not in ORIENTATION_INTERPOLATIONS:
-        raise AnimationError(f"orientation interpolation {kind!r}: expected one of {', '.join(ORIENTATION_INTERPOLATIONS)}")
+        raise AnimationError(
+            f"orientation interpolation {kind!r}: expected one of {', '.join(ORIENTATION_INTERPOLATIONS)}"
+        )
     tq = np.atleast_1d(np.asarray(t, dtype=np.float64))
     if ts.size == 1 or kind == "step":
         return q[_held_key(ts, tq)]

@@ -46,8 +46,12 @@ def animation_to_json(animation: Animation) -> dict[str, Any]:
         }  # fmt: skip
     dofs = {
         name: {
-            "times_s": _floats(t.times_s), "values_rad": _floats(t.values_rad), "interpolation": t.interpolation,
-            "tension": t.tension, "continuity": t.continuity, "bias": t.bias,
+            "times_s": _floats(t.times_s),
+            "values_rad": _floats(t.values_rad),
+            "interpolation": t.interpolation,
+            "tension": t.tension,
+            "continuity": t.continuity,
+            "bias": t.bias,
         }  # fmt: skip
         for name, t in animation.dofs.items()
     }
@@ -118,7 +122,9 @@ def animation_from_json(data: Any, *, where: str = "animation") -> Animation:
             raise AnimationError(f"{where} root: expected lists of numbers ({exc})") from exc
         except AnimationError as exc:
             raise AnimationError(f"{where} root: {exc}") from exc
-    return Animation(model=str(top.get("model", "")), fps=_number(top, "fps", where), frame_count=frames, dofs=dofs, root=root)
+    return Animation(
+        model=str(top.get("model", "")), fps=_number(top, "fps", where), frame_count=frames, dofs=dofs, root=root
+    )
 
 
 def save_animation(animation: Animation, path: str | Path) -> None:

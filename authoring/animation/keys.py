@@ -41,19 +41,25 @@ def _check_features(
     features: Mapping[str, ArrayLike], feature_tips: Mapping[str, str], model: Model
 ) -> tuple[dict[str, np.ndarray], int]:
     if not feature_tips:
-        raise AnimationError("solve keys: no feature -> tip mapping; map some features to the tips " + ", ".join(model.tips))
+        raise AnimationError(
+            "solve keys: no feature -> tip mapping; map some features to the tips " + ", ".join(model.tips)
+        )
     arrays: dict[str, np.ndarray] = {}
     n_frames = -1
     for feature, tip in feature_tips.items():
         if feature not in features:
-            raise AnimationError(f"solve keys: feature {feature!r} has no trajectory; features are {', '.join(features)}")
+            raise AnimationError(
+                f"solve keys: feature {feature!r} has no trajectory; features are {', '.join(features)}"
+            )
         if tip not in model.tips:
             raise AnimationError(
                 f"solve keys: feature {feature!r} maps to {tip!r}, not a tip of {model.name!r} ({', '.join(model.tips)})"
             )
         arr = np.asarray(features[feature], dtype=np.float64)
         if arr.ndim != 2 or arr.shape[1] != 3:
-            raise AnimationError(f"solve keys: feature {feature!r} trajectory shape {arr.shape}: expected (frames, 3) metres")
+            raise AnimationError(
+                f"solve keys: feature {feature!r} trajectory shape {arr.shape}: expected (frames, 3) metres"
+            )
         if n_frames >= 0 and arr.shape[0] != n_frames:
             raise AnimationError(f"solve keys: feature {feature!r} has {arr.shape[0]} frames, others {n_frames}")
         n_frames = arr.shape[0]
@@ -82,7 +88,9 @@ def solve_keys(
     if not chosen:
         raise AnimationError("solve keys: no frames chosen")
     if chosen[0] < 0 or chosen[-1] >= n_frames:
-        raise AnimationError(f"solve keys: frames {chosen[0]}..{chosen[-1]} outside the trajectories' 0..{n_frames - 1}")
+        raise AnimationError(
+            f"solve keys: frames {chosen[0]}..{chosen[-1]} outside the trajectories' 0..{n_frames - 1}"
+        )
     x = model.dofs.rest() if start is None else np.asarray(start, dtype=np.float64)
     keyed: list[KeyedFrame] = []
     for f in chosen:

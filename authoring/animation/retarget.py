@@ -48,7 +48,9 @@ def prefix_rename(names: tuple[str, ...], old: str, new: str) -> dict[str, str]:
     return {n: new + n[len(old) :] for n in names if n.startswith(old)}
 
 
-def retarget(animation: Animation, target: Model, *, rename: Mapping[str, str] | None = None) -> tuple[Animation, RetargetReport]:
+def retarget(
+    animation: Animation, target: Model, *, rename: Mapping[str, str] | None = None
+) -> tuple[Animation, RetargetReport]:
     """`animation` for `target` (see the module docstring); `rename` maps source to target DOF names."""
     rename = dict(rename or {})
     tracks: dict[str, Track] = {}
@@ -72,8 +74,11 @@ def retarget(animation: Animation, target: Model, *, rename: Mapping[str, str] |
         if moved.any():
             clamped.append(
                 ClampReport(
-                    dof=d.name, keys=int(moved.sum()), max_excess_rad=float(np.max(np.abs(values - track.values_rad))),
-                    first_s=float(track.times_s[moved][0]), last_s=float(track.times_s[moved][-1]),
+                    dof=d.name,
+                    keys=int(moved.sum()),
+                    max_excess_rad=float(np.max(np.abs(values - track.values_rad))),
+                    first_s=float(track.times_s[moved][0]),
+                    last_s=float(track.times_s[moved][-1]),
                 )  # fmt: skip
             )
             tracks[d.name] = replace(track, values_rad=values)

@@ -96,7 +96,9 @@ class RootTrack:
         p = np.asarray(self.positions_m, dtype=np.float64).reshape(-1, 3)
         q = np.asarray(self.quaternions_wxyz, dtype=np.float64).reshape(-1, 4)
         if len(p) != ts.size or len(q) != ts.size or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
-            raise AnimationError(f"root track: expected {ts.size} finite positions and quaternions, got {len(p)} and {len(q)}")
+            raise AnimationError(
+                f"root track: expected {ts.size} finite positions and quaternions, got {len(p)} and {len(q)}"
+            )
         if np.any(np.linalg.norm(q, axis=1) < 1e-9):
             raise AnimationError("root track: a quaternion is zero; expected unit quaternions [w, x, y, z]")
         _check_kind(self.position_interpolation, INTERPOLATIONS, "root position")
@@ -215,7 +217,9 @@ class Animation:
         if root is not None:
             pos, quat = root
             if new_root is None:
-                new_root = RootTrack(times_s=np.array([t_s]), positions_m=np.asarray(pos), quaternions_wxyz=np.asarray(quat))
+                new_root = RootTrack(
+                    times_s=np.array([t_s]), positions_m=np.asarray(pos), quaternions_wxyz=np.asarray(quat)
+                )
             else:
                 new_root = new_root.with_key(t_s, pos, quat)
         frames = max(self.frame_count, int(math.ceil(t_s * self.fps - 1e-9)) + 1)

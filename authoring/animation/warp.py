@@ -73,7 +73,10 @@ def scale_time(animation: Animation, factor: float) -> tuple[Animation, TimeWarp
 def _bake(animation: Animation, new_frames: int, old_times: Array) -> Animation:
     """Linear keys on every new frame with the old animation's values at `old_times`."""
     new_t = np.arange(new_frames) / animation.fps
-    tracks = {n: Track(times_s=new_t, values_rad=t.sample(old_times), interpolation="linear") for n, t in animation.dofs.items()}
+    tracks = {
+        n: Track(times_s=new_t, values_rad=t.sample(old_times), interpolation="linear")
+        for n, t in animation.dofs.items()
+    }
     root = None
     if animation.root is not None:
         pos, quat = animation.root.sample(old_times)
@@ -92,7 +95,9 @@ def warp_time(
         raise AnimationError(f"warp curve {curve!r}: expected monotone-cubic or linear")
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2 or not np.all(np.isfinite(pts)):
-        raise AnimationError(f"warp curve: expected at least two (new_s, old_s) points, got {np.asarray(points).tolist()}")
+        raise AnimationError(
+            f"warp curve: expected at least two (new_s, old_s) points, got {np.asarray(points).tolist()}"
+        )
     new_s, old_s = pts[:, 0], pts[:, 1]
     if new_s[0] != 0.0:
         raise AnimationError(f"warp curve: the first point's new time is {new_s[0]} s; it must be 0")
@@ -188,7 +193,9 @@ def motion_warp(
         elif model is not None:  # no track: displace the model's rest value
             base = np.full(t.shape, model.dofs.dofs[model.dofs.index(name)].rest_rad)
         else:
-            raise AnimationError(f"motion warp: the animation has no track {name!r} (give the model to warp its rest value)")
+            raise AnimationError(
+                f"motion warp: the animation has no track {name!r} (give the model to warp its rest value)"
+            )
         values = base + offset
         if model is not None:
             d = model.dofs.dofs[model.dofs.index(name)]

@@ -134,7 +134,9 @@ def plan_batch(spec: BatchSpec, catalog: Path) -> BatchPlan:
         digest = inputs_sha256(variant, files, scene.variant)
         task = VariantTask(variant=variant, scene=spec.scene.resolve(), actor=spec.actor, catalog=catalog.resolve(),
                            inputs_sha256=digest, spec_name=spec.path.name)  # fmt: skip
-        planned.append(PlannedVariant(task=task, state=_state(catalog, variant.id, digest), registered=variant.id in listed))
+        planned.append(
+            PlannedVariant(task=task, state=_state(catalog, variant.id, digest), registered=variant.id in listed)
+        )
     return BatchPlan(spec=spec, catalog=catalog, variants=tuple(planned))
 
 

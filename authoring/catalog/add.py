@@ -85,9 +85,7 @@ def _where_in_catalog(folder: Path, path: Path) -> str:
     return os.path.relpath(resolved, root) if resolved.is_relative_to(root) else str(resolved)
 
 
-def add_movie(
-    movie: Path, catalog: Path, options: AddOptions, *, on_frame: Callable[[], None] | None = None
-) -> Added:
+def add_movie(movie: Path, catalog: Path, options: AddOptions, *, on_frame: Callable[[], None] | None = None) -> Added:
     """Probe, check and checksum `movie`, then add it to `catalog` (see the module docstring)."""
     opened = open_movie(
         movie, layout=options.layout, right=options.right, left_rows=options.left_rows, first_eye=options.first_eye,
@@ -97,7 +95,11 @@ def add_movie(
     stimulus_id = options.stimulus_id or info.stimulus_id
     folder = catalog
     manifest_path = folder / f"{stimulus_id}{MANIFEST_SUFFIX}"
-    if catalog_path(folder).exists() and not options.overwrite and stimulus_id in read_catalog(folder, check_files=False).ids:
+    if (
+        catalog_path(folder).exists()
+        and not options.overwrite
+        and stimulus_id in read_catalog(folder, check_files=False).ids
+    ):
         raise CatalogError(f"catalog '{folder}' lists {stimulus_id!r} already: pass --overwrite to replace it, or --id")
     sources = _media_paths(info)
     with Staging(overwrite=options.overwrite) as staging:

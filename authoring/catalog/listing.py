@@ -119,7 +119,11 @@ def entry_row(folder: Path, index: int, entry: CatalogEntry) -> EntryRow:
 
 
 def _foreign_row(folder: Path, entry: ForeignEntry) -> EntryRow:
-    given: dict[str, Any] = {"eye_size": entry.eye_size, "frame_rate": entry.frame_rate, "frame_count": entry.frame_count}
+    given: dict[str, Any] = {
+        "eye_size": entry.eye_size,
+        "frame_rate": entry.frame_rate,
+        "frame_count": entry.frame_count,
+    }
     probe = probe_media(folder, entry.layout, entry.media, count_frames=entry.frame_count is None)
     geometry = eye_geometry(entry.layout, probe)
     probed: dict[str, Any] = {
@@ -137,7 +141,9 @@ def _foreign_row(folder: Path, entry: ForeignEntry) -> EntryRow:
             values[name], sources[name] = probed[name], "probe"
         else:
             values[name], sources[name] = None, "unknown"
-    return EntryRow(id=entry.id, kind="foreign", layout=entry.layout, swap_eyes=entry.swap_eyes, sources=sources, **values)
+    return EntryRow(
+        id=entry.id, kind="foreign", layout=entry.layout, swap_eyes=entry.swap_eyes, sources=sources, **values
+    )
 
 
 def layout_text(layout: Layout, swap_eyes: bool = False) -> str:

@@ -74,7 +74,9 @@ def _probe_video(source: StreamSource, *, count_frames: bool) -> MediaProbe:
     with container:
         context = stream.codec_context
         if not context.width or not context.height:
-            raise CatalogError(f"probing '{source.path}': its {source.role} stream has no frame size (a truncated file?)")
+            raise CatalogError(
+                f"probing '{source.path}': its {source.role} stream has no frame size (a truncated file?)"
+            )
         rate = stream.average_rate or stream.guessed_rate
         frames: int | None = None
         if count_frames:

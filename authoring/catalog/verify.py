@@ -99,7 +99,9 @@ def verify_entry(
 
     try:
         target = _target(folder, index, entry)
-        digests = stimulus_digests(target.base_dir, target.layout, target.media, algorithm=target.algorithm, on_frame=count)
+        digests = stimulus_digests(
+            target.base_dir, target.layout, target.media, algorithm=target.algorithm, on_frame=count
+        )
     except (AuthoringError, ProtocolError) as exc:
         return VerifyResult(id=entry.id, status="fail", frames_decoded=decoded, message=str(exc))
     counts = ", ".join(f"{role} {len(listed)}" for role, listed in digests.items())

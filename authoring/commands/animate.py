@@ -62,7 +62,17 @@ def _new(args: argparse.Namespace) -> int:
     frames = args.frames if args.frames is not None else frame_count_for(args.duration_s, args.fps)
     anim = Animation(model=model.name, fps=args.fps, frame_count=frames)
     save_animation(anim, args.out)
-    print(dumps({"out": args.out, "model": model.name, "fps": anim.fps, "frame_count": frames, "duration_s": anim.duration_s}))
+    print(
+        dumps(
+            {
+                "out": args.out,
+                "model": model.name,
+                "fps": anim.fps,
+                "frame_count": frames,
+                "duration_s": anim.duration_s,
+            }
+        )
+    )
     return 0
 
 
@@ -100,7 +110,9 @@ def _sample(args: argparse.Namespace) -> int:
     poses = anim.frames(model, args.fps)
     tips = None
     if args.tips:
-        tips = Kinematics(model, nodes="tips").tips(poses.dofs_rad, rigid_transform(poses.positions_m, poses.quaternions_wxyz))
+        tips = Kinematics(model, nodes="tips").tips(
+            poses.dofs_rad, rigid_transform(poses.positions_m, poses.quaternions_wxyz)
+        )
     frames = []
     for i, t in enumerate(poses.times_s):
         frame: dict[str, Any] = {
@@ -174,16 +186,21 @@ def _solve(args: argparse.Namespace) -> int:
         raise AnimationError(f"features {args.features!r}: expected a JSON object with fps and features")
     unknown = sorted(set(data) - {"fps", "features", "tips", "root", "units"})
     if unknown:
-        raise AnimationError(f"features {args.features!r}: unknown key {unknown[0]!r}; allowed keys are features, fps, root, tips, units")
+        raise AnimationError(
+            f"features {args.features!r}: unknown key {unknown[0]!r}; allowed keys are features, fps, root, tips, units"
+        )
     raw = data.get("features")
     if not isinstance(raw, dict) or not raw:
-        raise AnimationError(f"features {args.features!r}: features: expected an object of name -> list of [x, y, z] or null")
+        raise AnimationError(
+            f"features {args.features!r}: features: expected an object of name -> list of [x, y, z] or null"
+        )
     try:
         if all(isinstance(traj, dict) for traj in raw.values()):
             features = _sampled(raw, f"features {args.features!r}")
         else:
             features = {
-                name: np.array([[np.nan] * 3 if p is None else p for p in traj], dtype=np.float64) for name, traj in raw.items()
+                name: np.array([[np.nan] * 3 if p is None else p for p in traj], dtype=np.float64)
+                for name, traj in raw.items()
             }
     except (TypeError, ValueError, KeyError) as exc:
         raise AnimationError(f"features {args.features!r}: each trajectory must be a list of [x, y, z] or null, "
@@ -191,8 +208,10 @@ def _solve(args: argparse.Namespace) -> int:
     tips = data.get("tips") or {n: n for n in raw if n in model.tips}
     fps = data.get("fps")
     if isinstance(fps, bool) or not isinstance(fps, int | float):
-        raise AnimationError(f"features {args.features!r}: fps = {fps!r}: expected a frame rate "
-                             "(a `features sample` file has one when sampled with --fps)")
+        raise AnimationError(
+            f"features {args.features!r}: fps = {fps!r}: expected a frame rate "
+            "(a `features sample` file has one when sampled with --fps)"
+        )
     n_frames = len(next(iter(features.values())))
     if args.root is not None:
         root = _root_track(read_json(args.root, "root file"), f"root {args.root!r}")
@@ -228,10 +247,18 @@ def _retarget(args: argparse.Namespace) -> int:
     print(
         dumps(
             {
-                "target": report.target, "mapped": list(report.mapped), "missing": list(report.missing),
+                "target": report.target,
+                "mapped": list(report.mapped),
+                "missing": list(report.missing),
                 "extra": list(report.extra),
                 "clamped": [
-                    {"dof": c.dof, "keys": c.keys, "max_excess_rad": c.max_excess_rad, "first_s": c.first_s, "last_s": c.last_s}
+                    {
+                        "dof": c.dof,
+                        "keys": c.keys,
+                        "max_excess_rad": c.max_excess_rad,
+                        "first_s": c.first_s,
+                        "last_s": c.last_s,
+                    }
                     for c in report.clamped
                 ],
             }  # fmt: skip
@@ -328,7 +355,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     p.add_argument("--frames", default="all", help="'all' or comma-separated frame numbers to key")
     p.add_argument("--interpolation", choices=INTERPOLATIONS, default="catmull-rom")
-    p.add_argument("--root", metavar="ROOT.json", help="the root pose or keys (the animator's wrist), instead of the file's")
+    p.add_argument(
+        "--root", metavar="ROOT.json", help="the root pose or keys (the animator's wrist), instead of the file's"
+    )
     p.add_argument("--out", required=True, metavar="ANIM.json")
     add_cost_arguments(p)
     p.set_defaults(action=_solve)

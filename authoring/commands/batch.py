@@ -66,7 +66,9 @@ def executor_for(workers: int | None, scheduler: str | None) -> Iterator[cf.Exec
     """A process pool of `workers` (spawned: each worker starts clean, EGL included), or a dask cluster's."""
     if scheduler is not None:
         if workers is not None:
-            raise BatchError(f"--workers {workers} with --scheduler {scheduler}: the cluster's workers render; give one of them")
+            raise BatchError(
+                f"--workers {workers} with --scheduler {scheduler}: the cluster's workers render; give one of them"
+            )
         try:
             distributed = importlib.import_module("distributed")
         except ImportError as exc:

@@ -53,32 +53,64 @@ clicks, or `authoring project match`); --out is then optional (the camera goes i
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "calibrate", help="calibrate a camera from 2D-3D matches of a known object",
-        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "calibrate",
+        help="calibrate a camera from 2D-3D matches of a known object",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("points", metavar="POINTS.json", nargs="?", help="the clicked 2D-3D matches (default with "
-                        "--project: the project's matches of --eye)")
+    parser.add_argument(
+        "points",
+        metavar="POINTS.json",
+        nargs="?",
+        help="the clicked 2D-3D matches (default with --project: the project's matches of --eye)",
+    )
     parser.add_argument("--out", metavar="CAMERA.json", help="where to write the camera (required without --project)")
     parser.add_argument("--method", choices=METHODS, default="fast", help="minimiser (default: fast)")
-    parser.add_argument("--fix-principal-point", action="store_true",
-                        help="keep the principal point fixed (image centre unless --principal-point); "
-                             "needed for a planar object")
-    parser.add_argument("--principal-point", nargs=2, type=float, metavar=("CX", "CY"),
-                        help="the fixed principal point in pixels (implies --fix-principal-point)")
+    parser.add_argument(
+        "--fix-principal-point",
+        action="store_true",
+        help="keep the principal point fixed (image centre unless --principal-point); needed for a planar object",
+    )
+    parser.add_argument(
+        "--principal-point",
+        nargs=2,
+        type=float,
+        metavar=("CX", "CY"),
+        help="the fixed principal point in pixels (implies --fix-principal-point)",
+    )
     parser.add_argument("--distortion", action="store_true", help="also estimate radial distortion k1, k2")
-    parser.add_argument("--starts", type=int, default=24, metavar="N",
-                        help="starting points on the sphere (paper method; default 24)")
-    parser.add_argument("--fov-guess-deg", type=float, default=50.0, metavar="DEG",
-                        help="starting horizontal field of view on the sphere (default 50)")
-    parser.add_argument("--stereo-with", metavar="OTHER_CAMERA.json",
-                        help="the other eye's camera: predict the pair's 3D error at the object's centre")
-    parser.add_argument("--click-noise-px", type=float, default=0.5, metavar="PX",
-                        help="click noise for the predicted 3D error (default 0.5)")
-    parser.add_argument("--principal-point-sigma", type=float, metavar="PX",
-                        help="prior: the principal point is within PX (1 sigma) of the image centre")
+    parser.add_argument(
+        "--starts", type=int, default=24, metavar="N", help="starting points on the sphere (paper method; default 24)"
+    )
+    parser.add_argument(
+        "--fov-guess-deg",
+        type=float,
+        default=50.0,
+        metavar="DEG",
+        help="starting horizontal field of view on the sphere (default 50)",
+    )
+    parser.add_argument(
+        "--stereo-with",
+        metavar="OTHER_CAMERA.json",
+        help="the other eye's camera: predict the pair's 3D error at the object's centre",
+    )
+    parser.add_argument(
+        "--click-noise-px",
+        type=float,
+        default=0.5,
+        metavar="PX",
+        help="click noise for the predicted 3D error (default 0.5)",
+    )
+    parser.add_argument(
+        "--principal-point-sigma",
+        type=float,
+        metavar="PX",
+        help="prior: the principal point is within PX (1 sigma) of the image centre",
+    )
     parser.add_argument("--project", metavar="PROJECT.json", help="also store matches and camera in this project")
-    parser.add_argument("--eye", choices=EYES,
-                        help="which eye this camera is (needed with --project; with --stereo-with, default left)")
+    parser.add_argument(
+        "--eye", choices=EYES, help="which eye this camera is (needed with --project; with --stereo-with, default left)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -91,10 +123,12 @@ def _prediction(
     noise_px: float,
 ) -> dict[str, Any]:
     pred = stereo_prediction(this, other, other_cov, "right" if eye == "right" else "left", centre, noise_px)
-    print(f"predicted 3D error at the object's centre {np.round(centre, 4).tolist()} m for {noise_px:g} px clicks: "
-          f"rms {pred.rms_m * 1000:.2f} mm (depth {pred.depth_std_m * 1000:.2f} mm, lateral "
-          f"{pred.lateral_std_m * 1000:.2f} mm; from clicks {pred.click_rms_m * 1000:.2f} mm, from calibration "
-          f"{pred.calibration_rms_m * 1000:.2f} mm)")
+    print(
+        f"predicted 3D error at the object's centre {np.round(centre, 4).tolist()} m for {noise_px:g} px clicks: "
+        f"rms {pred.rms_m * 1000:.2f} mm (depth {pred.depth_std_m * 1000:.2f} mm, lateral "
+        f"{pred.lateral_std_m * 1000:.2f} mm; from clicks {pred.click_rms_m * 1000:.2f} mm, from calibration "
+        f"{pred.calibration_rms_m * 1000:.2f} mm)"
+    )
     return pred.to_json()
 
 
@@ -115,25 +149,34 @@ def run(args: argparse.Namespace) -> int:
     else:
         stored = projects.load(args.project).correspondences.get(args.eye)
         if stored is None or not len(stored.xyz):
-            raise ProjectError(f"--project {args.project}: no {args.eye} matches to calibrate from "
-                               f"(add them: authoring project match {args.project} --eye {args.eye} ...)")
+            raise ProjectError(
+                f"--project {args.project}: no {args.eye} matches to calibrate from "
+                f"(add them: authoring project match {args.project} --eye {args.eye} ...)"
+            )
         size, xyz, uv = stored.image_size, stored.xyz, stored.uv
     options = CalibrationOptions(
-        method=args.method, fix_principal_point=bool(args.fix_principal_point or args.principal_point),
+        method=args.method,
+        fix_principal_point=bool(args.fix_principal_point or args.principal_point),
         principal_point=None if args.principal_point is None else tuple(args.principal_point),
-        distortion=args.distortion, n_starts=args.starts, fov_guess_deg=args.fov_guess_deg,
+        distortion=args.distortion,
+        n_starts=args.starts,
+        fov_guess_deg=args.fov_guess_deg,
     )
     result = calibrate(xyz, uv, size, options)
     if args.principal_point_sigma is not None:
-        priors = CalibrationPriors(click_noise_px=args.click_noise_px, principal_point_sigma_px=args.principal_point_sigma)
+        priors = CalibrationPriors(
+            click_noise_px=args.click_noise_px, principal_point_sigma_px=args.principal_point_sigma
+        )
         result = refine_calibration(result, xyz, uv, priors, options)
     out: dict[str, Any] = calibration_record(result)
     if args.principal_point_sigma is not None:
         out["priors"] = priors.to_json()
     cam, unc = result.camera, result.uncertainty
-    print(f"calibrated ({result.method}) from {len(xyz)} points: rms {result.rms_px:.3f} px, max "
-          f"{result.residuals_px.max():.3f} px; fov {cam.fov_deg:.3f} +- {unc['fov_deg']:.3f} deg; position "
-          f"{np.round(cam.position, 4).tolist()} m +- {np.round([unc['x_m'], unc['y_m'], unc['z_m']], 4).tolist()}")
+    print(
+        f"calibrated ({result.method}) from {len(xyz)} points: rms {result.rms_px:.3f} px, max "
+        f"{result.residuals_px.max():.3f} px; fov {cam.fov_deg:.3f} +- {unc['fov_deg']:.3f} deg; position "
+        f"{np.round(cam.position, 4).tolist()} m +- {np.round([unc['x_m'], unc['y_m'], unc['z_m']], 4).tolist()}"
+    )
     centre = 0.5 * (xyz.min(axis=0) + xyz.max(axis=0))
     project = None
     if args.project:

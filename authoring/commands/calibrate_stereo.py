@@ -42,15 +42,31 @@ the principal-point and baseline priors (docs/performance.md, Geometry).
 
 
 def add_prior_arguments(parser: argparse.ArgumentParser, *, pair: bool) -> None:
-    parser.add_argument("--principal-point-sigma", type=float, metavar="PX",
-                        help="prior: the principal point is within PX (1 sigma) of the image centre")
+    parser.add_argument(
+        "--principal-point-sigma",
+        type=float,
+        metavar="PX",
+        help="prior: the principal point is within PX (1 sigma) of the image centre",
+    )
     if pair:
-        parser.add_argument("--baseline-mm", type=float, metavar="MM",
-                            help="prior: the measured distance between the two cameras' optical centres")
-        parser.add_argument("--baseline-sigma-mm", type=float, metavar="MM",
-                            help="the baseline measurement's standard deviation (needed with --baseline-mm)")
-        parser.add_argument("--equal-focal-sigma", type=float, metavar="PX",
-                            help="prior: both cameras have the same focal length within PX (same model and lens)")
+        parser.add_argument(
+            "--baseline-mm",
+            type=float,
+            metavar="MM",
+            help="prior: the measured distance between the two cameras' optical centres",
+        )
+        parser.add_argument(
+            "--baseline-sigma-mm",
+            type=float,
+            metavar="MM",
+            help="the baseline measurement's standard deviation (needed with --baseline-mm)",
+        )
+        parser.add_argument(
+            "--equal-focal-sigma",
+            type=float,
+            metavar="PX",
+            help="prior: both cameras have the same focal length within PX (same model and lens)",
+        )
 
 
 def priors_from_args(args: argparse.Namespace) -> CalibrationPriors:
@@ -67,8 +83,10 @@ def priors_from_args(args: argparse.Namespace) -> CalibrationPriors:
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "calibrate-stereo", help="calibrate both cameras jointly (object clicks, stereo matches, priors)",
-        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "calibrate-stereo",
+        help="calibrate both cameras jointly (object clicks, stereo matches, priors)",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("left_points", metavar="LEFT_POINTS.json", help="the left camera's 2D-3D matches")
     parser.add_argument("right_points", metavar="RIGHT_POINTS.json", help="the right camera's 2D-3D matches")
@@ -78,8 +96,13 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--out-points", metavar="XYZ.json", help="write the matches' refined 3D points here")
     parser.add_argument("--method", choices=METHODS, default="fast", help="the separate calibrations' minimiser")
     parser.add_argument("--distortion", action="store_true", help="also estimate radial distortion k1, k2")
-    parser.add_argument("--click-noise-px", type=float, default=0.5, metavar="PX",
-                        help="click noise (1 sigma) that weighs the priors against the clicks (default 0.5)")
+    parser.add_argument(
+        "--click-noise-px",
+        type=float,
+        default=0.5,
+        metavar="PX",
+        help="click noise (1 sigma) that weighs the priors against the clicks (default 0.5)",
+    )
     add_prior_arguments(parser, pair=True)
     parser.set_defaults(func=run)
 
@@ -90,17 +113,33 @@ def run(args: argparse.Namespace) -> int:
     size_r, xyz_r, uv_r = read_points(args.right_points)
     scene_l, scene_r = read_matches(args.matches) if args.matches else (None, None)
     options = CalibrationOptions(method=args.method, distortion=args.distortion)
-    result = calibrate_stereo(xyz_l, uv_l, size_l, xyz_r, uv_r, size_r, scene_uv_left=scene_l,
-                              scene_uv_right=scene_r, priors=priors, options=options)
+    result = calibrate_stereo(
+        xyz_l,
+        uv_l,
+        size_l,
+        xyz_r,
+        uv_r,
+        size_r,
+        scene_uv_left=scene_l,
+        scene_uv_right=scene_r,
+        priors=priors,
+        options=options,
+    )
     block = result.report_json()
     for eye, cal, path in (("left", result.left, args.out_left), ("right", result.right, args.out_right)):
         write_json(path, {**cal.camera.to_json(), **cal.report_json(), "stereo_refinement": block}, "camera file")
-        print(f"{eye}: rms {cal.rms_px:.3f} px over {len(cal.residuals_px)} object points; fov {cal.camera.fov_deg:.3f} "
-              f"+- {cal.uncertainty['fov_deg']:.3f} deg; position {np.round(cal.camera.position, 4).tolist()} m")
-    print(f"joint refinement with {block['n_matches']} matches (rms {block['match_rms_px']:.3f} px): baseline "
-          f"{result.baseline_m * 1000:.2f} mm")
+        print(
+            f"{eye}: rms {cal.rms_px:.3f} px over {len(cal.residuals_px)} object points; fov {cal.camera.fov_deg:.3f} "
+            f"+- {cal.uncertainty['fov_deg']:.3f} deg; position {np.round(cal.camera.position, 4).tolist()} m"
+        )
+    print(
+        f"joint refinement with {block['n_matches']} matches (rms {block['match_rms_px']:.3f} px): baseline "
+        f"{result.baseline_m * 1000:.2f} mm"
+    )
     if args.out_points:
-        points = [{"xyz": x.tolist(), "reprojection_px": [float(np.hypot(*r[:2])), float(np.hypot(*r[2:]))]}
-                  for x, r in zip(result.scene_xyz, result.scene_residuals_uv_px, strict=True)]
+        points = [
+            {"xyz": x.tolist(), "reprojection_px": [float(np.hypot(*r[:2])), float(np.hypot(*r[2:]))]}
+            for x, r in zip(result.scene_xyz, result.scene_residuals_uv_px, strict=True)
+        ]
         write_json(args.out_points, {"points": points}, "points file")
     return 0

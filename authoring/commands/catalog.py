@@ -100,7 +100,10 @@ def _list(args: argparse.Namespace) -> int:
             print(line)
         print(_stimuli(len(rows)) + (f", {len(broken)} cannot be read" if broken else ""))
     if broken:
-        print(f"authoring catalog list: {len(broken)} of {len(rows)} entries cannot be read: {', '.join(broken)}", file=sys.stderr)
+        print(
+            f"authoring catalog list: {len(broken)} of {len(rows)} entries cannot be read: {', '.join(broken)}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -127,13 +130,18 @@ def _verify(args: argparse.Namespace) -> int:
     summary = f"verified {_stimuli(len(results))}: {counts['ok']} OK, {counts['unchecked']} without checksums, {counts['fail']} failed"
     print(summary + (f" ({', '.join(failed)})" if failed else ""))
     if failed:
-        print(f"authoring catalog verify: {len(failed)} of {len(results)} stimuli failed: {', '.join(failed)}", file=sys.stderr)
+        print(
+            f"authoring catalog verify: {len(failed)} of {len(results)} stimuli failed: {', '.join(failed)}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(subparsers, "catalog", "list a stimulus catalog, verify its stimuli, add movies to it", __doc__)
+    parser = command_parser(
+        subparsers, "catalog", "list a stimulus catalog, verify its stimuli, add movies to it", __doc__
+    )
     sub = parser.add_subparsers(dest="catalog_command", metavar="ACTION")
     p = sub.add_parser(
         "list",
@@ -160,15 +168,21 @@ def register(subparsers: Any) -> None:
         "  authoring catalog add left.mkv --right right.mkv --catalog stimuli --id grasp-02 --copy",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("movies", metavar="MOVIE", nargs="+", type=Path, help="movie file(s) (or the left eye's, with --right)")
+    p.add_argument(
+        "movies", metavar="MOVIE", nargs="+", type=Path, help="movie file(s) (or the left eye's, with --right)"
+    )
     p.add_argument("--catalog", required=True, type=Path, metavar="DIR", help="catalog folder (created if missing)")
     p.add_argument("--id", metavar="ID", help="the stimulus id (one movie only; default: from the file name)")
     p.add_argument("--layout", choices=LAYOUTS, help="the layout, when the file does not say it")
-    p.add_argument("--right", type=Path, metavar="PATH", help="the right eye's file (separate) or folder (image-folders)")
+    p.add_argument(
+        "--right", type=Path, metavar="PATH", help="the right eye's file (separate) or folder (image-folders)"
+    )
     p.add_argument("--left-rows", choices=ROW_PARITIES, default="even", help="row-interleaved: the left eye's rows")
     p.add_argument("--first-eye", choices=EYES, default="left", help="frame-sequential: the first eye")
     p.add_argument("--swap-eyes", action="store_true", help="the file's eyes are stored the other way round")
-    p.add_argument("--aspect", type=_aspect, metavar="W:H", help="each eye's shown aspect (e.g. 16:9), whatever the file says")
+    p.add_argument(
+        "--aspect", type=_aspect, metavar="W:H", help="each eye's shown aspect (e.g. 16:9), whatever the file says"
+    )
     p.add_argument("--color-matrix", choices=COLOR_MATRICES, help="the YUV matrix, whatever the file says")
     p.add_argument("--range", choices=("tv", "pc"), help="YUV range: tv (limited, 16-235) or pc (full)")
     media = p.add_mutually_exclusive_group()

@@ -51,8 +51,10 @@ def _add_cameras(parser: argparse.ArgumentParser) -> None:
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "features", help="mark, propagate and sample tracked 3D features",
-        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "features",
+        help="mark, propagate and sample tracked 3D features",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="features_command", metavar="SUBCOMMAND", required=True)
 
@@ -87,8 +89,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("feature")
     p.add_argument("--from", dest="start", type=int, required=True, metavar="FRAME", help="a marked frame")
     p.add_argument("--to", dest="stop", type=int, required=True, metavar="FRAME", help="last frame to reach")
-    p.add_argument("--movie", metavar="STIMULUS", help="the recorded stereo movie: a catalog id (with --catalog), a "
-                   "manifest, or a movie file (with --layout unless a manifest is beside it)")
+    p.add_argument(
+        "--movie",
+        metavar="STIMULUS",
+        help="the recorded stereo movie: a catalog id (with --catalog), a "
+        "manifest, or a movie file (with --layout unless a manifest is beside it)",
+    )
     p.add_argument("--catalog", metavar="DIR", help="--movie is an id in this catalog")
     p.add_argument("--layout", choices=LAYOUT_KINDS, help="layout of a --movie file without a manifest")
     p.add_argument("--left-rows", choices=("even", "odd"), default="even", help="row-interleaved: the left eye's rows")
@@ -101,17 +107,23 @@ def register(subparsers: Any) -> None:
     _add_cameras(p)
 
     p = sub.add_parser(
-        "sample", help="sample the features' splines to a CSV or JSON file",
+        "sample",
+        help="sample the features' splines to a CSV or JSON file",
         description="Sample each feature's 3D spline at the given frames and reproject it into both views. "
-                    f"CSV columns: {', '.join(CSV_COLUMNS)} (metres, pixels, seconds; is_mark = a triangulated "
-                    "mark, extrapolated = outside the marked range, position held). JSON: per feature its "
-                    "triangulated marks and the samples (see authoring.tracking.export).",
+        f"CSV columns: {', '.join(CSV_COLUMNS)} (metres, pixels, seconds; is_mark = a triangulated "
+        "mark, extrapolated = outside the marked range, position held). JSON: per feature its "
+        "triangulated marks and the samples (see authoring.tracking.export).",
     )
     p.add_argument("project", metavar="PROJECT.json")
-    p.add_argument("--out", required=True, metavar="traj.csv|traj.json", help="output file; the suffix picks the format")
+    p.add_argument(
+        "--out", required=True, metavar="traj.csv|traj.json", help="output file; the suffix picks the format"
+    )
     p.add_argument("--feature", action="append", help="only this feature (repeatable; default: all)")
-    p.add_argument("--frames", metavar="START:STOP[:STEP]",
-                   help="frames to sample, inclusive, STEP may be fractional (default: each feature's marked range)")
+    p.add_argument(
+        "--frames",
+        metavar="START:STOP[:STEP]",
+        help="frames to sample, inclusive, STEP may be fractional (default: each feature's marked range)",
+    )
     p.add_argument("--fps", type=float, help="frame rate for t_s (default: the project's source fps)")
     p.add_argument("--spline", choices=SPLINE_KINDS, help="override the features' stored spline kinds")
     p.add_argument("--include-untrusted", action="store_true", help="also use marks flagged by propagation")
@@ -178,8 +190,9 @@ def _list(project: projects.Project, args: argparse.Namespace) -> None:
             print(f"  {exc}")
             continue
         for f, xyz, err in zip(pts.frames, pts.xyz, pts.reprojection_px, strict=True):
-            print(f"  frame {int(f):6d}  xyz {np.round(xyz, 4).tolist()} m  "
-                  f"reprojection {err[0]:.2f} / {err[1]:.2f} px")
+            print(
+                f"  frame {int(f):6d}  xyz {np.round(xyz, 4).tolist()} m  reprojection {err[0]:.2f} / {err[1]:.2f} px"
+            )
         for m in untrusted:
             print(f"  untrusted: frame {m.frame} {m.eye}: {m.note}")
 
@@ -211,14 +224,17 @@ def _propagate(project: projects.Project, args: argparse.Namespace) -> projects.
     have_cameras = (args.left or "left" in project.cameras) and (args.right or "right" in project.cameras)
     cams = _cameras(args, project) if have_cameras else None
     source = _frame_source(args)
-    options = PropagationOptions(fb_max_px=args.fb_max_px, epipolar_max_px=args.epipolar_max_px,
-                                 stop_at_untrusted=not args.keep_going)
+    options = PropagationOptions(
+        fb_max_px=args.fb_max_px, epipolar_max_px=args.epipolar_max_px, stop_at_untrusted=not args.keep_going
+    )
     project, kept = propagate(project, args.feature, args.start, args.stop, source, cameras=cams, options=options)
     frames = sorted({m.frame for m in kept})
     flagged = sorted({m.frame for m in kept if not m.trusted})
-    print(f"propagated {args.feature} to {len(frames)} frame(s)"
-          + (f" {frames[0]}..{frames[-1]}" if frames else "")
-          + (f"; untrusted: {flagged} ({next(m.note for m in kept if not m.trusted)})" if flagged else ""))
+    print(
+        f"propagated {args.feature} to {len(frames)} frame(s)"
+        + (f" {frames[0]}..{frames[-1]}" if frames else "")
+        + (f"; untrusted: {flagged} ({next(m.note for m in kept if not m.trusted)})" if flagged else "")
+    )
     if not cams and both_marked:
         print("no cameras: the epipolar check was skipped")
     return project

@@ -43,7 +43,9 @@ def problem_from_json(
         raise ModelError(f"{what}: unknown key {unknown[0]!r}; allowed keys are root, goals, start")
     goals = data.get("goals")
     if not isinstance(goals, Mapping) or not goals:
-        raise ModelError(f"{what}: goals: expected an object of tip name -> [x, y, z] metres; tips are {', '.join(model.tips)}")
+        raise ModelError(
+            f"{what}: goals: expected an object of tip name -> [x, y, z] metres; tips are {', '.join(model.tips)}"
+        )
     parsed = {}
     for tip, xyz in goals.items():
         numbers = isinstance(xyz, list) and all(isinstance(v, int | float) and not isinstance(v, bool) for v in xyz)
@@ -76,15 +78,24 @@ def result_json(model: Model, result: IKResult, root: tuple[np.ndarray, np.ndarr
 def add_cost_arguments(parser: argparse.ArgumentParser) -> None:
     d = CostParams()
     add = parser.add_argument
-    add("--length-m", type=float, default=d.length_m, help=f"reference length of the tip error (default {d.length_m} m)")
-    add("--delta-rad", type=float, default=d.delta_rad, help=f"barrier onset from a limit (default {d.delta_rad:.5f} rad)")
+    add(
+        "--length-m", type=float, default=d.length_m, help=f"reference length of the tip error (default {d.length_m} m)"
+    )
+    add(
+        "--delta-rad",
+        type=float,
+        default=d.delta_rad,
+        help=f"barrier onset from a limit (default {d.delta_rad:.5f} rad)",
+    )
     add("--alpha-rad", type=float, default=d.alpha_rad, help=f"barrier linear zone (default {d.alpha_rad:.5f} rad)")
     add("--prior-weight", type=float, default=d.prior_weight, help="weight of the rest prior (0: none; default 1)")
     add("--solver", choices=SOLVERS, default="fast", help="fast (damped Newton, default) or paper (gradient descent)")
 
 
 def cost_params(args: argparse.Namespace) -> CostParams:
-    return CostParams(length_m=args.length_m, delta_rad=args.delta_rad, alpha_rad=args.alpha_rad, prior_weight=args.prior_weight)
+    return CostParams(
+        length_m=args.length_m, delta_rad=args.delta_rad, alpha_rad=args.alpha_rad, prior_weight=args.prior_weight
+    )
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -93,7 +104,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.lock:
         unknown = sorted(set(args.lock) - set(model.dofs.names))
         if unknown:
-            raise ModelError(f"--lock {unknown[0]!r}: not a dof of {model.name!r}; dofs are {', '.join(model.dofs.names)}")
+            raise ModelError(
+                f"--lock {unknown[0]!r}: not a dof of {model.name!r}; dofs are {', '.join(model.dofs.names)}"
+            )
         active = [n for n in model.dofs.names if n not in set(args.lock)]
     problem, start, root = problem_from_json(
         model, read_json(args.goals, "goals file"), cost_params(args), what=f"goals {args.goals!r}", active=active

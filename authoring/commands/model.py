@@ -18,7 +18,9 @@ from authoring.model.files import dumps, write_atomic
 from authoring.model.library import BUILTIN_MODELS, load_model, save_model
 from authoring.model.model import Model
 
-MODEL_HELP = f"model: built-in name ({', '.join(BUILTIN_MODELS)}), NAME.dofs.toml, or .glb/.gltf/.wrl with NAME.dofs.toml"
+MODEL_HELP = (
+    f"model: built-in name ({', '.join(BUILTIN_MODELS)}), NAME.dofs.toml, or .glb/.gltf/.wrl with NAME.dofs.toml"
+)
 
 
 def model_summary(model: Model) -> dict[str, Any]:
@@ -32,14 +34,25 @@ def model_summary(model: Model) -> dict[str, Any]:
         "nodes": len(model.graph.nodes),
         "meshes": sum(1 for n in model.graph.nodes if n.mesh is not None),
         "skins": [
-            {"node": n.name, "vertices": len(n.mesh.vertices_m), "faces": len(n.mesh.faces), "joints": list(n.mesh.skin.joints)}
-            for n in model.graph.nodes if n.mesh is not None and n.mesh.skin is not None
+            {
+                "node": n.name,
+                "vertices": len(n.mesh.vertices_m),
+                "faces": len(n.mesh.faces),
+                "joints": list(n.mesh.skin.joints),
+            }
+            for n in model.graph.nodes
+            if n.mesh is not None and n.mesh.skin is not None
         ],  # fmt: skip
         "roots": [n.name for n in model.graph.nodes if n.parent is None],
         "dofs": [
             {
-                "name": d.name, "node": d.node, "axis": list(d.axis), "min_rad": d.min_rad, "max_rad": d.max_rad,
-                "rest_rad": d.rest_rad, "sigma_rad": rad(d.sigma_rad),
+                "name": d.name,
+                "node": d.node,
+                "axis": list(d.axis),
+                "min_rad": d.min_rad,
+                "max_rad": d.max_rad,
+                "rest_rad": d.rest_rad,
+                "sigma_rad": rad(d.sigma_rad),
             }  # fmt: skip
             for d in model.dofs.dofs
         ],
@@ -97,19 +110,27 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(subparsers, "model", "show an articulated model's DOFs and tips, or export it as glTF", __doc__)
+    parser = command_parser(
+        subparsers, "model", "show an articulated model's DOFs and tips, or export it as glTF", __doc__
+    )
     sub = parser.add_subparsers(dest="model_command", metavar="ACTION")
-    show = sub.add_parser("show", help="list DOFs (limits, rest, sigma) and tips", description="List a model's DOFs and tips.")
+    show = sub.add_parser(
+        "show", help="list DOFs (limits, rest, sigma) and tips", description="List a model's DOFs and tips."
+    )
     show.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     show.add_argument("--json", action="store_true", help="print JSON (radians) instead of a table (degrees)")
     show.add_argument("--preview", type=Path, metavar="OUT.png",
                       help="write a contact sheet instead: front, side, back, palm and fist views, rendered")  # fmt: skip
     show.set_defaults(action=_show)
     export = sub.add_parser(
-        "export", help="write MODEL as OUT.glb/.gltf plus OUT's .dofs.toml", description="Write a model as glTF + DOF table."
+        "export",
+        help="write MODEL as OUT.glb/.gltf plus OUT's .dofs.toml",
+        description="Write a model as glTF + DOF table.",
     )
     export.add_argument("model", metavar="MODEL", help=MODEL_HELP)
-    export.add_argument("out", metavar="OUT", help="output .glb or .gltf; the DOF table goes beside it as <stem>.dofs.toml")
+    export.add_argument(
+        "out", metavar="OUT", help="output .glb or .gltf; the DOF table goes beside it as <stem>.dofs.toml"
+    )
     export.set_defaults(action=_export)
     parser.set_defaults(func=dispatcher(parser))
 

@@ -50,7 +50,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--fps", metavar="RATE", help="stereo pairs per second (default: the left source's rate)")
     parser.add_argument("--seconds", type=float, metavar="S", help="stop after S seconds of recording")
     parser.add_argument("--frames", type=int, metavar="N", help="stop after N stereo pairs")
-    parser.add_argument("--clock", choices=CLOCKS, help="timestamps: media (the file's) or arrival (default per source)")
+    parser.add_argument(
+        "--clock", choices=CLOCKS, help="timestamps: media (the file's) or arrival (default per source)"
+    )
     parser.add_argument("--preview", action="store_true", help="show both cameras in a window while recording")
     parser.add_argument("--overwrite", action="store_true", help="replace a stimulus of that id")
     parser.set_defaults(func=run)

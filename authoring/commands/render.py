@@ -52,7 +52,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--preview", type=Path, metavar="OUT.png", help="write one frame, left | right, instead")
     parser.add_argument("--frame", type=int, default=0, metavar="K", help="the frame --preview shows (default 0)")
     parser.add_argument("--example", type=Path, metavar="DIR", help="write an example scene into DIR and stop")
-    parser.add_argument("--example-frames", type=int, default=100, metavar="N", help="its length (default 100 at 50 fps)")
+    parser.add_argument(
+        "--example-frames", type=int, default=100, metavar="N", help="its length (default 100 at 50 fps)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -103,4 +105,3 @@ def run(args: argparse.Namespace) -> int:
         )  # fmt: skip
     print(json.dumps(result.summary()))
     return 0
-

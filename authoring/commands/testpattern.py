@@ -38,8 +38,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--catalog", required=True, type=Path, help="catalog folder (created if missing)")
     parser.add_argument("--id", default="testpattern", help="stimulus id (default: testpattern)")
     parser.add_argument("--frames", type=int, default=600, help="frames per eye (default: 600 = 10 s at 60 fps)")
-    parser.add_argument("--fps", default="60", help="frame rate, e.g. 50 or 30000/1001 (default: 60, which the "
-                        "default 60 Hz rig shows; a rate must divide the rig's refresh)")
+    parser.add_argument(
+        "--fps",
+        default="60",
+        help="frame rate, e.g. 50 or 30000/1001 (default: 60, which the "
+        "default 60 Hz rig shows; a rate must divide the rig's refresh)",
+    )
     parser.add_argument("--size", type=_size, default=(768, 288), help="per-eye size WxH (default: 768x288)")
     parser.add_argument("--aspect", default="4/3", help="per-eye display aspect (default: 4/3, PAL fields)")
     parser.add_argument("--codec", choices=CODECS, default="mjpeg", help="video codec (default: mjpeg)")

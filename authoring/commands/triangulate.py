@@ -27,15 +27,21 @@ output:        {"points": [{"xyz": [x, y, z], "reprojection_px": [el, er]}, ...]
 
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
-        "triangulate", help="3D points from matched pixels of a calibrated stereo pair",
-        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+        "triangulate",
+        help="3D points from matched pixels of a calibrated stereo pair",
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("matches", metavar="MATCHES.json", help="matched pixels, left and right")
     parser.add_argument("--left", required=True, metavar="L.json", help="the left camera (CAMERA.json)")
     parser.add_argument("--right", required=True, metavar="R.json", help="the right camera (CAMERA.json)")
     parser.add_argument("--out", metavar="XYZ.json", help="where to write the points (default: standard output)")
-    parser.add_argument("--method", choices=("iterative", "linear"), default="iterative",
-                        help="linear solver: iterative (the paper's, re-weighted; default) or linear")
+    parser.add_argument(
+        "--method",
+        choices=("iterative", "linear"),
+        default="iterative",
+        help="linear solver: iterative (the paper's, re-weighted; default) or linear",
+    )
     parser.add_argument("--no-refine", action="store_true", help="skip the nonlinear reprojection refinement")
     parser.set_defaults(func=run)
 
@@ -48,8 +54,10 @@ def run(args: argparse.Namespace) -> int:
     points = []
     for xyz, err, front in zip(result.xyz, result.reprojection_px, result.in_front, strict=True):
         finite = bool(front and np.all(np.isfinite(xyz)))
-        entry: dict[str, Any] = {"xyz": xyz.tolist() if finite else None,
-                                 "reprojection_px": err.tolist() if finite else None}
+        entry: dict[str, Any] = {
+            "xyz": xyz.tolist() if finite else None,
+            "reprojection_px": err.tolist() if finite else None,
+        }
         if not finite:
             entry["warning"] = "behind a camera or at infinity: check the match"
         points.append(entry)

@@ -41,7 +41,9 @@ def _time(args: argparse.Namespace) -> int:
     if args.scale is not None:
         out, report = scale_time(anim, args.scale)
     else:
-        out, report = warp_time(anim, _pairs(args.curve, "--curve"), curve="linear" if args.linear else "monotone-cubic")
+        out, report = warp_time(
+            anim, _pairs(args.curve, "--curve"), curve="linear" if args.linear else "monotone-cubic"
+        )
     save_animation(out, args.out)
     print(dumps({"out": args.out, **asdict(report)}))
     return 0
@@ -60,7 +62,9 @@ def _motion(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(subparsers, "warp", "time warping (scale, curves) and motion warping (displacements)", __doc__)
+    parser = command_parser(
+        subparsers, "warp", "time warping (scale, curves) and motion warping (displacements)", __doc__
+    )
     sub = parser.add_subparsers(dest="warp_command", metavar="ACTION")
     p = sub.add_parser("time", help="global time scale or a monotone warp curve")
     p.add_argument("animation", metavar="ANIM.json")

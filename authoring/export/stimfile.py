@@ -129,8 +129,14 @@ def write_stimulus(
         staging.commit()
     paths = {key: folder / name for key, name in media.items()}
     written_to = manifest_path if manifest else ", ".join(str(p) for p in paths.values())
-    log.info("wrote stimulus %r: %d frames per eye of %dx%d, %s -> %s", stimulus_id, frame_count, *eye_size,
-             job.layout.kind, written_to)
+    log.info(
+        "wrote stimulus %r: %d frames per eye of %dx%d, %s -> %s",
+        stimulus_id,
+        frame_count,
+        *eye_size,
+        job.layout.kind,
+        written_to,
+    )
     if catalog is not None:
         add_to_catalog(catalog, _catalog_entry(Path(catalog), folder, final, manifest_path if manifest else None))
     return WrittenStimulus(manifest=final, manifest_path=manifest_path if manifest else None, media=paths)
@@ -156,7 +162,9 @@ def _layout(layout: Layout | LayoutKind, stimulus_id: str) -> Layout:
     if layout == "row-interleaved":
         raise ExportError("layout 'row-interleaved': pass Layout(kind='row-interleaved', left_rows='even' or 'odd')")
     if layout == "frame-sequential":
-        raise ExportError("layout 'frame-sequential': pass Layout(kind='frame-sequential', first_eye='left' or 'right')")
+        raise ExportError(
+            "layout 'frame-sequential': pass Layout(kind='frame-sequential', first_eye='left' or 'right')"
+        )
     return Layout(kind=layout)
 
 

@@ -66,7 +66,9 @@ def eye_pairs(left: Iterable[Frame], right: Iterable[Frame], stimulus_id: str) -
                 )
             if not isinstance(frame, np.ndarray) or frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3:
                 got = f"{frame.shape} {frame.dtype}" if isinstance(frame, np.ndarray) else type(frame).__name__
-                raise ExportError(f"stimulus {stimulus_id!r}: {eye} frame {index} is {got}: expected (H, W, 3) uint8 RGB")
+                raise ExportError(
+                    f"stimulus {stimulus_id!r}: {eye} frame {index} is {got}: expected (H, W, 3) uint8 RGB"
+                )
             if shape is not None and frame.shape != shape:
                 raise ExportError(
                     f"stimulus {stimulus_id!r}: {eye} frame {index} has shape {frame.shape}: expected {shape} like frame 0"
@@ -79,11 +81,15 @@ def eye_pairs(left: Iterable[Frame], right: Iterable[Frame], stimulus_id: str) -
             log.info("stimulus %r: %d frames per eye encoded", stimulus_id, index)
 
 
-def write_video(job: Job, staged: Mapping[str, Path], pairs: Iterator[tuple[Frame, Frame]]) -> tuple[int, tuple[int, int]]:
+def write_video(
+    job: Job, staged: Mapping[str, Path], pairs: Iterator[tuple[Frame, Frame]]
+) -> tuple[int, tuple[int, int]]:
     """Encode the pairs into the staged Matroska file(s): media key ("file", "left", "right") -> path."""
     count, eye_size = 0, (0, 0)
     with contextlib.ExitStack() as stack:
-        containers = {key: stack.enter_context(av.open(str(path), "w", format="matroska")) for key, path in staged.items()}
+        containers = {
+            key: stack.enter_context(av.open(str(path), "w", format="matroska")) for key, path in staged.items()
+        }
         for container in containers.values():
             container.metadata["title"] = job.stimulus_id
         tracks: dict[str, VideoTrack] = {}
@@ -141,7 +147,9 @@ def _open_tracks(
     return {"frames": track}
 
 
-def write_images(job: Job, staged: Mapping[str, Path], pairs: Iterator[tuple[Frame, Frame]]) -> tuple[int, tuple[int, int]]:
+def write_images(
+    job: Job, staged: Mapping[str, Path], pairs: Iterator[tuple[Frame, Frame]]
+) -> tuple[int, tuple[int, int]]:
     """One PNG per frame per eye into the staged folders, named 000000.png, 000001.png, ..."""
     count, eye_size = 0, (0, 0)
     for left, right in pairs:

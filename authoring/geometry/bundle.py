@@ -67,21 +67,21 @@ class Bundle:
         blocks_j: list[Array] = []
         fulls: list[Array] = []
         for k, prob in enumerate(problems):
-            theta_k = theta[offsets[k]:offsets[k] + prob.n_free]
+            theta_k = theta[offsets[k] : offsets[k] + prob.n_free]
             fulls.append(prob.full(theta_k))
             r_obj, j_obj = prob.residuals_and_jacobian(theta_k)
             block = np.zeros((len(r_obj), len(theta)))
-            block[:, offsets[k]:offsets[k] + prob.n_free] = j_obj
+            block[:, offsets[k] : offsets[k] + prob.n_free] = j_obj
             blocks_r.append(r_obj)
             blocks_j.append(block)
         for k, prob in enumerate(problems):
             if m == 0:
                 break
             seen = replace(prob, xyz=scene, uv=self.scene_uv[k])
-            theta_k = theta[offsets[k]:offsets[k] + prob.n_free]
+            theta_k = theta[offsets[k] : offsets[k] + prob.n_free]
             r_sc, j_sc = seen.residuals_and_jacobian(theta_k)
             block = np.zeros((2 * m, len(theta)))
-            block[:, offsets[k]:offsets[k] + prob.n_free] = j_sc
+            block[:, offsets[k] : offsets[k] + prob.n_free] = j_sc
             # A pixel depends on (point - camera centre): its derivative by the point is minus that by
             # the centre, j_xyz R, computed here directly (the centre may be a masked-out parameter).
             full = fulls[k]
@@ -98,7 +98,7 @@ class Bundle:
         if len(r_pr):
             block = np.zeros((len(r_pr), len(theta)))
             for k, prob in enumerate(problems):
-                block[:, offsets[k]:offsets[k] + prob.n_free] = j_full[:, 11 * k:11 * k + 11][:, prob.free]
+                block[:, offsets[k] : offsets[k] + prob.n_free] = j_full[:, 11 * k : 11 * k + 11][:, prob.free]
             blocks_r.append(r_pr)
             blocks_j.append(block)
         return np.concatenate(blocks_r), np.vstack(blocks_j)
@@ -140,6 +140,6 @@ class Bundle:
             return both(theta)[1]
 
         result = least_squares(fun, theta0, jac=jac, method="lm", x_scale="jac", max_nfev=MAX_NFEV)
-        fulls = [p.euler_full(result.x[o:o + p.n_free]) for p, o in zip(problems, offsets, strict=True)]
+        fulls = [p.euler_full(result.x[o : o + p.n_free]) for p, o in zip(problems, offsets, strict=True)]
         scene = result.x[n_cam_params:].reshape(-1, 3)
         return BundleSolution(fulls=fulls, scene_xyz=scene, converged=bool(result.status > 0))

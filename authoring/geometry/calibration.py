@@ -59,6 +59,7 @@ CLOSE_RMS_PX = 0.25
 # Relative singular value of the column-scaled Jacobian below which a parameter is unconstrained.
 RANK_TOLERANCE = 1e-8
 
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CalibrationOptions:
     """How to calibrate. ``n_starts``: the paper's starting points (used by the paper's method, and by the
@@ -254,7 +255,11 @@ def calibrate(
         logger.warning(message)
     logger.info(
         "calibrated (%s) from %d points: rms %.3f px, %d distinct minima from %d fits",
-        opts.method, n, math.sqrt(best.cost_px2 / n), len(minima), len(fits),
+        opts.method,
+        n,
+        math.sqrt(best.cost_px2 / n),
+        len(minima),
+        len(fits),
     )
     return Calibration(
         camera=camera,

@@ -171,8 +171,12 @@ def camera_from_json(obj: Any, where: str) -> Camera:
         return camera
     if all(key in obj for key in ("K", "R", "t")):
         return Camera.from_krt(
-            _array(obj, "K", (3, 3), where), _array(obj, "R", (3, 3), where), _array(obj, "t", (3,), where),
-            image_size=size, k1=k1, k2=k2,
+            _array(obj, "K", (3, 3), where),
+            _array(obj, "R", (3, 3), where),
+            _array(obj, "t", (3,), where),
+            image_size=size,
+            k1=k1,
+            k2=k2,
         )
     raise CalibrationError(f"{where}: expected either {', '.join(paper_keys)} or K, R, t (with image_size)")
 

@@ -42,7 +42,17 @@ RotationMode = Literal["euler", "rotvec"]
 FULL_NAMES: tuple[str, ...] = ("fov", "cx", "cy", "rx", "ry", "rz", "x", "y", "z", "k1", "k2")
 # The same parameters in display units (radians shown in degrees), as reports and files name them.
 DISPLAY_NAMES: tuple[str, ...] = (
-    "fov_deg", "cx_px", "cy_px", "rx_deg", "ry_deg", "rz_deg", "x_m", "y_m", "z_m", "k1", "k2",
+    "fov_deg",
+    "cx_px",
+    "cy_px",
+    "rx_deg",
+    "ry_deg",
+    "rz_deg",
+    "x_m",
+    "y_m",
+    "z_m",
+    "k1",
+    "k2",
 )
 TO_DISPLAY = np.array([180.0 / math.pi, 1, 1, 180.0 / math.pi, 180.0 / math.pi, 180.0 / math.pi, 1, 1, 1, 1, 1])
 

@@ -56,8 +56,13 @@ class CalibrationPriors:
     equal_focal_sigma_px: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("click_noise_px", "principal_point_sigma_px", "baseline_m", "baseline_sigma_m",
-                     "equal_focal_sigma_px"):
+        for name in (
+            "click_noise_px",
+            "principal_point_sigma_px",
+            "baseline_m",
+            "baseline_sigma_m",
+            "equal_focal_sigma_px",
+        ):
             _positive(name, getattr(self, name))
         if (self.baseline_m is None) != (self.baseline_sigma_m is None):
             raise CalibrationError(
@@ -101,8 +106,11 @@ def prior_residuals(
     if priors.principal_point_sigma_px is not None:
         w = s / priors.principal_point_sigma_px
         for k, (full, size) in enumerate(zip(fulls, image_sizes, strict=True)):
-            pp0 = (np.array([(size[0] - 1) / 2.0, (size[1] - 1) / 2.0]) if priors.principal_point is None
-                   else np.asarray(priors.principal_point, dtype=float))
+            pp0 = (
+                np.array([(size[0] - 1) / 2.0, (size[1] - 1) / 2.0])
+                if priors.principal_point is None
+                else np.asarray(priors.principal_point, dtype=float)
+            )
             rows.append(w * (full[1:3] - pp0))
             block = np.zeros((2, 11 * n_cam))
             block[0, 11 * k + 1] = block[1, 11 * k + 2] = w
@@ -119,7 +127,10 @@ def prior_residuals(
     if n_cam == 2 and priors.equal_focal_sigma_px is not None:
         w = s / priors.equal_focal_sigma_px
         f = [pj.focal_from_fov(float(full[0]), size[0]) for full, size in zip(fulls, image_sizes, strict=True)]
-        df = [-size[0] / (4.0 * math.sin(float(full[0]) / 2.0) ** 2) for full, size in zip(fulls, image_sizes, strict=True)]
+        df = [
+            -size[0] / (4.0 * math.sin(float(full[0]) / 2.0) ** 2)
+            for full, size in zip(fulls, image_sizes, strict=True)
+        ]
         rows.append(np.array([w * (f[0] - f[1])]))
         block = np.zeros((1, 22))
         block[0, 0], block[0, 11] = w * df[0], -w * df[1]

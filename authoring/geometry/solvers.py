@@ -84,7 +84,10 @@ def _cg_round(prob: Problem, theta0: Array) -> tuple[Array, float, int, bool]:
         return float(r @ r), 2.0 * (whiten.T @ (jac.T @ r))
 
     result = minimize(
-        cost_and_grad, np.zeros_like(theta0), jac=True, method="CG",
+        cost_and_grad,
+        np.zeros_like(theta0),
+        jac=True,
+        method="CG",
         options={"gtol": 1e-12, "maxiter": CG_ROUND_ITER},
     )
     if not float(result.fun) < cost0:
@@ -138,8 +141,13 @@ def levenberg_marquardt(problem: Problem, start_full: Array, start_index: int) -
     if not _valid(problem, full):
         return None
     r = problem_residuals(problem, full)
-    return Fit(full=full, cost_px2=float(r @ r), iterations=int(result.nfev), start=start_index,
-               converged=bool(result.status > 0))
+    return Fit(
+        full=full,
+        cost_px2=float(r @ r),
+        iterations=int(result.nfev),
+        start=start_index,
+        converged=bool(result.status > 0),
+    )
 
 
 def problem_residuals(problem: Problem, full: Array) -> Array:

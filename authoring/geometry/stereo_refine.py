@@ -169,13 +169,18 @@ def _outlier_warnings(what: str, residuals: Array, noise_px: float) -> list[str]
     bad = np.flatnonzero(dist > OUTLIER_SIGMAS * noise_px)
     if not bad.size:
         return []
-    return [f"{bad.size} {what} fit worse than {OUTLIER_SIGMAS:g} x the click noise ({noise_px:g} px) after the "
-            f"refinement (worst: {what} {int(bad[np.argmax(dist[bad])])}, {float(dist.max()):.2f} px): check them"]
+    return [
+        f"{bad.size} {what} fit worse than {OUTLIER_SIGMAS:g} x the click noise ({noise_px:g} px) after the "
+        f"refinement (worst: {what} {int(bad[np.argmax(dist[bad])])}, {float(dist.max()):.2f} px): check them"
+    ]
 
 
 def _solve(
-    calibrations: list[Calibration], objects: list[tuple[Array, Array]], scene_uv: list[Array],
-    priors: CalibrationPriors, options: CalibrationOptions,
+    calibrations: list[Calibration],
+    objects: list[tuple[Array, Array]],
+    scene_uv: list[Array],
+    priors: CalibrationPriors,
+    options: CalibrationOptions,
 ) -> tuple[list[Calibration], Array, Array, list[str]]:
     free = _free_mask(options)
     problems = [
@@ -184,8 +189,11 @@ def _solve(
     ]
     bundle = Bundle(problems=problems, scene_uv=scene_uv if len(scene_uv[0]) else [], priors=priors)
     starts = [params_from_camera(c.camera) for c in calibrations]
-    scene0 = (_check_start_matches(calibrations[0].camera, calibrations[1].camera, scene_uv[0], scene_uv[1])
-              if bundle.n_scene else np.zeros((0, 3)))
+    scene0 = (
+        _check_start_matches(calibrations[0].camera, calibrations[1].camera, scene_uv[0], scene_uv[1])
+        if bundle.n_scene
+        else np.zeros((0, 3))
+    )
     solution = bundle.solve(starts, scene0)
     cams = [camera_from_params(f, p.image_size) for f, p in zip(solution.fulls, problems, strict=True)]
     for cam, (xyz, _) in zip(cams, objects, strict=True):
@@ -201,8 +209,17 @@ def _solve(
     for k, (cal, cam, (xyz, uv), (names, cov)) in enumerate(zip(calibrations, cams, objects, covs, strict=True)):
         residuals = cam.project(xyz) - uv
         warnings += _outlier_warnings(f"camera {k} object points", residuals, priors.click_noise_px)
-        out.append(Calibration(camera=cam, method=cal.method, residuals_uv_px=residuals, parameter_names=names,
-                               covariance=cov, minima=(), warnings=cal.warnings))
+        out.append(
+            Calibration(
+                camera=cam,
+                method=cal.method,
+                residuals_uv_px=residuals,
+                parameter_names=names,
+                covariance=cov,
+                minima=(),
+                warnings=cal.warnings,
+            )
+        )
     scene_res = np.zeros((0, 4))
     if bundle.n_scene:
         scene_res = np.hstack([c.project(solution.scene_xyz) - uv for c, uv in zip(cams, scene_uv, strict=True)])
@@ -213,8 +230,12 @@ def _solve(
 
 
 def refine_stereo(
-    left: Calibration, right: Calibration,
-    left_xyz: ArrayLike, left_uv: ArrayLike, right_xyz: ArrayLike, right_uv: ArrayLike,
+    left: Calibration,
+    right: Calibration,
+    left_xyz: ArrayLike,
+    left_uv: ArrayLike,
+    right_xyz: ArrayLike,
+    right_uv: ArrayLike,
     *,
     scene_uv_left: ArrayLike | None = None,
     scene_uv_right: ArrayLike | None = None,
@@ -237,15 +258,31 @@ def refine_stereo(
     scene_l, scene_r = _scene_clicks(scene_uv_left, scene_uv_right)
     cals, scene, scene_res, warnings = _solve([left, right], objects, [scene_l, scene_r], pri, opts)
     baseline = float(np.linalg.norm(np.subtract(cals[0].camera.position, cals[1].camera.position)))
-    logger.info("stereo refinement with %d matches: baseline %.4f m, object rms %.3f / %.3f px",
-                len(scene), baseline, cals[0].rms_px, cals[1].rms_px)
-    return StereoRefinement(left=cals[0], right=cals[1], scene_xyz=scene, scene_residuals_uv_px=scene_res,
-                            priors=pri, baseline_m=baseline, warnings=tuple(warnings))
+    logger.info(
+        "stereo refinement with %d matches: baseline %.4f m, object rms %.3f / %.3f px",
+        len(scene),
+        baseline,
+        cals[0].rms_px,
+        cals[1].rms_px,
+    )
+    return StereoRefinement(
+        left=cals[0],
+        right=cals[1],
+        scene_xyz=scene,
+        scene_residuals_uv_px=scene_res,
+        priors=pri,
+        baseline_m=baseline,
+        warnings=tuple(warnings),
+    )
 
 
 def calibrate_stereo(
-    left_xyz: ArrayLike, left_uv: ArrayLike, left_size: tuple[int, int],
-    right_xyz: ArrayLike, right_uv: ArrayLike, right_size: tuple[int, int],
+    left_xyz: ArrayLike,
+    left_uv: ArrayLike,
+    left_size: tuple[int, int],
+    right_xyz: ArrayLike,
+    right_uv: ArrayLike,
+    right_size: tuple[int, int],
     *,
     scene_uv_left: ArrayLike | None = None,
     scene_uv_right: ArrayLike | None = None,
@@ -255,12 +292,25 @@ def calibrate_stereo(
     """`calibrate` each camera (with ``options``), then `refine_stereo` the pair."""
     left = calibrate(left_xyz, left_uv, left_size, options)
     right = calibrate(right_xyz, right_uv, right_size, options)
-    return refine_stereo(left, right, left_xyz, left_uv, right_xyz, right_uv, scene_uv_left=scene_uv_left,
-                         scene_uv_right=scene_uv_right, priors=priors, options=options)
+    return refine_stereo(
+        left,
+        right,
+        left_xyz,
+        left_uv,
+        right_xyz,
+        right_uv,
+        scene_uv_left=scene_uv_left,
+        scene_uv_right=scene_uv_right,
+        priors=priors,
+        options=options,
+    )
 
 
 def refine_calibration(
-    calibration: Calibration, xyz: ArrayLike, uv: ArrayLike, priors: CalibrationPriors,
+    calibration: Calibration,
+    xyz: ArrayLike,
+    uv: ArrayLike,
+    priors: CalibrationPriors,
     options: CalibrationOptions | None = None,
 ) -> Calibration:
     """One camera refit with its priors (only the principal point applies to a single camera)."""

@@ -113,7 +113,9 @@ class IKProblem:
         tip_index = {t: i for i, t in enumerate(model.tips)}
         for name in goals:
             if name not in tip_index:
-                raise ModelError(f"ik goal {name!r}: not a tip of model {model.name!r}; tips are {', '.join(model.tips)}")
+                raise ModelError(
+                    f"ik goal {name!r}: not a tip of model {model.name!r}; tips are {', '.join(model.tips)}"
+                )
         self.goal_names = tuple(goals)
         self._goal_tips = np.array([tip_index[n] for n in self.goal_names], dtype=np.int64)
         # All tips in model order: the tip arrays need no gather (the common case, and the fast one).
@@ -122,7 +124,9 @@ class IKProblem:
         if g.shape != (len(self.goal_names), 3) or not np.all(np.isfinite(g)):
             raise ModelError(f"ik goals: expected finite [x, y, z] metres per tip, got shape {g.shape}")
         self.goals_m = g
-        self.world_from_model = np.eye(4) if world_from_model is None else np.asarray(world_from_model, dtype=np.float64)
+        self.world_from_model = (
+            np.eye(4) if world_from_model is None else np.asarray(world_from_model, dtype=np.float64)
+        )
         if self.world_from_model.shape != (4, 4):
             raise ModelError(f"ik world_from_model shape {self.world_from_model.shape}: expected (4, 4)")
         self.lo, self.hi = model.dofs.limits()
@@ -136,7 +140,9 @@ class IKProblem:
             wanted = set(active)
             unknown = sorted(wanted - set(names))
             if unknown:
-                raise ModelError(f"ik active dof {unknown[0]!r}: not in model {model.name!r}; dofs are {', '.join(names)}")
+                raise ModelError(
+                    f"ik active dof {unknown[0]!r}: not in model {model.name!r}; dofs are {', '.join(names)}"
+                )
             self.active = np.array([n in wanted for n in names], dtype=bool)
         self._inv_l2 = 1.0 / self.params.length_m**2
         self._all_active = bool(self.active.all())

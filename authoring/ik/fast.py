@@ -135,7 +135,9 @@ def _trial(
     return trial, move, truncated
 
 
-def solve_fast(problem: IKProblem, start: Array, settings: FastSettings | None = None) -> tuple[Array, float, int, int, bool]:
+def solve_fast(
+    problem: IKProblem, start: Array, settings: FastSettings | None = None
+) -> tuple[Array, float, int, int, bool]:
     """Minimise `problem.cost` from `start`; returns (phi, cost, iterations, evaluations, converged)."""
     s = settings or FastSettings()
     newton = s.hessian == "newton"

@@ -99,7 +99,9 @@ def golden(f: Callable[[float], float], ax: float, bx: float, cx: float, fb: flo
     return (x1, f1) if f1 < f2 else (x2, f2)
 
 
-def solve_paper(problem: IKProblem, start: Array, settings: PaperSettings | None = None) -> tuple[Array, float, int, int, bool]:
+def solve_paper(
+    problem: IKProblem, start: Array, settings: PaperSettings | None = None
+) -> tuple[Array, float, int, int, bool]:
     """Minimise `problem.cost` from `start`; returns (phi, cost, iterations, evaluations, converged)."""
     s = settings or PaperSettings()
     x = problem.clip(start)

@@ -248,7 +248,9 @@ class StereoMovie:
         stop = self.info.frame_count if stop is None else stop
         if not 0 <= start <= stop <= self.info.frame_count:
             raise MovieError(f"{self.where}: frames {start}:{stop}: expected a range within 0:{self.info.frame_count}")
-        return run_ahead(partial(self._produce, start, stop), depth=PREFETCH_PAIRS, name=f"movie-{self.info.stimulus_id}")
+        return run_ahead(
+            partial(self._produce, start, stop), depth=PREFETCH_PAIRS, name=f"movie-{self.info.stimulus_id}"
+        )
 
     def _produce(self, start: int, stop: int, emit: Callable[[tuple[Frame, Frame]], bool]) -> None:
         decoded = 0

@@ -138,14 +138,18 @@ class Kinematics:
         shape = r.shape
         r = r[None] if r.ndim == 2 else r
         if r.ndim != 3 or r.shape[1:] != (4, 4) or r.shape[0] not in (1, q.shape[0]):
-            raise ModelError(f"forward kinematics: world_from_model shape {shape}: expected (4, 4) or ({q.shape[0]}, 4, 4)")
+            raise ModelError(
+                f"forward kinematics: world_from_model shape {shape}: expected (4, 4) or ({q.shape[0]}, 4, 4)"
+            )
         return q, np.broadcast_to(r, (q.shape[0], 4, 4))
 
     def _links(self, q: Array, root: Array) -> Array:
         """`(P, L, 4, 4)` world frames of every link."""
         angles = q[:, self._link_dofs][..., None, None]
         local = np.repeat(self._rest[None], q.shape[0], axis=0)
-        local[:, self._dof_links, :3, :3] = self._rest_rot + np.sin(angles) * self._rk1 + (1.0 - np.cos(angles)) * self._rk2
+        local[:, self._dof_links, :3, :3] = (
+            self._rest_rot + np.sin(angles) * self._rk1 + (1.0 - np.cos(angles)) * self._rk2
+        )
         world = np.empty_like(local)
         np.matmul(root[:, None], local[:, self._levels[0]], out=world[:, self._levels[0]])
         for lv, parents in zip(self._levels[1:], self._level_parents[1:], strict=True):

@@ -55,7 +55,11 @@ def _scene(graph: NodeGraph) -> trimesh.Scene:
         visual = trimesh.visual.TextureVisuals(uv=node.mesh.uv, material=material)  # type: ignore[no-untyped-call]
         mesh = trimesh.Trimesh(vertices=node.mesh.vertices_m, faces=node.mesh.faces, visual=visual, process=False)
         scene.add_geometry(
-            mesh, node_name=node.name, geom_name=f"{node.name}-mesh", parent_node_name=parent, transform=node.parent_from_node
+            mesh,
+            node_name=node.name,
+            geom_name=f"{node.name}-mesh",
+            parent_node_name=parent,
+            transform=node.parent_from_node,
         )
     return scene
 
@@ -193,7 +197,9 @@ def load_graph(path: str | Path) -> NodeGraph:
             geom = scene.geometry[geom_name]
             uv = getattr(geom.visual, "uv", None)
             mesh = MeshData(
-                vertices_m=np.asarray(geom.vertices), faces=np.asarray(geom.faces), color_rgba=_color(geom),
+                vertices_m=np.asarray(geom.vertices),
+                faces=np.asarray(geom.faces),
+                color_rgba=_color(geom),
                 uv=None if uv is None or len(uv) != len(geom.vertices) else np.asarray(uv, dtype=np.float64),
             )
         parent_name = None if parent in (None, base) else str(parent)

@@ -41,7 +41,9 @@ def add_skins(doc: dict[str, Any], buffer: GltfBuffer, graph: NodeGraph) -> None
         gnode = doc["nodes"][index[node.name]]
         primitives = doc["meshes"][gnode["mesh"]]["primitives"]
         if len(primitives) != 1:
-            raise ModelError(f"saving glTF: node {node.name!r}: expected one primitive for its skinned mesh, got {len(primitives)}")
+            raise ModelError(
+                f"saving glTF: node {node.name!r}: expected one primitive for its skinned mesh, got {len(primitives)}"
+            )
         attributes = primitives[0]["attributes"]
         count = doc["accessors"][attributes["POSITION"]]["count"]
         if count != len(skin):
@@ -54,7 +56,9 @@ def add_skins(doc: dict[str, Any], buffer: GltfBuffer, graph: NodeGraph) -> None
         gnode["skin"] = len(doc["skins"]) - 1
 
 
-def _influences(doc: dict[str, Any], binary: bytes, attributes: dict[str, Any], count: int, where: str) -> tuple[Array, Array]:
+def _influences(
+    doc: dict[str, Any], binary: bytes, attributes: dict[str, Any], count: int, where: str
+) -> tuple[Array, Array]:
     sets = []
     k = 0
     while f"JOINTS_{k}" in attributes:
@@ -98,7 +102,9 @@ def _skin_mesh(doc: dict[str, Any], binary: bytes, node: dict[str, Any], where: 
     if "inverseBindMatrices" in skin_doc:
         ibm = read_accessor(doc, binary, skin_doc["inverseBindMatrices"], f"{where} inverseBindMatrices")
         if ibm.shape != (len(names), 16):
-            raise ModelError(f"{where}: inverseBindMatrices: expected {len(names)} MAT4, got {ibm.shape[0]}x{ibm.shape[1]}")
+            raise ModelError(
+                f"{where}: inverseBindMatrices: expected {len(names)} MAT4, got {ibm.shape[0]}x{ibm.shape[1]}"
+            )
         binds = np.swapaxes(ibm.reshape(-1, 4, 4), 1, 2)
     else:
         binds = np.broadcast_to(np.eye(4), (len(names), 4, 4)).copy()
@@ -120,7 +126,11 @@ def _skin_mesh(doc: dict[str, Any], binary: bytes, node: dict[str, Any], where: 
             f = read_accessor(doc, binary, primitive["indices"], f"{at} indices").astype(np.int64).reshape(-1, 3)
         else:
             f = np.arange(len(p), dtype=np.int64).reshape(-1, 3)
-        uv = read_accessor(doc, binary, attributes["TEXCOORD_0"], f"{at} TEXCOORD_0") if "TEXCOORD_0" in attributes else None
+        uv = (
+            read_accessor(doc, binary, attributes["TEXCOORD_0"], f"{at} TEXCOORD_0")
+            if "TEXCOORD_0" in attributes
+            else None
+        )
         j, w = _influences(doc, binary, attributes, len(p), at)
         if j.size and j.max() >= len(names):
             raise ModelError(f"{at}: JOINTS refer to joint {int(j.max())}; the skin has {len(names)} joints")

@@ -55,7 +55,9 @@ class MeshData:
                 raise ModelError(f"mesh uv: expected finite ({len(v)}, 2) texture coordinates, got shape {uv.shape}")
             object.__setattr__(self, "uv", uv)
         if self.skin is not None and len(self.skin) != len(v):
-            raise ModelError(f"mesh skin: {len(self.skin)} vertex influences for {len(v)} vertices: expected one per vertex")
+            raise ModelError(
+                f"mesh skin: {len(self.skin)} vertex influences for {len(v)} vertices: expected one per vertex"
+            )
         object.__setattr__(self, "vertices_m", v)
         object.__setattr__(self, "faces", f)
 

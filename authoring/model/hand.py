@@ -95,7 +95,9 @@ def _skeleton() -> NodeGraph:
     """The right hand's joints and tip sites (tips at the fingertips' ends) without geometry: the bind pose."""
     hl = HAND_LENGTH_M
     nodes: list[Node] = [Node(name="r_wrist", parent=None, parent_from_node=np.eye(4))]
-    nodes += _finger_chain("thumb", [r * hl for r in RATIOS["thumb"]], "r_wrist", make_transform(_thumb_rotation(), THUMB_CMC_M))
+    nodes += _finger_chain(
+        "thumb", [r * hl for r in RATIOS["thumb"]], "r_wrist", make_transform(_thumb_rotation(), THUMB_CMC_M)
+    )
     for finger in ("index", "middle", "ring", "pinky"):
         lengths = [r * hl for r in RATIOS[finger]]
         cmc = np.array(CMC_M[finger])
@@ -104,7 +106,9 @@ def _skeleton() -> NodeGraph:
         rot = _rot_z(-math.atan2(mcp[0] - cmc[0], mcp[1] - cmc[1]))
         meta_len = float(np.linalg.norm(mcp - cmc))
         nodes.append(Node(name=f"r_{finger}0", parent="r_wrist", parent_from_node=make_transform(rot, tuple(cmc))))
-        nodes += _finger_chain(finger, [meta_len] + lengths[1:], f"r_{finger}0", make_transform(translation=(0.0, meta_len, 0.0)))
+        nodes += _finger_chain(
+            finger, [meta_len] + lengths[1:], f"r_{finger}0", make_transform(translation=(0.0, meta_len, 0.0))
+        )
     return NodeGraph.from_unordered(nodes)
 
 
@@ -116,9 +120,13 @@ def _right_hand_graph() -> NodeGraph:
     nodes = []
     for node in skeleton.nodes:
         if node.name.endswith("_distal_tip") and node.parent is not None and node.parent in skin.tips:
-            node = Node(name=node.name, parent=node.parent, parent_from_node=make_transform(translation=skin.tips[node.parent]))
+            node = Node(
+                name=node.name, parent=node.parent, parent_from_node=make_transform(translation=skin.tips[node.parent])
+            )
         elif node.name in skin.nails:
-            node = Node(name=node.name, parent=node.parent, parent_from_node=node.parent_from_node, mesh=skin.nails[node.name])
+            node = Node(
+                name=node.name, parent=node.parent, parent_from_node=node.parent_from_node, mesh=skin.nails[node.name]
+            )
         nodes.append(node)
     nodes.append(Node(name=SKIN_NODE, parent=None, mesh=skin.mesh))
     return NodeGraph(nodes=tuple(nodes))

@@ -69,7 +69,7 @@ class Primitive:
             reach = max(self.radii_m)
             ends = self.frame[:3, :3] @ np.array([[0.0, 0.0], [0.0, self.length_m], [0.0, 0.0]]) + self.frame[:3, 3:4]
             return ends.min(axis=1) - reach, ends.max(axis=1) + reach
-        reach = max(self.semi_m) * 3.0 ** 0.5
+        reach = max(self.semi_m) * 3.0**0.5
         return self.frame[:3, 3] - reach, self.frame[:3, 3] + reach
 
     def distance(self, points_m: Array) -> Array:
@@ -134,7 +134,9 @@ def _digit(prefix: str, digit: str, world: Mapping[str, Array], distal_length_m:
         last = k == len(nodes) - 1
         length = distal_length_m - r1 if last else float(np.linalg.norm(world[nodes[k + 1]][:3, 3] - frame[:3, 3]))
         flat = FINGER_FLAT if k or digit == "thumb" else PALM_FLAT
-        out.append(Primitive(joint=node, kind="cone", frame=frame, length_m=length, radii_m=(r0, r1), flat=flat, chain=digit))
+        out.append(
+            Primitive(joint=node, kind="cone", frame=frame, length_m=length, radii_m=(r0, r1), flat=flat, chain=digit)
+        )
     distal = world[nodes[-1]]
     r_tip = radii[-1]
     pulp = distal.copy()  # the fingertip's pad: fuller on the palmar side, towards the tip
@@ -150,7 +152,9 @@ def _digit(prefix: str, digit: str, world: Mapping[str, Array], distal_length_m:
     return out
 
 
-def hand_primitives(world: Mapping[str, Array], distal_lengths_m: Mapping[str, float], prefix: str = "r_") -> list[Primitive]:
+def hand_primitives(
+    world: Mapping[str, Array], distal_lengths_m: Mapping[str, float], prefix: str = "r_"
+) -> list[Primitive]:
     """The right hand's primitives from its bind-pose `world` (node name -> model_from_node) and the
     distal segments' lengths to the fingertip (digit -> metres)."""
     p = prefix
@@ -160,8 +164,15 @@ def hand_primitives(world: Mapping[str, Array], distal_lengths_m: Mapping[str, f
     thumb_axis = world[p + "thumb1"][:3, 1]
     out += [
         _pad(p + "wrist", (0.0, 7.0, 3.0), (25.0, 15.0, 14.0)),  # the carpus
-        Primitive(joint=p + "wrist", kind="cone", frame=_frame((0.0, 0.004, 0.003), (0, -1, 0), (0, 0, 1)), length_m=0.040,
-                  radii_m=(0.0245, 0.0255), flat=0.68, blend_m=PALM_BLEND_M),  # forearm, cut at CUT_Y_M  # fmt: skip
+        Primitive(
+            joint=p + "wrist",
+            kind="cone",
+            frame=_frame((0.0, 0.004, 0.003), (0, -1, 0), (0, 0, 1)),
+            length_m=0.040,
+            radii_m=(0.0245, 0.0255),
+            flat=0.68,
+            blend_m=PALM_BLEND_M,
+        ),  # forearm, cut at CUT_Y_M  # fmt: skip
         _pad(PALM, (-1.5, 50.0, 5.0), (38.0, 35.0, 11.5), power=3.0),  # the palm's slab
         _pad(p + "thumb1", (23.0, 33.0, 13.0), (12.0, 21.0, 10.0), thumb_axis, (-0.6, 0.0, 0.8)),  # thenar eminence
         _pad(p + "pinky0", (-27.0, 42.0, 8.0), (9.0, 28.0, 9.0), (-0.12, 1.0, 0.0), (0.3, 0.0, 1.0)),  # hypothenar
@@ -179,10 +190,10 @@ def field(primitives: Sequence[Primitive], origin_m: Array, shape: tuple[int, in
         hi = [min(shape[i], int(np.ceil((high[i] + prim.blend_m - origin_m[i]) / spacing_m)) + 1) for i in range(3)]
         if any(h <= low_i for low_i, h in zip(lo, hi, strict=True)):
             continue
-        gx, gy, gz = np.meshgrid(axes[0][lo[0]:hi[0]], axes[1][lo[1]:hi[1]], axes[2][lo[2]:hi[2]], indexing="ij")
+        gx, gy, gz = np.meshgrid(axes[0][lo[0] : hi[0]], axes[1][lo[1] : hi[1]], axes[2][lo[2] : hi[2]], indexing="ij")
         d = prim.distance(np.column_stack([gx.ravel(), gy.ravel(), gz.ravel()])).reshape(gx.shape)
-        block = out[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]
+        block = out[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
         k = prim.blend_m
         h = np.maximum(k - np.abs(block - d), 0.0) / k
-        out[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]] = np.minimum(block, d) - 0.25 * k * h * h
+        out[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = np.minimum(block, d) - 0.25 * k * h * h
     return np.asarray(np.maximum(out, CUT_Y_M - axes[1][None, :, None]), dtype=np.float64)

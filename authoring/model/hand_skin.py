@@ -135,7 +135,9 @@ def _weights(mesh: trimesh.Trimesh, primitives: list[Primitive], joints: list[st
         for k, node in enumerate(nodes):
             raw[:, column[node]] += share * (above[k] - above[k + 1])
     metacarpals = [prefix + CHAINS[f][0] for f in FINGERS]
-    axis_d = np.stack([_distance_to_segment(v, world[m][:3, 3], world[m.replace("0", "1")][:3, 3]) for m in metacarpals], 1)
+    axis_d = np.stack(
+        [_distance_to_segment(v, world[m][:3, 3], world[m.replace("0", "1")][:3, 3]) for m in metacarpals], 1
+    )
     share = np.exp(-(axis_d - axis_d.min(axis=1, keepdims=True)) / PALM_SPREAD_M)
     share /= share.sum(axis=1, keepdims=True)
     for k, p in enumerate(primitives):
@@ -176,7 +178,9 @@ def _ray_exit(tri: Array, origins: Array, direction: Array) -> Array:
     hit = ok & (u >= 0) & (w >= 0) & (u + w <= 1) & (t > 0)
     if not hit.any(axis=1).all():
         raise ModelError("built-in hand: a ray from a fingertip does not meet the skin (a bug in its shape parameters)")
-    return np.asarray(np.atleast_2d(origins) + np.where(hit, t, np.inf).min(axis=1)[:, None] * direction, dtype=np.float64)
+    return np.asarray(
+        np.atleast_2d(origins) + np.where(hit, t, np.inf).min(axis=1)[:, None] * direction, dtype=np.float64
+    )
 
 
 def _nail(mesh: trimesh.Trimesh, frame: Array, length: float, r_tip: float, start_m: float) -> MeshData:
@@ -188,7 +192,9 @@ def _nail(mesh: trimesh.Trimesh, frame: Array, length: float, r_tip: float, star
     grid = [np.array([[0.0, centre]])]
     for ring in range(1, NAIL_RINGS + 1):
         scale = ring / NAIL_RINGS
-        grid.append(np.column_stack([half_width * scale * np.cos(angles), centre + half_length * scale * np.sin(angles)]))
+        grid.append(
+            np.column_stack([half_width * scale * np.cos(angles), centre + half_length * scale * np.sin(angles)])
+        )
     xy = np.concatenate(grid)
     tri = np.asarray(mesh.triangles)
     near = np.linalg.norm(tri.mean(axis=1) - (frame[:3, :3] @ [0.0, centre, 0.0] + frame[:3, 3]), axis=1) < length
@@ -225,7 +231,9 @@ def build_skin(skeleton: NodeGraph, prefix: str = "r_") -> HandSkin:
     """The skin, tips and nails of the right hand whose bind pose is `skeleton` at rest (see the module docstring)."""
     world = dict(zip(skeleton.names, skeleton.rest_world(), strict=True))
     distal = {digit: prefix + names[-1] for digit, names in CHAINS.items()}
-    lengths = {d: float(np.linalg.norm(skeleton.node(f"{prefix}{d}_distal_tip").parent_from_node[:3, 3])) for d in CHAINS}
+    lengths = {
+        d: float(np.linalg.norm(skeleton.node(f"{prefix}{d}_distal_tip").parent_from_node[:3, 3])) for d in CHAINS
+    }
     primitives = hand_primitives(world, lengths, prefix)
     mesh = _surface(primitives)
     metacarpals = {prefix + CHAINS[f][0] for f in FINGERS}  # the palm's shared skin reaches them all
@@ -244,5 +252,7 @@ def build_skin(skeleton: NodeGraph, prefix: str = "r_") -> HandSkin:
         tips[node] = (point - frame[:3, 3]) @ frame[:3, :3]
         rigid_from = JOINT_BLEND[digit][-1] * RADII_M[digit][-2] + 0.0005  # past the distal joint's blend
         nails[node] = _nail(mesh, frame, lengths[digit], r_tip, rigid_from)
-    skinned = MeshData(vertices_m=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces), color_rgba=SKIN_RGBA, skin=skin)
+    skinned = MeshData(
+        vertices_m=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces), color_rgba=SKIN_RGBA, skin=skin
+    )
     return HandSkin(mesh=skinned, tips=tips, nails=nails)

@@ -53,9 +53,7 @@ def load_model(spec: str | Path) -> Model:
         return _builtin(spec)
     path = Path(spec)
     if not path.exists():
-        raise ModelError(
-            f"model {str(spec)!r}: no such file, and not a built-in model ({', '.join(BUILTIN_MODELS)})"
-        )
+        raise ModelError(f"model {str(spec)!r}: no such file, and not a built-in model ({', '.join(BUILTIN_MODELS)})")
     suffix = path.suffix.lower()
     if suffix == ".toml":
         table = load_dof_table(path)

@@ -40,7 +40,9 @@ class Model:
     def __post_init__(self) -> None:
         for d in self.dofs.dofs:
             if d.node not in self.graph:
-                raise ModelError(f"model {self.name!r}: dof {d.name!r} names node {d.node!r}, which is not in the graph")
+                raise ModelError(
+                    f"model {self.name!r}: dof {d.name!r} names node {d.node!r}, which is not in the graph"
+                )
         for tip in self.dofs.tips:
             if tip not in self.graph:
                 raise ModelError(f"model {self.name!r}: tip {tip!r} is not a node of the graph")
@@ -137,6 +139,9 @@ def pose_from_json(model: Model, data: Any, *, what: str = "pose") -> Pose:
 
 def pose_to_json(model: Model, pose: Pose) -> dict[str, Any]:
     return {
-        "root": {"position": [float(x) for x in pose.position_m], "quaternion": [float(x) for x in pose.quaternion_wxyz]},
+        "root": {
+            "position": [float(x) for x in pose.position_m],
+            "quaternion": [float(x) for x in pose.quaternion_wxyz],
+        },
         "dofs": {name: float(v) for name, v in zip(model.dofs.names, pose.dofs_rad, strict=True)},
     }

@@ -136,7 +136,12 @@ def _rotate(q: Array, v: Array) -> Array:
 
 
 def skin_vertices(
-    skin: Skin, vertices_m: Array, skin_matrices: Array, *, method: SkinningMethod = "linear", normals: Array | None = None
+    skin: Skin,
+    vertices_m: Array,
+    skin_matrices: Array,
+    *,
+    method: SkinningMethod = "linear",
+    normals: Array | None = None,
 ) -> tuple[Array, Array | None]:
     """Posed vertices `(P, V, 3)` (and unit normals) from `(V, 3)` bind-space vertices and `(P, J, 4, 4)`
     skin matrices (`world_from_joint @ inverse_bind`, see `skin_matrices`)."""

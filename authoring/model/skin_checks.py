@@ -47,7 +47,9 @@ def posed_skin(model: Model, dofs_rad: Array, method: SkinningMethod = "linear")
     assert mesh.skin is not None
     kin = Kinematics(model)
     world = kin.world(np.atleast_2d(dofs_rad))
-    vertices, _ = skin_vertices(mesh.skin, mesh.vertices_m, skin_matrices(mesh.skin, world, kin.node_names), method=method)
+    vertices, _ = skin_vertices(
+        mesh.skin, mesh.vertices_m, skin_matrices(mesh.skin, world, kin.node_names), method=method
+    )
     return mesh, vertices, world
 
 
@@ -112,7 +114,9 @@ def joint_volumes_m3(model: Model, dofs_rad: Array, joints: Sequence[str], metho
     for k, joint in enumerate(joints):
         i = names.index(joint)
         centre = rest_world[i, :3, 3]
-        pair = [mesh.skin.joints.index(n) for n in (joint, str(model.graph.node(joint).parent)) if n in mesh.skin.joints]
+        pair = [
+            mesh.skin.joints.index(n) for n in (joint, str(model.graph.node(joint).parent)) if n in mesh.skin.joints
+        ]
         held = np.where(np.isin(mesh.skin.vertex_joints, pair), mesh.skin.vertex_weights, 0.0).sum(axis=1) >= 0.95
         near = held & (np.linalg.norm(mesh.vertices_m - centre, axis=1) < REGION_RADII * _joint_radius(joint))
         faces = mesh.faces[near[mesh.faces].all(axis=1)]
@@ -149,4 +153,3 @@ def penetration_m(model: Model, dofs_rad: Array, digit: str, other: str, prefix:
         reach = radii[k] + (radii[k + 1] - radii[k]) * t
         depth = np.maximum(depth, np.max(reach - np.linalg.norm(off, axis=2), axis=1, initial=0.0) * FINGER_FLAT)
     return depth
-

@@ -162,7 +162,9 @@ class _Parser:
 
     def _starts_node(self) -> bool:
         tok, nxt = self.peek(), self.peek(1)
-        return tok is not None and (tok.text in ("DEF", "USE") or (tok.kind == "word" and nxt is not None and nxt.text == "{"))
+        return tok is not None and (
+            tok.text in ("DEF", "USE") or (tok.kind == "word" and nxt is not None and nxt.text == "{")
+        )
 
     def value(self, node_type: str, fname: str) -> Any:
         tok = self.peek()
@@ -207,7 +209,9 @@ def parse_vrml(text: str, *, source: str = "<string>") -> list[VNode]:
 def _floats(node: VNode, name: str, default: list[float], source: str) -> list[float]:
     value = node.fields.get(name, default)
     if not isinstance(value, list) or len(value) != len(default) or not all(isinstance(v, float) for v in value):
-        raise ModelError(f"reading VRML {source} line {node.line}: {node.type}.{name} = {value!r}: expected {len(default)} numbers")
+        raise ModelError(
+            f"reading VRML {source} line {node.line}: {node.type}.{name} = {value!r}: expected {len(default)} numbers"
+        )
     return value
 
 
@@ -216,12 +220,16 @@ def _rotation(node: VNode, name: str, source: str) -> np.ndarray:
     axis = np.array([x, y, z])
     if np.linalg.norm(axis) < 1e-12:
         if abs(angle) > 1e-12:
-            raise ModelError(f"reading VRML {source} line {node.line}: {node.type}.{name}: zero axis with angle {angle}")
+            raise ModelError(
+                f"reading VRML {source} line {node.line}: {node.type}.{name}: zero axis with angle {angle}"
+            )
         return np.eye(3)
     return axis_angle_matrix(axis / np.linalg.norm(axis), angle)
 
 
-def _h(rot: np.ndarray | None = None, t: np.ndarray | list[float] | None = None, scale: list[float] | None = None) -> np.ndarray:
+def _h(
+    rot: np.ndarray | None = None, t: np.ndarray | list[float] | None = None, scale: list[float] | None = None
+) -> np.ndarray:
     m = np.eye(4)
     if rot is not None:
         m[:3, :3] = rot
@@ -290,7 +298,9 @@ def _mesh(shape: VNode, source: str) -> MeshData | None:
             m = trimesh.creation.cylinder(radius=radius, height=height, sections=24, transform=to_y)
         else:
             radius = _floats(geom, "bottomRadius", [1.0], source)[0]
-            m = trimesh.creation.cone(radius=radius, height=height, sections=24, transform=to_y @ _h(t=[0, 0, -height / 2]))
+            m = trimesh.creation.cone(
+                radius=radius, height=height, sections=24, transform=to_y @ _h(t=[0, 0, -height / 2])
+            )
     else:
         log.info("VRML %s line %d: geometry %s skipped (not in the subset)", source, geom.line, geom.type)
         return None
@@ -365,4 +375,3 @@ def load_vrml(path: str | Path) -> NodeGraph:
     text = read_text(p, "VRML")
     source = repr(p.name)
     return vrml_graph(parse_vrml(text, source=source), source=source)
-

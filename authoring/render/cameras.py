@@ -152,7 +152,9 @@ def display_cameras(display: DisplayGeometry, eye_size: tuple[int, int], where: 
     hx, hy, hz = display.head_m
     distance = display.distance_m + hz
     if distance <= 0:
-        raise RenderError(f"{where}: head_m z = {hz:g} puts the eyes at or behind the screen (distance_m {display.distance_m:g})")
+        raise RenderError(
+            f"{where}: head_m z = {hz:g} puts the eyes at or behind the screen (distance_m {display.distance_m:g})"
+        )
     eyes = []
     for side in (-0.5, 0.5):
         ex, ey = hx + side * display.interocular_m, hy
@@ -165,8 +167,13 @@ def display_cameras(display: DisplayGeometry, eye_size: tuple[int, int], where: 
         )
         eyes.append(
             EyeCamera(
-                camera=camera, eye_size=eye_size, fx=distance * px_x, fy=distance * px_y,
-                cx=camera.principal_point[0], cy=camera.principal_point[1], render_size=eye_size,
+                camera=camera,
+                eye_size=eye_size,
+                fx=distance * px_x,
+                fy=distance * px_y,
+                cx=camera.principal_point[0],
+                cy=camera.principal_point[1],
+                render_size=eye_size,
             )  # fmt: skip
         )
     return eyes[0], eyes[1]

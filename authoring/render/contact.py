@@ -84,7 +84,9 @@ def _draw(model: Model, panel_px: int, msaa: int) -> Image:
     camera = Camera.looking_at((0.0, 0.0, DISTANCE_M), (0.0, 0.0, 0.0), image_size=(panel_px, panel_px), fov_deg=19.0)
     eye = eye_camera(camera, (panel_px, panel_px), "contact sheet")
     spec = ActorSpec(name=model.name, model=model.name)
-    output = OutputSpec(fps=Fraction(1), frames=1, eye_size=(panel_px, panel_px), msaa=msaa, background_rgb=BACKGROUND_RGB)
+    output = OutputSpec(
+        fps=Fraction(1), frames=1, eye_size=(panel_px, panel_px), msaa=msaa, background_rgb=BACKGROUND_RGB
+    )
     scene = SceneFile(path=Path(f"<contact sheet of {model.name}>"), output=output, actors=(spec,),
                       cameras=CameraFiles(left=Path("-"), right=Path("-")), light=LightSpec())  # fmt: skip
     light = camera.R.T @ np.asarray(LightSpec().direction)

@@ -71,8 +71,13 @@ def example_cameras(*, distortion: bool = False) -> tuple[Camera, Camera]:
     for side, pp in ((-1.0, (380.0, 140.0)), (1.0, (387.0, 146.5))):
         cameras.append(
             Camera.looking_at(
-                (side * 0.06, 0.16, 0.8), target, image_size=EYE_SIZE, fov_deg=38.0, principal_point=pp,
-                k1=-0.12 if distortion else 0.0, k2=0.02 if distortion else 0.0,
+                (side * 0.06, 0.16, 0.8),
+                target,
+                image_size=EYE_SIZE,
+                fov_deg=38.0,
+                principal_point=pp,
+                k1=-0.12 if distortion else 0.0,
+                k2=0.02 if distortion else 0.0,
             )  # fmt: skip
         )
     return cameras[0], cameras[1]
@@ -105,8 +110,9 @@ def write_example_scene(folder: str | Path, *, frames: int = 100, fps: float = 5
     write_json(folder / "left.cam.json", left.to_json(), "camera file")
     write_json(folder / "right.cam.json", right.to_json(), "camera file")
     save_animation(synthetic_grasp(fps=fps, frames=frames), folder / "grasp.anim.json")
-    write_json(folder / "ball.pose.json", {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]}}, "pose")
+    write_json(
+        folder / "ball.pose.json", {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]}}, "pose"
+    )
     scene = folder / "SCENE.toml"
     write_text_atomic(scene, _SCENE.format(width=EYE_SIZE[0], height=EYE_SIZE[1]))
     return scene
-

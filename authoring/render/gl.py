@@ -121,8 +121,13 @@ class StereoRenderer:
             self._resolved_fbo = ctx.framebuffer([self._resolved])
             keep(self._resolved)
             keep(self._resolved_fbo)
-            maps = [eye.distortion_map if eye.distortion_map is not None else _identity_map(job.eye_size) for eye in job.eyes]
-            self._map = ctx.texture((2 * width, height), 2, np.ascontiguousarray(np.concatenate(maps, axis=1)).tobytes(), dtype="f4")
+            maps = [
+                eye.distortion_map if eye.distortion_map is not None else _identity_map(job.eye_size)
+                for eye in job.eyes
+            ]
+            self._map = ctx.texture(
+                (2 * width, height), 2, np.ascontiguousarray(np.concatenate(maps, axis=1)).tobytes(), dtype="f4"
+            )
             self._map.filter = (moderngl.NEAREST, moderngl.NEAREST)
             keep(self._map)
         self._output = ctx.texture((2 * width, height), 4, internal_format=GL_SRGB8_ALPHA8)
@@ -137,17 +142,23 @@ class StereoRenderer:
             f"#version 330\n#define SAMPLES {self._samples}\n#define USE_MAP {int(self._use_map)}\n"
             f"#define BACKGROUND {int(not self._solid)}\n"
         )
-        self._post_program = ctx.program(vertex_shader=_shader("post.vert.glsl"), fragment_shader=defines + _shader("post.frag.glsl"))
+        self._post_program = ctx.program(
+            vertex_shader=_shader("post.vert.glsl"), fragment_shader=defines + _shader("post.frag.glsl")
+        )
         self._post_vao = ctx.vertex_array(self._post_program, [])
         only_background = defines.replace("#define USE_MAP 1", "#define USE_MAP 0") + "#define ONLY_BACKGROUND 1\n"
-        self._background_program = ctx.program(vertex_shader=_shader("post.vert.glsl"), fragment_shader=only_background + _shader("post.frag.glsl"))
+        self._background_program = ctx.program(
+            vertex_shader=_shader("post.vert.glsl"), fragment_shader=only_background + _shader("post.frag.glsl")
+        )
         self._background_vao = ctx.vertex_array(self._background_program, [])
         keep(self._background_program)
         keep(self._background_vao)
         self._resolve_vao: moderngl.VertexArray | None = None
         if self._use_map:
             samples = f"#version 330\n#define SAMPLES {self._samples}\n"
-            resolve = ctx.program(vertex_shader=_shader("post.vert.glsl"), fragment_shader=samples + _shader("resolve.frag.glsl"))
+            resolve = ctx.program(
+                vertex_shader=_shader("post.vert.glsl"), fragment_shader=samples + _shader("resolve.frag.glsl")
+            )
             _uniform(resolve, "drawing").value = 0
             self._resolve_vao = ctx.vertex_array(resolve, [])
             keep(resolve)
@@ -167,7 +178,9 @@ class StereoRenderer:
             _uniform(program, "distortion_map").value = 1
         for target in (program, self._background_program):
             if self._solid:
-                _uniform(target, "background_linear").value = tuple(float(c) for c in srgb_to_linear(job.scene.output.background_rgb))
+                _uniform(target, "background_linear").value = tuple(
+                    float(c) for c in srgb_to_linear(job.scene.output.background_rgb)
+                )
             else:
                 _uniform(target, "background").value = 2
 
@@ -206,7 +219,9 @@ class StereoRenderer:
             gl.draws.append((program, gl.vaos[id(program)], group, mode))
         return gl
 
-    def _vertex_array(self, program: moderngl.Program, vbo: moderngl.Buffer, ibo: moderngl.Buffer) -> moderngl.VertexArray:
+    def _vertex_array(
+        self, program: moderngl.Program, vbo: moderngl.Buffer, ibo: moderngl.Buffer
+    ) -> moderngl.VertexArray:
         # attributes a variant does not use are compiled out: skip their bytes
         skips = {"4f": "16x", "3f": "12x", "2f": "8x", "1f": "4x"}
         parts = [(name, kind) for name, kind in zip(VERTEX_ATTRIBUTES, VERTEX_FORMAT.split(), strict=True)]
@@ -227,7 +242,9 @@ class StereoRenderer:
         texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         return texture
 
-    def render(self, matrices: list[NDArray[np.float32]], background: tuple[Frame, Frame] | None = None) -> tuple[Frame, Frame]:
+    def render(
+        self, matrices: list[NDArray[np.float32]], background: tuple[Frame, Frame] | None = None
+    ) -> tuple[Frame, Frame]:
         """One stereo pair: `matrices` per actor (R, 7, 4) from `RenderJob.frame_matrices`."""
         ctx, job = self.ctx, self.job
         started = time.perf_counter()

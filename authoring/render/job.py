@@ -54,7 +54,9 @@ class Actor:
         """`(P, R, 7, 4)` matrix rows at `times_s` (see `node_matrices`)."""
         if self.animation is None:
             count = len(times_s)
-            dofs = np.broadcast_to(self.fixed_dofs if self.fixed_dofs is not None else np.zeros(0), (count, len(self.model.dofs)))
+            dofs = np.broadcast_to(
+                self.fixed_dofs if self.fixed_dofs is not None else np.zeros(0), (count, len(self.model.dofs))
+            )
             root = np.broadcast_to(self.fixed_root if self.fixed_root is not None else np.eye(4), (count, 4, 4))
             return node_matrices(self.kinematics, np.ascontiguousarray(dofs), np.ascontiguousarray(root), self.geometry)
         held = np.minimum(times_s, self.animation.duration_s)
@@ -176,7 +178,9 @@ def _light(scene: SceneFile, eyes: tuple[EyeCamera, EyeCamera]) -> tuple[float, 
     direction = np.asarray(scene.light.direction, dtype=np.float64)
     norm = float(np.linalg.norm(direction))
     if norm < 1e-9:
-        raise RenderError(f"{_where(scene, 'light')} direction = {list(scene.light.direction)}: expected a non-zero vector")
+        raise RenderError(
+            f"{_where(scene, 'light')} direction = {list(scene.light.direction)}: expected a non-zero vector"
+        )
     if scene.light.frame == "camera":
         direction = eyes[0].camera.R.T @ direction  # camera axes -> world
     direction = direction / np.linalg.norm(direction)
@@ -208,7 +212,9 @@ def prepare(scene: SceneFile, *, animations: Mapping[str, Animation] | None = No
         if not rates:
             raise RenderError(f"{output}: a scene of poses only needs fps = ... (stereo pairs per second)")
         if len(rates) > 1:
-            raise RenderError(f"{output}: the animations run at {', '.join(f'{r:g}' for r in rates)} fps: set fps = ...")
+            raise RenderError(
+                f"{output}: the animations run at {', '.join(f'{r:g}' for r in rates)} fps: set fps = ..."
+            )
         fps = Fraction(rates[0]).limit_denominator(1001)
     frames = scene.output.frames
     if frames is None:
@@ -216,7 +222,9 @@ def prepare(scene: SceneFile, *, animations: Mapping[str, Animation] | None = No
             raise RenderError(f"{output}: a scene of poses only needs frames = ... (stereo pairs to render)")
         frames = max(int(math.floor(animation.duration_s * float(fps) + 1e-9)) + 1 for animation in animated)
     if scene.output.codec == "h264" and (eye_size[0] % 2 or eye_size[1] % 2):
-        raise RenderError(f"{output} codec = 'h264': eye_size {eye_size[0]}x{eye_size[1]}: expected an even width and height")
+        raise RenderError(
+            f"{output} codec = 'h264': eye_size {eye_size[0]}x{eye_size[1]}: expected an even width and height"
+        )
     aspect = scene.output.display_aspect or Fraction(*eye_size)
     if scene.output.background_stimulus is not None and Path(scene.output.background_stimulus).exists():
         inputs.append(("background", Path(scene.output.background_stimulus)))

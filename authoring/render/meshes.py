@@ -81,7 +81,9 @@ class ActorGeometry:
     bound_nodes: NDArray[np.int64]  # (K,) matrix rows (nodes with a mesh, skin joints) and bounding spheres
     bound_centres_m: NDArray[np.float64]  # (K, 3) in the row's frame (the node's, or bind space)
     bound_radii_m: NDArray[np.float64]  # (K,)
-    skin_nodes: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # (R,) node of each skin row
+    skin_nodes: NDArray[np.int64] = field(
+        default_factory=lambda: np.zeros(0, dtype=np.int64)
+    )  # (R,) node of each skin row
     skin_inverse_binds: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 4, 4)))  # (R, 4, 4)
 
     @property
@@ -210,8 +212,14 @@ def actor_geometry(name: str, model: Model, material: MaterialSpec, node_materia
 
 
 def screen_box(
-    geometries: Sequence[ActorGeometry], matrices: Sequence[NDArray[np.float32]], camera_R: Array, camera_C: Array,
-    intrinsics: tuple[float, float, float, float], size: tuple[int, int], near_m: float, margin_px: int = 2,
+    geometries: Sequence[ActorGeometry],
+    matrices: Sequence[NDArray[np.float32]],
+    camera_R: Array,
+    camera_C: Array,
+    intrinsics: tuple[float, float, float, float],
+    size: tuple[int, int],
+    near_m: float,
+    margin_px: int = 2,
 ) -> tuple[int, int, int, int] | None:
     """A pixel box (u0, v0, u1, v1), v down, that holds every actor's drawing in an image of `size`.
 

@@ -100,7 +100,9 @@ def open_background(job: RenderJob, catalog: Path | None) -> StereoMovie | None:
     path = Path(output.background_stimulus)
     source_catalog = output.background_catalog or (catalog if not path.exists() else None)
     if not path.exists() and source_catalog is None:
-        raise RenderError(f"{where}: no such file, and no catalog to look the id up in (set background_catalog or --catalog)")
+        raise RenderError(
+            f"{where}: no such file, and no catalog to look the id up in (set background_catalog or --catalog)"
+        )
     try:
         movie = open_movie(
             output.background_stimulus, catalog=source_catalog, layout=output.background_layout,
@@ -119,7 +121,12 @@ def open_background(job: RenderJob, catalog: Path | None) -> StereoMovie | None:
 
 
 def render_frames(
-    job: RenderJob, start: int, stop: int, *, background: StereoMovie | None = None, stages: StageSeconds | None = None,
+    job: RenderJob,
+    start: int,
+    stop: int,
+    *,
+    background: StereoMovie | None = None,
+    stages: StageSeconds | None = None,
     renderer_name: list[str] | None = None,
 ) -> Generator[tuple[Frame, Frame], None, None]:
     """The rendered pairs of frames `start` .. `stop - 1`, drawn in a render thread a few pairs ahead.

@@ -28,8 +28,18 @@ __all__ = ["CSV_COLUMNS", "TrajectoryFormat", "trajectories_csv", "trajectories_
 
 TrajectoryFormat = Literal["csv", "json"]
 CSV_COLUMNS = (
-    "feature", "frame", "t_s", "x_m", "y_m", "z_m",
-    "u_left_px", "v_left_px", "u_right_px", "v_right_px", "is_mark", "extrapolated",
+    "feature",
+    "frame",
+    "t_s",
+    "x_m",
+    "y_m",
+    "z_m",
+    "u_left_px",
+    "v_left_px",
+    "u_right_px",
+    "v_right_px",
+    "is_mark",
+    "extrapolated",
 )
 
 
@@ -39,12 +49,18 @@ def trajectories_csv(trajectories: Sequence[Trajectory], fps: float | None) -> s
     writer.writerow(CSV_COLUMNS)
     for traj in trajectories:
         for k, frame in enumerate(traj.frames):
-            writer.writerow([
-                traj.feature, f"{frame:g}", "" if fps is None else f"{frame / fps:.6f}",
-                *(f"{v:.6f}" for v in traj.xyz[k]),
-                *(f"{v:.3f}" for v in traj.uv_left[k]), *(f"{v:.3f}" for v in traj.uv_right[k]),
-                int(traj.is_mark[k]), int(traj.extrapolated[k]),
-            ])
+            writer.writerow(
+                [
+                    traj.feature,
+                    f"{frame:g}",
+                    "" if fps is None else f"{frame / fps:.6f}",
+                    *(f"{v:.6f}" for v in traj.xyz[k]),
+                    *(f"{v:.3f}" for v in traj.uv_left[k]),
+                    *(f"{v:.3f}" for v in traj.uv_right[k]),
+                    int(traj.is_mark[k]),
+                    int(traj.extrapolated[k]),
+                ]
+            )
     return buffer.getvalue()
 
 
@@ -55,8 +71,11 @@ def trajectories_json(
     for traj, pts in zip(trajectories, points, strict=True):
         features[traj.feature] = {
             "spline": traj.spline,
-            "marks_3d": {"frames": pts.frames.tolist(), "xyz_m": pts.xyz.tolist(),
-                         "reprojection_px": pts.reprojection_px.tolist()},
+            "marks_3d": {
+                "frames": pts.frames.tolist(),
+                "xyz_m": pts.xyz.tolist(),
+                "reprojection_px": pts.reprojection_px.tolist(),
+            },
             "samples": {
                 "frames": traj.frames.tolist(),
                 "t_s": None if fps is None else (traj.frames / fps).tolist(),
@@ -69,8 +88,12 @@ def trajectories_json(
         }
     return {
         "fps": fps,
-        "units": {"xyz_m": "metres, calibration object frame", "uv_px": "pixels, origin top-left, v down",
-                  "frames": "0-based frame numbers (fractional between frames)", "t_s": "frame / fps"},
+        "units": {
+            "xyz_m": "metres, calibration object frame",
+            "uv_px": "pixels, origin top-left, v down",
+            "frames": "0-based frame numbers (fractional between frames)",
+            "t_s": "frame / fps",
+        },
         "features": features,
     }
 

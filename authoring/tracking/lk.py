@@ -24,8 +24,13 @@ def _flow(
     src: NDArray[np.uint8], dst: NDArray[np.uint8], pts: NDArray[np.float32]
 ) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
     out, status, _err = cv2.calcOpticalFlowPyrLK(
-        src, dst, pts.reshape(-1, 1, 2), None,
-        winSize=(LK_WINDOW_PX, LK_WINDOW_PX), maxLevel=LK_LEVELS, criteria=_CRITERIA,
+        src,
+        dst,
+        pts.reshape(-1, 1, 2),
+        None,
+        winSize=(LK_WINDOW_PX, LK_WINDOW_PX),
+        maxLevel=LK_LEVELS,
+        criteria=_CRITERIA,
     )
     return np.asarray(out, dtype=np.float32).reshape(-1, 2), np.asarray(status).reshape(-1).astype(bool)
 

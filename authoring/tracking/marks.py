@@ -53,9 +53,7 @@ class Mark:
         if isinstance(self.frame, bool) or not isinstance(self.frame, int) or self.frame < 0:
             raise TrackingError(f"mark {self.feature!r}: frame = {self.frame!r}: expected an integer >= 0")
         if self.eye not in EYES:
-            raise TrackingError(
-                f"mark {self.feature!r} frame {self.frame}: eye = {self.eye!r}: expected left or right"
-            )
+            raise TrackingError(f"mark {self.feature!r} frame {self.frame}: eye = {self.eye!r}: expected left or right")
         if self.source not in SOURCES:
             raise TrackingError(
                 f"mark {self.feature!r}: source = {self.source!r}: expected one of {', '.join(SOURCES)}"

@@ -113,8 +113,15 @@ def propagate_mark(
             if note and eye not in notes:
                 note = f"other eye untrusted: {note}"
             out.append(
-                Mark(feature=feature, frame=frame, eye=eye, uv=(float(tracked[eye][0]), float(tracked[eye][1])),
-                     source="lk", trusted=trusted, note=note)
+                Mark(
+                    feature=feature,
+                    frame=frame,
+                    eye=eye,
+                    uv=(float(tracked[eye][0]), float(tracked[eye][1])),
+                    source="lk",
+                    trusted=trusted,
+                    note=note,
+                )
             )
         if not trusted:
             logger.info("propagating %s: frame %d untrusted (%s)", feature, frame, "; ".join(notes.values()))

@@ -14,7 +14,12 @@ __all__ = ["add_command"]
 
 
 def add_command(
-    subparsers: Any, name: str, *, help: str, description: str, examples: Sequence[str]  # noqa: A002 - argparse's word
+    subparsers: Any,
+    name: str,
+    *,
+    help: str,
+    description: str,
+    examples: Sequence[str],  # noqa: A002 - argparse's word
 ) -> argparse.ArgumentParser:
     """The subcommand's parser; `examples` are lines shown under 'examples:' in `--help`, as written."""
     parser: argparse.ArgumentParser = subparsers.add_parser(

@@ -46,12 +46,20 @@ def add_stimulus_arguments(parser: argparse.ArgumentParser) -> None:
         "--first-eye", choices=("left", "right"), default="left", help="frame-sequential: the first eye"
     )
     parser.add_argument("--swap-eyes", action="store_true", help="a movie whose eyes are stored the other way round")
-    parser.add_argument("--aspect", type=_aspect, metavar="W:H",
-                        help="show each eye at this aspect (e.g. 16:9 for half-width side-by-side), whatever the file says")
+    parser.add_argument(
+        "--aspect",
+        type=_aspect,
+        metavar="W:H",
+        help="show each eye at this aspect (e.g. 16:9 for half-width side-by-side), whatever the file says",
+    )
     parser.add_argument("--color-matrix", choices=COLOR_MATRICES, help="the YUV matrix, whatever the file says")
     parser.add_argument("--range", choices=("tv", "pc"), help="YUV range: tv (limited, 16-235) or pc (full)")
-    parser.add_argument("--8-bit", dest="to_8bit", action="store_true",
-                        help="10- and 12-bit movies: convert to 8 bits (dithered, half the memory) instead of 16-bit planes")
+    parser.add_argument(
+        "--8-bit",
+        dest="to_8bit",
+        action="store_true",
+        help="10- and 12-bit movies: convert to 8 bits (dithered, half the memory) instead of 16-bit planes",
+    )
 
 
 def _aspect(text: str) -> Fraction:

@@ -49,8 +49,7 @@ from presenter.media.decode import open_stimulus
 from presenter.output.keys import PreviewCommand, PreviewController, ScriptStep, action_for_key, parse_script
 from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
-from presenter.rig import core_config, load_rig, resolve_rig, with_mode, with_overrides
-from presenter.rig_schema import Rig
+from presenter.rig import Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
 from presenter.service.output import OutputPort
 
 __all__ = ["register", "run"]
@@ -75,7 +74,9 @@ def register(subparsers: Any) -> None:
         ],
     )
     add_stimulus_arguments(parser)
-    parser.add_argument("--rig", default=_DEFAULT_RIG, help=f"a rig file or the name of a rig in rigs/ (default {_DEFAULT_RIG})")
+    parser.add_argument(
+        "--rig", default=_DEFAULT_RIG, help=f"a rig file or the name of a rig in rigs/ (default {_DEFAULT_RIG})"
+    )
     parser.add_argument("--mode", choices=OUTPUT_MODES, help="start in this output mode (m cycles on from it)")
     parser.add_argument("--no-verify", action="store_true", help="skip the manifest's frame checksums")
     tests = parser.add_argument_group("scripted runs (tests, demos)")

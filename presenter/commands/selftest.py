@@ -14,9 +14,9 @@ import sys
 from typing import Any
 
 from presenter.commands import add_command
-from presenter.gpu.settings import OUTPUT_MODES
 from presenter.commands.serve import rig_from_args
-from presenter.rig_schema import CLOCK_KINDS
+from presenter.gpu.settings import OUTPUT_MODES
+from presenter.rig import CLOCK_KINDS
 from presenter.service.selftest import run_selftest
 
 __all__ = ["register", "run"]

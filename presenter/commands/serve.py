@@ -83,7 +83,9 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
     parser.add_argument("--catalog", type=Path, required=True, metavar="DIR", help="the catalog folder (catalog.toml)")
-    parser.add_argument("--commands", metavar="ENDPOINT", help="ROUTER endpoint (default: the rig's, tcp://127.0.0.1:5555)")
+    parser.add_argument(
+        "--commands", metavar="ENDPOINT", help="ROUTER endpoint (default: the rig's, tcp://127.0.0.1:5555)"
+    )
     parser.add_argument("--events", metavar="ENDPOINT", help="PUB endpoint (default: the rig's, tcp://127.0.0.1:5556)")
     parser.add_argument(
         "--clock",

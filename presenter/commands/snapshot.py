@@ -71,8 +71,13 @@ def register(subparsers: Any) -> None:
     )
     add_stimulus_arguments(parser)
     parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
-    parser.add_argument("--frame", type=_frames, required=True, metavar="N[,N...]",
-                        help="stimulus frame, 0-based (or several, comma-separated)")
+    parser.add_argument(
+        "--frame",
+        type=_frames,
+        required=True,
+        metavar="N[,N...]",
+        help="stimulus frame, 0-based (or several, comma-separated)",
+    )
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the PNGs (created)")
     parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
     parser.add_argument("--size", type=_size, metavar="WxH", help="buffer size, for rigs without [display] size_px")
@@ -94,7 +99,9 @@ def _preload(output: OffscreenOutput, args: argparse.Namespace) -> str:
     count = probed.description.frame_count
     frames: tuple[int, ...] = args.frame
     if frames[-1] >= count:
-        raise StimulusError(f"stimulus {probed.description.stimulus_id!r}: --frame {frames[-1]}: expected 0..{count - 1}")
+        raise StimulusError(
+            f"stimulus {probed.description.stimulus_id!r}: --frame {frames[-1]}: expected 0..{count - 1}"
+        )
     # only the frames shown are decoded and uploaded (seeking to the first): a quick look at any frame of a long clip
     decoder = StereoDecoder(probed, verify_checksums=not args.no_verify, frames=range(frames[0], frames[-1] + 1))
     description = decoder.description

@@ -221,7 +221,9 @@ class PresenterCore:
         if stimulus_id not in self._resident:
             raise CoreError(f"unload {stimulus_id!r}: not loaded; loaded: {self._names()}", code=NOT_LOADED)
         if self._run is not None and self._run.stimulus_id == stimulus_id:
-            raise CoreError(f"unload {stimulus_id!r}: trial {self._run.trial_id!r} is playing it; stop first", code=BUSY)
+            raise CoreError(
+                f"unload {stimulus_id!r}: trial {self._run.trial_id!r} is playing it; stop first", code=BUSY
+            )
         if self._armed is not None and self._armed.schedule.stimulus_id == stimulus_id:
             raise CoreError(f"unload {stimulus_id!r}: it is armed; stop (disarm) or arm another first", code=BUSY)
         del self._resident[stimulus_id]

@@ -46,7 +46,9 @@ def check_rate(*, stimulus_id: str, fps: float, refresh_hz: float, allow_resampl
     """The rate mapping for a stimulus, or CoreError `bad_rate` naming the figures and what is allowed."""
     for name, value in (("fps", fps), ("refresh_hz", refresh_hz)):
         if not (math.isfinite(value) and value > 0):
-            raise CoreError(f"stimulus {stimulus_id!r}: {name} = {value!r}; expected a finite number > 0", code=OUT_OF_RANGE)
+            raise CoreError(
+                f"stimulus {stimulus_id!r}: {name} = {value!r}; expected a finite number > 0", code=OUT_OF_RANGE
+            )
     ratio = refresh_hz / fps
     hold = round(ratio)
     what = f"stimulus {stimulus_id!r} at {fps:g} fps on a {refresh_hz:g} Hz display"
@@ -67,7 +69,9 @@ def check_rate(*, stimulus_id: str, fps: float, refresh_hz: float, allow_resampl
             f"a stimulus whose fps divides {refresh_hz:g} Hz (e.g. {_divisors(refresh_hz)}), a display whose "
             "refresh is a multiple of the fps, or `allow_resample = true` in the rig file's [display] table"
         )
-        raise CoreError(f"{figures}; allowed: {allowed}", code=BAD_RATE, field="[display] allow_resample", allowed=allowed)
+        raise CoreError(
+            f"{figures}; allowed: {allowed}", code=BAD_RATE, field="[display] allow_resample", allowed=allowed
+        )
     exact = Fraction(refresh_hz).limit_denominator(_DENOMINATOR) / Fraction(fps).limit_denominator(_DENOMINATOR)
     if ratio < 1:
         effect = "some frames are never shown"

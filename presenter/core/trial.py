@@ -105,7 +105,9 @@ class TrialRun:
     def record(self, flip: CountedFlip, plan: FramePlan) -> list[CoreEvent]:
         """Bookkeeping for a flip that showed this trial's `plan`; returns its events."""
         if plan.position is None or plan.left_frame is None:
-            raise CoreError(f"trial {self.trial_id!r}: record() needs a frame plan, got {plan.content!r}", code=BAD_STATE)
+            raise CoreError(
+                f"trial {self.trial_id!r}: record() needs a frame plan, got {plan.content!r}", code=BAD_STATE
+            )
         events: list[CoreEvent] = []
         if plan.onset:
             self._anchor = flip.vsync

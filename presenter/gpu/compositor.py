@@ -48,7 +48,9 @@ _OTHER_EYE: dict[Eye, Eye] = {"left": "right", "right": "left"}
 
 
 @functools.lru_cache(maxsize=8)
-def _yuv_uniforms(matrix: ColorMatrix, color_range: ColorRange, bits: int = 8) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def _yuv_uniforms(
+    matrix: ColorMatrix, color_range: ColorRange, bits: int = 8
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
     m, offset = yuv_to_rgb(matrix, color_range)
     # a 16-bit texture of `bits`-bit codes samples as code / 65535; the matrix wants 8-bit units
     # (code / 255 for 8 bits, code / (255 * 2^(bits - 8)) for deeper ones: the same levels, finer)
@@ -68,6 +70,7 @@ class Surface:
         self.framebuffer.use()
         if self.select is not None:
             self.select()
+
 
 # the combine shader's mode codes (presenter/gpu/shaders/combine.frag.glsl)
 _COMBINE_CODES = {"row-interleaved": 0, "anaglyph": 1, "column-interleaved": 2, "checkerboard": 3}

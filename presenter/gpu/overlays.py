@@ -39,6 +39,7 @@ __all__ = [
     "fixation_spot",
 ]
 
+
 class FixationLike(Protocol):
     """What a rig's FixationConfig and the core's FixationState both have."""
 
@@ -58,7 +59,6 @@ class FixationLike(Protocol):
 
 Corner = Literal["top-left", "top-right", "bottom-left", "bottom-right"]
 CORNERS: tuple[Corner, ...] = get_args(Corner)
-
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -137,9 +137,7 @@ class OverlayPainter:
         level = 1.0 if white else 0.0
         self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=0)
 
-    def tag(
-        self, drawn: Rect, *, eye: Eye, frame: int, mirror: tuple[bool, bool], surface_height: int
-    ) -> None:
+    def tag(self, drawn: Rect, *, eye: Eye, frame: int, mirror: tuple[bool, bool], surface_height: int) -> None:
         """The test-pattern tag of (`eye`, `frame`) filling `drawn` (mirrored with the eye)."""
         _, _, width, height = drawn.pixels()
         if width < MIN_WIDTH_PX or height < MIN_HEIGHT_PX:

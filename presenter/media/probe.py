@@ -113,7 +113,9 @@ def _probe_video(source: StreamSource, spec: StimulusSpec, count: bool) -> Strea
             source=source,
             codec=context.name,
             pix_fmt=pix_fmt,
-            decode_format=decode_format(pix_fmt, spec.layout, context.width, context.height, where=where, to_8bit=spec.to_8bit),
+            decode_format=decode_format(
+                pix_fmt, spec.layout, context.width, context.height, where=where, to_8bit=spec.to_8bit
+            ),
             width=context.width,
             height=context.height,
             rate=Fraction(rate) if rate else None,
@@ -154,9 +156,7 @@ def _same_geometry(streams: tuple[StreamProbe, ...], where: str) -> None:
             f"{where}: size mismatch between eyes: left {left.width}x{left.height}, right {right.width}x{right.height}"
         )
     if left.decode_format != right.decode_format:
-        raise StimulusError(
-            f"{where}: pixel format mismatch between eyes: left {left.pix_fmt}, right {right.pix_fmt}"
-        )
+        raise StimulusError(f"{where}: pixel format mismatch between eyes: left {left.pix_fmt}, right {right.pix_fmt}")
 
 
 def _stream_frames(spec: StimulusSpec, streams: tuple[StreamProbe, ...]) -> int:
@@ -223,4 +223,3 @@ def probe(spec: StimulusSpec) -> ProbedStimulus:
         checksums=spec.checksums is not None,
     )
     return ProbedStimulus(spec=spec, description=description, streams=streams, split=split, stream_frames=stream_frames)
-

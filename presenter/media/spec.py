@@ -45,6 +45,7 @@ __all__ = [
     "spec_from_path",
 ]
 
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class StimulusSpec:
     """A stimulus to load; None fields are probed from the media."""
@@ -91,7 +92,9 @@ def _spec(ref: StimulusRef) -> StimulusSpec:
         color_matrix=given.color_matrix,
         color_range=given.color_range,
         checksums=dict(manifest.checksums.streams) if manifest is not None and manifest.checksums is not None else None,
-        checksum_algorithm=manifest.checksums.algorithm if manifest is not None and manifest.checksums else CHECKSUM_ALGORITHM,
+        checksum_algorithm=manifest.checksums.algorithm
+        if manifest is not None and manifest.checksums
+        else CHECKSUM_ALGORITHM,
         origin=ref.origin,
         codec=manifest.codec if manifest is not None else "",
         notes=ref.notes,

@@ -68,7 +68,9 @@ class OpenWindow:
             self._array = self.ctx.vertex_array(self._program, [])
         x, y, width, height = viewport_px
         if (width, height) != tuple(texture.size):
-            raise OutputError(f"copying a {texture.size[0]}x{texture.size[1]} texture into a {width}x{height} viewport: expected the same size")
+            raise OutputError(
+                f"copying a {texture.size[0]}x{texture.size[1]} texture into a {width}x{height} viewport: expected the same size"
+            )
         gl_y = (self.size_px[1] if target_height is None else target_height) - y - height
         self.ctx.viewport = (x, gl_y, width, height)
         texture.use(0)

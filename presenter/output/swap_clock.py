@@ -92,7 +92,12 @@ def measure_refresh(
 
 
 def check_refresh(
-    measurement: RefreshMeasurement, *, refresh_hz: float, tolerance: float, allow_mismatch: bool = False, where: str = "rig"
+    measurement: RefreshMeasurement,
+    *,
+    refresh_hz: float,
+    tolerance: float,
+    allow_mismatch: bool = False,
+    where: str = "rig",
 ) -> None:
     """OutputError when the measured rate is further than `tolerance` (relative) from `refresh_hz`."""
     deviation = abs(measurement.refresh_hz - refresh_hz) / refresh_hz
@@ -202,11 +207,15 @@ def pick_clock(
     kind = rig.clock.kind
     present = target.present if target is not None else None
     if kind == "virtual":
-        choice = ClockChoice(clock=VirtualClock(refresh_hz, present=present), kind="virtual", reason="rig [clock] kind = 'virtual'")
+        choice = ClockChoice(
+            clock=VirtualClock(refresh_hz, present=present), kind="virtual", reason="rig [clock] kind = 'virtual'"
+        )
     elif kind == "paced" or target is None:
         reason = "rig [clock] kind = 'paced'" if kind == "paced" else "no window to swap: pacing with the wall clock"
         choice = ClockChoice(
-            clock=PacedClock(refresh_hz, time_fn=time_fn, sleep_fn=sleep_fn, present=present), kind="paced", reason=reason
+            clock=PacedClock(refresh_hz, time_fn=time_fn, sleep_fn=sleep_fn, present=present),
+            kind="paced",
+            reason=reason,
         )
     else:
         choice = _measured(rig, target, allow_refresh_mismatch, time_fn, sleep_fn, swaps)
@@ -248,7 +257,10 @@ def _measured(
         allow_mismatch=allow_mismatch, where=f"rig {rig.source!r}",
     )  # fmt: skip
     clock = SwapClock(
-        target.present, target.finish, period_s=measurement.period_s, time_fn=time_fn,
+        target.present,
+        target.finish,
+        period_s=measurement.period_s,
+        time_fn=time_fn,
         t_last_flip_s=measurement.t_last_s,
     )
     reason = f"vsync measured: {measurement.describe()}; the monitor reports {reported} Hz"

@@ -61,6 +61,7 @@ __all__ = ["WindowOutput"]
 
 log = logging.getLogger(__name__)
 
+
 class WindowOutput:
     """The compositor drawing into the rig's windows; see the module docstring.
 
@@ -156,7 +157,9 @@ class WindowOutput:
                 self._surfaces[route.surface] = Surface(name=route.surface, framebuffer=self.ctx.screen)
             elif route.kind == "texture":
                 self._textures[route.surface] = self._texture()
-                self._surfaces[route.surface] = Surface(name=route.surface, framebuffer=self._textures[route.surface][1])
+                self._surfaces[route.surface] = Surface(
+                    name=route.surface, framebuffer=self._textures[route.surface][1]
+                )
         if any(route.kind.startswith("stereo") for route in layout.routes):
             self._surfaces.update(quad_buffer_surfaces(self.ctx, glfw.get_proc_address))
         for route in layout.routes:
@@ -266,7 +269,9 @@ class WindowOutput:
         """Draw `plan` into the standby image (textures), for a later `promote_standby`."""
         if not self._standby:
             self._standby = {name: self._texture() for name in self._surfaces}
-        surfaces = {name: Surface(name=name, framebuffer=framebuffer) for name, (_, framebuffer) in self._standby.items()}
+        surfaces = {
+            name: Surface(name=name, framebuffer=framebuffer) for name, (_, framebuffer) in self._standby.items()
+        }
         self.compositor.render(plan, surfaces)
         self._check("drawing the standby image")
         self._standby_plan = plan

@@ -185,7 +185,9 @@ def plan_routes(
         raise OutputError(f"an output of {len(window_sizes)} windows: expected one or two")
     if stereo:
         if not two_buffers:
-            raise OutputError(f"a quad-buffer stereo window draws the surfaces left, right; this mode draws {', '.join(names)}")
+            raise OutputError(
+                f"a quad-buffer stereo window draws the surfaces left, right; this mode draws {', '.join(names)}"
+            )
         routes = (
             Route(surface="left", window=0, kind="stereo-left", viewport_px=full),
             Route(surface="right", window=0, kind="stereo-right", viewport_px=full),

@@ -24,8 +24,7 @@ from typing import Any
 
 from presenter.core import Clock, PacedClock, PresenterCore, VirtualClock
 from presenter.gpu.settings import CompositorSettings, budget_bytes_from_rig
-from presenter.rig import core_config
-from presenter.rig_schema import ClockKind, Rig
+from presenter.rig import ClockKind, Rig, core_config
 from presenter.service.curve import server_keys
 from presenter.service.errors import ServiceError
 from presenter.service.eventlog import EventLog
@@ -35,7 +34,15 @@ from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import CatalogRescan, ServedCatalog
 from presenter.service.transport import ZmqTransport
 
-__all__ = ["CLOCK_FACTORIES", "OUTPUT_FACTORIES", "ServeOptions", "build_service", "make_clock", "make_output", "rig_name"]
+__all__ = [
+    "CLOCK_FACTORIES",
+    "OUTPUT_FACTORIES",
+    "ServeOptions",
+    "build_service",
+    "make_clock",
+    "make_output",
+    "rig_name",
+]
 
 log = logging.getLogger(__name__)
 

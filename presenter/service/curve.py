@@ -29,7 +29,7 @@ from pathlib import Path
 
 import zmq.auth
 
-from presenter.rig_schema import Rig
+from presenter.rig import Rig
 from presenter.service.errors import ServiceError
 
 __all__ = ["CurveServer", "is_loopback", "server_keys"]
@@ -75,7 +75,9 @@ def server_keys(rig: Rig, *, commands: str, events: str) -> CurveServer | None:
     try:
         public, secret = zmq.auth.load_certificate(secret_path)
     except (OSError, ValueError) as exc:
-        raise ServiceError(f"{where} secret_key = '{secret_path}': cannot be read as a key pair ({exc}); {make}") from exc
+        raise ServiceError(
+            f"{where} secret_key = '{secret_path}': cannot be read as a key pair ({exc}); {make}"
+        ) from exc
     if secret is None:
         raise ServiceError(f"{where} secret_key = '{secret_path}': holds a public key only; expected the "
                            f".key_secret file of a pair ({make})")  # fmt: skip

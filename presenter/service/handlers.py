@@ -116,7 +116,9 @@ class Commands:
         self._sender = self.controller(sender)
         try:
             if handler is None:
-                raise Refusal(f"command {command.CMD!r}: this presenter cannot do it yet", code=msg.ErrorCode.UNKNOWN_COMMAND)
+                raise Refusal(
+                    f"command {command.CMD!r}: this presenter cannot do it yet", code=msg.ErrorCode.UNKNOWN_COMMAND
+                )
             return msg.OkReply(id=request.id, result=handler(command, t_received))
         except CoreError as exc:
             info = wire.error_info(msg.ErrorCode(exc.code), str(exc), field=exc.field, allowed=exc.allowed)
@@ -125,7 +127,9 @@ class Commands:
             info = wire.error_info(exc.code, str(exc), field=exc.field, allowed=exc.allowed)
             return msg.ErrorReply(id=request.id, error=info)
         except (PresenterError, ProtocolError) as exc:
-            return msg.ErrorReply(id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, f"{command.CMD}: {exc}"))
+            return msg.ErrorReply(
+                id=request.id, error=wire.error_info(msg.ErrorCode.BAD_STATE, f"{command.CMD}: {exc}")
+            )
         except Exception as exc:  # the request boundary: a bug answers `internal`, the service keeps running
             log.exception("command %r (request id %r) failed", command.CMD, request.id)
             text = f"{command.CMD}: presenter bug: {type(exc).__name__}: {exc}"
@@ -257,7 +261,10 @@ class Commands:
 
     def _play(self, command: msg.Play, t_received: float) -> msg.PlayResult:
         started = self.context.core.play(
-            command.trial_id, t_received=t_received, next_vsync=self.context.next_target(), at=command.at,
+            command.trial_id,
+            t_received=t_received,
+            next_vsync=self.context.next_target(),
+            at=command.at,
             by=self._sender,
         )
         for warning in started.warnings:
@@ -265,8 +272,9 @@ class Commands:
         return started
 
     def _stop(self, command: msg.Stop, t_received: float) -> msg.StopResult:
-        stopped = self.context.core.stop(t_received=t_received, then=command.then, trial_id=command.trial_id,
-                                         by=self._sender)
+        stopped = self.context.core.stop(
+            t_received=t_received, then=command.then, trial_id=command.trial_id, by=self._sender
+        )
         return msg.StopResult(trial_id=stopped, target_vsync=self.context.next_target().vsync)
 
     def _blank(self, command: msg.Blank, t_received: float) -> msg.BlankResult:

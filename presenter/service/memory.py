@@ -32,12 +32,12 @@ TRIM_AFTER_BYTES = 16 << 20  # a request this large (all its frames) is trimmed 
 def _load_malloc_trim() -> Callable[[int], int] | None:
     name = ctypes.util.find_library("c")
     try:
-        function = getattr(ctypes.CDLL(name), "malloc_trim")
+        function = ctypes.CDLL(name).malloc_trim
     except (OSError, AttributeError, TypeError):  # not glibc, or no C library to load
         return None
     function.argtypes = [ctypes.c_size_t]
     function.restype = ctypes.c_int
-    return function  # type: ignore[no-any-return]
+    return function
 
 
 malloc_trim = _load_malloc_trim()

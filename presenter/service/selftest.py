@@ -25,6 +25,7 @@ refresh is reported as configured and not checked against the rig.
 
 from __future__ import annotations
 
+import itertools
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -35,8 +36,7 @@ from presenter.gpu.overlays import OverlayState
 from presenter.gpu.preload import preload
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
-from presenter.rig import core_config
-from presenter.rig_schema import Rig
+from presenter.rig import Rig, core_config
 from presenter.service.app import make_clock, make_output, rig_name
 from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.readback import TagReading, TagSample, read_tags
@@ -81,7 +81,9 @@ class SelftestReport:
             )
         measured = 1.0 / self.period_s[0] if self.period_s[0] > 0 else 0.0
         if self.measured and abs(measured - self.refresh_hz) > self.tolerance * self.refresh_hz:
-            reasons.append(f"measured refresh {measured:.3f} Hz is not within {self.tolerance:.1%} of {self.refresh_hz:g} Hz")
+            reasons.append(
+                f"measured refresh {measured:.3f} Hz is not within {self.tolerance:.1%} of {self.refresh_hz:g} Hz"
+            )
         if not self.readings:
             reasons.append("no buffer was read back: which eye and frame each displayed eye shows was not checked")
         for eye in self.eyes:
@@ -137,7 +139,7 @@ def _period(flips: list[tuple[int, float]]) -> tuple[float, float]:
     if len(flips) < 2 or flips[-1][0] == flips[0][0]:
         return 0.0, 0.0
     mean = (flips[-1][1] - flips[0][1]) / (flips[-1][0] - flips[0][0])
-    steps = [(t1 - t0) / (v1 - v0) for (v0, t0), (v1, t1) in zip(flips, flips[1:]) if v1 > v0]
+    steps = [(t1 - t0) / (v1 - v0) for (v0, t0), (v1, t1) in itertools.pairwise(flips) if v1 > v0]
     return mean, statistics.pstdev(steps) if len(steps) > 1 else 0.0
 
 
@@ -217,7 +219,9 @@ def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, 
         period_s=(mean, sd),
         draw_s=(statistics.median(draws), max(draws)) if draws else (0.0, 0.0),
         readings=tuple(readings),
-        expected_mirror={eye: (settings.transform(eye).mirror_h, settings.transform(eye).mirror_v) for eye in ("left", "right")},
+        expected_mirror={
+            eye: (settings.transform(eye).mirror_h, settings.transform(eye).mirror_v) for eye in ("left", "right")
+        },
         tolerance=rig.display.refresh_tolerance,
         measured=clock.measures_display,
         frames=FRAMES,

@@ -216,7 +216,9 @@ class Service(OutputPort):
         for done in self.event_log.written():
             self._active = True
             if done.error is not None:
-                self.notice("error", f"trial {done.end.trial_id!r}: its events.tsv row could not be written: {done.error}")
+                self.notice(
+                    "error", f"trial {done.end.trial_id!r}: its events.tsv row could not be written: {done.error}"
+                )
             self.publisher.trial_end(done.end)
 
     # --- the catalog ----------------------------------------------------------------------------------

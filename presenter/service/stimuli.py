@@ -58,7 +58,9 @@ class ServedStimulus:
     entry: ManifestEntry | ForeignEntry
     layout: LayoutKind = "separate"
     eye_size: tuple[int, int] | None = None
-    files: tuple[tuple[str, int, int], ...] = ()  # (path, bytes, mtime ns) of its manifest and media: a rescan sees edits
+    files: tuple[
+        tuple[str, int, int], ...
+    ] = ()  # (path, bytes, mtime ns) of its manifest and media: a rescan sees edits
 
     @property
     def duration_s(self) -> float:
@@ -76,7 +78,9 @@ class BrokenStimulus:
 class ServedCatalog:
     """The stimuli of one catalog folder (see the module docstring)."""
 
-    def __init__(self, folder: Path, items: dict[str, ServedStimulus], broken: dict[str, BrokenStimulus] | None = None) -> None:
+    def __init__(
+        self, folder: Path, items: dict[str, ServedStimulus], broken: dict[str, BrokenStimulus] | None = None
+    ) -> None:
         self.folder = folder
         self._items = items
         self._broken = dict(broken or {})
@@ -241,7 +245,9 @@ class CatalogRescan:
         self._watcher: threading.Thread | None = None
         if watch_s is not None:  # what the files are now, before the thread starts: a change right after counts
             start = self._stamp()
-            self._watcher = threading.Thread(target=self._watch, args=(watch_s, start), name="catalog-watch", daemon=True)
+            self._watcher = threading.Thread(
+                target=self._watch, args=(watch_s, start), name="catalog-watch", daemon=True
+            )
             self._watcher.start()
 
     def start(self) -> bool:

@@ -49,7 +49,7 @@ from zmq.auth.thread import ThreadAuthenticator
 
 from presenter.service.curve import CurveServer
 from presenter.service.errors import ServiceError
-from presenter.service.memory import TRIM_AFTER_BYTES, Trimmer
+from presenter.service.memory import Trimmer
 from protocol.codec import MAX_MESSAGE_BYTES
 
 __all__ = [

@@ -48,12 +48,16 @@ def test_movies_are_added_with_what_was_detected_and_verify(tmp_path: Path, caps
 
 
 @pytest.mark.gl
-def test_an_added_movie_is_served_each_eye_its_own_frames(gl_ctx: object, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_an_added_movie_is_served_each_eye_its_own_frames(
+    gl_ctx: object, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     movie = two_streams(tmp_path / "grasp.mkv", ("Right eye", "Left eye"), right_first=True)
     catalog = tmp_path / "catalog"
     status, _, err = _add(capsys, str(movie), "--catalog", str(catalog), "--id", "grasp-02", "--copy")
     assert status == 0, err
-    assert (catalog / "grasp.mkv").is_file() and read_entry_manifest(catalog, read_catalog(catalog).lookup("grasp-02")).media.file == "grasp.mkv"  # type: ignore[arg-type]
+    assert (catalog / "grasp.mkv").is_file() and read_entry_manifest(
+        catalog, read_catalog(catalog).lookup("grasp-02")
+    ).media.file == "grasp.mkv"  # type: ignore[arg-type]
     done = subprocess.run(
         [sys.executable, "-m", "presenter", "snapshot", "grasp-02", "--catalog", str(catalog), "--rig", "quad-buffer",
          "--size", "192x144", "--frame", "1", "--out", str(tmp_path / "shots")],
@@ -89,7 +93,9 @@ def test_options_say_what_the_file_does_not(tmp_path: Path, capsys: pytest.Captu
     ],
     ids=["variable rate", "id for two movies", "missing file", "bad aspect"],
 )
-def test_bad_input_is_one_line_and_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str], make, argv, message) -> None:  # type: ignore[no-untyped-def]
+def test_bad_input_is_one_line_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], make, argv, message
+) -> None:  # type: ignore[no-untyped-def]
     movie = make(tmp_path)
     catalog = tmp_path / "catalog"
     movies = [str(movie), str(movie)] if "--id" in argv else [str(movie)]

@@ -55,7 +55,9 @@ def mixed(tmp_path: Path) -> Path:
     return cat
 
 
-def test_list_shows_every_entry_and_the_broken_ones_with_their_error(mixed: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_list_shows_every_entry_and_the_broken_ones_with_their_error(
+    mixed: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     status, out, err = run(capsys, "list", str(mixed))
     assert status == 1
     lines = out.splitlines()
@@ -64,7 +66,11 @@ def test_list_shows_every_entry_and_the_broken_ones_with_their_error(mixed: Path
     assert list(rows) == ["tp", "pal", "img", "broken", "gone"]
     tp = rows["tp"].split()
     assert tp[:7] == ["tp", "separate", "64x48", "25", "3", "0.12", "s"] and tp[7] == "mjpeg"
-    assert "authoring.export" in rows["tp"] and "scene: scenes/grasp.scene.toml" in rows["tp"] and "created 20" in rows["tp"]
+    assert (
+        "authoring.export" in rows["tp"]
+        and "scene: scenes/grasp.scene.toml" in rows["tp"]
+        and "created 20" in rows["tp"]
+    )
     assert rows["pal"].split()[:9] == ["pal", "row-interleaved", "(left", "even)", "64x48*", "25*", "3*", "0.12", "s*"]
     assert "ffv1*" in rows["pal"] and "foreign movie (no manifest)" in rows["pal"]
     assert rows["img"].split()[:6] == ["img", "image-folders", "64x48*", "?", "3*", "?"]  # a folder has no frame rate
@@ -76,14 +82,22 @@ def test_list_shows_every_entry_and_the_broken_ones_with_their_error(mixed: Path
     assert err == "authoring catalog list: 2 of 5 entries cannot be read: broken, gone\n"
 
 
-def test_list_json_is_one_object_saying_where_each_field_came_from(mixed: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_list_json_is_one_object_saying_where_each_field_came_from(
+    mixed: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     status, out, _ = run(capsys, "list", str(mixed), "--json")
     assert status == 1
     body = json.loads(out)
     assert body["count"] == 5 and body["broken"] == ["broken", "gone"]
     by_id = {row["id"]: row for row in body["stimuli"]}
     tp = by_id["tp"]
-    assert (tp["kind"], tp["eye_size"], tp["fps"], tp["fps_exact"], tp["frame_count"]) == ("manifest", [64, 48], 25.0, "25", 3)
+    assert (tp["kind"], tp["eye_size"], tp["fps"], tp["fps_exact"], tp["frame_count"]) == (
+        "manifest",
+        [64, 48],
+        25.0,
+        "25",
+        3,
+    )
     assert tp["duration_s"] == pytest.approx(0.12) and tp["codec"] == "mjpeg" and tp["error"] is None
     assert tp["provenance"]["scene"] == "scenes/grasp.scene.toml" and set(tp["field_sources"].values()) == {"manifest"}
     assert by_id["pal"]["layout"] == {"kind": "row-interleaved", "swap_eyes": False, "left_rows": "even"}
@@ -92,7 +106,9 @@ def test_list_json_is_one_object_saying_where_each_field_came_from(mixed: Path, 
     assert by_id["gone"]["error"].startswith("stimulus manifest") and by_id["gone"]["eye_size"] is None
 
 
-def test_foreign_fields_the_catalog_gives_are_shown_as_given(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_foreign_fields_the_catalog_gives_are_shown_as_given(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     cat = tmp_path / "cat"
     stimulus(cat, "sbs", layout="side-by-side", fps=50, manifest=False)
     foreign(cat, "sbs", Layout(kind="side-by-side"), Media(file="sbs.mkv"), frame_count=2)
@@ -100,15 +116,24 @@ def test_foreign_fields_the_catalog_gives_are_shown_as_given(tmp_path: Path, cap
     (row,) = json.loads(out)["stimuli"]
     assert status == 0 and err == ""
     assert (row["eye_size"], row["fps"], row["frame_count"]) == ([64, 48], 50.0, 2)  # half the stored width
-    assert row["field_sources"] == {"eye_size": "probe", "frame_rate": "probe", "frame_count": "catalog", "codec": "probe"}
+    assert row["field_sources"] == {
+        "eye_size": "probe",
+        "frame_rate": "probe",
+        "frame_count": "catalog",
+        "codec": "probe",
+    }
 
 
-def test_verify_passes_good_stimuli_and_reports_foreign_ones_as_unchecked(mixed: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_verify_passes_good_stimuli_and_reports_foreign_ones_as_unchecked(
+    mixed: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     status, out, err = run(capsys, "verify", str(mixed), "tp", "pal", "img")
     assert (status, err) == (0, "")
     lines = out.splitlines()
     assert lines[0].split()[:2] == ["tp", "OK"] and "6 frames match their checksums (left 3, right 3)" in lines[0]
-    assert lines[1].split()[:2] == ["pal", "UNCHECKED"] and lines[1].endswith("decoded 3 frames (frames 3), no checksums to check")
+    assert lines[1].split()[:2] == ["pal", "UNCHECKED"] and lines[1].endswith(
+        "decoded 3 frames (frames 3), no checksums to check"
+    )
     assert lines[2].endswith("decoded 6 frames (left 3, right 3), no checksums to check")
     assert lines[3] == "verified 3 stimuli: 1 OK, 2 without checksums, 0 failed"
 
@@ -126,12 +151,17 @@ def test_verify_names_the_stream_and_first_bad_frame(tmp_path: Path, capsys: pyt
     status, out, err = run(capsys, "verify", str(cat))
     assert status == 1
     assert out.splitlines()[0].split()[:2] == ["a", "FAIL"]
-    assert f"stream 'right' frame 1: checksum {manifest.checksums.streams['right'][1]} but the manifest lists {wrong}" in out
+    assert (
+        f"stream 'right' frame 1: checksum {manifest.checksums.streams['right'][1]} but the manifest lists {wrong}"
+        in out
+    )
     assert out.splitlines()[-1] == "verified 1 stimulus: 0 OK, 0 without checksums, 1 failed (a)"
     assert err == "authoring catalog verify: 1 of 1 stimuli failed: a\n"
 
 
-def test_verify_fails_truncated_and_missing_files_and_goes_on(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_verify_fails_truncated_and_missing_files_and_goes_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     cat = tmp_path / "cat"
     for name in ("cut", "gone", "fine", "junk"):
         stimulus(cat, name, catalog=cat)
@@ -144,7 +174,10 @@ def test_verify_fails_truncated_and_missing_files_and_goes_on(tmp_path: Path, ca
     status, out, err = run(capsys, "verify", str(cat))
     assert status == 1
     result = {line.split()[0]: line for line in out.splitlines()[:-1]}
-    assert result["cut"].split()[1] == "FAIL" and "but the manifest lists 3 checksums; first missing frame is" in result["cut"]
+    assert (
+        result["cut"].split()[1] == "FAIL"
+        and "but the manifest lists 3 checksums; first missing frame is" in result["cut"]
+    )
     assert "gone.mkv': expected an existing media file" in result["gone"]
     assert result["fine"].split()[1] == "OK"
     assert "junk.mkv' cannot be opened as a video" in result["junk"]
@@ -159,7 +192,10 @@ def test_verify_without_checksums_decodes_and_does_not_fail(tmp_path: Path, caps
     write_manifest(cat / "plain.stim.toml", replace(manifest, checksums=None))
     status, out, _ = run(capsys, "verify", str(cat), "plain")
     assert status == 0
-    assert out.splitlines()[0].split()[1] == "UNCHECKED" and "decoded 6 frames (left 3, right 3), no checksums to check" in out
+    assert (
+        out.splitlines()[0].split()[1] == "UNCHECKED"
+        and "decoded 6 frames (left 3, right 3), no checksums to check" in out
+    )
 
 
 @pytest.mark.parametrize("action", ["list", "verify"])

@@ -22,15 +22,22 @@ def _full_project() -> projects.Project:
     xyz = box_object(12, 0)
     uv = clicks(left, xyz, 0.5, 0)
     cal = calibrate(xyz, uv, IMAGE_SIZE)
-    marks = MarkSet(marks=(
-        Mark(feature="index_tip", frame=3, eye="left", uv=(100.5, 200.25)),
-        Mark(feature="index_tip", frame=3, eye="right", uv=(90.0, 201.0)),
-        Mark(feature="index_tip", frame=4, eye="left", uv=(101.0, 201.0), source="lk", trusted=False, note="fb 2 px"),
-    ))
+    marks = MarkSet(
+        marks=(
+            Mark(feature="index_tip", frame=3, eye="left", uv=(100.5, 200.25)),
+            Mark(feature="index_tip", frame=3, eye="right", uv=(90.0, 201.0)),
+            Mark(
+                feature="index_tip", frame=4, eye="left", uv=(101.0, 201.0), source="lk", trusted=False, note="fb 2 px"
+            ),
+        )
+    )
     return (
-        projects.Project(source=projects.SourceMovie(movie="take3.mkv", layout="separate", fps=50.0, frame_count=500,
-                                                    image_size=IMAGE_SIZE),
-                         animation={"keyframes": [{"t": 0.0, "dofs": {"l_index1": 12.5}}], "version": "anything"})
+        projects.Project(
+            source=projects.SourceMovie(
+                movie="take3.mkv", layout="separate", fps=50.0, frame_count=500, image_size=IMAGE_SIZE
+            ),
+            animation={"keyframes": [{"t": 0.0, "dofs": {"l_index1": 12.5}}], "version": "anything"},
+        )
         .with_camera("left", {**cal.camera.to_json(), **cal.report_json()})
         .with_camera("right", right.to_json())
         .with_correspondences("left", projects.Correspondences(image_size=IMAGE_SIZE, xyz=xyz, uv=uv))
@@ -104,17 +111,29 @@ def _base() -> dict[str, Any]:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda o: o.update(schema_version=3), r"schema_version 3 is newer than this mirrorstim reads \(up to 2\): upgrade"),
+        (
+            lambda o: o.update(schema_version=3),
+            r"schema_version 3 is newer than this mirrorstim reads \(up to 2\): upgrade",
+        ),
         (lambda o: o.update(schema_version="1"), "schema_version = '1': expected an integer"),
-        (lambda o: o.update(schema_version=0), r"schema_version 0 cannot be read: this mirrorstim upgrades versions \[1\] to 2"),
-        (lambda o: o.update(format="something-else"), "format = 'something-else': expected 'mirrorstim-authoring-project'"),
+        (
+            lambda o: o.update(schema_version=0),
+            r"schema_version 0 cannot be read: this mirrorstim upgrades versions \[1\] to 2",
+        ),
+        (
+            lambda o: o.update(format="something-else"),
+            "format = 'something-else': expected 'mirrorstim-authoring-project'",
+        ),
         (lambda o: o.update(keyframes=[]), "unknown key 'keyframes'"),
         (lambda o: o["source"].update(fps=-1), "source: fps = -1: expected a positive number"),
         (lambda o: o["source"].update(size=[1, 2]), "source: unknown key 'size'"),
         (lambda o: o["features"]["index_tip"]["marks"][0].update(colour="red"), "mark 0: unknown key 'colour'"),
         (lambda o: o["features"]["index_tip"]["marks"][0].update(eye="middle"), "eye = 'middle'"),
         (lambda o: o["features"]["index_tip"].update(spline="bezier"), "spline = 'bezier'"),
-        (lambda o: o["features"]["index_tip"]["marks"].append(o["features"]["index_tip"]["marks"][0]), "two marks for feature"),
+        (
+            lambda o: o["features"]["index_tip"]["marks"].append(o["features"]["index_tip"]["marks"][0]),
+            "two marks for feature",
+        ),
         (lambda o: o["cameras"].update(middle={}), "cameras: unknown key 'middle'"),
         (lambda o: o["cameras"]["right"].update(fov_deg=200.0), "fov_deg = 200.0"),
         (lambda o: o.update(animation=[]), "animation: expected an object, got list"),

@@ -23,7 +23,13 @@ CODECS = [("mjpeg", "yuvj420p", "full"), ("ffv1", "yuv420p", "limited"), ("h264"
 @pytest.mark.parametrize(("codec", "pix_fmt", "color_range"), CODECS)
 def test_each_codec_writes_two_titled_streams(tmp_path: Path, codec: str, pix_fmt: str, color_range: str) -> None:
     written = write_stimulus(
-        tmp_path, "clip", LEFT, RIGHT, fps="30000/1001", encoding=Encoding(codec=codec), display_aspect="4/3"  # type: ignore[arg-type]
+        tmp_path,
+        "clip",
+        LEFT,
+        RIGHT,
+        fps="30000/1001",
+        encoding=Encoding(codec=codec),
+        display_aspect="4/3",  # type: ignore[arg-type]
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["clip.mkv", "clip.stim.toml"]
     manifest = read_manifest(tmp_path / "clip.stim.toml")
@@ -44,12 +50,16 @@ def test_each_codec_writes_two_titled_streams(tmp_path: Path, codec: str, pix_fm
         assert {f.format.name for f in frames} == {pix_fmt}
         assert {f.color_range for f in frames} == {2 if color_range == "full" else 1}
         assert [independent_digest(f) for f in frames] == list(manifest.checksums.streams[role])
-    verify_checksums(manifest, {"left": list(manifest.checksums.streams["left"]), "right": list(manifest.checksums.streams["right"])})
+    verify_checksums(
+        manifest, {"left": list(manifest.checksums.streams["left"]), "right": list(manifest.checksums.streams["right"])}
+    )
 
 
 def test_checksums_differ_per_eye_and_detect_a_changed_frame(tmp_path: Path) -> None:
     manifest = write_stimulus(tmp_path, "a", LEFT, RIGHT, fps=25, encoding=Encoding(codec="ffv1")).manifest
-    other = write_stimulus(tmp_path, "b", [LEFT[0], RIGHT[1], LEFT[2]], RIGHT, fps=25, encoding=Encoding(codec="ffv1")).manifest
+    other = write_stimulus(
+        tmp_path, "b", [LEFT[0], RIGHT[1], LEFT[2]], RIGHT, fps=25, encoding=Encoding(codec="ffv1")
+    ).manifest
     assert manifest.checksums is not None and other.checksums is not None
     assert manifest.checksums.streams["left"] != manifest.checksums.streams["right"]
     left_a, left_b = manifest.checksums.streams["left"], other.checksums.streams["left"]
@@ -103,7 +113,9 @@ def test_swap_eyes_stores_each_eye_in_the_other_stream(tmp_path: Path) -> None:
 def test_adds_to_a_catalog_by_manifest_or_inline(tmp_path: Path) -> None:
     stimuli = tmp_path / "stimuli"
     write_stimulus(stimuli / "grasp", "grasp-01", LEFT, RIGHT, fps=25, catalog=stimuli)
-    write_stimulus(stimuli / "foreign", "sbs", LEFT, RIGHT, fps=25, layout="side-by-side", manifest=False, catalog=stimuli)
+    write_stimulus(
+        stimuli / "foreign", "sbs", LEFT, RIGHT, fps=25, layout="side-by-side", manifest=False, catalog=stimuli
+    )
     catalog = read_catalog(stimuli)
     entry = catalog.lookup("grasp-01")
     assert entry == ManifestEntry(id="grasp-01", manifest="grasp/grasp-01.stim.toml")
@@ -132,20 +144,50 @@ def shaped(count: int, shape: tuple[int, ...], dtype: type = np.uint8) -> list[n
 REFUSALS: list[tuple[str, dict[str, object], type[Exception], str]] = [
     ("counts", {"right": RIGHT[:2]}, ExportError, "the right eye ended after 2 frames while the other eye has more"),
     ("no frames", {"left": [], "right": []}, ExportError, "no frames: expected at least one frame per eye"),
-    ("dtype", {"left": shaped(3, (48, 64, 3), np.float32)}, ExportError, r"left frame 0 is \(48, 64, 3\) float32: expected \(H, W, 3\) uint8"),
+    (
+        "dtype",
+        {"left": shaped(3, (48, 64, 3), np.float32)},
+        ExportError,
+        r"left frame 0 is \(48, 64, 3\) float32: expected \(H, W, 3\) uint8",
+    ),
     ("channels", {"right": shaped(3, (48, 64))}, ExportError, r"right frame 0 is \(48, 64\) uint8"),
-    ("size change", {"left": [LEFT[0], np.zeros((48, 32, 3), np.uint8), LEFT[2]]}, ExportError, r"left frame 1 has shape \(48, 32, 3\): expected \(48, 64, 3\)"),
-    ("pixel format", {"encoding": Encoding(codec="mjpeg", pix_fmt="yuv444p")}, ExportError, "pixel format 'yuv444p' for codec 'mjpeg': expected yuvj420p"),
+    (
+        "size change",
+        {"left": [LEFT[0], np.zeros((48, 32, 3), np.uint8), LEFT[2]]},
+        ExportError,
+        r"left frame 1 has shape \(48, 32, 3\): expected \(48, 64, 3\)",
+    ),
+    (
+        "pixel format",
+        {"encoding": Encoding(codec="mjpeg", pix_fmt="yuv444p")},
+        ExportError,
+        "pixel format 'yuv444p' for codec 'mjpeg': expected yuvj420p",
+    ),
     ("mjpeg limited", {"encoding": Encoding(codec="mjpeg", color_range="limited")}, ExportError, "always full range"),
     ("codec", {"encoding": Encoding(codec="vp9")}, ExportError, "codec 'vp9': expected one of mjpeg, ffv1, h264"),  # type: ignore[arg-type]
-    ("h264 odd", {"left": shaped(3, (47, 64, 3)), "right": shaped(3, (47, 64, 3)), "encoding": Encoding(codec="h264")}, ExportError, "64x47 for codec 'h264': expected an even width and height"),
+    (
+        "h264 odd",
+        {"left": shaped(3, (47, 64, 3)), "right": shaped(3, (47, 64, 3)), "encoding": Encoding(codec="h264")},
+        ExportError,
+        "64x47 for codec 'h264': expected an even width and height",
+    ),
     ("two files", {"layout": "top-bottom", "two_files": True}, ExportError, "only layout 'separate' has two files"),
-    ("row option", {"layout": "row-interleaved"}, ExportError, r"pass Layout\(kind='row-interleaved', left_rows='even' or 'odd'\)"),
+    (
+        "row option",
+        {"layout": "row-interleaved"},
+        ExportError,
+        r"pass Layout\(kind='row-interleaved', left_rows='even' or 'odd'\)",
+    ),
     ("layout", {"layout": "checkerboard"}, ExportError, "layout 'checkerboard': expected one of separate"),
     ("fps text", {"fps": "fast"}, ExportError, "fps = 'fast': expected a Fraction, an int or 'num/den'"),
     ("fps range", {"fps": 0}, StimulusFormatError, "fps = 0: expected a positive frame rate"),
     ("id", {"stimulus_id": "../up"}, StimulusFormatError, "id = '../up': expected an id of"),
-    ("aspect", {"display_aspect": "100"}, StimulusFormatError, "display_aspect = 100: expected a width/height ratio from 1/10 to 10"),
+    (
+        "aspect",
+        {"display_aspect": "100"},
+        StimulusFormatError,
+        "display_aspect = 100: expected a width/height ratio from 1/10 to 10",
+    ),
 ]
 
 
@@ -182,7 +224,9 @@ def test_untitled_two_stream_files_pick_streams_by_position(tmp_path: Path) -> N
         for stream in streams:
             stream.width, stream.height, stream.pix_fmt = 16, 16, "yuv444p"
         for stream, value in zip(streams, (10, 240), strict=True):
-            frame = av.VideoFrame.from_ndarray(np.full((16, 16, 3), value, np.uint8), format="rgb24").reformat(format="yuv444p")
+            frame = av.VideoFrame.from_ndarray(np.full((16, 16, 3), value, np.uint8), format="rgb24").reformat(
+                format="yuv444p"
+            )
             frame.pts = 0
             container.mux(stream.encode(frame))
             container.mux(stream.encode(None))
@@ -192,14 +236,18 @@ def test_untitled_two_stream_files_pick_streams_by_position(tmp_path: Path) -> N
     titled = tmp_path / "titled"
     write_stimulus(titled, "t", LEFT[:1], RIGHT[:1], fps=25)
     with av.open(str(titled / "t.mkv")) as container:
-        with pytest.raises(ExportError, match="no video stream for 'frames': a stream is the 'left' or the 'right' eye's"):
+        with pytest.raises(
+            ExportError, match="no video stream for 'frames': a stream is the 'left' or the 'right' eye's"
+        ):
             pick_video_stream(container, "frames", titled / "t.mkv")
 
 
 def test_digests_report_each_decoded_frame_and_name_a_file_ffmpeg_cannot_open(tmp_path: Path) -> None:
     written = write_stimulus(tmp_path, "p", LEFT, RIGHT, fps=25)
     ticks: list[int] = []
-    digests = stimulus_digests(tmp_path, written.manifest.layout, written.manifest.media, on_frame=lambda: ticks.append(1))
+    digests = stimulus_digests(
+        tmp_path, written.manifest.layout, written.manifest.media, on_frame=lambda: ticks.append(1)
+    )
     assert len(ticks) == 6 and {role: len(d) for role, d in digests.items()} == {"left": 3, "right": 3}
     assert digests == {role: list(d) for role, d in (written.manifest.checksums.streams.items())}  # type: ignore[union-attr]
     (tmp_path / "junk.mkv").write_bytes(b"not a movie" * 50)

@@ -51,7 +51,9 @@ def test_top_bottom(tmp_path: Path) -> None:
         assert container.streams.video[0].metadata.get("stereo_mode") == "top_bottom"
 
 
-@pytest.mark.parametrize(("left_rows", "left_start", "mode"), [("even", 0, "row_interleaved_lr"), ("odd", 1, "row_interleaved_rl")])
+@pytest.mark.parametrize(
+    ("left_rows", "left_start", "mode"), [("even", 0, "row_interleaved_lr"), ("odd", 1, "row_interleaved_rl")]
+)
 def test_row_interleaved(tmp_path: Path, left_rows: str, left_start: int, mode: str) -> None:
     layout = Layout(kind="row-interleaved", left_rows=left_rows)  # type: ignore[arg-type]
     manifest = write_stimulus(tmp_path, "ri", LEFT, RIGHT, fps=25, layout=layout, encoding=LOSSLESS).manifest

@@ -50,7 +50,9 @@ def test_the_minimal_controller_plays_a_trial(served: ServedPresenter, tmp_path:
 
 def test_the_trial_list_controller_writes_its_results(served: ServedPresenter, tmp_path: Path) -> None:
     trials = tmp_path / "trials.csv"
-    trials.write_text("trial_id,stimulus,delay_s,dim_after_s\na1,tp30,0.1,\na2,tp60,0.1,0.02\na3,tp30,0.2,\n", encoding="utf-8")
+    trials.write_text(
+        "trial_id,stimulus,delay_s,dim_after_s\na1,tp30,0.1,\na2,tp60,0.1,0.02\na3,tp30,0.2,\n", encoding="utf-8"
+    )
     done = _run([sys.executable, str(ROOT / "examples" / "controller_trials.py"), str(trials), "--out", "results.csv",
                  "--commands", served.commands, "--events", served.events], tmp_path)  # fmt: skip
     assert done.returncode == 0, done.stderr

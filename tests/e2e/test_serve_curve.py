@@ -33,9 +33,13 @@ def test_on_a_network_only_controllers_with_allowed_keys_get_in(tmp_path: Path) 
     assert keys_command("--out", str(tmp_path / "strangers"), "--name", "mallory").returncode == 0
     again = keys_command("--out", str(tmp_path / "keys"))
     assert again.returncode == 1 and "exist(s) already; keys are never overwritten" in again.stderr
-    rig = write_rig(tmp_path, '[network]\nsecret_key = "keys/presenter.key_secret"\nallowed_keys = "keys/controllers"\n')
+    rig = write_rig(
+        tmp_path, '[network]\nsecret_key = "keys/presenter.key_secret"\nallowed_keys = "keys/controllers"\n'
+    )
     catalog = write_catalog(tmp_path / "catalog", broken=False)
-    served = ServedPresenter.start(rig, catalog, tmp_path / "logs", commands="tcp://0.0.0.0:*", events="tcp://0.0.0.0:*")
+    served = ServedPresenter.start(
+        rig, catalog, tmp_path / "logs", commands="tcp://0.0.0.0:*", events="tcp://0.0.0.0:*"
+    )
     commands, events = on_loopback(served.commands), on_loopback(served.events)
     server = tmp_path / "keys" / "presenter.key"
     try:

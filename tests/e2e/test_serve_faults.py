@@ -27,7 +27,9 @@ WAIT_MS = 10_000  # a handshake bound on replies, never reached when things work
 @pytest.fixture(scope="module")
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServedPresenter]:
     folder = tmp_path_factory.mktemp("faults")
-    presenter = ServedPresenter.start(write_rig(folder), write_catalog(folder / "catalog", broken=False), folder / "logs")
+    presenter = ServedPresenter.start(
+        write_rig(folder), write_catalog(folder / "catalog", broken=False), folder / "logs"
+    )
     yield presenter
     presenter.kill()
 
@@ -59,7 +61,9 @@ def stop_and_check(client: PresenterClient, onset: TrialOnset) -> TrialEnd:
     return end
 
 
-def test_garbage_oversized_and_unknown_messages_mid_trial_are_answered_and_cost_nothing(served: ServedPresenter) -> None:
+def test_garbage_oversized_and_unknown_messages_mid_trial_are_answered_and_cost_nothing(
+    served: ServedPresenter,
+) -> None:
     # The socket closes before the context's term(), which waits for every socket, also on a failure.
     with served.connect("prober") as client, zmq.Context() as context, context.socket(zmq.DEALER) as raw:
         onset = start_long_trial(client, "under-fire")
@@ -82,7 +86,9 @@ def test_garbage_oversized_and_unknown_messages_mid_trial_are_answered_and_cost_
         for _ in bad:
             assert raw.poll(WAIT_MS), f"only {len(replies)} replies"
             replies.append(json.loads(raw.recv()))
-        codes = sorted((str(r["id"]), r["ok"], r["error"]["code"] if not r["ok"] else r["result"]["state"]) for r in replies)
+        codes = sorted(
+            (str(r["id"]), r["ok"], r["error"]["code"] if not r["ok"] else r["result"]["state"]) for r in replies
+        )
         assert codes == sorted([
             ("None", False, "bad_json"), ("None", False, "bad_json"), ("b", False, "unknown_command"),
             ("c", False, "out_of_range"), ("d", False, "bad_type"), ("e", False, "out_of_range"),

@@ -56,7 +56,9 @@ def test_the_client_times_out_clearly_and_reconnects_to_the_restarted_presenter(
 
 @pytest.mark.parametrize("how", ["shutdown", "SIGTERM"])
 def test_a_stdout_closed_by_the_launcher_does_not_change_the_exit_status(tmp_path: Path, how: str) -> None:
-    served = ServedPresenter.start(write_rig(tmp_path), write_catalog(tmp_path / "catalog", broken=False), tmp_path / "logs")
+    served = ServedPresenter.start(
+        write_rig(tmp_path), write_catalog(tmp_path / "catalog", broken=False), tmp_path / "logs"
+    )
     try:
         assert served.process.stdout is not None
         served.process.stdout.close()  # the launcher read the ready line and went away
@@ -74,7 +76,9 @@ def test_a_stdout_closed_by_the_launcher_does_not_change_the_exit_status(tmp_pat
 
 
 def test_a_presenter_killed_right_after_a_trial_end_has_that_trial_in_its_log(tmp_path: Path) -> None:
-    served = ServedPresenter.start(write_rig(tmp_path), write_catalog(tmp_path / "catalog", broken=False), tmp_path / "logs")
+    served = ServedPresenter.start(
+        write_rig(tmp_path), write_catalog(tmp_path / "catalog", broken=False), tmp_path / "logs"
+    )
     try:
         with served.connect("witness") as client:
             client.load("tp60")

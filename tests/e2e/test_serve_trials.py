@@ -69,7 +69,11 @@ def test_twenty_trials_every_onset_frame_and_end_exact(served: ServedPresenter) 
             armed = client.arm(str(plan["stimulus"]), trial_id, start_frame=int(plan["start_frame"]),  # type: ignore[arg-type]
                                end_frame=plan["end_frame"], loops=int(plan["loops"]), on_end=plan["on_end"])  # type: ignore[arg-type]  # fmt: skip
             hold = HOLDS[armed.stimulus]
-            last = armed.end_frame if hasattr(armed, "end_frame") else (plan["end_frame"] or STIMULI[armed.stimulus][0] - 1)
+            last = (
+                armed.end_frame
+                if hasattr(armed, "end_frame")
+                else (plan["end_frame"] or STIMULI[armed.stimulus][0] - 1)
+            )
             sequence = [f for _ in range(armed.loops) for f in range(int(plan["start_frame"]), int(last) + 1)]  # type: ignore[arg-type]
             assert armed.frames * armed.loops == len(sequence) and armed.refreshes_per_frame == hold
             drain(client)
@@ -81,7 +85,11 @@ def test_twenty_trials_every_onset_frame_and_end_exact(served: ServedPresenter) 
             shown = [e for e in events if isinstance(e, FrameShown) and e.trial_id == trial_id]
             assert not [e for e in events if isinstance(e, FrameMissed)]
             # onset: exactly the vsync the reply promised, at its predicted time
-            assert (onset.trial_id, onset.target_vsync, onset.t_target) == (trial_id, played.target_vsync, played.t_target)
+            assert (onset.trial_id, onset.target_vsync, onset.t_target) == (
+                trial_id,
+                played.target_vsync,
+                played.t_target,
+            )
             assert onset.vsync == played.target_vsync  # exact; times to the ulp (the core anchors `at` times)
             assert onset.t_flip == pytest.approx(played.t_target, abs=1e-9)
             assert onset.t_receipt == played.t_receipt < played.t_target
@@ -92,7 +100,9 @@ def test_twenty_trials_every_onset_frame_and_end_exact(served: ServedPresenter) 
             # frames: each held exactly `hold` refreshes, one event per refresh, no vsync skipped
             assert [e.frame for e in shown] == [f for f in sequence for _ in range(hold)]
             assert [e.vsync for e in shown] == list(range(onset.vsync, onset.vsync + len(sequence) * hold))
-            assert [e.t_flip for e in shown] == pytest.approx([onset.t_flip + k * PERIOD for k in range(len(shown))], abs=1e-9)
+            assert [e.t_flip for e in shown] == pytest.approx(
+                [onset.t_flip + k * PERIOD for k in range(len(shown))], abs=1e-9
+            )
             assert [e.loop for e in shown] == [k // (hold * armed.frames) for k in range(len(shown))]
             # end: all frames, nothing missed, on the first vsync after the last frame
             assert (end.frames_shown, end.missed_refreshes, end.reason) == (len(sequence), 0, "completed")
@@ -146,7 +156,9 @@ def test_shutdown_exits_0_and_the_log_holds_every_trial_and_every_eye(served: Se
     assert [row["trial_id"] for row in rows] == [str(trial["trial_id"]) for trial in served.trials]
     for row, trial in zip(rows, served.trials, strict=True):
         assert (row["trial_type"], row["stim_file"]) == (trial["stimulus"], f"{trial['stimulus']}.mkv")
-        assert (row["onset_vsync"], row["target_vsync"], row["end_vsync"]) == (str(trial["vsync"]),) * 2 + (str(trial["end_vsync"]),)
+        assert (row["onset_vsync"], row["target_vsync"], row["end_vsync"]) == (str(trial["vsync"]),) * 2 + (
+            str(trial["end_vsync"]),
+        )
         assert float(row["onset"]) == pytest.approx(trial["t_flip"], abs=1e-6)  # virtual time starts at 0
         assert (row["frames_shown"], row["missed_refreshes"], row["reason"]) == (str(trial["frames"]), "0", "completed")
     tags_path = served.log_path.with_name(served.log_path.name.replace("_events.tsv", "_tags.tsv"))

@@ -122,28 +122,80 @@ def test_unknown_key_is_refused(tmp_path: Path) -> None:
             " [output] mode = 'quadbuffer': expected one of quad-buffer, dual-projector, side-by-side, top-bottom, "
             "row-interleaved, column-interleaved, checkerboard, anaglyph, mono-left, mono-right",
         ),
-        ("output", 'anaglyph = "blue-yellow"', " [output] anaglyph = 'blue-yellow': expected one of dubois, red-cyan, green-magenta, green-magenta-dubois, "
-                                                  "amber-blue, amber-blue-dubois"),
-        ("output", 'left_rows = 0', " [output] left_rows = 0: expected one of even, odd"),
-        ("output", "background_rgb = [1.0, 0.5]", " [output] background_rgb = [1.0, 0.5]: expected [red, green, blue], each 0..1"),
-        ("output", "background_rgb = [0, 0, 255]", " [output] background_rgb = [0, 0, 255]: expected [red, green, blue], each 0..1"),
+        (
+            "output",
+            'anaglyph = "blue-yellow"',
+            " [output] anaglyph = 'blue-yellow': expected one of dubois, red-cyan, green-magenta, green-magenta-dubois, "
+            "amber-blue, amber-blue-dubois",
+        ),
+        ("output", "left_rows = 0", " [output] left_rows = 0: expected one of even, odd"),
+        (
+            "output",
+            "background_rgb = [1.0, 0.5]",
+            " [output] background_rgb = [1.0, 0.5]: expected [red, green, blue], each 0..1",
+        ),
+        (
+            "output",
+            "background_rgb = [0, 0, 255]",
+            " [output] background_rgb = [0, 0, 255]: expected [red, green, blue], each 0..1",
+        ),
         ("display", "refresh_hz = 0", " [display] refresh_hz = 0: expected a number, 0 < refresh_hz <= 1000"),
         ("display", 'refresh_hz = "60"', " [display] refresh_hz = '60': expected a number, 0 < refresh_hz <= 1000"),
         ("display", "allow_resample = 1", " [display] allow_resample = 1: expected true or false"),
-        ("display", "refresh_tolerance = 0.5", " [display] refresh_tolerance = 0.5: expected a number, 0 < refresh_tolerance <= 0.2"),
-        ("display", "monitors = [0, 1, 2]", " [display] monitors = [0, 1, 2]: expected a list of one or two monitors, each a name (string) or an index (0, 1, ...)"),
-        ("display", "monitors = [-1]", " [display] monitors = [-1]: expected a list of one or two monitors, each a name (string) or an index (0, 1, ...)"),
-        ("gpu", "memory_budget_mb = 1.5", " [gpu] memory_budget_mb = 1.5: expected a whole number, 1 <= memory_budget_mb <= 1048576"),
-        ("network", 'commands = "tcp://127.0.0.1"', " [network] commands = 'tcp://127.0.0.1': expected tcp://HOST:PORT (port 1..65535), ipc://PATH or inproc://NAME"),
-        ("network", 'events = "udp://127.0.0.1:5556"', " [network] events = 'udp://127.0.0.1:5556': expected tcp://HOST:PORT (port 1..65535), ipc://PATH or inproc://NAME"),
+        (
+            "display",
+            "refresh_tolerance = 0.5",
+            " [display] refresh_tolerance = 0.5: expected a number, 0 < refresh_tolerance <= 0.2",
+        ),
+        (
+            "display",
+            "monitors = [0, 1, 2]",
+            " [display] monitors = [0, 1, 2]: expected a list of one or two monitors, each a name (string) or an index (0, 1, ...)",
+        ),
+        (
+            "display",
+            "monitors = [-1]",
+            " [display] monitors = [-1]: expected a list of one or two monitors, each a name (string) or an index (0, 1, ...)",
+        ),
+        (
+            "gpu",
+            "memory_budget_mb = 1.5",
+            " [gpu] memory_budget_mb = 1.5: expected a whole number, 1 <= memory_budget_mb <= 1048576",
+        ),
+        (
+            "network",
+            'commands = "tcp://127.0.0.1"',
+            " [network] commands = 'tcp://127.0.0.1': expected tcp://HOST:PORT (port 1..65535), ipc://PATH or inproc://NAME",
+        ),
+        (
+            "network",
+            'events = "udp://127.0.0.1:5556"',
+            " [network] events = 'udp://127.0.0.1:5556': expected tcp://HOST:PORT (port 1..65535), ipc://PATH or inproc://NAME",
+        ),
         ("clock", 'kind = "wall"', " [clock] kind = 'wall': expected one of virtual, paced, swap"),
         ("eyes.left", "scale = 0", " [eyes.left] scale = 0: expected a number, 0 < scale <= 10"),
-        ("eyes.right", "offset_px = [1, true]", " [eyes.right] offset_px = [1, true]: expected [x, y] in pixels (+x right, +y up), each within +-16384"),
+        (
+            "eyes.right",
+            "offset_px = [1, true]",
+            " [eyes.right] offset_px = [1, true]: expected [x, y] in pixels (+x right, +y up), each within +-16384",
+        ),
         ("eyes.right", 'mirror_h = "yes"', " [eyes.right] mirror_h = 'yes': expected true or false"),
         ("overlays.fixation", "x = 1.2", " [overlays.fixation] x = 1.2: expected a number, -1 <= x <= 1"),
-        ("overlays.fixation", "radius = 0.0", " [overlays.fixation] radius = 0.0: expected a number, 0 < radius <= 0.5"),
-        ("overlays.photodiode", 'corner = "top-left"', " [overlays.photodiode] corner = 'top-left': expected one of tl, tr, bl, br"),
-        ("overlays.photodiode", "size_px = 0", " [overlays.photodiode] size_px = 0: expected a whole number, 1 <= size_px <= 2048"),
+        (
+            "overlays.fixation",
+            "radius = 0.0",
+            " [overlays.fixation] radius = 0.0: expected a number, 0 < radius <= 0.5",
+        ),
+        (
+            "overlays.photodiode",
+            'corner = "top-left"',
+            " [overlays.photodiode] corner = 'top-left': expected one of tl, tr, bl, br",
+        ),
+        (
+            "overlays.photodiode",
+            "size_px = 0",
+            " [overlays.photodiode] size_px = 0: expected a whole number, 1 <= size_px <= 2048",
+        ),
     ],
 )
 def test_bad_values_are_refused_naming_section_key_value_and_what_is_allowed(
@@ -215,10 +267,14 @@ def test_with_mode_and_overrides_are_validated_like_the_file(tmp_path: Path) -> 
     assert anaglyph.output.mode == "anaglyph" and anaglyph.display == rig.display and rig.output.mode == "side-by-side"
     with pytest.raises(RigError) as info:
         rig.with_mode("quadbuffer")
-    assert str(info.value).startswith(f"rig '{tmp_path / 'lab2.toml'} (--mode)' [output] mode = 'quadbuffer': expected one of")
+    assert str(info.value).startswith(
+        f"rig '{tmp_path / 'lab2.toml'} (--mode)' [output] mode = 'quadbuffer': expected one of"
+    )
     changed = rig.with_overrides({"display.refresh_hz": 120, "eyes.left.mirror_h": True, "overlays.fixation.x": -0.5})
     assert (changed.display.refresh_hz, changed.eyes.left.mirror_h, changed.overlays.fixation.x) == (120.0, True, -0.5)
-    with pytest.raises(RigError, match=r"\(command line\)' \[display\]: unknown key 'refresh'; allowed keys: allow_resample"):
+    with pytest.raises(
+        RigError, match=r"\(command line\)' \[display\]: unknown key 'refresh'; allowed keys: allow_resample"
+    ):
         with_overrides(rig, {"display.refresh": 120})
     with pytest.raises(RigError, match=r"\(--rate\)' \[display\] refresh_hz = -1: expected a number"):
         with_overrides(rig, {"display.refresh_hz": -1}, origin="--rate")
@@ -258,7 +314,9 @@ def test_resolve_rig_by_name_or_path(tmp_path: Path) -> None:
     assert resolve_rig("quad-buffer.toml") == RIGS_DIR / "quad-buffer.toml"
     own = _write(tmp_path, MINIMAL)
     assert resolve_rig(own) == own
-    with pytest.raises(RigError, match=r"^rig 'lab9': no such file, and no rig of that name in .*; available: .*offscreen"):
+    with pytest.raises(
+        RigError, match=r"^rig 'lab9': no such file, and no rig of that name in .*; available: .*offscreen"
+    ):
         resolve_rig("lab9")
 
 
@@ -276,7 +334,8 @@ def test_takeover_of_another_controllers_armed_trial_is_off_unless_the_rig_allow
     allowing = load_rig(_write(tmp_path, MINIMAL + "[controllers]\nallow_takeover = true\n"))
     assert allowing.controllers.allow_takeover and core_config(allowing).allow_takeover
     assert "[controllers] allow_takeover = 'yes': expected true or false" in _refusal(
-        tmp_path, MINIMAL + "[controllers]\nallow_takeover = 'yes'\n")
+        tmp_path, MINIMAL + "[controllers]\nallow_takeover = 'yes'\n"
+    )
 
 
 def test_curve_keys_are_named_relative_to_the_rig_file_and_the_mode_is_checked(tmp_path: Path) -> None:
@@ -288,5 +347,9 @@ def test_curve_keys_are_named_relative_to_the_rig_file_and_the_mode_is_checked(t
     assert rig.network.allowed_keys == "/etc/mirrorstim/controllers"  # absolute: as written
     assert rig.with_mode("anaglyph").network == rig.network  # an override keeps them
     assert load_rig(_write(tmp_path, MINIMAL)).network.secret_key is None
-    assert "[network] curve = 'yes': expected one of auto, on, off" in _refusal(tmp_path, MINIMAL + "[network]\ncurve = 'yes'\n")
-    assert "[network] secret_key = '': expected a non-empty string" in _refusal(tmp_path, MINIMAL + "[network]\nsecret_key = ''\n")
+    assert "[network] curve = 'yes': expected one of auto, on, off" in _refusal(
+        tmp_path, MINIMAL + "[network]\ncurve = 'yes'\n"
+    )
+    assert "[network] secret_key = '': expected a non-empty string" in _refusal(
+        tmp_path, MINIMAL + "[network]\nsecret_key = ''\n"
+    )

@@ -64,8 +64,9 @@ RESULTS: dict[str, Result] = {
         duration_s=0.28,
         warnings=("resampled: 50 fps on 60 Hz",),
     ),
-    "play": PlayResult(trial_id=7, t_receipt=100.0, target_vsync=6001, t_target=100.0167, late=True,
-                       warnings=("at 99.5 had passed",)),
+    "play": PlayResult(
+        trial_id=7, t_receipt=100.0, target_vsync=6001, t_target=100.0167, late=True, warnings=("at 99.5 had passed",)
+    ),
     "stop": StopResult(trial_id=7, target_vsync=6100),
     "blank": BlankResult(target_vsync=6101),
     "fixation": FIXATION,

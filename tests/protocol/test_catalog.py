@@ -96,7 +96,10 @@ def test_empty_catalog(tmp_path: Path) -> None:
 
 def test_lookup_of_an_unknown_id_lists_the_known_ids(tmp_path: Path) -> None:
     folder = make_folder(tmp_path, "a", "b")
-    write_catalog(folder, Catalog(entries=(ManifestEntry(id="a", manifest="a.stim.toml"), ManifestEntry(id="b", manifest="b.stim.toml"))))
+    write_catalog(
+        folder,
+        Catalog(entries=(ManifestEntry(id="a", manifest="a.stim.toml"), ManifestEntry(id="b", manifest="b.stim.toml"))),
+    )
     with pytest.raises(UnknownStimulusError) as info:
         read_catalog(folder).lookup("c")
     assert str(info.value) == f"catalog '{folder / 'catalog.toml'}': no stimulus with id 'c'; known ids: a, b"
@@ -119,7 +122,9 @@ def test_add_and_replace_entries(tmp_path: Path) -> None:
 def test_entry_manifest_is_read_and_its_id_checked(tmp_path: Path) -> None:
     folder = make_folder(tmp_path, "a", "b")
     assert read_entry_manifest(folder, ManifestEntry(id="a", manifest="a.stim.toml")) == manifest("a")
-    with pytest.raises(StimulusFormatError, match="id = 'x': expected the id of its manifest 'a.stim.toml', which is 'a'"):
+    with pytest.raises(
+        StimulusFormatError, match="id = 'x': expected the id of its manifest 'a.stim.toml', which is 'a'"
+    ):
         read_entry_manifest(folder, ManifestEntry(id="x", manifest="a.stim.toml"))
 
 
@@ -130,7 +135,12 @@ def write_raw(folder: Path, data: dict[str, Any]) -> Path:
 
 
 def entry(**changes: Any) -> dict[str, Any]:
-    data: dict[str, Any] = {"id": "pal", "layout": "row-interleaved", "left_rows": "odd", "media": {"file": "recordings/pal.mkv"}}
+    data: dict[str, Any] = {
+        "id": "pal",
+        "layout": "row-interleaved",
+        "left_rows": "odd",
+        "media": {"file": "recordings/pal.mkv"},
+    }
     for key, value in changes.items():
         if value is None:
             data.pop(key, None)
@@ -140,13 +150,24 @@ def entry(**changes: Any) -> dict[str, Any]:
 
 
 REFUSALS: list[tuple[str, dict[str, Any], str]] = [
-    ("unknown top key", {"schema_version": 1, "stimuli": []}, ": unknown key 'stimuli'; allowed keys: schema_version, stimulus"),
+    (
+        "unknown top key",
+        {"schema_version": 1, "stimuli": []},
+        ": unknown key 'stimuli'; allowed keys: schema_version, stimulus",
+    ),
     ("schema version", {"schema_version": 3}, " schema_version = 3: expected 1"),
     ("no schema version", {"stimulus": []}, ": missing key 'schema_version'"),
-    ("stimulus not a list", {"schema_version": 1, "stimulus": {"id": "a"}}, "stimulus = {id = 'a'}: expected [[stimulus]] tables"),
+    (
+        "stimulus not a list",
+        {"schema_version": 1, "stimulus": {"id": "a"}},
+        "stimulus = {id = 'a'}: expected [[stimulus]] tables",
+    ),
     (
         "duplicate ids",
-        {"schema_version": 1, "stimulus": [{"id": "a", "manifest": "a.stim.toml"}, {"id": "a", "manifest": "b.stim.toml"}]},
+        {
+            "schema_version": 1,
+            "stimulus": [{"id": "a", "manifest": "a.stim.toml"}, {"id": "a", "manifest": "b.stim.toml"}],
+        },
         " [stimulus #2] id = 'a': expected a unique id; stimulus #1 has it already",
     ),
     (
@@ -164,17 +185,37 @@ REFUSALS: list[tuple[str, dict[str, Any], str]] = [
         {"schema_version": 1, "stimulus": [{"id": "a", "manifest": "a.stim.toml", "layout": "separate"}]},
         " [stimulus #1]: unknown key 'layout'; allowed keys: id, manifest",
     ),
-    ("unknown entry key", {"schema_version": 1, "stimulus": [entry(colour="red")]}, " [stimulus #1]: unknown key 'colour'"),
+    (
+        "unknown entry key",
+        {"schema_version": 1, "stimulus": [entry(colour="red")]},
+        " [stimulus #1]: unknown key 'colour'",
+    ),
     (
         "foreign without layout",
         {"schema_version": 1, "stimulus": [entry(layout=None, left_rows=None)]},
         " [stimulus #1]: missing key 'layout'; expected the movie's layout (an entry without a manifest is a foreign movie and "
         "needs its layout)",
     ),
-    ("foreign bad layout", {"schema_version": 1, "stimulus": [entry(layout="interlaced")]}, " [stimulus #1] layout = 'interlaced': expected one of"),
-    ("foreign without row parity", {"schema_version": 1, "stimulus": [entry(left_rows=None)]}, " [stimulus #1]: missing key 'left_rows'; expected even or odd (the left eye's rows) for layout 'row-interleaved'"),
-    ("foreign bad fps", {"schema_version": 1, "stimulus": [entry(fps=-1)]}, " [stimulus #1] fps = -1: expected a positive frame rate"),
-    ("foreign bad range", {"schema_version": 1, "stimulus": [entry(color_range="pc")]}, " [stimulus #1] color_range = 'pc': expected one of full, limited"),
+    (
+        "foreign bad layout",
+        {"schema_version": 1, "stimulus": [entry(layout="interlaced")]},
+        " [stimulus #1] layout = 'interlaced': expected one of",
+    ),
+    (
+        "foreign without row parity",
+        {"schema_version": 1, "stimulus": [entry(left_rows=None)]},
+        " [stimulus #1]: missing key 'left_rows'; expected even or odd (the left eye's rows) for layout 'row-interleaved'",
+    ),
+    (
+        "foreign bad fps",
+        {"schema_version": 1, "stimulus": [entry(fps=-1)]},
+        " [stimulus #1] fps = -1: expected a positive frame rate",
+    ),
+    (
+        "foreign bad range",
+        {"schema_version": 1, "stimulus": [entry(color_range="pc")]},
+        " [stimulus #1] color_range = 'pc': expected one of full, limited",
+    ),
     (
         "foreign missing media",
         {"schema_version": 1, "stimulus": [entry(media={"file": "recordings/absent.mkv"})]},
@@ -186,7 +227,11 @@ REFUSALS: list[tuple[str, dict[str, Any], str]] = [
         " [stimulus #1.media]: unknown key 'sound'",
     ),
     ("bad id", {"schema_version": 1, "stimulus": [entry(id="a b")]}, " [stimulus #1] id = 'a b': expected an id of"),
-    ("entry not a table", {"schema_version": 1, "stimulus": ["a"]}, " stimulus[0] = 'a': expected a [[stimulus]] table"),
+    (
+        "entry not a table",
+        {"schema_version": 1, "stimulus": ["a"]},
+        " stimulus[0] = 'a': expected a [[stimulus]] table",
+    ),
 ]
 
 
@@ -208,7 +253,9 @@ def test_entry_by_entry_a_bad_entry_is_set_aside_with_its_error_and_the_rest_is_
     tmp_path: Path, name: str, data: dict[str, Any], part: str
 ) -> None:
     folder = make_folder(tmp_path, "a", "b")
-    path = write_raw(folder, {"schema_version": 1, "stimulus": [*data["stimulus"], {"id": "b", "manifest": "b.stim.toml"}]})
+    path = write_raw(
+        folder, {"schema_version": 1, "stimulus": [*data["stimulus"], {"id": "b", "manifest": "b.stim.toml"}]}
+    )
     catalog, broken = read_catalog_entries(folder)
     assert catalog.ids[-1:] == ("b",) and catalog.source == path
     (bad,) = broken

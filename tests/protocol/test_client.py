@@ -71,11 +71,15 @@ CALLS: list[tuple[Callable[[PresenterClient], object], Command]] = [
     (lambda c: c.hello("task-a"), Hello(client="task-a")),
     (lambda c: c.time(), Time()),
     (lambda c: c.catalog(), Catalog()),
-    (lambda c: c.load("grasp-01", layout="row-interleaved", left_rows="even"),
-     Load(stimulus="grasp-01", layout="row-interleaved", left_rows="even")),
+    (
+        lambda c: c.load("grasp-01", layout="row-interleaved", left_rows="even"),
+        Load(stimulus="grasp-01", layout="row-interleaved", left_rows="even"),
+    ),
     (lambda c: c.unload("grasp-01"), Unload(stimulus="grasp-01")),
-    (lambda c: c.arm("grasp-01", 7, start_frame=3, end_frame=9, loops=2, on_end="hold"),
-     Arm(stimulus="grasp-01", trial_id=7, start_frame=3, end_frame=9, loops=2, on_end="hold")),
+    (
+        lambda c: c.arm("grasp-01", 7, start_frame=3, end_frame=9, loops=2, on_end="hold"),
+        Arm(stimulus="grasp-01", trial_id=7, start_frame=3, end_frame=9, loops=2, on_end="hold"),
+    ),
     (lambda c: c.play(7, at=100.5), Play(trial_id=7, at=100.5)),
     (lambda c: c.stop("hold"), Stop(then="hold")),
     (lambda c: c.blank(), Blank()),
@@ -110,14 +114,23 @@ def test_request_ids_increase_and_generic_request_returns_the_result(
 
 
 def test_a_refusal_raises_command_error_with_code_field_and_allowed() -> None:
-    info = ErrorInfo(code=ErrorCode.NOT_LOADED, message="stimulus 'x' is not loaded", field="stimulus",
-                     allowed="a loaded stimulus: grasp-01")
+    info = ErrorInfo(
+        code=ErrorCode.NOT_LOADED,
+        message="stimulus 'x' is not loaded",
+        field="stimulus",
+        allowed="a loaded stimulus: grasp-01",
+    )
     with FakePresenter(lambda request: info) as fake, PresenterClient(fake.commands, None, timeout_s=TIMEOUT_S) as c:
         with pytest.raises(CommandError) as caught:
             c.arm("x", trial_id="t1")
     error = caught.value
     assert (error.code, error.field, error.allowed, error.cmd, error.request_id) == (
-        "not_loaded", "stimulus", "a loaded stimulus: grasp-01", "arm", 1)
+        "not_loaded",
+        "stimulus",
+        "a loaded stimulus: grasp-01",
+        "arm",
+        1,
+    )
     assert error.reason == "stimulus 'x' is not loaded"
     assert f"presenter at {fake.commands} refused 'arm' (request id 1): stimulus 'x' is not loaded" == str(error)
 
@@ -252,11 +265,28 @@ def test_rescan_returns_the_event_that_says_what_changed(fake: FakePresenter, cl
 
 def test_wait_event_keeps_other_events_for_next_event(fake: FakePresenter, client: PresenterClient) -> None:
     fake.wait_subscribed(TOPICS)
-    end = TrialEnd(seq=0, t=5.0, trial_id=1, stimulus="grasp-01", frames_shown=500, missed_refreshes=0, vsync=300,
-                   t_end=5.0,
-                   reason="completed")
-    other_end = TrialEnd(seq=1, t=6.0, trial_id=2, stimulus="grasp-01", frames_shown=10, missed_refreshes=1,
-                         vsync=360, t_end=6.0, reason="stopped")
+    end = TrialEnd(
+        seq=0,
+        t=5.0,
+        trial_id=1,
+        stimulus="grasp-01",
+        frames_shown=500,
+        missed_refreshes=0,
+        vsync=300,
+        t_end=5.0,
+        reason="completed",
+    )
+    other_end = TrialEnd(
+        seq=1,
+        t=6.0,
+        trial_id=2,
+        stimulus="grasp-01",
+        frames_shown=10,
+        missed_refreshes=1,
+        vsync=360,
+        t_end=6.0,
+        reason="stopped",
+    )
     fake.publish(log(0), end, log(1), other_end)
     assert client.wait_event(TrialEnd, match=lambda e: e.trial_id == 2, timeout_s=TIMEOUT_S) == other_end
     assert client.wait_event(TrialEnd, timeout_s=TIMEOUT_S) == end  # found among the kept events
@@ -266,8 +296,10 @@ def test_wait_event_keeps_other_events_for_next_event(fake: FakePresenter, clien
 def test_wait_event_times_out_with_a_clear_error(fake: FakePresenter, client: PresenterClient) -> None:
     fake.wait_subscribed(TOPICS)
     fake.publish(log(0))
-    with pytest.raises(RequestTimeoutError, match=f"no 'trial.end' event matching the condition from the presenter "
-                                                  f"at {fake.events} within 0.2 s"):
+    with pytest.raises(
+        RequestTimeoutError,
+        match=f"no 'trial.end' event matching the condition from the presenter at {fake.events} within 0.2 s",
+    ):
         client.wait_event(TrialEnd, match=lambda e: e.trial_id == 9, timeout_s=0.2)
     assert client.next_event(0) == log(0)
 

@@ -167,9 +167,30 @@ def test_random_json_only_ever_raises_validation_error(value: object) -> None:
 @settings(max_examples=MANY)
 @given(
     st.sampled_from([*COMMANDS, "nope"]),
-    st.dictionaries(st.sampled_from(["v", "id", "stimulus", "trial_id", "at", "x", "loops", "client", "seq", "t",
-                                     "level", "message", "ok", "result", "error"]) | st.text(max_size=6),
-                    small_json_values, max_size=4),
+    st.dictionaries(
+        st.sampled_from(
+            [
+                "v",
+                "id",
+                "stimulus",
+                "trial_id",
+                "at",
+                "x",
+                "loops",
+                "client",
+                "seq",
+                "t",
+                "level",
+                "message",
+                "ok",
+                "result",
+                "error",
+            ]
+        )
+        | st.text(max_size=6),
+        small_json_values,
+        max_size=4,
+    ),
 )
 def test_envelope_shaped_objects_decode_or_raise_validation_error(name: str, fields: dict[str, Any]) -> None:
     data = json.dumps({"v": 1, "id": 1, "cmd": name, **fields}).encode()

@@ -67,8 +67,12 @@ def test_every_event_and_its_fields_are_documented(topic: str) -> None:
 def test_the_common_parts_are_documented() -> None:
     assert undocumented(DOC, {code.value for code in ErrorCode}) == []
     assert undocumented(DOC, set(LAYOUTS)) == []
-    assert undocumented(DOC, {"seq", "t", "v", "id", "cmd", "ok", "result", "error", "code", "message", "field",
-                              "allowed"}) == []
+    assert (
+        undocumented(
+            DOC, {"seq", "t", "v", "id", "cmd", "ok", "result", "error", "code", "message", "field", "allowed"}
+        )
+        == []
+    )
     assert f"**{MAX_MESSAGE_BYTES} bytes**" in DOC
     assert f"version {PROTOCOL_VERSION}" in DOC.splitlines()[0]
 

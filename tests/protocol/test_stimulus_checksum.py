@@ -41,11 +41,15 @@ def test_digest_follows_the_written_definition() -> None:
     assert frame_digest(planes) == xxhash.xxh3_128(body).hexdigest()[:16]  # the default for new manifests
     assert frame_digest(planes, "xxh3-planes-v1") == xxhash.xxh3_128(body).hexdigest()[:16]
     assert frame_digest(planes, "sha256-planes-v1") == hashlib.sha256(body).hexdigest()[:16]
-    with pytest.raises(StimulusFormatError, match="checksum algorithm 'md5': expected one of xxh3-planes-v1, sha256-planes-v1"):
+    with pytest.raises(
+        StimulusFormatError, match="checksum algorithm 'md5': expected one of xxh3-planes-v1, sha256-planes-v1"
+    ):
         frame_digest(planes, "md5")
     rgb = RNG.integers(0, 256, (48, 64, 3), dtype=np.uint8)
     assert image_digest(rgb) == xxhash.xxh3_128(b"1;uint8:48x64x3\n" + rgb.tobytes()).hexdigest()[:16]
-    assert image_digest(rgb, "sha256-planes-v1") == hashlib.sha256(b"1;uint8:48x64x3\n" + rgb.tobytes()).hexdigest()[:16]
+    assert (
+        image_digest(rgb, "sha256-planes-v1") == hashlib.sha256(b"1;uint8:48x64x3\n" + rgb.tobytes()).hexdigest()[:16]
+    )
 
 
 def test_digest_ignores_line_padding_but_not_shape() -> None:
@@ -90,7 +94,9 @@ def test_plane_shapes(pix_fmt: str, shapes: tuple[tuple[int, ...], ...]) -> None
 
 
 def test_refuses_formats_without_a_definition() -> None:
-    with pytest.raises(StimulusFormatError, match=r"pixel format 'nv12' has no checksum definition: expected one of .*yuv420p"):
+    with pytest.raises(
+        StimulusFormatError, match=r"pixel format 'nv12' has no checksum definition: expected one of .*yuv420p"
+    ):
         plane_shapes("nv12", 64, 48)
     with pytest.raises(StimulusFormatError, match="frame size 0x48: expected a positive width and height"):
         plane_shapes("yuv420p", 0, 48)

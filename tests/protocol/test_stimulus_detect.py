@@ -13,7 +13,9 @@ from protocol.stimulus_detect import MovieFacts, detect_layout, eye_of_title, ey
 
 def _facts(name: str = "movie.mkv", *, titles: tuple[str, ...] = ("",), mode: str | None = None,
            size: tuple[int, int] = (1920, 1080), sar: Fraction = Fraction(1)) -> MovieFacts:  # fmt: skip
-    return MovieFacts(name=name, video_titles=titles, stereo_mode=mode, width=size[0], height=size[1], sample_aspect=sar)
+    return MovieFacts(
+        name=name, video_titles=titles, stereo_mode=mode, width=size[0], height=size[1], sample_aspect=sar
+    )
 
 
 @pytest.mark.parametrize(

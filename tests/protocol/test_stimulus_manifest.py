@@ -91,7 +91,13 @@ def test_reads_every_field(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("written", "exact"),
-    [(25, Fraction(25)), (50, Fraction(50)), ("30000/1001", Fraction(30000, 1001)), (12.5, Fraction(25, 2)), ("24", Fraction(24))],
+    [
+        (25, Fraction(25)),
+        (50, Fraction(50)),
+        ("30000/1001", Fraction(30000, 1001)),
+        (12.5, Fraction(25, 2)),
+        ("24", Fraction(24)),
+    ],
 )
 def test_fps_is_exact(tmp_path: Path, written: object, exact: Fraction) -> None:
     data = base() | {"fps": written}
@@ -145,7 +151,7 @@ def test_round_trip_every_layout(
 def test_written_text_is_readable(tmp_path: Path) -> None:
     manifest = read_manifest(write(tmp_path, base()))
     text = manifest_to_toml(manifest)
-    assert 'eye_size = [768, 288]' in text
+    assert "eye_size = [768, 288]" in text
     assert 'display_aspect = "4/3"' in text
     assert "fps = 25\n" in text
 
@@ -241,14 +247,22 @@ REFUSALS: list[tuple[str, dict[str, Any], tuple[str, ...]]] = [
         mutated(layout="image-folders", media={"file": "a"}),
         ("[media]", "left and right"),
     ),
-    ("row parity missing", mutated(layout="row-interleaved", checksums=None), ("missing key 'left_rows'", "even or odd", "for layout 'row-interleaved'")),
+    (
+        "row parity missing",
+        mutated(layout="row-interleaved", checksums=None),
+        ("missing key 'left_rows'", "even or odd", "for layout 'row-interleaved'"),
+    ),
     (
         "row parity bad",
         mutated(layout="row-interleaved", left_rows="top", checksums=None),
         ("left_rows = 'top'", "even, odd"),
     ),
     ("row parity misplaced", mutated(left_rows="even"), ("left_rows = 'even'", "row-interleaved only")),
-    ("first eye missing", mutated(layout="frame-sequential", checksums=None), ("missing key 'first_eye'", "for layout 'frame-sequential'")),
+    (
+        "first eye missing",
+        mutated(layout="frame-sequential", checksums=None),
+        ("missing key 'first_eye'", "for layout 'frame-sequential'"),
+    ),
     ("first eye misplaced", mutated(first_eye="left"), ("first_eye = 'left'", "frame-sequential only")),
     (
         "checksum count",

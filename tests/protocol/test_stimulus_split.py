@@ -66,7 +66,11 @@ def test_row_interleaved_takes_alternate_rows_and_shares_420_chroma() -> None:
     y = np.arange(8 * 4, dtype=np.uint8).reshape(8, 4)
     u = np.full((4, 2), 7, np.uint8)
     pieces = split_stored(
-        Layout(kind="row-interleaved", left_rows="odd"), swap_eyes=False, role="frames", stored_index=0, planes=(y, u, u)
+        Layout(kind="row-interleaved", left_rows="odd"),
+        swap_eyes=False,
+        role="frames",
+        stored_index=0,
+        planes=(y, u, u),
     )
     (_, _, left), (_, _, right) = pieces
     assert np.array_equal(left[0], y[1::2]) and np.array_equal(right[0], y[0::2])
@@ -75,7 +79,10 @@ def test_row_interleaved_takes_alternate_rows_and_shares_420_chroma() -> None:
 
 def test_frame_sequential_alternates_from_the_first_eye() -> None:
     layout = Layout(kind="frame-sequential", first_eye="right")
-    frames = [split_stored(layout, swap_eyes=False, role="frames", stored_index=k, planes=(_rgb(2, 2),))[0][:2] for k in range(4)]
+    frames = [
+        split_stored(layout, swap_eyes=False, role="frames", stored_index=k, planes=(_rgb(2, 2),))[0][:2]
+        for k in range(4)
+    ]
     assert frames == [("right", 0), ("left", 0), ("right", 1), ("left", 1)]
 
 

@@ -25,9 +25,7 @@ def _cell_slices(copy: int, row: int, col: int) -> tuple[slice, slice]:
     return slice(y_edges[row], y_edges[row + 1]), slice(x_edges[col], x_edges[col + 1])
 
 
-def _flip_cells(
-    frame: np.ndarray, cells: list[tuple[int, int]], copies: tuple[int, ...] = (0, 1)
-) -> np.ndarray:
+def _flip_cells(frame: np.ndarray, cells: list[tuple[int, int]], copies: tuple[int, ...] = (0, 1)) -> np.ndarray:
     out = frame.copy()
     for copy in copies:
         for row, col in cells:
@@ -42,9 +40,7 @@ def _flip_cells(
     eye=st.sampled_from(["left", "right"]),
     cells=st.lists(st.sampled_from(DATA_CELLS), min_size=1, max_size=3, unique=True),
 )
-def test_up_to_three_wrong_data_cells_are_always_caught(
-    eye: Eye, index: int, cells: list[tuple[int, int]]
-) -> None:
+def test_up_to_three_wrong_data_cells_are_always_caught(eye: Eye, index: int, cells: list[tuple[int, int]]) -> None:
     frame = make_frame(eye=eye, index=index, width=WIDTH, height=HEIGHT)
     with pytest.raises(TagError, match=r"rejected: check value \(CRC-16\) or magic wrong \(2x\)"):
         decode_tag(_flip_cells(frame, cells))

@@ -60,9 +60,7 @@ SCALES = [p for p in itertools.product((0.5, 1.0, 2.0), repeat=2) if p != (1.0, 
 @pytest.mark.parametrize(("width", "height"), [(768, 288), (320, 240)])
 @pytest.mark.parametrize("interpolation", sorted(INTERPOLATIONS))
 @pytest.mark.parametrize(("fx", "fy"), SCALES)
-def test_tags_survive_anisotropic_scaling(
-    fx: float, fy: float, interpolation: str, width: int, height: int
-) -> None:
+def test_tags_survive_anisotropic_scaling(fx: float, fy: float, interpolation: str, width: int, height: int) -> None:
     frame = make_frame(eye="right", index=40000 + width, width=width, height=height)
     scaled = cv2.resize(frame, None, fx=fx, fy=fy, interpolation=INTERPOLATIONS[interpolation])
     assert scaled.shape[:2] == (round(height * fy), round(width * fx))
@@ -157,9 +155,7 @@ def _overlays(image: np.ndarray, *, corner: str, patch: int, spot: bool = True) 
 @pytest.mark.parametrize("corner", ["tl", "tr", "bl", "br"])
 @pytest.mark.parametrize("patch", [0, 255])
 @pytest.mark.parametrize(("width", "height"), [(768, 288), (320, 240), (160, 240), (160, 120)])
-def test_tags_survive_fixation_spot_and_photodiode_patch(
-    corner: str, patch: int, width: int, height: int
-) -> None:
+def test_tags_survive_fixation_spot_and_photodiode_patch(corner: str, patch: int, width: int, height: int) -> None:
     frame = make_frame(eye="right", index=999, width=width, height=height)
     assert decode_tag(_overlays(frame, corner=corner, patch=patch)) == _tag("right", 999)
     # A patch big enough to cover a whole copy still leaves the other one.

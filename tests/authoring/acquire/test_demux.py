@@ -23,9 +23,15 @@ def _pal_like(folder: Path) -> Path:
     """A 192x192 interlaced movie at 25 fps with square pixels: the left eye in the odd rows."""
     pairs = list(iter_stereo_frames(FRAMES, WIDTH, FIELD_ROWS))
     write_stimulus(
-        folder, "capture", [p[0] for p in pairs], [p[1] for p in pairs], fps=25,
-        layout=Layout(kind="row-interleaved", left_rows="odd"), encoding=Encoding(codec="ffv1", pix_fmt="yuv444p"),
-        display_aspect=Fraction(WIDTH, 2 * FIELD_ROWS), manifest=False,
+        folder,
+        "capture",
+        [p[0] for p in pairs],
+        [p[1] for p in pairs],
+        fps=25,
+        layout=Layout(kind="row-interleaved", left_rows="odd"),
+        encoding=Encoding(codec="ffv1", pix_fmt="yuv444p"),
+        display_aspect=Fraction(WIDTH, 2 * FIELD_ROWS),
+        manifest=False,
     )  # fmt: skip  (4:4:4 keeps the fields' colours apart; the display aspect makes the stored pixels square)
     return folder / "capture.mkv"
 
@@ -60,7 +66,9 @@ def test_the_wrong_field_shows_each_eye_the_other(tmp_path: Path, capsys: pytest
                  "--display-aspect", "4/3"]) == 0  # fmt: skip
     summary = json.loads(capsys.readouterr().out)
     assert (summary["fps"], summary["display_aspect"]) == ("50", "4/3")
-    ((left, right),) = list(open_movie("rec", catalog=catalog).pairs(3, 4))  # read to the end: the reader thread is done
+    ((left, right),) = list(
+        open_movie("rec", catalog=catalog).pairs(3, 4)
+    )  # read to the end: the reader thread is done
     assert (decode_tag(left).eye, decode_tag(left).index, decode_tag(right).eye) == ("right", 3, "left")
 
 
@@ -73,7 +81,9 @@ def test_the_wrong_field_shows_each_eye_the_other(tmp_path: Path, capsys: pytest
         (["capture.mkv", "--id", "bad id"], "bad id"),
     ],
 )
-def test_bad_input_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str) -> None:
+def test_bad_input_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
     _pal_like(tmp_path)
     argv = [str(tmp_path / argv[0]), *argv[1:]]
     full = ["demux", *argv, "--catalog", str(tmp_path / "c")] + ([] if "--id" in argv else ["--id", "rec"])

@@ -54,7 +54,9 @@ def test_two_files_are_paired_by_time_with_the_offset_and_the_drop_reported(
     assert pairing["duplicated"] == [] and pairing["frames"] == {"left": FRAMES, "right": FRAMES - 4}
     manifest = read_entry_manifest(catalog, read_catalog(catalog).lookup("take1"))  # type: ignore[arg-type]
     assert manifest.codec == "mjpeg" and manifest.layout.kind == "separate"
-    assert manifest.provenance["pairing.dropped"] == 1 and manifest.provenance["pairing.offset_s"] == pytest.approx(0.12)
+    assert manifest.provenance["pairing.dropped"] == 1 and manifest.provenance["pairing.offset_s"] == pytest.approx(
+        0.12
+    )
     assert json.loads(str(manifest.provenance["pairing.report"]))["dropped"][0]["pair"] == 7
     for k, (left, right) in enumerate(open_movie("take1", catalog=catalog).pairs()):
         expected_right = 9 if k + 3 == 10 else k + 3  # the drop shows the right camera's frame 9 again
@@ -63,9 +65,13 @@ def test_two_files_are_paired_by_time_with_the_offset_and_the_drop_reported(
     assert main(["catalog", "verify", str(catalog)]) == 0
 
 
-def test_frames_limit_and_bad_input(cameras: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_frames_limit_and_bad_input(
+    cameras: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     catalog = tmp_path / "stimuli"
-    assert main(["record", str(cameras[0]), str(cameras[1]), "--catalog", str(catalog), "--id", "t", "--frames", "5"]) == 0
+    assert (
+        main(["record", str(cameras[0]), str(cameras[1]), "--catalog", str(catalog), "--id", "t", "--frames", "5"]) == 0
+    )
     assert json.loads(capsys.readouterr().out)["frames"] == 5
     for argv, message in [
         ([str(tmp_path / "nope.mkv"), str(cameras[1])], "nope.mkv': no such file"),
@@ -87,4 +93,6 @@ def test_a_url_source_is_read_by_pyav_and_can_keep_the_streams_clock(
     assert main(["record", *urls, "--catalog", str(catalog), "--id", "take1", "--clock", "media"]) == 0
     pairing = json.loads(capsys.readouterr().out)["pairing"]
     assert pairing["offset_s"] == pytest.approx(0.12) and [d["pair"] for d in pairing["dropped"]] == [7]
-    assert read_entry_manifest(catalog, read_catalog(catalog).lookup("take1")).provenance["source.left.clock"] == "media"  # type: ignore[arg-type]
+    assert (
+        read_entry_manifest(catalog, read_catalog(catalog).lookup("take1")).provenance["source.left.clock"] == "media"
+    )  # type: ignore[arg-type]

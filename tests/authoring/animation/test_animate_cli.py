@@ -28,7 +28,9 @@ def test_new_key_show_sample(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     out = run(capsys, "animate", "new", "--model", "hand-right", "--fps", "50", "--duration-s", "1", "--out", anim)
     assert out["frame_count"] == 51
     pose = tmp_path / "pose.json"
-    pose.write_text(json.dumps({"root": {"position": [0, 0, 0.4]}, "dofs": {"r_index_flexion1": 1.0}}), encoding="utf-8")
+    pose.write_text(
+        json.dumps({"root": {"position": [0, 0, 0.4]}, "dofs": {"r_index_flexion1": 1.0}}), encoding="utf-8"
+    )
     run(capsys, "animate", "key", anim, str(pose), "--time-s", "0.5")
     pose.write_text(json.dumps({"dofs": {"r_index_flexion1": 0.2}}), encoding="utf-8")
     out = run(capsys, "animate", "key", anim, str(pose), "--time-s", "1.2", "--interpolation", "linear")
@@ -54,15 +56,33 @@ def test_solve_from_features(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     features = {"r_index_distal_tip": tips[:, 1].tolist(), "thumbnail": tips[:, 0].tolist()}
     features["thumbnail"][4] = None
     assert anim.root is not None
-    root = [{"time_s": float(t), "position": p.tolist(), "quaternion": q.tolist()} for t, p, q in zip(anim.root.times_s, anim.root.positions_m, anim.root.quaternions_wxyz, strict=True)]
-    data = {"fps": 50, "features": features, "tips": {"r_index_distal_tip": "r_index_distal_tip", "thumbnail": "r_thumb_distal_tip"}, "root": root}
+    root = [
+        {"time_s": float(t), "position": p.tolist(), "quaternion": q.tolist()}
+        for t, p, q in zip(anim.root.times_s, anim.root.positions_m, anim.root.quaternions_wxyz, strict=True)
+    ]
+    data = {
+        "fps": 50,
+        "features": features,
+        "tips": {"r_index_distal_tip": "r_index_distal_tip", "thumbnail": "r_thumb_distal_tip"},
+        "root": root,
+    }
     path = tmp_path / "features.json"
     path.write_text(json.dumps(data), encoding="utf-8")
-    out = run(capsys, "animate", "solve", str(path), "--model", "hand-right", "--frames", "0,4,10", "--out", str(tmp_path / "s.json"))
+    out = run(
+        capsys,
+        "animate",
+        "solve",
+        str(path),
+        "--model",
+        "hand-right",
+        "--frames",
+        "0,4,10",
+        "--out",
+        str(tmp_path / "s.json"),
+    )
     assert [f["frame"] for f in out["frames"]] == [0, 4, 10]
     assert set(out["frames"][1]["residual_m"]) == {"r_index_distal_tip"}
     assert load_animation(tmp_path / "s.json").dofs["r_index_flexion1"].times_s.tolist() == [0.0, 0.08, 0.2]
-
 
 
 def _sampled_project(tmp_path: Path, anim: Any) -> tuple[Path, np.ndarray]:
@@ -79,12 +99,16 @@ def _sampled_project(tmp_path: Path, anim: Any) -> tuple[Path, np.ndarray]:
     (tmp_path / "marks.json").write_text(json.dumps({"marks": marks}), encoding="utf-8")
     project = tmp_path / "p.json"
     # `features mark` creates the project (import needs one); the import then replaces this mark
-    assert main(["features", "mark", str(project), hand.tips[0], "--frame", "0", "--eye", "left", "--uv", "0", "0"]) == 0
+    assert (
+        main(["features", "mark", str(project), hand.tips[0], "--frame", "0", "--eye", "left", "--uv", "0", "0"]) == 0
+    )
     assert main(["features", "import", str(project), str(tmp_path / "marks.json")]) == 0
     return project, tips
 
 
-def test_solve_reads_what_features_sample_writes_and_a_root_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def test_solve_reads_what_features_sample_writes_and_a_root_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     anim = grasp(frames=11)
     project, tips = _sampled_project(tmp_path, anim)
     cams = ["--left", str(tmp_path / "left.cam.json"), "--right", str(tmp_path / "right.cam.json")]
@@ -106,7 +130,12 @@ def test_solve_reads_what_features_sample_writes_and_a_root_file(capsys: pytest.
     poses = solved.frames(hand)
     reached = Kinematics(hand).tips(poses.dofs_rad, rigid_transform(poses.positions_m, poses.quaternions_wxyz))
     assert np.abs(reached[[2, 6, 10]][:, :2] - tips[[2, 6, 10]][:, :2]).max() < 2e-3
-    assert main(["animate", "solve", str(traj), "--model", "hand-right", "--frames", "0", "--out", str(tmp_path / "x.json")]) == 1
+    assert (
+        main(
+            ["animate", "solve", str(traj), "--model", "hand-right", "--frames", "0", "--out", str(tmp_path / "x.json")]
+        )
+        == 1
+    )
     assert "frame 0 has no tracked feature" in capsys.readouterr().err
 
 
@@ -114,7 +143,10 @@ def test_solve_reads_what_features_sample_writes_and_a_root_file(capsys: pytest.
     ("sample_args", "message"),
     [
         (["--frames", "2:10:0.5", "--fps", "50"], "expected whole, non-negative frames"),
-        (["--frames", "2:10"], "fps = None: expected a frame rate (a `features sample` file has one when sampled with --fps)"),
+        (
+            ["--frames", "2:10"],
+            "fps = None: expected a frame rate (a `features sample` file has one when sampled with --fps)",
+        ),
     ],
 )
 def test_solve_refuses_a_sample_file_it_cannot_key(
@@ -129,15 +161,29 @@ def test_solve_refuses_a_sample_file_it_cannot_key(
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1, err
 
+
 def test_retarget_and_export(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     src = tmp_path / "grasp.json"
     save_animation(grasp(), src)
     report = run(capsys, "animate", "retarget", str(src), "--model", "gripper", "--out", str(tmp_path / "g.json"))
     assert report["missing"] == [] and report["extra"] == []
     assert {c["dof"] for c in report["clamped"]} >= {"r_index_flexion3"}
-    left = run(capsys, "animate", "retarget", str(src), "--model", "hand-left", "--rename-prefix", "r_:l_", "--out", str(tmp_path / "l.json"))
+    left = run(
+        capsys,
+        "animate",
+        "retarget",
+        str(src),
+        "--model",
+        "hand-left",
+        "--rename-prefix",
+        "r_:l_",
+        "--out",
+        str(tmp_path / "l.json"),
+    )
     assert left["missing"] == [] and left["mapped"][0] == "l_wrist_flexion"
-    out = run(capsys, "animate", "export", str(tmp_path / "g.json"), "--model", "gripper", "--out", str(tmp_path / "g.glb"))
+    out = run(
+        capsys, "animate", "export", str(tmp_path / "g.json"), "--model", "gripper", "--out", str(tmp_path / "g.glb")
+    )
     assert out["frames"] == 51 and (tmp_path / "g.glb").stat().st_size > 0
 
 
@@ -161,15 +207,26 @@ def test_warp_commands(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> No
         (["warp", "time", "SRC", "--out", "x.json"], "give exactly one of --scale or --curve"),
         (["warp", "time", "SRC", "--curve", "0:0,1", "--out", "x.json"], "expected A:B pairs"),
         (["warp", "motion", "SRC", "--dof", "r_index_flexion1", "--out", "x.json"], "give at least one --offset"),
-        (["animate", "retarget", "SRC", "--model", "gripper", "--rename-prefix", "r_", "--out", "x.json"], "expected OLD:NEW"),
-        (["animate", "new", "--model", "hand-right", "--fps", "50", "--out", "x.json"], "give --frames or --duration-s"),
+        (
+            ["animate", "retarget", "SRC", "--model", "gripper", "--rename-prefix", "r_", "--out", "x.json"],
+            "expected OLD:NEW",
+        ),
+        (
+            ["animate", "new", "--model", "hand-right", "--fps", "50", "--out", "x.json"],
+            "give --frames or --duration-s",
+        ),
         (["animate", "show", "missing.json"], "reading animation 'missing.json'"),
     ],
 )
-def test_refusals_are_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str], message: str) -> None:
+def test_refusals_are_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str], message: str
+) -> None:
     src = tmp_path / "grasp.json"
     save_animation(grasp(), src)
-    argv = [str(src) if a == "SRC" else str(tmp_path / a) if a.endswith(".json") and a != "missing.json" else a for a in argv]
+    argv = [
+        str(src) if a == "SRC" else str(tmp_path / a) if a.endswith(".json") and a != "missing.json" else a
+        for a in argv
+    ]
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1, err

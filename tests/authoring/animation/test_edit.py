@@ -49,12 +49,18 @@ def test_retarget_reports_missing_and_extra_and_renames() -> None:
 def test_scale_time_is_frame_exact(factor: float, frames: int) -> None:
     anim = grasp(frames=frames)
     out, report = scale_time(anim, factor)
-    assert out.frame_count == report.new_frames == round((frames - 1) * factor) + 1
+    assert out.frame_count == report.new_frames
+    # the nearest whole number of frame intervals (a tie such as 67 * 1.5 may go either way in floats)
+    assert abs((out.frame_count - 1) - (frames - 1) * factor) <= 0.5 + 1e-9
     assert out.fps == anim.fps
-    assert max(float(t.times_s[-1]) for t in out.dofs.values()) == pytest.approx(out.duration_s, abs=1e-12)  # the last key lands on the last frame
+    assert max(float(t.times_s[-1]) for t in out.dofs.values()) == pytest.approx(
+        out.duration_s, abs=1e-12
+    )  # the last key lands on the last frame
     hand = load_model("hand-right")
     t_new = out.frame_times()
-    np.testing.assert_allclose(out.sample(hand, t_new).dofs_rad, anim.sample(hand, t_new / report.scale).dofs_rad, atol=1e-9)
+    np.testing.assert_allclose(
+        out.sample(hand, t_new).dofs_rad, anim.sample(hand, t_new / report.scale).dofs_rad, atol=1e-9
+    )
 
 
 def test_scale_time_refuses_what_cannot_be_shown() -> None:
@@ -113,7 +119,11 @@ def test_motion_warp_passes_through_the_offsets_and_fades_smoothly() -> None:
     t = anim.frame_times()
     delta = out.frames(hand).dofs_rad[:, j] - anim.frames(hand).dofs_rad[:, j]
     at = {round(x, 6): d for x, d in zip(t, delta, strict=True)}
-    assert at[0.2] == pytest.approx(0.0, abs=1e-12) and at[0.5] == pytest.approx(-0.3) and at[0.8] == pytest.approx(0.0, abs=1e-12)
+    assert (
+        at[0.2] == pytest.approx(0.0, abs=1e-12)
+        and at[0.5] == pytest.approx(-0.3)
+        and at[0.8] == pytest.approx(0.0, abs=1e-12)
+    )
     assert np.all(np.abs(delta[t < 0.2]) < 1e-12) and np.all(np.abs(delta[t > 0.8]) < 1e-12)
     assert np.max(np.abs(np.diff(delta))) < 0.03  # smooth: no jump between frames
     other = hand.dofs.index("r_index_flexion2")
@@ -125,7 +135,9 @@ def test_motion_warp_clamps_to_limits_and_reports() -> None:
     hand = load_model("hand-right")
     out, report = motion_warp(grasp(), ["r_index_flexion2"], [(0.4, 1.0)], model=hand)
     assert report.clamped_frames["r_index_flexion2"] > 0
-    assert np.max(out.dofs["r_index_flexion2"].values_rad) == pytest.approx(hand.dofs.dofs[hand.dofs.index("r_index_flexion2")].max_rad)
+    assert np.max(out.dofs["r_index_flexion2"].values_rad) == pytest.approx(
+        hand.dofs.dofs[hand.dofs.index("r_index_flexion2")].max_rad
+    )
     with pytest.raises(AnimationError, match="dof 'r_elbow' is not in model 'hand-right'"):
         motion_warp(grasp(), ["r_elbow"], [(0.4, 1.0)], model=hand)
     with pytest.raises(AnimationError, match="two offsets at the same time"):

@@ -64,7 +64,10 @@ def camera_points(camera: GltfCamera, xyz: np.ndarray) -> np.ndarray:  # type: i
 def gltf_pixels(camera: GltfCamera, xyz: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
     """Pixels (N, 2) of world points through the glTF camera plus the principal-point shift of its extras."""
     assert camera.aspect_ratio is not None and camera.zfar_m is not None
-    clip = camera_points(camera, xyz) @ gltf_perspective(camera.yfov_rad, camera.aspect_ratio, camera.znear_m, camera.zfar_m).T
+    clip = (
+        camera_points(camera, xyz)
+        @ gltf_perspective(camera.yfov_rad, camera.aspect_ratio, camera.znear_m, camera.zfar_m).T
+    )
     assert np.all(clip[:, 3] > 0)  # in front of the camera
     ndc = clip[:, :3] / clip[:, 3:]
     assert np.all(np.abs(ndc[:, 2]) < 1)  # between the clip planes
@@ -114,7 +117,9 @@ def test_a_world_point_lands_where_the_calibrated_camera_puts_it(
     assert abs(sx) * 768 / 2 > 10 and abs(sy) * 576 / 2 > 10  # without the extras' shift it would be far off
 
 
-def test_distortion_in_the_extras_reproduces_the_distorted_camera(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_distortion_in_the_extras_reproduces_the_distorted_camera(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     distorted = Camera(image_size=(640, 480), fov_deg=45.0, principal_point=(300.0, 250.0), euler_deg=(0, 3, 0),
                        position=(-0.05, 0, -0.3), k1=-0.25, k2=0.08)  # fmt: skip
     status, out, printed = export(tmp_path, capsys, *with_cameras(tmp_path), left=distorted)
@@ -177,7 +182,9 @@ def test_without_cameras_the_file_is_what_it_was(tmp_path: Path, capsys: pytest.
     assert channels.keys() == plain_channels.keys()
 
 
-def test_camera_files_that_cannot_be_used_are_one_line_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_camera_files_that_cannot_be_used_are_one_line_errors(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     missing = str(tmp_path / "nope.cam.json")
     (tmp_path / "bad.cam.json").write_text(json.dumps({"image_size": [640], "fov_deg": 40}), encoding="utf-8")
     (tmp_path / "text.cam.json").write_text("{not json", encoding="utf-8")
@@ -188,7 +195,10 @@ def test_camera_files_that_cannot_be_used_are_one_line_errors(tmp_path: Path, ca
         (["--left", left, "--right", missing], ["nope.cam.json", "No such file"]),
         (["--left", str(tmp_path / "bad.cam.json"), "--right", right], ["bad.cam.json", "image_size", "[640]"]),
         (["--left", str(tmp_path / "text.cam.json"), "--right", right], ["text.cam.json", "not valid JSON"]),
-        ([*with_cameras(tmp_path), "--znear-m", "2", "--zfar-m", "1"], ["znear_m = 2.0", "zfar_m = 1.0", "0 < znear < zfar"]),
+        (
+            [*with_cameras(tmp_path), "--znear-m", "2", "--zfar-m", "1"],
+            ["znear_m = 2.0", "zfar_m = 1.0", "0 < znear < zfar"],
+        ),
         (["--zfar-m", "10"], ["--znear-m / --zfar-m: only with cameras"]),
     ]
     for extra, words in cases:

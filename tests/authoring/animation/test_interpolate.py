@@ -19,7 +19,9 @@ def test_every_method_passes_through_its_keys(times: np.ndarray, seed: int) -> N
     values = np.random.default_rng(seed).normal(size=(len(times), 3))
     for kind in INTERPOLATIONS:
         np.testing.assert_allclose(interpolate(times, values, times, kind), values, atol=1e-12)
-    np.testing.assert_allclose(interpolate(times, values, times, "kochanek-bartels", tension=0.3, bias=-0.5), values, atol=1e-12)
+    np.testing.assert_allclose(
+        interpolate(times, values, times, "kochanek-bartels", tension=0.3, bias=-0.5), values, atol=1e-12
+    )
 
 
 def test_outside_the_keys_values_hold() -> None:
@@ -34,7 +36,9 @@ def test_step_linear_and_catmull_rom_shapes() -> None:
     assert interpolate(t, v, [1.5], "linear")[0, 0] == 2.5
     # uniform Catmull-Rom on the segment 1..2: 0.5 (2 p1 + (p2 - p0) s + (2 p0 - 5 p1 + 4 p2 - p3) s^2 + (-p0 + 3 p1 - 3 p2 + p3) s^3)
     s, (p0, p1, p2, p3) = 0.5, v
-    expected = 0.5 * (2 * p1 + (p2 - p0) * s + (2 * p0 - 5 * p1 + 4 * p2 - p3) * s**2 + (-p0 + 3 * p1 - 3 * p2 + p3) * s**3)
+    expected = 0.5 * (
+        2 * p1 + (p2 - p0) * s + (2 * p0 - 5 * p1 + 4 * p2 - p3) * s**2 + (-p0 + 3 * p1 - 3 * p2 + p3) * s**3
+    )
     assert interpolate(t, v, [1.5], "catmull-rom")[0, 0] == pytest.approx(expected)
 
 
@@ -42,7 +46,9 @@ def test_kochanek_bartels_parameters() -> None:
     t, v = np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0, 0.0])
     tight = interpolate(t, v, [0.5], "kochanek-bartels", tension=1.0)[0, 0]
     assert tight == pytest.approx(0.5)  # zero tangents: a smoothstep between the keys
-    assert interpolate(t, v, [0.5], "kochanek-bartels")[0, 0] == pytest.approx(interpolate(t, v, [0.5], "catmull-rom")[0, 0])
+    assert interpolate(t, v, [0.5], "kochanek-bartels")[0, 0] == pytest.approx(
+        interpolate(t, v, [0.5], "catmull-rom")[0, 0]
+    )
     late = interpolate(t, v, [1.25], "kochanek-bartels", bias=1.0)[0, 0]
     early = interpolate(t, v, [1.25], "kochanek-bartels", bias=-1.0)[0, 0]
     assert late > early  # bias +1 carries the rising slope through the peak
@@ -51,7 +57,9 @@ def test_kochanek_bartels_parameters() -> None:
 def test_refusals_name_the_problem() -> None:
     with pytest.raises(AnimationError, match="key 2 at 1.0 s follows 1.0 s"):
         interpolate([0.0, 1.0, 1.0], [0, 1, 2], [0.5])
-    with pytest.raises(AnimationError, match="interpolation 'cubic': expected one of step, linear, catmull-rom, kochanek-bartels"):
+    with pytest.raises(
+        AnimationError, match="interpolation 'cubic': expected one of step, linear, catmull-rom, kochanek-bartels"
+    ):
         interpolate([0.0, 1.0], [0, 1], [0.5], "cubic")  # type: ignore[arg-type]
     with pytest.raises(AnimationError, match=r"tension = 2.0: expected a value in \[-1, 1\]"):
         interpolate([0.0, 1.0], [0, 1], [0.5], "kochanek-bartels", tension=2.0)

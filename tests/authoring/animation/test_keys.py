@@ -28,7 +28,9 @@ def test_keys_at_chosen_frames_bring_the_tips_onto_the_features() -> None:
     hand = load_model("hand-right")
     features, anim = trajectories()
     mapping = {"thumb": "r_thumb_distal_tip", "index": "r_index_distal_tip", "middle": "r_middle_distal_tip"}
-    out, keyed = solve_keys(hand, features, mapping, fps=50.0, frames=[0, 10, 25], root=anim.root, params=CostParams(prior_weight=0.0))  # type: ignore[attr-defined]
+    out, keyed = solve_keys(
+        hand, features, mapping, fps=50.0, frames=[0, 10, 25], root=anim.root, params=CostParams(prior_weight=0.0)
+    )  # type: ignore[attr-defined]
     assert [k.frame for k in keyed] == [0, 10, 25]
     assert out.frame_count == 26 and out.root is anim.root  # type: ignore[attr-defined]
     np.testing.assert_allclose(out.dofs["r_index_flexion1"].times_s, [0.0, 0.2, 0.5])
@@ -46,7 +48,14 @@ def test_untracked_frames_use_the_features_that_are_there() -> None:
     hand = load_model("hand-right")
     features, anim = trajectories()
     features["thumb"][5] = np.nan
-    _, keyed = solve_keys(hand, features, {"thumb": "r_thumb_distal_tip", "index": "r_index_distal_tip"}, fps=50.0, frames=[5], root=anim.root)  # type: ignore[attr-defined]
+    _, keyed = solve_keys(
+        hand,
+        features,
+        {"thumb": "r_thumb_distal_tip", "index": "r_index_distal_tip"},
+        fps=50.0,
+        frames=[5],
+        root=anim.root,
+    )  # type: ignore[attr-defined]
     assert keyed[0].goals == ("r_index_distal_tip",)
 
 

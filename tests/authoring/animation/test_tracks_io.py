@@ -35,7 +35,9 @@ def test_keys_build_tracks_and_grow_the_timeline() -> None:
     assert anim.root is not None and len(anim.root.times_s) == 3
     replaced = anim.with_key(hand, 0.3, hand.dofs.rest())
     assert len(replaced.dofs["r_index_flexion1"].times_s) == 3
-    assert replaced.dofs["r_index_flexion1"].values_rad[1] == pytest.approx(hand.dofs.rest()[hand.dofs.index("r_index_flexion1")])
+    assert replaced.dofs["r_index_flexion1"].values_rad[1] == pytest.approx(
+        hand.dofs.rest()[hand.dofs.index("r_index_flexion1")]
+    )
 
 
 def test_sampling_for_a_model_uses_rest_and_clamps_to_limits() -> None:
@@ -72,8 +74,14 @@ def test_json_round_trip_keeps_everything(tmp_path: Path) -> None:
         (lambda d: d.update(schema_version=2), "schema_version 2 .* expected 1"),
         (lambda d: d.update(extra=1), "unknown key 'extra'"),
         (lambda d: d.update(frame_count=2.5), "frame_count = 2.5: expected an integer"),
-        (lambda d: d["dofs"]["r_index_flexion1"].update(times_s=[0.0, 0.5, 0.3]), "dof 'r_index_flexion1'.*must increase strictly"),
-        (lambda d: d["dofs"]["r_index_flexion1"].update(interpolation="bezier"), "interpolation 'bezier': expected one of"),
+        (
+            lambda d: d["dofs"]["r_index_flexion1"].update(times_s=[0.0, 0.5, 0.3]),
+            "dof 'r_index_flexion1'.*must increase strictly",
+        ),
+        (
+            lambda d: d["dofs"]["r_index_flexion1"].update(interpolation="bezier"),
+            "interpolation 'bezier': expected one of",
+        ),
         (lambda d: d["dofs"]["r_index_flexion1"].update(values_rad=[0.0]), "expected 3 finite values"),
         (lambda d: d["root"].update(quaternion_wxyz=[[0, 0, 0, 0]] * 3), "a quaternion is zero"),
         (lambda d: d.update(fps=0), "fps = 0.0: expected a positive frame rate"),
@@ -92,7 +100,12 @@ def test_tracks_refuse_bad_keys() -> None:
     with pytest.raises(AnimationError, match="key times must be a non-empty list"):
         Track(times_s=np.array([]), values_rad=np.array([]))
     with pytest.raises(AnimationError, match="root position interpolation 'cubic'"):
-        RootTrack(times_s=np.array([0.0]), positions_m=np.zeros((1, 3)), quaternions_wxyz=np.array([[1.0, 0, 0, 0]]), position_interpolation="cubic")  # type: ignore[arg-type]
+        RootTrack(
+            times_s=np.array([0.0]),
+            positions_m=np.zeros((1, 3)),
+            quaternions_wxyz=np.array([[1.0, 0, 0, 0]]),
+            position_interpolation="cubic",
+        )  # type: ignore[arg-type]
     with pytest.raises(AnimationError, match="frame_count = 0: expected an integer >= 1"):
         Animation(model="x", fps=50.0, frame_count=0)
     with pytest.raises(AnimationError, match="key time -1.0 s: expected a finite time >= 0"):

@@ -178,13 +178,17 @@ def test_the_same_batch_runs_on_a_dask_local_cluster(
     try:
         catalog = tmp_path / "stimuli"
         capsys.readouterr()
-        status, summary, err = _run(capsys, str(batch), "--catalog", str(catalog), "--scheduler", cluster.scheduler_address)
+        status, summary, err = _run(
+            capsys, str(batch), "--catalog", str(catalog), "--scheduler", cluster.scheduler_address
+        )
         assert status == 0, err
         assert len(summary["rendered"]) == 4 and summary["failed"] == []
         assert len(read_catalog(catalog).ids) == 4
         workers = {str(read_entry_manifest(catalog, e).provenance["renderer"]) for e in read_catalog(catalog).entries}  # type: ignore[arg-type]
         assert len(workers) == 1 and "llvmpipe" in workers.pop()
-        status, summary, _ = _run(capsys, str(batch), "--catalog", str(catalog), "--scheduler", cluster.scheduler_address)
+        status, summary, _ = _run(
+            capsys, str(batch), "--catalog", str(catalog), "--scheduler", cluster.scheduler_address
+        )
         assert status == 0 and summary["rendered"] == [] and len(summary["skipped"]) == 4
     finally:
         cluster.close()

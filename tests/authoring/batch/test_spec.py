@@ -48,7 +48,9 @@ def test_ids_are_stable_under_reordering_and_added_entries(tmp_path: Path) -> No
     reordered += "[[motion]]" + MOTIONS.split("[[motion]]")[2] + "[[motion]]" + MOTIONS.split("[[motion]]")[1]
     second = {v.id for v in load_batch_spec(_spec(tmp_path, reordered, "b.toml")).variants}
     assert first == second
-    grown = {v.id for v in load_batch_spec(_spec(tmp_path, TIMES + "[[time]]\nscale = 2\n" + MOTIONS, "c.toml")).variants}
+    grown = {
+        v.id for v in load_batch_spec(_spec(tmp_path, TIMES + "[[time]]\nscale = 2\n" + MOTIONS, "c.toml")).variants
+    }
     assert first < grown and grown - first == {"grasp-x2-none", "grasp-x2-wide"}
 
 
@@ -86,7 +88,10 @@ def test_parameters_and_inputs_hash(tmp_path: Path) -> None:
         ("[[time]]\nscale = 2\n[[time]]\nscale = 2.0\n", "#1 and #2 are both named 'x2'"),
         ("[[motion]]\nname = 'm'\ndofs = ['a']\n", "[motion #1]: expected both dofs and offsets_deg"),
         ("[[motion]]\nname = 'm'\ndofs = ['a']\noffsets_deg = [[1, 'x']]\n", "[motion #1] offsets_deg = "),
-        ("[[material]]\nname = 'm'\nroughness = 2\n", "[material #1] roughness = 2: expected a finite number in [0, 1]"),
+        (
+            "[[material]]\nname = 'm'\nroughness = 2\n",
+            "[material #1] roughness = 2: expected a finite number in [0, 1]",
+        ),
         ("[[model]]\nmodel = 'hand-right'\nrename_prefix = 'r_'\n", "[model #1] rename_prefix = 'r_': expected"),
         ("time = 3\n", "time = 3: expected one or more [[time]] tables"),
     ],

@@ -91,13 +91,17 @@ def test_the_plan_refuses_a_motion_dof_the_model_lacks_before_any_worker_starts(
     spec.write_text(SPEC.replace("r_index_flexion1", "r_index_flexion9"), encoding="utf-8")
     with pytest.raises(BatchError) as caught:
         plan_batch(load_batch_spec(spec), tmp_path / "stimuli")
-    assert str(spec) in str(caught.value) and "[[motion]] 'wide' dofs: 'r_index_flexion9' is not a DOF" in str(caught.value)
+    assert str(spec) in str(caught.value) and "[[motion]] 'wide' dofs: 'r_index_flexion9' is not a DOF" in str(
+        caught.value
+    )
     assert not (tmp_path / "stimuli").exists()
 
 
 def test_a_stimulus_no_batch_made_is_never_replaced(spec: Path, tmp_path: Path) -> None:
     pairs = list(iter_stereo_frames(2, 64, 48))
     catalog = tmp_path / "stimuli"
-    write_stimulus(catalog, "v-late-wide-left-blue", [p[0] for p in pairs], [p[1] for p in pairs], fps=25, catalog=catalog)
+    write_stimulus(
+        catalog, "v-late-wide-left-blue", [p[0] for p in pairs], [p[1] for p in pairs], fps=25, catalog=catalog
+    )
     with pytest.raises(BatchError, match="holds a stimulus 'v-late-wide-left-blue' that no batch made"):
         plan_batch(load_batch_spec(spec), catalog)

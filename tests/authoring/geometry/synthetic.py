@@ -17,8 +17,14 @@ from authoring.geometry.camera import Camera
 IMAGE_SIZE = (768, 576)
 
 
-def look_at(position: NDArray[np.float64], target: NDArray[np.float64], *, fov_deg: float = 45.0,
-            principal_point: tuple[float, float] = (386.0, 285.0), roll_deg: float = 0.0) -> Camera:
+def look_at(
+    position: NDArray[np.float64],
+    target: NDArray[np.float64],
+    *,
+    fov_deg: float = 45.0,
+    principal_point: tuple[float, float] = (386.0, 285.0),
+    roll_deg: float = 0.0,
+) -> Camera:
     """A camera at ``position`` looking at ``target`` with world +y up in the image."""
     z = np.asarray(target, dtype=float) - position
     z /= np.linalg.norm(z)
@@ -26,8 +32,13 @@ def look_at(position: NDArray[np.float64], target: NDArray[np.float64], *, fov_d
     x /= np.linalg.norm(x)
     rot = np.stack([x, np.cross(z, x), z])
     rot = pj.rotation_from_rotvec(np.array([0.0, 0.0, np.radians(roll_deg)])) @ rot
-    return Camera(image_size=IMAGE_SIZE, fov_deg=fov_deg, principal_point=principal_point,
-                  euler_deg=tuple(np.degrees(pj.euler_from_rotation(rot))), position=tuple(position))
+    return Camera(
+        image_size=IMAGE_SIZE,
+        fov_deg=fov_deg,
+        principal_point=principal_point,
+        euler_deg=tuple(np.degrees(pj.euler_from_rotation(rot))),
+        position=tuple(position),
+    )
 
 
 def rig(seed: int = 0) -> tuple[Camera, Camera]:
@@ -38,9 +49,15 @@ def rig(seed: int = 0) -> tuple[Camera, Camera]:
     cams = []
     for side in (-1.0, 1.0):
         pos = base + np.array([side * 0.06, 0.0, 0.0])
-        cams.append(look_at(pos, centre, fov_deg=float(rng.uniform(40.0, 50.0)),
-                            principal_point=(383.5 + rng.uniform(-8, 8), 287.5 + rng.uniform(-8, 8)),
-                            roll_deg=float(rng.normal(0.0, 1.0))))
+        cams.append(
+            look_at(
+                pos,
+                centre,
+                fov_deg=float(rng.uniform(40.0, 50.0)),
+                principal_point=(383.5 + rng.uniform(-8, 8), 287.5 + rng.uniform(-8, 8)),
+                roll_deg=float(rng.normal(0.0, 1.0)),
+            )
+        )
     return cams[0], cams[1]
 
 

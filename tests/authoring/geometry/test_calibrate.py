@@ -48,7 +48,9 @@ def test_noisy_clicks_give_parameters_within_their_reported_uncertainty() -> Non
     assert np.median(np.linalg.norm(result.camera.project(held_out) - truth.project(held_out), axis=1)) < 0.6
     # RMS about the click noise, reduced by the 9 fitted parameters of 24 equations.
     assert 0.25 < result.rms_px < 0.75
-    np.testing.assert_allclose(result.residuals_uv_px, result.camera.project(xyz) - clicks(truth, xyz, 0.5, 2), atol=1e-12)
+    np.testing.assert_allclose(
+        result.residuals_uv_px, result.camera.project(xyz) - clicks(truth, xyz, 0.5, 2), atol=1e-12
+    )
     np.testing.assert_allclose(result.residuals_px, np.linalg.norm(result.residuals_uv_px, axis=1))
 
 
@@ -79,11 +81,23 @@ def test_agrees_with_opencv_calibrate_camera_with_an_intrinsic_guess() -> None:
     uv = clicks(truth, xyz, 0.5, 4)
     ours = calibrate(xyz, uv, IMAGE_SIZE)
     guess = np.array([[700.0, 0.0, 383.5], [0.0, 700.0, 287.5], [0.0, 0.0, 1.0]])
-    flags = (cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_ASPECT_RATIO | cv2.CALIB_ZERO_TANGENT_DIST
-             | cv2.CALIB_FIX_K1 | cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3)
+    flags = (
+        cv2.CALIB_USE_INTRINSIC_GUESS
+        | cv2.CALIB_FIX_ASPECT_RATIO
+        | cv2.CALIB_ZERO_TANGENT_DIST
+        | cv2.CALIB_FIX_K1
+        | cv2.CALIB_FIX_K2
+        | cv2.CALIB_FIX_K3
+    )
     criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 1000, 1e-12)
     rms, k, _, rvecs, tvecs = cv2.calibrateCamera(
-        [xyz.astype(np.float32)], [uv.astype(np.float32)], IMAGE_SIZE, guess, np.zeros(5), flags=flags, criteria=criteria
+        [xyz.astype(np.float32)],
+        [uv.astype(np.float32)],
+        IMAGE_SIZE,
+        guess,
+        np.zeros(5),
+        flags=flags,
+        criteria=criteria,
     )
     assert ours.rms_px == pytest.approx(rms, rel=1e-4)
     np.testing.assert_allclose(ours.camera.K, k, rtol=1e-4, atol=0.01)
@@ -122,8 +136,12 @@ def test_fixed_principal_point_is_kept_and_allows_a_planar_object() -> None:
     assert result.camera.principal_point == (383.5, 287.5)
     assert "cx_px" not in result.parameter_names
     np.testing.assert_allclose(result.camera.position, truth.position, atol=1e-6)
-    given = calibrate(xyz, truth.project(xyz), IMAGE_SIZE,
-                      CalibrationOptions(fix_principal_point=True, principal_point=(380.0, 290.0)))
+    given = calibrate(
+        xyz,
+        truth.project(xyz),
+        IMAGE_SIZE,
+        CalibrationOptions(fix_principal_point=True, principal_point=(380.0, 290.0)),
+    )
     assert given.camera.principal_point == (380.0, 290.0)
 
 
@@ -200,9 +218,12 @@ def test_refuses_mismatched_shapes() -> None:
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"method": "newton"}, "method = 'newton': expected one of fast, paper"),
-     ({"n_starts": 0}, "n_starts = 0"), ({"fov_guess_deg": 200.0}, "fov_guess_deg = 200.0"),
-     ({"principal_point": (1.0, float("nan"))}, "principal_point = .*: expected two finite pixel coordinates")],
+    [
+        ({"method": "newton"}, "method = 'newton': expected one of fast, paper"),
+        ({"n_starts": 0}, "n_starts = 0"),
+        ({"fov_guess_deg": 200.0}, "fov_guess_deg = 200.0"),
+        ({"principal_point": (1.0, float("nan"))}, "principal_point = .*: expected two finite pixel coordinates"),
+    ],
 )
 def test_refuses_bad_options(kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(CalibrationError, match=message):
@@ -214,7 +235,9 @@ def test_refuses_a_set_that_cannot_constrain_the_distortion() -> None:
     # that radius alike, so the Jacobian is rank deficient.
     cam = rig(9)[0]
     angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-    pix = np.column_stack([cam.principal_point[0] + 150 * np.cos(angles), cam.principal_point[1] + 150 * np.sin(angles)])
+    pix = np.column_stack(
+        [cam.principal_point[0] + 150 * np.cos(angles), cam.principal_point[1] + 150 * np.sin(angles)]
+    )
     depths = np.linspace(0.7, 0.9, 12)
     rays = np.column_stack([(pix - cam.principal_point) / cam.focal_px, np.ones(12)]) * depths[:, None]
     xyz = (rays - cam.t) @ cam.R

@@ -92,7 +92,9 @@ def test_opencv_export_projects_like_cv2(camera: Camera) -> None:
 def test_undistort_pixels_inverts_projection_distortion(camera: Camera) -> None:
     cam = replace(camera, k1=-0.2, k2=0.05)
     xyz = box_object(20)
-    np.testing.assert_allclose(cam.undistort_pixels(cam.project(xyz)), replace(cam, k1=0.0, k2=0.0).project(xyz), atol=1e-6)
+    np.testing.assert_allclose(
+        cam.undistort_pixels(cam.project(xyz)), replace(cam, k1=0.0, k2=0.0).project(xyz), atol=1e-6
+    )
 
 
 def test_json_round_trip_and_krt_only_files(camera: Camera) -> None:
@@ -112,7 +114,9 @@ def test_json_with_disagreeing_krt_is_refused(camera: Camera) -> None:
 
 
 def test_json_missing_fields_is_refused() -> None:
-    with pytest.raises(CalibrationError, match="expected either fov_deg, principal_point, euler_deg, position or K, R, t"):
+    with pytest.raises(
+        CalibrationError, match="expected either fov_deg, principal_point, euler_deg, position or K, R, t"
+    ):
         camera_from_json({"image_size": [768, 576], "fov_deg": 40}, "camera file 'x.json'")
     with pytest.raises(CalibrationError, match="missing 'image_size'"):
         camera_from_json({}, "camera file 'x.json'")

@@ -17,8 +17,14 @@ def _points_file(path: Path, camera_index: int, noise: float = 0.5, n: int = 12)
     cam = rig(0)[camera_index]
     xyz = box_object(n, 0)
     uv = clicks(cam, xyz, noise, camera_index)
-    path.write_text(json.dumps({"image_size": list(IMAGE_SIZE),
-                                "points": [{"xyz": x.tolist(), "uv": u.tolist()} for x, u in zip(xyz, uv, strict=True)]}))
+    path.write_text(
+        json.dumps(
+            {
+                "image_size": list(IMAGE_SIZE),
+                "points": [{"xyz": x.tolist(), "uv": u.tolist()} for x, u in zip(xyz, uv, strict=True)],
+            }
+        )
+    )
     return path
 
 
@@ -27,8 +33,19 @@ def test_calibrate_writes_the_camera_file(tmp_path: Path, capsys: pytest.Capture
     out = tmp_path / "left.json"
     assert main(["calibrate", str(points), "--out", str(out)]) == 0
     obj = json.loads(out.read_text())
-    for key in ("K", "R", "t", "fov_deg", "principal_point", "euler_deg", "position", "rms_px", "residuals_px",
-                "uncertainty", "opencv"):
+    for key in (
+        "K",
+        "R",
+        "t",
+        "fov_deg",
+        "principal_point",
+        "euler_deg",
+        "position",
+        "rms_px",
+        "residuals_px",
+        "uncertainty",
+        "opencv",
+    ):
         assert key in obj, key
     assert np.array(obj["K"]).shape == (3, 3) and np.array(obj["R"]).shape == (3, 3) and len(obj["t"]) == 3
     assert len(obj["residuals_px"]) == 12 and obj["method"] == "fast"
@@ -43,8 +60,22 @@ def test_calibrate_paper_method_with_a_stereo_prediction(tmp_path: Path, capsys:
     left = tmp_path / "left.json"
     assert main(["calibrate", str(_points_file(tmp_path / "l.json", 0)), "--out", str(left)]) == 0
     right = tmp_path / "right.json"
-    code = main(["calibrate", str(_points_file(tmp_path / "r.json", 1)), "--out", str(right), "--method", "paper",
-                 "--starts", "4", "--stereo-with", str(left), "--eye", "right"])
+    code = main(
+        [
+            "calibrate",
+            str(_points_file(tmp_path / "r.json", 1)),
+            "--out",
+            str(right),
+            "--method",
+            "paper",
+            "--starts",
+            "4",
+            "--stereo-with",
+            str(left),
+            "--eye",
+            "right",
+        ]
+    )
     assert code == 0
     obj = json.loads(right.read_text())
     assert obj["method"] == "paper"
@@ -62,10 +93,15 @@ def test_calibrate_refusal_is_one_line_and_exit_1(tmp_path: Path, capsys: pytest
 
 @pytest.mark.parametrize(
     ("content", "message"),
-    [("{not json", "not valid JSON"), ('{"points": []}', "missing 'image_size'"),
-     ('{"image_size": [768, 576], "points": [{"xyz": [0, 0], "uv": [1, 2]}]}', "point 0: xyz has shape [2]")],
+    [
+        ("{not json", "not valid JSON"),
+        ('{"points": []}', "missing 'image_size'"),
+        ('{"image_size": [768, 576], "points": [{"xyz": [0, 0], "uv": [1, 2]}]}', "point 0: xyz has shape [2]"),
+    ],
 )
-def test_calibrate_refuses_bad_points_files(tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, message: str) -> None:
+def test_calibrate_refuses_bad_points_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, message: str
+) -> None:
     path = tmp_path / "p.json"
     path.write_text(content)
     assert main(["calibrate", str(path), "--out", str(tmp_path / "c.json")]) == 1
@@ -82,16 +118,45 @@ def test_triangulate_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[st
     for name, cam in (("l.json", left), ("r.json", right)):
         write_json_atomic(tmp_path / name, cam.to_json())
     xyz = np.random.default_rng(0).uniform(-0.1, 0.1, (5, 3))
-    matches = {"matches": [{"left": a.tolist(), "right": b.tolist()} for a, b in zip(left.project(xyz), right.project(xyz), strict=True)]}
+    matches = {
+        "matches": [
+            {"left": a.tolist(), "right": b.tolist()}
+            for a, b in zip(left.project(xyz), right.project(xyz), strict=True)
+        ]
+    }
     (tmp_path / "m.json").write_text(json.dumps(matches))
     out = tmp_path / "xyz.json"
-    assert main(["triangulate", "--left", str(tmp_path / "l.json"), "--right", str(tmp_path / "r.json"),
-                 str(tmp_path / "m.json"), "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "triangulate",
+                "--left",
+                str(tmp_path / "l.json"),
+                "--right",
+                str(tmp_path / "r.json"),
+                str(tmp_path / "m.json"),
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     points = json.loads(out.read_text())["points"]
     np.testing.assert_allclose([p["xyz"] for p in points], xyz, atol=1e-9)
     assert all(len(p["reprojection_px"]) == 2 for p in points)
-    assert main(["triangulate", "--left", str(tmp_path / "l.json"), "--right", str(tmp_path / "r.json"),
-                 str(tmp_path / "m.json")]) == 0
+    assert (
+        main(
+            [
+                "triangulate",
+                "--left",
+                str(tmp_path / "l.json"),
+                "--right",
+                str(tmp_path / "r.json"),
+                str(tmp_path / "m.json"),
+            ]
+        )
+        == 0
+    )
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads(out.read_text())
 
@@ -101,6 +166,17 @@ def test_triangulate_refuses_empty_matches(tmp_path: Path, capsys: pytest.Captur
     write_json_atomic(tmp_path / "l.json", left.to_json())
     write_json_atomic(tmp_path / "r.json", right.to_json())
     (tmp_path / "m.json").write_text('{"matches": []}')
-    assert main(["triangulate", "--left", str(tmp_path / "l.json"), "--right", str(tmp_path / "r.json"),
-                 str(tmp_path / "m.json")]) == 1
+    assert (
+        main(
+            [
+                "triangulate",
+                "--left",
+                str(tmp_path / "l.json"),
+                "--right",
+                str(tmp_path / "r.json"),
+                str(tmp_path / "m.json"),
+            ]
+        )
+        == 1
+    )
     assert "'matches' is empty" in capsys.readouterr().err

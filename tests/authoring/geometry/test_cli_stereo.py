@@ -17,8 +17,14 @@ def _points_file(path: Path, camera_index: int) -> Path:
     cam = rig(0)[camera_index]
     xyz = box_object(12, 0)
     uv = clicks(cam, xyz, 0.5, camera_index)
-    path.write_text(json.dumps({"image_size": list(IMAGE_SIZE),
-                                "points": [{"xyz": x.tolist(), "uv": u.tolist()} for x, u in zip(xyz, uv, strict=True)]}))
+    path.write_text(
+        json.dumps(
+            {
+                "image_size": list(IMAGE_SIZE),
+                "points": [{"xyz": x.tolist(), "uv": u.tolist()} for x, u in zip(xyz, uv, strict=True)],
+            }
+        )
+    )
     return path
 
 
@@ -26,16 +32,35 @@ def _matches_file(path: Path, n: int = 30) -> Path:
     rng = np.random.default_rng(9)
     scene = rng.uniform(-0.1, 0.1, (n, 3))
     left, right = (c.project(scene) + rng.normal(0, 0.5, (n, 2)) for c in rig(0))
-    path.write_text(json.dumps({"matches": [{"left": a.tolist(), "right": b.tolist()} for a, b in zip(left, right, strict=True)]}))
+    path.write_text(
+        json.dumps({"matches": [{"left": a.tolist(), "right": b.tolist()} for a, b in zip(left, right, strict=True)]})
+    )
     return path
 
 
 def test_calibrate_stereo_writes_both_cameras(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out_l, out_r, out_p = tmp_path / "left.json", tmp_path / "right.json", tmp_path / "xyz.json"
-    code = main(["calibrate-stereo", str(_points_file(tmp_path / "l.json", 0)), str(_points_file(tmp_path / "r.json", 1)),
-                 "--out-left", str(out_l), "--out-right", str(out_r), "--matches", str(_matches_file(tmp_path / "m.json")),
-                 "--out-points", str(out_p), "--principal-point-sigma", "10", "--baseline-mm", "120",
-                 "--baseline-sigma-mm", "1"])
+    code = main(
+        [
+            "calibrate-stereo",
+            str(_points_file(tmp_path / "l.json", 0)),
+            str(_points_file(tmp_path / "r.json", 1)),
+            "--out-left",
+            str(out_l),
+            "--out-right",
+            str(out_r),
+            "--matches",
+            str(_matches_file(tmp_path / "m.json")),
+            "--out-points",
+            str(out_p),
+            "--principal-point-sigma",
+            "10",
+            "--baseline-mm",
+            "120",
+            "--baseline-sigma-mm",
+            "1",
+        ]
+    )
     assert code == 0
     for path, truth in ((out_l, rig(0)[0]), (out_r, rig(0)[1])):
         obj = json.loads(path.read_text())
@@ -49,9 +74,22 @@ def test_calibrate_stereo_writes_both_cameras(tmp_path: Path, capsys: pytest.Cap
     assert "joint refinement with 30 matches" in capsys.readouterr().out
 
 
-def test_calibrate_stereo_refuses_a_baseline_without_its_sigma(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code = main(["calibrate-stereo", str(_points_file(tmp_path / "l.json", 0)), str(_points_file(tmp_path / "r.json", 1)),
-                 "--out-left", str(tmp_path / "a.json"), "--out-right", str(tmp_path / "b.json"), "--baseline-mm", "120"])
+def test_calibrate_stereo_refuses_a_baseline_without_its_sigma(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(
+        [
+            "calibrate-stereo",
+            str(_points_file(tmp_path / "l.json", 0)),
+            str(_points_file(tmp_path / "r.json", 1)),
+            "--out-left",
+            str(tmp_path / "a.json"),
+            "--out-right",
+            str(tmp_path / "b.json"),
+            "--baseline-mm",
+            "120",
+        ]
+    )
     assert code == 1
     assert "expected both (the measured baseline and its standard deviation) or neither" in capsys.readouterr().err
     assert not (tmp_path / "a.json").exists()
@@ -65,12 +103,25 @@ def test_calibrate_with_a_principal_point_prior(tmp_path: Path) -> None:
     a, b = json.loads(plain.read_text()), json.loads(prior.read_text())
     assert "priors" not in a and b["priors"]["principal_point_sigma_px"] == 5.0
     centre = np.array([(IMAGE_SIZE[0] - 1) / 2, (IMAGE_SIZE[1] - 1) / 2])
-    assert np.linalg.norm(np.subtract(b["principal_point"], centre)) < np.linalg.norm(np.subtract(a["principal_point"], centre))
+    assert np.linalg.norm(np.subtract(b["principal_point"], centre)) < np.linalg.norm(
+        np.subtract(a["principal_point"], centre)
+    )
     assert b["uncertainty"]["cx_px"] < a["uncertainty"]["cx_px"]
 
 
-def test_calibrate_refuses_a_prior_with_a_fixed_principal_point(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code = main(["calibrate", str(_points_file(tmp_path / "l.json", 0)), "--out", str(tmp_path / "c.json"),
-                 "--fix-principal-point", "--principal-point-sigma", "5"])
+def test_calibrate_refuses_a_prior_with_a_fixed_principal_point(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(
+        [
+            "calibrate",
+            str(_points_file(tmp_path / "l.json", 0)),
+            "--out",
+            str(tmp_path / "c.json"),
+            "--fix-principal-point",
+            "--principal-point-sigma",
+            "5",
+        ]
+    )
     assert code == 1
     assert "--principal-point-sigma 5 with a fixed principal point: choose one" in capsys.readouterr().err

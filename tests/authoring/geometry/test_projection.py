@@ -65,15 +65,19 @@ def test_projection_jacobians_match_finite_differences_with_distortion() -> None
     for k in range(3):
         step = np.zeros(3)
         step[k] = 1e-7
-        numeric = (pj.project_camera_points(xc + step, f, pp, k1, k2) - pj.project_camera_points(xc - step, f, pp, k1, k2)) / 2e-7
+        numeric = (
+            pj.project_camera_points(xc + step, f, pp, k1, k2) - pj.project_camera_points(xc - step, f, pp, k1, k2)
+        ) / 2e-7
         np.testing.assert_allclose(j_xyz[:, :, k], numeric, rtol=1e-5, atol=1e-4)
     params = np.array([f, *pp, k1, k2])
     for k in range(5):
         step = np.zeros(5)
         step[k] = 1e-6 * max(1.0, abs(params[k]))
         hi, lo = params + step, params - step
-        numeric = (pj.project_camera_points(xc, hi[0], hi[1:3], hi[3], hi[4])
-                   - pj.project_camera_points(xc, lo[0], lo[1:3], lo[3], lo[4])) / (2 * step[k])
+        numeric = (
+            pj.project_camera_points(xc, hi[0], hi[1:3], hi[3], hi[4])
+            - pj.project_camera_points(xc, lo[0], lo[1:3], lo[3], lo[4])
+        ) / (2 * step[k])
         np.testing.assert_allclose(j_int[:, :, k], numeric, rtol=1e-5, atol=1e-5)
 
 

@@ -40,9 +40,14 @@ def test_calibration_part_matches_monte_carlo_over_recalibrations() -> None:
     mc = float(np.sqrt(np.mean(np.sum(np.array(runs) ** 2, axis=1))))
     cal_l = calibrate(xyz, clicks(left, xyz, 0.5, 1), IMAGE_SIZE)
     cal_r = calibrate(xyz, clicks(right, xyz, 0.5, 2), IMAGE_SIZE)
-    pred = predicted_stereo_error(cal_l.camera, cal_r.camera, centre, click_noise_px=0.0,
-                                  left_covariance=cal_l.parameter_covariance,
-                                  right_covariance=cal_r.parameter_covariance)
+    pred = predicted_stereo_error(
+        cal_l.camera,
+        cal_r.camera,
+        centre,
+        click_noise_px=0.0,
+        left_covariance=cal_l.parameter_covariance,
+        right_covariance=cal_r.parameter_covariance,
+    )
     assert pred.click_rms_m == 0.0
     # One calibration's own covariance estimates the spread over many: within a factor 1.6.
     assert mc / 1.6 < pred.calibration_rms_m < mc * 1.6
@@ -50,8 +55,11 @@ def test_calibration_part_matches_monte_carlo_over_recalibrations() -> None:
 
 @pytest.mark.parametrize(
     ("point", "noise", "message"),
-    [((0.0, 0.0), 0.5, "expected 3 finite numbers"), ((0.0, 0.0, 0.0), -1.0, "click_noise_px = -1.0"),
-     ((0.0, 0.0, 5.0), 0.5, "is behind a camera")],
+    [
+        ((0.0, 0.0), 0.5, "expected 3 finite numbers"),
+        ((0.0, 0.0, 0.0), -1.0, "click_noise_px = -1.0"),
+        ((0.0, 0.0, 5.0), 0.5, "is behind a camera"),
+    ],
 )
 def test_refusals(point: tuple[float, ...], noise: float, message: str) -> None:
     left, right = rig(0)

@@ -21,7 +21,10 @@ def _trial(seed: int, n_matches: int = 40) -> dict[str, object]:
     scene = rng.uniform(-0.1, 0.1, (n_matches, 3))
     held = rng.uniform(-0.1, 0.1, (60, 3))
     return {
-        "cams": (left, right), "obj": obj, "scene": scene, "held": held,
+        "cams": (left, right),
+        "obj": obj,
+        "scene": scene,
+        "held": held,
         "uv": [clicks(left, obj, 0.5, seed), clicks(right, obj, 0.5, seed + 1)],
         "scene_uv": [c.project(scene) + rng.normal(0, 0.5, (n_matches, 2)) for c in (left, right)],
         "held_uv": [c.project(held) + rng.normal(0, 0.5, (60, 2)) for c in (left, right)],
@@ -30,9 +33,17 @@ def _trial(seed: int, n_matches: int = 40) -> dict[str, object]:
 
 def _refine(t: dict, priors: CalibrationPriors | None = None, matches: bool = True):  # type: ignore[no-untyped-def]
     fits = [calibrate(t["obj"], t["uv"][k], IMAGE_SIZE) for k in range(2)]
-    ref = refine_stereo(fits[0], fits[1], t["obj"], t["uv"][0], t["obj"], t["uv"][1],
-                        scene_uv_left=t["scene_uv"][0] if matches else None,
-                        scene_uv_right=t["scene_uv"][1] if matches else None, priors=priors)
+    ref = refine_stereo(
+        fits[0],
+        fits[1],
+        t["obj"],
+        t["uv"][0],
+        t["obj"],
+        t["uv"][1],
+        scene_uv_left=t["scene_uv"][0] if matches else None,
+        scene_uv_right=t["scene_uv"][1] if matches else None,
+        priors=priors,
+    )
     return fits, ref
 
 
@@ -71,8 +82,13 @@ def test_matches_bring_the_pair_closer_to_truth_and_estimate_the_scene() -> None
 def test_priors_pull_towards_their_values() -> None:
     t = _trial(1)
     centre = np.array([(IMAGE_SIZE[0] - 1) / 2, (IMAGE_SIZE[1] - 1) / 2])
-    _, tight = _refine(t, CalibrationPriors(principal_point_sigma_px=1e-3, baseline_m=0.125, baseline_sigma_m=1e-7,
-                                            equal_focal_sigma_px=1e-4), matches=False)
+    _, tight = _refine(
+        t,
+        CalibrationPriors(
+            principal_point_sigma_px=1e-3, baseline_m=0.125, baseline_sigma_m=1e-7, equal_focal_sigma_px=1e-4
+        ),
+        matches=False,
+    )
     assert np.allclose(tight.left.camera.principal_point, centre, atol=0.01)
     assert np.allclose(tight.right.camera.principal_point, centre, atol=0.01)
     assert abs(tight.baseline_m - 0.125) < 1e-5
@@ -90,11 +106,14 @@ def test_single_camera_principal_point_prior() -> None:
     cal = refine_calibration(fit, t["obj"], t["uv"][0], CalibrationPriors(principal_point_sigma_px=5.0))
     truth = np.asarray(t["cams"][0].principal_point)
     assert np.linalg.norm(np.subtract(cal.camera.principal_point, centre)) < np.linalg.norm(
-        np.subtract(fit.camera.principal_point, centre))
+        np.subtract(fit.camera.principal_point, centre)
+    )
     assert np.linalg.norm(np.subtract(cal.camera.principal_point, truth)) < 15.0
     assert cal.rms_px >= fit.rms_px - 1e-9  # the prior costs some fit to the clicks
     other = CalibrationPriors(principal_point_sigma_px=1e-3, principal_point=(380.0, 290.0))
-    assert np.allclose(refine_calibration(fit, t["obj"], t["uv"][0], other).camera.principal_point, (380, 290), atol=0.01)
+    assert np.allclose(
+        refine_calibration(fit, t["obj"], t["uv"][0], other).camera.principal_point, (380, 290), atol=0.01
+    )
 
 
 def test_bundle_jacobian_matches_finite_differences() -> None:
@@ -102,10 +121,12 @@ def test_bundle_jacobian_matches_finite_differences() -> None:
     cams = t["cams"]
     free = np.ones(11, dtype=bool)
     free[9:] = False
-    problems = [Problem(xyz=t["obj"], uv=t["uv"][k], image_size=IMAGE_SIZE, free=free, fixed=np.zeros(11))
-                for k in range(2)]
-    priors = CalibrationPriors(principal_point_sigma_px=3.0, baseline_m=0.1, baseline_sigma_m=0.002,
-                               equal_focal_sigma_px=2.0)
+    problems = [
+        Problem(xyz=t["obj"], uv=t["uv"][k], image_size=IMAGE_SIZE, free=free, fixed=np.zeros(11)) for k in range(2)
+    ]
+    priors = CalibrationPriors(
+        principal_point_sigma_px=3.0, baseline_m=0.1, baseline_sigma_m=0.002, equal_focal_sigma_px=2.0
+    )
     bundle = Bundle(problems=problems, scene_uv=t["scene_uv"], priors=priors)
     fulls = [params_from_camera(c) + np.r_[0.01, 1, -1, 0.01, 0.02, -0.01, 0.003, 0.001, -0.002, 0, 0] for c in cams]
     euler = bundle.euler_problems(fulls)
@@ -124,10 +145,28 @@ def test_bundle_jacobian_matches_finite_differences() -> None:
 def test_deterministic_and_calibrate_stereo_matches_refine() -> None:
     t = _trial(4, n_matches=20)
     priors = CalibrationPriors(principal_point_sigma_px=10.0, baseline_m=0.12, baseline_sigma_m=0.001)
-    a = calibrate_stereo(t["obj"], t["uv"][0], IMAGE_SIZE, t["obj"], t["uv"][1], IMAGE_SIZE,
-                         scene_uv_left=t["scene_uv"][0], scene_uv_right=t["scene_uv"][1], priors=priors)
-    b = calibrate_stereo(t["obj"], t["uv"][0], IMAGE_SIZE, t["obj"], t["uv"][1], IMAGE_SIZE,
-                         scene_uv_left=t["scene_uv"][0], scene_uv_right=t["scene_uv"][1], priors=priors)
+    a = calibrate_stereo(
+        t["obj"],
+        t["uv"][0],
+        IMAGE_SIZE,
+        t["obj"],
+        t["uv"][1],
+        IMAGE_SIZE,
+        scene_uv_left=t["scene_uv"][0],
+        scene_uv_right=t["scene_uv"][1],
+        priors=priors,
+    )
+    b = calibrate_stereo(
+        t["obj"],
+        t["uv"][0],
+        IMAGE_SIZE,
+        t["obj"],
+        t["uv"][1],
+        IMAGE_SIZE,
+        scene_uv_left=t["scene_uv"][0],
+        scene_uv_right=t["scene_uv"][1],
+        priors=priors,
+    )
     assert a.left.camera == b.left.camera and a.right.camera == b.right.camera
     assert np.array_equal(a.scene_xyz, b.scene_xyz) and np.array_equal(a.left.covariance, b.left.covariance)
     assert a.report_json()["n_matches"] == 20 and a.report_json()["priors"]["baseline_m"] == 0.12

@@ -35,8 +35,10 @@ def test_noisy_pixels_error_and_the_refinement() -> None:
     linear = triangulate(left, right, ul, ur, method="linear", refine=False)
     iterative = triangulate(left, right, ul, ur, refine=False)
     refined = triangulate(left, right, ul, ur)
-    err = {name: np.median(np.linalg.norm(r.xyz - xyz, axis=1)) for name, r in
-           (("linear", linear), ("iterative", iterative), ("refined", refined))}
+    err = {
+        name: np.median(np.linalg.norm(r.xyz - xyz, axis=1))
+        for name, r in (("linear", linear), ("iterative", iterative), ("refined", refined))
+    }
     # 0.5 px clicks, 120 mm baseline at 0.8 m: a few millimetres, mostly in depth.
     assert 0.001 < err["refined"] < 0.005
     assert err["refined"] <= err["iterative"] * 1.001 and err["iterative"] <= err["linear"] * 1.01
@@ -73,8 +75,10 @@ def test_point_behind_the_cameras_is_flagged() -> None:
 
 @pytest.mark.parametrize(
     ("ul", "ur", "message"),
-    [(np.zeros((3, 2)), np.zeros((2, 2)), r"expected two \(N, 2\) arrays"),
-     (np.array([[1.0, np.nan]]), np.array([[1.0, 2.0]]), "match 0 has a non-finite pixel")],
+    [
+        (np.zeros((3, 2)), np.zeros((2, 2)), r"expected two \(N, 2\) arrays"),
+        (np.array([[1.0, np.nan]]), np.array([[1.0, 2.0]]), "match 0 has a non-finite pixel"),
+    ],
 )
 def test_refusals(ul: np.ndarray, ur: np.ndarray, message: str) -> None:
     left, right = rig(0)

@@ -51,7 +51,9 @@ def test_ik_output_and_a_pose_that_fk_reproduces(capsys: pytest.CaptureFixture[s
 def test_paper_solver_locked_dofs_and_a_start(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     hand = load_model("hand-right")
     free = {"r_index_flexion1", "r_index_flexion2"}
-    path = goals_file(tmp_path, {"root": ROOT, "goals": reachable(["r_index_distal_tip"]), "start": {"r_thumb_flexion2": 0.4}})
+    path = goals_file(
+        tmp_path, {"root": ROOT, "goals": reachable(["r_index_distal_tip"]), "start": {"r_thumb_flexion2": 0.4}}
+    )
     locks = [arg for n in hand.dofs.names if n not in free for arg in ("--lock", n)]
     assert main(["ik", "--model", "hand-right", str(path), "--solver", "paper", *locks]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -64,13 +66,21 @@ def test_paper_solver_locked_dofs_and_a_start(capsys: pytest.CaptureFixture[str]
     ("data", "message"),
     [
         ({"goals": {"r_elbow_tip": [0, 0, 0]}}, "ik goal 'r_elbow_tip': not a tip of model 'hand-right'"),
-        ({"goals": {"r_index_distal_tip": [0, 0]}}, r"goal 'r_index_distal_tip' = \[0, 0\]: expected \[x, y, z\] in metres"),
+        (
+            {"goals": {"r_index_distal_tip": [0, 0]}},
+            r"goal 'r_index_distal_tip' = \[0, 0\]: expected \[x, y, z\] in metres",
+        ),
         ({"goals": {}}, "goals: expected an object of tip name"),
         ({"goals": {"r_index_distal_tip": [0, 0, 0]}, "weights": {}}, "unknown key 'weights'"),
-        ({"goals": {"r_index_distal_tip": [0, 0, 0]}, "start": {"r_index_flexion1": "bent"}}, "expected a number of radians"),
+        (
+            {"goals": {"r_index_distal_tip": [0, 0, 0]}, "start": {"r_index_flexion1": "bent"}},
+            "expected a number of radians",
+        ),
     ],
 )
-def test_bad_goal_files_are_refused(capsys: pytest.CaptureFixture[str], tmp_path: Path, data: dict, message: str) -> None:  # type: ignore[type-arg]
+def test_bad_goal_files_are_refused(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, data: dict, message: str
+) -> None:  # type: ignore[type-arg]
     assert main(["ik", "--model", "hand-right", str(goals_file(tmp_path, data))]) == 1
     err = capsys.readouterr().err
     assert err.startswith("authoring ik: ") and re.search(message, err), err

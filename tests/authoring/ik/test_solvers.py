@@ -16,7 +16,9 @@ INDEX = ["r_index_pivot1", "r_index_flexion1", "r_index_flexion2", "r_index_flex
 BEND = ["r_index_flexion1", "r_index_flexion2"]  # a well-conditioned problem the paper's solver finishes quickly
 
 
-def reachable_goals(seed: int, root: np.ndarray | None = None, only: list[str] | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def reachable_goals(
+    seed: int, root: np.ndarray | None = None, only: list[str] | None = None
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Tip positions of a random pose away from the barrier (varying only `only` DOFs if given)."""
     hand = load_model("hand-right")
     lo, hi = hand.dofs.limits()
@@ -63,7 +65,9 @@ def test_with_the_prior_the_tips_still_land_close() -> None:
 def test_paper_solver_reaches_a_reachable_goal() -> None:
     hand = load_model("hand-right")
     goals, _ = reachable_goals(5, only=INDEX)
-    problem = IKProblem(hand, {"r_index_distal_tip": goals["r_index_distal_tip"]}, active=INDEX, params=CostParams(prior_weight=0.0))
+    problem = IKProblem(
+        hand, {"r_index_distal_tip": goals["r_index_distal_tip"]}, active=INDEX, params=CostParams(prior_weight=0.0)
+    )
     result = solve(problem, solver="paper")
     assert result.converged
     assert result.residual_m["r_index_distal_tip"] < 2e-4

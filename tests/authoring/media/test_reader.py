@@ -66,7 +66,10 @@ def test_a_foreign_movie_is_probed_and_read_in_the_layout_given(tmp_path: Path) 
     left, right = list(movie.pairs(2, 4))[1]
     assert (decode_tag(left).index, decode_tag(right).eye) == (3, "right")
     swapped_left, swapped_right = next(open_movie(tmp_path / "film.mkv", layout="top-bottom", swap_eyes=True).pairs())
-    assert (decode_tag(swapped_left).eye, decode_tag(swapped_right).eye) == ("right", "left")  # told it is stored swapped
+    assert (decode_tag(swapped_left).eye, decode_tag(swapped_right).eye) == (
+        "right",
+        "left",
+    )  # told it is stored swapped
 
 
 def test_gray_frames_come_in_any_order_for_tracking(tmp_path: Path) -> None:

@@ -102,5 +102,9 @@ def test_gripper_shares_the_hand_names_but_not_its_structure() -> None:
     assert grip.dofs.names == hand.dofs.names
     assert grip.tips == hand.tips
     assert set(grip.graph.names).isdisjoint({"r_wrist", "r_index1", "r_thumb1"})
-    narrower = [d.name for d, h in zip(grip.dofs.dofs, hand.dofs.dofs, strict=True) if d.max_rad - d.min_rad < h.max_rad - h.min_rad]
+    narrower = [
+        d.name
+        for d, h in zip(grip.dofs.dofs, hand.dofs.dofs, strict=True)
+        if d.max_rad - d.min_rad < h.max_rad - h.min_rad
+    ]
     assert "r_index_flexion1" in narrower

@@ -62,7 +62,9 @@ def test_root_pose_moves_and_turns_the_whole_model() -> None:
 
 
 def test_two_dofs_on_one_node_apply_in_table_order() -> None:
-    graph = NodeGraph(nodes=(Node(name="j", parent=None), Node(name="t", parent="j", parent_from_node=translation(0, 1, 0))))
+    graph = NodeGraph(
+        nodes=(Node(name="j", parent=None), Node(name="t", parent="j", parent_from_node=translation(0, 1, 0)))
+    )
     dofs = DofTable(
         name="gimbal",
         dofs=(

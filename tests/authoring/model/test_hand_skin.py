@@ -75,7 +75,9 @@ def test_the_skin_spans_the_hand_it_is_built_on() -> None:
 
 def test_tips_lie_on_the_skin_in_every_pose() -> None:
     model = right_hand()
-    poses = np.concatenate([_random_poses(model, 60, seed=5), pose_dofs(model, "fist")[None], pose_dofs(model, "rest")[None]])
+    poses = np.concatenate(
+        [_random_poses(model, 60, seed=5), pose_dofs(model, "fist")[None], pose_dofs(model, "rest")[None]]
+    )
     for method in ("linear", "dual-quaternion"):
         distance = tip_distances_m(model, poses, method)  # type: ignore[arg-type]
         assert distance.max() <= MAX_TIP_OFF_SURFACE_M, method
@@ -119,7 +121,9 @@ def test_the_left_skin_mirrors_the_right() -> None:
 
 
 def test_the_built_in_hand_is_built_once_and_shared() -> None:
-    assert right_hand().graph is right_hand().graph  # the skin is generated once per process (benchmarks/skin.py times it)
+    assert (
+        right_hand().graph is right_hand().graph
+    )  # the skin is generated once per process (benchmarks/skin.py times it)
     assert load_model("hand-left").graph is load_model("hand-left").graph
 
 

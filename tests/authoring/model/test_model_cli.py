@@ -66,13 +66,18 @@ def test_fk_prints_tip_positions_of_the_pose(capsys: pytest.CaptureFixture[str],
     ("pose", "message"),
     [
         ({"dofs": {"r_index_flexion9": 0.1}}, "unknown dof 'r_index_flexion9'"),
-        ({"dofs": {"r_index_flexion2": 3.0}}, r"dof 'r_index_flexion2' = 3 rad is outside its limits \[0, 1.74533\] rad"),
+        (
+            {"dofs": {"r_index_flexion2": 3.0}},
+            r"dof 'r_index_flexion2' = 3 rad is outside its limits \[0, 1.74533\] rad",
+        ),
         ({"root": {"position": [0, 0]}}, r"root.position \(metres\): expected a list of 3 numbers"),
         ({"root": {"quaternion": [0, 0, 0, 0]}}, "expected a non-zero quaternion"),
         ({"pose": {}}, "unknown key 'pose'; allowed keys are root, dofs"),
     ],
 )
-def test_fk_refuses_bad_poses_in_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path, pose: dict, message: str) -> None:  # type: ignore[type-arg]
+def test_fk_refuses_bad_poses_in_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, pose: dict, message: str
+) -> None:  # type: ignore[type-arg]
     path = tmp_path / "pose.json"
     path.write_text(json.dumps(pose), encoding="utf-8")
     assert main(["fk", "--model", "hand-right", str(path)]) == 1

@@ -41,7 +41,9 @@ def test_table_reads_degrees_into_radians_and_normalises_axes(tmp_path: Path) ->
     table = load_dof_table(write(tmp_path, TABLE))
     d = table.dofs[0]
     assert d.axis == (1.0, 0.0, 0.0)
-    assert (d.min_rad, d.max_rad, d.rest_rad, d.sigma_rad) == pytest.approx(tuple(math.radians(x) for x in (-10, 90, 20, 45)))
+    assert (d.min_rad, d.max_rad, d.rest_rad, d.sigma_rad) == pytest.approx(
+        tuple(math.radians(x) for x in (-10, 90, 20, 45))
+    )
     assert table.graph == "finger.glb" and table.tips == ("tip",)
 
 
@@ -52,7 +54,9 @@ def test_table_round_trips_through_toml(tmp_path: Path) -> None:
     assert back.names == hand.dofs.names and back.tips == hand.tips and back.sources == hand.dofs.sources
     for a, b in zip(back.dofs, hand.dofs.dofs, strict=True):
         assert a.node == b.node and a.axis == pytest.approx(b.axis)
-        assert (a.min_rad, a.max_rad, a.rest_rad, a.sigma_rad) == pytest.approx((b.min_rad, b.max_rad, b.rest_rad, b.sigma_rad))
+        assert (a.min_rad, a.max_rad, a.rest_rad, a.sigma_rad) == pytest.approx(
+            (b.min_rad, b.max_rad, b.rest_rad, b.sigma_rad)
+        )
 
 
 @pytest.mark.parametrize(
@@ -108,7 +112,9 @@ def test_graph_alone_round_trips_and_keeps_sibling_order(tmp_path: Path) -> None
 
 
 def test_finding_models_explains_what_is_wrong(tmp_path: Path) -> None:
-    with pytest.raises(ModelError, match=r"no such file, and not a built-in model \(hand-right, hand-left, gripper, ball\)"):
+    with pytest.raises(
+        ModelError, match=r"no such file, and not a built-in model \(hand-right, hand-left, gripper, ball\)"
+    ):
         load_model("hand-middle")
     (tmp_path / "x.glb").write_bytes(b"not a glb")
     with pytest.raises(ModelError, match="no dof table 'x.dofs.toml' beside it"):

@@ -26,7 +26,9 @@ def _posed(model, q, method="linear"):  # type: ignore[no-untyped-def]
     kin = Kinematics(model)
     mesh = model.graph.node("tube_skin").mesh
     world = kin.world(np.asarray(q, dtype=float))
-    points, _ = skin_vertices(mesh.skin, mesh.vertices_m, skin_matrices(mesh.skin, world, kin.node_names), method=method)
+    points, _ = skin_vertices(
+        mesh.skin, mesh.vertices_m, skin_matrices(mesh.skin, world, kin.node_names), method=method
+    )
     return mesh, points[0]
 
 

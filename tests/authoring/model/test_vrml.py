@@ -88,7 +88,17 @@ def test_groups_use_instancing_primitives_and_several_shapes() -> None:
     Switch { whichChoice 1 choice [ Group { } DEF chosen Group { } ] }
     """
     graph = vrml_graph(parse_vrml(text))
-    assert graph.names == ("seg", "seg_shape0", "seg_shape1", "Transform_1", "seg_use2", "seg_use2_shape0", "seg_use2_shape1", "Switch_1", "chosen")
+    assert graph.names == (
+        "seg",
+        "seg_shape0",
+        "seg_shape1",
+        "Transform_1",
+        "seg_use2",
+        "seg_use2_shape0",
+        "seg_use2_shape1",
+        "Switch_1",
+        "chosen",
+    )
     cyl = graph.node("seg_shape0").mesh
     assert cyl is not None
     extent = cyl.vertices_m.max(axis=0) - cyl.vertices_m.min(axis=0)
@@ -104,9 +114,15 @@ def test_files_are_read_and_errors_name_the_line(tmp_path: Path) -> None:
         ("Transform { }", "expected the header '#VRML V2.0 utf8'"),
         ("#VRML V2.0 utf8\nPROTO Finger [ ] { Group { } }", "line 2: PROTO is outside the supported VRML subset"),
         ("#VRML V2.0 utf8\nTransform { children [ USE nothing ] }", "line 2: USE 'nothing' before any DEF"),
-        ("#VRML V2.0 utf8\nTransform {\n translation 1 2 }", "line 2: Transform.translation = \\[1.0, 2.0\\]: expected 3 numbers"),
+        (
+            "#VRML V2.0 utf8\nTransform {\n translation 1 2 }",
+            "line 2: Transform.translation = \\[1.0, 2.0\\]: expected 3 numbers",
+        ),
         ("#VRML V2.0 utf8\nTransform { translation 0 0 0", "unexpected end of file"),
-        ("#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] } coordIndex [ 0 1 2 ] } }", "index 1 but only 1 points"),
+        (
+            "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] } coordIndex [ 0 1 2 ] } }",
+            "index 1 but only 1 points",
+        ),
         ("#VRML V2.0 utf8\nWorldInfo { }", "no Transform, Group or Shape nodes found"),
         ("#VRML V2.0 utf8\nGroup { children [ ' ] }", "unexpected character"),
     ]

@@ -57,7 +57,17 @@ def tube_model(color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)) 
         Node(name="tube_skin", parent=None, mesh=mesh),
     ))  # fmt: skip
     dofs = (
-        Dof(name="bend_flexion", node="bend", axis=(1.0, 0.0, 0.0), min_rad=-2.0, max_rad=2.0, rest_rad=0.0, sigma_rad=1.0),
-        Dof(name="bend_twist", node="bend", axis=(0.0, 1.0, 0.0), min_rad=-3.2, max_rad=3.2, rest_rad=0.0, sigma_rad=1.0),
+        Dof(
+            name="bend_flexion",
+            node="bend",
+            axis=(1.0, 0.0, 0.0),
+            min_rad=-2.0,
+            max_rad=2.0,
+            rest_rad=0.0,
+            sigma_rad=1.0,
+        ),
+        Dof(
+            name="bend_twist", node="bend", axis=(0.0, 1.0, 0.0), min_rad=-3.2, max_rad=3.2, rest_rad=0.0, sigma_rad=1.0
+        ),
     )
     return Model(name="tube", graph=graph, dofs=DofTable(name="tube", dofs=dofs, tips=("tip",)))

@@ -29,8 +29,12 @@ def write_cameras(folder: Path, left: Camera, right: Camera) -> None:
 def write_sphere(folder: Path, name: str = "ball", radius_m: float = 0.005) -> Path:
     """`props/<name>.glb` with `props/<name>.dofs.toml` (a DOF table without DOFs): a rigid prop."""
     sphere = trimesh.creation.icosphere(subdivisions=3, radius=radius_m)
-    mesh = MeshData(vertices_m=np.asarray(sphere.vertices), faces=np.asarray(sphere.faces), color_rgba=(1.0, 1.0, 1.0, 1.0))
-    model = Model(name=name, graph=NodeGraph(nodes=(Node(name=name, parent=None, mesh=mesh),)), dofs=DofTable(name=name, dofs=()))
+    mesh = MeshData(
+        vertices_m=np.asarray(sphere.vertices), faces=np.asarray(sphere.faces), color_rgba=(1.0, 1.0, 1.0, 1.0)
+    )
+    model = Model(
+        name=name, graph=NodeGraph(nodes=(Node(name=name, parent=None, mesh=mesh),)), dofs=DofTable(name=name, dofs=())
+    )
     (folder / "props").mkdir(parents=True, exist_ok=True)
     glb, _ = save_model(model, folder / "props" / f"{name}.glb")
     return glb

@@ -24,7 +24,9 @@ POINTS = np.random.default_rng(3).uniform(-0.1, 0.1, (20, 3))
 def test_a_camera_drawn_at_half_size_projects_to_the_scaled_pixels() -> None:
     eye = eye_camera(CAMERA, (384, 144), "test")
     full = CAMERA.project(POINTS)
-    assert np.allclose(eye.project(POINTS), (full + 0.5) * 0.5 - 0.5, atol=1e-9)  # pixel centres scale about (-0.5, -0.5)
+    assert np.allclose(
+        eye.project(POINTS), (full + 0.5) * 0.5 - 0.5, atol=1e-9
+    )  # pixel centres scale about (-0.5, -0.5)
     assert eye.render_size == (384, 144) and not eye.has_distortion
 
 
@@ -105,6 +107,11 @@ def test_the_screen_box_holds_every_vertex_of_every_actor() -> None:
         assert box is not None
         seen += 1
         u0, v0, u1, v1 = box
-        assert np.all(uv[inside, 0] >= u0) and np.all(uv[inside, 0] <= u1) and np.all(uv[inside, 1] >= v0) and np.all(uv[inside, 1] <= v1)
+        assert (
+            np.all(uv[inside, 0] >= u0)
+            and np.all(uv[inside, 0] <= u1)
+            and np.all(uv[inside, 1] >= v0)
+            and np.all(uv[inside, 1] <= v1)
+        )
         assert (u1 - u0) * (v1 - v0) < 768 * 288  # and it is a real saving, not the whole image
     assert seen > 10

@@ -91,7 +91,8 @@ def _break(scene: Path, how: str) -> str:
 
 
 @pytest.mark.parametrize(
-    "how", ["unknown model", "missing camera", "dof outside its limits", "eye size of another aspect", "unreadable texture"]
+    "how",
+    ["unknown model", "missing camera", "dof outside its limits", "eye size of another aspect", "unreadable texture"],
 )
 def test_bad_input_is_one_line_naming_file_and_key_and_nothing_is_written(
     gl_ctx: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str], how: str
@@ -112,7 +113,10 @@ def test_the_command_line_says_what_is_missing(gl_ctx: Any, tmp_path: Path, caps
     for argv, message in (
         ((), "expected SCENE.toml"),
         ((str(scene),), "expected --catalog DIR and --id ID"),
-        ((str(scene), "--catalog", str(tmp_path / "c"), "--id", "x", "--frames", "3:9"), "--frames '3:9': expected A:B"),
+        (
+            (str(scene), "--catalog", str(tmp_path / "c"), "--id", "x", "--frames", "3:9"),
+            "--frames '3:9': expected A:B",
+        ),
         ((str(scene), "--catalog", str(tmp_path / "c"), "--id", "no spaces"), "id = 'no spaces': expected an id of"),
     ):
         status, _, err = _run(capsys, *argv)

@@ -58,7 +58,9 @@ def _spheres_scene(folder: Path, left: Camera, pixels: list[tuple[float, float]]
     actors = []
     for k, centre in enumerate(centres):
         write_pose(folder / f"s{k}.pose.json", centre)
-        actors.append(f'[[actor]]\nname = "s{k}"\nmodel = "props/ball.glb"\npose = "s{k}.pose.json"\nmaterial = {UNLIT_WHITE}\n')
+        actors.append(
+            f'[[actor]]\nname = "s{k}"\nmodel = "props/ball.glb"\npose = "s{k}.pose.json"\nmaterial = {UNLIT_WHITE}\n'
+        )
     text = (
         "schema_version = 1\n[output]\nfps = 50\nframes = 1\nbackground_rgb = [0.0, 0.0, 0.0]\n"
         f"[cameras]\n{CAMERAS}\n" + "".join(actors)
@@ -95,7 +97,9 @@ def test_sphere_centres_land_on_the_camera_models_projection(gl_ctx: Any, tmp_pa
 
 
 def _fields(camera: Camera) -> dict[str, Any]:
-    return {name: getattr(camera, name) for name in ("image_size", "fov_deg", "principal_point", "euler_deg", "position")}
+    return {
+        name: getattr(camera, name) for name in ("image_size", "fov_deg", "principal_point", "euler_deg", "position")
+    }
 
 
 DISPLAY = """[cameras.display]
@@ -163,7 +167,9 @@ def test_a_background_movie_is_drawn_behind_frame_for_frame(gl_ctx: Any, tmp_pat
         scene_dir, eye_size=(384, 144), cameras=CAMERAS, position_m=ball, frames=8,
         extra_output='background_stimulus = "rec"\nbackground_catalog = "../recording"',
     )  # fmt: skip
-    scene.write_text(scene.read_text(encoding="utf-8").replace("background_rgb = [0.0, 0.0, 0.0]\n", ""), encoding="utf-8")
+    scene.write_text(
+        scene.read_text(encoding="utf-8").replace("background_rgb = [0.0, 0.0, 0.0]\n", ""), encoding="utf-8"
+    )
     job = prepare(load_scene(scene))
     render_stimulus(job, catalog=tmp_path / "out", stimulus_id="over", frames=(2, 8))
     from authoring.media import open_movie
@@ -197,7 +203,10 @@ def test_a_rendered_stimulus_loads_in_the_presenter_each_eye_its_own_view(gl_ctx
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    shown = {eye: cv2.cvtColor(cv2.imread(str(shots / f"{eye}.png")), cv2.COLOR_BGR2RGB).astype(int) for eye in ("left", "right")}
+    shown = {
+        eye: cv2.cvtColor(cv2.imread(str(shots / f"{eye}.png")), cv2.COLOR_BGR2RGB).astype(int)
+        for eye in ("left", "right")
+    }
     left, right = (frame.astype(int) for frame in direct[3])
     assert shown["left"].shape == left.shape
     own = [np.abs(shown["left"] - left).mean(), np.abs(shown["right"] - right).mean()]

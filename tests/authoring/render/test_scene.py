@@ -31,7 +31,10 @@ def test_the_example_scene_reads_with_its_paths_beside_it(tmp_path: Path) -> Non
     scene = load_scene(write_example_scene(tmp_path, frames=10))
     assert scene.cameras is not None and scene.cameras.left == tmp_path / "left.cam.json"
     assert [a.name for a in scene.actors] == ["hand", "ball"]
-    assert scene.actors[0].animation == tmp_path / "grasp.anim.json" and scene.actors[1].pose == tmp_path / "ball.pose.json"
+    assert (
+        scene.actors[0].animation == tmp_path / "grasp.anim.json"
+        and scene.actors[1].pose == tmp_path / "ball.pose.json"
+    )
     assert scene.actors[1].material.base_rgb == (0.35, 0.55, 0.85) and scene.actors[1].material.roughness == 0.4
     assert scene.output.eye_size == (768, 288) and scene.output.msaa == 4 and scene.output.codec == "mjpeg"
     assert scene.output.fps is None and scene.output.frames is None  # taken from the animation
@@ -82,24 +85,59 @@ label = "slow"
     [
         (("[[actor]]", "[output]\nfsp = 50\n[[actor]]"), r"\[output\]: unknown key 'fsp'"),
         (("[[actor]]", "[output]\nmsaa = 3\n[[actor]]"), r"\[output\] msaa = 3: expected 1, 2 or 4"),
-        (("[[actor]]", "[output]\ncodec = \"vp9\"\n[[actor]]"), r"codec = 'vp9': expected one of mjpeg, ffv1, h264"),
-        (("[[actor]]", "[output]\neye_size = [4, 4]\n[[actor]]"), r"eye_size = \[4, 4\]: expected \[width, height\], each from 8"),
+        (("[[actor]]", '[output]\ncodec = "vp9"\n[[actor]]'), r"codec = 'vp9': expected one of mjpeg, ffv1, h264"),
+        (
+            ("[[actor]]", "[output]\neye_size = [4, 4]\n[[actor]]"),
+            r"eye_size = \[4, 4\]: expected \[width, height\], each from 8",
+        ),
         (("[[actor]]", "[output]\nfps = 0\n[[actor]]"), r"fps = 0: expected a frame rate from 1 to 1000"),
-        (("[[actor]]", "[output]\nbackground_rgb = [2, 0, 0]\n[[actor]]"), r"background_rgb = \[2, 0, 0\]: expected \[red, green, blue\], each from 0 to 1"),
-        (("[[actor]]", "[output]\nbackground_rgb = [0, 0, 0]\nbackground_stimulus = \"rec\"\n[[actor]]"), "choose one background"),
-        (("[[actor]]", "[output]\nbackground_layout = \"side-by-side\"\n[[actor]]"), "background_layout = 'side-by-side': expected no background_layout without background_stimulus"),
-        (('animation = "a.json"', 'animation = "a.json"\npose = "p.json"'), r"\[actor #1\]: expected exactly one of animation"),
+        (
+            ("[[actor]]", "[output]\nbackground_rgb = [2, 0, 0]\n[[actor]]"),
+            r"background_rgb = \[2, 0, 0\]: expected \[red, green, blue\], each from 0 to 1",
+        ),
+        (
+            ("[[actor]]", '[output]\nbackground_rgb = [0, 0, 0]\nbackground_stimulus = "rec"\n[[actor]]'),
+            "choose one background",
+        ),
+        (
+            ("[[actor]]", '[output]\nbackground_layout = "side-by-side"\n[[actor]]'),
+            "background_layout = 'side-by-side': expected no background_layout without background_stimulus",
+        ),
+        (
+            ('animation = "a.json"', 'animation = "a.json"\npose = "p.json"'),
+            r"\[actor #1\]: expected exactly one of animation",
+        ),
         (('animation = "a.json"', ""), r"\[actor #1\]: expected exactly one of animation"),
-        (('model = "hand-right"', 'model = "hand-right"\nmaterial = { roughness = 2 }'), r"\[actor #1.material\] roughness = 2: expected a finite number in \[0, 1\]"),
-        (('model = "hand-right"', 'model = "hand-right"\nmaterial = { shading = "glossy" }'), "shading = 'glossy': expected one of lit, unlit"),
-        (('model = "hand-right"', 'model = "hand-right"\nskinning = "dqs"'), r"\[actor #1\] skinning = 'dqs': expected one of linear, dual-quaternion"),
-        (('right = "r.json"', 'right = "r.json"\n[cameras.display]\ninterocular_m = 0.06'), r"\[cameras\]: expected either left and right"),
-        (('right = "r.json"', 'right = "r.json"\nnear_m = 5\nfar_m = 1'), r"\[cameras\] near_m = 5: expected a distance less than far_m = 1"),
+        (
+            ('model = "hand-right"', 'model = "hand-right"\nmaterial = { roughness = 2 }'),
+            r"\[actor #1.material\] roughness = 2: expected a finite number in \[0, 1\]",
+        ),
+        (
+            ('model = "hand-right"', 'model = "hand-right"\nmaterial = { shading = "glossy" }'),
+            "shading = 'glossy': expected one of lit, unlit",
+        ),
+        (
+            ('model = "hand-right"', 'model = "hand-right"\nskinning = "dqs"'),
+            r"\[actor #1\] skinning = 'dqs': expected one of linear, dual-quaternion",
+        ),
+        (
+            ('right = "r.json"', 'right = "r.json"\n[cameras.display]\ninterocular_m = 0.06'),
+            r"\[cameras\]: expected either left and right",
+        ),
+        (
+            ('right = "r.json"', 'right = "r.json"\nnear_m = 5\nfar_m = 1'),
+            r"\[cameras\] near_m = 5: expected a distance less than far_m = 1",
+        ),
         (("schema_version = 1", "schema_version = 2"), "schema_version = 2: expected 1"),
-        (("[[actor]]", "[variant]\nnested = { a = 1 }\n[[actor]]"), r"\[variant\] nested = .*: expected a string, a number or a boolean"),
+        (
+            ("[[actor]]", "[variant]\nnested = { a = 1 }\n[[actor]]"),
+            r"\[variant\] nested = .*: expected a string, a number or a boolean",
+        ),
     ],
 )
-def test_bad_keys_are_refused_naming_file_section_and_key(tmp_path: Path, change: tuple[str, str], message: str) -> None:
+def test_bad_keys_are_refused_naming_file_section_and_key(
+    tmp_path: Path, change: tuple[str, str], message: str
+) -> None:
     path = _scene(tmp_path, BASE.replace(*change, 1))
     with pytest.raises(RenderError, match=message) as caught:
         load_scene(path)
@@ -107,11 +145,13 @@ def test_bad_keys_are_refused_naming_file_section_and_key(tmp_path: Path, change
 
 
 def test_a_scene_needs_cameras_and_actors_with_unique_names(tmp_path: Path) -> None:
-    no_cameras = "schema_version = 1\n[[actor]]\nmodel = \"ball\"\npose = \"p.json\"\n"
+    no_cameras = 'schema_version = 1\n[[actor]]\nmodel = "ball"\npose = "p.json"\n'
     with pytest.raises(RenderError, match=r"missing key 'cameras'"):
         load_scene(_scene(tmp_path, no_cameras))
     no_actor = BASE.split("[[actor]]")[0]
-    with pytest.raises(RenderError, match=r"missing key 'actor'; expected an array of 1 to 64 items, each an \[\[actor\]\] table"):
+    with pytest.raises(
+        RenderError, match=r"missing key 'actor'; expected an array of 1 to 64 items, each an \[\[actor\]\] table"
+    ):
         load_scene(_scene(tmp_path, no_actor))
     twice = BASE + '[[actor]]\nmodel = "hand-right"\npose = "p.json"\n'
     with pytest.raises(RenderError, match=r"\[actor #2\] name = 'hand-right': expected a unique actor name"):

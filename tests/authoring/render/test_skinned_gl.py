@@ -54,10 +54,18 @@ def _baked(model: Model, dofs: dict[str, float], method: str, root: dict[str, An
     assert mesh is not None and mesh.skin is not None
     world_from_model = None if root is None else rigid_transform(root["position"], root["quaternion"])
     world = kin.world(model.dofs.vector(dofs), world_from_model)
-    points, _ = skin_vertices(mesh.skin, mesh.vertices_m, skin_matrices(mesh.skin, world, kin.node_names), method=method)  # type: ignore[arg-type]
+    points, _ = skin_vertices(
+        mesh.skin, mesh.vertices_m, skin_matrices(mesh.skin, world, kin.node_names), method=method
+    )  # type: ignore[arg-type]
     # texture coordinates keep the renderer from splitting the caps' edges (the skinned path keeps them smooth)
-    baked = MeshData(vertices_m=points[0], faces=mesh.faces, color_rgba=mesh.color_rgba, uv=np.zeros((len(points[0]), 2)))
-    return Model(name="baked", graph=NodeGraph(nodes=(Node(name="baked", parent=None, mesh=baked),)), dofs=DofTable(name="baked", dofs=()))
+    baked = MeshData(
+        vertices_m=points[0], faces=mesh.faces, color_rgba=mesh.color_rgba, uv=np.zeros((len(points[0]), 2))
+    )
+    return Model(
+        name="baked",
+        graph=NodeGraph(nodes=(Node(name="baked", parent=None, mesh=baked),)),
+        dofs=DofTable(name="baked", dofs=()),
+    )
 
 
 def _render(scene: Path) -> tuple[np.ndarray, np.ndarray]:

@@ -35,8 +35,12 @@ class SyntheticMovie:
     """Frames 0..n-1 of both eyes; ``jumps`` adds an extra image shift (px) to one eye from a frame on;
     ``occlude`` hides the feature behind another textured patch in one eye at one frame."""
 
-    def __init__(self, n_frames: int = 12, jumps: dict[tuple[Eye, int], tuple[float, float]] | None = None,
-                 occlude: tuple[Eye, int] | None = None) -> None:
+    def __init__(
+        self,
+        n_frames: int = 12,
+        jumps: dict[tuple[Eye, int], tuple[float, float]] | None = None,
+        occlude: tuple[Eye, int] | None = None,
+    ) -> None:
         self.cameras: tuple[Camera, Camera] = rig(0)
         self.n_frames = n_frames
         self._jumps = jumps or {}
@@ -59,8 +63,13 @@ class SyntheticMovie:
     def gray(self, frame: int, eye: Eye) -> NDArray[np.uint8]:
         dx, dy = self.shift(frame, eye)
         w, h = IMAGE_SIZE
-        image = cv2.warpAffine(self._textures[eye], np.array([[1.0, 0.0, dx], [0.0, 1.0, dy]]), (w, h),
-                               flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+        image = cv2.warpAffine(
+            self._textures[eye],
+            np.array([[1.0, 0.0, dx], [0.0, 1.0, dy]]),
+            (w, h),
+            flags=cv2.INTER_CUBIC,
+            borderMode=cv2.BORDER_REFLECT,
+        )
         if self._occlude == (eye, frame):
             # Another textured object, 121 px square, passes in front of the feature.
             u, v = np.round(self.true_uv(frame, eye)).astype(int)

@@ -34,8 +34,24 @@ def _mark_all(project: Path) -> None:
         xyz = trajectory(np.array([float(f)]))
         for eye, cam in (("left", left), ("right", right)):
             u, v = cam.project(xyz)[0]
-            assert main(["features", "mark", str(project), "index_tip", "--frame", str(f), "--eye", eye,
-                         "--uv", repr(float(u)), repr(float(v))]) == 0
+            assert (
+                main(
+                    [
+                        "features",
+                        "mark",
+                        str(project),
+                        "index_tip",
+                        "--frame",
+                        str(f),
+                        "--eye",
+                        eye,
+                        "--uv",
+                        repr(float(u)),
+                        repr(float(v)),
+                    ]
+                )
+                == 0
+            )
 
 
 def test_mark_list_and_sample_csv(tmp_path: Path, cameras: tuple[str, str], capsys: pytest.CaptureFixture[str]) -> None:
@@ -46,14 +62,34 @@ def test_mark_list_and_sample_csv(tmp_path: Path, cameras: tuple[str, str], caps
     listing = capsys.readouterr().out
     assert "index_tip: 6 marks (0 untrusted), spline pchip" in listing and listing.count("xyz [") == 3
     out = tmp_path / "traj.csv"
-    assert main(["features", "sample", str(project), "--left", cameras[0], "--right", cameras[1],
-                 "--frames", "0:30:0.5", "--fps", "50", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "features",
+                "sample",
+                str(project),
+                "--left",
+                cameras[0],
+                "--right",
+                cameras[1],
+                "--frames",
+                "0:30:0.5",
+                "--fps",
+                "50",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     with out.open(newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 61 and rows[0]["feature"] == "index_tip"
     at = {float(r["frame"]): r for r in rows}
     for f in MARKED:
-        np.testing.assert_allclose([float(at[f][k]) for k in ("x_m", "y_m", "z_m")], trajectory(np.array([float(f)]))[0], atol=1e-6)
+        np.testing.assert_allclose(
+            [float(at[f][k]) for k in ("x_m", "y_m", "z_m")], trajectory(np.array([float(f)]))[0], atol=1e-6
+        )
         assert at[f]["is_mark"] == "1"
     assert float(at[20.0]["t_s"]) == pytest.approx(0.4)
     assert at[30.0]["extrapolated"] == "1" and at[20.0]["extrapolated"] == "0"
@@ -73,7 +109,9 @@ def test_sample_json_with_the_project_cameras_and_a_spline_choice(tmp_path: Path
     assert feature["spline"] == "makima" and obj["fps"] is None
     assert feature["samples"]["frames"] == list(map(float, range(26)))  # the marked range by default
     assert feature["marks_3d"]["frames"] == list(MARKED)
-    np.testing.assert_allclose(feature["samples"]["uv_left_px"][10], left.project(trajectory(np.array([10.0])))[0], atol=1e-6)
+    np.testing.assert_allclose(
+        feature["samples"]["uv_left_px"][10], left.project(trajectory(np.array([10.0])))[0], atol=1e-6
+    )
 
 
 def test_unmark_and_import(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -90,7 +128,9 @@ def test_unmark_and_import(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert "uv = [5]: expected [u, v]" in capsys.readouterr().err
 
 
-def test_propagate_from_image_folders(tmp_path: Path, cameras: tuple[str, str], capsys: pytest.CaptureFixture[str]) -> None:
+def test_propagate_from_image_folders(
+    tmp_path: Path, cameras: tuple[str, str], capsys: pytest.CaptureFixture[str]
+) -> None:
     movie = SyntheticMovie(n_frames=8, jumps={("right", 6): (0.0, 5.0)})
     for eye in ("left", "right"):
         (tmp_path / eye).mkdir()
@@ -101,9 +141,29 @@ def test_propagate_from_image_folders(tmp_path: Path, cameras: tuple[str, str], 
         u, v = movie.true_uv(0, eye)  # type: ignore[arg-type]
         main(["features", "mark", str(project), "index_tip", "--frame", "0", "--eye", eye, "--uv", str(u), str(v)])
     capsys.readouterr()
-    assert main(["features", "propagate", str(project), "index_tip", "--from", "0", "--to", "7",
-                 "--left-frames", str(tmp_path / "left"), "--right-frames", str(tmp_path / "right"),
-                 "--left", cameras[0], "--right", cameras[1]]) == 0
+    assert (
+        main(
+            [
+                "features",
+                "propagate",
+                str(project),
+                "index_tip",
+                "--from",
+                "0",
+                "--to",
+                "7",
+                "--left-frames",
+                str(tmp_path / "left"),
+                "--right-frames",
+                str(tmp_path / "right"),
+                "--left",
+                cameras[0],
+                "--right",
+                cameras[1],
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "propagated index_tip to 6 frame(s) 1..6; untrusted: [6] (epipolar distance" in out
     marks = projects.load(project).marks
@@ -117,7 +177,9 @@ def test_propagate_in_a_recorded_stereo_movie(
     tmp_path: Path, cameras: tuple[str, str], capsys: pytest.CaptureFixture[str], layout: str
 ) -> None:
     movie = SyntheticMovie(n_frames=8, jumps={("right", 6): (0.0, 5.0)})
-    frames = {eye: [cv2.cvtColor(movie.gray(f, eye), cv2.COLOR_GRAY2RGB) for f in range(8)] for eye in ("left", "right")}  # type: ignore[arg-type]
+    frames = {
+        eye: [cv2.cvtColor(movie.gray(f, eye), cv2.COLOR_GRAY2RGB) for f in range(8)] for eye in ("left", "right")
+    }  # type: ignore[arg-type]
     catalog = tmp_path / "catalog"
     write_stimulus(catalog, "recording", frames["left"], frames["right"], fps=50, layout=layout,  # type: ignore[arg-type]
                    encoding=Encoding(codec="ffv1", pix_fmt="yuv444p"), catalog=catalog)  # fmt: skip
@@ -153,17 +215,53 @@ def test_propagate_needs_one_frame_source(tmp_path: Path, capsys: pytest.Capture
 
 @pytest.mark.parametrize(
     ("argv", "message"),
-    [(["sample", "{p}", "--out", "{t}/x.csv"], "no left camera: calibrate it into the project"),
-     (["sample", "{p}", "--out", "{t}/x.txt", "--left", "{t}/l.json", "--right", "{t}/r.json"], "suffix '.txt': expected .csv or .json"),
-     (["sample", "{p}", "--out", "{t}/x.csv", "--frames", "5:1", "--left", "{t}/l.json", "--right", "{t}/r.json"],
-      "--frames '5:1': expected START:STOP"),
-     (["sample", "{p}", "--out", "{t}/x.csv", "--feature", "thumb", "--left", "{t}/l.json", "--right", "{t}/r.json"],
-      "feature 'thumb': no trusted marks"),
-     (["propagate", "{p}", "index_tip", "--from", "3", "--to", "5", "--left-frames", "{t}", "--right-frames", "{t}"],
-      "'index_tip' is not marked at frame 3: mark it first"),
-     (["list", "{t}/missing.json"], "reading project file")],
+    [
+        (["sample", "{p}", "--out", "{t}/x.csv"], "no left camera: calibrate it into the project"),
+        (
+            ["sample", "{p}", "--out", "{t}/x.txt", "--left", "{t}/l.json", "--right", "{t}/r.json"],
+            "suffix '.txt': expected .csv or .json",
+        ),
+        (
+            ["sample", "{p}", "--out", "{t}/x.csv", "--frames", "5:1", "--left", "{t}/l.json", "--right", "{t}/r.json"],
+            "--frames '5:1': expected START:STOP",
+        ),
+        (
+            [
+                "sample",
+                "{p}",
+                "--out",
+                "{t}/x.csv",
+                "--feature",
+                "thumb",
+                "--left",
+                "{t}/l.json",
+                "--right",
+                "{t}/r.json",
+            ],
+            "feature 'thumb': no trusted marks",
+        ),
+        (
+            [
+                "propagate",
+                "{p}",
+                "index_tip",
+                "--from",
+                "3",
+                "--to",
+                "5",
+                "--left-frames",
+                "{t}",
+                "--right-frames",
+                "{t}",
+            ],
+            "'index_tip' is not marked at frame 3: mark it first",
+        ),
+        (["list", "{t}/missing.json"], "reading project file"),
+    ],
 )
-def test_refusals(tmp_path: Path, cameras: tuple[str, str], capsys: pytest.CaptureFixture[str], argv: list[str], message: str) -> None:
+def test_refusals(
+    tmp_path: Path, cameras: tuple[str, str], capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
     project = tmp_path / "p.json"
     _mark_all(project)
     capsys.readouterr()

@@ -83,9 +83,11 @@ def test_refusals() -> None:
 def test_marks_that_meet_behind_the_cameras_are_refused() -> None:
     left, right = rig(0)
     behind = np.array([[0.0, 0.05, 2.0]])  # the cameras sit at z ~ 0.8 looking towards -z
-    marks = MarkSet(marks=tuple(
-        Mark(feature="index_tip", frame=3, eye=eye, uv=tuple(cam.project(behind)[0]))  # type: ignore[arg-type]
-        for eye, cam in (("left", left), ("right", right))
-    ))
+    marks = MarkSet(
+        marks=tuple(
+            Mark(feature="index_tip", frame=3, eye=eye, uv=tuple(cam.project(behind)[0]))  # type: ignore[arg-type]
+            for eye, cam in (("left", left), ("right", right))
+        )
+    )
     with pytest.raises(TrackingError, match="feature 'index_tip' frame 3: the marks triangulate behind a camera"):
         feature_points(marks, "index_tip", left, right)

@@ -14,8 +14,12 @@ def _mark(frame: int, eye: str = "left", feature: str = "index_tip", uv: tuple[f
 
 def test_mark_set_sorts_replaces_and_removes() -> None:
     marks = MarkSet(marks=(_mark(5), _mark(2, "right"), _mark(2), _mark(1, feature="thumb_tip")))
-    assert [m.key for m in marks.marks] == [("index_tip", 2, "left"), ("index_tip", 2, "right"),
-                                            ("index_tip", 5, "left"), ("thumb_tip", 1, "left")]
+    assert [m.key for m in marks.marks] == [
+        ("index_tip", 2, "left"),
+        ("index_tip", 2, "right"),
+        ("index_tip", 5, "left"),
+        ("thumb_tip", 1, "left"),
+    ]
     assert marks.features() == ("index_tip", "thumb_tip")
     replaced = marks.with_marks([_mark(5, uv=(9.0, 9.0))])
     assert replaced.get("index_tip", 5, "left").uv == (9.0, 9.0)  # type: ignore[union-attr]
@@ -33,11 +37,14 @@ def test_two_marks_at_one_key_are_refused() -> None:
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"frame": -1}, "frame = -1: expected an integer >= 0"), ({"frame": 1.5}, "frame = 1.5"),
-     ({"eye": "middle"}, "eye = 'middle': expected left or right"),
-     ({"uv": (1.0, float("nan"))}, "expected two finite numbers"),
-     ({"source": "guess"}, "source = 'guess': expected one of manual, lk"),
-     ({"feature": "9tip"}, "feature name '9tip'")],
+    [
+        ({"frame": -1}, "frame = -1: expected an integer >= 0"),
+        ({"frame": 1.5}, "frame = 1.5"),
+        ({"eye": "middle"}, "eye = 'middle': expected left or right"),
+        ({"uv": (1.0, float("nan"))}, "expected two finite numbers"),
+        ({"source": "guess"}, "source = 'guess': expected one of manual, lk"),
+        ({"feature": "9tip"}, "feature name '9tip'"),
+    ],
 )
 def test_invalid_marks_are_refused(kwargs: dict[str, object], message: str) -> None:
     base: dict[str, object] = {"feature": "index_tip", "frame": 0, "eye": "left", "uv": (1.0, 2.0)}

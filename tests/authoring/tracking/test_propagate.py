@@ -65,8 +65,15 @@ def test_a_right_track_off_the_epipolar_line_is_flagged() -> None:
 
 def test_keep_going_flags_and_continues() -> None:
     movie = SyntheticMovie(n_frames=8, jumps={("right", 3): (0.0, 4.0)})
-    marks = propagate_mark("index_tip", 0, _start(movie), 7, movie, cameras=movie.cameras,  # type: ignore[arg-type]
-                           options=PropagationOptions(stop_at_untrusted=False))
+    marks = propagate_mark(
+        "index_tip",
+        0,
+        _start(movie),
+        7,
+        movie,
+        cameras=movie.cameras,  # type: ignore[arg-type]
+        options=PropagationOptions(stop_at_untrusted=False),
+    )
     assert max(m.frame for m in marks) == 7
     assert {m.frame for m in marks if not m.trusted} == {3, 4, 5, 6, 7}
 
@@ -74,19 +81,28 @@ def test_keep_going_flags_and_continues() -> None:
 def _fake_tracker(result_uv: tuple[float, float], ok: bool, fb: float):  # type: ignore[no-untyped-def]
     def tracker(prev, nxt, uv):  # type: ignore[no-untyped-def]
         return np.array([result_uv]), np.array([ok]), np.array([fb])
+
     return tracker
 
 
 @pytest.mark.parametrize(
     ("result", "ok", "fb", "note"),
-    [((100.0, 100.0), False, np.inf, "optical flow lost the point"),
-     ((2000.0, 100.0), True, 0.0, "tracked point [2000.0, 100.0] left the image"),
-     ((100.0, 100.0), True, 3.5, "forward-backward error 3.50 px > 1 px")],
+    [
+        ((100.0, 100.0), False, np.inf, "optical flow lost the point"),
+        ((2000.0, 100.0), True, 0.0, "tracked point [2000.0, 100.0] left the image"),
+        ((100.0, 100.0), True, 3.5, "forward-backward error 3.50 px > 1 px"),
+    ],
 )
 def test_each_check_flags_with_its_reason(result: tuple[float, float], ok: bool, fb: float, note: str) -> None:
     movie = SyntheticMovie(n_frames=3)
-    marks = propagate_mark("index_tip", 0, {"left": (100.0, 100.0)}, 2, movie,  # type: ignore[arg-type]
-                           tracker=_fake_tracker(result, ok, fb))
+    marks = propagate_mark(
+        "index_tip",
+        0,
+        {"left": (100.0, 100.0)},
+        2,
+        movie,  # type: ignore[arg-type]
+        tracker=_fake_tracker(result, ok, fb),
+    )
     assert len(marks) == 1 and not marks[0].trusted and marks[0].note == note
     assert all(np.isfinite(marks[0].uv))
 

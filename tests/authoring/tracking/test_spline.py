@@ -65,11 +65,13 @@ def test_one_and_two_marks() -> None:
 
 @pytest.mark.parametrize(
     ("frames", "xyz", "kind", "message"),
-    [([0.0, 0.0], XYZ[:2], "makima", "must be strictly increasing"),
-     ([0.0, 1.0], XYZ[:3], "makima", r"expected at least one point, \(M, 3\)"),
-     ([], np.zeros((0, 3)), "makima", "expected at least one point"),
-     ([0.0, np.nan], XYZ[:2], "makima", "must be finite"),
-     ([0.0, 1.0], XYZ[:2], "bezier", "spline kind = 'bezier': expected one of pchip, makima, cubic, linear")],
+    [
+        ([0.0, 0.0], XYZ[:2], "makima", "must be strictly increasing"),
+        ([0.0, 1.0], XYZ[:3], "makima", r"expected at least one point, \(M, 3\)"),
+        ([], np.zeros((0, 3)), "makima", "expected at least one point"),
+        ([0.0, np.nan], XYZ[:2], "makima", "must be finite"),
+        ([0.0, 1.0], XYZ[:2], "bezier", "spline kind = 'bezier': expected one of pchip, makima, cubic, linear"),
+    ],
 )
 def test_refusals(frames: list[float], xyz: np.ndarray, kind: str, message: str) -> None:
     with pytest.raises(TrackingError, match=message):

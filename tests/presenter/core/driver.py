@@ -29,9 +29,7 @@ class Step:
         return [event for event in self.events if isinstance(event, kind)]
 
 
-def make_core(
-    *stimuli: StimulusInfo, refresh_hz: float = REFRESH_HZ, allow_resample: bool = False
-) -> PresenterCore:
+def make_core(*stimuli: StimulusInfo, refresh_hz: float = REFRESH_HZ, allow_resample: bool = False) -> PresenterCore:
     """A core with these stimuli resident."""
     core = PresenterCore(CoreConfig(refresh_hz=refresh_hz, allow_resample=allow_resample))
     for info in stimuli:

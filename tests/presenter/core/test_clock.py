@@ -3,6 +3,8 @@ and the `at` rule of VsyncTarget."""
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from presenter.core import CoreError, PacedClock, VirtualClock, VsyncTarget
@@ -89,7 +91,7 @@ def test_paced_clock_sleeps_to_the_next_boundary_and_counts_vsyncs() -> None:
         flips.append(clock.swap())
     assert [f.vsync for f in flips] == [1, 2, 3, 4]
     assert [f.t_flip for f in flips] == [100.0 + k * clock.period_s for k in range(1, 5)]
-    assert all(b.t_flip > a.t_flip for a, b in zip(flips, flips[1:]))
+    assert all(b.t_flip > a.t_flip for a, b in itertools.pairwise(flips))
     assert all(s > 0 for s in fake.sleeps)
 
 
@@ -151,6 +153,6 @@ def test_vsync_for_picks_the_nearest_vsync_to_at() -> None:
 def test_paced_clock_on_the_real_monotonic_clock_counts_increasing_vsyncs() -> None:
     clock = PacedClock(1000.0)  # 1 ms periods keep this fast; no time is asserted, only order
     flips = [clock.swap() for _ in range(3)]
-    assert all(b.vsync is not None and a.vsync is not None and b.vsync > a.vsync for a, b in zip(flips, flips[1:]))
-    assert all(b.t_flip > a.t_flip for a, b in zip(flips, flips[1:]))
+    assert all(b.vsync is not None and a.vsync is not None and b.vsync > a.vsync for a, b in itertools.pairwise(flips))
+    assert all(b.t_flip > a.t_flip for a, b in itertools.pairwise(flips))
     assert clock.now() >= flips[-1].t_flip

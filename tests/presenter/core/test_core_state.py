@@ -233,4 +233,3 @@ def test_unload_frees_a_held_stimulus_and_blanks() -> None:
     core.unload("grasp")
     assert refresh(core, clock).plan.content == "blank"
     assert core.status().holding_stimulus_id is None
-

@@ -17,9 +17,7 @@ GRASP = StimulusInfo(stimulus_id="grasp", frame_count=10, fps=30.0)  # held 2 re
 P = 1 / 60
 
 
-def _start(
-    clock: VirtualClock, idle: int = 3, trial_id: str | int = "t1", **arm: Any
-) -> tuple[PresenterCore, Step]:
+def _start(clock: VirtualClock, idle: int = 3, trial_id: str | int = "t1", **arm: Any) -> tuple[PresenterCore, Step]:
     """A core with GRASP armed as `trial_id` after `idle` blank refreshes; returns (core, last idle step)."""
     core = make_core(GRASP)
     steps = run(core, clock, idle)
@@ -81,7 +79,11 @@ def test_play_at_starts_exactly_on_the_vsync_for_that_time(ahead: int, offset: f
     at = clock.vsync_time(target) + offset * P  # within half a period of vsync `target`
     clock.advance(0.3 * P)
     result = core.play("t1", t_received=clock.now(), next_vsync=clock.next_vsync(), at=at)
-    assert (result.target_vsync, result.t_target, result.late) == (target, pytest.approx(clock.vsync_time(target)), False)
+    assert (result.target_vsync, result.t_target, result.late) == (
+        target,
+        pytest.approx(clock.vsync_time(target)),
+        False,
+    )
     steps = run(core, clock, ahead + 1)
     assert all(s.plan.content == "blank" for s in steps[: ahead - 1])  # nothing before the onset
     assert core.state == "playing"

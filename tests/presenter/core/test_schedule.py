@@ -43,7 +43,9 @@ def test_a_non_integer_ratio_is_refused_with_the_figures() -> None:
         "a stimulus whose fps divides 60 Hz (e.g. 60, 30, 20, 15 fps), a display whose refresh is a multiple "
         "of the fps, or `allow_resample = true` in the rig file's [display] table"
     )
-    assert str(info.value) == f"stimulus 'grasp' at 24 fps on a 60 Hz display: 2.5 refreshes per frame; allowed: {allowed}"
+    assert (
+        str(info.value) == f"stimulus 'grasp' at 24 fps on a 60 Hz display: 2.5 refreshes per frame; allowed: {allowed}"
+    )
     assert info.value.code == "bad_rate"
     assert (info.value.field, info.value.allowed) == ("[display] allow_resample", allowed)  # the error reply's
 

@@ -66,7 +66,12 @@ def test_spanning_dual_projector_and_odd_row_parity(tagged_output: OffscreenOutp
     spanning = CompositorSettings(mode="dual-projector", dual_projector="spanning", size_px=SIZE)
     _check(tagged_output, spanning, "rgb", (1, 2))
     _check(tagged_output, CompositorSettings(mode="row-interleaved", left_row_parity="odd", size_px=SIZE), "rgb", (3,))
-    _check(tagged_output, CompositorSettings(mode="column-interleaved", left_column_parity="odd", size_px=SIZE), "rgb", (2,))
+    _check(
+        tagged_output,
+        CompositorSettings(mode="column-interleaved", left_column_parity="odd", size_px=SIZE),
+        "rgb",
+        (2,),
+    )
     _check(tagged_output, CompositorSettings(mode="checkerboard", left_cell_parity="odd", size_px=SIZE), "rgb", (1,))
     for variant in ("green-magenta", "green-magenta-dubois", "amber-blue", "amber-blue-dubois", "red-cyan"):
         _check(tagged_output, CompositorSettings(mode="anaglyph", anaglyph=variant, size_px=SIZE), "yuv", (4,))
@@ -177,7 +182,11 @@ DUBOIS = {
     "amber-blue-dubois": ([[1.062, -0.205, 0.299], [-0.026, 0.908, 0.068], [-0.038, -0.173, 0.022]],
                           [[-0.016, -0.123, -0.017], [0.006, 0.062, -0.017], [0.094, 0.185, 0.911]]),
 }  # fmt: skip
-PLAIN = {"red-cyan": ((1, 0, 0), (0, 1, 1)), "green-magenta": ((0, 1, 0), (1, 0, 1)), "amber-blue": ((1, 1, 0), (0, 0, 1))}
+PLAIN = {
+    "red-cyan": ((1, 0, 0), (0, 1, 1)),
+    "green-magenta": ((0, 1, 0), (1, 0, 1)),
+    "amber-blue": ((1, 1, 0), (0, 0, 1)),
+}
 
 
 @pytest.mark.gl

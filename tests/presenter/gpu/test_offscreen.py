@@ -59,4 +59,3 @@ def test_missing_gl_is_one_clear_message_with_the_apt_command(variable: str, val
     assert done.returncode == 0, done.stderr
     assert meaning in done.stdout
     assert "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri" in done.stdout
-

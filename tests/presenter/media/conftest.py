@@ -41,7 +41,13 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> Written:
     left, right = make_stereo_frames(FRAMES, *SIZE)
     for name, (layout, options) in LAYOUTS.items():
         write_stimulus(
-            folder, name, list(left), list(right), fps=25, layout=layout, **options  # type: ignore[arg-type]
+            folder,
+            name,
+            list(left),
+            list(right),
+            fps=25,
+            layout=layout,
+            **options,  # type: ignore[arg-type]
         )
     write_stimulus(folder, "swapped", list(left), list(right), fps=25, layout="side-by-side", swap_eyes=True)
     write_stimulus(folder, "x264", list(left), list(right), fps=25, encoding=Encoding(codec="h264"))

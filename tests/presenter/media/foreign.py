@@ -83,7 +83,11 @@ def two_streams(path: Path, titles: tuple[str, str], *, right_first: bool, size:
                 codec: str = "mjpeg", pix_fmt: str = "yuvj420p") -> Path:  # fmt: skip
     """Two streams, each one eye's frames, titled `titles` (in stream order), the right eye first if asked."""
     pairs = eye_pairs(size)
-    eyes = [[p[1] for p in pairs], [p[0] for p in pairs]] if right_first else [[p[0] for p in pairs], [p[1] for p in pairs]]
+    eyes = (
+        [[p[1] for p in pairs], [p[0] for p in pairs]]
+        if right_first
+        else [[p[0] for p in pairs], [p[1] for p in pairs]]
+    )
     streams = [(frames, {"title": title} if title else {}) for frames, title in zip(eyes, titles, strict=True)]
     return _encode(path, streams, codec=codec, pix_fmt=pix_fmt)
 

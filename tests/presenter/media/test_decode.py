@@ -127,7 +127,12 @@ def test_a_frame_range_is_decoded_alone_each_eye_its_own_frame(written: Written,
             rgb = frame.planes[0] if len(frame.planes) == 1 else _rgb(frame.planes)
             tag = decode_tag(rgb)
             got.append((frame.eye, frame.index, tag.eye, tag.index))
-        assert sorted(got) == [("left", 0, "left", 3), ("left", 1, "left", 4), ("right", 0, "right", 3), ("right", 1, "right", 4)]
+        assert sorted(got) == [
+            ("left", 0, "left", 3),
+            ("left", 1, "left", 4),
+            ("right", 0, "right", 3),
+            ("right", 1, "right", 4),
+        ]
         assert decoder.finished
     finally:
         decoder.close()

@@ -62,8 +62,10 @@ MOVIES: dict[str, tuple[Callable[[Path], Path], str]] = {
     "untitled": (lambda p: two_streams(p / "d.mkv", ("", ""), right_first=False), "192x144"),
     "half-width side-by-side": (lambda p: half_side_by_side(p / "e.mkv"), "320x180"),
     "half-width by name": (lambda p: half_side_by_side(p / "e-hsbs.mkv", stereo_mode=None), "320x180"),
-    "10-bit": (lambda p: two_streams(p / "f.mkv", ("left", "right"), right_first=False, codec="ffv1",
-                                      pix_fmt="yuv420p10le"), "192x144"),  # fmt: skip
+    "10-bit": (
+        lambda p: two_streams(p / "f.mkv", ("left", "right"), right_first=False, codec="ffv1", pix_fmt="yuv420p10le"),
+        "192x144",
+    ),  # fmt: skip
     "odd sizes": (lambda p: two_streams(p / "g.mkv", ("left", "right"), right_first=False, size=(161, 121)), "161x121"),
 }
 
@@ -94,13 +96,17 @@ def test_inspect_says_which_stream_became_which_eye(tmp_path: Path) -> None:
     ("make", "message"),
     [
         (lambda p: variable_rate(p / "phone.mkv"), "has a variable frame rate (frame intervals from 30.0 to 45.0 ms)"),
-        (lambda p: two_streams(p / "twice.mkv", ("left", "Left eye"), right_first=False),
-         "2 video streams are titled for the left eye"),  # fmt: skip
+        (
+            lambda p: two_streams(p / "twice.mkv", ("left", "Left eye"), right_first=False),
+            "2 video streams are titled for the left eye",
+        ),  # fmt: skip
         (lambda p: plain_side_by_side(p / "plain.mkv"), "cannot tell the stereo layout of 'plain.mkv'"),
     ],
     ids=["variable rate", "ambiguous titles", "undetectable"],
 )
-def test_what_cannot_be_shown_right_is_refused_with_what_to_do(tmp_path: Path, make: Callable[[Path], Path], message: str) -> None:
+def test_what_cannot_be_shown_right_is_refused_with_what_to_do(
+    tmp_path: Path, make: Callable[[Path], Path], message: str
+) -> None:
     movie = make(tmp_path)
     args = ["--layout", "side-by-side"] if "phone" in str(movie) else []
     done = subprocess.run([sys.executable, "-m", "presenter", "inspect", str(movie), *args], capture_output=True,
@@ -109,9 +115,10 @@ def test_what_cannot_be_shown_right_is_refused_with_what_to_do(tmp_path: Path, m
     assert "ffmpeg -i" in done.stderr or "pass --layout" in done.stderr or "retitle" in done.stderr
 
 
-
 def test_deep_samples_stay_16_bit_on_the_gpu_unless_asked(tmp_path: Path) -> None:
-    movie = two_streams(tmp_path / "deep.mkv", ("left", "right"), right_first=False, codec="ffv1", pix_fmt="yuv420p10le")
+    movie = two_streams(
+        tmp_path / "deep.mkv", ("left", "right"), right_first=False, codec="ffv1", pix_fmt="yuv420p10le"
+    )
     kept = probe(spec_from_movie(movie)).description
     halved = probe(replace(spec_from_movie(movie), to_8bit=True)).description
     assert (kept.pixels.bits, halved.pixels.bits) == (10, 8)
@@ -122,7 +129,9 @@ def test_deep_samples_stay_16_bit_on_the_gpu_unless_asked(tmp_path: Path) -> Non
 
 
 def test_a_deep_movie_converted_to_8_bits_still_shows_each_eye(gl_ctx: object, tmp_path: Path) -> None:
-    movie = two_streams(tmp_path / "deep.mkv", ("left", "right"), right_first=False, codec="ffv1", pix_fmt="yuv422p10le")
+    movie = two_streams(
+        tmp_path / "deep.mkv", ("left", "right"), right_first=False, codec="ffv1", pix_fmt="yuv422p10le"
+    )
     done = _snapshot(movie, tmp_path / "shots", "192x144", "--8-bit")
     assert done.returncode == 0, done.stderr
     _eyes_are_right(tmp_path / "shots")

@@ -168,10 +168,14 @@ def test_keys_map_to_the_documented_actions() -> None:
 
 
 def test_refusals_name_the_value_and_what_is_allowed() -> None:
-    with pytest.raises(PresenterError, match=r"preview key 'x': expected one of space, left, right, e, m, f, q, escape"):
+    with pytest.raises(
+        PresenterError, match=r"preview key 'x': expected one of space, left, right, e, m, f, q, escape"
+    ):
         Preview().controller.press("x")
     core = PresenterCore(CoreConfig(refresh_hz=60.0))
-    with pytest.raises(PresenterError, match=r"preview mode 'top-bottom': expected one of the modes cycled, side-by-side"):
+    with pytest.raises(
+        PresenterError, match=r"preview mode 'top-bottom': expected one of the modes cycled, side-by-side"
+    ):
         PreviewController(core, stimulus_id="clip", frame_count=10, mode="top-bottom", modes=MODES)
     with pytest.raises(PresenterError, match=r"preview frame count 0: expected >= 1"):
         PreviewController(core, stimulus_id="clip", frame_count=0, mode="anaglyph", modes=MODES)

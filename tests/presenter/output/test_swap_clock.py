@@ -134,7 +134,9 @@ def test_pick_clock_refuses_a_display_at_another_rate_unless_allowed() -> None:
         pick_clock(rig(), display, time_fn=display.time, sleep_fn=display.busy, swaps=10)
     wider = rig(**{"display.refresh_tolerance": 0.2})
     assert pick_clock(wider, display, time_fn=display.time, sleep_fn=display.busy, swaps=10).kind == "swap"
-    allowed = pick_clock(rig(), display, allow_refresh_mismatch=True, time_fn=display.time, sleep_fn=display.busy, swaps=10)
+    allowed = pick_clock(
+        rig(), display, allow_refresh_mismatch=True, time_fn=display.time, sleep_fn=display.busy, swaps=10
+    )
     assert allowed.kind == "swap" and allowed.clock.period_s == pytest.approx(0.02)
 
 

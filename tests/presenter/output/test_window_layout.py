@@ -15,7 +15,9 @@ DP1 = MonitorInfo(
     physical_size_mm=(600, 340),
 )  # fmt: skip
 DP2 = MonitorInfo(index=1, name="DP-2", position_px=(1920, 0), current=VideoMode(size_px=(1920, 1080), refresh_hz=60))
-HDMI = MonitorInfo(index=2, name="HDMI-1", position_px=(3840, 0), current=VideoMode(size_px=(1280, 1024), refresh_hz=75))
+HDMI = MonitorInfo(
+    index=2, name="HDMI-1", position_px=(3840, 0), current=VideoMode(size_px=(1280, 1024), refresh_hz=75)
+)
 MONITORS = (DP1, DP2, HDMI)
 
 
@@ -42,7 +44,9 @@ def test_a_missing_monitor_is_refused_with_the_monitors_there_are() -> None:
         f"rig {source!r} [display] monitors[1] 'DP-2': no monitor with that name; the monitors there are: "
         "0 'DP-1' 1920x1080 @ 60 Hz at 0,0; 2 'HDMI-1' 1280x1024 @ 75 Hz at 3840,0"
     )
-    with pytest.raises(OutputError, match=r"monitors\[0\] 5: no monitor with that index; the monitors there are: 0 'DP-1'"):
+    with pytest.raises(
+        OutputError, match=r"monitors\[0\] 5: no monitor with that index; the monitors there are: 0 'DP-1'"
+    ):
         plan_windows(rig("quad-buffer", **{"display.monitors": [5]}), MONITORS)
 
 
@@ -66,13 +70,20 @@ def test_windowed_rigs_and_the_preview() -> None:
     (window,) = plan_windows(rig("preview-window"), MONITORS)
     assert (window.size_px, window.fullscreen, window.resizable, window.monitor) == ((1280, 720), False, True, None)
     (preview,) = plan_windows(rig("polarized-dual-projector"), MONITORS, preview=True)
-    assert (preview.size_px, preview.resizable, preview.stereo, preview.fullscreen) == (PREVIEW_SIZE_PX, True, False, False)
+    assert (preview.size_px, preview.resizable, preview.stereo, preview.fullscreen) == (
+        PREVIEW_SIZE_PX,
+        True,
+        False,
+        False,
+    )
     assert preview.monitor == DP1 and preview.position_px == (0, 0)  # on the rig's first monitor
     (stereo_preview,) = plan_windows(rig("quad-buffer"), MONITORS, preview=True)
     assert not stereo_preview.stereo
     two = plan_windows(rig("preview-window", **{"output.mode": "dual-projector"}), ())
     assert [w.position_px for w in two] == [(0, 0), (1280 + 16, 0)] and [w.size_px for w in two] == [(1280, 720)] * 2
-    with pytest.raises(OutputError, match=r"kind = 'offscreen': no window to open; use presenter.output.OffscreenOutput"):
+    with pytest.raises(
+        OutputError, match=r"kind = 'offscreen': no window to open; use presenter.output.OffscreenOutput"
+    ):
         plan_windows(rig("offscreen"), MONITORS)
     with pytest.raises(OutputError, match=r"a fullscreen window needs a monitor, and glfw reports none"):
         plan_windows(rig("spanning-dual-projector", **{"display.monitors": []}), ())
@@ -80,10 +91,15 @@ def test_windowed_rigs_and_the_preview() -> None:
 
 def test_routes_per_mode_and_window_count() -> None:
     one = plan_routes(("screen",), [(640, 480)])
-    assert one.buffer_size_px == (640, 480) and one.routes == (Route(surface="screen", window=0, kind="window", viewport_px=(0, 0, 640, 480)),)
+    assert one.buffer_size_px == (640, 480) and one.routes == (
+        Route(surface="screen", window=0, kind="window", viewport_px=(0, 0, 640, 480)),
+    )
     side = plan_routes(("left", "right"), [(641, 480)])  # two buffers in one window: side by side
     assert side.buffer_size_px == (320, 480)
-    assert [(r.kind, r.viewport_px) for r in side.routes] == [("texture", (0, 0, 320, 480)), ("texture", (321, 0, 320, 480))]
+    assert [(r.kind, r.viewport_px) for r in side.routes] == [
+        ("texture", (0, 0, 320, 480)),
+        ("texture", (321, 0, 320, 480)),
+    ]
     two = plan_routes(("left", "right"), [(800, 600), (800, 600)])
     assert [(r.surface, r.window, r.kind) for r in two.routes] == [("left", 0, "window"), ("right", 1, "texture")]
     stereo = plan_routes(("left", "right"), [(800, 600)], stereo=True)
@@ -95,7 +111,9 @@ def test_route_refusals() -> None:
         plan_routes(("left", "right"), [(800, 600), (1024, 768)])
     with pytest.raises(OutputError, match=r"two windows .* draws the surfaces left, right; this mode draws screen"):
         plan_routes(("screen",), [(800, 600), (800, 600)])
-    with pytest.raises(OutputError, match=r"a quad-buffer stereo window draws the surfaces left, right; this mode draws screen"):
+    with pytest.raises(
+        OutputError, match=r"a quad-buffer stereo window draws the surfaces left, right; this mode draws screen"
+    ):
         plan_routes(("screen",), [(800, 600)], stereo=True)
     with pytest.raises(OutputError, match=r"surface 'left': this output has screen"):
         plan_routes(("screen",), [(800, 600)]).route("left")
@@ -116,7 +134,9 @@ def test_choose_monitor_by_index_or_name() -> None:
 
 
 def test_the_displays_table_and_json() -> None:
-    xvfb = MonitorInfo(index=0, name="screen", position_px=(0, 0), current=VideoMode(size_px=(1920, 1080), refresh_hz=0))
+    xvfb = MonitorInfo(
+        index=0, name="screen", position_px=(0, 0), current=VideoMode(size_px=(1920, 1080), refresh_hz=0)
+    )
     text = format_monitors((DP1, xvfb))
     assert text.splitlines() == [
         "0  DP-1  at 0,0, primary, 600x340 mm",

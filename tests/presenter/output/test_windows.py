@@ -112,11 +112,15 @@ def test_emulated_quad_buffer_in_a_window_shows_both_buffers_side_by_side(probed
 
 def test_promoting_the_standby_image_shows_it_in_every_window(probed: Probed) -> None:
     emulated = probed.image("emulated", "standby-window0")
-    assert decode_tag(emulated[:, :320]) == tag("left", index=3) and decode_tag(emulated[:, 320:]) == tag("right", index=3)
+    assert decode_tag(emulated[:, :320]) == tag("left", index=3) and decode_tag(emulated[:, 320:]) == tag(
+        "right", index=3
+    )
     assert decode_tag(probed.image("two-windows", "standby-window0")) == tag("left", index=3)
     assert decode_tag(probed.image("two-windows", "standby-window1")) == tag("right", mirrored_h=True, index=3)
     spanning = probed.image("spanning", "standby-window0")
-    assert decode_tag(spanning[:, :320]) == tag("left", index=3) and decode_tag(spanning[:, 320:]) == tag("right", index=3)
+    assert decode_tag(spanning[:, :320]) == tag("left", index=3) and decode_tag(spanning[:, 320:]) == tag(
+        "right", index=3
+    )
 
 
 @pytest.mark.gl
@@ -139,13 +143,18 @@ def test_fullscreen_on_a_monitor_chosen_by_name_or_index(probed: Probed) -> None
     side_by_side = probed.image("by-name", "window0")
     assert decode_tag(side_by_side[:, : width // 2]) == tag("left")
     top_bottom = probed.image("by-index", "window0")  # the rig swaps the eyes
-    assert decode_tag(top_bottom[: height // 2]) == tag("right") and decode_tag(top_bottom[height // 2 :]) == tag("left")
+    assert decode_tag(top_bottom[: height // 2]) == tag("right") and decode_tag(top_bottom[height // 2 :]) == tag(
+        "left"
+    )
 
 
 def test_quad_buffer_without_a_stereo_visual_is_refused_naming_it(probed: Probed) -> None:
     message = probed.facts("quad-buffer")["error"]
     assert message.startswith("quad-buffer stereo window ")
-    assert "the display driver has no stereo visual (no OpenGL framebuffer config with left and right back buffers; " in message
+    assert (
+        "the display driver has no stereo visual (no OpenGL framebuffer config with left and right back buffers; "
+        in message
+    )
     assert "glfw: GLX: Failed to find a suitable GLXFBConfig" in message
     assert message.endswith(
         "use [output] mode = 'dual-projector' (two projectors), or quad_buffer = 'emulated' to draw the two "

@@ -77,7 +77,9 @@ class FakeTransport:
     def _due(self) -> bool:
         if self.allowance <= 0:
             return False
-        return bool(self.inbox) and (self.inbox[0][0] is None or self.time is None or self.inbox[0][0] <= self.time.now())
+        return bool(self.inbox) and (
+            self.inbox[0][0] is None or self.time is None or self.inbox[0][0] <= self.time.now()
+        )
 
     def wait(self, timeout_s: float) -> bool:
         if self._due():

@@ -25,11 +25,19 @@ def test_help_teaches_the_flags(capsys: pytest.CaptureFixture[str]) -> None:
     ("argv", "message"),
     [
         (["--rig", "no-such-rig", "--catalog", "."], "rig 'no-such-rig': no such file, and no rig of that name"),
-        (["--rig", "offscreen", "--catalog", "/nonexistent/stimuli"], "--catalog '/nonexistent/stimuli': catalog folder"),
-        (["--rig", "offscreen", "--catalog", ".", "--clock", "swap"], "[clock] kind = 'swap': expected one of paced, virtual (an offscreen display has no vsync)"),
+        (
+            ["--rig", "offscreen", "--catalog", "/nonexistent/stimuli"],
+            "--catalog '/nonexistent/stimuli': catalog folder",
+        ),
+        (
+            ["--rig", "offscreen", "--catalog", ".", "--clock", "swap"],
+            "[clock] kind = 'swap': expected one of paced, virtual (an offscreen display has no vsync)",
+        ),
     ],
 )
-def test_bad_arguments_are_one_line_and_exit_1(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_arguments_are_one_line_and_exit_1(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["serve", *argv]) == 1
     err = capsys.readouterr().err
     assert err.startswith("presenter serve: ") and message in err and err.count("\n") == 1
@@ -43,7 +51,9 @@ def test_a_bad_option_value_is_one_line_and_exit_1(capsys: pytest.CaptureFixture
     assert err.startswith("presenter serve: argument --watch: '0': expected seconds from 0.1 to 3600")
 
 
-def test_a_taken_port_is_refused_before_anything_else_starts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_taken_port_is_refused_before_anything_else_starts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     (tmp_path / "catalog.toml").write_text("schema_version = 1\n", encoding="utf-8")
     taken = ZmqTransport.bind("tcp://127.0.0.1:*", "tcp://127.0.0.1:*")
     endpoint = taken.commands_endpoint

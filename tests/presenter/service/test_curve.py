@@ -98,7 +98,10 @@ def test_each_missing_or_wrong_key_is_named(keys: Keys, network: str, part: str 
 
 def test_curve_off_on_a_network_is_allowed_but_warned_about(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     with caplog.at_level(logging.WARNING, logger="presenter.service.curve"):
-        assert server_keys(rig_with(tmp_path, 'curve = "off"\n'), commands="tcp://0.0.0.0:1", events="tcp://127.0.0.1:2") is None  # type: ignore[arg-type]
+        assert (
+            server_keys(rig_with(tmp_path, 'curve = "off"\n'), commands="tcp://0.0.0.0:1", events="tcp://127.0.0.1:2")
+            is None
+        )  # type: ignore[arg-type]
     assert "curve = 'off': tcp://0.0.0.0:1 reachable by any host, unencrypted" in caplog.text
 
 
@@ -111,7 +114,9 @@ def secured(keys: Keys) -> Iterator[ZmqTransport]:
     transport.close()
 
 
-def handshake(context: zmq.Context[zmq.Socket[bytes]], kind: int, endpoint: str, keys: ClientKeys | None) -> tuple[zmq.Socket[bytes], str]:
+def handshake(
+    context: zmq.Context[zmq.Socket[bytes]], kind: int, endpoint: str, keys: ClientKeys | None
+) -> tuple[zmq.Socket[bytes], str]:
     """A controller socket connected to `endpoint`, and whether its handshake got it in."""
     sock = context.socket(kind)
     sock.setsockopt(zmq.LINGER, 0)
@@ -130,7 +135,9 @@ def handshake(context: zmq.Context[zmq.Socket[bytes]], kind: int, endpoint: str,
         monitor.close(linger=0)
 
 
-def test_an_allowed_controller_gets_in_and_a_stranger_or_a_plain_socket_does_not(secured: ZmqTransport, keys: Keys) -> None:
+def test_an_allowed_controller_gets_in_and_a_stranger_or_a_plain_socket_does_not(
+    secured: ZmqTransport, keys: Keys
+) -> None:
     server = keys.folder / "presenter.key"
     with zmq.Context() as context:
         sockets = []
@@ -152,7 +159,9 @@ def test_an_allowed_controller_gets_in_and_a_stranger_or_a_plain_socket_does_not
             assert secured.receive() is None  # nothing from the other two reached the presenter
             secured.reply(incoming.envelope, b"welcome")
             assert allowed.poll(WAIT_MS) and allowed.recv() == b"welcome"
-            sub, outcome = handshake(context, zmq.SUB, secured.events_endpoint, ClientKeys.from_files(server, keys.task))
+            sub, outcome = handshake(
+                context, zmq.SUB, secured.events_endpoint, ClientKeys.from_files(server, keys.task)
+            )
             sockets.append(sub)
             assert outcome == "in"
             eavesdropper, outcome = handshake(context, zmq.SUB, secured.events_endpoint, None)

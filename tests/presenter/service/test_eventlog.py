@@ -65,8 +65,18 @@ def test_one_row_per_trial_with_bids_columns_first(tmp_path: Path) -> None:
     assert header[:6] == ["onset", "duration", "trial_type", "stim_file", "trial_id", "missed_refreshes"]
     first, second = read_rows(log.events_path)
     assert first["onset"] == f"{3 / 60:.6f}" and first["duration"] == f"{16 / 60:.6f}"  # 8 frames held 2
-    assert (first["trial_type"], first["stim_file"], first["trial_id"], first["missed_refreshes"]) == ("tp", "tp.mkv", "done", "0")
-    assert (first["target_vsync"], first["onset_vsync"], first["end_vsync"], first["frames_shown"]) == ("3", "3", "19", "8")
+    assert (first["trial_type"], first["stim_file"], first["trial_id"], first["missed_refreshes"]) == (
+        "tp",
+        "tp.mkv",
+        "done",
+        "0",
+    )
+    assert (first["target_vsync"], first["onset_vsync"], first["end_vsync"], first["frames_shown"]) == (
+        "3",
+        "3",
+        "19",
+        "8",
+    )
     assert (first["start_frame"], first["end_frame"], first["loops"], first["reason"]) == ("0", "3", "2", "completed")
     assert float(first["t_onset"]) - float(first["t_receipt"]) == pytest.approx(1 / 60, abs=2e-6)  # microseconds
     assert second["onset_vsync"] == "n/a" and second["duration"] == "0.000000" and second["reason"] == "stopped"
@@ -127,7 +137,9 @@ def test_tag_rows_say_what_each_eye_showed(tmp_path: Path) -> None:
 def test_a_session_is_never_overwritten_nor_refused_and_an_unwritable_folder_is_named(tmp_path: Path) -> None:
     first = EventLog.open(tmp_path, t_origin=0.0, rig="r", refresh_hz=60.0, session="ses-1")
     first.close()
-    again = [EventLog.open(tmp_path, t_origin=0.0, rig="r", refresh_hz=60.0, session="ses-1", tags=True) for _ in range(2)]
+    again = [
+        EventLog.open(tmp_path, t_origin=0.0, rig="r", refresh_hz=60.0, session="ses-1", tags=True) for _ in range(2)
+    ]
     for log in again:
         log.close()
     assert [log.session for log in (first, *again)] == ["ses-1", "ses-1_run-2", "ses-1_run-3"]
@@ -147,10 +159,13 @@ def test_a_session_is_never_overwritten_nor_refused_and_an_unwritable_folder_is_
 
 def test_ids_that_would_break_rows_or_run_as_formulas_are_escaped_and_quoted(tmp_path: Path) -> None:
     completed, _ = trial_logs()
-    ids = ["=HYPERLINK(\"http://x\",\"y\")", "line\u2028sep\tand\ttabs\nnewline", "\u202eevil\ufeffbom", "-3", "plain"]
+    ids = ['=HYPERLINK("http://x","y")', "line\u2028sep\tand\ttabs\nnewline", "\u202eevil\ufeffbom", "-3", "plain"]
     log = EventLog.open(tmp_path, t_origin=10.0, rig="small", refresh_hz=60.0, session="ses-e")
     for trial_id in ids:
-        log.trial(dataclasses.replace(completed, log=dataclasses.replace(completed.log, trial_id=trial_id)), stim_file="a\tb.mkv")
+        log.trial(
+            dataclasses.replace(completed, log=dataclasses.replace(completed.log, trial_id=trial_id)),
+            stim_file="a\tb.mkv",
+        )
     log.close()
     text = log.events_path.read_text(encoding="utf-8")
     assert len(text.splitlines()) == 1 + len(ids) == len(text.split("\n")) - 1  # no line break but the rows'

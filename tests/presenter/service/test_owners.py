@@ -24,7 +24,9 @@ def make_service(*, allow_takeover: bool = False) -> tuple[Service, FakeTranspor
     return service, transport
 
 
-def ask(service: Service, transport: FakeTransport, sender: bytes, command: msg.Command, request_id: int) -> dict[str, Any]:
+def ask(
+    service: Service, transport: FakeTransport, sender: bytes, command: msg.Command, request_id: int
+) -> dict[str, Any]:
     transport.send(command, request_id=request_id, sender=sender)
     service.refresh()
     (reply,) = [body for envelope, body in transport.replies if envelope == (sender,) and body["id"] == request_id]

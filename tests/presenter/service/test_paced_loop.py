@@ -301,7 +301,6 @@ def test_on_a_window_like_output_every_refresh_presents_exactly_what_the_core_pl
     assert len(transport.of(msg.TrialOnset)) == 3 and service.late_draws == 0
 
 
-
 def test_a_flood_of_megabyte_requests_is_read_a_bounded_amount_per_refresh_and_every_one_answered() -> None:
     service, transport, _ = make_service(draw_s=0.004)
     transport.send(msg.Arm(stimulus="tp", trial_id="flood", loops=3), request_id=1)

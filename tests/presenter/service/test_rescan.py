@@ -64,7 +64,9 @@ def request(service: Service, transport: FakeTransport, command: msg.Command, re
     return transport.reply_to(request_id)
 
 
-def until(service: Service, transport: FakeTransport, kind: type[msg.Event], limit_s: float = 60.0, **match: Any) -> Any:
+def until(
+    service: Service, transport: FakeTransport, kind: type[msg.Event], limit_s: float = 60.0, **match: Any
+) -> Any:
     """Refresh until an event of `kind` (matching) has been published; rescans and loads run in threads."""
     deadline = time.monotonic() + limit_s
     while time.monotonic() < deadline:
@@ -114,8 +116,9 @@ def test_catalog_describes_each_stimulus(pristine: Path) -> None:
 def test_a_catalog_too_big_for_one_reply_is_listed_in_pages(pristine: Path) -> None:
     entry = ManifestEntry(id="x", manifest="x.stim.toml")
     items = {
-        f"{i:0>120}": ServedStimulus(stimulus_id=f"{i:0>120}", frames=10, fps=50.0, stim_file="x.mkv", entry=entry,
-                                     eye_size=(640, 480))  # fmt: skip
+        f"{i:0>120}": ServedStimulus(
+            stimulus_id=f"{i:0>120}", frames=10, fps=50.0, stim_file="x.mkv", entry=entry, eye_size=(640, 480)
+        )  # fmt: skip
         for i in range(1500)
     }
     service, transport = fake_service(ServedCatalog(pristine, items))
@@ -235,7 +238,9 @@ def test_a_loaded_stimulus_keeps_its_frames_until_loaded_again_and_survives_leav
         assert request(service, transport, msg.Arm(stimulus="tp60", trial_id=3), 10)["ok"]
         assert request(service, transport, msg.Blank(), 11)["ok"]
         assert request(service, transport, msg.Unload(stimulus="tp60"), 12)["result"]["bytes_freed"] > 0
-        assert request(service, transport, msg.Arm(stimulus="tp60", trial_id=4), 13)["error"]["code"] == "unknown_stimulus"
+        assert (
+            request(service, transport, msg.Arm(stimulus="tp60", trial_id=4), 13)["error"]["code"] == "unknown_stimulus"
+        )
     finally:
         service.close()
 
@@ -243,6 +248,7 @@ def test_a_loaded_stimulus_keeps_its_frames_until_loaded_again_and_survives_leav
 def test_watching_rescans_when_the_catalog_or_a_listed_file_changes(folder: Path) -> None:
     watcher = CatalogRescan(ServedCatalog.read(folder), watch_s=0.05)
     try:
+
         def next_catalog(limit_s: float = 60.0) -> ServedCatalog:
             deadline = time.monotonic() + limit_s
             while time.monotonic() < deadline:

@@ -62,7 +62,9 @@ def test_the_command_prints_a_verdict_and_exits_by_it(tmp_path: Path) -> None:
         [sys.executable, "-m", "presenter", "selftest", "--rig", str(rig), "--seconds", "0"],
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
-    assert bad.returncode == 1 and "expected a number of seconds in 0.1..600" in bad.stderr and bad.stderr.count("\n") == 1
+    assert (
+        bad.returncode == 1 and "expected a number of seconds in 0.1..600" in bad.stderr and bad.stderr.count("\n") == 1
+    )
 
 
 @pytest.mark.gl
@@ -72,8 +74,13 @@ def test_anaglyph_eyes_are_read_from_their_filter_channels_and_a_wrong_eye_fails
     assert report.passed, report.text()
     assert len(report.readings) == 24 and all(r.ok and r.tag_eye == r.display_eye for r in report.readings)
     # The rig claims swapped eyes, the images are not: every eye is wrong, and the verdict says so.
-    claimed = dataclasses.replace(report, readings=tuple(
-        dataclasses.replace(r, expected_eye="right" if r.expected_eye == "left" else "left") for r in report.readings))
+    claimed = dataclasses.replace(
+        report,
+        readings=tuple(
+            dataclasses.replace(r, expected_eye="right" if r.expected_eye == "left" else "left")
+            for r in report.readings
+        ),
+    )
     assert not claimed.passed and claimed.text().count("verdict: FAIL") == 1
     assert "left eye: 0 of 12 frames correct" in claimed.text()
     assert "shows the left eye's frame 0, expected the right eye's frame 0" in claimed.reasons[0]

@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from presenter.core import PresenterCore, VirtualClock
-from presenter.gpu.settings import CompositorSettings
-from presenter.rig import core_config, load_rig
 from presenter.gpu.residency import Residency
+from presenter.gpu.settings import CompositorSettings
 from presenter.media.frames import ArraySource
+from presenter.rig import core_config, load_rig
 from presenter.service.eventlog import EventLog
 from presenter.service.loader import STARVED_EVERY, STARVED_REFRESHES, Loader, UploadBudget
 from presenter.service.output import OffscreenServiceOutput
@@ -43,7 +43,9 @@ def make_service(ctx: Any, catalog_dir: Path, tmp_path: Path, *, budget_bytes: i
     clock = VirtualClock(60.0, present=output.present)
     transport = FakeTransport()
     event_log = (
-        EventLog.open(tmp_path / "logs", t_origin=0.0, rig="small", refresh_hz=60.0, tags=verify_tags > 0, session="ses-test")
+        EventLog.open(
+            tmp_path / "logs", t_origin=0.0, rig="small", refresh_hz=60.0, tags=verify_tags > 0, session="ses-test"
+        )
         if log or verify_tags
         else None
     )
@@ -54,7 +56,9 @@ def make_service(ctx: Any, catalog_dir: Path, tmp_path: Path, *, budget_bytes: i
     return service, transport
 
 
-def run_until(service: Service, transport: FakeTransport, kind: type[msg.Event], limit: int = 100_000, **match: Any) -> Any:
+def run_until(
+    service: Service, transport: FakeTransport, kind: type[msg.Event], limit: int = 100_000, **match: Any
+) -> Any:
     for _ in range(limit):
         for event in transport.of(kind):
             if all(getattr(event, key) == value for key, value in match.items()):
@@ -88,13 +92,17 @@ def test_loading_while_a_trial_plays_uploads_in_slices_and_costs_the_trial_nothi
         stopped = request(service, transport, msg.Stop(), 5)["result"]
         end = run_until(service, transport, msg.TrialEnd, trial_id=7)
         assert loading["result"]["state"] == "loading" and stopped["trial_id"] == 7
-        assert loaded.ok and loaded.frames == 6 and loaded.fps == 60.0 and loaded.bytes == 2 * 6 * 160 * 120 * 3 // 2  # YUV 4:2:0 planes
+        assert (
+            loaded.ok and loaded.frames == 6 and loaded.fps == 60.0 and loaded.bytes == 2 * 6 * 160 * 120 * 3 // 2
+        )  # YUV 4:2:0 planes
         assert loaded.t - t_load >= 12 / 60.0 - 1e-9  # 12 eye frames, one per refresh, while the trial played
         frames = [e for e in transport.of(msg.FrameShown) if e.trial_id == 7]
         assert len(frames) > 12 and [e.frame for e in frames] == [k // 2 % 10 for k in range(len(frames))]
         assert [e.vsync for e in frames] == list(range(frames[0].vsync, frames[0].vsync + len(frames)))
         assert end.missed_refreshes == 0 and not transport.of(msg.FrameMissed) and end.vsync == frames[-1].vsync + 1
-        assert request(service, transport, msg.Arm(stimulus="tp60", trial_id=8), 6)["result"]["refreshes_per_frame"] == 1.0
+        assert (
+            request(service, transport, msg.Arm(stimulus="tp60", trial_id=8), 6)["result"]["refreshes_per_frame"] == 1.0
+        )
     finally:
         service.close()
 
@@ -102,6 +110,7 @@ def test_loading_while_a_trial_plays_uploads_in_slices_and_costs_the_trial_nothi
 def test_refusals_say_what_was_attempted_and_what_is_allowed(gl_ctx: Any, catalog_dir: Path, tmp_path: Path) -> None:
     service, transport = make_service(gl_ctx, catalog_dir, tmp_path)
     try:
+
         def error(command: msg.Command, request_id: int) -> dict[str, Any]:
             body = request(service, transport, command, request_id)
             assert body["ok"] is False, body
@@ -214,7 +223,9 @@ def test_shutdown_stops_the_playing_trial_logs_it_and_closes(gl_ctx: Any, catalo
 def test_a_load_with_no_time_left_still_finishes_slowly(gl_ctx: Any) -> None:
     frames = np.zeros((2, 8, 8, 3), np.uint8)
     residency = Residency(gl_ctx)
-    loader = Loader(residency, lambda stimulus_id, options: ArraySource.from_rgb(frames, frames.copy(), stimulus_id="s"))
+    loader = Loader(
+        residency, lambda stimulus_id, options: ArraySource.from_rgb(frames, frames.copy(), stimulus_id="s")
+    )
     try:
         loader.start("s", LoadOptions())
         done: list[Any] = []

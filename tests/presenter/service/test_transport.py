@@ -68,9 +68,7 @@ def test_binds_loopback_and_reports_the_ports_it_got(transport: ZmqTransport) ->
     assert transport.commands_endpoint != transport.events_endpoint
 
 
-def test_dealer_and_req_controllers_each_get_their_own_reply(
-    transport: ZmqTransport, context: Controllers
-) -> None:
+def test_dealer_and_req_controllers_each_get_their_own_reply(transport: ZmqTransport, context: Controllers) -> None:
     dealer = _socket(context, zmq.DEALER, transport.commands_endpoint)
     req = _socket(context, zmq.REQ, transport.commands_endpoint)
     dealer.send(b"from dealer")
@@ -92,9 +90,7 @@ def test_receive_never_blocks_and_wait_times_out(transport: ZmqTransport) -> Non
     assert transport.wait(0.0004) is False  # below zmq's millisecond: a non-blocking check
 
 
-def test_spin_times_out_empty_and_sees_a_command_that_is_waiting(
-    transport: ZmqTransport, context: Controllers
-) -> None:
+def test_spin_times_out_empty_and_sees_a_command_that_is_waiting(transport: ZmqTransport, context: Controllers) -> None:
     assert transport.spin(0.0) is False
     assert transport.spin(0.002) is False
     dealer = _socket(context, zmq.DEALER, transport.commands_endpoint)
