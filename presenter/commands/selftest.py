@@ -4,13 +4,16 @@ Opens the rig's output, presents tagged test-pattern frames (generated in memory
 the rig's clock while timing every refresh, then draws each frame again and reads back every buffer
 the output can, decoding which eye and which frame each displayed eye shows
 (presenter.service.selftest). Prints the figures and `verdict: PASS` or `verdict: FAIL` with the
-reasons; exits 0 on PASS, 1 on FAIL.
+reasons; exits 0 on PASS, 1 on FAIL. With `--out DIR` the timed refreshes are also kept as a session
+log (events.tsv, flips.tsv) and drawn as `<session>_report.png` in DIR, as `presenter report` draws a
+session: every frame interval, with the missed refreshes marked.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any
 
 from presenter.commands import add_command
@@ -40,17 +43,18 @@ def register(subparsers: Any) -> None:
         description=__doc__.split("\n\n")[1],
         examples=[
             "presenter selftest --rig offscreen",
-            "presenter selftest --rig lab2.toml --seconds 10",
+            "presenter selftest --rig lab2.toml --seconds 10 --out selftest-logs",
         ],
     )
     parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
     parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
     parser.add_argument("--clock", choices=CLOCK_KINDS, help="override the rig's clock (virtual: no timing, tests)")
     parser.add_argument("--seconds", type=_seconds, default=2.0, help="how long to time the refresh (default 2)")
+    parser.add_argument("--out", type=Path, metavar="DIR", help="keep the session log and its report PNG here")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    report = run_selftest(rig_from_args(args), seconds=args.seconds)
+    report = run_selftest(rig_from_args(args), seconds=args.seconds, log_dir=args.out)
     sys.stdout.write(report.text() + "\n")
     return 0 if report.passed else 1

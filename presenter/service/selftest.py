@@ -2,6 +2,7 @@
 
     report = run_selftest(rig)              # the rig's output and clock; `clock=` / `ctx=` for tests
     print(report.text()); exit(0 if report.passed else 1)
+    report = run_selftest(rig, log_dir=Path("selftest"))   # and the session log and its picture there
 
 Two phases, so that reading back never disturbs the timing:
 
@@ -15,6 +16,11 @@ Two phases, so that reading back never disturbs the timing:
    each displayed eye's tag must name that eye (the other with `swap_eyes`), that frame, and the
    rig's mirroring of that eye.
 
+With `log_dir`, the timing phase's trial is written as a session log (`<session>_events.tsv`,
+`<session>_flips.tsv` and their sidecars, as `presenter serve --log-dir` writes them; the session is
+named `selftest-YYYYmmddTHHMMSS`) and drawn as `<session>_report.png` (`presenter.service.report`):
+every refresh's interval, the missed ones marked, beside the verdict.
+
 It passes when no refresh was missed, a measured refresh is within the rig's `refresh_tolerance` of
 `refresh_hz`, and every displayed eye of every frame was read back and showed what it should (anaglyph
 included: each eye's tag is read from its filter's channel). Anything else fails: an eye or frame
@@ -25,19 +31,33 @@ refresh is reported as configured and not checked against the rig.
 
 from __future__ import annotations
 
+import datetime as dt
 import itertools
 import statistics
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
-from presenter.core import Clock, FramePlan, Image, Pacing, PresenterCore, Received, Scheduler, StimulusInfo
+from presenter.core import (
+    Clock,
+    CoreEvent,
+    FramePlan,
+    Image,
+    Pacing,
+    PresenterCore,
+    Received,
+    Scheduler,
+    StimulusInfo,
+    TrialEnd,
+)
 from presenter.gpu.overlays import OverlayState
 from presenter.gpu.preload import preload
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.rig import Rig, core_config
 from presenter.service.app import make_clock, make_output, rig_name
+from presenter.service.eventlog import EventLog
 from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.readback import TagReading, TagSample, read_tags
 from protocol.testpattern import make_stereo_frames
@@ -65,6 +85,7 @@ class SelftestReport:
     tolerance: float = 0.01
     measured: bool = True  # the clock's flip times are a display's (False: virtual or paced, as configured)
     frames: int = 0  # test-pattern frames read back; each displayed eye must show every one
+    picture: Path | None = None  # the session report PNG (with `log_dir`)
 
     def mirror_ok(self, reading: TagReading) -> bool:
         expected = self.expected_mirror.get(reading.display_eye, (False, False))
@@ -129,6 +150,8 @@ class SelftestReport:
             mine = [r for r in self.readings if r.display_eye == eye]
             good = sum(1 for r in mine if r.ok and self.mirror_ok(r))
             lines.append(f"  {eye} eye: {good} of {len(mine)} frames correct")
+        if self.picture is not None:
+            lines.append(f"report: {self.picture}")
         lines.append("verdict: PASS" if self.passed else "verdict: FAIL")
         lines.extend(f"  - {reason}" for reason in self.reasons)
         return "\n".join(lines)
@@ -169,12 +192,21 @@ class _TimedDraws(OutputPort):
         pass  # the test pattern is resident before the loop starts
 
 
-def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, ctx: Any = None) -> SelftestReport:
-    """Run both phases on the rig's output (see the module docstring)."""
+def run_selftest(
+    rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, ctx: Any = None, log_dir: Path | None = None
+) -> SelftestReport:
+    """Run both phases on the rig's output (see the module docstring); with `log_dir`, write the
+    timing phase's session log and its picture there."""
     output = make_output(rig, ctx=ctx)
+    event_log: EventLog | None = None
     try:
         refresh_hz = rig.display.refresh_hz
         clock = clock or make_clock(rig.clock.kind, rig, output)
+        if log_dir is not None:
+            session = dt.datetime.now().strftime("selftest-%Y%m%dT%H%M%S")
+            event_log = EventLog.open(
+                log_dir, t_origin=clock.now(), rig=rig_name(rig), refresh_hz=refresh_hz, session=session
+            )
         left, right = make_stereo_frames(FRAMES, *EYE_SIZE)
         preload(output.residency, ArraySource.from_rgb(left, right, stimulus_id=STIMULUS, fps=refresh_hz))
         core = PresenterCore(core_config(rig))
@@ -186,14 +218,22 @@ def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, 
         core.arm(STIMULUS, trial_id="selftest", loops=-(-refreshes // FRAMES))
         core.play(t_received=clock.now(), next_vsync=scheduler.next_target())
         flips: list[tuple[int, float]] = []
+        ends: list[TrialEnd] = []
         for _ in range(refreshes):
             scheduler.prepare()
             flip = clock.swap()
-            scheduler.flipped(flip)
+            ends.extend(_ends(scheduler.flipped(flip)))
             last = core.status().last_vsync
             flips.append((last if last is not None else len(flips), flip.t_flip))
-        draws = port.draws_s
+        draws = list(port.draws_s)
         missed = core.status().missed_refreshes
+        if event_log is not None:
+            if not ends:  # still playing: end it on one more refresh, outside the timing
+                core.stop(t_received=clock.now())
+                scheduler.prepare()
+                ends.extend(_ends(scheduler.flipped(clock.swap())))
+            for end in ends:
+                event_log.trial(end, stim_file=STIMULUS)
         readings: list[TagReading] = []
         for frame in range(FRAMES):
             output.render(StereoPlan.of(STIMULUS, frame, OverlayState()))
@@ -207,6 +247,13 @@ def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, 
         renderer = str(gl.info.get("GL_RENDERER", "unknown")) if gl is not None else "unknown"
     finally:
         output.close()
+        if event_log is not None:
+            event_log.close()
+    picture = None
+    if event_log is not None and log_dir is not None:
+        from presenter.service.report import plot_session, read_session  # matplotlib: only when asked
+
+        picture = plot_session(read_session(event_log.events_path), log_dir / f"{event_log.session}_report.png")
     mean, sd = _period(flips)
     return SelftestReport(
         rig=rig_name(rig),
@@ -225,4 +272,9 @@ def run_selftest(rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, 
         tolerance=rig.display.refresh_tolerance,
         measured=clock.measures_display,
         frames=FRAMES,
+        picture=picture,
     )
+
+
+def _ends(events: tuple[CoreEvent, ...]) -> list[TrialEnd]:
+    return [event for event in events if isinstance(event, TrialEnd)]

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import cv2
 import pytest
 
 from presenter.core import VirtualClock
@@ -113,3 +114,35 @@ def test_clocks_that_make_their_own_grid_report_the_configured_refresh_not_a_mea
     display = dataclasses.replace(off_rate, measured=True)  # a swap clock's flips: checked against the rig
     assert "measured 50.000 Hz (period 20.000 ms" in display.text()
     assert not display.passed and "measured refresh 50.000 Hz is not within 1.0% of 60 Hz" in display.reasons[0]
+
+
+@pytest.mark.gl
+def test_the_timed_refreshes_are_kept_as_a_session_log_and_drawn(gl_ctx: Any, tmp_path: Path) -> None:
+    from presenter.service.report import read_session, summarize
+
+    rig = load_rig(write_rig(tmp_path))
+    clock = VirtualClock(60.0)
+    clock.inject_slow(5, 1)
+    report = run_selftest(rig, seconds=0.5, clock=clock, ctx=gl_ctx, log_dir=tmp_path / "logs")
+    assert report.picture is not None and report.picture.parent == tmp_path / "logs"
+    assert f"report: {report.picture}" in report.text()
+    image = cv2.imread(str(report.picture))
+    assert image is not None and image.shape[0] > 200 and image.shape[1] > 200
+    (events,) = sorted((tmp_path / "logs").glob("selftest-*_events.tsv"))
+    summary = summarize(read_session(events))
+    # every timed refresh is a flip of the log, and the log's misses are the verdict's
+    assert summary.trials == 1 and summary.flips == report.refreshes
+    assert summary.missed_refreshes == report.missed_refreshes == 1
+
+
+def test_the_command_writes_the_report_with_out(tmp_path: Path) -> None:
+    rig = write_rig(tmp_path)
+    out = tmp_path / "selftest-logs"
+    done = subprocess.run(
+        [sys.executable, "-m", "presenter", "selftest", "--rig", str(rig), "--clock", "virtual", "--seconds", "0.2",
+         "--out", str(out)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stdout + done.stderr
+    (picture,) = out.glob("selftest-*_report.png")
+    assert f"report: {picture}" in done.stdout and picture.stat().st_size > 1000
