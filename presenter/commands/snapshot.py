@@ -2,7 +2,7 @@
 
 Preloads the stimulus into an offscreen EGL output built from the rig (its mode, eye transforms,
 overlays; `--mode` overrides the mode) and writes exactly what each physical buffer receives for
-stimulus frame N: `left.png` and `right.png` for quad-buffer and dual-projector (two buffers),
+stimulus frame N: `left.png` and `right.png` for quad-buffer, dual-projector and frame-sequential (two buffers),
 `screen.png` for every single-buffer mode. The fixation spot is drawn when the rig shows it, and the
 photodiode patch is in the state it has when frame N is shown in a trial that starts at frame 0.
 Only frame N is decoded. `--frame 0,25,50` takes several frames (at most 64) and writes each into

@@ -34,6 +34,7 @@ from presenter.core.frame_plan import Content, FixationState, FramePlan, Picture
 from presenter.core.owner import Controller
 from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule, photodiode_white
 from presenter.core.scheduler import SAFE_COMMANDS, Answer, Image, LoopPort, Pacing, Received, Scheduler
+from presenter.core.sequential import FrameSequentialClock
 from presenter.core.trial import OnEnd
 from presenter.core.vsync import CountedFlip, VsyncTracker, vsyncs_elapsed
 
@@ -58,6 +59,7 @@ __all__ = [
     "FrameMissed",
     "FramePlan",
     "FrameRate",
+    "FrameSequentialClock",
     "Image",
     "LoopPort",
     "OnEnd",

@@ -2,14 +2,15 @@
 
 A `Surface` is one physical buffer: a framebuffer, plus for a real quad-buffer window a `select`
 callable that picks GL_BACK_LEFT or GL_BACK_RIGHT of the default framebuffer after binding it
-(`presenter.gpu.quadbuffer`). The quad-buffer emulation, dual-projector "two-buffers" and every
-offscreen output are two ordinary framebuffers named 'left' and 'right'; single-buffer modes draw
-one surface named 'screen'.
+(`presenter.gpu.quadbuffer`). The quad-buffer emulation, dual-projector "two-buffers", frame-sequential
+output (its output shows them on alternate refreshes) and every offscreen output are two ordinary
+framebuffers named 'left' and 'right'; single-buffer modes draw one surface named 'screen'.
 
 Per refresh: each surface is filled with the background; each displayed eye is drawn into its region
 (scissored to it) as its letterboxed, scaled, offset and mirrored image, then its fixation spot and
 optional tag; row-interleaved and anaglyph draw both eyes whole into intermediate images and combine
-them per pixel; last, the photodiode patch goes into a corner of every surface.
+them per pixel; last, the photodiode patch goes into a corner of every surface, and in frame-sequential
+output the sync mark (white in 'left', black in 'right') for the shutter glasses' emitter.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from presenter.gpu.screen_regions import (
     image_rect,
     mirror_rect,
     photodiode_rect,
+    sync_rect,
     tag_rect,
 )
 from presenter.gpu.settings import CompositorSettings
@@ -145,6 +147,9 @@ class Compositor:
             if settings.photodiode is not None:
                 patch = photodiode_rect(settings.size_px, settings.photodiode)
                 self.overlays.patch(patch, white=plan.overlays.photodiode_white, surface_height=height)
+            if settings.sync is not None:  # frame-sequential: which eye this buffer's refresh is for
+                mark = sync_rect(settings.size_px, settings.sync)
+                self.overlays.patch(mark, white=name == "left", surface_height=height)
 
     def _fill_background(self) -> None:
         self.ctx.scissor = None

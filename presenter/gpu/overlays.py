@@ -10,6 +10,9 @@ a `StereoPlan`; the static `PhotodiodePatch` (corner, size) is part of the compo
 - Photodiode patch: a square in a corner of every physical buffer, white or black as the plan says
   (the rule, white at a trial's onset and toggling with every frame, is the core's:
   `presenter.core.photodiode_white`).
+- Sync mark (frame-sequential output): a line along the bottom of each buffer, or a square in a
+  corner, white in the left eye's buffer and black in the right's, for a shutter-glasses emitter
+  that follows the picture (`SyncMark`).
 - Tag: the test pattern's machine-readable eye/frame tag (`protocol.testpattern`) for the displayed
   eye and the frame shown, at the top-left of each eye image, for checking a rig by eye or by camera.
 """
@@ -36,6 +39,7 @@ __all__ = [
     "OverlayPainter",
     "OverlayState",
     "PhotodiodePatch",
+    "SyncMark",
     "fixation_spot",
 ]
 
@@ -106,6 +110,24 @@ class PhotodiodePatch:
             raise RigError(f"photodiode corner {self.corner!r}: expected one of {', '.join(CORNERS)}")
         if self.size_px < 1:
             raise RigError(f"photodiode size {self.size_px} px: expected >= 1")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SyncMark:
+    """Frame-sequential output's eye mark: a `line` (the bottom `size_px` rows) or a `patch` (a square
+    of `size_px` in `corner`), white in the left eye's buffer, black in the right's."""
+
+    kind: Literal["line", "patch"] = "line"
+    size_px: int = 4
+    corner: Corner = "bottom-right"
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("line", "patch"):
+            raise RigError(f"sync mark {self.kind!r}: expected line or patch")
+        if self.corner not in CORNERS:
+            raise RigError(f"sync corner {self.corner!r}: expected one of {', '.join(CORNERS)}")
+        if self.size_px < 1:
+            raise RigError(f"sync size {self.size_px} px: expected >= 1")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

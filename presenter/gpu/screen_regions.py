@@ -13,6 +13,8 @@ The compositor turns these rectangles into GL viewports and scissors; tests chec
     column-interleaved   screen            all (columns of one parity) all (the other columns)
     checkerboard         screen            all (cells row + col of one parity) all (the other cells)
     anaglyph             screen            all (red / green / amber)  all (cyan / magenta / blue)
+    frame-sequential     left, right       all of 'left'              all of 'right'
+      (one screen: 'left' on one refresh, 'right' on the next)
     mono-left/-right     screen            all                        -
 """
 
@@ -24,7 +26,7 @@ from typing import TYPE_CHECKING
 from presenter.media.frames import Eye
 
 if TYPE_CHECKING:  # runtime imports would be circular: settings and overlays use Rect
-    from presenter.gpu.overlays import FixationSpot, PhotodiodePatch
+    from presenter.gpu.overlays import FixationSpot, PhotodiodePatch, SyncMark
     from presenter.gpu.settings import CompositorSettings, EyeTransform, OutputMode
 
 __all__ = [
@@ -36,6 +38,7 @@ __all__ = [
     "image_rect",
     "mirror_rect",
     "photodiode_rect",
+    "sync_rect",
     "tag_rect",
 ]
 
@@ -86,7 +89,9 @@ def eye_regions(settings: CompositorSettings) -> tuple[EyeRegion, ...]:
     full = Rect(x=0, y=0, width=width, height=height)
     half_w, half_h = width // 2, height // 2
     mode = settings.mode
-    if mode == "quad-buffer" or (mode == "dual-projector" and settings.dual_projector == "two-buffers"):
+    if mode in ("quad-buffer", "frame-sequential") or (
+        mode == "dual-projector" and settings.dual_projector == "two-buffers"
+    ):
         return (EyeRegion(display_eye="left", surface="left", rect=full),
                 EyeRegion(display_eye="right", surface="right", rect=full))  # fmt: skip
     if mode in ("dual-projector", "side-by-side"):
@@ -166,4 +171,17 @@ def photodiode_rect(surface_size: tuple[int, int], patch: PhotodiodePatch) -> Re
     size = min(patch.size_px, width, height)
     x = 0 if patch.corner.endswith("left") else width - size
     y = 0 if patch.corner.startswith("top") else height - size
+    return Rect(x=x, y=y, width=size, height=size)
+
+
+def sync_rect(surface_size: tuple[int, int], mark: SyncMark) -> Rect:
+    """Frame-sequential output's eye mark in a physical buffer (buffer space, never mirrored): the
+    bottom rows for a line, a square in a corner for a patch."""
+    width, height = surface_size
+    if mark.kind == "line":
+        rows = min(mark.size_px, height)
+        return Rect(x=0, y=height - rows, width=width, height=rows)
+    size = min(mark.size_px, width, height)
+    x = 0 if mark.corner.endswith("left") else width - size
+    y = 0 if mark.corner.startswith("top") else height - size
     return Rect(x=x, y=y, width=size, height=size)

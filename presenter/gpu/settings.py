@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Literal, get_args
 
 from presenter.errors import RigError
 from presenter.gpu.colour import ANAGLYPH_MODES, AnaglyphMode
-from presenter.gpu.overlays import Corner, PhotodiodePatch
+from presenter.gpu.overlays import Corner, PhotodiodePatch, SyncMark
 
 if TYPE_CHECKING:
     from presenter.rig import EyeConfig, Rig
@@ -35,7 +35,7 @@ __all__ = [
 
 OutputMode = Literal[
     "quad-buffer", "dual-projector", "side-by-side", "top-bottom", "row-interleaved", "column-interleaved",
-    "checkerboard", "anaglyph",
+    "checkerboard", "anaglyph", "frame-sequential",
     "mono-left", "mono-right",
 ]  # fmt: skip
 OUTPUT_MODES: tuple[OutputMode, ...] = get_args(OutputMode)
@@ -91,6 +91,7 @@ class CompositorSettings:
     anaglyph_gains: tuple[tuple[float, float, float], tuple[float, float, float]] = ((1.0, 1.0, 1.0), (1.0, 1.0, 1.0))
     texture_filter: TextureFilter = "linear"
     photodiode: PhotodiodePatch | None = None
+    sync: SyncMark | None = None  # frame-sequential only: the emitter's eye mark in each buffer
     tag_overlay: bool = False
 
     def __post_init__(self) -> None:
@@ -142,6 +143,13 @@ class CompositorSettings:
                 if photodiode.enabled
                 else None
             ),
+            sync=(
+                SyncMark(
+                    kind=rig.output.sync, size_px=rig.output.sync_size_px, corner=_RIG_CORNERS[rig.output.sync_corner]
+                )
+                if rig.output.mode == "frame-sequential" and rig.output.sync != "none"
+                else None
+            ),
             tag_overlay=rig.overlays.tag,
         )
 
@@ -150,8 +158,11 @@ class CompositorSettings:
 
     @property
     def surface_names(self) -> tuple[str, ...]:
-        """The physical buffers this mode draws: ('left', 'right') or ('screen',)."""
-        if self.mode == "quad-buffer" or (self.mode == "dual-projector" and self.dual_projector == "two-buffers"):
+        """The physical buffers this mode draws: ('left', 'right') or ('screen',). Frame-sequential
+        output draws both eyes' buffers at once; the output shows them on alternate refreshes."""
+        if self.mode in ("quad-buffer", "frame-sequential") or (
+            self.mode == "dual-projector" and self.dual_projector == "two-buffers"
+        ):
             return ("left", "right")
         return ("screen",)
 

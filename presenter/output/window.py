@@ -13,8 +13,10 @@ What the rig opens (`presenter.output.window_layout`): one window, fullscreen on
 name or index) or windowed and resizable; a quad-buffer stereo window (`quad_buffer = "native"`:
 GL_BACK_LEFT and GL_BACK_RIGHT); or, for dual-projector "two-windows", one window per projector, the
 second sharing the first one's objects. `WindowOutput(rig, preview=True)` is the preview's single
-resizable window, where two-buffer modes (quad-buffer, dual-projector two-windows) show their two
-buffers side by side.
+resizable window, where two-buffer modes (quad-buffer, dual-projector two-windows, frame-sequential)
+show their two buffers side by side. Frame-sequential output (not in the preview) draws both eyes'
+buffers as window-sized textures, and each `present` copies the one `show_eye` named (its clock,
+`presenter.core.FrameSequentialClock`, names the left eye, then the right) into the window and swaps.
 
 The compositor always draws in the first window's context: a surface is that window's back buffer
 (or its left or right back buffer), or a texture that is then copied pixel for pixel into its window
@@ -41,7 +43,7 @@ from presenter.gpu.quadbuffer import quad_buffer_surfaces
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media.frames import FrameSource
+from presenter.media.frames import Eye, FrameSource
 from presenter.output.displays import MonitorInfo, read_monitors
 from presenter.output.glfw_windows import (
     GL_BACK,
@@ -83,6 +85,8 @@ class WindowOutput:
         visible: bool = True,
     ) -> None:
         self.rig = rig
+        self._preview = preview
+        self._eye: Eye = "left"  # frame-sequential: the buffer the next present shows
         self._windows: list[OpenWindow] = []
         self._keys: list[str] = []
         self._resized = False
@@ -142,7 +146,12 @@ class WindowOutput:
 
     def _plan_routes(self, settings: CompositorSettings) -> SurfaceLayout:
         sizes = [window.size_px for window in self._windows]
-        return plan_routes(settings.surface_names, sizes, stereo=self._windows[0].plan.stereo)
+        return plan_routes(
+            settings.surface_names, sizes, stereo=self._windows[0].plan.stereo, sequential=self._sequential(settings)
+        )
+
+    def _sequential(self, settings: CompositorSettings) -> bool:
+        return settings.mode == "frame-sequential" and not self._preview
 
     def _texture(self) -> tuple[Any, Any]:
         texture = self.ctx.texture(self._layout.buffer_size_px, 4)
@@ -298,6 +307,9 @@ class WindowOutput:
     def _forward(self) -> None:
         """Copy the texture surfaces into the windows that show them."""
         first = self._windows[0]
+        if self._sequential(self.settings):  # `present` copies one buffer at a time
+            self._check("rendering into the window")
+            return
         own = [route for route in self._layout.routes if route.kind == "texture" and route.window == 0]
         if own:
             self.ctx.screen.use()
@@ -321,8 +333,18 @@ class WindowOutput:
         if error != "GL_NO_ERROR":
             raise OutputError(f"{what} failed: {error}")
 
+    def show_eye(self, eye: Eye) -> None:
+        """Frame-sequential output: the next `present` shows this eye's buffer (other modes: ignored)."""
+        self._eye = eye
+
     def present(self) -> None:
-        """Swap every window's buffers (swap interval 1: on the next vsync where the display has one)."""
+        """Swap every window's buffers (swap interval 1: on the next vsync where the display has one).
+        Frame-sequential output first copies the buffer of the eye `show_eye` named into the window."""
+        if self._sequential(self.settings):
+            first = self._windows[0]
+            self.ctx.screen.use()
+            self.ctx.scissor = None
+            first.copy(self._textures[self._eye][0], self._layout.route(self._eye).viewport_px)
         for window in reversed(self._windows):  # the first window last: its context stays current
             window.make_current()
             glfw.swap_buffers(window.handle)

@@ -155,15 +155,30 @@ def plan_windows(rig: Rig, monitors: Sequence[MonitorInfo], *, preview: bool = F
 
 
 def plan_routes(
-    surface_names: Sequence[str], window_sizes: Sequence[tuple[int, int]], *, stereo: bool = False
+    surface_names: Sequence[str],
+    window_sizes: Sequence[tuple[int, int]],
+    *,
+    stereo: bool = False,
+    sequential: bool = False,
 ) -> SurfaceLayout:
-    """Buffer size and routes for a mode's surfaces (`CompositorSettings.surface_names`) in these windows."""
+    """Buffer size and routes for a mode's surfaces (`CompositorSettings.surface_names`) in these windows.
+
+    `sequential` (frame-sequential output, not in the preview): the two buffers are window-sized
+    textures that the window shows one at a time, each over the whole window."""
     names = tuple(surface_names)
     two_buffers = names == ("left", "right")
     if not window_sizes:
         raise OutputError("an output without windows has no surfaces")
     width, height = window_sizes[0]
     full = (0, 0, width, height)
+    if sequential:
+        if not two_buffers or len(window_sizes) != 1 or stereo:
+            raise OutputError(
+                f"frame-sequential output shows the surfaces left, right in one ordinary window; this mode "
+                f"draws {', '.join(names)} in {len(window_sizes)} window(s)"
+            )
+        routes = tuple(Route(surface=name, window=0, kind="texture", viewport_px=full) for name in names)
+        return SurfaceLayout(buffer_size_px=(width, height), routes=routes)
     if len(window_sizes) == 2:
         if not two_buffers:
             raise OutputError(

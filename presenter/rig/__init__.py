@@ -27,7 +27,7 @@ from presenter.rig.schema import (
     with_mode,
     with_overrides,
 )
-from presenter.rig.to_core import core_config
+from presenter.rig.to_core import core_config, core_refresh_hz
 
 __all__ = [
     "CLOCK_KINDS",
@@ -40,6 +40,7 @@ __all__ = [
     "OutputMode",
     "Rig",
     "core_config",
+    "core_refresh_hz",
     "default_clock",
     "load_rig",
     "parse_override",

@@ -4,7 +4,8 @@ A rig file (TOML, `schema_version = 1`) has these sections; every key is optiona
 `schema_version`, `[output] mode`, and `[display] size_px` for offscreen and window rigs:
 
     [output]            mode, quad_buffer, dual_projector, left_rows, left_columns, left_cells, anaglyph,
-                        anaglyph_gains_left, anaglyph_gains_right, background_rgb
+                        anaglyph_gains_left, anaglyph_gains_right, sync, sync_size_px, sync_corner,
+                        background_rgb
     [display]           kind, refresh_hz, size_px, monitors, allow_resample, refresh_tolerance
     [eyes]              swap_eyes
     [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale
@@ -51,6 +52,7 @@ __all__ = [
     "QUAD_BUFFER_KINDS",
     "ROW_PARITIES",
     "SCHEMA_VERSION",
+    "SYNC_KINDS",
     "AnaglyphKind",
     "ClockConfig",
     "ClockKind",
@@ -73,6 +75,7 @@ __all__ = [
     "QuadBufferKind",
     "Rig",
     "RowParity",
+    "SyncKind",
     "default_clock",
     "parse_override",
     "parse_rig",
@@ -92,6 +95,7 @@ OutputMode = Literal[
     "column-interleaved",
     "checkerboard",
     "anaglyph",
+    "frame-sequential",
     "mono-left",
     "mono-right",
 ]
@@ -102,6 +106,10 @@ AnaglyphKind = Literal[  # the glasses' filters (left first); "-dubois": Dubois'
     "dubois", "red-cyan", "green-magenta", "green-magenta-dubois", "amber-blue", "amber-blue-dubois"
 ]  # fmt: skip
 DisplayKind = Literal["offscreen", "window", "fullscreen"]
+# frame-sequential: what tells the shutter glasses' emitter which eye a refresh is for. line: the
+# bottom sync_size_px rows, white for the left eye's refreshes and black for the right's; patch: a
+# square of sync_size_px in sync_corner, the same (for an emitter driven by a photodiode)
+SyncKind = Literal["none", "line", "patch"]
 Corner = Literal["tl", "tr", "bl", "br"]
 ClockKind = Literal["virtual", "paced", "swap"]
 CurveMode = Literal["auto", "on", "off"]  # auto: on when an endpoint binds anything but loopback
@@ -116,6 +124,7 @@ DISPLAY_KINDS: tuple[DisplayKind, ...] = get_args(DisplayKind)
 CORNERS: tuple[Corner, ...] = get_args(Corner)
 CLOCK_KINDS: tuple[ClockKind, ...] = get_args(ClockKind)
 CURVE_MODES: tuple[CurveMode, ...] = get_args(CurveMode)
+SYNC_KINDS: tuple[SyncKind, ...] = get_args(SyncKind)
 
 _MAX_PX = 16384  # the largest framebuffer GL drivers give (llvmpipe: 16384)
 
@@ -180,6 +189,10 @@ class OutputConfig(_Section):
     # per output channel, for the filters
     anaglyph_gains_left: Annotated[tuple[float, float, float], RGB] = (1.0, 1.0, 1.0)
     anaglyph_gains_right: Annotated[tuple[float, float, float], RGB] = (1.0, 1.0, 1.0)
+    # frame-sequential only: the left eye on one refresh, the right on the next (shutter glasses)
+    sync: Annotated[SyncKind, _one_of(SYNC_KINDS)] = "none"
+    sync_size_px: Annotated[int, _whole(1, 2048)] = 4  # the line's rows, or the patch's side
+    sync_corner: Annotated[Corner, _one_of(CORNERS)] = "br"  # the patch's corner
     background_rgb: Annotated[tuple[float, float, float], RGB] = (0.0, 0.0, 0.0)  # 0..1 per channel
 
 
@@ -296,6 +309,11 @@ class Rig(Record):
         if self.clock.kind == "swap" and display.kind == "offscreen":
             _refuse("clock.kind", ErrorCode.OUT_OF_RANGE,
                     "one of paced, virtual (an offscreen display has no vsync), or [display] kind = window, fullscreen")  # fmt: skip
+        photodiode = self.overlays.photodiode
+        if (output.mode == "frame-sequential" and output.sync == "patch" and photodiode.enabled
+                and photodiode.corner == output.sync_corner):  # fmt: skip
+            _refuse("output.sync_corner", ErrorCode.OUT_OF_RANGE,
+                    f"a corner other than the photodiode patch's ([overlays.photodiode] corner = {photodiode.corner!r})")  # fmt: skip
         if self.network.commands == self.network.events:
             _refuse("network.events", ErrorCode.OUT_OF_RANGE, "an endpoint different from commands")
 

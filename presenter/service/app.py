@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from presenter.core import Clock, PacedClock, PresenterCore, VirtualClock
+from presenter.core import Clock, FrameSequentialClock, PacedClock, PresenterCore, VirtualClock
 from presenter.gpu.settings import CompositorSettings, budget_bytes_from_rig
-from presenter.rig import ClockKind, Rig, core_config
+from presenter.rig import ClockKind, Rig, core_config, core_refresh_hz
 from presenter.service.curve import server_keys
 from presenter.service.errors import ServiceError
 from presenter.service.eventlog import EventLog
@@ -42,6 +42,7 @@ __all__ = [
     "make_clock",
     "make_output",
     "rig_name",
+    "sequential_clock",
 ]
 
 log = logging.getLogger(__name__)
@@ -125,13 +126,22 @@ def make_output(rig: Rig, *, ctx: Any = None) -> ServiceOutput:
 
 
 def make_clock(kind: ClockKind, rig: Rig, output: ServiceOutput) -> Clock:
+    """The clock of that kind for the rig's display; for frame-sequential output, of its refresh pairs
+    (`presenter.core.FrameSequentialClock`)."""
     factory = CLOCK_FACTORIES.get(kind)
     if factory is None:
         raise ServiceError(
             f"clock {kind!r}: not available with this output (a swap clock needs a window on a real display); "
             f"expected one of {', '.join(sorted(CLOCK_FACTORIES))}"
         )
-    return factory(rig, output)
+    return sequential_clock(rig, factory(rig, output), output)
+
+
+def sequential_clock(rig: Rig, clock: Clock, output: ServiceOutput) -> Clock:
+    """`clock` as it is, or for a frame-sequential rig the clock of its display's refresh pairs."""
+    if rig.output.mode != "frame-sequential" or isinstance(clock, FrameSequentialClock):
+        return clock
+    return FrameSequentialClock(clock, show_eye=output.show_eye)
 
 
 def build_service(options: ServeOptions, *, ctx: Any = None, loop: LoopConfig | None = None) -> Service:
@@ -152,7 +162,7 @@ def build_service(options: ServeOptions, *, ctx: Any = None, loop: LoopConfig | 
                 options.log_dir,
                 t_origin=clock.now(),
                 rig=rig_name(rig),
-                refresh_hz=rig.display.refresh_hz,
+                refresh_hz=core_refresh_hz(rig),
                 tags=options.verify_tags_every > 0,
                 session=options.session,
             )

@@ -9,6 +9,10 @@ clock calls `present()` inside
 its `swap()`; `finish()` waits until drawing is done; `read_back()` returns what was presented last,
 by surface name (for `--verify-tags` and selftest); outputs that cannot read back return None.
 
+Frame-sequential output draws both eyes' buffers of a plan ('left', 'right') and shows them on
+alternate refreshes: its clock (`presenter.core.FrameSequentialClock`) calls `show_eye(eye)` before
+each swap, and `present()` then puts that eye's buffer on screen (other modes ignore `show_eye`).
+
 After `promote_standby()` the standby image holds nothing the loop relies on (an output may swap the
 two images, or copy the standby one into the shown one): it is drawn again before the next promote.
 
@@ -32,9 +36,11 @@ from typing import Protocol
 import numpy as np
 
 from presenter.core import FramePlan, Image
+from presenter.errors import OutputError
 from presenter.gpu.residency import Residency
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan, plan_from_frame_plan
+from presenter.media.frames import Eye
 from presenter.output.offscreen import OffscreenGL, SurfaceSet
 
 __all__ = ["OffscreenServiceOutput", "OutputPort", "ServiceOutput"]
@@ -66,6 +72,8 @@ class ServiceOutput(Protocol):
     def finish(self) -> None: ...
 
     def present(self) -> None: ...
+
+    def show_eye(self, eye: Eye) -> None: ...
 
     def read_back(self) -> Mapping[str, np.ndarray] | None: ...
 
@@ -109,6 +117,12 @@ class OffscreenServiceOutput(OffscreenGL):
     def _open_surfaces(self, settings: CompositorSettings) -> None:
         self._sets = (SurfaceSet(self.ctx, settings), SurfaceSet(self.ctx, settings))
         self._shown = 0
+        self._eye: Eye = "left"
+        self.on_screen: str | None = None  # frame-sequential: the buffer the last present showed
+
+    def show_eye(self, eye: Eye) -> None:
+        """Frame-sequential output: the next `present` shows this eye's buffer."""
+        self._eye = eye
 
     @property
     def settings(self) -> CompositorSettings:
@@ -136,6 +150,14 @@ class OffscreenServiceOutput(OffscreenGL):
 
     def present(self) -> None:
         self.ctx.finish()  # offscreen, "on screen" means drawn: the flip is timed after this
+        if self.settings.mode == "frame-sequential":
+            self.on_screen = self._eye
+
+    def read_screen(self) -> np.ndarray:
+        """Frame-sequential output: the buffer the last `present` showed, as the display shows it."""
+        if self.on_screen is None:
+            raise OutputError("read_screen: nothing was presented in frame-sequential mode yet")
+        return self._sets[self._shown].read(self.on_screen)
 
     def read_back(self) -> dict[str, np.ndarray]:
         """The shown buffers as (H, W, 3) uint8 arrays, row 0 at the top."""

@@ -43,6 +43,7 @@ from presenter.core import (
     Clock,
     CoreEvent,
     FramePlan,
+    FrameSequentialClock,
     Image,
     Pacing,
     PresenterCore,
@@ -55,8 +56,8 @@ from presenter.gpu.overlays import OverlayState
 from presenter.gpu.preload import preload
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
-from presenter.rig import Rig, core_config
-from presenter.service.app import make_clock, make_output, rig_name
+from presenter.rig import Rig, core_config, core_refresh_hz
+from presenter.service.app import make_clock, make_output, rig_name, sequential_clock
 from presenter.service.eventlog import EventLog
 from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.readback import TagReading, TagSample, read_tags
@@ -201,7 +202,8 @@ def run_selftest(
     event_log: EventLog | None = None
     try:
         refresh_hz = rig.display.refresh_hz
-        clock = clock or make_clock(rig.clock.kind, rig, output)
+        clock = sequential_clock(rig, clock, output) if clock is not None else make_clock(rig.clock.kind, rig, output)
+        refresh_hz = core_refresh_hz(rig)  # frame-sequential: each eye's, half the display's
         if log_dir is not None:
             session = dt.datetime.now().strftime("selftest-%Y%m%dT%H%M%S")
             event_log = EventLog.open(
@@ -213,6 +215,8 @@ def run_selftest(
         core.begin_load(STIMULUS)
         core.finish_load(StimulusInfo(stimulus_id=STIMULUS, frame_count=FRAMES, fps=refresh_hz))
         refreshes = max(2, round(seconds * refresh_hz))
+        output.render(StereoPlan.of(STIMULUS, 0, OverlayState()))  # warm up (programs, textures), not timed
+        output.finish()
         port = _TimedDraws(output)
         scheduler = Scheduler(core=core, clock=clock, port=port, pacing=Pacing(lockstep=True))
         core.arm(STIMULUS, trial_id="selftest", loops=-(-refreshes // FRAMES))
@@ -226,12 +230,13 @@ def run_selftest(
             last = core.status().last_vsync
             flips.append((last if last is not None else len(flips), flip.t_flip))
         draws = list(port.draws_s)
-        missed = core.status().missed_refreshes
+        if not ends:  # still playing: end it on one more refresh, outside the timing
+            core.stop(t_received=clock.now())
+            scheduler.prepare()
+            ends.extend(_ends(scheduler.flipped(clock.swap())))
+        # The trial's own count (a late onset included), so that the verdict and the log agree.
+        missed = sum(end.log.missed_refreshes for end in ends)
         if event_log is not None:
-            if not ends:  # still playing: end it on one more refresh, outside the timing
-                core.stop(t_received=clock.now())
-                scheduler.prepare()
-                ends.extend(_ends(scheduler.flipped(clock.swap())))
             for end in ends:
                 event_log.trial(end, stim_file=STIMULUS)
         readings: list[TagReading] = []
@@ -259,7 +264,7 @@ def run_selftest(
         rig=rig_name(rig),
         mode=settings.mode,
         renderer=renderer,
-        clock=type(clock).__name__,
+        clock=_clock_name(clock),
         refresh_hz=refresh_hz,
         refreshes=refreshes,
         missed_refreshes=missed,
@@ -274,6 +279,12 @@ def run_selftest(
         frames=FRAMES,
         picture=picture,
     )
+
+
+def _clock_name(clock: Clock) -> str:
+    if isinstance(clock, FrameSequentialClock):
+        return f"{type(clock.display).__name__} in left-right pairs"
+    return type(clock).__name__
 
 
 def _ends(events: tuple[CoreEvent, ...]) -> list[TrialEnd]:

@@ -104,7 +104,7 @@ def test_unknown_subsection_is_refused(tmp_path: Path) -> None:
 def test_unknown_key_is_refused(tmp_path: Path) -> None:
     message = _refusal(tmp_path, MINIMAL.replace('mode = "side-by-side"', 'mode = "side-by-side"\nmdoe = 1'))
     assert message == (
-        " [output]: unknown key 'mdoe'; allowed keys: anaglyph, anaglyph_gains_left, anaglyph_gains_right, background_rgb, dual_projector, left_cells, left_columns, left_rows, mode, quad_buffer"
+        " [output]: unknown key 'mdoe'; allowed keys: anaglyph, anaglyph_gains_left, anaglyph_gains_right, background_rgb, dual_projector, left_cells, left_columns, left_rows, mode, quad_buffer, sync, sync_corner, sync_size_px"
     )
     message = _refusal(tmp_path, "colour = 'red'\n" + MINIMAL)
     assert message == (
@@ -120,7 +120,7 @@ def test_unknown_key_is_refused(tmp_path: Path) -> None:
             "output",
             'mode = "quadbuffer"',
             " [output] mode = 'quadbuffer': expected one of quad-buffer, dual-projector, side-by-side, top-bottom, "
-            "row-interleaved, column-interleaved, checkerboard, anaglyph, mono-left, mono-right",
+            "row-interleaved, column-interleaved, checkerboard, anaglyph, frame-sequential, mono-left, mono-right",
         ),
         (
             "output",
@@ -228,7 +228,7 @@ def test_missing_or_wrong_schema_version_and_missing_mode(tmp_path: Path) -> Non
     )
     assert _refusal(tmp_path, MINIMAL.replace('mode = "side-by-side"\n', "")) == (
         " [output]: missing key 'mode'; expected one of quad-buffer, dual-projector, side-by-side, top-bottom, "
-        "row-interleaved, column-interleaved, checkerboard, anaglyph, mono-left, mono-right"
+        "row-interleaved, column-interleaved, checkerboard, anaglyph, frame-sequential, mono-left, mono-right"
     )
     assert _refusal(tmp_path, 'schema_version = 1\ndisplay = 3\n[output]\nmode = "anaglyph"\n') == (
         " display = 3: expected a table"

@@ -55,6 +55,8 @@ def probed(tmp_path_factory: pytest.TempPathFactory) -> Probed:
                              display={"kind": "fullscreen", "monitors": [monitor["name"]]}),
         "by-index": write_rig(folder, "by-index", output={"mode": "top-bottom"},
                               display={"kind": "fullscreen", "monitors": [0]}, eyes={"swap_eyes": True}),
+        "sequential": write_rig(folder, "sequential", output={"mode": "frame-sequential", "sync": "line"},
+                                display={"kind": "window", "size_px": [320, 240]}),
         "quad-buffer": resolve_rig("quad-buffer"),
         "missing-monitor": resolve_rig("polarized-dual-projector"),
         "monitor-index": write_rig(folder, "monitor-index", output={"mode": "mono-left"},
@@ -108,6 +110,21 @@ def test_emulated_quad_buffer_in_a_window_shows_both_buffers_side_by_side(probed
     assert_same_image(window[:, :320], reference["left"])
     assert_same_image(window[:, 320:], reference["right"])
     assert_same_image(probed.image("emulated", "right"), reference["right"])
+
+
+@pytest.mark.gl
+def test_frame_sequential_swaps_show_the_left_eye_then_the_right_over_the_whole_window(
+    probed: Probed, gl_ctx: object
+) -> None:
+    facts = probed.facts("sequential")
+    assert facts["windows"] == 1 and facts["buffer_size_px"] == [320, 240] and facts["swaps"] == 4
+    assert facts["routes"] == [["left", 0, "texture", [0, 0, 320, 240]], ["right", 0, "texture", [0, 0, 320, 240]]]
+    reference = offscreen(gl_ctx, probed.rigs["sequential"], facts["buffer_size_px"])
+    for k, eye in enumerate(("left", "right", "left", "right")):
+        shown = probed.image("sequential", f"swap{k}")
+        assert_same_image(shown, reference[eye])  # the eye's whole buffer, sync line included
+        assert decode_tag(shown[:-4]) == tag(eye)
+        assert int(shown[-1, 160].mean()) == (255 if eye == "left" else 0)
 
 
 def test_promoting_the_standby_image_shows_it_in_every_window(probed: Probed) -> None:

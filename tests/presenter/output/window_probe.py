@@ -5,7 +5,8 @@ test pattern, and write what every window and surface holds (run as `python -m`,
 
 SCENARIOS_JSON is a list of {"name", "rig", "frame"}. For each scenario OUT_DIR/<name>.json says what
 was opened (or the OutputError that refused it), OUT_DIR/<name>-window<i>.npy is window i's back buffer
-and OUT_DIR/<name>-<surface>.npy each compositor surface. Then frame + 1 goes into the standby image,
+and OUT_DIR/<name>-<surface>.npy each compositor surface. A frame-sequential rig is then swapped by its
+pair clock twice: OUT_DIR/<name>-swap<k>.npy is what the window held at its k-th buffer swap. Then frame + 1 goes into the standby image,
 frame is drawn again, the standby image is promoted: OUT_DIR/<name>-standby-window<i>.npy. The GL work must stay out of the pytest
 process, which holds the shared EGL context (EGL and GLX in one thread break: a GLX make-current after it fails).
 """
@@ -17,8 +18,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import glfw
 import numpy as np
 
+from presenter.core import FrameSequentialClock, VirtualClock
 from presenter.errors import OutputError
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
@@ -56,6 +59,8 @@ def probe(out: Path, name: str, rig_path: str, frame: int) -> dict[str, Any]:
             "monitor_refresh_hz": output.monitor_refresh_hz,
             "routes": [[r.surface, r.window, r.kind, list(r.viewport_px)] for r in output.layout.routes],
         }
+        if output.settings.mode == "frame-sequential":
+            facts["swaps"] = _sequential_swaps(out, name, output)
         output.present()
         output.render_standby(StereoPlan.of("pattern", frame + 1))
         output.render(StereoPlan.of("pattern", frame))
@@ -64,6 +69,26 @@ def probe(out: Path, name: str, rig_path: str, frame: int) -> dict[str, Any]:
             np.save(out / f"{name}-standby-window{index}.npy", output.read_window(index))
         output.present()
         return facts
+
+
+def _sequential_swaps(out: Path, name: str, output: WindowOutput) -> int:
+    """Two pairs through the pair clock; what the window held at each buffer swap."""
+    swap_buffers = glfw.swap_buffers
+    swaps = [0]
+
+    def recorded(handle: Any) -> None:
+        np.save(out / f"{name}-swap{swaps[0]}.npy", output.read_window(0))
+        swaps[0] += 1
+        swap_buffers(handle)
+
+    glfw.swap_buffers = recorded
+    try:
+        clock = FrameSequentialClock(VirtualClock(120.0, present=output.present), show_eye=output.show_eye)
+        clock.swap()
+        clock.swap()
+    finally:
+        glfw.swap_buffers = swap_buffers
+    return swaps[0]
 
 
 def main() -> int:
