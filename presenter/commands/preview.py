@@ -3,8 +3,11 @@
 Loads the stimulus onto the GPU and plays it in a loop in one resizable window, drawn by the rig's
 compositor settings (mode, eye transforms, overlays; the rig's window kind and monitors are not used:
 the preview is always one window). Keys: space play/pause, left/right arrows step a frame (paused),
-e swap eyes, m cycle output modes, f toggle fullscreen, q or Esc quit. Two-buffer modes (quad-buffer,
-dual-projector two-windows) show their two buffers side by side. Playback follows the display's
+e swap eyes, m cycle output modes, f toggle fullscreen, i hide/show the status line, h or ? show the
+keys, q or Esc quit; every key press is printed (`key e: swap eyes -> eyes swapped`). The window
+title and a line along the window's bottom say the stimulus, the frame (from 0) and frame count,
+playing or paused, the mode, the eyes and the missed refreshes; two-buffer modes (quad-buffer,
+dual-projector two-windows) show their two buffers side by side, each labelled. Playback follows the display's
 measured refresh (paced on the wall clock where there is no vsync, as under Xvfb), through the
 presenter's own core and scheduler: the keys are a controller's commands
 (`presenter.output.keys.PreviewController`), so each refresh shows the frame, hold and photodiode
@@ -12,8 +15,9 @@ patch the presenter would (a rate that does not divide the refresh is resampled,
 `allow_resample` would).
 
 For tests and demos, `--script` plays keys without a keyboard and `--screenshot-dir` keeps what the
-window showed on each `shot` (its back buffer, read before the swap) as PNGs plus `shots.json`, which
-says per shot the stimulus frame, the photodiode patch, mode, eyes and where each buffer lies in the window.
+window showed on each `shot` (its back buffer, read before the swap, text included) as PNGs plus
+`shots.json`, which says per shot the stimulus frame, the photodiode patch, mode, eyes, where each
+buffer lies in the window, the title, the status line and where each text box was drawn.
 """
 
 from __future__ import annotations
@@ -46,7 +50,16 @@ from presenter.errors import OutputError, PresenterError
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.media.decode import open_stimulus
-from presenter.output.keys import PreviewCommand, PreviewController, ScriptStep, action_for_key, parse_script
+from presenter.output.keys import (
+    KEY_HELP,
+    PreviewCommand,
+    PreviewController,
+    ScriptStep,
+    action_for_key,
+    key_help_lines,
+    parse_script,
+)
+from presenter.output.status_line import SteadyThrottle, overlay_boxes
 from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
 from presenter.rig import Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
@@ -58,13 +71,15 @@ log = logging.getLogger(__name__)
 
 _DEFAULT_RIG = "preview-window"
 _PROGRESS_BYTES = 8_000_000  # upload slice between progress updates and window events
+_TITLE = "mirrorstim preview"
+TITLE_INTERVAL_S = 0.25  # the title's frame number changes at most this often (setting a title is slow)
 
 
 def register(subparsers: Any) -> None:
     parser = add_command(
         subparsers,
         "preview",
-        help="play a stimulus in a window (space, arrows, e, m, f, q)",
+        help="play a stimulus in a window (space, arrows, e, m, f, i, h, q)",
         description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[1],
         examples=[
             "presenter preview stimuli/grasp-01.stim.toml",
@@ -81,8 +96,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--no-verify", action="store_true", help="skip the manifest's frame checksums")
     tests = parser.add_argument_group("scripted runs (tests, demos)")
     tests.add_argument("--script", metavar="TOKENS", type=_script,
-                       help="comma-separated keys (space, left, right, e, m, f, q, escape), tick (draw a "
-                            "refresh), shot (draw one and keep a screenshot), resize:WxH; quits at the end")  # fmt: skip
+                       help="comma-separated keys (space, left, right, e, m, f, i, h, ?, q, escape), tick "
+                            "(draw a refresh), shot (draw one and keep a screenshot), resize:WxH; quits at the end")  # fmt: skip
     tests.add_argument("--screenshot-dir", type=Path, metavar="DIR", help="where `shot` screenshots go (created)")
     tests.add_argument("--frames", type=int, metavar="N", help="quit after N refreshes")
     parser.set_defaults(func=run)
@@ -118,7 +133,9 @@ def _preload(output: WindowOutput, args: argparse.Namespace) -> tuple[str, int, 
     return description.stimulus_id, description.frame_count, description.fps
 
 
-def _shot_record(output: WindowOutput, preview: PreviewController, plan: FramePlan, index: int) -> dict[str, Any]:
+def _shot_record(
+    output: WindowOutput, preview: PreviewController, plan: FramePlan, index: int, text: dict[str, Any]
+) -> dict[str, Any]:
     settings = output.settings
     return {
         "file": f"shot-{index:03d}.png",
@@ -132,7 +149,14 @@ def _shot_record(output: WindowOutput, preview: PreviewController, plan: FramePl
         "window_size_px": list(output.window_size()),
         "buffer_size_px": list(settings.size_px),
         "surfaces": {route.surface: list(route.viewport_px) for route in output.layout.routes},
+        "title": output.title,
+        **text,
     }
+
+
+def say(line: str) -> None:
+    sys.stdout.write(line + "\n")
+    sys.stdout.flush()
 
 
 class _PreviewPort(OutputPort):
@@ -147,6 +171,7 @@ class _PreviewPort(OutputPort):
         self.scheduler: Scheduler | None = None
         self.shoot = False  # keep a screenshot of this refresh
         self.shots: list[tuple[np.ndarray, dict[str, Any]]] = []
+        self.title = SteadyThrottle(interval_s=TITLE_INTERVAL_S)
 
     def receive(self) -> Received | None:
         command = self.preview.take()
@@ -159,10 +184,16 @@ class _PreviewPort(OutputPort):
         scheduler = self.scheduler
         target = self.clock.next_vsync() if scheduler is None else scheduler.next_target()
         before = (self.preview.mode, self.preview.swap_eyes, self.preview.fullscreen)
+        key = self.preview.key
         if self.preview.act(command, now=now, target=target):
             self._apply_view(before)
             if scheduler is not None:
                 scheduler.forget_images()  # drawn with the old settings
+        if key is not None and command in KEY_HELP:
+            say(f"key {key}: {KEY_HELP[command]} -> {self.preview.outcome(command)}")
+            if command == "keys" and self.preview.show_keys:
+                for line in key_help_lines():
+                    say(f"  {line}")
         return Answer(accepted=True, send=lambda: None)
 
     def _apply_view(self, before: tuple[str, bool, bool]) -> None:
@@ -184,9 +215,29 @@ class _PreviewPort(OutputPort):
         pass  # the stimulus was preloaded
 
     def image_final(self, plan: FramePlan) -> None:
+        text = self._draw_text(plan)
         if self.shoot:
-            record = _shot_record(self.window, self.preview, plan, len(self.shots))
+            record = _shot_record(self.window, self.preview, plan, len(self.shots), text)
             self.shots.append((self.window.read_window(), record))
+
+    def _draw_text(self, plan: FramePlan) -> dict[str, Any]:
+        """The title, and the buffer labels, the status line and the keys over the window (not its surfaces)."""
+        preview, output = self.preview, self.window
+        status = dataclasses.replace(preview.status(), frame=plan.left_frame)
+        shown = self.title.offer(status, now=self.clock.now())
+        if shown is not None:
+            output.set_title(f"{_TITLE}: {shown}")
+        line = status.line()
+        boxes = overlay_boxes(
+            output.layout.routes, output.window_size(), mode=preview.mode,
+            line=line if preview.show_line else None, keys=key_help_lines() if preview.show_keys else (),
+            labels=preview.show_line,
+        )  # fmt: skip
+        drawn = output.draw_text(boxes)
+        return {
+            "status_line": line,
+            "text_boxes": [[box.lines[0], *where] for box, where in zip(boxes, drawn, strict=True)],
+        }
 
 
 def _make_folder(folder: Path) -> None:
@@ -214,7 +265,7 @@ def run(args: argparse.Namespace) -> int:
     if args.screenshot_dir is not None:
         _make_folder(args.screenshot_dir)
     script: list[ScriptStep] = list(args.script or ())
-    with WindowOutput(rig, preview=True, title="mirrorstim preview") as output:
+    with WindowOutput(rig, preview=True, title=_TITLE) as output:
         stimulus_id, frame_count, fps = _preload(output, args)
         # A preview plays at the desktop's rate, whatever the rig says (a mismatch is logged, not refused).
         clock = pick_clock(rig, output, allow_refresh_mismatch=True).clock
@@ -234,7 +285,10 @@ def run(args: argparse.Namespace) -> int:
             if step is not None and step.resize_px is not None:
                 output.set_window_size(step.resize_px)
             keys = output.poll() + list(step.keys if step is not None else ())
-            if output.should_close or any(action_for_key(key) == "quit" for key in keys):
+            quits = [key for key in keys if action_for_key(key) == "quit"]
+            if quits:
+                say(f"key {quits[0]}: {KEY_HELP['quit']} -> {preview.outcome('quit')}")
+            if output.should_close or quits:
                 break
             for key in keys:
                 preview.press(key)

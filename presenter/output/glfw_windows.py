@@ -1,5 +1,6 @@
 """glfw, thinly: the library session, glfw errors as OutputError, windows with GL 3.3 core contexts,
-a moderngl context per window, the raw GL calls moderngl lacks, and the keys the preview knows.
+a moderngl context per window, the raw GL calls moderngl lacks, and the keys the preview knows (key
+codes, and `?` by the character typed).
 
     glfw_session.acquire()                               # OutputError naming DISPLAY without X
     window = create_window(WindowRequest(title="mirrorstim", size_px=(1280, 720)))
@@ -42,6 +43,7 @@ __all__ = [
     "WindowRequest",
     "create_window",
     "glfw_session",
+    "char_name",
     "glfw_text",
     "key_name",
     "window_context",
@@ -274,6 +276,8 @@ _KEY_CODES: dict[int, KeyName] = {
     glfw.KEY_E: "e",
     glfw.KEY_M: "m",
     glfw.KEY_F: "f",
+    glfw.KEY_I: "i",
+    glfw.KEY_H: "h",
     glfw.KEY_Q: "q",
     glfw.KEY_ESCAPE: "escape",
 }
@@ -286,3 +290,12 @@ def key_name(key: int, action: int) -> KeyName | None:
     if action == glfw.PRESS or (action == glfw.REPEAT and name in ("left", "right")):
         return name
     return None
+
+
+_CHARACTERS: dict[str, KeyName] = {"?": "?"}  # keys known by the character they type (layout-dependent keys)
+
+
+def char_name(codepoint: int) -> KeyName | None:
+    """The preview's name for a typed character (glfw's char callback): `?` (shift and a layout's own
+    key, so not a key code); None for any other."""
+    return _CHARACTERS.get(chr(codepoint)) if 0 <= codepoint <= 0x10FFFF else None

@@ -16,9 +16,14 @@ paused (a one-frame trial from which that frame is held, so its first refresh sh
 patch white, as a trial's onset does). Which refresh shows which frame, held how long (resampled
 where the stimulus rate does not divide the display's), and the photodiode patch, are all the core's.
 
-Keys (`KEY_ACTIONS`): space play/pause, left/right arrows step one frame back/forward (only while
-paused; stepping wraps around the clip), e swaps the eyes, m cycles the output modes, f toggles
-fullscreen, q or Esc quits. A key script (`parse_script`, the preview's `--script`) drives the same
+Keys (`KEY_ACTIONS`, described by `KEY_HELP`): space play/pause, left/right arrows step one frame
+back/forward (only while paused; stepping wraps around the clip), e swaps the eyes, m cycles the output
+modes, f toggles fullscreen, i hides or shows the on-screen status line (and the buffer labels of
+two-buffer modes; shown at start), h or ? shows the keys (until pressed again or another key is), q
+or Esc quits. `status()` is what the window title and the status line say
+(`presenter.output.status_line.PreviewStatus`: the missed refreshes are counted from the core's
+events), `outcome(command)` what a key did, for the line printed on every key press
+(`key e: swap eyes -> eyes swapped`). A key script (`parse_script`, the preview's `--script`) drives the same
 keys without a keyboard, for tests and demos. The window turns its key codes into these names
 (`presenter.output.glfw_windows`); the preview applies the view (mode, eyes, fullscreen) to the window.
 """
@@ -31,13 +36,15 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal, get_args
 
-from presenter.core import CoreEvent, FramePlan, PresenterCore, TrialEnd, TrialId, VsyncTarget
+from presenter.core import CoreEvent, FrameMissed, FramePlan, PresenterCore, TrialEnd, TrialId, VsyncTarget
 from presenter.core.schedule import MAX_LOOPS
 from presenter.errors import PresenterError
 from presenter.gpu.settings import OUTPUT_MODES, OutputMode
+from presenter.output.status_line import PreviewStatus
 
 __all__ = [
     "KEY_ACTIONS",
+    "KEY_HELP",
     "KEY_NAMES",
     "Action",
     "KeyName",
@@ -45,12 +52,15 @@ __all__ = [
     "PreviewController",
     "ScriptStep",
     "action_for_key",
+    "key_help_lines",
     "parse_script",
 ]
 
-KeyName = Literal["space", "left", "right", "e", "m", "f", "q", "escape"]
+KeyName = Literal["space", "left", "right", "e", "m", "f", "i", "h", "?", "q", "escape"]
 KEY_NAMES: tuple[KeyName, ...] = get_args(KeyName)
-Action = Literal["play-pause", "step-back", "step-forward", "swap-eyes", "next-mode", "fullscreen", "quit"]
+Action = Literal[
+    "play-pause", "step-back", "step-forward", "swap-eyes", "next-mode", "fullscreen", "status-line", "keys", "quit"
+]  # fmt: skip
 PreviewCommand = Action | Literal["start", "loop"]  # and the controller's own: start playing, loop the clip on
 
 KEY_ACTIONS: dict[KeyName, Action] = {
@@ -60,10 +70,33 @@ KEY_ACTIONS: dict[KeyName, Action] = {
     "e": "swap-eyes",
     "m": "next-mode",
     "f": "fullscreen",
+    "i": "status-line",
+    "h": "keys",
+    "?": "keys",
     "q": "quit",
     "escape": "quit",
 }
+KEY_HELP: dict[Action, str] = {
+    "play-pause": "play / pause",
+    "step-back": "step a frame back (paused)",
+    "step-forward": "step a frame on (paused)",
+    "swap-eyes": "swap eyes",
+    "next-mode": "next output mode",
+    "fullscreen": "fullscreen / windowed",
+    "status-line": "hide / show the status line",
+    "keys": "show / hide these keys",
+    "quit": "quit",
+}
 _VIEW: tuple[Action, ...] = ("swap-eyes", "next-mode", "fullscreen")
+_KEY_LABELS: dict[str, str] = {"left": "left arrow", "right": "right arrow", "escape": "Esc"}
+
+
+def key_help_lines() -> tuple[str, ...]:
+    """One line per action: its keys and what it does (`h` prints and shows them)."""
+    keys: dict[Action, list[str]] = {}
+    for key, action in KEY_ACTIONS.items():
+        keys.setdefault(action, []).append(_KEY_LABELS.get(key, key))
+    return tuple(f"{' or '.join(names):<12} {KEY_HELP[action]}" for action, names in keys.items())
 
 
 def action_for_key(key: str) -> Action:
@@ -76,8 +109,10 @@ def action_for_key(key: str) -> Action:
 class PreviewController:
     """The preview's controller (see the module docstring); it starts playing from frame 0.
 
-    `mode`, `swap_eyes` and `fullscreen` are the view the window should have; `paused_at` is the
-    frame held while paused (None while playing).
+    `mode`, `swap_eyes` and `fullscreen` are the view the window should have, `show_line` and
+    `show_keys` the text over it; `paused_at` is the frame held while paused (None while playing);
+    `missed_refreshes` the core's missed refreshes since start; `key` the key of the command `take`
+    returned last (None for the controller's own).
     """
 
     def __init__(
@@ -102,9 +137,13 @@ class PreviewController:
         self.mode = mode
         self.swap_eyes = swap_eyes
         self.fullscreen = False
+        self.show_line = True
+        self.show_keys = False
         self.quit = False
         self.paused_at: int | None = None
-        self._pending: collections.deque[PreviewCommand] = collections.deque(["start"])
+        self.missed_refreshes = 0
+        self.key: str | None = None
+        self._pending: collections.deque[tuple[PreviewCommand, str | None]] = collections.deque([("start", None)])
         self._trial_ids = itertools.count()
         self._trial: TrialId | None = None  # the preview's trial now (playing, or the one held)
         self._first_frame = 0  # of that trial
@@ -116,15 +155,47 @@ class PreviewController:
 
     def press(self, key: str) -> None:
         """A key was pressed: its action waits for the scheduler to read it (`take`)."""
-        self._pending.append(action_for_key(key))
+        self._pending.append((action_for_key(key), key))
 
     def take(self) -> PreviewCommand | None:
-        """The next command waiting (a key's action, or the controller's own), or None."""
-        return self._pending.popleft() if self._pending else None
+        """The next command waiting (a key's action, or the controller's own), or None; `key` is its key."""
+        if not self._pending:
+            return None
+        command, self.key = self._pending.popleft()
+        return command
+
+    def status(self) -> PreviewStatus:
+        """What the window title and the status line say now."""
+        plan = self._last_plan
+        return PreviewStatus(
+            stimulus_id=self.stimulus_id, frame=None if plan is None else plan.left_frame,
+            frame_count=self.frame_count, playing=self.playing, mode=self.mode, swap_eyes=self.swap_eyes,
+            missed=self.missed_refreshes,
+        )  # fmt: skip
+
+    def outcome(self, command: PreviewCommand) -> str:
+        """What `command` left the preview in, after `act` (`key e: swap eyes -> eyes swapped`)."""
+        if command in ("play-pause", "step-back", "step-forward"):
+            if self.paused_at is None:
+                return "playing" if command == "play-pause" else "playing (steps only while paused)"
+            return f"paused at frame {self.paused_at}"
+        outcomes: dict[PreviewCommand, str] = {
+            "swap-eyes": "eyes swapped" if self.swap_eyes else "eyes as stored",
+            "next-mode": f"mode {self.mode}",
+            "fullscreen": "fullscreen" if self.fullscreen else "windowed",
+            "status-line": "status line shown" if self.show_line else "status line hidden",
+            "keys": "keys shown" if self.show_keys else "keys hidden",
+            "quit": "quitting",
+        }
+        return outcomes.get(command, str(command))
 
     def act(self, command: PreviewCommand, *, now: float, target: VsyncTarget) -> bool:
         """Carry `command` out on the core (`target`: where a trial played now starts); True when
-        the view changed (the window's mode, eyes or fullscreen)."""
+        the view changed (the window's mode, eyes or fullscreen). A key other than h hides the keys."""
+        if command not in ("start", "loop"):
+            self.show_keys = command == "keys" and not self.show_keys
+        if command == "status-line":
+            self.show_line = not self.show_line
         if command in _VIEW:
             if command == "swap-eyes":
                 self.swap_eyes = not self.swap_eyes
@@ -152,11 +223,14 @@ class PreviewController:
         self._last_plan = plan
 
     def flipped(self, events: Iterable[CoreEvent]) -> None:
-        """After a swap: when the trial playing the clip has completed, the clip loops on from frame 0."""
+        """After a swap: when the trial playing the clip has completed, the clip loops on from frame 0;
+        missed refreshes are counted."""
         for event in events:
+            if isinstance(event, FrameMissed):
+                self.missed_refreshes += event.missed_refreshes
             if isinstance(event, TrialEnd) and event.trial_id == self._trial and event.reason == "completed":
                 if self.playing:
-                    self._pending.append("loop")
+                    self._pending.append(("loop", None))
 
     # --- commands to the core -------------------------------------------------------------------------
 

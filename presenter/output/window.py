@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Sequence
 from typing import Any
 
 import glfw
@@ -48,12 +49,15 @@ from presenter.output.glfw_windows import (
     GL_BACK_LEFT,
     GL_BACK_RIGHT,
     WindowRequest,
+    char_name,
     create_window,
     glfw_session,
     key_name,
     window_context,
 )
 from presenter.output.open_window import OpenWindow
+from presenter.output.status_line import TextBox
+from presenter.output.text_overlay import TextOverlay
 from presenter.output.window_layout import SurfaceLayout, WindowPlan, plan_routes, plan_windows
 from presenter.rig import Rig
 
@@ -94,6 +98,8 @@ class WindowOutput:
         self._compositor: Compositor | None = None
         self._residency: Residency | None = None
         self._layout = SurfaceLayout(buffer_size_px=(0, 0), routes=())
+        self._title = title
+        self._text: TextOverlay | None = None  # the operator's text over the first window (draw_text)
         glfw_session.acquire()
         try:
             self.monitors: tuple[MonitorInfo, ...] = read_monitors()
@@ -130,10 +136,16 @@ class WindowOutput:
             raise
         self._windows.append(OpenWindow(handle, ctx, plan))
         glfw.set_key_callback(handle, self._on_key)
+        glfw.set_char_callback(handle, self._on_char)
         glfw.set_framebuffer_size_callback(handle, self._on_resize)
 
     def _on_key(self, window: Any, key: int, scancode: int, action: int, mods: int) -> None:
         name = key_name(key, action)
+        if name is not None:
+            self._keys.append(name)
+
+    def _on_char(self, window: Any, codepoint: int) -> None:
+        name = char_name(codepoint)
         if name is not None:
             self._keys.append(name)
 
@@ -359,6 +371,32 @@ class WindowOutput:
         glfw.set_window_size(self._single("resizing").handle, *size_px)
         self.sync_size()
 
+    # --- the operator's text -------------------------------------------------------------------------
+
+    @property
+    def title(self) -> str:
+        """The first window's title, as last set."""
+        return self._title
+
+    def set_title(self, text: str) -> None:
+        """Set the first window's title (slow on some window systems: call it when the text changes)."""
+        if text != self._title:
+            glfw.set_window_title(self._windows[0].handle, text)
+            self._title = text
+
+    def draw_text(self, boxes: Sequence[TextBox]) -> list[tuple[int, int, int, int]]:
+        """Blend text boxes (`presenter.output.status_line`) over the first window's back buffer, after
+        `render` or `promote_standby` put this refresh's surfaces in it; returns where each went. The
+        compositor's texture surfaces never get the text; a surface that is the window's own back buffer
+        (single-buffer modes) holds it until the next draw, so `read` of it would show it too."""
+        window = self._windows[0]
+        if self._text is None:
+            self._text = TextOverlay(window)
+        self.ctx.screen.use()
+        drawn = self._text.draw(boxes, target_size_px=window.size_px)
+        self._check("drawing text over the window")
+        return drawn
+
     # --- readback -----------------------------------------------------------------------------------
 
     def read(self, name: str) -> np.ndarray:
@@ -417,6 +455,9 @@ class WindowOutput:
         """Free every GL object and close the windows (safe to call twice); glfw stays initialised."""
         if self._windows:
             self._release_surfaces()
+            if self._text is not None:
+                self._text.release()
+                self._text = None
             if self._compositor is not None:
                 self._compositor.release()
             if self._residency is not None:

@@ -19,12 +19,21 @@ from presenter.core import (
     check_rate,
     make_schedule,
 )
-from presenter.core.events import CoreEvent
+from presenter.core.events import CoreEvent, FrameMissed
 from presenter.core.frame_plan import FramePlan
 from presenter.errors import PresenterError
 from presenter.gpu.settings import OutputMode
-from presenter.output.glfw_windows import key_name
-from presenter.output.keys import KEY_NAMES, PreviewController, ScriptStep, action_for_key, parse_script
+from presenter.output.glfw_windows import char_name, key_name
+from presenter.output.keys import (
+    KEY_ACTIONS,
+    KEY_HELP,
+    KEY_NAMES,
+    PreviewController,
+    ScriptStep,
+    action_for_key,
+    key_help_lines,
+    parse_script,
+)
 
 MODES: tuple[OutputMode, ...] = ("side-by-side", "anaglyph", "mono-left")
 
@@ -163,13 +172,81 @@ def test_e_swaps_the_eyes_m_cycles_the_modes_f_toggles_fullscreen_and_q_quits() 
 def test_keys_map_to_the_documented_actions() -> None:
     assert {key: action_for_key(key) for key in KEY_NAMES} == {
         "space": "play-pause", "left": "step-back", "right": "step-forward", "e": "swap-eyes",
-        "m": "next-mode", "f": "fullscreen", "q": "quit", "escape": "quit",
+        "m": "next-mode", "f": "fullscreen", "i": "status-line", "h": "keys", "?": "keys", "q": "quit",
+        "escape": "quit",
     }  # fmt: skip
+    assert set(KEY_HELP) == set(KEY_ACTIONS.values())  # every action is described
+
+
+def test_h_shows_the_keys_until_pressed_again_or_another_key_and_i_toggles_the_line() -> None:
+    preview = Preview()
+    controller = preview.controller
+    assert (controller.show_line, controller.show_keys) == (True, False)  # the line is on at start
+    preview.refresh("h")
+    assert controller.show_keys and controller.outcome("keys") == "keys shown"
+    preview.refresh("?")
+    assert not controller.show_keys and controller.outcome("keys") == "keys hidden"
+    preview.refresh("h")
+    preview.refresh("e")  # another key hides them, and acts
+    assert not controller.show_keys and controller.swap_eyes
+    preview.refresh("i")
+    assert not controller.show_line and controller.outcome("status-line") == "status line hidden"
+    assert preview.views == 1  # only e changed the view: the text is drawn over it, whatever it shows
+    preview.refresh("h", "i")
+    assert controller.show_line and not controller.show_keys
+    assert preview.frames(3) and controller.playing
+
+
+def test_outcomes_say_what_a_key_left_the_preview_in() -> None:
+    preview = Preview()
+    controller = preview.controller
+    preview.frames(5)
+    preview.refresh("space")
+    assert controller.outcome("play-pause") == "paused at frame 2"
+    preview.refresh("right")
+    assert controller.outcome("step-forward") == "paused at frame 3"
+    preview.refresh("space", "m", "f")
+    assert controller.outcome("play-pause") == "playing"
+    assert controller.outcome("step-back") == "playing (steps only while paused)"
+    assert (controller.outcome("next-mode"), controller.outcome("fullscreen")) == ("mode mono-left", "fullscreen")
+    assert controller.outcome("swap-eyes") == "eyes as stored" and controller.outcome("quit") == "quitting"
+
+
+def test_take_names_the_key_of_each_command() -> None:
+    core = PresenterCore(CoreConfig(refresh_hz=50.0))
+    controller = PreviewController(core, stimulus_id="clip", frame_count=10, mode="anaglyph", modes=MODES)
+    controller.press("escape")
+    controller.press("?")
+    assert (controller.take(), controller.key) == ("start", None)  # the controller's own
+    assert (controller.take(), controller.key) == ("quit", "escape")
+    assert (controller.take(), controller.key) == ("keys", "?")
+    assert controller.take() is None
+
+
+def test_the_status_says_the_frame_shown_the_view_and_the_cores_missed_refreshes() -> None:
+    preview = Preview()
+    controller = preview.controller
+    preview.frames(5)
+    status = controller.status()
+    assert (status.stimulus_id, status.frame, status.frame_count, status.playing) == ("clip", 2, 10, True)
+    assert (status.mode, status.swap_eyes, status.missed) == ("anaglyph", False, 0)
+    missed = FrameMissed(trial_id=0, stimulus_id="clip", vsync=9, t_flip=0.18, missed_vsyncs=(7, 8),
+                         frames_hit=(3, 4), positions_hit=(7, 8))  # fmt: skip
+    controller.flipped([missed, missed])
+    preview.refresh("space", "e")
+    assert controller.status().line() == "clip  frame 2/10  paused  mode anaglyph  eyes swapped  missed 4"
+
+
+def test_the_help_lists_every_key_with_what_it_does() -> None:
+    lines = key_help_lines()
+    assert lines[0].split(None, 1) == ["space", "play / pause"]
+    assert "h or ?       show / hide these keys" in lines and "q or Esc     quit" in lines
+    assert len(lines) == len(KEY_HELP)
 
 
 def test_refusals_name_the_value_and_what_is_allowed() -> None:
     with pytest.raises(
-        PresenterError, match=r"preview key 'x': expected one of space, left, right, e, m, f, q, escape"
+        PresenterError, match=r"preview key 'x': expected one of space, left, right, e, m, f, i, h, \?, q, escape"
     ):
         Preview().controller.press("x")
     core = PresenterCore(CoreConfig(refresh_hz=60.0))
@@ -201,11 +278,11 @@ def test_any_key_sequence_shows_frames_in_range_and_pauses_on_what_was_shown(pre
 
 
 def test_script_tokens_become_refreshes() -> None:
-    assert parse_script("space, shot ,e,m,tick,resize:400x300,right,shot,q") == (
+    assert parse_script("space, shot ,e,m,tick,resize:400x300,right,shot,i,h,?,q") == (
         ScriptStep(keys=("space",), shot=True),
         ScriptStep(keys=("e", "m")),
         ScriptStep(keys=("right",), resize_px=(400, 300), shot=True),
-        ScriptStep(keys=("q",)),
+        ScriptStep(keys=("i", "h", "?", "q")),
     )
 
 
@@ -229,3 +306,7 @@ def test_glfw_key_events_become_key_names() -> None:
     assert key_name(glfw.KEY_LEFT, glfw.REPEAT) == "left"  # a held arrow keeps stepping
     assert key_name(glfw.KEY_M, glfw.REPEAT) is None  # a held m does not race through the modes
     assert key_name(glfw.KEY_Q, glfw.RELEASE) is None and key_name(glfw.KEY_X, glfw.PRESS) is None
+    assert key_name(glfw.KEY_H, glfw.PRESS) == "h" and key_name(glfw.KEY_I, glfw.PRESS) == "i"
+    assert key_name(glfw.KEY_H, glfw.REPEAT) is None and key_name(glfw.KEY_SLASH, glfw.PRESS) is None
+    assert char_name(ord("?")) == "?"  # typed with shift on a layout's own key: known by its character
+    assert char_name(ord("h")) is None and char_name(0x20AC) is None  # h comes as a key code
