@@ -10,6 +10,10 @@ trial, closes the session log and exits 0. When ready it prints one line to stdo
 so a script can wait for it instead of sleeping. The catalog is read again while serving on a
 `rescan` command, or whenever its files change with `--watch`. A launcher may close stdout after reading that line:
 the exit status stays that of the shutdown (what is left to say is logged instead).
+With `--mirror` or the rig's `[mirror] enabled = true` (window and fullscreen rigs), the operator gets one
+more window that shows every buffer the subjects see, side by side, and a status line (stimulus, frame,
+trial, state, missed refreshes); it never waits for a vsync, its keys are ignored, and closing it leaves
+the service running (`[mirror] size_px` sets its size).
 Protocol: protocol/PROTOCOL.md.
 """
 
@@ -69,6 +73,7 @@ def register(subparsers: Any) -> None:
             "presenter serve --rig offscreen --catalog stimuli --clock virtual --log-dir logs --verify-tags 1",
             "presenter serve --rig lab2.toml --catalog /data/stimuli --commands tcp://0.0.0.0:5555 \\",
             "    --events tcp://0.0.0.0:5556",
+            "presenter serve --rig lab2.toml --catalog /data/stimuli --mirror   # the operator's mirror window",
             "",
             "On any address but loopback the sockets use CURVE (encrypted; only allowed controllers get in),",
             "with keys the rig names. Make them once with `presenter keys`:",
@@ -93,6 +98,11 @@ def register(subparsers: Any) -> None:
         help="virtual: deterministic lockstep (tests); paced: wall clock (offscreen, Xvfb); swap: a display's vsync",
     )
     parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
+    parser.add_argument(
+        "--mirror", action="store_true",
+        help="open the operator's mirror window: every buffer the subjects see and a status line (as the rig's "
+             "[mirror] enabled = true; window and fullscreen rigs)",
+    )  # fmt: skip
     parser.add_argument(
         "--log-dir", type=Path, default=DEFAULT_LOG_DIR, metavar="DIR",
         help=f"folder for the session's events.tsv (default: ./{DEFAULT_LOG_DIR})",
@@ -120,12 +130,14 @@ def register(subparsers: Any) -> None:
 
 
 def rig_from_args(args: argparse.Namespace) -> Rig:
-    """The rig named by --rig, with --mode and --clock applied (validated like the file)."""
+    """The rig named by --rig, with --mode, --clock and --mirror applied (validated like the file)."""
     rig = load_rig(resolve_rig(args.rig))
     if args.mode:
         rig = with_mode(rig, args.mode)
     if args.clock:
         rig = with_overrides(rig, {"clock.kind": args.clock}, origin="--clock")
+    if getattr(args, "mirror", False):
+        rig = with_overrides(rig, {"mirror.enabled": True}, origin="--mirror")
     return rig
 
 

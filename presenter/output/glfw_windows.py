@@ -38,6 +38,7 @@ __all__ = [
     "GL_BACK",
     "GL_BACK_LEFT",
     "GL_BACK_RIGHT",
+    "GL_COLOR_ATTACHMENT0",
     "GlfwLoader",
     "RawGL",
     "WindowRequest",
@@ -55,6 +56,10 @@ GL_BACK = 0x0405
 GL_BACK_LEFT = 0x0402
 GL_BACK_RIGHT = 0x0403
 _GL_READ_FRAMEBUFFER = 0x8CA8
+_GL_DRAW_FRAMEBUFFER = 0x8CA9
+_GL_COLOR_BUFFER_BIT = 0x4000
+_GL_NEAREST = 0x2600
+GL_COLOR_ATTACHMENT0 = 0x8CE0
 _GL_PACK_ALIGNMENT = 0x0D05
 _GL_RGB = 0x1907
 _GL_UNSIGNED_BYTE = 0x1401
@@ -225,7 +230,8 @@ def window_context(window: Any) -> moderngl.Context:
 
 
 class RawGL:
-    """GL calls moderngl does not offer, for the current context: flush, and back-buffer readback."""
+    """GL calls moderngl does not offer, for the current context: flush, back-buffer readback, and
+    blits from a window's back buffer (or any framebuffer) into a framebuffer."""
 
     def __init__(self) -> None:
         self._flush = self._function("glFlush", ctypes.CFUNCTYPE(None))
@@ -239,6 +245,9 @@ class RawGL:
                 ctypes.c_void_p,
             ),
         )  # fmt: skip
+        self._blit = self._function(
+            "glBlitFramebuffer", ctypes.CFUNCTYPE(None, *([ctypes.c_int] * 8), ctypes.c_uint, ctypes.c_uint)
+        )
 
     @classmethod
     def current(cls) -> RawGL:
@@ -267,6 +276,27 @@ class RawGL:
         self._store(_GL_PACK_ALIGNMENT, 4)
         self._bind(_GL_READ_FRAMEBUFFER, restore_glo)
         return image[::-1].copy()
+
+    def blit(
+        self,
+        source: tuple[int, int],
+        source_box: tuple[int, int, int, int],
+        target_glo: int,
+        target_box: tuple[int, int, int, int],
+        *,
+        restore_glo: int = 0,
+    ) -> None:
+        """Copy the colour of `source` = (framebuffer, read buffer: GL_BACK, GL_BACK_LEFT, GL_BACK_RIGHT for
+        a window's, 0, GL_COLOR_ATTACHMENT0 for a framebuffer object) in `source_box` to `target_box` of
+        framebuffer `target_glo`, scaled with the nearest texel (boxes are GL's x0, y0, x1, y1 from the
+        bottom-left; the scissor test must be off); the framebuffer `restore_glo` is bound after."""
+        glo, buffer = source
+        self._bind(_GL_READ_FRAMEBUFFER, glo)
+        self._read_buffer(buffer)
+        self._bind(_GL_DRAW_FRAMEBUFFER, target_glo)
+        self._blit(*source_box, *target_box, _GL_COLOR_BUFFER_BIT, _GL_NEAREST)
+        self._bind(_GL_READ_FRAMEBUFFER, restore_glo)
+        self._bind(_GL_DRAW_FRAMEBUFFER, restore_glo)
 
 
 _KEY_CODES: dict[int, KeyName] = {

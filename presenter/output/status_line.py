@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from presenter.core import CoreEvent, FrameMissed, FramePlan
 
@@ -39,6 +39,8 @@ __all__ = [
     "PreviewStatus",
     "RouteLike",
     "ServiceStatus",
+    "StatusDisplay",
+    "StatusFeed",
     "SteadyThrottle",
     "TextBox",
     "Throttle",
@@ -154,6 +156,34 @@ class SteadyThrottle:
         if shown is not None:
             self._steady = steady
         return shown
+
+
+@runtime_checkable
+class StatusDisplay(Protocol):
+    """An output that shows a status line (the window output with a mirror window)."""
+
+    @property
+    def shows_status(self) -> bool: ...
+
+    def show_status(self, line: str) -> None: ...
+
+
+class StatusFeed:
+    """`serve`'s line for its output's `StatusDisplay`: `planned` with each refresh's plan before the
+    swap (throttled like the title: counters at most once per `interval_s`), `flipped` with its events."""
+
+    def __init__(self, display: StatusDisplay, *, interval_s: float = 0.1) -> None:
+        self.display = display
+        self.misses = MissCounter()
+        self._throttle = SteadyThrottle(interval_s=interval_s)
+
+    def planned(self, plan: FramePlan, *, state: str, now: float) -> None:
+        line = self._throttle.offer(ServiceStatus(plan=plan, state=state, missed=self.misses.missed), now=now)
+        if line is not None:
+            self.display.show_status(line)
+
+    def flipped(self, events: Iterable[CoreEvent]) -> None:
+        self.misses.observe(events)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -14,7 +14,9 @@ name or index) or windowed and resizable; a quad-buffer stereo window (`quad_buf
 GL_BACK_LEFT and GL_BACK_RIGHT); or, for dual-projector "two-windows", one window per projector, the
 second sharing the first one's objects. `WindowOutput(rig, preview=True)` is the preview's single
 resizable window, where two-buffer modes (quad-buffer, dual-projector two-windows) show their two
-buffers side by side.
+buffers side by side. A rig with `[mirror] enabled = true` (not in the preview) adds the operator's
+mirror window (`presenter.output.mirror`): every `present` shows it what the subjects' windows are
+about to show, with the line last given to `show_status`.
 
 The compositor always draws in the first window's context: a surface is that window's back buffer
 (or its left or right back buffer), or a texture that is then copied pixel for pixel into its window
@@ -48,6 +50,7 @@ from presenter.output.glfw_windows import (
     GL_BACK,
     GL_BACK_LEFT,
     GL_BACK_RIGHT,
+    GL_COLOR_ATTACHMENT0,
     WindowRequest,
     char_name,
     create_window,
@@ -55,6 +58,7 @@ from presenter.output.glfw_windows import (
     key_name,
     window_context,
 )
+from presenter.output.mirror import MirrorWindow
 from presenter.output.open_window import OpenWindow
 from presenter.output.status_line import TextBox
 from presenter.output.text_overlay import TextOverlay
@@ -100,6 +104,8 @@ class WindowOutput:
         self._layout = SurfaceLayout(buffer_size_px=(0, 0), routes=())
         self._title = title
         self._text: TextOverlay | None = None  # the operator's text over the first window (draw_text)
+        self._mirror: MirrorWindow | None = None
+        self._presents = 0  # counted for [mirror] every
         glfw_session.acquire()
         try:
             self.monitors: tuple[MonitorInfo, ...] = read_monitors()
@@ -112,10 +118,16 @@ class WindowOutput:
             settings = CompositorSettings.from_rig(rig, size_px=layout.buffer_size_px)
             self._compositor = Compositor(self.ctx, settings, self._residency)
             self._build(layout)
+            if rig.mirror.enabled and not preview:
+                self._mirror = MirrorWindow(
+                    self._windows[0], layout=self._layout, size_px=rig.mirror.size_px, title=f"{title} mirror"
+                )
         except BaseException:
             self.close()
             raise
         log.info("opened %s", "; ".join(w.plan.describe() for w in self._windows))
+        if self._mirror is not None:
+            log.info("opened the operator's mirror window %dx%d", *self._mirror.size_px)
 
     # --- opening ------------------------------------------------------------------------------------
 
@@ -335,6 +347,7 @@ class WindowOutput:
 
     def present(self) -> None:
         """Swap every window's buffers (swap interval 1: on the next vsync where the display has one)."""
+        self._update_mirror()
         for window in reversed(self._windows):  # the first window last: its context stays current
             window.make_current()
             glfw.swap_buffers(window.handle)
@@ -397,6 +410,53 @@ class WindowOutput:
         self._check("drawing text over the window")
         return drawn
 
+    # --- the mirror window (presenter.output.mirror) ---------------------------------------------------
+
+    @property
+    def mirror(self) -> MirrorWindow | None:
+        """The operator's mirror window; None without one (or once it was closed)."""
+        return self._mirror
+
+    @property
+    def shows_status(self) -> bool:
+        """A mirror window shows the lines given to `show_status`."""
+        return self._mirror is not None
+
+    def show_status(self, line: str) -> None:
+        """The status line the mirror window shows from the next `present` on."""
+        if self._mirror is not None:
+            self._mirror.line = line
+
+    def mirror_sources(self) -> list[tuple[int, int]]:
+        """Each surface as `RawGL.blit` reads it: (framebuffer, read buffer), in the layout's order."""
+        sources: list[tuple[int, int]] = []
+        for route in self._layout.routes:
+            if route.kind == "texture":
+                sources.append((self._textures[route.surface][1].glo, GL_COLOR_ATTACHMENT0))
+            else:
+                sources.append(
+                    (0, {"stereo-left": GL_BACK_LEFT, "stereo-right": GL_BACK_RIGHT}.get(route.kind, GL_BACK))
+                )
+        return sources
+
+    def _update_mirror(self) -> None:
+        """Before the subjects' swap, every `[mirror] every` presents: the mirror shows what they will
+        (a closed mirror is let go)."""
+        mirror = self._mirror
+        self._presents += 1
+        if mirror is None or (self._presents - 1) % self.rig.mirror.every:
+            return
+        glfw.poll_events()  # the mirror's close button; the service reads no keys
+        self._keys.clear()
+        if mirror.close_requested:
+            log.info("the operator's mirror window was closed; the output goes on without it")
+            mirror.close()
+            self._mirror = None
+            return
+        self.ctx.scissor = None
+        mirror.update(self.mirror_sources(), self._layout.buffer_size_px)
+        self._check("updating the mirror window")
+
     # --- readback -----------------------------------------------------------------------------------
 
     def read(self, name: str) -> np.ndarray:
@@ -454,6 +514,9 @@ class WindowOutput:
     def close(self) -> None:
         """Free every GL object and close the windows (safe to call twice); glfw stays initialised."""
         if self._windows:
+            if self._mirror is not None:
+                self._mirror.close()
+                self._mirror = None
             self._release_surfaces()
             if self._text is not None:
                 self._text.release()

@@ -15,6 +15,7 @@ A rig file (TOML, `schema_version = 1`) has these sections; every key is optiona
     [controllers]       allow_takeover
     [gpu]               memory_budget_mb
     [clock]             kind
+    [mirror]            enabled, size_px, every
 
 Each key is declared once below, with its type, range, default and meaning; `parse_rig` reads a
 TOML-shaped mapping through `protocol.schema_files.read_record`, so a refusal names the file, the
@@ -64,6 +65,7 @@ __all__ = [
     "EyesConfig",
     "FixationConfig",
     "GpuConfig",
+    "MirrorConfig",
     "Monitor",
     "NetworkConfig",
     "OutputConfig",
@@ -265,6 +267,18 @@ class ClockConfig(_Section):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class MirrorConfig(_Section):
+    # `serve` on a window or fullscreen rig: one more, ordinary window for the operator, showing every
+    # buffer the subjects see side by side and a status line; it never waits for a vsync, its keys are
+    # ignored, and closing it leaves the service running
+    enabled: Annotated[bool, BOOL] = False
+    # the mirror window's size; None: the buffers at their own size, halved until they fit 1280x720
+    size_px: Annotated[tuple[int, int] | None, SIZE_PX] = None
+    # update it every N-th refresh (each update copies every buffer: 2-5 ms on a software renderer)
+    every: Annotated[int, _whole(1, 1000)] = 1
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Rig(Record):
     """One display setup, as read from its file (`source`) with any overrides applied."""
 
@@ -279,6 +293,7 @@ class Rig(Record):
     controllers: Annotated[ControllersConfig, Nested(ControllersConfig)] = field(default_factory=ControllersConfig)
     gpu: Annotated[GpuConfig, Nested(GpuConfig)] = field(default_factory=GpuConfig)
     clock: Annotated[ClockConfig, Nested(ClockConfig)]
+    mirror: Annotated[MirrorConfig, Nested(MirrorConfig)] = field(default_factory=MirrorConfig)
 
     def check(self) -> None:
         """Rules that involve more than one key."""
@@ -296,6 +311,10 @@ class Rig(Record):
         if self.clock.kind == "swap" and display.kind == "offscreen":
             _refuse("clock.kind", ErrorCode.OUT_OF_RANGE,
                     "one of paced, virtual (an offscreen display has no vsync), or [display] kind = window, fullscreen")  # fmt: skip
+        if self.mirror.enabled and display.kind == "offscreen":
+            _refuse("mirror.enabled", ErrorCode.OUT_OF_RANGE,
+                    "false for [display] kind = 'offscreen' (no display to open the mirror window on), or "
+                    "[display] kind = window, fullscreen")  # fmt: skip
         if self.network.commands == self.network.events:
             _refuse("network.events", ErrorCode.OUT_OF_RANGE, "an endpoint different from commands")
 

@@ -45,6 +45,7 @@ from presenter.core import (
 from presenter.gpu.residency import Residency
 from presenter.media.decode import open_stimulus
 from presenter.media.frames import FrameSource
+from presenter.output.status_line import StatusDisplay, StatusFeed
 from presenter.service import wire
 from presenter.service.collector import Collector
 from presenter.service.eventlog import EventLog
@@ -109,6 +110,8 @@ class Service(OutputPort):
         self.publisher = Publisher(transport, now=clock.now, markers=markers)
         self.collector = Collector()  # takes over Python's garbage collector while `run` runs
         self.scheduler = Scheduler(core=core, clock=clock, port=self, pacing=config)
+        # The operator's line, where the output shows one (a window output's mirror window).
+        self.status_feed = StatusFeed(output) if isinstance(output, StatusDisplay) and output.shows_status else None
         self.refreshes = 0
         self._trial_refresh = 0
         self._active = False  # something happened this refresh (lockstep idle detection)
@@ -186,6 +189,8 @@ class Service(OutputPort):
         self._sample(plan)
         flip = self.clock.swap()
         events = self.scheduler.flipped(flip)
+        if self.status_feed is not None:
+            self.status_feed.flipped(events)
         self.refreshes += 1
         self._report(events)
         showing = self.scheduler.last_content == "frame"
@@ -327,6 +332,11 @@ class Service(OutputPort):
                 log.warning("loading %r failed: %s", stimulus_id, outcome.message)
 
     # --- the rest of a refresh ------------------------------------------------------------------------
+
+    def image_final(self, plan: FramePlan) -> None:
+        """The image for `plan` is final (the clock may present it now): the status line says so."""
+        if self.status_feed is not None:
+            self.status_feed.planned(plan, state=self.core.state, now=self.clock.now())
 
     def _sample(self, plan: FramePlan) -> None:
         every = self.config.verify_tags_every

@@ -3,7 +3,7 @@
 Xvfb has no vsync, so the swap clock must fall back to pacing and say so. Pacing runs on the wall clock
 of a shared machine, so a refresh may be missed: the trial must account for every refresh and frame
 (shown, or reported in `frame.missed`), and the tag read-back of the window's buffer must show each
-eye its own frame.
+eye its own frame, with or without the operator's mirror window.
 """
 
 from __future__ import annotations
@@ -33,11 +33,17 @@ kind = "swap"
 """
 
 
-def test_serve_in_a_window_plays_a_trial_with_each_eye_its_own_frames(tmp_path: Path) -> None:
+@pytest.mark.parametrize("mirror", [False, True], ids=["window", "window-and-mirror"])
+def test_serve_in_a_window_plays_a_trial_with_each_eye_its_own_frames(
+    tmp_path: Path, mirror: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
     catalog = write_catalog(tmp_path / "catalog", broken=False)
     rig = tmp_path / "window.toml"
     rig.write_text(WINDOW_RIG, encoding="utf-8")
-    served = ServedPresenter.start(rig, catalog, tmp_path / "logs", "--verify-tags", "1")
+    if mirror:  # the operator's mirror window only reads the subject's buffers: their tags stay right
+        monkeypatch.setenv("MIRRORSTIM_LOG_LEVEL", "INFO")
+    extra = ["--mirror"] if mirror else []
+    served = ServedPresenter.start(rig, catalog, tmp_path / "logs", "--verify-tags", "1", *extra)
     try:
         with served.connect("window-test") as client:
             assert client.load("tp30").state in ("loading", "loaded")
@@ -54,6 +60,7 @@ def test_serve_in_a_window_plays_a_trial_with_each_eye_its_own_frames(tmp_path: 
         served.kill()
     assert status == 0, err
     assert "paced" in err  # the fallback from the swap clock is logged with its reason
+    assert ("opened the operator's mirror window 640x264" in err) == mirror, err[-2000:]
     tags = next(served.log_path.parent.glob("*_tags.tsv"))
     with tags.open(encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle, delimiter="\t"))

@@ -91,7 +91,7 @@ def test_defaults_fill_what_a_minimal_rig_leaves_out(tmp_path: Path) -> None:
 def test_unknown_section_is_refused(tmp_path: Path) -> None:
     message = _refusal(tmp_path, MINIMAL + "[outptu]\nmode = 'anaglyph'\n")
     assert message == (
-        ": unknown section [outptu]; allowed keys: clock, controllers, description, display, eyes, gpu, network, "
+        ": unknown section [outptu]; allowed keys: clock, controllers, description, display, eyes, gpu, mirror, network, "
         "output, overlays, schema_version"
     )
 
@@ -108,7 +108,7 @@ def test_unknown_key_is_refused(tmp_path: Path) -> None:
     )
     message = _refusal(tmp_path, "colour = 'red'\n" + MINIMAL)
     assert message == (
-        ": unknown key 'colour'; allowed keys: clock, controllers, description, display, eyes, gpu, network, output, "
+        ": unknown key 'colour'; allowed keys: clock, controllers, description, display, eyes, gpu, mirror, network, output, "
         "overlays, schema_version"
     )
 
@@ -196,6 +196,9 @@ def test_unknown_key_is_refused(tmp_path: Path) -> None:
             "size_px = 0",
             " [overlays.photodiode] size_px = 0: expected a whole number, 1 <= size_px <= 2048",
         ),
+        ("mirror", "enabled = 1", " [mirror] enabled = 1: expected true or false"),
+        ("mirror", "size_px = [640]", " [mirror] size_px = [640]: expected [width, height], whole pixels 1..16384"),
+        ("mirror", "every = 0", " [mirror] every = 0: expected a whole number, 1 <= every <= 1000"),
     ],
 )
 def test_bad_values_are_refused_naming_section_key_value_and_what_is_allowed(
@@ -252,6 +255,14 @@ def test_rules_across_sections(tmp_path: Path) -> None:
     assert _refusal(tmp_path, MINIMAL + '[network]\nevents = "tcp://127.0.0.1:5555"\n') == (
         " [network] events = 'tcp://127.0.0.1:5555': expected an endpoint different from commands"
     )
+    assert _refusal(tmp_path, MINIMAL + "[mirror]\nenabled = true\n") == (
+        " [mirror] enabled = true: expected false for [display] kind = 'offscreen' (no display to open the "
+        "mirror window on), or [display] kind = window, fullscreen"
+    )
+    window = MINIMAL.replace('kind = "offscreen"', 'kind = "window"')
+    mirrored = load_rig(_write(tmp_path, window + "[mirror]\nenabled = true\nsize_px = [640, 300]\n", "m.toml"))
+    assert (mirrored.mirror.enabled, mirrored.mirror.size_px, mirrored.mirror.every) == (True, (640, 300), 1)
+    assert load_rig(_write(tmp_path, window, "plain.toml")).mirror.enabled is False  # off unless asked for
 
 
 def test_unreadable_files(tmp_path: Path) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +67,11 @@ def probe(out: Path, name: str, rig_path: str, frame: int) -> dict[str, Any]:
         return facts
 
 
-def main() -> int:
+Probe = Callable[[Path, str, str, int], dict[str, Any]]
+
+
+def main(probe: Probe = probe) -> int:
+    """Run `probe` on each scenario of the command line (OUT_DIR SCENARIOS_JSON), writing its facts."""
     out = Path(sys.argv[1])
     for scenario in json.loads(sys.argv[2]):
         facts = probe(out, scenario["name"], scenario["rig"], scenario["frame"])

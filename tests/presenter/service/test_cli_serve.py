@@ -16,9 +16,11 @@ def test_help_teaches_the_flags(capsys: pytest.CaptureFixture[str]) -> None:
         main(["serve", "--help"])
     assert done.value.code == 0
     text = capsys.readouterr().out
-    for flag in ("--rig", "--catalog", "--commands", "--events", "--clock", "--log-dir", "--verify-tags", "--watch"):
+    for flag in ("--rig", "--catalog", "--commands", "--events", "--clock", "--log-dir", "--verify-tags", "--watch",
+                 "--mirror"):  # fmt: skip
         assert flag in text
     assert "presenter serve: ready; commands" in text
+    assert "[mirror] enabled = true" in text  # the rig option, next to the flag
 
 
 @pytest.mark.parametrize(
@@ -32,6 +34,11 @@ def test_help_teaches_the_flags(capsys: pytest.CaptureFixture[str]) -> None:
         (
             ["--rig", "offscreen", "--catalog", ".", "--clock", "swap"],
             "[clock] kind = 'swap': expected one of paced, virtual (an offscreen display has no vsync)",
+        ),
+        (
+            ["--rig", "offscreen", "--catalog", ".", "--mirror"],
+            "(--mirror)' [mirror] enabled = true: expected false for [display] kind = 'offscreen' (no display to "
+            "open the mirror window on)",
         ),
     ],
 )

@@ -44,10 +44,18 @@ def vsync_time(k: int) -> float:
 
 
 def make_service(
-    draw_s: float = 0.008, *, speculate: bool = True, window: bool = False, spin_s: float = LoopConfig().spin_s
+    draw_s: float = 0.008,
+    *,
+    speculate: bool = True,
+    window: bool = False,
+    spin_s: float = LoopConfig().spin_s,
+    output: FakeOutput | None = None,
 ) -> tuple[Service, FakeTransport, FakeOutput]:
+    """A service on scripted time, after its first refresh; `output` replaces the `FakeOutput` made here."""
     time = ScriptedTime(T0)
-    output = FakeOutput(time=time, draw_s=draw_s, keeps_images=not window, copies_standby=window)
+    if output is None:
+        output = FakeOutput(keeps_images=not window, copies_standby=window)
+    output.time, output.draw_s = time, draw_s
     transport = FakeTransport(time=time)
     clock = PacedClock(HZ, time_fn=time.now, sleep_fn=time.sleep, t0_s=T0, present=output.present)
     core = PresenterCore(CoreConfig(refresh_hz=HZ))
