@@ -55,6 +55,7 @@ from presenter.output.glfw_windows import (
     char_name,
     create_window,
     glfw_session,
+    glfw_text,
     key_name,
     window_context,
 )
@@ -388,8 +389,9 @@ class WindowOutput:
 
     @property
     def title(self) -> str:
-        """The first window's title, as last set."""
-        return self._title
+        """The first window's title, as glfw reads it back (glfw 3.4), else as last set."""
+        getter = getattr(glfw, "get_window_title", None)
+        return self._title if getter is None else glfw_text(getter(self._windows[0].handle))
 
     def set_title(self, text: str) -> None:
         """Set the first window's title (slow on some window systems: call it when the text changes)."""
