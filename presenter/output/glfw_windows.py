@@ -1,5 +1,6 @@
 """glfw, thinly: the library session, glfw errors as OutputError, windows with GL 3.3 core contexts,
-a moderngl context per window, the raw GL calls moderngl lacks, and the keys the preview knows.
+a moderngl context per window, the raw GL calls moderngl lacks, and the keys the preview knows (key
+codes, and `?` by the character typed).
 
     glfw_session.acquire()                               # OutputError naming DISPLAY without X
     window = create_window(WindowRequest(title="mirrorstim", size_px=(1280, 720)))
@@ -37,11 +38,13 @@ __all__ = [
     "GL_BACK",
     "GL_BACK_LEFT",
     "GL_BACK_RIGHT",
+    "GL_COLOR_ATTACHMENT0",
     "GlfwLoader",
     "RawGL",
     "WindowRequest",
     "create_window",
     "glfw_session",
+    "char_name",
     "glfw_text",
     "key_name",
     "window_context",
@@ -53,6 +56,10 @@ GL_BACK = 0x0405
 GL_BACK_LEFT = 0x0402
 GL_BACK_RIGHT = 0x0403
 _GL_READ_FRAMEBUFFER = 0x8CA8
+_GL_DRAW_FRAMEBUFFER = 0x8CA9
+_GL_COLOR_BUFFER_BIT = 0x4000
+_GL_NEAREST = 0x2600
+GL_COLOR_ATTACHMENT0 = 0x8CE0
 _GL_PACK_ALIGNMENT = 0x0D05
 _GL_RGB = 0x1907
 _GL_UNSIGNED_BYTE = 0x1401
@@ -223,7 +230,8 @@ def window_context(window: Any) -> moderngl.Context:
 
 
 class RawGL:
-    """GL calls moderngl does not offer, for the current context: flush, and back-buffer readback."""
+    """GL calls moderngl does not offer, for the current context: flush, back-buffer readback, and
+    blits from a window's back buffer (or any framebuffer) into a framebuffer."""
 
     def __init__(self) -> None:
         self._flush = self._function("glFlush", ctypes.CFUNCTYPE(None))
@@ -237,6 +245,9 @@ class RawGL:
                 ctypes.c_void_p,
             ),
         )  # fmt: skip
+        self._blit = self._function(
+            "glBlitFramebuffer", ctypes.CFUNCTYPE(None, *([ctypes.c_int] * 8), ctypes.c_uint, ctypes.c_uint)
+        )
 
     @classmethod
     def current(cls) -> RawGL:
@@ -266,6 +277,27 @@ class RawGL:
         self._bind(_GL_READ_FRAMEBUFFER, restore_glo)
         return image[::-1].copy()
 
+    def blit(
+        self,
+        source: tuple[int, int],
+        source_box: tuple[int, int, int, int],
+        target_glo: int,
+        target_box: tuple[int, int, int, int],
+        *,
+        restore_glo: int = 0,
+    ) -> None:
+        """Copy the colour of `source` = (framebuffer, read buffer: GL_BACK, GL_BACK_LEFT, GL_BACK_RIGHT for
+        a window's, 0, GL_COLOR_ATTACHMENT0 for a framebuffer object) in `source_box` to `target_box` of
+        framebuffer `target_glo`, scaled with the nearest texel (boxes are GL's x0, y0, x1, y1 from the
+        bottom-left; the scissor test must be off); the framebuffer `restore_glo` is bound after."""
+        glo, buffer = source
+        self._bind(_GL_READ_FRAMEBUFFER, glo)
+        self._read_buffer(buffer)
+        self._bind(_GL_DRAW_FRAMEBUFFER, target_glo)
+        self._blit(*source_box, *target_box, _GL_COLOR_BUFFER_BIT, _GL_NEAREST)
+        self._bind(_GL_READ_FRAMEBUFFER, restore_glo)
+        self._bind(_GL_DRAW_FRAMEBUFFER, restore_glo)
+
 
 _KEY_CODES: dict[int, KeyName] = {
     glfw.KEY_SPACE: "space",
@@ -274,6 +306,8 @@ _KEY_CODES: dict[int, KeyName] = {
     glfw.KEY_E: "e",
     glfw.KEY_M: "m",
     glfw.KEY_F: "f",
+    glfw.KEY_I: "i",
+    glfw.KEY_H: "h",
     glfw.KEY_Q: "q",
     glfw.KEY_ESCAPE: "escape",
 }
@@ -286,3 +320,12 @@ def key_name(key: int, action: int) -> KeyName | None:
     if action == glfw.PRESS or (action == glfw.REPEAT and name in ("left", "right")):
         return name
     return None
+
+
+_CHARACTERS: dict[str, KeyName] = {"?": "?"}  # keys known by the character they type (layout-dependent keys)
+
+
+def char_name(codepoint: int) -> KeyName | None:
+    """The preview's name for a typed character (glfw's char callback): `?` (shift and a layout's own
+    key, so not a key code); None for any other."""
+    return _CHARACTERS.get(chr(codepoint)) if 0 <= codepoint <= 0x10FFFF else None

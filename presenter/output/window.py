@@ -17,6 +17,9 @@ resizable window, where two-buffer modes (quad-buffer, dual-projector two-window
 show their two buffers side by side. Frame-sequential output (not in the preview) draws both eyes'
 buffers as window-sized textures, and each `present` copies the one `show_eye` named (its clock,
 `presenter.core.FrameSequentialClock`, names the left eye, then the right) into the window and swaps.
+A rig with `[mirror] enabled = true` (not in the preview) adds the operator's mirror window
+(`presenter.output.mirror`): every `present` shows it what the subjects' windows are about to show,
+with the line last given to `show_status`.
 
 The compositor always draws in the first window's context: a surface is that window's back buffer
 (or its left or right back buffer), or a texture that is then copied pixel for pixel into its window
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Sequence
 from typing import Any
 
 import glfw
@@ -49,13 +53,19 @@ from presenter.output.glfw_windows import (
     GL_BACK,
     GL_BACK_LEFT,
     GL_BACK_RIGHT,
+    GL_COLOR_ATTACHMENT0,
     WindowRequest,
+    char_name,
     create_window,
     glfw_session,
+    glfw_text,
     key_name,
     window_context,
 )
+from presenter.output.mirror import MirrorWindow
 from presenter.output.open_window import OpenWindow
+from presenter.output.status_line import TextBox
+from presenter.output.text_overlay import TextOverlay
 from presenter.output.window_layout import SurfaceLayout, WindowPlan, plan_routes, plan_windows
 from presenter.rig import Rig
 
@@ -98,6 +108,10 @@ class WindowOutput:
         self._compositor: Compositor | None = None
         self._residency: Residency | None = None
         self._layout = SurfaceLayout(buffer_size_px=(0, 0), routes=())
+        self._title = title
+        self._text: TextOverlay | None = None  # the operator's text over the first window (draw_text)
+        self._mirror: MirrorWindow | None = None
+        self._presents = 0  # counted for [mirror] every
         glfw_session.acquire()
         try:
             self.monitors: tuple[MonitorInfo, ...] = read_monitors()
@@ -110,10 +124,16 @@ class WindowOutput:
             settings = CompositorSettings.from_rig(rig, size_px=layout.buffer_size_px)
             self._compositor = Compositor(self.ctx, settings, self._residency)
             self._build(layout)
+            if rig.mirror.enabled and not preview:
+                self._mirror = MirrorWindow(
+                    self._windows[0], layout=self._layout, size_px=rig.mirror.size_px, title=f"{title} mirror"
+                )
         except BaseException:
             self.close()
             raise
         log.info("opened %s", "; ".join(w.plan.describe() for w in self._windows))
+        if self._mirror is not None:
+            log.info("opened the operator's mirror window %dx%d", *self._mirror.size_px)
 
     # --- opening ------------------------------------------------------------------------------------
 
@@ -134,10 +154,16 @@ class WindowOutput:
             raise
         self._windows.append(OpenWindow(handle, ctx, plan))
         glfw.set_key_callback(handle, self._on_key)
+        glfw.set_char_callback(handle, self._on_char)
         glfw.set_framebuffer_size_callback(handle, self._on_resize)
 
     def _on_key(self, window: Any, key: int, scancode: int, action: int, mods: int) -> None:
         name = key_name(key, action)
+        if name is not None:
+            self._keys.append(name)
+
+    def _on_char(self, window: Any, codepoint: int) -> None:
+        name = char_name(codepoint)
         if name is not None:
             self._keys.append(name)
 
@@ -345,6 +371,7 @@ class WindowOutput:
             self.ctx.screen.use()
             self.ctx.scissor = None
             first.copy(self._textures[self._eye][0], self._layout.route(self._eye).viewport_px)
+        self._update_mirror()
         for window in reversed(self._windows):  # the first window last: its context stays current
             window.make_current()
             glfw.swap_buffers(window.handle)
@@ -380,6 +407,80 @@ class WindowOutput:
         """Resize a windowed single-window output (the buffers follow)."""
         glfw.set_window_size(self._single("resizing").handle, *size_px)
         self.sync_size()
+
+    # --- the operator's text -------------------------------------------------------------------------
+
+    @property
+    def title(self) -> str:
+        """The first window's title, as glfw reads it back (glfw 3.4), else as last set."""
+        getter = getattr(glfw, "get_window_title", None)
+        return self._title if getter is None else glfw_text(getter(self._windows[0].handle))
+
+    def set_title(self, text: str) -> None:
+        """Set the first window's title (slow on some window systems: call it when the text changes)."""
+        if text != self._title:
+            glfw.set_window_title(self._windows[0].handle, text)
+            self._title = text
+
+    def draw_text(self, boxes: Sequence[TextBox]) -> list[tuple[int, int, int, int]]:
+        """Blend text boxes (`presenter.output.status_line`) over the first window's back buffer, after
+        `render` or `promote_standby` put this refresh's surfaces in it; returns where each went. The
+        compositor's texture surfaces never get the text; a surface that is the window's own back buffer
+        (single-buffer modes) holds it until the next draw, so `read` of it would show it too."""
+        window = self._windows[0]
+        if self._text is None:
+            self._text = TextOverlay(window)
+        self.ctx.screen.use()
+        drawn = self._text.draw(boxes, target_size_px=window.size_px)
+        self._check("drawing text over the window")
+        return drawn
+
+    # --- the mirror window (presenter.output.mirror) ---------------------------------------------------
+
+    @property
+    def mirror(self) -> MirrorWindow | None:
+        """The operator's mirror window; None without one (or once it was closed)."""
+        return self._mirror
+
+    @property
+    def shows_status(self) -> bool:
+        """A mirror window shows the lines given to `show_status`."""
+        return self._mirror is not None
+
+    def show_status(self, line: str) -> None:
+        """The status line the mirror window shows from the next `present` on."""
+        if self._mirror is not None:
+            self._mirror.line = line
+
+    def mirror_sources(self) -> list[tuple[int, int]]:
+        """Each surface as `RawGL.blit` reads it: (framebuffer, read buffer), in the layout's order."""
+        sources: list[tuple[int, int]] = []
+        for route in self._layout.routes:
+            if route.kind == "texture":
+                sources.append((self._textures[route.surface][1].glo, GL_COLOR_ATTACHMENT0))
+            else:
+                sources.append(
+                    (0, {"stereo-left": GL_BACK_LEFT, "stereo-right": GL_BACK_RIGHT}.get(route.kind, GL_BACK))
+                )
+        return sources
+
+    def _update_mirror(self) -> None:
+        """Before the subjects' swap, every `[mirror] every` presents: the mirror shows what they will
+        (a closed mirror is let go)."""
+        mirror = self._mirror
+        self._presents += 1
+        if mirror is None or (self._presents - 1) % self.rig.mirror.every:
+            return
+        glfw.poll_events()  # the mirror's close button; the service reads no keys
+        self._keys.clear()
+        if mirror.close_requested:
+            log.info("the operator's mirror window was closed; the output goes on without it")
+            mirror.close()
+            self._mirror = None
+            return
+        self.ctx.scissor = None
+        mirror.update(self.mirror_sources(), self._layout.buffer_size_px)
+        self._check("updating the mirror window")
 
     # --- readback -----------------------------------------------------------------------------------
 
@@ -438,7 +539,13 @@ class WindowOutput:
     def close(self) -> None:
         """Free every GL object and close the windows (safe to call twice); glfw stays initialised."""
         if self._windows:
+            if self._mirror is not None:
+                self._mirror.close()
+                self._mirror = None
             self._release_surfaces()
+            if self._text is not None:
+                self._text.release()
+                self._text = None
             if self._compositor is not None:
                 self._compositor.release()
             if self._residency is not None:

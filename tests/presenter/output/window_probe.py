@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -91,7 +92,11 @@ def _sequential_swaps(out: Path, name: str, output: WindowOutput) -> int:
     return swaps[0]
 
 
-def main() -> int:
+Probe = Callable[[Path, str, str, int], dict[str, Any]]
+
+
+def main(probe: Probe = probe) -> int:
+    """Run `probe` on each scenario of the command line (OUT_DIR SCENARIOS_JSON), writing its facts."""
     out = Path(sys.argv[1])
     for scenario in json.loads(sys.argv[2]):
         facts = probe(out, scenario["name"], scenario["rig"], scenario["frame"])
