@@ -16,6 +16,8 @@ missing, unreadable or malformed one with the same kind of message.
 
 from __future__ import annotations
 
+import json
+import math
 import re
 import tomllib
 from collections.abc import Callable, Mapping
@@ -26,11 +28,22 @@ from typing import Any, TypeVar
 from protocol.errors import ErrorCode, StimulusFormatError, ValidationError
 from protocol.schema import Record, from_data
 
-__all__ = ["file_message", "load_toml", "locate", "read_record", "refuse", "show_value"]
+__all__ = [
+    "MAX_FILE_BYTES",
+    "file_message",
+    "load_json",
+    "load_toml",
+    "locate",
+    "parse_json",
+    "read_record",
+    "refuse",
+    "show_value",
+]
 
 _R = TypeVar("_R", bound=Record)
 _MISSING = object()
 _SHOWN_CHARS = 100
+MAX_FILE_BYTES = 256 << 20  # the largest JSON or TOML file read (a feature file of hours of frames fits)
 
 
 def read_record(
@@ -170,11 +183,7 @@ def _spelled(value: object) -> str:
     return str(value)
 
 
-def load_toml(
-    path: Path, kind: str, *, error: Callable[[str], Exception] = StimulusFormatError, max_bytes: int = 0
-) -> dict[str, Any]:
-    """Read a TOML file; a missing, unreadable, oversized (past `max_bytes`, when given) or malformed
-    file is `error(message)` naming `kind` and `path`."""
+def _read_bounded(path: Path, kind: str, error: Callable[[str], Exception], max_bytes: int) -> bytes:
     try:
         data = path.read_bytes()
     except FileNotFoundError:
@@ -183,9 +192,63 @@ def load_toml(
         raise error(f"{kind} '{path}': cannot be read ({exc.strerror or exc})") from None
     if max_bytes and len(data) > max_bytes:
         raise error(f"{kind} '{path}': {len(data)} bytes: expected a file of at most {max_bytes} bytes") from None
+    return data
+
+
+def load_toml(
+    path: Path, kind: str, *, error: Callable[[str], Exception] = StimulusFormatError, max_bytes: int = 0
+) -> dict[str, Any]:
+    """Read a TOML file; a missing, unreadable, oversized (past `max_bytes`, when given) or malformed
+    file is `error(message)` naming `kind` and `path`."""
+    data = _read_bounded(path, kind, error, max_bytes)
     try:
         return tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError as exc:
         raise error(f"{kind} '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{kind} '{path}': not valid TOML ({exc})") from None
+    except RecursionError:
+        raise error(f"{kind} '{path}': nested too deeply: expected arrays and tables a few levels deep") from None
+
+
+def load_json(
+    path: Path, kind: str, *, error: Callable[[str], Exception] = StimulusFormatError, max_bytes: int = MAX_FILE_BYTES
+) -> Any:
+    """Read a JSON file; a missing, unreadable, oversized, non-UTF-8, malformed or too deeply nested
+    file, or one with a number that is not finite (NaN, Infinity, 1e999), is `error(message)` naming
+    `kind` and `path`."""
+    data = _read_bounded(path, kind, error, max_bytes)
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(f"{kind} '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    return parse_json(text, f"{kind} '{path}'", error=error)
+
+
+def parse_json(text: str, where: str, *, error: Callable[[str], Exception] = StimulusFormatError) -> Any:
+    """`json.loads` with the refusals of `load_json`, each `error(message)` starting with `where`."""
+    try:
+        return json.loads(text, parse_constant=_no_constant, parse_float=_finite_float)
+    except _NotFinite as exc:
+        raise error(f"{where}: the number {exc} is not finite: expected finite numbers") from None
+    except json.JSONDecodeError as exc:
+        raise error(f"{where}: not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+    except RecursionError:
+        raise error(f"{where}: nested too deeply: expected arrays and objects a few levels deep") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise error(f"{where}: not valid JSON ({exc})") from None
+
+
+class _NotFinite(ValueError):
+    pass
+
+
+def _no_constant(name: str) -> Any:
+    raise _NotFinite(name)
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise _NotFinite(text)
+    return value

@@ -69,11 +69,17 @@ def _tangents(times_s: Array, values: Array, tension: float, continuity: float, 
     return inc, out
 
 
+MAX_KEY_TIME_S = 3600.0  # an animation lasts at most an hour (authoring.animation.tracks.MAX_DURATION_S)
+
+
 def check_keys(times_s: ArrayLike, what: str) -> Array:
     """Key times as floats, or AnimationError unless finite and strictly increasing."""
     ts = np.asarray(times_s, dtype=np.float64)
     if ts.ndim != 1 or ts.size == 0 or not np.all(np.isfinite(ts)):
         raise AnimationError(f"{what}: key times must be a non-empty list of finite seconds, got {np.shape(ts)}")
+    if np.any(np.abs(ts) > MAX_KEY_TIME_S):
+        bad = float(ts[np.flatnonzero(np.abs(ts) > MAX_KEY_TIME_S)[0]])
+        raise AnimationError(f"{what}: a key at {bad:g} s: expected key times within +-{MAX_KEY_TIME_S:g} s")
     if np.any(np.diff(ts) <= 0):
         i = int(np.flatnonzero(np.diff(ts) <= 0)[0])
         raise AnimationError(

@@ -32,7 +32,16 @@ from authoring.errors import AnimationError
 from authoring.model.model import Model
 from authoring.model.rotations import normalize_quaternion
 
-__all__ = ["Animation", "PoseSamples", "RootTrack", "Track", "frame_count_for"]
+__all__ = [
+    "MAX_DURATION_S",
+    "MAX_FPS",
+    "MAX_FRAMES",
+    "Animation",
+    "PoseSamples",
+    "RootTrack",
+    "Track",
+    "frame_count_for",
+]
 
 Array = NDArray[np.float64]
 
@@ -131,6 +140,11 @@ class PoseSamples:
     dofs_rad: Array
 
 
+MAX_FPS = 1000.0  # an animation's frame rate at most
+MAX_DURATION_S = 3600.0  # first to last frame: an hour (a stimulus lasts seconds, a tracked recording minutes)
+MAX_FRAMES = 1_000_000  # frames of one animation
+
+
 def frame_count_for(duration_s: float, fps: float) -> int:
     """Frames needed to show `duration_s` (first to last frame) at `fps`, rounding to the nearest frame."""
     return int(round(duration_s * fps)) + 1
@@ -147,10 +161,15 @@ class Animation:
     root: RootTrack | None = None
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.fps) and self.fps > 0):
-            raise AnimationError(f"animation fps = {self.fps}: expected a positive frame rate")
+        if not (math.isfinite(self.fps) and 0 < self.fps <= MAX_FPS):
+            raise AnimationError(f"animation fps = {self.fps}: expected a frame rate > 0 and <= {MAX_FPS:g}")
         if isinstance(self.frame_count, bool) or not isinstance(self.frame_count, int) or self.frame_count < 1:
             raise AnimationError(f"animation frame_count = {self.frame_count!r}: expected an integer >= 1")
+        if self.frame_count > MAX_FRAMES or (self.frame_count - 1) / self.fps > MAX_DURATION_S:
+            raise AnimationError(
+                f"animation of {self.frame_count} frames at {self.fps:g} fps: expected at most {MAX_FRAMES} frames "
+                f"and {MAX_DURATION_S:g} s (a key far in time makes the timeline that long)"
+            )
         object.__setattr__(self, "dofs", dict(self.dofs))
 
     @property

@@ -33,7 +33,12 @@ class Staging:
             raise ExportError(f"'{target}' exists: pass overwrite=True to replace it")
         if any(staged_target == target for _, staged_target, _ in self._staged):
             raise ExportError(f"'{target}' is staged twice")
-        target.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+        except FileExistsError:
+            raise ExportError(f"'{target.parent}' is a file: expected a folder (or a path to create one at)") from None
+        except OSError as exc:
+            raise ExportError(f"cannot create the folder '{target.parent}': {exc.strerror or exc}") from None
         return target.parent / f".{target.name}.{self._token}.{suffix}"
 
     def file(self, target: Path) -> Path:

@@ -56,6 +56,9 @@ def _first_duplicate(points: Array, tolerance: float) -> tuple[int, int] | None:
     return min((min(p), max(p)) for p in pairs) if pairs else None
 
 
+MAX_COORDINATE_M = 1000.0  # a calibration object's points lie within a kilometre of its origin
+
+
 def check_matches(
     xyz: ArrayLike, uv: ArrayLike, image_size: tuple[int, int], *, planar_ok: bool = False
 ) -> tuple[Array, Array]:
@@ -81,6 +84,12 @@ def check_matches(
         raise CalibrationError(
             f"calibration: point {bad} has a non-finite coordinate (xyz {pts[bad].tolist()}, "
             f"uv {pix[bad].tolist()}): every xyz and uv must be a finite number"
+        )
+    far = np.flatnonzero(np.any(np.abs(pts) > MAX_COORDINATE_M, axis=1))
+    if far.size:
+        raise CalibrationError(
+            f"calibration: point {int(far[0])} xyz = {pts[far[0]].tolist()}: expected coordinates within "
+            f"+-{MAX_COORDINATE_M:g} m (metres, in the calibration object's frame)"
         )
     w, h = image_size
     outside = np.flatnonzero((pix[:, 0] < -0.5) | (pix[:, 0] > w - 0.5) | (pix[:, 1] < -0.5) | (pix[:, 1] > h - 0.5))

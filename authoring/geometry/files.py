@@ -28,6 +28,7 @@ from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
 from authoring.geometry.parameter_vector import DISPLAY_NAMES, ParameterCovariance
+from protocol.schema_files import load_json, show_value
 
 __all__ = [
     "camera_from_json",
@@ -48,16 +49,9 @@ _AGREE = 1e-6
 
 
 def read_json(path: str | os.PathLike[str], what: str) -> Any:
-    """Parse a JSON file, or `CalibrationError` naming the file and the problem."""
-    try:
-        with open(path, encoding="utf-8") as handle:
-            return json.load(handle)
-    except OSError as exc:
-        raise CalibrationError(f"reading {what} {str(path)!r}: {exc.strerror or exc}") from exc
-    except json.JSONDecodeError as exc:
-        raise CalibrationError(
-            f"reading {what} {str(path)!r}: not valid JSON ({exc.msg} at line {exc.lineno})"
-        ) from exc
+    """Parse a JSON file, or `CalibrationError` naming the file and the problem (bounded as
+    `protocol.schema_files.load_json` reads: size, UTF-8, nesting, finite numbers)."""
+    return load_json(Path(path), f"reading {what}", error=CalibrationError)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
@@ -100,8 +94,10 @@ def _array(obj: Any, key: str, shape: tuple[int, ...], where: str) -> Array:
         raise CalibrationError(f"{where}: missing {key!r}")
     try:
         arr = np.asarray(obj[key], dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise CalibrationError(f"{where}: {key} = {obj[key]!r}: expected numbers of shape {list(shape)}") from exc
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise CalibrationError(
+            f"{where}: {key} = {show_value(obj[key])}: expected numbers of shape {list(shape)}"
+        ) from exc
     if arr.shape != shape:
         raise CalibrationError(f"{where}: {key} has shape {list(arr.shape)}: expected {list(shape)}")
     return arr
@@ -114,14 +110,25 @@ def _list_of_objects(obj: Any, key: str, where: str) -> list[Any]:
     return items
 
 
+def _known_keys(obj: Any, allowed: frozenset[str], where: str) -> None:
+    """CalibrationError naming a key the file format does not have (a misspelt key is never ignored)."""
+    if isinstance(obj, dict):
+        unknown = sorted(set(obj) - allowed)
+        if unknown:
+            raise CalibrationError(f"{where}: unknown key {unknown[0]!r}; allowed keys: {', '.join(sorted(allowed))}")
+
+
 def read_points(path: str | os.PathLike[str]) -> tuple[tuple[int, int], Array, Array]:
     """POINTS.json -> (image_size, xyz (N, 3), uv (N, 2))."""
     where = f"points file {str(path)!r}"
     obj = read_json(path, "points file")
     if not isinstance(obj, dict) or "image_size" not in obj:
         raise CalibrationError(f"{where}: missing 'image_size' ([W, H] in pixels)")
+    _known_keys(obj, frozenset({"image_size", "points"}), where)
     size = check_image_size(obj["image_size"], where)
     items = _list_of_objects(obj, "points", where)
+    for i, item in enumerate(items):
+        _known_keys(item, frozenset({"name", "xyz", "uv"}), f"{where} point {i}")
     xyz = np.array([_array(p, "xyz", (3,), f"{where} point {i}") for i, p in enumerate(items)]).reshape(-1, 3)
     uv = np.array([_array(p, "uv", (2,), f"{where} point {i}") for i, p in enumerate(items)]).reshape(-1, 2)
     return size, xyz, uv
@@ -130,7 +137,11 @@ def read_points(path: str | os.PathLike[str]) -> tuple[tuple[int, int], Array, A
 def read_matches(path: str | os.PathLike[str]) -> tuple[Array, Array]:
     """MATCHES.json -> (uv_left (N, 2), uv_right (N, 2))."""
     where = f"matches file {str(path)!r}"
-    items = _list_of_objects(read_json(path, "matches file"), "matches", where)
+    obj = read_json(path, "matches file")
+    _known_keys(obj, frozenset({"matches"}), where)
+    items = _list_of_objects(obj, "matches", where)
+    for i, item in enumerate(items):
+        _known_keys(item, frozenset({"name", "left", "right"}), f"{where} match {i}")
     if not items:
         raise CalibrationError(
             f"{where}: 'matches' is empty: expected at least one {{'left': [u, v], 'right': [u, v]}}"

@@ -41,6 +41,7 @@ Array = NDArray[np.float64]
 TriangulationMethod = Literal["iterative", "linear"]
 
 _MAX_REWEIGHT = 10
+MIN_BASELINE_M = 1e-4  # cameras closer than this (0.1 mm) are one camera: no depth from the pair
 _WEIGHT_RTOL = 1e-9
 _REFINE_ITERATIONS = 8
 _REFINE_STEP_M = 1e-10  # a Gauss-Newton step this small has converged
@@ -167,6 +168,13 @@ def triangulate(
     if method not in ("iterative", "linear"):
         raise CalibrationError(f"triangulation method = {method!r}: expected one of iterative, linear")
     ul, ur = _check_pixels(uv_left, uv_right)
+    centre_left, centre_right = -left.R.T @ left.t, -right.R.T @ right.t
+    baseline = float(np.linalg.norm(centre_left - centre_right))
+    if not baseline > MIN_BASELINE_M:
+        raise CalibrationError(
+            f"triangulation: the two cameras are {baseline:.3g} m apart: expected two cameras at different "
+            f"places (at least {MIN_BASELINE_M * 1e3:g} mm apart; the same camera twice cannot triangulate)"
+        )
     ideal_l, ideal_r = left.undistort_pixels(ul), right.undistort_pixels(ur)
     if method == "iterative":
         xyz = triangulate_iterative(left.P, right.P, ideal_l, ideal_r)

@@ -223,6 +223,8 @@ def load_dof_table(path: str | Path) -> DofTable:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"reading dof table {str(p)!r}: invalid TOML: {exc}") from exc
+    except RecursionError:
+        raise ModelError(f"reading dof table {str(p)!r}: nested too deeply") from None
     return dof_table_from_dict(data, path=p.name)
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from authoring.errors import AuthoringError, ModelError
+from protocol.schema_files import parse_json
 
 __all__ = ["dumps", "read_json", "read_text", "write_atomic", "write_json"]
 
@@ -44,10 +45,7 @@ def read_text(path: str | Path, what: str, error: type[AuthoringError] = ModelEr
 def read_json(path: str | Path, what: str, error: type[AuthoringError] = ModelError) -> Any:
     """Parse a JSON file (or stdin for "-")."""
     text = read_text(path, what, error)
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise error(f"reading {what} {str(path)!r}: invalid JSON at line {exc.lineno}: {exc.msg}") from exc
+    return parse_json(text, f"reading {what} {str(path)!r}", error=error)
 
 
 def dumps(data: Any) -> str:

@@ -26,6 +26,7 @@ from authoring.model.files import write_atomic
 from authoring.model.gltf_buffers import GltfBuffer
 from authoring.model.gltf_skin import add_skins, read_skinned_meshes
 from authoring.model.graph import MeshData, Node, NodeGraph
+from protocol.schema_files import parse_json
 
 __all__ = [
     "gltf_document",
@@ -64,13 +65,13 @@ def _scene(graph: NodeGraph) -> trimesh.Scene:
     return scene
 
 
-def unpack_glb(data: bytes) -> tuple[dict[str, Any], bytes]:
-    """The JSON document and the binary buffer of a GLB file."""
+def unpack_glb(data: bytes, where: str = "reading GLB") -> tuple[dict[str, Any], bytes]:
+    """The JSON document and the binary buffer of a GLB file (`where` starts each error's message)."""
     if len(data) < 20:
-        raise ModelError(f"reading GLB: {len(data)} bytes is too short for a GLB header")
+        raise ModelError(f"{where}: {len(data)} bytes is too short for a GLB header")
     magic, version, length = struct.unpack_from("<III", data, 0)
     if magic != _GLB_MAGIC or version != 2 or length > len(data):
-        raise ModelError(f"reading GLB: bad header (magic {magic:#x}, version {version}); expected glTF 2.0 binary")
+        raise ModelError(f"{where}: bad header (magic {magic:#x}, version {version}); expected glTF 2.0 binary")
     doc: dict[str, Any] | None = None
     binary = b""
     offset = 12
@@ -78,13 +79,45 @@ def unpack_glb(data: bytes) -> tuple[dict[str, Any], bytes]:
         chunk_len, chunk_type = struct.unpack_from("<II", data, offset)
         chunk = data[offset + 8 : offset + 8 + chunk_len]
         if chunk_type == _JSON_CHUNK:
-            doc = json.loads(chunk.decode("utf-8"))
+            try:
+                text = chunk.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise ModelError(f"{where}: the JSON chunk is not UTF-8 ({exc.reason})") from None
+            doc = _document(parse_json(text, f"{where}: the JSON chunk", error=ModelError), where)
         elif chunk_type == _BIN_CHUNK:
             binary = bytes(chunk)
         offset += 8 + chunk_len
     if doc is None:
-        raise ModelError("reading GLB: no JSON chunk")
+        raise ModelError(f"{where}: no JSON chunk")
     return doc, binary
+
+
+_ARRAYS = ("nodes", "meshes", "accessors", "bufferViews", "buffers", "skins", "materials", "scenes", "animations")
+
+
+def _gltf_json(data: bytes, path: Path) -> dict[str, Any]:
+    where = f"reading glTF {str(path)!r}"
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{where}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    return _document(parse_json(text, where, error=ModelError), where)
+
+
+def _document(doc: Any, where: str) -> dict[str, Any]:
+    """A glTF JSON document, checked as far as reading it needs: an object, `asset.version` 2.x, and
+    each top-level array an array of objects."""
+    if not isinstance(doc, dict):
+        raise ModelError(f"{where}: the document is a JSON {type(doc).__name__}: expected a glTF object")
+    asset = doc.get("asset")
+    version = asset.get("version") if isinstance(asset, dict) else None
+    if not (isinstance(version, str) and version.startswith("2")):
+        raise ModelError(f'{where}: asset.version = {version!r}: expected a glTF 2.0 file ("2.0")')
+    for key in _ARRAYS:
+        items = doc.get(key, [])
+        if not (isinstance(items, list) and all(isinstance(item, dict) for item in items)):
+            raise ModelError(f"{where}: {key}: expected an array of objects")
+    return doc
 
 
 def pack_glb(doc: dict[str, Any], binary: bytes) -> bytes:
@@ -135,11 +168,8 @@ def read_gltf_document(path: str | Path) -> tuple[dict[str, Any], bytes]:
     except OSError as exc:
         raise ModelError(f"reading glTF {str(p)!r}: {exc.strerror}") from exc
     if p.suffix.lower() == ".glb":
-        return unpack_glb(data)
-    try:
-        doc = json.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ModelError(f"reading glTF {str(p)!r}: not a glTF JSON document ({exc})") from exc
+        return unpack_glb(data, f"reading glTF {str(p)!r}")
+    doc = _gltf_json(data, p)
     buffers = doc.get("buffers") or [{}]
     uri = str(buffers[0].get("uri", ""))
     if not uri:
@@ -175,11 +205,15 @@ def load_graph(path: str | Path) -> NodeGraph:
         data = p.read_bytes()
     except OSError as exc:
         raise ModelError(f"reading glTF {str(p)!r}: {exc.strerror}") from exc
+    # The document is read and checked first (bounded JSON, glTF 2.0, the top-level arrays of objects),
+    # so that trimesh only sees a plausible file.
+    doc = unpack_glb(data, f"reading glTF {str(p)!r}")[0] if p.suffix.lower() == ".glb" else _gltf_json(data, p)
     try:
         scene = trimesh.load_scene(io.BytesIO(data), file_type=p.suffix.lower()[1:], process=False)
-    except (ValueError, KeyError, IndexError, TypeError, json.JSONDecodeError, struct.error) as exc:
-        raise ModelError(f"reading glTF {str(p)!r}: not a readable glTF 2.0 file ({exc})") from exc
-    doc = unpack_glb(data)[0] if p.suffix.lower() == ".glb" else json.loads(data.decode("utf-8"))
+    except Exception as exc:  # a third-party parser of an outside file: any failure is the file's
+        raise ModelError(
+            f"reading glTF {str(p)!r}: not a readable glTF 2.0 file ({type(exc).__name__}: {exc})"
+        ) from exc
     skinned: dict[str, MeshData] = {}
     if any("skin" in n for n in doc.get("nodes", [])):
         skinned = read_skinned_meshes(*read_gltf_document(p), f"reading glTF {str(p)!r}")

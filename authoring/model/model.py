@@ -85,6 +85,9 @@ def _vector(value: Any, n: int, what: str) -> Array:
     return np.array(value, dtype=np.float64)
 
 
+MAX_POSITION_M = 1000.0  # a root lies within a kilometre of the world's origin
+
+
 def root_from_json(data: Any, *, what: str = "root") -> tuple[Array, Array]:
     """`(position_m (3,), quaternion_wxyz (4,))` from `{"position": [...], "quaternion": [w, x, y, z]}`."""
     if data is None:
@@ -95,6 +98,8 @@ def root_from_json(data: Any, *, what: str = "root") -> tuple[Array, Array]:
     if unknown:
         raise ModelError(f"{what}: unknown key {unknown[0]!r}; allowed keys are position, quaternion")
     position = _vector(data.get("position", [0.0, 0.0, 0.0]), 3, f"{what}.position (metres)")
+    if np.any(np.abs(position) > MAX_POSITION_M):
+        raise ModelError(f"{what}.position {position.tolist()}: expected metres, each within +-{MAX_POSITION_M:g}")
     quat = _vector(data.get("quaternion", [1.0, 0.0, 0.0, 0.0]), 4, f"{what}.quaternion [w, x, y, z]")
     if np.linalg.norm(quat) < 1e-9:
         raise ModelError(f"{what}.quaternion {quat.tolist()}: expected a non-zero quaternion")

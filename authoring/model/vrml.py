@@ -85,10 +85,14 @@ def _tokenize(text: str, source: str) -> list[_Tok]:
     return out
 
 
+MAX_NESTING = 200  # nodes inside nodes (a hand is about 20 deep); deeper files are refused, not recursed into
+
+
 class _Parser:
     def __init__(self, tokens: list[_Tok], source: str) -> None:
         self.toks, self.i, self.source = tokens, 0, source
         self.defs: dict[str, VNode] = {}
+        self.depth = 0  # nodes being parsed, one inside the other
 
     def error(self, message: str) -> ModelError:
         line = self.toks[min(self.i, len(self.toks) - 1)].line if self.toks else 1
@@ -131,6 +135,15 @@ class _Parser:
         return self.node()
 
     def node(self) -> VNode:
+        self.depth += 1
+        try:
+            if self.depth > MAX_NESTING:
+                raise self.error(f"nodes nested deeper than {MAX_NESTING}: expected a scene graph a few levels deep")
+            return self._node()
+        finally:
+            self.depth -= 1
+
+    def _node(self) -> VNode:
         tok = self.take()
         if tok.text == "USE":
             name = self.take().text

@@ -192,7 +192,7 @@ def test_camera_files_that_cannot_be_used_are_one_line_errors(
     cases: list[tuple[list[str], list[str]]] = [
         (["--left", left], ["--left", "without --right", "both calibrated cameras or neither"]),
         (["--right", right], ["--right", "without --left"]),
-        (["--left", left, "--right", missing], ["nope.cam.json", "No such file"]),
+        (["--left", left, "--right", missing], ["nope.cam.json", "file not found"]),
         (["--left", str(tmp_path / "bad.cam.json"), "--right", right], ["bad.cam.json", "image_size", "[640]"]),
         (["--left", str(tmp_path / "text.cam.json"), "--right", right], ["text.cam.json", "not valid JSON"]),
         (

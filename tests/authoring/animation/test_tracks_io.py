@@ -84,7 +84,7 @@ def test_json_round_trip_keeps_everything(tmp_path: Path) -> None:
         ),
         (lambda d: d["dofs"]["r_index_flexion1"].update(values_rad=[0.0]), "expected 3 finite values"),
         (lambda d: d["root"].update(quaternion_wxyz=[[0, 0, 0, 0]] * 3), "a quaternion is zero"),
-        (lambda d: d.update(fps=0), "fps = 0.0: expected a positive frame rate"),
+        (lambda d: d.update(fps=0), "fps = 0.0: expected a frame rate > 0 and <= 1000"),
     ],
 )
 def test_bad_files_are_refused_naming_the_track(tmp_path: Path, edit, message: str) -> None:  # type: ignore[no-untyped-def]
