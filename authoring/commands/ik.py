@@ -28,11 +28,9 @@ from authoring.ik.cost import CostParams, IKProblem
 from authoring.ik.solve import SOLVERS, IKResult, solve
 from authoring.model.files import dumps, read_json, write_json
 from authoring.model.library import load_model
-from authoring.model.model import Model, Pose, dofs_from_json, pose_to_json, root_from_json
+from authoring.model.model import MAX_POSITION_M, Model, Pose, dofs_from_json, pose_to_json, root_from_json
 from authoring.model.rotations import rigid_transform
 from protocol.schema_files import show_value
-
-MAX_GOAL_M = 1000.0  # goals lie within a kilometre of the model's frame (a hand reaches a metre)
 
 
 def problem_from_json(
@@ -52,9 +50,9 @@ def problem_from_json(
     parsed = {}
     for tip, xyz in goals.items():
         numbers = isinstance(xyz, list) and all(isinstance(v, int | float) and not isinstance(v, bool) for v in xyz)
-        if not numbers or len(xyz) != 3 or not all(abs(v) <= MAX_GOAL_M for v in xyz):
+        if not numbers or len(xyz) != 3 or not all(abs(v) <= MAX_POSITION_M for v in xyz):
             raise ModelError(
-                f"{what}: goal {tip!r} = {show_value(xyz)}: expected [x, y, z] in metres, each within +-{MAX_GOAL_M:g}"
+                f"{what}: goal {tip!r} = {show_value(xyz)}: expected [x, y, z] in metres, each within +-{MAX_POSITION_M:g}"
             )
         parsed[tip] = np.array(xyz, dtype=np.float64)
     position, quat = root_from_json(data.get("root"), what=f"{what}.root")

@@ -24,7 +24,7 @@ from authoring.model.dofs import DofTable
 from authoring.model.graph import NodeGraph
 from authoring.model.rotations import normalize_quaternion, rigid_transform
 
-__all__ = ["Model", "Pose", "pose_from_json", "pose_to_json", "root_from_json"]
+__all__ = ["MAX_POSITION_M", "Model", "Pose", "pose_from_json", "pose_to_json", "root_from_json"]
 
 Array = NDArray[np.float64]
 
@@ -85,7 +85,7 @@ def _vector(value: Any, n: int, what: str) -> Array:
     return np.array(value, dtype=np.float64)
 
 
-MAX_POSITION_M = 1000.0  # a root lies within a kilometre of the world's origin
+MAX_POSITION_M = 1000.0  # a root or an IK goal lies within a kilometre of the world's origin (a hand reaches a metre)
 
 
 def root_from_json(data: Any, *, what: str = "root") -> tuple[Array, Array]:

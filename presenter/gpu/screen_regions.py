@@ -167,10 +167,14 @@ def tag_rect(image: Rect) -> Rect:
 
 def photodiode_rect(surface_size: tuple[int, int], patch: PhotodiodePatch) -> Rect:
     """The patch square in a corner of a physical buffer (buffer space, never mirrored)."""
+    return _corner_square(surface_size, patch.corner, patch.size_px)
+
+
+def _corner_square(surface_size: tuple[int, int], corner: str, size_px: int) -> Rect:
     width, height = surface_size
-    size = min(patch.size_px, width, height)
-    x = 0 if patch.corner.endswith("left") else width - size
-    y = 0 if patch.corner.startswith("top") else height - size
+    size = min(size_px, width, height)
+    x = 0 if corner.endswith("left") else width - size
+    y = 0 if corner.startswith("top") else height - size
     return Rect(x=x, y=y, width=size, height=size)
 
 
@@ -181,7 +185,4 @@ def sync_rect(surface_size: tuple[int, int], mark: SyncMark) -> Rect:
     if mark.kind == "line":
         rows = min(mark.size_px, height)
         return Rect(x=0, y=height - rows, width=width, height=rows)
-    size = min(mark.size_px, width, height)
-    x = 0 if mark.corner.endswith("left") else width - size
-    y = 0 if mark.corner.startswith("top") else height - size
-    return Rect(x=x, y=y, width=size, height=size)
+    return _corner_square(surface_size, mark.corner, mark.size_px)

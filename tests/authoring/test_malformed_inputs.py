@@ -212,3 +212,18 @@ def test_impossible_values_are_refused_naming_them(tmp_path: Path, capsys: pytes
     _refused(["animate", "key", "--time-s", "1e9", anim, str(tmp_path / "pose.json"), "--out", str(tmp_path / "b.json")],
              capsys, "a key at 1e+09 s", "within +-3600 s")  # fmt: skip
     assert not (tmp_path / "b.json").exists() and not (tmp_path / "c.json").exists()
+
+
+def test_a_frame_rate_past_the_limit_and_an_oversized_file_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from authoring.errors import AuthoringError
+    from protocol.schema_files import load_json
+
+    _refused(["animate", "new", "--model", "hand-right", "--fps", "2000", "--frames", "10",
+              "--out", str(tmp_path / "a.json")], capsys, "fps = 2000", "<= 1000")  # fmt: skip
+    big = tmp_path / "big.json"
+    big.write_text("[" + "0," * 100 + "0]", encoding="utf-8")
+    with pytest.raises(AuthoringError, match=r"big.json': 203 bytes: expected a file of at most 100 bytes"):
+        load_json(big, "points file", error=AuthoringError, max_bytes=100)
+    assert load_json(big, "points file", error=AuthoringError) == [0] * 101
