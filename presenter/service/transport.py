@@ -228,10 +228,13 @@ class ZmqTransport:
         return True
 
     def receive(self) -> Incoming | None:
-        if self._allowance <= 0:
+        router = self._router
+        # Asking whether a message waits costs a third of a receive that fails (pyzmq raises zmq.Again),
+        # and the loop asks after every request it answers.
+        if self._allowance <= 0 or not router.getsockopt(zmq.EVENTS) & zmq.POLLIN:
             return None
         try:
-            frame = self._router.recv(zmq.NOBLOCK, copy=False)
+            frame = router.recv(zmq.NOBLOCK, copy=False)
         except zmq.Again:
             return None
         # ZeroMQ hands over whole messages: the other frames are there already. They are taken without
@@ -244,7 +247,7 @@ class ZmqTransport:
             longest = max(longest, len(frame))
             if before_body <= MAX_ENVELOPE_FRAMES:
                 kept.append(frame)
-            frame = self._router.recv(copy=False)
+            frame = router.recv(copy=False)
         size += len(frame)
         self._allowance -= size
         self._trimmer.after(size)  # the frames not kept are freed already (each as the next was taken)
