@@ -8,10 +8,11 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
   share on the first vsync after receipt among receipts >= 2 ms before that vsync (target >= 99.9 %);
 - at: `--at` trials played with `at` 40-90 ms ahead on the presenter clock (via sync_time); the share
   whose onset flipped on the reply's target vsync (target 100 %);
-- round trip: `time` and `status` requests idle and while a trial plays (median, p99), beside a raw
-  pyzmq DEALER/ROUTER echo of the same bytes, served by a child process; echo, `time` and `status`
-  alternate in blocks of 100, so each ratio compares samples taken under the same load
-  (targets: median <= 2x the echo; p99 < one refresh while playing);
+- round trip: `time` and `status` requests idle and while a trial plays (min, p10, median, p99;
+  "added" is the median less the echo's), beside a raw pyzmq DEALER/ROUTER echo of the same bytes,
+  served by a child process; echo, `time` and `status` alternate in blocks of 100, so each ratio
+  compares samples taken under the same load (targets: median <= 2x the echo; p99 < one refresh
+  while playing);
 - soak: a trial plays for `--minutes` (default 10) while another stimulus is loaded and unloaded every
   5 s and a child process floods the presenter with `status` requests at 1 kHz; missed refreshes
   (target 0), load times, requests answered. Beside it, over the same minutes, a child process that
@@ -247,7 +248,8 @@ def interleaved_round_trips(client: Any, echo: Echo, samples: int, block: int = 
 
 def stats_ms(values: list[float]) -> dict[str, float]:
     return {"median_ms": statistics.median(values) * 1e3, "p99_ms": percentile(values, 0.99) * 1e3,
-            "max_ms": max(values) * 1e3, "n": len(values)}  # fmt: skip
+            "min_ms": min(values) * 1e3, "p10_ms": percentile(values, 0.10) * 1e3, "max_ms": max(values) * 1e3,
+            "n": len(values)}  # fmt: skip
 
 
 def run_triggers(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
@@ -270,7 +272,7 @@ def run_triggers(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
             pass
     return {
         "n": count,
-        "latency_ms": stats_ms(latencies) | {"min_ms": min(latencies) * 1e3},
+        "latency_ms": stats_ms(latencies),
         "latency_refreshes_median": statistics.median(latencies) / PERIOD_S,
         "latency_refreshes_max": max(latencies) / PERIOD_S,
         "eligible": eligible,
@@ -543,13 +545,18 @@ def print_table(result: dict[str, Any]) -> None:
 
 
 def print_latency(result: dict[str, Any]) -> None:
-    print(f"{'round trip (ms), interleaved blocks':38} {'median':>8} {'p99':>8} {'max':>8} {'ratio':>7}")
+    # min and p10 beside the median: on a virtual machine the echo itself is often bimodal (a fast mode
+    # when no CPU had gone idle, a slow one when a wake-up had to bring one back).
+    print(f"{'round trip (ms), interleaved blocks':38} {'min':>7} {'p10':>7} {'median':>8} {'p99':>8} {'max':>8} "
+          f"{'ratio':>7} {'added':>7}")  # fmt: skip
     for phase in ("idle", "playing"):
+        echo = result[f"rtt_echo_{phase}"]
         for key, label in (("echo", "raw pyzmq DEALER/ROUTER echo"), ("time", "time"), ("status", "status")):
             row = result[f"rtt_{key}_{phase}"]
             print(
-                f"{label + ', ' + phase:38} {row['median_ms']:8.3f} {row['p99_ms']:8.3f} {row['max_ms']:8.3f} "
-                f"{ratio(result, key, phase):6.2f}x"
+                f"{label + ', ' + phase:38} {row['min_ms']:7.3f} {row['p10_ms']:7.3f} {row['median_ms']:8.3f} "
+                f"{row['p99_ms']:8.3f} {row['max_ms']:8.3f} {ratio(result, key, phase):6.2f}x "
+                f"{row['median_ms'] - echo['median_ms']:7.3f}"
             )
     t = result["triggers"]
     lat = t["latency_ms"]
