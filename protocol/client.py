@@ -39,7 +39,7 @@ import zmq
 from protocol.client_clock import ClockSync, TimeSample, estimate_offset
 from protocol.client_events import SeqGap, SeqTracker
 from protocol.client_keys import ClientKeys
-from protocol.codec import decode_event, decode_reply, encode_request
+from protocol.codec import decode_event, decode_reply, encode_request, encode_time_request, time_reply
 from protocol.errors import ClientError, CommandError, RequestTimeoutError, ValidationError
 from protocol.messages import (
     TOPICS,
@@ -194,7 +194,10 @@ class PresenterClient:
         timeout = self.timeout_s if timeout_s is None else _check_timeout(f"request '{command.CMD}'", timeout_s)
         self._last_id += 1
         request_id = self._last_id
-        data = encode_request(Request(id=request_id, command=command))
+        clock_sync = type(command) is Time  # the lean path: its round trip bounds the clock offset
+        data = (
+            encode_time_request(request_id) if clock_sync else encode_request(Request(id=request_id, command=command))
+        )
         deadline = time.monotonic() + timeout
         try:
             self._dealer.send(data, zmq.NOBLOCK)
@@ -206,6 +209,8 @@ class PresenterClient:
                 body = self._receive_reply(self._dealer, wait_ms)
             except zmq.Again:
                 self._time_out(command, request_id, timeout)
+            if clock_sync and (result := time_reply(body, request_id)) is not None:
+                return result
             reply = self._match_reply(body, command, request_id)
             if reply is None:  # a stale reply: wait on for this one
                 wait_ms = math.ceil((deadline - time.monotonic()) * 1000.0)

@@ -5,6 +5,13 @@
     encode_event(Event) -> (topic, body)      decode_event(topic, body) -> Event
     error_reply(ValidationError) -> ErrorReply   (what a service sends back for a refused request)
 
+The clock-sync round trip has a lean path beside these, for `time` requests with an integer id:
+`encode_time_request(id)` writes one, `time_request_id(bytes)` reads it (None: anything else, for
+`decode_request`), `encode_time_reply` answers it and `time_reply(bytes, id)` reads the answer
+(None: anything else, for `decode_reply`).
+They accept exactly what the full codec accepts for such a request or reply and write the same
+bytes, at a fraction of its cost: a `time` round trip's length bounds the clock offset it measures.
+
 Decoding never lets anything but `ValidationError` (or its subclass `DecodeError`) escape, whatever
 the bytes: not UTF-8, not JSON, NaN/Infinity, nesting too deep, a key twice in one object (refused:
 JSON readers disagree which one wins), integers too long to parse, not an object, oversize, a wrong
@@ -36,7 +43,8 @@ from protocol.messages import (
     Request,
     RequestId,
 )
-from protocol.msg_schema import ID, ErrorCode, from_wire, to_wire
+from protocol.msg_commands import Time, TimeResult
+from protocol.msg_schema import ID, MAX_SAFE_INT, MAX_TIME_S, ErrorCode, from_wire, to_wire
 from protocol.schema import show
 from protocol.specs import Maybe
 
@@ -48,7 +56,11 @@ __all__ = [
     "encode_event",
     "encode_reply",
     "encode_request",
+    "encode_time_reply",
+    "encode_time_request",
     "error_reply",
+    "time_reply",
+    "time_request_id",
 ]
 
 MAX_MESSAGE_BYTES = 64 * 1024  # a command, reply or event body; larger ones are refused both ways
@@ -195,6 +207,72 @@ def decode_event(topic: bytes, body: bytes) -> Event:
     obj = _parse(body, f"event '{event_type.TOPIC}'")
     _check_version(obj)
     return from_wire(event_type, obj, envelope=_EVENT_ENVELOPE)
+
+
+# ------------------------------------------------------------------------- the clock-sync round trip
+
+# What the full codec checks, for the one shape each function takes: an object with exactly these
+# keys (as many colons as keys: none named twice, none inside a string), the version, an integer id
+# in range and, in a reply, a time in range. Anything else returns None and goes the full way.
+_TIME_REQUEST_KEYS = frozenset({"v", "id", "cmd"})
+_TIME_REPLY_KEYS = frozenset({"v", "id", "ok", "result"})
+
+
+def time_request_id(data: bytes | memoryview) -> int | None:
+    """The id of `data` if it is a `time` request with an integer id, else None (decode it in full)."""
+    if type(data) is not bytes or len(data) > MAX_MESSAGE_BYTES:
+        return None
+    try:
+        obj = _FAST_DECODER.decode(data)
+    except (msgspec.MsgspecError, RecursionError):
+        return None
+    if type(obj) is not dict or obj.keys() != _TIME_REQUEST_KEYS or obj["cmd"] != "time":
+        return None
+    request_id, version = obj["id"], obj["v"]
+    if type(version) is not int or version != PROTOCOL_VERSION or type(request_id) is not int:
+        return None
+    if not -MAX_SAFE_INT <= request_id <= MAX_SAFE_INT or data.count(b":") != 3:
+        return None
+    return request_id
+
+
+def encode_time_request(request_id: int) -> bytes:
+    """`time` request `request_id`: the bytes `encode_request` writes for it."""
+    if type(request_id) is not int or not -MAX_SAFE_INT <= request_id <= MAX_SAFE_INT:
+        return encode_request(Request(id=request_id, command=Time()))  # which says what is wrong
+    return _ENCODER.encode({"v": PROTOCOL_VERSION, "id": request_id, "cmd": "time"})
+
+
+def encode_time_reply(request_id: int, t: float) -> bytes | None:
+    """The reply to `time` request `request_id` at presenter time `t`: the bytes `encode_reply` writes
+    for it. None when `t` is not a time the protocol allows (answer through `encode_reply`, which says so)."""
+    if type(t) is not float or not 0.0 <= t <= MAX_TIME_S:  # NaN fails the comparison
+        return None
+    return _ENCODER.encode({"v": PROTOCOL_VERSION, "id": request_id, "ok": True, "result": {"t": t}})
+
+
+def time_reply(data: bytes, request_id: int) -> TimeResult | None:
+    """The result in `data` if it is the ok reply to `time` request `request_id`, else None (decode it
+    in full: an error, another id or anything malformed)."""
+    if type(data) is not bytes or len(data) > MAX_MESSAGE_BYTES:
+        return None
+    try:
+        obj = _FAST_DECODER.decode(data)
+    except (msgspec.MsgspecError, RecursionError):
+        return None
+    if type(obj) is not dict or obj.keys() != _TIME_REPLY_KEYS or obj["ok"] is not True:
+        return None
+    result, reply_id, version = obj["result"], obj["id"], obj["v"]
+    if type(version) is not int or version != PROTOCOL_VERSION or type(reply_id) is not int or reply_id != request_id:
+        return None
+    if type(result) is not dict or result.keys() != {"t"} or data.count(b":") != 5:
+        return None
+    t = result["t"]
+    if type(t) is int:
+        t = float(t)
+    if type(t) is not float or not 0.0 <= t <= MAX_TIME_S:
+        return None
+    return TimeResult(t=t)
 
 
 _COMMAND_NAMES = ", ".join(COMMANDS)

@@ -6,7 +6,9 @@
 The refresh policy (when commands act, what is drawn into which image, when a held reply goes out,
 what is drawn ahead) is `presenter.core.scheduler`'s, pure and tested on the virtual clock; its module
 docstring describes the refresh step by step. The service is that scheduler's `LoopPort`: requests come
-from the transport (decoded here, answered by `presenter.service.handlers`), pictures are drawn by the
+from the transport (decoded here, answered by `presenter.service.handlers`; a `time` request, which
+acts at once in every state, is answered as it is read, through the codec's lean path for the
+clock-sync round trip), pictures are drawn by the
 output, loading stimuli are uploaded in the slots the scheduler leaves them. Around each refresh it
 adds what is no concern of the image: a finished catalog rescan is taken up, the transport is allowed
 `max_bytes_per_refresh` of requests (what a flood sends beyond that waits in ZeroMQ's queue for later
@@ -57,7 +59,7 @@ from presenter.service.readback import TagSample
 from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
 from protocol import messages as msg
-from protocol.codec import decode_request, encode_reply, error_reply
+from protocol.codec import decode_request, encode_reply, encode_time_reply, error_reply, time_request_id
 from protocol.errors import ValidationError
 from protocol.msg_schema import MAX_LIST_ITEMS
 
@@ -293,6 +295,13 @@ class Service(OutputPort):
                                       allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
             self._send(incoming, error_reply(refusal))
             return Received(command=None, t_received=t_received, act=_answered)
+        time_id = time_request_id(incoming.body)
+        if time_id is not None and not self.scheduler.shutting_down:
+            # The clock-sync round trip: the same reply the handler would send, without the layers.
+            body = encode_time_reply(time_id, self.clock.now())
+            if body is not None:
+                self.transport.reply(incoming.envelope, body)
+                return Received(command=None, t_received=t_received, act=_answered)
         try:
             request = decode_request(incoming.body)
         except ValidationError as exc:

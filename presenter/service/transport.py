@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import logging
 import time
+import typing
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -71,6 +72,7 @@ QUEUED_PER_PEER = 32  # requests ZeroMQ holds for one controller before TCP push
 EVENT_QUEUE = 100_000  # events kept for slow subscribers before PUB drops (seq reveals it)
 CLOSE_LINGER_MS = 500  # at close: time to get the last replies and events out
 UNLIMITED = 1 << 62  # the allowance before the first `allow`
+_EVENTS, _POLLIN = int(zmq.EVENTS), int(zmq.POLLIN)
 
 
 @dataclass(frozen=True, slots=True)
@@ -230,8 +232,8 @@ class ZmqTransport:
     def receive(self) -> Incoming | None:
         router = self._router
         # Asking whether a message waits costs a third of a receive that fails (pyzmq raises zmq.Again),
-        # and the loop asks after every request it answers.
-        if self._allowance <= 0 or not router.getsockopt(zmq.EVENTS) & zmq.POLLIN:
+        # and the loop asks after every request it answers. Plain ints: a PollEvent flag's `&` is Python.
+        if self._allowance <= 0 or not typing.cast(int, router.getsockopt(_EVENTS)) & _POLLIN:
             return None
         try:
             frame = router.recv(zmq.NOBLOCK, copy=False)
