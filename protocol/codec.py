@@ -220,20 +220,29 @@ _TIME_REPLY_KEYS = frozenset({"v", "id", "ok", "result"})
 
 def time_request_id(data: bytes | memoryview) -> int | None:
     """The id of `data` if it is a `time` request with an integer id, else None (decode it in full)."""
+    if not isinstance(data, bytes):  # a memoryview: an oversize body, for the full decoder to refuse
+        return None
+    obj = _object_with_keys(data, _TIME_REQUEST_KEYS)
+    if obj is None or obj["cmd"] != "time" or data.count(b":") != 3:
+        return None
+    request_id = obj["id"]
+    if type(request_id) is not int or not -MAX_SAFE_INT <= request_id <= MAX_SAFE_INT:
+        return None
+    return request_id
+
+
+def _object_with_keys(data: object, keys: frozenset[str]) -> dict[str, Any] | None:
+    """`data` read as a JSON object of exactly `keys` in this protocol's version, else None."""
     if type(data) is not bytes or len(data) > MAX_MESSAGE_BYTES:
         return None
     try:
         obj = _FAST_DECODER.decode(data)
     except (msgspec.MsgspecError, RecursionError):
         return None
-    if type(obj) is not dict or obj.keys() != _TIME_REQUEST_KEYS or obj["cmd"] != "time":
+    if type(obj) is not dict or obj.keys() != keys:
         return None
-    request_id, version = obj["id"], obj["v"]
-    if type(version) is not int or version != PROTOCOL_VERSION or type(request_id) is not int:
-        return None
-    if not -MAX_SAFE_INT <= request_id <= MAX_SAFE_INT or data.count(b":") != 3:
-        return None
-    return request_id
+    version = obj["v"]
+    return obj if type(version) is int and version == PROTOCOL_VERSION else None
 
 
 def encode_time_request(request_id: int) -> bytes:
@@ -254,18 +263,11 @@ def encode_time_reply(request_id: int, t: float) -> bytes | None:
 def time_reply(data: bytes, request_id: int) -> TimeResult | None:
     """The result in `data` if it is the ok reply to `time` request `request_id`, else None (decode it
     in full: an error, another id or anything malformed)."""
-    if type(data) is not bytes or len(data) > MAX_MESSAGE_BYTES:
+    obj = _object_with_keys(data, _TIME_REPLY_KEYS)
+    if obj is None or obj["ok"] is not True or data.count(b":") != 5:
         return None
-    try:
-        obj = _FAST_DECODER.decode(data)
-    except (msgspec.MsgspecError, RecursionError):
-        return None
-    if type(obj) is not dict or obj.keys() != _TIME_REPLY_KEYS or obj["ok"] is not True:
-        return None
-    result, reply_id, version = obj["result"], obj["id"], obj["v"]
-    if type(version) is not int or version != PROTOCOL_VERSION or type(reply_id) is not int or reply_id != request_id:
-        return None
-    if type(result) is not dict or result.keys() != {"t"} or data.count(b":") != 5:
+    result, reply_id = obj["result"], obj["id"]
+    if type(reply_id) is not int or reply_id != request_id or type(result) is not dict or result.keys() != {"t"}:
         return None
     t = result["t"]
     if type(t) is int:

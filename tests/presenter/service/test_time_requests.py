@@ -5,38 +5,29 @@ from __future__ import annotations
 
 import pytest
 
-from presenter.core import CoreConfig, PresenterCore, VirtualClock
-from presenter.service.server import LoopConfig, Service
+from presenter.service.server import Service
 from protocol import messages as msg
 from protocol.codec import encode_reply
-from tests.presenter.service.fakes import FakeOutput, FakeTransport, make_resident, served_catalog
+from tests.presenter.service import test_owners as owners
+from tests.presenter.service.fakes import FakeTransport
 
 
-class BytesTransport(FakeTransport):
-    """Keeps each reply's bytes as sent, beside the decoded replies."""
+def make_service() -> tuple[Service, FakeTransport, list[bytes]]:
+    """test_owners' service, with each reply's bytes kept as sent."""
+    service, transport = owners.make_service()
+    sent: list[bytes] = []
+    keep = transport.reply
 
-    def __init__(self) -> None:
-        super().__init__()
-        self.sent: list[bytes] = []
+    def reply(envelope: tuple[bytes, ...], body: bytes) -> None:
+        sent.append(body)
+        keep(envelope, body)
 
-    def reply(self, envelope: tuple[bytes, ...], body: bytes) -> None:
-        self.sent.append(body)
-        super().reply(envelope, body)
-
-
-def make_service() -> tuple[Service, BytesTransport]:
-    transport = BytesTransport()
-    core = PresenterCore(CoreConfig(refresh_hz=60.0))
-    make_resident(core, "tp", 4, 30.0)
-    service = Service(core=core, clock=VirtualClock(60.0), output=FakeOutput(), transport=transport,
-                      catalog=served_catalog(("tp", 4, 30.0)), event_log=None, rig_name="test",
-                      config=LoopConfig(lockstep=True))  # fmt: skip
-    service.refresh()
-    return service, transport
+    transport.reply = reply  # type: ignore[method-assign]
+    return service, transport, sent
 
 
 def test_time_is_answered_as_read_with_the_bytes_the_full_path_writes(monkeypatch: pytest.MonkeyPatch) -> None:
-    service, transport = make_service()
+    service, transport, sent = make_service()
 
     def full_path(*args: object, **kwargs: object) -> None:
         raise AssertionError("a time request went through the command handlers")
@@ -45,34 +36,36 @@ def test_time_is_answered_as_read_with_the_bytes_the_full_path_writes(monkeypatc
     now = service.clock.now()
     transport.send(msg.Time(), request_id=41)
     service.refresh()
-    assert transport.sent == [encode_reply(msg.OkReply(id=41, result=msg.TimeResult(t=now)))]
+    assert sent == [encode_reply(msg.OkReply(id=41, result=msg.TimeResult(t=now)))]
 
 
 def test_time_is_answered_at_once_while_a_trial_is_armed_and_while_it_plays() -> None:
-    service, transport = make_service()
+    service, transport, _ = make_service()
     transport.send(msg.Arm(stimulus="tp", trial_id="a", loops=10), request_id=1)
     transport.send(msg.Time(), request_id=2)
     service.refresh()
-    assert service.core.state == "armed" and transport.reply_to(2)["ok"]
+    states = [service.core.state]
+    assert transport.reply_to(2)["ok"]
     transport.send(msg.Play(), request_id=3)
     transport.send(msg.Time(), request_id=4)
     service.refresh()
     service.refresh()
-    assert service.core.state == "playing"
+    states.append(service.core.state)
+    assert states == ["armed", "playing"]
     assert transport.reply_to(4)["result"]["t"] >= transport.reply_to(2)["result"]["t"]
     assert [body["id"] for _, body in transport.replies] == [1, 2, 3, 4]  # in the order they came
 
 
 def test_a_time_request_with_a_text_id_takes_the_full_path_to_the_same_answer() -> None:
-    service, transport = make_service()
+    service, transport, sent = make_service()
     now = service.clock.now()
     transport.send(msg.Time(), request_id="sync-1")
     service.refresh()
-    assert transport.sent == [encode_reply(msg.OkReply(id="sync-1", result=msg.TimeResult(t=now)))]
+    assert sent == [encode_reply(msg.OkReply(id="sync-1", result=msg.TimeResult(t=now)))]
 
 
 def test_a_presenter_shutting_down_refuses_time_as_it_refuses_the_rest() -> None:
-    service, transport = make_service()
+    service, transport, _ = make_service()
     service.request_shutdown()
     transport.send(msg.Time(), request_id=9)
     service.refresh()
