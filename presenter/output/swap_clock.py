@@ -13,7 +13,8 @@ against the rig's `refresh_hz` with the rig's `refresh_tolerance` (1 % by defaul
 another rate refuses to run (OutputError with both figures) unless the mismatch is allowed, when the
 measured period is used. Where swaps return at once (Xvfb, a virtual display, vsync forced off in the
 driver; the monitor typically reports 0 Hz) there is no vsync to time against: `pick_clock` says so in
-the log and falls back to `PacedClock` at the rig's rate. Time and the swap are injectable, so all of
+the log and falls back to `PacedClock` at the rig's rate. So it does where the monitor reports 0 Hz
+and the swaps, slowed only by drawing on a loaded machine, are off the rig's rate. Time and the swap are injectable, so all of
 this is tested without a display and without wall-clock assertions.
 """
 
@@ -243,9 +244,14 @@ def _measured(
         return time_fn()
 
     measurement = measure_refresh(swap, swaps=swaps)
-    if not measurement.waits_for_vsync(refresh_hz):
+    off_rate = abs(measurement.refresh_hz - refresh_hz) / refresh_hz > rig.display.refresh_tolerance
+    if not measurement.waits_for_vsync(refresh_hz) or (off_rate and reported == 0):
+        # Swaps that return at once have no vsync to time against. Nor, on a loaded machine, do swaps
+        # slowed only by drawing on a monitor that reports no rate (Xvfb): off the rig's rate, they
+        # measure the load, not a display, which would refuse a display at another rate.
+        how = "return at once" if not measurement.waits_for_vsync(refresh_hz) else "do not keep the rig's rate"
         reason = (
-            f"no vsync: swaps return at once ({measurement.describe()}) and the monitor reports "
+            f"no vsync: swaps {how} ({measurement.describe()}) and the monitor reports "
             f"{reported} Hz (Xvfb or a virtual display?); pacing with the wall clock at {refresh_hz:g} Hz"
         )
         return ClockChoice(

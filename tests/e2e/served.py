@@ -107,16 +107,25 @@ def trial_events(client: PresenterClient, trial_id: str, *, timeout_s: float = 3
     return TrialEvents(onset=onset, shown=shown, missed=missed, end=end)
 
 
-def check_accounted(trial: TrialEvents, *, frames: int) -> None:
-    """Every refresh from the onset to the end showed the trial (a `frame` event) or is counted in a
-    `frame.missed`; every stimulus frame was shown or is named by one; `trial.end` agrees. This holds
-    however many refreshes the machine's load cost (the load decides only how many are missed)."""
+def check_accounted(trial: TrialEvents, *, frames: int, refreshes_per_frame: int) -> None:
+    """Every refresh of the trial, from its onset to the last one that showed it, showed it (a `frame`
+    event) or is counted in a `frame.missed`; every stimulus frame was shown or is named by one;
+    `trial.end` agrees. This holds however many refreshes the machine's load cost (the load decides
+    only how many are missed).
+
+    The span can be longer than the schedule: an image planned for the trial's last refresh that
+    lands late still shows the trial (its refresh is counted missed, its flip shown). And the trial's
+    frames leave the screen on the vsync after that span, or later when the flip that replaces them
+    (the blank) is itself late: the last frame then stays until it lands, and `trial.end` says when
+    (that refresh was not the trial's, so it is not its miss)."""
     onset, shown, missed, end = trial.onset, trial.shown, trial.missed, trial.end
     assert end.missed_refreshes == sum(m.missed_refreshes for m in missed), (end, missed)
     after_onset = sum(m.missed_refreshes for m in missed if m.vsync > onset.vsync)  # not a late onset's
-    assert len(shown) + after_onset == end.vsync - onset.vsync, (onset, end, len(shown), missed)
+    span = len(shown) + after_onset  # refreshes from the onset on, shown or missed
     vsyncs = [e.vsync for e in shown]
-    assert vsyncs[:1] == [onset.vsync] and vsyncs == sorted(set(vsyncs)) and vsyncs[-1] < end.vsync
+    assert vsyncs[:1] == [onset.vsync] and vsyncs == sorted(set(vsyncs)), (onset, vsyncs)
+    assert vsyncs[-1] < onset.vsync + span <= end.vsync, (onset, end, vsyncs, missed)
+    assert span >= frames * refreshes_per_frame, (onset, end, vsyncs, missed)
     unseen = set(range(frames)) - {e.frame for e in shown}
     assert unseen <= {f for m in missed for f in m.frames}, (unseen, missed)
     assert end.frames_shown == len({e.position for e in shown})

@@ -53,7 +53,8 @@ def test_serve_in_a_window_plays_a_trial_with_each_eye_its_own_frames(
             client.play("w1")
             trial = trial_events(client, "w1")
             assert trial.end.reason == "completed"
-            check_accounted(trial, frames=STIMULI["tp30"][0])
+            frames, fps = STIMULI["tp30"]
+            check_accounted(trial, frames=frames, refreshes_per_frame=round(60.0 / fps))
             client.shutdown()
         status, _, err = served.finish()
     finally:

@@ -258,6 +258,38 @@ def test_misses_hitting_the_last_frame_are_reported_at_the_end() -> None:
     assert end.vsync == a + 4 and end.frames_shown == 2 and end.missed_refreshes == 1
 
 
+def test_a_late_flip_after_the_last_frame_ends_the_trial_when_it_lands_and_is_not_the_trials_miss() -> None:
+    clock = VirtualClock(60.0)
+    core, _ = _start(clock)
+    core.play("t1", t_received=clock.now(), next_vsync=clock.next_vsync())
+    onset_swap = clock.swaps
+    a = clock.last_vsync + 1  # the onset vsync; the trial's 20 refreshes are a .. a + 19
+    clock.inject_slow(onset_swap + 20, 1)  # the blank planned for a + 20 lands on a + 21
+    steps, end = run_until_end(core, clock)
+    assert not [e for s in steps for e in s.events if isinstance(e, FrameMissed)]
+    assert shown_frames(steps) == [f for f in range(10) for _ in range(2)]
+    # the last frame stayed on screen until the blank landed: trial.end says when, not as a miss
+    assert (end.vsync, end.t_end) == (a + 21, clock.vsync_time(a + 21))
+    assert (end.missed_refreshes, end.frames_shown) == (0, 10)
+    assert core.status().missed_refreshes == 1  # the presenter's own count has it
+
+
+def test_the_last_refresh_landing_late_is_missed_and_its_image_shown_after_the_schedule() -> None:
+    clock = VirtualClock(60.0)
+    core, _ = _start(clock)
+    core.play("t1", t_received=clock.now(), next_vsync=clock.next_vsync())
+    onset_swap = clock.swaps
+    a = clock.last_vsync + 1
+    clock.inject_slow(onset_swap + 19, 1)  # the image for a + 19 (frame 9's second refresh) lands on a + 20
+    steps, end = run_until_end(core, clock)
+    (miss,) = [e for s in steps for e in s.events if isinstance(e, FrameMissed)]
+    assert isinstance(miss, FrameMissed)
+    assert (miss.vsync, miss.missed_vsyncs, miss.frames_hit) == (a + 20, (a + 19,), (9,))
+    flips = [e for s in steps for e in s.events if isinstance(e, FrameFlip)]
+    assert [f.vsync for f in flips][-2:] == [a + 18, a + 20] and flips[-1].frame == 9
+    assert (end.vsync, end.missed_refreshes, end.frames_shown) == (a + 21, 1, 10)
+
+
 def test_the_trial_log_has_every_figure_of_the_trial() -> None:
     clock = VirtualClock(60.0, t0_s=1000.0)
     core, _ = _start(clock, end_frame=2, trial_id=17)

@@ -128,6 +128,15 @@ def test_pick_clock_falls_back_to_pacing_where_swaps_do_not_wait(caplog: pytest.
     assert display.presents == before + 1 and flip.t_flip == pytest.approx(display.t)
 
 
+def test_pick_clock_falls_back_to_pacing_where_drawing_alone_slows_swaps_on_a_monitor_without_a_rate() -> None:
+    display = FakeDisplay(60.0, vsync=False)
+    display.finish = lambda: display.busy(0.0084)  # type: ignore[method-assign]  # a loaded Xvfb: 119 Hz
+    choice = pick_clock(rig(), display, time_fn=display.time, sleep_fn=display.busy, swaps=20)
+    assert choice.kind == "paced" and isinstance(choice.clock, PacedClock)
+    assert choice.reason.startswith("no vsync: swaps do not keep the rig's rate (median swap interval 8.400 ms")
+    assert "the monitor reports 0 Hz" in choice.reason
+
+
 def test_pick_clock_refuses_a_display_at_another_rate_unless_allowed() -> None:
     display = FakeDisplay(50.0)
     with pytest.raises(OutputError, match=r"refresh_hz = 60: the display runs at 50.000 Hz .* 16.67% off"):
