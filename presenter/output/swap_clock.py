@@ -14,8 +14,8 @@ another rate refuses to run (OutputError with both figures) unless the mismatch 
 measured period is used. Where swaps return at once (Xvfb, a virtual display, vsync forced off in the
 driver; the monitor typically reports 0 Hz) there is no vsync to time against: `pick_clock` says so in
 the log and falls back to `PacedClock` at the rig's rate. So it does where the monitor reports 0 Hz
-and the swaps, slowed only by drawing on a loaded machine, are off the rig's rate. Time and the swap are injectable, so all of
-this is tested without a display and without wall-clock assertions.
+and the swaps, slowed only by drawing on a loaded machine, are off the rig's rate. Time and the swap
+are injectable, so all of this is tested without a display and without wall-clock assertions.
 """
 
 from __future__ import annotations
