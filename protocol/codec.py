@@ -220,8 +220,8 @@ _TIME_REPLY_KEYS = frozenset({"v", "id", "ok", "result"})
 
 def time_request_id(data: bytes | memoryview) -> int | None:
     """The id of `data` if it is a `time` request with an integer id, else None (decode it in full)."""
-    if not isinstance(data, bytes):  # a memoryview: an oversize body, for the full decoder to refuse
-        return None
+    if not isinstance(data, bytes) or b'"time"' not in data:  # a memoryview: an oversize body
+        return None  # the full decoder's alone: a body that cannot be a time request is read once
     obj = _object_with_keys(data, _TIME_REQUEST_KEYS)
     if obj is None or obj["cmd"] != "time" or data.count(b":") != 3:
         return None

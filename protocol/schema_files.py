@@ -200,11 +200,9 @@ def load_toml(
 ) -> dict[str, Any]:
     """Read a TOML file; a missing, unreadable, oversized (past `max_bytes`, when given) or malformed
     file is `error(message)` naming `kind` and `path`."""
-    data = _read_bounded(path, kind, error, max_bytes)
+    text = _utf8(_read_bounded(path, kind, error, max_bytes), kind, path, error, "utf-8")
     try:
-        return tomllib.loads(data.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise error(f"{kind} '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{kind} '{path}': not valid TOML ({exc})") from None
     except RecursionError:
@@ -217,12 +215,16 @@ def load_json(
     """Read a JSON file; a missing, unreadable, oversized, non-UTF-8, malformed or too deeply nested
     file, or one with a number that is not finite (NaN, Infinity, 1e999), is `error(message)` naming
     `kind` and `path`."""
-    data = _read_bounded(path, kind, error, max_bytes)
+    text = _utf8(_read_bounded(path, kind, error, max_bytes), kind, path, error, "utf-8-sig")
+    return parse_json(text, f"{kind} '{path}'", error=error)
+
+
+def _utf8(data: bytes, kind: str, path: Path, error: Callable[[str], Exception], encoding: str) -> str:
+    """`data` as text (`encoding`: utf-8, or utf-8-sig where a byte-order mark may lead), else `error`."""
     try:
-        text = data.decode("utf-8-sig")
+        return data.decode(encoding)
     except UnicodeDecodeError as exc:
         raise error(f"{kind} '{path}': not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    return parse_json(text, f"{kind} '{path}'", error=error)
 
 
 def parse_json(text: str, where: str, *, error: Callable[[str], Exception] = StimulusFormatError) -> Any:

@@ -244,12 +244,13 @@ def _measured(
         return time_fn()
 
     measurement = measure_refresh(swap, swaps=swaps)
+    waits = measurement.waits_for_vsync(refresh_hz)
     off_rate = abs(measurement.refresh_hz - refresh_hz) / refresh_hz > rig.display.refresh_tolerance
-    if not measurement.waits_for_vsync(refresh_hz) or (off_rate and reported == 0):
+    if not waits or (off_rate and reported == 0):
         # Swaps that return at once have no vsync to time against. Nor, on a loaded machine, do swaps
         # slowed only by drawing on a monitor that reports no rate (Xvfb): off the rig's rate, they
         # measure the load, not a display, which would refuse a display at another rate.
-        how = "return at once" if not measurement.waits_for_vsync(refresh_hz) else "do not keep the rig's rate"
+        how = "do not keep the rig's rate" if waits else "return at once"
         reason = (
             f"no vsync: swaps {how} ({measurement.describe()}) and the monitor reports "
             f"{reported} Hz (Xvfb or a virtual display?); pacing with the wall clock at {refresh_hz:g} Hz"
