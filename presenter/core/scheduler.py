@@ -132,7 +132,9 @@ class LoopPort(Protocol):
         ...
 
     def draw(self, image: Image, plan: FramePlan) -> None:
-        """Draw `plan`'s picture into the shown or the standby image, and wait until it is drawn."""
+        """Draw `plan`'s picture into the shown image (drawn when this returns) or the standby one
+        (drawing may go on beside the loop, on the GPU or the driver's threads; it is whole by the
+        time the image is presented)."""
         ...
 
     def promote(self) -> None:

@@ -12,7 +12,11 @@ share an existing context (the test suite's single EGL context); the output then
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import logging
+from collections.abc import Callable
 from typing import Any
 
 import moderngl
@@ -56,6 +60,24 @@ def create_offscreen_context() -> moderngl.Context:
         if type(exc) is Exception or isinstance(exc, moderngl.Error):
             raise OutputError(f"cannot open an offscreen EGL OpenGL 3.3 context: {message}") from exc
         raise
+
+
+@functools.cache
+def _gl_flush() -> Callable[[], None]:
+    """glFlush for the current EGL context, through eglGetProcAddress (moderngl offers only glFinish)."""
+    name = ctypes.util.find_library("EGL") or "libEGL.so.1"
+    try:
+        egl = ctypes.CDLL(name)
+    except OSError as exc:
+        raise OutputError(
+            f"cannot load the EGL library {name!r} for glFlush: {exc}; install it with `sudo {APT_HINT}`"
+        ) from exc
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    address = egl.eglGetProcAddress(b"glFlush")
+    if not address:
+        raise OutputError(f"the EGL library {name!r} has no glFlush")
+    return ctypes.CFUNCTYPE(None)(address)
 
 
 class SurfaceSet:
@@ -125,6 +147,11 @@ class OffscreenGL:
         error = self.ctx.error
         if error != "GL_NO_ERROR":
             raise OutputError(f"rendering into the offscreen buffers failed: {error}")
+
+    def flush(self) -> None:
+        """Start drawing what was issued, without waiting for it (glFlush): a driver that draws on its
+        own threads (llvmpipe with LP_NUM_THREADS >= 1) or a GPU draws while the caller goes on."""
+        _gl_flush()()
 
     def _release_gl(self) -> None:
         """Free the compositor and the stimuli; a context this output created is made not current and

@@ -376,6 +376,10 @@ class WindowOutput:
             window.make_current()
             glfw.swap_buffers(window.handle)
 
+    def flush(self) -> None:
+        """glFlush in the compositor's context: drawing starts, without waiting for it."""
+        self._windows[0].raw.flush()
+
     def finish(self) -> None:
         """glFinish in the compositor's context: returns once drawing and the last swap are done."""
         self.ctx.finish()

@@ -5,9 +5,16 @@ next `present()` shows (`render`), and optionally into a second, *standby* image
 that `promote_standby()` makes the shown one. The scheduler uses the standby image to keep the armed
 trial's first frame, or a playing trial's next frame, drawn ahead of time, so that a `play` read just
 before a vsync still starts on it however long drawing takes (see `presenter.core.scheduler`). The
-clock calls `present()` inside
-its `swap()`; `finish()` waits until drawing is done; `read_back()` returns what was presented last,
-by surface name (for `--verify-tags` and selftest); outputs that cannot read back return None.
+clock calls `present()` in its `queue()` or `swap()`, and times the flip once what it shows is drawn
+(offscreen, `present` waits for it); `flush()` starts the drawing issued so far without waiting for
+it, `finish()` waits until it is done; `read_back()` returns what was presented last, by surface name
+(for `--verify-tags` and selftest); outputs that cannot read back return None.
+
+`OutputPort.draw` finishes an image drawn into the shown image (it is final: the clock queues it
+next) and only flushes one drawn into the standby image: on a GPU, or on llvmpipe with its own
+drawing threads (LP_NUM_THREADS >= 1), the standby image is drawn while the frame thread answers
+requests and waits for its vsync. (With LP_NUM_THREADS=0 llvmpipe draws on the calling thread
+inside the flush, so the frame thread is busy for the whole draw either way.)
 
 Frame-sequential output draws both eyes' buffers of a plan ('left', 'right') and shows them on
 alternate refreshes: its clock (`presenter.core.FrameSequentialClock`) calls `show_eye(eye)` before
@@ -71,6 +78,8 @@ class ServiceOutput(Protocol):
 
     def finish(self) -> None: ...
 
+    def flush(self) -> None: ...
+
     def present(self) -> None: ...
 
     def show_eye(self, eye: Eye) -> None: ...
@@ -95,14 +104,16 @@ class OutputPort:
         return self.output.keeps_images
 
     def draw(self, image: Image, plan: FramePlan) -> None:
-        """`plan`'s picture into the shown or the standby image, drawn now (not when the next refresh
-        flushes: llvmpipe draws on flush)."""
+        """`plan`'s picture into the shown image, drawn when this returns, or into the standby image,
+        started (flushed: a driver that draws on its own threads, or a GPU, goes on while the loop
+        does; nothing would start it until the next flush otherwise, and llvmpipe draws on flush)."""
         stereo = plan_from_frame_plan(plan)
         if image == "shown":
             self.output.render(stereo)
+            self.output.finish()
         else:
             self.output.render_standby(stereo)
-        self.output.finish()
+            self.output.flush()
 
     def promote(self) -> None:
         self.output.promote_standby()

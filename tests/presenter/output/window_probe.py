@@ -6,7 +6,7 @@ test pattern, and write what every window and surface holds (run as `python -m`,
 SCENARIOS_JSON is a list of {"name", "rig", "frame"}. For each scenario OUT_DIR/<name>.json says what
 was opened (or the OutputError that refused it), OUT_DIR/<name>-window<i>.npy is window i's back buffer
 and OUT_DIR/<name>-<surface>.npy each compositor surface. A frame-sequential rig is then swapped by its
-pair clock twice: OUT_DIR/<name>-swap<k>.npy is what the window held at its k-th buffer swap. Then frame + 1 goes into the standby image,
+pair clock twice: OUT_DIR/<name>-swap<k>.npy is what the window held at its k-th buffer swap. Then frame + 1 goes into the standby image (flushed),
 frame is drawn again, the standby image is promoted: OUT_DIR/<name>-standby-window<i>.npy. The GL work must stay out of the pytest
 process, which holds the shared EGL context (EGL and GLX in one thread break: a GLX make-current after it fails).
 """
@@ -64,6 +64,7 @@ def probe(out: Path, name: str, rig_path: str, frame: int) -> dict[str, Any]:
             facts["swaps"] = _sequential_swaps(out, name, output)
         output.present()
         output.render_standby(StereoPlan.of("pattern", frame + 1))
+        output.flush()  # as the service's OutputPort leaves a standby image: started, not waited for
         output.render(StereoPlan.of("pattern", frame))
         output.promote_standby()
         for index in range(output.window_count):

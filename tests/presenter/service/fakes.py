@@ -182,6 +182,9 @@ class FakeOutput:
     def finish(self) -> None:
         pass
 
+    def flush(self) -> None:
+        pass
+
     def present(self) -> None:
         self.presented.append(self.images[self.shown])
         if not self.keeps_images:
