@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import gc
 import os
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import pytest
 
 from presenter.service.collector import Collector
 from presenter.service.errors import ServiceError
 from presenter.service.priority import normal_priority, realtime_priority
+
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_the_collector_is_frozen_off_and_given_back() -> None:
@@ -58,3 +63,36 @@ def test_realtime_applies_to_the_calling_thread_and_workers_drop_it() -> None:
     else:
         assert seen == [os.SCHED_FIFO, os.SCHED_OTHER]
     assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the test's own thread never changed
+
+
+# In a child process: real-time scheduling there must not reach the test suite's own GL threads.
+DRAWING_PROBE = """
+import os
+from presenter.output.offscreen import create_offscreen_context
+from presenter.service.errors import ServiceError
+from presenter.service.priority import drawing_threads, realtime_priority
+ctx = create_offscreen_context()
+threads = drawing_threads()
+try:
+    realtime_priority(10)
+except ServiceError as exc:
+    print("refused", exc)
+else:
+    print(len(threads), *[os.sched_getparam(t).sched_priority if os.sched_getscheduler(t) == os.SCHED_FIFO else -1
+                          for t in threads])
+ctx.release()
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setscheduler"), reason="Linux scheduling only")
+@pytest.mark.parametrize(("lp_threads", "expected"), [("1", "1 9"), ("2", "2 9 9"), ("0", "0")])
+def test_realtime_puts_llvmpipes_drawing_threads_just_below_the_frame_thread(lp_threads: str, expected: str) -> None:
+    env = {key: value for key, value in os.environ.items() if key != "MIRRORSTIM_LOG_LEVEL"}
+    env["LP_NUM_THREADS"] = lp_threads
+    done = subprocess.run([sys.executable, "-c", DRAWING_PROBE], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120, env=env, check=False)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    if done.stdout.startswith("refused"):  # no CAP_SYS_NICE here: the refusal must say what to do
+        assert "CAP_SYS_NICE" in done.stdout
+    else:
+        assert done.stdout.split() == expected.split()
