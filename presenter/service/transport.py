@@ -40,6 +40,7 @@ in-memory transport and a scripted clock instead of sockets.
 from __future__ import annotations
 
 import logging
+import select
 import time
 import typing
 from dataclasses import dataclass
@@ -154,8 +155,7 @@ class ZmqTransport:
         self._allowance = UNLIMITED
         self._trimmer = Trimmer()  # gives back what a huge request took, once it is let go
         self.refused = 0  # requests refused for their envelope
-        self._poller = zmq.Poller()  # one for every wait: making one per call costs more than the poll
-        self._poller.register(router, zmq.POLLIN)
+        self._fd = (typing.cast(int, router.getsockopt(zmq.FD)),)  # readable: the socket's state changed
 
     @classmethod
     def bind(cls, commands: str, events: str, *, curve: CurveServer | None = None) -> ZmqTransport:
@@ -210,30 +210,37 @@ class ZmqTransport:
         self._allowance = max_bytes
 
     def wait(self, timeout_s: float) -> bool:
-        # zmq_poll counts whole milliseconds: the whole ones are polled, a remainder below one is slept
-        # and then checked, so a wait never overruns the deadline it was computed for and never spins.
+        # Sleeps in select() on the socket's ZMQ_FD, whose timeout is in microseconds (zmq_poll counts
+        # whole milliseconds, which left the end of every wait blind to the socket). The descriptor
+        # only says that the socket's state may have changed (edge-triggered): ZMQ_EVENTS says whether
+        # a request is there, asked before every sleep and after every wake-up.
         if self._allowance <= 0:  # nothing more is read in this refresh: only the time passes
             time.sleep(max(0.0, timeout_s))
             return False
-        timeout_ms = int(timeout_s * 1000.0)
-        if timeout_ms >= 1:
-            return bool(self._poller.poll(timeout_ms))
-        if timeout_s > 0 and not self._poller.poll(0):
-            time.sleep(timeout_s)
-        return bool(self._poller.poll(0))
+        deadline = time.monotonic() + timeout_s
+        while not self._waiting():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return False
+            select.select(self._fd, (), (), remaining)
+        return True
 
     def spin(self, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
-        while self._allowance <= 0 or not self._poller.poll(0):
+        while self._allowance <= 0 or not self._waiting():
             if time.monotonic() >= deadline:
                 return False
         return True
 
+    def _waiting(self) -> bool:
+        """Whether a request waits. Asking costs a third of a receive that fails (pyzmq raises
+        zmq.Again), and the loop asks after every request it answers. Plain ints: a PollEvent flag's
+        `&` runs in Python."""
+        return bool(typing.cast(int, self._router.getsockopt(_EVENTS)) & _POLLIN)
+
     def receive(self) -> Incoming | None:
         router = self._router
-        # Asking whether a message waits costs a third of a receive that fails (pyzmq raises zmq.Again),
-        # and the loop asks after every request it answers. Plain ints: a PollEvent flag's `&` is Python.
-        if self._allowance <= 0 or not typing.cast(int, router.getsockopt(_EVENTS)) & _POLLIN:
+        if self._allowance <= 0 or not self._waiting():
             return None
         try:
             frame = router.recv(zmq.NOBLOCK, copy=False)

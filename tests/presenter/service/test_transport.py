@@ -3,11 +3,14 @@ one request or a flood may cost (envelopes refused unread, the per-refresh allow
 
 from __future__ import annotations
 
+import threading
+import time
 from collections.abc import Iterator
 
 import pytest
 import zmq
 
+from presenter.service import transport as transport_module
 from presenter.service.errors import ServiceError
 from presenter.service.transport import ZmqTransport
 from protocol.codec import decode_request
@@ -88,6 +91,35 @@ def test_receive_never_blocks_and_wait_times_out(transport: ZmqTransport) -> Non
     assert transport.receive() is None
     assert transport.wait(0.0) is False
     assert transport.wait(0.0004) is False  # below zmq's millisecond: a non-blocking check
+
+
+def test_wait_sees_every_command_and_sleeps_while_none_comes(
+    transport: ZmqTransport, context: Controllers, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    dealer = _socket(context, zmq.DEALER, transport.commands_endpoint)
+    dealer.send(b"first")
+    dealer.send(b"second")
+    assert _receive(transport).body == b"first"
+    # The second came while nothing waited: the socket's descriptor need not signal it again, so a
+    # wait that slept on the descriptor would sleep until its timeout. It must see it without sleeping.
+    with monkeypatch.context() as patched:
+        patched.setattr(transport_module.select, "select", _no_sleep)
+        assert transport.wait(0.0004) is True and transport.wait(WAIT_S) is True
+    assert _receive(transport).body == b"second"
+    cpu = time.thread_time()
+    assert transport.wait(0.2) is False
+    assert time.thread_time() - cpu < 0.05  # it slept: a descriptor left signalled would make it spin
+    sender = threading.Timer(0.05, dealer.send, args=(b"third",))  # the dealer is not used here meanwhile
+    sender.start()
+    try:
+        assert transport.wait(60.0) is True  # woken by the command, not by the timeout
+    finally:
+        sender.join()
+    assert _receive(transport).body == b"third"
+
+
+def _no_sleep(*args: object) -> None:
+    raise AssertionError("the wait slept while a command was waiting")
 
 
 def test_spin_times_out_empty_and_sees_a_command_that_is_waiting(transport: ZmqTransport, context: Controllers) -> None:
