@@ -17,7 +17,9 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
   5 s and a child process floods the presenter with `status` requests at 1 kHz; missed refreshes
   (target 0), load times, requests answered. Beside it, over the same minutes, a child process that
   only sleeps to 1 ms before each 60 Hz vsync counts how often the machine itself woke it late: the
-  baseline for missed refreshes on a shared or virtual machine;
+  baseline for missed refreshes on a shared or virtual machine. It also notes when it woke more than
+  3 ms late (a stall of the machine), and the soak counts the presenter's `frame.missed` events that
+  flipped within 0.15 s after one;
 - flood: while a trial plays, a child process sends `--flood-oversize` (20,000) requests of 70,000
   bytes (over the protocol's limit) and `--flood-multipart` (500) multipart requests of about 1 MB
   each (half one 1 MB envelope frame, half 244 frames of 4 KB), as fast as the presenter takes them;
@@ -25,8 +27,10 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
   before it (the machine's own share), what was answered, the presenter's CPU use and its peak RSS
   (VmHWM) before and after. `--only-flood` runs this case alone.
 
-`--priority realtime` runs the presenter's frame thread on SCHED_FIFO (and the baseline probe too);
-`--llvmpipe-threads 0` makes Mesa's software renderer draw on that thread.
+`--priority realtime` runs the presenter's frame thread on SCHED_FIFO, and Mesa's drawing threads one
+step below it (and the baseline probe too); `--llvmpipe-threads N` sets Mesa's LP_NUM_THREADS for the
+presenter: with 1 (the full run's) the software renderer draws on one thread of its own while the
+frame thread goes on, as a GPU draws beside the CPU; with 0 the frame thread draws.
 
     .venv/bin/python benchmarks/latency.py                 # the full run (10-minute soak)
     .venv/bin/python benchmarks/latency.py --minutes 1     # a shorter soak
@@ -38,6 +42,7 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import os
 import random
@@ -73,15 +78,21 @@ import os, sys, time
 seconds, lead = float(sys.argv[1]), float(sys.argv[2])
 if sys.argv[3] == "realtime":
     os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
-period = 1 / 60; start = time.monotonic(); late = over = k = 0; worst = 0.0
+stall = float(sys.argv[4])
+period = 1 / 60; start = time.monotonic(); late = over = k = 0; worst = 0.0; stalls = []
 while (k := k + 1) * period < seconds:
     deadline = start + k * period - lead
     while (left := deadline - time.monotonic()) > 0:
         time.sleep(left)
     woke = time.monotonic() - deadline
     late += woke > lead; over += woke > period; worst = max(worst, woke)
+    if woke > stall and len(stalls) < 10000:
+        stalls.append(f"{deadline:.4f}")
 print(k - 1, late, over, worst, flush=True)
+print(" ".join(stalls), flush=True)
 """
+PROBE_STALL_S = 0.003  # a wake-up this late is a stall of the machine (the presenter's leads are 1-4 ms)
+STALL_WINDOW_S = (0.15, 0.02)  # a missed flip this long after (before) a stall is counted as near it
 FLOOD = """
 import sys, time, zmq
 endpoint, seconds = sys.argv[1], float(sys.argv[2])
@@ -316,9 +327,9 @@ def run_soak(
     # The machine's own wake-up jitter over the same minutes: a sleep loop at 60 Hz that wakes 1 ms
     # (the presenter's switch lead) before each vsync; a wake-up later than that is a refresh the
     # presenter could not have made either.
-    probe = subprocess.Popen([sys.executable, "-c", PROBE, str(seconds), "0.001", presenter.priority],
-                             stdout=subprocess.PIPE, text=True)  # fmt: skip
-    load_times, cycles, missed_events, missed_at = [], 0, 0, []
+    probe = subprocess.Popen([sys.executable, "-c", PROBE, str(seconds), "0.001", presenter.priority,
+                              str(PROBE_STALL_S)], stdout=subprocess.PIPE, text=True)  # fmt: skip
+    load_times, cycles, missed_events, missed_at, missed_t = [], 0, 0, [], []
     start = time.monotonic()
     while time.monotonic() - start < seconds:
         cycle_start = time.monotonic()
@@ -334,12 +345,17 @@ def run_soak(
             if isinstance(event, FrameMissed):
                 missed_events += 1
                 missed_at.append(round(client.to_local(event.t_flip) - cycle_start, 3))
+                missed_t.append(event.t_flip)  # the presenter's clock: this machine's monotonic clock
             if time.monotonic() >= cycle_start + 5.0:
                 break
     client.stop()
     end = client.wait_event(TrialEnd, timeout_s=10, match=lambda e: e.trial_id == "soak")
     sent, answered = (int(v) for v in (flooding.communicate(timeout=60)[0].split() or ["0", "0"]))
-    wakeups, late, over, worst = probe.communicate(timeout=60)[0].split()
+    summary, _, stall_line = probe.communicate(timeout=60)[0].partition("\n")
+    wakeups, late, over, worst = summary.split()
+    stalls = sorted(float(t) for t in stall_line.split())
+    after, before = STALL_WINDOW_S
+    near = sum(bisect.bisect_right(stalls, t + before) > bisect.bisect_left(stalls, t - after) for t in missed_t)
     return {
         "minutes": minutes,
         "refreshes": end.vsync - onset.vsync,
@@ -356,6 +372,8 @@ def run_soak(
         "probe_late_1ms": int(late),
         "probe_late_1_refresh": int(over),
         "probe_worst_ms": float(worst) * 1e3,
+        "probe_stalls": len(stalls),
+        "missed_events_near_probe_stall": near,
     }
 
 
@@ -574,6 +592,10 @@ def print_latency(result: dict[str, Any]) -> None:
     print(f"  machine baseline over the soak: a {result['priority']} 60 Hz sleep loop woke > 1 ms late "
           f"{s['probe_late_1ms']} of {s['probe_wakeups']} times, > 1 refresh late {s['probe_late_1_refresh']}, "
           f"worst {s['probe_worst_ms']:.1f} ms")  # fmt: skip
+    if "probe_stalls" in s:
+        print(f"  it woke > {PROBE_STALL_S * 1e3:g} ms late {s['probe_stalls']} times; of the presenter's "
+              f"{s['frame_missed_events']} frame.missed events, {s['missed_events_near_probe_stall']} flipped within "
+              f"{STALL_WINDOW_S[0]:g} s after such a stall of the machine")  # fmt: skip
 
 
 def main() -> int:
@@ -593,8 +615,8 @@ def main() -> int:
     parser.add_argument(
         "--llvmpipe-threads",
         type=int,
-        help="LP_NUM_THREADS for the presenter (0: Mesa's software "
-        "renderer draws on the frame thread, at its priority)",
+        help="LP_NUM_THREADS for the presenter (1: Mesa's software renderer draws on one thread of its own, "
+        "beside the frame thread; 0: on the frame thread)",
     )
     parser.add_argument("--quick", action="store_true", help="100 triggers, 50 at, 300 round trips, 0.25-minute soak")
     parser.add_argument("--no-loads", action="store_true", help="soak without the load/unload cycle (diagnosis)")
