@@ -16,6 +16,7 @@ import ctypes
 import ctypes.util
 import functools
 import logging
+import os
 from collections.abc import Callable
 from typing import Any
 
@@ -64,8 +65,9 @@ def create_offscreen_context() -> moderngl.Context:
 
 @functools.cache
 def _gl_flush() -> Callable[[], None]:
-    """glFlush for the current EGL context, through eglGetProcAddress (moderngl offers only glFinish)."""
-    name = ctypes.util.find_library("EGL") or "libEGL.so.1"
+    """glFlush for the current EGL context, through eglGetProcAddress (moderngl offers only glFinish),
+    from the EGL library glcontext loads (GLCONTEXT_LINUX_LIBEGL names it where it is set)."""
+    name = os.environ.get("GLCONTEXT_LINUX_LIBEGL") or ctypes.util.find_library("EGL") or "libEGL.so.1"
     try:
         egl = ctypes.CDLL(name)
     except OSError as exc:
@@ -131,6 +133,7 @@ class OffscreenGL:
     ) -> None:
         self._owns_context = ctx is None
         self.ctx = create_offscreen_context() if ctx is None else ctx
+        self._flush = _gl_flush()  # looked up here, once, not in the frame loop's first flush
         self._residency = Residency(self.ctx, budget_bytes=budget_bytes, max_layers=max_layers)
         self.compositor = Compositor(self.ctx, settings, self._residency)
         self._open_surfaces(settings)
@@ -151,7 +154,7 @@ class OffscreenGL:
     def flush(self) -> None:
         """Start drawing what was issued, without waiting for it (glFlush): a driver that draws on its
         own threads (llvmpipe with LP_NUM_THREADS >= 1) or a GPU draws while the caller goes on."""
-        _gl_flush()()
+        self._flush()
 
     def _release_gl(self) -> None:
         """Free the compositor and the stimuli; a context this output created is made not current and

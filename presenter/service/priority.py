@@ -35,11 +35,11 @@ def realtime_priority(priority: int = REALTIME_PRIORITY) -> None:
         raise ServiceError("--priority realtime: this platform has no SCHED_FIFO (Linux only)")
     _fifo(0, priority)
     log.info("frame thread on SCHED_FIFO priority %d", priority)
-    drawing = drawing_threads()
+    drawing, below = drawing_threads(), max(1, priority - 1)
     for tid in drawing:
-        _fifo(tid, max(1, priority - 1))
+        _fifo(tid, below)
     if drawing:
-        log.info("%d GL drawing thread(s) (llvmpipe) on SCHED_FIFO priority %d", len(drawing), max(1, priority - 1))
+        log.info("%d GL drawing thread(s) (llvmpipe) on SCHED_FIFO priority %d", len(drawing), below)
 
 
 def drawing_threads() -> list[int]:

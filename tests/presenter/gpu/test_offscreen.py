@@ -13,7 +13,7 @@ from presenter.errors import OutputError
 from presenter.gpu.settings import CompositorSettings, EyeTransform
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
-from presenter.output.offscreen import OffscreenOutput
+from presenter.output.offscreen import OffscreenOutput, _gl_flush
 
 
 @pytest.mark.gl
@@ -59,3 +59,16 @@ def test_missing_gl_is_one_clear_message_with_the_apt_command(variable: str, val
     assert done.returncode == 0, done.stderr
     assert meaning in done.stdout
     assert "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri" in done.stdout
+
+
+def test_an_egl_library_that_cannot_be_loaded_for_glflush_is_one_clear_message(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("GLCONTEXT_LINUX_LIBEGL", "/nonexistent/libEGL.so.1")
+    _gl_flush.cache_clear()
+    try:
+        with pytest.raises(OutputError) as refused:
+            _gl_flush()
+    finally:
+        _gl_flush.cache_clear()  # the next output looks up the real one
+    message = str(refused.value)
+    assert "cannot load the EGL library '/nonexistent/libEGL.so.1' for glFlush" in message
+    assert "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri" in message
