@@ -90,7 +90,8 @@ class TextOverlay:
         try:
             for box in boxes:
                 texture = self._texture(box)
-                where = (box.x, box.y, *texture.size)
+                width, height = texture.size
+                where = (box.x, box.y, int(width), int(height))
                 self.window.copy(texture, where, target_height=target_size_px[1])
                 drawn.append(where)
         finally:

@@ -1,7 +1,7 @@
 """Lab Streaming Layer markers: trial onsets, ends and missed refreshes on the LSL clock (`serve --lsl`).
 
     markers = LslMarkers.open(rig="lab2", clock=clock)    # a marker outlet; needs pylsl (the `lsl` extra)
-    markers.core_events(events)                           # from the frame loop, right after the flip
+    markers.mark(events)                                  # from the frame loop, right after the flip
     markers.close()
 
 LabRecorder (or any LSL inlet) records the stream beside the neural data, so stimulus onsets land on
@@ -97,7 +97,7 @@ class LslMarkers:
         )
         return cls(outlet, offset_s=offset, source_id=source)
 
-    def core_events(self, events: Iterable[CoreEvent]) -> None:
+    def mark(self, events: Iterable[CoreEvent]) -> None:
         for event in events:
             made = marker(event)
             if made is not None:

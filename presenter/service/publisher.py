@@ -1,7 +1,7 @@
 """Events out: core events and service notices as protocol events, numbered per topic, published.
 
     publisher = Publisher(transport, now=clock.now)
-    publisher.core_events(core.record_flip(flip))       # trial.onset, frame, frame.missed, trial.end
+    publisher.publish_core(core.record_flip(flip))       # trial.onset, frame, frame.missed, trial.end
     publisher.loaded(stimulus_id, ok=True, frames=.., fps=.., bytes=..)
     publisher.log("warning", "trial 7: ...")
 
@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 class MarkerSink(Protocol):
     """Where core events also go as markers (`presenter.service.lsl.LslMarkers`)."""
 
-    def core_events(self, events: Iterable[core_events.CoreEvent]) -> None: ...
+    def mark(self, events: Iterable[core_events.CoreEvent]) -> None: ...
 
 
 class Publisher:
@@ -58,10 +58,10 @@ class Publisher:
         self._transport.publish(topic, body)
         self.published += 1
 
-    def core_events(self, events: Iterable[core_events.CoreEvent]) -> None:
+    def publish_core(self, events: Iterable[core_events.CoreEvent]) -> None:
         events = tuple(events)
         if self._markers is not None:  # trial.onset, frame.missed on the LSL clock (serve --lsl); trial.end below
-            self._markers.core_events(e for e in events if not isinstance(e, core_events.TrialEnd))
+            self._markers.mark(e for e in events if not isinstance(e, core_events.TrialEnd))
         for event in events:
             if isinstance(event, core_events.FrameFlip):
                 self.send(wire.frame_event(event, seq=self.next_seq("frame"), t=self._now()))
@@ -75,7 +75,7 @@ class Publisher:
 
     def trial_end(self, event: core_events.TrialEnd) -> None:
         if self._markers is not None:
-            self._markers.core_events((event,))
+            self._markers.mark((event,))
         self.send(wire.trial_end_event(event, seq=self.next_seq("trial.end"), t=self._now()))
 
     def loaded(

@@ -208,7 +208,7 @@ class Service(OutputPort):
         """The flip's events: published at once, except that a `trial.end` waits until its row is on disk
         (the session log hands it back from its writer thread, usually in the next refresh)."""
         event_log = self.event_log
-        self.publisher.core_events(e for e in events if event_log is None or not isinstance(e, TrialEnd))
+        self.publisher.publish_core(e for e in events if event_log is None or not isinstance(e, TrialEnd))
         for event in events:
             self._active = True
             if isinstance(event, TrialEnd) and event_log is not None:
