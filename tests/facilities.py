@@ -1,17 +1,25 @@
-"""What a test needs from the machine (an EGL context, an X display), and what happens where it is missing.
+"""What a test needs from the machine, and what happens where it is missing.
 
-A test that lacks a facility skips with the reason (a developer's machine without Xvfb still runs the
-rest), except under `CI=true`, where it fails with the same reason: a CI machine without EGL or Xvfb
-must not report a green run in which the GL and window tests never ran.
+The facilities: an EGL context and an X display (the conftests), a dev dependency (`require_module`:
+dask.distributed, pylsl), a C compiler with libzmq's headers (`c_toolchain`), real-time scheduling
+(`require_realtime`: root or CAP_SYS_NICE). A test that lacks one skips with the reason (a developer's
+machine without Xvfb still runs the rest), except under `CI=true`, where it fails with the same
+reason: scripts/setup.sh installs every one of them and CI runs as root, so a CI run in which such a
+test never ran must not report green. Every skip for a missing facility goes through `skip_or_fail`.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
+import shutil
+import threading
+from pathlib import Path
+from types import ModuleType
 
 import pytest
 
-__all__ = ["NO_DISPLAY", "on_ci", "skip_or_fail"]
+__all__ = ["NO_DISPLAY", "c_toolchain", "on_ci", "require_module", "require_realtime", "skip_or_fail"]
 
 NO_DISPLAY = "no X display (DISPLAY is not set): window tests run under Xvfb (scripts/test.sh)"
 
@@ -26,3 +34,43 @@ def skip_or_fail(reason: str) -> None:
     if on_ci():
         pytest.fail(f"CI=true: {reason}", pytrace=False)
     pytest.skip(reason)
+
+
+def require_module(name: str, why: str) -> ModuleType:
+    """The module `name`, imported; a missing one skips (fails under CI) naming `why` it is needed."""
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        skip_or_fail(f"{name} is not installed ({why}; scripts/setup.sh installs the dev extra): {exc}")
+        raise  # not reached: skip_or_fail raises
+
+
+def c_toolchain() -> str:
+    """The C compiler that builds against libzmq; missing ones skip (fail under CI) naming the packages."""
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    headers = any(Path(folder, "zmq.h").is_file() for folder in ("/usr/include", "/usr/local/include"))
+    if compiler is None or not headers:
+        skip_or_fail(
+            "no C compiler or no libzmq headers (Debian: gcc libc6-dev libzmq3-dev, which scripts/setup.sh installs)"
+        )
+    assert compiler is not None
+    return compiler
+
+
+def require_realtime() -> None:
+    """Skip (fail under CI, which runs as root) unless this process may put a thread on SCHED_FIFO."""
+    if not hasattr(os, "sched_setscheduler"):
+        skip_or_fail("no SCHED_FIFO on this platform (Linux only)")
+    refused: list[str] = []
+
+    def probe() -> None:  # a thread of its own, so the calling thread's policy never changes
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        except PermissionError as exc:
+            refused.append(str(exc))
+
+    thread = threading.Thread(target=probe)
+    thread.start()
+    thread.join()
+    if refused:
+        skip_or_fail(f"real-time scheduling is refused here ({refused[0]}): it needs root or CAP_SYS_NICE")

@@ -7,7 +7,6 @@ with the system compiler and libzmq (the test command's set-up installs libzmq's
 from __future__ import annotations
 
 import csv
-import shutil
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -16,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from tests.e2e.served import ServedPresenter
+from tests.facilities import c_toolchain
 from tests.presenter.service.catalog_files import SMALL_RIG, STIMULI, write_catalog
 
 pytestmark = pytest.mark.slow
@@ -74,18 +74,10 @@ def test_the_shipped_trial_list_has_the_columns_the_controller_reads() -> None:
         assert all(float(row["delay_s"]) >= 0 for row in reader)
 
 
-def _c_toolchain() -> str | None:
-    compiler = shutil.which("cc") or shutil.which("gcc")
-    headers = any(Path(folder, "zmq.h").is_file() for folder in ("/usr/include", "/usr/local/include"))
-    if compiler is None or not headers:
-        return None
-    return compiler
-
-
-@pytest.mark.skipif(_c_toolchain() is None, reason="no C compiler or no libzmq headers (Debian: libzmq3-dev)")
 def test_the_c_controller_builds_and_plays_a_trial(served: ServedPresenter, tmp_path: Path) -> None:
+    compiler = c_toolchain()
     binary = tmp_path / "controller"
-    built = _run([str(_c_toolchain()), "-std=c99", "-Wall", "-Werror", str(ROOT / "examples" / "c" / "controller.c"),
+    built = _run([compiler, "-std=c99", "-Wall", "-Werror", str(ROOT / "examples" / "c" / "controller.c"),
                   "-o", str(binary), "-lzmq"], tmp_path)  # fmt: skip
     assert built.returncode == 0, built.stderr
     done = _run([str(binary), served.commands, served.events, "tp30"], tmp_path)

@@ -1,12 +1,15 @@
 """`presenter serve --lsl`: trial markers on a Lab Streaming Layer outlet, read back with a StreamInlet,
-each stamped with its flip time on the LSL clock."""
+each stamped with its flip time on the LSL clock: the event's presenter time plus the one offset the
+presenter measured when the outlet opened (and logged), whatever the machine's load made it."""
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import socket
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -15,14 +18,21 @@ from presenter.core import TrialOnset as CoreOnset
 from presenter.service.lsl import marker
 from protocol.messages import StimulusLoaded, TrialEnd, TrialOnset
 from tests.e2e.served import ServedPresenter
+from tests.facilities import require_module
 from tests.presenter.service.catalog_files import SMALL_RIG, write_catalog
-
-pylsl = pytest.importorskip("pylsl", reason="the lsl extra (pylsl) is part of the dev install")
 
 pytestmark = pytest.mark.slow
 
 
-def test_onsets_and_ends_reach_an_inlet_at_their_flip_times(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def pylsl() -> ModuleType:
+    return require_module("pylsl", "the lsl extra: presenter serve --lsl")
+
+
+def test_onsets_and_ends_reach_an_inlet_at_their_flip_times(
+    tmp_path: Path, pylsl: ModuleType, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("MIRRORSTIM_LOG_LEVEL", "INFO")  # the offset's log line
     catalog = write_catalog(tmp_path / "catalog", broken=False)
     rig = tmp_path / f"lsl-{os.getpid()}.toml"  # the stream is named after the rig: this run's own
     rig.write_text(SMALL_RIG.replace('kind = "virtual"', 'kind = "paced"'), encoding="utf-8")
@@ -34,7 +44,6 @@ def test_onsets_and_ends_reach_an_inlet_at_their_flip_times(tmp_path: Path) -> N
         assert len(found) == 1 and found[0].type() == "Markers" and found[0].name() == f"mirrorstim-lsl-{os.getpid()}"
         inlet = pylsl.StreamInlet(found[0])
         inlet.open_stream(timeout=30)
-        correction = inlet.time_correction(timeout=30)  # the outlet's LSL clock against this one: about 0 here
         with served.connect("lsl-test") as client:
             assert client.load("tp30").state == "loading"
             assert client.wait_event(StimulusLoaded, timeout_s=60).ok
@@ -51,12 +60,18 @@ def test_onsets_and_ends_reach_an_inlet_at_their_flip_times(tmp_path: Path) -> N
             markers[body["event"]] = (body, stamp)
         body, stamp = markers["trial.onset"]
         assert (body["trial_id"], body["stimulus"], body["vsync"]) == ("t1", "tp30", onset.vsync)
-        assert stamp + correction == pytest.approx(onset.t_flip, abs=1e-3)  # the flip, on the LSL clock
+        onset_offset = stamp - onset.t_flip
         body, stamp = markers["trial.end"]
         assert (body["reason"], body["frames_shown"], body["missed_refreshes"]) == (
             "completed", end.frames_shown, end.missed_refreshes)  # fmt: skip
-        assert stamp + correction == pytest.approx(end.t_end, abs=1e-3)
-        assert served.finish()[0] == 0
+        end_offset = stamp - end.t_end
+        status, _, err = served.finish()
+        assert status == 0, err
+        logged = re.search(r"LSL clock = presenter clock ([+-]\d+\.\d{6}) s", err)
+        assert logged is not None, err
+        # Both stamps are their events' presenter times moved by the logged offset (printed to 1 us).
+        assert onset_offset == pytest.approx(float(logged[1]), abs=1e-6)
+        assert end_offset == pytest.approx(float(logged[1]), abs=1e-6)
     finally:
         if inlet is not None:
             inlet.close_stream()

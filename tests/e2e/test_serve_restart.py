@@ -1,4 +1,4 @@
-"""A presenter restarted while a controller waits; SIGTERM, SIGINT and shutdown end it cleanly (exit 0, log
+"""A presenter restarted while a controller waits (its requests time out only while no presenter is there); SIGTERM, SIGINT and shutdown end it cleanly (exit 0, log
 closed), also after the launcher closed its stdout; one killed right after a trial.end has that trial logged."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from protocol.errors import RequestTimeoutError
-from protocol.messages import StimulusLoaded, TrialEnd
+from protocol.messages import Status, StimulusLoaded, TrialEnd
 from tests.e2e.served import ServedPresenter, handshake
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 
@@ -23,7 +23,7 @@ def test_the_client_times_out_clearly_and_reconnects_to_the_restarted_presenter(
     first = ServedPresenter.start(rig, catalog, tmp_path / "logs-1")
     second = client = None
     try:
-        client = first.connect("patient", timeout_s=1.0)
+        client = first.connect("patient", timeout_s=60.0)  # a loaded machine's live replies never time out
         for _ in range(3):  # the old presenter's log events get to seq 3 or more
             handshake(client, "patient")
         assert client.status().state == "idle"
@@ -32,8 +32,8 @@ def test_the_client_times_out_clearly_and_reconnects_to_the_restarted_presenter(
         assert status == 0, err
         assert "presenter serve: stopped after" in out
         assert first.log_path.read_text(encoding="utf-8").startswith("onset\tduration\ttrial_type")
-        with pytest.raises(RequestTimeoutError) as lost:
-            client.status()
+        with pytest.raises(RequestTimeoutError) as lost:  # nobody is there to answer, however fast the machine
+            client.request(Status(), timeout_s=1.0)
         message = str(lost.value)
         assert f"no reply from the presenter at {first.commands} to 'status'" in message
         assert "within 1 s" in message and "the next request will try again" in message

@@ -11,6 +11,8 @@ import sys
 
 import pytest
 
+from tests.facilities import NO_DISPLAY, skip_or_fail
+
 pytestmark = pytest.mark.window
 
 CHILD = """
@@ -30,7 +32,7 @@ print(json.dumps({"shown": shown, "closed": closed, "left": pixels[16, 10].tolis
 
 def test_the_preview_shows_both_eyes_and_reports_its_window_closed() -> None:
     if not os.environ.get("DISPLAY"):
-        pytest.skip("no X display (scripts/test.sh runs the suite under Xvfb)")
+        skip_or_fail(NO_DISPLAY)
     done = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0, done.stderr
     facts = json.loads(done.stdout.strip().splitlines()[-1])

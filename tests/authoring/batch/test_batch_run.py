@@ -19,6 +19,7 @@ from authoring.batch import load_batch_spec, plan_batch, run_batch
 from authoring.cli import main
 from authoring.media import open_movie
 from protocol.catalog import read_catalog, read_entry_manifest
+from tests.facilities import require_module
 
 pytestmark = pytest.mark.gl
 
@@ -173,7 +174,7 @@ def test_bad_options_are_one_line(
 def test_the_same_batch_runs_on_a_dask_local_cluster(
     gl_ctx: Any, batch: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed (the cluster extra)")
+    distributed = require_module("distributed", "the cluster extra: authoring batch --scheduler")
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     try:
         catalog = tmp_path / "stimuli"

@@ -14,6 +14,7 @@ import pytest
 from presenter.service.collector import Collector
 from presenter.service.errors import ServiceError
 from presenter.service.priority import normal_priority, realtime_priority
+from tests.facilities import require_realtime
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -41,58 +42,56 @@ def test_the_collector_is_frozen_off_and_given_back() -> None:
     assert gc.isenabled() and gc.get_freeze_count() == 0
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_setscheduler"), reason="Linux scheduling only")
 def test_realtime_applies_to_the_calling_thread_and_workers_drop_it() -> None:
+    require_realtime()
     seen: list[object] = []
 
     def frame_thread() -> None:
-        try:
-            realtime_priority(10)
-        except ServiceError as exc:  # no CAP_SYS_NICE here: the refusal must say what to do
-            seen.append(str(exc))
-            return
+        realtime_priority(10)
         seen.append(os.sched_getscheduler(0))
+        seen.append(os.sched_getparam(0).sched_priority)
         normal_priority()  # what the loader's worker threads run first
         seen.append(os.sched_getscheduler(0))
 
     thread = threading.Thread(target=frame_thread)
     thread.start()
     thread.join()
-    if isinstance(seen[0], str):
-        assert "CAP_SYS_NICE" in seen[0] and "--priority normal" in seen[0]
-    else:
-        assert seen == [os.SCHED_FIFO, os.SCHED_OTHER]
+    assert seen == [os.SCHED_FIFO, 10, os.SCHED_OTHER]
     assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the test's own thread never changed
+
+
+def test_a_refused_realtime_priority_says_what_to_do(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(tid: int, policy: int, param: object) -> None:
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)  # what a user without CAP_SYS_NICE gets
+    with pytest.raises(ServiceError) as refused:
+        realtime_priority(10)
+    message = str(refused.value)
+    assert "SCHED_FIFO 10 refused (Operation not permitted)" in message
+    assert "CAP_SYS_NICE" in message and "ulimit -r" in message and "--priority normal" in message
 
 
 # In a child process: real-time scheduling there must not reach the test suite's own GL threads.
 DRAWING_PROBE = """
 import os
 from presenter.output.offscreen import create_offscreen_context
-from presenter.service.errors import ServiceError
 from presenter.service.priority import drawing_threads, realtime_priority
 ctx = create_offscreen_context()
 threads = drawing_threads()
-try:
-    realtime_priority(10)
-except ServiceError as exc:
-    print("refused", exc)
-else:
-    print(len(threads), *[os.sched_getparam(t).sched_priority if os.sched_getscheduler(t) == os.SCHED_FIFO else -1
-                          for t in threads])
+realtime_priority(10)
+print(len(threads), *[os.sched_getparam(t).sched_priority if os.sched_getscheduler(t) == os.SCHED_FIFO else -1
+                      for t in threads])
 ctx.release()
 """
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_setscheduler"), reason="Linux scheduling only")
 @pytest.mark.parametrize(("lp_threads", "expected"), [("1", "1 9"), ("2", "2 9 9"), ("0", "0")])
 def test_realtime_puts_llvmpipes_drawing_threads_just_below_the_frame_thread(lp_threads: str, expected: str) -> None:
+    require_realtime()
     env = {key: value for key, value in os.environ.items() if key != "MIRRORSTIM_LOG_LEVEL"}
     env["LP_NUM_THREADS"] = lp_threads
     done = subprocess.run([sys.executable, "-c", DRAWING_PROBE], cwd=ROOT, capture_output=True, text=True,
                           timeout=120, env=env, check=False)  # fmt: skip
     assert done.returncode == 0, done.stderr
-    if done.stdout.startswith("refused"):  # no CAP_SYS_NICE here: the refusal must say what to do
-        assert "CAP_SYS_NICE" in done.stdout
-    else:
-        assert done.stdout.split() == expected.split()
+    assert done.stdout.split() == expected.split()
