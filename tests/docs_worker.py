@@ -2,7 +2,8 @@
 
 Each program's imports (numpy, SciPy, OpenCV, PyAV, GL) take about a second, more than most of the
 docs' commands take to run; this process pays them once per page. It reads one request per line on
-stdin, `{"argv": ["authoring", "calibrate", ...], "out": PATH}`, runs the command through that
+stdin, `{"argv": ["authoring", "calibrate", ...], "out": PATH, "cwd": FOLDER}`, runs the command in
+FOLDER (where the page's `$ cd` commands have taken it) through that
 program's own `main(argv)` (what its console script calls) with file descriptors 1 and 2 sent to
 PATH (so whatever the command, its libraries or its child processes print lands there, as in a
 terminal), and answers `{"status": N}` on the file descriptor given as its one argument: the exit
@@ -58,6 +59,7 @@ def main() -> int:
     with os.fdopen(int(sys.argv[1]), "w", encoding="utf-8") as replies:
         for line in sys.stdin:
             request = json.loads(line)
+            os.chdir(request["cwd"])
             replies.write(json.dumps({"status": run(request["argv"], request["out"])}) + "\n")
             replies.flush()
     return 0

@@ -18,6 +18,11 @@ How a page marks what the test does (docs/design.md, "The docs test", says the s
   the page's folder before the commands after it run: rigs, clicks, specs that a person would type.
 - Other shell fences (sh, bash, shell) are refused, so that no command escapes the test.
 
+- `$ cd DIR` moves the page's later commands (and file blocks) into DIR, a folder inside the page's.
+- Whatever a page writes goes under `scratch/` (git ignores it): a page whose commands leave any
+  other file or folder in its folder, or anything new in the repository (through the linked folders
+  below), fails, naming what was left.
+
 Each page runs in its own temporary folder holding links to the repository's rigs/, examples/,
 scripts/ and benchmarks/ (the pages are written for the repository's folder), with the test's Python
 environment first on PATH. The pages run in parallel threads, each its commands one after another.
@@ -54,6 +59,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = ("README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md")))
 LINKED = ("rigs", "examples", "scripts", "benchmarks")
+SCRATCH = "scratch"  # where the pages' commands write (.gitignore has it)
+LEFT_IN_REPOSITORY = "(repository)"  # page_runs' entry for what the pages left in the repository
+CD = re.compile(r"cd (?P<folder>[^\s;&|<>$`]+)")
 NOT_RUN = re.compile(r"#.*\bnot run by the tests: *(?P<reason>\S.*)$")
 EXITS = re.compile(r"#.*\bexits (?P<status>\d+)\b")
 SHELL_FENCES = {"sh", "bash", "shell", "zsh"}
@@ -229,6 +237,7 @@ class PageRun:
 
     def __init__(self, page: str, folder: Path) -> None:
         self.page, self.folder = page, folder
+        self.cwd = folder  # where `$ cd` has taken the page
         self.env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
         self.env.pop("MIRRORSTIM_LOG_LEVEL", None)
         self.background: list[Background] = []
@@ -239,17 +248,26 @@ class PageRun:
     def run(self, steps: list[Step]) -> None:
         for step in steps:
             if isinstance(step, FileBlock):
-                path = self.folder / step.path
+                path = self.cwd / step.path
                 path.parent.mkdir(parents=True, exist_ok=True)
                 path.write_text(step.text, encoding="utf-8")
             elif NOT_RUN.search(step.text):
-                check_not_run(step, self.folder)
+                check_not_run(step, self.cwd)
+            elif (move := CD.fullmatch(step.text)) is not None:
+                self._cd(move["folder"], step)
             elif (job := re.fullmatch(r"kill %(\d+)", step.text)) is not None:
                 self._stop(int(job[1]), step)
             elif step.text.endswith("&"):
                 self._start(step)
             else:
                 self._run(step)
+
+    def _cd(self, folder: str, command: Command) -> None:
+        target = (self.cwd / folder).resolve()
+        if not target.is_dir() or not target.is_relative_to(self.folder.resolve()):
+            raise AssertionError(f"line {command.line}: `{command.text}`: no folder {folder} inside the page's folder")
+        self.cwd = target
+        self.ran.append(command.text)
 
     def _run(self, command: Command) -> None:
         exits = EXITS.search(command.text)
@@ -258,7 +276,7 @@ class PageRun:
         if argv is not None:
             status, output = self._in_worker(argv)
         else:
-            done = subprocess.run(["bash", "-c", command.text], cwd=self.folder, env=self.env, capture_output=True,
+            done = subprocess.run(["bash", "-c", command.text], cwd=self.cwd, env=self.env, capture_output=True,
                                   text=True, timeout=COMMAND_TIMEOUT_S, check=False, stdin=subprocess.DEVNULL)  # fmt: skip
             status, output = done.returncode, done.stdout + done.stderr
         self.ran.append(command.text)
@@ -280,7 +298,7 @@ class PageRun:
             self.replies = os.fdopen(replies, "r", encoding="utf-8")
         assert self.worker.stdin is not None and self.replies is not None
         out = self.folder.parent / "command.out"
-        self.worker.stdin.write(json.dumps({"argv": argv, "out": str(out)}) + "\n")
+        self.worker.stdin.write(json.dumps({"argv": argv, "out": str(out), "cwd": str(self.cwd)}) + "\n")
         self.worker.stdin.flush()
         ready, _, _ = select.select([self.replies], [], [], COMMAND_TIMEOUT_S)
         reply = self.replies.readline() if ready else ""
@@ -293,7 +311,7 @@ class PageRun:
     def _start(self, command: Command) -> None:
         log = self.folder.parent / f"background-{len(self.background) + 1}.log"
         with log.open("w", encoding="utf-8") as stderr:
-            process = subprocess.Popen(["bash", "-c", "exec " + command.text[:-1].strip()], cwd=self.folder,
+            process = subprocess.Popen(["bash", "-c", "exec " + command.text[:-1].strip()], cwd=self.cwd,
                                        env=self.env, stdout=subprocess.PIPE, stderr=stderr, text=True,
                                        stdin=subprocess.DEVNULL, start_new_session=True)  # fmt: skip
         output: list[str] = []
@@ -352,23 +370,37 @@ class PageRun:
                 job.process.stdout.close()
 
 
-def run_page(page: str, base: Path) -> PageRun:
+def run_page(page: str, base: Path, text: str | None = None) -> PageRun:
+    """Run the page `page` of the repository (or `text` under that name) in a folder made in `base`."""
     folder = base / "work"
     folder.mkdir(parents=True)
     for name in LINKED:
         (folder / name).symlink_to(ROOT / name, target_is_directory=True)
-    steps = parse_page((ROOT / page).read_text(encoding="utf-8"), page)
+    steps = parse_page((ROOT / page).read_text(encoding="utf-8") if text is None else text, page)
     run = PageRun(page, folder)
     try:
         run.run(steps)
     finally:
         run.close()
+    left = sorted(path.name for path in folder.iterdir() if path.name not in (*LINKED, SCRATCH))
+    if left:
+        raise AssertionError(f"{page}: its commands left {', '.join(left)} outside {SCRATCH}/: write under {SCRATCH}/")
     return run
 
 
+def repository_leftovers() -> set[str]:
+    """Untracked paths in the repository, ignored ones included, less caches and the environment."""
+    done = subprocess.run(["git", "status", "--porcelain", "--ignored", "--untracked-files=all"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120, check=True)  # fmt: skip
+    paths = {line[3:] for line in done.stdout.splitlines() if line[:2] in ("??", "!!")}
+    caches = re.compile(r"(^|/)(\.venv|__pycache__|\.mypy_cache|\.pytest_cache|\.ruff_cache|\.hypothesis)(/|$)")
+    return {path for path in paths if not caches.search(path)}
+
+
 @pytest.fixture(scope="module")
-def page_runs() -> Iterator[dict[str, BaseException | PageRun]]:
+def page_runs() -> Iterator[dict[str, BaseException | PageRun | set[str]]]:
     """Every page run once, in parallel threads (each in its own folder): the run or its failure."""
+    before = repository_leftovers()
     with tempfile.TemporaryDirectory(prefix="mirrorstim-docs-") as base:
 
         def one(page: str) -> BaseException | PageRun:
@@ -378,20 +410,30 @@ def page_runs() -> Iterator[dict[str, BaseException | PageRun]]:
                 return exc
 
         with ThreadPoolExecutor(max_workers=len(PAGES)) as pool:
-            results = dict(zip(PAGES, pool.map(one, PAGES), strict=True))
+            results: dict[str, BaseException | PageRun | set[str]] = dict(zip(PAGES, pool.map(one, PAGES), strict=True))
+        results[LEFT_IN_REPOSITORY] = repository_leftovers() - before
         yield results
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("page", PAGES)
-def test_every_command_of_the_page_runs_as_shown(page: str, page_runs: dict[str, BaseException | PageRun]) -> None:
+def test_every_command_of_the_page_runs_as_shown(
+    page: str, page_runs: dict[str, BaseException | PageRun | set[str]]
+) -> None:
     result = page_runs[page]
     if isinstance(result, BaseException):
         raise result
+    assert isinstance(result, PageRun)
     steps = parse_page((ROOT / page).read_text(encoding="utf-8"), page)
     commands = [s for s in steps if isinstance(s, Command)]
     run = [c for c in commands if not NOT_RUN.search(c.text)]
     assert len(result.ran) == len(run), (result.ran, run)
+
+
+@pytest.mark.slow
+def test_the_pages_leave_nothing_in_the_repository(page_runs: dict[str, BaseException | PageRun | set[str]]) -> None:
+    left = page_runs[LEFT_IN_REPOSITORY]
+    assert left == set(), f"the docs' commands left these in the repository: {sorted(left)}"  # type: ignore[arg-type]
 
 
 # --- the marking itself ----------------------------------------------------------------------------
@@ -447,6 +489,31 @@ def test_shown_output_stands_digits_for_numbers_and_dots_for_anything() -> None:
         check_shown(command, "verdict: FAIL\n")
 
 
+def test_cd_moves_the_later_commands_and_files_and_a_leftover_outside_scratch_fails(tmp_path: Path) -> None:
+    page = """```console
+$ mkdir -p scratch/here
+$ cd scratch/here
+```
+
+```text file=note.txt
+written where cd went
+```
+
+```console
+$ ls
+note.txt
+$ touch made-here
+```
+"""
+    run = run_page("sample.md", tmp_path / "good", page)
+    assert run.cwd == (tmp_path / "good" / "work" / "scratch" / "here").resolve()
+    assert sorted(p.name for p in run.cwd.iterdir()) == ["made-here", "note.txt"]
+    with pytest.raises(AssertionError, match="sample.md: its commands left stray.txt outside scratch/"):
+        run_page("sample.md", tmp_path / "bad", "```console\n$ touch stray.txt\n```\n")
+    with pytest.raises(AssertionError, match="line 2: `cd /tmp`: no folder /tmp inside the page's folder"):
+        run_page("sample.md", tmp_path / "out", "```console\n$ cd /tmp\n```\n")
+
+
 def test_a_command_not_run_must_still_parse_with_the_options_it_shows(tmp_path: Path) -> None:
     check_not_run(Command(line=1, text="presenter serve --rig lab.toml --catalog stimuli  # not run by the tests: x",
                           shown=()), tmp_path)  # fmt: skip
@@ -484,6 +551,13 @@ def _schema_keys() -> set[tuple[str, str]]:
         if dataclasses.is_dataclass(hint):
             walk(hint, f.name)
     return keys
+
+
+@pytest.mark.parametrize("path", ["scratch/rig/lab.toml", "keys/presenter.key_secret", "keys/controllers/task.key",
+                                  "demo-output/catalog/catalog.toml", "lab/selftest-logs/x.tsv", ".venv/bin/python"])  # fmt: skip
+def test_git_ignores_what_the_docs_and_the_demo_write_and_every_key_file(path: str) -> None:
+    done = subprocess.run(["git", "check-ignore", "--no-index", "--quiet", path], cwd=ROOT, timeout=60, check=False)
+    assert done.returncode == 0, f"{path} is not ignored by .gitignore"
 
 
 def test_the_quickstart_lists_every_rig_key_and_no_other() -> None:
