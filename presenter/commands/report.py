@@ -5,7 +5,10 @@ and writes `<session>_report.png` per session into `--out` (default: LOGDIR): th
 over the session with the flips after missed refreshes marked, the onset latency of every trial (late
 onsets in red, with the refreshes they were late by) and the interval histogram. Prints one line per
 session: trials, frames shown, refreshes missed, late onsets, onset latency and frame interval
-(median / max); `--json` prints one JSON object instead.
+(median / max), and below it what went wrong writing the session: the faults its sidecar recorded
+(`log_faults`: rows that waited for a full disk, rows lost) and a last row cut short, which is left
+out. An empty events.tsv (a start that could not write its log) is skipped with a line. `--json`
+prints one JSON object instead (`notes` per session, `skipped`).
 """
 
 from __future__ import annotations
@@ -53,11 +56,16 @@ def run(args: argparse.Namespace) -> int:
             raise ServiceError(f"--session {args.session!r}: no such session in '{args.log_dir}' (it has {names})")
     out = args.out or args.log_dir
     results = []
+    skipped = []
     for path in sessions:
+        if path.stat().st_size == 0:  # a start that could not write its log's header (before it cleaned up)
+            skipped.append(f"'{path}' is empty (a presenter start that could not write its log): skipped")
+            continue
         session = read_session(path)
         results.append((summarize(session), plot_session(session, out / f"{session.name}_report.png")))
     if args.json:
-        print(json.dumps({"sessions": [{**summary.row(), "report": str(picture)} for summary, picture in results]}))
+        rows = [{**summary.row(), "report": str(picture)} for summary, picture in results]
+        print(json.dumps({"sessions": rows, "skipped": skipped}))
         return 0
     for s, picture in results:
         print(
@@ -66,12 +74,8 @@ def run(args: argparse.Namespace) -> int:
             f"{_range(s.onset_latency_ms)} ms, onset error {_range(s.onset_error_ms)} ms, frame interval "
             f"{_range(s.interval_ms)} ms (median / max); picture {picture}"
         )
-    return 0
-    for row in results:
-        print(
-            f"{row['session']}: {row['trials']} trials, {row['frames_shown']} frames shown in {row['flips']} flips, "
-            f"{row['missed_refreshes']} refreshes missed, {row['late_onsets']} late onsets; onset latency "
-            f"{_range(row['onset_latency_ms'])} ms, onset error {_range(row['onset_error_ms'])} ms, frame interval "
-            f"{_range(row['interval_ms'])} ms (median / max); picture {row['report']}"
-        )
+        for note in s.notes:
+            print(f"  {s.session}: {note}")
+    for line in skipped:
+        print(line)
     return 0

@@ -3,7 +3,8 @@
 Binds a ZeroMQ ROUTER for commands and a PUB for events (127.0.0.1 unless the rig or the flags
 say otherwise; `tcp://127.0.0.1:*` takes any free port), reads the catalog, and runs the service loop
 (presenter.service.server) until a `shutdown` command, SIGINT or SIGTERM; then it stops a playing
-trial, closes the session log and exits 0. When ready it prints one line to stdout:
+trial, closes the session log and exits 0 (also when the log's disk is full: what could not be written
+is counted, logged and published as `log` events). When ready it prints one line to stdout:
 
     presenter serve: ready; commands tcp://127.0.0.1:5555; events tcp://127.0.0.1:5556; log DIR/ses-..._events.tsv
 
@@ -178,7 +179,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
-    say(f"presenter serve: stopped after {service.refreshes} refreshes; log {log_path}")
+    lost = service.event_log.lost_rows if service.event_log is not None else 0
+    unwritten = f"; {lost} row(s) of it could not be written (stderr says why)" if lost else ""
+    say(f"presenter serve: stopped after {service.refreshes} refreshes; log {log_path}{unwritten}")
     return 0
 
 

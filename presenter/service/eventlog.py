@@ -4,16 +4,20 @@ a trial) written by a writer thread.
     log = EventLog.open(Path("logs"), t_origin=clock.now(), rig="offscreen", refresh_hz=60.0)
     log.trial(trial_end, stim_file="grasp-01.mkv")   # from the frame loop: a queue put, nothing else
     for done in log.written():                        # from the frame loop: rows on disk since last asked
-        publish(done.end)                             # only now is the trial.end published
+        publish(done.end)                             # only now is the trial.end published (done.delayed:
+                                                      # why its row is not on disk yet)
+    for level, text in log.notices():                 # from the frame loop: the log's own faults, worded
+        publish_log(level, text)
     log.tag_sample(sample)                            # --verify-tags: decoded in a thread of its own
-    log.close()                                       # drains the queues, closes the files
+    log.close()                                       # writes what waits, closes the files; never raises
 
 Files, in the log folder, for session `ses-YYYYmmddTHHMMSS` (the wall-clock start; a session of that
 name in the folder already, such as a restart within the same second, gets the BIDS run entity:
 `ses-..._run-2`, `_run-3`, ..., so no session's files are ever overwritten or refused):
 
     <session>_events.tsv    onset duration trial_type stim_file trial_id missed_refreshes, then extras
-    <session>_events.json   the BIDS sidecar: what each column means, and the session's time origin
+    <session>_events.json   the BIDS sidecar: what each column means, the session's time origin, and
+                            `log_faults`: a line for every delay or loss of the session's rows
     <session>_flips.tsv     every flip of every trial: trial_id position frame loop vsync planned_vsync
                             t_flip onset interval missed photodiode (`presenter report` plots it)
     <session>_flips.json    its sidecar
@@ -23,15 +27,26 @@ name in the folder already, such as a restart within the same second, gets the B
 the trial's first flip; `t_onset` etc. are the raw presenter-clock times. A trial stopped before its
 onset has `onset` at its target time, `duration` 0 and `onset_vsync` n/a.
 
-What a controller was told is on disk: each trial's row is written, flushed and fsynced by the writer
-thread before `written()` hands its `TrialEnd` back to the loop, which publishes `trial.end` only then
-(a refresh or two after the trial's last flip). A presenter killed at any moment has therefore logged
-every trial whose end a controller has seen. The trial's flips are written right after its row (so a
-long trial's 36,000 flips never delay its `trial.end`), flushed and fsynced at each trial end. A row that cannot be written is handed back with the
-error, so that its `trial.end` still goes out (with a `log` error beside it); nothing is raised into
-the frame loop. Text cells are escaped (`presenter.service.tsv`): ids and messages can neither break
-rows or columns nor reach a spreadsheet as formulas. Tag samples are decoded by a second thread, so a
+What a controller was told is on disk: each trial's row is written and fsynced by the writer thread
+before `written()` hands its `TrialEnd` back to the loop, which publishes `trial.end` only then (a
+refresh or two after the trial's last flip). A presenter killed at any moment has therefore logged
+every trial whose end a controller has seen, unless `written()` said otherwise. The trial's flips are
+written right after its row (so a long trial's 36,000 flips never delay its `trial.end`), fsynced at
+each trial end. The frame loop only queues trial ends; rows are formatted and written by the writer
+thread. Text cells are escaped (`presenter.service.tsv`): ids and messages can neither break rows or
+columns nor reach a spreadsheet as formulas. Tag samples are decoded by a second thread, so a
 trial's row never waits behind them.
+
+A disk that fills, or a log folder deleted mid-session, costs no trial and, within bounds, no row
+(`presenter.service.rowfile`): rows are written whole or not at all; what the disk refuses waits in
+memory (at most `rowfile.MAX_WAITING_BYTES` per file) and is written, in order, at the next trial or within
+`RETRY_S`, once the disk takes it; a trial whose row waits still has its `trial.end` published, with
+`Written.delayed` saying that its row is not on disk yet. A deleted folder is made again at the next
+write, with everything the session wrote so far. Every delay, recovery and loss is one of `notices()`
+(the service publishes them as `log` events), a log line, and a line in the sidecar's `log_faults`
+(rewritten atomically when the disk takes it): the first refusal of each file, the delayed rows
+written later, rows lost past the bound, rows still waiting at `close` (lost, counted). `close`
+never raises; `lost_rows` is the session's total.
 """
 
 from __future__ import annotations
@@ -39,24 +54,29 @@ from __future__ import annotations
 import datetime as dt
 import json
 import logging
-import os
 import queue
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, TypeVar
+from typing import TypeVar
 
 from presenter.core import TrialEnd, TrialLog
 from presenter.service.errors import ServiceError
 from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
+from presenter.service.rowfile import MAX_WAITING_BYTES, SYSTEM_DISK, Disk, Flushed, RowFile
 from presenter.service.tsv import cell
+from protocol.messages import LogLevel
+from protocol.toml_write import write_toml_atomic
 
-__all__ = ["EVENT_COLUMNS", "FLIP_COLUMNS", "EventLog", "Written"]
+__all__ = ["EVENT_COLUMNS", "FLIP_COLUMNS", "RETRY_S", "EventLog", "Written"]
 
 log = logging.getLogger(__name__)
 
 _Item = TypeVar("_Item")
+
+RETRY_S = 1.0  # while rows wait for the disk: how often the writer tries again without a new trial
+_LEVELS = {"info": logging.INFO, "warning": logging.WARNING, "error": logging.ERROR}
 
 MAX_RUNS = 999  # sessions of one name in one folder
 
@@ -97,22 +117,47 @@ FLIP_COLUMNS: dict[str, str] = {
 }
 
 
-def _sidecar(path: Path, columns: dict[str, str], extra: dict[str, object]) -> None:
+def _amount(size: int) -> str:
+    return f"{size >> 20} MiB" if size >= 1 << 20 else f"{size} bytes"
+
+
+def _header(columns: tuple[str, ...] | dict[str, str]) -> bytes:
+    return ("\t".join(columns) + "\n").encode("utf-8")
+
+
+def _sidecar_text(columns: dict[str, str], extra: dict[str, object], faults: list[str]) -> str:
     description: dict[str, object] = {name: {"Description": text} for name, text in columns.items()}
     description.update(extra)
-    path.write_text(json.dumps(description, indent=2) + "\n", encoding="utf-8")
+    if faults:
+        description["log_faults"] = {
+            "Description": "what went wrong with writing this session's rows (delays, losses, a deleted folder)",
+            "Value": faults,
+        }
+    return json.dumps(description, indent=2) + "\n"
 
 
-def _new_session(folder: Path, base: str) -> tuple[str, IO[str]]:
-    """The first of `base`, `base_run-2`, ... whose events.tsv did not exist, created (atomically: two
-    presenters starting at once into one folder get different runs)."""
+def _new_session(folder: Path, base: str, disk: Disk, bound: int) -> tuple[str, RowFile]:
+    """The first of `base`, `base_run-2`, ... whose events.tsv did not exist, created with its header
+    (atomically: two presenters starting at once into one folder get different runs)."""
     for run in range(1, MAX_RUNS + 1):
         session = base if run == 1 else f"{base}_run-{run}"
         try:
-            return session, (folder / f"{session}_events.tsv").open("x", encoding="utf-8", newline="\n")
+            return session, RowFile.create(
+                folder / f"{session}_events.tsv", header=_header(EVENT_COLUMNS), disk=disk, max_waiting_bytes=bound
+            )
         except FileExistsError:
             continue
     raise FileExistsError(f"sessions '{base}' to '{base}_run-{MAX_RUNS}' all exist")
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """`folder` and those of its parents that do not exist, innermost first (what mkdir would make)."""
+    missing = []
+    for candidate in (folder, *folder.parents):
+        if candidate.exists():
+            break
+        missing.append(candidate)
+    return missing
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,39 +168,46 @@ class _TrialItem:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Written:
-    """A trial whose row is on disk (`error` None), or could not be written (`error` says why)."""
+    """A trial whose row is on disk (`delayed` None), or waits in memory or was lost (`delayed` says
+    which and why, in words for a `log` event)."""
 
     end: TrialEnd
-    error: str | None = None
+    delayed: str | None = None
+    level: LogLevel = "warning"  # of the `log` event for `delayed`: error when the row is lost
 
 
 class EventLog:
-    """The writer thread and its files (see the module docstring)."""
+    """The writer threads and their files (see the module docstring)."""
 
     def __init__(
         self,
-        events: IO[str],
-        tags: IO[str] | None,
+        events: RowFile,
+        flips: RowFile,
+        tags: RowFile | None,
         *,
         t_origin: float,
-        paths: tuple[Path, ...],
-        flips: IO[str] | None = None,
-        flips_path: Path | None = None,
+        sidecar_extra: dict[str, object],
     ) -> None:
         self._events = events
         self._flips = flips
-        self.flips_path = flips_path
         self._tags = tags
         self._t_origin = t_origin
-        self.paths = paths
+        self._sidecar_extra = sidecar_extra
         self._rows: queue.SimpleQueue[_TrialItem | None] = queue.SimpleQueue()
         self._samples: queue.SimpleQueue[TagSample | None] = queue.SimpleQueue()
         self._written: queue.SimpleQueue[Written] = queue.SimpleQueue()
+        self._notices: queue.SimpleQueue[tuple[LogLevel, str]] = queue.SimpleQueue()
         self._pending = 0  # trials queued and not yet handed back by written() (frame-loop side only)
+        self._faults: list[str] = []  # the sidecar's log_faults
+        self._sidecar_lock = threading.Lock()  # both writer threads record faults
+        self._sidecar_stale = False  # faults recorded that the sidecar on disk does not have yet
+        self._behind: dict[Path, int] = {}  # per file that a flush left rows waiting in: rows written late
         self._threads = [
-            threading.Thread(target=_drain, args=(self._rows, self._write_trial), name="event-log", daemon=True),
-            threading.Thread(target=_drain, args=(self._samples, self._write_tags), name="tag-log", daemon=True),
-        ]
+            threading.Thread(target=_drain, args=(self._rows, self._write_trial, self._retry_trials),
+                             name="event-log", daemon=True),
+            threading.Thread(target=_drain, args=(self._samples, self._write_tags, self._retry_tags),
+                             name="tag-log", daemon=True),
+        ]  # fmt: skip
         self._closed = False
         for thread in self._threads:
             thread.start()
@@ -170,43 +222,57 @@ class EventLog:
         refresh_hz: float,
         tags: bool = False,
         session: str | None = None,
+        disk: Disk = SYSTEM_DISK,
+        max_waiting_bytes: int = MAX_WAITING_BYTES,
     ) -> EventLog:
-        """Create the session's files in `folder` (created); ServiceError when that is impossible."""
+        """Create the session's files in `folder` (created); ServiceError, with nothing left behind
+        (no file, no folder this call made), when that is impossible."""
         base = session or dt.datetime.now().strftime("ses-%Y%m%dT%H%M%S")
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            session, events = _new_session(folder, base)
-        except OSError as exc:
-            raise ServiceError(f"--log-dir '{folder}': cannot write the session log: {exc}") from exc
-        events_path = folder / f"{session}_events.tsv"
-        sidecar = folder / f"{session}_events.json"
-        flips_path = folder / f"{session}_flips.tsv"
-        tags_path = folder / f"{session}_tags.tsv"
         extra: dict[str, object] = {
             "t_origin_s": {"Description": "presenter clock (s) that onset counts from", "Value": t_origin},
             "rig": {"Description": "the display rig", "Value": rig},
             "refresh_hz": {"Description": "display refresh rate", "Value": refresh_hz},
         }
-        opened: list[IO[str]] = [events]
+        made = _missing_folders(folder)
+        files: list[RowFile] = []
+        sidecars: list[Path] = []
         try:
-            _sidecar(sidecar, EVENT_COLUMNS, extra)
-            _sidecar(flips_path.with_suffix(".json"), FLIP_COLUMNS, extra)
-            flips = flips_path.open("x", encoding="utf-8", newline="\n")
-            opened.append(flips)
-            tag_file = tags_path.open("x", encoding="utf-8", newline="\n") if tags else None
+            folder.mkdir(parents=True, exist_ok=True)
+            session, events = _new_session(folder, base, disk, max_waiting_bytes)
+            files.append(events)
+            for path, columns in ((events.path, EVENT_COLUMNS), (folder / f"{session}_flips.tsv", FLIP_COLUMNS)):
+                sidecar = path.with_suffix(".json")
+                sidecars.append(sidecar)
+                write_toml_atomic(sidecar, _sidecar_text(columns, extra, []))
+            flips = RowFile.create(
+                folder / f"{session}_flips.tsv",
+                header=_header(FLIP_COLUMNS),
+                disk=disk,
+                max_waiting_bytes=max_waiting_bytes,
+            )
+            files.append(flips)
+            tag_file = None
+            if tags:
+                tag_file = RowFile.create(
+                    folder / f"{session}_tags.tsv",
+                    header=_header(TAG_COLUMNS),
+                    disk=disk,
+                    max_waiting_bytes=max_waiting_bytes,
+                )
         except OSError as exc:
-            for handle in opened:
-                handle.close()
-            raise ServiceError(f"--log-dir '{folder}': cannot write the session log: {exc}") from exc
-        for handle, columns in ((events, EVENT_COLUMNS), (flips, FLIP_COLUMNS)):
-            handle.write("\t".join(columns) + "\n")
-            handle.flush()
-            os.fsync(handle.fileno())
-        if tag_file is not None:
-            tag_file.write("\t".join(TAG_COLUMNS) + "\n")
-            tag_file.flush()
-        paths = (events_path, sidecar) + ((tags_path,) if tags else ())
-        return cls(events, tag_file, t_origin=t_origin, paths=paths, flips=flips, flips_path=flips_path)
+            for made_file in files:
+                made_file.close()
+                made_file.path.unlink(missing_ok=True)
+            for sidecar in sidecars:
+                sidecar.unlink(missing_ok=True)
+            for empty in made:  # innermost first; one that is not empty stays
+                try:
+                    empty.rmdir()
+                except OSError:
+                    break
+            raise ServiceError(f"--log-dir '{folder}': cannot write the session log (nothing was left there): "
+                               f"{exc}") from exc  # fmt: skip
+        return cls(events, flips, tag_file, t_origin=t_origin, sidecar_extra=extra)
 
     @property
     def session(self) -> str:
@@ -215,16 +281,34 @@ class EventLog:
 
     @property
     def events_path(self) -> Path:
-        return self.paths[0]
+        return self._events.path
+
+    @property
+    def flips_path(self) -> Path:
+        return self._flips.path
 
     @property
     def tags_path(self) -> Path | None:
-        return self.paths[2] if len(self.paths) > 2 else None
+        return self._tags.path if self._tags is not None else None
+
+    @property
+    def sidecar_path(self) -> Path:
+        return self._events.path.with_suffix(".json")
+
+    @property
+    def paths(self) -> tuple[Path, ...]:
+        """events.tsv, its sidecar, and tags.tsv when the session has one."""
+        return (self.events_path, self.sidecar_path) + ((self._tags.path,) if self._tags is not None else ())
 
     @property
     def pending(self) -> int:
         """Trials queued whose rows `written()` has not handed back yet."""
         return self._pending
+
+    @property
+    def lost_rows(self) -> int:
+        """Rows of all the session's files that were never written (final once `close` returned)."""
+        return sum(file.lost_rows for file in self._files())
 
     def trial(self, end: TrialEnd, *, stim_file: str) -> None:
         """Queue one finished trial (from the frame loop: never blocks); `written()` hands it back."""
@@ -232,7 +316,8 @@ class EventLog:
         self._rows.put(_TrialItem(end, stim_file))
 
     def written(self) -> list[Written]:
-        """The trials whose rows were written (or failed) since the last call, in order; never blocks."""
+        """The trials whose rows were written (or wait, or were lost) since the last call, in order;
+        never blocks."""
         done = []
         while True:
             try:
@@ -242,13 +327,21 @@ class EventLog:
         self._pending -= len(done)
         return done
 
+    def notices(self) -> list[tuple[LogLevel, str]]:
+        """The log's faults since the last call (level, text; logged already), for `log` events."""
+        found = []
+        while not self._notices.empty():
+            found.append(self._notices.get_nowait())
+        return found
+
     def tag_sample(self, sample: TagSample) -> None:
         """Queue a read-back refresh for tag decoding (ignored when the log has no tags file)."""
         if self._tags is not None:
             self._samples.put(sample)
 
     def close(self) -> None:
-        """Write what is queued, then close the files (idempotent); `written()` still has the last rows."""
+        """Write what is queued, then close the files (idempotent; never raises): rows the disk still
+        refuses are counted lost and said so. `written()` and `notices()` still have the last ones."""
         if self._closed:
             return
         self._closed = True
@@ -256,30 +349,62 @@ class EventLog:
         self._samples.put(None)
         for thread in self._threads:
             thread.join()
-        for handle in (self._events, self._flips, self._tags):
-            if handle is not None:
-                handle.close()
+        for file in self._files():
+            flushed = file.close()
+            self._account(file, flushed)
+            if flushed.error is not None and flushed.waiting:
+                self._fault("error", f"session log: at shutdown '{file.path}' still could not be written "
+                                     f"({flushed.error}): its {flushed.waiting} waiting row(s) are lost")  # fmt: skip
+        lost = self.lost_rows
+        if lost:
+            counts = ", ".join(f"{file.path.name} {file.lost_rows}" for file in self._files() if file.lost_rows)
+            self._fault("error", f"session log: {lost} row(s) of this session were never written ({counts})")
+        if not self._save_sidecar():
+            self._notice("error", f"session log: the faults above are not in '{self.sidecar_path}': it could not "
+                                  "be written either")  # fmt: skip
 
     # --- the writer threads -----------------------------------------------------------------------
 
-    def _write_trial(self, item: _TrialItem) -> None:
-        try:
-            _write(self._events, self._trial_row(item))
-            os.fsync(self._events.fileno())
-        except OSError as exc:
-            log.error("session log: the row of trial %r could not be written: %s", item.end.trial_id, exc)
-            self._written.put(Written(end=item.end, error=str(exc)))
+    def _files(self) -> tuple[RowFile, ...]:
+        return (self._events, self._flips) + ((self._tags,) if self._tags is not None else ())
+
+    def _write_trial(self, item: _TrialItem) -> bool:
+        """The trial's row (handed back by `written()` once tried), then its flips; True: rows wait."""
+        trial_id = item.end.trial_id
+        events = self._events
+        row = ("\t".join(cell(value) for value in self._trial_row(item)) + "\n").encode("utf-8")
+        kept = events.add(row, count=1)
+        flushed = events.flush()
+        self._account(events, flushed)
+        if not kept:
+            text = (f"trial {trial_id!r}: its {events.path.name} row is lost: {_amount(events.max_waiting_bytes)} "
+                    "of rows already wait in memory for the disk")  # fmt: skip
+            self._fault("error", text, notify=False)
+            self._written.put(Written(end=item.end, delayed=text, level="error"))
+        elif flushed.error is not None:
+            text = (f"trial {trial_id!r}: its {events.path.name} row is not on disk yet ({flushed.error}); it waits "
+                    f"in memory ({flushed.waiting} row(s) in all) and is written when the disk takes it")  # fmt: skip
+            self._fault("warning", text, notify=False)
+            self._written.put(Written(end=item.end, delayed=text))
         else:
             self._written.put(Written(end=item.end))
-        if self._flips is not None:
-            try:
-                self._write_flips(item.end.log)
-            except OSError as exc:
-                log.error("session log: the flips of trial %r could not be written: %s", item.end.trial_id, exc)
+        flips = self._flips
+        data, count = self._flip_rows(item.end.log)
+        if count and not flips.add(data, count=count):
+            self._fault("error", f"trial {trial_id!r}: its {count} row(s) of {flips.path.name} are lost: "
+                                 f"{_amount(flips.max_waiting_bytes)} of rows already wait in memory for the disk")  # fmt: skip
+        self._account(flips, flips.flush())
+        self._save_sidecar()
+        return bool(events.waiting_rows or flips.waiting_rows)
 
-    def _write_flips(self, trial: TrialLog) -> None:
-        """The trial's flips, one row each, as one write; then flushed and fsynced."""
-        assert self._flips is not None
+    def _retry_trials(self) -> bool:
+        for file in (self._events, self._flips):
+            self._account(file, file.flush())
+        self._save_sidecar()
+        return bool(self._events.waiting_rows or self._flips.waiting_rows)
+
+    def _flip_rows(self, trial: TrialLog) -> tuple[bytes, int]:
+        """The trial's flips, one row each, as one chunk."""
         flips, origin = trial.flips, self._t_origin
         trial_id = cell(trial.trial_id)
         rows = []
@@ -292,18 +417,84 @@ class EventLog:
                 f"{max(0, flip.vsync - previous_vsync - 1)}\t{int(flip.photodiode)}\n"
             )
             previous_vsync, previous_t = flip.vsync, flip.t_flip
-        self._flips.write("".join(rows))
-        self._flips.flush()
-        os.fsync(self._flips.fileno())
+        return "".join(rows).encode("utf-8"), len(rows)
 
-    def _write_tags(self, sample: TagSample) -> None:
+    def _write_tags(self, sample: TagSample) -> bool:
         if self._tags is None:
-            return
+            return False
+        rows = ["\t".join(cell(value) for value in reading.row()) + "\n" for reading in read_tags(sample)]
+        if rows and not self._tags.add("".join(rows).encode("utf-8"), count=len(rows)):
+            self._fault("error", f"vsync {sample.vsync}: {len(rows)} row(s) of {self._tags.path.name} are lost: "
+                                 f"{_amount(self._tags.max_waiting_bytes)} of rows already wait in memory for the disk")  # fmt: skip
+        return self._retry_tags()
+
+    def _retry_tags(self) -> bool:
+        if self._tags is None:
+            return False
+        self._account(self._tags, self._tags.flush())
+        self._save_sidecar()
+        return bool(self._tags.waiting_rows)
+
+    def _account(self, file: RowFile, flushed: Flushed) -> None:
+        """The faults one flush of `file` shows: the file made again, the first refusal, a recovery."""
+        if flushed.recreated:
+            self._fault("warning", f"session log: '{file.path}' was gone (its folder deleted or moved); made again "
+                                   f"with the session's rows so far")  # fmt: skip
+            if file is self._events:
+                self._rewrite_sidecars()
+        if flushed.error is not None:
+            if file.path not in self._behind:
+                self._behind[file.path] = flushed.late
+                self._fault("warning", f"session log: '{file.path}' cannot be written now ({flushed.error}); its rows "
+                                       f"wait in memory (at most {_amount(file.max_waiting_bytes)}) and are written, "
+                                       f"in order, when the disk takes them")  # fmt: skip
+            else:
+                self._behind[file.path] += flushed.late
+        elif file.path in self._behind:
+            late = self._behind.pop(file.path) + flushed.late
+            lost = f"{file.lost_rows} row(s) of it lost" if file.lost_rows else "none of it lost"
+            self._fault("info", f"session log: '{file.path}' is written again: {late} delayed row(s) are on disk "
+                                f"now; {lost} so far")  # fmt: skip
+
+    def _rewrite_sidecars(self) -> None:
+        """Both sidecars again (after the folder was made again); a failure is one more fault."""
         try:
-            for reading in read_tags(sample):
-                _write(self._tags, reading.row())
+            write_toml_atomic(
+                self._flips.path.with_suffix(".json"), _sidecar_text(FLIP_COLUMNS, self._sidecar_extra, [])
+            )
         except OSError as exc:
-            log.error("session log: tag rows could not be written: %s", exc)
+            self._fault(
+                "warning", f"session log: '{self._flips.path.with_suffix('.json')}' could not be made again: {exc}"
+            )
+        with self._sidecar_lock:
+            self._sidecar_stale = True
+
+    def _save_sidecar(self) -> bool:
+        """The events sidecar with the faults so far, if it lacks some; False when it could not be written."""
+        with self._sidecar_lock:
+            if not self._sidecar_stale:
+                return True
+            try:
+                write_toml_atomic(self.sidecar_path, _sidecar_text(EVENT_COLUMNS, self._sidecar_extra, self._faults))
+            except OSError:
+                return False  # the faults stay recorded; tried again after the next write
+            self._sidecar_stale = False
+            return True
+
+    def _fault(self, level: LogLevel, text: str, *, notify: bool = True) -> None:
+        """Log a fault, record it for the sidecar and, unless `written()` carries it, for `notices()`."""
+        stamp = dt.datetime.now().astimezone().isoformat(timespec="seconds")
+        with self._sidecar_lock:
+            self._faults.append(f"{stamp} {level}: {text}")
+            self._sidecar_stale = True
+        if notify:
+            self._notice(level, text)
+        else:
+            log.log(_LEVELS.get(level, logging.INFO), "%s", text)
+
+    def _notice(self, level: LogLevel, text: str) -> None:
+        log.log(_LEVELS.get(level, logging.INFO), "%s", text)
+        self._notices.put((level, text))
 
     def _trial_row(self, item: _TrialItem) -> tuple[object, ...]:
         trial = item.end.log
@@ -329,11 +520,16 @@ class EventLog:
         )
 
 
-def _drain(items: queue.SimpleQueue[_Item | None], handle: Callable[[_Item], None]) -> None:
-    while (item := items.get()) is not None:
-        handle(item)
-
-
-def _write(handle: IO[str], values: tuple[object, ...]) -> None:
-    handle.write("\t".join(cell(value) for value in values) + "\n")
-    handle.flush()
+def _drain(items: queue.SimpleQueue[_Item | None], handle: Callable[[_Item], bool], retry: Callable[[], bool]) -> None:
+    """Hand each item to `handle` until None; while rows wait for the disk (`handle` or `retry` said
+    so), `retry` every RETRY_S without a new item."""
+    waiting = False
+    while True:
+        try:
+            item = items.get(timeout=RETRY_S) if waiting else items.get()
+        except queue.Empty:
+            waiting = retry()
+            continue
+        if item is None:
+            return
+        waiting = handle(item)

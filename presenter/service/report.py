@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,7 @@ class Session:
     flip_onset: np.ndarray  # s from the session's origin
     flip_interval: np.ndarray  # s since the trial's previous flip (nan for a trial's first)
     flip_missed: np.ndarray  # refreshes missed before the flip
+    notes: tuple[str, ...] = ()  # what the log says went wrong writing it, and damage left out here
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -59,6 +61,7 @@ class SessionSummary:
     onset_latency_ms: tuple[float, float] | None  # median, max (play read to first flip), trials started "now"
     onset_error_ms: tuple[float, float] | None  # median, max |first flip - scheduled vsync's time|
     interval_ms: tuple[float, float] | None  # median, max frame interval
+    notes: tuple[str, ...] = ()  # the session's own faults and the damage left out (Session.notes)
 
     def row(self) -> dict[str, object]:
         return {name: getattr(self, name) for name in self.__slots__}
@@ -74,23 +77,48 @@ def find_sessions(folder: Path) -> list[Path]:
     return found
 
 
-def _rows(path: Path, columns: dict[str, str], limit: int) -> list[dict[str, str]]:
+def _rows(path: Path, columns: dict[str, str], limit: int, notes: list[str]) -> list[dict[str, str]]:
+    """The file's rows. A last row cut short (a presenter killed mid-write, or a disk that filled before
+    the session log wrote whole rows) is left out with a line in `notes`; a bad row before it is refused."""
     try:
         with path.open(encoding="utf-8", newline="") as handle:
             reader = csv.DictReader(handle, delimiter="\t", quoting=csv.QUOTE_NONE)
             missing = [name for name in columns if name not in (reader.fieldnames or ())]
             if missing:
                 raise ServiceError(f"'{path}': no column {', '.join(missing)} (is it a presenter session log?)")
+            expected = len(reader.fieldnames or ())
             rows: list[dict[str, str]] = []
+            damaged: tuple[int, str] | None = None  # (line, what is wrong) of a row cut short
             for row in reader:
+                if damaged is not None:
+                    raise ServiceError(f"'{path}' row {damaged[0]}: expected {expected} cells")
                 if len(rows) >= limit:
                     raise ServiceError(f"'{path}': more than {limit} rows")
                 if None in row or None in row.values():
-                    raise ServiceError(f"'{path}' row {reader.line_num}: expected {len(reader.fieldnames or ())} cells")
+                    cells = sum(
+                        len(value) if isinstance(value, list) else 1 for value in row.values() if value is not None
+                    )
+                    damaged = reader.line_num, f"{cells} of {expected} cells"
+                    continue
                 rows.append(row)
-            return rows
+            if damaged is None and rows and not _ends_whole(path):
+                damaged = reader.line_num, "no line break at its end"
+                rows.pop()
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise ServiceError(f"'{path}': cannot be read: {exc}") from exc
+    if damaged is not None:
+        notes.append(f"'{path}' row {damaged[0]} (the last) is cut short ({damaged[1]}): left out")
+    return rows
+
+
+def _ends_whole(path: Path) -> bool:
+    """The file ends with a line break (its last row was written whole)."""
+    with path.open("rb") as handle:
+        size = handle.seek(0, os.SEEK_END)
+        if size == 0:
+            return True
+        handle.seek(size - 1)
+        return handle.read(1) == b"\n"
 
 
 def _number(path: Path, row: int, column: str, text: str) -> float:
@@ -118,9 +146,15 @@ def read_session(events_path: Path) -> Session:
         raise ServiceError(f"'{sidecar_path}': cannot be read as the session's sidecar: {exc}") from exc
     if not (math.isfinite(refresh_hz) and refresh_hz > 0):
         raise ServiceError(f"'{sidecar_path}': refresh_hz = {refresh_hz!r}: expected a rate > 0")
-    trials = _rows(events_path, EVENT_COLUMNS, MAX_ROWS)
+    notes: list[str] = []
+    recorded = sidecar.get("log_faults")
+    faults = recorded.get("Value") if isinstance(recorded, dict) else None
+    if isinstance(faults, list) and faults:
+        notes.append(f"the session log recorded {len(faults)} fault(s) writing it (log_faults in '{sidecar_path}'); "
+                     f"the last: {str(faults[-1])[:300]}")  # fmt: skip
+    trials = _rows(events_path, EVENT_COLUMNS, MAX_ROWS, notes)
     flips_path = folder / f"{name}_flips.tsv"
-    flips = _rows(flips_path, FLIP_COLUMNS, MAX_ROWS) if flips_path.exists() else []
+    flips = _rows(flips_path, FLIP_COLUMNS, MAX_ROWS, notes) if flips_path.exists() else []
     onset = np.array([_number(flips_path, k + 2, "onset", r["onset"]) for k, r in enumerate(flips)], dtype=float)
     interval = np.array(
         [_number(flips_path, k + 2, "interval", r["interval"]) for k, r in enumerate(flips)], dtype=float
@@ -128,7 +162,7 @@ def read_session(events_path: Path) -> Session:
     missed = np.array([_number(flips_path, k + 2, "missed", r["missed"]) for k, r in enumerate(flips)], dtype=float)
     return Session(name=name, folder=folder, rig=rig, refresh_hz=refresh_hz, trials=trials,
                    flip_trial=[r["trial_id"] for r in flips], flip_onset=onset, flip_interval=interval,
-                   flip_missed=np.nan_to_num(missed))  # fmt: skip
+                   flip_missed=np.nan_to_num(missed), notes=tuple(notes))  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,6 +218,7 @@ def summarize(session: Session) -> SessionSummary:
         onset_latency_ms=_median_max([onset.latency_s for onset in onsets if not onset.scheduled]),
         onset_error_ms=_median_max([abs(onset.error_s) for onset in onsets]),
         interval_ms=_median_max(session.flip_interval),
+        notes=session.notes,
     )
 
 

@@ -217,16 +217,18 @@ class Service(OutputPort):
         self._publish_logged()
 
     def _publish_logged(self) -> None:
-        """Publish the `trial.end` of every trial whose row the session log has written since last asked."""
+        """Publish the `trial.end` of every trial whose row the session log has written (or kept waiting for
+        the disk, with a `log` warning) since last asked, and the log's own faults as `log` events."""
         if self.event_log is None:
             return
         for done in self.event_log.written():
             self._active = True
-            if done.error is not None:
-                self.notice(
-                    "error", f"trial {done.end.trial_id!r}: its events.tsv row could not be written: {done.error}"
-                )
+            if done.delayed is not None:  # worded and logged by the writer thread
+                self.publisher.log(done.level, done.delayed)
             self.publisher.trial_end(done.end)
+        for level, text in self.event_log.notices():
+            self._active = True
+            self.publisher.log(level, text)
 
     # --- the catalog ----------------------------------------------------------------------------------
 

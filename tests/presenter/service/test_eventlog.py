@@ -58,7 +58,7 @@ def test_one_row_per_trial_with_bids_columns_first(tmp_path: Path) -> None:
     log.trial(stopped, stim_file="tp.mkv")
     log.close()
     log.close()  # idempotent
-    assert [(done.end, done.error) for done in log.written()] == [(completed, None), (stopped, None)]
+    assert [(done.end, done.delayed) for done in log.written()] == [(completed, None), (stopped, None)]
     assert log.pending == 0
     assert log.events_path == tmp_path / "ses-x_events.tsv"
     header = log.events_path.read_text(encoding="utf-8").splitlines()[0].split("\t")
@@ -190,6 +190,15 @@ def test_cells_of_numbers_and_missing_values() -> None:
     assert [cell(v) for v in (None, True, 0.5, 3, "a\tb\nc")] == ["n/a", "true", "0.500000", "3", "a\\tb\\nc"]
 
 
+def logged_service(log: EventLog, transport: FakeTransport) -> Service:
+    """A service on the virtual clock with the test pattern `tp` (4 frames at 30 fps) resident."""
+    core = PresenterCore(CoreConfig(refresh_hz=60.0))
+    make_resident(core, "tp", 4, 30.0)
+    return Service(core=core, clock=VirtualClock(60.0), output=FakeOutput(), transport=transport,
+                   catalog=served_catalog(("tp", 4, 30.0)), event_log=log, rig_name="test",
+                   config=LoopConfig(lockstep=True))  # fmt: skip
+
+
 class RecordingTransport(FakeTransport):
     """Notes, for every published trial.end, whether its row was on disk and fsynced by then."""
 
@@ -222,11 +231,7 @@ def test_a_trial_end_is_published_only_after_its_row_is_written_and_fsynced(
     log = EventLog.open(tmp_path, t_origin=0.0, rig="small", refresh_hz=60.0, session="ses-f")
     order.clear()  # the header's fsync
     transport = RecordingTransport([log.events_path], order)
-    core = PresenterCore(CoreConfig(refresh_hz=60.0))
-    make_resident(core, "tp", 4, 30.0)
-    service = Service(core=core, clock=VirtualClock(60.0), output=FakeOutput(), transport=transport,
-                      catalog=served_catalog(("tp", 4, 30.0)), event_log=log, rig_name="test",
-                      config=LoopConfig(lockstep=True))  # fmt: skip
+    service = logged_service(log, transport)
     try:
         for trial in range(3):
             transport.send(msg.Arm(stimulus="tp", trial_id=trial, end_frame=1), request_id=2 * trial + 1)

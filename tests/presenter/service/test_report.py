@@ -108,3 +108,48 @@ def test_an_unknown_session_names_the_ones_there(tmp_path: Path, capsys: pytest.
     assert main(["report", str(tmp_path), "--session", "ses-x"]) == 1
     err = capsys.readouterr().err
     assert "--session 'ses-x': no such session" in err and "(it has ses-r)" in err
+
+
+def test_a_last_row_cut_short_is_left_out_and_said_and_a_bad_row_before_it_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    session(tmp_path, late=False)
+    flips = tmp_path / "ses-r_flips.tsv"
+    whole = flips.read_text(encoding="utf-8")
+    flips.write_text(whole + "t9\t0\t0\t0\t40\t", encoding="utf-8")  # a presenter killed mid-row
+    assert main(["report", str(tmp_path), "--json"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)["sessions"]
+    assert row["flips"] == 24 and row["trials"] == 3
+    (note,) = row["notes"]
+    assert "ses-r_flips.tsv' row 26 (the last) is cut short (6 of 11 cells)" in note and "left out" in note
+    flips.write_text(whole + "t9\t0\t0\t0\t40\t40\t0.1\t0.1\tn/a\t0\t1", encoding="utf-8")  # no line break
+    assert main(["report", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert (
+        out[0].startswith("ses-r: 3 trials, 12 frames shown in 24 flips")
+        and "(the last) is cut short (no line break at its end)" in out[1]
+    )
+    lines = whole.splitlines(keepends=True)
+    flips.write_text("".join([*lines[:5], "t0\t1\n", *lines[5:]]), encoding="utf-8")
+    assert main(["report", str(tmp_path)]) == 1
+    assert "ses-r_flips.tsv' row 6: expected 11 cells" in capsys.readouterr().err
+
+
+def test_the_faults_the_log_recorded_are_said_and_an_empty_session_is_skipped(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    session(tmp_path, late=False)
+    sidecar = tmp_path / "ses-r_events.json"
+    data = json.loads(sidecar.read_text(encoding="utf-8"))
+    data["log_faults"] = {"Description": "...", "Value": ["t warning: one", "t error: 3 row(s) were never written"]}
+    sidecar.write_text(json.dumps(data), encoding="utf-8")
+    (tmp_path / "ses-a_events.tsv").write_bytes(b"")  # what a failed start of an older presenter left
+    assert main(["report", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("ses-r: 3 trials")
+    assert out[1].startswith("  ses-r: the session log recorded 2 fault(s) writing it (log_faults in")
+    assert out[1].endswith("the last: t error: 3 row(s) were never written")
+    assert (
+        out[2]
+        == f"'{tmp_path / 'ses-a_events.tsv'}' is empty (a presenter start that could not write its log): skipped"
+    )
