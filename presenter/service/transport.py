@@ -31,7 +31,9 @@ What one request may cost is bounded here, before anything is copied or decoded:
   (`presenter.service.memory`).
 
 With `curve` (`presenter.service.curve.CurveServer`) both sockets are CURVE servers and a ZeroMQ
-authenticator thread lets in only the allowed controllers' keys. Bind to `tcp://127.0.0.1:*` for a
+authenticator thread lets in only the allowed controllers' keys. One endpoint serves one presenter: an
+`ipc://` path a running process listens on is refused before binding (ZeroMQ would take it over
+silently), a stopped presenter's socket file is replaced (`_refuse_shared`). Bind to `tcp://127.0.0.1:*` for a
 free port; `commands_endpoint`/`events_endpoint` are the bound
 addresses. `Transport` is the protocol the service loop needs, so the loop can be tested with an
 in-memory transport and a scripted clock instead of sockets.
@@ -40,7 +42,10 @@ in-memory transport and a scripted clock instead of sockets.
 from __future__ import annotations
 
 import logging
+import os
 import select
+import socket
+import stat
 import time
 import typing
 from dataclasses import dataclass
@@ -72,6 +77,7 @@ MAX_ENVELOPE_FRAME_BYTES = 255  # a ZeroMQ routing id is 1 to 255 bytes; a delim
 QUEUED_PER_PEER = 32  # requests ZeroMQ holds for one controller before TCP pushes back (ZMQ_RCVHWM)
 EVENT_QUEUE = 100_000  # events kept for slow subscribers before PUB drops (seq reveals it)
 CLOSE_LINGER_MS = 500  # at close: time to get the last replies and events out
+PROBE_TIMEOUT_S = 1.0  # an ipc path's listener accepts at once; a full backlog counts as a listener
 UNLIMITED = 1 << 62  # the allowance before the first `allow`
 _EVENTS, _POLLIN = int(zmq.EVENTS), int(zmq.POLLIN)
 
@@ -160,7 +166,9 @@ class ZmqTransport:
     @classmethod
     def bind(cls, commands: str, events: str, *, curve: CurveServer | None = None) -> ZmqTransport:
         """Bind both sockets (CURVE servers with `curve`); ServiceError naming the endpoint when one
-        cannot be bound."""
+        cannot be bound or is served by another presenter (`_refuse_shared`)."""
+        _refuse_shared(commands, "commands (ROUTER)")  # both before either is bound: a refusal leaves nothing
+        _refuse_shared(events, "events (PUB)")
         context: zmq.Context[zmq.Socket[bytes]] = zmq.Context()
         router = context.socket(zmq.ROUTER)
         pub = context.socket(zmq.PUB)
@@ -308,3 +316,49 @@ def _bind(sock: zmq.Socket[bytes], endpoint: str, role: str) -> None:
 def _last_endpoint(sock: zmq.Socket[bytes]) -> str:
     value = sock.getsockopt(zmq.LAST_ENDPOINT)
     return value.decode("ascii") if isinstance(value, bytes) else str(value)
+
+
+def _refuse_shared(endpoint: str, role: str) -> None:
+    """ServiceError when binding `endpoint` would share it with another live binder, or take it from one.
+
+    tcp ports, abstract ipc names (`ipc://@name`) and inproc names refuse a second binder by themselves
+    (EADDRINUSE). An ipc path does not: ZeroMQ removes whatever file is there and binds anew, so a
+    second presenter would silently take every new controller from the first (and a plain file at the
+    path would be deleted). So the path is probed first: a socket file that something accepts a
+    connection on is refused, as is a path that is not a socket; a socket file nobody listens on (a
+    dead presenter's) is left for the bind to replace. tipc service addresses may be bound by several
+    processes at once by design, so they are refused. Two presenters starting in the same instant can
+    both pass the probe; the probe is for the usual case, a presenter still running."""
+    kind, _, address = endpoint.partition("://")
+    if kind == "tipc":
+        raise ServiceError(
+            f"cannot bind the {role} socket to {endpoint!r}: tipc addresses can be bound by several presenters at "
+            "once; expected tcp://HOST:PORT or ipc://PATH"
+        )
+    if kind != "ipc" or address in ("", "*") or address.startswith("@"):
+        return
+    try:
+        mode = os.stat(address).st_mode
+    except OSError:  # nothing there, or nothing this process can see: the bind says what is wrong
+        return
+    if not stat.S_ISSOCK(mode):
+        raise ServiceError(
+            f"cannot bind the {role} socket to {endpoint!r}: '{address}' exists and is not a socket (binding would "
+            "delete it); expected a free path, or the socket file a stopped presenter left"
+        )
+    probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    probe.settimeout(PROBE_TIMEOUT_S)
+    try:
+        probe.connect(address)
+    except TimeoutError:
+        pass  # its backlog is full: someone listens
+    except (ConnectionRefusedError, FileNotFoundError):
+        return  # a socket file nobody listens on: the bind replaces it
+    except OSError:
+        return  # a path too long for a socket and the like: the bind says what is wrong
+    finally:
+        probe.close()
+    raise ServiceError(
+        f"cannot bind the {role} socket to {endpoint!r}: a running process listens on '{address}' (another "
+        "presenter?); stop it or choose another endpoint (a stopped presenter's socket file is replaced)"
+    )
