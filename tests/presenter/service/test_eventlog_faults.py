@@ -12,6 +12,8 @@ import errno
 import json
 import os
 import shutil
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -40,17 +42,28 @@ class FillingDisk(Disk):
 
 
 ROOM = 10**9
+BOUND_S = 60.0  # for the writer thread
+
+
+def until(done: Callable[[], bool], what: str) -> None:
+    """Yield the CPU until the writer thread did `what` (a bound, never reached when it works)."""
+    deadline = time.monotonic() + BOUND_S
+    while not done():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"the writer thread never {what}")
+        os.sched_yield()
 
 
 def wait_written(log: EventLog, count: int) -> list[Written]:
-    """The trials' hand-backs (the writer thread answers within a few ms; the bound is never reached)."""
+    """The next `count` trials' hand-backs."""
     done: list[Written] = []
-    for _ in range(100_000):
-        done += log.written()
-        if len(done) >= count:
-            return done
-        os.sched_yield()
-    raise AssertionError(f"only {len(done)} of {count} trials handed back")
+
+    def more() -> bool:
+        done.extend(log.written())
+        return len(done) >= count
+
+    until(more, f"handed back {count} trial(s)")
+    return done
 
 
 def with_id(end: TrialEnd, trial_id: str) -> TrialEnd:
@@ -89,11 +102,17 @@ def test_a_start_that_cannot_write_its_log_says_so_in_one_line_and_leaves_nothin
 
 def test_rows_a_full_disk_refuses_wait_and_are_written_in_order_when_space_returns(tmp_path: Path) -> None:
     completed, _ = trial_logs()  # 16 flips
-    disk = FillingDisk(ROOM)
+    reference = EventLog.open(tmp_path / "ref", t_origin=10.0, rig="r", refresh_hz=60.0, session="ses-d")
+    reference.trial(with_id(completed, "t0"), stim_file="tp.mkv")
+    reference.close()
+    headers = sum(len("\t".join(columns)) + 1 for columns in (EVENT_COLUMNS, FLIP_COLUMNS))
+    row, flips = (path.stat().st_size - len("\t".join(columns)) - 1
+                  for path, columns in ((reference.events_path, EVENT_COLUMNS), (reference.flips_path, FLIP_COLUMNS)))  # fmt: skip
+    # The disk takes t1's rows, t2's events row and half of t2's flips (cut short), then nothing.
+    disk = FillingDisk(headers + 2 * row + flips + flips // 2)
     log = EventLog.open(tmp_path, t_origin=10.0, rig="r", refresh_hz=60.0, session="ses-d", disk=disk)
     log.trial(with_id(completed, "t1"), stim_file="tp.mkv")
     assert wait_written(log, 1)[0].delayed is None
-    disk.free = 100  # the events row fits, the flips are cut short
     log.trial(with_id(completed, "t2"), stim_file="tp.mkv")
     assert wait_written(log, 1)[0].delayed is None
     log.trial(with_id(completed, "t3"), stim_file="tp.mkv")  # nothing fits now
@@ -152,6 +171,7 @@ def test_a_deleted_log_folder_is_made_again_with_the_sessions_rows_at_the_next_w
     log = EventLog.open(folder, t_origin=10.0, rig="r", refresh_hz=60.0, session="ses-g", tags=True)
     log.trial(with_id(completed, "before"), stim_file="tp.mkv")
     wait_written(log, 1)
+    until(lambda: len(read_rows(log.flips_path)) == 16, "wrote the first trial's flips")  # the writer is idle
     shutil.rmtree(folder)
     log.trial(with_id(completed, "after"), stim_file="tp.mkv")
     assert wait_written(log, 1)[0].delayed is None
