@@ -45,7 +45,7 @@ import tomli_w
 
 from protocol.errors import ErrorCode, StimulusFormatError, ValidationError
 from protocol.schema import Record, Spec
-from protocol.schema_files import load_toml, read_record, refuse
+from protocol.schema_files import load_toml, missing_reason, read_record, refuse
 from protocol.specs import Check, Text, TupleOf, Version
 from protocol.stimulus_io import MANIFEST_SUFFIX, check_media_exist, read_manifest, storage_to_toml
 from protocol.stimulus_model import STIMULUS_ID, ColorMatrix, ColorRange, Layout, Manifest, Media
@@ -234,8 +234,8 @@ class _Entries:
             raise self.fail(index, "id", ErrorCode.OUT_OF_RANGE,
                             f"a unique id; stimulus #{self.first_index[entry.id] + 1} has it already")  # fmt: skip
         if check_files and isinstance(entry, ManifestEntry) and not (self.folder / entry.manifest).is_file():
-            raise self.fail(index, "manifest", ErrorCode.OUT_OF_RANGE,
-                            f"an existing manifest (there is no file '{self.folder / entry.manifest}')")  # fmt: skip
+            reason = missing_reason(self.folder / entry.manifest)
+            raise self.fail(index, "manifest", ErrorCode.OUT_OF_RANGE, f"an existing manifest ({reason})")
         if check_files and isinstance(entry, ForeignEntry):
             check_media_exist(self.folder, entry.layout, entry.media, kind=KIND, path=self.path,
                               data=self.raw[index], at=f"stimulus[{index}]")  # fmt: skip

@@ -16,9 +16,12 @@ missing, unreadable or malformed one with the same kind of message.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
 import re
+import stat
 import tomllib
 from collections.abc import Callable, Mapping
 from fractions import Fraction
@@ -34,6 +37,7 @@ __all__ = [
     "load_json",
     "load_toml",
     "locate",
+    "missing_reason",
     "parse_json",
     "read_record",
     "refuse",
@@ -184,22 +188,53 @@ def _spelled(value: object) -> str:
 
 
 def _read_bounded(path: Path, kind: str, error: Callable[[str], Exception], max_bytes: int) -> bytes:
+    """The file's bytes, its size checked before a byte is read: a huge (or sparse) file, a FIFO or a
+    device named as a data file is refused without reading it, and at most `max_bytes + 1` are ever read
+    (a file that grows meanwhile is refused too)."""
     try:
-        data = path.read_bytes()
+        if not stat.S_ISREG(path.stat().st_mode):
+            raise error(f"{kind} '{path}': not a regular file: expected a file of at most {max_bytes} bytes")
+        with path.open("rb") as handle:
+            size = os.fstat(handle.fileno()).st_size
+            if size > max_bytes:
+                raise error(f"{kind} '{path}': {size} bytes: expected a file of at most {max_bytes} bytes "
+                            "(nothing of it was read)")  # fmt: skip
+            data = handle.read(max_bytes + 1)
     except FileNotFoundError:
         raise error(f"{kind} '{path}': file not found") from None
     except OSError as exc:
-        raise error(f"{kind} '{path}': cannot be read ({exc.strerror or exc})") from None
-    if max_bytes and len(data) > max_bytes:
-        raise error(f"{kind} '{path}': {len(data)} bytes: expected a file of at most {max_bytes} bytes") from None
+        raise error(f"{kind} '{path}': {missing_reason(path, exc)}") from None
+    if len(data) > max_bytes:
+        raise error(f"{kind} '{path}': more than {max_bytes} bytes: expected a file of at most {max_bytes} bytes")
     return data
 
 
+def missing_reason(path: Path, exc: OSError | None = None, *, folder: bool = False) -> str:
+    """Why `path` is no usable file (or `folder`), in words: not found, a symlink loop, the other kind,
+    or the system's reason; `exc` is the error that opening it raised, if any."""
+    if exc is None:
+        try:
+            mode = path.stat().st_mode
+        except OSError as raised:
+            exc = raised
+        else:
+            if folder and not stat.S_ISDIR(mode):
+                return f"'{path}' is not a folder"
+            if not folder and not stat.S_ISREG(mode):
+                return f"'{path}' is a folder, not a file" if stat.S_ISDIR(mode) else f"'{path}' is not a regular file"
+            return f"'{path}' is there"
+    if exc.errno == errno.ELOOP:
+        return f"'{path}' is a symbolic link loop (it leads back to itself): expected a link to an existing file"
+    if isinstance(exc, FileNotFoundError):
+        return f"there is no {'folder' if folder else 'file'} '{path}'"
+    return f"cannot be read ({exc.strerror or exc})"
+
+
 def load_toml(
-    path: Path, kind: str, *, error: Callable[[str], Exception] = StimulusFormatError, max_bytes: int = 0
+    path: Path, kind: str, *, error: Callable[[str], Exception] = StimulusFormatError, max_bytes: int = MAX_FILE_BYTES
 ) -> dict[str, Any]:
-    """Read a TOML file; a missing, unreadable, oversized (past `max_bytes`, when given) or malformed
-    file is `error(message)` naming `kind` and `path`."""
+    """Read a TOML file; a missing, unreadable, oversized (past `max_bytes`, checked before reading) or
+    malformed file is `error(message)` naming `kind` and `path`."""
     text = _utf8(_read_bounded(path, kind, error, max_bytes), kind, path, error, "utf-8")
     try:
         return tomllib.loads(text)

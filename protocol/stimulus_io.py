@@ -16,7 +16,7 @@ import tomli_w
 
 from protocol.checksum import verify_stream
 from protocol.errors import ErrorCode, StimulusFormatError
-from protocol.schema_files import load_toml, read_record, refuse
+from protocol.schema_files import load_toml, missing_reason, read_record, refuse
 from protocol.specs import format_fraction
 from protocol.stimulus_model import Checksums, Layout, Manifest, Media, resolve_media
 from protocol.stimulus_schema import ManifestFile
@@ -125,8 +125,8 @@ def check_media_exist(
     for key, target in resolve_media(base_dir, media).items():
         if (folders and target.is_dir()) or (not folders and target.is_file()):
             continue
-        what = f"an existing image folder (there is no folder '{target}')" if folders else (
-            f"an existing media file (there is no file '{target}')")  # fmt: skip
+        reason = missing_reason(target, folder=folders)
+        what = f"an existing image folder ({reason})" if folders else f"an existing media file ({reason})"
         raise refuse(data, f"media.{key}", ErrorCode.OUT_OF_RANGE, what, kind=kind, path=path, at=at)
 
 
