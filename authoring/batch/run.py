@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import logging
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,7 +134,7 @@ def plan_batch(spec: BatchSpec, catalog: Path) -> BatchPlan:
     for variant in spec.variants:
         digest = inputs_sha256(variant, files, scene.variant)
         task = VariantTask(variant=variant, scene=spec.scene.resolve(), actor=spec.actor, catalog=catalog.resolve(),
-                           inputs_sha256=digest, spec_name=spec.path.name)  # fmt: skip
+                           inputs_sha256=digest, spec_name=spec.path.name, parent_pid=os.getpid())  # fmt: skip
         planned.append(
             PlannedVariant(task=task, state=_state(catalog, variant.id, digest), registered=variant.id in listed)
         )

@@ -9,7 +9,8 @@ records the same hash is up to date.
 `render_variant(task)` runs in a worker process (a process pool's or a dask worker's): it reads the
 base scene, builds the varied animation and scene in memory (nothing is written next to the user's
 files), renders through `render_stimulus` with its own EGL context, and writes the stimulus into the
-catalog folder without touching `catalog.toml`, which only the batch's own process writes.
+catalog folder without touching `catalog.toml`, which only the batch's own process writes, and only
+while that process lives (`authoring.batch.lifeline`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from authoring.animation.io import load_animation
 from authoring.animation.retarget import RetargetReport, prefix_rename, retarget
 from authoring.animation.tracks import Animation
 from authoring.animation.warp import motion_warp, scale_time, warp_time
+from authoring.batch.lifeline import check_parent
 from authoring.batch.spec import Variant
 from authoring.errors import AuthoringError, BatchError, RenderError
 from authoring.model.library import BUILTIN_MODELS, load_model, sidecar_table
@@ -136,6 +138,7 @@ class VariantTask:
     catalog: Path
     inputs_sha256: str
     spec_name: str
+    parent_pid: int  # the batch's process: a worker commits nothing once it has gone
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -211,6 +214,7 @@ def render_variant(task: VariantTask) -> VariantOutcome:
         result = render_stimulus(
             job, catalog=task.catalog, stimulus_id=task.variant.id, overwrite=True, register=False,
             extra_provenance={HASH_KEY: task.inputs_sha256, "batch.spec": task.spec_name},
+            before_commit=lambda: check_parent(task.parent_pid),
         )  # fmt: skip
     except (AuthoringError, ProtocolError) as exc:
         return VariantOutcome(id=task.variant.id, ok=False, error=str(exc), seconds=time.perf_counter() - started)

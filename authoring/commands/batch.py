@@ -13,7 +13,9 @@ process pool (`--workers N`, default one per CPU), or the workers of a dask.dist
 (`--scheduler tcp://HOST:PORT`; needs `pip install 'mirrorstim[cluster]'`, and every worker must see
 the spec's files and the catalog folder at the same absolute paths). A failing variant is reported
 (id and error, one line on stderr) and the others go on; the exit status is 1 when any failed.
-Prints one JSON summary (rendered, skipped, failed); progress goes to stderr.
+Prints one JSON summary (rendered, skipped, failed); progress goes to stderr. The workers of the
+local pool end with the batch (killed or not), and no worker puts a variant into the catalog once
+the batch has gone: run it again and it renders what is missing.
 """
 
 from __future__ import annotations
@@ -30,13 +32,14 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from authoring.batch.lifeline import bind_to_parent
 from authoring.batch.run import BatchPlan, plan_batch, run_batch
 from authoring.batch.spec import __doc__ as SPEC_FORMAT
 from authoring.batch.spec import load_batch_spec
 from authoring.errors import BatchError
 from authoring.progress import Progress
 
-__all__ = ["executor_for", "register", "run", "share_cpus"]
+__all__ = ["executor_for", "register", "run", "share_cpus", "start_worker"]
 
 MAX_WORKERS = 256
 CONNECT_TIMEOUT_S = 30
@@ -89,9 +92,18 @@ def executor_for(workers: int | None, scheduler: str | None) -> Iterator[cf.Exec
         raise BatchError(f"--workers {workers}: expected 1 to {MAX_WORKERS} worker processes")
     threads = max(1, cpus // count)
     with cf.ProcessPoolExecutor(
-        max_workers=count, mp_context=multiprocessing.get_context("spawn"), initializer=share_cpus, initargs=(threads,)
+        max_workers=count,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=start_worker,
+        initargs=(threads, os.getpid()),
     ) as pool:
         yield pool
+
+
+def start_worker(threads: int, parent_pid: int) -> None:
+    """A pool worker's first act: its share of the CPUs, and its life bound to the batch's."""
+    share_cpus(threads)
+    bind_to_parent(parent_pid)
 
 
 def share_cpus(threads: int) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import secrets
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
@@ -22,8 +23,9 @@ __all__ = ["Staging"]
 class Staging:
     """Context manager: `file(target)` / `folder(target)` give temporary paths; `commit()` publishes them."""
 
-    def __init__(self, *, overwrite: bool) -> None:
+    def __init__(self, *, overwrite: bool, before_commit: Callable[[], None] | None = None) -> None:
         self._overwrite = overwrite
+        self._before_commit = before_commit  # may raise to refuse the commit (a batch worker whose batch has gone)
         self._token = secrets.token_hex(4)
         self._staged: list[tuple[Path, Path, bool]] = []  # (temporary, target, is_folder)
         self._committed = False
@@ -55,7 +57,9 @@ class Staging:
         return temporary
 
     def commit(self) -> None:
-        """Flush every staged file to disk, then rename each onto its target."""
+        """Flush every staged file to disk, then rename each onto its target (unless `before_commit` raises)."""
+        if self._before_commit is not None:
+            self._before_commit()
         for temporary, _, is_folder in self._staged:
             for path in sorted(temporary.iterdir()) if is_folder else [temporary]:
                 _fsync(path)

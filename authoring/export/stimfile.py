@@ -81,6 +81,7 @@ def write_stimulus(
     manifest: bool = True,
     overwrite: bool = False,
     catalog: Path | str | None = None,
+    before_commit: Callable[[], None] | None = None,
 ) -> WrittenStimulus:
     """Encode the eyes' frames into `folder` and write `<id>.stim.toml` next to them.
 
@@ -98,6 +99,8 @@ def write_stimulus(
     manifest: False writes only the media (a "foreign movie"); the returned manifest still describes it.
     overwrite: replace existing files of the same names (otherwise they are refused before encoding).
     catalog: a catalog folder to add (or replace) the stimulus in, by manifest or, without one, inline.
+    before_commit: called once everything is written, before it is renamed into place; what it raises
+      leaves nothing behind.
     """
     folder = Path(folder)
     aspect = None if display_aspect is None else _fraction(display_aspect, "display_aspect", stimulus_id)
@@ -115,7 +118,7 @@ def write_stimulus(
     if swap_eyes:
         left, right = right, left
     images = job.layout.kind == "image-folders"
-    with Staging(overwrite=overwrite) as staging:
+    with Staging(overwrite=overwrite, before_commit=before_commit) as staging:
         staged = {key: (staging.folder if images else staging.file)(folder / name) for key, name in media.items()}
         staged_manifest = staging.file(manifest_path) if manifest else None
         write = write_images if images else write_video

@@ -225,12 +225,14 @@ def render_stimulus(
     progress: Progress | None = None,
     register: bool = True,
     extra_provenance: Mapping[str, ProvenanceValue] | None = None,
+    before_commit: Callable[[], None] | None = None,
 ) -> RenderResult:
     """Render frames A .. B - 1 (default all) of `job` into stimulus `stimulus_id` of `catalog`.
 
     `register=False` writes the stimulus into the catalog folder without adding it to `catalog.toml`
     (a batch's workers leave that to the one process that owns the catalog); `extra_provenance` is
-    added to the manifest's provenance.
+    added to the manifest's provenance; `before_commit` may refuse, by raising, to put the finished
+    stimulus in place (`write_stimulus`).
     """
     start, stop = frames or (0, job.frame_count)
     _check_target(catalog, stimulus_id, overwrite)
@@ -258,7 +260,7 @@ def render_stimulus(
             catalog, stimulus_id, (pair[0] for pair in lefts), (pair[1] for pair in rights),
             fps=job.fps, encoding=Encoding(codec=job.scene.output.codec), display_aspect=job.display_aspect,
             provenance=lambda: provenance(job, start, stop, renderer[0] if renderer else "unknown") | dict(extra_provenance or {}),
-            overwrite=overwrite, catalog=catalog if register else None,
+            overwrite=overwrite, catalog=catalog if register else None, before_commit=before_commit,
         )  # fmt: skip
     finally:
         pairs.close()
