@@ -25,7 +25,12 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
   each (half one 1 MB envelope frame, half 244 frames of 4 KB), as fast as the presenter takes them;
   missed refreshes during it (target 0), beside those of the same trial for `--flood-quiet-s` just
   before it (the machine's own share), what was answered, the presenter's CPU use and its peak RSS
-  (VmHWM) before and after. `--only-flood` runs this case alone.
+  (VmHWM) before and after. `--only-flood` runs this case alone;
+- peers (`--only-peers`, this case alone): the presenter's RSS before, during and after 200
+  connections that each send 900 KB of a 1 MB frame and stall (dropped by the heartbeat), then before,
+  during and after 20 subscribers that never read while 20,000 `log` events are published (one per
+  `hello`); "after" is once the stalled connections were dropped, or the subscribers closed
+  (`benchmarks/peer_floods.py`).
 
 `--priority realtime` runs the presenter's frame thread on SCHED_FIFO, and Mesa's drawing threads one
 step below it (and the baseline probe too); `--llvmpipe-threads N` sets Mesa's LP_NUM_THREADS for the
@@ -37,6 +42,7 @@ frame thread goes on, as a GPU draws beside the CPU; with 0 the frame thread dra
     .venv/bin/python benchmarks/latency.py --quick         # for development: fewer of everything
     .venv/bin/python benchmarks/latency.py --json          # one JSON object instead of the table
     .venv/bin/python benchmarks/latency.py --only-flood    # the flood case alone (about a minute)
+    .venv/bin/python benchmarks/latency.py --only-peers    # stalled and silent peers alone (under a minute)
 """
 
 from __future__ import annotations
@@ -452,6 +458,57 @@ def run_flood(presenter: Presenter, client: Any, oversize: int, multipart: int, 
     }
 
 
+def run_peers(
+    presenter: Presenter, client: Any, stalled: int = 200, silent: int = 20, events: int = 20_000
+) -> dict[str, Any]:
+    """The peers case (module docstring): RSS in MB around the stalled-client and silent-subscriber floods."""
+    from peer_floods import silent_subscribers, stall
+
+    pid = presenter.process.pid
+
+    def rss_mb() -> float:
+        return memory_kb(pid)["VmRSS"] / 1024
+
+    def settled(limit_s: float = 30.0) -> float:  # RSS once it stops falling (the trim runs in a thread)
+        last, deadline = rss_mb(), time.monotonic() + limit_s
+        while time.monotonic() < deadline:
+            client.status()
+            time.sleep(0.5)
+            now = rss_mb()
+            if now >= last - 0.5:
+                return now
+            last = now
+        return last
+
+    result: dict[str, Any] = {"stalled_connections": stalled, "silent_subscribers": silent, "events": events}
+    result["stalled_rss_mb_before"] = settled()
+    with stall(presenter.commands, stalled):
+        client.status()
+        result["stalled_rss_mb_during"] = rss_mb()
+        dropped_at = time.monotonic()
+        while time.monotonic() - dropped_at < 60 and rss_mb() > result["stalled_rss_mb_before"] + 20:
+            client.status()  # the heartbeat drops them; the presenter trims once they went
+            time.sleep(0.2)
+        result["stalled_dropped_s"] = time.monotonic() - dropped_at
+        result["stalled_rss_mb_after"] = settled()
+    result["silent_rss_mb_before"] = settled()
+    with silent_subscribers(presenter.events, silent):
+        for _ in range(events):
+            client.hello("latency-benchmark")  # each publishes a `log` event
+        result["silent_rss_mb_during"] = rss_mb()
+    result["silent_rss_mb_after"] = settled()
+    return result
+
+
+def print_peers(p: dict[str, Any]) -> None:
+    print(f"stalled: {p['stalled_connections']} connections of 900 KB of a 1 MB frame: RSS "
+          f"{p['stalled_rss_mb_before']:.1f} MB before, {p['stalled_rss_mb_during']:.1f} during, "
+          f"{p['stalled_rss_mb_after']:.1f} after (dropped within {p['stalled_dropped_s']:.1f} s)")  # fmt: skip
+    print(f"silent: {p['silent_subscribers']} subscribers that never read, {p['events']} events: RSS "
+          f"{p['silent_rss_mb_before']:.1f} MB before, {p['silent_rss_mb_during']:.1f} during, "
+          f"{p['silent_rss_mb_after']:.1f} after they closed")  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from protocol.client import PresenterClient
     from protocol.messages import StimulusLoaded
@@ -472,6 +529,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                 if client.load(stimulus).state == "loading":
                     client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e, s=stimulus: e.stimulus == s)
             client.sync_time(16)
+            if args.only_peers:
+                result["peers"] = run_peers(presenter, client)
+                client.shutdown()
+                return result
             if args.only_flood:
                 result["flood"] = run_flood(
                     presenter, client, args.flood_oversize, args.flood_multipart, args.flood_quiet_s
@@ -627,12 +688,19 @@ def main() -> int:
     )
     parser.add_argument("--flood-quiet-s", type=float, default=15.0, help="the flood case's baseline before it (s)")
     parser.add_argument("--only-flood", action="store_true", help="run only the flood case (after loading)")
+    parser.add_argument("--only-peers", action="store_true", help="run only the stalled and silent peers case")
     parser.add_argument("--workdir", help="keep the stimuli and logs here (default: a temporary folder)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     args = parser.parse_args()
     if args.quick:
         args.triggers, args.at, args.round_trips, args.minutes = 100, 50, 300, min(args.minutes, 0.25)
     result = run(args)
+    if args.only_peers:
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print_peers(result["peers"])
+        return 0
     result["targets"] = [{"target": n, "measured": v, "met": m} for n, v, m in targets(result)]
     if args.json:
         print(json.dumps(result))

@@ -11,7 +11,9 @@ presenter would stay that large for the rest of the session.
 
 After a message of at least `TRIM_AFTER_BYTES`, a short-lived thread calls glibc's `malloc_trim(0)`
 (about 30 ms for half a gigabyte), so the frame thread never waits for it; at most one trim runs at a
-time. Where the C library has no `malloc_trim` (not glibc), nothing happens.
+time. `soon()` asks for the same without a size (the transport calls it when connections have gone,
+whose queues and half-received frames ZeroMQ has just freed). Where the C library has no
+`malloc_trim` (not glibc), nothing happens.
 """
 
 from __future__ import annotations
@@ -56,7 +58,12 @@ class Trimmer:
 
     def after(self, received_bytes: int) -> None:
         """A request of `received_bytes` was received and let go: trim if it was huge."""
-        if self._trim is None or received_bytes < TRIM_AFTER_BYTES:
+        if received_bytes >= TRIM_AFTER_BYTES:
+            self.soon()
+
+    def soon(self) -> None:
+        """Trim in the trimming thread (after a huge request, or once peers that held memory have gone)."""
+        if self._trim is None:
             return
         with self._lock:
             self._again = True

@@ -28,7 +28,12 @@ What one request may cost is bounded here, before anything is copied or decoded:
   pushes back on the sender) instead of taking the refresh's time. A request is always read whole;
 - ZeroMQ holds a whole message before handing it over and does not limit its frame count: after a
   huge one (all frames, `TRIM_AFTER_BYTES` or more) the memory it took is given back to the system
-  (`presenter.service.memory`).
+  (`presenter.service.memory`);
+- a peer that stalls (in the middle of a frame, or before finishing its handshake) is dropped by
+  ZeroMQ's heartbeat (`HEARTBEAT_IVL_MS`, `HEARTBEAT_TIMEOUT_MS`) or handshake limit
+  (`HANDSHAKE_IVL_MS`), which frees its half-received frame; a subscriber that does not read holds
+  at most `EVENT_QUEUE` events (PUB drops the rest for it alone; `seq` shows the gap). Whenever
+  connections have gone, the memory ZeroMQ freed for them is given back to the system.
 
 With `curve` (`presenter.service.curve.CurveServer`) both sockets are CURVE servers and a ZeroMQ
 authenticator thread lets in only the allowed controllers' keys. Bind to `tcp://127.0.0.1:*` for a
@@ -70,7 +75,10 @@ MAX_RECEIVE_BYTES = 1 << 20  # ZeroMQ drops the connection of a peer that sends 
 MAX_ENVELOPE_FRAMES = 4  # before the body: routing id, a REQ's delimiter, up to two brokers' ids
 MAX_ENVELOPE_FRAME_BYTES = 255  # a ZeroMQ routing id is 1 to 255 bytes; a delimiter is empty
 QUEUED_PER_PEER = 32  # requests ZeroMQ holds for one controller before TCP pushes back (ZMQ_RCVHWM)
-EVENT_QUEUE = 100_000  # events kept for slow subscribers before PUB drops (seq reveals it)
+EVENT_QUEUE = 2_000  # events kept for each slow subscriber before PUB drops for it (seq reveals it): seconds of events
+HEARTBEAT_IVL_MS = 2_000  # a ZMTP PING to every peer when it has been quiet this long
+HEARTBEAT_TIMEOUT_MS = 6_000  # a peer that sends nothing this long after a PING (stalled mid-frame) is dropped
+HANDSHAKE_IVL_MS = 5_000  # a connection that has not finished its ZMTP (and CURVE) handshake by then is dropped
 CLOSE_LINGER_MS = 500  # at close: time to get the last replies and events out
 UNLIMITED = 1 << 62  # the allowance before the first `allow`
 _EVENTS, _POLLIN = int(zmq.EVENTS), int(zmq.POLLIN)
@@ -156,6 +164,10 @@ class ZmqTransport:
         self._trimmer = Trimmer()  # gives back what a huge request took, once it is let go
         self.refused = 0  # requests refused for their envelope
         self._fd = (typing.cast(int, router.getsockopt(zmq.FD)),)  # readable: the socket's state changed
+        # Connections that went (closed, timed out by the heartbeat, a slow subscriber that left): what
+        # ZeroMQ held for them is freed then, and given back to the system (see `allow`).
+        self._departures = tuple(sock.get_monitor_socket(zmq.EVENT_DISCONNECTED) for sock in (router, pub))
+        self.departed = 0
 
     @classmethod
     def bind(cls, commands: str, events: str, *, curve: CurveServer | None = None) -> ZmqTransport:
@@ -167,6 +179,10 @@ class ZmqTransport:
         authenticator = None
         for sock in (router, pub):
             sock.setsockopt(zmq.LINGER, CLOSE_LINGER_MS)
+            sock.setsockopt(zmq.HEARTBEAT_IVL, HEARTBEAT_IVL_MS)
+            sock.setsockopt(zmq.HEARTBEAT_TIMEOUT, HEARTBEAT_TIMEOUT_MS)
+            sock.setsockopt(zmq.HEARTBEAT_TTL, HEARTBEAT_TIMEOUT_MS)  # the peer drops a presenter gone quiet
+            sock.setsockopt(zmq.HANDSHAKE_IVL, HANDSHAKE_IVL_MS)
         router.setsockopt(zmq.MAXMSGSIZE, MAX_RECEIVE_BYTES)
         router.setsockopt(zmq.RCVHWM, QUEUED_PER_PEER)
         pub.setsockopt(zmq.SNDHWM, EVENT_QUEUE)
@@ -208,6 +224,18 @@ class ZmqTransport:
 
     def allow(self, max_bytes: int) -> None:
         self._allowance = max_bytes
+        self._take_departures()
+
+    def _take_departures(self) -> None:
+        """Count the connections that went since the last refresh; trim (in its own thread) if any did."""
+        departed = 0
+        for monitor in self._departures:
+            while monitor.poll(0):
+                monitor.recv_multipart()
+                departed += 1
+        if departed:
+            self.departed += departed
+            self._trimmer.soon()
 
     def wait(self, timeout_s: float) -> bool:
         # Sleeps in select() on the socket's ZMQ_FD, whose timeout is in microseconds (zmq_poll counts
@@ -288,6 +316,9 @@ class ZmqTransport:
         """Close both sockets (giving queued replies and events CLOSE_LINGER_MS to leave)."""
         if self._context.closed:
             return
+        for sock, monitor in zip((self._router, self._pub), self._departures, strict=True):
+            sock.disable_monitor()
+            monitor.close(linger=0)
         self._router.close()
         self._pub.close()
         if self._authenticator is not None:
