@@ -359,7 +359,9 @@ class PresenterClient:
 
     def rescan(self, *, timeout_s: float | None = None) -> CatalogRescanned:
         """Have the presenter read its catalog folder again; returns the `catalog.rescanned` event that
-        says what was added, removed, changed or broken (needs the `catalog.rescanned` topic)."""
+        says what was added, removed, changed or broken (needs the `catalog.rescanned` topic). Ids too
+        many for one event come in several in a row (PROTOCOL.md, section 6): this is the first, the
+        others wait for `next_event`."""
         self._call(Rescan(), RescanResult)
         return self.wait_event(CatalogRescanned, timeout_s=timeout_s)
 

@@ -154,8 +154,8 @@ class CatalogRescanned(Event):
     """A rescan of the catalog finished (the `rescan` command, or `serve --watch` seeing a change).
 
     `ok` false: the catalog file could not be read (`error` says why) and the previous catalog stays.
-    `added`, `removed`, `changed` and `broken` list stimulus ids (at most 4096 each); `stimuli` counts
-    the entries that can be served now.
+    `added`, `removed`, `changed` and `broken` list stimulus ids (at most 4096 each; ids that do not
+    fit one event come in several in a row); `stimuli` counts the entries that can be served now.
     """
 
     TOPIC: ClassVar[str] = "catalog.rescanned"

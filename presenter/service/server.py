@@ -59,13 +59,22 @@ from presenter.service.readback import TagSample
 from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
 from protocol import messages as msg
-from protocol.codec import decode_request, encode_reply, encode_time_reply, error_reply, time_request_id
+from protocol.codec import (
+    MAX_MESSAGE_BYTES,
+    decode_request,
+    encode_reply,
+    encode_time_reply,
+    error_reply,
+    time_request_id,
+)
 from protocol.errors import ValidationError
 from protocol.msg_schema import MAX_LIST_ITEMS
 
 __all__ = ["LoopConfig", "Service"]
 
 log = logging.getLogger(__name__)
+
+RESCANNED_IDS_BYTES = MAX_MESSAGE_BYTES - 1024  # of ids in one `catalog.rescanned` (the rest: its other fields)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -258,12 +267,15 @@ class Service(OutputPort):
                                        "the old ones until it is unloaded (or loaded again)")  # fmt: skip
         fresh = set(changes.added) | set(changes.changed)
         self._warn_rates(item for item in result.items() if item.stimulus_id in fresh)
-        cut = MAX_LIST_ITEMS
-        publisher.send(msg.CatalogRescanned(
-            seq=publisher.next_seq("catalog.rescanned"), t=self.clock.now(), ok=True, stimuli=len(result.ids),
-            added=changes.added[:cut], removed=changes.removed[:cut], changed=changes.changed[:cut],
-            broken=changes.broken[:cut],
-        ))  # fmt: skip
+        parts = changes.parts(RESCANNED_IDS_BYTES, MAX_LIST_ITEMS)
+        if len(parts) > 1:
+            self.notice("info", f"catalog.rescanned: its ids are sent in {len(parts)} events (one event holds "
+                                f"at most {MAX_MESSAGE_BYTES} bytes)")  # fmt: skip
+        for part in parts:
+            publisher.send(msg.CatalogRescanned(
+                seq=publisher.next_seq("catalog.rescanned"), t=self.clock.now(), ok=True, stimuli=len(result.ids),
+                added=part.added, removed=part.removed, changed=part.changed, broken=part.broken,
+            ))  # fmt: skip
 
     def _warn_rates(self, items: Iterable[ServedStimulus], limit: int = 20) -> None:
         """Log and publish the stimuli this display cannot show at their rate (or shows at another speed)."""

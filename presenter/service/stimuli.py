@@ -216,6 +216,25 @@ class CatalogChanges:
             broken=tuple(sorted(item.stimulus_id for item in new.broken)),
         )
 
+    def parts(self, max_bytes: int, max_items: int) -> tuple[CatalogChanges, ...]:
+        """The same ids in parts whose lists take at most `max_bytes` of JSON (an id costs its length
+        and 3: quotes and a comma) and `max_items` ids each; at least one part (empty when nothing
+        changed). So a rescan's event is sent in as many events as it takes, never dropped."""
+        parts: list[CatalogChanges] = []
+        lists: dict[str, list[str]] = {"added": [], "removed": [], "changed": [], "broken": []}
+        room = max_bytes
+        for kind in lists:
+            for stimulus_id in getattr(self, kind):
+                cost = len(stimulus_id) + 3
+                if room < cost or len(lists[kind]) == max_items:
+                    parts.append(CatalogChanges(**{k: tuple(v) for k, v in lists.items()}))
+                    lists = {k: [] for k in lists}
+                    room = max_bytes
+                lists[kind].append(stimulus_id)
+                room -= cost
+        parts.append(CatalogChanges(**{k: tuple(v) for k, v in lists.items()}))
+        return tuple(parts)
+
     def summary(self) -> str:
         parts = [f"{len(ids)} {what} ({_ids(ids)})" for what, ids in
                  (("added", self.added), ("removed", self.removed), ("changed", self.changed),

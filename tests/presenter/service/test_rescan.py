@@ -282,3 +282,37 @@ def test_a_rescan_asked_for_while_one_runs_is_not_started_twice(folder: Path) ->
         assert isinstance(taken, ServedCatalog) and rescanner.take() is None and rescanner.start()
     finally:
         rescanner.close()
+
+
+class _ReadAgain:
+    """A rescanner whose next rescan has read `catalog` (the service takes it at the next refresh)."""
+
+    def __init__(self, catalog: ServedCatalog) -> None:
+        self.catalog: ServedCatalog | None = catalog
+
+    def start(self) -> bool:
+        return True
+
+    def take(self) -> ServedCatalog | None:
+        catalog, self.catalog = self.catalog, None
+        return catalog
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_rescan_whose_ids_take_70_kib_is_published_in_parts(pristine: Path) -> None:
+    entry = ManifestEntry(id="x", manifest="x.stim.toml")
+    ids = [f"new-{i:0>30}" for i in range(2100)]  # 2,100 ids of 34 characters: about 78 KB of JSON
+    items = {i: ServedStimulus(stimulus_id=i, frames=10, fps=50.0, stim_file="x.mkv", entry=entry) for i in ids}
+    service, transport = fake_service(ServedCatalog(pristine, {}))
+    service.rescanner = _ReadAgain(ServedCatalog(pristine, items))  # type: ignore[assignment]
+    try:
+        service.refresh()
+        parts = transport.of(msg.CatalogRescanned)
+        assert len(parts) >= 2 and [p.seq for p in parts] == list(range(len(parts)))
+        assert [i for p in parts for i in p.added] == ids  # every id, in order, none dropped
+        assert all(p.ok and p.stimuli == len(ids) for p in parts)
+        assert any(f"its ids are sent in {len(parts)} events" in e.message for e in transport.of(msg.LogEvent))
+    finally:
+        service.close()
