@@ -32,7 +32,7 @@ class Staging:
 
     def _temporary(self, target: Path, suffix: str) -> Path:
         if target.exists() and not self._overwrite:
-            raise ExportError(f"'{target}' exists: pass overwrite=True to replace it")
+            raise ExportError(f"'{target}' exists: replace it with --overwrite (overwrite=True from Python)")
         if any(staged_target == target for _, staged_target, _ in self._staged):
             raise ExportError(f"'{target}' is staged twice")
         try:

@@ -19,11 +19,22 @@ no reply and no event. The keys are ZeroMQ's own certificate files, made with `p
 `curve = "on"` asks for it on loopback too; `curve = "off"` turns it off even on a network (logged as
 a warning: any host can then drive the presenter). A missing key file or folder is an error naming
 the rig key and the file, before anything is bound.
+
+`allowed_keys` is read once, when the presenter starts: a key added to or removed from the folder
+counts only after a restart. Every refused handshake is logged at WARNING by `RefusalLog`, at most
+one line a second per key (`CURVE refused controller key fingerprint 3f2a9c01d4e5b6a7 (a key not in
+allowed_keys): 1 handshake` and then `... 480 handshakes in the last 1.0 s`), the fingerprint being
+the first 16 hex digits of the key's SHA-256, so a refused key can be found in the folder without
+printing the key.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import threading
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,11 +43,67 @@ import zmq.auth
 from presenter.rig import Rig
 from presenter.service.errors import ServiceError
 
-__all__ = ["CurveServer", "is_loopback", "server_keys"]
+__all__ = ["CurveServer", "KeyCheck", "RefusalLog", "fingerprint", "is_loopback", "server_keys"]
 
 log = logging.getLogger(__name__)
 
 _LOOPBACK_HOSTS = ("127.", "localhost", "[::1]", "::1")
+REFUSALS_EVERY_S = 1.0  # at most one log line a key in this time
+
+
+def fingerprint(z85_key: bytes) -> str:
+    """A short, stable name of a CURVE public key (z85 text): the first 16 hex digits of its SHA-256."""
+    return hashlib.sha256(z85_key).hexdigest()[:16]
+
+
+class RefusalLog:
+    """Refused handshakes, logged at WARNING once per key per `every_s` with the count since (a flood
+    gives a line a second, not a line a handshake)."""
+
+    def __init__(self, *, every_s: float = REFUSALS_EVERY_S, now: Callable[[], float] = time.monotonic) -> None:
+        self._every_s = every_s
+        self._now = now
+        self._lock = threading.Lock()
+        self._last: dict[str, float] = {}  # fingerprint -> when its last line was logged
+        self._unlogged: dict[str, int] = {}
+        self.refused = 0
+
+    def refused_key(self, z85_key: bytes) -> None:
+        name, now = fingerprint(z85_key), self._now()
+        with self._lock:
+            self.refused += 1
+            count = self._unlogged.get(name, 0) + 1
+            last = self._last.get(name)
+            if last is not None and now - last < self._every_s:
+                self._unlogged[name] = count
+                return
+            self._last[name], self._unlogged[name] = now, 0
+            if len(self._last) > 4096:  # a flood of fresh keys: forget the oldest
+                oldest = min(self._last, key=self._last.__getitem__)
+                del self._last[oldest], self._unlogged[oldest]
+        since = "" if last is None else f" in the last {now - last:.1f} s"
+        log.warning("CURVE refused controller key fingerprint %s (a key not in allowed_keys): %d handshake%s%s",
+                    name, count, "" if count == 1 else "s", since)  # fmt: skip
+
+
+class KeyCheck:
+    """ZeroMQ's authenticator asks `callback(domain, z85_key)` for every CURVE handshake (its
+    `configure_curve_callback`): a key of `allowed` passes, any other is refused and logged."""
+
+    def __init__(self, allowed: frozenset[bytes], refusals: RefusalLog | None = None) -> None:
+        self.allowed = allowed
+        self.refusals = refusals if refusals is not None else RefusalLog()
+
+    @classmethod
+    def from_folder(cls, folder: Path) -> KeyCheck:
+        """The public keys of the `NAME.key` files in `folder` (as `zmq.auth.load_certificates` reads them)."""
+        return cls(frozenset(zmq.auth.load_certificates(str(folder))))
+
+    def callback(self, domain: str, z85_key: bytes) -> bool:
+        if z85_key in self.allowed:
+            return True
+        self.refusals.refused_key(z85_key)
+        return False
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -54,7 +54,7 @@ from typing import Protocol
 import zmq
 from zmq.auth.thread import ThreadAuthenticator
 
-from presenter.service.curve import CurveServer
+from presenter.service.curve import CurveServer, KeyCheck
 from presenter.service.errors import ServiceError
 from presenter.service.memory import Trimmer
 from protocol.codec import MAX_MESSAGE_BYTES
@@ -190,7 +190,9 @@ class ZmqTransport:
             if curve is not None:
                 authenticator = ThreadAuthenticator(context)
                 authenticator.start()
-                authenticator.configure_curve(domain="*", location=str(curve.allowed_keys))
+                authenticator.configure_curve_callback(
+                    domain="*", credentials_provider=KeyCheck.from_folder(curve.allowed_keys)
+                )
                 for sock in (router, pub):
                     sock.curve_secretkey = curve.secret_key
                     sock.curve_publickey = curve.public_key

@@ -130,7 +130,9 @@ def test_adds_to_a_catalog_by_manifest_or_inline(tmp_path: Path) -> None:
 def test_overwrite_must_be_asked_for(tmp_path: Path) -> None:
     write_stimulus(tmp_path, "a", LEFT, RIGHT, fps=25)
     before = (tmp_path / "a.mkv").read_bytes()
-    with pytest.raises(ExportError, match=r"a\.mkv' exists: pass overwrite=True to replace it"):
+    with pytest.raises(
+        ExportError, match=r"a\.mkv' exists: replace it with --overwrite \(overwrite=True from Python\)"
+    ):
         write_stimulus(tmp_path, "a", RIGHT, LEFT, fps=25)
     assert (tmp_path / "a.mkv").read_bytes() == before
     write_stimulus(tmp_path, "a", RIGHT, LEFT, fps=25, overwrite=True)
