@@ -117,6 +117,8 @@ def test_rows_a_full_disk_refuses_wait_and_are_written_in_order_when_space_retur
     assert wait_written(log, 1)[0].delayed is None
     log.trial(with_id(completed, "t3"), stim_file="tp.mkv")  # nothing fits now
     (third,) = wait_written(log, 1)
+    # t3's row is handed back before its flips are tried: wait for them (t2's and t3's) before freeing space
+    until(lambda: log._flips.waiting_rows == 32, "kept t2's and t3's flips waiting")  # noqa: SLF001
     assert third.delayed is not None and third.level == "warning"
     assert third.delayed.startswith("trial 't3': its ses-d_events.tsv row is not on disk yet ([Errno 28]")
     assert "it waits in memory (1 row(s) in all) and is written when the disk takes it" in third.delayed
