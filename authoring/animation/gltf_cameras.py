@@ -7,13 +7,16 @@ viewer) renders the shot the calibrated cameras saw:
 - pose: the node's `matrix` is world_from_gltfcamera = world_from_cvcamera @ diag(1, -1, -1, 1). The
   calibration's camera frame is OpenCV's (x right, y down, z forward); a glTF camera looks down its -Z
   with +Y up. The world is the calibration's, the frame the animation's root pose is given in.
-- intrinsics: `yfov` = 2 atan(H / 2f) (f the focal length in pixels, H the image height),
-  `aspectRatio` = W / H, `znear` / `zfar` the clip range (default 0.01 m and 100 m: a hand at arm's
+- intrinsics: `yfov` = 2 atan(H / 2 fy) (fy the vertical focal length in pixels, H the image height),
+  `aspectRatio` = W * pixel_aspect / H, the shape the image is shown at (4/3 for a 768x288 PAL field,
+  whose pixels are twice as tall as wide: pixel_aspect = fy / fx = 1/2), so that glTF's horizontal
+  field of view 2 atan(aspectRatio tan(yfov / 2)) is the camera's, `znear` / `zfar` the clip range (default 0.01 m and 100 m: a hand at arm's
   length needs no more, and depth precision does not matter to a glTF importer).
 - what glTF cannot say: its cameras are centred, undistorted pinholes. The camera's `extras` keep
   everything else: `image_size` [W, H], `K` (3x3, rows), `principal_point` [cx, cy], `fov_deg`
-  (horizontal), `distortion` {k1, k2} (x_d = x (1 + k1 r^2 + k2 r^4) on the normalised coordinates
-  x / z, y / z of the OpenCV camera frame, before K),
+  (horizontal), `pixel_aspect` (fy / fx), `distortion` {k1, k2}, or all of OpenCV's k1 k2 p1 p2 k3 k4
+  k5 k6 where any of the others is set (OpenCV's model on the normalised coordinates x / z, y / z of the
+  OpenCV camera frame, before K; `authoring.geometry.projection`),
   `ndc_offset` [sx, sy] and the pixel `conventions`. The calibrated pinhole is the glTF projection with
   the offset added after the perspective divide: x_ndc += sx, y_ndc += sy, where
   sx = 2 (cx + 0.5) / W - 1 and sy = 1 - 2 (cy + 0.5) / H; pixel (u, v) = ((x_ndc + 1) W / 2 - 0.5,
@@ -102,7 +105,8 @@ def _extras(camera: Camera, source: str | None) -> dict[str, Any]:
         "K": camera.K.tolist(),
         "principal_point": [cx, cy],
         "fov_deg": camera.fov_deg,
-        "distortion": {"k1": camera.k1, "k2": camera.k2},
+        "pixel_aspect": camera.pixel_aspect,
+        "distortion": camera.distortion_json(),
         "ndc_offset": [2.0 * (cx + 0.5) / w - 1.0, 1.0 - 2.0 * (cy + 0.5) / h],
         "conventions": _CONVENTIONS,
     }
@@ -122,14 +126,13 @@ def add_cameras(doc: dict[str, Any], export: CameraExport) -> None:
         name = camera_node_name(eye)
         if name in taken:
             raise AnimationError(f"glTF cameras: the model already has a node named {name!r}; rename that node")
-        w, h = camera.image_size
         cameras.append(
             {
                 "name": eye,
                 "type": "perspective",
                 "perspective": {
-                    "yfov": 2.0 * math.atan(h / (2.0 * camera.focal_px)),
-                    "aspectRatio": w / h,
+                    "yfov": 2.0 * math.atan(camera.image_size[1] / (2.0 * camera.focal_y_px)),
+                    "aspectRatio": camera.display_aspect,
                     "znear": export.znear_m,
                     "zfar": export.zfar_m,
                 },

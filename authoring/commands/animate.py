@@ -308,12 +308,14 @@ With --left and --right (both or neither) the two calibrated cameras (CAMERA.jso
 calibrate` writes it) go into the file too, as glTF perspective cameras on nodes camera_left and
 camera_right, posed in the calibration's world (the frame of the animation's root pose; a glTF
 camera looks down its -Z with +Y up, the calibration's camera frame is x right, y down, z forward):
-yfov = 2 atan(H / 2f) from the focal length f and image height H in pixels, aspectRatio = W / H,
+yfov = 2 atan(H / 2 fy) from the vertical focal length fy and image height H in pixels,
+aspectRatio = W * pixel_aspect / H, the shape the image is shown at (pixel_aspect = fy / fx: 4/3 for a
+768x288 PAL field),
 znear / zfar = --znear-m / --zfar-m (default {DEFAULT_ZNEAR_M:g} m and {DEFAULT_ZFAR_M:g} m).
 
 glTF cameras are centred, undistorted pinholes: they cannot hold an off-centre principal point or
 lens distortion. Each camera's `extras` therefore keep image_size, K, principal_point, fov_deg,
-distortion {{k1, k2}} and ndc_offset [sx, sy]: the calibrated pinhole is the glTF projection with
+pixel_aspect, distortion {{k1, k2}} (all of OpenCV's eight where more are set) and ndc_offset [sx, sy]: the calibrated pinhole is the glTF projection with
 x_ndc += sx, y_ndc += sy after the perspective divide (a lens shift), and distortion acts on the
 normalised coordinates (x / z, y / z in the calibration's camera frame) before K. A renderer that
 ignores the extras renders a centred, undistorted camera of the same pose and field of view.

@@ -1,7 +1,7 @@
 """A joint least-squares problem over one or two cameras, unknown scene points and priors.
 
 The parameter vector is ``[camera 0 free params, camera 1 free params, scene points (M, 3) flat]``;
-each camera block is the free subset of the 11-entry vector of `authoring.geometry.parameter_vector` (rotation as
+each camera block is the free subset of the full parameter vector of `authoring.geometry.parameter_vector` (rotation as
 a rotation vector on the left of the start's rotation while solving, Euler angles for the covariance).
 Residuals, in pixels: every camera's object clicks (predicted - clicked, as eq. (1)), then, with two
 cameras, the clicks of the M scene points in both views (their 3D unknown, estimated with the cameras:
@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
 from authoring.geometry import projection as pj
-from authoring.geometry.parameter_vector import Problem
+from authoring.geometry.parameter_vector import ASPECT, N_PARAMS, Problem, radial
 from authoring.geometry.priors import CalibrationPriors, prior_residuals
 
 __all__ = ["Bundle", "BundleSolution"]
@@ -31,7 +31,7 @@ MAX_NFEV = 200
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BundleSolution:
-    """Full Euler-mode parameter vectors (11,) per camera, scene points (M, 3), and whether LM converged."""
+    """Full Euler-mode parameter vectors (N_PARAMS,) per camera, scene points (M, 3), and whether LM converged."""
 
     fulls: list[Array]
     scene_xyz: Array
@@ -87,7 +87,7 @@ class Bundle:
             full = fulls[k]
             xc = (scene - full[6:9]) @ prob.rotation(full).T
             f = pj.focal_from_fov(float(full[0]), prob.image_size[0])
-            _, j_xc, _ = pj.projection_jacobians(xc, f, full[1:3], float(full[9]), float(full[10]))
+            _, j_xc, _ = pj.projection_jacobians(xc, f, full[1:3], radial(full), float(full[ASPECT]))
             j_point = j_xc @ prob.rotation(full)  # (M, 2, 3)
             rows = np.arange(2 * m).reshape(m, 2)
             cols = n_cam_params + np.arange(3 * m).reshape(m, 3)
@@ -98,7 +98,9 @@ class Bundle:
         if len(r_pr):
             block = np.zeros((len(r_pr), len(theta)))
             for k, prob in enumerate(problems):
-                block[:, offsets[k] : offsets[k] + prob.n_free] = j_full[:, 11 * k : 11 * k + 11][:, prob.free]
+                block[:, offsets[k] : offsets[k] + prob.n_free] = j_full[:, N_PARAMS * k : N_PARAMS * (k + 1)][
+                    :, prob.free
+                ]
             blocks_r.append(r_pr)
             blocks_j.append(block)
         return np.concatenate(blocks_r), np.vstack(blocks_j)

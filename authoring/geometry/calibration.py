@@ -9,6 +9,10 @@ clicks and the projected object points):
   A planar object (allowed only with a fixed principal point) has no DLT; the fast path then runs LM
   from the paper's sphere of starts.
 
+The pixel aspect (fy / fx) is fixed, at 1 (square pixels) unless ``pixel_aspect`` says otherwise (1/2
+for one field of a PAL frame), or estimated with ``fit_pixel_aspect`` (then ``pixel_aspect`` is the
+start of the paper's path, and the fast path starts from the DLT's fy / fx).
+
 Both are deterministic: the same input gives bit-for-bit the same camera. The result carries the
 per-point residuals, the RMS, the parameter covariance ``s^2 (J^T J)^-1`` from the Jacobian at the
 minimum (``s^2`` the residual variance, ``SSR / (2N - p)``), the distinct local minima found, and
@@ -29,12 +33,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from authoring.errors import CalibrationError
 from authoring.geometry import checks
-from authoring.geometry.camera import Camera
+from authoring.geometry.camera import MAX_PIXEL_ASPECT, MIN_PIXEL_ASPECT, Camera
 from authoring.geometry.parameter_vector import (
+    ASPECT,
     DISPLAY_NAMES,
+    N_PARAMS,
     TO_DISPLAY,
     ParameterCovariance,
     Problem,
+    blank_params,
     camera_from_params,
 )
 from authoring.geometry.solvers import Fit, conjugate_gradient, levenberg_marquardt
@@ -63,7 +70,8 @@ RANK_TOLERANCE = 1e-8
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CalibrationOptions:
     """How to calibrate. ``n_starts``: the paper's starting points (used by the paper's method, and by the
-    fast path for planar objects); ``fov_guess_deg``: the starting field of view on the sphere."""
+    fast path for planar objects); ``fov_guess_deg``: the starting field of view on the sphere;
+    ``pixel_aspect``: fy / fx, fixed unless ``fit_pixel_aspect`` (then the paper's start)."""
 
     method: Method = "fast"
     fix_principal_point: bool = False
@@ -71,6 +79,8 @@ class CalibrationOptions:
     distortion: bool = False
     n_starts: int = 24
     fov_guess_deg: float = 50.0
+    pixel_aspect: float = 1.0
+    fit_pixel_aspect: bool = False
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -79,6 +89,11 @@ class CalibrationOptions:
             raise CalibrationError(f"calibration n_starts = {self.n_starts!r}: expected 1 to 10000")
         if not 1.0 <= self.fov_guess_deg <= 170.0:
             raise CalibrationError(f"calibration fov_guess_deg = {self.fov_guess_deg!r}: expected 1 to 170")
+        if not (math.isfinite(self.pixel_aspect) and MIN_PIXEL_ASPECT <= self.pixel_aspect <= MAX_PIXEL_ASPECT):
+            raise CalibrationError(
+                f"calibration pixel_aspect = {self.pixel_aspect!r}: expected fy / fx in "
+                f"[{MIN_PIXEL_ASPECT:g}, {MAX_PIXEL_ASPECT:g}] (1 = square pixels, 0.5 = one PAL field)"
+            )
         pp = self.principal_point
         if pp is not None and (len(pp) != 2 or not all(math.isfinite(c) for c in pp)):
             raise CalibrationError(f"calibration principal_point = {pp!r}: expected two finite pixel coordinates")
@@ -210,27 +225,31 @@ def calibrate(
     size = checks.check_image_size(image_size)
     pts, pix = checks.check_matches(xyz, uv, size, planar_ok=opts.fix_principal_point)
     n = len(pts)
-    free = np.ones(11, dtype=bool)
+    free = np.ones(N_PARAMS, dtype=bool)
     free[9:11] = opts.distortion
+    free[ASPECT] = opts.fit_pixel_aspect
     centre_px = np.array([(size[0] - 1) / 2.0, (size[1] - 1) / 2.0])
     pp0 = centre_px if opts.principal_point is None else np.asarray(opts.principal_point, dtype=float)
     if opts.fix_principal_point:
         free[1:3] = False
-    problem = Problem(xyz=pts, uv=pix, image_size=size, free=free, fixed=np.zeros(11))
+    problem = Problem(xyz=pts, uv=pix, image_size=size, free=free, fixed=blank_params(opts.pixel_aspect))
     fov0 = math.radians(opts.fov_guess_deg)
     fits: list[Fit] = []
     if opts.method == "paper":
-        for i, start in enumerate(sphere_starts(pts, pix, size, opts.n_starts, fov0, pp0)):
+        for i, start in enumerate(sphere_starts(pts, pix, size, opts.n_starts, fov0, pp0, opts.pixel_aspect)):
             fit = conjugate_gradient(problem, start, i)
             if fit is not None:
                 fits.append(fit)
     else:
-        dlt = None if checks.is_planar(pts) else dlt_start(pts, pix, size, pp0 if opts.fix_principal_point else None)
+        pp_fixed = pp0 if opts.fix_principal_point else None
+        aspect_fixed = None if opts.fit_pixel_aspect else opts.pixel_aspect
+        dlt = None if checks.is_planar(pts) else dlt_start(pts, pix, size, pp_fixed, aspect_fixed)
         fit = levenberg_marquardt(problem, dlt, 0) if dlt is not None else None
         if fit is not None:
             fits.append(fit)
         else:
-            for i, start in enumerate(sphere_starts(pts, pix, size, opts.n_starts, fov0, pp0), start=1):
+            starts = sphere_starts(pts, pix, size, opts.n_starts, fov0, pp0, opts.pixel_aspect)
+            for i, start in enumerate(starts, start=1):
                 fit = levenberg_marquardt(problem, start, i)
                 if fit is not None:
                     fits.append(fit)

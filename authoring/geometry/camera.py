@@ -3,7 +3,9 @@
 The paper (section 4.1) parametrises a camera by its projection ``P(theta, xs, ys, xc, yc)``
 (horizontal field of view, image size in pixels, principal point) and its viewing transform
 ``V(rx, ry, rz, tx, ty, tz)`` (Euler angles and camera position). `Camera` stores exactly those,
-plus optional radial distortion k1, k2 (off by default), and derives everything else:
+plus the pixel aspect (``fy = fx * pixel_aspect``; 1, square pixels, by default; 1/2 for one field of
+a PAL frame) and OpenCV's distortion coefficients k1, k2, p1, p2, k3, k4, k5, k6 (all 0 by default; the
+model is `authoring.geometry.projection`'s), and derives everything else:
 
 - ``K`` (3, 3), ``R`` (3, 3, world to camera) and ``t`` (3,) with ``X_c = R X + t``; ``P = K [R | t]``;
 - the OpenGL view matrix that renders through the same camera (`Camera.opengl_view`; the projection,
@@ -27,12 +29,16 @@ from scipy.spatial.transform import Rotation
 from authoring.errors import CalibrationError
 from authoring.geometry import projection as pj
 
-__all__ = ["Camera"]
+__all__ = ["MAX_PIXEL_ASPECT", "MIN_PIXEL_ASPECT", "Camera"]
 
 Array = NDArray[np.float64]
 
-# A K matrix read from elsewhere must have square pixels and no skew to this relative tolerance.
+# A K matrix read from elsewhere must have no skew to this relative tolerance.
 _K_TOLERANCE = 1e-3
+# The pixel aspect fy / fx a camera may have: PAL and NTSC fields are 1/2 (or near it), anamorphic
+# lenses 4/3 or 2; beyond these bounds a K matrix is a mistake, not a camera.
+MIN_PIXEL_ASPECT = 0.1
+MAX_PIXEL_ASPECT = 10.0
 
 
 def _finite_tuple(name: str, value: ArrayLike, size: int) -> tuple[float, ...]:
@@ -48,11 +54,12 @@ def _triple(v: Array) -> tuple[float, float, float]:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Camera:
-    """A calibrated camera: the paper's parameters plus optional radial distortion.
+    """A calibrated camera: the paper's parameters plus pixel aspect and optional distortion.
 
     ``image_size`` is (W, H) in pixels; ``fov_deg`` the horizontal field of view; ``principal_point``
     (cx, cy) in pixels; ``euler_deg`` (rx, ry, rz) the orientation; ``position`` the camera centre in
-    world metres; ``k1``, ``k2`` the radial distortion (0 = a pure pinhole).
+    world metres; ``pixel_aspect`` fy / fx (a pixel's width over its height: 1/2 for pixels twice as tall
+    as wide); ``k1`` ... ``k6``, ``p1``, ``p2`` OpenCV's distortion coefficients (0 = a pure pinhole).
     """
 
     image_size: tuple[int, int]
@@ -60,8 +67,15 @@ class Camera:
     principal_point: tuple[float, float]
     euler_deg: tuple[float, float, float]
     position: tuple[float, float, float]
+    pixel_aspect: float = 1.0
     k1: float = 0.0
     k2: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+    k3: float = 0.0
+    k4: float = 0.0
+    k5: float = 0.0
+    k6: float = 0.0
 
     def __post_init__(self) -> None:
         w, h = self.image_size
@@ -74,7 +88,14 @@ class Camera:
         object.__setattr__(self, "principal_point", _finite_tuple("principal_point", self.principal_point, 2))
         object.__setattr__(self, "euler_deg", _finite_tuple("euler_deg", self.euler_deg, 3))
         object.__setattr__(self, "position", _finite_tuple("position", self.position, 3))
-        for name in ("k1", "k2"):
+        aspect = self.pixel_aspect
+        if not (math.isfinite(aspect) and MIN_PIXEL_ASPECT <= aspect <= MAX_PIXEL_ASPECT):
+            raise CalibrationError(
+                f"camera pixel_aspect = {aspect!r}: expected fy / fx in [{MIN_PIXEL_ASPECT:g}, {MAX_PIXEL_ASPECT:g}]"
+                " (1 = square pixels, 0.5 = one PAL field)"
+            )
+        object.__setattr__(self, "pixel_aspect", float(aspect))
+        for name in pj.DISTORTION_NAMES:
             value = getattr(self, name)
             if not math.isfinite(value):
                 raise CalibrationError(f"camera {name} = {value!r}: expected a finite number")
@@ -83,15 +104,36 @@ class Camera:
     # ---- derived parameters -------------------------------------------------------------------
     @property
     def focal_px(self) -> float:
-        """Focal length in pixels (square pixels)."""
+        """Horizontal focal length fx in pixels (from the horizontal field of view)."""
         return pj.focal_from_fov(math.radians(self.fov_deg), self.image_size[0])
+
+    @property
+    def focal_y_px(self) -> float:
+        """Vertical focal length fy = fx * pixel_aspect in pixels."""
+        return self.focal_px * self.pixel_aspect
+
+    @property
+    def focal_xy_px(self) -> Array:
+        """(fx, fy) in pixels (2,): normalised coordinates times this, plus the principal point, are pixels."""
+        return np.array([self.focal_px, self.focal_y_px])
+
+    @property
+    def distortion(self) -> Array:
+        """OpenCV's distortion vector (8,): k1, k2, p1, p2, k3, k4, k5, k6."""
+        return np.array([getattr(self, name) for name in pj.DISTORTION_NAMES])
+
+    @property
+    def display_aspect(self) -> float:
+        """The shape the image is seen at, width over height: W * pixel_aspect / H (4/3 for a PAL field)."""
+        w, h = self.image_size
+        return w * self.pixel_aspect / h
 
     @property
     def K(self) -> Array:  # noqa: N802 - the standard name
         """Intrinsic matrix (3, 3)."""
-        f = self.focal_px
+        fx, fy = self.focal_xy_px
         cx, cy = self.principal_point
-        return np.array([[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]])
+        return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
 
     @property
     def R(self) -> Array:  # noqa: N802 - the standard name
@@ -110,7 +152,7 @@ class Camera:
 
     @property
     def has_distortion(self) -> bool:
-        return bool(self.k1 or self.k2)
+        return bool(np.any(self.distortion))
 
     # ---- projection ---------------------------------------------------------------------------
     def to_camera_frame(self, xyz: ArrayLike) -> Array:
@@ -125,17 +167,25 @@ class Camera:
     def project(self, xyz: ArrayLike) -> Array:
         """World points (N, 3) metres -> pixels (N, 2), distortion included."""
         return pj.project_camera_points(
-            self.to_camera_frame(xyz), self.focal_px, np.asarray(self.principal_point), self.k1, self.k2
+            self.to_camera_frame(xyz),
+            self.focal_px,
+            np.asarray(self.principal_point),
+            self.distortion,
+            self.pixel_aspect,
         )
+
+    def normalised(self, uv: ArrayLike) -> Array:
+        """Measured pixels (N, 2) -> undistorted normalised coordinates (N, 2): x / z, y / z of their rays."""
+        pts = np.asarray(uv, dtype=float).reshape(-1, 2)
+        xd = (pts - np.asarray(self.principal_point)) / self.focal_xy_px
+        return pj.undistort_normalised(xd, self.distortion)
 
     def undistort_pixels(self, uv: ArrayLike) -> Array:
         """Measured pixels (N, 2) -> the pixels an undistorted pinhole with the same K would give."""
         pts = np.asarray(uv, dtype=float).reshape(-1, 2)
         if not self.has_distortion:
             return pts.copy()
-        pp = np.asarray(self.principal_point)
-        xn = pj.undistort_normalised((pts - pp) / self.focal_px, self.k1, self.k2)
-        return np.asarray(xn * self.focal_px + pp, dtype=float)
+        return np.asarray(self.normalised(pts) * self.focal_xy_px + np.asarray(self.principal_point), dtype=float)
 
     # ---- other representations ----------------------------------------------------------------
     @classmethod
@@ -146,13 +196,13 @@ class Camera:
         t: ArrayLike,
         *,
         image_size: tuple[int, int],
-        k1: float = 0.0,
-        k2: float = 0.0,
+        distortion: ArrayLike = (),
     ) -> Camera:
-        """A camera from K (3, 3), R (3, 3, world to camera) and t (3,).
+        """A camera from K (3, 3), R (3, 3, world to camera), t (3,) and OpenCV's distortion vector
+        (k1, k2, p1, p2, k3, k4, k5, k6 or a leading part of it; empty = none).
 
-        K must have square pixels and no skew (to 0.1 %), R must be a rotation; otherwise the model
-        cannot represent the camera and `CalibrationError` says so.
+        K must have no skew (to 0.1 % of fx) and fy / fx within the pixel aspects a camera has; R must
+        be a rotation; otherwise the model cannot represent the camera and `CalibrationError` says so.
         """
         k = np.asarray(K, dtype=float)
         r = np.asarray(R, dtype=float)
@@ -164,10 +214,10 @@ class Camera:
         if not (np.all(np.isfinite(k)) and np.all(np.isfinite(r)) and np.all(np.isfinite(tv))):
             raise CalibrationError("camera from K, R, t: expected finite numbers")
         fx, fy, skew = k[0, 0], k[1, 1], k[0, 1]
-        if fx <= 0 or abs(fx - fy) > _K_TOLERANCE * fx or abs(skew) > _K_TOLERANCE * fx:
+        if not (fx > 0 and MIN_PIXEL_ASPECT * fx <= fy <= MAX_PIXEL_ASPECT * fx) or abs(skew) > _K_TOLERANCE * fx:
             raise CalibrationError(
-                f"camera from K: fx = {fx:g}, fy = {fy:g}, skew = {skew:g}: the model needs square pixels "
-                f"(fx = fy > 0) and no skew, to {_K_TOLERANCE:.1%}"
+                f"camera from K: fx = {fx:g}, fy = {fy:g}, skew = {skew:g}: the model needs fx > 0, fy / fx in "
+                f"[{MIN_PIXEL_ASPECT:g}, {MAX_PIXEL_ASPECT:g}] (the pixel aspect) and no skew, to {_K_TOLERANCE:.1%} of fx"
             )
         if np.abs(k[2] - [0.0, 0.0, 1.0]).max() > 1e-9 or abs(k[1, 0]) > 1e-9:
             raise CalibrationError(
@@ -175,15 +225,18 @@ class Camera:
             )
         if np.abs(r @ r.T - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
             raise CalibrationError("camera from R: expected a rotation matrix (orthonormal, det +1)")
-        f = 0.5 * (fx + fy)
+        try:
+            coefficients = pj.distortion_vector(distortion)
+        except ValueError as exc:
+            raise CalibrationError(f"camera {exc}") from exc
         return cls(
             image_size=image_size,
-            fov_deg=math.degrees(pj.fov_from_focal(f, int(image_size[0]))),
+            fov_deg=math.degrees(pj.fov_from_focal(fx, int(image_size[0]))),
             principal_point=(float(k[0, 2]), float(k[1, 2])),
             euler_deg=_triple(np.degrees(pj.euler_from_rotation(r))),
             position=_triple(-r.T @ tv),
-            k1=k1,
-            k2=k2,
+            pixel_aspect=float(fy / fx),
+            **dict(zip(pj.DISTORTION_NAMES, (float(c) for c in coefficients), strict=True)),
         )
 
     @classmethod
@@ -196,6 +249,7 @@ class Camera:
         image_size: tuple[int, int],
         fov_deg: float,
         principal_point: tuple[float, float] | None = None,
+        pixel_aspect: float = 1.0,
         k1: float = 0.0,
         k2: float = 0.0,
     ) -> Camera:
@@ -217,7 +271,8 @@ class Camera:
         return cls(
             image_size=image_size, fov_deg=fov_deg,
             principal_point=principal_point or ((w - 1) / 2.0, (h - 1) / 2.0),
-            euler_deg=_triple(np.degrees(pj.euler_from_rotation(rotation))), position=_triple(pos), k1=k1, k2=k2,
+            euler_deg=_triple(np.degrees(pj.euler_from_rotation(rotation))), position=_triple(pos),
+            pixel_aspect=pixel_aspect, k1=k1, k2=k2,
         )  # fmt: skip
 
     def opengl_view(self) -> Array:
@@ -232,15 +287,23 @@ class Camera:
         return np.asarray(np.diag([1.0, -1.0, -1.0, 1.0]) @ view, dtype=float)
 
     def to_opencv(self) -> dict[str, Array]:
-        """OpenCV's representation: ``camera_matrix`` (3, 3), ``dist_coeffs`` (5,) as (k1, k2, p1, p2, k3),
-        ``rvec`` (3,) Rodrigues vector and ``tvec`` (3,), both world to camera."""
+        """OpenCV's representation: ``camera_matrix`` (3, 3), ``dist_coeffs`` (k1, k2, p1, p2, k3), or all
+        8 coefficients where k4, k5 or k6 is set, ``rvec`` (3,) Rodrigues vector and ``tvec`` (3,), both
+        world to camera."""
         rvec = Rotation.from_matrix(self.R).as_rotvec()
+        dist = self.distortion
         return {
             "camera_matrix": self.K,
-            "dist_coeffs": np.array([self.k1, self.k2, 0.0, 0.0, 0.0]),
+            "dist_coeffs": dist if np.any(dist[5:]) else dist[:5],
             "rvec": rvec,
             "tvec": self.t,
         }
+
+    def distortion_json(self) -> dict[str, float]:
+        """CAMERA.json's ``distortion``: {k1, k2}, plus every other coefficient where any is set."""
+        if not np.any(self.distortion[2:]):
+            return {"k1": self.k1, "k2": self.k2}
+        return {name: float(getattr(self, name)) for name in pj.DISTORTION_NAMES}
 
     def to_json(self) -> dict[str, Any]:
         """The model fields and their K, R, t form, as plain JSON values."""
@@ -251,7 +314,8 @@ class Camera:
             "principal_point": list(self.principal_point),
             "euler_deg": list(self.euler_deg),
             "position": list(self.position),
-            "distortion": {"k1": self.k1, "k2": self.k2},
+            "pixel_aspect": self.pixel_aspect,
+            "distortion": self.distortion_json(),
             "K": self.K.tolist(),
             "R": self.R.tolist(),
             "t": self.t.tolist(),
@@ -259,6 +323,7 @@ class Camera:
             "conventions": (
                 "metres and pixels; image origin top-left, u right, v down, (0,0) = centre of the top-left "
                 "pixel; X_cam = R X_world + t, camera x right, y down, z forward; "
-                "world_from_camera = Rz(rz) Ry(ry) Rx(rx); fov_deg horizontal"
+                "world_from_camera = Rz(rz) Ry(ry) Rx(rx); fov_deg horizontal; fy = fx * pixel_aspect; "
+                "distortion is OpenCV's (k1 k2 p1 p2 k3 k4 k5 k6)"
             ),
         }

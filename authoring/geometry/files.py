@@ -4,9 +4,11 @@ Formats (metres and pixels; image origin top-left, v down):
 
 - POINTS.json: ``{"image_size": [W, H], "points": [{"xyz": [x, y, z], "uv": [u, v]}, ...]}``
 - CAMERA.json: the camera (`Camera.to_json`: image_size, fov_deg, principal_point, euler_deg, position,
-  distortion, K, R, t, opencv) plus, after calibration, its report (`Calibration.report_json`: rms_px,
+  pixel_aspect (fy / fx; 1 where absent), distortion, K, R, t, opencv) plus, after calibration, its report (`Calibration.report_json`: rms_px,
   residuals_px, uncertainty, covariance, ...). Reading uses the paper's parameters when present (and
-  checks that K, R, t agree with them), otherwise K, R, t and image_size.
+  checks that K, R, t agree with them), otherwise K, R, t and image_size (fy / fx of K is the pixel
+  aspect). ``distortion`` is OpenCV's vector (k1, k2, p1, p2[, k3[, k4, k5, k6]]: 4, 5 or 8 numbers) or
+  an object of those names ({"k1": ..., "k2": ...}; absent ones are 0).
 - MATCHES.json: ``{"matches": [{"left": [u, v], "right": [u, v]}, ...]}``
 - XYZ.json: ``{"points": [{"xyz": [x, y, z], "reprojection_px": [el, er]}, ...]}``
 
@@ -28,9 +30,11 @@ from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
 from authoring.geometry.parameter_vector import DISPLAY_NAMES, ParameterCovariance
+from authoring.geometry.projection import DISTORTION_NAMES
 from protocol.schema_files import load_json, show_value
 
 __all__ = [
+    "OPENCV_DISTORTION_LENGTHS",
     "camera_from_json",
     "covariance_from_json",
     "read_camera",
@@ -46,6 +50,9 @@ Array = NDArray[np.float64]
 
 # K, R, t written next to the paper's parameters must agree with them to this tolerance.
 _AGREE = 1e-6
+# The lengths of OpenCV's distortion vector this model holds (OpenCV's 12- and 14-coefficient thin-prism
+# and tilt models it does not).
+OPENCV_DISTORTION_LENGTHS = (4, 5, 8)
 
 
 def read_json(path: str | os.PathLike[str], what: str) -> Any:
@@ -151,44 +158,68 @@ def read_matches(path: str | os.PathLike[str]) -> tuple[Array, Array]:
     return left, right
 
 
+def _distortion(obj: dict[str, Any], where: str) -> dict[str, float]:
+    """CAMERA.json's ``distortion``: OpenCV's vector (4, 5 or 8 numbers: k1 k2 p1 p2 [k3 [k4 k5 k6]]) or an
+    object of named coefficients (the older {"k1", "k2"} among them); missing coefficients are 0."""
+    distortion = obj.get("distortion", {})
+    allowed = "OpenCV's vector [k1, k2, p1, p2, k3] (4, 5 or 8 numbers, k4 k5 k6 last) or {'k1': ..., 'k2': ...}"
+    if isinstance(distortion, list):
+        if len(distortion) not in OPENCV_DISTORTION_LENGTHS:
+            raise CalibrationError(f"{where}: distortion has {len(distortion)} numbers: expected {allowed}")
+        values = _array(obj, "distortion", (len(distortion),), where)
+        named = dict(zip(DISTORTION_NAMES, values.tolist(), strict=False))
+    elif isinstance(distortion, dict) and not set(distortion) - set(DISTORTION_NAMES):
+        named = {name: float(_array(distortion, name, (), f"{where} distortion")) for name in distortion}
+    else:
+        raise CalibrationError(f"{where}: distortion = {show_value(distortion)}: expected {allowed}")
+    for name, value in named.items():
+        if not np.isfinite(value):
+            raise CalibrationError(f"{where}: distortion {name} = {value!r}: expected a finite number")
+    return named
+
+
 def camera_from_json(obj: Any, where: str) -> Camera:
     """A `Camera` from a CAMERA.json object (see the module docstring)."""
     if not isinstance(obj, dict) or "image_size" not in obj:
         raise CalibrationError(f"{where}: missing 'image_size' ([W, H] in pixels)")
     size = check_image_size(obj["image_size"], where)
-    distortion = obj.get("distortion", {})
-    if not isinstance(distortion, dict) or set(distortion) - {"k1", "k2"}:
-        raise CalibrationError(f"{where}: distortion = {distortion!r}: expected {{'k1': ..., 'k2': ...}}")
-    k1, k2 = float(distortion.get("k1", 0.0)), float(distortion.get("k2", 0.0))
+    distortion = _distortion(obj, where)
     paper_keys = ("fov_deg", "principal_point", "euler_deg", "position")
     if all(key in obj for key in paper_keys):
+        aspect = float(_array(obj, "pixel_aspect", (), where)) if "pixel_aspect" in obj else 1.0
         camera = Camera(
             image_size=size,
             fov_deg=float(_array(obj, "fov_deg", (), where)),
             principal_point=tuple(_array(obj, "principal_point", (2,), where)),
             euler_deg=tuple(_array(obj, "euler_deg", (3,), where)),
             position=tuple(_array(obj, "position", (3,), where)),
-            k1=k1,
-            k2=k2,
+            pixel_aspect=aspect,
+            **distortion,
         )
         for key, value in (("K", camera.K), ("R", camera.R), ("t", camera.t)):
             if key in obj:
                 given = _array(obj, key, value.shape, where)
                 if np.abs(given - value).max() > _AGREE * max(1.0, float(np.abs(value).max())):
                     raise CalibrationError(
-                        f"{where}: {key} = {given.tolist()} disagrees with fov_deg, principal_point, euler_deg "
-                        f"and position (which give {np.round(value, 9).tolist()}): remove one or make them agree"
+                        f"{where}: {key} = {given.tolist()} disagrees with fov_deg, principal_point, euler_deg, "
+                        f"pixel_aspect and position (which give {np.round(value, 9).tolist()}): remove one or make "
+                        "them agree"
                     )
         return camera
     if all(key in obj for key in ("K", "R", "t")):
-        return Camera.from_krt(
+        camera = Camera.from_krt(
             _array(obj, "K", (3, 3), where),
             _array(obj, "R", (3, 3), where),
             _array(obj, "t", (3,), where),
             image_size=size,
-            k1=k1,
-            k2=k2,
+            distortion=[distortion.get(name, 0.0) for name in DISTORTION_NAMES],
         )
+        if "pixel_aspect" in obj and abs(float(_array(obj, "pixel_aspect", (), where)) - camera.pixel_aspect) > _AGREE:
+            raise CalibrationError(
+                f"{where}: pixel_aspect = {obj['pixel_aspect']!r} disagrees with K's fy / fx = "
+                f"{camera.pixel_aspect:.9g}: remove one or make them agree"
+            )
+        return camera
     raise CalibrationError(f"{where}: expected either {', '.join(paper_keys)} or K, R, t (with image_size)")
 
 

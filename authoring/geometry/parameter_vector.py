@@ -1,13 +1,19 @@
 """The calibration problem as a parameter vector, residuals and an analytic Jacobian.
 
-The full parameter vector has 11 entries, in the paper's order (section 4.1) plus distortion::
+The full parameter vector has 12 entries (`N_PARAMS`), in the paper's order (section 4.1) plus
+distortion and the pixel aspect::
 
     0 fov (rad)   1 cx (px)   2 cy (px)   3..5 rotation   6..8 camera position (m)   9 k1   10 k2
+    11 pixel aspect (fy / fx)
+
+The other distortion coefficients of `Camera` (p1, p2, k3 ... k6) are not calibrated: a camera
+calibrated here has them 0 (a camera imported from OpenCV keeps its own, see `authoring.geometry.opencv`).
 
 Rotation is either the paper's Euler angles (rad; `authoring.geometry.projection` convention), used by
 the paper's conjugate-gradient search and for reporting uncertainty, or a rotation vector ``w`` applied
 on the left of a reference rotation, ``R = exp(w^) R0``, used by Levenberg-Marquardt because it has no
-gimbal lock. Fixed parameters (principal point, distortion) are masked out of the free vector.
+gimbal lock. Fixed parameters (principal point, distortion, pixel aspect) are masked out of the free
+vector, and hold their values in ``Problem.fixed`` (`blank_params` has the square-pixel aspect 1).
 
 Residuals are ``predicted - clicked`` pixels, flattened to (2N,) as (u0, v0, u1, v1, ...); the cost is
 eq. (1) of the paper, their sum of squares.
@@ -26,20 +32,26 @@ from authoring.geometry import projection as pj
 from authoring.geometry.camera import Camera
 
 __all__ = [
+    "ASPECT",
     "DISPLAY_NAMES",
     "FULL_NAMES",
+    "N_PARAMS",
     "TO_DISPLAY",
+    "blank_params",
     "ParameterCovariance",
     "Problem",
     "RotationMode",
     "camera_from_params",
     "params_from_camera",
+    "radial",
 ]
 
 Array = NDArray[np.float64]
 RotationMode = Literal["euler", "rotvec"]
 
-FULL_NAMES: tuple[str, ...] = ("fov", "cx", "cy", "rx", "ry", "rz", "x", "y", "z", "k1", "k2")
+FULL_NAMES: tuple[str, ...] = ("fov", "cx", "cy", "rx", "ry", "rz", "x", "y", "z", "k1", "k2", "aspect")
+N_PARAMS = len(FULL_NAMES)
+ASPECT = FULL_NAMES.index("aspect")
 # The same parameters in display units (radians shown in degrees), as reports and files name them.
 DISPLAY_NAMES: tuple[str, ...] = (
     "fov_deg",
@@ -53,8 +65,21 @@ DISPLAY_NAMES: tuple[str, ...] = (
     "z_m",
     "k1",
     "k2",
+    "pixel_aspect",
 )
-TO_DISPLAY = np.array([180.0 / math.pi, 1, 1, 180.0 / math.pi, 180.0 / math.pi, 180.0 / math.pi, 1, 1, 1, 1, 1])
+TO_DISPLAY = np.array([180.0 / math.pi, 1, 1, 180.0 / math.pi, 180.0 / math.pi, 180.0 / math.pi, 1, 1, 1, 1, 1, 1])
+
+
+def blank_params(aspect: float = 1.0) -> Array:
+    """A full parameter vector of zeros but for the pixel aspect (the fixed values of a new `Problem`)."""
+    full = np.zeros(N_PARAMS)
+    full[ASPECT] = aspect
+    return full
+
+
+def radial(full: Array) -> Array:
+    """The distortion vector (8,) of a full parameter vector: its k1, k2, the rest 0."""
+    return pj.distortion_vector(full[9:11])
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -65,7 +90,7 @@ class ParameterCovariance:
     matrix: NDArray[np.float64]
 
     def indices(self) -> NDArray[np.intp]:
-        """Positions of ``names`` in the full 11-parameter vector."""
+        """Positions of ``names`` in the full parameter vector."""
         return np.array([DISPLAY_NAMES.index(name) for name in self.names], dtype=np.intp)
 
     def internal(self) -> NDArray[np.float64]:
@@ -75,7 +100,7 @@ class ParameterCovariance:
 
 
 def params_from_camera(camera: Camera) -> Array:
-    """The full Euler-mode parameter vector (11,) of a camera."""
+    """The full Euler-mode parameter vector (`N_PARAMS`,) of a camera."""
     return np.array(
         [
             math.radians(camera.fov_deg),
@@ -84,12 +109,13 @@ def params_from_camera(camera: Camera) -> Array:
             *camera.position,
             camera.k1,
             camera.k2,
+            camera.pixel_aspect,
         ]
     )
 
 
 def camera_from_params(full: Array, image_size: tuple[int, int]) -> Camera:
-    """A camera from a full Euler-mode parameter vector (11,)."""
+    """A camera from a full Euler-mode parameter vector (`N_PARAMS`,)."""
     return Camera(
         image_size=image_size,
         fov_deg=math.degrees(float(full[0])),
@@ -98,6 +124,7 @@ def camera_from_params(full: Array, image_size: tuple[int, int]) -> Camera:
         position=(float(full[6]), float(full[7]), float(full[8])),
         k1=float(full[9]),
         k2=float(full[10]),
+        pixel_aspect=float(full[ASPECT]),
     )
 
 
@@ -142,7 +169,7 @@ class Problem:
     def residuals(self, theta: Array) -> Array:
         full = self.full(theta)
         f = pj.focal_from_fov(float(full[0]), self.image_size[0])
-        uv = pj.project_camera_points(self.camera_points(full), f, full[1:3], float(full[9]), float(full[10]))
+        uv = pj.project_camera_points(self.camera_points(full), f, full[1:3], radial(full), float(full[ASPECT]))
         return np.asarray((uv - self.uv).reshape(-1), dtype=float)
 
     def residuals_and_jacobian(self, theta: Array) -> tuple[Array, Array]:
@@ -169,9 +196,9 @@ class Problem:
         xc = d @ rot.T
         if check and not np.all(xc[:, 2] > 0.0):
             return None
-        uv, j_xyz, j_int = pj.projection_jacobians(xc, f, full[1:3], float(full[9]), float(full[10]))
+        uv, j_xyz, j_int = pj.projection_jacobians(xc, f, full[1:3], radial(full), float(full[ASPECT]))
         n = xc.shape[0]
-        jac = np.empty((n, 2, 11))
+        jac = np.empty((n, 2, N_PARAMS))
         jac[:, :, 0] = j_int[:, :, 0] * (-width / (4.0 * math.sin(fov / 2.0) ** 2))
         jac[:, :, 1:3] = j_int[:, :, 1:3]
         if self.mode == "euler":
@@ -182,7 +209,8 @@ class Problem:
             jac[:, :, 3:6] = j_xyz @ (-pj.skew(xc) @ jl)
         jac[:, :, 6:9] = j_xyz @ (-rot)
         jac[:, :, 9:11] = j_int[:, :, 3:5]
-        return np.asarray((uv - self.uv).reshape(-1), dtype=float), jac.reshape(2 * n, 11)[:, self.free]
+        jac[:, :, ASPECT] = j_int[:, :, 5]
+        return np.asarray((uv - self.uv).reshape(-1), dtype=float), jac.reshape(2 * n, N_PARAMS)[:, self.free]
 
     def euler_full(self, theta: Array) -> Array:
         """The full parameter vector with its rotation expressed as Euler angles."""

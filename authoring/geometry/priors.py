@@ -18,7 +18,7 @@ the least-squares cost, weighted so that it counts as much as the stated sigma s
 Noise model: clicks are independent, isotropic Gaussian with standard deviation ``click_noise_px``;
 a prior residual is ``(value - prior) * click_noise_px / sigma``, so that in the pixel cost (eq. (1)
 plus these rows) one prior counts as a measurement with the stated sigma. All residuals are linear or
-nearly so; their Jacobians are analytic, over the full 11-entry parameter vectors of
+nearly so; their Jacobians are analytic, over the full parameter vectors of
 `authoring.geometry.parameter_vector`.
 """
 
@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from authoring.errors import CalibrationError
 from authoring.geometry import projection as pj
+from authoring.geometry.parameter_vector import N_PARAMS
 
 __all__ = ["CalibrationPriors", "prior_residuals"]
 
@@ -97,7 +98,7 @@ class CalibrationPriors:
 def prior_residuals(
     priors: CalibrationPriors, fulls: list[Array], image_sizes: list[tuple[int, int]]
 ) -> tuple[Array, Array]:
-    """Prior residuals (k,) and their Jacobian (k, 11 * len(fulls)) over the cameras' full parameter
+    """Prior residuals (k,) and their Jacobian (k, N_PARAMS * len(fulls)) over the cameras' full parameter
     vectors (fov, cx, cy and position are the same in the Euler and rotation-vector modes)."""
     n_cam = len(fulls)
     rows: list[Array] = []
@@ -112,8 +113,8 @@ def prior_residuals(
                 else np.asarray(priors.principal_point, dtype=float)
             )
             rows.append(w * (full[1:3] - pp0))
-            block = np.zeros((2, 11 * n_cam))
-            block[0, 11 * k + 1] = block[1, 11 * k + 2] = w
+            block = np.zeros((2, N_PARAMS * n_cam))
+            block[0, N_PARAMS * k + 1] = block[1, N_PARAMS * k + 2] = w
             jac.append(block)
     if n_cam == 2 and priors.baseline_m is not None and priors.baseline_sigma_m is not None:
         w = s / priors.baseline_sigma_m
@@ -121,8 +122,8 @@ def prior_residuals(
         length = float(np.linalg.norm(d))
         unit = d / length if length > 0 else np.zeros(3)
         rows.append(np.array([w * (length - priors.baseline_m)]))
-        block = np.zeros((1, 22))
-        block[0, 6:9], block[0, 17:20] = w * unit, -w * unit
+        block = np.zeros((1, 2 * N_PARAMS))
+        block[0, 6:9], block[0, N_PARAMS + 6 : N_PARAMS + 9] = w * unit, -w * unit
         jac.append(block)
     if n_cam == 2 and priors.equal_focal_sigma_px is not None:
         w = s / priors.equal_focal_sigma_px
@@ -132,9 +133,9 @@ def prior_residuals(
             for full, size in zip(fulls, image_sizes, strict=True)
         ]
         rows.append(np.array([w * (f[0] - f[1])]))
-        block = np.zeros((1, 22))
-        block[0, 0], block[0, 11] = w * df[0], -w * df[1]
+        block = np.zeros((1, 2 * N_PARAMS))
+        block[0, 0], block[0, N_PARAMS] = w * df[0], -w * df[1]
         jac.append(block)
     if not rows:
-        return np.zeros(0), np.zeros((0, 11 * n_cam))
+        return np.zeros(0), np.zeros((0, N_PARAMS * n_cam))
     return np.concatenate(rows), np.vstack(jac)

@@ -15,19 +15,31 @@ everywhere in `authoring.geometry`):
   ``world_from_camera = Rz(rz) @ Ry(ry) @ Rx(rx)`` (rotations about the fixed world axes x, then y,
   then z), so ``R = world_from_camera.T``. Gimbal lock is at ``ry = +-90 deg``, where rx and rz are
   no longer separate; `euler_from_rotation` then returns ``rz = 0``.
-- Square pixels, no skew: one focal length ``f = (W / 2) / tan(fov / 2)`` in pixels, from the
-  horizontal field of view of the paper's parametrisation.
-- Radial distortion (Brown's k1, k2, as OpenCV's first two coefficients) acts on normalised
-  coordinates: ``x_d = x (1 + k1 r^2 + k2 r^4)``.
+- No skew; the horizontal focal length ``fx = (W / 2) / tan(fov / 2)`` in pixels comes from the
+  horizontal field of view of the paper's parametrisation, the vertical one is ``fy = fx * aspect``
+  (the pixel aspect: 1 for square pixels, 1/2 for one field of a PAL frame, whose pixels are twice as
+  tall as wide).
+- Distortion is OpenCV's model, on normalised coordinates ``(x, y) = (X / Z, Y / Z)``, with its
+  coefficients in OpenCV's order ``(k1, k2, p1, p2, k3, k4, k5, k6)`` (`DISTORTION_NAMES`; shorter
+  vectors are padded with zeros): with ``r^2 = x^2 + y^2``,
+  ``x_d = x (1 + k1 r^2 + k2 r^4 + k3 r^6) / (1 + k4 r^2 + k5 r^4 + k6 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2)``
+  and ``y_d = y (...) / (...) + p1 (r^2 + 2 y^2) + 2 p2 x y``; then ``u = fx x_d + cx``,
+  ``v = fy y_d + cy``. Brown's radial k1, k2 alone (the paper's calibration estimates those) is the
+  special case with the rest zero.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 __all__ = [
+    "DISTORTION_NAMES",
+    "NO_DISTORTION",
+    "distort_normalised",
+    "distortion_jacobian",
+    "distortion_vector",
     "euler_from_rotation",
     "focal_from_fov",
     "fov_from_focal",
@@ -42,6 +54,10 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+
+DISTORTION_NAMES: tuple[str, ...] = ("k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6")
+NO_DISTORTION = np.zeros(len(DISTORTION_NAMES))
+_UNDISTORT_ITERATIONS = 30
 
 _EX = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 _EY = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -119,72 +135,132 @@ def rotvec_left_jacobian(rotvec: Array) -> Array:
     return np.asarray(np.eye(3) + a * k + b * k @ k, dtype=float)
 
 
+def distortion_vector(coefficients: ArrayLike = ()) -> Array:
+    """OpenCV's distortion coefficients (any leading part of `DISTORTION_NAMES`) as the full vector (8,)."""
+    given = np.asarray(coefficients, dtype=float).reshape(-1)
+    if len(given) > len(DISTORTION_NAMES):
+        raise ValueError(f"distortion: {len(given)} coefficients: expected at most {len(DISTORTION_NAMES)}")
+    out = NO_DISTORTION.copy()
+    out[: len(given)] = given
+    return out
+
+
+def _terms(xn: Array, dist: Array) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """x, y, r^2, the rational radial factor's numerator and denominator, and the factor, per point."""
+    k1, k2, _, _, k3, k4, k5, k6 = dist
+    x, y = xn[:, 0], xn[:, 1]
+    r2 = x * x + y * y
+    num = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    den = 1.0 + r2 * (k4 + r2 * (k5 + r2 * k6))
+    return x, y, r2, num, den, num / den
+
+
+def _distorted(x: Array, y: Array, r2: Array, radial: Array, p1: float, p2: float) -> Array:
+    return np.column_stack(
+        [
+            x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+            y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y,
+        ]
+    )
+
+
+def distort_normalised(xn: Array, distortion: Array) -> Array:
+    """Undistorted normalised coordinates (N, 2) -> distorted ones (N, 2) (module docstring's model)."""
+    dist = np.asarray(distortion, dtype=float)
+    if not np.any(dist):
+        return np.array(xn, dtype=float)
+    x, y, r2, _, _, radial = _terms(np.asarray(xn, dtype=float), dist)
+    return _distorted(x, y, r2, radial, float(dist[2]), float(dist[3]))
+
+
+def distortion_jacobian(xn: Array, distortion: Array) -> tuple[Array, Array, Array]:
+    """Distorted coordinates (N, 2), their derivative by the undistorted ones (N, 2, 2) and by the
+    coefficients (N, 2, 8), in `DISTORTION_NAMES` order."""
+    dist = np.asarray(distortion, dtype=float)
+    k1, k2, p1, p2, k3, k4, k5, k6 = dist
+    x, y, r2, num, den, radial = _terms(np.asarray(xn, dtype=float), dist)
+    n = len(x)
+    xd = _distorted(x, y, r2, radial, p1, p2)
+    dnum = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)  # d num / d r2
+    dden = k4 + r2 * (2.0 * k5 + 3.0 * k6 * r2)
+    drad = (dnum * den - num * dden) / (den * den)  # d radial / d r2; d r2 / dx = 2x
+    j_n = np.empty((n, 2, 2))
+    j_n[:, 0, 0] = radial + 2.0 * x * x * drad + 2.0 * p1 * y + 6.0 * p2 * x
+    j_n[:, 0, 1] = 2.0 * x * y * drad + 2.0 * p1 * x + 2.0 * p2 * y
+    j_n[:, 1, 0] = 2.0 * x * y * drad + 2.0 * p1 * x + 2.0 * p2 * y
+    j_n[:, 1, 1] = radial + 2.0 * y * y * drad + 6.0 * p1 * y + 2.0 * p2 * x
+    j_d = np.zeros((n, 2, 8))
+    for column, power in ((0, 1), (1, 2), (4, 3)):  # k1, k2, k3: the numerator's r^2, r^4, r^6
+        j_d[:, 0, column] = x * r2**power / den
+        j_d[:, 1, column] = y * r2**power / den
+    for column, power in ((5, 1), (6, 2), (7, 3)):  # k4, k5, k6: the denominator's
+        j_d[:, 0, column] = -x * radial * r2**power / den
+        j_d[:, 1, column] = -y * radial * r2**power / den
+    j_d[:, 0, 2], j_d[:, 1, 2] = 2.0 * x * y, r2 + 2.0 * y * y
+    j_d[:, 0, 3], j_d[:, 1, 3] = r2 + 2.0 * x * x, 2.0 * x * y
+    return xd, j_n, j_d
+
+
 def project_camera_points(
-    xyz_cam: Array, focal_px: float, principal_point: Array, k1: float = 0.0, k2: float = 0.0
+    xyz_cam: Array, focal_px: float, principal_point: Array, distortion: Array = NO_DISTORTION, aspect: float = 1.0
 ) -> Array:
-    """Camera-frame points (N, 3) -> pixels (N, 2). Points at or behind z = 0 give inf or flipped pixels:
-    callers check depth first where that matters."""
+    """Camera-frame points (N, 3) -> pixels (N, 2) (``fy = focal_px * aspect``). Points at or behind z = 0
+    give inf or flipped pixels: callers check depth first where that matters."""
     z = xyz_cam[:, 2:3]
     with np.errstate(divide="ignore", invalid="ignore"):
-        xn = xyz_cam[:, :2] / z
-    if k1 or k2:
-        r2 = np.sum(xn * xn, axis=1, keepdims=True)
-        xn = xn * (1.0 + k1 * r2 + k2 * r2 * r2)
-    return np.asarray(focal_px * xn + np.asarray(principal_point, dtype=float), dtype=float)
+        xn = distort_normalised(xyz_cam[:, :2] / z, distortion)
+    return np.asarray(xn * [focal_px, focal_px * aspect] + np.asarray(principal_point, dtype=float), dtype=float)
 
 
 def projection_jacobians(
-    xyz_cam: Array, focal_px: float, principal_point: Array, k1: float = 0.0, k2: float = 0.0
+    xyz_cam: Array, focal_px: float, principal_point: Array, distortion: Array = NO_DISTORTION, aspect: float = 1.0
 ) -> tuple[Array, Array, Array]:
     """Pixels and their derivatives, for points in front of the camera.
 
-    Returns ``(uv (N, 2), d_uv/d_xyz_cam (N, 2, 3), d_uv/d_intrinsics (N, 2, 5))``, the intrinsics
-    being ``(focal_px, cx, cy, k1, k2)``.
+    Returns ``(uv (N, 2), d_uv/d_xyz_cam (N, 2, 3), d_uv/d_intrinsics (N, 2, 6))``, the intrinsics
+    being ``(focal_px, cx, cy, k1, k2, aspect)`` (the other distortion coefficients held fixed).
     """
     n = xyz_cam.shape[0]
     z = xyz_cam[:, 2]
-    xn = xyz_cam[:, 0] / z
-    yn = xyz_cam[:, 1] / z
-    r2 = xn * xn + yn * yn
-    d = 1.0 + k1 * r2 + k2 * r2 * r2
-    dd_dr2 = k1 + 2.0 * k2 * r2
-    uv = np.empty((n, 2))
-    uv[:, 0] = focal_px * d * xn + principal_point[0]
-    uv[:, 1] = focal_px * d * yn + principal_point[1]
-    # d(u, v)/d(xn, yn)
-    j_n = np.empty((n, 2, 2))
-    j_n[:, 0, 0] = focal_px * (d + 2.0 * xn * xn * dd_dr2)
-    j_n[:, 0, 1] = focal_px * 2.0 * xn * yn * dd_dr2
-    j_n[:, 1, 0] = j_n[:, 0, 1]
-    j_n[:, 1, 1] = focal_px * (d + 2.0 * yn * yn * dd_dr2)
-    # d(xn, yn)/d(x, y, z)
-    j_p = np.zeros((n, 2, 3))
+    xn = xyz_cam[:, :2] / z[:, None]
+    xd, j_dist, j_coef = distortion_jacobian(xn, np.asarray(distortion, dtype=float))
+    scale = np.array([focal_px, focal_px * aspect])
+    uv = xd * scale + np.asarray(principal_point, dtype=float)
+    j_n = j_dist * scale[None, :, None]  # d(u, v)/d(xn, yn)
+    j_p = np.zeros((n, 2, 3))  # d(xn, yn)/d(x, y, z)
     j_p[:, 0, 0] = 1.0 / z
-    j_p[:, 0, 2] = -xn / z
+    j_p[:, 0, 2] = -xn[:, 0] / z
     j_p[:, 1, 1] = 1.0 / z
-    j_p[:, 1, 2] = -yn / z
-    j_xyz = j_n @ j_p
-    j_int = np.zeros((n, 2, 5))
-    j_int[:, 0, 0] = d * xn
-    j_int[:, 1, 0] = d * yn
+    j_p[:, 1, 2] = -xn[:, 1] / z
+    j_int = np.zeros((n, 2, 6))
+    j_int[:, 0, 0] = xd[:, 0]
+    j_int[:, 1, 0] = aspect * xd[:, 1]
     j_int[:, 0, 1] = 1.0
     j_int[:, 1, 2] = 1.0
-    j_int[:, 0, 3] = focal_px * xn * r2
-    j_int[:, 1, 3] = focal_px * yn * r2
-    j_int[:, 0, 4] = focal_px * xn * r2 * r2
-    j_int[:, 1, 4] = focal_px * yn * r2 * r2
-    return uv, j_xyz, j_int
+    j_int[:, :, 3:5] = j_coef[:, :, 0:2] * scale[None, :, None]
+    j_int[:, 1, 5] = focal_px * xd[:, 1]
+    return uv, j_n @ j_p, j_int
 
 
-def undistort_normalised(xd: Array, k1: float, k2: float, iterations: int = 20) -> Array:
-    """Invert the radial model on normalised coordinates (N, 2) by fixed-point iteration.
+def undistort_normalised(xd: Array, distortion: Array, iterations: int = _UNDISTORT_ITERATIONS) -> Array:
+    """Invert the distortion on normalised coordinates (N, 2) by Newton's method from ``x = x_d``.
 
-    Converges for the mild distortion a calibrated lens has (|k1 r^2| well below 1 at the image edge).
+    Converges for the distortion a calibrated lens has within its image; callers that must know check
+    the result by distorting it again (`distort_normalised`).
     """
-    if not (k1 or k2):
-        return np.array(xd, dtype=float)
-    x = np.array(xd, dtype=float)
+    dist = np.asarray(distortion, dtype=float)
+    target = np.asarray(xd, dtype=float)
+    if not np.any(dist):
+        return np.array(target, dtype=float)
+    x = target.copy()
     for _ in range(iterations):
-        r2 = np.sum(x * x, axis=1, keepdims=True)
-        x = xd / (1.0 + k1 * r2 + k2 * r2 * r2)
+        value, j_n, _ = distortion_jacobian(x, dist)
+        (a, b), (c, d) = j_n[:, 0].T, j_n[:, 1].T
+        ex, ey = (value - target).T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.column_stack([d * ex - b * ey, a * ey - c * ex]) / (a * d - b * c)[:, None]
+        step = np.where(np.isfinite(step), step, 0.0)
+        x = x - step
+        if np.all(np.abs(step) < 1e-15):
+            break
     return x

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares, minimize
 
 from authoring.geometry import projection as pj
-from authoring.geometry.parameter_vector import Problem
+from authoring.geometry.parameter_vector import N_PARAMS, Problem
 
 __all__ = ["Fit", "conjugate_gradient", "levenberg_marquardt"]
 
@@ -40,7 +40,7 @@ LM_MAX_NFEV = 2000
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Fit:
-    """One minimisation's end: full Euler-mode parameters (11,), cost (px^2), iterations, start index,
+    """One minimisation's end: full Euler-mode parameters (`N_PARAMS`,), cost (px^2), iterations, start index,
     and whether it met the convergence test (only converged ends count as local minima)."""
 
     full: Array
@@ -51,7 +51,7 @@ class Fit:
 
 
 def _valid(problem: Problem, full: Array) -> bool:
-    euler_problem = replace(problem, mode="euler", free=np.zeros(11, dtype=bool), fixed=full)
+    euler_problem = replace(problem, mode="euler", free=np.zeros(N_PARAMS, dtype=bool), fixed=full)
     return bool(np.all(np.isfinite(full))) and euler_problem.in_front(np.zeros(0))
 
 
@@ -152,4 +152,4 @@ def levenberg_marquardt(problem: Problem, start_full: Array, start_index: int) -
 
 def problem_residuals(problem: Problem, full: Array) -> Array:
     """Residuals (2N,) of a full Euler-mode parameter vector."""
-    return replace(problem, mode="euler", free=np.zeros(11, dtype=bool), fixed=full).residuals(np.zeros(0))
+    return replace(problem, mode="euler", free=np.zeros(N_PARAMS, dtype=bool), fixed=full).residuals(np.zeros(0))

@@ -1,8 +1,8 @@
 """Starting points for calibration: the linear DLT estimate and the paper's sphere of viewpoints.
 
 - `dlt_start`: Hartley's normalised direct linear transform gives a 3x4 projection from >= 6
-  non-coplanar matches; its RQ decomposition, projected onto the model (square pixels, no skew), is
-  the fast path's start.
+  non-coplanar matches; its RQ decomposition, projected onto the model (no skew; the pixel aspect
+  fy / fx the DLT's own, or the fixed one), is the fast path's start.
 - `sphere_starts`: the paper's starting points (section 4.1): camera positions spread evenly (a
   Fibonacci lattice, deterministic) over a sphere centred on the object's bounding box, each looking at
   the box centre. The sphere's radius is the distance at which the box's bounding sphere fills the
@@ -23,6 +23,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from authoring.geometry import projection as pj
+from authoring.geometry.parameter_vector import blank_params
 
 __all__ = ["dlt_projection", "dlt_start", "sphere_starts"]
 
@@ -55,10 +56,13 @@ def dlt_projection(xyz: Array, uv: Array) -> Array:
     return np.asarray(np.linalg.solve(t2, p @ t3), dtype=float)
 
 
-def dlt_start(xyz: Array, uv: Array, image_size: tuple[int, int], principal_point: Array | None) -> Array | None:
+def dlt_start(
+    xyz: Array, uv: Array, image_size: tuple[int, int], principal_point: Array | None, aspect: float | None = 1.0
+) -> Array | None:
     """Full parameter vector from the DLT, or None where the DLT gives no usable camera.
 
-    ``principal_point`` replaces the DLT's estimate when the principal point is fixed.
+    ``principal_point`` replaces the DLT's estimate when the principal point is fixed, ``aspect`` the
+    DLT's fy / fx when the pixel aspect is fixed (None: the DLT's own).
     """
     p = dlt_projection(xyz, uv)
     m = p[:, :3]
@@ -73,11 +77,12 @@ def dlt_start(xyz: Array, uv: Array, image_size: tuple[int, int], principal_poin
         return None
     k = k / k[2, 2]
     centre = -np.linalg.solve(m, p[:, 3])
-    focal = 0.5 * (k[0, 0] + k[1, 1])
-    if not focal > 0:
+    if not (k[0, 0] > 0 and k[1, 1] > 0):
         return None
+    ratio = float(k[1, 1] / k[0, 0]) if aspect is None else aspect
+    focal = 0.5 * (k[0, 0] + k[1, 1] / ratio)  # the horizontal focal length both rows agree on
     pp = np.array([k[0, 2], k[1, 2]]) if principal_point is None else np.asarray(principal_point, dtype=float)
-    full = np.zeros(11)
+    full = blank_params(ratio)
     full[0] = pj.fov_from_focal(focal, image_size[0])
     full[1:3] = pp
     full[3:6] = pj.euler_from_rotation(r)
@@ -114,17 +119,25 @@ def _rotation_taking(a: Array, b: Array) -> Array:
 
 
 def sphere_starts(
-    xyz: Array, uv: Array, image_size: tuple[int, int], n_starts: int, fov_rad: float, principal_point: Array
+    xyz: Array,
+    uv: Array,
+    image_size: tuple[int, int],
+    n_starts: int,
+    fov_rad: float,
+    principal_point: Array,
+    aspect: float = 1.0,
 ) -> list[Array]:
-    """The paper's starting points: ``n_starts`` full parameter vectors around the object."""
+    """The paper's starting points: ``n_starts`` full parameter vectors around the object (pixel aspect
+    ``aspect``, fy / fx)."""
     lo, hi = xyz.min(axis=0), xyz.max(axis=0)
     centre = 0.5 * (lo + hi)
     radius = 0.5 * float(np.linalg.norm(hi - lo))
     w, h = image_size
     focal = pj.focal_from_fov(fov_rad, w)
-    half_view = math.atan(min(w, h) / 2.0 / focal)
+    scale_xy = np.array([focal, focal * aspect])
+    half_view = math.atan(min(w / 2.0 / focal, h / 2.0 / (focal * aspect)))
     distance = radius / math.sin(half_view)
-    q = uv - uv.mean(axis=0)
+    q = (uv - uv.mean(axis=0)) / [1.0, aspect]  # as square pixels, where the similarity below is one
     q_centroid = uv.mean(axis=0)
     starts = []
     for direction in _fibonacci_sphere(n_starts):
@@ -140,9 +153,9 @@ def sphere_starts(
         scale = math.hypot(dot, cross) / max(float(np.sum(p * p)), 1e-300)
         rot = pj.rotation_from_rotvec(np.array([0.0, 0.0, roll])) @ rot
         position = centre + distance / max(scale, 1e-3) * direction
-        ray = np.append((q_centroid - principal_point) / focal, 1.0)
+        ray = np.append((q_centroid - principal_point) / scale_xy, 1.0)
         rot = _rotation_taking(np.array([0.0, 0.0, 1.0]), ray / np.linalg.norm(ray)) @ rot
-        full = np.zeros(11)
+        full = blank_params(aspect)
         full[0] = fov_rad
         full[1:3] = principal_point
         full[3:6] = pj.euler_from_rotation(rot)

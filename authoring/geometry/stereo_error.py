@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
-from authoring.geometry.parameter_vector import ParameterCovariance, Problem, params_from_camera
+from authoring.geometry.parameter_vector import N_PARAMS, ParameterCovariance, Problem, params_from_camera
 from authoring.geometry.triangulation import pixel_jacobian
 
 __all__ = ["StereoErrorPrediction", "predicted_stereo_error"]
@@ -82,7 +82,7 @@ class StereoErrorPrediction:
 def _parameter_jacobian(camera: Camera, point: Array, cov: ParameterCovariance) -> Array:
     """d(uv)/d(theta) (2, p) for the covariance's parameters, internal units."""
     idx = cov.indices()
-    free = np.zeros(11, dtype=bool)
+    free = np.zeros(N_PARAMS, dtype=bool)
     free[idx] = True
     full = params_from_camera(camera)
     problem = Problem(xyz=point[None, :], uv=np.zeros((1, 2)), image_size=camera.image_size, free=free, fixed=full)

@@ -39,9 +39,12 @@ from authoring.geometry.bundle import Bundle
 from authoring.geometry.calibration import RANK_TOLERANCE, Calibration, CalibrationOptions, calibrate
 from authoring.geometry.camera import Camera
 from authoring.geometry.parameter_vector import (
+    ASPECT,
     DISPLAY_NAMES,
+    N_PARAMS,
     TO_DISPLAY,
     Problem,
+    blank_params,
     camera_from_params,
     params_from_camera,
 )
@@ -94,8 +97,9 @@ class StereoRefinement:
 
 
 def _free_mask(options: CalibrationOptions) -> NDArray[np.bool_]:
-    free = np.ones(11, dtype=bool)
+    free = np.ones(N_PARAMS, dtype=bool)
     free[9:11] = options.distortion
+    free[ASPECT] = options.fit_pixel_aspect
     if options.fix_principal_point:
         free[1:3] = False
     return free
@@ -184,7 +188,7 @@ def _solve(
 ) -> tuple[list[Calibration], Array, Array, list[str]]:
     free = _free_mask(options)
     problems = [
-        Problem(xyz=xyz, uv=uv, image_size=cal.camera.image_size, free=free, fixed=np.zeros(11))
+        Problem(xyz=xyz, uv=uv, image_size=cal.camera.image_size, free=free, fixed=blank_params(options.pixel_aspect))
         for cal, (xyz, uv) in zip(calibrations, objects, strict=True)
     ]
     bundle = Bundle(problems=problems, scene_uv=scene_uv if len(scene_uv[0]) else [], priors=priors)

@@ -10,7 +10,8 @@ weights settle. ``method="linear"`` is the single unweighted homogeneous solve (
 vector of ``A``, Hartley-Sturm's Linear-Eigen, what ``cv2.triangulatePoints`` computes).
 
 `triangulate` then refines each point by Gauss-Newton on the reprojection error of both views (the
-maximum-likelihood point under isotropic click noise; distortion included). Inputs are pixels (N, 2)
+maximum-likelihood point under isotropic click noise; pixel aspect and every distortion coefficient
+included: the linear solve works on undistorted pixels, `Camera.undistort_pixels`). Inputs are pixels (N, 2)
 per view; output is metres (N, 3) plus the reprojection error per view.
 """
 
@@ -114,7 +115,9 @@ def triangulate_iterative(proj_left: Array, proj_right: Array, uv_left: Array, u
 def pixel_jacobian(camera: Camera, xyz: Array) -> tuple[Array, Array]:
     """Pixels (N, 2) of world points (N, 3) and their derivative by the point (N, 2, 3)."""
     xc = camera.to_camera_frame(xyz)
-    uv, j_xc, _ = pj.projection_jacobians(xc, camera.focal_px, np.asarray(camera.principal_point), camera.k1, camera.k2)
+    uv, j_xc, _ = pj.projection_jacobians(
+        xc, camera.focal_px, np.asarray(camera.principal_point), camera.distortion, camera.pixel_aspect
+    )
     return uv, j_xc @ camera.R
 
 

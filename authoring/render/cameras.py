@@ -2,10 +2,13 @@
 
 An `EyeCamera` is what one eye is drawn through: the camera's pose (OpenGL view matrix), the
 intrinsics of the image it is drawn into (`fx`, `fy`, `cx`, `cy` in pixels of that image, the
-project's pixel convention: (0, 0) is the centre of the top-left pixel, v down) and, when the camera
-has lens distortion, the map that takes every output pixel to where it samples the undistorted
-drawing. Without distortion the drawing is the output; with it the drawing is a larger pinhole image
-(`render_size`, principal point shifted by `render_offset`) that covers every pixel the map reads.
+project's pixel convention: (0, 0) is the centre of the top-left pixel, v down; fy = fx * the camera's
+pixel aspect, so a PAL field's camera, fy = fx / 2, draws 768x288 pixels that show a 4:3 picture) and,
+when the camera has lens distortion (any of OpenCV's k1 k2 p1 p2 k3 k4 k5 k6), the map that takes every
+output pixel to where it samples the undistorted drawing: the renderer's second pass samples the
+drawing there (`authoring.render.gl`). Without distortion the drawing is the output; with it the
+drawing is a larger pinhole image (`render_size`, principal point shifted by `render_offset`) that
+covers every pixel the map reads.
 
 A display geometry becomes two pinhole cameras with parallel axes (never toe-in) whose image plane is
 the screen: each eye's frustum is asymmetric, so a point on the screen plane lands on the same pixel
@@ -43,8 +46,7 @@ class EyeCamera:
     fy: float
     cx: float  # of the output image
     cy: float
-    k1: float = 0.0
-    k2: float = 0.0
+    distortion: tuple[float, ...] = tuple(pj.NO_DISTORTION)  # OpenCV's k1 k2 p1 p2 k3 k4 k5 k6
     render_size: tuple[int, int] = (0, 0)
     render_offset: tuple[float, float] = (0.0, 0.0)
     distortion_map: NDArray[np.float32] | None = None  # (H, W, 2): output pixel -> drawing pixel (u, v)
@@ -56,10 +58,7 @@ class EyeCamera:
     def project(self, xyz: Array) -> Array:
         """World points (N, 3) -> output pixels (N, 2), distortion included (what the render must show)."""
         cam = self.camera.to_camera_frame(xyz)
-        xn = cam[:, :2] / cam[:, 2:3]
-        if self.k1 or self.k2:
-            r2 = np.sum(xn * xn, axis=1, keepdims=True)
-            xn = xn * (1.0 + self.k1 * r2 + self.k2 * r2 * r2)
+        xn = pj.distort_normalised(cam[:, :2] / cam[:, 2:3], np.asarray(self.distortion))
         return np.column_stack([self.fx * xn[:, 0] + self.cx, self.fy * xn[:, 1] + self.cy])
 
     def view(self) -> Array:
@@ -95,18 +94,23 @@ def scale_check(image_size: tuple[int, int], eye_size: tuple[int, int], where: s
     return sx, sy
 
 
+def _coefficients(camera: Camera) -> str:
+    return ", ".join(
+        f"{name} = {value:g}" for name, value in zip(pj.DISTORTION_NAMES, camera.distortion, strict=True) if value
+    )
+
+
 def _distortion(camera: Camera, fx: float, fy: float, cx: float, cy: float, eye_size: tuple[int, int],
                 where: str) -> tuple[NDArray[np.float32], tuple[int, int], tuple[float, float]]:  # fmt: skip
     """The output-to-drawing map, and the drawing's size and principal-point offset."""
     width, height = eye_size
     v, u = np.mgrid[0:height, 0:width].astype(np.float64)
     xd = np.column_stack([(u.ravel() - cx) / fx, (v.ravel() - cy) / fy])
-    xn = pj.undistort_normalised(xd, camera.k1, camera.k2, iterations=50)
-    r2 = np.sum(xn * xn, axis=1, keepdims=True)
-    back = xn * (1.0 + camera.k1 * r2 + camera.k2 * r2 * r2)
+    xn = pj.undistort_normalised(xd, camera.distortion, iterations=50)
+    back = pj.distort_normalised(xn, camera.distortion)
     if not np.all(np.isfinite(xn)) or np.abs((back - xd) * [fx, fy]).max() > _UNDISTORT_TOLERANCE_PX:
         raise RenderError(
-            f"{where}: distortion k1 = {camera.k1:g}, k2 = {camera.k2:g} cannot be inverted over the "
+            f"{where}: distortion {_coefficients(camera)} cannot be inverted over the "
             f"{width}x{height} image: expected the mild distortion of a calibrated lens"
         )
     pixels = np.column_stack([fx * xn[:, 0] + cx, fy * xn[:, 1] + cy])
@@ -115,7 +119,7 @@ def _distortion(camera: Camera, fx: float, fy: float, cx: float, cy: float, eye_
     size = (int(high[0] - low[0]) + 1, int(high[1] - low[1]) + 1)
     if size[0] > MAX_RENDER_GROWTH * width or size[1] > MAX_RENDER_GROWTH * height:
         raise RenderError(
-            f"{where}: distortion k1 = {camera.k1:g}, k2 = {camera.k2:g} needs an undistorted drawing of "
+            f"{where}: distortion {_coefficients(camera)} needs an undistorted drawing of "
             f"{size[0]}x{size[1]} for a {width}x{height} eye: expected at most {MAX_RENDER_GROWTH:g} times the eye size"
         )
     offset = (-float(low[0]), -float(low[1]))
@@ -124,17 +128,17 @@ def _distortion(camera: Camera, fx: float, fy: float, cx: float, cy: float, eye_
 
 
 def eye_camera(camera: Camera, eye_size: tuple[int, int], where: str) -> EyeCamera:
-    """A calibrated camera drawn at `eye_size` (a uniform scale of its image size, checked)."""
+    """A calibrated camera drawn at `eye_size` (a uniform scale of its image size, checked), its pixel
+    aspect and distortion included."""
     sx, sy = scale_check(camera.image_size, eye_size, where)
-    f = camera.focal_px
     pcx, pcy = camera.principal_point
-    fx, fy = f * sx, f * sy
+    fx, fy = camera.focal_px * sx, camera.focal_y_px * sy
     cx, cy = (pcx + 0.5) * sx - 0.5, (pcy + 0.5) * sy - 0.5
     if not camera.has_distortion:
         return EyeCamera(camera=camera, eye_size=eye_size, fx=fx, fy=fy, cx=cx, cy=cy, render_size=eye_size)
     mapped, size, offset = _distortion(camera, fx, fy, cx, cy, eye_size, where)
     return EyeCamera(
-        camera=camera, eye_size=eye_size, fx=fx, fy=fy, cx=cx, cy=cy, k1=camera.k1, k2=camera.k2,
+        camera=camera, eye_size=eye_size, fx=fx, fy=fy, cx=cx, cy=cy, distortion=tuple(camera.distortion.tolist()),
         render_size=size, render_offset=offset, distortion_map=mapped,
     )  # fmt: skip
 

@@ -196,7 +196,7 @@ def provenance(job: RenderJob, start: int, stop: int, renderer: str) -> dict[str
     for eye, camera in zip(("left", "right"), job.eyes, strict=True):
         values[f"camera.{eye}"] = (
             f"fx={camera.fx:.4f} fy={camera.fy:.4f} cx={camera.cx:.4f} cy={camera.cy:.4f} "
-            f"k1={camera.k1:g} k2={camera.k2:g} position={[round(p, 6) for p in camera.camera.position]}"
+            f"distortion={[round(c, 9) for c in camera.distortion]} position={[round(p, 6) for p in camera.camera.position]}"
         )
     for key, value in scene.variant.items():
         values[f"variant.{key}"] = value

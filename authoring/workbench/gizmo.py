@@ -44,9 +44,7 @@ def _depth(camera: Camera, position: Array) -> float:
 def point_at_depth(camera: Camera, uv: tuple[float, float], depth_m: float) -> Array:
     """The world point (3,) seen at pixel `uv` at `depth_m` along the optical axis: where a dragged
     tip goal goes, keeping the depth it had in this camera."""
-    pixel = camera.undistort_pixels(np.array([uv], dtype=np.float64))[0]
-    ray = np.array([(pixel[0] - camera.principal_point[0]) / camera.focal_px,
-                    (pixel[1] - camera.principal_point[1]) / camera.focal_px, 1.0])  # fmt: skip
+    ray = np.append(camera.normalised(np.array([uv], dtype=np.float64))[0], 1.0)
     return np.asarray(np.asarray(camera.position) + camera.R.T @ (ray * max(depth_m, MIN_DEPTH_M)), dtype=np.float64)
 
 
@@ -66,11 +64,11 @@ def drag_root(camera: Camera, pose: Pose, delta_px: tuple[float, float], mode: D
     du, dv = float(delta_px[0]), float(delta_px[1])
     to_world = camera.R.T  # camera axes (x right, y down, z forward) in the world
     if mode == "move":
-        step = _depth(camera, pose.position_m) / camera.focal_px
-        return replace(pose, position_m=pose.position_m + to_world @ np.array([du * step, dv * step, 0.0]))
+        step = _depth(camera, pose.position_m) / camera.focal_xy_px
+        return replace(pose, position_m=pose.position_m + to_world @ np.array([du * step[0], dv * step[1], 0.0]))
     if mode == "depth":
-        step = _depth(camera, pose.position_m) / camera.focal_px
-        return replace(pose, position_m=pose.position_m + to_world @ np.array([0.0, 0.0, -dv * step]))
+        depth_step = _depth(camera, pose.position_m) / camera.focal_y_px
+        return replace(pose, position_m=pose.position_m + to_world @ np.array([0.0, 0.0, -dv * depth_step]))
     if mode == "rotate":
         turned = rotate_root(pose, to_world @ np.array([0.0, 1.0, 0.0]), math.radians(DEG_PER_PX * du))
         return rotate_root(turned, to_world @ np.array([1.0, 0.0, 0.0]), math.radians(-DEG_PER_PX * dv))

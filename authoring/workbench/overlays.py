@@ -111,9 +111,11 @@ def epipolar_curve(source: Camera, target: Camera, uv: tuple[float, float]) -> A
     if not target.has_distortion:
         return line
     pp = np.asarray(target.principal_point)
-    normalised = (line - pp) / target.focal_px
+    normalised = (line - pp) / target.focal_xy_px
     rays = np.column_stack([normalised, np.ones(len(normalised))])
-    return np.asarray(pj.project_camera_points(rays, target.focal_px, pp, target.k1, target.k2), dtype=np.float64)
+    return np.asarray(
+        pj.project_camera_points(rays, target.focal_px, pp, target.distortion, target.pixel_aspect), dtype=np.float64
+    )
 
 
 def feature_shapes(

@@ -41,7 +41,7 @@ def test_from_krt_round_trip(camera: Camera) -> None:
 @pytest.mark.parametrize(
     ("k", "message"),
     [
-        ([[800, 0, 380], [0, 700, 290], [0, 0, 1]], "square pixels"),
+        ([[800, 0, 380], [0, 50, 290], [0, 0, 1]], "pixel aspect"),
         ([[800, 5, 380], [0, 800, 290], [0, 0, 1]], "no skew"),
         ([[800, 0, 380], [0, 800, 290], [0, 0.1, 1]], "upper-triangular"),
     ],

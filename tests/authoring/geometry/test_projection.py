@@ -56,29 +56,49 @@ def test_rotvec_and_its_left_jacobian() -> None:
         np.testing.assert_allclose(-pj.skew(rot @ p) @ jl[:, k], numeric, atol=1e-8)
 
 
-def test_projection_jacobians_match_finite_differences_with_distortion() -> None:
+# OpenCV's eight coefficients (k1 k2 p1 p2 k3 k4 k5 k6), all of them set: a rational lens with tangential terms.
+FULL_DISTORTION = np.array([-0.2, 0.05, 0.002, -0.001, 0.01, 0.03, -0.01, 0.004])
+
+
+def _project(xc: np.ndarray, intrinsics: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """Pixels for intrinsics (f, cx, cy, k1, k2, aspect), the other coefficients `rest` (p1 p2 k3 k4 k5 k6)."""
+    dist = np.concatenate([intrinsics[3:5], rest])
+    return pj.project_camera_points(xc, intrinsics[0], intrinsics[1:3], dist, intrinsics[5])
+
+
+def test_projection_jacobians_match_finite_differences_with_distortion_and_aspect() -> None:
     rng = np.random.default_rng(0)
     xc = np.column_stack([rng.uniform(-0.2, 0.2, (5, 2)), rng.uniform(0.5, 1.0, 5)])
-    f, pp, k1, k2 = 800.0, np.array([380.0, 290.0]), -0.2, 0.05
-    uv, j_xyz, j_int = pj.projection_jacobians(xc, f, pp, k1, k2)
-    np.testing.assert_allclose(uv, pj.project_camera_points(xc, f, pp, k1, k2))
+    params = np.array([800.0, 380.0, 290.0, *FULL_DISTORTION[:2], 0.5])
+    rest = FULL_DISTORTION[2:]
+    uv, j_xyz, j_int = pj.projection_jacobians(xc, params[0], params[1:3], FULL_DISTORTION, params[5])
+    np.testing.assert_allclose(uv, _project(xc, params, rest))
     for k in range(3):
         step = np.zeros(3)
         step[k] = 1e-7
-        numeric = (
-            pj.project_camera_points(xc + step, f, pp, k1, k2) - pj.project_camera_points(xc - step, f, pp, k1, k2)
-        ) / 2e-7
+        numeric = (_project(xc + step, params, rest) - _project(xc - step, params, rest)) / 2e-7
         np.testing.assert_allclose(j_xyz[:, :, k], numeric, rtol=1e-5, atol=1e-4)
-    params = np.array([f, *pp, k1, k2])
-    for k in range(5):
-        step = np.zeros(5)
+    for k in range(6):
+        step = np.zeros(6)
         step[k] = 1e-6 * max(1.0, abs(params[k]))
-        hi, lo = params + step, params - step
-        numeric = (
-            pj.project_camera_points(xc, hi[0], hi[1:3], hi[3], hi[4])
-            - pj.project_camera_points(xc, lo[0], lo[1:3], lo[3], lo[4])
-        ) / (2 * step[k])
+        numeric = (_project(xc, params + step, rest) - _project(xc, params - step, rest)) / (2 * step[k])
         np.testing.assert_allclose(j_int[:, :, k], numeric, rtol=1e-5, atol=1e-5)
+
+
+def test_distortion_jacobian_matches_finite_differences() -> None:
+    rng = np.random.default_rng(2)
+    xn = rng.uniform(-0.4, 0.4, (20, 2))
+    _, j_n, j_d = pj.distortion_jacobian(xn, FULL_DISTORTION)
+    for k in range(2):
+        step = np.zeros(2)
+        step[k] = 1e-7
+        numeric = pj.distort_normalised(xn + step, FULL_DISTORTION) - pj.distort_normalised(xn - step, FULL_DISTORTION)
+        np.testing.assert_allclose(j_n[:, :, k], numeric / 2e-7, atol=1e-7)
+    for k in range(8):
+        step = np.zeros(8)
+        step[k] = 1e-7
+        numeric = pj.distort_normalised(xn, FULL_DISTORTION + step) - pj.distort_normalised(xn, FULL_DISTORTION - step)
+        np.testing.assert_allclose(j_d[:, :, k], numeric / 2e-7, atol=1e-7)
 
 
 def test_undistort_inverts_distortion() -> None:
@@ -86,7 +106,9 @@ def test_undistort_inverts_distortion() -> None:
     xn = rng.uniform(-0.4, 0.4, (50, 2))
     r2 = np.sum(xn**2, axis=1, keepdims=True)
     xd = xn * (1 - 0.25 * r2 + 0.08 * r2**2)
-    np.testing.assert_allclose(pj.undistort_normalised(xd, -0.25, 0.08), xn, atol=1e-10)
+    np.testing.assert_allclose(pj.undistort_normalised(xd, pj.distortion_vector([-0.25, 0.08])), xn, atol=1e-10)
+    full = pj.distort_normalised(xn, FULL_DISTORTION)
+    np.testing.assert_allclose(pj.undistort_normalised(full, FULL_DISTORTION), xn, atol=1e-10)
 
 
 def test_focal_and_fov_are_inverse() -> None:

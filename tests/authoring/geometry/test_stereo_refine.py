@@ -8,7 +8,7 @@ import pytest
 from authoring.errors import CalibrationError
 from authoring.geometry import calibrate, triangulate
 from authoring.geometry.bundle import Bundle
-from authoring.geometry.parameter_vector import Problem, params_from_camera
+from authoring.geometry.parameter_vector import N_PARAMS, Problem, blank_params, params_from_camera
 from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_refine import calibrate_stereo, refine_calibration, refine_stereo
 from tests.authoring.geometry.synthetic import IMAGE_SIZE, box_object, clicks, rig
@@ -119,16 +119,16 @@ def test_single_camera_principal_point_prior() -> None:
 def test_bundle_jacobian_matches_finite_differences() -> None:
     t = _trial(3, n_matches=5)
     cams = t["cams"]
-    free = np.ones(11, dtype=bool)
+    free = np.ones(N_PARAMS, dtype=bool)
     free[9:] = False
     problems = [
-        Problem(xyz=t["obj"], uv=t["uv"][k], image_size=IMAGE_SIZE, free=free, fixed=np.zeros(11)) for k in range(2)
+        Problem(xyz=t["obj"], uv=t["uv"][k], image_size=IMAGE_SIZE, free=free, fixed=blank_params()) for k in range(2)
     ]
     priors = CalibrationPriors(
         principal_point_sigma_px=3.0, baseline_m=0.1, baseline_sigma_m=0.002, equal_focal_sigma_px=2.0
     )
     bundle = Bundle(problems=problems, scene_uv=t["scene_uv"], priors=priors)
-    fulls = [params_from_camera(c) + np.r_[0.01, 1, -1, 0.01, 0.02, -0.01, 0.003, 0.001, -0.002, 0, 0] for c in cams]
+    fulls = [params_from_camera(c) + np.r_[0.01, 1, -1, 0.01, 0.02, -0.01, 0.003, 0.001, -0.002, 0, 0, 0] for c in cams]
     euler = bundle.euler_problems(fulls)
     theta = bundle.pack(euler, t["scene"] + 0.002)
     r, jac = bundle.evaluate(theta, euler)

@@ -55,7 +55,7 @@ def test_the_distortion_map_undoes_the_lens_model_at_every_pixel() -> None:
 
 def test_a_distortion_that_cannot_be_inverted_is_refused() -> None:
     fields = {n: getattr(CAMERA, n) for n in ("image_size", "fov_deg", "principal_point", "euler_deg", "position")}
-    with pytest.raises(RenderError, match="distortion k1 = -3, k2 = 0 cannot be inverted"):
+    with pytest.raises(RenderError, match="distortion k1 = -3 cannot be inverted"):
         eye_camera(Camera(**fields, k1=-3.0), (768, 288), "test")
 
 
