@@ -21,6 +21,7 @@ COMMANDS: tuple[str, ...] = (
     "catalog",
     "calibrate",
     "calibrate_stereo",
+    "calibrate_io",
     "triangulate",
     "features",
     "model",

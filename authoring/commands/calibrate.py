@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -14,7 +15,7 @@ import numpy as np
 from authoring import project as projects
 from authoring.errors import CalibrationError, ProjectError
 from authoring.geometry.calibration import METHODS, Calibration, CalibrationOptions, calibrate
-from authoring.geometry.camera import Camera
+from authoring.geometry.camera import MAX_PIXEL_ASPECT, MIN_PIXEL_ASPECT, Camera
 from authoring.geometry.files import covariance_from_json, read_camera, read_points, write_json
 from authoring.geometry.parameter_vector import ParameterCovariance
 from authoring.geometry.priors import CalibrationPriors
@@ -22,7 +23,7 @@ from authoring.geometry.stereo_refine import refine_calibration
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench.actions import calibration_record, stereo_prediction
 
-__all__ = ["register", "run"]
+__all__ = ["add_pixel_aspect_arguments", "pixel_aspect_ratio", "register", "run"]
 
 logger = logging.getLogger(__name__)
 
@@ -34,6 +35,11 @@ POINTS.json:  {"image_size": [W, H], "points": [{"xyz": [x, y, z], "uv": [u, v]}
 CAMERA.json:  K, R (world to camera), t, fov_deg (horizontal), principal_point, euler_deg, position,
               distortion, opencv {camera_matrix, dist_coeffs, rvec, tvec}, rms_px, residuals_px
               (per point), uncertainty (1 sigma per parameter), covariance, warnings.
+
+Pixels: square (fy = fx) unless --pixel-aspect says fy / fx: 1/2 for one field of a PAL or NTSC
+frame (a stereo multiplexer's eye, as `authoring demux` writes it: 768x288 of a 4:3 picture, pixels
+twice as tall as wide). --fit-pixel-aspect estimates it from the clicks instead (starting from
+--pixel-aspect); CAMERA.json then holds pixel_aspect and K's fy = fx * pixel_aspect.
 
 Methods: fast (default; linear DLT start + Levenberg-Marquardt, a few ms) or paper (the paper's
 conjugate gradient from starting points on a sphere around the object, keeping the best; seconds;
@@ -79,6 +85,7 @@ def register(subparsers: Any) -> None:
         help="the fixed principal point in pixels (implies --fix-principal-point)",
     )
     parser.add_argument("--distortion", action="store_true", help="also estimate radial distortion k1, k2")
+    add_pixel_aspect_arguments(parser)
     parser.add_argument(
         "--starts", type=int, default=24, metavar="N", help="starting points on the sphere (paper method; default 24)"
     )
@@ -112,6 +119,40 @@ def register(subparsers: Any) -> None:
         "--eye", choices=EYES, help="which eye this camera is (needed with --project; with --stereo-with, default left)"
     )
     parser.set_defaults(func=run)
+
+
+def pixel_aspect_ratio(text: str) -> float:
+    """--pixel-aspect's value: fy / fx as a number or a fraction (0.5, 1/2), within the model's bounds."""
+    try:
+        value = float(Fraction(text.strip()))
+    except (ValueError, ZeroDivisionError):
+        value = float("nan")
+    if not MIN_PIXEL_ASPECT <= value <= MAX_PIXEL_ASPECT:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected fy / fx as a number or fraction in [{MIN_PIXEL_ASPECT:g}, {MAX_PIXEL_ASPECT:g}] "
+            "(1 = square pixels, 1/2 = one PAL field)"
+        )
+    return value
+
+
+def add_pixel_aspect_arguments(parser: argparse.ArgumentParser) -> None:
+    """--pixel-aspect and --fit-pixel-aspect, as `calibrate` and `calibrate-stereo` take them."""
+    parser.add_argument(
+        "--pixel-aspect",
+        type=pixel_aspect_ratio,
+        default=1.0,
+        metavar="FY/FX",
+        help="the pixel aspect fy / fx, e.g. 1/2 for one PAL field (default 1: square pixels)",
+    )
+    parser.add_argument(
+        "--fit-pixel-aspect", action="store_true", help="estimate the pixel aspect (starting from --pixel-aspect)"
+    )
+
+
+def _aspect_text(aspect: float, sigma: float | None) -> str:
+    if sigma is not None:
+        return f"; pixel aspect {aspect:.5f} +- {sigma:.5f} (fitted)"
+    return "" if aspect == 1.0 else f"; pixel aspect {aspect:g} (fixed)"
 
 
 def _prediction(
@@ -161,6 +202,8 @@ def run(args: argparse.Namespace) -> int:
         distortion=args.distortion,
         n_starts=args.starts,
         fov_guess_deg=args.fov_guess_deg,
+        pixel_aspect=args.pixel_aspect,
+        fit_pixel_aspect=args.fit_pixel_aspect,
     )
     result = calibrate(xyz, uv, size, options)
     if args.principal_point_sigma is not None:
@@ -176,6 +219,7 @@ def run(args: argparse.Namespace) -> int:
         f"calibrated ({result.method}) from {len(xyz)} points: rms {result.rms_px:.3f} px, max "
         f"{result.residuals_px.max():.3f} px; fov {cam.fov_deg:.3f} +- {unc['fov_deg']:.3f} deg; position "
         f"{np.round(cam.position, 4).tolist()} m +- {np.round([unc['x_m'], unc['y_m'], unc['z_m']], 4).tolist()}"
+        + _aspect_text(cam.pixel_aspect, unc.get("pixel_aspect"))
     )
     centre = 0.5 * (xyz.min(axis=0) + xyz.max(axis=0))
     project = None

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from authoring.commands.calibrate import add_pixel_aspect_arguments
 from authoring.geometry.calibration import METHODS, CalibrationOptions
 from authoring.geometry.files import read_matches, read_points, write_json
 from authoring.geometry.priors import CalibrationPriors
@@ -96,6 +97,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--out-points", metavar="XYZ.json", help="write the matches' refined 3D points here")
     parser.add_argument("--method", choices=METHODS, default="fast", help="the separate calibrations' minimiser")
     parser.add_argument("--distortion", action="store_true", help="also estimate radial distortion k1, k2")
+    add_pixel_aspect_arguments(parser)
     parser.add_argument(
         "--click-noise-px",
         type=float,
@@ -112,7 +114,12 @@ def run(args: argparse.Namespace) -> int:
     size_l, xyz_l, uv_l = read_points(args.left_points)
     size_r, xyz_r, uv_r = read_points(args.right_points)
     scene_l, scene_r = read_matches(args.matches) if args.matches else (None, None)
-    options = CalibrationOptions(method=args.method, distortion=args.distortion)
+    options = CalibrationOptions(
+        method=args.method,
+        distortion=args.distortion,
+        pixel_aspect=args.pixel_aspect,
+        fit_pixel_aspect=args.fit_pixel_aspect,
+    )
     result = calibrate_stereo(
         xyz_l,
         uv_l,
