@@ -36,6 +36,7 @@ __all__ = ["Actor", "RenderJob", "prepare"]
 
 Array = NDArray[np.float64]
 POSE_BATCH = 64  # frames whose node matrices are computed in one vectorised call
+_ASPECT_AGREE = 0.01  # two pixel or display aspects within 1 % are one
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -148,6 +149,31 @@ def _actor(
                  fixed_dofs=pose.dofs_rad, fixed_root=root), inputs  # fmt: skip
 
 
+def _display_aspect(scene: SceneFile, eyes: tuple[EyeCamera, EyeCamera], eye_size: tuple[int, int]) -> Fraction:
+    """One eye's shape as shown: the scene's, else the calibrated cameras' (W * pixel_aspect / H: 4/3 for a
+    PAL field's 768x288 with fy = fx / 2), else square pixels. Cameras with non-square pixels must agree
+    with the scene's (a stimulus shown at another shape than its cameras saw is distorted)."""
+    given = scene.output.display_aspect
+    if scene.display is not None:
+        return given or Fraction(*eye_size)
+    aspects = [eye.camera.pixel_aspect for eye in eyes]
+    if abs(aspects[0] - aspects[1]) > _ASPECT_AGREE * aspects[0]:
+        raise RenderError(
+            f"{_where(scene, 'cameras')}: pixel aspects {aspects[0]:g} (left) and {aspects[1]:g} (right): expected "
+            "the same pixel shape in both eyes (one stimulus has one display aspect)"
+        )
+    # A shown shape is a simple ratio (4/3, 16/9): a fitted pixel aspect of 0.50001 shows at 4/3.
+    shown = Fraction(eye_size[0] * aspects[0] / eye_size[1]).limit_denominator(100)
+    if given is None:
+        return shown if aspects[0] != 1.0 else Fraction(*eye_size)
+    if aspects[0] != 1.0 and abs(float(given) - float(shown)) > _ASPECT_AGREE * float(shown):
+        raise RenderError(
+            f"{_where(scene, 'output')}: display_aspect = '{given}': the cameras (pixel aspect {aspects[0]:g}) show "
+            f"{eye_size[0]}x{eye_size[1]} at {shown} ({float(shown):.4g}): expected that, or leave display_aspect out"
+        )
+    return given
+
+
 def _eyes(scene: SceneFile) -> tuple[tuple[EyeCamera, EyeCamera], tuple[int, int], list[tuple[str, Path]]]:
     where = _where(scene, "cameras")
     if scene.display is not None:
@@ -225,7 +251,7 @@ def prepare(scene: SceneFile, *, animations: Mapping[str, Animation] | None = No
         raise RenderError(
             f"{output} codec = 'h264': eye_size {eye_size[0]}x{eye_size[1]}: expected an even width and height"
         )
-    aspect = scene.output.display_aspect or Fraction(*eye_size)
+    aspect = _display_aspect(scene, eyes, eye_size)
     if scene.output.background_stimulus is not None and Path(scene.output.background_stimulus).exists():
         inputs.append(("background", Path(scene.output.background_stimulus)))
     return RenderJob(

@@ -47,7 +47,7 @@ def write_pose(path: Path, position_m: NDArray[np.float64] | list[float]) -> Non
 def point_at_pixel(camera: Camera, u: float, v: float, depth_m: float) -> NDArray[np.float64]:
     """The world point `depth_m` in front of `camera` that projects (without distortion) to (u, v)."""
     cx, cy = camera.principal_point
-    ray = np.array([(u - cx) / camera.focal_px, (v - cy) / camera.focal_px, 1.0]) * depth_m
+    ray = np.array([(u - cx) / camera.focal_px, (v - cy) / camera.focal_y_px, 1.0]) * depth_m
     return np.asarray(camera.R.T @ ray + np.asarray(camera.position), dtype=float)
 
 
@@ -60,6 +60,24 @@ def coverage_centroid(image: NDArray[np.uint8]) -> NDArray[np.float64]:
 
 
 UNLIT_WHITE = '{ base_rgb = [1.0, 1.0, 1.0], shading = "unlit" }'
+CAMERA_FILES = 'left = "left.cam.json"\nright = "right.cam.json"'  # the [cameras] body of `write_cameras`
+
+
+def spheres_scene(folder: Path, centres: NDArray[np.float64], cameras: str = CAMERA_FILES) -> Path:
+    """SCENE.toml of unlit white spheres (radius 3 mm) at `centres` (K, 3) on black, one frame at 50 fps."""
+    write_sphere(folder, radius_m=0.003)
+    actors = []
+    for k, centre in enumerate(centres):
+        write_pose(folder / f"s{k}.pose.json", centre)
+        actors.append(
+            f'[[actor]]\nname = "s{k}"\nmodel = "props/ball.glb"\npose = "s{k}.pose.json"\nmaterial = {UNLIT_WHITE}\n'
+        )
+    text = (
+        "schema_version = 1\n[output]\nfps = 50\nframes = 1\nbackground_rgb = [0.0, 0.0, 0.0]\n"
+        f"[cameras]\n{cameras}\n" + "".join(actors)
+    )
+    (folder / "SCENE.toml").write_text(text, encoding="utf-8")
+    return folder / "SCENE.toml"
 
 
 def sphere_scene(folder: Path, *, eye_size: tuple[int, int], cameras: str, position_m: NDArray[np.float64],

@@ -26,13 +26,11 @@ from authoring.render.scene import load_scene
 from protocol.catalog import read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag, iter_stereo_frames
 from tests.authoring.render.scenes import (
-    UNLIT_WHITE,
     coverage_centroid,
     point_at_pixel,
     sphere_scene,
+    spheres_scene,
     write_cameras,
-    write_pose,
-    write_sphere,
 )
 
 pytestmark = pytest.mark.gl
@@ -53,20 +51,8 @@ def _rig(distortion: bool) -> tuple[Camera, Camera]:
 
 def _spheres_scene(folder: Path, left: Camera, pixels: list[tuple[float, float]]) -> tuple[Path, np.ndarray]:
     """Unlit white spheres (radius 3 mm) 0.5 m from the left camera at `pixels`; their centres (K, 3)."""
-    write_sphere(folder, radius_m=0.003)
     centres = np.array([point_at_pixel(left, u, v, 0.5) for u, v in pixels])
-    actors = []
-    for k, centre in enumerate(centres):
-        write_pose(folder / f"s{k}.pose.json", centre)
-        actors.append(
-            f'[[actor]]\nname = "s{k}"\nmodel = "props/ball.glb"\npose = "s{k}.pose.json"\nmaterial = {UNLIT_WHITE}\n'
-        )
-    text = (
-        "schema_version = 1\n[output]\nfps = 50\nframes = 1\nbackground_rgb = [0.0, 0.0, 0.0]\n"
-        f"[cameras]\n{CAMERAS}\n" + "".join(actors)
-    )
-    (folder / "SCENE.toml").write_text(text, encoding="utf-8")
-    return folder / "SCENE.toml", centres
+    return spheres_scene(folder, centres, CAMERAS), centres
 
 
 def _centroid_near(image: np.ndarray, uv: np.ndarray, half: int = 12) -> np.ndarray:
