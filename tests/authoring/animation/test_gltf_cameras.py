@@ -117,6 +117,19 @@ def test_a_world_point_lands_where_the_calibrated_camera_puts_it(
     assert abs(sx) * 768 / 2 > 10 and abs(sy) * 576 / 2 > 10  # without the extras' shift it would be far off
 
 
+def test_pal_field_cameras_export_their_shown_shape(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pal = [Camera(image_size=(768, 288), fov_deg=c.fov_deg, principal_point=(371.5, 151.25), euler_deg=c.euler_deg,
+                  position=c.position, pixel_aspect=0.5) for c in (LEFT, RIGHT)]  # fmt: skip
+    status, out, printed = export(tmp_path, capsys, *with_cameras(tmp_path), left=pal[0], right=pal[1])
+    assert status == 0, printed
+    cameras = read_gltf_cameras(out)
+    xyz = world_points()
+    for node, camera in zip(("camera_left", "camera_right"), pal, strict=True):
+        assert cameras[node].aspect_ratio == pytest.approx(4 / 3, abs=1e-12)  # 768x288 of a 4:3 picture
+        assert cameras[node].extras["pixel_aspect"] == 0.5
+        np.testing.assert_allclose(gltf_pixels(cameras[node], xyz), camera.project(xyz), rtol=0, atol=1e-6)
+
+
 def test_distortion_in_the_extras_reproduces_the_distorted_camera(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
