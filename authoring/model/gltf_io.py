@@ -1,7 +1,10 @@
 """Node graphs to and from glTF 2.0 (.glb binary or .gltf with embedded buffers), through trimesh.
 
 Each graph node becomes a glTF node of the same name (trimesh's scene root `world` is not written);
-meshes keep their vertices in the node's frame and their colour as a PBR base colour. Skinned
+meshes keep their vertices in the node's frame, their colour as a PBR base colour factor, their vertex
+colours (COLOR_0) and texture (baseColorTexture). Reading takes any glTF 2.0 file trimesh reads: no
+material, vertex colours, factors, textures, several meshes and primitives per node, node transforms
+(`authoring.model.gltf_visuals` says what each look becomes); a file of points or lines only is refused. Skinned
 meshes (JOINTS_0 / WEIGHTS_0 and a glTF skin) go through `authoring.model.gltf_skin`, since trimesh
 reads and writes no skins. The GLB container helpers (`unpack_glb`, `pack_glb`) let
 `authoring.animation.gltf_anim` append animations to what is written, since trimesh writes no
@@ -13,18 +16,21 @@ from __future__ import annotations
 import base64
 import io
 import json
+import logging
 import struct
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import trimesh
+from PIL import Image
 from trimesh.visual.material import PBRMaterial
 
 from authoring.errors import ModelError
 from authoring.model.files import write_atomic
 from authoring.model.gltf_buffers import GltfBuffer
 from authoring.model.gltf_skin import add_skins, read_skinned_meshes
+from authoring.model.gltf_visuals import mesh_data
 from authoring.model.graph import MeshData, Node, NodeGraph
 from protocol.schema_files import parse_json
 
@@ -37,6 +43,8 @@ __all__ = [
     "unpack_glb",
     "write_gltf_document",
 ]
+
+log = logging.getLogger(__name__)
 
 _WORLD = "world"
 _GLB_MAGIC, _JSON_CHUNK, _BIN_CHUNK = 0x46546C67, 0x4E4F534A, 0x004E4942
@@ -52,8 +60,11 @@ def _scene(graph: NodeGraph) -> trimesh.Scene:
             scene.graph.update(frame_from=parent, frame_to=node.name, matrix=node.parent_from_node)
             continue
         rgba = np.round(np.array(node.mesh.color_rgba) * 255).astype(np.uint8)
-        material = PBRMaterial(name=node.name, baseColorFactor=rgba)  # type: ignore[no-untyped-call]
+        image = None if node.mesh.texture_rgb is None else Image.fromarray(node.mesh.texture_rgb)
+        material = PBRMaterial(name=node.name, baseColorFactor=rgba, baseColorTexture=image)  # type: ignore[no-untyped-call]
         visual = trimesh.visual.TextureVisuals(uv=node.mesh.uv, material=material)  # type: ignore[no-untyped-call]
+        if node.mesh.vertex_rgba is not None:
+            visual.vertex_attributes["color"] = np.round(node.mesh.vertex_rgba * 255).astype(np.uint8)
         mesh = trimesh.Trimesh(vertices=node.mesh.vertices_m, faces=node.mesh.faces, visual=visual, process=False)
         scene.add_geometry(
             mesh,
@@ -185,17 +196,6 @@ def save_graph(graph: NodeGraph, path: str | Path) -> None:
     write_gltf_document(doc, binary, path)
 
 
-def _color(geom: trimesh.Trimesh) -> tuple[float, float, float, float]:
-    material = getattr(geom.visual, "material", None)
-    factor = getattr(material, "baseColorFactor", None)
-    if factor is None:
-        rgba = np.asarray(geom.visual.to_color().main_color, dtype=np.float64)  # type: ignore[union-attr]
-    else:
-        rgba = np.asarray(factor, dtype=np.float64)
-    rgba = rgba / 255.0 if rgba.max() > 1.0 or rgba.dtype.kind in "ui" else rgba
-    return (float(rgba[0]), float(rgba[1]), float(rgba[2]), float(rgba[3]) if len(rgba) > 3 else 1.0)
-
-
 def load_graph(path: str | Path) -> NodeGraph:
     """Read a `.glb` / `.gltf` file's node graph (names, parents, rest transforms, meshes)."""
     p = Path(path)
@@ -221,21 +221,24 @@ def load_graph(path: str | Path) -> NodeGraph:
     base = scene.graph.base_frame
     parents = scene.graph.transforms.parents
     nodes = []
+    undrawable: list[str] = []  # points and lines: the renderer draws triangles
     for name in sorted(scene.graph.nodes, key=lambda n: order.get(str(n), len(order))):
         if name == base:
             continue
         parent = parents.get(name)
         matrix, geom_name = scene.graph.get(frame_to=name, frame_from=parent)
         mesh = skinned.get(str(name))
-        if mesh is None and geom_name is not None and isinstance(scene.geometry.get(geom_name), trimesh.Trimesh):
-            geom = scene.geometry[geom_name]
-            uv = getattr(geom.visual, "uv", None)
-            mesh = MeshData(
-                vertices_m=np.asarray(geom.vertices),
-                faces=np.asarray(geom.faces),
-                color_rgba=_color(geom),
-                uv=None if uv is None or len(uv) != len(geom.vertices) else np.asarray(uv, dtype=np.float64),
-            )
+        geom = None if geom_name is None else scene.geometry.get(geom_name)
+        if mesh is None and isinstance(geom, trimesh.Trimesh):
+            mesh = mesh_data(geom, f"reading glTF {str(p)!r}: mesh {str(geom_name)!r} of node {str(name)!r}")
+        elif geom is not None and mesh is None:
+            undrawable.append(f"{type(geom).__name__} {str(geom_name)!r}")
         parent_name = None if parent in (None, base) else str(parent)
         nodes.append(Node(name=str(name), parent=parent_name, parent_from_node=matrix, mesh=mesh))
+    if undrawable and not any(node.mesh is not None for node in nodes):
+        raise ModelError(f"reading glTF {str(p)!r}: no triangle mesh to draw, only {', '.join(undrawable)} "
+                         "(points or lines); expected triangles (glTF primitive mode 4)")  # fmt: skip
+    if undrawable:
+        log.warning("reading glTF %r: left out %s (points or lines): the renderer draws triangles",
+                    str(p), ", ".join(undrawable))  # fmt: skip
     return NodeGraph.from_unordered(nodes)

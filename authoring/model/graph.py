@@ -20,9 +20,10 @@ from numpy.typing import ArrayLike, NDArray
 from authoring.errors import ModelError
 from authoring.model.skin import Skin
 
-__all__ = ["MeshData", "Node", "NodeGraph", "make_transform", "mirror_matrix", "mirrored_mesh"]
+__all__ = ["DEFAULT_MESH_RGBA", "MeshData", "Node", "NodeGraph", "make_transform", "mirror_matrix", "mirrored_mesh"]
 
 Array = NDArray[np.float64]
+DEFAULT_MESH_RGBA = (0.8, 0.8, 0.8, 1.0)  # a mesh that says no colour is light grey
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -31,14 +32,21 @@ class MeshData:
     optional `(V, 2)` texture coordinates (u right, v up from the image's bottom-left, as trimesh
     holds them; glTF files store 1 - v).
 
+    Its colour is `color_rgba` (sRGB values from 0 to 1, the encoding a scene's base_rgb has), times
+    optional `(V, 4)` per-vertex colours `vertex_rgba` (same encoding) and an optional texture
+    `texture_rgb`: an `(H, W, 3)` uint8 sRGB image, its top row first, sampled at `uv` (so a
+    texture needs texture coordinates).
+
     With a `skin` (`authoring.model.skin`) the vertices are in the skin's bind space and the joints,
     not the carrying node, place them."""
 
     vertices_m: Array
     faces: NDArray[np.int64]
-    color_rgba: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
+    color_rgba: tuple[float, float, float, float] = DEFAULT_MESH_RGBA
     uv: Array | None = None
     skin: Skin | None = None
+    vertex_rgba: Array | None = None
+    texture_rgb: NDArray[np.uint8] | None = None
 
     def __post_init__(self) -> None:
         v = np.asarray(self.vertices_m, dtype=np.float64)
@@ -54,6 +62,20 @@ class MeshData:
             if uv.shape != (len(v), 2) or not np.all(np.isfinite(uv)):
                 raise ModelError(f"mesh uv: expected finite ({len(v)}, 2) texture coordinates, got shape {uv.shape}")
             object.__setattr__(self, "uv", uv)
+        if self.vertex_rgba is not None:
+            rgba = np.asarray(self.vertex_rgba, dtype=np.float64)
+            if rgba.shape != (len(v), 4) or not np.all((rgba >= 0.0) & (rgba <= 1.0)):
+                raise ModelError(f"mesh vertex_rgba: expected ({len(v)}, 4) values in [0, 1], got shape {rgba.shape}")
+            object.__setattr__(self, "vertex_rgba", rgba)
+        if self.texture_rgb is not None:
+            image = np.asarray(self.texture_rgb)
+            if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3 or min(image.shape[:2]) < 1:
+                raise ModelError(
+                    f"mesh texture: expected an (H, W, 3) uint8 sRGB image, got {image.dtype} {image.shape}"
+                )
+            if self.uv is None:
+                raise ModelError("mesh texture: expected texture coordinates (uv) to sample it with")
+            object.__setattr__(self, "texture_rgb", image)
         if self.skin is not None and len(self.skin) != len(v):
             raise ModelError(
                 f"mesh skin: {len(self.skin)} vertex influences for {len(v)} vertices: expected one per vertex"
@@ -196,7 +218,8 @@ def mirrored_mesh(mesh: MeshData, axis: int = 0, rename: dict[str, str] | None =
     v = mesh.vertices_m.copy()
     v[:, axis] *= -1.0
     skin = None if mesh.skin is None else mesh.skin.conjugated(mirror_matrix(axis)).renamed(rename or {})
-    return MeshData(vertices_m=v, faces=mesh.faces[:, ::-1].copy(), color_rgba=mesh.color_rgba, uv=mesh.uv, skin=skin)
+    return MeshData(vertices_m=v, faces=mesh.faces[:, ::-1].copy(), color_rgba=mesh.color_rgba, uv=mesh.uv, skin=skin,
+                    vertex_rgba=mesh.vertex_rgba, texture_rgb=mesh.texture_rgb)  # fmt: skip
 
 
 def as_matrix(value: ArrayLike, what: str) -> Array:

@@ -71,7 +71,7 @@ class _ActorGL:
     vbo: moderngl.Buffer
     ibo: moderngl.Buffer
     nodes: moderngl.Texture
-    textures: dict[Path, moderngl.Texture] = field(default_factory=dict)
+    textures: dict[Path | int, moderngl.Texture] = field(default_factory=dict)  # a file, or a mesh's image by id
     vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
     draws: list[tuple[moderngl.Program, moderngl.VertexArray, MaterialGroup, int]] = field(default_factory=list)
 
@@ -208,12 +208,13 @@ class StereoRenderer:
         self._objects += [vbo, ibo, nodes]
         for group in geometry.groups:
             material = group.material
-            mode = 0 if material.texture is None else (1 if group.has_uv else 2)
+            mode = 0 if not group.textured else (1 if group.has_uv else 2)
             skinning = 0 if not group.skinned else (1 if actor.spec.skinning == "linear" else 2)
             program = self._program(material.shading == "unlit", mode, skinning)
-            if material.texture is not None and material.texture not in gl.textures:
-                gl.textures[material.texture] = self._texture(material.texture)
-                self._objects.append(gl.textures[material.texture])
+            key = _texture_key(group)
+            if key is not None and key not in gl.textures:
+                gl.textures[key] = self._texture(material.texture) if group.image is None else self._upload(group.image)
+                self._objects.append(gl.textures[key])
             if id(program) not in gl.vaos:
                 gl.vaos[id(program)] = self._vertex_array(program, vbo, ibo)
             gl.draws.append((program, gl.vaos[id(program)], group, mode))
@@ -231,11 +232,15 @@ class StereoRenderer:
         self._objects.append(vao)
         return vao
 
-    def _texture(self, path: Path) -> moderngl.Texture:
-        bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    def _texture(self, path: Path | None) -> moderngl.Texture:
+        bgr = None if path is None else cv2.imread(str(path), cv2.IMREAD_COLOR)
         if bgr is None:
             raise RenderError(f"scene '{self.job.scene.path}': texture '{path}' is not an image OpenCV can read")
-        rgb = np.ascontiguousarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)[::-1])  # GL's first row is the bottom
+        return self._upload(np.asarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8))
+
+    def _upload(self, image: NDArray[np.uint8]) -> moderngl.Texture:
+        """An sRGB (H, W, 3) image, top row first, as a mipmapped repeating texture."""
+        rgb = np.ascontiguousarray(image[::-1])  # GL's first row is the bottom
         texture = self.ctx.texture((rgb.shape[1], rgb.shape[0]), 3, rgb.tobytes(), internal_format=GL_SRGB8)
         texture.repeat_x = texture.repeat_y = True
         texture.build_mipmaps()
@@ -323,7 +328,7 @@ class StereoRenderer:
                 _set(program, "roughness", material.roughness)
                 _set(program, "metallic", material.metallic)
                 if mode:
-                    gl.textures[material.texture].use(1)  # type: ignore[index]
+                    gl.textures[_texture_key(group)].use(1)  # type: ignore[index]
                     _set(program, "texture_repeat_per_m", 1.0 / material.texture_scale_m)
                 if group.closed:
                     ctx.enable(moderngl.CULL_FACE)
@@ -347,6 +352,13 @@ class StereoRenderer:
         for obj in reversed(self._objects):
             obj.release()
         self._objects.clear()
+
+
+def _texture_key(group: MaterialGroup) -> Path | int | None:
+    """Where a group's texture comes from: the material's file, else the meshes' own image."""
+    if group.material.texture is not None:
+        return group.material.texture
+    return None if group.image is None else id(group.image)
 
 
 def _gl_rect(origin: tuple[int, int], height: int, box: tuple[int, int, int, int]) -> tuple[int, int, int, int]:

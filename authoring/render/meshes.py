@@ -4,8 +4,10 @@ Every mesh-carrying node of the model contributes its vertices in the node's fra
 index; the vertex shader places them with that node's world matrix (`node_matrices`), so a whole
 actor is one buffer and one draw per material, whatever the number of nodes. Normals are smooth
 within 30 degrees (capsules look round, boxes keep their edges). Materials are resolved here: the
-actor's material, then the per-node ones by name or glob pattern (later entries win); a base colour
-left unset is the mesh's own.
+actor's material, then the per-node ones by name or glob pattern (later entries win). A material
+without a base colour keeps the mesh's own: its colour, times its vertex colours (a vertex attribute,
+white where there are none), times its own texture unless the material names one; a material's
+base colour replaces all three.
 
 Skinned meshes (`authoring.model.skin`) add one matrix row per skin joint after the node rows: the
 joint's skin matrix (world_from_joint @ inverse_bind) and its dual quaternion. Their vertices (in bind
@@ -43,10 +45,11 @@ __all__ = [
 
 Array = NDArray[np.float64]
 SMOOTH_ANGLE_RAD = np.radians(30.0)
-# position and normal (node frame, or bind space when skinned), uv, four matrix rows and their weights
-VERTEX_FORMAT = "3f 3f 2f 4f 4f"
-VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_joints", "in_weights")
-VERTEX_FLOATS = 16
+# position and normal (node frame, or bind space when skinned), uv, four matrix rows and their weights,
+# and the vertex's colour in linear light (white where the mesh has none)
+VERTEX_FORMAT = "3f 3f 2f 4f 4f 4f"
+VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_joints", "in_weights", "in_color")
+VERTEX_FLOATS = 20
 SKIN_BOUND_MARGIN = 1.1  # dual-quaternion blending strays a little outside the joints' spheres
 
 
@@ -67,6 +70,11 @@ class MaterialGroup:
     has_uv: bool
     closed: bool  # every mesh watertight and wound outwards: back faces can be culled
     skinned: bool = False
+    image: NDArray[np.uint8] | None = None  # the meshes' own texture (sRGB, top row first), when the material has none
+
+    @property
+    def textured(self) -> bool:
+        return self.material.texture is not None or self.image is not None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -107,13 +115,33 @@ def _materials(model: Model, actor_material: MaterialSpec, node_materials: Seque
     return chosen
 
 
-def _vertices(node_index: int, mesh: MeshData, first_row: int) -> tuple[NDArray[np.float32], NDArray[np.uint32], bool]:
-    """One mesh's vertex rows (see VERTEX_FORMAT), its indices and whether it is closed."""
+def _smooth_shaded(tm: trimesh.Trimesh) -> tuple[trimesh.Trimesh, NDArray[np.int64]]:
+    """The mesh with its vertices split at sharp edges (so that smooth normals keep them sharp), and the
+    original vertex of each new one."""
+    smooth = trimesh.graph.smooth_shade(tm, angle=SMOOTH_ANGLE_RAD)
+    components = smooth.metadata.get("original_components")
+    # trimesh appends the faces component by component, each face's corners in their order
+    order = np.arange(len(tm.faces)) if components is None else np.concatenate([np.asarray(c) for c in components])
+    source = np.zeros(len(smooth.vertices), dtype=np.int64)
+    if len(order) != len(smooth.faces):
+        return tm, np.arange(len(tm.vertices))
+    source[np.asarray(smooth.faces)] = np.asarray(tm.faces)[order]
+    return smooth, source
+
+
+def _vertices(node_index: int, mesh: MeshData, first_row: int,
+              own_colours: bool) -> tuple[NDArray[np.float32], NDArray[np.uint32], bool]:  # fmt: skip
+    """One mesh's vertex rows (see VERTEX_FORMAT), its indices and whether it is closed; `own_colours`:
+    its vertex colours count (the material keeps the mesh's colour)."""
     tm = trimesh.Trimesh(vertices=mesh.vertices_m, faces=mesh.faces, process=False)
     closed = bool(tm.is_watertight and tm.is_winding_consistent and tm.volume > 0)
-    if mesh.uv is None and mesh.skin is None:  # split vertices at sharp edges so that smooth normals keep them sharp
-        tm = trimesh.graph.smooth_shade(tm, angle=SMOOTH_ANGLE_RAD)
+    source = np.arange(len(tm.vertices))
+    if mesh.uv is None and mesh.skin is None:
+        tm, source = _smooth_shaded(tm)
     count = len(tm.vertices)
+    colours = np.ones((count, 4))
+    if own_colours and mesh.vertex_rgba is not None:
+        colours[:, :3] = srgb_to_linear(mesh.vertex_rgba[source, :3])
     uv = np.zeros((count, 2)) if mesh.uv is None else mesh.uv
     rows: NDArray[np.float64] | NDArray[np.int64]
     if mesh.skin is None:
@@ -123,7 +151,7 @@ def _vertices(node_index: int, mesh: MeshData, first_row: int) -> tuple[NDArray[
         weights[:, 0] = 1.0
     else:
         rows, weights = mesh.skin.vertex_joints + first_row, mesh.skin.vertex_weights
-    vertex = np.column_stack([tm.vertices, tm.vertex_normals, uv, rows, weights])
+    vertex = np.column_stack([tm.vertices, tm.vertex_normals, uv, rows, weights, colours])
     return vertex.astype(np.float32), np.asarray(tm.faces, dtype=np.uint32).reshape(-1), closed
 
 
@@ -157,8 +185,9 @@ def actor_geometry(name: str, model: Model, material: MaterialSpec, node_materia
                    where: str) -> ActorGeometry:  # fmt: skip
     """The draw data of `model` (every node with a mesh), materials resolved (see the module docstring)."""
     chosen = _materials(model, material, node_materials, where)
-    GroupKey = tuple[MaterialSpec, tuple[float, ...], bool, bool]
+    GroupKey = tuple[MaterialSpec, tuple[float, ...], bool, bool, int]
     groups: dict[GroupKey, list[tuple[NDArray[np.float32], NDArray[np.uint32]]]] = {}
+    images: dict[int, NDArray[np.uint8]] = {}  # the meshes' own textures, by id
     closed: dict[GroupKey, bool] = {}
     node_count = len(model.graph.nodes)
     skin_nodes: list[int] = []
@@ -173,9 +202,13 @@ def actor_geometry(name: str, model: Model, material: MaterialSpec, node_materia
             skin_nodes += [model.graph.index(j) for j in mesh.skin.joints]
             skin_binds += list(mesh.skin.inverse_binds)
         spec = chosen[node.name]
-        base = spec.base_rgb if spec.base_rgb is not None else tuple(float(c) for c in mesh.color_rgba[:3])
-        key = (spec, base, mesh.uv is not None, mesh.skin is not None)
-        vertex, faces, is_closed = _vertices(node_index, mesh, skin_rows[node_index])
+        own = spec.base_rgb is None  # a material's base colour replaces the mesh's colours and texture
+        base = tuple(float(c) for c in (mesh.color_rgba[:3] if spec.base_rgb is None else spec.base_rgb))
+        image = mesh.texture_rgb if own and spec.texture is None else None
+        if image is not None:
+            images[id(image)] = image
+        key = (spec, base, mesh.uv is not None, mesh.skin is not None, 0 if image is None else id(image))
+        vertex, faces, is_closed = _vertices(node_index, mesh, skin_rows[node_index], own)
         closed[key] = closed.get(key, True) and is_closed
         groups.setdefault(key, []).append((vertex, faces))
     vertices: list[NDArray[np.float32]] = []
@@ -183,7 +216,7 @@ def actor_geometry(name: str, model: Model, material: MaterialSpec, node_materia
     out: list[MaterialGroup] = []
     offset = first = 0
     for key, parts in groups.items():
-        spec, base, has_uv, skinned = key
+        spec, base, has_uv, skinned, image_id = key
         count = 0
         for vertex, index in parts:
             vertices.append(vertex)
@@ -192,10 +225,12 @@ def actor_geometry(name: str, model: Model, material: MaterialSpec, node_materia
             count += len(index)
         linear = srgb_to_linear(base)
         out.append(MaterialGroup(first_index=first, index_count=count, material=spec, has_uv=has_uv, closed=closed[key],
-                                 base_linear=(float(linear[0]), float(linear[1]), float(linear[2])), skinned=skinned))  # fmt: skip
+                                 base_linear=(float(linear[0]), float(linear[1]), float(linear[2])), skinned=skinned,
+                                 image=images.get(image_id)))  # fmt: skip
         first += count
     if not out:
-        raise RenderError(f"{where}: model {model.name!r} has no mesh to draw")
+        raise RenderError(f"{where}: model {model.name!r} has no triangle mesh to draw (nodes "
+                          f"{', '.join(model.graph.names[:8])}{', ...' if len(model.graph.names) > 8 else ''})")  # fmt: skip
     rows, centres, radii = _bounds(model, skin_rows)
     return ActorGeometry(
         name=name,

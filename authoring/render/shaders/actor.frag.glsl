@@ -9,6 +9,7 @@ in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_local;
 in vec3 v_local_normal;
+in vec3 v_color;  // the vertex colours, linear
 
 uniform vec3 base_linear;
 uniform float roughness;
@@ -27,8 +28,10 @@ out vec4 color;
 const float PI = 3.14159265358979;
 
 vec3 base_colour() {
+    vec3 base = base_linear * v_color;
 #if TEXTURE_MODE == 1
-    return base_linear * texture(albedo, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+    // v counts up from the image's bottom row, which is the texture's first (t = 0)
+    return base * texture(albedo, v_uv).rgb;
 #elif TEXTURE_MODE == 2
     vec3 w = abs(normalize(v_local_normal));
     w *= w;
@@ -36,9 +39,9 @@ vec3 base_colour() {
     w /= (w.x + w.y + w.z);
     vec3 p = v_local * texture_repeat_per_m;
     vec3 t = texture(albedo, p.yz).rgb * w.x + texture(albedo, p.xz).rgb * w.y + texture(albedo, p.xy).rgb * w.z;
-    return base_linear * t;
+    return base * t;
 #else
-    return base_linear;
+    return base;
 #endif
 }
 

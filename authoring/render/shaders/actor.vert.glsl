@@ -5,10 +5,12 @@
 // row (in_joints.x): columns 0-3 the world matrix, 4-6 the normal matrix. A skinned vertex is in bind
 // space and blends up to four skin-joint rows: columns 0-3 the skin matrix (world_from_joint @
 // inverse_bind), 4 and 5 its dual quaternion's real and dual parts (x, y, z, w), 6.x its scale.
+// in_color is the vertex's colour in linear light (white where the mesh has none).
 in vec3 in_position;
 in vec3 in_normal;
 in vec2 in_uv;
 in vec4 in_joints;
+in vec4 in_color;
 #if SKINNING > 0
 in vec4 in_weights;
 #endif
@@ -22,6 +24,7 @@ out vec3 v_normal;
 out vec2 v_uv;
 out vec3 v_local;
 out vec3 v_local_normal;
+out vec3 v_color;
 
 mat4 row_matrix(int row) {
     return mat4(texelFetch(node_matrices, ivec2(0, row), 0), texelFetch(node_matrices, ivec2(1, row), 0),
@@ -68,6 +71,7 @@ void main() {
 #endif
     v_world = world.xyz;
     v_uv = in_uv;
+    v_color = in_color.rgb;
     v_local = in_position;
     v_local_normal = in_normal;
     gl_Position = projection * (view * world);
