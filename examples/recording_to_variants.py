@@ -212,10 +212,11 @@ authoring("5. pose the hand by IK and key it", "animate", "solve", trajectories,
 # 6. The replica over the recording, in the middle of the longest stretch between keyframes (where the
 #    tracking carried it furthest): where the virtual hand covers the real one, the reconstruction holds.
 cameras = f'[cameras]\nleft = "{left.name}"\nright = "{right.name}"\n'
+rate = f"fps = {fps!r}\n"  # the recording's: the replica, its variants and the recording stay frame for frame
 hand = f'\n[[actor]]\nname = "hand"\nmodel = "{args.model}"\nanimation = "{replica.name}"\n'
 overlay = work / "overlay.toml"
 overlay.write_text(
-    f'schema_version = 1\n[output]\nbackground_stimulus = "{args.recording}"\n'
+    f'schema_version = 1\n[output]\n{rate}background_stimulus = "{args.recording}"\n'
     f"background_catalog = {json.dumps(str(args.recordings.resolve()))}\n{cameras}{hand}"
     "material = { base_rgb = [0.3, 0.8, 0.4] }  # green: where the real hand shows past it, the replica is off\n",
     encoding="utf-8",
@@ -230,7 +231,7 @@ authoring("6. look at the replica over the recording", "render", overlay, "--pre
 scene = work / "SCENE.toml"
 background = ", ".join(f"{c:g}" for c in args.background_rgb)
 scene.write_text(
-    f"schema_version = 1\n[output]\nbackground_rgb = [{background}]\n{cameras}{hand}{props}", encoding="utf-8"
+    f"schema_version = 1\n[output]\n{rate}background_rgb = [{background}]\n{cameras}{hand}{props}", encoding="utf-8"
 )
 wrote(scene, "7. the stimulus scene")
 spec = work / "variants.toml"

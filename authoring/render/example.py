@@ -2,7 +2,7 @@
 
 `write_example_scene(folder)` writes a complete, renderable scene folder:
 
-    SCENE.toml        the scene (hand + ball, both cameras, 768x288 eyes, M-JPEG)
+    SCENE.toml        the scene (hand + ball, both cameras, 768x288 eyes, 50 fps, M-JPEG)
     left.cam.json     two calibrated cameras (CAMERA.json) 120 mm apart, 0.8 m from the ball,
     right.cam.json    converging on it, principal points off centre; world y up, ball at the origin
     grasp.anim.json   the grasp: the wrist travels in from the right, fingers open then close
@@ -10,6 +10,7 @@
 
 It is what `authoring render --example DIR` writes, what the render benchmark draws, and a scene a lab
 can edit into its own (swap the cameras for its calibration, the animation for its reconstruction).
+Its 50 fps stimulus plays on a 50 Hz rig, such as the shipped `rigs/offscreen-50hz.toml`.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ _SCENE = """\
 schema_version = 1
 
 [output]
+fps = {fps:g}                          # stereo pairs per second: rigs of {fps:g} Hz (or a multiple) play it
 eye_size = [{width}, {height}]
 codec = "mjpeg"
 background_rgb = [0.12, 0.12, 0.14]
@@ -114,5 +116,5 @@ def write_example_scene(folder: str | Path, *, frames: int = 100, fps: float = 5
         folder / "ball.pose.json", {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]}}, "pose"
     )
     scene = folder / "SCENE.toml"
-    write_text_atomic(scene, _SCENE.format(width=EYE_SIZE[0], height=EYE_SIZE[1]))
+    write_text_atomic(scene, _SCENE.format(fps=fps, width=EYE_SIZE[0], height=EYE_SIZE[1]))
     return scene

@@ -3,7 +3,8 @@
 `prepare(scene)` reads every file the scene names and refuses, before anything is drawn or written,
 what cannot be rendered: an unknown model, a missing or unreadable camera, cameras of different image
 sizes, an eye size that is not a uniform scale of the cameras' image, an animation with a DOF the
-model lacks or a key outside a DOF's limits, a scene without a frame rate or a frame count. Every
+model lacks or a key outside a DOF's limits, a scene of poses only without a frame count (the scene
+file states its frame rate: `authoring.render.scene`). Every
 error names the file and the key. The `RenderJob` it returns samples each actor's pose at every output
 frame (frame k at time k / fps; an animation holds its last pose after its end).
 """
@@ -207,15 +208,6 @@ def prepare(scene: SceneFile, *, animations: Mapping[str, Animation] | None = No
     animated = [actor.animation for actor in actors if actor.animation is not None]
     output = _where(scene, "output")
     fps = scene.output.fps
-    if fps is None:
-        rates = sorted({animation.fps for animation in animated})
-        if not rates:
-            raise RenderError(f"{output}: a scene of poses only needs fps = ... (stereo pairs per second)")
-        if len(rates) > 1:
-            raise RenderError(
-                f"{output}: the animations run at {', '.join(f'{r:g}' for r in rates)} fps: set fps = ..."
-            )
-        fps = Fraction(rates[0]).limit_denominator(1001)
     frames = scene.output.frames
     if frames is None:
         if not animated:

@@ -6,8 +6,10 @@ type or an out-of-range value is an error naming the file, the section and the k
 
     schema_version = 1
 
-    [output]
-    fps = 50                          # stereo pairs per second: 50, "30000/1001" (default: the animations')
+    [output]                          # required: a stimulus is made for a rig's refresh rate
+    fps = 50                          # required: stereo pairs per second, 50 or "30000/1001"; a rig
+                                      # plays it when its refresh_hz is a whole multiple (50 Hz:
+                                      # rigs/offscreen-50hz.toml); animations are sampled at it
     frames = 200                      # default: the longest animation; a scene of poses only needs it
     eye_size = [768, 288]             # default: the cameras' image size (a uniform scale of it)
     display_aspect = "4/3"            # one eye's width/height as shown (default: square pixels)
@@ -238,7 +240,8 @@ class LightSpec(_Table):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class OutputSpec(_Table):
-    fps: Annotated[Fraction | None, _optional(FPS)] = None  # default: the animations'
+    ALLOWED: ClassVar[str] = "an [output] table with fps = ... (stereo pairs per second)"
+    fps: Annotated[Fraction, FPS]  # no default: the scene says the rate its stimulus is made for
     frames: Annotated[int | None, _optional(Int(1, 1_000_000))] = None  # default: the longest animation
     eye_size: Annotated[tuple[int, int] | None, _optional(EYE_SIZE)] = None  # default: the cameras' image size
     display_aspect: Annotated[Fraction | None, _optional(ASPECT)] = None  # default: square pixels
@@ -260,7 +263,7 @@ class _SceneKeys(Record):
     schema_version: Annotated[
         int, Version(SCHEMA_VERSION, f"{SCHEMA_VERSION} (the version this reader understands)")
     ] = SCHEMA_VERSION
-    output: Annotated[OutputSpec, Nested(OutputSpec)] = field(default_factory=OutputSpec)
+    output: Annotated[OutputSpec, Nested(OutputSpec)]
     cameras: Annotated[_Cameras, Nested(_Cameras)]
     light: Annotated[LightSpec, Nested(LightSpec)] = field(default_factory=LightSpec)
     actor: Annotated[tuple[ActorSpec, ...], TupleOf(Nested(ActorSpec), MAX_ACTORS, min_items=1)]

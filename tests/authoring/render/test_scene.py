@@ -12,6 +12,8 @@ from authoring.render.example import write_example_scene
 from authoring.render.scene import load_scene
 
 BASE = """schema_version = 1
+[output]
+fps = 50
 [cameras]
 left = "l.json"
 right = "r.json"
@@ -37,7 +39,7 @@ def test_the_example_scene_reads_with_its_paths_beside_it(tmp_path: Path) -> Non
     )
     assert scene.actors[1].material.base_rgb == (0.35, 0.55, 0.85) and scene.actors[1].material.roughness == 0.4
     assert scene.output.eye_size == (768, 288) and scene.output.msaa == 4 and scene.output.codec == "mjpeg"
-    assert scene.output.fps is None and scene.output.frames is None  # taken from the animation
+    assert scene.output.fps == 50 and scene.output.frames is None  # the length: the animation's
 
 
 def test_output_display_and_materials_are_read(tmp_path: Path) -> None:
@@ -83,24 +85,24 @@ label = "slow"
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (("[[actor]]", "[output]\nfsp = 50\n[[actor]]"), r"\[output\]: unknown key 'fsp'"),
-        (("[[actor]]", "[output]\nmsaa = 3\n[[actor]]"), r"\[output\] msaa = 3: expected 1, 2 or 4"),
-        (("[[actor]]", '[output]\ncodec = "vp9"\n[[actor]]'), r"codec = 'vp9': expected one of mjpeg, ffv1, h264"),
+        (("fps = 50\n", "fps = 50\nfsp = 50\n"), r"\[output\]: unknown key 'fsp'"),
+        (("fps = 50\n", "fps = 50\nmsaa = 3\n"), r"\[output\] msaa = 3: expected 1, 2 or 4"),
+        (("fps = 50\n", 'fps = 50\ncodec = "vp9"\n'), r"codec = 'vp9': expected one of mjpeg, ffv1, h264"),
         (
-            ("[[actor]]", "[output]\neye_size = [4, 4]\n[[actor]]"),
+            ("fps = 50\n", "fps = 50\neye_size = [4, 4]\n"),
             r"eye_size = \[4, 4\]: expected \[width, height\], each from 8",
         ),
-        (("[[actor]]", "[output]\nfps = 0\n[[actor]]"), r"fps = 0: expected a frame rate from 1 to 1000"),
+        (("fps = 50", "fps = 0"), r"fps = 0: expected a frame rate from 1 to 1000"),
         (
-            ("[[actor]]", "[output]\nbackground_rgb = [2, 0, 0]\n[[actor]]"),
+            ("fps = 50\n", "fps = 50\nbackground_rgb = [2, 0, 0]\n"),
             r"background_rgb = \[2, 0, 0\]: expected \[red, green, blue\], each from 0 to 1",
         ),
         (
-            ("[[actor]]", '[output]\nbackground_rgb = [0, 0, 0]\nbackground_stimulus = "rec"\n[[actor]]'),
+            ("fps = 50\n", 'fps = 50\nbackground_rgb = [0, 0, 0]\nbackground_stimulus = "rec"\n'),
             "choose one background",
         ),
         (
-            ("[[actor]]", '[output]\nbackground_layout = "side-by-side"\n[[actor]]'),
+            ("fps = 50\n", 'fps = 50\nbackground_layout = "side-by-side"\n'),
             "background_layout = 'side-by-side': expected no background_layout without background_stimulus",
         ),
         (
@@ -144,8 +146,24 @@ def test_bad_keys_are_refused_naming_file_section_and_key(
     assert str(path) in str(caught.value)
 
 
+def test_a_scene_states_its_frame_rate(tmp_path: Path) -> None:
+    """No hidden default: neither the animations' rate nor any other is taken for a scene without fps."""
+    path = _scene(tmp_path, BASE.replace("fps = 50\n", "eye_size = [64, 24]\n"))
+    with pytest.raises(RenderError) as caught:
+        load_scene(path)
+    assert str(caught.value) == (
+        f"scene '{path}' [output]: missing key 'fps'; expected a frame rate from 1 to 1000, e.g. 50 or '30000/1001'"
+    )
+    path = _scene(tmp_path, BASE.replace("[output]\nfps = 50\n", ""))
+    with pytest.raises(RenderError) as caught:
+        load_scene(path)
+    assert str(caught.value) == (
+        f"scene '{path}': missing key 'output'; expected an [output] table with fps = ... (stereo pairs per second)"
+    )
+
+
 def test_a_scene_needs_cameras_and_actors_with_unique_names(tmp_path: Path) -> None:
-    no_cameras = 'schema_version = 1\n[[actor]]\nmodel = "ball"\npose = "p.json"\n'
+    no_cameras = 'schema_version = 1\n[output]\nfps = 50\n[[actor]]\nmodel = "ball"\npose = "p.json"\n'
     with pytest.raises(RenderError, match=r"missing key 'cameras'"):
         load_scene(_scene(tmp_path, no_cameras))
     no_actor = BASE.split("[[actor]]")[0]
