@@ -67,6 +67,32 @@ def test_the_trial_list_controller_writes_its_results(served: ServedPresenter, t
         assert float(row["t_onset_local"]) > float(row["t_trigger_local"])
 
 
+REFUSED = "tp25"  # 25 fps on the 60 Hz rig: 60 / 25 is not a whole number of refreshes, so `arm` is refused
+
+
+@pytest.mark.parametrize(
+    ("example", "argv"),
+    [
+        ("controller_minimal.py", [REFUSED]),
+        ("controller_trials.py", ["TRIALS", "--out", "results.csv"]),
+        ("controller_demo.py", ["--stimuli", REFUSED, "--trials", "1", "--out", "results.json"]),
+    ],
+)
+def test_a_refused_command_is_one_line_and_exit_status_1_never_a_traceback(
+    served: ServedPresenter, tmp_path: Path, example: str, argv: list[str]
+) -> None:
+    trials = tmp_path / "trials.csv"
+    trials.write_text(f"trial_id,stimulus,delay_s,dim_after_s\nr1,{REFUSED},0,\n", encoding="utf-8")
+    argv = [str(trials) if arg == "TRIALS" else arg for arg in argv]
+    done = _run([sys.executable, str(ROOT / "examples" / example), *argv,
+                 "--commands", served.commands, "--events", served.events], tmp_path)  # fmt: skip
+    assert done.returncode == 1, (done.stdout, done.stderr)
+    assert "Traceback" not in done.stderr and done.stderr.count("\n") == 1, done.stderr
+    line = done.stderr.strip()
+    assert "refused 'arm'" in line and "25" in line and "60" in line, line
+    assert not (tmp_path / "results.csv").exists() and not (tmp_path / "results.json").exists()
+
+
 def test_the_shipped_trial_list_has_the_columns_the_controller_reads() -> None:
     with (ROOT / "examples" / "trials.csv").open(encoding="utf-8") as handle:
         reader = csv.DictReader(handle)
