@@ -67,6 +67,9 @@ def test_sample_rigs_say_what_their_names_say() -> None:
     rigs = {p.stem: load_rig(p) for p in SAMPLES}
     offscreen = rigs["offscreen"]
     assert (offscreen.display.kind, offscreen.display.refresh_hz, offscreen.clock.kind) == ("offscreen", 60.0, "paced")
+    pal = rigs["offscreen-50hz"]  # what the animator's 50 fps stimuli play on
+    assert (pal.display.kind, pal.display.refresh_hz, pal.clock.kind) == ("offscreen", 50.0, "paced")
+    assert pal.output == offscreen.output and pal.network == offscreen.network
     assert rigs["preview-window"].display.kind == "window"
     polarized = rigs["polarized-dual-projector"]
     assert (polarized.output.mode, polarized.output.dual_projector) == ("dual-projector", "two-windows")
