@@ -6,11 +6,16 @@ callable that picks GL_BACK_LEFT or GL_BACK_RIGHT of the default framebuffer aft
 output (its output shows them on alternate refreshes) and every offscreen output are two ordinary
 framebuffers named 'left' and 'right'; single-buffer modes draw one surface named 'screen'.
 
-Per refresh: each surface is filled with the background; each displayed eye is drawn into its region
-(scissored to it) as its letterboxed, scaled, offset and mirrored image, then its fixation spot and
-optional tag; row-interleaved and anaglyph draw both eyes whole into intermediate images and combine
-them per pixel; last, the photodiode patch goes into a corner of every surface, and in frame-sequential
-output the sync mark (white in 'left', black in 'right') for the shutter glasses' emitter.
+Per refresh, each surface is cleared to the background and drawn by one shader pass
+(presenter/gpu/shaders/buffer.frag.glsl) that samples the displayed eyes' resident planes directly:
+every pixel gets its eye's picture (YUV to RGB, letterboxed, scaled, offset and mirrored, with its
+tag and fixation spot: `presenter.gpu.eye_slots`), and in the combined modes (row-, column-
+interleaved, checkerboard, anaglyph) both eyes' pictures at that pixel, interleaved or mixed, with no
+intermediate image. The pass covers only the rectangles where a picture is not background: each
+eye's region in turn in the modes that split the buffer between the eyes (side-by-side, top-bottom,
+spanning dual-projector; one eye per buffer or mono), both eyes' at once in the combined modes. Last,
+the photodiode patch goes into a corner of every surface, and in frame-sequential output the sync
+mark (white in 'left', black in 'right') for the shutter glasses' emitter.
 """
 
 from __future__ import annotations
@@ -21,32 +26,33 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from presenter.errors import OutputError
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
+from presenter.gpu.eye_slots import EyeSlot, eye_slot, union
 from presenter.gpu.overlays import OverlayPainter
-from presenter.gpu.programs import Programs, unbind_framebuffer
+from presenter.gpu.programs import PASS_UNITS, Programs
 from presenter.gpu.residency import Residency
-from presenter.gpu.screen_regions import (
-    COMBINED_MODES,
-    EyeRegion,
-    Rect,
-    eye_regions,
-    fixation_rect,
-    image_rect,
-    mirror_rect,
-    photodiode_rect,
-    sync_rect,
-    tag_rect,
-)
+from presenter.gpu.screen_regions import COMBINED_MODES, eye_regions, photodiode_rect, sync_rect
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media.frames import ColorMatrix, ColorRange, Eye, PlaneFormat
+from presenter.media.frames import ColorMatrix, ColorRange
 
 __all__ = ["Compositor", "Surface"]
 
 log = logging.getLogger(__name__)
 
-_OTHER_EYE: dict[Eye, Eye] = {"left": "right", "right": "left"}
+_IDENTITY: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+_NO_OFFSET: tuple[float, ...] = (0.0, 0.0, 0.0)
+_EYE_CODES = {"left": 0, "right": 1}
+# per slot: its planes' and its tag's texture units, and the define for YUV planes (made once, not per refresh)
+_PLANE_UNITS = tuple(tuple(PASS_UNITS[f"slot{slot}_plane{plane}"] for plane in range(3)) for slot in range(2))
+_TAG_UNITS = (PASS_UNITS["slot0_tag"], PASS_UNITS["slot1_tag"])
+_YUV_DEFINES = ("SLOT0_YUV", "SLOT1_YUV")
+# the buffer pass' layout per combined mode (presenter/gpu/shaders/buffer.frag.glsl); others: SPLIT
+_LAYOUTS = {"row-interleaved": "ROWS", "column-interleaved": "COLUMNS", "checkerboard": "CHECKERBOARD",
+            "anaglyph": "ANAGLYPH"}  # fmt: skip
 
 
 @functools.lru_cache(maxsize=8)
@@ -74,10 +80,6 @@ class Surface:
             self.select()
 
 
-# the combine shader's mode codes (presenter/gpu/shaders/combine.frag.glsl)
-_COMBINE_CODES = {"row-interleaved": 0, "anaglyph": 1, "column-interleaved": 2, "checkerboard": 3}
-
-
 class Compositor:
     """Draws plans for one `CompositorSettings` from the stimuli resident in `residency`."""
 
@@ -86,8 +88,7 @@ class Compositor:
         self.residency = residency
         self.programs = Programs(ctx)
         self.overlays = OverlayPainter(ctx, self.programs)
-        self._samplers = [ctx.sampler(repeat_x=False, repeat_y=False) for _ in range(3)]
-        self._intermediate: dict[Eye, tuple[Any, Any]] = {}
+        self._samplers = [ctx.sampler(repeat_x=False, repeat_y=False) for _ in range(6)]
         self._settings = settings
         self.settings = settings
 
@@ -97,9 +98,7 @@ class Compositor:
 
     @settings.setter
     def settings(self, settings: CompositorSettings) -> None:
-        """New settings (rig change, a key in the preview window); buffers are resized lazily."""
-        if settings.size_px != self._settings.size_px:
-            self._release_intermediate()
+        """New settings (rig change, a key in the preview window)."""
         self._settings = settings
         gl_filter = self.ctx.LINEAR if settings.texture_filter == "linear" else self.ctx.NEAREST
         for sampler in self._samplers:
@@ -107,13 +106,21 @@ class Compositor:
         left, right = anaglyph_matrices(settings.anaglyph, gains=settings.anaglyph_gains)
         parity = {"row-interleaved": settings.left_row_parity, "column-interleaved": settings.left_column_parity,
                   "checkerboard": settings.left_cell_parity}.get(settings.mode, "even")  # fmt: skip
-        self._combine_uniforms: dict[str, Any] = {
-            "mode": _COMBINE_CODES.get(settings.mode, 1),
+        self._layout = _LAYOUTS.get(settings.mode, "SPLIT")
+        self._pass_uniforms: dict[str, Any] = {
+            "background": settings.background_rgb,
+            "buffer_height": settings.size_px[1],
             "left_parity": 0 if parity == "even" else 1,
-            "surface_height": settings.size_px[1],
             "left_matrix": glsl_mat3(left),
             "right_matrix": glsl_mat3(right),
         }
+        # outside both eyes' pictures an anaglyph shows the background through both matrices
+        background = np.asarray(settings.background_rgb)
+        self._clear_rgb = (
+            tuple(float(c) for c in np.clip(left @ background + right @ background, 0.0, 1.0))
+            if settings.mode == "anaglyph"
+            else settings.background_rgb
+        )
 
     def render(self, plan: StereoPlan, surfaces: Mapping[str, Surface]) -> None:
         """Draw `plan` into every surface of the settings' mode (`surfaces` keyed by name)."""
@@ -124,26 +131,22 @@ class Compositor:
                 f"output mode {settings.mode}: needs surfaces {', '.join(settings.surface_names)}; "
                 f"missing {', '.join(missing)}"
             )
-        regions = eye_regions(settings)
+        slots = [
+            (region.surface, eye_slot(settings, region, plan, self._display_aspect)) for region in eye_regions(settings)
+        ]
         height = settings.size_px[1]
-        if settings.mode in COMBINED_MODES:
-            for region in regions:
-                _, framebuffer = self._intermediate_target(region.display_eye)
-                framebuffer.use()
-                self._fill_background()
-                self._draw_eye(region, plan)
+        self.ctx.scissor = None
         for name in settings.surface_names:
             surface = surfaces[name]
             surface.use()
-            if settings.mode in COMBINED_MODES:
-                self._intermediate_target("left")[0].use(0)
-                self._intermediate_target("right")[0].use(1)
-                self.programs.draw("combine", (0, 0, *settings.size_px), **self._combine_uniforms)
+            self.ctx.clear(*self._clear_rgb, 1.0)
+            if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
+                left, right = (slot for _, slot in slots)
+                self._draw_pass(union(left.content, right.content), left, right)
             else:
-                self._fill_background()
-                for region in regions:
-                    if region.surface == name:
-                        self._draw_eye(region, plan)
+                for index, (surface_name, own) in enumerate(slots):
+                    if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
+                        self._draw_pass(own.content, own, slots[(index + 1) % len(slots)][1])
             if settings.photodiode is not None:
                 patch = photodiode_rect(settings.size_px, settings.photodiode)
                 self.overlays.patch(patch, white=plan.overlays.photodiode_white, surface_height=height)
@@ -151,70 +154,44 @@ class Compositor:
                 mark = sync_rect(settings.size_px, settings.sync)
                 self.overlays.patch(mark, white=name == "left", surface_height=height)
 
-    def _fill_background(self) -> None:
-        self.ctx.scissor = None
-        self.programs.draw("solid", (0, 0, *self._settings.size_px), colour=self._settings.background_rgb, disc=0)
+    def _display_aspect(self, stimulus_id: str) -> float:
+        return self.residency.get(stimulus_id).description.display_aspect
 
-    def _draw_eye(self, region: EyeRegion, plan: StereoPlan) -> None:
-        settings = self._settings
-        height = settings.size_px[1]
-        transform = settings.transform(region.display_eye)
-        mirror = (transform.mirror_h, transform.mirror_v)
-        stimulus_eye = _OTHER_EYE[region.display_eye] if settings.swap_eyes else region.display_eye
-        layer = plan.left if stimulus_eye == "left" else plan.right
-        self.ctx.scissor = region.rect.gl(height)
-        try:
-            if layer is not None:
-                stimulus = self.residency.get(layer.stimulus_id)
-                textures, index = stimulus.locate(stimulus_eye, layer.frame)
-                image = image_rect(region.rect, stimulus.description.display_aspect, transform)
-                drawn_image = mirror_rect(image, region.rect, transform)
-                self._draw_layer(stimulus.description.pixels, textures, index, drawn_image, mirror)
-                if settings.tag_overlay:
-                    box = mirror_rect(tag_rect(image), region.rect, transform)
-                    self.overlays.tag(
-                        box, eye=region.display_eye, frame=layer.frame, mirror=mirror, surface_height=height
-                    )
-            spot = plan.overlays.fixation
-            if spot is not None:
-                drawn: Rect = mirror_rect(fixation_rect(region.rect, spot, transform), region.rect, transform)
-                self.overlays.fixation(drawn, spot, dimmed=plan.overlays.fixation_dimmed, surface_height=height)
-        finally:
-            self.ctx.scissor = None
-
-    def _draw_layer(
-        self, pixels: PlaneFormat, textures: tuple[Any, ...], index: int, drawn: Rect, mirror: tuple[bool, bool]
-    ) -> None:
-        for unit, texture in enumerate(textures):
-            texture.use(unit)
-            self._samplers[unit].use(unit)
-        viewport = drawn.gl(self._settings.size_px[1])
-        if pixels.kind == "yuv":
-            matrix, offset = _yuv_uniforms(pixels.matrix, pixels.range, pixels.bits)
-            self.programs.draw(
-                "eye_yuv", viewport, mirror=mirror, layer=float(index), yuv_to_rgb=matrix, yuv_offset=offset
-            )
-        else:
-            self.programs.draw("eye_rgb", viewport, mirror=mirror, layer=float(index))
-        for unit in range(len(textures)):
-            self._samplers[unit].clear(unit)
-
-    def _intermediate_target(self, eye: Eye) -> tuple[Any, Any]:
-        if eye not in self._intermediate:
-            texture = self.ctx.texture(self._settings.size_px, 4)
-            self._intermediate[eye] = (texture, self.ctx.framebuffer(color_attachments=[texture]))
-        return self._intermediate[eye]
-
-    def _release_intermediate(self) -> None:
-        if self._intermediate:
-            unbind_framebuffer(self.ctx)
-        for texture, framebuffer in self._intermediate.values():
-            framebuffer.release()
-            texture.release()
-        self._intermediate.clear()
+    def _draw_pass(self, rect: tuple[int, int, int, int], *slots: EyeSlot) -> None:
+        """Draw `rect` of the bound buffer with the pass: slot 0 and slot 1 as the layout takes them."""
+        if rect[2] <= 0 or rect[3] <= 0:
+            return
+        defines = [self._layout]
+        uniforms: dict[str, list[Any]] = {name: [] for name in (
+            "region_px", "image_px", "mirror", "layer", "yuv_to_rgb", "yuv_offset", "tag_px", "fixation_px",
+            "fixation_level", "display_eye")}  # fmt: skip
+        for index, slot in enumerate(slots):
+            matrix, offset, layer = _IDENTITY, _NO_OFFSET, 0.0
+            if slot.layer is not None and (index == 0 or self._layout != "SPLIT"):  # SPLIT: slot 1 is not sampled
+                stimulus = self.residency.get(slot.layer.stimulus_id)
+                textures, layer_index = stimulus.locate(slot.stimulus_eye, slot.layer.frame)
+                pixels = stimulus.description.pixels
+                for unit, texture in zip(_PLANE_UNITS[index], textures, strict=False):
+                    texture.use(unit)
+                    self._samplers[unit].use(unit)
+                layer = float(layer_index)
+                if pixels.kind == "yuv":
+                    defines.append(_YUV_DEFINES[index])
+                    matrix, offset = _yuv_uniforms(pixels.matrix, pixels.range, pixels.bits)
+                if slot.tag[2] > 0:
+                    tag = self.overlays.tag_texture(slot.display_eye, slot.layer.frame, slot.tag[2], slot.tag[3])
+                    self.overlays.bind_tag(tag, _TAG_UNITS[index])
+                    if "TAG" not in defines:
+                        defines.append("TAG")
+            for name, value in (("region_px", slot.region), ("image_px", slot.image),
+                                ("mirror", (float(slot.mirror[0]), float(slot.mirror[1]))), ("layer", layer),
+                                ("yuv_to_rgb", matrix), ("yuv_offset", offset), ("tag_px", slot.tag),
+                                ("fixation_px", slot.fixation), ("fixation_level", slot.fixation_level),
+                                ("display_eye", _EYE_CODES[slot.display_eye])):  # fmt: skip
+                uniforms[name].append(value)
+        self.programs.draw_pass(tuple(defines), rect, **self._pass_uniforms, **uniforms)
 
     def release(self) -> None:
-        self._release_intermediate()
         self.overlays.release()
         for sampler in self._samplers:
             sampler.release()

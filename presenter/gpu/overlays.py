@@ -2,7 +2,9 @@
 
 The descriptions are plain frozen data: `FixationSpot` and the per-refresh `OverlayState` travel in
 a `StereoPlan`; the static `PhotodiodePatch` (corner, size) is part of the compositor settings.
-`OverlayPainter` draws them with the compositor's programs.
+The compositor's buffer pass draws each eye's fixation spot and tag as part of that eye's picture
+(so that interleaving and anaglyph mixing treat them as the eye's); `OverlayPainter` draws the
+photodiode patch and sync mark over the buffer after it, and keeps the tag textures.
 
 - Fixation spot: a disc at the same place in both displayed eyes' views (normalised [-1, 1], +y up,
   radius a fraction of the view height, as in the rig and presenter.core), following the eye's scale,
@@ -141,39 +143,39 @@ class OverlayState:
 
 
 class OverlayPainter:
-    """Draws overlays into the current framebuffer with the compositor's programs."""
+    """Draws the buffer-space overlays (photodiode patch, sync mark) into the current framebuffer, and
+    keeps the tag textures the buffer pass samples (the fixation spot is the pass' own arithmetic)."""
 
     def __init__(self, ctx: Any, programs: Programs) -> None:
         self.ctx = ctx
         self.programs = programs
-        self._tag_textures: dict[tuple[int, int], Any] = {}
+        self._tag_textures: dict[tuple[Eye, int, int], Any] = {}
         self._tag_sampler = ctx.sampler(repeat_x=False, repeat_y=False)
         self._tag_sampler.filter = (ctx.NEAREST, ctx.NEAREST)
 
-    def fixation(self, drawn: Rect, spot: FixationSpot, *, dimmed: bool, surface_height: int) -> None:
-        """The spot inscribed in `drawn` (its bounding square in buffer space)."""
-        level = spot.dim_luminance if dimmed else spot.luminance
-        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=1)
-
     def patch(self, drawn: Rect, *, white: bool, surface_height: int) -> None:
         level = 1.0 if white else 0.0
-        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=0)
+        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level))
 
-    def tag(self, drawn: Rect, *, eye: Eye, frame: int, mirror: tuple[bool, bool], surface_height: int) -> None:
-        """The test-pattern tag of (`eye`, `frame`) filling `drawn` (mirrored with the eye)."""
-        _, _, width, height = drawn.pixels()
+    def tag_texture(self, eye: Eye, frame: int, width: int, height: int) -> Any:
+        """A 1-layer RGB texture array holding the test-pattern tag of (`eye`, `frame`) at `width` x
+        `height` (at least the test pattern's smallest frame), one kept per eye and size."""
         if width < MIN_WIDTH_PX or height < MIN_HEIGHT_PX:
-            return  # too small for a test-pattern frame: the eye image itself is tiny
-
+            raise PresenterError(
+                f"tag overlay {width}x{height} px: expected at least {MIN_WIDTH_PX}x{MIN_HEIGHT_PX} (a test-pattern frame)"
+            )
         image = np.ascontiguousarray(make_frame(eye=eye, index=frame, width=width, height=height), dtype=np.uint8)
-        texture = self._tag_textures.get((width, height))
+        texture = self._tag_textures.get((eye, width, height))
         if texture is None:
             texture = self.ctx.texture_array((width, height, 1), 3, dtype="f1")
-            self._tag_textures[(width, height)] = texture
+            self._tag_textures[(eye, width, height)] = texture
         texture.write(image, viewport=(0, 0, 0, width, height, 1))
-        texture.use(0)
-        self._tag_sampler.use(0)
-        self.programs.draw("eye_rgb", drawn.gl(surface_height), mirror=mirror, layer=0.0)
+        return texture
+
+    def bind_tag(self, texture: Any, unit: int) -> None:
+        """Bind a tag texture to `unit` with nearest sampling (one tag texel per buffer pixel)."""
+        texture.use(unit)
+        self._tag_sampler.use(unit)
 
     def release(self) -> None:
         for texture in self._tag_textures.values():

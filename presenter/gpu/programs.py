@@ -1,7 +1,10 @@
-"""The compositor's GL programs and the one way it draws: a quad over a viewport.
+"""The compositor's GL programs and how it draws: a quad over a viewport, or a buffer's one pass.
 
-`Programs(ctx)` compiles every stage once per context (see presenter/gpu/shaders); `draw` sets a
-viewport and the uniforms a program uses, then draws a 4-vertex strip with no vertex buffer.
+`Programs(ctx)` compiles the flat-colour program once per context, and each variant of the buffer
+pass (presenter/gpu/shaders/buffer.frag.glsl: its layout, which slots are YUV, the tag) the first
+time it is asked for, then keeps it. `draw` sets a viewport and the uniforms a program uses, then
+draws a 4-vertex strip with no vertex buffer; `draw_pass` draws a rectangle of a buffer with a
+variant of the pass.
 """
 
 from __future__ import annotations
@@ -14,9 +17,16 @@ import moderngl
 from presenter.errors import OutputError
 from presenter.gpu.shaders import source
 
-__all__ = ["Programs", "unbind_framebuffer"]
+__all__ = ["PASS_UNITS", "Programs", "unbind_framebuffer"]
 
 _TRIANGLE_STRIP = 5  # GL_TRIANGLE_STRIP
+
+# The buffer pass' texture units: slot 0's planes, slot 1's planes, then each slot's tag.
+PASS_UNITS = {
+    "slot0_plane0": 0, "slot0_plane1": 1, "slot0_plane2": 2,
+    "slot1_plane0": 3, "slot1_plane1": 4, "slot1_plane2": 5,
+    "slot0_tag": 6, "slot1_tag": 7,
+}  # fmt: skip
 
 
 def unbind_framebuffer(ctx: Any) -> None:
@@ -26,56 +36,61 @@ def unbind_framebuffer(ctx: Any) -> None:
 
 
 class Programs:
-    """Compiled programs (eye_rgb, eye_yuv, solid, combine) and their empty vertex arrays."""
+    """The flat-colour program and the buffer pass' variants, with their empty vertex arrays."""
 
     def __init__(self, ctx: Any) -> None:
         self.ctx = ctx
-        vertex = source("quad.vert")
-        stages = {
-            "eye_rgb": source("eye.frag"),
-            "eye_yuv": source("eye.frag", ("YUV",)),
-            "solid": source("solid.frag"),
-            "combine": source("combine.frag"),
-        }
-        self._programs: dict[str, Any] = {}
-        self._arrays: dict[str, Any] = {}
-        for name, fragment in stages.items():
-            try:
-                program = ctx.program(vertex_shader=vertex, fragment_shader=fragment)
-            except moderngl.Error as exc:
-                raise OutputError(f"compiling the {name} shader failed: {exc}") from exc
-            self._programs[name] = program
-            self._arrays[name] = ctx.vertex_array(program, [])
-        self._set(self._programs["eye_rgb"], {"plane0": 0})
-        self._set(self._programs["eye_yuv"], {"plane0": 0, "plane1": 1, "plane2": 2})
-        self._set(self._programs["combine"], {"left_image": 0, "right_image": 1})
+        self._programs: dict[Any, tuple[Any, Any]] = {}
+        self._programs["solid"] = self._compile("solid", source("quad.vert"), source("solid.frag"))
+
+    def _compile(self, name: str, vertex: str, fragment: str) -> tuple[Any, Any]:
+        try:
+            program = self.ctx.program(vertex_shader=vertex, fragment_shader=fragment)
+        except moderngl.Error as exc:
+            raise OutputError(f"compiling the {name} shader failed: {exc}") from exc
+        return program, self.ctx.vertex_array(program, [])
+
+    def pass_variant(self, defines: tuple[str, ...]) -> Any:
+        """The buffer pass compiled with `defines` (e.g. ('ROWS', 'SLOT0_YUV')), compiled once."""
+        if defines not in self._programs:
+            compiled = self._compile(
+                f"buffer pass ({' '.join(defines)})", source("buffer.vert"), source("buffer.frag", defines)
+            )
+            self._set(compiled[0], PASS_UNITS)
+            self._programs[defines] = compiled
+        return self._programs[defines][0]
 
     @staticmethod
     def _set(program: Any, uniforms: Mapping[str, Any]) -> None:
         for name, value in uniforms.items():
-            if name in program:  # the GLSL compiler drops uniforms a variant does not use
-                program[name].value = value
+            if name not in program:  # the GLSL compiler drops uniforms a variant does not use
+                continue
+            uniform = program[name]
+            if isinstance(value, list):  # a uniform array (one item per slot), maybe cut to the used items
+                value = value[: uniform.array_length] if uniform.array_length > 1 else value[0]
+            uniform.value = value
 
-    def draw(
-        self,
-        name: str,
-        viewport: tuple[int, int, int, int],
-        *,
-        mirror: tuple[bool, bool] = (False, False),
-        **uniforms: Any,
-    ) -> None:
+    def draw(self, name: str, viewport: tuple[int, int, int, int], **uniforms: Any) -> None:
         """Draw program `name` over `viewport` (GL coordinates); empty viewports draw nothing."""
         if viewport[2] <= 0 or viewport[3] <= 0:
             return
-        program = self._programs[name]
-        self._set(program, {"mirror": (float(mirror[0]), float(mirror[1])), **uniforms})
+        program, array = self._programs[name]
+        self._set(program, uniforms)
         self.ctx.viewport = viewport
-        self._arrays[name].render(_TRIANGLE_STRIP, vertices=4)
+        array.render(_TRIANGLE_STRIP, vertices=4)
+
+    def draw_pass(self, defines: tuple[str, ...], rect_px: tuple[int, int, int, int], **uniforms: Any) -> None:
+        """Draw the rectangle `rect_px` (GL coordinates) of a buffer with the pass variant `defines`."""
+        if rect_px[2] <= 0 or rect_px[3] <= 0:
+            return
+        self.pass_variant(defines)
+        program, array = self._programs[defines]
+        self._set(program, {"rect_px": rect_px, **uniforms})
+        self.ctx.viewport = rect_px
+        array.render(_TRIANGLE_STRIP, vertices=4)
 
     def release(self) -> None:
-        for array in self._arrays.values():
+        for program, array in self._programs.values():
             array.release()
-        for program in self._programs.values():
             program.release()
-        self._arrays.clear()
         self._programs.clear()

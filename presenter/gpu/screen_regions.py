@@ -42,7 +42,7 @@ __all__ = [
     "tag_rect",
 ]
 
-# Modes whose eyes are drawn whole into intermediate images and then combined per pixel.
+# Modes whose eyes share every pixel of the buffer: the pass samples both eyes there and interleaves or mixes them.
 COMBINED_MODES: frozenset[OutputMode] = frozenset({"row-interleaved", "column-interleaved", "checkerboard", "anaglyph"})
 
 # The tag overlay box: its height as a share of the eye image's height (at least TAG_MIN_HEIGHT_PX,

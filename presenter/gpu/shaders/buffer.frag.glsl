@@ -1,0 +1,133 @@
+#version 330
+// One physical buffer in one pass (presenter/gpu/compositor.py): every pixel gets the picture of the
+// displayed eye(s) it shows, sampled from the resident planes, and nothing else is drawn but the
+// buffer-space overlays (photodiode patch, sync mark) after it.
+//
+// Two eye slots, each one displayed eye's picture at a buffer pixel (`picture`): background, its
+// image (YUV -> RGB or RGB, letterboxed, scaled, offset and mirrored: the rectangle `image_px` it is
+// drawn in, `mirror` flipping it there), its tag (TAG) and its fixation spot, inside its region only.
+// Rectangles are GL window coordinates (x, y from the bottom, width, height), whole pixels.
+//
+// Layouts (one defined):
+//   SPLIT         slot 0 is the eye whose region is drawn (side-by-side, top-bottom, one eye per buffer,
+//                 mono); slot 1 is the other displayed eye (sampled only where `calibrated` needs it).
+//   ROWS, COLUMNS, CHECKERBOARD   slot 0 is the left eye, slot 1 the right; a pixel shows the left
+//                 eye where its row (counted from the top) / column / row + column has `left_parity`.
+//   ANAGLYPH      out = clamp(left_matrix * left + right_matrix * right).
+// SLOT0_YUV / SLOT1_YUV: that slot's planes are Y, U, V (else plane 0 is RGB).
+//
+// `calibrated(display_eye, own, other)` is where a per-eye colour transform and crosstalk
+// cancellation go (the display calibration): it gets the eye's own picture and the other eye's at the
+// same place of the other eye's view. The combined layouts have both already; SPLIT samples slot 1
+// at that place only with OTHER_EYE defined (nothing defines it yet: today it returns `own`).
+uniform sampler2DArray slot0_plane0;
+uniform sampler2DArray slot0_plane1;
+uniform sampler2DArray slot0_plane2;
+uniform sampler2DArray slot1_plane0;
+uniform sampler2DArray slot1_plane1;
+uniform sampler2DArray slot1_plane2;
+uniform sampler2DArray slot0_tag;
+uniform sampler2DArray slot1_tag;
+
+uniform vec4 region_px[2];       // the eye's region: its picture is background outside it
+uniform vec4 image_px[2];        // where its image is drawn (empty: no image this refresh)
+uniform vec2 mirror[2];          // 0 or 1 per axis: the image (and tag) flipped in `image_px`
+uniform float layer[2];          // the frame's layer in the slot's texture arrays
+uniform mat3 yuv_to_rgb[2];
+uniform vec3 yuv_offset[2];
+uniform vec4 tag_px[2];          // the tag box (TAG)
+uniform vec4 fixation_px[2];     // the fixation spot's bounding square (empty: none)
+uniform float fixation_level[2];
+uniform int display_eye[2];      // 0 left, 1 right
+uniform vec3 background;
+uniform int buffer_height;
+uniform int left_parity;
+uniform mat3 left_matrix;
+uniform mat3 right_matrix;
+in vec2 image_uv[2];         // rect_uv of image_px, interpolated (buffer.vert.glsl)
+out vec4 frag;
+
+#ifdef SLOT0_YUV
+const bool slot0_yuv = true;
+#else
+const bool slot0_yuv = false;
+#endif
+#ifdef SLOT1_YUV
+const bool slot1_yuv = true;
+#else
+const bool slot1_yuv = false;
+#endif
+
+bool inside(vec2 at, vec4 rect) {
+    return all(greaterThanEqual(at, rect.xy)) && all(lessThan(at, rect.xy + rect.zw));
+}
+
+// (0, 0) at the rectangle's top-left, (1, 1) at its bottom-right, flipped per axis by `flip`
+vec2 rect_uv(vec2 at, vec4 rect, vec2 flip) {
+    vec2 uv = (at - rect.xy) / max(rect.zw, vec2(1.0));
+    uv.y = 1.0 - uv.y;
+    return mix(uv, 1.0 - uv, flip);
+}
+
+vec3 picture(int slot, vec2 at, bool yuv, sampler2DArray plane0, sampler2DArray plane1, sampler2DArray plane2,
+             sampler2DArray tag) {
+    vec3 where = vec3(image_uv[slot], layer[slot]);
+    vec3 image;
+    if (yuv) {  // a constant: the compiler keeps one branch
+        vec3 code = vec3(texture(plane0, where).r, texture(plane1, where).r, texture(plane2, where).r);
+        image = clamp(yuv_to_rgb[slot] * code + yuv_offset[slot], 0.0, 1.0);
+    } else {
+        image = texture(plane0, where).rgb;
+    }
+    vec3 colour = inside(at, image_px[slot]) ? image : background;
+#ifdef TAG
+    vec3 tagged = texture(tag, vec3(rect_uv(at, tag_px[slot], mirror[slot]), 0.0)).rgb;
+    colour = inside(at, tag_px[slot]) ? tagged : colour;
+#endif
+    vec2 spot = rect_uv(at, fixation_px[slot], vec2(0.0));
+    bool on_spot = inside(at, fixation_px[slot]) && length(spot - vec2(0.5)) <= 0.5;
+    colour = on_spot ? vec3(fixation_level[slot]) : colour;
+    return inside(at, region_px[slot]) ? colour : background;
+}
+
+vec3 slot0(vec2 at) {
+    return picture(0, at, slot0_yuv, slot0_plane0, slot0_plane1, slot0_plane2, slot0_tag);
+}
+
+vec3 slot1(vec2 at) {
+    return picture(1, at, slot1_yuv, slot1_plane0, slot1_plane1, slot1_plane2, slot1_tag);
+}
+
+// The hook for the display calibration (see the top): the eye's own picture, as shown today.
+vec3 calibrated(int eye, vec3 own, vec3 other) {
+    return own;
+}
+
+void main() {
+    vec2 at = gl_FragCoord.xy;
+#ifdef SPLIT
+    vec3 own = slot0(at);
+#ifdef OTHER_EYE
+    vec3 other = slot1(at - region_px[0].xy + region_px[1].xy);
+#else
+    vec3 other = own;
+#endif
+    frag = vec4(calibrated(display_eye[0], own, other), 1.0);
+#else
+    vec3 left_picture = slot0(at);
+    vec3 right_picture = slot1(at);
+    vec3 left = calibrated(0, left_picture, right_picture);
+    vec3 right = calibrated(1, right_picture, left_picture);
+    ivec2 pixel = ivec2(at);
+    int row_from_top = buffer_height - 1 - pixel.y;
+#if defined(ROWS)
+    frag = vec4(row_from_top % 2 == left_parity ? left : right, 1.0);
+#elif defined(COLUMNS)
+    frag = vec4(pixel.x % 2 == left_parity ? left : right, 1.0);
+#elif defined(CHECKERBOARD)
+    frag = vec4((row_from_top + pixel.x) % 2 == left_parity ? left : right, 1.0);
+#else
+    frag = vec4(clamp(left_matrix * left + right_matrix * right, 0.0, 1.0), 1.0);
+#endif
+#endif
+}
