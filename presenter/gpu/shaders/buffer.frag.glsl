@@ -5,7 +5,9 @@
 //
 // Two eye slots, each one displayed eye's picture at a buffer pixel (`picture`): background, its
 // image (YUV -> RGB or RGB, letterboxed, scaled, offset and mirrored: the rectangle `image_px` it is
-// drawn in, `mirror` flipping it there), its tag (TAG) and its fixation spot, inside its region only.
+// drawn in, `mirror` flipping it there), its tag (TAG) and its fixation spot. The compositor draws
+// only inside the eye's region (SPLIT) or where both regions are the whole buffer; every test costs
+// here, as llvmpipe runs it for every pixel.
 // Rectangles are GL window coordinates (x, y from the bottom, width, height), whole pixels.
 //
 // Layouts (one defined):
@@ -44,7 +46,8 @@ uniform int buffer_height;
 uniform int left_parity;
 uniform mat3 left_matrix;
 uniform mat3 right_matrix;
-in vec2 image_uv[2];         // rect_uv of image_px, interpolated (buffer.vert.glsl)
+in vec2 image_uv[2];         // rect_uv of image_px and of fixation_px, interpolated (buffer.vert.glsl)
+in vec2 spot_uv[2];
 out vec4 frag;
 
 #ifdef SLOT0_YUV
@@ -73,7 +76,7 @@ vec3 picture(int slot, vec2 at, bool yuv, sampler2DArray plane0, sampler2DArray 
              sampler2DArray tag) {
     vec3 where = vec3(image_uv[slot], layer[slot]);
     vec3 image;
-    if (yuv) {  // a constant: the compiler keeps one branch
+    if (yuv) {  // a constant: the compiler keeps one branch (llvmpipe would run both of a real one)
         vec3 code = vec3(texture(plane0, where).r, texture(plane1, where).r, texture(plane2, where).r);
         image = clamp(yuv_to_rgb[slot] * code + yuv_offset[slot], 0.0, 1.0);
     } else {
@@ -84,10 +87,9 @@ vec3 picture(int slot, vec2 at, bool yuv, sampler2DArray plane0, sampler2DArray 
     vec3 tagged = texture(tag, vec3(rect_uv(at, tag_px[slot], mirror[slot]), 0.0)).rgb;
     colour = inside(at, tag_px[slot]) ? tagged : colour;
 #endif
-    vec2 spot = rect_uv(at, fixation_px[slot], vec2(0.0));
-    bool on_spot = inside(at, fixation_px[slot]) && length(spot - vec2(0.5)) <= 0.5;
-    colour = on_spot ? vec3(fixation_level[slot]) : colour;
-    return inside(at, region_px[slot]) ? colour : background;
+    // the disc inscribed in the spot's square (none where it is empty: its coordinate is then far off)
+    bool on_spot = fixation_px[slot].z > 0.0 && length(spot_uv[slot] - vec2(0.5)) <= 0.5;
+    return on_spot ? vec3(fixation_level[slot]) : colour;
 }
 
 vec3 slot0(vec2 at) {
@@ -108,7 +110,8 @@ void main() {
 #ifdef SPLIT
     vec3 own = slot0(at);
 #ifdef OTHER_EYE
-    vec3 other = slot1(at - region_px[0].xy + region_px[1].xy);
+    vec2 there = at - region_px[0].xy + region_px[1].xy;  // the same place of the other eye's view
+    vec3 other = inside(there, region_px[1]) ? slot1(there) : background;
 #else
     vec3 other = own;
 #endif
