@@ -1,7 +1,8 @@
 """`presenter selftest --rig RIG`: present the test pattern, time the refresh, read back, give a verdict.
 
 Opens the rig's output, presents tagged test-pattern frames (generated in memory) for `--seconds` on
-the rig's clock while timing every refresh, then draws each frame again and reads back every buffer
+the rig's clock while timing every refresh (the frame thread at `--priority`, as the service runs it:
+by default realtime where the process may have it), then draws each frame again and reads back every buffer
 the output can, decoding which eye and which frame each displayed eye shows
 (presenter.service.selftest). Prints the figures and `verdict: PASS` or `verdict: FAIL` with the
 reasons; exits 0 on PASS, 1 on FAIL. With `--out DIR` the timed refreshes are also kept as a session
@@ -20,6 +21,7 @@ from presenter.commands import add_command
 from presenter.commands.serve import rig_from_args
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.rig import CLOCK_KINDS
+from presenter.service.priority import PRIORITIES
 from presenter.service.selftest import run_selftest
 
 __all__ = ["register", "run"]
@@ -44,6 +46,7 @@ def register(subparsers: Any) -> None:
         examples=[
             "presenter selftest --rig offscreen",
             "presenter selftest --rig lab2.toml --seconds 10 --out selftest-logs",
+            "presenter selftest --rig offscreen --mode anaglyph --priority normal",
         ],
     )
     parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
@@ -51,10 +54,15 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--clock", choices=CLOCK_KINDS, help="override the rig's clock (virtual: no timing, tests)")
     parser.add_argument("--seconds", type=_seconds, default=2.0, help="how long to time the refresh (default 2)")
     parser.add_argument("--out", type=Path, metavar="DIR", help="keep the session log and its report PNG here")
+    parser.add_argument(
+        "--priority", choices=PRIORITIES,
+        help="the frame thread's scheduling, as presenter serve --priority (default: realtime where the process "
+             "may have it, i.e. CAP_SYS_NICE or an rtprio limit, else normal; the output says which)",
+    )  # fmt: skip
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    report = run_selftest(rig_from_args(args), seconds=args.seconds, log_dir=args.out)
+    report = run_selftest(rig_from_args(args), seconds=args.seconds, log_dir=args.out, priority=args.priority)
     sys.stdout.write(report.text() + "\n")
     return 0 if report.passed else 1

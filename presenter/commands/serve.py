@@ -34,7 +34,7 @@ from presenter.gpu.settings import OUTPUT_MODES
 from presenter.rig import CLOCK_KINDS, Rig, load_rig, resolve_rig, with_mode, with_overrides
 from presenter.service.app import ServeOptions, build_service
 from presenter.service.errors import ServiceError
-from presenter.service.priority import realtime_priority
+from presenter.service.priority import PRIORITIES, frame_priority
 
 __all__ = ["register", "rig_from_args", "run"]
 
@@ -124,7 +124,7 @@ def register(subparsers: Any) -> None:
              "flip times (needs the lsl extra: pip install 'mirrorstim[lsl]')",
     )  # fmt: skip
     parser.add_argument(
-        "--priority", choices=("normal", "realtime"), default="normal",
+        "--priority", choices=PRIORITIES, default="normal",
         help="realtime: run the frame thread on SCHED_FIFO (Linux; needs CAP_SYS_NICE or an rtprio limit)",
     )  # fmt: skip
     parser.set_defaults(func=run)
@@ -156,12 +156,12 @@ def run(args: argparse.Namespace) -> int:
         lsl=args.lsl,
     )
     service = build_service(options)
-    if args.priority == "realtime":
-        try:
-            realtime_priority()
-        except ServiceError:
-            service.close()
-            raise
+    try:
+        used = frame_priority(args.priority)
+    except ServiceError:
+        service.close()
+        raise
+    log.info("frame thread priority: %s", used.text())
 
     def stop(signum: int, frame: FrameType | None) -> None:
         log.info("signal %s: shutting down", signal.Signals(signum).name)

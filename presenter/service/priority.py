@@ -10,22 +10,86 @@ the driver is Mesa's software renderer (llvmpipe, whose threads are named `llvmp
 such threads) they get SCHED_FIFO one step below the frame thread, so a decoder cannot hold a
 standby image back past its vsync and the frame thread still runs first.
 Needs CAP_SYS_NICE or an rtprio limit (`ulimit -r`); without it the request is refused clearly.
+
+`frame_priority(requested)` is what a command that times refreshes runs (serve, selftest): the
+priority asked for, or with None realtime where the process may have it and normal otherwise,
+saying which it used and why (`PriorityUsed`); `release_priority` puts the threads it changed back
+on normal scheduling, for a command run inside a longer-lived process.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from presenter.service.errors import ServiceError
 
-__all__ = ["REALTIME_PRIORITY", "drawing_threads", "normal_priority", "realtime_priority"]
+__all__ = [
+    "PRIORITIES",
+    "REALTIME_PRIORITY",
+    "Priority",
+    "PriorityUsed",
+    "drawing_threads",
+    "frame_priority",
+    "normal_priority",
+    "realtime_priority",
+    "release_priority",
+]
 
 log = logging.getLogger(__name__)
 
 REALTIME_PRIORITY = 50  # SCHED_FIFO 1..99: above ordinary work, below the kernel's own threads
 DRAWING_THREAD_PREFIX = "llvmpipe-"  # Mesa's software renderer names its drawing threads so
+
+Priority = Literal["normal", "realtime"]
+PRIORITIES: tuple[Priority, ...] = ("normal", "realtime")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PriorityUsed:
+    """The frame thread's scheduling as `frame_priority` left it: `priority`, the GL drawing threads
+    put one step below it, and `why` (how it was chosen; the refusal where realtime was only preferred)."""
+
+    priority: Priority
+    why: str
+    drawing_threads: tuple[int, ...] = ()
+
+    def text(self) -> str:
+        if self.priority == "normal":
+            return f"normal ({self.why})"
+        below = max(1, REALTIME_PRIORITY - 1)
+        drawing = f", {len(self.drawing_threads)} llvmpipe drawing thread(s) at {below}" if self.drawing_threads else ""
+        return f"realtime (SCHED_FIFO {REALTIME_PRIORITY} for the frame thread{drawing}; {self.why})"
+
+
+def frame_priority(requested: Priority | None) -> PriorityUsed:
+    """Schedule the calling (frame) thread as `requested`; None: realtime where the process may have
+    it, else normal. ServiceError when realtime was asked for and is refused."""
+    if requested == "normal":
+        return PriorityUsed(priority="normal", why="--priority normal")
+    try:
+        realtime_priority()
+    except ServiceError as exc:
+        if requested == "realtime":
+            raise
+        return PriorityUsed(priority="normal", why=f"realtime not allowed here: {exc}")
+    why = "--priority realtime" if requested == "realtime" else "the process may have it"
+    return PriorityUsed(priority="realtime", why=why, drawing_threads=tuple(drawing_threads()))
+
+
+def release_priority(used: PriorityUsed) -> None:
+    """Put the calling thread and the drawing threads `frame_priority` raised back on normal scheduling."""
+    if used.priority != "realtime":
+        return
+    normal_priority()
+    for tid in used.drawing_threads:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+        except (ProcessLookupError, PermissionError):  # ended since, or no longer ours to change
+            continue
 
 
 def realtime_priority(priority: int = REALTIME_PRIORITY) -> None:

@@ -9,9 +9,10 @@ Two phases, so that reading back never disturbs the timing:
 1. timing: a looped trial of test-pattern frames (one frame per refresh, generated in memory with
    `protocol.testpattern`) runs through the real core, scheduler and clock for `seconds` (the
    scheduler in lockstep: no controller's `play` is waited for, so each refresh plans, draws and
-   swaps, and the clock's swap paces it); the flip times give the measured refresh period and its
-   jitter, the core counts missed refreshes, and the draw times say how much of the period drawing
-   takes;
+   swaps, and the clock's swap paces it; the trial is played `at` the vsync after the next, as a
+   controller would, so that the onset's image is drawn in a whole period, and the timing starts
+   with it); the flip times give the measured refresh period and its jitter, the core counts
+   missed refreshes (naming each), and the draw times say how much of the period drawing takes;
 2. readback: each of the frames is drawn once more and every buffer read back (where the output can);
    each displayed eye's tag must name that eye (the other with `swap_eyes`), that frame, and the
    rig's mirroring of that eye.
@@ -20,6 +21,11 @@ With `log_dir`, the timing phase's trial is written as a session log (`<session>
 `<session>_flips.tsv` and their sidecars, as `presenter serve --log-dir` writes them; the session is
 named `selftest-YYYYmmddTHHMMSS`) and drawn as `<session>_report.png` (`presenter.service.report`):
 every refresh's interval, the missed ones marked, beside the verdict.
+
+The frame thread runs at `priority` as `presenter serve --priority` runs it
+(`presenter.service.priority.frame_priority`: None is realtime where the process may have it), set
+once the output exists, so that the GL driver's drawing threads follow it; the report says which it
+used, and the threads go back to normal scheduling when it ends.
 
 It passes when no refresh was missed, a measured refresh is within the rig's `refresh_tolerance` of
 `refresh_hz`, and every displayed eye of every frame was read back and showed what it should (anaglyph
@@ -60,6 +66,7 @@ from presenter.rig import Rig, core_config, core_refresh_hz
 from presenter.service.app import make_clock, make_output, rig_name, sequential_clock
 from presenter.service.eventlog import EventLog
 from presenter.service.output import OutputPort, ServiceOutput
+from presenter.service.priority import Priority, PriorityUsed, frame_priority, release_priority
 from presenter.service.readback import TagReading, TagSample, read_tags
 from protocol.testpattern import make_stereo_frames
 
@@ -68,6 +75,7 @@ __all__ = ["SelftestReport", "run_selftest"]
 STIMULUS = "selftest-pattern"
 FRAMES = 12
 EYE_SIZE = (320, 240)
+MISSES_NAMED = 5  # the missed refreshes a failing report names one by one
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -87,6 +95,8 @@ class SelftestReport:
     measured: bool = True  # the clock's flip times are a display's (False: virtual or paced, as configured)
     frames: int = 0  # test-pattern frames read back; each displayed eye must show every one
     picture: Path | None = None  # the session report PNG (with `log_dir`)
+    priority: str = "normal"  # the frame thread's scheduling, as `PriorityUsed.text` says it
+    missed: tuple[tuple[int, int], ...] = ()  # (refresh, from 1 at the trial's first; frame it was to show)
 
     def mirror_ok(self, reading: TagReading) -> bool:
         expected = self.expected_mirror.get(reading.display_eye, (False, False))
@@ -97,9 +107,12 @@ class SelftestReport:
         """Why it fails (empty: it passes)."""
         reasons = []
         if self.missed_refreshes:
+            named = ", ".join(f"refresh {refresh} (frame {frame})" for refresh, frame in self.missed[:MISSES_NAMED])
+            more = f" and {len(self.missed) - MISSES_NAMED} more" if len(self.missed) > MISSES_NAMED else ""
             reasons.append(
-                f"{self.missed_refreshes} of {self.refreshes} refreshes missed (drawing took up to "
-                f"{self.draw_s[1] * 1e3:.1f} ms of a {1e3 / self.refresh_hz:.1f} ms period)"
+                f"{self.missed_refreshes} of {self.refreshes} refreshes missed: {named or 'a late onset'}{more} "
+                f"(drawing took up to {self.draw_s[1] * 1e3:.1f} ms of a {1e3 / self.refresh_hz:.1f} ms period; "
+                f"priority {self.priority.split(' ')[0]})"
             )
         measured = 1.0 / self.period_s[0] if self.period_s[0] > 0 else 0.0
         if self.measured and abs(measured - self.refresh_hz) > self.tolerance * self.refresh_hz:
@@ -142,6 +155,7 @@ class SelftestReport:
                       "grid: no display to measure)")  # fmt: skip
         lines = [
             f"rig {self.rig}: mode {self.mode}, renderer {self.renderer}, clock {self.clock}",
+            f"priority: {self.priority}",
             f"refresh: {self.refreshes} refreshes, {timing}, {self.missed_refreshes} missed",
             f"drawing: median {self.draw_s[0] * 1e3:.2f} ms, max {self.draw_s[1] * 1e3:.2f} ms per refresh",
         ]
@@ -194,13 +208,22 @@ class _TimedDraws(OutputPort):
 
 
 def run_selftest(
-    rig: Rig, *, seconds: float = 2.0, clock: Clock | None = None, ctx: Any = None, log_dir: Path | None = None
+    rig: Rig,
+    *,
+    seconds: float = 2.0,
+    clock: Clock | None = None,
+    ctx: Any = None,
+    log_dir: Path | None = None,
+    priority: Priority | None = "normal",
 ) -> SelftestReport:
-    """Run both phases on the rig's output (see the module docstring); with `log_dir`, write the
-    timing phase's session log and its picture there."""
+    """Run both phases on the rig's output (see the module docstring) with the frame thread at
+    `priority` (None: realtime where the process may have it); with `log_dir`, write the timing
+    phase's session log and its picture there."""
     output = make_output(rig, ctx=ctx)
     event_log: EventLog | None = None
+    used = PriorityUsed(priority="normal", why="not set yet")
     try:
+        used = frame_priority(priority)
         refresh_hz = rig.display.refresh_hz
         clock = sequential_clock(rig, clock, output) if clock is not None else make_clock(rig.clock.kind, rig, output)
         refresh_hz = core_refresh_hz(rig)  # frame-sequential: each eye's, half the display's
@@ -220,9 +243,14 @@ def run_selftest(
         port = _TimedDraws(output)
         scheduler = Scheduler(core=core, clock=clock, port=port, pacing=Pacing(lockstep=True))
         core.arm(STIMULUS, trial_id="selftest", loops=-(-refreshes // FRAMES))
-        core.play(t_received=clock.now(), next_vsync=scheduler.next_target())
+        # onset on the vsync after the next, so that its image has a whole period to be drawn, as the
+        # service's standby image has; on the next one, the phase at which the run began would decide it
+        target = scheduler.next_target()
+        core.play(t_received=clock.now(), next_vsync=target, at=target.time_of(target.vsync + 1))
+        scheduler.prepare()  # the refresh before the onset: not timed
+        ends: list[TrialEnd] = _ends(scheduler.flipped(clock.swap()))
+        port.draws_s.clear()
         flips: list[tuple[int, float]] = []
-        ends: list[TrialEnd] = []
         for _ in range(refreshes):
             scheduler.prepare()
             flip = clock.swap()
@@ -251,6 +279,7 @@ def run_selftest(
         gl = getattr(output, "ctx", None)
         renderer = str(gl.info.get("GL_RENDERER", "unknown")) if gl is not None else "unknown"
     finally:
+        release_priority(used)
         output.close()
         if event_log is not None:
             event_log.close()
@@ -278,6 +307,8 @@ def run_selftest(
         measured=clock.measures_display,
         frames=FRAMES,
         picture=picture,
+        priority=used.text(),
+        missed=_missed(ends),
     )
 
 
@@ -285,6 +316,16 @@ def _clock_name(clock: Clock) -> str:
     if isinstance(clock, FrameSequentialClock):
         return f"{type(clock.display).__name__} in left-right pairs"
     return type(clock).__name__
+
+
+def _missed(ends: list[TrialEnd]) -> tuple[tuple[int, int], ...]:
+    """(refresh counted from 1 at the trial's target vsync, the frame it was to show) of every miss."""
+    return tuple(
+        (vsync - end.log.target_vsync + 1, frame)
+        for end in ends
+        for miss in end.log.misses
+        for vsync, frame in zip(miss.missed_vsyncs, miss.frames_hit, strict=False)
+    )
 
 
 def _ends(events: tuple[CoreEvent, ...]) -> list[TrialEnd]:

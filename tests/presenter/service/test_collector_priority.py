@@ -13,7 +13,7 @@ import pytest
 
 from presenter.service.collector import Collector
 from presenter.service.errors import ServiceError
-from presenter.service.priority import normal_priority, realtime_priority
+from presenter.service.priority import frame_priority, normal_priority, realtime_priority
 from tests.facilities import require_realtime
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -70,6 +70,21 @@ def test_a_refused_realtime_priority_says_what_to_do(monkeypatch: pytest.MonkeyP
     message = str(refused.value)
     assert "SCHED_FIFO 10 refused (Operation not permitted)" in message
     assert "CAP_SYS_NICE" in message and "ulimit -r" in message and "--priority normal" in message
+
+
+def test_frame_priority_prefers_realtime_and_says_what_it_used(monkeypatch: pytest.MonkeyPatch) -> None:
+    assert frame_priority("normal").text() == "normal (--priority normal)"
+
+    def refuse(tid: int, policy: int, param: object) -> None:
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    used = frame_priority(None)  # realtime only where the process may have it
+    assert used.priority == "normal" and used.text().startswith(
+        "normal (realtime not allowed here: --priority realtime"
+    )
+    with pytest.raises(ServiceError, match="SCHED_FIFO 50 refused"):
+        frame_priority("realtime")  # asked for: refused clearly, never quietly normal
 
 
 # In a child process: real-time scheduling there must not reach the test suite's own GL threads.

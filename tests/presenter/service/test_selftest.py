@@ -38,7 +38,8 @@ def test_swapped_eyes_and_missed_refreshes_fail_with_reasons(gl_ctx: Any, tmp_pa
     report = run_selftest(rig, seconds=0.5, clock=clock, ctx=gl_ctx)
     assert all(r.ok and r.tag_eye != r.display_eye for r in report.readings)  # swapped, as the rig says
     assert not report.passed and report.missed_refreshes == 2
-    assert report.reasons[0].startswith("2 of 30 refreshes missed")
+    assert report.reasons[0].startswith("2 of 30 refreshes missed: refresh 10 (frame 9), refresh 11 (frame 10) ")
+    assert "priority: normal (--priority normal)" in report.text()
 
 
 @pytest.mark.gl
