@@ -9,13 +9,14 @@ framebuffers named 'left' and 'right'; single-buffer modes draw one surface name
 Per refresh, each surface is cleared to the background and drawn by one shader pass
 (presenter/gpu/shaders/buffer.frag.glsl) that samples the displayed eyes' resident planes directly:
 every pixel gets its eye's picture (YUV to RGB, letterboxed, scaled, offset and mirrored, with its
-tag and fixation spot: `presenter.gpu.eye_slots`), and in the combined modes (row-, column-
-interleaved, checkerboard, anaglyph) both eyes' pictures at that pixel, interleaved or mixed, with no
+tag: `presenter.gpu.eye_slots`), and in the combined modes (row-, column-interleaved, checkerboard,
+anaglyph) both eyes' pictures at that pixel, fixation spots included, interleaved or mixed, with no
 intermediate image. The pass covers only the rectangles where a picture is not background: each
-eye's region in turn in the modes that split the buffer between the eyes (side-by-side, top-bottom,
-spanning dual-projector; one eye per buffer or mono), both eyes' at once in the combined modes. Last,
-the photodiode patch goes into a corner of every surface, and in frame-sequential output the sync
-mark (white in 'left', black in 'right') for the shutter glasses' emitter.
+eye's image in its region in turn in the modes that split the buffer between the eyes (side-by-side,
+top-bottom, spanning dual-projector; one eye per buffer or mono), whose fixation spots are drawn
+after it, and both eyes' pictures at once in the combined modes. Last, the photodiode patch goes
+into a corner of every surface, and in frame-sequential output the sync mark (white in 'left',
+black in 'right') for the shutter glasses' emitter.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 
 from presenter.errors import OutputError
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
-from presenter.gpu.eye_slots import EyeSlot, eye_slot, union
+from presenter.gpu.eye_slots import EMPTY, EyeSlot, eye_slot, intersection, union
 from presenter.gpu.overlays import OverlayPainter
 from presenter.gpu.programs import PASS_UNITS, Programs
 from presenter.gpu.residency import Residency
@@ -146,7 +147,11 @@ class Compositor:
             else:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
-                        self._draw_pass(own.content, own, slots[(index + 1) % len(slots)][1])
+                        self._draw_pass(intersection(own.image, own.region), own, slots[(index + 1) % len(slots)][1])
+                        if own.fixation != EMPTY:
+                            self.ctx.scissor = own.region
+                            self.overlays.fixation(own.fixation, own.fixation_level)
+                            self.ctx.scissor = None
             if settings.photodiode is not None:
                 patch = photodiode_rect(settings.size_px, settings.photodiode)
                 self.overlays.patch(patch, white=plan.overlays.photodiode_white, surface_height=height)

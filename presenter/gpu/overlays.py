@@ -2,9 +2,10 @@
 
 The descriptions are plain frozen data: `FixationSpot` and the per-refresh `OverlayState` travel in
 a `StereoPlan`; the static `PhotodiodePatch` (corner, size) is part of the compositor settings.
-The compositor's buffer pass draws each eye's fixation spot and tag as part of that eye's picture
-(so that interleaving and anaglyph mixing treat them as the eye's); `OverlayPainter` draws the
-photodiode patch and sync mark over the buffer after it, and keeps the tag textures.
+The compositor's buffer pass draws each eye's tag as part of that eye's picture, and in the combined
+modes its fixation spot too (so that interleaving and anaglyph mixing treat them as the eye's);
+`OverlayPainter` draws the photodiode patch, the sync mark and the split modes' fixation spots over
+the buffer after it, and keeps the tag textures.
 
 - Fixation spot: a disc at the same place in both displayed eyes' views (normalised [-1, 1], +y up,
   radius a fraction of the view height, as in the rig and presenter.core), following the eye's scale,
@@ -143,8 +144,8 @@ class OverlayState:
 
 
 class OverlayPainter:
-    """Draws the buffer-space overlays (photodiode patch, sync mark) into the current framebuffer, and
-    keeps the tag textures the buffer pass samples (the fixation spot is the pass' own arithmetic)."""
+    """Draws the overlays drawn after the buffer pass (photodiode patch, sync mark, a split mode's
+    fixation spot) into the current framebuffer, and keeps the tag textures the pass samples."""
 
     def __init__(self, ctx: Any, programs: Programs) -> None:
         self.ctx = ctx
@@ -155,7 +156,11 @@ class OverlayPainter:
 
     def patch(self, drawn: Rect, *, white: bool, surface_height: int) -> None:
         level = 1.0 if white else 0.0
-        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level))
+        self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=0)
+
+    def fixation(self, drawn: tuple[int, int, int, int], level: float) -> None:
+        """The spot inscribed in `drawn` (its bounding square, GL coordinates) at grey `level`."""
+        self.programs.draw("solid", drawn, colour=(level, level, level), disc=1)
 
     def tag_texture(self, eye: Eye, frame: int, width: int, height: int) -> Any:
         """A 1-layer RGB texture array holding the test-pattern tag of (`eye`, `frame`) at `width` x

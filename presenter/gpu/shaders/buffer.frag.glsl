@@ -5,14 +5,16 @@
 //
 // Two eye slots, each one displayed eye's picture at a buffer pixel (`picture`): background, its
 // image (YUV -> RGB or RGB, letterboxed, scaled, offset and mirrored: the rectangle `image_px` it is
-// drawn in, `mirror` flipping it there), its tag (TAG) and its fixation spot. The compositor draws
-// only inside the eye's region (SPLIT) or where both regions are the whole buffer; every test costs
-// here, as llvmpipe runs it for every pixel.
+// drawn in, `mirror` flipping it there), its tag (TAG) and, in the combined layouts, its fixation
+// spot. The compositor draws only inside the eye's region; every test costs, as llvmpipe runs it for
+// every pixel, so the split layouts draw only their eye's image (the background is the buffer's
+// clear colour) and its spot after the pass, as a flat disc.
 // Rectangles are GL window coordinates (x, y from the bottom, width, height), whole pixels.
 //
 // Layouts (one defined):
-//   SPLIT         slot 0 is the eye whose region is drawn (side-by-side, top-bottom, one eye per buffer,
-//                 mono); slot 1 is the other displayed eye (sampled only where `calibrated` needs it).
+//   SPLIT         slot 0 is the eye whose image is drawn (side-by-side, top-bottom, one eye per buffer,
+//                 mono), over no more than that image; slot 1 is the other displayed eye (sampled
+//                 only where `calibrated` needs it).
 //   ROWS, COLUMNS, CHECKERBOARD   slot 0 is the left eye, slot 1 the right; a pixel shows the left
 //                 eye where its row (counted from the top) / column / row + column has `left_parity`.
 //   ANAGLYPH      out = clamp(left_matrix * left + right_matrix * right).
@@ -72,32 +74,39 @@ vec2 rect_uv(vec2 at, vec4 rect, vec2 flip) {
     return mix(uv, 1.0 - uv, flip);
 }
 
-vec3 picture(int slot, vec2 at, bool yuv, sampler2DArray plane0, sampler2DArray plane1, sampler2DArray plane2,
-             sampler2DArray tag) {
+// `whole`: the rectangle drawn lies inside the slot's image (the split layouts' own eye, whose spot
+// is drawn after the pass), so the image needs no test and the spot is not here.
+vec3 picture(int slot, vec2 at, bool yuv, bool whole, sampler2DArray plane0, sampler2DArray plane1,
+             sampler2DArray plane2, sampler2DArray tag) {
     vec3 where = vec3(image_uv[slot], layer[slot]);
-    vec3 image;
-    if (yuv) {  // a constant: the compiler keeps one branch (llvmpipe would run both of a real one)
+    vec3 colour;
+    if (yuv) {  // constants, these: the compiler keeps one side (llvmpipe would run both of a real branch)
         vec3 code = vec3(texture(plane0, where).r, texture(plane1, where).r, texture(plane2, where).r);
-        image = clamp(yuv_to_rgb[slot] * code + yuv_offset[slot], 0.0, 1.0);
+        colour = clamp(yuv_to_rgb[slot] * code + yuv_offset[slot], 0.0, 1.0);
     } else {
-        image = texture(plane0, where).rgb;
+        colour = texture(plane0, where).rgb;
     }
-    vec3 colour = inside(at, image_px[slot]) ? image : background;
+    if (!whole) {
+        colour = inside(at, image_px[slot]) ? colour : background;
+    }
 #ifdef TAG
     vec3 tagged = texture(tag, vec3(rect_uv(at, tag_px[slot], mirror[slot]), 0.0)).rgb;
     colour = inside(at, tag_px[slot]) ? tagged : colour;
 #endif
-    // the disc inscribed in the spot's square (none where it is empty: its coordinate is then far off)
-    bool on_spot = fixation_px[slot].z > 0.0 && length(spot_uv[slot] - vec2(0.5)) <= 0.5;
-    return on_spot ? vec3(fixation_level[slot]) : colour;
+    if (!whole) {
+        // the disc inscribed in the spot's square (none where that is empty)
+        bool on_spot = all(bvec2(fixation_px[slot].z > 0.0, length(spot_uv[slot] - vec2(0.5)) <= 0.5));
+        colour = on_spot ? vec3(fixation_level[slot]) : colour;
+    }
+    return colour;
 }
 
-vec3 slot0(vec2 at) {
-    return picture(0, at, slot0_yuv, slot0_plane0, slot0_plane1, slot0_plane2, slot0_tag);
+vec3 slot0(vec2 at, bool whole) {
+    return picture(0, at, slot0_yuv, whole, slot0_plane0, slot0_plane1, slot0_plane2, slot0_tag);
 }
 
 vec3 slot1(vec2 at) {
-    return picture(1, at, slot1_yuv, slot1_plane0, slot1_plane1, slot1_plane2, slot1_tag);
+    return picture(1, at, slot1_yuv, false, slot1_plane0, slot1_plane1, slot1_plane2, slot1_tag);
 }
 
 // The hook for the display calibration (see the top): the eye's own picture, as shown today.
@@ -108,7 +117,7 @@ vec3 calibrated(int eye, vec3 own, vec3 other) {
 void main() {
     vec2 at = gl_FragCoord.xy;
 #ifdef SPLIT
-    vec3 own = slot0(at);
+    vec3 own = slot0(at, true);
 #ifdef OTHER_EYE
     vec2 there = at - region_px[0].xy + region_px[1].xy;  // the same place of the other eye's view
     vec3 other = inside(there, region_px[1]) ? slot1(there) : background;
@@ -117,7 +126,7 @@ void main() {
 #endif
     frag = vec4(calibrated(display_eye[0], own, other), 1.0);
 #else
-    vec3 left_picture = slot0(at);
+    vec3 left_picture = slot0(at, false);
     vec3 right_picture = slot1(at);
     vec3 left = calibrated(0, left_picture, right_picture);
     vec3 right = calibrated(1, right_picture, left_picture);
