@@ -32,6 +32,12 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
   `hello`); "after" is once the stalled connections were dropped, or the subscribers closed
   (`benchmarks/peer_floods.py`).
 
+- combined (`--only-combined`, this case alone; in the full run after the others): a second
+  presenter at the same --size in `--combined-mode` (default anaglyph, whose one pass samples both
+  eyes at every pixel: the costliest mode per pixel), then the triggers case and a soak of
+  `--combined-minutes` (default 2; loads, unloads and the status flood as above); targets: >= 99.9 %
+  of onsets on the first vsync and 0 missed refreshes, as in side-by-side.
+
 `--priority realtime` runs the presenter's frame thread on SCHED_FIFO, and Mesa's drawing threads one
 step below it (and the baseline probe too); `--llvmpipe-threads N` sets Mesa's LP_NUM_THREADS for the
 presenter: with 1 (the full run's) the software renderer draws on one thread of its own while the
@@ -43,6 +49,7 @@ frame thread goes on, as a GPU draws beside the CPU; with 0 the frame thread dra
     .venv/bin/python benchmarks/latency.py --json          # one JSON object instead of the table
     .venv/bin/python benchmarks/latency.py --only-flood    # the flood case alone (about a minute)
     .venv/bin/python benchmarks/latency.py --only-peers    # stalled and silent peers alone (under a minute)
+    .venv/bin/python benchmarks/latency.py --only-combined --quick   # the combined-mode case, short
 """
 
 from __future__ import annotations
@@ -165,10 +172,10 @@ def write_catalog(folder: Path) -> Path:
     return folder
 
 
-def write_rig(folder: Path, size: tuple[int, int]) -> Path:
-    path = folder / "bench-rig.toml"
+def write_rig(folder: Path, size: tuple[int, int], mode: str = "side-by-side") -> Path:
+    path = folder / f"bench-rig-{mode}.toml"
     path.write_text(
-        'schema_version = 1\n[output]\nmode = "side-by-side"\n[display]\nkind = "offscreen"\n'
+        f'schema_version = 1\n[output]\nmode = "{mode}"\n[display]\nkind = "offscreen"\n'
         f"refresh_hz = {REFRESH_HZ}\nsize_px = [{size[0]}, {size[1]}]\n[overlays.photodiode]\nenabled = true\n"
         '[clock]\nkind = "paced"\n',
         encoding="utf-8",
@@ -511,24 +518,19 @@ def print_peers(p: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from protocol.client import PresenterClient
-    from protocol.messages import StimulusLoaded
 
     rng = random.Random(4)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="latency-"))
     catalog = write_catalog(workdir / "catalog")
+    if args.only_combined:
+        return {**machine(args), "combined": run_combined(args, workdir, catalog, rng)}
     presenter = Presenter(
         write_rig(workdir, args.size), catalog, workdir / "logs", args.priority, args.llvmpipe_threads
     )
-    result: dict[str, Any] = {"size_px": list(args.size), "refresh_hz": REFRESH_HZ, "cpus": os.cpu_count(),
-                              "priority": args.priority, "llvmpipe_threads": args.llvmpipe_threads,
-                              "load_average": os.getloadavg()[0]}  # fmt: skip
+    result: dict[str, Any] = machine(args)
     try:
         with PresenterClient(presenter.commands, presenter.events, timeout_s=10) as client:
-            client.hello("latency-benchmark")
-            for stimulus in ("play", "trigger"):
-                if client.load(stimulus).state == "loading":
-                    client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e, s=stimulus: e.stimulus == s)
-            client.sync_time(16)
+            ready(client, "latency-benchmark")
             if args.only_peers:
                 result["peers"] = run_peers(presenter, client)
                 client.shutdown()
@@ -562,7 +564,52 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             client.shutdown()
     finally:
         presenter.close()
+    result["combined"] = run_combined(args, workdir, catalog, rng)
     return result
+
+
+def ready(client: Any, name: str) -> None:
+    """Introduce the controller, load the stimuli the cases play and synchronise the clocks."""
+    from protocol.messages import StimulusLoaded
+
+    client.hello(name)
+    for stimulus in ("play", "trigger"):
+        if client.load(stimulus).state == "loading":
+            client.wait_event(StimulusLoaded, timeout_s=60, match=lambda e, s=stimulus: e.stimulus == s)
+    client.sync_time(16)
+
+
+def machine(args: argparse.Namespace) -> dict[str, Any]:
+    return {"size_px": list(args.size), "refresh_hz": REFRESH_HZ, "cpus": os.cpu_count(), "priority": args.priority,
+            "llvmpipe_threads": args.llvmpipe_threads, "load_average": os.getloadavg()[0]}  # fmt: skip
+
+
+def run_combined(args: argparse.Namespace, workdir: Path, catalog: Path, rng: random.Random) -> dict[str, Any]:
+    """The combined case (module docstring): triggers and a soak on a presenter in --combined-mode."""
+    from protocol.client import PresenterClient
+
+    rig = write_rig(workdir, args.size, args.combined_mode)
+    presenter = Presenter(rig, catalog, workdir / "logs-combined", args.priority, args.llvmpipe_threads)
+    try:
+        with PresenterClient(presenter.commands, presenter.events, timeout_s=10) as client:
+            ready(client, "latency-benchmark-combined")
+            result = {"mode": args.combined_mode, "triggers": run_triggers(client, args.triggers, rng),
+                      "soak": run_soak(presenter, client, args.combined_minutes)}  # fmt: skip
+            client.shutdown()
+    finally:
+        presenter.close()
+    return result
+
+
+def combined_targets(result: dict[str, Any]) -> list[tuple[str, str, bool]]:
+    c = result["combined"]
+    t, soak = c["triggers"], c["soak"]
+    return [
+        (f">= 99.9% of onsets on the first vsync in {c['mode']} at {result['size_px'][0]}x{result['size_px'][1]}",
+         f"{t['share_first_vsync']:.2%} of {t['eligible']}", t["share_first_vsync"] >= 0.999),
+        (f"0 missed refreshes in the {soak['minutes']:g}-minute {c['mode']} soak",
+         str(soak["missed_refreshes_total"]), soak["missed_refreshes_total"] == 0),
+    ]  # fmt: skip
 
 
 def ratio(result: dict[str, Any], key: str, phase: str) -> float:
@@ -577,6 +624,8 @@ def flood_target(result: dict[str, Any]) -> tuple[str, str, bool]:
 
 
 def targets(result: dict[str, Any]) -> list[tuple[str, str, bool]]:
+    if "flood" not in result:  # --only-combined
+        return combined_targets(result)
     if "soak" not in result:  # --only-flood
         return [flood_target(result)]
     period_ms = PERIOD_S * 1e3
@@ -594,6 +643,7 @@ def targets(result: dict[str, Any]) -> list[tuple[str, str, bool]]:
         (f"0 missed refreshes in the {result['soak']['minutes']:g}-minute soak",
          str(result["soak"]["missed_refreshes_total"]), result["soak"]["missed_refreshes_total"] == 0),
         flood_target(result),
+        *combined_targets(result),
     ]  # fmt: skip
 
 
@@ -612,15 +662,30 @@ def print_flood(f: dict[str, Any]) -> None:
 
 def print_table(result: dict[str, Any]) -> None:
     w, h = result["size_px"]
-    print(f"latency benchmark: paced offscreen {result['refresh_hz']:g} Hz, side-by-side {w}x{h}, priority "
+    mode = "side-by-side" if "flood" in result else result["combined"]["mode"]
+    print(f"latency benchmark: paced offscreen {result['refresh_hz']:g} Hz, {mode} {w}x{h}, priority "
           f"{result['priority']}, LP_NUM_THREADS {result['llvmpipe_threads']}, "
           f"{result['cpus']} CPUs (load average {result['load_average']:.2f} at start)")  # fmt: skip
     if "soak" in result:  # not --only-flood
         print_latency(result)
-    print_flood(result["flood"])
+    if "flood" in result:  # not --only-combined
+        print_flood(result["flood"])
+    if "combined" in result:
+        print_combined(result["combined"])
     print("targets:")
     for name, value, met in targets(result):
         print(f"  [{'met' if met else 'NOT met'}] {name}: {value}")
+
+
+def print_combined(c: dict[str, Any]) -> None:
+    t, s = c["triggers"], c["soak"]
+    lat = t["latency_ms"]
+    print(f"combined ({c['mode']}): triggers ({t['n']}): onset - receipt median {lat['median_ms']:.2f} ms, p99 "
+          f"{lat['p99_ms']:.2f}, max {lat['max_ms']:.2f} ms; first vsync {t['on_first_vsync']}/{t['eligible']}")  # fmt: skip
+    print(f"  soak {s['minutes']:g} min: missed refreshes {s['missed_refreshes_total']} (in the trial "
+          f"{s['missed_refreshes_trial']}), {s['load_unload_cycles']} load/unload cycles, status flood "
+          f"{s['status_answered']}/{s['status_sent']} answered; the machine's {s['probe_late_1_refresh']} wake-ups "
+          f"> 1 refresh late, {s['probe_stalls']} stalls")  # fmt: skip
 
 
 def print_latency(result: dict[str, Any]) -> None:
@@ -679,7 +744,7 @@ def main() -> int:
         help="LP_NUM_THREADS for the presenter (1: Mesa's software renderer draws on one thread of its own, "
         "beside the frame thread; 0: on the frame thread)",
     )
-    parser.add_argument("--quick", action="store_true", help="100 triggers, 50 at, 300 round trips, 0.25-minute soak")
+    parser.add_argument("--quick", action="store_true", help="100 triggers, 50 at, 300 round trips, 0.25-minute soaks")
     parser.add_argument("--no-loads", action="store_true", help="soak without the load/unload cycle (diagnosis)")
     parser.add_argument("--no-flood", action="store_true", help="soak without the status flood (diagnosis)")
     parser.add_argument("--flood-oversize", type=int, default=20_000, help="requests of 70,000 bytes in the flood case")
@@ -689,11 +754,17 @@ def main() -> int:
     parser.add_argument("--flood-quiet-s", type=float, default=15.0, help="the flood case's baseline before it (s)")
     parser.add_argument("--only-flood", action="store_true", help="run only the flood case (after loading)")
     parser.add_argument("--only-peers", action="store_true", help="run only the stalled and silent peers case")
+    parser.add_argument("--only-combined", action="store_true", help="run only the combined-mode case")
+    parser.add_argument("--combined-mode", default="anaglyph",
+                        choices=("anaglyph", "row-interleaved", "column-interleaved", "checkerboard"),
+                        help="the combined case's output mode (default anaglyph)")  # fmt: skip
+    parser.add_argument("--combined-minutes", type=float, default=2.0, help="the combined case's soak (default 2)")
     parser.add_argument("--workdir", help="keep the stimuli and logs here (default: a temporary folder)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     args = parser.parse_args()
     if args.quick:
         args.triggers, args.at, args.round_trips, args.minutes = 100, 50, 300, min(args.minutes, 0.25)
+        args.combined_minutes = min(args.combined_minutes, 0.25)
     result = run(args)
     if args.only_peers:
         if args.json:
