@@ -1,4 +1,4 @@
-"""Export an animation as a glTF 2.0 animation of the model's node graph (and read it back).
+"""Export an animation as a glTF 2.0 animation of the model's node graph.
 
 The model's graph is written by trimesh (`authoring.model.gltf_io`); this module appends one glTF
 animation: a sampler per animated node and channel, baked at the export frame rate (one key per
@@ -21,12 +21,12 @@ from authoring.animation.gltf_cameras import CameraExport, add_cameras
 from authoring.animation.interpolate import continuous_hemisphere
 from authoring.animation.tracks import Animation
 from authoring.errors import AnimationError, ModelError
-from authoring.model.gltf_buffers import GltfBuffer, read_accessor
-from authoring.model.gltf_io import gltf_document, read_gltf_document, write_gltf_document
+from authoring.model.gltf_buffers import GltfBuffer
+from authoring.model.gltf_io import gltf_document, write_gltf_document
 from authoring.model.model import Model
 from authoring.model.rotations import axis_angle_matrix, matrix_from_quaternion, quaternion_from_matrix, rigid_transform
 
-__all__ = ["export_gltf_animation", "read_gltf_animation"]
+__all__ = ["export_gltf_animation"]
 
 Array = NDArray[np.float64]
 
@@ -110,25 +110,3 @@ def export_gltf_animation(
         add_cameras(doc, cameras)
     write_gltf_document(doc, bytes(buf.data), path)
     return int(poses.times_s.size)
-
-
-def read_gltf_animation(path: str | Path) -> tuple[dict[str, Any], dict[str, dict[str, Array]]]:
-    """A written file's JSON document and, per node name, its channels' `times` and values.
-
-    Rotations come back as `[w, x, y, z]`. Used to check exports.
-    """
-    doc, binary = read_gltf_document(path)
-
-    def accessor(k: int) -> Array:
-        return read_accessor(doc, binary, k, f"glTF animation {str(path)!r}")
-
-    out: dict[str, dict[str, Array]] = {}
-    for anim in doc.get("animations", []):
-        for ch in anim["channels"]:
-            sampler = anim["samplers"][ch["sampler"]]
-            node = doc["nodes"][ch["target"]["node"]].get("name", str(ch["target"]["node"]))
-            entry = out.setdefault(node, {})
-            entry["times"] = accessor(sampler["input"])[:, 0]
-            values = accessor(sampler["output"])
-            entry[ch["target"]["path"]] = values[:, [3, 0, 1, 2]] if ch["target"]["path"] == "rotation" else values
-    return doc, out

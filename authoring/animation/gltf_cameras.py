@@ -1,4 +1,4 @@
-"""Calibrated cameras in a glTF 2.0 file: the stereo pair as perspective cameras, and reading them back.
+"""Calibrated cameras in a glTF 2.0 file: the stereo pair as perspective cameras.
 
 `authoring animate export --left L.json --right R.json` writes each calibrated `Camera` as a glTF
 perspective camera on a node `camera_<eye>` at the top of the scene, so that a glTF tool (Blender, a
@@ -22,7 +22,6 @@ viewer) renders the shot the calibrated cameras saw:
   sx = 2 (cx + 0.5) / W - 1 and sy = 1 - 2 (cy + 0.5) / H; pixel (u, v) = ((x_ndc + 1) W / 2 - 0.5,
   (1 - y_ndc) H / 2 - 0.5), (0, 0) being the centre of the top-left pixel.
 
-`read_gltf_cameras` returns every camera node of a file with its world pose, perspective and extras.
 """
 
 from __future__ import annotations
@@ -30,7 +29,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,17 +36,13 @@ from numpy.typing import NDArray
 
 from authoring.errors import AnimationError
 from authoring.geometry.camera import Camera
-from authoring.model.gltf_io import read_gltf_document
-from authoring.model.rotations import matrix_from_quaternion
 
 __all__ = [
     "DEFAULT_ZFAR_M",
     "DEFAULT_ZNEAR_M",
     "CameraExport",
-    "GltfCamera",
     "add_cameras",
     "camera_node_name",
-    "read_gltf_cameras",
     "world_from_gltf_camera",
 ]
 
@@ -142,67 +136,3 @@ def add_cameras(doc: dict[str, Any], export: CameraExport) -> None:
         matrix = world_from_gltf_camera(camera).T.reshape(-1)  # glTF matrices are column-major
         nodes.append({"name": name, "camera": len(cameras) - 1, "matrix": matrix.tolist()})
         scene.setdefault("nodes", []).append(len(nodes) - 1)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class GltfCamera:
-    """A camera node read back: its world pose (glTF camera frame), perspective and extras (radians, metres)."""
-
-    node: str
-    name: str
-    world_from_camera: Array
-    yfov_rad: float
-    aspect_ratio: float | None
-    znear_m: float
-    zfar_m: float | None
-    extras: Mapping[str, Any]
-
-
-def _local_matrix(node: Mapping[str, Any]) -> Array:
-    if "matrix" in node:
-        return np.asarray(node["matrix"], dtype=float).reshape(4, 4).T
-    x, y, z, w = node.get("rotation", [0.0, 0.0, 0.0, 1.0])
-    local = np.eye(4)
-    local[:3, :3] = matrix_from_quaternion([w, x, y, z]) * np.asarray(node.get("scale", [1.0, 1.0, 1.0]), dtype=float)
-    local[:3, 3] = node.get("translation", [0.0, 0.0, 0.0])
-    return local
-
-
-def read_gltf_cameras(path: str | Path) -> dict[str, GltfCamera]:
-    """Node name -> camera of every node of `path` (.glb / .gltf) that carries a perspective camera."""
-    doc, _ = read_gltf_document(path)
-    nodes: list[dict[str, Any]] = doc.get("nodes", [])
-    cameras: list[dict[str, Any]] = doc.get("cameras", [])
-    parent = {child: i for i, node in enumerate(nodes) for child in node.get("children", [])}
-
-    def world(i: int) -> Array:
-        local = _local_matrix(nodes[i])
-        return local if i not in parent else world(parent[i]) @ local
-
-    out: dict[str, GltfCamera] = {}
-    for i, node in enumerate(nodes):
-        if "camera" not in node:
-            continue
-        name = str(node.get("name", i))
-        index = node["camera"]
-        if not isinstance(index, int) or not 0 <= index < len(cameras):
-            raise AnimationError(
-                f"glTF {str(path)!r} node {name!r}: camera = {index!r}: expected 0..{len(cameras) - 1}"
-            )
-        camera = cameras[index]
-        if camera.get("type") != "perspective":
-            raise AnimationError(
-                f"glTF {str(path)!r} camera {index}: type {camera.get('type')!r}: expected 'perspective'"
-            )
-        perspective = camera["perspective"]
-        out[name] = GltfCamera(
-            node=name,
-            name=str(camera.get("name", index)),
-            world_from_camera=world(i),
-            yfov_rad=float(perspective["yfov"]),
-            aspect_ratio=None if "aspectRatio" not in perspective else float(perspective["aspectRatio"]),
-            znear_m=float(perspective["znear"]),
-            zfar_m=None if "zfar" not in perspective else float(perspective["zfar"]),
-            extras=camera.get("extras", {}),
-        )
-    return out

@@ -49,7 +49,6 @@ SMOOTH_ANGLE_RAD = np.radians(30.0)
 # and the vertex's colour in linear light (white where the mesh has none)
 VERTEX_FORMAT = "3f 3f 2f 4f 4f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_joints", "in_weights", "in_color")
-VERTEX_FLOATS = 20
 SKIN_BOUND_MARGIN = 1.1  # dual-quaternion blending strays a little outside the joints' spheres
 
 

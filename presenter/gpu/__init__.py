@@ -23,7 +23,6 @@ from presenter.gpu.preload import PreloadTask, preload
 from presenter.gpu.quadbuffer import (
     GL_BACK_LEFT,
     GL_BACK_RIGHT,
-    egl_proc_address,
     has_stereo_visual,
     quad_buffer_surfaces,
 )
@@ -79,7 +78,6 @@ __all__ = [
     "Surface",
     "anaglyph_matrices",
     "budget_bytes_from_rig",
-    "egl_proc_address",
     "eye_gpu_bytes",
     "eye_regions",
     "fixation_spot",

@@ -2,7 +2,7 @@
 
 moderngl has no call for choosing the default framebuffer's draw buffer, so this module calls
 glDrawBuffer (and glGetBooleanv to ask for GL_STEREO) through ctypes, with the function addresses a
-window backend provides (`glfw.get_proc_address`, or `egl_proc_address` for an EGL context).
+window backend provides (`glfw.get_proc_address`; for an EGL context, eglGetProcAddress).
 
     surfaces = quad_buffer_surfaces(ctx, glfw.get_proc_address)    # OutputError without a stereo visual
     compositor.render(plan, surfaces)
@@ -14,14 +14,13 @@ ordinary framebuffers named 'left' and 'right' (what `presenter.output.offscreen
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 from collections.abc import Callable
 from typing import Any
 
 from presenter.errors import OutputError
 from presenter.gpu.compositor import Surface
 
-__all__ = ["GL_BACK_LEFT", "GL_BACK_RIGHT", "egl_proc_address", "has_stereo_visual", "quad_buffer_surfaces"]
+__all__ = ["GL_BACK_LEFT", "GL_BACK_RIGHT", "has_stereo_visual", "quad_buffer_surfaces"]
 
 GL_BACK_LEFT = 0x0402
 GL_BACK_RIGHT = 0x0403
@@ -37,17 +36,6 @@ def _function(loader: ProcAddress, name: str, prototype: Any) -> Any:
     if not address:
         raise OutputError(f"the GL loader has no {name}: cannot drive quad-buffer stereo")
     return prototype(int(address))
-
-
-def egl_proc_address(name: str) -> int:
-    """eglGetProcAddress of the current process' libEGL (for an EGL context)."""
-    path = ctypes.util.find_library("EGL")
-    if path is None:
-        raise OutputError("libEGL.so not found: install it with `apt-get install -y libegl1`")
-    egl = ctypes.CDLL(path)
-    egl.eglGetProcAddress.restype = ctypes.c_void_p
-    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-    return int(egl.eglGetProcAddress(name.encode("ascii")) or 0)
 
 
 def has_stereo_visual(loader: ProcAddress) -> bool:

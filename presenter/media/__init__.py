@@ -1,6 +1,6 @@
 """The presenter's media: describe a stimulus, probe its files, decode it into per-eye frames.
 
-    spec = spec_from_manifest("grasp-01.stim.toml")        # or spec_from_catalog / spec_from_movie
+    spec = spec_from_manifest("grasp-01.stim.toml")        # or spec_from_path (id, movie)
     decoder = open_stimulus(spec)                           # probed; decoding in worker threads
     decoder.description                                     # StimulusDescription: allocate from this
     frame = decoder.take(block=True)                        # EyeFrame(eye, index, planes) ... None
@@ -27,10 +27,8 @@ from presenter.media.probe import ProbedStimulus, StreamProbe, probe
 from presenter.media.spec import (
     LAYOUT_KINDS,
     StimulusSpec,
-    spec_from_catalog,
     spec_from_foreign,
     spec_from_manifest,
-    spec_from_movie,
     spec_from_path,
 )
 
@@ -57,9 +55,7 @@ __all__ = [
     "native_planes",
     "open_stimulus",
     "probe",
-    "spec_from_catalog",
     "spec_from_foreign",
     "spec_from_manifest",
-    "spec_from_movie",
     "spec_from_path",
 ]

@@ -7,9 +7,10 @@ colour matrix and range, checksums). Fields left None are probed from the media 
 References are resolved by the format's own rules (`protocol.stimulus_ref`), as authoring's reader does.
 
     spec_from_manifest("grasp-01.stim.toml")
-    spec_from_catalog("stimuli/", "pal-recording")
-    spec_from_movie("film.mkv", layout="side-by-side")
-    spec_from_movie("left.mkv", right="right.mkv")      # separate layout, two files
+    spec_from_path("pal-recording", catalog="stimuli/")
+    spec_from_path("film.mkv", layout="side-by-side")
+    spec_from_path("left.mkv", right="right.mkv")       # separate layout, two files
+    spec_from_path("film.mkv")                          # a manifest beside it, or the layout detected
 """
 
 from __future__ import annotations
@@ -18,7 +19,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
 
 from presenter.errors import StimulusError
 from presenter.media.facts import movie_facts
@@ -28,20 +28,16 @@ from protocol.stimulus import CHECKSUM_ALGORITHM, ColorMatrix, ColorRange, Layou
 from protocol.stimulus_ref import (
     LAYOUT_KINDS,
     StimulusRef,
-    ref_from_catalog,
     ref_from_foreign,
     ref_from_manifest,
-    ref_from_movie,
     resolve_stimulus,
 )
 
 __all__ = [
     "LAYOUT_KINDS",
     "StimulusSpec",
-    "spec_from_catalog",
     "spec_from_foreign",
     "spec_from_manifest",
-    "spec_from_movie",
     "spec_from_path",
 ]
 
@@ -112,23 +108,6 @@ def spec_from_manifest(path: Path | str, manifest: Manifest | None = None) -> St
 def spec_from_foreign(folder: Path | str, entry: ForeignEntry) -> StimulusSpec:
     """The spec of a catalog entry for a foreign movie (media relative to the catalog folder)."""
     return _spec(ref_from_foreign(folder, entry))
-
-
-def spec_from_catalog(folder: Path | str, stimulus_id: str) -> StimulusSpec:
-    """The spec of catalog entry `stimulus_id` (a manifest entry or a foreign movie)."""
-    try:
-        return _spec(ref_from_catalog(folder, stimulus_id))
-    except StimulusFormatError as exc:
-        raise _refuse(exc) from exc
-
-
-def spec_from_movie(path: Path | str, **options: Any) -> StimulusSpec:
-    """A foreign movie (no manifest): `layout`, `right`, `left_rows`, `first_eye`, `swap_eyes` and
-    `stimulus_id` as `protocol.stimulus_ref.ref_from_movie` takes them."""
-    try:
-        return _spec(ref_from_movie(path, **options))
-    except StimulusFormatError as exc:
-        raise _refuse(exc) from exc
 
 
 def spec_from_path(

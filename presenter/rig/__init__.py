@@ -1,7 +1,7 @@
 """Rigs: the display setups a presenter runs on, read from TOML files into frozen records.
 
     schema.py   the sections and keys of a rig file (types, ranges, defaults, meaning), the rules
-                across sections, and command-line overrides (`with_overrides`, `parse_override`)
+                across sections, and command-line overrides (`with_overrides`, `with_mode`)
     files.py    `load_rig(path)`, and `resolve_rig(name)` for the rigs shipped in `rigs/`
     to_core.py  `core_config(rig)`: what the pure core takes from a rig
 
@@ -11,7 +11,7 @@ allowed:
     rig 'lab2.toml' [output] mode = 'quadbuffer': expected one of quad-buffer, dual-projector, ...
 """
 
-from presenter.rig.files import DEFAULT_RIG, RIGS_DIR, load_rig, resolve_rig
+from presenter.rig.files import RIGS_DIR, load_rig, resolve_rig
 from presenter.rig.schema import (
     CLOCK_KINDS,
     OUTPUT_MODES,
@@ -21,7 +21,6 @@ from presenter.rig.schema import (
     OutputMode,
     Rig,
     default_clock,
-    parse_override,
     parse_rig,
     rig_to_dict,
     with_mode,
@@ -31,7 +30,6 @@ from presenter.rig.to_core import core_config, core_refresh_hz
 
 __all__ = [
     "CLOCK_KINDS",
-    "DEFAULT_RIG",
     "OUTPUT_MODES",
     "RIGS_DIR",
     "ClockKind",
@@ -43,7 +41,6 @@ __all__ = [
     "core_refresh_hz",
     "default_clock",
     "load_rig",
-    "parse_override",
     "parse_rig",
     "resolve_rig",
     "rig_to_dict",

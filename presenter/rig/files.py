@@ -14,10 +14,9 @@ from presenter.errors import RigError
 from presenter.rig.schema import Rig, parse_rig
 from protocol.schema_files import load_toml
 
-__all__ = ["DEFAULT_RIG", "RIGS_DIR", "load_rig", "resolve_rig"]
+__all__ = ["RIGS_DIR", "load_rig", "resolve_rig"]
 
 RIGS_DIR = Path(__file__).resolve().parents[2] / "rigs"  # the sample rigs shipped with the repository
-DEFAULT_RIG = "offscreen"
 MAX_RIG_BYTES = 1_000_000
 
 

@@ -25,13 +25,12 @@ eye's view (centre 0, +y up), radius a fraction of the view height.
 
 Command-line flags override a rig through `with_overrides(rig, {"output.mode": "anaglyph"})` (or
 `rig.with_mode("anaglyph")`), which validates the whole rig again, so an override is held to the same
-rules as the file; `parse_override("display.refresh_hz=120")` turns a `--set KEY=VALUE` flag into such
-a pair.
+rules as the file. The commands' `--mode` and `--clock` flags do so; no command takes arbitrary
+`SECTION.KEY=VALUE` overrides.
 """
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar, Literal, get_args
@@ -79,7 +78,6 @@ __all__ = [
     "RowParity",
     "SyncKind",
     "default_clock",
-    "parse_override",
     "parse_rig",
     "rig_to_dict",
     "with_mode",
@@ -402,15 +400,3 @@ def with_overrides(rig: Rig, overrides: Mapping[str, Any], *, origin: str = "com
 def with_mode(rig: Rig, mode: str) -> Rig:
     """The rig with another output mode (the `--mode` flag)."""
     return with_overrides(rig, {"output.mode": mode}, origin="--mode")
-
-
-def parse_override(text: str) -> tuple[str, Any]:
-    """`KEY=VALUE` from a `--set` flag: VALUE is read as a TOML value, or taken as a bare string."""
-    key, sep, raw = text.partition("=")
-    if not sep or not key.strip():
-        raise RigError(f"override {text!r}: expected SECTION.KEY=VALUE, e.g. output.mode=anaglyph")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return key.strip(), value

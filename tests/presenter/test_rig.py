@@ -16,7 +16,6 @@ from presenter.rig import (
     RIGS_DIR,
     core_config,
     load_rig,
-    parse_override,
     parse_rig,
     resolve_rig,
     rig_to_dict,
@@ -305,15 +304,6 @@ def test_overriding_the_display_kind_moves_a_default_clock_along(tmp_path: Path)
     assert rig.with_overrides({"display.kind": "window"}).clock.kind == "swap"
     pinned = load_rig(_write(tmp_path, MINIMAL + '[clock]\nkind = "virtual"\n', "v.toml"))
     assert pinned.with_overrides({"display.kind": "window"}).clock.kind == "virtual"
-
-
-def test_parse_override_reads_toml_values_or_bare_strings() -> None:
-    assert parse_override("display.refresh_hz=120") == ("display.refresh_hz", 120)
-    assert parse_override("output.mode = anaglyph") == ("output.mode", "anaglyph")
-    assert parse_override("eyes.left.offset_px=[3, -2.5]") == ("eyes.left.offset_px", [3, -2.5])
-    assert parse_override("eyes.swap_eyes=true") == ("eyes.swap_eyes", True)
-    with pytest.raises(RigError, match=r"override 'output\.mode': expected SECTION\.KEY=VALUE"):
-        parse_override("output.mode")
 
 
 def test_rig_to_dict_is_writable_toml_that_loads_back(tmp_path: Path) -> None:

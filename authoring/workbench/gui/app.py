@@ -38,12 +38,11 @@ from authoring.workbench.spacemouse import SixDofDevice
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, Rect
 
-__all__ = ["MODES", "Mode", "ViewState", "Workbench"]
+__all__ = ["Mode", "ViewState", "Workbench"]
 
 logger = logging.getLogger(__name__)
 
 Mode = Literal["calibration", "features", "pose"]
-MODES: tuple[Mode, ...] = ("calibration", "features", "pose")
 SCRIPT_DT_S = 1.0 / 60.0  # a scripted session's frames are this long, whatever the clock says
 
 

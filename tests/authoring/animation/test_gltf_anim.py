@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from authoring.animation.gltf_anim import export_gltf_animation, read_gltf_animation
+from authoring.animation.gltf_anim import export_gltf_animation
 from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.rotations import matrix_from_quaternion, rigid_transform
+from tests.authoring.animation.gltf_readback import read_gltf_animation
 from tests.authoring.animation.samples import grasp
 
 

@@ -16,22 +16,15 @@ import numpy as np
 import pytest
 import trimesh
 
-from authoring.animation.gltf_anim import read_gltf_animation
-from authoring.animation.gltf_cameras import (
-    CameraExport,
-    GltfCamera,
-    add_cameras,
-    read_gltf_cameras,
-    world_from_gltf_camera,
-)
+from authoring.animation.gltf_cameras import CameraExport, add_cameras, world_from_gltf_camera
 from authoring.animation.io import save_animation
 from authoring.cli import main
 from authoring.errors import AnimationError
 from authoring.geometry.camera import Camera
 from authoring.model.fk import Kinematics
-from authoring.model.gltf_io import write_gltf_document
 from authoring.model.library import load_model
 from authoring.model.rotations import rigid_transform
+from tests.authoring.animation.gltf_readback import GltfCamera, read_gltf_animation, read_gltf_cameras
 from tests.authoring.animation.samples import grasp
 
 # a stereo pair 120 mm apart, 0.8 m from the hand (which the grasp holds near z = 0.5 m); principal
@@ -226,24 +219,3 @@ def test_a_model_node_named_like_a_camera_is_refused() -> None:
     doc: dict[str, Any] = {"nodes": [{"name": "camera_left"}], "scenes": [{"nodes": [0]}]}
     with pytest.raises(AnimationError, match="already has a node named 'camera_left'"):
         add_cameras(doc, CameraExport(cameras={"left": LEFT}))
-
-
-def test_reader_composes_parent_transforms_and_trs_nodes(tmp_path: Path) -> None:
-    c, s = math.cos(math.radians(15)), math.sin(math.radians(15))
-    doc: dict[str, Any] = {
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}],
-        "nodes": [
-            {"name": "rig", "translation": [1.0, 2.0, 3.0], "children": [1]},
-            {"name": "cam", "rotation": [0.0, s, 0.0, c], "camera": 0},  # 30 degrees about y
-        ],
-        "cameras": [{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}}],
-    }
-    write_gltf_document(doc, b"", tmp_path / "rig.gltf")
-    (camera,) = read_gltf_cameras(tmp_path / "rig.gltf").values()
-    expected = np.eye(4)
-    expected[:3, 3] = [1.0, 2.0, 3.0]
-    a = math.radians(30)
-    expected[:3, :3] = [[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]]
-    np.testing.assert_allclose(camera.world_from_camera, expected, atol=1e-12)
-    assert (camera.aspect_ratio, camera.zfar_m, camera.yfov_rad) == (None, None, 0.5)

@@ -3,6 +3,8 @@ decoded from the test pattern's tags; swap, mirrors, letterbox, scale/offset, YU
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import dataclasses
 from collections.abc import Iterator
 
@@ -12,7 +14,7 @@ import pytest
 from presenter.errors import OutputError, StimulusError
 from presenter.gpu.compositor import Surface
 from presenter.gpu.overlays import OverlayState
-from presenter.gpu.quadbuffer import egl_proc_address, has_stereo_visual, quad_buffer_surfaces
+from presenter.gpu.quadbuffer import has_stereo_visual, quad_buffer_surfaces
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransform
 from presenter.gpu.stereo_plan import LayerRef, StereoPlan
 from presenter.media.frames import ArraySource
@@ -227,6 +229,17 @@ def test_blank_plan_is_background_only(tagged_output: OffscreenOutput) -> None:
     tagged_output.settings = CompositorSettings(mode="top-bottom", size_px=SIZE, background_rgb=(1.0, 1.0, 0.0))
     tagged_output.render(StereoPlan(overlays=OverlayState()))
     assert np.all(tagged_output.read("screen") == (255, 255, 0))
+
+
+def egl_proc_address(name: str) -> int:
+    """eglGetProcAddress of the current process' libEGL (for an EGL context)."""
+    path = ctypes.util.find_library("EGL")
+    if path is None:
+        raise OutputError("libEGL.so not found: install it with `apt-get install -y libegl1`")
+    egl = ctypes.CDLL(path)
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    return int(egl.eglGetProcAddress(name.encode("ascii")) or 0)
 
 
 @pytest.mark.gl

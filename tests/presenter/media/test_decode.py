@@ -12,7 +12,7 @@ from authoring.export import stimulus_digests
 from presenter.errors import StimulusError
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.residency import Residency
-from presenter.media import open_stimulus, probe, spec_from_manifest, spec_from_movie
+from presenter.media import open_stimulus, probe, spec_from_manifest, spec_from_path
 from presenter.media.decode import QUEUE_FRAMES
 from presenter.media.spec import StimulusSpec
 from protocol.stimulus import Checksums, Media, read_manifest, write_manifest
@@ -68,12 +68,12 @@ def test_sliced_preload_from_a_decoder(gl_ctx: object, written: Written) -> None
 
 
 def test_foreign_movie_probe_counts_frames_and_picks_aspects(written: Written) -> None:
-    probed = probe(spec_from_movie(written.folder / "row-interleaved.mkv", layout="row-interleaved", left_rows="odd"))
+    probed = probe(spec_from_path(written.folder / "row-interleaved.mkv", layout="row-interleaved", left_rows="odd"))
     assert probed.stream_frames == written.frames
     assert probed.description.frame_count == written.frames and probed.description.fps == 25.0
     # a field-multiplexed frame shows each field at the frame's aspect (768x576 PAL -> 4:3 fields)
     assert probed.description.display_aspect == pytest.approx(160 / 240)
-    side = probe(spec_from_movie(written.folder / "side-by-side.mkv", layout="side-by-side")).description
+    side = probe(spec_from_path(written.folder / "side-by-side.mkv", layout="side-by-side")).description
     assert (side.pixels.width, side.pixels.height, side.display_aspect) == (160, 120, pytest.approx(4 / 3))
 
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from presenter.gpu.residency import stimulus_gpu_bytes
-from presenter.media import probe, spec_from_movie
+from presenter.media import probe, spec_from_path
 from protocol.testpattern import decode_tag
 from tests.presenter.media.foreign import (
     STEREO_MODES,
@@ -119,8 +119,8 @@ def test_deep_samples_stay_16_bit_on_the_gpu_unless_asked(tmp_path: Path) -> Non
     movie = two_streams(
         tmp_path / "deep.mkv", ("left", "right"), right_first=False, codec="ffv1", pix_fmt="yuv420p10le"
     )
-    kept = probe(spec_from_movie(movie)).description
-    halved = probe(replace(spec_from_movie(movie), to_8bit=True)).description
+    kept = probe(spec_from_path(movie, layout="separate")).description
+    halved = probe(replace(spec_from_path(movie, layout="separate"), to_8bit=True)).description
     assert (kept.pixels.bits, halved.pixels.bits) == (10, 8)
     assert stimulus_gpu_bytes(kept) == 2 * stimulus_gpu_bytes(halved)  # 16-bit planes: twice the memory
     done = subprocess.run([sys.executable, "-m", "presenter", "inspect", str(movie)], capture_output=True, text=True,

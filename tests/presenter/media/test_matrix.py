@@ -7,7 +7,7 @@ import pytest
 
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings, EyeTransform
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media import open_stimulus, spec_from_catalog, spec_from_manifest, spec_from_movie
+from presenter.media import open_stimulus, spec_from_manifest, spec_from_path
 from presenter.media.spec import StimulusSpec
 from presenter.output.offscreen import OffscreenOutput
 from tests.presenter.gpu.eyes import decoded_tags, expected_tags
@@ -58,11 +58,11 @@ def test_codecs_and_padded_planes(gl_ctx: object, written: Written, name: str) -
 @pytest.mark.gl
 def test_foreign_movie_from_the_catalog_and_from_a_layout_option(gl_ctx: object, written: Written) -> None:
     settings = CompositorSettings(mode="top-bottom", size_px=(320, 240))
-    from_catalog = spec_from_catalog(written.folder, "foreign")
+    from_catalog = spec_from_path("foreign", catalog=written.folder)
     assert from_catalog.checksums is None and from_catalog.layout.kind == "top-bottom"
     _check_all_frames(gl_ctx, from_catalog, settings, written.frames)
-    from_option = spec_from_movie(written.folder / "foreign.mkv", layout="top-bottom")
+    from_option = spec_from_path(written.folder / "foreign.mkv", layout="top-bottom")
     assert from_option.frame_count is None  # counted from the file's packets
     _check_all_frames(gl_ctx, from_option, settings, written.frames)
-    two_files = spec_from_movie(written.folder / "two-files-left.mkv", right=written.folder / "two-files-right.mkv")
+    two_files = spec_from_path(written.folder / "two-files-left.mkv", right=written.folder / "two-files-right.mkv")
     _check_all_frames(gl_ctx, two_files, settings, written.frames)

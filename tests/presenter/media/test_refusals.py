@@ -15,7 +15,7 @@ import pytest
 from presenter.errors import StimulusError
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media import open_stimulus, spec_from_manifest, spec_from_movie
+from presenter.media import open_stimulus, spec_from_manifest, spec_from_path
 from presenter.media.spec import StimulusSpec
 from presenter.output.offscreen import OffscreenOutput
 from protocol.stimulus import Checksums, Media, read_manifest, write_manifest
@@ -48,7 +48,9 @@ def _single_stream_movie(path: Path, pix_fmt: str, codec: str = "ffv1", title: s
 
 
 def missing_file(written: Written, tmp_path: Path) -> tuple[StimulusSpec, str]:
-    return spec_from_movie(tmp_path / "nowhere.mkv"), r"\(.*nowhere.mkv\): file not found: '.*nowhere.mkv'"
+    return spec_from_path(
+        tmp_path / "nowhere.mkv", layout="separate"
+    ), r"\(.*nowhere.mkv\): file not found: '.*nowhere.mkv'"
 
 
 def missing_manifest_media(written: Written, tmp_path: Path) -> tuple[Path, str]:
@@ -59,7 +61,9 @@ def missing_manifest_media(written: Written, tmp_path: Path) -> tuple[Path, str]
 def not_a_video(written: Written, tmp_path: Path) -> tuple[StimulusSpec, str]:
     path = tmp_path / "notes.mkv"
     path.write_text("these are not frames\n" * 50, encoding="utf-8")
-    return spec_from_movie(path), r"\(.*notes.mkv\): not a video: '.*notes.mkv' cannot be opened by FFmpeg"
+    return spec_from_path(
+        path, layout="separate"
+    ), r"\(.*notes.mkv\): not a video: '.*notes.mkv' cannot be opened by FFmpeg"
 
 
 def truncated(written: Written, tmp_path: Path) -> tuple[Path, str]:
@@ -75,7 +79,7 @@ def truncated(written: Written, tmp_path: Path) -> tuple[Path, str]:
 
 def missing_eye_stream(written: Written, tmp_path: Path) -> tuple[StimulusSpec, str]:
     one = _single_stream_movie(tmp_path / "one.mkv", "yuv420p")
-    return spec_from_movie(one), (
+    return spec_from_path(one, layout="separate"), (
         r"missing eye stream: '.*one.mkv' has 1 video stream: a separate-eye file needs two \(titles: 'left'\); "
         r"if the file holds both eyes in one stream, pass --layout"
     )
@@ -116,7 +120,7 @@ def size_mismatch_manifest(written: Written, tmp_path: Path) -> tuple[Path, str]
 
 def unsupported_pixel_format(written: Written, tmp_path: Path) -> tuple[StimulusSpec, str]:
     alpha = _single_stream_movie(tmp_path / "alpha.mkv", "yuva420p", title=None)
-    return spec_from_movie(alpha, layout="top-bottom"), (
+    return spec_from_path(alpha, layout="top-bottom"), (
         r"\(.*alpha.mkv\): unsupported pixel format 'yuva420p': expected one of yuv420p, yuvj420p"
     )
 
@@ -172,4 +176,4 @@ def test_a_missing_manifest_is_named(tmp_path: Path) -> None:
 
 def test_a_bad_layout_option_is_named(tmp_path: Path) -> None:
     with pytest.raises(StimulusError, match="layout 'interlaced': expected one of separate, side-by-side"):
-        spec_from_movie(tmp_path / "a.mkv", layout="interlaced")  # type: ignore[arg-type]
+        spec_from_path(tmp_path / "a.mkv", layout="interlaced")  # type: ignore[arg-type]
