@@ -1,4 +1,4 @@
-"""Benchmark: variant batch throughput on a process pool, 2 workers against 1 (issue 15's target).
+"""Benchmark: variant batch throughput on a process pool, 2 workers against 1 (target: >= 1.7x).
 
 The batch is `authoring render --example`'s scene (the default hand grasping the ball, 768x288 per
 eye, M-JPEG) with --frames frames, varied over --variants materials, so every variant is the same

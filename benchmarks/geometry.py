@@ -1,4 +1,4 @@
-"""Benchmark of camera calibration and triangulation on synthetic stereo rigs (issue 5, item 8).
+"""Benchmark of camera calibration and triangulation on synthetic stereo rigs, against the geometry targets.
 
 Each trial: two 768 x 576 cameras 120 mm apart about 0.8 m from a 12-point calibration object (markers
 in a 200 mm cube), random small changes of pose, field of view (40-50 deg) and principal point

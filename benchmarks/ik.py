@@ -1,4 +1,4 @@
-"""Benchmark of the IK solvers on tracked-hand-like sequences (issue 6, item 8).
+"""Benchmark of the IK solvers on tracked-hand-like sequences, against the IK targets.
 
 The default right hand (25 DOFs) follows a smooth random motion for N frames at 50 fps (every DOF a
 sum of two sinusoids inside its limits, the root drifting and turning; the root is known to the solver,

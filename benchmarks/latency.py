@@ -1,4 +1,4 @@
-"""Benchmark: trigger-to-onset latency, command round trips and a soak, on a served presenter (issue 4).
+"""Benchmark: trigger-to-onset latency, command round trips and a soak, on a served presenter.
 
 A presenter runs in a child process (`presenter serve`, paced offscreen clock at 60 Hz, side-by-side,
 --size per eye pair) and this process is the controller (protocol.client):

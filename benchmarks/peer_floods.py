@@ -1,5 +1,5 @@
 """Peers that cost a presenter memory without sending a request: stalled partial frames and silent
-subscribers (issue 27), for `benchmarks/latency.py --only-peers` and the transport's tests.
+subscribers, for `benchmarks/latency.py --only-peers` and the transport's tests.
 
 - `stall(endpoint, count)`: raw TCP connections that complete ZeroMQ's ZMTP 3.0 handshake (NULL
   mechanism, as a DEALER), announce one frame of `announced` bytes, send `sent` of them and stall. A

@@ -1,4 +1,4 @@
-"""Benchmark: preloading whole stereo stimuli onto the GPU (issue 3's targets).
+"""Benchmark: preloading whole stereo stimuli onto the GPU, against the preload targets (docs/performance.md).
 
 For the paper's case (10 s, 50 fps, 768x288 per eye, one Matroska file with two video streams) in
 M-JPEG, x264 and FFV1, and for M-JPEG clips of 10, 30, 60 and 120 s, it measures in a fresh child
@@ -6,8 +6,8 @@ process per case:
 
 - preload: the time from `spec_from_manifest` (load) until every frame of both eyes is resident in
   GPU texture arrays (`ctx.finish()` included), checksums verified; also without checksum verification,
-  and verified against a copy of the manifest with the first version's sha256-planes-v1 checksums
-  (new manifests have xxh3-planes-v1); "verify x" is verified / unverified;
+  and verified against a copy of the manifest with sha256-planes-v1 checksums (read, never written:
+  manifests get xxh3-planes-v1); "verify x" is verified / unverified;
 - baseline: decoding the same file with plain PyAV on one thread (thread_count = 1, both streams from
   one container, no conversion, no upload), in the same child and run just before; and the ratio;
 - for reading the figures: plain PyAV decoding one thread per eye (2-thr dec), the presenter's

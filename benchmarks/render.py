@@ -1,4 +1,4 @@
-"""Benchmark: rendering a scene in stereo into a stimulus, encoding included (issue 11's targets).
+"""Benchmark: rendering a scene in stereo into a stimulus, encoding included, against the render target.
 
 The scene is `authoring render --example`'s: the default right hand reaching for and grasping the
 ball, two calibrated cameras, 768x288 per eye, M-JPEG, drawn offscreen (moderngl on EGL; llvmpipe
@@ -15,7 +15,7 @@ code `authoring render` runs, and reports:
 Cases: without a background, and over a recorded 768x288 background movie (a test-pattern stimulus
 of the same length, decoded frame for frame behind the render); with --msaa-sweep also at 1 and 2
 samples per pixel. The hand is the built-in skinned one (blended in the vertex shader); each case is
-also run with the rigid mannequin the built-in hand was before its skin (a capsule hull per phalanx
+also run with a rigid mannequin of the same hand (a capsule hull per phalanx
 and a hull for the palm on the same skeleton and DOFs, about 7,000 faces), so `skinned / rigid` is the
 cost of the skin measured in the same run. `--draw-only` times drawing and read-back alone, the two
 hands interleaved, which the machine's load disturbs less than the encoding stages.
@@ -61,7 +61,7 @@ TARGET_PAIRS_PER_S = 100.0
 
 
 def _hull(centres: list[Any], radii: list[float], squash_z: float) -> MeshData:
-    """The convex hull of squashed spheres (the pre-skin mannequin's way of making a segment)."""
+    """The convex hull of squashed spheres (the rigid mannequin's segments)."""
     sphere = trimesh.creation.icosphere(subdivisions=2, radius=1.0).vertices * np.array([1.0, 1.0, squash_z])
     points = np.concatenate([np.asarray(c) + r * sphere for c, r in zip(centres, radii, strict=True)])
     hull = trimesh.convex.convex_hull(points)
@@ -69,7 +69,7 @@ def _hull(centres: list[Any], radii: list[float], squash_z: float) -> MeshData:
 
 
 def rigid_hand(folder: Path) -> Path:
-    """The built-in right hand's skeleton and DOFs dressed as the rigid mannequin it was before its skin:
+    """The built-in right hand's skeleton and DOFs dressed as a rigid mannequin, without a skin:
     a capsule hull per phalanx and per ulnar metacarpal, one hull for the palm (written as a .glb)."""
     model = load_model("hand-right")
     world = dict(zip(model.graph.names, model.graph.rest_world(), strict=True))

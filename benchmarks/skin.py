@@ -1,4 +1,4 @@
-"""Benchmark: the built-in hand's skin over random poses (issue 19's second target), and its cost.
+"""Benchmark: the built-in hand's skin over random poses (its tip-to-skin target), and its cost.
 
 Over --poses random poses, uniform within every DOF's limits (seeded), it reports for the right hand:
 

@@ -39,9 +39,6 @@ class Rect:
     w: float
     h: float
 
-    def contains(self, xy: tuple[float, float]) -> bool:
-        return self.x <= xy[0] < self.x + self.w and self.y <= xy[1] < self.y + self.h
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ImageView:

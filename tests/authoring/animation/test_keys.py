@@ -38,7 +38,7 @@ def test_keys_at_chosen_frames_bring_the_tips_onto_the_features() -> None:
     tips = Kinematics(hand).tips(poses.dofs_rad, rigid_transform(poses.positions_m, poses.quaternions_wxyz))
     # Within 0.1 mm, not exactly: warm-started from frame 10's fist, frame 25's solve settles where the
     # joint-limit barrier (on even without the prior) balances the last 0.09 mm of the index tip's miss.
-    # Before issue 19 moved the tips onto the pulp (5-7 mm off the bone axis) it landed within 0.01 mm.
+    # (The tips sit on the pulp, 5-7 mm off the bone axis.)
     for i, f in enumerate((0, 10, 25)):
         for feature, tip in mapping.items():
             assert np.linalg.norm(tips[i, hand.tips.index(tip)] - features[feature][f]) < 1e-4

@@ -19,10 +19,10 @@ from authoring.geometry.triangulation import triangulate
 from tests.authoring.geometry.synthetic import box_object
 
 PAL_SIZE = (768, 288)
-PAL_K = np.array([[900.0, 0.0, 371.5], [0.0, 450.0, 151.25], [0.0, 0.0, 1.0]])  # the field camera
+PAL_K = np.array([[900.0, 0.0, 371.5], [0.0, 450.0, 151.25], [0.0, 0.0, 1.0]])  # a PAL field camera (fy = fx / 2)
 # OpenCV's k1 k2 p1 p2 k3 k4 k5 k6: a rational lens with tangential terms, mild enough to invert.
 EIGHT = np.array([-0.21, 0.06, 0.0015, -0.0009, 0.012, 0.02, -0.008, 0.003])
-AGREE_PX = 0.05  # the bound on agreement with OpenCV
+AGREE_PX = 0.05  # the bound on agreement with OpenCV
 
 
 def _pose(seed: int) -> tuple[np.ndarray, np.ndarray]:

@@ -1,6 +1,6 @@
 """A rendered PAL-field rig against a known truth: 768x288 per eye of a 4:3 picture (fy = fx / 2).
 
-The truth is a stereo pair of field cameras (the issue's K = [[900, 0, 371.5], [0, 450, 151.25], ...]).
+The truth is a stereo pair of field cameras (K = [[900, 0, 371.5], [0, 450, 151.25], ...], a PAL field's).
 Spheres at known points are rendered through it (llvmpipe); their centroids must land where OpenCV's
 cv2.projectPoints puts the centres, lens distortion (all eight coefficients) included. Then the chain:
 the centroids are the clicks, `authoring calibrate --fit-pixel-aspect` calibrates each eye,
@@ -37,7 +37,7 @@ EIGHT = np.array([-0.12, 0.03, 0.001, -0.0008, 0.005, 0.01, -0.004, 0.002])  # k
 
 
 def _pair(distortion: np.ndarray) -> tuple[Camera, Camera]:
-    """Field cameras 120 mm apart, 0.8 m from the origin, both with the issue's K."""
+    """Field cameras 120 mm apart, 0.8 m from the origin, both with the PAL field's K."""
     cams = []
     for side in (-1.0, 1.0):
         pose = Camera.looking_at((side * 0.06, 0.08, 0.8), (0.0, 0.0, 0.0), image_size=PAL_SIZE, fov_deg=46.0)

@@ -1,6 +1,6 @@
 """The workbench window under Xvfb, driven by a scripted session in a child process.
 
-The session is the issue's: 8 calibration clicks in each view (at the object points' true
+The session: 8 calibration clicks in each view (at the object points' true
 projections), a feature marked in both views of 3 frames and tracked one frame further by
 Lucas-Kanade, 2 keys (the second after moving a joint slider and dragging the wrist), an undo and a
 redo, a screenshot of each mode, and the window closed. The project file it leaves is checked, and
