@@ -34,7 +34,7 @@ COMMANDS: tuple[str, ...] = (
     "record",
     "demux",
     "project",
-    "keys",
+    "keyframes",
     "workbench",
 )
 

@@ -50,7 +50,7 @@ import trimesh
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from authoring.animation.keys import solve_keys  # noqa: E402
+from authoring.animation.ik_keyframes import solve_keys  # noqa: E402
 from authoring.animation.tracks import Animation, RootTrack, Track  # noqa: E402
 from authoring.geometry import CalibrationOptions, calibrate  # noqa: E402
 from authoring.geometry.camera import Camera  # noqa: E402

@@ -16,7 +16,7 @@ from protocol.command_line import command_parser, run_command
 from protocol.errors import ProtocolError
 
 # Module names under presenter.commands, in the order `--help` lists them.
-COMMANDS: tuple[str, ...] = ("snapshot", "inspect", "displays", "preview", "serve", "report", "selftest", "keys")
+COMMANDS: tuple[str, ...] = ("snapshot", "inspect", "displays", "preview", "serve", "report", "selftest", "curve_keys")
 
 
 def build_parser() -> argparse.ArgumentParser:

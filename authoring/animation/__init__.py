@@ -1,8 +1,9 @@
 """Key-framed animation: DOF and root tracks, interpolation, editing, JSON and glTF I/O.
 
 `tracks` (Track, RootTrack, Animation), `interpolate` (step, linear, Catmull-Rom, Kochanek-Bartels;
-slerp, squad), `keys` (joint keys from feature trajectories by IK), `retarget` (by DOF name),
-`warp` (time warps, motion warps), `io` (JSON), `gltf_anim` (glTF animation export).
+slerp, squad), `ik_keyframes` (joint keys from feature trajectories by IK), `retarget` (by DOF name),
+`warp` (time warps, motion warps), `io` (JSON), `gltf_anim` (glTF animation export), `gltf_cameras`
+(the calibrated cameras in it).
 """
 
 from authoring.animation.io import load_animation, save_animation

@@ -27,9 +27,9 @@ import numpy as np
 
 from authoring.animation.gltf_anim import export_gltf_animation
 from authoring.animation.gltf_cameras import DEFAULT_ZFAR_M, DEFAULT_ZNEAR_M, CameraExport, camera_node_name
+from authoring.animation.ik_keyframes import solve_keys
 from authoring.animation.interpolate import INTERPOLATIONS
 from authoring.animation.io import load_animation, save_animation
-from authoring.animation.keys import solve_keys
 from authoring.animation.retarget import prefix_rename, retarget
 from authoring.animation.tracks import Animation, RootTrack, frame_count_for
 from authoring.commands.ik import add_cost_arguments, cost_params

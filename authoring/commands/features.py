@@ -15,7 +15,7 @@ from authoring.geometry.files import read_camera, read_json
 from authoring.media import open_movie
 from authoring.tracking.export import CSV_COLUMNS, write_trajectories
 from authoring.tracking.features import feature_points, sample_trajectory
-from authoring.tracking.frames import FrameSource, ImageFolderSource
+from authoring.tracking.frames import GrayFrameSource, ImageFolderSource
 from authoring.tracking.marks import EYES, Mark, check_feature_name
 from authoring.tracking.spline import SPLINE_KINDS
 from protocol.stimulus_ref import LAYOUT_KINDS
@@ -197,7 +197,7 @@ def _list(project: projects.Project, args: argparse.Namespace) -> None:
             print(f"  untrusted: frame {m.frame} {m.eye}: {m.note}")
 
 
-def _frame_source(args: argparse.Namespace) -> FrameSource:
+def _frame_source(args: argparse.Namespace) -> GrayFrameSource:
     """The frames to track in: a recorded stereo movie (any layout) or two image folders."""
     folders = args.left_frames is not None or args.right_frames is not None
     if (args.movie is not None) == folders:

@@ -28,7 +28,7 @@ from authoring.errors import ProjectError
 from authoring.model.files import dumps
 from authoring.tracking.marks import EYES
 from authoring.workbench import actions
-from authoring.workbench.keys import key_times, section_of
+from authoring.workbench.animation_section import key_times, section_of
 from authoring.workbench.scene import write_scene
 from authoring.workbench.target import read_object
 from protocol.stimulus_ref import LAYOUT_KINDS

@@ -15,7 +15,7 @@ zoom with the wheel, pan with the middle button), in three modes (F1-F3):
 
 Every change is saved into PROJECT.json at once (atomically) and can be undone (ctrl+z, ctrl+y);
 closing the window loses nothing. Each action is also a command: `authoring project`, `authoring
-calibrate --project`, `authoring features`, `authoring keys`, `authoring render`.
+calibrate --project`, `authoring features`, `authoring keyframes`, `authoring render`.
 
 --movie sets (or replaces) the project's source movie first, as `authoring project source` does. With
 --script SESSION.json the window is driven by the scripted input events (see

@@ -240,7 +240,7 @@ class StereoMovie:
 
     @property
     def frame_range(self) -> tuple[int, int]:
-        """First and last frame, inclusive (the tracking `FrameSource` protocol)."""
+        """First and last frame, inclusive (the tracking `GrayFrameSource` protocol)."""
         return 0, self.info.frame_count - 1
 
     def pairs(self, start: int = 0, stop: int | None = None) -> Generator[tuple[Frame, Frame], None, None]:

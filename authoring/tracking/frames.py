@@ -1,4 +1,4 @@
-"""Where propagation reads its images: a `FrameSource` protocol and an image-folder implementation.
+"""Where propagation reads its images: a `GrayFrameSource` protocol and an image-folder implementation.
 
 Propagation needs grey 8-bit images of one eye at one frame. `ImageFolderSource` reads one folder of
 numbered images per eye (PNG, JPEG, TIFF, BMP, sorted by name; frame k is the k-th file, from
@@ -18,12 +18,12 @@ from numpy.typing import NDArray
 from authoring.errors import ProjectError
 from authoring.tracking.marks import Eye
 
-__all__ = ["IMAGE_SUFFIXES", "FrameSource", "ImageFolderSource"]
+__all__ = ["IMAGE_SUFFIXES", "GrayFrameSource", "ImageFolderSource"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp", ".pgm", ".ppm")
 
 
-class FrameSource(Protocol):
+class GrayFrameSource(Protocol):
     """Grey images (H, W) uint8 by frame and eye; ``frame_range`` is (first, last) inclusive."""
 
     @property

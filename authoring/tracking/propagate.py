@@ -27,7 +27,7 @@ from authoring.errors import TrackingError
 from authoring.geometry.camera import Camera
 from authoring.geometry.epipolar import epipolar_distance
 from authoring.tracking import lk
-from authoring.tracking.frames import FrameSource
+from authoring.tracking.frames import GrayFrameSource
 from authoring.tracking.marks import EYES, Eye, Mark
 
 __all__ = ["PointTracker", "PropagationOptions", "propagate_mark"]
@@ -66,7 +66,7 @@ def propagate_mark(
     start_frame: int,
     start_uv: dict[Eye, tuple[float, float]],
     stop_frame: int,
-    frames: FrameSource,
+    frames: GrayFrameSource,
     *,
     cameras: tuple[Camera, Camera] | None = None,
     options: PropagationOptions | None = None,

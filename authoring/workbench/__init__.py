@@ -5,7 +5,7 @@ Two layers. The pure one, importable without a display or a GUI toolkit:
 - `actions` (source movie, calibration matches and cameras, feature marks and propagation) and
   `posing` (model, pose at a frame, keys, time warp, retarget, snaps, live IK): functions of a
   `Project` calling the library, each the same call an `authoring` command makes;
-- `keys`: the project's animation section and key edits; `target`: the calibration object file;
+- `animation_section`: the project's animation section and key edits; `target`: the calibration object file;
 - `history`: undo/redo as a stack of project states, and the `Session` that saves every change;
 - `frames` (the viewer's decode-ahead cache), `views` (zoom, pan, orthographic views),
   `overlays` (what each mode draws over the images), `gizmo` (wrist drags, 6-DOF steps),

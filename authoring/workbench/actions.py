@@ -23,7 +23,7 @@ from authoring.geometry.stereo_error import StereoErrorPrediction, predicted_ste
 from authoring.media import StereoMovie, open_movie
 from authoring.project import Correspondences, Project, SourceMovie
 from authoring.tracking.features import Trajectory, feature_points, sample_trajectory
-from authoring.tracking.frames import FrameSource
+from authoring.tracking.frames import GrayFrameSource
 from authoring.tracking.marks import EYES, Eye, Mark
 from authoring.tracking.propagate import PropagationOptions, propagate_mark
 
@@ -175,7 +175,7 @@ def unmark(project: Project, feature: str, frame: int | None = None, eye: Eye | 
 
 
 def propagate(
-    project: Project, feature: str, start: int, stop: int, frames: FrameSource, *,
+    project: Project, feature: str, start: int, stop: int, frames: GrayFrameSource, *,
     cameras: tuple[Camera, Camera] | None = None, options: PropagationOptions | None = None,
 ) -> tuple[Project, tuple[Mark, ...]]:  # fmt: skip
     """Lucas-Kanade propagation of the feature's marks at `start` to frames up to `stop`

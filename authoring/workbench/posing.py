@@ -1,9 +1,9 @@
 """The workbench's pose and key actions: the model, its pose at a frame, keys, warps, snaps and live IK.
 
 Like `authoring.workbench.actions`, each is a pure function of a `Project` (or of a pose) calling the
-library: key edits are `authoring.workbench.keys`, time warping `authoring.animation.warp`,
+library: key edits are `authoring.workbench.animation_section`, time warping `authoring.animation.warp`,
 retargeting `authoring.animation.retarget`, the inverse technique the fast IK solver on the goals
-that tips snapped to features give (their 3D splines at the frame). Their command is `authoring keys`.
+that tips snapped to features give (their 3D splines at the frame). Their command is `authoring keyframes`.
 """
 
 from __future__ import annotations
@@ -27,9 +27,9 @@ from authoring.model.model import Model, Pose
 from authoring.project import Project
 from authoring.tracking.features import feature_points
 from authoring.tracking.spline import FeatureSpline
-from authoring.workbench import keys as key_edits
+from authoring.workbench import animation_section as key_edits
 from authoring.workbench.actions import cameras_of
-from authoring.workbench.keys import AnimationSection, section_of, with_section
+from authoring.workbench.animation_section import AnimationSection, section_of, with_section
 
 __all__ = [
     "DEFAULT_MODEL",
@@ -107,7 +107,7 @@ def _with_animation(project: Project, animation: Animation | None) -> Project:
 
 
 def set_key(project: Project, model: Model, frame: int, pose: Pose, *, root: bool = True) -> Project:
-    """A key of every DOF (and of the root, unless `root` is False) at `frame` (`keys key`)."""
+    """A key of every DOF (and of the root, unless `root` is False) at `frame` (`keyframes key`)."""
     anim = _animation(project, model)
     root_key = (pose.position_m, pose.quaternion_wxyz) if root else None
     return _with_animation(project, key_edits.set_key(anim, model, frame_time(project, frame), pose.dofs_rad, root_key))
@@ -116,18 +116,18 @@ def set_key(project: Project, model: Model, frame: int, pose: Pose, *, root: boo
 def _keyed(project: Project) -> Animation:
     anim = section_of(project).animation
     if anim is None:
-        raise AnimationError("the project has no keys yet (set one: authoring keys key)")
+        raise AnimationError("the project has no keys yet (set one: authoring keyframes key)")
     return anim
 
 
 def delete_key(project: Project, frame: int, dof: str | None = None) -> Project:
-    """Without the key at `frame` of `dof` (`keys.ROOT` for the root; None: all) (`keys unkey`)."""
+    """Without the key at `frame` of `dof` (`animation_section.ROOT` for the root; None: all) (`keyframes unkey`)."""
     anim = key_edits.delete_key(_keyed(project), frame_time(project, frame), dof)
     return _with_animation(project, anim if anim.dofs or anim.root is not None else None)
 
 
 def move_key(project: Project, frame: int, to_frame: int, dof: str | None = None) -> Project:
-    """The key at `frame` of `dof` (None: all tracks keyed there) moved to `to_frame` (`keys move`)."""
+    """The key at `frame` of `dof` (None: all tracks keyed there) moved to `to_frame` (`keyframes move`)."""
     anim = _keyed(project)
     return _with_animation(
         project, key_edits.move_key(anim, frame_time(project, frame), frame_time(project, to_frame), dof)
@@ -135,7 +135,7 @@ def move_key(project: Project, frame: int, to_frame: int, dof: str | None = None
 
 
 def warp_keys(project: Project, factor: float) -> tuple[Project, TimeWarpReport]:
-    """The animation played `factor` times longer (whole frames, same fps) (`keys warp`)."""
+    """The animation played `factor` times longer (whole frames, same fps) (`keyframes warp`)."""
     anim, report = scale_time(_keyed(project), factor)
     return _with_animation(project, anim), report
 
@@ -143,7 +143,7 @@ def warp_keys(project: Project, factor: float) -> tuple[Project, TimeWarpReport]
 def retarget_keys(
     project: Project, spec: str, project_path: str | os.PathLike[str], *, rename_prefix: tuple[str, str] | None = None
 ) -> tuple[Project, RetargetReport]:
-    """The keys moved onto model `spec` by DOF name (optionally renaming a prefix) (`keys retarget`)."""
+    """The keys moved onto model `spec` by DOF name (optionally renaming a prefix) (`keyframes retarget`)."""
     anim = _keyed(project)
     target = load_model(_model_path(spec, project_path))
     rename = None if rename_prefix is None else prefix_rename(tuple(anim.dofs), *rename_prefix)
@@ -153,7 +153,7 @@ def retarget_keys(
 
 
 def snap(project: Project, model: Model, tip: str, feature: str | None) -> Project:
-    """Tie `tip` to `feature`'s trajectory (None: release it) (`keys snap`)."""
+    """Tie `tip` to `feature`'s trajectory (None: release it) (`keyframes snap`)."""
     if tip not in model.tips:
         raise ProjectError(f"snap {tip!r}: not a tip of model {model.name!r}; tips are {', '.join(model.tips)}")
     section = section_of(project)

@@ -27,7 +27,7 @@ from authoring.model.model import Model, Pose, pose_to_json
 from authoring.project import Project
 from authoring.render.scene import SCHEMA_VERSION
 from authoring.tracking.marks import EYES
-from authoring.workbench.keys import section_of
+from authoring.workbench.animation_section import section_of
 from authoring.workbench.posing import DEFAULT_MODEL
 
 __all__ = ["SCENE_FILE", "write_scene"]
@@ -63,7 +63,7 @@ def write_scene(
         raise ProjectError("a render scene needs the source movie's size and fps: set it (authoring project source)")
     section = section_of(project)
     if pose is None and section.animation is None:
-        raise ProjectError("a render scene needs keys: set at least one (authoring keys key)")
+        raise ProjectError("a render scene needs keys: set at least one (authoring keyframes key)")
     out.mkdir(parents=True, exist_ok=True)
     for eye in EYES:
         write_json(out / f"{eye}.cam.json", dict(project.cameras[eye]), "camera file")

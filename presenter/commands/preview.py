@@ -10,7 +10,7 @@ playing or paused, the mode, the eyes and the missed refreshes; two-buffer modes
 dual-projector two-windows) show their two buffers side by side, each labelled. Playback follows the display's
 measured refresh (paced on the wall clock where there is no vsync, as under Xvfb), through the
 presenter's own core and scheduler: the keys are a controller's commands
-(`presenter.output.keys.PreviewController`), so each refresh shows the frame, hold and photodiode
+(`presenter.output.keyboard.PreviewController`), so each refresh shows the frame, hold and photodiode
 patch the presenter would (a rate that does not divide the refresh is resampled, as a rig with
 `allow_resample` would).
 
@@ -50,7 +50,7 @@ from presenter.errors import OutputError, PresenterError
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.media.decode import open_stimulus
-from presenter.output.keys import (
+from presenter.output.keyboard import (
     KEY_HELP,
     PreviewCommand,
     PreviewController,

@@ -1,4 +1,4 @@
-"""Preloading: move a stimulus from a `FrameSource` onto the GPU, sliced or in one go.
+"""Preloading: move a stimulus from a `EyeFrameSource` onto the GPU, sliced or in one go.
 
     task = PreloadTask(residency, source)          # allocation (and the budget check) happens here
     while not task.step(max_bytes=4_000_000):       # the service calls this once per refresh
@@ -16,7 +16,7 @@ import logging
 
 from presenter.errors import StimulusError
 from presenter.gpu.residency import PendingStimulus, Residency, ResidentStimulus
-from presenter.media.frames import FrameSource
+from presenter.media.frames import EyeFrameSource
 
 __all__ = ["PreloadTask", "preload"]
 
@@ -26,7 +26,7 @@ log = logging.getLogger(__name__)
 class PreloadTask:
     """The upload of one stimulus, advanced by `step` on the GL thread."""
 
-    def __init__(self, residency: Residency, source: FrameSource) -> None:
+    def __init__(self, residency: Residency, source: EyeFrameSource) -> None:
         self.residency = residency
         self.source = source
         try:
@@ -105,7 +105,7 @@ class PreloadTask:
             self._pending = None
 
 
-def preload(residency: Residency, source: FrameSource) -> ResidentStimulus:
+def preload(residency: Residency, source: EyeFrameSource) -> ResidentStimulus:
     """Decode and upload a whole stimulus, blocking until it is resident (or refused)."""
     task = PreloadTask(residency, source)
     task.step(None, block=True)

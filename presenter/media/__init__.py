@@ -5,7 +5,7 @@
     decoder.description                                     # StimulusDescription: allocate from this
     frame = decoder.take(block=True)                        # EyeFrame(eye, index, planes) ... None
 
-The decoder is a `FrameSource`; `presenter.gpu` uploads from any FrameSource (`ArraySource` holds
+The decoder is a `EyeFrameSource`; `presenter.gpu` uploads from any EyeFrameSource (`ArraySource` holds
 frames already in memory). Nothing here touches GL. Refusals are `StimulusError`s naming file and problem.
 """
 
@@ -17,7 +17,7 @@ from presenter.media.frames import (
     ColorRange,
     Eye,
     EyeFrame,
-    FrameSource,
+    EyeFrameSource,
     PixelKind,
     PlaneFormat,
     StimulusDescription,
@@ -43,7 +43,7 @@ __all__ = [
     "ColorRange",
     "Eye",
     "EyeFrame",
-    "FrameSource",
+    "EyeFrameSource",
     "PixelKind",
     "PlaneFormat",
     "ProbedStimulus",

@@ -1,4 +1,4 @@
-"""Decoding a whole stimulus in worker threads: `StereoDecoder`, a `FrameSource` for the GPU upload.
+"""Decoding a whole stimulus in worker threads: `StereoDecoder`, a `EyeFrameSource` for the GPU upload.
 
 One thread per stored stream (both eyes of a two-stream or two-file stimulus decode in parallel;
 PyAV releases the GIL while it decodes, and SHA-256 while it hashes); single-stream layouts use one
@@ -65,7 +65,7 @@ def native_planes(frame: av.VideoFrame) -> tuple[np.ndarray, ...]:
 
 
 class StereoDecoder:
-    """Decodes a probed stimulus in threads; a `FrameSource` (see `presenter.media.frames`)."""
+    """Decodes a probed stimulus in threads; a `EyeFrameSource` (see `presenter.media.frames`)."""
 
     def __init__(self, probed: ProbedStimulus, *, verify_checksums: bool = True, frames: range | None = None) -> None:
         self.frames = _check_range(probed, frames)

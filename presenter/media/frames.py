@@ -7,7 +7,7 @@ colour matrix and range, display aspect. An `EyeFrame` is one decoded eye image 
     kind "rgb": planes = (rgb,)          rgb (H, W, 3) uint8, row 0 at the top
     kind "yuv": planes = (y, u, v)       y (H, W) uint8, u and v (CH, CW) uint8
 
-A `FrameSource` delivers the eye frames of one stimulus (from a decoder running in threads, or from
+A `EyeFrameSource` delivers the eye frames of one stimulus (from a decoder running in threads, or from
 arrays in memory: `ArraySource`) and does the end-of-stream checks; `presenter.gpu` consumes it.
 """
 
@@ -30,7 +30,7 @@ __all__ = [
     "ColorRange",
     "Eye",
     "EyeFrame",
-    "FrameSource",
+    "EyeFrameSource",
     "PixelKind",
     "PlaneFormat",
     "StimulusDescription",
@@ -142,7 +142,7 @@ class EyeFrame:
         return sum(int(plane.nbytes) for plane in self.planes)
 
 
-class FrameSource(Protocol):
+class EyeFrameSource(Protocol):
     """The eye frames of one stimulus, in any order between eyes, each eye in frame order.
 
     `take(block=False)` returns the next decoded frame, or None when none is ready yet (or, with
@@ -164,7 +164,7 @@ class FrameSource(Protocol):
 
 @dataclass(slots=True, kw_only=True, eq=False)
 class ArraySource:
-    """A `FrameSource` over frames already in memory (tests, generated stimuli, benchmarks).
+    """A `EyeFrameSource` over frames already in memory (tests, generated stimuli, benchmarks).
 
     `left` and `right` are sequences of per-frame plane tuples in the format of `description.pixels`.
     """

@@ -32,7 +32,7 @@ import moderngl
 import numpy as np
 
 from presenter.errors import OutputError
-from presenter.output.keys import KeyName
+from presenter.output.keyboard import KeyName
 
 __all__ = [
     "GL_BACK",

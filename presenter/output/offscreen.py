@@ -30,7 +30,7 @@ from presenter.gpu.programs import unbind_framebuffer
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media.frames import FrameSource
+from presenter.media.frames import EyeFrameSource
 
 __all__ = ["APT_HINT", "OffscreenGL", "OffscreenOutput", "SurfaceSet", "create_offscreen_context"]
 
@@ -188,7 +188,7 @@ class OffscreenOutput(OffscreenGL):
     def surface_names(self) -> tuple[str, ...]:
         return tuple(self._set.surfaces)
 
-    def preload(self, source: FrameSource) -> ResidentStimulus:
+    def preload(self, source: EyeFrameSource) -> ResidentStimulus:
         """Decode and upload a whole stimulus (blocking)."""
         return preload(self.residency, source)
 

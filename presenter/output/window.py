@@ -47,7 +47,7 @@ from presenter.gpu.quadbuffer import quad_buffer_surfaces
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media.frames import Eye, FrameSource
+from presenter.media.frames import Eye, EyeFrameSource
 from presenter.output.displays import MonitorInfo, read_monitors
 from presenter.output.glfw_windows import (
     GL_BACK,
@@ -274,7 +274,7 @@ class WindowOutput:
     # --- per refresh --------------------------------------------------------------------------------
 
     def poll(self) -> list[str]:
-        """Process window events; the key names (`presenter.output.keys`) pressed since the last poll.
+        """Process window events; the key names (`presenter.output.keyboard`) pressed since the last poll.
         A changed window size resizes the compositor's buffers here."""
         glfw.poll_events()
         if self._resized:
@@ -291,7 +291,7 @@ class WindowOutput:
                 log.info("window size %dx%d: buffers now %dx%d", *self._windows[0].size_px, *layout.buffer_size_px)
                 self.settings = self.settings
 
-    def preload(self, source: FrameSource) -> ResidentStimulus:
+    def preload(self, source: EyeFrameSource) -> ResidentStimulus:
         """Decode and upload a whole stimulus (blocking); `PreloadTask(output.residency, ...)` slices it."""
         return preload(self.residency, source)
 

@@ -255,7 +255,7 @@ class NetworkConfig(_Section):
     # ZeroMQ's CURVE: encryption, and only controllers whose public key is allowed may connect. "auto"
     # turns it on when either endpoint binds anything but loopback (the keys are then required).
     curve: Annotated[CurveMode, _one_of(CURVE_MODES)] = "auto"
-    secret_key: Annotated[str | None, KEY_FILE] = None  # the presenter's key pair: a `presenter keys` .key_secret file
+    secret_key: Annotated[str | None, KEY_FILE] = None  # the presenter's pair: a `presenter curve-keys` .key_secret
     allowed_keys: Annotated[str | None, KEY_FILE] = None  # a folder of the allowed controllers' public keys (*.key)
 
 

@@ -7,7 +7,7 @@ A presenter that binds anything but loopback is reachable by everyone on that ne
 by default there (`[network] curve = "auto"`): both sockets encrypt, and ZeroMQ's authenticator
 (`zmq.auth.thread.ThreadAuthenticator`) lets in only controllers whose public key is in the rig's
 `allowed_keys` folder; a controller with another key, or none, never completes the handshake and sees
-no reply and no event. The keys are ZeroMQ's own certificate files, made with `presenter keys`
+no reply and no event. The keys are ZeroMQ's own certificate files, made with `presenter curve-keys`
 (`zmq.auth.create_certificates`): `NAME.key` holds a public key, `NAME.key_secret` the pair.
 
     [network]
@@ -135,7 +135,7 @@ def server_keys(rig: Rig, *, commands: str, events: str) -> CurveServer | None:
             log.warning("%s curve = 'off': %s reachable by any host, unencrypted", where, " and ".join(exposed))
         return None
     why = f"curve = {network.curve!r}" + (f" and {' and '.join(exposed)} is not loopback" if exposed else "")
-    make = "make one with `presenter keys --out DIR` and name DIR/NAME.key_secret"
+    make = "make one with `presenter curve-keys --out DIR` and name DIR/NAME.key_secret"
     if network.secret_key is None:
         raise ServiceError(f"{where} secret_key: missing; {why}, so the presenter needs its key pair: {make}")
     secret_path = Path(network.secret_key)
@@ -150,12 +150,12 @@ def server_keys(rig: Rig, *, commands: str, events: str) -> CurveServer | None:
                            f".key_secret file of a pair ({make})")  # fmt: skip
     if network.allowed_keys is None:
         raise ServiceError(f"{where} allowed_keys: missing; {why}, so it needs the folder of the allowed "
-                           "controllers' public keys (their NAME.key files from `presenter keys`)")  # fmt: skip
+                           "controllers' public keys (their NAME.key files from `presenter curve-keys`)")  # fmt: skip
     folder = Path(network.allowed_keys)
     count = len(list(folder.glob("*.key"))) if folder.is_dir() else 0
     if count == 0:
         raise ServiceError(f"{where} allowed_keys = '{folder}': expected a folder holding the allowed controllers' "
-                           "public keys (NAME.key files from `presenter keys`); "
+                           "public keys (NAME.key files from `presenter curve-keys`); "
                            + ("it has none" if folder.is_dir() else "there is no such folder"))  # fmt: skip
     log.info("CURVE on (%s): %d allowed controller key(s) in '%s'", why, count, folder)
     return CurveServer(public_key=public, secret_key=secret, allowed_keys=folder, allowed_count=count)

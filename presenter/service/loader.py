@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from presenter.errors import PresenterError, StimulusError
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.residency import Residency, ResidentStimulus
-from presenter.media.frames import FrameSource
+from presenter.media.frames import EyeFrameSource
 from presenter.service.priority import normal_priority
 from presenter.service.stimuli import LoadOptions
 from protocol.errors import ProtocolError
@@ -34,7 +34,7 @@ __all__ = ["LoadDone", "LoadFailed", "LoadOutcome", "Loader", "UploadBudget"]
 
 log = logging.getLogger(__name__)
 
-OpenSource = Callable[[str, LoadOptions], FrameSource]
+OpenSource = Callable[[str, LoadOptions], EyeFrameSource]
 STEP_DECAY = 0.98  # per uploaded frame
 REFRESH_DECAY = 0.95  # per refresh: one slow frame cannot hold uploads off for long
 STARVED_REFRESHES = 30  # a load left without time this many refreshes in a row uploads one frame anyway,
@@ -76,7 +76,7 @@ class UploadBudget:
 @dataclass(slots=True, eq=False)
 class _Load:
     stimulus_id: str
-    opening: Future[FrameSource] | None
+    opening: Future[EyeFrameSource] | None
     task: PreloadTask | None = None
     starved: int = 0  # refreshes in a row without time for a frame
 
@@ -184,7 +184,7 @@ def _drop(load: _Load) -> None:
         load.opening.add_done_callback(_close_opened)  # runs now if done, else when the worker returns
 
 
-def _close_opened(future: Future[FrameSource]) -> None:
+def _close_opened(future: Future[EyeFrameSource]) -> None:
     """Stop the decoder threads of a source that was opened for a cancelled load."""
     if not future.cancelled() and future.exception() is None:
         future.result().close()

@@ -46,7 +46,7 @@ from presenter.core import (
 )
 from presenter.gpu.residency import Residency
 from presenter.media.decode import open_stimulus
-from presenter.media.frames import FrameSource
+from presenter.media.frames import EyeFrameSource
 from presenter.output.status_line import StatusDisplay, StatusFeed
 from presenter.service import wire
 from presenter.service.collector import Collector
@@ -394,7 +394,7 @@ class Service(OutputPort):
             body = encode_reply(msg.ErrorReply(id=reply.id, error=info))
         self.transport.reply(incoming.envelope, body)
 
-    def _open_source(self, stimulus_id: str, options: LoadOptions) -> FrameSource:
+    def _open_source(self, stimulus_id: str, options: LoadOptions) -> EyeFrameSource:
         """In a loader worker thread: read the catalog entry and start decoding."""
         spec = self.catalog.spec(stimulus_id, options)
         return open_stimulus(spec, verify_checksums=self.config.verify_checksums)

@@ -45,7 +45,7 @@ COMMANDS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("animate solve", ("animate", "solve", "--model", "hand-right", "--out", "{o}/a.json", "{f}"), ".json"),
     ("warp time", ("warp", "time", "--scale", "2", "--out", "{o}/w.json", "{f}"), ".json"),
     ("project show", ("project", "show", "{f}"), ".json"),
-    ("keys pose", ("keys", "pose", "--frame", "0", "{f}"), ".json"),
+    ("keyframes pose", ("keyframes", "pose", "--frame", "0", "{f}"), ".json"),
     ("features list", ("features", "list", "{f}"), ".json"),
     ("features import", ("features", "import", "{f}", "{f}"), ".json"),
     ("model show gltf", ("model", "show", "{f}"), ".gltf"),

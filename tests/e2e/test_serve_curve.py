@@ -1,5 +1,5 @@
 """A presenter on the network (0.0.0.0): CURVE is on, an allowed controller drives it, a refused one
-gets nothing; without keys it does not start. `presenter keys` makes the pairs (child processes)."""
+gets nothing; without keys it does not start. `presenter curve-keys` makes the pairs (child processes)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ pytestmark = pytest.mark.slow
 
 
 def keys_command(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "presenter", "keys", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "presenter", "curve-keys", *args], capture_output=True, text=True,
                           timeout=60, check=False)  # fmt: skip
 
 
@@ -66,4 +66,4 @@ def test_on_a_network_without_keys_the_presenter_does_not_start_and_says_what_to
                           capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
     assert done.returncode == 1 and done.stderr.count("\n") == 1, done.stderr
     assert "[network] secret_key: missing; curve = 'auto' and tcp://0.0.0.0:* is not loopback" in done.stderr
-    assert "presenter keys --out DIR" in done.stderr
+    assert "presenter curve-keys --out DIR" in done.stderr

@@ -22,9 +22,9 @@ from authoring.render.job import prepare
 from authoring.render.pipeline import open_background, render_frames, render_stimulus
 from authoring.render.scene import load_scene
 from authoring.workbench import posing
+from authoring.workbench.animation_section import ROOT, key_times, section_of
 from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.gui.widgets import button, colour, record
-from authoring.workbench.keys import ROOT, key_times, section_of
 from authoring.workbench.scene import write_scene
 
 if TYPE_CHECKING:

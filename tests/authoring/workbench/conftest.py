@@ -13,7 +13,7 @@ from tests.authoring.workbench.synthetic import FRAMES, frames, write_take
 
 
 class TakeFrames:
-    """The synthetic take's grey frames (the tracking `FrameSource` protocol), without decoding."""
+    """The synthetic take's grey frames (the tracking `GrayFrameSource` protocol), without decoding."""
 
     def __init__(self) -> None:
         self._gray = {

@@ -1,4 +1,4 @@
-"""The workbench's actions as commands: `authoring project`, `authoring keys`, `calibrate --project`;
+"""The workbench's actions as commands: `authoring project`, `authoring keyframes`, `calibrate --project`;
 bad input is one line and exit 1."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 
 from authoring import project as projects
 from authoring.cli import main
-from authoring.workbench.keys import ROOT, key_times, section_of
+from authoring.workbench.animation_section import ROOT, key_times, section_of
 from tests.authoring.workbench.synthetic import FRAMES, NAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz
 
 
@@ -75,26 +75,26 @@ def test_keys_snaps_and_the_inverse_technique_as_commands(folder: Path, capsys: 
                 )
                 == 0
             )
-    assert main(["keys", "key", path, "--frame", "0"]) == 0  # the rest pose
+    assert main(["keyframes", "key", path, "--frame", "0"]) == 0  # the rest pose
     pose_file = folder / "pose.json"
-    assert main(["keys", "pose", path, "--frame", "0", "--out", str(pose_file)]) == 0
+    assert main(["keyframes", "pose", path, "--frame", "0", "--out", str(pose_file)]) == 0
     pose = json.loads(pose_file.read_text())
     pose["root"]["position"] = [0.01, 0.0, 0.0]
     pose_file.write_text(json.dumps(pose))
-    assert main(["keys", "key", path, "--frame", "5", "--pose", str(pose_file)]) == 0
-    assert main(["keys", "move", path, "--frame", "5", "--to", "4", "--dof", ROOT]) == 0
+    assert main(["keyframes", "key", path, "--frame", "5", "--pose", str(pose_file)]) == 0
+    assert main(["keyframes", "move", path, "--frame", "5", "--to", "4", "--dof", ROOT]) == 0
     times = key_times(section_of(projects.load(path)).animation)
     assert times[ROOT] == (0.0, 0.16) and times["r_wrist_flexion"] == (0.0, 0.2)
-    assert main(["keys", "unkey", path, "--frame", "5"]) == 0
+    assert main(["keyframes", "unkey", path, "--frame", "5"]) == 0
     assert key_times(section_of(projects.load(path)).animation)["r_wrist_flexion"] == (0.0,)
-    assert main(["keys", "snap", path, "r_index_distal_tip", "tip"]) == 0
+    assert main(["keyframes", "snap", path, "r_index_distal_tip", "tip"]) == 0
     capsys.readouterr()
-    assert main(["keys", "solve", path, "--frame", "2", "--key"]) == 0
+    assert main(["keyframes", "solve", path, "--frame", "2", "--key"]) == 0
     solved = json.loads(capsys.readouterr().out)
     assert solved["keyed"] and set(solved["residual_m"]) == {"r_index_distal_tip"}
-    assert main(["keys", "warp", path, "--scale", "2"]) == 0
+    assert main(["keyframes", "warp", path, "--scale", "2"]) == 0
     assert projects.load(path).animation["keys"]["frame_count"] == 2 * (FRAMES - 1) + 1
-    assert main(["keys", "retarget", path, "--model", "hand-left", "--rename-prefix", "r_:l_"]) == 0
+    assert main(["keyframes", "retarget", path, "--model", "hand-left", "--rename-prefix", "r_:l_"]) == 0
     assert section_of(projects.load(path)).model == "hand-left"
 
 
@@ -103,7 +103,7 @@ def test_a_project_scene_renders_over_its_movie(
     folder: Path, gl_ctx: object, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = _calibrated(folder)
-    assert main(["keys", "key", path, "--frame", "0"]) == 0
+    assert main(["keyframes", "key", path, "--frame", "0"]) == 0
     assert main(["project", "scene", path, "--out", str(folder / "scene")]) == 0
     assert (
         main(["render", str(folder / "scene" / "SCENE.toml"), "--preview", str(folder / "look.png"), "--frame", "0"])
@@ -123,9 +123,9 @@ def test_a_project_scene_renders_over_its_movie(
     (["project", "match", "{p}", "--eye", "left", "--uv", "1", "2"], "give --xyz X Y Z, or --point NAME"),
     (["project", "match", "{p}", "--eye", "left", "--uv", "1", "2", "--point", "P1"], "needs --object OBJECT.json"),
     (["project", "source", "{p}", "nothing.mkv"], "nothing.mkv"),
-    (["keys", "unkey", "{p}", "--frame", "0"], "no keys yet"),
-    (["keys", "solve", "{p}", "--frame", "0"], "no goals"),
-    (["keys", "snap", "{p}", "r_index_distal_tip"], "give a FEATURE, or --clear"),
+    (["keyframes", "unkey", "{p}", "--frame", "0"], "no keys yet"),
+    (["keyframes", "solve", "{p}", "--frame", "0"], "no goals"),
+    (["keyframes", "snap", "{p}", "r_index_distal_tip"], "give a FEATURE, or --clear"),
     (["calibrate", "--project", "{p}", "--eye", "left"], "no left matches to calibrate from"),
     (["calibrate", "points.json"], "expected --out CAMERA.json"),
     (["project", "scene", "{p}", "--out", "{d}/s"], "needs both cameras"),

@@ -23,7 +23,7 @@ import pytest
 
 from authoring import project as projects
 from authoring.cli import main
-from authoring.workbench.keys import section_of
+from authoring.workbench.animation_section import section_of
 from tests.authoring.workbench.synthetic import NAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz, write_take
 
 pytestmark = pytest.mark.window

@@ -70,7 +70,7 @@ def test_curve_is_on_beyond_loopback_and_needs_the_keys_the_rig_names(tmp_path: 
         server_keys(plain, commands="tcp://0.0.0.0:5555", events="tcp://127.0.0.1:5556")  # type: ignore[arg-type]
     message = str(missing.value)
     assert "[network] secret_key: missing; curve = 'auto' and tcp://0.0.0.0:5555 is not loopback" in message
-    assert "presenter keys --out DIR" in message
+    assert "presenter curve-keys --out DIR" in message
     rel = rig_with(keys.folder, 'secret_key = "presenter.key_secret"\nallowed_keys = "controllers"\n')  # beside the rig
     curve = server_keys(rel, commands="tcp://0.0.0.0:5555", events="tcp://0.0.0.0:5556")  # type: ignore[arg-type]
     assert isinstance(curve, CurveServer) and curve.allowed_keys == keys.allowed and curve.allowed_count == 1

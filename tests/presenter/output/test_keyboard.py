@@ -24,7 +24,7 @@ from presenter.core.frame_plan import FramePlan
 from presenter.errors import PresenterError
 from presenter.gpu.settings import OutputMode
 from presenter.output.glfw_windows import char_name, key_name
-from presenter.output.keys import (
+from presenter.output.keyboard import (
     KEY_ACTIONS,
     KEY_HELP,
     KEY_NAMES,

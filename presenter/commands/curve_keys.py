@@ -1,4 +1,4 @@
-"""`presenter keys --out DIR [--name NAME]`: make a CURVE key pair for a presenter or a controller.
+"""`presenter curve-keys --out DIR [--name NAME]`: make a CURVE key pair for a presenter or a controller.
 
 Writes ZeroMQ's certificate files (`zmq.auth.create_certificates`): `DIR/NAME.key`, the public key, to
 hand out, and `DIR/NAME.key_secret`, the pair, to keep (readable by its owner only). An existing pair
@@ -32,7 +32,7 @@ __all__ = ["register", "run"]
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
-class KeysError(PresenterError):
+class KeyPairError(PresenterError):
     """A key pair that cannot be made where it was asked for."""
 
 
@@ -45,12 +45,12 @@ def _name(text: str) -> str:
 def register(subparsers: Any) -> None:
     parser = add_command(
         subparsers,
-        "keys",
+        "curve-keys",
         help="make a CURVE key pair (for a presenter on a network, or for a controller)",
         description="\n\n".join(__doc__.split("\n\n")[1:]),
         examples=[
-            "presenter keys --out keys                          # keys/presenter.key, keys/presenter.key_secret",
-            "presenter keys --out keys/controllers --name task  # a controller's pair; its task.key is allowed",
+            "presenter curve-keys --out keys                          # keys/presenter.key, keys/presenter.key_secret",
+            "presenter curve-keys --out keys/controllers --name task  # a controller's pair; its task.key is allowed",
         ],
     )
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="the folder to write them to (created)")
@@ -63,13 +63,15 @@ def run(args: argparse.Namespace) -> int:
     public, secret = folder / f"{args.name}.key", folder / f"{args.name}.key_secret"
     taken = [str(path) for path in (public, secret) if path.exists()]
     if taken:
-        raise KeysError(f"--out '{folder}' --name {args.name}: {', '.join(taken)} exist(s) already; keys are never "
+        raise KeyPairError(f"--out '{folder}' --name {args.name}: {', '.join(taken)} exist(s) already; keys are never "
                         "overwritten (remove them first, or choose another --name)")  # fmt: skip
     try:
         folder.mkdir(parents=True, exist_ok=True)
         written_public, written_secret = zmq.auth.create_certificates(folder, args.name)
         os.chmod(written_secret, 0o600)
     except OSError as exc:
-        raise KeysError(f"--out '{folder}': cannot write a key pair there: {exc}") from exc
-    sys.stdout.write(f"presenter keys: public key {written_public}, key pair {written_secret} (keep it private)\n")
+        raise KeyPairError(f"--out '{folder}': cannot write a key pair there: {exc}") from exc
+    sys.stdout.write(
+        f"presenter curve-keys: public key {written_public}, key pair {written_secret} (keep it private)\n"
+    )
     return 0

@@ -1,4 +1,4 @@
-"""`authoring keys ACTION PROJECT.json`: the project's key-framed animation, edited at movie frames.
+"""`authoring keyframes ACTION PROJECT.json`: the project's key-framed animation, edited at movie frames.
 
     model     choose the model the keys pose (a built-in name or a model file)
     key       key every DOF and the root at --frame: from --pose POSE.json, else the pose the
@@ -13,7 +13,7 @@
     warp      play the animation --scale times longer (whole frames at the same fps)
     retarget  the keys onto another model with the same DOF names (--rename-prefix r_:l_)
 
-Keys live in the project file (see `authoring.workbench.keys`); frame k is at k / fps of the source
+Keys live in the project file (see `authoring.workbench.animation_section`); frame k is at k / fps of the source
 movie. `authoring project scene` then writes a scene to render them over the movie. These are the
 workbench's pose-mode and timeline actions as commands.
 """
@@ -30,7 +30,7 @@ from authoring.errors import AnimationError
 from authoring.model.files import dumps, read_json, write_json
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
 from authoring.workbench import posing
-from authoring.workbench.keys import ROOT, key_times, section_of
+from authoring.workbench.animation_section import ROOT, key_times, section_of
 
 __all__ = ["register"]
 
@@ -96,7 +96,7 @@ def _pose(args: argparse.Namespace) -> int:
 def _snap(args: argparse.Namespace) -> int:
     project, model = _load(args)
     if (args.feature is None) == (not args.clear):
-        raise AnimationError(f"keys snap {args.tip}: give a FEATURE, or --clear to release the tip")
+        raise AnimationError(f"keyframes snap {args.tip}: give a FEATURE, or --clear to release the tip")
     project = posing.snap(project, model, args.tip, None if args.clear else args.feature)
     _save(project, args)
     print(dumps({"snaps": dict(section_of(project).snaps)}))
@@ -108,7 +108,7 @@ def _solve(args: argparse.Namespace) -> int:
     goals = posing.goals_at(project, args.frame)
     if not goals:
         raise AnimationError(
-            f"keys solve --frame {args.frame}: no goals: snap tips to features (keys snap) that have 3D points "
+            f"keyframes solve --frame {args.frame}: no goals: snap tips to features (keyframes snap) that have 3D points "
             "(marked in both eyes, both cameras calibrated)"
         )
     start = posing.pose_at(project, model, args.frame)
@@ -153,7 +153,7 @@ def _frame_parser(sub: Any, name: str, help_text: str, action: Any) -> argparse.
 
 def register(subparsers: Any) -> None:
     parser = command_parser(
-        subparsers, "keys", "a project's key-framed animation: key, unkey, move, solve, warp, retarget", __doc__
+        subparsers, "keyframes", "a project's key-framed animation: key, unkey, move, solve, warp, retarget", __doc__
     )
     sub = parser.add_subparsers(dest="keys_command", metavar="ACTION")
     p = sub.add_parser("model", help="choose the model the keys pose")

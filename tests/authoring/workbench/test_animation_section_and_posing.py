@@ -14,7 +14,7 @@ from authoring.model.library import load_model
 from authoring.model.model import Pose
 from authoring.model.rotations import quaternion_from_axis_angle
 from authoring.workbench import actions, posing
-from authoring.workbench.keys import ROOT, AnimationSection, key_times, section_of, with_section
+from authoring.workbench.animation_section import ROOT, AnimationSection, key_times, section_of, with_section
 from tests.authoring.workbench.synthetic import FRAMES, OBJECT, SIZE, cameras, feature_xyz
 
 MODEL = load_model("hand-right")

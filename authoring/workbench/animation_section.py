@@ -1,6 +1,6 @@
 """The project's animation section: key-framed tracks of one model, and tips snapped to features.
 
-`authoring.project` keeps ``animation`` opaque; the workbench and `authoring keys` give it this shape:
+`authoring.project` keeps ``animation`` opaque; the workbench and `authoring keyframes` give it this shape:
 
     "animation": {"model": "hand-right",
                   "keys": {mirrorstim.animation JSON, see authoring.animation.io} | null,

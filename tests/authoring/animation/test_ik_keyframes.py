@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from authoring.animation.keys import solve_keys
+from authoring.animation.ik_keyframes import solve_keys
 from authoring.errors import AnimationError
 from authoring.ik.cost import CostParams
 from authoring.model.fk import Kinematics
