@@ -63,7 +63,7 @@ from presenter.output.status_line import SteadyThrottle, overlay_boxes
 from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
 from presenter.rig import Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
-from presenter.service.output import OutputPort
+from presenter.service.output_port import OutputPort
 
 __all__ = ["register", "run"]
 

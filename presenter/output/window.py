@@ -77,7 +77,7 @@ log = logging.getLogger(__name__)
 class WindowOutput:
     """The compositor drawing into the rig's windows; see the module docstring.
 
-    It has the methods of `presenter.service.output.ServiceOutput`: `keeps_images` is False (a back
+    It has the methods of `presenter.service.output_port.ServiceOutput`: `keeps_images` is False (a back
     buffer is undefined after a swap); the standby image is a set of textures that `promote_standby`
     copies into the back buffers (the standby image itself stays as it was).
     """
@@ -503,7 +503,7 @@ class WindowOutput:
         return {name: self.read(name) for name in self._surfaces}
 
     def read_back(self) -> dict[str, np.ndarray]:
-        """`read_all`, under the name of `presenter.service.output.ServiceOutput`."""
+        """`read_all`, under the name of `presenter.service.output_port.ServiceOutput`."""
         return self.read_all()
 
     def read_window(self, index: int = 0) -> np.ndarray:

@@ -9,14 +9,14 @@ core/loader/GPU -> reply), `transport` (ROUTER + PUB, what a request may cost), 
 for a presenter on a network; with `transport` the only zmq imports), `publisher` (events, numbered
 per topic), `loader` (decoding in worker threads, GPU upload in slices), `stimuli` (the served
 catalog), `eventlog` (BIDS-style events.tsv from a writer thread), `tsv` (its cells), `readback` (eye
-tags of presented images), `output` (the `ServiceOutput` protocol, its offscreen implementation, and
+tags of presented images), `output_port` (the `ServiceOutput` protocol, its offscreen implementation, and
 `OutputPort`, the scheduler's drawing on an output), `wire` (core events and state -> protocol
 messages), `app` (assembly from a rig), `errors` (ServiceError).
 """
 
 from presenter.service.app import ServeOptions, build_service, make_clock, make_output
 from presenter.service.errors import ServiceError
-from presenter.service.output import OffscreenServiceOutput, ServiceOutput
+from presenter.service.output_port import OffscreenServiceOutput, ServiceOutput
 from presenter.service.server import LoopConfig, Service
 
 __all__ = [

@@ -29,7 +29,7 @@ from presenter.service.curve import server_keys
 from presenter.service.errors import ServiceError
 from presenter.service.eventlog import EventLog
 from presenter.service.lsl import LslMarkers
-from presenter.service.output import OffscreenServiceOutput, ServiceOutput
+from presenter.service.output_port import OffscreenServiceOutput, ServiceOutput
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import CatalogRescan, ServedCatalog
 from presenter.service.transport import ZmqTransport

@@ -65,7 +65,7 @@ from presenter.media.frames import ArraySource
 from presenter.rig import Rig, core_config, core_refresh_hz
 from presenter.service.app import make_clock, make_output, rig_name, sequential_clock
 from presenter.service.eventlog import EventLog
-from presenter.service.output import OutputPort, ServiceOutput
+from presenter.service.output_port import OutputPort, ServiceOutput
 from presenter.service.priority import Priority, PriorityUsed, frame_priority, release_priority
 from presenter.service.readback import TagReading, TagSample, read_tags
 from protocol.testpattern import make_stereo_frames

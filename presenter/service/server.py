@@ -53,7 +53,7 @@ from presenter.service.collector import Collector
 from presenter.service.eventlog import EventLog
 from presenter.service.handlers import Commands
 from presenter.service.loader import LoadDone, Loader, UploadBudget
-from presenter.service.output import OutputPort, ServiceOutput
+from presenter.service.output_port import OutputPort, ServiceOutput
 from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
 from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus

@@ -27,7 +27,7 @@ from presenter.gpu.preload import preload
 from presenter.media.frames import ArraySource
 from presenter.rig import core_config, core_refresh_hz, load_rig
 from presenter.service.app import make_output, sequential_clock
-from presenter.service.output import OffscreenServiceOutput, OutputPort
+from presenter.service.output_port import OffscreenServiceOutput, OutputPort
 from presenter.service.selftest import run_selftest
 from protocol.errors import TagError, ValidationError
 from protocol.testpattern import decode_tag, make_stereo_frames

@@ -18,7 +18,7 @@ from presenter.gpu.preload import preload
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
-from presenter.service.output import OffscreenServiceOutput, OutputPort
+from presenter.service.output_port import OffscreenServiceOutput, OutputPort
 from protocol.testpattern import make_stereo_frames
 from tests.presenter.service.fakes import FakeOutput
 

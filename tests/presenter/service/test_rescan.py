@@ -17,7 +17,7 @@ from authoring.export.stimfile import write_stimulus
 from presenter.core import CoreConfig, PresenterCore, VirtualClock
 from presenter.gpu.settings import CompositorSettings
 from presenter.rig import core_config, load_rig
-from presenter.service.output import OffscreenServiceOutput
+from presenter.service.output_port import OffscreenServiceOutput
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import CatalogRescan, ServedCatalog, ServedStimulus
 from protocol import messages as msg

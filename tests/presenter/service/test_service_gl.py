@@ -21,7 +21,7 @@ from presenter.media.frames import ArraySource
 from presenter.rig import core_config, load_rig
 from presenter.service.eventlog import EventLog
 from presenter.service.loader import STARVED_EVERY, STARVED_REFRESHES, Loader, UploadBudget
-from presenter.service.output import OffscreenServiceOutput
+from presenter.service.output_port import OffscreenServiceOutput
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import LoadOptions, ServedCatalog
 from protocol import messages as msg
