@@ -4,6 +4,7 @@
     ├── RigError        a rig file that cannot be read or is invalid
     ├── StimulusError   a stimulus that cannot be loaded (missing, corrupt, wrong counts, over budget)
     ├── OutputError     an output that cannot be opened (no GL, no stereo visual, no monitor)
+    ├── CoreError       a command the core refuses, with its one-word code (presenter.core.errors)
     └── ServiceError    the network service cannot start or run (presenter.service.errors)
 
 Dropped frames and late triggers are recorded and reported, never raised.
