@@ -2,7 +2,8 @@
 
 `eye_pairs` checks the frames as they arrive; `write_video` encodes one of the video layouts (one
 file with streams titled left/right, two files, or one stream of composed frames tagged with its
-Matroska StereoMode); `write_images` writes one PNG per frame per eye. Both write into the staged
+Matroska StereoMode), with each eye's shape in the file (the streams' sample aspect and Matroska's
+display size, `matroska_display`); `write_images` writes one PNG per frame per eye. Both write into the staged
 (temporary) paths they are given and return the frame count and the per-eye size.
 """
 
@@ -23,6 +24,7 @@ import numpy.typing as npt
 from authoring.export.encode import Encoding, VideoTrack
 from authoring.export.errors import ExportError
 from authoring.export.layouts import compose, matroska_stereo_mode
+from authoring.export.matroska_display import set_display_aspect
 from protocol.stimulus import Layout, stored_frame_size
 
 __all__ = ["Job", "eye_pairs", "write_images", "write_video"]
@@ -106,15 +108,26 @@ def write_video(
             count += 1
         for track in tracks.values():
             track.flush()
+    if count:
+        sample_aspect = _sample_aspect(job, eye_size)
+        for key, path in staged.items():
+            set_display_aspect(path, [sample_aspect] * (2 if key == "file" and job.layout.kind == "separate" else 1))
     return count, eye_size
+
+
+def _sample_aspect(job: Job, eye_size: tuple[int, int]) -> Fraction:
+    """The stored pixels' shape: what makes one eye `job.display_aspect` wide (square without one)."""
+    square = Fraction(*eye_size)
+    sample_aspect = (job.display_aspect or square) / square
+    if job.layout.kind == "row-interleaved":
+        sample_aspect *= 2  # the interleaved frame shows one eye's picture with twice the rows
+    return sample_aspect
 
 
 def _open_tracks(
     job: Job, containers: Mapping[str, av.container.OutputContainer], eye_size: tuple[int, int]
 ) -> dict[str, VideoTrack]:
-    width, height = eye_size
-    square = Fraction(width, height)
-    sample_aspect = (job.display_aspect or square) / square
+    sample_aspect = _sample_aspect(job, eye_size)
     if job.layout.kind == "separate":
         return {
             eye: VideoTrack(
@@ -128,7 +141,6 @@ def _open_tracks(
             for eye in ("left", "right")
         }
     if job.layout.kind == "row-interleaved":
-        sample_aspect *= 2  # the interleaved frame shows one eye's picture with twice the rows
         if job.encoding.pix_fmt in ("yuvj420p", "yuv420p"):
             log.warning(
                 "stimulus %r: row-interleaved in %s: 4:2:0 chroma mixes the eyes' colours; ffv1 yuv444p keeps them apart",
