@@ -233,16 +233,23 @@ class FrameTiming:
     min_interval_s: float
     max_interval_s: float
     median_interval_s: float
+    mean_interval_s: float = 0.0
 
-    def refusal(self, path: str) -> str:
-        """What to tell a user of a variable-rate file: the intervals seen and the ffmpeg command that fixes it."""
-        rate = 1.0 / self.median_interval_s if self.median_interval_s > 0 else 30.0
-        fps_text = f"{round(rate)}" if abs(rate - round(rate)) < 0.05 * rate else f"{rate:.3f}"
+    def refusal(self, path: str, rate: Fraction | None = None) -> str:
+        """What to tell a user of a variable-rate file: the intervals seen and the ffmpeg command that
+        fixes it at the file's own frame rate `rate` (its header's; else the mean of its intervals:
+        the median of a Matroska file's 16 and 17 ms steps would turn 60 fps into 59)."""
+        if rate is None or rate <= 0:
+            mean = self.mean_interval_s or self.median_interval_s
+            rate = Fraction(round(1 / mean, 3)).limit_denominator(1001) if mean > 0 else Fraction(30)
+            if abs(rate - round(rate)) < Fraction(1, 1000) * rate:
+                rate = Fraction(round(rate))
+        fps_text = str(rate.numerator) if rate.denominator == 1 else f"{rate.numerator}/{rate.denominator}"
         out = path.rsplit(".", 1)[0] + "-cfr.mkv"
         return (
             f"'{path}' has a variable frame rate (frame intervals from {1000 * self.min_interval_s:.1f} to "
-            f"{1000 * self.max_interval_s:.1f} ms): a stimulus needs a constant rate; make one first, e.g. "
-            f"ffmpeg -i '{path}' -vf fps={fps_text} -c:v mjpeg -q:v 2 '{out}'"
+            f"{1000 * self.max_interval_s:.1f} ms): a stimulus needs a constant rate; make one first at its "
+            f"{float(rate):g} fps, e.g. ffmpeg -i '{path}' -vf fps={fps_text} -c:v mjpeg -q:v 2 '{out}'"
         )
 
 
@@ -264,4 +271,5 @@ def frame_timing(pts: Sequence[int], time_base: Fraction) -> FrameTiming:
         min_interval_s=min(intervals) * tick,
         max_interval_s=max(intervals) * tick,
         median_interval_s=median * tick,
+        mean_interval_s=(stamps[-1] - stamps[0]) / len(intervals) * tick,
     )

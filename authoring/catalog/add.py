@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Literal
 
 from authoring.errors import CatalogError
-from authoring.export import stimulus_digests
+from authoring.export import ExportError, stimulus_digests
 from authoring.export.staging import Staging
 from authoring.media import MovieInfo, open_movie
 from protocol.catalog import ManifestEntry, add_to_catalog, catalog_path, read_catalog
@@ -85,8 +85,13 @@ def _where_in_catalog(folder: Path, path: Path) -> str:
     return os.path.relpath(resolved, root) if resolved.is_relative_to(root) else str(resolved)
 
 
-def add_movie(movie: Path, catalog: Path, options: AddOptions, *, on_frame: Callable[[], None] | None = None) -> Added:
-    """Probe, check and checksum `movie`, then add it to `catalog` (see the module docstring)."""
+def add_movie(
+    movie: Path, catalog: Path, options: AddOptions, *, on_frame: Callable[[int, int], None] | None = None
+) -> Added:
+    """Probe, check and checksum `movie`, then add it to `catalog` (see the module docstring).
+
+    `on_frame(done, total)` is called after each decoded frame, all stored streams together.
+    """
     opened = open_movie(
         movie, layout=options.layout, right=options.right, left_rows=options.left_rows, first_eye=options.first_eye,
         swap_eyes=options.swap_eyes,
@@ -122,13 +127,27 @@ def add_movie(movie: Path, catalog: Path, options: AddOptions, *, on_frame: Call
                     temporary.rmdir()
                 os.symlink(path.resolve(), temporary)
             named[key], staged[key] = target.name, temporary
-        digests = stimulus_digests(Path("/"), info.layout, Media(**{k: str(p.resolve()) for k, p in staged.items()}),
-                                   algorithm=CHECKSUM_ALGORITHM, on_frame=on_frame)  # fmt: skip
         expected = stream_frame_count(info.layout, info.frame_count)
+        total, done = expected * len(info.sources), 0
+
+        def tick() -> None:
+            nonlocal done
+            done += 1
+            if on_frame is not None:
+                on_frame(done, total)
+
+        try:
+            digests = stimulus_digests(Path("/"), info.layout, Media(**{k: str(p.resolve()) for k, p in staged.items()}),
+                                       algorithm=CHECKSUM_ALGORITHM, on_frame=tick)  # fmt: skip
+        except ExportError as exc:
+            raise CatalogError(f"movie '{movie}': {exc}") from exc
         for role, listed in digests.items():
             if len(listed) != expected:
-                raise CatalogError(f"movie '{movie}': decoded {len(listed)} frames of its {role} stream, the file "
-                                   f"says {expected}: it is truncated or damaged")  # fmt: skip
+                stream = "its stream" if role == "frames" else f"its {role} stream"
+                cause = (f"it is truncated: frame {len(listed)} and after are missing" if len(listed) < expected
+                         else "it holds more frames than it says")  # fmt: skip
+                raise CatalogError(f"movie '{movie}': {len(listed)} frames of {stream} decode, {info.origin} "
+                                   f"says {expected}: {cause}")  # fmt: skip
         manifest = Manifest(
             id=stimulus_id, media=Media(**named), layout=info.layout, swap_eyes=info.swap_eyes, frame_rate=info.fps,
             frame_count=info.frame_count, eye_size=info.eye_size,

@@ -214,7 +214,12 @@ def _add(args: argparse.Namespace) -> int:
             media="copy" if args.copy else "link" if args.link else "reference", overwrite=args.overwrite,
         )  # fmt: skip
         with Progress(None, f"add {movie.name}") as progress:
-            added = add_movie(movie, args.catalog, options, on_frame=progress.update)
+
+            def on_frame(done: int, total: int, progress: Progress = progress) -> None:
+                progress.total = total
+                progress.update(done - progress.done)
+
+            added = add_movie(movie, args.catalog, options, on_frame=on_frame)
         m = added.manifest
         aspect = float(m.display_aspect)
         print(f"added {m.id}: {layout_text(m.layout, m.swap_eyes)}, {m.frame_count} frames per eye at {float(m.frame_rate):g} fps, "

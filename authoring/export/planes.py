@@ -32,6 +32,8 @@ from protocol.stimulus import (
 )
 from protocol.stimulus_split import pick_eye_stream
 
+STRICT_DECODING = "crccheck+explode"
+
 __all__ = [
     "frame_planes",
     "image_rgb",
@@ -94,9 +96,11 @@ def stream_digests(
     """Decode one stored stream (video or image folder) and return one digest per frame, in order.
 
     `algorithm` is the checksum's (`protocol.stimulus`: the default for new manifests, or a manifest's).
-    `on_frame` is called after each frame (a progress bar's update). A file FFmpeg cannot open or decode
-    is an `ExportError` naming the file, the stream and how many frames decoded before it failed; a file
-    cut short decodes fewer frames without an error, which the caller sees in the count.
+    `on_frame` is called after each frame (a progress bar's update). The decoder stops at the first error
+    it detects (FFmpeg's `err_detect` crccheck+explode: a damaged M-JPEG or H.264 packet is an error,
+    not a frame drawn from garbage): a file FFmpeg cannot open or decode is an `ExportError` naming the
+    file, the stream and the frame that failed; a file cut short decodes fewer frames without an error,
+    which the caller sees in the count.
     """
     tick = on_frame or _no_progress
     if source.kind == "images":
@@ -108,6 +112,7 @@ def stream_digests(
     container, stream = open_video_stream(source)
     with container:
         stream.thread_type = "AUTO"
+        stream.codec_context.options = {"err_detect": STRICT_DECODING}
         digests = []
         try:
             for frame in container.decode(stream):
@@ -115,7 +120,8 @@ def stream_digests(
                 tick()
         except av.error.FFmpegError as exc:
             raise ExportError(
-                f"'{source.path}' stream {source.role!r}: decoding failed after {len(digests)} frames ({exc})"
+                f"'{source.path}' stream {source.role!r}: frame {len(digests)} does not decode, a corrupt packet "
+                f"(FFmpeg: {exc}); " + (f"frames 0..{len(digests) - 1} decode" if digests else "no frame decodes")
             ) from exc
         return digests
 

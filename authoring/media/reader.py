@@ -117,12 +117,22 @@ def _probe(source: StreamSource, where: str, count: bool) -> _Probe:
             raise MovieError(f"{where}: '{source.path}' holds no decodable frame of its {source.role} stream")
         rate = stream.average_rate or stream.guessed_rate
         frames = 0
-        if count:  # a foreign movie: count its frames and check that their rate is constant
-            stamps = [packet.pts for packet in container.demux(stream) if packet.size and packet.pts is not None]
+        if count:  # a foreign movie: count its frames, check them against what the file says, and their rate
+            stamps: list[int] = []
+            corrupt: int | None = None
+            for packet in container.demux(stream):
+                if packet.size and packet.pts is not None:
+                    if packet.is_corrupt and corrupt is None:
+                        corrupt = len(stamps)
+                    stamps.append(packet.pts)
             frames = len(stamps)
             timing = frame_timing(stamps, Fraction(stream.time_base or Fraction(1, 1000)))
+            # a damaged packet first: a cut can make the last intervals look variable; a count from the
+            # duration only holds at a constant rate
+            _check_whole(source, where, None if timing.variable else declared_frames(container, stream), frames,
+                         corrupt)  # fmt: skip
             if timing.variable:
-                raise MovieError(f"{where}: {timing.refusal(str(source.path))}")
+                raise MovieError(f"{where}: {timing.refusal(str(source.path), Fraction(rate) if rate else None)}")
         sar = stream.sample_aspect_ratio or context.sample_aspect_ratio
         return _Probe(
             width=context.width, height=context.height, rate=Fraction(rate) if rate else None, frames=frames,
@@ -130,6 +140,47 @@ def _probe(source: StreamSource, where: str, count: bool) -> _Probe:
             full_range=context.pix_fmt.startswith("yuvj") or context.color_range == 2,
             sample_aspect=Fraction(sar) if sar else Fraction(1),
         )  # fmt: skip
+
+
+def declared_frames(container: av.container.InputContainer, stream: av.VideoStream) -> tuple[int, str] | None:
+    """The frames `stream` should hold by what its file says, and where it says it: the header's count
+    (AVI, MP4), else its duration (Matroska's DURATION tag, the stream's or the file's) times its rate;
+    None when the file says neither."""
+    if stream.frames:
+        return int(stream.frames), "its header"
+    rate = stream.average_rate or stream.guessed_rate
+    if not rate:
+        return None
+    tag = next((str(v) for k, v in stream.metadata.items() if k.upper().startswith("DURATION")), None)
+    if tag is not None:
+        hours, _, rest = tag.partition(":")
+        minutes, _, seconds = rest.partition(":")
+        try:
+            duration = (int(hours) * 60 + int(minutes)) * 60 + Fraction(seconds)
+        except ValueError:
+            duration = None
+        if duration is not None:
+            return round(duration * Fraction(rate)), f"its DURATION tag ({tag})"
+    if container.duration and len(container.streams) == 1:
+        return round(Fraction(container.duration, 1_000_000) * Fraction(rate)), "its duration"
+    return None
+
+
+def _check_whole(source: StreamSource, where: str, declared: tuple[int, str] | None, packets: int,
+                 corrupt: int | None) -> None:  # fmt: skip
+    """Refuse a stream cut short (fewer frames than its file says) or holding a packet FFmpeg flags corrupt."""
+    said = f"{declared[1]} says {declared[0]} frames" if declared is not None else "the file does not say how many"
+    stream = "its stream" if source.role == "frames" else f"its {source.role} stream"
+    short = declared is not None and packets < declared[0]
+    if corrupt is not None and (corrupt == packets - 1 or short):
+        raise MovieError(f"{where}: '{source.path}' is truncated: {said} of its {source.role} stream, it ends inside "
+                         f"frame {corrupt} (frames 0..{corrupt - 1} are whole)")  # fmt: skip
+    if corrupt is not None:
+        raise MovieError(f"{where}: '{source.path}' is damaged: the packet of frame {corrupt} of {stream} is corrupt "
+                         "(FFmpeg flags it)")  # fmt: skip
+    if declared is not None and short:
+        raise MovieError(f"{where}: '{source.path}' is truncated: {said} of {stream}, it holds "
+                         f"{packets} (it ends after frame {packets - 1})")  # fmt: skip
 
 
 def movie_facts(path: Path) -> MovieFacts:

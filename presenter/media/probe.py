@@ -107,7 +107,7 @@ def _probe_video(source: StreamSource, spec: StimulusSpec, count: bool) -> Strea
             packets = len(stamps)
             timing = frame_timing(stamps, Fraction(stream.time_base or Fraction(1, 1000)))
             if timing.variable:
-                raise StimulusError(f"{where}: {timing.refusal(str(source.path))}")
+                raise StimulusError(f"{where}: {timing.refusal(str(source.path), Fraction(rate) if rate else None)}")
         sar = stream.sample_aspect_ratio or Fraction(1)
         return StreamProbe(
             source=source,
