@@ -12,11 +12,16 @@ What the result is, for a W x 2H stored frame at F frames per second (PAL: 768x5
   2F (50), and the half-frame between the two eyes' fields are recorded in the provenance;
 - display aspect: the stored frame's (width x its sample aspect / height; 4/3 for PAL), since a
   field is shown over the frame's whole height, so each eye pixel is twice as tall as it is wide.
+
+Colour: a 4:2:0 movie (yuv420p, M-JPEG's yuvj420p, DV) keeps one colour sample for two rows, a row of
+each eye, so its eyes' colours are already mixed in the file (brightness is not): `demux` splits it
+all the same and warns in one line; a 4:2:2 or 4:4:4 recording (FFV1 yuv444p) keeps them apart.
 """
 
 from __future__ import annotations
 
 import itertools
+import logging
 from collections.abc import Callable, Iterator
 from fractions import Fraction
 from pathlib import Path
@@ -33,6 +38,8 @@ from authoring.render.pipeline import file_sha256
 from protocol.stimulus import ProvenanceValue
 
 __all__ = ["FIELDS", "Field", "demux"]
+
+log = logging.getLogger(__name__)
 
 Field = Literal["top", "bottom"]
 FIELDS: tuple[Field, ...] = ("top", "bottom")
@@ -65,6 +72,10 @@ def demux(
     except AuthoringError as exc:
         raise AcquisitionError(f"demux '{source}': {exc}") from exc
     info = movie.info
+    if info.chroma_rows > 1:
+        log.warning("demux '%s': its %s colour has one sample for every %d rows, shared by both eyes' fields: "
+                    "each eye's colours are mixed with the other's (brightness is not); a 4:2:2 or 4:4:4 recording "
+                    "keeps them apart", source, info.pixel_format, info.chroma_rows)  # fmt: skip
     rate = fps or info.fps
     aspect = display_aspect or info.display_aspect
     total = info.frame_count

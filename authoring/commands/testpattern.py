@@ -4,6 +4,10 @@ Every eye-frame carries the machine-readable tag of `protocol.testpattern` (eye,
 value) and a readable L/R and frame number, so a presenter, a test or an operator at a rig can prove
 which eye got which frame. The default is 10 s at 60 fps (it plays on the default 60 Hz rig) of
 768x288 fields shown at 4:3; the paper's PAL case is `--fps 50 --frames 500` on a 50 Hz rig.
+
+FFV1 is written in 4:4:4 (`--pix-fmt yuv444p`, its default here): a colour sample per pixel, so a
+row-interleaved pattern keeps each eye's colours apart (4:2:0 shares one colour sample between a
+row of each eye, and `authoring demux` would give both eyes a mix of the two).
 """
 
 from __future__ import annotations
@@ -14,11 +18,13 @@ from pathlib import Path
 from typing import Any
 
 from authoring.errors import AuthoringError
-from authoring.export import CODECS, Encoding, write_stimulus
+from authoring.export import CODECS, PIXEL_FORMATS, Encoding, write_stimulus
 from protocol.stimulus import LAYOUTS, Layout
 from protocol.testpattern import iter_stereo_frames
 
 log = logging.getLogger(__name__)
+
+_DEFAULT_PIX_FMT = {"ffv1": "yuv444p"}  # the codec's own default otherwise
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -47,6 +53,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--size", type=_size, default=(768, 288), help="per-eye size WxH (default: 768x288)")
     parser.add_argument("--aspect", default="4/3", help="per-eye display aspect (default: 4/3, PAL fields)")
     parser.add_argument("--codec", choices=CODECS, default="mjpeg", help="video codec (default: mjpeg)")
+    parser.add_argument(
+        "--pix-fmt",
+        choices=sorted({fmt for formats in PIXEL_FORMATS.values() for fmt in formats}),
+        help="pixel format: yuvj420p (mjpeg), yuv420p (h264, or ffv1), yuv444p (ffv1; its default here, "
+        "each eye's colours kept apart in a row-interleaved frame)",
+    )
     parser.add_argument(
         "--layout",
         choices=LAYOUTS,
@@ -77,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         (right for _, right in iter_stereo_frames(args.frames, width, height)),
         fps=args.fps,
         layout=_layout(args.layout),
-        encoding=Encoding(codec=args.codec),
+        encoding=Encoding(codec=args.codec, pix_fmt=args.pix_fmt or _DEFAULT_PIX_FMT.get(args.codec)),
         display_aspect=args.aspect,
         provenance={"source_recording": "synthetic test pattern (protocol.testpattern)"},
         overwrite=args.overwrite,

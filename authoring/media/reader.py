@@ -73,6 +73,8 @@ class MovieInfo:
     codec: str
     sources: tuple[StreamSource, ...]
     notes: tuple[str, ...] = ()  # how a foreign movie's layout was told
+    pixel_format: str = "rgb24"  # the first stored stream's, as decoded (an image folder: rgb24)
+    chroma_rows: int = 1  # stored rows that share one row of colour samples (4:2:0: 2)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -85,6 +87,8 @@ class _Probe:
     colorspace: int | None  # the stream's AVColorSpace tag
     full_range: bool
     sample_aspect: Fraction = Fraction(1)  # the stored pixels' width / height as shown
+    pixel_format: str = "rgb24"
+    chroma_rows: int = 1
     images: tuple[Path, ...] = ()
 
 
@@ -138,8 +142,18 @@ def _probe(source: StreamSource, where: str, count: bool) -> _Probe:
             width=context.width, height=context.height, rate=Fraction(rate) if rate else None, frames=frames,
             codec=context.name, colorspace=int(context.colorspace) if context.colorspace is not None else None,
             full_range=context.pix_fmt.startswith("yuvj") or context.color_range == 2,
-            sample_aspect=Fraction(sar) if sar else Fraction(1),
+            sample_aspect=Fraction(sar) if sar else Fraction(1), pixel_format=context.pix_fmt,
+            chroma_rows=_chroma_rows(context.pix_fmt),
         )  # fmt: skip
+
+
+def _chroma_rows(pix_fmt: str) -> int:
+    """How many stored rows share one row of colour samples in `pix_fmt` (4:2:0: 2; 4:2:2, 4:4:4: 1)."""
+    try:
+        components = av.VideoFormat(pix_fmt, 4, 4).components
+    except ValueError:
+        return 1
+    return 4 // max(1, min(int(component.height) for component in components))
 
 
 def declared_frames(container: av.container.InputContainer, stream: av.VideoStream) -> tuple[int, str] | None:
@@ -246,7 +260,7 @@ def _info(given: StimulusRef) -> tuple[MovieInfo, tuple[_Probe, ...]]:
         color_matrix=said.color_matrix or default_color_matrix(first.colorspace, eye_size[1]),
         color_range=said.color_range or ("full" if first.full_range else "limited"),
         codec=given.manifest.codec if given.manifest is not None else first.codec, sources=given.sources,
-        notes=given.notes,
+        notes=given.notes, pixel_format=first.pixel_format, chroma_rows=first.chroma_rows,
     )  # fmt: skip
     return info, probes
 
