@@ -85,6 +85,12 @@ def parse_aspect_text(text: str) -> Fraction | None:
         return None
 
 
+def aspect_label(aspect: Fraction | float) -> str:
+    """One eye's shown aspect as every command prints it: 'display aspect 4:3 (1.333)'."""
+    exact = aspect if isinstance(aspect, Fraction) else Fraction(aspect).limit_denominator(1000)
+    return f"display aspect {exact.numerator}:{exact.denominator} ({float(aspect):.4g})"
+
+
 def _refuse(field_path: str, code: ErrorCode, allowed: str) -> None:
     raise ValidationError(f"field '{field_path}': expected {allowed}", code=code, field=field_path, allowed=allowed)
 

@@ -30,7 +30,7 @@ from protocol.stimulus import Layout, ProvenanceValue
 __all__ = ["FIELDS", "EntryRow", "FieldSource", "entry_row", "layout_text", "list_catalog", "provenance_summary"]
 
 FieldSource = Literal["manifest", "catalog", "probe", "unknown"]
-FIELDS = ("eye_size", "frame_rate", "frame_count", "codec")
+FIELDS = ("eye_size", "display_aspect", "frame_rate", "frame_count", "codec")
 
 # provenance keys that say where a stimulus came from, the first present one is summarised
 _SOURCE_KEYS = ("scene", "source_recording", "source", "animation", "model")
@@ -46,6 +46,7 @@ class EntryRow:
     layout: Layout | None = None
     swap_eyes: bool = False
     eye_size: tuple[int, int] | None = None
+    display_aspect: Fraction | None = None  # one eye's shown width / height
     frame_rate: Fraction | None = None
     frame_count: int | None = None
     codec: str | None = None
@@ -75,6 +76,7 @@ class EntryRow:
             "kind": self.kind,
             "layout": layout,
             "eye_size": None if self.eye_size is None else list(self.eye_size),
+            "display_aspect": None if self.display_aspect is None else format_fraction(self.display_aspect),
             "fps": None if self.frame_rate is None else float(self.frame_rate),
             "fps_exact": None if self.frame_rate is None else format_fraction(self.frame_rate),
             "frame_count": self.frame_count,
@@ -110,6 +112,7 @@ def entry_row(folder: Path, index: int, entry: CatalogEntry) -> EntryRow:
         layout=manifest.layout,
         swap_eyes=manifest.swap_eyes,
         eye_size=manifest.eye_size,
+        display_aspect=manifest.display_aspect,
         frame_rate=manifest.frame_rate,
         frame_count=manifest.frame_count,
         codec=manifest.codec,
@@ -121,6 +124,7 @@ def entry_row(folder: Path, index: int, entry: CatalogEntry) -> EntryRow:
 def _foreign_row(folder: Path, entry: ForeignEntry) -> EntryRow:
     given: dict[str, Any] = {
         "eye_size": entry.eye_size,
+        "display_aspect": entry.display_aspect,
         "frame_rate": entry.frame_rate,
         "frame_count": entry.frame_count,
     }
@@ -128,6 +132,7 @@ def _foreign_row(folder: Path, entry: ForeignEntry) -> EntryRow:
     geometry = eye_geometry(entry.layout, probe)
     probed: dict[str, Any] = {
         "eye_size": geometry.eye_size,
+        "display_aspect": geometry.display_aspect,
         "frame_rate": geometry.frame_rate,
         "frame_count": geometry.frame_count,
         "codec": probe.codec,

@@ -7,7 +7,7 @@ size out; `authoring catalog list` fills them in from the first stored stream, c
   frame count from the header or else by counting the stream's packets (a demux pass, no decoding);
 - an image folder: the number of frame files and the size of the first (the one image decoded); no rate.
 
-`eye_geometry` turns a stored stream's size, rate and count into one eye's, by the layout (side-by-side
+`eye_geometry` turns a stored stream's size, sample aspect, rate and count into one eye's, by the layout (side-by-side
 halves the width, frame-sequential halves the rate and the count, ...). The files are opened by `authoring.export.planes`.
 """
 
@@ -36,6 +36,7 @@ class MediaProbe:
     stored_size: tuple[int, int]
     rate: Fraction | None
     stream_frames: int | None
+    sample_aspect: Fraction = Fraction(1)  # a stored pixel's shown width / height (the container's, else the codec's)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -45,6 +46,7 @@ class EyeGeometry:
     eye_size: tuple[int, int]
     frame_rate: Fraction | None
     frame_count: int | None
+    display_aspect: Fraction | None = None
 
 
 def probe_media(base_dir: Path, layout: Layout, media: Media, *, count_frames: bool) -> MediaProbe:
@@ -59,6 +61,8 @@ def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
     """Per-eye size, rate and count of a probed stored stream (the inverse of the layout's packing)."""
     width, height = probe.stored_size
     rate, count = probe.rate, probe.stream_frames
+    # a field-multiplexed frame's fields are each shown at the whole frame's aspect (the presenter's rule)
+    shown = Fraction(width, height) * probe.sample_aspect
     if layout.kind == "side-by-side":
         width //= 2
     elif layout.kind in ("top-bottom", "row-interleaved"):
@@ -66,7 +70,9 @@ def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
     elif layout.kind == "frame-sequential":
         rate = None if rate is None else rate / 2
         count = None if count is None else count // 2
-    return EyeGeometry(eye_size=(width, height), frame_rate=rate, frame_count=count)
+    if layout.kind != "row-interleaved":
+        shown = Fraction(width, height) * probe.sample_aspect
+    return EyeGeometry(eye_size=(width, height), frame_rate=rate, frame_count=count, display_aspect=shown)
 
 
 def _probe_video(source: StreamSource, *, count_frames: bool) -> MediaProbe:
@@ -86,6 +92,7 @@ def _probe_video(source: StreamSource, *, count_frames: bool) -> MediaProbe:
             stored_size=(int(context.width), int(context.height)),
             rate=Fraction(rate) if rate else None,
             stream_frames=frames,
+            sample_aspect=Fraction(stream.sample_aspect_ratio or 1),
         )
 
 

@@ -1,6 +1,6 @@
 """`authoring catalog ACTION CATALOG`: look into a stimulus catalog (a folder with catalog.toml).
 
-    list      one row per stimulus: id, layout, eye size, fps, frames, duration, codec, provenance
+    list      one row per stimulus: id, layout, eye size, display aspect, fps, frames, duration, codec, provenance
     verify    decode every frame of each stimulus and check the checksums of its manifest
     add       put a lab's existing stereo movies in: layout told from the file, manifest with checksums
 
@@ -33,10 +33,10 @@ from authoring.errors import CatalogError
 from authoring.progress import Progress
 from protocol.catalog import read_catalog
 from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES
-from protocol.stimulus_schema import parse_aspect_text
+from protocol.stimulus_schema import aspect_label, parse_aspect_text
 
 _STATUS_WORDS = {"ok": "OK", "unchecked": "UNCHECKED", "fail": "FAIL"}
-_HEADINGS = ("id", "layout", "eye size", "fps", "frames", "duration", "codec", "provenance")
+_HEADINGS = ("id", "layout", "eye size", "display aspect", "fps", "frames", "duration", "codec", "provenance")
 
 
 def _stimuli(count: int) -> str:
@@ -53,6 +53,7 @@ def _mark(text: str | None, probed: bool) -> str:
 def _cells(row: EntryRow) -> tuple[str, ...]:
     probed = {name: row.source_of(name) == "probe" for name in FIELDS}
     size = None if row.eye_size is None else f"{row.eye_size[0]}x{row.eye_size[1]}"
+    aspect = None if row.display_aspect is None else aspect_label(row.display_aspect).removeprefix("display aspect ")
     fps = None if row.frame_rate is None else f"{float(row.frame_rate):.5g}"
     frames = None if row.frame_count is None else str(row.frame_count)
     duration = None if row.duration_s is None else f"{row.duration_s:.2f} s"
@@ -60,6 +61,7 @@ def _cells(row: EntryRow) -> tuple[str, ...]:
         row.id,
         "?" if row.layout is None else layout_text(row.layout, row.swap_eyes),
         _mark(size, probed["eye_size"]),
+        _mark(aspect, probed["display_aspect"]),
         _mark(fps, probed["frame_rate"]),
         _mark(frames, probed["frame_count"]),
         _mark(duration, probed["frame_rate"] or probed["frame_count"]),
@@ -221,9 +223,8 @@ def _add(args: argparse.Namespace) -> int:
 
             added = add_movie(movie, args.catalog, options, on_frame=on_frame)
         m = added.manifest
-        aspect = float(m.display_aspect)
         print(f"added {m.id}: {layout_text(m.layout, m.swap_eyes)}, {m.frame_count} frames per eye at {float(m.frame_rate):g} fps, "
-              f"{m.eye_size[0]}x{m.eye_size[1]} per eye shown at {aspect:.4g}, {m.codec}, {m.color_matrix} {m.color_range} range "
+              f"{m.eye_size[0]}x{m.eye_size[1]} per eye, {aspect_label(m.display_aspect)}, {m.codec}, {m.color_matrix} {m.color_range} range "
               f"-> {added.manifest_path}")  # fmt: skip
         for note in added.notes or ("layout as given on the command line",):
             print(f"  {note}")

@@ -24,7 +24,7 @@ from presenter.media.frames import StimulusDescription
 from presenter.media.probe import ProbedStimulus, probe
 from presenter.media.spec import LAYOUT_KINDS, StimulusSpec, spec_from_path
 from protocol.stimulus import COLOR_MATRICES
-from protocol.stimulus_schema import parse_aspect_text
+from protocol.stimulus_schema import aspect_label, parse_aspect_text
 
 __all__ = ["add_stimulus_arguments", "describe", "register", "run", "spec_from_args"]
 
@@ -141,7 +141,7 @@ def _table(facts: dict[str, Any]) -> str:
         ("files", ", ".join(facts["files"])),
         ("layout", facts["layout"] + (" (eyes swapped in the file)" if facts["swap_eyes"] else "")),
         ("frames", f"{facts['frames']} per eye, {facts['fps']:g} fps, {facts['duration_s']:g} s"),
-        ("eye size", f"{size[0]}x{size[1]}, shown at aspect {facts['display_aspect']:.4g}"),
+        ("eye size", f"{size[0]}x{size[1]}, {aspect_label(facts['display_aspect'])}"),
         ("codec", f"{facts['codec']}, {facts['pixel_format']}"),
         ("on the GPU", facts["gpu_planes"] + colour),
         ("GPU bytes", f"{format_bytes(facts['gpu_bytes'])} ({facts['gpu_bytes']} bytes; "

@@ -36,7 +36,7 @@ def test_movies_are_added_with_what_was_detected_and_verify(tmp_path: Path, caps
     status, out, err = _add(capsys, str(half), str(titled), "--catalog", str(catalog))
     assert status == 0, err
     assert "added reach: side-by-side" in out and "Matroska StereoMode is 'left_right'" in out
-    assert "shown at 1.778" in out and "half width" in out
+    assert "display aspect 16:9 (1.778)" in out and "half width" in out
     assert "left = video stream 1, right = video stream 0" in out
     entries = read_catalog(catalog)
     assert entries.ids == ("reach", "grasp")

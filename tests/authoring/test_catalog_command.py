@@ -61,19 +61,41 @@ def test_list_shows_every_entry_and_the_broken_ones_with_their_error(
     status, out, err = run(capsys, "list", str(mixed))
     assert status == 1
     lines = out.splitlines()
-    assert lines[0].split() == ["id", "layout", "eye", "size", "fps", "frames", "duration", "codec", "provenance"]
+    headings = ["id", "layout", "eye", "size", "display", "aspect", "fps", "frames", "duration", "codec", "provenance"]
+    assert lines[0].split() == headings
     rows = {line.split()[0]: line for line in lines[1:6]}
     assert list(rows) == ["tp", "pal", "img", "broken", "gone"]
     tp = rows["tp"].split()
-    assert tp[:7] == ["tp", "separate", "64x48", "25", "3", "0.12", "s"] and tp[7] == "mjpeg"
+    assert tp[:9] == ["tp", "separate", "64x48", "4:3", "(1.333)", "25", "3", "0.12", "s"] and tp[9] == "mjpeg"
     assert (
         "authoring.export" in rows["tp"]
         and "scene: scenes/grasp.scene.toml" in rows["tp"]
         and "created 20" in rows["tp"]
     )
-    assert rows["pal"].split()[:9] == ["pal", "row-interleaved", "(left", "even)", "64x48*", "25*", "3*", "0.12", "s*"]
+    assert rows["pal"].split()[:11] == [
+        "pal",
+        "row-interleaved",
+        "(left",
+        "even)",
+        "64x48*",
+        "4:3",
+        "(1.333)*",
+        "25*",
+        "3*",
+        "0.12",
+        "s*",
+    ]  # fmt: skip  (square eye pixels: the 64x96 frame is stored at sample aspect 2, shown at 4:3)
     assert "ffv1*" in rows["pal"] and "foreign movie (no manifest)" in rows["pal"]
-    assert rows["img"].split()[:6] == ["img", "image-folders", "64x48*", "?", "3*", "?"]  # a folder has no frame rate
+    assert rows["img"].split()[:8] == [
+        "img",
+        "image-folders",
+        "64x48*",
+        "4:3",
+        "(1.333)*",
+        "?",
+        "3*",
+        "?",
+    ]  # a folder has no frame rate
     assert "ERROR: stimulus manifest" in rows["broken"] and "broken.stim.toml' frame_count = 0" in rows["broken"]
     assert "ERROR:" in rows["gone"] and "file = 'gone.mkv': expected an existing media file" in rows["gone"]
     assert "* probed from the media file (catalog.toml does not say)" in lines
@@ -101,7 +123,9 @@ def test_list_json_is_one_object_saying_where_each_field_came_from(
     assert tp["duration_s"] == pytest.approx(0.12) and tp["codec"] == "mjpeg" and tp["error"] is None
     assert tp["provenance"]["scene"] == "scenes/grasp.scene.toml" and set(tp["field_sources"].values()) == {"manifest"}
     assert by_id["pal"]["layout"] == {"kind": "row-interleaved", "swap_eyes": False, "left_rows": "even"}
-    assert by_id["pal"]["field_sources"] == dict.fromkeys(("eye_size", "frame_rate", "frame_count", "codec"), "probe")
+    assert by_id["pal"]["field_sources"] == dict.fromkeys(
+        ("eye_size", "display_aspect", "frame_rate", "frame_count", "codec"), "probe"
+    )
     assert by_id["img"]["fps"] is None and by_id["img"]["field_sources"]["frame_rate"] == "unknown"
     assert by_id["gone"]["error"].startswith("stimulus manifest") and by_id["gone"]["eye_size"] is None
 
@@ -118,6 +142,7 @@ def test_foreign_fields_the_catalog_gives_are_shown_as_given(
     assert (row["eye_size"], row["fps"], row["frame_count"]) == ([64, 48], 50.0, 2)  # half the stored width
     assert row["field_sources"] == {
         "eye_size": "probe",
+        "display_aspect": "probe",
         "frame_rate": "probe",
         "frame_count": "catalog",
         "codec": "probe",
@@ -240,5 +265,5 @@ def test_list_of_one_good_stimulus_succeeds(tmp_path: Path, capsys: pytest.Captu
     status, out, err = run(capsys, "list", str(cat))
     assert (status, err) == (0, "")
     lines = out.splitlines()
-    assert lines[1].split()[:7] == ["only", "separate", "64x48", "29.97", "3", "0.10", "s"]
+    assert lines[1].split()[:9] == ["only", "separate", "64x48", "4:3", "(1.333)", "29.97", "3", "0.10", "s"]
     assert lines[-1] == "1 stimulus" and not any(line.startswith(("*", "?")) for line in lines)

@@ -21,7 +21,7 @@ def test_table(written: Written) -> None:
     lines = dict(line.split(None, 1) for line in done.stdout.splitlines() if not line.startswith(("eye", "on", "GPU")))
     assert lines["layout"] == "row-interleaved"
     assert lines["frames"] == "5 per eye, 25 fps, 0.2 s"
-    assert "eye size    160x120, shown at aspect 1.333" in done.stdout
+    assert "eye size    160x120, display aspect 4:3 (1.333)" in done.stdout
     assert "codec       mjpeg, yuvj420p" in done.stdout
     # 4:2:0 rows of both eyes interleaved: each eye keeps the shared chroma at its own height (4:2:2)
     assert "on the GPU  Y/U/V R8 planes, 4:2:2, bt601 full range" in done.stdout
