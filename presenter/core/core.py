@@ -263,7 +263,7 @@ class PresenterCore:
             if not self._config.allow_takeover:
                 raise CoreError(
                     f"arm trial {trial_id!r} ({stimulus_id!r}): trial {armed.trial_id!r} is armed by "
-                    f"{armed.owner.describe()}; only that controller may replace it (another may blank it, "
+                    f"{armed.owner.describe(by)}; only that connection may replace it (another may blank it, "
                     f"naming trial_id {armed.trial_id!r}), unless the rig allows takeover",
                     code=BUSY,
                 )

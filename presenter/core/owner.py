@@ -16,7 +16,8 @@ give the same `hello` name stay apart) and shown by the name it gave in `hello`.
   trial armed that way belongs to no one.
 
 A controller that reconnects (a new socket after a timeout) is a new connection: it names its trial
-to go on with it. This is about which trial a command means, not about security (CURVE is that).
+to go on with it, and a refusal says so, naming both connections (its routing id and the owner's), since
+the two give the same name. This is about which trial a command means, not about security (CURVE is that).
 """
 
 from __future__ import annotations
@@ -36,11 +37,17 @@ class Controller:
     key: bytes
     name: str = ""
 
-    def describe(self) -> str:
-        """'controller 'task-a'', or an unnamed one by its connection, for messages."""
-        if self.name:
-            return f"controller {self.name!r}"
-        return f"a controller that gave no hello name (connection {self.key.hex()})"
+    def describe(self, asker: Controller | None = None) -> str:
+        """The controller by its name and its connection, for messages to `asker` (another connection):
+        "controller 'task-a' (connection 00800029)", or, where the asker gave the same `hello` name (a
+        controller that reconnected), "controller 'task' on another connection (routing id 00800029;
+        yours is 0080002a)"; an unnamed one by its connection alone."""
+        if not self.name:
+            return f"a controller that gave no hello name (connection {self.key.hex()})"
+        if asker is not None and asker.name == self.name and not asker.same(self):
+            return (f"controller {self.name!r} on another connection (routing id {self.key.hex()}; yours is "
+                    f"{asker.key.hex()})")  # fmt: skip
+        return f"controller {self.name!r} (connection {self.key.hex()})"
 
     def same(self, other: Controller | None) -> bool:
         """The same connection (a name can be given twice; a connection is one controller)."""
@@ -53,8 +60,11 @@ def check_owner(what: str, trial_id: TrialId, owner: Controller | None, *, by: C
     not name it; a trial of no one, or a command of the presenter's own (`by` None), passes."""
     if owner is None or by is None or owner.same(by) or named == trial_id:
         return
+    verb = what.split()[0]
+    reconnected = (f"; a controller that reconnects gets a new connection: {verb} it by naming it (trial_id "
+                   f"{trial_id!r}), or wait for its end") if owner.name and owner.name == by.name else ""  # fmt: skip
     raise CoreError(
-        f"{what}: trial {trial_id!r} belongs to {owner.describe()}, which armed it; another controller "
-        f"may {what.split()[0]} it only by naming it (trial_id {trial_id!r})",
+        f"{what}: trial {trial_id!r} belongs to {owner.describe(by)}, which armed it; another connection "
+        f"may {verb} it only by naming it (trial_id {trial_id!r}){reconnected}",
         code=NOT_OWNER,
     )

@@ -33,7 +33,9 @@ def test_arming_over_another_controllers_trial_is_busy_and_names_its_owner() -> 
     core, _ = make()
     core.arm("tp", trial_id="A1", by=A)
     message = refused("busy", core.arm, "tp", trial_id="B1", by=B)
-    assert "trial 'A1' is armed by controller 'task-a'; only that controller may replace it" in message
+    assert (
+        "trial 'A1' is armed by controller 'task-a' (connection 0061); only that connection may replace it" in message
+    )
     assert "naming trial_id 'A1'" in message and "unless the rig allows takeover" in message
     status = core.status()
     assert status.armed is not None and status.armed.trial_id == "A1" and status.owner == A  # A1 still armed
@@ -52,11 +54,25 @@ def test_play_from_another_controller_needs_the_trial_id() -> None:
     core, clock = make()
     core.arm("tp", trial_id="B1", by=B)
     message = refused("not_owner", core.play, t_received=clock.now(), next_vsync=clock.next_vsync(), by=A)
-    assert message == ("play: trial 'B1' belongs to controller 'console', which armed it; another controller "
-                       "may play it only by naming it (trial_id 'B1')")  # fmt: skip
+    assert message == ("play: trial 'B1' belongs to controller 'console' (connection 0062), which armed it; another "
+                       "connection may play it only by naming it (trial_id 'B1')")  # fmt: skip
     assert core.state == "armed"  # refused: nothing changed
     started = core.play("B1", t_received=clock.now(), next_vsync=clock.next_vsync(), by=A)
     assert started.trial_id == "B1" and core.status().owner == B  # still B's trial, played by A
+
+
+def test_a_reconnected_controller_of_the_same_name_is_told_the_trial_is_its_old_connections() -> None:
+    core, clock = make()
+    core.arm("tp", trial_id="A1", by=A)
+    again = Controller(key=b"\x00c", name="task-a")  # the same hello name on a new socket
+    message = refused("not_owner", core.play, t_received=clock.now(), next_vsync=clock.next_vsync(), by=again)
+    assert message == ("play: trial 'A1' belongs to controller 'task-a' on another connection (routing id 0061; "
+                       "yours is 0063), which armed it; another connection may play it only by naming it "
+                       "(trial_id 'A1'); a controller that reconnects gets a new connection: play it by naming it "
+                       "(trial_id 'A1'), or wait for its end")  # fmt: skip
+    busy = refused("busy", core.arm, "tp", trial_id="A2", by=again)
+    assert "armed by controller 'task-a' on another connection (routing id 0061; yours is 0063)" in busy
+    assert core.play("A1", t_received=clock.now(), next_vsync=clock.next_vsync(), by=again).trial_id == "A1"
 
 
 def test_the_arming_controller_plays_without_naming_and_a_nameless_one_is_told_by_its_connection() -> None:
