@@ -2,7 +2,7 @@
 
 The facilities: an EGL context and an X display (the conftests), a dev dependency (`require_module`:
 dask.distributed, pylsl), a C compiler with libzmq's headers (`c_toolchain`), real-time scheduling
-(`require_realtime`: root or CAP_SYS_NICE). A test that lacks one skips with the reason (a developer's
+(`require_realtime`: root or CAP_SYS_NICE), mounting a small tmpfs (`tmpfs`: root or CAP_SYS_ADMIN). A test that lacks one skips with the reason (a developer's
 machine without Xvfb still runs the rest), except under `CI=true`, where it fails with the same
 reason: scripts/setup.sh installs every one of them and CI runs as root, so a CI run in which such a
 test never ran must not report green. Every skip for a missing facility goes through `skip_or_fail`.
@@ -10,16 +10,19 @@ test never ran must not report green. Every skip for a missing facility goes thr
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 import shutil
+import subprocess
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-__all__ = ["NO_DISPLAY", "c_toolchain", "on_ci", "require_module", "require_realtime", "skip_or_fail"]
+__all__ = ["NO_DISPLAY", "c_toolchain", "on_ci", "require_module", "require_realtime", "skip_or_fail", "tmpfs"]
 
 NO_DISPLAY = "no X display (DISPLAY is not set): window tests run under Xvfb (scripts/test.sh)"
 
@@ -74,3 +77,20 @@ def require_realtime() -> None:
     thread.join()
     if refused:
         skip_or_fail(f"real-time scheduling is refused here ({refused[0]}): it needs root or CAP_SYS_NICE")
+
+
+@contextlib.contextmanager
+def tmpfs(folder: Path, options: str, why: str) -> Iterator[Path]:
+    """A tmpfs mounted on `folder` (made) with `options` ("size=2M", "size=2M,ro"), unmounted on exit;
+    a machine that cannot mount one skips (fails under CI) naming `why` the test needs it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if shutil.which("mount") is None:
+        skip_or_fail(f"no mount command: {why}")
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
+                             capture_output=True, text=True, check=False)  # fmt: skip
+    if mounted.returncode != 0:
+        skip_or_fail(f"cannot mount a tmpfs (needs root or CAP_SYS_ADMIN; CI runs as root): {mounted.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=True)

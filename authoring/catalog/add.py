@@ -7,6 +7,11 @@ frame is decoded once for the manifest's checksums, so a file that is truncated 
 here and not in front of a monkey. The media stay where they are (referenced relative to the catalog
 when inside it, absolute otherwise), or are copied or symlinked into the catalog; the manifest and the
 copy are staged and renamed into place, and the catalog entry is added atomically.
+
+A run killed between the two (its manifest renamed into place, `catalog.toml` not yet saved) leaves an
+entry the catalog does not list. The next `catalog add` of that id replaces it (its manifest, and the
+media it names inside the catalog), without `--overwrite`, and says so (`Added.replaced`): it redoes
+the checks rather than adopt a manifest whose run never finished.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from authoring.errors import CatalogError
 from authoring.export import ExportError, stimulus_digests
 from authoring.export.staging import Staging
 from authoring.media import MovieInfo, open_movie
-from protocol.catalog import ManifestEntry, add_to_catalog, catalog_path, read_catalog
+from protocol.catalog import Catalog, ManifestEntry, add_to_catalog, catalog_path, read_catalog
+from protocol.errors import StimulusFormatError
 from protocol.stimulus import (
     CHECKSUM_ALGORITHM,
     MANIFEST_SUFFIX,
@@ -36,6 +42,7 @@ from protocol.stimulus import (
     Media,
     RowParity,
     manifest_to_toml,
+    read_manifest,
     stream_frame_count,
     validate_manifest,
 )
@@ -69,6 +76,7 @@ class Added:
     manifest: Manifest
     manifest_path: Path
     notes: tuple[str, ...]  # what was detected and why
+    replaced: str | None = None  # an unlisted entry a killed run left, which this one replaced
 
 
 def _media_paths(info: MovieInfo) -> dict[str, Path]:
@@ -100,14 +108,12 @@ def add_movie(
     stimulus_id = options.stimulus_id or info.stimulus_id
     folder = catalog
     manifest_path = folder / f"{stimulus_id}{MANIFEST_SUFFIX}"
-    if (
-        catalog_path(folder).exists()
-        and not options.overwrite
-        and stimulus_id in read_catalog(folder, check_files=False).ids
-    ):
+    present = read_catalog(folder, check_files=False) if catalog_path(folder).exists() else None
+    if present is not None and not options.overwrite and stimulus_id in present.ids:
         raise CatalogError(f"catalog '{folder}' lists {stimulus_id!r} already: pass --overwrite to replace it, or --id")
+    replaceable, replaced = _unlisted(folder, manifest_path, present)
     sources = _media_paths(info)
-    with Staging(overwrite=options.overwrite) as staging:
+    with Staging(overwrite=options.overwrite, replaceable=replaceable) as staging:
         staged: dict[str, Path] = {}
         named: dict[str, str] = {}
         for key, path in sources.items():
@@ -161,4 +167,28 @@ def add_movie(
         staging.file(manifest_path).write_text(manifest_to_toml(manifest), encoding="utf-8")
         staging.commit()
     add_to_catalog(folder, ManifestEntry(id=stimulus_id, manifest=manifest_path.name))
-    return Added(manifest=manifest, manifest_path=manifest_path, notes=info.notes)
+    return Added(manifest=manifest, manifest_path=manifest_path, notes=info.notes, replaced=replaced)
+
+
+def _unlisted(folder: Path, manifest_path: Path, listed: Catalog | None) -> tuple[frozenset[Path], str | None]:
+    """The files of an entry at `manifest_path` that `catalog.toml` does not list (a killed run's), which
+    this run may replace, and the line saying so; nothing when there is no such entry."""
+    if not manifest_path.is_file():
+        return frozenset(), None
+    entries = listed.entries if listed is not None else ()
+    if any(isinstance(entry, ManifestEntry) and entry.manifest == manifest_path.name for entry in entries):
+        return frozenset(), None
+    # Its media inside the catalog go with it, unless a listed entry names them too.
+    in_use = {name for entry in entries if isinstance(entry, ManifestEntry) for name in _media(folder / entry.manifest)}
+    files = {manifest_path} | {folder / name for name in _media(manifest_path) - in_use if Path(name).name == name}
+    names = ", ".join(sorted(path.name for path in files))
+    return frozenset(files), (f"replaced an entry that catalog '{folder}' does not list ({names}: a catalog add "
+                              "killed before it listed it) with this run's")  # fmt: skip
+
+
+def _media(manifest_path: Path) -> set[str]:
+    """The media names a manifest gives (none when it cannot be read)."""
+    try:
+        return {name for _, name in read_manifest(manifest_path, check_media=False).media.items()}
+    except StimulusFormatError:
+        return set()

@@ -30,6 +30,7 @@ from authoring.catalog.add import ADD_DOC, AddOptions, add_movie
 from authoring.catalog.listing import provenance_summary
 from authoring.commands.model import command_parser, dispatcher
 from authoring.errors import CatalogError
+from authoring.export.staging import sweep
 from authoring.progress import Progress
 from protocol.catalog import read_catalog
 from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES
@@ -207,6 +208,8 @@ def _add(args: argparse.Namespace) -> int:
         raise CatalogError(f"--id {args.id!r} with {len(args.movies)} movies: give each its own run, or leave --id out")
     if args.right is not None and len(args.movies) > 1:
         raise CatalogError("--right goes with one (left-eye) movie")
+    if (removed := sweep(args.catalog)) is not None:
+        print(removed, file=sys.stderr)
     for movie in args.movies:
         options = AddOptions(
             stimulus_id=args.id, layout=args.layout, right=args.right, left_rows=args.left_rows,
@@ -223,6 +226,8 @@ def _add(args: argparse.Namespace) -> int:
 
             added = add_movie(movie, args.catalog, options, on_frame=on_frame)
         m = added.manifest
+        if added.replaced is not None:
+            print(added.replaced)
         print(f"added {m.id}: {layout_text(m.layout, m.swap_eyes)}, {m.frame_count} frames per eye at {float(m.frame_rate):g} fps, "
               f"{m.eye_size[0]}x{m.eye_size[1]} per eye, {aspect_label(m.display_aspect)}, {m.codec}, {m.color_matrix} {m.color_range} range "
               f"-> {added.manifest_path}")  # fmt: skip

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ import cv2
 import numpy as np
 
 from authoring.errors import RenderError
+from authoring.export.staging import sweep
 from authoring.progress import Progress
 from authoring.render.example import write_example_scene
 from authoring.render.job import prepare
@@ -98,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
         raise RenderError("expected --catalog DIR and --id ID (or --preview OUT.png for a quick look)")
     job = prepare(load_scene(args.scene))
     frames = frame_range(job, args.frames)
+    if (removed := sweep(args.catalog)) is not None:
+        print(removed, file=sys.stderr)
     with Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress:
         result = render_stimulus(
             job, catalog=args.catalog, stimulus_id=args.id, frames=frames, overwrite=args.overwrite,

@@ -86,7 +86,21 @@ def eye_pairs(left: Iterable[Frame], right: Iterable[Frame], stimulus_id: str) -
 def write_video(
     job: Job, staged: Mapping[str, Path], pairs: Iterator[tuple[Frame, Frame]]
 ) -> tuple[int, tuple[int, int]]:
-    """Encode the pairs into the staged Matroska file(s): media key ("file", "left", "right") -> path."""
+    """Encode the pairs into the staged Matroska file(s): media key ("file", "left", "right") -> path.
+
+    FFmpeg's refusals of the file system (read-only, full) come without the file's name: they are raised
+    again as OSError naming the staged file (the first, where there are two in one folder)."""
+    try:
+        return _write_video(job, staged, pairs)
+    except av.error.OSError as exc:
+        if exc.filename is not None:
+            raise
+        raise OSError(exc.errno, exc.strerror, str(next(iter(staged.values())))) from exc
+
+
+def _write_video(
+    job: Job, staged: Mapping[str, Path], pairs: Iterator[tuple[Frame, Frame]]
+) -> tuple[int, tuple[int, int]]:
     count, eye_size = 0, (0, 0)
     with contextlib.ExitStack() as stack:
         containers = {

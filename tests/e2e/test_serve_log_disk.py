@@ -23,7 +23,7 @@ from protocol.client import PresenterClient
 from protocol.errors import RequestTimeoutError
 from protocol.messages import LogEvent, StimulusLoaded, TrialEnd
 from tests.e2e.served import ServedPresenter
-from tests.facilities import skip_or_fail
+from tests.facilities import tmpfs
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 
 pytestmark = pytest.mark.slow
@@ -35,18 +35,8 @@ MAX_TRIALS_UNTIL_FULL = 60  # a page of events.tsv holds about 16 rows
 @pytest.fixture
 def small_disk(tmp_path: Path) -> Iterator[Path]:
     """A 2 MiB tmpfs, unmounted after the test."""
-    folder = tmp_path / "disk"
-    folder.mkdir()
-    if shutil.which("mount") is None:
-        skip_or_fail("no mount command: the full-disk tests mount a 2 MiB tmpfs")
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2M", "tmpfs", str(folder)],
-                             capture_output=True, text=True, check=False)  # fmt: skip
-    if mounted.returncode != 0:
-        skip_or_fail(f"cannot mount a tmpfs (needs root or CAP_SYS_ADMIN; CI runs as root): {mounted.stderr.strip()}")
-    try:
+    with tmpfs(tmp_path / "disk", "size=2M", "the full-disk tests mount a 2 MiB tmpfs") as folder:
         yield folder
-    finally:
-        subprocess.run(["umount", str(folder)], check=True)
 
 
 def fill(disk: Path, *, leave_pages: int = 0) -> Path:
