@@ -52,6 +52,7 @@ class ErrorCode(enum.StrEnum):
     NOT_ARMED = "not_armed"  # play without an armed trial, or with another trial id
     BUSY = "busy"  # in use: arm while a trial plays, unload of the armed or playing stimulus
     NOT_OWNER = "not_owner"  # play/stop/blank of another controller's trial without naming it
+    NOT_ALLOWED = "not_allowed"  # the connection's CURVE key was removed from allowed_keys since it connected
     BAD_RATE = "bad_rate"  # the stimulus frame rate does not divide the refresh rate (arm)
     LOAD_FAILED = "load_failed"  # decoding or checksum verification failed
     BAD_STATE = "bad_state"  # the command is not allowed in the current state

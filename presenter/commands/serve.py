@@ -9,7 +9,8 @@ is counted, logged and published as `log` events). When ready it prints one line
     presenter serve: ready; commands tcp://127.0.0.1:5555; events tcp://127.0.0.1:5556; log DIR/ses-..._events.tsv
 
 so a script can wait for it instead of sleeping. The catalog is read again while serving on a
-`rescan` command, or whenever its files change with `--watch`. A launcher may close stdout after reading that line:
+`rescan` command or SIGHUP (which also read the rig's `allowed_keys` again, where CURVE is on), or
+whenever its files change with `--watch`. A launcher may close stdout after reading that line:
 the exit status stays that of the shutdown (what is left to say is logged instead).
 With `--mirror` or the rig's `[mirror] enabled = true` (window and fullscreen rigs), the operator gets one
 more window that shows every buffer the subjects see, side by side, and a status line (stimulus, frame,
@@ -167,7 +168,11 @@ def run(args: argparse.Namespace) -> int:
         log.info("signal %s: shutting down", signal.Signals(signum).name)
         service.request_shutdown()
 
+    def reload(signum: int, frame: FrameType | None) -> None:
+        service.request_reload()
+
     previous = {signum: signal.signal(signum, stop) for signum in (signal.SIGINT, signal.SIGTERM)}
+    previous[signal.SIGHUP] = signal.signal(signal.SIGHUP, reload)
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     log_path = service.event_log.events_path if service.event_log is not None else "none"
     say(

@@ -20,8 +20,16 @@ no reply and no event. The keys are ZeroMQ's own certificate files, made with `p
 a warning: any host can then drive the presenter). A missing key file or folder is an error naming
 the rig key and the file, before anything is bound.
 
-`allowed_keys` is read once, when the presenter starts: a key added to or removed from the folder
-counts only after a restart. Every refused handshake is logged at WARNING by `RefusalLog`, at most
+`allowed_keys` is read when the presenter starts and again on every `rescan` command and SIGHUP
+(`KeyCheck.reload`, from the service loop): a key added to the folder lets its controller in from
+then on, and a removed key loses access at once. A new connection with it fails its handshake; a
+controller that connected with it before is refused every further request (`not_allowed`, naming the
+key's fingerprint and why): CURVE authenticates only at the handshake, so the transport reads each
+request's ZAP user id (the controller's public key, `User-Id`) and asks `KeyCheck.allows`. Events it
+subscribed to before keep reaching it until it disconnects (a PUB socket cannot tell its subscribers
+apart), so taking a key away is for commands: restart the presenter to cut its events too. A folder
+that cannot be read (or holds no key) keeps the keys read before, and says why.
+Every refused handshake is logged at WARNING by `RefusalLog`, at most
 one line a second per key (`CURVE refused controller key fingerprint 3f2a9c01d4e5b6a7 (a key not in
 allowed_keys): 1 handshake` and then `... 480 handshakes in the last 1.0 s`), the fingerprint being
 the first 16 hex digits of the key's SHA-256, so a refused key can be found in the folder without
@@ -88,22 +96,59 @@ class RefusalLog:
 
 class KeyCheck:
     """ZeroMQ's authenticator asks `callback(domain, z85_key)` for every CURVE handshake (its
-    `configure_curve_callback`): a key of `allowed` passes, any other is refused and logged."""
+    `configure_curve_callback`): a key of `allowed` passes, any other is refused and logged.
+    `reload()` reads the folder again (see the module docstring); `allows` is for requests of
+    connections made before."""
 
-    def __init__(self, allowed: frozenset[bytes], refusals: RefusalLog | None = None) -> None:
-        self.allowed = allowed
+    def __init__(self, allowed: frozenset[bytes], refusals: RefusalLog | None = None, *,
+                 folder: Path | None = None) -> None:  # fmt: skip
+        self.allowed = allowed  # replaced whole by `reload` (the authenticator thread reads it)
         self.refusals = refusals if refusals is not None else RefusalLog()
+        self.folder = folder
 
     @classmethod
     def from_folder(cls, folder: Path) -> KeyCheck:
         """The public keys of the `NAME.key` files in `folder` (as `zmq.auth.load_certificates` reads them)."""
-        return cls(frozenset(zmq.auth.load_certificates(str(folder))))
+        return cls(_read_keys(folder), folder=folder)
 
     def callback(self, domain: str, z85_key: bytes) -> bool:
         if z85_key in self.allowed:
             return True
         self.refusals.refused_key(z85_key)
         return False
+
+    def allows(self, z85_key: bytes) -> bool:
+        """Whether a connection that authenticated with `z85_key` may still be served."""
+        return z85_key in self.allowed
+
+    def reload(self) -> str:
+        """Read the folder again; a line saying what changed. ServiceError (the old keys stay) when it
+        cannot be read or holds no key."""
+        if self.folder is None:
+            return "allowed_keys: no folder to read again"
+        fresh = _read_keys(self.folder)
+        added, removed = fresh - self.allowed, sorted(fingerprint(key) for key in self.allowed - fresh)
+        self.allowed = fresh
+        line = (
+            f"allowed_keys '{self.folder}' read again: {len(fresh)} key(s), {len(added)} added, {len(removed)} removed"
+        )
+        if removed:
+            line += (f" (fingerprint {', '.join(removed[:4])}{' ...' if len(removed) > 4 else ''}: refused from now "
+                     "on, also on connections made before)")  # fmt: skip
+        return line
+
+
+def _read_keys(folder: Path) -> frozenset[bytes]:
+    """The public keys in `folder`; ServiceError naming it when it cannot be read or holds none."""
+    try:
+        keys = frozenset(zmq.auth.load_certificates(str(folder)))
+    except (OSError, ValueError) as exc:
+        raise ServiceError(f"allowed_keys '{folder}': cannot be read ({exc}); expected a folder of the allowed "
+                           "controllers' NAME.key files; the keys read before stay") from exc  # fmt: skip
+    if not keys:
+        raise ServiceError(f"allowed_keys '{folder}': holds no NAME.key file; expected the allowed controllers' "
+                           "public keys; the keys read before stay (to let no one in, stop the presenter)")  # fmt: skip
+    return keys
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

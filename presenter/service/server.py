@@ -50,6 +50,7 @@ from presenter.media.frames import FrameSource
 from presenter.output.status_line import StatusDisplay, StatusFeed
 from presenter.service import wire
 from presenter.service.collector import Collector
+from presenter.service.errors import ServiceError
 from presenter.service.eventlog import EventLog
 from presenter.service.handlers import Commands
 from presenter.service.loader import LoadDone, Loader, UploadBudget
@@ -126,6 +127,7 @@ class Service(OutputPort):
         self.refreshes = 0
         self._trial_refresh = 0
         self._active = False  # something happened this refresh (lockstep idle detection)
+        self._reload_requested = False  # SIGHUP: keys and catalog to be read again
         self._closed = False
 
     @property
@@ -153,7 +155,23 @@ class Service(OutputPort):
         self.scheduler.forget_images(stimulus_id)
 
     def start_rescan(self) -> bool:
+        """Read the allowed controllers' keys again (CURVE), then start reading the catalog again."""
+        self._reload_keys()
         return self.rescanner.start()
+
+    def request_reload(self) -> None:
+        """What SIGHUP asks: keys and catalog read again, at the start of the next refresh. Safe to call
+        from a signal handler (it only sets a flag)."""
+        self._reload_requested = True
+
+    def _reload_keys(self) -> None:
+        try:
+            line = self.transport.reload_keys()
+        except ServiceError as exc:
+            self.notice("error", str(exc))
+            return
+        if line is not None:
+            self.notice("info", line)
 
     def request_shutdown(self) -> None:
         """Finish the current refresh, stop a playing trial, close the log and return from `run`.
@@ -194,6 +212,10 @@ class Service(OutputPort):
         """One refresh: the scheduler's steps 1-5, the swap, its step 6, then the reports."""
         config = self.config
         self._active = False
+        if self._reload_requested:
+            self._reload_requested = False
+            self._active = True
+            self.start_rescan()
         self._apply_rescan()
         self.transport.allow(config.max_bytes_per_refresh)
         plan = self.scheduler.prepare()
@@ -305,8 +327,9 @@ class Service(OutputPort):
         t_received = self.clock.now()
         self._active = True
         if incoming.refused is not None:  # answered to the sender alone, without its envelope
-            refusal = ValidationError(incoming.refused, code=msg.ErrorCode.BAD_ENVELOPE,
-                                      allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
+            allowed = ("a key in allowed_keys" if incoming.code == msg.ErrorCode.NOT_ALLOWED
+                       else "a request sent by a REQ or DEALER socket")  # fmt: skip
+            refusal = ValidationError(incoming.refused, code=incoming.code, allowed=allowed)
             self._send(incoming, error_reply(refusal))
             return Received(command=None, t_received=t_received, act=_answered)
         time_id = time_request_id(incoming.body)

@@ -36,7 +36,9 @@ What one request may cost is bounded here, before anything is copied or decoded:
   connections have gone, the memory ZeroMQ freed for them is given back to the system.
 
 With `curve` (`presenter.service.curve.CurveServer`) both sockets are CURVE servers and a ZeroMQ
-authenticator thread lets in only the allowed controllers' keys. One endpoint serves one presenter: an
+authenticator thread lets in only the allowed controllers' keys; `reload_keys()` reads them again, and
+a request from a connection whose key is no longer allowed is refused (`Incoming.refused`, code
+`not_allowed`), since CURVE checks a key only at the handshake. One endpoint serves one presenter: an
 `ipc://` path a running process listens on is refused before binding (ZeroMQ would take it over
 silently), a stopped presenter's socket file is replaced (`_refuse_shared`). Bind to `tcp://127.0.0.1:*` for a
 free port; `commands_endpoint`/`events_endpoint` are the bound
@@ -59,10 +61,11 @@ from typing import Protocol
 import zmq
 from zmq.auth.thread import ThreadAuthenticator
 
-from presenter.service.curve import CurveServer, KeyCheck
+from presenter.service.curve import CurveServer, KeyCheck, fingerprint
 from presenter.service.errors import ServiceError
 from presenter.service.memory import Trimmer
 from protocol.codec import MAX_MESSAGE_BYTES
+from protocol.errors import ErrorCode
 
 __all__ = [
     "MAX_ENVELOPE_FRAMES",
@@ -100,6 +103,7 @@ class Incoming:
     envelope: tuple[bytes, ...]
     body: bytes | memoryview
     refused: str | None = None
+    code: ErrorCode = ErrorCode.BAD_ENVELOPE  # of the refusal
 
 
 def check_envelope(frames: int, longest: int) -> str | None:
@@ -147,6 +151,11 @@ class Transport(Protocol):
         """Publish an event (dropped for subscribers that fell behind)."""
         ...
 
+    def reload_keys(self) -> str | None:
+        """Read the allowed controllers' keys again: a line saying what changed, None without CURVE;
+        ServiceError (the keys read before stay) when they cannot be read."""
+        ...
+
     def close(self) -> None: ...
 
 
@@ -159,9 +168,11 @@ class ZmqTransport:
         router: zmq.Socket[bytes],
         pub: zmq.Socket[bytes],
         authenticator: ThreadAuthenticator | None = None,
+        keys: KeyCheck | None = None,
     ):
         self._context = context
         self._authenticator = authenticator
+        self._keys = keys
         self._router = router
         self._pub = pub
         self._dropped_replies = 0
@@ -184,7 +195,7 @@ class ZmqTransport:
         context: zmq.Context[zmq.Socket[bytes]] = zmq.Context()
         router = context.socket(zmq.ROUTER)
         pub = context.socket(zmq.PUB)
-        authenticator = None
+        authenticator = keys = None
         for sock in (router, pub):
             sock.setsockopt(zmq.LINGER, CLOSE_LINGER_MS)
             sock.setsockopt(zmq.HEARTBEAT_IVL, HEARTBEAT_IVL_MS)
@@ -198,9 +209,8 @@ class ZmqTransport:
             if curve is not None:
                 authenticator = ThreadAuthenticator(context)
                 authenticator.start()
-                authenticator.configure_curve_callback(
-                    domain="*", credentials_provider=KeyCheck.from_folder(curve.allowed_keys)
-                )
+                keys = KeyCheck.from_folder(curve.allowed_keys)
+                authenticator.configure_curve_callback(domain="*", credentials_provider=keys)
                 for sock in (router, pub):
                     sock.curve_secretkey = curve.secret_key
                     sock.curve_publickey = curve.public_key
@@ -214,7 +224,7 @@ class ZmqTransport:
                 authenticator.stop()
             context.term()
             raise
-        transport = cls(context, router, pub, authenticator)
+        transport = cls(context, router, pub, authenticator, keys)
         log.info("bound commands %s, events %s%s", transport.commands_endpoint, transport.events_endpoint,
                  "" if curve is None else f" (CURVE, {curve.allowed_count} allowed controller key(s))")  # fmt: skip
         return transport
@@ -306,8 +316,13 @@ class ZmqTransport:
             sender = kept[0].bytes if kept else b""
             delimiter = (b"",) if len(kept) > 1 and len(kept[1]) == 0 else ()  # a REQ sender needs it back
             return Incoming(envelope=(sender, *delimiter), body=b"", refused=refused)
+        envelope = tuple(part.bytes for part in kept)
+        if self._keys is not None:
+            key = str(frame.get("User-Id")).encode("ascii")  # the ZAP user id: the key it authenticated with
+            if not self._keys.allows(key):
+                return Incoming(envelope=envelope, body=b"", refused=_not_allowed(key), code=ErrorCode.NOT_ALLOWED)
         body = frame.bytes if len(frame) <= MAX_MESSAGE_BYTES else frame.buffer  # the codec refuses it
-        return Incoming(envelope=tuple(part.bytes for part in kept), body=body)
+        return Incoming(envelope=envelope, body=body)
 
     def reply(self, envelope: tuple[bytes, ...], body: bytes) -> None:
         try:
@@ -322,6 +337,9 @@ class ZmqTransport:
         except zmq.Again:  # PUB drops by itself at the high-water mark; this is the same, counted
             self._dropped_events += 1
 
+    def reload_keys(self) -> str | None:
+        return None if self._keys is None else self._keys.reload()
+
     def close(self) -> None:
         """Close both sockets (giving queued replies and events CLOSE_LINGER_MS to leave)."""
         if self._context.closed:
@@ -334,6 +352,12 @@ class ZmqTransport:
         if self._authenticator is not None:
             self._authenticator.stop()
         self._context.term()
+
+
+def _not_allowed(z85_key: bytes) -> str:
+    return (f"this connection's CURVE key (fingerprint {fingerprint(z85_key)}) was removed from the presenter's "
+            "allowed_keys since it connected: no request of it is served; expected a key that is in allowed_keys "
+            "(ask the presenter's operator to add yours back)")  # fmt: skip
 
 
 def _bind(sock: zmq.Socket[bytes], endpoint: str, role: str) -> None:

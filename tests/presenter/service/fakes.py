@@ -123,6 +123,9 @@ class FakeTransport:
     def publish(self, topic: bytes, body: bytes) -> None:
         self.events.append(decode_event(topic, body))
 
+    def reload_keys(self) -> str | None:
+        return None  # plain sockets: no CURVE keys to read again
+
     def close(self) -> None:
         self.closed = True
 

@@ -17,11 +17,11 @@ import zmq.auth
 from zmq.utils.monitor import recv_monitor_message
 
 from presenter.rig import load_rig
-from presenter.service.curve import CurveServer, is_loopback, server_keys
+from presenter.service.curve import CurveServer, fingerprint, is_loopback, server_keys
 from presenter.service.errors import ServiceError
 from presenter.service.transport import ZmqTransport
 from protocol.client_keys import ClientKeys
-from protocol.errors import ClientError
+from protocol.errors import ClientError, ErrorCode
 from tests.presenter.service.catalog_files import write_rig
 
 WAIT_MS = 10_000  # a handshake bound, never reached when things work
@@ -177,3 +177,53 @@ def test_client_keys_name_the_file_that_is_wrong(keys: Keys) -> None:
         ClientKeys.from_files(keys.folder / "presenter.key", keys.allowed / "task.key")
     with pytest.raises(ClientError, match="ClientKeys server_public '/nonexistent.key': cannot be read"):
         ClientKeys.from_files("/nonexistent.key", keys.task)
+
+
+def test_a_removed_key_loses_access_at_once_on_new_and_existing_connections(secured: ZmqTransport, keys: Keys) -> None:
+    server = keys.folder / "presenter.key"
+    task = ClientKeys.from_files(server, keys.task)
+    task_fingerprint = fingerprint(zmq.auth.load_certificate(keys.allowed / "task.key")[0])
+    zmq.auth.create_certificates(keys.allowed, "console")  # a second allowed controller, which stays
+    assert "2 key(s), 1 added, 0 removed" in str(secured.reload_keys())
+    with zmq.Context() as context:
+        sockets = []
+        try:
+            before, outcome = handshake(context, zmq.DEALER, secured.commands_endpoint, task)
+            sockets.append(before)
+            assert outcome == "in"
+            (keys.allowed / "task.key").rename(keys.folder / "task.key.removed")
+            line = secured.reload_keys()
+            assert line == (f"allowed_keys '{keys.allowed}' read again: 1 key(s), 0 added, 1 removed (fingerprint "
+                            f"{task_fingerprint}: refused from now on, also on connections made before)")  # fmt: skip
+            before.send(b"status please")
+            assert secured.wait(WAIT_MS / 1000)
+            incoming = secured.receive()
+            assert incoming is not None and incoming.code == ErrorCode.NOT_ALLOWED and incoming.body == b""
+            assert incoming.refused is not None and f"(fingerprint {task_fingerprint}) was removed" in incoming.refused
+            after, outcome = handshake(context, zmq.DEALER, secured.commands_endpoint, task)
+            sockets.append(after)
+            assert outcome == "refused"  # a new connection with it fails its handshake
+            (keys.folder / "task.key.removed").rename(keys.allowed / "task.key")
+            assert "1 added, 0 removed" in str(secured.reload_keys())
+            before.send(b"again")
+            assert secured.wait(WAIT_MS / 1000)
+            served = secured.receive()
+            assert served is not None and served.refused is None and served.body == b"again"
+        finally:
+            for sock in sockets:
+                sock.close(linger=0)
+
+
+def test_a_folder_that_cannot_be_read_again_keeps_the_keys_read_before(secured: ZmqTransport, keys: Keys) -> None:
+    task = ClientKeys.from_files(keys.folder / "presenter.key", keys.task)
+    for path in keys.allowed.iterdir():
+        path.unlink()
+    with pytest.raises(ServiceError, match="holds no NAME.key file; .* the keys read before stay"):
+        secured.reload_keys()
+    keys.allowed.rmdir()
+    with pytest.raises(ServiceError, match="cannot be read .* the keys read before stay"):
+        secured.reload_keys()
+    with zmq.Context() as context:
+        sock, outcome = handshake(context, zmq.DEALER, secured.commands_endpoint, task)
+        sock.close(linger=0)
+    assert outcome == "in"

@@ -1,10 +1,12 @@
-"""Controllers told apart by their connection: hello names, whose trial it is, what the other may do."""
+"""Controllers told apart by their connection: hello names, whose trial it is, what the other may do, and
+the allowed keys read again on `rescan` and SIGHUP."""
 
 from __future__ import annotations
 
 from typing import Any
 
 from presenter.core import CoreConfig, PresenterCore, VirtualClock
+from presenter.service.errors import ServiceError
 from presenter.service.handlers import MAX_NAMES
 from presenter.service.server import LoopConfig, Service
 from protocol import messages as msg
@@ -80,3 +82,41 @@ def test_hello_names_are_kept_for_a_bounded_number_of_connections() -> None:
         service.refresh()
     names = service.commands.names
     assert len(names) == MAX_NAMES and next(iter(names.values())) == "c5"
+
+
+class KeyedTransport(FakeTransport):
+    """A transport whose allowed keys can be read again (the CURVE one's `reload_keys`), counting the reads."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.reloads = 0
+
+    def reload_keys(self) -> str | None:
+        self.reloads += 1
+        if self.reloads == 2:
+            raise ServiceError("allowed_keys 'keys': holds no NAME.key file; the keys read before stay")
+        return f"allowed_keys 'keys' read again: read {self.reloads}"
+
+
+def test_rescan_and_sighup_read_the_allowed_keys_again_and_say_so() -> None:
+    transport = KeyedTransport()
+    service = Service(core=PresenterCore(CoreConfig(refresh_hz=60.0)), clock=VirtualClock(60.0), output=FakeOutput(),
+                      transport=transport, catalog=served_catalog(("tp", 4, 30.0)), event_log=None, rig_name="test",
+                      config=LoopConfig(lockstep=True))  # fmt: skip
+    try:
+        service.refresh()
+        assert ask(service, transport, A, msg.Rescan(), 1)["ok"] and transport.reloads == 1
+        service.request_reload()  # what the SIGHUP handler calls: acted on at the next refresh
+        assert transport.reloads == 1
+        service.refresh()
+        assert transport.reloads == 2
+        service.request_reload()
+        service.refresh()
+        logged = [
+            (event.level, event.message) for event in transport.of(msg.LogEvent) if "allowed_keys" in event.message
+        ]
+        assert logged == [("info", "allowed_keys 'keys' read again: read 1"),
+                          ("error", "allowed_keys 'keys': holds no NAME.key file; the keys read before stay"),
+                          ("info", "allowed_keys 'keys' read again: read 3")]  # fmt: skip
+    finally:
+        service.close()
