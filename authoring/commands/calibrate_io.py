@@ -9,7 +9,8 @@ from typing import Any
 
 from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
-from authoring.geometry.files import read_camera, write_json
+from authoring.geometry.file_numbers import file_numbers_from_json, file_numbers_json
+from authoring.geometry.files import camera_from_json, read_json, write_json
 from authoring.geometry.foreign_calibrations import NamedCamera, format_of, read_foreign, write_foreign
 
 __all__ = ["register", "run_export", "run_import"]
@@ -47,6 +48,10 @@ Write CAMERA.json cameras (one, or a left-right pair; any number for Anipose) as
 calibration file. A pair goes out as cv2.stereoCalibrate's K1, D1, K2, D2, R, T, with the left
 camera's own pose kept in R_world_to_left and T_world_to_left where it is not the world frame; the
 written numbers carry every digit, so `calibrate-import` of the file gives the same cameras back.
+A camera that calibrate-import made, unchanged since, goes out with its file's own numbers, exactly
+as they were, into a file of the same format and --length-unit (an OpenCV pair's R and T where both
+cameras are the left and right of one stereo file); otherwise the numbers are computed from the
+camera's parameters (equal to about 1e-12 relative).
 
 {_FORMATS}
 Example:
@@ -121,6 +126,8 @@ def run_import(args: argparse.Namespace) -> int:
     for named, out in zip(cameras, args.out, strict=True):
         record = named.camera.to_json()
         record["imported_from"] = {"file": Path(args.file).name, "camera": named.name, "length_unit": args.length_unit}
+        if named.numbers is not None:  # the file's own numbers, which export gives back while the camera is unchanged
+            record["imported_from"].update(file_numbers_json(named.numbers))
         write_json(out, record, "camera file")
         print(f"{named.name}: {_summary(named.camera)} -> {out}")
     return 0
@@ -135,7 +142,11 @@ def run_export(args: argparse.Namespace) -> int:
         raise CalibrationError(
             f"--names {' '.join(names)}: expected {len(args.cameras)} different names, one per CAMERA.json"
         )
-    cameras = [NamedCamera(name=n, camera=read_camera(p)[0]) for n, p in zip(names, args.cameras, strict=True)]
+    cameras = []
+    for name, path in zip(names, args.cameras, strict=True):
+        obj = read_json(path, "camera file")
+        camera = camera_from_json(obj, f"camera file {str(path)!r}")
+        cameras.append(NamedCamera(name=name, camera=camera, numbers=file_numbers_from_json(obj)))
     write_foreign(args.out, cameras, length_unit_m=LENGTH_UNITS_M[args.length_unit])
     print(f"wrote {len(cameras)} camera(s) as {'Anipose' if kind == 'anipose' else 'OpenCV FileStorage'} to {args.out}")
     return 0

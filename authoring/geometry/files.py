@@ -5,7 +5,8 @@ Formats (metres and pixels; image origin top-left, v down):
 - POINTS.json: ``{"image_size": [W, H], "points": [{"xyz": [x, y, z], "uv": [u, v]}, ...]}``
 - CAMERA.json: the camera (`Camera.to_json`: image_size, fov_deg, principal_point, euler_deg, position,
   pixel_aspect (fy / fx; 1 where absent), distortion, K, R, t, opencv) plus, after calibration, its report (`Calibration.report_json`: rms_px,
-  residuals_px, uncertainty, covariance, ...). Reading uses the paper's parameters when present (and
+  residuals_px, uncertainty, covariance, ...), or after `calibrate-import` its file's own numbers
+  (``imported_from``: `authoring.geometry.file_numbers`). Reading uses the paper's parameters when present (and
   checks that K, R, t agree with them), otherwise K, R, t and image_size (fy / fx of K is the pixel
   aspect). ``distortion`` is OpenCV's vector (k1, k2, p1, p2[, k3[, k4, k5, k6]]: 4, 5 or 8 numbers) or
   an object of those names ({"k1": ..., "k2": ...}; absent ones are 0).

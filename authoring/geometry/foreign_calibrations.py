@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
+from authoring.geometry.file_numbers import FileNumbers, SourceFormat, numbers_of
 from authoring.geometry.files import OPENCV_DISTORTION_LENGTHS, write_text_atomic
 
 __all__ = [
@@ -57,10 +58,12 @@ _SINGLE_KEYS = ("camera_matrix", "distortion_coefficients")
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class NamedCamera:
-    """A camera and the name its file gives it (``left`` / ``right`` for an OpenCV pair)."""
+    """A camera and the name its file gives it (``left`` / ``right`` for an OpenCV pair), with the file's
+    own numbers for it where it was read from one (`authoring.geometry.file_numbers`)."""
 
     name: str
     camera: Camera
+    numbers: FileNumbers | None = None
 
 
 def format_of(path: str | os.PathLike[str], what: str) -> str:
@@ -162,7 +165,7 @@ def _read_opencv(path: Path, image_size: tuple[int, int] | None, unit_m: float, 
     try:
         if not storage.root().isMap():
             raise CalibrationError(f"{where}: expected named entries (K1: ..., D1: ...), not a bare value or list")
-        return _opencv_cameras(storage, image_size, unit_m, where)
+        return _opencv_cameras(storage, image_size, unit_m, where, path.name)
     except cv2.error as exc:
         raise CalibrationError(f"{where}: OpenCV cannot read an entry ({str(exc).strip().splitlines()[-1]})") from None
     finally:
@@ -170,7 +173,7 @@ def _read_opencv(path: Path, image_size: tuple[int, int] | None, unit_m: float, 
 
 
 def _opencv_cameras(
-    storage: cv2.FileStorage, image_size: tuple[int, int] | None, unit_m: float, where: str
+    storage: cv2.FileStorage, image_size: tuple[int, int] | None, unit_m: float, where: str, file: str
 ) -> list[NamedCamera]:
     if all(_node(storage, key) is not None for key in _STEREO_KEYS):
         size = _opencv_size(storage, image_size, where)
@@ -184,10 +187,16 @@ def _opencv_cameras(
         k2 = _matrix(_node(storage, "K2"), ((3, 3),), where, "K2", "a 3x3 camera matrix")
         d1, d2 = _distortion(_node(storage, "D1"), where, "D1"), _distortion(_node(storage, "D2"), where, "D2")
         t0m = t0 * unit_m
+        left = _camera(k1, r0, t0m, size, d1, where, "left")
+        right = _camera(k2, r @ r0, r @ t0m + t * unit_m, size, d2, where, "right")
+        raw = {key: _node(storage, key) for key in (*_STEREO_KEYS, "R_world_to_left", "T_world_to_left")}
         return [
-            NamedCamera(name="left", camera=_camera(k1, r0, t0m, size, d1, where, "left")),
-            NamedCamera(name="right", camera=_camera(k2, r @ r0, r @ t0m + t * unit_m, size, d2, where, "right")),
-        ]
+            NamedCamera(name="left", camera=left, numbers=numbers_of(
+                "opencv-stereo", file, "left", unit_m, left,
+                K1=raw["K1"], D1=raw["D1"], R_world_to_left=r_world, T_world_to_left=t_world)),
+            NamedCamera(name="right", camera=right, numbers=numbers_of(
+                "opencv-stereo", file, "right", unit_m, right, K2=raw["K2"], D2=raw["D2"], R=raw["R"], T=raw["T"])),
+        ]  # fmt: skip
     if all(_node(storage, key) is not None for key in _SINGLE_KEYS):
         size = _opencv_size(storage, image_size, where)
         k = _matrix(_node(storage, "camera_matrix"), ((3, 3),), where, "camera_matrix", "a 3x3 camera matrix")
@@ -195,11 +204,41 @@ def _opencv_cameras(
         r_node, t_node = _node(storage, "R"), _node(storage, "T")
         r = np.eye(3) if r_node is None else _rotation(r_node, where, "R")
         t = np.zeros(3) if t_node is None else _matrix(t_node, ((3,),), where, "T", "3 numbers")
-        return [NamedCamera(name="camera", camera=_camera(k, r, t * unit_m, size, d, where, "camera"))]
+        camera = _camera(k, r, t * unit_m, size, d, where, "camera")
+        numbers = numbers_of(
+            "opencv", file, "camera", unit_m, camera, camera_matrix=_node(storage, "camera_matrix"),
+            distortion_coefficients=_node(storage, "distortion_coefficients"), R=r_node, T=t_node,
+        )  # fmt: skip
+        return [NamedCamera(name="camera", camera=camera, numbers=numbers)]
     raise CalibrationError(
         f"{where}: expected OpenCV's stereo calibration ({', '.join(_STEREO_KEYS)}) or one camera "
         f"({', '.join(_SINGLE_KEYS)}[, R, T])"
     )
+
+
+def _kept(named: NamedCamera, kind: SourceFormat, key: str, unit_m: float | None = None) -> Array | None:
+    """The file's own value of `key` for a camera unchanged since it was imported from a file of this kind
+    (and, for a translation, this length unit), else None: the caller computes it from the camera."""
+    numbers = named.numbers
+    if numbers is None or numbers.kind != kind or key not in numbers.numbers:
+        return None
+    if (unit_m is not None and numbers.length_unit_m != unit_m) or not numbers.describes(named.camera):
+        return None
+    try:
+        value = numbers.array(key)
+    except (TypeError, ValueError):
+        return None
+    return value if value.dtype == np.float64 and np.all(np.isfinite(value)) else None
+
+
+def _exact_pair(left: NamedCamera, right: NamedCamera, unit_m: float) -> bool:
+    """True where the two are the left and right cameras of one stereo file, both unchanged, same unit."""
+    a, b = left.numbers, right.numbers
+    return (
+        a is not None and b is not None and a.file == b.file and (a.role, b.role) == ("left", "right")
+        and _kept(left, "opencv-stereo", "K1", unit_m) is not None
+        and _kept(right, "opencv-stereo", "T", unit_m) is not None
+    )  # fmt: skip
 
 
 def _write_opencv(path: Path, cameras: list[NamedCamera], unit_m: float) -> None:
@@ -207,23 +246,36 @@ def _write_opencv(path: Path, cameras: list[NamedCamera], unit_m: float) -> None
     first = cameras[0].camera
     storage.write("image_width", first.image_size[0])
     storage.write("image_height", first.image_size[1])
+
+    def either(named: NamedCamera, kind: SourceFormat, key: str, computed: Array, unit: float | None = None) -> None:
+        kept = _kept(named, kind, key, unit)
+        storage.write(key, computed if kept is None else kept)
+
     if len(cameras) == 1:
-        storage.write("camera_matrix", first.K)
-        storage.write("distortion_coefficients", first.to_opencv()["dist_coeffs"].reshape(-1, 1))
-        storage.write("R", first.R)
-        storage.write("T", (first.t / unit_m).reshape(3, 1))
+        one = cameras[0]
+        either(one, "opencv", "camera_matrix", first.K)
+        either(one, "opencv", "distortion_coefficients", first.to_opencv()["dist_coeffs"].reshape(-1, 1))
+        either(one, "opencv", "R", first.R)
+        either(one, "opencv", "T", (first.t / unit_m).reshape(3, 1), unit_m)
     else:
         left, right = first, cameras[1].camera
-        r = right.R @ left.R.T
-        storage.write("K1", left.K)
-        storage.write("D1", left.to_opencv()["dist_coeffs"].reshape(-1, 1))
-        storage.write("K2", right.K)
-        storage.write("D2", right.to_opencv()["dist_coeffs"].reshape(-1, 1))
-        storage.write("R", r)
-        storage.write("T", ((right.t - r @ left.t) / unit_m).reshape(3, 1))
-        if np.abs(left.R - np.eye(3)).max() > 0.0 or np.abs(left.t).max() > 0.0:
-            storage.write("R_world_to_left", left.R)
-            storage.write("T_world_to_left", (left.t / unit_m).reshape(3, 1))
+        either(cameras[0], "opencv-stereo", "K1", left.K)
+        either(cameras[0], "opencv-stereo", "D1", left.to_opencv()["dist_coeffs"].reshape(-1, 1))
+        either(cameras[1], "opencv-stereo", "K2", right.K)
+        either(cameras[1], "opencv-stereo", "D2", right.to_opencv()["dist_coeffs"].reshape(-1, 1))
+        if _exact_pair(cameras[0], cameras[1], unit_m):
+            for named, key in ((cameras[1], "R"), (cameras[1], "T"), (cameras[0], "R_world_to_left"),
+                               (cameras[0], "T_world_to_left")):  # fmt: skip
+                kept = _kept(named, "opencv-stereo", key, unit_m)
+                if kept is not None:
+                    storage.write(key, kept)
+        else:
+            r = right.R @ left.R.T
+            storage.write("R", r)
+            storage.write("T", ((right.t - r @ left.t) / unit_m).reshape(3, 1))
+            if np.abs(left.R - np.eye(3)).max() > 0.0 or np.abs(left.t).max() > 0.0:
+                storage.write("R_world_to_left", left.R)
+                storage.write("T_world_to_left", (left.t / unit_m).reshape(3, 1))
     write_text_atomic(path, storage.releaseAndGetString())
 
 
@@ -259,7 +311,12 @@ def _read_anipose(path: Path, unit_m: float, where: str) -> list[NamedCamera]:
         d = _distortion(table["distortions"], at, "distortions")
         r = _rotation(_matrix(table["rotation"], ((3,),), at, "rotation", "a Rodrigues vector of 3"), at, "rotation")
         t = _matrix(table["translation"], ((3,),), at, "translation", "3 numbers")
-        out.append(NamedCamera(name=name, camera=_camera(k, r, t * unit_m, size, d, where, name)))
+        camera = _camera(k, r, t * unit_m, size, d, where, name)
+        numbers = numbers_of(
+            "anipose", path.name, name, unit_m, camera, matrix=table["matrix"], distortions=table["distortions"],
+            rotation=table["rotation"], translation=table["translation"],
+        )  # fmt: skip
+        out.append(NamedCamera(name=name, camera=camera, numbers=numbers))
     return out
 
 
@@ -267,14 +324,17 @@ def _write_anipose(path: Path, cameras: list[NamedCamera], unit_m: float) -> Non
     data: dict[str, Any] = {}
     for i, named in enumerate(cameras):
         cv = named.camera.to_opencv()
-        data[f"cam_{i}"] = {
-            "name": named.name,
-            "size": list(named.camera.image_size),
-            "matrix": cv["camera_matrix"].tolist(),
-            "distortions": cv["dist_coeffs"].tolist(),
-            "rotation": cv["rvec"].tolist(),
-            "translation": (cv["tvec"] / unit_m).tolist(),
+        computed = {
+            "matrix": cv["camera_matrix"],
+            "distortions": cv["dist_coeffs"],
+            "rotation": cv["rvec"],
+            "translation": cv["tvec"] / unit_m,
         }
+        table: dict[str, Any] = {"name": named.name, "size": list(named.camera.image_size)}
+        for key, value in computed.items():
+            kept = _kept(named, "anipose", key, unit_m if key == "translation" else None)
+            table[key] = (value if kept is None else kept).tolist()
+        data[f"cam_{i}"] = table
     data["metadata"] = {"adjusted": False, "error": 0.0}
     write_text_atomic(path, tomli_w.dumps(data))
 
