@@ -34,7 +34,13 @@ PIXEL_FORMATS: dict[Codec, tuple[str, ...]] = {
     "ffv1": ("yuv420p", "yuv444p"),
 }
 _ENCODER: dict[Codec, str] = {"mjpeg": "mjpeg", "ffv1": "ffv1", "h264": "libx264"}
-_DEFAULT_OPTIONS: dict[Codec, dict[str, str]] = {"mjpeg": {}, "ffv1": {}, "h264": {"crf": "18", "preset": "medium"}}
+# FFV1 version 3 with a CRC per slice, whatever FFmpeg's default: the checksum decoder then names a frame
+# whose bytes were overwritten (version 1 has no CRCs; such bytes decode as other pixels).
+_DEFAULT_OPTIONS: dict[Codec, dict[str, str]] = {
+    "mjpeg": {},
+    "ffv1": {"level": "3", "slicecrc": "1"},
+    "h264": {"crf": "18", "preset": "medium"},
+}
 _AV_MATRIX = {"bt601": Colorspace.ITU601, "bt709": Colorspace.ITU709}
 _AV_RANGE = {"full": AvColorRange.JPEG, "limited": AvColorRange.MPEG}
 _INTERPOLATION = Interpolation.BILINEAR | Interpolation.ACCURATE_RND | Interpolation.BITEXACT
@@ -45,7 +51,8 @@ class Encoding:
     """How eye frames are encoded. None picks the codec's default.
 
     pix_fmt: yuvj420p (mjpeg, always full range), yuv420p (h264; ffv1's default) or yuv444p (ffv1).
-    color_range: full for mjpeg, limited otherwise. options: encoder options (h264: crf 18, preset medium).
+    color_range: full for mjpeg, limited otherwise. options: encoder options (h264: crf 18, preset medium;
+    ffv1: level 3, slicecrc 1, version 3 with slice CRCs).
     """
 
     codec: Codec = "mjpeg"

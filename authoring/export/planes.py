@@ -8,10 +8,12 @@ the digests its manifest lists. The presenter has its own reader, written agains
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import av
+import av.logging
 import cv2
 import numpy as np
 import numpy.typing as npt
@@ -98,7 +100,8 @@ def stream_digests(
     `algorithm` is the checksum's (`protocol.stimulus`: the default for new manifests, or a manifest's).
     `on_frame` is called after each frame (a progress bar's update). The decoder stops at the first error
     it detects (FFmpeg's `err_detect` crccheck+explode: a damaged M-JPEG or H.264 packet is an error,
-    not a frame drawn from garbage): a file FFmpeg cannot open or decode is an `ExportError` naming the
+    not a frame drawn from garbage, and so is an FFV1 slice whose CRC fails, which FFmpeg only logs; an
+    FFV1 version 1 file has no CRCs, so bytes overwritten in it decode unnoticed): a file FFmpeg cannot open or decode is an `ExportError` naming the
     file, the stream and the frame that failed; a file cut short decodes fewer frames without an error,
     which the caller sees in the count.
     """
@@ -110,20 +113,47 @@ def stream_digests(
             tick()
         return digests
     container, stream = open_video_stream(source)
-    with container:
-        stream.thread_type = "AUTO"
+    with container, _decoder_errors(stream.codec_context.name) as errors:
+        # FFV1 is decoded a frame at a time, so that the error lines while decoding one are that frame's.
+        stream.thread_type = "SLICE" if errors is not None else "AUTO"
         stream.codec_context.options = {"err_detect": STRICT_DECODING}
         digests = []
         try:
             for frame in container.decode(stream):
+                if errors:
+                    raise ExportError(_corrupt(source, len(digests), " ".join(m.strip() for _, _, m in errors)))
                 digests.append(frame_digest(frame_planes(frame), algorithm))
                 tick()
         except av.error.FFmpegError as exc:
-            raise ExportError(
-                f"'{source.path}' stream {source.role!r}: frame {len(digests)} does not decode, a corrupt packet "
-                f"(FFmpeg: {exc}); " + (f"frames 0..{len(digests) - 1} decode" if digests else "no frame decodes")
-            ) from exc
+            raise ExportError(_corrupt(source, len(digests), str(exc))) from exc
         return digests
+
+
+def _corrupt(source: StreamSource, frame: int, said: str) -> str:
+    return (
+        f"'{source.path}' stream {source.role!r}: frame {frame} does not decode, a corrupt packet "
+        f"(FFmpeg: {said}); " + (f"frames 0..{frame - 1} decode" if frame else "no frame decodes")
+    )
+
+
+@contextmanager
+def _decoder_errors(codec: str) -> Iterator[list[tuple[int, str, str]] | None]:
+    """FFmpeg's error lines while an FFV1 stream decodes (None for other codecs, whose errors raise).
+
+    FFV1 version 3 checks each slice's CRC under err_detect crccheck, but a mismatch is only logged
+    ("slice CRC mismatch"): the decoder hides the slice behind the previous frame's and returns the frame,
+    explode or not. So the log is captured (PyAV's level raised to ERROR for the decode, then put back).
+    """
+    if codec != "ffv1":
+        yield None
+        return
+    previous = av.logging.get_level()
+    av.logging.set_level(av.logging.ERROR)
+    try:
+        with av.logging.Capture(local=False) as logs:
+            yield logs
+    finally:
+        av.logging.set_level(previous)
 
 
 def stimulus_digests(
