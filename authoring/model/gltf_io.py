@@ -2,7 +2,8 @@
 
 Each graph node becomes a glTF node of the same name (trimesh's scene root `world` is not written);
 meshes keep their vertices in the node's frame, their colour as a PBR base colour factor, their vertex
-colours (COLOR_0) and texture (baseColorTexture). Reading takes any glTF 2.0 file trimesh reads: no
+colours (COLOR_0) and texture (baseColorTexture); the factor and COLOR_0 are written in linear light, as
+glTF says (the mesh's colours are sRGB-encoded), the texture as the sRGB image it is. Reading takes any glTF 2.0 file trimesh reads: no
 material, vertex colours, factors, textures, several meshes and primitives per node, node transforms
 (`authoring.model.gltf_visuals` says what each look becomes); a file of points or lines only is refused. Skinned
 meshes (JOINTS_0 / WEIGHTS_0 and a glTF skin) go through `authoring.model.gltf_skin`, since trimesh
@@ -23,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import trimesh
+from numpy.typing import NDArray
 from PIL import Image
 from trimesh.visual.material import PBRMaterial
 
@@ -30,8 +32,9 @@ from authoring.errors import ModelError
 from authoring.model.files import write_atomic
 from authoring.model.gltf_buffers import GltfBuffer
 from authoring.model.gltf_skin import add_skins, read_skinned_meshes
-from authoring.model.gltf_visuals import mesh_data
+from authoring.model.gltf_visuals import exact_factors, mesh_data
 from authoring.model.graph import MeshData, Node, NodeGraph
+from authoring.model.srgb import srgb_to_linear
 from protocol.schema_files import parse_json
 
 __all__ = [
@@ -59,12 +62,14 @@ def _scene(graph: NodeGraph) -> trimesh.Scene:
         if node.mesh is None:
             scene.graph.update(frame_from=parent, frame_to=node.name, matrix=node.parent_from_node)
             continue
-        rgba = np.round(np.array(node.mesh.color_rgba) * 255).astype(np.uint8)
+        # glTF's factor and COLOR_0 are linear light; the mesh's colours are sRGB-encoded. trimesh keeps
+        # both to 8 bits; `_exact_factors` puts the factor's every digit back into the document.
+        rgba = np.round(_linear_rgba(node.mesh.color_rgba) * 255).astype(np.uint8)
         image = None if node.mesh.texture_rgb is None else Image.fromarray(node.mesh.texture_rgb)
         material = PBRMaterial(name=node.name, baseColorFactor=rgba, baseColorTexture=image)  # type: ignore[no-untyped-call]
         visual = trimesh.visual.TextureVisuals(uv=node.mesh.uv, material=material)  # type: ignore[no-untyped-call]
         if node.mesh.vertex_rgba is not None:
-            visual.vertex_attributes["color"] = np.round(node.mesh.vertex_rgba * 255).astype(np.uint8)
+            visual.vertex_attributes["color"] = np.round(_linear_rgba(node.mesh.vertex_rgba) * 255).astype(np.uint8)
         mesh = trimesh.Trimesh(vertices=node.mesh.vertices_m, faces=node.mesh.faces, visual=visual, process=False)
         scene.add_geometry(
             mesh,
@@ -74,6 +79,22 @@ def _scene(graph: NodeGraph) -> trimesh.Scene:
             transform=node.parent_from_node,
         )
     return scene
+
+
+def _linear_rgba(srgb_rgba: Any) -> NDArray[np.float64]:
+    """sRGB-encoded RGBA (..., 4) -> glTF's linear RGBA (alpha kept)."""
+    rgba = np.array(srgb_rgba, dtype=np.float64)
+    rgba[..., :3] = srgb_to_linear(rgba[..., :3])
+    return rgba
+
+
+def _exact_factors(doc: dict[str, Any], graph: NodeGraph) -> None:
+    """Each mesh node's material (named for the node) gets its baseColorFactor in full, not trimesh's 8 bits."""
+    factors = {node.name: _linear_rgba(node.mesh.color_rgba) for node in graph.nodes if node.mesh is not None}
+    for material in doc.get("materials", []):
+        factor = factors.get(material.get("name"))
+        if factor is not None:
+            material.setdefault("pbrMetallicRoughness", {})["baseColorFactor"] = [float(c) for c in factor]
 
 
 def unpack_glb(data: bytes, where: str = "reading GLB") -> tuple[dict[str, Any], bytes]:
@@ -146,6 +167,7 @@ def pack_glb(doc: dict[str, Any], binary: bytes) -> bytes:
 def gltf_document(graph: NodeGraph) -> tuple[dict[str, Any], bytes]:
     """The glTF JSON document and binary buffer of `graph`: what trimesh writes, plus the skins."""
     doc, binary = unpack_glb(_scene(graph).export(file_type="glb"))  # type: ignore[no-untyped-call]
+    _exact_factors(doc, graph)
     if not any(n.mesh is not None and n.mesh.skin is not None for n in graph.nodes):
         return doc, binary
     buffer = GltfBuffer(doc, binary)
@@ -217,6 +239,7 @@ def load_graph(path: str | Path) -> NodeGraph:
     skinned: dict[str, MeshData] = {}
     if any("skin" in n for n in doc.get("nodes", [])):
         skinned = read_skinned_meshes(*read_gltf_document(p), f"reading glTF {str(p)!r}")
+    factors = exact_factors(doc)
     order = {str(n.get("name")): i for i, n in enumerate(doc.get("nodes", []))}  # keep the file's sibling order
     base = scene.graph.base_frame
     parents = scene.graph.transforms.parents
@@ -230,7 +253,7 @@ def load_graph(path: str | Path) -> NodeGraph:
         mesh = skinned.get(str(name))
         geom = None if geom_name is None else scene.geometry.get(geom_name)
         if mesh is None and isinstance(geom, trimesh.Trimesh):
-            mesh = mesh_data(geom, f"reading glTF {str(p)!r}: mesh {str(geom_name)!r} of node {str(name)!r}")
+            mesh = mesh_data(geom, f"reading glTF {str(p)!r}: mesh {str(geom_name)!r} of node {str(name)!r}", factors)
         elif geom is not None and mesh is None:
             undrawable.append(f"{type(geom).__name__} {str(geom_name)!r}")
         parent_name = None if parent in (None, base) else str(parent)

@@ -23,8 +23,9 @@ from numpy.typing import NDArray
 
 from authoring.errors import ModelError
 from authoring.model.gltf_buffers import UNSIGNED_SHORT, GltfBuffer, read_accessor
-from authoring.model.graph import MeshData, NodeGraph
+from authoring.model.graph import DEFAULT_MESH_RGBA, MeshData, NodeGraph
 from authoring.model.skin import INFLUENCES, Skin
+from authoring.model.srgb import linear_to_srgb
 
 __all__ = ["add_skins", "read_skinned_meshes"]
 
@@ -81,12 +82,15 @@ def _influences(
 
 
 def _color(doc: dict[str, Any], primitive: dict[str, Any]) -> tuple[float, float, float, float]:
+    """The primitive's baseColorFactor (linear in glTF) as the sRGB-encoded colour `MeshData` holds: the
+    default grey without a material, white for a material without a factor (glTF's default)."""
     material = primitive.get("material")
     if not isinstance(material, int) or not 0 <= material < len(doc.get("materials", [])):
-        return (0.8, 0.8, 0.8, 1.0)
-    factor = doc["materials"][material].get("pbrMetallicRoughness", {}).get("baseColorFactor", [0.8, 0.8, 0.8, 1.0])
+        return DEFAULT_MESH_RGBA
+    factor = doc["materials"][material].get("pbrMetallicRoughness", {}).get("baseColorFactor", [1.0, 1.0, 1.0, 1.0])
     rgba = [float(min(max(c, 0.0), 1.0)) for c in factor]
-    return (rgba[0], rgba[1], rgba[2], rgba[3])
+    rgb = linear_to_srgb(rgba[:3])
+    return (float(rgb[0]), float(rgb[1]), float(rgb[2]), rgba[3])
 
 
 def _skin_mesh(doc: dict[str, Any], binary: bytes, node: dict[str, Any], where: str) -> MeshData:

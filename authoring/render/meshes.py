@@ -30,6 +30,7 @@ from authoring.model.fk import Kinematics
 from authoring.model.graph import MeshData
 from authoring.model.model import Model
 from authoring.model.skin import dual_quaternions
+from authoring.model.srgb import srgb_to_linear
 from authoring.render.scene import MaterialSpec
 
 __all__ = [
@@ -51,12 +52,6 @@ VERTEX_FORMAT = "3f 3f 2f 4f 4f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_joints", "in_weights", "in_color")
 VERTEX_FLOATS = 20
 SKIN_BOUND_MARGIN = 1.1  # dual-quaternion blending strays a little outside the joints' spheres
-
-
-def srgb_to_linear(value: Array | Sequence[float]) -> Array:
-    """sRGB-encoded values in [0, 1] -> linear light (the IEC 61966-2-1 curve)."""
-    c = np.asarray(value, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)

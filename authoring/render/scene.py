@@ -57,8 +57,9 @@ Materials: base_rgb, roughness (0..1, default 0.6), metallic (0..1, default 0), 
 "unlit": the base colour as it is, for markers and tests), texture (an image file multiplied with
 base_rgb; meshes without texture coordinates are textured by triplanar projection in their node's
 frame, one repeat per texture_scale_m, default 0.05 m). Without base_rgb a mesh keeps its own look:
-a glTF prop's base colour factor, vertex colours and base colour texture (no material: light grey);
-base_rgb replaces all of them. A DOF table may have no DOFs: a rigid prop, placed by its pose's root.
+a glTF prop's base colour factor, vertex colours and base colour texture (no material: light grey;
+the factor and vertex colours are linear light and the texture sRGB-encoded, as glTF says, so a prop
+looks as in Blender); base_rgb (sRGB-encoded) replaces all of them. A DOF table may have no DOFs: a rigid prop, placed by its pose's root.
 """
 
 from __future__ import annotations

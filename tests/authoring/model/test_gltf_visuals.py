@@ -1,7 +1,9 @@
 """The looks of glTF files other tools write (trimesh here) read into meshes, and written back.
 
 Each expectation is what trimesh itself wrote or reads from the same file: its vertex colours, its
-texture image and texture coordinates, its base colour factor, its node transforms.
+texture image and texture coordinates, its base colour factor, its node transforms. glTF's factor and
+vertex colours are linear light, a mesh's colours sRGB-encoded: the expectation is IEC 61966-2-1's
+encoding of the file's values, written out here.
 """
 
 from __future__ import annotations
@@ -17,6 +19,16 @@ from authoring.errors import ModelError
 from authoring.model.gltf_io import load_graph, pack_glb, save_graph, unpack_glb
 from authoring.model.gltf_visuals import MAX_TEXTURE_PX
 from authoring.model.graph import DEFAULT_MESH_RGBA, MeshData, Node, NodeGraph
+
+
+def _srgb(linear: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1's encoding of linear light in [0, 1]."""
+    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.power(linear, 1 / 2.4) - 0.055)
+
+
+def _linear(srgb: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1's decoding of sRGB-encoded values in [0, 1] to linear light."""
+    return np.where(srgb <= 0.04045, srgb / 12.92, np.power((srgb + 0.055) / 1.055, 2.4))
 
 
 def _export(path: Path, *meshes: trimesh.Trimesh) -> Path:
@@ -50,10 +62,12 @@ def test_every_look_trimesh_writes_is_read_as_written(tmp_path: Path) -> None:
     assert set(meshes) == {"n0", "n1", "n2", "n3"}
     assert meshes["n0"] is not None and meshes["n0"].color_rgba == DEFAULT_MESH_RGBA
     assert meshes["n1"] is not None and meshes["n1"].vertex_rgba is not None
-    np.testing.assert_allclose(meshes["n1"].vertex_rgba, vertex_colours / 255.0)
+    linear = vertex_colours / 255.0
+    np.testing.assert_allclose(meshes["n1"].vertex_rgba[:, :3], _srgb(linear[:, :3]))
+    np.testing.assert_allclose(meshes["n1"].vertex_rgba[:, 3], linear[:, 3])  # alpha is not light
     assert meshes["n1"].color_rgba == (1.0, 1.0, 1.0, 1.0)  # the vertex colours alone
     assert meshes["n2"] is not None
-    np.testing.assert_allclose(meshes["n2"].color_rgba, np.array([200, 100, 50, 255]) / 255.0)
+    np.testing.assert_allclose(meshes["n2"].color_rgba, [*_srgb(np.array([200, 100, 50]) / 255.0), 1.0])
     assert meshes["n3"] is not None and meshes["n3"].texture_rgb is not None and meshes["n3"].uv is not None
     np.testing.assert_array_equal(meshes["n3"].texture_rgb, image)
     np.testing.assert_allclose(meshes["n3"].uv, uv, atol=1e-6)
@@ -83,8 +97,17 @@ def test_colours_and_textures_round_trip_through_the_project_writer(tmp_path: Pa
     save_graph(NodeGraph(nodes=(Node(name="box", parent=None, mesh=mesh),)), tmp_path / "box.glb")
     back = load_graph(tmp_path / "box.glb").nodes[0].mesh
     assert back is not None and back.vertex_rgba is not None and back.texture_rgb is not None and back.uv is not None
-    np.testing.assert_allclose(back.color_rgba, mesh.color_rgba, atol=0.5 / 255)
-    np.testing.assert_allclose(back.vertex_rgba, mesh.vertex_rgba, atol=0.5 / 255)
+    # In the file the factor and COLOR_0 are linear light, as glTF says (the factor in full, COLOR_0 to 8 bits).
+    doc, _ = unpack_glb((tmp_path / "box.glb").read_bytes())
+    written = doc["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"]
+    np.testing.assert_allclose(written, [*_linear(np.array([0.2, 0.4, 0.6])), 1.0], rtol=1e-12)
+    (geom,) = trimesh.load_scene(tmp_path / "box.glb", process=False).geometry.values()
+    as_written = np.asarray(geom.visual.vertex_attributes["color"]) / 255.0
+    np.testing.assert_allclose(as_written[:, :3], _linear(mesh.vertex_rgba[:, :3]), atol=0.5 / 255)
+    # Read back, the factor is the colour again; the vertex colours are their 8-bit linear values encoded.
+    np.testing.assert_allclose(back.color_rgba, mesh.color_rgba, rtol=1e-12)
+    np.testing.assert_allclose(back.vertex_rgba[:, :3], _srgb(as_written[:, :3]), rtol=1e-12)
+    np.testing.assert_allclose(back.vertex_rgba[:, 3], mesh.vertex_rgba[:, 3], atol=0.5 / 255)
     np.testing.assert_array_equal(back.texture_rgb, mesh.texture_rgb)
     np.testing.assert_allclose(back.uv, mesh.uv, atol=1e-6)
 

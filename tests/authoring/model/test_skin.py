@@ -137,6 +137,12 @@ def test_skins_survive_a_gltf_round_trip(tmp_path: Path, suffix: str) -> None:
     np.testing.assert_allclose(b.skin.vertex_weights, a.skin.vertex_weights, atol=1e-7)
     np.testing.assert_allclose(b.skin.inverse_binds, a.skin.inverse_binds, atol=1e-7)
     np.testing.assert_allclose(_posed(back, [0.5, 0.2])[1], _posed(model, [0.5, 0.2])[1], atol=1e-6)
+    # The colour is linear light in the file, as glTF says (IEC 61966-2-1 decoding), and the same read back.
+    srgb = np.array(a.color_rgba[:3])
+    linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+    (material,) = doc["materials"]
+    np.testing.assert_allclose(material["pbrMetallicRoughness"]["baseColorFactor"], [*linear, 1.0], rtol=1e-12)
+    np.testing.assert_allclose(b.color_rgba, a.color_rgba, rtol=1e-12)
 
 
 def test_more_than_four_influences_keep_the_four_heaviest(tmp_path: Path) -> None:

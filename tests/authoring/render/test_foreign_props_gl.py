@@ -4,8 +4,8 @@ The hypothesis test builds trimesh scenes of random primitives (sphere, box, cyl
 looks (no material, vertex colours, a base colour factor, a base colour texture times a factor), each
 under a parent node with a random rotation and translation, exports them to .glb, renders them
 unlit through two cameras and checks the pixels against what trimesh and numpy say independently:
-each object's colour (glTF's product of factor, vertex colour and texture, computed here in linear
-light) at its centroid's projection (trimesh's centroid placed by trimesh's node transforms, projected
+each object's colour (glTF's product of factor and vertex colour, both linear, and texture, sRGB-encoded,
+computed here in linear light and encoded as the render is) at its centroid's projection (trimesh's centroid placed by trimesh's node transforms, projected
 by `Camera.project`) in both eyes, and every drawn pixel inside the projected bounds of the objects.
 """
 
@@ -69,21 +69,22 @@ def _dress(mesh: trimesh.Trimesh, look: str, rgb: NDArray[np.uint8], rng: np.ran
     count = len(mesh.vertices)
     if look == "none":
         return np.array([0.8, 0.8, 0.8])  # the renderer's grey for a mesh without a colour
+    # glTF's vertex colours and factors are linear light, its textures sRGB-encoded; the render is sRGB.
     if look == "vertex":
         mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=np.tile([*rgb, 255], (count, 1)).astype(np.uint8))
-        return rgb / 255.0
+        return _srgb(rgb / 255.0)
     if look == "factor":
         mesh.visual = trimesh.visual.TextureVisuals(
             material=trimesh.visual.material.PBRMaterial(baseColorFactor=[*rgb, 255])
         )
-        return rgb / 255.0
+        return _srgb(rgb / 255.0)
     image = np.zeros((16, 16, 3), dtype=np.uint8)
     image[:8], image[8:] = TOP, BOTTOM  # the image's top rows first
     # texture coordinates (v up from the bottom) in the top half, away from its edge
     uv = np.column_stack([rng.uniform(0.3, 0.7, count), rng.uniform(0.7, 0.85, count)])
     material = trimesh.visual.material.PBRMaterial(baseColorFactor=[*rgb, 255], baseColorTexture=Image.fromarray(image))
     mesh.visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
-    return _srgb(_linear(rgb / 255.0) * _linear(np.array(TOP) / 255.0))
+    return _srgb(rgb / 255.0 * _linear(np.array(TOP) / 255.0))
 
 
 def _rotation(rng: np.random.Generator) -> NDArray[np.float64]:
