@@ -37,7 +37,7 @@ from authoring.geometry.files import read_camera
 from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames
 from authoring.render.scene import load_scene
-from tests.authoring.render.scenes import coverage_centroid, spheres_scene, write_cameras, write_sphere
+from tests.authoring.render.scenes import centroids_near, spheres_scene, write_cameras, write_sphere
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
@@ -72,15 +72,6 @@ def _calibration_object() -> np.ndarray:
 
 def _marks(frame: int) -> np.ndarray:
     return np.asarray(MARKS_START_M + frame * MARKS_STEP_M, dtype=float)
-
-
-def _centroids(image: np.ndarray, near: np.ndarray, half: int = 12) -> np.ndarray:
-    found = []
-    for u, v in near:
-        u0, v0 = int(round(u)), int(round(v))
-        window = image[max(0, v0 - half) : v0 + half + 1, max(0, u0 - half) : u0 + half + 1]
-        found.append(coverage_centroid(window) + [max(0, u0 - half), max(0, v0 - half)])
-    return np.array(found)
 
 
 def _record_take(folder: Path, truth: tuple[Camera, Camera]) -> Path:
@@ -198,7 +189,7 @@ def test_a_pal_take_goes_demux_calibrate_track_render_catalog_presenter_at_4_3(
     for image, camera in zip(_decoded_eyes(tmp_path / "stimuli" / "pal.mkv"), truth, strict=True):
         assert image.shape[:2] == (PAL_FIELD[1], PAL_FIELD[0])
         expected = camera.project(points)
-        worst = max(worst, float(np.linalg.norm(_centroids(image, expected) - expected, axis=1).max()))
+        worst = max(worst, float(np.linalg.norm(centroids_near(image, expected) - expected, axis=1).max()))
     with capsys.disabled():
         print(f"\nrendered known points vs the true PAL cameras' projection: {worst:.3f} px at most")
     assert worst <= RENDER_PX

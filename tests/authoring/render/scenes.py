@@ -59,6 +59,16 @@ def coverage_centroid(image: NDArray[np.uint8]) -> NDArray[np.float64]:
     return np.array([(weight * u).sum() / total, (weight * v).sum() / total])
 
 
+def centroids_near(image: NDArray[np.uint8], near: NDArray[np.float64], half: int = 12) -> NDArray[np.float64]:
+    """(N, 2) `coverage_centroid`s of the windows (2 * half + 1 px a side) around the pixels `near` (N, 2)."""
+    found = []
+    for u, v in near:
+        u0, v0 = int(round(u)), int(round(v))
+        window = image[max(0, v0 - half) : v0 + half + 1, max(0, u0 - half) : u0 + half + 1]
+        found.append(coverage_centroid(window) + [max(0, u0 - half), max(0, v0 - half)])
+    return np.array(found)
+
+
 UNLIT_WHITE = '{ base_rgb = [1.0, 1.0, 1.0], shading = "unlit" }'
 CAMERA_FILES = 'left = "left.cam.json"\nright = "right.cam.json"'  # the [cameras] body of `write_cameras`
 

@@ -27,7 +27,7 @@ from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames, render_stimulus
 from authoring.render.scene import load_scene
 from protocol.catalog import read_catalog, read_entry_manifest
-from tests.authoring.render.scenes import coverage_centroid, spheres_scene, write_cameras
+from tests.authoring.render.scenes import centroids_near, spheres_scene, write_cameras
 
 pytestmark = pytest.mark.gl
 
@@ -52,15 +52,6 @@ def _grid() -> np.ndarray:
     return np.array(front + back)
 
 
-def _centroids(image: np.ndarray, near: np.ndarray, half: int = 12) -> np.ndarray:
-    found = []
-    for u, v in near:
-        u0, v0 = int(round(u)), int(round(v))
-        window = image[max(0, v0 - half) : v0 + half + 1, max(0, u0 - half) : u0 + half + 1]
-        found.append(coverage_centroid(window) + [max(0, u0 - half), max(0, v0 - half)])
-    return np.array(found)
-
-
 def _opencv(camera: Camera, xyz: np.ndarray) -> np.ndarray:
     cv = camera.to_opencv()
     return cv2.projectPoints(xyz, cv["rvec"], cv["tvec"], cv["camera_matrix"], cv["dist_coeffs"])[0].reshape(-1, 2)
@@ -77,7 +68,7 @@ def test_spheres_land_where_opencv_projects_them_through_a_distorted_pal_field(g
     for image, camera in zip(images, (left, right), strict=True):
         expected = _opencv(camera, centres)
         assert np.all((expected > 14) & (expected < np.array(PAL_SIZE) - 14)), "every sphere inside the image"
-        worst = max(worst, float(np.linalg.norm(_centroids(image, expected) - expected, axis=1).max()))
+        worst = max(worst, float(np.linalg.norm(centroids_near(image, expected) - expected, axis=1).max()))
     print(f"rendered sphere centres vs cv2.projectPoints through the distorted PAL field: {worst:.3f} px at most")
     assert worst <= 0.5, f"sphere centre off by {worst:.3f} px"
     # Drawn as square pixels or without the lens, the spheres would be off by more than the tolerance.
@@ -95,7 +86,7 @@ def test_calibrate_track_render_catalog_of_a_pal_take(gl_ctx: Any, tmp_path: Pat
     write_cameras(take, *truth)
     centres = _grid()
     images = next(render_frames(prepare(load_scene(spheres_scene(take, centres))), 0, 1))
-    clicks = [_centroids(image, camera.project(centres)) for image, camera in zip(images, truth, strict=True)]
+    clicks = [centroids_near(image, camera.project(centres)) for image, camera in zip(images, truth, strict=True)]
     # calibrate: the rendered centroids are the clicks
     calibrated = []
     for eye, uv in zip(("left", "right"), clicks, strict=True):
@@ -130,7 +121,7 @@ def test_calibrate_track_render_catalog_of_a_pal_take(gl_ctx: Any, tmp_path: Pat
     images = next(render_frames(job, 0, 1))
     for image, camera in zip(images, calibrated, strict=True):
         expected = camera.project(point)
-        assert np.linalg.norm(_centroids(image, expected) - expected) <= 0.5
+        assert np.linalg.norm(centroids_near(image, expected) - expected) <= 0.5
     entry = read_catalog(tmp_path / "catalog").lookup("pal")
     manifest = read_entry_manifest(tmp_path / "catalog", entry)  # type: ignore[arg-type]
     assert manifest.display_aspect == Fraction(4, 3)
