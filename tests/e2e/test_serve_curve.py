@@ -1,8 +1,9 @@
 """A presenter on the network (0.0.0.0): CURVE is on, an allowed controller drives it, a refused one
-gets nothing; without keys it does not start. `presenter keys` makes the pairs (child processes)."""
+gets nothing, a key removed from allowed_keys loses access at SIGHUP; without keys it does not start. `presenter keys` makes the pairs (child processes)."""
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from protocol.client import ClientKeys, PresenterClient
-from protocol.errors import RequestTimeoutError
+from protocol.errors import CommandError, RequestTimeoutError
+from protocol.messages import LogEvent
 from tests.e2e.served import ServedPresenter, handshake
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 
@@ -67,3 +69,39 @@ def test_on_a_network_without_keys_the_presenter_does_not_start_and_says_what_to
     assert done.returncode == 1 and done.stderr.count("\n") == 1, done.stderr
     assert "[network] secret_key: missing; curve = 'auto' and tcp://0.0.0.0:* is not loopback" in done.stderr
     assert "presenter keys --out DIR" in done.stderr
+
+
+def test_sighup_reads_allowed_keys_again_and_a_removed_key_loses_access_at_once(tmp_path: Path) -> None:
+    for name in ("task", "spare"):
+        assert keys_command("--out", str(tmp_path / "keys" / "controllers"), "--name", name).returncode == 0
+    assert keys_command("--out", str(tmp_path / "keys")).returncode == 0
+    rig = write_rig(
+        tmp_path, '[network]\nsecret_key = "keys/presenter.key_secret"\nallowed_keys = "keys/controllers"\n'
+    )
+    served = ServedPresenter.start(rig, write_catalog(tmp_path / "catalog", broken=False), tmp_path / "logs",
+                                   commands="tcp://0.0.0.0:*", events="tcp://0.0.0.0:*")  # fmt: skip
+    commands, events = on_loopback(served.commands), on_loopback(served.events)
+    server = tmp_path / "keys" / "presenter.key"
+    task = ClientKeys.from_files(server, tmp_path / "keys" / "controllers" / "task.key_secret")
+    spare = ClientKeys.from_files(server, tmp_path / "keys" / "controllers" / "spare.key_secret")
+    try:
+        with PresenterClient(commands, events, timeout_s=30, curve=spare) as watcher, \
+                PresenterClient(commands, None, timeout_s=30, curve=task) as removed:  # fmt: skip
+            handshake(watcher, "watcher")
+            assert removed.status().state == "idle"  # connected while its key was allowed
+            (tmp_path / "keys" / "controllers" / "task.key").unlink()
+            served.signal(signal.SIGHUP)
+            reread = watcher.wait_event(LogEvent, timeout_s=60, match=lambda e: "read again" in e.message)
+            assert "1 key(s), 0 added, 1 removed" in reread.message
+            with pytest.raises(CommandError) as refused:  # the connection made before is refused from now on
+                removed.status()
+            assert refused.value.code == "not_allowed"
+            with PresenterClient(commands, None, timeout_s=1.0, curve=task) as again:
+                with pytest.raises(RequestTimeoutError):
+                    again.status()  # a new handshake with the removed key never completes
+            assert watcher.status().state == "idle"  # the key still allowed keeps working
+            watcher.shutdown()
+        status, _, err = served.finish()
+    finally:
+        served.kill()
+    assert status == 0, err
