@@ -249,7 +249,11 @@ def load_graph(path: str | Path) -> NodeGraph:
         if name == base:
             continue
         parent = parents.get(name)
-        matrix, geom_name = scene.graph.get(frame_to=name, frame_from=parent)
+        try:
+            matrix, geom_name = scene.graph.get(frame_to=name, frame_from=parent)
+        except ValueError as exc:  # trimesh's graph of a broken file: a node it cannot reach
+            raise ModelError(f"reading glTF {str(p)!r}: node {str(name)!r}: {exc}; expected every node "
+                             "reachable from a scene's nodes") from None  # fmt: skip
         mesh = skinned.get(str(name))
         geom = None if geom_name is None else scene.geometry.get(geom_name)
         if mesh is None and isinstance(geom, trimesh.Trimesh):
@@ -264,4 +268,7 @@ def load_graph(path: str | Path) -> NodeGraph:
     if undrawable:
         log.warning("reading glTF %r: left out %s (points or lines): the renderer draws triangles",
                     str(p), ", ".join(undrawable))  # fmt: skip
-    return NodeGraph.from_unordered(nodes)
+    try:
+        return NodeGraph.from_unordered(nodes)
+    except ModelError as exc:  # the graph's own checks: say whose graph
+        raise ModelError(f"reading glTF {str(p)!r}: {exc}") from None

@@ -71,8 +71,9 @@ def test_foreign_movie_probe_counts_frames_and_picks_aspects(written: Written) -
     probed = probe(spec_from_movie(written.folder / "row-interleaved.mkv", layout="row-interleaved", left_rows="odd"))
     assert probed.stream_frames == written.frames
     assert probed.description.frame_count == written.frames and probed.description.fps == 25.0
-    # a field-multiplexed frame shows each field at the frame's aspect (768x576 PAL -> 4:3 fields)
-    assert probed.description.display_aspect == pytest.approx(160 / 240)
+    # the file says each eye's shape (the writer puts the manifest's 4:3 in Matroska's display size), and
+    # the probe honours it over the pixel counts (a bare 160x240 frame of two fields would say 2:3)
+    assert probed.description.display_aspect == pytest.approx(4 / 3)
     side = probe(spec_from_movie(written.folder / "side-by-side.mkv", layout="side-by-side")).description
     assert (side.pixels.width, side.pixels.height, side.display_aspect) == (160, 120, pytest.approx(4 / 3))
 
