@@ -318,6 +318,8 @@ class PresenterClient:
             t_presenter = self._call(Time(), TimeResult).t
             samples.append(TimeSample(t_send=t_send, t_presenter=t_presenter, t_receive=time.monotonic()))
         self._clock_sync = estimate_offset(samples)
+        # One more round trip hands the estimate to the presenter's session log (the lab aligns with it).
+        self._call(Time(offset=self._clock_sync.offset_s, uncertainty=self._clock_sync.uncertainty_s), TimeResult)
         logger.info(
             "clock offset to %s: %+.6f s +- %.6f s (best of %d)",
             self.commands,

@@ -215,6 +215,7 @@ def decode_event(topic: bytes, body: bytes) -> Event:
 # keys (as many colons as keys: none named twice, none inside a string), the version, an integer id
 # in range and, in a reply, a time in range. Anything else returns None and goes the full way.
 _TIME_REQUEST_KEYS = frozenset({"v", "id", "cmd"})
+_TIME_REQUEST_NULL_KEYS = _TIME_REQUEST_KEYS | {"offset", "uncertainty"}  # as the encoder writes Time()
 _TIME_REPLY_KEYS = frozenset({"v", "id", "ok", "result"})
 
 
@@ -222,9 +223,11 @@ def time_request_id(data: bytes | memoryview) -> int | None:
     """The id of `data` if it is a `time` request with an integer id, else None (decode it in full)."""
     if not isinstance(data, bytes) or b'"time"' not in data:  # a memoryview: an oversize body
         return None  # the full decoder's alone: a body that cannot be a time request is read once
-    obj = _object_with_keys(data, _TIME_REQUEST_KEYS)
-    if obj is None or obj["cmd"] != "time" or data.count(b":") != 3:
+    obj = _object_with_keys(data, _TIME_REQUEST_KEYS) or _object_with_keys(data, _TIME_REQUEST_NULL_KEYS)
+    if obj is None or obj["cmd"] != "time" or data.count(b":") != len(obj):
         return None
+    if obj.get("offset") is not None or obj.get("uncertainty") is not None:
+        return None  # an estimate for the session log: the full path records it
     request_id = obj["id"]
     if type(request_id) is not int or not -MAX_SAFE_INT <= request_id <= MAX_SAFE_INT:
         return None
@@ -249,7 +252,9 @@ def encode_time_request(request_id: int) -> bytes:
     """`time` request `request_id`: the bytes `encode_request` writes for it."""
     if type(request_id) is not int or not -MAX_SAFE_INT <= request_id <= MAX_SAFE_INT:
         return encode_request(Request(id=request_id, command=Time()))  # which says what is wrong
-    return _ENCODER.encode({"v": PROTOCOL_VERSION, "id": request_id, "cmd": "time"})
+    return _ENCODER.encode(
+        {"v": PROTOCOL_VERSION, "id": request_id, "cmd": "time", "offset": None, "uncertainty": None}
+    )
 
 
 def encode_time_reply(request_id: int, t: float) -> bytes | None:

@@ -12,6 +12,7 @@ from typing import Annotated, ClassVar, Literal
 
 from protocol.errors import ValidationError
 from protocol.msg_schema import (
+    CLOCK_OFFSET,
     COUNT,
     FIX_RADIUS,
     FRAME_COUNT,
@@ -293,10 +294,14 @@ class Hello(Command):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Time(Command):
-    """Read the presenter clock (clock synchronisation)."""
+    """Read the presenter clock (clock synchronisation). `offset` (with `uncertainty`), when given, is
+    the controller's estimate from earlier round trips (`t_presenter = t_local + offset`), which the
+    presenter records in its session log so that the lab can align its times."""
 
     CMD: ClassVar[str] = "time"
     RESULT: ClassVar[type[Result]] = TimeResult
+    offset: Annotated[float | None, Maybe(CLOCK_OFFSET)] = None
+    uncertainty: Annotated[float | None, Maybe(TIME_S)] = None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -19,6 +19,7 @@ from protocol.specs import Float, Int, IntOrText, Text
 from protocol.stimulus_model import MAX_FPS, MAX_FRAME_COUNT, STIMULUS_ID
 
 __all__ = [
+    "CLOCK_OFFSET",
     "COUNT",
     "FIX_RADIUS",
     "FRAME_COUNT",
@@ -76,6 +77,7 @@ ID = IntOrText(Int(-MAX_SAFE_INT, MAX_SAFE_INT), Text(1, 64))
 # STIMULUS_ID (imported above) is the catalog's and the manifest's: usable as a file name stem.
 NAME = Text(1, 64)
 TIME_S = Float(0.0, MAX_TIME_S)
+CLOCK_OFFSET = Float(-MAX_TIME_S, MAX_TIME_S)  # one clock minus another, seconds
 VSYNC = Int(0, MAX_SAFE_INT)
 COUNT = Int(0, MAX_SAFE_INT)
 FRAME_INDEX = Int(0, MAX_FRAMES - 1)

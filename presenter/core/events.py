@@ -66,6 +66,7 @@ class FrameFlip:
     position: int  # index in the played sequence, across loops
     loop: int
     photodiode: bool
+    dimmed: bool = False  # the fixation spot was dimmed on this flip
 
 
 class FlipLog(Sequence[FrameFlip]):
@@ -78,8 +79,8 @@ class FlipLog(Sequence[FrameFlip]):
     trial (the schedule follows the vsync count), so a position not seen before is greater than the last.
     """
 
-    __slots__ = ("_frame", "_loop", "_photodiode", "_planned", "_position", "_sealed", "_shown", "_t_flip",
-                 "_vsync", "stimulus_id", "trial_id")  # fmt: skip
+    __slots__ = ("_dimmed", "_frame", "_loop", "_photodiode", "_planned", "_position", "_sealed", "_shown",
+                 "_t_flip", "_vsync", "stimulus_id", "trial_id")  # fmt: skip
 
     def __init__(self, *, trial_id: TrialId, stimulus_id: str) -> None:
         self.trial_id = trial_id
@@ -91,6 +92,7 @@ class FlipLog(Sequence[FrameFlip]):
         self._position = array("q")
         self._loop = array("q")
         self._photodiode = array("b")
+        self._dimmed = array("b")
         self._shown = 0
         self._sealed = False
 
@@ -111,6 +113,7 @@ class FlipLog(Sequence[FrameFlip]):
         self._position.append(flip.position)
         self._loop.append(flip.loop)
         self._photodiode.append(flip.photodiode)
+        self._dimmed.append(flip.dimmed)
 
     def seal(self) -> FlipLog:
         """No more flips: the trial has ended and hands its log on (without a copy, which for a long
@@ -140,7 +143,7 @@ class FlipLog(Sequence[FrameFlip]):
             return NotImplemented
         return (self.trial_id, self.stimulus_id) == (other.trial_id, other.stimulus_id) and all(
             getattr(self, name) == getattr(other, name)
-            for name in ("_vsync", "_t_flip", "_planned", "_frame", "_position", "_loop", "_photodiode")
+            for name in ("_vsync", "_t_flip", "_planned", "_frame", "_position", "_loop", "_photodiode", "_dimmed")
         )
 
     __hash__ = None  # type: ignore[assignment]  # appended to while the trial runs
@@ -159,6 +162,7 @@ class FlipLog(Sequence[FrameFlip]):
             position=self._position[i],
             loop=self._loop[i],
             photodiode=bool(self._photodiode[i]),
+            dimmed=bool(self._dimmed[i]),
         )
 
 
@@ -209,6 +213,7 @@ class TrialLog:
     reason: EndReason
     t_stop_received: float | None
     positions_planned: int  # positions the trial was to show (all loops)
+    controller: str = ""  # who armed it: its hello name, its connection when it gave none ("" for the presenter)
 
     @property
     def missed_refreshes(self) -> int:

@@ -147,6 +147,7 @@ class TrialRun:
             position=plan.position,
             loop=self.schedule.loop_of(plan.position),
             photodiode=plan.photodiode,
+            dimmed=plan.fixation.visible and plan.fixation.dimmed,
         )
         self._flips.append(shown)
         events.append(shown)
@@ -182,6 +183,7 @@ class TrialRun:
             reason=self.reason,
             t_stop_received=self.t_stop_received,
             positions_planned=self.schedule.positions,
+            controller=_controller_name(self.owner),
         )
         events.append(
             TrialEnd(
@@ -218,3 +220,10 @@ class TrialRun:
         )
         self._misses.append(event)
         return event
+
+
+def _controller_name(owner: Controller | None) -> str:
+    """How the log names a trial's owner: its hello name, else its connection; "" for the presenter's own."""
+    if owner is None:
+        return ""
+    return owner.name or f"connection {owner.key.hex()}"

@@ -27,7 +27,7 @@ from presenter.gpu.settings import CompositorSettings, budget_bytes_from_rig
 from presenter.rig import ClockKind, Rig, core_config, core_refresh_hz
 from presenter.service.curve import server_keys
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import EventLog
+from presenter.service.eventlog import ClockOffset, EventLog
 from presenter.service.lsl import LslMarkers
 from presenter.service.output import OffscreenServiceOutput, ServiceOutput
 from presenter.service.server import LoopConfig, Service
@@ -175,6 +175,8 @@ def build_service(options: ServeOptions, *, ctx: Any = None, loop: LoopConfig | 
         rescan = CatalogRescan(catalog, watch_s=options.watch_s)
         undo.callback(rescan.close)
         markers = LslMarkers.open(rig=rig_name(rig), now=clock.now) if options.lsl else None
+        if markers is not None and event_log is not None:  # the session's times, aligned to the LSL clock
+            event_log.clock_offset(ClockOffset(t_presenter=clock.now(), source="lsl", offset_s=markers.offset_s))
         service = Service(
             core=PresenterCore(core_config(rig)),
             clock=clock,

@@ -21,6 +21,8 @@ name in the folder already, such as a restart within the same second, gets the B
     <session>_flips.tsv     every flip of every trial: trial_id position frame loop vsync planned_vsync
                             t_flip onset interval missed photodiode (`presenter report` plots it)
     <session>_flips.json    its sidecar
+    <session>_clock.tsv     the clock offsets the session knows: a controller's estimate sent with `time`
+                            (`offset`), and the LSL clock's (serve --lsl), so its times can be aligned
     <session>_tags.tsv      with --verify-tags: what each displayed eye showed (presenter.service.readback)
 
 `onset` is seconds from the session's time origin (`t_origin`, presenter clock, in the sidecar) to
@@ -59,7 +61,7 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Literal, TypeVar
 
 from presenter.core import TrialEnd, TrialLog
 from presenter.service.errors import ServiceError
@@ -69,12 +71,22 @@ from presenter.service.tsv import cell
 from protocol.messages import LogLevel
 from protocol.toml_write import write_toml_atomic
 
-__all__ = ["EVENT_COLUMNS", "FLIP_COLUMNS", "RETRY_S", "EventLog", "Written"]
+__all__ = [
+    "CLOCK_COLUMNS",
+    "SOFTWARE",
+    "EVENT_COLUMNS",
+    "FLIP_COLUMNS",
+    "RETRY_S",
+    "ClockOffset",
+    "EventLog",
+    "Written",
+]
 
 log = logging.getLogger(__name__)
 
 _Item = TypeVar("_Item")
 
+SOFTWARE = "mirrorstim presenter 0.1.0"  # what `hello` answers and the session's sidecar records
 RETRY_S = 1.0  # while rows wait for the disk: how often the writer tries again without a new trial
 _LEVELS = {"info": logging.INFO, "warning": logging.WARNING, "error": logging.ERROR}
 
@@ -99,6 +111,10 @@ EVENT_COLUMNS: dict[str, str] = {
     "end_frame": "last stimulus frame played (inclusive)",
     "loops": "times the frames were played",
     "reason": "completed, or stopped (stop, blank or shutdown)",
+    "controller": "who armed the trial: its hello name (its connection when it gave none; n/a: the presenter)",
+    "start": "now (play without at: the first vsync after it was read) or at (play at a presenter time)",
+    "at": "presenter clock (s) the controller asked the onset for (n/a when started now)",
+    "fixation_dims": "times the fixation spot went dimmed during the trial (the flips' dimmed column)",
 }
 
 
@@ -114,6 +130,16 @@ FLIP_COLUMNS: dict[str, str] = {
     "interval": "seconds since the trial's previous flip (n/a for its first)",
     "missed": "refreshes missed before this flip (for the first: since the refresh the onset was scheduled for)",
     "photodiode": "1 when the photodiode patch was lit on this flip, else 0",
+    "dimmed": "1 when the fixation spot was shown dimmed on this flip, else 0",
+}
+
+CLOCK_COLUMNS: dict[str, str] = {
+    "t_presenter": "presenter clock (s) when the offset was received (or measured)",
+    "onset": "seconds from the session's time origin (t_origin_s in events.json)",
+    "source": "controller (an estimate a controller sent with `time`) or lsl (the LSL clock, serve --lsl)",
+    "controller": "the controller's hello name (its connection when it gave none; n/a for lsl)",
+    "offset": "seconds to add to a presenter time to get the other clock's (controller or LSL), as measured",
+    "uncertainty": "seconds the offset may be off by (half the best round trip; n/a when not given)",
 }
 
 
@@ -167,6 +193,20 @@ class _TrialItem:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class ClockOffset:
+    """Another clock against the presenter's: `t_other = t_presenter + offset_s` (a row of clock.tsv).
+
+    A controller's own estimate is presenter minus controller (`t_presenter = t_local + offset`, as
+    PROTOCOL.md's clock synchronisation has it): the log stores it negated, so every row reads the same way."""
+
+    t_presenter: float
+    source: Literal["controller", "lsl"]
+    offset_s: float
+    uncertainty_s: float | None = None
+    controller: str = ""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Written:
     """A trial whose row is on disk (`delayed` None), or waits in memory or was lost (`delayed` says
     which and why, in words for a `log` event)."""
@@ -185,15 +225,17 @@ class EventLog:
         flips: RowFile,
         tags: RowFile | None,
         *,
+        clock: RowFile,
         t_origin: float,
         sidecar_extra: dict[str, object],
     ) -> None:
         self._events = events
         self._flips = flips
         self._tags = tags
+        self._clock = clock
         self._t_origin = t_origin
         self._sidecar_extra = sidecar_extra
-        self._rows: queue.SimpleQueue[_TrialItem | None] = queue.SimpleQueue()
+        self._rows: queue.SimpleQueue[_TrialItem | ClockOffset | None] = queue.SimpleQueue()
         self._samples: queue.SimpleQueue[TagSample | None] = queue.SimpleQueue()
         self._written: queue.SimpleQueue[Written] = queue.SimpleQueue()
         self._notices: queue.SimpleQueue[tuple[LogLevel, str]] = queue.SimpleQueue()
@@ -203,7 +245,7 @@ class EventLog:
         self._sidecar_stale = False  # faults recorded that the sidecar on disk does not have yet
         self._behind: dict[Path, int] = {}  # per file that a flush left rows waiting in: rows written late
         self._threads = [
-            threading.Thread(target=_drain, args=(self._rows, self._write_trial, self._retry_trials),
+            threading.Thread(target=_drain, args=(self._rows, self._write_row, self._retry_trials),
                              name="event-log", daemon=True),
             threading.Thread(target=_drain, args=(self._samples, self._write_tags, self._retry_tags),
                              name="tag-log", daemon=True),
@@ -232,6 +274,7 @@ class EventLog:
             "t_origin_s": {"Description": "presenter clock (s) that onset counts from", "Value": t_origin},
             "rig": {"Description": "the display rig", "Value": rig},
             "refresh_hz": {"Description": "display refresh rate", "Value": refresh_hz},
+            "software": {"Description": "the presenter that wrote the session", "Value": SOFTWARE},
         }
         made = _missing_folders(folder)
         files: list[RowFile] = []
@@ -244,21 +287,15 @@ class EventLog:
                 sidecar = path.with_suffix(".json")
                 sidecars.append(sidecar)
                 write_toml_atomic(sidecar, _sidecar_text(columns, extra, []))
-            flips = RowFile.create(
-                folder / f"{session}_flips.tsv",
-                header=_header(FLIP_COLUMNS),
-                disk=disk,
-                max_waiting_bytes=max_waiting_bytes,
-            )
-            files.append(flips)
-            tag_file = None
-            if tags:
-                tag_file = RowFile.create(
-                    folder / f"{session}_tags.tsv",
-                    header=_header(TAG_COLUMNS),
-                    disk=disk,
-                    max_waiting_bytes=max_waiting_bytes,
-                )
+
+            def create(suffix: str, columns: tuple[str, ...] | dict[str, str]) -> RowFile:
+                made = RowFile.create(folder / f"{session}_{suffix}.tsv", header=_header(columns), disk=disk,
+                                      max_waiting_bytes=max_waiting_bytes)  # fmt: skip
+                files.append(made)
+                return made
+
+            flips, clock = create("flips", FLIP_COLUMNS), create("clock", CLOCK_COLUMNS)
+            tag_file = create("tags", TAG_COLUMNS) if tags else None
         except OSError as exc:
             for made_file in files:
                 made_file.close()
@@ -272,7 +309,7 @@ class EventLog:
                     break
             raise ServiceError(f"--log-dir '{folder}': cannot write the session log (nothing was left there): "
                                f"{exc}") from exc  # fmt: skip
-        return cls(events, flips, tag_file, t_origin=t_origin, sidecar_extra=extra)
+        return cls(events, flips, tag_file, clock=clock, t_origin=t_origin, sidecar_extra=extra)
 
     @property
     def session(self) -> str:
@@ -286,6 +323,10 @@ class EventLog:
     @property
     def flips_path(self) -> Path:
         return self._flips.path
+
+    @property
+    def clock_path(self) -> Path:
+        return self._clock.path
 
     @property
     def tags_path(self) -> Path | None:
@@ -334,6 +375,10 @@ class EventLog:
             found.append(self._notices.get_nowait())
         return found
 
+    def clock_offset(self, offset: ClockOffset) -> None:
+        """Queue a row of clock.tsv (from the frame loop: never blocks)."""
+        self._rows.put(offset)
+
     def tag_sample(self, sample: TagSample) -> None:
         """Queue a read-back refresh for tag decoding (ignored when the log has no tags file)."""
         if self._tags is not None:
@@ -366,7 +411,18 @@ class EventLog:
     # --- the writer threads -----------------------------------------------------------------------
 
     def _files(self) -> tuple[RowFile, ...]:
-        return (self._events, self._flips) + ((self._tags,) if self._tags is not None else ())
+        return (self._events, self._flips, self._clock) + ((self._tags,) if self._tags is not None else ())
+
+    def _write_row(self, item: _TrialItem | ClockOffset) -> bool:
+        if isinstance(item, _TrialItem):
+            return self._write_trial(item)
+        clock = self._clock
+        values = (item.t_presenter, item.t_presenter - self._t_origin, item.source, item.controller or "n/a",
+                  item.offset_s, "n/a" if item.uncertainty_s is None else item.uncertainty_s)  # fmt: skip
+        if not clock.add(("\t".join(cell(value) for value in values) + "\n").encode("utf-8"), count=1):
+            self._fault("error", f"a clock offset row of {clock.path.name} is lost: "
+                                 f"{_amount(clock.max_waiting_bytes)} of rows already wait in memory for the disk")  # fmt: skip
+        return self._retry_trials()
 
     def _write_trial(self, item: _TrialItem) -> bool:
         """The trial's row (handed back by `written()` once tried), then its flips; True: rows wait."""
@@ -398,10 +454,10 @@ class EventLog:
         return bool(events.waiting_rows or flips.waiting_rows)
 
     def _retry_trials(self) -> bool:
-        for file in (self._events, self._flips):
+        for file in (self._events, self._flips, self._clock):
             self._account(file, file.flush())
         self._save_sidecar()
-        return bool(self._events.waiting_rows or self._flips.waiting_rows)
+        return bool(self._events.waiting_rows or self._flips.waiting_rows or self._clock.waiting_rows)
 
     def _flip_rows(self, trial: TrialLog) -> tuple[bytes, int]:
         """The trial's flips, one row each, as one chunk."""
@@ -414,7 +470,7 @@ class EventLog:
             rows.append(
                 f"{trial_id}\t{flip.position}\t{flip.frame}\t{flip.loop}\t{flip.vsync}\t{flip.planned_vsync}\t"
                 f"{cell(flip.t_flip)}\t{cell(flip.t_flip - origin)}\t{interval}\t"
-                f"{max(0, flip.vsync - previous_vsync - 1)}\t{int(flip.photodiode)}\n"
+                f"{max(0, flip.vsync - previous_vsync - 1)}\t{int(flip.photodiode)}\t{int(flip.dimmed)}\n"
             )
             previous_vsync, previous_t = flip.vsync, flip.t_flip
         return "".join(rows).encode("utf-8"), len(rows)
@@ -499,6 +555,7 @@ class EventLog:
     def _trial_row(self, item: _TrialItem) -> tuple[object, ...]:
         trial = item.end.log
         t_onset = trial.t_onset if trial.t_onset is not None else trial.t_target
+        dims = [flip.dimmed for flip in trial.flips]
         return (
             t_onset - self._t_origin,
             trial.duration_s,
@@ -517,6 +574,10 @@ class EventLog:
             trial.end_frame,
             trial.loops,
             trial.reason,
+            trial.controller or "n/a",
+            "now" if trial.at is None else "at",
+            trial.at,
+            sum(1 for before, now in zip((False, *dims), dims, strict=False) if now and not before),
         )
 
 

@@ -33,6 +33,7 @@ from presenter.core import Controller, CoreError, PresenterCore, VsyncTarget
 from presenter.errors import PresenterError
 from presenter.gpu.residency import Residency
 from presenter.service import wire
+from presenter.service.eventlog import SOFTWARE, ClockOffset
 from presenter.service.loader import Loader
 from presenter.service.stimuli import LoadOptions, ServedCatalog, ServedStimulus
 from protocol import messages as msg
@@ -44,7 +45,6 @@ __all__ = ["SOFTWARE", "Commands", "Refusal", "ServiceContext"]
 
 log = logging.getLogger(__name__)
 
-SOFTWARE = "mirrorstim presenter 0.1.0"
 MAX_NAMES = 1024  # hello names kept (per connection); the oldest is forgotten first
 CATALOG_ERROR_CHARS = 400  # of an entry's error in the `catalog` reply (the log has it whole)
 CATALOG_PAGE_BYTES = MAX_MESSAGE_BYTES - 1024  # of entries in one `catalog` reply (the rest is envelope)
@@ -77,6 +77,8 @@ class ServiceContext(Protocol):
     def next_target(self) -> VsyncTarget: ...
 
     def notice(self, level: msg.LogLevel, message: str) -> None: ...
+
+    def record_clock(self, offset: ClockOffset) -> None: ...
 
     def forget_images(self, stimulus_id: str) -> None: ...
 
@@ -152,6 +154,12 @@ class Commands:
         return msg.HelloResult(software=SOFTWARE, rig=context.rig_name, refresh_hz=context.refresh_hz, t=context.now())
 
     def _time(self, command: msg.Time, t_received: float) -> msg.TimeResult:
+        if command.offset is not None:  # the controller's estimate, for the session log (negated: see ClockOffset)
+            sender = self._sender
+            self.context.record_clock(ClockOffset(
+                t_presenter=t_received, source="controller", offset_s=-command.offset,
+                uncertainty_s=command.uncertainty, controller=sender.name or f"connection {sender.key.hex()}",
+            ))  # fmt: skip
         return msg.TimeResult(t=self.context.now())
 
     def _catalog(self, command: msg.Catalog, t_received: float) -> msg.CatalogResult:

@@ -50,7 +50,7 @@ from presenter.media.frames import FrameSource
 from presenter.output.status_line import StatusDisplay, StatusFeed
 from presenter.service import wire
 from presenter.service.collector import Collector
-from presenter.service.eventlog import EventLog
+from presenter.service.eventlog import ClockOffset, EventLog
 from presenter.service.handlers import Commands
 from presenter.service.loader import LoadDone, Loader, UploadBudget
 from presenter.service.output import OutputPort, ServiceOutput
@@ -148,6 +148,10 @@ class Service(OutputPort):
     def notice(self, level: msg.LogLevel, message: str) -> None:
         log.log(logging.WARNING if level in ("warning", "error") else logging.INFO, "%s", message)
         self.publisher.log(level, message)
+
+    def record_clock(self, offset: ClockOffset) -> None:
+        if self.event_log is not None:
+            self.event_log.clock_offset(offset)
 
     def forget_images(self, stimulus_id: str) -> None:
         self.scheduler.forget_images(stimulus_id)

@@ -204,7 +204,7 @@ REQUEST_REFUSALS: list[tuple[bytes, type[ValidationError], str, str, str, object
         ValidationError,
         "unknown_field",
         "at",
-        "unknown field 'at' in 'time': allowed fields are no fields",
+        "unknown field 'at' in 'time': allowed fields are offset, uncertainty",
         1,
     ),
     (

@@ -14,10 +14,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from presenter.core import CoreConfig, PresenterCore, StimulusInfo, VirtualClock
+from presenter.core import Controller, CoreConfig, FrameFlip, PresenterCore, StimulusInfo, TrialEnd, VirtualClock
 from presenter.gpu.settings import CompositorSettings
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS, EventLog
+from presenter.service.eventlog import CLOCK_COLUMNS, EVENT_COLUMNS, FLIP_COLUMNS, ClockOffset, EventLog
 from presenter.service.readback import TAG_COLUMNS, TagSample
 from presenter.service.server import LoopConfig, Service
 from presenter.service.tsv import FORMULA_STARTS, cell, uncell
@@ -247,3 +247,41 @@ def test_a_trial_end_is_published_only_after_its_row_is_written_and_fsynced(
     assert order == ["fsync", "publish"] * 3
     assert log.flips_path is not None
     assert [row["trial_id"] for row in read_rows(log.flips_path)] == [str(k) for k in range(3) for _ in range(4)]
+
+
+def test_each_trial_names_its_controller_start_and_dims_and_the_clock_file_has_the_offsets(tmp_path: Path) -> None:
+    core = make_core(TP)
+    clock = VirtualClock(60.0, t0_s=10.0)
+    refresh(core, clock)
+    core.set_fixation(core.fixation.changed(visible=True))
+    core.arm("tp", trial_id="a", loops=3, by=Controller(key=b"\x01", name="task"))
+    at = clock.now() + 0.1
+    core.play(t_received=clock.now(), next_vsync=clock.next_vsync(), at=at, by=Controller(key=b"\x01", name="task"))
+    dims = []
+    for k in range(60):  # dimmed for refreshes 10-14 and 20-24 of the loop: two dims
+        core.set_fixation(core.fixation.changed(dimmed=k in range(10, 15) or k in range(20, 25)))
+        step = refresh(core, clock)
+        dims.extend(step.of(FrameFlip))
+        if step.of(TrialEnd):
+            (end,) = step.of(TrialEnd)
+            break
+    log = EventLog.open(tmp_path, t_origin=10.0, rig="small", refresh_hz=60.0, session="ses-c")
+    log.trial(end, stim_file="tp.mkv")
+    log.clock_offset(ClockOffset(t_presenter=11.0, source="controller", offset_s=-2.5, uncertainty_s=1e-4,
+                                 controller="task"))  # fmt: skip
+    log.clock_offset(ClockOffset(t_presenter=12.0, source="lsl", offset_s=0.25))
+    log.close()
+    (row,) = read_rows(log.events_path)
+    assert (row["controller"], row["start"], float(row["at"])) == ("task", "at", pytest.approx(at, abs=1e-6))
+    flips = read_rows(log.flips_path)
+    dimmed = [r["dimmed"] for r in flips]
+    assert dimmed == [str(int(flip.dimmed)) for flip in dims] and "1" in dimmed
+    runs = sum(1 for before, now in zip(["0", *dimmed], dimmed, strict=False) if now == "1" and before == "0")
+    assert row["fixation_dims"] == str(runs)
+    rows = read_rows(log.clock_path)
+    assert list(rows[0]) == list(CLOCK_COLUMNS)
+    assert [(r["source"], r["controller"], r["offset"], r["uncertainty"]) for r in rows] == [
+        ("controller", "task", "-2.500000", "0.000100"),
+        ("lsl", "n/a", "0.250000", "n/a"),
+    ]
+    assert rows[0]["onset"] == "1.000000"

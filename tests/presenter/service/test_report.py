@@ -83,7 +83,7 @@ def test_a_clean_session_draws_no_red_and_prints_one_line_per_session(
         (lambda d: (d / "ses-r_events.tsv").write_text("onset\tduration\n1\t2\n", encoding="utf-8"),
          "ses-r_events.tsv': no column trial_type, stim_file"),
         (lambda d: (d / "ses-r_flips.tsv").write_text(
-            (d / "ses-r_flips.tsv").read_text(encoding="utf-8").replace("\t0\t1\n", "\tmany\t1\n", 1), encoding="utf-8"),
+            (d / "ses-r_flips.tsv").read_text(encoding="utf-8").replace("\t0\t1\t0\n", "\tmany\t1\t0\n", 1), encoding="utf-8"),
          "ses-r_flips.tsv' row 2, column missed: 'many' is not a number"),
         (lambda d: (d / "ses-r_events.json").write_text("{", encoding="utf-8"), "ses-r_events.json': cannot be read"),
         (lambda d: [p.unlink() for p in d.iterdir()], "no session in it"),
@@ -121,8 +121,8 @@ def test_a_last_row_cut_short_is_left_out_and_said_and_a_bad_row_before_it_is_re
     (row,) = json.loads(capsys.readouterr().out)["sessions"]
     assert row["flips"] == 24 and row["trials"] == 3
     (note,) = row["notes"]
-    assert "ses-r_flips.tsv' row 26 (the last) is cut short (6 of 11 cells)" in note and "left out" in note
-    flips.write_text(whole + "t9\t0\t0\t0\t40\t40\t0.1\t0.1\tn/a\t0\t1", encoding="utf-8")  # no line break
+    assert "ses-r_flips.tsv' row 26 (the last) is cut short (6 of 12 cells)" in note and "left out" in note
+    flips.write_text(whole + "t9\t0\t0\t0\t40\t40\t0.1\t0.1\tn/a\t0\t1\t0", encoding="utf-8")  # no line break
     assert main(["report", str(tmp_path)]) == 0
     out = capsys.readouterr().out.splitlines()
     assert (
@@ -132,7 +132,7 @@ def test_a_last_row_cut_short_is_left_out_and_said_and_a_bad_row_before_it_is_re
     lines = whole.splitlines(keepends=True)
     flips.write_text("".join([*lines[:5], "t0\t1\n", *lines[5:]]), encoding="utf-8")
     assert main(["report", str(tmp_path)]) == 1
-    assert "ses-r_flips.tsv' row 6: expected 11 cells" in capsys.readouterr().err
+    assert "ses-r_flips.tsv' row 6: expected 12 cells" in capsys.readouterr().err
 
 
 def test_the_faults_the_log_recorded_are_said_and_an_empty_session_is_skipped(
