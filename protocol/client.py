@@ -194,7 +194,8 @@ class PresenterClient:
         timeout = self.timeout_s if timeout_s is None else _check_timeout(f"request '{command.CMD}'", timeout_s)
         self._last_id += 1
         request_id = self._last_id
-        clock_sync = type(command) is Time  # the lean path: its round trip bounds the clock offset
+        # the lean path: its round trip bounds the clock offset (a Time carrying an estimate takes the full one)
+        clock_sync = type(command) is Time and command.offset is None and command.uncertainty is None
         data = (
             encode_time_request(request_id) if clock_sync else encode_request(Request(id=request_id, command=command))
         )

@@ -165,6 +165,7 @@ def build_service(options: ServeOptions, *, ctx: Any = None, loop: LoopConfig | 
                 refresh_hz=core_refresh_hz(rig),
                 tags=options.verify_tags_every > 0,
                 session=options.session,
+                catalog=options.catalog,
             )
             undo.callback(event_log.close)
         config = loop or LoopConfig(

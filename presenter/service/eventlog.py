@@ -264,6 +264,7 @@ class EventLog:
         refresh_hz: float,
         tags: bool = False,
         session: str | None = None,
+        catalog: Path | None = None,
         disk: Disk = SYSTEM_DISK,
         max_waiting_bytes: int = MAX_WAITING_BYTES,
     ) -> EventLog:
@@ -272,9 +273,17 @@ class EventLog:
         base = session or dt.datetime.now().strftime("ses-%Y%m%dT%H%M%S")
         extra: dict[str, object] = {
             "t_origin_s": {"Description": "presenter clock (s) that onset counts from", "Value": t_origin},
+            "session_start": {
+                "Description": "the wall-clock time (local, ISO 8601) at t_origin_s",
+                "Value": dt.datetime.now().astimezone().isoformat(),
+            },
             "rig": {"Description": "the display rig", "Value": rig},
             "refresh_hz": {"Description": "display refresh rate", "Value": refresh_hz},
             "software": {"Description": "the presenter that wrote the session", "Value": SOFTWARE},
+            "catalog": {
+                "Description": "the catalog folder that stim_file is relative to",
+                "Value": None if catalog is None else str(catalog.resolve()),
+            },
         }
         made = _missing_folders(folder)
         files: list[RowFile] = []

@@ -17,21 +17,24 @@ columns the session log writes, are refused naming the file and the row.
 from __future__ import annotations
 
 import csv
+import datetime as dt
 import json
 import math
 import os
 import statistics
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS
+from presenter.service.eventlog import CLOCK_COLUMNS, EVENT_COLUMNS, FLIP_COLUMNS
 
 __all__ = ["Session", "SessionSummary", "find_sessions", "plot_session", "read_session", "summarize"]
 
 MAX_ROWS = 20_000_000  # flips of one session read (92 hours at 60 Hz)
+# Columns that sessions written before them lack: read when there, never required.
+LATER_COLUMNS = frozenset({"controller", "start", "at", "fixation_dims", "dimmed"})
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -48,6 +51,21 @@ class Session:
     flip_interval: np.ndarray  # s since the trial's previous flip (nan for a trial's first)
     flip_missed: np.ndarray  # refreshes missed before the flip
     notes: tuple[str, ...] = ()  # what the log says went wrong writing it, and damage left out here
+    t_origin: float = 0.0  # presenter clock (s) that onsets count from
+    start: dt.datetime | None = None  # the wall-clock time at t_origin (None before sidecars said)
+    software: str = ""  # the presenter that wrote it ("" before sidecars said)
+    catalog: Path | None = None  # the folder stim_file is relative to (None before sidecars said)
+    flip_frame: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # stimulus frame shown
+    flip_photodiode: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # patch lit
+    flip_dimmed: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # fixation spot dimmed
+    clock: list[dict[str, str]] = field(default_factory=list)  # clock.tsv's rows (none before it existed)
+
+    def trial_numbers(self, column: str) -> np.ndarray:
+        """A numeric column of events.tsv, one value per trial (nan for n/a or a column it lacks)."""
+        path = self.folder / f"{self.name}_events.tsv"
+        return np.array(
+            [_number(path, k + 2, column, row.get(column) or "n/a") for k, row in enumerate(self.trials)], dtype=float
+        )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -83,7 +101,7 @@ def _rows(path: Path, columns: dict[str, str], limit: int, notes: list[str]) -> 
     try:
         with path.open(encoding="utf-8", newline="") as handle:
             reader = csv.DictReader(handle, delimiter="\t", quoting=csv.QUOTE_NONE)
-            missing = [name for name in columns if name not in (reader.fieldnames or ())]
+            missing = [name for name in columns if name not in (reader.fieldnames or ()) and name not in LATER_COLUMNS]
             if missing:
                 raise ServiceError(f"'{path}': no column {', '.join(missing)} (is it a presenter session log?)")
             expected = len(reader.fieldnames or ())
@@ -142,6 +160,11 @@ def read_session(events_path: Path) -> Session:
         sidecar = json.loads(sidecar_path.read_text(encoding="utf-8"))
         refresh_hz = float(sidecar["refresh_hz"]["Value"])
         rig = str(sidecar["rig"]["Value"])
+        t_origin = float(sidecar["t_origin_s"]["Value"])
+        software = str(sidecar.get("software", {}).get("Value") or "")
+        catalog = sidecar.get("catalog", {}).get("Value")
+        stamp = sidecar.get("session_start", {}).get("Value")
+        start = dt.datetime.fromisoformat(stamp) if isinstance(stamp, str) else None
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ServiceError(f"'{sidecar_path}': cannot be read as the session's sidecar: {exc}") from exc
     if not (math.isfinite(refresh_hz) and refresh_hz > 0):
@@ -160,9 +183,17 @@ def read_session(events_path: Path) -> Session:
         [_number(flips_path, k + 2, "interval", r["interval"]) for k, r in enumerate(flips)], dtype=float
     )
     missed = np.array([_number(flips_path, k + 2, "missed", r["missed"]) for k, r in enumerate(flips)], dtype=float)
+    frame = np.array([_number(flips_path, k + 2, "frame", r["frame"]) for k, r in enumerate(flips)], dtype=float)
+    lit = np.array([r["photodiode"] == "1" for r in flips], dtype=bool)
+    dimmed = np.array([r.get("dimmed") == "1" for r in flips], dtype=bool)
+    clock_path = folder / f"{name}_clock.tsv"
+    clock = _rows(clock_path, CLOCK_COLUMNS, MAX_ROWS, notes) if clock_path.exists() else []
     return Session(name=name, folder=folder, rig=rig, refresh_hz=refresh_hz, trials=trials,
                    flip_trial=[r["trial_id"] for r in flips], flip_onset=onset, flip_interval=interval,
-                   flip_missed=np.nan_to_num(missed), notes=tuple(notes))  # fmt: skip
+                   flip_missed=np.nan_to_num(missed), notes=tuple(notes), t_origin=t_origin, software=software,
+                   catalog=Path(catalog) if isinstance(catalog, str) else None,
+                   flip_frame=np.nan_to_num(frame).astype(np.int64), flip_photodiode=lit, flip_dimmed=dimmed,
+                   clock=clock, start=start)  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)

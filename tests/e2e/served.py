@@ -21,7 +21,9 @@ from pathlib import Path
 from protocol.client import PresenterClient
 from protocol.errors import RequestTimeoutError
 from protocol.messages import Event, FrameMissed, FrameShown, LogEvent, TrialEnd, TrialOnset
+from tests.presenter.service.catalog_files import SMALL_RIG, write_catalog
 
+PACED_RIG = SMALL_RIG.replace('kind = "virtual"', 'kind = "paced"')  # for controllers that sleep on the wall clock
 READY = re.compile(r"presenter serve: ready; commands (\S+); events (\S+); log (\S+)")
 START_TIMEOUT_S = 90.0  # a cold start imports PyAV and makes a GL context; never reached when it works
 ANY_PORT = "tcp://127.0.0.1:*"
@@ -52,6 +54,14 @@ class ServedPresenter:
             _, err = process.communicate(timeout=30)
             raise AssertionError(f"presenter did not get ready: stdout {lines!r}, stderr {err[-3000:]}")
         return cls(process=process, commands=match[1], events=match[2], log_path=Path(match[3]))
+
+    @classmethod
+    def paced(cls, folder: Path) -> ServedPresenter:
+        """The test catalog served in `folder` (catalog/, logs/) on the small rig, paced by the wall clock."""
+        catalog = write_catalog(folder / "catalog", broken=False)
+        rig = folder / "paced.toml"
+        rig.write_text(PACED_RIG, encoding="utf-8")
+        return cls.start(rig, catalog, folder / "logs")
 
     def connect(self, name: str, *, timeout_s: float = 10.0) -> PresenterClient:
         client = PresenterClient(self.commands, self.events, timeout_s=timeout_s).connect()

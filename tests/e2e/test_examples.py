@@ -16,21 +16,16 @@ import pytest
 
 from tests.e2e.served import ServedPresenter
 from tests.facilities import c_toolchain
-from tests.presenter.service.catalog_files import SMALL_RIG, STIMULI, write_catalog
+from tests.presenter.service.catalog_files import STIMULI
 
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[2]
-PACED_RIG = SMALL_RIG.replace('kind = "virtual"', 'kind = "paced"')  # the examples sleep on the wall clock
 
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServedPresenter]:
-    folder = tmp_path_factory.mktemp("examples")
-    catalog = write_catalog(folder / "catalog", broken=False)
-    rig = folder / "paced.toml"
-    rig.write_text(PACED_RIG, encoding="utf-8")
-    presenter = ServedPresenter.start(rig, catalog, folder / "logs")
+    presenter = ServedPresenter.paced(tmp_path_factory.mktemp("examples"))
     try:
         yield presenter
     finally:
