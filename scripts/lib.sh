@@ -15,9 +15,10 @@ die() {
 }
 
 # Mesa EGL + llvmpipe for offscreen GL; Xvfb and xauth for the window tests; libzmq's headers and a C
-# compiler so that the C controller example is built and run by the tests.
+# compiler so that the C controller example is built and run by the tests; GNU Octave and octave-zeromq
+# so that the Octave controller example runs in them.
 ensure_debian_packages() {
-    local deb_packages=(libegl1 libgl1 libgl1-mesa-dri xvfb xauth libzmq3-dev gcc libc6-dev)
+    local deb_packages=(libegl1 libgl1 libgl1-mesa-dri xvfb xauth libzmq3-dev gcc libc6-dev octave octave-zeromq)
     if ! "$PY" -c 'import ensurepip, venv' 2>/dev/null; then deb_packages+=(python3-venv); fi
     local missing=() pkg
     for pkg in "${deb_packages[@]}"; do

@@ -2,7 +2,7 @@
 
 The facilities: an EGL context and an X display (the conftests), a dev dependency (`require_module`:
 dask.distributed, pylsl), a C compiler with libzmq's headers (`c_toolchain`), real-time scheduling
-(`require_realtime`: root or CAP_SYS_NICE). A test that lacks one skips with the reason (a developer's
+(`require_realtime`: root or CAP_SYS_NICE), GNU Octave with octave-zeromq (`octave_zeromq`). A test that lacks one skips with the reason (a developer's
 machine without Xvfb still runs the rest), except under `CI=true`, where it fails with the same
 reason: scripts/setup.sh installs every one of them and CI runs as root, so a CI run in which such a
 test never ran must not report green. Every skip for a missing facility goes through `skip_or_fail`.
@@ -13,13 +13,19 @@ from __future__ import annotations
 import importlib
 import os
 import shutil
+import subprocess
 import threading
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-__all__ = ["NO_DISPLAY", "c_toolchain", "on_ci", "require_module", "require_realtime", "skip_or_fail"]
+__all__ = ["NO_DISPLAY", "OCTAVE_ARGS", "c_toolchain", "octave_zeromq", "on_ci", "require_module", "require_realtime",
+           "skip_or_fail"]  # fmt: skip
+
+# GNU Octave without its GUI, start-up files or history (Octave 7 prints an error at exit where it
+# cannot save the history): what runs the Octave example, before `--eval CODE`
+OCTAVE_ARGS = ("--no-gui", "--quiet", "--no-history", "--norc")
 
 NO_DISPLAY = "no X display (DISPLAY is not set): window tests run under Xvfb (scripts/test.sh)"
 
@@ -55,6 +61,24 @@ def c_toolchain() -> str:
         )
     assert compiler is not None
     return compiler
+
+
+def octave_zeromq() -> str:
+    """GNU Octave with octave-zeromq loadable; missing ones skip (fail under CI) naming the packages."""
+    octave = shutil.which("octave")
+    why = "Debian: octave octave-zeromq, which scripts/setup.sh installs"
+    if octave is None:
+        skip_or_fail(f"no GNU Octave on PATH ({why})")
+    assert octave is not None
+    try:
+        done = subprocess.run([octave, *OCTAVE_ARGS, "--eval", "pkg load zeromq; zmq_close(zmq_socket(ZMQ_SUB));"],
+                              capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        skip_or_fail(f"GNU Octave at {octave} does not run ({exc})")
+        raise  # not reached: skip_or_fail raises
+    if done.returncode != 0:
+        skip_or_fail(f"GNU Octave cannot load octave-zeromq ({why}): {done.stderr.strip()[-300:]}")
+    return octave
 
 
 def require_realtime() -> None:

@@ -37,12 +37,16 @@ static int request(void *dealer, int id, const char *fields, int timeout_ms) {
     }
 }
 
-/* Wait for an event whose topic is exactly `topic` and whose body contains `needle`; 0 when it came. */
-static int wait_event(void *sub, const char *topic, const char *needle, int timeout_ms) {
+/* Wait for an event whose topic is exactly `topic` and whose body contains `needle`; 0 when it came.
+   A timeout is said on stderr unless `quiet` (a poll that may well come back empty, as the handshake's). */
+static int wait_event(void *sub, const char *topic, const char *needle, int timeout_ms, int quiet) {
     char name[64];
     for (;;) {
         zmq_pollitem_t item = {sub, 0, ZMQ_POLLIN, 0};
-        if (zmq_poll(&item, 1, timeout_ms) <= 0) { fprintf(stderr, "no %s event\n", topic); return -1; }
+        if (zmq_poll(&item, 1, timeout_ms) <= 0) {
+            if (!quiet) fprintf(stderr, "no %s event within %d ms\n", topic, timeout_ms);
+            return -1;
+        }
         int n = zmq_recv(sub, name, sizeof name - 1, 0);
         if (n < 0) return -1;
         name[n < (int)sizeof name - 1 ? n : (int)sizeof name - 1] = '\0';
@@ -72,19 +76,21 @@ int main(int argc, char **argv) {
     }
     char fields[512], loaded[256], trial[128];
     /* hello until its log event arrives: the subscription is then live and no event is missed */
-    for (int id = 1; id <= 50; ++id) {
+    int live = 0;
+    for (int id = 1; id <= 50 && !live; ++id) {
         if (request(dealer, id, "\"cmd\":\"hello\",\"client\":\"c-controller\"", 2000) != 0) goto done;
-        if (wait_event(sub, "log", "c-controller", 100) == 0) break;
+        live = wait_event(sub, "log", "c-controller", 100, 1) == 0;
     }
+    if (!live) { fprintf(stderr, "no log event for c-controller: the event subscription never came up\n"); goto done; }
     snprintf(fields, sizeof fields, "\"cmd\":\"load\",\"stimulus\":\"%s\"", stimulus);
     if (request(dealer, 100, fields, 5000) != 0) goto done;
     snprintf(loaded, sizeof loaded, "\"stimulus\":\"%s\",\"ok\":true", stimulus);
-    if (strstr(reply, "\"state\":\"loading\"") != NULL && wait_event(sub, "stimulus.loaded", loaded, 60000) != 0) goto done;
+    if (strstr(reply, "\"state\":\"loading\"") != NULL && wait_event(sub, "stimulus.loaded", loaded, 60000, 0) != 0) goto done;
     snprintf(fields, sizeof fields, "\"cmd\":\"arm\",\"stimulus\":\"%s\",\"trial_id\":\"c-1\"", stimulus);
     if (request(dealer, 101, fields, 5000) != 0) goto done;
     if (request(dealer, 102, "\"cmd\":\"play\",\"trial_id\":\"c-1\"", 5000) != 0) goto done;
     snprintf(trial, sizeof trial, "\"trial_id\":\"c-1\"");
-    if (wait_event(sub, "trial.end", trial, 60000) != 0) goto done;
+    if (wait_event(sub, "trial.end", trial, 60000, 0) != 0) goto done;
     printf("trial.end %s\n", reply);
     status = strstr(reply, "\"reason\":\"completed\"") != NULL ? 0 : 1;
 done:

@@ -1,7 +1,9 @@
 """The examples a lab copies, run against a served presenter: they must work as written.
 
 The Python controllers run as child processes with the served endpoints; the C controller is built
-with the system compiler and libzmq (the test command's set-up installs libzmq's headers) and run too.
+with the system compiler and libzmq (the test command's set-up installs libzmq's headers) and run too,
+and the Octave one runs in GNU Octave with octave-zeromq (the set-up installs both on Debian). On
+success every one prints nothing on stderr: a lab's script that logs stderr must not fill with noise.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from tests.e2e.served import ServedPresenter
-from tests.facilities import c_toolchain
+from tests.facilities import OCTAVE_ARGS, c_toolchain, octave_zeromq
 from tests.presenter.service.catalog_files import STIMULI
 
 pytestmark = pytest.mark.slow
@@ -39,7 +41,7 @@ def _run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
 def test_the_minimal_controller_plays_a_trial(served: ServedPresenter, tmp_path: Path) -> None:
     done = _run([sys.executable, str(ROOT / "examples" / "controller_minimal.py"), "tp30",
                  "--commands", served.commands, "--events", served.events], tmp_path)  # fmt: skip
-    assert done.returncode == 0, done.stderr
+    assert (done.returncode, done.stderr) == (0, "")
     assert "trial-1: onset at" in done.stdout and "completed" in done.stdout
 
 
@@ -50,7 +52,7 @@ def test_the_trial_list_controller_writes_its_results(served: ServedPresenter, t
     )
     done = _run([sys.executable, str(ROOT / "examples" / "controller_trials.py"), str(trials), "--out", "results.csv",
                  "--commands", served.commands, "--events", served.events], tmp_path)  # fmt: skip
-    assert done.returncode == 0, done.stderr
+    assert (done.returncode, done.stderr) == (0, "")
     with (tmp_path / "results.csv").open(encoding="utf-8") as handle:
         rows = list(csv.DictReader(handle))
     assert [row["trial_id"] for row in rows] == ["a1", "a2", "a3"]
@@ -102,5 +104,36 @@ def test_the_c_controller_builds_and_plays_a_trial(served: ServedPresenter, tmp_
                   "-o", str(binary), "-lzmq"], tmp_path)  # fmt: skip
     assert built.returncode == 0, built.stderr
     done = _run([str(binary), served.commands, served.events, "tp30"], tmp_path)
-    assert done.returncode == 0, done.stderr + done.stdout
+    assert (done.returncode, done.stderr) == (0, ""), done.stdout  # its hello handshake's polls are not errors
     assert '"trial_id":"c-1"' in done.stdout and '"reason":"completed"' in done.stdout
+
+
+def _octave(served: ServedPresenter, stimulus: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    call = f"mirrorstim_trial('{served.commands}', '{served.events}', '{stimulus}');"
+    return _run([octave_zeromq(), *OCTAVE_ARGS, "--path", str(ROOT / "examples" / "octave"), "--eval", call], cwd)
+
+
+def test_the_octave_controller_plays_the_matlab_examples_trial(served: ServedPresenter, tmp_path: Path) -> None:
+    done = _octave(served, "tp30", tmp_path)
+    assert (done.returncode, done.stderr) == (0, ""), done.stdout
+    assert done.stdout == f"trial octave-1: {STIMULI['tp30'][0]} frames shown, 0 missed refreshes, completed\n" or (
+        done.stdout.startswith("trial octave-1: ")
+        and done.stdout.endswith(" completed\n")  # a missed refresh, reported
+    )
+    ends = [row for row in _logged(served) if row["trial_id"] == "octave-1"]
+    assert [(row["controller"], row["trial_type"], row["reason"]) for row in ends] == [
+        ("octave-controller", "tp30", "completed")
+    ]
+
+
+def test_a_refusal_stops_the_octave_controller_with_its_message(served: ServedPresenter, tmp_path: Path) -> None:
+    done = _octave(served, REFUSED, tmp_path)
+    assert done.returncode == 1 and done.stdout == ""
+    first = done.stderr.splitlines()[0]
+    assert first.startswith("error: arm refused (bad_rate): ") and "25" in first and "60" in first, done.stderr
+
+
+def _logged(served: ServedPresenter) -> list[dict[str, str]]:
+    """The served session's events.tsv so far (a trial's row is on disk before its trial.end goes out)."""
+    with served.log_path.open(encoding="utf-8") as handle:
+        return list(csv.DictReader(handle, delimiter="\t"))
