@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,13 +41,14 @@ import zmq.auth
 
 from presenter.rig import Rig
 from presenter.service.errors import ServiceError
+from presenter.service.throttle import EVERY_S, Throttle
 
 __all__ = ["CurveServer", "KeyCheck", "RefusalLog", "fingerprint", "is_loopback", "server_keys"]
 
 log = logging.getLogger(__name__)
 
 _LOOPBACK_HOSTS = ("127.", "localhost", "[::1]", "::1")
-REFUSALS_EVERY_S = 1.0  # at most one log line a key in this time
+REFUSALS_EVERY_S = EVERY_S  # at most one log line a key in this time
 
 
 def fingerprint(z85_key: bytes) -> str:
@@ -58,32 +58,20 @@ def fingerprint(z85_key: bytes) -> str:
 
 class RefusalLog:
     """Refused handshakes, logged at WARNING once per key per `every_s` with the count since (a flood
-    gives a line a second, not a line a handshake)."""
+    gives a line a second, not a line a handshake: `presenter.service.throttle`)."""
 
     def __init__(self, *, every_s: float = REFUSALS_EVERY_S, now: Callable[[], float] = time.monotonic) -> None:
-        self._every_s = every_s
-        self._now = now
-        self._lock = threading.Lock()
-        self._last: dict[str, float] = {}  # fingerprint -> when its last line was logged
-        self._unlogged: dict[str, int] = {}
-        self.refused = 0
+        self._throttle = Throttle(every_s=every_s, now=now)
+
+    @property
+    def refused(self) -> int:
+        return self._throttle.total
 
     def refused_key(self, z85_key: bytes) -> None:
-        name, now = fingerprint(z85_key), self._now()
-        with self._lock:
-            self.refused += 1
-            count = self._unlogged.get(name, 0) + 1
-            last = self._last.get(name)
-            if last is not None and now - last < self._every_s:
-                self._unlogged[name] = count
-                return
-            self._last[name], self._unlogged[name] = now, 0
-            if len(self._last) > 4096:  # a flood of fresh keys: forget the oldest
-                oldest = min(self._last, key=self._last.__getitem__)
-                del self._last[oldest], self._unlogged[oldest]
-        since = "" if last is None else f" in the last {now - last:.1f} s"
-        log.warning("CURVE refused controller key fingerprint %s (a key not in allowed_keys): %d handshake%s%s",
-                    name, count, "" if count == 1 else "s", since)  # fmt: skip
+        said = self._throttle.admit(fingerprint(z85_key))
+        if said is not None:
+            log.warning("CURVE refused controller key fingerprint %s (a key not in allowed_keys): %d handshake%s%s",
+                        said.kind, said.count, "" if said.count == 1 else "s", said.since())  # fmt: skip
 
 
 class KeyCheck:

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from presenter.core import (
     Answer,
     Clock,
+    Controller,
     CoreError,
     CoreEvent,
     FramePlan,
@@ -56,6 +57,7 @@ from presenter.service.loader import LoadDone, Loader, UploadBudget
 from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
+from presenter.service.refusals import Refusals
 from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
 from protocol import messages as msg
@@ -119,6 +121,7 @@ class Service(OutputPort):
         self.commands = Commands(self)
         self.rescanner = rescan if rescan is not None else CatalogRescan(catalog)
         self.publisher = Publisher(transport, now=clock.now, markers=markers)
+        self.refusals = Refusals(self.notice)  # refused requests: a WARNING line and a `log` event, throttled
         self.collector = Collector()  # takes over Python's garbage collector while `run` runs
         self.scheduler = Scheduler(core=core, clock=clock, port=self, pacing=config)
         # The operator's line, where the output shows one (a window output's mirror window).
@@ -191,6 +194,7 @@ class Service(OutputPort):
         if self.event_log is not None:
             self.event_log.close()
             self._publish_logged()  # the last rows are on disk: their trial.end may go out now
+        self.refusals.flush(final=True)
         self.transport.close()
         self.output.close()
 
@@ -208,6 +212,7 @@ class Service(OutputPort):
             self.status_feed.flipped(events)
         self.refreshes += 1
         self._report(events)
+        self.refusals.flush()
         showing = self.scheduler.last_content == "frame"
         quiet = self.core.state in ("idle", "armed") and not self.loader.busy and not showing
         self.collector.after_swap(now=flip.t_flip, quiet=quiet)
@@ -311,6 +316,7 @@ class Service(OutputPort):
         if incoming.refused is not None:  # answered to the sender alone, without its envelope
             refusal = ValidationError(incoming.refused, code=msg.ErrorCode.BAD_ENVELOPE,
                                       allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
+            self._refused(incoming, refusal)
             self._send(incoming, error_reply(refusal))
             return Received(command=None, t_received=t_received, act=_answered)
         time_id = time_request_id(incoming.body)
@@ -323,6 +329,7 @@ class Service(OutputPort):
         try:
             request = decode_request(incoming.body)
         except ValidationError as exc:
+            self._refused(incoming, exc)
             self._send(incoming, error_reply(exc))
             return Received(command=None, t_received=t_received, act=_answered)
         return Received(command=request.command.CMD, t_received=t_received,
@@ -387,7 +394,17 @@ class Service(OutputPort):
         else:
             sender = incoming.envelope[0] if incoming.envelope else b""  # the ROUTER's routing id: the connection
             reply = self.commands.handle(request, t_received=t_received, sender=sender)
+        if isinstance(reply, msg.ErrorReply):
+            self.refusals.command(self._sender_of(incoming), incoming.peer(), request.command.CMD,
+                                  str(reply.error.code), reply.error.message)  # fmt: skip
         return Answer(accepted=isinstance(reply, msg.OkReply), send=lambda: self._send(incoming, reply))
+
+    def _sender_of(self, incoming: Incoming) -> Controller:
+        return self.commands.controller(incoming.envelope[0] if incoming.envelope else b"")
+
+    def _refused(self, incoming: Incoming, exc: ValidationError) -> None:
+        """A request refused before any command saw it (malformed, oversize, a bad envelope), said."""
+        self.refusals.request(self._sender_of(incoming), incoming.peer(), str(exc.code), str(exc))
 
     def _send(self, incoming: Incoming, reply: msg.Reply) -> None:
         try:

@@ -72,6 +72,7 @@ __all__ = [
     "Transport",
     "ZmqTransport",
     "check_envelope",
+    "peer_address",
 ]
 
 log = logging.getLogger(__name__)
@@ -100,6 +101,22 @@ class Incoming:
     envelope: tuple[bytes, ...]
     body: bytes | memoryview
     refused: str | None = None
+    source: object = None  # what `peer_address` reads the sender's address from (a received frame)
+
+    def peer(self) -> str:
+        """The sender's IP address ('10.0.0.7'), for a refusal's log line; '' where unknown."""
+        return peer_address(self.source)
+
+
+def peer_address(frame: object) -> str:
+    """The IP address a received ZeroMQ frame came from (ZeroMQ's Peer-Address; '' for ipc, inproc or none)."""
+    if not isinstance(frame, zmq.Frame):
+        return ""
+    try:
+        address = frame.get("Peer-Address")
+    except zmq.ZMQError:
+        return ""
+    return address if isinstance(address, str) else ""
 
 
 def check_envelope(frames: int, longest: int) -> str | None:
@@ -299,15 +316,13 @@ class ZmqTransport:
         self._allowance -= size
         self._trimmer.after(size)  # the frames not kept are freed already (each as the next was taken)
         refused = check_envelope(before_body, longest) if kept else "a request without a routing envelope"
-        if refused is not None:
+        if refused is not None:  # logged, rate-limited, by the service (presenter.service.refusals)
             self.refused += 1
-            if self.refused == 1 or self.refused % 1000 == 0:
-                log.warning("request refused (%d so far): %s", self.refused, refused)
             sender = kept[0].bytes if kept else b""
             delimiter = (b"",) if len(kept) > 1 and len(kept[1]) == 0 else ()  # a REQ sender needs it back
-            return Incoming(envelope=(sender, *delimiter), body=b"", refused=refused)
+            return Incoming(envelope=(sender, *delimiter), body=b"", refused=refused, source=frame)
         body = frame.bytes if len(frame) <= MAX_MESSAGE_BYTES else frame.buffer  # the codec refuses it
-        return Incoming(envelope=tuple(part.bytes for part in kept), body=body)
+        return Incoming(envelope=tuple(part.bytes for part in kept), body=body, source=frame)
 
     def reply(self, envelope: tuple[bytes, ...], body: bytes) -> None:
         try:

@@ -127,7 +127,11 @@ def test_refusals_say_what_was_attempted_and_what_is_allowed(gl_ctx: Any, catalo
         assert not_armed["code"] == "not_armed" and "nothing is armed" in not_armed["message"]
         assert error(msg.Unload(stimulus="tp30"), 6)["code"] == "not_loaded"
         assert load(service, transport, "tp25", 7).ok
-        warning = [e.message for e in transport.of(msg.LogEvent) if "tp25" in e.message]
+        warning = [
+            e.message
+            for e in transport.of(msg.LogEvent)
+            if "tp25" in e.message and not e.message.startswith("refused ")
+        ]  # not a refusal naming it
         assert warning and "will not arm on this display" in warning[0]
         bad_rate = error(msg.Arm(stimulus="tp25", trial_id=2), 8)
         assert bad_rate["code"] == "bad_rate"
