@@ -9,7 +9,8 @@ core/loader/GPU -> reply), `transport` (ROUTER + PUB, what a request may cost), 
 for a presenter on a network; with `transport` the only zmq imports), `publisher` (events, numbered
 per topic), `loader` (decoding in worker threads, GPU upload in slices), `stimuli` (the served
 catalog), `eventlog` (BIDS-style events.tsv from a writer thread), `tsv` (its cells), `readback` (eye
-tags of presented images), `output` (the `ServiceOutput` protocol, its offscreen implementation, and
+tags of presented images), `report` (a session's picture and summary), `nwb` (a session as an NWB
+file), `refusals` (refused requests said, rate-limited by `throttle`, which CURVE's refusals share), `output` (the `ServiceOutput` protocol, its offscreen implementation, and
 `OutputPort`, the scheduler's drawing on an output), `wire` (core events and state -> protocol
 messages), `app` (assembly from a rig), `errors` (ServiceError).
 """
