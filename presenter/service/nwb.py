@@ -14,7 +14,8 @@ the presenter clock's `t_origin_s`):
 - `stimulus_template`: per stimulus and eye an `ImageSeries` that refers to the catalog's movie as an
   external file (a path relative to the NWB file), its SHA-256 in the description;
 - `stimulus`: per stimulus and eye a `TimeSeries` of the stimulus frame index on every flip (unit
-  `frame index`), whose description names its ImageSeries. NWB's IndexSeries would be the natural type,
+  `frame index`; flip times as timestamps, or a start and a rate where they are regular), whose
+  description names its ImageSeries. NWB's IndexSeries would be the natural type,
   but pointing one at an ImageSeries is deprecated and nwbinspector reports it as a best-practice
   violation; the other target it allows (an `Images` container) would copy every decoded frame;
 - `processing/display`: `missed_refreshes` (an EventsTable: the flips after a gap and the refreshes
@@ -200,10 +201,19 @@ def _flips(nwb: Any, pynwb: Any, session: Session, movies: dict[str, Movie], out
                 about = f"its frames are those of the ImageSeries stimulus_template/movie_{name}"
             nwb.add_stimulus(pynwb.TimeSeries(
                 name=f"frames_{name}", data=session.flip_frame[shown].astype(np.uint32), unit="frame index",
-                timestamps=session.flip_onset[shown], continuity="step",
+                **_timing(session.flip_onset[shown]), continuity="step",
                 description=f"the {eye} eye's stimulus frame (0-based) on every flip of stimulus {stimulus_id!r}, "
                             f"at the flip's time; {about}",
             ))  # fmt: skip
+
+
+def _timing(times: np.ndarray) -> dict[str, Any]:
+    """A series' times: as its timestamps, or as a start and a rate when they are regular to the
+    nanosecond (one trial on a steady display), as NWB's best practice asks."""
+    steps = np.unique(np.diff(times).round(decimals=9))
+    if len(times) > 2 and len(steps) == 1 and steps[0] > 0:
+        return {"starting_time": float(times[0]), "rate": float((len(times) - 1) / (times[-1] - times[0]))}
+    return {"timestamps": times}
 
 
 def _events(module: Any, name: str, description: str, times: np.ndarray, columns: dict[str, Any]) -> None:

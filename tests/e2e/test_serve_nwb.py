@@ -18,7 +18,7 @@ from authoring.export import write_stimulus
 from protocol.testpattern import make_stereo_frames
 from tests.e2e.served import ServedPresenter
 from tests.facilities import require_module
-from tests.presenter.service.catalog_files import EYE_SIZE
+from tests.presenter.service.catalog_files import EYE_SIZE, write_catalog, write_rig
 
 pytestmark = pytest.mark.slow
 
@@ -29,16 +29,19 @@ LAB = ["--experimenter", "Rossi, Anna", "--institution", "A University"]
 
 @pytest.fixture(scope="module")
 def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """The events.tsv of a session the demo's controller ran (6 trials, a dim, a clock sync), shut down."""
+    """The events.tsv of a session the demo's controller ran (5 trials, a dim, a clock sync), shut down.
+    Seed 2 puts the dim in a trial of "long" (1.3 s), which it lands in (0.3 s into the trial)."""
     folder = tmp_path_factory.mktemp("nwb")
     catalog = folder / "catalog"
     left, right = make_stereo_frames(40, *EYE_SIZE)  # 1.3 s: long enough for the dim 0.3 s into a trial
     write_stimulus(catalog, "long", list(left), list(right), fps=30, catalog=catalog)
-    presenter = ServedPresenter.paced(folder)  # the test catalog, with "long" in it
+    # the test catalog, with "long" in it, on the virtual clock as the demo's is: tp30's one trial then
+    # has flips a refresh apart to the nanosecond, the case the NWB file writes as a start and a rate
+    presenter = ServedPresenter.start(write_rig(folder), write_catalog(catalog, broken=False), folder / "logs")
     try:
         done = subprocess.run([sys.executable, str(ROOT / "examples" / "controller_demo.py"), "--commands",
-                               presenter.commands, "--events", presenter.events, "--trials", "6", "--stimuli", "long",
-                               "tp60", "--out", str(folder / "results.json"), "--shutdown"],
+                               presenter.commands, "--events", presenter.events, "--trials", "5", "--seed", "2", "--stimuli", "long",
+                               "tp60", "tp30", "--out", str(folder / "results.json"), "--shutdown"],
                               capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
         assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
         status, _, err = presenter.finish()
@@ -81,7 +84,7 @@ def test_pynwb_reads_back_the_trials_flips_and_clock_offsets_of_the_session_log(
     with pynwb.NWBHDF5IO(str(out), "r") as io:
         nwb = io.read()
         trials = nwb.trials.to_dataframe()
-        assert len(trials) == len(events) == 6
+        assert len(trials) == len(events) == 5
         assert list(trials["trial_id"]) == [row["trial_id"] for row in events]
         assert np.allclose(trials["start_time"], [float(row["onset"]) for row in events], atol=1e-6)
         ends = [float(row["onset"]) + float(row["duration"]) for row in events]
@@ -94,7 +97,7 @@ def test_pynwb_reads_back_the_trials_flips_and_clock_offsets_of_the_session_log(
         assert list(trials["missed_refreshes"]) == [int(row["missed_refreshes"]) for row in events]
         assert list(trials["fixation_dims"]) == [int(row["fixation_dims"]) for row in events]
         assert sum(trials["fixation_dims"]) >= 1  # the demo dims the spot in one trial
-        for stimulus in ("long", "tp60"):
+        for stimulus in ("long", "tp60", "tp30"):
             shown = [
                 r
                 for r in flips
