@@ -12,8 +12,8 @@ A kind is the sender (its connection), what was refused and the error code: a co
 refusals are still said at once. The lines name the controller (its hello name, else its connection),
 its IP address where the transport knows it (tcp), the command and the reply's error:
 
-    refused arm from controller 'task-a' at 10.0.0.7 (bad_rate): stimulus 'tp25' at 25 fps ...
-    refused arm from controller 'task-a' at 10.0.0.7 (bad_rate): ... (480 such in the last 1.0 s)
+    refused arm from controller 'task-a' (connection 0080000029) at 10.0.0.7 (bad_rate): stimulus 'tp25' ...
+    refused arm from controller 'task-a' (connection 0080000029) at 10.0.0.7 (bad_rate): ... (480 such in the last 1.0 s)
 
 (CURVE handshakes a key does not pass are said by `presenter.service.curve.RefusalLog`, with the same
 throttle, from ZeroMQ's authenticator thread.)

@@ -18,7 +18,7 @@ from authoring.export import write_stimulus
 from protocol.testpattern import make_stereo_frames
 from tests.e2e.served import ServedPresenter
 from tests.facilities import require_module
-from tests.presenter.service.catalog_files import EYE_SIZE, write_catalog, write_rig
+from tests.presenter.service.catalog_files import EYE_SIZE
 
 pytestmark = pytest.mark.slow
 
@@ -35,9 +35,7 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     catalog = folder / "catalog"
     left, right = make_stereo_frames(40, *EYE_SIZE)  # 1.3 s: long enough for the dim 0.3 s into a trial
     write_stimulus(catalog, "long", list(left), list(right), fps=30, catalog=catalog)
-    # the test catalog, with "long" in it, on the virtual clock as the demo's is: tp30's one trial then
-    # has flips a refresh apart to the nanosecond, the case the NWB file writes as a start and a rate
-    presenter = ServedPresenter.start(write_rig(folder), write_catalog(catalog, broken=False), folder / "logs")
+    presenter = ServedPresenter.paced(folder)  # the test catalog, with "long" in it; the controller sleeps
     try:
         done = subprocess.run([sys.executable, str(ROOT / "examples" / "controller_demo.py"), "--commands",
                                presenter.commands, "--events", presenter.events, "--trials", "5", "--seed", "2", "--stimuli", "long",

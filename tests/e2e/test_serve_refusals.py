@@ -38,7 +38,9 @@ def test_refusals_are_warning_lines_and_log_events_and_a_flood_is_counted(tmp_pa
             for _ in range(FLOOD + 2):
                 assert dealer.poll(WAIT_MS) and b'"ok":false' in dealer.recv()
             first = watcher.wait_event(LogEvent, timeout_s=10, match=lambda e: e.message.startswith("refused play"))
-            assert first.level == "warning" and "from controller 'rude' at 127.0.0.1 (not_armed): " in first.message
+            assert first.level == "warning" and re.search(
+                r"from controller 'rude' \(connection [0-9a-f]+\) at 127\.0\.0\.1 \(not_armed\): ", first.message
+            )
             assert "(not_armed)" in first.message
             watcher.shutdown()
         status, _, err = presenter.finish()
@@ -49,7 +51,7 @@ def test_refusals_are_warning_lines_and_log_events_and_a_flood_is_counted(tmp_pa
     assert status == 0, err[-2000:]
     lines = [line for line in err.splitlines() if "refused " in line]
     assert all(line.startswith("WARNING presenter.service.server: refused ") for line in lines), lines
-    assert len([line for line in lines if "refused play from controller 'rude'" in line]) == 1
+    assert len([line for line in lines if "refused play from controller 'rude' (connection " in line]) == 1
     assert len([line for line in lines if "(oversize)" in line]) == 1
     flood = [line for line in lines if "(bad_json)" in line]
     counts = [int(m[1]) if (m := re.search(r"\((\d+) such in the last [\d.]+ s\)$", line)) else 1 for line in flood]

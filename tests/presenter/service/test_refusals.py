@@ -47,7 +47,7 @@ def test_each_kind_of_refusal_is_one_warning_line_and_one_log_event(caplog: pyte
     assert said == [r.getMessage() for r in caplog.records if r.getMessage().startswith("refused ")]
     assert all(r.levelno == logging.WARNING for r in caplog.records if r.getMessage().startswith("refused "))
     assert len(said) == 4, said
-    assert said[0].startswith("refused play from controller 'task-a' (not_armed): ")
+    assert said[0].startswith(f"refused play from controller 'task-a' (connection {A.hex()}) (not_armed): ")
     unnamed = f"a controller that gave no hello name (connection {B.hex()})"
     assert said[1].startswith(f"refused a request from {unnamed} (bad_json): ")
     assert said[2].startswith(f"refused a request from {unnamed} (oversize): ")

@@ -1,5 +1,6 @@
 """`presenter report --nwb` on session logs made here: what a session without a catalog or a subject
-still holds (trials, flips' missed refreshes, photodiode transitions), and bad calls as one line."""
+still holds (trials, flips' missed refreshes, photodiode transitions), flips regular to the
+nanosecond (one trial on a steady display) as a start and a rate, and bad calls as one line."""
 
 from __future__ import annotations
 
@@ -10,7 +11,10 @@ import numpy as np
 import pytest
 
 from presenter.cli import main
+from presenter.core import StimulusInfo, VirtualClock
+from presenter.service.eventlog import EventLog
 from tests.facilities import require_module
+from tests.presenter.core.driver import make_core, refresh, run_until_end
 from tests.presenter.service.test_report import session
 
 
@@ -62,3 +66,28 @@ def test_nwb_calls_that_cannot_work_are_one_line(tmp_path: Path, capsys: pytest.
         and "name one with --session (of ses-r, ses-s)" in err
         and not (tmp_path / "x.nwb").exists()
     )
+
+
+def test_one_trial_on_a_steady_display_is_a_start_and_a_rate_which_nwbinspector_takes(tmp_path: Path) -> None:
+    pynwb = require_module("pynwb", "it reads the NWB file back")
+    nwbinspector = require_module("nwbinspector", "it checks the NWB file")
+    # 50 Hz: a refresh is 0.02 s, exact in the logs' six decimals (at 60 Hz they round it unevenly)
+    core = make_core(StimulusInfo(stimulus_id="tp", frame_count=4, fps=25.0), refresh_hz=50.0)
+    clock = VirtualClock(50.0, t0_s=10.0)
+    refresh(core, clock)
+    core.arm("tp", trial_id="only", loops=3)
+    core.play(t_received=clock.now(), next_vsync=clock.next_vsync())
+    _, end = run_until_end(core, clock)  # every flip a refresh apart, to the nanosecond
+    log = EventLog.open(tmp_path, t_origin=10.0, rig="small", refresh_hz=50.0, session="ses-one")
+    log.trial(end, stim_file="tp.mkv")
+    log.close()
+    out = tmp_path / "ses-one.nwb"
+    assert main(["report", str(tmp_path), "--nwb", str(out), "--subject", "M1", "--species", "Macaca mulatta",
+                 "--sex", "F", "--age", "P5Y"]) == 0  # fmt: skip
+    flips = rows(tmp_path / "ses-one_flips.tsv")
+    with pynwb.NWBHDF5IO(str(out), "r") as io:
+        series = io.read().stimulus["frames_tp_left"]
+        assert series.timestamps is None and series.rate == pytest.approx(50.0)
+        assert np.allclose(series.get_timestamps(), [float(row["onset"]) for row in flips], atol=1e-9)
+    checks = {m.check_function_name for m in nwbinspector.inspect_nwbfile(nwbfile_path=str(out))}
+    assert "check_regular_timestamps" not in checks
