@@ -144,10 +144,13 @@ class Compositor:
             if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
                 left, right = (slot for _, slot in slots)
                 self._draw_pass(union(left.content, right.content), left, right)
+                self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
             else:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
-                        self._draw_pass(intersection(own.image, own.region), own, slots[(index + 1) % len(slots)][1])
+                        other = slots[(index + 1) % len(slots)][1]
+                        self._draw_pass(intersection(own.image, own.region), own, other)
+                        self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
                         if own.fixation != EMPTY:
                             self.ctx.scissor = own.region
                             self.overlays.fixation(own.fixation, own.fixation_level)
@@ -162,8 +165,10 @@ class Compositor:
     def _display_aspect(self, stimulus_id: str) -> float:
         return self.residency.get(stimulus_id).description.display_aspect
 
-    def _draw_pass(self, rect: tuple[int, int, int, int], *slots: EyeSlot) -> None:
-        """Draw `rect` of the bound buffer with the pass: slot 0 and slot 1 as the layout takes them."""
+    def _draw_pass(self, rect: tuple[int, int, int, int], *slots: EyeSlot, tag: bool = False) -> None:
+        """Draw `rect` of the bound buffer with the pass: slot 0 and slot 1 as the layout takes them;
+        with `tag`, the pass that also samples the eyes' tags, drawn again over the tag boxes only (so
+        that the rest of the picture pays no tag test: the same pixels, as the pass computes them)."""
         if rect[2] <= 0 or rect[3] <= 0:
             return
         defines = [self._layout]
@@ -183,9 +188,11 @@ class Compositor:
                 if pixels.kind == "yuv":
                     defines.append(_YUV_DEFINES[index])
                     matrix, offset = _yuv_uniforms(pixels.matrix, pixels.range, pixels.bits)
-                if slot.tag[2] > 0:
-                    tag = self.overlays.tag_texture(slot.display_eye, slot.layer.frame, slot.tag[2], slot.tag[3])
-                    self.overlays.bind_tag(tag, _TAG_UNITS[index])
+                if tag and slot.tag[2] > 0:
+                    tag_texture = self.overlays.tag_texture(
+                        slot.display_eye, slot.layer.frame, slot.tag[2], slot.tag[3]
+                    )
+                    self.overlays.bind_tag(tag_texture, _TAG_UNITS[index])
                     if "TAG" not in defines:
                         defines.append("TAG")
             for name, value in (("region_px", slot.region), ("image_px", slot.image),
