@@ -1,6 +1,6 @@
 #version 330
-// A flat colour over the viewport: background, photodiode patch, or (disc = 1) the fixation spot,
-// the disc inscribed in the viewport.
+// A flat colour over the viewport: photodiode patch, sync mark, or (disc = 1) the fixation spot of a
+// split layout's eye, the disc inscribed in the viewport.
 uniform vec3 colour;
 uniform int disc;
 in vec2 uv;
