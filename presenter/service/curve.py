@@ -30,10 +30,13 @@ subscribed to before keep reaching it until it disconnects (a PUB socket cannot 
 apart), so taking a key away is for commands: restart the presenter to cut its events too. A folder
 that cannot be read (or holds no key) keeps the keys read before, and says why.
 Every refused handshake is logged at WARNING by `RefusalLog`, at most
-one line a second per key (`CURVE refused controller key fingerprint 3f2a9c01d4e5b6a7 (a key not in
-allowed_keys): 1 handshake` and then `... 480 handshakes in the last 1.0 s`), the fingerprint being
-the first 16 hex digits of the key's SHA-256, so a refused key can be found in the folder without
-printing the key.
+one line a second per key and peer address (`CURVE refused controller key fingerprint
+3f2a9c01d4e5b6a7 from 10.0.0.7 (a key not in allowed_keys): 1 handshake` and then `... 480 handshakes
+in the last 1.0 s`), the fingerprint being the first 16 hex digits of the key's SHA-256, so a refused
+key can be found in the folder without printing the key. The address is the ZAP request's, which
+pyzmq's callback does not pass on: `KeyedAuthenticator` hands it to `KeyCheck` for the handshake it
+is checking. The same lines wait in `RefusalLog.take()` for the service loop, which publishes each
+as a `log` event for the controllers (the authenticator's thread may not touch the PUB socket).
 """
 
 from __future__ import annotations
@@ -41,22 +44,26 @@ from __future__ import annotations
 import hashlib
 import logging
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import zmq
 import zmq.auth
+from zmq.auth.thread import ThreadAuthenticator
 
 from presenter.rig import Rig
 from presenter.service.errors import ServiceError
-from presenter.service.throttle import EVERY_S, Throttle
+from presenter.service.throttle import EVERY_S, MAX_KINDS, Said, Throttle
 
-__all__ = ["CurveServer", "KeyCheck", "RefusalLog", "fingerprint", "is_loopback", "server_keys"]
+__all__ = ["CurveServer", "KeyCheck", "KeyedAuthenticator", "RefusalLog", "fingerprint", "is_loopback", "server_keys"]
 
 log = logging.getLogger(__name__)
 
 _LOOPBACK_HOSTS = ("127.", "localhost", "[::1]", "::1")
 REFUSALS_EVERY_S = EVERY_S  # at most one log line a key in this time
+LINES_KEPT = 64  # refusal lines waiting for the service loop to publish (a flood gives one a second each)
 
 
 def fingerprint(z85_key: bytes) -> str:
@@ -65,21 +72,47 @@ def fingerprint(z85_key: bytes) -> str:
 
 
 class RefusalLog:
-    """Refused handshakes, logged at WARNING once per key per `every_s` with the count since (a flood
-    gives a line a second, not a line a handshake: `presenter.service.throttle`)."""
+    """Refused handshakes, logged at WARNING once per key and peer address per `every_s` with the
+    count since (a flood gives a line a second, not a line a handshake: `presenter.service.throttle`);
+    every line also waits in `take()` for the service loop to publish."""
 
     def __init__(self, *, every_s: float = REFUSALS_EVERY_S, now: Callable[[], float] = time.monotonic) -> None:
         self._throttle = Throttle(every_s=every_s, now=now)
+        self._heads: dict[str, str] = {}  # kind -> the line's start, for a count flush() says
+        self._lines: deque[str] = deque(maxlen=LINES_KEPT)  # appended and taken from two threads
 
     @property
     def refused(self) -> int:
         return self._throttle.total
 
-    def refused_key(self, z85_key: bytes) -> None:
-        said = self._throttle.admit(fingerprint(z85_key))
+    def refused_key(self, z85_key: bytes, peer: str = "") -> None:
+        """One handshake refused: `z85_key` offered from `peer` (an IP address; '' when unknown)."""
+        name = fingerprint(z85_key)
+        kind = f"{name} from {peer}" if peer else name
+        head = f"CURVE refused controller key fingerprint {kind} (a key not in allowed_keys)"
+        if kind not in self._heads and len(self._heads) >= MAX_KINDS:
+            self._heads.pop(next(iter(self._heads)))
+        self._heads[kind] = head
+        said = self._throttle.admit(kind)
         if said is not None:
-            log.warning("CURVE refused controller key fingerprint %s (a key not in allowed_keys): %d handshake%s%s",
-                        said.kind, said.count, "" if said.count == 1 else "s", said.since())  # fmt: skip
+            self._say(head, said)
+
+    def flush(self, *, final: bool = False) -> None:
+        """Say the counts a flood left unsaid once their second is over (all of them when `final`)."""
+        for said in self._throttle.flush(final=final):
+            self._say(self._heads.get(said.kind, f"CURVE refused controller key fingerprint {said.kind}"), said)
+
+    def take(self) -> list[str]:
+        """The lines said since the last call (oldest first; at most LINES_KEPT)."""
+        taken = []
+        while self._lines:
+            taken.append(self._lines.popleft())
+        return taken
+
+    def _say(self, head: str, said: Said) -> None:
+        line = f"{head}: {said.count} handshake{'' if said.count == 1 else 's'}{said.since()}"
+        log.warning("%s", line)
+        self._lines.append(line)
 
 
 class KeyCheck:
@@ -93,6 +126,7 @@ class KeyCheck:
         self.allowed = allowed  # replaced whole by `reload` (the authenticator thread reads it)
         self.refusals = refusals if refusals is not None else RefusalLog()
         self.folder = folder
+        self.peer = ""  # the address of the handshake being checked (KeyedAuthenticator sets it)
 
     @classmethod
     def from_folder(cls, folder: Path) -> KeyCheck:
@@ -102,7 +136,7 @@ class KeyCheck:
     def callback(self, domain: str, z85_key: bytes) -> bool:
         if z85_key in self.allowed:
             return True
-        self.refusals.refused_key(z85_key)
+        self.refusals.refused_key(z85_key, self.peer)
         return False
 
     def allows(self, z85_key: bytes) -> bool:
@@ -124,6 +158,29 @@ class KeyCheck:
             line += (f" (fingerprint {', '.join(removed[:4])}{' ...' if len(removed) > 4 else ''}: refused from now "
                      "on, also on connections made before)")  # fmt: skip
         return line
+
+
+class KeyedAuthenticator(ThreadAuthenticator):
+    """pyzmq's authenticator thread with `keys` as its CURVE callback, telling `keys` the peer address
+    of each handshake it checks (the ZAP request's fourth frame), so that a refusal can name it."""
+
+    def __init__(self, context: zmq.Context[zmq.Socket[bytes]], keys: KeyCheck) -> None:
+        super().__init__(context)
+        self.keys = keys
+
+    def configure(self) -> None:
+        """Start the thread and let `keys` decide every CURVE handshake."""
+        self.start()
+        self.configure_curve_callback(domain="*", credentials_provider=self.keys)
+
+    async def handle_zap_message(self, msg: list[bytes]) -> None:
+        # ZAP (RFC 27): version, request id, domain, address, identity, mechanism, credentials...;
+        # the thread handles one request at a time, so the address is the one `keys` is asked about
+        self.keys.peer = msg[3].decode("utf-8", "replace")[:64] if len(msg) > 3 else ""
+        try:
+            await super().handle_zap_message(msg)
+        finally:
+            self.keys.peer = ""
 
 
 def _read_keys(folder: Path) -> frozenset[bytes]:

@@ -16,7 +16,7 @@ its IP address where the transport knows it (tcp), the command and the reply's e
     refused arm from controller 'task-a' (connection 0080000029) at 10.0.0.7 (bad_rate): ... (480 such in the last 1.0 s)
 
 (CURVE handshakes a key does not pass are said by `presenter.service.curve.RefusalLog`, with the same
-throttle, from ZeroMQ's authenticator thread.)
+throttle, from ZeroMQ's authenticator thread; the service loop publishes its lines as `log` events.)
 """
 
 from __future__ import annotations

@@ -235,6 +235,8 @@ class Service(OutputPort):
         self.refreshes += 1
         self._report(events)
         self.refusals.flush()
+        for line in self.transport.refused_handshakes():  # logged already, by the authenticator's thread
+            self.publisher.log("warning", line)
         showing = self.scheduler.last_content == "frame"
         quiet = self.core.state in ("idle", "armed") and not self.loader.busy and not showing
         self.collector.after_swap(now=flip.t_flip, quiet=quiet)

@@ -61,7 +61,7 @@ from typing import Protocol
 import zmq
 from zmq.auth.thread import ThreadAuthenticator
 
-from presenter.service.curve import CurveServer, KeyCheck, fingerprint
+from presenter.service.curve import CurveServer, KeyCheck, KeyedAuthenticator, fingerprint
 from presenter.service.errors import ServiceError
 from presenter.service.memory import Trimmer
 from protocol.codec import MAX_MESSAGE_BYTES
@@ -173,6 +173,10 @@ class Transport(Protocol):
         ServiceError (the keys read before stay) when they cannot be read."""
         ...
 
+    def refused_handshakes(self) -> list[str]:
+        """The CURVE refusal lines logged since the last call, for `log` events (none without CURVE)."""
+        ...
+
     def close(self) -> None: ...
 
 
@@ -224,10 +228,9 @@ class ZmqTransport:
         pub.setsockopt(zmq.SNDHWM, EVENT_QUEUE)
         try:
             if curve is not None:
-                authenticator = ThreadAuthenticator(context)
-                authenticator.start()
                 keys = KeyCheck.from_folder(curve.allowed_keys)
-                authenticator.configure_curve_callback(domain="*", credentials_provider=keys)
+                authenticator = KeyedAuthenticator(context, keys)
+                authenticator.configure()
                 for sock in (router, pub):
                     sock.curve_secretkey = curve.secret_key
                     sock.curve_publickey = curve.public_key
@@ -356,6 +359,12 @@ class ZmqTransport:
     def reload_keys(self) -> str | None:
         return None if self._keys is None else self._keys.reload()
 
+    def refused_handshakes(self) -> list[str]:
+        if self._keys is None:
+            return []
+        self._keys.refusals.flush()  # the counts of a flood that stopped, once their second is over
+        return self._keys.refusals.take()
+
     def close(self) -> None:
         """Close both sockets (giving queued replies and events CLOSE_LINGER_MS to leave)."""
         if self._context.closed:
@@ -367,6 +376,8 @@ class ZmqTransport:
         self._pub.close()
         if self._authenticator is not None:
             self._authenticator.stop()
+        if self._keys is not None:
+            self._keys.refusals.flush(final=True)  # a flood's last count, logged (no one to publish it to)
         self._context.term()
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from presenter.service.curve import fingerprint
 from protocol.client import ClientKeys, PresenterClient
 from protocol.errors import CommandError, RequestTimeoutError
 from protocol.messages import LogEvent
@@ -54,11 +55,16 @@ def test_on_a_network_only_controllers_with_allowed_keys_get_in(tmp_path: Path) 
                 with PresenterClient(commands, None, timeout_s=1.0, curve=keys) as refused:
                     with pytest.raises(RequestTimeoutError):
                         refused.status()  # never answered: its handshake never completes
+            # the stranger's refusal, said to the controllers that are in: its key's fingerprint and address
+            said = f"CURVE refused controller key fingerprint {fingerprint(stranger.public)} from 127.0.0.1 "
+            notice = client.wait_event(LogEvent, timeout_s=10, match=lambda e: e.message.startswith(said))
+            assert notice.level == "warning" and "(a key not in allowed_keys): 1 handshake" in notice.message
             client.shutdown()
         status, _, err = served.finish()
     finally:
         served.kill()
     assert status == 0, err
+    assert said in err, err  # and in the presenter's log, at the default level
 
 
 def test_on_a_network_without_keys_the_presenter_does_not_start_and_says_what_to_do(tmp_path: Path) -> None:

@@ -126,6 +126,9 @@ class FakeTransport:
     def reload_keys(self) -> str | None:
         return None  # plain sockets: no CURVE keys to read again
 
+    def refused_handshakes(self) -> list[str]:
+        return []  # plain sockets: no handshakes to refuse
+
     def close(self) -> None:
         self.closed = True
 

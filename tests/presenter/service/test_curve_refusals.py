@@ -41,3 +41,25 @@ def test_a_flood_of_refusals_gives_a_count_per_second_not_a_line_per_handshake(
     ]
     assert all(r.levelno == logging.WARNING for r in caplog.records) and check.refusals.refused == 501
     assert len(name) == 16 and INTRUDER.decode() not in lines[0]
+
+
+def test_a_refusal_names_the_peer_address_and_waits_for_the_service_loop_to_publish_it(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    clock = _Clock()
+    check = KeyCheck(frozenset({ALLOWED}), RefusalLog(now=clock))
+    caplog.set_level(logging.WARNING, logger="presenter.service.curve")
+    name = fingerprint(INTRUDER)
+    for peer in ("10.0.0.7", "10.0.0.7", "10.0.0.8"):  # one host twice within the second, then another
+        check.peer = peer
+        assert not check.callback("*", INTRUDER)
+    first = f"CURVE refused controller key fingerprint {name} from 10.0.0.7 (a key not in allowed_keys): 1 handshake"
+    other = f"CURVE refused controller key fingerprint {name} from 10.0.0.8 (a key not in allowed_keys): 1 handshake"
+    assert [r.getMessage() for r in caplog.records] == [first, other]
+    assert check.refusals.take() == [first, other] and check.refusals.take() == []
+    clock.t += 1.5  # the host's second handshake, unsaid until its second is over
+    check.refusals.flush()
+    assert check.refusals.take() == [
+        f"CURVE refused controller key fingerprint {name} from 10.0.0.7 (a key not in allowed_keys): 1 handshake "
+        "in the last 1.5 s"
+    ]
