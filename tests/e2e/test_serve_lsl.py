@@ -8,6 +8,8 @@ import json
 import os
 import re
 import socket
+import subprocess
+import sys
 from pathlib import Path
 from types import ModuleType
 
@@ -72,6 +74,22 @@ def test_onsets_and_ends_reach_an_inlet_at_their_flip_times(
         # Both stamps are their events' presenter times moved by the logged offset (printed to 1 us).
         assert onset_offset == pytest.approx(float(logged[1]), abs=1e-6)
         assert end_offset == pytest.approx(float(logged[1]), abs=1e-6)
+        # The session's NWB file keeps that offset, so the lab can put its times on the LSL clock.
+        pynwb = require_module("pynwb", "it reads the NWB file back")
+        log = served.log_path
+        out = tmp_path / "lsl.nwb"
+        report = subprocess.run([sys.executable, "-m", "presenter", "report", str(log.parent), "--out", str(tmp_path),
+                                 "--nwb", str(out)], capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
+        assert report.returncode == 0, report.stderr
+        origin = json.loads(log.with_suffix(".json").read_text(encoding="utf-8"))["t_origin_s"]["Value"]
+        with pynwb.NWBHDF5IO(str(out), "r") as io:
+            offsets = io.read().processing["clock"]["clock_offsets"].to_dataframe()
+        lsl = offsets[offsets["clock"] == "lsl"]
+        assert len(lsl) == 1 and lsl["controller"].iloc[0] == "n/a"
+        # a time of the file plus the row's offset is the LSL clock: the onset's marker stamp
+        assert float(onset.t_flip) - origin + float(lsl["offset"].iloc[0]) == pytest.approx(
+            onset_offset + onset.t_flip, abs=1e-5
+        )
     finally:
         if inlet is not None:
             inlet.close_stream()
