@@ -6,7 +6,7 @@
 A presenter that binds beyond loopback encrypts both sockets with ZeroMQ's CURVE and lets in only the
 controllers whose public key it has (protocol/PROTOCOL.md, section 1a). The controller needs the
 presenter's public key (`presenter.key`) and its own key pair (`NAME.key_secret`), both files written
-by `presenter keys`; its `NAME.key` goes to the presenter's `allowed_keys` folder. Without the right
+by `presenter curve-keys`; its `NAME.key` goes to the presenter's `allowed_keys` folder. Without the right
 keys no handshake completes: requests time out and no event arrives.
 """
 
@@ -33,12 +33,12 @@ class ClientKeys:
 
     @classmethod
     def from_files(cls, server_public: Path | str, key_pair: Path | str) -> ClientKeys:
-        """Read `presenter keys` files: the presenter's `.key` and this controller's `.key_secret`."""
+        """Read `presenter curve-keys` files: the presenter's `.key` and this controller's `.key_secret`."""
         server, _ = _load(Path(server_public), "server_public")
         public, secret = _load(Path(key_pair), "key_pair")
         if secret is None:
             raise ClientError(f"ClientKeys key_pair '{key_pair}': holds a public key only; expected a "
-                              "NAME.key_secret file (made by `presenter keys`)")  # fmt: skip
+                              "NAME.key_secret file (made by `presenter curve-keys`)")  # fmt: skip
         return cls(server_public=server, public=public, secret=secret)
 
     def apply(self, sock: zmq.Socket[bytes]) -> None:
@@ -52,5 +52,5 @@ def _load(path: Path, what: str) -> tuple[bytes, bytes | None]:
     try:
         return zmq.auth.load_certificate(path)
     except (OSError, ValueError) as exc:
-        raise ClientError(f"ClientKeys {what} '{path}': cannot be read as a key file made by `presenter keys` "
+        raise ClientError(f"ClientKeys {what} '{path}': cannot be read as a key file made by `presenter curve-keys` "
                           f"({exc})") from exc  # fmt: skip

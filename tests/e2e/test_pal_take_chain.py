@@ -1,7 +1,7 @@
 """A PAL take end to end, through the commands a user runs: demux, calibrate, track, triangulate, render,
 catalog and the presenter's snapshot, against a known truth.
 
-The take is made here as a stereo multiplexer makes one: two field cameras with the issue's K
+The take is made here as a stereo multiplexer makes one: two field cameras with a PAL field's K
 ([[900, 0, 371.5], [0, 450, 151.25], [0, 0, 1]]: pixels twice as tall as wide) see two white marks
 (spheres at known 3D points, moving a few millimetres a frame), rendered at 768x288 each and
 row-interleaved into a 768x576 movie (left eye in the even rows), FFV1 4:4:4. Then, as a user would:
@@ -55,7 +55,7 @@ CLICK_DECIMALS = 1
 
 
 def _truth() -> tuple[Camera, Camera]:
-    """Field cameras 120 mm apart, 0.8 m from the origin, both with the issue's K (a pinhole)."""
+    """Field cameras 120 mm apart, 0.8 m from the origin, both with the PAL field's K (a pinhole)."""
     cams = []
     for side in (-1.0, 1.0):
         pose = Camera.looking_at((side * 0.06, 0.08, 0.8), (0.0, 0.0, 0.0), image_size=PAL_FIELD, fov_deg=46.0)
