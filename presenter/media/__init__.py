@@ -1,11 +1,11 @@
 """The presenter's media: describe a stimulus, probe its files, decode it into per-eye frames.
 
-    spec = spec_from_manifest("grasp-01.stim.toml")        # or spec_from_catalog / spec_from_movie
+    spec = spec_from_manifest("grasp-01.stim.toml")        # or spec_from_path (id, movie)
     decoder = open_stimulus(spec)                           # probed; decoding in worker threads
     decoder.description                                     # StimulusDescription: allocate from this
     frame = decoder.take(block=True)                        # EyeFrame(eye, index, planes) ... None
 
-The decoder is a `FrameSource`; `presenter.gpu` uploads from any FrameSource (`ArraySource` holds
+The decoder is a `EyeFrameSource`; `presenter.gpu` uploads from any EyeFrameSource (`ArraySource` holds
 frames already in memory). Nothing here touches GL. Refusals are `StimulusError`s naming file and problem.
 """
 
@@ -17,7 +17,7 @@ from presenter.media.frames import (
     ColorRange,
     Eye,
     EyeFrame,
-    FrameSource,
+    EyeFrameSource,
     PixelKind,
     PlaneFormat,
     StimulusDescription,
@@ -27,10 +27,8 @@ from presenter.media.probe import ProbedStimulus, StreamProbe, probe
 from presenter.media.spec import (
     LAYOUT_KINDS,
     StimulusSpec,
-    spec_from_catalog,
     spec_from_foreign,
     spec_from_manifest,
-    spec_from_movie,
     spec_from_path,
 )
 
@@ -45,7 +43,7 @@ __all__ = [
     "ColorRange",
     "Eye",
     "EyeFrame",
-    "FrameSource",
+    "EyeFrameSource",
     "PixelKind",
     "PlaneFormat",
     "ProbedStimulus",
@@ -57,9 +55,7 @@ __all__ = [
     "native_planes",
     "open_stimulus",
     "probe",
-    "spec_from_catalog",
     "spec_from_foreign",
     "spec_from_manifest",
-    "spec_from_movie",
     "spec_from_path",
 ]

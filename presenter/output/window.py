@@ -47,7 +47,7 @@ from presenter.gpu.quadbuffer import quad_buffer_surfaces
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media.frames import Eye, FrameSource
+from presenter.media.frames import Eye, EyeFrameSource
 from presenter.output.displays import MonitorInfo, read_monitors
 from presenter.output.glfw_windows import (
     GL_BACK,
@@ -77,7 +77,7 @@ log = logging.getLogger(__name__)
 class WindowOutput:
     """The compositor drawing into the rig's windows; see the module docstring.
 
-    It has the methods of `presenter.service.output.ServiceOutput`: `keeps_images` is False (a back
+    It has the methods of `presenter.service.output_port.ServiceOutput`: `keeps_images` is False (a back
     buffer is undefined after a swap); the standby image is a set of textures that `promote_standby`
     copies into the back buffers (the standby image itself stays as it was).
     """
@@ -274,7 +274,7 @@ class WindowOutput:
     # --- per refresh --------------------------------------------------------------------------------
 
     def poll(self) -> list[str]:
-        """Process window events; the key names (`presenter.output.keys`) pressed since the last poll.
+        """Process window events; the key names (`presenter.output.keyboard`) pressed since the last poll.
         A changed window size resizes the compositor's buffers here."""
         glfw.poll_events()
         if self._resized:
@@ -291,7 +291,7 @@ class WindowOutput:
                 log.info("window size %dx%d: buffers now %dx%d", *self._windows[0].size_px, *layout.buffer_size_px)
                 self.settings = self.settings
 
-    def preload(self, source: FrameSource) -> ResidentStimulus:
+    def preload(self, source: EyeFrameSource) -> ResidentStimulus:
         """Decode and upload a whole stimulus (blocking); `PreloadTask(output.residency, ...)` slices it."""
         return preload(self.residency, source)
 
@@ -503,7 +503,7 @@ class WindowOutput:
         return {name: self.read(name) for name in self._surfaces}
 
     def read_back(self) -> dict[str, np.ndarray]:
-        """`read_all`, under the name of `presenter.service.output.ServiceOutput`."""
+        """`read_all`, under the name of `presenter.service.output_port.ServiceOutput`."""
         return self.read_all()
 
     def read_window(self, index: int = 0) -> np.ndarray:
