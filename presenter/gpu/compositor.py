@@ -32,7 +32,7 @@ import numpy as np
 from presenter.errors import OutputError
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
 from presenter.gpu.eye_slots import EMPTY, EyeSlot, eye_slot, intersection, union
-from presenter.gpu.overlays import OverlayPainter
+from presenter.gpu.overlay_painter import OverlayPainter
 from presenter.gpu.programs import PASS_UNITS, Programs
 from presenter.gpu.residency import Residency
 from presenter.gpu.screen_regions import COMBINED_MODES, eye_regions, photodiode_rect, sync_rect

@@ -21,13 +21,10 @@ The compositor turns these rectangles into GL viewports and scissors; tests chec
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from presenter.gpu.overlays import FixationSpot, PhotodiodePatch, SyncMark
+from presenter.gpu.settings import CompositorSettings, EyeTransform, OutputMode
 from presenter.media.frames import Eye
-
-if TYPE_CHECKING:  # runtime imports would be circular: settings and overlays use Rect
-    from presenter.gpu.overlays import FixationSpot, PhotodiodePatch, SyncMark
-    from presenter.gpu.settings import CompositorSettings, EyeTransform, OutputMode
 
 __all__ = [
     "COMBINED_MODES",
