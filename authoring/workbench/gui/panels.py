@@ -1,7 +1,7 @@
 """The mode panels on the right of the window: calibration, features, pose.
 
 Each widget that changes the project calls one action of `authoring.workbench.actions` or
-`.posing` through `Workbench.commit` (the command doing the same is named in the action's
+`.posing` through `Editor.commit` (the command doing the same is named in the action's
 docstring); widgets that change only what is shown set the `ViewState`.
 """
 
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 from imgui_bundle import imgui
@@ -17,22 +16,20 @@ from imgui_bundle import imgui
 from authoring.tracking.marks import EYES
 from authoring.tracking.spline import SPLINE_KINDS
 from authoring.workbench import actions, posing
+from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, record
-
-if TYPE_CHECKING:
-    from authoring.workbench.gui.app import Workbench
 
 __all__ = ["draw"]
 
 
-def draw(app: Workbench) -> None:
+def draw(editor: Editor) -> None:
     imgui.push_item_width(-150)  # room for the labels on the right
-    {"calibration": _calibration, "features": _features, "pose": _pose}[app.state.mode](app)
+    {"calibration": _calibration, "features": _features, "pose": _pose}[editor.state.mode](editor)
     imgui.pop_item_width()
 
 
-def _calibration(app: Workbench) -> None:
-    items, project, target = app.layout.items, app.project, app.target
+def _calibration(editor: Editor) -> None:
+    items, project, target = editor.layout.items, editor.project, editor.target
     if target is None:
         imgui.text_wrapped("No calibration object: start the workbench with --object OBJECT.json "
                            "(its known 3D points) to click matches.")  # fmt: skip
@@ -43,8 +40,8 @@ def _calibration(app: Workbench) -> None:
         for i, (name, xyz) in enumerate(zip(target.names, target.xyz, strict=True)):
             done = "".join(eye[0].upper() if _has(project, eye, xyz) else "-" for eye in EYES)
             label = f"{name:<6} ({xyz[0]:+.3f}, {xyz[1]:+.3f}, {xyz[2]:+.3f})  {done}##point{i}"
-            if imgui.selectable(label, i == app.state.point)[0]:
-                app.set(point=i)
+            if imgui.selectable(label, i == editor.state.point)[0]:
+                editor.set(point=i)
             record(items, f"point {name}")
         imgui.end_child()
     for eye in EYES:
@@ -54,13 +51,13 @@ def _calibration(app: Workbench) -> None:
         rms = f"rms {record_['rms_px']:.3f} px" if record_ is not None and "rms_px" in record_ else "not calibrated"
         imgui.text(f"{eye}: {count} matches, {rms}")
         if button(items, f"Calibrate {eye}", enabled=count >= 7):
-            app.commit(f"calibrated the {eye} camera", lambda p, e=eye: actions.calibrate_eye(p, e)[0])  # type: ignore[misc]
+            editor.commit(f"calibrated the {eye} camera", lambda p, e=eye: actions.calibrate_eye(p, e)[0])  # type: ignore[misc]
         imgui.same_line()
         if button(items, f"Remove last {eye}", enabled=count > 0):
-            app.commit(f"removed the last {eye} match", lambda p, e=eye, n=count: actions.remove_match(p, e, n - 1))  # type: ignore[misc]
-    changed, scale = imgui.slider_float("residual x", app.state.residual_scale, 1.0, 100.0, "%.0f")
+            editor.commit(f"removed the last {eye} match", lambda p, e=eye, n=count: actions.remove_match(p, e, n - 1))  # type: ignore[misc]
+    changed, scale = imgui.slider_float("residual x", editor.state.residual_scale, 1.0, 100.0, "%.0f")
     if changed:
-        app.set(residual_scale=scale)
+        editor.set(residual_scale=scale)
     for eye in EYES:
         record_ = project.cameras.get(eye)
         if record_ is None or "residuals_px" not in record_:
@@ -77,18 +74,18 @@ def _has(project: object, eye: str, xyz: np.ndarray) -> bool:
     return corr is not None and bool(np.any(np.all(np.abs(corr.xyz - xyz) < 1e-12, axis=1)))
 
 
-def _features(app: Workbench) -> None:
-    items, project, state = app.layout.items, app.project, app.state
+def _features(editor: Editor) -> None:
+    items, project, state = editor.layout.items, editor.project, editor.state
     imgui.text_wrapped("Click the feature in one view, then its match on the epipolar line in the other.")
     changed, name = imgui.input_text("Feature name", state.feature)
     record(items, "Feature name")
     if changed:
-        app.set(feature=name.strip(), pending=None)
+        editor.set(feature=name.strip(), pending=None)
     imgui.begin_child("features", (0, 110), imgui.ChildFlags_.borders)
     for feature in project.marks.features():
         count = len(project.marks.of(feature))
         if imgui.selectable(f"{feature}  ({count} marks)##feature_{feature}", feature == state.feature)[0]:
-            app.set(feature=feature, pending=None)
+            editor.set(feature=feature, pending=None)
         record(items, f"feature {feature}")
     imgui.end_child()
     here = {eye: project.marks.get(state.feature, state.frame, eye) for eye in EYES}
@@ -99,31 +96,31 @@ def _features(app: Workbench) -> None:
         )
     changed, n = imgui.input_int("frames ahead", state.propagate_frames)
     if changed:
-        app.set(propagate_frames=max(1, n))
-    stop = min(state.frame + state.propagate_frames, app.frame_count - 1)
+        editor.set(propagate_frames=max(1, n))
+    stop = min(state.frame + state.propagate_frames, editor.frame_count - 1)
     if button(items, "Track ahead (LK)", enabled=any(here.values()) and stop > state.frame):
 
         def track(p: object) -> object:
-            movie = actions.open_source(p, app.session.path)  # type: ignore[arg-type]
+            movie = actions.open_source(p, editor.session.path)  # type: ignore[arg-type]
             try:
                 return actions.propagate(p, state.feature, state.frame, stop, movie, cameras=actions.cameras_of(p))[0]  # type: ignore[arg-type]
             finally:
                 movie.close()
 
-        app.commit(f"tracked {state.feature} from frame {state.frame} to {stop}", track)  # type: ignore[arg-type]
+        editor.commit(f"tracked {state.feature} from frame {state.frame} to {stop}", track)  # type: ignore[arg-type]
     if button(items, "Unmark frame", enabled=any(here.values())):
-        app.commit(
+        editor.commit(
             f"unmarked {state.feature} at frame {state.frame}", lambda p: actions.unmark(p, state.feature, state.frame)
         )
     imgui.same_line()
     if button(items, "Delete feature", enabled=state.feature in project.marks.features()):
-        app.commit(f"deleted {state.feature}", lambda p: actions.unmark(p, state.feature))
+        editor.commit(f"deleted {state.feature}", lambda p: actions.unmark(p, state.feature))
     kinds: list[str] = list(SPLINE_KINDS)
     current = kinds.index(project.spline_of(state.feature))
     changed, k = imgui.combo("spline", current, kinds)
     if changed and state.feature in project.marks.features():
-        app.commit(f"{state.feature}: {kinds[k]} spline", lambda p: p.with_spline(state.feature, kinds[k]))  # type: ignore[arg-type]
-    traj = app.viewer.trajectories.get(state.feature)
+        editor.commit(f"{state.feature}: {kinds[k]} spline", lambda p: p.with_spline(state.feature, kinds[k]))  # type: ignore[arg-type]
+    traj = editor.trajectories.get(state.feature)
     if isinstance(traj, str):
         imgui.text_wrapped(traj)
     elif traj is not None:
@@ -131,28 +128,28 @@ def _features(app: Workbench) -> None:
         imgui.text(f"3D at frame {state.frame}: ({xyz[0]:+.4f}, {xyz[1]:+.4f}, {xyz[2]:+.4f}) m")
 
 
-def _pose(app: Workbench) -> None:
-    items, project, model = app.layout.items, app.project, app.model
+def _pose(editor: Editor) -> None:
+    items, project, model = editor.layout.items, editor.project, editor.model
     imgui.text(f"model {model.name}: {len(model.dofs)} DOFs")
     imgui.text_wrapped(
-        f"6-DOF device: {app.six_dof.name if app.six_dof else 'none (optional: pip install pyspacemouse)'}"
+        f"6-DOF device: {editor.six_dof.name if editor.six_dof else 'none (optional: pip install pyspacemouse)'}"
     )
     if actions.cameras_of(project) is None:
         imgui.text_colored(imgui.ImVec4(1.0, 0.6, 0.3, 1.0), "calibrate both cameras to see the model over the movie")
-    p = app.pose.position_m
+    p = editor.pose.position_m
     imgui.text(f"wrist at ({1000 * p[0]:+.1f}, {1000 * p[1]:+.1f}, {1000 * p[2]:+.1f}) mm")
     imgui.text_wrapped("drag: move (shift: depth); right drag: turn (shift: roll); drag a tip: its goal")
-    changed, live = imgui.checkbox("Live IK", app.state.live_ik)
+    changed, live = imgui.checkbox("Live IK", editor.state.live_ik)
     if changed:
-        app.set(live_ik=live)
+        editor.set(live_ik=live)
     imgui.same_line()
     if button(items, "Solve IK"):
-        goals = {**posing.goals_at(project, app.state.frame), **app.goals}
-        app.pose, result = posing.solve_pose(model, app.pose, goals)
-        app.say("IK: no goals (snap tips or drag them)" if result is None else f"IK cost {result.cost:.3f}")
+        goals = {**posing.goals_at(project, editor.state.frame), **editor.goals}
+        editor.pose, result = posing.solve_pose(model, editor.pose, goals)
+        editor.say("IK: no goals (snap tips or drag them)" if result is None else f"IK cost {result.cost:.3f}")
     imgui.same_line()
     if button(items, "Reset pose"):
-        app.load_pose()
+        editor.load_pose()
     features = ["(none)", *project.marks.features()]
     snaps = dict(posing.section_of(project).snaps)
     for tip in model.tips:
@@ -161,12 +158,12 @@ def _pose(app: Workbench) -> None:
         record(items, f"snap {tip}")
         if changed:
             feature = None if k == 0 else features[k]
-            app.commit(
+            editor.commit(
                 f"{tip} snapped to {feature or 'nothing'}",
                 lambda p, t=tip, f=feature: posing.snap(p, model, t, f),  # type: ignore[misc]
             )
     imgui.begin_child("dofs", (0, 0), imgui.ChildFlags_.borders)
-    dofs = app.pose.dofs_rad.copy()
+    dofs = editor.pose.dofs_rad.copy()
     for j, d in enumerate(model.dofs.dofs):
         changed, value = imgui.slider_float(
             d.name, math.degrees(dofs[j]), math.degrees(d.min_rad), math.degrees(d.max_rad), "%.1f deg"
@@ -174,5 +171,5 @@ def _pose(app: Workbench) -> None:
         record(items, d.name)
         if changed:
             dofs[j] = math.radians(value)
-            app.pose = replace(app.pose, dofs_rad=dofs.copy())
+            editor.pose = replace(editor.pose, dofs_rad=dofs.copy())
     imgui.end_child()

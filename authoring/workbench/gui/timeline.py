@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from imgui_bundle import imgui
 
@@ -22,121 +22,119 @@ from authoring.render.job import prepare
 from authoring.render.pipeline import open_background, render_frames, render_stimulus
 from authoring.render.scene import load_scene
 from authoring.workbench import posing
+from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.gui.widgets import button, colour, record
 from authoring.workbench.keys import ROOT, key_times, section_of
 from authoring.workbench.scene import write_scene
-
-if TYPE_CHECKING:
-    from authoring.workbench.gui.app import Workbench
 
 __all__ = ["advance", "draw", "scene_folder", "toggle_play"]
 
 Progress = Callable[[int, int], None]
 
 
-def scene_folder(app: Workbench) -> Path:
-    return app.session.path.with_name(app.session.path.stem + ".scene")
+def scene_folder(editor: Editor) -> Path:
+    return editor.session.path.with_name(editor.session.path.stem + ".scene")
 
 
-def toggle_play(app: Workbench) -> None:
-    app.set(playing=not app.state.playing)
-    app._play_from = (time.monotonic(), app.state.frame)  # noqa: SLF001 - the loop's own clock
+def toggle_play(editor: Editor) -> None:
+    editor.set(playing=not editor.state.playing)
+    editor.play_from = (time.monotonic(), editor.state.frame)
 
 
-def advance(app: Workbench) -> None:
+def advance(editor: Editor) -> None:
     """While playing: on to the next frame once it is decoded (scripted: one a frame; else at the fps)."""
-    if not app.state.playing:
+    if not editor.state.playing:
         return
-    if app.state.frame >= app.frame_count - 1:
-        app.set(playing=False)
+    if editor.state.frame >= editor.frame_count - 1:
+        editor.set(playing=False)
         return
-    if app.script is not None:
-        target = app.state.frame + 1
+    if editor.scripted:
+        target = editor.state.frame + 1
     else:
-        started, first = app._play_from  # noqa: SLF001
-        target = first + int((time.monotonic() - started) * float(app.cache.movie.info.fps))
-    if target > app.state.frame and app.cache.ready(min(target, app.frame_count - 1)):
-        app.go_to(target)
+        started, first = editor.play_from
+        target = first + int((time.monotonic() - started) * float(editor.cache.movie.info.fps))
+    if target > editor.state.frame and editor.cache.ready(min(target, editor.frame_count - 1)):
+        editor.go_to(target)
 
 
-def _transport(app: Workbench) -> None:
-    items, state = app.layout.items, app.state
+def _transport(editor: Editor) -> None:
+    items, state = editor.layout.items, editor.state
     for label, frame in (("|<", 0), ("<", state.frame - 1)):
         if button(items, label):
-            app.go_to(frame)
+            editor.go_to(frame)
         imgui.same_line()
     if button(items, "Pause" if state.playing else "Play"):
-        toggle_play(app)
+        toggle_play(editor)
     imgui.same_line()
-    for label, frame in ((">", state.frame + 1), (">|", app.frame_count - 1)):
+    for label, frame in ((">", state.frame + 1), (">|", editor.frame_count - 1)):
         if button(items, label):
-            app.go_to(frame)
+            editor.go_to(frame)
         imgui.same_line()
-    fps = float(app.cache.movie.info.fps)
+    fps = float(editor.cache.movie.info.fps)
     imgui.text(f"t = {state.frame / fps:.3f} s")
     imgui.same_line()
     imgui.set_next_item_width(-1)
-    changed, frame = imgui.slider_int("##frame", state.frame, 0, app.frame_count - 1)
+    changed, frame = imgui.slider_int("##frame", state.frame, 0, editor.frame_count - 1)
     record(items, "frame slider")
     if changed:
-        app.go_to(frame)
+        editor.go_to(frame)
 
 
-def _strip(app: Workbench) -> None:
-    section = section_of(app.project)
+def _strip(editor: Editor) -> None:
+    section = section_of(editor.project)
     times = key_times(section.animation)
     tracks = ["all", ROOT, *[n for n in times if n != ROOT]]
-    current = tracks.index(app.state.track) if app.state.track in tracks else 0
+    current = tracks.index(editor.state.track) if editor.state.track in tracks else 0
     imgui.set_next_item_width(200)
     changed, k = imgui.combo("track", current, tracks)
     if changed:
-        app.set(track=tracks[k])
+        editor.set(track=tracks[k])
     shown = (
         sorted({t for ts in times.values() for t in ts})
-        if app.state.track == "all"
-        else list(times.get(app.state.track, ()))
+        if editor.state.track == "all"
+        else list(times.get(editor.state.track, ()))
     )
-    fps = float(app.cache.movie.info.fps)
+    fps = float(editor.cache.movie.info.fps)
     imgui.same_line()
     low, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
     width, height = avail.x, imgui.get_frame_height()
     draw = imgui.get_window_draw_list()
     draw.add_rect_filled((low.x, low.y), (low.x + width, low.y + height), colour((0.12, 0.12, 0.15, 1.0)))
-    span = max(app.frame_count - 1, 1)
+    span = max(editor.frame_count - 1, 1)
     for t in shown:
         x = low.x + width * min(t * fps / span, 1.0)
         draw.add_rect_filled((x - 2, low.y + 2), (x + 2, low.y + height - 2), colour((1.0, 0.85, 0.2, 1.0)))
-    x = low.x + width * app.state.frame / span
+    x = low.x + width * editor.state.frame / span
     draw.add_line((x, low.y), (x, low.y + height), colour((0.3, 0.9, 1.0, 1.0)), 2.0)
     imgui.invisible_button("##keys", (max(width, 1.0), height))
-    record(app.layout.items, "key strip")
+    record(editor.layout.items, "key strip")
     if imgui.is_item_active() and width > 0:  # a click or drag on the strip goes to that frame (and its key)
-        app.go_to(round((app.mouse[0] - low.x) / width * span))
+        editor.go_to(round((editor.mouse[0] - low.x) / width * span))
 
 
-def _keys(app: Workbench) -> None:
-    items, state = app.layout.items, app.state
+def _keys(editor: Editor) -> None:
+    items, state = editor.layout.items, editor.state
     frame, dof = state.frame, None if state.track == "all" else state.track
     keyed = any(
-        abs(t * float(app.cache.movie.info.fps) - frame) < 1e-3
-        for ts in key_times(section_of(app.project).animation).values()
+        abs(t * float(editor.cache.movie.info.fps) - frame) < 1e-3
+        for ts in key_times(section_of(editor.project).animation).values()
         for t in ts
     )
     if button(items, "Set key"):
-        app.commit(f"key at frame {frame}", lambda p: posing.set_key(p, app.model, frame, app.pose))
+        editor.commit(f"key at frame {frame}", lambda p: posing.set_key(p, editor.model, frame, editor.pose))
     imgui.same_line()
     if button(items, "Delete key", enabled=keyed):
-        app.commit(f"deleted the key at frame {frame}", lambda p: posing.delete_key(p, frame, dof))
+        editor.commit(f"deleted the key at frame {frame}", lambda p: posing.delete_key(p, frame, dof))
     imgui.same_line()
     imgui.set_next_item_width(110)
     changed, to = imgui.input_int("##move_to", state.move_to)
     record(items, "move to")
     if changed:
-        app.set(move_to=max(0, to))
+        editor.set(move_to=max(0, to))
     imgui.same_line()
     if button(items, "Move key to", enabled=keyed):
-        app.commit(
+        editor.commit(
             f"moved the key at frame {frame} to {state.move_to}",
             lambda p: posing.move_key(p, frame, state.move_to, dof),
         )
@@ -144,10 +142,10 @@ def _keys(app: Workbench) -> None:
     imgui.set_next_item_width(90)
     changed, scale = imgui.input_float("##warp", state.warp_scale, 0.0, 0.0, "%.2f")
     if changed:
-        app.set(warp_scale=scale)
+        editor.set(warp_scale=scale)
     imgui.same_line()
-    if button(items, "Time warp x", enabled=section_of(app.project).animation is not None):
-        app.commit(f"time warp x{state.warp_scale:g}", lambda p: posing.warp_keys(p, state.warp_scale)[0])
+    if button(items, "Time warp x", enabled=section_of(editor.project).animation is not None):
+        editor.commit(f"time warp x{state.warp_scale:g}", lambda p: posing.warp_keys(p, state.warp_scale)[0])
     imgui.same_line()
     models = list(BUILTIN_MODELS)
     imgui.set_next_item_width(120)
@@ -155,20 +153,20 @@ def _keys(app: Workbench) -> None:
         "##retarget", models.index(state.retarget_model) if state.retarget_model in models else 0, models
     )
     if changed:
-        app.set(retarget_model=models[k])
+        editor.set(retarget_model=models[k])
     imgui.same_line()
-    if button(items, "Retarget", enabled=section_of(app.project).animation is not None):
+    if button(items, "Retarget", enabled=section_of(editor.project).animation is not None):
         rename = ("r_", "l_") if state.retarget_model == "hand-left" else None
-        app.commit(f"retargeted to {state.retarget_model}", lambda p: posing.retarget_keys(
-            p, state.retarget_model, app.session.path, rename_prefix=rename)[0])  # fmt: skip
+        editor.commit(f"retargeted to {state.retarget_model}", lambda p: posing.retarget_keys(
+            p, state.retarget_model, editor.session.path, rename_prefix=rename)[0])  # fmt: skip
 
 
-def _scene(app: Workbench) -> Path | None:
+def _scene(editor: Editor) -> Path | None:
     """The project's render scene, written beside it (None, and the reason shown, where it cannot be)."""
     try:
-        return write_scene(app.project, app.session.path, scene_folder(app))
+        return write_scene(editor.project, editor.session.path, scene_folder(editor))
     except AuthoringError as exc:
-        app.say(f"render: {exc}", error=True)
+        editor.say(f"render: {exc}", error=True)
         return None
 
 
@@ -198,46 +196,48 @@ def _export(scene: Path, catalog: Path, stimulus_id: str) -> Callable[[Progress]
     return work
 
 
-def _render(app: Workbench) -> None:
-    items, state = app.layout.items, app.state
-    busy = any(not job.done for job in app.jobs.values())
-    if button(items, "Render preview", enabled=not busy) and (scene := _scene(app)) is not None:
-        app.jobs["preview"] = Job("preview", _preview(scene, state.frame))
+def _render(editor: Editor) -> None:
+    items, state = editor.layout.items, editor.state
+    busy = any(not job.done for job in editor.jobs.values())
+    if button(items, "Render preview", enabled=not busy) and (scene := _scene(editor)) is not None:
+        editor.jobs["preview"] = Job("preview", _preview(scene, state.frame))
     imgui.same_line()
-    if button(items, "Close preview", enabled=app.preview is not None):
-        app.preview = None
+    if button(items, "Close preview", enabled=editor.preview is not None):
+        editor.preview = None
     imgui.same_line()
     imgui.set_next_item_width(180)
     changed, catalog = imgui.input_text("catalog", state.catalog)
     if changed:
-        app.set(catalog=catalog)
+        editor.set(catalog=catalog)
     imgui.same_line()
     imgui.set_next_item_width(180)
     changed, stimulus = imgui.input_text("id", state.stimulus_id)
     if changed:
-        app.set(stimulus_id=stimulus)
+        editor.set(stimulus_id=stimulus)
     imgui.same_line()
-    if button(items, "Export to catalog", enabled=not busy) and (scene := _scene(app)) is not None:
-        folder = Path(state.catalog) if Path(state.catalog).is_absolute() else app.session.path.parent / state.catalog
-        app.jobs["export"] = Job("export", _export(scene, folder, state.stimulus_id))
-    for name, job in list(app.jobs.items()):
+    if button(items, "Export to catalog", enabled=not busy) and (scene := _scene(editor)) is not None:
+        folder = (
+            Path(state.catalog) if Path(state.catalog).is_absolute() else editor.session.path.parent / state.catalog
+        )
+        editor.jobs["export"] = Job("export", _export(scene, folder, state.stimulus_id))
+    for name, job in list(editor.jobs.items()):
         if not job.done:
             done, total = job.progress
             imgui.text(f"{name}: running {done}/{total}")
         elif job.error is not None:
-            app.say(f"{name}: {job.error}", error=True)
-            del app.jobs[name]
+            editor.say(f"{name}: {job.error}", error=True)
+            del editor.jobs[name]
         else:
             if name == "preview":
-                app.preview = job.result
-                app.say(f"preview of frame {state.frame} rendered (shown in the eye views until closed)")
+                editor.preview = job.result
+                editor.say(f"preview of frame {state.frame} rendered (shown in the eye views until closed)")
             else:
-                app.say(f"exported {job.result}")
-            del app.jobs[name]
+                editor.say(f"exported {job.result}")
+            del editor.jobs[name]
 
 
-def draw(app: Workbench) -> None:
-    _transport(app)
-    _strip(app)
-    _keys(app)
-    _render(app)
+def draw(editor: Editor) -> None:
+    _transport(editor)
+    _strip(editor)
+    _keys(editor)
+    _render(editor)

@@ -14,23 +14,20 @@ button (the right one outside the pose mode) pans; a left click is the mode's ac
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import moderngl
 import numpy as np
 from imgui_bundle import imgui
 
 from authoring.errors import AuthoringError
 from authoring.model.fk import Kinematics
-from authoring.tracking.features import Trajectory
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, gizmo, overlays, posing
 from authoring.workbench.gui import panels, timeline
+from authoring.workbench.gui.editor import Editor
+from authoring.workbench.gui.imgui_gl import ImGuiRenderer
+from authoring.workbench.gui.pose_render import PoseView
 from authoring.workbench.gui.widgets import button, colour, draw_shapes, place
 from authoring.workbench.views import ORTHO_VIEWS, OrthoFrame, Rect
-
-if TYPE_CHECKING:
-    from authoring.workbench.gui.app import Workbench
 
 __all__ = ["Viewer"]
 
@@ -40,148 +37,144 @@ _MODE_KEYS = {imgui.Key.f1: "calibration", imgui.Key.f2: "features", imgui.Key.f
 
 
 class Viewer:
-    """Draws one frame of the whole window for `app` and turns mouse input into its actions."""
+    """Draws one frame of the whole window for `editor` and turns mouse input into its actions."""
 
-    def __init__(self, app: Workbench) -> None:
-        self.app = app
-        width, height = app.image_size
-        self.textures = [app.window.ctx.texture((width, height), 3, alignment=1) for _ in EYES]
+    def __init__(self, editor: Editor, ctx: moderngl.Context, renderer: ImGuiRenderer, pose_view: PoseView) -> None:
+        self.editor, self.renderer, self.pose_view = editor, renderer, pose_view
+        width, height = editor.image_size
+        self.textures = [ctx.texture((width, height), 3, alignment=1) for _ in EYES]
         for texture in self.textures:
             texture.filter = (moderngl.LINEAR, moderngl.NEAREST)  # zoomed in, a person sees the pixels
-        self.ids = [app.renderer.register(t) for t in self.textures]
-        self.trajectories: dict[str, Trajectory | str] = {}
+        self.ids = [renderer.register(t) for t in self.textures]
         self.waiting = True
         self._shown: tuple[object, ...] = ()
         self._drag: tuple[str, Eye, str | None] | None = None  # (root | goal, eye, tip)
-        self.kinematics = Kinematics(app.model, nodes="tips")
-        self.project_changed()
-
-    def project_changed(self) -> None:
-        app = self.app
-        self.trajectories = actions.trajectories(app.project, np.arange(app.frame_count, dtype=float))
-        if self.kinematics.model is not app.model:
-            self.kinematics = Kinematics(app.model, nodes="tips")
+        self.kinematics = Kinematics(editor.model, nodes="tips")
 
     # ---- the frame --------------------------------------------------------------------------------
     def frame(self, width: int, height: int) -> None:
-        app = self.app
+        editor = self.editor
         self._shortcuts()
-        timeline.advance(app)
+        timeline.advance(editor)
         self._update_pose()
         self._upload()
         body_h = height - TOOLBAR_H - TIMELINE_H
         place("##toolbar", Rect(x=0, y=0, w=width, h=TOOLBAR_H), self._toolbar, flags=imgui.WindowFlags_.no_title_bar)
         place("Views", Rect(x=0, y=TOOLBAR_H, w=width - SIDE_W, h=body_h), self._views)
-        title = {"calibration": "Calibration", "features": "Features", "pose": "Pose"}[app.state.mode]
-        place(title, Rect(x=width - SIDE_W, y=TOOLBAR_H, w=SIDE_W, h=body_h), lambda: panels.draw(app))
-        place("Timeline", Rect(x=0, y=height - TIMELINE_H, w=width, h=TIMELINE_H), lambda: timeline.draw(app))
+        title = {"calibration": "Calibration", "features": "Features", "pose": "Pose"}[editor.state.mode]
+        place(title, Rect(x=width - SIDE_W, y=TOOLBAR_H, w=SIDE_W, h=body_h), lambda: panels.draw(editor))
+        place("Timeline", Rect(x=0, y=height - TIMELINE_H, w=width, h=TIMELINE_H), lambda: timeline.draw(editor))
 
     def _toolbar(self) -> None:
-        app, items = self.app, self.app.layout.items
+        editor, items = self.editor, self.editor.layout.items
         for key, mode in _MODE_KEYS.items():
             label = f"{mode.capitalize()} (F{list(_MODE_KEYS).index(key) + 1})"
             if button(items, label):
-                app.set(mode=mode, pending=None)
+                editor.set(mode=mode, pending=None)
             imgui.same_line()
-        if button(items, "Undo", enabled=app.session.history.can_undo):
-            app.undo()
+        if button(items, "Undo", enabled=editor.session.history.can_undo):
+            editor.undo()
         imgui.same_line()
-        if button(items, "Redo", enabled=app.session.history.can_redo):
-            app.redo()
+        if button(items, "Redo", enabled=editor.session.history.can_redo):
+            editor.redo()
         imgui.same_line()
-        colour_ = (1.0, 0.45, 0.4, 1.0) if app.state.error else (0.7, 0.9, 0.7, 1.0)
-        imgui.text_colored(imgui.ImVec4(*colour_), app.state.status or f"project {app.session.path.name}: saved")
+        colour_ = (1.0, 0.45, 0.4, 1.0) if editor.state.error else (0.7, 0.9, 0.7, 1.0)
+        imgui.text_colored(imgui.ImVec4(*colour_), editor.state.status or f"project {editor.session.path.name}: saved")
 
     def _shortcuts(self) -> None:
-        app, io = self.app, imgui.get_io()
+        editor, io = self.editor, imgui.get_io()
         if io.want_text_input:
             return
         for key, mode in _MODE_KEYS.items():
             if imgui.is_key_pressed(key, False):
-                app.set(mode=mode, pending=None)
+                editor.set(mode=mode, pending=None)
         if io.key_ctrl and imgui.is_key_pressed(imgui.Key.z, False):
-            app.redo() if io.key_shift else app.undo()
+            editor.redo() if io.key_shift else editor.undo()
         elif io.key_ctrl and imgui.is_key_pressed(imgui.Key.y, False):
-            app.redo()
+            editor.redo()
         if imgui.is_key_pressed(imgui.Key.right_arrow):
-            app.go_to(app.state.frame + 1)
+            editor.go_to(editor.state.frame + 1)
         if imgui.is_key_pressed(imgui.Key.left_arrow):
-            app.go_to(app.state.frame - 1)
+            editor.go_to(editor.state.frame - 1)
         if imgui.is_key_pressed(imgui.Key.home, False):
-            app.go_to(0)
+            editor.go_to(0)
         if imgui.is_key_pressed(imgui.Key.end, False):
-            app.go_to(app.frame_count - 1)
+            editor.go_to(editor.frame_count - 1)
         if imgui.is_key_pressed(imgui.Key.space, False):
-            timeline.toggle_play(app)
+            timeline.toggle_play(editor)
 
     # ---- pictures ---------------------------------------------------------------------------------
     def _upload(self) -> None:
-        app = self.app
-        pair = app.cache.get(app.state.frame)
+        editor = self.editor
+        pair = editor.cache.get(editor.state.frame)
         self.waiting = pair is None
         if pair is None:
             return
-        posed = app.state.mode == "pose" and actions.cameras_of(app.project) is not None and app.preview is None
-        key: tuple[object, ...] = (app.state.frame, posed, app.pose if posed else None, app.project if posed else None,
-                                   app.preview)  # fmt: skip
+        posed = (
+            editor.state.mode == "pose" and actions.cameras_of(editor.project) is not None and editor.preview is None
+        )
+        key: tuple[object, ...] = (editor.state.frame, posed, editor.pose if posed else None, editor.project if posed else None,
+                                   editor.preview)  # fmt: skip
         if len(key) == len(self._shown) and all(a is b or a == b for a, b in zip(key, self._shown, strict=True)):
             return
-        shown = pair if app.preview is None else app.preview
+        shown = pair if editor.preview is None else editor.preview
         if posed:
             try:
-                shown = app.pose_view.draw(app.project, app.session.path, app.model, app.pose, pair)
+                shown = self.pose_view.draw(editor.project, editor.session.path, editor.model, editor.pose, pair)
             except AuthoringError as exc:
-                app.say(f"drawing the model: {exc}", error=True)
+                editor.say(f"drawing the model: {exc}", error=True)
         for texture, image in zip(self.textures, shown, strict=True):
             texture.write(np.ascontiguousarray(image).tobytes(), alignment=1)
         self._shown = key
 
     def _update_pose(self) -> None:
-        app = self.app
-        if app.state.mode != "pose":
+        editor = self.editor
+        if editor.state.mode != "pose":
             return
-        cams = actions.cameras_of(app.project)
-        if app.six_dof is not None and cams is not None:
-            reading = app.six_dof.read()
+        cams = actions.cameras_of(editor.project)
+        if editor.six_dof is not None and cams is not None:
+            reading = editor.six_dof.read()
             if not reading.at_rest:
                 dt = imgui.get_io().delta_time
-                app.pose = gizmo.apply_six_dof(cams[0], app.pose, reading.translation, reading.rotation, dt)
-                app.pose_dirty = True
-        if app.pose_dirty and app.state.live_ik:
-            goals = {**posing.goals_at(app.project, app.state.frame), **app.goals}
+                editor.pose = gizmo.apply_six_dof(cams[0], editor.pose, reading.translation, reading.rotation, dt)
+                editor.pose_dirty = True
+        if editor.pose_dirty and editor.state.live_ik:
+            goals = {**posing.goals_at(editor.project, editor.state.frame), **editor.goals}
             if goals:
                 try:
-                    app.pose, _ = posing.solve_pose(app.model, app.pose, goals)
+                    editor.pose, _ = posing.solve_pose(editor.model, editor.pose, goals)
                 except AuthoringError as exc:
-                    app.say(f"IK: {exc}", error=True)
-        app.pose_dirty = False
+                    editor.say(f"IK: {exc}", error=True)
+        editor.pose_dirty = False
 
     def tips(self) -> dict[str, np.ndarray]:
         """The model's tips (world metres) in the pose being edited."""
-        positions = self.kinematics.tips(self.app.pose.dofs_rad, self.app.pose.world_from_model()).reshape(-1, 3)
-        return {name: positions[i] for i, name in enumerate(self.app.model.tips)}
+        if self.kinematics.model is not self.editor.model:  # the project changed the model
+            self.kinematics = Kinematics(self.editor.model, nodes="tips")
+        positions = self.kinematics.tips(self.editor.pose.dofs_rad, self.editor.pose.world_from_model()).reshape(-1, 3)
+        return {name: positions[i] for i, name in enumerate(self.editor.model.tips)}
 
     # ---- the eye views ------------------------------------------------------------------------------
     def _views(self) -> None:
-        app = self.app
+        editor = self.editor
         avail, origin = imgui.get_content_region_avail(), imgui.get_cursor_screen_pos()
-        ortho_h = min(210.0, avail.y * 0.36) if app.state.mode != "calibration" else 0.0
+        ortho_h = min(210.0, avail.y * 0.36) if editor.state.mode != "calibration" else 0.0
         gap, label_h = 8.0, imgui.get_text_line_height_with_spacing()
         panel_w, panel_h = (avail.x - gap) / 2, avail.y - ortho_h - label_h - gap
         for i, eye in enumerate(EYES):
             x = origin.x + i * (panel_w + gap)
             imgui.set_cursor_screen_pos((x, origin.y))
             state = "decoding..." if self.waiting else ""
-            imgui.text(f"{eye} eye  frame {app.state.frame}  zoom {app.state.views[i].zoom:.2f}  {state}")
+            imgui.text(f"{eye} eye  frame {editor.state.frame}  zoom {editor.state.views[i].zoom:.2f}  {state}")
             panel = Rect(x=x, y=origin.y + label_h, w=panel_w, h=panel_h)
-            app.layout.panels[eye] = panel
+            editor.layout.panels[eye] = panel
             self._eye_view(i, eye, panel)
         if ortho_h:
             self._ortho(Rect(x=origin.x, y=origin.y + label_h + panel_h + gap, w=avail.x, h=ortho_h))
 
     def _eye_view(self, index: int, eye: Eye, panel: Rect) -> None:
-        app, io = self.app, imgui.get_io()
-        view = app.state.views[index]
+        editor, io = self.editor, imgui.get_io()
+        view = editor.state.views[index]
         imgui.set_cursor_screen_pos((panel.x, panel.y))
         flags = (
             imgui.ButtonFlags_.mouse_button_left
@@ -190,130 +183,137 @@ class Viewer:
         )
         imgui.invisible_button(f"##view_{eye}", (panel.w, panel.h), flags)
         hovered, active = imgui.is_item_hovered(), imgui.is_item_active()
-        mouse, before = app.mouse, app.mouse_before
-        uv = tuple(view.to_image(panel, app.image_size, mouse)[0])
-        scale = view.scale(panel, app.image_size)
+        mouse, before = editor.mouse, editor.mouse_before
+        uv = tuple(view.to_image(panel, editor.image_size, mouse)[0])
+        scale = view.scale(panel, editor.image_size)
         moved = (mouse[0] - before[0], mouse[1] - before[1])
         delta = (moved[0] / scale, moved[1] / scale)
         if hovered and io.mouse_wheel:
-            self._set_view(index, view.zoom_at(panel, app.image_size, mouse, 1.25**io.mouse_wheel))
-        pan_button = 2 if app.state.mode == "pose" else 1
+            self._set_view(index, view.zoom_at(panel, editor.image_size, mouse, 1.25**io.mouse_wheel))
+        pan_button = 2 if editor.state.mode == "pose" else 1
         if active and (imgui.is_mouse_down(2) or imgui.is_mouse_down(pan_button)) and (moved[0] or moved[1]):
             self._set_view(index, view.panned(*moved))
         if hovered and imgui.is_mouse_clicked(0):
             self._press(eye, (float(uv[0]), float(uv[1])))
-        if app.state.mode == "pose":
+        if editor.state.mode == "pose":
             self._pose_drag(eye, (float(uv[0]), float(uv[1])), delta, active)
         self._draw_eye(index, eye, panel)
 
     def _set_view(self, index: int, view: object) -> None:
-        views = list(self.app.state.views)
+        views = list(self.editor.state.views)
         views[index] = view  # type: ignore[call-overload]
-        self.app.set(views=tuple(views))
+        self.editor.set(views=tuple(views))
 
     def _draw_eye(self, index: int, eye: Eye, panel: Rect) -> None:
-        app = self.app
-        view = app.state.views[index]
+        editor = self.editor
+        view = editor.state.views[index]
         draw = imgui.get_window_draw_list()
         draw.push_clip_rect((panel.x, panel.y), (panel.x + panel.w, panel.y + panel.h), True)
         draw.add_rect_filled(
             (panel.x, panel.y), (panel.x + panel.w, panel.y + panel.h), colour((0.02, 0.02, 0.02, 1.0))
         )
-        ox, oy = view.origin(panel, app.image_size)
-        s = view.scale(panel, app.image_size)
+        ox, oy = view.origin(panel, editor.image_size)
+        s = view.scale(panel, editor.image_size)
         draw.add_image(
-            imgui.ImTextureRef(self.ids[index]), (ox, oy), (ox + app.image_size[0] * s, oy + app.image_size[1] * s)
+            imgui.ImTextureRef(self.ids[index]),
+            (ox, oy),
+            (ox + editor.image_size[0] * s, oy + editor.image_size[1] * s),
         )
         shapes = self._shapes(eye)
         draw_shapes(
-            draw, shapes, lambda pts: [tuple(p) for p in view.to_window(panel, app.image_size, pts)] if pts else []
+            draw, shapes, lambda pts: [tuple(p) for p in view.to_window(panel, editor.image_size, pts)] if pts else []
         )
         draw.pop_clip_rect()
 
     def _shapes(self, eye: Eye) -> list[overlays.Shape]:
-        app, state = self.app, self.app.state
+        editor, state = self.editor, self.editor.state
         if state.mode == "calibration":
-            return overlays.calibration_shapes(app.project, eye, app.target, residual_scale=state.residual_scale)
+            return overlays.calibration_shapes(editor.project, eye, editor.target, residual_scale=state.residual_scale)
         if state.mode == "features":
-            return overlays.feature_shapes(app.project, eye, state.frame, self.trajectories, selected=state.feature,
+            return overlays.feature_shapes(editor.project, eye, state.frame, self.editor.trajectories, selected=state.feature,
                                            pending=state.pending)  # fmt: skip
-        camera = app.project.camera(eye)
+        camera = editor.project.camera(eye)
         if camera is None:
             return []
-        goals = {**posing.goals_at(app.project, state.frame), **app.goals}
+        goals = {**posing.goals_at(editor.project, state.frame), **editor.goals}
         return overlays.pose_shapes(camera, self.tips(), goals)
 
     # ---- mouse actions ------------------------------------------------------------------------------
     def _press(self, eye: Eye, uv: tuple[float, float]) -> None:
-        app, state = self.app, self.app.state
+        editor, state = self.editor, self.editor.state
         if state.mode == "calibration":
-            if app.target is None:
-                app.say("calibration: no calibration object: start with --object OBJECT.json", error=True)
+            if editor.target is None:
+                editor.say("calibration: no calibration object: start with --object OBJECT.json", error=True)
                 return
-            name, xyz = app.target.names[state.point], app.target.xyz[state.point]
-            if app.commit(
-                f"matched point {name} in the {eye} eye", lambda p: actions.add_match(p, eye, xyz, uv, app.image_size)
+            name, xyz = editor.target.names[state.point], editor.target.xyz[state.point]
+            if editor.commit(
+                f"matched point {name} in the {eye} eye",
+                lambda p: actions.add_match(p, eye, xyz, uv, editor.image_size),
             ):
-                app.set(point=(state.point + 1) % len(app.target.names))
+                editor.set(point=(state.point + 1) % len(editor.target.names))
         elif state.mode == "features":
             frame, feature = state.frame, state.feature
-            if app.commit(
+            if editor.commit(
                 f"marked {feature} at frame {frame} in the {eye} eye",
                 lambda p: actions.mark(p, feature, frame, eye, uv),
             ):
                 other = actions.other_eye(eye)
-                app.set(pending=None if app.project.marks.get(feature, frame, other) else (eye, uv))
+                editor.set(pending=None if editor.project.marks.get(feature, frame, other) else (eye, uv))
         else:
-            camera = app.project.camera(eye)
+            camera = editor.project.camera(eye)
             tip = None
             if camera is not None:
                 near = {t: float(np.hypot(*(camera.project(x)[0] - uv))) for t, x in self.tips().items()}
                 best = min(near, key=near.__getitem__, default=None)
-                scale = app.state.views[EYES.index(eye)].scale(app.layout.panels[eye], app.image_size)
+                scale = editor.state.views[EYES.index(eye)].scale(editor.layout.panels[eye], editor.image_size)
                 tip = best if best is not None and near[best] * scale <= TIP_PICK_PX else None
             self._drag = ("goal" if tip else "root", eye, tip)
 
     def _pose_drag(self, eye: Eye, uv: tuple[float, float], delta: tuple[float, float], active: bool) -> None:
-        app, io = self.app, imgui.get_io()
-        camera = app.project.camera(eye)
+        editor, io = self.editor, imgui.get_io()
+        camera = editor.project.camera(eye)
         if camera is None:
             return
         if active and imgui.is_mouse_down(1) and (delta[0] or delta[1]):
-            app.pose = gizmo.drag_root(camera, app.pose, delta, "roll" if io.key_shift else "rotate")
-            app.pose_dirty = True
+            editor.pose = gizmo.drag_root(camera, editor.pose, delta, "roll" if io.key_shift else "rotate")
+            editor.pose_dirty = True
         if self._drag is None or self._drag[1] != eye:
             return
         kind, _, tip = self._drag
         if imgui.is_mouse_down(0) and (delta[0] or delta[1]):
             if kind == "root":
-                app.pose = gizmo.drag_root(camera, app.pose, delta, "depth" if io.key_shift else "move")
+                editor.pose = gizmo.drag_root(camera, editor.pose, delta, "depth" if io.key_shift else "move")
             elif tip is not None:
                 depth = float(camera.depth(self.tips()[tip])[0])
-                app.goals = {**app.goals, tip: gizmo.point_at_depth(camera, uv, depth)}
-            app.pose_dirty = True
+                editor.goals = {**editor.goals, tip: gizmo.point_at_depth(camera, uv, depth)}
+            editor.pose_dirty = True
         if imgui.is_mouse_released(0):
             self._drag = None
             if kind == "goal" and tip is not None:
                 self._snap(eye, tip, uv)
 
     def _snap(self, eye: Eye, tip: str, uv: tuple[float, float]) -> None:
-        app = self.app
-        scale = app.state.views[EYES.index(eye)].scale(app.layout.panels[eye], app.image_size)
-        for name, traj in self.trajectories.items():
+        editor = self.editor
+        scale = editor.state.views[EYES.index(eye)].scale(editor.layout.panels[eye], editor.image_size)
+        for name, traj in self.editor.trajectories.items():
             if isinstance(traj, str):
                 continue
-            at = (traj.uv_left if eye == "left" else traj.uv_right)[app.state.frame]
+            at = (traj.uv_left if eye == "left" else traj.uv_right)[editor.state.frame]
             if np.hypot(*(at - np.asarray(uv))) * scale <= SNAP_PX:
-                if app.commit(f"snapped {tip} to {name}", lambda p, n=name: posing.snap(p, app.model, tip, n)):  # type: ignore[misc]
-                    app.goals = {t: g for t, g in app.goals.items() if t != tip}
+                if editor.commit(f"snapped {tip} to {name}", lambda p, n=name: posing.snap(p, editor.model, tip, n)):  # type: ignore[misc]
+                    editor.goals = {t: g for t, g in editor.goals.items() if t != tip}
                 return
 
     # ---- the orthographic views -----------------------------------------------------------------------
     def _ortho(self, area: Rect) -> None:
-        app = self.app
-        curves = [t for t in self.trajectories.values() if not isinstance(t, str)]
-        tips = self.tips() if app.state.mode == "pose" else {}
-        goals = {**posing.goals_at(app.project, app.state.frame), **app.goals} if app.state.mode == "pose" else {}
+        editor = self.editor
+        curves = [t for t in self.editor.trajectories.values() if not isinstance(t, str)]
+        tips = self.tips() if editor.state.mode == "pose" else {}
+        goals = (
+            {**posing.goals_at(editor.project, editor.state.frame), **editor.goals}
+            if editor.state.mode == "pose"
+            else {}
+        )
         points = [c.xyz for c in curves] + [np.array(list(tips.values()) + list(goals.values())).reshape(-1, 3)]
         frame = OrthoFrame.around(np.concatenate(points) if points else np.zeros((0, 3)))
         draw = imgui.get_window_draw_list()
@@ -329,10 +329,10 @@ class Viewer:
             draw.push_clip_rect((panel.x, panel.y), (panel.x + panel.w, panel.y + panel.h), True)
             shapes = []
             for curve in curves:
-                colour_ = overlays.COLORS["selected" if curve.feature == app.state.feature else "trajectory"]
+                colour_ = overlays.COLORS["selected" if curve.feature == editor.state.feature else "trajectory"]
                 xy = frame.project(name, panel, curve.xyz)
                 shapes.append(overlays.Shape(kind="polyline", points=tuple(map(tuple, xy)), color=colour_, size=1.5))
-                here = frame.project(name, panel, curve.xyz[min(app.state.frame, len(curve.xyz) - 1)])
+                here = frame.project(name, panel, curve.xyz[min(editor.state.frame, len(curve.xyz) - 1)])
                 shapes.append(overlays.Shape(kind="dot", points=tuple(map(tuple, here)), color=colour_, size=3.0))
             for xyz in tips.values():
                 shapes.append(overlays.Shape(kind="cross", points=tuple(map(tuple, frame.project(name, panel, xyz))),
@@ -345,6 +345,6 @@ class Viewer:
 
     def release(self) -> None:
         for texture in self.textures:
-            self.app.renderer.forget(texture)
+            self.renderer.forget(texture)
             texture.release()
         self.textures = []

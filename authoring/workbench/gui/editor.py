@@ -1,0 +1,182 @@
+"""The project being edited in the workbench: what the window shows of it, and every change to it.
+
+All a person does to the project goes through `Editor.commit(label, change)`: `change` is an action of
+`authoring.workbench.actions` / `.posing`, the session saves the result atomically and keeps it for
+undo; an action's `AuthoringError` is shown in the status line, never raised. What is not the project
+(mode, frame, zoom, the pose being edited) is a frozen `ViewState`, replaced as it changes. The view
+code (`viewer`, `panels`, `timeline`) reads and changes an `Editor`; the window loop (`app`) owns one.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+
+from authoring.errors import AuthoringError
+from authoring.model.model import Model, Pose
+from authoring.project import Project
+from authoring.tracking.features import Trajectory
+from authoring.tracking.marks import EYES, Eye
+from authoring.workbench import actions, posing
+from authoring.workbench.frames import FrameCache, Pair
+from authoring.workbench.gui.pose_render import Job
+from authoring.workbench.history import Session
+from authoring.workbench.spacemouse import SixDofDevice
+from authoring.workbench.target import CalibrationObject
+from authoring.workbench.views import ImageView, Rect
+
+__all__ = ["MODES", "Editor", "Layout", "Mode", "ViewState"]
+
+logger = logging.getLogger(__name__)
+
+Mode = Literal["calibration", "features", "pose"]
+MODES: tuple[Mode, ...] = ("calibration", "features", "pose")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ViewState:
+    """Everything the window shows that is not the project (see the module docstring)."""
+
+    mode: Mode = "calibration"
+    frame: int = 0
+    views: tuple[ImageView, ImageView] = (ImageView(), ImageView())
+    point: int = 0  # the calibration object point the next click pairs with
+    feature: str = "feature1"
+    pending: tuple[Eye, tuple[float, float]] | None = None  # a click waiting for its match in the other view
+    playing: bool = False
+    track: str = "all"  # the timeline's track
+    residual_scale: float = 10.0
+    propagate_frames: int = 5
+    move_to: int = 0
+    warp_scale: float = 1.5
+    retarget_model: str = "hand-left"
+    live_ik: bool = True
+    catalog: str = "stimuli"
+    stimulus_id: str = "workbench-render"
+    status: str = ""
+    error: bool = False
+
+
+@dataclass(slots=True)
+class Layout:
+    """Where the last frame drew the eye images (for mouse handling and scripts) and its widgets."""
+
+    panels: dict[str, Rect] = field(default_factory=dict)
+    items: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+
+
+class Editor:
+    """One project, its decoded movie and the view of it (see the module docstring). `scripted`: a
+    script drives the window, so playing steps one frame a window frame rather than at the movie's fps."""
+
+    def __init__(
+        self, session: Session, cache: FrameCache, *, target: CalibrationObject | None = None,
+        six_dof: SixDofDevice | None = None, scripted: bool = False,
+    ) -> None:  # fmt: skip
+        self.session, self.cache, self.target, self.six_dof, self.scripted = session, cache, target, six_dof, scripted
+        self.state = ViewState()
+        self.layout = Layout()
+        self.frame_count = cache.frame_count
+        self.image_size = cache.movie.info.eye_size
+        self.model: Model = posing.model_of(session.project, session.path)
+        self.pose: Pose = posing.pose_at(session.project, self.model, 0)
+        self.goals: dict[str, np.ndarray] = {}  # tip goals dragged by hand (snapped ones come from the project)
+        self.pose_dirty = True
+        self.jobs: dict[str, Job] = {}
+        self.preview: Pair | None = None
+        # the cursor as glfw (or a script) reports it: ImGui floors its own copy to whole pixels, and a
+        # click on a zoomed-out image must keep its sub-pixel position
+        self.mouse = (0.0, 0.0)
+        self.mouse_before = (0.0, 0.0)
+        self.play_from = (0.0, 0)  # (monotonic time, frame) where playing last started
+        self.trajectories: dict[str, Trajectory | str] = {}
+        self._update_trajectories()
+
+    @property
+    def project(self) -> Project:
+        return self.session.project
+
+    def set(self, **changes: object) -> None:
+        self.state = replace(self.state, **changes)  # type: ignore[arg-type]
+
+    def say(self, text: str, *, error: bool = False) -> None:
+        self.set(status=text, error=error)
+        (logger.warning if error else logger.info)("%s", text)
+
+    def commit(self, label: str, change: Callable[[Project], Project]) -> bool:
+        """Apply an action to the project and save it; an AuthoringError is shown, not raised."""
+        try:
+            project = change(self.project)
+        except AuthoringError as exc:
+            self.say(f"{label}: {exc}", error=True)
+            return False
+        changed = self.session.commit(project)
+        self.say(label if changed else f"{label}: nothing changed")
+        self.after_change()
+        return changed
+
+    def after_change(self) -> None:
+        """The project changed (commit, undo, redo): refresh what depends on it."""
+        try:
+            self.model = posing.model_of(self.project, self.session.path)
+        except AuthoringError as exc:
+            self.say(str(exc), error=True)
+        self._update_trajectories()
+        self.pose_dirty = True
+
+    def _update_trajectories(self) -> None:
+        self.trajectories = actions.trajectories(self.project, np.arange(self.frame_count, dtype=float))
+
+    def undo(self) -> None:
+        if self.session.undo():
+            self.say("undone")
+            self.after_change()
+            self.load_pose()
+
+    def redo(self) -> None:
+        if self.session.redo():
+            self.say("redone")
+            self.after_change()
+            self.load_pose()
+
+    def go_to(self, frame: int) -> None:
+        frame = int(min(max(frame, 0), self.frame_count - 1))
+        if frame != self.state.frame:
+            self.set(frame=frame, pending=None)
+            self.load_pose()
+
+    def load_pose(self) -> None:
+        """The pose being edited becomes the animation's pose at the frame shown."""
+        try:
+            self.pose = posing.pose_at(self.project, self.model, self.state.frame)
+        except AuthoringError as exc:
+            self.say(str(exc), error=True)
+        self.goals = {}
+        self.pose_dirty = True
+
+    # ---- where the last frame drew things (for scripts) -------------------------------------------
+    def image_to_window(self, eye: str, uv: tuple[float, float]) -> tuple[float, float]:
+        panel = self.layout.panels[eye]
+        view = self.state.views[EYES.index(eye)]
+        x, y = view.to_window(panel, self.image_size, uv)[0]
+        return float(x), float(y)
+
+    def item_rect(self, label: str) -> tuple[float, float, float, float]:
+        if label not in self.layout.items:
+            raise KeyError(f"no widget {label!r} in the last frame (widgets: {', '.join(sorted(self.layout.items))})")
+        return self.layout.items[label]
+
+    def close(self) -> None:
+        """Save, then wait for the renders and stop the decoder and the 6-DOF device (idempotent)."""
+        try:
+            self.session.close()
+        finally:
+            for job in self.jobs.values():
+                job.wait(60.0)
+            self.cache.close()
+            if self.six_dof is not None:
+                self.six_dof.close()
