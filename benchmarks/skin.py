@@ -27,9 +27,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from authoring.animation.pose_animations import fist_animation  # noqa: E402
 from authoring.model.hand import SKIN_NODE  # noqa: E402
 from authoring.model.library import load_model  # noqa: E402
-from authoring.model.poses import fist_animation  # noqa: E402
 from authoring.model.skin_checks import joint_volumes_m3, penetration_m, tip_distances_m  # noqa: E402
 
 TARGET_TIP_M = 0.001

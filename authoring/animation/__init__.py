@@ -2,7 +2,8 @@
 
 `tracks` (Track, RootTrack, Animation), `interpolate` (step, linear, Catmull-Rom, Kochanek-Bartels;
 slerp, squad), `keys` (joint keys from feature trajectories by IK), `retarget` (by DOF name),
-`warp` (time warps, motion warps), `io` (JSON), `gltf_anim` (glTF animation export).
+`warp` (time warps, motion warps), `io` (JSON), `gltf_anim` (glTF animation export),
+`pose_animations` (rest to fist).
 """
 
 from authoring.animation.io import load_animation, save_animation

@@ -5,7 +5,7 @@ values; `fist` closes every finger (MCP 90, PIP 100, DIP 65 degrees, the ulnar m
 fingers drawn together side by side: MCP pivots -3, 0, 3, 7 degrees index to little) and
 lays the thumb across the middle phalanges of the index and middle fingers (CMC adducted 5, MCP 50,
 IP 60 degrees: found by IK on the built-in right hand, its pulp 17 mm out from their midpoint). Values are clipped to each model's limits; DOFs a model lacks are skipped.
-`fist_animation(model, frames)` goes from rest to fist with a smoothstep in time (for looks and tests).
+An animation between them: `authoring.animation.pose_animations`.
 """
 
 from __future__ import annotations
@@ -15,11 +15,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from authoring.animation.tracks import Animation, Track
 from authoring.errors import ModelError
 from authoring.model.model import Model
 
-__all__ = ["POSE_NAMES", "PoseName", "fist_animation", "pose_dofs"]
+__all__ = ["POSE_NAMES", "PoseName", "pose_dofs"]
 
 PoseName = Literal["rest", "fist"]
 POSE_NAMES: tuple[PoseName, ...] = ("rest", "fist")
@@ -50,16 +49,3 @@ def pose_dofs(model: Model, name: str) -> NDArray[np.float64]:
                 q[k] = np.radians(FIST_DEG[dof.name])
     lo, hi = model.dofs.limits()
     return np.clip(q, lo, hi)
-
-
-def fist_animation(model: Model, frames: int = 25, fps: float = 50.0) -> Animation:
-    """Rest to fist over `frames` frames (smoothstep easing), for `model`'s DOFs."""
-    rest, fist = pose_dofs(model, "rest"), pose_dofs(model, "fist")
-    t = np.linspace(0.0, 1.0, frames)
-    ease = t * t * (3.0 - 2.0 * t)
-    times = t * (frames - 1) / fps
-    tracks = {
-        d.name: Track(times_s=times, values_rad=rest[k] + ease * (fist[k] - rest[k]), interpolation="linear")
-        for k, d in enumerate(model.dofs.dofs)
-    }
-    return Animation(model=model.name, fps=fps, frame_count=frames, dofs=tracks)

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 import trimesh
 
+from authoring.animation.pose_animations import fist_animation
 from authoring.errors import ModelError
 from authoring.model.fk import Kinematics
 from authoring.model.hand import SKIN_NODE, right_hand
 from authoring.model.library import load_model
-from authoring.model.poses import fist_animation, pose_dofs
+from authoring.model.poses import pose_dofs
 from authoring.model.skin_checks import joint_volumes_m3, penetration_m, posed_skin, tip_distances_m
 
 FINGERS = ("index", "middle", "ring", "pinky")
