@@ -1,4 +1,5 @@
-"""One open glfw window: its moderngl context, and a pixel-exact copy of textures into it.
+"""One open glfw window: opened as a `WindowPlan` says, its moderngl context, and a pixel-exact copy
+of textures into it.
 
 A texture drawn in the first window's context reaches another window (or another place) through
 `OpenWindow.copy`: a quad of the texture's size whose fragments `texelFetch` the texel under them, so
@@ -14,7 +15,7 @@ import glfw
 import moderngl
 
 from presenter.errors import OutputError
-from presenter.output.glfw_windows import RawGL
+from presenter.output.glfw_windows import RawGL, WindowRequest, create_window, window_context
 from presenter.output.window_layout import WindowPlan
 
 __all__ = ["OpenWindow"]
@@ -41,6 +42,26 @@ void main() {
 
 class OpenWindow:
     """One glfw window, its moderngl context and (lazily) the program that copies textures into it."""
+
+    @classmethod
+    def open(cls, plan: WindowPlan, *, title: str, visible: bool = True, share: OpenWindow | None = None) -> OpenWindow:
+        """Open the window `plan` describes (fullscreen on its monitor, or windowed), swap interval 1,
+        sharing `share`'s objects; its context is current after. `title` gets the eye of a projector's window."""
+        monitor = plan.monitor if plan.fullscreen else None
+        request = WindowRequest(
+            title=f"{title} ({plan.role} eye)" if plan.role in ("left", "right") else title,
+            size_px=plan.size_px, position_px=plan.position_px, stereo=plan.stereo, resizable=plan.resizable,
+            decorated=plan.decorated, visible=visible, monitor=None if monitor is None else monitor.handle,
+            refresh_hz=None if monitor is None else monitor.current.refresh_hz or None,
+        )  # fmt: skip
+        handle = create_window(request, share=None if share is None else share.handle)
+        try:
+            ctx = window_context(handle)
+            glfw.swap_interval(1)
+        except BaseException:
+            glfw.destroy_window(handle)
+            raise
+        return cls(handle, ctx, plan)
 
     def __init__(self, handle: Any, ctx: moderngl.Context, plan: WindowPlan) -> None:
         self.handle = handle

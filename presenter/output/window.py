@@ -27,6 +27,10 @@ The compositor always draws in the first window's context: a surface is that win
 follow the window size: `poll` notices a resize and the compositor's `size_px` changes with it (the
 caller's `settings.size_px` is ignored). The output has the methods of the service loop's
 `ServiceOutput` (render, render_standby, promote_standby, present, finish, read_back, close).
+
+Its collaborators: `window_events` (keys and resizes between polls), `window_surfaces` (the
+compositor's surfaces and copying them into the windows), `window_readback` (reading them back),
+`fullscreen` (fullscreen toggling, the monitor's refresh), `mirror` and `text_overlay`.
 """
 
 from __future__ import annotations
@@ -34,7 +38,6 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections.abc import Sequence
-from typing import Any
 
 import glfw
 import numpy as np
@@ -42,31 +45,21 @@ import numpy as np
 from presenter.errors import OutputError
 from presenter.gpu.compositor import Compositor, Surface
 from presenter.gpu.preload import preload
-from presenter.gpu.programs import unbind_framebuffer
-from presenter.gpu.quadbuffer import quad_buffer_surfaces
 from presenter.gpu.residency import Residency, ResidentStimulus
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import Eye, FrameSource
 from presenter.output.displays import MonitorInfo, read_monitors
-from presenter.output.glfw_windows import (
-    GL_BACK,
-    GL_BACK_LEFT,
-    GL_BACK_RIGHT,
-    GL_COLOR_ATTACHMENT0,
-    WindowRequest,
-    char_name,
-    create_window,
-    glfw_session,
-    glfw_text,
-    key_name,
-    window_context,
-)
+from presenter.output.fullscreen import FullscreenSwitch, monitor_refresh_hz
+from presenter.output.glfw_windows import glfw_session, glfw_text
 from presenter.output.mirror import MirrorWindow
 from presenter.output.open_window import OpenWindow
 from presenter.output.status_line import TextBox
 from presenter.output.text_overlay import TextOverlay
-from presenter.output.window_layout import SurfaceLayout, WindowPlan, plan_routes, plan_windows
+from presenter.output.window_events import WindowEvents
+from presenter.output.window_layout import SurfaceLayout, plan_routes, plan_windows
+from presenter.output.window_readback import read_surface, read_window
+from presenter.output.window_surfaces import WindowSurfaces
 from presenter.rig import Rig
 
 __all__ = ["WindowOutput"]
@@ -98,16 +91,10 @@ class WindowOutput:
         self._preview = preview
         self._eye: Eye = "left"  # frame-sequential: the buffer the next present shows
         self._windows: list[OpenWindow] = []
-        self._keys: list[str] = []
-        self._resized = False
-        self._windowed_box: tuple[int, int, int, int] | None = None
-        self._textures: dict[str, tuple[Any, Any]] = {}  # texture surfaces: (texture, framebuffer)
-        self._standby: dict[str, tuple[Any, Any]] = {}  # the standby image, per surface
-        self._standby_plan: StereoPlan | None = None
-        self._surfaces: dict[str, Surface] = {}
+        self._events = WindowEvents()
+        self._surfaces = WindowSurfaces(self._windows)
         self._compositor: Compositor | None = None
         self._residency: Residency | None = None
-        self._layout = SurfaceLayout(buffer_size_px=(0, 0), routes=())
         self._title = title
         self._text: TextOverlay | None = None  # the operator's text over the first window (draw_text)
         self._mirror: MirrorWindow | None = None
@@ -116,17 +103,20 @@ class WindowOutput:
         try:
             self.monitors: tuple[MonitorInfo, ...] = read_monitors()
             for plan in plan_windows(rig, self.monitors, preview=preview):
-                self._open_window(plan, title, visible)
+                share = self._windows[0] if self._windows else None
+                self._windows.append(OpenWindow.open(plan, title=title, visible=visible, share=share))
+                self._events.attach(self._windows[-1].handle)
             self.ctx = self._windows[0].ctx
+            self._fullscreen = FullscreenSwitch(self._windows[0])
             self._windows[0].make_current()
             self._residency = Residency(self.ctx, budget_bytes=budget_bytes)
             layout = self._plan_routes(CompositorSettings.from_rig(rig, size_px=self._windows[0].size_px))
             settings = CompositorSettings.from_rig(rig, size_px=layout.buffer_size_px)
             self._compositor = Compositor(self.ctx, settings, self._residency)
-            self._build(layout)
+            self._surfaces.build(layout)
             if rig.mirror.enabled and not preview:
                 self._mirror = MirrorWindow(
-                    self._windows[0], layout=self._layout, size_px=rig.mirror.size_px, title=f"{title} mirror"
+                    self._windows[0], layout=layout, size_px=rig.mirror.size_px, title=f"{title} mirror"
                 )
         except BaseException:
             self.close()
@@ -135,40 +125,7 @@ class WindowOutput:
         if self._mirror is not None:
             log.info("opened the operator's mirror window %dx%d", *self._mirror.size_px)
 
-    # --- opening ------------------------------------------------------------------------------------
-
-    def _open_window(self, plan: WindowPlan, title: str, visible: bool) -> None:
-        monitor = plan.monitor if plan.fullscreen else None
-        request = WindowRequest(
-            title=f"{title} ({plan.role} eye)" if plan.role in ("left", "right") else title,
-            size_px=plan.size_px, position_px=plan.position_px, stereo=plan.stereo, resizable=plan.resizable,
-            decorated=plan.decorated, visible=visible, monitor=None if monitor is None else monitor.handle,
-            refresh_hz=None if monitor is None else monitor.current.refresh_hz or None,
-        )  # fmt: skip
-        handle = create_window(request, share=self._windows[0].handle if self._windows else None)
-        try:
-            ctx = window_context(handle)
-            glfw.swap_interval(1)
-        except BaseException:
-            glfw.destroy_window(handle)
-            raise
-        self._windows.append(OpenWindow(handle, ctx, plan))
-        glfw.set_key_callback(handle, self._on_key)
-        glfw.set_char_callback(handle, self._on_char)
-        glfw.set_framebuffer_size_callback(handle, self._on_resize)
-
-    def _on_key(self, window: Any, key: int, scancode: int, action: int, mods: int) -> None:
-        name = key_name(key, action)
-        if name is not None:
-            self._keys.append(name)
-
-    def _on_char(self, window: Any, codepoint: int) -> None:
-        name = char_name(codepoint)
-        if name is not None:
-            self._keys.append(name)
-
-    def _on_resize(self, window: Any, width: int, height: int) -> None:
-        self._resized = True
+    # --- the layout ------------------------------------------------------------------------------------
 
     def _plan_routes(self, settings: CompositorSettings) -> SurfaceLayout:
         sizes = [window.size_px for window in self._windows]
@@ -178,32 +135,6 @@ class WindowOutput:
 
     def _sequential(self, settings: CompositorSettings) -> bool:
         return settings.mode == "frame-sequential" and not self._preview
-
-    def _texture(self) -> tuple[Any, Any]:
-        texture = self.ctx.texture(self._layout.buffer_size_px, 4)
-        return texture, self.ctx.framebuffer(color_attachments=[texture])
-
-    def _build(self, layout: SurfaceLayout) -> None:
-        """(Re)create the surfaces of the compositor's mode for `layout` (first context current)."""
-        self._release_surfaces()
-        self._layout = layout
-        for route in layout.routes:
-            if route.kind == "window":
-                self._surfaces[route.surface] = Surface(name=route.surface, framebuffer=self.ctx.screen)
-            elif route.kind == "texture":
-                self._textures[route.surface] = self._texture()
-                self._surfaces[route.surface] = Surface(
-                    name=route.surface, framebuffer=self._textures[route.surface][1]
-                )
-        if any(route.kind.startswith("stereo") for route in layout.routes):
-            self._surfaces.update(quad_buffer_surfaces(self.ctx, glfw.get_proc_address))
-        for route in layout.routes:
-            if route.kind == "texture" and route.window > 0:
-                window = self._windows[route.window]
-                window.make_current()
-                glo = self._textures[route.surface][0].glo
-                window.textures[route.surface] = window.ctx.external_texture(glo, layout.buffer_size_px, 4, 0, "f1")
-                self._windows[0].make_current()
 
     # --- state ------------------------------------------------------------------------------------------
 
@@ -228,21 +159,21 @@ class WindowOutput:
         """New settings (mode, eyes, overlays); `size_px` is set from the windows."""
         layout = self._plan_routes(settings)
         self.compositor.settings = dataclasses.replace(settings, size_px=layout.buffer_size_px)
-        self._build(layout)
+        self._surfaces.build(layout)
 
     @property
     def surfaces(self) -> dict[str, Surface]:
         """The compositor's surfaces now (they change with the mode and the window size)."""
-        return dict(self._surfaces)
+        return dict(self._surfaces.surfaces)
 
     @property
     def surface_names(self) -> tuple[str, ...]:
-        return tuple(self._surfaces)
+        return tuple(self._surfaces.surfaces)
 
     @property
     def layout(self) -> SurfaceLayout:
         """The buffer size and where each surface goes in which window."""
-        return self._layout
+        return self._surfaces.layout
 
     @property
     def window_count(self) -> int:
@@ -255,12 +186,7 @@ class WindowOutput:
     @property
     def monitor_refresh_hz(self) -> int:
         """The refresh the first window's monitor reports (0: not reported, e.g. Xvfb)."""
-        window = self._windows[0]
-        handle = glfw.get_window_monitor(window.handle) or (
-            window.plan.monitor.handle if window.plan.monitor is not None else glfw.get_primary_monitor()
-        )
-        mode = glfw.get_video_mode(handle) if handle else None
-        return int(mode.refresh_rate) if mode else 0
+        return monitor_refresh_hz(self._windows[0])
 
     @property
     def should_close(self) -> bool:
@@ -269,7 +195,7 @@ class WindowOutput:
 
     @property
     def fullscreen(self) -> bool:
-        return bool(glfw.get_window_monitor(self._windows[0].handle))
+        return self._fullscreen.on
 
     # --- per refresh --------------------------------------------------------------------------------
 
@@ -277,17 +203,16 @@ class WindowOutput:
         """Process window events; the key names (`presenter.output.keys`) pressed since the last poll.
         A changed window size resizes the compositor's buffers here."""
         glfw.poll_events()
-        if self._resized:
+        if self._events.take_resized():
             self.sync_size()
-        keys, self._keys = self._keys, []
-        return keys
+        return self._events.take_keys()
 
     def sync_size(self) -> None:
         """Re-read the window sizes and resize the buffers if they changed (a minimised window: no change)."""
-        self._resized = False
+        self._events.take_resized()
         if all(min(window.size_px) >= 2 for window in self._windows):
             layout = self._plan_routes(self.settings)
-            if layout != self._layout:
+            if layout != self.layout:
                 log.info("window size %dx%d: buffers now %dx%d", *self._windows[0].size_px, *layout.buffer_size_px)
                 self.settings = self.settings
 
@@ -297,67 +222,21 @@ class WindowOutput:
 
     def render(self, plan: StereoPlan) -> None:
         """Draw `plan` into every surface and copy texture surfaces into their windows (not swapped)."""
-        self.compositor.render(plan, self._surfaces)
+        self.compositor.render(plan, self._surfaces.surfaces)
         self._forward()
 
     def render_standby(self, plan: StereoPlan) -> None:
         """Draw `plan` into the standby image (textures), for a later `promote_standby`."""
-        if not self._standby:
-            self._standby = {name: self._texture() for name in self._surfaces}
-        surfaces = {
-            name: Surface(name=name, framebuffer=framebuffer) for name, (_, framebuffer) in self._standby.items()
-        }
-        self.compositor.render(plan, surfaces)
-        self._check("drawing the standby image")
-        self._standby_plan = plan
+        self._surfaces.draw_standby(self.compositor, plan)
 
     def promote_standby(self) -> None:
         """Copy the standby image into the windows' back buffers: the next `present` shows it."""
-        if self._standby_plan is None:
-            raise OutputError("promote_standby: no standby image was drawn (render_standby first)")
-        if not self._standby:  # dropped by a resize or a mode change: draw it again at the new size
-            self.render_standby(self._standby_plan)
-        first = self._windows[0]
-        height = self._layout.buffer_size_px[1]
-        for route in self._layout.routes:
-            texture = self._standby[route.surface][0]
-            if route.kind == "texture":
-                self._textures[route.surface][1].use()
-                first.copy(texture, (0, 0, *self._layout.buffer_size_px), target_height=height)
-            else:
-                self._surfaces[route.surface].use()  # the window's back buffer (left or right of a stereo one)
-                self.ctx.scissor = None
-                first.copy(texture, route.viewport_px)
+        self._surfaces.promote_standby(self.compositor)
         self._forward()
 
     def _forward(self) -> None:
-        """Copy the texture surfaces into the windows that show them."""
-        first = self._windows[0]
-        if self._sequential(self.settings):  # `present` copies one buffer at a time
-            self._check("rendering into the window")
-            return
-        own = [route for route in self._layout.routes if route.kind == "texture" and route.window == 0]
-        if own:
-            self.ctx.screen.use()
-            self.ctx.scissor = None
-            self.ctx.clear(*self.settings.background_rgb, 1.0)  # around the buffers
-            for route in own:
-                first.copy(self._textures[route.surface][0], route.viewport_px)
-        others = [route for route in self._layout.routes if route.window > 0]
-        if others:
-            first.raw.flush()  # drawing in the first context must reach the shared textures
-            for route in others:
-                window = self._windows[route.window]
-                window.make_current()
-                window.ctx.screen.use()
-                window.copy(window.textures[route.surface], route.viewport_px)
-            first.make_current()
-        self._check("rendering into the window")
-
-    def _check(self, what: str) -> None:
-        error = self.ctx.error
-        if error != "GL_NO_ERROR":
-            raise OutputError(f"{what} failed: {error}")
+        settings = self.settings
+        self._surfaces.forward(background_rgb=settings.background_rgb, sequential=self._sequential(settings))
 
     def show_eye(self, eye: Eye) -> None:
         """Frame-sequential output: the next `present` shows this eye's buffer (other modes: ignored)."""
@@ -367,10 +246,7 @@ class WindowOutput:
         """Swap every window's buffers (swap interval 1: on the next vsync where the display has one).
         Frame-sequential output first copies the buffer of the eye `show_eye` named into the window."""
         if self._sequential(self.settings):
-            first = self._windows[0]
-            self.ctx.screen.use()
-            self.ctx.scissor = None
-            first.copy(self._textures[self._eye][0], self._layout.route(self._eye).viewport_px)
+            self._surfaces.show_sequential(self._eye)
         self._update_mirror()
         for window in reversed(self._windows):  # the first window last: its context stays current
             window.make_current()
@@ -391,20 +267,10 @@ class WindowOutput:
 
     def set_fullscreen(self, on: bool) -> None:
         """Fullscreen on the window's monitor (the rig's, else the primary) or back to its windowed box."""
-        window = self._single("fullscreen toggling")
+        self._single("fullscreen toggling")
         if on == self.fullscreen:
             return
-        if on:
-            x, y = glfw.get_window_pos(window.handle)
-            width, height = glfw.get_window_size(window.handle)
-            self._windowed_box = (x, y, width, height)
-            monitor = window.plan.monitor.handle if window.plan.monitor is not None else glfw.get_primary_monitor()
-            mode = glfw.get_video_mode(monitor)
-            refresh = mode.refresh_rate or glfw.DONT_CARE
-            glfw.set_window_monitor(window.handle, monitor, 0, 0, mode.size.width, mode.size.height, refresh)
-        else:
-            x, y, width, height = self._windowed_box or (0, 0, *window.plan.size_px)
-            glfw.set_window_monitor(window.handle, None, x, y, width, height, glfw.DONT_CARE)  # type: ignore[arg-type]
+        self._fullscreen.set(on)
         self.sync_size()
 
     def set_window_size(self, size_px: tuple[int, int]) -> None:
@@ -436,7 +302,7 @@ class WindowOutput:
             self._text = TextOverlay(window)
         self.ctx.screen.use()
         drawn = self._text.draw(boxes, target_size_px=window.size_px)
-        self._check("drawing text over the window")
+        self._surfaces.check("drawing text over the window")
         return drawn
 
     # --- the mirror window (presenter.output.mirror) ---------------------------------------------------
@@ -458,15 +324,7 @@ class WindowOutput:
 
     def mirror_sources(self) -> list[tuple[int, int]]:
         """Each surface as `RawGL.blit` reads it: (framebuffer, read buffer), in the layout's order."""
-        sources: list[tuple[int, int]] = []
-        for route in self._layout.routes:
-            if route.kind == "texture":
-                sources.append((self._textures[route.surface][1].glo, GL_COLOR_ATTACHMENT0))
-            else:
-                sources.append(
-                    (0, {"stereo-left": GL_BACK_LEFT, "stereo-right": GL_BACK_RIGHT}.get(route.kind, GL_BACK))
-                )
-        return sources
+        return self._surfaces.sources()
 
     def _update_mirror(self) -> None:
         """Before the subjects' swap, every `[mirror] every` presents: the mirror shows what they will
@@ -476,31 +334,25 @@ class WindowOutput:
         if mirror is None or (self._presents - 1) % self.rig.mirror.every:
             return
         glfw.poll_events()  # the mirror's close button; the service reads no keys
-        self._keys.clear()
+        self._events.discard_keys()
         if mirror.close_requested:
             log.info("the operator's mirror window was closed; the output goes on without it")
             mirror.close()
             self._mirror = None
             return
         self.ctx.scissor = None
-        mirror.update(self.mirror_sources(), self._layout.buffer_size_px)
-        self._check("updating the mirror window")
+        mirror.update(self.mirror_sources(), self.layout.buffer_size_px)
+        self._surfaces.check("updating the mirror window")
 
     # --- readback -----------------------------------------------------------------------------------
 
     def read(self, name: str) -> np.ndarray:
         """Surface `name` as drawn (before the swap), (H, W, 3) uint8, row 0 at the top."""
-        route = self._layout.route(name)
-        width, height = self._layout.buffer_size_px
-        if route.kind == "texture":
-            data = self._textures[name][1].read(components=3, alignment=1)
-            return np.frombuffer(data, dtype=np.uint8).reshape(height, width, 3)[::-1].copy()
-        buffer = {"stereo-left": GL_BACK_LEFT, "stereo-right": GL_BACK_RIGHT}.get(route.kind, GL_BACK)
-        return self._read_window(0, buffer)[:height, :width].copy()
+        return read_surface(self._surfaces, self._windows, name)
 
     def read_all(self) -> dict[str, np.ndarray]:
         """Every surface as drawn for the next swap, by surface name (as `OffscreenOutput.read_all`)."""
-        return {name: self.read(name) for name in self._surfaces}
+        return {name: self.read(name) for name in self._surfaces.surfaces}
 
     def read_back(self) -> dict[str, np.ndarray]:
         """`read_all`, under the name of `presenter.service.output.ServiceOutput`."""
@@ -508,37 +360,9 @@ class WindowOutput:
 
     def read_window(self, index: int = 0) -> np.ndarray:
         """What window `index` will show at the next swap: its back buffer, (H, W, 3) uint8, top row first."""
-        return self._read_window(index, GL_BACK_LEFT if self._windows[index].plan.stereo else GL_BACK)
-
-    def _read_window(self, index: int, buffer: int) -> np.ndarray:
-        window = self._windows[index]
-        if index:
-            window.make_current()
-        try:
-            bound = getattr(window.ctx.fbo, "glo", 0)
-            return window.raw.read_back(window.size_px, buffer=buffer, restore_glo=bound)
-        finally:
-            if index:
-                self._windows[0].make_current()
+        return read_window(self._windows, index)
 
     # --- closing ------------------------------------------------------------------------------------
-
-    def _release_surfaces(self) -> None:
-        if not self._windows:
-            return
-        for window in self._windows[1:]:
-            if window.textures:
-                window.make_current()
-                window.release_textures()
-        self._windows[0].make_current()
-        if self._textures or self._standby:
-            unbind_framebuffer(self.ctx)
-        for texture, framebuffer in (*self._textures.values(), *self._standby.values()):
-            framebuffer.release()
-            texture.release()
-        self._textures.clear()
-        self._standby.clear()
-        self._surfaces.clear()
 
     def close(self) -> None:
         """Free every GL object and close the windows (safe to call twice); glfw stays initialised."""
@@ -546,7 +370,7 @@ class WindowOutput:
             if self._mirror is not None:
                 self._mirror.close()
                 self._mirror = None
-            self._release_surfaces()
+            self._surfaces.release()
             if self._text is not None:
                 self._text.release()
                 self._text = None
