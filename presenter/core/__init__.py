@@ -9,7 +9,8 @@ the selftest each provide one):
     events = scheduler.flipped(clock.swap())     # held replies go out; the core records the flip
 
 Modules: `clock` (Clock protocol, VirtualClock, PacedClock), `core` (PresenterCore: the states and
-every plan), `scheduler` (Scheduler: when commands act, what is drawn into which image, when),
+every plan), `stimuli` (resident and loading stimuli), `arming` (a trial armed and started),
+`planning` (the plan of the next vsync), `scheduler` (Scheduler: when commands act, what is drawn into which image, when),
 `schedule` (rate check, frame holds, the photodiode rule), `frame_plan` (FramePlan and the Picture
 an image holds), `trial` (one trial and its timing policy), `vsync` (vsync counting and missed
 refreshes), `events` (event data and the trial log), `owner` (whose trial it is: Controller and the
@@ -17,7 +18,7 @@ rules for two controllers), `errors` (CoreError).
 """
 
 from presenter.core.clock import Clock, Flip, PacedClock, VirtualClock, VsyncTarget
-from presenter.core.core import CoreConfig, CoreStatus, PresenterCore, State, StimulusInfo
+from presenter.core.core import CoreConfig, CoreStatus, PresenterCore, State
 from presenter.core.errors import CoreError, CoreErrorCode
 from presenter.core.events import (
     CoreEvent,
@@ -35,6 +36,7 @@ from presenter.core.owner import Controller
 from presenter.core.schedule import RATE_TOLERANCE, FrameRate, Schedule, check_rate, make_schedule, photodiode_white
 from presenter.core.scheduler import SAFE_COMMANDS, Answer, Image, LoopPort, Pacing, Received, Scheduler
 from presenter.core.sequential import FrameSequentialClock
+from presenter.core.stimuli import StimulusInfo
 from presenter.core.trial import OnEnd
 from presenter.core.vsync import CountedFlip, VsyncTracker, vsyncs_elapsed
 

@@ -31,6 +31,9 @@ then played. How a trial's frames follow the vsync count, and how missed refresh
 `arm`, `play`, `stop` and `blank` take the controller that asks (`by`): a trial belongs to the one
 that armed it, and another may play, stop or blank it only by naming it, or arm over it only where
 `CoreConfig.allow_takeover` (`presenter.core.owner` has the rules); `status().owner` says whose it is.
+
+Its parts: `stimuli` (what is resident and loading), `arming` (a trial armed and started),
+`planning` (the plan of the next vsync), `trial` (one trial's run), `vsync` (the flip count).
 """
 
 from __future__ import annotations
@@ -38,17 +41,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from presenter.core.arming import Armed, arm_trial, start_trial
 from presenter.core.clock import Flip, VsyncTarget
 from presenter.core.errors import BAD_STATE, BUSY, NOT_ARMED, NOT_LOADED, CoreError
 from presenter.core.events import CoreEvent, StimulusLoaded
 from presenter.core.frame_plan import FixationState, FramePlan, TrialId
 from presenter.core.owner import Controller, check_owner
-from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
+from presenter.core.planning import Hold, Step, frame_plan, next_step
+from presenter.core.schedule import FrameRate, check_rate
+from presenter.core.stimuli import Stimuli, StimulusInfo
 from presenter.core.trial import OnEnd, TrialRun
 from presenter.core.vsync import VsyncTracker
 from protocol import messages as msg
 
-__all__ = ["CoreConfig", "CoreStatus", "PresenterCore", "State", "StimulusInfo"]
+__all__ = ["CoreConfig", "CoreStatus", "PresenterCore", "State"]
 
 State = Literal["idle", "loading", "armed", "playing"]
 
@@ -61,15 +67,6 @@ class CoreConfig:
     allow_resample: bool = False
     allow_takeover: bool = False  # `arm` may replace another controller's armed trial
     fixation: FixationState = field(default_factory=FixationState)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class StimulusInfo:
-    """What the core needs to know about a resident stimulus."""
-
-    stimulus_id: str
-    frame_count: int
-    fps: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -91,33 +88,6 @@ class CoreStatus:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class _Armed:
-    schedule: Schedule
-    result: msg.ArmResult
-    on_end: OnEnd
-    owner: Controller | None  # the controller that armed it (None: the presenter itself)
-
-    @property
-    def trial_id(self) -> TrialId:
-        return self.result.trial_id
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class _Hold:
-    stimulus_id: str
-    frame: int
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class _Next:
-    plan: FramePlan
-    run: TrialRun | None  # the trial whose frame the plan shows
-    ending: tuple[TrialRun, ...]  # trials whose frames leave the screen with this plan
-    hold: _Hold | None  # the held frame once this plan is made
-    completed: bool  # the running trial ends with this plan (its last frame was planned before)
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class _Inflight:
     plan: FramePlan
     run: TrialRun | None  # the trial whose frame the plan shows
@@ -130,12 +100,11 @@ class PresenterCore:
     def __init__(self, config: CoreConfig) -> None:
         self._config = config
         self._tracker = VsyncTracker(1.0 / config.refresh_hz)
-        self._resident: dict[str, StimulusInfo] = {}
-        self._loading: set[str] = set()
-        self._armed: _Armed | None = None
+        self._stimuli = Stimuli()
+        self._armed: Armed | None = None
         self._run: TrialRun | None = None
         self._stopping: list[TrialRun] = []
-        self._hold: _Hold | None = None
+        self._hold: Hold | None = None
         self._fixation = config.fixation
         self._inflight: _Inflight | None = None
         self._last_plan: FramePlan | None = None
@@ -148,25 +117,25 @@ class PresenterCore:
             return "playing"
         if self._armed is not None:
             return "armed"
-        return "loading" if self._loading else "idle"
+        return "loading" if self._stimuli.loading else "idle"
 
     @property
     def fixation(self) -> FixationState:
         return self._fixation
 
     def is_resident(self, stimulus_id: str) -> bool:
-        return stimulus_id in self._resident
+        return self._stimuli.get(stimulus_id) is not None
 
     def status(self) -> CoreStatus:
         run = self._run
         return CoreStatus(
             state=self.state,
-            resident=tuple(self._resident[key] for key in sorted(self._resident)),
-            loading=tuple(sorted(self._loading)),
+            resident=self._stimuli.resident,
+            loading=self._stimuli.loading,
             armed=None if self._armed is None else self._armed.result,
             trial_id=None if run is None else run.trial_id,
             playing_stimulus_id=None if run is None else run.stimulus_id,
-            frame=self._frame_on_screen(),
+            frame=None if self._last_plan is None else self._last_plan.left_frame,  # on screen once it flipped
             holding_stimulus_id=None if self._hold is None else self._hold.stimulus_id,
             fixation=self._fixation,
             last_vsync=self._tracker.last_vsync,
@@ -192,41 +161,32 @@ class PresenterCore:
 
         Returns the rate warnings for the reply.
         """
-        if stimulus_id in self._loading:
-            raise CoreError(f"load {stimulus_id!r}: it is already loading", code=BUSY)
-        if stimulus_id in self._resident:
-            raise CoreError(f"load {stimulus_id!r}: it is already loaded; unload it first to reload", code=BAD_STATE)
+        self._stimuli.check_new(stimulus_id)
         warning = None if fps is None else self.frame_rate(stimulus_id, fps).warning
-        self._loading.add(stimulus_id)
+        self._stimuli.begin(stimulus_id)
         return () if warning is None else (warning,)
 
     def finish_load(self, info: StimulusInfo) -> StimulusLoaded:
         """The decoder and the GPU upload are done: the stimulus is resident."""
-        if info.stimulus_id not in self._loading:
-            raise CoreError(f"finish_load {info.stimulus_id!r}: no load of it is in progress", code=BAD_STATE)
-        self._loading.discard(info.stimulus_id)
-        self._resident[info.stimulus_id] = info
-        return StimulusLoaded(stimulus_id=info.stimulus_id, frame_count=info.frame_count, fps=info.fps)
+        return self._stimuli.finish(info)
 
     def fail_load(self, stimulus_id: str) -> None:
         """A load failed (the service reports why); what was resident before is untouched."""
-        if stimulus_id not in self._loading:
-            raise CoreError(f"fail_load {stimulus_id!r}: no load of it is in progress", code=BAD_STATE)
-        self._loading.discard(stimulus_id)
+        self._stimuli.fail(stimulus_id)
 
     def unload(self, stimulus_id: str) -> None:
         """Forget a resident stimulus (the service frees its textures after this returns)."""
-        if stimulus_id in self._loading:
+        if self._stimuli.is_loading(stimulus_id):
             raise CoreError(f"unload {stimulus_id!r}: it is still loading", code=BUSY)
-        if stimulus_id not in self._resident:
-            raise CoreError(f"unload {stimulus_id!r}: not loaded; loaded: {self._names()}", code=NOT_LOADED)
+        if not self.is_resident(stimulus_id):
+            raise CoreError(f"unload {stimulus_id!r}: not loaded; loaded: {self._stimuli.names()}", code=NOT_LOADED)
         if self._run is not None and self._run.stimulus_id == stimulus_id:
             raise CoreError(
                 f"unload {stimulus_id!r}: trial {self._run.trial_id!r} is playing it; stop first", code=BUSY
             )
         if self._armed is not None and self._armed.schedule.stimulus_id == stimulus_id:
             raise CoreError(f"unload {stimulus_id!r}: it is armed; stop (disarm) or arm another first", code=BUSY)
-        del self._resident[stimulus_id]
+        self._stimuli.remove(stimulus_id)
         if self._hold is not None and self._hold.stimulus_id == stimulus_id:
             self._hold = None
         for run in self._stopping:
@@ -267,33 +227,16 @@ class PresenterCore:
                     f"naming trial_id {armed.trial_id!r}), unless the rig allows takeover",
                     code=BUSY,
                 )
-        info = self._resident.get(stimulus_id)
+        info = self._stimuli.get(stimulus_id)
         if info is None:
-            why = "it is still loading" if stimulus_id in self._loading else f"loaded: {self._names()}"
+            why = "it is still loading" if self._stimuli.is_loading(stimulus_id) else f"loaded: {self._stimuli.names()}"
             raise CoreError(f"arm trial {trial_id!r}: stimulus {stimulus_id!r} is not loaded; {why}", code=NOT_LOADED)
         rate = self.frame_rate(stimulus_id, info.fps)
-        schedule = make_schedule(
-            stimulus_id=stimulus_id,
-            rate=rate,
-            frame_count=info.frame_count,
-            start_frame=start_frame,
-            end_frame=end_frame,
-            loops=loops,
-        )
-        result = msg.ArmResult(
-            trial_id=trial_id,
-            stimulus=stimulus_id,
-            start_frame=schedule.start_frame,
-            end_frame=schedule.end_frame,
-            frames=schedule.frames_per_loop,
-            loops=schedule.loops,
-            refreshes_per_frame=float(rate.refreshes_per_frame),  # the mean where resampled
-            total_refreshes=schedule.total_refreshes,
-            duration_s=schedule.duration_s,
-            warnings=() if rate.warning is None else (rate.warning,),
-        )
-        self._armed = _Armed(schedule=schedule, result=result, on_end=on_end, owner=by)
-        return result
+        self._armed = arm_trial(
+            info, rate, trial_id=trial_id, start_frame=start_frame, end_frame=end_frame, loops=loops, on_end=on_end,
+            by=by,
+        )  # fmt: skip
+        return self._armed.result
 
     def play(
         self,
@@ -314,40 +257,12 @@ class PresenterCore:
         if self._armed is None:
             raise CoreError("play: nothing is armed; arm a loaded stimulus first", code=NOT_ARMED)
         armed = self._armed
-        schedule = armed.schedule
         if trial_id is not None and trial_id != armed.trial_id:
             raise CoreError(f"play trial {trial_id!r}: the armed trial is {armed.trial_id!r}", code=NOT_ARMED)
         check_owner("play", armed.trial_id, armed.owner, by=by, named=trial_id)
-        target = next_vsync.vsync
-        warnings: tuple[str, ...] = ()
-        if at is not None:
-            wanted = next_vsync.vsync_for(at)
-            if wanted < target:
-                warnings = (
-                    f"play trial {armed.trial_id!r} at {at:.6f} s: already past (its vsync {wanted} was at "
-                    f"{next_vsync.time_of(wanted):.6f} s); starting on the next vsync {target} at "
-                    f"{next_vsync.t_predicted:.6f} s",
-                )
-            target = max(target, wanted)
+        self._run, result = start_trial(armed, t_received=t_received, next_vsync=next_vsync, at=at)
         self._armed = None
-        self._run = TrialRun(
-            trial_id=armed.trial_id,
-            schedule=schedule,
-            t_received=t_received,
-            at=at,
-            target_vsync=target,
-            t_target=next_vsync.time_of(target),
-            on_end=armed.on_end,
-            owner=armed.owner,
-        )
-        return msg.PlayResult(
-            trial_id=armed.trial_id,
-            t_receipt=t_received,
-            target_vsync=target,
-            t_target=next_vsync.time_of(target),
-            late=bool(warnings),
-            warnings=warnings,
-        )
+        return result
 
     def stop(
         self,
@@ -395,7 +310,7 @@ class PresenterCore:
         """What to draw for the vsync the next swap will land on."""
         if self._inflight is not None:
             raise CoreError(f"plan(vsync {target.vsync}): the previous plan was not flipped yet", code=BAD_STATE)
-        step = self._next(target)
+        step = self._next_step(target)
         self._stopping.clear()
         if step.completed:
             self._run = None
@@ -412,14 +327,14 @@ class PresenterCore:
         """What `plan(target)` will return if no command comes first and, while a plan is in flight
         (`target` is then a later vsync), that plan flips on its vsync. Changes nothing: the scheduler
         draws it ahead, and draws again should the real plan differ."""
-        return self._next(target).plan
+        return self._next_step(target).plan
 
     def peek_onset(self, target: VsyncTarget) -> FramePlan | None:
         """What `plan(target)` will return if the armed trial is played now to start on `target`
         (its first frame); None when nothing is armed. Changes nothing."""
         if self._armed is None:
             return None
-        return self._frame_plan(self._armed.trial_id, self._armed.schedule, target, 0, onset=True)
+        return frame_plan(self._armed.trial_id, self._armed.schedule, target, 0, onset=True, fixation=self._fixation)
 
     def record_flip(self, flip: Flip) -> tuple[CoreEvent, ...]:
         """The planned frame reached the screen; returns the events to publish, in order."""
@@ -435,65 +350,6 @@ class PresenterCore:
             events.extend(inflight.run.record(counted, inflight.plan))
         return tuple(events)
 
-    # --- helpers ------------------------------------------------------------------------------------
-
-    def _next(self, target: VsyncTarget) -> _Next:
+    def _next_step(self, target: VsyncTarget) -> Step:
         """The plan for `target` and what making it changes, computed without changing anything."""
-        ending = list(self._stopping)
-        run = self._run
-        ahead = None if run is None else run.refresh_for(target.vsync)
-        completed = False
-        if run is not None and ahead is not None and ahead[0] >= run.schedule.total_refreshes:
-            ending.append(run)
-            run, completed = None, True
-        hold = self._hold
-        for done in ending:
-            if done.on_end == "hold" and done.last_planned is not None:
-                hold = _Hold(stimulus_id=done.stimulus_id, frame=done.last_planned[1])
-        if run is None or ahead is None:  # no trial, or its onset is still ahead
-            plan = self._idle_plan(target, hold)
-            return _Next(plan=plan, run=None, ending=tuple(ending), hold=hold, completed=completed)
-        refresh, onset = ahead
-        plan = self._frame_plan(run.trial_id, run.schedule, target, refresh, onset=onset)
-        return _Next(plan=plan, run=run, ending=tuple(ending), hold=None, completed=False)  # frames replace a hold
-
-    def _frame_plan(
-        self, trial_id: TrialId, schedule: Schedule, target: VsyncTarget, refresh: int, *, onset: bool
-    ) -> FramePlan:
-        position = schedule.position_at(refresh)
-        frame = schedule.frame_of(position)
-        return FramePlan(
-            vsync=target.vsync,
-            t_target=target.t_predicted,
-            content="frame",
-            stimulus_id=schedule.stimulus_id,
-            trial_id=trial_id,
-            left_frame=frame,
-            right_frame=frame,
-            position=position,
-            loop=schedule.loop_of(position),
-            onset=onset,
-            photodiode=schedule.photodiode_at(refresh),
-            fixation=self._fixation,
-        )
-
-    def _idle_plan(self, target: VsyncTarget, hold: _Hold | None) -> FramePlan:
-        if hold is None:
-            return FramePlan(vsync=target.vsync, t_target=target.t_predicted, content="blank", fixation=self._fixation)
-        return FramePlan(
-            vsync=target.vsync,
-            t_target=target.t_predicted,
-            content="hold",
-            stimulus_id=hold.stimulus_id,
-            left_frame=hold.frame,
-            right_frame=hold.frame,
-            fixation=self._fixation,
-        )
-
-    def _frame_on_screen(self) -> int | None:
-        """The stimulus frame of the last plan (what is on screen once it flipped)."""
-        plan = self._last_plan
-        return None if plan is None else plan.left_frame
-
-    def _names(self) -> str:
-        return ", ".join(sorted(self._resident)) or "(none)"
+        return next_step(target, run=self._run, stopping=self._stopping, hold=self._hold, fixation=self._fixation)
