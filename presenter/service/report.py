@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS
+from presenter.service.log_rows import EVENT_COLUMNS, FLIP_COLUMNS
 
 __all__ = ["Session", "SessionSummary", "find_sessions", "plot_session", "read_session", "summarize"]
 

@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from presenter.core import CoreConfig, PresenterCore, StimulusInfo, VirtualClock
 from presenter.gpu.settings import CompositorSettings
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS, EventLog
+from presenter.service.eventlog import EventLog
+from presenter.service.log_rows import EVENT_COLUMNS, FLIP_COLUMNS
 from presenter.service.readback import TAG_COLUMNS, TagSample
 from presenter.service.server import LoopConfig, Service
 from presenter.service.tsv import FORMULA_STARTS, cell, uncell

@@ -20,7 +20,8 @@ import pytest
 
 from presenter.core import TrialEnd
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS, EventLog, Written
+from presenter.service.eventlog import EventLog, Written
+from presenter.service.log_rows import EVENT_COLUMNS, FLIP_COLUMNS
 from presenter.service.rowfile import Disk, RowFile
 from protocol import messages as msg
 from tests.presenter.service.fakes import FakeTransport
