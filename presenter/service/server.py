@@ -27,13 +27,11 @@ which costs no virtual time.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 from presenter.core import (
     Answer,
     Clock,
-    CoreError,
     CoreEvent,
     FramePlan,
     Pacing,
@@ -56,11 +54,11 @@ from presenter.service.loader import LoadDone, Loader, UploadBudget
 from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
-from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
+from presenter.service.rescanned import rate_warnings, take_up_rescan
+from presenter.service.stimuli import CatalogRescan, LoadOptions, ServedCatalog
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
 from protocol import messages as msg
 from protocol.codec import (
-    MAX_MESSAGE_BYTES,
     decode_request,
     encode_reply,
     encode_time_reply,
@@ -68,13 +66,10 @@ from protocol.codec import (
     time_request_id,
 )
 from protocol.errors import ValidationError
-from protocol.msg_schema import MAX_LIST_ITEMS
 
 __all__ = ["LoopConfig", "Service"]
 
 log = logging.getLogger(__name__)
-
-RESCANNED_IDS_BYTES = MAX_MESSAGE_BYTES - 1024  # of ids in one `catalog.rescanned` (the rest: its other fields)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -166,7 +161,8 @@ class Service(OutputPort):
         self.collector.start()
         for broken in self.catalog.broken:  # logged when the catalog was read; now for subscribers too
             self.publisher.log("warning", f"catalog: stimulus {broken.stimulus_id!r} cannot be served: {broken.error}")
-        self._warn_rates(self.catalog.items())
+        for text in rate_warnings(self.core, self.catalog.items()):
+            self.notice("warning", text)
         try:
             self.refresh()  # a first flip before any command: status always has a vsync
             while not self.scheduler.shutting_down:
@@ -242,58 +238,13 @@ class Service(OutputPort):
     # --- the catalog ----------------------------------------------------------------------------------
 
     def _apply_rescan(self) -> None:
-        """A finished rescan's catalog replaces the served one (cheap: the reading was done elsewhere);
-        what changed is logged and published as `catalog.rescanned`."""
+        """A finished rescan's catalog replaces the served one (`presenter.service.rescanned`)."""
         result = self.rescanner.take()
         if result is None:
             return
         self._active = True
-        publisher = self.publisher
-        if isinstance(result, Exception):
-            text = f"rescan of the catalog '{self.catalog.folder}' failed; the previous catalog stays: {result}"
-            self.notice("error", text)
-            error = wire.error_info(msg.ErrorCode.INTERNAL, text).message
-            publisher.send(msg.CatalogRescanned(seq=publisher.next_seq("catalog.rescanned"), t=self.clock.now(),
-                                                ok=False, stimuli=len(self.catalog.ids), error=error))  # fmt: skip
-            return
-        changes = CatalogChanges.between(self.catalog, result)
-        self.catalog = result
-        self.notice("info", f"catalog '{result.folder}' read again: {len(result.ids)} stimuli; {changes.summary()}")
-        for broken in result.broken:
-            if broken.stimulus_id in changes.added or broken.stimulus_id in changes.changed:
-                self.notice("warning", f"catalog: stimulus {broken.stimulus_id!r} cannot be served: {broken.error}")
-        for stimulus_id in (*changes.changed, *changes.removed):
-            if self.core.is_resident(stimulus_id):
-                what = "changed" if stimulus_id in changes.changed else "left the catalog"
-                self.notice("warning", f"catalog: loaded stimulus {stimulus_id!r} {what}; its loaded frames are "
-                                       "the old ones until it is unloaded (or loaded again)")  # fmt: skip
-        fresh = set(changes.added) | set(changes.changed)
-        self._warn_rates(item for item in result.items() if item.stimulus_id in fresh)
-        parts = changes.parts(RESCANNED_IDS_BYTES, MAX_LIST_ITEMS)
-        if len(parts) > 1:
-            self.notice("info", f"catalog.rescanned: its ids are sent in {len(parts)} events (one event holds "
-                                f"at most {MAX_MESSAGE_BYTES} bytes)")  # fmt: skip
-        for part in parts:
-            publisher.send(msg.CatalogRescanned(
-                seq=publisher.next_seq("catalog.rescanned"), t=self.clock.now(), ok=True, stimuli=len(result.ids),
-                added=part.added, removed=part.removed, changed=part.changed, broken=part.broken,
-            ))  # fmt: skip
-
-    def _warn_rates(self, items: Iterable[ServedStimulus], limit: int = 20) -> None:
-        """Log and publish the stimuli this display cannot show at their rate (or shows at another speed)."""
-        problems = []
-        for item in items:
-            try:
-                rate = self.core.frame_rate(item.stimulus_id, item.fps)
-            except CoreError as exc:
-                problems.append(f"catalog: {exc} (it will not arm on this display)")
-            else:
-                if rate.warning is not None:
-                    problems.append(f"catalog: {rate.warning}")
-        for text in problems[:limit]:
-            self.notice("warning", text)
-        if len(problems) > limit:
-            self.notice("warning", f"catalog: {len(problems) - limit} more stimuli whose rate does not fit the display")
+        self.catalog = take_up_rescan(result, self.catalog, core=self.core, publisher=self.publisher,
+                                      notice=self.notice, now=self.clock.now)  # fmt: skip
 
     # --- LoopPort (presenter.core.scheduler; the drawing is OutputPort's): requests and uploads ---------
 
