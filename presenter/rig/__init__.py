@@ -2,6 +2,7 @@
 
     schema.py   the sections and keys of a rig file (types, ranges, defaults, meaning), the rules
                 across sections, and command-line overrides (`with_overrides`, `parse_override`)
+    values.py   the values keys take: option names, and the specs of numbers, sizes, endpoints
     files.py    `load_rig(path)`, and `resolve_rig(name)` for the rigs shipped in `rigs/`
     to_core.py  `core_config(rig)`: what the pure core takes from a rig
 
@@ -13,12 +14,7 @@ allowed:
 
 from presenter.rig.files import DEFAULT_RIG, RIGS_DIR, load_rig, resolve_rig
 from presenter.rig.schema import (
-    CLOCK_KINDS,
-    OUTPUT_MODES,
-    ClockKind,
-    DisplayKind,
     EyeConfig,
-    OutputMode,
     Rig,
     default_clock,
     parse_override,
@@ -28,6 +24,7 @@ from presenter.rig.schema import (
     with_overrides,
 )
 from presenter.rig.to_core import core_config, core_refresh_hz
+from presenter.rig.values import CLOCK_KINDS, OUTPUT_MODES, ClockKind, DisplayKind, OutputMode
 
 __all__ = [
     "CLOCK_KINDS",

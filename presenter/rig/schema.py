@@ -34,50 +34,62 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Annotated, Any, ClassVar, Literal, get_args
+from typing import Annotated, Any, ClassVar
 
 from presenter.errors import RigError
+from presenter.rig.values import (
+    ANAGLYPHS,
+    BOOL,
+    CLOCK_KINDS,
+    CORNERS,
+    CURVE_MODES,
+    DISPLAY_KINDS,
+    DUAL_PROJECTOR_KINDS,
+    ENDPOINT,
+    KEY_FILE,
+    MONITORS,
+    OFFSET_PX,
+    OUTPUT_MODES,
+    QUAD_BUFFER_KINDS,
+    RGB,
+    ROW_PARITIES,
+    SIZE_PX,
+    SYNC_KINDS,
+    AnaglyphKind,
+    ClockKind,
+    Corner,
+    CurveMode,
+    DisplayKind,
+    DualProjectorKind,
+    Monitor,
+    OutputMode,
+    QuadBufferKind,
+    RowParity,
+    SyncKind,
+    number,
+    one_of,
+    whole,
+)
 from protocol.errors import ErrorCode, ValidationError
 from protocol.schema import Given, Record, to_data
 from protocol.schema_files import read_record
-from protocol.specs import Bool, Check, Choice, Float, Int, IntOrText, Maybe, Nested, Text, TupleOf, Version
+from protocol.specs import Nested, Text, Version
 
 __all__ = [
-    "ANAGLYPHS",
-    "CLOCK_KINDS",
-    "CORNERS",
-    "CURVE_MODES",
-    "DISPLAY_KINDS",
-    "DUAL_PROJECTOR_KINDS",
-    "OUTPUT_MODES",
-    "QUAD_BUFFER_KINDS",
-    "ROW_PARITIES",
     "SCHEMA_VERSION",
-    "SYNC_KINDS",
-    "AnaglyphKind",
     "ClockConfig",
-    "ClockKind",
     "ControllersConfig",
-    "Corner",
-    "CurveMode",
     "DisplayConfig",
-    "DisplayKind",
-    "DualProjectorKind",
     "EyeConfig",
     "EyesConfig",
     "FixationConfig",
     "GpuConfig",
     "MirrorConfig",
-    "Monitor",
     "NetworkConfig",
     "OutputConfig",
-    "OutputMode",
     "OverlaysConfig",
     "PhotodiodeConfig",
-    "QuadBufferKind",
     "Rig",
-    "RowParity",
-    "SyncKind",
     "default_clock",
     "parse_override",
     "parse_rig",
@@ -87,87 +99,6 @@ __all__ = [
 ]
 
 SCHEMA_VERSION = 1
-
-OutputMode = Literal[
-    "quad-buffer",
-    "dual-projector",
-    "side-by-side",
-    "top-bottom",
-    "row-interleaved",
-    "column-interleaved",
-    "checkerboard",
-    "anaglyph",
-    "frame-sequential",
-    "mono-left",
-    "mono-right",
-]
-QuadBufferKind = Literal["native", "emulated"]  # a real stereo visual, or two framebuffers
-DualProjectorKind = Literal["two-windows", "spanning"]  # one window per projector, or one split in halves
-RowParity = Literal["even", "odd"]  # which screen rows (0 = top) carry the left eye
-AnaglyphKind = Literal[  # the glasses' filters (left first); "-dubois": Dubois' least-squares matrices
-    "dubois", "red-cyan", "green-magenta", "green-magenta-dubois", "amber-blue", "amber-blue-dubois"
-]  # fmt: skip
-DisplayKind = Literal["offscreen", "window", "fullscreen"]
-# frame-sequential: what tells the shutter glasses' emitter which eye a refresh is for. line: the
-# bottom sync_size_px rows, white for the left eye's refreshes and black for the right's; patch: a
-# square of sync_size_px in sync_corner, the same (for an emitter driven by a photodiode)
-SyncKind = Literal["none", "line", "patch"]
-Corner = Literal["tl", "tr", "bl", "br"]
-ClockKind = Literal["virtual", "paced", "swap"]
-CurveMode = Literal["auto", "on", "off"]  # auto: on when an endpoint binds anything but loopback
-Monitor = int | str  # an index into the monitor list, or a monitor's name
-
-OUTPUT_MODES: tuple[OutputMode, ...] = get_args(OutputMode)
-QUAD_BUFFER_KINDS: tuple[QuadBufferKind, ...] = get_args(QuadBufferKind)
-DUAL_PROJECTOR_KINDS: tuple[DualProjectorKind, ...] = get_args(DualProjectorKind)
-ROW_PARITIES: tuple[RowParity, ...] = get_args(RowParity)
-ANAGLYPHS: tuple[AnaglyphKind, ...] = get_args(AnaglyphKind)
-DISPLAY_KINDS: tuple[DisplayKind, ...] = get_args(DisplayKind)
-CORNERS: tuple[Corner, ...] = get_args(Corner)
-CLOCK_KINDS: tuple[ClockKind, ...] = get_args(ClockKind)
-CURVE_MODES: tuple[CurveMode, ...] = get_args(CurveMode)
-SYNC_KINDS: tuple[SyncKind, ...] = get_args(SyncKind)
-
-_MAX_PX = 16384  # the largest framebuffer GL drivers give (llvmpipe: 16384)
-
-
-def _number(lo: float, hi: float, *, lo_open: bool = False) -> Float:
-    bound = "<" if lo_open else "<="
-    return Float(lo, hi, lo_open=lo_open, rule=f"a number, {lo:g} {bound} {{key}} <= {hi:g}")
-
-
-def _whole(lo: int, hi: int) -> Int:
-    return Int(lo, hi, rule=f"a whole number, {lo} <= {{key}} <= {hi}")
-
-
-def _one_of(options: tuple[str, ...]) -> Choice:
-    return Choice(options, quoted=False)
-
-
-def _is_endpoint(value: str) -> bool:
-    scheme, sep, rest = value.partition("://")
-    if not sep or scheme not in ("tcp", "ipc", "inproc") or not rest:
-        return False
-    if scheme == "tcp":
-        host, colon, port = rest.rpartition(":")
-        return bool(colon and host and port.isdigit() and 1 <= int(port) <= 65535)
-    return True
-
-
-BOOL = Bool()
-RGB = TupleOf(Float(0.0, 1.0), 3, min_items=3, rule="[red, green, blue], each 0..1")
-SIZE_PX = Maybe(
-    TupleOf(Int(1, _MAX_PX), 2, min_items=2, rule=f"[width, height], whole pixels 1..{_MAX_PX}"), says_null=False
-)
-OFFSET_PX = TupleOf(
-    Float(-_MAX_PX, _MAX_PX), 2, min_items=2, rule=f"[x, y] in pixels (+x right, +y up), each within +-{_MAX_PX}"
-)
-MONITORS = TupleOf(
-    IntOrText(Int(0, 1024), Text(1, 256)), 2,
-    rule="a list of one or two monitors, each a name (string) or an index (0, 1, ...)",
-)  # fmt: skip
-ENDPOINT = Check(Text(1, 1024), _is_endpoint, "tcp://HOST:PORT (port 1..65535), ipc://PATH or inproc://NAME")
-KEY_FILE = Maybe(Text(1, 4096, rule="a non-empty string"), says_null=False)
 
 
 class _Section(Record):
@@ -179,36 +110,36 @@ class _Section(Record):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class OutputConfig(_Section):
-    mode: Annotated[OutputMode, _one_of(OUTPUT_MODES)]
-    quad_buffer: Annotated[QuadBufferKind, _one_of(QUAD_BUFFER_KINDS)] = "native"  # quad-buffer only
-    dual_projector: Annotated[DualProjectorKind, _one_of(DUAL_PROJECTOR_KINDS)] = "two-windows"  # dual-projector only
-    left_rows: Annotated[RowParity, _one_of(ROW_PARITIES)] = "even"  # row-interleaved only
+    mode: Annotated[OutputMode, one_of(OUTPUT_MODES)]
+    quad_buffer: Annotated[QuadBufferKind, one_of(QUAD_BUFFER_KINDS)] = "native"  # quad-buffer only
+    dual_projector: Annotated[DualProjectorKind, one_of(DUAL_PROJECTOR_KINDS)] = "two-windows"  # dual-projector only
+    left_rows: Annotated[RowParity, one_of(ROW_PARITIES)] = "even"  # row-interleaved only
     # column-interleaved only: which columns (0 = left) carry the left eye
-    left_columns: Annotated[RowParity, _one_of(ROW_PARITIES)] = "even"
+    left_columns: Annotated[RowParity, one_of(ROW_PARITIES)] = "even"
     # checkerboard only: pixels whose row + column is even (or odd) are left
-    left_cells: Annotated[RowParity, _one_of(ROW_PARITIES)] = "even"
-    anaglyph: Annotated[AnaglyphKind, _one_of(ANAGLYPHS)] = "dubois"  # anaglyph only
+    left_cells: Annotated[RowParity, one_of(ROW_PARITIES)] = "even"
+    anaglyph: Annotated[AnaglyphKind, one_of(ANAGLYPHS)] = "dubois"  # anaglyph only
     # per output channel, for the filters
     anaglyph_gains_left: Annotated[tuple[float, float, float], RGB] = (1.0, 1.0, 1.0)
     anaglyph_gains_right: Annotated[tuple[float, float, float], RGB] = (1.0, 1.0, 1.0)
     # frame-sequential only: the left eye on one refresh, the right on the next (shutter glasses)
-    sync: Annotated[SyncKind, _one_of(SYNC_KINDS)] = "none"
-    sync_size_px: Annotated[int, _whole(1, 2048)] = 4  # the line's rows, or the patch's side
-    sync_corner: Annotated[Corner, _one_of(CORNERS)] = "br"  # the patch's corner
+    sync: Annotated[SyncKind, one_of(SYNC_KINDS)] = "none"
+    sync_size_px: Annotated[int, whole(1, 2048)] = 4  # the line's rows, or the patch's side
+    sync_corner: Annotated[Corner, one_of(CORNERS)] = "br"  # the patch's corner
     background_rgb: Annotated[tuple[float, float, float], RGB] = (0.0, 0.0, 0.0)  # 0..1 per channel
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DisplayConfig(_Section):
-    kind: Annotated[DisplayKind, _one_of(DISPLAY_KINDS)] = "window"
-    refresh_hz: Annotated[float, _number(0.0, 1000.0, lo_open=True)] = 60.0  # real displays are measured against it
+    kind: Annotated[DisplayKind, one_of(DISPLAY_KINDS)] = "window"
+    refresh_hz: Annotated[float, number(0.0, 1000.0, lo_open=True)] = 60.0  # real displays are measured against it
     # (width, height); None: the monitor's mode (fullscreen only)
     size_px: Annotated[tuple[int, int] | None, SIZE_PX] = None
     # none: the primary; two: one per window (dual-projector two-windows)
     monitors: Annotated[tuple[Monitor, ...], MONITORS] = ()
     allow_resample: Annotated[bool, BOOL] = False  # nearest-vsync resampling of rates that do not divide refresh_hz
     # relative: a measured refresh further off than this refuses to run
-    refresh_tolerance: Annotated[float, _number(0.0, 0.2, lo_open=True)] = 0.01
+    refresh_tolerance: Annotated[float, number(0.0, 0.2, lo_open=True)] = 0.01
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -216,7 +147,7 @@ class EyeConfig(_Section):
     mirror_h: Annotated[bool, BOOL] = False  # flip left-right (rear projection, mirror stereoscopes)
     mirror_v: Annotated[bool, BOOL] = False  # flip top-bottom (ceiling-mounted projectors)
     offset_px: Annotated[tuple[float, float], OFFSET_PX] = (0.0, 0.0)  # shift of the eye's image, +x right, +y up
-    scale: Annotated[float, _number(0.0, 10.0, lo_open=True)] = 1.0  # magnification about the view's centre
+    scale: Annotated[float, number(0.0, 10.0, lo_open=True)] = 1.0  # magnification about the view's centre
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -229,18 +160,18 @@ class EyesConfig(_Section):
 @dataclass(frozen=True, slots=True, kw_only=True)
 class FixationConfig(_Section):
     visible: Annotated[bool, BOOL] = False
-    x: Annotated[float, _number(-1.0, 1.0)] = 0.0
-    y: Annotated[float, _number(-1.0, 1.0)] = 0.0
-    radius: Annotated[float, _number(0.0, 0.5, lo_open=True)] = 0.01
-    luminance: Annotated[float, _number(0.0, 1.0)] = 1.0
-    dim_luminance: Annotated[float, _number(0.0, 1.0)] = 0.3
+    x: Annotated[float, number(-1.0, 1.0)] = 0.0
+    y: Annotated[float, number(-1.0, 1.0)] = 0.0
+    radius: Annotated[float, number(0.0, 0.5, lo_open=True)] = 0.01
+    luminance: Annotated[float, number(0.0, 1.0)] = 1.0
+    dim_luminance: Annotated[float, number(0.0, 1.0)] = 0.3
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PhotodiodeConfig(_Section):
     enabled: Annotated[bool, BOOL] = False
-    corner: Annotated[Corner, _one_of(CORNERS)] = "bl"
-    size_px: Annotated[int, _whole(1, 2048)] = 40
+    corner: Annotated[Corner, one_of(CORNERS)] = "bl"
+    size_px: Annotated[int, whole(1, 2048)] = 40
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -256,7 +187,7 @@ class NetworkConfig(_Section):
     events: Annotated[str, ENDPOINT] = "tcp://127.0.0.1:5556"  # PUB, bound by the presenter
     # ZeroMQ's CURVE: encryption, and only controllers whose public key is allowed may connect. "auto"
     # turns it on when either endpoint binds anything but loopback (the keys are then required).
-    curve: Annotated[CurveMode, _one_of(CURVE_MODES)] = "auto"
+    curve: Annotated[CurveMode, one_of(CURVE_MODES)] = "auto"
     secret_key: Annotated[str | None, KEY_FILE] = None  # the presenter's key pair: a `presenter keys` .key_secret file
     allowed_keys: Annotated[str | None, KEY_FILE] = None  # a folder of the allowed controllers' public keys (*.key)
 
@@ -271,12 +202,12 @@ class ControllersConfig(_Section):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class GpuConfig(_Section):
-    memory_budget_mb: Annotated[int, _whole(1, 1_048_576)] = 2048  # resident stimuli past this are refused
+    memory_budget_mb: Annotated[int, whole(1, 1_048_576)] = 2048  # resident stimuli past this are refused
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ClockConfig(_Section):
-    kind: Annotated[ClockKind, _one_of(CLOCK_KINDS)]  # a file that names none gets `default_clock`'s
+    kind: Annotated[ClockKind, one_of(CLOCK_KINDS)]  # a file that names none gets `default_clock`'s
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -288,7 +219,7 @@ class MirrorConfig(_Section):
     # the mirror window's size; None: the buffers at their own size, halved until they fit 1280x720
     size_px: Annotated[tuple[int, int] | None, SIZE_PX] = None
     # update it every N-th refresh (each update copies every buffer: 2-5 ms on a software renderer)
-    every: Annotated[int, _whole(1, 1000)] = 1
+    every: Annotated[int, whole(1, 1000)] = 1
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
