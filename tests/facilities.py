@@ -2,24 +2,33 @@
 
 The facilities: an EGL context and an X display (the conftests), a dev dependency (`require_module`:
 dask.distributed, pylsl), a C compiler with libzmq's headers (`c_toolchain`), real-time scheduling
-(`require_realtime`: root or CAP_SYS_NICE). A test that lacks one skips with the reason (a developer's
-machine without Xvfb still runs the rest), except under `CI=true`, where it fails with the same
+(`require_realtime`: root or CAP_SYS_NICE), mounting a small tmpfs (`tmpfs`: root or CAP_SYS_ADMIN),
+GNU Octave with octave-zeromq (`octave_zeromq`). A test that lacks one skips with the reason (a
+developer's machine without Xvfb still runs the rest), except under `CI=true`, where it fails with the same
 reason: scripts/setup.sh installs every one of them and CI runs as root, so a CI run in which such a
 test never ran must not report green. Every skip for a missing facility goes through `skip_or_fail`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 import shutil
+import subprocess
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-__all__ = ["NO_DISPLAY", "c_toolchain", "on_ci", "require_module", "require_realtime", "skip_or_fail"]
+__all__ = ["NO_DISPLAY", "OCTAVE_ARGS", "c_toolchain", "octave_zeromq", "on_ci", "require_module", "require_realtime",
+           "skip_or_fail", "tmpfs"]  # fmt: skip
+
+# GNU Octave without its GUI, start-up files or history (Octave 7 prints an error at exit where it
+# cannot save the history): what runs the Octave example, before `--eval CODE`
+OCTAVE_ARGS = ("--no-gui", "--quiet", "--no-history", "--norc")
 
 NO_DISPLAY = "no X display (DISPLAY is not set): window tests run under Xvfb (scripts/test.sh)"
 
@@ -57,6 +66,24 @@ def c_toolchain() -> str:
     return compiler
 
 
+def octave_zeromq() -> str:
+    """GNU Octave with octave-zeromq loadable; missing ones skip (fail under CI) naming the packages."""
+    octave = shutil.which("octave")
+    why = "Debian: octave octave-zeromq, which scripts/setup.sh installs"
+    if octave is None:
+        skip_or_fail(f"no GNU Octave on PATH ({why})")
+    assert octave is not None
+    try:
+        done = subprocess.run([octave, *OCTAVE_ARGS, "--eval", "pkg load zeromq; zmq_close(zmq_socket(ZMQ_SUB));"],
+                              capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        skip_or_fail(f"GNU Octave at {octave} does not run ({exc})")
+        raise  # not reached: skip_or_fail raises
+    if done.returncode != 0:
+        skip_or_fail(f"GNU Octave cannot load octave-zeromq ({why}): {done.stderr.strip()[-300:]}")
+    return octave
+
+
 def require_realtime() -> None:
     """Skip (fail under CI, which runs as root) unless this process may put a thread on SCHED_FIFO."""
     if not hasattr(os, "sched_setscheduler"):
@@ -74,3 +101,20 @@ def require_realtime() -> None:
     thread.join()
     if refused:
         skip_or_fail(f"real-time scheduling is refused here ({refused[0]}): it needs root or CAP_SYS_NICE")
+
+
+@contextlib.contextmanager
+def tmpfs(folder: Path, options: str, why: str) -> Iterator[Path]:
+    """A tmpfs mounted on `folder` (made) with `options` ("size=2M", "size=2M,ro"), unmounted on exit;
+    a machine that cannot mount one skips (fails under CI) naming `why` the test needs it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    if shutil.which("mount") is None:
+        skip_or_fail(f"no mount command: {why}")
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(folder)],
+                             capture_output=True, text=True, check=False)  # fmt: skip
+    if mounted.returncode != 0:
+        skip_or_fail(f"cannot mount a tmpfs (needs root or CAP_SYS_ADMIN; CI runs as root): {mounted.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], check=True)

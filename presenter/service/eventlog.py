@@ -14,9 +14,10 @@ a trial) written by a writer thread.
 Files, in the log folder, for session `ses-YYYYmmddTHHMMSS` (the wall-clock start; a session of that
 name in the folder already, such as a restart within the same second, gets the BIDS run entity:
 `ses-..._run-2`, `_run-3`, ..., so no session's files are ever overwritten or refused): events.tsv
-and flips.tsv (`presenter report` plots them) with their JSON sidecars, whose columns and rows are
-`presenter.service.log_rows`'s, and with --verify-tags `<session>_tags.tsv`, what each displayed eye
-showed (`presenter.service.readback`).
+and flips.tsv (`presenter report` plots them) with their JSON sidecars, clock.tsv (the clock offsets
+the session knows: a controller's estimate sent with `time`, and the LSL clock's with serve --lsl, so
+its times can be aligned), whose columns and rows are `presenter.service.log_rows`'s, and with
+--verify-tags `<session>_tags.tsv`, what each displayed eye showed (`presenter.service.readback`).
 
 What a controller was told is on disk: each trial's row is written and fsynced by the writer thread
 before `written()` hands its `TrialEnd` back to the loop, which publishes `trial.end` only then (a
@@ -48,17 +49,29 @@ from typing import TypeVar
 from presenter.core import TrialEnd
 from presenter.service.errors import ServiceError
 from presenter.service.log_faults import LogFaults
-from presenter.service.log_rows import EVENT_COLUMNS, FLIP_COLUMNS, amount, flip_rows, header, sidecar_text, trial_row
+from presenter.service.log_rows import (
+    CLOCK_COLUMNS,
+    EVENT_COLUMNS,
+    FLIP_COLUMNS,
+    ClockOffset,
+    amount,
+    clock_row,
+    flip_rows,
+    header,
+    sidecar_text,
+    trial_row,
+)
 from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
 from presenter.service.rowfile import MAX_WAITING_BYTES, SYSTEM_DISK, Disk, RowFile
 from presenter.service.tsv import cell
 from protocol.messages import LogLevel
 from protocol.toml_write import write_toml_atomic
 
-__all__ = ["RETRY_S", "EventLog", "Written"]
+__all__ = ["RETRY_S", "SOFTWARE", "EventLog", "Written"]
 
 _Item = TypeVar("_Item")
 
+SOFTWARE = "mirrorstim presenter 0.1.0"  # what `hello` answers and the session's sidecar records
 RETRY_S = 1.0  # while rows wait for the disk: how often the writer tries again without a new trial
 
 MAX_RUNS = 999  # sessions of one name in one folder
@@ -113,20 +126,22 @@ class EventLog:
         flips: RowFile,
         tags: RowFile | None,
         *,
+        clock: RowFile,
         t_origin: float,
         sidecar_extra: dict[str, object],
     ) -> None:
         self._events = events
         self._flips = flips
         self._tags = tags
+        self._clock = clock
         self._t_origin = t_origin
         self._faults = LogFaults(events.path.with_suffix(".json"), flips.path.with_suffix(".json"), sidecar_extra)
-        self._rows: queue.SimpleQueue[_TrialItem | None] = queue.SimpleQueue()
+        self._rows: queue.SimpleQueue[_TrialItem | ClockOffset | None] = queue.SimpleQueue()
         self._samples: queue.SimpleQueue[TagSample | None] = queue.SimpleQueue()
         self._written: queue.SimpleQueue[Written] = queue.SimpleQueue()
         self._pending = 0  # trials queued and not yet handed back by written() (frame-loop side only)
         self._threads = [
-            threading.Thread(target=_drain, args=(self._rows, self._write_trial, self._retry_trials),
+            threading.Thread(target=_drain, args=(self._rows, self._write_row, self._retry_trials),
                              name="event-log", daemon=True),
             threading.Thread(target=_drain, args=(self._samples, self._write_tags, self._retry_tags),
                              name="tag-log", daemon=True),
@@ -145,6 +160,7 @@ class EventLog:
         refresh_hz: float,
         tags: bool = False,
         session: str | None = None,
+        catalog: Path | None = None,
         disk: Disk = SYSTEM_DISK,
         max_waiting_bytes: int = MAX_WAITING_BYTES,
     ) -> EventLog:
@@ -153,8 +169,17 @@ class EventLog:
         base = session or dt.datetime.now().strftime("ses-%Y%m%dT%H%M%S")
         extra: dict[str, object] = {
             "t_origin_s": {"Description": "presenter clock (s) that onset counts from", "Value": t_origin},
+            "session_start": {
+                "Description": "the wall-clock time (local, ISO 8601) at t_origin_s",
+                "Value": dt.datetime.now().astimezone().isoformat(),
+            },
             "rig": {"Description": "the display rig", "Value": rig},
             "refresh_hz": {"Description": "display refresh rate", "Value": refresh_hz},
+            "software": {"Description": "the presenter that wrote the session", "Value": SOFTWARE},
+            "catalog": {
+                "Description": "the catalog folder that stim_file is relative to",
+                "Value": None if catalog is None else str(catalog.resolve()),
+            },
         }
         made = _missing_folders(folder)
         files: list[RowFile] = []
@@ -167,21 +192,15 @@ class EventLog:
                 sidecar = path.with_suffix(".json")
                 sidecars.append(sidecar)
                 write_toml_atomic(sidecar, sidecar_text(columns, extra, []))
-            flips = RowFile.create(
-                folder / f"{session}_flips.tsv",
-                header=header(FLIP_COLUMNS),
-                disk=disk,
-                max_waiting_bytes=max_waiting_bytes,
-            )
-            files.append(flips)
-            tag_file = None
-            if tags:
-                tag_file = RowFile.create(
-                    folder / f"{session}_tags.tsv",
-                    header=header(TAG_COLUMNS),
-                    disk=disk,
-                    max_waiting_bytes=max_waiting_bytes,
-                )
+
+            def create(suffix: str, columns: tuple[str, ...] | dict[str, str]) -> RowFile:
+                made = RowFile.create(folder / f"{session}_{suffix}.tsv", header=header(columns), disk=disk,
+                                      max_waiting_bytes=max_waiting_bytes)  # fmt: skip
+                files.append(made)
+                return made
+
+            flips, clock = create("flips", FLIP_COLUMNS), create("clock", CLOCK_COLUMNS)
+            tag_file = create("tags", TAG_COLUMNS) if tags else None
         except OSError as exc:
             for made_file in files:
                 made_file.close()
@@ -195,7 +214,7 @@ class EventLog:
                     break
             raise ServiceError(f"--log-dir '{folder}': cannot write the session log (nothing was left there): "
                                f"{exc}") from exc  # fmt: skip
-        return cls(events, flips, tag_file, t_origin=t_origin, sidecar_extra=extra)
+        return cls(events, flips, tag_file, clock=clock, t_origin=t_origin, sidecar_extra=extra)
 
     @property
     def session(self) -> str:
@@ -209,6 +228,10 @@ class EventLog:
     @property
     def flips_path(self) -> Path:
         return self._flips.path
+
+    @property
+    def clock_path(self) -> Path:
+        return self._clock.path
 
     @property
     def tags_path(self) -> Path | None:
@@ -254,6 +277,10 @@ class EventLog:
         """The log's faults since the last call (level, text; logged already), for `log` events."""
         return self._faults.notices()
 
+    def clock_offset(self, offset: ClockOffset) -> None:
+        """Queue a row of clock.tsv (from the frame loop: never blocks)."""
+        self._rows.put(offset)
+
     def tag_sample(self, sample: TagSample) -> None:
         """Queue a read-back refresh for tag decoding (ignored when the log has no tags file)."""
         if self._tags is not None:
@@ -286,7 +313,16 @@ class EventLog:
     # --- the writer threads -----------------------------------------------------------------------
 
     def _files(self) -> tuple[RowFile, ...]:
-        return (self._events, self._flips) + ((self._tags,) if self._tags is not None else ())
+        return (self._events, self._flips, self._clock) + ((self._tags,) if self._tags is not None else ())
+
+    def _write_row(self, item: _TrialItem | ClockOffset) -> bool:
+        if isinstance(item, _TrialItem):
+            return self._write_trial(item)
+        clock = self._clock
+        if not clock.add(clock_row(item, self._t_origin), count=1):
+            self._faults.fault("error", f"a clock offset row of {clock.path.name} is lost: "
+                                        f"{amount(clock.max_waiting_bytes)} of rows already wait in memory for the disk")  # fmt: skip
+        return self._retry_trials()
 
     def _write_trial(self, item: _TrialItem) -> bool:
         """The trial's row (handed back by `written()` once tried), then its flips; True: rows wait."""
@@ -317,10 +353,10 @@ class EventLog:
         return bool(events.waiting_rows or flips.waiting_rows)
 
     def _retry_trials(self) -> bool:
-        for file in (self._events, self._flips):
+        for file in (self._events, self._flips, self._clock):
             self._faults.account(file, file.flush(), events=file is self._events)
         self._faults.save_sidecar()
-        return bool(self._events.waiting_rows or self._flips.waiting_rows)
+        return bool(self._events.waiting_rows or self._flips.waiting_rows or self._clock.waiting_rows)
 
     def _write_tags(self, sample: TagSample) -> bool:
         if self._tags is None:

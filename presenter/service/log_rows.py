@@ -7,6 +7,9 @@ JSON sidecars, and each trial's rows, formatted as bytes (pure: no file is touch
                             time origin, and `log_faults`: a line for every delay or loss of its rows
     <session>_flips.tsv     every flip of every trial (`FLIP_COLUMNS`); `flip_rows`
     <session>_flips.json    its sidecar
+    <session>_clock.tsv     the clock offsets the session knows (`CLOCK_COLUMNS`, a `ClockOffset`
+                            each): a controller's estimate sent with `time`, and the LSL clock's
+                            (serve --lsl), so its times can be aligned; `clock_row`
 
 `onset` is seconds from the session's time origin (`t_origin`, presenter clock, in the sidecar) to
 the trial's first flip; `t_onset` etc. are the raw presenter-clock times. A trial stopped before its
@@ -18,11 +21,24 @@ spreadsheet as formulas.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
+from typing import Literal
 
 from presenter.core import TrialEnd, TrialLog
 from presenter.service.tsv import cell
 
-__all__ = ["EVENT_COLUMNS", "FLIP_COLUMNS", "amount", "flip_rows", "header", "sidecar_text", "trial_row"]
+__all__ = [
+    "CLOCK_COLUMNS",
+    "EVENT_COLUMNS",
+    "FLIP_COLUMNS",
+    "ClockOffset",
+    "amount",
+    "clock_row",
+    "flip_rows",
+    "header",
+    "sidecar_text",
+    "trial_row",
+]
 
 EVENT_COLUMNS: dict[str, str] = {
     "onset": "seconds from the session's time origin (t_origin_s) to the trial's first flip",
@@ -43,6 +59,10 @@ EVENT_COLUMNS: dict[str, str] = {
     "end_frame": "last stimulus frame played (inclusive)",
     "loops": "times the frames were played",
     "reason": "completed, or stopped (stop, blank or shutdown)",
+    "controller": "who armed the trial: its hello name (its connection when it gave none; n/a: the presenter)",
+    "start": "now (play without at: the first vsync after it was read) or at (play at a presenter time)",
+    "at": "presenter clock (s) the controller asked the onset for (n/a when started now)",
+    "fixation_dims": "times the fixation spot went dimmed during the trial (the flips' dimmed column)",
 }
 
 
@@ -58,7 +78,31 @@ FLIP_COLUMNS: dict[str, str] = {
     "interval": "seconds since the trial's previous flip (n/a for its first)",
     "missed": "refreshes missed before this flip (for the first: since the refresh the onset was scheduled for)",
     "photodiode": "1 when the photodiode patch was lit on this flip, else 0",
+    "dimmed": "1 when the fixation spot was shown dimmed on this flip, else 0",
 }
+
+CLOCK_COLUMNS: dict[str, str] = {
+    "t_presenter": "presenter clock (s) when the offset was received (or measured)",
+    "onset": "seconds from the session's time origin (t_origin_s in events.json)",
+    "source": "controller (an estimate a controller sent with `time`) or lsl (the LSL clock, serve --lsl)",
+    "controller": "the controller's hello name (its connection when it gave none; n/a for lsl)",
+    "offset": "seconds to add to a presenter time to get the other clock's (controller or LSL), as measured",
+    "uncertainty": "seconds the offset may be off by (half the best round trip; n/a when not given)",
+}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ClockOffset:
+    """Another clock against the presenter's: `t_other = t_presenter + offset_s` (a row of clock.tsv).
+
+    A controller's own estimate is presenter minus controller (`t_presenter = t_local + offset`, as
+    PROTOCOL.md's clock synchronisation has it): the log stores it negated, so every row reads the same way."""
+
+    t_presenter: float
+    source: Literal["controller", "lsl"]
+    offset_s: float
+    uncertainty_s: float | None = None
+    controller: str = ""
 
 
 def amount(size: int) -> str:
@@ -87,6 +131,7 @@ def trial_row(end: TrialEnd, stim_file: str, t_origin: float) -> bytes:
     """The trial's events.tsv row (`EVENT_COLUMNS`)."""
     trial = end.log
     t_onset = trial.t_onset if trial.t_onset is not None else trial.t_target
+    dims = [flip.dimmed for flip in trial.flips]
     values = (
         t_onset - t_origin,
         trial.duration_s,
@@ -105,6 +150,10 @@ def trial_row(end: TrialEnd, stim_file: str, t_origin: float) -> bytes:
         trial.end_frame,
         trial.loops,
         trial.reason,
+        trial.controller or "n/a",
+        "now" if trial.at is None else "at",
+        trial.at,
+        sum(1 for before, now in zip((False, *dims), dims, strict=False) if now and not before),
     )
     return ("\t".join(cell(value) for value in values) + "\n").encode("utf-8")
 
@@ -119,7 +168,14 @@ def flip_rows(trial: TrialLog, t_origin: float) -> tuple[bytes, int]:
         rows.append(
             f"{trial_id}\t{flip.position}\t{flip.frame}\t{flip.loop}\t{flip.vsync}\t{flip.planned_vsync}\t"
             f"{cell(flip.t_flip)}\t{cell(flip.t_flip - t_origin)}\t{interval}\t"
-            f"{max(0, flip.vsync - previous_vsync - 1)}\t{int(flip.photodiode)}\n"
+            f"{max(0, flip.vsync - previous_vsync - 1)}\t{int(flip.photodiode)}\t{int(flip.dimmed)}\n"
         )
         previous_vsync, previous_t = flip.vsync, flip.t_flip
     return "".join(rows).encode("utf-8"), len(rows)
+
+
+def clock_row(offset: ClockOffset, t_origin: float) -> bytes:
+    """The offset's clock.tsv row (`CLOCK_COLUMNS`)."""
+    values = (offset.t_presenter, offset.t_presenter - t_origin, offset.source, offset.controller or "n/a",
+              offset.offset_s, "n/a" if offset.uncertainty_s is None else offset.uncertainty_s)  # fmt: skip
+    return ("\t".join(cell(value) for value in values) + "\n").encode("utf-8")

@@ -1,6 +1,8 @@
 """A finished catalog rescan, taken up by the service loop: what changed is logged and published as
-`catalog.rescanned`; and which served stimuli this display cannot show at their rate.
+`catalog.rescanned`; which served stimuli this display cannot show at their rate; and the allowed
+controllers' keys, read again as a rescan starts (a `rescan` command or SIGHUP).
 
+    reload_keys(transport.reload_keys, notice)   # before the rescan starts: a removed key loses access
     catalog = take_up_rescan(result, catalog, core=core, publisher=publisher, notice=notice, now=clock.now)
     for text in rate_warnings(core, catalog.items()):
         notice("warning", text)
@@ -17,13 +19,14 @@ from collections.abc import Callable, Iterable
 
 from presenter.core import CoreError, PresenterCore
 from presenter.service import wire
+from presenter.service.errors import ServiceError
 from presenter.service.publisher import Publisher
 from presenter.service.stimuli import CatalogChanges, ServedCatalog, ServedStimulus
 from protocol import messages as msg
 from protocol.codec import MAX_MESSAGE_BYTES
 from protocol.msg_schema import MAX_LIST_ITEMS
 
-__all__ = ["RESCANNED_IDS_BYTES", "rate_warnings", "take_up_rescan"]
+__all__ = ["RESCANNED_IDS_BYTES", "rate_warnings", "reload_keys", "take_up_rescan"]
 
 RESCANNED_IDS_BYTES = MAX_MESSAGE_BYTES - 1024  # of ids in one `catalog.rescanned` (the rest: its other fields)
 
@@ -84,3 +87,15 @@ def rate_warnings(core: PresenterCore, items: Iterable[ServedStimulus], limit: i
     if len(problems) > limit:
         texts.append(f"catalog: {len(problems) - limit} more stimuli whose rate does not fit the display")
     return texts
+
+
+def reload_keys(read: Callable[[], str | None], notice: Notice) -> None:
+    """The allowed controllers' keys read again (`read`: `Transport.reload_keys`): what changed is an
+    info notice; a folder that cannot be read is an error notice, and the keys read before stay."""
+    try:
+        line = read()
+    except ServiceError as exc:
+        notice("error", str(exc))
+        return
+    if line is not None:
+        notice("info", line)

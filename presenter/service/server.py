@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from presenter.core import (
     Answer,
     Clock,
+    Controller,
     CoreEvent,
     FramePlan,
     Pacing,
@@ -51,10 +52,12 @@ from presenter.service.collector import Collector
 from presenter.service.eventlog import EventLog
 from presenter.service.handlers import Commands
 from presenter.service.loader import LoadDone, Loader, UploadBudget
+from presenter.service.log_rows import ClockOffset
 from presenter.service.output import OutputPort, ServiceOutput
 from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
-from presenter.service.rescanned import rate_warnings, take_up_rescan
+from presenter.service.refusals import Refusals
+from presenter.service.rescanned import rate_warnings, reload_keys, take_up_rescan
 from presenter.service.stimuli import CatalogRescan, LoadOptions, ServedCatalog
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
 from protocol import messages as msg
@@ -114,6 +117,7 @@ class Service(OutputPort):
         self.commands = Commands(self)
         self.rescanner = rescan if rescan is not None else CatalogRescan(catalog)
         self.publisher = Publisher(transport, now=clock.now, markers=markers)
+        self.refusals = Refusals(self.notice)  # refused requests: a WARNING line and a `log` event, throttled
         self.collector = Collector()  # takes over Python's garbage collector while `run` runs
         self.scheduler = Scheduler(core=core, clock=clock, port=self, pacing=config)
         # The operator's line, where the output shows one (a window output's mirror window).
@@ -121,6 +125,7 @@ class Service(OutputPort):
         self.refreshes = 0
         self._trial_refresh = 0
         self._active = False  # something happened this refresh (lockstep idle detection)
+        self._reload_requested = False  # SIGHUP: keys and catalog to be read again
         self._closed = False
 
     @property
@@ -144,11 +149,22 @@ class Service(OutputPort):
         log.log(logging.WARNING if level in ("warning", "error") else logging.INFO, "%s", message)
         self.publisher.log(level, message)
 
+    def record_clock(self, offset: ClockOffset) -> None:
+        if self.event_log is not None:
+            self.event_log.clock_offset(offset)
+
     def forget_images(self, stimulus_id: str) -> None:
         self.scheduler.forget_images(stimulus_id)
 
     def start_rescan(self) -> bool:
+        """Read the allowed controllers' keys again (CURVE), then start reading the catalog again."""
+        reload_keys(self.transport.reload_keys, self.notice)
         return self.rescanner.start()
+
+    def request_reload(self) -> None:
+        """What SIGHUP asks: keys and catalog read again, at the start of the next refresh. Safe to call
+        from a signal handler (it only sets a flag)."""
+        self._reload_requested = True
 
     def request_shutdown(self) -> None:
         """Finish the current refresh, stop a playing trial, close the log and return from `run`.
@@ -183,6 +199,7 @@ class Service(OutputPort):
         if self.event_log is not None:
             self.event_log.close()
             self._publish_logged()  # the last rows are on disk: their trial.end may go out now
+        self.refusals.flush(final=True)
         self.transport.close()
         self.output.close()
 
@@ -190,6 +207,10 @@ class Service(OutputPort):
         """One refresh: the scheduler's steps 1-5, the swap, its step 6, then the reports."""
         config = self.config
         self._active = False
+        if self._reload_requested:
+            self._reload_requested = False
+            self._active = True
+            self.start_rescan()
         self._apply_rescan()
         self.transport.allow(config.max_bytes_per_refresh)
         plan = self.scheduler.prepare()
@@ -200,6 +221,9 @@ class Service(OutputPort):
             self.status_feed.flipped(events)
         self.refreshes += 1
         self._report(events)
+        self.refusals.flush()
+        for line in self.transport.refused_handshakes():  # logged already, by the authenticator's thread
+            self.publisher.log("warning", line)
         showing = self.scheduler.last_content == "frame"
         quiet = self.core.state in ("idle", "armed") and not self.loader.busy and not showing
         self.collector.after_swap(now=flip.t_flip, quiet=quiet)
@@ -256,8 +280,10 @@ class Service(OutputPort):
         t_received = self.clock.now()
         self._active = True
         if incoming.refused is not None:  # answered to the sender alone, without its envelope
-            refusal = ValidationError(incoming.refused, code=msg.ErrorCode.BAD_ENVELOPE,
-                                      allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
+            allowed = ("a key in allowed_keys" if incoming.code == msg.ErrorCode.NOT_ALLOWED
+                       else "a request sent by a REQ or DEALER socket")  # fmt: skip
+            refusal = ValidationError(incoming.refused, code=incoming.code, allowed=allowed)
+            self._refused(incoming, refusal)
             self._send(incoming, error_reply(refusal))
             return Received(command=None, t_received=t_received, act=_answered)
         time_id = time_request_id(incoming.body)
@@ -270,6 +296,7 @@ class Service(OutputPort):
         try:
             request = decode_request(incoming.body)
         except ValidationError as exc:
+            self._refused(incoming, exc)
             self._send(incoming, error_reply(exc))
             return Received(command=None, t_received=t_received, act=_answered)
         return Received(command=request.command.CMD, t_received=t_received,
@@ -334,7 +361,17 @@ class Service(OutputPort):
         else:
             sender = incoming.envelope[0] if incoming.envelope else b""  # the ROUTER's routing id: the connection
             reply = self.commands.handle(request, t_received=t_received, sender=sender)
+        if isinstance(reply, msg.ErrorReply):
+            self.refusals.command(self._sender_of(incoming), incoming.peer(), request.command.CMD,
+                                  str(reply.error.code), reply.error.message)  # fmt: skip
         return Answer(accepted=isinstance(reply, msg.OkReply), send=lambda: self._send(incoming, reply))
+
+    def _sender_of(self, incoming: Incoming) -> Controller:
+        return self.commands.controller(incoming.envelope[0] if incoming.envelope else b"")
+
+    def _refused(self, incoming: Incoming, exc: ValidationError) -> None:
+        """A request refused before any command saw it (malformed, oversize, a bad envelope), said."""
+        self.refusals.request(self._sender_of(incoming), incoming.peer(), str(exc.code), str(exc))
 
     def _send(self, incoming: Incoming, reply: msg.Reply) -> None:
         try:
