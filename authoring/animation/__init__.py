@@ -3,7 +3,7 @@
 `tracks` (Track, RootTrack, Animation), `interpolate` (step, linear, Catmull-Rom, Kochanek-Bartels;
 slerp, squad), `ik_keyframes` (joint keys from feature trajectories by IK), `retarget` (by DOF name),
 `warp` (time warps, motion warps), `io` (JSON), `gltf_anim` (glTF animation export), `gltf_cameras`
-(the calibrated cameras in it).
+(the calibrated cameras in it), `pose_animations` (rest to fist).
 """
 
 from authoring.animation.io import load_animation, save_animation
