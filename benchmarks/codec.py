@@ -22,8 +22,7 @@ from pathlib import Path
 
 def cases() -> dict[str, Callable[[], object]]:
     """name -> a call that does one codec operation on a typical message."""
-    from protocol import codec
-    from protocol.messages import (
+    from protocol.wire import (
         Arm,
         FixationState,
         FrameShown,
@@ -33,6 +32,7 @@ def cases() -> dict[str, Callable[[], object]]:
         Request,
         Status,
         StatusResult,
+        codec,
     )
 
     fixation = FixationState(visible=True, x=0.0, y=0.0, radius=0.01, luminance=1.0, dim_luminance=0.3, dimmed=False)

@@ -258,7 +258,7 @@ def round_trips(client: Any, command: Any, samples: int) -> list[float]:
 def interleaved_round_trips(client: Any, echo: Echo, samples: int, block: int = 100) -> dict[str, list[float]]:
     """Echo, `time` and `status` round trips in alternating blocks, so that each ratio compares samples
     taken under the same machine load (a shared machine drifts over seconds)."""
-    from protocol.messages import Status, Time
+    from protocol import Status, Time
 
     out: dict[str, list[float]] = {"echo": [], "time": [], "status": []}
     client.request(Time())
@@ -277,7 +277,7 @@ def stats_ms(values: list[float]) -> dict[str, float]:
 
 
 def run_triggers(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
-    from protocol.messages import TrialEnd, TrialOnset
+    from protocol import TrialEnd, TrialOnset
 
     latencies, eligible, first = [], 0, 0
     for index in range(count):
@@ -306,7 +306,7 @@ def run_triggers(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
 
 
 def run_at(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
-    from protocol.messages import TrialEnd, TrialOnset
+    from protocol import TrialEnd, TrialOnset
 
     on_target, errors = 0, []
     for index in range(count):
@@ -328,7 +328,7 @@ def run_at(client: Any, count: int, rng: random.Random) -> dict[str, Any]:
 def run_soak(
     presenter: Presenter, client: Any, minutes: float, *, loads: bool = True, flood: bool = True
 ) -> dict[str, Any]:
-    from protocol.messages import FrameMissed, StimulusLoaded, TrialEnd, TrialOnset
+    from protocol import FrameMissed, StimulusLoaded, TrialEnd, TrialOnset
 
     seconds = minutes * 60.0
     missed_before = client.status().missed_refreshes
@@ -409,7 +409,7 @@ def memory_kb(pid: int) -> dict[str, int]:
 def run_flood(presenter: Presenter, client: Any, oversize: int, multipart: int, quiet_s: float) -> dict[str, Any]:
     """The flood case (module docstring): missed refreshes and peak RSS while oversize and multipart
     requests pour in during a trial, after `quiet_s` of the same trial without them (the baseline)."""
-    from protocol.messages import FrameMissed, TrialEnd, TrialOnset
+    from protocol import FrameMissed, TrialEnd, TrialOnset
 
     pid = presenter.process.pid
     client.arm("play", "flood", loops=1_000_000)
@@ -517,7 +517,7 @@ def print_peers(p: dict[str, Any]) -> None:
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
-    from protocol.client import PresenterClient
+    from protocol import PresenterClient
 
     rng = random.Random(4)
     workdir = Path(args.workdir or tempfile.mkdtemp(prefix="latency-"))
@@ -570,7 +570,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 
 def ready(client: Any, name: str) -> None:
     """Introduce the controller, load the stimuli the cases play and synchronise the clocks."""
-    from protocol.messages import StimulusLoaded
+    from protocol import StimulusLoaded
 
     client.hello(name)
     for stimulus in ("play", "trigger"):
@@ -586,7 +586,7 @@ def machine(args: argparse.Namespace) -> dict[str, Any]:
 
 def run_combined(args: argparse.Namespace, workdir: Path, catalog: Path, rng: random.Random) -> dict[str, Any]:
     """The combined case (module docstring): triggers and a soak on a presenter in --combined-mode."""
-    from protocol.client import PresenterClient
+    from protocol import PresenterClient
 
     rig = write_rig(workdir, args.size, args.combined_mode)
     presenter = Presenter(rig, catalog, workdir / "logs-combined", args.priority, args.llvmpipe_threads)

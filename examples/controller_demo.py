@@ -20,9 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from protocol.client import PresenterClient
-from protocol.errors import ClientError
-from protocol.messages import FrameMissed, FrameShown, StimulusLoaded, TrialEnd, TrialOnset
+from protocol import ClientError, FrameMissed, FrameShown, PresenterClient, StimulusLoaded, TrialEnd, TrialOnset
 
 parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 parser.add_argument("--commands", default="tcp://127.0.0.1:5555")

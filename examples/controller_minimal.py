@@ -11,9 +11,7 @@ stderr and exit status 1.
 import argparse
 import sys
 
-from protocol.client import PresenterClient
-from protocol.errors import ClientError
-from protocol.messages import StimulusLoaded, TrialEnd, TrialOnset
+from protocol import ClientError, PresenterClient, StimulusLoaded, TrialEnd, TrialOnset
 
 parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 parser.add_argument("stimulus", help="a stimulus id in the presenter's catalog")

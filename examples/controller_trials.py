@@ -18,9 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from protocol.client import PresenterClient
-from protocol.errors import ClientError
-from protocol.messages import StimulusLoaded, TrialEnd, TrialOnset
+from protocol import ClientError, PresenterClient, StimulusLoaded, TrialEnd, TrialOnset
 
 parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
 parser.add_argument("trials", type=Path, help="the trial list (CSV)")

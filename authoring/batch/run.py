@@ -29,9 +29,8 @@ from authoring.batch.variant import HASH_KEY, VariantOutcome, VariantTask, anima
 from authoring.errors import BatchError
 from authoring.render.job import prepare
 from authoring.render.scene import load_scene
-from protocol.catalog import ManifestEntry, add_to_catalog, catalog_path, read_catalog
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import MANIFEST_SUFFIX, read_manifest
+from protocol.stimulus import MANIFEST_SUFFIX, ManifestEntry, add_to_catalog, catalog_path, read_catalog, read_manifest
 
 __all__ = ["BatchPlan", "BatchReport", "PlannedVariant", "plan_batch", "run_batch"]
 

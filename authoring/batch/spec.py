@@ -57,9 +57,22 @@ from authoring.errors import BatchError, RenderError
 from authoring.model.library import BUILTIN_MODELS
 from authoring.render.scene import MaterialSpec, read_material
 from protocol.errors import ErrorCode, ValidationError
-from protocol.schema import Record, Spec, refusal
-from protocol.schema_files import load_toml, read_record, refuse
-from protocol.specs import Check, Choice, FilePath, Float, Maybe, Text, TupleOf, Version
+from protocol.schema import (
+    Check,
+    Choice,
+    FilePath,
+    Float,
+    Maybe,
+    Record,
+    Spec,
+    Text,
+    TupleOf,
+    Version,
+    load_toml,
+    read_record,
+    refusal,
+    refuse,
+)
 
 __all__ = ["AXES", "BatchSpec", "MaterialEntry", "ModelEntry", "MotionEntry", "TimeEntry", "Variant", "load_batch_spec"]
 

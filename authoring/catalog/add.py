@@ -23,7 +23,6 @@ from authoring.errors import CatalogError
 from authoring.export import stimulus_digests
 from authoring.export.staging import Staging
 from authoring.media import MovieInfo, open_movie
-from protocol.catalog import ManifestEntry, add_to_catalog, catalog_path, read_catalog
 from protocol.stimulus import (
     CHECKSUM_ALGORITHM,
     MANIFEST_SUFFIX,
@@ -33,9 +32,13 @@ from protocol.stimulus import (
     Eye,
     LayoutKind,
     Manifest,
+    ManifestEntry,
     Media,
     RowParity,
+    add_to_catalog,
+    catalog_path,
     manifest_to_toml,
+    read_catalog,
     stream_frame_count,
     validate_manifest,
 )

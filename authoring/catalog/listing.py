@@ -22,10 +22,18 @@ from typing import Any, Literal
 
 from authoring.catalog.probe import eye_geometry, probe_media
 from authoring.errors import AuthoringError
-from protocol.catalog import Catalog, CatalogEntry, ForeignEntry, check_entry, read_catalog, read_entry_manifest
 from protocol.errors import ProtocolError
-from protocol.specs import format_fraction
-from protocol.stimulus import Layout, ProvenanceValue
+from protocol.schema import format_fraction
+from protocol.stimulus import (
+    Catalog,
+    CatalogEntry,
+    ForeignEntry,
+    Layout,
+    ProvenanceValue,
+    check_entry,
+    read_catalog,
+    read_entry_manifest,
+)
 
 __all__ = ["FIELDS", "EntryRow", "FieldSource", "entry_row", "layout_text", "list_catalog", "provenance_summary"]
 

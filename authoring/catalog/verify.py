@@ -22,9 +22,19 @@ from typing import Literal
 
 from authoring.errors import AuthoringError
 from authoring.export import stimulus_digests
-from protocol.catalog import CatalogEntry, ForeignEntry, check_entry, read_entry_manifest
 from protocol.errors import ProtocolError
-from protocol.stimulus import CHECKSUM_ALGORITHM, Layout, Media, find_mismatch, stream_frame_count, stream_roles
+from protocol.stimulus import (
+    CHECKSUM_ALGORITHM,
+    CatalogEntry,
+    ForeignEntry,
+    Layout,
+    Media,
+    check_entry,
+    find_mismatch,
+    read_entry_manifest,
+    stream_frame_count,
+    stream_roles,
+)
 
 __all__ = ["VerifyResult", "VerifyStatus", "planned_frames", "verify_entry"]
 

@@ -31,9 +31,7 @@ from authoring.catalog.listing import provenance_summary
 from authoring.commands.model import command_parser, dispatcher
 from authoring.errors import CatalogError
 from authoring.progress import Progress
-from protocol.catalog import read_catalog
-from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES
-from protocol.stimulus_schema import parse_aspect_text
+from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES, parse_aspect_text, read_catalog
 
 _STATUS_WORDS = {"ok": "OK", "unchecked": "UNCHECKED", "fail": "FAIL"}
 _HEADINGS = ("id", "layout", "eye size", "fps", "frames", "duration", "codec", "provenance")

@@ -20,7 +20,7 @@ from authoring.acquire.demux import FIELDS, demux
 from authoring.errors import AcquisitionError
 from authoring.export.encode import CODECS
 from authoring.progress import Progress
-from protocol.specs import parse_fraction_text
+from protocol.schema import parse_fraction_text
 
 __all__ = ["positive_fraction", "register", "run"]
 

@@ -18,7 +18,7 @@ from authoring.tracking.features import feature_points, sample_trajectory
 from authoring.tracking.frames import FrameSource, ImageFolderSource
 from authoring.tracking.marks import EYES, Mark, check_feature_name
 from authoring.tracking.spline import SPLINE_KINDS
-from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.stimulus import LAYOUT_KINDS
 
 __all__ = ["register", "run"]
 

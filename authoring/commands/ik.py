@@ -30,7 +30,7 @@ from authoring.model.files import dumps, read_json, write_json
 from authoring.model.library import load_model
 from authoring.model.model import MAX_POSITION_M, Model, Pose, dofs_from_json, pose_to_json, root_from_json
 from authoring.model.rotations import rigid_transform
-from protocol.schema_files import show_value
+from protocol.schema import show_value
 
 
 def problem_from_json(

@@ -31,7 +31,7 @@ from authoring.workbench import actions
 from authoring.workbench.keys import key_times, section_of
 from authoring.workbench.scene import write_scene
 from authoring.workbench.target import read_object
-from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.stimulus import LAYOUT_KINDS
 
 __all__ = ["project_relative", "register"]
 

@@ -34,7 +34,7 @@ from typing import Any
 from authoring import project as projects
 from authoring.commands.project import project_relative
 from authoring.errors import AuthoringError
-from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.stimulus import LAYOUT_KINDS
 
 __all__ = ["register", "run"]
 

@@ -27,10 +27,10 @@ from protocol.stimulus import (
     frame_digest,
     image_digest,
     list_image_frames,
+    pick_eye_stream,
     stream_sources,
     tight_planes,
 )
-from protocol.stimulus_split import pick_eye_stream
 
 __all__ = [
     "frame_planes",

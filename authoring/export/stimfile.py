@@ -31,19 +31,22 @@ from authoring.export.errors import ExportError
 from authoring.export.planes import stimulus_digests
 from authoring.export.staging import Staging
 from authoring.export.writers import Job, eye_pairs, write_images, write_video
-from protocol.catalog import CatalogEntry, ForeignEntry, ManifestEntry, add_to_catalog
-from protocol.specs import parse_fraction_text
+from protocol.schema import parse_fraction_text
 from protocol.stimulus import (
     CHECKSUM_ALGORITHM,
     LAYOUTS,
     MANIFEST_SUFFIX,
+    CatalogEntry,
     Checksums,
     Description,
+    ForeignEntry,
     Layout,
     LayoutKind,
     Manifest,
+    ManifestEntry,
     Media,
     ProvenanceValue,
+    add_to_catalog,
     manifest_to_toml,
     stream_frame_count,
     validate_manifest,

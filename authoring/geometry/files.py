@@ -31,7 +31,7 @@ from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
 from authoring.geometry.parameter_vector import DISPLAY_NAMES, ParameterCovariance
 from authoring.geometry.projection import DISTORTION_NAMES
-from protocol.schema_files import load_json, show_value
+from protocol.schema import load_json, show_value
 
 __all__ = [
     "OPENCV_DISTORTION_LENGTHS",

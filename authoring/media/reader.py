@@ -37,13 +37,16 @@ from protocol.stimulus import (
     Eye,
     Layout,
     LayoutKind,
+    MovieFacts,
     RowParity,
+    StimulusRef,
     StreamSource,
+    default_color_matrix,
+    frame_timing,
     list_image_frames,
+    resolve_stimulus,
     split_stored,
 )
-from protocol.stimulus_detect import MovieFacts, default_color_matrix, frame_timing
-from protocol.stimulus_ref import StimulusRef, resolve_stimulus
 
 __all__ = ["MovieError", "MovieInfo", "StereoMovie", "open_movie"]
 

@@ -42,9 +42,7 @@ from numpy.typing import NDArray
 from authoring.errors import ModelError
 from authoring.model.files import read_text, write_atomic
 from protocol.errors import ErrorCode, ValidationError
-from protocol.schema import Record
-from protocol.schema_files import read_record
-from protocol.specs import Float, Maybe, Nested, Text, TupleOf, Version
+from protocol.schema import Float, Maybe, Nested, Record, Text, TupleOf, Version, read_record
 
 __all__ = [
     "SCHEMA_VERSION",

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from authoring.errors import AuthoringError, ModelError
-from protocol.schema_files import parse_json
+from protocol.schema import parse_json
 
 __all__ = ["dumps", "read_json", "read_text", "write_atomic", "write_json"]
 

@@ -32,7 +32,7 @@ from authoring.model.gltf_buffers import GltfBuffer
 from authoring.model.gltf_skin import add_skins, read_skinned_meshes
 from authoring.model.gltf_visuals import mesh_data
 from authoring.model.graph import MeshData, Node, NodeGraph
-from protocol.schema_files import parse_json
+from protocol.schema import parse_json
 
 __all__ = [
     "gltf_document",

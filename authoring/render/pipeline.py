@@ -29,9 +29,8 @@ from authoring.media import StereoMovie, open_movie
 from authoring.render.gl import StereoRenderer, create_context
 from authoring.render.job import RenderJob
 from authoring.threads import run_ahead
-from protocol.catalog import catalog_path, read_catalog
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import ProvenanceValue
+from protocol.stimulus import ProvenanceValue, catalog_path, read_catalog
 
 __all__ = ["RenderResult", "file_sha256", "frame_range", "open_background", "render_frames", "render_stimulus"]
 

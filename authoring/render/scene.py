@@ -74,9 +74,7 @@ from authoring.export.encode import CODECS, Codec
 from authoring.model.library import BUILTIN_MODELS
 from authoring.model.skin import SKINNING_METHODS, SkinningMethod
 from protocol.errors import ErrorCode, ValidationError
-from protocol.schema import Record
-from protocol.schema_files import load_toml, read_record, refuse
-from protocol.specs import (
+from protocol.schema import (
     Check,
     Choice,
     FilePath,
@@ -86,10 +84,14 @@ from protocol.specs import (
     Maybe,
     Nested,
     Ratio,
+    Record,
     Scalar,
     Text,
     TupleOf,
     Version,
+    load_toml,
+    read_record,
+    refuse,
 )
 from protocol.stimulus import LAYOUTS, ROW_PARITIES, LayoutKind, RowParity
 

@@ -23,8 +23,7 @@ from presenter.gpu.residency import array_layers, eye_gpu_bytes, format_bytes, l
 from presenter.media.frames import StimulusDescription
 from presenter.media.probe import ProbedStimulus, probe
 from presenter.media.spec import LAYOUT_KINDS, StimulusSpec, spec_from_path
-from protocol.stimulus import COLOR_MATRICES
-from protocol.stimulus_schema import parse_aspect_text
+from protocol.stimulus import COLOR_MATRICES, parse_aspect_text
 
 __all__ = ["add_stimulus_arguments", "describe", "register", "run", "spec_from_args"]
 

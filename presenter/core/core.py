@@ -46,7 +46,7 @@ from presenter.core.owner import Controller, check_owner
 from presenter.core.schedule import FrameRate, Schedule, check_rate, make_schedule
 from presenter.core.trial import OnEnd, TrialRun
 from presenter.core.vsync import VsyncTracker
-from protocol import messages as msg
+from protocol import wire as msg
 
 __all__ = ["CoreConfig", "CoreStatus", "PresenterCore", "State", "StimulusInfo"]
 

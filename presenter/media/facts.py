@@ -12,7 +12,7 @@ from pathlib import Path
 import av
 
 from presenter.errors import StimulusError
-from protocol.stimulus_detect import MovieFacts
+from protocol.stimulus import MovieFacts
 
 __all__ = ["movie_facts"]
 

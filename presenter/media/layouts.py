@@ -26,9 +26,7 @@ import numpy as np
 
 from presenter.errors import StimulusError
 from presenter.media.frames import ColorMatrix, ColorRange, Eye, PlaneFormat
-from protocol.stimulus import Layout
-from protocol.stimulus_detect import LAYOUT_OPTIONS
-from protocol.stimulus_split import split_stored
+from protocol.stimulus import LAYOUT_OPTIONS, Layout, split_stored
 
 __all__ = [
     "CONVERTED_FORMATS",

@@ -22,9 +22,14 @@ from presenter.media.frames import ColorMatrix, ColorRange, StimulusDescription
 from presenter.media.layouts import SplitPlan, decode_format
 from presenter.media.spec import StimulusSpec
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import StreamSource, list_image_frames
-from protocol.stimulus_detect import LAYOUT_OPTIONS, default_color_matrix, frame_timing
-from protocol.stimulus_split import pick_eye_stream
+from protocol.stimulus import (
+    LAYOUT_OPTIONS,
+    StreamSource,
+    default_color_matrix,
+    frame_timing,
+    list_image_frames,
+    pick_eye_stream,
+)
 
 __all__ = ["ProbedStimulus", "StreamProbe", "open_container", "pick_stream", "probe"]
 

@@ -22,12 +22,18 @@ from typing import Any
 
 from presenter.errors import StimulusError
 from presenter.media.facts import movie_facts
-from protocol.catalog import ForeignEntry
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import CHECKSUM_ALGORITHM, ColorMatrix, ColorRange, Layout, LayoutKind, Manifest, StreamSource
-from protocol.stimulus_ref import (
+from protocol.stimulus import (
+    CHECKSUM_ALGORITHM,
     LAYOUT_KINDS,
+    ColorMatrix,
+    ColorRange,
+    ForeignEntry,
+    Layout,
+    LayoutKind,
+    Manifest,
     StimulusRef,
+    StreamSource,
     ref_from_catalog,
     ref_from_foreign,
     ref_from_manifest,

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from presenter.errors import RigError
 from presenter.rig.schema import Rig, parse_rig
-from protocol.schema_files import load_toml
+from protocol.schema import load_toml
 
 __all__ = ["DEFAULT_RIG", "RIGS_DIR", "load_rig", "resolve_rig"]
 

@@ -38,9 +38,23 @@ from typing import Annotated, Any, ClassVar, Literal, get_args
 
 from presenter.errors import RigError
 from protocol.errors import ErrorCode, ValidationError
-from protocol.schema import Given, Record, to_data
-from protocol.schema_files import read_record
-from protocol.specs import Bool, Check, Choice, Float, Int, IntOrText, Maybe, Nested, Text, TupleOf, Version
+from protocol.schema import (
+    Bool,
+    Check,
+    Choice,
+    Float,
+    Given,
+    Int,
+    IntOrText,
+    Maybe,
+    Nested,
+    Record,
+    Text,
+    TupleOf,
+    Version,
+    read_record,
+    to_data,
+)
 
 __all__ = [
     "ANAGLYPHS",

@@ -66,8 +66,8 @@ from presenter.service.errors import ServiceError
 from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
 from presenter.service.rowfile import MAX_WAITING_BYTES, SYSTEM_DISK, Disk, Flushed, RowFile
 from presenter.service.tsv import cell
-from protocol.messages import LogLevel
 from protocol.toml_write import write_toml_atomic
+from protocol.wire import LogLevel
 
 __all__ = ["EVENT_COLUMNS", "FLIP_COLUMNS", "RETRY_S", "EventLog", "Written"]
 

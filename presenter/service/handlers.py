@@ -35,10 +35,10 @@ from presenter.gpu.residency import Residency
 from presenter.service import wire
 from presenter.service.loader import Loader
 from presenter.service.stimuli import LoadOptions, ServedCatalog, ServedStimulus
-from protocol import messages as msg
-from protocol.codec import MAX_MESSAGE_BYTES
+from protocol import wire as msg
 from protocol.errors import ProtocolError
-from protocol.msg_schema import MAX_LIST_ITEMS, to_wire
+from protocol.schema import to_data
+from protocol.wire import MAX_LIST_ITEMS, MAX_MESSAGE_BYTES
 
 __all__ = ["SOFTWARE", "Commands", "Refusal", "ServiceContext"]
 
@@ -97,7 +97,7 @@ class Commands:
         self._handlers: dict[type[msg.Command], Callable[[msg.Command, float], msg.Result]] = {
             msg.Hello: self._hello,  # type: ignore[dict-item]
             msg.Time: self._time,  # type: ignore[dict-item]
-            msg.Catalog: self._catalog,  # type: ignore[dict-item]
+            msg.ListCatalog: self._catalog,  # type: ignore[dict-item]
             msg.Rescan: self._rescan,  # type: ignore[dict-item]
             msg.Load: self._load,  # type: ignore[dict-item]
             msg.Unload: self._unload,  # type: ignore[dict-item]
@@ -154,24 +154,24 @@ class Commands:
     def _time(self, command: msg.Time, t_received: float) -> msg.TimeResult:
         return msg.TimeResult(t=self.context.now())
 
-    def _catalog(self, command: msg.Catalog, t_received: float) -> msg.CatalogResult:
+    def _catalog(self, command: msg.ListCatalog, t_received: float) -> msg.CatalogResult:
         core, catalog = self.context.core, self.context.catalog
         entries = tuple(
-            msg.CatalogEntry(stimulus=item.stimulus_id, frames=item.frames, fps=item.fps,
+            msg.ListedStimulus(stimulus=item.stimulus_id, frames=item.frames, fps=item.fps,
                              loaded=core.is_resident(item.stimulus_id), layout=item.layout,
                              eye_width=item.eye_size[0] if item.eye_size else None,
                              eye_height=item.eye_size[1] if item.eye_size else None,
                              duration_s=round(item.duration_s, 6))
             for item in catalog.items()
         ) + tuple(
-            msg.CatalogEntry(stimulus=item.stimulus_id, frames=None, fps=None, loaded=False, ok=False,
+            msg.ListedStimulus(stimulus=item.stimulus_id, frames=None, fps=None, loaded=False, ok=False,
                              error=_cut(item.error, CATALOG_ERROR_CHARS))
             for item in catalog.broken
         )  # fmt: skip
-        page: list[msg.CatalogEntry] = []
+        page: list[msg.ListedStimulus] = []
         room = CATALOG_PAGE_BYTES
         for entry in entries[command.start : command.start + MAX_LIST_ITEMS]:
-            room -= len(msgspec.json.encode(to_wire(entry))) + 1
+            room -= len(msgspec.json.encode(to_data(entry))) + 1
             if room < 0 and page:
                 break
             page.append(entry)

@@ -19,9 +19,9 @@ from typing import Protocol
 from presenter.core import events as core_events
 from presenter.service import wire
 from presenter.service.transport import Transport
-from protocol import messages as msg
-from protocol.codec import encode_event
+from protocol import wire as msg
 from protocol.errors import ValidationError
+from protocol.wire import encode_event
 
 __all__ = ["MarkerSink", "Publisher"]
 

@@ -58,8 +58,10 @@ from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
 from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
-from protocol import messages as msg
-from protocol.codec import (
+from protocol import wire as msg
+from protocol.errors import ValidationError
+from protocol.wire import (
+    MAX_LIST_ITEMS,
     MAX_MESSAGE_BYTES,
     decode_request,
     encode_reply,
@@ -67,8 +69,6 @@ from protocol.codec import (
     error_reply,
     time_request_id,
 )
-from protocol.errors import ValidationError
-from protocol.msg_schema import MAX_LIST_ITEMS
 
 __all__ = ["LoopConfig", "Service"]
 

@@ -28,9 +28,8 @@ from pathlib import Path
 from presenter.errors import PresenterError, StimulusError
 from presenter.media.probe import probe
 from presenter.media.spec import StimulusSpec, spec_from_foreign, spec_from_manifest
-from protocol.catalog import ForeignEntry, ManifestEntry, read_catalog_entries, read_entry_manifest
 from protocol.errors import ProtocolError, StimulusFormatError
-from protocol.stimulus import Layout, LayoutKind
+from protocol.stimulus import ForeignEntry, Layout, LayoutKind, ManifestEntry, read_catalog_entries, read_entry_manifest
 
 __all__ = ["BrokenStimulus", "CatalogChanges", "CatalogRescan", "LoadOptions", "ServedCatalog", "ServedStimulus"]
 

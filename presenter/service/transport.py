@@ -62,7 +62,7 @@ from zmq.auth.thread import ThreadAuthenticator
 from presenter.service.curve import CurveServer, KeyCheck
 from presenter.service.errors import ServiceError
 from presenter.service.memory import Trimmer
-from protocol.codec import MAX_MESSAGE_BYTES
+from protocol.wire import MAX_MESSAGE_BYTES
 
 __all__ = [
     "MAX_ENVELOPE_FRAMES",

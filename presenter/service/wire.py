@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from presenter.core import FixationState
 from presenter.core import events as core_events
-from protocol import messages as wire
+from protocol import wire as wire
 from protocol.errors import ValidationError
-from protocol.msg_schema import MAX_LIST_ITEMS
+from protocol.wire import MAX_LIST_ITEMS
 
 __all__ = [
     "error_info",

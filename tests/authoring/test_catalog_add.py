@@ -10,7 +10,7 @@ import cv2
 import pytest
 
 from authoring.cli import main
-from protocol.catalog import read_catalog, read_entry_manifest
+from protocol.stimulus import read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag
 from tests.presenter.media.foreign import (
     half_side_by_side,

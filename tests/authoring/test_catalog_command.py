@@ -12,8 +12,15 @@ import pytest
 from authoring.catalog import MediaProbe, eye_geometry
 from authoring.cli import main
 from authoring.export import Encoding, write_stimulus
-from protocol.catalog import ForeignEntry, add_to_catalog, read_catalog, read_entry_manifest
-from protocol.stimulus import Layout, Media, write_manifest
+from protocol.stimulus import (
+    ForeignEntry,
+    Layout,
+    Media,
+    add_to_catalog,
+    read_catalog,
+    read_entry_manifest,
+    write_manifest,
+)
 from protocol.testpattern import iter_stereo_frames
 
 W, H, N = 64, 48, 3

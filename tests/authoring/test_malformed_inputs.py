@@ -226,7 +226,7 @@ def test_a_frame_rate_past_the_limit_and_an_oversized_file_are_refused(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from authoring.errors import AuthoringError
-    from protocol.schema_files import load_json
+    from protocol.schema import load_json
 
     _refused(["animate", "new", "--model", "hand-right", "--fps", "2000", "--frames", "10",
               "--out", str(tmp_path / "a.json")], capsys, "fps = 2000", "<= 1000")  # fmt: skip

@@ -10,9 +10,17 @@ import numpy as np
 import pytest
 
 from authoring.export import Encoding, ExportError, frame_planes, pick_video_stream, stimulus_digests, write_stimulus
-from protocol.catalog import ForeignEntry, ManifestEntry, read_catalog, read_entry_manifest
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import Layout, Media, read_manifest, verify_checksums
+from protocol.stimulus import (
+    ForeignEntry,
+    Layout,
+    ManifestEntry,
+    Media,
+    read_catalog,
+    read_entry_manifest,
+    read_manifest,
+    verify_checksums,
+)
 from tests.authoring.test_stimfile_helpers import close, decode, decode_rgb, eye_frames, independent_digest
 
 LEFT = eye_frames(3, seed=1)

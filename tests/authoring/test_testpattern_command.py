@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from authoring.cli import main
-from protocol.catalog import read_catalog, read_entry_manifest
+from protocol.stimulus import read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag
 
 

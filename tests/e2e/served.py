@@ -18,9 +18,16 @@ import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from protocol.client import PresenterClient
-from protocol.errors import RequestTimeoutError
-from protocol.messages import Event, FrameMissed, FrameShown, LogEvent, TrialEnd, TrialOnset
+from protocol import (
+    Event,
+    FrameMissed,
+    FrameShown,
+    LogEvent,
+    PresenterClient,
+    RequestTimeoutError,
+    TrialEnd,
+    TrialOnset,
+)
 
 READY = re.compile(r"presenter serve: ready; commands (\S+); events (\S+); log (\S+)")
 START_TIMEOUT_S = 90.0  # a cold start imports PyAV and makes a GL context; never reached when it works

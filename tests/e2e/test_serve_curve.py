@@ -9,8 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol.client import ClientKeys, PresenterClient
-from protocol.errors import RequestTimeoutError
+from protocol import ClientKeys, PresenterClient, RequestTimeoutError
 from tests.e2e.served import ServedPresenter, handshake
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 

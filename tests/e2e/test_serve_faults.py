@@ -13,9 +13,7 @@ from collections.abc import Iterator
 import pytest
 import zmq
 
-from protocol.client import PresenterClient
-from protocol.errors import CommandError
-from protocol.messages import FrameMissed, FrameShown, StimulusLoaded, TrialEnd, TrialOnset
+from protocol import CommandError, FrameMissed, FrameShown, PresenterClient, StimulusLoaded, TrialEnd, TrialOnset
 from tests.e2e.served import ServedPresenter
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 

@@ -19,9 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol.client import PresenterClient
-from protocol.errors import RequestTimeoutError
-from protocol.messages import LogEvent, StimulusLoaded, TrialEnd
+from protocol import LogEvent, PresenterClient, RequestTimeoutError, StimulusLoaded, TrialEnd
 from tests.e2e.served import ServedPresenter
 from tests.facilities import skip_or_fail
 from tests.presenter.service.catalog_files import write_catalog, write_rig

@@ -16,7 +16,7 @@ import pytest
 from presenter.core import FrameMissed as CoreMissed
 from presenter.core import TrialOnset as CoreOnset
 from presenter.service.lsl import marker
-from protocol.messages import StimulusLoaded, TrialEnd, TrialOnset
+from protocol import StimulusLoaded, TrialEnd, TrialOnset
 from tests.e2e.served import ServedPresenter
 from tests.facilities import require_module
 from tests.presenter.service.catalog_files import SMALL_RIG, write_catalog

@@ -10,8 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol.errors import RequestTimeoutError
-from protocol.messages import Status, StimulusLoaded, TrialEnd
+from protocol import RequestTimeoutError, Status, StimulusLoaded, TrialEnd
 from tests.e2e.served import ServedPresenter, handshake
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 

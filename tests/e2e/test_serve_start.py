@@ -8,8 +8,7 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from protocol.errors import CommandError
-from protocol.messages import StimulusLoaded, TrialEnd
+from protocol import CommandError, StimulusLoaded, TrialEnd
 from tests.e2e.served import ServedPresenter
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 

@@ -15,8 +15,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from protocol.client import PresenterClient
-from protocol.messages import FrameMissed, FrameShown, StimulusLoaded, TrialEnd, TrialOnset
+from protocol import FrameMissed, FrameShown, PresenterClient, StimulusLoaded, TrialEnd, TrialOnset
 from tests.e2e.served import ServedPresenter
 from tests.presenter.service.catalog_files import STIMULI, write_catalog, write_rig
 

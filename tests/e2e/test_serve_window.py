@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol.messages import StimulusLoaded
+from protocol import StimulusLoaded
 from tests.e2e.served import ServedPresenter, check_accounted, trial_events
 from tests.presenter.service.catalog_files import STIMULI, write_catalog
 

@@ -16,18 +16,17 @@ from types import TracebackType
 
 import zmq
 
-from protocol.codec import decode_request, encode_event, encode_reply, error_reply
 from protocol.errors import ValidationError
-from protocol.messages import (
+from protocol.wire import (
     ArmResult,
     BlankResult,
-    CatalogEntry,
     CatalogResult,
     ErrorInfo,
     ErrorReply,
     Event,
     FixationState,
     HelloResult,
+    ListedStimulus,
     LoadResult,
     OkReply,
     PlayResult,
@@ -39,6 +38,10 @@ from protocol.messages import (
     StopResult,
     TimeResult,
     UnloadResult,
+    decode_request,
+    encode_event,
+    encode_reply,
+    error_reply,
 )
 
 Answer = Result | ErrorInfo | list[bytes] | None
@@ -48,7 +51,7 @@ FIXATION = FixationState(visible=True, x=0.25, y=-0.5, radius=0.02, luminance=1.
 RESULTS: dict[str, Result] = {
     "hello": HelloResult(software="fake 1.0", rig="offscreen", refresh_hz=60.0, t=12.5),
     "time": TimeResult(t=100.25),
-    "catalog": CatalogResult(stimuli=(CatalogEntry(stimulus="grasp-01", frames=500, fps=50.0, loaded=False),)),
+    "catalog": CatalogResult(stimuli=(ListedStimulus(stimulus="grasp-01", frames=500, fps=50.0, loaded=False),)),
     "rescan": RescanResult(state="started"),
     "load": LoadResult(stimulus="grasp-01", state="loading"),
     "unload": UnloadResult(stimulus="grasp-01", bytes_freed=166_000_000),

@@ -11,10 +11,9 @@ from pathlib import Path
 import pytest
 import tomli_w
 
-from protocol.catalog import read_catalog, read_catalog_entries
 from protocol.errors import StimulusFormatError
-from protocol.schema_files import MAX_FILE_BYTES
-from protocol.stimulus import read_manifest
+from protocol.schema import MAX_FILE_BYTES
+from protocol.stimulus import read_catalog, read_catalog_entries, read_manifest
 
 HUGE_BYTES = 1536 << 20  # a sparse file of 1.5 GB: takes no disk, would take 1.5 GB of memory if read
 

@@ -11,20 +11,23 @@ from typing import Any
 import pytest
 import tomli_w
 
-from protocol.catalog import (
+from protocol.errors import StimulusFormatError
+from protocol.stimulus import (
     BrokenEntry,
     Catalog,
     ForeignEntry,
+    Layout,
+    Manifest,
     ManifestEntry,
+    Media,
     UnknownStimulusError,
     add_to_catalog,
     read_catalog,
     read_catalog_entries,
     read_entry_manifest,
     write_catalog,
+    write_manifest,
 )
-from protocol.errors import StimulusFormatError
-from protocol.stimulus import Layout, Manifest, Media, write_manifest
 from protocol.tempfiles import STALE_AFTER_S, remove_stale_temps
 
 PAL = ForeignEntry(

@@ -13,24 +13,22 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from protocol.client import PresenterClient
-from protocol.codec import encode_reply
-from protocol.errors import ClientError, CommandError, RequestTimeoutError, ValidationError
-from protocol.messages import (
+from protocol.errors import ClientError, CommandError, ErrorCode, RequestTimeoutError, ValidationError
+from protocol.wire import (
     TOPICS,
     Arm,
     Blank,
-    Catalog,
-    CatalogEntry,
     CatalogRescanned,
     CatalogResult,
     Command,
-    ErrorCode,
     ErrorInfo,
     ErrorReply,
     Fixation,
     FrameMissed,
     FrameShown,
     Hello,
+    ListCatalog,
+    ListedStimulus,
     Load,
     LogEvent,
     OkReply,
@@ -45,6 +43,7 @@ from protocol.messages import (
     TimeResult,
     TrialEnd,
     Unload,
+    encode_reply,
 )
 from tests.protocol.client_fake import RESULTS, Answer, FakePresenter, canned
 
@@ -70,7 +69,7 @@ def log(seq: int, text: str = "hi") -> LogEvent:
 CALLS: list[tuple[Callable[[PresenterClient], object], Command]] = [
     (lambda c: c.hello("task-a"), Hello(client="task-a")),
     (lambda c: c.time(), Time()),
-    (lambda c: c.catalog(), Catalog()),
+    (lambda c: c.catalog(), ListCatalog()),
     (
         lambda c: c.load("grasp-01", layout="row-interleaved", left_rows="even"),
         Load(stimulus="grasp-01", layout="row-interleaved", left_rows="even"),
@@ -241,17 +240,21 @@ def test_gaps_are_reported_per_topic_and_never_hidden(fake: FakePresenter, clien
 
 
 def test_catalog_reads_every_page_of_a_big_catalog() -> None:
-    entries = tuple(CatalogEntry(stimulus=f"s{i:04}", frames=10, fps=50.0, loaded=False) for i in range(7))
+    entries = tuple(ListedStimulus(stimulus=f"s{i:04}", frames=10, fps=50.0, loaded=False) for i in range(7))
 
     def pages(request: Request) -> CatalogResult:
-        assert isinstance(request.command, Catalog)
+        assert isinstance(request.command, ListCatalog)
         start = request.command.start
         end = min(start + 3, len(entries))
         return CatalogResult(stimuli=entries[start:end], total=len(entries), next=end if end < len(entries) else None)
 
     with FakePresenter(pages) as fake, PresenterClient(fake.commands, fake.events, timeout_s=TIMEOUT_S) as c:
         assert c.catalog() == entries
-        assert [fake.next_request().command for _ in range(3)] == [Catalog(start=0), Catalog(start=3), Catalog(start=6)]
+        assert [fake.next_request().command for _ in range(3)] == [
+            ListCatalog(start=0),
+            ListCatalog(start=3),
+            ListCatalog(start=6),
+        ]
 
 
 def test_rescan_returns_the_event_that_says_what_changed(fake: FakePresenter, client: PresenterClient) -> None:

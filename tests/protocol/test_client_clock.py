@@ -6,8 +6,8 @@ import random
 
 import pytest
 
-from protocol.client_clock import ClockSync, TimeSample, estimate_offset
-from protocol.client_events import SeqGap, SeqTracker
+from protocol.client import ClockSync, SeqGap, TimeSample, estimate_offset
+from protocol.client.event_queue import SeqTracker
 from protocol.errors import ClientError
 
 

@@ -6,29 +6,19 @@ import json
 
 import pytest
 
-from protocol.codec import (
+from protocol.errors import DecodeError, ErrorCode, ValidationError
+from protocol.wire import (
     MAX_MESSAGE_BYTES,
-    decode_event,
-    decode_reply,
-    decode_request,
-    encode_event,
-    encode_reply,
-    encode_request,
-    error_reply,
-)
-from protocol.errors import DecodeError, ValidationError
-from protocol.messages import (
     Arm,
-    Catalog,
-    CatalogEntry,
     CatalogResult,
-    ErrorCode,
     ErrorInfo,
     ErrorReply,
     Fixation,
     FixationState,
     FrameMissed,
     Hello,
+    ListCatalog,
+    ListedStimulus,
     LogEvent,
     OkReply,
     Play,
@@ -38,6 +28,13 @@ from protocol.messages import (
     StatusResult,
     StimulusLoaded,
     Time,
+    decode_event,
+    decode_reply,
+    decode_request,
+    encode_event,
+    encode_reply,
+    encode_request,
+    error_reply,
 )
 
 FIX = FixationState(visible=True, x=0.0, y=0.5, radius=0.02, luminance=1.0, dim_luminance=0.3, dimmed=True)
@@ -346,7 +343,7 @@ def test_nested_result_errors_carry_the_full_path() -> None:
     entry = {"stimulus": "a", "frames": 1, "fps": 50, "loaded": False}
     data = json.dumps({"v": 1, "id": 2, "ok": True, "result": {"stimuli": [entry, {**entry, "fps": -1}]}}).encode()
     with pytest.raises(ValidationError, match=r"field 'result.stimuli\[1\].fps' = -1") as caught:
-        decode_reply(data, Catalog)
+        decode_reply(data, ListCatalog)
     assert caught.value.field == "result.stimuli[1].fps"
     fix = {"visible": True, "x": 0, "y": 0, "radius": 0.1, "luminance": 1, "dim_luminance": 0, "dimmed": False}
     status = {
@@ -404,7 +401,7 @@ def test_every_event_refusal(topic: bytes, body: bytes, code: str, field: str, m
 
 
 def test_encoding_refuses_messages_over_the_size_limit() -> None:
-    entries = tuple(CatalogEntry(stimulus=f"{i:0>100}", frames=1, fps=50.0, loaded=False) for i in range(1000))
+    entries = tuple(ListedStimulus(stimulus=f"{i:0>100}", frames=1, fps=50.0, loaded=False) for i in range(1000))
     with pytest.raises(ValidationError, match=r"encoding reply to request 1: \d+ bytes, more than the limit of 65536"):
         encode_reply(OkReply(id=1, result=CatalogResult(stimuli=entries)))
     fits = OkReply(id=1, result=CatalogResult(stimuli=entries[:250]))
@@ -415,9 +412,9 @@ def test_encoding_refuses_messages_over_the_size_limit() -> None:
 
 def test_every_message_class_is_prepared_at_import() -> None:
     # A session's first `play` must not pay for type introspection inside the frame loop.
-    from protocol import schema
-    from protocol.messages import COMMANDS, EVENTS
+    from protocol.schema import records as schema
+    from protocol.wire import COMMANDS, EVENTS
 
     classes = [*COMMANDS.values(), *(c.RESULT for c in COMMANDS.values()), *EVENTS.values(), ErrorInfo]
     assert all(c in schema._FIELDS for c in classes)
-    assert FixationState in schema._FIELDS and CatalogEntry in schema._FIELDS  # nested ones too
+    assert FixationState in schema._FIELDS and ListedStimulus in schema._FIELDS  # nested ones too

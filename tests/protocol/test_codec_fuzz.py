@@ -14,29 +14,33 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from protocol.codec import decode_event, decode_reply, decode_request, encode_event, encode_reply, encode_request
-from protocol.errors import ValidationError
-from protocol.messages import (
+from protocol.errors import ErrorCode, ValidationError
+from protocol.schema import Bool, Choice, EnumOf, Float, Int, IntOrText, Maybe, Nested, Spec, Text, TupleOf, fields_of
+from protocol.schema import to_data as to_wire
+from protocol.wire import (
     COMMANDS,
     EVENTS,
     TOPICS,
     Arm,
     ArmResult,
-    CatalogEntry,
     CatalogRescanned,
     Command,
-    ErrorCode,
     ErrorInfo,
     ErrorReply,
     Event,
     Load,
+    Message,
     OkReply,
     Request,
     StimulusLoaded,
+    decode_event,
+    decode_reply,
+    decode_request,
+    encode_event,
+    encode_reply,
+    encode_request,
 )
-from protocol.msg_schema import Message, to_wire
-from protocol.schema import Spec, fields_of
-from protocol.specs import Bool, Choice, EnumOf, Float, Int, IntOrText, Maybe, Nested, Text, TupleOf
+from protocol.wire import ListedStimulus as CatalogEntry
 
 pytestmark = pytest.mark.slow  # 2000 to 6000 cases a test: seconds each
 

@@ -10,8 +10,18 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from protocol.codec import (
+from protocol.errors import ErrorCode, ValidationError
+from protocol.wire import (
     MAX_MESSAGE_BYTES,
+    MAX_SAFE_INT,
+    MAX_TIME_S,
+    ErrorInfo,
+    ErrorReply,
+    OkReply,
+    Request,
+    Status,
+    Time,
+    TimeResult,
     decode_reply,
     decode_request,
     encode_reply,
@@ -21,9 +31,6 @@ from protocol.codec import (
     time_reply,
     time_request_id,
 )
-from protocol.errors import ValidationError
-from protocol.messages import ErrorCode, ErrorInfo, ErrorReply, OkReply, Request, Status, Time, TimeResult
-from protocol.msg_schema import MAX_SAFE_INT, MAX_TIME_S
 
 ids = st.integers(-MAX_SAFE_INT, MAX_SAFE_INT) | st.sampled_from([-MAX_SAFE_INT, 0, MAX_SAFE_INT])
 times = st.floats(0.0, MAX_TIME_S, allow_nan=False) | st.sampled_from([0.0, MAX_TIME_S, 12345.678901234])

@@ -7,16 +7,15 @@ from typing import Any
 
 import pytest
 
-from protocol.errors import ValidationError
-from protocol.messages import (
+from protocol.errors import ErrorCode, ValidationError
+from protocol.schema import fields_of
+from protocol.wire import (
     COMMANDS,
     EVENTS,
     TOPICS,
     Arm,
     ArmResult,
-    CatalogEntry,
     CatalogResult,
-    ErrorCode,
     ErrorInfo,
     ErrorReply,
     Fixation,
@@ -24,6 +23,7 @@ from protocol.messages import (
     FrameMissed,
     FrameShown,
     Hello,
+    ListedStimulus,
     Load,
     LogEvent,
     OkReply,
@@ -35,7 +35,6 @@ from protocol.messages import (
     TimeResult,
     TrialEnd,
 )
-from protocol.schema import fields_of
 
 ARM: dict[str, Any] = {"stimulus": "a", "trial_id": 1}
 FIX: dict[str, Any] = {
@@ -189,7 +188,7 @@ REFUSALS: list[tuple[type[Any], dict[str, Any], str, object, str, str]] = [
     (FixationState, FIX, "dimmed", None, "bad_type", "field 'dimmed' = None: expected true or false"),
     (TimeResult, {"t": 1.0}, "t", None, "bad_type", "field 't' = None: expected a finite number in [0, 1e+12]"),
     (
-        CatalogEntry,
+        ListedStimulus,
         {"stimulus": "a", "frames": 1, "fps": 50.0, "loaded": False},
         "frames",
         0,
@@ -197,7 +196,7 @@ REFUSALS: list[tuple[type[Any], dict[str, Any], str, object, str, str]] = [
         "field 'frames' = 0: expected an integer in [1, 10000000]",
     ),
     (
-        CatalogEntry,
+        ListedStimulus,
         {"stimulus": "a", "frames": 1, "fps": 50.0, "loaded": False},
         "fps",
         0,

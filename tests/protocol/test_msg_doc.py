@@ -8,8 +8,16 @@ from pathlib import Path
 
 import pytest
 
-from protocol.codec import (
+from protocol.errors import ErrorCode, ValidationError
+from protocol.schema import Nested, TupleOf, fields_of
+from protocol.stimulus import LAYOUTS
+from protocol.wire import (
+    COMMANDS,
+    EVENTS,
     MAX_MESSAGE_BYTES,
+    PROTOCOL_VERSION,
+    Command,
+    Message,
     decode_event,
     decode_reply,
     decode_request,
@@ -17,11 +25,6 @@ from protocol.codec import (
     encode_reply,
     error_reply,
 )
-from protocol.errors import ValidationError
-from protocol.messages import COMMANDS, EVENTS, LAYOUTS, PROTOCOL_VERSION, Command, ErrorCode
-from protocol.msg_schema import Message
-from protocol.schema import fields_of
-from protocol.specs import Nested, TupleOf
 
 DOC = (Path(__file__).resolve().parents[2] / "protocol" / "PROTOCOL.md").read_text(encoding="utf-8")
 

@@ -7,8 +7,7 @@ from fractions import Fraction
 import pytest
 
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import Layout
-from protocol.stimulus_detect import MovieFacts, detect_layout, eye_of_title, eye_streams
+from protocol.stimulus import Layout, MovieFacts, detect_layout, eye_of_title, eye_streams
 
 
 def _facts(name: str = "movie.mkv", *, titles: tuple[str, ...] = ("",), mode: str | None = None,

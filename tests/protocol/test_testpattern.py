@@ -9,8 +9,6 @@ import numpy as np
 import pytest
 
 from protocol.errors import ProtocolError, TagError
-from protocol.tag_code import GRID_COLS, GRID_ROWS, read_word, structure_template
-from protocol.tag_font import text_bitmap
 from protocol.testpattern import (
     COPY_BOXES,
     EYE_TINTS,
@@ -23,6 +21,8 @@ from protocol.testpattern import (
     make_stereo_frames,
     tag_grid,
 )
+from protocol.testpattern.tag_code import GRID_COLS, GRID_ROWS, read_word, structure_template
+from protocol.testpattern.tag_font import text_bitmap
 
 SIZES = [(768, 288), (320, 240), (160, 120), (768, 576), (1920, 1080)]
 

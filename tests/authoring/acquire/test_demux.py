@@ -12,8 +12,7 @@ import pytest
 from authoring.cli import main
 from authoring.export import Encoding, write_stimulus
 from authoring.media import open_movie
-from protocol.catalog import read_catalog, read_entry_manifest
-from protocol.stimulus import Layout
+from protocol.stimulus import Layout, read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag, iter_stereo_frames
 
 WIDTH, FIELD_ROWS, FRAMES = 192, 96, 8

@@ -13,7 +13,7 @@ import pytest
 
 from authoring.cli import main
 from authoring.media import open_movie
-from protocol.catalog import read_catalog, read_entry_manifest
+from protocol.stimulus import read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag, make_frame
 
 WIDTH, HEIGHT, FRAMES, FPS = 192, 144, 20, 25

@@ -18,7 +18,7 @@ import pytest
 from authoring.batch import load_batch_spec, plan_batch, run_batch
 from authoring.cli import main
 from authoring.media import open_movie
-from protocol.catalog import read_catalog, read_entry_manifest
+from protocol.stimulus import read_catalog, read_entry_manifest
 from tests.authoring.batch.conftest import SPEC
 from tests.facilities import require_module
 

@@ -26,7 +26,7 @@ from authoring.geometry.triangulation import triangulate
 from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames, render_stimulus
 from authoring.render.scene import load_scene
-from protocol.catalog import read_catalog, read_entry_manifest
+from protocol.stimulus import read_catalog, read_entry_manifest
 from tests.authoring.render.scenes import coverage_centroid, spheres_scene, write_cameras
 
 pytestmark = pytest.mark.gl

@@ -13,7 +13,7 @@ import pytest
 from authoring.animation.io import load_animation, save_animation
 from authoring.animation.tracks import Track
 from authoring.cli import main
-from protocol.catalog import read_catalog
+from protocol.stimulus import read_catalog
 
 pytestmark = pytest.mark.gl
 

@@ -23,7 +23,7 @@ from authoring.render.example import example_cameras, write_example_scene
 from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames, render_stimulus
 from authoring.render.scene import load_scene
-from protocol.catalog import read_catalog, read_entry_manifest
+from protocol.stimulus import read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag, iter_stereo_frames
 from tests.authoring.render.scenes import (
     coverage_centroid,

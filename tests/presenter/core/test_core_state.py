@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from presenter.core import CoreError, FixationState, StimulusInfo, TrialEnd, VirtualClock
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.core.driver import make_core, refresh, run, run_until_end
 
 GRASP = StimulusInfo(stimulus_id="grasp", frame_count=10, fps=30.0)

@@ -18,9 +18,8 @@ from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.service.stimuli import ServedCatalog, ServedStimulus
 from presenter.service.transport import Incoming
-from protocol.catalog import ManifestEntry
-from protocol.codec import decode_event, encode_request
-from protocol.messages import Command, Event, Request
+from protocol.stimulus import ManifestEntry
+from protocol.wire import Command, Event, Request, decode_event, encode_request
 
 
 class ScriptedTime:

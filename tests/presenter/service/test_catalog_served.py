@@ -14,7 +14,7 @@ from presenter.core import CoreConfig, PresenterCore, VirtualClock
 from presenter.errors import StimulusError
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import LoadOptions, ServedCatalog
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.service.catalog_files import write_catalog
 from tests.presenter.service.fakes import FakeOutput, FakeTransport
 
@@ -61,7 +61,7 @@ def test_the_service_lists_them_refuses_their_load_with_the_error_and_publishes_
     service = Service(core=PresenterCore(CoreConfig(refresh_hz=60.0)), clock=clock, output=FakeOutput(),
                       transport=transport, catalog=ServedCatalog.read(damaged), event_log=None, rig_name="test",
                       config=LoopConfig(lockstep=True))  # fmt: skip
-    transport.send(msg.Catalog(), request_id=1)
+    transport.send(msg.ListCatalog(), request_id=1)
     transport.send(msg.Load(stimulus="tp25"), request_id=2)
     transport.send(msg.Arm(stimulus="pal", trial_id=1), request_id=3)
     transport.send(msg.Shutdown(), request_id=4)

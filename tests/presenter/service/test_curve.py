@@ -20,7 +20,7 @@ from presenter.rig import load_rig
 from presenter.service.curve import CurveServer, is_loopback, server_keys
 from presenter.service.errors import ServiceError
 from presenter.service.transport import ZmqTransport
-from protocol.client_keys import ClientKeys
+from protocol.client import ClientKeys
 from protocol.errors import ClientError
 from tests.presenter.service.catalog_files import write_rig
 

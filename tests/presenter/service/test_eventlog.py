@@ -21,7 +21,7 @@ from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS, EventLog
 from presenter.service.readback import TAG_COLUMNS, TagSample
 from presenter.service.server import LoopConfig, Service
 from presenter.service.tsv import FORMULA_STARTS, cell, uncell
-from protocol import messages as msg
+from protocol import wire as msg
 from protocol.testpattern import make_frame
 from tests.presenter.core.driver import make_core, refresh, run_until_end
 from tests.presenter.service.fakes import FakeOutput, FakeTransport, make_resident, served_catalog

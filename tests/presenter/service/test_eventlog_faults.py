@@ -22,7 +22,7 @@ from presenter.core import TrialEnd
 from presenter.service.errors import ServiceError
 from presenter.service.eventlog import EVENT_COLUMNS, FLIP_COLUMNS, EventLog, Written
 from presenter.service.rowfile import Disk, RowFile
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.service.fakes import FakeTransport
 from tests.presenter.service.test_eventlog import logged_service, read_rows, trial_logs
 

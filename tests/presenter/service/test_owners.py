@@ -7,7 +7,7 @@ from typing import Any
 from presenter.core import CoreConfig, PresenterCore, VirtualClock
 from presenter.service.handlers import MAX_NAMES
 from presenter.service.server import LoopConfig, Service
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.service.fakes import FakeOutput, FakeTransport, make_resident, served_catalog
 
 A, B, C = b"\x00\x80\x00\x00\x01", b"\x00\x80\x00\x00\x02", b"\x00\x80\x00\x00\x03"

@@ -18,7 +18,7 @@ import pytest
 from presenter.core import CoreConfig, PacedClock, PresenterCore
 from presenter.service.server import LoopConfig, Service
 from presenter.service.transport import Incoming
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.service.fakes import FakeOutput, FakeTransport, ScriptedTime, make_resident, served_catalog
 
 T0 = 100.0

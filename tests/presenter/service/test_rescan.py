@@ -20,10 +20,10 @@ from presenter.rig import core_config, load_rig
 from presenter.service.output import OffscreenServiceOutput
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import CatalogRescan, ServedCatalog, ServedStimulus
-from protocol import messages as msg
-from protocol.catalog import ManifestEntry
-from protocol.codec import MAX_MESSAGE_BYTES, encode_reply
+from protocol import wire as msg
+from protocol.stimulus import ManifestEntry
 from protocol.testpattern import make_stereo_frames
+from protocol.wire import MAX_MESSAGE_BYTES, encode_reply
 from tests.presenter.service.catalog_files import EYE_SIZE, write_catalog, write_rig
 from tests.presenter.service.fakes import FakeOutput, FakeTransport
 
@@ -104,7 +104,7 @@ def add_stimulus(folder: Path, stimulus_id: str, frames: int, *, overwrite: bool
 def test_catalog_describes_each_stimulus(pristine: Path) -> None:
     service, transport = fake_service(ServedCatalog.read(pristine))
     try:
-        listed = {e["stimulus"]: e for e in request(service, transport, msg.Catalog(), 1)["result"]["stimuli"]}
+        listed = {e["stimulus"]: e for e in request(service, transport, msg.ListCatalog(), 1)["result"]["stimuli"]}
         assert listed["tp30"]["layout"] == "separate"
         assert (listed["tp30"]["eye_width"], listed["tp30"]["eye_height"]) == EYE_SIZE
         assert listed["tp30"]["duration_s"] == pytest.approx(10 / 30)
@@ -127,7 +127,7 @@ def test_a_catalog_too_big_for_one_reply_is_listed_in_pages(pristine: Path) -> N
         start: int | None = 0
         pages = 0
         while start is not None:
-            transport.send(msg.Catalog(start=start), request_id=100 + pages)
+            transport.send(msg.ListCatalog(start=start), request_id=100 + pages)
             service.refresh()
             reply = transport.reply_to(100 + pages)
             assert reply["ok"], reply
@@ -139,7 +139,7 @@ def test_a_catalog_too_big_for_one_reply_is_listed_in_pages(pristine: Path) -> N
         assert listed == list(items) and pages >= 3  # 1500 entries of ~250 bytes: more than 64 KiB
         body = encode_reply(msg.OkReply(id=1, result=msg.CatalogResult(stimuli=(), total=1500)))
         assert len(body) < MAX_MESSAGE_BYTES
-        past = request(service, transport, msg.Catalog(start=5000), 99)["result"]
+        past = request(service, transport, msg.ListCatalog(start=5000), 99)["result"]
         assert (past["stimuli"], past["total"], past["next"]) == ([], 1500, None)
     finally:
         service.close()
@@ -168,7 +168,7 @@ def test_rescan_serves_added_entries_and_forgets_removed_ones(folder: Path) -> N
             True, ("grasp-new",), ("tp60",), (), ()
         )  # fmt: skip
         assert event.stimuli == 3 and event.error is None
-        listed = {e["stimulus"]: e for e in request(service, transport, msg.Catalog(), 3)["result"]["stimuli"]}
+        listed = {e["stimulus"]: e for e in request(service, transport, msg.ListCatalog(), 3)["result"]["stimuli"]}
         assert set(listed) == {"tp30", "tp25", "grasp-new"} and listed["grasp-new"]["frames"] == 5
         gone = request(service, transport, msg.Load(stimulus="tp60"), 4)["error"]
         assert gone["code"] == "unknown_stimulus" and "tp60" not in gone["allowed"]
@@ -184,7 +184,7 @@ def test_a_rescan_that_cannot_read_the_catalog_keeps_the_previous_one(folder: Pa
         (folder / "catalog.toml").write_text("schema_version = [", encoding="utf-8")
         event = rescan(service, transport, 1)
         assert not event.ok and event.stimuli == 3 and "catalog.toml" in (event.error or "")
-        listed = [e["stimulus"] for e in request(service, transport, msg.Catalog(), 2)["result"]["stimuli"]]
+        listed = [e["stimulus"] for e in request(service, transport, msg.ListCatalog(), 2)["result"]["stimuli"]]
         assert sorted(listed) == ["tp25", "tp30", "tp60"]
         errors = [e.message for e in transport.of(msg.LogEvent) if e.level == "error"]
         assert any("the previous catalog stays" in m for m in errors)
@@ -198,7 +198,7 @@ def test_a_broken_entry_a_rescan_finds_is_listed_with_its_error(folder: Path) ->
         (folder / "tp25.mkv").unlink()
         event = rescan(service, transport, 1)
         assert event.broken == ("tp25",) and event.changed == () and event.removed == ()
-        listed = {e["stimulus"]: e for e in request(service, transport, msg.Catalog(), 2)["result"]["stimuli"]}
+        listed = {e["stimulus"]: e for e in request(service, transport, msg.ListCatalog(), 2)["result"]["stimuli"]}
         assert listed["tp25"]["ok"] is False and "expected an existing media file" in listed["tp25"]["error"]
         assert listed["tp25"]["layout"] is None and listed["tp25"]["duration_s"] is None
         load = request(service, transport, msg.Load(stimulus="tp25"), 3)["error"]

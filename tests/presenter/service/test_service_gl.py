@@ -24,7 +24,7 @@ from presenter.service.loader import STARVED_EVERY, STARVED_REFRESHES, Loader, U
 from presenter.service.output import OffscreenServiceOutput
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import LoadOptions, ServedCatalog
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 from tests.presenter.service.fakes import FakeTransport
 
@@ -158,7 +158,7 @@ def test_a_failed_load_says_why_and_leaves_the_rest_as_it_was(gl_ctx: Any, catal
         assert not over.ok and "over the GPU memory budget" in over.error_message
         status = request(service, transport, msg.Status(), 4)["result"]
         assert status["loaded"] == ["tp30"] and status["loading"] == [] and status["state"] == "idle"
-        catalog = request(service, transport, msg.Catalog(), 5)["result"]["stimuli"]
+        catalog = request(service, transport, msg.ListCatalog(), 5)["result"]["stimuli"]
         assert {(e["stimulus"], e["frames"], e["fps"], e["loaded"]) for e in catalog} >= {
             ("tp30", 10, 30.0, True), ("tp60", 6, 60.0, False), ("broken", 6, 30.0, False)}  # fmt: skip
     finally:

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.output.status_line import StatusDisplay
 from presenter.service.server import Service
-from protocol import messages as msg
+from protocol import wire as msg
 from tests.presenter.service.fakes import FakeOutput, FakeTransport
 from tests.presenter.service.test_paced_loop import make_service, no_wall_clock
 

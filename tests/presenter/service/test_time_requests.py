@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from presenter.service.server import Service
-from protocol import messages as msg
-from protocol.codec import encode_reply
+from protocol import wire as msg
+from protocol.wire import encode_reply
 from tests.presenter.service import test_owners as owners
 from tests.presenter.service.fakes import FakeTransport
 

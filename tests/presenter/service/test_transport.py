@@ -13,8 +13,8 @@ import zmq
 from presenter.service import transport as transport_module
 from presenter.service.errors import ServiceError
 from presenter.service.transport import ZmqTransport
-from protocol.codec import decode_request
 from protocol.errors import ValidationError
+from protocol.wire import decode_request
 
 ANY_PORT = "tcp://127.0.0.1:*"
 WAIT_S = 5.0  # a handshake bound, never reached when things work

@@ -7,7 +7,7 @@ import typing
 from presenter.core import CoreErrorCode, FixationState
 from presenter.core import events as core_events
 from presenter.service import wire
-from protocol import messages as msg
+from protocol import wire as msg
 
 
 def test_every_core_refusal_code_is_a_protocol_error_code() -> None:

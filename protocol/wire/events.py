@@ -11,9 +11,11 @@ import typing
 from dataclasses import dataclass
 from typing import Annotated, ClassVar, Literal
 
-from protocol.errors import ValidationError
-from protocol.msg_commands import TrialId
-from protocol.msg_schema import (
+from protocol.errors import ErrorCode, ValidationError
+from protocol.schema.compound_specs import Maybe, TupleOf
+from protocol.schema.specs import Bool, Choice, EnumOf, Int
+from protocol.stimulus.model import STIMULUS_ID
+from protocol.wire.fields import (
     COUNT,
     FRAME_COUNT,
     FRAME_INDEX,
@@ -23,13 +25,11 @@ from protocol.msg_schema import (
     MAX_SAFE_INT,
     MESSAGE_TEXT,
     RATE_HZ,
-    STIMULUS_ID,
     TIME_S,
     VSYNC,
-    ErrorCode,
     Message,
+    TrialId,
 )
-from protocol.specs import Bool, Choice, EnumOf, Int, Maybe, TupleOf
 
 __all__ = [
     "CatalogRescanned",

@@ -26,11 +26,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import get_args
 
-from protocol.catalog import ForeignEntry, ManifestEntry, read_catalog, read_entry_manifest
 from protocol.errors import StimulusFormatError
-from protocol.stimulus_detect import MovieFacts, detect_layout
-from protocol.stimulus_io import MANIFEST_SUFFIX, read_manifest
-from protocol.stimulus_model import (
+from protocol.stimulus.catalog import ForeignEntry, ManifestEntry, read_catalog, read_entry_manifest
+from protocol.stimulus.detect import MovieFacts, detect_layout
+from protocol.stimulus.manifest_io import MANIFEST_SUFFIX, read_manifest
+from protocol.stimulus.model import (
     Description,
     Eye,
     Layout,

@@ -1,4 +1,4 @@
-"""Encode and decode the wire messages: bytes <-> `protocol.messages` dataclasses, validated.
+"""Encode and decode the wire messages: bytes <-> `protocol.wire` messages, validated.
 
     encode_request(Request) -> bytes          decode_request(bytes) -> Request
     encode_reply(OkReply | ErrorReply) -> bytes   decode_reply(bytes, CommandClass) -> OkReply | ErrorReply
@@ -22,31 +22,30 @@ Encoding enforces the same size limit. The JSON written is compact UTF-8 with th
 
 from __future__ import annotations
 
-import json
 import typing
-from collections.abc import Iterable
 from typing import Any, NoReturn
 
 import msgspec
 
-from protocol.errors import DecodeError, ValidationError
-from protocol.messages import (
+from protocol.errors import ErrorCode, ValidationError
+from protocol.schema.compound_specs import Maybe
+from protocol.schema.records import from_data, show, to_data
+from protocol.wire.commands import Command, Time
+from protocol.wire.events import Event
+from protocol.wire.fields import ID, MAX_SAFE_INT, MAX_TIME_S
+from protocol.wire.json_object import FAST_DECODER, read_object
+from protocol.wire.messages import (
     COMMANDS,
     EVENTS,
     PROTOCOL_VERSION,
-    Command,
     ErrorInfo,
     ErrorReply,
-    Event,
     OkReply,
     Reply,
     Request,
     RequestId,
 )
-from protocol.msg_commands import Time, TimeResult
-from protocol.msg_schema import ID, MAX_SAFE_INT, MAX_TIME_S, ErrorCode, from_wire, to_wire
-from protocol.schema import show
-from protocol.specs import Maybe
+from protocol.wire.results import TimeResult
 
 __all__ = [
     "MAX_MESSAGE_BYTES",
@@ -76,7 +75,7 @@ _EVENT_ENVELOPE = frozenset({"v"})
 def encode_request(request: Request) -> bytes:
     """The request as one JSON frame: {"v": 1, "id": .., "cmd": .., <fields>}."""
     body = {"v": PROTOCOL_VERSION, "id": request.id, "cmd": request.command.CMD}
-    body.update(to_wire(request.command))
+    body.update(to_data(request.command))
     return _dump(body, f"request '{request.command.CMD}'")
 
 
@@ -84,16 +83,16 @@ def encode_reply(reply: Reply) -> bytes:
     """The reply as one JSON frame: ok with `result`, or not ok with `error`."""
     body: dict[str, Any] = {"v": PROTOCOL_VERSION, "id": reply.id}
     if isinstance(reply, OkReply):
-        body.update(ok=True, result=to_wire(reply.result))
+        body.update(ok=True, result=to_data(reply.result))
     else:
-        body.update(ok=False, error=to_wire(reply.error))
+        body.update(ok=False, error=to_data(reply.error))
     return _dump(body, f"reply to request {show(reply.id)}")
 
 
 def encode_event(event: Event) -> tuple[bytes, bytes]:
     """The event as its two frames: topic and JSON body {"v": 1, "seq": .., "t": .., <fields>}."""
     body = {"v": PROTOCOL_VERSION}
-    body.update(to_wire(event))
+    body.update(to_data(event))
     return event.TOPIC.encode("ascii"), _dump(body, f"event '{event.TOPIC}'")
 
 
@@ -104,7 +103,7 @@ def error_reply(error: ValidationError) -> ErrorReply:
 
 # msgspec writes compact UTF-8 JSON many times faster than the json module (a command's round trip is
 # mostly codec). It would write NaN as null, but no message holds one: every float field is checked
-# finite when the message is made (protocol.msg_schema), and only messages are encoded.
+# finite when the message is made (protocol.wire.fields), and only messages are encoded.
 _ENCODER = msgspec.json.Encoder()
 
 
@@ -124,7 +123,7 @@ def _dump(body: dict[str, Any], what: str) -> bytes:
 
 def decode_request(data: bytes | memoryview) -> Request:
     """A validated request, or ValidationError (with `request_id` set when the id was readable)."""
-    obj = _parse(data, "request")
+    obj = read_object(data, "request", max_bytes=MAX_MESSAGE_BYTES)
     request_id = _readable_id(obj)
     try:
         _check_version(obj)
@@ -143,7 +142,7 @@ def decode_request(data: bytes | memoryview) -> Request:
                 "cmd",
                 _COMMAND_NAMES,
             )
-        command = from_wire(command_type, obj, envelope=_REQUEST_ENVELOPE)
+        command = from_data(command_type, obj, envelope=_REQUEST_ENVELOPE)
         return Request(id=typing.cast(RequestId, request_id), command=command)
     except ValidationError as exc:
         exc.request_id = request_id
@@ -152,7 +151,7 @@ def decode_request(data: bytes | memoryview) -> Request:
 
 def decode_reply(data: bytes, command_type: type[Command]) -> Reply:
     """A validated reply to a `command_type` request (its result decoded as `command_type.RESULT`)."""
-    obj = _parse(data, "reply")
+    obj = read_object(data, "reply", max_bytes=MAX_MESSAGE_BYTES)
     request_id = _readable_id(obj)
     try:
         _check_version(obj)
@@ -178,10 +177,10 @@ def decode_reply(data: bytes, command_type: type[Command]) -> Reply:
         if ok:
             if request_id is None:  # missing or invalid: say which
                 ID.coerce(obj["id"], "id")
-            result = from_wire(command_type.RESULT, body, path="result")
+            result = from_data(command_type.RESULT, body, path="result")
             return OkReply(id=typing.cast(RequestId, request_id), result=result)
         Maybe(ID).coerce(obj["id"], "id")
-        return ErrorReply(id=typing.cast("RequestId | None", obj["id"]), error=from_wire(ErrorInfo, body, path="error"))
+        return ErrorReply(id=typing.cast("RequestId | None", obj["id"]), error=from_data(ErrorInfo, body, path="error"))
     except ValidationError as exc:
         exc.request_id = request_id
         raise
@@ -204,9 +203,9 @@ def decode_event(topic: bytes, body: bytes) -> Event:
             "topic",
             _TOPIC_NAMES,
         )
-    obj = _parse(body, f"event '{event_type.TOPIC}'")
+    obj = read_object(body, f"event '{event_type.TOPIC}'", max_bytes=MAX_MESSAGE_BYTES)
     _check_version(obj)
-    return from_wire(event_type, obj, envelope=_EVENT_ENVELOPE)
+    return from_data(event_type, obj, envelope=_EVENT_ENVELOPE)
 
 
 # ------------------------------------------------------------------------- the clock-sync round trip
@@ -236,7 +235,7 @@ def _object_with_keys(data: object, keys: frozenset[str]) -> dict[str, Any] | No
     if type(data) is not bytes or len(data) > MAX_MESSAGE_BYTES:
         return None
     try:
-        obj = _FAST_DECODER.decode(data)
+        obj = FAST_DECODER.decode(data)
     except (msgspec.MsgspecError, RecursionError):
         return None
     if type(obj) is not dict or obj.keys() != keys:
@@ -318,121 +317,3 @@ def _readable_id(obj: dict[str, object]) -> RequestId | None:
         return typing.cast(RequestId, ID.coerce(obj.get("id"), "id"))
     except ValidationError:
         return None
-
-
-def _parse(data: object, what: str) -> dict[str, object]:
-    """One JSON object from bytes, or DecodeError."""
-    if not isinstance(data, (bytes, bytearray, memoryview)):
-        raise DecodeError(
-            f"{what} of type {type(data).__name__}: expected bytes",
-            code=ErrorCode.BAD_JSON,
-            allowed="bytes holding a UTF-8 JSON object",
-        )
-    size = data.nbytes if isinstance(data, memoryview) else len(data)
-    if size > MAX_MESSAGE_BYTES:  # before any copy: a refused megabyte costs nothing
-        raise DecodeError(
-            f"{what} of {size} bytes: more than the limit of {MAX_MESSAGE_BYTES}",
-            code=ErrorCode.OVERSIZE,
-            allowed=f"at most {MAX_MESSAGE_BYTES} bytes",
-        )
-    raw = bytes(data)
-    # The fast reader takes what is certainly well formed; anything it refuses, anything not an object,
-    # and any object that might name a key twice (fewer keys than colons: a duplicate, or a colon
-    # inside a string) is read again by the strict reader, which says exactly what is wrong.
-    try:
-        obj = _FAST_DECODER.decode(raw)
-    except (msgspec.MsgspecError, RecursionError):
-        return _parse_strictly(raw, what)
-    if type(obj) is not dict or raw.count(b":") != _count_keys(obj):
-        return _parse_strictly(raw, what)
-    return obj
-
-
-_FAST_DECODER = msgspec.json.Decoder()
-
-
-def _count_keys(value: dict[str, object] | list[object]) -> int:
-    """How many object keys `value` holds, nested ones included."""
-    count = 0
-    if type(value) is dict:
-        count = len(value)
-        items: Iterable[object] = value.values()
-    else:
-        items = value
-    for item in items:
-        if type(item) is dict or type(item) is list:
-            count += _count_keys(item)
-    return count
-
-
-def _parse_strictly(raw: bytes, what: str) -> dict[str, object]:
-    """One JSON object from bytes with the json module, refusing duplicate keys, or DecodeError."""
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise DecodeError(
-            f"{what} is not UTF-8: byte {exc.start} is {raw[exc.start : exc.start + 1]!r}",
-            code=ErrorCode.BAD_JSON,
-            allowed="a UTF-8 JSON object",
-        ) from None
-    try:
-        obj = json.loads(text, object_pairs_hook=_object_without_duplicates, parse_constant=_refuse_constant)
-    except json.JSONDecodeError as exc:
-        raise DecodeError(
-            f"{what} is not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
-            code=ErrorCode.BAD_JSON,
-            allowed="a UTF-8 JSON object",
-        ) from None
-    except RecursionError:
-        raise DecodeError(
-            f"{what} is nested too deeply to parse",
-            code=ErrorCode.BAD_JSON,
-            allowed="a JSON object nested at most a few levels",
-        ) from None
-    except ValueError:  # an integer literal longer than Python's int_max_str_digits (4300)
-        raise DecodeError(
-            f"{what} holds a number literal too long to parse",
-            code=ErrorCode.BAD_JSON,
-            allowed="a UTF-8 JSON object with numbers of ordinary length",
-        ) from None
-    if not isinstance(obj, dict):
-        raise DecodeError(
-            f"{what} is a JSON {_json_kind(obj)}: expected a JSON object",
-            code=ErrorCode.BAD_JSON,
-            allowed="a JSON object",
-        )
-    return obj
-
-
-def _object_without_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    obj = dict(pairs)
-    if len(obj) != len(pairs):
-        seen: set[str] = set()
-        for key, _ in pairs:
-            if key in seen:
-                raise DecodeError(
-                    f"key {show(key)} appears twice in one JSON object",
-                    code=ErrorCode.BAD_JSON,
-                    field=key,
-                    allowed="each key at most once per object",
-                )
-            seen.add(key)
-    return obj
-
-
-def _refuse_constant(name: str) -> NoReturn:
-    raise DecodeError(
-        f"{name} is not a JSON number", code=ErrorCode.BAD_JSON, allowed="finite numbers (no NaN, Infinity, -Infinity)"
-    )
-
-
-def _json_kind(value: object) -> str:
-    if isinstance(value, list):
-        return "array"
-    if isinstance(value, str):
-        return "string"
-    if isinstance(value, bool):
-        return "boolean"
-    if value is None:
-        return "null"
-    return "number"

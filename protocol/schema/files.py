@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from protocol.errors import ErrorCode, StimulusFormatError, ValidationError
-from protocol.schema import Record, from_data
+from protocol.schema.records import Record, from_data
 
 __all__ = [
     "MAX_FILE_BYTES",

@@ -23,8 +23,8 @@ import numpy as np
 import numpy.typing as npt
 
 from protocol.errors import StimulusFormatError
-from protocol.stimulus_detect import eye_streams
-from protocol.stimulus_model import Eye, Layout
+from protocol.stimulus.detect import eye_streams
+from protocol.stimulus.model import Eye, Layout
 
 __all__ = ["EyePlanes", "other_eye", "pick_eye_stream", "split_stored"]
 

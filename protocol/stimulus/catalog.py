@@ -44,12 +44,13 @@ from typing import Annotated, Any, ClassVar
 import tomli_w
 
 from protocol.errors import ErrorCode, StimulusFormatError, ValidationError
-from protocol.schema import Record, Spec
-from protocol.schema_files import load_toml, missing_reason, read_record, refuse
-from protocol.specs import Check, Text, TupleOf, Version
-from protocol.stimulus_io import MANIFEST_SUFFIX, check_media_exist, read_manifest, storage_to_toml
-from protocol.stimulus_model import STIMULUS_ID, ColorMatrix, ColorRange, Layout, Manifest, Media
-from protocol.stimulus_schema import ForeignEntryFile
+from protocol.schema.compound_specs import Check, TupleOf
+from protocol.schema.files import load_toml, missing_reason, read_record, refuse
+from protocol.schema.records import Record, Spec
+from protocol.schema.specs import Text, Version
+from protocol.stimulus.manifest_io import MANIFEST_SUFFIX, check_media_exist, read_manifest, storage_to_toml
+from protocol.stimulus.manifest_schema import ForeignEntryFile
+from protocol.stimulus.model import STIMULUS_ID, ColorMatrix, ColorRange, Layout, Manifest, Media
 from protocol.tempfiles import remove_stale_temps
 from protocol.toml_write import inline_short_arrays, write_toml_atomic
 

@@ -5,10 +5,11 @@
     ErrorReply(id, error)       presenter -> controller                   {"v": 1, "id": .., "ok": false, "error": {..}}
     Event subclasses            presenter -> subscribers, two frames      topic, {"v": 1, "seq": .., "t": .., ...}
 
-Commands (`COMMANDS`, name -> class) and their results live in `protocol.msg_commands`, events
-(`EVENTS`, topic -> class) in `protocol.msg_events`, the shared field specs in `protocol.msg_schema`; this
-module gathers them. Every message validates its fields when constructed, so a message built in
-Python obeys the same ranges as one decoded by `protocol.codec`. Times are float seconds on the
+Commands (`COMMANDS`, name -> class) live in `protocol.wire.commands`, their results in
+`protocol.wire.results`, events (`EVENTS`, topic -> class) in `protocol.wire.events`, the shared field
+specs in `protocol.wire.fields`; this module holds the envelopes and the name tables, and `protocol.wire`
+gathers them all. Every message validates its fields when constructed, so a message built in Python
+obeys the same ranges as one decoded by `protocol.wire.codec`. Times are float seconds on the
 presenter's monotonic clock. PROTOCOL.md is the reference for other languages.
 """
 
@@ -17,115 +18,50 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated
 
-from protocol.errors import ValidationError
-from protocol.msg_commands import (
-    LAYOUTS,
+from protocol.errors import ErrorCode, ValidationError
+from protocol.schema.compound_specs import Maybe
+from protocol.schema.records import prepare, show
+from protocol.schema.specs import EnumOf, Text
+from protocol.wire.commands import (
     Arm,
-    ArmResult,
     Blank,
-    BlankResult,
-    Catalog,
-    CatalogEntry,
-    CatalogResult,
     Command,
     Fixation,
-    FixationState,
     Hello,
-    HelloResult,
-    Layout,
+    ListCatalog,
     Load,
-    LoadResult,
-    OnEnd,
     Play,
-    PlayResult,
-    PresenterState,
     Rescan,
-    RescanResult,
-    Result,
     Shutdown,
-    ShutdownResult,
     Status,
-    StatusResult,
     Stop,
-    StopResult,
     Time,
-    TimeResult,
-    TrialId,
     Unload,
-    UnloadResult,
 )
-from protocol.msg_events import (
+from protocol.wire.events import (
     CatalogRescanned,
-    EndReason,
     Event,
     FrameMissed,
     FrameShown,
     LogEvent,
-    LogLevel,
     StimulusLoaded,
     TrialEnd,
     TrialOnset,
 )
-from protocol.msg_schema import ID, MESSAGE_TEXT, ErrorCode, Message
-from protocol.schema import prepare, show
-from protocol.specs import EnumOf, Maybe, Text
+from protocol.wire.fields import ID, MESSAGE_TEXT, Message
+from protocol.wire.results import Result
 
 __all__ = [
     "COMMANDS",
     "EVENTS",
-    "LAYOUTS",
     "PROTOCOL_VERSION",
     "TOPICS",
-    "Arm",
-    "ArmResult",
-    "Blank",
-    "BlankResult",
-    "Catalog",
-    "CatalogEntry",
-    "CatalogRescanned",
-    "CatalogResult",
-    "Command",
-    "EndReason",
-    "ErrorCode",
     "ErrorInfo",
     "ErrorReply",
-    "Event",
-    "Fixation",
-    "FixationState",
-    "FrameMissed",
-    "FrameShown",
-    "Hello",
-    "HelloResult",
-    "Layout",
-    "Load",
-    "LoadResult",
-    "LogEvent",
-    "LogLevel",
     "OkReply",
-    "OnEnd",
-    "Play",
-    "PlayResult",
-    "PresenterState",
     "Reply",
     "Request",
     "RequestId",
-    "Rescan",
-    "RescanResult",
-    "Result",
-    "Shutdown",
-    "ShutdownResult",
-    "Status",
-    "StatusResult",
-    "StimulusLoaded",
-    "Stop",
-    "StopResult",
-    "Time",
-    "TimeResult",
-    "TrialEnd",
-    "TrialId",
-    "TrialOnset",
-    "Unload",
-    "UnloadResult",
 ]
 
 PROTOCOL_VERSION = 1
@@ -134,7 +70,7 @@ RequestId = int | str
 
 COMMANDS: dict[str, type[Command]] = {
     command.CMD: command
-    for command in (Hello, Time, Catalog, Rescan, Load, Unload, Arm, Play, Stop, Blank, Fixation, Status, Shutdown)
+    for command in (Hello, Time, ListCatalog, Rescan, Load, Unload, Arm, Play, Stop, Blank, Fixation, Status, Shutdown)
 }
 EVENTS: dict[str, type[Event]] = {
     event.TOPIC: event

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from protocol.errors import TagError
-from protocol.tag_code import (
+from protocol.testpattern.tag_code import (
     GRID_COLS,
     GRID_ROWS,
     RING_COLS,

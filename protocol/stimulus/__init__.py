@@ -1,8 +1,11 @@
 """The stimulus file format: the `<name>.stim.toml` manifest, its layouts and its frame checksums.
 
-This docstring is the normative definition; `protocol.stimulus_model` holds the dataclasses,
-`protocol.stimulus_schema` the file's keys and their rules, `protocol.stimulus_io` the TOML reading
-and writing, `protocol.checksum` the digest code.
+This docstring is the normative definition; this package's `__init__` is also its front door. Behind
+it, `protocol.stimulus.model` holds the dataclasses, `protocol.stimulus.manifest_schema` the file's
+keys and their rules, `protocol.stimulus.manifest_io` the TOML reading and writing,
+`protocol.stimulus.checksum` the digest code, `protocol.stimulus.split` the eye splitting,
+`protocol.stimulus.detect` the layout detection of foreign movies, `protocol.stimulus.catalog` the
+`catalog.toml` format and `protocol.stimulus.ref` the resolving of a stimulus named on a command line.
 
 Manifest (TOML, UTF-8; paths relative to the manifest's folder)::
 
@@ -84,7 +87,24 @@ hex digits; the manifest lists them per role, one per stored frame (frame_count 
 
 from __future__ import annotations
 
-from protocol.checksum import (
+from protocol.stimulus.catalog import (
+    CATALOG_FILE,
+    BrokenEntry,
+    Catalog,
+    CatalogEntry,
+    ForeignEntry,
+    ManifestEntry,
+    UnknownStimulusError,
+    add_to_catalog,
+    catalog_path,
+    check_entry,
+    read_catalog,
+    read_catalog_entries,
+    read_entry_manifest,
+    validate_catalog,
+    write_catalog,
+)
+from protocol.stimulus.checksum import (
     CHECKSUM_ALGORITHM,
     CHECKSUM_ALGORITHMS,
     PIXEL_FORMATS,
@@ -100,7 +120,18 @@ from protocol.checksum import (
     tight_planes,
     verify_stream,
 )
-from protocol.stimulus_io import (
+from protocol.stimulus.detect import (
+    LAYOUT_OPTIONS,
+    Detection,
+    FrameTiming,
+    MovieFacts,
+    default_color_matrix,
+    detect_layout,
+    eye_of_title,
+    eye_streams,
+    frame_timing,
+)
+from protocol.stimulus.manifest_io import (
     MANIFEST_SUFFIX,
     manifest_from_toml,
     manifest_to_toml,
@@ -109,7 +140,8 @@ from protocol.stimulus_io import (
     verify_checksums,
     write_manifest,
 )
-from protocol.stimulus_model import (
+from protocol.stimulus.manifest_schema import parse_aspect_text
+from protocol.stimulus.model import (
     COLOR_MATRICES,
     COLOR_RANGES,
     EYES,
@@ -137,58 +169,99 @@ from protocol.stimulus_model import (
     stream_roles,
     stream_sources,
 )
-from protocol.stimulus_split import EyePlanes, other_eye, pick_eye_stream, split_stored
+from protocol.stimulus.ref import (
+    LAYOUT_KINDS,
+    StimulusRef,
+    ref_from_catalog,
+    ref_from_foreign,
+    ref_from_manifest,
+    ref_from_movie,
+    resolve_stimulus,
+)
+from protocol.stimulus.split import EyePlanes, other_eye, pick_eye_stream, split_stored
 
 __all__ = [
+    "BrokenEntry",
+    "CATALOG_FILE",
     "CHECKSUM_ALGORITHM",
     "CHECKSUM_ALGORITHMS",
     "COLOR_MATRICES",
     "COLOR_RANGES",
-    "EYES",
-    "IMAGE_SUFFIXES",
-    "LAYOUTS",
-    "MANIFEST_SUFFIX",
-    "PIXEL_FORMATS",
-    "SHA256_ALGORITHM",
-    "ROW_PARITIES",
-    "SCHEMA_VERSION",
+    "Catalog",
+    "CatalogEntry",
     "ChecksumMismatch",
     "ChecksumMismatchError",
     "Checksums",
     "ColorMatrix",
     "ColorRange",
     "Description",
+    "Detection",
+    "EYES",
     "Eye",
     "EyePlanes",
+    "ForeignEntry",
+    "FrameTiming",
+    "IMAGE_SUFFIXES",
+    "LAYOUTS",
+    "LAYOUT_KINDS",
+    "LAYOUT_OPTIONS",
     "Layout",
     "LayoutKind",
+    "MANIFEST_SUFFIX",
     "Manifest",
+    "ManifestEntry",
     "Media",
+    "MovieFacts",
+    "PIXEL_FORMATS",
     "ProvenanceValue",
+    "ROW_PARITIES",
     "RowParity",
+    "SCHEMA_VERSION",
+    "SHA256_ALGORITHM",
+    "StimulusRef",
     "StreamRole",
     "StreamSource",
+    "UnknownStimulusError",
+    "add_to_catalog",
+    "catalog_path",
+    "check_entry",
+    "default_color_matrix",
+    "detect_layout",
+    "eye_of_title",
+    "eye_streams",
     "find_mismatch",
     "frame_digest",
+    "frame_timing",
     "image_digest",
     "list_image_frames",
     "manifest_from_toml",
     "manifest_to_toml",
     "other_eye",
+    "parse_aspect_text",
     "pick_eye_stream",
     "plane_dtype",
     "plane_header",
     "plane_shapes",
+    "read_catalog",
+    "read_catalog_entries",
+    "read_entry_manifest",
     "read_manifest",
+    "ref_from_catalog",
+    "ref_from_foreign",
+    "ref_from_manifest",
+    "ref_from_movie",
     "resolve_media",
+    "resolve_stimulus",
     "split_stored",
     "stored_frame_size",
     "stream_frame_count",
     "stream_roles",
     "stream_sources",
     "tight_planes",
+    "validate_catalog",
     "validate_manifest",
     "verify_checksums",
     "verify_stream",
+    "write_catalog",
     "write_manifest",
 ]

@@ -16,11 +16,12 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Annotated, ClassVar
 
-from protocol.checksum import CHECKSUM_ALGORITHMS, is_digest
 from protocol.errors import ErrorCode, ValidationError
-from protocol.schema import Record
-from protocol.specs import Bool, Check, Choice, Int, MapOf, Maybe, Nested, Ratio, Scalar, Text, TupleOf, Version
-from protocol.stimulus_model import (
+from protocol.schema.compound_specs import Check, MapOf, Maybe, Nested, TupleOf
+from protocol.schema.records import Record
+from protocol.schema.specs import Bool, Choice, Int, Ratio, Scalar, Text, Version
+from protocol.stimulus.checksum import CHECKSUM_ALGORITHMS, is_digest
+from protocol.stimulus.model import (
     COLOR_MATRICES,
     COLOR_RANGES,
     EYES,

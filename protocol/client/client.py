@@ -1,7 +1,6 @@
 """`PresenterClient`: what an experiment script imports to drive a presenter.
 
-    from protocol.client import PresenterClient
-    from protocol.messages import StimulusLoaded, TrialEnd
+    from protocol import PresenterClient, StimulusLoaded, TrialEnd
 
     with PresenterClient("tcp://127.0.0.1:5555", "tcp://127.0.0.1:5556") as presenter:
         presenter.wait_for_events("my-task")           # hello, until the event subscription is live
@@ -13,81 +12,77 @@
         end = presenter.wait_event(TrialEnd, timeout_s=10)
         onset_local = sync.to_local(started.t_target)   # presenter times on this machine's clock
 
-Commands go over a ZeroMQ DEALER socket to the presenter's ROUTER, one request at a time; events
-arrive on a SUB socket from its PUB. Every command method returns the command's typed result
-(`protocol.messages`); a refusal raises `CommandError` (code, message, field, allowed). A request
+Commands go over a ZeroMQ DEALER socket to the presenter's ROUTER, one request at a time
+(`protocol.client.command_channel`); events arrive on a SUB socket from its PUB
+(`protocol.client.event_queue`); clock offsets are estimated from `time` round trips
+(`protocol.client.clock_sync`). Every command method returns the command's typed result
+(`protocol.wire`); a refusal raises `CommandError` (code, message, field, allowed). A request
 unanswered within `timeout_s` raises `RequestTimeoutError` naming the endpoint and command, and the
 DEALER is closed and recreated, so the next request reaches a restarted presenter; replies that do
 not carry the current request's id are discarded. Events are checked for per-topic `seq` gaps,
 which are logged and kept in `gaps` (never hidden). Local times are `time.monotonic()`. A client is
 not thread-safe: use it from one thread (ZeroMQ sockets are not shareable). A presenter on a network
-uses CURVE: pass `curve=ClientKeys.from_files(...)` (`protocol.client_keys`).
+uses CURVE: pass `curve=ClientKeys.from_files(...)` (`protocol.client.curve_keys`).
 """
 
 from __future__ import annotations
 
-import collections
 import logging
-import math
 import time
 from collections.abc import Callable, Iterable, Iterator
 from types import TracebackType
-from typing import NoReturn, TypeVar
+from typing import TypeVar
 
 import zmq
 
-from protocol.client_clock import ClockSync, TimeSample, estimate_offset
-from protocol.client_events import SeqGap, SeqTracker
-from protocol.client_keys import ClientKeys
-from protocol.codec import decode_event, decode_reply, encode_request, encode_time_request, time_reply
-from protocol.errors import ClientError, CommandError, RequestTimeoutError, ValidationError
-from protocol.messages import (
-    TOPICS,
+from protocol.client.clock_sync import ClockSync, TimeSample, estimate_offset
+from protocol.client.command_channel import CommandChannel
+from protocol.client.curve_keys import ClientKeys
+from protocol.client.event_queue import EventQueue, SeqGap
+from protocol.client.sockets import check_timeout
+from protocol.errors import ClientError, RequestTimeoutError
+from protocol.stimulus.model import Eye, LayoutKind, RowParity
+from protocol.wire.commands import (
     Arm,
-    ArmResult,
     Blank,
-    BlankResult,
-    Catalog,
-    CatalogEntry,
-    CatalogRescanned,
-    CatalogResult,
     Command,
-    ErrorReply,
-    Event,
     Fixation,
-    FixationState,
     Hello,
-    HelloResult,
-    Layout,
+    ListCatalog,
     Load,
-    LoadResult,
-    LogEvent,
     OnEnd,
     Play,
-    PlayResult,
-    Reply,
-    Request,
     Rescan,
-    RescanResult,
-    Result,
     Shutdown,
     Status,
-    StatusResult,
     Stop,
-    StopResult,
     Time,
-    TimeResult,
-    TrialId,
     Unload,
+)
+from protocol.wire.events import CatalogRescanned, Event, LogEvent
+from protocol.wire.fields import TrialId
+from protocol.wire.messages import TOPICS
+from protocol.wire.results import (
+    ArmResult,
+    BlankResult,
+    CatalogResult,
+    FixationState,
+    HelloResult,
+    ListedStimulus,
+    LoadResult,
+    PlayResult,
+    RescanResult,
+    Result,
+    StatusResult,
+    StopResult,
+    TimeResult,
     UnloadResult,
 )
-from protocol.stimulus_model import Eye, RowParity
 
-__all__ = ["DEFAULT_COMMANDS", "DEFAULT_EVENTS", "ClientKeys", "ClockSync", "PresenterClient", "SeqGap"]
+__all__ = ["DEFAULT_COMMANDS", "DEFAULT_EVENTS", "PresenterClient"]
 
 DEFAULT_COMMANDS = "tcp://127.0.0.1:5555"
 DEFAULT_EVENTS = "tcp://127.0.0.1:5556"
-EVENT_QUEUE = 100_000  # events ZeroMQ keeps for a slow reader before it drops (and seq shows the gap)
 
 logger = logging.getLogger(__name__)
 
@@ -112,7 +107,7 @@ class PresenterClient:
         topics: Iterable[str] | None = None,
         curve: ClientKeys | None = None,
     ) -> None:
-        _check_timeout("PresenterClient", timeout_s)
+        check_timeout("PresenterClient", timeout_s)
         chosen = tuple(TOPICS) if topics is None else tuple(topics)
         unknown = [topic for topic in chosen if topic not in TOPICS]
         if unknown:
@@ -123,13 +118,8 @@ class PresenterClient:
         self.curve = curve
         self.topics: frozenset[str] = frozenset(chosen) if events is not None else frozenset()
         self._context: zmq.Context[zmq.Socket[bytes]] | None = None
-        self._dealer: zmq.Socket[bytes] | None = None
-        self._receive_timeout: tuple[zmq.Socket[bytes], int] | None = None  # the dealer's RCVTIMEO
-        self._sub: zmq.Socket[bytes] | None = None
-        self._last_id = 0
-        self._pending: collections.deque[Event] = collections.deque()
-        self._tracker = SeqTracker()
-        self._gaps: list[SeqGap] = []
+        self._commands = CommandChannel(commands, curve=curve)
+        self._events = EventQueue(events, self.topics, curve=curve)
         self._clock_sync: ClockSync | None = None
 
     # ------------------------------------------------------------------------------ connection
@@ -140,17 +130,8 @@ class PresenterClient:
             return self
         self._context = zmq.Context()
         try:
-            self._dealer = self._open_dealer()
-            if self.events is not None:
-                sub = self._context.socket(zmq.SUB)
-                sub.setsockopt(zmq.LINGER, 0)
-                if self.curve is not None:
-                    self.curve.apply(sub)
-                sub.setsockopt(zmq.RCVHWM, EVENT_QUEUE)
-                for topic in sorted(self.topics):
-                    sub.setsockopt(zmq.SUBSCRIBE, topic.encode("ascii"))
-                self._sub = sub
-                _connect(sub, self.events, "events")
+            self._commands.open(self._context)
+            self._events.open(self._context)
         except ClientError:
             self.close()
             raise
@@ -158,11 +139,8 @@ class PresenterClient:
 
     def close(self) -> None:
         """Close the sockets; pending events are dropped. Safe to call twice."""
-        for sock in (self._dealer, self._sub):
-            if sock is not None:
-                sock.close(linger=0)
-        self._dealer = self._sub = None
-        self._receive_timeout = None
+        self._commands.close()
+        self._events.close()
         if self._context is not None:
             self._context.term()
             self._context = None
@@ -175,100 +153,11 @@ class PresenterClient:
     ) -> None:
         self.close()
 
-    def _open_dealer(self) -> zmq.Socket[bytes]:
-        if self._context is None:
-            raise ClientError("PresenterClient is not connected: call connect() or use it in a with-block")
-        dealer = self._context.socket(zmq.DEALER)
-        dealer.setsockopt(zmq.LINGER, 0)
-        if self.curve is not None:
-            self.curve.apply(dealer)
-        _connect(dealer, self.commands, "commands")
-        return dealer
-
     # -------------------------------------------------------------------------------- requests
 
     def request(self, command: Command, *, timeout_s: float | None = None) -> Result:
         """Send any command and return its result (an instance of `command.RESULT`)."""
-        if self._dealer is None:
-            raise ClientError(f"cannot send '{command.CMD}': the client is not connected (call connect())")
-        timeout = self.timeout_s if timeout_s is None else _check_timeout(f"request '{command.CMD}'", timeout_s)
-        self._last_id += 1
-        request_id = self._last_id
-        clock_sync = type(command) is Time  # the lean path: its round trip bounds the clock offset
-        data = (
-            encode_time_request(request_id) if clock_sync else encode_request(Request(id=request_id, command=command))
-        )
-        deadline = time.monotonic() + timeout
-        try:
-            self._dealer.send(data, zmq.NOBLOCK)
-        except zmq.Again:
-            self._time_out(command, request_id, timeout)
-        wait_ms = math.ceil(timeout * 1000.0)
-        while True:
-            try:
-                body = self._receive_reply(self._dealer, wait_ms)
-            except zmq.Again:
-                self._time_out(command, request_id, timeout)
-            if clock_sync and (result := time_reply(body, request_id)) is not None:
-                return result
-            reply = self._match_reply(body, command, request_id)
-            if reply is None:  # a stale reply: wait on for this one
-                wait_ms = math.ceil((deadline - time.monotonic()) * 1000.0)
-                if wait_ms <= 0:
-                    self._time_out(command, request_id, timeout)
-                continue
-            if isinstance(reply, ErrorReply):
-                error = reply.error
-                raise CommandError(
-                    f"presenter at {self.commands} refused '{command.CMD}' (request id {request_id}): {error.message}",
-                    cmd=command.CMD,
-                    request_id=request_id,
-                    code=error.code,
-                    reason=error.message,
-                    field=error.field,
-                    allowed=error.allowed,
-                )
-            return reply.result
-
-    def _receive_reply(self, dealer: zmq.Socket[bytes], timeout_ms: int) -> bytes:
-        """The body (last frame) of the next reply, waiting at most `timeout_ms`; zmq.Again if none came.
-
-        A blocking receive with a receive timeout: one call per reply (a poll and then a receive cost
-        a good part of a loopback round trip). The timeout is set only when it changes."""
-        if self._receive_timeout != (dealer, timeout_ms):
-            dealer.setsockopt(zmq.RCVTIMEO, timeout_ms)
-            self._receive_timeout = (dealer, timeout_ms)
-        body = dealer.recv()
-        while dealer.getsockopt(zmq.RCVMORE):
-            body = dealer.recv()
-        return body
-
-    def _match_reply(self, body: bytes, command: Command, request_id: int) -> Reply | None:
-        """The reply to this request, or None for a stale one (another id)."""
-        try:
-            reply = decode_reply(body, type(command))
-        except ValidationError as exc:
-            if exc.request_id is not None and exc.request_id != request_id:
-                logger.debug("discarding an invalid stale reply (request id %r): %s", exc.request_id, exc)
-                return None
-            raise ClientError(
-                f"invalid reply to '{command.CMD}' (request id {request_id}) from {self.commands}: {exc}"
-            ) from exc
-        if reply.id is not None and reply.id != request_id:
-            logger.debug("discarding a stale reply to request id %r while waiting for %d", reply.id, request_id)
-            return None
-        return reply  # an error reply without id answers the one request in flight
-
-    def _time_out(self, command: Command, request_id: int, timeout: float) -> NoReturn:
-        # A lost request's reply may still come: a fresh DEALER (new identity) never receives it.
-        if self._dealer is not None:
-            self._dealer.close(linger=0)
-            self._dealer = None
-        self._dealer = self._open_dealer()
-        raise RequestTimeoutError(
-            f"no reply from the presenter at {self.commands} to '{command.CMD}' (request id {request_id}) "
-            f"within {timeout:g} s; the command connection was reset and the next request will try again"
-        )
+        return self._commands.request(command, timeout_s, default_s=self.timeout_s)
 
     def _call(self, command: Command, result_type: type[_R], timeout_s: float | None = None) -> _R:
         result = self.request(command, timeout_s=timeout_s)
@@ -291,7 +180,7 @@ class PresenterClient:
         slow joiner); call this once after connecting, before waiting for events such as
         `stimulus.loaded`. Returns the last `hello`'s result; `RequestTimeoutError` after `timeout_s`.
         """
-        deadline = time.monotonic() + _check_timeout("wait_for_events", timeout_s)
+        deadline = time.monotonic() + check_timeout("wait_for_events", timeout_s)
         while True:
             result = self.hello(name)
             try:
@@ -345,12 +234,12 @@ class PresenterClient:
             raise ClientError(f"{what}() needs a clock offset: call sync_time() first")
         return self._clock_sync
 
-    def catalog(self) -> tuple[CatalogEntry, ...]:
+    def catalog(self) -> tuple[ListedStimulus, ...]:
         """Every stimulus the presenter lists (page by page when they do not fit one reply)."""
-        entries: list[CatalogEntry] = []
+        entries: list[ListedStimulus] = []
         start: int | None = 0
         while start is not None:
-            page = self._call(Catalog(start=start), CatalogResult)
+            page = self._call(ListCatalog(start=start), CatalogResult)
             entries += page.stimuli
             if page.next is not None and page.next <= start:
                 raise ClientError(f"catalog: the presenter's next page {page.next} does not follow {start}")
@@ -369,7 +258,7 @@ class PresenterClient:
         self,
         stimulus: str,
         *,
-        layout: Layout | None = None,
+        layout: LayoutKind | None = None,
         left_rows: RowParity | None = None,
         first_eye: Eye | None = None,
         swap_eyes: bool | None = None,
@@ -451,13 +340,11 @@ class PresenterClient:
     @property
     def gaps(self) -> tuple[SeqGap, ...]:
         """Every seq gap or presenter restart seen on the event stream, oldest first."""
-        return tuple(self._gaps)
+        return self._events.gaps
 
     def next_event(self, timeout_s: float | None = None) -> Event | None:
         """The next event (events kept back by `wait_event` first); None after `timeout_s` (None: wait)."""
-        if self._pending:
-            return self._pending.popleft()
-        return self._receive_event(timeout_s)
+        return self._events.next(timeout_s)
 
     def iter_events(self, timeout_s: float | None = None) -> Iterator[Event]:
         """Events as they come; the iteration ends when none arrives within `timeout_s` (None: never)."""
@@ -468,67 +355,4 @@ class PresenterClient:
         self, event_type: type[_E], *, timeout_s: float | None = None, match: Callable[[_E], bool] | None = None
     ) -> _E:
         """The first event of `event_type` (for which `match` is true); other events are kept for `next_event`."""
-        if event_type.TOPIC not in self.topics:
-            raise ClientError(
-                f"cannot wait for '{event_type.TOPIC}' events: not subscribed (topics {sorted(self.topics)})"
-            )
-        for index, event in enumerate(self._pending):
-            if isinstance(event, event_type) and (match is None or match(event)):
-                del self._pending[index]
-                return event
-        timeout = self.timeout_s if timeout_s is None else _check_timeout("wait_event", timeout_s)
-        deadline = time.monotonic() + timeout
-        while (remaining := deadline - time.monotonic()) > 0:
-            received = self._receive_event(remaining)
-            if received is None:
-                break
-            if isinstance(received, event_type) and (match is None or match(received)):
-                return received
-            self._pending.append(received)
-        which = "" if match is None else " matching the condition"
-        raise RequestTimeoutError(
-            f"no '{event_type.TOPIC}' event{which} from the presenter at {self.events} within {timeout:g} s"
-        )
-
-    def _receive_event(self, timeout_s: float | None) -> Event | None:
-        if self._sub is None:
-            raise ClientError("no event socket: the client is not connected or was made with events=None")
-        deadline = None if timeout_s is None else time.monotonic() + timeout_s
-        while True:
-            if deadline is None:
-                wait_ms: int | None = None
-            else:
-                wait_ms = max(0, math.ceil((deadline - time.monotonic()) * 1000.0))
-            if not self._sub.poll(wait_ms, zmq.POLLIN):
-                return None
-            frames = self._sub.recv_multipart()
-            if len(frames) != 2:
-                raise ClientError(f"event from {self.events} with {len(frames)} frames: expected 2 (topic, body)")
-            if frames[0].decode("ascii", errors="replace") not in self.topics:
-                continue  # SUB matches prefixes: 'frame' also brings 'frame.missed'
-            try:
-                event = decode_event(frames[0], frames[1])
-            except ValidationError as exc:
-                raise ClientError(f"invalid event from {self.events}: {exc}") from exc
-            gap = self._tracker.observe(event.TOPIC, event.seq, event.t)
-            if gap is not None:
-                self._gaps.append(gap)
-                logger.warning("%s", gap.describe())
-            return event
-
-
-def _check_timeout(what: str, timeout_s: float) -> float:
-    if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not 0 < timeout_s < math.inf:
-        raise ClientError(f"{what} timeout_s = {timeout_s!r}: expected a finite number > 0 (seconds)")
-    return float(timeout_s)
-
-
-def _connect(sock: zmq.Socket[bytes], endpoint: str, role: str) -> None:
-    try:
-        sock.connect(endpoint)
-    except zmq.ZMQError as exc:
-        sock.close(linger=0)
-        raise ClientError(
-            f"cannot connect to the presenter's {role} endpoint {endpoint!r}: {exc} "
-            "(expected e.g. 'tcp://127.0.0.1:5555')"
-        ) from exc
+        return self._events.wait_for(event_type, timeout_s, default_s=self.timeout_s, match=match)

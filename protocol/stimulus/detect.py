@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 from protocol.errors import StimulusFormatError
-from protocol.stimulus_model import ColorMatrix, Eye, Layout, LayoutKind
+from protocol.stimulus.model import ColorMatrix, Eye, Layout, LayoutKind
 
 __all__ = [
     "LAYOUT_OPTIONS",

@@ -5,18 +5,17 @@ a spec from `protocol.specs`,
 
     start_frame: Annotated[int, Int(0, MAX_FRAME_INDEX)] = 0
 
-so it validates itself when constructed, and `from_wire` / `to_wire` convert between messages and
-JSON-ready dicts. Every refusal is a `ValidationError` whose `field` is the dotted path
+so it validates itself when constructed, and `protocol.schema.from_data` / `to_data` convert between
+messages and JSON-ready dicts. Every refusal is a `ValidationError` whose `field` is the dotted path
 (`fixation.radius`, `stimuli[3].fps`) and `allowed` the spec's description; errors name a command or
 event by its wire name (`'play'`).
 """
 
 from __future__ import annotations
 
-from protocol.errors import ErrorCode
-from protocol.schema import Record, from_data, to_data
-from protocol.specs import Float, Int, IntOrText, Text
-from protocol.stimulus_model import MAX_FPS, MAX_FRAME_COUNT, STIMULUS_ID
+from protocol.schema.records import Record
+from protocol.schema.specs import Choice, Float, Int, IntOrText, Text
+from protocol.stimulus.model import LAYOUTS, MAX_FPS, MAX_FRAME_COUNT
 
 __all__ = [
     "COUNT",
@@ -24,7 +23,7 @@ __all__ = [
     "FRAME_COUNT",
     "FRAME_INDEX",
     "ID",
-    "MAX_FRAMES",
+    "LAYOUT",
     "MAX_LIST_ITEMS",
     "MAX_LOOPS",
     "MAX_RATE_HZ",
@@ -34,14 +33,11 @@ __all__ = [
     "NAME",
     "RATE_HZ",
     "SCREEN_COORD",
-    "STIMULUS_ID",
     "TIME_S",
     "UNIT",
     "VSYNC",
-    "ErrorCode",
     "Message",
-    "from_wire",
-    "to_wire",
+    "TrialId",
 ]
 
 
@@ -59,29 +55,25 @@ class Message(Record):
         return cls.__name__
 
 
-# A message's fields to and from JSON-ready dicts: the schema layer's own converters.
-from_wire = from_data
-to_wire = to_data
-
-
 # Limits and field specs shared by commands, replies and events (PROTOCOL.md lists them).
 MAX_SAFE_INT = 2**53 - 1  # the largest integer every JSON reader (MATLAB's doubles included) keeps exact
-MAX_FRAMES = MAX_FRAME_COUNT  # frames per stimulus (55 hours at 50 fps)
 MAX_LOOPS = 1_000_000
 MAX_TIME_S = 1e12  # presenter times and durations, seconds
 MAX_RATE_HZ = float(MAX_FPS)
 MAX_LIST_ITEMS = 4096
 
 ID = IntOrText(Int(-MAX_SAFE_INT, MAX_SAFE_INT), Text(1, 64))
-# STIMULUS_ID (imported above) is the catalog's and the manifest's: usable as a file name stem.
 NAME = Text(1, 64)
 TIME_S = Float(0.0, MAX_TIME_S)
 VSYNC = Int(0, MAX_SAFE_INT)
 COUNT = Int(0, MAX_SAFE_INT)
-FRAME_INDEX = Int(0, MAX_FRAMES - 1)
-FRAME_COUNT = Int(1, MAX_FRAMES)
+FRAME_INDEX = Int(0, MAX_FRAME_COUNT - 1)  # frames per stimulus: 55 hours at 50 fps
+FRAME_COUNT = Int(1, MAX_FRAME_COUNT)
 RATE_HZ = Float(0.0, MAX_RATE_HZ, lo_open=True)
 MESSAGE_TEXT = Text(1, 4096, lines=True)
 UNIT = Float(0.0, 1.0)
 SCREEN_COORD = Float(-1.0, 1.0)
 FIX_RADIUS = Float(0.0, 0.5, lo_open=True)
+LAYOUT = Choice(LAYOUTS)  # how a stimulus stores its eyes (STIMULUS_ID is the stimulus format's)
+
+TrialId = int | str

@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
 from protocol.errors import StimulusFormatError
-from protocol.schema import Record
-from protocol.specs import Check, Maybe, Text
+from protocol.schema.compound_specs import Check, Maybe
+from protocol.schema.records import Record
+from protocol.schema.specs import Text
 
 __all__ = [
     "COLOR_MATRICES",

@@ -14,12 +14,12 @@ from typing import Any
 
 import tomli_w
 
-from protocol.checksum import verify_stream
 from protocol.errors import ErrorCode, StimulusFormatError
-from protocol.schema_files import load_toml, missing_reason, read_record, refuse
-from protocol.specs import format_fraction
-from protocol.stimulus_model import Checksums, Layout, Manifest, Media, resolve_media
-from protocol.stimulus_schema import ManifestFile
+from protocol.schema.files import load_toml, missing_reason, read_record, refuse
+from protocol.schema.specs import format_fraction
+from protocol.stimulus.checksum import verify_stream
+from protocol.stimulus.manifest_schema import ManifestFile
+from protocol.stimulus.model import Checksums, Layout, Manifest, Media, resolve_media
 from protocol.toml_write import inline_short_arrays, write_toml_atomic
 
 __all__ = [

@@ -57,26 +57,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from protocol.errors import TagError
-from protocol.tag_code import EYES, GRID_COLS, GRID_ROWS, INDEX_MAX, Eye, tag_grid
-from protocol.tag_decode import BlockReading, find_blocks
-from protocol.tag_font import draw_text
+from protocol.testpattern.tag_code import EYES, GRID_COLS, GRID_ROWS, INDEX_MAX, Eye, tag_grid
+from protocol.testpattern.tag_decode import BlockReading, find_blocks
+from protocol.testpattern.tag_font import draw_text
 
 __all__ = [
     "COPY_BOXES",
     "EYE_TINTS",
-    "INDEX_MAX",
     "MAX_SIZE_PX",
     "MIN_HEIGHT_PX",
     "MIN_WIDTH_PX",
-    "BlockReading",
-    "Eye",
     "Tag",
     "decode_tag",
     "find_tags",
     "iter_stereo_frames",
     "make_frame",
     "make_stereo_frames",
-    "tag_grid",
 ]
 
 MIN_WIDTH_PX: Final = 64

@@ -1,0 +1,163 @@
+"""The wire protocol between an experiment controller and the presenter (reference: protocol/PROTOCOL.md).
+
+    Request(id, command)        controller -> presenter: a command (`Hello`, `Load`, `Arm`, `Play`, ...)
+    OkReply(id, result)         presenter -> controller: the command's result (`HelloResult`, ...)
+    ErrorReply(id, error)       presenter -> controller: `ErrorInfo` (an `ErrorCode`, field, allowed)
+    Event subclasses            presenter -> subscribers (`TrialOnset`, `FrameShown`, `TrialEnd`, ...)
+
+Messages are frozen dataclasses that validate their fields when constructed; `encode_*` / `decode_*`
+turn them into bytes and back, refusing anything out of the protocol with a `ValidationError`. The
+modules behind this front door: `commands`, `results`, `events` (the messages), `messages` (the
+envelopes and name tables), `fields` (the shared limits and field specs), `codec` and `json_object`
+(bytes).
+"""
+
+from __future__ import annotations
+
+from protocol.errors import ErrorCode
+from protocol.wire.codec import (
+    MAX_MESSAGE_BYTES,
+    decode_event,
+    decode_reply,
+    decode_request,
+    encode_event,
+    encode_reply,
+    encode_request,
+    encode_time_reply,
+    encode_time_request,
+    error_reply,
+    time_reply,
+    time_request_id,
+)
+from protocol.wire.commands import (
+    Arm,
+    Blank,
+    Command,
+    Fixation,
+    Hello,
+    ListCatalog,
+    Load,
+    OnEnd,
+    Play,
+    Rescan,
+    Shutdown,
+    Status,
+    Stop,
+    Time,
+    Unload,
+)
+from protocol.wire.events import (
+    CatalogRescanned,
+    EndReason,
+    Event,
+    FrameMissed,
+    FrameShown,
+    LogEvent,
+    LogLevel,
+    StimulusLoaded,
+    TrialEnd,
+    TrialOnset,
+)
+from protocol.wire.fields import MAX_LIST_ITEMS, MAX_SAFE_INT, MAX_TIME_S, Message, TrialId
+from protocol.wire.messages import (
+    COMMANDS,
+    EVENTS,
+    PROTOCOL_VERSION,
+    TOPICS,
+    ErrorInfo,
+    ErrorReply,
+    OkReply,
+    Reply,
+    Request,
+    RequestId,
+)
+from protocol.wire.results import (
+    ArmResult,
+    BlankResult,
+    CatalogResult,
+    FixationState,
+    HelloResult,
+    ListedStimulus,
+    LoadResult,
+    PlayResult,
+    PresenterState,
+    RescanResult,
+    Result,
+    ShutdownResult,
+    StatusResult,
+    StopResult,
+    TimeResult,
+    UnloadResult,
+)
+
+__all__ = [
+    "Arm",
+    "ArmResult",
+    "Blank",
+    "BlankResult",
+    "COMMANDS",
+    "CatalogRescanned",
+    "CatalogResult",
+    "Command",
+    "EVENTS",
+    "EndReason",
+    "ErrorCode",
+    "ErrorInfo",
+    "ErrorReply",
+    "Event",
+    "Fixation",
+    "FixationState",
+    "FrameMissed",
+    "FrameShown",
+    "Hello",
+    "HelloResult",
+    "ListCatalog",
+    "ListedStimulus",
+    "Load",
+    "LoadResult",
+    "LogEvent",
+    "LogLevel",
+    "MAX_LIST_ITEMS",
+    "MAX_MESSAGE_BYTES",
+    "MAX_SAFE_INT",
+    "MAX_TIME_S",
+    "Message",
+    "OkReply",
+    "OnEnd",
+    "PROTOCOL_VERSION",
+    "Play",
+    "PlayResult",
+    "PresenterState",
+    "Reply",
+    "Request",
+    "RequestId",
+    "Rescan",
+    "RescanResult",
+    "Result",
+    "Shutdown",
+    "ShutdownResult",
+    "Status",
+    "StatusResult",
+    "StimulusLoaded",
+    "Stop",
+    "StopResult",
+    "TOPICS",
+    "Time",
+    "TimeResult",
+    "TrialEnd",
+    "TrialId",
+    "TrialOnset",
+    "Unload",
+    "UnloadResult",
+    "decode_event",
+    "decode_reply",
+    "decode_request",
+    "encode_event",
+    "encode_reply",
+    "encode_request",
+    "encode_time_reply",
+    "encode_time_request",
+    "error_reply",
+    "time_reply",
+    "time_request_id",
+]
