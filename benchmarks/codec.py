@@ -1,6 +1,6 @@
 """Benchmark: the wire codec alone (no sockets): microseconds per encode and decode of typical messages.
 
-What a command's round trip spends in `protocol.codec`: the controller encodes a request and decodes
+What a command's round trip spends in `protocol.wire.codec`: the controller encodes a request and decodes
 the reply, the presenter decodes the request and encodes the reply, and events are encoded once and
 decoded by each subscriber. Each figure is the best of `--repeats` timings of `--number` calls (the
 best is the least disturbed by other work on a shared machine), in microseconds per call.

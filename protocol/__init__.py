@@ -10,8 +10,7 @@ the exception tree (`ProtocolError` and below, `ErrorCode`) and the stimulus for
 (`Eye`, `LayoutKind`, `RowParity`, `Manifest`, `read_manifest`). Its subpackages, each with its own
 front door: `protocol.wire` (messages and codec), `protocol.client`, `protocol.stimulus` (the manifest,
 catalog and checksum formats), `protocol.testpattern` (the test-pattern stimulus) and `protocol.schema`
-(the records and field specs beneath them all). No GL, no video decoding: a controller needs only
-this package, pyzmq and numpy.
+(the records and field specs beneath them all). No GL, no windows, no video decoding.
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@
     │   │                        (carries code, field, allowed and the request id when known)
     │   └── DecodeError          bytes that are not a message at all (not UTF-8, not JSON, oversize)
     ├── StimulusFormatError      a stimulus manifest or catalog that cannot be read or is invalid
-    │   ├── ChecksumMismatchError   decoded frames differ from the manifest (protocol.checksum)
-    │   └── UnknownStimulusError    a catalog lookup of an id it does not list (protocol.catalog)
+    │   ├── ChecksumMismatchError   decoded frames differ from the manifest (protocol.stimulus.checksum)
+    │   └── UnknownStimulusError    a catalog lookup of an id it does not list (protocol.stimulus.catalog)
     ├── TagError                 no valid test-pattern tag in an image, or a tag that cannot be drawn
     └── ClientError              the controller client (`protocol.client`) could not do what was asked
         ├── CommandError         the presenter answered a command with an error reply

@@ -3,7 +3,7 @@
     catalog, rows = list_catalog("stimuli/")        # one EntryRow per entry, unreadable ones included
     result = verify_entry(folder, index, entry)      # decode every frame, compare the checksums
 
-The catalog format itself is `protocol.catalog`; this package reads it for people (`authoring catalog`).
+The catalog format itself is `protocol.stimulus.catalog`; this package reads it for people (`authoring catalog`).
 `probe` reads what a foreign movie says about itself without decoding it.
 """
 

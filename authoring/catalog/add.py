@@ -1,7 +1,7 @@
 """`authoring catalog add`: put a lab's existing stereo movie into a catalog, with a manifest and checksums.
 
 The movie is read as the presenter reads it (`authoring.media.open_movie`): its layout is told from the
-file (Matroska StereoMode, a hint in its name, its eye titles; `protocol.stimulus_detect`) unless the
+file (Matroska StereoMode, a hint in its name, its eye titles; `protocol.stimulus.detect`) unless the
 options say it, and every detail can be overridden (display aspect, colour matrix and range). Every
 frame is decoded once for the manifest's checksums, so a file that is truncated or damaged is refused
 here and not in front of a monkey. The media stay where they are (referenced relative to the catalog

@@ -57,7 +57,7 @@ OPENCV_DISTORTION_LENGTHS = (4, 5, 8)
 
 def read_json(path: str | os.PathLike[str], what: str) -> Any:
     """Parse a JSON file, or `CalibrationError` naming the file and the problem (bounded as
-    `protocol.schema_files.load_json` reads: size, UTF-8, nesting, finite numbers)."""
+    `protocol.schema.files.load_json` reads: size, UTF-8, nesting, finite numbers)."""
     return load_json(Path(path), f"reading {what}", error=CalibrationError)
 
 

@@ -7,7 +7,7 @@
     movie.gray(12, "left")                                             # a tracking frame source
 
 The layouts' reading rules (which stream is which eye, how a stored frame splits) are the ones the
-presenter uses too (`protocol.stimulus_split`); decoding is PyAV's. Errors are `MovieError`s.
+presenter uses too (`protocol.stimulus.split`); decoding is PyAV's. Errors are `MovieError`s.
 """
 
 from authoring.media.reader import MovieError, MovieInfo, StereoMovie, open_movie

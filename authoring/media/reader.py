@@ -5,9 +5,9 @@ catalog's foreign-movie entry), a `<name>.stim.toml`, a movie with its manifest 
 foreign movie with a layout. Each stored stream is decoded by PyAV in presentation order, converted to
 RGB with the stimulus' colour matrix and range (the manifest's; for a foreign movie the stream's
 tags, else BT.709 from 720 rows per eye up, BT.601 below), and split into eye frames by the format's
-own rules (`protocol.stimulus_split`). `pairs()` decodes in a reader thread, a few pairs ahead of
+own rules (`protocol.stimulus.split`). `pairs()` decodes in a reader thread, a few pairs ahead of
 the consumer, so drawing or tracking overlaps decoding. A movie given without a layout is read as its
-file says (Matroska StereoMode, a hint in its name, its eye streams: `protocol.stimulus_detect`).
+file says (Matroska StereoMode, a hint in its name, its eye streams: `protocol.stimulus.detect`).
 """
 
 from __future__ import annotations
@@ -136,7 +136,7 @@ def _probe(source: StreamSource, where: str, count: bool) -> _Probe:
 
 
 def movie_facts(path: Path) -> MovieFacts:
-    """What `path` says about its stereo layout (`protocol.stimulus_detect`), read without decoding."""
+    """What `path` says about its stereo layout (`protocol.stimulus.detect`), read without decoding."""
     try:
         with av.open(str(path)) as container:
             videos = list(container.streams.video)

@@ -23,7 +23,7 @@ nothing, and every plan, peeked or made, comes from the same code. A command tak
 plan: `play` now starts on that vsync, `stop` blanks (or holds) on it, fixation changes appear on it.
 `play(at=t)` starts on the vsync nearest `t` (the first whose predicted time is >= t - period/2; see
 `VsyncTarget.vsync_for`); an `at` already past starts on the next vsync and says so in the reply's
-warnings. `arm` and `play` return the protocol's results (`protocol.messages.ArmResult`,
+warnings. `arm` and `play` return the protocol's results (`protocol.wire.ArmResult`,
 `PlayResult`), which the service answers as they are. `play` consumes the arming: each trial is armed,
 then played. How a trial's frames follow the vsync count, and how missed refreshes are attributed, is
 `presenter.core.trial`'s docstring.

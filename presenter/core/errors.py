@@ -3,7 +3,7 @@
     PresenterError (presenter.errors)
     └── CoreError   carries `code`, a plain string the service copies into the error reply
 
-Each code is one of the protocol's error codes (`protocol.messages.ErrorCode`; a test checks them):
+Each code is one of the protocol's error codes (`protocol.wire.ErrorCode`; a test checks them):
 `not_loaded` (no such resident stimulus), `not_armed` (play before arm), `busy` (the thing is in use:
 arm while playing, unload the armed stimulus, load what is already loading), `bad_state` (the command
 makes no sense now: stop while idle, load what is already resident), `bad_rate` (the stimulus frame

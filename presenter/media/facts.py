@@ -1,6 +1,6 @@
 """What a movie file says about its stereo layout, read with PyAV without decoding (`MovieFacts`).
 
-The decisions (StereoMode, file-name hints, eye titles, half or full) are `protocol.stimulus_detect`'s;
+The decisions (StereoMode, file-name hints, eye titles, half or full) are `protocol.stimulus.detect`'s;
 this module only opens the file and collects the facts it needs.
 """
 

@@ -12,7 +12,7 @@ Pure numpy over decoded planes (see `presenter.media.frames` for the plane shape
 
 Anything else (YUV with alpha, 16-bit RGB, ...) is refused. A deep stimulus's checksums are over its
 16-bit planes, as decoded. The split itself
-is the format's own reading rule, `protocol.stimulus_split.split_stored`, shared with authoring's movie
+is the format's own reading rule, `protocol.stimulus.split.split_stored`, shared with authoring's movie
 reader. Splitting a 4:2:0 or 4:2:2 stored frame keeps the planes when the split falls on chroma
 boundaries; otherwise the stream is decoded as 4:4:4 first (`decode_format`).
 """

@@ -51,7 +51,7 @@ class StreamProbe:
     rate: Fraction | None
     declared_frames: int | None  # from the container's duration: what an untruncated file holds
     packets: int | None
-    colorspace: int | None  # the stream's AVColorSpace tag (protocol.stimulus_detect.default_color_matrix)
+    colorspace: int | None  # the stream's AVColorSpace tag (protocol.stimulus.detect.default_color_matrix)
     full_range: bool
     display_aspect: Fraction
     images: tuple[Path, ...] = ()

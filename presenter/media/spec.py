@@ -4,7 +4,7 @@ A spec is everything known about a stimulus before its media is opened: the stor
 (`protocol.stimulus.StreamSource`: role, path, video file or image folder, stream title), the layout,
 `swap_eyes`, and what the manifest or catalog promises (frame count, rate, eye size, display aspect,
 colour matrix and range, checksums). Fields left None are probed from the media (`presenter.media.probe`).
-References are resolved by the format's own rules (`protocol.stimulus_ref`), as authoring's reader does.
+References are resolved by the format's own rules (`protocol.stimulus.ref`), as authoring's reader does.
 
     spec_from_manifest("grasp-01.stim.toml")
     spec_from_catalog("stimuli/", "pal-recording")
@@ -130,7 +130,7 @@ def spec_from_catalog(folder: Path | str, stimulus_id: str) -> StimulusSpec:
 
 def spec_from_movie(path: Path | str, **options: Any) -> StimulusSpec:
     """A foreign movie (no manifest): `layout`, `right`, `left_rows`, `first_eye`, `swap_eyes` and
-    `stimulus_id` as `protocol.stimulus_ref.ref_from_movie` takes them."""
+    `stimulus_id` as `protocol.stimulus.ref.ref_from_movie` takes them."""
     try:
         return _spec(ref_from_movie(path, **options))
     except StimulusFormatError as exc:

@@ -19,7 +19,7 @@ A rig file (TOML, `schema_version = 1`) has these sections; every key is optiona
     [mirror]            enabled, size_px, every
 
 Each key is declared once below, with its type, range, default and meaning; `parse_rig` reads a
-TOML-shaped mapping through `protocol.schema_files.read_record`, so a refusal names the file, the
+TOML-shaped mapping through `protocol.schema.files.read_record`, so a refusal names the file, the
 section and the key. Coordinates: pixel offsets +x right, +y up; fixation x, y in [-1, 1] of each
 eye's view (centre 0, +y up), radius a fraction of the view height.
 

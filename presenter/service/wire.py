@@ -1,6 +1,6 @@
 """Between the core and the wire: core events and state as protocol messages, refusals as error replies.
 
-    event = onset_event(core_onset, seq=3, t=now)        # presenter.core events -> protocol.messages
+    event = onset_event(core_onset, seq=3, t=now)        # presenter.core events -> protocol.wire
     info = error_info(ErrorCode.BUSY, message)           # an error reply's body, cut to the limits
 
 Where the core's own data is a protocol message (`arm` and `play` results) the core returns that

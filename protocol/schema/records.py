@@ -1,7 +1,7 @@
 """Declared records and the one validator behind messages, rigs, manifests, catalogs and authoring files.
 
 A record is a frozen, slotted, keyword-only dataclass deriving from `Record` whose fields each carry
-one `Spec` (the concrete specs are in `protocol.specs`) in their annotation, with their default and a
+one `Spec` (the concrete specs are in `protocol.schema.specs`) in their annotation, with their default and a
 comment or docstring saying what they mean:
 
     start_frame: Annotated[int, Int(0, MAX_FRAME_INDEX)] = 0
@@ -19,8 +19,8 @@ dicts. Every refusal is a `ValidationError` carrying the protocol's error contra
     field    the dotted path of the value: `fixation.radius`, `stimuli[3].fps`, `eyes.left.scale`
     allowed  what the spec allows, in words (the same words go into PROTOCOL.md and file errors)
 
-The wire sends these as they are (`protocol.msg_schema`); a file reader turns them into a message
-naming the file, the section and the key (`protocol.schema_files`).
+The wire sends these as they are (`protocol.wire.fields`); a file reader turns them into a message
+naming the file, the section and the key (`protocol.schema.files`).
 """
 
 from __future__ import annotations

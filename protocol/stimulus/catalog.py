@@ -1,6 +1,6 @@
 """The catalog: a folder of stimuli with a `catalog.toml` listing ids and files; presenters load by id.
 
-    # mirrorstim catalog; the format is defined in protocol/catalog.py
+    # mirrorstim catalog; the format is defined in protocol/stimulus/catalog.py
     schema_version = 1
 
     [[stimulus]]                      # a stimulus with a manifest (written by authoring)
@@ -77,7 +77,7 @@ CATALOG_FILE = "catalog.toml"
 CATALOG_SCHEMA_VERSION = 1
 KIND = "catalog"
 MAX_ENTRIES = 100_000
-_HEADER = "# mirrorstim catalog; the format is defined in protocol/catalog.py\n"
+_HEADER = "# mirrorstim catalog; the format is defined in protocol/stimulus/catalog.py\n"
 
 
 class UnknownStimulusError(StimulusFormatError):
@@ -106,7 +106,7 @@ class ManifestEntry(Record):
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ForeignEntry:
     """A foreign movie without a manifest: layout and media given in the catalog; None = probe the file
-    (its keys and their rules: `protocol.stimulus_schema.ForeignEntryFile`)."""
+    (its keys and their rules: `protocol.stimulus.manifest_schema.ForeignEntryFile`)."""
 
     id: str
     media: Media

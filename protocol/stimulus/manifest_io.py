@@ -1,6 +1,6 @@
 """Reading and writing `<name>.stim.toml` manifests (format: `protocol.stimulus`).
 
-`read_manifest` parses, validates (the keys are declared in `protocol.stimulus_schema`) and checks
+`read_manifest` parses, validates (the keys are declared in `protocol.stimulus.manifest_schema`) and checks
 that the media exist; `write_manifest` validates and writes atomically. A manifest built in Python is
 validated as its file would be: `validate_manifest` reads back what `manifest_to_dict` would write.
 """
@@ -38,7 +38,7 @@ __all__ = [
 
 MANIFEST_SUFFIX = ".stim.toml"
 KIND = "stimulus manifest"
-_HEADER = "# mirrorstim stimulus manifest; the format is defined in protocol/stimulus.py\n"
+_HEADER = "# mirrorstim stimulus manifest; the format is defined in protocol/stimulus/__init__.py\n"
 _VIDEO_KEYS = ("fps", "frame_count", "eye_size", "display_aspect", "color_matrix", "color_range")
 
 

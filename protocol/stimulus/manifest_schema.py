@@ -5,8 +5,8 @@ eyes are stored (`StorageKeys`: layout, left_rows, first_eye, swap_eyes, [media]
 (fps, frame_count, eye_size, display_aspect, color_matrix, color_range), which a manifest requires
 and a foreign entry may leave to the presenter's probe. The rules across keys are the records'
 `check`s: a layout's option where it needs one and nowhere else, media keys that fit the layout, and
-one checksum list per stored stream. `protocol.stimulus_io` and `protocol.catalog` read files through
-these records (`protocol.schema_files.read_record`), so every refusal names the file, the section
+one checksum list per stored stream. `protocol.stimulus.manifest_io` and `protocol.stimulus.catalog` read files through
+these records (`protocol.schema.files.read_record`), so every refusal names the file, the section
 and the key.
 """
 
@@ -145,7 +145,7 @@ class ChecksumsTable(Record):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ManifestFile(StorageKeys):
-    """A `<name>.stim.toml` manifest, key by key (`protocol.stimulus_io` turns it into a `Manifest`)."""
+    """A `<name>.stim.toml` manifest, key by key (`protocol.stimulus.manifest_io` turns it into a `Manifest`)."""
 
     schema_version: Annotated[
         int, Version(SCHEMA_VERSION, f"{SCHEMA_VERSION} (the version this reader understands)")

@@ -3,7 +3,7 @@
 The format is defined in `protocol.stimulus` (read that docstring); this module holds `Manifest`,
 `Media`, `Layout`, `Checksums` and the pure helpers both sides of the format use: which streams a
 layout stores (`stream_roles`, `stream_sources`), their frame size and count, and the frame files of
-an image folder. The file's keys and their rules are declared in `protocol.stimulus_schema`.
+an image folder. The file's keys and their rules are declared in `protocol.stimulus.manifest_schema`.
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ class Layout:
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Media(Record):
     """The media paths, relative to the manifest (or catalog) folder: `file`, or `left` and `right`
-    (the `[media]` table; which keys a layout takes is `protocol.stimulus_schema`'s rule)."""
+    (the `[media]` table; which keys a layout takes is `protocol.stimulus.manifest_schema`'s rule)."""
 
     ALLOWED: ClassVar[str] = "a table"
     file: Annotated[str | None, MEDIA_PATH] = None

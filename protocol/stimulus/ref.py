@@ -13,7 +13,7 @@ reader), before any media is opened:
 
 `description` holds what a manifest or catalog entry says (frame count, rate, eye size, aspect,
 colour); a field left None is for the reader to probe from the media. A foreign movie given without
-a layout is detected (`protocol.stimulus_detect`) from the `MovieFacts` the reader's `facts` function
+a layout is detected (`protocol.stimulus.detect`) from the `MovieFacts` the reader's `facts` function
 reads from the file; `notes` say what was detected and why. Errors are `StimulusFormatError`s naming
 the file and the problem.
 """

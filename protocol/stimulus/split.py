@@ -42,7 +42,7 @@ def pick_eye_stream(titles: Sequence[str], eye: Eye | None) -> int:
 
     `titles` are the video streams' `title` tags in index order ("" where a stream has none). `eye`
     None means the file's first video stream. Eye titles decide ("left", "Left eye", "L", ...; see
-    `protocol.stimulus_detect.eye_streams`), else the first two video streams are left and right;
+    `protocol.stimulus.detect.eye_streams`), else the first two video streams are left and right;
     an ambiguous pair raises `StimulusFormatError` listing the titles.
     """
     if not titles:

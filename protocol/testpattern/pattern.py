@@ -40,7 +40,7 @@ value over b"123456789" is 0x29B1). The XOR mask whitens the word so that no ind
 in the data rows. A reading is accepted only if the quiet ring, the solid sides and both clock tracks
 are all right, every cell is clearly dark or light, the magic matches and the CRC-16 checks out: a
 misread raises `TagError` instead of returning a wrong tag. How blocks are found is described in
-`protocol.tag_decode`.
+`protocol.testpattern.tag_decode`.
 
 Tested to decode after M-JPEG and x264 at PyAV's default quality, scaling by 0.5x and 2x in each axis
 independently, mirroring, embedding in a larger uniform background, YUV 4:2:0 limited-range round trips

@@ -1,7 +1,7 @@
 """The wire messages' base class, limits and shared field specs, on the one schema layer.
 
 A message is a `protocol.schema.Record`: a frozen, slotted, keyword-only dataclass whose fields carry
-a spec from `protocol.specs`,
+a spec from `protocol.schema.specs`,
 
     start_frame: Annotated[int, Int(0, MAX_FRAME_INDEX)] = 0
 

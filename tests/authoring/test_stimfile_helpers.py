@@ -3,7 +3,7 @@ test that the independent reader and the export code agree with each other.
 
 `independent_digest` re-implements the checksum definitions of `protocol.stimulus` (xxh3-planes-v1, the
 default, and sha256-planes-v1) from PyAV's
-plane geometry (not from `protocol.checksum` or `authoring.export.planes`), so the tests check the
+plane geometry (not from `protocol.stimulus.checksum` or `authoring.export.planes`), so the tests check the
 written checksums against the definition rather than against the code that wrote them.
 """
 

@@ -117,7 +117,7 @@ CONTROLLER = textwrap.dedent(
     """
     import os, sys
     from protocol.client import PresenterClient
-    from protocol.messages import StimulusLoaded
+    from protocol.wire import StimulusLoaded
     client = PresenterClient(sys.argv[1], None, timeout_s=10).connect()
     client.hello("doomed")
     client.load("tp60")
