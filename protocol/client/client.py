@@ -118,8 +118,8 @@ class PresenterClient:
         self.curve = curve
         self.topics: frozenset[str] = frozenset(chosen) if events is not None else frozenset()
         self._context: zmq.Context[zmq.Socket[bytes]] | None = None
-        self._commands = CommandChannel(commands, curve=curve)
-        self._events = EventQueue(events, self.topics, curve=curve)
+        self._channel = CommandChannel(commands, curve=curve)
+        self._queue = EventQueue(events, self.topics, curve=curve)
         self._clock_sync: ClockSync | None = None
 
     # ------------------------------------------------------------------------------ connection
@@ -130,8 +130,8 @@ class PresenterClient:
             return self
         self._context = zmq.Context()
         try:
-            self._commands.open(self._context)
-            self._events.open(self._context)
+            self._channel.open(self._context)
+            self._queue.open(self._context)
         except ClientError:
             self.close()
             raise
@@ -139,8 +139,8 @@ class PresenterClient:
 
     def close(self) -> None:
         """Close the sockets; pending events are dropped. Safe to call twice."""
-        self._commands.close()
-        self._events.close()
+        self._channel.close()
+        self._queue.close()
         if self._context is not None:
             self._context.term()
             self._context = None
@@ -157,7 +157,7 @@ class PresenterClient:
 
     def request(self, command: Command, *, timeout_s: float | None = None) -> Result:
         """Send any command and return its result (an instance of `command.RESULT`)."""
-        return self._commands.request(command, timeout_s, default_s=self.timeout_s)
+        return self._channel.request(command, timeout_s, default_s=self.timeout_s)
 
     def _call(self, command: Command, result_type: type[_R], timeout_s: float | None = None) -> _R:
         result = self.request(command, timeout_s=timeout_s)
@@ -340,11 +340,11 @@ class PresenterClient:
     @property
     def gaps(self) -> tuple[SeqGap, ...]:
         """Every seq gap or presenter restart seen on the event stream, oldest first."""
-        return self._events.gaps
+        return self._queue.gaps
 
     def next_event(self, timeout_s: float | None = None) -> Event | None:
         """The next event (events kept back by `wait_event` first); None after `timeout_s` (None: wait)."""
-        return self._events.next(timeout_s)
+        return self._queue.next(timeout_s)
 
     def iter_events(self, timeout_s: float | None = None) -> Iterator[Event]:
         """Events as they come; the iteration ends when none arrives within `timeout_s` (None: never)."""
@@ -355,4 +355,4 @@ class PresenterClient:
         self, event_type: type[_E], *, timeout_s: float | None = None, match: Callable[[_E], bool] | None = None
     ) -> _E:
         """The first event of `event_type` (for which `match` is true); other events are kept for `next_event`."""
-        return self._events.wait_for(event_type, timeout_s, default_s=self.timeout_s, match=match)
+        return self._queue.wait_for(event_type, timeout_s, default_s=self.timeout_s, match=match)

@@ -1,9 +1,9 @@
 """The client's event queue: events from the presenter's PUB on a SUB socket, kept back and checked for gaps.
 
 `EventQueue` receives the subscribed topics' events, keeps those a `wait_for` passed over for the
-next `next`, and checks each topic's `seq`, which must go up by exactly one. ZeroMQ PUB/SUB drops messages when a subscriber falls behind (and a subscriber that connects late
-misses everything before), so the client checks every event's per-topic `seq` and reports what it
-saw, never hides it: a jump forward is a gap of `missing` events; a jump back means the presenter
+next `next`, and checks each topic's `seq`, which must go up by exactly one. ZeroMQ PUB/SUB drops
+messages when a subscriber falls behind (and a subscriber that connects late misses everything
+before), so the client checks every event's per-topic `seq` and reports what it saw, never hides it: a jump forward is a gap of `missing` events; a jump back means the presenter
 restarted (its counters start again at 0), and `missing` counts the new run's events not seen.
 The first event of a topic only sets the baseline: a late subscriber has no gap to report.
 """

@@ -99,7 +99,8 @@ class Time(Command):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ListCatalog(Command):
-    """List the catalog's stimuli, from the `start`-th (a big catalog takes several replies)."""
+    """The `catalog` command: list the presenter's stimuli, from the `start`-th (a big catalog takes
+    several replies). Not the catalog itself: that is `protocol.stimulus.Catalog`."""
 
     CMD: ClassVar[str] = "catalog"
     RESULT: ClassVar[type[Result]] = CatalogResult

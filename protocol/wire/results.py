@@ -88,8 +88,9 @@ class TimeResult(Result):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ListedStimulus(Message):
-    """One stimulus as the `catalog` command lists it (a row of the presenter's catalog listing); `ok` false (with `error`) for an entry that cannot be
-    read or verified, whose `frames` and `fps` are null where they are not known."""
+    """One stimulus as the `catalog` command lists it (not a `catalog.toml` entry: that is
+    `protocol.stimulus.CatalogEntry`); `ok` false (with `error`) for an entry that cannot be read or
+    verified, whose `frames` and `fps` are null where they are not known."""
 
     stimulus: Annotated[str, STIMULUS_ID]
     frames: Annotated[int | None, Maybe(FRAME_COUNT)]

@@ -40,16 +40,20 @@ def test_a_sparse_huge_manifest_is_refused_naming_the_limit(tmp_path: Path) -> N
 
 
 def test_refusing_a_huge_manifest_does_not_read_it(tmp_path: Path) -> None:
-    """Peak memory of a child that reads it: far below the file's size (a read would be 1.5 GB)."""
+    """Peak memory of a child that reads it: far below the file's size (a read would be 1.5 GB).
+
+    The child's own peak (VmHWM of its memory map), not getrusage's ru_maxrss: Linux carries the
+    parent's peak into a child started with vfork and exec, so a big test process would fail it."""
     path = tmp_path / "big.stim.toml"
     with path.open("wb") as handle:
         handle.truncate(HUGE_BYTES)
     script = (
-        "import resource, sys\n"
+        "import sys\n"
         "from protocol.errors import StimulusFormatError\n"
         "from protocol.stimulus import read_manifest\n"
         "try:\n    read_manifest(sys.argv[1])\nexcept StimulusFormatError:\n    pass\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)\n"
+        "status = open('/proc/self/status', encoding='ascii').read()\n"
+        "print(int(status.split('VmHWM:')[1].split()[0]) * 1024)\n"
     )
     done = subprocess.run([sys.executable, "-c", script, str(path)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
