@@ -140,7 +140,7 @@ from protocol.stimulus.manifest_io import (
     verify_checksums,
     write_manifest,
 )
-from protocol.stimulus.manifest_schema import parse_aspect_text
+from protocol.stimulus.manifest_schema import aspect_label, parse_aspect_text
 from protocol.stimulus.model import (
     COLOR_MATRICES,
     COLOR_RANGES,
@@ -223,6 +223,7 @@ __all__ = [
     "StreamSource",
     "UnknownStimulusError",
     "add_to_catalog",
+    "aspect_label",
     "catalog_path",
     "check_entry",
     "default_color_matrix",

@@ -18,6 +18,7 @@ from protocol.schema.specs import Choice, Float, Int, IntOrText, Text
 from protocol.stimulus.model import LAYOUTS, MAX_FPS, MAX_FRAME_COUNT
 
 __all__ = [
+    "CLOCK_OFFSET",
     "COUNT",
     "FIX_RADIUS",
     "FRAME_COUNT",
@@ -65,6 +66,7 @@ MAX_LIST_ITEMS = 4096
 ID = IntOrText(Int(-MAX_SAFE_INT, MAX_SAFE_INT), Text(1, 64))
 NAME = Text(1, 64)
 TIME_S = Float(0.0, MAX_TIME_S)
+CLOCK_OFFSET = Float(-MAX_TIME_S, MAX_TIME_S)  # one clock minus another, seconds
 VSYNC = Int(0, MAX_SAFE_INT)
 COUNT = Int(0, MAX_SAFE_INT)
 FRAME_INDEX = Int(0, MAX_FRAME_COUNT - 1)  # frames per stimulus: 55 hours at 50 fps

@@ -193,6 +193,7 @@ EXPECTED: dict[str, frozenset[str]] = {
             "StreamSource",
             "UnknownStimulusError",
             "add_to_catalog",
+            "aspect_label",
             "catalog_path",
             "check_entry",
             "default_color_matrix",

@@ -122,6 +122,12 @@ class FakeTransport:
     def publish(self, topic: bytes, body: bytes) -> None:
         self.events.append(decode_event(topic, body))
 
+    def reload_keys(self) -> str | None:
+        return None  # plain sockets: no CURVE keys to read again
+
+    def refused_handshakes(self) -> list[str]:
+        return []  # plain sockets: no handshakes to refuse
+
     def close(self) -> None:
         self.closed = True
 
