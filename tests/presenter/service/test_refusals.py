@@ -11,7 +11,7 @@ import pytest
 
 from presenter.service.throttle import Throttle
 from presenter.service.transport import Incoming
-from protocol import messages as msg
+from protocol import wire as msg
 from protocol.wire import MAX_MESSAGE_BYTES
 from tests.presenter.service.test_owners import A, B, ask, make_service
 
