@@ -1,6 +1,6 @@
 """Benchmark: the wire codec alone (no sockets): microseconds per encode and decode of typical messages.
 
-What a command's round trip spends in `protocol.codec`: the controller encodes a request and decodes
+What a command's round trip spends in `protocol.wire.codec`: the controller encodes a request and decodes
 the reply, the presenter decodes the request and encodes the reply, and events are encoded once and
 decoded by each subscriber. Each figure is the best of `--repeats` timings of `--number` calls (the
 best is the least disturbed by other work on a shared machine), in microseconds per call.
@@ -22,8 +22,7 @@ from pathlib import Path
 
 def cases() -> dict[str, Callable[[], object]]:
     """name -> a call that does one codec operation on a typical message."""
-    from protocol import codec
-    from protocol.messages import (
+    from protocol.wire import (
         Arm,
         FixationState,
         FrameShown,
@@ -33,6 +32,7 @@ def cases() -> dict[str, Callable[[], object]]:
         Request,
         Status,
         StatusResult,
+        codec,
     )
 
     fixation = FixationState(visible=True, x=0.0, y=0.0, radius=0.01, luminance=1.0, dim_luminance=0.3, dimmed=False)

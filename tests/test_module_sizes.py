@@ -9,15 +9,9 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("protocol", "presenter", "authoring")
 MAX_LINES = 400
 
-# Modules over the limit today, each with why it may be for now. protocol's modules are being split
-# into its subpackages (wire, client, schema, ...) as a change of their own; this list must only shrink,
-# and presenter/ and authoring/ have no entry.
-OVER_THE_LIMIT: dict[str, str] = {
-    "protocol/client.py": "protocol's restructuring into subpackages splits it (sockets, clock sync, commands)",
-    "protocol/codec.py": "protocol's restructuring into subpackages splits it",
-    "protocol/msg_commands.py": "protocol's restructuring into subpackages splits it",
-    "protocol/specs.py": "protocol's restructuring into subpackages splits it",
-}
+# Modules allowed over the limit, each with why (none: keep it so; an entry must say why, and the list
+# may only shrink).
+OVER_THE_LIMIT: dict[str, str] = {}
 
 
 def line_count(path: Path) -> int:
@@ -40,8 +34,7 @@ def test_every_module_is_at_most_the_limit() -> None:
     assert over == {}, f"modules over {MAX_LINES} lines (split them by concept): {over}"
 
 
-def test_the_allowed_list_names_only_protocol_modules_still_over_the_limit() -> None:
-    assert all(path.startswith("protocol/") for path in OVER_THE_LIMIT), "presenter/ and authoring/ get no exception"
+def test_the_allowed_list_names_only_modules_still_over_the_limit() -> None:
     sizes = module_sizes(ROOT, PACKAGES)
     stale = sorted(path for path in OVER_THE_LIMIT if sizes.get(path, 0) <= MAX_LINES)
     assert stale == [], f"no longer over {MAX_LINES} lines (or gone): remove from OVER_THE_LIMIT: {stale}"

@@ -32,9 +32,15 @@ from authoring.commands.model import command_parser, dispatcher
 from authoring.errors import CatalogError
 from authoring.export.staging import sweep
 from authoring.progress import Progress
-from protocol.catalog import read_catalog
-from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES
-from protocol.stimulus_schema import aspect_label, parse_aspect_text
+from protocol.stimulus import (
+    COLOR_MATRICES,
+    EYES,
+    LAYOUTS,
+    ROW_PARITIES,
+    aspect_label,
+    parse_aspect_text,
+    read_catalog,
+)
 
 _STATUS_WORDS = {"ok": "OK", "unchecked": "UNCHECKED", "fail": "FAIL"}
 _HEADINGS = ("id", "layout", "eye size", "display aspect", "fps", "frames", "duration", "codec", "provenance")

@@ -32,7 +32,7 @@ from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
 from authoring.geometry.parameter_vector import DISPLAY_NAMES, ParameterCovariance
 from authoring.geometry.projection import DISTORTION_NAMES
-from protocol.schema_files import load_json, show_value
+from protocol.schema import load_json, show_value
 
 __all__ = [
     "OPENCV_DISTORTION_LENGTHS",
@@ -58,7 +58,7 @@ OPENCV_DISTORTION_LENGTHS = (4, 5, 8)
 
 def read_json(path: str | os.PathLike[str], what: str) -> Any:
     """Parse a JSON file, or `CalibrationError` naming the file and the problem (bounded as
-    `protocol.schema_files.load_json` reads: size, UTF-8, nesting, finite numbers)."""
+    `protocol.schema.files.load_json` reads: size, UTF-8, nesting, finite numbers)."""
     return load_json(Path(path), f"reading {what}", error=CalibrationError)
 
 

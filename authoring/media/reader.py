@@ -5,9 +5,9 @@ catalog's foreign-movie entry), a `<name>.stim.toml`, a movie with its manifest 
 foreign movie with a layout. Each stored stream is decoded by PyAV in presentation order, converted to
 RGB with the stimulus' colour matrix and range (the manifest's; for a foreign movie the stream's
 tags, else BT.709 from 720 rows per eye up, BT.601 below), and split into eye frames by the format's
-own rules (`protocol.stimulus_split`). `pairs()` decodes in a reader thread, a few pairs ahead of
+own rules (`protocol.stimulus.split`). `pairs()` decodes in a reader thread, a few pairs ahead of
 the consumer, so drawing or tracking overlaps decoding. A movie given without a layout is read as its
-file says (Matroska StereoMode, a hint in its name, its eye streams: `protocol.stimulus_detect`).
+file says (Matroska StereoMode, a hint in its name, its eye streams: `protocol.stimulus.detect`).
 """
 
 from __future__ import annotations
@@ -38,13 +38,16 @@ from protocol.stimulus import (
     Eye,
     Layout,
     LayoutKind,
+    MovieFacts,
     RowParity,
+    StimulusRef,
     StreamSource,
+    default_color_matrix,
+    frame_timing,
     list_image_frames,
+    resolve_stimulus,
     split_stored,
 )
-from protocol.stimulus_detect import MovieFacts, default_color_matrix, frame_timing
-from protocol.stimulus_ref import StimulusRef, resolve_stimulus
 
 __all__ = ["MovieError", "MovieInfo", "StereoMovie", "open_movie"]
 
@@ -158,7 +161,7 @@ def _chroma_rows(pix_fmt: str) -> int:
 
 
 def movie_facts(path: Path) -> MovieFacts:
-    """What `path` says about its stereo layout (`protocol.stimulus_detect`), read without decoding."""
+    """What `path` says about its stereo layout (`protocol.stimulus.detect`), read without decoding."""
     try:
         with av.open(str(path)) as container:
             videos = list(container.streams.video)

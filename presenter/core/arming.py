@@ -1,7 +1,7 @@
 """A trial armed, and a trial started from its arming: the schedule, and the protocol's answers.
 
     armed = arm_trial(info, rate, trial_id="t1", start_frame=0, end_frame=None, loops=1, on_end="blank", by=None)
-    armed.result                   # protocol.messages.ArmResult, what `arm` answers
+    armed.result                   # protocol.wire.ArmResult, what `arm` answers
     run, result = start_trial(armed, t_received=now, next_vsync=target, at=None)   # TrialRun, PlayResult
 
 `PresenterCore.arm` and `.play` check the state and the owner; these build what they keep and answer.
@@ -19,7 +19,7 @@ from presenter.core.owner import Controller
 from presenter.core.schedule import FrameRate, Schedule, make_schedule
 from presenter.core.stimuli import StimulusInfo
 from presenter.core.trial import OnEnd, TrialRun
-from protocol import messages as msg
+from protocol import wire as msg
 
 __all__ = ["Armed", "arm_trial", "start_trial"]
 

@@ -64,8 +64,8 @@ from presenter.service.log_rows import (
 from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
 from presenter.service.rowfile import MAX_WAITING_BYTES, SYSTEM_DISK, Disk, RowFile
 from presenter.service.tsv import cell
-from protocol.messages import LogLevel
 from protocol.toml_write import write_toml_atomic
+from protocol.wire import LogLevel
 
 __all__ = ["RETRY_S", "SOFTWARE", "EventLog", "Written"]
 

@@ -22,9 +22,8 @@ from presenter.service import wire
 from presenter.service.errors import ServiceError
 from presenter.service.publisher import Publisher
 from presenter.service.stimuli import CatalogChanges, ServedCatalog, ServedStimulus
-from protocol import messages as msg
-from protocol.codec import MAX_MESSAGE_BYTES
-from protocol.msg_schema import MAX_LIST_ITEMS
+from protocol import wire as msg
+from protocol.wire import MAX_LIST_ITEMS, MAX_MESSAGE_BYTES
 
 __all__ = ["RESCANNED_IDS_BYTES", "rate_warnings", "reload_keys", "take_up_rescan"]
 

@@ -60,15 +60,15 @@ from presenter.service.refusals import Refusals
 from presenter.service.rescanned import rate_warnings, reload_keys, take_up_rescan
 from presenter.service.stimuli import CatalogRescan, LoadOptions, ServedCatalog
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
-from protocol import messages as msg
-from protocol.codec import (
+from protocol import wire as msg
+from protocol.errors import ValidationError
+from protocol.wire import (
     decode_request,
     encode_reply,
     encode_time_reply,
     error_reply,
     time_request_id,
 )
-from protocol.errors import ValidationError
 
 __all__ = ["LoopConfig", "Service"]
 

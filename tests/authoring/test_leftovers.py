@@ -20,8 +20,8 @@ import pytest
 from authoring.cli import main
 from authoring.export import write_stimulus
 from authoring.export.staging import sweep
-from protocol.catalog import read_catalog
 from protocol.command_line import file_system_refusal
+from protocol.stimulus import read_catalog
 from protocol.testpattern import iter_stereo_frames
 from tests.facilities import tmpfs
 

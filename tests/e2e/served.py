@@ -18,9 +18,16 @@ import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from protocol.client import PresenterClient
-from protocol.errors import RequestTimeoutError
-from protocol.messages import Event, FrameMissed, FrameShown, LogEvent, TrialEnd, TrialOnset
+from protocol import (
+    Event,
+    FrameMissed,
+    FrameShown,
+    LogEvent,
+    PresenterClient,
+    RequestTimeoutError,
+    TrialEnd,
+    TrialOnset,
+)
 from tests.presenter.service.catalog_files import SMALL_RIG, write_catalog
 
 PACED_RIG = SMALL_RIG.replace('kind = "virtual"', 'kind = "paced"')  # for controllers that sleep on the wall clock

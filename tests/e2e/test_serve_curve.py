@@ -12,9 +12,7 @@ from pathlib import Path
 import pytest
 
 from presenter.service.curve import fingerprint
-from protocol.client import ClientKeys, PresenterClient
-from protocol.errors import CommandError, RequestTimeoutError
-from protocol.messages import LogEvent
+from protocol import ClientKeys, CommandError, LogEvent, PresenterClient, RequestTimeoutError
 from tests.e2e.served import ServedPresenter, handshake
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 

@@ -10,8 +10,7 @@ from pathlib import Path
 import pytest
 import zmq
 
-from protocol.codec import MAX_MESSAGE_BYTES
-from protocol.messages import LogEvent
+from protocol.wire import MAX_MESSAGE_BYTES, LogEvent
 from tests.e2e.served import ServedPresenter
 from tests.presenter.service.catalog_files import write_catalog, write_rig
 

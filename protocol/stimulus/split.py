@@ -23,8 +23,8 @@ import numpy as np
 import numpy.typing as npt
 
 from protocol.errors import StimulusFormatError
-from protocol.stimulus_detect import eye_streams
-from protocol.stimulus_model import Eye, Layout
+from protocol.stimulus.detect import eye_streams
+from protocol.stimulus.model import Eye, Layout
 
 __all__ = ["EyePlanes", "other_eye", "pick_eye_stream", "split_stored"]
 
@@ -42,7 +42,7 @@ def pick_eye_stream(titles: Sequence[str], eye: Eye | None) -> int:
 
     `titles` are the video streams' `title` tags in index order ("" where a stream has none). `eye`
     None means the file's first video stream. Eye titles decide ("left", "Left eye", "L", ...; see
-    `protocol.stimulus_detect.eye_streams`), else the first two video streams are left and right;
+    `protocol.stimulus.detect.eye_streams`), else the first two video streams are left and right;
     an ambiguous pair raises `StimulusFormatError` listing the titles.
     """
     if not titles:

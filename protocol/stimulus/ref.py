@@ -13,7 +13,7 @@ reader), before any media is opened:
 
 `description` holds what a manifest or catalog entry says (frame count, rate, eye size, aspect,
 colour); a field left None is for the reader to probe from the media. A foreign movie given without
-a layout is detected (`protocol.stimulus_detect`) from the `MovieFacts` the reader's `facts` function
+a layout is detected (`protocol.stimulus.detect`) from the `MovieFacts` the reader's `facts` function
 reads from the file; `notes` say what was detected and why. Errors are `StimulusFormatError`s naming
 the file and the problem.
 """
@@ -26,11 +26,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import get_args
 
-from protocol.catalog import ForeignEntry, ManifestEntry, read_catalog, read_entry_manifest
 from protocol.errors import StimulusFormatError
-from protocol.stimulus_detect import MovieFacts, detect_layout
-from protocol.stimulus_io import MANIFEST_SUFFIX, read_manifest
-from protocol.stimulus_model import (
+from protocol.stimulus.catalog import ForeignEntry, ManifestEntry, read_catalog, read_entry_manifest
+from protocol.stimulus.detect import MovieFacts, detect_layout
+from protocol.stimulus.manifest_io import MANIFEST_SUFFIX, read_manifest
+from protocol.stimulus.model import (
     Description,
     Eye,
     Layout,

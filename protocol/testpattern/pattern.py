@@ -40,7 +40,7 @@ value over b"123456789" is 0x29B1). The XOR mask whitens the word so that no ind
 in the data rows. A reading is accepted only if the quiet ring, the solid sides and both clock tracks
 are all right, every cell is clearly dark or light, the magic matches and the CRC-16 checks out: a
 misread raises `TagError` instead of returning a wrong tag. How blocks are found is described in
-`protocol.tag_decode`.
+`protocol.testpattern.tag_decode`.
 
 Tested to decode after M-JPEG and x264 at PyAV's default quality, scaling by 0.5x and 2x in each axis
 independently, mirroring, embedding in a larger uniform background, YUV 4:2:0 limited-range round trips
@@ -57,26 +57,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from protocol.errors import TagError
-from protocol.tag_code import EYES, GRID_COLS, GRID_ROWS, INDEX_MAX, Eye, tag_grid
-from protocol.tag_decode import BlockReading, find_blocks
-from protocol.tag_font import draw_text
+from protocol.testpattern.tag_code import EYES, GRID_COLS, GRID_ROWS, INDEX_MAX, Eye, tag_grid
+from protocol.testpattern.tag_decode import BlockReading, find_blocks
+from protocol.testpattern.tag_font import draw_text
 
 __all__ = [
     "COPY_BOXES",
     "EYE_TINTS",
-    "INDEX_MAX",
     "MAX_SIZE_PX",
     "MIN_HEIGHT_PX",
     "MIN_WIDTH_PX",
-    "BlockReading",
-    "Eye",
     "Tag",
     "decode_tag",
     "find_tags",
     "iter_stereo_frames",
     "make_frame",
     "make_stereo_frames",
-    "tag_grid",
 ]
 
 MIN_WIDTH_PX: Final = 64
