@@ -67,11 +67,13 @@ def c_toolchain() -> str:
 
 
 def octave_zeromq() -> str:
-    """GNU Octave with octave-zeromq loadable; missing ones skip (fail under CI) naming the packages."""
-    octave = shutil.which("octave")
+    """GNU Octave with octave-zeromq loadable; missing ones skip (fail under CI) naming the packages.
+    `octave-cli`, the build without Qt: `octave --no-gui` still starts Qt where a display exists (the
+    suite's Xvfb), which warns on stderr about XDG_RUNTIME_DIR on a machine without a login session."""
+    octave = shutil.which("octave-cli")
     why = "Debian: octave octave-zeromq, which scripts/setup.sh installs"
     if octave is None:
-        skip_or_fail(f"no GNU Octave on PATH ({why})")
+        skip_or_fail(f"no GNU Octave (octave-cli) on PATH ({why})")
     assert octave is not None
     try:
         done = subprocess.run([octave, *OCTAVE_ARGS, "--eval", "pkg load zeromq; zmq_close(zmq_socket(ZMQ_SUB));"],

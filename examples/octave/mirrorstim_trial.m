@@ -1,6 +1,6 @@
 % mirrorstim_trial  A mirrorstim controller in GNU Octave: hello, load, arm, play one trial, wait for its end.
 %
-%   octave --no-gui --quiet --no-history --eval "mirrorstim_trial('tcp://127.0.0.1:5555', 'tcp://127.0.0.1:5556', 'grasp-01');"
+%   octave-cli --quiet --no-history --eval "mirrorstim_trial('tcp://127.0.0.1:5555', 'tcp://127.0.0.1:5556', 'grasp-01');"
 %
 % The same trial as examples/matlab/, over octave-zeromq (Debian: apt-get install octave octave-zeromq;
 % elsewhere: pkg install -forge zeromq), with Octave's own jsonencode/jsondecode (Octave 7 or later).
@@ -9,7 +9,9 @@
 % the trial's end and nothing on stderr; any failure (a refusal, a timeout) stops it with its message
 % (octave then exits with status 1). The test suite runs it against a served presenter. (`--no-history`:
 % Octave 7 otherwise prints "error: ignoring const execution_exception& while preparing to exit" on
-% exit where it cannot save its history, as in a container without a writable home.)
+% exit where it cannot save its history, as in a container without a writable home; `octave-cli`, the
+% build without Qt: `octave --no-gui` still starts Qt where there is a display, which warns on stderr
+% about XDG_RUNTIME_DIR on a machine without a login session.)
 function result = mirrorstim_trial(commands, events, stimulus)
     pkg load zeromq
     link.dealer = zmq_socket(ZMQ_DEALER);
