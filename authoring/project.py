@@ -44,9 +44,11 @@ from numpy.typing import NDArray
 
 from authoring.errors import AuthoringError, ProjectError
 from authoring.geometry.camera import Camera
-from authoring.geometry.files import camera_from_json, read_json, write_json_atomic
+from authoring.geometry.files import camera_from_json
 from authoring.tracking.marks import EYES, Eye, Mark, MarkSet
 from authoring.tracking.spline import SPLINE_KINDS, SplineKind
+from protocol.util.atomic_files import write_atomic
+from protocol.util.json_files import dumps, read_json
 
 __all__ = [
     "CURRENT_VERSION",
@@ -352,10 +354,7 @@ def to_json(project: Project) -> dict[str, Any]:
 
 def load(path: str | os.PathLike[str]) -> Project:
     """Read a project file, or `ProjectError` saying what is wrong with it."""
-    try:
-        obj = read_json(path, "project file")
-    except AuthoringError as exc:
-        raise ProjectError(str(exc)) from exc
+    obj = read_json(path, "project file", error=ProjectError)
     return from_json(obj, f"project {str(path)!r}")
 
 
@@ -369,6 +368,6 @@ def load_or_new(path: str | os.PathLike[str]) -> tuple[Project, bool]:
 def save(project: Project, path: str | os.PathLike[str]) -> None:
     """Write the project atomically (temporary file, fsync, rename, fsync of the folder)."""
     try:
-        write_json_atomic(path, to_json(project))
+        write_atomic(path, dumps(to_json(project)) + "\n")
     except (OSError, ValueError) as exc:
         raise ProjectError(f"saving project {str(path)!r}: {exc}") from exc

@@ -52,9 +52,9 @@ sys.path.insert(0, str(ROOT))
 
 from authoring.animation.keys import solve_keys  # noqa: E402
 from authoring.animation.tracks import Animation, RootTrack, Track  # noqa: E402
+from authoring.errors import CalibrationError  # noqa: E402
 from authoring.geometry import CalibrationOptions, calibrate  # noqa: E402
 from authoring.geometry.camera import Camera  # noqa: E402
-from authoring.geometry.files import write_json  # noqa: E402
 from authoring.media import open_movie  # noqa: E402
 from authoring.model.dofs import DofTable  # noqa: E402
 from authoring.model.fk import Kinematics  # noqa: E402
@@ -68,6 +68,7 @@ from authoring.render.pipeline import render_frames, render_stimulus  # noqa: E4
 from authoring.render.scene import load_scene  # noqa: E402
 from authoring.tracking import Mark, MarkSet, feature_points, sample_trajectory  # noqa: E402
 from authoring.tracking.propagate import propagate_mark  # noqa: E402
+from protocol.util.json_files import write_json  # noqa: E402
 
 FPS = 50.0
 CLICK_SD_PX = 0.5
@@ -122,7 +123,10 @@ def calibration_clicks(folder: Path, cameras: tuple[Camera, Camera], rng: np.ran
     actors = []
     for k, centre in enumerate(OBJECT_M):
         write_json(
-            folder / f"p{k}.pose.json", {"root": {"position": centre.tolist(), "quaternion": [1, 0, 0, 0]}}, "pose"
+            folder / f"p{k}.pose.json",
+            {"root": {"position": centre.tolist(), "quaternion": [1, 0, 0, 0]}},
+            "pose",
+            error=CalibrationError,
         )
         actors.append(f'[[actor]]\nname = "p{k}"\nmodel = "dot.glb"\npose = "p{k}.pose.json"\n'
                       'material = { base_rgb = [1.0, 1.0, 1.0], shading = "unlit" }\n')  # fmt: skip

@@ -2,7 +2,7 @@
 
 Each command module defines `register(subparsers)`, which adds its parser and sets `run` as the
 parser's default `func`; `run(args) -> int` returns the exit status. Errors of the package's tree are
-printed to stderr as one readable line and give exit status 1 (`protocol.command_line`, shared with
+printed to stderr as one readable line and give exit status 1 (`protocol.util.command_line`, shared with
 the other command line).
 """
 
@@ -12,8 +12,8 @@ import argparse
 from collections.abc import Sequence
 
 from presenter.errors import PresenterError
-from protocol.command_line import command_parser, run_command
 from protocol.errors import ProtocolError
+from protocol.util.command_line import command_parser, run_command
 
 # Module names under presenter.commands, in the order `--help` lists them.
 COMMANDS: tuple[str, ...] = ("snapshot", "inspect", "displays", "preview", "serve", "report", "selftest", "keys")

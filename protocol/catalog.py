@@ -50,8 +50,8 @@ from protocol.specs import Check, Text, TupleOf, Version
 from protocol.stimulus_io import MANIFEST_SUFFIX, check_media_exist, read_manifest, storage_to_toml
 from protocol.stimulus_model import STIMULUS_ID, ColorMatrix, ColorRange, Layout, Manifest, Media
 from protocol.stimulus_schema import ForeignEntryFile
-from protocol.tempfiles import remove_stale_temps
-from protocol.toml_write import inline_short_arrays, write_toml_atomic
+from protocol.util.atomic_files import write_atomic
+from protocol.util.toml_text import inline_short_arrays
 
 __all__ = [
     "CATALOG_FILE",
@@ -343,8 +343,7 @@ def write_catalog(folder: Path | str, catalog: Catalog, *, check_files: bool = T
     text += "".join(_entry_to_toml(entry) for entry in catalog.entries)
     path = catalog_path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    remove_stale_temps(path)  # what a save killed before its rename left behind
-    write_toml_atomic(path, inline_short_arrays(text))
+    write_atomic(path, inline_short_arrays(text))
     return path
 
 

@@ -20,7 +20,8 @@ from protocol.schema_files import load_toml, missing_reason, read_record, refuse
 from protocol.specs import format_fraction
 from protocol.stimulus_model import Checksums, Layout, Manifest, Media, resolve_media
 from protocol.stimulus_schema import ManifestFile
-from protocol.toml_write import inline_short_arrays, write_toml_atomic
+from protocol.util.atomic_files import write_atomic
+from protocol.util.toml_text import inline_short_arrays
 
 __all__ = [
     "KIND",
@@ -146,7 +147,7 @@ def write_manifest(path: Path | str, manifest: Manifest) -> None:
     if not path.name.endswith(MANIFEST_SUFFIX):
         raise StimulusFormatError(f"{KIND} '{path}': file name must end in {MANIFEST_SUFFIX!r}")
     validate_manifest(manifest, path)
-    write_toml_atomic(path, manifest_to_toml(manifest))
+    write_atomic(path, manifest_to_toml(manifest))
 
 
 def verify_checksums(manifest: Manifest, computed: Mapping[str, Sequence[str]], *, source: str = "") -> None:

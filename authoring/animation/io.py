@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,7 @@ import numpy as np
 
 from authoring.animation.tracks import Animation, RootTrack, Track
 from authoring.errors import AnimationError
-from authoring.model.files import read_json, write_atomic
+from protocol.util.json_files import read_json, write_json
 
 __all__ = ["KIND", "SCHEMA_VERSION", "animation_from_json", "animation_to_json", "load_animation", "save_animation"]
 
@@ -129,10 +128,10 @@ def animation_from_json(data: Any, *, where: str = "animation") -> Animation:
 
 def save_animation(animation: Animation, path: str | Path) -> None:
     """Write the animation as JSON (atomically)."""
-    write_atomic(path, json.dumps(animation_to_json(animation), indent=1), "animation", AnimationError)
+    write_json(path, animation_to_json(animation), "animation", error=AnimationError)
 
 
 def load_animation(path: str | Path) -> Animation:
     """Read an animation JSON file."""
-    data = read_json(path, "animation", AnimationError)
+    data = read_json(path, "animation", error=AnimationError)
     return animation_from_json(data, where=f"animation {Path(path).name!r}")

@@ -34,13 +34,13 @@ from authoring.animation.retarget import prefix_rename, retarget
 from authoring.animation.tracks import Animation, RootTrack, frame_count_for
 from authoring.commands.ik import add_cost_arguments, cost_params
 from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
-from authoring.errors import AnimationError
+from authoring.errors import AnimationError, ModelError
 from authoring.geometry.files import read_camera
-from authoring.model.files import dumps, read_json, write_json
 from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.model import Model, pose_from_json, root_from_json
 from authoring.model.rotations import rigid_transform
+from protocol.util.json_files import dumps, read_json, write_json
 
 
 def animation_summary(anim: Animation) -> dict[str, Any]:
@@ -79,7 +79,7 @@ def _new(args: argparse.Namespace) -> int:
 def _key(args: argparse.Namespace) -> int:
     anim = load_animation(args.animation)
     model = _model_for(args, anim)
-    data = read_json(args.pose, "pose file")
+    data = read_json(args.pose, "pose file", error=ModelError)
     pose = pose_from_json(model, data, what=f"pose {args.pose!r}")
     root = (pose.position_m, pose.quaternion_wxyz) if isinstance(data, dict) and data.get("root") is not None else None
     anim = anim.with_key(model, args.time_s, pose.dofs_rad, root=root, interpolation=args.interpolation)
@@ -125,7 +125,7 @@ def _sample(args: argparse.Namespace) -> int:
         frames.append(frame)
     out = {"model": model.name, "fps": args.fps or anim.fps, "frames": frames}
     if args.out:
-        write_json(args.out, out, "poses")
+        write_json(args.out, out, "poses", error=ModelError)
         print(dumps({"frames": len(frames), "out": args.out}))
     else:
         print(dumps(out))
@@ -181,7 +181,7 @@ def _frames(spec: str, n_frames: int) -> list[int]:
 
 def _solve(args: argparse.Namespace) -> int:
     model = load_model(args.model)
-    data = read_json(args.features, "features file")
+    data = read_json(args.features, "features file", error=ModelError)
     if not isinstance(data, dict):
         raise AnimationError(f"features {args.features!r}: expected a JSON object with fps and features")
     unknown = sorted(set(data) - {"fps", "features", "tips", "root", "units"})
@@ -214,7 +214,7 @@ def _solve(args: argparse.Namespace) -> int:
         )
     n_frames = len(next(iter(features.values())))
     if args.root is not None:
-        root = _root_track(read_json(args.root, "root file"), f"root {args.root!r}")
+        root = _root_track(read_json(args.root, "root file", error=ModelError), f"root {args.root!r}")
     else:
         root = _root_track(data.get("root"), f"features {args.features!r} root")
     anim, keyed = solve_keys(

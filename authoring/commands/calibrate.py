@@ -16,12 +16,13 @@ from authoring import project as projects
 from authoring.errors import CalibrationError, ProjectError
 from authoring.geometry.calibration import METHODS, Calibration, CalibrationOptions, calibrate
 from authoring.geometry.camera import MAX_PIXEL_ASPECT, MIN_PIXEL_ASPECT, Camera
-from authoring.geometry.files import covariance_from_json, read_camera, read_points, write_json
+from authoring.geometry.files import covariance_from_json, read_camera, read_points
 from authoring.geometry.parameter_vector import ParameterCovariance
 from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_refine import refine_calibration
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench.actions import calibration_record, stereo_prediction
+from protocol.util.json_files import write_json
 
 __all__ = ["add_pixel_aspect_arguments", "pixel_aspect_ratio", "register", "run"]
 
@@ -241,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
                 result, project_other, other_cov, args.eye, centre, args.click_noise_px
             )
     if args.out is not None:
-        write_json(args.out, out, "camera file")
+        write_json(args.out, out, "camera file", error=CalibrationError)
     if project is not None:
         project = project.with_camera(args.eye, out).with_correspondences(
             args.eye, projects.Correspondences(image_size=size, xyz=xyz, uv=uv)

@@ -9,8 +9,9 @@ from typing import Any
 
 from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
-from authoring.geometry.files import read_camera, write_json
+from authoring.geometry.files import read_camera
 from authoring.geometry.foreign_calibrations import NamedCamera, format_of, read_foreign, write_foreign
+from protocol.util.json_files import write_json
 
 __all__ = ["register", "run_export", "run_import"]
 
@@ -121,7 +122,7 @@ def run_import(args: argparse.Namespace) -> int:
     for named, out in zip(cameras, args.out, strict=True):
         record = named.camera.to_json()
         record["imported_from"] = {"file": Path(args.file).name, "camera": named.name, "length_unit": args.length_unit}
-        write_json(out, record, "camera file")
+        write_json(out, record, "camera file", error=CalibrationError)
         print(f"{named.name}: {_summary(named.camera)} -> {out}")
     return 0
 

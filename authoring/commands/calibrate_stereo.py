@@ -9,10 +9,12 @@ from typing import Any
 import numpy as np
 
 from authoring.commands.calibrate import add_pixel_aspect_arguments
+from authoring.errors import CalibrationError
 from authoring.geometry.calibration import METHODS, CalibrationOptions
-from authoring.geometry.files import read_matches, read_points, write_json
+from authoring.geometry.files import read_matches, read_points
 from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_refine import calibrate_stereo
+from protocol.util.json_files import write_json
 
 __all__ = ["add_prior_arguments", "priors_from_args", "register", "run"]
 
@@ -134,7 +136,12 @@ def run(args: argparse.Namespace) -> int:
     )
     block = result.report_json()
     for eye, cal, path in (("left", result.left, args.out_left), ("right", result.right, args.out_right)):
-        write_json(path, {**cal.camera.to_json(), **cal.report_json(), "stereo_refinement": block}, "camera file")
+        write_json(
+            path,
+            {**cal.camera.to_json(), **cal.report_json(), "stereo_refinement": block},
+            "camera file",
+            error=CalibrationError,
+        )
         print(
             f"{eye}: rms {cal.rms_px:.3f} px over {len(cal.residuals_px)} object points; fov {cal.camera.fov_deg:.3f} "
             f"+- {cal.uncertainty['fov_deg']:.3f} deg; position {np.round(cal.camera.position, 4).tolist()} m"
@@ -148,5 +155,5 @@ def run(args: argparse.Namespace) -> int:
             {"xyz": x.tolist(), "reprojection_px": [float(np.hypot(*r[:2])), float(np.hypot(*r[2:]))]}
             for x, r in zip(result.scene_xyz, result.scene_residuals_uv_px, strict=True)
         ]
-        write_json(args.out_points, {"points": points}, "points file")
+        write_json(args.out_points, {"points": points}, "points file", error=CalibrationError)
     return 0

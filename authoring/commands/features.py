@@ -11,7 +11,7 @@ import numpy as np
 from authoring import project as projects
 from authoring.errors import CalibrationError, MovieError, ProjectError, TrackingError
 from authoring.geometry.camera import Camera
-from authoring.geometry.files import read_camera, read_json
+from authoring.geometry.files import read_camera
 from authoring.media import open_movie
 from authoring.tracking.export import CSV_COLUMNS, write_trajectories
 from authoring.tracking.features import feature_points, sample_trajectory
@@ -19,6 +19,7 @@ from authoring.tracking.frames import FrameSource, ImageFolderSource
 from authoring.tracking.marks import EYES, Mark, check_feature_name
 from authoring.tracking.spline import SPLINE_KINDS
 from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.util.json_files import read_json
 
 __all__ = ["register", "run"]
 
@@ -278,7 +279,7 @@ def run(args: argparse.Namespace) -> int:
         project = project.with_marks(project.marks.without(args.feature, args.frame, args.eye))
         print(f"removed {before - len(project.marks)} mark(s)")
     elif command == "import":
-        items = read_json(args.marks, "marks file")
+        items = read_json(args.marks, "marks file", error=CalibrationError)
         if not isinstance(items, dict) or not isinstance(items.get("marks"), list):
             raise ProjectError(f"marks file {args.marks!r}: expected {{'marks': [...]}}")
         marks = [_mark_from_json(m, i, f"marks file {args.marks!r}") for i, m in enumerate(items["marks"])]

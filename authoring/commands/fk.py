@@ -14,11 +14,12 @@ import argparse
 from typing import Any
 
 from authoring.commands.model import MODEL_HELP, command_parser
-from authoring.model.files import dumps, read_json
+from authoring.errors import ModelError
 from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.model import Model, Pose, pose_from_json
 from authoring.model.rotations import quaternion_from_matrix
+from protocol.util.json_files import dumps, read_json
 
 
 def fk_json(model: Model, pose: Pose, *, nodes: bool = False) -> dict[str, Any]:
@@ -39,7 +40,7 @@ def fk_json(model: Model, pose: Pose, *, nodes: bool = False) -> dict[str, Any]:
 
 def _run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
-    pose = pose_from_json(model, read_json(args.pose, "pose file"), what=f"pose {args.pose!r}")
+    pose = pose_from_json(model, read_json(args.pose, "pose file", error=ModelError), what=f"pose {args.pose!r}")
     print(dumps(fk_json(model, pose, nodes=args.nodes)))
     return 0
 

@@ -26,11 +26,11 @@ from authoring.commands.model import MODEL_HELP, command_parser
 from authoring.errors import ModelError
 from authoring.ik.cost import CostParams, IKProblem
 from authoring.ik.solve import SOLVERS, IKResult, solve
-from authoring.model.files import dumps, read_json, write_json
 from authoring.model.library import load_model
 from authoring.model.model import MAX_POSITION_M, Model, Pose, dofs_from_json, pose_to_json, root_from_json
 from authoring.model.rotations import rigid_transform
 from protocol.schema_files import show_value
+from protocol.util.json_files import dumps, read_json, write_json
 
 
 def problem_from_json(
@@ -112,13 +112,17 @@ def _run(args: argparse.Namespace) -> int:
             )
         active = [n for n in model.dofs.names if n not in set(args.lock)]
     problem, start, root = problem_from_json(
-        model, read_json(args.goals, "goals file"), cost_params(args), what=f"goals {args.goals!r}", active=active
+        model,
+        read_json(args.goals, "goals file", error=ModelError),
+        cost_params(args),
+        what=f"goals {args.goals!r}",
+        active=active,
     )
     result = solve(problem, solver=args.solver, start=start)
     out = result_json(model, result, root)
     if args.out:
         solved = Pose(position_m=root[0], quaternion_wxyz=root[1], dofs_rad=result.dofs_rad)
-        write_json(args.out, pose_to_json(model, solved), "pose")
+        write_json(args.out, pose_to_json(model, solved), "pose", error=ModelError)
     print(dumps(out))
     return 0
 

@@ -26,11 +26,11 @@ from typing import Any
 
 from authoring import project as projects
 from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
-from authoring.errors import AnimationError
-from authoring.model.files import dumps, read_json, write_json
+from authoring.errors import AnimationError, ModelError
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
 from authoring.workbench import posing
 from authoring.workbench.keys import ROOT, key_times, section_of
+from protocol.util.json_files import dumps, read_json, write_json
 
 __all__ = ["register"]
 
@@ -58,7 +58,7 @@ def _model(args: argparse.Namespace) -> int:
 def _pose_arg(args: argparse.Namespace, project: projects.Project, model: Model) -> Pose:
     if args.pose is None:
         return posing.pose_at(project, model, args.frame)
-    return pose_from_json(model, read_json(args.pose, "pose file"), what=f"pose {args.pose!r}")
+    return pose_from_json(model, read_json(args.pose, "pose file", error=ModelError), what=f"pose {args.pose!r}")
 
 
 def _key(args: argparse.Namespace) -> int:
@@ -88,7 +88,7 @@ def _pose(args: argparse.Namespace) -> int:
     pose = posing.pose_at(project, model, args.frame)
     data = pose_to_json(model, pose)
     if args.out:
-        write_json(args.out, data, "pose")
+        write_json(args.out, data, "pose", error=ModelError)
     print(dumps(data))
     return 0
 

@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import Any
 
 from authoring.errors import ModelError
-from authoring.model.files import dumps, write_atomic
 from authoring.model.library import BUILTIN_MODELS, load_model, save_model
 from authoring.model.model import Model
+from protocol.util.atomic_files import write_file
+from protocol.util.json_files import dumps
 
 MODEL_HELP = (
     f"model: built-in name ({', '.join(BUILTIN_MODELS)}), NAME.dofs.toml, or .glb/.gltf/.wrl with NAME.dofs.toml"
@@ -71,7 +72,7 @@ def _preview(model: Model, path: Path) -> list[str]:
     ok, encoded = cv2.imencode(".png", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
     if not ok:
         raise ModelError(f"--preview '{path}': OpenCV could not encode the picture")
-    write_atomic(path, encoded.tobytes(), "preview picture")
+    write_file(path, encoded.tobytes(), "preview picture", error=ModelError)
     return [view[0] for view in VIEWS]
 
 

@@ -25,13 +25,13 @@ from typing import Any
 from authoring import project as projects
 from authoring.commands.model import command_parser, dispatcher
 from authoring.errors import ProjectError
-from authoring.model.files import dumps
 from authoring.tracking.marks import EYES
 from authoring.workbench import actions
 from authoring.workbench.keys import key_times, section_of
 from authoring.workbench.scene import write_scene
 from authoring.workbench.target import read_object
 from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.util.json_files import dumps
 
 __all__ = ["project_relative", "register"]
 

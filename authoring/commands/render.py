@@ -28,6 +28,7 @@ from authoring.render.job import prepare
 from authoring.render.pipeline import frame_range, open_background, render_frames, render_stimulus
 from authoring.render.scene import __doc__ as SCENE_FORMAT
 from authoring.render.scene import load_scene
+from protocol.util.atomic_files import write_file
 
 __all__ = ["register", "run"]
 
@@ -68,19 +69,9 @@ def _preview(args: argparse.Namespace) -> int:
     ok, encoded = cv2.imencode(".png", picture)
     if not ok:
         raise RenderError(f"--preview '{args.preview}': OpenCV could not encode the picture")
-    _write_bytes(args.preview, encoded.tobytes())
+    write_file(args.preview, encoded.tobytes(), "preview picture", error=RenderError)
     print(json.dumps({"preview": str(args.preview), "frame": args.frame, "eye_size": list(job.eye_size)}))
     return 0
-
-
-def _write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_bytes(data)
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise RenderError(f"writing '{path}': {exc.strerror or exc}") from exc
 
 
 def run(args: argparse.Namespace) -> int:

@@ -9,8 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from authoring.geometry.files import read_camera, read_matches, write_json
+from authoring.errors import CalibrationError
+from authoring.geometry.files import read_camera, read_matches
 from authoring.geometry.triangulation import triangulate
+from protocol.util.json_files import write_json
 
 __all__ = ["register", "run"]
 
@@ -63,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         points.append(entry)
     out = {"points": points}
     if args.out:
-        write_json(args.out, out, "points file")
+        write_json(args.out, out, "points file", error=CalibrationError)
     else:
         json.dump(out, sys.stdout, indent=2)
         sys.stdout.write("\n")

@@ -20,8 +20,8 @@ from authoring.animation.io import load_animation, save_animation
 from authoring.animation.warp import motion_warp, scale_time, warp_time
 from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
 from authoring.errors import AnimationError
-from authoring.model.files import dumps
 from authoring.model.library import load_model
+from protocol.util.json_files import dumps
 
 
 def _pairs(text: str, what: str) -> list[tuple[float, float]]:

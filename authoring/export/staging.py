@@ -16,6 +16,7 @@ from pathlib import Path
 from types import TracebackType
 
 from authoring.export.errors import ExportError
+from protocol.util.atomic_files import fsync_file, fsync_folder
 
 __all__ = ["Staging"]
 
@@ -62,12 +63,14 @@ class Staging:
             self._before_commit()
         for temporary, _, is_folder in self._staged:
             for path in sorted(temporary.iterdir()) if is_folder else [temporary]:
-                _fsync(path)
+                fsync_file(path)
         for temporary, target, is_folder in self._staged:
             if is_folder:
                 _replace_folder(temporary, target, self._token)
             else:
                 os.replace(temporary, target)
+        for folder in sorted({target.parent for _, target, _ in self._staged}):
+            fsync_folder(folder)  # the renames themselves, on disk
         self._committed = True
 
     def discard(self) -> None:
@@ -86,14 +89,6 @@ class Staging:
     ) -> None:
         if not self._committed:
             self.discard()
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _replace_folder(temporary: Path, target: Path, token: str) -> None:

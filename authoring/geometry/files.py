@@ -12,15 +12,13 @@ Formats (metres and pixels; image origin top-left, v down):
 - MATCHES.json: ``{"matches": [{"left": [u, v], "right": [u, v]}, ...]}``
 - XYZ.json: ``{"points": [{"xyz": [x, y, z], "reprojection_px": [el, er]}, ...]}``
 
-Writes are atomic (temporary file in the same folder, fsync, rename): `write_text_atomic`.
+They are read and written with `protocol.util.json_files` (bounded reads, atomic writes), errors being
+`CalibrationError`s naming the file.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import tempfile
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,19 +29,16 @@ from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
 from authoring.geometry.parameter_vector import DISPLAY_NAMES, ParameterCovariance
 from authoring.geometry.projection import DISTORTION_NAMES
-from protocol.schema_files import load_json, show_value
+from protocol.schema_files import show_value
+from protocol.util.json_files import read_json
 
 __all__ = [
     "OPENCV_DISTORTION_LENGTHS",
     "camera_from_json",
     "covariance_from_json",
     "read_camera",
-    "read_json",
     "read_matches",
     "read_points",
-    "write_json",
-    "write_json_atomic",
-    "write_text_atomic",
 ]
 
 Array = NDArray[np.float64]
@@ -53,47 +48,6 @@ _AGREE = 1e-6
 # The lengths of OpenCV's distortion vector this model holds (OpenCV's 12- and 14-coefficient thin-prism
 # and tilt models it does not).
 OPENCV_DISTORTION_LENGTHS = (4, 5, 8)
-
-
-def read_json(path: str | os.PathLike[str], what: str) -> Any:
-    """Parse a JSON file, or `CalibrationError` naming the file and the problem (bounded as
-    `protocol.schema_files.load_json` reads: size, UTF-8, nesting, finite numbers)."""
-    return load_json(Path(path), f"reading {what}", error=CalibrationError)
-
-
-def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write a text file so that a crash leaves either the old file or the new one, never half of one:
-    a temporary file in the same folder, fsync, rename over the target, fsync of the folder."""
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    dir_fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
-
-
-def write_json_atomic(path: str | os.PathLike[str], obj: Any) -> None:
-    """`write_text_atomic` of indented JSON (NaN and infinity refused: they are not JSON)."""
-    write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
-
-
-def write_json(path: str | os.PathLike[str], obj: Any, what: str) -> None:
-    """`write_json_atomic`, with failures as `CalibrationError` naming the file."""
-    try:
-        write_json_atomic(path, obj)
-    except (OSError, ValueError) as exc:
-        raise CalibrationError(f"writing {what} {str(path)!r}: {exc}") from exc
 
 
 def _array(obj: Any, key: str, shape: tuple[int, ...], where: str) -> Array:
@@ -128,7 +82,7 @@ def _known_keys(obj: Any, allowed: frozenset[str], where: str) -> None:
 def read_points(path: str | os.PathLike[str]) -> tuple[tuple[int, int], Array, Array]:
     """POINTS.json -> (image_size, xyz (N, 3), uv (N, 2))."""
     where = f"points file {str(path)!r}"
-    obj = read_json(path, "points file")
+    obj = read_json(path, "points file", error=CalibrationError)
     if not isinstance(obj, dict) or "image_size" not in obj:
         raise CalibrationError(f"{where}: missing 'image_size' ([W, H] in pixels)")
     _known_keys(obj, frozenset({"image_size", "points"}), where)
@@ -144,7 +98,7 @@ def read_points(path: str | os.PathLike[str]) -> tuple[tuple[int, int], Array, A
 def read_matches(path: str | os.PathLike[str]) -> tuple[Array, Array]:
     """MATCHES.json -> (uv_left (N, 2), uv_right (N, 2))."""
     where = f"matches file {str(path)!r}"
-    obj = read_json(path, "matches file")
+    obj = read_json(path, "matches file", error=CalibrationError)
     _known_keys(obj, frozenset({"matches"}), where)
     items = _list_of_objects(obj, "matches", where)
     for i, item in enumerate(items):
@@ -240,5 +194,5 @@ def covariance_from_json(obj: Any, where: str) -> ParameterCovariance | None:
 def read_camera(path: str | os.PathLike[str]) -> tuple[Camera, ParameterCovariance | None]:
     """CAMERA.json -> (camera, its parameter covariance or None)."""
     where = f"camera file {str(path)!r}"
-    obj = read_json(path, "camera file")
+    obj = read_json(path, "camera file", error=CalibrationError)
     return camera_from_json(obj, where), covariance_from_json(obj, where)

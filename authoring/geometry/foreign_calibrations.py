@@ -36,7 +36,8 @@ from numpy.typing import NDArray
 from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
-from authoring.geometry.files import OPENCV_DISTORTION_LENGTHS, write_text_atomic
+from authoring.geometry.files import OPENCV_DISTORTION_LENGTHS
+from protocol.util.atomic_files import write_atomic
 
 __all__ = [
     "FORMATS",
@@ -224,7 +225,7 @@ def _write_opencv(path: Path, cameras: list[NamedCamera], unit_m: float) -> None
         if np.abs(left.R - np.eye(3)).max() > 0.0 or np.abs(left.t).max() > 0.0:
             storage.write("R_world_to_left", left.R)
             storage.write("T_world_to_left", (left.t / unit_m).reshape(3, 1))
-    write_text_atomic(path, storage.releaseAndGetString())
+    write_atomic(path, storage.releaseAndGetString())
 
 
 # ---- Anipose calibration.toml -------------------------------------------------------------------------
@@ -276,7 +277,7 @@ def _write_anipose(path: Path, cameras: list[NamedCamera], unit_m: float) -> Non
             "translation": (cv["tvec"] / unit_m).tolist(),
         }
     data["metadata"] = {"adjusted": False, "error": 0.0}
-    write_text_atomic(path, tomli_w.dumps(data))
+    write_atomic(path, tomli_w.dumps(data))
 
 
 # ---- both ---------------------------------------------------------------------------------------------

@@ -40,11 +40,12 @@ import tomli_w
 from numpy.typing import NDArray
 
 from authoring.errors import ModelError
-from authoring.model.files import read_text, write_atomic
+from authoring.model.files import read_text
 from protocol.errors import ErrorCode, ValidationError
 from protocol.schema import Record
 from protocol.schema_files import read_record
 from protocol.specs import Float, Maybe, Nested, Text, TupleOf, Version
+from protocol.util.atomic_files import write_file
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -262,4 +263,4 @@ def save_dof_table(table: DofTable, path: str | Path, *, graph: str | None = Non
     data = dof_table_to_dict(table)
     if graph is not None:
         data["graph"] = graph
-    write_atomic(path, tomli_w.dumps(data), "dof table")
+    write_file(path, tomli_w.dumps(data), "dof table", error=ModelError)

@@ -27,12 +27,12 @@ from PIL import Image
 from trimesh.visual.material import PBRMaterial
 
 from authoring.errors import ModelError
-from authoring.model.files import write_atomic
 from authoring.model.gltf_buffers import GltfBuffer
 from authoring.model.gltf_skin import add_skins, read_skinned_meshes
 from authoring.model.gltf_visuals import mesh_data
 from authoring.model.graph import MeshData, Node, NodeGraph
 from protocol.schema_files import parse_json
+from protocol.util.atomic_files import write_file
 
 __all__ = [
     "gltf_document",
@@ -167,7 +167,7 @@ def write_gltf_document(doc: dict[str, Any], binary: bytes, path: str | Path) ->
         payload = json.dumps(doc, indent=1).encode("utf-8")
     else:
         raise ModelError(f"writing glTF {str(p)!r}: suffix {p.suffix!r}: expected .glb or .gltf")
-    write_atomic(p, payload, "glTF")
+    write_file(p, payload, "glTF", error=ModelError)
 
 
 def read_gltf_document(path: str | Path) -> tuple[dict[str, Any], bytes]:

@@ -21,10 +21,12 @@ import numpy as np
 
 from authoring.animation.io import save_animation
 from authoring.animation.tracks import Animation, RootTrack, Track
+from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
-from authoring.geometry.files import write_json, write_text_atomic
 from authoring.model.props import BALL_RADIUS_M
 from authoring.model.rotations import quaternion_from_matrix
+from protocol.util.atomic_files import write_atomic
+from protocol.util.json_files import write_json
 
 __all__ = ["example_cameras", "synthetic_grasp", "write_example_scene"]
 
@@ -109,12 +111,15 @@ def write_example_scene(folder: str | Path, *, frames: int = 100, fps: float = 5
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     left, right = example_cameras(distortion=distortion)
-    write_json(folder / "left.cam.json", left.to_json(), "camera file")
-    write_json(folder / "right.cam.json", right.to_json(), "camera file")
+    write_json(folder / "left.cam.json", left.to_json(), "camera file", error=CalibrationError)
+    write_json(folder / "right.cam.json", right.to_json(), "camera file", error=CalibrationError)
     save_animation(synthetic_grasp(fps=fps, frames=frames), folder / "grasp.anim.json")
     write_json(
-        folder / "ball.pose.json", {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]}}, "pose"
+        folder / "ball.pose.json",
+        {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]}},
+        "pose",
+        error=CalibrationError,
     )
     scene = folder / "SCENE.toml"
-    write_text_atomic(scene, _SCENE.format(fps=fps, width=EYE_SIZE[0], height=EYE_SIZE[1]))
+    write_atomic(scene, _SCENE.format(fps=fps, width=EYE_SIZE[0], height=EYE_SIZE[1]))
     return scene

@@ -22,9 +22,8 @@ from numpy.typing import NDArray
 
 from authoring.animation.io import load_animation
 from authoring.animation.tracks import Animation
-from authoring.errors import AuthoringError, RenderError
+from authoring.errors import AuthoringError, ModelError, RenderError
 from authoring.geometry.files import read_camera
-from authoring.model.files import read_json
 from authoring.model.fk import Kinematics
 from authoring.model.library import BUILTIN_MODELS, load_model
 from authoring.model.model import Model, pose_from_json
@@ -32,6 +31,7 @@ from authoring.model.rotations import rigid_transform
 from authoring.render.cameras import EyeCamera, display_cameras, eye_camera
 from authoring.render.meshes import ActorGeometry, actor_geometry, node_matrices
 from authoring.render.scene import ActorSpec, SceneFile
+from protocol.util.json_files import read_json
 
 __all__ = ["Actor", "RenderJob", "prepare"]
 
@@ -141,7 +141,7 @@ def _actor(
     if spec.pose is None:
         raise RenderError(f"{where}: expected an animation or a pose")
     try:
-        pose = pose_from_json(model, read_json(spec.pose, "pose file"), what=f"pose '{spec.pose}'")
+        pose = pose_from_json(model, read_json(spec.pose, "pose file", error=ModelError), what=f"pose '{spec.pose}'")
     except AuthoringError as exc:
         raise RenderError(f"{where} pose: {exc}") from exc
     inputs.append((f"actor.{spec.name}.pose", spec.pose))

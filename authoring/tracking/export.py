@@ -21,8 +21,9 @@ from pathlib import Path
 from typing import Any, Literal
 
 from authoring.errors import ProjectError
-from authoring.geometry.files import write_json_atomic, write_text_atomic
 from authoring.tracking.features import FeaturePoints, Trajectory
+from protocol.util.atomic_files import write_atomic
+from protocol.util.json_files import dumps
 
 __all__ = ["CSV_COLUMNS", "TrajectoryFormat", "trajectories_csv", "trajectories_json", "write_trajectories"]
 
@@ -110,9 +111,9 @@ def write_trajectories(
         raise ProjectError(f"trajectory file {str(path)!r}: suffix {suffix!r}: expected .csv or .json")
     try:
         if suffix == ".csv":
-            write_text_atomic(path, trajectories_csv(trajectories, fps))
+            write_atomic(path, trajectories_csv(trajectories, fps))
             return "csv"
-        write_json_atomic(path, trajectories_json(trajectories, points, fps))
+        write_atomic(path, dumps(trajectories_json(trajectories, points, fps)) + "\n")
         return "json"
     except (OSError, ValueError) as exc:
         raise ProjectError(f"writing trajectory file {str(path)!r}: {exc}") from exc

@@ -20,8 +20,7 @@ from typing import Any
 import tomli_w
 
 from authoring.animation.io import save_animation
-from authoring.errors import ProjectError
-from authoring.geometry.files import write_json, write_text_atomic
+from authoring.errors import CalibrationError, ProjectError
 from authoring.model.library import BUILTIN_MODELS
 from authoring.model.model import Model, Pose, pose_to_json
 from authoring.project import Project
@@ -29,6 +28,8 @@ from authoring.render.scene import SCHEMA_VERSION
 from authoring.tracking.marks import EYES
 from authoring.workbench.keys import section_of
 from authoring.workbench.posing import DEFAULT_MODEL
+from protocol.util.atomic_files import write_atomic
+from protocol.util.json_files import write_json
 
 __all__ = ["SCENE_FILE", "write_scene"]
 
@@ -66,7 +67,7 @@ def write_scene(
         raise ProjectError("a render scene needs keys: set at least one (authoring keys key)")
     out.mkdir(parents=True, exist_ok=True)
     for eye in EYES:
-        write_json(out / f"{eye}.cam.json", dict(project.cameras[eye]), "camera file")
+        write_json(out / f"{eye}.cam.json", dict(project.cameras[eye]), "camera file", error=CalibrationError)
     spec = section.model or DEFAULT_MODEL
     if spec not in BUILTIN_MODELS and not Path(spec).is_absolute():
         spec = str((Path(project_path).parent / spec).resolve())
@@ -75,7 +76,7 @@ def write_scene(
     if pose is not None:
         if model is None:
             raise ProjectError("write_scene: a fixed pose needs its model")
-        write_json(out / "pose.json", pose_to_json(model, pose), "pose")
+        write_json(out / "pose.json", pose_to_json(model, pose), "pose", error=CalibrationError)
         actor["pose"] = "pose.json"
         length = length or 1
     else:
@@ -97,6 +98,6 @@ def write_scene(
         "actor": [actor],
     }  # fmt: skip
     path = out / SCENE_FILE
-    write_text_atomic(path, "# Written from an authoring project (authoring project scene); see `authoring render --help`.\n"
+    write_atomic(path, "# Written from an authoring project (authoring project scene); see `authoring render --help`.\n"
                       + tomli_w.dumps(scene))  # fmt: skip
     return path

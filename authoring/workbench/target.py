@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from authoring.errors import CalibrationError
-from authoring.geometry.files import read_json
+from protocol.util.json_files import read_json
 
 __all__ = ["CalibrationObject", "read_object"]
 
@@ -48,7 +48,7 @@ class CalibrationObject:
 def read_object(path: str | os.PathLike[str]) -> CalibrationObject:
     """OBJECT.json -> a `CalibrationObject`; CalibrationError naming the file, point and key."""
     where = f"calibration object {str(path)!r}"
-    obj = read_json(path, "calibration object")
+    obj = read_json(path, "calibration object", error=CalibrationError)
     if not isinstance(obj, dict) or set(obj) != {"points"} or not isinstance(obj["points"], list):
         raise CalibrationError(f'{where}: expected {{"points": [{{"name": ..., "xyz": [x, y, z]}}, ...]}}')
     items = obj["points"]

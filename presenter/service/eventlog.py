@@ -67,7 +67,7 @@ from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
 from presenter.service.rowfile import MAX_WAITING_BYTES, SYSTEM_DISK, Disk, Flushed, RowFile
 from presenter.service.tsv import cell
 from protocol.messages import LogLevel
-from protocol.toml_write import write_toml_atomic
+from protocol.util.atomic_files import write_atomic
 
 __all__ = ["EVENT_COLUMNS", "FLIP_COLUMNS", "RETRY_S", "EventLog", "Written"]
 
@@ -243,7 +243,7 @@ class EventLog:
             for path, columns in ((events.path, EVENT_COLUMNS), (folder / f"{session}_flips.tsv", FLIP_COLUMNS)):
                 sidecar = path.with_suffix(".json")
                 sidecars.append(sidecar)
-                write_toml_atomic(sidecar, _sidecar_text(columns, extra, []))
+                write_atomic(sidecar, _sidecar_text(columns, extra, []))
             flips = RowFile.create(
                 folder / f"{session}_flips.tsv",
                 header=_header(FLIP_COLUMNS),
@@ -459,9 +459,7 @@ class EventLog:
     def _rewrite_sidecars(self) -> None:
         """Both sidecars again (after the folder was made again); a failure is one more fault."""
         try:
-            write_toml_atomic(
-                self._flips.path.with_suffix(".json"), _sidecar_text(FLIP_COLUMNS, self._sidecar_extra, [])
-            )
+            write_atomic(self._flips.path.with_suffix(".json"), _sidecar_text(FLIP_COLUMNS, self._sidecar_extra, []))
         except OSError as exc:
             self._fault(
                 "warning", f"session log: '{self._flips.path.with_suffix('.json')}' could not be made again: {exc}"
@@ -475,7 +473,7 @@ class EventLog:
             if not self._sidecar_stale:
                 return True
             try:
-                write_toml_atomic(self.sidecar_path, _sidecar_text(EVENT_COLUMNS, self._sidecar_extra, self._faults))
+                write_atomic(self.sidecar_path, _sidecar_text(EVENT_COLUMNS, self._sidecar_extra, self._faults))
             except OSError:
                 return False  # the faults stay recorded; tried again after the next write
             self._sidecar_stale = False

@@ -25,7 +25,7 @@ from protocol.catalog import (
 )
 from protocol.errors import StimulusFormatError
 from protocol.stimulus import Layout, Manifest, Media, write_manifest
-from protocol.tempfiles import STALE_AFTER_S, remove_stale_temps
+from protocol.util.atomic_files import STALE_AFTER_S, remove_stale_temps
 
 PAL = ForeignEntry(
     id="pal-recording",

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from authoring.cli import main
-from authoring.geometry.files import read_camera, write_json_atomic
+from authoring.geometry.files import read_camera
+from protocol.util.atomic_files import write_atomic
+from protocol.util.json_files import dumps
 from tests.authoring.geometry.synthetic import IMAGE_SIZE, box_object, clicks, rig
 
 
@@ -116,7 +118,7 @@ def test_calibrate_missing_file(tmp_path: Path, capsys: pytest.CaptureFixture[st
 def test_triangulate_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     left, right = rig(0)
     for name, cam in (("l.json", left), ("r.json", right)):
-        write_json_atomic(tmp_path / name, cam.to_json())
+        write_atomic(tmp_path / name, dumps(cam.to_json()) + "\n")
     xyz = np.random.default_rng(0).uniform(-0.1, 0.1, (5, 3))
     matches = {
         "matches": [
@@ -163,8 +165,8 @@ def test_triangulate_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[st
 
 def test_triangulate_refuses_empty_matches(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     left, right = rig(0)
-    write_json_atomic(tmp_path / "l.json", left.to_json())
-    write_json_atomic(tmp_path / "r.json", right.to_json())
+    write_atomic(tmp_path / "l.json", dumps(left.to_json()) + "\n")
+    write_atomic(tmp_path / "r.json", dumps(right.to_json()) + "\n")
     (tmp_path / "m.json").write_text('{"matches": []}')
     assert (
         main(

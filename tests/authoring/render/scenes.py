@@ -12,18 +12,19 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
-from authoring.geometry.files import write_json
 from authoring.model.dofs import DofTable
 from authoring.model.graph import MeshData, Node, NodeGraph
 from authoring.model.library import save_model
 from authoring.model.model import Model
 from authoring.render.meshes import srgb_to_linear
+from protocol.util.json_files import write_json
 
 
 def write_cameras(folder: Path, left: Camera, right: Camera) -> None:
-    write_json(folder / "left.cam.json", left.to_json(), "camera file")
-    write_json(folder / "right.cam.json", right.to_json(), "camera file")
+    write_json(folder / "left.cam.json", left.to_json(), "camera file", error=CalibrationError)
+    write_json(folder / "right.cam.json", right.to_json(), "camera file", error=CalibrationError)
 
 
 def write_sphere(folder: Path, name: str = "ball", radius_m: float = 0.005) -> Path:
@@ -41,7 +42,12 @@ def write_sphere(folder: Path, name: str = "ball", radius_m: float = 0.005) -> P
 
 
 def write_pose(path: Path, position_m: NDArray[np.float64] | list[float]) -> None:
-    write_json(path, {"root": {"position": [float(x) for x in position_m], "quaternion": [1.0, 0.0, 0.0, 0.0]}}, "pose")
+    write_json(
+        path,
+        {"root": {"position": [float(x) for x in position_m], "quaternion": [1.0, 0.0, 0.0, 0.0]}},
+        "pose",
+        error=CalibrationError,
+    )
 
 
 def point_at_pixel(camera: Camera, u: float, v: float, depth_m: float) -> NDArray[np.float64]:

@@ -12,14 +12,15 @@ import numpy as np
 import pytest
 
 from authoring.cli import main
+from authoring.errors import ModelError
 from authoring.geometry.camera import Camera
-from authoring.model.files import write_json
 from authoring.model.library import load_model, save_model
 from authoring.model.poses import pose_dofs
 from authoring.render.contact import BACKGROUND_RGB, VIEWS
 from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames
 from authoring.render.scene import load_scene
+from protocol.util.json_files import write_json
 from tests.authoring.render.scenes import actor_scene, write_cameras
 
 pytestmark = pytest.mark.gl
@@ -38,7 +39,12 @@ def test_the_hand_exported_as_a_skinned_gltf_renders_the_same(gl_ctx: Any, tmp_p
             for dx in (-0.03, 0.03)]  # fmt: skip
     write_cameras(tmp_path, cams[0], cams[1])
     q = 0.5 * (pose_dofs(model, "rest") + pose_dofs(model, "fist"))  # half-way to the fist: every joint bent
-    write_json(tmp_path / "grip.pose.json", {"dofs": dict(zip(model.dofs.names, q.tolist(), strict=True))}, "pose")
+    write_json(
+        tmp_path / "grip.pose.json",
+        {"dofs": dict(zip(model.dofs.names, q.tolist(), strict=True))},
+        "pose",
+        error=ModelError,
+    )
     built_in = next(render_frames(prepare(load_scene(_scene(tmp_path, "hand-right", skinning))), 0, 1))
     read_back = next(render_frames(prepare(load_scene(_scene(tmp_path, glb.name, skinning))), 0, 1))
     for a, b in zip(built_in, read_back, strict=True):

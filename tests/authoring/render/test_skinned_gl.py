@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from authoring.errors import ModelError
 from authoring.geometry.camera import Camera
 from authoring.model.dofs import DofTable
-from authoring.model.files import write_json
 from authoring.model.fk import Kinematics
 from authoring.model.graph import MeshData, Node, NodeGraph
 from authoring.model.library import save_model
@@ -26,6 +26,7 @@ from authoring.model.skin import skin_matrices, skin_vertices
 from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames
 from authoring.render.scene import load_scene
+from protocol.util.json_files import write_json
 from tests.authoring.model.tube import tube_model
 from tests.authoring.render.scenes import actor_scene, write_cameras
 
@@ -80,8 +81,8 @@ def test_the_shader_blends_joints_as_the_cpu_reference(gl_ctx: Any, tmp_path: Pa
     dofs = {"bend_flexion": 0.9, "bend_twist": 1.2}
     save_model(model, tmp_path / "tube.glb")
     save_model(_baked(model, dofs, method, None), tmp_path / "baked.glb")
-    write_json(tmp_path / "bent.pose.json", {"dofs": dofs}, "pose")
-    write_json(tmp_path / "still.pose.json", {}, "pose")
+    write_json(tmp_path / "bent.pose.json", {"dofs": dofs}, "pose", error=ModelError)
+    write_json(tmp_path / "still.pose.json", {}, "pose", error=ModelError)
     unlit = '{ base_rgb = [1.0, 1.0, 1.0], shading = "unlit" }'
     skinned = _render(_scene(tmp_path, "tube.glb", "bent.pose.json", unlit, method))
     reference = _render(_scene(tmp_path, "baked.glb", "still.pose.json", unlit))
@@ -97,8 +98,8 @@ def test_skinned_normals_shade_as_rigid_ones_under_a_rigid_motion(gl_ctx: Any, t
     model = tube_model(color=(0.8, 0.6, 0.5, 1.0))
     save_model(model, tmp_path / "tube.glb")
     save_model(_baked(model, {}, "linear", ROOT), tmp_path / "baked.glb")
-    write_json(tmp_path / "moved.pose.json", {"root": ROOT}, "pose")
-    write_json(tmp_path / "still.pose.json", {}, "pose")
+    write_json(tmp_path / "moved.pose.json", {"root": ROOT}, "pose", error=ModelError)
+    write_json(tmp_path / "still.pose.json", {}, "pose", error=ModelError)
     lit = "{ roughness = 0.5 }"
     for method in ("linear", "dual-quaternion"):
         skinned = _render(_scene(tmp_path, "tube.glb", "moved.pose.json", lit, method))

@@ -13,7 +13,8 @@ import pytest
 from authoring import project as projects
 from authoring.cli import main
 from authoring.export import Encoding, write_stimulus
-from authoring.geometry.files import write_json_atomic
+from protocol.util.atomic_files import write_atomic
+from protocol.util.json_files import dumps
 from tests.authoring.geometry.synthetic import rig
 from tests.authoring.tracking.movie import SyntheticMovie, trajectory
 
@@ -23,8 +24,8 @@ MARKED = (0, 10, 25)
 @pytest.fixture
 def cameras(tmp_path: Path) -> tuple[str, str]:
     left, right = rig(0)
-    write_json_atomic(tmp_path / "l.json", left.to_json())
-    write_json_atomic(tmp_path / "r.json", right.to_json())
+    write_atomic(tmp_path / "l.json", dumps(left.to_json()) + "\n")
+    write_atomic(tmp_path / "r.json", dumps(right.to_json()) + "\n")
     return str(tmp_path / "l.json"), str(tmp_path / "r.json")
 
 
