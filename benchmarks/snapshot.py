@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"writing a {seconds:g} s stimulus ({frames} frames per eye)...\n")
         made = subprocess.run(
             [python, "-m", "authoring", "testpattern", "--catalog", str(catalog), "--id", "long",
-             "--frames", str(frames), "--fps", str(fps), "--size", "768x288"],
+             "--frames-per-eye", str(frames), "--fps", str(fps), "--size", "768x288"],
             cwd=ROOT, capture_output=True, text=True, check=False,
         )  # fmt: skip
         if made.returncode != 0:

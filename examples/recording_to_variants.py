@@ -199,7 +199,7 @@ for feature in features:
 
 # 4. Triangulated marks, each fingertip's spline sampled at every frame of the recording.
 trajectories = work / "trajectories.json"
-authoring("4. triangulate and spline the fingertips", "features", "sample", project, "--frames", f"0:{frames - 1}",
+authoring("4. triangulate and spline the fingertips", "features", "sample", project, "--sample-frames", f"0:{frames - 1}",
           "--fps", fps, "--out", trajectories)  # fmt: skip
 
 # 5. IK at the keyframes and every --key-every frames, the wrist where the animator put it; the joint
@@ -207,7 +207,7 @@ authoring("4. triangulate and spline the fingertips", "features", "sample", proj
 replica = work / "replica.anim.json"
 solved = sorted(set(keys) | set(range(0, frames, args.key_every)))
 authoring("5. pose the hand by IK and key it", "animate", "solve", trajectories, "--root", args.wrist, "--model", args.model,
-          "--frames", ",".join(map(str, solved)), "--out", replica)  # fmt: skip
+          "--key-frames", ",".join(map(str, solved)), "--out", replica)  # fmt: skip
 
 # 6. The replica over the recording, in the middle of the longest stretch between keyframes (where the
 #    tracking carried it furthest): where the virtual hand covers the real one, the reconstruction holds.

@@ -130,7 +130,7 @@ def author(steps: Steps, out: Path, frames: int) -> dict[str, int]:
         spec.write_text(text, encoding="utf-8")
         steps.run("authoring", "batch", spec, "--catalog", catalog, "--workers", "1")
     steps.run("authoring", "testpattern", "--catalog", catalog, "--id", "testpattern", "--fps", "50",
-              "--frames", str(frames))  # fmt: skip
+              "--frames-per-eye", str(frames))  # fmt: skip
     listed = steps.run("authoring", "catalog", "list", catalog, "--json")
     return {entry["id"]: entry["frame_count"] for entry in json.loads(listed)["stimuli"]}
 

@@ -33,14 +33,15 @@ from authoring.animation.keys import solve_keys
 from authoring.animation.retarget import prefix_rename, retarget
 from authoring.animation.tracks import Animation, RootTrack, frame_count_for
 from authoring.commands.ik import add_cost_arguments, cost_params
-from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
+from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError, ModelError
 from authoring.geometry.files import read_camera
 from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.model import Model, pose_from_json, root_from_json
 from authoring.model.rotations import rigid_transform
-from protocol.util.json_files import dumps, read_json, write_json
+from protocol.util.command_line import add_actions, add_command, add_json_option, positive_int, print_result
+from protocol.util.json_files import read_json, write_json
 
 
 def animation_summary(anim: Animation) -> dict[str, Any]:
@@ -57,21 +58,20 @@ def _model_for(args: argparse.Namespace, anim: Animation) -> Model:
 
 def _new(args: argparse.Namespace) -> int:
     model = load_model(args.model)
-    if args.frames is None and args.duration_s is None:
-        raise AnimationError("animate new: give --frames or --duration-s")
-    frames = args.frames if args.frames is not None else frame_count_for(args.duration_s, args.fps)
+    if args.frame_count is None and args.duration_s is None:
+        raise AnimationError("animate new: give --frame-count or --duration-s")
+    frames = args.frame_count if args.frame_count is not None else frame_count_for(args.duration_s, args.fps)
     anim = Animation(model=model.name, fps=args.fps, frame_count=frames)
     save_animation(anim, args.out)
-    print(
-        dumps(
-            {
-                "out": args.out,
-                "model": model.name,
-                "fps": anim.fps,
-                "frame_count": frames,
-                "duration_s": anim.duration_s,
-            }
-        )
+    print_result(
+        args,
+        {
+            "out": args.out,
+            "model": model.name,
+            "fps": anim.fps,
+            "frame_count": frames,
+            "duration_s": anim.duration_s,
+        },
     )
     return 0
 
@@ -87,14 +87,14 @@ def _key(args: argparse.Namespace) -> int:
     save_animation(anim, out)
     keys = sorted({float(t) for track in anim.dofs.values() for t in track.times_s})
     summary = {"out": out, "time_s": args.time_s, "frame_count": anim.frame_count, "tracks": len(anim.dofs)}
-    print(dumps({**summary, "key_times_s": keys}))
+    print_result(args, {**summary, "key_times_s": keys})
     return 0
 
 
 def _show(args: argparse.Namespace) -> int:
     summary = animation_summary(load_animation(args.animation))
     if args.json:
-        print(dumps(summary))
+        print_result(args, summary)
         return 0
     frames, fps, seconds = summary["frame_count"], summary["fps"], summary["duration_s"]
     print(f"animation for {summary['model']}: {frames} frames at {fps} fps ({seconds:.3f} s)")
@@ -126,9 +126,9 @@ def _sample(args: argparse.Namespace) -> int:
     out = {"model": model.name, "fps": args.fps or anim.fps, "frames": frames}
     if args.out:
         write_json(args.out, out, "poses", error=ModelError)
-        print(dumps({"frames": len(frames), "out": args.out}))
+        print_result(args, {"frames": len(frames), "out": args.out})
     else:
-        print(dumps(out))
+        print_result(args, out)
     return 0
 
 
@@ -159,7 +159,7 @@ def _sampled(raw: dict[str, Any], what: str) -> dict[str, np.ndarray]:
         xyz = np.asarray(traj["samples"]["xyz_m"], dtype=np.float64).reshape(-1, 3)
         if frames.size != len(xyz) or np.any(frames < 0) or np.any(frames != np.round(frames)):
             raise AnimationError(f"{what}: feature {name!r}: samples at frames {frames[:4].tolist()}...: expected whole, "
-                                 "non-negative frames, one xyz each (sample with --frames START:STOP, step 1)")  # fmt: skip
+                                 "non-negative frames, one xyz each (sample with --sample-frames START:STOP, step 1)")  # fmt: skip
         placed[name] = (frames.astype(np.int64), xyz)
     n_frames = 1 + max(int(at.max(initial=-1)) for at, _ in placed.values())
     features = {}
@@ -176,7 +176,7 @@ def _frames(spec: str, n_frames: int) -> list[int]:
     try:
         return [int(x) for x in spec.split(",") if x.strip()]
     except ValueError as exc:
-        raise AnimationError(f"--frames {spec!r}: expected 'all' or comma-separated frame numbers") from exc
+        raise AnimationError(f"--key-frames {spec!r}: expected 'all' or comma-separated frame numbers") from exc
 
 
 def _solve(args: argparse.Namespace) -> int:
@@ -218,7 +218,7 @@ def _solve(args: argparse.Namespace) -> int:
     else:
         root = _root_track(data.get("root"), f"features {args.features!r} root")
     anim, keyed = solve_keys(
-        model, features, tips, fps=float(fps), frames=_frames(args.frames, n_frames), root=root, solver=args.solver,
+        model, features, tips, fps=float(fps), frames=_frames(args.key_frames, n_frames), root=root, solver=args.solver,
         params=cost_params(args), interpolation=args.interpolation,
     )  # fmt: skip
     save_animation(anim, args.out)
@@ -229,7 +229,7 @@ def _solve(args: argparse.Namespace) -> int:
             for k in keyed
         ],
     }  # fmt: skip
-    print(dumps(report))
+    print_result(args, report)
     return 0
 
 
@@ -244,25 +244,24 @@ def _retarget(args: argparse.Namespace) -> int:
         rename = prefix_rename(tuple(anim.dofs), old, new)
     out, report = retarget(anim, target, rename=rename)
     save_animation(out, args.out)
-    print(
-        dumps(
-            {
-                "target": report.target,
-                "mapped": list(report.mapped),
-                "missing": list(report.missing),
-                "extra": list(report.extra),
-                "clamped": [
-                    {
-                        "dof": c.dof,
-                        "keys": c.keys,
-                        "max_excess_rad": c.max_excess_rad,
-                        "first_s": c.first_s,
-                        "last_s": c.last_s,
-                    }
-                    for c in report.clamped
-                ],
-            }  # fmt: skip
-        )
+    print_result(
+        args,
+        {
+            "target": report.target,
+            "mapped": list(report.mapped),
+            "missing": list(report.missing),
+            "extra": list(report.extra),
+            "clamped": [
+                {
+                    "dof": c.dof,
+                    "keys": c.keys,
+                    "max_excess_rad": c.max_excess_rad,
+                    "first_s": c.first_s,
+                    "last_s": c.last_s,
+                }
+                for c in report.clamped
+            ],
+        },
     )
     return 0
 
@@ -298,7 +297,7 @@ def _export(args: argparse.Namespace) -> int:
     summary: dict[str, Any] = {"out": args.out, "frames": frames, "fps": args.fps or anim.fps}
     if cameras is not None:
         summary["cameras"] = [camera_node_name(eye) for eye in cameras.cameras]
-    print(dumps(summary))
+    print_result(args, summary)
     return 0
 
 
@@ -324,54 +323,61 @@ ignores the extras renders a centred, undistorted camera of the same pose and fi
 
 def register(subparsers: Any) -> None:
     help_text = "key-framed animations: new, key, show, sample, solve, retarget, export"
-    parser = command_parser(subparsers, "animate", help_text, __doc__)
-    sub = parser.add_subparsers(dest="animate_command", metavar="ACTION")
-    p = sub.add_parser("new", help="an empty animation (all DOFs at rest)")
+    parser = add_command(subparsers, "animate", help=help_text, description=__doc__)
+    sub = add_actions(parser, dest="animate_command")
+    p = add_command(sub, "new", help="an empty animation (all DOFs at rest)")
     p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     p.add_argument("--fps", type=float, required=True, help="frame rate of the timeline")
-    p.add_argument("--frames", type=int, help="number of frames")
+    p.add_argument("--frame-count", type=positive_int, metavar="N", help="the timeline's length in frames")
     p.add_argument("--duration-s", type=float, help="or: seconds from the first to the last frame")
     p.add_argument("--out", required=True, metavar="ANIM.json")
+    add_json_option(p)
     p.set_defaults(action=_new)
-    p = sub.add_parser("key", help="add a key of every DOF (and the root) from POSE.json")
+    p = add_command(sub, "key", help="add a key of every DOF (and the root) from POSE.json")
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("pose", metavar="POSE.json", help="a pose ({root, dofs}); 'authoring ik --out' writes one")
     p.add_argument("--time-s", type=float, required=True, help="key time in seconds")
     p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
     p.add_argument("--interpolation", choices=INTERPOLATIONS, default="catmull-rom", help="for new tracks")
     p.add_argument("--out", metavar="OUT.json", help="default: update ANIM.json in place")
+    add_json_option(p)
     p.set_defaults(action=_key)
-    p = sub.add_parser("show", help="tracks, keys and timeline")
+    p = add_command(sub, "show", help="tracks, keys and timeline")
     p.add_argument("animation", metavar="ANIM.json")
-    p.add_argument("--json", action="store_true")
+    add_json_option(p)
     p.set_defaults(action=_show)
-    p = sub.add_parser("sample", help="poses at every frame")
+    p = add_command(sub, "sample", help="poses at every frame")
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
     p.add_argument("--fps", type=float, help="sampling rate (default: the animation's)")
     p.add_argument("--tips", action="store_true", help="include tip world positions")
     p.add_argument("--out", metavar="POSES.json", help="write here instead of standard output")
+    add_json_option(p)
     p.set_defaults(action=_sample)
-    p = sub.add_parser("solve", help="joint keys by IK from feature trajectories")
+    p = add_command(sub, "solve", help="joint keys by IK from feature trajectories")
     p.add_argument("features", metavar="FEATURES.json")
     p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
-    p.add_argument("--frames", default="all", help="'all' or comma-separated frame numbers to key")
+    p.add_argument(
+        "--key-frames", default="all", metavar="N,N,...", help="'all' (default) or comma-separated frame numbers to key"
+    )
     p.add_argument("--interpolation", choices=INTERPOLATIONS, default="catmull-rom")
     p.add_argument(
         "--root", metavar="ROOT.json", help="the root pose or keys (the animator's wrist), instead of the file's"
     )
     p.add_argument("--out", required=True, metavar="ANIM.json")
     add_cost_arguments(p)
+    add_json_option(p)
     p.set_defaults(action=_solve)
-    p = sub.add_parser("retarget", help="the tracks on another model, by DOF name")
+    p = add_command(sub, "retarget", help="the tracks on another model, by DOF name")
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--model", required=True, metavar="TARGET", help=MODEL_HELP)
     p.add_argument("--rename-prefix", metavar="OLD:NEW", help="rename DOF prefixes first, e.g. r_:l_ for a left hand")
     p.add_argument("--out", required=True, metavar="OUT.json")
+    add_json_option(p)
     p.set_defaults(action=_retarget)
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "export", help="a glTF animation of the model (and the calibrated cameras)", description=EXPORT_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
@@ -382,5 +388,5 @@ def register(subparsers: Any) -> None:
     p.add_argument("--right", metavar="CAMERA.json", help="right calibrated camera, written as node camera_right")
     p.add_argument("--znear-m", type=float, help=f"cameras' near clip in metres (default {DEFAULT_ZNEAR_M:g})")
     p.add_argument("--zfar-m", type=float, help=f"cameras' far clip in metres (default {DEFAULT_ZFAR_M:g})")
+    add_json_option(p)
     p.set_defaults(action=_export)
-    parser.set_defaults(func=dispatcher(parser))

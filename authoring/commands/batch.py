@@ -13,7 +13,7 @@ process pool (`--workers N`, default one per CPU), or the workers of a dask.dist
 (`--scheduler tcp://HOST:PORT`; needs `pip install 'mirrorstim[cluster]'`, and every worker must see
 the spec's files and the catalog folder at the same absolute paths). A failing variant is reported
 (id and error, one line on stderr) and the others go on; the exit status is 1 when any failed.
-Prints one JSON summary (rendered, skipped, failed); progress goes to stderr. The workers of the
+Prints a summary (rendered, skipped, failed); progress goes to stderr. The workers of the
 local pool end with the batch (killed or not), and no worker puts a variant into the catalog once
 the batch has gone: run it again and it renders what is missing.
 """
@@ -24,7 +24,6 @@ import argparse
 import concurrent.futures as cf
 import contextlib
 import importlib
-import json
 import multiprocessing
 import os
 import sys
@@ -38,6 +37,7 @@ from authoring.batch.spec import __doc__ as SPEC_FORMAT
 from authoring.batch.spec import load_batch_spec
 from authoring.errors import BatchError
 from authoring.progress import Progress
+from protocol.util.command_line import add_command, add_json_option, print_result
 
 __all__ = ["executor_for", "register", "run", "share_cpus", "start_worker"]
 
@@ -46,21 +46,23 @@ CONNECT_TIMEOUT_S = 30
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "batch",
         help="render a grid of variants of a scene (time, motion, model, material) into a catalog",
         description=__doc__.split("\n\n", 1)[1] + "\nThe spec file:\n\n" + (SPEC_FORMAT or "").split("\n\n", 1)[1],
-        epilog="examples:\n"
-        "  authoring batch variants.toml --catalog stimuli --dry-run\n"
-        "  authoring batch variants.toml --catalog stimuli --workers 2\n"
-        "  authoring batch variants.toml --catalog /shared/stimuli --scheduler tcp://10.0.0.5:8786",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        examples=[
+            "authoring batch variants.toml --catalog stimuli --dry-run",
+            "authoring batch variants.toml --catalog stimuli --workers 2",
+            "authoring batch variants.toml --catalog /shared/stimuli --scheduler tcp://10.0.0.5:8786",
+        ],
     )
     parser.add_argument("spec", metavar="SPEC.toml", type=Path, help="the batch spec")
     parser.add_argument("--catalog", type=Path, required=True, metavar="DIR", help="catalog folder (created)")
     parser.add_argument("--workers", type=int, metavar="N", help="worker processes of the local pool (default: CPUs)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://host:8786")
     parser.add_argument("--dry-run", action="store_true", help="list the variants, their ids and state; render nothing")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -113,10 +115,12 @@ def share_cpus(threads: int) -> None:
     os.environ.setdefault("LP_NUM_THREADS", str(threads))
 
 
-def _dry_run(plan: BatchPlan) -> int:
-    for planned in plan.variants:
-        names = " ".join(f"{axis}={name}" for axis, name in planned.task.variant.names().items())
-        print(f"{planned.id}  {planned.state}  {names}")
+def _dry_run(args: argparse.Namespace, plan: BatchPlan) -> int:
+    rows = [(p.id, p.state, p.task.variant.names()) for p in plan.variants]
+    lines = [
+        f"{id_}  {state}  {' '.join(f'{axis}={name}' for axis, name in names.items())}" for id_, state, names in rows
+    ]
+    print_result(args, {"variants": [{"id": i, "state": s, "variant": dict(n)} for i, s, n in rows]}, lines)
     up = sum(1 for p in plan.variants if p.state == "up to date")
     print(f"{len(plan.variants)} variants: {up} up to date, {len(plan.variants) - up} to render", file=sys.stderr)
     return 0
@@ -126,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     spec = load_batch_spec(args.spec)
     plan = plan_batch(spec, args.catalog)
     if args.dry_run:
-        return _dry_run(plan)
+        return _dry_run(args, plan)
     todo = plan.to_render
     with executor_for(args.workers, args.scheduler) as executor:
         with Progress(len(todo), "batch", unit="variants") as progress:
@@ -138,5 +142,5 @@ def run(args: argparse.Namespace) -> int:
             )  # fmt: skip
     for outcome in report.failed:
         print(f"authoring batch: variant {outcome.id!r} failed: {outcome.error}", file=sys.stderr)
-    print(json.dumps(report.summary() | {"catalog": str(args.catalog)}))
+    print_result(args, report.summary() | {"catalog": str(args.catalog)})
     return 1 if report.failed else 0

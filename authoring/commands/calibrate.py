@@ -22,6 +22,7 @@ from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_refine import refine_calibration
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench.actions import calibration_record, stereo_prediction
+from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import write_json
 
 __all__ = ["add_pixel_aspect_arguments", "pixel_aspect_ratio", "register", "run"]
@@ -59,11 +60,11 @@ clicks, or `authoring project match`); --out is then optional (the camera goes i
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "calibrate",
         help="calibrate a camera from 2D-3D matches of a known object",
         description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(
         "points",
@@ -119,6 +120,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--eye", choices=EYES, help="which eye this camera is (needed with --project; with --stereo-with, default left)"
     )
+    add_json_option(parser, "print one JSON object (the camera record, as --out writes it) instead of text")
     parser.set_defaults(func=run)
 
 
@@ -163,9 +165,10 @@ def _prediction(
     eye: str,
     centre: np.ndarray,
     noise_px: float,
+    lines: list[str],
 ) -> dict[str, Any]:
     pred = stereo_prediction(this, other, other_cov, "right" if eye == "right" else "left", centre, noise_px)
-    print(
+    lines.append(
         f"predicted 3D error at the object's centre {np.round(centre, 4).tolist()} m for {noise_px:g} px clicks: "
         f"rms {pred.rms_m * 1000:.2f} mm (depth {pred.depth_std_m * 1000:.2f} mm, lateral "
         f"{pred.lateral_std_m * 1000:.2f} mm; from clicks {pred.click_rms_m * 1000:.2f} mm, from calibration "
@@ -216,7 +219,8 @@ def run(args: argparse.Namespace) -> int:
     if args.principal_point_sigma is not None:
         out["priors"] = priors.to_json()
     cam, unc = result.camera, result.uncertainty
-    print(
+    lines: list[str] = []
+    lines.append(
         f"calibrated ({result.method}) from {len(xyz)} points: rms {result.rms_px:.3f} px, max "
         f"{result.residuals_px.max():.3f} px; fov {cam.fov_deg:.3f} +- {unc['fov_deg']:.3f} deg; position "
         f"{np.round(cam.position, 4).tolist()} m +- {np.round([unc['x_m'], unc['y_m'], unc['z_m']], 4).tolist()}"
@@ -227,19 +231,19 @@ def run(args: argparse.Namespace) -> int:
     if args.project:
         project, new = projects.load_or_new(args.project)
         if new:
-            print(f"created project {args.project}")
+            lines.append(f"created project {args.project}")
     other_eye: Eye = "left" if args.eye == "right" else "right"
     if args.stereo_with:
         other, other_cov = read_camera(args.stereo_with)
         out["stereo_prediction"] = _prediction(
-            result, other, other_cov, args.eye or "left", centre, args.click_noise_px
+            result, other, other_cov, args.eye or "left", centre, args.click_noise_px, lines
         )
     elif project is not None and other_eye in project.cameras:
         project_other = project.camera(other_eye)
         other_cov = covariance_from_json(project.cameras[other_eye], f"project camera {other_eye!r}")
         if project_other is not None:
             out["stereo_prediction"] = _prediction(
-                result, project_other, other_cov, args.eye, centre, args.click_noise_px
+                result, project_other, other_cov, args.eye, centre, args.click_noise_px, lines
             )
     if args.out is not None:
         write_json(args.out, out, "camera file", error=CalibrationError)
@@ -248,5 +252,6 @@ def run(args: argparse.Namespace) -> int:
             args.eye, projects.Correspondences(image_size=size, xyz=xyz, uv=uv)
         )
         projects.save(project, args.project)
-        print(f"stored the {args.eye} camera and its matches in {args.project}")
+        lines.append(f"stored the {args.eye} camera and its matches in {args.project}")
+    print_result(args, out, lines)
     return 0

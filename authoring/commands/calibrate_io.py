@@ -11,6 +11,7 @@ from authoring.errors import CalibrationError
 from authoring.geometry.camera import Camera
 from authoring.geometry.files import read_camera
 from authoring.geometry.foreign_calibrations import NamedCamera, format_of, read_foreign, write_foreign
+from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import write_json
 
 __all__ = ["register", "run_export", "run_import"]
@@ -57,11 +58,11 @@ Example:
 
 
 def register(subparsers: Any) -> None:
-    importer = subparsers.add_parser(
+    importer = add_command(
+        subparsers,
         "calibrate-import",
         help="read an OpenCV or Anipose calibration into CAMERA.json files",
         description=_IMPORT,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     importer.add_argument("file", metavar="FILE", help="OpenCV FileStorage (.yml/.yaml/.json) or Anipose (.toml)")
     importer.add_argument(
@@ -71,12 +72,13 @@ def register(subparsers: Any) -> None:
         "--image-size", nargs=2, type=int, metavar=("W", "H"), help="the cameras' image size where the file has none"
     )
     _add_unit(importer)
+    add_json_option(importer)
     importer.set_defaults(func=run_import)
-    exporter = subparsers.add_parser(
+    exporter = add_command(
+        subparsers,
         "calibrate-export",
         help="write CAMERA.json files as an OpenCV or Anipose calibration",
         description=_EXPORT,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     exporter.add_argument("cameras", nargs="+", metavar="CAMERA.json", help="the cameras (a pair: left first)")
     exporter.add_argument("--out", required=True, metavar="FILE", help=".yml/.yaml/.json (OpenCV) or .toml (Anipose)")
@@ -87,6 +89,7 @@ def register(subparsers: Any) -> None:
         help="the cameras' names in an Anipose file (default: left, right or the file stems)",
     )
     _add_unit(exporter)
+    add_json_option(exporter)
     exporter.set_defaults(func=run_export)
 
 
@@ -119,11 +122,14 @@ def run_import(args: argparse.Namespace) -> int:
             f"--out: {len(args.out)} file(s) for the {len(cameras)} camera(s) of {args.file!r} ({names}): "
             "expected one CAMERA.json per camera, in that order"
         )
+    lines, written = [], []
     for named, out in zip(cameras, args.out, strict=True):
         record = named.camera.to_json()
         record["imported_from"] = {"file": Path(args.file).name, "camera": named.name, "length_unit": args.length_unit}
         write_json(out, record, "camera file", error=CalibrationError)
-        print(f"{named.name}: {_summary(named.camera)} -> {out}")
+        lines.append(f"{named.name}: {_summary(named.camera)} -> {out}")
+        written.append({"camera": named.name, "out": out})
+    print_result(args, {"file": args.file, "cameras": written}, lines)
     return 0
 
 
@@ -138,5 +144,7 @@ def run_export(args: argparse.Namespace) -> int:
         )
     cameras = [NamedCamera(name=n, camera=read_camera(p)[0]) for n, p in zip(names, args.cameras, strict=True)]
     write_foreign(args.out, cameras, length_unit_m=LENGTH_UNITS_M[args.length_unit])
-    print(f"wrote {len(cameras)} camera(s) as {'Anipose' if kind == 'anipose' else 'OpenCV FileStorage'} to {args.out}")
+    form = "Anipose" if kind == "anipose" else "OpenCV FileStorage"
+    result = {"out": args.out, "format": kind, "cameras": names}
+    print_result(args, result, f"wrote {len(cameras)} camera(s) as {form} to {args.out}")
     return 0

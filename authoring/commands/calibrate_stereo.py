@@ -14,6 +14,7 @@ from authoring.geometry.calibration import METHODS, CalibrationOptions
 from authoring.geometry.files import read_matches, read_points
 from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_refine import calibrate_stereo
+from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import write_json
 
 __all__ = ["add_prior_arguments", "priors_from_args", "register", "run"]
@@ -85,11 +86,11 @@ def priors_from_args(args: argparse.Namespace) -> CalibrationPriors:
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "calibrate-stereo",
         help="calibrate both cameras jointly (object clicks, stereo matches, priors)",
         description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("left_points", metavar="LEFT_POINTS.json", help="the left camera's 2D-3D matches")
     parser.add_argument("right_points", metavar="RIGHT_POINTS.json", help="the right camera's 2D-3D matches")
@@ -108,6 +109,7 @@ def register(subparsers: Any) -> None:
         help="click noise (1 sigma) that weighs the priors against the clicks (default 0.5)",
     )
     add_prior_arguments(parser, pair=True)
+    add_json_option(parser, "print one JSON object (both camera records and the refinement) instead of text")
     parser.set_defaults(func=run)
 
 
@@ -135,6 +137,7 @@ def run(args: argparse.Namespace) -> int:
         options=options,
     )
     block = result.report_json()
+    lines = []
     for eye, cal, path in (("left", result.left, args.out_left), ("right", result.right, args.out_right)):
         write_json(
             path,
@@ -142,11 +145,11 @@ def run(args: argparse.Namespace) -> int:
             "camera file",
             error=CalibrationError,
         )
-        print(
+        lines.append(
             f"{eye}: rms {cal.rms_px:.3f} px over {len(cal.residuals_px)} object points; fov {cal.camera.fov_deg:.3f} "
             f"+- {cal.uncertainty['fov_deg']:.3f} deg; position {np.round(cal.camera.position, 4).tolist()} m"
         )
-    print(
+    lines.append(
         f"joint refinement with {block['n_matches']} matches (rms {block['match_rms_px']:.3f} px): baseline "
         f"{result.baseline_m * 1000:.2f} mm"
     )
@@ -156,4 +159,10 @@ def run(args: argparse.Namespace) -> int:
             for x, r in zip(result.scene_xyz, result.scene_residuals_uv_px, strict=True)
         ]
         write_json(args.out_points, {"points": points}, "points file", error=CalibrationError)
+    cameras = {"left": result.left, "right": result.right}
+    summary = {
+        **{eye: {**cal.camera.to_json(), **cal.report_json()} for eye, cal in cameras.items()},
+        "stereo_refinement": block, "baseline_m": result.baseline_m,
+    }  # fmt: skip
+    print_result(args, summary, lines)
     return 0

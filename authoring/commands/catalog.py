@@ -18,22 +18,19 @@ It exits 1 naming the stimuli that failed. A long verify shows its progress on s
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 from authoring.catalog import FIELDS, EntryRow, VerifyResult, layout_text, list_catalog, planned_frames, verify_entry
 from authoring.catalog.add import ADD_DOC, AddOptions, add_movie
 from authoring.catalog.listing import provenance_summary
-from authoring.commands.model import command_parser, dispatcher
 from authoring.errors import CatalogError
 from authoring.progress import Progress
 from protocol.catalog import read_catalog
 from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES
-from protocol.stimulus_schema import parse_aspect_text
+from protocol.util.command_line import add_actions, add_command, add_json_option, aspect, print_result
 
 _STATUS_WORDS = {"ok": "OK", "unchecked": "UNCHECKED", "fail": "FAIL"}
 _HEADINGS = ("id", "layout", "eye size", "fps", "frames", "duration", "codec", "provenance")
@@ -94,7 +91,7 @@ def _list(args: argparse.Namespace) -> int:
         body: dict[str, Any] = {
             "catalog": str(args.catalog), "count": len(rows), "broken": broken, "stimuli": [row.to_json() for row in rows],
         }  # fmt: skip
-        print(json.dumps(body, indent=2))
+        print_result(args, body)
     else:
         for line in format_table(rows):
             print(line)
@@ -123,12 +120,17 @@ def _verify(args: argparse.Namespace) -> int:
     for entry in entries:
         with Progress(planned_frames(folder, index[entry.id], entry), f"verify {entry.id}") as progress:
             result = verify_entry(folder, index[entry.id], entry, on_frame=progress.update)
-        print(_result_line(result, width), flush=True)
+        if not args.json:
+            print(_result_line(result, width), flush=True)
         results.append(result)
     failed = [r.id for r in results if r.status == "fail"]
     counts = {status: sum(1 for r in results if r.status == status) for status in _STATUS_WORDS}
     summary = f"verified {_stimuli(len(results))}: {counts['ok']} OK, {counts['unchecked']} without checksums, {counts['fail']} failed"
-    print(summary + (f" ({', '.join(failed)})" if failed else ""))
+    body = {
+        "catalog": str(folder), "counts": counts, "failed": failed,
+        "stimuli": [{"id": r.id, "status": r.status, "message": r.message} for r in results],
+    }  # fmt: skip
+    print_result(args, body, summary + (f" ({', '.join(failed)})" if failed else ""))
     if failed:
         print(
             f"authoring catalog verify: {len(failed)} of {len(results)} stimuli failed: {', '.join(failed)}",
@@ -139,34 +141,39 @@ def _verify(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(
-        subparsers, "catalog", "list a stimulus catalog, verify its stimuli, add movies to it", __doc__
+    parser = add_command(
+        subparsers, "catalog", help="list a stimulus catalog, verify its stimuli, add movies to it", description=__doc__
     )
-    sub = parser.add_subparsers(dest="catalog_command", metavar="ACTION")
-    p = sub.add_parser(
+    sub = add_actions(parser, dest="catalog_command")
+    p = add_command(
+        sub,
         "list",
         help="one row per stimulus (unreadable entries with their error)",
         description="List a catalog's stimuli: id, layout, eye size, fps, frames, duration, codec, provenance.",
     )
     p.add_argument("catalog", metavar="CATALOG", type=Path, help="catalog folder (holding catalog.toml)")
-    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    add_json_option(p)
     p.set_defaults(action=_list)
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "verify",
         help="decode every frame and check the manifest's checksums",
         description="Decode every frame of each stimulus and compare it with the checksums of its manifest.",
     )
     p.add_argument("catalog", metavar="CATALOG", type=Path, help="catalog folder (holding catalog.toml)")
     p.add_argument("ids", metavar="ID", nargs="*", help="stimuli to verify (default: all, in catalog order)")
+    add_json_option(p)
     p.set_defaults(action=_verify)
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "add",
         help="put existing stereo movies into the catalog (layout told from the file, checksums written)",
         description=(ADD_DOC or "").split("\n\n", 1)[1],
-        epilog="examples:\n  authoring catalog add grasp-sbs.mkv --catalog stimuli\n"
-        "  authoring catalog add pal.avi --catalog stimuli --layout row-interleaved --left-rows odd --aspect 4:3\n"
-        "  authoring catalog add left.mkv --right right.mkv --catalog stimuli --id grasp-02 --copy",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        examples=[
+            "authoring catalog add grasp-sbs.mkv --catalog stimuli",
+            "authoring catalog add pal.avi --catalog stimuli --layout row-interleaved --left-rows odd --aspect 4:3",
+            "authoring catalog add left.mkv --right right.mkv --catalog stimuli --id grasp-02 --copy",
+        ],
     )
     p.add_argument(
         "movies", metavar="MOVIE", nargs="+", type=Path, help="movie file(s) (or the left eye's, with --right)"
@@ -181,7 +188,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--first-eye", choices=EYES, default="left", help="frame-sequential: the first eye")
     p.add_argument("--swap-eyes", action="store_true", help="the file's eyes are stored the other way round")
     p.add_argument(
-        "--aspect", type=_aspect, metavar="W:H", help="each eye's shown aspect (e.g. 16:9), whatever the file says"
+        "--aspect", type=aspect, metavar="W:H", help="each eye's shown aspect (e.g. 16:9), whatever the file says"
     )
     p.add_argument("--color-matrix", choices=COLOR_MATRICES, help="the YUV matrix, whatever the file says")
     p.add_argument("--range", choices=("tv", "pc"), help="YUV range: tv (limited, 16-235) or pc (full)")
@@ -189,15 +196,8 @@ def register(subparsers: Any) -> None:
     media.add_argument("--copy", action="store_true", help="copy the media into the catalog (default: reference them)")
     media.add_argument("--link", action="store_true", help="symlink the media into the catalog")
     p.add_argument("--overwrite", action="store_true", help="replace a stimulus of that id")
+    add_json_option(p)
     p.set_defaults(action=_add)
-    parser.set_defaults(func=dispatcher(parser))
-
-
-def _aspect(text: str) -> Fraction:
-    value = parse_aspect_text(text)
-    if value is None:
-        raise argparse.ArgumentTypeError(f"aspect {text!r}: expected W:H such as 16:9 or 4:3, from 1:10 to 10:1")
-    return value
 
 
 def _add(args: argparse.Namespace) -> int:
@@ -205,6 +205,8 @@ def _add(args: argparse.Namespace) -> int:
         raise CatalogError(f"--id {args.id!r} with {len(args.movies)} movies: give each its own run, or leave --id out")
     if args.right is not None and len(args.movies) > 1:
         raise CatalogError("--right goes with one (left-eye) movie")
+    lines: list[str] = []
+    rows: list[dict[str, Any]] = []
     for movie in args.movies:
         options = AddOptions(
             stimulus_id=args.id, layout=args.layout, right=args.right, left_rows=args.left_rows,
@@ -217,9 +219,11 @@ def _add(args: argparse.Namespace) -> int:
             added = add_movie(movie, args.catalog, options, on_frame=progress.update)
         m = added.manifest
         aspect = float(m.display_aspect)
-        print(f"added {m.id}: {layout_text(m.layout, m.swap_eyes)}, {m.frame_count} frames per eye at {float(m.frame_rate):g} fps, "
+        lines.append(f"added {m.id}: {layout_text(m.layout, m.swap_eyes)}, {m.frame_count} frames per eye at {float(m.frame_rate):g} fps, "
               f"{m.eye_size[0]}x{m.eye_size[1]} per eye shown at {aspect:.4g}, {m.codec}, {m.color_matrix} {m.color_range} range "
               f"-> {added.manifest_path}")  # fmt: skip
-        for note in added.notes or ("layout as given on the command line",):
-            print(f"  {note}")
+        notes = list(added.notes or ("layout as given on the command line",))
+        lines.extend(f"  {note}" for note in notes)
+        rows.append({"id": m.id, "manifest": str(added.manifest_path), "notes": notes})
+    print_result(args, {"catalog": str(args.catalog), "added": rows}, lines)
     return 0

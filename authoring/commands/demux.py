@@ -5,13 +5,12 @@ stereo multiplexer: one eye in the even rows, the other in the odd rows). Each e
 stream of a two-stream Matroska stimulus with its manifest, added to the catalog: eyes of the
 frame's width and half its height, one stereo pair per stored frame (the field rate is half a frame
 apart per eye and is recorded in the provenance), shown at the stored frame's display aspect.
-Prints one JSON summary (id, frames, eye size, fps, display aspect, manifest).
+Prints a summary (id, frames, eye size, fps, display aspect, manifest).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -21,19 +20,21 @@ from authoring.errors import AcquisitionError
 from authoring.export.encode import CODECS
 from authoring.progress import Progress
 from protocol.specs import parse_fraction_text
+from protocol.util.command_line import add_command, add_json_option, aspect, print_result
 
 __all__ = ["positive_fraction", "register", "run"]
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "demux",
         help="split a field-multiplexed (interlaced, one eye per field) recording into a stereo stimulus",
         description=__doc__.split("\n\n", 1)[1],
-        epilog="examples:\n"
-        "  authoring demux capture.avi --catalog stimuli --id grasp-recording\n"
-        "  authoring demux capture.avi --catalog stimuli --id grasp-recording --left-field bottom --display-aspect 4/3",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        examples=[
+            "authoring demux capture.avi --catalog stimuli --id grasp-recording",
+            "authoring demux capture.avi --catalog stimuli --id grasp-recording --left-field bottom --aspect 4:3",
+        ],
     )
     parser.add_argument("movie", metavar="IN", type=Path, help="the field-multiplexed movie")
     parser.add_argument("--catalog", type=Path, required=True, metavar="DIR", help="catalog folder (created)")
@@ -41,9 +42,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--left-field", choices=FIELDS, default="top",
                         help="the field that is the left eye: top (even rows, default) or bottom (odd rows)")  # fmt: skip
     parser.add_argument("--fps", metavar="RATE", help="stereo pairs per second (default: the file's frame rate)")
-    parser.add_argument("--display-aspect", metavar="W/H", help="one eye's shown width/height (default: the frame's)")
+    parser.add_argument(
+        "--aspect", type=aspect, metavar="W:H", help="one eye's shown aspect, W:H or W/H (default: the frame's)"
+    )
     parser.add_argument("--codec", choices=CODECS, default="mjpeg", help="the stimulus codec (default mjpeg)")
     parser.add_argument("--overwrite", action="store_true", help="replace a stimulus of that id")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -59,7 +63,7 @@ def positive_fraction(text: str | None, option: str, allowed: str) -> Fraction |
 
 def run(args: argparse.Namespace) -> int:
     fps = positive_fraction(args.fps, "--fps", "a positive rate such as 25 or '30000/1001'")
-    aspect = positive_fraction(args.display_aspect, "--display-aspect", "a positive width/height such as '4/3'")
+    aspect = args.aspect
     with Progress(None, f"demux {args.id}", unit="pairs") as progress:
 
         def on_pair(done: int, total: int) -> None:
@@ -71,9 +75,9 @@ def run(args: argparse.Namespace) -> int:
             display_aspect=aspect, codec=args.codec, overwrite=args.overwrite, on_pair=on_pair,
         )  # fmt: skip
     manifest = written.manifest
-    print(json.dumps({
+    print_result(args, {
         "id": manifest.id, "frames": manifest.frame_count, "eye_size": list(manifest.eye_size),
         "fps": str(manifest.frame_rate), "display_aspect": str(manifest.display_aspect),
         "manifest": str(written.manifest_path),
-    }))  # fmt: skip
+    })  # fmt: skip
     return 0

@@ -19,6 +19,7 @@ from authoring.tracking.frames import FrameSource, ImageFolderSource
 from authoring.tracking.marks import EYES, Mark, check_feature_name
 from authoring.tracking.spline import SPLINE_KINDS
 from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import read_json
 
 __all__ = ["register", "run"]
@@ -38,7 +39,7 @@ Pixels: image origin top-left, v down. Frames: 0-based. 3D: metres in the calibr
   propagate  track a mark by Lucas-Kanade     features propagate P.json index_tip --from 12 --to 30 \\
                                                   --movie grasp-recording --catalog stimuli
                                               (or --left-frames L/ --right-frames R/)
-  sample     sampled trajectories to a file   features sample P.json --frames 0:100 --fps 50 --out traj.csv
+  sample     sampled trajectories to a file   features sample P.json --sample-frames 0:100 --fps 50 --out traj.csv
 
 Cameras come from the project (authoring calibrate --project P.json --eye left|right) or from
 --left/--right CAMERA.json files.
@@ -51,41 +52,45 @@ def _add_cameras(parser: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "features",
         help="mark, propagate and sample tracked 3D features",
         description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="features_command", metavar="SUBCOMMAND", required=True)
 
-    p = sub.add_parser("mark", help="add or replace a mark (creates the project if missing)")
+    p = add_command(sub, "mark", help="add or replace a mark (creates the project if missing)")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("--frame", type=int, required=True)
     p.add_argument("--eye", choices=EYES, required=True)
     p.add_argument("--uv", type=float, nargs=2, required=True, metavar=("U", "V"))
+    add_json_option(p)
 
-    p = sub.add_parser("unmark", help="remove a feature's marks (all, one frame, or one eye of a frame)")
+    p = add_command(sub, "unmark", help="remove a feature's marks (all, one frame, or one eye of a frame)")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("--frame", type=int)
     p.add_argument("--eye", choices=EYES)
+    add_json_option(p)
 
-    p = sub.add_parser("import", help="add marks from a JSON file")
+    p = add_command(sub, "import", help="add marks from a JSON file")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("marks", metavar="MARKS.json")
+    add_json_option(p)
 
-    p = sub.add_parser("list", help="list features, their marks and 3D points")
+    p = add_command(sub, "list", help="list features, their marks and 3D points")
     p.add_argument("project", metavar="PROJECT.json")
     _add_cameras(p)
+    add_json_option(p)
 
-    p = sub.add_parser("spline", help="choose the spline of a feature")
+    p = add_command(sub, "spline", help="choose the spline of a feature")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("kind", choices=SPLINE_KINDS)
 
-    p = sub.add_parser("propagate", help="propagate a mark to later or earlier frames by Lucas-Kanade")
+    p = add_command(sub, "propagate", help="propagate a mark to later or earlier frames by Lucas-Kanade")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("--from", dest="start", type=int, required=True, metavar="FRAME", help="a marked frame")
@@ -106,8 +111,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--epipolar-max-px", type=float, default=2.0, help="epipolar limit (default 2 px)")
     p.add_argument("--keep-going", action="store_true", help="continue past untrusted frames (still flagged)")
     _add_cameras(p)
+    add_json_option(p)
 
-    p = sub.add_parser(
+    p = add_command(
+        sub,
         "sample",
         help="sample the features' splines to a CSV or JSON file",
         description="Sample each feature's 3D spline at the given frames and reproject it into both views. "
@@ -121,7 +128,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--feature", action="append", help="only this feature (repeatable; default: all)")
     p.add_argument(
-        "--frames",
+        "--sample-frames",
         metavar="START:STOP[:STEP]",
         help="frames to sample, inclusive, STEP may be fractional (default: each feature's marked range)",
     )
@@ -129,6 +136,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--spline", choices=SPLINE_KINDS, help="override the features' stored spline kinds")
     p.add_argument("--include-untrusted", action="store_true", help="also use marks flagged by propagation")
     _add_cameras(p)
+    add_json_option(p)
     parser.set_defaults(func=run)
 
 
@@ -155,7 +163,9 @@ def _frames(spec: str | None, first: float, last: float) -> np.ndarray:
     except ValueError:
         nums = []
     if len(nums) not in (2, 3) or (len(nums) == 3 and nums[2] <= 0) or nums[1] < nums[0]:
-        raise ProjectError(f"--frames {spec!r}: expected START:STOP or START:STOP:STEP with STOP >= START and STEP > 0")
+        raise ProjectError(
+            f"--sample-frames {spec!r}: expected START:STOP or START:STOP:STEP with STOP >= START and STEP > 0"
+        )
     step = nums[2] if len(nums) == 3 else 1.0
     count = int(math.floor((nums[1] - nums[0]) / step + 1e-9)) + 1
     return nums[0] + step * np.arange(count)
@@ -176,26 +186,35 @@ def _mark_from_json(obj: Any, i: int, where: str) -> Mark:
 def _list(project: projects.Project, args: argparse.Namespace) -> None:
     have_cameras = (args.left or "left" in project.cameras) and (args.right or "right" in project.cameras)
     cams = _cameras(args, project) if have_cameras else None
-    if not project.marks.features():
-        print("no features marked")
+    lines = [] if project.marks.features() else ["no features marked"]
+    features = []
     for name in project.marks.features():
         marks = project.marks.of(name)
         untrusted = [m for m in marks if not m.trusted]
-        print(f"{name}: {len(marks)} marks ({len(untrusted)} untrusted), spline {project.spline_of(name)}")
+        lines.append(f"{name}: {len(marks)} marks ({len(untrusted)} untrusted), spline {project.spline_of(name)}")
+        entry: dict[str, Any] = {"feature": name, "marks": len(marks), "untrusted": len(untrusted),
+                                 "spline": project.spline_of(name), "points": None, "problem": None}  # fmt: skip
+        features.append(entry)
         if cams is None:
-            print("  (no cameras: calibrate both eyes to see 3D points)")
+            lines.append("  (no cameras: calibrate both eyes to see 3D points)")
             continue
         try:
             pts = feature_points(project.marks, name, *cams)
         except (CalibrationError, TrackingError) as exc:
-            print(f"  {exc}")
+            lines.append(f"  {exc}")
+            entry["problem"] = str(exc)
             continue
+        entry["points"] = [
+            {"frame": int(f), "xyz": xyz.tolist(), "reprojection_px": err.tolist()}
+            for f, xyz, err in zip(pts.frames, pts.xyz, pts.reprojection_px, strict=True)
+        ]
         for f, xyz, err in zip(pts.frames, pts.xyz, pts.reprojection_px, strict=True):
-            print(
+            lines.append(
                 f"  frame {int(f):6d}  xyz {np.round(xyz, 4).tolist()} m  reprojection {err[0]:.2f} / {err[1]:.2f} px"
             )
         for m in untrusted:
-            print(f"  untrusted: frame {m.frame} {m.eye}: {m.note}")
+            lines.append(f"  untrusted: frame {m.frame} {m.eye}: {m.note}")
+    print_result(args, {"features": features}, lines)
 
 
 def _frame_source(args: argparse.Namespace) -> FrameSource:
@@ -231,13 +250,15 @@ def _propagate(project: projects.Project, args: argparse.Namespace) -> projects.
     project, kept = propagate(project, args.feature, args.start, args.stop, source, cameras=cams, options=options)
     frames = sorted({m.frame for m in kept})
     flagged = sorted({m.frame for m in kept if not m.trusted})
-    print(
+    lines = [
         f"propagated {args.feature} to {len(frames)} frame(s)"
         + (f" {frames[0]}..{frames[-1]}" if frames else "")
         + (f"; untrusted: {flagged} ({next(m.note for m in kept if not m.trusted)})" if flagged else "")
-    )
+    ]
     if not cams and both_marked:
-        print("no cameras: the epipolar check was skipped")
+        lines.append("no cameras: the epipolar check was skipped")
+    result = {"feature": args.feature, "frames": frames, "untrusted": flagged, "epipolar_check": bool(cams)}
+    print_result(args, result, lines)
     return project
 
 
@@ -253,13 +274,14 @@ def _sample(project: projects.Project, args: argparse.Namespace) -> None:
     for name in names:
         check_feature_name(name)
         pts = feature_points(project.marks, name, left, right, include_untrusted=args.include_untrusted)
-        frames = _frames(args.frames, float(pts.frames[0]), float(pts.frames[-1]))
+        frames = _frames(args.sample_frames, float(pts.frames[0]), float(pts.frames[-1]))
         kind = args.spline or project.spline_of(name)
         trajs.append(sample_trajectory(pts, frames, left, right, spline=kind))
         pts_all.append(pts)
     fmt = write_trajectories(args.out, trajs, pts_all, fps)
     total = sum(len(t.frames) for t in trajs)
-    print(f"wrote {total} samples of {len(trajs)} feature(s) to {args.out} ({fmt})")
+    result = {"out": args.out, "format": fmt, "samples": total, "features": [t.feature for t in trajs]}
+    print_result(args, result, f"wrote {total} samples of {len(trajs)} feature(s) to {args.out} ({fmt})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -271,20 +293,28 @@ def run(args: argparse.Namespace) -> int:
         project = mark(project, args.feature, args.frame, args.eye, (args.uv[0], args.uv[1]))
         projects.save(project, args.project)
         created = f"created project {args.project}; " if new else ""
-        print(f"{created}marked {args.feature} frame {args.frame} {args.eye}")
+        result = {
+            "project": args.project,
+            "created": new,
+            "feature": args.feature,
+            "frame": args.frame,
+            "eye": args.eye,
+        }
+        print_result(args, result, f"{created}marked {args.feature} frame {args.frame} {args.eye}")
         return 0
     project = projects.load(args.project)
     if command == "unmark":
         before = len(project.marks)
         project = project.with_marks(project.marks.without(args.feature, args.frame, args.eye))
-        print(f"removed {before - len(project.marks)} mark(s)")
+        removed = before - len(project.marks)
+        print_result(args, {"removed": removed}, f"removed {removed} mark(s)")
     elif command == "import":
         items = read_json(args.marks, "marks file", error=CalibrationError)
         if not isinstance(items, dict) or not isinstance(items.get("marks"), list):
             raise ProjectError(f"marks file {args.marks!r}: expected {{'marks': [...]}}")
         marks = [_mark_from_json(m, i, f"marks file {args.marks!r}") for i, m in enumerate(items["marks"])]
         project = project.with_marks(project.marks.with_marks(marks))
-        print(f"imported {len(marks)} mark(s)")
+        print_result(args, {"imported": len(marks)}, f"imported {len(marks)} mark(s)")
     elif command == "spline":
         project = project.with_spline(check_feature_name(args.feature), args.kind)
     elif command == "propagate":

@@ -13,13 +13,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from authoring.commands.model import MODEL_HELP, command_parser
+from authoring.commands.model import MODEL_HELP
 from authoring.errors import ModelError
 from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.model import Model, Pose, pose_from_json
 from authoring.model.rotations import quaternion_from_matrix
-from protocol.util.json_files import dumps, read_json
+from protocol.util.command_line import add_command, add_json_option, print_result
+from protocol.util.json_files import read_json
 
 
 def fk_json(model: Model, pose: Pose, *, nodes: bool = False) -> dict[str, Any]:
@@ -41,13 +42,14 @@ def fk_json(model: Model, pose: Pose, *, nodes: bool = False) -> dict[str, Any]:
 def _run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     pose = pose_from_json(model, read_json(args.pose, "pose file", error=ModelError), what=f"pose {args.pose!r}")
-    print(dumps(fk_json(model, pose, nodes=args.nodes)))
+    print_result(args, fk_json(model, pose, nodes=args.nodes))
     return 0
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(subparsers, "fk", "forward kinematics: tip positions of a pose", __doc__)
+    parser = add_command(subparsers, "fk", help="forward kinematics: tip positions of a pose", description=__doc__)
     parser.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     parser.add_argument("pose", metavar="POSE.json", help="the pose ('-' reads standard input)")
     parser.add_argument("--nodes", action="store_true", help="also print every node's world position and quaternion")
+    add_json_option(parser)
     parser.set_defaults(func=_run)

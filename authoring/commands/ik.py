@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from authoring.commands.fk import fk_json
-from authoring.commands.model import MODEL_HELP, command_parser
+from authoring.commands.model import MODEL_HELP
 from authoring.errors import ModelError
 from authoring.ik.cost import CostParams, IKProblem
 from authoring.ik.solve import SOLVERS, IKResult, solve
@@ -30,7 +30,8 @@ from authoring.model.library import load_model
 from authoring.model.model import MAX_POSITION_M, Model, Pose, dofs_from_json, pose_to_json, root_from_json
 from authoring.model.rotations import rigid_transform
 from protocol.schema_files import show_value
-from protocol.util.json_files import dumps, read_json, write_json
+from protocol.util.command_line import add_command, add_json_option, print_result
+from protocol.util.json_files import read_json, write_json
 
 
 def problem_from_json(
@@ -123,12 +124,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.out:
         solved = Pose(position_m=root[0], quaternion_wxyz=root[1], dofs_rad=result.dofs_rad)
         write_json(args.out, pose_to_json(model, solved), "pose", error=ModelError)
-    print(dumps(out))
+    print_result(args, out)
     return 0
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(subparsers, "ik", "inverse kinematics: DOFs that bring tips to goals", __doc__)
+    parser = add_command(
+        subparsers, "ik", help="inverse kinematics: DOFs that bring tips to goals", description=__doc__
+    )
     parser.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     parser.add_argument("goals", metavar="GOALS.json", help="root, goals and optional start ('-' reads standard input)")
     parser.add_argument("--out", metavar="POSE.json", help="also write the solved pose here")
@@ -136,4 +139,5 @@ def register(subparsers: Any) -> None:
         "--lock", action="append", metavar="DOF", default=[], help="keep this DOF at its start value (repeatable)"
     )
     add_cost_arguments(parser)
+    add_json_option(parser)
     parser.set_defaults(func=_run)

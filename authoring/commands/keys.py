@@ -25,11 +25,12 @@ from dataclasses import asdict
 from typing import Any
 
 from authoring import project as projects
-from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
+from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError, ModelError
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
 from authoring.workbench import posing
 from authoring.workbench.keys import ROOT, key_times, section_of
+from protocol.util.command_line import add_actions, add_command
 from protocol.util.json_files import dumps, read_json, write_json
 
 __all__ = ["register"]
@@ -144,7 +145,7 @@ def _retarget(args: argparse.Namespace) -> int:
 
 
 def _frame_parser(sub: Any, name: str, help_text: str, action: Any) -> argparse.ArgumentParser:
-    p: argparse.ArgumentParser = sub.add_parser(name, help=help_text)
+    p: argparse.ArgumentParser = add_command(sub, name, help=help_text)
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--frame", type=int, required=True, help="a frame of the source movie (0-based)")
     p.set_defaults(action=action)
@@ -152,11 +153,14 @@ def _frame_parser(sub: Any, name: str, help_text: str, action: Any) -> argparse.
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(
-        subparsers, "keys", "a project's key-framed animation: key, unkey, move, solve, warp, retarget", __doc__
+    parser = add_command(
+        subparsers,
+        "keys",
+        help="a project's key-framed animation: key, unkey, move, solve, warp, retarget",
+        description=__doc__,
     )
-    sub = parser.add_subparsers(dest="keys_command", metavar="ACTION")
-    p = sub.add_parser("model", help="choose the model the keys pose")
+    sub = add_actions(parser, dest="keys_command")
+    p = add_command(sub, "model", help="choose the model the keys pose")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.set_defaults(action=_model)
@@ -170,7 +174,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--dof", metavar="NAME", help=f"only this track (a DOF name, or {ROOT!r})")
     p = _frame_parser(sub, "pose", "the pose at a frame", _pose)
     p.add_argument("--out", metavar="POSE.json", help="also write it here")
-    p = sub.add_parser("snap", help="tie a tip to a feature's trajectory, or --clear it")
+    p = add_command(sub, "snap", help="tie a tip to a feature's trajectory, or --clear it")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("tip", metavar="TIP")
     p.add_argument("feature", metavar="FEATURE", nargs="?")
@@ -179,13 +183,12 @@ def register(subparsers: Any) -> None:
     p = _frame_parser(sub, "solve", "IK of the snapped tips' goals at a frame", _solve)
     p.add_argument("--key", action="store_true", help="key the solved pose at the frame")
     p.add_argument("--lock", action="append", default=[], metavar="DOF", help="keep this DOF as it is (repeatable)")
-    p = sub.add_parser("warp", help="play the animation longer or shorter")
+    p = add_command(sub, "warp", help="play the animation longer or shorter")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--scale", type=float, required=True, help="duration factor (2 = half speed)")
     p.set_defaults(action=_warp)
-    p = sub.add_parser("retarget", help="the keys onto another model, by DOF name")
+    p = add_command(sub, "retarget", help="the keys onto another model, by DOF name")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--model", required=True, metavar="TARGET", help=MODEL_HELP)
     p.add_argument("--rename-prefix", metavar="OLD:NEW", help="rename DOF prefixes first, e.g. r_:l_")
     p.set_defaults(action=_retarget)
-    parser.set_defaults(func=dispatcher(parser))

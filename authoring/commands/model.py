@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +16,7 @@ from authoring.errors import ModelError
 from authoring.model.library import BUILTIN_MODELS, load_model, save_model
 from authoring.model.model import Model
 from protocol.util.atomic_files import write_file
-from protocol.util.json_files import dumps
+from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
 
 MODEL_HELP = (
     f"model: built-in name ({', '.join(BUILTIN_MODELS)}), NAME.dofs.toml, or .glb/.gltf/.wrl with NAME.dofs.toml"
@@ -80,11 +79,11 @@ def _show(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     if args.preview is not None:
         views = _preview(model, args.preview)
-        print(dumps({"preview": str(args.preview), "model": model.name, "views": views}))
+        print_result(args, {"preview": str(args.preview), "model": model.name, "views": views})
         return 0
     summary = model_summary(model)
     if args.json:
-        print(dumps(summary))
+        print_result(args, summary)
         return 0
     print(
         f"model {model.name}: {summary['nodes']} nodes ({summary['meshes']} with meshes), {len(model.dofs)} dofs, "
@@ -106,24 +105,25 @@ def _show(args: argparse.Namespace) -> int:
 
 def _export(args: argparse.Namespace) -> int:
     graph_path, table_path = save_model(load_model(args.model), args.out)
-    print(dumps({"graph": str(graph_path), "dofs": str(table_path)}))
+    print_result(args, {"graph": str(graph_path), "dofs": str(table_path)})
     return 0
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(
-        subparsers, "model", "show an articulated model's DOFs and tips, or export it as glTF", __doc__
+    parser = add_command(
+        subparsers, "model", help="show an articulated model's DOFs and tips, or export it as glTF", description=__doc__
     )
-    sub = parser.add_subparsers(dest="model_command", metavar="ACTION")
-    show = sub.add_parser(
-        "show", help="list DOFs (limits, rest, sigma) and tips", description="List a model's DOFs and tips."
+    sub = add_actions(parser, dest="model_command")
+    show = add_command(
+        sub, "show", help="list DOFs (limits, rest, sigma) and tips", description="List a model's DOFs and tips."
     )
     show.add_argument("model", metavar="MODEL", help=MODEL_HELP)
-    show.add_argument("--json", action="store_true", help="print JSON (radians) instead of a table (degrees)")
+    add_json_option(show)
     show.add_argument("--preview", type=Path, metavar="OUT.png",
                       help="write a contact sheet instead: front, side, back, palm and fist views, rendered")  # fmt: skip
     show.set_defaults(action=_show)
-    export = sub.add_parser(
+    export = add_command(
+        sub,
         "export",
         help="write MODEL as OUT.glb/.gltf plus OUT's .dofs.toml",
         description="Write a model as glTF + DOF table.",
@@ -132,26 +132,5 @@ def register(subparsers: Any) -> None:
     export.add_argument(
         "out", metavar="OUT", help="output .glb or .gltf; the DOF table goes beside it as <stem>.dofs.toml"
     )
+    add_json_option(export)
     export.set_defaults(action=_export)
-    parser.set_defaults(func=dispatcher(parser))
-
-
-def command_parser(subparsers: Any, name: str, help_text: str, doc: str | None) -> argparse.ArgumentParser:
-    """The parser of one top-level command, its module docstring as the description."""
-    parser: argparse.ArgumentParser = subparsers.add_parser(
-        name, help=help_text, description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    return parser
-
-
-def dispatcher(parser: argparse.ArgumentParser) -> Any:
-    """A `func` running the chosen sub-action (`action` default), or printing help without one."""
-
-    def run(args: argparse.Namespace) -> int:
-        action = getattr(args, "action", None)
-        if action is None:
-            parser.print_help(sys.stderr)
-            return 2
-        return int(action(args))
-
-    return run

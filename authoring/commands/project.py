@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 from authoring import project as projects
-from authoring.commands.model import command_parser, dispatcher
 from authoring.errors import ProjectError
 from authoring.tracking.marks import EYES
 from authoring.workbench import actions
@@ -31,7 +30,7 @@ from authoring.workbench.keys import key_times, section_of
 from authoring.workbench.scene import write_scene
 from authoring.workbench.target import read_object
 from protocol.stimulus_ref import LAYOUT_KINDS
-from protocol.util.json_files import dumps
+from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
 
 __all__ = ["project_relative", "register"]
 
@@ -51,18 +50,17 @@ def _source(args: argparse.Namespace) -> int:
     source, movie = actions.source_for(spec, catalog=catalog, layout=args.layout, project_path=args.project)
     movie.close()
     projects.save(project.with_source(source), args.project)
-    print(
-        dumps(
-            {
-                "project": args.project,
-                "movie": source.movie,
-                "catalog": source.catalog,
-                "layout": source.layout,
-                "fps": source.fps,
-                "frame_count": source.frame_count,
-                "image_size": list(source.image_size or ()),
-            }
-        )
+    print_result(
+        args,
+        {
+            "project": args.project,
+            "movie": source.movie,
+            "catalog": source.catalog,
+            "layout": source.layout,
+            "fps": source.fps,
+            "frame_count": source.frame_count,
+            "image_size": list(source.image_size or ()),
+        },
     )
     return 0
 
@@ -91,7 +89,7 @@ def summary(project: projects.Project) -> dict[str, Any]:
 def _show(args: argparse.Namespace) -> int:
     info = summary(projects.load(args.project))
     if args.json:
-        print(dumps(info))
+        print_result(args, info)
         return 0
     src = info["source"]
     print(f"source: {'none' if src is None else src['movie']}"
@@ -122,56 +120,64 @@ def _match(args: argparse.Namespace) -> int:
         xyz = args.xyz
     project = actions.add_match(project, args.eye, xyz, args.uv)
     projects.save(project, args.project)
-    print(f"{args.eye}: {len(project.correspondences[args.eye].xyz)} matches")
+    count = len(project.correspondences[args.eye].xyz)
+    print_result(args, {"eye": args.eye, "matches": count}, f"{args.eye}: {count} matches")
     return 0
 
 
 def _unmatch(args: argparse.Namespace) -> int:
     project = actions.remove_match(projects.load(args.project), args.eye, args.index)
     projects.save(project, args.project)
-    print(f"{args.eye}: {len(project.correspondences[args.eye].xyz)} matches")
+    count = len(project.correspondences[args.eye].xyz)
+    print_result(args, {"eye": args.eye, "matches": count}, f"{args.eye}: {count} matches")
     return 0
 
 
 def _scene(args: argparse.Namespace) -> int:
     path = write_scene(projects.load(args.project), args.project, args.out, background=not args.no_background)
-    print(dumps({"scene": str(path)}))
+    print_result(args, {"scene": str(path)})
     return 0
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(
-        subparsers, "project", "a project's source movie, calibration matches and render scene", __doc__
+    parser = add_command(
+        subparsers,
+        "project",
+        help="a project's source movie, calibration matches and render scene",
+        description=__doc__,
     )
-    sub = parser.add_subparsers(dest="project_command", metavar="ACTION")
-    p = sub.add_parser("source", help="set the recorded stereo movie (creates the project if missing)")
+    sub = add_actions(parser, dest="project_command")
+    p = add_command(sub, "source", help="set the recorded stereo movie (creates the project if missing)")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("movie", metavar="MOVIE", help="a movie or manifest file, or a stimulus id with --catalog")
     p.add_argument("--catalog", metavar="DIR", help="MOVIE is an id in this catalog")
     p.add_argument(
         "--layout", choices=LAYOUT_KINDS, help="layout of a movie file without a manifest (default: told from the file)"
     )
+    add_json_option(p)
     p.set_defaults(action=_source)
-    p = sub.add_parser("show", help="source, matches, cameras, features and keys")
+    p = add_command(sub, "show", help="source, matches, cameras, features and keys")
     p.add_argument("project", metavar="PROJECT.json")
-    p.add_argument("--json", action="store_true")
+    add_json_option(p)
     p.set_defaults(action=_show)
-    p = sub.add_parser("match", help="add a 2D-3D calibration match of one eye")
+    p = add_command(sub, "match", help="add a 2D-3D calibration match of one eye")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--eye", choices=EYES, required=True)
     p.add_argument("--uv", type=float, nargs=2, required=True, metavar=("U", "V"), help="the clicked pixel")
     p.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="the known 3D point (metres)")
     p.add_argument("--point", metavar="NAME", help="or: the point of this name in --object")
     p.add_argument("--object", metavar="OBJECT.json", help="the calibration object's points")
+    add_json_option(p)
     p.set_defaults(action=_match)
-    p = sub.add_parser("unmatch", help="remove one match of an eye")
+    p = add_command(sub, "unmatch", help="remove one match of an eye")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--eye", choices=EYES, required=True)
     p.add_argument("--index", type=int, required=True, help="the match's number (0-based, see show)")
+    add_json_option(p)
     p.set_defaults(action=_unmatch)
-    p = sub.add_parser("scene", help="write a render scene of the project into a folder")
+    p = add_command(sub, "scene", help="write a render scene of the project into a folder")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--no-background", action="store_true", help="a plain background instead of the source movie")
+    add_json_option(p)
     p.set_defaults(action=_scene)
-    parser.set_defaults(func=dispatcher(parser))

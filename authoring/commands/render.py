@@ -6,7 +6,7 @@ included, or an off-axis display geometry), over a colour or the recorded movie 
 encoded as a stimulus (two-stream Matroska, manifest with checksums and provenance) that the presenter
 loads unchanged. Nothing is written unless the whole render succeeds.
 
-Prints one JSON summary (id, frames, eye size, fps, seconds, pairs per second, bytes); progress goes to
+Prints a summary (id, frames, eye size, fps, seconds, pairs per second, bytes); progress goes to
 stderr. `--preview OUT.png` writes a side-by-side picture of one frame (`--frame K`) instead, for a
 quick look. `--example DIR` writes an example scene to start from (the default hand grasping a ball).
 """
@@ -14,7 +14,6 @@ quick look. `--example DIR` writes an example scene to start from (the default h
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
@@ -29,26 +28,28 @@ from authoring.render.pipeline import frame_range, open_background, render_frame
 from authoring.render.scene import __doc__ as SCENE_FORMAT
 from authoring.render.scene import load_scene
 from protocol.util.atomic_files import write_file
+from protocol.util.command_line import add_command, add_json_option, print_result
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "render",
         help="render a scene (SCENE.toml) in stereo into a catalog stimulus",
         description=__doc__.split("\n\n", 1)[1] + "\nThe scene file:\n\n" + (SCENE_FORMAT or "").split("\n\n", 1)[1],
-        epilog="examples:\n"
-        "  authoring render --example scene/\n"
-        "  authoring render scene/SCENE.toml --preview look.png --frame 50\n"
-        "  authoring render scene/SCENE.toml --catalog stimuli --id grasp-01\n"
-        "  authoring render scene/SCENE.toml --catalog stimuli --id grasp-01-start --frames 0:50 --overwrite",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        examples=[
+            "authoring render --example scene/",
+            "authoring render scene/SCENE.toml --preview look.png --frame 50",
+            "authoring render scene/SCENE.toml --catalog stimuli --id grasp-01",
+            "authoring render scene/SCENE.toml --catalog stimuli --id grasp-01-start --frame-range 0:50 --overwrite",
+        ],
     )
     parser.add_argument("scene", metavar="SCENE.toml", nargs="?", type=Path, help="the scene file")
     parser.add_argument("--catalog", type=Path, metavar="DIR", help="catalog folder to add the stimulus to (created)")
     parser.add_argument("--id", metavar="ID", help="the stimulus id (letters, digits, '.', '_', '-')")
-    parser.add_argument("--frames", metavar="A:B", help="render frames A to B - 1 only (default: all)")
+    parser.add_argument("--frame-range", metavar="A:B", help="render frames A to B - 1 only (default: all)")
     parser.add_argument("--overwrite", action="store_true", help="replace a stimulus of that id")
     parser.add_argument("--preview", type=Path, metavar="OUT.png", help="write one frame, left | right, instead")
     parser.add_argument("--frame", type=int, default=0, metavar="K", help="the frame --preview shows (default 0)")
@@ -56,6 +57,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--example-frames", type=int, default=100, metavar="N", help="its length (default 100 at 50 fps)"
     )
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -70,7 +72,7 @@ def _preview(args: argparse.Namespace) -> int:
     if not ok:
         raise RenderError(f"--preview '{args.preview}': OpenCV could not encode the picture")
     write_file(args.preview, encoded.tobytes(), "preview picture", error=RenderError)
-    print(json.dumps({"preview": str(args.preview), "frame": args.frame, "eye_size": list(job.eye_size)}))
+    print_result(args, {"preview": str(args.preview), "frame": args.frame, "eye_size": list(job.eye_size)})
     return 0
 
 
@@ -79,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         if args.example_frames < 2:
             raise RenderError(f"--example-frames {args.example_frames}: expected at least 2 frames")
         scene = write_example_scene(args.example, frames=args.example_frames)
-        print(json.dumps({"example": str(scene)}))
+        print_result(args, {"example": str(scene)})
         return 0
     if args.scene is None:
         raise RenderError("expected SCENE.toml (or --example DIR to write one)")
@@ -88,11 +90,11 @@ def run(args: argparse.Namespace) -> int:
     if args.catalog is None or args.id is None:
         raise RenderError("expected --catalog DIR and --id ID (or --preview OUT.png for a quick look)")
     job = prepare(load_scene(args.scene))
-    frames = frame_range(job, args.frames)
+    frames = frame_range(job, args.frame_range)
     with Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress:
         result = render_stimulus(
             job, catalog=args.catalog, stimulus_id=args.id, frames=frames, overwrite=args.overwrite,
             progress=lambda done, total: progress.update(done - progress.done),
         )  # fmt: skip
-    print(json.dumps(result.summary()))
+    print_result(args, result.summary())
     return 0

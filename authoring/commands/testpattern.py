@@ -3,49 +3,57 @@
 Every eye-frame carries the machine-readable tag of `protocol.testpattern` (eye, frame index, check
 value) and a readable L/R and frame number, so a presenter, a test or an operator at a rig can prove
 which eye got which frame. The default is 10 s at 60 fps (it plays on the default 60 Hz rig) of
-768x288 fields shown at 4:3; the paper's PAL case is `--fps 50 --frames 500` on a 50 Hz rig.
+768x288 fields shown at 4:3; the paper's PAL case is `--fps 50 --frames-per-eye 500` on a 50 Hz rig.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from authoring.errors import AuthoringError
 from authoring.export import CODECS, Encoding, write_stimulus
 from protocol.stimulus import LAYOUTS, Layout
 from protocol.testpattern import iter_stereo_frames
+from protocol.util.command_line import add_command, add_json_option, aspect, positive_int, print_result, size_px
 
 log = logging.getLogger(__name__)
 
 
-def _size(text: str) -> tuple[int, int]:
-    width, sep, height = text.lower().partition("x")
-    if not sep or not width.isdigit() or not height.isdigit():
-        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 768x288")
-    return int(width), int(height)
-
-
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "testpattern",
         help="write the tagged test-pattern stimulus into a catalog",
         description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--catalog", required=True, type=Path, help="catalog folder (created if missing)")
     parser.add_argument("--id", default="testpattern", help="stimulus id (default: testpattern)")
-    parser.add_argument("--frames", type=int, default=600, help="frames per eye (default: 600 = 10 s at 60 fps)")
+    parser.add_argument(
+        "--frames-per-eye",
+        type=positive_int,
+        default=600,
+        metavar="N",
+        help="frames per eye (default: 600 = 10 s at 60 fps)",
+    )
     parser.add_argument(
         "--fps",
         default="60",
         help="frame rate, e.g. 50 or 30000/1001 (default: 60, which the "
         "default 60 Hz rig shows; a rate must divide the rig's refresh)",
     )
-    parser.add_argument("--size", type=_size, default=(768, 288), help="per-eye size WxH (default: 768x288)")
-    parser.add_argument("--aspect", default="4/3", help="per-eye display aspect (default: 4/3, PAL fields)")
+    parser.add_argument(
+        "--size", type=size_px(), default=(768, 288), metavar="WxH", help="per-eye size (default: 768x288)"
+    )
+    parser.add_argument(
+        "--aspect",
+        type=aspect,
+        default=Fraction(4, 3),
+        metavar="W:H",
+        help="per-eye display aspect, W:H or W/H (default: 4:3, PAL fields)",
+    )
     parser.add_argument("--codec", choices=CODECS, default="mjpeg", help="video codec (default: mjpeg)")
     parser.add_argument(
         "--layout",
@@ -55,6 +63,7 @@ def register(subparsers: Any) -> None:
         "the left eye in even rows, frame-sequential shows the left eye first",
     )
     parser.add_argument("--overwrite", action="store_true", help="replace an existing stimulus of that id")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -67,14 +76,12 @@ def _layout(kind: str) -> Layout:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.frames < 1:
-        raise AuthoringError(f"testpattern --frames {args.frames}: expected at least 1 frame")
     width, height = args.size
     written = write_stimulus(
         args.catalog,
         args.id,
-        (left for left, _ in iter_stereo_frames(args.frames, width, height)),
-        (right for _, right in iter_stereo_frames(args.frames, width, height)),
+        (left for left, _ in iter_stereo_frames(args.frames_per_eye, width, height)),
+        (right for _, right in iter_stereo_frames(args.frames_per_eye, width, height)),
         fps=args.fps,
         layout=_layout(args.layout),
         encoding=Encoding(codec=args.codec),
@@ -84,8 +91,14 @@ def run(args: argparse.Namespace) -> int:
         catalog=args.catalog,
     )
     manifest = written.manifest
-    print(
+    result = {
+        "id": manifest.id, "frames_per_eye": manifest.frame_count, "fps": manifest.fps, "eye_size": [width, height],
+        "codec": args.codec, "layout": args.layout, "manifest": str(written.manifest_path),
+    }  # fmt: skip
+    print_result(
+        args,
+        result,
         f"wrote stimulus {manifest.id!r}: {manifest.frame_count} frames per eye at {manifest.fps:g} fps, "
-        f"{width}x{height} per eye, {args.codec}, layout {args.layout} -> {written.manifest_path}"
+        f"{width}x{height} per eye, {args.codec}, layout {args.layout} -> {written.manifest_path}",
     )
     return 0

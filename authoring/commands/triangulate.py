@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from typing import Any
 
 import numpy as np
@@ -12,6 +10,7 @@ import numpy as np
 from authoring.errors import CalibrationError
 from authoring.geometry.files import read_camera, read_matches
 from authoring.geometry.triangulation import triangulate
+from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import write_json
 
 __all__ = ["register", "run"]
@@ -28,11 +27,11 @@ output:        {"points": [{"xyz": [x, y, z], "reprojection_px": [el, er]}, ...]
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "triangulate",
         help="3D points from matched pixels of a calibrated stereo pair",
         description=_DESCRIPTION,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("matches", metavar="MATCHES.json", help="matched pixels, left and right")
     parser.add_argument("--left", required=True, metavar="L.json", help="the left camera (CAMERA.json)")
@@ -45,6 +44,7 @@ def register(subparsers: Any) -> None:
         help="linear solver: iterative (the paper's, re-weighted; default) or linear",
     )
     parser.add_argument("--no-refine", action="store_true", help="skip the nonlinear reprojection refinement")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -67,6 +67,5 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         write_json(args.out, out, "points file", error=CalibrationError)
     else:
-        json.dump(out, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_result(args, out)
     return 0

@@ -18,10 +18,10 @@ from typing import Any
 
 from authoring.animation.io import load_animation, save_animation
 from authoring.animation.warp import motion_warp, scale_time, warp_time
-from authoring.commands.model import MODEL_HELP, command_parser, dispatcher
+from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError
 from authoring.model.library import load_model
-from protocol.util.json_files import dumps
+from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
 
 
 def _pairs(text: str, what: str) -> list[tuple[float, float]]:
@@ -45,7 +45,7 @@ def _time(args: argparse.Namespace) -> int:
             anim, _pairs(args.curve, "--curve"), curve="linear" if args.linear else "monotone-cubic"
         )
     save_animation(out, args.out)
-    print(dumps({"out": args.out, **asdict(report)}))
+    print_result(args, {"out": args.out, **asdict(report)})
     return 0
 
 
@@ -57,27 +57,28 @@ def _motion(args: argparse.Namespace) -> int:
     model = load_model(args.model) if args.model else None
     out, report = motion_warp(anim, args.dof, points, model=model)
     save_animation(out, args.out)
-    print(dumps({"out": args.out, **asdict(report), "dofs": list(report.dofs)}))
+    print_result(args, {"out": args.out, **asdict(report), "dofs": list(report.dofs)})
     return 0
 
 
 def register(subparsers: Any) -> None:
-    parser = command_parser(
-        subparsers, "warp", "time warping (scale, curves) and motion warping (displacements)", __doc__
+    parser = add_command(
+        subparsers, "warp", help="time warping (scale, curves) and motion warping (displacements)", description=__doc__
     )
-    sub = parser.add_subparsers(dest="warp_command", metavar="ACTION")
-    p = sub.add_parser("time", help="global time scale or a monotone warp curve")
+    sub = add_actions(parser, dest="warp_command")
+    p = add_command(sub, "time", help="global time scale or a monotone warp curve")
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--scale", type=float, help="duration factor (2 = half speed)")
     p.add_argument("--curve", metavar="NEW:OLD,...", help="warp curve points, new seconds : old seconds, from 0:...")
     p.add_argument("--linear", action="store_true", help="straight lines between curve points (default monotone cubic)")
     p.add_argument("--out", required=True, metavar="OUT.json")
+    add_json_option(p)
     p.set_defaults(action=_time)
-    p = sub.add_parser("motion", help="add a smooth displacement curve to DOFs (Witkin & Popovic)")
+    p = add_command(sub, "motion", help="add a smooth displacement curve to DOFs (Witkin & Popovic)")
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--dof", action="append", required=True, metavar="NAME", help="DOF to displace (repeatable)")
     p.add_argument("--offset", action="append", metavar="TIME_S:OFFSET_RAD", help="displacement point (repeatable)")
     p.add_argument("--model", metavar="MODEL", help=f"clamp to this model's limits; {MODEL_HELP}")
     p.add_argument("--out", required=True, metavar="OUT.json")
+    add_json_option(p)
     p.set_defaults(action=_motion)
-    parser.set_defaults(func=dispatcher(parser))

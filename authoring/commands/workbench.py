@@ -19,7 +19,7 @@ calibrate --project`, `authoring features`, `authoring keys`, `authoring render`
 
 --movie sets (or replaces) the project's source movie first, as `authoring project source` does. With
 --script SESSION.json the window is driven by the scripted input events (see
-authoring.workbench.gui.script), --screenshots DIR receives its screenshots. The GUI needs the
+authoring.workbench.gui.script), --screenshot-dir DIR receives its screenshots. The GUI needs the
 `workbench` extra (pip install 'mirrorstim[workbench]': imgui-bundle) and an X display.
 """
 
@@ -35,27 +35,18 @@ from authoring import project as projects
 from authoring.commands.project import project_relative
 from authoring.errors import AuthoringError
 from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.util.command_line import add_command, size_px
 
 __all__ = ["register", "run"]
 
 logger = logging.getLogger(__name__)
 
 
-def _size(text: str) -> tuple[int, int]:
-    width, sep, height = text.partition("x")
-    try:
-        size = (int(width), int(height))
-    except ValueError:
-        size = (0, 0)
-    if not sep or not (640 <= size[0] <= 8192 and 480 <= size[1] <= 8192):
-        raise argparse.ArgumentTypeError(f"{text!r}: expected WIDTHxHEIGHT, at least 640x480, e.g. 1280x800")
-    return size
-
-
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "workbench", help="the interactive environment: calibrate, mark features, pose and key-frame the model",
-        description=__doc__.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=__doc__.split("\n\n", 1)[1],
     )  # fmt: skip
     parser.add_argument("project", metavar="PROJECT.json", help="the project file (created if missing)")
     parser.add_argument(
@@ -64,9 +55,15 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--catalog", metavar="DIR", help="--movie is a stimulus id in this catalog")
     parser.add_argument("--layout", choices=LAYOUT_KINDS, help="layout of a --movie file without a manifest")
     parser.add_argument("--object", metavar="OBJECT.json", help="the calibration object's known 3D points")
-    parser.add_argument("--size", type=_size, default=(1280, 800), metavar="WxH", help="window size (default 1280x800)")
+    parser.add_argument(
+        "--size",
+        type=size_px((640, 480), (8192, 8192)),
+        default=(1280, 800),
+        metavar="WxH",
+        help="window size (default 1280x800)",
+    )
     parser.add_argument("--script", metavar="SESSION.json", help="drive the window by these scripted input events")
-    parser.add_argument("--screenshots", type=Path, metavar="DIR", help="where the script's screenshots go")
+    parser.add_argument("--screenshot-dir", type=Path, metavar="DIR", help="where the script's screenshots go")
     parser.add_argument(
         "--cache-mb", type=int, default=1024, metavar="MB", help="decoded frames kept in memory (default 1024)"
     )
@@ -103,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     window = None
     try:
         window = Window.open(f"mirrorstim workbench: {Path(args.project).name}", args.size)
-        app = Workbench(window, session, cache, target=target, script=script, screenshots=args.screenshots,
+        app = Workbench(window, session, cache, target=target, script=script, screenshots=args.screenshot_dir,
                         six_dof=open_six_dof())  # fmt: skip
     except BaseException:
         cache.close()

@@ -87,7 +87,7 @@ def frame_range(job: RenderJob, text: str | None) -> tuple[int, int]:
     except ValueError:
         start, stop = -1, -1
     if not sep or not 0 <= start < stop <= count:
-        raise RenderError(f"--frames {text!r}: expected A:B with 0 <= A < B <= {count} (the scene's frames)")
+        raise RenderError(f"--frame-range {text!r}: expected A:B with 0 <= A < B <= {count} (the scene's frames)")
     return start, stop
 
 

@@ -12,8 +12,8 @@ import json
 import sys
 from typing import Any
 
-from presenter.commands import add_command
 from presenter.output.displays import format_monitors, list_monitors, monitors_to_json
+from protocol.util.command_line import add_command, add_json_option
 
 __all__ = ["register", "run"]
 
@@ -29,7 +29,7 @@ def register(subparsers: Any) -> None:
             "presenter displays --json",
         ],
     )
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 

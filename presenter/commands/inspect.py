@@ -15,16 +15,14 @@ import argparse
 import json
 import sys
 from dataclasses import replace
-from fractions import Fraction
 from typing import Any
 
-from presenter.commands import add_command
 from presenter.gpu.residency import array_layers, eye_gpu_bytes, format_bytes, layers_per_chunk, stimulus_gpu_bytes
 from presenter.media.frames import StimulusDescription
 from presenter.media.probe import ProbedStimulus, probe
 from presenter.media.spec import LAYOUT_KINDS, StimulusSpec, spec_from_path
 from protocol.stimulus import COLOR_MATRICES
-from protocol.stimulus_schema import parse_aspect_text
+from protocol.util.command_line import add_command, add_json_option, aspect
 
 __all__ = ["add_stimulus_arguments", "describe", "register", "run", "spec_from_args"]
 
@@ -48,7 +46,7 @@ def add_stimulus_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--swap-eyes", action="store_true", help="a movie whose eyes are stored the other way round")
     parser.add_argument(
         "--aspect",
-        type=_aspect,
+        type=aspect,
         metavar="W:H",
         help="show each eye at this aspect (e.g. 16:9 for half-width side-by-side), whatever the file says",
     )
@@ -60,13 +58,6 @@ def add_stimulus_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="10- and 12-bit movies: convert to 8 bits (dithered, half the memory) instead of 16-bit planes",
     )
-
-
-def _aspect(text: str) -> Fraction:
-    value = parse_aspect_text(text)
-    if value is None:
-        raise argparse.ArgumentTypeError(f"aspect {text!r}: expected W:H such as 16:9 or 4:3, from 1:10 to 10:1")
-    return value
 
 
 def spec_from_args(args: argparse.Namespace) -> StimulusSpec:
@@ -166,7 +157,7 @@ def register(subparsers: Any) -> None:
         ],
     )
     add_stimulus_arguments(parser)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 

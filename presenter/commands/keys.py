@@ -24,8 +24,8 @@ from typing import Any
 
 import zmq.auth
 
-from presenter.commands import add_command
 from presenter.errors import PresenterError
+from protocol.util.command_line import add_command
 
 __all__ = ["register", "run"]
 

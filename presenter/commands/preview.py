@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import logging
 import sys
 import time
@@ -34,7 +33,6 @@ from typing import Any
 import cv2
 import numpy as np
 
-from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
 from presenter.core import (
     Answer,
@@ -64,6 +62,9 @@ from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
 from presenter.rig import Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
 from presenter.service.output import OutputPort
+from protocol.util.atomic_files import write_file
+from protocol.util.command_line import add_command, positive_int
+from protocol.util.json_files import dumps
 
 __all__ = ["register", "run"]
 
@@ -99,7 +100,7 @@ def register(subparsers: Any) -> None:
                        help="comma-separated keys (space, left, right, e, m, f, i, h, ?, q, escape), tick "
                             "(draw a refresh), shot (draw one and keep a screenshot), resize:WxH; quits at the end")  # fmt: skip
     tests.add_argument("--screenshot-dir", type=Path, metavar="DIR", help="where `shot` screenshots go (created)")
-    tests.add_argument("--frames", type=int, metavar="N", help="quit after N refreshes")
+    tests.add_argument("--refreshes", type=positive_int, metavar="N", help="quit after N refreshes")
     parser.set_defaults(func=run)
 
 
@@ -253,14 +254,14 @@ def _write_shots(folder: Path, shots: list[tuple[np.ndarray, dict[str, Any]]]) -
         if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
             raise OutputError(f"writing '{path}' failed")
         sys.stdout.write(f"{path}\n")
-    (folder / "shots.json").write_text(json.dumps([record for _, record in shots], indent=1) + "\n", encoding="utf-8")
+    write_file(
+        folder / "shots.json", dumps([record for _, record in shots]) + "\n", "screenshot list", error=OutputError
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     if args.script and any(step.shot for step in args.script) and args.screenshot_dir is None:
         raise PresenterError("--script has shot tokens: expected --screenshot-dir DIR for the screenshots")
-    if args.frames is not None and args.frames < 1:
-        raise PresenterError(f"--frames {args.frames}: expected >= 1")
     rig = _rig(args)
     if args.screenshot_dir is not None:
         _make_folder(args.screenshot_dir)
@@ -296,7 +297,7 @@ def run(args: argparse.Namespace) -> int:
             preview.planned(scheduler.prepare())
             preview.flipped(scheduler.flipped(clock.swap()))
             refreshes += 1
-            if (args.script and not script) or (args.frames is not None and refreshes >= args.frames):
+            if (args.script and not script) or (args.refreshes is not None and refreshes >= args.refreshes):
                 break
     if port.shots:
         _write_shots(args.screenshot_dir, port.shots)

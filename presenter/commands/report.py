@@ -18,9 +18,9 @@ import json
 from pathlib import Path
 from typing import Any
 
-from presenter.commands import add_command
 from presenter.service.errors import ServiceError
 from presenter.service.report import find_sessions, plot_session, read_session, summarize
+from protocol.util.command_line import add_command, add_json_option
 
 __all__ = ["register", "run"]
 
@@ -39,7 +39,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("log_dir", type=Path, metavar="LOGDIR", help="the --log-dir of presenter serve")
     parser.add_argument("--out", type=Path, metavar="DIR", help="where the PNGs go (default: LOGDIR)")
     parser.add_argument("--session", metavar="NAME", help="only this session (its files' name start)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 

@@ -13,28 +13,17 @@ session: every frame interval, with the missed refreshes marked.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
-from presenter.commands import add_command
 from presenter.commands.serve import rig_from_args
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.rig import CLOCK_KINDS
 from presenter.service.priority import PRIORITIES
 from presenter.service.selftest import run_selftest
+from protocol.util.command_line import add_command, add_json_option, number_in, print_result
 
 __all__ = ["register", "run"]
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not 0.1 <= value <= 600:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a number of seconds in 0.1..600")
-    return value
 
 
 def register(subparsers: Any) -> None:
@@ -52,17 +41,28 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
     parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
     parser.add_argument("--clock", choices=CLOCK_KINDS, help="override the rig's clock (virtual: no timing, tests)")
-    parser.add_argument("--seconds", type=_seconds, default=2.0, help="how long to time the refresh (default 2)")
+    parser.add_argument(
+        "--seconds", type=number_in(0.1, 600.0, "seconds"), default=2.0, help="how long to time the refresh (default 2)"
+    )
     parser.add_argument("--out", type=Path, metavar="DIR", help="keep the session log and its report PNG here")
     parser.add_argument(
         "--priority", choices=PRIORITIES,
         help="the frame thread's scheduling, as presenter serve --priority (default: realtime where the process "
              "may have it, i.e. CAP_SYS_NICE or an rtprio limit, else normal; the output says which)",
     )  # fmt: skip
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     report = run_selftest(rig_from_args(args), seconds=args.seconds, log_dir=args.out, priority=args.priority)
-    sys.stdout.write(report.text() + "\n")
+    result = {
+        "rig": report.rig, "mode": report.mode, "renderer": report.renderer, "clock": report.clock,
+        "priority": report.priority, "refresh_hz": report.refresh_hz, "refreshes": report.refreshes,
+        "missed_refreshes": report.missed_refreshes, "measured": report.measured, "period_s": list(report.period_s),
+        "draw_s": list(report.draw_s), "images_read": len(report.readings),
+        "picture": None if report.picture is None else str(report.picture),
+        "passed": report.passed, "reasons": report.reasons,
+    }  # fmt: skip
+    print_result(args, result, report.text())
     return 0 if report.passed else 1

@@ -29,12 +29,12 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-from presenter.commands import add_command
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.rig import CLOCK_KINDS, Rig, load_rig, resolve_rig, with_mode, with_overrides
 from presenter.service.app import ServeOptions, build_service
 from presenter.service.errors import ServiceError
 from presenter.service.priority import PRIORITIES, frame_priority
+from protocol.util.command_line import add_command, non_negative_int, number_in
 
 __all__ = ["register", "rig_from_args", "run"]
 
@@ -44,23 +44,6 @@ DEFAULT_LOG_DIR = Path("presenter-logs")
 # The loop thread must get the GIL back quickly from decoder and writer threads (default: 5 ms).
 SWITCH_INTERVAL_S = 0.0005
 WATCH_S = 2.0  # serve --watch: how often the catalog's files are looked at
-
-
-def _positive(text: str) -> int:
-    value = int(text) if text.isdigit() else -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 0")
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not 0.1 <= value <= 3600.0:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected seconds from 0.1 to 3600")
-    return value
 
 
 def register(subparsers: Any) -> None:
@@ -109,12 +92,12 @@ def register(subparsers: Any) -> None:
         help=f"folder for the session's events.tsv (default: ./{DEFAULT_LOG_DIR})",
     )  # fmt: skip
     parser.add_argument(
-        "--verify-tags", type=_positive, default=0, metavar="N",
+        "--verify-tags", type=non_negative_int, default=0, metavar="N",
         help="read back every N-th refresh of each trial and log the eye tags it shows (tests; costs time)",
     )  # fmt: skip
     parser.add_argument("--no-verify", action="store_true", help="skip the manifests' frame checksums when loading")
     parser.add_argument(
-        "--watch", type=_seconds, nargs="?", const=WATCH_S, default=None, metavar="SECONDS",
+        "--watch", type=number_in(0.1, 3600.0, "seconds"), nargs="?", const=WATCH_S, default=None, metavar="SECONDS",
         help=f"read the catalog again when catalog.toml or a listed file changes (checked every {WATCH_S:g} s or "
              "SECONDS); without it, the `rescan` command does that",
     )  # fmt: skip

@@ -19,7 +19,6 @@ from typing import Any
 
 import cv2
 
-from presenter.commands import add_command
 from presenter.commands.inspect import add_stimulus_arguments, spec_from_args
 from presenter.core import photodiode_white
 from presenter.errors import OutputError, PresenterError, StimulusError
@@ -31,6 +30,7 @@ from presenter.media.decode import StereoDecoder
 from presenter.media.probe import probe
 from presenter.output.offscreen import OffscreenOutput
 from presenter.rig import Rig, load_rig, resolve_rig, with_mode
+from protocol.util.command_line import add_command, add_json_option, frame_list, print_result, size_px
 
 __all__ = ["register", "run"]
 
@@ -39,23 +39,7 @@ log = logging.getLogger(__name__)
 _PROGRESS_BYTES = 8_000_000  # upload slice between progress updates
 
 
-def _size(text: str) -> tuple[int, int]:
-    width, sep, height = text.lower().partition("x")
-    if not sep or not width.isdigit() or not height.isdigit():
-        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 1024x768")
-    return int(width), int(height)
-
-
 MAX_FRAMES = 64  # asked in one snapshot
-
-
-def _frames(text: str) -> tuple[int, ...]:
-    parts = text.split(",")
-    if not 1 <= len(parts) <= MAX_FRAMES or not all(part.strip().isdigit() for part in parts):
-        raise argparse.ArgumentTypeError(
-            f"frame {text!r}: expected a frame number (0-based) or up to {MAX_FRAMES} of them separated by commas"
-        )
-    return tuple(sorted({int(part) for part in parts}))
 
 
 def register(subparsers: Any) -> None:
@@ -73,15 +57,16 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--rig", required=True, help="a rig file, or the name of a rig in rigs/ (e.g. offscreen)")
     parser.add_argument(
         "--frame",
-        type=_frames,
+        type=frame_list(MAX_FRAMES),
         required=True,
         metavar="N[,N...]",
         help="stimulus frame, 0-based (or several, comma-separated)",
     )
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the PNGs (created)")
     parser.add_argument("--mode", choices=OUTPUT_MODES, help="override the rig's output mode")
-    parser.add_argument("--size", type=_size, metavar="WxH", help="buffer size, for rigs without [display] size_px")
+    parser.add_argument("--size", type=size_px(), metavar="WxH", help="buffer size, for rigs without [display] size_px")
     parser.add_argument("--no-verify", action="store_true", help="skip the manifest's frame checksums")
+    add_json_option(parser, "print one JSON object (the stimulus, frames and files) instead of the files' paths")
     parser.set_defaults(func=run)
 
 
@@ -122,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
     with OffscreenOutput(settings, budget_bytes=budget_bytes_from_rig(rig)) as output:
         stimulus_id = _preload(output, args)
         frames: tuple[int, ...] = args.frame
+        written: list[str] = []
         for frame in frames:
             folder = args.out if len(frames) == 1 else args.out / f"frame-{frame:05d}"
             _mkdir(folder)
@@ -130,8 +116,11 @@ def run(args: argparse.Namespace) -> int:
                 path = folder / f"{name}.png"
                 if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
                     raise OutputError(f"writing '{path}' failed")
-                sys.stdout.write(f"{path}\n")
+                written.append(str(path))
     log.info("snapshot of %r frames %s in mode %s", stimulus_id, frames, settings.mode)
+    print_result(
+        args, {"stimulus": stimulus_id, "frames": list(frames), "mode": settings.mode, "files": written}, written
+    )
     return 0
 
 

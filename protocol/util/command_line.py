@@ -1,11 +1,24 @@
-"""What the `presenter` and `authoring` command lines share: the parser, logging and the error rule.
+"""The one command-line builder of `presenter` and `authoring`: parsers, option values, output, errors.
 
     parser = command_parser("presenter", "Preload stereo stimuli ...", "presenter.commands", COMMANDS)
     return run_command(parser, argv, errors=(PresenterError, ProtocolError))
 
-Each name in `commands` is a module of `package` that defines `register(subparsers)`, which adds its
-parser and sets `run` as the parser's default `func`; `run(args) -> int` returns the exit status. A
-bad option, and every error of the `errors` trees, is one line on stderr and exit status 1 (never a
+Each name in `commands` is a module of `package` that defines `register(subparsers)`, which makes its
+parser with `add_command` (a help line for the command list, a description, examples shown under
+"examples:" in `--help`) and sets `run` as the parser's default `func`; `run(args) -> int` returns the
+exit status. A command with sub-actions (`authoring model show|export`) makes them with `add_actions`
+and `add_command` again, each setting its `action`.
+
+    parser = add_command(subparsers, "inspect", help="...", description=__doc__, examples=["presenter inspect a.stim.toml"])
+    parser.add_argument("--size", type=size_px(), metavar="WxH")     # the shared validators below
+    add_json_option(parser)                                            # --json: one JSON object
+
+Option values are checked by the shared argparse types: `positive_int`, `non_negative_int`,
+`number_in`, `size_px`, `aspect`, `frame_list`; a bad value is one line naming the option, the value
+and what is allowed. A command that prints a result prints human text by default and, with `--json`,
+exactly one JSON object (`add_json_option`, `print_result`).
+
+A bad option, and every error of the `errors` trees, is one line on stderr and exit status 1 (never a
 traceback); no command prints the help and gives 2. Logging goes to stderr at WARNING, `-v` INFO,
 `-vv` DEBUG, or the level in the MIRRORSTIM_LOG_LEVEL environment variable (a developer's knob).
 """
@@ -17,10 +30,29 @@ import importlib
 import logging
 import os
 import sys
-from collections.abc import Sequence
-from typing import NoReturn
+from collections.abc import Callable, Iterable, Sequence
+from fractions import Fraction
+from typing import Any, NoReturn
 
-__all__ = ["OneLineErrors", "command_parser", "configure_logging", "run_command"]
+from protocol.stimulus_schema import parse_aspect_text
+from protocol.util.json_files import dumps
+
+__all__ = [
+    "OneLineErrors",
+    "add_actions",
+    "add_command",
+    "add_json_option",
+    "aspect",
+    "command_parser",
+    "configure_logging",
+    "frame_list",
+    "non_negative_int",
+    "number_in",
+    "positive_int",
+    "print_result",
+    "run_command",
+    "size_px",
+]
 
 
 class OneLineErrors(argparse.ArgumentParser):
@@ -64,3 +96,145 @@ def run_command(
         return 1
     except KeyboardInterrupt:
         return 130
+
+
+# ---- parsers ----------------------------------------------------------------------------------------
+
+
+def add_command(
+    subparsers: Any,
+    name: str,
+    *,
+    help: str,  # noqa: A002 - argparse's word
+    description: str | None = None,
+    examples: Sequence[str] = (),
+) -> argparse.ArgumentParser:
+    """A command's (or a sub-action's) parser: `help` in its parent's list, `description` above its
+    options, `examples` lines under 'examples:' below them, all shown as written."""
+    epilog = "examples:\n" + "\n".join(f"  {line}" if line else "" for line in examples) if examples else None
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        name, help=help, description=description, epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    return parser
+
+
+def add_actions(parser: argparse.ArgumentParser, *, dest: str = "sub_command") -> Any:
+    """The subparsers of a command with sub-actions; each sub-action's parser sets `action` (its run
+    function), and the command runs it, or prints its help (status 2) when none was named."""
+    sub = parser.add_subparsers(dest=dest, metavar="ACTION")
+
+    def run(args: argparse.Namespace) -> int:
+        action = getattr(args, "action", None)
+        if action is None:
+            parser.print_help(sys.stderr)
+            return 2
+        return int(action(args))
+
+    parser.set_defaults(func=run)
+    return sub
+
+
+def add_json_option(parser: argparse.ArgumentParser, help: str = "print one JSON object instead of text") -> None:  # noqa: A002
+    """`--json`: the command's result as exactly one JSON object on stdout (`print_result`)."""
+    parser.add_argument("--json", action="store_true", help=help)
+
+
+def print_result(args: argparse.Namespace, result: dict[str, Any], text: Iterable[str] | str | None = None) -> None:
+    """The one output rule: with --json, `result` as one JSON object; otherwise `text`'s lines (by
+    default `result` as `key: value` lines)."""
+    if getattr(args, "json", False):
+        sys.stdout.write(dumps(result) + "\n")
+        return
+    if text is None:
+        text = [f"{key}: {_plain(value)}" for key, value in result.items()]
+    sys.stdout.write((text if isinstance(text, str) else "\n".join(text)) + "\n")
+
+
+def _plain(value: Any) -> str:
+    if isinstance(value, dict | list):
+        return dumps(value).replace("\n", " ").replace("  ", "")
+    return str(value)
+
+
+# ---- option values ----------------------------------------------------------------------------------
+
+
+def _whole(text: str) -> int | None:
+    text = text.strip()
+    return int(text) if text.isdigit() else None
+
+
+def positive_int(text: str) -> int:
+    """A whole number >= 1 (a count: refreshes, pairs, frames)."""
+    value = _whole(text)
+    if value is None or value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 1")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """A whole number >= 0 (0 meaning none or off, as the option says)."""
+    value = _whole(text)
+    if value is None:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 0")
+    return value
+
+
+def number_in(low: float, high: float, unit: str = "") -> Callable[[str], float]:
+    """A finite number from `low` to `high` (`unit` names it in the message: "seconds")."""
+    what = f"{unit} from {low:g} to {high:g}" if unit else f"a number from {low:g} to {high:g}"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not low <= value <= high:  # NaN fails too
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {what}")
+        return value
+
+    parse.__name__ = "number"  # argparse names the type in some messages
+    return parse
+
+
+def size_px(
+    minimum: tuple[int, int] = (1, 1), maximum: tuple[int, int] = (16384, 16384)
+) -> Callable[[str], tuple[int, int]]:
+    """WIDTHxHEIGHT in pixels (`768x288`; an upper-case X too), each within `minimum`..`maximum`."""
+
+    def parse(text: str) -> tuple[int, int]:
+        width, sep, height = text.strip().lower().partition("x")
+        w, h = _whole(width), _whole(height)
+        if not sep or w is None or h is None or not (minimum[0] <= w <= maximum[0] and minimum[1] <= h <= maximum[1]):
+            raise argparse.ArgumentTypeError(
+                f"size {text!r}: expected WIDTHxHEIGHT in pixels, {minimum[0]}x{minimum[1]} to "
+                f"{maximum[0]}x{maximum[1]}, e.g. 1280x800"
+            )
+        return w, h
+
+    parse.__name__ = "size"
+    return parse
+
+
+def aspect(text: str) -> Fraction:
+    """A display aspect, W:H or W/H (16:9, 4/3), from 1:10 to 10:1, as the stimulus format allows."""
+    value = parse_aspect_text(text.strip())
+    if value is None:
+        raise argparse.ArgumentTypeError(f"aspect {text!r}: expected W:H or W/H such as 16:9 or 4/3, from 1:10 to 10:1")
+    return value
+
+
+def frame_list(most: int) -> Callable[[str], tuple[int, ...]]:
+    """Frame numbers (0-based), one or up to `most` separated by commas; sorted, without repeats."""
+
+    def parse(text: str) -> tuple[int, ...]:
+        parts = text.split(",")
+        numbers = [_whole(part) for part in parts]
+        if not 1 <= len(parts) <= most or any(n is None for n in numbers):
+            raise argparse.ArgumentTypeError(
+                f"frame {text!r}: expected a frame number (0-based) or up to {most} of them separated by commas"
+            )
+        return tuple(sorted({n for n in numbers if n is not None}))
+
+    parse.__name__ = "frames"
+    return parse

@@ -169,7 +169,7 @@ def test_a_broken_gltf_document_is_one_line_naming_it(
 def test_a_catalog_that_is_a_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     (tmp_path / "afile").write_text("x", encoding="utf-8")
     for catalog in ("afile", "afile/sub"):
-        assert main(["testpattern", "--catalog", str(tmp_path / catalog), "--frames", "2"]) == 1
+        assert main(["testpattern", "--catalog", str(tmp_path / catalog), "--frames-per-eye", "2"]) == 1
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and "afile" in err, err
     assert (tmp_path / "afile").read_text(encoding="utf-8") == "x"
@@ -213,9 +213,9 @@ def test_impossible_values_are_refused_naming_them(tmp_path: Path, capsys: pytes
     (tmp_path / "g.json").write_text(json.dumps(root), "utf-8")
     _refused(["ik", "--model", "hand-right", str(tmp_path / "g.json")], capsys, "root.position", "within +-1000")
     anim = str(tmp_path / "a.json")
-    _refused(["animate", "new", "--model", "hand-right", "--fps", "50", "--frames", "1000000000", "--out", anim],
+    _refused(["animate", "new", "--model", "hand-right", "--fps", "50", "--frame-count", "1000000000", "--out", anim],
              capsys, "1000000000 frames", "at most 1000000 frames")  # fmt: skip
-    assert main(["animate", "new", "--model", "hand-right", "--fps", "50", "--frames", "10", "--out", anim]) == 0
+    assert main(["animate", "new", "--model", "hand-right", "--fps", "50", "--frame-count", "10", "--out", anim]) == 0
     (tmp_path / "pose.json").write_text("{}", "utf-8")
     _refused(["animate", "key", "--time-s", "1e9", anim, str(tmp_path / "pose.json"), "--out", str(tmp_path / "b.json")],
              capsys, "a key at 1e+09 s", "within +-3600 s")  # fmt: skip
@@ -228,7 +228,7 @@ def test_a_frame_rate_past_the_limit_and_an_oversized_file_are_refused(
     from authoring.errors import AuthoringError
     from protocol.schema_files import load_json
 
-    _refused(["animate", "new", "--model", "hand-right", "--fps", "2000", "--frames", "10",
+    _refused(["animate", "new", "--model", "hand-right", "--fps", "2000", "--frame-count", "10",
               "--out", str(tmp_path / "a.json")], capsys, "fps = 2000", "<= 1000")  # fmt: skip
     big = tmp_path / "big.json"
     big.write_text("[" + "0," * 100 + "0]", encoding="utf-8")

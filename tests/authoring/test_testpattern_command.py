@@ -15,7 +15,7 @@ from protocol.testpattern import decode_tag
 
 def test_writes_a_catalog_whose_every_frame_carries_its_tag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     catalog = tmp_path / "cat"
-    argv = ["testpattern", "--catalog", str(catalog), "--id", "tp", "--frames", "6", "--size", "320x240"]
+    argv = ["testpattern", "--catalog", str(catalog), "--id", "tp", "--frames-per-eye", "6", "--size", "320x240"]
     assert main([*argv, "--fps", "25", "--codec", "h264"]) == 0
     assert "wrote stimulus 'tp': 6 frames per eye at 25 fps, 320x240 per eye, h264" in capsys.readouterr().out
     entry = read_catalog(catalog).lookup("tp")
@@ -32,9 +32,10 @@ def test_writes_a_catalog_whose_every_frame_carries_its_tag(tmp_path: Path, caps
 
 def test_refuses_zero_frames_and_an_existing_id(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     catalog = tmp_path / "cat"
-    assert main(["testpattern", "--catalog", str(catalog), "--frames", "0"]) == 1
-    assert "testpattern --frames 0: expected at least 1 frame" in capsys.readouterr().err
-    small = ["testpattern", "--catalog", str(catalog), "--frames", "2", "--size", "160x120"]
+    with pytest.raises(SystemExit, match="1"):
+        main(["testpattern", "--catalog", str(catalog), "--frames-per-eye", "0"])
+    assert "argument --frames-per-eye: '0': expected a whole number >= 1" in capsys.readouterr().err
+    small = ["testpattern", "--catalog", str(catalog), "--frames-per-eye", "2", "--size", "160x120"]
     assert main(small) == 0
     assert main(small) == 1
     assert "overwrite" in capsys.readouterr().err

@@ -246,7 +246,7 @@ class Workbench:
 
     def _save_shot(self, name: str) -> None:
         if self.screenshots is None:
-            self.say(f"screenshot {name}: no --screenshots folder given", error=True)
+            self.say(f"screenshot {name}: no --screenshot-dir folder given", error=True)
             return
         self.screenshots.mkdir(parents=True, exist_ok=True)
         picture = self.window.read_back()

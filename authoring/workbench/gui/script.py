@@ -13,7 +13,7 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
     {"text": "index_tip"}                                          typed text (into the focused field)
-    {"screenshot": "calibration.png"}                              the window as drawn, into --screenshots
+    {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
     {"frames": 3}                                                  let frames pass
     {"close": true}                                                the window's close button
 """

@@ -41,7 +41,9 @@ def test_each_field_becomes_its_eye_at_the_field_size_rate_and_aspect(
 ) -> None:
     movie = _pal_like(tmp_path)
     catalog = tmp_path / "stimuli"
-    assert main(["demux", str(movie), "--catalog", str(catalog), "--id", "rec", "--left-field", "bottom"]) == 0
+    assert (
+        main(["demux", str(movie), "--catalog", str(catalog), "--id", "rec", "--left-field", "bottom", "--json"]) == 0
+    )
     summary = json.loads(capsys.readouterr().out)
     assert summary["eye_size"] == [WIDTH, FIELD_ROWS] and summary["frames"] == FRAMES and summary["fps"] == "25"
     assert summary["display_aspect"] == "1"  # the 192x192 square-pixel frame's aspect, for each field
@@ -63,7 +65,7 @@ def test_the_wrong_field_shows_each_eye_the_other(tmp_path: Path, capsys: pytest
     movie = _pal_like(tmp_path)
     catalog = tmp_path / "stimuli"
     assert main(["demux", str(movie), "--catalog", str(catalog), "--id", "rec", "--fps", "50",
-                 "--display-aspect", "4/3"]) == 0  # fmt: skip
+                 "--aspect", "4/3", "--json"]) == 0  # fmt: skip
     summary = json.loads(capsys.readouterr().out)
     assert (summary["fps"], summary["display_aspect"]) == ("50", "4/3")
     ((left, right),) = list(
@@ -77,7 +79,7 @@ def test_the_wrong_field_shows_each_eye_the_other(tmp_path: Path, capsys: pytest
     [
         (["missing.avi"], "missing.avi"),
         (["capture.mkv", "--fps", "fast"], "--fps 'fast': expected a positive rate"),
-        (["capture.mkv", "--display-aspect", "0"], "--display-aspect '0': expected a positive width/height"),
+        (["capture.mkv", "--aspect", "0"], "argument --aspect: aspect '0': expected W:H or W/H"),
         (["capture.mkv", "--id", "bad id"], "bad id"),
     ],
 )
@@ -87,7 +89,11 @@ def test_bad_input_is_one_line(
     _pal_like(tmp_path)
     argv = [str(tmp_path / argv[0]), *argv[1:]]
     full = ["demux", *argv, "--catalog", str(tmp_path / "c")] + ([] if "--id" in argv else ["--id", "rec"])
-    assert main(full) == 1
+    try:
+        status = main(full)
+    except SystemExit as exited:  # a bad option value is refused by the parser, with the same status
+        status = int(str(exited.code))
+    assert status == 1
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "c" / "rec.mkv").exists()

@@ -44,7 +44,7 @@ def test_two_files_are_paired_by_time_with_the_offset_and_the_drop_reported(
     cameras: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     catalog = tmp_path / "stimuli"
-    assert main(["record", str(cameras[0]), str(cameras[1]), "--catalog", str(catalog), "--id", "take1"]) == 0
+    assert main(["record", str(cameras[0]), str(cameras[1]), "--catalog", str(catalog), "--id", "take1", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     pairing = summary["pairing"]
     assert summary["frames"] == FRAMES - 3 and summary["fps"] == "25" and summary["eye_size"] == [WIDTH, HEIGHT]
@@ -70,18 +70,35 @@ def test_frames_limit_and_bad_input(
 ) -> None:
     catalog = tmp_path / "stimuli"
     assert (
-        main(["record", str(cameras[0]), str(cameras[1]), "--catalog", str(catalog), "--id", "t", "--frames", "5"]) == 0
+        main(
+            [
+                "record",
+                str(cameras[0]),
+                str(cameras[1]),
+                "--catalog",
+                str(catalog),
+                "--id",
+                "t",
+                "--pairs",
+                "5",
+                "--json",
+            ]
+        )
+        == 0
     )
     assert json.loads(capsys.readouterr().out)["frames"] == 5
     for argv, message in [
         ([str(tmp_path / "nope.mkv"), str(cameras[1])], "nope.mkv': no such file"),
-        ([str(cameras[0]), str(cameras[1]), "--frames", "0"], "--frames 0: expected at least 1"),
         ([str(cameras[0]), str(cameras[1]), "--fps", "x"], "--fps 'x': expected a positive rate"),
         ([str(cameras[0]), "7", "--clock", "media"], "a device has no media clock"),
     ]:
         assert main(["record", *argv, "--catalog", str(catalog), "--id", "u"]) == 1
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
+    with pytest.raises(SystemExit, match="1"):  # a bad option value: refused by the parser, one line too
+        main(["record", str(cameras[0]), str(cameras[1]), "--pairs", "0", "--catalog", str(catalog), "--id", "u"])
+    err = capsys.readouterr().err
+    assert "argument --pairs: '0': expected a whole number >= 1" in err and len(err.strip().splitlines()) == 1, err
     assert read_catalog(catalog).ids == ("t",)
 
 
@@ -90,7 +107,7 @@ def test_a_url_source_is_read_by_pyav_and_can_keep_the_streams_clock(
 ) -> None:
     urls = [f"file://{path}" for path in cameras]
     catalog = tmp_path / "stimuli"
-    assert main(["record", *urls, "--catalog", str(catalog), "--id", "take1", "--clock", "media"]) == 0
+    assert main(["record", *urls, "--catalog", str(catalog), "--id", "take1", "--clock", "media", "--json"]) == 0
     pairing = json.loads(capsys.readouterr().out)["pairing"]
     assert pairing["offset_s"] == pytest.approx(0.12) and [d["pair"] for d in pairing["dropped"]] == [7]
     assert (

@@ -19,7 +19,7 @@ from tests.authoring.animation.samples import grasp
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> Any:
-    assert main(list(argv)) == 0, capsys.readouterr().err
+    assert main([*argv, "--json"]) == 0, capsys.readouterr().err
     return json.loads(capsys.readouterr().out)
 
 
@@ -75,7 +75,7 @@ def test_solve_from_features(capsys: pytest.CaptureFixture[str], tmp_path: Path)
         str(path),
         "--model",
         "hand-right",
-        "--frames",
+        "--key-frames",
         "0,4,10",
         "--out",
         str(tmp_path / "s.json"),
@@ -113,14 +113,17 @@ def test_solve_reads_what_features_sample_writes_and_a_root_file(
     project, tips = _sampled_project(tmp_path, anim)
     cams = ["--left", str(tmp_path / "left.cam.json"), "--right", str(tmp_path / "right.cam.json")]
     traj = tmp_path / "traj.json"
-    assert main(["features", "sample", str(project), "--frames", "2:10", "--fps", "50", "--out", str(traj), *cams]) == 0
+    assert (
+        main(["features", "sample", str(project), "--sample-frames", "2:10", "--fps", "50", "--out", str(traj), *cams])
+        == 0
+    )
     assert anim.root is not None
     keys = [{"time_s": float(t), "position": p.tolist(), "quaternion": q.tolist()}
             for t, p, q in zip(anim.root.times_s, anim.root.positions_m, anim.root.quaternions_wxyz, strict=True)]  # fmt: skip
     (tmp_path / "root.json").write_text(json.dumps(keys), encoding="utf-8")
     capsys.readouterr()
     out = run(capsys, "animate", "solve", str(traj), "--root", str(tmp_path / "root.json"), "--model", "hand-right",
-              "--frames", "2,6,10", "--out", str(tmp_path / "s.json"))  # fmt: skip
+              "--key-frames", "2,6,10", "--out", str(tmp_path / "s.json"))  # fmt: skip
     assert [f["frame"] for f in out["frames"]] == [2, 6, 10]
     assert set(out["frames"][1]["residual_m"]) == {"r_thumb_distal_tip", "r_index_distal_tip"}
     solved = load_animation(tmp_path / "s.json")
@@ -132,7 +135,17 @@ def test_solve_reads_what_features_sample_writes_and_a_root_file(
     assert np.abs(reached[[2, 6, 10]][:, :2] - tips[[2, 6, 10]][:, :2]).max() < 2e-3
     assert (
         main(
-            ["animate", "solve", str(traj), "--model", "hand-right", "--frames", "0", "--out", str(tmp_path / "x.json")]
+            [
+                "animate",
+                "solve",
+                str(traj),
+                "--model",
+                "hand-right",
+                "--key-frames",
+                "0",
+                "--out",
+                str(tmp_path / "x.json"),
+            ]
         )
         == 1
     )
@@ -142,9 +155,9 @@ def test_solve_reads_what_features_sample_writes_and_a_root_file(
 @pytest.mark.parametrize(
     ("sample_args", "message"),
     [
-        (["--frames", "2:10:0.5", "--fps", "50"], "expected whole, non-negative frames"),
+        (["--sample-frames", "2:10:0.5", "--fps", "50"], "expected whole, non-negative frames"),
         (
-            ["--frames", "2:10"],
+            ["--sample-frames", "2:10"],
             "fps = None: expected a frame rate (a `features sample` file has one when sampled with --fps)",
         ),
     ],
@@ -213,7 +226,7 @@ def test_warp_commands(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> No
         ),
         (
             ["animate", "new", "--model", "hand-right", "--fps", "50", "--out", "x.json"],
-            "give --frames or --duration-s",
+            "give --frame-count or --duration-s",
         ),
         (["animate", "show", "missing.json"], "reading animation 'missing.json'"),
     ],

@@ -91,7 +91,7 @@ def export(tmp_path: Path, capsys: pytest.CaptureFixture[str], *extra: str, suff
     save_animation(grasp(), anim)
     for name, camera in (("left.cam.json", left), ("right.cam.json", right)):
         (tmp_path / name).write_text(json.dumps(camera.to_json()), encoding="utf-8")
-    status = main(["animate", "export", str(anim), "--out", str(out), *extra])
+    status = main(["animate", "export", str(anim), "--out", str(out), *extra, "--json"])
     captured = capsys.readouterr()
     return status, out, captured.out + captured.err
 

@@ -32,7 +32,7 @@ def threads() -> Iterator[cf.Executor]:
 
 
 def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, dict[str, Any], str]:
-    status = main(["batch", *argv])
+    status = main(["batch", *argv, "--json"])
     out, err = capsys.readouterr()
     return status, json.loads(out) if out.strip().startswith("{") else {}, err
 

@@ -155,6 +155,7 @@ def test_triangulate_round_trip(tmp_path: Path, capsys: pytest.CaptureFixture[st
                 "--right",
                 str(tmp_path / "r.json"),
                 str(tmp_path / "m.json"),
+                "--json",
             ]
         )
         == 0

@@ -36,14 +36,16 @@ def test_ik_output_and_a_pose_that_fk_reproduces(capsys: pytest.CaptureFixture[s
     goals = reachable(["r_index_distal_tip", "r_thumb_distal_tip"])
     path = goals_file(tmp_path, {"root": ROOT, "goals": goals})
     pose_path = tmp_path / "pose.json"
-    assert main(["ik", "--model", "hand-right", str(path), "--out", str(pose_path), "--prior-weight", "0"]) == 0
+    assert (
+        main(["ik", "--model", "hand-right", str(path), "--out", str(pose_path), "--prior-weight", "0", "--json"]) == 0
+    )
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= {"dofs", "tips", "cost", "residual_m", "iterations", "solver", "converged"}
     assert out["solver"] == "fast" and out["converged"]
     assert set(out["residual_m"]) == set(goals)
     assert max(out["residual_m"].values()) < 1e-6
     np.testing.assert_allclose(out["tips"]["r_index_distal_tip"], goals["r_index_distal_tip"], atol=1e-6)
-    assert main(["fk", "--model", "hand-right", str(pose_path)]) == 0
+    assert main(["fk", "--model", "hand-right", str(pose_path), "--json"]) == 0
     fk = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose(fk["tips"]["r_thumb_distal_tip"], out["tips"]["r_thumb_distal_tip"], atol=1e-12)
 
@@ -55,7 +57,7 @@ def test_paper_solver_locked_dofs_and_a_start(capsys: pytest.CaptureFixture[str]
         tmp_path, {"root": ROOT, "goals": reachable(["r_index_distal_tip"]), "start": {"r_thumb_flexion2": 0.4}}
     )
     locks = [arg for n in hand.dofs.names if n not in free for arg in ("--lock", n)]
-    assert main(["ik", "--model", "hand-right", str(path), "--solver", "paper", *locks]) == 0
+    assert main(["ik", "--model", "hand-right", str(path), "--solver", "paper", *locks, "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["solver"] == "paper"
     assert out["dofs"]["r_thumb_flexion2"] == 0.4  # locked at its start value

@@ -17,7 +17,7 @@ from authoring.model.rotations import rigid_transform
 
 
 def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:  # type: ignore[type-arg]
-    assert main(list(argv)) == 0
+    assert main([*argv, "--json"]) == 0
     return json.loads(capsys.readouterr().out)  # type: ignore[no-any-return]
 
 

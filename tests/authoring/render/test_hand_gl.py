@@ -56,7 +56,7 @@ def test_the_hand_exported_as_a_skinned_gltf_renders_the_same(gl_ctx: Any, tmp_p
 def test_model_show_preview_writes_a_contact_sheet_of_five_views(gl_ctx: Any, tmp_path: Path,
                                                                  capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
     out = tmp_path / "hand.png"
-    assert main(["model", "show", "hand-right", "--preview", str(out)]) == 0
+    assert main(["model", "show", "hand-right", "--preview", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["views"] == [v[0] for v in VIEWS] == ["front", "side", "back", "palm", "fist"]
     sheet = cv2.cvtColor(cv2.imread(str(out)), cv2.COLOR_BGR2RGB).astype(int)

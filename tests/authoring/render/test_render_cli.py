@@ -26,7 +26,7 @@ def _example(tmp_path: Path, frames: int = 5) -> Path:
 
 
 def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    status = main(["render", *argv])
+    status = main(["render", *argv, "--json"])
     out, err = capsys.readouterr()
     return status, out, err
 
@@ -37,7 +37,7 @@ def test_render_prints_one_json_summary_and_adds_a_verified_stimulus(
     scene = _example(tmp_path)
     capsys.readouterr()
     catalog = tmp_path / "catalog"
-    status, out, err = _run(capsys, str(scene), "--catalog", str(catalog), "--id", "grasp-01", "--frames", "1:4")
+    status, out, err = _run(capsys, str(scene), "--catalog", str(catalog), "--id", "grasp-01", "--frame-range", "1:4")
     assert status == 0, err
     summary = json.loads(out)
     assert summary["id"] == "grasp-01" and summary["frames"] == 3 and summary["eye_size"] == [192, 72]
@@ -114,8 +114,8 @@ def test_the_command_line_says_what_is_missing(gl_ctx: Any, tmp_path: Path, caps
         ((), "expected SCENE.toml"),
         ((str(scene),), "expected --catalog DIR and --id ID"),
         (
-            (str(scene), "--catalog", str(tmp_path / "c"), "--id", "x", "--frames", "3:9"),
-            "--frames '3:9': expected A:B",
+            (str(scene), "--catalog", str(tmp_path / "c"), "--id", "x", "--frame-range", "3:9"),
+            "--frame-range '3:9': expected A:B",
         ),
         ((str(scene), "--catalog", str(tmp_path / "c"), "--id", "no spaces"), "id = 'no spaces': expected an id of"),
     ):

@@ -73,7 +73,7 @@ def test_mark_list_and_sample_csv(tmp_path: Path, cameras: tuple[str, str], caps
                 cameras[0],
                 "--right",
                 cameras[1],
-                "--frames",
+                "--sample-frames",
                 "0:30:0.5",
                 "--fps",
                 "50",
@@ -223,8 +223,19 @@ def test_propagate_needs_one_frame_source(tmp_path: Path, capsys: pytest.Capture
             "suffix '.txt': expected .csv or .json",
         ),
         (
-            ["sample", "{p}", "--out", "{t}/x.csv", "--frames", "5:1", "--left", "{t}/l.json", "--right", "{t}/r.json"],
-            "--frames '5:1': expected START:STOP",
+            [
+                "sample",
+                "{p}",
+                "--out",
+                "{t}/x.csv",
+                "--sample-frames",
+                "5:1",
+                "--left",
+                "{t}/l.json",
+                "--right",
+                "{t}/r.json",
+            ],
+            "--sample-frames '5:1': expected START:STOP",
         ),
         (
             [

@@ -93,7 +93,7 @@ def _launch(folder: Path, steps: list[dict[str, Any]], options: list[str]) -> No
     """`authoring workbench gui.json` in a child process, driven by `steps`; its screenshots in folder/shots."""
     (folder / "session.json").write_text(json.dumps({"steps": steps}))
     command = [sys.executable, "-m", "authoring", "workbench", "gui.json", *options, "--script", "session.json",
-               "--screenshots", "shots", "--size", f"{WINDOW[0]}x{WINDOW[1]}"]  # fmt: skip
+               "--screenshot-dir", "shots", "--size", f"{WINDOW[0]}x{WINDOW[1]}"]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     # the child ends when its script closes the window; the timeout only stops a hung one
     done = subprocess.run(command, cwd=folder, env=env, capture_output=True, text=True, timeout=900, check=False)

@@ -151,7 +151,7 @@ def test_each_screenshot_shows_the_right_eyes_and_equals_the_offscreen_render(
         (["--script", "shot"], None, 1,
          "presenter preview: --script has shot tokens: expected --screenshot-dir DIR for the screenshots"),
         (["--script", "space,jump"], None, 1, "argument --script: preview script token 'jump': expected a key"),
-        (["--frames", "1"], "no-display", 1,
+        (["--refreshes", "1"], "no-display", 1,
          "presenter preview: no X display to open windows or list monitors on: the DISPLAY environment variable is not set"),
     ],
 )  # fmt: skip
@@ -165,7 +165,7 @@ def test_refusals_are_one_line(
 
 def test_the_default_rig_plays_and_quits_after_the_frames_asked(tagged_stimulus: Stimulus) -> None:
     needs_display()
-    done = presenter("preview", str(tagged_stimulus.manifest), "--frames", "3")
+    done = presenter("preview", str(tagged_stimulus.manifest), "--refreshes", "3")
     assert done.returncode == 0, done.stderr
     assert done.stdout == ""
 

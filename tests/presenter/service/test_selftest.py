@@ -64,9 +64,7 @@ def test_the_command_prints_a_verdict_and_exits_by_it(tmp_path: Path) -> None:
         [sys.executable, "-m", "presenter", "selftest", "--rig", str(rig), "--seconds", "0"],
         capture_output=True, text=True, timeout=60, check=False,
     )  # fmt: skip
-    assert (
-        bad.returncode == 1 and "expected a number of seconds in 0.1..600" in bad.stderr and bad.stderr.count("\n") == 1
-    )
+    assert bad.returncode == 1 and "expected seconds from 0.1 to 600" in bad.stderr and bad.stderr.count("\n") == 1
 
 
 @pytest.mark.gl
