@@ -1,7 +1,8 @@
 """Helpers both programs share that are no part of the controller's contract (not exported by `protocol`).
 
 - `protocol.util.atomic_files`: the one atomic, durable file writer (and its stale temporary files).
-- `protocol.util.command_line`: the one command-line builder of `presenter` and `authoring`, with the
-  option validators both use.
+- `protocol.util.json_files`: the one reader and writer of the programs' JSON files (bounded, atomic).
+- `protocol.util.command_line`: the one command-line builder of `presenter` and `authoring`: option
+  validators, examples in `--help`, and the output rule (text by default, `--json` for one JSON object).
 - `protocol.util.toml_text`: TOML text as the repository writes it (short arrays on one line).
 """

@@ -16,10 +16,10 @@ and `add_command` again, each setting its `action`.
 Option values are checked by the shared argparse types: `positive_int`, `non_negative_int`,
 `number_in`, `size_px`, `aspect`, `frame_list`; a bad value is one line naming the option, the value
 and what is allowed. A command that prints a result prints human text by default and, with `--json`,
-exactly one JSON object (`add_json_option`, `print_result`).
+exactly one JSON object, on one line (`add_json_option`, `print_result`).
 
 A bad option, and every error of the `errors` trees, is one line on stderr and exit status 1 (never a
-traceback); no command prints the help and gives 2. Logging goes to stderr at WARNING, `-v` INFO,
+traceback); only a command with sub-actions run without one prints its help, with status 2. Logging goes to stderr at WARNING, `-v` INFO,
 `-vv` DEBUG, or the level in the MIRRORSTIM_LOG_LEVEL environment variable (a developer's knob).
 """
 
@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import logging
 import os
 import sys
@@ -35,7 +36,6 @@ from fractions import Fraction
 from typing import Any, NoReturn
 
 from protocol.stimulus_schema import parse_aspect_text
-from protocol.util.json_files import dumps
 
 __all__ = [
     "OneLineErrors",
@@ -140,10 +140,10 @@ def add_json_option(parser: argparse.ArgumentParser, help: str = "print one JSON
 
 
 def print_result(args: argparse.Namespace, result: dict[str, Any], text: Iterable[str] | str | None = None) -> None:
-    """The one output rule: with --json, `result` as one JSON object; otherwise `text`'s lines (by
-    default `result` as `key: value` lines)."""
+    """The one output rule: with --json, `result` as one JSON object on one line (a script reads it
+    with one json.loads); otherwise `text`'s lines (by default `result` as `key: value` lines)."""
     if getattr(args, "json", False):
-        sys.stdout.write(dumps(result) + "\n")
+        sys.stdout.write(json.dumps(result, allow_nan=False) + "\n")
         return
     if text is None:
         text = [f"{key}: {_plain(value)}" for key, value in result.items()]
@@ -152,7 +152,7 @@ def print_result(args: argparse.Namespace, result: dict[str, Any], text: Iterabl
 
 def _plain(value: Any) -> str:
     if isinstance(value, dict | list):
-        return dumps(value).replace("\n", " ").replace("  ", "")
+        return json.dumps(value, allow_nan=False)
     return str(value)
 
 
