@@ -14,6 +14,7 @@ quick look. `--example DIR` writes an example scene to start from (the default h
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ import cv2
 import numpy as np
 
 from authoring.errors import RenderError
+from authoring.export.staging import sweep
 from authoring.progress import Progress
 from authoring.render.example import write_example_scene
 from authoring.render.job import prepare
@@ -91,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
         raise RenderError("expected --catalog DIR and --id ID (or --preview OUT.png for a quick look)")
     job = prepare(load_scene(args.scene))
     frames = frame_range(job, args.frame_range)
+    if (removed := sweep(args.catalog)) is not None:
+        print(removed, file=sys.stderr)
     with Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress:
         result = render_stimulus(
             job, catalog=args.catalog, stimulus_id=args.id, frames=frames, overwrite=args.overwrite,
