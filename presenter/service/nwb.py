@@ -33,6 +33,7 @@ import hashlib
 import math
 import os
 import uuid
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,7 @@ from presenter.service.errors import ServiceError
 from presenter.service.report import Session
 from presenter.service.stimuli import ServedCatalog
 from presenter.service.tsv import uncell
+from protocol.util.atomic_files import replacing
 
 __all__ = ["SubjectInfo", "write_nwb"]
 
@@ -275,13 +277,13 @@ def write_nwb(session: Session, out: Path, *, subject: SubjectInfo | None = None
     except ValueError as exc:  # pynwb's own checks of what it is given (an --age it cannot take, ...)
         raise ServiceError(f"--nwb '{out}': {exc}") from exc
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(f"{out.stem}.partial{out.suffix}")  # pynwb warns about a name not ending .nwb
     try:
-        with pynwb.NWBHDF5IO(str(partial), "w") as io:
-            io.write(nwb)
-        partial.replace(out)
+        with replacing(out) as partial, warnings.catch_warnings():
+            # the temporary name is the atomic writer's (.<name>.<token>.tmp); the file it becomes ends in .nwb
+            warnings.filterwarnings("ignore", message=r".*does not end in '\.nwb'", category=UserWarning)
+            with pynwb.NWBHDF5IO(str(partial), "w") as io:
+                io.write(nwb)
     except (OSError, ValueError) as exc:
-        partial.unlink(missing_ok=True)
         raise ServiceError(f"--nwb '{out}': cannot be written: {exc}") from exc
     return notes
 

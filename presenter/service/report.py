@@ -29,6 +29,7 @@ import numpy as np
 
 from presenter.service.errors import ServiceError
 from presenter.service.eventlog import CLOCK_COLUMNS, EVENT_COLUMNS, FLIP_COLUMNS
+from protocol.util.atomic_files import replacing
 
 __all__ = ["Session", "SessionSummary", "find_sessions", "plot_session", "read_session", "summarize"]
 
@@ -304,8 +305,9 @@ def plot_session(session: Session, out: Path) -> Path:
     histogram.set_ylabel("flips")
     histogram.set_title("interval histogram")
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".partial")
-    figure.savefig(partial, format="png", dpi=100)
-    plt.close(figure)
-    partial.replace(out)
+    try:
+        with replacing(out) as partial:
+            figure.savefig(partial, format="png", dpi=100)
+    finally:
+        plt.close(figure)
     return out

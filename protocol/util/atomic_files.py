@@ -18,7 +18,9 @@ it must not stop the save.
 
 Errors are `OSError` as the system raised them; `write_file` turns them into the caller's error class,
 naming what was written and the file. `fsync_file` and `fsync_folder` are the two flushes, for writers that stage several files
-and rename them together (`authoring.export.staging`).
+and rename them together (`authoring.export.staging`). `replacing(path)` is the same save for a library
+that writes a file itself (pynwb's NWB file, a matplotlib PNG): it hands out the temporary path and
+renames it when the block ends.
 
 Staged media take longer: `authoring catalog add` copies a movie and then decodes every frame before
 its rename, a render encodes for minutes, and a batch's workers stage into one catalog at once. So
@@ -45,7 +47,8 @@ import secrets
 import shutil
 import stat
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,6 +62,7 @@ __all__ = [
     "fsync_folder",
     "remove_dead_staging",
     "remove_stale_temps",
+    "replacing",
     "staged_name",
     "temp_path",
     "temp_pattern",
@@ -119,6 +123,40 @@ def write_file(
         write_atomic(path, payload)
     except OSError as exc:
         raise error(f"writing {what} '{path}': {exc.strerror or exc}") from exc
+
+
+@contextmanager
+def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """A fresh temporary path beside `path` (one of `temp_pattern`'s, created empty) for a library that
+    writes a file itself (pynwb, matplotlib); when the block ends, the file is fsynced and renamed over
+    `path` as `write_atomic` does (the old file's mode kept); if the block raises, it is removed and
+    `path` is untouched.
+
+        with replacing(out) as partial:
+            figure.savefig(partial, format="png")
+    """
+    target = Path(path)
+    remove_stale_temps(target)
+    try:
+        mode: int | None = stat.S_IMODE(target.stat().st_mode)
+    except FileNotFoundError:
+        mode = None
+    fd, tmp = _create_temp(target)
+    replaced = False
+    try:
+        try:
+            if mode is not None:
+                os.fchmod(fd, mode)
+        finally:
+            os.close(fd)
+        yield tmp
+        fsync_file(tmp)
+        os.replace(tmp, target)
+        replaced = True
+    finally:
+        if not replaced:
+            tmp.unlink(missing_ok=True)
+    fsync_folder(target.parent)
 
 
 def _create_temp(target: Path) -> tuple[int, Path]:

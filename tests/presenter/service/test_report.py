@@ -74,7 +74,7 @@ def test_a_clean_session_draws_no_red_and_prints_one_line_per_session(
         "ses-r: 3 trials, 12 frames shown in 24 flips, 0 refreshes missed, 0 late onsets; onset latency"
     )
     assert red_pixels(tmp_path / "ses-r_report.png") == 0
-    assert not list(tmp_path.glob("*.partial"))
+    assert not list(tmp_path.glob("*.partial")) and not list(tmp_path.glob(".*.tmp"))  # no temporary left
 
 
 @pytest.mark.parametrize(

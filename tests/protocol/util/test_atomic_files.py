@@ -13,7 +13,14 @@ from typing import Any
 import pytest
 
 from protocol.util import atomic_files
-from protocol.util.atomic_files import STALE_AFTER_S, remove_stale_temps, temp_pattern, write_atomic, write_file
+from protocol.util.atomic_files import (
+    STALE_AFTER_S,
+    remove_stale_temps,
+    replacing,
+    temp_pattern,
+    write_atomic,
+    write_file,
+)
 
 
 def _mode(path: Path) -> int:
@@ -150,3 +157,24 @@ def test_the_pattern_of_a_name_with_glob_characters_matches_only_its_own(tmp_pat
         leftover.write_text("half", encoding="utf-8")
     assert sorted(tmp_path.glob(temp_pattern(target))) == [own]
     assert remove_stale_temps(target, now=time.time() + STALE_AFTER_S + 1) == [own]
+
+
+def test_a_file_a_library_writes_itself_replaces_its_target_keeping_the_mode(tmp_path: Path) -> None:
+    path = tmp_path / "ses.nwb"
+    path.write_bytes(b"old")
+    path.chmod(0o640)
+    with replacing(path) as partial:
+        assert partial.parent == tmp_path and partial.match(temp_pattern(path)) and partial.exists()
+        assert path.read_bytes() == b"old"  # the target is untouched until the block ends
+        partial.write_bytes(b"new")
+    assert path.read_bytes() == b"new" and _mode(path) == 0o640
+    assert sorted(tmp_path.iterdir()) == [path]
+
+
+def test_a_library_that_fails_leaves_the_old_file_and_no_temporary(tmp_path: Path) -> None:
+    path = tmp_path / "report.png"
+    path.write_bytes(b"old")
+    with pytest.raises(ValueError, match="half"), replacing(path) as partial:
+        partial.write_bytes(b"half a picture")
+        raise ValueError("half written")
+    assert path.read_bytes() == b"old" and sorted(tmp_path.iterdir()) == [path]
