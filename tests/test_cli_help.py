@@ -23,8 +23,9 @@ NO_RESULT = {
     "authoring workbench": "an interactive window",
     "authoring features spline": "prints nothing: the project file it changes is the result",
 }
-# The `keys` commands are being renamed by what they do (issue 28); their output follows then.
-NOT_YET = {"presenter keys", "authoring keys"}
+# The two former `keys` commands, now named by what they do; their output is yet to follow the rule
+# (keyframes prints indented JSON by default, curve-keys one line of text and no --json).
+NOT_YET = {"presenter curve-keys", "authoring keyframes"}
 
 
 def _commands(parser: argparse.ArgumentParser, prefix: str) -> list[tuple[str, argparse.ArgumentParser]]:

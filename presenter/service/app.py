@@ -27,9 +27,10 @@ from presenter.gpu.settings import CompositorSettings, budget_bytes_from_rig
 from presenter.rig import ClockKind, Rig, core_config, core_refresh_hz
 from presenter.service.curve import server_keys
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import ClockOffset, EventLog
+from presenter.service.eventlog import EventLog
+from presenter.service.log_rows import ClockOffset
 from presenter.service.lsl import LslMarkers
-from presenter.service.output import OffscreenServiceOutput, ServiceOutput
+from presenter.service.output_port import OffscreenServiceOutput, ServiceOutput
 from presenter.service.server import LoopConfig, Service
 from presenter.service.stimuli import CatalogRescan, ServedCatalog
 from presenter.service.transport import ZmqTransport

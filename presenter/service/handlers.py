@@ -33,8 +33,9 @@ from presenter.core import Controller, CoreError, PresenterCore, VsyncTarget
 from presenter.errors import PresenterError
 from presenter.gpu.residency import Residency
 from presenter.service import wire
-from presenter.service.eventlog import SOFTWARE, ClockOffset
+from presenter.service.eventlog import SOFTWARE
 from presenter.service.loader import Loader
+from presenter.service.log_rows import ClockOffset
 from presenter.service.stimuli import LoadOptions, ServedCatalog, ServedStimulus
 from protocol import messages as msg
 from protocol.codec import MAX_MESSAGE_BYTES

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from presenter.service.errors import ServiceError
-from presenter.service.eventlog import CLOCK_COLUMNS, EVENT_COLUMNS, FLIP_COLUMNS
+from presenter.service.log_rows import CLOCK_COLUMNS, EVENT_COLUMNS, FLIP_COLUMNS
 from protocol.util.atomic_files import replacing
 
 __all__ = ["Session", "SessionSummary", "find_sessions", "plot_session", "read_session", "summarize"]

@@ -1,6 +1,6 @@
 """The workbench window under Xvfb, driven by a scripted session in a child process.
 
-The session is the issue's: 8 calibration clicks in each view (at the object points' true
+The session: 8 calibration clicks in each view (at the object points' true
 projections), a feature marked in both views of 3 frames and tracked one frame further by
 Lucas-Kanade, 2 keys (the second after moving a joint slider and dragging the wrist), an undo and a
 redo, a screenshot of each mode, and the window closed. The project file it leaves is checked, and
@@ -23,7 +23,7 @@ import pytest
 
 from authoring import project as projects
 from authoring.cli import main
-from authoring.workbench.keys import section_of
+from authoring.workbench.animation_section import section_of
 from tests.authoring.workbench.synthetic import NAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz, write_take
 
 pytestmark = pytest.mark.window
