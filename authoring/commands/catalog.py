@@ -29,10 +29,16 @@ from authoring.catalog.listing import provenance_summary
 from authoring.errors import CatalogError
 from authoring.export.staging import sweep
 from authoring.progress import Progress
-from protocol.catalog import read_catalog
-from protocol.stimulus import COLOR_MATRICES, EYES, LAYOUTS, ROW_PARITIES
-from protocol.stimulus_schema import aspect_label
-from protocol.util.command_line import add_actions, add_command, add_json_option, aspect, print_result
+from protocol.stimulus import (
+    COLOR_MATRICES,
+    EYES,
+    LAYOUTS,
+    ROW_PARITIES,
+    aspect_label,
+    parse_aspect_text,
+    read_catalog,
+)
+from protocol.util.command_line import add_actions, add_command, add_json_option, aspect_option, print_result
 
 _STATUS_WORDS = {"ok": "OK", "unchecked": "UNCHECKED", "fail": "FAIL"}
 _HEADINGS = ("id", "layout", "eye size", "display aspect", "fps", "frames", "duration", "codec", "provenance")
@@ -192,7 +198,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--first-eye", choices=EYES, default="left", help="frame-sequential: the first eye")
     p.add_argument("--swap-eyes", action="store_true", help="the file's eyes are stored the other way round")
     p.add_argument(
-        "--aspect", type=aspect, metavar="W:H", help="each eye's shown aspect (e.g. 16:9), whatever the file says"
+        "--aspect",
+        type=aspect_option(parse_aspect_text),
+        metavar="W:H",
+        help="each eye's shown aspect (e.g. 16:9), whatever the file says",
     )
     p.add_argument("--color-matrix", choices=COLOR_MATRICES, help="the YUV matrix, whatever the file says")
     p.add_argument("--range", choices=("tv", "pc"), help="YUV range: tv (limited, 16-235) or pc (full)")

@@ -19,8 +19,9 @@ from authoring.acquire.demux import FIELDS, demux
 from authoring.errors import AcquisitionError
 from authoring.export.encode import CODECS
 from authoring.progress import Progress
-from protocol.specs import parse_fraction_text
-from protocol.util.command_line import add_command, add_json_option, aspect, print_result
+from protocol.schema import parse_fraction_text
+from protocol.stimulus import parse_aspect_text
+from protocol.util.command_line import add_command, add_json_option, aspect_option, print_result
 
 __all__ = ["positive_fraction", "register", "run"]
 
@@ -43,7 +44,10 @@ def register(subparsers: Any) -> None:
                         help="the field that is the left eye: top (even rows, default) or bottom (odd rows)")  # fmt: skip
     parser.add_argument("--fps", metavar="RATE", help="stereo pairs per second (default: the file's frame rate)")
     parser.add_argument(
-        "--aspect", type=aspect, metavar="W:H", help="one eye's shown aspect, W:H or W/H (default: the frame's)"
+        "--aspect",
+        type=aspect_option(parse_aspect_text),
+        metavar="W:H",
+        help="one eye's shown aspect, W:H or W/H (default: the frame's)",
     )
     parser.add_argument("--codec", choices=CODECS, default="mjpeg", help="the stimulus codec (default mjpeg)")
     parser.add_argument("--overwrite", action="store_true", help="replace a stimulus of that id")

@@ -29,7 +29,7 @@ from authoring.ik.solve import SOLVERS, IKResult, solve
 from authoring.model.library import load_model
 from authoring.model.model import MAX_POSITION_M, Model, Pose, dofs_from_json, pose_to_json, root_from_json
 from authoring.model.rotations import rigid_transform
-from protocol.schema_files import show_value
+from protocol.schema import show_value
 from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import read_json, write_json
 

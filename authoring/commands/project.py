@@ -29,7 +29,7 @@ from authoring.workbench import actions
 from authoring.workbench.animation_section import key_times, section_of
 from authoring.workbench.scene import write_scene
 from authoring.workbench.target import read_object
-from protocol.stimulus_ref import LAYOUT_KINDS
+from protocol.stimulus import LAYOUT_KINDS
 from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
 
 __all__ = ["project_relative", "register"]

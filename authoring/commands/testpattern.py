@@ -19,9 +19,9 @@ from pathlib import Path
 from typing import Any
 
 from authoring.export import CODECS, PIXEL_FORMATS, Encoding, write_stimulus
-from protocol.stimulus import LAYOUTS, Layout
+from protocol.stimulus import LAYOUTS, Layout, parse_aspect_text
 from protocol.testpattern import iter_stereo_frames
-from protocol.util.command_line import add_command, add_json_option, aspect, positive_int, print_result, size_px
+from protocol.util.command_line import add_command, add_json_option, aspect_option, positive_int, print_result, size_px
 
 log = logging.getLogger(__name__)
 
@@ -55,7 +55,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--aspect",
-        type=aspect,
+        type=aspect_option(parse_aspect_text),
         default=Fraction(4, 3),
         metavar="W:H",
         help="per-eye display aspect, W:H or W/H (default: 4:3, PAL fields)",

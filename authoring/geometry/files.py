@@ -30,7 +30,7 @@ from authoring.geometry.camera import Camera
 from authoring.geometry.checks import check_image_size
 from authoring.geometry.parameter_vector import DISPLAY_NAMES, ParameterCovariance
 from authoring.geometry.projection import DISTORTION_NAMES
-from protocol.schema_files import show_value
+from protocol.schema import show_value
 from protocol.util.json_files import read_json
 
 __all__ = [

@@ -21,9 +21,8 @@ from presenter.gpu.residency import array_layers, eye_gpu_bytes, format_bytes, l
 from presenter.media.frames import StimulusDescription
 from presenter.media.probe import ProbedStimulus, probe
 from presenter.media.spec import LAYOUT_KINDS, StimulusSpec, spec_from_path
-from protocol.stimulus import COLOR_MATRICES
-from protocol.stimulus_schema import aspect_label
-from protocol.util.command_line import add_command, add_json_option, aspect
+from protocol.stimulus import COLOR_MATRICES, aspect_label, parse_aspect_text
+from protocol.util.command_line import add_command, add_json_option, aspect_option
 
 __all__ = ["add_stimulus_arguments", "describe", "register", "run", "spec_from_args"]
 
@@ -47,7 +46,7 @@ def add_stimulus_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--swap-eyes", action="store_true", help="a movie whose eyes are stored the other way round")
     parser.add_argument(
         "--aspect",
-        type=aspect,
+        type=aspect_option(parse_aspect_text),
         metavar="W:H",
         help="show each eye at this aspect (e.g. 16:9 for half-width side-by-side), whatever the file says",
     )

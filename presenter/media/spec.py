@@ -4,7 +4,7 @@ A spec is everything known about a stimulus before its media is opened: the stor
 (`protocol.stimulus.StreamSource`: role, path, video file or image folder, stream title), the layout,
 `swap_eyes`, and what the manifest or catalog promises (frame count, rate, eye size, display aspect,
 colour matrix and range, checksums). Fields left None are probed from the media (`presenter.media.probe`).
-References are resolved by the format's own rules (`protocol.stimulus_ref`), as authoring's reader does.
+References are resolved by the format's own rules (`protocol.stimulus.ref`), as authoring's reader does.
 
     spec_from_manifest("grasp-01.stim.toml")
     spec_from_path("pal-recording", catalog="stimuli/")
@@ -22,12 +22,18 @@ from pathlib import Path
 
 from presenter.errors import StimulusError
 from presenter.media.facts import movie_facts
-from protocol.catalog import ForeignEntry
 from protocol.errors import StimulusFormatError
-from protocol.stimulus import CHECKSUM_ALGORITHM, ColorMatrix, ColorRange, Layout, LayoutKind, Manifest, StreamSource
-from protocol.stimulus_ref import (
+from protocol.stimulus import (
+    CHECKSUM_ALGORITHM,
     LAYOUT_KINDS,
+    ColorMatrix,
+    ColorRange,
+    ForeignEntry,
+    Layout,
+    LayoutKind,
+    Manifest,
     StimulusRef,
+    StreamSource,
     ref_from_foreign,
     ref_from_manifest,
     resolve_stimulus,

@@ -1,13 +1,13 @@
 """The values a rig key takes: the option names (as `Literal`s and their tuples), and the specs of
 numbers, sizes, colours, monitors, endpoints and key files that `presenter.rig.schema` declares its
-keys with (the schema layer's `protocol.specs`, with the rig's wording of what is allowed).
+keys with (the schema layer's `protocol.schema.specs`, with the rig's wording of what is allowed).
 """
 
 from __future__ import annotations
 
 from typing import Literal, get_args
 
-from protocol.specs import Bool, Check, Choice, Float, Int, IntOrText, Maybe, Text, TupleOf
+from protocol.schema import Bool, Check, Choice, Float, Int, IntOrText, Maybe, Text, TupleOf
 
 __all__ = [
     "ANAGLYPHS",

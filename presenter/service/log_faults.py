@@ -20,8 +20,8 @@ from pathlib import Path
 
 from presenter.service.log_rows import EVENT_COLUMNS, FLIP_COLUMNS, amount, sidecar_text
 from presenter.service.rowfile import Flushed, RowFile
-from protocol.messages import LogLevel
 from protocol.util.atomic_files import write_atomic
+from protocol.wire import LogLevel
 
 __all__ = ["LogFaults"]
 

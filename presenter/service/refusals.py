@@ -25,7 +25,7 @@ from collections.abc import Callable
 
 from presenter.core import Controller
 from presenter.service.throttle import MAX_KINDS, Said, Throttle
-from protocol.messages import LogLevel
+from protocol.wire import LogLevel
 
 __all__ = ["Refusals"]
 

@@ -62,8 +62,8 @@ from presenter.service.curve import CurveServer, KeyCheck, KeyedAuthenticator, f
 from presenter.service.endpoints import refuse_shared
 from presenter.service.errors import ServiceError
 from presenter.service.memory import Trimmer
-from protocol.codec import MAX_MESSAGE_BYTES
 from protocol.errors import ErrorCode
+from protocol.wire import MAX_MESSAGE_BYTES
 
 __all__ = [
     "MAX_ENVELOPE_FRAMES",

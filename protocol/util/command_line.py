@@ -14,7 +14,7 @@ and `add_command` again, each setting its `action`.
     add_json_option(parser)                                            # --json: one JSON object
 
 Option values are checked by the shared argparse types: `positive_int`, `non_negative_int`,
-`number_in`, `size_px`, `aspect`, `frame_list`; a bad value is one line naming the option, the value
+`number_in`, `size_px`, `aspect_option`, `frame_list`; a bad value is one line naming the option, the value
 and what is allowed. A command that prints a result prints human text by default and, with `--json`,
 exactly one JSON object, on one line (`add_json_option`, `print_result`).
 
@@ -41,7 +41,6 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, NoReturn
 
-from protocol.stimulus_schema import parse_aspect_text
 from protocol.util.atomic_files import temp_target
 
 __all__ = [
@@ -50,7 +49,7 @@ __all__ = [
     "add_actions",
     "add_command",
     "add_json_option",
-    "aspect",
+    "aspect_option",
     "command_parser",
     "configure_logging",
     "file_system_refusal",
@@ -248,12 +247,21 @@ def size_px(
     return parse
 
 
-def aspect(text: str) -> Fraction:
-    """A display aspect, W:H or W/H (16:9, 4/3), from 1:10 to 10:1, as the stimulus format allows."""
-    value = parse_aspect_text(text.strip())
-    if value is None:
-        raise argparse.ArgumentTypeError(f"aspect {text!r}: expected W:H or W/H such as 16:9 or 4/3, from 1:10 to 10:1")
-    return value
+def aspect_option(parse: Callable[[str], Fraction | None]) -> Callable[[str], Fraction]:
+    """A display aspect, W:H or W/H (16:9, 4/3), from 1:10 to 10:1, read by the stimulus format's own
+    rule: `parse` is `protocol.stimulus.parse_aspect_text` (None for a value it refuses), given by the
+    caller since the format's package imports these helpers (`type=aspect_option(parse_aspect_text)`)."""
+
+    def parse_option(text: str) -> Fraction:
+        value = parse(text.strip())
+        if value is None:
+            raise argparse.ArgumentTypeError(
+                f"aspect {text!r}: expected W:H or W/H such as 16:9 or 4/3, from 1:10 to 10:1"
+            )
+        return value
+
+    parse_option.__name__ = "aspect"
+    return parse_option
 
 
 def frame_list(most: int) -> Callable[[str], tuple[int, ...]]:

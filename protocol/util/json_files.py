@@ -4,7 +4,7 @@
     write_json(path, data, "pose file", error=ModelError)       # atomic (protocol.util.atomic_files)
     print(dumps(summary))                                         # the text of both, and of `--json`
 
-Reading is bounded as `protocol.schema_files.load_json` reads every data file (size checked before a
+Reading is bounded as `protocol.schema.load_json` reads every data file (size checked before a
 byte is read, UTF-8, nesting depth, finite numbers). Every failure is `error(message)`, the message
 naming what was read or written and the file: `reading pose file 'a.json': not valid JSON (...)`.
 JSON text is indented by two spaces, NaN and infinity refused (they are not JSON).
@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from protocol.schema_files import load_json, parse_json
+from protocol.schema import load_json, parse_json
 from protocol.util.atomic_files import write_file
 
 __all__ = ["dumps", "read_json", "write_json"]

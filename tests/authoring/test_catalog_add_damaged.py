@@ -15,8 +15,7 @@ import pytest
 
 from authoring.catalog.add import AddOptions, add_movie
 from authoring.cli import main
-from protocol.catalog import catalog_path
-from protocol.stimulus_detect import frame_timing
+from protocol.stimulus import catalog_path, frame_timing
 
 
 def _movie(path: Path, fmt: str, *, frames: int, rate: int, streams: int = 1, codec: str = "mjpeg") -> Path:

@@ -20,7 +20,7 @@ import pytest
 from authoring.cli import main
 from authoring.export import write_stimulus
 from authoring.export.staging import sweep
-from protocol.catalog import read_catalog
+from protocol.stimulus import read_catalog
 from protocol.testpattern import iter_stereo_frames
 from protocol.util.command_line import file_system_refusal
 from tests.facilities import tmpfs

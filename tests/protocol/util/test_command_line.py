@@ -8,8 +8,9 @@ from fractions import Fraction
 
 import pytest
 
+from protocol.stimulus import parse_aspect_text
 from protocol.util.command_line import (
-    aspect,
+    aspect_option,
     frame_list,
     non_negative_int,
     number_in,
@@ -17,6 +18,8 @@ from protocol.util.command_line import (
     print_result,
     size_px,
 )
+
+aspect = aspect_option(parse_aspect_text)  # as the commands take --aspect
 
 
 @pytest.mark.parametrize(

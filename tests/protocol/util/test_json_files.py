@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol.schema_files import MAX_FILE_BYTES
+from protocol.schema import MAX_FILE_BYTES
 from protocol.util.json_files import dumps, read_json, write_json
 
 

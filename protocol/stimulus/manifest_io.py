@@ -1,6 +1,6 @@
 """Reading and writing `<name>.stim.toml` manifests (format: `protocol.stimulus`).
 
-`read_manifest` parses, validates (the keys are declared in `protocol.stimulus_schema`) and checks
+`read_manifest` parses, validates (the keys are declared in `protocol.stimulus.manifest_schema`) and checks
 that the media exist; `write_manifest` validates and writes atomically. A manifest built in Python is
 validated as its file would be: `validate_manifest` reads back what `manifest_to_dict` would write.
 """
@@ -14,12 +14,12 @@ from typing import Any
 
 import tomli_w
 
-from protocol.checksum import verify_stream
 from protocol.errors import ErrorCode, StimulusFormatError
-from protocol.schema_files import load_toml, missing_reason, read_record, refuse
-from protocol.specs import format_fraction
-from protocol.stimulus_model import Checksums, Layout, Manifest, Media, resolve_media
-from protocol.stimulus_schema import ManifestFile
+from protocol.schema.files import load_toml, missing_reason, read_record, refuse
+from protocol.schema.specs import format_fraction
+from protocol.stimulus.checksum import verify_stream
+from protocol.stimulus.manifest_schema import ManifestFile
+from protocol.stimulus.model import Checksums, Layout, Manifest, Media, resolve_media
 from protocol.util.atomic_files import write_atomic
 from protocol.util.toml_text import inline_short_arrays
 
@@ -39,7 +39,7 @@ __all__ = [
 
 MANIFEST_SUFFIX = ".stim.toml"
 KIND = "stimulus manifest"
-_HEADER = "# mirrorstim stimulus manifest; the format is defined in protocol/stimulus.py\n"
+_HEADER = "# mirrorstim stimulus manifest; the format is defined in protocol/stimulus/__init__.py\n"
 _VIDEO_KEYS = ("fps", "frame_count", "eye_size", "display_aspect", "color_matrix", "color_range")
 
 

@@ -1,6 +1,6 @@
 """The catalog: a folder of stimuli with a `catalog.toml` listing ids and files; presenters load by id.
 
-    # mirrorstim catalog; the format is defined in protocol/catalog.py
+    # mirrorstim catalog; the format is defined in protocol/stimulus/catalog.py
     schema_version = 1
 
     [[stimulus]]                      # a stimulus with a manifest (written by authoring)
@@ -44,12 +44,13 @@ from typing import Annotated, Any, ClassVar
 import tomli_w
 
 from protocol.errors import ErrorCode, StimulusFormatError, ValidationError
-from protocol.schema import Record, Spec
-from protocol.schema_files import load_toml, missing_reason, read_record, refuse
-from protocol.specs import Check, Text, TupleOf, Version
-from protocol.stimulus_io import MANIFEST_SUFFIX, check_media_exist, read_manifest, storage_to_toml
-from protocol.stimulus_model import STIMULUS_ID, ColorMatrix, ColorRange, Layout, Manifest, Media
-from protocol.stimulus_schema import ForeignEntryFile
+from protocol.schema.compound_specs import Check, TupleOf
+from protocol.schema.files import load_toml, missing_reason, read_record, refuse
+from protocol.schema.records import Record, Spec
+from protocol.schema.specs import Text, Version
+from protocol.stimulus.manifest_io import MANIFEST_SUFFIX, check_media_exist, read_manifest, storage_to_toml
+from protocol.stimulus.manifest_schema import ForeignEntryFile
+from protocol.stimulus.model import STIMULUS_ID, ColorMatrix, ColorRange, Layout, Manifest, Media
 from protocol.util.atomic_files import write_atomic
 from protocol.util.toml_text import inline_short_arrays
 
@@ -76,7 +77,7 @@ CATALOG_FILE = "catalog.toml"
 CATALOG_SCHEMA_VERSION = 1
 KIND = "catalog"
 MAX_ENTRIES = 100_000
-_HEADER = "# mirrorstim catalog; the format is defined in protocol/catalog.py\n"
+_HEADER = "# mirrorstim catalog; the format is defined in protocol/stimulus/catalog.py\n"
 
 
 class UnknownStimulusError(StimulusFormatError):
@@ -105,7 +106,7 @@ class ManifestEntry(Record):
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ForeignEntry:
     """A foreign movie without a manifest: layout and media given in the catalog; None = probe the file
-    (its keys and their rules: `protocol.stimulus_schema.ForeignEntryFile`)."""
+    (its keys and their rules: `protocol.stimulus.manifest_schema.ForeignEntryFile`)."""
 
     id: str
     media: Media
