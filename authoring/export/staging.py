@@ -6,7 +6,7 @@ the block is left without a commit (an exception, a frame iterator that raised m
 temporary is removed and no target is touched, so a failure never leaves a half-written stimulus.
 
 A run killed outright (SIGKILL, a power cut) removes nothing: the temporary names say their writer's
-pid (`protocol.tempfiles.staged_name`), and `sweep(folder)`, which `catalog add` and `render`
+pid (`protocol.util.atomic_files.staged_name`), and `sweep(folder)`, which `catalog add` and `render`
 call before they stage into a catalog, removes those of writers that are gone.
 """
 
@@ -22,7 +22,7 @@ from pathlib import Path
 from types import TracebackType
 
 from authoring.export.errors import ExportError
-from protocol.tempfiles import describe_removed, remove_dead_staging, staged_name
+from protocol.util.atomic_files import describe_removed, fsync_file, fsync_folder, remove_dead_staging, staged_name
 
 __all__ = ["Staging", "sweep"]
 
@@ -30,7 +30,7 @@ log = logging.getLogger(__name__)
 
 
 def sweep(folder: Path) -> str | None:
-    """Remove what killed runs staged in `folder` (`protocol.tempfiles.remove_dead_staging`); one line
+    """Remove what killed runs staged in `folder` (`protocol.util.atomic_files.remove_dead_staging`); one line
     saying what went, or None when nothing did."""
     removed = remove_dead_staging(folder)
     return describe_removed(folder, removed) if removed else None
@@ -85,12 +85,14 @@ class Staging:
             self._before_commit()
         for temporary, _, is_folder in self._staged:
             for path in sorted(temporary.iterdir()) if is_folder else [temporary]:
-                _fsync(path)
+                fsync_file(path)
         for temporary, target, is_folder in self._staged:
             if is_folder:
                 _replace_folder(temporary, target, self._token)
             else:
                 os.replace(temporary, target)
+        for folder in sorted({target.parent for _, target, _ in self._staged}):
+            fsync_folder(folder)  # the renames themselves, on disk
         self._committed = True
 
     def discard(self) -> None:
@@ -113,14 +115,6 @@ class Staging:
     ) -> None:
         if not self._committed:
             self.discard()
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _replace_folder(temporary: Path, target: Path, token: str) -> None:

@@ -22,14 +22,13 @@ has moved since the session.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
-from presenter.commands import add_command
 from presenter.service.errors import ServiceError
 from presenter.service.nwb import SubjectInfo, write_nwb
 from presenter.service.report import find_sessions, plot_session, read_session, summarize
+from protocol.util.command_line import add_command, add_json_option, print_result
 
 __all__ = ["register", "run"]
 
@@ -49,7 +48,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("log_dir", type=Path, metavar="LOGDIR", help="the --log-dir of presenter serve")
     parser.add_argument("--out", type=Path, metavar="DIR", help="where the PNGs go (default: LOGDIR)")
     parser.add_argument("--session", metavar="NAME", help="only this session (its files' name start)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    add_json_option(parser)
     nwb = parser.add_argument_group("NWB (the nwb extra)")
     nwb.add_argument("--nwb", type=Path, metavar="OUT.nwb", help="also write the session as this NWB file")
     nwb.add_argument("--subject", metavar="ID", help="the subject's id (NWB Subject)")
@@ -93,22 +92,20 @@ def run(args: argparse.Namespace) -> int:
                                                                      sex=args.sex, age=args.age)  # fmt: skip
             nwb_notes = write_nwb(session, args.nwb, subject=subject, experimenter=args.experimenter,
                                   institution=args.institution, catalog=args.catalog)  # fmt: skip
-    if args.json:
-        rows = [{**summary.row(), "report": str(picture)} for summary, picture in results]
-        written = {} if args.nwb is None else {"nwb": {"file": str(args.nwb), "notes": nwb_notes}}
-        print(json.dumps({"sessions": rows, "skipped": skipped, **written}))
-        return 0
+    rows = [{**summary.row(), "report": str(picture)} for summary, picture in results]
+    written = {} if args.nwb is None else {"nwb": {"file": str(args.nwb), "notes": nwb_notes}}
+    lines = []
     for s, picture in results:
-        print(
+        lines.append(
             f"{s.session}: {s.trials} trials, {s.frames_shown} frames shown in {s.flips} flips, "
             f"{s.missed_refreshes} refreshes missed, {s.late_onsets} late onsets; onset latency "
             f"{_range(s.onset_latency_ms)} ms, onset error {_range(s.onset_error_ms)} ms, frame interval "
             f"{_range(s.interval_ms)} ms (median / max); picture {picture}"
         )
-        for note in s.notes:
-            print(f"  {s.session}: {note}")
-    for line in skipped:
-        print(line)
+        lines.extend(f"  {s.session}: {note}" for note in s.notes)
+    lines.extend(skipped)
     if args.nwb is not None:
-        print(f"NWB file {args.nwb}" + "".join(f"\n  {args.nwb}: {note}" for note in nwb_notes))
+        lines.append(f"NWB file {args.nwb}")
+        lines.extend(f"  {args.nwb}: {note}" for note in nwb_notes)
+    print_result(args, {"sessions": rows, "skipped": skipped, **written}, lines)
     return 0

@@ -64,7 +64,7 @@ from presenter.service.log_rows import (
 from presenter.service.readback import TAG_COLUMNS, TagSample, read_tags
 from presenter.service.rowfile import MAX_WAITING_BYTES, SYSTEM_DISK, Disk, RowFile
 from presenter.service.tsv import cell
-from protocol.toml_write import write_toml_atomic
+from protocol.util.atomic_files import write_atomic
 from protocol.wire import LogLevel
 
 __all__ = ["RETRY_S", "SOFTWARE", "EventLog", "Written"]
@@ -191,7 +191,7 @@ class EventLog:
             for path, columns in ((events.path, EVENT_COLUMNS), (folder / f"{session}_flips.tsv", FLIP_COLUMNS)):
                 sidecar = path.with_suffix(".json")
                 sidecars.append(sidecar)
-                write_toml_atomic(sidecar, sidecar_text(columns, extra, []))
+                write_atomic(sidecar, sidecar_text(columns, extra, []))
 
             def create(suffix: str, columns: tuple[str, ...] | dict[str, str]) -> RowFile:
                 made = RowFile.create(folder / f"{session}_{suffix}.tsv", header=header(columns), disk=disk,

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from presenter.service.log_rows import EVENT_COLUMNS, FLIP_COLUMNS, amount, sidecar_text
 from presenter.service.rowfile import Flushed, RowFile
-from protocol.toml_write import write_toml_atomic
+from protocol.util.atomic_files import write_atomic
 from protocol.wire import LogLevel
 
 __all__ = ["LogFaults"]
@@ -92,7 +92,7 @@ class LogFaults:
     def _rewrite_sidecars(self) -> None:
         """Both sidecars again (after the folder was made again); a failure is one more fault."""
         try:
-            write_toml_atomic(self.flips_sidecar, sidecar_text(FLIP_COLUMNS, self._extra, []))
+            write_atomic(self.flips_sidecar, sidecar_text(FLIP_COLUMNS, self._extra, []))
         except OSError as exc:
             self.fault("warning", f"session log: '{self.flips_sidecar}' could not be made again: {exc}")
         with self._lock:
@@ -104,7 +104,7 @@ class LogFaults:
             if not self._stale:
                 return True
             try:
-                write_toml_atomic(self.events_sidecar, sidecar_text(EVENT_COLUMNS, self._extra, self._faults))
+                write_atomic(self.events_sidecar, sidecar_text(EVENT_COLUMNS, self._extra, self._faults))
             except OSError:
                 return False  # the faults stay recorded; tried again after the next write
             self._stale = False

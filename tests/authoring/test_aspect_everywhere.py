@@ -22,7 +22,7 @@ def test_a_bare_testpattern_movie_is_shown_at_its_manifests_aspect_by_every_comm
     tmp_path: Path, capsys: pytest.CaptureFixture[str], layout: str
 ) -> None:
     made = tmp_path / "made"
-    assert main(["testpattern", "--catalog", str(made), "--id", "tp", "--layout", layout, "--frames", "3"]) == 0
+    assert main(["testpattern", "--catalog", str(made), "--id", "tp", "--layout", layout, "--frames-per-eye", "3"]) == 0
     said = read_manifest(made / "tp.stim.toml").display_aspect
     assert said == Fraction(4, 3)  # what the file must carry
     bare = tmp_path / "lab-movie.mkv"

@@ -54,7 +54,7 @@ def _ffmpeg_errors(path: Path, stream_index: int) -> list[tuple[int, str]]:
 @pytest.fixture
 def catalog(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
     cat = tmp_path / "cat"
-    argv = ["testpattern", "--catalog", str(cat), "--id", "tp", "--codec", "ffv1", "--frames", "6", "--fps", "50",
+    argv = ["testpattern", "--catalog", str(cat), "--id", "tp", "--codec", "ffv1", "--frames-per-eye", "6", "--fps", "50",
             "--size", f"{SIZE[0]}x{SIZE[1]}"]  # fmt: skip
     assert main(argv) == 0
     capsys.readouterr()

@@ -20,9 +20,9 @@ import pytest
 from authoring.cli import main
 from authoring.export import write_stimulus
 from authoring.export.staging import sweep
-from protocol.command_line import file_system_refusal
 from protocol.stimulus import read_catalog
 from protocol.testpattern import iter_stereo_frames
+from protocol.util.command_line import file_system_refusal
 from tests.facilities import tmpfs
 
 W, H, N = 64, 48, 8
@@ -147,7 +147,7 @@ def test_a_rerun_of_render_removes_a_killed_renders_staged_media(
     killed(KILL_WHILE_ENCODING, cat, "grasp")
     (leftover,) = hidden(cat)
     scene = example_scene(tmp_path)
-    status = main(["render", str(scene), "--catalog", str(cat), "--id", "grasp", "--frames", "0:2"])
+    status = main(["render", str(scene), "--catalog", str(cat), "--id", "grasp", "--frame-range", "0:2"])
     _, err = capsys.readouterr()
     assert status == 0, err
     (line,) = [line for line in err.splitlines() if line.startswith("removed")]

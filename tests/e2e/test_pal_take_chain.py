@@ -164,7 +164,7 @@ def test_a_pal_take_goes_demux_calibrate_track_render_catalog_presenter_at_4_3(
     movie = _record_take(tmp_path, truth)
     # 1. demux: 768x288 eyes of a 4:3 picture
     summary = json.loads(_run(capsys, "demux", str(movie), "--catalog", str(tmp_path / "takes"), "--id", "take",
-                              "--codec", "ffv1"))  # fmt: skip
+                              "--codec", "ffv1", "--json"))  # fmt: skip
     assert summary["eye_size"] == list(PAL_FIELD) and summary["frames"] == FRAMES
     assert summary["display_aspect"] in ("4/3", 4 / 3)
     # 2. calibrate each eye from clicks on the calibration object

@@ -28,7 +28,7 @@ from protocol.stimulus import (
     write_catalog,
     write_manifest,
 )
-from protocol.tempfiles import STALE_AFTER_S, remove_stale_temps
+from protocol.util.atomic_files import STALE_AFTER_S, remove_stale_temps
 
 PAL = ForeignEntry(
     id="pal-recording",

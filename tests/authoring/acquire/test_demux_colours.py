@@ -22,7 +22,7 @@ INK = (0, 0, 0)
 def _demuxed(tmp_path: Path, *pix_fmt: str) -> list[tuple[np.ndarray, np.ndarray]]:
     made, stimuli = tmp_path / "made", tmp_path / "stimuli"
     argv = ["testpattern", "--catalog", str(made), "--id", "pal", "--layout", "row-interleaved", "--codec", "ffv1"]
-    assert main([*argv, *pix_fmt, "--fps", "50", "--frames", str(FRAMES)]) == 0
+    assert main([*argv, *pix_fmt, "--fps", "50", "--frames-per-eye", str(FRAMES)]) == 0
     assert main(["demux", str(made / "pal.mkv"), "--catalog", str(stimuli), "--id", "pal-demuxed"]) == 0
     return list(open_movie("pal-demuxed", catalog=stimuli).pairs())
 
@@ -58,7 +58,17 @@ def test_4_2_0_row_interleaved_input_is_split_with_a_one_line_warning(
 
 
 def test_a_pixel_format_the_codec_cannot_write_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    argv = ["testpattern", "--catalog", str(tmp_path), "--codec", "mjpeg", "--pix-fmt", "yuv444p", "--frames", "1"]
+    argv = [
+        "testpattern",
+        "--catalog",
+        str(tmp_path),
+        "--codec",
+        "mjpeg",
+        "--pix-fmt",
+        "yuv444p",
+        "--frames-per-eye",
+        "1",
+    ]
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'yuv444p' for codec 'mjpeg': expected yuvj420p" in err

@@ -8,12 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from protocol.tempfiles import (
+from protocol.util.atomic_files import (
     STAGED_OF_DEAD_PID_AFTER_S,
     STAGED_WITHOUT_PID_AFTER_S,
     describe_removed,
     remove_dead_staging,
     staged_name,
+    temp_path,
     temp_target,
 )
 
@@ -29,7 +30,8 @@ def test_staged_names_say_their_writer_and_their_target() -> None:
     name = staged_name(Path("cat/grasp.mkv"), "0123abcd", "tmp")
     assert name == Path(f"cat/.grasp.mkv.{os.getpid()}-0123abcd.tmp")
     assert temp_target(name) == Path("cat/grasp.mkv")
-    assert temp_target(Path("cat/.catalog.toml.k2j_a9zz.tmp")) == Path("cat/catalog.toml")  # an atomic save's
+    saved = temp_path(Path("cat/catalog.toml"), "0123456789abcdef")  # an atomic save's
+    assert temp_target(saved) == temp_target(Path("cat/.catalog.toml.k2j_a9zz.tmp")) == Path("cat/catalog.toml")
     assert temp_target(Path("cat/grasp.mkv")) is None
 
 

@@ -1,14 +1,26 @@
-"""Temporary files that a killed atomic save left behind, and their removal on the next save.
+"""The one way this repository replaces a file: durably, atomically, keeping its mode.
 
-An atomic save writes `.<name>.<random>.tmp` beside its target, fsyncs it and renames it over the
-target (`protocol.toml_write.write_toml_atomic`); a save killed before the rename leaves that
-file forever. The next save of the same target removes such leftovers first:
+    write_atomic(folder / "catalog.toml", text)       # str (UTF-8, "\\n" line ends) or bytes
 
-    remove_stale_temps(folder / "catalog.toml")      # -> the paths removed
+A reader sees the old file or the new one, never half of one, and after a crash the disk holds one of
+the two as well: the payload goes to a temporary file `.<name>.<random>.tmp` beside the target (same
+folder, so the rename never crosses a file system), which is flushed and fsynced, renamed over the
+target with `os.replace`, and the folder is fsynced so that the rename itself is on disk. The temporary
+file is made with mode 0666 less the umask, like any `open()`; when it replaces a file, that file's mode
+is kept. When the write fails (the payload raises, the disk is full), the temporary file is removed and
+the target is untouched.
 
-Only files of that exact pattern, for that target, that have not been written to for `STALE_AFTER_S`
-seconds are removed: a save in progress in another process (its file is milliseconds old) is left
-alone. A leftover that cannot be removed is logged, never raised: it must not stop the save.
+A writer killed before its rename leaves its temporary file behind; every save of the same target
+first removes such leftovers (`remove_stale_temps`): only files of that exact pattern, for that
+target, not written to for `STALE_AFTER_S` seconds, so a save in progress in another process (its
+file is milliseconds old) is left alone. A leftover that cannot be removed is logged, never raised:
+it must not stop the save.
+
+Errors are `OSError` as the system raised them; `write_file` turns them into the caller's error class,
+naming what was written and the file. `fsync_file` and `fsync_folder` are the two flushes, for writers that stage several files
+and rename them together (`authoring.export.staging`). `replacing(path)` is the same save for a library
+that writes a file itself (pynwb's NWB file, a matplotlib PNG): it hands out the temporary path and
+renames it when the block ends.
 
 Staged media take longer: `authoring catalog add` copies a movie and then decodes every frame before
 its rename, a render encodes for minutes, and a batch's workers stage into one catalog at once. So
@@ -21,17 +33,22 @@ folder), and the next run of such a command removes those whose writer is gone:
 A staged name whose pid is alive is left alone (a run in progress, in this or another process)
 unless it is a day old (the pid was reused); one without a pid (an older version's) once it is an
 hour old. The pid is this machine's: a catalog on a network folder written by two machines at once
-could lose a staged file of the other's run whose pid is not alive here.
+could lose a staged file of the other's run whose pid is not alive here. `temp_target` names the file
+any of these hidden temporary names is written for (the one-line refusal of a full disk says it).
 """
 
 from __future__ import annotations
 
+import glob
 import logging
 import os
 import re
+import secrets
 import shutil
+import stat
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,21 +58,140 @@ __all__ = [
     "STALE_AFTER_S",
     "Leftover",
     "describe_removed",
+    "fsync_file",
+    "fsync_folder",
     "remove_dead_staging",
     "remove_stale_temps",
+    "replacing",
     "staged_name",
+    "temp_path",
     "temp_pattern",
     "temp_target",
+    "write_atomic",
+    "write_file",
 ]
 
 log = logging.getLogger(__name__)
 
 STALE_AFTER_S = 60.0  # a save writes a small file in milliseconds: a temp file this old is a dead save's
+_NEW_FILE_MODE = 0o666  # what open() asks for; the umask takes its share
+_TRIES = 16  # fresh random names before giving up (each is 64 random bits: a clash is a broken RNG)
 
 
 def temp_pattern(target: Path) -> str:
     """The glob of the temporary files an atomic save of `target` makes (`.catalog.toml.*.tmp`)."""
-    return f".{target.name}.*.tmp"
+    return f".{glob.escape(target.name)}.*.tmp"
+
+
+def temp_path(target: Path, token: str) -> Path:
+    """The temporary path of a save of `target` named by `token` (one of `temp_pattern`'s files)."""
+    return target.parent / f".{target.name}.{token}.tmp"
+
+
+def write_atomic(path: str | os.PathLike[str], payload: str | bytes) -> None:
+    """Replace `path` with `payload` (text is written as UTF-8 with "\\n" line ends) atomically and durably."""
+    target = Path(path)
+    folder = target.parent
+    remove_stale_temps(target)
+    data = payload.encode("utf-8") if isinstance(payload, str) else payload
+    try:
+        mode: int | None = stat.S_IMODE(target.stat().st_mode)
+    except FileNotFoundError:
+        mode = None
+    fd, tmp = _create_temp(target)
+    replaced = False
+    try:
+        if mode is not None:
+            os.fchmod(fd, mode)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+        replaced = True
+    finally:
+        if not replaced:
+            tmp.unlink(missing_ok=True)
+    fsync_folder(folder)
+
+
+def write_file(
+    path: str | os.PathLike[str], payload: str | bytes, what: str, *, error: Callable[[str], Exception]
+) -> None:
+    """`write_atomic`, a failure being `error("writing <what> '<path>': <reason>")`."""
+    try:
+        write_atomic(path, payload)
+    except OSError as exc:
+        raise error(f"writing {what} '{path}': {exc.strerror or exc}") from exc
+
+
+@contextmanager
+def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """A fresh temporary path beside `path` (one of `temp_pattern`'s, created empty) for a library that
+    writes a file itself (pynwb, matplotlib); when the block ends, the file is fsynced and renamed over
+    `path` as `write_atomic` does (the old file's mode kept); if the block raises, it is removed and
+    `path` is untouched.
+
+        with replacing(out) as partial:
+            figure.savefig(partial, format="png")
+    """
+    target = Path(path)
+    remove_stale_temps(target)
+    try:
+        mode: int | None = stat.S_IMODE(target.stat().st_mode)
+    except FileNotFoundError:
+        mode = None
+    fd, tmp = _create_temp(target)
+    replaced = False
+    try:
+        try:
+            if mode is not None:
+                os.fchmod(fd, mode)
+        finally:
+            os.close(fd)
+        yield tmp
+        fsync_file(tmp)
+        os.replace(tmp, target)
+        replaced = True
+    finally:
+        if not replaced:
+            tmp.unlink(missing_ok=True)
+    fsync_folder(target.parent)
+
+
+def _create_temp(target: Path) -> tuple[int, Path]:
+    # O_EXCL with a fresh random name: two writers of one target never share a temporary file, and the
+    # mode is the umask's (mkstemp would make it 0600, which a rename would carry onto the target).
+    for _ in range(_TRIES):
+        tmp = temp_path(target, secrets.token_hex(8))
+        try:
+            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _NEW_FILE_MODE), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"'{target}': no free temporary name after {_TRIES} tries")
+
+
+def fsync_file(path: Path) -> None:
+    """Flush `path`'s contents to disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def fsync_folder(folder: Path) -> None:
+    """Flush `folder`'s entries (a rename into it) to disk; where a platform cannot open a folder, nothing."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 def remove_stale_temps(target: Path, *, older_than_s: float = STALE_AFTER_S, now: float | None = None) -> list[Path]:
@@ -85,7 +221,8 @@ def remove_stale_temps(target: Path, *, older_than_s: float = STALE_AFTER_S, now
 STAGED_OF_DEAD_PID_AFTER_S = 24 * 3600.0  # a live pid this old is another process's (the pid was reused)
 STAGED_WITHOUT_PID_AFTER_S = 3600.0  # a staged name of an older version, which did not say its pid
 _STAGED = re.compile(r"^\.(?P<target>.+)\.(?:(?P<pid>[0-9]{1,10})-)?[0-9a-f]{8}\.(?P<kind>tmp|tmpdir|old)$")
-_ANY_TEMP = re.compile(r"^\.(?P<target>.+)\.(?:[0-9]{1,10}-)?[a-z0-9_]{8}\.(?:tmp|tmpdir)$")
+# a staged name, an atomic save's (`temp_path`: 16 hex digits) or an older version's (mkstemp's 8 characters)
+_ANY_TEMP = re.compile(r"^\.(?P<target>.+)\.(?:[0-9]{1,10}-)?(?:[a-z0-9_]{8}|[0-9a-f]{16})\.(?:tmp|tmpdir)$")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
