@@ -23,9 +23,6 @@ NO_RESULT = {
     "authoring workbench": "an interactive window",
     "authoring features spline": "prints nothing: the project file it changes is the result",
 }
-# The two former `keys` commands, now named by what they do; their output is yet to follow the rule
-# (keyframes prints indented JSON by default, curve-keys one line of text and no --json).
-NOT_YET = {"presenter curve-keys", "authoring keyframes"}
 
 
 def _commands(parser: argparse.ArgumentParser, prefix: str) -> list[tuple[str, argparse.ArgumentParser]]:
@@ -48,10 +45,6 @@ ALL = _commands(presenter_parser(), "presenter") + _commands(authoring_parser(),
 LEAVES = _leaves(presenter_parser(), "presenter") + _leaves(authoring_parser(), "authoring")
 
 
-def _group(name: str) -> str:
-    return " ".join(name.split()[:2])
-
-
 @pytest.mark.parametrize(("name", "parser"), ALL, ids=[name for name, _ in ALL])
 def test_help_works_and_says_what_the_command_does(name: str, parser: argparse.ArgumentParser) -> None:
     out = io.StringIO()
@@ -65,8 +58,8 @@ def test_help_works_and_says_what_the_command_does(name: str, parser: argparse.A
 @pytest.mark.parametrize(("name", "parser"), LEAVES, ids=[name for name, _ in LEAVES])
 def test_every_command_that_prints_a_result_takes_json(name: str, parser: argparse.ArgumentParser) -> None:
     options = {option for action in parser._actions for option in action.option_strings}
-    if name in NO_RESULT or _group(name) in NOT_YET:
-        assert "--json" not in options or _group(name) in NOT_YET, f"{name}: no result, yet --json"
+    if name in NO_RESULT:
+        assert "--json" not in options, f"{name}: no result, yet --json"
         return
     assert "--json" in options, f"{name} prints a result: expected --json (one JSON object)"
     assert "one JSON object" in parser.format_help().replace("\n", " ").replace("  ", " ")

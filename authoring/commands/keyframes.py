@@ -30,8 +30,8 @@ from authoring.errors import AnimationError, ModelError
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
 from authoring.workbench import posing
 from authoring.workbench.animation_section import ROOT, key_times, section_of
-from protocol.util.command_line import add_actions, add_command
-from protocol.util.json_files import dumps, read_json, write_json
+from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
+from protocol.util.json_files import read_json, write_json
 
 __all__ = ["register"]
 
@@ -52,7 +52,7 @@ def _times(project: projects.Project) -> list[float]:
 def _model(args: argparse.Namespace) -> int:
     project, _ = projects.load_or_new(args.project)
     _save(posing.with_model(project, args.model, args.project), args)
-    print(dumps({"model": args.model}))
+    print_result(args, {"model": args.model})
     return 0
 
 
@@ -66,21 +66,21 @@ def _key(args: argparse.Namespace) -> int:
     project, model = _load(args)
     project = posing.set_key(project, model, args.frame, _pose_arg(args, project, model), root=not args.no_root)
     _save(project, args)
-    print(dumps({"frame": args.frame, "key_times_s": _times(project)}))
+    print_result(args, {"frame": args.frame, "key_times_s": _times(project)})
     return 0
 
 
 def _unkey(args: argparse.Namespace) -> int:
     project = posing.delete_key(projects.load(args.project), args.frame, args.dof)
     _save(project, args)
-    print(dumps({"key_times_s": _times(project)}))
+    print_result(args, {"key_times_s": _times(project)})
     return 0
 
 
 def _move(args: argparse.Namespace) -> int:
     project = posing.move_key(projects.load(args.project), args.frame, args.to, args.dof)
     _save(project, args)
-    print(dumps({"key_times_s": _times(project)}))
+    print_result(args, {"key_times_s": _times(project)})
     return 0
 
 
@@ -90,7 +90,7 @@ def _pose(args: argparse.Namespace) -> int:
     data = pose_to_json(model, pose)
     if args.out:
         write_json(args.out, data, "pose", error=ModelError)
-    print(dumps(data))
+    print_result(args, data)
     return 0
 
 
@@ -100,7 +100,7 @@ def _snap(args: argparse.Namespace) -> int:
         raise AnimationError(f"keyframes snap {args.tip}: give a FEATURE, or --clear to release the tip")
     project = posing.snap(project, model, args.tip, None if args.clear else args.feature)
     _save(project, args)
-    print(dumps({"snaps": dict(section_of(project).snaps)}))
+    print_result(args, {"snaps": dict(section_of(project).snaps)})
     return 0
 
 
@@ -118,15 +118,15 @@ def _solve(args: argparse.Namespace) -> int:
     if args.key:
         project = posing.set_key(project, model, args.frame, pose)
         _save(project, args)
-    print(dumps({"frame": args.frame, "cost": result.cost, "residual_m": result.residual_m, "converged": result.converged,
-                 "keyed": bool(args.key), "dofs": result.dofs(model.dofs.names)}))  # fmt: skip
+    print_result(args, {"frame": args.frame, "cost": result.cost, "residual_m": result.residual_m, "converged": result.converged,
+                 "keyed": bool(args.key), "dofs": result.dofs(model.dofs.names)})  # fmt: skip
     return 0
 
 
 def _warp(args: argparse.Namespace) -> int:
     project, report = posing.warp_keys(projects.load(args.project), args.scale)
     _save(project, args)
-    print(dumps(asdict(report)))
+    print_result(args, asdict(report))
     return 0
 
 
@@ -139,8 +139,8 @@ def _retarget(args: argparse.Namespace) -> int:
         rename = (old, new)
     project, report = posing.retarget_keys(projects.load(args.project), args.model, args.project, rename_prefix=rename)
     _save(project, args)
-    print(dumps({"target": report.target, "mapped": len(report.mapped), "missing": list(report.missing),
-                 "extra": list(report.extra), "clamped": [c.dof for c in report.clamped]}))  # fmt: skip
+    print_result(args, {"target": report.target, "mapped": len(report.mapped), "missing": list(report.missing),
+                 "extra": list(report.extra), "clamped": [c.dof for c in report.clamped]})  # fmt: skip
     return 0
 
 
@@ -149,6 +149,7 @@ def _frame_parser(sub: Any, name: str, help_text: str, action: Any) -> argparse.
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--frame", type=int, required=True, help="a frame of the source movie (0-based)")
     p.set_defaults(action=action)
+    add_json_option(p)
     return p
 
 
@@ -164,6 +165,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.set_defaults(action=_model)
+    add_json_option(p)
     p = _frame_parser(sub, "key", "key every DOF and the root at a frame", _key)
     p.add_argument("--pose", metavar="POSE.json", help="the pose to key (default: the animation's pose at the frame)")
     p.add_argument("--no-root", action="store_true", help="key the DOFs only, not the root")
@@ -180,6 +182,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("feature", metavar="FEATURE", nargs="?")
     p.add_argument("--clear", action="store_true")
     p.set_defaults(action=_snap)
+    add_json_option(p)
     p = _frame_parser(sub, "solve", "IK of the snapped tips' goals at a frame", _solve)
     p.add_argument("--key", action="store_true", help="key the solved pose at the frame")
     p.add_argument("--lock", action="append", default=[], metavar="DOF", help="keep this DOF as it is (repeatable)")
@@ -187,8 +190,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--scale", type=float, required=True, help="duration factor (2 = half speed)")
     p.set_defaults(action=_warp)
+    add_json_option(p)
     p = add_command(sub, "retarget", help="the keys onto another model, by DOF name")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--model", required=True, metavar="TARGET", help=MODEL_HELP)
     p.add_argument("--rename-prefix", metavar="OLD:NEW", help="rename DOF prefixes first, e.g. r_:l_")
     p.set_defaults(action=_retarget)
+    add_json_option(p)

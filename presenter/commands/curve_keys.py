@@ -18,14 +18,13 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import sys
 from pathlib import Path
 from typing import Any
 
 import zmq.auth
 
 from presenter.errors import PresenterError
-from protocol.util.command_line import add_command
+from protocol.util.command_line import add_command, add_json_option, print_result
 
 __all__ = ["register", "run"]
 
@@ -55,6 +54,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="the folder to write them to (created)")
     parser.add_argument("--name", type=_name, default="presenter", help="the files' name (default: presenter)")
+    add_json_option(parser)
     parser.set_defaults(func=run)
 
 
@@ -71,7 +71,9 @@ def run(args: argparse.Namespace) -> int:
         os.chmod(written_secret, 0o600)
     except OSError as exc:
         raise KeyPairError(f"--out '{folder}': cannot write a key pair there: {exc}") from exc
-    sys.stdout.write(
-        f"presenter curve-keys: public key {written_public}, key pair {written_secret} (keep it private)\n"
+    print_result(
+        args,
+        {"public_key": str(written_public), "key_pair": str(written_secret)},
+        f"presenter curve-keys: public key {written_public}, key pair {written_secret} (keep it private)",
     )
     return 0

@@ -89,7 +89,7 @@ def test_keys_snaps_and_the_inverse_technique_as_commands(folder: Path, capsys: 
     assert key_times(section_of(projects.load(path)).animation)["r_wrist_flexion"] == (0.0,)
     assert main(["keyframes", "snap", path, "r_index_distal_tip", "tip"]) == 0
     capsys.readouterr()
-    assert main(["keyframes", "solve", path, "--frame", "2", "--key"]) == 0
+    assert main(["keyframes", "solve", path, "--frame", "2", "--key", "--json"]) == 0
     solved = json.loads(capsys.readouterr().out)
     assert solved["keyed"] and set(solved["residual_m"]) == {"r_index_distal_tip"}
     assert main(["keyframes", "warp", path, "--scale", "2"]) == 0
