@@ -10,10 +10,12 @@ tag, so that a misread is reported, never accepted.
 from __future__ import annotations
 
 from functools import cache
-from typing import Final, Literal
+from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
+
+from protocol.stimulus.model import EYES, Eye  # the format's eyes: a tag names one of them
 
 __all__ = [
     "DATA_BITS",
@@ -36,8 +38,6 @@ __all__ = [
     "tag_grid",
 ]
 
-Eye = Literal["left", "right"]
-EYES: Final[tuple[Eye, Eye]] = ("left", "right")
 
 INDEX_MAX: Final = 0xFFFF  # 16 index bits
 MAGIC: Final = 0b1011001  # 7 fixed bits: a version mark and 2^-7 more protection against chance reads
