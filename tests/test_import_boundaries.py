@@ -1,5 +1,6 @@
-"""The package boundaries: presenter and authoring depend only on protocol (and never
-on each other); protocol depends on neither, nor on GL, windows or video decoding."""
+"""The package boundaries: presenter and authoring depend only on protocol (and never on each other);
+protocol depends on neither, nor on GL, windows or OpenCV, and only its stimulus media reader
+(`protocol/stimulus/media.py`, the one reader of the format's media both programs use) imports PyAV."""
 
 from __future__ import annotations
 
@@ -15,6 +16,9 @@ FORBIDDEN: dict[str, set[str]] = {
     "authoring": {"presenter"},
     "protocol": {"presenter", "authoring", "moderngl", "glfw", "glcontext", "av", "cv2"},
 }
+# Modules allowed a name their package otherwise forbids: protocol's reader of the stimulus media decodes
+# with PyAV (the format is the contract, so its reader lives with it rather than once in each program).
+ALLOWED: dict[str, set[str]] = {"protocol/stimulus/media.py": {"av"}}
 
 
 def imported_top_level(path: Path) -> set[str]:
@@ -32,7 +36,12 @@ def imported_top_level(path: Path) -> set[str]:
 def test_package_imports_stay_inside_its_boundary(package: str) -> None:
     files = sorted((ROOT / package).rglob("*.py"))
     assert files, f"no Python files found in {package}/"
-    crossings = {str(path.relative_to(ROOT)): sorted(imported_top_level(path) & FORBIDDEN[package]) for path in files}
+    crossings = {
+        path.relative_to(ROOT).as_posix(): sorted(
+            imported_top_level(path) & FORBIDDEN[package] - ALLOWED.get(path.relative_to(ROOT).as_posix(), set())
+        )
+        for path in files
+    }
     crossings = {path: names for path, names in crossings.items() if names}
     assert crossings == {}, f"{package} imports across its boundary: {crossings}"
 
@@ -41,6 +50,16 @@ def test_boundary_checker_sees_a_crossing(tmp_path: Path) -> None:
     bad = tmp_path / "bad.py"
     bad.write_text("import os\nfrom authoring.model import Hand\nimport moderngl as mgl\n", encoding="utf-8")
     assert imported_top_level(bad) == {"os", "authoring", "moderngl"}
+
+
+def test_only_the_media_reader_of_protocol_imports_av() -> None:
+    users = sorted(
+        path.relative_to(ROOT).as_posix()
+        for path in (ROOT / "protocol").rglob("*.py")
+        if "av" in imported_top_level(path)
+    )
+    assert users == ["protocol/stimulus/media.py"]
+    assert all((ROOT / path).is_file() for path in ALLOWED)
 
 
 def test_presenter_core_is_pure() -> None:

@@ -8,7 +8,8 @@ size out; `authoring catalog list` fills them in from the first stored stream, c
 - an image folder: the number of frame files and the size of the first (the one image decoded); no rate.
 
 `eye_geometry` turns a stored stream's size, rate and count into one eye's, by the layout (side-by-side
-halves the width, frame-sequential halves the rate and the count, ...). The files are opened by `authoring.export.planes`.
+halves the width, frame-sequential halves the rate and the count, ...). The files are read by the
+format's reader, `protocol.stimulus.media`.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ from fractions import Fraction
 from pathlib import Path
 
 from authoring.errors import CatalogError
-from authoring.export import image_rgb, open_video_stream
-from protocol.stimulus import Layout, Media, StreamSource, list_image_frames, stream_sources
+from authoring.export import image_rgb
+from protocol.errors import StimulusFormatError
+from protocol.stimulus import Layout, Media, StreamSource, probe_stream, stream_sources
 
 __all__ = ["EyeGeometry", "MediaProbe", "eye_geometry", "probe_media"]
 
@@ -49,10 +51,7 @@ class EyeGeometry:
 
 def probe_media(base_dir: Path, layout: Layout, media: Media, *, count_frames: bool) -> MediaProbe:
     """Probe the first stored stream of `layout` + `media` (paths relative to `base_dir`)."""
-    source = stream_sources(base_dir, layout, media)[0]
-    if source.kind == "images":
-        return _probe_images(source)
-    return _probe_video(source, count_frames=count_frames)
+    return _probe(stream_sources(base_dir, layout, media)[0], count_frames=count_frames)
 
 
 def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
@@ -69,30 +68,20 @@ def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
     return EyeGeometry(eye_size=(width, height), frame_rate=rate, frame_count=count)
 
 
-def _probe_video(source: StreamSource, *, count_frames: bool) -> MediaProbe:
-    container, stream = open_video_stream(source)
-    with container:
-        context = stream.codec_context
-        if not context.width or not context.height:
-            raise CatalogError(
-                f"probing '{source.path}': its {source.role} stream has no frame size (a truncated file?)"
-            )
-        rate = stream.average_rate or stream.guessed_rate
-        frames: int | None = None
-        if count_frames:
-            frames = stream.frames or sum(1 for packet in container.demux(stream) if packet.size)
+def _image_size(path: Path) -> tuple[int, int]:
+    height, width = image_rgb(path).shape[:2]
+    return int(width), int(height)
+
+
+def _probe(source: StreamSource, *, count_frames: bool) -> MediaProbe:
+    try:
+        facts = probe_stream(source, count_frames=count_frames and source.kind != "images", image_size=_image_size)
+    except StimulusFormatError as exc:
+        raise CatalogError(f"probing {exc}") from exc
+    if source.kind == "images":
+        suffix = facts.images[0].suffix.lower().lstrip(".")
         return MediaProbe(
-            codec=str(context.name),
-            stored_size=(int(context.width), int(context.height)),
-            rate=Fraction(rate) if rate else None,
-            stream_frames=frames,
+            codec=suffix, stored_size=(facts.width, facts.height), rate=None, stream_frames=len(facts.images)
         )
-
-
-def _probe_images(source: StreamSource) -> MediaProbe:
-    files = list_image_frames(source.path)
-    if not files:
-        raise CatalogError(f"probing image folder '{source.path}': it holds no image files")
-    height, width = image_rgb(files[0]).shape[:2]
-    suffix = files[0].suffix.lower().lstrip(".")
-    return MediaProbe(codec=suffix, stored_size=(int(width), int(height)), rate=None, stream_frames=len(files))
+    frames = (facts.header_frames or facts.packets) if count_frames else None
+    return MediaProbe(codec=facts.codec, stored_size=(facts.width, facts.height), rate=facts.rate, stream_frames=frames)

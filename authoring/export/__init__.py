@@ -15,7 +15,6 @@ from authoring.export.layouts import compose, matroska_stereo_mode
 from authoring.export.planes import (
     frame_planes,
     image_rgb,
-    open_video_stream,
     pick_video_stream,
     stimulus_digests,
     stream_digests,
@@ -33,7 +32,6 @@ __all__ = [
     "frame_planes",
     "image_rgb",
     "matroska_stereo_mode",
-    "open_video_stream",
     "pick_video_stream",
     "stimulus_digests",
     "stream_digests",

@@ -1,9 +1,9 @@
 """Decode side of the frame checksum: tight plane arrays of decoded frames, and per-stream digests.
 
-`frame_planes` turns a decoded `av.VideoFrame` into the planes that `protocol.stimulus` defines the
-checksum over (native pixel format, line padding removed); `image_rgb` reads an image-folder frame as
-the definition says. `stream_digests` / `stimulus_digests` decode a written stimulus back and return
-the digests its manifest lists. The presenter has its own reader, written against the definition.
+`frame_planes` and `pick_video_stream` are the shared reader's (`protocol.stimulus.media`) planes and
+stream choice with authoring's `ExportError`; `image_rgb` reads an image-folder frame as the definition
+says. `stream_digests` / `stimulus_digests` decode a written stimulus back and return the digests its
+manifest lists, opening the files as the presenter does (`protocol.stimulus.open_stream`).
 """
 
 from __future__ import annotations
@@ -27,15 +27,15 @@ from protocol.stimulus import (
     frame_digest,
     image_digest,
     list_image_frames,
-    pick_eye_stream,
+    native_planes,
+    open_stream,
+    pick_stream,
     stream_sources,
-    tight_planes,
 )
 
 __all__ = [
     "frame_planes",
     "image_rgb",
-    "open_video_stream",
     "pick_video_stream",
     "stimulus_digests",
     "stream_digests",
@@ -43,14 +43,13 @@ __all__ = [
 
 
 def frame_planes(frame: av.VideoFrame) -> list[npt.NDArray[np.generic]]:
-    """The frame's planes in native order as arrays without line padding (`protocol.stimulus.tight_planes`).
+    """`protocol.stimulus.native_planes` (the planes the checksum is defined over), refusing with `ExportError`.
 
     yuv4xxp: [Y (H, W), U (CH, CW), V (CH, CW)] (uint16 for the 10- and 12-bit forms); gray: [(H, W)];
-    rgb24/bgr24: [(H, W, 3)]. Other pixel formats have no checksum definition: `ExportError`.
+    rgb24/bgr24: [(H, W, 3)]. Other pixel formats have no checksum definition.
     """
     try:
-        buffers = [(memoryview(plane), plane.line_size) for plane in frame.planes]
-        return tight_planes(frame.format.name, frame.width, frame.height, buffers)
+        return native_planes(frame)
     except StimulusFormatError as exc:
         raise ExportError(str(exc)) from exc
 
@@ -64,28 +63,11 @@ def image_rgb(path: Path) -> npt.NDArray[np.uint8]:
 
 
 def pick_video_stream(container: av.container.InputContainer, title: Eye | None, path: Path) -> av.VideoStream:
-    """The video stream titled `title` ("left"/"right"; case-insensitive), else by position (see the format)."""
-    videos = list(container.streams.video)
+    """`protocol.stimulus.pick_stream` (titled `title`, else by position), refusing with `ExportError`."""
     try:
-        return videos[pick_eye_stream([str(stream.metadata.get("title", "")) for stream in videos], title)]
+        return pick_stream(container, title, path)
     except StimulusFormatError as exc:
-        raise ExportError(f"'{path}' has {exc}") from exc
-
-
-def open_video_stream(source: StreamSource) -> tuple[av.container.InputContainer, av.VideoStream]:
-    """Open a video source's file and pick its stream (`pick_video_stream`); close it with `with container:`.
-
-    A file FFmpeg cannot open (missing, not a video) is an `ExportError` naming it.
-    """
-    try:
-        container = av.open(str(source.path))
-    except av.error.FFmpegError as exc:
-        raise ExportError(f"'{source.path}' cannot be opened as a video ({exc})") from exc
-    try:
-        return container, pick_video_stream(container, source.title, source.path)
-    except ExportError:
-        container.close()
-        raise
+        raise ExportError(str(exc)) from exc
 
 
 def stream_digests(
@@ -105,7 +87,10 @@ def stream_digests(
             digests.append(image_digest(image_rgb(path), algorithm))
             tick()
         return digests
-    container, stream = open_video_stream(source)
+    try:
+        container, stream = open_stream(source)
+    except StimulusFormatError as exc:
+        raise ExportError(str(exc)) from exc
     with container:
         stream.thread_type = "AUTO"
         digests = []

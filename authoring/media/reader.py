@@ -28,7 +28,6 @@ from av.video.reformatter import ColorRange as AvColorRange
 from av.video.reformatter import Colorspace
 
 from authoring.errors import MovieError
-from authoring.export import ExportError, open_video_stream
 from authoring.threads import run_ahead
 from protocol.errors import StimulusFormatError
 from protocol.stimulus import (
@@ -37,13 +36,14 @@ from protocol.stimulus import (
     Eye,
     Layout,
     LayoutKind,
-    MovieFacts,
     RowParity,
     StimulusRef,
+    StreamFacts,
     StreamSource,
     default_color_matrix,
-    frame_timing,
-    list_image_frames,
+    movie_facts,
+    open_stream,
+    probe_stream,
     resolve_stimulus,
     split_stored,
 )
@@ -78,78 +78,30 @@ class MovieInfo:
     notes: tuple[str, ...] = ()  # how a foreign movie's layout was told
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class _Probe:
-    width: int
-    height: int
-    rate: Fraction | None
-    frames: int
-    codec: str
-    colorspace: int | None  # the stream's AVColorSpace tag
-    full_range: bool
-    sample_aspect: Fraction = Fraction(1)  # the stored pixels' width / height as shown
-    images: tuple[Path, ...] = ()
-
-
 def _open(source: StreamSource, where: str) -> tuple[av.container.InputContainer, av.VideoStream]:
     if not source.path.is_file():
         raise MovieError(f"{where}: no such file '{source.path}'")
     try:
-        return open_video_stream(source)
-    except ExportError as exc:
+        return open_stream(source)
+    except StimulusFormatError as exc:
         raise MovieError(f"{where}: {exc}") from exc
 
 
-def _probe(source: StreamSource, where: str, count: bool) -> _Probe:
-    if source.kind == "images":
-        try:
-            files = tuple(list_image_frames(source.path))
-        except StimulusFormatError as exc:
-            raise MovieError(f"{where}: {exc}") from exc
-        first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR) if files else None
-        if first is None:
-            raise MovieError(f"{where}: image folder '{source.path}' holds no image OpenCV can read")
-        return _Probe(
-            width=first.shape[1], height=first.shape[0], rate=None, frames=len(files), codec="images", colorspace=None,
-            full_range=True, images=files,
-        )  # fmt: skip
-    container, stream = _open(source, where)
-    with container:
-        context = stream.codec_context
-        if not context.width or not context.height or context.pix_fmt is None:
-            raise MovieError(f"{where}: '{source.path}' holds no decodable frame of its {source.role} stream")
-        rate = stream.average_rate or stream.guessed_rate
-        frames = 0
-        if count:  # a foreign movie: count its frames and check that their rate is constant
-            stamps = [packet.pts for packet in container.demux(stream) if packet.size and packet.pts is not None]
-            frames = len(stamps)
-            timing = frame_timing(stamps, Fraction(stream.time_base or Fraction(1, 1000)))
-            if timing.variable:
-                raise MovieError(f"{where}: {timing.refusal(str(source.path))}")
-        sar = stream.sample_aspect_ratio or context.sample_aspect_ratio
-        return _Probe(
-            width=context.width, height=context.height, rate=Fraction(rate) if rate else None, frames=frames,
-            codec=context.name, colorspace=int(context.colorspace) if context.colorspace is not None else None,
-            full_range=context.pix_fmt.startswith("yuvj") or context.color_range == 2,
-            sample_aspect=Fraction(sar) if sar else Fraction(1),
-        )  # fmt: skip
+def _image_size(path: Path) -> tuple[int, int] | None:
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    return None if image is None else (image.shape[1], image.shape[0])
 
 
-def movie_facts(path: Path) -> MovieFacts:
-    """What `path` says about its stereo layout (`protocol.stimulus.detect`), read without decoding."""
+def _probe(source: StreamSource, where: str, count: bool) -> StreamFacts:
+    if source.kind == "video" and not source.path.is_file():
+        raise MovieError(f"{where}: no such file '{source.path}'")
     try:
-        with av.open(str(path)) as container:
-            videos = list(container.streams.video)
-            if not videos:
-                raise MovieError(f"movie '{path}': it has no video stream")
-            context = videos[0].codec_context
-            return MovieFacts(
-                name=path.name, video_titles=tuple(str(v.metadata.get("title", "")) for v in videos),
-                stereo_mode=videos[0].metadata.get("stereo_mode"), width=int(context.width or 1),
-                height=int(context.height or 1), sample_aspect=Fraction(videos[0].sample_aspect_ratio or 1),
-            )  # fmt: skip
-    except av.error.FFmpegError as exc:
-        raise MovieError(f"movie '{path}': FFmpeg cannot open it ({exc})") from exc
+        facts = probe_stream(source, count_frames=count, image_size=_image_size)
+    except StimulusFormatError as exc:
+        raise MovieError(f"{where}: {exc}") from exc
+    if facts.timing is not None and facts.timing.variable:  # a foreign movie's rate must be constant
+        raise MovieError(f"{where}: {facts.timing.refusal(str(source.path))}")
+    return facts
 
 
 def _eye_size(layout: Layout, width: int, height: int, where: str) -> tuple[int, int]:
@@ -164,7 +116,7 @@ def _eye_size(layout: Layout, width: int, height: int, where: str) -> tuple[int,
     return width, height
 
 
-def _info(given: StimulusRef) -> tuple[MovieInfo, tuple[_Probe, ...]]:
+def _info(given: StimulusRef) -> tuple[MovieInfo, tuple[StreamFacts, ...]]:
     """The movie's facts: what the manifest or catalog says, the rest probed from the media."""
     where = f"movie {given.stimulus_id!r} ({given.origin})"
     said = given.description
@@ -182,11 +134,11 @@ def _info(given: StimulusRef) -> tuple[MovieInfo, tuple[_Probe, ...]]:
     sequential = given.layout.kind == "frame-sequential"
     frame_count = said.frame_count
     if frame_count is None:
-        stored = {probe.frames for probe in probes}
-        if len(stored) > 1 or not first.frames or (sequential and first.frames % 2):
-            counts = ", ".join(str(probe.frames) for probe in probes)
+        stored = {probe.packets or 0 for probe in probes}
+        if len(stored) > 1 or not first.packets or (sequential and first.packets % 2):
+            counts = ", ".join(str(probe.packets or 0) for probe in probes)
             raise MovieError(f"{where}: stored frame counts {counts} do not make whole stereo pairs")
-        frame_count = first.frames // 2 if sequential else first.frames
+        frame_count = first.packets // 2 if sequential else first.packets
     rate = first.rate or Fraction(25)
     fps = said.frame_rate or (rate / 2 if sequential else rate)
     # a field-multiplexed frame's fields are each shown at the whole frame's aspect (the presenter's rule)
@@ -230,7 +182,7 @@ def open_movie(
 class StereoMovie:
     """An opened movie: `info`, `pairs()` (decoded ahead in a thread) and `gray()` for tracking."""
 
-    def __init__(self, info: MovieInfo, probes: tuple[_Probe, ...]) -> None:
+    def __init__(self, info: MovieInfo, probes: tuple[StreamFacts, ...]) -> None:
         self.info = info
         self._probes = probes
         self._gray: OrderedDict[int, tuple[Frame, Frame]] = OrderedDict()
@@ -291,7 +243,7 @@ class StereoMovie:
             self._cursor = None
 
     # ---- decoding ----------------------------------------------------------------------------------
-    def _stream(self, source: StreamSource, probe: _Probe) -> Iterator[Frame]:
+    def _stream(self, source: StreamSource, probe: StreamFacts) -> Iterator[Frame]:
         """One stored stream's frames as RGB (H, W, 3) uint8, in presentation order."""
         where = self.where
         if source.kind == "images":

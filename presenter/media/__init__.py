@@ -9,7 +9,7 @@ The decoder is a `FrameSource`; `presenter.gpu` uploads from any FrameSource (`A
 frames already in memory). Nothing here touches GL. Refusals are `StimulusError`s naming file and problem.
 """
 
-from presenter.media.decode import StereoDecoder, native_planes, open_stimulus
+from presenter.media.decode import StereoDecoder, open_stimulus
 from presenter.media.frames import (
     EYES,
     ArraySource,
@@ -54,7 +54,6 @@ __all__ = [
     "StimulusDescription",
     "StimulusSpec",
     "StreamProbe",
-    "native_planes",
     "open_stimulus",
     "probe",
     "spec_from_catalog",

@@ -33,9 +33,9 @@ from presenter.media.frames import EyeFrame, StimulusDescription
 from presenter.media.layouts import gpu_planes
 from presenter.media.probe import ProbedStimulus, StreamProbe, open_container, pick_stream, probe
 from presenter.media.spec import StimulusSpec
-from protocol.stimulus import PIXEL_FORMATS, frame_digest, image_digest, tight_planes
+from protocol.stimulus import PIXEL_FORMATS, frame_digest, image_digest, native_planes
 
-__all__ = ["StereoDecoder", "native_planes", "open_stimulus"]
+__all__ = ["StereoDecoder", "open_stimulus"]
 
 log = logging.getLogger(__name__)
 
@@ -55,13 +55,6 @@ class _StreamFailed:
 
 class _Stopped(Exception):
     """The consumer closed the decoder: the worker ends quietly."""
-
-
-def native_planes(frame: av.VideoFrame) -> tuple[np.ndarray, ...]:
-    """A decoded frame's planes in its native format, tight (views where unpadded; see
-    `protocol.stimulus.tight_planes`)."""
-    buffers = [(memoryview(plane), plane.line_size) for plane in frame.planes]
-    return tuple(tight_planes(frame.format.name, frame.width, frame.height, buffers))
 
 
 class StereoDecoder:
@@ -253,11 +246,11 @@ def _decode_stream(decoder: StereoDecoder, stream: StreamProbe, first: int, stop
                         f"{where}: size mismatch: {source.role} frame {index} is {frame.width}x{frame.height}, "
                         f"the stream started at {stream.width}x{stream.height}"
                     )
-                planes = native_planes(frame)
+                planes = tuple(native_planes(frame))
                 if decoder.verify_checksums:
                     decoder.check_digest(source.role, index, frame_digest(planes, algorithm))
                 if convert:
-                    planes = native_planes(frame.reformat(format=stream.decode_format))
+                    planes = tuple(native_planes(frame.reformat(format=stream.decode_format)))
                 decoder.emit(source.role, index - first, gpu_planes(stream.decode_format, planes))
                 index += 1
                 emitted += 1

@@ -21,15 +21,15 @@ from presenter.errors import StimulusError
 from presenter.media.frames import ColorMatrix, ColorRange, StimulusDescription
 from presenter.media.layouts import SplitPlan, decode_format
 from presenter.media.spec import StimulusSpec
-from protocol.errors import StimulusFormatError
 from protocol.stimulus import (
     LAYOUT_OPTIONS,
+    MediaError,
     StreamSource,
     default_color_matrix,
-    frame_timing,
-    list_image_frames,
-    pick_eye_stream,
+    open_media,
+    probe_stream,
 )
+from protocol.stimulus import pick_stream as shared_pick_stream
 
 __all__ = ["ProbedStimulus", "StreamProbe", "open_container", "pick_stream", "probe"]
 
@@ -71,84 +71,65 @@ class ProbedStimulus:
 
 
 def open_container(path: Path, where: str) -> av.container.InputContainer:
-    if not path.exists():
-        raise StimulusError(f"{where}: file not found: '{path}'")
-    if path.is_dir():
-        raise StimulusError(f"{where}: not a video: '{path}' is a folder")
+    """`protocol.stimulus.open_media`, refusing as the presenter does (`StimulusError` naming `where`)."""
     try:
-        return av.open(str(path))
-    except av.error.FFmpegError as exc:
-        raise StimulusError(f"{where}: not a video: '{path}' cannot be opened by FFmpeg ({exc})") from exc
+        return open_media(path)
+    except MediaError as exc:
+        raise _refusal(exc, where) from exc
 
 
 def pick_stream(container: av.container.InputContainer, source: StreamSource, where: str) -> av.VideoStream:
-    """The eye's stream: titled like the eye, else (no titles) the first/second video stream."""
-    videos = list(container.streams.video)
+    """The eye's stream (`protocol.stimulus.pick_stream`): titled like the eye, else by position."""
     try:
-        return videos[pick_eye_stream([str(stream.metadata.get("title", "")) for stream in videos], source.title)]
-    except StimulusFormatError as exc:
-        problem = "not a video" if not videos else "missing eye stream"
-        fix = "" if not videos else f"; if the file holds both eyes in one stream, pass {LAYOUT_OPTIONS}"
-        raise StimulusError(f"{where}: {problem}: '{source.path}' has {exc}{fix}") from exc
+        return shared_pick_stream(container, source.title, source.path)
+    except MediaError as exc:
+        raise _refusal(exc, where) from exc
 
 
-def _probe_video(source: StreamSource, spec: StimulusSpec, count: bool) -> StreamProbe:
+def _refusal(exc: MediaError, where: str) -> StimulusError:
+    """The shared reader's refusal in the presenter's words: what is wrong first, then the file."""
+    if exc.kind == "not a video" and isinstance(exc.__cause__, av.error.FFmpegError):
+        return StimulusError(f"{where}: not a video: '{exc.path}' cannot be opened by FFmpeg ({exc.__cause__})")
+    fix = (
+        f"; if the file holds both eyes in one stream, pass {LAYOUT_OPTIONS}"
+        if exc.kind == "missing eye stream"
+        else ""
+    )
+    return StimulusError(f"{where}: {exc.kind}: {exc}{fix}")
+
+
+def _image_size(path: Path) -> tuple[int, int] | None:
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    return None if image is None else (image.shape[1], image.shape[0])
+
+
+def _probe(source: StreamSource, spec: StimulusSpec, count: bool) -> StreamProbe:
     where = spec.where
-    with open_container(source.path, where) as container:
-        stream = pick_stream(container, source, where)
-        context = stream.codec_context
-        pix_fmt = context.pix_fmt
-        if pix_fmt is None or not context.width or not context.height:
-            raise StimulusError(
-                f"{where}: truncated: '{source.path}' holds no decodable frame of its {source.role} stream"
-            )
-        rate = stream.average_rate or stream.guessed_rate
-        declared = None
-        if container.duration and rate:
-            declared = round(container.duration / 1_000_000 * rate)
-        packets = None
-        if count:  # a foreign movie: count its frames and check that their rate is constant
-            stamps = [packet.pts for packet in container.demux(stream) if packet.size and packet.pts is not None]
-            packets = len(stamps)
-            timing = frame_timing(stamps, Fraction(stream.time_base or Fraction(1, 1000)))
-            if timing.variable:
-                raise StimulusError(f"{where}: {timing.refusal(str(source.path))}")
-        sar = stream.sample_aspect_ratio or Fraction(1)
-        return StreamProbe(
-            source=source,
-            codec=context.name,
-            pix_fmt=pix_fmt,
-            decode_format=decode_format(
-                pix_fmt, spec.layout, context.width, context.height, where=where, to_8bit=spec.to_8bit
-            ),
-            width=context.width,
-            height=context.height,
-            rate=Fraction(rate) if rate else None,
-            declared_frames=declared,
-            packets=packets,
-            colorspace=int(context.colorspace) if context.colorspace is not None else None,
-            full_range=pix_fmt.startswith("yuvj") or context.color_range == 2,
-            display_aspect=Fraction(context.width, context.height) * Fraction(sar),
-            stream_index=list(container.streams.video).index(stream),
-            title=str(stream.metadata.get("title", "")),
-        )
-
-
-def _probe_images(source: StreamSource, spec: StimulusSpec) -> StreamProbe:
-    where = spec.where
-    if not source.path.is_dir():
-        raise StimulusError(f"{where}: file not found: image folder '{source.path}' does not exist")
-    files = tuple(list_image_frames(source.path))
-    if not files:
-        raise StimulusError(f"{where}: not a video: image folder '{source.path}' holds no image files")
-    first = cv2.imread(str(files[0]), cv2.IMREAD_COLOR)
-    if first is None:
-        raise StimulusError(f"{where}: not a video: '{files[0]}' is not an image OpenCV can read")
-    height, width = first.shape[:2]
+    try:
+        facts = probe_stream(source, count_frames=count, image_size=_image_size)
+    except MediaError as exc:
+        raise _refusal(exc, where) from exc
+    if facts.timing is not None and facts.timing.variable:  # a foreign movie's rate must be constant
+        raise StimulusError(f"{where}: {facts.timing.refusal(str(source.path))}")
+    images = source.kind == "images"
     return StreamProbe(
-        source=source, codec="images", pix_fmt="rgb24", decode_format="rgb24", width=width, height=height,
-        rate=None, declared_frames=len(files), packets=len(files), colorspace=None, full_range=True,
-        display_aspect=Fraction(width, height), images=files,
+        source=source,
+        codec=facts.codec,
+        pix_fmt=facts.pix_fmt,
+        decode_format="rgb24" if images else decode_format(
+            facts.pix_fmt, spec.layout, facts.width, facts.height, where=where, to_8bit=spec.to_8bit
+        ),
+        width=facts.width,
+        height=facts.height,
+        rate=facts.rate,
+        declared_frames=facts.declared_frames,
+        packets=facts.packets,
+        colorspace=facts.colorspace,
+        full_range=facts.full_range,
+        display_aspect=facts.display_aspect,
+        images=facts.images,
+        stream_index=facts.stream_index,
+        title=facts.title,
     )  # fmt: skip
 
 
@@ -182,10 +163,7 @@ def _stream_frames(spec: StimulusSpec, streams: tuple[StreamProbe, ...]) -> int:
 def probe(spec: StimulusSpec) -> ProbedStimulus:
     """Probe `spec`'s media (see the module docstring); StimulusError names the file and the problem."""
     count = spec.frame_count is None
-    streams = tuple(
-        _probe_images(source, spec) if source.kind == "images" else _probe_video(source, spec, count)
-        for source in spec.sources
-    )
+    streams = tuple(_probe(source, spec, count) for source in spec.sources)
     where = spec.where
     _same_geometry(streams, where)
     first = streams[0]

@@ -21,7 +21,6 @@ from pathlib import Path
 from typing import Any
 
 from presenter.errors import StimulusError
-from presenter.media.facts import movie_facts
 from protocol.errors import StimulusFormatError
 from protocol.stimulus import (
     CHECKSUM_ALGORITHM,
@@ -34,6 +33,7 @@ from protocol.stimulus import (
     Manifest,
     StimulusRef,
     StreamSource,
+    movie_facts,
     ref_from_catalog,
     ref_from_foreign,
     ref_from_manifest,

@@ -5,7 +5,8 @@ it, `protocol.stimulus.model` holds the dataclasses, `protocol.stimulus.manifest
 keys and their rules, `protocol.stimulus.manifest_io` the TOML reading and writing,
 `protocol.stimulus.checksum` the digest code, `protocol.stimulus.split` the eye splitting,
 `protocol.stimulus.detect` the layout detection of foreign movies, `protocol.stimulus.catalog` the
-`catalog.toml` format and `protocol.stimulus.ref` the resolving of a stimulus named on a command line.
+`catalog.toml` format, `protocol.stimulus.ref` the resolving of a stimulus named on a command line and
+`protocol.stimulus.media` the reading of the media themselves with PyAV (opening, probing, planes).
 
 Manifest (TOML, UTF-8; paths relative to the manifest's folder)::
 
@@ -141,6 +142,17 @@ from protocol.stimulus.manifest_io import (
     write_manifest,
 )
 from protocol.stimulus.manifest_schema import parse_aspect_text
+from protocol.stimulus.media import (
+    MediaError,
+    MediaProblem,
+    StreamFacts,
+    movie_facts,
+    native_planes,
+    open_media,
+    open_stream,
+    pick_stream,
+    probe_stream,
+)
 from protocol.stimulus.model import (
     COLOR_MATRICES,
     COLOR_RANGES,
@@ -211,6 +223,8 @@ __all__ = [
     "Manifest",
     "ManifestEntry",
     "Media",
+    "MediaError",
+    "MediaProblem",
     "MovieFacts",
     "PIXEL_FORMATS",
     "ProvenanceValue",
@@ -219,6 +233,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "SHA256_ALGORITHM",
     "StimulusRef",
+    "StreamFacts",
     "StreamRole",
     "StreamSource",
     "UnknownStimulusError",
@@ -236,12 +251,18 @@ __all__ = [
     "list_image_frames",
     "manifest_from_toml",
     "manifest_to_toml",
+    "movie_facts",
+    "native_planes",
+    "open_media",
+    "open_stream",
     "other_eye",
     "parse_aspect_text",
     "pick_eye_stream",
+    "pick_stream",
     "plane_dtype",
     "plane_header",
     "plane_shapes",
+    "probe_stream",
     "read_catalog",
     "read_catalog_entries",
     "read_entry_manifest",

@@ -8,9 +8,8 @@ import pytest
 
 from authoring.export import frame_planes
 from presenter.errors import StimulusError
-from presenter.media.decode import native_planes
 from presenter.media.layouts import SplitPlan, decode_format, gpu_planes
-from protocol.stimulus import Layout
+from protocol.stimulus import Layout, native_planes
 
 RNG = np.random.default_rng(3)
 
