@@ -8,6 +8,7 @@ tags, else BT.709 from 720 rows per eye up, BT.601 below), and split into eye fr
 own rules (`protocol.stimulus.split`). `pairs()` decodes in a reader thread, a few pairs ahead of
 the consumer, so drawing or tracking overlaps decoding. A movie given without a layout is read as its
 file says (Matroska StereoMode, a hint in its name, its eye streams: `protocol.stimulus.detect`).
+The files are opened and probed by the format's reader, `protocol.stimulus.media`, as the presenter's are.
 """
 
 from __future__ import annotations

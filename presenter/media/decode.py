@@ -31,7 +31,7 @@ import numpy as np
 from presenter.errors import StimulusError
 from presenter.media.frames import EyeFrame, StimulusDescription
 from presenter.media.layouts import gpu_planes
-from presenter.media.probe import ProbedStimulus, StreamProbe, open_container, pick_stream, probe
+from presenter.media.probe import ProbedStimulus, StreamProbe, open_eye_stream, probe
 from presenter.media.spec import StimulusSpec
 from protocol.stimulus import PIXEL_FORMATS, frame_digest, image_digest, native_planes
 
@@ -220,8 +220,8 @@ def _decode_stream(decoder: StereoDecoder, stream: StreamProbe, first: int, stop
     algorithm = decoder.probed.spec.checksum_algorithm
     convert = stream.decode_format != stream.pix_fmt
     index = emitted = 0
-    with open_container(source.path, where) as container:
-        video = pick_stream(container, source, where)
+    container, video = open_eye_stream(source, where)
+    with container:
         if len(decoder.probed.streams) == 1:  # one stream for both eyes: let FFmpeg use the cores
             video.thread_type = "AUTO"
         rate = stream.rate or Fraction(1)

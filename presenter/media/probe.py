@@ -4,7 +4,9 @@
 decoding (files exist and are videos, both eye streams present, sizes and pixel formats agree between
 eyes and with the manifest, the pixel format is supported) and returns a `ProbedStimulus`: the
 `StimulusDescription` the GPU allocates from plus what the decoder needs. Without a frame count from a
-manifest or catalog the stored packets are counted (a demux pass, no decoding).
+manifest or catalog the stored packets are counted (a demux pass, no decoding). The files are read by
+the format's reader, `protocol.stimulus.media`; this module adds the presenter's checks, its words for
+a refusal and the decode plan.
 """
 
 from __future__ import annotations
@@ -26,12 +28,11 @@ from protocol.stimulus import (
     MediaError,
     StreamSource,
     default_color_matrix,
-    open_media,
+    open_stream,
     probe_stream,
 )
-from protocol.stimulus import pick_stream as shared_pick_stream
 
-__all__ = ["ProbedStimulus", "StreamProbe", "open_container", "pick_stream", "probe"]
+__all__ = ["ProbedStimulus", "StreamProbe", "open_eye_stream", "probe"]
 
 log = logging.getLogger(__name__)
 
@@ -70,18 +71,11 @@ class ProbedStimulus:
     stream_frames: int  # stored frames expected in each stream
 
 
-def open_container(path: Path, where: str) -> av.container.InputContainer:
-    """`protocol.stimulus.open_media`, refusing as the presenter does (`StimulusError` naming `where`)."""
+def open_eye_stream(source: StreamSource, where: str) -> tuple[av.container.InputContainer, av.VideoStream]:
+    """`protocol.stimulus.open_stream` (the file, and the eye's stream in it), refusing as the presenter
+    does: a `StimulusError` naming `where`. Close it with `with container:`."""
     try:
-        return open_media(path)
-    except MediaError as exc:
-        raise _refusal(exc, where) from exc
-
-
-def pick_stream(container: av.container.InputContainer, source: StreamSource, where: str) -> av.VideoStream:
-    """The eye's stream (`protocol.stimulus.pick_stream`): titled like the eye, else by position."""
-    try:
-        return shared_pick_stream(container, source.title, source.path)
+        return open_stream(source)
     except MediaError as exc:
         raise _refusal(exc, where) from exc
 
@@ -111,14 +105,15 @@ def _probe(source: StreamSource, spec: StimulusSpec, count: bool) -> StreamProbe
         raise _refusal(exc, where) from exc
     if facts.timing is not None and facts.timing.variable:  # a foreign movie's rate must be constant
         raise StimulusError(f"{where}: {facts.timing.refusal(str(source.path))}")
-    images = source.kind == "images"
+    if source.kind == "images":
+        pixels = "rgb24"
+    else:
+        pixels = decode_format(facts.pix_fmt, spec.layout, facts.width, facts.height, where=where, to_8bit=spec.to_8bit)
     return StreamProbe(
         source=source,
         codec=facts.codec,
         pix_fmt=facts.pix_fmt,
-        decode_format="rgb24" if images else decode_format(
-            facts.pix_fmt, spec.layout, facts.width, facts.height, where=where, to_8bit=spec.to_8bit
-        ),
+        decode_format=pixels,
         width=facts.width,
         height=facts.height,
         rate=facts.rate,
@@ -130,7 +125,7 @@ def _probe(source: StreamSource, spec: StimulusSpec, count: bool) -> StreamProbe
         images=facts.images,
         stream_index=facts.stream_index,
         title=facts.title,
-    )  # fmt: skip
+    )
 
 
 def _same_geometry(streams: tuple[StreamProbe, ...], where: str) -> None:
