@@ -7,9 +7,9 @@ size out; `authoring catalog list` fills them in from the first stored stream, c
   frame count from the header or else by counting the stream's packets (a demux pass, no decoding);
 - an image folder: the number of frame files and the size of the first (the one image decoded); no rate.
 
-`eye_geometry` turns a stored stream's size, rate and count into one eye's, by the layout (side-by-side
-halves the width, frame-sequential halves the rate and the count, ...). The files are read by the
-format's reader, `protocol.stimulus.media`.
+`eye_geometry` turns a stored stream's size, sample aspect, rate and count into one eye's, by the layout
+(side-by-side halves the width, frame-sequential halves the rate and the count, ...). The files are read by
+the format's reader, `protocol.stimulus.media`.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ class MediaProbe:
     stored_size: tuple[int, int]
     rate: Fraction | None
     stream_frames: int | None
+    sample_aspect: Fraction = Fraction(1)  # a stored pixel's shown width / height (the container's, else the codec's)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -47,6 +48,7 @@ class EyeGeometry:
     eye_size: tuple[int, int]
     frame_rate: Fraction | None
     frame_count: int | None
+    display_aspect: Fraction | None = None
 
 
 def probe_media(base_dir: Path, layout: Layout, media: Media, *, count_frames: bool) -> MediaProbe:
@@ -58,6 +60,8 @@ def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
     """Per-eye size, rate and count of a probed stored stream (the inverse of the layout's packing)."""
     width, height = probe.stored_size
     rate, count = probe.rate, probe.stream_frames
+    # a field-multiplexed frame's fields are each shown at the whole frame's aspect (the presenter's rule)
+    shown = Fraction(width, height) * probe.sample_aspect
     if layout.kind == "side-by-side":
         width //= 2
     elif layout.kind in ("top-bottom", "row-interleaved"):
@@ -65,7 +69,9 @@ def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
     elif layout.kind == "frame-sequential":
         rate = None if rate is None else rate / 2
         count = None if count is None else count // 2
-    return EyeGeometry(eye_size=(width, height), frame_rate=rate, frame_count=count)
+    if layout.kind != "row-interleaved":
+        shown = Fraction(width, height) * probe.sample_aspect
+    return EyeGeometry(eye_size=(width, height), frame_rate=rate, frame_count=count, display_aspect=shown)
 
 
 def _image_size(path: Path) -> tuple[int, int]:
@@ -84,4 +90,10 @@ def _probe(source: StreamSource, *, count_frames: bool) -> MediaProbe:
             codec=suffix, stored_size=(facts.width, facts.height), rate=None, stream_frames=len(facts.images)
         )
     frames = (facts.header_frames or facts.packets) if count_frames else None
-    return MediaProbe(codec=facts.codec, stored_size=(facts.width, facts.height), rate=facts.rate, stream_frames=frames)
+    return MediaProbe(
+        codec=facts.codec,
+        stored_size=(facts.width, facts.height),
+        rate=facts.rate,
+        stream_frames=frames,
+        sample_aspect=facts.sample_aspect,
+    )

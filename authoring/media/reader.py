@@ -29,6 +29,7 @@ from av.video.reformatter import ColorRange as AvColorRange
 from av.video.reformatter import Colorspace
 
 from authoring.errors import MovieError
+from authoring.media.whole import check_whole
 from authoring.threads import run_ahead
 from protocol.errors import StimulusFormatError
 from protocol.stimulus import (
@@ -77,6 +78,8 @@ class MovieInfo:
     codec: str
     sources: tuple[StreamSource, ...]
     notes: tuple[str, ...] = ()  # how a foreign movie's layout was told
+    pixel_format: str = "rgb24"  # the first stored stream's, as decoded (an image folder: rgb24)
+    chroma_rows: int = 1  # stored rows that share one row of colour samples (4:2:0: 2)
 
 
 def _open(source: StreamSource, where: str) -> tuple[av.container.InputContainer, av.VideoStream]:
@@ -100,9 +103,24 @@ def _probe(source: StreamSource, where: str, count: bool) -> StreamFacts:
         facts = probe_stream(source, count_frames=count, image_size=_image_size)
     except StimulusFormatError as exc:
         raise MovieError(f"{where}: {exc}") from exc
-    if facts.timing is not None and facts.timing.variable:  # a foreign movie's rate must be constant
-        raise MovieError(f"{where}: {facts.timing.refusal(str(source.path))}")
+    if facts.timing is not None and facts.packets is not None and source.kind == "video":
+        # a foreign movie: its packets against what the file says (a damaged packet first: a cut can make
+        # the last intervals look variable; a count from the duration only holds at a constant rate), then
+        # its rate, which must be constant
+        stated = None if facts.timing.variable else facts.stated_frames
+        check_whole(source, where, stated, facts.packets, facts.corrupt_packet)
+        if facts.timing.variable:
+            raise MovieError(f"{where}: {facts.timing.refusal(str(source.path), facts.rate)}")
     return facts
+
+
+def _chroma_rows(pix_fmt: str) -> int:
+    """How many stored rows share one row of colour samples in `pix_fmt` (4:2:0: 2; 4:2:2, 4:4:4: 1)."""
+    try:
+        components = av.VideoFormat(pix_fmt, 4, 4).components
+    except ValueError:
+        return 1
+    return 4 // max(1, min(int(component.height) for component in components))
 
 
 def _eye_size(layout: Layout, width: int, height: int, where: str) -> tuple[int, int]:
@@ -151,7 +169,7 @@ def _info(given: StimulusRef) -> tuple[MovieInfo, tuple[StreamFacts, ...]]:
         color_matrix=said.color_matrix or default_color_matrix(first.colorspace, eye_size[1]),
         color_range=said.color_range or ("full" if first.full_range else "limited"),
         codec=given.manifest.codec if given.manifest is not None else first.codec, sources=given.sources,
-        notes=given.notes,
+        notes=given.notes, pixel_format=first.pix_fmt, chroma_rows=_chroma_rows(first.pix_fmt),
     )  # fmt: skip
     return info, probes
 
@@ -196,7 +214,7 @@ class StereoMovie:
 
     @property
     def frame_range(self) -> tuple[int, int]:
-        """First and last frame, inclusive (the tracking `FrameSource` protocol)."""
+        """First and last frame, inclusive (the tracking `GrayFrameSource` protocol)."""
         return 0, self.info.frame_count - 1
 
     def pairs(self, start: int = 0, stop: int | None = None) -> Generator[tuple[Frame, Frame], None, None]:

@@ -104,7 +104,7 @@ def _probe(source: StreamSource, spec: StimulusSpec, count: bool) -> StreamProbe
     except MediaError as exc:
         raise _refusal(exc, where) from exc
     if facts.timing is not None and facts.timing.variable:  # a foreign movie's rate must be constant
-        raise StimulusError(f"{where}: {facts.timing.refusal(str(source.path))}")
+        raise StimulusError(f"{where}: {facts.timing.refusal(str(source.path), facts.rate)}")
     if source.kind == "images":
         pixels = "rgb24"
     else:

@@ -27,13 +27,12 @@ which costs no virtual time.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 from presenter.core import (
     Answer,
     Clock,
-    CoreError,
+    Controller,
     CoreEvent,
     FramePlan,
     Pacing,
@@ -46,23 +45,24 @@ from presenter.core import (
 )
 from presenter.gpu.residency import Residency
 from presenter.media.decode import open_stimulus
-from presenter.media.frames import FrameSource
+from presenter.media.frames import EyeFrameSource
 from presenter.output.status_line import StatusDisplay, StatusFeed
 from presenter.service import wire
 from presenter.service.collector import Collector
 from presenter.service.eventlog import EventLog
 from presenter.service.handlers import Commands
 from presenter.service.loader import LoadDone, Loader, UploadBudget
-from presenter.service.output import OutputPort, ServiceOutput
+from presenter.service.log_rows import ClockOffset
+from presenter.service.output_port import OutputPort, ServiceOutput
 from presenter.service.publisher import MarkerSink, Publisher
 from presenter.service.readback import TagSample
-from presenter.service.stimuli import CatalogChanges, CatalogRescan, LoadOptions, ServedCatalog, ServedStimulus
+from presenter.service.refusals import Refusals
+from presenter.service.rescanned import rate_warnings, reload_keys, take_up_rescan
+from presenter.service.stimuli import CatalogRescan, LoadOptions, ServedCatalog
 from presenter.service.transport import MAX_RECEIVE_BYTES, Incoming, Transport
 from protocol import wire as msg
 from protocol.errors import ValidationError
 from protocol.wire import (
-    MAX_LIST_ITEMS,
-    MAX_MESSAGE_BYTES,
     decode_request,
     encode_reply,
     encode_time_reply,
@@ -73,8 +73,6 @@ from protocol.wire import (
 __all__ = ["LoopConfig", "Service"]
 
 log = logging.getLogger(__name__)
-
-RESCANNED_IDS_BYTES = MAX_MESSAGE_BYTES - 1024  # of ids in one `catalog.rescanned` (the rest: its other fields)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -119,6 +117,7 @@ class Service(OutputPort):
         self.commands = Commands(self)
         self.rescanner = rescan if rescan is not None else CatalogRescan(catalog)
         self.publisher = Publisher(transport, now=clock.now, markers=markers)
+        self.refusals = Refusals(self.notice)  # refused requests: a WARNING line and a `log` event, throttled
         self.collector = Collector()  # takes over Python's garbage collector while `run` runs
         self.scheduler = Scheduler(core=core, clock=clock, port=self, pacing=config)
         # The operator's line, where the output shows one (a window output's mirror window).
@@ -126,6 +125,7 @@ class Service(OutputPort):
         self.refreshes = 0
         self._trial_refresh = 0
         self._active = False  # something happened this refresh (lockstep idle detection)
+        self._reload_requested = False  # SIGHUP: keys and catalog to be read again
         self._closed = False
 
     @property
@@ -149,11 +149,22 @@ class Service(OutputPort):
         log.log(logging.WARNING if level in ("warning", "error") else logging.INFO, "%s", message)
         self.publisher.log(level, message)
 
+    def record_clock(self, offset: ClockOffset) -> None:
+        if self.event_log is not None:
+            self.event_log.clock_offset(offset)
+
     def forget_images(self, stimulus_id: str) -> None:
         self.scheduler.forget_images(stimulus_id)
 
     def start_rescan(self) -> bool:
+        """Read the allowed controllers' keys again (CURVE), then start reading the catalog again."""
+        reload_keys(self.transport.reload_keys, self.notice)
         return self.rescanner.start()
+
+    def request_reload(self) -> None:
+        """What SIGHUP asks: keys and catalog read again, at the start of the next refresh. Safe to call
+        from a signal handler (it only sets a flag)."""
+        self._reload_requested = True
 
     def request_shutdown(self) -> None:
         """Finish the current refresh, stop a playing trial, close the log and return from `run`.
@@ -166,7 +177,8 @@ class Service(OutputPort):
         self.collector.start()
         for broken in self.catalog.broken:  # logged when the catalog was read; now for subscribers too
             self.publisher.log("warning", f"catalog: stimulus {broken.stimulus_id!r} cannot be served: {broken.error}")
-        self._warn_rates(self.catalog.items())
+        for text in rate_warnings(self.core, self.catalog.items()):
+            self.notice("warning", text)
         try:
             self.refresh()  # a first flip before any command: status always has a vsync
             while not self.scheduler.shutting_down:
@@ -187,6 +199,7 @@ class Service(OutputPort):
         if self.event_log is not None:
             self.event_log.close()
             self._publish_logged()  # the last rows are on disk: their trial.end may go out now
+        self.refusals.flush(final=True)
         self.transport.close()
         self.output.close()
 
@@ -194,6 +207,10 @@ class Service(OutputPort):
         """One refresh: the scheduler's steps 1-5, the swap, its step 6, then the reports."""
         config = self.config
         self._active = False
+        if self._reload_requested:
+            self._reload_requested = False
+            self._active = True
+            self.start_rescan()
         self._apply_rescan()
         self.transport.allow(config.max_bytes_per_refresh)
         plan = self.scheduler.prepare()
@@ -204,6 +221,9 @@ class Service(OutputPort):
             self.status_feed.flipped(events)
         self.refreshes += 1
         self._report(events)
+        self.refusals.flush()
+        for line in self.transport.refused_handshakes():  # logged already, by the authenticator's thread
+            self.publisher.log("warning", line)
         showing = self.scheduler.last_content == "frame"
         quiet = self.core.state in ("idle", "armed") and not self.loader.busy and not showing
         self.collector.after_swap(now=flip.t_flip, quiet=quiet)
@@ -242,58 +262,13 @@ class Service(OutputPort):
     # --- the catalog ----------------------------------------------------------------------------------
 
     def _apply_rescan(self) -> None:
-        """A finished rescan's catalog replaces the served one (cheap: the reading was done elsewhere);
-        what changed is logged and published as `catalog.rescanned`."""
+        """A finished rescan's catalog replaces the served one (`presenter.service.rescanned`)."""
         result = self.rescanner.take()
         if result is None:
             return
         self._active = True
-        publisher = self.publisher
-        if isinstance(result, Exception):
-            text = f"rescan of the catalog '{self.catalog.folder}' failed; the previous catalog stays: {result}"
-            self.notice("error", text)
-            error = wire.error_info(msg.ErrorCode.INTERNAL, text).message
-            publisher.send(msg.CatalogRescanned(seq=publisher.next_seq("catalog.rescanned"), t=self.clock.now(),
-                                                ok=False, stimuli=len(self.catalog.ids), error=error))  # fmt: skip
-            return
-        changes = CatalogChanges.between(self.catalog, result)
-        self.catalog = result
-        self.notice("info", f"catalog '{result.folder}' read again: {len(result.ids)} stimuli; {changes.summary()}")
-        for broken in result.broken:
-            if broken.stimulus_id in changes.added or broken.stimulus_id in changes.changed:
-                self.notice("warning", f"catalog: stimulus {broken.stimulus_id!r} cannot be served: {broken.error}")
-        for stimulus_id in (*changes.changed, *changes.removed):
-            if self.core.is_resident(stimulus_id):
-                what = "changed" if stimulus_id in changes.changed else "left the catalog"
-                self.notice("warning", f"catalog: loaded stimulus {stimulus_id!r} {what}; its loaded frames are "
-                                       "the old ones until it is unloaded (or loaded again)")  # fmt: skip
-        fresh = set(changes.added) | set(changes.changed)
-        self._warn_rates(item for item in result.items() if item.stimulus_id in fresh)
-        parts = changes.parts(RESCANNED_IDS_BYTES, MAX_LIST_ITEMS)
-        if len(parts) > 1:
-            self.notice("info", f"catalog.rescanned: its ids are sent in {len(parts)} events (one event holds "
-                                f"at most {MAX_MESSAGE_BYTES} bytes)")  # fmt: skip
-        for part in parts:
-            publisher.send(msg.CatalogRescanned(
-                seq=publisher.next_seq("catalog.rescanned"), t=self.clock.now(), ok=True, stimuli=len(result.ids),
-                added=part.added, removed=part.removed, changed=part.changed, broken=part.broken,
-            ))  # fmt: skip
-
-    def _warn_rates(self, items: Iterable[ServedStimulus], limit: int = 20) -> None:
-        """Log and publish the stimuli this display cannot show at their rate (or shows at another speed)."""
-        problems = []
-        for item in items:
-            try:
-                rate = self.core.frame_rate(item.stimulus_id, item.fps)
-            except CoreError as exc:
-                problems.append(f"catalog: {exc} (it will not arm on this display)")
-            else:
-                if rate.warning is not None:
-                    problems.append(f"catalog: {rate.warning}")
-        for text in problems[:limit]:
-            self.notice("warning", text)
-        if len(problems) > limit:
-            self.notice("warning", f"catalog: {len(problems) - limit} more stimuli whose rate does not fit the display")
+        self.catalog = take_up_rescan(result, self.catalog, core=self.core, publisher=self.publisher,
+                                      notice=self.notice, now=self.clock.now)  # fmt: skip
 
     # --- LoopPort (presenter.core.scheduler; the drawing is OutputPort's): requests and uploads ---------
 
@@ -305,8 +280,10 @@ class Service(OutputPort):
         t_received = self.clock.now()
         self._active = True
         if incoming.refused is not None:  # answered to the sender alone, without its envelope
-            refusal = ValidationError(incoming.refused, code=msg.ErrorCode.BAD_ENVELOPE,
-                                      allowed="a request sent by a REQ or DEALER socket")  # fmt: skip
+            allowed = ("a key in allowed_keys" if incoming.code == msg.ErrorCode.NOT_ALLOWED
+                       else "a request sent by a REQ or DEALER socket")  # fmt: skip
+            refusal = ValidationError(incoming.refused, code=incoming.code, allowed=allowed)
+            self._refused(incoming, refusal)
             self._send(incoming, error_reply(refusal))
             return Received(command=None, t_received=t_received, act=_answered)
         time_id = time_request_id(incoming.body)
@@ -319,6 +296,7 @@ class Service(OutputPort):
         try:
             request = decode_request(incoming.body)
         except ValidationError as exc:
+            self._refused(incoming, exc)
             self._send(incoming, error_reply(exc))
             return Received(command=None, t_received=t_received, act=_answered)
         return Received(command=request.command.CMD, t_received=t_received,
@@ -383,7 +361,17 @@ class Service(OutputPort):
         else:
             sender = incoming.envelope[0] if incoming.envelope else b""  # the ROUTER's routing id: the connection
             reply = self.commands.handle(request, t_received=t_received, sender=sender)
+        if isinstance(reply, msg.ErrorReply):
+            self.refusals.command(self._sender_of(incoming), incoming.peer(), request.command.CMD,
+                                  str(reply.error.code), reply.error.message)  # fmt: skip
         return Answer(accepted=isinstance(reply, msg.OkReply), send=lambda: self._send(incoming, reply))
+
+    def _sender_of(self, incoming: Incoming) -> Controller:
+        return self.commands.controller(incoming.envelope[0] if incoming.envelope else b"")
+
+    def _refused(self, incoming: Incoming, exc: ValidationError) -> None:
+        """A request refused before any command saw it (malformed, oversize, a bad envelope), said."""
+        self.refusals.request(self._sender_of(incoming), incoming.peer(), str(exc.code), str(exc))
 
     def _send(self, incoming: Incoming, reply: msg.Reply) -> None:
         try:
@@ -394,7 +382,7 @@ class Service(OutputPort):
             body = encode_reply(msg.ErrorReply(id=reply.id, error=info))
         self.transport.reply(incoming.envelope, body)
 
-    def _open_source(self, stimulus_id: str, options: LoadOptions) -> FrameSource:
+    def _open_source(self, stimulus_id: str, options: LoadOptions) -> EyeFrameSource:
         """In a loader worker thread: read the catalog entry and start decoding."""
         spec = self.catalog.spec(stimulus_id, options)
         return open_stimulus(spec, verify_checksums=self.config.verify_checksums)

@@ -141,7 +141,7 @@ from protocol.stimulus.manifest_io import (
     verify_checksums,
     write_manifest,
 )
-from protocol.stimulus.manifest_schema import parse_aspect_text
+from protocol.stimulus.manifest_schema import aspect_label, parse_aspect_text
 from protocol.stimulus.media import (
     MediaError,
     MediaProblem,
@@ -238,6 +238,7 @@ __all__ = [
     "StreamSource",
     "UnknownStimulusError",
     "add_to_catalog",
+    "aspect_label",
     "catalog_path",
     "check_entry",
     "default_color_matrix",

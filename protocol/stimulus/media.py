@@ -66,7 +66,10 @@ class StreamFacts:
     `rate` is stored frames per second (None for image folders, or a file that does not say);
     `declared_frames` what the container's duration holds at that rate (None when it does not say),
     `header_frames` the stream header's own count (None when absent); `packets` the stored packets
-    counted by a demux pass and `timing` their intervals, both only when asked (`count_frames`).
+    counted by a demux pass and `timing` their intervals, both only when asked (`count_frames`), with
+    `corrupt_packet` the first of them FFmpeg flags corrupt (None: none). `stated_frames` is what the file
+    says the stream holds and where it says it: the header's count (AVI, MP4), else its duration
+    (Matroska's DURATION tag, the stream's or the file's) times its rate; None when it says neither.
     """
 
     source: StreamSource
@@ -85,6 +88,8 @@ class StreamFacts:
     images: tuple[Path, ...] = ()
     stream_index: int | None = None  # which video stream of the file (None: an image folder)
     title: str = ""
+    stated_frames: tuple[int, str] | None = None
+    corrupt_packet: int | None = None
 
     @property
     def display_aspect(self) -> Fraction:
@@ -145,9 +150,9 @@ def probe_stream(
             )
         rate = stream.average_rate or stream.guessed_rate
         declared = round(container.duration / 1_000_000 * rate) if container.duration and rate else None
-        packets, timing = None, None
+        packets, timing, corrupt = None, None, None
         if count_frames:
-            packets, timing = _count_packets(container, stream)
+            packets, timing, corrupt = _count_packets(container, stream)
         sar = stream.sample_aspect_ratio or context.sample_aspect_ratio
         return StreamFacts(
             source=source,
@@ -165,19 +170,49 @@ def probe_stream(
             sample_aspect=Fraction(sar) if sar else Fraction(1),
             stream_index=list(container.streams.video).index(stream),
             title=str(stream.metadata.get("title", "")),
+            stated_frames=_stated_frames(container, stream),
+            corrupt_packet=corrupt,
         )
 
 
-def _count_packets(container: av.container.InputContainer, stream: av.VideoStream) -> tuple[int, FrameTiming]:
-    """The stream's stored packets (a demux pass, no decoding) and the intervals of their timestamps."""
+def _count_packets(
+    container: av.container.InputContainer, stream: av.VideoStream
+) -> tuple[int, FrameTiming, int | None]:
+    """The stream's stored packets (a demux pass, no decoding), the intervals of their timestamps, and
+    the first packet FFmpeg flags corrupt (None: none)."""
     count = 0
+    corrupt: int | None = None
     stamps: list[int] = []
     for packet in container.demux(stream):
         if packet.size:
+            if packet.is_corrupt and corrupt is None:
+                corrupt = count
             count += 1
             if packet.pts is not None:
                 stamps.append(packet.pts)
-    return count, frame_timing(stamps, Fraction(stream.time_base or Fraction(1, 1000)))
+    return count, frame_timing(stamps, Fraction(stream.time_base or Fraction(1, 1000))), corrupt
+
+
+def _stated_frames(container: av.container.InputContainer, stream: av.VideoStream) -> tuple[int, str] | None:
+    """The frames `stream` should hold by what its file says, and where it says it (`StreamFacts`)."""
+    if stream.frames:
+        return int(stream.frames), "its header"
+    rate = stream.average_rate or stream.guessed_rate
+    if not rate:
+        return None
+    tag = next((str(v) for k, v in stream.metadata.items() if k.upper().startswith("DURATION")), None)
+    if tag is not None:
+        hours, _, rest = tag.partition(":")
+        minutes, _, seconds = rest.partition(":")
+        try:
+            duration = (int(hours) * 60 + int(minutes)) * 60 + Fraction(seconds)
+        except ValueError:
+            duration = None
+        if duration is not None:
+            return round(duration * Fraction(rate)), f"its DURATION tag ({tag})"
+    if container.duration and len(container.streams) == 1:
+        return round(Fraction(container.duration, 1_000_000) * Fraction(rate)), "its duration"
+    return None
 
 
 def _probe_images(source: StreamSource, image_size: Callable[[Path], tuple[int, int] | None]) -> StreamFacts:

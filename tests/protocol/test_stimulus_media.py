@@ -140,6 +140,9 @@ def test_probe_reads_the_header_and_counts_packets_only_when_asked(tmp_path: Pat
     counted = probe_stream(_source(path, "left"), count_frames=True)
     assert counted.packets == 5 and counted.timing is not None and not counted.timing.variable
     assert counted.stream_index == 0
+    # what the file says it holds, and where (PyAV's Matroska muxer writes each stream's DURATION tag)
+    assert counted.stated_frames is not None and counted.stated_frames[0] == 5
+    assert counted.stated_frames[1].startswith("its DURATION tag") and counted.corrupt_packet is None
 
 
 def test_a_variable_frame_rate_shows_in_the_timing(tmp_path: Path) -> None:

@@ -1,6 +1,6 @@
 """A rendered PAL-field rig against a known truth: 768x288 per eye of a 4:3 picture (fy = fx / 2).
 
-The truth is a stereo pair of field cameras (the issue's K = [[900, 0, 371.5], [0, 450, 151.25], ...]).
+The truth is a stereo pair of field cameras (K = [[900, 0, 371.5], [0, 450, 151.25], ...], a PAL field's).
 Spheres at known points are rendered through it (llvmpipe); their centroids must land where OpenCV's
 cv2.projectPoints puts the centres, lens distortion (all eight coefficients) included. Then the chain:
 the centroids are the clicks, `authoring calibrate --fit-pixel-aspect` calibrates each eye,
@@ -27,7 +27,7 @@ from authoring.render.job import prepare
 from authoring.render.pipeline import render_frames, render_stimulus
 from authoring.render.scene import load_scene
 from protocol.stimulus import read_catalog, read_entry_manifest
-from tests.authoring.render.scenes import coverage_centroid, spheres_scene, write_cameras
+from tests.authoring.render.scenes import centroids_near, spheres_scene, write_cameras
 
 pytestmark = pytest.mark.gl
 
@@ -37,7 +37,7 @@ EIGHT = np.array([-0.12, 0.03, 0.001, -0.0008, 0.005, 0.01, -0.004, 0.002])  # k
 
 
 def _pair(distortion: np.ndarray) -> tuple[Camera, Camera]:
-    """Field cameras 120 mm apart, 0.8 m from the origin, both with the issue's K."""
+    """Field cameras 120 mm apart, 0.8 m from the origin, both with the PAL field's K."""
     cams = []
     for side in (-1.0, 1.0):
         pose = Camera.looking_at((side * 0.06, 0.08, 0.8), (0.0, 0.0, 0.0), image_size=PAL_SIZE, fov_deg=46.0)
@@ -50,15 +50,6 @@ def _grid() -> np.ndarray:
     front = [(x, y, 0.06) for x in (-0.1, 0.0, 0.1) for y in (-0.07, 0.0, 0.07)]
     back = [(x + 0.05, y + 0.035, -0.06) for x in (-0.1, 0.0, 0.1) for y in (-0.07, 0.0, 0.07)]
     return np.array(front + back)
-
-
-def _centroids(image: np.ndarray, near: np.ndarray, half: int = 12) -> np.ndarray:
-    found = []
-    for u, v in near:
-        u0, v0 = int(round(u)), int(round(v))
-        window = image[max(0, v0 - half) : v0 + half + 1, max(0, u0 - half) : u0 + half + 1]
-        found.append(coverage_centroid(window) + [max(0, u0 - half), max(0, v0 - half)])
-    return np.array(found)
 
 
 def _opencv(camera: Camera, xyz: np.ndarray) -> np.ndarray:
@@ -77,7 +68,7 @@ def test_spheres_land_where_opencv_projects_them_through_a_distorted_pal_field(g
     for image, camera in zip(images, (left, right), strict=True):
         expected = _opencv(camera, centres)
         assert np.all((expected > 14) & (expected < np.array(PAL_SIZE) - 14)), "every sphere inside the image"
-        worst = max(worst, float(np.linalg.norm(_centroids(image, expected) - expected, axis=1).max()))
+        worst = max(worst, float(np.linalg.norm(centroids_near(image, expected) - expected, axis=1).max()))
     print(f"rendered sphere centres vs cv2.projectPoints through the distorted PAL field: {worst:.3f} px at most")
     assert worst <= 0.5, f"sphere centre off by {worst:.3f} px"
     # Drawn as square pixels or without the lens, the spheres would be off by more than the tolerance.
@@ -95,7 +86,7 @@ def test_calibrate_track_render_catalog_of_a_pal_take(gl_ctx: Any, tmp_path: Pat
     write_cameras(take, *truth)
     centres = _grid()
     images = next(render_frames(prepare(load_scene(spheres_scene(take, centres))), 0, 1))
-    clicks = [_centroids(image, camera.project(centres)) for image, camera in zip(images, truth, strict=True)]
+    clicks = [centroids_near(image, camera.project(centres)) for image, camera in zip(images, truth, strict=True)]
     # calibrate: the rendered centroids are the clicks
     calibrated = []
     for eye, uv in zip(("left", "right"), clicks, strict=True):
@@ -130,7 +121,7 @@ def test_calibrate_track_render_catalog_of_a_pal_take(gl_ctx: Any, tmp_path: Pat
     images = next(render_frames(job, 0, 1))
     for image, camera in zip(images, calibrated, strict=True):
         expected = camera.project(point)
-        assert np.linalg.norm(_centroids(image, expected) - expected) <= 0.5
+        assert np.linalg.norm(centroids_near(image, expected) - expected) <= 0.5
     entry = read_catalog(tmp_path / "catalog").lookup("pal")
     manifest = read_entry_manifest(tmp_path / "catalog", entry)  # type: ignore[arg-type]
     assert manifest.display_aspect == Fraction(4, 3)
