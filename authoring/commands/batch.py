@@ -36,8 +36,8 @@ from authoring.batch.run import BatchPlan, plan_batch, run_batch
 from authoring.batch.spec import __doc__ as SPEC_FORMAT
 from authoring.batch.spec import load_batch_spec
 from authoring.errors import BatchError
-from authoring.progress import Progress
 from protocol.util.command_line import add_command, add_json_option, print_result
+from protocol.util.progress import Progress
 
 __all__ = ["executor_for", "register", "run", "share_cpus", "start_worker"]
 

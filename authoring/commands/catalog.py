@@ -28,7 +28,6 @@ from authoring.catalog.add import ADD_DOC, AddOptions, add_movie
 from authoring.catalog.listing import provenance_summary
 from authoring.errors import CatalogError
 from authoring.export.staging import sweep
-from authoring.progress import Progress
 from protocol.stimulus import (
     COLOR_MATRICES,
     EYES,
@@ -39,6 +38,7 @@ from protocol.stimulus import (
     read_catalog,
 )
 from protocol.util.command_line import add_actions, add_command, add_json_option, aspect_option, print_result
+from protocol.util.progress import Progress
 
 _STATUS_WORDS = {"ok": "OK", "unchecked": "UNCHECKED", "fail": "FAIL"}
 _HEADINGS = ("id", "layout", "eye size", "display aspect", "fps", "frames", "duration", "codec", "provenance")

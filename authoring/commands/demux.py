@@ -18,10 +18,10 @@ from typing import Any
 from authoring.acquire.demux import FIELDS, demux
 from authoring.errors import AcquisitionError
 from authoring.export.encode import CODECS
-from authoring.progress import Progress
 from protocol.schema import parse_fraction_text
 from protocol.stimulus import parse_aspect_text
 from protocol.util.command_line import add_command, add_json_option, aspect_option, print_result
+from protocol.util.progress import Progress
 
 __all__ = ["positive_fraction", "register", "run"]
 

@@ -27,8 +27,8 @@ from authoring.acquire.capture import CLOCKS, open_source
 from authoring.acquire.record import record
 from authoring.commands.demux import positive_fraction
 from authoring.errors import AcquisitionError
-from authoring.progress import Progress
 from protocol.util.command_line import add_command, add_json_option, positive_int, print_result
+from protocol.util.progress import Progress
 
 __all__ = ["register", "run"]
 

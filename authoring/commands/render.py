@@ -23,7 +23,6 @@ import numpy as np
 
 from authoring.errors import RenderError
 from authoring.export.staging import sweep
-from authoring.progress import Progress
 from authoring.render.example import write_example_scene
 from authoring.render.job import prepare
 from authoring.render.pipeline import frame_range, open_background, render_frames, render_stimulus
@@ -31,6 +30,7 @@ from authoring.render.scene import __doc__ as SCENE_FORMAT
 from authoring.render.scene import load_scene
 from protocol.util.atomic_files import write_file
 from protocol.util.command_line import add_command, add_json_option, print_result
+from protocol.util.progress import Progress
 
 __all__ = ["register", "run"]
 

@@ -1,4 +1,4 @@
-"""`authoring.progress.Progress`: what it writes on a terminal and elsewhere, driven by a virtual clock."""
+"""`protocol.util.progress.Progress`: what it writes on a terminal and elsewhere, driven by a virtual clock."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import io
 
 import pytest
 
-from authoring.progress import Progress, format_seconds
+from protocol.util.progress import Progress, format_seconds
 
 
 class Clock:
