@@ -4,6 +4,7 @@
     ├── RigError        a rig file that cannot be read or is invalid
     ├── StimulusError   a stimulus that cannot be loaded (missing, corrupt, wrong counts, over budget)
     ├── OutputError     an output that cannot be opened (no GL, no stereo visual, no monitor)
+    ├── CalibrationError  readings, photographs or camera files a display calibration cannot use
     ├── CoreError       a command the core refuses, with its one-word code (presenter.core.errors)
     └── ServiceError    the network service cannot start or run (presenter.service.errors)
 
@@ -12,7 +13,7 @@ Dropped frames and late triggers are recorded and reported, never raised.
 
 from __future__ import annotations
 
-__all__ = ["OutputError", "PresenterError", "RigError", "StimulusError"]
+__all__ = ["CalibrationError", "OutputError", "PresenterError", "RigError", "StimulusError"]
 
 
 class PresenterError(Exception):
@@ -29,3 +30,8 @@ class StimulusError(PresenterError):
 
 class OutputError(PresenterError):
     """An output (GL context, window, stereo visual, monitor) that cannot be opened."""
+
+
+class CalibrationError(PresenterError):
+    """Readings, a photograph or a camera file that `presenter calibrate-display` cannot use; the message
+    names the file, row or patch, the rule and what is allowed."""

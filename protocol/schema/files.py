@@ -35,6 +35,7 @@ __all__ = [
     "MAX_FILE_BYTES",
     "file_message",
     "load_json",
+    "load_text",
     "load_toml",
     "locate",
     "missing_reason",
@@ -242,6 +243,13 @@ def load_toml(
         raise error(f"{kind} '{path}': not valid TOML ({exc})") from None
     except RecursionError:
         raise error(f"{kind} '{path}': nested too deeply: expected arrays and tables a few levels deep") from None
+
+
+def load_text(
+    path: Path, kind: str, *, error: Callable[[str], Exception] = StimulusFormatError, max_bytes: int = MAX_FILE_BYTES
+) -> str:
+    """Read a UTF-8 text file (a CSV: a byte-order mark is dropped), bounded as `load_toml` reads."""
+    return _utf8(_read_bounded(path, kind, error, max_bytes), kind, path, error, "utf-8-sig")
 
 
 def load_json(
