@@ -16,7 +16,17 @@ from protocol.errors import ProtocolError
 from protocol.util.command_line import command_parser, run_command
 
 # Module names under presenter.commands, in the order `--help` lists them.
-COMMANDS: tuple[str, ...] = ("snapshot", "inspect", "displays", "preview", "serve", "report", "selftest", "curve_keys")
+COMMANDS: tuple[str, ...] = (
+    "snapshot",
+    "inspect",
+    "displays",
+    "preview",
+    "serve",
+    "report",
+    "selftest",
+    "curve_keys",
+    "calibrate_display",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -61,7 +61,7 @@ def _table_name(line: str) -> str | None:
 def _tables(lines: list[str]) -> dict[str, tuple[int, int]]:
     """Each table's (header line, end line: the next header's, or the file's end)."""
     starts = [(i, name) for i, line in enumerate(lines) if (name := _table_name(line)) is not None]
-    ends = [i for i, _ in starts[1:]] + [len(lines)]
+    ends = [i for i, _ in starts[1:]] + ([len(lines)] if starts else [])
     return {name: (start, end) for (start, name), end in zip(starts, ends, strict=True)}
 
 
@@ -154,7 +154,7 @@ def write_rig_copy(
         raise RigError(f"rig '{source}': not valid TOML ({exc})") from None
     expected = _expected(data, changes, remove)
     lines = text.splitlines(keepends=True)
-    for name in sorted({*changes, *remove}, key=lambda n: n.count(".")):
+    for name in sorted(dict.fromkeys([*changes, *remove]), key=lambda n: n.count(".")):  # stable: as given
         lines = _edit_table(lines, name, changes.get(name, {}), remove.get(name, ()))
     edited = "".join(lines)
     try:

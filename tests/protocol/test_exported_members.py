@@ -135,6 +135,7 @@ EXPECTED: dict[str, frozenset[str]] = {
             "format_fraction",
             "from_data",
             "load_json",
+            "load_text",
             "load_toml",
             "locate",
             "missing_reason",

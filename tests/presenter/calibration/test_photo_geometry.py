@@ -36,7 +36,7 @@ UPSIDE_DOWN = {"left": _homography([[1400, 1100], [160, 1060], [190, 120], [1440
                "right": _homography([[1420, 1080], [180, 1090], [170, 140], [1460, 120]])}  # fmt: skip
 
 
-def _photo(grid: DotGrid, homography: np.ndarray, seed: int, distorted: bool = False) -> np.ndarray:
+def photo_of(grid: DotGrid, homography: np.ndarray, seed: int, distorted: bool = False) -> np.ndarray:
     """The grid as a camera sees it: warped, lens blur, ambient light, sensor noise (and the lens's distortion)."""
     image = cv2.warpPerspective(grid.image(), homography @ TO_EDGES, PHOTO, flags=cv2.INTER_LINEAR)
     if distorted:  # each distorted pixel shows what the pinhole photo has at its undistorted place
@@ -50,8 +50,9 @@ def _photo(grid: DotGrid, homography: np.ndarray, seed: int, distorted: bool = F
     return np.repeat(grey[..., None], 3, axis=2)
 
 
-def _expected_corners(truth: dict[str, np.ndarray], aspect: float) -> dict[str, np.ndarray]:
-    rectangle = common_rectangle([apply_homography(h, BUFFER) for h in truth.values()], aspect)
+def expected_corners(truth: dict[str, np.ndarray], aspect: float, buffer: np.ndarray = BUFFER) -> dict[str, np.ndarray]:
+    """Each eye's true corners_px: the true homographies' common rectangle mapped back."""
+    rectangle = common_rectangle([apply_homography(h, buffer) for h in truth.values()], aspect)
     return {eye: apply_homography(np.linalg.inv(h), rectangle) for eye, h in truth.items()}
 
 
@@ -59,11 +60,11 @@ def _expected_corners(truth: dict[str, np.ndarray], aspect: float) -> dict[str, 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_corners_px_from_synthetic_photos_within_half_a_pixel(truth: dict[str, np.ndarray], seed: int) -> None:
     grid = DotGrid(size_px=SIZE)
-    dots = {eye: find_dots(_photo(grid, h, seed), grid, where=f"{eye} photo") for eye, h in truth.items()}
+    dots = {eye: find_dots(photo_of(grid, h, seed), grid, where=f"{eye} photo") for eye, h in truth.items()}
     for eye, found in dots.items():  # the dots in the grid's order, whatever the projection's mirroring
         assert np.abs(found - apply_homography(truth[eye], grid.centres_px)).max() < 0.2
     result = screen_geometry(dots, {"left": grid, "right": grid}, camera=None, aspect=4 / 3)
-    for eye, expected in _expected_corners(truth, 4 / 3).items():
+    for eye, expected in expected_corners(truth, 4 / 3).items():
         assert np.abs(result.corners_px[eye] - expected).max() < 0.5
         assert result.residuals_px[eye] < 0.2
 
@@ -74,10 +75,10 @@ def test_a_distorting_lens_is_undone_with_the_camera_file(tmp_path: Path) -> Non
                                        "R": np.eye(3).tolist(), "t": [0, 0, 0]}))  # fmt: skip
     camera = read_camera_intrinsics(camera_file)
     grid = DotGrid(size_px=SIZE)
-    dots = {eye: find_dots(_photo(grid, h, 3, distorted=True), grid, where=eye) for eye, h in MIRRORED.items()}
+    dots = {eye: find_dots(photo_of(grid, h, 3, distorted=True), grid, where=eye) for eye, h in MIRRORED.items()}
     result = screen_geometry(dots, {"left": grid, "right": grid}, camera=camera, aspect=4 / 3)
     ignored = screen_geometry(dots, {"left": grid, "right": grid}, camera=None, aspect=4 / 3)
-    for eye, expected in _expected_corners(MIRRORED, 4 / 3).items():
+    for eye, expected in expected_corners(MIRRORED, 4 / 3).items():
         assert np.abs(result.corners_px[eye] - expected).max() < 0.5
         assert np.abs(ignored.corners_px[eye] - expected).max() > 1.0  # the lens matters: without K it is off by more
     assert max(result.residuals_px.values()) < 0.3 < min(ignored.residuals_px.values())
@@ -92,7 +93,7 @@ def test_the_common_rectangle_of_two_rectangles() -> None:
 
 def test_a_photo_without_the_grid_says_how_many_dots_it_saw() -> None:
     grid = DotGrid(size_px=SIZE)
-    photo = _photo(grid, MIRRORED["left"], 0)
+    photo = photo_of(grid, MIRRORED["left"], 0)
     photo[:, 800:] = 20  # half the grid is off the photo
     with pytest.raises(
         CalibrationError, match=r"left photo: the dot grid was not found: \d+ dots seen of 54 \(9 x 6\)"

@@ -1,0 +1,146 @@
+"""The steps of `presenter calibrate-display`: readings to keys, photographs to corners, each into a rig copy.
+
+    outcome = colour_step(ColourRequest(rig=..., output=..., readings=readings, fit="gamma", ...))
+    outcome = geometry_step(GeometryRequest(rig=..., output=..., photos={"left": ..., "right": ...}, ...))
+
+Everything is checked and fitted before anything is written: a refusal (readings, a fit, a photo)
+leaves no file behind. Then, beside the rig copy (`output`): for `--fit lut` each eye's response CSV
+(`<output stem>-left-response.csv`, named in the copy as a path relative to it), the fit picture
+(`<output stem>-fits.png`), and the copy itself, last, each written atomically. The geometry step writes
+each eye's `corners_px` and sets that eye's mirror_h, mirror_v, offset_px and scale to their neutral
+values: the corners found from the photographs already hold the projector's mirroring and placement.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from presenter.calibration.camera_file import CameraIntrinsics
+from presenter.calibration.colour import ColourCalibration, FitKind, calibrate_colour
+from presenter.calibration.dot_grid import DotGrid
+from presenter.calibration.fit_plot import write_fit_png
+from presenter.calibration.photo_geometry import ScreenGeometry, find_dots, screen_geometry
+from presenter.calibration.readings import Channel, Readings
+from presenter.calibration.rig_copy import write_rig_copy
+from presenter.calibration.screen import neutral_eye_keys
+from presenter.errors import CalibrationError
+from presenter.media.frames import EYES, Eye
+from protocol.util.atomic_files import write_file
+
+__all__ = [
+    "ColourOutcome",
+    "ColourRequest",
+    "GeometryOutcome",
+    "GeometryRequest",
+    "colour_step",
+    "default_output",
+    "geometry_step",
+    "read_photo",
+]
+
+MAX_PHOTO_PIXELS = 80_000_000
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ColourRequest:
+    rig: Path
+    output: Path
+    readings: Readings
+    channels: tuple[Channel, ...]
+    fit: FitKind
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ColourOutcome:
+    calibration: ColourCalibration
+    written: tuple[Path, ...]  # in the order written, the rig copy last
+    comments_kept: bool
+
+
+def _beside(output: Path, suffix: str) -> Path:
+    return output.with_name(f"{output.stem}{suffix}")
+
+
+def colour_step(request: ColourRequest) -> ColourOutcome:
+    """Fit the readings, then write the response tables, the fit picture and the rig copy."""
+    calibration = calibrate_colour(request.readings, channels=request.channels, fit=request.fit)
+    written: list[Path] = []
+    tables: dict[Eye, str] = {}
+    if request.fit == "lut":
+        for eye in EYES:
+            path = _beside(request.output, f"-{eye}-response.csv")
+            write_file(path, calibration.response_csv(eye), "response CSV", error=CalibrationError)
+            tables[eye] = path.name  # beside the rig copy: a relative path
+            written.append(path)
+    picture = _beside(request.output, "-fits.png")
+    write_fit_png(picture, calibration)
+    written.append(picture)
+    changes, remove = calibration.rig_changes(tables)
+    kept = write_rig_copy(request.rig, request.output, changes, remove=remove)
+    written.append(request.output)
+    return ColourOutcome(calibration=calibration, written=tuple(written), comments_kept=kept)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GeometryRequest:
+    rig: Path
+    output: Path
+    photos: Mapping[Eye, Path]
+    grids: Mapping[Eye, DotGrid]
+    camera: CameraIntrinsics | None
+    aspect: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GeometryOutcome:
+    geometry: ScreenGeometry
+    written: tuple[Path, ...]
+    comments_kept: bool
+
+    def corners(self) -> dict[str, list[list[float]]]:
+        return {eye: [[round(float(v), 3) for v in corner] for corner in self.geometry.corners_px[eye]]
+                for eye in EYES}  # fmt: skip
+
+
+def read_photo(path: Path, camera: CameraIntrinsics | None) -> np.ndarray:
+    """A photograph as an (H, W) uint8 grey image; its size must be the camera file's."""
+    if not path.is_file():
+        raise CalibrationError(f"photo '{path}': no such file")
+    if path.stat().st_size > 4 * MAX_PHOTO_PIXELS:
+        raise CalibrationError(f"photo '{path}': {path.stat().st_size} bytes: expected at most {4 * MAX_PHOTO_PIXELS}")
+    image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise CalibrationError(f"photo '{path}': not an image OpenCV reads (expected PNG, JPEG, TIFF, ...)")
+    height, width = image.shape[:2]
+    if camera is not None and (width, height) != camera.image_size:
+        raise CalibrationError(f"photo '{path}': {width}x{height} pixels: the camera file is of "
+                               f"{camera.image_size[0]}x{camera.image_size[1]} (same camera, same resolution)")  # fmt: skip
+    return np.asarray(image, dtype=np.uint8)
+
+
+def geometry_step(request: GeometryRequest) -> GeometryOutcome:
+    """Find the dots in both photos, fit, choose the rectangle, then write the rig copy."""
+    dots = {eye: find_dots(read_photo(request.photos[eye], request.camera), request.grids[eye],
+                           where=f"{eye} photo '{request.photos[eye]}'") for eye in EYES}  # fmt: skip
+    geometry = screen_geometry(dots, request.grids, camera=request.camera, aspect=request.aspect)
+    changes: dict[str, dict[str, Any]] = {}
+    for eye in EYES:
+        corners = [[round(float(v), 3) for v in corner] for corner in geometry.corners_px[eye]]
+        changes[f"eyes.{eye}"] = {**neutral_eye_keys(), "corners_px": corners}
+    kept = write_rig_copy(request.rig, request.output, changes, remove={f"eyes.{eye}": ("mesh",) for eye in EYES})
+    return GeometryOutcome(geometry=geometry, written=(request.output,), comments_kept=kept)
+
+
+def default_output(rig: Path, output: Path | None, *, rigs_dir: Path) -> Path:
+    """`--output`, or `<rig stem>-calibrated.toml` beside the rig (in the working folder for a rig
+    shipped in the repository's rigs/)."""
+    if output is not None:
+        return output
+    folder = Path.cwd() if rig.resolve().parent == rigs_dir.resolve() else rig.parent
+    return folder / f"{rig.stem}-calibrated.toml"

@@ -1,0 +1,82 @@
+"""What calibrate-display shows, read back from the rig's buffers: patches fill one eye at their codes,
+the dot grid lands texel for texel, and the rig's transforms, overlays and calibration keys are off."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from presenter.calibration.dot_grid import DotGrid
+from presenter.calibration.readings import Patch
+from presenter.calibration.screen import CalibrationScreen, measurement_rig
+from presenter.errors import CalibrationError
+
+RIG = """schema_version = 1
+[output]
+mode = "{mode}"
+[display]
+kind = "offscreen"
+size_px = [{width}, {height}]
+[eyes.left]
+mirror_h = true
+offset_px = [12.0, 3.0]
+crosstalk = 0.03
+[eyes.left.colour]
+gamma = 2.4
+[eyes.right]
+scale = 0.8
+corners_px = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
+[overlays]
+tag = true
+[overlays.photodiode]
+enabled = true
+corner = "br"
+[overlays.fixation]
+visible = true
+"""
+
+
+def _rig(tmp_path: Path, mode: str, size: tuple[int, int]) -> Path:
+    path = tmp_path / "lab.toml"
+    path.write_text(RIG.format(mode=mode, width=size[0], height=size[1]))
+    return path
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("mode", ["dual-projector", "side-by-side"])
+def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(gl_ctx: Any, tmp_path: Path, mode: str) -> None:
+    rig = measurement_rig(_rig(tmp_path, mode, (320, 240)))
+    with CalibrationScreen(rig, ctx=gl_ctx) as screen:
+        for patch in (Patch(eye="left", channel="red", level=128 / 255, filter="left"),
+                      Patch(eye="right", channel="white", level=64 / 255, filter="left")):  # fmt: skip
+            screen.show_patch(patch)
+            images = screen.read_back()
+            assert images is not None
+            if mode == "dual-projector":
+                shown, dark = images[patch.eye], images["right" if patch.eye == "left" else "left"]
+            else:  # one buffer, the left eye's half first
+                halves = {"left": images["screen"][:, :160], "right": images["screen"][:, 160:]}
+                shown, dark = halves[patch.eye], halves["right" if patch.eye == "left" else "left"]
+            expected = np.array([round(v * 255) for v in patch.rgb], np.uint8)
+            assert np.all(shown == expected), np.unique(shown.reshape(-1, 3), axis=0)  # no photodiode, tag, spot
+            assert not dark.any()
+
+
+@pytest.mark.gl
+def test_the_dot_grid_lands_texel_for_texel_whatever_the_rig_mirrors(gl_ctx: Any, tmp_path: Path) -> None:
+    rig = measurement_rig(_rig(tmp_path, "dual-projector", (320, 240)))
+    with CalibrationScreen(rig, ctx=gl_ctx) as screen:
+        grid = DotGrid(size_px=screen.region_size("left"), cols=7, rows=5)
+        screen.show_grid("left", grid)
+        images = screen.read_back()
+    assert images is not None
+    assert np.abs(images["left"].astype(int) - grid.image()[..., None]).max() <= 1
+    assert not images["right"].any()
+
+
+def test_a_frame_sequential_rig_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(CalibrationError, match=r"mode = 'frame-sequential': calibrate-display shows both buffers"):
+        measurement_rig(_rig(tmp_path, "frame-sequential", (320, 240)))
