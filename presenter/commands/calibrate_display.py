@@ -191,6 +191,7 @@ def _show_patches(args: argparse.Namespace, patches: tuple[Patch, ...]) -> dict[
 
 def _colour(args: argparse.Namespace) -> int:
     rig = resolve_rig(args.rig)
+    measurement_rig(rig)  # a rig the presenter refuses is refused before anything is read or written
     output = default_output(rig, args.output, rigs_dir=RIGS_DIR)
     channels = tuple(dict.fromkeys(args.channels))
     patches = plan_patches(levels=int(args.levels), channels=channels)
