@@ -23,25 +23,24 @@ from typing import Any
 
 import cv2
 
-from presenter.calibration.camera_file import read_camera_intrinsics
-from presenter.calibration.colour import FITS
-from presenter.calibration.dot_grid import DotGrid
-from presenter.calibration.procedure import (
+from presenter.calibration import (
+    CHANNELS,
+    FITS,
+    CalibrationScreen,
     ColourRequest,
+    DotGrid,
     GeometryRequest,
+    Patch,
     colour_step,
     default_output,
     geometry_step,
-)
-from presenter.calibration.readings import (
-    CHANNELS,
-    Patch,
+    measurement_rig,
     parse_reading,
     plan_patches,
+    read_camera_intrinsics,
     read_readings_csv,
     write_readings_csv,
 )
-from presenter.calibration.screen import CalibrationScreen, measurement_rig
 from presenter.errors import CalibrationError
 from presenter.gpu.screen_regions import eye_regions
 from presenter.gpu.settings import CompositorSettings
