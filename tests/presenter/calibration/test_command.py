@@ -141,3 +141,23 @@ def test_photos_of_the_dot_grid_give_the_corners(tmp_path: Path) -> None:
     assert bad.returncode == 1 and bad.stderr.count("\n") == 1
     assert "the dot grid was not found: 0 dots seen of 54 (9 x 6)" in bad.stderr
     assert not (tmp_path / "other.toml").exists()
+
+
+def test_held_patches_ask_nothing_and_write_nothing(tmp_path: Path) -> None:
+    done = _run("colour", "--rig", str(_rig(tmp_path)), "--levels", "3", "--channels", "white", "--hold-s", "0",
+                "--json")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout) == {"patches": 8, "readings": None}
+    assert "patch 8 of 8: left eye white 1.000 (code 255) through the right filter" in done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lab.toml"]
+
+
+def test_the_dot_grid_shown_is_written_as_pngs_of_each_eye_region(tmp_path: Path) -> None:
+    rig = tmp_path / "sbs.toml"
+    rig.write_text(RIG.replace('"dual-projector"', '"side-by-side"'))
+    done = _run("dot-grid", "--rig", str(rig), "--hold-s", "0", "--png-dir", str(tmp_path / "grids"),
+                "--cols", "7", "--rows", "5", "--json")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["written"] == [str(tmp_path / "grids" / f"dot-grid-{e}.png") for e in ("left", "right")]
+    left = cv2.imread(str(tmp_path / "grids" / "dot-grid-left.png"), cv2.IMREAD_UNCHANGED)
+    assert np.array_equal(left, DotGrid(size_px=(256, 384), cols=7, rows=5).image())  # half the side-by-side buffer
