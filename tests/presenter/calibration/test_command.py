@@ -158,6 +158,8 @@ def test_the_dot_grid_shown_is_written_as_pngs_of_each_eye_region(tmp_path: Path
     done = _run("dot-grid", "--rig", str(rig), "--hold-s", "0", "--png-dir", str(tmp_path / "grids"),
                 "--cols", "7", "--rows", "5", "--json")  # fmt: skip
     assert done.returncode == 0, done.stderr
-    assert json.loads(done.stdout)["written"] == [str(tmp_path / "grids" / f"dot-grid-{e}.png") for e in ("left", "right")]
+    assert json.loads(done.stdout)["written"] == [
+        str(tmp_path / "grids" / f"dot-grid-{e}.png") for e in ("left", "right")
+    ]
     left = cv2.imread(str(tmp_path / "grids" / "dot-grid-left.png"), cv2.IMREAD_UNCHANGED)
     assert np.array_equal(left, DotGrid(size_px=(256, 384), cols=7, rows=5).image())  # half the side-by-side buffer

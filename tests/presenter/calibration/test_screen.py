@@ -3,6 +3,7 @@ the dot grid lands texel for texel, and the rig's transforms, overlays and calib
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ from presenter.calibration.dot_grid import DotGrid
 from presenter.calibration.readings import Patch
 from presenter.calibration.screen import CalibrationScreen, measurement_rig
 from presenter.errors import CalibrationError
+from tests.presenter.output.conftest import needs_display, run_python
 
 RIG = """schema_version = 1
 [output]
@@ -80,3 +82,16 @@ def test_the_dot_grid_lands_texel_for_texel_whatever_the_rig_mirrors(gl_ctx: Any
 def test_a_frame_sequential_rig_is_refused(tmp_path: Path) -> None:
     with pytest.raises(CalibrationError, match=r"mode = 'frame-sequential': calibrate-display shows both buffers"):
         measurement_rig(_rig(tmp_path, "frame-sequential", (320, 240)))
+
+
+@pytest.mark.window
+def test_two_projector_windows_show_the_patch_and_the_grid(tmp_path: Path) -> None:
+    """In a child process (a GLX window beside the suite's EGL context would end this one)."""
+    needs_display()
+    path = tmp_path / "windows.toml"
+    path.write_text(RIG.format(mode="dual-projector", width=320, height=180).replace('"offscreen"', '"window"'))
+    done = run_python("-m", "tests.presenter.calibration.window_probe", str(path))
+    assert done.returncode == 0, done.stderr
+    shown = json.loads(done.stdout)
+    assert shown["patch"] == {"left": [[0, 0, 0]], "right": [[0, 100, 0]]}
+    assert shown["grid_error"] <= 1 and shown["grid_other_eye_max"] == 0
