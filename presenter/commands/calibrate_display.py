@@ -54,6 +54,7 @@ from protocol.util.command_line import (
     add_json_option,
     aspect_option,
     number_in,
+    positive_int,
     print_result,
     size_px,
 )
@@ -88,7 +89,7 @@ def register(subparsers: Any) -> None:
     colour.add_argument("--readings", type=Path, metavar="CSV",
                         help="fit these readings (columns eye, channel, level, luminance[, filter]) instead of "
                              "showing the patches")  # fmt: skip
-    colour.add_argument("--levels", type=number_in(3, 256, "levels"), default=17.0,
+    colour.add_argument("--levels", type=positive_int, default=17,
                         help="drive levels per channel, 0 to 1 (default 17; 65 with a photometer of 2%% accuracy)")  # fmt: skip
     colour.add_argument("--channels", nargs="+", choices=CHANNELS, default=list(CHANNELS),
                         help="channels to sweep (default all four; white alone gives one gamma per eye)")  # fmt: skip
@@ -143,8 +144,10 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 
 def _grid_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--cols", type=number_in(3, 64, "columns"), default=9.0, help="dots across (default 9)")
-    parser.add_argument("--rows", type=number_in(3, 64, "rows"), default=6.0, help="dots down (default 6)")
+    parser.add_argument("--cols", type=positive_int, default=9, help="dots across, 3 to 64 (default 9)")
+    parser.add_argument(
+        "--rows", type=positive_int, default=6, help="dots down, 3 to 64, not as many as across (default 6)"
+    )
 
 
 def _say(line: str) -> None:
@@ -193,7 +196,7 @@ def _colour(args: argparse.Namespace) -> int:
     measurement_rig(rig)  # a rig the presenter refuses is refused before anything is read or written
     output = default_output(rig, args.output, rigs_dir=RIGS_DIR)
     channels = tuple(dict.fromkeys(args.channels))
-    patches = plan_patches(levels=int(args.levels), channels=channels)
+    patches = plan_patches(levels=args.levels, channels=channels)
     if args.readings is not None:
         readings = read_readings_csv(args.readings, patches)
     else:
@@ -230,7 +233,7 @@ def _grids(rig_path: Path, args: argparse.Namespace, size: tuple[int, int] | Non
                                "each projector's mode as `presenter displays` lists it")  # fmt: skip
     settings = CompositorSettings.from_rig(rig, size_px=buffer)
     regions = {r.display_eye: r.rect.pixels() for r in eye_regions(settings)}
-    return {eye: DotGrid(size_px=(regions[eye][2], regions[eye][3]), cols=int(args.cols), rows=int(args.rows))
+    return {eye: DotGrid(size_px=(regions[eye][2], regions[eye][3]), cols=args.cols, rows=args.rows)
             for eye in EYES}  # fmt: skip
 
 
@@ -239,7 +242,7 @@ def _dot_grid(args: argparse.Namespace) -> int:
     written = []
     with CalibrationScreen(rig) as screen:
         for eye in EYES:
-            grid = DotGrid(size_px=screen.region_size(eye), cols=int(args.cols), rows=int(args.rows))
+            grid = DotGrid(size_px=screen.region_size(eye), cols=args.cols, rows=args.rows)
             screen.show_grid(eye, grid)
             if args.png_dir is not None:
                 args.png_dir.mkdir(parents=True, exist_ok=True)
@@ -255,8 +258,8 @@ def _dot_grid(args: argparse.Namespace) -> int:
                 _say(f"the {eye} eye's grid is up: photograph it, then press Enter")
                 screen.poll()
                 sys.stdin.readline()
-    result = {"grid": [int(args.cols), int(args.rows)], "written": written}
-    print_result(args, result, [f"showed the {int(args.cols)}x{int(args.rows)} grid on both eyes"] + written)
+    result = {"grid": [args.cols, args.rows], "written": written}
+    print_result(args, result, [f"showed the {args.cols}x{args.rows} grid on both eyes"] + written)
     return 0
 
 

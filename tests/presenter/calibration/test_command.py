@@ -163,3 +163,20 @@ def test_the_dot_grid_shown_is_written_as_pngs_of_each_eye_region(tmp_path: Path
     ]
     left = cv2.imread(str(tmp_path / "grids" / "dot-grid-left.png"), cv2.IMREAD_UNCHANGED)
     assert np.array_equal(left, DotGrid(size_px=(256, 384), cols=7, rows=5).image())  # half the side-by-side buffer
+
+
+def test_readings_that_fall_refuse_a_gamma_in_one_line_and_a_lut_takes_them(tmp_path: Path) -> None:
+    rig = _rig(tmp_path)
+    readings = DISPLAY.read(plan_patches(levels=9, channels=CHANNELS), seed=0)
+    fallen = {p: (value * 0.5 if p.channel == "green" and p.eye == "left" and p.level == 1.0 and not p.crosstalk
+                  else value) for p, value in readings.items()}  # fmt: skip
+    csv = tmp_path / "photometer.csv"
+    write_readings_csv(csv, fallen)
+    done = _run("colour", "--rig", str(rig), "--levels", "9", "--readings", str(csv))
+    assert done.returncode == 1 and done.stderr.count("\n") == 1
+    assert "left eye green readings: the full level (" not in done.stderr  # it falls, it is not black
+    assert re.search(r"left eye green readings: the reading at level 1\.000 falls \d+\.\d% of the range", done.stderr)
+    assert not (tmp_path / "lab-calibrated.toml").exists()
+    lut = _run("colour", "--rig", str(rig), "--levels", "9", "--readings", str(csv), "--fit", "lut", "--json")
+    assert lut.returncode == 0, lut.stderr
+    assert json.loads(lut.stdout)["fell"] == {"left green": 1}
