@@ -180,3 +180,25 @@ def test_readings_that_fall_refuse_a_gamma_in_one_line_and_a_lut_takes_them(tmp_
     lut = _run("colour", "--rig", str(rig), "--levels", "9", "--readings", str(csv), "--fit", "lut", "--json")
     assert lut.returncode == 0, lut.stderr
     assert json.loads(lut.stdout)["fell"] == {"left green": 1}
+
+
+def test_geometry_on_the_colour_copy_keeps_its_colour_keys(tmp_path: Path) -> None:
+    """The workflow: colour writes the copy, geometry reads it (its calibration keys off while measuring)
+    and, asked with --output naming it, writes the corners into it."""
+    rig = _rig(tmp_path)
+    csv = tmp_path / "photometer.csv"
+    write_readings_csv(csv, DISPLAY.read(plan_patches(levels=9, channels=CHANNELS), seed=0))
+    assert _run("colour", "--rig", str(rig), "--levels", "9", "--readings", str(csv)).returncode == 0
+    copy = tmp_path / "lab-calibrated.toml"
+    grid = DotGrid(size_px=(512, 384))
+    for eye, h in MIRRORED.items():
+        cv2.imwrite(str(tmp_path / f"{eye}.png"), photo_of(grid, h @ np.diag([2.0, 2.0, 1.0]), seed=7))
+    done = _run("geometry", "--rig", str(copy), "--photo-left", str(tmp_path / "left.png"),
+                "--photo-right", str(tmp_path / "right.png"), "--output", str(copy))  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    data = tomllib.loads(copy.read_text())
+    for eye in ("left", "right"):
+        assert set(data["eyes"][eye]) == {"mirror_h", "mirror_v", "offset_px", "scale", "crosstalk", "corners_px",
+                                          "colour"}  # fmt: skip
+        assert len(data["eyes"][eye]["colour"]["gamma"]) == 3
+    assert "# two projectors" in copy.read_text() and rig.read_text() == RIG  # (mirror_h's line and comment replaced)
