@@ -15,8 +15,9 @@ needs is the level-0 patch of the colour sweep (both eyes black).
 The readings CSV (what a photometer's software exports, or what a typed session saved): a header
 row naming the columns `eye`, `channel`, `level`, `luminance` and optionally `filter`, in any order;
 one row per patch: eye `left` or `right` (the eye shown), channel `white`, `red`, `green` or `blue`,
-level the drive value in [0, 1] (matched to the plan's within half a code), luminance a finite number
->= 0 (cd/m2, or any unit: only ratios are used), filter `left` or `right` (default: the eye shown).
+level the drive value in [0, 1] (matched to the plan's 8-bit code, round(level * 255): 0.0625 is
+code 16), luminance a finite number >= 0 (cd/m2, or any unit: only ratios are used), filter `left`
+or `right` (default: the eye shown).
 Other columns are ignored. Every patch of the plan must have exactly one row, and every row must be
 a patch of the plan; anything else is one `CalibrationError` line naming the file, row and column.
 """
@@ -166,7 +167,7 @@ def read_readings_csv(path: Path, patches: Sequence[Patch]) -> dict[Patch, float
         luminance = parse_reading(cell["luminance"], f"{where} luminance")
         code = round(level * 255)
         patch = by_key.get((eye, channel, code, seen_through))
-        if patch is None or abs(level * 255 - code) > 0.5:
+        if patch is None:
             raise CalibrationError(f"{where}: {eye} eye {channel} level {level:g} through the {seen_through} filter "
                                    "is no patch of the plan (see --levels and --channels)")  # fmt: skip
         if patch in found:
