@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 import time
 from pathlib import Path
 from typing import Any
@@ -62,6 +63,7 @@ from protocol.util.progress import Progress
 
 __all__ = ["register"]
 
+_WIDTH = 100  # the help's lines, as the module docstring's
 _TRIES = 3  # a reading typed wrong is asked again this often (at a terminal)
 
 
@@ -100,9 +102,10 @@ def register(subparsers: Any) -> None:
     colour.set_defaults(action=_colour)
     grid = add_command(
         actions, "dot-grid", help="show the dot grid on each eye's projector in turn, for a photograph",
-        description="Shows the dot grid on the left eye's projector (the right black), waits for Enter (or "
-                    "--hold-s), then on the right's. Photograph the screen each time from where the subject "
-                    "sits, square-on, the whole grid in the picture.",
+        description=textwrap.fill(
+            "Shows the dot grid on the left eye's projector (the right black), waits for Enter (or --hold-s), then "
+            "on the right's. Photograph the screen each time from where the subject sits, square-on, the whole "
+            "grid in the picture.", _WIDTH),
         examples=["presenter calibrate-display dot-grid --rig lab.toml",
                   "presenter calibrate-display dot-grid --rig offscreen --hold-s 0 --png-dir grids"],
     )  # fmt: skip
@@ -115,10 +118,11 @@ def register(subparsers: Any) -> None:
     grid.set_defaults(action=_dot_grid)
     geometry = add_command(
         actions, "geometry", help="corners_px of both eyes from a photograph of each eye's dot grid",
-        description="Finds the dot grid in each eye's photograph, undistorts it with the camera file, fits each "
-                    "eye's homography, chooses the largest rectangle of the eye image's aspect both eyes can fill, "
-                    "and writes each eye's corners_px (its mirror_h, mirror_v, offset_px and scale set neutral: "
-                    "the corners hold them).",
+        description=textwrap.fill(
+            "Finds the dot grid in each eye's photograph, undistorts it with the camera file, fits each eye's "
+            "homography, chooses the largest rectangle of the eye image's aspect both eyes can fill, and writes "
+            "each eye's corners_px (its mirror_h, mirror_v, offset_px and scale set neutral: the corners hold "
+            "them).", _WIDTH),
         examples=["presenter calibrate-display geometry --rig lab.toml --camera cam.json --photo-left l.png "
                   "--photo-right r.png"],
     )  # fmt: skip
