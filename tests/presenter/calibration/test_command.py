@@ -4,6 +4,8 @@ of the dot grid; the rig copy read back with tomllib, the fit PNG with OpenCV; b
 from __future__ import annotations
 
 import json
+import os
+import pty
 import re
 import subprocess
 import sys
@@ -202,3 +204,23 @@ def test_geometry_on_the_colour_copy_keeps_its_colour_keys(tmp_path: Path) -> No
                                           "colour"}  # fmt: skip
         assert len(data["eyes"][eye]["colour"]["gamma"]) == 3
     assert "# two projectors" in copy.read_text() and rig.read_text() == RIG  # (mirror_h's line and comment replaced)
+
+
+def test_at_a_terminal_a_mistyped_reading_is_asked_again(tmp_path: Path) -> None:
+    rig = _rig(tmp_path)
+    readings = DISPLAY.read(plan_patches(levels=3, channels=("white",)), seed=0)
+    typed = "bright\n" + "".join(f"{value:.5f}\n" for value in readings.values())
+    leader, follower = pty.openpty()
+    try:
+        process = subprocess.Popen(
+            [sys.executable, "-m", "presenter", "calibrate-display", "colour", "--rig", str(rig), "--levels", "3",
+             "--channels", "white"], stdin=follower, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        os.write(leader, typed.encode())
+        out, err = process.communicate(timeout=300)
+    finally:
+        os.close(leader)
+        os.close(follower)
+    assert process.returncode == 0, err
+    assert "'bright' is not a number: expected a luminance >= 0: type it again" in err
+    assert "left white: gamma" in out and (tmp_path / "lab-calibrated.toml").is_file()
