@@ -1,10 +1,16 @@
 """The package boundaries: presenter and authoring depend only on protocol (and never on each other);
 protocol depends on neither, nor on GL, windows or OpenCV, and only its stimulus media reader
-(`protocol/stimulus/media.py`, the one reader of the format's media both programs use) imports PyAV."""
+(`protocol/stimulus/media.py`, the one reader of the format's media both programs use) imports PyAV.
+
+What a module imports is read from its source; what importing it loads, lazily imported front doors
+and other modules' imports included, is read from `sys.modules` of a fresh interpreter."""
 
 from __future__ import annotations
 
 import ast
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -67,3 +73,36 @@ def test_presenter_core_is_pure() -> None:
     files = sorted((ROOT / "presenter" / "core").rglob("*.py"))
     crossings = {str(p.relative_to(ROOT)): sorted(imported_top_level(p) & pure_forbidden) for p in files}
     assert {p: n for p, n in crossings.items() if n} == {}
+
+
+def loaded_by(statement: str) -> set[str]:
+    """The top-level names in `sys.modules` of a fresh interpreter after it runs `statement`."""
+    report = "import json, sys; print(json.dumps(sorted({name.split('.')[0] for name in sys.modules})))"
+    done = subprocess.run(
+        [sys.executable, "-c", f"{statement}\n{report}"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    return set(json.loads(done.stdout))
+
+
+# What a controller that only speaks the wire, and the presenter's pure core, must not pay for.
+LIGHT_IMPORTS: dict[str, set[str]] = {
+    "import protocol; import protocol.wire": {"av", "zmq", "cv2", "numpy"},
+    "import presenter.core": {"moderngl", "glfw", "glcontext", "zmq", "av", "cv2", "numpy", "authoring"},
+}
+
+
+@pytest.mark.parametrize("statement", sorted(LIGHT_IMPORTS))
+def test_importing_loads_none_of_the_heavy_libraries(statement: str) -> None:
+    assert sorted(loaded_by(statement) & LIGHT_IMPORTS[statement]) == []
+
+
+def test_the_loaded_check_sees_a_heavy_import() -> None:
+    assert {"numpy", "zmq"} <= loaded_by(
+        "import protocol.stimulus; protocol.PresenterClient; protocol.stimulus.tight_planes"
+    )

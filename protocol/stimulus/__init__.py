@@ -7,6 +7,8 @@ keys and their rules, `protocol.stimulus.manifest_io` the TOML reading and writi
 `protocol.stimulus.detect` the layout detection of foreign movies, `protocol.stimulus.catalog` the
 `catalog.toml` format, `protocol.stimulus.ref` the resolving of a stimulus named on a command line and
 `protocol.stimulus.media` the reading of the media themselves with PyAV (opening, probing, planes).
+The front door imports each name from its module when it is first used (`protocol.util.lazy_exports`):
+the manifest's model costs no PyAV or numpy.
 
 Manifest (TOML, UTF-8; paths relative to the manifest's folder)::
 
@@ -88,109 +90,114 @@ hex digits; the manifest lists them per role, one per stored frame (frame_count 
 
 from __future__ import annotations
 
-from protocol.stimulus.catalog import (
-    CATALOG_FILE,
-    BrokenEntry,
-    Catalog,
-    CatalogEntry,
-    ForeignEntry,
-    ManifestEntry,
-    UnknownStimulusError,
-    add_to_catalog,
-    catalog_path,
-    check_entry,
-    read_catalog,
-    read_catalog_entries,
-    read_entry_manifest,
-    validate_catalog,
-    write_catalog,
-)
-from protocol.stimulus.checksum import (
-    CHECKSUM_ALGORITHM,
-    CHECKSUM_ALGORITHMS,
-    PIXEL_FORMATS,
-    SHA256_ALGORITHM,
-    ChecksumMismatch,
-    ChecksumMismatchError,
-    find_mismatch,
-    frame_digest,
-    image_digest,
-    plane_dtype,
-    plane_header,
-    plane_shapes,
-    tight_planes,
-    verify_stream,
-)
-from protocol.stimulus.detect import (
-    LAYOUT_OPTIONS,
-    Detection,
-    FrameTiming,
-    MovieFacts,
-    default_color_matrix,
-    detect_layout,
-    eye_of_title,
-    eye_streams,
-    frame_timing,
-)
-from protocol.stimulus.manifest_io import (
-    MANIFEST_SUFFIX,
-    manifest_from_toml,
-    manifest_to_toml,
-    read_manifest,
-    validate_manifest,
-    verify_checksums,
-    write_manifest,
-)
-from protocol.stimulus.manifest_schema import aspect_label, parse_aspect_text
-from protocol.stimulus.media import (
-    MediaError,
-    MediaProblem,
-    StreamFacts,
-    movie_facts,
-    native_planes,
-    open_media,
-    open_stream,
-    pick_stream,
-    probe_stream,
-)
-from protocol.stimulus.model import (
-    COLOR_MATRICES,
-    COLOR_RANGES,
-    EYES,
-    IMAGE_SUFFIXES,
-    LAYOUTS,
-    ROW_PARITIES,
-    SCHEMA_VERSION,
-    Checksums,
-    ColorMatrix,
-    ColorRange,
-    Description,
-    Eye,
-    Layout,
-    LayoutKind,
-    Manifest,
-    Media,
-    ProvenanceValue,
-    RowParity,
-    StreamRole,
-    StreamSource,
-    list_image_frames,
-    resolve_media,
-    stored_frame_size,
-    stream_frame_count,
-    stream_roles,
-    stream_sources,
-)
-from protocol.stimulus.ref import (
-    LAYOUT_KINDS,
-    StimulusRef,
-    ref_from_catalog,
-    ref_from_foreign,
-    ref_from_manifest,
-    ref_from_movie,
-    resolve_stimulus,
-)
-from protocol.stimulus.split import EyePlanes, other_eye, pick_eye_stream, split_stored
+import typing
+
+from protocol.util.lazy_exports import lazy_exports as _lazy_exports  # not an export of the package
+
+if typing.TYPE_CHECKING:
+    from protocol.stimulus.catalog import (
+        CATALOG_FILE,
+        BrokenEntry,
+        Catalog,
+        CatalogEntry,
+        ForeignEntry,
+        ManifestEntry,
+        UnknownStimulusError,
+        add_to_catalog,
+        catalog_path,
+        check_entry,
+        read_catalog,
+        read_catalog_entries,
+        read_entry_manifest,
+        validate_catalog,
+        write_catalog,
+    )
+    from protocol.stimulus.checksum import (
+        CHECKSUM_ALGORITHM,
+        CHECKSUM_ALGORITHMS,
+        PIXEL_FORMATS,
+        SHA256_ALGORITHM,
+        ChecksumMismatch,
+        ChecksumMismatchError,
+        find_mismatch,
+        frame_digest,
+        image_digest,
+        plane_dtype,
+        plane_header,
+        plane_shapes,
+        tight_planes,
+        verify_stream,
+    )
+    from protocol.stimulus.detect import (
+        LAYOUT_OPTIONS,
+        Detection,
+        FrameTiming,
+        MovieFacts,
+        default_color_matrix,
+        detect_layout,
+        eye_of_title,
+        eye_streams,
+        frame_timing,
+    )
+    from protocol.stimulus.manifest_io import (
+        MANIFEST_SUFFIX,
+        manifest_from_toml,
+        manifest_to_toml,
+        read_manifest,
+        validate_manifest,
+        verify_checksums,
+        write_manifest,
+    )
+    from protocol.stimulus.manifest_schema import aspect_label, parse_aspect_text
+    from protocol.stimulus.media import (
+        MediaError,
+        MediaProblem,
+        StreamFacts,
+        movie_facts,
+        native_planes,
+        open_media,
+        open_stream,
+        pick_stream,
+        probe_stream,
+    )
+    from protocol.stimulus.model import (
+        COLOR_MATRICES,
+        COLOR_RANGES,
+        EYES,
+        IMAGE_SUFFIXES,
+        LAYOUTS,
+        ROW_PARITIES,
+        SCHEMA_VERSION,
+        Checksums,
+        ColorMatrix,
+        ColorRange,
+        Description,
+        Eye,
+        Layout,
+        LayoutKind,
+        Manifest,
+        Media,
+        ProvenanceValue,
+        RowParity,
+        StreamRole,
+        StreamSource,
+        list_image_frames,
+        resolve_media,
+        stored_frame_size,
+        stream_frame_count,
+        stream_roles,
+        stream_sources,
+    )
+    from protocol.stimulus.ref import (
+        LAYOUT_KINDS,
+        StimulusRef,
+        ref_from_catalog,
+        ref_from_foreign,
+        ref_from_manifest,
+        ref_from_movie,
+        resolve_stimulus,
+    )
+    from protocol.stimulus.split import EyePlanes, other_eye, pick_eye_stream, split_stored
 
 __all__ = [
     "BrokenEntry",
@@ -287,3 +294,44 @@ __all__ = [
     "write_catalog",
     "write_manifest",
 ]
+
+# What each name is imported from when first used (the same as the imports above).
+# fmt: off
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    "protocol.stimulus.catalog": (
+        "CATALOG_FILE", "BrokenEntry", "Catalog", "CatalogEntry", "ForeignEntry", "ManifestEntry",
+        "UnknownStimulusError", "add_to_catalog", "catalog_path", "check_entry", "read_catalog", "read_catalog_entries",
+        "read_entry_manifest", "validate_catalog", "write_catalog",
+    ),
+    "protocol.stimulus.checksum": (
+        "CHECKSUM_ALGORITHM", "CHECKSUM_ALGORITHMS", "PIXEL_FORMATS", "SHA256_ALGORITHM", "ChecksumMismatch",
+        "ChecksumMismatchError", "find_mismatch", "frame_digest", "image_digest", "plane_dtype", "plane_header",
+        "plane_shapes", "tight_planes", "verify_stream",
+    ),
+    "protocol.stimulus.detect": (
+        "LAYOUT_OPTIONS", "Detection", "FrameTiming", "MovieFacts", "default_color_matrix", "detect_layout",
+        "eye_of_title", "eye_streams", "frame_timing",
+    ),
+    "protocol.stimulus.manifest_io": (
+        "MANIFEST_SUFFIX", "manifest_from_toml", "manifest_to_toml", "read_manifest", "validate_manifest",
+        "verify_checksums", "write_manifest",
+    ),
+    "protocol.stimulus.manifest_schema": ("aspect_label", "parse_aspect_text"),
+    "protocol.stimulus.media": (
+        "MediaError", "MediaProblem", "StreamFacts", "movie_facts", "native_planes", "open_media", "open_stream",
+        "pick_stream", "probe_stream",
+    ),
+    "protocol.stimulus.model": (
+        "COLOR_MATRICES", "COLOR_RANGES", "EYES", "IMAGE_SUFFIXES", "LAYOUTS", "ROW_PARITIES", "SCHEMA_VERSION",
+        "Checksums", "ColorMatrix", "ColorRange", "Description", "Eye", "Layout", "LayoutKind", "Manifest", "Media",
+        "ProvenanceValue", "RowParity", "StreamRole", "StreamSource", "list_image_frames", "resolve_media",
+        "stored_frame_size", "stream_frame_count", "stream_roles", "stream_sources",
+    ),
+    "protocol.stimulus.ref": (
+        "LAYOUT_KINDS", "StimulusRef", "ref_from_catalog", "ref_from_foreign", "ref_from_manifest", "ref_from_movie",
+        "resolve_stimulus",
+    ),
+    "protocol.stimulus.split": ("EyePlanes", "other_eye", "pick_eye_stream", "split_stored"),
+}
+# fmt: on
+__getattr__, __dir__ = _lazy_exports(globals(), _EXPORTS)

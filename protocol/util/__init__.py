@@ -6,4 +6,5 @@
 - `protocol.util.command_line`: the one command-line builder of `presenter` and `authoring`: option
   validators, examples in `--help`, and the output rule (text by default, `--json` for one JSON object).
 - `protocol.util.toml_text`: TOML text as the repository writes it (short arrays on one line).
+- `protocol.util.lazy_exports`: front doors (`protocol`, `protocol.stimulus`) that import a name on first use.
 """

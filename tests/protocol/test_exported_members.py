@@ -2,14 +2,18 @@
 
 Each `__all__` is sorted, names only what exists, holds every public name its `__init__` binds, and
 its classes and functions come from inside protocol; and it matches the list below exactly, so that a
-name added to or dropped from a front door is a decision made here, not an accident.
+name added to or dropped from a front door is a decision made here, not an accident. A front door that
+imports on first use names each export three times (imported under `typing.TYPE_CHECKING`, in
+`__all__`, in the table it imports from): the three agree.
 """
 
 from __future__ import annotations
 
+import ast
 import importlib
 import inspect
 import types
+from pathlib import Path
 
 import pytest
 
@@ -375,3 +379,43 @@ def test_every_public_name_the_front_door_binds_is_exported(package: str) -> Non
         if not name.startswith("_") and name != FUTURE_IMPORT and not isinstance(value, types.ModuleType)
     }
     assert sorted(public - set(module.__all__)) == [], f"{package} binds public names it does not export"
+
+
+LAZY_FRONT_DOORS = ("protocol", "protocol.stimulus")  # import on first use: protocol.util.lazy_exports
+
+
+def type_checking_imports(package: str) -> dict[str, tuple[str, ...]]:
+    """The names the `if typing.TYPE_CHECKING:` block of `package`'s `__init__` imports, by module."""
+    path = Path(importlib.import_module(package).__file__ or "")
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    blocks = [
+        node for node in tree.body if isinstance(node, ast.If) and ast.unparse(node.test) == "typing.TYPE_CHECKING"
+    ]
+    assert len(blocks) == 1, f"{path}: expected one `if typing.TYPE_CHECKING:` block"
+    return {
+        node.module or "": tuple(alias.name for alias in node.names)
+        for node in blocks[0].body
+        if isinstance(node, ast.ImportFrom)
+    }
+
+
+@pytest.mark.parametrize("package", LAZY_FRONT_DOORS)
+def test_a_lazy_front_door_imports_on_first_use_what_mypy_sees(package: str) -> None:
+    module = importlib.import_module(package)
+    seen_by_mypy = type_checking_imports(package)
+    assert vars(module)["_EXPORTS"] == seen_by_mypy
+    assert sorted(name for names in seen_by_mypy.values() for name in names) == module.__all__
+    assert set(module.__all__) <= set(dir(module))
+    for source, names in seen_by_mypy.items():
+        for name in names:
+            assert getattr(module, name) is getattr(importlib.import_module(source), name)
+
+
+def test_a_lazy_front_door_refuses_an_unknown_name_and_still_reaches_its_modules() -> None:
+    import protocol.stimulus
+
+    with pytest.raises(AttributeError, match="'protocol.stimulus' has no attribute 'Catalogue'"):
+        _ = protocol.stimulus.Catalogue
+    from protocol.stimulus import catalog
+
+    assert catalog.read_catalog is protocol.stimulus.read_catalog
