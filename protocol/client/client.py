@@ -41,7 +41,7 @@ from protocol.client.curve_keys import ClientKeys
 from protocol.client.event_queue import EventQueue, SeqGap
 from protocol.client.sockets import check_timeout
 from protocol.errors import ClientError, RequestTimeoutError
-from protocol.stimulus.model import Eye, LayoutKind, RowParity
+from protocol.schema.stimulus_values import Eye, LayoutKind, RowParity
 from protocol.wire.commands import (
     Arm,
     Blank,

@@ -5,7 +5,7 @@ A record is a frozen, slotted, keyword-only dataclass deriving from `Record` who
 `from_data` / `to_data` convert records to and from JSON- or TOML-shaped dicts. `read_record`,
 `load_toml` and `load_json` read files into records with errors naming the file, section and key.
 Behind this front door: `records` (the validator), `specs` and `compound_specs` (the field specs),
-`files` (file errors).
+`files` (file errors), `stimulus_values` (the values that name a stimulus on the wire and in files).
 """
 
 from __future__ import annotations

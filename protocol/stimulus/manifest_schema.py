@@ -20,6 +20,7 @@ from protocol.errors import ErrorCode, ValidationError
 from protocol.schema.compound_specs import Check, MapOf, Maybe, Nested, TupleOf
 from protocol.schema.records import Record
 from protocol.schema.specs import Bool, Choice, Int, Ratio, Scalar, Text, Version
+from protocol.schema.stimulus_values import MAX_EYE_SIDE, MAX_FPS, MAX_FRAME_COUNT
 from protocol.stimulus.checksum import CHECKSUM_ALGORITHMS, is_digest
 from protocol.stimulus.model import (
     COLOR_MATRICES,
@@ -27,9 +28,6 @@ from protocol.stimulus.model import (
     EYES,
     LAYOUTS,
     MAX_ASPECT,
-    MAX_EYE_SIDE,
-    MAX_FPS,
-    MAX_FRAME_COUNT,
     MIN_ASPECT,
     ROW_PARITIES,
     SCHEMA_VERSION,

@@ -18,6 +18,15 @@ from protocol.errors import StimulusFormatError
 from protocol.schema.compound_specs import Check, Maybe
 from protocol.schema.records import Record
 from protocol.schema.specs import Text
+from protocol.schema.stimulus_values import (  # the values the wire shares, re-exported with the format
+    EYES,
+    LAYOUTS,
+    ROW_PARITIES,
+    STIMULUS_ID,
+    Eye,
+    LayoutKind,
+    RowParity,
+)
 
 __all__ = [
     "COLOR_MATRICES",
@@ -52,19 +61,6 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 
-LayoutKind = Literal["separate", "side-by-side", "top-bottom", "row-interleaved", "frame-sequential", "image-folders"]
-LAYOUTS: tuple[LayoutKind, ...] = (
-    "separate",
-    "side-by-side",
-    "top-bottom",
-    "row-interleaved",
-    "frame-sequential",
-    "image-folders",
-)
-RowParity = Literal["even", "odd"]
-ROW_PARITIES: tuple[RowParity, ...] = ("even", "odd")
-Eye = Literal["left", "right"]
-EYES: tuple[Eye, Eye] = ("left", "right")
 StreamRole = Literal["left", "right", "frames"]
 ColorMatrix = Literal["bt601", "bt709"]
 COLOR_MATRICES: tuple[ColorMatrix, ...] = ("bt601", "bt709")
@@ -74,13 +70,7 @@ ProvenanceValue = str | int | float | bool
 
 IMAGE_SUFFIXES: tuple[str, ...] = (".bmp", ".jpeg", ".jpg", ".png", ".tif", ".tiff")
 
-MAX_FPS = 1000
-MAX_FRAME_COUNT = 10_000_000
-MAX_EYE_SIDE = 16384  # one eye's picture must fit one GPU texture
 MIN_ASPECT, MAX_ASPECT = Fraction(1, 10), Fraction(10)
-ID_ALLOWED = "an id of 1-128 letters, digits, '.', '_' or '-' starting with a letter or digit"
-# A stimulus id, in manifests, catalogs and messages: usable as a file name stem.
-STIMULUS_ID = Text(1, 128, pattern=r"[A-Za-z0-9][A-Za-z0-9._-]{0,127}", rule=ID_ALLOWED)
 MEDIA_PATH = Maybe(Check(Text(1, 4096), lambda text: bool(text.strip()), "a non-empty path relative to the manifest's folder"),
                    says_null=False)  # fmt: skip
 

@@ -15,7 +15,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-from protocol.stimulus.model import EYES, Eye  # the format's eyes: a tag names one of them
+from protocol.schema.stimulus_values import EYES, Eye  # the format's eyes: a tag names one of them
 
 __all__ = [
     "DATA_BITS",

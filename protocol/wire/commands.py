@@ -15,7 +15,7 @@ from protocol.errors import ErrorCode, ValidationError
 from protocol.schema.compound_specs import Maybe
 from protocol.schema.records import show
 from protocol.schema.specs import Bool, Choice, Int
-from protocol.stimulus.model import EYES, ROW_PARITIES, STIMULUS_ID, Eye, LayoutKind, RowParity
+from protocol.schema.stimulus_values import EYES, ROW_PARITIES, STIMULUS_ID, Eye, LayoutKind, RowParity
 from protocol.wire.fields import (
     CLOCK_OFFSET,
     COUNT,

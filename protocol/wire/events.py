@@ -14,7 +14,7 @@ from typing import Annotated, ClassVar, Literal
 from protocol.errors import ErrorCode, ValidationError
 from protocol.schema.compound_specs import Maybe, TupleOf
 from protocol.schema.specs import Bool, Choice, EnumOf, Int
-from protocol.stimulus.model import STIMULUS_ID
+from protocol.schema.stimulus_values import STIMULUS_ID
 from protocol.wire.fields import (
     COUNT,
     FRAME_COUNT,

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from protocol.schema.records import Record
 from protocol.schema.specs import Choice, Float, Int, IntOrText, Text
-from protocol.stimulus.model import LAYOUTS, MAX_FPS, MAX_FRAME_COUNT
+from protocol.schema.stimulus_values import LAYOUTS, MAX_FPS, MAX_FRAME_COUNT
 
 __all__ = [
     "CLOCK_OFFSET",

@@ -13,7 +13,7 @@ from typing import Annotated, Literal
 from protocol.errors import ErrorCode, ValidationError
 from protocol.schema.compound_specs import Maybe, Nested, TupleOf
 from protocol.schema.specs import Bool, Choice, Int, Text
-from protocol.stimulus.model import MAX_EYE_SIDE, STIMULUS_ID, LayoutKind
+from protocol.schema.stimulus_values import MAX_EYE_SIDE, STIMULUS_ID, LayoutKind
 from protocol.wire.fields import (
     COUNT,
     FIX_RADIUS,
