@@ -19,7 +19,6 @@ from fractions import Fraction
 from pathlib import Path
 
 from authoring.errors import CatalogError
-from authoring.export import image_rgb
 from protocol.errors import StimulusFormatError
 from protocol.stimulus import Layout, Media, StreamSource, probe_stream, stream_sources
 
@@ -74,14 +73,9 @@ def eye_geometry(layout: Layout, probe: MediaProbe) -> EyeGeometry:
     return EyeGeometry(eye_size=(width, height), frame_rate=rate, frame_count=count, display_aspect=shown)
 
 
-def _image_size(path: Path) -> tuple[int, int]:
-    height, width = image_rgb(path).shape[:2]
-    return int(width), int(height)
-
-
 def _probe(source: StreamSource, *, count_frames: bool) -> MediaProbe:
     try:
-        facts = probe_stream(source, count_frames=count_frames and source.kind != "images", image_size=_image_size)
+        facts = probe_stream(source, count_frames=count_frames and source.kind != "images")
     except StimulusFormatError as exc:
         raise CatalogError(f"probing {exc}") from exc
     if source.kind == "images":

@@ -91,16 +91,11 @@ def _open(source: StreamSource, where: str) -> tuple[av.container.InputContainer
         raise MovieError(f"{where}: {exc}") from exc
 
 
-def _image_size(path: Path) -> tuple[int, int] | None:
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    return None if image is None else (image.shape[1], image.shape[0])
-
-
 def _probe(source: StreamSource, where: str, count: bool) -> StreamFacts:
     if source.kind == "video" and not source.path.is_file():
         raise MovieError(f"{where}: no such file '{source.path}'")
     try:
-        facts = probe_stream(source, count_frames=count, image_size=_image_size)
+        facts = probe_stream(source, count_frames=count)
     except StimulusFormatError as exc:
         raise MovieError(f"{where}: {exc}") from exc
     if facts.timing is not None and facts.packets is not None and source.kind == "video":

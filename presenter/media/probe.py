@@ -17,7 +17,6 @@ from fractions import Fraction
 from pathlib import Path
 
 import av
-import cv2
 
 from presenter.errors import StimulusError
 from presenter.media.frames import ColorMatrix, ColorRange, StimulusDescription
@@ -92,15 +91,10 @@ def _refusal(exc: MediaError, where: str) -> StimulusError:
     return StimulusError(f"{where}: {exc.kind}: {exc}{fix}")
 
 
-def _image_size(path: Path) -> tuple[int, int] | None:
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    return None if image is None else (image.shape[1], image.shape[0])
-
-
 def _probe(source: StreamSource, spec: StimulusSpec, count: bool) -> StreamProbe:
     where = spec.where
     try:
-        facts = probe_stream(source, count_frames=count, image_size=_image_size)
+        facts = probe_stream(source, count_frames=count)
     except MediaError as exc:
         raise _refusal(exc, where) from exc
     if facts.timing is not None and facts.timing.variable:  # a foreign movie's rate must be constant

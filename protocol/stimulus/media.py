@@ -10,15 +10,15 @@ this package's docstring; the decoding loops are each program's own):
 
 Refusals are `MediaError`s (a `StimulusFormatError`) whose `kind` says what is wrong with the media
 ("file not found", "not a video", "missing eye stream", "truncated") and whose message names the file.
-Image folders are probed here too, but their pictures are decoded as OpenCV does (the format's
-definition): the caller passes the reader of an image's size.
+Image folders are probed here too: `image_size` reads a picture's size with FFmpeg as OpenCV's
+IMREAD_COLOR, which decodes the pictures (the format's definition; each program decodes them itself),
+gives it, EXIF orientation applied.
 
 This is the only module of `protocol` that imports PyAV (`tests/test_import_boundaries.py`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -43,6 +43,7 @@ __all__ = [
     "open_media",
     "open_stream",
     "pick_stream",
+    "image_size",
     "probe_stream",
 ]
 
@@ -128,18 +129,11 @@ def open_stream(source: StreamSource) -> tuple[av.container.InputContainer, av.V
         raise
 
 
-def probe_stream(
-    source: StreamSource, *, count_frames: bool, image_size: Callable[[Path], tuple[int, int] | None] | None = None
-) -> StreamFacts:
-    """The facts of one stored stream (see `StreamFacts`); counting its packets only when `count_frames`.
-
-    An image folder's frames are decoded as OpenCV does, which this module does not import: `image_size`
-    reads one image's (width, height), None when it is not an image (required for image folders).
-    """
+def probe_stream(source: StreamSource, *, count_frames: bool) -> StreamFacts:
+    """The facts of one stored stream (see `StreamFacts`); counting its packets only when `count_frames`
+    (an image folder's are its files). An image folder's size is its first picture's (`image_size`)."""
     if source.kind == "images":
-        if image_size is None:
-            raise TypeError("probe_stream: an image folder needs image_size")
-        return _probe_images(source, image_size)
+        return _probe_images(source)
     container, stream = open_stream(source)
     with container:
         context = stream.codec_context
@@ -215,7 +209,24 @@ def _stated_frames(container: av.container.InputContainer, stream: av.VideoStrea
     return None
 
 
-def _probe_images(source: StreamSource, image_size: Callable[[Path], tuple[int, int] | None]) -> StreamFacts:
+def image_size(path: Path) -> tuple[int, int] | None:
+    """The (width, height) of the picture in the image file `path` as OpenCV's IMREAD_COLOR decodes it:
+    its first frame's, turned a quarter by an EXIF orientation that says so (FFmpeg reads it as the
+    frame's rotation); None when FFmpeg cannot decode the file as a picture."""
+    try:
+        with av.open(str(path)) as container:
+            if not container.streams.video:
+                return None
+            frame = next(container.decode(video=0), None)
+    except av.error.FFmpegError:
+        return None
+    if frame is None:
+        return None
+    quarter_turn = round(frame.rotation) % 180 == 90
+    return (frame.height, frame.width) if quarter_turn else (frame.width, frame.height)
+
+
+def _probe_images(source: StreamSource) -> StreamFacts:
     if not source.path.is_dir():
         raise MediaError("file not found", source.path, f"image folder '{source.path}' does not exist")
     files = tuple(list_image_frames(source.path))
@@ -223,7 +234,7 @@ def _probe_images(source: StreamSource, image_size: Callable[[Path], tuple[int, 
         raise MediaError("not a video", source.path, f"image folder '{source.path}' holds no image files")
     size = image_size(files[0])
     if size is None:
-        raise MediaError("not a video", files[0], f"'{files[0]}' is not an image OpenCV can read")
+        raise MediaError("not a video", files[0], f"'{files[0]}' is not an image FFmpeg can decode")
     width, height = size
     return StreamFacts(
         source=source, codec="images", pix_fmt="rgb24", width=width, height=height, rate=None,

@@ -8,6 +8,7 @@ planes, a Matroska StereoMode and image folders.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 from fractions import Fraction
 from pathlib import Path
@@ -28,6 +29,7 @@ from protocol.stimulus import (
     pick_stream,
     probe_stream,
 )
+from protocol.stimulus.media import image_size
 
 SIZE = (32, 24)  # width, height
 
@@ -79,11 +81,6 @@ def _audio_only(path: Path) -> Path:
 
 def _source(path: Path, title: str | None = None, kind: str = "video") -> StreamSource:
     return StreamSource(role=title or "frames", path=path, kind=kind, title=title)  # type: ignore[arg-type]
-
-
-def _image_size(path: Path) -> tuple[int, int] | None:
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    return None if image is None else (image.shape[1], image.shape[0])
 
 
 @pytest.mark.parametrize(
@@ -171,17 +168,15 @@ def test_movie_facts_read_the_stereo_mode_and_every_title(tmp_path: Path) -> Non
     assert facts.stereo_mode == "left_right" and (facts.width, facts.height) == SIZE
 
 
-def test_image_folders_are_probed_with_the_callers_image_reader(tmp_path: Path) -> None:
+def test_image_folders_are_probed_with_their_first_pictures_size(tmp_path: Path) -> None:
     folder = tmp_path / "left"
     folder.mkdir()
     for k in range(3):
         cv2.imwrite(str(folder / f"{k:06d}.png"), np.full((10, 14, 3), k, np.uint8))
     (folder / ".hidden.png").write_bytes(b"")
-    facts = probe_stream(_source(folder, "left", "images"), count_frames=True, image_size=_image_size)
+    facts = probe_stream(_source(folder, "left", "images"), count_frames=True)
     assert (facts.width, facts.height, facts.pix_fmt, facts.rate) == (14, 10, "rgb24", None)
     assert facts.packets == facts.declared_frames == 3 and [p.name for p in facts.images][0] == "000000.png"
-    with pytest.raises(TypeError, match="image_size"):
-        probe_stream(_source(folder, "left", "images"), count_frames=True)
     empty = tmp_path / "empty"
     empty.mkdir()
     refusals = [
@@ -190,11 +185,58 @@ def test_image_folders_are_probed_with_the_callers_image_reader(tmp_path: Path) 
     ]
     for path, kind, pattern in refusals:
         with pytest.raises(MediaError, match=pattern) as refused:
-            probe_stream(_source(path, "left", "images"), count_frames=False, image_size=_image_size)
+            probe_stream(_source(path, "left", "images"), count_frames=False)
         assert refused.value.kind == kind
     (empty / "000000.png").write_bytes(b"not a png")
-    with pytest.raises(MediaError, match="is not an image OpenCV can read"):
-        probe_stream(_source(empty, "left", "images"), count_frames=False, image_size=_image_size)
+    with pytest.raises(MediaError, match="is not an image FFmpeg can decode"):
+        probe_stream(_source(empty, "left", "images"), count_frames=False)
+
+
+def _with_exif_orientation(jpeg: bytes, orientation: int) -> bytes:
+    """`jpeg` with an APP1 Exif segment that holds one tag, Orientation (0x0112), after its SOI marker."""
+    tiff = b"II*\x00" + struct.pack("<I", 8) + struct.pack("<HHHIHH", 1, 0x0112, 3, 1, orientation, 0)
+    tiff += struct.pack("<I", 0)  # no next IFD
+    app1 = b"Exif\x00\x00" + tiff
+    return jpeg[:2] + b"\xff\xe1" + struct.pack(">H", len(app1) + 2) + app1 + jpeg[2:]
+
+
+def _pictures(folder: Path) -> list[Path]:
+    """Pictures of every suffix an image folder takes, 8- and 16-bit, grey, colour and with alpha, and
+    JPEGs whose EXIF orientation turns them (5 to 8: a quarter turn, width and height exchanged)."""
+    rng = np.random.default_rng(7)
+    colour = rng.integers(0, 256, (10, 30, 3), np.uint8)
+    written = {
+        "colour.png": colour,
+        "grey.png": colour[..., 0],
+        "alpha.png": np.dstack([colour, colour[..., :1]]),
+        "deep.png": rng.integers(0, 65536, (10, 30, 3), np.uint16),
+        "colour.jpg": colour,
+        "grey.jpeg": colour[..., 0],
+        "colour.bmp": colour,
+        "colour.tif": colour,
+        "deep.tiff": rng.integers(0, 65536, (10, 30), np.uint16),
+    }
+    paths = []
+    for name, pixels in written.items():
+        assert cv2.imwrite(str(folder / name), pixels)
+        paths.append(folder / name)
+    ok, jpeg = cv2.imencode(".jpg", colour)
+    assert ok
+    for orientation in range(1, 9):
+        path = folder / f"turned-{orientation}.jpg"
+        path.write_bytes(_with_exif_orientation(jpeg.tobytes(), orientation))
+        paths.append(path)
+    return paths
+
+
+def test_a_pictures_size_is_the_one_opencv_decodes_it_at(tmp_path: Path) -> None:
+    pictures = _pictures(tmp_path)
+    sizes = {path.name: image_size(path) for path in pictures}
+    decoded = {path.name: cv2.imread(str(path), cv2.IMREAD_COLOR).shape[1::-1] for path in pictures}
+    assert sizes == decoded
+    assert {sizes[f"turned-{k}.jpg"] for k in (5, 6, 7, 8)} == {(10, 30)} and sizes["turned-1.jpg"] == (30, 10)
+    (tmp_path / "text.png").write_text("not a picture", encoding="utf-8")
+    assert image_size(tmp_path / "text.png") is None and image_size(tmp_path / "gone.png") is None
 
 
 def test_native_planes_of_ten_bit_frames_are_uint16_without_padding() -> None:
