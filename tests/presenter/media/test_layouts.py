@@ -1,4 +1,4 @@
-"""Splitting stored frames into eye frames, pixel-format handling, and the presenter's plane reader."""
+"""Splitting stored frames into eye frames, pixel-format handling, and the native planes the presenter uploads."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import av
 import numpy as np
 import pytest
 
-from authoring.export import frame_planes
 from presenter.errors import StimulusError
 from presenter.media.layouts import SplitPlan, decode_format, gpu_planes
 from protocol.stimulus import Layout, native_planes
@@ -94,13 +93,49 @@ def test_gpu_planes_of_packed_formats() -> None:
     assert rgb.shape == (4, 5, 3) and np.array_equal(rgb[..., 1], grey)
 
 
+# pixel format -> (sample type, channels of its one packed plane or None, chroma subsampling (sx, sy))
+PLANE_LAYOUTS: dict[str, tuple[type[np.unsignedinteger], int | None, tuple[int, int]]] = {
+    "yuv420p": (np.uint8, None, (1, 1)),
+    "yuvj422p": (np.uint8, None, (1, 0)),
+    "yuv444p": (np.uint8, None, (0, 0)),
+    "yuv420p10le": (np.uint16, None, (1, 1)),
+    "yuv422p12le": (np.uint16, None, (1, 0)),
+    "rgb24": (np.uint8, 3, (0, 0)),
+    "bgr24": (np.uint8, 3, (0, 0)),
+    "gray": (np.uint8, 1, (0, 0)),
+}
+
+
+def planes_written(pix_fmt: str, width: int, height: int) -> tuple[av.VideoFrame, list[np.ndarray]]:
+    """A frame whose planes hold random samples (up to the format's bit depth) and whose line padding
+    holds 0xEE bytes, and the samples written, plane by plane."""
+    dtype, channels, (sx, sy) = PLANE_LAYOUTS[pix_fmt]
+    frame = av.VideoFrame(width, height, pix_fmt)
+    top = 1 << (12 if "12" in pix_fmt else 10 if "10" in pix_fmt else 8)
+    if channels is not None:
+        shapes = [(height, width, channels) if channels > 1 else (height, width)]
+    else:
+        chroma = (-(-height // (1 << sy)), -(-width // (1 << sx)))
+        shapes = [(height, width), chroma, chroma]
+    written = []
+    for plane, shape in zip(frame.planes, shapes, strict=True):
+        samples = RNG.integers(0, top, shape).astype(np.dtype(dtype).newbyteorder("<"))
+        row = samples.reshape(shape[0], -1).view(np.uint8)
+        assert plane.line_size > row.shape[1], "the frame must have line padding to drop"
+        padded = np.full((shape[0], plane.line_size), 0xEE, np.uint8)
+        padded[:, : row.shape[1]] = row
+        plane.update(padded.tobytes())
+        written.append(samples)
+    return frame, written
+
+
 @pytest.mark.parametrize(
     ("pix_fmt", "width", "height"),
-    [("yuv420p", 100, 76), ("yuvj422p", 98, 50), ("yuv444p", 33, 17), ("rgb24", 30, 7), ("gray", 31, 9)],
-)
-def test_native_planes_match_the_checksum_definition(pix_fmt: str, width: int, height: int) -> None:
-    rgb = RNG.integers(0, 256, (height, width, 3), dtype=np.uint8)
-    frame = av.VideoFrame.from_ndarray(rgb, format="rgb24").reformat(format=pix_fmt)
-    mine, reference = native_planes(frame), frame_planes(frame)  # authoring's reader is the reference
-    assert [p.shape for p in mine] == [p.shape for p in reference]
-    assert all(np.array_equal(a, b) for a, b in zip(mine, reference, strict=True))
+    [("yuv420p", 100, 76), ("yuvj422p", 98, 50), ("yuv444p", 33, 17), ("yuv420p10le", 37, 21),
+     ("yuv422p12le", 35, 9), ("rgb24", 30, 7), ("bgr24", 13, 5), ("gray", 31, 9)],
+)  # fmt: skip
+def test_native_planes_read_back_the_samples_without_line_padding(pix_fmt: str, width: int, height: int) -> None:
+    frame, written = planes_written(pix_fmt, width, height)
+    planes = native_planes(frame)
+    assert [(p.dtype, p.shape) for p in planes] == [(w.dtype, w.shape) for w in written]
+    assert all(np.array_equal(p, w) for p, w in zip(planes, written, strict=True))
