@@ -10,15 +10,10 @@ CPU time the workers used per second of the run (2.0 is both cores) and the vari
 CPU second (equal for 1 and 2 workers when parallel rendering costs nothing extra). Runs with
 1 and 2 workers alternate (--rounds of each), so each ratio compares runs made under the same load
 on a shared machine; the table gives every run, the ratio of each adjacent pair, and their spread.
-
-    .venv/bin/python benchmarks/batch.py              # 6 variants x 100 frames, 3 rounds
-    .venv/bin/python benchmarks/batch.py --quick      # 4 variants x 40 frames, 2 rounds
-    .venv/bin/python benchmarks/batch.py --json       # one JSON object
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -35,6 +30,7 @@ sys.path.insert(0, str(ROOT))
 from authoring.batch import load_batch_spec, plan_batch, run_batch  # noqa: E402
 from authoring.commands.batch import executor_for  # noqa: E402
 from authoring.render.example import write_example_scene  # noqa: E402
+from protocol.util.command_line import add_json_option, positive_int, script_parser  # noqa: E402
 
 TARGET_RATIO = 1.7
 
@@ -87,12 +83,20 @@ def _run(spec: Path, catalog: Path, workers: int) -> dict[str, Any]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/batch.py              # 6 variants x 100 frames, 3 rounds",
+            ".venv/bin/python benchmarks/batch.py --quick      # 4 variants x 40 frames, 2 rounds",
+            ".venv/bin/python benchmarks/batch.py --json       # one JSON object",
+        ],
+    )
     parser.add_argument("--quick", action="store_true", help="4 variants x 40 frames, 2 rounds")
-    parser.add_argument("--frames", type=int, help="frames per variant (default 100)")
-    parser.add_argument("--variants", type=int, help="variants per batch (default 6)")
-    parser.add_argument("--rounds", type=int, help="runs of each worker count (default 3)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--frames", type=positive_int, help="frames per variant (default 100)")
+    parser.add_argument("--variants", type=positive_int, help="variants per batch (default 6)")
+    parser.add_argument("--rounds", type=positive_int, help="runs of each worker count (default 3)")
+    add_json_option(parser, "print one JSON object")
     args = parser.parse_args()
     frames = args.frames or (40 if args.quick else 100)
     variants = args.variants or (4 if args.quick else 6)

@@ -4,20 +4,18 @@ What a command's round trip spends in `protocol.wire.codec`: the controller enco
 the reply, the presenter decodes the request and encodes the reply, and events are encoded once and
 decoded by each subscriber. Each figure is the best of `--repeats` timings of `--number` calls (the
 best is the least disturbed by other work on a shared machine), in microseconds per call.
-
-    .venv/bin/python benchmarks/codec.py                      # this checkout
-    .venv/bin/python benchmarks/codec.py --root /tmp/other    # another checkout (before/after, same run)
-    .venv/bin/python benchmarks/codec.py --json               # one JSON object instead of the table
 """
 
 from __future__ import annotations
 
-import argparse
 import json
+import subprocess
 import sys
 import timeit
 from collections.abc import Callable
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def cases() -> dict[str, Callable[[], object]]:
@@ -72,16 +70,45 @@ def measure(number: int, repeats: int) -> dict[str, float]:
     }
 
 
+# The measuring child: this file loaded (it imports nothing of the project at its top) with the checkout
+# to measure first on sys.path, so that its protocol package is the one timed.
+CHILD = (
+    "import json, runpy, sys; sys.path.insert(0, sys.argv[1]); "
+    "print(json.dumps(runpy.run_path(sys.argv[2])['measure'](int(sys.argv[3]), int(sys.argv[4]))))"
+)
+
+
+def measure_checkout(root: Path, number: int, repeats: int) -> dict[str, float]:
+    """`measure` run in a fresh interpreter on the protocol package of the checkout `root`."""
+    argv = [sys.executable, "-c", CHILD, str(root.resolve()), str(Path(__file__).resolve()), str(number), str(repeats)]
+    done = subprocess.run(argv, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"measuring the codec of {root} failed ({done.returncode}): {done.stderr[-2000:]}")
+    figures: dict[str, float] = json.loads(done.stdout)
+    return figures
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--root", type=Path, default=Path(__file__).resolve().parents[1],
+    # imported here, not at the top: the child (CHILD) loads this file with another checkout's protocol
+    from protocol.util.command_line import add_json_option, positive_int, script_parser
+
+    parser = script_parser(
+        __file__,
+        description=__doc__.splitlines()[0],
+        examples=[
+            ".venv/bin/python benchmarks/codec.py                      # this checkout",
+            ".venv/bin/python benchmarks/codec.py --root /tmp/other    # another checkout (before/after, same run)",
+            ".venv/bin/python benchmarks/codec.py --json               # one JSON object instead of the table",
+        ],
+    )
+    parser.add_argument("--root", type=Path, default=ROOT,
                         help="the checkout whose protocol package is measured (default: this one)")  # fmt: skip
-    parser.add_argument("--number", type=int, default=2000, help="calls per timing (default 2000)")
-    parser.add_argument("--repeats", type=int, default=15, help="timings per case; the best is kept (default 15)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--number", type=positive_int, default=2000, help="calls per timing (default 2000)")
+    parser.add_argument("--repeats", type=positive_int, default=15,
+                        help="timings per case; the best is kept (default 15)")  # fmt: skip
+    add_json_option(parser, "print one JSON object")
     args = parser.parse_args(argv)
-    sys.path.insert(0, str(args.root.resolve()))
-    figures = measure(args.number, args.repeats)
+    figures = measure_checkout(args.root, args.number, args.repeats)
     if args.json:
         print(json.dumps({"root": str(args.root), "us_per_call": figures}))
         return 0

@@ -11,9 +11,7 @@ point fixed at the image centre, with 24 and 48 calibration points, and the firs
 the object's centre from the calibrations' own covariances); calibration time per camera of the
 fast path, the paper's method and OpenCV's calibrateCamera (intrinsic guess) as the baseline;
 run-to-run determinism; triangulation throughput against cv2.triangulatePoints; the ratio with more
-calibration points. Usage::
-
-    .venv/bin/python benchmarks/geometry.py [--trials 200] [--paper-trials 20] [--json]
+calibration points (`--help` shows how to run it).
 
 Opt-in joint refinements (`authoring.geometry.stereo_refine`, `authoring calibrate-stereo`), same trials,
 same clicks, same held-out points and the same true-camera baseline; the extra information each uses is
@@ -26,7 +24,6 @@ their 3D never used).
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import math
@@ -40,6 +37,7 @@ from authoring.geometry import CalibrationOptions, Camera, calibrate, predicted_
 from authoring.geometry import projection as pj
 from authoring.geometry.priors import CalibrationPriors
 from authoring.geometry.stereo_refine import refine_calibration, refine_stereo
+from protocol.util.command_line import add_json_option, non_negative_int, positive_int, script_parser
 
 SIZE = (768, 576)
 NOISE_PX = 0.5
@@ -341,18 +339,28 @@ def _table(r: dict[str, Any]) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--trials", type=int, default=200)
-    parser.add_argument("--paper-trials", type=int, default=20, help="trials also calibrated by the paper's method")
-    parser.add_argument("--sweep-trials", type=int, default=50, help="trials per point count of the sweep")
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/geometry.py --trials 200 --paper-trials 20    # the figures of docs/performance.md",
+            ".venv/bin/python benchmarks/geometry.py --trials 20 --refine-trials 0     # quicker, no joint refinements",
+            ".venv/bin/python benchmarks/geometry.py --json                            # one JSON object",
+        ],
+    )
+    parser.add_argument("--trials", type=positive_int, default=200, help="calibration trials (default 200)")
+    parser.add_argument("--paper-trials", type=non_negative_int, default=20,
+                        help="trials also calibrated by the paper's method")  # fmt: skip
+    parser.add_argument("--sweep-trials", type=positive_int, default=50, help="trials per point count of the sweep")
     parser.add_argument(
         "--refine-trials",
-        type=int,
+        type=non_negative_int,
         default=None,
         help="trials of the opt-in joint refinements (default: --trials; 0: skip)",
     )
-    parser.add_argument("--matches", type=int, default=100, help="stereo matches per trial for the refinements")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    parser.add_argument("--matches", type=positive_int, default=100,
+                        help="stereo matches per trial for the refinements")  # fmt: skip
+    add_json_option(parser, "print one JSON object instead of the table")
     args = parser.parse_args()
     logging.basicConfig(level=logging.ERROR)  # calibration warnings are counted in the results instead
     result = run(args.trials, min(args.paper_trials, args.trials), args.sweep_trials)

@@ -8,14 +8,10 @@ same cost (eq. 2 + barrier eq. 3 + prior, default parameters). Reported per solv
 time per frame, median final cost, iterations, converged frames; then the fast solver's cost against
 the paper's on the same frames (ratio, share of frames where it is no higher) and the time ratio;
 then time per frame against the number of active DOFs (finger chains added one by one).
-Usage::
-
-    .venv/bin/python benchmarks/ik.py [--frames 500] [--paper-frames 500] [--dof-frames 100] [--json]
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
@@ -29,6 +25,7 @@ from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.model import Model
 from authoring.model.rotations import quaternion_from_axis_angle, rigid_transform
+from protocol.util.command_line import add_json_option, non_negative_int, positive_int, script_parser
 
 FPS = 50.0
 NOISE_M = 0.002
@@ -125,15 +122,23 @@ def dof_scaling(
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--frames", type=int, default=500)
-    parser.add_argument("--paper-frames", type=int, default=500, help="frames for the paper's (slow) solver")
-    parser.add_argument("--dof-frames", type=int, default=100, help="frames per row of the DOF-count table")
-    parser.add_argument(
-        "--dof-paper-frames", type=int, default=20, help="paper-solver frames per DOF-count row (0: skip)"
+    parser = script_parser(
+        __file__,
+        description=__doc__,
+        examples=[
+            ".venv/bin/python benchmarks/ik.py --frames 500 --paper-frames 40 --dof-frames 40 --dof-paper-frames 5",
+            ".venv/bin/python benchmarks/ik.py --frames 100 --paper-frames 10 --dof-paper-frames 0   # quicker",
+            ".venv/bin/python benchmarks/ik.py --json                                                # one JSON object",
+        ],
     )
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--frames", type=positive_int, default=500, help="frames of the sequence (default 500)")
+    parser.add_argument("--paper-frames", type=positive_int, default=500, help="frames for the paper's (slow) solver")
+    parser.add_argument("--dof-frames", type=positive_int, default=100, help="frames per row of the DOF-count table")
+    parser.add_argument(
+        "--dof-paper-frames", type=non_negative_int, default=20, help="paper-solver frames per DOF-count row (0: skip)"
+    )
+    parser.add_argument("--seed", type=non_negative_int, default=1, help="the motion's random seed (default 1)")
+    add_json_option(parser, "print one JSON object instead of the tables")
     args = parser.parse_args()
 
     model = load_model("hand-right")

@@ -42,14 +42,6 @@ A presenter runs in a child process (`presenter serve`, paced offscreen clock at
 step below it (and the baseline probe too); `--llvmpipe-threads N` sets Mesa's LP_NUM_THREADS for the
 presenter: with 1 (the full run's) the software renderer draws on one thread of its own while the
 frame thread goes on, as a GPU draws beside the CPU; with 0 the frame thread draws.
-
-    .venv/bin/python benchmarks/latency.py                 # the full run (10-minute soak)
-    .venv/bin/python benchmarks/latency.py --minutes 1     # a shorter soak
-    .venv/bin/python benchmarks/latency.py --quick         # for development: fewer of everything
-    .venv/bin/python benchmarks/latency.py --json          # one JSON object instead of the table
-    .venv/bin/python benchmarks/latency.py --only-flood    # the flood case alone (about a minute)
-    .venv/bin/python benchmarks/latency.py --only-peers    # stalled and silent peers alone (under a minute)
-    .venv/bin/python benchmarks/latency.py --only-combined --quick   # the combined-mode case, short
 """
 
 from __future__ import annotations
@@ -71,6 +63,15 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+from protocol.util.command_line import (  # noqa: E402
+    add_json_option,
+    non_negative_int,
+    number_in,
+    positive_int,
+    script_parser,
+    size_px,
+)
 
 REFRESH_HZ = 60.0
 PERIOD_S = 1.0 / REFRESH_HZ
@@ -725,12 +726,27 @@ def print_latency(result: dict[str, Any]) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--minutes", type=float, default=10.0, help="soak length (default 10)")
-    parser.add_argument("--triggers", type=int, default=1000)
-    parser.add_argument("--at", type=int, default=200)
-    parser.add_argument("--round-trips", type=int, default=2000)
-    parser.add_argument("--size", type=lambda s: tuple(int(v) for v in s.split("x")), default=(1536, 576),
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/latency.py                 # the full run (10-minute soak)",
+            ".venv/bin/python benchmarks/latency.py --minutes 1     # a shorter soak",
+            ".venv/bin/python benchmarks/latency.py --quick         # for development: fewer of everything",
+            ".venv/bin/python benchmarks/latency.py --json          # one JSON object instead of the table",
+            ".venv/bin/python benchmarks/latency.py --only-flood    # the flood case alone (about a minute)",
+            ".venv/bin/python benchmarks/latency.py --only-peers    # stalled and silent peers alone (under a minute)",
+            ".venv/bin/python benchmarks/latency.py --only-combined --quick   # the combined-mode case, short",
+            ".venv/bin/python benchmarks/latency.py --size 640x240 --priority realtime --llvmpipe-threads 1",
+        ],
+    )
+    parser.add_argument(
+        "--minutes", type=number_in(0.01, 1440, "minutes"), default=10.0, help="soak length (default 10)"
+    )
+    parser.add_argument("--triggers", type=positive_int, default=1000, help="triggered trials (default 1000)")
+    parser.add_argument("--at", type=positive_int, default=200, help="trials started by `play ... at` (default 200)")
+    parser.add_argument("--round-trips", type=positive_int, default=2000, help="`time` round trips (default 2000)")
+    parser.add_argument("--size", type=size_px(), default=(1536, 576), metavar="WxH",
                         help="framebuffer WxH (default 1536x576, the offscreen rig's)")  # fmt: skip
     parser.add_argument(
         "--priority",
@@ -740,27 +756,30 @@ def main() -> int:
     )
     parser.add_argument(
         "--llvmpipe-threads",
-        type=int,
+        type=non_negative_int,
         help="LP_NUM_THREADS for the presenter (1: Mesa's software renderer draws on one thread of its own, "
         "beside the frame thread; 0: on the frame thread)",
     )
     parser.add_argument("--quick", action="store_true", help="100 triggers, 50 at, 300 round trips, 0.25-minute soaks")
     parser.add_argument("--no-loads", action="store_true", help="soak without the load/unload cycle (diagnosis)")
     parser.add_argument("--no-flood", action="store_true", help="soak without the status flood (diagnosis)")
-    parser.add_argument("--flood-oversize", type=int, default=20_000, help="requests of 70,000 bytes in the flood case")
+    parser.add_argument("--flood-oversize", type=non_negative_int, default=20_000,
+                        help="requests of 70,000 bytes in the flood case")  # fmt: skip
     parser.add_argument(
-        "--flood-multipart", type=int, default=500, help="multipart requests of ~1 MB in the flood case"
+        "--flood-multipart", type=non_negative_int, default=500, help="multipart requests of ~1 MB in the flood case"
     )
-    parser.add_argument("--flood-quiet-s", type=float, default=15.0, help="the flood case's baseline before it (s)")
+    parser.add_argument("--flood-quiet-s", type=number_in(0, 3600, "seconds"), default=15.0,
+                        help="the flood case's baseline before it (s)")  # fmt: skip
     parser.add_argument("--only-flood", action="store_true", help="run only the flood case (after loading)")
     parser.add_argument("--only-peers", action="store_true", help="run only the stalled and silent peers case")
     parser.add_argument("--only-combined", action="store_true", help="run only the combined-mode case")
     parser.add_argument("--combined-mode", default="anaglyph",
                         choices=("anaglyph", "row-interleaved", "column-interleaved", "checkerboard"),
                         help="the combined case's output mode (default anaglyph)")  # fmt: skip
-    parser.add_argument("--combined-minutes", type=float, default=2.0, help="the combined case's soak (default 2)")
+    parser.add_argument("--combined-minutes", type=number_in(0.01, 1440, "minutes"), default=2.0,
+                        help="the combined case's soak (default 2)")  # fmt: skip
     parser.add_argument("--workdir", help="keep the stimuli and logs here (default: a temporary folder)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    add_json_option(parser, "print one JSON object instead of the table")
     args = parser.parse_args()
     if args.quick:
         args.triggers, args.at, args.round_trips, args.minutes = 100, 50, 300, min(args.minutes, 0.25)

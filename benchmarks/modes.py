@@ -18,10 +18,6 @@ stimulus is pillarboxed to half of the buffer in the two-buffer and combined mod
 `--baseline-root DIR` measures another checkout's presenter (e.g. main's, `git worktree add DIR main`)
 in the same run: each round runs a child process for DIR and one for this tree, alternately, and
 the table shows both (the stimulus is written once, by this tree).
-
-    .venv/bin/python benchmarks/modes.py                        # the table
-    .venv/bin/python benchmarks/modes.py --json                 # one JSON object instead
-    .venv/bin/python benchmarks/modes.py --baseline-root /tmp/main --rounds 4
 """
 
 from __future__ import annotations
@@ -133,18 +129,20 @@ def measure(root: Path, manifests: dict[str, str], *, fill: bool, rounds: int, r
     return times
 
 
-def child_main(args: argparse.Namespace) -> int:
-    manifests = json.loads(args.child_manifests)
-    times = measure(Path(args.child_root), manifests, fill=args.fill, rounds=args.rounds, refreshes=args.refreshes)
+# A child measures one checkout: it loads this file (which imports nothing of the project at its top)
+# with that checkout first on sys.path, so that its presenter and protocol are the ones measured.
+CHILD = "import runpy, sys; sys.path.insert(0, sys.argv[1]); runpy.run_path(sys.argv[2])['child_main'](sys.argv[1], *sys.argv[3:])"
+
+
+def child_main(root: str, manifests: str, refreshes: str, fill: str) -> None:
+    """The child's work (its command-line words: manifests as JSON, "fill" or ""): one JSON line of times."""
+    times = measure(Path(root), json.loads(manifests), fill=fill == "fill", rounds=1, refreshes=int(refreshes))
     print(json.dumps(times))
-    return 0
 
 
 def run_child(root: Path, manifests: dict[str, str], args: argparse.Namespace) -> dict[str, Any]:
-    argv = [sys.executable, str(Path(__file__).resolve()), "--child-root", str(root), "--child-manifests",
-            json.dumps(manifests), "--rounds", "1", "--refreshes", str(args.refreshes)]  # fmt: skip
-    if args.fill:
-        argv.append("--fill")
+    argv = [sys.executable, "-c", CHILD, str(root), str(Path(__file__).resolve()), json.dumps(manifests),
+            str(args.refreshes), "fill" if args.fill else ""]  # fmt: skip
     done = subprocess.run(argv, capture_output=True, text=True, check=False, cwd=ROOT)
     if done.returncode != 0:
         raise SystemExit(f"the benchmark child for {root} failed ({done.returncode}): {done.stderr[-2000:]}")
@@ -234,17 +232,24 @@ def table(result: dict[str, Any]) -> str:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rounds", type=int, default=5, help="rounds over all modes (default 5)")
-    parser.add_argument("--refreshes", type=int, default=24, help="refreshes per mode and round (default 24)")
+    # imported here, not at the top: a child (CHILD) loads this file with another checkout's packages
+    from protocol.util.command_line import add_json_option, positive_int, script_parser
+
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/modes.py                        # the table",
+            ".venv/bin/python benchmarks/modes.py --json                 # one JSON object instead",
+            ".venv/bin/python benchmarks/modes.py --baseline-root /tmp/main --rounds 4",
+        ],
+    )
+    parser.add_argument("--rounds", type=positive_int, default=5, help="rounds over all modes (default 5)")
+    parser.add_argument("--refreshes", type=positive_int, default=24, help="refreshes per mode and round (default 24)")
     parser.add_argument("--fill", action="store_true", help="stimuli that fill each mode's eye view (worst case)")
     parser.add_argument("--baseline-root", type=Path, metavar="DIR", help="also measure the presenter of DIR")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
-    parser.add_argument("--child-root", help=argparse.SUPPRESS)
-    parser.add_argument("--child-manifests", help=argparse.SUPPRESS)
+    add_json_option(parser, "print one JSON object instead of the table")
     args = parser.parse_args()
-    if args.child_root:
-        return child_main(args)
     sys.path.insert(0, str(ROOT))
     sizes = rig_sizes()
     aspects = {Fraction(*EYE_SIZE)}

@@ -21,10 +21,6 @@ Every case runs twice: with glibc's default malloc, and with transparent huge pa
 storage in process memory, and on this VM first-touch page faults cost ~2 ms per MB with 4 KiB pages
 (about 10x less with 2 MiB pages), which a real GPU's VRAM allocation never pays.
 
-    .venv/bin/python benchmarks/preload.py            # the full run (writes ~600 MB of clips once)
-    .venv/bin/python benchmarks/preload.py --quick    # 2 s clips, for development
-    .venv/bin/python benchmarks/preload.py --json     # one JSON object instead of the table
-
 Clips are written once with `authoring.export` into --workdir (reused when present) from 50 distinct
 test-pattern frame pairs, cycled. Timings are the best of --repeat runs.
 """
@@ -45,6 +41,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+from protocol.util.command_line import add_json_option, positive_int, script_parser  # noqa: E402
 
 EYE_SIZE = (768, 288)
 FPS = 50
@@ -329,12 +327,18 @@ def table(result: dict[str, Any]) -> str:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/preload.py            # the full run (writes ~600 MB of clips once)",
+            ".venv/bin/python benchmarks/preload.py --quick    # 2 s clips, for development",
+            ".venv/bin/python benchmarks/preload.py --json     # one JSON object instead of the table",
+        ],
     )
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(parser, "print one JSON object")
     parser.add_argument("--quick", action="store_true", help="2 s paper clips and 2/4/8 s lengths")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per case; the best is reported")
+    parser.add_argument("--repeat", type=positive_int, default=3, help="runs per case; the best is reported")
     parser.add_argument("--workdir", type=Path, default=Path("/tmp/mirrorstim-bench-preload"), help="clip cache")
     parser.add_argument("--child", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--rss-only", action="store_true", help=argparse.SUPPRESS)

@@ -19,16 +19,10 @@ also run with a rigid mannequin of the same hand (a capsule hull per phalanx
 and a hull for the palm on the same skeleton and DOFs, about 7,000 faces), so `skinned / rigid` is the
 cost of the skin measured in the same run. `--draw-only` times drawing and read-back alone, the two
 hands interleaved, which the machine's load disturbs less than the encoding stages.
-
-    .venv/bin/python benchmarks/render.py              # the full run (200 pairs, best of 3)
-    .venv/bin/python benchmarks/render.py --quick      # 50 pairs, one run
-    .venv/bin/python benchmarks/render.py --json       # one JSON object instead of the table
-    .venv/bin/python benchmarks/render.py --draw-only  # drawing alone, skinned and rigid interleaved
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
@@ -56,6 +50,7 @@ from authoring.render.job import RenderJob, prepare  # noqa: E402
 from authoring.render.pipeline import render_frames, render_stimulus  # noqa: E402
 from authoring.render.scene import load_scene  # noqa: E402
 from protocol.testpattern import iter_stereo_frames  # noqa: E402
+from protocol.util.command_line import add_json_option, positive_int, script_parser  # noqa: E402
 
 TARGET_PAIRS_PER_S = 100.0
 
@@ -199,13 +194,22 @@ def draw_only(folder: Path, frames: int, repeat: int) -> dict[str, Any]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/render.py              # the full run (200 pairs, best of 3)",
+            ".venv/bin/python benchmarks/render.py --quick      # 50 pairs, one run",
+            ".venv/bin/python benchmarks/render.py --json       # one JSON object instead of the table",
+            ".venv/bin/python benchmarks/render.py --draw-only  # drawing alone, skinned and rigid interleaved",
+        ],
     )
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_option(parser, "print one JSON object")
     parser.add_argument("--quick", action="store_true", help="50 pairs, one run")
-    parser.add_argument("--frames", type=int, help="stereo pairs per case (default 200, --quick 50)")
-    parser.add_argument("--repeat", type=int, help="runs per case, the fastest reported (default 3, --quick 1)")
+    parser.add_argument("--frames", type=positive_int, help="stereo pairs per case (default 200, --quick 50)")
+    parser.add_argument(
+        "--repeat", type=positive_int, help="runs per case, the fastest reported (default 3, --quick 1)"
+    )
     parser.add_argument("--msaa-sweep", action="store_true", help="also 1 and 2 samples per pixel")
     parser.add_argument("--draw-only", action="store_true",
                         help="only draw and read back (no encoding), skinned and rigid interleaved: the quieter ratio")  # fmt: skip

@@ -25,15 +25,10 @@ same for the splines alone (tracking before IK), root position error (RMS, mm), 
 (RMS over every DOF and frame, deg), and the image difference between recording and replica (mean
 absolute RGB difference, 0..255, and the share of pixels differing by more than 32). Seeded: the same
 figures on every run.
-
-    .venv/bin/python benchmarks/replica.py            # a 4 s grasp (201 frames)
-    .venv/bin/python benchmarks/replica.py --quick    # a 2 s grasp
-    .venv/bin/python benchmarks/replica.py --json     # one JSON object with `rows`
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import itertools
 import json
@@ -68,6 +63,7 @@ from authoring.render.pipeline import render_frames, render_stimulus  # noqa: E4
 from authoring.render.scene import load_scene  # noqa: E402
 from authoring.tracking import Mark, MarkSet, feature_points, sample_trajectory  # noqa: E402
 from authoring.tracking.propagate import propagate_mark  # noqa: E402
+from protocol.util.command_line import add_json_option, non_negative_int, script_parser  # noqa: E402
 from protocol.util.json_files import write_json  # noqa: E402
 
 FPS = 50.0
@@ -286,10 +282,18 @@ def run(frames: int, ks: list[int], seed: int) -> dict[str, Any]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/replica.py            # a 4 s grasp (201 frames)",
+            ".venv/bin/python benchmarks/replica.py --quick    # a 2 s grasp",
+            ".venv/bin/python benchmarks/replica.py --json     # one JSON object with `rows`",
+        ],
+    )
     parser.add_argument("--quick", action="store_true", help="a 2 s grasp instead of 4 s")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--seed", type=int, default=7)
+    add_json_option(parser, "print one JSON object")
+    parser.add_argument("--seed", type=non_negative_int, default=7, help="the take's random seed (default 7)")
     args = parser.parse_args()
     result = run(101 if args.quick else 201, [3, 4, 5, 10], args.seed)
     if args.json:

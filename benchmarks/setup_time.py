@@ -1,7 +1,5 @@
 """Set-up time from nothing: installing uv.lock (scripts/setup.sh) against pip resolving pyproject.toml.
 
-    python benchmarks/setup_time.py [--rounds 2] [--json]
-
 Each round makes two fresh clones of this checkout's HEAD, each with no .venv and an empty package
 cache, and times in each the part of the set-up that differs (the Debian packages are installed
 before and cost the same either way):
@@ -16,7 +14,6 @@ Both download from the package index, so the figures depend on the network as mu
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -26,6 +23,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run by any python3: the command-line builder needs only the standard library
+    sys.path.insert(0, str(ROOT))
+
+from protocol.util.command_line import add_json_option, positive_int, script_parser  # noqa: E402
 
 
 def _clone(base: Path, name: str) -> Path:
@@ -54,9 +55,16 @@ def one_round(base: Path, round_number: int) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rounds", type=int, default=2, help="alternating rounds (default 2)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            "python benchmarks/setup_time.py --rounds 2    # downloads every wheel twice a round, takes minutes",
+            "python benchmarks/setup_time.py --json        # one JSON object",
+        ],
+    )
+    parser.add_argument("--rounds", type=positive_int, default=2, help="alternating rounds, 1 to 10 (default 2)")
+    add_json_option(parser, "print one JSON object")
     args = parser.parse_args(argv)
     if not 1 <= args.rounds <= 10:
         parser.error(f"--rounds {args.rounds}: expected 1 to 10")

@@ -7,15 +7,10 @@ Over --poses random poses, uniform within every DOF's limits (seeded), it report
 - the smallest share of its rest volume any joint region keeps (`authoring.model.skin_checks`);
 - how deep the fingers press into each other from rest to fist;
 - the time to build the hand (skin, weights, tips, nails) in a fresh process, and the skin's size.
-
-    .venv/bin/python benchmarks/skin.py              # 1000 poses
-    .venv/bin/python benchmarks/skin.py --poses 100  # quicker
-    .venv/bin/python benchmarks/skin.py --json       # one JSON object instead of the lines
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
@@ -31,6 +26,7 @@ from authoring.animation.pose_animations import fist_animation  # noqa: E402
 from authoring.model.hand import SKIN_NODE  # noqa: E402
 from authoring.model.library import load_model  # noqa: E402
 from authoring.model.skin_checks import joint_volumes_m3, penetration_m, tip_distances_m  # noqa: E402
+from protocol.util.command_line import add_json_option, non_negative_int, positive_int, script_parser  # noqa: E402
 
 TARGET_TIP_M = 0.001
 _BUILD = "import time; t = time.perf_counter(); from authoring.model.hand import right_hand; right_hand(); print(time.perf_counter() - t)"
@@ -81,10 +77,18 @@ def measure(poses: int, seed: int) -> dict[str, Any]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--poses", type=int, default=1000, help="random poses (default 1000)")
-    parser.add_argument("--seed", type=int, default=19)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/skin.py              # 1000 poses",
+            ".venv/bin/python benchmarks/skin.py --poses 100  # quicker",
+            ".venv/bin/python benchmarks/skin.py --json       # one JSON object instead of the lines",
+        ],
+    )
+    parser.add_argument("--poses", type=positive_int, default=1000, help="random poses (default 1000)")
+    parser.add_argument("--seed", type=non_negative_int, default=19, help="the poses' random seed (default 19)")
+    add_json_option(parser, "print one JSON object")
     args = parser.parse_args()
     result = measure(args.poses, args.seed)
     if args.json:

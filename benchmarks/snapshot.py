@@ -12,15 +12,10 @@ Each command's wall time (best of `--repeats`) and peak memory (the child's maxi
 with the ratio of each to the baseline. The target: a snapshot of any frame takes about the time
 and memory of decoding one frame (ratio to the first frame's snapshot near 1, whatever the frame),
 not that of the whole stimulus.
-
-    .venv/bin/python benchmarks/snapshot.py             # the 60 s stimulus
-    .venv/bin/python benchmarks/snapshot.py --quick     # a 10 s stimulus, one repeat
-    .venv/bin/python benchmarks/snapshot.py --json      # one JSON object instead of the table
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -32,6 +27,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+from protocol.util.command_line import add_json_option, number_in, positive_int, script_parser  # noqa: E402
 
 BASELINE = """
 import sys
@@ -64,11 +61,20 @@ def _best(argv: list[str], repeats: int) -> tuple[float, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=60.0, help="stimulus length (default 60)")
-    parser.add_argument("--repeats", type=int, default=3, help="runs of each command; the best time is kept")
+    parser = script_parser(
+        __file__,
+        description=__doc__.splitlines()[0],
+        examples=[
+            ".venv/bin/python benchmarks/snapshot.py             # the 60 s stimulus",
+            ".venv/bin/python benchmarks/snapshot.py --quick     # a 10 s stimulus, one repeat",
+            ".venv/bin/python benchmarks/snapshot.py --json      # one JSON object instead of the table",
+        ],
+    )
+    parser.add_argument("--seconds", type=number_in(1, 3600, "seconds"), default=60.0,
+                        help="stimulus length (default 60)")  # fmt: skip
+    parser.add_argument("--repeats", type=positive_int, default=3, help="runs of each command; the best time is kept")
     parser.add_argument("--quick", action="store_true", help="a 10 s stimulus, one run of each")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    add_json_option(parser, "print one JSON object instead of the table")
     args = parser.parse_args(argv)
     seconds, repeats = (10.0, 1) if args.quick else (args.seconds, args.repeats)
     fps, frames = 50, round(seconds * 50)

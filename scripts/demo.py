@@ -22,7 +22,6 @@ verified; a failing step says what failed and exits 1. `--quick` is the reduced 
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import re
@@ -37,6 +36,11 @@ import cv2
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from protocol.util.command_line import positive_int, script_parser  # noqa: E402
+
 MARKER = ".mirrorstim-demo"  # in an --out folder the demo made (and may therefore empty again)
 MADE = ("catalog", "logs", "work", "snapshots")  # what a demo run writes into --out (besides files)
 RIG = """\
@@ -252,15 +256,28 @@ def anaglyph(steps: Steps, out: Path, rig: Path, stimulus: str, frame: int) -> P
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = script_parser(
+        __file__,
+        description=__doc__,
+        examples=[
+            ".venv/bin/python scripts/demo.py                  # into demo-output/ (bash scripts/demo.sh sets up first)",
+            ".venv/bin/python scripts/demo.py --quick          # the reduced demo the tests run",
+            ".venv/bin/python scripts/demo.py --out /tmp/demo --trials 20",
+        ],
+    )
     parser.add_argument(
         "--out", type=Path, default=Path("demo-output"), help="where everything is kept (default demo-output/)"
     )
     parser.add_argument("--rig", type=Path, help="a rig file to present on (default: the demo's 50 Hz offscreen rig)")
     parser.add_argument(
-        "--frames", type=int, default=100, help="frames of the grasp and the test pattern (default 100 = 2 s)"
+        "--frames",
+        type=positive_int,
+        default=100,
+        help="frames of the grasp and the test pattern, >= 8 (default 100 = 2 s)",
     )
-    parser.add_argument("--trials", type=int, default=10, help="trials the controller runs (default 10)")
+    parser.add_argument(
+        "--trials", type=positive_int, default=10, help="trials the controller runs, 1 to 1000 (default 10)"
+    )
     parser.add_argument("--quick", action="store_true", help="the reduced demo the tests run (24 frames, 4 trials)")
     args = parser.parse_args()
     frames, trials = (24, 4) if args.quick else (args.frames, args.trials)

@@ -7,7 +7,8 @@ Each name in `commands` is a module of `package` that defines `register(subparse
 parser with `add_command` (a help line for the command list, a description, examples shown under
 "examples:" in `--help`) and sets `run` as the parser's default `func`; `run(args) -> int` returns the
 exit status. A command with sub-actions (`authoring model show|export`) makes them with `add_actions`
-and `add_command` again, each setting its `action`.
+and `add_command` again, each setting its `action`. A script of `benchmarks/` or `scripts/` makes its
+parser with `script_parser` and takes the same option values and `--json`.
 
     parser = add_command(subparsers, "inspect", help="...", description=__doc__, examples=["presenter inspect a.stim.toml"])
     parser.add_argument("--size", type=size_px(), metavar="WxH")     # the shared validators below
@@ -59,6 +60,7 @@ __all__ = [
     "positive_int",
     "print_result",
     "run_command",
+    "script_parser",
     "size_px",
 ]
 
@@ -142,11 +144,33 @@ def add_command(
 ) -> argparse.ArgumentParser:
     """A command's (or a sub-action's) parser: `help` in its parent's list, `description` above its
     options, `examples` lines under 'examples:' below them, all shown as written."""
-    epilog = "examples:\n" + "\n".join(f"  {line}" if line else "" for line in examples) if examples else None
     parser: argparse.ArgumentParser = subparsers.add_parser(
-        name, help=help, description=description, epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter
+        name,
+        help=help,
+        description=description,
+        epilog=_examples_epilog(examples),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     return parser
+
+
+def script_parser(script: str, *, description: str, examples: Sequence[str]) -> argparse.ArgumentParser:
+    """The parser of a script of the repository's `benchmarks/` or `scripts/` (`script` is its
+    `__file__`), shown as `benchmarks/latency.py`: a bad option is one line and status 1 as for the
+    commands, `description` stands above the options and `examples` under 'examples:', as written."""
+    path = Path(script)
+    return OneLineErrors(
+        prog=f"{path.parent.name}/{path.name}",
+        description=description,
+        epilog=_examples_epilog(examples),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+def _examples_epilog(examples: Sequence[str]) -> str | None:
+    if not examples:
+        return None
+    return "examples:\n" + "\n".join(f"  {line}" if line else "" for line in examples)
 
 
 def add_actions(parser: argparse.ArgumentParser, *, dest: str = "sub_command") -> Any:
