@@ -1,8 +1,10 @@
-"""Every command of both CLIs has a --help that works, and every command that prints a result takes --json.
+"""Every command of both CLIs has a --help that works, with examples, and every command that prints a
+result takes --json.
 
 The one output rule (protocol.util.command_line): a command that prints a result prints human text by
 default and, with --json, exactly one JSON object. The commands below that print no result are named
-with the reason; any other command (a new one included) must accept --json.
+with the reason; any other command (a new one included) must accept --json. Every command and
+sub-action shows examples under "examples:" in its --help, and each example parses as that command.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import shlex
 
 import pytest
 
@@ -85,3 +88,50 @@ def test_no_option_means_two_things() -> None:
 def test_aspect_takes_the_same_forms_everywhere(argv: list[str], expected: str) -> None:
     parser = presenter_parser() if argv[0] == "presenter" else authoring_parser()
     assert str(parser.parse_args(argv[1:]).aspect) == expected
+
+
+def examples_of(name: str, parser: argparse.ArgumentParser) -> list[list[str]]:
+    """The example command lines under "examples:" in `parser`'s help that run a command of the program
+    (a line ending in a backslash goes on on the next; a '#' starts a comment), as argv lists."""
+    _, found, tail = (parser.epilog or "").partition("examples:\n")
+    if not found:
+        return []
+    program = name.split()[0]
+    lines, pending = [], ""
+    for line in tail.splitlines():
+        text = pending + line.strip()
+        pending = ""
+        if text.endswith("\\"):
+            pending = text[:-1]
+            continue
+        if text.startswith(program + " "):
+            lines.append(shlex.split(text, comments=True))
+    return lines
+
+
+@pytest.mark.parametrize(("name", "parser"), ALL, ids=[name for name, _ in ALL])
+def test_every_command_shows_examples_of_itself(name: str, parser: argparse.ArgumentParser) -> None:
+    examples = examples_of(name, parser)
+    assert examples, f"{name} --help shows no examples"
+    assert any(" ".join(argv).startswith(name) for argv in examples), f"no example of {name} itself: {examples}"
+
+
+@pytest.mark.parametrize(("name", "parser"), ALL, ids=[name for name, _ in ALL])
+def test_every_example_parses(name: str, parser: argparse.ArgumentParser) -> None:
+    program = presenter_parser() if name.startswith("presenter") else authoring_parser()
+    for argv in examples_of(name, parser):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            try:
+                args = program.parse_args(argv[1:])
+            except SystemExit:
+                pytest.fail(f"{name}: example {shlex.join(argv)!r} does not parse: {err.getvalue().strip()}")
+        assert args.command == argv[1]
+
+
+def test_the_example_reader_joins_continued_lines_and_drops_comments() -> None:
+    parser = argparse.ArgumentParser(
+        epilog="examples:\n  prog run a \\\n      --b c   # why\n\n  Prose, then prog's words.\n  prog run d"
+    )
+    assert examples_of("prog run", parser) == [["prog", "run", "a", "--b", "c"], ["prog", "run", "d"]]
+    assert examples_of("prog run", argparse.ArgumentParser()) == []

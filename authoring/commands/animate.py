@@ -20,22 +20,19 @@ gives the root (a root or a list of keys, as above) from its own file, e.g. the 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from authoring.animation.gltf_anim import export_gltf_animation
-from authoring.animation.gltf_cameras import DEFAULT_ZFAR_M, DEFAULT_ZNEAR_M, CameraExport, camera_node_name
 from authoring.animation.ik_keyframes import solve_keys
 from authoring.animation.interpolate import INTERPOLATIONS
 from authoring.animation.io import load_animation, save_animation
 from authoring.animation.retarget import prefix_rename, retarget
 from authoring.animation.tracks import Animation, RootTrack, frame_count_for
+from authoring.commands.animate_export import add_export
 from authoring.commands.ik import add_cost_arguments, cost_params
 from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError, ModelError
-from authoring.geometry.files import read_camera
 from authoring.model.fk import Kinematics
 from authoring.model.library import load_model
 from authoring.model.model import Model, pose_from_json, root_from_json
@@ -266,66 +263,25 @@ def _retarget(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cameras(args: argparse.Namespace) -> CameraExport | None:
-    """The calibrated cameras of --left / --right (both or neither), read before anything is written."""
-    given = {eye: path for eye, path in (("left", args.left), ("right", args.right)) if path is not None}
-    if not given:
-        if args.znear_m is not None or args.zfar_m is not None:
-            raise AnimationError("animate export --znear-m / --zfar-m: only with cameras (--left and --right)")
-        return None
-    if len(given) == 1:
-        (eye,) = given
-        other = "right" if eye == "left" else "left"
-        raise AnimationError(
-            f"animate export --{eye} {given[eye]!r} without --{other}: give both calibrated cameras or neither"
-        )
-    return CameraExport(
-        cameras={eye: read_camera(path)[0] for eye, path in given.items()},
-        znear_m=DEFAULT_ZNEAR_M if args.znear_m is None else args.znear_m,
-        zfar_m=DEFAULT_ZFAR_M if args.zfar_m is None else args.zfar_m,
-        sources={eye: Path(path).name for eye, path in given.items()},
-    )
-
-
-def _export(args: argparse.Namespace) -> int:
-    anim = load_animation(args.animation)
-    model = _model_for(args, anim)
-    cameras = _cameras(args)
-    frames = export_gltf_animation(
-        model, anim, args.out, fps=args.fps, interpolation="STEP" if args.step else "LINEAR", cameras=cameras
-    )
-    summary: dict[str, Any] = {"out": args.out, "frames": frames, "fps": args.fps or anim.fps}
-    if cameras is not None:
-        summary["cameras"] = [camera_node_name(eye) for eye in cameras.cameras]
-    print_result(args, summary)
-    return 0
-
-
-EXPORT_HELP = f"""Write a glTF animation of the model, baked per frame (one key per frame).
-
-With --left and --right (both or neither) the two calibrated cameras (CAMERA.json as `authoring
-calibrate` writes it) go into the file too, as glTF perspective cameras on nodes camera_left and
-camera_right, posed in the calibration's world (the frame of the animation's root pose; a glTF
-camera looks down its -Z with +Y up, the calibration's camera frame is x right, y down, z forward):
-yfov = 2 atan(H / 2 fy) from the vertical focal length fy and image height H in pixels,
-aspectRatio = W * pixel_aspect / H, the shape the image is shown at (pixel_aspect = fy / fx: 4/3 for a
-768x288 PAL field),
-znear / zfar = --znear-m / --zfar-m (default {DEFAULT_ZNEAR_M:g} m and {DEFAULT_ZFAR_M:g} m).
-
-glTF cameras are centred, undistorted pinholes: they cannot hold an off-centre principal point or
-lens distortion. Each camera's `extras` therefore keep image_size, K, principal_point, fov_deg,
-pixel_aspect, distortion {{k1, k2}} (all of OpenCV's eight where more are set) and ndc_offset [sx, sy]: the calibrated pinhole is the glTF projection with
-x_ndc += sx, y_ndc += sy after the perspective divide (a lens shift), and distortion acts on the
-normalised coordinates (x / z, y / z in the calibration's camera frame) before K. A renderer that
-ignores the extras renders a centred, undistorted camera of the same pose and field of view.
-"""
-
-
 def register(subparsers: Any) -> None:
     help_text = "key-framed animations: new, key, show, sample, solve, retarget, export"
-    parser = add_command(subparsers, "animate", help=help_text, description=__doc__)
+    parser = add_command(
+        subparsers,
+        "animate",
+        help=help_text,
+        description=__doc__,
+        examples=[
+            "authoring animate solve features.json --model hand-right --key-frames 0,12,24 --out grasp.anim.json",
+            "authoring animate export grasp.anim.json --left left.cam.json --right right.cam.json --out grasp.glb",
+        ],
+    )
     sub = add_actions(parser, dest="animate_command")
-    p = add_command(sub, "new", help="an empty animation (all DOFs at rest)")
+    p = add_command(
+        sub,
+        "new",
+        help="an empty animation (all DOFs at rest)",
+        examples=["authoring animate new --model hand-right --fps 50 --frame-count 100 --out grasp.anim.json"],
+    )
     p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     p.add_argument("--fps", type=float, required=True, help="frame rate of the timeline")
     p.add_argument("--frame-count", type=positive_int, metavar="N", help="the timeline's length in frames")
@@ -333,7 +289,12 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", required=True, metavar="ANIM.json")
     add_json_option(p)
     p.set_defaults(action=_new)
-    p = add_command(sub, "key", help="add a key of every DOF (and the root) from POSE.json")
+    p = add_command(
+        sub,
+        "key",
+        help="add a key of every DOF (and the root) from POSE.json",
+        examples=["authoring animate key grasp.anim.json pose0.json --time-s 0 --interpolation linear"],
+    )
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("pose", metavar="POSE.json", help="a pose ({root, dofs}); 'authoring ik --out' writes one")
     p.add_argument("--time-s", type=float, required=True, help="key time in seconds")
@@ -342,11 +303,18 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="OUT.json", help="default: update ANIM.json in place")
     add_json_option(p)
     p.set_defaults(action=_key)
-    p = add_command(sub, "show", help="tracks, keys and timeline")
+    p = add_command(
+        sub, "show", help="tracks, keys and timeline", examples=["authoring animate show grasp.anim.json --json"]
+    )
     p.add_argument("animation", metavar="ANIM.json")
     add_json_option(p)
     p.set_defaults(action=_show)
-    p = add_command(sub, "sample", help="poses at every frame")
+    p = add_command(
+        sub,
+        "sample",
+        help="poses at every frame",
+        examples=["authoring animate sample grasp.anim.json --tips --out poses.json"],
+    )
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
     p.add_argument("--fps", type=float, help="sampling rate (default: the animation's)")
@@ -354,7 +322,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="POSES.json", help="write here instead of standard output")
     add_json_option(p)
     p.set_defaults(action=_sample)
-    p = add_command(sub, "solve", help="joint keys by IK from feature trajectories")
+    p = add_command(
+        sub,
+        "solve",
+        help="joint keys by IK from feature trajectories",
+        examples=[
+            "authoring animate solve features.json --model hand-right --key-frames 0,12,24 --out grasp.anim.json"
+        ],
+    )
     p.add_argument("features", metavar="FEATURES.json")
     p.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     p.add_argument(
@@ -368,25 +343,18 @@ def register(subparsers: Any) -> None:
     add_cost_arguments(p)
     add_json_option(p)
     p.set_defaults(action=_solve)
-    p = add_command(sub, "retarget", help="the tracks on another model, by DOF name")
+    p = add_command(
+        sub,
+        "retarget",
+        help="the tracks on another model, by DOF name",
+        examples=[
+            "authoring animate retarget grasp.anim.json --model hand-left --rename-prefix r_:l_ --out left.anim.json"
+        ],
+    )
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--model", required=True, metavar="TARGET", help=MODEL_HELP)
     p.add_argument("--rename-prefix", metavar="OLD:NEW", help="rename DOF prefixes first, e.g. r_:l_ for a left hand")
     p.add_argument("--out", required=True, metavar="OUT.json")
     add_json_option(p)
     p.set_defaults(action=_retarget)
-    p = add_command(
-        sub,
-        "export", help="a glTF animation of the model (and the calibrated cameras)", description=EXPORT_HELP,
-    )  # fmt: skip
-    p.add_argument("animation", metavar="ANIM.json")
-    p.add_argument("--model", metavar="MODEL", help="default: the animation's model")
-    p.add_argument("--out", required=True, metavar="OUT.glb", help=".glb or .gltf")
-    p.add_argument("--fps", type=float, help="bake rate (default: the animation's)")
-    p.add_argument("--step", action="store_true", help="STEP samplers instead of LINEAR")
-    p.add_argument("--left", metavar="CAMERA.json", help="left calibrated camera, written as node camera_left")
-    p.add_argument("--right", metavar="CAMERA.json", help="right calibrated camera, written as node camera_right")
-    p.add_argument("--znear-m", type=float, help=f"cameras' near clip in metres (default {DEFAULT_ZNEAR_M:g})")
-    p.add_argument("--zfar-m", type=float, help=f"cameras' far clip in metres (default {DEFAULT_ZFAR_M:g})")
-    add_json_option(p)
-    p.set_defaults(action=_export)
+    add_export(sub)

@@ -65,6 +65,11 @@ def register(subparsers: Any) -> None:
         "calibrate",
         help="calibrate a camera from 2D-3D matches of a known object",
         description=_DESCRIPTION,
+        examples=[
+            "authoring calibrate left.points.json --out left.cam.json",
+            "authoring calibrate right.points.json --out right.cam.json --stereo-with left.cam.json --method paper",
+            "authoring calibrate --project grasp.project.json --eye left --pixel-aspect 1/2   # one field of a PAL frame",
+        ],
     )
     parser.add_argument(
         "points",

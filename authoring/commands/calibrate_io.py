@@ -68,6 +68,10 @@ def register(subparsers: Any) -> None:
         "calibrate-import",
         help="read an OpenCV or Anipose calibration into CAMERA.json files",
         description=_IMPORT,
+        examples=[
+            "authoring calibrate-import stereo.yml --out left.cam.json right.cam.json",
+            "authoring calibrate-import calibration.toml --out left.cam.json right.cam.json --image-size 768 288 --length-unit mm",
+        ],
     )
     importer.add_argument("file", metavar="FILE", help="OpenCV FileStorage (.yml/.yaml/.json) or Anipose (.toml)")
     importer.add_argument(
@@ -84,6 +88,10 @@ def register(subparsers: Any) -> None:
         "calibrate-export",
         help="write CAMERA.json files as an OpenCV or Anipose calibration",
         description=_EXPORT,
+        examples=[
+            "authoring calibrate-export left.cam.json right.cam.json --out stereo.yml",
+            "authoring calibrate-export left.cam.json right.cam.json --out calibration.toml --length-unit mm",
+        ],
     )
     exporter.add_argument("cameras", nargs="+", metavar="CAMERA.json", help="the cameras (a pair: left first)")
     exporter.add_argument("--out", required=True, metavar="FILE", help=".yml/.yaml/.json (OpenCV) or .toml (Anipose)")

@@ -91,6 +91,11 @@ def register(subparsers: Any) -> None:
         "calibrate-stereo",
         help="calibrate both cameras jointly (object clicks, stereo matches, priors)",
         description=_DESCRIPTION,
+        examples=[
+            "authoring calibrate-stereo left.points.json right.points.json --out-left left.cam.json --out-right right.cam.json",
+            "authoring calibrate-stereo left.points.json right.points.json --out-left left.cam.json --out-right right.cam.json \\",
+            "    --matches matches.json --baseline-mm 120 --baseline-sigma-mm 1",
+        ],
     )
     parser.add_argument("left_points", metavar="LEFT_POINTS.json", help="the left camera's 2D-3D matches")
     parser.add_argument("right_points", metavar="RIGHT_POINTS.json", help="the right camera's 2D-3D matches")

@@ -152,7 +152,15 @@ def _verify(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     parser = add_command(
-        subparsers, "catalog", help="list a stimulus catalog, verify its stimuli, add movies to it", description=__doc__
+        subparsers,
+        "catalog",
+        help="list a stimulus catalog, verify its stimuli, add movies to it",
+        description=__doc__,
+        examples=[
+            "authoring catalog list stimuli",
+            "authoring catalog verify stimuli grasp-01",
+            "authoring catalog add lab-movie.mkv --catalog stimuli --copy",
+        ],
     )
     sub = add_actions(parser, dest="catalog_command")
     p = add_command(
@@ -160,6 +168,7 @@ def register(subparsers: Any) -> None:
         "list",
         help="one row per stimulus (unreadable entries with their error)",
         description="List a catalog's stimuli: id, layout, eye size, fps, frames, duration, codec, provenance.",
+        examples=["authoring catalog list stimuli", "authoring catalog list stimuli --json"],
     )
     p.add_argument("catalog", metavar="CATALOG", type=Path, help="catalog folder (holding catalog.toml)")
     add_json_option(p)
@@ -169,6 +178,10 @@ def register(subparsers: Any) -> None:
         "verify",
         help="decode every frame and check the manifest's checksums",
         description="Decode every frame of each stimulus and compare it with the checksums of its manifest.",
+        examples=[
+            "authoring catalog verify stimuli                     # every stimulus: media, manifests, frame checksums",
+            "authoring catalog verify stimuli grasp-01 grasp-01-slow --json",
+        ],
     )
     p.add_argument("catalog", metavar="CATALOG", type=Path, help="catalog folder (holding catalog.toml)")
     p.add_argument("ids", metavar="ID", nargs="*", help="stimuli to verify (default: all, in catalog order)")

@@ -57,10 +57,23 @@ def register(subparsers: Any) -> None:
         "features",
         help="mark, propagate and sample tracked 3D features",
         description=_DESCRIPTION,
+        examples=[
+            "authoring features mark grasp.project.json r_index_distal_tip --frame 0 --eye left --uv 412.5 133",
+            "authoring features propagate grasp.project.json r_index_distal_tip --from 0 --to 11 --movie take1 --catalog stimuli",
+            "authoring features sample grasp.project.json --sample-frames 0:24 --fps 50 --out traj.json",
+        ],
     )
     sub = parser.add_subparsers(dest="features_command", metavar="SUBCOMMAND", required=True)
 
-    p = add_command(sub, "mark", help="add or replace a mark (creates the project if missing)")
+    p = add_command(
+        sub,
+        "mark",
+        help="add or replace a mark (creates the project if missing)",
+        examples=[
+            "authoring features mark grasp.project.json r_index_distal_tip --frame 0 --eye left --uv 412.5 133",
+            "authoring features mark grasp.project.json r_index_distal_tip --frame 0 --eye right --uv 398 131.5",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("--frame", type=int, required=True)
@@ -68,29 +81,63 @@ def register(subparsers: Any) -> None:
     p.add_argument("--uv", type=float, nargs=2, required=True, metavar=("U", "V"))
     add_json_option(p)
 
-    p = add_command(sub, "unmark", help="remove a feature's marks (all, one frame, or one eye of a frame)")
+    p = add_command(
+        sub,
+        "unmark",
+        help="remove a feature's marks (all, one frame, or one eye of a frame)",
+        examples=[
+            "authoring features unmark grasp.project.json r_index_distal_tip                  # every mark",
+            "authoring features unmark grasp.project.json r_index_distal_tip --frame 4 --eye left",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("--frame", type=int)
     p.add_argument("--eye", choices=EYES)
     add_json_option(p)
 
-    p = add_command(sub, "import", help="add marks from a JSON file")
+    p = add_command(
+        sub,
+        "import",
+        help="add marks from a JSON file",
+        examples=["authoring features import grasp.project.json marks.json"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("marks", metavar="MARKS.json")
     add_json_option(p)
 
-    p = add_command(sub, "list", help="list features, their marks and 3D points")
+    p = add_command(
+        sub,
+        "list",
+        help="list features, their marks and 3D points",
+        examples=[
+            "authoring features list grasp.project.json",
+            "authoring features list grasp.project.json --left left.cam.json --right right.cam.json --json",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     _add_cameras(p)
     add_json_option(p)
 
-    p = add_command(sub, "spline", help="choose the spline of a feature")
+    p = add_command(
+        sub,
+        "spline",
+        help="choose the spline of a feature",
+        examples=["authoring features spline grasp.project.json r_index_distal_tip makima"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("kind", choices=SPLINE_KINDS)
 
-    p = add_command(sub, "propagate", help="propagate a mark to later or earlier frames by Lucas-Kanade")
+    p = add_command(
+        sub,
+        "propagate",
+        help="propagate a mark to later or earlier frames by Lucas-Kanade",
+        examples=[
+            "authoring features propagate grasp.project.json r_index_distal_tip --from 0 --to 11 --movie take1 --catalog stimuli",
+            "authoring features propagate grasp.project.json r_thumb_distal_tip --from 24 --to 12 --movie take1.stim.toml --keep-going",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("feature")
     p.add_argument("--from", dest="start", type=int, required=True, metavar="FRAME", help="a marked frame")
@@ -121,6 +168,10 @@ def register(subparsers: Any) -> None:
         f"CSV columns: {', '.join(CSV_COLUMNS)} (metres, pixels, seconds; is_mark = a triangulated "
         "mark, extrapolated = outside the marked range, position held). JSON: per feature its "
         "triangulated marks and the samples (see authoring.tracking.export).",
+        examples=[
+            "authoring features sample grasp.project.json --sample-frames 0:24 --fps 50 --out traj.json",
+            "authoring features sample grasp.project.json --feature r_index_distal_tip --spline pchip --out tip.csv",
+        ],
     )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument(

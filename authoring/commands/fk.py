@@ -47,7 +47,16 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(subparsers, "fk", help="forward kinematics: tip positions of a pose", description=__doc__)
+    parser = add_command(
+        subparsers,
+        "fk",
+        help="forward kinematics: tip positions of a pose",
+        description=__doc__,
+        examples=[
+            "authoring fk --model hand-right pose0.json",
+            "authoring fk --model hand-right pose0.json --nodes --json",
+        ],
+    )
     parser.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     parser.add_argument("pose", metavar="POSE.json", help="the pose ('-' reads standard input)")
     parser.add_argument("--nodes", action="store_true", help="also print every node's world position and quaternion")

@@ -130,7 +130,14 @@ def _run(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     parser = add_command(
-        subparsers, "ik", help="inverse kinematics: DOFs that bring tips to goals", description=__doc__
+        subparsers,
+        "ik",
+        help="inverse kinematics: DOFs that bring tips to goals",
+        description=__doc__,
+        examples=[
+            "authoring ik --model hand-right goals.json --out pose0.json",
+            "authoring ik --model hand-right goals.json --lock r_thumb_flexion1 --solver paper --json",
+        ],
     )
     parser.add_argument("--model", required=True, metavar="MODEL", help=MODEL_HELP)
     parser.add_argument("goals", metavar="GOALS.json", help="root, goals and optional start ('-' reads standard input)")

@@ -21,6 +21,7 @@ workbench's pose-mode and timeline actions as commands.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from dataclasses import asdict
 from typing import Any
 
@@ -144,8 +145,10 @@ def _retarget(args: argparse.Namespace) -> int:
     return 0
 
 
-def _frame_parser(sub: Any, name: str, help_text: str, action: Any) -> argparse.ArgumentParser:
-    p: argparse.ArgumentParser = add_command(sub, name, help=help_text)
+def _frame_parser(
+    sub: Any, name: str, help_text: str, action: Any, *, examples: Sequence[str]
+) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = add_command(sub, name, help=help_text, examples=examples)
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--frame", type=int, required=True, help="a frame of the source movie (0-based)")
     p.set_defaults(action=action)
@@ -159,39 +162,106 @@ def register(subparsers: Any) -> None:
         "keyframes",
         help="a project's key-framed animation: key, unkey, move, solve, warp, retarget",
         description=__doc__,
+        examples=[
+            "authoring keyframes model grasp.project.json hand-right",
+            "authoring keyframes key grasp.project.json --frame 0",
+            "authoring keyframes solve grasp.project.json --frame 12 --key",
+        ],
     )
     sub = add_actions(parser, dest="keys_command")
-    p = add_command(sub, "model", help="choose the model the keys pose")
+    p = add_command(
+        sub,
+        "model",
+        help="choose the model the keys pose",
+        examples=["authoring keyframes model grasp.project.json hand-right"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     p.set_defaults(action=_model)
     add_json_option(p)
-    p = _frame_parser(sub, "key", "key every DOF and the root at a frame", _key)
+    p = _frame_parser(
+        sub,
+        "key",
+        "key every DOF and the root at a frame",
+        _key,
+        examples=[
+            "authoring keyframes key grasp.project.json --frame 0",
+            "authoring keyframes key grasp.project.json --frame 24 --pose pose24.json --no-root",
+        ],
+    )
     p.add_argument("--pose", metavar="POSE.json", help="the pose to key (default: the animation's pose at the frame)")
     p.add_argument("--no-root", action="store_true", help="key the DOFs only, not the root")
-    p = _frame_parser(sub, "unkey", "delete the key at a frame", _unkey)
+    p = _frame_parser(
+        sub,
+        "unkey",
+        "delete the key at a frame",
+        _unkey,
+        examples=[
+            "authoring keyframes unkey grasp.project.json --frame 12",
+            "authoring keyframes unkey grasp.project.json --frame 12 --dof r_index_flexion1",
+        ],
+    )
     p.add_argument("--dof", metavar="NAME", help=f"only this track (a DOF name, or {ROOT!r})")
-    p = _frame_parser(sub, "move", "move the key at a frame to another", _move)
+    p = _frame_parser(
+        sub,
+        "move",
+        "move the key at a frame to another",
+        _move,
+        examples=["authoring keyframes move grasp.project.json --frame 12 --to 16"],
+    )
     p.add_argument("--to", type=int, required=True, metavar="FRAME")
     p.add_argument("--dof", metavar="NAME", help=f"only this track (a DOF name, or {ROOT!r})")
-    p = _frame_parser(sub, "pose", "the pose at a frame", _pose)
+    p = _frame_parser(
+        sub,
+        "pose",
+        "the pose at a frame",
+        _pose,
+        examples=["authoring keyframes pose grasp.project.json --frame 6 --out pose6.json"],
+    )
     p.add_argument("--out", metavar="POSE.json", help="also write it here")
-    p = add_command(sub, "snap", help="tie a tip to a feature's trajectory, or --clear it")
+    p = add_command(
+        sub,
+        "snap",
+        help="tie a tip to a feature's trajectory, or --clear it",
+        examples=[
+            "authoring keyframes snap grasp.project.json r_index_distal_tip r_index_distal_tip",
+            "authoring keyframes snap grasp.project.json r_thumb_distal_tip --clear",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("tip", metavar="TIP")
     p.add_argument("feature", metavar="FEATURE", nargs="?")
     p.add_argument("--clear", action="store_true")
     p.set_defaults(action=_snap)
     add_json_option(p)
-    p = _frame_parser(sub, "solve", "IK of the snapped tips' goals at a frame", _solve)
+    p = _frame_parser(
+        sub,
+        "solve",
+        "IK of the snapped tips' goals at a frame",
+        _solve,
+        examples=[
+            "authoring keyframes solve grasp.project.json --frame 12 --key",
+            "authoring keyframes solve grasp.project.json --frame 12 --lock r_thumb_flexion1 --json",
+        ],
+    )
     p.add_argument("--key", action="store_true", help="key the solved pose at the frame")
     p.add_argument("--lock", action="append", default=[], metavar="DOF", help="keep this DOF as it is (repeatable)")
-    p = add_command(sub, "warp", help="play the animation longer or shorter")
+    p = add_command(
+        sub,
+        "warp",
+        help="play the animation longer or shorter",
+        examples=["authoring keyframes warp grasp.project.json --scale 2      # half speed"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--scale", type=float, required=True, help="duration factor (2 = half speed)")
     p.set_defaults(action=_warp)
     add_json_option(p)
-    p = add_command(sub, "retarget", help="the keys onto another model, by DOF name")
+    p = add_command(
+        sub,
+        "retarget",
+        help="the keys onto another model, by DOF name",
+        examples=["authoring keyframes retarget grasp.project.json --model hand-left --rename-prefix r_:l_"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--model", required=True, metavar="TARGET", help=MODEL_HELP)
     p.add_argument("--rename-prefix", metavar="OLD:NEW", help="rename DOF prefixes first, e.g. r_:l_")

@@ -111,11 +111,19 @@ def _export(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     parser = add_command(
-        subparsers, "model", help="show an articulated model's DOFs and tips, or export it as glTF", description=__doc__
+        subparsers,
+        "model",
+        help="show an articulated model's DOFs and tips, or export it as glTF",
+        description=__doc__,
+        examples=["authoring model show hand-right", "authoring model export gripper gripper.glb"],
     )
     sub = add_actions(parser, dest="model_command")
     show = add_command(
-        sub, "show", help="list DOFs (limits, rest, sigma) and tips", description="List a model's DOFs and tips."
+        sub,
+        "show",
+        help="list DOFs (limits, rest, sigma) and tips",
+        description="List a model's DOFs and tips.",
+        examples=["authoring model show hand-right", "authoring model show my-hand.glb --preview hand.png --json"],
     )
     show.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     add_json_option(show)
@@ -127,6 +135,7 @@ def register(subparsers: Any) -> None:
         "export",
         help="write MODEL as OUT.glb/.gltf plus OUT's .dofs.toml",
         description="Write a model as glTF + DOF table.",
+        examples=["authoring model export gripper gripper.glb", "authoring model export hand-left hand-left.gltf"],
     )
     export.add_argument("model", metavar="MODEL", help=MODEL_HELP)
     export.add_argument(

@@ -145,9 +145,21 @@ def register(subparsers: Any) -> None:
         "project",
         help="a project's source movie, calibration matches and render scene",
         description=__doc__,
+        examples=[
+            "authoring project source grasp.project.json take1 --catalog stimuli",
+            "authoring project show grasp.project.json",
+        ],
     )
     sub = add_actions(parser, dest="project_command")
-    p = add_command(sub, "source", help="set the recorded stereo movie (creates the project if missing)")
+    p = add_command(
+        sub,
+        "source",
+        help="set the recorded stereo movie (creates the project if missing)",
+        examples=[
+            "authoring project source grasp.project.json take1 --catalog stimuli",
+            "authoring project source grasp.project.json pal.mkv --layout row-interleaved",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("movie", metavar="MOVIE", help="a movie or manifest file, or a stimulus id with --catalog")
     p.add_argument("--catalog", metavar="DIR", help="MOVIE is an id in this catalog")
@@ -156,11 +168,24 @@ def register(subparsers: Any) -> None:
     )
     add_json_option(p)
     p.set_defaults(action=_source)
-    p = add_command(sub, "show", help="source, matches, cameras, features and keys")
+    p = add_command(
+        sub,
+        "show",
+        help="source, matches, cameras, features and keys",
+        examples=["authoring project show grasp.project.json", "authoring project show grasp.project.json --json"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     add_json_option(p)
     p.set_defaults(action=_show)
-    p = add_command(sub, "match", help="add a 2D-3D calibration match of one eye")
+    p = add_command(
+        sub,
+        "match",
+        help="add a 2D-3D calibration match of one eye",
+        examples=[
+            "authoring project match grasp.project.json --eye left --object OBJECT.json --point A1 --uv 212 140",
+            "authoring project match grasp.project.json --eye right --xyz 0.1 0 0.05 --uv 330.5 96",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--eye", choices=EYES, required=True)
     p.add_argument("--uv", type=float, nargs=2, required=True, metavar=("U", "V"), help="the clicked pixel")
@@ -169,13 +194,26 @@ def register(subparsers: Any) -> None:
     p.add_argument("--object", metavar="OBJECT.json", help="the calibration object's points")
     add_json_option(p)
     p.set_defaults(action=_match)
-    p = add_command(sub, "unmatch", help="remove one match of an eye")
+    p = add_command(
+        sub,
+        "unmatch",
+        help="remove one match of an eye",
+        examples=["authoring project unmatch grasp.project.json --eye left --index 3"],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--eye", choices=EYES, required=True)
     p.add_argument("--index", type=int, required=True, help="the match's number (0-based, see show)")
     add_json_option(p)
     p.set_defaults(action=_unmatch)
-    p = add_command(sub, "scene", help="write a render scene of the project into a folder")
+    p = add_command(
+        sub,
+        "scene",
+        help="write a render scene of the project into a folder",
+        examples=[
+            "authoring project scene grasp.project.json --out scene",
+            "authoring project scene grasp.project.json --out scene --no-background",
+        ],
+    )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--no-background", action="store_true", help="a plain background instead of the source movie")

@@ -34,6 +34,11 @@ def register(subparsers: Any) -> None:
         "testpattern",
         help="write the tagged test-pattern stimulus into a catalog",
         description=__doc__,
+        examples=[
+            "authoring testpattern --catalog stimuli --fps 60 --frames-per-eye 30",
+            "authoring testpattern --catalog made --id sbs --layout side-by-side --fps 60 --frames-per-eye 30",
+            "authoring testpattern --catalog made --id pal --layout row-interleaved --codec ffv1 --fps 50 --aspect 4:3",
+        ],
     )
     parser.add_argument("--catalog", required=True, type=Path, help="catalog folder (created if missing)")
     parser.add_argument("--id", default="testpattern", help="stimulus id (default: testpattern)")

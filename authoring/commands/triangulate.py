@@ -32,6 +32,10 @@ def register(subparsers: Any) -> None:
         "triangulate",
         help="3D points from matched pixels of a calibrated stereo pair",
         description=_DESCRIPTION,
+        examples=[
+            "authoring triangulate tip.matches.json --left left.cam.json --right right.cam.json --out tip.xyz.json",
+            "authoring triangulate tip.matches.json --left left.cam.json --right right.cam.json --method linear --json",
+        ],
     )
     parser.add_argument("matches", metavar="MATCHES.json", help="matched pixels, left and right")
     parser.add_argument("--left", required=True, metavar="L.json", help="the left camera (CAMERA.json)")

@@ -63,10 +63,25 @@ def _motion(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     parser = add_command(
-        subparsers, "warp", help="time warping (scale, curves) and motion warping (displacements)", description=__doc__
+        subparsers,
+        "warp",
+        help="time warping (scale, curves) and motion warping (displacements)",
+        description=__doc__,
+        examples=[
+            "authoring warp time grasp.anim.json --scale 2 --out slow.anim.json",
+            "authoring warp motion grasp.anim.json --dof r_index_flexion1 --offset 0.24:-0.2 --model hand-right --out wide.anim.json",
+        ],
     )
     sub = add_actions(parser, dest="warp_command")
-    p = add_command(sub, "time", help="global time scale or a monotone warp curve")
+    p = add_command(
+        sub,
+        "time",
+        help="global time scale or a monotone warp curve",
+        examples=[
+            "authoring warp time grasp.anim.json --scale 2 --out slow.anim.json          # half speed",
+            "authoring warp time grasp.anim.json --curve 0:0,1:0.2,2:1.96 --out late.anim.json",
+        ],
+    )
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--scale", type=float, help="duration factor (2 = half speed)")
     p.add_argument("--curve", metavar="NEW:OLD,...", help="warp curve points, new seconds : old seconds, from 0:...")
@@ -74,7 +89,15 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", required=True, metavar="OUT.json")
     add_json_option(p)
     p.set_defaults(action=_time)
-    p = add_command(sub, "motion", help="add a smooth displacement curve to DOFs (Witkin & Popovic)")
+    p = add_command(
+        sub,
+        "motion",
+        help="add a smooth displacement curve to DOFs (Witkin & Popovic)",
+        examples=[
+            "authoring warp motion grasp.anim.json --dof r_index_flexion1 --offset 0.1:0 --offset 0.24:-0.2 --offset 0.4:0 \\",
+            "    --model hand-right --out wide.anim.json",
+        ],
+    )
     p.add_argument("animation", metavar="ANIM.json")
     p.add_argument("--dof", action="append", required=True, metavar="NAME", help="DOF to displace (repeatable)")
     p.add_argument("--offset", action="append", metavar="TIME_S:OFFSET_RAD", help="displacement point (repeatable)")

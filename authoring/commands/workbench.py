@@ -47,7 +47,7 @@ def register(subparsers: Any) -> None:
         subparsers,
         "workbench", help="the interactive environment: calibrate, mark features, pose and key-frame the model",
         description=__doc__.split("\n\n", 1)[1],
-    )  # fmt: skip
+     examples=["authoring workbench take.json", "authoring workbench take.json --movie grasp-recording --catalog stimuli --object OBJECT.json", "authoring workbench take.json --script session.json --screenshot-dir shots   # a scripted session"])  # fmt: skip
     parser.add_argument("project", metavar="PROJECT.json", help="the project file (created if missing)")
     parser.add_argument(
         "--movie", metavar="MOVIE", help="set the source movie first (a file, a manifest, or an id with --catalog)"
