@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from protocol.util.atomic_files import temp_target
+from protocol.util.result_text import result_lines
 
 __all__ = [
     "FILE_SYSTEM_ERRNOS",
@@ -196,19 +197,14 @@ def add_json_option(parser: argparse.ArgumentParser, help: str = "print one JSON
 
 def print_result(args: argparse.Namespace, result: dict[str, Any], text: Iterable[str] | str | None = None) -> None:
     """The one output rule: with --json, `result` as one JSON object on one line (a script reads it
-    with one json.loads); otherwise `text`'s lines (by default `result` as `key: value` lines)."""
+    with one json.loads); otherwise `text`'s lines (by default `result` as `key: value` lines, with
+    tables where it holds them: `protocol.util.result_text`)."""
     if getattr(args, "json", False):
         sys.stdout.write(json.dumps(result, allow_nan=False) + "\n")
         return
     if text is None:
-        text = [f"{key}: {_plain(value)}" for key, value in result.items()]
+        text = result_lines(result)
     sys.stdout.write((text if isinstance(text, str) else "\n".join(text)) + "\n")
-
-
-def _plain(value: Any) -> str:
-    if isinstance(value, dict | list):
-        return json.dumps(value, allow_nan=False)
-    return str(value)
 
 
 # ---- option values ----------------------------------------------------------------------------------
