@@ -11,8 +11,9 @@ is kept. When the write fails (the payload raises, the disk is full), the tempor
 the target is untouched.
 
 A writer killed before its rename leaves its temporary file behind; every save of the same target
-first removes such leftovers (`remove_stale_temps`): only files of that exact pattern, for that
-target, not written to for `STALE_AFTER_S` seconds, so a save in progress in another process (its
+first removes such leftovers (`remove_stale_temps`): only files of that exact pattern (`temp_pattern`:
+16 hex digits, not a staged name below, not a longer name's temporary file), for that target, not
+written to for `STALE_AFTER_S` seconds, so a save in progress in another process (its
 file is milliseconds old) is left alone. A leftover that cannot be removed is logged, never raised:
 it must not stop the save.
 
@@ -76,15 +77,22 @@ log = logging.getLogger(__name__)
 STALE_AFTER_S = 60.0  # a save writes a small file in milliseconds: a temp file this old is a dead save's
 _NEW_FILE_MODE = 0o666  # what open() asks for; the umask takes its share
 _TRIES = 16  # fresh random names before giving up (each is 64 random bits: a clash is a broken RNG)
+_TOKEN_HEX = 16  # the hex digits of a save's random token (secrets.token_hex(8))
 
 
 def temp_pattern(target: Path) -> str:
-    """The glob of the temporary files an atomic save of `target` makes (`.catalog.toml.*.tmp`)."""
-    return f".{glob.escape(target.name)}.*.tmp"
+    """The glob of the temporary files an atomic save of `target` makes, and of no other name:
+    `.catalog.toml.` then `_TOKEN_HEX` lower-case hex digits then `.tmp`. Not a staged file of the same
+    target (`staged_name`: `.<name>.<pid>-<token>.tmp`, which `remove_dead_staging` judges by its
+    writer's pid), nor a save of a longer name (`.catalog.toml.<token>.tmp` is not `catalog`'s)."""
+    return f".{glob.escape(target.name)}.{'[0-9a-f]' * _TOKEN_HEX}.tmp"
 
 
 def temp_path(target: Path, token: str) -> Path:
-    """The temporary path of a save of `target` named by `token` (one of `temp_pattern`'s files)."""
+    """The temporary path of a save of `target` named by `token` (`_TOKEN_HEX` lower-case hex digits,
+    so that the path is one of `temp_pattern`'s files)."""
+    if len(token) != _TOKEN_HEX or token.strip("0123456789abcdef"):
+        raise ValueError(f"temporary file token {token!r}: expected {_TOKEN_HEX} lower-case hex digits")
     return target.parent / f".{target.name}.{token}.tmp"
 
 
@@ -163,7 +171,7 @@ def _create_temp(target: Path) -> tuple[int, Path]:
     # O_EXCL with a fresh random name: two writers of one target never share a temporary file, and the
     # mode is the umask's (mkstemp would make it 0600, which a rename would carry onto the target).
     for _ in range(_TRIES):
-        tmp = temp_path(target, secrets.token_hex(8))
+        tmp = temp_path(target, secrets.token_hex(_TOKEN_HEX // 2))
         try:
             return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, _NEW_FILE_MODE), tmp
         except FileExistsError:

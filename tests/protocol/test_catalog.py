@@ -28,7 +28,7 @@ from protocol.stimulus import (
     write_catalog,
     write_manifest,
 )
-from protocol.util.atomic_files import STALE_AFTER_S, remove_stale_temps
+from protocol.util.atomic_files import STALE_AFTER_S, remove_stale_temps, temp_path
 
 PAL = ForeignEntry(
     id="pal-recording",
@@ -315,9 +315,9 @@ def test_a_save_removes_what_killed_saves_left_but_not_a_save_in_progress(tmp_pa
     folder = make_folder(tmp_path, "a")
     catalog = Catalog(entries=(ManifestEntry(id="a", manifest="a.stim.toml"),))
     write_catalog(folder, catalog)
-    dead = [folder / ".catalog.toml.k1ll3d.tmp", folder / ".catalog.toml.0ld.tmp"]
-    live = folder / ".catalog.toml.wr1t1ng.tmp"
-    other = folder / ".a.stim.toml.0ld.tmp"  # another target's: not this save's business
+    dead = [temp_path(folder / "catalog.toml", token) for token in ("dead" * 4, "0123456789abcdef")]
+    live = temp_path(folder / "catalog.toml", "f" * 16)
+    other = temp_path(folder / "a.stim.toml", "dead" * 4)  # another target's: not this save's business
     for path in (*dead, live, other):
         path.write_text("half a catalog", encoding="utf-8")
     old = time.time() - STALE_AFTER_S - 1

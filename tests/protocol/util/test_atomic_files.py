@@ -17,6 +17,8 @@ from protocol.util.atomic_files import (
     STALE_AFTER_S,
     remove_stale_temps,
     replacing,
+    staged_name,
+    temp_path,
     temp_pattern,
     write_atomic,
     write_file,
@@ -125,9 +127,9 @@ def test_concurrent_writers_of_one_target_use_their_own_temporary_files(
 
 
 def test_a_name_clash_takes_another_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    tokens = iter(["taken", "taken", "free"])
+    tokens = iter(["7a4e" * 4, "7a4e" * 4, "f4ee" * 4])
     monkeypatch.setattr(atomic_files.secrets, "token_hex", lambda n: next(tokens))
-    taken = tmp_path / ".a.json.taken.tmp"
+    taken = temp_path(tmp_path / "a.json", "7a4e" * 4)
     taken.write_text("another writer's", encoding="utf-8")
     write_atomic(tmp_path / "a.json", "{}")
     assert taken.read_text(encoding="utf-8") == "another writer's"
@@ -136,9 +138,9 @@ def test_a_name_clash_takes_another_name(tmp_path: Path, monkeypatch: pytest.Mon
 
 def test_a_save_removes_stale_temporaries_of_its_target_only(tmp_path: Path) -> None:
     path = tmp_path / "a.json"
-    dead = tmp_path / ".a.json.k1ll3d.tmp"
-    live = tmp_path / ".a.json.wr1t1ng.tmp"
-    other = tmp_path / ".b.json.0ld.tmp"
+    dead = temp_path(path, "dead" * 4)
+    live = temp_path(path, "0123456789abcdef")
+    other = temp_path(tmp_path / "b.json", "dead" * 4)
     for leftover in (dead, live, other):
         leftover.write_text("half", encoding="utf-8")
     old = time.time() - STALE_AFTER_S - 1
@@ -151,12 +153,35 @@ def test_a_save_removes_stale_temporaries_of_its_target_only(tmp_path: Path) -> 
 
 def test_the_pattern_of_a_name_with_glob_characters_matches_only_its_own(tmp_path: Path) -> None:
     target = tmp_path / "take[1].json"
-    own = tmp_path / ".take[1].json.x.tmp"
-    lookalike = tmp_path / ".take1.json.x.tmp"
+    own = temp_path(target, "ab" * 8)
+    lookalike = temp_path(tmp_path / "take1.json", "ab" * 8)
     for leftover in (own, lookalike):
         leftover.write_text("half", encoding="utf-8")
     assert sorted(tmp_path.glob(temp_pattern(target))) == [own]
     assert remove_stale_temps(target, now=time.time() + STALE_AFTER_S + 1) == [own]
+
+
+def test_a_save_leaves_staged_files_and_longer_names_temporaries_alone(tmp_path: Path) -> None:
+    """`.grasp.stim.toml.<pid>-<token>.tmp` is a staged manifest (its writer's pid says whether it is
+    dead: remove_dead_staging's call), `.catalog.toml.<token>.tmp` a save of catalog.toml, not of
+    `catalog`, and `.a.json.<8 characters>.tmp` an older version's name: no save of these targets
+    removes them, however old."""
+    manifest, catalog = tmp_path / "grasp.stim.toml", tmp_path / "catalog"
+    staged = staged_name(manifest, "abcdef01", "tmp")
+    longer = temp_path(tmp_path / "catalog.toml", "0123456789abcdef")
+    older = tmp_path / ".a.json.k1ll3d00.tmp"
+    own = temp_path(manifest, "fedcba9876543210")
+    old = time.time() - STALE_AFTER_S - 1
+    for leftover in (staged, longer, older, own):
+        leftover.write_text("half", encoding="utf-8")
+        os.utime(leftover, (old, old))
+    write_atomic(manifest, "id = 'grasp'\n")
+    write_atomic(catalog, "c")
+    write_atomic(tmp_path / "a.json", "{}")
+    assert staged.exists() and longer.exists() and older.exists() and not own.exists()
+    assert sorted(tmp_path.glob(temp_pattern(manifest))) == []
+    with pytest.raises(ValueError, match="16 lower-case hex digits"):
+        temp_path(manifest, "k1ll3d")
 
 
 def test_a_file_a_library_writes_itself_replaces_its_target_keeping_the_mode(tmp_path: Path) -> None:
