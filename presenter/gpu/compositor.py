@@ -11,7 +11,8 @@ Per refresh, each surface is cleared to the background and drawn by one shader p
 every pixel gets its eye's picture (YUV to RGB, letterboxed, scaled, offset and mirrored, with its
 tag: `presenter.gpu.eye_slots`), and in the combined modes (row-, column-interleaved, checkerboard,
 anaglyph) both eyes' pictures at that pixel, fixation spots included, interleaved or mixed, with no
-intermediate image. The pass covers only the rectangles where a picture is not background: each
+intermediate image. An eye with a geometry (corners or a mesh: `presenter.gpu.warp`) is warped in
+that same pass, over the pixels its warped image covers, its tag with it. The pass covers only the rectangles where a picture is not background: each
 eye's image in its region in turn in the modes that split the buffer between the eyes (side-by-side,
 top-bottom, spanning dual-projector; one eye per buffer or mono), whose fixation spots are drawn
 after it, and both eyes' pictures at once in the combined modes. Last, the photodiode patch goes
@@ -31,13 +32,14 @@ import numpy as np
 
 from presenter.errors import OutputError
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
-from presenter.gpu.eye_slots import EMPTY, EyeSlot, eye_slot, intersection, union
+from presenter.gpu.eye_slots import EMPTY, EyeSlot, SlotWarp, eye_slot, intersection, union
 from presenter.gpu.overlay_painter import OverlayPainter
 from presenter.gpu.programs import PASS_UNITS, Programs
 from presenter.gpu.residency import Residency
 from presenter.gpu.screen_regions import COMBINED_MODES, eye_regions, photodiode_rect, sync_rect
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
+from presenter.gpu.warp import MeshMap
 from presenter.media.frames import ColorMatrix, ColorRange
 
 __all__ = ["Compositor", "Surface"]
@@ -51,6 +53,10 @@ _EYE_CODES = {"left": 0, "right": 1}
 _PLANE_UNITS = tuple(tuple(PASS_UNITS[f"slot{slot}_plane{plane}"] for plane in range(3)) for slot in range(2))
 _TAG_UNITS = (PASS_UNITS["slot0_tag"], PASS_UNITS["slot1_tag"])
 _YUV_DEFINES = ("SLOT0_YUV", "SLOT1_YUV")
+_CORNERS_DEFINES = ("SLOT0_CORNERS", "SLOT1_CORNERS")
+_MESH_DEFINES = ("SLOT0_MESH", "SLOT1_MESH")
+_MESH_UNITS = (PASS_UNITS["slot0_mesh"], PASS_UNITS["slot1_mesh"])
+_NO_TAG_SHARE = (0.0, 0.0)
 # the buffer pass' layout per combined mode (presenter/gpu/shaders/buffer.frag.glsl); others: SPLIT
 _LAYOUTS = {"row-interleaved": "ROWS", "column-interleaved": "COLUMNS", "checkerboard": "CHECKERBOARD",
             "anaglyph": "ANAGLYPH"}  # fmt: skip
@@ -90,6 +96,7 @@ class Compositor:
         self.programs = Programs(ctx)
         self.overlays = OverlayPainter(ctx, self.programs)
         self._samplers = [ctx.sampler(repeat_x=False, repeat_y=False) for _ in range(6)]
+        self._mesh_textures: dict[int, tuple[MeshMap, Any]] = {}  # id -> (the map, held: its id stays its, texture)
         self._settings = settings
         self.settings = settings
 
@@ -101,6 +108,7 @@ class Compositor:
     def settings(self, settings: CompositorSettings) -> None:
         """New settings (rig change, a key in the preview window)."""
         self._settings = settings
+        self._release_meshes()
         gl_filter = self.ctx.LINEAR if settings.texture_filter == "linear" else self.ctx.NEAREST
         for sampler in self._samplers:
             sampler.filter = (gl_filter, gl_filter)
@@ -149,8 +157,11 @@ class Compositor:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
                         other = slots[(index + 1) % len(slots)][1]
-                        self._draw_pass(intersection(own.image, own.region), own, other)
-                        self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
+                        if own.warp is not None:  # the tag is warped with the image: one draw
+                            self._draw_pass(intersection(own.warp.drawn, own.region), own, other, tag=True)
+                        else:
+                            self._draw_pass(intersection(own.image, own.region), own, other)
+                            self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
                         if own.fixation != EMPTY:
                             self.ctx.scissor = own.region
                             self.overlays.fixation(own.fixation, own.fixation_level)
@@ -174,7 +185,7 @@ class Compositor:
         defines = [self._layout]
         uniforms: dict[str, list[Any]] = {name: [] for name in (
             "region_px", "image_px", "mirror", "layer", "yuv_to_rgb", "yuv_offset", "tag_px", "fixation_px",
-            "fixation_level", "display_eye")}  # fmt: skip
+            "fixation_level", "display_eye", "warp", "tag_share")}  # fmt: skip
         for index, slot in enumerate(slots):
             matrix, offset, layer = _IDENTITY, _NO_OFFSET, 0.0
             if slot.layer is not None and (index == 0 or self._layout != "SPLIT"):  # SPLIT: slot 1 is not sampled
@@ -188,6 +199,8 @@ class Compositor:
                 if pixels.kind == "yuv":
                     defines.append(_YUV_DEFINES[index])
                     matrix, offset = _yuv_uniforms(pixels.matrix, pixels.range, pixels.bits)
+                if slot.warp is not None:
+                    self._use_warp(index, slot.warp, defines)
                 if tag and slot.tag[2] > 0:
                     tag_texture = self.overlays.tag_texture(
                         slot.display_eye, slot.layer.frame, slot.tag[2], slot.tag[3]
@@ -199,11 +212,33 @@ class Compositor:
                                 ("mirror", (float(slot.mirror[0]), float(slot.mirror[1]))), ("layer", layer),
                                 ("yuv_to_rgb", matrix), ("yuv_offset", offset), ("tag_px", slot.tag),
                                 ("fixation_px", slot.fixation), ("fixation_level", slot.fixation_level),
-                                ("display_eye", _EYE_CODES[slot.display_eye])):  # fmt: skip
+                                ("display_eye", _EYE_CODES[slot.display_eye]),
+                                ("warp", slot.warp.matrix if slot.warp and slot.warp.matrix else _IDENTITY),
+                                ("tag_share", slot.warp.tag_share if slot.warp else _NO_TAG_SHARE)):  # fmt: skip
                 uniforms[name].append(value)
         self.programs.draw_pass(tuple(defines), rect, **self._pass_uniforms, **uniforms)
 
+    def _use_warp(self, index: int, warp: SlotWarp, defines: list[str]) -> None:
+        """Select slot `index`'s geometry in the pass: its define, and a mesh's map on its unit."""
+        if warp.mesh_map is None:
+            defines.append(_CORNERS_DEFINES[index])
+            return
+        defines.append(_MESH_DEFINES[index])
+        held = self._mesh_textures.get(id(warp.mesh_map))
+        if held is None:  # once per mesh map and settings
+            uv = np.ascontiguousarray(warp.mesh_map.uv[::-1])  # GL rows from the bottom
+            texture = self.ctx.texture((uv.shape[1], uv.shape[0]), 2, data=uv.tobytes(), dtype="f4")
+            texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
+            held = self._mesh_textures[id(warp.mesh_map)] = (warp.mesh_map, texture)
+        held[1].use(_MESH_UNITS[index])
+
+    def _release_meshes(self) -> None:
+        for _, texture in self._mesh_textures.values():
+            texture.release()
+        self._mesh_textures.clear()
+
     def release(self) -> None:
+        self._release_meshes()
         self.overlays.release()
         for sampler in self._samplers:
             sampler.release()

@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Literal, get_args
 from presenter.errors import RigError
 from presenter.gpu.colour import ANAGLYPH_MODES, AnaglyphMode
 from presenter.gpu.overlays import Corner, PhotodiodePatch, SyncMark
+from presenter.rig.geometry import Mesh, Point, check_eye_geometry, outside_region, read_mesh, region_size
+from protocol.errors import ValidationError
 
 if TYPE_CHECKING:
     from presenter.rig import EyeConfig, Rig
@@ -54,18 +56,29 @@ def _check_choice(what: str, value: object, allowed: tuple[str, ...]) -> None:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class EyeTransform:
-    """Projector alignment of one displayed eye: scale (factor), offset (pixels, +x right, +y up), mirror."""
+    """Projector alignment of one displayed eye: scale (factor), offset (pixels, +x right, +y up),
+    mirror; or, with the mirror, a geometry: `corners_px` (the picture's top-left, top-right,
+    bottom-right and bottom-left in the eye's region, pixels, y down) or a `mesh`
+    (`presenter.rig.geometry`; drawn as `presenter.gpu.warp` says)."""
 
     mirror_h: bool = False
     mirror_v: bool = False
     offset_px: tuple[float, float] = (0.0, 0.0)
     scale: float = 1.0
+    corners_px: tuple[Point, ...] | None = None
+    mesh: Mesh | None = None
 
     def __post_init__(self) -> None:
         if not (self.scale > 0 and math.isfinite(self.scale)):
             raise RigError(f"eye scale {self.scale}: expected a positive number")
         if len(self.offset_px) != 2 or not all(math.isfinite(v) for v in self.offset_px):
             raise RigError(f"eye offset {self.offset_px}: expected two finite numbers (x, y) in pixels")
+        if self.corners_px is not None or self.mesh is not None:
+            try:
+                check_eye_geometry(self.corners_px, None if self.mesh is None else self.mesh.source,
+                                   offset_px=self.offset_px, scale=self.scale)  # fmt: skip
+            except ValidationError as exc:
+                raise RigError(f"eye geometry: {exc}") from None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -124,12 +137,14 @@ class CompositorSettings:
                 f"[width, height] of the output buffer"
             )
         photodiode = rig.overlays.photodiode
+        size = (int(size[0]), int(size[1]))
+        eye_size = region_size(rig.output.mode, rig.output.dual_projector, size)
         return cls(
             mode=rig.output.mode,
-            size_px=(int(size[0]), int(size[1])),
+            size_px=size,
             dual_projector=_RIG_DUAL[rig.output.dual_projector],
-            left=_eye_transform(rig.eyes.left),
-            right=_eye_transform(rig.eyes.right),
+            left=_eye_transform(rig.eyes.left, f"rig {rig.source!r} [eyes.left]", eye_size),
+            right=_eye_transform(rig.eyes.right, f"rig {rig.source!r} [eyes.right]", eye_size),
             swap_eyes=rig.eyes.swap_eyes,
             background_rgb=rig.output.background_rgb,
             left_row_parity=rig.output.left_rows,
@@ -167,8 +182,16 @@ class CompositorSettings:
         return ("screen",)
 
 
-def _eye_transform(eye: EyeConfig) -> EyeTransform:
-    return EyeTransform(mirror_h=eye.mirror_h, mirror_v=eye.mirror_v, offset_px=eye.offset_px, scale=eye.scale)
+def _eye_transform(eye: EyeConfig, where: str, region_size_px: tuple[int, int] | None) -> EyeTransform:
+    """The eye's transform; its geometry's points within reach of its region of a buffer of the
+    window's size (which a fullscreen rig knows only now)."""
+    mesh = None if eye.mesh is None else read_mesh(eye.mesh, f"{where} mesh")
+    points = eye.corners_px or (mesh.points_px if mesh is not None else ())
+    far = None if region_size_px is None else outside_region(points, region_size_px)
+    if far is not None:
+        raise RigError(f"{where} {'corners_px' if mesh is None else 'mesh'}: expected {far}")
+    return EyeTransform(mirror_h=eye.mirror_h, mirror_v=eye.mirror_v, offset_px=eye.offset_px, scale=eye.scale,
+                        corners_px=eye.corners_px, mesh=mesh)  # fmt: skip
 
 
 def budget_bytes_from_rig(rig: Rig) -> int:

@@ -11,6 +11,7 @@ import dataclasses
 from pathlib import Path
 
 from presenter.errors import RigError
+from presenter.rig.geometry import outside_region, read_mesh, region_size
 from presenter.rig.schema import Rig, parse_rig
 from protocol.schema import load_toml
 
@@ -24,7 +25,15 @@ def load_rig(path: str | Path) -> Rig:
     """Read and validate one rig file."""
     source = str(path)
     table = load_toml(Path(path), "rig", error=RigError, max_bytes=MAX_RIG_BYTES)
-    return _keys_beside(parse_rig(table, source=source), Path(path).parent)
+    rig = _keys_beside(parse_rig(table, source=source), Path(path).parent)
+    size = region_size(rig.output.mode, rig.output.dual_projector, rig.display.size_px)
+    for name, eye in (("left", rig.eyes.left), ("right", rig.eyes.right)):
+        if eye.mesh is not None:  # a bad mesh file refuses the rig, as a bad key does
+            where = f"rig {source!r} [eyes.{name}] mesh"
+            far = None if size is None else outside_region(read_mesh(eye.mesh, where).points_px, size)
+            if far is not None:
+                raise RigError(f"{where}: mesh file '{eye.mesh}': expected {far}")
+    return rig
 
 
 def _keys_beside(rig: Rig, folder: Path) -> Rig:
@@ -33,11 +42,16 @@ def _keys_beside(rig: Rig, folder: Path) -> Rig:
     def beside(value: str | None) -> str | None:
         return value if value is None or Path(value).is_absolute() else str(folder / value)
 
-    network = rig.network
+    network, eyes = rig.network, rig.eyes
     moved = dataclasses.replace(
         network, secret_key=beside(network.secret_key), allowed_keys=beside(network.allowed_keys)
     )
-    return rig if moved == network else dataclasses.replace(rig, network=moved)
+    meshes = dataclasses.replace(
+        eyes,
+        left=dataclasses.replace(eyes.left, mesh=beside(eyes.left.mesh)),
+        right=dataclasses.replace(eyes.right, mesh=beside(eyes.right.mesh)),
+    )
+    return dataclasses.replace(rig, network=moved, eyes=meshes) if (moved, meshes) != (network, eyes) else rig
 
 
 def resolve_rig(name_or_path: str | Path) -> Path:

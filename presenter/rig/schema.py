@@ -8,7 +8,7 @@ A rig file (TOML, `schema_version = 1`) has these sections; every key is optiona
                         background_rgb
     [display]           kind, refresh_hz, size_px, monitors, allow_resample, refresh_tolerance
     [eyes]              swap_eyes
-    [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale
+    [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale, corners_px, mesh (presenter.rig.geometry)
     [overlays]          tag
     [overlays.fixation] visible, x, y, radius, luminance, dim_luminance
     [overlays.photodiode] enabled, corner, size_px
@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar
 
 from presenter.errors import RigError
+from presenter.rig.geometry import CORNERS_PX, MESH_FILE, Point, check_eye_geometry, check_mode_geometry
 from presenter.rig.values import (
     ANAGLYPHS,
     BOOL,
@@ -152,6 +153,12 @@ class EyeConfig(_Section):
     mirror_v: Annotated[bool, BOOL] = False  # flip top-bottom (ceiling-mounted projectors)
     offset_px: Annotated[tuple[float, float], OFFSET_PX] = (0.0, 0.0)  # shift of the eye's image, +x right, +y up
     scale: Annotated[float, number(0.0, 10.0, lo_open=True)] = 1.0  # magnification about the view's centre
+    # where the picture's corners land in the eye's region (a homography), or a mesh file: one or neither
+    corners_px: Annotated[tuple[Point, Point, Point, Point] | None, CORNERS_PX] = None
+    mesh: Annotated[str | None, MESH_FILE] = None
+
+    def check(self) -> None:
+        check_eye_geometry(self.corners_px, self.mesh, offset_px=self.offset_px, scale=self.scale)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -268,6 +275,10 @@ class Rig(Record):
             _refuse("mirror.enabled", ErrorCode.OUT_OF_RANGE,
                     "false for [display] kind = 'offscreen' (no display to open the mirror window on), or "
                     "[display] kind = window, fullscreen")  # fmt: skip
+        eyes = [
+            (name, eye.corners_px, eye.mesh) for name, eye in (("left", self.eyes.left), ("right", self.eyes.right))
+        ]
+        check_mode_geometry(output.mode, output.dual_projector, display.size_px, eyes)
         if self.network.commands == self.network.events:
             _refuse("network.events", ErrorCode.OUT_OF_RANGE, "an endpoint different from commands")
 

@@ -19,6 +19,12 @@
 //                 eye where its row (counted from the top) / column / row + column has `left_parity`.
 //   ANAGLYPH      out = clamp(left_matrix * left + right_matrix * right).
 // SLOT0_YUV / SLOT1_YUV: that slot's planes are Y, U, V (else plane 0 is RGB).
+// SLOT0_CORNERS / SLOT1_CORNERS, SLOT0_MESH / SLOT1_MESH: that slot's eye has a geometry
+// (presenter/gpu/warp.py): the image coordinate of a pixel is `warp` applied to `image_uv` (a
+// homography, divided per fragment: exact), or the slot's mesh map at the pixel (texelFetch); outside
+// [0, 1]^2 the picture is background, and the tag (at the image's top-left, `tag_share` of it) is
+// warped with the image. Filtering is the planes' sampler's: bilinear, so magnified images are
+// smooth and images shrunk to less than half their size alias (no mipmaps).
 //
 // `calibrated(display_eye, own, other)` is where a per-eye colour transform and crosstalk
 // cancellation go (the display calibration): it gets the eye's own picture and the other eye's at the
@@ -32,6 +38,8 @@ uniform sampler2DArray slot1_plane1;
 uniform sampler2DArray slot1_plane2;
 uniform sampler2DArray slot0_tag;
 uniform sampler2DArray slot1_tag;
+uniform sampler2D slot0_mesh;
+uniform sampler2D slot1_mesh;
 
 uniform vec4 region_px[2];       // the eye's region: its picture is background outside it
 uniform vec4 image_px[2];        // where its image is drawn (empty: no image this refresh)
@@ -40,6 +48,8 @@ uniform float layer[2];          // the frame's layer in the slot's texture arra
 uniform mat3 yuv_to_rgb[2];
 uniform vec3 yuv_offset[2];
 uniform vec4 tag_px[2];          // the tag box (TAG)
+uniform mat3 warp[2];            // SLOTn_CORNERS: image_uv -> the image coordinate shown there
+uniform vec2 tag_share[2];       // with a geometry: the tag's share of the image's width and height
 uniform vec4 fixation_px[2];     // the fixation spot's bounding square (empty: none)
 uniform float fixation_level[2];
 uniform int display_eye[2];      // 0 left, 1 right
@@ -62,6 +72,21 @@ const bool slot1_yuv = true;
 #else
 const bool slot1_yuv = false;
 #endif
+// a slot's geometry: 0 none, 1 corners, 2 mesh
+#if defined(SLOT0_CORNERS)
+const int slot0_warp = 1;
+#elif defined(SLOT0_MESH)
+const int slot0_warp = 2;
+#else
+const int slot0_warp = 0;
+#endif
+#if defined(SLOT1_CORNERS)
+const int slot1_warp = 1;
+#elif defined(SLOT1_MESH)
+const int slot1_warp = 2;
+#else
+const int slot1_warp = 0;
+#endif
 
 bool inside(vec2 at, vec4 rect) {
     return all(greaterThanEqual(at, rect.xy)) && all(lessThan(at, rect.xy + rect.zw));
@@ -74,11 +99,25 @@ vec2 rect_uv(vec2 at, vec4 rect, vec2 flip) {
     return mix(uv, 1.0 - uv, flip);
 }
 
+// The image coordinate shown at `at` by a slot with geometry `kind` (see the top).
+vec2 shown_uv(int slot, vec2 at, int kind, sampler2D mesh) {
+    if (kind == 1) {
+        vec3 q = warp[slot] * vec3(image_uv[slot], 1.0);
+        return q.xy / q.z;
+    }
+    if (kind == 2) {
+        return texelFetch(mesh, ivec2(at - region_px[slot].xy), 0).rg;
+    }
+    return image_uv[slot];
+}
+
 // `whole`: the rectangle drawn lies inside the slot's image (the split layouts' own eye, whose spot
-// is drawn after the pass), so the image needs no test and the spot is not here.
-vec3 picture(int slot, vec2 at, bool yuv, bool whole, sampler2DArray plane0, sampler2DArray plane1,
-             sampler2DArray plane2, sampler2DArray tag) {
-    vec3 where = vec3(image_uv[slot], layer[slot]);
+// is drawn after the pass), so the image needs no test and the spot is not here; `kind`: its geometry.
+vec3 picture(int slot, vec2 at, bool yuv, bool whole, int kind, sampler2DArray plane0, sampler2DArray plane1,
+             sampler2DArray plane2, sampler2DArray tag, sampler2D mesh) {
+    vec2 uv = shown_uv(slot, at, kind, mesh);
+    bool on_image = all(bvec4(greaterThanEqual(uv, vec2(0.0)), lessThanEqual(uv, vec2(1.0))));
+    vec3 where = vec3(uv, layer[slot]);
     vec3 colour;
     if (yuv) {  // constants, these: the compiler keeps one side (llvmpipe would run both of a real branch)
         vec3 code = vec3(texture(plane0, where).r, texture(plane1, where).r, texture(plane2, where).r);
@@ -86,12 +125,19 @@ vec3 picture(int slot, vec2 at, bool yuv, bool whole, sampler2DArray plane0, sam
     } else {
         colour = texture(plane0, where).rgb;
     }
-    if (!whole) {
+    if (kind != 0) {
+        colour = on_image ? colour : background;
+    } else if (!whole) {
         colour = inside(at, image_px[slot]) ? colour : background;
     }
 #ifdef TAG
-    vec3 tagged = texture(tag, vec3(rect_uv(at, tag_px[slot], mirror[slot]), 0.0)).rgb;
-    colour = inside(at, tag_px[slot]) ? tagged : colour;
+    if (kind != 0) {
+        vec3 tagged = texture(tag, vec3(uv / max(tag_share[slot], vec2(1e-6)), 0.0)).rgb;
+        colour = on_image && all(lessThan(uv, tag_share[slot])) ? tagged : colour;
+    } else {
+        vec3 tagged = texture(tag, vec3(rect_uv(at, tag_px[slot], mirror[slot]), 0.0)).rgb;
+        colour = inside(at, tag_px[slot]) ? tagged : colour;
+    }
 #endif
     if (!whole) {
         // the disc inscribed in the spot's square (none where that is empty)
@@ -102,11 +148,13 @@ vec3 picture(int slot, vec2 at, bool yuv, bool whole, sampler2DArray plane0, sam
 }
 
 vec3 slot0(vec2 at, bool whole) {
-    return picture(0, at, slot0_yuv, whole, slot0_plane0, slot0_plane1, slot0_plane2, slot0_tag);
+    return picture(0, at, slot0_yuv, whole, slot0_warp, slot0_plane0, slot0_plane1, slot0_plane2, slot0_tag,
+                   slot0_mesh);
 }
 
 vec3 slot1(vec2 at) {
-    return picture(1, at, slot1_yuv, false, slot1_plane0, slot1_plane1, slot1_plane2, slot1_tag);
+    return picture(1, at, slot1_yuv, false, slot1_warp, slot1_plane0, slot1_plane1, slot1_plane2, slot1_tag,
+                   slot1_mesh);
 }
 
 // The hook for the display calibration (see the top): the eye's own picture, as shown today.
