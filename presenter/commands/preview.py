@@ -4,7 +4,9 @@ Loads the stimulus onto the GPU and plays it in a loop in one resizable window, 
 compositor settings (mode, eye transforms, overlays; the rig's window kind and monitors are not used:
 the preview is always one window). Keys: space play/pause, left/right arrows step a frame (paused),
 e swap eyes, m cycle output modes, f toggle fullscreen, i hide/show the status line, h or ? show the
-keys, q or Esc quit; every key press is printed (`key e: swap eyes -> eyes swapped`). The window
+keys, q or Esc quit; c selects an eye's corner, w a s d move it 1 px (W A S D: 10 px), shown at once,
+and k writes the eyes' corners into the rig file as `corners_px` (the rest of the file kept); every
+key press is printed (`key e: swap eyes -> eyes swapped`). The window
 title and a line along the window's bottom say the stimulus, the frame (from 0) and frame count,
 playing or paused, the mode, the eyes and the missed refreshes; two-buffer modes (quad-buffer,
 dual-projector two-windows) show their two buffers side by side, each labelled. Playback follows the display's
@@ -48,7 +50,9 @@ from presenter.errors import OutputError, PresenterError
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.settings import OUTPUT_MODES
 from presenter.media.decode import open_stimulus
+from presenter.output.corner_nudge import CornerNudge
 from presenter.output.keyboard import (
+    CORNER_ACTIONS,
     KEY_HELP,
     PreviewCommand,
     PreviewController,
@@ -60,7 +64,8 @@ from presenter.output.keyboard import (
 from presenter.output.status_line import SteadyThrottle, overlay_boxes
 from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
-from presenter.rig import Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
+from presenter.rig import RIGS_DIR, Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
+from presenter.rig.corners_file import write_corners
 from presenter.service.output_port import OutputPort
 from protocol.util.atomic_files import write_file
 from protocol.util.command_line import add_command, positive_int
@@ -80,13 +85,14 @@ def register(subparsers: Any) -> None:
     parser = add_command(
         subparsers,
         "preview",
-        help="play a stimulus in a window (space, arrows, e, m, f, i, h, q)",
+        help="play a stimulus in a window (space, arrows, e, m, f, i, h, q; c, w a s d, k: corners)",
         description=__doc__.split("\n\n")[0] + "\n\n" + __doc__.split("\n\n")[1],
         examples=[
             "presenter preview stimuli/grasp-01.stim.toml",
             "presenter preview pal.mkv --layout row-interleaved --mode anaglyph",
             "presenter preview grasp-01 --catalog stimuli --rig rigs/polarized-dual-projector.toml",
             "presenter preview grasp-01.stim.toml --script space,shot,e,shot --screenshot-dir /tmp/shots",
+            "presenter preview grasp-01 --catalog stimuli --rig lab.toml    # c, then d/D: move a corner; k keeps it",
         ],
     )
     add_stimulus_arguments(parser)
@@ -97,7 +103,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--no-verify", action="store_true", help="skip the manifest's frame checksums")
     tests = parser.add_argument_group("scripted runs (tests, demos)")
     tests.add_argument("--script", metavar="TOKENS", type=_script,
-                       help="comma-separated keys (space, left, right, e, m, f, i, h, ?, q, escape), tick "
+                       help="comma-separated keys (space, left, right, e, m, f, i, h, ?, q, escape, c, w, a, s, d, W, A, S, D, k), tick "
                             "(draw a refresh), shot (draw one and keep a screenshot), resize:WxH; quits at the end")  # fmt: skip
     tests.add_argument("--screenshot-dir", type=Path, metavar="DIR", help="where `shot` screenshots go (created)")
     tests.add_argument("--refreshes", type=positive_int, metavar="N", help="quit after N refreshes")
@@ -112,7 +118,7 @@ def _script(text: str) -> tuple[ScriptStep, ...]:
 
 
 def _rig(args: argparse.Namespace) -> Rig:
-    rig = load_rig(resolve_rig(args.rig))
+    rig = load_rig(args.rig_path)
     if args.mode:
         rig = with_mode(rig, args.mode)
     if rig.clock.kind == "virtual":  # a virtual clock would spin: a window is paced or swapped
@@ -164,11 +170,15 @@ class _PreviewPort(OutputPort):
     """The scheduler's `LoopPort` for the preview: the commands are the controller's (keys), the
     images the window's; the shot of a scripted refresh is read before its image is queued."""
 
-    def __init__(self, output: WindowOutput, preview: PreviewController, clock: Clock) -> None:
+    def __init__(
+        self, output: WindowOutput, preview: PreviewController, clock: Clock, *, rig_path: Path, display_aspect: float
+    ) -> None:
         super().__init__(output)
         self.window = output
         self.preview = preview
         self.clock = clock
+        self.rig_path = rig_path  # where k writes the corners
+        self.nudge = CornerNudge(display_aspect=display_aspect)
         self.scheduler: Scheduler | None = None
         self.shoot = False  # keep a screenshot of this refresh
         self.shots: list[tuple[np.ndarray, dict[str, Any]]] = []
@@ -190,12 +200,37 @@ class _PreviewPort(OutputPort):
             self._apply_view(before)
             if scheduler is not None:
                 scheduler.forget_images()  # drawn with the old settings
-        if key is not None and command in KEY_HELP:
+        if key is not None and command in CORNER_ACTIONS:
+            say(f"key {key}: {KEY_HELP[command]} -> {self._corner_key(command, key)}")
+            if scheduler is not None:
+                scheduler.forget_images()  # drawn with the old corners
+        elif key is not None and command in KEY_HELP:
             say(f"key {key}: {KEY_HELP[command]} -> {self.preview.outcome(command)}")
             if command == "keys" and self.preview.show_keys:
                 for line in key_help_lines():
                     say(f"  {line}")
         return Answer(accepted=True, send=lambda: None)
+
+    def _corner_key(self, command: PreviewCommand, key: str) -> str:
+        """Carry out a corner key (presenter.output.corner_nudge); what it did, in words."""
+        nudge, settings = self.nudge, self.window.settings
+        if command == "next-corner":
+            return nudge.next_corner(settings)
+        if command == "nudge-corner":
+            said = nudge.move(settings, key)
+            self.window.settings = nudge.applied(settings)
+            return said
+        if not nudge.corners:
+            return "no corner moved: nothing written"
+        if self.rig_path.resolve().parent == RIGS_DIR:
+            return f"not written: '{self.rig_path}' is a rig shipped in rigs/ (copy it, preview with --rig COPY)"
+        try:
+            write_corners(self.rig_path, nudge.corners)
+        except PresenterError as exc:
+            return f"not written: {exc}"
+        return f"written into '{self.rig_path}': " + ", ".join(
+            f"[eyes.{eye}] corners_px = {[list(point) for point in points]}" for eye, points in nudge.corners.items()
+        )
 
     def _apply_view(self, before: tuple[str, bool, bool]) -> None:
         """Carry a view change into the window: mode, eyes, fullscreen."""
@@ -262,6 +297,7 @@ def _write_shots(folder: Path, shots: list[tuple[np.ndarray, dict[str, Any]]]) -
 def run(args: argparse.Namespace) -> int:
     if args.script and any(step.shot for step in args.script) and args.screenshot_dir is None:
         raise PresenterError("--script has shot tokens: expected --screenshot-dir DIR for the screenshots")
+    args.rig_path = resolve_rig(args.rig)
     rig = _rig(args)
     if args.screenshot_dir is not None:
         _make_folder(args.screenshot_dir)
@@ -277,7 +313,8 @@ def run(args: argparse.Namespace) -> int:
         core.finish_load(StimulusInfo(stimulus_id=stimulus_id, frame_count=frame_count, fps=fps))
         preview = PreviewController(core, stimulus_id=stimulus_id, frame_count=frame_count,
                                     mode=output.settings.mode, swap_eyes=output.settings.swap_eyes)  # fmt: skip
-        port = _PreviewPort(output, preview, clock)
+        aspect = output.residency.get(stimulus_id).description.display_aspect
+        port = _PreviewPort(output, preview, clock, rig_path=args.rig_path, display_aspect=aspect)
         # Lockstep: the keys are read once a refresh, and the clock's swap paces the loop.
         scheduler = port.scheduler = Scheduler(core=core, clock=clock, port=port, pacing=Pacing(lockstep=True))
         refreshes = 0

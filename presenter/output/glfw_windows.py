@@ -322,10 +322,14 @@ def key_name(key: int, action: int) -> KeyName | None:
     return None
 
 
-_CHARACTERS: dict[str, KeyName] = {"?": "?"}  # keys known by the character they type (layout-dependent keys)
+# keys known by the character they type: layout-dependent keys, and the corner keys, whose case (shift) counts
+_CHARACTERS: dict[str, KeyName] = {
+    "?": "?", "c": "c", "k": "k", "w": "w", "a": "a", "s": "s", "d": "d", "W": "W", "A": "A", "S": "S", "D": "D",
+}  # fmt: skip
 
 
 def char_name(codepoint: int) -> KeyName | None:
     """The preview's name for a typed character (glfw's char callback): `?` (shift and a layout's own
-    key, so not a key code); None for any other."""
+    key, so not a key code) and the corner keys (c, k, w a s d, W A S D: shift counts, and a held key
+    repeats); None for any other."""
     return _CHARACTERS.get(chr(codepoint)) if 0 <= codepoint <= 0x10FFFF else None

@@ -20,7 +20,8 @@ Keys (`KEY_ACTIONS`, described by `KEY_HELP`): space play/pause, left/right arro
 back/forward (only while paused; stepping wraps around the clip), e swaps the eyes, m cycles the output
 modes, f toggles fullscreen, i hides or shows the on-screen status line (and the buffer labels of
 two-buffer modes; shown at start), h or ? shows the keys (until pressed again or another key is), q
-or Esc quits. `status()` is what the window title and the status line say
+or Esc quits; c, w a s d (shift: W A S D) and k select, move and keep an eye's corners
+(`CORNER_ACTIONS`, which the preview carries out with `presenter.output.corner_nudge`). `status()` is what the window title and the status line say
 (`presenter.output.status_line.PreviewStatus`: the missed refreshes are counted from the core's
 events), `outcome(command)` what a key did, for the line printed on every key press
 (`key e: swap eyes -> eyes swapped`). A key script (`parse_script`, the preview's `--script`) drives the same
@@ -43,6 +44,7 @@ from presenter.gpu.settings import OUTPUT_MODES, OutputMode
 from presenter.output.status_line import PreviewStatus
 
 __all__ = [
+    "CORNER_ACTIONS",
     "KEY_ACTIONS",
     "KEY_HELP",
     "KEY_NAMES",
@@ -56,10 +58,14 @@ __all__ = [
     "parse_script",
 ]
 
-KeyName = Literal["space", "left", "right", "e", "m", "f", "i", "h", "?", "q", "escape"]
+KeyName = Literal[
+    "space", "left", "right", "e", "m", "f", "i", "h", "?", "q", "escape", "c", "w", "a", "s", "d", "W", "A", "S", "D",
+    "k",
+]  # fmt: skip
 KEY_NAMES: tuple[KeyName, ...] = get_args(KeyName)
 Action = Literal[
-    "play-pause", "step-back", "step-forward", "swap-eyes", "next-mode", "fullscreen", "status-line", "keys", "quit"
+    "play-pause", "step-back", "step-forward", "swap-eyes", "next-mode", "fullscreen", "status-line", "keys", "quit",
+    "next-corner", "nudge-corner", "save-corners",
 ]  # fmt: skip
 PreviewCommand = Action | Literal["start", "loop"]  # and the controller's own: start playing, loop the clip on
 
@@ -75,6 +81,16 @@ KEY_ACTIONS: dict[KeyName, Action] = {
     "?": "keys",
     "q": "quit",
     "escape": "quit",
+    "c": "next-corner",
+    "w": "nudge-corner",
+    "a": "nudge-corner",
+    "s": "nudge-corner",
+    "d": "nudge-corner",
+    "W": "nudge-corner",
+    "A": "nudge-corner",
+    "S": "nudge-corner",
+    "D": "nudge-corner",
+    "k": "save-corners",
 }
 KEY_HELP: dict[Action, str] = {
     "play-pause": "play / pause",
@@ -86,7 +102,12 @@ KEY_HELP: dict[Action, str] = {
     "status-line": "hide / show the status line",
     "keys": "show / hide these keys",
     "quit": "quit",
+    "next-corner": "select the next eye corner to move (presenter.output.corner_nudge)",
+    "nudge-corner": "move that corner 1 px up / left / down / right (with shift: 10 px)",
+    "save-corners": "keep the corners moved: write them into the rig file",
 }
+# the geometry keys: the preview's port carries them out (presenter.output.corner_nudge)
+CORNER_ACTIONS: tuple[Action, ...] = ("next-corner", "nudge-corner", "save-corners")
 _VIEW: tuple[Action, ...] = ("swap-eyes", "next-mode", "fullscreen")
 _KEY_LABELS: dict[str, str] = {"left": "left arrow", "right": "right arrow", "escape": "Esc"}
 

@@ -173,7 +173,8 @@ def test_keys_map_to_the_documented_actions() -> None:
     assert {key: action_for_key(key) for key in KEY_NAMES} == {
         "space": "play-pause", "left": "step-back", "right": "step-forward", "e": "swap-eyes",
         "m": "next-mode", "f": "fullscreen", "i": "status-line", "h": "keys", "?": "keys", "q": "quit",
-        "escape": "quit",
+        "escape": "quit", "c": "next-corner", "k": "save-corners",
+        **dict.fromkeys(("w", "a", "s", "d", "W", "A", "S", "D"), "nudge-corner"),
     }  # fmt: skip
     assert set(KEY_HELP) == set(KEY_ACTIONS.values())  # every action is described
 
@@ -310,3 +311,4 @@ def test_glfw_key_events_become_key_names() -> None:
     assert key_name(glfw.KEY_H, glfw.REPEAT) is None and key_name(glfw.KEY_SLASH, glfw.PRESS) is None
     assert char_name(ord("?")) == "?"  # typed with shift on a layout's own key: known by its character
     assert char_name(ord("h")) is None and char_name(0x20AC) is None  # h comes as a key code
+    assert (char_name(ord("d")), char_name(ord("D")), char_name(ord("k"))) == ("d", "D", "k")  # shift counts
