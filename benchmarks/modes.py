@@ -118,19 +118,25 @@ def measure(root: Path, manifests: dict[str, str], *, fill: bool, rounds: int, r
                 plans = [
                     StereoPlan.of(stimulus_id, k, OverlayState(photodiode_white=k % 2 == 0)) for k in range(FRAMES)
                 ]
-                for plan in plans[:2]:  # warm up: programs compiled, the driver's shader variants made
-                    output.render(plan)
-                output.ctx.finish()
-                for k in range(refreshes):
-                    started, cpu_started = time.perf_counter(), time.process_time()
-                    output.render(plans[k % FRAMES])
-                    output.ctx.finish()
-                    per_mode[mode].append(time.perf_counter() - started)
-                    per_mode_cpu[mode].append(time.process_time() - cpu_started)
+                timed(output, plans, refreshes, per_mode[mode], per_mode_cpu[mode])
         output.close()
         times[f"{size[0]}x{size[1]}"] = per_mode
         times[f"{size[0]}x{size[1]} cpu"] = per_mode_cpu
     return times
+
+
+def timed(output: Any, plans: list[Any], refreshes: int, wall: list[float], cpu: list[float]) -> None:
+    """Draw `refreshes` of `plans` in turn after two to warm up (programs compiled, the driver's shader
+    variants made), adding each one's drawing time (to glFinish) to `wall` and its CPU time to `cpu`."""
+    for plan in plans[:2]:
+        output.render(plan)
+    output.ctx.finish()
+    for k in range(refreshes):
+        started, cpu_started = time.perf_counter(), time.process_time()
+        output.render(plans[k % len(plans)])
+        output.ctx.finish()
+        wall.append(time.perf_counter() - started)
+        cpu.append(time.process_time() - cpu_started)
 
 
 def child_main(args: argparse.Namespace) -> int:
@@ -150,6 +156,16 @@ def run_child(root: Path, manifests: dict[str, str], args: argparse.Namespace) -
         raise SystemExit(f"the benchmark child for {root} failed ({done.returncode}): {done.stderr[-2000:]}")
     result: dict[str, Any] = json.loads(done.stdout.splitlines()[-1])
     return result
+
+
+def renderer_name() -> str:
+    """The GL renderer an offscreen context gets here (llvmpipe, a GPU's name)."""
+    from presenter.output.offscreen import create_offscreen_context
+
+    ctx = create_offscreen_context()
+    renderer = str(ctx.info.get("GL_RENDERER", "unknown"))
+    ctx.release()
+    return renderer
 
 
 def percentile(values: list[float], share: float) -> float:
@@ -260,11 +276,7 @@ def main() -> int:
         for _ in range(args.rounds):
             for name, root in trees.items():
                 merge(times[name], run_child(root, manifests, args))
-    from presenter.output.offscreen import create_offscreen_context
-
-    ctx = create_offscreen_context()
-    renderer = str(ctx.info.get("GL_RENDERER", "unknown"))
-    ctx.release()
+    renderer = renderer_name()
     summaries = {name: summarise(t) for name, t in times.items()}
     refresh_hz = {f"{s[0]}x{s[1]}": hz for s, _, hz in sizes}
     result = {

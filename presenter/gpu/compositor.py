@@ -39,7 +39,7 @@ from presenter.gpu.residency import Residency
 from presenter.gpu.screen_regions import COMBINED_MODES, eye_regions, photodiode_rect, sync_rect
 from presenter.gpu.settings import CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.gpu.warp import MeshMap
+from presenter.gpu.warp import MeshMap, mesh_map
 from presenter.media.frames import ColorMatrix, ColorRange
 
 __all__ = ["Compositor", "Surface"]
@@ -109,6 +109,11 @@ class Compositor:
         """New settings (rig change, a key in the preview window)."""
         self._settings = settings
         self._release_meshes()
+        for region in eye_regions(settings):  # a mesh's map is made now (seconds), not at the first image
+            transform = settings.transform(region.display_eye)
+            if transform.mesh is not None:
+                _, _, width, height = region.rect.pixels()
+                self._mesh_texture(mesh_map(transform.mesh, (width, height), (transform.mirror_h, transform.mirror_v)))
         gl_filter = self.ctx.LINEAR if settings.texture_filter == "linear" else self.ctx.NEAREST
         for sampler in self._samplers:
             sampler.filter = (gl_filter, gl_filter)
@@ -224,13 +229,17 @@ class Compositor:
             defines.append(_CORNERS_DEFINES[index])
             return
         defines.append(_MESH_DEFINES[index])
-        held = self._mesh_textures.get(id(warp.mesh_map))
-        if held is None:  # once per mesh map and settings
-            uv = np.ascontiguousarray(warp.mesh_map.uv[::-1])  # GL rows from the bottom
+        self._mesh_texture(warp.mesh_map).use(_MESH_UNITS[index])
+
+    def _mesh_texture(self, warp_map: MeshMap) -> Any:
+        """The RG32F texture of a mesh's map, made once per map and settings."""
+        held = self._mesh_textures.get(id(warp_map))
+        if held is None:
+            uv = np.ascontiguousarray(warp_map.uv[::-1])  # GL rows from the bottom
             texture = self.ctx.texture((uv.shape[1], uv.shape[0]), 2, data=uv.tobytes(), dtype="f4")
             texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
-            held = self._mesh_textures[id(warp.mesh_map)] = (warp.mesh_map, texture)
-        held[1].use(_MESH_UNITS[index])
+            held = self._mesh_textures[id(warp_map)] = (warp_map, texture)
+        return held[1]
 
     def _release_meshes(self) -> None:
         for _, texture in self._mesh_textures.values():

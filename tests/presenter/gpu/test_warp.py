@@ -200,3 +200,44 @@ def test_the_spot_moves_with_the_image_and_the_photodiode_patch_stays(gl_ctx: ob
         rows, cols = np.nonzero(np.all(image[:100] == 128, axis=2))  # the grey disc (the patch is in the bottom rows)
         assert abs(cols.mean() + 0.5 - centre[0]) <= 0.6 and abs(rows.mean() + 0.5 - centre[1]) <= 0.6
         assert np.all(image[110:, 150:] == 255)  # the photodiode patch, in the buffer's corner, unwarped
+
+
+def _marker_image() -> np.ndarray:
+    """A black 96x72 image with a 6x6 white square in each corner."""
+    image = np.zeros((EYE[1], EYE[0], 3), np.uint8)
+    for y in (0, EYE[1] - 6):
+        for x in (0, EYE[0] - 6):
+            image[y : y + 6, x : x + 6] = 255
+    return image
+
+
+def marker_centres(
+    corners: tuple[tuple[float, float], ...], mode: str
+) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Per image corner: where the homography onto `corners` puts its marker's centre (numpy), and the
+    centre of the marker's pixels read back (the left eye, nearest filtering)."""
+    settings = CompositorSettings(mode=mode, size_px=SPLIT[mode], texture_filter="nearest",
+                                  left=EyeTransform(corners_px=corners))  # fmt: skip
+    image = _marker_image()
+    with OffscreenOutput(settings) as out:
+        out.preload(ArraySource.from_rgb(image[None], image[None], stimulus_id="markers", display_aspect=4 / 3))
+        out.render(StereoPlan.of("markers", 0))
+        shown = _regions(settings, out.read_all())["left"]
+    matrix = cv2.getPerspectiveTransform(np.float32([[0, 0], [96, 0], [96, 72], [0, 72]]), np.float32(corners))
+    lit = np.all(shown == 255, axis=2)
+    found = []
+    for u, v in ((3, 3), (93, 3), (93, 69), (3, 69)):  # the markers' centres in image pixels (edges whole)
+        x, y, w = matrix.astype(float) @ (u, v, 1.0)
+        expected = (x / w, y / w)
+        rows, cols = np.nonzero(lit[max(0, round(expected[1]) - 12) : round(expected[1]) + 12,
+                                    max(0, round(expected[0]) - 12) : round(expected[0]) + 12])  # fmt: skip
+        top, left = max(0, round(expected[1]) - 12), max(0, round(expected[0]) - 12)
+        found.append((expected, (float(cols.mean() + left + 0.5), float(rows.mean() + top + 0.5))))
+    return found
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("mode", ["side-by-side", "top-bottom", "quad-buffer"])
+def test_the_image_corners_land_where_the_homography_puts_them(gl_ctx: object, mode: str) -> None:
+    for expected, shown in marker_centres(LEFT_CORNERS, mode):
+        assert abs(shown[0] - expected[0]) <= 0.5 and abs(shown[1] - expected[1]) <= 0.5, (expected, shown)
