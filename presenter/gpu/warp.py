@@ -6,8 +6,9 @@ The pass draws an eye's image by sampling it, per buffer pixel, at that pixel's 
 interpolated `image_uv` of the rectangle `image_px` (buffer.vert.glsl). With one:
 
 - corners (a homography): `uv = q.xy / q.z`, `q = M * vec3(image_uv, 1)`, with M the inverse of the
-  homography expressed in the coordinates of that same rectangle (`corner_matrix`), so it is exact
-  per fragment, and corners equal to the rectangle give M = identity and today's output bit for bit.
+  homography expressed in the coordinates of that same rectangle (`corner_matrix`). q is affine in
+  the pixel, so it is made per vertex and interpolated exactly, and divided per fragment; corners
+  equal to the rectangle give M = identity and the output without them, bit for bit.
 - a mesh: `uv` read per pixel (texelFetch, no filtering) from a map of the eye's region made on the
   CPU when the settings are made (`mesh_map`): each pixel centre's mesh coordinate found by Newton's
   method from the mesh corners' homography; pixels where it does not come within 1e-3 px of the

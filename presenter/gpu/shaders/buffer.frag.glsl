@@ -20,8 +20,9 @@
 //   ANAGLYPH      out = clamp(left_matrix * left + right_matrix * right).
 // SLOT0_YUV / SLOT1_YUV: that slot's planes are Y, U, V (else plane 0 is RGB).
 // SLOT0_CORNERS / SLOT1_CORNERS, SLOT0_MESH / SLOT1_MESH: that slot's eye has a geometry
-// (presenter/gpu/warp.py): the image coordinate of a pixel is `warp` applied to `image_uv` (a
-// homography, divided per fragment: exact), or the slot's mesh map at the pixel (texelFetch); outside
+// (presenter/gpu/warp.py): the image coordinate of a pixel is the homography `warp` of `image_uv`
+// (buffer.vert.glsl's `warped_q`, divided per fragment: exact), or the slot's mesh map at the pixel
+// (texelFetch); outside
 // [0, 1]^2 the picture is background, and the tag (at the image's top-left, `tag_share` of it) is
 // warped with the image. Filtering is the planes' sampler's: bilinear, so magnified images are
 // smooth and images shrunk to less than half their size alias (no mipmaps).
@@ -48,7 +49,6 @@ uniform float layer[2];          // the frame's layer in the slot's texture arra
 uniform mat3 yuv_to_rgb[2];
 uniform vec3 yuv_offset[2];
 uniform vec4 tag_px[2];          // the tag box (TAG)
-uniform mat3 warp[2];            // SLOTn_CORNERS: image_uv -> the image coordinate shown there
 uniform vec2 tag_share[2];       // with a geometry: the tag's share of the image's width and height
 uniform vec4 fixation_px[2];     // the fixation spot's bounding square (empty: none)
 uniform float fixation_level[2];
@@ -59,6 +59,7 @@ uniform int left_parity;
 uniform mat3 left_matrix;
 uniform mat3 right_matrix;
 in vec2 image_uv[2];         // rect_uv of image_px and of fixation_px, interpolated (buffer.vert.glsl)
+in vec3 warped_q[2];         // SLOTn_CORNERS: `warp` (image_uv -> the image coordinate shown there) of image_uv
 in vec2 spot_uv[2];
 out vec4 frag;
 
@@ -102,8 +103,7 @@ vec2 rect_uv(vec2 at, vec4 rect, vec2 flip) {
 // The image coordinate shown at `at` by a slot with geometry `kind` (see the top).
 vec2 shown_uv(int slot, vec2 at, int kind, sampler2D mesh) {
     if (kind == 1) {
-        vec3 q = warp[slot] * vec3(image_uv[slot], 1.0);
-        return q.xy / q.z;
+        return warped_q[slot].xy / warped_q[slot].z;
     }
     if (kind == 2) {
         return texelFetch(mesh, ivec2(at - region_px[slot].xy), 0).rg;
