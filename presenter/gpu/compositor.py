@@ -210,7 +210,7 @@ class Compositor:
                     tag_texture = self.overlays.tag_texture(
                         slot.display_eye, slot.layer.frame, slot.tag[2], slot.tag[3]
                     )
-                    self.overlays.bind_tag(tag_texture, _TAG_UNITS[index])
+                    self.overlays.bind_tag(tag_texture, _TAG_UNITS[index], warped=slot.warp is not None)
                     if "TAG" not in defines:
                         defines.append("TAG")
             for name, value in (("region_px", slot.region), ("image_px", slot.image),

@@ -27,6 +27,7 @@ class OverlayPainter:
         self._tag_textures: dict[tuple[Eye, int, int], Any] = {}
         self._tag_sampler = ctx.sampler(repeat_x=False, repeat_y=False)
         self._tag_sampler.filter = (ctx.NEAREST, ctx.NEAREST)
+        self._warped_tag_sampler = ctx.sampler(repeat_x=False, repeat_y=False)  # bilinear, as the image it is part of
 
     def patch(self, drawn: Rect, *, white: bool, surface_height: int) -> None:
         level = 1.0 if white else 0.0
@@ -51,13 +52,15 @@ class OverlayPainter:
         texture.write(image, viewport=(0, 0, 0, width, height, 1))
         return texture
 
-    def bind_tag(self, texture: Any, unit: int) -> None:
-        """Bind a tag texture to `unit` with nearest sampling (one tag texel per buffer pixel)."""
+    def bind_tag(self, texture: Any, unit: int, *, warped: bool = False) -> None:
+        """Bind a tag texture to `unit` with nearest sampling (one tag texel per buffer pixel), or,
+        `warped` with an eye's geometry, bilinear sampling, as the image is."""
         texture.use(unit)
-        self._tag_sampler.use(unit)
+        (self._warped_tag_sampler if warped else self._tag_sampler).use(unit)
 
     def release(self) -> None:
         for texture in self._tag_textures.values():
             texture.release()
         self._tag_textures.clear()
         self._tag_sampler.release()
+        self._warped_tag_sampler.release()

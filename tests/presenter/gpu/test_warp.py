@@ -181,10 +181,13 @@ def test_a_mirrored_eye_places_the_mirrored_picture_on_its_corners(output: Offsc
 
 
 @pytest.mark.gl
-def test_the_spot_moves_with_the_image_and_the_photodiode_patch_stays(gl_ctx: object) -> None:
+@pytest.mark.parametrize("geometry", ["corners", "mesh"])
+def test_the_spot_moves_with_the_image_and_the_photodiode_patch_stays(gl_ctx: object, geometry: str) -> None:
+    left = (EyeTransform(corners_px=LEFT_CORNERS) if geometry == "corners"
+            else EyeTransform(mesh=_mesh_of(LEFT_CORNERS, 33, 33, "bilinear")))  # fmt: skip
     settings = CompositorSettings(
         mode="quad-buffer", size_px=(160, 120), photodiode=PhotodiodePatch(corner="bottom-right", size_px=10),
-        left=EyeTransform(corners_px=LEFT_CORNERS), texture_filter="nearest",
+        left=left, texture_filter="nearest",
     )  # fmt: skip
     black = np.zeros((1, 72, 96, 3), np.uint8)
     spot = OverlayState(fixation=FixationSpot(x=0.5, y=0.5, radius=0.04, luminance=0.5), photodiode_white=True)
@@ -212,14 +215,14 @@ def _marker_image() -> np.ndarray:
 
 
 def marker_centres(
-    corners: tuple[tuple[float, float], ...], mode: str
+    corners: tuple[tuple[float, float], ...], mode: str, ctx: object = None
 ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """Per image corner: where the homography onto `corners` puts its marker's centre (numpy), and the
     centre of the marker's pixels read back (the left eye, nearest filtering)."""
     settings = CompositorSettings(mode=mode, size_px=SPLIT[mode], texture_filter="nearest",
                                   left=EyeTransform(corners_px=corners))  # fmt: skip
     image = _marker_image()
-    with OffscreenOutput(settings) as out:
+    with OffscreenOutput(settings, ctx=ctx) as out:
         out.preload(ArraySource.from_rgb(image[None], image[None], stimulus_id="markers", display_aspect=4 / 3))
         out.render(StereoPlan.of("markers", 0))
         shown = _regions(settings, out.read_all())["left"]
@@ -239,5 +242,31 @@ def marker_centres(
 @pytest.mark.gl
 @pytest.mark.parametrize("mode", ["side-by-side", "top-bottom", "quad-buffer"])
 def test_the_image_corners_land_where_the_homography_puts_them(gl_ctx: object, mode: str) -> None:
-    for expected, shown in marker_centres(LEFT_CORNERS, mode):
+    for expected, shown in marker_centres(LEFT_CORNERS, mode, gl_ctx):
         assert abs(shown[0] - expected[0]) <= 0.5 and abs(shown[1] - expected[1]) <= 0.5, (expected, shown)
+
+
+@pytest.mark.gl
+def test_the_tag_is_warped_with_the_image(output: OffscreenOutput) -> None:
+    """The tagged 160x120 stimulus fills a 160x120 buffer texel for texel, so the unwarped picture
+    (image and tag) is itself the reference OpenCV warps."""
+    plain = CompositorSettings(mode="quad-buffer", size_px=(160, 120), background_rgb=BACKGROUND, tag_overlay=True)
+    output.settings = plain
+    output.render(StereoPlan.of("tagged", 0))
+    picture = output.read("left")
+    output.settings = dataclasses.replace(plain, left=EyeTransform(corners_px=LEFT_CORNERS))
+    output.render(StereoPlan.of("tagged", 0))
+    warped = output.read("left").astype(int)
+    source = np.float32([[0, 0], [160, 0], [160, 120], [0, 120]]) - 0.5
+    matrix = cv2.getPerspectiveTransform(source, np.float32(LEFT_CORNERS) - 0.5)
+    expected = cv2.warpPerspective(picture, matrix, (160, 120), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    tag_box = np.zeros((120, 160), np.uint8)
+    tag_box[:48, :64] = 1  # the tag's box in the unwarped picture: 64x48 at its top-left
+    edge = cv2.warpPerspective(
+        cv2.dilate(tag_box, np.ones((3, 3))) - cv2.erode(tag_box, np.ones((3, 3))), matrix, (160, 120)
+    )
+    inside = cv2.erode(_quad(LEFT_CORNERS, (160, 120)), np.ones((5, 5), np.uint8)).astype(bool)
+    compared = inside & (cv2.dilate(edge, np.ones((3, 3))) == 0)  # not where the tag meets the image
+    on_tag = compared & (cv2.warpPerspective(tag_box, matrix, (160, 120), flags=cv2.INTER_NEAREST) == 1)
+    assert on_tag.sum() > 1500  # most of the warped tag is compared
+    assert np.abs(warped[compared] - expected[compared].astype(int)).max() <= 2
