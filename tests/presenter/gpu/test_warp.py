@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterator
+from typing import Any
 
 import cv2
 import numpy as np
@@ -27,7 +28,7 @@ BACKGROUND_CODES = (51, 102, 153)
 SPLIT = {
     "side-by-side": (320, 120), "top-bottom": (160, 240), "quad-buffer": (160, 120),
     "frame-sequential": (160, 120), "dual-projector": (160, 120), "mono-left": (160, 120),
-    "mono-right": (160, 120),
+    "mono-right": (160, 120), "spanning dual-projector": (320, 120),
 }  # fmt: skip
 LEFT_CORNERS = ((12.5, 8.0), (150.0, 3.0), (141.0, 115.0), (4.0, 104.5))
 RIGHT_CORNERS = ((30.0, 20.0), (130.0, 10.0), (150.0, 110.0), (10.0, 90.0))
@@ -77,14 +78,19 @@ def _regions(settings: CompositorSettings, images: dict[str, np.ndarray]) -> dic
     return cut
 
 
+def _split(mode: str, **keys: Any) -> CompositorSettings:
+    """The settings of a SPLIT mode (its buffer size, the spanning layout where it says so)."""
+    layout = "spanning" if mode.startswith("spanning") else "two-buffers"
+    return CompositorSettings(mode=mode.split()[-1], size_px=SPLIT[mode], dual_projector=layout,  # type: ignore[arg-type]
+                              background_rgb=BACKGROUND, **keys)  # fmt: skip
+
+
 @pytest.mark.gl
 @pytest.mark.parametrize("mode", list(SPLIT))
 @pytest.mark.parametrize("swap_eyes", [False, True])
 def test_corners_match_opencv_in_every_split_mode(output: OffscreenOutput, mode: str, swap_eyes: bool) -> None:
-    settings = CompositorSettings(
-        mode=mode, size_px=SPLIT[mode], background_rgb=BACKGROUND, swap_eyes=swap_eyes,
-        left=EyeTransform(corners_px=LEFT_CORNERS), right=EyeTransform(corners_px=RIGHT_CORNERS),
-    )  # fmt: skip
+    settings = _split(mode, swap_eyes=swap_eyes, left=EyeTransform(corners_px=LEFT_CORNERS),
+                      right=EyeTransform(corners_px=RIGHT_CORNERS))  # fmt: skip
     output.settings = settings
     output.render(StereoPlan.of("smooth", 0))
     shown = _regions(settings, output.read_all())
@@ -112,10 +118,8 @@ def _identity_corners(settings: CompositorSettings, eye: str) -> tuple[tuple[flo
 @pytest.mark.gl
 @pytest.mark.parametrize("mode", list(SPLIT))
 def test_identity_corners_draw_exactly_what_no_geometry_draws(output: OffscreenOutput, mode: str) -> None:
-    plain = CompositorSettings(
-        mode=mode, size_px=SPLIT[mode], background_rgb=BACKGROUND, left=EyeTransform(mirror_h=True),
-        right=EyeTransform(mirror_v=True), photodiode=PhotodiodePatch(corner="top-left", size_px=8), tag_overlay=True,
-    )  # fmt: skip
+    plain = _split(mode, left=EyeTransform(mirror_h=True), right=EyeTransform(mirror_v=True),
+                   photodiode=PhotodiodePatch(corner="top-left", size_px=8), tag_overlay=True)  # fmt: skip
     warped = dataclasses.replace(
         plain,
         left=EyeTransform(mirror_h=True, corners_px=_identity_corners(plain, "left")),
