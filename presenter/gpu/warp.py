@@ -28,7 +28,16 @@ import numpy as np
 
 from presenter.rig.geometry import Mesh, Point
 
-__all__ = ["OUTSIDE_UV", "MeshMap", "corner_matrix", "homography", "map_point", "mesh_map", "mesh_points"]
+__all__ = [
+    "OUTSIDE_UV",
+    "MeshMap",
+    "corner_matrix",
+    "homography",
+    "map_point",
+    "mesh_map",
+    "mesh_points",
+    "picture_positions",
+]
 
 OUTSIDE_UV = -1.0  # what a mesh map holds where no image is
 _UNIT_SQUARE = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
@@ -104,6 +113,24 @@ def mesh_points(mesh: Mesh, uv: np.ndarray) -> np.ndarray:
         for i in range(4):
             out += (wy[..., j] * wx[..., i])[..., None] * padded[row + j, col + i]
     return out
+
+
+def picture_positions(
+    corners_px: Sequence[Point] | None, mesh: Mesh | None, size: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """For a picture of `size` (width, height) filling its region: where each of its pixel centres
+    lands in the region under the geometry (region pixels, y down), as two (height, width) float32
+    arrays x and y: what undoes the warp of a read-back region (cv2.remap, pixel centres whole)."""
+    width, height = size
+    ys, xs = np.mgrid[0:height, 0:width].astype(float)
+    uv = np.stack([(xs + 0.5) / width, (ys + 0.5) / height], axis=-1)
+    if mesh is not None:
+        points = mesh_points(mesh, uv)
+    else:
+        matrix = homography(_UNIT_SQUARE, corners_px or _UNIT_SQUARE)
+        projected = np.concatenate([uv, np.ones((height, width, 1))], axis=-1) @ matrix.T
+        points = projected[..., :2] / projected[..., 2:]
+    return points[..., 0].astype(np.float32), points[..., 1].astype(np.float32)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)

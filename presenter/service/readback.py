@@ -9,6 +9,8 @@ that displayed eye (the other one with `swap_eyes`) and the stimulus frame. Anag
 in every pixel, but each eye's filter passes its own channels: the tag of the eye behind the red filter
 is read from the red channel, the other from the green one (for red-cyan and Dubois alike, the other
 eye's share of a channel is small, or negative and clamped, so black and white cells stay apart).
+An eye with a geometry (`corners_px`, a mesh) is unwarped first: its region resampled to the picture
+the geometry placed, as if it filled the region (`presenter.gpu.warp.picture_positions`).
 """
 
 from __future__ import annotations
@@ -16,11 +18,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from presenter.gpu.colour import anaglyph_channels
 from presenter.gpu.screen_regions import EyeRegion, eye_regions
 from presenter.gpu.settings import CompositorSettings
+from presenter.gpu.warp import picture_positions
 from presenter.media.frames import Eye
 from protocol.errors import TagError
 from protocol.testpattern import Tag, decode_tag
@@ -112,7 +116,12 @@ def eye_image(settings: CompositorSettings, region: EyeRegion, image: np.ndarray
         width = image.shape[1] // 2
         return np.stack([image[row, (parity + row) % 2 :: 2][:width] for row in range(image.shape[0])])
     x, y, width, height = region.rect.pixels()
-    return image[y : y + height, x : x + width]
+    crop = image[y : y + height, x : x + width]
+    transform = settings.transform(region.display_eye)
+    if transform.corners_px is None and transform.mesh is None:
+        return crop
+    map_x, map_y = picture_positions(transform.corners_px, transform.mesh, (width, height))
+    return cv2.remap(crop, map_x - 0.5, map_y - 0.5, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
 def read_tags(sample: TagSample) -> list[TagReading]:

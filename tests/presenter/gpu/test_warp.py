@@ -19,6 +19,7 @@ from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource
 from presenter.output.offscreen import OffscreenOutput
 from presenter.rig.geometry import Mesh
+from presenter.service.readback import TagSample, read_tags
 from tests.presenter.gpu.eyes import decoded_tags, expected_tags, tagged_source
 
 EYE = (96, 72)  # each eye's image, 4:3
@@ -274,3 +275,21 @@ def test_the_tag_is_warped_with_the_image(output: OffscreenOutput) -> None:
     on_tag = compared & (cv2.warpPerspective(tag_box, matrix, (160, 120), flags=cv2.INTER_NEAREST) == 1)
     assert on_tag.sum() > 1500  # most of the warped tag is compared
     assert np.abs(warped[compared] - expected[compared].astype(int)).max() <= 2
+
+
+@pytest.mark.gl
+def test_the_tags_of_warped_eyes_are_read_back_unwarped(output: OffscreenOutput) -> None:
+    strong = ((40.0, 20.0), (300.0, 0.0), (310.0, 240.0), (10.0, 215.0))  # a 320x240 region
+    settings = CompositorSettings(
+        mode="side-by-side", size_px=(640, 240), swap_eyes=True, left=EyeTransform(corners_px=strong),
+        right=EyeTransform(mirror_h=True, mesh=_mesh_of(strong, 9, 9, "spline")),
+    )  # fmt: skip
+    output.settings = settings
+    output.render(StereoPlan.of("tagged", 0))
+    images = output.read_all()
+    readings = read_tags(TagSample(vsync=0, trial_id=1, frame=0, images=images, settings=settings))
+    assert [(r.display_eye, r.tag_eye, r.tag_index, r.mirrored_h, r.ok) for r in readings] == [
+        ("left", "right", 0, False, True), ("right", "left", 0, True, True)]  # fmt: skip
+    unwarped = dataclasses.replace(settings, left=EyeTransform(), right=EyeTransform(mirror_h=True))
+    plain = read_tags(TagSample(vsync=0, trial_id=1, frame=0, images=images, settings=unwarped))
+    assert not any(reading.ok for reading in plain)  # read as if unwarped, the warped tags are not found
