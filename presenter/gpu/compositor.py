@@ -156,8 +156,11 @@ class Compositor:
             self.ctx.clear(*self._clear_rgb, 1.0)
             if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
                 left, right = (slot for _, slot in slots)
-                self._draw_pass(union(left.content, right.content), left, right)
-                self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
+                if left.warp is None and right.warp is None:
+                    self._draw_pass(union(left.content, right.content), left, right)
+                    self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
+                else:  # a warped tag lies anywhere in its image (rigs refuse this; the preview's m may show it)
+                    self._draw_pass(union(left.content, right.content), left, right, tag=True)
             else:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
