@@ -3,6 +3,8 @@
     schema.py   the sections and keys of a rig file (types, ranges, defaults, meaning), the rules
                 across sections, and command-line overrides (`with_overrides`, `with_mode`)
     values.py   the values keys take: option names, and the specs of numbers, sizes, endpoints
+    geometry.py an eye's `corners_px` and `mesh` file: their specs, folds refused, mesh files read
+    corners_file.py  `write_corners(path, corners)`: an eye's corners written into a rig file, the rest kept
     files.py    `load_rig(path)`, and `resolve_rig(name)` for the rigs shipped in `rigs/`
     to_core.py  `core_config(rig)`: what the pure core takes from a rig
 

@@ -13,9 +13,11 @@ import pytest
 import tomli_w
 
 from presenter.errors import RigError
+from presenter.gpu.screen_regions import eye_regions
 from presenter.gpu.settings import CompositorSettings
 from presenter.rig import load_rig
-from presenter.rig.geometry import MAX_MESH_NODES
+from presenter.rig.geometry import MAX_MESH_NODES, region_size
+from presenter.rig.values import OUTPUT_MODES
 
 SQUARE = [[10.0, 5.0], [90.0, 0.0], [95.0, 100.0], [0.0, 90.0]]  # in a 100x100 region (side-by-side 200x100)
 
@@ -126,3 +128,15 @@ def test_the_presenter_does_not_start_on_a_folded_rig(tmp_path: Path) -> None:
         "expected a convex quadrilateral, clockwise on the buffer, of at least 1 px^2 (no fold of the image): "
         "it folds at the bottom-right, bottom-left corner"
     ]
+
+
+@pytest.mark.parametrize("size", [(200, 100), (641, 241)])
+def test_the_rigs_region_sizes_are_the_compositors(size: tuple[int, int]) -> None:
+    """presenter.rig.geometry.region_size (which the rig checks use before any GL) lays the eyes out as
+    presenter.gpu.screen_regions does (the right or bottom half of an odd size one pixel more)."""
+    for mode in OUTPUT_MODES:
+        for rig_layout, layout in (("two-windows", "two-buffers"), ("spanning", "spanning")):
+            settings = CompositorSettings(mode=mode, size_px=size, dual_projector=layout)
+            sizes = {region.rect.pixels()[2:] for region in eye_regions(settings)}
+            expected = region_size(mode, rig_layout, size)
+            assert sizes == {expected} or (len(sizes) == 2 and expected == max(sizes)), (mode, layout, sizes)
