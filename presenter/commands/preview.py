@@ -66,6 +66,7 @@ from presenter.output.swap_clock import pick_clock
 from presenter.output.window import WindowOutput
 from presenter.rig import RIGS_DIR, Rig, core_config, load_rig, resolve_rig, with_mode, with_overrides
 from presenter.rig.corners_file import write_corners
+from presenter.rig.geometry import region_size
 from presenter.service.output_port import OutputPort
 from protocol.util.atomic_files import write_file
 from protocol.util.command_line import add_command, positive_int
@@ -224,8 +225,9 @@ class _PreviewPort(OutputPort):
             return "no corner moved: nothing written"
         if self.rig_path.resolve().parent == RIGS_DIR:
             return f"not written: '{self.rig_path}' is a rig shipped in rigs/ (copy it, preview with --rig COPY)"
+        layout = "spanning" if settings.dual_projector == "spanning" else "two-windows"
         try:
-            write_corners(self.rig_path, nudge.corners)
+            write_corners(self.rig_path, nudge.corners, moved_in=region_size(settings.mode, layout, settings.size_px))
         except PresenterError as exc:
             return f"not written: {exc}"
         return f"written into '{self.rig_path}': " + ", ".join(

@@ -20,7 +20,7 @@ from typing import Literal
 
 from presenter.errors import RigError
 from presenter.rig.files import MAX_RIG_BYTES
-from presenter.rig.geometry import Point
+from presenter.rig.geometry import Point, region_size
 from presenter.rig.schema import parse_rig
 from protocol.util.atomic_files import write_file
 
@@ -73,8 +73,15 @@ def _is_table(line: str, name: str) -> bool:
     return bool(match and match.group(1).replace('"', "").replace(" ", "") == name)
 
 
-def write_corners(path: Path, corners: Mapping[Literal["left", "right"], tuple[Point, ...]]) -> None:
-    """Write `corners` (display eye -> four corners) into the rig file `path` (see the module docstring)."""
+def write_corners(
+    path: Path,
+    corners: Mapping[Literal["left", "right"], tuple[Point, ...]],
+    *,
+    moved_in: tuple[int, int] | None = None,
+) -> None:
+    """Write `corners` (display eye -> four corners) into the rig file `path` (see the module
+    docstring); `moved_in`: the size of the eye regions they were placed in, which must be the rig's
+    (a preview in another mode or window size would write corners for other regions)."""
     where = f"writing corners_px into rig '{path}'"
     try:
         text = path.read_text(encoding="utf-8")[: MAX_RIG_BYTES + 1]
@@ -85,6 +92,13 @@ def write_corners(path: Path, corners: Mapping[Literal["left", "right"], tuple[P
         rig = parse_rig(tomllib.loads(edited), source=str(path))
     except (tomllib.TOMLDecodeError, RigError) as exc:
         raise RigError(f"{where}: the edited file would not be a rig ({exc}); the file is unchanged") from exc
+    size = region_size(rig.output.mode, rig.output.dual_projector, rig.display.size_px)
+    if moved_in is not None and size is not None and size != moved_in:
+        raise RigError(
+            f"{where}: the corners were placed in eye regions of {moved_in[0]}x{moved_in[1]} px, but the rig's "
+            f"[output] mode = {rig.output.mode!r} at [display] size_px = {list(rig.display.size_px or ())} has "
+            f"{size[0]}x{size[1]}: expected the rig's mode and size (the file is unchanged)"
+        )
     for eye, points in corners.items():
         got = (rig.eyes.left if eye == "left" else rig.eyes.right).corners_px
         if got != tuple(tuple(point) for point in points):

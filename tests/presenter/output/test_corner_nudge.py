@@ -113,3 +113,14 @@ def test_a_rig_that_says_its_eyes_otherwise_is_refused_unchanged(tmp_path: Path)
     assert with_corners("x = 1", {"right": RIGHT}).endswith(
         "[eyes.right]\ncorners_px = [[1.0, 1.0], [300.0, 1.0], [300.0, 200.0], [1.0, 200.0]]\n"
     )
+
+
+def test_corners_placed_in_other_regions_than_the_rigs_are_refused_unchanged(tmp_path: Path) -> None:
+    path = tmp_path / "lab.toml"
+    path.write_text(RIG, encoding="utf-8")
+    with pytest.raises(RigError, match=r"placed in eye regions of 160x240 px, but the rig's \[output\] mode = "
+                       r"'quad-buffer' at \[display\] size_px = \[320, 240\] has 320x240"):  # fmt: skip
+        write_corners(path, {"left": LEFT}, moved_in=(160, 240))  # e.g. a preview switched to side-by-side
+    assert path.read_text(encoding="utf-8") == RIG
+    write_corners(path, {"left": LEFT}, moved_in=(320, 240))
+    assert load_rig(path).eyes.left.corners_px == LEFT
