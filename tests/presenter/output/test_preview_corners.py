@@ -87,11 +87,12 @@ def test_corner_keys_move_the_image_live_and_k_writes_them_into_the_rig(
             offscreen.render(StereoPlan.of("pattern", shot["frame"], OverlayState(photodiode_white=shot["photodiode"])))
             x, y, w, h = shot["surfaces"]["screen"]
             screenshot = png(tmp_path / "shots" / shot["file"])[y : y + h, x : x + w]
-            # the window's GL and the offscreen context round the warp's division differently: 1 code
-            # inside, and pixels whose centre an edge goes through may fall either side
+            # the window's GL and the offscreen context round the warp's division differently: a code or
+            # two where the pattern's black and white cells meet (Y, U and V each), and pixels whose centre
+            # an edge goes through may fall either side
             difference = np.abs(screenshot.astype(int) - offscreen.read("screen").astype(int)).max(axis=-1)
             near_edges = _edges(settings)
-            assert difference[~near_edges].max() <= 1, shot["file"]
+            assert difference[~near_edges].max() <= 3 and np.mean(difference[~near_edges] > 0) < 0.01, shot["file"]
         offscreen.settings = dataclasses.replace(
             final, left=EyeTransform(), right=EyeTransform(mirror_h=True, scale=0.5)
         )
