@@ -23,8 +23,9 @@ and each eye's `corners_px`.
    the screen, its rows level (a tilted camera gives a rectangle that is a trapezoid on the screen).
 5. Each eye's `corners_px` is its inverse homography of the rectangle's corners, top-left first
    (the top-left as the camera, i.e. the subject, sees it), in the buffer's pixels (pixel edges at
-   whole numbers): it includes the projector's mirroring, so the rig copy sets mirror_h, mirror_v,
-   offset_px and scale of that eye to their neutral values (see `presenter.calibration.procedure`).
+   whole numbers): it includes the projector's mirroring; the rig copy names a mirrored landing with
+   mirror_h and gives the mirrored picture's corners, clockwise, and sets mirror_v, offset_px and scale
+   neutral (`presenter.calibration.procedure.rig_corners`).
 """
 
 from __future__ import annotations

@@ -7,8 +7,8 @@ Everything is checked and fitted before anything is written: a refusal (readings
 leaves no file behind. Then, beside the rig copy (`output`): for `--fit lut` each eye's response CSV
 (`<output stem>-left-response.csv`, named in the copy as a path relative to it), the fit picture
 (`<output stem>-fits.png`), and the copy itself, last, each written atomically. The geometry step writes
-each eye's `corners_px` and sets that eye's mirror_h, mirror_v, offset_px and scale to their neutral
-values: the corners found from the photographs already hold the projector's mirroring and placement.
+each eye's `corners_px` and sets that eye's mirror_v, offset_px and scale to their neutral values and
+mirror_h to whether the projection is mirrored: the corners place the picture, as mirror_h leaves it.
 """
 
 from __future__ import annotations
@@ -104,8 +104,21 @@ class GeometryOutcome:
     comments_kept: bool
 
     def corners(self) -> dict[str, list[list[float]]]:
-        return {eye: [[round(float(v), 3) for v in corner] for corner in self.geometry.corners_px[eye]]
-                for eye in EYES}  # fmt: skip
+        """Each eye's corners_px as the rig copy has them (see `rig_corners`)."""
+        return {eye: rig_corners(self.geometry.corners_px[eye])[1] for eye in EYES}
+
+
+def rig_corners(found: Any) -> tuple[bool, list[list[float]]]:
+    """(mirror_h, corners_px) for the corners where the photographs put the image's top-left, top-right,
+    bottom-right and bottom-left corners. A rig's corners go clockwise on the buffer and name a
+    projection's mirroring with mirror_h (they place the picture as the mirror leaves it): a mirrored
+    landing (counter-clockwise) becomes mirror_h with the mirrored picture's corners, the image's
+    right-hand corners first. (A landing mirrored both ways is a half turn, clockwise: corners alone.)"""
+    corners = [[round(float(v), 3) for v in corner] for corner in found]
+    area = sum(corners[i][0] * corners[(i + 1) % 4][1] - corners[(i + 1) % 4][0] * corners[i][1] for i in range(4))
+    if area >= 0:
+        return False, corners
+    return True, [corners[1], corners[0], corners[3], corners[2]]
 
 
 def read_photo(path: Path, camera: CameraIntrinsics | None) -> np.ndarray:
@@ -131,8 +144,8 @@ def geometry_step(request: GeometryRequest) -> GeometryOutcome:
     geometry = screen_geometry(dots, request.grids, camera=request.camera, aspect=request.aspect)
     changes: dict[str, dict[str, Any]] = {}
     for eye in EYES:
-        corners = [[round(float(v), 3) for v in corner] for corner in geometry.corners_px[eye]]
-        changes[f"eyes.{eye}"] = {**neutral_eye_keys(), "corners_px": corners}
+        mirrored, corners = rig_corners(geometry.corners_px[eye])
+        changes[f"eyes.{eye}"] = {**neutral_eye_keys(), "mirror_h": mirrored, "corners_px": corners}
     kept = write_rig_copy(request.rig, request.output, changes, remove={f"eyes.{eye}": ("mesh",) for eye in EYES})
     return GeometryOutcome(geometry=geometry, written=(request.output,), comments_kept=kept)
 

@@ -121,8 +121,8 @@ def register(subparsers: Any) -> None:
         description=textwrap.fill(
             "Finds the dot grid in each eye's photograph, undistorts it with the camera file, fits each eye's "
             "homography, chooses the largest rectangle of the eye image's aspect both eyes can fill, and writes "
-            "each eye's corners_px (its mirror_h, mirror_v, offset_px and scale set neutral: the corners hold "
-            "them).", _WIDTH),
+            "each eye's corners_px, clockwise (mirror_h true where the projection is mirrored; mirror_v, offset_px "
+            "and scale neutral: the corners place the picture).", _WIDTH),
         examples=["presenter calibrate-display geometry --rig lab.toml --camera cam.json --photo-left l.png "
                   "--photo-right r.png"],
     )  # fmt: skip

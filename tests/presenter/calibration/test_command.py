@@ -19,6 +19,7 @@ import pytest
 
 from presenter.calibration.dot_grid import DotGrid
 from presenter.calibration.readings import plan_patches, write_readings_csv
+from presenter.rig import load_rig
 from tests.presenter.calibration.simulated import SimulatedDisplay
 from tests.presenter.calibration.test_photo_geometry import MIRRORED, expected_corners, photo_of
 
@@ -135,8 +136,11 @@ def test_photos_of_the_dot_grid_give_the_corners(tmp_path: Path) -> None:
     data = tomllib.loads((tmp_path / "lab-calibrated.toml").read_text())
     buffer = np.array([[0, 0], [512, 0], [512, 384], [0, 384]], float)
     for eye, expected in expected_corners(truth, 512 / 384, buffer).items():
-        assert np.abs(np.array(data["eyes"][eye]["corners_px"]) - expected).max() < 0.5
-        assert data["eyes"][eye]["mirror_h"] is False  # the corners hold the mirroring
+        # a rear projection: the rig names the mirror, and its corners are the mirrored picture's
+        assert data["eyes"][eye]["mirror_h"] is True
+        mirrored = expected[[1, 0, 3, 2]]
+        assert np.abs(np.array(data["eyes"][eye]["corners_px"]) - mirrored).max() < 0.5
+    load_rig(tmp_path / "lab-calibrated.toml")  # the presenter takes the copy as written
     cv2.imwrite(str(tmp_path / "right.png"), np.full((600, 800), 20, np.uint8))
     bad = _run("geometry", "--rig", str(rig), "--photo-left", str(tmp_path / "left.png"),
                "--photo-right", str(tmp_path / "right.png"), "--output", str(tmp_path / "other.toml"))  # fmt: skip
