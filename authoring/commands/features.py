@@ -16,7 +16,7 @@ from authoring.media import open_movie
 from authoring.tracking.export import CSV_COLUMNS, write_trajectories
 from authoring.tracking.features import feature_points, sample_trajectory
 from authoring.tracking.frames import GrayFrameSource, ImageFolderSource
-from authoring.tracking.marks import EYES, Mark, check_feature_name
+from authoring.tracking.marks import EYES, check_feature_name
 from authoring.tracking.spline import SPLINE_KINDS
 from protocol.stimulus import LAYOUT_KINDS
 from protocol.util.command_line import add_command, add_json_option, print_result
@@ -171,18 +171,6 @@ def _frames(spec: str | None, first: float, last: float) -> np.ndarray:
     return nums[0] + step * np.arange(count)
 
 
-def _mark_from_json(obj: Any, i: int, where: str) -> Mark:
-    if not isinstance(obj, dict) or set(obj) - {"feature", "frame", "eye", "uv"} or not isinstance(obj.get("uv"), list):
-        raise ProjectError(f"{where} mark {i}: expected {{'feature', 'frame', 'eye', 'uv': [u, v]}}, got {obj!r}")
-    uv = obj["uv"]
-    if len(uv) != 2:
-        raise ProjectError(f"{where} mark {i}: uv = {uv!r}: expected [u, v]")
-    feature: Any = obj.get("feature")
-    frame: Any = obj.get("frame")
-    eye: Any = obj.get("eye")
-    return Mark(feature=feature, frame=frame, eye=eye, uv=(uv[0], uv[1]))
-
-
 def _list(project: projects.Project, args: argparse.Namespace) -> None:
     have_cameras = (args.left or "left" in project.cameras) and (args.right or "right" in project.cameras)
     cams = _cameras(args, project) if have_cameras else None
@@ -309,10 +297,10 @@ def run(args: argparse.Namespace) -> int:
         removed = before - len(project.marks)
         print_result(args, {"removed": removed}, f"removed {removed} mark(s)")
     elif command == "import":
-        items = read_json(args.marks, "marks file", error=CalibrationError)
-        if not isinstance(items, dict) or not isinstance(items.get("marks"), list):
-            raise ProjectError(f"marks file {args.marks!r}: expected {{'marks': [...]}}")
-        marks = [_mark_from_json(m, i, f"marks file {args.marks!r}") for i, m in enumerate(items["marks"])]
+        from authoring.workbench.exchange import marks_from_json
+
+        items = read_json(args.marks, "marks file", error=ProjectError)
+        marks = marks_from_json(items, f"marks file {args.marks!r}")
         project = project.with_marks(project.marks.with_marks(marks))
         print_result(args, {"imported": len(marks)}, f"imported {len(marks)} mark(s)")
     elif command == "spline":

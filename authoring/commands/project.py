@@ -9,6 +9,12 @@
     unmatch  remove an eye's match by its number (0-based, as `show` lists them)
     scene    write a render scene of the project (cameras, keys, the movie behind) into a folder,
              for `authoring render DIR/SCENE.toml --preview OUT.png` or `--catalog DIR --id ID`
+    import   bring a file another command made into the project: a camera, matches, marks,
+             tracks, an animation (ANIM.json of animate, warp or retarget) or a render scene
+    export   write the project's part as that command writes it, for the commands to go on with
+
+With import and export the command line and the workbench work on one project: an animator can
+switch at any step (see `authoring project import --help` for the kinds and their files).
 
 These are the workbench's actions (`authoring workbench PROJECT`) as commands; the workbench saves
 the same project file. Pixels: origin top-left, v down; 3D: metres. OBJECT.json:
@@ -18,29 +24,20 @@ the same project file. Pixels: origin top-left, v down; 3D: metres. OBJECT.json:
 from __future__ import annotations
 
 import argparse
-import os
-from pathlib import Path
 from typing import Any
 
 from authoring import project as projects
 from authoring.errors import ProjectError
 from authoring.tracking.marks import EYES
-from authoring.workbench import actions
+from authoring.workbench import actions, exchange
 from authoring.workbench.animation_section import key_times, section_of
+from authoring.workbench.exchange import project_relative
 from authoring.workbench.scene import write_scene
 from authoring.workbench.target import read_object
 from protocol.stimulus import LAYOUT_KINDS
 from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
 
-__all__ = ["project_relative", "register"]
-
-
-def project_relative(path: str, project_path: str) -> str:
-    """A path given on the command line (relative to the working folder) as the project stores it
-    (relative to the project file's folder, or absolute where it is)."""
-    if Path(path).is_absolute():
-        return path
-    return os.path.relpath(Path(path).resolve(), Path(project_path).resolve().parent)
+__all__ = ["register"]
 
 
 def _source(args: argparse.Namespace) -> int:
@@ -139,6 +136,50 @@ def _scene(args: argparse.Namespace) -> int:
     return 0
 
 
+def _import(args: argparse.Namespace) -> int:
+    project, new = projects.load_or_new(args.project)
+    project = exchange.import_file(project, args.project, args.kind, args.file, eye=args.eye, model=args.model,
+                                   actor=args.actor)  # fmt: skip
+    projects.save(project, args.project)
+    info = summary(project)
+    keyed = sorted({t for times in info["keys"].values() for t in times})
+    result = {"project": args.project, "created": new, "kind": args.kind, "file": args.file, "keys_s": keyed,
+              "marks": sum(info["features"].values()), "calibrated": [e for e in EYES if info["eyes"][e]["calibrated"]]}  # fmt: skip
+    print_result(args, result, f"imported {args.kind} {args.file} into {args.project}"
+                 + (" (created)" if new else "") + f"; keys at {keyed} s, {result['marks']} marks")  # fmt: skip
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    project = projects.load(args.project)
+    written = exchange.export_file(project, args.project, args.kind, args.out, eye=args.eye)
+    print_result(args, {"kind": args.kind, "out": str(written)}, f"exported {args.kind} to {written}")
+    return 0
+
+
+_KINDS_HELP = """\
+KIND and its file:
+  camera     CAMERA.json of one eye (--eye), as calibrate --out and calibrate-import write
+  matches    POINTS.json of one eye (--eye): the clicked 2D-3D matches calibrate reads
+  marks      MARKS.json, as features import reads
+  tracks     3D trajectories: features sample's .json or .csv, or animate solve's FEATURES.json;
+             imported as marks projected through the project's cameras at every whole frame
+  animation  ANIM.json of animate solve / key, warp time / motion, animate retarget: the keys and
+             their model (--model for a model file's animation)
+  scene      SCENE.toml: its cameras, an actor's animation and model (--actor), its background
+             stimulus as the source movie; exported: a scene folder, as project scene writes"""
+
+
+def _exchange_parser(sub: Any, name: str, help_text: str, examples: list[str]) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = add_command(sub, name, help=help_text, description=f"{help_text}.\n\n{_KINDS_HELP}",
+                                             examples=examples)  # fmt: skip
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("kind", metavar="KIND", choices=exchange.KINDS, help=", ".join(exchange.KINDS))
+    p.add_argument("--eye", choices=EYES, help="the eye of a camera or of matches")
+    add_json_option(p)
+    return p
+
+
 def register(subparsers: Any) -> None:
     parser = add_command(
         subparsers,
@@ -181,3 +222,19 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-background", action="store_true", help="a plain background instead of the source movie")
     add_json_option(p)
     p.set_defaults(action=_scene)
+    p = _exchange_parser(sub, "import", "bring a file a command made into the project (created if missing)", [
+        "authoring project import grasp.project.json animation grasp.anim.json",
+        "authoring project import grasp.project.json camera left.cam.json --eye left",
+        "authoring project import grasp.project.json scene check.scene.toml --actor hand",
+    ])  # fmt: skip
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--model", metavar="MODEL", help="the model an animation poses (default: the one it names)")
+    p.add_argument("--actor", metavar="NAME", help="a scene's actor whose animation to take (default: the first)")
+    p.set_defaults(action=_import)
+    p = _exchange_parser(sub, "export", "write the project's part as the command that makes it does", [
+        "authoring project export grasp.project.json animation edited.anim.json",
+        "authoring project export grasp.project.json marks marks.json",
+        "authoring project export grasp.project.json scene scene-dir",
+    ])  # fmt: skip
+    p.add_argument("out", metavar="OUT", help="the file to write (for a scene: a folder)")
+    p.set_defaults(action=_export)

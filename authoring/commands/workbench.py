@@ -32,8 +32,8 @@ from pathlib import Path
 from typing import Any
 
 from authoring import project as projects
-from authoring.commands.project import project_relative
 from authoring.errors import AuthoringError
+from authoring.workbench.exchange import project_relative
 from protocol.stimulus import LAYOUT_KINDS
 from protocol.util.command_line import add_command, size_px
 

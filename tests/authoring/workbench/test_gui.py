@@ -9,11 +9,7 @@ the same session run through the commands must give the same calibration and mar
 
 from __future__ import annotations
 
-import json
-import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -24,14 +20,13 @@ import pytest
 from authoring import project as projects
 from authoring.cli import main
 from authoring.workbench.animation_section import section_of
+from tests.authoring.workbench.scripted import WINDOW, launch
 from tests.authoring.workbench.synthetic import NAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz, write_take
 
 pytestmark = pytest.mark.window
 
-WINDOW = (1100, 720)
 MARKED = (0, 2, 4)
 SHOTS = ("calibration.png", "features.png", "pose.png")
-ROOT = Path(__file__).resolve().parents[3]
 
 
 def _uv(eye: int, xyz: np.ndarray) -> list[float]:
@@ -85,25 +80,8 @@ def session() -> list[dict[str, Any]]:
 def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = tmp_path_factory.mktemp("workbench")
     write_take(folder)
-    _launch(folder, session(), ["--movie", STIMULUS_ID, "--catalog", "stimuli", "--object", "OBJECT.json"])
+    launch(folder, session(), ["--movie", STIMULUS_ID, "--catalog", "stimuli", "--object", "OBJECT.json"])
     return folder
-
-
-def _launch(folder: Path, steps: list[dict[str, Any]], options: list[str]) -> None:
-    """`authoring workbench gui.json` in a child process, driven by `steps`; its screenshots in folder/shots."""
-    (folder / "session.json").write_text(json.dumps({"steps": steps}))
-    command = [sys.executable, "-m", "authoring", "workbench", "gui.json", *options, "--script", "session.json",
-               "--screenshot-dir", "shots", "--size", f"{WINDOW[0]}x{WINDOW[1]}"]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    # the child ends when its script closes the window; the timeout only stops a hung one
-    done = subprocess.run(command, cwd=folder, env=env, capture_output=True, text=True, timeout=900, check=False)
-    assert done.returncode == 0, done.stderr
-    assert "Traceback" not in done.stderr
-    keep = os.environ.get("MIRRORSTIM_WORKBENCH_SHOTS")  # a developer's knob: where to copy the screenshots
-    if keep:
-        Path(keep).mkdir(parents=True, exist_ok=True)
-        for shot in (folder / "shots").iterdir():
-            shutil.copy(shot, Path(keep) / shot.name)
 
 
 def test_the_scripted_session_leaves_the_expected_project(run: Path) -> None:
@@ -238,7 +216,7 @@ def timeline_run(run: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
         {"screenshot": "timeline.png"},
         {"close": True},
     ]
-    _launch(folder, steps, [])
+    launch(folder, steps, [])
     return folder
 
 

@@ -1,0 +1,94 @@
+"""A new user's path: a project made with the command line's steps, then opened in the workbench.
+
+As docs/animator.md does it: `project source`, `calibrate --project` of both eyes, `features
+import`, a pose keyed into an ANIM.json by `animate new` / `animate key`, and `project import ...
+animation`. The window (under Xvfb, scripted) then shows the keyed pose in the pose mode (not the
+rest pose: deleting the key changes the picture, undoing it brings the very same picture back) and
+renders the preview (its status line says so; the scene it rendered holds the imported keys).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from authoring import project as projects
+from authoring.animation.io import animation_to_json, load_animation
+from authoring.cli import main
+from authoring.workbench.animation_section import section_of
+from tests.authoring.workbench.scripted import launch
+from tests.authoring.workbench.synthetic import FPS, FRAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz
+
+pytestmark = pytest.mark.window
+
+POSE = {"root": {"position": [0.06, -0.04, 0.02], "quaternion": [0.7071068, 0.0, 0.7071068, 0.0]},
+        "dofs": {"r_index_flexion1": 0.9, "r_middle_flexion1": 0.9}}  # fmt: skip
+EYE_VIEW = (slice(80, 340), slice(10, 360))  # the left eye view's upper part in the window
+
+
+def _run(*argv: str) -> None:
+    assert main(list(argv)) == 0, argv
+
+
+@pytest.fixture(scope="module")
+def opened(take: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    folder = tmp_path_factory.mktemp("cli-to-window")
+    shutil.copytree(take / "stimuli", folder / "stimuli")
+    project = str(folder / "grasp.project.json")
+    _run("project", "source", project, STIMULUS_ID, "--catalog", str(folder / "stimuli"))
+    for e, eye in enumerate(("left", "right")):
+        points = [{"xyz": p.tolist(), "uv": cameras()[e].project(p)[0].round(1).tolist()} for p in OBJECT]
+        (folder / f"{eye}.points.json").write_text(json.dumps({"image_size": list(SIZE), "points": points}))
+        _run("calibrate", str(folder / f"{eye}.points.json"), "--out", str(folder / f"{eye}.cam.json"),
+             "--project", project, "--eye", eye)  # fmt: skip
+    marks = [{"feature": "r_index_distal_tip", "frame": 0, "eye": eye, "uv": cameras()[e].project(feature_xyz(0))[0].tolist()}
+             for e, eye in enumerate(("left", "right"))]  # fmt: skip
+    (folder / "marks.json").write_text(json.dumps({"marks": marks}))
+    _run("features", "import", project, str(folder / "marks.json"))
+    (folder / "pose0.json").write_text(json.dumps(POSE))
+    anim = str(folder / "grasp.anim.json")
+    _run("animate", "new", "--model", "hand-right", "--fps", str(FPS), "--frame-count", str(FRAMES), "--out", anim)
+    _run("animate", "key", anim, str(folder / "pose0.json"), "--time-s", "0")
+    _run("project", "import", project, "animation", anim)
+    steps = [
+        {"frames": 2},
+        {"key": "f3"},
+        {"frames": 2},
+        {"screenshot": "keyed.png"},
+        {"click": "Delete key"},
+        {"click": ">"},  # away and back: the pose shown is the animation's at the frame again
+        {"click": "<"},
+        {"screenshot": "unkeyed.png"},
+        {"key": "z", "keys": ["left_ctrl"]},
+        {"click": ">"},
+        {"click": "<"},
+        {"screenshot": "undone.png"},
+        {"click": "Render preview"},
+        {"frames": 2},
+        {"close": True},
+    ]
+    return folder, launch(folder, steps, [], "grasp.project.json", log_info=True)
+
+
+def test_the_pose_mode_shows_the_imported_keys(opened: tuple[Path, str]) -> None:
+    folder, _ = opened
+    shots = {name: cv2.imread(str(folder / "shots" / f"{name}.png")) for name in ("keyed", "unkeyed", "undone")}
+    views = {name: shot[EYE_VIEW].astype(int) for name, shot in shots.items()}
+    assert np.abs(views["keyed"] - views["unkeyed"]).mean() > 2  # the keyed pose is not the rest pose
+    assert np.array_equal(views["keyed"], views["undone"])  # undo brings the key back, drawn the same
+    section = section_of(projects.load(folder / "grasp.project.json"))
+    assert section.animation is not None
+    assert animation_to_json(section.animation) == animation_to_json(load_animation(folder / "grasp.anim.json"))
+
+
+def test_render_preview_renders_the_imported_keys(opened: tuple[Path, str]) -> None:
+    folder, stderr = opened
+    assert "preview of frame 0 rendered" in stderr, stderr
+    assert "render:" not in stderr, stderr
+    rendered = load_animation(folder / "grasp.project.scene" / "keys.anim.json")
+    assert animation_to_json(rendered) == animation_to_json(load_animation(folder / "grasp.anim.json"))
