@@ -46,7 +46,8 @@ EPIPOLAR_SAMPLES = 64
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Shape:
-    """One thing to draw: `points` in image pixels (window pixels in the orthographic views)."""
+    """One thing to draw: `points` in image pixels (window pixels in the orthographic views); a text's
+    point is the one it labels (the GUI places it beside, clear of the other labels: `labels`)."""
 
     kind: ShapeKind
     points: tuple[tuple[float, float], ...]
@@ -78,7 +79,7 @@ def calibration_shapes(
         index = None if target is None else target.index_of(xyz)
         label = str(i + 1) if index is None else target.names[index]  # type: ignore[union-attr]
         shapes.append(Shape(kind="circle", points=_pts(uv), color=COLORS["match"], size=5.0))
-        shapes.append(Shape(kind="text", points=_pts(uv + np.array([6.0, -12.0])), color=COLORS["match"], text=label))
+        shapes.append(Shape(kind="text", points=_pts(uv), color=COLORS["match"], text=label))
         if current:
             end = uv + residual_scale * residuals[i]
             shapes.append(Shape(kind="line", points=_pts(np.stack([uv, end])), color=COLORS["residual"], size=2.0))
@@ -138,8 +139,7 @@ def feature_shapes(
             continue
         kind = "untrusted" if not m.trusted else m.source
         shapes.append(Shape(kind="circle", points=_pts(np.array(m.uv)), color=COLORS[kind], size=6.0))
-        shapes.append(Shape(kind="text", points=_pts(np.array(m.uv) + np.array([8.0, -14.0])), color=COLORS[kind],
-                            text=m.feature))  # fmt: skip
+        shapes.append(Shape(kind="text", points=_pts(np.array(m.uv)), color=COLORS[kind], text=m.feature))
     if pending is not None:
         source_eye, uv = pending
         if source_eye == eye:

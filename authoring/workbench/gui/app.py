@@ -15,6 +15,7 @@ from pathlib import Path
 import cv2
 from imgui_bundle import imgui
 
+from authoring.errors import AuthoringError
 from authoring.workbench.frames import FrameCache
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.events import CloseRequest, Event, MouseMove
@@ -26,6 +27,7 @@ from authoring.workbench.gui.window import Window
 from authoring.workbench.history import Session
 from authoring.workbench.spacemouse import SixDofDevice
 from authoring.workbench.target import CalibrationObject
+from protocol.util.json_files import write_json
 
 __all__ = ["Workbench"]
 
@@ -100,6 +102,7 @@ class Workbench:
                 width, height = self.window.size
                 io.display_size = imgui.ImVec2(float(width), float(height))
                 editor.layout.items.clear()
+                editor.layout.labels.clear()
                 imgui.new_frame()
                 self.viewer.frame(width, height)
                 imgui.render()
@@ -128,6 +131,9 @@ class Workbench:
         bgr = cv2.cvtColor(picture, cv2.COLOR_RGB2BGR)
         if not cv2.imwrite(str(self.screenshots / name), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 9]):
             self.editor.say(f"screenshot {name}: OpenCV could not write it", error=True)
+            return
+        layout = self.screenshots / (Path(name).stem + ".layout.json")
+        write_json(layout, self.editor.layout.to_json(), "screenshot layout", error=AuthoringError)
 
     def close(self) -> None:
         """Save, stop the decoder and the renders, release GL objects and the window (idempotent)."""

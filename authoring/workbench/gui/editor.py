@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -63,10 +63,20 @@ class ViewState:
 
 @dataclass(slots=True)
 class Layout:
-    """Where the last frame drew the eye images (for mouse handling and scripts) and its widgets."""
+    """Where the last frame drew the eye images (for mouse handling and scripts), its widgets and
+    the labels over each eye view (text and box, window pixels; `authoring.workbench.labels`)."""
 
     panels: dict[str, Rect] = field(default_factory=dict)
     items: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+    labels: dict[str, list[tuple[str, tuple[float, float, float, float]]]] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """What a screenshot's NAME.layout.json holds: the panels, widgets and labels of its frame."""
+        return {
+            "panels": {name: [r.x, r.y, r.x + r.w, r.y + r.h] for name, r in self.panels.items()},
+            "widgets": {label: list(box) for label, box in sorted(self.items.items())},
+            "labels": {view: [{"text": text, "box": list(box)} for text, box in boxes] for view, boxes in self.labels.items()},
+        }  # fmt: skip
 
 
 class Editor:

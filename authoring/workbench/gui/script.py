@@ -14,6 +14,7 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
     {"text": "index_tip"}                                          typed text (into the focused field)
     {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
+                                                                   (and calibration.layout.json: panels, widgets, labels)
     {"frames": 3}                                                  let frames pass
     {"close": true}                                                the window's close button
 """
@@ -31,9 +32,9 @@ import numpy as np
 from authoring.errors import AuthoringError
 from authoring.workbench.gui.events import KEYS, Char, CloseRequest, Event, Key, MouseButton, MouseMove, Scroll
 
-__all__ = ["Script", "ScriptTarget", "read_script"]
+__all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
-_STEP_KEYS = {
+STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
     "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": set(),
     "drag": {"to_fraction"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
 }  # fmt: skip
@@ -128,12 +129,12 @@ def _check(step: Any, index: int, where: str) -> dict[str, Any]:
     here = f"{where} step {index}"
     if not isinstance(step, dict):
         raise AuthoringError(f'{here}: expected an object such as {{"click": "Calibrate left"}}, got {step!r}')
-    kinds = [k for k in step if k in _STEP_KEYS]
+    kinds = [k for k in step if k in STEP_OPTIONS]
     if len(kinds) != 1:
-        raise AuthoringError(f"{here}: expected exactly one of {', '.join(_STEP_KEYS)}, got {sorted(step)}")
-    unknown = sorted(set(step) - {kinds[0]} - _STEP_KEYS[kinds[0]])
+        raise AuthoringError(f"{here}: expected exactly one of {', '.join(STEP_OPTIONS)}, got {sorted(step)}")
+    unknown = sorted(set(step) - {kinds[0]} - STEP_OPTIONS[kinds[0]])
     if unknown:
-        allowed = ", ".join(sorted(_STEP_KEYS[kinds[0]])) or "nothing"
+        allowed = ", ".join(sorted(STEP_OPTIONS[kinds[0]])) or "nothing"
         raise AuthoringError(f"{here}: unknown key {unknown[0]!r} for a {kinds[0]} step (allowed beside it: {allowed})")
     for name in [*step.get("keys", []), *([step["key"]] if "key" in step else [])]:
         if name not in KEYS:

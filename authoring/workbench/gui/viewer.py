@@ -220,8 +220,11 @@ class Viewer:
             (ox + editor.image_size[0] * s, oy + editor.image_size[1] * s),
         )
         shapes = self._shapes(eye)
-        draw_shapes(
-            draw, shapes, lambda pts: [tuple(p) for p in view.to_window(panel, editor.image_size, pts)] if pts else []
+        editor.layout.labels[eye] = draw_shapes(
+            draw,
+            shapes,
+            lambda pts: [tuple(p) for p in view.to_window(panel, editor.image_size, pts)] if pts else [],
+            panel,
         )
         draw.pop_clip_rect()
 

@@ -7,6 +7,7 @@ from collections.abc import Callable, Sequence
 
 from imgui_bundle import imgui
 
+from authoring.workbench.labels import GAP_PX, Box, place_labels
 from authoring.workbench.overlays import Shape
 from authoring.workbench.views import Rect
 
@@ -52,8 +53,11 @@ def draw_shapes(
     draw: imgui.ImDrawList,
     shapes: Sequence[Shape],
     to_window: Callable[[Sequence[tuple[float, float]]], list[tuple[float, float]]],
-) -> None:
-    """Draw overlay shapes whose points `to_window` maps into window coordinates."""
+    bounds: Rect | None = None,
+) -> list[tuple[str, Box]]:
+    """Draw overlay shapes whose points `to_window` maps into window coordinates; the texts go where
+    `place_labels` puts them (inside `bounds` where there is room). Returns each text and its box."""
+    texts: list[tuple[Shape, tuple[float, float]]] = []
     for shape in shapes:
         points = to_window(shape.points)
         col = colour(shape.color)
@@ -70,5 +74,14 @@ def draw_shapes(
             s = shape.size
             draw.add_line((x - s, y - s), (x + s, y + s), col, 1.5)
             draw.add_line((x - s, y + s), (x + s, y - s), col, 1.5)
-        elif shape.kind == "text":
-            draw.add_text(points[0], col, shape.text)
+        elif shape.kind == "text" and points:
+            texts.append((shape, points[0]))
+    sizes = [imgui.calc_text_size(shape.text) for shape, _ in texts]
+    boxes = place_labels([a for _, a in texts], [(s.x, s.y) for s in sizes], bounds)
+    for (shape, (x, y)), box in zip(texts, boxes, strict=True):
+        col = colour(shape.color)
+        near_x, near_y = min(max(x, box[0]), box[2]), min(max(y, box[1]), box[3])
+        if abs(near_x - x) + abs(near_y - y) > 2 * GAP_PX:  # moved off its usual place: a line to its point
+            draw.add_line((x, y), (near_x, near_y), col, 1.0)
+        draw.add_text((box[0], box[1]), col, shape.text)
+    return [(shape.text, box) for (shape, _), box in zip(texts, boxes, strict=True)]

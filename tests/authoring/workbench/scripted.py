@@ -35,3 +35,13 @@ def launch(
         for shot in (folder / "shots").iterdir():
             shutil.copy(shot, Path(keep) / shot.name)
     return done.stderr
+
+
+def assert_apart_and_inside(labels: list[dict[str, Any]], panel: list[float]) -> None:
+    """No two label boxes of a screenshot's layout share any area, and each lies in its view."""
+    boxes = [label["box"] for label in labels]
+    for i, a in enumerate(boxes):
+        assert panel[0] <= a[0] and panel[1] <= a[1] and a[2] <= panel[2] and a[3] <= panel[3], (labels[i], panel)
+        for j, b in enumerate(boxes[:i]):
+            apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+            assert apart, (labels[i], labels[j])

@@ -21,13 +21,14 @@ from authoring import project as projects
 from authoring.animation.io import animation_to_json, load_animation
 from authoring.cli import main
 from authoring.workbench.animation_section import section_of
-from tests.authoring.workbench.scripted import launch
+from tests.authoring.workbench.scripted import assert_apart_and_inside, launch
 from tests.authoring.workbench.synthetic import FPS, FRAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz
 
 pytestmark = pytest.mark.window
 
 POSE = {"root": {"position": [0.06, -0.04, 0.02], "quaternion": [0.7071068, 0.0, 0.7071068, 0.0]},
         "dofs": {"r_index_flexion1": 0.9, "r_middle_flexion1": 0.9}}  # fmt: skip
+CLUSTER = ("r_index_distal_tip", "r_middle_distal_tip", "r_ring_distal_tip", "r_pinky_distal_tip")
 EYE_VIEW = (slice(80, 340), slice(10, 360))  # the left eye view's upper part in the window
 
 
@@ -46,8 +47,9 @@ def opened(take: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, 
         (folder / f"{eye}.points.json").write_text(json.dumps({"image_size": list(SIZE), "points": points}))
         _run("calibrate", str(folder / f"{eye}.points.json"), "--out", str(folder / f"{eye}.cam.json"),
              "--project", project, "--eye", eye)  # fmt: skip
-    marks = [{"feature": "r_index_distal_tip", "frame": 0, "eye": eye, "uv": cameras()[e].project(feature_xyz(0))[0].tolist()}
-             for e, eye in enumerate(("left", "right"))]  # fmt: skip
+    # four features clicked within 2 px of one another: their labels must not overlap
+    marks = [{"feature": name, "frame": 0, "eye": eye, "uv": (cameras()[e].project(feature_xyz(0))[0] + k * 0.6).tolist()}
+             for k, name in enumerate(CLUSTER) for e, eye in enumerate(("left", "right"))]  # fmt: skip
     (folder / "marks.json").write_text(json.dumps({"marks": marks}))
     _run("features", "import", project, str(folder / "marks.json"))
     (folder / "pose0.json").write_text(json.dumps(POSE))
@@ -57,6 +59,8 @@ def opened(take: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, 
     _run("project", "import", project, "animation", anim)
     steps = [
         {"frames": 2},
+        {"key": "f2"},
+        {"screenshot": "features.png"},
         {"key": "f3"},
         {"frames": 2},
         {"screenshot": "keyed.png"},
@@ -84,6 +88,15 @@ def test_the_pose_mode_shows_the_imported_keys(opened: tuple[Path, str]) -> None
     section = section_of(projects.load(folder / "grasp.project.json"))
     assert section.animation is not None
     assert animation_to_json(section.animation) == animation_to_json(load_animation(folder / "grasp.anim.json"))
+
+
+def test_the_labels_of_marks_clicked_close_together_do_not_overlap(opened: tuple[Path, str]) -> None:
+    folder, _ = opened
+    layout = json.loads((folder / "shots" / "features.layout.json").read_text())
+    for eye in ("left", "right"):
+        labels = layout["labels"][eye]
+        assert sorted(label["text"] for label in labels) == sorted(CLUSTER)
+        assert_apart_and_inside(labels, layout["panels"][eye])
 
 
 def test_render_preview_renders_the_imported_keys(opened: tuple[Path, str]) -> None:

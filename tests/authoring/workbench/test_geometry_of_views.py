@@ -10,6 +10,7 @@ from authoring.geometry.camera import Camera
 from authoring.geometry.epipolar import epipolar_distance
 from authoring.model.model import Pose
 from authoring.workbench import actions, gizmo, overlays
+from authoring.workbench.labels import GAP_PX, overlap, place_labels
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, OrthoFrame, Rect
 from tests.authoring.workbench.synthetic import NAMES, OBJECT, SIZE, cameras, feature_xyz
@@ -104,3 +105,20 @@ def test_drags_move_the_wrist_in_the_camera_frame() -> None:
     goal = gizmo.point_at_depth(camera, (100.0, 50.0), 0.55)
     np.testing.assert_allclose(camera.project(goal)[0], [100.0, 50.0], atol=1e-9)
     assert camera.depth(goal)[0] == pytest.approx(0.55)
+
+
+def test_labels_of_points_close_together_are_placed_apart_and_inside_the_view() -> None:
+    rng = np.random.default_rng(3)
+    anchors = [(200.0 + float(dx), 150.0 + float(dy)) for dx, dy in rng.uniform(-2, 2, size=(12, 2))]
+    sizes = [(float(w), 13.0) for w in rng.uniform(20, 90, size=12)]
+    view = Rect(x=10.0, y=20.0, w=400.0, h=300.0)
+    boxes = place_labels(anchors, sizes, view)
+    for i, (a, (w, h)) in enumerate(zip(boxes, sizes, strict=True)):
+        assert (a[2] - a[0], a[3] - a[1]) == pytest.approx((w, h))
+        assert view.x <= a[0] and view.y <= a[1] and a[2] <= view.x + view.w and a[3] <= view.y + view.h
+        assert not any(overlap(a, b) for b in boxes[:i])
+    assert boxes[0] == (anchors[0][0] + GAP_PX, anchors[0][1] - GAP_PX - 13.0, anchors[0][0] + GAP_PX + sizes[0][0],
+                        anchors[0][1] - GAP_PX)  # the first where labels usually are: up-right  # fmt: skip
+    # at a view's corner the labels go where there is room: down and left of a point at the top right
+    corner = place_labels([(405.0, 22.0)] * 3, [(50.0, 13.0)] * 3, view)
+    assert all(view.x <= b[0] and view.y <= b[1] and b[2] <= 410.0 for b in corner)

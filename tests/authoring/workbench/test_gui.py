@@ -9,6 +9,7 @@ the same session run through the commands must give the same calibration and mar
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ import pytest
 from authoring import project as projects
 from authoring.cli import main
 from authoring.workbench.animation_section import section_of
-from tests.authoring.workbench.scripted import WINDOW, launch
+from tests.authoring.workbench.scripted import WINDOW, assert_apart_and_inside, launch
 from tests.authoring.workbench.synthetic import NAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz, write_take
 
 pytestmark = pytest.mark.window
@@ -169,6 +170,11 @@ def test_a_screenshot_of_each_mode_is_read_back_from_the_window(run: Path) -> No
     for name, picture in pictures.items():
         assert picture is not None and picture.shape == (WINDOW[1], WINDOW[0], 3), name
         assert picture.std() > 10, f"{name} is blank"
+    for name in SHOTS:  # the labels drawn (the object points' names, the feature's) never overlap
+        layout = json.loads((run / "shots" / name.replace(".png", ".layout.json")).read_text())
+        for eye, labels in layout["labels"].items():
+            assert_apart_and_inside(labels, layout["panels"][eye])
+    assert len(json.loads((run / "shots" / "calibration.layout.json").read_text())["labels"]["left"]) == 8
     # the mode panels differ, and the pose mode draws the model over the movie
     assert not np.array_equal(pictures["calibration.png"], pictures["features.png"])
     views = (slice(80, 340), slice(10, 360))  # the left eye view, top rows

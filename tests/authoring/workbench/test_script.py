@@ -10,7 +10,7 @@ import pytest
 
 from authoring.errors import AuthoringError
 from authoring.workbench.gui.events import Char, CloseRequest, Key, MouseButton, MouseMove
-from authoring.workbench.gui.script import read_script
+from authoring.workbench.gui.script import STEP_OPTIONS, read_script
 
 
 class _Target:
@@ -84,3 +84,16 @@ def test_a_step_naming_an_unknown_widget_is_an_error_naming_the_step(tmp_path: P
     with pytest.raises(AuthoringError, match=r"step 1 \{'click': 'Nothing here'\}: 'Nothing here'"):
         while not script.finished:
             script.events(_Target())
+
+
+def test_the_documented_format_is_what_the_reader_takes(tmp_path: Path) -> None:
+    """docs/workbench/README.md's table of steps: each example reads (pixels given as numbers), and
+    together they show every kind of step and every option beside it."""
+    page = (Path(__file__).resolve().parents[3] / "docs" / "workbench" / "README.md").read_text()
+    rows = [line.split("`")[1] for line in page.splitlines() if line.startswith("| `{")]
+    examples = [json.loads(row.replace("[u, v]", "[1.5, 2.5]")) for row in rows]
+    script = tmp_path / "session.json"
+    script.write_text(json.dumps({"steps": examples}))
+    assert len(read_script(script).steps) == len(examples)
+    shown = {kind: set(step) - {kind} for step in examples for kind in step if kind in STEP_OPTIONS}
+    assert shown == {kind: set(options) for kind, options in STEP_OPTIONS.items()}
