@@ -2,7 +2,9 @@
 
     model     choose the model the keys pose (a built-in name or a model file)
     key       key every DOF and the root at --frame: from --pose POSE.json, else the pose the
-              animation has there (after `solve`, the solved one)
+              animation has there (after `solve`, the solved one); --dof NAME keys that one alone
+    interpolate  a DOF track's interpolation (step, linear, catmull-rom, kochanek-bartels) and its
+              --tension, --continuity, --bias
     unkey     delete the key at --frame of every track, or of one (--dof NAME, --dof root)
     move      move the key at --frame (of every track, or of --dof) to --to
     pose      the pose at --frame (POSE.json with --out), for `authoring fk`, `ik` or editing
@@ -25,6 +27,7 @@ from dataclasses import asdict
 from typing import Any
 
 from authoring import project as projects
+from authoring.animation.interpolate import INTERPOLATIONS
 from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError, ModelError
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
@@ -64,9 +67,23 @@ def _pose_arg(args: argparse.Namespace, project: projects.Project, model: Model)
 
 def _key(args: argparse.Namespace) -> int:
     project, model = _load(args)
-    project = posing.set_key(project, model, args.frame, _pose_arg(args, project, model), root=not args.no_root)
+    pose = _pose_arg(args, project, model)
+    if args.dof is not None:
+        project = posing.key_channel(project, model, args.frame, pose, args.dof)
+    else:
+        project = posing.set_key(project, model, args.frame, pose, root=not args.no_root)
     _save(project, args)
     print_result(args, {"frame": args.frame, "key_times_s": _times(project)})
+    return 0
+
+
+def _interpolate(args: argparse.Namespace) -> int:
+    project = posing.interpolate(projects.load(args.project), args.dof, args.kind, tension=args.tension,
+                                 continuity=args.continuity, bias=args.bias)  # fmt: skip
+    _save(project, args)
+    track = section_of(project).animation.dofs[args.dof]  # type: ignore[union-attr]
+    print_result(args, {"dof": args.dof, "interpolation": track.interpolation, "tension": track.tension,
+                        "continuity": track.continuity, "bias": track.bias})  # fmt: skip
     return 0
 
 
@@ -169,6 +186,15 @@ def register(subparsers: Any) -> None:
     p = _frame_parser(sub, "key", "key every DOF and the root at a frame", _key)
     p.add_argument("--pose", metavar="POSE.json", help="the pose to key (default: the animation's pose at the frame)")
     p.add_argument("--no-root", action="store_true", help="key the DOFs only, not the root")
+    p.add_argument("--dof", metavar="NAME", help=f"key this DOF alone (or {ROOT!r}: the root alone)")
+    p = add_command(sub, "interpolate", help="a DOF track's interpolation and tension, continuity, bias")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("--dof", required=True, metavar="NAME", help="the DOF track")
+    p.add_argument("--kind", required=True, choices=INTERPOLATIONS, help="how the track interpolates its keys")
+    for name in ("tension", "continuity", "bias"):
+        p.add_argument(f"--{name}", type=float, default=0.0, help=f"Kochanek-Bartels {name} in [-1, 1] (default 0)")
+    p.set_defaults(action=_interpolate)
+    add_json_option(p)
     p = _frame_parser(sub, "unkey", "delete the key at a frame", _unkey)
     p.add_argument("--dof", metavar="NAME", help=f"only this track (a DOF name, or {ROOT!r})")
     p = _frame_parser(sub, "move", "move the key at a frame to another", _move)

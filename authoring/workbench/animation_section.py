@@ -10,8 +10,10 @@
 ``snaps`` ties model tips to tracked features, whose 3D splines give the IK goals of every frame.
 Keys are set at frames of the source movie: frame k is at ``k / fps`` on the animation's timeline.
 
-Key edits (`set_key`, `delete_key`, `move_key`) are pure functions of an `Animation`: a key of every
-DOF (and the root) at a time, deleted or moved per DOF, per root, or all at once.
+Key edits (`set_key`, `key_channel`, `delete_key`, `move_key`, `interpolate`) are pure functions of an
+`Animation`: a key of every DOF (and the root) at a time, or of one DOF (or the root) alone; deleted
+or moved per DOF, per root, or all at once; a DOF track's interpolation and its tension, continuity
+and bias (Kochanek-Bartels).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from authoring.animation.interpolate import Interpolation
 from authoring.animation.io import animation_from_json, animation_to_json
 from authoring.animation.tracks import Animation, RootTrack, Track
 from authoring.errors import AnimationError, AuthoringError, ProjectError
@@ -34,6 +37,8 @@ __all__ = [
     "ROOT",
     "AnimationSection",
     "delete_key",
+    "interpolate",
+    "key_channel",
     "key_times",
     "move_key",
     "section_of",
@@ -104,6 +109,39 @@ def set_key(
 ) -> Animation:  # fmt: skip
     """A key of every DOF of `model` (and of the root, if given) at `t_s`, replacing one there."""
     return animation.with_key(model, _check_time(t_s, "key"), dofs_rad, root=root)
+
+
+def key_channel(
+    animation: Animation, model: Model, t_s: float, dof: str, dofs_rad: NDArray[np.float64],
+    root: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> Animation:  # fmt: skip
+    """A key of `dof` alone (a DOF of `model`, or `ROOT`) at `t_s`, from the pose `dofs_rad` / `root`;
+    the other tracks keep their keys."""
+    t_s = _check_time(t_s, "key")
+    if dof == ROOT:
+        pos, quat = root
+        new_root = (RootTrack(times_s=np.array([t_s]), positions_m=pos[None], quaternions_wxyz=quat[None])
+                    if animation.root is None else animation.root.with_key(t_s, pos, quat))  # fmt: skip
+        return replace(animation, root=new_root)
+    if dof not in model.dofs.names:
+        raise AnimationError(f"key of {dof!r}: not a DOF of model {model.name!r} (nor {ROOT!r})")
+    value = float(dofs_rad[model.dofs.names.index(dof)])
+    old = animation.dofs.get(dof)
+    track = Track(times_s=np.array([t_s]), values_rad=np.array([value])) if old is None else old.with_key(t_s, value)
+    return replace(animation, dofs={**animation.dofs, dof: track})
+
+
+def interpolate(
+    animation: Animation, dof: str, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
+    bias: float = 0.0,
+) -> Animation:  # fmt: skip
+    """DOF track `dof` interpolated by `kind`, with its Kochanek-Bartels tension, continuity and bias
+    (each in [-1, 1]; only `kochanek-bartels` uses them)."""
+    if dof not in animation.dofs:
+        raise AnimationError(f"interpolating {dof!r}: the animation has no such DOF track (tracks: "
+                             f"{', '.join(animation.dofs) or 'none'})")  # fmt: skip
+    track = replace(animation.dofs[dof], interpolation=kind, tension=tension, continuity=continuity, bias=bias)
+    return replace(animation, dofs={**animation.dofs, dof: track})
 
 
 def _without_time(times: NDArray[np.float64], t_s: float) -> NDArray[np.bool_]:

@@ -41,6 +41,7 @@ class FrameCache:
         if budget_bytes <= 0 or ahead < 1:
             raise MovieError(f"frame cache: budget {budget_bytes} bytes, ahead {ahead}: expected both positive")
         self.movie = movie
+        self.budget_bytes = budget_bytes
         self.frame_count = movie.info.frame_count
         width, height = movie.info.eye_size
         self._pair_bytes = 2 * width * height * 3

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from authoring.animation.interpolate import Interpolation
 from authoring.animation.retarget import RetargetReport, prefix_rename, retarget
 from authoring.animation.tracks import Animation
 from authoring.animation.warp import TimeWarpReport, scale_time
@@ -36,6 +37,8 @@ __all__ = [
     "delete_key",
     "frame_time",
     "goals_at",
+    "interpolate",
+    "key_channel",
     "model_of",
     "move_key",
     "pose_at",
@@ -111,6 +114,21 @@ def set_key(project: Project, model: Model, frame: int, pose: Pose, *, root: boo
     anim = _animation(project, model)
     root_key = (pose.position_m, pose.quaternion_wxyz) if root else None
     return _with_animation(project, key_edits.set_key(anim, model, frame_time(project, frame), pose.dofs_rad, root_key))
+
+
+def key_channel(project: Project, model: Model, frame: int, pose: Pose, dof: str) -> Project:
+    """A key of `dof` alone (or `animation_section.ROOT`) at `frame`, from `pose` (`keyframes key --dof`)."""
+    anim = _animation(project, model)
+    changed = key_edits.key_channel(anim, model, frame_time(project, frame), dof, pose.dofs_rad,
+                                    (pose.position_m, pose.quaternion_wxyz))  # fmt: skip
+    return _with_animation(project, changed)
+
+
+def interpolate(project: Project, dof: str, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
+                bias: float = 0.0) -> Project:  # fmt: skip
+    """DOF track `dof`'s interpolation and its tension, continuity and bias (`keyframes interpolate`)."""
+    anim = key_edits.interpolate(_keyed(project), dof, kind, tension=tension, continuity=continuity, bias=bias)
+    return _with_animation(project, anim)
 
 
 def _keyed(project: Project) -> Animation:

@@ -39,6 +39,9 @@ class Rect:
     w: float
     h: float
 
+    def contains(self, x: float, y: float) -> bool:
+        return self.x <= x <= self.x + self.w and self.y <= y <= self.y + self.h
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ImageView:

@@ -16,6 +16,7 @@ import cv2
 from imgui_bundle import imgui
 
 from authoring.errors import AuthoringError
+from authoring.project import to_json
 from authoring.workbench.frames import FrameCache
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.events import CloseRequest, Event, MouseMove
@@ -133,7 +134,9 @@ class Workbench:
             self.editor.say(f"screenshot {name}: OpenCV could not write it", error=True)
             return
         layout = self.screenshots / (Path(name).stem + ".layout.json")
-        write_json(layout, self.editor.layout.to_json(), "screenshot layout", error=AuthoringError)
+        state = {"mode": self.editor.state.mode, "frame": self.editor.state.frame, "status": self.editor.state.status,
+                 "project": to_json(self.editor.project)}  # fmt: skip
+        write_json(layout, {**self.editor.layout.to_json(), **state}, "screenshot layout", error=AuthoringError)
 
     def close(self) -> None:
         """Save, stop the decoder and the renders, release GL objects and the window (idempotent)."""

@@ -57,6 +57,9 @@ class ViewState:
     live_ik: bool = True
     catalog: str = "stimuli"
     stimulus_id: str = "workbench-render"
+    confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
+    browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
+    browse_path: str = ""
     status: str = ""
     error: bool = False
 
@@ -105,6 +108,7 @@ class Editor:
         self.play_from = (0.0, 0)  # (monotonic time, frame) where playing last started
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
+        self._source = session.project.source  # what the decoder shows
 
     @property
     def project(self) -> Project:
@@ -135,8 +139,26 @@ class Editor:
             self.model = posing.model_of(self.project, self.session.path)
         except AuthoringError as exc:
             self.say(str(exc), error=True)
+        self._sync_movie()
         self._update_trajectories()
         self.pose_dirty = True
+
+    def _sync_movie(self) -> None:
+        """A changed source movie (opened, or its change undone) is decoded from now on."""
+        if self.project.source == self._source:
+            return
+        try:
+            movie = actions.open_source(self.project, self.session.path)
+        except AuthoringError as exc:
+            self.say(f"source movie: {exc}", error=True)
+            return
+        old, self._source = self.cache, self.project.source
+        self.cache = FrameCache(movie, budget_bytes=old.budget_bytes)
+        old.close()
+        self.frame_count, self.image_size = self.cache.frame_count, movie.info.eye_size
+        self.set(frame=min(self.state.frame, self.frame_count - 1), pending=None)
+        self.cache.show(self.state.frame)
+        self.preview = None
 
     def _update_trajectories(self) -> None:
         self.trajectories = actions.trajectories(self.project, np.arange(self.frame_count, dtype=float))

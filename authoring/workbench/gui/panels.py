@@ -13,7 +13,8 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui
 
-from authoring.tracking.marks import EYES
+from authoring.project import Project
+from authoring.tracking.marks import EYES, Eye
 from authoring.tracking.spline import SPLINE_KINDS
 from authoring.workbench import actions, posing
 from authoring.workbench.gui.editor import Editor
@@ -53,8 +54,9 @@ def _calibration(editor: Editor) -> None:
         if button(items, f"Calibrate {eye}", enabled=count >= 7):
             editor.commit(f"calibrated the {eye} camera", lambda p, e=eye: actions.calibrate_eye(p, e)[0])  # type: ignore[misc]
         imgui.same_line()
-        if button(items, f"Remove last {eye}", enabled=count > 0):
-            editor.commit(f"removed the last {eye} match", lambda p, e=eye, n=count: actions.remove_match(p, e, n - 1))  # type: ignore[misc]
+        index, name = _selected_match(editor, eye, count)
+        if button(items, f"Remove {eye} match", enabled=index is not None):
+            editor.commit(f"removed the {eye} match of {name}", lambda p, e=eye, i=index: actions.remove_match(p, e, i))  # type: ignore[misc]
     changed, scale = imgui.slider_float("residual x", editor.state.residual_scale, 1.0, 100.0, "%.0f")
     if changed:
         editor.set(residual_scale=scale)
@@ -69,9 +71,25 @@ def _calibration(editor: Editor) -> None:
             imgui.text_wrapped(f"predicted 3D error at the object's centre: {1000 * prediction['rms_m']:.2f} mm rms")
 
 
-def _has(project: object, eye: str, xyz: np.ndarray) -> bool:
-    corr = project.correspondences.get(eye)  # type: ignore[attr-defined]
-    return corr is not None and bool(np.any(np.all(np.abs(corr.xyz - xyz) < 1e-12, axis=1)))
+def _match_of(project: Project, eye: Eye, xyz: np.ndarray) -> int | None:
+    """The number of `eye`'s match of object point `xyz` (None: not matched in that eye)."""
+    corr = project.correspondences.get(eye)
+    if corr is None:
+        return None
+    hit = np.flatnonzero(np.all(np.abs(corr.xyz - xyz) < 1e-12, axis=1))
+    return int(hit[-1]) if hit.size else None
+
+
+def _has(project: Project, eye: Eye, xyz: np.ndarray) -> bool:
+    return _match_of(project, eye, xyz) is not None
+
+
+def _selected_match(editor: Editor, eye: Eye, count: int) -> tuple[int | None, str]:
+    """The match *Remove* takes away: the selected object point's (the last one without an object)."""
+    if editor.target is None:
+        return (count - 1 if count else None), f"match {count}"
+    name = editor.target.names[editor.state.point]
+    return _match_of(editor.project, eye, editor.target.xyz[editor.state.point]), name
 
 
 def _features(editor: Editor) -> None:

@@ -1,40 +1,28 @@
-"""The timeline: frame scrubbing and stepping, play, keys per track, warp, retarget, render, export.
+"""The timeline: frame scrubbing and stepping, play, keys per track, warp, retarget (and, from
+`renders`, the render preview and the export to a catalog).
 
 Keys are set from the pose being edited (`posing.set_key`: every DOF and the root), deleted and
 moved per track or all together (`posing.delete_key`, `posing.move_key`); the strip shows the
-chosen track's keys as ticks on the movie's frames. "Render preview" and "Export to catalog" write
-the project's render scene beside the project (`<project>.scene/`, `authoring.workbench.scene`) and
-run the renderer on it in a thread, as `authoring render SCENE.toml --preview` / `--catalog` do.
+chosen track's keys as ticks on the movie's frames.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from pathlib import Path
-from typing import Any
 
 from imgui_bundle import imgui
 
-from authoring.errors import AuthoringError
 from authoring.model.library import BUILTIN_MODELS
-from authoring.render.job import prepare
-from authoring.render.pipeline import open_background, render_frames, render_stimulus
-from authoring.render.scene import load_scene
 from authoring.workbench import posing
 from authoring.workbench.animation_section import ROOT, key_times, section_of
+from authoring.workbench.gui import renders
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.gui.widgets import button, colour, record
-from authoring.workbench.scene import write_scene
 
-__all__ = ["advance", "draw", "scene_folder", "toggle_play"]
+__all__ = ["advance", "draw", "toggle_play"]
 
 Progress = Callable[[int, int], None]
-
-
-def scene_folder(editor: Editor) -> Path:
-    return editor.session.path.with_name(editor.session.path.stem + ".scene")
 
 
 def toggle_play(editor: Editor) -> None:
@@ -161,83 +149,8 @@ def _keys(editor: Editor) -> None:
             p, state.retarget_model, editor.session.path, rename_prefix=rename)[0])  # fmt: skip
 
 
-def _scene(editor: Editor) -> Path | None:
-    """The project's render scene, written beside it (None, and the reason shown, where it cannot be)."""
-    try:
-        return write_scene(editor.project, editor.session.path, scene_folder(editor))
-    except AuthoringError as exc:
-        editor.say(f"render: {exc}", error=True)
-        return None
-
-
-def _preview(scene: Path, frame: int) -> Callable[[Progress], Any]:
-    """The work of `authoring render SCENE --preview`: frame `frame` over its movie frame."""
-
-    def work(progress: Progress) -> Any:
-        job = prepare(load_scene(scene))
-        pairs = render_frames(job, frame, min(frame + 1, job.frame_count), background=open_background(job, None))
-        try:
-            return next(pairs)
-        finally:
-            pairs.close()
-
-    return work
-
-
-def _export(scene: Path, catalog: Path, stimulus_id: str) -> Callable[[Progress], Any]:
-    """The work of `authoring render SCENE --catalog DIR --id ID --overwrite`."""
-
-    def work(progress: Progress) -> Any:
-        job = prepare(load_scene(scene))
-        return render_stimulus(
-            job, catalog=catalog, stimulus_id=stimulus_id, overwrite=True, progress=progress
-        ).summary()
-
-    return work
-
-
-def _render(editor: Editor) -> None:
-    items, state = editor.layout.items, editor.state
-    busy = any(not job.done for job in editor.jobs.values())
-    if button(items, "Render preview", enabled=not busy) and (scene := _scene(editor)) is not None:
-        editor.jobs["preview"] = Job("preview", _preview(scene, state.frame))
-    imgui.same_line()
-    if button(items, "Close preview", enabled=editor.preview is not None):
-        editor.preview = None
-    imgui.same_line()
-    imgui.set_next_item_width(180)
-    changed, catalog = imgui.input_text("catalog", state.catalog)
-    if changed:
-        editor.set(catalog=catalog)
-    imgui.same_line()
-    imgui.set_next_item_width(180)
-    changed, stimulus = imgui.input_text("id", state.stimulus_id)
-    if changed:
-        editor.set(stimulus_id=stimulus)
-    imgui.same_line()
-    if button(items, "Export to catalog", enabled=not busy) and (scene := _scene(editor)) is not None:
-        folder = (
-            Path(state.catalog) if Path(state.catalog).is_absolute() else editor.session.path.parent / state.catalog
-        )
-        editor.jobs["export"] = Job("export", _export(scene, folder, state.stimulus_id))
-    for name, job in list(editor.jobs.items()):
-        if not job.done:
-            done, total = job.progress
-            imgui.text(f"{name}: running {done}/{total}")
-        elif job.error is not None:
-            editor.say(f"{name}: {job.error}", error=True)
-            del editor.jobs[name]
-        else:
-            if name == "preview":
-                editor.preview = job.result
-                editor.say(f"preview of frame {state.frame} rendered (shown in the eye views until closed)")
-            else:
-                editor.say(f"exported {job.result}")
-            del editor.jobs[name]
-
-
 def draw(editor: Editor) -> None:
     _transport(editor)
     _strip(editor)
     _keys(editor)
-    _render(editor)
+    renders.draw(editor)

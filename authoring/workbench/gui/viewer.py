@@ -7,6 +7,7 @@ button (the right one outside the pose mode) pans; a left click is the mode's ac
 
 - calibration: pairs the selected object point with the clicked pixel (`actions.add_match`);
 - features: marks the feature there (`actions.mark`); its epipolar line then shows in the other view;
+  on a mark of the frame, drags it or (a click) confirms it (`marking`);
 - pose: a drag that starts on a tip moves that tip's goal (live IK follows), released on a feature's
   position it snaps the tip to it (`posing.snap`); a drag elsewhere moves the wrist (shift: in depth),
   a right drag turns it (shift: about the viewing axis) (`gizmo.drag_root`).
@@ -22,7 +23,7 @@ from authoring.errors import AuthoringError
 from authoring.model.fk import Kinematics
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, gizmo, overlays, posing
-from authoring.workbench.gui import panels, timeline
+from authoring.workbench.gui import files, marking, panels, timeline
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.imgui_gl import ImGuiRenderer
 from authoring.workbench.gui.pose_render import PoseView
@@ -41,14 +42,14 @@ class Viewer:
 
     def __init__(self, editor: Editor, ctx: moderngl.Context, renderer: ImGuiRenderer, pose_view: PoseView) -> None:
         self.editor, self.renderer, self.pose_view = editor, renderer, pose_view
-        width, height = editor.image_size
-        self.textures = [ctx.texture((width, height), 3, alignment=1) for _ in EYES]
-        for texture in self.textures:
-            texture.filter = (moderngl.LINEAR, moderngl.NEAREST)  # zoomed in, a person sees the pixels
-        self.ids = [renderer.register(t) for t in self.textures]
-        self.waiting = True
+        self.ctx = ctx
+        self.textures: list[moderngl.Texture] = []
+        self.ids: list[int] = []
         self._shown: tuple[object, ...] = ()
+        self._fit_textures()
+        self.waiting = True
         self._drag: tuple[str, Eye, str | None] | None = None  # (root | goal, eye, tip)
+        self._mark_drag: marking.MarkDrag | None = None
         self.kinematics = Kinematics(editor.model, nodes="tips")
 
     # ---- the frame --------------------------------------------------------------------------------
@@ -77,6 +78,10 @@ class Viewer:
         imgui.same_line()
         if button(items, "Redo", enabled=editor.session.history.can_redo):
             editor.redo()
+        for kind, label in files.KINDS.items():
+            imgui.same_line()
+            if button(items, label):
+                files.open_browser(editor, kind)
         imgui.same_line()
         colour_ = (1.0, 0.45, 0.4, 1.0) if editor.state.error else (0.7, 0.9, 0.7, 1.0)
         imgui.text_colored(imgui.ImVec4(*colour_), editor.state.status or f"project {editor.session.path.name}: saved")
@@ -104,8 +109,21 @@ class Viewer:
             timeline.toggle_play(editor)
 
     # ---- pictures ---------------------------------------------------------------------------------
+    def _fit_textures(self) -> None:
+        """Textures of the movie's eye size (another source movie may have another)."""
+        size = self.editor.image_size
+        if self.textures and self.textures[0].size == tuple(size):
+            return
+        self.release()
+        self.textures = [self.ctx.texture(size, 3, alignment=1) for _ in EYES]
+        for texture in self.textures:
+            texture.filter = (moderngl.LINEAR, moderngl.NEAREST)  # zoomed in, a person sees the pixels
+        self.ids = [self.renderer.register(t) for t in self.textures]
+        self._shown = ()
+
     def _upload(self) -> None:
         editor = self.editor
+        self._fit_textures()
         pair = editor.cache.get(editor.state.frame)
         self.waiting = pair is None
         if pair is None:
@@ -157,6 +175,8 @@ class Viewer:
     # ---- the eye views ------------------------------------------------------------------------------
     def _views(self) -> None:
         editor = self.editor
+        if files.draw(editor):
+            return
         avail, origin = imgui.get_content_region_avail(), imgui.get_cursor_screen_pos()
         ortho_h = min(210.0, avail.y * 0.36) if editor.state.mode != "calibration" else 0.0
         gap, label_h = 8.0, imgui.get_text_line_height_with_spacing()
@@ -195,6 +215,8 @@ class Viewer:
             self._set_view(index, view.panned(*moved))
         if hovered and imgui.is_mouse_clicked(0):
             self._press(eye, (float(uv[0]), float(uv[1])))
+        if self._mark_drag is not None and self._mark_drag.mark.eye == eye:
+            self._mark_drag = marking.follow(editor, self._mark_drag, (float(uv[0]), float(uv[1])))
         if editor.state.mode == "pose":
             self._pose_drag(eye, (float(uv[0]), float(uv[1])), delta, active)
         self._draw_eye(index, eye, panel)
@@ -255,6 +277,10 @@ class Viewer:
             ):
                 editor.set(point=(state.point + 1) % len(editor.target.names))
         elif state.mode == "features":
+            scale = state.views[EYES.index(eye)].scale(editor.layout.panels[eye], editor.image_size)
+            self._mark_drag = marking.pick(editor, eye, uv, scale)
+            if self._mark_drag is not None:
+                return
             frame, feature = state.frame, state.feature
             if editor.commit(
                 f"marked {feature} at frame {frame} in the {eye} eye",

@@ -74,8 +74,8 @@ def draw_shapes(
             s = shape.size
             draw.add_line((x - s, y - s), (x + s, y + s), col, 1.5)
             draw.add_line((x - s, y + s), (x + s, y - s), col, 1.5)
-        elif shape.kind == "text" and points:
-            texts.append((shape, points[0]))
+        elif shape.kind == "text" and points and (bounds is None or bounds.contains(*points[0])):
+            texts.append((shape, points[0]))  # labels of points out of view are left out
     sizes = [imgui.calc_text_size(shape.text) for shape, _ in texts]
     boxes = place_labels([a for _, a in texts], [(s.x, s.y) for s in sizes], bounds)
     for (shape, (x, y)), box in zip(texts, boxes, strict=True):

@@ -10,6 +10,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from authoring.cli import main
+from tests.authoring.workbench.synthetic import FPS, FRAMES, OBJECT, SIZE, STIMULUS_ID, cameras
+
 WINDOW = (1100, 720)
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -45,3 +48,37 @@ def assert_apart_and_inside(labels: list[dict[str, Any]], panel: list[float]) ->
         for j, b in enumerate(boxes[:i]):
             apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
             assert apart, (labels[i], labels[j])
+
+
+def run_command(*argv: str) -> None:
+    assert main(list(argv)) == 0, argv
+
+
+def cli_project(folder: Path, take: Path, marks: list[dict[str, Any]], pose: dict[str, Any]) -> str:
+    """folder/grasp.project.json made with the command line's steps (docs/animator.md): the source
+    movie, both cameras calibrated from all the object's points (`calibrate --project`), `marks`
+    imported, and `pose` keyed at frame 0 into an ANIM.json (animate new / key) imported as the keys."""
+    shutil.copytree(take / "stimuli", folder / "stimuli")
+    shutil.copy(take / "OBJECT.json", folder / "OBJECT.json")
+    project = str(folder / "grasp.project.json")
+    run_command("project", "source", project, STIMULUS_ID, "--catalog", str(folder / "stimuli"))
+    for e, eye in enumerate(("left", "right")):
+        points = [{"xyz": p.tolist(), "uv": cameras()[e].project(p)[0].round(1).tolist()} for p in OBJECT]
+        (folder / f"{eye}.points.json").write_text(json.dumps({"image_size": list(SIZE), "points": points}))
+        run_command("calibrate", str(folder / f"{eye}.points.json"), "--out", str(folder / f"{eye}.cam.json"),
+                    "--project", project, "--eye", eye)  # fmt: skip
+    (folder / "marks.json").write_text(json.dumps({"marks": marks}))
+    run_command("project", "import", project, "marks", str(folder / "marks.json"))
+    (folder / "pose0.json").write_text(json.dumps(pose))
+    anim = str(folder / "grasp.anim.json")
+    run_command(
+        "animate", "new", "--model", "hand-right", "--fps", str(FPS), "--frame-count", str(FRAMES), "--out", anim
+    )
+    run_command("animate", "key", anim, str(folder / "pose0.json"), "--time-s", "0")
+    run_command("project", "import", project, "animation", anim)
+    return project
+
+
+def layout(folder: Path, shot: str) -> dict[str, Any]:
+    """The layout file a screenshot step wrote beside shots/SHOT.png."""
+    return json.loads((folder / "shots" / f"{shot}.layout.json").read_text())  # type: ignore[no-any-return]

@@ -121,3 +121,26 @@ def test_a_snapped_tip_is_driven_to_its_feature_by_the_fast_solver() -> None:
         posing.snap(project, MODEL, "r_index_distal_tip", "elbow")
     with pytest.raises(ProjectError, match="not a tip of model"):
         posing.snap(project, MODEL, "r_wrist", "tip")
+
+
+def test_one_dof_is_keyed_alone_and_a_track_interpolates_as_chosen() -> None:
+    project = posing.set_key(_project(), MODEL, 0, _posed(0.0))
+    project = posing.set_key(project, MODEL, 4, _posed(0.0))
+    first = MODEL.dofs.names[0]
+    project = posing.key_channel(project, MODEL, 2, _posed(0.3), first)
+    times = key_times(section_of(project).animation)
+    assert times[first] == (0.0, 0.08, 0.16)  # the DOF alone has a key at frame 2
+    assert all(times[name] == (0.0, 0.16) for name in times if name != first)  # the root and the others do not
+    assert posing.pose_at(project, MODEL, 2).dofs_rad[0] == pytest.approx(MODEL.dofs.rest()[0] + 0.3)
+    rooted = posing.key_channel(project, MODEL, 3, _posed(0.1), ROOT)
+    np.testing.assert_allclose(posing.pose_at(rooted, MODEL, 3).position_m, [0.1, 0.0, 0.0])
+    with pytest.raises(AnimationError, match="not a DOF of model"):
+        posing.key_channel(project, MODEL, 2, _posed(0.3), "l_index_flexion1")
+    # tension 1 flattens the tangents: between the keys the curve stays nearer the keys' values
+    kb = {b: posing.interpolate(project, first, "kochanek-bartels", tension=b) for b in (0.0, 1.0)}
+    held = posing.interpolate(project, first, "step")
+    at = {name: posing.pose_at(p, MODEL, 1).dofs_rad[0] for name, p in {**kb, "step": held}.items()}
+    assert at["step"] == pytest.approx(MODEL.dofs.rest()[0])  # a step holds the key before
+    assert abs(at[1.0] - at[0.0]) > 1e-4 and section_of(kb[1.0]).animation.dofs[first].tension == 1.0  # type: ignore[union-attr]
+    with pytest.raises(AnimationError, match="tension"):
+        posing.interpolate(project, first, "kochanek-bartels", tension=2.0)

@@ -1,7 +1,7 @@
 """A new user's path: a project made with the command line's steps, then opened in the workbench.
 
-As docs/animator.md does it: `project source`, `calibrate --project` of both eyes, `features
-import`, a pose keyed into an ANIM.json by `animate new` / `animate key`, and `project import ...
+As docs/animator.md does it: `project source`, `calibrate --project` of both eyes, marks imported,
+a pose keyed into an ANIM.json by `animate new` / `animate key`, and `project import ...
 animation`. The window (under Xvfb, scripted) then shows the keyed pose in the pose mode (not the
 rest pose: deleting the key changes the picture, undoing it brings the very same picture back) and
 renders the preview (its status line says so; the scene it rendered holds the imported keys).
@@ -10,7 +10,6 @@ renders the preview (its status line says so; the scene it rendered holds the im
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import cv2
@@ -19,10 +18,9 @@ import pytest
 
 from authoring import project as projects
 from authoring.animation.io import animation_to_json, load_animation
-from authoring.cli import main
 from authoring.workbench.animation_section import section_of
-from tests.authoring.workbench.scripted import assert_apart_and_inside, launch
-from tests.authoring.workbench.synthetic import FPS, FRAMES, OBJECT, SIZE, STIMULUS_ID, cameras, feature_xyz
+from tests.authoring.workbench.scripted import assert_apart_and_inside, cli_project, launch
+from tests.authoring.workbench.synthetic import cameras, feature_xyz
 
 pytestmark = pytest.mark.window
 
@@ -32,31 +30,13 @@ CLUSTER = ("r_index_distal_tip", "r_middle_distal_tip", "r_ring_distal_tip", "r_
 EYE_VIEW = (slice(80, 340), slice(10, 360))  # the left eye view's upper part in the window
 
 
-def _run(*argv: str) -> None:
-    assert main(list(argv)) == 0, argv
-
-
 @pytest.fixture(scope="module")
 def opened(take: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
     folder = tmp_path_factory.mktemp("cli-to-window")
-    shutil.copytree(take / "stimuli", folder / "stimuli")
-    project = str(folder / "grasp.project.json")
-    _run("project", "source", project, STIMULUS_ID, "--catalog", str(folder / "stimuli"))
-    for e, eye in enumerate(("left", "right")):
-        points = [{"xyz": p.tolist(), "uv": cameras()[e].project(p)[0].round(1).tolist()} for p in OBJECT]
-        (folder / f"{eye}.points.json").write_text(json.dumps({"image_size": list(SIZE), "points": points}))
-        _run("calibrate", str(folder / f"{eye}.points.json"), "--out", str(folder / f"{eye}.cam.json"),
-             "--project", project, "--eye", eye)  # fmt: skip
     # four features clicked within 2 px of one another: their labels must not overlap
     marks = [{"feature": name, "frame": 0, "eye": eye, "uv": (cameras()[e].project(feature_xyz(0))[0] + k * 0.6).tolist()}
              for k, name in enumerate(CLUSTER) for e, eye in enumerate(("left", "right"))]  # fmt: skip
-    (folder / "marks.json").write_text(json.dumps({"marks": marks}))
-    _run("features", "import", project, str(folder / "marks.json"))
-    (folder / "pose0.json").write_text(json.dumps(POSE))
-    anim = str(folder / "grasp.anim.json")
-    _run("animate", "new", "--model", "hand-right", "--fps", str(FPS), "--frame-count", str(FRAMES), "--out", anim)
-    _run("animate", "key", anim, str(folder / "pose0.json"), "--time-s", "0")
-    _run("project", "import", project, "animation", anim)
+    cli_project(folder, take, marks, POSE)
     steps = [
         {"frames": 2},
         {"key": "f2"},
