@@ -57,6 +57,7 @@ class ViewState:
     live_ik: bool = True
     catalog: str = "stimuli"
     stimulus_id: str = "workbench-render"
+    selected: tuple[int, ...] = ()  # frames of the keys selected on the timeline's track
     confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
     browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
     browse_path: str = ""

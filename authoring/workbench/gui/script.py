@@ -9,7 +9,7 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click_image": {"eye": "left", "uv": [u, v]}, "button": 0}   a click at an image pixel
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
-    {"click": "Calibrate left"}                                    a click on the widget of this label
+    {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
     {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
     {"text": "index_tip"}                                          typed text (into the focused field)
@@ -35,7 +35,7 @@ from authoring.workbench.gui.events import KEYS, Char, CloseRequest, Event, Key,
 __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
-    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": set(),
+    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys"},
     "drag": {"to_fraction"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
 }  # fmt: skip
 DRAG_STEPS = 4

@@ -1,9 +1,5 @@
-"""The timeline: frame scrubbing and stepping, play, keys per track, warp, retarget (and, from
-`renders`, the render preview and the export to a catalog).
-
-Keys are set from the pose being edited (`posing.set_key`: every DOF and the root), deleted and
-moved per track or all together (`posing.delete_key`, `posing.move_key`); the strip shows the
-chosen track's keys as ticks on the movie's frames.
+"""The timeline: frame scrubbing and stepping, play, warp, retarget (the keys' strip, row and
+interpolation from `keys`; the render preview and the export to a catalog from `renders`).
 """
 
 from __future__ import annotations
@@ -15,10 +11,10 @@ from imgui_bundle import imgui
 
 from authoring.model.library import BUILTIN_MODELS
 from authoring.workbench import posing
-from authoring.workbench.animation_section import ROOT, key_times, section_of
-from authoring.workbench.gui import renders
+from authoring.workbench.animation_section import section_of
+from authoring.workbench.gui import keys, renders
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.widgets import button, colour, record
+from authoring.workbench.gui.widgets import button, record
 
 __all__ = ["advance", "draw", "toggle_play"]
 
@@ -69,64 +65,8 @@ def _transport(editor: Editor) -> None:
         editor.go_to(frame)
 
 
-def _strip(editor: Editor) -> None:
-    section = section_of(editor.project)
-    times = key_times(section.animation)
-    tracks = ["all", ROOT, *[n for n in times if n != ROOT]]
-    current = tracks.index(editor.state.track) if editor.state.track in tracks else 0
-    imgui.set_next_item_width(200)
-    changed, k = imgui.combo("track", current, tracks)
-    if changed:
-        editor.set(track=tracks[k])
-    shown = (
-        sorted({t for ts in times.values() for t in ts})
-        if editor.state.track == "all"
-        else list(times.get(editor.state.track, ()))
-    )
-    fps = float(editor.cache.movie.info.fps)
-    imgui.same_line()
-    low, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
-    width, height = avail.x, imgui.get_frame_height()
-    draw = imgui.get_window_draw_list()
-    draw.add_rect_filled((low.x, low.y), (low.x + width, low.y + height), colour((0.12, 0.12, 0.15, 1.0)))
-    span = max(editor.frame_count - 1, 1)
-    for t in shown:
-        x = low.x + width * min(t * fps / span, 1.0)
-        draw.add_rect_filled((x - 2, low.y + 2), (x + 2, low.y + height - 2), colour((1.0, 0.85, 0.2, 1.0)))
-    x = low.x + width * editor.state.frame / span
-    draw.add_line((x, low.y), (x, low.y + height), colour((0.3, 0.9, 1.0, 1.0)), 2.0)
-    imgui.invisible_button("##keys", (max(width, 1.0), height))
-    record(editor.layout.items, "key strip")
-    if imgui.is_item_active() and width > 0:  # a click or drag on the strip goes to that frame (and its key)
-        editor.go_to(round((editor.mouse[0] - low.x) / width * span))
-
-
-def _keys(editor: Editor) -> None:
+def _variants(editor: Editor) -> None:
     items, state = editor.layout.items, editor.state
-    frame, dof = state.frame, None if state.track == "all" else state.track
-    keyed = any(
-        abs(t * float(editor.cache.movie.info.fps) - frame) < 1e-3
-        for ts in key_times(section_of(editor.project).animation).values()
-        for t in ts
-    )
-    if button(items, "Set key"):
-        editor.commit(f"key at frame {frame}", lambda p: posing.set_key(p, editor.model, frame, editor.pose))
-    imgui.same_line()
-    if button(items, "Delete key", enabled=keyed):
-        editor.commit(f"deleted the key at frame {frame}", lambda p: posing.delete_key(p, frame, dof))
-    imgui.same_line()
-    imgui.set_next_item_width(110)
-    changed, to = imgui.input_int("##move_to", state.move_to)
-    record(items, "move to")
-    if changed:
-        editor.set(move_to=max(0, to))
-    imgui.same_line()
-    if button(items, "Move key to", enabled=keyed):
-        editor.commit(
-            f"moved the key at frame {frame} to {state.move_to}",
-            lambda p: posing.move_key(p, frame, state.move_to, dof),
-        )
-    imgui.same_line()
     imgui.set_next_item_width(90)
     changed, scale = imgui.input_float("##warp", state.warp_scale, 0.0, 0.0, "%.2f")
     if changed:
@@ -151,6 +91,9 @@ def _keys(editor: Editor) -> None:
 
 def draw(editor: Editor) -> None:
     _transport(editor)
-    _strip(editor)
-    _keys(editor)
+    keys.strip(editor)
+    keys.row(editor)
+    imgui.same_line()
+    _variants(editor)
+    keys.interpolation(editor)
     renders.draw(editor)

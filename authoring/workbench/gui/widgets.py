@@ -11,7 +11,7 @@ from authoring.workbench.labels import GAP_PX, Box, place_labels
 from authoring.workbench.overlays import Shape
 from authoring.workbench.views import Rect
 
-__all__ = ["FIXED", "button", "colour", "draw_shapes", "place", "record"]
+__all__ = ["FIXED", "button", "choose", "colour", "draw_shapes", "place", "record"]
 
 FIXED = (
     imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
@@ -34,6 +34,22 @@ def button(items: dict[str, tuple[float, float, float, float]], label: str, *, e
         imgui.end_disabled()
     record(items, label)
     return pressed and enabled
+
+
+def choose(
+    items: dict[str, tuple[float, float, float, float]], label: str, options: Sequence[str], current: int
+) -> int | None:
+    """A combo box that scripts can open (`label`) and pick from (`label option`); the index chosen, or None."""
+    chosen = None
+    opened = imgui.begin_combo(label, options[current], imgui.ComboFlags_.height_largest)
+    record(items, label)
+    if opened:
+        for i, option in enumerate(options):
+            if imgui.selectable(f"{option}##{label}_{i}", i == current)[0] and i != current:
+                chosen = i
+            record(items, f"{label} {option}")
+        imgui.end_combo()
+    return chosen
 
 
 def colour(rgba: Sequence[float]) -> int:

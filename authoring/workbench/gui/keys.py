@@ -1,0 +1,145 @@
+"""The timeline's keys: the strip of a track's keys, selecting them, keying, and a track's interpolation.
+
+The strip shows the chosen track's keys (all tracks, the root, or any DOF of the model) as ticks on
+the movie's frames. A click on a tick selects that key (shift: adds it, or takes it out) without
+going to its frame; a click elsewhere goes to the frame under it and clears the selection. *Delete
+key* and *Move key to* act on the selected keys (moved together, the first to the frame given), or
+on the key at the frame shown when none is selected. *Set key* keys every DOF and the root from the
+pose being edited (`posing.set_key`); *Key track* keys the chosen track alone (`posing.key_channel`,
+`authoring keyframes key --dof`). For a DOF track, its interpolation and its Kochanek-Bartels
+tension, continuity and bias (`posing.interpolate`, `authoring keyframes interpolate`) are set in the
+row under it; every edit is one undo step.
+"""
+
+from __future__ import annotations
+
+from functools import reduce
+
+from imgui_bundle import imgui
+
+from authoring.animation.interpolate import INTERPOLATIONS
+from authoring.project import Project
+from authoring.workbench import posing
+from authoring.workbench.animation_section import ROOT, key_times, section_of
+from authoring.workbench.gui.editor import Editor
+from authoring.workbench.gui.widgets import button, choose, colour, record
+
+__all__ = ["interpolation", "row", "strip"]
+
+TICK_PICK_PX = 5.0
+
+
+def _frames(editor: Editor) -> list[int]:
+    """The frames where the chosen track (or any, for "all") has a key."""
+    times = key_times(section_of(editor.project).animation)
+    shown = (
+        times.get(editor.state.track, ()) if editor.state.track != "all" else [t for ts in times.values() for t in ts]
+    )
+    fps = float(editor.cache.movie.info.fps)
+    return sorted({round(t * fps) for t in shown})
+
+
+def strip(editor: Editor) -> None:
+    items, state = editor.layout.items, editor.state
+    tracks = ["all", ROOT, *editor.model.dofs.names]
+    imgui.set_next_item_width(200)
+    k = choose(items, "track", tracks, tracks.index(state.track) if state.track in tracks else 0)
+    if k is not None:
+        editor.set(track=tracks[k], selected=())
+    imgui.same_line()
+    low, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
+    width, height = avail.x, imgui.get_frame_height()
+    draw = imgui.get_window_draw_list()
+    draw.add_rect_filled((low.x, low.y), (low.x + width, low.y + height), colour((0.12, 0.12, 0.15, 1.0)))
+    span = max(editor.frame_count - 1, 1)
+    frames = _frames(editor)
+    ticks = {f: low.x + width * min(f / span, 1.0) for f in frames}
+    for f, x in ticks.items():
+        rgba = (1.0, 0.3, 0.3, 1.0) if f in state.selected else (1.0, 0.85, 0.2, 1.0)
+        draw.add_rect_filled((x - 2, low.y + 2), (x + 2, low.y + height - 2), colour(rgba))
+    x = low.x + width * state.frame / span
+    draw.add_line((x, low.y), (x, low.y + height), colour((0.3, 0.9, 1.0, 1.0)), 2.0)
+    imgui.invisible_button("##keys", (max(width, 1.0), height))
+    record(items, "key strip")
+    for f, tx in ticks.items():  # where each key's tick is, for scripts ("key 12")
+        items[f"key {f}"] = (tx - TICK_PICK_PX, low.y, tx + TICK_PICK_PX, low.y + height)
+    if width <= 0:
+        return
+    mouse_x = editor.mouse[0]
+    if imgui.is_item_clicked(0):
+        near = [f for f, tx in ticks.items() if abs(tx - mouse_x) <= TICK_PICK_PX]
+        if near:
+            hit = min(near, key=lambda f: abs(ticks[f] - mouse_x))
+            if imgui.get_io().key_shift:
+                editor.set(selected=tuple(sorted(set(state.selected) ^ {hit})))
+            else:
+                editor.set(selected=(hit,))
+            return
+        editor.set(selected=())
+    if imgui.is_item_active() and not editor.state.selected:  # a click or drag off the ticks scrubs
+        editor.go_to(round((mouse_x - low.x) / width * span))
+
+
+def row(editor: Editor) -> None:
+    items, state = editor.layout.items, editor.state
+    dof = None if state.track == "all" else state.track
+    at = list(state.selected) or [f for f in _frames(editor) if f == state.frame]
+    if button(items, "Set key"):
+        editor.commit(
+            f"key at frame {state.frame}", lambda p: posing.set_key(p, editor.model, state.frame, editor.pose)
+        )
+    imgui.same_line()
+    if button(items, "Key track", enabled=dof is not None):
+        editor.commit(f"key of {dof} at frame {state.frame}",
+                      lambda p: posing.key_channel(p, editor.model, state.frame, editor.pose, dof or ROOT))  # fmt: skip
+    imgui.same_line()
+    if button(items, "Delete key", enabled=bool(at)):
+
+        def delete(p: Project) -> Project:
+            return reduce(lambda q, f: posing.delete_key(q, f, dof), at, p)
+
+        if editor.commit(f"deleted the key(s) at frame(s) {at}", delete):
+            editor.set(selected=())
+    imgui.same_line()
+    imgui.set_next_item_width(110)
+    changed, to = imgui.input_int("##move_to", state.move_to)
+    record(items, "move to")
+    if changed:
+        editor.set(move_to=max(0, to))
+    imgui.same_line()
+    if button(items, "Move key to", enabled=bool(at)):
+        offset = state.move_to - min(at)
+        order = sorted(at, reverse=offset > 0)  # the far end first: a key never lands on one still to move
+
+        def move(p: Project) -> Project:
+            return reduce(lambda q, f: posing.move_key(q, f, f + offset, dof), order, p)
+
+        if editor.commit(f"moved the key(s) at frame(s) {at} to {[f + offset for f in at]}", move):
+            editor.set(selected=tuple(f + offset for f in at) if state.selected else ())
+
+
+def interpolation(editor: Editor) -> None:
+    """A DOF track's interpolation and tension, continuity, bias (for the chosen keyed DOF track)."""
+    anim = section_of(editor.project).animation
+    dof = editor.state.track
+    if anim is None or dof not in anim.dofs:
+        return
+    items, track = editor.layout.items, anim.dofs[dof]
+    kinds = list(INTERPOLATIONS)
+    imgui.text(f"{dof}:")
+    imgui.same_line()
+    imgui.set_next_item_width(170)
+    k = choose(items, "interpolation", kinds, kinds.index(track.interpolation))
+    values = {"tension": track.tension, "continuity": track.continuity, "bias": track.bias}
+    for name, value in values.items():
+        imgui.same_line()
+        imgui.set_next_item_width(80)
+        changed, typed = imgui.input_float(name, value, 0.0, 0.0, "%.2f", imgui.InputTextFlags_.enter_returns_true)
+        record(items, name)
+        if changed:
+            values[name] = min(max(typed, -1.0), 1.0)
+            k = kinds.index(track.interpolation) if k is None else k
+    if k is not None:
+        kind = kinds[k]
+        editor.commit(f"{dof}: {kind} (t {values['tension']:g}, c {values['continuity']:g}, b {values['bias']:g})",
+                      lambda p: posing.interpolate(p, dof, kind, **values))  # fmt: skip
