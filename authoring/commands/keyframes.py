@@ -12,6 +12,8 @@
               or --clear it
     solve     inverse technique: the DOFs that bring the snapped tips to their goals at --frame,
               under the animation's root there (the fast IK solver); --key keys the result
+    ik        the live IK's settings: --lock / --unlock DOFs (kept as they are), the cost's
+              --prior-weight and --length-mm (its reference length); solve and the workbench use them
     warp      play the animation --scale times longer (whole frames at the same fps)
     retarget  the keys onto another model with the same DOF names (--rename-prefix r_:l_)
 
@@ -130,13 +132,25 @@ def _solve(args: argparse.Namespace) -> int:
             "(marked in both eyes, both cameras calibrated)"
         )
     start = posing.pose_at(project, model, args.frame)
-    pose, result = posing.solve_pose(model, start, goals, locked=args.lock)
+    pose, result = posing.solve_in(project, model, start, goals, locked=args.lock)
     assert result is not None
     if args.key:
         project = posing.set_key(project, model, args.frame, pose)
         _save(project, args)
     print_result(args, {"frame": args.frame, "cost": result.cost, "residual_m": result.residual_m, "converged": result.converged,
                  "keyed": bool(args.key), "dofs": result.dofs(model.dofs.names)})  # fmt: skip
+    return 0
+
+
+def _ik(args: argparse.Namespace) -> int:
+    project, model = _load(args)
+    for dof, locked in [*((d, True) for d in args.lock), *((d, False) for d in args.unlock)]:
+        project = posing.lock(project, model, dof, locked)
+    params = {"prior_weight": args.prior_weight, "length_m": None if args.length_mm is None else args.length_mm / 1000}
+    project = posing.with_ik(project, **{k: v for k, v in params.items() if v is not None})
+    _save(project, args)
+    section = section_of(project)
+    print_result(args, {"locks": list(section.locks), "ik": dict(section.ik)})
     return 0
 
 
@@ -212,6 +226,16 @@ def register(subparsers: Any) -> None:
     p = _frame_parser(sub, "solve", "IK of the snapped tips' goals at a frame", _solve)
     p.add_argument("--key", action="store_true", help="key the solved pose at the frame")
     p.add_argument("--lock", action="append", default=[], metavar="DOF", help="keep this DOF as it is (repeatable)")
+    p = add_command(sub, "ik", help="the live IK's locked DOFs and cost parameters")
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument(
+        "--lock", action="append", default=[], metavar="DOF", help="keep this DOF out of the IK (repeatable)"
+    )
+    p.add_argument("--unlock", action="append", default=[], metavar="DOF", help="give it back to the IK (repeatable)")
+    p.add_argument("--prior-weight", type=float, metavar="W", help="weight of the rest-pose prior (default 1)")
+    p.add_argument("--length-mm", type=float, metavar="MM", help="the cost's reference length (default 10 mm)")
+    p.set_defaults(action=_ik)
+    add_json_option(p)
     p = add_command(sub, "warp", help="play the animation longer or shorter")
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--scale", type=float, required=True, help="duration factor (2 = half speed)")

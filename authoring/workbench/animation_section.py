@@ -4,10 +4,13 @@
 
     "animation": {"model": "hand-right",
                   "keys": {mirrorstim.animation JSON, see authoring.animation.io} | null,
-                  "snaps": {"r_index_distal_tip": "index_tip"}}
+                  "snaps": {"r_index_distal_tip": "index_tip"},
+                  "locks": ["r_wrist_pivot"], "ik": {"prior_weight": 1.0, "length_m": 0.01}}
 
 ``model`` is what the keys pose (a built-in name or a model file, relative to the project's folder);
-``snaps`` ties model tips to tracked features, whose 3D splines give the IK goals of every frame.
+``snaps`` ties model tips to tracked features, whose 3D splines give the IK goals of every frame;
+``locks`` are DOFs the IK keeps as they are, ``ik`` the IK cost's prior weight and reference length
+(`authoring.ik.cost.CostParams`; the defaults where absent).
 Keys are set at frames of the source movie: frame k is at ``k / fps`` on the animation's timeline.
 
 Key edits (`set_key`, `key_channel`, `delete_key`, `move_key`, `interpolate`) are pure functions of an
@@ -34,6 +37,7 @@ from authoring.model.model import Model
 from authoring.project import Project
 
 __all__ = [
+    "IK_PARAMS",
     "ROOT",
     "AnimationSection",
     "delete_key",
@@ -47,7 +51,8 @@ __all__ = [
 ]
 
 ROOT = "root"  # the name of the root track wherever a DOF name is expected
-_SECTION_KEYS = {"model", "keys", "snaps"}
+_SECTION_KEYS = {"model", "keys", "snaps", "locks", "ik"}
+IK_PARAMS = ("prior_weight", "length_m")  # the IK cost's parameters a project may set
 _SAME_S = 1e-6  # two key times this close are one key (as Track.with_key)
 
 
@@ -58,6 +63,15 @@ class AnimationSection:
     model: str | None = None
     animation: Animation | None = None
     snaps: Mapping[str, str] = field(default_factory=dict)
+    locks: tuple[str, ...] = ()
+    ik: Mapping[str, float] = field(default_factory=dict)
+
+
+def _ik(obj: Any, where: str) -> dict[str, float]:
+    ok = isinstance(obj, dict) and set(obj) <= set(IK_PARAMS)
+    if not ok or not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in obj.values()):
+        raise ProjectError(f"{where} animation: ik = {obj!r}: expected {{{', '.join(IK_PARAMS)}}}, numbers >= 0")
+    return {k: float(v) for k, v in obj.items()}
 
 
 def section_of(project: Project, where: str = "project") -> AnimationSection:
@@ -82,7 +96,11 @@ def section_of(project: Project, where: str = "project") -> AnimationSection:
             animation = animation_from_json(obj["keys"], where=f"{where} animation keys")
         except AuthoringError as exc:
             raise ProjectError(str(exc)) from exc
-    return AnimationSection(model=model, animation=animation, snaps=dict(snaps))
+    locks = obj.get("locks", [])
+    if not isinstance(locks, list) or not all(isinstance(n, str) for n in locks):
+        raise ProjectError(f"{where} animation: locks = {locks!r}: expected a list of DOF names")
+    return AnimationSection(model=model, animation=animation, snaps=dict(snaps), locks=tuple(locks),
+                            ik=_ik(obj.get("ik", {}), where))  # fmt: skip
 
 
 def with_section(project: Project, section: AnimationSection) -> Project:
@@ -94,6 +112,10 @@ def with_section(project: Project, section: AnimationSection) -> Project:
         obj["keys"] = animation_to_json(section.animation)
     if section.snaps:
         obj["snaps"] = dict(sorted(section.snaps.items()))
+    if section.locks:
+        obj["locks"] = sorted(section.locks)
+    if section.ik:
+        obj["ik"] = dict(sorted(section.ik.items()))
     return replace(project, animation=obj)
 
 

@@ -39,6 +39,8 @@ __all__ = [
     "goals_at",
     "interpolate",
     "key_channel",
+    "lock",
+    "solve_in",
     "model_of",
     "move_key",
     "pose_at",
@@ -48,6 +50,7 @@ __all__ = [
     "snap",
     "solve_pose",
     "warp_keys",
+    "with_ik",
     "with_model",
 ]
 
@@ -201,6 +204,34 @@ def goals_at(project: Project, frame: int) -> dict[str, NDArray[np.float64]]:
         curve = FeatureSpline(frames=points.frames.astype(float), xyz=points.xyz, kind=project.spline_of(feature))
         goals[tip] = np.asarray(curve(np.array([float(frame)]))[0], dtype=np.float64)
     return goals
+
+
+def lock(project: Project, model: Model, dof: str, locked: bool) -> Project:
+    """`dof` kept out of the IK (`locked`) or given back to it (`keyframes ik --lock / --unlock`)."""
+    if dof not in model.dofs.names:
+        raise ProjectError(f"lock {dof!r}: not a DOF of model {model.name!r}")
+    section = section_of(project)
+    locks = (set(section.locks) | {dof}) if locked else (set(section.locks) - {dof})
+    return with_section(project, replace(section, locks=tuple(sorted(locks))))
+
+
+def with_ik(project: Project, **params: float) -> Project:
+    """The IK cost's parameters (`animation_section.IK_PARAMS`) set, checked by `CostParams`."""
+    section = section_of(project)
+    ik = {**section.ik, **params}
+    try:
+        CostParams(**ik)
+    except TypeError as exc:
+        raise ProjectError(f"ik parameters {sorted(params)}: expected {', '.join(key_edits.IK_PARAMS)}") from exc
+    return with_section(project, replace(section, ik=ik))
+
+
+def solve_in(project: Project, model: Model, pose: Pose, goals: Mapping[str, NDArray[np.float64]],
+             *, locked: Iterable[str] = ()) -> tuple[Pose, IKResult | None]:  # fmt: skip
+    """`solve_pose` with the project's locks (and `locked`) and IK parameters (`keyframes solve`)."""
+    section = section_of(project)
+    params = CostParams(**section.ik) if section.ik else None
+    return solve_pose(model, pose, goals, locked=(*section.locks, *locked), params=params)
 
 
 def solve_pose(

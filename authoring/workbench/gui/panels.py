@@ -163,7 +163,7 @@ def _pose(editor: Editor) -> None:
     imgui.same_line()
     if button(items, "Solve IK"):
         goals = {**posing.goals_at(project, editor.state.frame), **editor.goals}
-        editor.pose, result = posing.solve_pose(model, editor.pose, goals)
+        editor.pose, result = posing.solve_in(project, model, editor.pose, goals)
         editor.say("IK: no goals (snap tips or drag them)" if result is None else f"IK cost {result.cost:.3f}")
     imgui.same_line()
     if button(items, "Reset pose"):
@@ -180,9 +180,17 @@ def _pose(editor: Editor) -> None:
                 f"{tip} snapped to {feature or 'nothing'}",
                 lambda p, t=tip, f=feature: posing.snap(p, model, t, f),  # type: ignore[misc]
             )
+    _ik(editor)
     imgui.begin_child("dofs", (0, 0), imgui.ChildFlags_.borders)
     dofs = editor.pose.dofs_rad.copy()
+    locks = posing.section_of(project).locks
     for j, d in enumerate(model.dofs.dofs):
+        changed, locked = imgui.checkbox(f"##lock_{d.name}", d.name in locks)
+        record(items, f"lock {d.name}")
+        if changed:
+            editor.commit(f"{'locked' if locked else 'unlocked'} {d.name} (live IK)",
+                          lambda p, n=d.name, on=locked: posing.lock(p, model, n, on))  # type: ignore[misc]  # fmt: skip
+        imgui.same_line()
         changed, value = imgui.slider_float(
             d.name, math.degrees(dofs[j]), math.degrees(d.min_rad), math.degrees(d.max_rad), "%.1f deg"
         )
@@ -191,3 +199,20 @@ def _pose(editor: Editor) -> None:
             dofs[j] = math.radians(value)
             editor.pose = replace(editor.pose, dofs_rad=dofs.copy())
     imgui.end_child()
+
+
+def _ik(editor: Editor) -> None:
+    """The IK cost's prior weight and reference length (a checked box beside a DOF keeps it out)."""
+    items, ik = editor.layout.items, posing.section_of(editor.project).ik
+    flags = imgui.InputTextFlags_.enter_returns_true
+    imgui.set_next_item_width(90)
+    changed, weight = imgui.input_float("prior weight", ik.get("prior_weight", 1.0), 0.0, 0.0, "%.3f", flags)
+    record(items, "prior weight")
+    if changed:
+        editor.commit(f"IK prior weight {weight:g}", lambda p: posing.with_ik(p, prior_weight=weight))
+    imgui.same_line()
+    imgui.set_next_item_width(90)
+    changed, mm = imgui.input_float("length mm", 1000 * ik.get("length_m", 0.01), 0.0, 0.0, "%.1f", flags)
+    record(items, "length mm")
+    if changed:
+        editor.commit(f"IK reference length {mm:g} mm", lambda p: posing.with_ik(p, length_m=mm / 1000))

@@ -160,7 +160,7 @@ class Viewer:
             goals = {**posing.goals_at(editor.project, editor.state.frame), **editor.goals}
             if goals:
                 try:
-                    editor.pose, _ = posing.solve_pose(editor.model, editor.pose, goals)
+                    editor.pose, _ = posing.solve_in(editor.project, editor.model, editor.pose, goals)
                 except AuthoringError as exc:
                     editor.say(f"IK: {exc}", error=True)
         editor.pose_dirty = False

@@ -144,3 +144,24 @@ def test_one_dof_is_keyed_alone_and_a_track_interpolates_as_chosen() -> None:
     assert abs(at[1.0] - at[0.0]) > 1e-4 and section_of(kb[1.0]).animation.dofs[first].tension == 1.0  # type: ignore[union-attr]
     with pytest.raises(AnimationError, match="tension"):
         posing.interpolate(project, first, "kochanek-bartels", tension=2.0)
+
+
+def test_the_projects_locks_and_ik_parameters_steer_the_solver(tmp_path: Path) -> None:
+    from authoring.cli import main
+
+    path = tmp_path / "p.json"
+    projects.save(posing.set_key(_project(), MODEL, 0, _posed(0.0)), path)
+    wrist = MODEL.dofs.names[0]
+    assert main(["keyframes", "ik", str(path), "--lock", wrist, "--prior-weight", "0.5", "--length-mm", "20"]) == 0
+    project = projects.load(path)
+    assert section_of(project).locks == (wrist,) and section_of(project).ik == {"prior_weight": 0.5, "length_m": 0.02}
+    tip = MODEL.tips[1]
+    goal = {tip: np.array([0.05, 0.12, 0.03])}
+    start = posing.pose_at(project, MODEL, 0)
+    free, _ = posing.solve_pose(MODEL, start, goal)
+    held, result = posing.solve_in(project, MODEL, start, goal)
+    assert result is not None and held.dofs_rad[0] == start.dofs_rad[0] and free.dofs_rad[0] != start.dofs_rad[0]
+    assert main(["keyframes", "ik", str(path), "--unlock", wrist]) == 0
+    assert section_of(projects.load(path)).locks == ()
+    with pytest.raises(ProjectError, match="not a DOF"):
+        posing.lock(project, MODEL, "l_wrist_flexion", True)
