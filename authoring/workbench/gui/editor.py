@@ -25,7 +25,9 @@ from authoring.workbench import actions, posing
 from authoring.workbench.frames import FrameCache, Pair
 from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.history import Session
+from authoring.workbench.playback import Playback
 from authoring.workbench.spacemouse import SixDofDevice
+from authoring.workbench.stereo import StereoView
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, Rect
 
@@ -57,6 +59,7 @@ class ViewState:
     live_ik: bool = True
     catalog: str = "stimuli"
     stimulus_id: str = "workbench-render"
+    stereo: StereoView = "eyes"  # the eye views: each eye, or both as a red-cyan anaglyph
     selected: tuple[int, ...] = ()  # frames of the keys selected on the timeline's track
     confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
     browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
@@ -106,7 +109,7 @@ class Editor:
         # click on a zoomed-out image must keep its sub-pixel position
         self.mouse = (0.0, 0.0)
         self.mouse_before = (0.0, 0.0)
-        self.play_from = (0.0, 0)  # (monotonic time, frame) where playing last started
+        self.playback: Playback | None = None  # the run of playing under way
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
         self._source = session.project.source  # what the decoder shows

@@ -15,6 +15,7 @@ from authoring.workbench.animation_section import section_of
 from authoring.workbench.gui import keys, renders
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, record
+from authoring.workbench.playback import Playback
 
 __all__ = ["advance", "draw", "toggle_play"]
 
@@ -22,24 +23,36 @@ Progress = Callable[[int, int], None]
 
 
 def toggle_play(editor: Editor) -> None:
-    editor.set(playing=not editor.state.playing)
-    editor.play_from = (time.monotonic(), editor.state.frame)
+    if editor.state.playing:
+        _stop(editor)
+        return
+    editor.set(playing=True)
+    editor.playback = Playback(started_s=time.monotonic(), first=editor.state.frame,
+                               fps=float(editor.cache.movie.info.fps))  # fmt: skip
+    editor.playback.show(editor.state.frame)
+
+
+def _stop(editor: Editor) -> None:
+    editor.set(playing=False)
+    if editor.playback is not None:
+        editor.say(editor.playback.report())
+        editor.playback = None
 
 
 def advance(editor: Editor) -> None:
-    """While playing: on to the next frame once it is decoded (scripted: one a frame; else at the fps)."""
-    if not editor.state.playing:
+    """While playing: on to the frame due by the clock at the movie's rate once it is decoded (the
+    frames passed over are reported when playing stops); scripted: one frame a window frame."""
+    playback = editor.playback
+    if not editor.state.playing or playback is None:
         return
     if editor.state.frame >= editor.frame_count - 1:
-        editor.set(playing=False)
+        _stop(editor)
         return
-    if editor.scripted:
-        target = editor.state.frame + 1
-    else:
-        started, first = editor.play_from
-        target = first + int((time.monotonic() - started) * float(editor.cache.movie.info.fps))
-    if target > editor.state.frame and editor.cache.ready(min(target, editor.frame_count - 1)):
+    due = editor.state.frame + 1 if editor.scripted else playback.due(time.monotonic())
+    target = min(due, editor.frame_count - 1)
+    if target > editor.state.frame and editor.cache.ready(target):
         editor.go_to(target)
+        playback.show(target)
 
 
 def _transport(editor: Editor) -> None:

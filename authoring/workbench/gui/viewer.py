@@ -22,19 +22,18 @@ from imgui_bundle import imgui
 from authoring.errors import AuthoringError
 from authoring.model.fk import Kinematics
 from authoring.tracking.marks import EYES, Eye
-from authoring.workbench import actions, gizmo, overlays, posing
-from authoring.workbench.gui import files, marking, panels, timeline
+from authoring.workbench import actions, gizmo, overlays, posing, stereo
+from authoring.workbench.gui import files, marking, panels, timeline, toolbar
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.imgui_gl import ImGuiRenderer
 from authoring.workbench.gui.pose_render import PoseView
-from authoring.workbench.gui.widgets import button, colour, draw_shapes, place
+from authoring.workbench.gui.widgets import colour, draw_shapes, place
 from authoring.workbench.views import ORTHO_VIEWS, OrthoFrame, Rect
 
 __all__ = ["Viewer"]
 
 TOOLBAR_H, TIMELINE_H, SIDE_W = 38.0, 190.0, 360.0
 TIP_PICK_PX, SNAP_PX = 10.0, 14.0
-_MODE_KEYS = {imgui.Key.f1: "calibration", imgui.Key.f2: "features", imgui.Key.f3: "pose"}
 
 
 class Viewer:
@@ -60,37 +59,22 @@ class Viewer:
         self._update_pose()
         self._upload()
         body_h = height - TOOLBAR_H - TIMELINE_H
-        place("##toolbar", Rect(x=0, y=0, w=width, h=TOOLBAR_H), self._toolbar, flags=imgui.WindowFlags_.no_title_bar)
+        place(
+            "##toolbar",
+            Rect(x=0, y=0, w=width, h=TOOLBAR_H),
+            lambda: toolbar.draw(editor),
+            flags=imgui.WindowFlags_.no_title_bar,
+        )
         place("Views", Rect(x=0, y=TOOLBAR_H, w=width - SIDE_W, h=body_h), self._views)
         title = {"calibration": "Calibration", "features": "Features", "pose": "Pose"}[editor.state.mode]
         place(title, Rect(x=width - SIDE_W, y=TOOLBAR_H, w=SIDE_W, h=body_h), lambda: panels.draw(editor))
         place("Timeline", Rect(x=0, y=height - TIMELINE_H, w=width, h=TIMELINE_H), lambda: timeline.draw(editor))
 
-    def _toolbar(self) -> None:
-        editor, items = self.editor, self.editor.layout.items
-        for key, mode in _MODE_KEYS.items():
-            label = f"{mode.capitalize()} (F{list(_MODE_KEYS).index(key) + 1})"
-            if button(items, label):
-                editor.set(mode=mode, pending=None)
-            imgui.same_line()
-        if button(items, "Undo", enabled=editor.session.history.can_undo):
-            editor.undo()
-        imgui.same_line()
-        if button(items, "Redo", enabled=editor.session.history.can_redo):
-            editor.redo()
-        for kind, label in files.KINDS.items():
-            imgui.same_line()
-            if button(items, label):
-                files.open_browser(editor, kind)
-        imgui.same_line()
-        colour_ = (1.0, 0.45, 0.4, 1.0) if editor.state.error else (0.7, 0.9, 0.7, 1.0)
-        imgui.text_colored(imgui.ImVec4(*colour_), editor.state.status or f"project {editor.session.path.name}: saved")
-
     def _shortcuts(self) -> None:
         editor, io = self.editor, imgui.get_io()
         if io.want_text_input:
             return
-        for key, mode in _MODE_KEYS.items():
+        for key, mode in toolbar.MODE_KEYS.items():
             if imgui.is_key_pressed(key, False):
                 editor.set(mode=mode, pending=None)
         if io.key_ctrl and imgui.is_key_pressed(imgui.Key.z, False):
@@ -131,7 +115,7 @@ class Viewer:
         posed = (
             editor.state.mode == "pose" and actions.cameras_of(editor.project) is not None and editor.preview is None
         )
-        key: tuple[object, ...] = (editor.state.frame, posed, editor.pose if posed else None, editor.project if posed else None,
+        key: tuple[object, ...] = (editor.state.frame, editor.state.stereo, posed, editor.pose if posed else None, editor.project if posed else None,
                                    editor.preview)  # fmt: skip
         if len(key) == len(self._shown) and all(a is b or a == b for a, b in zip(key, self._shown, strict=True)):
             return
@@ -141,6 +125,7 @@ class Viewer:
                 shown = self.pose_view.draw(editor.project, editor.session.path, editor.model, editor.pose, pair)
             except AuthoringError as exc:
                 editor.say(f"drawing the model: {exc}", error=True)
+        shown = stereo.compose(editor.state.stereo, shown)
         for texture, image in zip(self.textures, shown, strict=True):
             texture.write(np.ascontiguousarray(image).tobytes(), alignment=1)
         self._shown = key
