@@ -17,6 +17,7 @@ from typing import Any, Literal
 import numpy as np
 
 from authoring.errors import AuthoringError
+from authoring.geometry.calibration import CalibrationOptions
 from authoring.model.model import Model, Pose
 from authoring.project import Project
 from authoring.tracking.features import Trajectory
@@ -52,6 +53,7 @@ class ViewState:
     playing: bool = False
     track: str = "all"  # the timeline's track
     residual_scale: float = 10.0
+    calibration: CalibrationOptions = CalibrationOptions()  # how Calibrate left / right fit
     propagate_frames: int = 5
     move_to: int = 0
     warp_scale: float = 1.5

@@ -13,12 +13,14 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui
 
+from authoring.errors import AuthoringError
+from authoring.geometry.calibration import METHODS
 from authoring.project import Project
 from authoring.tracking.marks import EYES, Eye
 from authoring.tracking.spline import SPLINE_KINDS
 from authoring.workbench import actions, posing
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.widgets import button, record
+from authoring.workbench.gui.widgets import button, choose, record
 
 __all__ = ["draw"]
 
@@ -52,11 +54,14 @@ def _calibration(editor: Editor) -> None:
         rms = f"rms {record_['rms_px']:.3f} px" if record_ is not None and "rms_px" in record_ else "not calibrated"
         imgui.text(f"{eye}: {count} matches, {rms}")
         if button(items, f"Calibrate {eye}", enabled=count >= 7):
-            editor.commit(f"calibrated the {eye} camera", lambda p, e=eye: actions.calibrate_eye(p, e)[0])  # type: ignore[misc]
+            how = editor.state.calibration
+            editor.commit(f"calibrated the {eye} camera ({how.method})",
+                          lambda p, e=eye, o=how: actions.calibrate_eye(p, e, o)[0])  # type: ignore[misc]  # fmt: skip
         imgui.same_line()
         index, name = _selected_match(editor, eye, count)
         if button(items, f"Remove {eye} match", enabled=index is not None):
             editor.commit(f"removed the {eye} match of {name}", lambda p, e=eye, i=index: actions.remove_match(p, e, i))  # type: ignore[misc]
+    _options(editor)
     changed, scale = imgui.slider_float("residual x", editor.state.residual_scale, 1.0, 100.0, "%.0f")
     if changed:
         editor.set(residual_scale=scale)
@@ -216,3 +221,36 @@ def _ik(editor: Editor) -> None:
     record(items, "length mm")
     if changed:
         editor.commit(f"IK reference length {mm:g} mm", lambda p: posing.with_ik(p, length_m=mm / 1000))
+
+
+def _options(editor: Editor) -> None:
+    """How *Calibrate* fits, as `authoring calibrate`'s options: --method, --fix-principal-point,
+    --distortion, --pixel-aspect, --fit-pixel-aspect (shown under a header, closed at first)."""
+    items, options = editor.layout.items, editor.state.calibration
+    opened = imgui.collapsing_header("Calibration options")
+    record(items, "Calibration options")
+    if not opened:
+        return
+    changes: dict[str, object] = {}
+    methods = list(METHODS)
+    imgui.set_next_item_width(120)
+    k = choose(items, "method", methods, methods.index(options.method))
+    if k is not None:
+        changes["method"] = methods[k]
+    for name, label in (("fix_principal_point", "fix principal point"), ("distortion", "distortion k1 k2"),
+                        ("fit_pixel_aspect", "fit pixel aspect")):  # fmt: skip
+        changed, on = imgui.checkbox(label, getattr(options, name))
+        record(items, label)
+        if changed:
+            changes[name] = on
+    imgui.set_next_item_width(90)
+    flags = imgui.InputTextFlags_.enter_returns_true
+    changed, aspect = imgui.input_float("pixel aspect", options.pixel_aspect, 0.0, 0.0, "%.4f", flags)
+    record(items, "pixel aspect")
+    if changed:
+        changes["pixel_aspect"] = aspect
+    if changes:
+        try:
+            editor.set(calibration=replace(options, **changes))  # type: ignore[arg-type]
+        except AuthoringError as exc:
+            editor.say(f"calibration options: {exc}", error=True)

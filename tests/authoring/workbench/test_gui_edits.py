@@ -1,7 +1,7 @@
 """The window's edits that were missing, each done, undone and redone in one scripted session under Xvfb.
 
 On a project made with the commands (`scripted.cli_project`): the match of any object point removed
-(not only the last); a propagated (LK) mark confirmed by a click on it, a mark dragged to a new
+(not only the last); a calibration with options (the paper's method, radial distortion); a propagated (LK) mark confirmed by a click on it, a mark dragged to a new
 pixel; an export to a catalog that lists the id already asks first (cancel keeps the stimulus,
 replace renders over it). Every edit is followed by an undo and a redo; the layout each screenshot
 writes holds the project as the window had it, so the test sees each state.
@@ -46,6 +46,9 @@ def edited(take: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, 
         {"frames": 2},
         {"click": "point P3"},
         {"click": "Remove left match"}, _shot("unmatched"), *UNDO, _shot("unmatched-undone"), *REDO,
+        {"click": "Calibration options"}, {"click": "method"}, {"click": "method paper"},
+        {"click": "distortion k1 k2"}, {"click": "Calibrate left"}, _shot("calibrated"), *UNDO,
+        _shot("calibrated-undone"), *REDO,
         {"key": "f2"},
         {"click": ">"},
         {"click_image": {"eye": "left", "uv": LK}}, _shot("confirmed"), *UNDO, _shot("confirmed-undone"), *REDO,
@@ -102,3 +105,14 @@ def test_an_export_over_a_listed_stimulus_asks_first(edited: tuple[Path, str]) -
     assert stderr.count("exported ") == 2, stderr  # the first export and the replacement; not the cancelled one
     manifest = read_manifest(folder / "stimuli" / "workbench-render.stim.toml")
     assert manifest.frame_count == 9  # the replacement rendered the warped keys (6 frames x 1.5)
+
+
+def test_calibrate_uses_the_options_set_in_the_window(edited: tuple[Path, str]) -> None:
+    folder, _ = edited
+    options = layout(folder, "calibrated")["widgets"]
+    assert {"fix principal point", "distortion k1 k2", "fit pixel aspect", "pixel aspect"} <= set(options)
+    after, before = (_project(folder, shot).cameras["left"] for shot in ("calibrated", "calibrated-undone"))
+    assert after["method"] == "paper" and before["method"] == "fast"  # `authoring calibrate`'s default before
+    assert after["n_points"] == len(OBJECT) - 1  # the matches left after the removal
+    assert set(after["distortion"]) >= {"k1", "k2"} and not any(before.get("distortion", {}).values())
+    assert projects.load(folder / "grasp.project.json").cameras["left"]["method"] == "paper"
