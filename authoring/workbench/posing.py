@@ -43,8 +43,10 @@ __all__ = [
     "solve_in",
     "model_of",
     "move_key",
+    "move_keys",
     "pose_at",
     "retarget_keys",
+    "scale_keys",
     "section_of",
     "set_key",
     "snap",
@@ -153,6 +155,42 @@ def move_key(project: Project, frame: int, to_frame: int, dof: str | None = None
     return _with_animation(
         project, key_edits.move_key(anim, frame_time(project, frame), frame_time(project, to_frame), dof)
     )
+
+
+def move_keys(project: Project, moves: Mapping[int, int], dof: str | None = None) -> Project:
+    """Keys at several frames moved at once (frame -> new frame) of `dof` (None: all tracks keyed there);
+    AnimationError where two would land on one frame, or one on a key that stays."""
+    staying = _key_frames(project, dof) - set(moves)
+    targets = list(moves.values())
+    if len(set(targets)) != len(targets) or staying & set(targets) or min(targets, default=0) < 0:
+        raise AnimationError(f"moving keys {dict(moves)}: they would land on one frame, on a key that stays, "
+                             "or before frame 0: expected distinct free frames >= 0")  # fmt: skip
+    anim = _keyed(project)
+    fps = anim.fps
+    # through times no key has (past the end), then to the targets: no move lands on a key still to move
+    parked = {f: anim.frame_count + 1 + i for i, f in enumerate(moves)}
+    for f, p in parked.items():
+        anim = key_edits.move_key(anim, f / fps, p / fps, dof)
+    for f, p in parked.items():
+        anim = key_edits.move_key(anim, p / fps, moves[f] / fps, dof)
+    frames = max(moves.values(), default=0) + 1
+    return _with_animation(project, replace(anim, frame_count=max(frames, _keyed(project).frame_count)))
+
+
+def scale_keys(project: Project, frames: Iterable[int], factor: float, dof: str | None = None) -> Project:
+    """The keys at `frames` spread `factor` times as far from the first of them (whole frames)."""
+    chosen = sorted(set(frames))
+    if not chosen or not (np.isfinite(factor) and factor > 0):
+        raise AnimationError(f"scaling keys {chosen} by {factor}: expected keys and a factor > 0")
+    first = chosen[0]
+    return move_keys(project, {f: first + round((f - first) * factor) for f in chosen if f != first}, dof)
+
+
+def _key_frames(project: Project, dof: str | None) -> set[int]:
+    anim = _keyed(project)
+    times = key_edits.key_times(anim)
+    picked = times.values() if dof is None else [times.get(dof, ())]
+    return {round(t * anim.fps) for ts in picked for t in ts}
 
 
 def warp_keys(project: Project, factor: float) -> tuple[Project, TimeWarpReport]:

@@ -63,6 +63,7 @@ class ViewState:
     stimulus_id: str = "workbench-render"
     stereo: StereoView = "eyes"  # the eye views: each eye, or both as a red-cyan anaglyph
     selected: tuple[int, ...] = ()  # frames of the keys selected on the timeline's track
+    key_scale: float = 2.0
     confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
     browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
     browse_path: str = ""
@@ -112,6 +113,7 @@ class Editor:
         self.mouse = (0.0, 0.0)
         self.mouse_before = (0.0, 0.0)
         self.playback: Playback | None = None  # the run of playing under way
+        self.box_from: float | None = None  # where a box-select on the key strip started (window x)
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
         self._source = session.project.source  # what the decoder shows

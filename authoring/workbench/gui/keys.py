@@ -2,9 +2,10 @@
 
 The strip shows the chosen track's keys (all tracks, the root, or any DOF of the model) as ticks on
 the movie's frames. A click on a tick selects that key (shift: adds it, or takes it out) without
-going to its frame; a click elsewhere goes to the frame under it and clears the selection. *Delete
-key* and *Move key to* act on the selected keys (moved together, the first to the frame given), or
-on the key at the frame shown when none is selected. *Set key* keys every DOF and the root from the
+going to its frame; a click elsewhere goes to the frame under it and clears the selection; a shift-drag off the
+ticks selects the keys under the box it draws. *Delete key* and *Move key to* act on the selected
+keys (moved together, the first to the frame given), or on the key at the frame shown when none is
+selected; *Scale keys x* spreads the selected keys that many times as far from the first of them. *Set key* keys every DOF and the root from the
 pose being edited (`posing.set_key`); *Key track* keys the chosen track alone (`posing.key_channel`,
 `authoring keyframes key --dof`). For a DOF track, its interpolation and its Kochanek-Bartels
 tension, continuity and bias (`posing.interpolate`, `authoring keyframes interpolate`) are set in the
@@ -65,18 +66,22 @@ def strip(editor: Editor) -> None:
         items[f"key {f}"] = (tx - TICK_PICK_PX, low.y, tx + TICK_PICK_PX, low.y + height)
     if width <= 0:
         return
-    mouse_x = editor.mouse[0]
+    mouse_x, shift = editor.mouse[0], imgui.get_io().key_shift
     if imgui.is_item_clicked(0):
         near = [f for f, tx in ticks.items() if abs(tx - mouse_x) <= TICK_PICK_PX]
         if near:
             hit = min(near, key=lambda f: abs(ticks[f] - mouse_x))
-            if imgui.get_io().key_shift:
-                editor.set(selected=tuple(sorted(set(state.selected) ^ {hit})))
-            else:
-                editor.set(selected=(hit,))
+            editor.set(selected=tuple(sorted(set(state.selected) ^ {hit})) if shift else (hit,))
             return
+        editor.box_from = mouse_x if shift else None  # shift-drag off the ticks: a box over keys
         editor.set(selected=())
-    if imgui.is_item_active() and not editor.state.selected:  # a click or drag off the ticks scrubs
+    if editor.box_from is not None:
+        lo, hi = sorted((editor.box_from, mouse_x))
+        draw.add_rect((lo, low.y), (hi, low.y + height), colour((1.0, 1.0, 1.0, 0.8)))
+        if not imgui.is_item_active():  # released: the keys whose ticks the box covers
+            editor.set(selected=tuple(f for f, tx in ticks.items() if lo - TICK_PICK_PX <= tx <= hi + TICK_PICK_PX))
+            editor.box_from = None
+    elif imgui.is_item_active() and not editor.state.selected:  # a click or drag off the ticks scrubs
         editor.go_to(round((mouse_x - low.x) / width * span))
 
 
@@ -109,13 +114,23 @@ def row(editor: Editor) -> None:
     imgui.same_line()
     if button(items, "Move key to", enabled=bool(at)):
         offset = state.move_to - min(at)
-        order = sorted(at, reverse=offset > 0)  # the far end first: a key never lands on one still to move
-
-        def move(p: Project) -> Project:
-            return reduce(lambda q, f: posing.move_key(q, f, f + offset, dof), order, p)
-
-        if editor.commit(f"moved the key(s) at frame(s) {at} to {[f + offset for f in at]}", move):
-            editor.set(selected=tuple(f + offset for f in at) if state.selected else ())
+        moves = {f: f + offset for f in at}
+        if editor.commit(f"moved the key(s) at frame(s) {at} to {list(moves.values())}",
+                         lambda p: posing.move_keys(p, moves, dof)):  # fmt: skip
+            editor.set(selected=tuple(moves.values()) if state.selected else ())
+    imgui.same_line()
+    imgui.set_next_item_width(70)
+    changed, factor = imgui.input_float("##key_scale", state.key_scale, 0.0, 0.0, "%.2f")
+    record(items, "key scale")
+    if changed:
+        editor.set(key_scale=factor)
+    imgui.same_line()
+    if button(items, "Scale keys x", enabled=len(state.selected) > 1):
+        chosen, scale = state.selected, state.key_scale
+        first = min(chosen)
+        if editor.commit(f"scaled the keys at frames {list(chosen)} x{scale:g} from frame {first}",
+                         lambda p: posing.scale_keys(p, chosen, scale, dof)):  # fmt: skip
+            editor.set(selected=tuple(sorted(first + round((f - first) * scale) for f in chosen)))
 
 
 def interpolation(editor: Editor) -> None:

@@ -10,7 +10,8 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
     {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
-    {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it
+    {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it (or, with
+                                                                   "from_fraction", across any widget; "keys" held)
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
     {"text": "index_tip"}                                          typed text (into the focused field)
     {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
@@ -36,7 +37,7 @@ __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
     "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys"},
-    "drag": {"to_fraction"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
+    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
 }  # fmt: skip
 DRAG_STEPS = 4
 
@@ -99,7 +100,8 @@ class Script:
         if "drag_image" in step or "drag" in step:
             if "drag" in step:
                 x0, y0, x1, y1 = target.item_rect(step["drag"])
-                start = np.array([x0 + 2.0, (y0 + y1) / 2])  # ImGui moves the grab to where it is clicked
+                at = step.get("from_fraction")  # default: by the left end (ImGui moves a slider's grab there)
+                start = np.array([x0 + 2.0 if at is None else x0 + float(at) * (x1 - x0), (y0 + y1) / 2])
                 end = np.array([x0 + float(step["to_fraction"]) * (x1 - x0), (y0 + y1) / 2])
             else:
                 d = step["drag_image"]

@@ -165,3 +165,16 @@ def test_the_projects_locks_and_ik_parameters_steer_the_solver(tmp_path: Path) -
     assert section_of(projects.load(path)).locks == ()
     with pytest.raises(ProjectError, match="not a DOF"):
         posing.lock(project, MODEL, "l_wrist_flexion", True)
+
+
+def test_keys_move_and_scale_together_and_never_onto_one_another() -> None:
+    project = _project()
+    for frame in (0, 2, 3):
+        project = posing.set_key(project, MODEL, frame, _posed(0.1 * frame))
+    moved = posing.move_keys(project, {2: 3, 3: 4})  # 2 -> 3 while 3 -> 4: no key lost on the way
+    assert key_times(section_of(moved).animation)[ROOT] == (0.0, 0.12, 0.16)
+    assert posing.pose_at(moved, MODEL, 4).position_m[0] == pytest.approx(0.3)
+    scaled = posing.scale_keys(project, [0, 2, 3], 0.5)  # 2 -> 1, 3 -> 2 (round half to even: 1.5 -> 2)
+    assert key_times(section_of(scaled).animation)[ROOT] == (0.0, 0.04, 0.08)
+    with pytest.raises(AnimationError, match="land on one frame"):
+        posing.move_keys(project, {2: 0})

@@ -1,5 +1,5 @@
 """The timeline's keys under Xvfb: one DOF keyed alone, keys selected by a click on their tick (not by
-going to their frame), moved and deleted together, and a track's interpolation and tension edited,
+going to their frame), moved and deleted together, box-selected by a shift-drag and scaled apart, and a track's interpolation and tension edited,
 each undone and redone; the layout each screenshot writes holds the project as the window had it."""
 
 from __future__ import annotations
@@ -45,6 +45,10 @@ def keyed(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
         _shot("tcb"), *UNDO, _shot("tcb-undone"), *REDO,
         {"click": "key 3"}, {"click": "key 0", "keys": ["left_shift"]},
         {"click": "Delete key"}, _shot("deleted"), *UNDO, _shot("deleted-undone"), *REDO,
+        {"click": "track"}, {"click": "track all"}, {"click": "|<"}, {"click": ">"}, {"click": ">"}, {"click": "Set key"},
+        {"click": ">"}, {"click": "Set key"},  # keys of every track at frames 0, 2 and 3
+        {"drag": "key strip", "from_fraction": 0.3, "to_fraction": 0.7, "keys": ["left_shift"]},  # a box over 2, 3
+        {"click": "Scale keys x"}, _shot("scaled"), *UNDO, _shot("scaled-undone"), *REDO,
         {"close": True},
     ]  # fmt: skip
     launch(folder, steps, [], "grasp.project.json")
@@ -66,8 +70,14 @@ def test_a_key_picked_on_the_strip_moves_and_picked_keys_are_deleted_together(ke
     assert _times(keyed, "moved")[DOF] == (0.0, 0.12) and _times(keyed, "moved-undone")[DOF] == (0.0, 0.08)
     assert DOF not in _times(keyed, "deleted")  # both its keys deleted: the DOF holds its rest value
     assert _times(keyed, "deleted-undone")[DOF] == (0.0, 0.12)
-    final = section_of(projects.load(keyed / "grasp.project.json")).animation
-    assert final is not None and DOF not in final.dofs and final.root is not None
+    assert _times(keyed, "deleted")["root"] == (0.0,)  # the other tracks keep their keys
+
+
+def test_keys_box_selected_on_the_strip_are_scaled_apart(keyed: Path) -> None:
+    assert layout(keyed, "scaled")["status"].startswith("scaled the keys at frames [2, 3] x2")
+    assert _times(keyed, "scaled")["root"] == (0.0, 0.08, 0.16)  # 2 stays, 3 -> 4: twice as far from 2
+    assert _times(keyed, "scaled-undone")["root"] == (0.0, 0.08, 0.12)
+    assert key_times(section_of(projects.load(keyed / "grasp.project.json")).animation)["root"] == (0.0, 0.08, 0.16)
 
 
 def test_a_tracks_interpolation_and_tension_are_edited(keyed: Path) -> None:
