@@ -2,7 +2,9 @@
 
     model     choose the model the keys pose (a built-in name or a model file)
     key       key every DOF and the root at --frame: from --pose POSE.json, else the pose the
-              animation has there (after `solve`, the solved one)
+              animation has there (after `solve`, the solved one); --dof NAME keys that one alone
+    interpolate  a DOF track's interpolation (step, linear, catmull-rom, kochanek-bartels) and its
+              --tension, --continuity, --bias
     unkey     delete the key at --frame of every track, or of one (--dof NAME, --dof root)
     move      move the key at --frame (of every track, or of --dof) to --to
     pose      the pose at --frame (POSE.json with --out), for `authoring fk`, `ik` or editing
@@ -10,6 +12,8 @@
               or --clear it
     solve     inverse technique: the DOFs that bring the snapped tips to their goals at --frame,
               under the animation's root there (the fast IK solver); --key keys the result
+    ik        the live IK's settings: --lock / --unlock DOFs (kept as they are), the cost's
+              --prior-weight and --length-mm (its reference length); solve and the workbench use them
     warp      play the animation --scale times longer (whole frames at the same fps)
     retarget  the keys onto another model with the same DOF names (--rename-prefix r_:l_)
 
@@ -26,6 +30,7 @@ from dataclasses import asdict
 from typing import Any
 
 from authoring import project as projects
+from authoring.animation.interpolate import INTERPOLATIONS
 from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError, ModelError
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
@@ -65,9 +70,23 @@ def _pose_arg(args: argparse.Namespace, project: projects.Project, model: Model)
 
 def _key(args: argparse.Namespace) -> int:
     project, model = _load(args)
-    project = posing.set_key(project, model, args.frame, _pose_arg(args, project, model), root=not args.no_root)
+    pose = _pose_arg(args, project, model)
+    if args.dof is not None:
+        project = posing.key_channel(project, model, args.frame, pose, args.dof)
+    else:
+        project = posing.set_key(project, model, args.frame, pose, root=not args.no_root)
     _save(project, args)
     print_result(args, {"frame": args.frame, "key_times_s": _times(project)})
+    return 0
+
+
+def _interpolate(args: argparse.Namespace) -> int:
+    project = posing.interpolate(projects.load(args.project), args.dof, args.kind, tension=args.tension,
+                                 continuity=args.continuity, bias=args.bias)  # fmt: skip
+    _save(project, args)
+    track = section_of(project).animation.dofs[args.dof]  # type: ignore[union-attr]
+    print_result(args, {"dof": args.dof, "interpolation": track.interpolation, "tension": track.tension,
+                        "continuity": track.continuity, "bias": track.bias})  # fmt: skip
     return 0
 
 
@@ -114,13 +133,25 @@ def _solve(args: argparse.Namespace) -> int:
             "(marked in both eyes, both cameras calibrated)"
         )
     start = posing.pose_at(project, model, args.frame)
-    pose, result = posing.solve_pose(model, start, goals, locked=args.lock)
+    pose, result = posing.solve_in(project, model, start, goals, locked=args.lock)
     assert result is not None
     if args.key:
         project = posing.set_key(project, model, args.frame, pose)
         _save(project, args)
     print_result(args, {"frame": args.frame, "cost": result.cost, "residual_m": result.residual_m, "converged": result.converged,
                  "keyed": bool(args.key), "dofs": result.dofs(model.dofs.names)})  # fmt: skip
+    return 0
+
+
+def _ik(args: argparse.Namespace) -> int:
+    project, model = _load(args)
+    for dof, locked in [*((d, True) for d in args.lock), *((d, False) for d in args.unlock)]:
+        project = posing.lock(project, model, dof, locked)
+    params = {"prior_weight": args.prior_weight, "length_m": None if args.length_mm is None else args.length_mm / 1000}
+    project = posing.with_ik(project, **{k: v for k, v in params.items() if v is not None})
+    _save(project, args)
+    section = section_of(project)
+    print_result(args, {"locks": list(section.locks), "ik": dict(section.ik)})
     return 0
 
 
@@ -191,6 +222,22 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--pose", metavar="POSE.json", help="the pose to key (default: the animation's pose at the frame)")
     p.add_argument("--no-root", action="store_true", help="key the DOFs only, not the root")
+    p.add_argument("--dof", metavar="NAME", help=f"key this DOF alone (or {ROOT!r}: the root alone)")
+    p = add_command(
+        sub,
+        "interpolate",
+        help="a DOF track's interpolation and tension, continuity, bias",
+        examples=[
+            "authoring keyframes interpolate grasp.project.json --dof r_index_flexion1 --kind kochanek-bartels --tension 0.5",
+        ],
+    )
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument("--dof", required=True, metavar="NAME", help="the DOF track")
+    p.add_argument("--kind", required=True, choices=INTERPOLATIONS, help="how the track interpolates its keys")
+    for name in ("tension", "continuity", "bias"):
+        p.add_argument(f"--{name}", type=float, default=0.0, help=f"Kochanek-Bartels {name} in [-1, 1] (default 0)")
+    p.set_defaults(action=_interpolate)
+    add_json_option(p)
     p = _frame_parser(
         sub,
         "unkey",
@@ -246,6 +293,24 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--key", action="store_true", help="key the solved pose at the frame")
     p.add_argument("--lock", action="append", default=[], metavar="DOF", help="keep this DOF as it is (repeatable)")
+    p = add_command(
+        sub,
+        "ik",
+        help="the live IK's locked DOFs and cost parameters",
+        examples=[
+            "authoring keyframes ik grasp.project.json --lock r_thumb_flexion1",
+            "authoring keyframes ik grasp.project.json --unlock r_thumb_flexion1 --prior-weight 0.5 --json",
+        ],
+    )
+    p.add_argument("project", metavar="PROJECT.json")
+    p.add_argument(
+        "--lock", action="append", default=[], metavar="DOF", help="keep this DOF out of the IK (repeatable)"
+    )
+    p.add_argument("--unlock", action="append", default=[], metavar="DOF", help="give it back to the IK (repeatable)")
+    p.add_argument("--prior-weight", type=float, metavar="W", help="weight of the rest-pose prior (default 1)")
+    p.add_argument("--length-mm", type=float, metavar="MM", help="the cost's reference length (default 10 mm)")
+    p.set_defaults(action=_ik)
+    add_json_option(p)
     p = add_command(
         sub,
         "warp",

@@ -4,14 +4,19 @@
 
     "animation": {"model": "hand-right",
                   "keys": {mirrorstim.animation JSON, see authoring.animation.io} | null,
-                  "snaps": {"r_index_distal_tip": "index_tip"}}
+                  "snaps": {"r_index_distal_tip": "index_tip"},
+                  "locks": ["r_wrist_pivot"], "ik": {"prior_weight": 1.0, "length_m": 0.01}}
 
 ``model`` is what the keys pose (a built-in name or a model file, relative to the project's folder);
-``snaps`` ties model tips to tracked features, whose 3D splines give the IK goals of every frame.
+``snaps`` ties model tips to tracked features, whose 3D splines give the IK goals of every frame;
+``locks`` are DOFs the IK keeps as they are, ``ik`` the IK cost's prior weight and reference length
+(`authoring.ik.cost.CostParams`; the defaults where absent).
 Keys are set at frames of the source movie: frame k is at ``k / fps`` on the animation's timeline.
 
-Key edits (`set_key`, `delete_key`, `move_key`) are pure functions of an `Animation`: a key of every
-DOF (and the root) at a time, deleted or moved per DOF, per root, or all at once.
+Key edits (`set_key`, `key_channel`, `delete_key`, `move_key`, `interpolate`) are pure functions of an
+`Animation`: a key of every DOF (and the root) at a time, or of one DOF (or the root) alone; deleted
+or moved per DOF, per root, or all at once; a DOF track's interpolation and its tension, continuity
+and bias (Kochanek-Bartels).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from authoring.animation.interpolate import Interpolation
 from authoring.animation.io import animation_from_json, animation_to_json
 from authoring.animation.tracks import Animation, RootTrack, Track
 from authoring.errors import AnimationError, AuthoringError, ProjectError
@@ -31,9 +37,12 @@ from authoring.model.model import Model
 from authoring.project import Project
 
 __all__ = [
+    "IK_PARAMS",
     "ROOT",
     "AnimationSection",
     "delete_key",
+    "interpolate",
+    "key_channel",
     "key_times",
     "move_key",
     "section_of",
@@ -42,7 +51,8 @@ __all__ = [
 ]
 
 ROOT = "root"  # the name of the root track wherever a DOF name is expected
-_SECTION_KEYS = {"model", "keys", "snaps"}
+_SECTION_KEYS = {"model", "keys", "snaps", "locks", "ik"}
+IK_PARAMS = ("prior_weight", "length_m")  # the IK cost's parameters a project may set
 _SAME_S = 1e-6  # two key times this close are one key (as Track.with_key)
 
 
@@ -53,6 +63,15 @@ class AnimationSection:
     model: str | None = None
     animation: Animation | None = None
     snaps: Mapping[str, str] = field(default_factory=dict)
+    locks: tuple[str, ...] = ()
+    ik: Mapping[str, float] = field(default_factory=dict)
+
+
+def _ik(obj: Any, where: str) -> dict[str, float]:
+    ok = isinstance(obj, dict) and set(obj) <= set(IK_PARAMS)
+    if not ok or not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in obj.values()):
+        raise ProjectError(f"{where} animation: ik = {obj!r}: expected {{{', '.join(IK_PARAMS)}}}, numbers >= 0")
+    return {k: float(v) for k, v in obj.items()}
 
 
 def section_of(project: Project, where: str = "project") -> AnimationSection:
@@ -77,7 +96,11 @@ def section_of(project: Project, where: str = "project") -> AnimationSection:
             animation = animation_from_json(obj["keys"], where=f"{where} animation keys")
         except AuthoringError as exc:
             raise ProjectError(str(exc)) from exc
-    return AnimationSection(model=model, animation=animation, snaps=dict(snaps))
+    locks = obj.get("locks", [])
+    if not isinstance(locks, list) or not all(isinstance(n, str) for n in locks):
+        raise ProjectError(f"{where} animation: locks = {locks!r}: expected a list of DOF names")
+    return AnimationSection(model=model, animation=animation, snaps=dict(snaps), locks=tuple(locks),
+                            ik=_ik(obj.get("ik", {}), where))  # fmt: skip
 
 
 def with_section(project: Project, section: AnimationSection) -> Project:
@@ -89,6 +112,10 @@ def with_section(project: Project, section: AnimationSection) -> Project:
         obj["keys"] = animation_to_json(section.animation)
     if section.snaps:
         obj["snaps"] = dict(sorted(section.snaps.items()))
+    if section.locks:
+        obj["locks"] = sorted(section.locks)
+    if section.ik:
+        obj["ik"] = dict(sorted(section.ik.items()))
     return replace(project, animation=obj)
 
 
@@ -104,6 +131,39 @@ def set_key(
 ) -> Animation:  # fmt: skip
     """A key of every DOF of `model` (and of the root, if given) at `t_s`, replacing one there."""
     return animation.with_key(model, _check_time(t_s, "key"), dofs_rad, root=root)
+
+
+def key_channel(
+    animation: Animation, model: Model, t_s: float, dof: str, dofs_rad: NDArray[np.float64],
+    root: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> Animation:  # fmt: skip
+    """A key of `dof` alone (a DOF of `model`, or `ROOT`) at `t_s`, from the pose `dofs_rad` / `root`;
+    the other tracks keep their keys."""
+    t_s = _check_time(t_s, "key")
+    if dof == ROOT:
+        pos, quat = root
+        new_root = (RootTrack(times_s=np.array([t_s]), positions_m=pos[None], quaternions_wxyz=quat[None])
+                    if animation.root is None else animation.root.with_key(t_s, pos, quat))  # fmt: skip
+        return replace(animation, root=new_root)
+    if dof not in model.dofs.names:
+        raise AnimationError(f"key of {dof!r}: not a DOF of model {model.name!r} (nor {ROOT!r})")
+    value = float(dofs_rad[model.dofs.names.index(dof)])
+    old = animation.dofs.get(dof)
+    track = Track(times_s=np.array([t_s]), values_rad=np.array([value])) if old is None else old.with_key(t_s, value)
+    return replace(animation, dofs={**animation.dofs, dof: track})
+
+
+def interpolate(
+    animation: Animation, dof: str, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
+    bias: float = 0.0,
+) -> Animation:  # fmt: skip
+    """DOF track `dof` interpolated by `kind`, with its Kochanek-Bartels tension, continuity and bias
+    (each in [-1, 1]; only `kochanek-bartels` uses them)."""
+    if dof not in animation.dofs:
+        raise AnimationError(f"interpolating {dof!r}: the animation has no such DOF track (tracks: "
+                             f"{', '.join(animation.dofs) or 'none'})")  # fmt: skip
+    track = replace(animation.dofs[dof], interpolation=kind, tension=tension, continuity=continuity, bias=bias)
+    return replace(animation, dofs={**animation.dofs, dof: track})
 
 
 def _without_time(times: NDArray[np.float64], t_s: float) -> NDArray[np.bool_]:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from authoring.animation.interpolate import Interpolation
 from authoring.animation.retarget import RetargetReport, prefix_rename, retarget
 from authoring.animation.tracks import Animation
 from authoring.animation.warp import TimeWarpReport, scale_time
@@ -36,15 +37,22 @@ __all__ = [
     "delete_key",
     "frame_time",
     "goals_at",
+    "interpolate",
+    "key_channel",
+    "lock",
+    "solve_in",
     "model_of",
     "move_key",
+    "move_keys",
     "pose_at",
     "retarget_keys",
+    "scale_keys",
     "section_of",
     "set_key",
     "snap",
     "solve_pose",
     "warp_keys",
+    "with_ik",
     "with_model",
 ]
 
@@ -113,6 +121,21 @@ def set_key(project: Project, model: Model, frame: int, pose: Pose, *, root: boo
     return _with_animation(project, key_edits.set_key(anim, model, frame_time(project, frame), pose.dofs_rad, root_key))
 
 
+def key_channel(project: Project, model: Model, frame: int, pose: Pose, dof: str) -> Project:
+    """A key of `dof` alone (or `animation_section.ROOT`) at `frame`, from `pose` (`keyframes key --dof`)."""
+    anim = _animation(project, model)
+    changed = key_edits.key_channel(anim, model, frame_time(project, frame), dof, pose.dofs_rad,
+                                    (pose.position_m, pose.quaternion_wxyz))  # fmt: skip
+    return _with_animation(project, changed)
+
+
+def interpolate(project: Project, dof: str, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
+                bias: float = 0.0) -> Project:  # fmt: skip
+    """DOF track `dof`'s interpolation and its tension, continuity and bias (`keyframes interpolate`)."""
+    anim = key_edits.interpolate(_keyed(project), dof, kind, tension=tension, continuity=continuity, bias=bias)
+    return _with_animation(project, anim)
+
+
 def _keyed(project: Project) -> Animation:
     anim = section_of(project).animation
     if anim is None:
@@ -132,6 +155,42 @@ def move_key(project: Project, frame: int, to_frame: int, dof: str | None = None
     return _with_animation(
         project, key_edits.move_key(anim, frame_time(project, frame), frame_time(project, to_frame), dof)
     )
+
+
+def move_keys(project: Project, moves: Mapping[int, int], dof: str | None = None) -> Project:
+    """Keys at several frames moved at once (frame -> new frame) of `dof` (None: all tracks keyed there);
+    AnimationError where two would land on one frame, or one on a key that stays."""
+    staying = _key_frames(project, dof) - set(moves)
+    targets = list(moves.values())
+    if len(set(targets)) != len(targets) or staying & set(targets) or min(targets, default=0) < 0:
+        raise AnimationError(f"moving keys {dict(moves)}: they would land on one frame, on a key that stays, "
+                             "or before frame 0: expected distinct free frames >= 0")  # fmt: skip
+    anim = _keyed(project)
+    fps = anim.fps
+    # through times no key has (past the end), then to the targets: no move lands on a key still to move
+    parked = {f: anim.frame_count + 1 + i for i, f in enumerate(moves)}
+    for f, p in parked.items():
+        anim = key_edits.move_key(anim, f / fps, p / fps, dof)
+    for f, p in parked.items():
+        anim = key_edits.move_key(anim, p / fps, moves[f] / fps, dof)
+    frames = max(moves.values(), default=0) + 1
+    return _with_animation(project, replace(anim, frame_count=max(frames, _keyed(project).frame_count)))
+
+
+def scale_keys(project: Project, frames: Iterable[int], factor: float, dof: str | None = None) -> Project:
+    """The keys at `frames` spread `factor` times as far from the first of them (whole frames)."""
+    chosen = sorted(set(frames))
+    if not chosen or not (np.isfinite(factor) and factor > 0):
+        raise AnimationError(f"scaling keys {chosen} by {factor}: expected keys and a factor > 0")
+    first = chosen[0]
+    return move_keys(project, {f: first + round((f - first) * factor) for f in chosen if f != first}, dof)
+
+
+def _key_frames(project: Project, dof: str | None) -> set[int]:
+    anim = _keyed(project)
+    times = key_edits.key_times(anim)
+    picked = times.values() if dof is None else [times.get(dof, ())]
+    return {round(t * anim.fps) for ts in picked for t in ts}
 
 
 def warp_keys(project: Project, factor: float) -> tuple[Project, TimeWarpReport]:
@@ -183,6 +242,34 @@ def goals_at(project: Project, frame: int) -> dict[str, NDArray[np.float64]]:
         curve = FeatureSpline(frames=points.frames.astype(float), xyz=points.xyz, kind=project.spline_of(feature))
         goals[tip] = np.asarray(curve(np.array([float(frame)]))[0], dtype=np.float64)
     return goals
+
+
+def lock(project: Project, model: Model, dof: str, locked: bool) -> Project:
+    """`dof` kept out of the IK (`locked`) or given back to it (`keyframes ik --lock / --unlock`)."""
+    if dof not in model.dofs.names:
+        raise ProjectError(f"lock {dof!r}: not a DOF of model {model.name!r}")
+    section = section_of(project)
+    locks = (set(section.locks) | {dof}) if locked else (set(section.locks) - {dof})
+    return with_section(project, replace(section, locks=tuple(sorted(locks))))
+
+
+def with_ik(project: Project, **params: float) -> Project:
+    """The IK cost's parameters (`animation_section.IK_PARAMS`) set, checked by `CostParams`."""
+    section = section_of(project)
+    ik = {**section.ik, **params}
+    try:
+        CostParams(**ik)
+    except TypeError as exc:
+        raise ProjectError(f"ik parameters {sorted(params)}: expected {', '.join(key_edits.IK_PARAMS)}") from exc
+    return with_section(project, replace(section, ik=ik))
+
+
+def solve_in(project: Project, model: Model, pose: Pose, goals: Mapping[str, NDArray[np.float64]],
+             *, locked: Iterable[str] = ()) -> tuple[Pose, IKResult | None]:  # fmt: skip
+    """`solve_pose` with the project's locks (and `locked`) and IK parameters (`keyframes solve`)."""
+    section = section_of(project)
+    params = CostParams(**section.ik) if section.ik else None
+    return solve_pose(model, pose, goals, locked=(*section.locks, *locked), params=params)
 
 
 def solve_pose(

@@ -12,11 +12,12 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from authoring.errors import AuthoringError
+from authoring.geometry.calibration import CalibrationOptions
 from authoring.model.model import Model, Pose
 from authoring.project import Project
 from authoring.tracking.features import Trajectory
@@ -25,7 +26,9 @@ from authoring.workbench import actions, posing
 from authoring.workbench.frames import FrameCache, Pair
 from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.history import Session
+from authoring.workbench.playback import Playback
 from authoring.workbench.spacemouse import SixDofDevice
+from authoring.workbench.stereo import StereoView
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, Rect
 
@@ -50,6 +53,7 @@ class ViewState:
     playing: bool = False
     track: str = "all"  # the timeline's track
     residual_scale: float = 10.0
+    calibration: CalibrationOptions = CalibrationOptions()  # how Calibrate left / right fit
     propagate_frames: int = 5
     move_to: int = 0
     warp_scale: float = 1.5
@@ -57,16 +61,32 @@ class ViewState:
     live_ik: bool = True
     catalog: str = "stimuli"
     stimulus_id: str = "workbench-render"
+    stereo: StereoView = "eyes"  # the eye views: each eye, or both as a red-cyan anaglyph
+    selected: tuple[int, ...] = ()  # frames of the keys selected on the timeline's track
+    key_scale: float = 2.0
+    confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
+    browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
+    browse_path: str = ""
     status: str = ""
     error: bool = False
 
 
 @dataclass(slots=True)
 class Layout:
-    """Where the last frame drew the eye images (for mouse handling and scripts) and its widgets."""
+    """Where the last frame drew the eye images (for mouse handling and scripts), its widgets and
+    the labels over each eye view (text and box, window pixels; `authoring.workbench.labels`)."""
 
     panels: dict[str, Rect] = field(default_factory=dict)
     items: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+    labels: dict[str, list[tuple[str, tuple[float, float, float, float]]]] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """What a screenshot's NAME.layout.json holds: the panels, widgets and labels of its frame."""
+        return {
+            "panels": {name: [r.x, r.y, r.x + r.w, r.y + r.h] for name, r in self.panels.items()},
+            "widgets": {label: list(box) for label, box in sorted(self.items.items())},
+            "labels": {view: [{"text": text, "box": list(box)} for text, box in boxes] for view, boxes in self.labels.items()},
+        }  # fmt: skip
 
 
 class Editor:
@@ -92,9 +112,11 @@ class Editor:
         # click on a zoomed-out image must keep its sub-pixel position
         self.mouse = (0.0, 0.0)
         self.mouse_before = (0.0, 0.0)
-        self.play_from = (0.0, 0)  # (monotonic time, frame) where playing last started
+        self.playback: Playback | None = None  # the run of playing under way
+        self.box_from: float | None = None  # where a box-select on the key strip started (window x)
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
+        self._source = session.project.source  # what the decoder shows
 
     @property
     def project(self) -> Project:
@@ -125,8 +147,26 @@ class Editor:
             self.model = posing.model_of(self.project, self.session.path)
         except AuthoringError as exc:
             self.say(str(exc), error=True)
+        self._sync_movie()
         self._update_trajectories()
         self.pose_dirty = True
+
+    def _sync_movie(self) -> None:
+        """A changed source movie (opened, or its change undone) is decoded from now on."""
+        if self.project.source == self._source:
+            return
+        try:
+            movie = actions.open_source(self.project, self.session.path)
+        except AuthoringError as exc:
+            self.say(f"source movie: {exc}", error=True)
+            return
+        old, self._source = self.cache, self.project.source
+        self.cache = FrameCache(movie, budget_bytes=old.budget_bytes)
+        old.close()
+        self.frame_count, self.image_size = self.cache.frame_count, movie.info.eye_size
+        self.set(frame=min(self.state.frame, self.frame_count - 1), pending=None)
+        self.cache.show(self.state.frame)
+        self.preview = None
 
     def _update_trajectories(self) -> None:
         self.trajectories = actions.trajectories(self.project, np.arange(self.frame_count, dtype=float))

@@ -13,11 +13,14 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui
 
-from authoring.tracking.marks import EYES
+from authoring.errors import AuthoringError
+from authoring.geometry.calibration import METHODS
+from authoring.project import Project
+from authoring.tracking.marks import EYES, Eye
 from authoring.tracking.spline import SPLINE_KINDS
 from authoring.workbench import actions, posing
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.widgets import button, record
+from authoring.workbench.gui.widgets import button, choose, record
 
 __all__ = ["draw"]
 
@@ -51,10 +54,14 @@ def _calibration(editor: Editor) -> None:
         rms = f"rms {record_['rms_px']:.3f} px" if record_ is not None and "rms_px" in record_ else "not calibrated"
         imgui.text(f"{eye}: {count} matches, {rms}")
         if button(items, f"Calibrate {eye}", enabled=count >= 7):
-            editor.commit(f"calibrated the {eye} camera", lambda p, e=eye: actions.calibrate_eye(p, e)[0])  # type: ignore[misc]
+            how = editor.state.calibration
+            editor.commit(f"calibrated the {eye} camera ({how.method})",
+                          lambda p, e=eye, o=how: actions.calibrate_eye(p, e, o)[0])  # type: ignore[misc]  # fmt: skip
         imgui.same_line()
-        if button(items, f"Remove last {eye}", enabled=count > 0):
-            editor.commit(f"removed the last {eye} match", lambda p, e=eye, n=count: actions.remove_match(p, e, n - 1))  # type: ignore[misc]
+        index, name = _selected_match(editor, eye, count)
+        if button(items, f"Remove {eye} match", enabled=index is not None):
+            editor.commit(f"removed the {eye} match of {name}", lambda p, e=eye, i=index: actions.remove_match(p, e, i))  # type: ignore[misc]
+    _options(editor)
     changed, scale = imgui.slider_float("residual x", editor.state.residual_scale, 1.0, 100.0, "%.0f")
     if changed:
         editor.set(residual_scale=scale)
@@ -69,9 +76,25 @@ def _calibration(editor: Editor) -> None:
             imgui.text_wrapped(f"predicted 3D error at the object's centre: {1000 * prediction['rms_m']:.2f} mm rms")
 
 
-def _has(project: object, eye: str, xyz: np.ndarray) -> bool:
-    corr = project.correspondences.get(eye)  # type: ignore[attr-defined]
-    return corr is not None and bool(np.any(np.all(np.abs(corr.xyz - xyz) < 1e-12, axis=1)))
+def _match_of(project: Project, eye: Eye, xyz: np.ndarray) -> int | None:
+    """The number of `eye`'s match of object point `xyz` (None: not matched in that eye)."""
+    corr = project.correspondences.get(eye)
+    if corr is None:
+        return None
+    hit = np.flatnonzero(np.all(np.abs(corr.xyz - xyz) < 1e-12, axis=1))
+    return int(hit[-1]) if hit.size else None
+
+
+def _has(project: Project, eye: Eye, xyz: np.ndarray) -> bool:
+    return _match_of(project, eye, xyz) is not None
+
+
+def _selected_match(editor: Editor, eye: Eye, count: int) -> tuple[int | None, str]:
+    """The match *Remove* takes away: the selected object point's (the last one without an object)."""
+    if editor.target is None:
+        return (count - 1 if count else None), f"match {count}"
+    name = editor.target.names[editor.state.point]
+    return _match_of(editor.project, eye, editor.target.xyz[editor.state.point]), name
 
 
 def _features(editor: Editor) -> None:
@@ -145,7 +168,7 @@ def _pose(editor: Editor) -> None:
     imgui.same_line()
     if button(items, "Solve IK"):
         goals = {**posing.goals_at(project, editor.state.frame), **editor.goals}
-        editor.pose, result = posing.solve_pose(model, editor.pose, goals)
+        editor.pose, result = posing.solve_in(project, model, editor.pose, goals)
         editor.say("IK: no goals (snap tips or drag them)" if result is None else f"IK cost {result.cost:.3f}")
     imgui.same_line()
     if button(items, "Reset pose"):
@@ -162,9 +185,17 @@ def _pose(editor: Editor) -> None:
                 f"{tip} snapped to {feature or 'nothing'}",
                 lambda p, t=tip, f=feature: posing.snap(p, model, t, f),  # type: ignore[misc]
             )
+    _ik(editor)
     imgui.begin_child("dofs", (0, 0), imgui.ChildFlags_.borders)
     dofs = editor.pose.dofs_rad.copy()
+    locks = posing.section_of(project).locks
     for j, d in enumerate(model.dofs.dofs):
+        changed, locked = imgui.checkbox(f"##lock_{d.name}", d.name in locks)
+        record(items, f"lock {d.name}")
+        if changed:
+            editor.commit(f"{'locked' if locked else 'unlocked'} {d.name} (live IK)",
+                          lambda p, n=d.name, on=locked: posing.lock(p, model, n, on))  # type: ignore[misc]  # fmt: skip
+        imgui.same_line()
         changed, value = imgui.slider_float(
             d.name, math.degrees(dofs[j]), math.degrees(d.min_rad), math.degrees(d.max_rad), "%.1f deg"
         )
@@ -173,3 +204,53 @@ def _pose(editor: Editor) -> None:
             dofs[j] = math.radians(value)
             editor.pose = replace(editor.pose, dofs_rad=dofs.copy())
     imgui.end_child()
+
+
+def _ik(editor: Editor) -> None:
+    """The IK cost's prior weight and reference length (a checked box beside a DOF keeps it out)."""
+    items, ik = editor.layout.items, posing.section_of(editor.project).ik
+    flags = imgui.InputTextFlags_.enter_returns_true
+    imgui.set_next_item_width(90)
+    changed, weight = imgui.input_float("prior weight", ik.get("prior_weight", 1.0), 0.0, 0.0, "%.3f", flags)
+    record(items, "prior weight")
+    if changed:
+        editor.commit(f"IK prior weight {weight:g}", lambda p: posing.with_ik(p, prior_weight=weight))
+    imgui.same_line()
+    imgui.set_next_item_width(90)
+    changed, mm = imgui.input_float("length mm", 1000 * ik.get("length_m", 0.01), 0.0, 0.0, "%.1f", flags)
+    record(items, "length mm")
+    if changed:
+        editor.commit(f"IK reference length {mm:g} mm", lambda p: posing.with_ik(p, length_m=mm / 1000))
+
+
+def _options(editor: Editor) -> None:
+    """How *Calibrate* fits, as `authoring calibrate`'s options: --method, --fix-principal-point,
+    --distortion, --pixel-aspect, --fit-pixel-aspect (shown under a header, closed at first)."""
+    items, options = editor.layout.items, editor.state.calibration
+    opened = imgui.collapsing_header("Calibration options")
+    record(items, "Calibration options")
+    if not opened:
+        return
+    changes: dict[str, object] = {}
+    methods = list(METHODS)
+    imgui.set_next_item_width(120)
+    k = choose(items, "method", methods, methods.index(options.method))
+    if k is not None:
+        changes["method"] = methods[k]
+    for name, label in (("fix_principal_point", "fix principal point"), ("distortion", "distortion k1 k2"),
+                        ("fit_pixel_aspect", "fit pixel aspect")):  # fmt: skip
+        changed, on = imgui.checkbox(label, getattr(options, name))
+        record(items, label)
+        if changed:
+            changes[name] = on
+    imgui.set_next_item_width(90)
+    flags = imgui.InputTextFlags_.enter_returns_true
+    changed, aspect = imgui.input_float("pixel aspect", options.pixel_aspect, 0.0, 0.0, "%.4f", flags)
+    record(items, "pixel aspect")
+    if changed:
+        changes["pixel_aspect"] = aspect
+    if changes:
+        try:
+            editor.set(calibration=replace(options, **changes))  # type: ignore[arg-type]
+        except AuthoringError as exc:
+            editor.say(f"calibration options: {exc}", error=True)

@@ -9,11 +9,13 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click_image": {"eye": "left", "uv": [u, v]}, "button": 0}   a click at an image pixel
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
-    {"click": "Calibrate left"}                                    a click on the widget of this label
-    {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it
+    {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
+    {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it (or, with
+                                                                   "from_fraction", across any widget; "keys" held)
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
     {"text": "index_tip"}                                          typed text (into the focused field)
     {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
+                                                                   (and calibration.layout.json: panels, widgets, labels)
     {"frames": 3}                                                  let frames pass
     {"close": true}                                                the window's close button
 """
@@ -31,11 +33,11 @@ import numpy as np
 from authoring.errors import AuthoringError
 from authoring.workbench.gui.events import KEYS, Char, CloseRequest, Event, Key, MouseButton, MouseMove, Scroll
 
-__all__ = ["Script", "ScriptTarget", "read_script"]
+__all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
-_STEP_KEYS = {
-    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": set(),
-    "drag": {"to_fraction"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
+STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
+    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys"},
+    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
 }  # fmt: skip
 DRAG_STEPS = 4
 
@@ -98,7 +100,8 @@ class Script:
         if "drag_image" in step or "drag" in step:
             if "drag" in step:
                 x0, y0, x1, y1 = target.item_rect(step["drag"])
-                start = np.array([x0 + 2.0, (y0 + y1) / 2])  # ImGui moves the grab to where it is clicked
+                at = step.get("from_fraction")  # default: by the left end (ImGui moves a slider's grab there)
+                start = np.array([x0 + 2.0 if at is None else x0 + float(at) * (x1 - x0), (y0 + y1) / 2])
                 end = np.array([x0 + float(step["to_fraction"]) * (x1 - x0), (y0 + y1) / 2])
             else:
                 d = step["drag_image"]
@@ -128,12 +131,12 @@ def _check(step: Any, index: int, where: str) -> dict[str, Any]:
     here = f"{where} step {index}"
     if not isinstance(step, dict):
         raise AuthoringError(f'{here}: expected an object such as {{"click": "Calibrate left"}}, got {step!r}')
-    kinds = [k for k in step if k in _STEP_KEYS]
+    kinds = [k for k in step if k in STEP_OPTIONS]
     if len(kinds) != 1:
-        raise AuthoringError(f"{here}: expected exactly one of {', '.join(_STEP_KEYS)}, got {sorted(step)}")
-    unknown = sorted(set(step) - {kinds[0]} - _STEP_KEYS[kinds[0]])
+        raise AuthoringError(f"{here}: expected exactly one of {', '.join(STEP_OPTIONS)}, got {sorted(step)}")
+    unknown = sorted(set(step) - {kinds[0]} - STEP_OPTIONS[kinds[0]])
     if unknown:
-        allowed = ", ".join(sorted(_STEP_KEYS[kinds[0]])) or "nothing"
+        allowed = ", ".join(sorted(STEP_OPTIONS[kinds[0]])) or "nothing"
         raise AuthoringError(f"{here}: unknown key {unknown[0]!r} for a {kinds[0]} step (allowed beside it: {allowed})")
     for name in [*step.get("keys", []), *([step["key"]] if "key" in step else [])]:
         if name not in KEYS:

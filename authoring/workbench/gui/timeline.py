@@ -1,61 +1,58 @@
-"""The timeline: frame scrubbing and stepping, play, keys per track, warp, retarget, render, export.
-
-Keys are set from the pose being edited (`posing.set_key`: every DOF and the root), deleted and
-moved per track or all together (`posing.delete_key`, `posing.move_key`); the strip shows the
-chosen track's keys as ticks on the movie's frames. "Render preview" and "Export to catalog" write
-the project's render scene beside the project (`<project>.scene/`, `authoring.workbench.scene`) and
-run the renderer on it in a thread, as `authoring render SCENE.toml --preview` / `--catalog` do.
+"""The timeline: frame scrubbing and stepping, play, warp, retarget (the keys' strip, row and
+interpolation from `keys`; the render preview and the export to a catalog from `renders`).
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from pathlib import Path
-from typing import Any
 
 from imgui_bundle import imgui
 
-from authoring.errors import AuthoringError
 from authoring.model.library import BUILTIN_MODELS
-from authoring.render.job import prepare
-from authoring.render.pipeline import open_background, render_frames, render_stimulus
-from authoring.render.scene import load_scene
 from authoring.workbench import posing
-from authoring.workbench.animation_section import ROOT, key_times, section_of
+from authoring.workbench.animation_section import section_of
+from authoring.workbench.gui import keys, renders
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.pose_render import Job
-from authoring.workbench.gui.widgets import button, colour, record
-from authoring.workbench.scene import write_scene
+from authoring.workbench.gui.widgets import button, record
+from authoring.workbench.playback import Playback
 
-__all__ = ["advance", "draw", "scene_folder", "toggle_play"]
+__all__ = ["advance", "draw", "toggle_play"]
 
 Progress = Callable[[int, int], None]
 
 
-def scene_folder(editor: Editor) -> Path:
-    return editor.session.path.with_name(editor.session.path.stem + ".scene")
-
-
 def toggle_play(editor: Editor) -> None:
-    editor.set(playing=not editor.state.playing)
-    editor.play_from = (time.monotonic(), editor.state.frame)
+    if editor.state.playing:
+        _stop(editor)
+        return
+    editor.set(playing=True)
+    editor.playback = Playback(started_s=time.monotonic(), first=editor.state.frame,
+                               fps=float(editor.cache.movie.info.fps))  # fmt: skip
+    editor.playback.show(editor.state.frame)
+
+
+def _stop(editor: Editor) -> None:
+    editor.set(playing=False)
+    if editor.playback is not None:
+        editor.say(editor.playback.report())
+        editor.playback = None
 
 
 def advance(editor: Editor) -> None:
-    """While playing: on to the next frame once it is decoded (scripted: one a frame; else at the fps)."""
-    if not editor.state.playing:
+    """While playing: on to the frame due by the clock at the movie's rate once it is decoded (the
+    frames passed over are reported when playing stops); scripted: one frame a window frame."""
+    playback = editor.playback
+    if not editor.state.playing or playback is None:
         return
     if editor.state.frame >= editor.frame_count - 1:
-        editor.set(playing=False)
+        _stop(editor)
         return
-    if editor.scripted:
-        target = editor.state.frame + 1
-    else:
-        started, first = editor.play_from
-        target = first + int((time.monotonic() - started) * float(editor.cache.movie.info.fps))
-    if target > editor.state.frame and editor.cache.ready(min(target, editor.frame_count - 1)):
+    due = editor.state.frame + 1 if editor.scripted else playback.due(time.monotonic())
+    target = min(due, editor.frame_count - 1)
+    if target > editor.state.frame and editor.cache.ready(target):
         editor.go_to(target)
+        playback.show(target)
 
 
 def _transport(editor: Editor) -> None:
@@ -81,64 +78,8 @@ def _transport(editor: Editor) -> None:
         editor.go_to(frame)
 
 
-def _strip(editor: Editor) -> None:
-    section = section_of(editor.project)
-    times = key_times(section.animation)
-    tracks = ["all", ROOT, *[n for n in times if n != ROOT]]
-    current = tracks.index(editor.state.track) if editor.state.track in tracks else 0
-    imgui.set_next_item_width(200)
-    changed, k = imgui.combo("track", current, tracks)
-    if changed:
-        editor.set(track=tracks[k])
-    shown = (
-        sorted({t for ts in times.values() for t in ts})
-        if editor.state.track == "all"
-        else list(times.get(editor.state.track, ()))
-    )
-    fps = float(editor.cache.movie.info.fps)
-    imgui.same_line()
-    low, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
-    width, height = avail.x, imgui.get_frame_height()
-    draw = imgui.get_window_draw_list()
-    draw.add_rect_filled((low.x, low.y), (low.x + width, low.y + height), colour((0.12, 0.12, 0.15, 1.0)))
-    span = max(editor.frame_count - 1, 1)
-    for t in shown:
-        x = low.x + width * min(t * fps / span, 1.0)
-        draw.add_rect_filled((x - 2, low.y + 2), (x + 2, low.y + height - 2), colour((1.0, 0.85, 0.2, 1.0)))
-    x = low.x + width * editor.state.frame / span
-    draw.add_line((x, low.y), (x, low.y + height), colour((0.3, 0.9, 1.0, 1.0)), 2.0)
-    imgui.invisible_button("##keys", (max(width, 1.0), height))
-    record(editor.layout.items, "key strip")
-    if imgui.is_item_active() and width > 0:  # a click or drag on the strip goes to that frame (and its key)
-        editor.go_to(round((editor.mouse[0] - low.x) / width * span))
-
-
-def _keys(editor: Editor) -> None:
+def _variants(editor: Editor) -> None:
     items, state = editor.layout.items, editor.state
-    frame, dof = state.frame, None if state.track == "all" else state.track
-    keyed = any(
-        abs(t * float(editor.cache.movie.info.fps) - frame) < 1e-3
-        for ts in key_times(section_of(editor.project).animation).values()
-        for t in ts
-    )
-    if button(items, "Set key"):
-        editor.commit(f"key at frame {frame}", lambda p: posing.set_key(p, editor.model, frame, editor.pose))
-    imgui.same_line()
-    if button(items, "Delete key", enabled=keyed):
-        editor.commit(f"deleted the key at frame {frame}", lambda p: posing.delete_key(p, frame, dof))
-    imgui.same_line()
-    imgui.set_next_item_width(110)
-    changed, to = imgui.input_int("##move_to", state.move_to)
-    record(items, "move to")
-    if changed:
-        editor.set(move_to=max(0, to))
-    imgui.same_line()
-    if button(items, "Move key to", enabled=keyed):
-        editor.commit(
-            f"moved the key at frame {frame} to {state.move_to}",
-            lambda p: posing.move_key(p, frame, state.move_to, dof),
-        )
-    imgui.same_line()
     imgui.set_next_item_width(90)
     changed, scale = imgui.input_float("##warp", state.warp_scale, 0.0, 0.0, "%.2f")
     if changed:
@@ -161,83 +102,11 @@ def _keys(editor: Editor) -> None:
             p, state.retarget_model, editor.session.path, rename_prefix=rename)[0])  # fmt: skip
 
 
-def _scene(editor: Editor) -> Path | None:
-    """The project's render scene, written beside it (None, and the reason shown, where it cannot be)."""
-    try:
-        return write_scene(editor.project, editor.session.path, scene_folder(editor))
-    except AuthoringError as exc:
-        editor.say(f"render: {exc}", error=True)
-        return None
-
-
-def _preview(scene: Path, frame: int) -> Callable[[Progress], Any]:
-    """The work of `authoring render SCENE --preview`: frame `frame` over its movie frame."""
-
-    def work(progress: Progress) -> Any:
-        job = prepare(load_scene(scene))
-        pairs = render_frames(job, frame, min(frame + 1, job.frame_count), background=open_background(job, None))
-        try:
-            return next(pairs)
-        finally:
-            pairs.close()
-
-    return work
-
-
-def _export(scene: Path, catalog: Path, stimulus_id: str) -> Callable[[Progress], Any]:
-    """The work of `authoring render SCENE --catalog DIR --id ID --overwrite`."""
-
-    def work(progress: Progress) -> Any:
-        job = prepare(load_scene(scene))
-        return render_stimulus(
-            job, catalog=catalog, stimulus_id=stimulus_id, overwrite=True, progress=progress
-        ).summary()
-
-    return work
-
-
-def _render(editor: Editor) -> None:
-    items, state = editor.layout.items, editor.state
-    busy = any(not job.done for job in editor.jobs.values())
-    if button(items, "Render preview", enabled=not busy) and (scene := _scene(editor)) is not None:
-        editor.jobs["preview"] = Job("preview", _preview(scene, state.frame))
-    imgui.same_line()
-    if button(items, "Close preview", enabled=editor.preview is not None):
-        editor.preview = None
-    imgui.same_line()
-    imgui.set_next_item_width(180)
-    changed, catalog = imgui.input_text("catalog", state.catalog)
-    if changed:
-        editor.set(catalog=catalog)
-    imgui.same_line()
-    imgui.set_next_item_width(180)
-    changed, stimulus = imgui.input_text("id", state.stimulus_id)
-    if changed:
-        editor.set(stimulus_id=stimulus)
-    imgui.same_line()
-    if button(items, "Export to catalog", enabled=not busy) and (scene := _scene(editor)) is not None:
-        folder = (
-            Path(state.catalog) if Path(state.catalog).is_absolute() else editor.session.path.parent / state.catalog
-        )
-        editor.jobs["export"] = Job("export", _export(scene, folder, state.stimulus_id))
-    for name, job in list(editor.jobs.items()):
-        if not job.done:
-            done, total = job.progress
-            imgui.text(f"{name}: running {done}/{total}")
-        elif job.error is not None:
-            editor.say(f"{name}: {job.error}", error=True)
-            del editor.jobs[name]
-        else:
-            if name == "preview":
-                editor.preview = job.result
-                editor.say(f"preview of frame {state.frame} rendered (shown in the eye views until closed)")
-            else:
-                editor.say(f"exported {job.result}")
-            del editor.jobs[name]
-
-
 def draw(editor: Editor) -> None:
     _transport(editor)
-    _strip(editor)
-    _keys(editor)
-    _render(editor)
+    keys.strip(editor)
+    keys.row(editor)
+    imgui.same_line()
+    _variants(editor)
+    keys.interpolation(editor)
+    renders.draw(editor)

@@ -7,6 +7,7 @@ button (the right one outside the pose mode) pans; a left click is the mode's ac
 
 - calibration: pairs the selected object point with the clicked pixel (`actions.add_match`);
 - features: marks the feature there (`actions.mark`); its epipolar line then shows in the other view;
+  on a mark of the frame, drags it or (a click) confirms it (`marking`);
 - pose: a drag that starts on a tip moves that tip's goal (live IK follows), released on a feature's
   position it snaps the tip to it (`posing.snap`); a drag elsewhere moves the wrist (shift: in depth),
   a right drag turns it (shift: about the viewing axis) (`gizmo.drag_root`).
@@ -21,19 +22,18 @@ from imgui_bundle import imgui
 from authoring.errors import AuthoringError
 from authoring.model.fk import Kinematics
 from authoring.tracking.marks import EYES, Eye
-from authoring.workbench import actions, gizmo, overlays, posing
-from authoring.workbench.gui import panels, timeline
+from authoring.workbench import actions, gizmo, overlays, posing, stereo
+from authoring.workbench.gui import files, marking, panels, timeline, toolbar
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.imgui_gl import ImGuiRenderer
 from authoring.workbench.gui.pose_render import PoseView
-from authoring.workbench.gui.widgets import button, colour, draw_shapes, place
+from authoring.workbench.gui.widgets import colour, draw_shapes, place
 from authoring.workbench.views import ORTHO_VIEWS, OrthoFrame, Rect
 
 __all__ = ["Viewer"]
 
 TOOLBAR_H, TIMELINE_H, SIDE_W = 38.0, 190.0, 360.0
 TIP_PICK_PX, SNAP_PX = 10.0, 14.0
-_MODE_KEYS = {imgui.Key.f1: "calibration", imgui.Key.f2: "features", imgui.Key.f3: "pose"}
 
 
 class Viewer:
@@ -41,14 +41,14 @@ class Viewer:
 
     def __init__(self, editor: Editor, ctx: moderngl.Context, renderer: ImGuiRenderer, pose_view: PoseView) -> None:
         self.editor, self.renderer, self.pose_view = editor, renderer, pose_view
-        width, height = editor.image_size
-        self.textures = [ctx.texture((width, height), 3, alignment=1) for _ in EYES]
-        for texture in self.textures:
-            texture.filter = (moderngl.LINEAR, moderngl.NEAREST)  # zoomed in, a person sees the pixels
-        self.ids = [renderer.register(t) for t in self.textures]
-        self.waiting = True
+        self.ctx = ctx
+        self.textures: list[moderngl.Texture] = []
+        self.ids: list[int] = []
         self._shown: tuple[object, ...] = ()
+        self._fit_textures()
+        self.waiting = True
         self._drag: tuple[str, Eye, str | None] | None = None  # (root | goal, eye, tip)
+        self._mark_drag: marking.MarkDrag | None = None
         self.kinematics = Kinematics(editor.model, nodes="tips")
 
     # ---- the frame --------------------------------------------------------------------------------
@@ -59,33 +59,22 @@ class Viewer:
         self._update_pose()
         self._upload()
         body_h = height - TOOLBAR_H - TIMELINE_H
-        place("##toolbar", Rect(x=0, y=0, w=width, h=TOOLBAR_H), self._toolbar, flags=imgui.WindowFlags_.no_title_bar)
+        place(
+            "##toolbar",
+            Rect(x=0, y=0, w=width, h=TOOLBAR_H),
+            lambda: toolbar.draw(editor),
+            flags=imgui.WindowFlags_.no_title_bar,
+        )
         place("Views", Rect(x=0, y=TOOLBAR_H, w=width - SIDE_W, h=body_h), self._views)
         title = {"calibration": "Calibration", "features": "Features", "pose": "Pose"}[editor.state.mode]
         place(title, Rect(x=width - SIDE_W, y=TOOLBAR_H, w=SIDE_W, h=body_h), lambda: panels.draw(editor))
         place("Timeline", Rect(x=0, y=height - TIMELINE_H, w=width, h=TIMELINE_H), lambda: timeline.draw(editor))
 
-    def _toolbar(self) -> None:
-        editor, items = self.editor, self.editor.layout.items
-        for key, mode in _MODE_KEYS.items():
-            label = f"{mode.capitalize()} (F{list(_MODE_KEYS).index(key) + 1})"
-            if button(items, label):
-                editor.set(mode=mode, pending=None)
-            imgui.same_line()
-        if button(items, "Undo", enabled=editor.session.history.can_undo):
-            editor.undo()
-        imgui.same_line()
-        if button(items, "Redo", enabled=editor.session.history.can_redo):
-            editor.redo()
-        imgui.same_line()
-        colour_ = (1.0, 0.45, 0.4, 1.0) if editor.state.error else (0.7, 0.9, 0.7, 1.0)
-        imgui.text_colored(imgui.ImVec4(*colour_), editor.state.status or f"project {editor.session.path.name}: saved")
-
     def _shortcuts(self) -> None:
         editor, io = self.editor, imgui.get_io()
         if io.want_text_input:
             return
-        for key, mode in _MODE_KEYS.items():
+        for key, mode in toolbar.MODE_KEYS.items():
             if imgui.is_key_pressed(key, False):
                 editor.set(mode=mode, pending=None)
         if io.key_ctrl and imgui.is_key_pressed(imgui.Key.z, False):
@@ -104,8 +93,21 @@ class Viewer:
             timeline.toggle_play(editor)
 
     # ---- pictures ---------------------------------------------------------------------------------
+    def _fit_textures(self) -> None:
+        """Textures of the movie's eye size (another source movie may have another)."""
+        size = self.editor.image_size
+        if self.textures and self.textures[0].size == tuple(size):
+            return
+        self.release()
+        self.textures = [self.ctx.texture(size, 3, alignment=1) for _ in EYES]
+        for texture in self.textures:
+            texture.filter = (moderngl.LINEAR, moderngl.NEAREST)  # zoomed in, a person sees the pixels
+        self.ids = [self.renderer.register(t) for t in self.textures]
+        self._shown = ()
+
     def _upload(self) -> None:
         editor = self.editor
+        self._fit_textures()
         pair = editor.cache.get(editor.state.frame)
         self.waiting = pair is None
         if pair is None:
@@ -113,7 +115,7 @@ class Viewer:
         posed = (
             editor.state.mode == "pose" and actions.cameras_of(editor.project) is not None and editor.preview is None
         )
-        key: tuple[object, ...] = (editor.state.frame, posed, editor.pose if posed else None, editor.project if posed else None,
+        key: tuple[object, ...] = (editor.state.frame, editor.state.stereo, posed, editor.pose if posed else None, editor.project if posed else None,
                                    editor.preview)  # fmt: skip
         if len(key) == len(self._shown) and all(a is b or a == b for a, b in zip(key, self._shown, strict=True)):
             return
@@ -123,6 +125,7 @@ class Viewer:
                 shown = self.pose_view.draw(editor.project, editor.session.path, editor.model, editor.pose, pair)
             except AuthoringError as exc:
                 editor.say(f"drawing the model: {exc}", error=True)
+        shown = stereo.compose(editor.state.stereo, shown)
         for texture, image in zip(self.textures, shown, strict=True):
             texture.write(np.ascontiguousarray(image).tobytes(), alignment=1)
         self._shown = key
@@ -142,7 +145,7 @@ class Viewer:
             goals = {**posing.goals_at(editor.project, editor.state.frame), **editor.goals}
             if goals:
                 try:
-                    editor.pose, _ = posing.solve_pose(editor.model, editor.pose, goals)
+                    editor.pose, _ = posing.solve_in(editor.project, editor.model, editor.pose, goals)
                 except AuthoringError as exc:
                     editor.say(f"IK: {exc}", error=True)
         editor.pose_dirty = False
@@ -157,6 +160,8 @@ class Viewer:
     # ---- the eye views ------------------------------------------------------------------------------
     def _views(self) -> None:
         editor = self.editor
+        if files.draw(editor):
+            return
         avail, origin = imgui.get_content_region_avail(), imgui.get_cursor_screen_pos()
         ortho_h = min(210.0, avail.y * 0.36) if editor.state.mode != "calibration" else 0.0
         gap, label_h = 8.0, imgui.get_text_line_height_with_spacing()
@@ -195,6 +200,8 @@ class Viewer:
             self._set_view(index, view.panned(*moved))
         if hovered and imgui.is_mouse_clicked(0):
             self._press(eye, (float(uv[0]), float(uv[1])))
+        if self._mark_drag is not None and self._mark_drag.mark.eye == eye:
+            self._mark_drag = marking.follow(editor, self._mark_drag, (float(uv[0]), float(uv[1])))
         if editor.state.mode == "pose":
             self._pose_drag(eye, (float(uv[0]), float(uv[1])), delta, active)
         self._draw_eye(index, eye, panel)
@@ -220,8 +227,11 @@ class Viewer:
             (ox + editor.image_size[0] * s, oy + editor.image_size[1] * s),
         )
         shapes = self._shapes(eye)
-        draw_shapes(
-            draw, shapes, lambda pts: [tuple(p) for p in view.to_window(panel, editor.image_size, pts)] if pts else []
+        editor.layout.labels[eye] = draw_shapes(
+            draw,
+            shapes,
+            lambda pts: [tuple(p) for p in view.to_window(panel, editor.image_size, pts)] if pts else [],
+            panel,
         )
         draw.pop_clip_rect()
 
@@ -252,6 +262,10 @@ class Viewer:
             ):
                 editor.set(point=(state.point + 1) % len(editor.target.names))
         elif state.mode == "features":
+            scale = state.views[EYES.index(eye)].scale(editor.layout.panels[eye], editor.image_size)
+            self._mark_drag = marking.pick(editor, eye, uv, scale)
+            if self._mark_drag is not None:
+                return
             frame, feature = state.frame, state.feature
             if editor.commit(
                 f"marked {feature} at frame {frame} in the {eye} eye",

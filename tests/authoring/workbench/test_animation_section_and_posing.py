@@ -121,3 +121,60 @@ def test_a_snapped_tip_is_driven_to_its_feature_by_the_fast_solver() -> None:
         posing.snap(project, MODEL, "r_index_distal_tip", "elbow")
     with pytest.raises(ProjectError, match="not a tip of model"):
         posing.snap(project, MODEL, "r_wrist", "tip")
+
+
+def test_one_dof_is_keyed_alone_and_a_track_interpolates_as_chosen() -> None:
+    project = posing.set_key(_project(), MODEL, 0, _posed(0.0))
+    project = posing.set_key(project, MODEL, 4, _posed(0.0))
+    first = MODEL.dofs.names[0]
+    project = posing.key_channel(project, MODEL, 2, _posed(0.3), first)
+    times = key_times(section_of(project).animation)
+    assert times[first] == (0.0, 0.08, 0.16)  # the DOF alone has a key at frame 2
+    assert all(times[name] == (0.0, 0.16) for name in times if name != first)  # the root and the others do not
+    assert posing.pose_at(project, MODEL, 2).dofs_rad[0] == pytest.approx(MODEL.dofs.rest()[0] + 0.3)
+    rooted = posing.key_channel(project, MODEL, 3, _posed(0.1), ROOT)
+    np.testing.assert_allclose(posing.pose_at(rooted, MODEL, 3).position_m, [0.1, 0.0, 0.0])
+    with pytest.raises(AnimationError, match="not a DOF of model"):
+        posing.key_channel(project, MODEL, 2, _posed(0.3), "l_index_flexion1")
+    # tension 1 flattens the tangents: between the keys the curve stays nearer the keys' values
+    kb = {b: posing.interpolate(project, first, "kochanek-bartels", tension=b) for b in (0.0, 1.0)}
+    held = posing.interpolate(project, first, "step")
+    at = {name: posing.pose_at(p, MODEL, 1).dofs_rad[0] for name, p in {**kb, "step": held}.items()}
+    assert at["step"] == pytest.approx(MODEL.dofs.rest()[0])  # a step holds the key before
+    assert abs(at[1.0] - at[0.0]) > 1e-4 and section_of(kb[1.0]).animation.dofs[first].tension == 1.0  # type: ignore[union-attr]
+    with pytest.raises(AnimationError, match="tension"):
+        posing.interpolate(project, first, "kochanek-bartels", tension=2.0)
+
+
+def test_the_projects_locks_and_ik_parameters_steer_the_solver(tmp_path: Path) -> None:
+    from authoring.cli import main
+
+    path = tmp_path / "p.json"
+    projects.save(posing.set_key(_project(), MODEL, 0, _posed(0.0)), path)
+    wrist = MODEL.dofs.names[0]
+    assert main(["keyframes", "ik", str(path), "--lock", wrist, "--prior-weight", "0.5", "--length-mm", "20"]) == 0
+    project = projects.load(path)
+    assert section_of(project).locks == (wrist,) and section_of(project).ik == {"prior_weight": 0.5, "length_m": 0.02}
+    tip = MODEL.tips[1]
+    goal = {tip: np.array([0.05, 0.12, 0.03])}
+    start = posing.pose_at(project, MODEL, 0)
+    free, _ = posing.solve_pose(MODEL, start, goal)
+    held, result = posing.solve_in(project, MODEL, start, goal)
+    assert result is not None and held.dofs_rad[0] == start.dofs_rad[0] and free.dofs_rad[0] != start.dofs_rad[0]
+    assert main(["keyframes", "ik", str(path), "--unlock", wrist]) == 0
+    assert section_of(projects.load(path)).locks == ()
+    with pytest.raises(ProjectError, match="not a DOF"):
+        posing.lock(project, MODEL, "l_wrist_flexion", True)
+
+
+def test_keys_move_and_scale_together_and_never_onto_one_another() -> None:
+    project = _project()
+    for frame in (0, 2, 3):
+        project = posing.set_key(project, MODEL, frame, _posed(0.1 * frame))
+    moved = posing.move_keys(project, {2: 3, 3: 4})  # 2 -> 3 while 3 -> 4: no key lost on the way
+    assert key_times(section_of(moved).animation)[ROOT] == (0.0, 0.12, 0.16)
+    assert posing.pose_at(moved, MODEL, 4).position_m[0] == pytest.approx(0.3)
+    scaled = posing.scale_keys(project, [0, 2, 3], 0.5)  # 2 -> 1, 3 -> 2 (round half to even: 1.5 -> 2)
+    assert key_times(section_of(scaled).animation)[ROOT] == (0.0, 0.04, 0.08)
+    with pytest.raises(AnimationError, match="land on one frame"):
+        posing.move_keys(project, {2: 0})
