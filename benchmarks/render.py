@@ -1,29 +1,27 @@
-"""Benchmark: rendering a scene in stereo into a stimulus, encoding included, against the render target.
+"""Benchmark: rendering a scene in stereo into a stimulus, against the simplest loop doing the same work.
 
-The scene is `authoring render --example`'s: the default right hand reaching for and grasping the
-ball, two calibrated cameras, 768x288 per eye, M-JPEG, drawn offscreen (moderngl on EGL; llvmpipe
-here). Each case renders --frames stereo pairs into a fresh catalog through `render_stimulus`, the
-code `authoring render` runs, and reports:
+The scene is `authoring render --example`'s: the default skinned right hand reaching for and grasping
+the ball, two calibrated cameras, 768x288 per eye, 4x MSAA, M-JPEG, drawn offscreen (moderngl on EGL;
+llvmpipe here). Two loops draw the same prepared scene's frames:
 
-- pairs per second, from the first frame drawn to the stimulus in the catalog (checksums included);
-- the share of that time in drawing (GL commands until finished), read-back, encoding (RGB -> YUV and
-  M-JPEG, while the next frames draw), checksums (decoding the written file back for the manifest) and
-  waiting for the background movie; stages overlap in threads, so the shares need not add up to 1;
-- the machine baseline, measured in the same run just before each case: M-JPEG encoding of the same
-  number of already rendered pairs (no drawing), in pairs per second, and the case's ratio to it.
+- *ours*: `render_stimulus`, the code `authoring render` runs (the stimulus in a catalog, checksums
+  decoded back from the written file, manifest);
+- *minimal*: `benchmarks/render_minimal.py`, the loop one writes first (the hand posed on the CPU
+  and uploaded per pair, Lambert shading, a 4x MSAA framebuffer per eye, resolve, read-back, M-JPEG
+  in a second thread; no linear light, no checksums).
 
-Cases: without a background, and over a recorded 768x288 background movie (a test-pattern stimulus
-of the same length, decoded frame for frame behind the render); with --msaa-sweep also at 1 and 2
-samples per pixel. The hand is the built-in skinned one (blended in the vertex shader); each case is
-also run with a rigid mannequin of the same hand (a capsule hull per phalanx
-and a hull for the palm on the same skeleton and DOFs, about 7,000 faces), so `skinned / rigid` is the
-cost of the skin measured in the same run. `--draw-only` times drawing and read-back alone, the two
-hands interleaved, which the machine's load disturbs less than the encoding stages.
+Start-up (context, shaders, encoder, the first frames) is excluded: each loop renders frames
+0:--frames and 0:--short, and the rate is the extra frames over the extra seconds. The loops
+alternate (their order flips every repeat), over a colour and over a recorded 768x288 background
+movie (a test-pattern stimulus decoded frame for frame behind the render). Reported per case: the
+median pairs per second of each loop and their spread over --repeat runs, the median of the
+per-repeat ratios ours / minimal with its spread, CPU milliseconds per pair (the process' user and
+system time, extra frames only: less swayed by other jobs than the wall clock), ours' stage shares
+and the load average before and after.
 
-    .venv/bin/python benchmarks/render.py              # the full run (200 pairs, best of 3)
-    .venv/bin/python benchmarks/render.py --quick      # 50 pairs, one run
+    .venv/bin/python benchmarks/render.py              # 0:125 minus 0:25, 5 repeats per case
+    .venv/bin/python benchmarks/render.py --quick      # 0:60 minus 0:20, 2 repeats
     .venv/bin/python benchmarks/render.py --json       # one JSON object instead of the table
-    .venv/bin/python benchmarks/render.py --draw-only  # drawing alone, skinned and rigid interleaved
 """
 
 from __future__ import annotations
@@ -32,170 +30,120 @@ import argparse
 import dataclasses
 import json
 import os
+import resource
 import shutil
+import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-import numpy as np
-import trimesh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from authoring.export import Encoding, write_stimulus  # noqa: E402
-from authoring.model.graph import MeshData, Node  # noqa: E402
-from authoring.model.hand_shape import CHAINS, RADII_M  # noqa: E402
-from authoring.model.hand_skin import SKIN_RGBA  # noqa: E402
-from authoring.model.library import load_model, save_model  # noqa: E402
-from authoring.model.model import Model  # noqa: E402
+from authoring.export import write_stimulus  # noqa: E402
 from authoring.render.example import write_example_scene  # noqa: E402
 from authoring.render.job import RenderJob, prepare  # noqa: E402
-from authoring.render.pipeline import render_frames, render_stimulus  # noqa: E402
+from authoring.render.pipeline import StageSeconds, render_stimulus  # noqa: E402
 from authoring.render.scene import load_scene  # noqa: E402
+from benchmarks.render_minimal import render_minimal  # noqa: E402
 from protocol.testpattern import iter_stereo_frames  # noqa: E402
 
 TARGET_PAIRS_PER_S = 100.0
+TARGET_RATIO = 1.0
+AIM_RATIO = 1.5
 
 
-def _hull(centres: list[Any], radii: list[float], squash_z: float) -> MeshData:
-    """The convex hull of squashed spheres (the rigid mannequin's segments)."""
-    sphere = trimesh.creation.icosphere(subdivisions=2, radius=1.0).vertices * np.array([1.0, 1.0, squash_z])
-    points = np.concatenate([np.asarray(c) + r * sphere for c, r in zip(centres, radii, strict=True)])
-    hull = trimesh.convex.convex_hull(points)
-    return MeshData(vertices_m=np.asarray(hull.vertices), faces=np.asarray(hull.faces), color_rgba=SKIN_RGBA)
+def _cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
 
 
-def rigid_hand(folder: Path) -> Path:
-    """The built-in right hand's skeleton and DOFs dressed as a rigid mannequin, without a skin:
-    a capsule hull per phalanx and per ulnar metacarpal, one hull for the palm (written as a .glb)."""
-    model = load_model("hand-right")
-    world = dict(zip(model.graph.names, model.graph.rest_world(), strict=True))
-    meshes: dict[str, MeshData] = {}
-    palm_centres: list[Any] = [[0.012, 0.004, 0.0], [-0.012, 0.004, 0.0]]
-    palm_radii = [0.016, 0.016]
-    for digit, names in CHAINS.items():
-        nodes = ["r_" + n for n in names]
-        radii = RADII_M[digit]
-        for k, node in enumerate(nodes):
-            if k + 1 < len(nodes):
-                length = float(np.linalg.norm(model.graph.node(nodes[k + 1]).parent_from_node[:3, 3]))
-            else:
-                length = float(model.graph.node(f"r_{digit}_distal_tip").parent_from_node[1, 3])
-            if digit in ("index", "middle") and k == 0:  # these metacarpals are part of the palm
-                palm_centres += [world[node][:3, 3], world[nodes[1]][:3, 3]]
-                palm_radii += [radii[1] + 0.002] * 2
-                continue
-            meshes[node] = _hull([[0.0, 0.0, 0.0], [0.0, length, 0.0]], [radii[k], radii[k + 1]], 0.85)
-    meshes["r_wrist"] = _hull(palm_centres, palm_radii, 1.25)
-    nodes_out = [
-        Node(name=n.name, parent=n.parent, parent_from_node=n.parent_from_node, mesh=meshes.get(n.name))
-        for n in model.graph.nodes if n.mesh is None or n.mesh.skin is None
-    ]  # fmt: skip
-    rigid = Model(name="hand-right-rigid", graph=model.graph.replace(nodes_out), dofs=model.dofs)
-    path, _ = save_model(rigid, folder / "hand-rigid.glb")
-    return path
-
-
-def _job(folder: Path, frames: int, msaa: int, background: bool, hand: str = "skinned") -> RenderJob:
-    scene_path = write_example_scene(folder / f"scene-{msaa}-{int(background)}-{hand}", frames=frames)
-    if hand == "rigid":
-        text = scene_path.read_text(encoding="utf-8")
-        scene_path.write_text(text.replace('model = "hand-right"', f'model = "{rigid_hand(scene_path.parent).name}"'))
-    scene = load_scene(scene_path)
-    output = dataclasses.replace(scene.output, msaa=msaa)
+def _job(folder: Path, frames: int, background: bool) -> RenderJob:
+    scene = load_scene(write_example_scene(folder / f"scene-{int(background)}", frames=frames))
     if background:
-        output = dataclasses.replace(output, background_stimulus="recording", background_catalog=folder / "recording")
-    return prepare(dataclasses.replace(scene, output=output))
+        output = dataclasses.replace(
+            scene.output, background_stimulus="recording", background_catalog=folder / "recording"
+        )
+        scene = dataclasses.replace(scene, output=output)
+    return prepare(scene)
 
 
-def _baseline(pairs: list[Any], folder: Path) -> float:
-    """M-JPEG encoding (and checksums) of already rendered pairs: the machine's speed right now."""
-    target = folder / "baseline"
-    shutil.rmtree(target, ignore_errors=True)
-    started = time.perf_counter()
-    write_stimulus(
-        target, "baseline", [p[0] for p in pairs], [p[1] for p in pairs], fps=50, encoding=Encoding(codec="mjpeg")
-    )
-    return len(pairs) / (time.perf_counter() - started)
+def _timed(run: Callable[[int], StageSeconds | None], frames: int) -> tuple[float, float, StageSeconds | None]:
+    started, cpu = time.perf_counter(), _cpu_s()
+    stages = run(frames)
+    return time.perf_counter() - started, _cpu_s() - cpu, stages
 
 
-def run_case(
-    folder: Path, frames: int, msaa: int, background: bool, repeat: int, hand: str = "skinned"
-) -> dict[str, Any]:
-    job = _job(folder, frames, msaa, background, hand)
-    sample = list(render_frames(job, 0, min(frames, 50)))
-    pairs = (sample * (frames // len(sample) + 1))[:frames]
-    best: dict[str, Any] | None = None
-    for run in range(repeat):
-        baseline = _baseline(pairs, folder)
-        catalog = folder / f"out-{run}"
+def run_case(folder: Path, frames: int, short: int, background: bool, repeat: int) -> dict[str, Any]:
+    job = _job(folder, frames, background)
+    movie = folder / "recording" / "recording.mkv" if background else None
+
+    def ours(count: int) -> StageSeconds:
+        catalog = folder / "ours"
         shutil.rmtree(catalog, ignore_errors=True)
-        result = render_stimulus(job, catalog=catalog, stimulus_id="grasp")
-        stages = result.stages
-        seconds = result.seconds
-        row = {
-            "hand": hand,
-            "msaa": msaa,
-            "background": "recorded movie" if background else "colour",
-            "pairs": result.frames,
-            "pairs_per_second": round(result.pairs_per_second, 1),
-            "seconds": round(seconds, 3),
-            "share_draw": round(stages.draw / seconds, 3),
-            "share_read_back": round(stages.read_back / seconds, 3),
-            "share_encode": round(stages.encode / seconds, 3),
-            "share_checksums": round(stages.checksums / seconds, 3),
-            "share_background_wait": round(stages.waiting_for_background / seconds, 3),
-            "baseline_encode_pairs_per_second": round(baseline, 1),
-            "ratio_to_baseline": round(result.pairs_per_second / baseline, 3),
-            "bytes": result.bytes,
-        }
-        if best is None or row["pairs_per_second"] > best["pairs_per_second"]:
-            best = row
-    assert best is not None
-    return best
+        return render_stimulus(job, catalog=catalog, stimulus_id="grasp", frames=(0, count)).stages
+
+    def minimal(count: int) -> None:
+        render_minimal(job, 0, count, folder / "minimal.mkv", movie)
+
+    loops = {"ours": ours, "minimal": minimal}
+    rates: dict[str, list[float]] = {name: [] for name in loops}
+    cpu_ms: dict[str, list[float]] = {name: [] for name in loops}
+    stages: list[StageSeconds] = []
+    seconds_long: list[float] = []
+    for run in range(repeat):
+        for name in list(loops) if run % 2 == 0 else list(loops)[::-1]:
+            wall_long, cpu_long, staged = _timed(loops[name], frames)
+            wall_short, cpu_short, _ = _timed(loops[name], short)
+            rates[name].append((frames - short) / (wall_long - wall_short))
+            cpu_ms[name].append(1e3 * (cpu_long - cpu_short) / (frames - short))
+            if staged is not None:
+                stages.append(staged)
+                seconds_long.append(wall_long)
+    ratios = [a / b for a, b in zip(rates["ours"], rates["minimal"], strict=True)]
+    shares = {
+        stage: round(statistics.median(getattr(s, stage) / t for s, t in zip(stages, seconds_long, strict=True)), 3)
+        for stage in ("draw", "read_back", "encode", "checksums", "waiting_for_background")
+    }
+    return {
+        "background": "recorded movie" if background else "colour",
+        "pairs_per_second": {name: round(statistics.median(r), 1) for name, r in rates.items()},
+        "pairs_per_second_range": {name: [round(min(r), 1), round(max(r), 1)] for name, r in rates.items()},
+        "cpu_ms_per_pair": {name: round(statistics.median(c), 1) for name, c in cpu_ms.items()},
+        "ratio": round(statistics.median(ratios), 3),
+        "ratio_range": [round(min(ratios), 3), round(max(ratios), 3)],
+        "ours_shares_of_wall": shares,
+    }
 
 
 def table(result: dict[str, Any]) -> str:
     lines = [
-        f"render benchmark: {result['frames']} stereo pairs of 768x288, example scene (hand grasping a ball), "
-        f"M-JPEG; best of {result['repeat']}; {result['renderer']}",
+        f"render benchmark: frames 0:{result['frames']} minus 0:{result['short']} (start-up excluded), "
+        f"{result['repeat']} interleaved repeats, 768x288 per eye, 4x MSAA, M-JPEG; {result['renderer']}",
         "",
-        "| hand | msaa | background | pairs/s | draw | read-back | encode | checksums | bg wait | baseline encode pairs/s | ratio |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+        "| background | ours pairs/s | minimal pairs/s | ours / minimal | ours CPU ms/pair | minimal CPU ms/pair | ours: draw, read-back, encode, checksums |",
+        "|---|---|---|---|---|---|---|",
+    ]  # fmt: skip
     for row in result["cases"]:
+        pps, spread, cpu, share = (row[k] for k in ("pairs_per_second", "pairs_per_second_range", "cpu_ms_per_pair",
+                                                    "ours_shares_of_wall"))  # fmt: skip
         lines.append(
-            f"| {row['hand']} | {row['msaa']} | {row['background']} | {row['pairs_per_second']} | {row['share_draw']:.0%} | "
-            f"{row['share_read_back']:.0%} | {row['share_encode']:.0%} | {row['share_checksums']:.0%} | "
-            f"{row['share_background_wait']:.0%} | {row['baseline_encode_pairs_per_second']} | {row['ratio_to_baseline']} |"
+            f"| {row['background']} | {pps['ours']} ({spread['ours'][0]}-{spread['ours'][1]}) | {pps['minimal']} "
+            f"({spread['minimal'][0]}-{spread['minimal'][1]}) | {row['ratio']:.2f}x ({row['ratio_range'][0]:.2f}-"
+            f"{row['ratio_range'][1]:.2f}) | {cpu['ours']} | {cpu['minimal']} | {share['draw']:.0%}, "
+            f"{share['read_back']:.0%}, {share['encode']:.0%}, {share['checksums']:.0%} |"
         )
-    met = [row for row in result["cases"] if row["msaa"] == 4 and row["hand"] == "skinned"]
-    verdict = ", ".join(
-        f"{row['background']}: {row['pairs_per_second']} ({'met' if row['pairs_per_second'] >= TARGET_PAIRS_PER_S else 'NOT met'})"
-        for row in met
-    )
-    ratios = ", ".join(f"msaa {m} {b}: {r}" for (m, b), r in result["skinned_over_rigid"].items())
-    lines += ["", f"target >= {TARGET_PAIRS_PER_S:g} pairs/s at msaa 4 (the default), skinned hand: {verdict}",
-              f"skinned / rigid pairs per second: {ratios}", result["load_average"]]  # fmt: skip
+    verdicts = ", ".join(
+        f"{row['background']}: {row['ratio']:.2f}x ({'met' if row['ratio'] >= TARGET_RATIO else 'NOT met'}), "
+        f"{row['pairs_per_second']['ours']} pairs/s ({'met' if row['pairs_per_second']['ours'] >= TARGET_PAIRS_PER_S else 'NOT met'})"
+        for row in result["cases"]
+    )  # fmt: skip
+    lines += ["", f"targets: ours / minimal >= {TARGET_RATIO:g}x (aim {AIM_RATIO:g}x); >= {TARGET_PAIRS_PER_S:g} "
+              f"pairs/s (a GPU's): {verdicts}", result["load_average"]]  # fmt: skip
     return "\n".join(lines)
-
-
-def draw_only(folder: Path, frames: int, repeat: int) -> dict[str, Any]:
-    """Drawing and read-back alone (no encoding), the skinned hand and the rigid mannequin interleaved, best of `repeat`."""
-    jobs = {hand: _job(folder, frames, 4, False, hand) for hand in ("skinned", "rigid")}
-    for job in jobs.values():
-        list(render_frames(job, 0, min(frames, 10)))  # warm: shaders compiled, pages touched
-    best = dict.fromkeys(jobs, 0.0)
-    for _ in range(repeat):
-        for hand, job in jobs.items():
-            started = time.perf_counter()
-            count = sum(1 for _ in render_frames(job, 0, frames))
-            best[hand] = max(best[hand], count / (time.perf_counter() - started))
-    return {"skinned": round(best["skinned"], 1), "rigid": round(best["rigid"], 1),
-            "skinned_over_rigid": round(best["skinned"] / best["rigid"], 3)}  # fmt: skip
 
 
 def main() -> int:
@@ -203,61 +151,43 @@ def main() -> int:
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--quick", action="store_true", help="50 pairs, one run")
-    parser.add_argument("--frames", type=int, help="stereo pairs per case (default 200, --quick 50)")
-    parser.add_argument("--repeat", type=int, help="runs per case, the fastest reported (default 3, --quick 1)")
-    parser.add_argument("--msaa-sweep", action="store_true", help="also 1 and 2 samples per pixel")
-    parser.add_argument("--draw-only", action="store_true",
-                        help="only draw and read back (no encoding), skinned and rigid interleaved: the quieter ratio")  # fmt: skip
+    parser.add_argument("--quick", action="store_true", help="frames 0:60 minus 0:20, 2 repeats")
+    parser.add_argument("--frames", type=int, help="the long run's pairs (default 125, --quick 60)")
+    parser.add_argument("--short", type=int, help="the start-up run's pairs (default 25, --quick 20)")
+    parser.add_argument("--repeat", type=int, help="interleaved runs per loop and case (default 5, --quick 2)")
+    parser.add_argument("--background", choices=("both", "colour", "movie"), default="both",
+                        help="which cases (default both)")  # fmt: skip
     args = parser.parse_args()
-    frames = args.frames or (50 if args.quick else 200)
-    repeat = args.repeat or (1 if args.quick else 3)
+    frames = args.frames or (60 if args.quick else 125)
+    short = args.short or (20 if args.quick else 25)
+    repeat = args.repeat or (2 if args.quick else 5)
+    if not 0 < short < frames:
+        print(f"render benchmark: --short {short} --frames {frames}: expected 0 < short < frames", file=sys.stderr)
+        return 1
     before = os.getloadavg()
-    if args.draw_only:
-        with tempfile.TemporaryDirectory(prefix="mirrorstim-bench-render-") as tmp:
-            only = draw_only(Path(tmp), frames, repeat)
-        after = os.getloadavg()
-        only["load_average"] = (
-            f"load average (1 min) {before[0]:.2f} before, {after[0]:.2f} after ({os.cpu_count()} CPUs)"
-        )
-        print(json.dumps(only) if args.json else
-              f"draw + read-back only, {frames} pairs of 768x288, msaa 4, best of {repeat}: skinned {only['skinned']} pairs/s, "
-              f"rigid mannequin {only['rigid']} pairs/s, skinned / rigid {only['skinned_over_rigid']}; {only['load_average']}")  # fmt: skip
-        return 0
     with tempfile.TemporaryDirectory(prefix="mirrorstim-bench-render-") as tmp:
         folder = Path(tmp)
         recording = list(iter_stereo_frames(frames, 768, 288))
         write_stimulus(folder / "recording", "recording", [p[0] for p in recording], [p[1] for p in recording], fps=50,
                        catalog=folder / "recording")  # fmt: skip
-        cases = []
-        for msaa in (1, 2, 4) if args.msaa_sweep else (4,):
-            for background in (False, True):
-                for hand in ("skinned", "rigid"):
-                    cases.append(run_case(folder, frames, msaa, background, repeat, hand))
-        renderer = json.loads((folder / "out-0" / "grasp.stim.toml").read_text().split("renderer = ")[1].split("\n")[0])
+        cases = [
+            run_case(folder, frames, short, background, repeat)
+            for background in {"both": (False, True), "colour": (False,), "movie": (True,)}[args.background]
+        ]
+        renderer = json.loads((folder / "ours" / "grasp.stim.toml").read_text().split("renderer = ")[1].split("\n")[0])
     after = os.getloadavg()
     result = {
         "frames": frames,
+        "short": short,
         "repeat": repeat,
         "renderer": renderer,
         "cases": cases,
-        "skinned_over_rigid": {
-            (a["msaa"], a["background"]): round(a["pairs_per_second"] / b["pairs_per_second"], 3)
-            for a in cases
-            for b in cases
-            if a["hand"] == "skinned"
-            and b["hand"] == "rigid"
-            and (a["msaa"], a["background"]) == (b["msaa"], b["background"])
-        },  # fmt: skip
+        "target_ratio": TARGET_RATIO,
         "target_pairs_per_second": TARGET_PAIRS_PER_S,
         "load_average": f"load average (1 min) {before[0]:.2f} before, {after[0]:.2f} after ({os.cpu_count()} CPUs)",
         "command": " ".join(["benchmarks/render.py", *sys.argv[1:]]),
     }
-    if args.json:
-        result["skinned_over_rigid"] = {f"msaa {m} {b}": r for (m, b), r in result["skinned_over_rigid"].items()}
-        print(json.dumps(result))
-    else:
-        print(table(result))
+    print(json.dumps(result) if args.json else table(result))
     return 0
 
 
