@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from authoring.errors import RenderError
+from authoring.render import gil_free
 from authoring.render.cameras import EyeCamera
 from authoring.render.job import Actor, RenderJob
 from authoring.render.meshes import VERTEX_ATTRIBUTES, VERTEX_FORMAT, MaterialGroup, screen_box, srgb_to_linear
@@ -99,6 +100,7 @@ class StereoRenderer:
             raise RenderError(f"render: two eyes of width {width} do not fit this GL's textures "
                               f"({ctx.info['GL_MAX_TEXTURE_SIZE']} pixels wide)")  # fmt: skip
         self._samples = min(job.scene.output.msaa, ctx.max_samples)
+        self._software = "llvmpipe" in ctx.info["GL_RENDERER"]
         self._use_map = any(eye.has_distortion for eye in job.eyes)
         sizes = [eye.render_size for eye in job.eyes]
         self._regions = [(0, 0), (sizes[0][0], 0)]
@@ -138,6 +140,8 @@ class StereoRenderer:
             keep(obj)
         self._programs: dict[tuple[bool, int, int], moderngl.Program] = {}
         self._solid = job.scene.output.background_stimulus is None
+        red, green, blue = (float(c) for c in srgb_to_linear(job.scene.output.background_rgb))
+        self._background_linear = (red, green, blue)
         defines = (
             f"#version 330\n#define SAMPLES {self._samples}\n#define USE_MAP {int(self._use_map)}\n"
             f"#define BACKGROUND {int(not self._solid)}\n"
@@ -178,9 +182,7 @@ class StereoRenderer:
             _uniform(program, "distortion_map").value = 1
         for target in (program, self._background_program):
             if self._solid:
-                _uniform(target, "background_linear").value = tuple(
-                    float(c) for c in srgb_to_linear(job.scene.output.background_rgb)
-                )
+                _uniform(target, "background_linear").value = self._background_linear
             else:
                 _uniform(target, "background").value = 2
 
@@ -276,6 +278,8 @@ class StereoRenderer:
             self._draw_fbo.viewport = (origin[0], origin[1], eye.render_size[0], eye.render_size[1])
             self._draw_eye(eye)
         self._draw_fbo.scissor = None  # type: ignore[assignment]  # None: the whole framebuffer (stubs lack it)
+        if self._software:  # llvmpipe would wait for the drawing the passes sample holding the GIL: wait here
+            gil_free.finish(ctx)
         ctx.disable(moderngl.CULL_FACE)
         ctx.disable(moderngl.DEPTH_TEST)
         if self._resolved_fbo is not None and self._resolved is not None and self._resolve_vao is not None:
@@ -290,7 +294,11 @@ class StereoRenderer:
             self._background.use(2)
         self._out_fbo.use()
         ctx.enable_direct(GL_FRAMEBUFFER_SRGB)  # the sRGB output encodes what the passes write
-        self._background_vao.render(moderngl.TRIANGLES, vertices=3)
+        if self._solid:  # a clear costs llvmpipe far less than a pass; sRGB-encoded as the passes' output is
+            red, green, blue = self._background_linear
+            self._out_fbo.clear(color=(red, green, blue, 1.0))
+        else:
+            self._background_vao.render(moderngl.TRIANGLES, vertices=3)
         width, height = job.eye_size
         for eye_index, box in enumerate(boxes):
             if box is None:
@@ -301,7 +309,7 @@ class StereoRenderer:
             self._post_vao.render(moderngl.TRIANGLES, vertices=3)
         self._out_fbo.scissor = None  # type: ignore[assignment]  # None: the whole framebuffer (stubs lack it)
         ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
-        ctx.finish()
+        gil_free.finish(ctx)
         drawn = time.perf_counter()
         data = self._out_fbo.read(components=3, alignment=1)
         width, height = job.eye_size
