@@ -15,6 +15,7 @@ manifest lists and name the stream and the first bad frame.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import re
@@ -58,6 +59,7 @@ _PLANE_DTYPES: dict[str, np.dtype[np.generic]] = {
     "uint8": np.dtype(np.uint8),
     "uint16": np.dtype("<u2"),
 }
+_HASHED_DTYPES = frozenset(_PLANE_DTYPES.values())  # planes hashed as they are when contiguous
 
 # pixel format -> (horizontal chroma shift, vertical chroma shift) for the planar YUV formats
 _YUV_SHIFTS: dict[str, tuple[int, int]] = {
@@ -131,20 +133,26 @@ def tight_planes(
 
 def plane_header(planes: Sequence[npt.NDArray[np.generic]]) -> bytes:
     """The ASCII header hashed before the plane bytes, e.g. b"3;uint8:48x64;uint8:24x32;uint8:24x32\\n"."""
+    return _header(tuple((plane.dtype, plane.shape) for plane in planes))
+
+
+@functools.lru_cache(maxsize=64)
+def _header(planes: tuple[tuple[np.dtype[np.generic], tuple[int, ...]], ...]) -> bytes:
+    # cached: every frame of a stream has the same header, and building it cost as much as hashing a frame
     if not planes:
         raise StimulusFormatError("frame checksum of 0 planes: expected at least one plane")
     parts = [str(len(planes))]
-    for index, plane in enumerate(planes):
-        name = plane.dtype.name
+    for index, (dtype, shape) in enumerate(planes):
+        name = dtype.name
         if name not in _PLANE_DTYPES:
             raise StimulusFormatError(
                 f"frame checksum plane {index} has dtype {name!r}: expected one of {', '.join(_PLANE_DTYPES)}"
             )
-        if plane.ndim not in (2, 3) or 0 in plane.shape:
+        if len(shape) not in (2, 3) or 0 in shape:
             raise StimulusFormatError(
-                f"frame checksum plane {index} has shape {plane.shape}: expected 2 or 3 non-zero dimensions"
+                f"frame checksum plane {index} has shape {shape}: expected 2 or 3 non-zero dimensions"
             )
-        parts.append(f";{name}:{'x'.join(str(d) for d in plane.shape)}")
+        parts.append(f";{name}:{'x'.join(str(d) for d in shape)}")
     return ("".join(parts) + "\n").encode("ascii")
 
 
@@ -171,8 +179,9 @@ def frame_digest(planes: Sequence[npt.NDArray[np.generic]], algorithm: str = CHE
     check_algorithm(algorithm)
     hasher = _HASHERS[algorithm](plane_header(planes))
     for plane in planes:
-        tight = np.ascontiguousarray(plane, dtype=_PLANE_DTYPES[plane.dtype.name])
-        hasher.update(tight.data)
+        if plane.dtype not in _HASHED_DTYPES or not plane.flags.c_contiguous:
+            plane = np.ascontiguousarray(plane, dtype=_PLANE_DTYPES[plane.dtype.name])
+        hasher.update(plane.data)
     return hasher.hexdigest()[:DIGEST_HEX_DIGITS]
 
 
