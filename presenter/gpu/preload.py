@@ -5,7 +5,8 @@
         ...                                         # non-blocking: uploads what is decoded so far
     stimulus = task.result
 
-`preload(residency, source)` does the same in one blocking call (CLI, tests, benchmarks). Any refusal
+`preload(residency, source)` does the same in one blocking call (CLI, tests, benchmarks). Either takes
+a `StageProfile` (`presenter.media.stages`) that collects where the GL thread's time goes. Any refusal
 (from the source's checks or the budget) frees what the task allocated and leaves every resident
 stimulus as it was.
 """
@@ -17,6 +18,7 @@ import logging
 from presenter.errors import StimulusError
 from presenter.gpu.residency import PendingStimulus, Residency, ResidentStimulus
 from presenter.media.frames import EyeFrameSource
+from presenter.media.stages import StageClock, StageProfile
 
 __all__ = ["PreloadTask", "preload"]
 
@@ -26,9 +28,10 @@ log = logging.getLogger(__name__)
 class PreloadTask:
     """The upload of one stimulus, advanced by `step` on the GL thread."""
 
-    def __init__(self, residency: Residency, source: EyeFrameSource) -> None:
+    def __init__(self, residency: Residency, source: EyeFrameSource, *, profile: StageProfile | None = None) -> None:
         self.residency = residency
         self.source = source
+        self.profile = profile
         try:
             self._pending: PendingStimulus | None = residency.allocate(source.description)
         except StimulusError:
@@ -71,9 +74,11 @@ class PreloadTask:
             raise StimulusError(f"stimulus {self.source.description.stimulus_id!r}: preload was cancelled")
         uploaded = 0
         refused = True  # until this step returns normally: any exception frees the task's memory
+        clock = StageClock(self.profile)
         try:
             while max_bytes is None or uploaded < max_bytes:
                 frame = self.source.take(block=block)
+                clock.lap("wait")
                 if frame is None:
                     if not self.source.finished:
                         refused = False
@@ -90,9 +95,10 @@ class PreloadTask:
                     )
                     return True
                 if frame.index < self.source.description.frame_count:
-                    uploaded += pending.write(frame)
+                    uploaded += pending.write(frame, clock)
             refused = False
         finally:
+            clock.close()
             if refused:
                 self.cancel()
         return False
@@ -105,8 +111,8 @@ class PreloadTask:
             self._pending = None
 
 
-def preload(residency: Residency, source: EyeFrameSource) -> ResidentStimulus:
+def preload(residency: Residency, source: EyeFrameSource, *, profile: StageProfile | None = None) -> ResidentStimulus:
     """Decode and upload a whole stimulus, blocking until it is resident (or refused)."""
-    task = PreloadTask(residency, source)
+    task = PreloadTask(residency, source, profile=profile)
     task.step(None, block=True)
     return task.result

@@ -27,6 +27,7 @@ import moderngl
 
 from presenter.errors import StimulusError
 from presenter.media.frames import EYES, Eye, EyeFrame, PlaneFormat, StimulusDescription
+from presenter.media.stages import StageClock
 
 __all__ = [
     "CHUNK_BYTES",
@@ -185,8 +186,11 @@ class PendingStimulus:
     def complete(self) -> bool:
         return all(len(self.written[eye]) == self.description.frame_count for eye in EYES)
 
-    def write(self, frame: EyeFrame) -> int:
-        """Upload one eye frame into its layer; returns the bytes uploaded plus any allocated for it."""
+    def write(self, frame: EyeFrame, clock: StageClock | None = None) -> int:
+        """Upload one eye frame into its layer; returns the bytes uploaded plus any allocated for it.
+
+        `clock` (when profiling) gets an `allocate` lap (the frame's texture array, if new) and an
+        `upload` lap."""
         if self.released:
             raise StimulusError(f"stimulus {self.description.stimulus_id!r}: upload after it was discarded")
         shapes = self.description.pixels.plane_shapes
@@ -203,11 +207,15 @@ class PendingStimulus:
                 f"stimulus {self.description.stimulus_id!r} ({_source_name(self.description)}): GPU allocation "
                 f"failed at {frame.eye} frame {frame.index}: {exc}"
             ) from exc
+        if clock is not None:
+            clock.lap("allocate")
         for texture, plane in zip(textures, frame.planes, strict=True):
             width, height = texture.width, texture.height
             texture.write(plane if plane.flags.c_contiguous else plane.copy(), viewport=(0, 0, layer, width, height, 1))
         self.written[frame.eye].add(frame.index)
         self.bytes_written += frame.nbytes
+        if clock is not None:
+            clock.lap("upload")
         return frame.nbytes + allocated
 
     def _release(self) -> None:

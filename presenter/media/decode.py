@@ -5,8 +5,9 @@ PyAV releases the GIL while it decodes, and SHA-256 while it hashes); single-str
 thread with FFmpeg's own threading (`thread_type = "AUTO"`). `open_stimulus` starts the threads, so
 decoding overlaps the GPU allocation. Each thread decodes its stream's frames
 into their native planes, checks each frame's checksum as it comes (refusing at the first bad frame),
-converts and splits them into eye frames and puts them on one bounded queue, so memory stays small
-whatever the clip length. At the end the counts are checked: a stream that stops before its
+converts and splits them into eye frames and puts them on one bounded queue, a batch of
+`BATCH_FRAMES` at a time (one hand-over per frame cost the GL thread more than uploading it), so
+memory stays small whatever the clip length. At the end the counts are checked: a stream that stops before its
 container's declared duration is truncated; eyes that disagree, or disagree with the manifest, are a
 count mismatch.
 
@@ -20,8 +21,9 @@ from __future__ import annotations
 import logging
 import queue
 import threading
+from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import av
@@ -33,13 +35,15 @@ from presenter.media.frames import EyeFrame, StimulusDescription
 from presenter.media.layouts import gpu_planes
 from presenter.media.probe import ProbedStimulus, StreamProbe, open_eye_stream, probe
 from presenter.media.spec import StimulusSpec
+from presenter.media.stages import StageClock, StageProfile
 from protocol.stimulus import PIXEL_FORMATS, frame_digest, image_digest, native_planes
 
-__all__ = ["StereoDecoder", "open_stimulus"]
+__all__ = ["StereoDecoder", "configure_threads", "open_stimulus"]
 
 log = logging.getLogger(__name__)
 
-QUEUE_FRAMES = 32  # eye frames in flight between the decoders and the upload
+QUEUE_FRAMES = 32  # eye frames in flight on the queue between the decoders and the upload
+BATCH_FRAMES = 8  # eye frames a decoding thread hands over at once
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,14 +61,33 @@ class _Stopped(Exception):
     """The consumer closed the decoder: the worker ends quietly."""
 
 
+@dataclass(slots=True, kw_only=True, eq=False)
+class _Batch:
+    """One decoding thread's eye frames not queued yet, and its stage clock."""
+
+    clock: StageClock
+    frames: list[EyeFrame] = field(default_factory=list)
+
+
 class StereoDecoder:
     """Decodes a probed stimulus in threads; a `EyeFrameSource` (see `presenter.media.frames`)."""
 
-    def __init__(self, probed: ProbedStimulus, *, verify_checksums: bool = True, frames: range | None = None) -> None:
+    def __init__(
+        self,
+        probed: ProbedStimulus,
+        *,
+        verify_checksums: bool = True,
+        frames: range | None = None,
+        profile: StageProfile | None = None,
+    ) -> None:
         self.frames = _check_range(probed, frames)
+        self.profile = profile
         self.probed = _only(probed, self.frames) if self.frames is not None else probed
         self.verify_checksums = verify_checksums and probed.spec.checksums is not None
-        self._queue: queue.Queue[EyeFrame | _StreamDone | _StreamFailed] = queue.Queue(maxsize=QUEUE_FRAMES)
+        self._queue: queue.Queue[list[EyeFrame] | _StreamDone | _StreamFailed] = queue.Queue(
+            maxsize=QUEUE_FRAMES // BATCH_FRAMES
+        )
+        self._ready: deque[EyeFrame] = deque()  # the rest of the batch `take` is handing out
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
         self._done: dict[str, int] = {}
@@ -94,9 +117,13 @@ class StereoDecoder:
             self._threads.append(thread)
             thread.start()
 
-    def _run(self, worker: Callable[[StereoDecoder, StreamProbe], int], stream: StreamProbe) -> None:
+    def _run(self, worker: Callable[[StereoDecoder, StreamProbe, _Batch], int], stream: StreamProbe) -> None:
+        clock = StageClock(self.profile)
+        batch = _Batch(clock=clock)
         try:
-            count = worker(self, stream)
+            count = worker(self, stream, batch)
+            if batch.frames:
+                self._put(batch.frames)
             self._put(_StreamDone(stream.source.role, count))
         except _Stopped:
             return
@@ -105,8 +132,10 @@ class StereoDecoder:
                 self._put(_StreamFailed(exc))
             except _Stopped:
                 return
+        finally:
+            clock.close()
 
-    def _put(self, item: EyeFrame | _StreamDone | _StreamFailed) -> None:
+    def _put(self, item: list[EyeFrame] | _StreamDone | _StreamFailed) -> None:
         while True:
             if self._stop.is_set():
                 raise _Stopped
@@ -116,10 +145,15 @@ class StereoDecoder:
             except queue.Full:
                 continue
 
-    def emit(self, role: str, index: int, planes: tuple[np.ndarray, ...]) -> None:
-        """Split stored frame `index` of `role` into eye frames and queue them (worker threads)."""
+    def emit(self, role: str, index: int, planes: tuple[np.ndarray, ...], batch: _Batch) -> None:
+        """Split stored frame `index` of `role` into eye frames for `batch`, queued once it is full."""
         for eye, eye_index, eye_planes in self.probed.split.split(role, index, planes):
-            self._put(EyeFrame(eye=eye, index=eye_index, planes=eye_planes))
+            batch.frames.append(EyeFrame(eye=eye, index=eye_index, planes=eye_planes))
+        batch.clock.lap("convert")
+        if len(batch.frames) >= BATCH_FRAMES:
+            self._put(batch.frames)
+            batch.frames = []
+            batch.clock.lap("queue")
 
     def check_digest(self, role: str, index: int, digest: str) -> None:
         expected = (self.probed.spec.checksums or {}).get(role)
@@ -136,12 +170,15 @@ class StereoDecoder:
             return None
         self.start()
         while True:
+            if self._ready:
+                return self._ready.popleft()
             try:
                 item = self._queue.get(block=block)
             except queue.Empty:
                 return None
-            if isinstance(item, EyeFrame):
-                return item
+            if isinstance(item, list):
+                self._ready.extend(item)
+                continue
             if isinstance(item, _StreamFailed):
                 self._failed = item.error
                 self.close()
@@ -185,6 +222,7 @@ class StereoDecoder:
 
     def close(self) -> None:
         self._stop.set()
+        self._ready.clear()
         while True:  # wake producers blocked on a full queue
             try:
                 self._queue.get_nowait()
@@ -195,7 +233,7 @@ class StereoDecoder:
                 thread.join(timeout=5.0)
 
 
-def _video_worker(decoder: StereoDecoder, stream: StreamProbe) -> int:
+def _video_worker(decoder: StereoDecoder, stream: StreamProbe, batch: _Batch) -> int:
     where = decoder.probed.spec.where
     if decoder.verify_checksums and stream.pix_fmt not in PIXEL_FORMATS:
         raise StimulusError(
@@ -204,26 +242,35 @@ def _video_worker(decoder: StereoDecoder, stream: StreamProbe) -> int:
     wanted = decoder.stored_range()
     first, stop = (0, None) if wanted is None else (wanted.start, wanted.stop)
     try:
-        return _decode_stream(decoder, stream, first, stop, seek=first > 0 and stream.rate is not None)
+        return _decode_stream(decoder, stream, batch, first, stop, seek=first > 0 and stream.rate is not None)
     except _SeekMissed:  # the container could not seek to a keyframe before the first frame: from the start
-        return _decode_stream(decoder, stream, first, stop, seek=False)
+        return _decode_stream(decoder, stream, batch, first, stop, seek=False)
+
+
+def configure_threads(video: av.VideoStream, probed: ProbedStimulus) -> None:
+    """FFmpeg's threading for one of `probed`'s streams, as the decoder sets it (PyAV's defaults when
+    each eye has its own thread; benchmarks decode alike to compare with the same threads)."""
+    if len(probed.streams) == 1:  # one stream for both eyes: let FFmpeg use the cores
+        video.thread_type = "AUTO"
 
 
 class _SeekMissed(Exception):
     """A seek landed after the frame it was for."""
 
 
-def _decode_stream(decoder: StereoDecoder, stream: StreamProbe, first: int, stop: int | None, *, seek: bool) -> int:
+def _decode_stream(
+    decoder: StereoDecoder, stream: StreamProbe, batch: _Batch, first: int, stop: int | None, *, seek: bool
+) -> int:
     """Decode stored frames first .. stop - 1 (all from `first`) of one stream; returns how many were emitted."""
     source = stream.source
     where = decoder.probed.spec.where
     algorithm = decoder.probed.spec.checksum_algorithm
     convert = stream.decode_format != stream.pix_fmt
+    clock = batch.clock
     index = emitted = 0
     container, video = open_eye_stream(source, where)
     with container:
-        if len(decoder.probed.streams) == 1:  # one stream for both eyes: let FFmpeg use the cores
-            video.thread_type = "AUTO"
+        configure_threads(video, decoder.probed)
         rate = stream.rate or Fraction(1)
         start_pts = video.start_time or 0
         time_base = video.time_base
@@ -232,6 +279,7 @@ def _decode_stream(decoder: StereoDecoder, stream: StreamProbe, first: int, stop
             container.seek(start_pts + int(first / rate / time_base), stream=video, backward=True, any_frame=False)
         try:
             for frame in container.decode(video):
+                clock.lap("decode")
                 if seek and time_base is not None and frame.pts is not None:
                     index = round((frame.pts - start_pts) * time_base * rate)
                     if emitted == 0 and index > first:
@@ -248,10 +296,12 @@ def _decode_stream(decoder: StereoDecoder, stream: StreamProbe, first: int, stop
                     )
                 planes = tuple(native_planes(frame))
                 if decoder.verify_checksums:
+                    clock.lap("convert")
                     decoder.check_digest(source.role, index, frame_digest(planes, algorithm))
+                    clock.lap("checksum")
                 if convert:
                     planes = tuple(native_planes(frame.reformat(format=stream.decode_format)))
-                decoder.emit(source.role, index - first, gpu_planes(stream.decode_format, planes))
+                decoder.emit(source.role, index - first, gpu_planes(stream.decode_format, planes), batch)
                 index += 1
                 emitted += 1
         except av.error.FFmpegError as exc:
@@ -281,11 +331,12 @@ def _only(probed: ProbedStimulus, frames: range) -> ProbedStimulus:
     )
 
 
-def _images_worker(decoder: StereoDecoder, stream: StreamProbe) -> int:
+def _images_worker(decoder: StereoDecoder, stream: StreamProbe, batch: _Batch) -> int:
     where = decoder.probed.spec.where
     algorithm = decoder.probed.spec.checksum_algorithm
     checksums = decoder.verify_checksums
     wanted = decoder.stored_range() or range(len(stream.images))
+    clock = batch.clock
     for index in wanted:
         path = stream.images[index]
         bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
@@ -296,20 +347,30 @@ def _images_worker(decoder: StereoDecoder, stream: StreamProbe) -> int:
                 f"{where}: size mismatch: '{path}' is {bgr.shape[1]}x{bgr.shape[0]}, the folder started at "
                 f"{stream.width}x{stream.height}"
             )
+        clock.lap("decode")
         rgb = np.ascontiguousarray(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), dtype=np.uint8)
         if checksums:
+            clock.lap("convert")
             decoder.check_digest(stream.source.role, index, image_digest(rgb, algorithm))
-        decoder.emit(stream.source.role, index - wanted.start, (rgb,))
+            clock.lap("checksum")
+        decoder.emit(stream.source.role, index - wanted.start, (rgb,), batch)
     return len(wanted)
 
 
-def open_stimulus(spec: StimulusSpec, *, verify_checksums: bool = True, frames: range | None = None) -> StereoDecoder:
+def open_stimulus(
+    spec: StimulusSpec,
+    *,
+    verify_checksums: bool = True,
+    frames: range | None = None,
+    profile: StageProfile | None = None,
+) -> StereoDecoder:
     """Probe `spec` and start decoding it (threads run ahead of the upload by at most a short queue).
 
     `verify_checksums=False` skips the manifest's frame checksums (counts are always checked). `frames`
     decodes only those frames (seeking to the keyframe before the first), delivered as frames 0, 1, ...
     of a stimulus that long: what a snapshot of one frame needs, in about the time of one frame.
+    `profile` collects where the decoding threads' time goes (`presenter.media.stages`).
     """
-    decoder = StereoDecoder(probe(spec), verify_checksums=verify_checksums, frames=frames)
+    decoder = StereoDecoder(probe(spec), verify_checksums=verify_checksums, frames=frames, profile=profile)
     decoder.start()
     return decoder

@@ -13,7 +13,7 @@ from presenter.errors import StimulusError
 from presenter.gpu.preload import PreloadTask
 from presenter.gpu.residency import Residency
 from presenter.media import open_stimulus, probe, spec_from_manifest, spec_from_path
-from presenter.media.decode import QUEUE_FRAMES
+from presenter.media.decode import BATCH_FRAMES, QUEUE_FRAMES
 from presenter.media.spec import StimulusSpec
 from protocol.stimulus import Checksums, Media, read_manifest, write_manifest
 from protocol.testpattern import decode_tag
@@ -49,7 +49,7 @@ def test_close_stops_the_threads_mid_stream(written: Written) -> None:
     decoder.close()
     assert not any(t.is_alive() for t in decoder._threads)
     assert not decoder.finished
-    assert decoder._queue.maxsize == QUEUE_FRAMES
+    assert decoder._queue.maxsize * BATCH_FRAMES == QUEUE_FRAMES  # batches on the queue: frames in flight
 
 
 @pytest.mark.gl
