@@ -13,7 +13,9 @@ per array. An array is allocated with its first frame, so allocation (which llvm
 fresh memory) is spread over the upload in slices as small as the upload's. Frame k lives in chunk
 k // layers, layer k % layers. RGB frames are one RGB8 array per chunk, which drivers store as 4 bytes
 a texel; YUV frames are three R8 arrays (Y, U, V) converted in the fragment shader. Byte accounting
-uses what the driver stores, and a load past the budget is refused with the figures.
+uses what the driver stores, and a load past the budget is refused with the figures. On llvmpipe a
+chunk's memory is mapped in one call before its arrays take it (`presenter.gpu.host_memory`): a page
+fault per page cost more than decoding the frames.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from typing import Any
 import moderngl
 
 from presenter.errors import StimulusError
+from presenter.gpu.host_memory import Prefault
 from presenter.media.frames import EYES, Eye, EyeFrame, PlaneFormat, StimulusDescription
 from presenter.media.stages import StageClock
 
@@ -99,6 +102,7 @@ class EyeTextures:
     pixels: PlaneFormat
     frame_count: int
     max_layers: int
+    prefault: Prefault | None = None  # llvmpipe: map a new chunk's memory in one call (`host_memory`)
     chunks: list[tuple[Any, ...] | None] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -124,6 +128,8 @@ class EyeTextures:
         allocated_bytes = 0
         if self.chunks[index] is None:
             layers = min(self.max_layers, self.frame_count - index * self.max_layers)
+            if self.prefault is not None:
+                self.prefault.before_allocating(eye_gpu_bytes(self.pixels, layers))
             planes = zip(_plane_sizes(self.pixels), _plane_components(self.pixels), strict=True)
             allocated: list[Any] = []
             try:
@@ -251,6 +257,7 @@ class Residency:
         self.max_layers = min(driver_layers, max_layers) if max_layers else driver_layers
         self.chunk_bytes = chunk_bytes
         self.budget_bytes = budget_bytes
+        self.prefault = Prefault.for_context(ctx)
         self._resident: dict[str, ResidentStimulus] = {}
         self._pending: list[PendingStimulus] = []
 
@@ -293,6 +300,7 @@ class Residency:
                 pixels=description.pixels,
                 frame_count=description.frame_count,
                 max_layers=array_layers(description.pixels, self.max_layers, self.chunk_bytes),
+                prefault=self.prefault,
             )
             for eye in EYES
         }
