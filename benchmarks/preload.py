@@ -224,7 +224,7 @@ def linearity(lengths: list[float], times: list[float]) -> dict[str, Any]:
 
     slope, intercept = np.polyfit(lengths, times, 1)
     deviations = [
-        abs(t - (intercept + slope * x)) / (intercept + slope * x) for x, t in zip(lengths, times, strict=True)
+        float(abs(t - (intercept + slope * x)) / (intercept + slope * x)) for x, t in zip(lengths, times, strict=True)
     ]
     return {"intercept_s": float(intercept), "s_per_clip_s": float(slope), "deviations": deviations,
             "max_deviation": max(deviations)}  # fmt: skip
