@@ -6,10 +6,10 @@ thread with FFmpeg's own threading (`thread_type = "AUTO"`). `open_stimulus` sta
 decoding overlaps the GPU allocation. Each thread decodes its stream's frames
 into their native planes, checks each frame's checksum as it comes (refusing at the first bad frame),
 converts and splits them into eye frames and puts them on one bounded queue, a batch of
-`BATCH_FRAMES` at a time (one hand-over per frame cost the GL thread more than uploading it), so
-memory stays small whatever the clip length. At the end the counts are checked: a stream that stops before its
-container's declared duration is truncated; eyes that disagree, or disagree with the manifest, are a
-count mismatch.
+`BATCH_FRAMES` at a time (so that the GL thread wakes once a batch, not once a frame), so memory
+stays small whatever the clip length. At the end the counts are checked: a stream that stops before
+its container's declared duration is truncated; eyes that disagree, or disagree with the manifest,
+are a count mismatch. A `StageProfile` passed in collects where the threads' time goes.
 
     decoder = open_stimulus(spec_from_manifest("grasp-01.stim.toml"))
     decoder.description                      # allocate from this
