@@ -24,6 +24,7 @@ COMMANDS: tuple[str, ...] = (
     "calibrate_io",
     "triangulate",
     "features",
+    "track",
     "model",
     "fk",
     "ik",

@@ -34,10 +34,10 @@ figures on every run.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import itertools
 import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -45,128 +45,38 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import trimesh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from replica_fit import fit_replica  # noqa: E402
+from replica_take import (  # noqa: E402
+    FPS,
+    OBJECT_M,
+    animator_root,
+    calibration_clicks,
+    known_grasp,
+    poses,
+    render_take,
+    rendered_pairs,
+    tip_clicks,
+)
+
 from authoring.animation.ik_keyframes import solve_keys  # noqa: E402
-from authoring.animation.tracks import Animation, RootTrack, Track  # noqa: E402
-from authoring.errors import CalibrationError  # noqa: E402
+from authoring.animation.tracks import Animation  # noqa: E402
 from authoring.geometry import CalibrationOptions, calibrate  # noqa: E402
 from authoring.geometry.camera import Camera  # noqa: E402
 from authoring.media import open_movie  # noqa: E402
-from authoring.model.dofs import DofTable  # noqa: E402
-from authoring.model.fk import Kinematics  # noqa: E402
-from authoring.model.graph import MeshData, Node, NodeGraph  # noqa: E402
-from authoring.model.library import load_model, save_model  # noqa: E402
-from authoring.model.model import Model  # noqa: E402
-from authoring.model.rotations import quaternion_from_axis_angle, quaternion_multiply, rigid_transform  # noqa: E402
-from authoring.render.example import example_cameras, synthetic_grasp, write_example_scene  # noqa: E402
-from authoring.render.job import prepare  # noqa: E402
-from authoring.render.pipeline import render_frames, render_stimulus  # noqa: E402
-from authoring.render.scene import load_scene  # noqa: E402
+from authoring.model.library import load_model  # noqa: E402
+from authoring.render.example import example_cameras  # noqa: E402
+from authoring.render.job import RenderJob  # noqa: E402
 from authoring.tracking import Mark, MarkSet, feature_points, sample_trajectory  # noqa: E402
 from authoring.tracking.propagate import propagate_mark  # noqa: E402
-from protocol.util.json_files import write_json  # noqa: E402
 
-FPS = 50.0
-CLICK_SD_PX = 0.5
-ROOT_SD_M, ROOT_SD_DEG = 0.0015, 1.0
 KEY_EVERY = 10
-TARGET_RMS_MM, TARGET_CLICKS = 3.0, 60
-# the calibration object: 10 sphere centres (m) around the ball, not coplanar
-OBJECT_M = np.array([
-    [-0.1, -0.035, -0.05], [0.12, -0.035, -0.05], [-0.1, -0.035, 0.05], [0.12, -0.035, 0.05], [-0.1, 0.075, -0.05],
-    [0.12, 0.075, -0.05], [-0.1, 0.075, 0.05], [0.12, 0.075, 0.05], [0.01, 0.08, 0.0], [0.17, 0.02, 0.0],
-])  # fmt: skip
-
-
-def known_grasp(frames: int) -> Animation:
-    """The truth: the example grasp re-keyed at irregular times, with a curved approach and a pre-shape."""
-    base = synthetic_grasp(fps=FPS, frames=frames)
-    duration = base.duration_s
-    times = duration * np.array([0.0, 0.17, 0.38, 0.55, 0.72, 0.86, 1.0])
-    phase = times / duration
-    pos, quat = base.root.sample(times)  # type: ignore[union-attr]
-    pos = pos + np.stack(
-        [np.zeros_like(phase), 0.02 * np.sin(np.pi * phase), 0.015 * np.sin(2 * np.pi * phase)], axis=1
-    )
-    twist = quaternion_from_axis_angle([0.0, 1.0, 0.0], np.radians(14.0) * np.sin(np.pi * phase))
-    quat = np.array([quaternion_multiply(t, q) for t, q in zip(twist, quat, strict=True)])
-    model = load_model("hand-right")
-    lo, hi = model.dofs.limits()
-    dofs = {}
-    for name, track in base.dofs.items():
-        j = model.dofs.index(name)
-        wave = np.radians(10.0) * np.sin(2 * np.pi * phase) * (1.0 if "flexion" in name else 0.3)
-        dofs[name] = Track(times_s=times, values_rad=np.clip(track.sample(times) + wave, lo[j], hi[j]))
-    root = RootTrack(times_s=times, positions_m=pos, quaternions_wxyz=quat)
-    return dataclasses.replace(base, dofs=dofs, root=root)
-
-
-def _sphere(folder: Path) -> Path:
-    mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.003)
-    data = MeshData(vertices_m=np.asarray(mesh.vertices), faces=np.asarray(mesh.faces), color_rgba=(1.0, 1.0, 1.0, 1.0))
-    model = Model(
-        name="dot",
-        graph=NodeGraph(nodes=(Node(name="dot", parent=None, mesh=data),)),
-        dofs=DofTable(name="dot", dofs=()),
-    )
-    glb, _ = save_model(model, folder / "dot.glb")
-    return glb
-
-
-def calibration_clicks(folder: Path, cameras: tuple[Camera, Camera], rng: np.random.Generator) -> list[np.ndarray]:
-    """Render the object through the true cameras; click each sphere: its image centroid + noise."""
-    _sphere(folder)
-    actors = []
-    for k, centre in enumerate(OBJECT_M):
-        write_json(
-            folder / f"p{k}.pose.json",
-            {"root": {"position": centre.tolist(), "quaternion": [1, 0, 0, 0]}},
-            "pose",
-            error=CalibrationError,
-        )
-        actors.append(f'[[actor]]\nname = "p{k}"\nmodel = "dot.glb"\npose = "p{k}.pose.json"\n'
-                      'material = { base_rgb = [1.0, 1.0, 1.0], shading = "unlit" }\n')  # fmt: skip
-    (folder / "OBJECT.toml").write_text(
-        "schema_version = 1\n[output]\nfps = 50\nframes = 1\nbackground_rgb = [0.0, 0.0, 0.0]\n"
-        '[cameras]\nleft = "left.cam.json"\nright = "right.cam.json"\n' + "".join(actors), encoding="utf-8",
-    )  # fmt: skip
-    images = next(render_frames(prepare(load_scene(folder / "OBJECT.toml")), 0, 1))
-    clicks = []
-    for image, camera in zip(images, cameras, strict=True):
-        weight = image[..., 0].astype(np.float64) ** 2.2
-        uv = []
-        height, width = weight.shape
-        for u, v in camera.project(OBJECT_M):
-            u0, v0 = int(round(u)), int(round(v))
-            top, bottom, left, right = max(v0 - 10, 0), min(v0 + 11, height), max(u0 - 10, 0), min(u0 + 11, width)
-            window = weight[top:bottom, left:right]  # cut at the image's edge
-            vv, uu = np.mgrid[top:bottom, left:right]
-            uv.append([(window * uu).sum() / window.sum(), (window * vv).sum() / window.sum()])
-        clicks.append(np.array(uv) + rng.normal(0.0, CLICK_SD_PX, (len(uv), 2)))
-    return clicks
-
-
-def _poses(animation: Animation, model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per frame: DOFs (F, D), world_from_model (F, 4, 4), tips (F, 5, 3)."""
-    samples = animation.frames(model)
-    roots = rigid_transform(samples.positions_m, samples.quaternions_wxyz)
-    return samples.dofs_rad, roots, Kinematics(model).tips(samples.dofs_rad, roots)
-
-
-def animator_root(truth: Animation, keyframes: list[int], rng: np.random.Generator) -> RootTrack:
-    times = np.array(keyframes) / FPS
-    pos, quat = truth.root.sample(times)  # type: ignore[union-attr]
-    pos = pos + rng.normal(0.0, ROOT_SD_M, pos.shape)
-    noisy = []
-    for q in quat:
-        axis_angle = rng.normal(0.0, math.radians(ROOT_SD_DEG), 3)
-        angle = float(np.linalg.norm(axis_angle))
-        noisy.append(quaternion_multiply(quaternion_from_axis_angle(axis_angle / max(angle, 1e-12), angle), q))
-    return RootTrack(times_s=times, positions_m=pos, quaternions_wxyz=np.array(noisy))
+TARGET_CLICKS, TARGET_TIP_MM, TARGET_JOINT_DEG = 40, 2.0, 2.5
+KEYFRAMES = (2, 3, 4, 10)  # 40, 50, 60 and 120 clicks
+METHODS = ("splines", "fit")
 
 
 def _propagated(name: str, start: int, uv: dict[str, tuple[float, float]], stop: int, movie: Any,
@@ -176,22 +86,22 @@ def _propagated(name: str, start: int, uv: dict[str, tuple[float, float]], stop:
     return {(m.frame, m.eye): np.array(m.uv) for m in marks if m.trusted}
 
 
-def track_tips(movie: Any, tips_true: np.ndarray, cams_true: tuple[Camera, Camera], cams: tuple[Camera, Camera],
-               keyframes: list[int], rng: np.random.Generator) -> tuple[dict[str, np.ndarray], float, float]:  # fmt: skip
+def track_tips(movie: Any, tips_true: np.ndarray, cams: tuple[Camera, Camera], clicks: dict[int, list[Any]]
+               ) -> tuple[dict[str, np.ndarray], float, float, MarkSet]:  # fmt: skip
     """Marks at the keyframes, LK between them, triangulated and splined: (F, 3) per tip, share tracked,
-    spline error RMS (mm).
+    spline error RMS (mm), and the marks (clicked and propagated; feature tip<t> is the model's tip t).
 
     Between two keyframes each mark is propagated forward from the first and backward from the
     second, and where both are trusted they are blended, each weighted by its nearness to its own
     keyframe (the usual rotoscoping practice: drift grows with the distance from the click).
     """
     frames = tips_true.shape[0]
+    keyframes = sorted(clicks)
     names = [f"tip{t}" for t in range(tips_true.shape[1])]
     marks: list[Mark] = []
     tracked = 0
     for t, name in enumerate(names):
-        clicked = {key: {eye: tuple(cam.project(tips_true[key, t][None])[0] + rng.normal(0.0, CLICK_SD_PX, 2))
-                         for eye, cam in zip(("left", "right"), cams_true, strict=True)} for key in keyframes}  # fmt: skip
+        clicked = {key: dict(zip(("left", "right"), (tuple(uv) for uv in clicks[key][t]), strict=True)) for key in keyframes}
         for key in keyframes:
             marks += [Mark(feature=name, frame=key, eye=eye, uv=clicked[key][eye]) for eye in ("left", "right")]  # type: ignore[arg-type]
         for a, b in itertools.pairwise(keyframes):
@@ -216,64 +126,78 @@ def track_tips(movie: Any, tips_true: np.ndarray, cams_true: tuple[Camera, Camer
         trajectories[name] = traj.xyz
         errors.append(np.linalg.norm(traj.xyz - tips_true[:, t], axis=1))
     untracked = len(names) * (frames - len(keyframes))
-    return trajectories, tracked / max(untracked, 1), float(np.sqrt(np.mean(np.square(errors)))) * 1e3
+    return trajectories, tracked / max(untracked, 1), float(np.sqrt(np.mean(np.square(errors)))) * 1e3, mark_set
 
 
-def _image_difference(folder: Path, job: Any, replica: Animation) -> tuple[float, float]:
+def _image_difference(folder: Path, job: RenderJob, replica: Animation) -> tuple[float, float, int]:
+    """Mean absolute RGB difference of replica and take (0..255), share of pixels over 32, worst frame."""
     recorded = open_movie("recording", catalog=folder / "stimuli").pairs()
-    replica_job = prepare(job.scene, animations={"hand": replica})
-    total, over, count = 0.0, 0, 0
+    total, over, count, worst = 0.0, 0, 0, (-1.0, 0)
     try:
-        for (rec_l, rec_r), (rep_l, rep_r) in zip(
-            recorded, render_frames(replica_job, 0, job.frame_count), strict=True
-        ):
+        for frame, ((rec_l, rec_r), (rep_l, rep_r)) in enumerate(zip(recorded, rendered_pairs(job, replica), strict=True)):
+            frame_diff = 0.0
             for a, b in ((rec_l, rep_l), (rec_r, rep_r)):
                 diff = np.abs(a.astype(np.int16) - b.astype(np.int16))
-                total += float(diff.mean())
+                frame_diff += float(diff.mean())
                 over += int(np.count_nonzero(diff.max(axis=2) > 32))
                 count += 1
+            total += frame_diff
+            worst = max(worst, (frame_diff, frame))
     finally:
         recorded.close()
-    return total / count, over / (count * job.eye_size[0] * job.eye_size[1])
+    return total / count, over / (count * job.eye_size[0] * job.eye_size[1]), worst[1]
 
 
-def run(frames: int, ks: list[int], seed: int) -> dict[str, Any]:
+def _errors(replica: Animation, model: Any, truth: tuple[np.ndarray, np.ndarray, np.ndarray]) -> dict[str, float]:
+    dofs_true, roots_true, tips_true = truth
+    dofs, roots, tips = poses(replica, model)
+    tip_err = np.linalg.norm(tips - tips_true, axis=2) * 1e3
+    relative = np.einsum("fji,fjk->fik", roots[:, :3, :3], roots_true[:, :3, :3])  # replica^T truth
+    angle = np.degrees(np.arccos(np.clip((np.trace(relative, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)))
+    return {
+        "fingertip_rms_mm": round(float(np.sqrt(np.mean(tip_err**2))), 3), "fingertip_max_mm": round(float(tip_err.max()), 3),
+        "root_rms_mm": round(float(np.sqrt(np.mean(np.sum((roots[:, :3, 3] - roots_true[:, :3, 3]) ** 2, axis=1)))) * 1e3, 3),
+        "root_rms_deg": round(float(np.sqrt(np.mean(angle**2))), 3),
+        "joint_rms_deg": round(math.degrees(float(np.sqrt(np.mean((dofs - dofs_true) ** 2)))), 3),
+    }  # fmt: skip
+
+
+def run(frames: int, ks: list[int], seed: int, methods: tuple[str, ...] = METHODS) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     model = load_model("hand-right")
     truth = known_grasp(frames)
-    dofs_true, roots_true, tips_true = _poses(truth, model)
+    dofs_true, roots_true, tips_true = poses(truth, model)
     with tempfile.TemporaryDirectory(prefix="replica-") as tmp:
         folder = Path(tmp)
-        scene_path = write_example_scene(folder, frames=frames, fps=FPS)
-        cams_true = example_cameras()
-        job = prepare(load_scene(scene_path), animations={"hand": truth})
         started = time.perf_counter()
-        render_stimulus(job, catalog=folder / "stimuli", stimulus_id="recording")
+        job = render_take(folder, truth, frames)
         render_s = time.perf_counter() - started
+        cams_true = example_cameras()
         clicks = calibration_clicks(folder, cams_true, rng)
         cams = tuple(calibrate(OBJECT_M, uv, cam.image_size, CalibrationOptions()).camera
                      for uv, cam in zip(clicks, cams_true, strict=True))  # fmt: skip
-        movie = open_movie("recording", catalog=folder / "stimuli")
         rows = []
         for k in ks:
             keyframes = sorted({int(round(x)) for x in np.linspace(0, frames - 1, k)})
-            trajectories, share, spline_mm = track_tips(movie, tips_true, cams_true, cams, keyframes, rng)  # type: ignore[arg-type]
-            movie.close()
+            marks = tip_clicks(tips_true, cams_true, keyframes, rng)
             root = animator_root(truth, keyframes, rng)
-            features = dict(zip(trajectories, model.tips, strict=True))
-            chosen = sorted(set(keyframes) | set(range(0, frames, KEY_EVERY)))
-            replica, _ = solve_keys(model, trajectories, features, fps=FPS, frames=chosen, root=root)
-            dofs, roots, tips = _poses(replica, model)
-            tip_err = np.linalg.norm(tips - tips_true, axis=2) * 1e3
-            mean_diff, share_over = _image_difference(folder, job, replica)
-            rows.append({
-                "keyframes": k, "clicks": 2 * len(OBJECT_M) + 2 * 5 * len(keyframes), "lk_tracked": round(share, 3),
-                "fingertip_rms_mm": round(float(np.sqrt(np.mean(tip_err**2))), 3),
-                "fingertip_max_mm": round(float(tip_err.max()), 3), "spline_rms_mm": round(spline_mm, 3),
-                "root_rms_mm": round(float(np.sqrt(np.mean(np.sum((roots[:, :3, 3] - roots_true[:, :3, 3]) ** 2, axis=1)))) * 1e3, 3),
-                "joint_rms_deg": round(math.degrees(float(np.sqrt(np.mean((dofs - dofs_true) ** 2)))), 3),
-                "image_mean_abs_diff": round(mean_diff, 3), "image_pixels_over_32": round(share_over, 4),
-            })  # fmt: skip
+            base = {"keyframes": k, "clicks": 2 * len(OBJECT_M) + 2 * 5 * len(keyframes)}
+            movie = open_movie("recording", catalog=folder / "stimuli")
+            try:
+                trajectories, share, spline_mm, mark_set = track_tips(movie, tips_true, cams, marks)  # type: ignore[arg-type]
+            finally:
+                movie.close()
+            if "splines" in methods:
+                features = dict(zip(trajectories, model.tips, strict=True))
+                chosen = sorted(set(keyframes) | set(range(0, frames, KEY_EVERY)))
+                started = time.perf_counter()
+                replica, _ = solve_keys(model, trajectories, features, fps=FPS, frames=chosen, root=root)
+                extra = {"lk_tracked": round(share, 3), "spline_rms_mm": round(spline_mm, 3),
+                         "fit_s_per_frame": round((time.perf_counter() - started) / frames, 3)}  # fmt: skip
+                rows.append(_row("splines", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job))
+            if "fit" in methods:
+                replica, extra = fit_replica(folder, model, cams, mark_set, root, FPS)  # type: ignore[arg-type]
+                rows.append(_row("fit", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job))
     calib_rms = [
         float(np.sqrt(np.mean(np.sum((c.project(OBJECT_M) - uv) ** 2, axis=1))))
         for c, uv in zip(cams, clicks, strict=True)
@@ -281,34 +205,46 @@ def run(frames: int, ks: list[int], seed: int) -> dict[str, Any]:
     return {
         "frames": frames, "fps": FPS, "duration_s": (frames - 1) / FPS, "eye_size": list(cams_true[0].image_size),
         "seed": seed, "recording_render_s": round(render_s, 2), "calibration_rms_px": [round(r, 3) for r in calib_rms],
-        "rows": rows,
+        "background": "recorded movie (test pattern), plate available", "rows": rows,
     }  # fmt: skip
+
+
+def _row(method: str, base: dict[str, Any], extra: dict[str, Any], replica: Animation, model: Any,
+         truth: tuple[np.ndarray, np.ndarray, np.ndarray], folder: Path, job: RenderJob) -> dict[str, Any]:  # fmt: skip
+    mean_diff, share_over, worst = _image_difference(folder, job, replica)
+    return {"method": method, **base, **_errors(replica, model, truth), "image_mean_abs_diff": round(mean_diff, 3),
+            "image_pixels_over_32": round(share_over, 4), "worst_image_frame": worst, **extra}  # fmt: skip
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="a 2 s grasp instead of 4 s")
+    parser.add_argument("--frames", type=int, help="frames of the grasp (default 201, --quick 101)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--seed", type=int, default=7, help="picks the clicks' and root keys' noise (default 7)")
+    parser.add_argument("--keyframes", type=int, nargs="+", default=list(KEYFRAMES), metavar="K",
+                        help="keyframes per run (clicks = 20 + 10 K; default 2 3 4 10)")  # fmt: skip
+    parser.add_argument("--method", choices=METHODS, action="append", help="only this method (repeatable)")
     args = parser.parse_args()
-    result = run(101 if args.quick else 201, [3, 4, 5, 10], args.seed)
+    load_before = os.getloadavg()[0]
+    result = run(args.frames or (101 if args.quick else 201), args.keyframes, args.seed, tuple(args.method or METHODS))
+    result["load_average"] = f"1 min load {load_before:.2f} before, {os.getloadavg()[0]:.2f} after ({os.cpu_count()} CPUs)"
     if args.json:
         print(json.dumps(result))
         return 0
     print(f"replica of a {result['duration_s']:g} s grasp, {result['frames']} frames at {FPS:g} fps, "
-          f"{result['eye_size'][0]}x{result['eye_size'][1]} per eye; calibration rms "
-          f"{result['calibration_rms_px'][0]:.3f} / {result['calibration_rms_px'][1]:.3f} px")  # fmt: skip
-    print(
-        "| K | clicks | LK tracked | fingertip RMS / max mm | spline RMS mm | root RMS mm | joint RMS deg | image mean abs diff | pixels > 32 |"
-    )
+          f"{result['eye_size'][0]}x{result['eye_size'][1]} per eye, over a recorded movie with its plate; calibration rms "
+          f"{result['calibration_rms_px'][0]:.3f} / {result['calibration_rms_px'][1]:.3f} px; seed {result['seed']}; {result['load_average']}")  # fmt: skip
+    print("| method | K | clicks | fingertip RMS / max mm | joint RMS deg | root RMS mm / deg | image mean abs diff | pixels > 32 | s per frame |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in result["rows"]:
-        print(f"| {r['keyframes']} | {r['clicks']} | {100 * r['lk_tracked']:.1f}% | {r['fingertip_rms_mm']:.2f} / "
-              f"{r['fingertip_max_mm']:.2f} | {r['spline_rms_mm']:.2f} | {r['root_rms_mm']:.2f} | {r['joint_rms_deg']:.2f} | "
-              f"{r['image_mean_abs_diff']:.2f} | {100 * r['image_pixels_over_32']:.2f}% |")  # fmt: skip
-    met = [r for r in result["rows"] if r["clicks"] <= TARGET_CLICKS and r["fingertip_rms_mm"] <= TARGET_RMS_MM]
-    print(f"target (<= {TARGET_CLICKS} clicks, fingertip RMS <= {TARGET_RMS_MM:g} mm): "
-          + (f"met at K = {', '.join(str(r['keyframes']) for r in met)}" if met else "not met"))  # fmt: skip
+        print(f"| {r['method']} | {r['keyframes']} | {r['clicks']} | {r['fingertip_rms_mm']:.2f} / {r['fingertip_max_mm']:.2f} | "
+              f"{r['joint_rms_deg']:.2f} | {r['root_rms_mm']:.2f} / {r['root_rms_deg']:.2f} | {r['image_mean_abs_diff']:.2f} | "
+              f"{100 * r['image_pixels_over_32']:.2f}% | {r['fit_s_per_frame']:.3f} |")  # fmt: skip
+    met = [r for r in result["rows"] if r["clicks"] <= TARGET_CLICKS and r["fingertip_rms_mm"] <= TARGET_TIP_MM
+           and r["joint_rms_deg"] <= TARGET_JOINT_DEG]  # fmt: skip
+    print(f"target (<= {TARGET_CLICKS} clicks, fingertip RMS <= {TARGET_TIP_MM:g} mm, joint RMS <= {TARGET_JOINT_DEG:g} deg): "
+          + (("met by " + ", ".join(f"{r['method']} K = {r['keyframes']}" for r in met)) if met else "NOT met"))  # fmt: skip
     return 0
 
 

@@ -1,0 +1,200 @@
+"""One frame's fit: the hand's root and DOFs that best explain both eyes (scipy's least_squares, trf).
+
+The residuals, each divided by its standard deviation (`FitWeights`), stacked for both eyes:
+
+- silhouette, model to image: every sampled skin point projected, the observed mask's outside distance
+  there (0 inside the hand's mask);
+- silhouette, image to model: every sampled contour point of the mask, its distance along the
+  contour's outward normal to the model's outline there: the skin vertex that reaches furthest out
+  along that normal near it (re-assigned at each evaluation, held while the Jacobian is taken), so
+  the model's outline meets the mask's edge, neither inside nor outside it;
+- features: image features tracked from the frame before, each attached there to a skin vertex: that
+  vertex's projection minus where the feature's track says it should be;
+- anchors: the animator's marks (a model tip in one eye): the tip's projection minus the mark (marks
+  propagated from a click by Lucas-Kanade count, less, as well);
+- the prior: the pose vector minus the prediction from the frame before; the root minus the animator's
+  root (at a keyframe; between keyframes, `between_keys` times looser, minus the animator's root keys
+  interpolated); and the DOFs minus their rest values (weak);
+
+under a soft-L1 loss (an occluded point, a background speck, a lost feature weigh little), inside the
+joint limits (bounds). The Jacobian is forward differences of all pose parameters at once: one batched
+posing of `1 + 6 + D` poses per evaluation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+from scipy.spatial import cKDTree
+
+from authoring.errors import TrackingError
+from authoring.geometry.camera import Camera
+from authoring.tracking.handfit.observe import EyeView, sample
+from authoring.tracking.handfit.surface import HandSurface, RootPose
+
+__all__ = ["Anchor", "FitWeights", "FrameFit", "FrameInput", "fit_frame"]
+
+Array = NDArray[np.float64]
+STEPS = (1e-3, 1e-3, 1e-3, 5e-4, 5e-4, 5e-4)  # rotation (rad), translation (m); DOFs use DOF_STEP_RAD
+DOF_STEP_RAD = 2e-3
+DIVERGED_M = 0.05
+REACH_PX, BAND_PX = 12.0, 1.5  # where the outline vertex of a contour point is looked for
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FitWeights:
+    """Standard deviations of the residuals (see the module docstring)."""
+
+    silhouette_px: float = 2.0
+    feature_px: float = 3.0
+    anchor_px: float = 0.7
+    propagated_px: float = 2.0
+    prior_rotation_rad: float = np.radians(1.0)
+    prior_position_m: float = 0.0015
+    prior_dof_rad: float = np.radians(1.5)
+    root_anchor_rad: float = np.radians(1.5)
+    root_anchor_m: float = 0.002
+    between_keys: float = 3.0  # the animator's root interpolated between keyframes: this many times looser
+    rest_dof_rad: float = np.radians(90.0)
+    loss_scale: float = 3.0
+    unsure_px: float = 2.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Anchor:
+    """A mark the fit must meet: model tip `tip` (an index into the model's tips) at `uv` in `eye` (0, 1);
+    `propagated`: a mark tracked from a click (Lucas-Kanade), not clicked: `propagated_px` applies."""
+
+    tip: int
+    eye: int
+    uv: tuple[float, float]
+    propagated: bool = False
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class FrameInput:
+    """Everything one frame's fit uses besides the model and cameras."""
+
+    frame: int
+    views: tuple[EyeView, EyeView]
+    reference: RootPose  # the root the pose vector is relative to (the prediction's)
+    held_rad: Array  # (D_model,) the model's DOFs; the fitted ones are the prediction
+    prediction: Array  # (6 + D,) pose vector the temporal prior pulls towards (0 root part)
+    rest: Array  # (D,) rest values of the fitted DOFs
+    anchors: tuple[Anchor, ...] = ()
+    root_anchor: RootPose | None = None
+    root_anchor_keyed: bool = True  # the animator's root at this frame (else interpolated from the keyframes)
+    features: tuple[tuple[NDArray[np.int64], Array], ...] = field(default_factory=tuple)  # per eye: vertices, targets
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class FrameFit:
+    """A frame's result: DOFs `(D_model,)`, world_from_model `(4, 4)`, image residual RMS (px), unsure."""
+
+    frame: int
+    dofs_rad: Array
+    world_from_model: Array
+    residual_px: float
+    unsure: bool
+    evaluations: int
+
+
+class _Residuals:
+    def __init__(self, surface: HandSurface, cameras: tuple[Camera, Camera], data: FrameInput, w: FitWeights) -> None:
+        self.s, self.cams, self.d, self.w = surface, cameras, data, w
+        self.outline: list[NDArray[np.int64]] = []  # per eye: the skin vertex nearest each contour point
+        self.image_count = self.silhouette_count = 0
+
+    def _assign(self, x: Array) -> None:
+        """Per eye and contour point, the skin vertex that reaches furthest out along the contour's
+        normal among those projecting within `BAND_PX` of the normal's line (the nearest vertex when
+        none is within `REACH_PX`)."""
+        points, _ = self.s.dense(x, self.d.reference, self.d.held_rad)
+        self.outline = []
+        for cam, view in zip(self.cams, self.d.views, strict=True):
+            uv = cam.project(points)
+            tree = cKDTree(uv)
+            chosen = tree.query(view.contour)[1].astype(np.int64)
+            for k, near in enumerate(tree.query_ball_point(view.contour, REACH_PX)):
+                if not near:
+                    continue
+                offset = uv[near] - view.contour[k]
+                normal = view.contour_normals[k]
+                across = np.abs(offset[:, 0] * normal[1] - offset[:, 1] * normal[0])
+                reach = np.where(across < BAND_PX, offset @ normal, -np.inf)
+                if np.isfinite(reach.max()):
+                    chosen[k] = near[int(np.argmax(reach))]
+            self.outline.append(chosen)
+
+    def batch(self, xs: Array) -> Array:
+        d, w = self.d, self.w
+        posed = self.s.pose(xs, d.reference, d.held_rad)
+        samples = posed.samples()
+        parts: list[Array] = []
+        for e, (cam, view) in enumerate(zip(self.cams, d.views, strict=True)):
+            parts.append(sample(view.outside_px, _project(cam, samples)) / w.silhouette_px)
+            gap = _project(cam, posed.vertices(self.outline[e])) - view.contour[None]  # (P, M, 2)
+            parts.append(np.sum(gap * view.contour_normals[None], axis=2) / w.silhouette_px)
+        self.silhouette_count = sum(p.shape[1] for p in parts)
+        for e, cam in enumerate(self.cams):
+            if d.features and len(d.features[e][0]):
+                vertices, targets = d.features[e]
+                parts.append(((_project(cam, posed.vertices(vertices)) - targets[None]) / w.feature_px).reshape(len(xs), -1))
+        if d.anchors:
+            tips = posed.tips()
+            for a in d.anchors:
+                sd = w.propagated_px if a.propagated else w.anchor_px
+                parts.append((_project(self.cams[a.eye], tips[:, a.tip]) - np.asarray(a.uv)[None]) / sd)
+        self.image_count = sum(p.shape[1] for p in parts)
+        step = xs - d.prediction[None]
+        parts += [step[:, :3] / w.prior_rotation_rad, step[:, 3:6] / w.prior_position_m, step[:, 6:] / w.prior_dof_rad,
+                  (xs[:, 6:] - d.rest[None]) / w.rest_dof_rad]  # fmt: skip
+        if d.root_anchor is not None:
+            _, roots = self.s.unpack(xs, d.reference, d.held_rad)
+            rot = np.einsum("ij,pkj->pik", d.root_anchor.rotation, roots[:, :3, :3])  # anchor @ root^T
+            angle = 0.5 * np.stack([rot[:, 2, 1] - rot[:, 1, 2], rot[:, 0, 2] - rot[:, 2, 0], rot[:, 1, 0] - rot[:, 0, 1]], 1)
+            loose = 1.0 if d.root_anchor_keyed else w.between_keys
+            parts += [angle / (loose * w.root_anchor_rad), (roots[:, :3, 3] - d.root_anchor.position_m) / (loose * w.root_anchor_m)]
+        return np.concatenate(parts, axis=1)
+
+    def fun(self, x: Array) -> Array:
+        self._assign(x)
+        return self.batch(x[None])[0]
+
+    def jac(self, x: Array) -> Array:
+        """Forward differences of every parameter, the outline held as `fun` last assigned it."""
+        steps = np.concatenate([STEPS, np.full(len(x) - 6, DOF_STEP_RAD)])
+        h = np.where(x + steps > self.s.upper, -steps, steps)
+        xs = np.repeat(x[None], len(x) + 1, axis=0)
+        xs[1:] += np.diag(h)
+        r = self.batch(xs)
+        return ((r[1:] - r[0]) / h[:, None]).T
+
+
+def _project(cam: Camera, xyz: Array) -> Array:
+    return cam.project(xyz.reshape(-1, 3)).reshape(*xyz.shape[:-1], 2)
+
+
+def fit_frame(surface: HandSurface, cameras: tuple[Camera, Camera], data: FrameInput,
+              weights: FitWeights | None = None, *, max_evaluations: int = 12) -> FrameFit:  # fmt: skip
+    """Fit one frame from its prediction (see the module docstring); TrackingError if it diverges."""
+    w = weights or FitWeights()
+    res = _Residuals(surface, cameras, data, w)
+    start = np.clip(data.prediction, surface.lower + 1e-9, surface.upper - 1e-9)
+    out = least_squares(res.fun, start, jac=res.jac, bounds=(surface.lower, surface.upper), method="trf",
+                        loss="soft_l1", f_scale=w.loss_scale, max_nfev=max_evaluations, x_scale="jac", tr_solver="lsmr")  # fmt: skip
+    dofs, roots = surface.unpack(out.x[None], data.reference, data.held_rad)
+    tips = surface.pose(np.stack([out.x, data.prediction]), data.reference, data.held_rad).tips()
+    moved = tips[0] - tips[1]
+    if not np.all(np.isfinite(out.fun)) or float(np.abs(moved).max()) > DIVERGED_M:
+        raise TrackingError(
+            f"frame {data.frame}: the fit diverged (a tip moved {1e3 * float(np.abs(moved).max()):.0f} mm from the "
+            f"frame before; at most {1e3 * DIVERGED_M:.0f} mm): mark the tips at this frame and track again"
+        )
+    r = res.fun(out.x)[: res.silhouette_count]
+    image_rms = float(np.sqrt(np.mean(np.square(r)))) * w.silhouette_px
+    return FrameFit(frame=data.frame, dofs_rad=dofs[0], world_from_model=roots[0], residual_px=image_rms,
+                    unsure=image_rms > w.unsure_px, evaluations=int(out.nfev))  # fmt: skip
