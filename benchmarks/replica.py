@@ -101,7 +101,9 @@ def track_tips(movie: Any, tips_true: np.ndarray, cams: tuple[Camera, Camera], c
     marks: list[Mark] = []
     tracked = 0
     for t, name in enumerate(names):
-        clicked = {key: dict(zip(("left", "right"), (tuple(uv) for uv in clicks[key][t]), strict=True)) for key in keyframes}
+        clicked = {
+            key: dict(zip(("left", "right"), (tuple(uv) for uv in clicks[key][t]), strict=True)) for key in keyframes
+        }
         for key in keyframes:
             marks += [Mark(feature=name, frame=key, eye=eye, uv=clicked[key][eye]) for eye in ("left", "right")]  # type: ignore[arg-type]
         for a, b in itertools.pairwise(keyframes):
@@ -134,7 +136,9 @@ def _image_difference(folder: Path, job: RenderJob, replica: Animation) -> tuple
     recorded = open_movie("recording", catalog=folder / "stimuli").pairs()
     total, over, count, worst = 0.0, 0, 0, (-1.0, 0)
     try:
-        for frame, ((rec_l, rec_r), (rep_l, rep_r)) in enumerate(zip(recorded, rendered_pairs(job, replica), strict=True)):
+        for frame, ((rec_l, rec_r), (rep_l, rep_r)) in enumerate(
+            zip(recorded, rendered_pairs(job, replica), strict=True)
+        ):
             frame_diff = 0.0
             for a, b in ((rec_l, rep_l), (rec_r, rep_r)):
                 diff = np.abs(a.astype(np.int16) - b.astype(np.int16))
@@ -194,7 +198,9 @@ def run(frames: int, ks: list[int], seed: int, methods: tuple[str, ...] = METHOD
                 replica, _ = solve_keys(model, trajectories, features, fps=FPS, frames=chosen, root=root)
                 extra = {"lk_tracked": round(share, 3), "spline_rms_mm": round(spline_mm, 3),
                          "fit_s_per_frame": round((time.perf_counter() - started) / frames, 3)}  # fmt: skip
-                rows.append(_row("splines", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job))
+                rows.append(
+                    _row("splines", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job)
+                )
             if "fit" in methods:
                 replica, extra = fit_replica(folder, model, cams, mark_set, root, FPS)  # type: ignore[arg-type]
                 rows.append(_row("fit", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job))
@@ -228,14 +234,18 @@ def main() -> int:
     args = parser.parse_args()
     load_before = os.getloadavg()[0]
     result = run(args.frames or (101 if args.quick else 201), args.keyframes, args.seed, tuple(args.method or METHODS))
-    result["load_average"] = f"1 min load {load_before:.2f} before, {os.getloadavg()[0]:.2f} after ({os.cpu_count()} CPUs)"
+    result["load_average"] = (
+        f"1 min load {load_before:.2f} before, {os.getloadavg()[0]:.2f} after ({os.cpu_count()} CPUs)"
+    )
     if args.json:
         print(json.dumps(result))
         return 0
     print(f"replica of a {result['duration_s']:g} s grasp, {result['frames']} frames at {FPS:g} fps, "
           f"{result['eye_size'][0]}x{result['eye_size'][1]} per eye, over a recorded movie with its plate; calibration rms "
           f"{result['calibration_rms_px'][0]:.3f} / {result['calibration_rms_px'][1]:.3f} px; seed {result['seed']}; {result['load_average']}")  # fmt: skip
-    print("| method | K | clicks | fingertip RMS / max mm | joint RMS deg | root RMS mm / deg | image mean abs diff | pixels > 32 | s per frame |")
+    print(
+        "| method | K | clicks | fingertip RMS / max mm | joint RMS deg | root RMS mm / deg | image mean abs diff | pixels > 32 | s per frame |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for r in result["rows"]:
         print(f"| {r['method']} | {r['keyframes']} | {r['clicks']} | {r['fingertip_rms_mm']:.2f} / {r['fingertip_max_mm']:.2f} | "

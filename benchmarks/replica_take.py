@@ -38,7 +38,16 @@ from authoring.render.scene import load_scene  # noqa: E402
 from protocol.testpattern import iter_stereo_frames  # noqa: E402
 from protocol.util.json_files import write_json  # noqa: E402
 
-__all__ = ["FPS", "OBJECT_M", "animator_root", "calibration_clicks", "known_grasp", "poses", "render_take", "tip_clicks"]
+__all__ = [
+    "FPS",
+    "OBJECT_M",
+    "animator_root",
+    "calibration_clicks",
+    "known_grasp",
+    "poses",
+    "render_take",
+    "tip_clicks",
+]
 
 FPS = 50.0
 CLICK_SD_PX = 0.5

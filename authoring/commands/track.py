@@ -71,7 +71,9 @@ def _cameras(args: argparse.Namespace, project: projects.Project) -> tuple[Camer
         path = getattr(args, eye)
         cam = read_camera(path)[0] if path else project.camera(eye)
         if cam is None:
-            raise ProjectError(f"track: no {eye} camera: calibrate it into {args.project!r} or pass --{eye} CAMERA.json")
+            raise ProjectError(
+                f"track: no {eye} camera: calibrate it into {args.project!r} or pass --{eye} CAMERA.json"
+            )
         out.append(cam)
     return out[0], out[1]
 
@@ -81,16 +83,27 @@ def _keyframes(model: Model, marks: MarkSet, roots: dict[int, RootPose], frames:
     for m in marks.marks:
         tip = _tip_of(model, m.feature)
         if tip is not None and m.trusted and m.frame in frames:
-            anchors.setdefault(m.frame, []).append(Anchor(tip=tip, eye=EYES.index(m.eye), uv=m.uv, propagated=m.source == "lk"))
-    return [Keyframe(frame=f, anchors=tuple(anchors.get(f, ())), root=roots.get(f)) for f in sorted(set(anchors) | set(roots))]
+            anchors.setdefault(m.frame, []).append(
+                Anchor(tip=tip, eye=EYES.index(m.eye), uv=m.uv, propagated=m.source == "lk")
+            )
+    return [
+        Keyframe(frame=f, anchors=tuple(anchors.get(f, ())), root=roots.get(f))
+        for f in sorted(set(anchors) | set(roots))
+    ]
 
 
 def _range(spec: str | None, first: int, last: int) -> range:
     if spec is None:
         return range(first, last + 1)
     parts = spec.split(":")
-    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts) or not first <= int(parts[0]) < int(parts[1]) <= last:
-        raise ProjectError(f"--frame-range {spec!r}: expected START:STOP with {first} <= START < STOP <= {last} (the take's frames)")
+    if (
+        len(parts) != 2
+        or not all(p.strip().isdigit() for p in parts)
+        or not first <= int(parts[0]) < int(parts[1]) <= last
+    ):
+        raise ProjectError(
+            f"--frame-range {spec!r}: expected START:STOP with {first} <= START < STOP <= {last} (the take's frames)"
+        )
     return range(int(parts[0]), int(parts[1]) + 1)
 
 
@@ -107,7 +120,9 @@ def _run(args: argparse.Namespace) -> int:
     project = projects.load(args.project)
     model = load_model(args.model)
     cams = _cameras(args, project)
-    pose = pose_from_json(model, read_json(args.start_pose, "pose file", error=ModelError), what=f"pose {args.start_pose!r}")
+    pose = pose_from_json(
+        model, read_json(args.start_pose, "pose file", error=ModelError), what=f"pose {args.start_pose!r}"
+    )
     probe = open_movie(args.movie, catalog=args.catalog)
     first, last = probe.frame_range
     probe.close()
@@ -130,11 +145,13 @@ def _run(args: argparse.Namespace) -> int:
     seconds = time.perf_counter() - started
     if not track.fits:
         raise TrackingError(track.error or "track: no frame was fitted")
-    animation = fits_to_animation(model, track.fits, fps=probe.info.fps, tolerance_rad=math.radians(args.tolerance_deg),
+    animation = fits_to_animation(model, track.fits, fps=float(probe.info.fps), tolerance_rad=math.radians(args.tolerance_deg),
                                   tolerance_m=args.tolerance_mm * 1e-3)  # fmt: skip
     save_animation(animation, args.out)
     if track.error is not None:
-        raise TrackingError(f"{track.error} (the keys of frames {track.fits[0].frame}..{track.fits[-1].frame} are in {args.out!r})")
+        raise TrackingError(
+            f"{track.error} (the keys of frames {track.fits[0].frame}..{track.fits[-1].frame} are in {args.out!r})"
+        )
     keys = [len(t.times_s) for t in animation.dofs.values()]
     result: dict[str, Any] = {
         "out": str(args.out), "frames": [frames.start, frames.stop - 1], "keyframes": [k.frame for k in keyframes if k.root is not None],
@@ -156,15 +173,34 @@ def register(subparsers: Any) -> None:
     parser = add_command(subparsers, "track", help="fit the whole hand to both eyes of a take, into keys",
                          description=__doc__, examples=EXAMPLES)  # fmt: skip
     parser.add_argument("project", metavar="PROJECT.json", help="the project: cameras and marks")
-    parser.add_argument("--movie", required=True, metavar="STIMULUS", help="the take: a catalog id (with --catalog), a manifest or a movie")
-    parser.add_argument("--plate", required=True, metavar="STIMULUS", help="the same view without the hand: a still or a take as long as --movie")
+    parser.add_argument(
+        "--movie",
+        required=True,
+        metavar="STIMULUS",
+        help="the take: a catalog id (with --catalog), a manifest or a movie",
+    )
+    parser.add_argument(
+        "--plate",
+        required=True,
+        metavar="STIMULUS",
+        help="the same view without the hand: a still or a take as long as --movie",
+    )
     parser.add_argument("--catalog", metavar="DIR", help="--movie and --plate are ids in this catalog")
-    parser.add_argument("--start-pose", required=True, metavar="POSE.json", help="the hand's pose at the first frame (root and DOFs)")
+    parser.add_argument(
+        "--start-pose", required=True, metavar="POSE.json", help="the hand's pose at the first frame (root and DOFs)"
+    )
     parser.add_argument("--root-keys", metavar="ANIM.json", help="the animator's root keys: anchors at their frames")
     parser.add_argument("--model", default="hand-right", metavar="MODEL", help=MODEL_HELP + " (default hand-right)")
     parser.add_argument("--frame-range", metavar="START:STOP", help="frames to fit, inclusive (default: the take's)")
-    parser.add_argument("--tolerance-deg", type=float, default=0.5, help="keys: every DOF and the root's rotation within this of the fit (default 0.5)")
-    parser.add_argument("--tolerance-mm", type=float, default=0.5, help="keys: the root's position within this of the fit (default 0.5)")
+    parser.add_argument(
+        "--tolerance-deg",
+        type=float,
+        default=0.5,
+        help="keys: every DOF and the root's rotation within this of the fit (default 0.5)",
+    )
+    parser.add_argument(
+        "--tolerance-mm", type=float, default=0.5, help="keys: the root's position within this of the fit (default 0.5)"
+    )
     parser.add_argument("--left", metavar="L.json", help="left camera (default: the project's)")
     parser.add_argument("--right", metavar="R.json", help="right camera (default: the project's)")
     parser.add_argument("--out", required=True, metavar="ANIM.json", help="the keys (authoring.animation's format)")

@@ -2,7 +2,8 @@
 
 In each eye, corners (`cv2.goodFeaturesToTrack`) inside the hand's mask of the frame before (eroded, so
 that none sits on the silhouette, where the background moves), tracked into the frame by pyramidal
-Lucas-Kanade and kept where tracking back lands within `FB_MAX_PX` of the start. Each is attached to the
+Lucas-Kanade (`authoring.tracking.lk`) and kept where tracking back lands within `FB_MAX_PX` of the
+start. Each is attached to the
 visible skin vertex nearest it in the fit of the frame before (visible: within `VISIBLE_M` of the nearest
 depth among the vertices that project into the same `CELL_PX` cell), and becomes a target for that
 vertex: where the vertex should project in the frame so that it moved as the feature did.
@@ -17,6 +18,7 @@ from scipy.spatial import cKDTree
 
 from authoring.geometry.camera import Camera
 from authoring.tracking.handfit.observe import EyeView
+from authoring.tracking.lk import track_points
 
 __all__ = ["feature_targets"]
 
@@ -26,7 +28,6 @@ FB_MAX_PX = 0.5
 CELL_PX = 3.0
 VISIBLE_M = 0.004
 ATTACH_PX = 2.0
-_LK = {"winSize": (15, 15), "maxLevel": 2, "criteria": (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)}
 
 
 def _visible(uv: Array, depth: Array) -> NDArray[np.bool_]:
@@ -46,11 +47,10 @@ def _tracked(before: EyeView, after: EyeView) -> tuple[Array, Array]:
     corners = cv2.goodFeaturesToTrack(before.gray, MAX_FEATURES, 0.01, 4, mask=region, blockSize=5)
     if corners is None:
         return np.zeros((0, 2)), np.zeros((0, 2))
-    p0 = corners.reshape(-1, 1, 2).astype(np.float32)
-    p1, ok1, _ = cv2.calcOpticalFlowPyrLK(before.gray, after.gray, p0, None, **_LK)
-    back, ok2, _ = cv2.calcOpticalFlowPyrLK(after.gray, before.gray, p1, None, **_LK)
-    good = (ok1[:, 0] == 1) & (ok2[:, 0] == 1) & (np.linalg.norm(back - p0, axis=2)[:, 0] < FB_MAX_PX)
-    return p0[good, 0].astype(np.float64), p1[good, 0].astype(np.float64)
+    start = np.asarray(corners, dtype=np.float64).reshape(-1, 2)
+    end, ok, fb_px = track_points(before.gray, after.gray, start)
+    good = ok & (fb_px < FB_MAX_PX)
+    return start[good], end[good]
 
 
 def feature_targets(before: EyeView, after: EyeView, camera: Camera, dense_m: Array) -> tuple[NDArray[np.int64], Array]:

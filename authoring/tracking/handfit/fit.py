@@ -142,7 +142,9 @@ class _Residuals:
         for e, cam in enumerate(self.cams):
             if d.features and len(d.features[e][0]):
                 vertices, targets = d.features[e]
-                parts.append(((_project(cam, posed.vertices(vertices)) - targets[None]) / w.feature_px).reshape(len(xs), -1))
+                parts.append(
+                    ((_project(cam, posed.vertices(vertices)) - targets[None]) / w.feature_px).reshape(len(xs), -1)
+                )
         if d.anchors:
             tips = posed.tips()
             for a in d.anchors:
@@ -155,14 +157,19 @@ class _Residuals:
         if d.root_anchor is not None:
             _, roots = self.s.unpack(xs, d.reference, d.held_rad)
             rot = np.einsum("ij,pkj->pik", d.root_anchor.rotation, roots[:, :3, :3])  # anchor @ root^T
-            angle = 0.5 * np.stack([rot[:, 2, 1] - rot[:, 1, 2], rot[:, 0, 2] - rot[:, 2, 0], rot[:, 1, 0] - rot[:, 0, 1]], 1)
+            angle = 0.5 * np.stack(
+                [rot[:, 2, 1] - rot[:, 1, 2], rot[:, 0, 2] - rot[:, 2, 0], rot[:, 1, 0] - rot[:, 0, 1]], 1
+            )
             loose = 1.0 if d.root_anchor_keyed else w.between_keys
-            parts += [angle / (loose * w.root_anchor_rad), (roots[:, :3, 3] - d.root_anchor.position_m) / (loose * w.root_anchor_m)]
+            parts += [
+                angle / (loose * w.root_anchor_rad),
+                (roots[:, :3, 3] - d.root_anchor.position_m) / (loose * w.root_anchor_m),
+            ]
         return np.concatenate(parts, axis=1)
 
     def fun(self, x: Array) -> Array:
         self._assign(x)
-        return self.batch(x[None])[0]
+        return np.asarray(self.batch(x[None])[0], dtype=np.float64)
 
     def jac(self, x: Array) -> Array:
         """Forward differences of every parameter, the outline held as `fun` last assigned it."""
@@ -171,7 +178,7 @@ class _Residuals:
         xs = np.repeat(x[None], len(x) + 1, axis=0)
         xs[1:] += np.diag(h)
         r = self.batch(xs)
-        return ((r[1:] - r[0]) / h[:, None]).T
+        return np.asarray(((r[1:] - r[0]) / h[:, None]).T, dtype=np.float64)
 
 
 def _project(cam: Camera, xyz: Array) -> Array:

@@ -57,7 +57,9 @@ def reduce_root(times_s: Array, positions_m: Array, quaternions_wxyz: Array, tol
         root = RootTrack(times_s=times_s[keys], positions_m=positions_m[keys], quaternions_wxyz=quaternions_wxyz[keys])
         pos, quat = root.sample(times_s)
         # one scale for both: each error as a share of its tolerance
-        error = np.maximum(np.linalg.norm(pos - positions_m, axis=1) / tolerance_m, _angle(quat, quaternions_wxyz) / tolerance_rad)
+        error = np.maximum(
+            np.linalg.norm(pos - positions_m, axis=1) / tolerance_m, _angle(quat, quaternions_wxyz) / tolerance_rad
+        )
         if not _grow(keys, error, 1.0):
             return root
 

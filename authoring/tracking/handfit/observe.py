@@ -32,7 +32,7 @@ Image = NDArray[np.uint8]
 MASK_THRESHOLD = 16
 EXPOSURE_LIMIT = 8.0
 MIN_HAND_PIXELS = 50
-CONTOUR_POINTS = 160
+CONTOUR_POINTS = 120
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
@@ -89,9 +89,8 @@ def _hand_mask(frame: int, eye: str, diff: NDArray[np.int16]) -> NDArray[np.uint
         )
     # half the hand's own contrast against the plate: the edge where a pixel is half covered
     level = max(float(MASK_THRESHOLD), 0.5 * float(np.median(diff[rough.astype(bool)])))
-    mask = (diff > level).astype(np.uint8)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    return np.asarray(cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)), dtype=np.uint8)
+    opened = cv2.morphologyEx((diff > level).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    return np.asarray(cv2.morphologyEx(opened, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)), dtype=np.uint8)
 
 
 def observe(frame: int, eye: str, image: NDArray[np.uint8], plate: NDArray[np.uint8]) -> EyeView:
@@ -100,7 +99,7 @@ def observe(frame: int, eye: str, image: NDArray[np.uint8], plate: NDArray[np.ui
     mask = _hand_mask(frame, eye, np.abs(image.astype(np.int16) - plate.astype(np.int16)).max(axis=2))
     # distances from the mask's edge, half a pixel beyond the centres of its outermost pixels
     outside = np.maximum(cv2.distanceTransform(1 - mask, cv2.DIST_L2, 5) - 0.5, 0.0).astype(np.float32)
-    gray = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    gray = np.asarray(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY), dtype=np.uint8)
     contour, normals = _contour_points(mask)
     return EyeView(gray=gray, mask=mask.astype(bool), outside_px=outside, contour=contour, contour_normals=normals)
 
@@ -126,7 +125,9 @@ class TakeViews:
     `take` and `plate` are sequences of (left, right) RGB images, indexed from the take's first frame.
     """
 
-    def __init__(self, take: Sequence[tuple[Image, Image]], plate: Sequence[tuple[Image, Image]], *, first: int = 0) -> None:
+    def __init__(
+        self, take: Sequence[tuple[Image, Image]], plate: Sequence[tuple[Image, Image]], *, first: int = 0
+    ) -> None:
         if len(plate) not in (1, len(take)):
             raise TrackingError(
                 f"plate of {len(plate)} frames for a take of {len(take)}: expected a still (1 frame) or one per frame"
@@ -136,6 +137,8 @@ class TakeViews:
     def __call__(self, frame: int) -> tuple[EyeView, EyeView]:
         k = frame - self._first
         if not 0 <= k < len(self._take):
-            raise TrackingError(f"frame {frame}: outside the take's frames {self._first}..{self._first + len(self._take) - 1}")
+            raise TrackingError(
+                f"frame {frame}: outside the take's frames {self._first}..{self._first + len(self._take) - 1}"
+            )
         pair, plate = self._take[k], self._plate[k if len(self._plate) > 1 else 0]
         return observe(frame, "left", pair[0], plate[0]), observe(frame, "right", pair[1], plate[1])

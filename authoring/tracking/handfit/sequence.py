@@ -38,7 +38,7 @@ __all__ = ["HandTrack", "Keyframe", "start_dofs", "track_hand"]
 
 Array = NDArray[np.float64]
 Views = Callable[[int], tuple[EyeView, EyeView]]
-KEY_EVALUATIONS = 30
+KEY_EVALUATIONS, EVALUATIONS = 20, 8
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -103,10 +103,12 @@ def _sweep(surface: HandSurface, cameras: tuple[Camera, Camera], views: Views, o
         try:
             now = views(frame)
             if frame in fresh and key is not None and key.root is not None:  # start again from the animator's pose
-                previous = replace(previous, world_from_model=key.root.matrix(),
-                                   dofs_rad=start_dofs(surface, cameras, key, key.root))  # fmt: skip
+                dofs = start_dofs(surface, cameras, key, key.root) if key.anchors else previous.dofs_rad
+                previous = replace(previous, world_from_model=key.root.matrix(), dofs_rad=dofs)
             data = _input(surface, frame, now, previous, before, cameras, key, root_at(frame))
-            fit = fit_frame(surface, cameras, data, weights, max_evaluations=KEY_EVALUATIONS if frame in fresh else 12)
+            fit = fit_frame(
+                surface, cameras, data, weights, max_evaluations=KEY_EVALUATIONS if frame in fresh else EVALUATIONS
+            )
         except TrackingError as error:
             return fits, str(error)
         fits.append(fit)

@@ -26,7 +26,7 @@ from authoring.model.skin import Skin, skin_matrices, skin_vertices
 __all__ = ["HandSurface", "Posed", "RootPose"]
 
 Array = NDArray[np.float64]
-SILHOUETTE_POINTS = 500
+SILHOUETTE_POINTS = 300
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -70,7 +70,7 @@ def _vertex_normals(vertices: Array, faces: NDArray[np.int64]) -> Array:
     normals = np.zeros_like(vertices)
     for k in range(3):
         np.add.at(normals, faces[:, k], face_normals)
-    return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    return np.asarray(normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12), dtype=np.float64)
 
 
 def _subset(skin: Skin, index: NDArray[np.int64]) -> Skin:
