@@ -44,6 +44,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,6 +73,7 @@ from authoring.render.example import example_cameras  # noqa: E402
 from authoring.render.job import RenderJob  # noqa: E402
 from authoring.tracking import Mark, MarkSet, feature_points, sample_trajectory  # noqa: E402
 from authoring.tracking.propagate import propagate_mark  # noqa: E402
+from protocol.util.atomic_files import write_atomic  # noqa: E402
 
 KEY_EVERY = 10
 TARGET_CLICKS, TARGET_TIP_MM, TARGET_JOINT_DEG = 40, 2.0, 2.5
@@ -166,7 +168,9 @@ def _errors(replica: Animation, model: Any, truth: tuple[np.ndarray, np.ndarray,
     }  # fmt: skip
 
 
-def run(frames: int, ks: list[int], seed: int, methods: tuple[str, ...] = METHODS) -> dict[str, Any]:
+def run(
+    frames: int, ks: list[int], seed: int, methods: tuple[str, ...] = METHODS, picture: Path | None = None
+) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     model = load_model("hand-right")
     truth = known_grasp(frames)
@@ -203,7 +207,8 @@ def run(frames: int, ks: list[int], seed: int, methods: tuple[str, ...] = METHOD
                 )
             if "fit" in methods:
                 replica, extra = fit_replica(folder, model, cams, mark_set, root, FPS)  # type: ignore[arg-type]
-                rows.append(_row("fit", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job))
+                rows.append(_row("fit", base, extra, replica, model, (dofs_true, roots_true, tips_true), folder, job,
+                                 picture if k == ks[-1] else None))  # fmt: skip
     calib_rms = [
         float(np.sqrt(np.mean(np.sum((c.project(OBJECT_M) - uv) ** 2, axis=1))))
         for c, uv in zip(cams, clicks, strict=True)
@@ -215,9 +220,29 @@ def run(frames: int, ks: list[int], seed: int, methods: tuple[str, ...] = METHOD
     }  # fmt: skip
 
 
+def side_by_side(folder: Path, job: RenderJob, replica: Animation, frame: int, path: Path) -> None:
+    """A PNG of the take (top) and the replica (bottom) at `frame`, left and right eyes side by side."""
+    recorded = open_movie("recording", catalog=folder / "stimuli")
+    try:
+        take = next(recorded.pairs(frame, frame + 1))
+    finally:
+        recorded.close()
+    drawn = next(itertools.islice(rendered_pairs(job, replica), frame, None))
+    rows = [np.hstack([np.asarray(a), np.asarray(b)]) for a, b in (take, drawn)]
+    picture = np.vstack(rows)
+    for k, label in enumerate((f"take, frame {frame} (left | right)", "replica (the fit)")):
+        cv2.putText(picture, label, (8, 20 + k * rows[0].shape[0]), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2)
+    ok, encoded = cv2.imencode(".png", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
+    if ok:
+        write_atomic(path, encoded.tobytes())
+
+
 def _row(method: str, base: dict[str, Any], extra: dict[str, Any], replica: Animation, model: Any,
-         truth: tuple[np.ndarray, np.ndarray, np.ndarray], folder: Path, job: RenderJob) -> dict[str, Any]:  # fmt: skip
+         truth: tuple[np.ndarray, np.ndarray, np.ndarray], folder: Path, job: RenderJob,
+         picture: Path | None = None) -> dict[str, Any]:  # fmt: skip
     mean_diff, share_over, worst = _image_difference(folder, job, replica)
+    if picture is not None:
+        side_by_side(folder, job, replica, worst, picture)
     return {"method": method, **base, **_errors(replica, model, truth), "image_mean_abs_diff": round(mean_diff, 3),
             "image_pixels_over_32": round(share_over, 4), "worst_image_frame": worst, **extra}  # fmt: skip
 
@@ -231,9 +256,17 @@ def main() -> int:
     parser.add_argument("--keyframes", type=int, nargs="+", default=list(KEYFRAMES), metavar="K",
                         help="keyframes per run (clicks = 20 + 10 K; default 2 3 4 10)")  # fmt: skip
     parser.add_argument("--method", choices=METHODS, action="append", help="only this method (repeatable)")
+    parser.add_argument("--picture", type=Path, metavar="PNG",
+                        help="write the take and the fit's replica side by side at its worst frame (last K)")  # fmt: skip
     args = parser.parse_args()
     load_before = os.getloadavg()[0]
-    result = run(args.frames or (101 if args.quick else 201), args.keyframes, args.seed, tuple(args.method or METHODS))
+    result = run(
+        args.frames or (101 if args.quick else 201),
+        args.keyframes,
+        args.seed,
+        tuple(args.method or METHODS),
+        args.picture,
+    )
     result["load_average"] = (
         f"1 min load {load_before:.2f} before, {os.getloadavg()[0]:.2f} after ({os.cpu_count()} CPUs)"
     )
