@@ -1,34 +1,38 @@
 """Benchmark: the whole authoring chain against ground truth (a "replica" of a known grasp).
 
-The "recording" is rendered, so every truth is known: the default right hand closes on the ball
-(`known_grasp`: joint and root tracks keyed at irregular times, not at the animator's keyframes),
-seen through the render example's two cameras (768x288, 120 mm apart, principal points off
-centre), 50 fps; and a calibration object of 10 small spheres at known points. Then the animator's
-work is simulated with noise:
+The take is rendered, so every truth is known (`replica_take.py`): the default right hand closes on
+the ball (`known_grasp`: joint and root tracks keyed at irregular times, not at the animator's
+keyframes), seen through the render example's two cameras (768x288, 120 mm apart, principal points
+off centre), 50 fps, drawn over a recorded movie (the render benchmark's test-pattern stimulus,
+frame k behind frame k), with its plate (the same scene rendered without the hand); and a
+calibration object of 10 small spheres at known points. Then the animator's work is simulated with
+noise, the same for both methods:
 
 1. calibrate each camera from clicks on the object: each sphere's centroid in the rendered image
    plus N(0, 0.5 px) per coordinate (`authoring.geometry.calibrate`, fast path, free principal point);
-2. mark the five fingertips (the model's tip sites, projected through the true cameras, plus
-   N(0, 0.5 px)) in K evenly spaced keyframes per eye;
-3. propagate the marks between keyframes with Lucas-Kanade on the decoded recording, forward from
-   one and backward from the next, blended by nearness (forward-backward and epipolar checks:
-   untrusted frames are left out);
-4. triangulate with the calibrated cameras and join each fingertip by its spline;
-5. pose the root at the keyframes as the paper's animator does with the 6-DOF device: the true root
-   plus N(0, 1.5 mm) per axis and N(0, 1 deg) about each axis, interpolated between the keyframes;
-6. solve IK (fast solver) at the keyframes and every 10th frame from the splines, key and interpolate;
-7. render the replica and compare.
+2. click the five fingertips (the model's tip sites, projected through the true cameras, plus
+   N(0, 0.5 px)) in K evenly spaced keyframes per eye (clicks = 20 + 10 K);
+3. propagate the marks between keyframes with Lucas-Kanade on the decoded take, forward from one
+   and backward from the next, blended by nearness (forward-backward and epipolar checks);
+4. pose the root at the keyframes as the paper's animator does with the 6-DOF device: the true root
+   plus N(0, 1.5 mm) per axis and N(0, 1 deg) about each axis.
 
-Per K (3, 4, 5, 10; 4 is the most that fits 60 clicks): clicks used (calibration + marks), the share of frames LK tracked, fingertip
-trajectory error of the replica against the truth (RMS and max over every frame and tip, mm), the
-same for the splines alone (tracking before IK), root position error (RMS, mm), joint-angle error
-(RMS over every DOF and frame, deg), and the image difference between recording and replica (mean
-absolute RGB difference, 0..255, and the share of pixels differing by more than 32). Seeded: the same
+Method "splines": triangulate the marks, join each fingertip by its spline, interpolate the root
+keys, solve IK at the keyframes and every 10th frame. Method "fit" (`replica_fit.py`): the whole
+hand fitted to both eyes of every frame (`authoring.tracking.handfit`, the code `authoring track`
+runs), reduced to keys. Then the replica is rendered over the same background and compared.
+
+Per method and K: clicks, fingertip error of the replica against the truth (RMS and max over every
+frame and tip, mm), joint-angle error (RMS over every DOF and frame, deg), root error (RMS, mm and
+deg), the image difference between take and replica (mean absolute RGB difference, 0..255, the
+share of pixels differing by more than 32, the worst frame), seconds per frame of fitting; for the
+splines the share of frames LK tracked and the splines' own error. Seeded (`--seed`): the same
 figures on every run.
 
-    .venv/bin/python benchmarks/replica.py            # a 4 s grasp (201 frames)
-    .venv/bin/python benchmarks/replica.py --quick    # a 2 s grasp
-    .venv/bin/python benchmarks/replica.py --json     # one JSON object with `rows`
+    .venv/bin/python benchmarks/replica.py                      # a 4 s grasp (201 frames), K = 2 3 4 10
+    .venv/bin/python benchmarks/replica.py --quick              # a 2 s grasp
+    .venv/bin/python benchmarks/replica.py --frames 26 --keyframes 2 4 --seed 8 --json
+    .venv/bin/python benchmarks/replica.py --method fit --keyframes 4 --picture worst.png
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@
 from authoring.tracking.handfit.fit import Anchor, FitWeights, FrameFit, FrameInput, fit_frame
 from authoring.tracking.handfit.keys import fits_to_animation, reduce_root, reduce_track
 from authoring.tracking.handfit.observe import EyeView, TakeViews, observe
-from authoring.tracking.handfit.sequence import HandTrack, Keyframe, start_dofs, track_hand
+from authoring.tracking.handfit.sequence import HandTrack, Keyframe, frame_input, start_dofs, track_hand
 from authoring.tracking.handfit.surface import HandSurface, RootPose
 
 __all__ = [
@@ -26,6 +26,7 @@ __all__ = [
     "RootPose",
     "TakeViews",
     "fit_frame",
+    "frame_input",
     "fits_to_animation",
     "observe",
     "reduce_root",

@@ -34,7 +34,7 @@ from authoring.tracking.handfit.fit import Anchor, FitWeights, FrameFit, FrameIn
 from authoring.tracking.handfit.observe import EyeView
 from authoring.tracking.handfit.surface import HandSurface, RootPose
 
-__all__ = ["HandTrack", "Keyframe", "start_dofs", "track_hand"]
+__all__ = ["HandTrack", "Keyframe", "frame_input", "start_dofs", "track_hand"]
 
 Array = NDArray[np.float64]
 Views = Callable[[int], tuple[EyeView, EyeView]]
@@ -59,9 +59,13 @@ class HandTrack:
     error: str | None = None
 
 
-def _input(surface: HandSurface, frame: int, views: tuple[EyeView, EyeView], previous: FrameFit,
+def frame_input(surface: HandSurface, frame: int, views: tuple[EyeView, EyeView], previous: FrameFit,
            before: tuple[EyeView, EyeView] | None, cameras: tuple[Camera, Camera], key: Keyframe | None,
            root: RootPose | None) -> FrameInput:  # fmt: skip
+    """What `fit_frame` needs to fit `frame` from the fit of the frame before (`previous`; `before`: its
+    views, for the features; None fits without them), the animator's work at `frame` (`key`) and the
+    animator's root there (`root`, interpolated between keyframes; None: no root prior). The workbench's
+    re-fit of one frame after a correction is `fit_frame(surface, cameras, frame_input(...))`."""
     reference = RootPose.from_matrix(previous.world_from_model)
     features: tuple[tuple[NDArray[np.int64], Array], ...] = ()
     if before is not None:
@@ -105,7 +109,7 @@ def _sweep(surface: HandSurface, cameras: tuple[Camera, Camera], views: Views, o
             if frame in fresh and key is not None and key.root is not None:  # start again from the animator's pose
                 dofs = start_dofs(surface, cameras, key, key.root) if key.anchors else previous.dofs_rad
                 previous = replace(previous, world_from_model=key.root.matrix(), dofs_rad=dofs)
-            data = _input(surface, frame, now, previous, before, cameras, key, root_at(frame))
+            data = frame_input(surface, frame, now, previous, before, cameras, key, root_at(frame))
             fit = fit_frame(
                 surface, cameras, data, weights, max_evaluations=KEY_EVALUATIONS if frame in fresh else EVALUATIONS
             )
