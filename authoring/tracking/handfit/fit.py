@@ -49,9 +49,9 @@ class FitWeights:
     """Standard deviations of the residuals (see the module docstring)."""
 
     silhouette_px: float = 2.0
-    feature_px: float = 3.0
+    feature_px: float = 8.0
     anchor_px: float = 0.7
-    propagated_px: float = 2.0
+    propagated_px: float = 1.0
     prior_rotation_rad: float = np.radians(1.0)
     prior_position_m: float = 0.0015
     prior_dof_rad: float = np.radians(1.5)
