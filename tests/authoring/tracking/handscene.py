@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from authoring.geometry.camera import Camera
 from authoring.model.library import load_model
 from authoring.model.model import Model
+from authoring.model.rotations import rigid_transform
 from authoring.render.example import synthetic_grasp
 from authoring.tracking.handfit import HandSurface, RootPose
 
@@ -37,8 +38,6 @@ def plate(seed: int = 0) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
 def grasp_poses(model: Model, frames: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The example grasp's DOFs `(F, D)` and world_from_model `(F, 4, 4)`."""
     samples = synthetic_grasp(frames=frames).frames(model)
-    from authoring.model.rotations import rigid_transform
-
     return samples.dofs_rad, rigid_transform(samples.positions_m, samples.quaternions_wxyz)
 
 
