@@ -210,8 +210,11 @@ def check_not_run(command: Command, folder: Path) -> None:
         if not path.is_file():
             raise AssertionError(f"{where}: no file {argv[1]}")
         if path.suffix == ".py":
-            literals = {node.value for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            literals = {node.value for node in ast.walk(tree)
                         if isinstance(node, ast.Constant) and isinstance(node.value, str)}  # fmt: skip
+            if any(isinstance(node, ast.Name) and node.id == "add_json_option" for node in ast.walk(tree)):
+                literals.add("--json")  # the command-line builder's option (protocol.util.command_line)
             unknown = [w for w in argv[2:] if w.startswith("--") and w.split("=", 1)[0] not in literals]
             if unknown:
                 raise AssertionError(f"{where}: {argv[1]} defines no option {unknown[0]}")
