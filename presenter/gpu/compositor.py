@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from presenter.errors import OutputError
+from presenter.gpu.calibration import pass_calibration
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
 from presenter.gpu.eye_slots import EMPTY, EyeSlot, eye_slot, intersection, union
 from presenter.gpu.overlay_painter import OverlayPainter
@@ -90,6 +91,7 @@ class Compositor:
         self.programs = Programs(ctx)
         self.overlays = OverlayPainter(ctx, self.programs)
         self._samplers = [ctx.sampler(repeat_x=False, repeat_y=False) for _ in range(6)]
+        self._responses: Any = None  # the calibration's response texture, where an eye has one
         self._settings = settings
         self.settings = settings
 
@@ -108,7 +110,9 @@ class Compositor:
         parity = {"row-interleaved": settings.left_row_parity, "column-interleaved": settings.left_column_parity,
                   "checkerboard": settings.left_cell_parity}.get(settings.mode, "even")  # fmt: skip
         self._layout = _LAYOUTS.get(settings.mode, "SPLIT")
+        self._set_calibration(settings)
         self._pass_uniforms: dict[str, Any] = {
+            **self._calibration.uniforms,
             "background": settings.background_rgb,
             "buffer_height": settings.size_px[1],
             "left_parity": 0 if parity == "even" else 1,
@@ -122,6 +126,19 @@ class Compositor:
             if settings.mode == "anaglyph"
             else settings.background_rgb
         )
+
+    def _set_calibration(self, settings: CompositorSettings) -> None:
+        calibration = pass_calibration(settings.mode, settings.left_calibration, settings.right_calibration)
+        self._calibration = calibration
+        # the split layouts' crosstalk needs the other eye's picture: slot 1, sampled
+        self._other_eye = "CROSSTALK" in calibration.defines and self._layout == "SPLIT"
+        self._calibration_defines = calibration.defines + (("OTHER_EYE",) if self._other_eye else ())
+        if self._responses is not None:
+            self._responses.release()
+            self._responses = None
+        texels = calibration.response_texels
+        if texels is not None:
+            self._responses = self.ctx.texture((texels.shape[1], 2), 4, texels.tobytes(), dtype="f4")
 
     def render(self, plan: StereoPlan, surfaces: Mapping[str, Surface]) -> None:
         """Draw `plan` into every surface of the settings' mode (`surfaces` keyed by name)."""
@@ -141,17 +158,18 @@ class Compositor:
             surface = surfaces[name]
             surface.use()
             self.ctx.clear(*self._clear_rgb, 1.0)
+            calibrated = bool(self._calibration.defines)  # then every pixel is drawn by the pass, corrected
             if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
                 left, right = (slot for _, slot in slots)
-                self._draw_pass(union(left.content, right.content), left, right)
+                self._draw_pass(left.region if calibrated else union(left.content, right.content), left, right)
                 self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
             else:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
                         other = slots[(index + 1) % len(slots)][1]
-                        self._draw_pass(intersection(own.image, own.region), own, other)
+                        self._draw_pass(own.region if calibrated else intersection(own.image, own.region), own, other)
                         self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
-                        if own.fixation != EMPTY:
+                        if own.fixation != EMPTY and not calibrated:  # calibrated: the pass drew it
                             self.ctx.scissor = own.region
                             self.overlays.fixation(own.fixation, own.fixation_level)
                             self.ctx.scissor = None
@@ -171,13 +189,16 @@ class Compositor:
         that the rest of the picture pays no tag test: the same pixels, as the pass computes them)."""
         if rect[2] <= 0 or rect[3] <= 0:
             return
-        defines = [self._layout]
+        defines = [self._layout, *self._calibration_defines]
+        if self._responses is not None:
+            self._responses.use(PASS_UNITS["response"])
         uniforms: dict[str, list[Any]] = {name: [] for name in (
             "region_px", "image_px", "mirror", "layer", "yuv_to_rgb", "yuv_offset", "tag_px", "fixation_px",
             "fixation_level", "display_eye")}  # fmt: skip
         for index, slot in enumerate(slots):
             matrix, offset, layer = _IDENTITY, _NO_OFFSET, 0.0
-            if slot.layer is not None and (index == 0 or self._layout != "SPLIT"):  # SPLIT: slot 1 is not sampled
+            # SPLIT samples slot 1 only for the crosstalk (OTHER_EYE)
+            if slot.layer is not None and (index == 0 or self._layout != "SPLIT" or self._other_eye):
                 stimulus = self.residency.get(slot.layer.stimulus_id)
                 textures, layer_index = stimulus.locate(slot.stimulus_eye, slot.layer.frame)
                 pixels = stimulus.description.pixels
@@ -204,6 +225,8 @@ class Compositor:
         self.programs.draw_pass(tuple(defines), rect, **self._pass_uniforms, **uniforms)
 
     def release(self) -> None:
+        if self._responses is not None:
+            self._responses.release()
         self.overlays.release()
         for sampler in self._samplers:
             sampler.release()

@@ -21,11 +21,12 @@ __all__ = ["PASS_UNITS", "Programs", "unbind_framebuffer"]
 
 _TRIANGLE_STRIP = 5  # GL_TRIANGLE_STRIP
 
-# The buffer pass' texture units: slot 0's planes, slot 1's planes, then each slot's tag.
+# The buffer pass' texture units: slot 0's planes, slot 1's planes, each slot's tag, then the
+# display calibration's measured responses.
 PASS_UNITS = {
     "slot0_plane0": 0, "slot0_plane1": 1, "slot0_plane2": 2,
     "slot1_plane0": 3, "slot1_plane1": 4, "slot1_plane2": 5,
-    "slot0_tag": 6, "slot1_tag": 7,
+    "slot0_tag": 6, "slot1_tag": 7, "response": 8,
 }  # fmt: skip
 
 

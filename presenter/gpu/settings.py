@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal, get_args
 
 from presenter.errors import RigError
+from presenter.gpu.calibration import EyeCalibration, eye_calibration
 from presenter.gpu.colour import ANAGLYPH_MODES, AnaglyphMode
 from presenter.gpu.overlays import Corner, PhotodiodePatch, SyncMark
 
@@ -93,6 +94,9 @@ class CompositorSettings:
     photodiode: PhotodiodePatch | None = None
     sync: SyncMark | None = None  # frame-sequential only: the emitter's eye mark in each buffer
     tag_overlay: bool = False
+    # the display calibration of each displayed eye (colour, crosstalk): presenter.gpu.calibration
+    left_calibration: EyeCalibration = field(default_factory=EyeCalibration)
+    right_calibration: EyeCalibration = field(default_factory=EyeCalibration)
 
     def __post_init__(self) -> None:
         _check_choice("output mode", self.mode, OUTPUT_MODES)
@@ -151,6 +155,8 @@ class CompositorSettings:
                 else None
             ),
             tag_overlay=rig.overlays.tag,
+            left_calibration=eye_calibration(rig, "left"),
+            right_calibration=eye_calibration(rig, "right"),
         )
 
     def transform(self, display_eye: str) -> EyeTransform:

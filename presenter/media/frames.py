@@ -184,13 +184,14 @@ class ArraySource:
                 f"right {counts['right']}, description {self.description.frame_count}"
             )
         shapes = self.description.pixels.plane_shapes
+        dtype = np.uint8 if self.description.pixels.bits == 8 else np.uint16  # 10 and 12 bits: in uint16
         for eye, frames in (("left", self.left), ("right", self.right)):
             for index, planes in enumerate(frames):
                 got = tuple(plane.shape for plane in planes)
-                if got != shapes or any(plane.dtype != np.uint8 for plane in planes):
+                if got != shapes or any(plane.dtype != dtype for plane in planes):
                     raise StimulusError(
                         f"stimulus {self.description.stimulus_id!r}: {eye} frame {index}: planes {got}: "
-                        f"expected uint8 planes of shapes {shapes}"
+                        f"expected {np.dtype(dtype).name} planes of shapes {shapes}"
                     )
 
     @classmethod

@@ -11,6 +11,7 @@ import dataclasses
 from pathlib import Path
 
 from presenter.errors import RigError
+from presenter.rig.colour import read_response
 from presenter.rig.schema import Rig, parse_rig
 from protocol.schema import load_toml
 
@@ -24,7 +25,13 @@ def load_rig(path: str | Path) -> Rig:
     """Read and validate one rig file."""
     source = str(path)
     table = load_toml(Path(path), "rig", error=RigError, max_bytes=MAX_RIG_BYTES)
-    return _keys_beside(parse_rig(table, source=source), Path(path).parent)
+    folder = Path(path).parent
+    rig = _responses_beside(_keys_beside(parse_rig(table, source=source), folder), folder)
+    for eye in ("left", "right"):  # a bad response file refuses the rig here, before anything starts
+        colour = getattr(rig.eyes, eye).colour
+        if colour is not None and colour.response is not None:
+            read_response(Path(colour.response), rig_source=source, key=f"eyes.{eye}.colour.response")
+    return rig
 
 
 def _keys_beside(rig: Rig, folder: Path) -> Rig:
@@ -38,6 +45,19 @@ def _keys_beside(rig: Rig, folder: Path) -> Rig:
         network, secret_key=beside(network.secret_key), allowed_keys=beside(network.allowed_keys)
     )
     return rig if moved == network else dataclasses.replace(rig, network=moved)
+
+
+def _responses_beside(rig: Rig, folder: Path) -> Rig:
+    """The eyes' response files relative to the rig file's folder, made absolute."""
+    moved = {}
+    for eye in ("left", "right"):
+        config = getattr(rig.eyes, eye)
+        colour = config.colour
+        if colour is not None and colour.response is not None and not Path(colour.response).is_absolute():
+            moved[eye] = dataclasses.replace(
+                config, colour=dataclasses.replace(colour, response=str(folder / colour.response))
+            )
+    return dataclasses.replace(rig, eyes=dataclasses.replace(rig.eyes, **moved)) if moved else rig
 
 
 def resolve_rig(name_or_path: str | Path) -> Path:

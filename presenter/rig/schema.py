@@ -8,7 +8,8 @@ A rig file (TOML, `schema_version = 1`) has these sections; every key is optiona
                         background_rgb
     [display]           kind, refresh_hz, size_px, monitors, allow_resample, refresh_tolerance
     [eyes]              swap_eyes
-    [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale
+    [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale, crosstalk, crosstalk_floor
+    [eyes.left.colour], [eyes.right.colour]   gamma, response, target_gamma, gain_rgb, matrix
     [overlays]          tag
     [overlays.fixation] visible, x, y, radius, luminance, dim_luminance
     [overlays.photodiode] enabled, corner, size_px
@@ -36,6 +37,7 @@ from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar
 
 from presenter.errors import RigError
+from presenter.rig.colour import CROSSTALK, ColourConfig
 from presenter.rig.values import (
     ANAGLYPHS,
     BOOL,
@@ -72,6 +74,7 @@ from presenter.rig.values import (
 from protocol.errors import ErrorCode, ValidationError
 from protocol.schema import (
     Given,
+    Maybe,
     Nested,
     Record,
     Text,
@@ -152,6 +155,10 @@ class EyeConfig(_Section):
     mirror_v: Annotated[bool, BOOL] = False  # flip top-bottom (ceiling-mounted projectors)
     offset_px: Annotated[tuple[float, float], OFFSET_PX] = (0.0, 0.0)  # shift of the eye's image, +x right, +y up
     scale: Annotated[float, number(0.0, 10.0, lo_open=True)] = 1.0  # magnification about the view's centre
+    # the display calibration (presenter.rig.colour): None, no colour correction
+    colour: Annotated[ColourConfig | None, Maybe(Nested(ColourConfig), says_null=False)] = None
+    crosstalk: Annotated[tuple[float, float, float], CROSSTALK] = (0.0, 0.0, 0.0)  # of the other eye's light
+    crosstalk_floor: Annotated[tuple[float, float, float], CROSSTALK] = (0.0, 0.0, 0.0)  # black raised to it
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -20,10 +20,16 @@
 //   ANAGLYPH      out = clamp(left_matrix * left + right_matrix * right).
 // SLOT0_YUV / SLOT1_YUV: that slot's planes are Y, U, V (else plane 0 is RGB).
 //
-// `calibrated(display_eye, own, other)` is where a per-eye colour transform and crosstalk
-// cancellation go (the display calibration): it gets the eye's own picture and the other eye's at the
-// same place of the other eye's view. The combined layouts have both already; SPLIT samples slot 1
-// at that place only with OTHER_EYE defined (nothing defines it yet: today it returns `own`).
+// `calibrated(display_eye, own, other)` is the display calibration (presenter/gpu/calibration.py):
+// it gets the eye's own picture and the other eye's at the same place of the other eye's view. The
+// combined layouts have both already; SPLIT samples slot 1 at that place only with OTHER_EYE.
+//   CALIBRATED    colour per eye: linear light (target_gamma), colour_matrix (matrix · gain), then the
+//                 display's transfer inverted (inverse_gamma, or with RESPONSE the measured table);
+//                 SPLIT then draws its whole region through the pass (background and spot corrected).
+//   CROSSTALK     (with CALIBRATED) the 2x2 leak inverted in linear light, black raised to the floor.
+//   RESPONSE      some eye's transfer is a measured table: `response`, row = display eye, texel i =
+//                 (L_r, L_g, L_b, code) of table row i; RESPONSE_STEPS halvings find x's interval.
+// Without CALIBRATED `calibrated` returns `own`: the pass costs what it did before calibration.
 uniform sampler2DArray slot0_plane0;
 uniform sampler2DArray slot0_plane1;
 uniform sampler2DArray slot0_plane2;
@@ -48,6 +54,15 @@ uniform int buffer_height;
 uniform int left_parity;
 uniform mat3 left_matrix;
 uniform mat3 right_matrix;
+#ifdef CALIBRATED
+uniform float target_gamma[2];   // per display eye (0 left, 1 right)
+uniform mat3 colour_matrix[2];
+uniform vec3 inverse_gamma[2];
+uniform vec3 crosstalk[2];
+uniform vec3 crosstalk_floor[2];
+uniform int response_rows[2];    // 0: that eye's transfer is inverse_gamma
+uniform sampler2D response;
+#endif
 in vec2 image_uv[2];         // rect_uv of image_px and of fixation_px, interpolated (buffer.vert.glsl)
 in vec2 spot_uv[2];
 out vec4 frag;
@@ -109,15 +124,66 @@ vec3 slot1(vec2 at) {
     return picture(1, at, slot1_yuv, false, slot1_plane0, slot1_plane1, slot1_plane2, slot1_tag);
 }
 
-// The hook for the display calibration (see the top): the eye's own picture, as shown today.
+#ifdef CALIBRATED
+vec3 linear_light(int eye, vec3 v) {
+    return colour_matrix[eye] * pow(v, vec3(target_gamma[eye]));
+}
+
+#ifdef RESPONSE
+// The code at which the eye's measured luminance (normalised, rising from 0 to 1) of `channel` is x:
+// bisection keeps L[lo] <= x <= L[hi] (halvings past hi = lo + 1 change nothing), then the table's
+// linear interpolation, inverted exactly.
+float response_code(int eye, int channel, float x) {
+    int lo = 0;
+    int hi = response_rows[eye] - 1;
+    for (int step = 0; step < RESPONSE_STEPS; step++) {
+        int mid = (lo + hi) / 2;
+        bool below = texelFetch(response, ivec2(mid, eye), 0)[channel] <= x;
+        lo = below ? mid : lo;
+        hi = below ? hi : mid;
+    }
+    vec4 a = texelFetch(response, ivec2(lo, eye), 0);
+    vec4 b = texelFetch(response, ivec2(hi, eye), 0);
+    return mix(a.a, b.a, (x - a[channel]) / (b[channel] - a[channel]));
+}
+#endif
+
+// linear light -> the code the eye's display shows it with
+vec3 display_code(int eye, vec3 light) {
+    vec3 x = clamp(light, 0.0, 1.0);
+#ifdef RESPONSE
+    if (response_rows[eye] > 0) {
+        return vec3(response_code(eye, 0, x.r), response_code(eye, 1, x.g), response_code(eye, 2, x.b));
+    }
+#endif
+    return pow(x, inverse_gamma[eye]);
+}
+#endif
+
+// The display calibration (see the top): the code to show so that the eye sees `own` as authored.
 vec3 calibrated(int eye, vec3 own, vec3 other) {
+#ifdef CALIBRATED
+    vec3 light = linear_light(eye, own);
+#ifdef CROSSTALK
+    int other_eye = 1 - eye;
+    vec3 wanted = crosstalk_floor[eye] + (1.0 - crosstalk_floor[eye]) * light;
+    vec3 leaking = crosstalk_floor[other_eye] + (1.0 - crosstalk_floor[other_eye]) * linear_light(other_eye, other);
+    light = (wanted - crosstalk[eye] * leaking) / (1.0 - crosstalk[eye] * crosstalk[other_eye]);
+#endif
+    return display_code(eye, light);
+#else
     return own;
+#endif
 }
 
 void main() {
     vec2 at = gl_FragCoord.xy;
 #ifdef SPLIT
+#ifdef CALIBRATED
+    vec3 own = slot0(at, false);  // the whole region: background and spot are corrected too
+#else
     vec3 own = slot0(at, true);
+#endif
 #ifdef OTHER_EYE
     vec2 there = at - region_px[0].xy + region_px[1].xy;  // the same place of the other eye's view
     vec3 other = inside(there, region_px[1]) ? slot1(there) : background;
@@ -128,17 +194,23 @@ void main() {
 #else
     vec3 left_picture = slot0(at, false);
     vec3 right_picture = slot1(at);
-    vec3 left = calibrated(0, left_picture, right_picture);
-    vec3 right = calibrated(1, right_picture, left_picture);
     ivec2 pixel = ivec2(at);
     int row_from_top = buffer_height - 1 - pixel.y;
+#if defined(ROWS) || defined(COLUMNS) || defined(CHECKERBOARD)
 #if defined(ROWS)
-    frag = vec4(row_from_top % 2 == left_parity ? left : right, 1.0);
+    bool shows_left = row_from_top % 2 == left_parity;
 #elif defined(COLUMNS)
-    frag = vec4(pixel.x % 2 == left_parity ? left : right, 1.0);
-#elif defined(CHECKERBOARD)
-    frag = vec4((row_from_top + pixel.x) % 2 == left_parity ? left : right, 1.0);
+    bool shows_left = pixel.x % 2 == left_parity;
 #else
+    bool shows_left = (row_from_top + pixel.x) % 2 == left_parity;
+#endif
+    // only the eye this pixel shows is calibrated
+    vec3 own = shows_left ? left_picture : right_picture;
+    vec3 other = shows_left ? right_picture : left_picture;
+    frag = vec4(calibrated(shows_left ? 0 : 1, own, other), 1.0);
+#else
+    vec3 left = calibrated(0, left_picture, right_picture);
+    vec3 right = calibrated(1, right_picture, left_picture);
     frag = vec4(clamp(left_matrix * left + right_matrix * right, 0.0, 1.0), 1.0);
 #endif
 #endif

@@ -1,0 +1,140 @@
+"""The display calibration the buffer pass applies per displayed eye: colour and crosstalk (CPU side).
+
+An `EyeCalibration` is one displayed eye's rig keys (presenter/rig/colour.py) in the shape the pass
+takes; `pass_calibration(mode, left, right)` says which corrections a mode's pass compiles in (its defines:
+none where the rig asks for none, so that the pass costs what it did), their uniforms and the
+texels of the measured responses' texture. Per channel, for a stimulus value v in [0, 1]
+(buffer.frag.glsl's `calibrated`, written out in docs/quickstart.md):
+
+    d_e   = M_e · v_e^target_gamma_e                 M_e = matrix_e · diag(gain_rgb_e), linear light
+    d'_e  = f_e + (1 - f_e) · d_e                     f: crosstalk_floor (crosstalk only)
+    x_L   = (d'_L - c_L · d'_R) / (1 - c_L · c_R)     and x_R the same with L and R exchanged
+    code  = response_e⁻¹(clamp(x_e, 0, 1))            x^(1/gamma_e), or the measured table inverted
+
+Without crosstalk x_e = d_e. Mono output shows one eye: crosstalk and crosstalk_floor are ignored
+there (the other projector shows nothing the presenter could cancel).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from presenter.errors import RigError
+from presenter.gpu.colour import glsl_mat3
+from presenter.rig.colour import read_response
+
+if TYPE_CHECKING:
+    from presenter.rig import Rig
+
+__all__ = ["ColourCorrection", "EyeCalibration", "PassCalibration", "eye_calibration", "pass_calibration"]
+
+_IDENTITY3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+_MONO = ("mono-left", "mono-right")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ColourCorrection:
+    """[eyes.*.colour]: `display_gamma` per channel, or a measured `response` (codes (N,) and
+    normalised luminance (N, 3) as tuples, both rising from 0 to 1) that replaces it."""
+
+    target_gamma: float = 2.2
+    display_gamma: tuple[float, float, float] = (2.2, 2.2, 2.2)
+    gain_rgb: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    matrix: tuple[tuple[float, float, float], ...] = _IDENTITY3
+    response_codes: tuple[float, ...] = ()
+    response_luminance: tuple[tuple[float, float, float], ...] = ()
+
+    @property
+    def linear_matrix(self) -> np.ndarray:
+        """matrix · diag(gain_rgb): (3, 3), linear light."""
+        linear: np.ndarray = np.array(self.matrix, dtype=float) @ np.diag(self.gain_rgb)
+        return linear
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EyeCalibration:
+    """One displayed eye's calibration: its colour (None: no colour table) and its crosstalk."""
+
+    colour: ColourCorrection | None = None
+    crosstalk: tuple[float, float, float] = (0.0, 0.0, 0.0)  # of the other eye's light, per channel
+    crosstalk_floor: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for name in ("crosstalk", "crosstalk_floor"):
+            values = getattr(self, name)
+            if len(values) != 3 or not all(0.0 <= c < 0.5 and math.isfinite(c) for c in values):
+                raise RigError(f"eye {name} {values}: expected three numbers, each 0 <= c < 0.5")
+
+    @property
+    def cancels_crosstalk(self) -> bool:
+        return any(self.crosstalk) or any(self.crosstalk_floor)
+
+
+def eye_calibration(rig: Rig, eye: str) -> EyeCalibration:
+    """The calibration of display eye `eye` ('left' or 'right') that `rig` asks for (its response
+    file read again: `load_rig` checked it)."""
+    config = getattr(rig.eyes, eye)
+    colour = None
+    if config.colour is not None:
+        table = config.colour
+        codes: tuple[float, ...] = ()
+        luminance: tuple[tuple[float, float, float], ...] = ()
+        if table.response is not None:
+            response = read_response(Path(table.response), rig_source=rig.source, key=f"eyes.{eye}.colour.response")
+            codes = tuple(float(c) for c in response.codes)
+            luminance = tuple((float(r), float(g), float(b)) for r, g, b in response.luminance)
+        colour = ColourCorrection(
+            target_gamma=table.target_gamma, display_gamma=table.display_gamma, gain_rgb=table.gain_rgb,
+            matrix=table.matrix, response_codes=codes, response_luminance=luminance,
+        )  # fmt: skip
+    return EyeCalibration(colour=colour, crosstalk=config.crosstalk, crosstalk_floor=config.crosstalk_floor)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class PassCalibration:
+    """What the buffer pass compiles in for a mode's calibration (`defines`), its uniforms, and the
+    response texture's texels (RGBA float32: each eye's row holds (L_r, L_g, L_b, code) per table
+    row; None when no eye has a measured response)."""
+
+    defines: tuple[str, ...] = ()
+    uniforms: dict[str, Any] = field(default_factory=dict)
+    response_texels: np.ndarray | None = None
+
+
+def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> PassCalibration:
+    """The calibration of the displayed eyes in output `mode` (nothing: the pass as without one)."""
+    eyes = (left, right)
+    crosstalk = mode not in _MONO and any(eye.cancels_crosstalk for eye in eyes)
+    if not crosstalk and all(eye.colour is None for eye in eyes):
+        return PassCalibration()
+    # an eye without a colour table takes the defaults (gamma = target_gamma = 2.2): unchanged but
+    # for rounding, and in linear light for the crosstalk
+    colours = [eye.colour or ColourCorrection() for eye in eyes]
+    defines = ["CALIBRATED"]
+    if crosstalk:
+        defines.append("CROSSTALK")
+    rows = [len(colour.response_codes) for colour in colours]
+    texels = None
+    if any(rows):
+        steps = math.ceil(math.log2(max(max(rows) - 1, 1)))
+        defines += ["RESPONSE", f"RESPONSE_STEPS {steps}"]
+        texels = np.zeros((2, max(rows), 4), np.float32)
+        for index, colour in enumerate(colours):
+            if rows[index]:
+                texels[index, : rows[index], :3] = colour.response_luminance
+                texels[index, : rows[index], 3] = colour.response_codes
+    zero = (0.0, 0.0, 0.0)
+    uniforms: dict[str, Any] = {
+        "target_gamma": [colour.target_gamma for colour in colours],
+        "colour_matrix": [glsl_mat3(colour.linear_matrix) for colour in colours],
+        "inverse_gamma": [tuple(1.0 / g for g in colour.display_gamma) for colour in colours],
+        "response_rows": rows,
+        "crosstalk": [eye.crosstalk if crosstalk else zero for eye in eyes],
+        "crosstalk_floor": [eye.crosstalk_floor if crosstalk else zero for eye in eyes],
+    }
+    return PassCalibration(defines=tuple(defines), uniforms=uniforms, response_texels=texels)
