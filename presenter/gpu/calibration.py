@@ -55,6 +55,20 @@ class ColourCorrection:
         linear: np.ndarray = np.array(self.matrix, dtype=float) @ np.diag(self.gain_rgb)
         return linear
 
+    def linear_light(self, value: np.ndarray) -> np.ndarray:
+        """The linear light a stimulus value (3,) in [0, 1] asks for: M · v^target_gamma."""
+        light: np.ndarray = self.linear_matrix @ np.asarray(value, dtype=float) ** self.target_gamma
+        return light
+
+    def display_code(self, light: np.ndarray) -> np.ndarray:
+        """The code (3,) the display shows linear light (3,) with, clamped to [0, 1] first."""
+        x = np.clip(light, 0.0, 1.0)
+        if not self.response_codes:
+            code: np.ndarray = x ** (1.0 / np.asarray(self.display_gamma))
+            return code
+        table = np.asarray(self.response_luminance)
+        return np.array([np.interp(x[c], table[:, c], self.response_codes) for c in range(3)])
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class EyeCalibration:
@@ -104,6 +118,23 @@ class PassCalibration:
     defines: tuple[str, ...] = ()
     uniforms: dict[str, Any] = field(default_factory=dict)
     response_texels: np.ndarray | None = None
+    colours: tuple[ColourCorrection, ...] = ()  # per display eye (0 left, 1 right), where calibrated
+    eyes: tuple[EyeCalibration, ...] = ()
+
+    def shown(self, eye: int, own: tuple[float, ...], other: tuple[float, ...]) -> tuple[float, float, float]:
+        """What the pass shows display eye `eye` for a flat colour: `own` its stimulus value (r, g, b),
+        `other` the other eye's at the same place (the shader's `calibrated`, in float64)."""
+        if not self.colours:
+            return (float(own[0]), float(own[1]), float(own[2]))
+        light = self.colours[eye].linear_light(np.asarray(own))
+        if "CROSSTALK" in self.defines:
+            c, c_other = np.asarray(self.eyes[eye].crosstalk), np.asarray(self.eyes[1 - eye].crosstalk)
+            f, f_other = np.asarray(self.eyes[eye].crosstalk_floor), np.asarray(self.eyes[1 - eye].crosstalk_floor)
+            wanted = f + (1.0 - f) * light
+            leaking = f_other + (1.0 - f_other) * self.colours[1 - eye].linear_light(np.asarray(other))
+            light = (wanted - c * leaking) / (1.0 - c * c_other)
+        code = self.colours[eye].display_code(light)
+        return (float(code[0]), float(code[1]), float(code[2]))
 
 
 def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> PassCalibration:
@@ -137,4 +168,6 @@ def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> 
         "crosstalk": [eye.crosstalk if crosstalk else zero for eye in eyes],
         "crosstalk_floor": [eye.crosstalk_floor if crosstalk else zero for eye in eyes],
     }
-    return PassCalibration(defines=tuple(defines), uniforms=uniforms, response_texels=texels)
+    return PassCalibration(
+        defines=tuple(defines), uniforms=uniforms, response_texels=texels, colours=tuple(colours), eyes=eyes
+    )

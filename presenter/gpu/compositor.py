@@ -119,12 +119,21 @@ class Compositor:
             "left_matrix": glsl_mat3(left),
             "right_matrix": glsl_mat3(right),
         }
+        # the background as each displayed eye is shown it (calibrated: both eyes' background there)
+        background = settings.background_rgb
+        shown = self._calibration.shown
+        self._eye_backgrounds = {"left": shown(0, background, background), "right": shown(1, background, background)}
+        left_bg, right_bg = (np.asarray(self._eye_backgrounds[eye]) for eye in ("left", "right"))
+        differ = bool(np.any(np.round(left_bg * 65535.0) != np.round(right_bg * 65535.0)))
+        # where the eyes' backgrounds differ, the split layouts clear each region to its own, and the
+        # interleaved layouts draw the whole buffer through the pass
+        self._region_clears = differ and self._layout == "SPLIT"
+        self._combined_whole = differ and self._layout in ("ROWS", "COLUMNS", "CHECKERBOARD")
         # outside both eyes' pictures an anaglyph shows the background through both matrices
-        background = np.asarray(settings.background_rgb)
         self._clear_rgb = (
-            tuple(float(c) for c in np.clip(left @ background + right @ background, 0.0, 1.0))
+            tuple(float(c) for c in np.clip(left @ left_bg + right @ right_bg, 0.0, 1.0))
             if settings.mode == "anaglyph"
-            else settings.background_rgb
+            else self._eye_backgrounds[eye_regions(settings)[0].display_eye]
         )
 
     def _set_calibration(self, settings: CompositorSettings) -> None:
@@ -158,27 +167,40 @@ class Compositor:
             surface = surfaces[name]
             surface.use()
             self.ctx.clear(*self._clear_rgb, 1.0)
-            calibrated = bool(self._calibration.defines)  # then every pixel is drawn by the pass, corrected
             if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
                 left, right = (slot for _, slot in slots)
-                self._draw_pass(left.region if calibrated else union(left.content, right.content), left, right)
+                self._draw_pass(
+                    left.region if self._combined_whole else union(left.content, right.content), left, right
+                )
                 self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
             else:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
-                        other = slots[(index + 1) % len(slots)][1]
-                        self._draw_pass(own.region if calibrated else intersection(own.image, own.region), own, other)
-                        self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
-                        if own.fixation != EMPTY and not calibrated:  # calibrated: the pass drew it
-                            self.ctx.scissor = own.region
-                            self.overlays.fixation(own.fixation, own.fixation_level)
-                            self.ctx.scissor = None
+                        self._draw_split(own, slots[(index + 1) % len(slots)][1])
             if settings.photodiode is not None:
                 patch = photodiode_rect(settings.size_px, settings.photodiode)
                 self.overlays.patch(patch, white=plan.overlays.photodiode_white, surface_height=height)
             if settings.sync is not None:  # frame-sequential: which eye this buffer's refresh is for
                 mark = sync_rect(settings.size_px, settings.sync)
                 self.overlays.patch(mark, white=name == "left", surface_height=height)
+
+    def _draw_split(self, own: EyeSlot, other: EyeSlot) -> None:
+        """One eye's region of a split layout: its image, its tag, then its spot, a flat disc; with the
+        crosstalk (OTHER_EYE) wherever either eye's picture is not background, its spot included."""
+        if self._region_clears:
+            self.ctx.clear(*self._eye_backgrounds[own.display_eye], 1.0, viewport=own.region)
+        drawn = intersection(own.image, own.region)
+        if self._other_eye:
+            x, y = other.region[0] - own.region[0], other.region[1] - own.region[1]
+            there = other.content  # at the same place of this eye's view
+            drawn = intersection(union(own.content, (there[0] - x, there[1] - y, there[2], there[3])), own.region)
+        self._draw_pass(drawn, own, other)
+        self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
+        if own.fixation != EMPTY and not self._other_eye:
+            level = (own.fixation_level,) * 3
+            self.ctx.scissor = own.region
+            self.overlays.fixation(own.fixation, self._calibration.shown(_EYE_CODES[own.display_eye], level, level))
+            self.ctx.scissor = None
 
     def _display_aspect(self, stimulus_id: str) -> float:
         return self.residency.get(stimulus_id).description.display_aspect

@@ -32,9 +32,10 @@ class OverlayPainter:
         level = 1.0 if white else 0.0
         self.programs.draw("solid", drawn.gl(surface_height), colour=(level, level, level), disc=0)
 
-    def fixation(self, drawn: tuple[int, int, int, int], level: float) -> None:
-        """The spot inscribed in `drawn` (its bounding square, GL coordinates) at grey `level`."""
-        self.programs.draw("solid", drawn, colour=(level, level, level), disc=1)
+    def fixation(self, drawn: tuple[int, int, int, int], colour: tuple[float, float, float]) -> None:
+        """The spot inscribed in `drawn` (its bounding square, GL coordinates) in `colour` (the spot's
+        grey level as the display calibration shows it)."""
+        self.programs.draw("solid", drawn, colour=colour, disc=1)
 
     def tag_texture(self, eye: Eye, frame: int, width: int, height: int) -> Any:
         """A 1-layer RGB texture array holding the test-pattern tag of (`eye`, `frame`) at `width` x

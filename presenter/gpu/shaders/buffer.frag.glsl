@@ -24,9 +24,10 @@
 // it gets the eye's own picture and the other eye's at the same place of the other eye's view. The
 // combined layouts have both already; SPLIT samples slot 1 at that place only with OTHER_EYE.
 //   CALIBRATED    colour per eye: linear light (target_gamma), colour_matrix (matrix · gain), then the
-//                 display's transfer inverted (inverse_gamma, or with RESPONSE the measured table);
-//                 SPLIT then draws its whole region through the pass (background and spot corrected).
-//   CROSSTALK     (with CALIBRATED) the 2x2 leak inverted in linear light, black raised to the floor.
+//                 display's transfer inverted (inverse_gamma, or with RESPONSE the measured table).
+//                 The compositor clears to the corrected background and draws flat spots corrected.
+//   CROSSTALK     (with CALIBRATED) the 2x2 leak inverted in linear light, black raised to the floor;
+//                 SPLIT then draws where either eye's picture is not background, its spot included.
 //   RESPONSE      some eye's transfer is a measured table: `response`, row = display eye, texel i =
 //                 (L_r, L_g, L_b, code) of table row i; RESPONSE_STEPS halvings find x's interval.
 // Without CALIBRATED `calibrated` returns `own`: the pass costs what it did before calibration.
@@ -179,8 +180,8 @@ vec3 calibrated(int eye, vec3 own, vec3 other) {
 void main() {
     vec2 at = gl_FragCoord.xy;
 #ifdef SPLIT
-#ifdef CALIBRATED
-    vec3 own = slot0(at, false);  // the whole region: background and spot are corrected too
+#ifdef OTHER_EYE
+    vec3 own = slot0(at, false);  // drawn where either eye's picture is not background: spot included
 #else
     vec3 own = slot0(at, true);
 #endif

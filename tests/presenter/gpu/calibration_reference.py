@@ -42,6 +42,9 @@ CORRECTIONS: dict[str, dict[str, dict[str, Any]]] = {
                "right": {"colour": {"matrix": [[0.7, 0.1, 0.0], [0.0, 0.95, 0.0], [0.05, 0.0, 0.9]]}}},
     "crosstalk": {"left": {"crosstalk": [0.03, 0.05, 0.02], "crosstalk_floor": 0.06},
                   "right": {"crosstalk": 0.04, "crosstalk_floor": [0.05, 0.0, 0.1]}},
+    # the same for both eyes: the eyes' backgrounds are alike (the compositor's clear colour, not the pass)
+    "alike": {eye: {"colour": {"gamma": 2.4, "gain_rgb": [0.8, 0.9, 0.7]}, "crosstalk": 0.03, "crosstalk_floor": 0.04}
+              for eye in ("left", "right")},
     "all": {"left": {"colour": {"response": "left.csv", "target_gamma": 2.0, "gain_rgb": [0.8, 0.9, 0.7],
                                 "matrix": [[0.9, 0.05, 0.02], [0.03, 0.85, 0.04], [0.01, 0.02, 0.8]]},
                      "crosstalk": [0.03, 0.05, 0.02], "crosstalk_floor": 0.06},

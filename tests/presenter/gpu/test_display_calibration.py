@@ -10,12 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from presenter.gpu.screen_regions import eye_regions
+from presenter.gpu.overlays import OverlayState, fixation_spot
+from presenter.gpu.screen_regions import COMBINED_MODES, eye_regions
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
 from presenter.media.frames import ArraySource, PlaneFormat, StimulusDescription
 from presenter.output.offscreen import OffscreenOutput
-from presenter.rig import load_rig
+from presenter.rig import load_rig, parse_rig, rig_to_dict
 from tests.presenter.gpu.calibration_reference import CORRECTIONS, OTHER, expected_buffers, shown, write_rig
 
 SIZE = (64, 48)
@@ -85,3 +86,54 @@ def test_every_mode_shows_the_formula_for_10_bit_yuv_with_eyes_swapped(
     gl_ctx: object, tmp_path: Path, mode: str, correction: str
 ) -> None:
     _compare(gl_ctx, tmp_path, mode, correction, "yuv10", swap=True)
+
+
+def _without_calibration(rig_path: Path, mode: str) -> CompositorSettings:
+    rig = load_rig(rig_path)
+    data = rig_to_dict(rig)
+    for eye in ("left", "right"):
+        for key in ("colour", "crosstalk", "crosstalk_floor"):
+            data["eyes"][eye].pop(key, None)
+    return CompositorSettings.from_rig(parse_rig(data, source=rig.source).with_mode(mode), texture_filter="nearest")
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("correction", ["gain", "crosstalk", "alike", "all"])
+@pytest.mark.parametrize(
+    "mode", ["side-by-side", "top-bottom", "quad-buffer", "mono-left", "row-interleaved", "anaglyph"]
+)
+def test_background_spot_and_letterbox_are_calibrated(
+    gl_ctx: object, tmp_path: Path, mode: str, correction: str
+) -> None:
+    """A letterboxed picture, the right eye offset, a fixation spot, a grey background: each eye's
+    uncalibrated picture (read back from the same rig without the keys; the combined modes' from its
+    quad-buffer twin, whose regions are the same whole buffer) through the formula, to 1 code."""
+    eyes = {eye: {**table, **({"offset_px": [3.0, -2.0]} if eye == "right" else {})}
+            for eye, table in CORRECTIONS[correction].items()}  # fmt: skip
+    path = write_rig(tmp_path, mode, SIZE, eyes)
+    text = path.read_text(encoding="utf-8").replace("[output]", "[output]\nbackground_rgb = [0.2, 0.4, 0.6]", 1)
+    path.write_text(text + "\n[overlays.fixation]\nvisible = true\nx = 0.3\nradius = 0.15\nluminance = 0.4\n")
+    rig = load_rig(path)
+    settings = CompositorSettings.from_rig(rig, texture_filter="nearest")
+    plain = _without_calibration(path, "quad-buffer" if mode in COMBINED_MODES else mode)
+    stimulus, source = _rgb8(np.random.default_rng(3), 16, 8)  # 2:1: letterboxed, whole-number scales
+    plan = StereoPlan.of(source.description.stimulus_id, 0, OverlayState(fixation=fixation_spot(rig.overlays.fixation)))
+    with OffscreenOutput(plain, ctx=gl_ctx) as output:
+        output.preload(source)
+        output.render(plan)
+        buffers = output.read_all()
+        pictures = {}
+        for region in eye_regions(plain):
+            x, y, w, h = region.rect.pixels()
+            pictures[region.display_eye] = buffers[region.surface][y : y + h, x : x + w] / 255.0
+        output.settings = settings
+        output.render(plan)
+        got = output.read_all()
+    assert len({image.tobytes() for image in pictures.values()}) == len(pictures)  # the eyes differ
+    for picture in pictures.values():  # each shows background and spot beside its image
+        codes = {tuple(pixel) for pixel in np.round(picture * 255.0).astype(int).reshape(-1, 3)}
+        assert {(51, 102, 153), (102, 102, 102)} <= codes
+    expected = expected_buffers(settings, shown(pictures, eyes, tmp_path, crosstalk=len(pictures) == 2))
+    for name, image in got.items():
+        error = np.abs(image.astype(float) - expected[name])
+        assert error.max() <= 1, (name, float(error.max()), np.argwhere(error > 1)[:3].tolist())
