@@ -26,6 +26,7 @@ import numpy as np
 
 from presenter.errors import RigError
 from presenter.gpu.colour import glsl_mat3
+from presenter.gpu.inverse_table import ENTRIES, TOLERANCE, gamma_table, response_table, table_error
 from presenter.rig.colour import read_response
 
 if TYPE_CHECKING:
@@ -100,6 +101,13 @@ def eye_calibration(rig: Rig, eye: str) -> EyeCalibration:
         luminance: tuple[tuple[float, float, float], ...] = ()
         if table.response is not None:
             response = read_response(Path(table.response), rig_source=rig.source, key=f"eyes.{eye}.colour.response")
+            error = table_error(response.codes, response.luminance)
+            if error > TOLERANCE:
+                raise RigError(
+                    f"rig {rig.source!r} [eyes.{eye}.colour] response = '{table.response}': expected a response "
+                    f"that the pass' {ENTRIES}-entry inverse table holds within 1 code of 16 bits; it is "
+                    f"{error * 65535:.2f} codes off (measure more rows where the curve bends)"
+                )
             codes = tuple(float(c) for c in response.codes)
             luminance = tuple((float(r), float(g), float(b)) for r, g, b in response.luminance)
         colour = ColourCorrection(
@@ -112,8 +120,8 @@ def eye_calibration(rig: Rig, eye: str) -> EyeCalibration:
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
 class PassCalibration:
     """What the buffer pass compiles in for a mode's calibration (`defines`), its uniforms, and the
-    response texture's texels (RGBA float32: each eye's row holds (L_r, L_g, L_b, code) per table
-    row; None when no eye has a measured response)."""
+    texels of the inverse transfer's texture (RGBA float32, (6, ENTRIES, 4): row 3e + c holds display
+    eye e's cells of channel c, `presenter.gpu.inverse_table`; None when no eye has a measured response)."""
 
     defines: tuple[str, ...] = ()
     uniforms: dict[str, Any] = field(default_factory=dict)
@@ -149,22 +157,22 @@ def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> 
     defines = ["CALIBRATED"]
     if crosstalk:
         defines.append("CROSSTALK")
-    rows = [len(colour.response_codes) for colour in colours]
     texels = None
-    if any(rows):
-        steps = math.ceil(math.log2(max(max(rows) - 1, 1)))
-        defines += ["RESPONSE", f"RESPONSE_STEPS {steps}"]
-        texels = np.zeros((2, max(rows), 4), np.float32)
-        for index, colour in enumerate(colours):
-            if rows[index]:
-                texels[index, : rows[index], :3] = colour.response_luminance
-                texels[index, : rows[index], 3] = colour.response_codes
+    if any(colour.response_codes for colour in colours):  # then every eye's transfer is a table
+        defines += ["RESPONSE", f"RESPONSE_ENTRIES {ENTRIES}"]
+        rows = []
+        for colour in colours:
+            if colour.response_codes:
+                codes, luminance = np.asarray(colour.response_codes), np.asarray(colour.response_luminance)
+                rows.append(response_table(codes, luminance))
+            else:
+                rows.append(gamma_table(colour.display_gamma))
+        texels = np.concatenate([table.transpose(1, 0, 2) for table in rows]).astype(np.float32)  # (6, ENTRIES, 4)
     zero = (0.0, 0.0, 0.0)
     uniforms: dict[str, Any] = {
         "target_gamma": [colour.target_gamma for colour in colours],
         "colour_matrix": [glsl_mat3(colour.linear_matrix) for colour in colours],
         "inverse_gamma": [tuple(1.0 / g for g in colour.display_gamma) for colour in colours],
-        "response_rows": rows,
         "crosstalk": [eye.crosstalk if crosstalk else zero for eye in eyes],
         "crosstalk_floor": [eye.crosstalk_floor if crosstalk else zero for eye in eyes],
     }

@@ -147,7 +147,7 @@ class Compositor:
             self._responses = None
         texels = calibration.response_texels
         if texels is not None:
-            self._responses = self.ctx.texture((texels.shape[1], 2), 4, texels.tobytes(), dtype="f4")
+            self._responses = self.ctx.texture((texels.shape[1], texels.shape[0]), 4, texels.tobytes(), dtype="f4")
 
     def render(self, plan: StereoPlan, surfaces: Mapping[str, Surface]) -> None:
         """Draw `plan` into every surface of the settings' mode (`surfaces` keyed by name)."""

@@ -1,7 +1,7 @@
 """The display calibration keys of a rig's eyes: colour per eye and crosstalk, and the response files.
 
     [eyes.left.colour]      (and [eyes.right.colour]; absent: no correction)
-    gamma = 2.2             the display's transfer, luminance = code^gamma (0..1), or [r, g, b]
+    gamma = 2.2             the display's transfer, luminance = code^gamma (0..1), or [r, g, b]; 0.1..4
     response = "left.csv"   or a measured response instead (a CSV beside the rig file; see below)
     target_gamma = 2.2      the transfer the stimulus was made for (1.0 = linear light)
     gain_rgb = [1, 1, 1]    per channel, each in (0, 1], in linear light
@@ -76,7 +76,7 @@ def _per_channel(lo: float, hi: float, *, hi_open: bool = False, lo_open: bool =
     return _PerChannel(Float(lo, top, lo_open=lo_open), f"a number or [r, g, b], each {low} {{key}} {high}")
 
 
-GAMMA = Maybe(_per_channel(0.1, 10.0), says_null=False)
+GAMMA = Maybe(_per_channel(0.1, 4.0), says_null=False)  # the inverse table (inverse_table.py) holds up to 4
 GAIN = TupleOf(Float(0.0, 1.0, lo_open=True), 3, min_items=3, rule="[r, g, b], each 0 < gain <= 1")
 MATRIX = TupleOf(
     TupleOf(Float(-16.0, 16.0), 3, min_items=3), 3, min_items=3,

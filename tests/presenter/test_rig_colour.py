@@ -68,7 +68,7 @@ BAD_KEYS = [
      "[eyes.left.colour]: unknown key 'gama'; allowed keys: gain_rgb, gamma, matrix, response, target_gamma"),
     ("[eyes.left.colour]\ngain_rgb = [0, 1, 1]", "[eyes.left.colour] gain_rgb = [0, 1, 1]: expected [r, g, b], each 0 < gain <= 1"),
     ("[eyes.left.colour]\ngamma = [2.2, 2.2]",
-     "[eyes.left.colour] gamma = [2.2, 2.2]: expected a number or [r, g, b], each 0.1 <= gamma <= 10"),
+     "[eyes.left.colour] gamma = [2.2, 2.2]: expected a number or [r, g, b], each 0.1 <= gamma <= 4"),
     ("[eyes.right.colour]\ntarget_gamma = 0", "[eyes.right.colour] target_gamma = 0: expected a number, 0.1 <= target_gamma <= 10"),
 ]  # fmt: skip
 
@@ -111,3 +111,16 @@ def test_a_missing_response_file_is_named(tmp_path: Path) -> None:
         RigError, match=r"\[eyes.left.colour\] response = '.*nowhere.csv': cannot read it \(No such file"
     ):
         load_rig(path)
+
+
+def test_a_response_too_fine_for_the_inverse_table_stops_the_presenter(tmp_path: Path) -> None:
+    # two rows inside one cell of the pass' inverse table, a sharp bend between: beyond 1 code of 16 bits
+    path = _rig_file(tmp_path, '[eyes.left.colour]\nresponse = "bent.csv"\n',
+                     {"bent.csv": "code,r,g,b\n0,0,0,0\n0.1,0.3,0.3,0.3\n0.9,0.300001,0.300001,0.300001\n1,1,1,1\n"})  # fmt: skip
+    rig = load_rig(path)
+    with pytest.raises(RigError) as info:
+        CompositorSettings.from_rig(rig)
+    message = str(info.value)
+    assert message.startswith(f"rig {str(path)!r} [eyes.left.colour] response = '{tmp_path / 'bent.csv'}': expected")
+    assert "16384-entry inverse table holds within 1 code of 16 bits; it is " in message
+    assert message.endswith("codes off (measure more rows where the curve bends)")

@@ -28,8 +28,8 @@
 //                 The compositor clears to the corrected background and draws flat spots corrected.
 //   CROSSTALK     (with CALIBRATED) the 2x2 leak inverted in linear light, black raised to the floor;
 //                 SPLIT then draws where either eye's picture is not background, its spot included.
-//   RESPONSE      some eye's transfer is a measured table: `response`, row = display eye, texel i =
-//                 (L_r, L_g, L_b, code) of table row i; RESPONSE_STEPS halvings find x's interval.
+//   RESPONSE      some eye's transfer is a measured table: every eye's inverse is read from
+//                 `response` (a row per eye and channel, RESPONSE_ENTRIES - 1 cells: inverse_table.py).
 // Without CALIBRATED `calibrated` returns `own`: the pass costs what it did before calibration.
 uniform sampler2DArray slot0_plane0;
 uniform sampler2DArray slot0_plane1;
@@ -61,7 +61,6 @@ uniform mat3 colour_matrix[2];
 uniform vec3 inverse_gamma[2];
 uniform vec3 crosstalk[2];
 uniform vec3 crosstalk_floor[2];
-uniform int response_rows[2];    // 0: that eye's transfer is inverse_gamma
 uniform sampler2D response;
 #endif
 in vec2 image_uv[2];         // rect_uv of image_px and of fixation_px, interpolated (buffer.vert.glsl)
@@ -131,21 +130,14 @@ vec3 linear_light(int eye, vec3 v) {
 }
 
 #ifdef RESPONSE
-// The code at which the eye's measured luminance (normalised, rising from 0 to 1) of `channel` is x:
-// bisection keeps L[lo] <= x <= L[hi] (halvings past hi = lo + 1 change nothing), then the table's
-// linear interpolation, inverted exactly.
-float response_code(int eye, int channel, float x) {
-    int lo = 0;
-    int hi = response_rows[eye] - 1;
-    for (int step = 0; step < RESPONSE_STEPS; step++) {
-        int mid = (lo + hi) / 2;
-        bool below = texelFetch(response, ivec2(mid, eye), 0)[channel] <= x;
-        lo = below ? mid : lo;
-        hi = below ? hi : mid;
-    }
-    vec4 a = texelFetch(response, ivec2(lo, eye), 0);
-    vec4 b = texelFetch(response, ivec2(hi, eye), 0);
-    return mix(a.a, b.a, (x - a[channel]) / (b[channel] - a[channel]));
+// The code at u = sqrt(sqrt(x)) from row `row` (eye * 3 + channel) of `response`: its cell's texel is
+// (code at the start, t of the bend, code at the bend, code at the end), linear on either side.
+float table_code(int row, float u) {
+    float position = u * float(RESPONSE_ENTRIES - 1);
+    int i = min(int(position), RESPONSE_ENTRIES - 2);
+    float t = position - float(i);
+    vec4 cell = texelFetch(response, ivec2(i, row), 0);
+    return t < cell.y ? mix(cell.x, cell.z, t / cell.y) : mix(cell.z, cell.w, (t - cell.y) / max(1.0 - cell.y, 1e-30));
 }
 #endif
 
@@ -153,11 +145,11 @@ float response_code(int eye, int channel, float x) {
 vec3 display_code(int eye, vec3 light) {
     vec3 x = clamp(light, 0.0, 1.0);
 #ifdef RESPONSE
-    if (response_rows[eye] > 0) {
-        return vec3(response_code(eye, 0, x.r), response_code(eye, 1, x.g), response_code(eye, 2, x.b));
-    }
-#endif
+    vec3 u = sqrt(sqrt(x));
+    return vec3(table_code(3 * eye, u.r), table_code(3 * eye + 1, u.g), table_code(3 * eye + 2, u.b));
+#else
     return pow(x, inverse_gamma[eye]);
+#endif
 }
 #endif
 
