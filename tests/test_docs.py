@@ -538,11 +538,16 @@ def _schema_keys() -> set[tuple[str, str]]:
 
     keys = {("(top)", "schema_version"), ("(top)", "description")}
 
+    def table(hint: object) -> type | None:  # a nested section, optional ones (`X | None`) included
+        options = [a for a in typing.get_args(hint) if a is not type(None)] if typing.get_args(hint) else [hint]
+        return options[0] if len(options) == 1 and dataclasses.is_dataclass(options[0]) else None  # type: ignore[return-value]
+
     def walk(cls: type, section: str) -> None:
         hints = typing.get_type_hints(cls)
         for f in dataclasses.fields(cls):
-            if dataclasses.is_dataclass(hints[f.name]):
-                walk(hints[f.name], f"{section}.{f.name}")
+            nested = table(hints[f.name])
+            if nested is not None:
+                walk(nested, f"{section}.{f.name}")
             else:
                 keys.add((f"[{section}]", f.name))
 

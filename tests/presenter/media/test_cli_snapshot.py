@@ -11,7 +11,10 @@ import cv2
 import numpy as np
 import pytest
 
+from presenter.gpu.settings import CompositorSettings
+from presenter.rig import load_rig
 from protocol.testpattern import Tag, decode_tag
+from tests.presenter.gpu.calibration_reference import expected_buffers, shown, write_rig
 from tests.presenter.media.conftest import Written
 
 
@@ -92,3 +95,25 @@ def test_without_a_gl_driver_the_message_names_the_apt_command(written: Written,
     last = done.stderr.strip().splitlines()[-1]
     assert last.startswith("presenter snapshot: cannot open an offscreen EGL OpenGL context: EGL found no Mesa driver")
     assert "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri" in last
+
+
+def test_a_calibrated_rig_shows_the_corrected_values(written: Written, tmp_path: Path) -> None:
+    """The PNGs of a rig with colour and crosstalk keys are its uncalibrated twin's through the formula
+    (tests/presenter/gpu/calibration_reference.py), to 1 code: what each buffer receives."""
+    eyes = {"left": {"colour": {"gain_rgb": [0.8, 0.9, 0.7], "gamma": [2.0, 2.4, 2.2]}, "crosstalk": 0.03,
+                     "crosstalk_floor": 0.04},
+            "right": {"colour": {"response": "right.csv"}, "crosstalk": [0.02, 0.03, 0.04], "crosstalk_floor": 0.04}}  # fmt: skip
+    calibrated = write_rig(tmp_path, "quad-buffer", (320, 240), eyes)
+    (tmp_path / "plain").mkdir()
+    plain = write_rig(tmp_path / "plain", "quad-buffer", (320, 240), {})
+    pictures = {}
+    for rig, out in ((plain, tmp_path / "plain-shots"), (calibrated, tmp_path / "shots")):
+        done = snapshot(str(written.manifest("separate")), "--rig", str(rig), "--frame", "2", "--out", str(out))
+        assert done.returncode == 0, done.stderr
+        pictures[rig] = {eye: png(out / f"{eye}.png") for eye in ("left", "right")}
+    v = {eye: image / 255.0 for eye, image in pictures[plain].items()}
+    settings = CompositorSettings.from_rig(load_rig(calibrated))
+    expected = expected_buffers(settings, shown(v, eyes, tmp_path, crosstalk=True))
+    for eye in ("left", "right"):
+        assert np.abs(pictures[calibrated][eye].astype(float) - expected[eye]).max() <= 1, eye
+    assert np.abs(pictures[calibrated]["left"].astype(int) - pictures[plain]["left"]).max() > 20  # it did correct
