@@ -126,9 +126,9 @@ class Compositor:
         left_bg, right_bg = (np.asarray(self._eye_backgrounds[eye]) for eye in ("left", "right"))
         differ = bool(np.any(np.round(left_bg * 65535.0) != np.round(right_bg * 65535.0)))
         # where the eyes' backgrounds differ, the split layouts clear each region to its own, and the
-        # interleaved layouts draw the whole buffer through the pass
+        # interleaved layouts draw them interleaved (the pass' BACKGROUNDS variant) before the pass
         self._region_clears = differ and self._layout == "SPLIT"
-        self._combined_whole = differ and self._layout in ("ROWS", "COLUMNS", "CHECKERBOARD")
+        self._interleaved_background = differ and self._layout in ("ROWS", "COLUMNS", "CHECKERBOARD")
         # outside both eyes' pictures an anaglyph shows the background through both matrices
         self._clear_rgb = (
             tuple(float(c) for c in np.clip(left @ left_bg + right @ right_bg, 0.0, 1.0))
@@ -169,9 +169,12 @@ class Compositor:
             self.ctx.clear(*self._clear_rgb, 1.0)
             if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
                 left, right = (slot for _, slot in slots)
-                self._draw_pass(
-                    left.region if self._combined_whole else union(left.content, right.content), left, right
-                )
+                if self._interleaved_background:
+                    backgrounds = [self._eye_backgrounds["left"], self._eye_backgrounds["right"]]
+                    self.programs.draw_pass(
+                        (self._layout, "BACKGROUNDS"), left.region, **self._pass_uniforms, backgrounds=backgrounds
+                    )
+                self._draw_pass(union(left.content, right.content), left, right)
                 self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
             else:
                 for index, (surface_name, own) in enumerate(slots):

@@ -31,6 +31,8 @@
 //   RESPONSE      some eye's transfer is a measured table: every eye's inverse is read from
 //                 `response` (a row per eye and channel, RESPONSE_ENTRIES - 1 cells: inverse_table.py).
 // Without CALIBRATED `calibrated` returns `own`: the pass costs what it did before calibration.
+// BACKGROUNDS (ROWS, COLUMNS, CHECKERBOARD): no pictures, each pixel the flat `backgrounds` colour of
+// the eye it shows: the eyes' corrected backgrounds where they differ, drawn before the pass.
 uniform sampler2DArray slot0_plane0;
 uniform sampler2DArray slot0_plane1;
 uniform sampler2DArray slot0_plane2;
@@ -55,6 +57,7 @@ uniform int buffer_height;
 uniform int left_parity;
 uniform mat3 left_matrix;
 uniform mat3 right_matrix;
+uniform vec3 backgrounds[2];     // BACKGROUNDS: per display eye
 #ifdef CALIBRATED
 uniform float target_gamma[2];   // per display eye (0 left, 1 right)
 uniform mat3 colour_matrix[2];
@@ -185,8 +188,6 @@ void main() {
 #endif
     frag = vec4(calibrated(display_eye[0], own, other), 1.0);
 #else
-    vec3 left_picture = slot0(at, false);
-    vec3 right_picture = slot1(at);
     ivec2 pixel = ivec2(at);
     int row_from_top = buffer_height - 1 - pixel.y;
 #if defined(ROWS) || defined(COLUMNS) || defined(CHECKERBOARD)
@@ -197,11 +198,19 @@ void main() {
 #else
     bool shows_left = (row_from_top + pixel.x) % 2 == left_parity;
 #endif
+#ifdef BACKGROUNDS
+    frag = vec4(shows_left ? backgrounds[0] : backgrounds[1], 1.0);
+#else
+    vec3 left_picture = slot0(at, false);
+    vec3 right_picture = slot1(at);
     // only the eye this pixel shows is calibrated
     vec3 own = shows_left ? left_picture : right_picture;
     vec3 other = shows_left ? right_picture : left_picture;
     frag = vec4(calibrated(shows_left ? 0 : 1, own, other), 1.0);
+#endif
 #else
+    vec3 left_picture = slot0(at, false);
+    vec3 right_picture = slot1(at);
     vec3 left = calibrated(0, left_picture, right_picture);
     vec3 right = calibrated(1, right_picture, left_picture);
     frag = vec4(clamp(left_matrix * left + right_matrix * right, 0.0, 1.0), 1.0);

@@ -100,7 +100,17 @@ def _without_calibration(rig_path: Path, mode: str) -> CompositorSettings:
 @pytest.mark.gl
 @pytest.mark.parametrize("correction", ["gain", "crosstalk", "alike", "all"])
 @pytest.mark.parametrize(
-    "mode", ["side-by-side", "top-bottom", "quad-buffer", "mono-left", "row-interleaved", "anaglyph"]
+    "mode",
+    [
+        "side-by-side",
+        "top-bottom",
+        "quad-buffer",
+        "mono-left",
+        "row-interleaved",
+        "column-interleaved",
+        "checkerboard",
+        "anaglyph",
+    ],
 )
 def test_background_spot_and_letterbox_are_calibrated(
     gl_ctx: object, tmp_path: Path, mode: str, correction: str
