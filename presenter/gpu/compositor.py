@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from presenter.errors import OutputError
+from presenter.gpu.calibration import pass_calibration
 from presenter.gpu.colour import anaglyph_matrices, glsl_mat3, yuv_to_rgb
 from presenter.gpu.eye_slots import EMPTY, EyeSlot, SlotWarp, eye_slot, intersection, union
 from presenter.gpu.overlay_painter import OverlayPainter
@@ -97,6 +98,7 @@ class Compositor:
         self.overlays = OverlayPainter(ctx, self.programs)
         self._samplers = [ctx.sampler(repeat_x=False, repeat_y=False) for _ in range(6)]
         self._mesh_textures: dict[int, tuple[MeshMap, Any]] = {}  # id -> (the map, held: its id stays its, texture)
+        self._responses: Any = None  # the calibration's response texture, where an eye has one
         self._settings = settings
         self.settings = settings
 
@@ -121,20 +123,44 @@ class Compositor:
         parity = {"row-interleaved": settings.left_row_parity, "column-interleaved": settings.left_column_parity,
                   "checkerboard": settings.left_cell_parity}.get(settings.mode, "even")  # fmt: skip
         self._layout = _LAYOUTS.get(settings.mode, "SPLIT")
+        self._set_calibration(settings)
         self._pass_uniforms: dict[str, Any] = {
+            **self._calibration.uniforms,
             "background": settings.background_rgb,
             "buffer_height": settings.size_px[1],
             "left_parity": 0 if parity == "even" else 1,
             "left_matrix": glsl_mat3(left),
             "right_matrix": glsl_mat3(right),
         }
+        # the background as each displayed eye is shown it (calibrated: both eyes' background there)
+        background = settings.background_rgb
+        shown = self._calibration.shown
+        self._eye_backgrounds = {"left": shown(0, background, background), "right": shown(1, background, background)}
+        left_bg, right_bg = (np.asarray(self._eye_backgrounds[eye]) for eye in ("left", "right"))
+        differ = bool(np.any(np.round(left_bg * 65535.0) != np.round(right_bg * 65535.0)))
+        # where the eyes' backgrounds differ, the split layouts clear each region to its own, and the
+        # interleaved layouts draw them interleaved (the pass' BACKGROUNDS variant) before the pass
+        self._region_clears = differ and self._layout == "SPLIT"
+        self._interleaved_background = differ and self._layout in ("ROWS", "COLUMNS", "CHECKERBOARD")
         # outside both eyes' pictures an anaglyph shows the background through both matrices
-        background = np.asarray(settings.background_rgb)
         self._clear_rgb = (
-            tuple(float(c) for c in np.clip(left @ background + right @ background, 0.0, 1.0))
+            tuple(float(c) for c in np.clip(left @ left_bg + right @ right_bg, 0.0, 1.0))
             if settings.mode == "anaglyph"
-            else settings.background_rgb
+            else self._eye_backgrounds[eye_regions(settings)[0].display_eye]
         )
+
+    def _set_calibration(self, settings: CompositorSettings) -> None:
+        calibration = pass_calibration(settings.mode, settings.left_calibration, settings.right_calibration)
+        self._calibration = calibration
+        # the split layouts' crosstalk needs the other eye's picture: slot 1, sampled
+        self._other_eye = "CROSSTALK" in calibration.defines and self._layout == "SPLIT"
+        self._calibration_defines = calibration.defines + (("OTHER_EYE",) if self._other_eye else ())
+        if self._responses is not None:
+            self._responses.release()
+            self._responses = None
+        texels = calibration.response_texels
+        if texels is not None:
+            self._responses = self.ctx.texture((texels.shape[1], texels.shape[0]), 4, texels.tobytes(), dtype="f4")
 
     def render(self, plan: StereoPlan, surfaces: Mapping[str, Surface]) -> None:
         """Draw `plan` into every surface of the settings' mode (`surfaces` keyed by name)."""
@@ -156,6 +182,11 @@ class Compositor:
             self.ctx.clear(*self._clear_rgb, 1.0)
             if settings.mode in COMBINED_MODES:  # both regions are the whole buffer
                 left, right = (slot for _, slot in slots)
+                if self._interleaved_background:
+                    backgrounds = [self._eye_backgrounds["left"], self._eye_backgrounds["right"]]
+                    self.programs.draw_pass(
+                        (self._layout, "BACKGROUNDS"), left.region, **self._pass_uniforms, backgrounds=backgrounds
+                    )
                 if left.warp is None and right.warp is None:
                     self._draw_pass(union(left.content, right.content), left, right)
                     self._draw_pass(union(left.tag, right.tag), left, right, tag=True)
@@ -164,22 +195,35 @@ class Compositor:
             else:
                 for index, (surface_name, own) in enumerate(slots):
                     if surface_name == name:  # the other displayed eye (itself in mono) is slot 1
-                        other = slots[(index + 1) % len(slots)][1]
-                        if own.warp is not None:  # the tag is warped with the image: one draw
-                            self._draw_pass(intersection(own.warp.drawn, own.region), own, other, tag=True)
-                        else:
-                            self._draw_pass(intersection(own.image, own.region), own, other)
-                            self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
-                        if own.fixation != EMPTY:
-                            self.ctx.scissor = own.region
-                            self.overlays.fixation(own.fixation, own.fixation_level)
-                            self.ctx.scissor = None
+                        self._draw_split(own, slots[(index + 1) % len(slots)][1])
             if settings.photodiode is not None:
                 patch = photodiode_rect(settings.size_px, settings.photodiode)
                 self.overlays.patch(patch, white=plan.overlays.photodiode_white, surface_height=height)
             if settings.sync is not None:  # frame-sequential: which eye this buffer's refresh is for
                 mark = sync_rect(settings.size_px, settings.sync)
                 self.overlays.patch(mark, white=name == "left", surface_height=height)
+
+    def _draw_split(self, own: EyeSlot, other: EyeSlot) -> None:
+        """One eye's region of a split layout: its image (warped: the pixels it covers), its tag, then
+        its spot, a flat disc; with the crosstalk (OTHER_EYE) wherever either eye's picture is not
+        background, its spot included (`content` bounds a warped picture too)."""
+        if self._region_clears:
+            self.ctx.clear(*self._eye_backgrounds[own.display_eye], 1.0, viewport=own.region)
+        drawn = intersection(own.image if own.warp is None else own.warp.drawn, own.region)
+        if self._other_eye:
+            x, y = other.region[0] - own.region[0], other.region[1] - own.region[1]
+            there = other.content  # at the same place of this eye's view
+            drawn = intersection(union(own.content, (there[0] - x, there[1] - y, there[2], there[3])), own.region)
+        if own.warp is not None:  # the tag is warped with the image: one draw
+            self._draw_pass(drawn, own, other, tag=True)
+        else:
+            self._draw_pass(drawn, own, other)
+            self._draw_pass(intersection(own.tag, own.region), own, other, tag=True)
+        if own.fixation != EMPTY and not self._other_eye:
+            level = (own.fixation_level,) * 3
+            self.ctx.scissor = own.region
+            self.overlays.fixation(own.fixation, self._calibration.shown(_EYE_CODES[own.display_eye], level, level))
+            self.ctx.scissor = None
 
     def _display_aspect(self, stimulus_id: str) -> float:
         return self.residency.get(stimulus_id).description.display_aspect
@@ -190,13 +234,16 @@ class Compositor:
         that the rest of the picture pays no tag test: the same pixels, as the pass computes them)."""
         if rect[2] <= 0 or rect[3] <= 0:
             return
-        defines = [self._layout]
+        defines = [self._layout, *self._calibration_defines]
+        if self._responses is not None:
+            self._responses.use(PASS_UNITS["response"])
         uniforms: dict[str, list[Any]] = {name: [] for name in (
             "region_px", "image_px", "mirror", "layer", "yuv_to_rgb", "yuv_offset", "tag_px", "fixation_px",
             "fixation_level", "display_eye", "warp", "tag_share")}  # fmt: skip
         for index, slot in enumerate(slots):
             matrix, offset, layer = _IDENTITY, _NO_OFFSET, 0.0
-            if slot.layer is not None and (index == 0 or self._layout != "SPLIT"):  # SPLIT: slot 1 is not sampled
+            # SPLIT samples slot 1 only for the crosstalk (OTHER_EYE)
+            if slot.layer is not None and (index == 0 or self._layout != "SPLIT" or self._other_eye):
                 stimulus = self.residency.get(slot.layer.stimulus_id)
                 textures, layer_index = stimulus.locate(slot.stimulus_eye, slot.layer.frame)
                 pixels = stimulus.description.pixels
@@ -251,6 +298,8 @@ class Compositor:
 
     def release(self) -> None:
         self._release_meshes()
+        if self._responses is not None:
+            self._responses.release()
         self.overlays.release()
         for sampler in self._samplers:
             sampler.release()

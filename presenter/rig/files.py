@@ -11,8 +11,9 @@ import dataclasses
 from pathlib import Path
 
 from presenter.errors import RigError
+from presenter.rig.colour import read_response
 from presenter.rig.geometry import outside_region, read_mesh, region_size
-from presenter.rig.schema import Rig, parse_rig
+from presenter.rig.schema import EyeConfig, Rig, parse_rig
 from protocol.schema import load_toml
 
 __all__ = ["RIGS_DIR", "load_rig", "resolve_rig"]
@@ -25,7 +26,8 @@ def load_rig(path: str | Path) -> Rig:
     """Read and validate one rig file."""
     source = str(path)
     table = load_toml(Path(path), "rig", error=RigError, max_bytes=MAX_RIG_BYTES)
-    rig = _keys_beside(parse_rig(table, source=source), Path(path).parent)
+    folder = Path(path).parent
+    rig = _files_beside(parse_rig(table, source=source), folder)
     size = region_size(rig.output.mode, rig.output.dual_projector, rig.display.size_px)
     for name, eye in (("left", rig.eyes.left), ("right", rig.eyes.right)):
         if eye.mesh is not None:  # a bad mesh file refuses the rig, as a bad key does
@@ -33,11 +35,14 @@ def load_rig(path: str | Path) -> Rig:
             far = None if size is None else outside_region(read_mesh(eye.mesh, where).points_px, size)
             if far is not None:
                 raise RigError(f"{where}: mesh file '{eye.mesh}': expected {far}")
+        if eye.colour is not None and eye.colour.response is not None:  # so does a bad response file
+            read_response(Path(eye.colour.response), rig_source=source, key=f"eyes.{name}.colour.response")
     return rig
 
 
-def _keys_beside(rig: Rig, folder: Path) -> Rig:
-    """Key paths relative to the rig file's folder, made absolute (so they hold from any working folder)."""
+def _files_beside(rig: Rig, folder: Path) -> Rig:
+    """The rig's file paths (keys, meshes, responses) relative to the rig file's folder, made absolute
+    (so they hold from any working folder)."""
 
     def beside(value: str | None) -> str | None:
         return value if value is None or Path(value).is_absolute() else str(folder / value)
@@ -46,12 +51,15 @@ def _keys_beside(rig: Rig, folder: Path) -> Rig:
     moved = dataclasses.replace(
         network, secret_key=beside(network.secret_key), allowed_keys=beside(network.allowed_keys)
     )
-    meshes = dataclasses.replace(
-        eyes,
-        left=dataclasses.replace(eyes.left, mesh=beside(eyes.left.mesh)),
-        right=dataclasses.replace(eyes.right, mesh=beside(eyes.right.mesh)),
-    )
-    return dataclasses.replace(rig, network=moved, eyes=meshes) if (moved, meshes) != (network, eyes) else rig
+
+    def eye_beside(eye: EyeConfig) -> EyeConfig:  # its mesh file and its measured response
+        colour = eye.colour
+        if colour is not None:
+            colour = dataclasses.replace(colour, response=beside(colour.response))
+        return dataclasses.replace(eye, mesh=beside(eye.mesh), colour=colour)
+
+    files = dataclasses.replace(eyes, left=eye_beside(eyes.left), right=eye_beside(eyes.right))
+    return dataclasses.replace(rig, network=moved, eyes=files) if (moved, files) != (network, eyes) else rig
 
 
 def resolve_rig(name_or_path: str | Path) -> Path:

@@ -8,7 +8,9 @@ A rig file (TOML, `schema_version = 1`) has these sections; every key is optiona
                         background_rgb
     [display]           kind, refresh_hz, size_px, monitors, allow_resample, refresh_tolerance
     [eyes]              swap_eyes
-    [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale, corners_px, mesh (presenter.rig.geometry)
+    [eyes.left], [eyes.right]   mirror_h, mirror_v, offset_px, scale, corners_px, mesh (presenter.rig.geometry),
+                                crosstalk, crosstalk_floor
+    [eyes.left.colour], [eyes.right.colour]   gamma, response, target_gamma, gain_rgb, matrix
     [overlays]          tag
     [overlays.fixation] visible, x, y, radius, luminance, dim_luminance
     [overlays.photodiode] enabled, corner, size_px
@@ -36,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Annotated, Any, ClassVar
 
 from presenter.errors import RigError
+from presenter.rig.colour import CROSSTALK, ColourConfig
 from presenter.rig.geometry import CORNERS_PX, MESH_FILE, Point, check_eye_geometry, check_mode_geometry
 from presenter.rig.values import (
     ANAGLYPHS,
@@ -73,6 +76,7 @@ from presenter.rig.values import (
 from protocol.errors import ErrorCode, ValidationError
 from protocol.schema import (
     Given,
+    Maybe,
     Nested,
     Record,
     Text,
@@ -156,6 +160,10 @@ class EyeConfig(_Section):
     # where the picture's corners land in the eye's region (a homography), or a mesh file: one or neither
     corners_px: Annotated[tuple[Point, Point, Point, Point] | None, CORNERS_PX] = None
     mesh: Annotated[str | None, MESH_FILE] = None
+    # the display calibration (presenter.rig.colour): None, no colour correction
+    colour: Annotated[ColourConfig | None, Maybe(Nested(ColourConfig), says_null=False)] = None
+    crosstalk: Annotated[tuple[float, float, float], CROSSTALK] = (0.0, 0.0, 0.0)  # of the other eye's light
+    crosstalk_floor: Annotated[tuple[float, float, float], CROSSTALK] = (0.0, 0.0, 0.0)  # black raised to it
 
     def check(self) -> None:
         check_eye_geometry(self.corners_px, self.mesh, offset_px=self.offset_px, scale=self.scale)
