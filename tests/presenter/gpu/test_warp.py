@@ -35,7 +35,7 @@ LEFT_CORNERS = ((12.5, 8.0), (150.0, 3.0), (141.0, 115.0), (4.0, 104.5))
 RIGHT_CORNERS = ((30.0, 20.0), (130.0, 10.0), (150.0, 110.0), (10.0, 90.0))
 
 
-def _smooth_image(seed: int) -> np.ndarray:
+def smooth_image(seed: int) -> np.ndarray:
     """A smooth random RGB image (bilinear sampling differences stay well under a code inside it)."""
     rng = np.random.default_rng(seed)
     coarse = rng.integers(0, 256, (7, 9, 3)).astype(np.float32)
@@ -46,7 +46,7 @@ def _smooth_image(seed: int) -> np.ndarray:
 def output(gl_ctx: object) -> Iterator[OffscreenOutput]:
     settings = CompositorSettings(size_px=(160, 120), background_rgb=BACKGROUND)
     with OffscreenOutput(settings, ctx=gl_ctx) as out:
-        left, right = _smooth_image(1), _smooth_image(2)
+        left, right = smooth_image(1), smooth_image(2)
         out.preload(ArraySource.from_rgb(left[None], right[None], stimulus_id="smooth", display_aspect=4 / 3))
         out.preload(tagged_source(1, width=160, height=120, stimulus_id="tagged"))
         yield out
@@ -61,10 +61,10 @@ def _reference(
     source = np.float32([[0, 0], [width, 0], [width, height], [0, height]]) - 0.5
     matrix = cv2.getPerspectiveTransform(source, np.float32(corners) - 0.5)
     warped = cv2.warpPerspective(image, matrix, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return warped.astype(int), cv2.erode(_quad(corners, size), np.ones((5, 5), np.uint8)).astype(bool)
+    return warped.astype(int), cv2.erode(quad_mask(corners, size), np.ones((5, 5), np.uint8)).astype(bool)
 
 
-def _quad(corners: tuple[tuple[float, float], ...], size: tuple[int, int]) -> np.ndarray:
+def quad_mask(corners: tuple[tuple[float, float], ...], size: tuple[int, int]) -> np.ndarray:
     """1 on the pixels whose centre is inside the quad (OpenCV's rasteriser, 1/16 px corners)."""
     points = np.int32(np.round((np.float32(corners) - 0.5) * 16))
     return cv2.fillConvexPoly(np.zeros(size[::-1], np.uint8), points, 1, shift=4)
@@ -97,11 +97,11 @@ def test_corners_match_opencv_in_every_split_mode(output: OffscreenOutput, mode:
     shown = _regions(settings, output.read_all())
     for eye, got in shown.items():
         stimulus_eye = {"left": "right", "right": "left"}[eye] if swap_eyes else eye
-        image = _smooth_image(1 if stimulus_eye == "left" else 2)
+        image = smooth_image(1 if stimulus_eye == "left" else 2)
         corners = LEFT_CORNERS if eye == "left" else RIGHT_CORNERS
         expected, inside = _reference(image, corners, (160, 120))
         assert np.abs(got.astype(int)[inside] - expected[inside]).max() <= 1, (mode, eye)
-        outside = cv2.dilate(_quad(corners, (160, 120)), np.ones((5, 5), np.uint8)) == 0
+        outside = cv2.dilate(quad_mask(corners, (160, 120)), np.ones((5, 5), np.uint8)) == 0
         assert np.all(got[outside] == BACKGROUND_CODES), (mode, eye)
 
 
@@ -162,10 +162,10 @@ def test_a_mesh_that_samples_a_homography_matches_it(
     output.settings = settings
     output.render(StereoPlan.of("smooth", 0))
     shown = _regions(settings, output.read_all())
-    for eye, corners, image in (("left", LEFT_CORNERS, _smooth_image(2)), ("right", RIGHT_CORNERS, _smooth_image(1))):
+    for eye, corners, image in (("left", LEFT_CORNERS, smooth_image(2)), ("right", RIGHT_CORNERS, smooth_image(1))):
         expected, inside = _reference(image, corners, (160, 120))
         assert np.abs(shown[eye].astype(int)[inside] - expected[inside]).max() <= 1, (eye, interpolation)
-        outside = cv2.dilate(_quad(corners, (160, 120)), np.ones((5, 5), np.uint8)) == 0
+        outside = cv2.dilate(quad_mask(corners, (160, 120)), np.ones((5, 5), np.uint8)) == 0
         assert np.all(shown[eye][outside] == BACKGROUND_CODES), eye
 
 
@@ -179,8 +179,8 @@ def test_a_mirrored_eye_places_the_mirrored_picture_on_its_corners(output: Offsc
     output.settings = settings
     output.render(StereoPlan.of("smooth", 0))
     shown = _regions(settings, output.read_all())
-    for eye, corners, picture in (("left", LEFT_CORNERS, _smooth_image(1)[:, ::-1]),
-                                  ("right", RIGHT_CORNERS, _smooth_image(2)[::-1, ::-1])):  # fmt: skip
+    for eye, corners, picture in (("left", LEFT_CORNERS, smooth_image(1)[:, ::-1]),
+                                  ("right", RIGHT_CORNERS, smooth_image(2)[::-1, ::-1])):  # fmt: skip
         expected, inside = _reference(np.ascontiguousarray(picture), corners, (160, 120))
         assert np.abs(shown[eye].astype(int)[inside] - expected[inside]).max() <= 1, eye
 
@@ -270,7 +270,7 @@ def test_the_tag_is_warped_with_the_image(output: OffscreenOutput) -> None:
     edge = cv2.warpPerspective(
         cv2.dilate(tag_box, np.ones((3, 3))) - cv2.erode(tag_box, np.ones((3, 3))), matrix, (160, 120)
     )
-    inside = cv2.erode(_quad(LEFT_CORNERS, (160, 120)), np.ones((5, 5), np.uint8)).astype(bool)
+    inside = cv2.erode(quad_mask(LEFT_CORNERS, (160, 120)), np.ones((5, 5), np.uint8)).astype(bool)
     compared = inside & (cv2.dilate(edge, np.ones((3, 3))) == 0)  # not where the tag meets the image
     on_tag = compared & (cv2.warpPerspective(tag_box, matrix, (160, 120), flags=cv2.INTER_NEAREST) == 1)
     assert on_tag.sum() > 1500  # most of the warped tag is compared
