@@ -2,8 +2,11 @@
 
 The corrections come from a rig file (`--rig`, default benchmarks/calibration-rig.toml: a measured
 response in the left eye, a per-channel gamma in the right, gains, matrices, crosstalk with a floor in
-both); "off" is the same rig without its calibration keys ([eyes.*.colour], crosstalk,
-crosstalk_floor), so keys of later corrections added to that file are measured too.
+both, and each eye's keystone, corners_px); "off" is the same rig without any of the keys
+calibrate-display writes ([eyes.*.colour], crosstalk, crosstalk_floor, corners_px, mesh:
+presenter.calibration.screen's CALIBRATION_KEYS). The corners are the rig's own mode's pixels; the
+other modes draw the same keystone over their own picture of the test pattern (`settings_in_mode`),
+and the combined modes, which take no geometry, draw "on" without it.
 
 - draw: the compositor's drawing time per refresh (first GL command to glFinish) and the CPU time the
   process spent on it (the GL driver's threads included: on llvmpipe the drawing itself), in every
@@ -22,7 +25,7 @@ crosstalk_floor), so keys of later corrections added to that file are measured t
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
 import os
 import random
@@ -42,34 +45,75 @@ from benchmarks.latency import Presenter, ready, run_triggers, write_catalog  # 
 from benchmarks.modes import EYE_SIZE, FRAMES, percentile, write_stimuli  # noqa: E402
 
 TARGET_RATIO = 1.1
-CALIBRATION_KEYS = ("colour", "crosstalk", "crosstalk_floor")
+GEOMETRY_KEYS = ("corners_px", "mesh")
+
+
+def _without(rig: Any, keys: tuple[str, ...], source: str) -> Any:
+    """`rig` without the eyes' `keys`."""
+    from presenter.rig import parse_rig, rig_to_dict
+
+    data = rig_to_dict(rig)
+    for eye in ("left", "right"):
+        for key in keys:
+            data["eyes"][eye].pop(key, None)
+    return parse_rig(data, source=source)
 
 
 def rigs(path: Path) -> dict[str, Any]:
-    """{'off': the rig without its calibration keys, 'on': the rig as it is}."""
-    from presenter.rig import load_rig, parse_rig, rig_to_dict
+    """{'off': the rig without any correction calibrate-display writes, 'on': the rig as it is}."""
+    from presenter.calibration.screen import CALIBRATION_KEYS
+    from presenter.rig import load_rig
 
     on = load_rig(path)
-    data = rig_to_dict(on)
-    for eye in ("left", "right"):
-        for key in CALIBRATION_KEYS:
-            data["eyes"][eye].pop(key, None)
-    return {"off": parse_rig(data, source=f"{path} (without calibration)"), "on": on}
+    return {"off": _without(on, CALIBRATION_KEYS, f"{path} (without calibration)"), "on": on}
+
+
+def settings_in_mode(rig: Any, mode: str) -> Any:
+    """The compositor settings of `rig` in output `mode`. Its corners_px are pixels of its own mode's
+    regions: in another mode each eye's corners are the same shares of the eye's picture (the 4:3
+    test pattern's rectangle there); the combined modes take no geometry (both eyes share the screen's
+    pixels), and a mesh is drawn in the rig's own mode only."""
+    from presenter.gpu.screen_regions import COMBINED_MODES, eye_regions
+    from presenter.gpu.settings import CompositorSettings
+
+    own_mode = mode == rig.output.mode and mode not in COMBINED_MODES
+    flat = rig if own_mode else _without(rig, GEOMETRY_KEYS, f"{rig.source} (without geometry)")
+    settings = CompositorSettings.from_rig(flat.with_mode(mode))
+    if own_mode or mode in COMBINED_MODES:
+        return settings
+    plain = CompositorSettings.from_rig(flat)  # the rig's own mode, where its corners are pixels
+    shares: dict[str, list[tuple[float, float]]] = {}
+    for region in eye_regions(plain):
+        corners = getattr(rig.eyes, region.display_eye).corners_px
+        if corners is not None:
+            x, y, width, height = _picture(plain, region)
+            shares[region.display_eye] = [((cx - x) / width, (cy - y) / height) for cx, cy in corners]
+    eyes: dict[str, Any] = {}
+    for region in eye_regions(settings):
+        if region.display_eye in shares:
+            x, y, width, height = _picture(settings, region)
+            corners = tuple((x + u * width, y + v * height) for u, v in shares[region.display_eye])
+            eyes[region.display_eye] = dataclasses.replace(settings.transform(region.display_eye), corners_px=corners)
+    return dataclasses.replace(settings, **eyes)
+
+
+def _picture(settings: Any, region: Any) -> tuple[float, float, float, float]:
+    """The eye's picture of the test pattern without a geometry: x, y, width, height in its region."""
+    from presenter.gpu.screen_regions import image_rect
+
+    picture = image_rect(region.rect, EYE_SIZE[0] / EYE_SIZE[1], settings.transform(region.display_eye))
+    return picture.x - region.rect.x, picture.y - region.rect.y, picture.width, picture.height
 
 
 def measure_draw(variants: dict[str, Any], manifest: Path, *, rounds: int, refreshes: int) -> dict[str, Any]:
     """Per mode and variant: drawing times and CPU times (s) of every refresh."""
     from presenter.gpu.overlays import OverlayState
-    from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings
+    from presenter.gpu.settings import OUTPUT_MODES
     from presenter.gpu.stereo_plan import StereoPlan
     from presenter.media import open_stimulus, spec_from_manifest
     from presenter.output.offscreen import OffscreenOutput
 
-    settings = {
-        (mode, name): CompositorSettings.from_rig(rig.with_mode(mode))
-        for mode in OUTPUT_MODES
-        for name, rig in variants.items()
-    }
+    settings = {(mode, name): settings_in_mode(rig, mode) for mode in OUTPUT_MODES for name, rig in variants.items()}
     times: dict[str, dict[str, dict[str, list[float]]]] = {
         mode: {n: {"wall": [], "cpu": []} for n in variants} for mode in OUTPUT_MODES
     }
@@ -181,14 +225,30 @@ def table(result: dict[str, Any]) -> str:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    from protocol.util.command_line import add_json_option, non_negative_int, positive_int, script_parser
+
+    parser = script_parser(
+        __file__,
+        description=__doc__.split("\n\n")[0],
+        examples=[
+            ".venv/bin/python benchmarks/calibration.py                      # the table",
+            ".venv/bin/python benchmarks/calibration.py --json               # one JSON object instead",
+            ".venv/bin/python benchmarks/calibration.py --rounds 2 --triggers 0   # the draw case only, short",
+        ],
+    )
     parser.add_argument("--rig", type=Path, default=ROOT / "benchmarks" / "calibration-rig.toml",
                         help="a rig file with the corrections (default benchmarks/calibration-rig.toml)")  # fmt: skip
-    parser.add_argument("--rounds", type=int, default=4, help="rounds over all modes, off and on (default 4)")
-    parser.add_argument("--refreshes", type=int, default=24, help="refreshes per mode, variant and round (default 24)")
-    parser.add_argument("--blocks", type=int, default=2, help="served blocks per variant, alternating (default 2)")
-    parser.add_argument("--triggers", type=int, default=150, help="triggers per block (default 150; 0: no onsets)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
+    parser.add_argument("--rounds", type=positive_int, default=4, help="rounds over all modes, off and on (default 4)")
+    parser.add_argument(
+        "--refreshes", type=positive_int, default=24, help="refreshes per mode, variant and round (default 24)"
+    )
+    parser.add_argument(
+        "--blocks", type=positive_int, default=2, help="served blocks per variant, alternating (default 2)"
+    )
+    parser.add_argument(
+        "--triggers", type=non_negative_int, default=150, help="triggers per block (default 150; 0: no onsets)"
+    )
+    add_json_option(parser, "print one JSON object instead of the table")
     args = parser.parse_args()
     variants = rigs(args.rig)
     load_average = os.getloadavg()[0]
