@@ -27,10 +27,20 @@
 // warped with the image. Filtering is the planes' sampler's: bilinear, so magnified images are
 // smooth and images shrunk to less than half their size alias (no mipmaps).
 //
-// `calibrated(display_eye, own, other)` is where a per-eye colour transform and crosstalk
-// cancellation go (the display calibration): it gets the eye's own picture and the other eye's at the
-// same place of the other eye's view. The combined layouts have both already; SPLIT samples slot 1
-// at that place only with OTHER_EYE defined (nothing defines it yet: today it returns `own`).
+// `calibrated(display_eye, own, other)` is the display calibration (presenter/gpu/calibration.py):
+// it gets the eye's own picture and the other eye's at the same place of the other eye's view (its
+// region; with a geometry, through the other eye's own warp). The combined layouts have both
+// already; SPLIT samples slot 1 at that place only with OTHER_EYE.
+//   CALIBRATED    colour per eye: linear light (target_gamma), colour_matrix (matrix · gain), then the
+//                 display's transfer inverted (inverse_gamma, or with RESPONSE the measured table).
+//                 The compositor clears to the corrected background and draws flat spots corrected.
+//   CROSSTALK     (with CALIBRATED) the 2x2 leak inverted in linear light, black raised to the floor;
+//                 SPLIT then draws where either eye's picture is not background, its spot included.
+//   RESPONSE      some eye's transfer is a measured table: every eye's inverse is read from
+//                 `response` (a row per eye and channel, RESPONSE_ENTRIES - 1 cells: inverse_table.py).
+// Without CALIBRATED `calibrated` returns `own`: the pass costs what it did before calibration.
+// BACKGROUNDS (ROWS, COLUMNS, CHECKERBOARD): no pictures, each pixel the flat `backgrounds` colour of
+// the eye it shows: the eyes' corrected backgrounds where they differ, drawn before the pass.
 uniform sampler2DArray slot0_plane0;
 uniform sampler2DArray slot0_plane1;
 uniform sampler2DArray slot0_plane2;
@@ -58,6 +68,15 @@ uniform int buffer_height;
 uniform int left_parity;
 uniform mat3 left_matrix;
 uniform mat3 right_matrix;
+uniform vec3 backgrounds[2];     // BACKGROUNDS: per display eye
+#ifdef CALIBRATED
+uniform float target_gamma[2];   // per display eye (0 left, 1 right)
+uniform mat3 colour_matrix[2];
+uniform vec3 inverse_gamma[2];
+uniform vec3 crosstalk[2];
+uniform vec3 crosstalk_floor[2];
+uniform sampler2D response;
+#endif
 in vec2 image_uv[2];         // rect_uv of image_px and of fixation_px, interpolated (buffer.vert.glsl)
 in vec3 warped_q[2];         // SLOTn_CORNERS: `warp` (image_uv -> the image coordinate shown there) of image_uv
 in vec2 spot_uv[2];
@@ -157,15 +176,59 @@ vec3 slot1(vec2 at) {
                    slot1_mesh);
 }
 
-// The hook for the display calibration (see the top): the eye's own picture, as shown today.
+#ifdef CALIBRATED
+vec3 linear_light(int eye, vec3 v) {
+    return colour_matrix[eye] * pow(v, vec3(target_gamma[eye]));
+}
+
+#ifdef RESPONSE
+// The code at u = sqrt(sqrt(x)) from row `row` (eye * 3 + channel) of `response`: its cell's texel is
+// (code at the start, t of the bend, code at the bend, code at the end), linear on either side.
+float table_code(int row, float u) {
+    float position = u * float(RESPONSE_ENTRIES - 1);
+    int i = min(int(position), RESPONSE_ENTRIES - 2);
+    float t = position - float(i);
+    vec4 cell = texelFetch(response, ivec2(i, row), 0);
+    return t < cell.y ? mix(cell.x, cell.z, t / cell.y) : mix(cell.z, cell.w, (t - cell.y) / max(1.0 - cell.y, 1e-30));
+}
+#endif
+
+// linear light -> the code the eye's display shows it with
+vec3 display_code(int eye, vec3 light) {
+    vec3 x = clamp(light, 0.0, 1.0);
+#ifdef RESPONSE
+    vec3 u = sqrt(sqrt(x));
+    return vec3(table_code(3 * eye, u.r), table_code(3 * eye + 1, u.g), table_code(3 * eye + 2, u.b));
+#else
+    return pow(x, inverse_gamma[eye]);
+#endif
+}
+#endif
+
+// The display calibration (see the top): the code to show so that the eye sees `own` as authored.
 vec3 calibrated(int eye, vec3 own, vec3 other) {
+#ifdef CALIBRATED
+    vec3 light = linear_light(eye, own);
+#ifdef CROSSTALK
+    int other_eye = 1 - eye;
+    vec3 wanted = crosstalk_floor[eye] + (1.0 - crosstalk_floor[eye]) * light;
+    vec3 leaking = crosstalk_floor[other_eye] + (1.0 - crosstalk_floor[other_eye]) * linear_light(other_eye, other);
+    light = (wanted - crosstalk[eye] * leaking) / (1.0 - crosstalk[eye] * crosstalk[other_eye]);
+#endif
+    return display_code(eye, light);
+#else
     return own;
+#endif
 }
 
 void main() {
     vec2 at = gl_FragCoord.xy;
 #ifdef SPLIT
+#ifdef OTHER_EYE
+    vec3 own = slot0(at, false);  // drawn where either eye's picture is not background: spot included
+#else
     vec3 own = slot0(at, true);
+#endif
 #ifdef OTHER_EYE
     vec2 there = at - region_px[0].xy + region_px[1].xy;  // the same place of the other eye's view
     vec3 other = inside(there, region_px[1]) ? slot1(there) : background;
@@ -174,19 +237,31 @@ void main() {
 #endif
     frag = vec4(calibrated(display_eye[0], own, other), 1.0);
 #else
+    ivec2 pixel = ivec2(at);
+    int row_from_top = buffer_height - 1 - pixel.y;
+#if defined(ROWS) || defined(COLUMNS) || defined(CHECKERBOARD)
+#if defined(ROWS)
+    bool shows_left = row_from_top % 2 == left_parity;
+#elif defined(COLUMNS)
+    bool shows_left = pixel.x % 2 == left_parity;
+#else
+    bool shows_left = (row_from_top + pixel.x) % 2 == left_parity;
+#endif
+#ifdef BACKGROUNDS
+    frag = vec4(shows_left ? backgrounds[0] : backgrounds[1], 1.0);
+#else
+    vec3 left_picture = slot0(at, false);
+    vec3 right_picture = slot1(at);
+    // only the eye this pixel shows is calibrated
+    vec3 own = shows_left ? left_picture : right_picture;
+    vec3 other = shows_left ? right_picture : left_picture;
+    frag = vec4(calibrated(shows_left ? 0 : 1, own, other), 1.0);
+#endif
+#else
     vec3 left_picture = slot0(at, false);
     vec3 right_picture = slot1(at);
     vec3 left = calibrated(0, left_picture, right_picture);
     vec3 right = calibrated(1, right_picture, left_picture);
-    ivec2 pixel = ivec2(at);
-    int row_from_top = buffer_height - 1 - pixel.y;
-#if defined(ROWS)
-    frag = vec4(row_from_top % 2 == left_parity ? left : right, 1.0);
-#elif defined(COLUMNS)
-    frag = vec4(pixel.x % 2 == left_parity ? left : right, 1.0);
-#elif defined(CHECKERBOARD)
-    frag = vec4((row_from_top + pixel.x) % 2 == left_parity ? left : right, 1.0);
-#else
     frag = vec4(clamp(left_matrix * left + right_matrix * right, 0.0, 1.0), 1.0);
 #endif
 #endif
