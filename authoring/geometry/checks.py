@@ -27,9 +27,13 @@ _SAME_PX = 1e-3
 
 def check_image_size(image_size: ArrayLike, where: str = "calibration") -> tuple[int, int]:
     """(W, H) as two integers >= 2, or `CalibrationError`."""
-    arr = np.asarray(image_size, dtype=float).reshape(-1)
+    rule = f"{where}: image_size = {image_size!r}: expected [W, H], two integers >= 2"
+    try:
+        arr = np.asarray(image_size, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):  # not numbers at all ({}, "", ["a", 1], ...)
+        raise CalibrationError(rule) from None
     if arr.shape != (2,) or not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)) or np.any(arr < 2):
-        raise CalibrationError(f"{where}: image_size = {image_size!r}: expected [W, H], two integers >= 2")
+        raise CalibrationError(rule)
     return int(arr[0]), int(arr[1])
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -49,9 +48,9 @@ def _rig(tmp_path: Path, mode: str, size: tuple[int, int]) -> Path:
 
 @pytest.mark.gl
 @pytest.mark.parametrize("mode", ["dual-projector", "side-by-side"])
-def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(gl_ctx: Any, tmp_path: Path, mode: str) -> None:
+def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(tmp_path: Path, mode: str) -> None:
     rig = measurement_rig(_rig(tmp_path, mode, (320, 240)))
-    with CalibrationScreen(rig, ctx=gl_ctx) as screen:
+    with CalibrationScreen(rig) as screen:  # its own context, as calibrate-display has: no state of other tests
         for patch in (Patch(eye="left", channel="red", level=128 / 255, filter="left"),
                       Patch(eye="right", channel="white", level=64 / 255, filter="left")):  # fmt: skip
             screen.show_patch(patch)
@@ -68,9 +67,9 @@ def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(gl_ctx: An
 
 
 @pytest.mark.gl
-def test_the_dot_grid_lands_texel_for_texel_whatever_the_rig_mirrors(gl_ctx: Any, tmp_path: Path) -> None:
+def test_the_dot_grid_lands_texel_for_texel_whatever_the_rig_mirrors(tmp_path: Path) -> None:
     rig = measurement_rig(_rig(tmp_path, "dual-projector", (320, 240)))
-    with CalibrationScreen(rig, ctx=gl_ctx) as screen:
+    with CalibrationScreen(rig) as screen:  # its own context, as calibrate-display has: no state of other tests
         grid = DotGrid(size_px=screen.region_size("left"), cols=7, rows=5)
         screen.show_grid("left", grid)
         images = screen.read_back()
