@@ -4,6 +4,8 @@ the dot grid lands texel for texel, and the rig's transforms, overlays and calib
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,8 @@ from presenter.calibration.readings import Patch
 from presenter.calibration.screen import CalibrationScreen, measurement_rig
 from presenter.errors import CalibrationError
 from tests.presenter.output.conftest import needs_display, run_python
+
+ROOT = Path(__file__).resolve().parents[3]
 
 RIG = """schema_version = 1
 [output]
@@ -46,11 +50,19 @@ def _rig(tmp_path: Path, mode: str, size: tuple[int, int]) -> Path:
     return path
 
 
-@pytest.mark.gl
-@pytest.mark.parametrize("mode", ["dual-projector", "side-by-side"])
-def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(tmp_path: Path, mode: str) -> None:
-    rig = measurement_rig(_rig(tmp_path, mode, (320, 240)))
-    with CalibrationScreen(rig) as screen:  # its own context, as calibrate-display has: no state of other tests
+def _in_child(check: str, *args: str) -> None:
+    """Run one of this module's checks in a child interpreter, on a context of its own (as
+    calibrate-display has), so that no other test's GL state reaches it and it leaves none behind."""
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); "
+            f"from tests.presenter.calibration.test_screen import {check}; {check}(*sys.argv[1:])")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=600,
+                          check=False, cwd=ROOT)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-4000:]
+
+
+def check_patch(folder: str, mode: str) -> None:
+    rig = measurement_rig(_rig(Path(folder), mode, (320, 240)))
+    with CalibrationScreen(rig) as screen:
         for patch in (Patch(eye="left", channel="red", level=128 / 255, filter="left"),
                       Patch(eye="right", channel="white", level=64 / 255, filter="left")):  # fmt: skip
             screen.show_patch(patch)
@@ -67,9 +79,19 @@ def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(tmp_path: 
 
 
 @pytest.mark.gl
+@pytest.mark.parametrize("mode", ["dual-projector", "side-by-side"])
+def test_a_patch_fills_its_eye_at_its_code_and_the_other_eye_is_black(tmp_path: Path, mode: str) -> None:
+    _in_child("check_patch", str(tmp_path), mode)
+
+
+@pytest.mark.gl
 def test_the_dot_grid_lands_texel_for_texel_whatever_the_rig_mirrors(tmp_path: Path) -> None:
-    rig = measurement_rig(_rig(tmp_path, "dual-projector", (320, 240)))
-    with CalibrationScreen(rig) as screen:  # its own context, as calibrate-display has: no state of other tests
+    _in_child("check_grid", str(tmp_path))
+
+
+def check_grid(folder: str) -> None:
+    rig = measurement_rig(_rig(Path(folder), "dual-projector", (320, 240)))
+    with CalibrationScreen(rig) as screen:
         grid = DotGrid(size_px=screen.region_size("left"), cols=7, rows=5)
         screen.show_grid("left", grid)
         images = screen.read_back()
