@@ -35,6 +35,7 @@ __all__ = [
     "continuous_hemisphere",
     "interpolate",
     "interpolate_quaternions",
+    "key_tangents",
     "slerp",
 ]
 
@@ -67,6 +68,26 @@ def _tangents(times_s: Array, values: Array, tension: float, continuity: float, 
     out = 0.5 * (1 - t) * ((1 + b) * (1 + c) * before + (1 - b) * (1 - c) * after)
     inc = 0.5 * (1 - t) * ((1 + b) * (1 - c) * before + (1 - b) * (1 + c) * after)
     return inc, out
+
+
+def key_tangents(
+    times_s: ArrayLike, values: ArrayLike, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
+    bias: float = 0.0,
+) -> tuple[Array, Array]:  # fmt: skip
+    """The time derivative arriving at and leaving each key, `(K,)` each, as `interpolate` draws the
+    curve: the cubic methods' Hermite tangents, the adjacent slopes for `linear`, zero for `step` (and
+    for a single key). The workbench's curve view draws them as the keys' handles."""
+    ts = check_keys(times_s, "key tangents")
+    v = np.asarray(values, dtype=np.float64).reshape(-1, 1)
+    if ts.size == 1 or kind == "step":
+        return np.zeros(ts.size), np.zeros(ts.size)
+    if kind == "linear":
+        slopes = np.diff(v[:, 0]) / np.diff(ts)
+        return np.concatenate([slopes[:1], slopes]), np.concatenate([slopes, slopes[-1:]])
+    if kind == "catmull-rom":
+        tension = continuity = bias = 0.0
+    inc, out = _tangents(ts, v, tension, continuity, bias)
+    return inc[:, 0], out[:, 0]
 
 
 MAX_KEY_TIME_S = 3600.0  # an animation lasts at most an hour (authoring.animation.tracks.MAX_DURATION_S)

@@ -30,7 +30,15 @@ from authoring.animation.tracks import Animation, RootTrack, Track, frame_count_
 from authoring.errors import AnimationError
 from authoring.model.model import Model
 
-__all__ = ["MotionWarpReport", "TimeWarpReport", "displacement_curve", "motion_warp", "scale_time", "warp_time"]
+__all__ = [
+    "MotionWarpReport",
+    "TimeWarpReport",
+    "displacement_curve",
+    "motion_warp",
+    "parse_points",
+    "scale_time",
+    "warp_time",
+]
 
 Array = NDArray[np.float64]
 WarpCurve = Literal["monotone-cubic", "linear"]
@@ -47,6 +55,18 @@ class TimeWarpReport:
     scale: float
     min_speed: float  # d old / d new: 0 holds a pose, 1 is real time
     max_speed: float
+
+
+def parse_points(text: str, what: str) -> list[tuple[float, float]]:
+    """`A:B` pairs separated by commas (`0:0,1:0.2,2:1.96`), as `authoring warp` and the workbench's
+    warp fields take a warp curve's or a displacement's points; AnimationError naming `what`."""
+    try:
+        pairs = [tuple(float(v) for v in item.split(":")) for item in text.split(",") if item.strip()]
+    except ValueError as exc:
+        raise AnimationError(f"{what} {text!r}: expected A:B pairs of numbers separated by commas") from exc
+    if not pairs or any(len(p) != 2 for p in pairs):
+        raise AnimationError(f"{what} {text!r}: expected A:B pairs of numbers separated by commas")
+    return [(p[0], p[1]) for p in pairs]
 
 
 def scale_time(animation: Animation, factor: float) -> tuple[Animation, TimeWarpReport]:

@@ -17,21 +17,11 @@ from dataclasses import asdict
 from typing import Any
 
 from authoring.animation.io import load_animation, save_animation
-from authoring.animation.warp import motion_warp, scale_time, warp_time
+from authoring.animation.warp import motion_warp, parse_points, scale_time, warp_time
 from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError
 from authoring.model.library import load_model
 from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
-
-
-def _pairs(text: str, what: str) -> list[tuple[float, float]]:
-    try:
-        pairs = [tuple(float(v) for v in item.split(":")) for item in text.split(",") if item.strip()]
-    except ValueError as exc:
-        raise AnimationError(f"{what} {text!r}: expected A:B pairs of numbers separated by commas") from exc
-    if any(len(p) != 2 for p in pairs):
-        raise AnimationError(f"{what} {text!r}: expected A:B pairs of numbers separated by commas")
-    return [(p[0], p[1]) for p in pairs]
 
 
 def _time(args: argparse.Namespace) -> int:
@@ -42,7 +32,7 @@ def _time(args: argparse.Namespace) -> int:
         out, report = scale_time(anim, args.scale)
     else:
         out, report = warp_time(
-            anim, _pairs(args.curve, "--curve"), curve="linear" if args.linear else "monotone-cubic"
+            anim, parse_points(args.curve, "--curve"), curve="linear" if args.linear else "monotone-cubic"
         )
     save_animation(out, args.out)
     print_result(args, {"out": args.out, **asdict(report)})
@@ -53,7 +43,7 @@ def _motion(args: argparse.Namespace) -> int:
     anim = load_animation(args.animation)
     if not args.offset:
         raise AnimationError("warp motion: give at least one --offset TIME_S:OFFSET_RAD")
-    points = [p for text in args.offset for p in _pairs(text, "--offset")]
+    points = [p for text in args.offset for p in parse_points(text, "--offset")]
     model = load_model(args.model) if args.model else None
     out, report = motion_warp(anim, args.dof, points, model=model)
     save_animation(out, args.out)

@@ -1,0 +1,143 @@
+"""The curve view's edits of one DOF track: keys moved in value (and time), scaled in value, and a
+key's handle dragged to a new tangent.
+
+Each is a pure function of a `Project` (like `authoring.workbench.posing`), so the window's undo
+history steps over it. Keys are named by their frames; values are radians.
+
+A handle's tangent: the animation keeps one tension, continuity and bias per DOF track (Kochanek-
+Bartels, `authoring.animation.tracks.Track`), not a tangent per key, so `set_tangent` gives the
+track the value of one of them (`parameter`, the others kept) that makes the dragged key's handle
+leave (or arrive) along the slope dragged to, clamped to [-1, 1]; the track becomes
+`kochanek-bartels` (a `catmull-rom` track is one with all three zero), and the other keys' handles
+follow that parameter. Each parameter's tangent is affine in it (tension scales both of a key's
+tangents by 1 - t; continuity turns the in and out handles apart; bias leans both towards the slope
+before or after the key), so the value is solved exactly from two evaluations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import replace
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from authoring.animation.interpolate import key_tangents
+from authoring.animation.tracks import Track
+from authoring.errors import AnimationError
+from authoring.project import Project
+from authoring.workbench import posing
+from authoring.workbench.animation_section import section_of, with_section
+from authoring.workbench.curve_view import HandleSide, key_frames
+
+__all__ = [
+    "TANGENT_PARAMETERS",
+    "TangentParameter",
+    "drag_keys",
+    "offset_values",
+    "scale_values",
+    "set_tangent",
+    "track_of",
+]
+
+TangentParameter = Literal["tension", "continuity", "bias"]
+TANGENT_PARAMETERS: tuple[TangentParameter, ...] = ("tension", "continuity", "bias")
+
+
+def track_of(project: Project, dof: str) -> Track:
+    """The project's track of `dof`; AnimationError naming the tracks there are."""
+    anim = section_of(project).animation
+    if anim is None or dof not in anim.dofs:
+        tracks = ", ".join(anim.dofs) if anim is not None and anim.dofs else "none"
+        raise AnimationError(f"curve of {dof!r}: the animation has no such DOF track (tracks: {tracks})")
+    return anim.dofs[dof]
+
+
+def _with_track(project: Project, dof: str, track: Track) -> Project:
+    section = section_of(project)
+    anim = section.animation
+    if anim is None:  # track_of checked it
+        raise AnimationError("the project has no keys yet (set one: authoring keyframes key)")
+    return with_section(project, replace(section, animation=replace(anim, dofs={**anim.dofs, dof: track})))
+
+
+def _fps(project: Project) -> float:
+    anim = section_of(project).animation
+    return 1.0 if anim is None else anim.fps
+
+
+def _indices(project: Project, dof: str, frames: Iterable[int]) -> NDArray[np.intp]:
+    track, chosen = track_of(project, dof), sorted(set(frames))
+    keyed = key_frames(track, _fps(project)).tolist()
+    missing = [f for f in chosen if f not in keyed]
+    if not chosen or missing:
+        raise AnimationError(f"keys of {dof!r} at frames {missing or chosen}: expected keyed frames, one of {keyed}")
+    return np.array([keyed.index(f) for f in chosen], dtype=np.intp)
+
+
+def _with_values(project: Project, dof: str, index: NDArray[np.intp], values: NDArray[np.float64]) -> Project:
+    track = track_of(project, dof)
+    new = track.values_rad.copy()
+    new[index] = values
+    if not np.all(np.isfinite(new)):
+        raise AnimationError(f"keys of {dof!r}: the values would not be finite")
+    return _with_track(project, dof, replace(track, values_rad=new))
+
+
+def offset_values(project: Project, dof: str, frames: Iterable[int], delta_rad: float) -> Project:
+    """The keys of `dof` at `frames` moved `delta_rad` in value."""
+    index = _indices(project, dof, frames)
+    return _with_values(project, dof, index, track_of(project, dof).values_rad[index] + delta_rad)
+
+
+def scale_values(project: Project, dof: str, frames: Iterable[int], factor: float) -> Project:
+    """The keys of `dof` at `frames` spread `factor` times as far in value from their mean (0 flattens them)."""
+    if not (np.isfinite(factor) and factor >= 0):
+        raise AnimationError(f"scaling key values by {factor}: expected a factor >= 0")
+    index = _indices(project, dof, frames)
+    values = track_of(project, dof).values_rad[index]
+    return _with_values(project, dof, index, values.mean() + (values - values.mean()) * factor)
+
+
+def drag_keys(project: Project, dof: str, frames: Iterable[int], frame_offset: int, delta_rad: float) -> Project:
+    """The keys of `dof` at `frames` moved together: `delta_rad` in value and `frame_offset` frames in
+    time (`posing.move_keys`: AnimationError where one would land on a key that stays, or before frame 0)."""
+    chosen = sorted(set(frames))
+    moved = offset_values(project, dof, chosen, delta_rad)
+    if frame_offset == 0:
+        return moved
+    return posing.move_keys(moved, {f: f + frame_offset for f in chosen}, dof)
+
+
+def _tangent(track: Track, index: int, side: HandleSide, **params: float) -> float:
+    inc, out = key_tangents(track.times_s, track.values_rad, "kochanek-bartels", **params)
+    return float((inc if side == "in" else out)[index])
+
+
+def set_tangent(
+    project: Project, dof: str, frame: int, side: HandleSide, slope_rad_s: float, parameter: TangentParameter
+) -> Project:
+    """The `side` handle of the key of `dof` at `frame` along `slope_rad_s` (radians a second), by the
+    track's `parameter` (see the module docstring)."""
+    if parameter not in TANGENT_PARAMETERS:
+        raise AnimationError(f"handle parameter {parameter!r}: expected one of {', '.join(TANGENT_PARAMETERS)}")
+    if not np.isfinite(slope_rad_s):
+        raise AnimationError(f"the {side} handle of {dof!r} at frame {frame}: slope {slope_rad_s}: expected a number")
+    track = track_of(project, dof)
+    if track.times_s.size < 2:
+        raise AnimationError(f"the {side} handle of {dof!r} at frame {frame}: a track of one key has no tangents")
+    index = int(_indices(project, dof, [frame])[0])
+    cubic = track.interpolation == "kochanek-bartels"
+    params: dict[str, float] = {name: float(getattr(track, name)) if cubic else 0.0 for name in TANGENT_PARAMETERS}
+    at0 = _tangent(track, index, side, **{**params, parameter: 0.0})
+    at1 = _tangent(track, index, side, **{**params, parameter: 1.0})
+    if abs(at1 - at0) <= 1e-12 * max(1.0, abs(at0)):
+        raise AnimationError(f"the {side} handle of {dof!r} at frame {frame}: its tangent does not depend on "
+                             f"{parameter} here (the slopes beside the key leave it none to change); "
+                             f"choose another of {', '.join(TANGENT_PARAMETERS)}")  # fmt: skip
+    value = float(np.clip((slope_rad_s - at0) / (at1 - at0), -1.0, 1.0))
+    params[parameter] = value
+    new = replace(track, interpolation="kochanek-bartels", tension=params["tension"],
+                  continuity=params["continuity"], bias=params["bias"])  # fmt: skip
+    return _with_track(project, dof, new)

@@ -1,0 +1,168 @@
+"""The curve view's geometry: a DOF track drawn as its curve over the frames, its keys as points and
+each key's tangent handles, and what a pointer at a window pixel picks there.
+
+A `CurveFrame` maps (frame, value) to window pixels inside its `rect` (frames left to right, values
+in radians bottom to top, each axis with its own scale); the view shows values in degrees. A key's
+handles are drawn `HANDLE_PX` long from the key, along the tangent the track's interpolation gives
+it (`authoring.animation.interpolate.key_tangents`): the *in* handle back in time along the tangent
+arriving at the key, the *out* handle forward along the one leaving it. Only the cubic methods
+(`catmull-rom`, `kochanek-bartels`) have handles to drag; `step` and `linear` show their keys alone.
+
+    frame = CurveFrame.around(track, fps=25.0, frame_count=50, rect=Rect(x=0, y=0, w=600, h=300))
+    xy = frame.to_window([12], [0.3])                  # (N,) frames, (N,) radians -> (N, 2) pixels
+    pick(frame, track, (x, y))                         # Pick(kind="key" | "in" | "out", frame=12) or None
+    keys_in_box(frame, track, (x0, y0, x1, y1))        # the frames of the keys inside a box
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from authoring.animation.interpolate import key_tangents
+from authoring.animation.tracks import Track
+from authoring.workbench.views import Rect
+
+__all__ = [
+    "HANDLE_PX",
+    "PICK_PX",
+    "CurveFrame",
+    "HandleSide",
+    "Pick",
+    "handles",
+    "has_handles",
+    "key_frames",
+    "keys_in_box",
+    "pick",
+]
+
+Array = NDArray[np.float64]
+HandleSide = Literal["in", "out"]
+HANDLE_PX = 40.0  # a handle's drawn length
+PICK_PX = 7.0  # a key or a handle's end within this many pixels of the pointer is picked
+MIN_SPAN_RAD = 0.1  # a flat curve is shown over at least this value range
+MARGIN = 0.12  # of the value range, above and below the curve
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CurveFrame:
+    """Frames `first_frame..last_frame` across `rect`, values `low_rad..high_rad` up it (see the module docstring)."""
+
+    rect: Rect
+    first_frame: float
+    last_frame: float
+    low_rad: float
+    high_rad: float
+    fps: float
+
+    @classmethod
+    def around(cls, track: Track, *, fps: float, frame_count: int, rect: Rect) -> CurveFrame:
+        """Frames 0 to the last of `frame_count` (or to the last key, if later), and the curve's values
+        (sampled on every frame, and the keys) with a margin."""
+        last = max(frame_count - 1, int(key_frames(track, fps).max()), 1)
+        values = np.concatenate([track.sample(np.arange(last + 1) / fps), track.values_rad])
+        low, high = float(values.min()), float(values.max())
+        pad = max(high - low, MIN_SPAN_RAD) * MARGIN + max(MIN_SPAN_RAD - (high - low), 0.0) / 2
+        return cls(rect=rect, first_frame=0.0, last_frame=float(last),
+                   low_rad=low - pad, high_rad=high + pad, fps=fps)  # fmt: skip
+
+    @property
+    def px_per_frame(self) -> float:
+        return self.rect.w / (self.last_frame - self.first_frame)
+
+    @property
+    def px_per_rad(self) -> float:
+        return self.rect.h / (self.high_rad - self.low_rad)
+
+    def to_window(self, frames: ArrayLike, values_rad: ArrayLike) -> Array:
+        """`(N,)` frames and `(N,)` radians -> `(N, 2)` window pixels."""
+        f = np.asarray(frames, dtype=np.float64).reshape(-1)
+        v = np.asarray(values_rad, dtype=np.float64).reshape(-1)
+        x = self.rect.x + (f - self.first_frame) * self.px_per_frame
+        y = self.rect.y + self.rect.h - (v - self.low_rad) * self.px_per_rad
+        return np.stack([x, y], axis=1)
+
+    def to_data(self, xy: tuple[float, float]) -> tuple[float, float]:
+        """A window pixel -> (frame, radians), the frame not rounded."""
+        frame = self.first_frame + (xy[0] - self.rect.x) / self.px_per_frame
+        value = self.low_rad + (self.rect.y + self.rect.h - xy[1]) / self.px_per_rad
+        return float(frame), float(value)
+
+    def curve(self, track: Track, samples_per_frame: int = 4) -> Array:
+        """The track's curve as a polyline, `(M, 2)` window pixels, over the frames shown."""
+        frames = np.linspace(self.first_frame, self.last_frame,
+                             int((self.last_frame - self.first_frame) * samples_per_frame) + 1)  # fmt: skip
+        return self.to_window(frames, track.sample(frames / self.fps))
+
+    def slope_to(self, key: tuple[float, float], side: HandleSide, xy: tuple[float, float]) -> float:
+        """The tangent (radians a second) of a handle of the key at `key` (frame, radians) dragged to
+        window pixel `xy`: the slope from the key to it, the pointer taken as no nearer the key in time
+        than a hundredth of a frame on the handle's side (a handle cannot turn back past the vertical)."""
+        frame, value = self.to_data(xy)
+        dt = (frame - key[0]) / self.fps
+        least = 0.01 / self.fps
+        dt = max(dt, least) if side == "out" else min(dt, -least)
+        return (value - key[1]) / dt
+
+
+def key_frames(track: Track, fps: float) -> NDArray[np.int64]:
+    """The frame of each key of `track` (keys are set at frames)."""
+    return np.round(track.times_s * fps).astype(np.int64)
+
+
+def has_handles(track: Track) -> bool:
+    """Whether the track's keys have tangent handles to drag (its interpolation is a cubic)."""
+    return track.interpolation in ("catmull-rom", "kochanek-bartels") and track.times_s.size > 1
+
+
+def handles(frame: CurveFrame, track: Track) -> dict[HandleSide, Array]:
+    """The window pixels of each key's handle ends, `(K, 2)` per side (see the module docstring)."""
+    inc, out = key_tangents(track.times_s, track.values_rad, track.interpolation, tension=track.tension,
+                            continuity=track.continuity, bias=track.bias)  # fmt: skip
+    keys = frame.to_window(track.times_s * frame.fps, track.values_rad)
+    ends: dict[HandleSide, Array] = {}
+    sides: tuple[tuple[HandleSide, Array, float], ...] = (("in", inc, -1.0), ("out", out, 1.0))
+    for side, slope, sign in sides:
+        # over one frame of time the handle runs px_per_frame right and its value changes slope / fps
+        direction = np.stack([np.full(slope.shape, frame.px_per_frame), -slope / frame.fps * frame.px_per_rad], axis=1)
+        length = np.linalg.norm(direction, axis=1, keepdims=True)
+        ends[side] = keys + sign * HANDLE_PX * direction / length
+    return ends
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Pick:
+    """What the pointer is on: a key, or its in or out handle, by the key's frame."""
+
+    kind: Literal["key", "in", "out"]
+    frame: int
+
+
+def pick(frame: CurveFrame, track: Track, xy: tuple[float, float], *, radius_px: float = PICK_PX) -> Pick | None:
+    """The key or handle end nearest `xy` within `radius_px` (handles only where `has_handles`)."""
+    frames = key_frames(track, frame.fps)
+    places: list[tuple[Literal["key", "in", "out"], Array]] = [("key", frame.to_window(frames, track.values_rad))]
+    if has_handles(track):
+        places += list(handles(frame, track).items())
+    best: Pick | None = None
+    nearest = radius_px
+    for kind, points in places:
+        distance = np.hypot(points[:, 0] - xy[0], points[:, 1] - xy[1])
+        k = int(np.argmin(distance))
+        if distance[k] <= nearest:  # a key before its handles where they coincide
+            best, nearest = Pick(kind=kind, frame=int(frames[k])), float(distance[k]) - 1e-9
+    return best
+
+
+def keys_in_box(frame: CurveFrame, track: Track, box: Sequence[float]) -> tuple[int, ...]:
+    """The frames of the keys whose points lie inside `box` (x0, y0, x1, y1 in either order)."""
+    x0, x1 = sorted((box[0], box[2]))
+    y0, y1 = sorted((box[1], box[3]))
+    frames = key_frames(track, frame.fps)
+    xy = frame.to_window(frames, track.values_rad)
+    inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
+    return tuple(int(f) for f in frames[inside])

@@ -1,0 +1,155 @@
+"""The curve view's geometry and hit-testing, its edits (keys in value and time, values scaled, a
+handle's tangent by tension, continuity or bias) and the window's warps of the project's animation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from authoring import project as projects
+from authoring.animation.interpolate import key_tangents
+from authoring.animation.tracks import Track
+from authoring.animation.warp import motion_warp, parse_points, warp_time
+from authoring.errors import AnimationError
+from authoring.model.library import load_model
+from authoring.model.model import Pose
+from authoring.workbench import curve_edits, posing, warps
+from authoring.workbench.animation_section import section_of
+from authoring.workbench.curve_view import HANDLE_PX, CurveFrame, handles, keys_in_box, pick
+from authoring.workbench.views import Rect
+from tests.authoring.workbench.synthetic import FRAMES, SIZE
+
+MODEL = load_model("hand-right")
+DOF = "r_wrist_flexion"
+FPS = 25.0
+RECT = Rect(x=100.0, y=50.0, w=600.0, h=300.0)
+
+
+def _project(values: dict[int, float]) -> projects.Project:
+    """Every DOF keyed at the frames of `values`, DOF's value there as given."""
+    project = projects.Project(source=projects.SourceMovie(movie="m.mkv", fps=FPS, frame_count=FRAMES, image_size=SIZE))
+    index = MODEL.dofs.names.index(DOF)
+    for frame, value in values.items():
+        dofs = MODEL.dofs.rest().copy()
+        dofs[index] = value
+        project = posing.set_key(project, MODEL, frame, Pose(dofs_rad=dofs))
+    return project
+
+
+def _track(project: projects.Project) -> Track:
+    return curve_edits.track_of(project, DOF)
+
+
+def test_the_frame_maps_frames_and_values_to_pixels_and_back() -> None:
+    track = _track(_project({0: 0.0, 4: 0.5, 8: -0.2}))
+    frame = CurveFrame.around(track, fps=FPS, frame_count=FRAMES, rect=RECT)
+    assert frame.last_frame == 8 > FRAMES - 1  # a key past the movie's frames is shown too
+    xy = frame.to_window([0, 8], [frame.low_rad, frame.high_rad])
+    np.testing.assert_allclose(xy, [[RECT.x, RECT.y + RECT.h], [RECT.x + RECT.w, RECT.y]])  # corners
+    assert frame.to_data((float(xy[0, 0]) + 3 * frame.px_per_frame, 200.0))[0] == pytest.approx(3.0)
+    assert frame.to_data(tuple(frame.to_window([4], [0.5])[0]))[1] == pytest.approx(0.5)
+    curve = frame.curve(track)
+    assert RECT.y < curve[:, 1].min() and curve[:, 1].max() < RECT.y + RECT.h  # the margin keeps it inside
+
+
+def test_handles_lie_along_each_keys_tangent_and_are_picked_before_nothing() -> None:
+    track = _track(_project({0: 0.0, 4: 0.5, 8: -0.2}))
+    frame = CurveFrame.around(track, fps=FPS, frame_count=FRAMES, rect=RECT)
+    ends = handles(frame, track)
+    inc, out = key_tangents(track.times_s, track.values_rad, track.interpolation)
+    keys = frame.to_window([0, 4, 8], track.values_rad)
+    for side, tangent in (("in", inc), ("out", out)):
+        offset = ends[side] - keys  # type: ignore[index]
+        np.testing.assert_allclose(np.hypot(offset[:, 0], offset[:, 1]), HANDLE_PX)
+        slope = [
+            frame.slope_to((f, v), side, tuple(e))
+            for f, v, e in zip([0, 4, 8], track.values_rad, ends[side], strict=True)
+        ]  # type: ignore[arg-type, index]
+        np.testing.assert_allclose(slope, tangent, atol=1e-9)
+        assert (np.sign(offset[:, 0]) == (1 if side == "out" else -1)).all()
+    assert (
+        pick(frame, track, tuple(keys[1] + 2)) == pick(frame, track, tuple(keys[1]))
+        and pick(frame, track, tuple(keys[1])).kind == "key"
+    )  # type: ignore[union-attr, arg-type]
+    hit = pick(frame, track, tuple(ends["out"][1] + 1))  # type: ignore[arg-type]
+    assert hit is not None and (hit.kind, hit.frame) == ("out", 4)
+    assert pick(frame, track, (RECT.x + 300.0, RECT.y + 5.0)) is None
+    linear = Track(times_s=track.times_s, values_rad=track.values_rad, interpolation="linear")
+    assert pick(frame, linear, tuple(ends["out"][1])) is None  # a linear track has no handles  # type: ignore[arg-type]
+
+
+def test_a_box_selects_the_keys_inside_it() -> None:
+    track = _track(_project({0: 0.0, 4: 0.5, 8: -0.2}))
+    frame = CurveFrame.around(track, fps=FPS, frame_count=FRAMES, rect=RECT)
+    keys = frame.to_window([0, 4, 8], track.values_rad)
+    assert keys_in_box(frame, track, (keys[1, 0] + 5, keys[1, 1] + 5, keys[1, 0] - 5, keys[1, 1] - 5)) == (
+        4,
+    )  # corners reversed
+    assert keys_in_box(frame, track, (RECT.x - 1, RECT.y, RECT.x + RECT.w, RECT.y + RECT.h)) == (0, 4, 8)
+
+
+def test_keys_move_in_value_and_time_and_scale_in_value() -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: -0.2})
+    moved = _track(curve_edits.drag_keys(project, DOF, [4], 2, 0.1))
+    np.testing.assert_allclose(moved.times_s * FPS, [0, 6, 8])
+    np.testing.assert_allclose(moved.values_rad, [0.0, 0.6, -0.2])
+    root = section_of(curve_edits.drag_keys(project, DOF, [4], 2, 0.1)).animation.root  # type: ignore[union-attr]
+    np.testing.assert_allclose(root.times_s * FPS, [0, 4, 8])  # type: ignore[union-attr]  # only the DOF's keys moved
+    both = _track(curve_edits.offset_values(project, DOF, [0, 8], -0.1))
+    np.testing.assert_allclose(both.values_rad, [-0.1, 0.5, -0.3])
+    scaled = _track(curve_edits.scale_values(project, DOF, [4, 8], 2.0))  # about their mean, 0.15
+    np.testing.assert_allclose(scaled.values_rad, [0.0, 0.85, -0.55])
+    with pytest.raises(AnimationError, match="expected keyed frames"):
+        curve_edits.offset_values(project, DOF, [3], 0.1)
+    with pytest.raises(AnimationError, match="land on one frame"):
+        curve_edits.drag_keys(project, DOF, [4], 4, 0.0)  # onto the key at 8
+    with pytest.raises(AnimationError, match="factor >= 0"):
+        curve_edits.scale_values(project, DOF, [4, 8], -1.0)
+
+
+@pytest.mark.parametrize("parameter", ["tension", "continuity", "bias"])
+def test_a_dragged_handle_gives_its_key_that_tangent_through_one_parameter(parameter: str) -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: 0.1})
+    before = _track(project)
+    _, out = key_tangents(before.times_s, before.values_rad, before.interpolation)
+    wanted = 0.7 * out[1] + (0.3 if parameter == "tension" else -0.5)  # within reach of each parameter
+    edited = _track(curve_edits.set_tangent(project, DOF, 4, "out", wanted, parameter))  # type: ignore[arg-type]
+    assert edited.interpolation == "kochanek-bartels"
+    assert -1.0 <= getattr(edited, parameter) <= 1.0 and getattr(edited, parameter) != 0.0
+    assert all(getattr(edited, p) == 0.0 for p in curve_edits.TANGENT_PARAMETERS if p != parameter)
+    inc, out = key_tangents(edited.times_s, edited.values_rad, "kochanek-bartels", tension=edited.tension,
+                            continuity=edited.continuity, bias=edited.bias)  # fmt: skip
+    assert out[1] == pytest.approx(wanted)
+    np.testing.assert_allclose(edited.values_rad, before.values_rad)  # the keys stay where they are
+
+
+def test_a_handle_out_of_reach_clamps_and_one_without_effect_is_refused() -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: 1.0})  # a straight line: the slopes each side of key 4 are equal
+    steep = _track(curve_edits.set_tangent(project, DOF, 4, "in", 100.0, "tension"))
+    assert steep.tension == -1.0
+    with pytest.raises(AnimationError, match="does not depend on bias"):
+        curve_edits.set_tangent(project, DOF, 4, "out", 1.0, "bias")
+    with pytest.raises(AnimationError, match="expected one of tension"):
+        curve_edits.set_tangent(project, DOF, 4, "out", 1.0, "speed")  # type: ignore[arg-type]
+
+
+def test_the_windows_warps_are_the_commands_warps_on_the_projects_keys() -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: 0.1})
+    anim = section_of(project).animation
+    assert anim is not None
+    warped, report = warps.time_warp_keys(project, "0:0,0.5:0.1,1:0.32")
+    expected, _ = warp_time(anim, [(0, 0), (0.5, 0.1), (1, 0.32)])
+    got = section_of(warped).animation
+    assert got is not None and got.frame_count == expected.frame_count == report.new_frames
+    np.testing.assert_allclose(got.dofs[DOF].values_rad, expected.dofs[DOF].values_rad)
+    linear, _ = warps.time_warp_keys(project, "0:0,1:0.32", linear=True)
+    assert section_of(linear).animation.frame_count == expected.frame_count  # type: ignore[union-attr]
+    moved, motion = warps.motion_warp_keys(project, [DOF], "0.04:0,0.16:0.2,0.3:0", MODEL)
+    expected, _ = motion_warp(anim, [DOF], [(0.04, 0), (0.16, 0.2), (0.3, 0)], model=MODEL)
+    np.testing.assert_allclose(section_of(moved).animation.dofs[DOF].values_rad, expected.dofs[DOF].values_rad)  # type: ignore[union-attr]
+    assert motion.max_offset_rad == pytest.approx(0.2)
+    with pytest.raises(AnimationError, match="warp curve '0:0,x': expected A:B pairs"):
+        warps.time_warp_keys(project, "0:0,x")
+    with pytest.raises(AnimationError, match="motion warp offsets '': expected A:B pairs"):
+        warps.motion_warp_keys(project, [DOF], "", MODEL)
+    assert parse_points(" 0:0, 1:2 ,", "curve") == [(0.0, 0.0), (1.0, 2.0)]
