@@ -29,11 +29,12 @@ from authoring.errors import AnimationError
 from authoring.project import Project
 from authoring.workbench import posing
 from authoring.workbench.animation_section import section_of, with_section
-from authoring.workbench.curve_view import HandleSide, key_frames
+from authoring.workbench.curve_view import CurveFrame, HandleSide, Pick, key_frames
 
 __all__ = [
     "TANGENT_PARAMETERS",
     "TangentParameter",
+    "drag_edit",
     "drag_keys",
     "offset_values",
     "scale_values",
@@ -141,3 +142,20 @@ def set_tangent(
     new = replace(track, interpolation="kochanek-bartels", tension=params["tension"],
                   continuity=params["continuity"], bias=params["bias"])  # fmt: skip
     return _with_track(project, dof, new)
+
+
+def drag_edit(
+    project: Project, dof: str, frame: CurveFrame, grabbed: Pick, selected: Iterable[int],
+    start_xy: tuple[float, float], end_xy: tuple[float, float], parameter: TangentParameter,
+) -> Project:  # fmt: skip
+    """What a drag in the curve view from `start_xy` to `end_xy` (window pixels, through `frame`) does:
+    on a key, the selected keys (or that key alone, when not among them) move by the drag in value
+    and by whole frames in time; on a handle, the handle's key gets the tangent towards `end_xy`."""
+    if grabbed.kind == "key":
+        chosen = sorted(set(selected)) if grabbed.frame in set(selected) else [grabbed.frame]
+        (f0, v0), (f1, v1) = frame.to_data(start_xy), frame.to_data(end_xy)
+        return drag_keys(project, dof, chosen, round(f1 - f0), v1 - v0)
+    track = track_of(project, dof)
+    index = int(_indices(project, dof, [grabbed.frame])[0])
+    slope = frame.slope_to((float(grabbed.frame), float(track.values_rad[index])), grabbed.kind, end_xy)
+    return set_tangent(project, dof, grabbed.frame, grabbed.kind, slope, parameter)

@@ -16,6 +16,7 @@ arriving at the key, the *out* handle forward along the one leaving it. Only the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -30,6 +31,7 @@ from authoring.workbench.views import Rect
 __all__ = [
     "HANDLE_PX",
     "PICK_PX",
+    "CurveDrag",
     "CurveFrame",
     "HandleSide",
     "Pick",
@@ -37,6 +39,7 @@ __all__ = [
     "has_handles",
     "key_frames",
     "keys_in_box",
+    "nice_step",
     "pick",
 ]
 
@@ -158,6 +161,18 @@ def pick(frame: CurveFrame, track: Track, xy: tuple[float, float], *, radius_px:
     return best
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CurveDrag:
+    """A drag under way in the curve view: what it grabbed (None: a box over keys; `add`: shift held,
+    the box adds to the selection), where it started, and the frame it is measured in (kept for the
+    whole drag, so the view does not rescale under the pointer)."""
+
+    grabbed: Pick | None
+    start_xy: tuple[float, float]
+    frame: CurveFrame
+    add: bool = False
+
+
 def keys_in_box(frame: CurveFrame, track: Track, box: Sequence[float]) -> tuple[int, ...]:
     """The frames of the keys whose points lie inside `box` (x0, y0, x1, y1 in either order)."""
     x0, x1 = sorted((box[0], box[2]))
@@ -166,3 +181,11 @@ def keys_in_box(frame: CurveFrame, track: Track, box: Sequence[float]) -> tuple[
     xy = frame.to_window(frames, track.values_rad)
     inside = (xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)
     return tuple(int(f) for f in frames[inside])
+
+
+def nice_step(least: float) -> float:
+    """The smallest of 1, 2 or 5 times a power of ten that is at least `least` (> 0): a grid's step."""
+    if not (math.isfinite(least) and least > 0):
+        return 1.0
+    power = 10.0 ** math.floor(math.log10(least))
+    return next(m * power for m in (1.0, 2.0, 5.0, 10.0) if m * power >= least * (1 - 1e-12))

@@ -64,6 +64,9 @@ class Workbench:
     def item_rect(self, label: str) -> tuple[float, float, float, float]:
         return self.editor.item_rect(label)
 
+    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
+        return self.editor.curve_to_window(frame, value_deg)
+
     def idle(self) -> bool:
         """The frame shown is decoded and drawn, and no render runs: a script may go on."""
         editor = self.editor

@@ -23,6 +23,7 @@ from authoring.project import Project
 from authoring.tracking.features import Trajectory
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, posing
+from authoring.workbench.curve_view import CurveDrag, CurveFrame
 from authoring.workbench.frames import FrameCache, Pair
 from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.history import Session
@@ -32,12 +33,26 @@ from authoring.workbench.stereo import StereoView
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, Rect
 
-__all__ = ["MODES", "Editor", "Layout", "Mode", "ViewState"]
+__all__ = ["MODES", "CurveSettings", "Editor", "Layout", "Mode", "ViewState"]
 
 logger = logging.getLogger(__name__)
 
 Mode = Literal["calibration", "features", "pose"]
 MODES: tuple[Mode, ...] = ("calibration", "features", "pose")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CurveSettings:
+    """The curve view: whether it is shown (in place of the eye views) and what its fields hold."""
+
+    shown: bool = False
+    handle_parameter: Literal["tension", "continuity", "bias"] = "tension"  # what a handle's drag sets
+    value_offset_deg: float = 5.0
+    value_scale: float = 2.0
+    warp_curve: str = "0:0,0.2:0.04,0.4:0.2"  # NEW_S:OLD_S,... (authoring warp time --curve)
+    warp_linear: bool = False
+    motion_dofs: str = ""  # DOF names, commas between; empty: the track shown
+    motion_offsets: str = "0:0,0.1:0.2,0.2:0"  # TIME_S:OFFSET_RAD,... (authoring warp motion --offset)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -67,6 +82,7 @@ class ViewState:
     confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
     browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
     browse_path: str = ""
+    curves: CurveSettings = CurveSettings()  # the curve view (`gui.curves`): shown, and its fields
     status: str = ""
     error: bool = False
 
@@ -114,6 +130,8 @@ class Editor:
         self.mouse_before = (0.0, 0.0)
         self.playback: Playback | None = None  # the run of playing under way
         self.box_from: float | None = None  # where a box-select on the key strip started (window x)
+        self.curve_frame: CurveFrame | None = None  # where the curve view drew its curve last frame
+        self.curve_drag: CurveDrag | None = None  # a drag under way in the curve view
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
         self._source = session.project.source  # what the decoder shows
@@ -203,6 +221,12 @@ class Editor:
         panel = self.layout.panels[eye]
         view = self.state.views[EYES.index(eye)]
         x, y = view.to_window(panel, self.image_size, uv)[0]
+        return float(x), float(y)
+
+    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
+        if self.curve_frame is None:
+            raise KeyError("the curve view was not drawn in the last frame (show it: Curves, and a DOF track)")
+        x, y = self.curve_frame.to_window([frame], [np.radians(value_deg)])[0]
         return float(x), float(y)
 
     def item_rect(self, label: str) -> tuple[float, float, float, float]:

@@ -9,6 +9,9 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click_image": {"eye": "left", "uv": [u, v]}, "button": 0}   a click at an image pixel
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
+    {"drag_curve": {"from": [frame, deg], "to": [frame, deg]}, "keys": ["left_shift"]}
+                                                                   a drag in the curve view between two points of
+                                                                   its axes ("from" may name a widget: "curve out 4")
     {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
     {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it (or, with
                                                                    "from_fraction", across any widget; "keys" held)
@@ -37,6 +40,7 @@ __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
     "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys"},
+    "drag_curve": {"button", "keys"},
     "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
 }  # fmt: skip
 DRAG_STEPS = 4
@@ -48,6 +52,8 @@ class ScriptTarget(Protocol):
     def image_to_window(self, eye: str, uv: tuple[float, float]) -> tuple[float, float]: ...
 
     def item_rect(self, label: str) -> tuple[float, float, float, float]: ...
+
+    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]: ...
 
     def idle(self) -> bool: ...
 
@@ -91,14 +97,18 @@ class Script:
         button = int(step.get("button", 0))
         if "click_image" in step or "click" in step:
             if "click" in step:
-                x0, y0, x1, y1 = target.item_rect(step["click"])
-                x, y = (x0 + x1) / 2, (y0 + y1) / 2
+                x, y = _centre(target, step["click"])
             else:
                 x, y = target.image_to_window(step["click_image"]["eye"], tuple(step["click_image"]["uv"]))
             return [[*held, MouseMove(x=x, y=y)], [MouseButton(button=button, down=True)],
                     [MouseButton(button=button, down=False)], released]  # fmt: skip
-        if "drag_image" in step or "drag" in step:
-            if "drag" in step:
+        if "drag_image" in step or "drag" in step or "drag_curve" in step:
+            if "drag_curve" in step:
+                d = step["drag_curve"]
+                start = np.array(_centre(target, d["from"]) if isinstance(d["from"], str) else
+                                 target.curve_to_window(float(d["from"][0]), float(d["from"][1])))  # fmt: skip
+                end = np.array(target.curve_to_window(float(d["to"][0]), float(d["to"][1])))
+            elif "drag" in step:
                 x0, y0, x1, y1 = target.item_rect(step["drag"])
                 at = step.get("from_fraction")  # default: by the left end (ImGui moves a slider's grab there)
                 start = np.array([x0 + 2.0 if at is None else x0 + float(at) * (x1 - x0), (y0 + y1) / 2])
@@ -125,6 +135,11 @@ class Script:
         if "frames" in step:
             return [[] for _ in range(max(1, int(step["frames"])))]
         return [[CloseRequest()]]
+
+
+def _centre(target: ScriptTarget, label: str) -> tuple[float, float]:
+    x0, y0, x1, y1 = target.item_rect(label)
+    return (x0 + x1) / 2, (y0 + y1) / 2
 
 
 def _check(step: Any, index: int, where: str) -> dict[str, Any]:

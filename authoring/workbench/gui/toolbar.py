@@ -1,10 +1,11 @@
-"""The toolbar: the modes, undo and redo, the file browser's buttons, the stereo view, the status line."""
+"""The toolbar: the modes, undo and redo, the file browser's buttons, the stereo view, the curve
+view's switch, the status line."""
 
 from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from authoring.workbench.gui import files
+from authoring.workbench.gui import curves, files
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, choose
 from authoring.workbench.stereo import STEREO_VIEWS
@@ -36,6 +37,9 @@ def draw(editor: Editor) -> None:
     k = choose(items, "stereo", views, views.index(editor.state.stereo))
     if k is not None:
         editor.set(stereo=views[k])
+    imgui.same_line()
+    if button(items, "Curves"):
+        curves.toggle(editor)
     imgui.same_line()
     colour_ = (1.0, 0.45, 0.4, 1.0) if editor.state.error else (0.7, 0.9, 0.7, 1.0)
     imgui.text_colored(imgui.ImVec4(*colour_), editor.state.status or f"project {editor.session.path.name}: saved")

@@ -1,6 +1,7 @@
 """The workbench's window layout and its eye views: images, zoom and pan, clicks and drags per mode.
 
-Layout: a toolbar (modes, undo, redo), the two eye views side by side (with the three orthographic
+Layout: a toolbar (modes, undo, redo), the two eye views side by side (or the file browser, or the
+curve view, `curves`, in their place) (with the three orthographic
 views under them in the feature and pose modes), the mode's panel on the right (`panels`), the
 timeline at the bottom (`timeline`). In an eye view the wheel zooms about the cursor and the middle
 button (the right one outside the pose mode) pans; a left click is the mode's action:
@@ -23,7 +24,7 @@ from authoring.errors import AuthoringError
 from authoring.model.fk import Kinematics
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, gizmo, overlays, posing, stereo
-from authoring.workbench.gui import files, marking, panels, timeline, toolbar
+from authoring.workbench.gui import curves, files, marking, panels, timeline, toolbar
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.imgui_gl import ImGuiRenderer
 from authoring.workbench.gui.pose_render import PoseView
@@ -160,7 +161,7 @@ class Viewer:
     # ---- the eye views ------------------------------------------------------------------------------
     def _views(self) -> None:
         editor = self.editor
-        if files.draw(editor):
+        if files.draw(editor) or curves.draw(editor):  # the file browser or the curve view in their place
             return
         avail, origin = imgui.get_content_region_avail(), imgui.get_cursor_screen_pos()
         ortho_h = min(210.0, avail.y * 0.36) if editor.state.mode != "calibration" else 0.0

@@ -15,7 +15,7 @@ from authoring.model.library import load_model
 from authoring.model.model import Pose
 from authoring.workbench import curve_edits, posing, warps
 from authoring.workbench.animation_section import section_of
-from authoring.workbench.curve_view import HANDLE_PX, CurveFrame, handles, keys_in_box, pick
+from authoring.workbench.curve_view import HANDLE_PX, CurveFrame, Pick, handles, keys_in_box, nice_step, pick
 from authoring.workbench.views import Rect
 from tests.authoring.workbench.synthetic import FRAMES, SIZE
 
@@ -153,3 +153,24 @@ def test_the_windows_warps_are_the_commands_warps_on_the_projects_keys() -> None
     with pytest.raises(AnimationError, match="motion warp offsets '': expected A:B pairs"):
         warps.motion_warp_keys(project, [DOF], "", MODEL)
     assert parse_points(" 0:0, 1:2 ,", "curve") == [(0.0, 0.0), (1.0, 2.0)]
+
+
+def test_a_drag_on_a_key_moves_the_selection_and_on_a_handle_sets_the_tangent() -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: 0.1})
+    frame = CurveFrame.around(_track(project), fps=FPS, frame_count=FRAMES, rect=RECT)
+    start = tuple(frame.to_window([4], [0.5])[0])
+    end = tuple(frame.to_window([5.2], [0.6])[0])  # 1.2 frames later: one whole frame
+    both = _track(curve_edits.drag_edit(project, DOF, frame, Pick(kind="key", frame=4), (4, 8), start, end, "tension"))  # type: ignore[arg-type]
+    np.testing.assert_allclose(both.times_s * FPS, [0, 5, 9])
+    np.testing.assert_allclose(both.values_rad, [0.0, 0.6, 0.2])
+    alone = _track(curve_edits.drag_edit(project, DOF, frame, Pick(kind="key", frame=4), (0,), start, end, "tension"))  # type: ignore[arg-type]
+    np.testing.assert_allclose(alone.values_rad, [0.0, 0.6, 0.1])  # not among the selected: that key alone
+    to = tuple(frame.to_window([5], [0.5 - 0.2 / FPS])[0])  # the out handle along -0.2 rad/s
+    handle = _track(curve_edits.drag_edit(project, DOF, frame, Pick(kind="out", frame=4), (), start, to, "bias"))  # type: ignore[arg-type]
+    _, out = key_tangents(handle.times_s, handle.values_rad, "kochanek-bartels", bias=handle.bias)
+    assert handle.bias != 0.0 and out[1] == pytest.approx(-0.2)
+
+
+def test_grid_steps_are_one_two_or_five_times_a_power_of_ten() -> None:
+    assert [nice_step(x) for x in (0.013, 0.2, 0.21, 3.0, 7.0, 10.0, 44.0)] == [0.02, 0.2, 0.5, 5.0, 10.0, 10.0, 50.0]
+    assert nice_step(0.0) == 1.0

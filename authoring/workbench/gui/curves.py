@@ -1,0 +1,279 @@
+"""The curve view (the toolbar's *Curves*, in place of the eye views): the timeline's DOF track as its
+curve over the frames, its keys as points and their tangent handles, and the window's warps.
+
+A click on a key selects it (shift: adds it, or takes it out), with the timeline's selection; a drag
+on a key moves the selected keys (or that key) in value and by whole frames in time; a drag on a
+handle's end sets that key's tangent by the track's tension, continuity or bias (*handle sets*,
+`curve_edits.set_tangent`); a drag off the keys selects those in the box it draws (shift: adds
+them). *Offset values* moves the selected keys by the degrees given, *Scale values x* spreads them
+from their mean. *Warp by curve* and *Motion warp* warp the project's animation
+(`authoring.workbench.warps`) with the points typed. Geometry and hit-testing are
+`authoring.workbench.curve_view`, the edits `curve_edits`; every edit is one undo step, committed
+when the drag ends. Values are shown in degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+from imgui_bundle import imgui
+
+from authoring.animation.tracks import Track
+from authoring.errors import AuthoringError
+from authoring.project import Project
+from authoring.workbench import curve_edits, warps
+from authoring.workbench.animation_section import section_of
+from authoring.workbench.curve_view import (
+    CurveDrag,
+    CurveFrame,
+    handles,
+    has_handles,
+    key_frames,
+    keys_in_box,
+    nice_step,
+    pick,
+)
+from authoring.workbench.gui.editor import Editor
+from authoring.workbench.gui.widgets import button, choose, colour, record
+from authoring.workbench.labels import place_labels
+from authoring.workbench.views import Rect
+
+__all__ = ["draw", "toggle"]
+
+Edit = Callable[[Project], Project]
+
+AXIS_W, AXIS_H = 56.0, 20.0  # the value labels' margin on the left, the frame labels' under the curve
+KEY_PX = 4.0
+COLOURS = {
+    "back": (0.05, 0.06, 0.08, 1.0), "grid": (0.25, 0.25, 0.3, 1.0), "curve": (0.4, 0.85, 1.0, 1.0),
+    "key": (1.0, 0.85, 0.2, 1.0), "selected": (1.0, 0.3, 0.3, 1.0), "handle": (0.75, 0.75, 0.8, 1.0),
+    "frame": (0.3, 0.9, 1.0, 0.6), "text": (0.8, 0.8, 0.8, 1.0), "box": (1.0, 1.0, 1.0, 0.8),
+}  # fmt: skip
+
+
+def toggle(editor: Editor) -> None:
+    editor.set(curves=replace(editor.state.curves, shown=not editor.state.curves.shown))
+    editor.curve_drag = None
+
+
+def _settings(editor: Editor, **changes: object) -> None:
+    editor.set(curves=replace(editor.state.curves, **changes))  # type: ignore[arg-type]
+
+
+def draw(editor: Editor) -> bool:
+    """The curve view in the current window, if shown (True then: the eye views are not drawn)."""
+    if not editor.state.curves.shown:
+        editor.curve_frame = None
+        return False
+    anim = section_of(editor.project).animation
+    dof = editor.state.track
+    track = None if anim is None else anim.dofs.get(dof)
+    _edits(editor, track)
+    _warps(editor)
+    if anim is None or track is None:
+        editor.curve_frame = None
+        imgui.text_wrapped("Choose a keyed DOF track on the timeline (track) to see its curve here.")
+        return True
+    avail, origin = imgui.get_content_region_avail(), imgui.get_cursor_screen_pos()
+    area = Rect(x=origin.x, y=origin.y, w=max(avail.x, 2 * AXIS_W), h=max(avail.y, 4 * AXIS_H))
+    plot = Rect(x=area.x + AXIS_W, y=area.y + 8.0, w=area.w - AXIS_W - 8.0, h=area.h - AXIS_H - 16.0)
+    editor.layout.panels["curves"] = area
+    drag = editor.curve_drag
+    frame = drag.frame if drag is not None else CurveFrame.around(
+        track, fps=anim.fps, frame_count=max(editor.frame_count, anim.frame_count), rect=plot)  # fmt: skip
+    editor.curve_frame = frame
+    imgui.invisible_button("##curves", (area.w, area.h))
+    record(editor.layout.items, "curve view")
+    shown = _interact(editor, dof, track, frame)
+    _draw(editor, area, frame, shown, dof)
+    return True
+
+
+def _field(editor: Editor, name: str, label: str, setting: str, width: float, *, hint: str = "") -> None:
+    """A number or text field bound to a `CurveSettings` field, found by scripts as `name`."""
+    value = getattr(editor.state.curves, setting)
+    imgui.set_next_item_width(width)
+    typed: float | str
+    if isinstance(value, float):
+        changed, typed = imgui.input_float(label, value, 0.0, 0.0, "%.2f")
+    else:
+        changed, typed = imgui.input_text_with_hint(label, hint, value)
+    record(editor.layout.items, name)
+    if changed:
+        _settings(editor, **{setting: typed})
+
+
+def _edits(editor: Editor, track: Track | None) -> None:
+    items, state, dof = editor.layout.items, editor.state, editor.state.track
+    settings, chosen = state.curves, state.selected
+    about = "no DOF track" if track is None else (
+        f"{dof}: {track.interpolation} (t {track.tension:g}, c {track.continuity:g}, b {track.bias:g})")  # fmt: skip
+    imgui.text(about)
+    imgui.set_next_item_width(110)
+    names = list(curve_edits.TANGENT_PARAMETERS)
+    k = choose(items, "handle sets", names, names.index(settings.handle_parameter))
+    if k is not None:
+        _settings(editor, handle_parameter=names[k])
+    imgui.same_line()
+    _field(editor, "value offset", "deg##value_offset", "value_offset_deg", 80)
+    imgui.same_line()
+    if button(items, "Offset values", enabled=track is not None and bool(chosen)):
+        delta = math.radians(settings.value_offset_deg)
+        editor.commit(f"moved {dof}'s keys at frames {list(chosen)} by {settings.value_offset_deg:g} deg",
+                      lambda p: curve_edits.offset_values(p, dof, chosen, delta))  # fmt: skip
+    imgui.same_line()
+    _field(editor, "value scale", "##value_scale", "value_scale", 70)
+    imgui.same_line()
+    if button(items, "Scale values x", enabled=track is not None and len(chosen) > 1):
+        editor.commit(f"scaled {dof}'s keys at frames {list(chosen)} x{settings.value_scale:g} in value",
+                      lambda p: curve_edits.scale_values(p, dof, chosen, settings.value_scale))  # fmt: skip
+
+
+def _warps(editor: Editor) -> None:
+    items, settings = editor.layout.items, editor.state.curves
+    keyed = section_of(editor.project).animation is not None
+    _field(editor, "warp curve", "new:old s##warp_curve", "warp_curve", 220)
+    imgui.same_line()
+    changed, linear = imgui.checkbox("linear", settings.warp_linear)
+    record(items, "linear")
+    if changed:
+        _settings(editor, warp_linear=linear)
+    imgui.same_line()
+    if button(items, "Warp by curve", enabled=keyed):
+        curve, straight = settings.warp_curve, settings.warp_linear
+        editor.commit(f"time warp by the curve {curve}{' (linear)' if straight else ''}",
+                      lambda p: warps.time_warp_keys(p, curve, linear=straight)[0])  # fmt: skip
+    _field(editor, "motion dofs", "dofs##motion_dofs", "motion_dofs", 170, hint="the track shown")
+    imgui.same_line()
+    _field(editor, "motion offsets", "t:rad##motion_offsets", "motion_offsets", 170)
+    imgui.same_line()
+    typed = [name.strip() for name in settings.motion_dofs.split(",") if name.strip()]
+    dofs = typed or ([editor.state.track] if editor.state.track in editor.model.dofs.names else [])
+    if button(items, "Motion warp", enabled=keyed and bool(dofs)):
+        offsets, model = settings.motion_offsets, editor.model
+        editor.commit(f"motion warp of {', '.join(dofs)} by {offsets}",
+                      lambda p: warps.motion_warp_keys(p, dofs, offsets, model)[0])  # fmt: skip
+
+
+def _interact(editor: Editor, dof: str, track: Track, frame: CurveFrame) -> Track:
+    """Presses, drags and releases over the curve view; the track to draw (the drag's preview while one is under way)."""
+    state, mouse, shift = editor.state, editor.mouse, imgui.get_io().key_shift
+    if imgui.is_item_clicked(0):
+        grabbed = pick(frame, track, mouse)
+        if grabbed is not None and grabbed.kind == "key" and shift:
+            editor.set(selected=tuple(sorted(set(state.selected) ^ {grabbed.frame})))
+            return track
+        if grabbed is not None and grabbed.kind == "key" and grabbed.frame not in state.selected:
+            editor.set(selected=(grabbed.frame,))
+        editor.curve_drag = CurveDrag(grabbed=grabbed, start_xy=mouse, frame=frame, add=shift)
+    drag = editor.curve_drag
+    if drag is None:
+        return track
+    change = _change(editor, dof, drag)
+    if imgui.is_item_active():
+        if change is None:
+            return track
+        try:
+            return curve_edits.track_of(change(editor.project), dof)
+        except AuthoringError:
+            return track  # shown as it is; the release says why
+    editor.curve_drag = None
+    if drag.grabbed is None:
+        boxed = keys_in_box(frame, track, (*drag.start_xy, *mouse))
+        editor.set(selected=tuple(sorted(set(boxed) | (set(state.selected) if drag.add else set()))))
+    elif change is not None:
+        _commit(editor, dof, drag, change)
+    return track
+
+
+def _change(editor: Editor, dof: str, drag: CurveDrag) -> Edit | None:
+    grabbed = drag.grabbed
+    moved = math.hypot(editor.mouse[0] - drag.start_xy[0], editor.mouse[1] - drag.start_xy[1])
+    if grabbed is None or moved < 1.0:  # a box, or a click that did not drag
+        return None
+    selected, end, parameter = editor.state.selected, editor.mouse, editor.state.curves.handle_parameter
+    return lambda p: curve_edits.drag_edit(p, dof, drag.frame, grabbed, selected, drag.start_xy, end, parameter)
+
+
+def _commit(editor: Editor, dof: str, drag: CurveDrag, change: Edit) -> None:
+    grabbed = drag.grabbed
+    if grabbed is None:
+        return
+    if grabbed.kind != "key":
+        what = editor.state.curves.handle_parameter
+        editor.commit(f"the {grabbed.kind} handle of {dof} at frame {grabbed.frame} (by {what})", change)
+        return
+    chosen = editor.state.selected if grabbed.frame in editor.state.selected else (grabbed.frame,)
+    (f0, _), (f1, _) = drag.frame.to_data(drag.start_xy), drag.frame.to_data(editor.mouse)
+    if editor.commit(f"moved {dof}'s keys at frames {list(chosen)} on the curve", change):
+        editor.set(selected=tuple(sorted(f + round(f1 - f0) for f in chosen)))
+
+
+def _draw(editor: Editor, area: Rect, frame: CurveFrame, track: Track, dof: str) -> None:
+    draw, plot, items = imgui.get_window_draw_list(), frame.rect, editor.layout.items
+    draw.add_rect_filled((area.x, area.y), (area.x + area.w, area.y + area.h), colour(COLOURS["back"]))
+    texts = _grid(draw, frame)
+    draw.push_clip_rect((plot.x, plot.y), (plot.x + plot.w, plot.y + plot.h), True)
+    x = float(frame.to_window([editor.state.frame], [0.0])[0, 0])
+    draw.add_line((x, plot.y), (x, plot.y + plot.h), colour(COLOURS["frame"]), 2.0)
+    curve = frame.curve(track)
+    draw.add_polyline([imgui.ImVec2(float(a), float(b)) for a, b in curve], colour(COLOURS["curve"]), 2.0, 0)
+    frames = key_frames(track, frame.fps)
+    keys = frame.to_window(frames, track.values_rad)
+    if has_handles(track):
+        for side, ends in handles(frame, track).items():
+            for f, key, end in zip(frames, keys, ends, strict=True):
+                draw.add_line(tuple(key), tuple(end), colour(COLOURS["handle"]), 1.0)
+                draw.add_circle_filled(tuple(end), 3.0, colour(COLOURS["handle"]))
+                items[f"curve {side} {f}"] = (end[0] - KEY_PX, end[1] - KEY_PX, end[0] + KEY_PX, end[1] + KEY_PX)
+    for f, (kx, ky) in zip(frames, keys, strict=True):
+        rgba = COLOURS["selected" if int(f) in editor.state.selected else "key"]
+        draw.add_rect_filled((kx - KEY_PX, ky - KEY_PX), (kx + KEY_PX, ky + KEY_PX), colour(rgba))
+        items[f"curve key {f}"] = (kx - KEY_PX, ky - KEY_PX, kx + KEY_PX, ky + KEY_PX)
+    drag = editor.curve_drag
+    if drag is not None and drag.grabbed is None:
+        draw.add_rect(drag.start_xy, editor.mouse, colour(COLOURS["box"]))
+    draw.pop_clip_rect()
+    title = f"{dof} (deg) over frames"
+    texts.append((title, (plot.x + 8.0, plot.y + 4.0), "title"))
+    _labels(editor, draw, texts, area)
+
+
+def _grid(draw: imgui.ImDrawList, frame: CurveFrame) -> list[tuple[str, tuple[float, float], str]]:
+    """Grid lines at round values and frames; their labels' texts and where each goes (left or under)."""
+    plot, texts = frame.rect, []
+    line_h = imgui.get_text_line_height()
+    low, high = math.degrees(frame.low_rad), math.degrees(frame.high_rad)
+    step = nice_step((high - low) * (2.2 * line_h) / plot.h)
+    for value in np.arange(math.ceil(low / step) * step, high, step):
+        y = float(frame.to_window([0.0], [math.radians(value)])[0, 1])
+        draw.add_line((plot.x, y), (plot.x + plot.w, y), colour(COLOURS["grid"]), 1.0)
+        texts.append((f"{value:g}", (plot.x - 4.0, y), "value"))
+    width = imgui.calc_text_size("0000").x
+    every = max(1, round(nice_step((frame.last_frame - frame.first_frame) * (2.0 * width) / plot.w)))
+    for f in range(int(math.ceil(frame.first_frame)), int(frame.last_frame) + 1, every):
+        x = float(frame.to_window([f], [0.0])[0, 0])
+        draw.add_line((x, plot.y), (x, plot.y + plot.h), colour(COLOURS["grid"]), 1.0)
+        texts.append((str(f), (x, plot.y + plot.h + 2.0), "frame"))
+    return texts
+
+
+def _labels(editor: Editor, draw: imgui.ImDrawList, texts: list[tuple[str, tuple[float, float], str]],
+            area: Rect) -> None:  # fmt: skip
+    """The axis and title labels, each at its place (value labels right-aligned left of the curve,
+    frame labels centred under it), and placed clear of one another; listed in the layout."""
+    anchors, sizes = [], []
+    for text, (x, y), kind in texts:
+        size = imgui.calc_text_size(text)
+        sizes.append((size.x, size.y))
+        # place_labels puts a box up-right of its anchor first: anchor it so that box is where the text belongs
+        shift = {"value": (-size.x - 12.0, size.y / 2 + 6.0), "frame": (-size.x / 2 - 6.0, size.y + 6.0),
+                 "title": (-6.0, size.y + 6.0)}[kind]  # fmt: skip
+        anchors.append((x + shift[0], y + shift[1]))
+    boxes = place_labels(anchors, sizes, area)
+    for (text, _, _), box in zip(texts, boxes, strict=True):
+        draw.add_text((box[0], box[1]), colour(COLOURS["text"]), text)
+    editor.layout.labels["curves"] = [(text, box) for (text, _, _), box in zip(texts, boxes, strict=True)]

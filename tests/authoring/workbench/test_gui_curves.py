@@ -1,0 +1,151 @@
+"""The curve view and the window's warps under Xvfb: a key dragged in value and time, a handle dragged
+to a tangent (the track's tension), keys box-selected and scaled and moved in value, the project's
+animation warped by a curve and motion-warped, each undone and redone; the layout each screenshot
+writes holds the project as the window had it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+
+from authoring import project as projects
+from authoring.animation.interpolate import key_tangents
+from authoring.animation.tracks import Animation, Track
+from authoring.animation.warp import motion_warp, warp_time
+from authoring.model.library import load_model
+from authoring.workbench.animation_section import section_of, with_section
+from tests.authoring.workbench.scripted import assert_apart_and_inside, cli_project, launch, layout
+
+pytestmark = pytest.mark.window
+
+POSE = {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]}, "dofs": {}}
+DOF = "r_wrist_flexion"
+FPS = 25.0
+KEYS = {0: 0.0, 2: 0.4, 4: 0.1}  # frame: radians, the DOF's keys before the session
+MOVED_DEG = 20.0  # key 2 dragged to frame 3 at this value
+SLOPE = -2.5  # radians a second: key 3's out handle dragged along this tangent
+UNDO: list[dict[str, Any]] = [{"key": "z", "keys": ["left_ctrl"]}]
+REDO: list[dict[str, Any]] = [{"key": "y", "keys": ["left_ctrl"]}]
+WARP = "0:0,0.3:0.2"
+OFFSETS = "0:0,0.1:0.2,0.2:0"  # the motion warp's field as the window starts
+
+
+def _shot(name: str) -> dict[str, Any]:
+    return {"screenshot": f"{name}.png"}
+
+
+def _typed(field: str, text: str) -> list[dict[str, Any]]:
+    return [{"click": field}, {"key": "a", "keys": ["left_ctrl"]}, {"text": text}, {"key": "enter"}]
+
+
+def _keyed_project(folder: Path, take: Path) -> None:
+    """The command line's project, its DOF keyed at KEYS (the other DOFs and the root at frame 0)."""
+    path = cli_project(folder, take, [], POSE)
+    project = projects.load(path)
+    section = section_of(project)
+    assert section.animation is not None
+    track = Track(times_s=np.array(list(KEYS)) / FPS, values_rad=np.array(list(KEYS.values())))
+    anim = section.animation
+    keyed = Animation(model=anim.model, fps=anim.fps, frame_count=anim.frame_count, dofs={**anim.dofs, DOF: track},
+                      root=anim.root)  # fmt: skip
+    projects.save(with_section(project, replace(section, animation=keyed)), path)
+
+
+@pytest.fixture(scope="module")
+def curves(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("curves")
+    _keyed_project(folder, take)
+    handle_to = math.degrees(math.radians(MOVED_DEG) + SLOPE / FPS)  # one frame after key 3, along SLOPE
+    steps = [
+        {"frames": 2}, {"key": "f3"}, {"click": "track"}, {"click": f"track {DOF}"}, {"click": "Curves"},
+        _shot("shown"),
+        {"drag_curve": {"from": "curve key 2", "to": [3, MOVED_DEG]}}, _shot("moved"), *UNDO, _shot("moved-undone"), *REDO,
+        {"drag_curve": {"from": "curve out 3", "to": [4, handle_to]}}, _shot("handle"), *UNDO, _shot("handle-undone"),
+        *REDO,
+        {"drag_curve": {"from": [2.5, 21.0], "to": [4.6, -1.0]}},  # a box over keys 3 and 4
+        *_typed("value scale", "0.5"), {"click": "Scale values x"}, _shot("scaled"), *UNDO, _shot("scaled-undone"), *REDO,
+        {"click": "Offset values"}, _shot("offset"), *UNDO, *REDO,
+        {"click": "curve key 0"}, {"frames": 2}, _shot("curves"),  # the docs' picture: key 0 selected alone
+        *_typed("warp curve", WARP), {"click": "Warp by curve"}, _shot("warped"), *UNDO, _shot("warped-undone"), *REDO,
+        {"click": "Motion warp"}, _shot("motion"), *UNDO, _shot("motion-undone"), *REDO,
+        {"close": True},
+    ]  # fmt: skip
+    launch(folder, steps, [], "grasp.project.json")
+    return folder
+
+
+def _anim(folder: Path, shot: str) -> Animation:
+    anim = section_of(projects.from_json(layout(folder, shot)["project"])).animation
+    assert anim is not None
+    return anim
+
+
+def _track(folder: Path, shot: str) -> Track:
+    return _anim(folder, shot).dofs[DOF]
+
+
+def test_a_key_dragged_on_the_curve_moves_in_value_and_time_and_undoes(curves: Path) -> None:
+    np.testing.assert_allclose(_track(curves, "shown").values_rad, list(KEYS.values()))
+    moved = _track(curves, "moved")
+    np.testing.assert_allclose(moved.times_s * FPS, [0, 3, 4], atol=1e-9)
+    np.testing.assert_allclose(moved.values_rad, [0.0, math.radians(MOVED_DEG), 0.1], atol=1e-9)
+    assert _anim(curves, "moved").root.times_s.tolist() == [0.0]  # type: ignore[union-attr]  # the DOF's keys alone
+    undone = _track(curves, "moved-undone")
+    np.testing.assert_allclose(undone.times_s * FPS, [0, 2, 4], atol=1e-9)
+    assert layout(curves, "moved")["status"].startswith(f"moved {DOF}'s keys at frames [2]")
+
+
+def test_a_dragged_handle_sets_the_tension_that_gives_its_key_that_tangent(curves: Path) -> None:
+    before, after = _track(curves, "moved"), _track(curves, "handle")
+    _, out0 = key_tangents(before.times_s, before.values_rad, "catmull-rom")
+    assert after.interpolation == "kochanek-bartels" and after.continuity == after.bias == 0.0
+    assert after.tension == pytest.approx(1 - SLOPE / out0[1], abs=1e-6)
+    _, out = key_tangents(after.times_s, after.values_rad, after.interpolation, tension=after.tension)
+    assert out[1] == pytest.approx(SLOPE, rel=1e-6)
+    assert _track(curves, "handle-undone").interpolation == "catmull-rom"
+
+
+def test_keys_boxed_on_the_curve_are_scaled_and_moved_in_value(curves: Path) -> None:
+    v3, v4 = math.radians(MOVED_DEG), 0.1
+    mean = (v3 + v4) / 2
+    np.testing.assert_allclose(
+        _track(curves, "scaled").values_rad, [0.0, mean + (v3 - mean) / 2, mean + (v4 - mean) / 2]
+    )
+    np.testing.assert_allclose(_track(curves, "scaled-undone").values_rad, [0.0, v3, v4])
+    offset = _track(curves, "offset").values_rad - _track(curves, "scaled").values_rad
+    np.testing.assert_allclose(offset, [0.0, math.radians(5.0), math.radians(5.0)])  # the field's 5 degrees
+
+
+def test_the_window_warps_the_animation_by_a_curve_and_motion_warps_the_track_shown(curves: Path) -> None:
+    before = _anim(curves, "offset")
+    expected, _ = warp_time(before, [(0.0, 0.0), (0.3, 0.2)])
+    warped = _anim(curves, "warped")
+    assert warped.frame_count == expected.frame_count == 9  # 0.3 s at 25 fps: 7.5 frames, rounded to 8, +1
+    np.testing.assert_allclose(warped.dofs[DOF].values_rad, expected.dofs[DOF].values_rad)
+    assert _anim(curves, "warped-undone").frame_count == before.frame_count
+    points = [(0.0, 0.0), (0.1, 0.2), (0.2, 0.0)]
+    expected, _ = motion_warp(warped, [DOF], points, model=load_model("hand-right"))
+    np.testing.assert_allclose(_anim(curves, "motion").dofs[DOF].values_rad, expected.dofs[DOF].values_rad)
+    np.testing.assert_allclose(_anim(curves, "motion-undone").dofs[DOF].values_rad, warped.dofs[DOF].values_rad)
+    final = section_of(projects.load(curves / "grasp.project.json")).animation
+    assert final is not None
+    np.testing.assert_allclose(final.dofs[DOF].values_rad, expected.dofs[DOF].values_rad)  # redone, saved
+
+
+def test_the_curve_views_labels_are_apart_and_its_widgets_listed(curves: Path) -> None:
+    shot = layout(curves, "curves")
+    assert_apart_and_inside(shot["labels"]["curves"], shot["panels"]["curves"])
+    assert {"curve key 0", "curve in 3", "curve out 3", "handle sets", "Warp by curve", "Motion warp"} <= set(
+        shot["widgets"]
+    )
+    picture = cv2.cvtColor(cv2.imread(str(curves / "shots" / "curves.png")), cv2.COLOR_BGR2RGB)
+    x0, y0, x1, y1 = (round(v) for v in shot["panels"]["curves"])
+    inside = picture[y0:y1, x0:x1].astype(int)
+    curve = np.all(np.abs(inside - [102, 217, 255]) < 30, axis=2)  # the curve's colour, drawn where the layout says
+    assert curve.sum() > 200
