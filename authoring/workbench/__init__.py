@@ -6,6 +6,9 @@ Two layers. The pure one, importable without a display or a GUI toolkit:
   `posing` (model, pose at a frame, keys, time warp, retarget, snaps, live IK): functions of a
   `Project` calling the library, each the same call an `authoring` command makes;
 - `animation_section`: the project's animation section and key edits; `target`: the calibration object file;
+- `curve_view` (a DOF track's curve, keys and handles in window pixels, and what a pointer picks there),
+  `curve_edits` (keys moved and scaled in value, a handle's tangent) and `warps` (the time warp by a
+  curve and the motion warp of `authoring warp`, on the project's keys);
 - `history`: undo/redo as a stack of project states, and the `Session` that saves every change;
 - `frames` (the viewer's decode-ahead cache), `views` (zoom, pan, orthographic views),
   `overlays` (what each mode draws over the images), `gizmo` (wrist drags, 6-DOF steps),

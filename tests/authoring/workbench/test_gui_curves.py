@@ -68,6 +68,10 @@ def curves(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
         {"drag_curve": {"from": "curve key 2", "to": [3, MOVED_DEG]}}, _shot("moved"), *UNDO, _shot("moved-undone"), *REDO,
         {"drag_curve": {"from": "curve out 3", "to": [4, handle_to]}}, _shot("handle"), *UNDO, _shot("handle-undone"),
         *REDO,
+        {"click": "handle sets"}, {"click": "handle sets continuity"},
+        {"drag_curve": {"from": "curve in 3", "to": [2, MOVED_DEG]}}, _shot("continuity"),  # a flat in handle
+        {"drag_curve": {"from": "curve in 0", "to": [-0.3, 0.0]}}, _shot("refused"),  # the first key: no slope before it
+        *UNDO, {"click": "handle sets"}, {"click": "handle sets tension"},
         {"drag_curve": {"from": [2.5, 21.0], "to": [4.6, -1.0]}},  # a box over keys 3 and 4
         *_typed("value scale", "0.5"), {"click": "Scale values x"}, _shot("scaled"), *UNDO, _shot("scaled-undone"), *REDO,
         {"click": "Offset values"}, _shot("offset"), *UNDO, *REDO,
@@ -109,6 +113,17 @@ def test_a_dragged_handle_sets_the_tension_that_gives_its_key_that_tangent(curve
     _, out = key_tangents(after.times_s, after.values_rad, after.interpolation, tension=after.tension)
     assert out[1] == pytest.approx(SLOPE, rel=1e-6)
     assert _track(curves, "handle-undone").interpolation == "catmull-rom"
+
+
+def test_continuity_turns_a_keys_in_handle_apart_from_its_out_handle(curves: Path) -> None:
+    tensed, parted = _track(curves, "handle"), _track(curves, "continuity")
+    assert parted.tension == tensed.tension and parted.bias == 0.0 and -1.0 < parted.continuity < 0.0
+    inc, out = key_tangents(parted.times_s, parted.values_rad, parted.interpolation, tension=parted.tension,
+                            continuity=parted.continuity)  # fmt: skip
+    assert inc[1] == pytest.approx(0.0, abs=1e-6) and out[1] != pytest.approx(0.0)
+    refused = layout(curves, "refused")
+    assert "does not depend on continuity" in refused["status"]
+    assert refused["project"] == layout(curves, "continuity")["project"]  # nothing changed
 
 
 def test_keys_boxed_on_the_curve_are_scaled_and_moved_in_value(curves: Path) -> None:
