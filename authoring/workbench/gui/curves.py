@@ -67,6 +67,7 @@ def draw(editor: Editor) -> bool:
     """The curve view in the current window, if shown (True then: the eye views are not drawn)."""
     if not editor.state.curves.shown:
         editor.curve_frame = None
+        editor.layout.panels.pop("curves", None)
         return False
     anim = section_of(editor.project).animation
     dof = editor.state.track

@@ -74,7 +74,7 @@ def curves(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
         *UNDO, {"click": "handle sets"}, {"click": "handle sets tension"},
         {"drag_curve": {"from": [2.5, 21.0], "to": [4.6, -1.0]}},  # a box over keys 3 and 4
         *_typed("value scale", "0.5"), {"click": "Scale values x"}, _shot("scaled"), *UNDO, _shot("scaled-undone"), *REDO,
-        {"click": "Offset values"}, _shot("offset"), *UNDO, *REDO,
+        {"click": "Offset values"}, _shot("offset"), *UNDO, _shot("offset-undone"), *REDO,
         {"click": "curve key 0"}, {"frames": 2}, _shot("curves"),  # the docs' picture: key 0 selected alone
         *_typed("warp curve", WARP), {"click": "Warp by curve"}, _shot("warped"), *UNDO, _shot("warped-undone"), *REDO,
         {"click": "Motion warp"}, _shot("motion"), *UNDO, _shot("motion-undone"), *REDO,
@@ -135,6 +135,8 @@ def test_keys_boxed_on_the_curve_are_scaled_and_moved_in_value(curves: Path) -> 
     np.testing.assert_allclose(_track(curves, "scaled-undone").values_rad, [0.0, v3, v4])
     offset = _track(curves, "offset").values_rad - _track(curves, "scaled").values_rad
     np.testing.assert_allclose(offset, [0.0, math.radians(5.0), math.radians(5.0)])  # the field's 5 degrees
+    np.testing.assert_allclose(_track(curves, "offset-undone").values_rad, _track(curves, "scaled").values_rad)
+    assert layout(curves, "curves")["project"] == layout(curves, "offset")["project"]  # redone
 
 
 def test_the_window_warps_the_animation_by_a_curve_and_motion_warps_the_track_shown(curves: Path) -> None:
