@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from authoring.animation.interpolate import INTERPOLATIONS, interpolate, interpolate_quaternions, slerp
+from authoring.animation.interpolate import INTERPOLATIONS, interpolate, interpolate_quaternions, key_tangents, slerp
 from authoring.errors import AnimationError
 from authoring.model.rotations import normalize_quaternion, quaternion_from_axis_angle
 
@@ -97,3 +97,16 @@ def test_squad_is_smooth_at_interior_keys_where_slerp_is_not() -> None:
         return float(np.linalg.norm((s[1] - s[0]) / h - (s[3] - s[2]) / h))
 
     assert velocity_jump("squad") < 1e-2 * velocity_jump("slerp")
+
+
+@pytest.mark.parametrize("kind", INTERPOLATIONS)
+def test_key_tangents_are_the_drawn_curves_slopes_arriving_at_and_leaving_each_key(kind: str) -> None:
+    t, v = np.array([0.0, 0.3, 1.0, 1.2]), np.array([0.0, 0.8, -0.4, 0.1])
+    params = {"tension": 0.2, "continuity": -0.4, "bias": 0.3}
+    inc, out = key_tangents(t, v, kind, **params)  # type: ignore[arg-type]
+    h = 1e-6
+    after = (interpolate(t, v, t[:-1] + h, kind, **params)[:, 0] - v[:-1]) / h  # type: ignore[arg-type]
+    before = (v[1:] - interpolate(t, v, t[1:] - h, kind, **params)[:, 0]) / h  # type: ignore[arg-type]
+    np.testing.assert_allclose(out[:-1], 0.0 if kind == "step" else after, atol=1e-4)
+    np.testing.assert_allclose(inc[1:], 0.0 if kind == "step" else before, atol=1e-4)
+    assert key_tangents([0.5], [1.0], kind)[1].tolist() == [0.0]  # type: ignore[arg-type]  # one key: flat
