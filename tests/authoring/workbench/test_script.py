@@ -26,6 +26,9 @@ class _Target:
             raise KeyError(label)
         return (10.0, 20.0, 110.0, 40.0)
 
+    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
+        return (100 + 10 * frame, 300 - value_deg)
+
     def idle(self) -> bool:
         self.busy -= 1
         return self.busy < 0
@@ -64,6 +67,17 @@ def test_scripts_become_the_window_s_own_events_once_the_gui_is_idle(tmp_path: P
         Key(name="left_ctrl", down=False),
     ]
     assert Char(text="tip") in events and events[-1] == CloseRequest() and target.shots == ["a.png"]
+
+
+def test_a_curve_drag_goes_between_points_of_the_curve_views_axes_or_from_a_widget(tmp_path: Path) -> None:
+    steps = [{"drag_curve": {"from": [1, 10.0], "to": [3, -20.0]}, "keys": ["left_shift"]},
+             {"drag_curve": {"from": "Calibrate left", "to": [0, 0.0]}}]  # fmt: skip
+    events = [e for frame in _run(steps, tmp_path, _Target()) for e in frame]
+    moves = [e for e in events if isinstance(e, MouseMove)]
+    assert moves[:6] == [MouseMove(x=110.0, y=290.0), MouseMove(x=115.0, y=297.5), MouseMove(x=120.0, y=305.0),
+                         MouseMove(x=125.0, y=312.5), MouseMove(x=130.0, y=320.0), MouseMove(x=60.0, y=30.0)]  # fmt: skip
+    assert moves[-1] == MouseMove(x=100.0, y=300.0) and events[0] == Key(name="left_shift", down=True)
+    assert [e.down for e in events if isinstance(e, MouseButton)] == [True, False, True, False]
 
 
 @pytest.mark.parametrize(("steps", "message"), [
