@@ -17,7 +17,7 @@ arriving at the key, the *out* handle forward along the one leaving it. Only the
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -39,6 +39,7 @@ __all__ = [
     "has_handles",
     "key_frames",
     "keys_in_box",
+    "moving_tracks",
     "nice_step",
     "pick",
 ]
@@ -63,11 +64,12 @@ class CurveFrame:
     fps: float
 
     @classmethod
-    def around(cls, track: Track, *, fps: float, frame_count: int, rect: Rect) -> CurveFrame:
-        """Frames 0 to the last of `frame_count` (or to the last key, if later), and the curve's values
-        (sampled on every frame, and the keys) with a margin."""
-        last = max(frame_count - 1, int(key_frames(track, fps).max()), 1)
-        values = np.concatenate([track.sample(np.arange(last + 1) / fps), track.values_rad])
+    def around(cls, tracks: Track | Sequence[Track], *, fps: float, frame_count: int, rect: Rect) -> CurveFrame:
+        """Frames 0 to the last of `frame_count` (or to the last key, if later), and the curves' values
+        (sampled on every frame, and the keys) with a margin: of one track, or of several together."""
+        shown = [tracks] if isinstance(tracks, Track) else list(tracks)
+        last = max(frame_count - 1, *(int(key_frames(t, fps).max()) for t in shown), 1)
+        values = np.concatenate([v for t in shown for v in (t.sample(np.arange(last + 1) / fps), t.values_rad)])
         low, high = float(values.min()), float(values.max())
         pad = max(high - low, MIN_SPAN_RAD) * MARGIN + max(MIN_SPAN_RAD - (high - low), 0.0) / 2
         return cls(rect=rect, first_frame=0.0, last_frame=float(last),
@@ -115,6 +117,11 @@ class CurveFrame:
 def key_frames(track: Track, fps: float) -> NDArray[np.int64]:
     """The frame of each key of `track` (keys are set at frames)."""
     return np.round(track.times_s * fps).astype(np.int64)
+
+
+def moving_tracks(tracks: Mapping[str, Track]) -> dict[str, Track]:
+    """The tracks whose keys do not all hold one value (what the overview of every DOF draws)."""
+    return {name: t for name, t in tracks.items() if float(np.ptp(t.values_rad)) > 1e-9}
 
 
 def has_handles(track: Track) -> bool:

@@ -1,5 +1,6 @@
 """The curve view (the toolbar's *Curves*, in place of the eye views): the timeline's DOF track as its
-curve over the frames, its keys as points and their tangent handles, and the window's warps.
+curve over the frames, its keys as points and their tangent handles, and the window's warps. With
+the track "all" it draws every DOF track that moves, named, to look at (`curve_view.moving_tracks`).
 
 A click on a key selects it (shift: adds it, or takes it out), with the timeline's selection; a drag
 on a key moves the selected keys (or that key) in value and by whole frames in time; a drag on a
@@ -33,6 +34,7 @@ from authoring.workbench.curve_view import (
     has_handles,
     key_frames,
     keys_in_box,
+    moving_tracks,
     nice_step,
     pick,
 )
@@ -52,6 +54,8 @@ COLOURS = {
     "key": (1.0, 0.85, 0.2, 1.0), "selected": (1.0, 0.3, 0.3, 1.0), "handle": (0.75, 0.75, 0.8, 1.0),
     "frame": (0.3, 0.9, 1.0, 0.6), "text": (0.8, 0.8, 0.8, 1.0), "box": (1.0, 1.0, 1.0, 0.8),
 }  # fmt: skip
+OVERVIEW = ((0.4, 0.85, 1.0, 1.0), (1.0, 0.6, 0.3, 1.0), (0.6, 1.0, 0.5, 1.0), (0.9, 0.5, 1.0, 1.0),
+            (1.0, 0.9, 0.4, 1.0), (0.5, 0.7, 1.0, 1.0))  # fmt: skip
 
 
 def toggle(editor: Editor) -> None:
@@ -74,7 +78,8 @@ def draw(editor: Editor) -> bool:
     track = None if anim is None else anim.dofs.get(dof)
     _edits(editor, track)
     _warps(editor)
-    if anim is None or track is None:
+    moving = {} if anim is None or track is not None else moving_tracks(anim.dofs)
+    if anim is None or (track is None and not moving):
         editor.curve_frame = None
         imgui.text_wrapped("Choose a keyed DOF track on the timeline (track) to see its curve here.")
         return True
@@ -82,14 +87,17 @@ def draw(editor: Editor) -> bool:
     area = Rect(x=origin.x, y=origin.y, w=max(avail.x, 2 * AXIS_W), h=max(avail.y, 4 * AXIS_H))
     plot = Rect(x=area.x + AXIS_W, y=area.y + 8.0, w=area.w - AXIS_W - 8.0, h=area.h - AXIS_H - 16.0)
     editor.layout.panels["curves"] = area
-    drag = editor.curve_drag
-    frame = drag.frame if drag is not None else CurveFrame.around(
-        track, fps=anim.fps, frame_count=max(editor.frame_count, anim.frame_count), rect=plot)  # fmt: skip
-    editor.curve_frame = frame
+    frames = max(editor.frame_count, anim.frame_count)
     imgui.invisible_button("##curves", (area.w, area.h))
-    record(editor.layout.items, "curve view")
+    if track is None:  # every DOF that moves, to look at; choosing one of them edits it
+        editor.curve_frame = CurveFrame.around(list(moving.values()), fps=anim.fps, frame_count=frames, rect=plot)
+        _draw(editor, area, editor.curve_frame, moving, "every DOF that moves (deg) over frames")
+        return True
+    drag = editor.curve_drag
+    frame = drag.frame if drag is not None else CurveFrame.around(track, fps=anim.fps, frame_count=frames, rect=plot)
+    editor.curve_frame = frame
     shown = _interact(editor, dof, track, frame)
-    _draw(editor, area, frame, shown, dof)
+    _draw(editor, area, frame, {dof: shown}, f"{dof} (deg) over frames")
     return True
 
 
@@ -213,15 +221,39 @@ def _commit(editor: Editor, dof: str, drag: CurveDrag, change: Edit) -> None:
         editor.set(selected=tuple(sorted(f + round(f1 - f0) for f in chosen)))
 
 
-def _draw(editor: Editor, area: Rect, frame: CurveFrame, track: Track, dof: str) -> None:
+def _draw(editor: Editor, area: Rect, frame: CurveFrame, tracks: dict[str, Track], title: str) -> None:
+    """The curves of `tracks` over the grid: one track with its keys and handles (to edit), or several
+    named by labels at their last keys (the overview of every DOF that moves)."""
     draw, plot, items = imgui.get_window_draw_list(), frame.rect, editor.layout.items
     draw.add_rect_filled((area.x, area.y), (area.x + area.w, area.y + area.h), colour(COLOURS["back"]))
     texts = _grid(draw, frame)
     draw.push_clip_rect((plot.x, plot.y), (plot.x + plot.w, plot.y + plot.h), True)
     x = float(frame.to_window([editor.state.frame], [0.0])[0, 0])
     draw.add_line((x, plot.y), (x, plot.y + plot.h), colour(COLOURS["frame"]), 2.0)
-    curve = frame.curve(track)
-    draw.add_polyline([imgui.ImVec2(float(a), float(b)) for a, b in curve], colour(COLOURS["curve"]), 2.0, 0)
+    one = len(tracks) == 1
+    for k, (name, track) in enumerate(tracks.items()):
+        rgba = COLOURS["curve"] if one else OVERVIEW[k % len(OVERVIEW)]
+        curve = frame.curve(track)
+        draw.add_polyline([imgui.ImVec2(float(a), float(b)) for a, b in curve], colour(rgba), 2.0, 0)
+        keys = frame.to_window(key_frames(track, frame.fps), track.values_rad)
+        if one:
+            _keys(editor, draw, frame, track)
+        else:
+            for kx, ky in keys:
+                draw.add_rect_filled((kx - 2, ky - 2), (kx + 2, ky + 2), colour(rgba))
+            texts.append((name, (float(keys[-1, 0]), float(keys[-1, 1])), "name"))
+    drag = editor.curve_drag
+    if drag is not None and drag.grabbed is None:
+        draw.add_rect(drag.start_xy, editor.mouse, colour(COLOURS["box"]))
+    draw.pop_clip_rect()
+    texts.append((title, (plot.x + 8.0, plot.y + 4.0), "title"))
+    record(items, "curve view")
+    _labels(editor, draw, texts, area)
+
+
+def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Track) -> None:
+    """One track's keys (the selected ones red) and handles, each listed for scripts."""
+    items = editor.layout.items
     frames = key_frames(track, frame.fps)
     keys = frame.to_window(frames, track.values_rad)
     if has_handles(track):
@@ -234,13 +266,6 @@ def _draw(editor: Editor, area: Rect, frame: CurveFrame, track: Track, dof: str)
         rgba = COLOURS["selected" if int(f) in editor.state.selected else "key"]
         draw.add_rect_filled((kx - KEY_PX, ky - KEY_PX), (kx + KEY_PX, ky + KEY_PX), colour(rgba))
         items[f"curve key {f}"] = (kx - KEY_PX, ky - KEY_PX, kx + KEY_PX, ky + KEY_PX)
-    drag = editor.curve_drag
-    if drag is not None and drag.grabbed is None:
-        draw.add_rect(drag.start_xy, editor.mouse, colour(COLOURS["box"]))
-    draw.pop_clip_rect()
-    title = f"{dof} (deg) over frames"
-    texts.append((title, (plot.x + 8.0, plot.y + 4.0), "title"))
-    _labels(editor, draw, texts, area)
 
 
 def _grid(draw: imgui.ImDrawList, frame: CurveFrame) -> list[tuple[str, tuple[float, float], str]]:
@@ -272,7 +297,7 @@ def _labels(editor: Editor, draw: imgui.ImDrawList, texts: list[tuple[str, tuple
         sizes.append((size.x, size.y))
         # place_labels puts a box up-right of its anchor first: anchor it so that box is where the text belongs
         shift = {"value": (-size.x - 12.0, size.y / 2 + 6.0), "frame": (-size.x / 2 - 6.0, size.y + 6.0),
-                 "title": (-6.0, size.y + 6.0)}[kind]  # fmt: skip
+                 "title": (-6.0, size.y + 6.0), "name": (0.0, 0.0)}[kind]  # fmt: skip
         anchors.append((x + shift[0], y + shift[1]))
     boxes = place_labels(anchors, sizes, area)
     for (text, _, _), box in zip(texts, boxes, strict=True):

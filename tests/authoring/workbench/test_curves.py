@@ -15,7 +15,16 @@ from authoring.model.library import load_model
 from authoring.model.model import Pose
 from authoring.workbench import curve_edits, posing, warps
 from authoring.workbench.animation_section import section_of
-from authoring.workbench.curve_view import HANDLE_PX, CurveFrame, Pick, handles, keys_in_box, nice_step, pick
+from authoring.workbench.curve_view import (
+    HANDLE_PX,
+    CurveFrame,
+    Pick,
+    handles,
+    keys_in_box,
+    moving_tracks,
+    nice_step,
+    pick,
+)
 from authoring.workbench.views import Rect
 from tests.authoring.workbench.synthetic import FRAMES, SIZE
 
@@ -50,6 +59,14 @@ def test_the_frame_maps_frames_and_values_to_pixels_and_back() -> None:
     assert frame.to_data(tuple(frame.to_window([4], [0.5])[0]))[1] == pytest.approx(0.5)
     curve = frame.curve(track)
     assert RECT.y < curve[:, 1].min() and curve[:, 1].max() < RECT.y + RECT.h  # the margin keeps it inside
+
+
+def test_a_frame_around_several_tracks_holds_them_all_and_only_moving_ones_are_overviewed() -> None:
+    a = Track(times_s=np.array([0.0, 0.2]), values_rad=np.array([0.0, 1.0]))
+    b = Track(times_s=np.array([0.0, 0.4]), values_rad=np.array([-0.5, -0.5]))
+    frame = CurveFrame.around([a, b], fps=FPS, frame_count=FRAMES, rect=RECT)
+    assert frame.low_rad < -0.5 and frame.high_rad > 1.0 and frame.last_frame == 10  # b's last key, past the movie
+    assert list(moving_tracks({"a": a, "b": b})) == ["a"]
 
 
 def test_handles_lie_along_each_keys_tangent_and_are_picked_before_nothing() -> None:

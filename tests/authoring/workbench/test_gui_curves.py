@@ -28,6 +28,7 @@ POSE = {"root": {"position": [0.0, 0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0]
 DOF = "r_wrist_flexion"
 FPS = 25.0
 KEYS = {0: 0.0, 2: 0.4, 4: 0.1}  # frame: radians, the DOF's keys before the session
+OTHER = "r_wrist_pivot"  # a second DOF that moves (the others hold their frame-0 key)
 MOVED_DEG = 20.0  # key 2 dragged to frame 3 at this value
 SLOPE = -2.5  # radians a second: key 3's out handle dragged along this tangent
 UNDO: list[dict[str, Any]] = [{"key": "z", "keys": ["left_ctrl"]}]
@@ -51,9 +52,10 @@ def _keyed_project(folder: Path, take: Path) -> None:
     section = section_of(project)
     assert section.animation is not None
     track = Track(times_s=np.array(list(KEYS)) / FPS, values_rad=np.array(list(KEYS.values())))
+    other = Track(times_s=np.array([0.0, 5 / FPS]), values_rad=np.array([0.2, -0.1]))
     anim = section.animation
-    keyed = Animation(model=anim.model, fps=anim.fps, frame_count=anim.frame_count, dofs={**anim.dofs, DOF: track},
-                      root=anim.root)  # fmt: skip
+    keyed = Animation(model=anim.model, fps=anim.fps, frame_count=anim.frame_count,
+                      dofs={**anim.dofs, DOF: track, OTHER: other}, root=anim.root)  # fmt: skip
     projects.save(with_section(project, replace(section, animation=keyed)), path)
 
 
@@ -63,8 +65,8 @@ def curves(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     _keyed_project(folder, take)
     handle_to = math.degrees(math.radians(MOVED_DEG) + SLOPE / FPS)  # one frame after key 3, along SLOPE
     steps = [
-        {"frames": 2}, {"key": "f3"}, {"click": "track"}, {"click": f"track {DOF}"}, {"click": "Curves"},
-        _shot("shown"),
+        {"frames": 2}, {"key": "f3"}, {"click": "Curves"}, _shot("all"),  # the track "all": every DOF that moves
+        {"click": "track"}, {"click": f"track {DOF}"}, _shot("shown"),
         {"drag_curve": {"from": "curve key 2", "to": [3, MOVED_DEG]}}, _shot("moved"), *UNDO, _shot("moved-undone"), *REDO,
         {"drag_curve": {"from": "curve out 3", "to": [4, handle_to]}}, _shot("handle"), *UNDO, _shot("handle-undone"),
         *REDO,
@@ -92,6 +94,14 @@ def _anim(folder: Path, shot: str) -> Animation:
 
 def _track(folder: Path, shot: str) -> Track:
     return _anim(folder, shot).dofs[DOF]
+
+
+def test_the_track_all_shows_every_dof_that_moves_named_and_not_to_edit(curves: Path) -> None:
+    shot = layout(curves, "all")
+    assert_apart_and_inside(shot["labels"]["curves"], shot["panels"]["curves"])
+    names = {label["text"] for label in shot["labels"]["curves"]}
+    assert {DOF, OTHER} <= names and "r_thumb_flexion1" not in names  # a DOF holding its one key is left out
+    assert not any(w.startswith("curve key") for w in shot["widgets"]) and "curve view" in shot["widgets"]
 
 
 def test_a_key_dragged_on_the_curve_moves_in_value_and_time_and_undoes(curves: Path) -> None:
