@@ -30,18 +30,17 @@ from authoring.geometry.camera import Camera
 from authoring.geometry.files import read_camera
 from authoring.media import open_movie
 from authoring.model.library import load_model
-from authoring.model.model import Model, pose_from_json
+from authoring.model.model import pose_from_json
 from authoring.model.rotations import rigid_transform
 from authoring.tracking.handfit import (
-    Anchor,
     HandSurface,
-    Keyframe,
     RootPose,
     TakeViews,
     fits_to_animation,
+    keyframes_from_marks,
     track_hand,
-)  # fmt: skip
-from authoring.tracking.marks import EYES, MarkSet
+)
+from authoring.tracking.marks import EYES
 from protocol.util.command_line import add_command, add_json_option, print_result
 from protocol.util.json_files import read_json
 from protocol.util.progress import Progress
@@ -57,14 +56,6 @@ EXAMPLES = (
 )
 
 
-def _tip_of(model: Model, feature: str) -> int | None:
-    for t, tip in enumerate(model.tips):
-        digit = tip.split("_")[1] if tip.count("_") >= 2 else tip
-        if feature in (tip, f"{digit}_tip"):
-            return t
-    return None
-
-
 def _cameras(args: argparse.Namespace, project: projects.Project) -> tuple[Camera, Camera]:
     out = []
     for eye in EYES:
@@ -76,20 +67,6 @@ def _cameras(args: argparse.Namespace, project: projects.Project) -> tuple[Camer
             )
         out.append(cam)
     return out[0], out[1]
-
-
-def _keyframes(model: Model, marks: MarkSet, roots: dict[int, RootPose], frames: range) -> list[Keyframe]:
-    anchors: dict[int, list[Anchor]] = {}
-    for m in marks.marks:
-        tip = _tip_of(model, m.feature)
-        if tip is not None and m.trusted and m.frame in frames:
-            anchors.setdefault(m.frame, []).append(
-                Anchor(tip=tip, eye=EYES.index(m.eye), uv=m.uv, propagated=m.source == "lk")
-            )
-    return [
-        Keyframe(frame=f, anchors=tuple(anchors.get(f, ())), root=roots.get(f))
-        for f in sorted(set(anchors) | set(roots))
-    ]
 
 
 def _range(spec: str | None, first: int, last: int) -> range:
@@ -137,7 +114,7 @@ def _run(args: argparse.Namespace) -> int:
             for t, p, q in zip(keyed.root.times_s, keyed.root.positions_m, keyed.root.quaternions_wxyz, strict=True):
                 roots[round(t * keyed.fps)] = RootPose.from_matrix(rigid_transform(p, q))
     roots.setdefault(frames.start, RootPose.from_matrix(pose.world_from_model()))
-    keyframes = _keyframes(model, project.marks, roots, frames)
+    keyframes = keyframes_from_marks(model, project.marks, roots, frames)
     started = time.perf_counter()
     with Progress(2 * len(frames) - 1, label="track", unit="fits") as bar:
         track = track_hand(HandSurface(model), cams, TakeViews(take, plate, first=frames.start), frames, pose.dofs_rad,
