@@ -5,12 +5,14 @@
     "animation": {"model": "hand-right",
                   "keys": {mirrorstim.animation JSON, see authoring.animation.io} | null,
                   "snaps": {"r_index_distal_tip": "index_tip"},
-                  "locks": ["r_wrist_pivot"], "ik": {"prior_weight": 1.0, "length_m": 0.01}}
+                  "locks": ["r_wrist_pivot"], "ik": {"prior_weight": 1.0, "length_m": 0.01},
+                  "fit": {the hand fit's plate and per-frame residuals, see authoring.workbench.fit_record}}
 
 ``model`` is what the keys pose (a built-in name or a model file, relative to the project's folder);
 ``snaps`` ties model tips to tracked features, whose 3D splines give the IK goals of every frame;
 ``locks`` are DOFs the IK keeps as they are, ``ik`` the IK cost's prior weight and reference length
-(`authoring.ik.cost.CostParams`; the defaults where absent).
+(`authoring.ik.cost.CostParams`; the defaults where absent); ``fit`` what the workbench's hand fit
+left (`authoring.workbench.fit_record`).
 Keys are set at frames of the source movie: frame k is at ``k / fps`` on the animation's timeline.
 
 Key edits (`set_key`, `key_channel`, `delete_key`, `move_key`, `interpolate`) are pure functions of an
@@ -35,6 +37,7 @@ from authoring.animation.tracks import Animation, RootTrack, Track
 from authoring.errors import AnimationError, AuthoringError, ProjectError
 from authoring.model.model import Model
 from authoring.project import Project
+from authoring.workbench.fit_record import FitRecord, record_from_json, record_to_json
 
 __all__ = [
     "IK_PARAMS",
@@ -51,7 +54,7 @@ __all__ = [
 ]
 
 ROOT = "root"  # the name of the root track wherever a DOF name is expected
-_SECTION_KEYS = {"model", "keys", "snaps", "locks", "ik"}
+_SECTION_KEYS = {"model", "keys", "snaps", "locks", "ik", "fit"}
 IK_PARAMS = ("prior_weight", "length_m")  # the IK cost's parameters a project may set
 _SAME_S = 1e-6  # two key times this close are one key (as Track.with_key)
 
@@ -65,6 +68,7 @@ class AnimationSection:
     snaps: Mapping[str, str] = field(default_factory=dict)
     locks: tuple[str, ...] = ()
     ik: Mapping[str, float] = field(default_factory=dict)
+    fit: FitRecord | None = None
 
 
 def _ik(obj: Any, where: str) -> dict[str, float]:
@@ -100,7 +104,8 @@ def section_of(project: Project, where: str = "project") -> AnimationSection:
     if not isinstance(locks, list) or not all(isinstance(n, str) for n in locks):
         raise ProjectError(f"{where} animation: locks = {locks!r}: expected a list of DOF names")
     return AnimationSection(model=model, animation=animation, snaps=dict(snaps), locks=tuple(locks),
-                            ik=_ik(obj.get("ik", {}), where))  # fmt: skip
+                            ik=_ik(obj.get("ik", {}), where),
+                            fit=None if obj.get("fit") is None else record_from_json(obj["fit"], where))  # fmt: skip
 
 
 def with_section(project: Project, section: AnimationSection) -> Project:
@@ -116,6 +121,8 @@ def with_section(project: Project, section: AnimationSection) -> Project:
         obj["locks"] = sorted(section.locks)
     if section.ik:
         obj["ik"] = dict(sorted(section.ik.items()))
+    if section.fit is not None:
+        obj["fit"] = record_to_json(section.fit)
     return replace(project, animation=obj)
 
 

@@ -13,10 +13,20 @@ from authoring.tracking.handfit.anchors import keyframes_from_marks, tip_of
 from authoring.tracking.handfit.fit import Anchor, FitWeights, FrameFit, FrameInput, fit_frame
 from authoring.tracking.handfit.keys import fits_to_animation, reduce_root, reduce_track
 from authoring.tracking.handfit.observe import EyeView, TakeViews, observe
-from authoring.tracking.handfit.sequence import HandTrack, Keyframe, frame_input, start_dofs, track_hand
+from authoring.tracking.handfit.sequence import (
+    EVALUATIONS,
+    KEY_EVALUATIONS,
+    HandTrack,
+    Keyframe,
+    frame_input,
+    start_dofs,
+    track_hand,
+)
 from authoring.tracking.handfit.surface import HandSurface, RootPose
 
 __all__ = [
+    "EVALUATIONS",
+    "KEY_EVALUATIONS",
     "Anchor",
     "EyeView",
     "FitWeights",

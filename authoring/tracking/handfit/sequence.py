@@ -34,11 +34,11 @@ from authoring.tracking.handfit.fit import Anchor, FitWeights, FrameFit, FrameIn
 from authoring.tracking.handfit.observe import EyeView
 from authoring.tracking.handfit.surface import HandSurface, RootPose
 
-__all__ = ["HandTrack", "Keyframe", "frame_input", "start_dofs", "track_hand"]
+__all__ = ["EVALUATIONS", "KEY_EVALUATIONS", "HandTrack", "Keyframe", "frame_input", "start_dofs", "track_hand"]
 
 Array = NDArray[np.float64]
 Views = Callable[[int], tuple[EyeView, EyeView]]
-KEY_EVALUATIONS, EVALUATIONS = 20, 8
+KEY_EVALUATIONS, EVALUATIONS = 20, 8  # least_squares evaluations at a keyframe, elsewhere
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
