@@ -59,7 +59,7 @@ from authoring.workbench.fit_record import FitRecord
 from authoring.workbench.posing import pose_at
 
 __all__ = ["DEFAULT_NEIGHBOURS", "TOLERANCE_DEG", "TOLERANCE_MM", "FitInputs", "apply_fit", "fit_inputs",
-           "fit_range", "merge_keys", "refit_around"]  # fmt: skip
+           "fit_range", "merge_keys", "neighbours", "refit_around", "with_unsure_px"]  # fmt: skip
 
 Progress = Callable[[int, int], None]
 TOLERANCE_DEG, TOLERANCE_MM = 0.5, 0.5  # the keys: every frame within these of the fit (authoring track's defaults)
@@ -267,3 +267,19 @@ def apply_fit(project: Project, inputs: FitInputs, track: HandTrack) -> Project:
                                tolerance_m=TOLERANCE_MM * 1e-3)  # fmt: skip
     animation = merge_keys(old, fitted, track.fits[0].frame, track.fits[-1].frame)
     return with_section(project, replace(section, animation=animation, fit=record))
+
+
+def neighbours(project: Project, frame: int, k: int) -> range:
+    """Frames `frame - k .. frame + k` within the source's frames (ProjectError for k < 0)."""
+    if k < 0:
+        raise _missing("Re-fit neighbours", f"k = {k}: expected a number of frames >= 0 on each side")
+    count = project.source.frame_count if project.source is not None and project.source.frame_count else frame + 1
+    return range(max(0, frame - k), min(count - 1, frame + k) + 1)
+
+
+def with_unsure_px(project: Project, unsure_px: float) -> Project:
+    """The residual over which a fitted frame is unsure (pixels > 0), kept in the fit record."""
+    if not (math.isfinite(unsure_px) and unsure_px > 0):
+        raise ProjectError(f"unsure px = {unsure_px:g}: expected a number of pixels > 0")
+    section = section_of(project)
+    return with_section(project, replace(section, fit=replace(section.fit or FitRecord(), unsure_px=float(unsure_px))))

@@ -65,12 +65,12 @@ class Workbench:
         return self.editor.item_rect(label)
 
     def idle(self) -> bool:
-        """The frame shown is decoded and drawn, and no render runs: a script may go on."""
+        """The frame shown is decoded and drawn, and no render or fit runs: a script may go on."""
         editor = self.editor
         return (
             editor.cache.ready(editor.state.frame)
             and not self.viewer.waiting
-            and all(j.done for j in editor.jobs.values())
+            and not editor.jobs  # none running, nor one whose result is still to come into the project
         )
 
     def screenshot(self, name: str) -> None:

@@ -23,6 +23,7 @@ from authoring.project import Project
 from authoring.tracking.features import Trajectory
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, posing
+from authoring.workbench.fit_action import DEFAULT_NEIGHBOURS
 from authoring.workbench.frames import FrameCache, Pair
 from authoring.workbench.gui.pose_render import Job
 from authoring.workbench.history import Session
@@ -64,6 +65,10 @@ class ViewState:
     stereo: StereoView = "eyes"  # the eye views: each eye, or both as a red-cyan anaglyph
     selected: tuple[int, ...] = ()  # frames of the keys selected on the timeline's track
     key_scale: float = 2.0
+    fit_from: int = 0  # the hand fit's frames (fit_to -1: the last frame), plate ("": the project's), k
+    fit_to: int = -1
+    fit_plate: str = ""
+    refit_k: int = DEFAULT_NEIGHBOURS
     confirm_export: bool = False  # the export asks before replacing a stimulus the catalog lists
     browsing: Literal["movie", "model", "object"] | None = None  # the file browser open, for this kind
     browse_path: str = ""

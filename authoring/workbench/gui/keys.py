@@ -23,7 +23,7 @@ from authoring.project import Project
 from authoring.workbench import posing
 from authoring.workbench.animation_section import ROOT, key_times, section_of
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.widgets import button, choose, colour, record
+from authoring.workbench.gui.widgets import button, choose, colour, record, strip_area
 
 __all__ = ["interpolation", "row", "strip"]
 
@@ -48,10 +48,7 @@ def strip(editor: Editor) -> None:
     if k is not None:
         editor.set(track=tracks[k], selected=())
     imgui.same_line()
-    low, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
-    width, height = avail.x, imgui.get_frame_height()
-    draw = imgui.get_window_draw_list()
-    draw.add_rect_filled((low.x, low.y), (low.x + width, low.y + height), colour((0.12, 0.12, 0.15, 1.0)))
+    low, width, height, draw = strip_area((0.12, 0.12, 0.15, 1.0))
     span = max(editor.frame_count - 1, 1)
     frames = _frames(editor)
     ticks = {f: low.x + width * min(f / span, 1.0) for f in frames}

@@ -19,6 +19,7 @@ from authoring.project import Project
 from authoring.tracking.marks import EYES, Eye
 from authoring.tracking.spline import SPLINE_KINDS
 from authoring.workbench import actions, posing
+from authoring.workbench.gui import fitting
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, choose, record
 
@@ -186,6 +187,7 @@ def _pose(editor: Editor) -> None:
                 lambda p, t=tip, f=feature: posing.snap(p, model, t, f),  # type: ignore[misc]
             )
     _ik(editor)
+    fitting.panel(editor)
     imgui.begin_child("dofs", (0, 0), imgui.ChildFlags_.borders)
     dofs = editor.pose.dofs_rad.copy()
     locks = posing.section_of(project).locks

@@ -28,6 +28,7 @@ from protocol.stimulus import catalog_path, read_catalog
 __all__ = ["draw", "scene_folder"]
 
 Progress = Callable[[int, int], None]
+RENDER_JOBS = ("preview", "export")  # the jobs this row starts and finishes in `Editor.jobs`
 
 
 def scene_folder(editor: Editor) -> Path:
@@ -120,7 +121,7 @@ def draw(editor: Editor) -> None:
         if button(items, "Cancel"):
             editor.set(confirm_export=False)
             editor.say(f"export cancelled: {state.stimulus_id!r} in {state.catalog} left as it was")
-    for name, job in list(editor.jobs.items()):
+    for name, job in [(n, j) for n, j in editor.jobs.items() if n in RENDER_JOBS]:
         if not job.done:
             done, total = job.progress
             imgui.text(f"{name}: running {done}/{total}")

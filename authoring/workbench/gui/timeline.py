@@ -1,5 +1,6 @@
 """The timeline: frame scrubbing and stepping, play, warp, retarget (the keys' strip, row and
-interpolation from `keys`; the render preview and the export to a catalog from `renders`).
+interpolation from `keys`; the hand fit's residual strip from `fitting`; the render preview and the
+export to a catalog from `renders`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from imgui_bundle import imgui
 from authoring.model.library import BUILTIN_MODELS
 from authoring.workbench import posing
 from authoring.workbench.animation_section import section_of
-from authoring.workbench.gui import keys, renders
+from authoring.workbench.gui import fitting, keys, renders
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, record
 from authoring.workbench.playback import Playback
@@ -105,6 +106,7 @@ def _variants(editor: Editor) -> None:
 def draw(editor: Editor) -> None:
     _transport(editor)
     keys.strip(editor)
+    fitting.strip(editor)
     keys.row(editor)
     imgui.same_line()
     _variants(editor)

@@ -11,7 +11,7 @@ from authoring.workbench.labels import GAP_PX, Box, place_labels
 from authoring.workbench.overlays import Shape
 from authoring.workbench.views import Rect
 
-__all__ = ["FIXED", "button", "choose", "colour", "draw_shapes", "place", "record"]
+__all__ = ["FIXED", "button", "choose", "colour", "draw_shapes", "place", "record", "strip_area"]
 
 FIXED = (
     imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize | imgui.WindowFlags_.no_collapse
@@ -54,6 +54,16 @@ def choose(
 
 def colour(rgba: Sequence[float]) -> int:
     return int(imgui.get_color_u32(imgui.ImVec4(rgba[0], rgba[1], rgba[2], rgba[3])))
+
+
+def strip_area(background: Sequence[float]) -> tuple[imgui.ImVec2, float, float, imgui.ImDrawList]:
+    """A timeline strip from the cursor to the window's right edge, one frame high, its background
+    filled: its top-left corner, width, height and the draw list to draw on it."""
+    low, avail = imgui.get_cursor_screen_pos(), imgui.get_content_region_avail()
+    width, height = avail.x, imgui.get_frame_height()
+    draw = imgui.get_window_draw_list()
+    draw.add_rect_filled((low.x, low.y), (low.x + width, low.y + height), colour(background))
+    return low, width, height, draw
 
 
 def place(title: str, rect: Rect, body: Callable[[], None], *, flags: int = 0) -> None:

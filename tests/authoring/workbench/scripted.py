@@ -10,7 +10,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from authoring import project as projects
 from authoring.cli import main
+from authoring.workbench.animation_section import section_of
 from tests.authoring.workbench.synthetic import FPS, FRAMES, OBJECT, SIZE, STIMULUS_ID, cameras
 
 WINDOW = (1100, 720)
@@ -82,3 +84,8 @@ def cli_project(folder: Path, take: Path, marks: list[dict[str, Any]], pose: dic
 def layout(folder: Path, shot: str) -> dict[str, Any]:
     """The layout file a screenshot step wrote beside shots/SHOT.png."""
     return json.loads((folder / "shots" / f"{shot}.layout.json").read_text())  # type: ignore[no-any-return]
+
+
+def section_at(folder: Path, shot: str) -> Any:
+    """The project's animation section as a screenshot's layout file held it."""
+    return section_of(projects.from_json(layout(folder, shot)["project"]))

@@ -105,3 +105,14 @@ def test_the_fit_record_is_checked_where_it_is_read() -> None:
                      ({"failed": [{"frame": 1}]}, "failed"), ({"residual": []}, "unknown key 'residual'")):  # fmt: skip
         with pytest.raises(ProjectError, match=f"project animation fit: {key}"):
             record_from_json(bad)
+
+
+def test_the_neighbours_stay_inside_the_take_and_the_unsure_level_is_checked(stopped: Path) -> None:
+    project = projects.load(stopped)  # 3 frames
+    assert fit_action.neighbours(project, 1, 3) == range(3) and fit_action.neighbours(project, 2, 0) == range(2, 3)
+    with pytest.raises(ProjectError, match=r"^Re-fit neighbours: k = -1: expected"):
+        fit_action.neighbours(project, 1, -1)
+    with pytest.raises(ProjectError, match=r"^unsure px = 0: expected a number of pixels > 0"):
+        fit_action.with_unsure_px(project, 0.0)
+    record = section_of(fit_action.with_unsure_px(project, 1.25)).fit
+    assert record == FitRecord(unsure_px=1.25)

@@ -12,7 +12,7 @@ import pytest
 from authoring import project as projects
 from authoring.workbench import posing
 from authoring.workbench.animation_section import section_of
-from tests.authoring.workbench.scripted import cli_project, launch, layout, run_command
+from tests.authoring.workbench.scripted import cli_project, launch, run_command, section_at
 from tests.authoring.workbench.synthetic import cameras, feature_xyz
 
 pytestmark = pytest.mark.window
@@ -43,12 +43,8 @@ def solved(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder
 
 
-def _section(folder: Path, shot: str) -> Any:
-    return section_of(projects.from_json(layout(folder, shot)["project"]))
-
-
 def test_a_locked_dof_stays_while_the_live_ik_bends_the_others(solved: Path) -> None:
-    assert _section(solved, "locked").locks == (LOCKED,) and _section(solved, "unlocked").locks == ()
+    assert section_at(solved, "locked").locks == (LOCKED,) and section_at(solved, "unlocked").locks == ()
     project = projects.load(solved / "grasp.project.json")
     section = section_of(project)
     assert section.locks == (LOCKED,) and section.animation is not None
@@ -61,6 +57,6 @@ def test_a_locked_dof_stays_while_the_live_ik_bends_the_others(solved: Path) -> 
 
 
 def test_the_ik_prior_weight_is_set_undone_and_redone(solved: Path) -> None:
-    assert _section(solved, "weight").ik == {"prior_weight": 0.25}
-    assert _section(solved, "weight-undone").ik == {}
+    assert section_at(solved, "weight").ik == {"prior_weight": 0.25}
+    assert section_at(solved, "weight-undone").ik == {}
     assert section_of(projects.load(solved / "grasp.project.json")).ik == {"prior_weight": 0.25}
