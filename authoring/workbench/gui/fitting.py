@@ -37,7 +37,7 @@ __all__ = ["JOBS", "panel", "strip"]
 JOBS = ("fit", "refit")  # the names of the fit's jobs in `Editor.jobs`
 CURVE = (0.35, 0.85, 0.45, 1.0)
 UNSURE = (1.0, 0.25, 0.25, 1.0)
-Work = Callable[[Callable[[int, int], None]], tuple[FitInputs, HandTrack]]
+Work = Callable[[Callable[[int, int], None]], tuple[str, FitInputs, HandTrack]]  # (what it did, inputs, fit)
 
 
 def _start(editor: Editor, name: str, make: Callable[[], tuple[FitInputs, Work]]) -> None:
@@ -57,7 +57,7 @@ def _fit(editor: Editor) -> tuple[FitInputs, Work]:
     last = editor.frame_count - 1 if state.fit_to < 0 else state.fit_to
     inputs = fit_action.fit_inputs(editor.project, editor.session.path, editor.model, range(state.fit_from, last + 1),
                                    state.fit_plate or None)  # fmt: skip
-    return inputs, lambda progress: (inputs, fit_action.fit_range(inputs, progress))
+    return inputs, lambda progress: ("fitted", inputs, fit_action.fit_range(inputs, progress))
 
 
 def _refit(editor: Editor) -> tuple[FitInputs, Work]:
@@ -66,7 +66,8 @@ def _refit(editor: Editor) -> tuple[FitInputs, Work]:
     inputs = fit_action.fit_inputs(editor.project, editor.session.path, editor.model, frames, state.fit_plate or None,
                                    what="Re-fit neighbours", roots=False)  # fmt: skip
     frame = state.frame
-    return inputs, lambda progress: (inputs, fit_action.refit_around(inputs, frame, pose, progress))
+    what = f"re-fitted around frame {frame}:"
+    return inputs, lambda progress: (what, inputs, fit_action.refit_around(inputs, frame, pose, progress))
 
 
 def panel(editor: Editor) -> None:
@@ -110,9 +111,8 @@ def _finish(editor: Editor, name: str, job: Job) -> None:
         editor.say(f"{name}: {job.error}", error=True)
         return
     result: Any = job.result
-    inputs, track = result
+    what, inputs, track = result
     fitted = [f.frame for f in track.fits]
-    what = "fitted" if name == "fit" else f"re-fitted around frame {editor.state.frame}:"
     label = f"{what} frames {fitted[0]}..{fitted[-1]}" if fitted else f"{name}: no frame fitted"
     editor.commit(label, lambda p: fit_action.apply_fit(p, inputs, track))
     editor.load_pose()
