@@ -5,6 +5,8 @@ Two layers. The pure one, importable without a display or a GUI toolkit:
 - `actions` (source movie, calibration matches and cameras, feature marks and propagation) and
   `posing` (model, pose at a frame, keys, time warp, retarget, snaps, live IK): functions of a
   `Project` calling the library, each the same call an `authoring` command makes;
+- `fit_action` (*Fit hand*, *Re-fit neighbours*: the model fitted to both eyes, its keys merged into
+  the project) and `fit_record` (the fit's plate and per-frame residuals, kept in the project);
 - `animation_section`: the project's animation section and key edits; `target`: the calibration object file;
 - `history`: undo/redo as a stack of project states, and the `Session` that saves every change;
 - `frames` (the viewer's decode-ahead cache), `views` (zoom, pan, orthographic views),
