@@ -1,8 +1,10 @@
 """Colour maths the shaders use, computed on the CPU: YUV->RGB matrices and anaglyph matrices.
 
-`yuv_to_rgb(matrix, range)` returns (M, offset) such that, for texture values in [0, 1]
-(8-bit code / 255), `rgb = M @ (y, u, v) + offset`, derived from the standard's luma coefficients
-(Kr, Kb) and the range's code levels (limited: luma 16-235, chroma 16-240 around 128; full: 0-255).
+`yuv_to_rgb(matrix, range, bits)` returns (M, offset) such that, for n-bit codes as values in
+[0, 1] (code / (2^n - 1): code / 255 for 8 bits), `rgb = M @ (y, u, v) + offset`, derived from the
+standard's luma coefficients (Kr, Kb) and ITU-T H.273's code levels for n bits, k = 2^(n - 8):
+limited luma 16k-235k, chroma 16k-240k around 128k; full (2^n - 1) · E, chroma around 2^(n - 1). The
+two ranges scale differently with n: a 10-bit full-range white is 1023, not 4 · 255.
 
 Anaglyph matrices map (left rgb, right rgb) to the output rgb: `out = L @ left + R @ right`, clamped to
 [0, 1]. As in FFmpeg's `stereo3d` filter and Bino they act on the gamma-encoded values.
@@ -50,20 +52,22 @@ _PLAIN: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]]
 }
 
 
-def yuv_to_rgb(matrix: ColorMatrix, color_range: ColorRange) -> tuple[np.ndarray, np.ndarray]:
-    """(M (3, 3), offset (3,)) with rgb = M @ yuv + offset, all in [0, 1] texture units."""
+def yuv_to_rgb(matrix: ColorMatrix, color_range: ColorRange, bits: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """(M (3, 3), offset (3,)) with rgb = M @ yuv + offset, yuv as `bits`-bit code / (2^bits - 1)."""
     if matrix not in _LUMA_COEFFICIENTS:
         raise ValueError(f"colour matrix {matrix!r}: expected one of {', '.join(_LUMA_COEFFICIENTS)}")
     if color_range not in ("full", "limited"):
         raise ValueError(f"colour range {color_range!r}: expected full or limited")
+    if bits not in (8, 10, 12):
+        raise ValueError(f"YUV samples of {bits} bits: expected 8, 10 or 12")
     kr, kb = _LUMA_COEFFICIENTS[matrix]
     kg = 1.0 - kr - kb
-    # (y, cb, cr) from texture values t = code / 255: y = sy * t + oy, c = sc * t + oc
+    # (y, cb, cr) from t = code / (2^bits - 1): y = sy * t + oy, c = sc * t + oc
+    top, k = float((1 << bits) - 1), float(1 << (bits - 8))
     if color_range == "full":
-        sy, oy, sc = 1.0, 0.0, 1.0
+        sy, oy, sc, oc = 1.0, 0.0, 1.0, -(1 << (bits - 1)) / top
     else:
-        sy, oy, sc = 255.0 / 219.0, -16.0 / 219.0, 255.0 / 224.0
-    oc = -128.0 / 255.0 * sc
+        sy, oy, sc, oc = top / (219.0 * k), -16.0 / 219.0, top / (224.0 * k), -128.0 / 224.0
     # rgb from (y, cb, cr)
     from_ycc = np.array(
         [

@@ -67,10 +67,9 @@ _LAYOUTS = {"row-interleaved": "ROWS", "column-interleaved": "COLUMNS", "checker
 def _yuv_uniforms(
     matrix: ColorMatrix, color_range: ColorRange, bits: int = 8
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    m, offset = yuv_to_rgb(matrix, color_range)
-    # a 16-bit texture of `bits`-bit codes samples as code / 65535; the matrix wants 8-bit units
-    # (code / 255 for 8 bits, code / (255 * 2^(bits - 8)) for deeper ones: the same levels, finer)
-    scale = 1.0 if bits == 8 else 65535.0 / (255.0 * (1 << (bits - 8)))
+    m, offset = yuv_to_rgb(matrix, color_range, bits)
+    # a 16-bit texture of `bits`-bit codes samples as code / 65535; the matrix wants code / (2^bits - 1)
+    scale = 1.0 if bits == 8 else 65535.0 / ((1 << bits) - 1)
     return glsl_mat3(m * scale), tuple(float(v) for v in offset)
 
 

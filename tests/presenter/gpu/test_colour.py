@@ -32,7 +32,29 @@ def test_black_and_white_codes_map_to_0_and_1(matrix: str, color_range: str, bla
     assert np.allclose(m @ (np.array(white) / 255) + offset, 1.0, atol=1e-9)
 
 
+@pytest.mark.parametrize("matrix", ["bt601", "bt709"])
+@pytest.mark.parametrize("bits", [10, 12])
+@pytest.mark.parametrize("color_range", ["limited", "full"])
+def test_deep_codes_take_the_h273_levels_of_their_bits(matrix: str, color_range: str, bits: int) -> None:
+    """ITU-T H.273 for n-bit codes: limited black 16k, white 235k, chroma 128k (k = 2^(n-8)); full
+    black 0, white 2^n - 1 (a 10-bit white is 1023, not 4 * 255), chroma 2^(n-1); a code c as
+    c / (2^n - 1)."""
+    k, top = 1 << (bits - 8), (1 << bits) - 1
+    black, white, grey = (
+        ((16 * k, 128 * k, 128 * k), (235 * k, 128 * k, 128 * k), 16 * k + 219 * k // 2)
+        if color_range == "limited"
+        else ((0, 1 << (bits - 1), 1 << (bits - 1)), (top, 1 << (bits - 1), 1 << (bits - 1)), top // 2)
+    )
+    m, offset = yuv_to_rgb(matrix, color_range, bits)
+    assert np.allclose(m @ (np.array(black) / top) + offset, 0.0, atol=1e-9)
+    assert np.allclose(m @ (np.array(white) / top) + offset, 1.0, atol=1e-9)
+    luma = (grey - black[0]) / (white[0] - black[0])
+    assert np.allclose(m @ (np.array((grey, *black[1:])) / top) + offset, luma, atol=1e-9)
+
+
 def test_bad_colour_options_are_refused() -> None:
+    with pytest.raises(ValueError, match="YUV samples of 9 bits: expected 8, 10 or 12"):
+        yuv_to_rgb("bt601", "full", 9)
     with pytest.raises(ValueError, match="colour matrix 'bt2020': expected one of bt601, bt709"):
         yuv_to_rgb("bt2020", "full")
     with pytest.raises(ValueError, match="colour range 'tv': expected full or limited"):
