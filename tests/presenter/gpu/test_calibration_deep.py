@@ -11,13 +11,15 @@ from pathlib import Path
 from typing import Any
 
 import av
+import cv2
 import numpy as np
 import pytest
 
+from authoring.export import write_stimulus
 from presenter.gpu.screen_regions import eye_regions
 from presenter.gpu.settings import OUTPUT_MODES, CompositorSettings
 from presenter.gpu.stereo_plan import StereoPlan
-from presenter.media import open_stimulus, spec_from_path
+from presenter.media import open_stimulus, spec_from_manifest, spec_from_path
 from presenter.output.offscreen import OffscreenOutput
 from presenter.rig import load_rig
 from tests.presenter.gpu.calibration_reference import CORRECTIONS, OTHER, expected_buffers, shown, write_rig
@@ -104,6 +106,32 @@ def _codes_error(got: dict[str, np.ndarray], expected: dict[str, np.ndarray]) ->
     return max(float(np.abs(got[name].astype(float) - expected[name]).max()) for name in got)
 
 
+def _settings(folder: Path, mode: str, *, swap: bool) -> tuple[CompositorSettings, dict[str, Any], tuple[int, int]]:
+    """Every correction of the reference's "all", its crosstalk and the eyes' mirrors; and the size of
+    each eye's region, which the stimulus fills texel for pixel."""
+    eyes: dict[str, Any] = {eye: {**CORRECTIONS["all"][eye], **MIRRORS[eye]} for eye in ("left", "right")}
+    settings = CompositorSettings.from_rig(load_rig(write_rig(folder, mode, SIZE, eyes, swap=swap)),
+                                           texture_filter="nearest")  # fmt: skip
+    _, _, width, height = eye_regions(settings)[0].rect.pixels()
+    return settings, eyes, (width, height)
+
+
+def _check(settings: CompositorSettings, eyes: dict[str, Any], folder: Path, got: dict[str, np.ndarray],
+           values: dict[str, np.ndarray]) -> None:  # fmt: skip
+    """`got` against the formula for stimulus values `values` (stimulus eye -> (H, W, 3) in [0, 1]);
+    and, with both eyes, not against it with the other eye's picture unmirrored."""
+    swap = settings.swap_eyes
+    # display eye -> what its region shows (swapped: the other eye's stimulus), mirrored as it is
+    v = {r.display_eye: _mirrored(values[OTHER[r.display_eye] if swap else r.display_eye], MIRRORS[r.display_eye])
+         for r in eye_regions(settings)}  # fmt: skip
+    both = len(v) == 2
+    assert _codes_error(got, expected_buffers(settings, shown(v, eyes, folder, crosstalk=both))) <= 1
+    if both:  # the comparison tells the other eye's picture as its region shows it from the unmirrored one
+        unmirrored = {eye: {eye: v[eye], OTHER[eye]: values[eye if swap else OTHER[eye]]} for eye in v}
+        wrong = {eye: shown(unmirrored[eye], eyes, folder, crosstalk=True)[eye] for eye in v}
+        assert _codes_error(got, expected_buffers(settings, wrong)) > 2
+
+
 @pytest.mark.gl
 @pytest.mark.parametrize("swap", [False, True], ids=["straight", "swapped"])
 @pytest.mark.parametrize("pix_fmt", list(FORMATS))
@@ -111,34 +139,37 @@ def _codes_error(got: dict[str, np.ndarray], expected: dict[str, np.ndarray]) ->
 def test_a_deep_mirrored_movie_shows_the_formula(
     gl_ctx: object, tmp_path: Path, mode: str, pix_fmt: str, swap: bool
 ) -> None:
-    eyes: dict[str, Any] = {eye: {**CORRECTIONS["all"][eye], **MIRRORS[eye]} for eye in ("left", "right")}
-    settings = CompositorSettings.from_rig(
-        load_rig(write_rig(tmp_path, mode, SIZE, eyes, swap=swap)), texture_filter="nearest"
-    )
-    regions = eye_regions(settings)
-    _, _, width, height = regions[0].rect.pixels()  # the movie fills every eye's region, texel for pixel
+    settings, eyes, (width, height) = _settings(tmp_path, mode, swap=swap)
     rng = np.random.default_rng(29)
     planes = {eye: _planes(rng, pix_fmt, width, height) for eye in ("left", "right")}
-    movie = write_movie(tmp_path / f"deep-{pix_fmt}.mkv", pix_fmt, planes)
-    spec = spec_from_path(movie, layout="separate")
+    spec = spec_from_path(write_movie(tmp_path / f"deep-{pix_fmt}.mkv", pix_fmt, planes), layout="separate")
     with OffscreenOutput(settings, ctx=gl_ctx) as output:
-        stimulus = output.preload(open_stimulus(spec))
+        pixels = output.preload(open_stimulus(spec)).description.pixels
         bits, _, _, color_range, _ = FORMATS[pix_fmt]
-        assert (stimulus.description.pixels.bits, stimulus.description.pixels.range) == (bits, color_range)
+        assert (pixels.bits, pixels.range) == (bits, color_range)
         output.render(StereoPlan.of(spec.stimulus_id, 0))
         got = output.read_all()
-    values = {eye: _h273(planes[eye], pix_fmt) for eye in planes}
-    # display eye -> what its region shows (swapped: the other eye's stimulus), mirrored as it is
-    v = {r.display_eye: _mirrored(values[OTHER[r.display_eye] if swap else r.display_eye], MIRRORS[r.display_eye])
-         for r in regions}  # fmt: skip
-    both = len(v) == 2
-    expected = expected_buffers(settings, shown(v, eyes, tmp_path, crosstalk=both))
-    assert _codes_error(got, expected) <= 1, (mode, pix_fmt)
-    if both:  # the comparison tells the other eye's picture as its region shows it from the unmirrored one
-        unmirrored = {
-            eye: shown({eye: v[eye], OTHER[eye]: values[eye if swap else OTHER[eye]]}, eyes, tmp_path, crosstalk=True)[
-                eye
-            ]
-            for eye in v
-        }
-        assert _codes_error(got, expected_buffers(settings, unmirrored)) > 2
+    _check(settings, eyes, tmp_path, got, {eye: _h273(planes[eye], pix_fmt) for eye in planes})
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("mode", OUTPUT_MODES)
+def test_16_bit_pngs_are_shown_as_the_stimulus_format_decodes_them(gl_ctx: object, tmp_path: Path, mode: str) -> None:
+    """Image folders of 16-bit PNGs written by OpenCV: the format decodes a picture to 8-bit RGB as
+    OpenCV's IMREAD_COLOR does (protocol/stimulus/__init__.py), so the manifest's checksums of the
+    8-bit frames hold and the calibration acts on those 8-bit values (the low byte below half a code)."""
+    settings, eyes, (width, height) = _settings(tmp_path, mode, swap=True)
+    rng = np.random.default_rng(16)
+    frames = {eye: rng.integers(0, 256, (height, width, 3), dtype=np.uint8) for eye in ("left", "right")}
+    write_stimulus(tmp_path, "deep-png", [frames["left"]], [frames["right"]], fps=25, layout="image-folders")
+    for eye, frame in frames.items():
+        path = tmp_path / f"deep-png-{eye}" / "000000.png"
+        deep = frame.astype(np.uint16) * 256 + rng.integers(0, 128, frame.shape).astype(np.uint16)
+        assert cv2.imwrite(str(path), np.ascontiguousarray(deep[..., ::-1]))
+        assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).dtype == np.uint16
+    spec = spec_from_manifest(tmp_path / "deep-png.stim.toml")
+    with OffscreenOutput(settings, ctx=gl_ctx) as output:
+        output.preload(open_stimulus(spec))  # its checksums verified
+        output.render(StereoPlan.of(spec.stimulus_id, 0))
+        got = output.read_all()
+    _check(settings, eyes, tmp_path, got, {eye: frame / 255.0 for eye, frame in frames.items()})
