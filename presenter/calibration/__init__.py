@@ -8,6 +8,7 @@
     dot_grid.py       the dot-grid pattern, in a buffer's pixels
     camera_file.py    K, distortion and image size from authoring's CAMERA.json
     photo_geometry.py the grid found in photographs, homographies, the common rectangle, corners_px
+    photo_mesh.py     a mesh from the same dots, where no homography fits (a curving lens or screen)
     rig_copy.py       the rig's text with keys set (comments kept), written atomically
     screen.py         the rig's output showing patches and the grid, every correction off
     procedure.py      the steps: fit or find, then write (nothing is written on a refusal)
@@ -19,6 +20,7 @@
 from presenter.calibration.camera_file import CameraIntrinsics, read_camera_intrinsics
 from presenter.calibration.colour import FITS, ColourCalibration, FitKind, calibrate_colour
 from presenter.calibration.dot_grid import DotGrid
+from presenter.calibration.photo_mesh import PhotoMesh, screen_meshes
 from presenter.calibration.procedure import (
     ColourRequest,
     GeometryRequest,
@@ -49,6 +51,7 @@ __all__ = [
     "FitKind",
     "GeometryRequest",
     "Patch",
+    "PhotoMesh",
     "calibrate_colour",
     "colour_step",
     "default_output",
@@ -58,5 +61,6 @@ __all__ = [
     "plan_patches",
     "read_camera_intrinsics",
     "read_readings_csv",
+    "screen_meshes",
     "write_readings_csv",
 ]

@@ -161,6 +161,7 @@ class ScreenGeometry:
     rectangle_photo: Array  # (4, 2) TL, TR, BR, BL in the undistorted photo
     corners_px: dict[Eye, Array]  # (4, 2) each: where the eye image's corners go in that eye's buffer
     residuals_px: dict[Eye, float]  # rms distance of the dots from their homography's, photo pixels
+    dots_photo: dict[Eye, Array]  # (N, 2) each: the found dots, undistorted, in the grid's order
 
 
 def _undistorted(points: Array, camera: CameraIntrinsics | None) -> Array:
@@ -177,10 +178,11 @@ def screen_geometry(
     """Steps 2 to 5 of the module docstring, from each eye's found dots (`find_dots`)."""
     homographies: dict[Eye, Array] = {}
     residuals: dict[Eye, float] = {}
+    undistorted: dict[Eye, Array] = {}
     quads = []
     for eye, found in dots.items():
         grid = grids[eye]
-        ideal = _undistorted(found, camera)
+        ideal = undistorted[eye] = _undistorted(found, camera)
         fitted, _ = cv2.findHomography(grid.centres_px, ideal, 0)
         if fitted is None:
             raise CalibrationError(f"{eye} photo: no homography fits its dots (are they in a line?)")
@@ -196,4 +198,4 @@ def screen_geometry(
         for eye, matrix in homographies.items()
     }
     return ScreenGeometry(homographies=homographies, rectangle_photo=rectangle, corners_px=corners,
-                          residuals_px=residuals)  # fmt: skip
+                          residuals_px=residuals, dots_photo=undistorted)  # fmt: skip

@@ -9,6 +9,8 @@ leaves no file behind. Then, beside the rig copy (`output`): for `--fit lut` eac
 (`<output stem>-fits.png`), and the copy itself, last, each written atomically. The geometry step writes
 each eye's `corners_px` and sets that eye's mirror_v, offset_px and scale to their neutral values and
 mirror_h to whether the projection is mirrored: the corners place the picture, as mirror_h leaves it.
+With `mesh` it writes each eye's mesh file instead (`<output stem>-left-mesh.json`, fitted by
+`presenter.calibration.photo_mesh`, named in the copy relative to it) and drops corners_px.
 """
 
 from __future__ import annotations
@@ -26,12 +28,15 @@ from presenter.calibration.colour import ColourCalibration, FitKind, calibrate_c
 from presenter.calibration.dot_grid import DotGrid
 from presenter.calibration.fit_plot import write_fit_png
 from presenter.calibration.photo_geometry import ScreenGeometry, find_dots, screen_geometry
+from presenter.calibration.photo_mesh import PhotoMesh, screen_meshes
 from presenter.calibration.readings import Channel, Readings
 from presenter.calibration.rig_copy import write_rig_copy
 from presenter.calibration.screen import neutral_eye_keys
 from presenter.errors import CalibrationError
 from presenter.media.frames import EYES, Eye
+from presenter.rig.geometry import quad_fold
 from protocol.util.atomic_files import write_file
+from protocol.util.json_files import write_json
 
 __all__ = [
     "ColourOutcome",
@@ -42,6 +47,8 @@ __all__ = [
     "default_output",
     "geometry_step",
     "read_photo",
+    "rig_corners",
+    "rig_mesh",
 ]
 
 MAX_PHOTO_PIXELS = 80_000_000
@@ -95,13 +102,15 @@ class GeometryRequest:
     grids: Mapping[Eye, DotGrid]
     camera: CameraIntrinsics | None
     aspect: float
+    mesh: bool = False  # each eye's mesh file instead of corners_px
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class GeometryOutcome:
     geometry: ScreenGeometry
-    written: tuple[Path, ...]
+    written: tuple[Path, ...]  # in the order written, the rig copy last
     comments_kept: bool
+    meshes: dict[Eye, PhotoMesh] | None = None  # with `mesh`
 
     def corners(self) -> dict[str, list[list[float]]]:
         """Each eye's corners_px as the rig copy has them (see `rig_corners`)."""
@@ -119,6 +128,25 @@ def rig_corners(found: Any) -> tuple[bool, list[list[float]]]:
     if area >= 0:
         return False, corners
     return True, [corners[1], corners[0], corners[3], corners[2]]
+
+
+def rig_mesh(nodes_px: np.ndarray) -> tuple[bool, np.ndarray]:
+    """(mirror_h, nodes) for a mesh whose nodes (rows, cols, 2) are where the photographs put the
+    picture's grid: a mirrored landing (its corner nodes counter-clockwise, `rig_corners`) becomes
+    mirror_h with the mirrored picture's nodes, each row's reversed."""
+    corners = [nodes_px[0, 0], nodes_px[0, -1], nodes_px[-1, -1], nodes_px[-1, 0]]
+    mirrored, _ = rig_corners(corners)
+    return mirrored, nodes_px[:, ::-1] if mirrored else nodes_px
+
+
+def _check_folds(eye: Eye, nodes: np.ndarray) -> None:
+    for row in range(nodes.shape[0] - 1):
+        for col in range(nodes.shape[1] - 1):
+            cell = [nodes[row, col], nodes[row, col + 1], nodes[row + 1, col + 1], nodes[row + 1, col]]
+            fold = quad_fold([(float(x), float(y)) for x, y in cell])
+            if fold is not None:
+                raise CalibrationError(f"{eye} photo: the fitted mesh folds at row {row}, column {col} ({fold}): "
+                                       "are the dots found right? without --mesh the corners' homography is used")  # fmt: skip
 
 
 def read_photo(path: Path, camera: CameraIntrinsics | None) -> np.ndarray:
@@ -142,12 +170,34 @@ def geometry_step(request: GeometryRequest) -> GeometryOutcome:
     dots = {eye: find_dots(read_photo(request.photos[eye], request.camera), request.grids[eye],
                            where=f"{eye} photo '{request.photos[eye]}'") for eye in EYES}  # fmt: skip
     geometry = screen_geometry(dots, request.grids, camera=request.camera, aspect=request.aspect)
+    if request.mesh:
+        return _mesh_copy(request, geometry)
     changes: dict[str, dict[str, Any]] = {}
     for eye in EYES:
         mirrored, corners = rig_corners(geometry.corners_px[eye])
         changes[f"eyes.{eye}"] = {**neutral_eye_keys(), "mirror_h": mirrored, "corners_px": corners}
     kept = write_rig_copy(request.rig, request.output, changes, remove={f"eyes.{eye}": ("mesh",) for eye in EYES})
     return GeometryOutcome(geometry=geometry, written=(request.output,), comments_kept=kept)
+
+
+def _mesh_copy(request: GeometryRequest, geometry: ScreenGeometry) -> GeometryOutcome:
+    """Each eye's mesh fitted and written beside the rig copy, then the copy naming them."""
+    meshes = screen_meshes(geometry, request.grids)
+    changes: dict[str, dict[str, Any]] = {}
+    written: list[Path] = []
+    mirrors: dict[Eye, bool] = {}
+    for eye in EYES:  # checked, all of them, before anything is written
+        mirrors[eye], nodes = rig_mesh(meshes[eye].nodes_px)
+        meshes[eye] = PhotoMesh(nodes_px=nodes, residuals_px=meshes[eye].residuals_px)
+        _check_folds(eye, nodes)
+    for eye, mirrored in mirrors.items():
+        path = _beside(request.output, f"-{eye}-mesh.json")
+        write_json(path, meshes[eye].mesh_json(), "mesh file", error=CalibrationError)
+        written.append(path)
+        changes[f"eyes.{eye}"] = {**neutral_eye_keys(), "mirror_h": mirrored, "mesh": path.name}
+    kept = write_rig_copy(request.rig, request.output, changes, remove={f"eyes.{eye}": ("corners_px",) for eye in EYES})
+    written.append(request.output)
+    return GeometryOutcome(geometry=geometry, written=tuple(written), comments_kept=kept, meshes=meshes)
 
 
 def default_output(rig: Path, output: Path | None, *, rigs_dir: Path) -> Path:

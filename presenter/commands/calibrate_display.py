@@ -136,6 +136,9 @@ def register(subparsers: Any) -> None:
                           help="the eye image's aspect, W:H (default: the eye region's in the buffer)")  # fmt: skip
     geometry.add_argument("--buffer-size", type=size_px(), metavar="WxH",
                           help="each buffer's size, for a fullscreen rig without [display] size_px")  # fmt: skip
+    geometry.add_argument("--mesh", action="store_true",
+                          help="write each eye's mesh file (<output stem>-left-mesh.json) instead of corners_px: "
+                               "for a projection no homography fits, a lens or screen that curves it")  # fmt: skip
     _grid_options(geometry)
     geometry.set_defaults(action=_geometry)
 
@@ -275,17 +278,24 @@ def _geometry(args: argparse.Namespace) -> int:
     width, height = grids["left"].size_px
     aspect = float(args.aspect) if args.aspect is not None else width / height
     outcome = geometry_step(GeometryRequest(rig=rig, output=output, photos={"left": args.photo_left,
-                                            "right": args.photo_right}, grids=grids, camera=camera, aspect=aspect))  # fmt: skip
+                                            "right": args.photo_right}, grids=grids, camera=camera, aspect=aspect,
+                                            mesh=args.mesh))  # fmt: skip
     geometry = outcome.geometry
-    result = {
+    written = [str(path) for path in outcome.written]
+    result: dict[str, object] = {
         "rig": str(rig), "output": str(output), "aspect": aspect, "corners_px": outcome.corners(),
         "rectangle_photo_px": [[round(float(v), 2) for v in corner] for corner in geometry.rectangle_photo],
         "residuals_px": {eye: round(value, 4) for eye, value in geometry.residuals_px.items()},
-        "undistorted": camera is not None, "written": [str(output)], "comments_kept": outcome.comments_kept,
+        "undistorted": camera is not None, "written": written, "comments_kept": outcome.comments_kept,
     }  # fmt: skip
     corners = outcome.corners()
     text = [f"{eye} corners_px (TL, TR, BR, BL): {corners[eye]}  (dots fit to {geometry.residuals_px[eye]:.3f} px rms)"
             for eye in EYES]  # fmt: skip
-    text.append(f"wrote {output}")
+    if outcome.meshes is not None:
+        result["mesh_residuals_px"] = {eye: round(mesh.residuals_px, 4) for eye, mesh in outcome.meshes.items()}
+        text = [f"{eye} mesh {mesh.nodes_px.shape[1]}x{mesh.nodes_px.shape[0]} nodes (dots fit to "
+                f"{mesh.residuals_px:.3f} px rms; the homography to {geometry.residuals_px[eye]:.3f} px)"
+                for eye, mesh in outcome.meshes.items()]  # fmt: skip
+    text += [f"wrote {path}" for path in written]
     print_result(args, result, text)
     return 0
