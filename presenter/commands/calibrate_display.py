@@ -117,12 +117,13 @@ def register(subparsers: Any) -> None:
     add_json_option(grid)
     grid.set_defaults(action=_dot_grid)
     geometry = add_command(
-        actions, "geometry", help="corners_px of both eyes from a photograph of each eye's dot grid",
+        actions, "geometry", help="corners_px (or --mesh: a mesh) of both eyes from a photograph of each eye's dot grid",
         description=textwrap.fill(
             "Finds the dot grid in each eye's photograph, undistorts it with the camera file, fits each eye's "
             "homography, chooses the largest rectangle of the eye image's aspect both eyes can fill, and writes "
             "each eye's corners_px, clockwise (mirror_h true where the projection is mirrored; mirror_v, offset_px "
-            "and scale neutral: the corners place the picture).", _WIDTH),
+            "and scale neutral: the corners place the picture). With --mesh, for a projection no homography fits, it "
+            "writes each eye's mesh file beside the copy instead, fitted to the dots.", _WIDTH),
         examples=["presenter calibrate-display geometry --rig lab.toml --camera cam.json --photo-left l.png "
                   "--photo-right r.png"],
     )  # fmt: skip
