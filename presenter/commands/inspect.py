@@ -88,7 +88,8 @@ def describe(description: StimulusDescription, *, max_layers: int = DRIVER_MAX_L
     eye_pixels = pixels.width * pixels.height
     per_eye = eye_gpu_bytes(pixels, description.frame_count)
     depth = "R8" if pixels.bits == 8 else f"R16 ({pixels.bits}-bit samples)"
-    planes = "RGB8 (stored as RGBA8)" if pixels.kind == "rgb" else f"Y/U/V {depth} planes, {pixels.subsampling}"
+    rgb = "RGB8 (stored as RGBA8)" if pixels.bits == 8 else "RGB16 (stored as RGBA16)"
+    planes = rgb if pixels.kind == "rgb" else f"Y/U/V {depth} planes, {pixels.subsampling}"
     return {
         "id": description.stimulus_id,
         "files": [str(path) for path in description.sources],

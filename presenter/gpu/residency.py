@@ -134,7 +134,8 @@ class EyeTextures:
             allocated: list[Any] = []
             try:
                 for (width, height), components in planes:
-                    # 10- and 12-bit samples stay 16-bit (normalised) textures; the compositor rescales them
+                    # 10-, 12- and 16-bit samples stay 16-bit (normalised) textures; the compositor rescales
+                    # the deep YUV codes (16-bit RGB samples as code / 65535, as they are)
                     dtype = "f1" if self.pixels.bits == 8 else "nu2"
                     allocated.append(self.ctx.texture_array((width, height, layers), components, dtype=dtype))
             except moderngl.Error:

@@ -294,7 +294,9 @@ def _decode_stream(
                         f"{where}: size mismatch: {source.role} frame {index} is {frame.width}x{frame.height}, "
                         f"the stream started at {stream.width}x{stream.height}"
                     )
-                planes = tuple(native_planes(frame))
+                # the stream's own planes: for the checksum, or shown as they are (a converted stream's
+                # format may have neither a checksum definition nor GPU planes)
+                planes = tuple(native_planes(frame)) if decoder.verify_checksums or not convert else ()
                 if decoder.verify_checksums:
                     clock.lap("convert")
                     decoder.check_digest(source.role, index, frame_digest(planes, algorithm))

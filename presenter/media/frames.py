@@ -54,11 +54,11 @@ class PlaneFormat:
     chroma_height: int = 0
     matrix: ColorMatrix = "bt601"
     range: ColorRange = "full"
-    bits: int = 8  # bits per sample: 8 (uint8 planes), or 10 / 12 held in uint16 planes (YUV only)
+    bits: int = 8  # bits per sample: 8 (uint8 planes), or 10 / 12 (YUV), 16 (RGB) held in uint16 planes
 
     def __post_init__(self) -> None:
-        if self.bits not in (8, 10, 12) or (self.bits != 8 and self.kind != "yuv"):
-            raise StimulusError(f"{self.kind} planes of {self.bits} bits: expected 8, or 10 or 12 for YUV")
+        if self.bits not in ((8, 10, 12) if self.kind == "yuv" else (8, 16)):
+            raise StimulusError(f"{self.kind} planes of {self.bits} bits: expected 8, or 10 or 12 for YUV, 16 for RGB")
         if self.width <= 0 or self.height <= 0:
             raise StimulusError(f"eye frame size {self.width}x{self.height}: expected positive width and height")
         if self.kind == "yuv" and (self.chroma_width <= 0 or self.chroma_height <= 0):

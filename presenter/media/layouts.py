@@ -4,13 +4,16 @@ Pure numpy over decoded planes (see `presenter.media.frames` for the plane shape
 
     native YUV   yuv420p yuvj420p yuv422p yuvj422p yuv444p yuvj444p   kept as Y/U/V planes
     native RGB   rgb24 bgr24 gray                                      one (H, W, 3) RGB plane
+    deep RGB     rgb48le: one (H, W, 3) plane of 16-bit samples (a 16-bit texture); bgr48le, rgb48be,
+                 bgr48be, gbrp16le, gbrp10le, gbrp12le, rgba64le, bgra64le converted to it; with
+                 `to_8bit`, rgb24
     converted    nv12 nv21 -> yuv420p; yuv440p yuv411p yuv410p -> yuv444p (j: yuvj444p);
                  rgba bgra argb abgr rgb0 bgr0 0rgb 0bgr gbrp pal8 -> rgb24 (alpha dropped);
     deep YUV     yuv420p10le yuv422p10le yuv444p10le and 12le: kept as 16-bit planes (the GPU holds 16
                  bits per sample); with `to_8bit` converted to the 8-bit form, dithered by swscale
                  (half the memory); p010le p016le and big-endian forms are converted to the 10-bit le form
 
-Anything else (YUV with alpha, 16-bit RGB, ...) is refused. A deep stimulus's checksums are over its
+Anything else (YUV with alpha, ...) is refused. A deep stimulus's checksums are over its
 16-bit planes, as decoded. The split itself
 is the format's own reading rule, `protocol.stimulus.split.split_stored`, shared with authoring's movie
 reader. Splitting a 4:2:0 or 4:2:2 stored frame keeps the planes when the split falls on chroma
@@ -42,7 +45,10 @@ NATIVE_YUV_FORMATS: dict[str, tuple[int, int]] = {
     "yuv420p": (1, 1), "yuvj420p": (1, 1), "yuv422p": (1, 0), "yuvj422p": (1, 0), "yuv444p": (0, 0), "yuvj444p": (0, 0),
 }  # fmt: skip
 NATIVE_RGB_FORMATS: tuple[str, ...] = ("rgb24", "bgr24", "gray")
+DEEP_RGB_FORMAT = "rgb48le"
+_DEEP_RGB_SOURCES = ("bgr48le", "rgb48be", "bgr48be", "gbrp16le", "gbrp10le", "gbrp12le", "rgba64le", "bgra64le")
 CONVERTED_FORMATS: dict[str, str] = {
+    **dict.fromkeys(_DEEP_RGB_SOURCES, DEEP_RGB_FORMAT),
     "nv12": "yuv420p", "nv21": "yuv420p",
     "yuv440p": "yuv444p", "yuvj440p": "yuvj444p", "yuv411p": "yuv444p", "yuv410p": "yuv444p",
     "rgba": "rgb24", "bgra": "rgb24", "argb": "rgb24", "abgr": "rgb24", "rgb0": "rgb24", "bgr0": "rgb24",
@@ -59,7 +65,7 @@ Planes = tuple[np.ndarray, ...]
 
 
 def _supported() -> str:
-    return ", ".join([*NATIVE_YUV_FORMATS, *NATIVE_RGB_FORMATS, *CONVERTED_FORMATS])
+    return ", ".join([*NATIVE_YUV_FORMATS, *NATIVE_RGB_FORMATS, DEEP_RGB_FORMAT, *CONVERTED_FORMATS])
 
 
 def _shifts(pix_fmt: str) -> tuple[int, int]:
@@ -67,7 +73,9 @@ def _shifts(pix_fmt: str) -> tuple[int, int]:
 
 
 def sample_bits(pix_fmt: str) -> int:
-    """Bits per sample of a decode format: 8, or 10 / 12 for the deep YUV forms."""
+    """Bits per sample of a decode format: 8, 10 / 12 for the deep YUV forms, 16 for deep RGB."""
+    if pix_fmt == DEEP_RGB_FORMAT:
+        return 16
     return DEEP_YUV_FORMATS[pix_fmt][1] if pix_fmt in DEEP_YUV_FORMATS else 8
 
 
@@ -85,6 +93,8 @@ def decode_format(pix_fmt: str, layout: Layout, width: int, height: int, *, wher
     if pix_fmt in NATIVE_RGB_FORMATS:
         return pix_fmt
     target = CONVERTED_FORMATS.get(pix_fmt, pix_fmt)
+    if target == DEEP_RGB_FORMAT:
+        return "rgb24" if to_8bit else target
     if target in DEEP_YUV_FORMATS:
         _, bits, eight = DEEP_YUV_FORMATS[target]
         if to_8bit:
@@ -102,7 +112,7 @@ def decode_format(pix_fmt: str, layout: Layout, width: int, height: int, *, wher
 
 def gpu_planes(pix_fmt: str, native: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
     """Native planes of a frame in `pix_fmt` (a decode format) as the GPU kind's planes."""
-    if pix_fmt in NATIVE_YUV_FORMATS or pix_fmt in DEEP_YUV_FORMATS or pix_fmt == "rgb24":
+    if pix_fmt in NATIVE_YUV_FORMATS or pix_fmt in DEEP_YUV_FORMATS or pix_fmt in ("rgb24", DEEP_RGB_FORMAT):
         return tuple(native)
     if pix_fmt == "bgr24":
         return (np.ascontiguousarray(native[0][..., ::-1]),)
@@ -142,7 +152,7 @@ class SplitPlan:
         eye_w = width // 2 if kind == "side-by-side" else width
         eye_h = height // 2 if kind in ("top-bottom", "row-interleaved") else height
         if self.kind == "rgb":
-            return PlaneFormat(kind="rgb", width=eye_w, height=eye_h)
+            return PlaneFormat(kind="rgb", width=eye_w, height=eye_h, bits=sample_bits(self.pix_fmt))
         sx, sy = _shifts(self.pix_fmt)
         chroma_w, chroma_h = -(-width >> sx), -(-height >> sy)
         if kind == "side-by-side":

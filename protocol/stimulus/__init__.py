@@ -70,6 +70,7 @@ native planes with line padding removed, as numpy arrays:
   (ceil(H / 2^sy), ceil(W / 2^sx)), with (sx, sy) = (1, 1) for 4:2:0, (1, 0) for 4:2:2, (0, 0) for 4:4:4;
 - yuv420p10le, yuv422p10le, yuv444p10le and the same with 12le: the same three planes of uint16 samples;
 - gray: one uint8 plane (H, W); rgb24 / bgr24: one uint8 plane (H, W, 3) in the format's byte order;
+  rgb48le: one uint16 plane (H, W, 3), R, G, B;
 - image-folder frames: the file decoded to 8-bit RGB as OpenCV's IMREAD_COLOR does (grey expanded to
   three channels, alpha dropped), channels in R, G, B order: one uint8 plane (H, W, 3).
 

@@ -72,13 +72,14 @@ _YUV_SHIFTS: dict[str, tuple[int, int]] = {
 }
 # high bit depth (10 and 12 bits in 16-bit little-endian samples): the same planes, uint16
 _DEEP: dict[str, str] = {f"{base}{bits}le": base for base in ("yuv420p", "yuv422p", "yuv444p") for bits in ("10", "12")}
-_PACKED: dict[str, int] = {"rgb24": 3, "bgr24": 3}
+_PACKED: dict[str, int] = {"rgb24": 3, "bgr24": 3, "rgb48le": 3}  # rgb48le: 16-bit samples, uint16
 PIXEL_FORMATS: tuple[str, ...] = tuple(sorted([*_YUV_SHIFTS, *_DEEP, *_PACKED, "gray"]))
 
 
 def plane_dtype(pix_fmt: str) -> np.dtype[np.generic]:
-    """The sample type of `pix_fmt`'s planes: uint8, or little-endian uint16 for 10- and 12-bit formats."""
-    return _PLANE_DTYPES["uint16"] if pix_fmt in _DEEP else _PLANE_DTYPES["uint8"]
+    """The sample type of `pix_fmt`'s planes: uint8, or little-endian uint16 for the 10- and 12-bit
+    YUV formats and rgb48le."""
+    return _PLANE_DTYPES["uint16"] if pix_fmt in _DEEP or pix_fmt == "rgb48le" else _PLANE_DTYPES["uint8"]
 
 
 def plane_shapes(pix_fmt: str, width: int, height: int) -> tuple[tuple[int, ...], ...]:
@@ -86,7 +87,8 @@ def plane_shapes(pix_fmt: str, width: int, height: int) -> tuple[tuple[int, ...]
 
     yuv4xxp / yuvj4xxp (and their 10- and 12-bit `...p10le` / `...p12le` forms, uint16 samples):
     Y (H, W), U and V (ceil(H / 2^sy), ceil(W / 2^sx)); gray: (H, W);
-    rgb24 / bgr24: one (H, W, 3) plane in the format's own byte order. Raises for other formats.
+    rgb24 / bgr24: one (H, W, 3) plane in the format's own byte order; rgb48le: the same of uint16
+    samples. Raises for other formats.
     """
     if width < 1 or height < 1:
         raise StimulusFormatError(f"frame size {width}x{height}: expected a positive width and height")

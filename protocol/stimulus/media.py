@@ -269,7 +269,7 @@ def native_planes(frame: av.VideoFrame) -> list[npt.NDArray[np.generic]]:
     """A decoded frame's planes in its native pixel format without line padding (views where unpadded).
 
     yuv4xxp: [Y (H, W), U (CH, CW), V (CH, CW)] (uint16 for the 10- and 12-bit forms); gray: [(H, W)];
-    rgb24/bgr24: [(H, W, 3)] (`protocol.stimulus.checksum.tight_planes`). Other pixel formats have no
+    rgb24/bgr24: [(H, W, 3)] (rgb48le: uint16) (`protocol.stimulus.checksum.tight_planes`). Other pixel formats have no
     checksum definition: `StimulusFormatError`.
     """
     buffers = [(memoryview(plane), plane.line_size) for plane in frame.planes]

@@ -29,9 +29,10 @@ SIZE = (64, 48)
 FORMATS: dict[str, tuple[int, int, str, str, int]] = {
     "yuv444p12le": (12, 0, "bt709", "full", 1),
     "yuv420p10le": (10, 1, "bt601", "limited", 6),
+    "rgb48le": (16, 0, "bt601", "full", 2),  # one packed RGB plane; the matrix and colour space unused
 }
 MIRRORS: dict[str, dict[str, bool]] = {"left": {"mirror_h": True}, "right": {"mirror_v": True}}
-Planes = tuple[np.ndarray, np.ndarray, np.ndarray]
+Planes = tuple[np.ndarray, ...]
 
 
 def _planes(rng: np.random.Generator, pix_fmt: str, width: int, height: int) -> Planes:
@@ -70,7 +71,7 @@ def write_movie(path: Path, pix_fmt: str, planes: dict[str, Planes]) -> Path:
     """A Matroska file of two FFV1 streams titled 'left' and 'right', one frame each, tagged with the
     format's range and colour space as FFmpeg tags them."""
     _, _, _, color_range, colorspace = FORMATS[pix_fmt]
-    height, width = planes["left"][0].shape
+    height, width = planes["left"][0].shape[:2]
     with av.open(str(path), "w", format="matroska") as container:
         streams = []
         for eye in ("left", "right"):
@@ -83,8 +84,9 @@ def write_movie(path: Path, pix_fmt: str, planes: dict[str, Planes]) -> Path:
         for stream, eye in zip(streams, ("left", "right"), strict=True):
             frame = av.VideoFrame(width, height, pix_fmt)
             for plane, codes in zip(frame.planes, planes[eye], strict=True):
+                rows = codes.reshape(codes.shape[0], -1)  # a packed plane's samples side by side
                 padded = np.zeros((plane.height, plane.line_size // 2), np.uint16)
-                padded[:, : codes.shape[1]] = codes
+                padded[:, : rows.shape[1]] = rows
                 plane.update(padded.tobytes())
             frame.pts = 0
             container.mux(stream.encode(frame))
@@ -134,7 +136,7 @@ def _check(settings: CompositorSettings, eyes: dict[str, Any], folder: Path, got
 
 @pytest.mark.gl
 @pytest.mark.parametrize("swap", [False, True], ids=["straight", "swapped"])
-@pytest.mark.parametrize("pix_fmt", list(FORMATS))
+@pytest.mark.parametrize("pix_fmt", ["yuv444p12le", "yuv420p10le"])
 @pytest.mark.parametrize("mode", OUTPUT_MODES)
 def test_a_deep_mirrored_movie_shows_the_formula(
     gl_ctx: object, tmp_path: Path, mode: str, pix_fmt: str, swap: bool
@@ -173,3 +175,21 @@ def test_16_bit_pngs_are_shown_as_the_stimulus_format_decodes_them(gl_ctx: objec
         output.render(StereoPlan.of(spec.stimulus_id, 0))
         got = output.read_all()
     _check(settings, eyes, tmp_path, got, {eye: frame / 255.0 for eye, frame in frames.items()})
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("mode", OUTPUT_MODES)
+def test_a_16_bit_rgb_movie_shows_the_formula_on_its_16_bit_samples(gl_ctx: object, tmp_path: Path, mode: str) -> None:
+    """rgb48le FFV1 (two streams; FFV1 stores it as gbrp16le, which the decoder converts back) kept as
+    16-bit RGB textures: its samples as code / 65535 (the formula on their 8-bit rounding is more
+    than a code off in 9 of the 11 modes)."""
+    settings, eyes, (width, height) = _settings(tmp_path, mode, swap=True)
+    rng = np.random.default_rng(48)
+    planes = {eye: (rng.integers(0, 65536, (height, width, 3)).astype(np.uint16),) for eye in ("left", "right")}
+    spec = spec_from_path(write_movie(tmp_path / "rgb48.mkv", "rgb48le", planes), layout="separate")
+    with OffscreenOutput(settings, ctx=gl_ctx) as output:
+        pixels = output.preload(open_stimulus(spec)).description.pixels
+        assert (pixels.kind, pixels.bits) == ("rgb", 16)
+        output.render(StereoPlan.of(spec.stimulus_id, 0))
+        got = output.read_all()
+    _check(settings, eyes, tmp_path, got, {eye: rgb[0] / 65535.0 for eye, rgb in planes.items()})
