@@ -56,7 +56,7 @@ def add_stimulus_arguments(parser: argparse.ArgumentParser) -> None:
         "--8-bit",
         dest="to_8bit",
         action="store_true",
-        help="10- and 12-bit movies: convert to 8 bits (dithered, half the memory) instead of 16-bit planes",
+        help="10-, 12- and 16-bit movies: convert to 8 bits (half the memory; YUV dithered) instead of 16-bit planes",
     )
 
 

@@ -67,7 +67,7 @@ class StimulusSpec:
     origin: str = ""  # the manifest or catalog it came from, for messages
     codec: str = field(default="")
     notes: tuple[str, ...] = ()  # how a foreign movie's layout was told (for `inspect`)
-    to_8bit: bool = False  # 10/12-bit sources: convert to 8 bits (dithered) instead of keeping 16-bit planes
+    to_8bit: bool = False  # 10/12-bit YUV, 16-bit RGB sources: convert to 8 bits instead of keeping 16-bit planes
 
     @property
     def where(self) -> str:
