@@ -188,7 +188,7 @@ def _mesh_copy(request: GeometryRequest, geometry: ScreenGeometry) -> GeometryOu
     mirrors: dict[Eye, bool] = {}
     for eye in EYES:  # checked, all of them, before anything is written
         mirrors[eye], nodes = rig_mesh(meshes[eye].nodes_px)
-        meshes[eye] = PhotoMesh(nodes_px=nodes, residuals_px=meshes[eye].residuals_px)
+        meshes[eye] = PhotoMesh(nodes_px=nodes, predicted_px=meshes[eye].predicted_px)
         _check_folds(eye, nodes)
     for eye, mirrored in mirrors.items():
         path = _beside(request.output, f"-{eye}-mesh.json")

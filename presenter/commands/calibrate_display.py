@@ -293,10 +293,10 @@ def _geometry(args: argparse.Namespace) -> int:
     text = [f"{eye} corners_px (TL, TR, BR, BL): {corners[eye]}  (dots fit to {geometry.residuals_px[eye]:.3f} px rms)"
             for eye in EYES]  # fmt: skip
     if outcome.meshes is not None:
-        result["mesh_residuals_px"] = {eye: round(mesh.residuals_px, 4) for eye, mesh in outcome.meshes.items()}
-        text = [f"{eye} mesh {mesh.nodes_px.shape[1]}x{mesh.nodes_px.shape[0]} nodes (dots fit to "
-                f"{mesh.residuals_px:.3f} px rms; the homography to {geometry.residuals_px[eye]:.3f} px)"
-                for eye, mesh in outcome.meshes.items()]  # fmt: skip
+        result["mesh_predicted_px"] = {eye: round(mesh.predicted_px, 4) for eye, mesh in outcome.meshes.items()}
+        text = [f"{eye} mesh {mesh.nodes_px.shape[1]}x{mesh.nodes_px.shape[0]} nodes (each dot predicted from the "
+                f"others to {mesh.predicted_px:.3f} buffer px rms; the homography fits them to "
+                f"{geometry.residuals_px[eye]:.3f} photo px)" for eye, mesh in outcome.meshes.items()]  # fmt: skip
     text += [f"wrote {path}" for path in written]
     print_result(args, result, text)
     return 0

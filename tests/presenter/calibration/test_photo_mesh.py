@@ -86,7 +86,7 @@ def test_the_mesh_reproduces_a_curving_lens_that_the_homography_cannot(photos: d
         by_corners = np.hypot(*np.moveaxis(projected[..., :2] / projected[..., 2:] - truth, -1, 0))
         assert by_mesh.max() < 0.5, (eye, float(by_mesh.max()))
         assert by_corners.max() > 3.0, (eye, float(by_corners.max()))  # the lens bends what a homography cannot
-        assert mesh.residuals_px < 0.2 < geometry.residuals_px[eye]
+        assert mesh.predicted_px < 0.5 and geometry.residuals_px[eye] > 1.0
 
 
 def test_geometry_mesh_writes_mesh_files_the_rig_reads(tmp_path: Path, photos: dict[str, np.ndarray]) -> None:
@@ -101,7 +101,7 @@ def test_geometry_mesh_writes_mesh_files_the_rig_reads(tmp_path: Path, photos: d
     copy = tmp_path / "lab-calibrated.toml"
     assert result["written"] == [str(tmp_path / f"lab-calibrated-{eye}-mesh.json") for eye in ("left", "right")] + [
         str(copy)]  # fmt: skip
-    assert all(value < 0.2 for value in result["mesh_residuals_px"].values())
+    assert all(value < 0.5 for value in result["mesh_predicted_px"].values())
     data = tomllib.loads(copy.read_text())
     loaded = load_rig(copy)
     for eye in ("left", "right"):
