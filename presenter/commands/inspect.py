@@ -56,7 +56,7 @@ def add_stimulus_arguments(parser: argparse.ArgumentParser) -> None:
         "--8-bit",
         dest="to_8bit",
         action="store_true",
-        help="10- and 12-bit movies: convert to 8 bits (dithered, half the memory) instead of 16-bit planes",
+        help="10-, 12- and 16-bit movies: convert to 8 bits (half the memory; YUV dithered) instead of 16-bit planes",
     )
 
 
@@ -88,7 +88,8 @@ def describe(description: StimulusDescription, *, max_layers: int = DRIVER_MAX_L
     eye_pixels = pixels.width * pixels.height
     per_eye = eye_gpu_bytes(pixels, description.frame_count)
     depth = "R8" if pixels.bits == 8 else f"R16 ({pixels.bits}-bit samples)"
-    planes = "RGB8 (stored as RGBA8)" if pixels.kind == "rgb" else f"Y/U/V {depth} planes, {pixels.subsampling}"
+    rgb = "RGB8 (stored as RGBA8)" if pixels.bits == 8 else "RGB16 (stored as RGBA16)"
+    planes = rgb if pixels.kind == "rgb" else f"Y/U/V {depth} planes, {pixels.subsampling}"
     return {
         "id": description.stimulus_id,
         "files": [str(path) for path in description.sources],
