@@ -59,6 +59,11 @@ def gl_ctx(request: pytest.FixtureRequest) -> Iterator[Any]:
     assert ctx.error == "GL_NO_ERROR", "a previous test left a GL error"
     yield ctx
     assert ctx.error == "GL_NO_ERROR", f"{request.node.nodeid} left a GL error"
+    if ctx.fbo is not None and type(ctx.fbo.mglo).__name__ == "InvalidObject":
+        # moderngl re-binds the framebuffer it last bound after its next clear or read: once that one is
+        # released, every later test's draw on this context would fail with GL_INVALID_OPERATION
+        ctx.detect_framebuffer(0).use()
+        raise AssertionError(f"{request.node.nodeid} released the bound framebuffer: bind another one first")
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:

@@ -39,5 +39,6 @@ def test_finish_waits_through_libgl_and_the_drawing_is_complete(gl_ctx: Any) -> 
         pixels = np.frombuffer(target.read(), dtype=np.uint8).reshape(32, 64, 4)
         assert np.all(np.abs(pixels.astype(int) - [64, 128, 191, 255]) <= 1)
     finally:
+        gl_ctx.detect_framebuffer(0).use()  # not the framebuffer about to be released (see tests/conftest.py)
         for obj in (vao, program, fbo, target):
             obj.release()
