@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -43,6 +44,8 @@ log = logging.getLogger(__name__)
 
 REALTIME_PRIORITY = 50  # SCHED_FIFO 1..99: above ordinary work, below the kernel's own threads
 DRAWING_THREAD_PREFIX = "llvmpipe-"  # Mesa's software renderer names its drawing threads so
+LLVMPIPE_MAX_THREADS = 32  # Mesa's LP_MAX_THREADS
+DRAWING_THREADS_SETTLE_S = 2.0  # the longest wait for llvmpipe's threads to name themselves
 
 Priority = Literal["normal", "realtime"]
 PRIORITIES: tuple[Priority, ...] = ("normal", "realtime")
@@ -106,8 +109,17 @@ def realtime_priority(priority: int = REALTIME_PRIORITY) -> None:
         log.info("%d GL drawing thread(s) (llvmpipe) on SCHED_FIFO priority %d", len(drawing), below)
 
 
-def drawing_threads() -> list[int]:
-    """The ids of this process' threads that the GL driver draws on (llvmpipe's); none on a GPU."""
+def llvmpipe_thread_count() -> int:
+    """How many drawing threads llvmpipe starts with a context: LP_NUM_THREADS where it is a whole
+    number, else one per CPU (none on one CPU), at most LP_MAX_THREADS (Mesa's lp_screen.c)."""
+    text = os.environ.get("LP_NUM_THREADS", "").strip()
+    count = int(text) if text.isdigit() else (os.cpu_count() or 1)
+    if not text.isdigit() and count < 2:
+        count = 0
+    return min(count, LLVMPIPE_MAX_THREADS)
+
+
+def _named_drawing_threads() -> list[int]:
     found = []
     for task in Path("/proc/self/task").glob("*"):
         try:
@@ -117,6 +129,20 @@ def drawing_threads() -> list[int]:
         if name.startswith(DRAWING_THREAD_PREFIX) and task.name.isdigit():
             found.append(int(task.name))
     return sorted(found)
+
+
+def drawing_threads(*, settle_s: float = DRAWING_THREADS_SETTLE_S) -> list[int]:
+    """The ids of this process' threads that the GL driver draws on (llvmpipe's); none on a GPU.
+
+    Each llvmpipe thread names itself when it first runs, which on a loaded machine can be a while
+    after its context exists: where some are named but fewer than llvmpipe starts
+    (`llvmpipe_thread_count`), this waits up to `settle_s` for the others to name themselves."""
+    found = _named_drawing_threads()
+    deadline = time.monotonic() + settle_s
+    while found and len(found) < llvmpipe_thread_count() and time.monotonic() < deadline:
+        time.sleep(0.005)
+        found = _named_drawing_threads()
+    return found
 
 
 def normal_priority() -> None:

@@ -13,7 +13,13 @@ import pytest
 
 from presenter.service.collector import Collector
 from presenter.service.errors import ServiceError
-from presenter.service.priority import frame_priority, normal_priority, realtime_priority
+from presenter.service.priority import (
+    drawing_threads,
+    frame_priority,
+    llvmpipe_thread_count,
+    normal_priority,
+    realtime_priority,
+)
 from tests.facilities import require_realtime
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -110,3 +116,43 @@ def test_realtime_puts_llvmpipes_drawing_threads_just_below_the_frame_thread(lp_
                           timeout=120, env=env, check=False)  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == expected.split()
+
+
+def _named_thread(name: str, delay_s: float, done: threading.Event) -> threading.Thread:
+    def run() -> None:
+        done.wait(delay_s)  # as a drawing thread that the loaded machine runs late
+        Path("/proc/thread-self/comm").write_text(name)
+        done.wait()
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_drawing_threads_waits_for_the_ones_not_named_yet(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("LP_NUM_THREADS", "2")
+    done = threading.Event()
+    threads = [_named_thread("llvmpipe-0", 0.0, done), _named_thread("llvmpipe-1", 0.3, done)]
+    try:
+        while len(drawing_threads(settle_s=0.0)) < 1:  # the first one has named itself
+            done.wait(0.001)
+        assert len(drawing_threads(settle_s=30.0)) == 2  # returns as soon as the second has
+        monkeypatch.setenv("LP_NUM_THREADS", "3")  # one that never comes: the wait is bounded
+        assert len(drawing_threads(settle_s=0.05)) == 2
+    finally:
+        done.set()
+        for thread in threads:
+            thread.join()
+    assert drawing_threads(settle_s=0.0) == []
+
+
+def test_llvmpipe_starts_a_thread_per_cpu_unless_told(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("LP_NUM_THREADS", "0")
+    assert llvmpipe_thread_count() == 0
+    monkeypatch.setenv("LP_NUM_THREADS", "64")
+    assert llvmpipe_thread_count() == 32
+    monkeypatch.delenv("LP_NUM_THREADS")
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    assert llvmpipe_thread_count() == 0
+    monkeypatch.setattr(os, "cpu_count", lambda: 6)
+    assert llvmpipe_thread_count() == 6
