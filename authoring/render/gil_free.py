@@ -6,8 +6,7 @@ the render's encoder thread, the background movie's decoder, the progress bar st
 llvmpipe the drawing is most of a frame, so the stages that should overlap take turns instead.
 `finish(ctx)` calls `glFinish` through ctypes, which releases the GIL for the call (the same
 function of the same library, dispatched to the context current in this thread); where that library
-cannot be found it falls back to `ctx.finish()`. `flush()` is `glFlush` the same way (moderngl has
-none): the commands so far start on the GL's side (llvmpipe's drawing threads) while this one goes on.
+cannot be found it falls back to `ctx.finish()`.
 """
 
 from __future__ import annotations
@@ -19,23 +18,19 @@ from collections.abc import Callable
 
 import moderngl
 
-__all__ = ["finish", "flush"]
+__all__ = ["finish"]
 
 
 @functools.cache
-def _gl_function(symbol: str) -> Callable[[], object] | None:
+def _gl_finish() -> Callable[[], object] | None:
     name = ctypes.util.find_library("GL")
     if name is None:
         return None
     try:
-        function: Callable[[], object] = getattr(ctypes.CDLL(name), symbol)
+        function: Callable[[], object] = ctypes.CDLL(name).glFinish
     except (OSError, AttributeError):
         return None
     return function
-
-
-def _gl_finish() -> Callable[[], object] | None:
-    return _gl_function("glFinish")
 
 
 def finish(ctx: moderngl.Context) -> None:
@@ -44,11 +39,4 @@ def finish(ctx: moderngl.Context) -> None:
     if function is None:
         ctx.finish()
     else:
-        function()
-
-
-def flush() -> None:
-    """`glFlush` on the context current in this thread; nothing where libGL cannot be found."""
-    function = _gl_function("glFlush")
-    if function is not None:
         function()

@@ -5,8 +5,7 @@ its own view and projection (principal point included, so a world point lands on
 model predicts). A second pass makes the output: for every output pixel it averages the samples of its
 eye's drawing (with lens distortion: samples the resolved undistorted drawing where the distortion
 map says), lays the result over the background (a colour, or the recorded frame) in linear light and
-writes sRGB, the image's top row first. One read-back gives both eyes, through one of two pixel
-buffers, so that a pair is read back while the next is drawn (`StereoRenderer.pairs`). The same code runs on llvmpipe
+writes sRGB, the image's top row first. One read-back gives both eyes. The same code runs on llvmpipe
 (EGL, no display) and on a GPU driver.
 
 The renderer must be used from the thread that created its context (`create_context`).
@@ -15,8 +14,6 @@ The renderer must be used from the thread that created its context (`create_cont
 from __future__ import annotations
 
 import time
-from collections import deque
-from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -36,7 +33,6 @@ from authoring.render.meshes import VERTEX_ATTRIBUTES, VERTEX_FORMAT, MaterialGr
 __all__ = ["RenderTimings", "StereoRenderer", "create_context"]
 
 Frame = NDArray[np.uint8]
-Pair = tuple[Frame, Frame]
 GL_SRGB8 = 0x8C41
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_FRAMEBUFFER_SRGB = 0x8DB9
@@ -93,8 +89,7 @@ def _set(program: moderngl.Program, name: str, value: Any) -> None:
 
 
 class StereoRenderer:
-    """Draws frames of one job: `render(matrices, background)` -> (left, right) sRGB (H, W, 3) uint8, or
-    `pairs(frames)` for many, each read back while the next is drawn (`submit` / `collect` underneath)."""
+    """Draws frames of one job; `render(matrices, background)` -> (left, right) sRGB (H, W, 3) uint8."""
 
     def __init__(self, ctx: moderngl.Context, job: RenderJob) -> None:
         self.ctx = ctx
@@ -144,12 +139,6 @@ class StereoRenderer:
         self._background.filter = (moderngl.NEAREST, moderngl.NEAREST)
         for obj in (self._output, self._out_fbo, self._background):
             keep(obj)
-        # two pixel buffers: a pair's read-back lands in one while the pair before is taken from the other
-        self._pixel_buffers = [ctx.buffer(reserve=2 * width * height * 3) for _ in range(2)]
-        self._objects += self._pixel_buffers
-        self._next_buffer = 0
-        self._read: deque[int] = deque()  # pixel buffers holding (or receiving) pairs not yet collected, oldest first
-        self._unread = False  # a pair is drawn into the output and not yet read from it
         self._programs: dict[tuple[bool, int, int], moderngl.Program] = {}
         self._solid = job.scene.output.background_stimulus is None
         red, green, blue = (float(c) for c in srgb_to_linear(job.scene.output.background_rgb))
@@ -264,36 +253,13 @@ class StereoRenderer:
     def render(
         self, matrices: list[NDArray[np.float32]], background: tuple[Frame, Frame] | None = None
     ) -> tuple[Frame, Frame]:
-        """One stereo pair, drawn and read back before it returns: `matrices` per actor (R, 7, 4) from
-        `RenderJob.frame_matrices`; (left, right) sRGB (H, W, 3) uint8, top row first."""
-        if self._outstanding():
-            raise RenderError("render: pairs submitted with submit() wait to be collected: collect them first")
-        self.submit(matrices, background)
-        self.read_pending()
-        return self.collect()
-
-    def pairs(self, frames: Iterable[tuple[list[NDArray[np.float32]], tuple[Frame, Frame] | None]]) -> Iterator[Pair]:
-        """The pairs of `frames` ((matrices, background) each), in order, each read back while the next is drawn.
-
-        The same pixels as `render` on each frame; the last pair is read back once `frames` ends."""
-        for matrices, background in frames:
-            self.submit(matrices, background)
-            if self._outstanding() > 1:
-                yield self.collect()
-        self.read_pending()
-        while self._outstanding():
-            yield self.collect()
-
-    def submit(self, matrices: list[NDArray[np.float32]], background: tuple[Frame, Frame] | None = None) -> None:
-        """Draw one pair (as `render`) and leave it to be read back: `collect()` gives its pixels, oldest
-        first, once a later `submit` or `read_pending()` has started its read-back.
-
-        On a GPU the read-back goes into a pixel buffer as soon as the pair is drawn and is mapped a pair
-        later. On llvmpipe, which reads synchronously, the previous pair is read after this pair's actors
-        are drawn (the wait for them, without the GIL, covers both): its composite is drawn by llvmpipe's
-        threads while this thread prepares and issues the next pair."""
+        """One stereo pair: `matrices` per actor (R, 7, 4) from `RenderJob.frame_matrices`."""
         ctx, job = self.ctx, self.job
         started = time.perf_counter()
+        width, height = job.eye_size
+        if background is not None:  # eye by eye into its half: no side-by-side copy (3.3 ms CPU a pair, 1.1 this way)
+            for index, eye_frame in enumerate(background):
+                self._background.write(np.ascontiguousarray(eye_frame), viewport=(index * width, 0, width, height))
         boxes = [self._box(eye, matrices) for eye in job.eyes]
         self._draw_fbo.use()
         ctx.enable(moderngl.DEPTH_TEST)
@@ -317,23 +283,6 @@ class StereoRenderer:
         self._draw_fbo.scissor = None  # type: ignore[assignment]  # None: the whole framebuffer (stubs lack it)
         if self._software:  # llvmpipe would wait for the drawing the passes sample holding the GIL: wait here
             gil_free.finish(ctx)
-        drawn = time.perf_counter()
-        self.read_pending()  # the pair before, out of the output before this pair's composite overwrites it
-        read = time.perf_counter()
-        if background is not None:  # after the wait: the composite before may have been sampling it
-            width = job.eye_size[0]
-            for index, eye_frame in enumerate(background):
-                self._background.write(np.ascontiguousarray(eye_frame), viewport=(index * width, 0, *job.eye_size))
-        self._composite(boxes)
-        if not self._software:
-            self.read_pending()
-        gil_free.flush()  # llvmpipe's threads draw the composite while this thread goes on to the next pair
-        self.timings.draw_s += (drawn - started) + (time.perf_counter() - read)
-        self.timings.read_s += read - drawn
-
-    def _composite(self, boxes: list[tuple[int, int, int, int] | None]) -> None:
-        """The output: each eye's drawing (averaged, distortion applied) over the background, sRGB."""
-        ctx, job = self.ctx, self.job
         ctx.disable(moderngl.CULL_FACE)
         ctx.disable(moderngl.DEPTH_TEST)
         if self._resolved_fbo is not None and self._resolved is not None and self._resolve_vao is not None:
@@ -353,7 +302,6 @@ class StereoRenderer:
             self._out_fbo.clear(color=(red, green, blue, 1.0))
         else:
             self._background_vao.render(moderngl.TRIANGLES, vertices=3)
-        width, height = job.eye_size
         for eye_index, box in enumerate(boxes):
             if box is None:
                 continue
@@ -363,42 +311,15 @@ class StereoRenderer:
             self._post_vao.render(moderngl.TRIANGLES, vertices=3)
         self._out_fbo.scissor = None  # type: ignore[assignment]  # None: the whole framebuffer (stubs lack it)
         ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
-        self._unread = True
-
-    def read_pending(self) -> None:
-        """Start reading the last drawn pair back into a pixel buffer, if it is not being read yet."""
-        if not self._unread:
-            return
-        if len(self._read) == len(self._pixel_buffers):
-            raise RenderError(
-                f"render: {len(self._read)} pairs wait to be collected: collect() one before drawing more"
-            )
-        started = time.perf_counter()
-        slot = self._next_buffer
-        self._next_buffer = (slot + 1) % len(self._pixel_buffers)
-        if self._software:  # llvmpipe reads at once, waiting for the drawing: wait without the GIL instead
-            gil_free.finish(self.ctx)
-        self._out_fbo.read_into(self._pixel_buffers[slot], components=3, alignment=1)
-        self._read.append(slot)
-        self._unread = False
-        self.timings.read_s += time.perf_counter() - started
-
-    def collect(self) -> Pair:
-        """The oldest pair whose read-back has started: (left, right) sRGB (H, W, 3) uint8, top row first."""
-        if not self._read:
-            raise RenderError("render: collect() with no pair read back: submit() a pair and read_pending() first")
-        started = time.perf_counter()
-        width, height = self.job.eye_size
-        both = np.empty((height, 2 * width, 3), dtype=np.uint8)
-        self._pixel_buffers[self._read.popleft()].read_into(both)
-        left, right = np.ascontiguousarray(both[:, :width]), np.ascontiguousarray(both[:, width:])
+        gil_free.finish(ctx)
+        drawn = time.perf_counter()
+        left, right = (np.empty((height, width, 3), dtype=np.uint8) for _ in range(2))
+        for index, eye_frame in enumerate((left, right)):  # each eye read into its own array: no copies after
+            self._out_fbo.read_into(eye_frame, viewport=(index * width, 0, width, height), components=3, alignment=1)
         self.timings.frames += 1
-        self.timings.read_s += time.perf_counter() - started
+        self.timings.draw_s += drawn - started
+        self.timings.read_s += time.perf_counter() - drawn
         return left, right
-
-    def _outstanding(self) -> int:
-        """Pairs drawn and not yet collected."""
-        return len(self._read) + int(self._unread)
 
     def _draw_eye(self, eye: EyeCamera) -> None:
         ctx, job = self.ctx, self.job

@@ -143,18 +143,13 @@ def render_frames(
             renderer = StereoRenderer(ctx, job)
             if renderer_name is not None:
                 renderer_name.append(renderer.renderer_name)
-
-            def frames() -> Iterator[tuple[list[NDArray[np.float32]], tuple[Frame, Frame] | None]]:
-                for _, matrices in job.frame_matrices(start, stop):
-                    behind = None
-                    if pairs is not None:
-                        waited = time.perf_counter()
-                        behind = next(pairs)
-                        stages.waiting_for_background += time.perf_counter() - waited
-                    yield matrices, behind
-
-            for pair in renderer.pairs(frames()):
-                if not emit(pair):
+            for _, matrices in job.frame_matrices(start, stop):
+                behind = None
+                if pairs is not None:
+                    waited = time.perf_counter()
+                    behind = next(pairs)
+                    stages.waiting_for_background += time.perf_counter() - waited
+                if not emit(renderer.render(matrices, behind)):
                     return
         finally:
             if pairs is not None:
