@@ -107,6 +107,7 @@ class StereoRenderer:
         draw_size = (sizes[0][0] + sizes[1][0], max(sizes[0][1], sizes[1][1]))
         self._objects: list[Any] = []
         keep = self._objects.append
+        _bind_default_framebuffer(ctx)
         multisampled = self._samples > 1
         # 8-bit samples holding the square root of linear light (see actor.frag.glsl): cheaper than float
         # or sRGB targets on llvmpipe, which shades and stores every sample
@@ -255,8 +256,10 @@ class StereoRenderer:
         """One stereo pair: `matrices` per actor (R, 7, 4) from `RenderJob.frame_matrices`."""
         ctx, job = self.ctx, self.job
         started = time.perf_counter()
-        if background is not None:
-            self._background.write(np.ascontiguousarray(np.concatenate(background, axis=1)).tobytes())
+        width, height = job.eye_size
+        if background is not None:  # eye by eye into its half: no side-by-side copy (3.3 ms CPU a pair, 1.1 this way)
+            for index, eye_frame in enumerate(background):
+                self._background.write(np.ascontiguousarray(eye_frame), viewport=(index * width, 0, width, height))
         boxes = [self._box(eye, matrices) for eye in job.eyes]
         self._draw_fbo.use()
         ctx.enable(moderngl.DEPTH_TEST)
@@ -299,7 +302,6 @@ class StereoRenderer:
             self._out_fbo.clear(color=(red, green, blue, 1.0))
         else:
             self._background_vao.render(moderngl.TRIANGLES, vertices=3)
-        width, height = job.eye_size
         for eye_index, box in enumerate(boxes):
             if box is None:
                 continue
@@ -311,10 +313,9 @@ class StereoRenderer:
         ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
         gil_free.finish(ctx)
         drawn = time.perf_counter()
-        data = self._out_fbo.read(components=3, alignment=1)
-        width, height = job.eye_size
-        both = np.frombuffer(data, dtype=np.uint8).reshape(height, 2 * width, 3)
-        left, right = np.ascontiguousarray(both[:, :width]), np.ascontiguousarray(both[:, width:])
+        left, right = (np.empty((height, width, 3), dtype=np.uint8) for _ in range(2))
+        for index, eye_frame in enumerate((left, right)):  # each eye read into its own array: no copies after
+            self._out_fbo.read_into(eye_frame, viewport=(index * width, 0, width, height), components=3, alignment=1)
         self.timings.frames += 1
         self.timings.draw_s += drawn - started
         self.timings.read_s += time.perf_counter() - drawn
@@ -357,9 +358,16 @@ class StereoRenderer:
         return f"{self.ctx.info['GL_RENDERER']} ({self.ctx.info['GL_VERSION']})"
 
     def release(self) -> None:
+        _bind_default_framebuffer(self.ctx)
         for obj in reversed(self._objects):
             obj.release()
         self._objects.clear()
+
+
+def _bind_default_framebuffer(ctx: moderngl.Context) -> None:
+    """Bind framebuffer 0. moderngl binds the framebuffer bound before again after making one: were that
+    one deleted since (a renderer's released), making a framebuffer would raise GL_INVALID_OPERATION."""
+    ctx.detect_framebuffer(0).use()
 
 
 def _texture_key(group: MaterialGroup) -> Path | int | None:
