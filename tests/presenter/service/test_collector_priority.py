@@ -130,20 +130,21 @@ def _named_thread(name: str, delay_s: float, done: threading.Event) -> threading
 
 
 def test_drawing_threads_waits_for_the_ones_not_named_yet(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("LP_NUM_THREADS", "2")
+    already = drawing_threads(settle_s=0.0)  # the suite's own GL context's, where one is open
+    monkeypatch.setenv("LP_NUM_THREADS", str(len(already) + 2))
     done = threading.Event()
-    threads = [_named_thread("llvmpipe-0", 0.0, done), _named_thread("llvmpipe-1", 0.3, done)]
+    threads = [_named_thread("llvmpipe-90", 0.0, done), _named_thread("llvmpipe-91", 0.3, done)]
     try:
-        while len(drawing_threads(settle_s=0.0)) < 1:  # the first one has named itself
+        while len(drawing_threads(settle_s=0.0)) < len(already) + 1:  # the first one has named itself
             done.wait(0.001)
-        assert len(drawing_threads(settle_s=30.0)) == 2  # returns as soon as the second has
-        monkeypatch.setenv("LP_NUM_THREADS", "3")  # one that never comes: the wait is bounded
-        assert len(drawing_threads(settle_s=0.05)) == 2
+        assert len(drawing_threads(settle_s=30.0)) == len(already) + 2  # returns as soon as the second has
+        monkeypatch.setenv("LP_NUM_THREADS", str(len(already) + 3))  # one that never comes: the wait is bounded
+        assert len(drawing_threads(settle_s=0.05)) == len(already) + 2
     finally:
         done.set()
         for thread in threads:
             thread.join()
-    assert drawing_threads(settle_s=0.0) == []
+    assert drawing_threads(settle_s=0.0) == already
 
 
 def test_llvmpipe_starts_a_thread_per_cpu_unless_told(monkeypatch: pytest.MonkeyPatch) -> None:
