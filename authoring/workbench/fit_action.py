@@ -18,6 +18,10 @@ nearer f (`fit_frame` with the temporal prior and the features tracked from that
 old root keys there are what is being corrected, so they do not pull); `apply_fit` then replaces
 the keys and residuals of the frames re-fitted. A sweep that fails stops at that frame: the record
 marks it failed and keeps the frames fitted before it.
+
+Both take `should_stop`, asked before each frame is fitted (the window's *Stop fit*): when it answers
+True the fit ends there (`HandTrack.stopped`), and `apply_fit` brings in the frames fitted so far
+(their keys and residuals, no frame marked failed; the record's other frames as they were).
 """
 
 from __future__ import annotations
@@ -58,10 +62,11 @@ from authoring.workbench.animation_section import section_of, with_section
 from authoring.workbench.fit_record import FitRecord
 from authoring.workbench.posing import pose_at
 
-__all__ = ["DEFAULT_NEIGHBOURS", "TOLERANCE_DEG", "TOLERANCE_MM", "FitInputs", "apply_fit", "fit_inputs",
+__all__ = ["DEFAULT_NEIGHBOURS", "TOLERANCE_DEG", "TOLERANCE_MM", "FitInputs", "Progress", "ShouldStop", "apply_fit", "fit_inputs",
            "fit_range", "merge_keys", "neighbours", "refit_around", "with_unsure_px"]  # fmt: skip
 
 Progress = Callable[[int, int], None]
+ShouldStop = Callable[[], bool]
 TOLERANCE_DEG, TOLERANCE_MM = 0.5, 0.5  # the keys: every frame within these of the fit (authoring track's defaults)
 DEFAULT_NEIGHBOURS = 3  # Re-fit neighbours: frames f-k..f+k
 _SAME_S = 1e-6
@@ -157,7 +162,8 @@ def _ticker(progress: Progress, total: int) -> Callable[[], None]:
     return tick
 
 
-def fit_range(inputs: FitInputs, progress: Progress = lambda done, total: None) -> HandTrack:
+def fit_range(inputs: FitInputs, progress: Progress = lambda done, total: None,
+              should_stop: ShouldStop = lambda: False) -> HandTrack:  # fmt: skip
     """*Fit hand*: `authoring track`'s fit of the frames (forward and backward sweeps, blended)."""
     frames = inputs.frames
     total = 2 * len(frames) - 1
@@ -165,10 +171,11 @@ def fit_range(inputs: FitInputs, progress: Progress = lambda done, total: None) 
     views = _views(inputs)
     start = inputs.start
     return track_hand(HandSurface(inputs.model), inputs.cameras, views, frames, start.dofs_rad,
-                      RootPose.from_matrix(start.world_from_model()), inputs.keyframes, tick=_ticker(progress, total))  # fmt: skip
+                      RootPose.from_matrix(start.world_from_model()), inputs.keyframes, tick=_ticker(progress, total), should_stop=should_stop)  # fmt: skip
 
 
-def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress = lambda done, total: None) -> HandTrack:
+def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress = lambda done, total: None,
+                 should_stop: ShouldStop = lambda: False) -> HandTrack:  # fmt: skip
     """*Re-fit neighbours*: frame `frame` from the corrected `pose`, then outward (module docstring)."""
     frames = inputs.frames
     if frame not in frames:
@@ -181,6 +188,8 @@ def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress =
     here = Keyframe(frame=frame, anchors=marks[frame].anchors if frame in marks else (), root=corrected)
     seed = FrameFit(frame=frame, dofs_rad=np.asarray(pose.dofs_rad, dtype=np.float64),
                     world_from_model=pose.world_from_model(), residual_px=0.0, unsure=False, evaluations=0)  # fmt: skip
+    if should_stop():
+        return HandTrack(fits=(), stopped=True)
     try:
         centre_views = views(frame)
         data = frame_input(surface, frame, centre_views, seed, None, cams, here, corrected)
@@ -188,10 +197,13 @@ def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress =
     except TrackingError as exc:
         return HandTrack(fits=(), error=str(exc))
     tick()
-    fits, error = {frame: centre}, None
+    fits, error, stopped = {frame: centre}, None, False
     for order in (range(frame + 1, frames.stop), range(frame - 1, frames.start - 1, -1)):
         previous, before = centre, centre_views
         for f in order:
+            if stopped or should_stop():
+                stopped = True
+                break
             try:
                 now = views(f)
                 data = frame_input(surface, f, now, previous, before, cams, marks.get(f), None)
@@ -201,7 +213,7 @@ def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress =
                 break
             fits[f], previous, before = fit, fit, now
             tick()
-    return HandTrack(fits=tuple(fits[f] for f in sorted(fits)), error=error)
+    return HandTrack(fits=tuple(fits[f] for f in sorted(fits)), error=error, stopped=stopped)
 
 
 def _merged_track(old: Track | None, new: Track | None, t0: float, t1: float) -> Track | None:
@@ -254,11 +266,13 @@ def _failed_frame(track: HandTrack, frames: range) -> int:
 
 def apply_fit(project: Project, inputs: FitInputs, track: HandTrack) -> Project:
     """The fit's keys and residuals brought into the project (see the module docstring); the plate
-    fitted against is kept in the fit record (a fit that stopped at once changes only the record)."""
+    fitted against is kept in the fit record (a fit that failed at once changes only the record; one
+    stopped by `should_stop` replaces the record's entries of the frames it fitted alone)."""
     section = section_of(project)
     record = replace(section.fit or FitRecord(), plate=inputs.plate)
     failed = {} if track.error is None else {_failed_frame(track, inputs.frames): track.error}
-    record = record.with_frames(inputs.frames, {f.frame: f.residual_px for f in track.fits}, failed)
+    replaced = [f.frame for f in track.fits] if track.stopped else inputs.frames
+    record = record.with_frames(replaced, {f.frame: f.residual_px for f in track.fits}, failed)
     if not track.fits:  # the failure is recorded; the keys stay as they were
         return with_section(project, replace(section, fit=record))
     old = section.animation

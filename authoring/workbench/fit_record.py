@@ -16,7 +16,7 @@ with it and undo takes a fit's residuals back with its keys.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -43,7 +43,9 @@ class FitRecord:
         over = {f for f, r in self.residuals.items() if r > self.unsure_px}
         return tuple(sorted(over | set(self.failed)))
 
-    def with_frames(self, frames: range, residuals: Mapping[int, float], failed: Mapping[int, str]) -> FitRecord:
+    def with_frames(
+        self, frames: Collection[int], residuals: Mapping[int, float], failed: Mapping[int, str]
+    ) -> FitRecord:
         """The entries of `frames` replaced by these (a frame of `frames` in neither is left out)."""
         kept = {f: r for f, r in self.residuals.items() if f not in frames}
         gone = {f: e for f, e in self.failed.items() if f not in frames}

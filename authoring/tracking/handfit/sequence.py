@@ -9,7 +9,9 @@ and position linearly, the rotation along the shortest arc). Before the first ke
 last only one sweep is anchored, and that one is kept.
 
 A sweep that fails (a fit diverges, an eye loses the hand) stops there: `HandTrack.error` says where,
-and the fits made so far are kept.
+and the fits made so far are kept. `should_stop`, asked before each frame is fitted (a frame boundary),
+stops the tracking there when it answers True: `HandTrack.stopped`, with the fits made so far (the
+forward sweep's alone where the backward one had not started; blended where both reached a frame).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ class HandTrack:
 
     fits: tuple[FrameFit, ...]
     error: str | None = None
+    stopped: bool = False  # `should_stop` answered True before every frame was fitted
 
 
 def frame_input(surface: HandSurface, frame: int, views: tuple[EyeView, EyeView], previous: FrameFit,
@@ -97,12 +100,16 @@ def _animator_root(keyframes: Sequence[Keyframe]) -> Callable[[int], RootPose | 
 
 
 def _sweep(surface: HandSurface, cameras: tuple[Camera, Camera], views: Views, order: Sequence[int], start: FrameFit,
-           keys: dict[int, Keyframe], weights: FitWeights, tick: Callable[[], None]) -> tuple[list[FrameFit], str | None]:  # fmt: skip
+           keys: dict[int, Keyframe], weights: FitWeights, tick: Callable[[], None],
+           should_stop: Callable[[], bool]) -> tuple[list[FrameFit], str | None, bool]:  # fmt: skip
+    """The fits of `order` from `start`, the error that ended the sweep, and whether `should_stop` did."""
     root_at = _animator_root(list(keys.values()))
     fresh = {f for f, k in keys.items() if k.root is not None}
     fits: list[FrameFit] = []
     previous, before = start, None
     for frame in order:
+        if should_stop():
+            return fits, None, True
         key = keys.get(frame)
         try:
             now = views(frame)
@@ -114,11 +121,11 @@ def _sweep(surface: HandSurface, cameras: tuple[Camera, Camera], views: Views, o
                 surface, cameras, data, weights, max_evaluations=KEY_EVALUATIONS if frame in fresh else EVALUATIONS
             )
         except TrackingError as error:
-            return fits, str(error)
+            return fits, str(error), False
         fits.append(fit)
         previous, before = fit, now
         tick()
-    return fits, None
+    return fits, None, False
 
 
 def _blend(a: FrameFit, b: FrameFit, w: float) -> FrameFit:
@@ -133,16 +140,19 @@ def _blend(a: FrameFit, b: FrameFit, w: float) -> FrameFit:
 
 def track_hand(surface: HandSurface, cameras: tuple[Camera, Camera], views: Views, frames: range,
                start_dofs_rad: Array, start_root: RootPose, keyframes: Sequence[Keyframe], *,
-               weights: FitWeights | None = None, tick: Callable[[], None] = lambda: None) -> HandTrack:  # fmt: skip
-    """Fit every frame of `frames` (see the module docstring); `tick` is called after each fit."""
+               weights: FitWeights | None = None, tick: Callable[[], None] = lambda: None,
+               should_stop: Callable[[], bool] = lambda: False) -> HandTrack:  # fmt: skip
+    """Fit every frame of `frames` (see the module docstring); `tick` is called after each fit,
+    `should_stop` before each (True: stop there, keeping the fits made)."""
     w = weights or FitWeights()
     keys = {k.frame: k for k in keyframes}
     seed = FrameFit(frame=frames[0], dofs_rad=np.asarray(start_dofs_rad, dtype=np.float64),
                     world_from_model=start_root.matrix(), residual_px=0.0, unsure=False, evaluations=0)  # fmt: skip
-    forward, error = _sweep(surface, cameras, views, list(frames), seed, keys, w, tick)
-    if error is not None or len(forward) < 2:
-        return HandTrack(fits=tuple(forward), error=error)
-    backward_list, error = _sweep(surface, cameras, views, list(reversed(frames))[1:], forward[-1], keys, w, tick)
+    forward, error, stopped = _sweep(surface, cameras, views, list(frames), seed, keys, w, tick, should_stop)
+    if error is not None or stopped or len(forward) < 2:
+        return HandTrack(fits=tuple(forward), error=error, stopped=stopped)
+    backward_list, error, stopped = _sweep(surface, cameras, views, list(reversed(frames))[1:], forward[-1], keys, w,
+                                           tick, should_stop)  # fmt: skip
     backward = {f.frame: f for f in backward_list}
     marked = sorted(f for f, k in keys.items() if k.root is not None or any(not a.propagated for a in k.anchors))
     out = []
@@ -156,7 +166,7 @@ def track_hand(surface: HandSurface, cameras: tuple[Camera, Camera], views: View
         else:
             a, b = marked[i - 1], marked[i]
             out.append(_blend(fit, back, (b - fit.frame) / (b - a)))
-    return HandTrack(fits=tuple(out), error=error)
+    return HandTrack(fits=tuple(out), error=error, stopped=stopped)
 
 
 def start_dofs(surface: HandSurface, cameras: tuple[Camera, Camera], key: Keyframe, root: RootPose) -> Array:

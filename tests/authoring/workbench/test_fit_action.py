@@ -116,3 +116,42 @@ def test_the_neighbours_stay_inside_the_take_and_the_unsure_level_is_checked(sto
         fit_action.with_unsure_px(project, 0.0)
     record = section_of(fit_action.with_unsure_px(project, 1.25)).fit
     assert record == FitRecord(unsure_px=1.25)
+
+
+def _stop_after(fits: int) -> tuple[fit_action.Progress, fit_action.ShouldStop]:
+    """A progress callback and a `should_stop` that answers True once `fits` frames are fitted."""
+    done = [0]
+
+    def progress(count: int, total: int) -> None:
+        done[0] = count
+
+    return progress, lambda: done[0] >= fits
+
+
+def test_a_fit_stopped_after_its_first_frame_keeps_that_frame_and_the_record_of_the_others(tmp_path: Path) -> None:
+    path = handtake.write(tmp_path, frames=3)
+    model = handscene.hand()
+    before = FitRecord(plate="plate", residuals={0: 9.0, 1: 9.0, 2: 9.0}, failed={2: "frame 2: it diverged"})
+    project = with_section(projects.load(path), dataclasses.replace(section_of(projects.load(path)), fit=before))
+    inputs = fit_action.fit_inputs(project, path, model, range(3), None)
+    track = fit_action.fit_range(inputs, *_stop_after(1))
+    assert track.stopped and track.error is None and [f.frame for f in track.fits] == [0]
+    stopped = section_of(fit_action.apply_fit(project, inputs, track))
+    assert stopped.fit is not None and stopped.fit.residuals[0] == pytest.approx(track.fits[0].residual_px, abs=1e-3)
+    assert {f: stopped.fit.residuals[f] for f in (1, 2)} == {1: 9.0, 2: 9.0} and stopped.fit.failed == before.failed
+    assert all(max(t) == 0.0 for t in key_times(stopped.animation).values())  # keys at frame 0 alone, as before
+    assert stopped.animation != section_of(project).animation
+    pose = posing.pose_at(fit_action.apply_fit(project, inputs, track), model, 0)
+    assert np.linalg.norm(handtake.tips(pose) - handtake.tips(handtake.truth(0)), axis=1).max() < 0.008
+
+
+def test_a_refit_stopped_after_the_corrected_frame_keeps_that_frame_alone(tmp_path: Path) -> None:
+    path = handtake.write(tmp_path, frames=3)
+    project = projects.load(path)
+    inputs = fit_action.fit_inputs(project, path, handscene.hand(), range(3), "plate", what="Re-fit neighbours",
+                                   roots=False)  # fmt: skip
+    track = fit_action.refit_around(inputs, 1, handtake.truth(1), *_stop_after(1))
+    assert track.stopped and track.error is None and [f.frame for f in track.fits] == [1]
+    record = section_of(fit_action.apply_fit(project, inputs, track)).fit
+    assert record is not None and list(record.residuals) == [1] and not record.failed
+    assert fit_action.refit_around(inputs, 1, handtake.truth(1), should_stop=lambda: True).fits == ()
