@@ -67,13 +67,16 @@ class Workbench:
     def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
         return self.editor.curve_to_window(frame, value_deg)
 
-    def idle(self) -> bool:
-        """The frame shown is decoded and drawn, and no render or fit runs: a script may go on."""
+    def idle(self, fits_done: int | None = None) -> bool:
+        """The frame shown is decoded and drawn, and no render or fit runs (`fits_done`: or only fits
+        that have fitted that many frames, held there: `Script.fit_hold`): a script may go on."""
         editor = self.editor
+        jobs = editor.jobs.values()
+        held = fits_done is not None and all(not job.done and job.progress[0] >= fits_done for job in jobs)
         return (
             editor.cache.ready(editor.state.frame)
             and not self.viewer.waiting
-            and not editor.jobs  # none running, nor one whose result is still to come into the project
+            and (not jobs or held)  # none running, nor one whose result is still to come into the project
         )
 
     def screenshot(self, name: str) -> None:
@@ -84,6 +87,8 @@ class Workbench:
         events = self.window.poll()
         if self.script is not None:
             events += self.script.events(self)
+            for job in self.editor.jobs.values():
+                job.hold(self.script.fit_hold())
         return events
 
     def run(self) -> int:

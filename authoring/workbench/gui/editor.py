@@ -34,12 +34,13 @@ from authoring.workbench.stereo import StereoView
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, Rect
 
-__all__ = ["MODES", "CurveSettings", "Editor", "Layout", "Mode", "ViewState"]
+__all__ = ["FIT_JOBS", "MODES", "CurveSettings", "Editor", "Layout", "Mode", "ViewState"]
 
 logger = logging.getLogger(__name__)
 
 Mode = Literal["calibration", "features", "pose"]
 MODES: tuple[Mode, ...] = ("calibration", "features", "pose")
+FIT_JOBS = ("fit", "refit")  # the names of the hand fit's jobs in `Editor.jobs` (`gui.fitting`)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -240,12 +241,18 @@ class Editor:
         return self.layout.items[label]
 
     def close(self) -> None:
-        """Save, then wait for the renders and stop the decoder and the 6-DOF device (idempotent)."""
+        """Save, stop the fits (at their next frame boundary: what they fitted is dropped), wait for
+        them and the renders, and stop the decoder and the 6-DOF device (idempotent)."""
         try:
             self.session.close()
         finally:
-            for job in self.jobs.values():
-                job.wait(60.0)
+            for name, job in self.jobs.items():
+                if name in FIT_JOBS and not job.done:
+                    logger.info("closing: the %s stops at its next frame boundary; what it fitted is dropped", name)
+                job.stop()
+            for name, job in self.jobs.items():
+                if not job.wait(60.0):
+                    logger.warning("closing: the %s still runs after 60 s; left to end alone, its result dropped", name)
             self.cache.close()
             if self.six_dof is not None:
                 self.six_dof.close()

@@ -7,7 +7,10 @@ render preview does): the window stays live and shows how many fits are done. *R
 neighbours* re-fits frames f-k..f+k (*k*) around the frame shown from the pose being edited there
 (after a tip or the wrist was dragged: `fit_action.refit_around`). What is missing for either is
 said in the status line, and nothing starts. When the fit ends its keys and residuals come into
-the project in one commit (`fit_action.apply_fit`): undo takes both back.
+the project in one commit (`fit_action.apply_fit`): undo takes both back. *Stop fit* stops the fit
+running at its next frame boundary (`Job.stop`); the frames fitted so far come into the project the
+same way, as one undo step (none fitted: nothing changes). Closing the window stops a fit too, and
+drops what it fitted (the project stays as it was before the fit).
 
 The timeline's residual strip draws the fit record's per-frame residual as a curve over the
 frames (scaled to the larger of the worst residual and twice *unsure px*), the *unsure px* level
@@ -28,16 +31,15 @@ from authoring.workbench import fit_action
 from authoring.workbench.animation_section import section_of
 from authoring.workbench.fit_action import FitInputs
 from authoring.workbench.fit_record import DEFAULT_UNSURE_PX
-from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.pose_render import Job
+from authoring.workbench.gui.editor import FIT_JOBS, Editor
+from authoring.workbench.gui.pose_render import Job, Progress, ShouldStop
 from authoring.workbench.gui.widgets import button, colour, record, strip_area
 
-__all__ = ["JOBS", "panel", "strip"]
+__all__ = ["panel", "strip"]
 
-JOBS = ("fit", "refit")  # the names of the fit's jobs in `Editor.jobs`
 CURVE = (0.35, 0.85, 0.45, 1.0)
 UNSURE = (1.0, 0.25, 0.25, 1.0)
-Work = Callable[[Callable[[int, int], None]], tuple[str, FitInputs, HandTrack]]  # (what it did, inputs, fit)
+Work = Callable[[Progress, ShouldStop], tuple[str, FitInputs, HandTrack]]  # (what it did, inputs, fit)
 
 
 def _start(editor: Editor, name: str, make: Callable[[], tuple[FitInputs, Work]]) -> None:
@@ -48,7 +50,7 @@ def _start(editor: Editor, name: str, make: Callable[[], tuple[FitInputs, Work]]
         editor.say(str(exc), error=True)
         return
     frames = inputs.frames
-    editor.jobs[name] = Job(name, work)
+    editor.jobs[name] = Job(name, work, held=editor.scripted)  # a script holds it where a step acts on it
     editor.say(f"{'fitting' if name == 'fit' else 're-fitting'} frames {frames.start}..{frames.stop - 1}")
 
 
@@ -57,7 +59,7 @@ def _fit(editor: Editor) -> tuple[FitInputs, Work]:
     last = editor.frame_count - 1 if state.fit_to < 0 else state.fit_to
     inputs = fit_action.fit_inputs(editor.project, editor.session.path, editor.model, range(state.fit_from, last + 1),
                                    state.fit_plate or None)  # fmt: skip
-    return inputs, lambda progress: ("fitted", inputs, fit_action.fit_range(inputs, progress))
+    return inputs, lambda progress, stop: ("fitted", inputs, fit_action.fit_range(inputs, progress, stop))
 
 
 def _refit(editor: Editor) -> tuple[FitInputs, Work]:
@@ -67,7 +69,7 @@ def _refit(editor: Editor) -> tuple[FitInputs, Work]:
                                    what="Re-fit neighbours", roots=False)  # fmt: skip
     frame = state.frame
     what = f"re-fitted around frame {frame}:"
-    return inputs, lambda progress: (what, inputs, fit_action.refit_around(inputs, frame, pose, progress))
+    return inputs, lambda progress, stop: (what, inputs, fit_action.refit_around(inputs, frame, pose, progress, stop))
 
 
 def panel(editor: Editor) -> None:
@@ -103,6 +105,12 @@ def panel(editor: Editor) -> None:
     record(items, "k")
     if changed:
         editor.set(refit_k=max(k, 0))
+    imgui.same_line()
+    running = [job for name, job in editor.jobs.items() if name in FIT_JOBS and not job.done]
+    if button(items, "Stop fit", enabled=any(not job.stopping for job in running)):
+        for job in running:
+            job.stop()
+        editor.say("stopping the fit after the frame it is fitting")
 
 
 def _finish(editor: Editor, name: str, job: Job) -> None:
@@ -113,7 +121,11 @@ def _finish(editor: Editor, name: str, job: Job) -> None:
     result: Any = job.result
     what, inputs, track = result
     fitted = [f.frame for f in track.fits]
+    if track.stopped and not fitted:
+        editor.say(f"{name} stopped before its first frame: the project is as it was")
+        return
     label = f"{what} frames {fitted[0]}..{fitted[-1]}" if fitted else f"{name}: no frame fitted"
+    label += " (stopped)" if track.stopped else ""
     editor.commit(label, lambda p: fit_action.apply_fit(p, inputs, track))
     editor.load_pose()
     if track.error is not None:
@@ -122,7 +134,7 @@ def _finish(editor: Editor, name: str, job: Job) -> None:
 
 def strip(editor: Editor) -> None:
     """The residual strip (and the end of a fit's job: its result committed)."""
-    for name in JOBS:
+    for name in FIT_JOBS:
         job = editor.jobs.get(name)
         if job is not None and job.done:
             _finish(editor, name, job)
@@ -135,10 +147,10 @@ def strip(editor: Editor) -> None:
     if changed:
         editor.commit(f"unsure over {px:g} px", lambda p: fit_action.with_unsure_px(p, px))
     imgui.same_line()
-    running = [(n, editor.jobs[n].progress) for n in JOBS if n in editor.jobs]
+    running = [(n, editor.jobs[n].progress) for n in FIT_JOBS if n in editor.jobs]
     if running:
         name, (done, total) = running[0]
-        imgui.text(f"{name}: {done}/{total} fits")
+        imgui.text(f"{name}: {done}/{total} fits{' (stopping)' if editor.jobs[name].stopping else ''}")
         imgui.same_line()
     low, width, height, draw = strip_area((0.10, 0.12, 0.12, 1.0))
     span = max(editor.frame_count - 1, 1)

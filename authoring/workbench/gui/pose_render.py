@@ -6,7 +6,8 @@ pose with the authoring renderer (`StereoRenderer`, given the window's moderngl 
 picture each eye shows is what `authoring render` would write for that pose and frame.
 
 `Job` runs a whole render (`authoring render --preview` or into a catalog, through the scene the
-project writes) in a thread, which owns its own offscreen context: the window never waits for it.
+project writes) or a hand fit in a thread, which owns its own offscreen context: the window never
+waits for it. A fit's job can be stopped at a frame boundary (`Job.stop`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ from authoring.workbench.scene import write_scene
 __all__ = ["Job", "PoseView"]
 
 Frame = NDArray[np.uint8]
+Progress = Callable[[int, int], None]
+ShouldStop = Callable[[], bool]
 
 
 class PoseView:
@@ -86,20 +89,30 @@ class PoseView:
 
 
 class Job:
-    """`work(progress)` run in a thread; `done`, `result` and `error` (a message) when it ends."""
+    """`work(progress, should_stop)` run in a thread; `done`, `result` and `error` (a message) when it ends.
 
-    def __init__(self, name: str, work: Callable[[Callable[[int, int], None]], Any]) -> None:
+    `stop()` asks the work to end: `should_stop()` answers True from then on (a fit asks it before each
+    frame; a render never does, and runs to its end). `hold(n)` makes `should_stop()` wait, once it has
+    been asked `n` times, until `stop()` or `hold(None)`: a scripted session holds a fit at a frame
+    boundary so that a step can act on it there, whatever the machine's speed (`held`: held at the
+    first boundary until the window's first `hold`)."""
+
+    def __init__(self, name: str, work: Callable[[Progress, ShouldStop], Any], *, held: bool = False) -> None:
         self.name = name
         self.progress: tuple[int, int] = (0, 0)
         self.result: Any = None
         self.error: str | None = None
         self._done = threading.Event()
+        self._gate = threading.Condition()
+        self._stopping = False
+        self._limit: int | None = 0 if held else None
+        self._asked = 0
         self._thread = threading.Thread(target=self._run, args=(work,), name=f"workbench-{name}", daemon=True)
         self._thread.start()
 
-    def _run(self, work: Callable[[Callable[[int, int], None]], Any]) -> None:
+    def _run(self, work: Callable[[Progress, ShouldStop], Any]) -> None:
         try:
-            self.result = work(self._progress)
+            self.result = work(self._progress, self.should_stop)
         except AuthoringError as exc:
             self.error = str(exc)
         except Exception as exc:  # noqa: BLE001 - shown to the person; the GUI must survive a failed render
@@ -109,6 +122,28 @@ class Job:
 
     def _progress(self, done: int, total: int) -> None:
         self.progress = (done, total)
+
+    def should_stop(self) -> bool:
+        """Whether the work is to end here (called by the work's thread; see the class docstring)."""
+        with self._gate:
+            while self._limit is not None and self._asked >= self._limit and not self._stopping:
+                self._gate.wait()
+            self._asked += 1
+            return self._stopping
+
+    def stop(self) -> None:
+        with self._gate:
+            self._stopping = True
+            self._gate.notify_all()
+
+    def hold(self, limit: int | None) -> None:
+        with self._gate:
+            self._limit = limit
+            self._gate.notify_all()
+
+    @property
+    def stopping(self) -> bool:
+        return self._stopping
 
     @property
     def done(self) -> bool:

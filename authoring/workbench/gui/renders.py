@@ -19,7 +19,7 @@ from authoring.render.job import prepare
 from authoring.render.pipeline import open_background, render_frames, render_stimulus
 from authoring.render.scene import load_scene
 from authoring.workbench.gui.editor import Editor
-from authoring.workbench.gui.pose_render import Job
+from authoring.workbench.gui.pose_render import Job, Progress, ShouldStop
 from authoring.workbench.gui.widgets import button
 from authoring.workbench.scene import write_scene
 from protocol.errors import ProtocolError
@@ -27,7 +27,6 @@ from protocol.stimulus import catalog_path, read_catalog
 
 __all__ = ["draw", "scene_folder"]
 
-Progress = Callable[[int, int], None]
 RENDER_JOBS = ("preview", "export")  # the jobs this row starts and finishes in `Editor.jobs`
 
 
@@ -44,10 +43,10 @@ def _scene(editor: Editor) -> Path | None:
         return None
 
 
-def _preview(scene: Path, frame: int) -> Callable[[Progress], Any]:
-    """The work of `authoring render SCENE --preview`: frame `frame` over its movie frame."""
+def _preview(scene: Path, frame: int) -> Callable[[Progress, ShouldStop], Any]:
+    """The work of `authoring render SCENE --preview`: frame `frame` over its movie frame (it runs to its end)."""
 
-    def work(progress: Progress) -> Any:
+    def work(progress: Progress, should_stop: ShouldStop) -> Any:
         job = prepare(load_scene(scene))
         pairs = render_frames(job, frame, min(frame + 1, job.frame_count), background=open_background(job, None))
         try:
@@ -58,10 +57,10 @@ def _preview(scene: Path, frame: int) -> Callable[[Progress], Any]:
     return work
 
 
-def _export(scene: Path, catalog: Path, stimulus_id: str, overwrite: bool) -> Callable[[Progress], Any]:
-    """The work of `authoring render SCENE --catalog DIR --id ID [--overwrite]`."""
+def _export(scene: Path, catalog: Path, stimulus_id: str, overwrite: bool) -> Callable[[Progress, ShouldStop], Any]:
+    """The work of `authoring render SCENE --catalog DIR --id ID [--overwrite]` (it runs to its end)."""
 
-    def work(progress: Progress) -> Any:
+    def work(progress: Progress, should_stop: ShouldStop) -> Any:
         job = prepare(load_scene(scene))
         return render_stimulus(
             job, catalog=catalog, stimulus_id=stimulus_id, overwrite=overwrite, progress=progress

@@ -13,6 +13,8 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
                                                                    a drag in the curve view between two points of
                                                                    its axes ("from" may name a widget: "curve out 4")
     {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
+    {"click": "Stop fit", "after_fits": 1}                         a click while a fit runs, once it has fitted
+                                                                   that many frames (held there until the click)
     {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it (or, with
                                                                    "from_fraction", across any widget; "keys" held)
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
@@ -20,7 +22,7 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
                                                                    (and calibration.layout.json: panels, widgets, labels)
     {"frames": 3}                                                  let frames pass
-    {"close": true}                                                the window's close button
+    {"close": true}                                                the window's close button ("after_fits" as for a click)
 """
 
 from __future__ import annotations
@@ -39,9 +41,9 @@ from authoring.workbench.gui.events import KEYS, Char, CloseRequest, Event, Key,
 __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
-    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys"},
+    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys", "after_fits"},
     "drag_curve": {"button", "keys"},
-    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
+    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": {"after_fits"},
 }  # fmt: skip
 DRAG_STEPS = 4
 
@@ -55,7 +57,9 @@ class ScriptTarget(Protocol):
 
     def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]: ...
 
-    def idle(self) -> bool: ...
+    def idle(self, fits_done: int | None = None) -> bool:
+        """Whether a step may start; `fits_done`: also while a fit runs that has fitted that many frames."""
+        ...
 
     def screenshot(self, name: str) -> None: ...
 
@@ -68,6 +72,13 @@ class Script:
     source: str = "script"
     pending: deque[list[Event]] = field(default_factory=deque)
     done: int = 0
+    current: dict[str, Any] | None = None  # the step whose events are pending
+
+    def fit_hold(self) -> int | None:
+        """The frames a running fit may fit before it waits (the step running or next acts on it
+        after that many, `after_fits`), or None: it runs on."""
+        step = self.current if self.pending else (self.steps[0] if self.steps else None)
+        return None if step is None or "after_fits" not in step else int(step["after_fits"])
 
     @property
     def finished(self) -> bool:
@@ -76,9 +87,10 @@ class Script:
     def events(self, target: ScriptTarget) -> list[Event]:
         """This frame's injected events (none while the GUI is busy or the script is finished)."""
         if not self.pending:
-            if not self.steps or not target.idle():
+            if not self.steps or not target.idle(self.fit_hold()):
                 return []
-            self.pending.extend(self._expand(self.steps.popleft(), target))
+            self.current = self.steps.popleft()
+            self.pending.extend(self._expand(self.current, target))
             self.done += 1
         return self.pending.popleft() if self.pending else []
 
@@ -153,6 +165,9 @@ def _check(step: Any, index: int, where: str) -> dict[str, Any]:
     if unknown:
         allowed = ", ".join(sorted(STEP_OPTIONS[kinds[0]])) or "nothing"
         raise AuthoringError(f"{here}: unknown key {unknown[0]!r} for a {kinds[0]} step (allowed beside it: {allowed})")
+    after = step.get("after_fits", 0)
+    if not isinstance(after, int) or isinstance(after, bool) or after < 0:
+        raise AuthoringError(f"{here}: after_fits = {after!r}: expected a number of frames fitted >= 0")
     for name in [*step.get("keys", []), *([step["key"]] if "key" in step else [])]:
         if name not in KEYS:
             raise AuthoringError(f"{here}: key {name!r}: expected a key name such as left_arrow, z, f1, left_ctrl")

@@ -2,7 +2,9 @@
 the status line; with one it runs in a worker and brings keys at the frames fitted and their
 residuals into the project (the layout's project JSON), drawn as the residual strip; undo takes
 them back and redo restores them; after the wrist is dragged at frame 1, *Re-fit neighbours* with
-k = 1 re-fits frames 0..2 from that pose (frame 3 is left as it was), one undo step too."""
+k = 1 re-fits frames 0..2 from that pose (frame 3 is left as it was), one undo step too. *Stop fit*
+after the first frame fitted keeps that frame's keys and residual, as one undo step; closing the
+window during a fit stops it and leaves the project as it was before the fit."""
 
 from __future__ import annotations
 
@@ -25,7 +27,17 @@ UNDO: list[dict[str, Any]] = [{"key": "z", "keys": ["left_ctrl"]}]
 REDO: list[dict[str, Any]] = [{"key": "y", "keys": ["left_ctrl"]}]
 CURVE_RGB = np.array([0.35, 0.85, 0.45]) * 255  # fitting.CURVE
 UNSURE_RGB = np.array([1.0, 0.25, 0.25]) * 255  # fitting.UNSURE
-WIDGETS = {"Fit hand", "Re-fit neighbours", "plate", "fit from", "fit to", "k", "unsure px", "residual strip"}
+WIDGETS = {
+    "Fit hand",
+    "Re-fit neighbours",
+    "Stop fit",
+    "plate",
+    "fit from",
+    "fit to",
+    "k",
+    "unsure px",
+    "residual strip",
+}
 
 
 def _shot(name: str) -> dict[str, Any]:
@@ -107,3 +119,36 @@ def test_frames_over_the_unsure_level_are_marked_on_the_strip(fitted: Path) -> N
     assert marked == set(unsure) and len(_strip_pixels(fitted, "fitted", UNSURE_RGB)[0]) == 0
     saved = projects.to_json(projects.load(fitted / "fit.project.json"))  # what the window left on close
     assert saved == layout(fitted, "unsure")["project"]
+
+
+@pytest.fixture(scope="module")
+def stopped(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    """A fit stopped by the button after its first frame, undone and redone; then a second fit that
+    the window's closing stops (the child's stderr, with its status lines, comes back too)."""
+    folder = tmp_path_factory.mktemp("gui-fit-stopped")
+    handtake.write(folder, frames=4)
+    steps = [
+        {"frames": 2}, {"key": "f3"}, _shot("before"), *_typed("plate", "plate"),
+        {"click": "Fit hand"}, {"click": "Stop fit", "after_fits": 1}, _shot("stopped"),
+        *UNDO, _shot("stop-undone"), *REDO, _shot("stop-redone"),
+        {"click": "Fit hand"}, {"close": True, "after_fits": 1},
+    ]  # fmt: skip
+    return folder, launch(folder, steps, [], "fit.project.json", log_info=True)
+
+
+def test_stop_fit_keeps_the_frames_fitted_so_far_as_one_undo_step(stopped: tuple[Path, str]) -> None:
+    folder, _ = stopped
+    shot = layout(folder, "stopped")
+    assert shot["status"] == "fitted frames 0..0 (stopped)", shot["status"]
+    record = section_at(folder, "stopped").fit
+    assert record is not None and list(record.residuals) == [0] and not record.failed
+    assert _frames(folder, "stopped") == {0} and shot["project"] != layout(folder, "before")["project"]
+    assert layout(folder, "stop-undone")["project"] == layout(folder, "before")["project"]
+    assert layout(folder, "stop-redone")["project"] == shot["project"]
+
+
+def test_closing_the_window_during_a_fit_stops_it_and_keeps_the_project_as_before_it(stopped: tuple[Path, str]) -> None:
+    folder, stderr = stopped
+    saved = projects.to_json(projects.load(folder / "fit.project.json"))
+    assert saved == layout(folder, "stop-redone")["project"]
+    assert "closing: the fit stops at its next frame boundary" in stderr and "still runs after 60 s" not in stderr

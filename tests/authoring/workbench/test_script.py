@@ -17,6 +17,7 @@ class _Target:
     def __init__(self) -> None:
         self.busy = 0
         self.shots: list[str] = []
+        self.asked: list[int | None] = []  # what each idle() was asked to allow of a running fit
 
     def image_to_window(self, eye: str, uv: tuple[float, float]) -> tuple[float, float]:
         return (uv[0] + (0 if eye == "left" else 500), uv[1] + 40)
@@ -29,7 +30,8 @@ class _Target:
     def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
         return (100 + 10 * frame, 300 - value_deg)
 
-    def idle(self) -> bool:
+    def idle(self, fits_done: int | None = None) -> bool:
+        self.asked.append(fits_done)
         self.busy -= 1
         return self.busy < 0
 
@@ -80,10 +82,25 @@ def test_a_curve_drag_goes_between_points_of_the_curve_views_axes_or_from_a_widg
     assert [e.down for e in events if isinstance(e, MouseButton)] == [True, False, True, False]
 
 
+def test_a_step_after_fits_holds_a_running_fit_there_until_its_events_are_in(tmp_path: Path) -> None:
+    (tmp_path / "s.json").write_text(
+        json.dumps({"steps": [{"click": "Calibrate left", "after_fits": 2}, {"frames": 1}]})
+    )
+    script, target = read_script(tmp_path / "s.json"), _Target()
+    holds = [script.fit_hold()]
+    while not script.finished:
+        script.events(target)
+        holds.append(script.fit_hold())
+    # held at 2 until the click's last frame is out (move, press, release, keys released), then free
+    assert target.asked == [2, None] and holds == [2, 2, 2, 2, None, None]
+
+
 @pytest.mark.parametrize(("steps", "message"), [
     ([{"click": "x", "key": "z"}], "exactly one of"),
     ([{"key": "hyper"}], "key 'hyper'"),
     ([{"click": "x", "button": 1}], "unknown key 'button' for a click step"),
+    ([{"click": "x", "after_fits": -1}], r"step 0: after_fits = -1: expected a number of frames fitted >= 0"),
+    ([{"key": "z", "after_fits": 1}], "unknown key 'after_fits' for a key step"),
     ("nope", "expected"),
 ])  # fmt: skip
 def test_bad_scripts_are_refused_naming_the_step(tmp_path: Path, steps: Any, message: str) -> None:
