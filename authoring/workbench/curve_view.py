@@ -12,6 +12,12 @@ arriving at the key, the *out* handle forward along the one leaving it. Only the
     xy = frame.to_window([12], [0.3])                  # (N,) frames, (N,) radians -> (N, 2) pixels
     pick(frame, track, (x, y))                         # Pick(kind="key" | "in" | "out", frame=12) or None
     keys_in_box(frame, track, (x0, y0, x1, y1))        # the frames of the keys inside a box
+
+Zoom and pan: a `CurveSpan` is what the view shows once zoomed or panned (None: `CurveFrame.around`,
+fitting the curves). `zoom(frame, xy, notches)` scales the frames shown about the pointer's frame,
+`ZOOM_PER_NOTCH` per notch of the wheel (up: in), or the values about its value (`values=True`);
+`pan(frame, start_xy, xy)` moves what is shown with a drag from `start_xy`. A view made from a span
+(`CurveFrame.of`) maps, picks and drags as any other, so hit-testing follows the zoom.
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ __all__ = [
     "PICK_PX",
     "CurveDrag",
     "CurveFrame",
+    "CurveSpan",
     "HandleSide",
     "Pick",
     "handles",
@@ -41,7 +48,9 @@ __all__ = [
     "keys_in_box",
     "moving_tracks",
     "nice_step",
+    "pan",
     "pick",
+    "zoom",
 ]
 
 Array = NDArray[np.float64]
@@ -50,6 +59,18 @@ HANDLE_PX = 40.0  # a handle's drawn length
 PICK_PX = 7.0  # a key or a handle's end within this many pixels of the pointer is picked
 MIN_SPAN_RAD = 0.1  # a flat curve is shown over at least this value range
 MARGIN = 0.12  # of the value range, above and below the curve
+ZOOM_PER_NOTCH = 1.25  # the wheel's zoom, per notch
+MIN_FRAMES, MIN_SPAN_DEG = 1.0, 0.01  # the view zooms in to no fewer frames, no fewer degrees across
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CurveSpan:
+    """What a zoomed or panned curve view shows: frames `first_frame..last_frame`, values `low_rad..high_rad`."""
+
+    first_frame: float
+    last_frame: float
+    low_rad: float
+    high_rad: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -74,6 +95,17 @@ class CurveFrame:
         pad = max(high - low, MIN_SPAN_RAD) * MARGIN + max(MIN_SPAN_RAD - (high - low), 0.0) / 2
         return cls(rect=rect, first_frame=0.0, last_frame=float(last),
                    low_rad=low - pad, high_rad=high + pad, fps=fps)  # fmt: skip
+
+    @classmethod
+    def of(cls, span: CurveSpan, *, fps: float, rect: Rect) -> CurveFrame:
+        """The view of `span` across `rect`."""
+        return cls(rect=rect, first_frame=span.first_frame, last_frame=span.last_frame, low_rad=span.low_rad,
+                   high_rad=span.high_rad, fps=fps)  # fmt: skip
+
+    @property
+    def span(self) -> CurveSpan:
+        return CurveSpan(first_frame=self.first_frame, last_frame=self.last_frame, low_rad=self.low_rad,
+                         high_rad=self.high_rad)  # fmt: skip
 
     @property
     def px_per_frame(self) -> float:
@@ -112,6 +144,33 @@ class CurveFrame:
         least = 0.01 / self.fps
         dt = max(dt, least) if side == "out" else min(dt, -least)
         return (value - key[1]) / dt
+
+
+def _scaled(low: float, high: float, about: float, factor: float, least: float) -> tuple[float, float]:
+    """`low..high` scaled `1 / factor` times about `about` (which stays where it is), no narrower than `least`."""
+    factor = min(factor, (high - low) / least) if factor > 1 else factor
+    return about - (about - low) / factor, about + (high - about) / factor
+
+
+def zoom(frame: CurveFrame, xy: tuple[float, float], notches: float, *, values: bool = False) -> CurveSpan:
+    """The span after `notches` of the wheel (up, > 0: in) at window pixel `xy`: the frames shown
+    scaled about the pointer's frame (`values`: the values about its value), the other axis kept."""
+    at_frame, at_value = frame.to_data(xy)
+    factor = ZOOM_PER_NOTCH**notches
+    span = frame.span
+    if values:
+        low, high = _scaled(frame.low_rad, frame.high_rad, at_value, factor, math.radians(MIN_SPAN_DEG))
+        return CurveSpan(first_frame=span.first_frame, last_frame=span.last_frame, low_rad=low, high_rad=high)
+    first, last = _scaled(frame.first_frame, frame.last_frame, at_frame, factor, MIN_FRAMES)
+    return CurveSpan(first_frame=first, last_frame=last, low_rad=span.low_rad, high_rad=span.high_rad)
+
+
+def pan(frame: CurveFrame, start_xy: tuple[float, float], xy: tuple[float, float]) -> CurveSpan:
+    """The span of `frame` moved with a drag from `start_xy` to `xy` (what was under the pointer stays under it)."""
+    df = (xy[0] - start_xy[0]) / frame.px_per_frame
+    dv = (xy[1] - start_xy[1]) / frame.px_per_rad
+    return CurveSpan(first_frame=frame.first_frame - df, last_frame=frame.last_frame - df,
+                     low_rad=frame.low_rad + dv, high_rad=frame.high_rad + dv)  # fmt: skip
 
 
 def key_frames(track: Track, fps: float) -> NDArray[np.int64]:

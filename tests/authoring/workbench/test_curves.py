@@ -17,13 +17,18 @@ from authoring.workbench import curve_edits, posing, warps
 from authoring.workbench.animation_section import section_of
 from authoring.workbench.curve_view import (
     HANDLE_PX,
+    MIN_FRAMES,
+    ZOOM_PER_NOTCH,
     CurveFrame,
+    CurveSpan,
     Pick,
     handles,
     keys_in_box,
     moving_tracks,
     nice_step,
+    pan,
     pick,
+    zoom,
 )
 from authoring.workbench.views import Rect
 from tests.authoring.workbench.synthetic import FRAMES, SIZE
@@ -191,3 +196,44 @@ def test_a_drag_on_a_key_moves_the_selection_and_on_a_handle_sets_the_tangent() 
 def test_grid_steps_are_one_two_or_five_times_a_power_of_ten() -> None:
     assert [nice_step(x) for x in (0.013, 0.2, 0.21, 3.0, 7.0, 10.0, 44.0)] == [0.02, 0.2, 0.5, 5.0, 10.0, 10.0, 50.0]
     assert nice_step(0.0) == 1.0
+
+
+def test_the_wheel_zooms_about_the_pointer_in_frames_or_in_values_and_a_drag_pans() -> None:
+    frame = CurveFrame.around(_track(_project({0: 0.0, 4: 0.5, 8: -0.2})), fps=FPS, frame_count=FRAMES, rect=RECT)
+    at = (float(frame.to_window([2.0], [0.0])[0, 0]), float(frame.to_window([0.0], [0.3])[0, 1]))
+    wider = CurveFrame.of(zoom(frame, at, 2), fps=FPS, rect=RECT)
+    assert wider.last_frame - wider.first_frame == pytest.approx(8 / ZOOM_PER_NOTCH**2)
+    assert (wider.low_rad, wider.high_rad) == (frame.low_rad, frame.high_rad)  # the values kept
+    assert wider.to_data(at) == pytest.approx(frame.to_data(at))  # the pointer's frame and value stay under it
+    assert wider.px_per_frame == pytest.approx(frame.px_per_frame * ZOOM_PER_NOTCH**2)
+    taller = CurveFrame.of(zoom(frame, at, 1, values=True), fps=FPS, rect=RECT)
+    assert taller.high_rad - taller.low_rad == pytest.approx((frame.high_rad - frame.low_rad) / ZOOM_PER_NOTCH)
+    assert (taller.first_frame, taller.last_frame) == (0.0, 8.0) and taller.to_data(at) == pytest.approx(
+        frame.to_data(at)
+    )
+    back = CurveFrame.of(zoom(wider, at, -2), fps=FPS, rect=RECT)
+    np.testing.assert_allclose([back.first_frame, back.last_frame], [frame.first_frame, frame.last_frame])  # out again
+    deepest = CurveFrame.of(zoom(frame, at, 100), fps=FPS, rect=RECT)
+    assert deepest.last_frame - deepest.first_frame == pytest.approx(MIN_FRAMES)
+    moved = CurveFrame.of(pan(wider, at, (at[0] + 30.0, at[1] - 20.0)), fps=FPS, rect=RECT)
+    assert moved.to_data((at[0] + 30.0, at[1] - 20.0)) == pytest.approx(wider.to_data(at))  # dragged along
+    assert moved.px_per_frame == pytest.approx(wider.px_per_frame) and moved.px_per_rad == pytest.approx(
+        wider.px_per_rad
+    )
+    assert CurveFrame.of(frame.span, fps=FPS, rect=RECT) == frame and isinstance(frame.span, CurveSpan)
+
+
+def test_picks_and_key_drags_follow_the_zoom() -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: 0.1})
+    track = _track(project)
+    whole = CurveFrame.around(track, fps=FPS, frame_count=FRAMES, rect=RECT)
+    about = tuple(whole.to_window([2], [0.0])[0])  # zoomed about frame 2, value 0: key 4 moves on the screen
+    wide = CurveFrame.of(zoom(whole, about, 3), fps=FPS, rect=RECT)
+    frame = CurveFrame.of(zoom(wide, about, 3, values=True), fps=FPS, rect=RECT)
+    key4 = tuple(frame.to_window([4], [0.5])[0])
+    assert np.hypot(*(np.subtract(key4, whole.to_window([4], [0.5])[0]))) > 50.0
+    assert pick(frame, track, key4) == Pick(kind="key", frame=4) and pick(whole, track, key4) is None
+    end = tuple(frame.to_window([5.0], [0.55])[0])
+    moved = _track(curve_edits.drag_edit(project, DOF, frame, Pick(kind="key", frame=4), (), key4, end, "tension"))
+    np.testing.assert_allclose(moved.times_s * FPS, [0, 5, 8])
+    np.testing.assert_allclose(moved.values_rad, [0.0, 0.55, 0.1])  # the value under the pointer at the zoom
