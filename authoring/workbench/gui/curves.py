@@ -11,6 +11,10 @@ from their mean. *Warp by curve* and *Motion warp* warp the project's animation
 (`authoring.workbench.warps`) with the points typed. Geometry and hit-testing are
 `authoring.workbench.curve_view`, the edits `curve_edits`; every edit is one undo step, committed
 when the drag ends. Values are shown in degrees.
+
+The wheel over the view zooms in frames about the pointer (ctrl: in value), a middle drag pans, and
+*Frame all* (or home, the pointer over the view) fits the curves again (`curve_view.zoom`, `.pan`).
+What the view shows is the editor's view state (`CurveSettings.span`), not the project: no undo step.
 """
 
 from __future__ import annotations
@@ -30,20 +34,23 @@ from authoring.workbench.animation_section import section_of
 from authoring.workbench.curve_view import (
     CurveDrag,
     CurveFrame,
+    CurveSpan,
     handles,
     has_handles,
     key_frames,
     keys_in_box,
     moving_tracks,
     nice_step,
+    pan,
     pick,
+    zoom,
 )
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, choose, colour, record
 from authoring.workbench.labels import place_labels
 from authoring.workbench.views import Rect
 
-__all__ = ["draw", "toggle"]
+__all__ = ["draw", "hovered", "toggle"]
 
 Edit = Callable[[Project], Project]
 
@@ -60,7 +67,13 @@ OVERVIEW = ((0.4, 0.85, 1.0, 1.0), (1.0, 0.6, 0.3, 1.0), (0.6, 1.0, 0.5, 1.0), (
 
 def toggle(editor: Editor) -> None:
     editor.set(curves=replace(editor.state.curves, shown=not editor.state.curves.shown))
-    editor.curve_drag = None
+    editor.curve_drag = editor.curve_pan = None
+
+
+def hovered(editor: Editor) -> bool:
+    """Whether the pointer is over the curve view as the last frame drew it."""
+    area = editor.layout.panels.get("curves")
+    return editor.state.curves.shown and area is not None and area.contains(*editor.mouse)
 
 
 def _settings(editor: Editor, **changes: object) -> None:
@@ -89,16 +102,46 @@ def draw(editor: Editor) -> bool:
     editor.layout.panels["curves"] = area
     frames = max(editor.frame_count, anim.frame_count)
     imgui.invisible_button("##curves", (area.w, area.h))
+    shown = list(moving.values()) if track is None else track
+    _navigate(editor, _view(editor, shown, anim.fps, frames, plot))
+    view = _view(editor, shown, anim.fps, frames, plot)
     if track is None:  # every DOF that moves, to look at; choosing one of them edits it
-        editor.curve_frame = CurveFrame.around(list(moving.values()), fps=anim.fps, frame_count=frames, rect=plot)
-        _draw(editor, area, editor.curve_frame, moving, "every DOF that moves (deg) over frames")
+        editor.curve_frame = view
+        _draw(editor, area, view, moving, "every DOF that moves (deg) over frames")
         return True
     drag = editor.curve_drag
-    frame = drag.frame if drag is not None else CurveFrame.around(track, fps=anim.fps, frame_count=frames, rect=plot)
+    frame = drag.frame if drag is not None else view
     editor.curve_frame = frame
-    shown = _interact(editor, dof, track, frame)
-    _draw(editor, area, frame, {dof: shown}, f"{dof} (deg) over frames")
+    edited = _interact(editor, dof, track, frame)
+    _draw(editor, area, frame, {dof: edited}, f"{dof} (deg) over frames")
     return True
+
+
+def _view(editor: Editor, tracks: Track | list[Track], fps: float, frames: int, plot: Rect) -> CurveFrame:
+    """What the view shows: its span where zoomed or panned, else the curves fitted."""
+    span = editor.state.curves.span
+    if span is None:
+        return CurveFrame.around(tracks, fps=fps, frame_count=frames, rect=plot)
+    return CurveFrame.of(span, fps=fps, rect=plot)
+
+
+def _navigate(editor: Editor, frame: CurveFrame) -> None:
+    """The wheel (zoom; ctrl: in value), a middle drag (pan) and home over the view (fit the curves)."""
+    io, mouse = imgui.get_io(), editor.mouse
+    span: CurveSpan | None = editor.state.curves.span
+    if imgui.is_item_hovered() and io.mouse_wheel:
+        span = zoom(frame, mouse, io.mouse_wheel, values=io.key_ctrl)
+    if imgui.is_item_hovered() and imgui.is_mouse_clicked(2):
+        editor.curve_pan = (mouse, frame)
+    if editor.curve_pan is not None:
+        if imgui.is_mouse_down(2):
+            span = pan(editor.curve_pan[1], editor.curve_pan[0], mouse)
+        else:
+            editor.curve_pan = None
+    if hovered(editor) and not io.want_text_input and imgui.is_key_pressed(imgui.Key.home, False):
+        span = None
+    if span != editor.state.curves.span:
+        _settings(editor, span=span)
 
 
 def _field(editor: Editor, name: str, label: str, setting: str, width: float, *, hint: str = "") -> None:
@@ -139,6 +182,9 @@ def _edits(editor: Editor, track: Track | None) -> None:
     if button(items, "Scale values x", enabled=track is not None and len(chosen) > 1):
         editor.commit(f"scaled {dof}'s keys at frames {list(chosen)} x{settings.value_scale:g} in value",
                       lambda p: curve_edits.scale_values(p, dof, chosen, settings.value_scale))  # fmt: skip
+    imgui.same_line()
+    if button(items, "Frame all", enabled=settings.span is not None):
+        _settings(editor, span=None)
 
 
 def _warps(editor: Editor) -> None:
@@ -253,7 +299,7 @@ def _draw(editor: Editor, area: Rect, frame: CurveFrame, tracks: dict[str, Track
 
 def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Track) -> None:
     """One track's keys (the selected ones red) and handles, each listed for scripts."""
-    items = editor.layout.items
+    items, area = editor.layout.items, editor.layout.panels["curves"]  # what the view's button covers
     frames = key_frames(track, frame.fps)
     keys = frame.to_window(frames, track.values_rad)
     if has_handles(track):
@@ -261,11 +307,13 @@ def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Trac
             for f, key, end in zip(frames, keys, ends, strict=True):
                 draw.add_line(tuple(key), tuple(end), colour(COLOURS["handle"]), 1.0)
                 draw.add_circle_filled(tuple(end), 3.0, colour(COLOURS["handle"]))
-                items[f"curve {side} {f}"] = (end[0] - KEY_PX, end[1] - KEY_PX, end[0] + KEY_PX, end[1] + KEY_PX)
+                if area.contains(*end):  # zoomed or panned out of the view: not there to click
+                    items[f"curve {side} {f}"] = (end[0] - KEY_PX, end[1] - KEY_PX, end[0] + KEY_PX, end[1] + KEY_PX)
     for f, (kx, ky) in zip(frames, keys, strict=True):
         rgba = COLOURS["selected" if int(f) in editor.state.selected else "key"]
         draw.add_rect_filled((kx - KEY_PX, ky - KEY_PX), (kx + KEY_PX, ky + KEY_PX), colour(rgba))
-        items[f"curve key {f}"] = (kx - KEY_PX, ky - KEY_PX, kx + KEY_PX, ky + KEY_PX)
+        if area.contains(kx, ky):
+            items[f"curve key {f}"] = (kx - KEY_PX, ky - KEY_PX, kx + KEY_PX, ky + KEY_PX)
 
 
 def _grid(draw: imgui.ImDrawList, frame: CurveFrame) -> list[tuple[str, tuple[float, float], str]]:

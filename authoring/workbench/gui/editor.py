@@ -23,7 +23,7 @@ from authoring.project import Project
 from authoring.tracking.features import Trajectory
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, posing
-from authoring.workbench.curve_view import CurveDrag, CurveFrame
+from authoring.workbench.curve_view import CurveDrag, CurveFrame, CurveSpan
 from authoring.workbench.fit_action import DEFAULT_NEIGHBOURS
 from authoring.workbench.frames import FrameCache, Pair
 from authoring.workbench.gui.pose_render import Job
@@ -45,9 +45,11 @@ FIT_JOBS = ("fit", "refit")  # the names of the hand fit's jobs in `Editor.jobs`
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CurveSettings:
-    """The curve view: whether it is shown (in place of the eye views) and what its fields hold."""
+    """The curve view: whether it is shown (in place of the eye views), what it shows (`span`: zoomed
+    or panned; None: fitting the curves) and what its fields hold."""
 
     shown: bool = False
+    span: CurveSpan | None = None
     handle_parameter: Literal["tension", "continuity", "bias"] = "tension"  # what a handle's drag sets
     value_offset_deg: float = 5.0
     value_scale: float = 2.0
@@ -138,6 +140,7 @@ class Editor:
         self.box_from: float | None = None  # where a box-select on the key strip started (window x)
         self.curve_frame: CurveFrame | None = None  # where the curve view drew its curve last frame
         self.curve_drag: CurveDrag | None = None  # a drag under way in the curve view
+        self.curve_pan: tuple[tuple[float, float], CurveFrame] | None = None  # a middle drag: where, and from what view
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
         self._source = session.project.source  # what the decoder shows

@@ -9,6 +9,7 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click_image": {"eye": "left", "uv": [u, v]}, "button": 0}   a click at an image pixel
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
+    {"scroll_curve": {"at": [frame, deg]}, "dy": 1, "keys": ["left_ctrl"]}  the wheel over a point of the curve view
     {"drag_curve": {"from": [frame, deg], "to": [frame, deg]}, "keys": ["left_shift"]}
                                                                    a drag in the curve view between two points of
                                                                    its axes ("from" may name a widget: "curve out 4")
@@ -42,7 +43,7 @@ __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
     "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys", "after_fits"},
-    "drag_curve": {"button", "keys"},
+    "drag_curve": {"button", "keys"}, "scroll_curve": {"dy", "keys"},
     "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": {"after_fits"},
 }  # fmt: skip
 DRAG_STEPS = 4
@@ -134,9 +135,15 @@ class Script:
             return [[*held, MouseMove(x=float(start[0]), y=float(start[1]))], [MouseButton(button=button, down=True)],
                     *moves,
                     [MouseButton(button=button, down=False)], released]  # fmt: skip
-        if "scroll_image" in step:
-            x, y = target.image_to_window(step["scroll_image"]["eye"], tuple(step["scroll_image"]["uv"]))
-            return [[MouseMove(x=x, y=y)], [Scroll(dx=0.0, dy=float(step.get("dy", 1.0)))], []]
+        if "scroll_image" in step or "scroll_curve" in step:
+            if "scroll_curve" in step:
+                x, y = target.curve_to_window(*(float(v) for v in step["scroll_curve"]["at"]))
+            else:
+                x, y = target.image_to_window(step["scroll_image"]["eye"], tuple(step["scroll_image"]["uv"]))
+            # ImGui's input queue takes a move, a wheel and a key change in separate frames: the keys
+            # stay down for a frame after the wheel, so that ImGui sees them with it
+            wheel = Scroll(dx=0.0, dy=float(step.get("dy", 1.0)))
+            return [[*held, MouseMove(x=x, y=y)], [], [wheel], [], released]
         if "key" in step:
             return [held, [Key(name=step["key"], down=True)], [Key(name=step["key"], down=False)], released]
         if "text" in step:

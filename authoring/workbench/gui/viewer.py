@@ -86,7 +86,7 @@ class Viewer:
             editor.go_to(editor.state.frame + 1)
         if imgui.is_key_pressed(imgui.Key.left_arrow):
             editor.go_to(editor.state.frame - 1)
-        if imgui.is_key_pressed(imgui.Key.home, False):
+        if imgui.is_key_pressed(imgui.Key.home, False) and not curves.hovered(editor):  # there: Frame all
             editor.go_to(0)
         if imgui.is_key_pressed(imgui.Key.end, False):
             editor.go_to(editor.frame_count - 1)

@@ -1,7 +1,9 @@
 """The curve view and the window's warps under Xvfb: a key dragged in value and time, a handle dragged
 to a tangent (the track's tension), keys box-selected and scaled and moved in value, the project's
-animation warped by a curve and motion-warped, each undone and redone; the layout each screenshot
-writes holds the project as the window had it."""
+animation warped by a curve and motion-warped, each undone and redone; the wheel zooms the view
+about the pointer (ctrl: in value), a middle drag pans it, home and *Frame all* fit the curves again,
+none of it an undo step, and a key dragged at the zoom lands on the value under the pointer; the
+layout each screenshot writes holds the project as the window had it."""
 
 from __future__ import annotations
 
@@ -176,3 +178,64 @@ def test_the_curve_views_labels_are_apart_and_its_widgets_listed(curves: Path) -
     inside = picture[y0:y1, x0:x1].astype(int)
     curve = np.all(np.abs(inside - [102, 217, 255]) < 30, axis=2)  # the curve's colour, drawn where the layout says
     assert curve.sum() > 200
+
+
+@pytest.fixture(scope="module")
+def zoomed(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("curves-zoom")
+    _keyed_project(folder, take)
+    steps = [
+        {"frames": 2}, {"key": "f3"}, {"click": "Curves"}, {"click": "track"}, {"click": f"track {DOF}"},
+        _shot("fitted"),
+        {"scroll_curve": {"at": [2, 0.0]}, "dy": 1}, _shot("zoomed"),  # in frames, about frame 2
+        {"scroll_curve": {"at": [2, 14.0]}, "dy": 1, "keys": ["left_ctrl"]}, _shot("taller"),  # in value, about 14 deg
+        {"drag_curve": {"from": "curve key 2", "to": [3, 15.0]}}, _shot("moved"),
+        {"drag_curve": {"from": [2, 10.0], "to": [3, 10.0]}, "button": 2}, _shot("panned"),
+        {"key": "right_arrow"}, {"key": "right_arrow"}, {"key": "home"}, _shot("home"),  # home over the view: Frame all
+        {"scroll_curve": {"at": [1, 5.0]}, "dy": 3}, {"click": "Frame all"}, _shot("framed"),
+        *UNDO, _shot("undone"),
+        {"close": True},
+    ]  # fmt: skip
+    launch(folder, steps, [], "grasp.project.json")
+    return folder
+
+
+def _key_xy(folder: Path, shot: str, frame: int) -> np.ndarray:
+    x0, y0, x1, y1 = layout(folder, shot)["widgets"][f"curve key {frame}"]
+    return np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+
+
+def test_the_wheel_zooms_about_the_pointer_in_frames_and_with_ctrl_in_value(zoomed: Path) -> None:
+    fitted, wide, tall = (np.array([_key_xy(zoomed, s, f) for f in (2, 4)]) for s in ("fitted", "zoomed", "taller"))
+    assert wide[0, 0] == pytest.approx(fitted[0, 0], abs=0.01)  # frame 2 stays under the pointer
+    assert wide[1, 0] - wide[0, 0] == pytest.approx(1.25 * (fitted[1, 0] - fitted[0, 0]), rel=1e-4)
+    np.testing.assert_allclose(wide[:, 1], fitted[:, 1], atol=0.01)  # values as they were
+    np.testing.assert_allclose(tall[:, 0], wide[:, 0], atol=0.01)
+    assert tall[1, 1] - tall[0, 1] == pytest.approx(1.25 * (wide[1, 1] - wide[0, 1]), rel=1e-4)
+    assert "curve key 0" in layout(zoomed, "fitted")["widgets"]
+    assert "curve key 0" not in layout(zoomed, "zoomed")["widgets"]  # out of the view: not there to click
+    for shot, same in (
+        ("zoomed", "fitted"),
+        ("taller", "fitted"),
+        ("panned", "moved"),
+        ("home", "moved"),
+        ("framed", "moved"),
+    ):
+        assert layout(zoomed, shot)["project"] == layout(zoomed, same)["project"], shot  # the view is not the project
+
+
+def test_a_key_dragged_at_the_zoom_lands_on_the_value_under_the_pointer(zoomed: Path) -> None:
+    moved = _track(zoomed, "moved")
+    np.testing.assert_allclose(moved.times_s * FPS, [0, 3, 4], atol=1e-9)
+    np.testing.assert_allclose(moved.values_rad, [0.0, math.radians(15.0), 0.1], atol=1e-9)
+    assert layout(zoomed, "undone")["project"] == layout(zoomed, "fitted")["project"]  # one undo: the drag alone
+
+
+def test_a_middle_drag_pans_and_home_and_frame_all_fit_the_curves_again(zoomed: Path) -> None:
+    before, after = _key_xy(zoomed, "moved", 3), _key_xy(zoomed, "panned", 3)
+    per_frame = _key_xy(zoomed, "moved", 4)[0] - before[0]
+    np.testing.assert_allclose(after - before, [per_frame, 0.0], atol=0.01)  # one frame right, no value change
+    home = layout(zoomed, "home")
+    assert home["frame"] == 2 and home["widgets"]["curve key 3"] == layout(zoomed, "framed")["widgets"]["curve key 3"]
+    assert abs(_key_xy(zoomed, "home", 4)[0] - _key_xy(zoomed, "home", 3)[0]) < per_frame  # zoomed out again
+    assert {"curve key 0", "curve key 3", "curve key 4"} <= set(home["widgets"])  # every key in the view again
