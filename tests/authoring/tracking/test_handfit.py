@@ -134,3 +134,27 @@ def test_fits_become_an_animation_whose_every_frame_is_within_the_tolerance(scen
     assert np.max(np.linalg.norm(samples.positions_m - handscene_roots[:, :3, 3], axis=1)) <= 0.0005 + 1e-9
     assert sum(len(t.times_s) for t in animation.dofs.values()) < 0.25 * 40 * len(model.dofs)
     assert dofs.shape[0] == FRAMES and roots.shape[0] == FRAMES
+
+
+def test_should_stop_ends_the_track_at_a_frame_boundary_with_the_fits_made(scene: dict) -> None:  # type: ignore[type-arg]
+    model, cams, dofs, roots = scene["model"], scene["cams"], scene["dofs"], scene["roots"]
+    surface, first = HandSurface(model), RootPose.from_matrix(roots[0])
+    views = TakeViews(scene["take"], [scene["plate"]])
+    fitted = [0]
+
+    def tick() -> None:
+        fitted[0] += 1
+
+    # stopped in the backward sweep, after its first fit (frame FRAMES - 2): every frame has its forward fit
+    track = track_hand(surface, cams, views, range(FRAMES), dofs[0], first, [Keyframe(frame=0, anchors=(), root=first)],
+                       tick=tick, should_stop=lambda: fitted[0] >= FRAMES + 1)  # fmt: skip
+    assert track.stopped and track.error is None and [f.frame for f in track.fits] == list(range(FRAMES))
+    assert fitted[0] == FRAMES + 1  # no frame fitted after the stop
+    asked = [0]
+
+    def never_started() -> bool:
+        asked[0] += 1
+        return True
+
+    before = track_hand(surface, cams, views, range(FRAMES), dofs[0], first, [], should_stop=never_started)
+    assert before.stopped and before.fits == () and asked == [1]
