@@ -23,7 +23,7 @@ from authoring.project import Project
 from authoring.tracking.features import Trajectory
 from authoring.tracking.marks import EYES, Eye
 from authoring.workbench import actions, posing
-from authoring.workbench.curve_view import CurveDrag, CurveFrame
+from authoring.workbench.curve_view import CurveDrag, CurveFrame, CurveSpan
 from authoring.workbench.fit_action import DEFAULT_NEIGHBOURS
 from authoring.workbench.frames import FrameCache, Pair
 from authoring.workbench.gui.pose_render import Job
@@ -34,19 +34,22 @@ from authoring.workbench.stereo import StereoView
 from authoring.workbench.target import CalibrationObject
 from authoring.workbench.views import ImageView, Rect
 
-__all__ = ["MODES", "CurveSettings", "Editor", "Layout", "Mode", "ViewState"]
+__all__ = ["FIT_JOBS", "MODES", "CurveSettings", "Editor", "Layout", "Mode", "ViewState"]
 
 logger = logging.getLogger(__name__)
 
 Mode = Literal["calibration", "features", "pose"]
 MODES: tuple[Mode, ...] = ("calibration", "features", "pose")
+FIT_JOBS = ("fit", "refit")  # the names of the hand fit's jobs in `Editor.jobs` (`gui.fitting`)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class CurveSettings:
-    """The curve view: whether it is shown (in place of the eye views) and what its fields hold."""
+    """The curve view: whether it is shown (in place of the eye views), what it shows (`span`: zoomed
+    or panned; None: fitting the curves) and what its fields hold."""
 
     shown: bool = False
+    span: CurveSpan | None = None
     handle_parameter: Literal["tension", "continuity", "bias"] = "tension"  # what a handle's drag sets
     value_offset_deg: float = 5.0
     value_scale: float = 2.0
@@ -137,6 +140,7 @@ class Editor:
         self.box_from: float | None = None  # where a box-select on the key strip started (window x)
         self.curve_frame: CurveFrame | None = None  # where the curve view drew its curve last frame
         self.curve_drag: CurveDrag | None = None  # a drag under way in the curve view
+        self.curve_pan: tuple[tuple[float, float], CurveFrame] | None = None  # a middle drag: where, and from what view
         self.trajectories: dict[str, Trajectory | str] = {}
         self._update_trajectories()
         self._source = session.project.source  # what the decoder shows
@@ -240,12 +244,18 @@ class Editor:
         return self.layout.items[label]
 
     def close(self) -> None:
-        """Save, then wait for the renders and stop the decoder and the 6-DOF device (idempotent)."""
+        """Save, stop the fits (at their next frame boundary: what they fitted is dropped), wait for
+        them and the renders, and stop the decoder and the 6-DOF device (idempotent)."""
         try:
             self.session.close()
         finally:
-            for job in self.jobs.values():
-                job.wait(60.0)
+            for name, job in self.jobs.items():
+                if name in FIT_JOBS and not job.done:
+                    logger.info("closing: the %s stops at its next frame boundary; what it fitted is dropped", name)
+                job.stop()
+            for name, job in self.jobs.items():
+                if not job.wait(60.0):
+                    logger.warning("closing: the %s still runs after 60 s; left to end alone, its result dropped", name)
             self.cache.close()
             if self.six_dof is not None:
                 self.six_dof.close()

@@ -9,10 +9,13 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click_image": {"eye": "left", "uv": [u, v]}, "button": 0}   a click at an image pixel
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
+    {"scroll_curve": {"at": [frame, deg]}, "dy": 1, "keys": ["left_ctrl"]}  the wheel over a point of the curve view
     {"drag_curve": {"from": [frame, deg], "to": [frame, deg]}, "keys": ["left_shift"]}
                                                                    a drag in the curve view between two points of
                                                                    its axes ("from" may name a widget: "curve out 4")
     {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
+    {"click": "Stop fit", "after_fits": 1}                         a click while a fit runs, once it has fitted
+                                                                   that many frames (held there until the click)
     {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it (or, with
                                                                    "from_fraction", across any widget; "keys" held)
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
@@ -20,7 +23,7 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
                                                                    (and calibration.layout.json: panels, widgets, labels)
     {"frames": 3}                                                  let frames pass
-    {"close": true}                                                the window's close button
+    {"close": true}                                                the window's close button ("after_fits" as for a click)
 """
 
 from __future__ import annotations
@@ -39,9 +42,9 @@ from authoring.workbench.gui.events import KEYS, Char, CloseRequest, Event, Key,
 __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
-    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys"},
-    "drag_curve": {"button", "keys"},
-    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": set(),
+    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys", "after_fits"},
+    "drag_curve": {"button", "keys"}, "scroll_curve": {"dy", "keys"},
+    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": {"after_fits"},
 }  # fmt: skip
 DRAG_STEPS = 4
 
@@ -55,7 +58,9 @@ class ScriptTarget(Protocol):
 
     def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]: ...
 
-    def idle(self) -> bool: ...
+    def idle(self, fits_done: int | None = None) -> bool:
+        """Whether a step may start; `fits_done`: also while a fit runs that has fitted that many frames."""
+        ...
 
     def screenshot(self, name: str) -> None: ...
 
@@ -68,6 +73,13 @@ class Script:
     source: str = "script"
     pending: deque[list[Event]] = field(default_factory=deque)
     done: int = 0
+    current: dict[str, Any] | None = None  # the step whose events are pending
+
+    def fit_hold(self) -> int | None:
+        """The frames a running fit may fit before it waits (the step running or next acts on it
+        after that many, `after_fits`), or None: it runs on."""
+        step = self.current if self.pending else (self.steps[0] if self.steps else None)
+        return None if step is None or "after_fits" not in step else int(step["after_fits"])
 
     @property
     def finished(self) -> bool:
@@ -76,9 +88,10 @@ class Script:
     def events(self, target: ScriptTarget) -> list[Event]:
         """This frame's injected events (none while the GUI is busy or the script is finished)."""
         if not self.pending:
-            if not self.steps or not target.idle():
+            if not self.steps or not target.idle(self.fit_hold()):
                 return []
-            self.pending.extend(self._expand(self.steps.popleft(), target))
+            self.current = self.steps.popleft()
+            self.pending.extend(self._expand(self.current, target))
             self.done += 1
         return self.pending.popleft() if self.pending else []
 
@@ -122,9 +135,15 @@ class Script:
             return [[*held, MouseMove(x=float(start[0]), y=float(start[1]))], [MouseButton(button=button, down=True)],
                     *moves,
                     [MouseButton(button=button, down=False)], released]  # fmt: skip
-        if "scroll_image" in step:
-            x, y = target.image_to_window(step["scroll_image"]["eye"], tuple(step["scroll_image"]["uv"]))
-            return [[MouseMove(x=x, y=y)], [Scroll(dx=0.0, dy=float(step.get("dy", 1.0)))], []]
+        if "scroll_image" in step or "scroll_curve" in step:
+            if "scroll_curve" in step:
+                x, y = target.curve_to_window(*(float(v) for v in step["scroll_curve"]["at"]))
+            else:
+                x, y = target.image_to_window(step["scroll_image"]["eye"], tuple(step["scroll_image"]["uv"]))
+            # ImGui's input queue takes a move, a wheel and a key change in separate frames: the keys
+            # stay down for a frame after the wheel, so that ImGui sees them with it
+            wheel = Scroll(dx=0.0, dy=float(step.get("dy", 1.0)))
+            return [[*held, MouseMove(x=x, y=y)], [], [wheel], [], released]
         if "key" in step:
             return [held, [Key(name=step["key"], down=True)], [Key(name=step["key"], down=False)], released]
         if "text" in step:
@@ -153,6 +172,9 @@ def _check(step: Any, index: int, where: str) -> dict[str, Any]:
     if unknown:
         allowed = ", ".join(sorted(STEP_OPTIONS[kinds[0]])) or "nothing"
         raise AuthoringError(f"{here}: unknown key {unknown[0]!r} for a {kinds[0]} step (allowed beside it: {allowed})")
+    after = step.get("after_fits", 0)
+    if not isinstance(after, int) or isinstance(after, bool) or after < 0:
+        raise AuthoringError(f"{here}: after_fits = {after!r}: expected a number of frames fitted >= 0")
     for name in [*step.get("keys", []), *([step["key"]] if "key" in step else [])]:
         if name not in KEYS:
             raise AuthoringError(f"{here}: key {name!r}: expected a key name such as left_arrow, z, f1, left_ctrl")
