@@ -23,6 +23,7 @@ posing of `1 + 6 + D` poses per evaluation.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -112,21 +113,29 @@ class _Residuals:
         """Per eye and contour point, the skin vertex that reaches furthest out along the contour's
         normal among those projecting within `BAND_PX` of the normal's line (the nearest vertex when
         none is within `REACH_PX`)."""
-        points, _ = self.s.dense(x, self.d.reference, self.d.held_rad)
+        points = self.s.dense_points(x, self.d.reference, self.d.held_rad)
         self.outline = []
         for cam, view in zip(self.cams, self.d.views, strict=True):
             uv = cam.project(points)
             tree = cKDTree(uv)
             chosen = tree.query(view.contour)[1].astype(np.int64)
-            for k, near in enumerate(tree.query_ball_point(view.contour, REACH_PX)):
-                if not near:
-                    continue
-                offset = uv[near] - view.contour[k]
-                normal = view.contour_normals[k]
-                across = np.abs(offset[:, 0] * normal[1] - offset[:, 1] * normal[0])
-                reach = np.where(across < BAND_PX, offset @ normal, -np.inf)
-                if np.isfinite(reach.max()):
-                    chosen[k] = near[int(np.argmax(reach))]
+            # every (contour point, vertex within REACH_PX) pair at once, in query_ball_point's order
+            near = tree.query_ball_point(view.contour, REACH_PX)
+            counts = np.fromiter((len(n) for n in near), dtype=np.int64, count=len(near))
+            if counts.sum() == 0:
+                self.outline.append(chosen)
+                continue
+            vertex = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=int(counts.sum()))
+            point = np.repeat(np.arange(len(near)), counts)
+            offset = uv[vertex] - view.contour[point]
+            normal = view.contour_normals[point]
+            across = np.abs(offset[:, 0] * normal[:, 1] - offset[:, 1] * normal[:, 0])
+            reach = np.where(across < BAND_PX, np.sum(offset * normal, axis=1), -np.inf)
+            # per contour point the pair reaching furthest (the first of equals, as argmax would)
+            order = np.lexsort((np.arange(len(vertex)), -reach, point))
+            first = order[np.searchsorted(point[order], np.flatnonzero(counts))]
+            found = np.isfinite(reach[first])
+            chosen[point[first[found]]] = vertex[first[found]]
             self.outline.append(chosen)
 
     def batch(self, xs: Array) -> Array:

@@ -69,7 +69,7 @@ def frame_input(surface: HandSurface, frame: int, views: tuple[EyeView, EyeView]
     reference = RootPose.from_matrix(previous.world_from_model)
     features: tuple[tuple[NDArray[np.int64], Array], ...] = ()
     if before is not None:
-        dense, _ = surface.dense(surface.vector(previous.dofs_rad), reference, previous.dofs_rad)
+        dense = surface.dense_points(surface.vector(previous.dofs_rad), reference, previous.dofs_rad)
         features = tuple(feature_targets(b, a, cam, dense) for b, a, cam in zip(before, views, cameras, strict=True))
     return FrameInput(
         frame=frame, views=views, reference=reference, held_rad=previous.dofs_rad,

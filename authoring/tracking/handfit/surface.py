@@ -7,7 +7,7 @@ DOFs turn the whole hand about its root, exactly as the root's rotation does (th
 so they are held and the root carries that rotation.
 
 Shapes: `points(xs)` takes `(P, 6 + D)` pose vectors and returns `(P, N, 3)` metres of the sampled
-skin vertices; `tips(xs)` `(P, T, 3)`; `dense(x)` every skin vertex of one pose `(V, 3)`.
+skin vertices; `tips(xs)` `(P, T, 3)`; `dense(x)` every skin vertex of one pose `(V, 3)` and their normals, `dense_points(x)` the vertices alone.
 """
 
 from __future__ import annotations
@@ -122,6 +122,11 @@ class HandSurface:
         posed = self.pose(np.atleast_2d(x), reference, held_rad)
         points, normals = skin_vertices(self._skin, self._vertices, posed.skin, normals=self._normals)
         return points[0], (points[0] if normals is None else normals[0])
+
+    def dense_points(self, x: Array, reference: RootPose, held_rad: Array) -> Array:
+        """`(V, 3)` every skin vertex at one pose (`dense` without the normals)."""
+        posed = self.pose(np.atleast_2d(x), reference, held_rad)
+        return np.asarray(skin_vertices(self._skin, self._vertices, posed.skin)[0][0], dtype=np.float64)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
