@@ -33,6 +33,7 @@ from scipy.spatial import cKDTree
 
 from authoring.errors import TrackingError
 from authoring.geometry.camera import Camera
+from authoring.geometry.projection import project_camera_points
 from authoring.tracking.handfit.observe import EyeView, sample
 from authoring.tracking.handfit.surface import HandSurface, RootPose
 
@@ -103,11 +104,31 @@ class FrameFit:
     evaluations: int
 
 
+class _Eye:
+    """One camera's projection with its parameters taken once per fit (`Camera.project` derives its
+    rotation from Euler angles at every call)."""
+
+    def __init__(self, camera: Camera) -> None:
+        self.rotation_t, self.position = camera.R.T, np.asarray(camera.position, dtype=np.float64)
+        self.focal_px, self.principal = camera.focal_px, np.asarray(camera.principal_point, dtype=np.float64)
+        self.distortion, self.aspect = camera.distortion, camera.pixel_aspect
+
+    def project(self, xyz: Array) -> Array:
+        """`(..., 3)` world points -> `(..., 2)` pixels, as `Camera.project`."""
+        flat = (xyz.reshape(-1, 3) - self.position) @ self.rotation_t
+        uv = project_camera_points(flat, self.focal_px, self.principal, self.distortion, self.aspect)
+        return uv.reshape(*xyz.shape[:-1], 2)
+
+
 class _Residuals:
     def __init__(self, surface: HandSurface, cameras: tuple[Camera, Camera], data: FrameInput, w: FitWeights) -> None:
         self.s, self.cams, self.d, self.w = surface, cameras, data, w
+        self.eyes = (_Eye(cameras[0]), _Eye(cameras[1]))
         self.outline: list[NDArray[np.int64]] = []  # per eye: the skin vertex nearest each contour point
         self.image_count = self.silhouette_count = 0
+        self.features = [d if d is not None and len(d[0]) else None for d in (data.features or (None, None))]
+        self.vertex_index = np.zeros(0, dtype=np.int64)  # the skin vertices `batch` poses: samples, outlines, features
+        self.rows: list[NDArray[np.int64]] = []  # per eye: the rows of `vertex_index` it projects
 
     def _assign(self, x: Array) -> None:
         """Per eye and contour point, the skin vertex that reaches furthest out along the contour's
@@ -115,12 +136,13 @@ class _Residuals:
         none is within `REACH_PX`)."""
         points = self.s.dense_points(x, self.d.reference, self.d.held_rad)
         self.outline = []
-        for cam, view in zip(self.cams, self.d.views, strict=True):
-            uv = cam.project(points)
-            tree = cKDTree(uv)
+        for eye, view in zip(self.eyes, self.d.views, strict=True):
+            uv = eye.project(points)
+            # a tree built at every evaluation for two queries: unbalanced, it builds in half the time
+            tree = cKDTree(uv, balanced_tree=False, compact_nodes=False)
             chosen = tree.query(view.contour)[1].astype(np.int64)
-            # every (contour point, vertex within REACH_PX) pair at once, in query_ball_point's order
-            near = tree.query_ball_point(view.contour, REACH_PX)
+            # every (contour point, vertex within REACH_PX) pair at once
+            near = tree.query_ball_point(view.contour, REACH_PX, return_sorted=False)
             counts = np.fromiter((len(n) for n in near), dtype=np.int64, count=len(near))
             if counts.sum() == 0:
                 self.outline.append(chosen)
@@ -131,34 +153,49 @@ class _Residuals:
             normal = view.contour_normals[point]
             across = np.abs(offset[:, 0] * normal[:, 1] - offset[:, 1] * normal[:, 0])
             reach = np.where(across < BAND_PX, np.sum(offset * normal, axis=1), -np.inf)
-            # per contour point the pair reaching furthest (the first of equals, as argmax would)
-            order = np.lexsort((np.arange(len(vertex)), -reach, point))
+            # per contour point the pair reaching furthest (of equals, the lowest vertex index)
+            order = np.lexsort((vertex, -reach, point))
             first = order[np.searchsorted(point[order], np.flatnonzero(counts))]
             found = np.isfinite(reach[first])
             chosen[point[first[found]]] = vertex[first[found]]
             self.outline.append(chosen)
+        self._gather()
+
+    def _gather(self) -> None:
+        """One index of every skin vertex `batch` poses, so that they are skinned once per batch and
+        projected once per eye: the samples, then per eye its outline and its features' vertices."""
+        parts, self.rows, start = [self.s.sample_index], [], len(self.s.sample_index)
+        for outline, found in zip(self.outline, self.features, strict=True):
+            own = [outline] + ([] if found is None else [found[0]])
+            count = sum(len(p) for p in own)
+            self.rows.append(np.concatenate([np.arange(len(self.s.sample_index)), np.arange(start, start + count)]))
+            parts += own
+            start += count
+        self.vertex_index = np.concatenate(parts)
 
     def batch(self, xs: Array) -> Array:
         d, w = self.d, self.w
         posed = self.s.pose(xs, d.reference, d.held_rad)
-        samples = posed.samples()
-        parts: list[Array] = []
-        for e, (cam, view) in enumerate(zip(self.cams, d.views, strict=True)):
-            parts.append(sample(view.outside_px, _project(cam, samples)) / w.silhouette_px)
-            gap = _project(cam, posed.vertices(self.outline[e])) - view.contour[None]  # (P, M, 2)
-            parts.append(np.sum(gap * view.contour_normals[None], axis=2) / w.silhouette_px)
-        self.silhouette_count = sum(p.shape[1] for p in parts)
-        for e, cam in enumerate(self.cams):
-            if d.features and len(d.features[e][0]):
-                vertices, targets = d.features[e]
-                parts.append(
-                    ((_project(cam, posed.vertices(vertices)) - targets[None]) / w.feature_px).reshape(len(xs), -1)
-                )
+        xyz = posed.vertices(self.vertex_index)  # (P, K, 3)
+        samples = len(self.s.sample_index)
+        silhouettes: list[Array] = []
+        features: list[Array] = []
+        for e, (eye, view) in enumerate(zip(self.eyes, d.views, strict=True)):
+            uv = eye.project(xyz[:, self.rows[e]])
+            outline = samples + len(self.outline[e])
+            silhouettes.append(sample(view.outside_px, uv[:, :samples]) / w.silhouette_px)
+            gap = uv[:, samples:outline] - view.contour[None]  # (P, M, 2)
+            silhouettes.append(np.sum(gap * view.contour_normals[None], axis=2) / w.silhouette_px)
+            found = self.features[e]
+            if found is not None:
+                features.append(((uv[:, outline:] - found[1][None]) / w.feature_px).reshape(len(xs), -1))
+        parts = silhouettes + features
+        self.silhouette_count = sum(p.shape[1] for p in silhouettes)
         if d.anchors:
             tips = posed.tips()
             for a in d.anchors:
                 sd = w.propagated_px if a.propagated else w.anchor_px
-                parts.append((_project(self.cams[a.eye], tips[:, a.tip]) - np.asarray(a.uv)[None]) / sd)
+                parts.append((self.eyes[a.eye].project(tips[:, a.tip]) - np.asarray(a.uv)[None]) / sd)
         self.image_count = sum(p.shape[1] for p in parts)
         step = xs - d.prediction[None]
         parts += [step[:, :3] / w.prior_rotation_rad, step[:, 3:6] / w.prior_position_m, step[:, 6:] / w.prior_dof_rad,
@@ -190,10 +227,6 @@ class _Residuals:
         return np.asarray(((r[1:] - r[0]) / h[:, None]).T, dtype=np.float64)
 
 
-def _project(cam: Camera, xyz: Array) -> Array:
-    return cam.project(xyz.reshape(-1, 3)).reshape(*xyz.shape[:-1], 2)
-
-
 def fit_frame(surface: HandSurface, cameras: tuple[Camera, Camera], data: FrameInput,
               weights: FitWeights | None = None, *, max_evaluations: int = 12) -> FrameFit:  # fmt: skip
     """Fit one frame from its prediction (see the module docstring); TrackingError if it diverges."""
@@ -210,7 +243,7 @@ def fit_frame(surface: HandSurface, cameras: tuple[Camera, Camera], data: FrameI
             f"frame {data.frame}: the fit diverged (a tip moved {1e3 * float(np.abs(moved).max()):.0f} mm from the "
             f"frame before; at most {1e3 * DIVERGED_M:.0f} mm): mark the tips at this frame and track again"
         )
-    r = res.fun(out.x)[: res.silhouette_count]
+    r = out.fun[: res.silhouette_count]  # the residuals at out.x (the outline assigned there)
     image_rms = float(np.sqrt(np.mean(np.square(r)))) * w.silhouette_px
     return FrameFit(frame=data.frame, dofs_rad=dofs[0], world_from_model=roots[0], residual_px=image_rms,
                     unsure=image_rms > w.unsure_px, evaluations=int(out.nfev))  # fmt: skip

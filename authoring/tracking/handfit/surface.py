@@ -86,8 +86,8 @@ class HandSurface:
         self.kinematics = Kinematics(model)
         skin, vertices, faces = _skinned_mesh(model)
         self._skin, self._vertices, self._normals = skin, vertices, _vertex_normals(vertices, faces)
-        index = _spread(vertices, points)
-        self._sample_skin, self._sample_vertices = _subset(skin, index), vertices[index]
+        self.sample_index = _spread(vertices, points)
+        self._sample_skin, self._sample_vertices = _subset(skin, self.sample_index), vertices[self.sample_index]
         names = model.dofs.names
         held_names = tuple(n for n in names if "wrist" in n) if held is None else held
         self.fitted = np.array([j for j, n in enumerate(names) if n not in held_names], dtype=np.int64)
