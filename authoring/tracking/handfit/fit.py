@@ -138,26 +138,29 @@ class _Residuals:
         self.outline = []
         for eye, view in zip(self.eyes, self.d.views, strict=True):
             uv = eye.project(points)
-            # a tree built at every evaluation for two queries: unbalanced, it builds in half the time
+            # a tree built at every evaluation: unbalanced, it builds in half the time and finds the same
             tree = cKDTree(uv, balanced_tree=False, compact_nodes=False)
-            chosen = tree.query(view.contour)[1].astype(np.int64)
             # every (contour point, vertex within REACH_PX) pair at once
             near = tree.query_ball_point(view.contour, REACH_PX, return_sorted=False)
             counts = np.fromiter((len(n) for n in near), dtype=np.int64, count=len(near))
-            if counts.sum() == 0:
-                self.outline.append(chosen)
-                continue
-            vertex = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=int(counts.sum()))
-            point = np.repeat(np.arange(len(near)), counts)
-            offset = uv[vertex] - view.contour[point]
-            normal = view.contour_normals[point]
-            across = np.abs(offset[:, 0] * normal[:, 1] - offset[:, 1] * normal[:, 0])
-            reach = np.where(across < BAND_PX, np.sum(offset * normal, axis=1), -np.inf)
-            # per contour point the pair reaching furthest (of equals, the lowest vertex index)
-            order = np.lexsort((vertex, -reach, point))
-            first = order[np.searchsorted(point[order], np.flatnonzero(counts))]
-            found = np.isfinite(reach[first])
-            chosen[point[first[found]]] = vertex[first[found]]
+            chosen = np.full(len(near), -1, dtype=np.int64)
+            if counts.sum():
+                vertex = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=int(counts.sum()))
+                point = np.repeat(np.arange(len(near)), counts)
+                offset = uv[vertex] - view.contour[point]
+                normal = view.contour_normals[point]
+                across = np.abs(offset[:, 0] * normal[:, 1] - offset[:, 1] * normal[:, 0])
+                reach = np.where(across < BAND_PX, np.sum(offset * normal, axis=1), -np.inf)
+                # per contour point (its pairs are contiguous) the vertex reaching furthest, of equals the lowest
+                has = np.flatnonzero(counts)
+                starts = np.cumsum(counts)[has] - counts[has]
+                furthest = np.maximum.reduceat(reach, starts)
+                best = np.where(reach == np.repeat(furthest, counts[has]), vertex, len(uv))
+                found = np.isfinite(furthest)
+                chosen[has[found]] = np.minimum.reduceat(best, starts)[found]
+            rest = np.flatnonzero(chosen < 0)
+            if len(rest):
+                chosen[rest] = tree.query(view.contour[rest])[1]
             self.outline.append(chosen)
         self._gather()
 
