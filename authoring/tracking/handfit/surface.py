@@ -7,7 +7,7 @@ DOFs turn the whole hand about its root, exactly as the root's rotation does (th
 so they are held and the root carries that rotation.
 
 Shapes: `points(xs)` takes `(P, 6 + D)` pose vectors and returns `(P, N, 3)` metres of the sampled
-skin vertices; `tips(xs)` `(P, T, 3)`; `dense(x)` every skin vertex of one pose `(V, 3)`.
+skin vertices; `tips(xs)` `(P, T, 3)`; `dense(x)` every skin vertex of one pose `(V, 3)` and their normals, `dense_points(x)` the vertices alone.
 """
 
 from __future__ import annotations
@@ -86,8 +86,8 @@ class HandSurface:
         self.kinematics = Kinematics(model)
         skin, vertices, faces = _skinned_mesh(model)
         self._skin, self._vertices, self._normals = skin, vertices, _vertex_normals(vertices, faces)
-        index = _spread(vertices, points)
-        self._sample_skin, self._sample_vertices = _subset(skin, index), vertices[index]
+        self.sample_index = _spread(vertices, points)
+        self._sample_skin, self._sample_vertices = _subset(skin, self.sample_index), vertices[self.sample_index]
         names = model.dofs.names
         held_names = tuple(n for n in names if "wrist" in n) if held is None else held
         self.fitted = np.array([j for j, n in enumerate(names) if n not in held_names], dtype=np.int64)
@@ -122,6 +122,11 @@ class HandSurface:
         posed = self.pose(np.atleast_2d(x), reference, held_rad)
         points, normals = skin_vertices(self._skin, self._vertices, posed.skin, normals=self._normals)
         return points[0], (points[0] if normals is None else normals[0])
+
+    def dense_points(self, x: Array, reference: RootPose, held_rad: Array) -> Array:
+        """`(V, 3)` every skin vertex at one pose (`dense` without the normals)."""
+        posed = self.pose(np.atleast_2d(x), reference, held_rad)
+        return np.asarray(skin_vertices(self._skin, self._vertices, posed.skin)[0][0], dtype=np.float64)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
