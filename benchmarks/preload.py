@@ -9,7 +9,8 @@ process per case, round by round (baseline, verified, unverified) so that both s
   dropping every decoded frame (no checksum, conversion, hand-over or upload);
 - preload: from `spec_from_manifest` until every frame of both eyes is resident in GPU texture arrays
   (`ctx.finish()` included), checksums verified, and the same unverified; "ratio" is baseline /
-  preload (target >= 0.8), "verify x" verified / unverified (target <= 1.1, every case);
+  preload (target >= 0.8), "verify x" verified / unverified (target <= 1.1, every case), "user x" the
+  same in user CPU seconds;
 - the process's CPU seconds (getrusage, user + system) and page faults for both: CPU seconds change
   least with the load of a shared machine ("CPU ratio": baseline / preload);
 - the profile of one more verified load (`presenter.media.stages`): CPU seconds per stage summed over
@@ -18,6 +19,12 @@ process per case, round by round (baseline, verified, unverified) so that both s
   manifest and probing the file, which the preload does first;
 - load time against clip length: the least-squares line through the M-JPEG lengths' load times and
   the largest deviation from it (target <= 10 %), and the baseline's, which shows the run's noise;
+- fresh memory: the time to write as many bytes of memory new to the process as the stimulus takes
+  (an anonymous mapping filled once and unmapped, in the same child, after each round's loads): what
+  the kernel and, on a virtual machine, its host charge for memory alone. On the development VM that
+  is not linear in the amount (memory the host has taken back through the balloon's free page
+  reporting costs about 5x more per page once the guest's recently used pages run out), so the
+  preload's time less this one is given beside its own line;
 - GPU bytes per eye pixel, and the peak RSS of a child that only loads (ru_maxrss) against the target
   resident x 1.2 + 200 MB (llvmpipe keeps "GPU" textures in process memory, so they count in RSS).
 
@@ -33,6 +40,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import mmap
 import os
 import resource
 import subprocess
@@ -122,6 +130,21 @@ def decode_only(manifest: Path) -> dict[str, float]:
     return _since(before)
 
 
+def fresh_memory(nbytes: int) -> dict[str, float]:
+    """Write `nbytes` of memory new to the process once (an anonymous mapping, filled, unmapped)."""
+    import numpy as np
+
+    before = _usage()
+    mapping = mmap.mmap(-1, nbytes)
+    try:
+        view = np.frombuffer(mapping, dtype=np.uint8)
+        view.fill(1)
+        del view
+    finally:
+        mapping.close()
+    return _since(before)
+
+
 def load(ctx: Any, manifest: Path, *, verify: bool, profile: Any = None) -> tuple[dict[str, float], dict[str, int]]:
     """One preload (timed, with its CPU seconds and faults) and the stimulus' facts; freed and trimmed after."""
     from presenter.gpu.preload import preload
@@ -156,12 +179,13 @@ def child(manifest: Path, repeat: int, rss_only: bool) -> dict[str, Any]:
     if rss_only:  # one verified preload and nothing else: the peak RSS of a load
         _, facts = load(ctx, manifest, verify=True)
         return facts | {"peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}
-    runs: dict[str, list[dict[str, float]]] = {"baseline": [], "verified": [], "unverified": []}
+    runs: dict[str, list[dict[str, float]]] = {"baseline": [], "verified": [], "unverified": [], "fresh_memory": []}
     for _ in range(repeat):
         runs["baseline"].append(decode_only(manifest))
         verified, facts = load(ctx, manifest, verify=True)
         runs["verified"].append(verified)
         runs["unverified"].append(load(ctx, manifest, verify=False)[0])
+        runs["fresh_memory"].append(fresh_memory(int(facts["gpu_bytes"])))
     profile = StageProfile()
     profiled, _ = load(ctx, manifest, verify=True, profile=profile)
     before = _usage()
@@ -205,11 +229,17 @@ def measure(
         case["ratio_unverified"] = runs["baseline"]["wall_s"] / runs["unverified"]["wall_s"]
         case["cpu_ratio"] = runs["baseline"]["cpu_s"] / runs["verified"]["cpu_s"]
         case["verify_cost"] = runs["verified"]["wall_s"] / runs["unverified"]["wall_s"]
+        case["verify_cost_user"] = _user_s(runs["verified"]) / _user_s(runs["unverified"])
         case["bytes_per_eye_pixel"] = case["gpu_bytes"] / (2 * case["frames"] * case["eye_pixels"])
         case["rss_limit_bytes"] = case["gpu_bytes"] * 1.2 + 200 * MB
         cases.append(case)
         on_case()
     return {"cases": cases, "targets": targets(cases)}
+
+
+def _user_s(run: dict[str, float]) -> float:
+    """CPU seconds in the process's own code (user time): what the kernel's and host's page costs leave out."""
+    return run["cpu_s"] - run["sys_s"]
 
 
 def case_name(case: dict[str, Any]) -> str:
@@ -239,11 +269,20 @@ def targets(cases: list[dict[str, Any]]) -> dict[str, Any]:
         "verified_at_most_1_1x_unverified": {case_name(c): c["verify_cost"] <= TARGET_VERIFY_COST for c in cases},
         "load_line": load_line | {"met": load_line["max_deviation"] <= TARGET_LINEARITY},
         "baseline_line": linearity(lengths, [c["runs"]["baseline"]["wall_s"] for c in mjpeg]),
+        "fresh_memory_line": linearity(lengths, [c["runs"]["fresh_memory"]["wall_s"] for c in mjpeg]),
+        "load_less_fresh_memory_line": linearity(
+            lengths, [c["runs"]["verified"]["wall_s"] - c["runs"]["fresh_memory"]["wall_s"] for c in mjpeg]
+        ),
+        "load_user_cpu_line": linearity(lengths, [_user_s(c["runs"]["verified"]) for c in mjpeg]),
         "rss_bytes_per_clip_s": rss_growth,
         "rss_linear": max(rss_growth) <= 1.25 * min(rss_growth),
         "bytes_per_eye_pixel_at_most_1_5": all(c["bytes_per_eye_pixel"] <= TARGET_BYTES_PER_PIXEL for c in cases),
         "peak_rss_within_limit": {case_name(c): c["peak_rss_bytes"] <= c["rss_limit_bytes"] for c in cases},
     }
+
+
+def _deviations(line: dict[str, Any]) -> str:
+    return ", ".join(f"{d:.1%}" for d in line["deviations"])
 
 
 def _verdicts(flags: dict[str, bool]) -> str:
@@ -252,13 +291,14 @@ def _verdicts(flags: dict[str, bool]) -> str:
 
 def table(result: dict[str, Any]) -> str:
     rows = [f"{'case':<12} {'file MB':>7} {'base s':>7} {'preload s':>9} {'ratio':>5} {'no-verify s':>11} "
-            f"{'ratio':>5} {'verify x':>8} {'base CPU':>8} {'CPU':>6} {'CPU ratio':>9} {'GPU MB':>7} "
+            f"{'ratio':>5} {'verify x':>8} {'user x':>6} {'fresh s':>7} {'base CPU':>8} {'CPU':>6} {'CPU ratio':>9} {'GPU MB':>7} "
             f"{'B/eye px':>8} {'peak RSS MB':>11} {'limit MB':>8}"]  # fmt: skip
     for c in result["cases"]:
         base, verified, unverified = c["runs"]["baseline"], c["runs"]["verified"], c["runs"]["unverified"]
         rows.append(
             f"{case_name(c):<12} {c['file_bytes'] / MB:>7.1f} {base['wall_s']:>7.3f} {verified['wall_s']:>9.3f} "
             f"{c['ratio']:>5.2f} {unverified['wall_s']:>11.3f} {c['ratio_unverified']:>5.2f} {c['verify_cost']:>8.2f} "
+            f"{c['verify_cost_user']:>6.2f} {c['runs']['fresh_memory']['wall_s']:>7.3f} "
             f"{base['cpu_s']:>8.3f} {verified['cpu_s']:>6.3f} {c['cpu_ratio']:>9.2f} {c['gpu_bytes'] / MB:>7.1f} "
             f"{c['bytes_per_eye_pixel']:>8.2f} {c['peak_rss_bytes'] / MB:>11.1f} {c['rss_limit_bytes'] / MB:>8.1f}"
         )
@@ -286,6 +326,9 @@ def table(result: dict[str, Any]) -> str:
         f"{line['intercept_s']:.3f} s + {line['s_per_clip_s']:.4f} s per clip s, deviations "
         + ", ".join(f"{d:.1%}" for d in line["deviations"]) + f" -> {'met' if line['met'] else 'NOT met'}"
         + " (the baseline's: " + ", ".join(f"{d:.1%}" for d in base_line["deviations"]) + ")",
+        "  beside it, the same lengths: writing as much fresh memory as each stimulus takes, deviations "
+        + _deviations(t["fresh_memory_line"]) + "; the load less that, " + _deviations(t["load_less_fresh_memory_line"])
+        + "; the load's user CPU seconds, " + _deviations(t["load_user_cpu_line"]),
         f"target <= {TARGET_BYTES_PER_PIXEL} bytes per eye pixel for 4:2:0: "
         f"{'met' if t['bytes_per_eye_pixel_at_most_1_5'] else 'NOT met'}",
         f"target peak RSS <= resident x 1.2 + 200 MB: {_verdicts(t['peak_rss_within_limit'])}",
