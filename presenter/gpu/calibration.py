@@ -145,6 +145,10 @@ class PassCalibration:
         return (float(code[0]), float(code[1]), float(code[2]))
 
 
+def _is_diagonal(matrix: np.ndarray) -> bool:
+    return bool(np.all(matrix[~np.eye(3, dtype=bool)] == 0.0))
+
+
 def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> PassCalibration:
     """The calibration of the displayed eyes in output `mode` (nothing: the pass as without one)."""
     eyes = (left, right)
@@ -169,6 +173,10 @@ def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> 
                 rows.append(gamma_table(colour.display_gamma))
         texels = np.concatenate([table.transpose(1, 0, 2) for table in rows]).astype(np.float32)  # (6, ENTRIES, 4)
     zero = (0.0, 0.0, 0.0)
+    separable = not crosstalk and texels is None and all(_is_diagonal(colour.linear_matrix) for colour in colours)
+    if separable:  # per channel, min(1, (g v^tg)^(1/gamma)) = min(1, g^(1/gamma) v^(tg/gamma)): one power or none
+        powers = [tuple(colour.target_gamma / g for g in colour.display_gamma) for colour in colours]
+        defines.append("SEPARABLE" if any(p != 1.0 for power in powers for p in power) else "SEPARABLE_LINEAR")
     uniforms: dict[str, Any] = {
         "target_gamma": [colour.target_gamma for colour in colours],
         "colour_matrix": [glsl_mat3(colour.linear_matrix) for colour in colours],
@@ -176,6 +184,12 @@ def pass_calibration(mode: str, left: EyeCalibration, right: EyeCalibration) -> 
         "crosstalk": [eye.crosstalk if crosstalk else zero for eye in eyes],
         "crosstalk_floor": [eye.crosstalk_floor if crosstalk else zero for eye in eyes],
     }
+    if separable:
+        uniforms["code_scale"] = [
+            tuple(float(np.diag(colour.linear_matrix)[c]) ** (1.0 / colour.display_gamma[c]) for c in range(3))
+            for colour in colours
+        ]
+        uniforms["code_power"] = powers
     return PassCalibration(
         defines=tuple(defines), uniforms=uniforms, response_texels=texels, colours=tuple(colours), eyes=eyes
     )

@@ -36,6 +36,10 @@
 //                 The compositor clears to the corrected background and draws flat spots corrected.
 //   CROSSTALK     (with CALIBRATED) the 2x2 leak inverted in linear light, black raised to the floor;
 //                 SPLIT then draws where either eye's picture is not background, its spot included.
+//   SEPARABLE     (with CALIBRATED, without CROSSTALK and RESPONSE, where every colour_matrix is diagonal)
+//                 the same per channel in one power: min(1, code_scale * own^code_power), with
+//                 code_scale = gain^(1/gamma) and code_power = target_gamma / gamma; SEPARABLE_LINEAR
+//                 where every code_power is 1 (gains alone): min(1, code_scale * own).
 //   RESPONSE      some eye's transfer is a measured table: every eye's inverse is read from
 //                 `response` (a row per eye and channel, RESPONSE_ENTRIES - 1 cells: inverse_table.py).
 // Without CALIBRATED `calibrated` returns `own`: the pass costs what it did before calibration.
@@ -76,6 +80,8 @@ uniform vec3 inverse_gamma[2];
 uniform vec3 crosstalk[2];
 uniform vec3 crosstalk_floor[2];
 uniform sampler2D response;
+uniform vec3 code_scale[2];      // SEPARABLE, SEPARABLE_LINEAR
+uniform vec3 code_power[2];      // SEPARABLE
 #endif
 in vec2 image_uv[2];         // rect_uv of image_px and of fixation_px, interpolated (buffer.vert.glsl)
 in vec3 warped_q[2];         // SLOTn_CORNERS: `warp` (image_uv -> the image coordinate shown there) of image_uv
@@ -207,7 +213,11 @@ vec3 display_code(int eye, vec3 light) {
 
 // The display calibration (see the top): the code to show so that the eye sees `own` as authored.
 vec3 calibrated(int eye, vec3 own, vec3 other) {
-#ifdef CALIBRATED
+#if defined(SEPARABLE_LINEAR)
+    return min(code_scale[eye] * own, 1.0);
+#elif defined(SEPARABLE)
+    return min(code_scale[eye] * pow(own, code_power[eye]), 1.0);
+#elif defined(CALIBRATED)
     vec3 light = linear_light(eye, own);
 #ifdef CROSSTALK
     int other_eye = 1 - eye;
