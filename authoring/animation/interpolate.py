@@ -7,8 +7,8 @@ the first or last key. Every method passes through its keys.
 
 Cubic methods are Hermite splines whose tangents are time derivatives built from the slopes of the two
 adjacent key intervals, so unevenly spaced keys do not overshoot from a short interval next to a long one:
-Kochanek-Bartels (tension, continuity, bias, each in [-1, 1]) weights the incoming and outgoing slopes
-as in Kochanek & Bartels (1984); Catmull-Rom is the case t = c = b = 0 (exactly Catmull-Rom for evenly
+Kochanek-Bartels (tension, continuity, bias, each in [-1, 1]: one number for every key, or one per key,
+`(K,)`) weights the incoming and outgoing slopes at each key as in Kochanek & Bartels (1984); Catmull-Rom is the case t = c = b = 0 (exactly Catmull-Rom for evenly
 spaced keys). End tangents use the one adjacent slope.
 Squad is Shoemake's (1987) spherical cubic through the keys (key spacing is not taken into account).
 Rotations are scipy's (`Rotation`, `Slerp`); the Kochanek-Bartels tangents are written out here, as
@@ -36,6 +36,7 @@ __all__ = [
     "interpolate",
     "interpolate_quaternions",
     "key_tangents",
+    "per_key",
     "slerp",
 ]
 
@@ -59,24 +60,46 @@ def _segments(times_s: Array, t: Array) -> tuple[NDArray[np.intp], Array]:
     return k, (tc - times_s[k]) / h
 
 
-def _tangents(times_s: Array, values: Array, tension: float, continuity: float, bias: float) -> tuple[Array, Array]:
-    """Incoming and outgoing tangents (time derivatives) at every key, `(K, C)` each."""
+def per_key(value: ArrayLike, keys: int, what: str) -> Array:
+    """A Kochanek-Bartels parameter as `(keys,)` values: one number broadcast to every key, or one
+    value per key; AnimationError naming `what` unless each is a number in [-1, 1]."""
+    try:
+        x = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise AnimationError(f"{what} = {value!r}: expected a number or {keys} numbers, in [-1, 1]") from exc
+    if x.ndim > 1 or (x.ndim == 1 and x.size != keys):
+        raise AnimationError(f"{what}: {x.size} values for {keys} keys: expected one number, or one per key")
+    bad = np.flatnonzero(~((x >= -1.0) & (x <= 1.0)).reshape(-1))  # NaN fails too
+    if bad.size:
+        where = "" if x.ndim == 0 else f" at key {int(bad[0])}"
+        raise AnimationError(f"{what} = {x.reshape(-1)[bad[0]]}{where}: expected a value in [-1, 1]")
+    return np.broadcast_to(x, (keys,)).copy()
+
+
+def _tangents(
+    times_s: Array, values: Array, tension: ArrayLike, continuity: ArrayLike, bias: ArrayLike
+) -> tuple[Array, Array]:
+    """Incoming and outgoing tangents (time derivatives) at every key, `(K, C)` each; the parameters
+    are one number or `(K,)`, one per key."""
     slopes = np.diff(values, axis=0) / np.diff(times_s)[:, None]  # (K-1, C)
     before = np.concatenate([slopes[:1], slopes])  # slope of the interval ending at each key
     after = np.concatenate([slopes, slopes[-1:]])  # slope of the interval starting at each key
-    t, c, b = tension, continuity, bias
+    k = times_s.size
+    t, c, b = (per_key(x, k, f"kochanek-bartels {n}")[:, None] for n, x in
+               (("tension", tension), ("continuity", continuity), ("bias", bias)))  # fmt: skip
     out = 0.5 * (1 - t) * ((1 + b) * (1 + c) * before + (1 - b) * (1 - c) * after)
     inc = 0.5 * (1 - t) * ((1 + b) * (1 - c) * before + (1 - b) * (1 + c) * after)
     return inc, out
 
 
 def key_tangents(
-    times_s: ArrayLike, values: ArrayLike, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
-    bias: float = 0.0,
+    times_s: ArrayLike, values: ArrayLike, kind: Interpolation, *, tension: ArrayLike = 0.0,
+    continuity: ArrayLike = 0.0, bias: ArrayLike = 0.0,
 ) -> tuple[Array, Array]:  # fmt: skip
     """The time derivative arriving at and leaving each key, `(K,)` each, as `interpolate` draws the
     curve: the cubic methods' Hermite tangents, the adjacent slopes for `linear`, zero for `step` (and
-    for a single key). The workbench's curve view draws them as the keys' handles."""
+    for a single key). The parameters are one number or one per key, `(K,)`. The workbench's curve
+    view draws them as the keys' handles."""
     ts = check_keys(times_s, "key tangents")
     v = np.asarray(values, dtype=np.float64).reshape(-1, 1)
     if ts.size == 1 or kind == "step":
@@ -115,11 +138,12 @@ def interpolate(
     t: ArrayLike,
     kind: Interpolation = "catmull-rom",
     *,
-    tension: float = 0.0,
-    continuity: float = 0.0,
-    bias: float = 0.0,
+    tension: ArrayLike = 0.0,
+    continuity: ArrayLike = 0.0,
+    bias: ArrayLike = 0.0,
 ) -> Array:
-    """Values `(K, C)` keyed at `times_s` evaluated at `t` -> `(N, C)` (see the module docstring)."""
+    """Values `(K, C)` keyed at `times_s` evaluated at `t` -> `(N, C)` (see the module docstring); the
+    Kochanek-Bartels parameters are each one number or `(K,)`, one per key."""
     ts = check_keys(times_s, "interpolate")
     v = np.asarray(values, dtype=np.float64)
     v = v[:, None] if v.ndim == 1 else v
@@ -129,8 +153,7 @@ def interpolate(
     if kind not in INTERPOLATIONS:
         raise AnimationError(f"interpolation {kind!r}: expected one of {', '.join(INTERPOLATIONS)}")
     for name, x in (("tension", tension), ("continuity", continuity), ("bias", bias)):
-        if not -1.0 <= x <= 1.0:
-            raise AnimationError(f"kochanek-bartels {name} = {x}: expected a value in [-1, 1]")
+        per_key(x, ts.size, f"kochanek-bartels {name}")  # checked whatever the kind
     if ts.size == 1 or kind == "step":
         return v[_held_key(ts, q)]
     k, s = _segments(ts, q)

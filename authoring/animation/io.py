@@ -7,7 +7,9 @@
      "dofs": {"r_index_flexion1": {"times_s": [...], "values_rad": [...], "interpolation": "catmull-rom",
                                    "tension": 0.0, "continuity": 0.0, "bias": 0.0}, ...}}
 
-`root` may be null. Files are written atomically (a temporary file renamed into place).
+`root` may be null. A DOF's `tension`, `continuity` and `bias` (Kochanek-Bartels, each in [-1, 1]) are
+each a number for every key or a list of one number per key (`[0.0, 0.5, 0.0]`); the writer writes a
+number where all keys agree, so files of one number a track read and write back unchanged. Files are written atomically (a temporary file renamed into place).
 """
 
 from __future__ import annotations
@@ -18,11 +20,19 @@ from typing import Any
 
 import numpy as np
 
-from authoring.animation.tracks import Animation, RootTrack, Track
+from authoring.animation.tracks import TCB, Animation, RootTrack, Track
 from authoring.errors import AnimationError
 from protocol.util.json_files import read_json, write_json
 
-__all__ = ["KIND", "SCHEMA_VERSION", "animation_from_json", "animation_to_json", "load_animation", "save_animation"]
+__all__ = [
+    "KIND",
+    "SCHEMA_VERSION",
+    "animation_from_json",
+    "animation_to_json",
+    "load_animation",
+    "save_animation",
+    "track_to_json",
+]
 
 SCHEMA_VERSION = 1
 KIND = "mirrorstim.animation"
@@ -35,6 +45,16 @@ def _floats(x: np.ndarray) -> list[Any]:
     return np.asarray(x, dtype=np.float64).tolist()  # type: ignore[no-any-return]
 
 
+def track_to_json(track: Track) -> dict[str, Any]:
+    """A DOF track's JSON object (see the module docstring)."""
+    out: dict[str, Any] = {"times_s": _floats(track.times_s), "values_rad": _floats(track.values_rad),
+                           "interpolation": track.interpolation}  # fmt: skip
+    for name in TCB:
+        value = getattr(track, name)
+        out[name] = value if isinstance(value, float) else _floats(value)
+    return out
+
+
 def animation_to_json(animation: Animation) -> dict[str, Any]:
     root = None
     if animation.root is not None:
@@ -43,17 +63,7 @@ def animation_to_json(animation: Animation) -> dict[str, Any]:
             "times_s": _floats(r.times_s), "position_m": _floats(r.positions_m), "quaternion_wxyz": _floats(r.quaternions_wxyz),
             "position_interpolation": r.position_interpolation, "orientation_interpolation": r.orientation_interpolation,
         }  # fmt: skip
-    dofs = {
-        name: {
-            "times_s": _floats(t.times_s),
-            "values_rad": _floats(t.values_rad),
-            "interpolation": t.interpolation,
-            "tension": t.tension,
-            "continuity": t.continuity,
-            "bias": t.bias,
-        }  # fmt: skip
-        for name, t in animation.dofs.items()
-    }
+    dofs = {name: track_to_json(t) for name, t in animation.dofs.items()}
     return {
         "schema_version": SCHEMA_VERSION, "kind": KIND, "model": animation.model, "fps": animation.fps,
         "frame_count": animation.frame_count, "root": root, "dofs": dofs,
@@ -74,6 +84,18 @@ def _number(data: dict[str, Any], key: str, where: str, default: float | None = 
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise AnimationError(f"{where}: {key} = {value!r}: expected a finite number")
     return float(value)
+
+
+def _parameter(data: dict[str, Any], key: str, where: str) -> float | np.ndarray:
+    """A Kochanek-Bartels parameter: a number, or a list of numbers (one per key, checked by `Track`)."""
+    value = data.get(key, 0.0)
+    if isinstance(value, list) and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value):
+        return np.asarray(value, dtype=np.float64)
+    if isinstance(value, list):
+        raise AnimationError(
+            f"{where}: {key} = {value!r}: expected a number in [-1, 1], or a list of them, one per key"
+        )
+    return _number(data, key, where, 0.0)
 
 
 def animation_from_json(data: Any, *, where: str = "animation") -> Animation:
@@ -98,9 +120,9 @@ def animation_from_json(data: Any, *, where: str = "animation") -> Animation:
                 times_s=np.asarray(tr.get("times_s"), dtype=np.float64),
                 values_rad=np.asarray(tr.get("values_rad"), dtype=np.float64),
                 interpolation=tr.get("interpolation", "catmull-rom"),
-                tension=_number(tr, "tension", sec, 0.0),
-                continuity=_number(tr, "continuity", sec, 0.0),
-                bias=_number(tr, "bias", sec, 0.0),
+                tension=_parameter(tr, "tension", sec),
+                continuity=_parameter(tr, "continuity", sec),
+                bias=_parameter(tr, "bias", sec),
             )
         except (TypeError, ValueError) as exc:
             raise AnimationError(f"{sec}: times_s and values_rad must be lists of numbers ({exc})") from exc

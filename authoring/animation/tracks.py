@@ -27,6 +27,7 @@ from authoring.animation.interpolate import (
     continuous_hemisphere,
     interpolate,
     interpolate_quaternions,
+    per_key,
 )
 from authoring.errors import AnimationError
 from authoring.model.model import Model
@@ -39,6 +40,7 @@ __all__ = [
     "Animation",
     "PoseSamples",
     "RootTrack",
+    "TCB",
     "Track",
     "frame_count_for",
 ]
@@ -51,16 +53,26 @@ def _check_kind(kind: str, allowed: tuple[str, ...], what: str) -> None:
         raise AnimationError(f"{what} interpolation {kind!r}: expected one of {', '.join(allowed)}")
 
 
+TCB = ("tension", "continuity", "bias")  # a DOF track's Kochanek-Bartels parameters, in this order
+_SAME_S = 1e-6  # two key times this close are one key
+
+
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
 class Track:
-    """Keys of one DOF: `(K,)` times in seconds, `(K,)` values in radians, and how to interpolate."""
+    """Keys of one DOF: `(K,)` times in seconds, `(K,)` values in radians, and how to interpolate.
+
+    `tension`, `continuity` and `bias` (each in [-1, 1]; only `kochanek-bartels` uses them) are each
+    one number for every key or `(K,)`, one per key; a track keeps a number where all its keys agree
+    (so `Track(..., tension=[0.5, 0.5])` has `tension == 0.5`) and a read-only array otherwise.
+    The key operations (`with_key`, `take`, `retimed`) keep each key's values with it.
+    """
 
     times_s: Array
     values_rad: Array
     interpolation: Interpolation = "catmull-rom"
-    tension: float = 0.0
-    continuity: float = 0.0
-    bias: float = 0.0
+    tension: float | Array = 0.0
+    continuity: float | Array = 0.0
+    bias: float | Array = 0.0
 
     def __post_init__(self) -> None:
         ts = check_keys(self.times_s, "dof track")
@@ -68,11 +80,21 @@ class Track:
         if v.shape != ts.shape or not np.all(np.isfinite(v)):
             raise AnimationError(f"dof track: expected {ts.size} finite values in radians, got {v.size}")
         _check_kind(self.interpolation, INTERPOLATIONS, "dof track")
-        for name in ("tension", "continuity", "bias"):
-            if not -1.0 <= getattr(self, name) <= 1.0:
-                raise AnimationError(f"dof track {name} = {getattr(self, name)}: expected a value in [-1, 1]")
+        for name in TCB:
+            keys = per_key(getattr(self, name), ts.size, f"dof track {name}")
+            keys.flags.writeable = False
+            object.__setattr__(self, name, float(keys[0]) if np.all(keys == keys[0]) else keys)
         object.__setattr__(self, "times_s", ts)
         object.__setattr__(self, "values_rad", v)
+
+    def per_key(self, name: str) -> Array:
+        """`name` (one of `TCB`) at every key, `(K,)`."""
+        return per_key(getattr(self, name), self.times_s.size, name)
+
+    def key_tcb(self, index: int) -> tuple[float, float, float]:
+        """Tension, continuity and bias of key `index`."""
+        t, c, b = (float(self.per_key(n)[index]) for n in TCB)
+        return t, c, b
 
     def sample(self, t: ArrayLike) -> Array:
         """Values in radians at times `t` -> `(N,)`."""
@@ -81,13 +103,49 @@ class Track:
             tension=self.tension, continuity=self.continuity, bias=self.bias,
         )[:, 0]  # fmt: skip
 
-    def with_key(self, t_s: float, value_rad: float) -> Track:
-        """This track with a key at `t_s` (replacing a key within 1 us of it)."""
-        keep = np.abs(self.times_s - t_s) > 1e-6
-        times = np.append(self.times_s[keep], t_s)
-        values = np.append(self.values_rad[keep], value_rad)
-        order = np.argsort(times)
-        return replace(self, times_s=times[order], values_rad=values[order])
+    def with_key(self, t_s: float, value_rad: float, tcb: tuple[float, ...] | None = None) -> Track:
+        """This track with a key at `t_s` (replacing a key within 1 us of it), of tension, continuity
+        and bias `tcb`; without `tcb`, a replaced key keeps its own, and a new key gets the mean of its
+        two neighbours' (of its one neighbour's at either end), so a track whose keys agree still does."""
+        keep = np.abs(self.times_s - t_s) > _SAME_S
+        new = self.new_key_tcb(t_s) if tcb is None else tcb
+        return self._from_keys(np.append(self.times_s[keep], t_s), np.append(self.values_rad[keep], value_rad),
+                               np.vstack([self._tcb()[keep], np.asarray(new, dtype=np.float64).reshape(1, 3)]))  # fmt: skip
+
+    def new_key_tcb(self, t_s: float) -> tuple[float, float, float]:
+        """The tension, continuity and bias `with_key` gives a key at `t_s` given none: those of the key
+        it replaces, else the mean of its neighbours'."""
+        hit = np.flatnonzero(np.abs(self.times_s - t_s) <= _SAME_S)
+        if hit.size:
+            return self.key_tcb(int(hit[0]))
+        after = int(np.searchsorted(self.times_s, t_s))
+        beside = [i for i in (after - 1, after) if 0 <= i < self.times_s.size]
+        t, c, b = (float(x) for x in self._tcb()[beside].mean(axis=0))
+        return t, c, b
+
+    def take(self, index: ArrayLike) -> Track:
+        """The keys at `index` (integers, or a `(K,)` mask) alone, each with its tension, continuity and bias."""
+        i = np.arange(self.times_s.size)[np.asarray(index)]
+        return self._from_keys(self.times_s[i], self.values_rad[i], self._tcb()[i])
+
+    def retimed(self, times_s: ArrayLike) -> Track:
+        """The same keys at new times `(K,)` (key i to `times_s[i]`), reordered by time with their values,
+        tension, continuity and bias."""
+        ts = np.asarray(times_s, dtype=np.float64).reshape(-1)
+        if ts.shape != self.times_s.shape:
+            raise AnimationError(f"dof track: {ts.size} new key times for {self.times_s.size} keys")
+        return self._from_keys(ts, self.values_rad, self._tcb())
+
+    def _tcb(self) -> Array:
+        """Tension, continuity and bias at every key, `(K, 3)` (columns in `TCB` order)."""
+        return np.stack([self.per_key(n) for n in TCB], axis=1)
+
+    def _from_keys(self, times_s: Array, values_rad: Array, tcb: Array) -> Track:
+        """This track's interpolation over keys `(K,)`, `(K,)`, `(K, 3)`, sorted by time."""
+        order = np.argsort(times_s, kind="stable")
+        t = tcb[order]
+        return replace(self, times_s=times_s[order], values_rad=values_rad[order], tension=t[:, 0],
+                       continuity=t[:, 1], bias=t[:, 2])  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)

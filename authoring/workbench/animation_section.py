@@ -18,7 +18,8 @@ Keys are set at frames of the source movie: frame k is at ``k / fps`` on the ani
 Key edits (`set_key`, `key_channel`, `delete_key`, `move_key`, `interpolate`) are pure functions of an
 `Animation`: a key of every DOF (and the root) at a time, or of one DOF (or the root) alone; deleted
 or moved per DOF, per root, or all at once; a DOF track's interpolation and its tension, continuity
-and bias (Kochanek-Bartels).
+and bias (Kochanek-Bartels). A key keeps its own tension, continuity and bias when it moves or
+others are deleted (`authoring.animation.tracks.Track`: a new key gets its neighbours' mean).
 """
 
 from __future__ import annotations
@@ -161,11 +162,11 @@ def key_channel(
 
 
 def interpolate(
-    animation: Animation, dof: str, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
-    bias: float = 0.0,
+    animation: Animation, dof: str, kind: Interpolation, *, tension: float | NDArray[np.float64] = 0.0,
+    continuity: float | NDArray[np.float64] = 0.0, bias: float | NDArray[np.float64] = 0.0,
 ) -> Animation:  # fmt: skip
     """DOF track `dof` interpolated by `kind`, with its Kochanek-Bartels tension, continuity and bias
-    (each in [-1, 1]; only `kochanek-bartels` uses them)."""
+    (each in [-1, 1], a number for every key or one per key; only `kochanek-bartels` uses them)."""
     if dof not in animation.dofs:
         raise AnimationError(f"interpolating {dof!r}: the animation has no such DOF track (tracks: "
                              f"{', '.join(animation.dofs) or 'none'})")  # fmt: skip
@@ -181,7 +182,7 @@ def _track_without(track: Track, t_s: float) -> Track | None:
     keep = _without_time(track.times_s, t_s)
     if keep.all():
         return track
-    return replace(track, times_s=track.times_s[keep], values_rad=track.values_rad[keep]) if keep.any() else None
+    return track.take(keep) if keep.any() else None
 
 
 def _root_without(root: RootTrack, t_s: float) -> RootTrack | None:
@@ -240,11 +241,10 @@ def move_key(animation: Animation, from_s: float, to_s: float, dof: str | None =
             continue
         old = animation.dofs[name]
         hit = np.flatnonzero(~_without_time(old.times_s, from_s))
-        if hit.size:
-            value = float(old.values_rad[hit[0]])
-            kept = tracks.get(name)
-            tracks[name] = (replace(old, times_s=np.array([to_s]), values_rad=np.array([value]))
-                            if kept is None else kept.with_key(to_s, value))  # fmt: skip
+        if hit.size:  # the key goes with its tension, continuity and bias
+            kept, key = tracks.get(name), int(hit[0])
+            tracks[name] = (old.take([key]).retimed([to_s]) if kept is None
+                            else kept.with_key(to_s, float(old.values_rad[key]), old.key_tcb(key)))  # fmt: skip
     root = moved.root
     if ROOT in _names(animation, dof) and animation.root is not None:
         hit = np.flatnonzero(~_without_time(animation.root.times_s, from_s))

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from authoring.animation.tracks import Animation, RootTrack, Track
+from authoring.animation.tracks import TCB, Animation, RootTrack, Track
 from authoring.errors import ProjectError, TrackingError
 from authoring.geometry.camera import Camera
 from authoring.media import open_movie
@@ -217,19 +217,22 @@ def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress =
 
 
 def _merged_track(old: Track | None, new: Track | None, t0: float, t1: float) -> Track | None:
-    """`old`'s keys outside [t0, t1] and `new`'s inside, in `old`'s interpolation."""
-    times, values = [], []
-    if old is not None:
-        outside = (old.times_s < t0 - _SAME_S) | (old.times_s > t1 + _SAME_S)
-        times, values = list(old.times_s[outside]), list(old.values_rad[outside])
+    """`old`'s keys outside [t0, t1] (each with its tension, continuity and bias) and `new`'s inside, in
+    `old`'s interpolation; the new keys get the mean of the parameters of the kept keys beside the range
+    (`Track.new_key_tcb`), or of all of `old`'s where none is kept."""
+    if old is None:
+        return new
+    outside = (old.times_s < t0 - _SAME_S) | (old.times_s > t1 + _SAME_S)
+    if not outside.any():
+        if new is None:
+            return None
+        t, c, b = (float(np.mean(old.per_key(n))) for n in TCB)
+        return replace(new, interpolation=old.interpolation, tension=t, continuity=c, bias=b)
+    kept = merged = old.take(outside)
     if new is not None:
-        times, values = times + list(new.times_s), values + list(new.values_rad)
-    if not times:
-        return None
-    order = np.argsort(times)
-    base = old if old is not None else new
-    assert base is not None
-    return replace(base, times_s=np.asarray(times)[order], values_rad=np.asarray(values)[order])
+        for t_s, v in zip(new.times_s, new.values_rad, strict=True):
+            merged = merged.with_key(float(t_s), float(v), kept.new_key_tcb(float(t_s)))
+    return merged
 
 
 def _merged_root(old: RootTrack | None, new: RootTrack | None, t0: float, t1: float) -> RootTrack | None:

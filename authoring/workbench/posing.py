@@ -129,8 +129,8 @@ def key_channel(project: Project, model: Model, frame: int, pose: Pose, dof: str
     return _with_animation(project, changed)
 
 
-def interpolate(project: Project, dof: str, kind: Interpolation, *, tension: float = 0.0, continuity: float = 0.0,
-                bias: float = 0.0) -> Project:  # fmt: skip
+def interpolate(project: Project, dof: str, kind: Interpolation, *, tension: float | NDArray[np.float64] = 0.0,
+                continuity: float | NDArray[np.float64] = 0.0, bias: float | NDArray[np.float64] = 0.0) -> Project:  # fmt: skip
     """DOF track `dof`'s interpolation and its tension, continuity and bias (`keyframes interpolate`)."""
     anim = key_edits.interpolate(_keyed(project), dof, kind, tension=tension, continuity=continuity, bias=bias)
     return _with_animation(project, anim)

@@ -26,7 +26,7 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui
 
-from authoring.animation.tracks import Track
+from authoring.animation.tracks import TCB, Track
 from authoring.errors import AuthoringError
 from authoring.project import Project
 from authoring.workbench import curve_edits, warps
@@ -158,11 +158,20 @@ def _field(editor: Editor, name: str, label: str, setting: str, width: float, *,
         _settings(editor, **{setting: typed})
 
 
+def _parameters_text(track: Track) -> str:
+    """`t 0.5, c 0, b 0`; a parameter whose keys differ shows its range (`t -0.2..0.5`)."""
+
+    def one(name: str) -> str:
+        keys = track.per_key(name)
+        return f"{keys[0]:g}" if isinstance(getattr(track, name), float) else f"{keys.min():g}..{keys.max():g}"
+
+    return ", ".join(f"{name[0]} {one(name)}" for name in TCB)
+
+
 def _edits(editor: Editor, track: Track | None) -> None:
     items, state, dof = editor.layout.items, editor.state, editor.state.track
     settings, chosen = state.curves, state.selected
-    about = "no DOF track" if track is None else (
-        f"{dof}: {track.interpolation} (t {track.tension:g}, c {track.continuity:g}, b {track.bias:g})")  # fmt: skip
+    about = "no DOF track" if track is None else f"{dof}: {track.interpolation} ({_parameters_text(track)})"
     imgui.text(about)
     imgui.set_next_item_width(110)
     names = list(curve_edits.TANGENT_PARAMETERS)

@@ -16,9 +16,12 @@ from __future__ import annotations
 
 from functools import reduce
 
+import numpy as np
 from imgui_bundle import imgui
+from numpy.typing import NDArray
 
 from authoring.animation.interpolate import INTERPOLATIONS
+from authoring.animation.tracks import TCB
 from authoring.project import Project
 from authoring.workbench import posing
 from authoring.workbench.animation_section import ROOT, key_times, section_of
@@ -142,16 +145,20 @@ def interpolation(editor: Editor) -> None:
     imgui.same_line()
     imgui.set_next_item_width(170)
     k = choose(items, "interpolation", kinds, kinds.index(track.interpolation))
-    values = {"tension": track.tension, "continuity": track.continuity, "bias": track.bias}
+    # a parameter whose keys differ shows their mean (~); typing one sets it at every key
+    values: dict[str, float | NDArray[np.float64]] = {name: getattr(track, name) for name in TCB}
+    typed_ones: dict[str, float] = {}
     for name, value in values.items():
         imgui.same_line()
         imgui.set_next_item_width(80)
-        changed, typed = imgui.input_float(name, value, 0.0, 0.0, "%.2f", imgui.InputTextFlags_.enter_returns_true)
+        shown, fmt = (value, "%.2f") if isinstance(value, float) else (float(np.mean(value)), "~%.2f")
+        changed, typed = imgui.input_float(name, shown, 0.0, 0.0, fmt, imgui.InputTextFlags_.enter_returns_true)
         record(items, name)
         if changed:
-            values[name] = min(max(typed, -1.0), 1.0)
+            typed_ones[name] = values[name] = min(max(typed, -1.0), 1.0)
             k = kinds.index(track.interpolation) if k is None else k
     if k is not None:
         kind = kinds[k]
-        editor.commit(f"{dof}: {kind} (t {values['tension']:g}, c {values['continuity']:g}, b {values['bias']:g})",
+        said = ", ".join(f"{n[0]} {v:g}" for n, v in typed_ones.items())
+        editor.commit(f"{dof}: {kind}" + (f" ({said})" if said else ""),
                       lambda p: posing.interpolate(p, dof, kind, **values))  # fmt: skip
