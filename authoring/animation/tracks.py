@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +42,7 @@ __all__ = [
     "PoseSamples",
     "RootTrack",
     "TCB",
+    "TCBParameter",
     "Track",
     "frame_count_for",
 ]
@@ -53,7 +55,8 @@ def _check_kind(kind: str, allowed: tuple[str, ...], what: str) -> None:
         raise AnimationError(f"{what} interpolation {kind!r}: expected one of {', '.join(allowed)}")
 
 
-TCB = ("tension", "continuity", "bias")  # a DOF track's Kochanek-Bartels parameters, in this order
+TCBParameter = Literal["tension", "continuity", "bias"]
+TCB: tuple[TCBParameter, ...] = ("tension", "continuity", "bias")  # a DOF track's Kochanek-Bartels parameters
 _SAME_S = 1e-6  # two key times this close are one key
 
 

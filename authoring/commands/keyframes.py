@@ -4,7 +4,8 @@
     key       key every DOF and the root at --frame: from --pose POSE.json, else the pose the
               animation has there (after `solve`, the solved one); --dof NAME keys that one alone
     interpolate  a DOF track's interpolation (step, linear, catmull-rom, kochanek-bartels) and its
-              --tension, --continuity, --bias
+              --tension, --continuity, --bias (every key's); with --frame F (repeated), the values
+              given are set at those keys alone, the others keeping theirs
     unkey     delete the key at --frame of every track, or of one (--dof NAME, --dof root)
     move      move the key at --frame (of every track, or of --dof) to --to
     pose      the pose at --frame (POSE.json with --out), for `authoring fk`, `ik` or editing
@@ -31,10 +32,12 @@ from typing import Any
 
 from authoring import project as projects
 from authoring.animation.interpolate import INTERPOLATIONS
+from authoring.animation.io import track_to_json
+from authoring.animation.tracks import TCB
 from authoring.commands.model import MODEL_HELP
 from authoring.errors import AnimationError, ModelError
 from authoring.model.model import Model, Pose, pose_from_json, pose_to_json
-from authoring.workbench import posing
+from authoring.workbench import curve_edits, posing
 from authoring.workbench.animation_section import ROOT, key_times, section_of
 from protocol.util.command_line import add_actions, add_command, add_json_option, print_result
 from protocol.util.json_files import read_json, write_json
@@ -81,12 +84,17 @@ def _key(args: argparse.Namespace) -> int:
 
 
 def _interpolate(args: argparse.Namespace) -> int:
-    project = posing.interpolate(projects.load(args.project), args.dof, args.kind, tension=args.tension,
-                                 continuity=args.continuity, bias=args.bias)  # fmt: skip
+    given = {name: getattr(args, name) for name in TCB if getattr(args, name) is not None}
+    if args.frame:
+        if args.kind != "kochanek-bartels" or not given:
+            raise AnimationError(f"keyframes interpolate --frame {args.frame[0]}: per-key values need --kind "
+                                 "kochanek-bartels and one or more of --tension, --continuity, --bias")  # fmt: skip
+        project = curve_edits.set_parameters(projects.load(args.project), args.dof, args.frame, **given)
+    else:
+        project = posing.interpolate(projects.load(args.project), args.dof, args.kind, **given)
     _save(project, args)
-    track = section_of(project).animation.dofs[args.dof]  # type: ignore[union-attr]
-    print_result(args, {"dof": args.dof, "interpolation": track.interpolation, "tension": track.tension,
-                        "continuity": track.continuity, "bias": track.bias})  # fmt: skip
+    track = track_to_json(section_of(project).animation.dofs[args.dof])  # type: ignore[union-attr]
+    print_result(args, {"dof": args.dof, **{k: track[k] for k in ("interpolation", *TCB)}})
     return 0
 
 
@@ -229,13 +237,18 @@ def register(subparsers: Any) -> None:
         help="a DOF track's interpolation and tension, continuity, bias",
         examples=[
             "authoring keyframes interpolate grasp.project.json --dof r_index_flexion1 --kind kochanek-bartels --tension 0.5",
+            "authoring keyframes interpolate grasp.project.json --dof r_index_flexion1 --kind kochanek-bartels --frame 12 --bias -0.3",
         ],
     )
     p.add_argument("project", metavar="PROJECT.json")
     p.add_argument("--dof", required=True, metavar="NAME", help="the DOF track")
     p.add_argument("--kind", required=True, choices=INTERPOLATIONS, help="how the track interpolates its keys")
-    for name in ("tension", "continuity", "bias"):
-        p.add_argument(f"--{name}", type=float, default=0.0, help=f"Kochanek-Bartels {name} in [-1, 1] (default 0)")
+    for name in TCB:
+        p.add_argument(
+            f"--{name}", type=float, help=f"Kochanek-Bartels {name} in [-1, 1] (default 0; with --frame: kept)"
+        )
+    p.add_argument("--frame", type=int, action="append", default=[],
+                   help="set the values given at the key of this frame alone (repeat it for several keys)")  # fmt: skip
     p.set_defaults(action=_interpolate)
     add_json_option(p)
     p = _frame_parser(

@@ -4,27 +4,27 @@ key's handle dragged to a new tangent.
 Each is a pure function of a `Project` (like `authoring.workbench.posing`), so the window's undo
 history steps over it. Keys are named by their frames; values are radians.
 
-A handle's tangent: the animation keeps one tension, continuity and bias per DOF track (Kochanek-
-Bartels, `authoring.animation.tracks.Track`), not a tangent per key, so `set_tangent` gives the
-track the value of one of them (`parameter`, the others kept) that makes the dragged key's handle
-leave (or arrive) along the slope dragged to, clamped to [-1, 1]; the track becomes
-`kochanek-bartels` (a `catmull-rom` track is one with all three zero), and the other keys' handles
-follow that parameter. Each parameter's tangent is affine in it (tension scales both of a key's
-tangents by 1 - t; continuity turns the in and out handles apart; bias leans both towards the slope
-before or after the key), so the value is solved exactly from two evaluations.
+A handle's tangent: the animation keeps a tension, continuity and bias per key (Kochanek-Bartels,
+`authoring.animation.tracks.Track`), so `set_tangent` gives the dragged key the value of one of them
+(`parameter`, its other two kept) that makes its handle leave (or arrive) along the slope dragged
+to, clamped to [-1, 1]; the other keys keep theirs, and as a key's tangents depend on its own
+parameters alone, their handles do not move. The track becomes `kochanek-bartels` (a `catmull-rom`
+track is one with all three zero at every key). Each parameter's tangent is affine in it (tension
+scales both of a key's tangents by 1 - t; continuity turns the in and out handles apart; bias leans
+both towards the slope before or after the key), so the value is solved exactly from two
+evaluations. `set_parameters` types the values in: one parameter (or several) at the chosen keys.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import replace
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from authoring.animation.interpolate import key_tangents
-from authoring.animation.tracks import Track
+from authoring.animation.tracks import TCB, TCBParameter, Track
 from authoring.errors import AnimationError
 from authoring.project import Project
 from authoring.workbench import posing
@@ -38,12 +38,13 @@ __all__ = [
     "drag_keys",
     "offset_values",
     "scale_values",
+    "set_parameters",
     "set_tangent",
     "track_of",
 ]
 
-TangentParameter = Literal["tension", "continuity", "bias"]
-TANGENT_PARAMETERS: tuple[TangentParameter, ...] = ("tension", "continuity", "bias")
+TangentParameter = TCBParameter  # what a handle's drag sets: one of the key's Kochanek-Bartels parameters
+TANGENT_PARAMETERS = TCB
 
 
 def track_of(project: Project, dof: str) -> Track:
@@ -111,7 +112,20 @@ def drag_keys(project: Project, dof: str, frames: Iterable[int], frame_offset: i
     return posing.move_keys(moved, {f: f + frame_offset for f in chosen}, dof)
 
 
-def _tangent(track: Track, index: int, side: HandleSide, **params: float) -> float:
+def _kochanek_bartels(track: Track) -> dict[str, NDArray[np.float64]]:
+    """The track's parameters per key as a `kochanek-bartels` track draws it (all zero for another kind)."""
+    cubic = track.interpolation == "kochanek-bartels"
+    return {name: track.per_key(name) if cubic else np.zeros(track.times_s.size) for name in TANGENT_PARAMETERS}
+
+
+def _with_parameters(project: Project, dof: str, params: dict[str, NDArray[np.float64]]) -> Project:
+    track = track_of(project, dof)
+    new = replace(track, interpolation="kochanek-bartels", tension=params["tension"],
+                  continuity=params["continuity"], bias=params["bias"])  # fmt: skip
+    return _with_track(project, dof, new)
+
+
+def _tangent(track: Track, index: int, side: HandleSide, params: dict[str, NDArray[np.float64]]) -> float:
     inc, out = key_tangents(track.times_s, track.values_rad, "kochanek-bartels", **params)
     return float((inc if side == "in" else out)[index])
 
@@ -119,8 +133,8 @@ def _tangent(track: Track, index: int, side: HandleSide, **params: float) -> flo
 def set_tangent(
     project: Project, dof: str, frame: int, side: HandleSide, slope_rad_s: float, parameter: TangentParameter
 ) -> Project:
-    """The `side` handle of the key of `dof` at `frame` along `slope_rad_s` (radians a second), by the
-    track's `parameter` (see the module docstring)."""
+    """The `side` handle of the key of `dof` at `frame` along `slope_rad_s` (radians a second), by that
+    key's `parameter`; the other keys keep theirs (see the module docstring)."""
     if parameter not in TANGENT_PARAMETERS:
         raise AnimationError(f"handle parameter {parameter!r}: expected one of {', '.join(TANGENT_PARAMETERS)}")
     if not np.isfinite(slope_rad_s):
@@ -129,19 +143,37 @@ def set_tangent(
     if track.times_s.size < 2:
         raise AnimationError(f"the {side} handle of {dof!r} at frame {frame}: a track of one key has no tangents")
     index = int(_indices(project, dof, [frame])[0])
-    cubic = track.interpolation == "kochanek-bartels"
-    params: dict[str, float] = {name: float(getattr(track, name)) if cubic else 0.0 for name in TANGENT_PARAMETERS}
-    at0 = _tangent(track, index, side, **{**params, parameter: 0.0})
-    at1 = _tangent(track, index, side, **{**params, parameter: 1.0})
+    params = _kochanek_bartels(track)
+    ends = []
+    for end in (0.0, 1.0):
+        at_end = params[parameter].copy()
+        at_end[index] = end
+        ends.append(_tangent(track, index, side, {**params, parameter: at_end}))
+    at0, at1 = ends
     if abs(at1 - at0) <= 1e-12 * max(1.0, abs(at0)):
         raise AnimationError(f"the {side} handle of {dof!r} at frame {frame}: its tangent does not depend on "
                              f"{parameter} here (the slopes beside the key leave it none to change); "
                              f"choose another of {', '.join(TANGENT_PARAMETERS)}")  # fmt: skip
-    value = float(np.clip((slope_rad_s - at0) / (at1 - at0), -1.0, 1.0))
-    params[parameter] = value
-    new = replace(track, interpolation="kochanek-bartels", tension=params["tension"],
-                  continuity=params["continuity"], bias=params["bias"])  # fmt: skip
-    return _with_track(project, dof, new)
+    params[parameter][index] = float(np.clip((slope_rad_s - at0) / (at1 - at0), -1.0, 1.0))
+    return _with_parameters(project, dof, params)
+
+
+def set_parameters(project: Project, dof: str, frames: Iterable[int], **values: float) -> Project:
+    """The keys of `dof` at `frames` given the `values` (of `TANGENT_PARAMETERS`, each in [-1, 1]); the
+    other keys, and the parameters not given, keep theirs; the track becomes `kochanek-bartels`."""
+    unknown = sorted(set(values) - set(TANGENT_PARAMETERS))
+    if unknown or not values:
+        raise AnimationError(
+            f"key parameters {unknown or 'none'}: expected one or more of {', '.join(TANGENT_PARAMETERS)}"
+        )
+    for name, value in values.items():
+        if not -1.0 <= value <= 1.0:
+            raise AnimationError(f"the keys' {name} = {value}: expected a value in [-1, 1]")
+    index = _indices(project, dof, frames)
+    params = _kochanek_bartels(track_of(project, dof))
+    for name, value in values.items():
+        params[name][index] = value
+    return _with_parameters(project, dof, params)
 
 
 def drag_edit(

@@ -4,10 +4,11 @@ the track "all" it draws every DOF track that moves, named, to look at (`curve_v
 
 A click on a key selects it (shift: adds it, or takes it out), with the timeline's selection; a drag
 on a key moves the selected keys (or that key) in value and by whole frames in time; a drag on a
-handle's end sets that key's tangent by the track's tension, continuity or bias (*handle sets*,
-`curve_edits.set_tangent`); a drag off the keys selects those in the box it draws (shift: adds
-them). *Offset values* moves the selected keys by the degrees given, *Scale values x* spreads them
-from their mean. *Warp by curve* and *Motion warp* warp the project's animation
+handle's end sets that key's tangent by its own tension, continuity or bias (*handle sets*,
+`curve_edits.set_tangent`; the other keys keep theirs); a drag off the keys selects those in the box
+it draws (shift: adds them). *Offset values* moves the selected keys by the degrees given, *Scale
+values x* spreads them from their mean; *key tension*, *key continuity* and *key bias* set the
+selected keys' own values, typed (`curve_edits.set_parameters`). *Warp by curve* and *Motion warp* warp the project's animation
 (`authoring.workbench.warps`) with the points typed. Geometry and hit-testing are
 `authoring.workbench.curve_view`, the edits `curve_edits`; every edit is one undo step, committed
 when the drag ends. Values are shown in degrees.
@@ -163,7 +164,7 @@ def _parameters_text(track: Track) -> str:
 
     def one(name: str) -> str:
         keys = track.per_key(name)
-        return f"{keys[0]:g}" if isinstance(getattr(track, name), float) else f"{keys.min():g}..{keys.max():g}"
+        return f"{keys[0]:.3g}" if isinstance(getattr(track, name), float) else f"{keys.min():.3g}..{keys.max():.3g}"
 
     return ", ".join(f"{name[0]} {one(name)}" for name in TCB)
 
@@ -194,6 +195,34 @@ def _edits(editor: Editor, track: Track | None) -> None:
     imgui.same_line()
     if button(items, "Frame all", enabled=settings.span is not None):
         _settings(editor, span=None)
+    _key_parameters(editor, track)
+
+
+def _key_parameters(editor: Editor, track: Track | None) -> None:
+    """The selected keys' tension, continuity and bias, each typed (then enter) for all of them at once;
+    a parameter on which they differ shows their mean (~). One undo step each."""
+    items, dof, anim = editor.layout.items, editor.state.track, section_of(editor.project).animation
+    keyed = [] if track is None or anim is None else key_frames(track, anim.fps).tolist()
+    index = [i for i, f in enumerate(keyed) if f in editor.state.selected]
+    cubic = track is not None and track.interpolation == "kochanek-bartels"
+    typed_one: tuple[str, float] | None = None
+    imgui.begin_disabled(not index)
+    for name in curve_edits.TANGENT_PARAMETERS:
+        values = track.per_key(name)[index] if track is not None and index and cubic else np.zeros(1)
+        fmt = "%.2f" if np.ptp(values) == 0 else "~%.2f"  # another kind than kochanek-bartels draws as all zero
+        imgui.set_next_item_width(70)
+        changed, typed = imgui.input_float(f"key {name}", float(np.mean(values)), 0.0, 0.0, fmt,
+                                           imgui.InputTextFlags_.enter_returns_true)  # fmt: skip
+        record(items, f"key {name}")
+        if changed and index:
+            typed_one = (name, typed)
+        imgui.same_line()
+    imgui.end_disabled()
+    imgui.new_line()
+    if typed_one is not None:
+        (what, value), frames = typed_one, [keyed[i] for i in index]
+        editor.commit(f"{dof}: {what} {value:g} at the keys at frames {frames}",
+                      lambda p: curve_edits.set_parameters(p, dof, frames, **{what: value}))  # fmt: skip
 
 
 def _warps(editor: Editor) -> None:

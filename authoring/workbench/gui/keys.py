@@ -8,8 +8,9 @@ keys (moved together, the first to the frame given), or on the key at the frame 
 selected; *Scale keys x* spreads the selected keys that many times as far from the first of them. *Set key* keys every DOF and the root from the
 pose being edited (`posing.set_key`); *Key track* keys the chosen track alone (`posing.key_channel`,
 `authoring keyframes key --dof`). For a DOF track, its interpolation and its Kochanek-Bartels
-tension, continuity and bias (`posing.interpolate`, `authoring keyframes interpolate`) are set in the
-row under it; every edit is one undo step.
+tension, continuity and bias for every key (`posing.interpolate`, `authoring keyframes interpolate`)
+are set in the row under it (a parameter whose keys differ shows their mean; the curve view sets
+them per key); every edit is one undo step.
 """
 
 from __future__ import annotations

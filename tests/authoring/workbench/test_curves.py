@@ -3,6 +3,8 @@ handle's tangent by tension, continuity or bias) and the window's warps of the p
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,7 @@ from authoring.errors import AnimationError
 from authoring.model.library import load_model
 from authoring.model.model import Pose
 from authoring.workbench import curve_edits, posing, warps
-from authoring.workbench.animation_section import section_of
+from authoring.workbench.animation_section import section_of, with_section
 from authoring.workbench.curve_view import (
     HANDLE_PX,
     MIN_FRAMES,
@@ -137,22 +139,76 @@ def test_a_dragged_handle_gives_its_key_that_tangent_through_one_parameter(param
     wanted = 0.7 * out[1] + (0.3 if parameter == "tension" else -0.5)  # within reach of each parameter
     edited = _track(curve_edits.set_tangent(project, DOF, 4, "out", wanted, parameter))  # type: ignore[arg-type]
     assert edited.interpolation == "kochanek-bartels"
-    assert -1.0 <= getattr(edited, parameter) <= 1.0 and getattr(edited, parameter) != 0.0
+    solved = edited.per_key(parameter)  # the dragged key's alone: the others keep theirs (0)
+    assert -1.0 <= solved[1] <= 1.0 and solved[1] != 0.0 and solved[0] == solved[2] == 0.0
     assert all(getattr(edited, p) == 0.0 for p in curve_edits.TANGENT_PARAMETERS if p != parameter)
     inc, out = key_tangents(edited.times_s, edited.values_rad, "kochanek-bartels", tension=edited.tension,
                             continuity=edited.continuity, bias=edited.bias)  # fmt: skip
     assert out[1] == pytest.approx(wanted)
+    inc0, out0 = key_tangents(before.times_s, before.values_rad, before.interpolation)
+    np.testing.assert_allclose([inc[[0, 2]], out[[0, 2]]], [inc0[[0, 2]], out0[[0, 2]]])  # the other handles stay
     np.testing.assert_allclose(edited.values_rad, before.values_rad)  # the keys stay where they are
 
 
 def test_a_handle_out_of_reach_clamps_and_one_without_effect_is_refused() -> None:
     project = _project({0: 0.0, 4: 0.5, 8: 1.0})  # a straight line: the slopes each side of key 4 are equal
     steep = _track(curve_edits.set_tangent(project, DOF, 4, "in", 100.0, "tension"))
-    assert steep.tension == -1.0
+    np.testing.assert_array_equal(steep.per_key("tension"), [0.0, -1.0, 0.0])
     with pytest.raises(AnimationError, match="does not depend on bias"):
         curve_edits.set_tangent(project, DOF, 4, "out", 1.0, "bias")
     with pytest.raises(AnimationError, match="expected one of tension"):
         curve_edits.set_tangent(project, DOF, 4, "out", 1.0, "speed")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_handle_dragged_on_a_track_of_per_key_values_changes_its_key_alone(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    project = curve_edits.set_parameters(_project({0: 0.0, 4: 0.5, 8: 0.1, 12: 0.6, 16: -0.2}), DOF, [0, 4, 8, 12, 16],
+                                         tension=0.3, continuity=-0.2, bias=0.4)  # fmt: skip
+    for frame, value in zip([0, 4, 8, 12, 16], rng.uniform(-0.6, 0.6, (5, 3)), strict=True):
+        project = curve_edits.set_parameters(
+            project, DOF, [frame], tension=value[0], continuity=value[1], bias=value[2]
+        )
+    before = _track(project)
+    frame = int(rng.choice([4, 8, 12]))
+    parameter = str(rng.choice(list(curve_edits.TANGENT_PARAMETERS)))
+    i = frame // 4
+    inc0, out0 = key_tangents(before.times_s, before.values_rad, "kochanek-bartels", tension=before.tension,
+                              continuity=before.continuity, bias=before.bias)  # fmt: skip
+    wanted = 0.8 * out0[i]
+    edited = _track(curve_edits.set_tangent(project, DOF, frame, "out", wanted, parameter))  # type: ignore[arg-type]
+    others = [k for k in range(5) if k != i]
+    for name in curve_edits.TANGENT_PARAMETERS:
+        np.testing.assert_array_equal(edited.per_key(name)[others], before.per_key(name)[others])
+    assert edited.key_tcb(i) != before.key_tcb(i)
+    inc, out = key_tangents(edited.times_s, edited.values_rad, "kochanek-bartels", tension=edited.tension,
+                            continuity=edited.continuity, bias=edited.bias)  # fmt: skip
+    np.testing.assert_allclose([inc[others], out[others]], [inc0[others], out0[others]])
+    if abs(edited.per_key(parameter)[i]) < 1.0:  # not clamped
+        assert out[i] == pytest.approx(wanted)
+
+
+def test_typed_parameters_set_the_chosen_keys_alone() -> None:
+    project = _project({0: 0.0, 4: 0.5, 8: 0.1, 12: 0.6})
+    both = _track(curve_edits.set_parameters(project, DOF, [4, 12], tension=0.5))
+    assert both.interpolation == "kochanek-bartels"  # a catmull-rom track is all zero: the others stay so
+    np.testing.assert_array_equal(both.per_key("tension"), [0.0, 0.5, 0.0, 0.5])
+    assert both.continuity == both.bias == 0.0
+    again = _track(curve_edits.set_parameters(with_track(project, both), DOF, [4], bias=-0.3, tension=0.1))
+    np.testing.assert_array_equal(again.per_key("tension"), [0.0, 0.1, 0.0, 0.5])
+    np.testing.assert_array_equal(again.per_key("bias"), [0.0, -0.3, 0.0, 0.0])
+    with pytest.raises(AnimationError, match=r"tension = 1.5: expected a value in \[-1, 1\]"):
+        curve_edits.set_parameters(project, DOF, [4], tension=1.5)
+    with pytest.raises(AnimationError, match="expected one or more of tension"):
+        curve_edits.set_parameters(project, DOF, [4], speed=0.5)
+    with pytest.raises(AnimationError, match="expected keyed frames"):
+        curve_edits.set_parameters(project, DOF, [5], tension=0.5)
+
+
+def with_track(project: projects.Project, track: Track) -> projects.Project:
+    anim = section_of(project).animation
+    assert anim is not None
+    return with_section(project, replace(section_of(project), animation=replace(anim, dofs={**anim.dofs, DOF: track})))
 
 
 def test_the_windows_warps_are_the_commands_warps_on_the_projects_keys() -> None:
@@ -190,7 +246,7 @@ def test_a_drag_on_a_key_moves_the_selection_and_on_a_handle_sets_the_tangent() 
     to = tuple(frame.to_window([5], [0.5 - 0.2 / FPS])[0])  # the out handle along -0.2 rad/s
     handle = _track(curve_edits.drag_edit(project, DOF, frame, Pick(kind="out", frame=4), (), start, to, "bias"))  # type: ignore[arg-type]
     _, out = key_tangents(handle.times_s, handle.values_rad, "kochanek-bartels", bias=handle.bias)
-    assert handle.bias != 0.0 and out[1] == pytest.approx(-0.2)
+    assert handle.per_key("bias")[1] != 0.0 and out[1] == pytest.approx(-0.2)
 
 
 def test_grid_steps_are_one_two_or_five_times_a_power_of_ten() -> None:

@@ -1,5 +1,6 @@
 """The curve view and the window's warps under Xvfb: a key dragged in value and time, a handle dragged
-to a tangent (the track's tension), keys box-selected and scaled and moved in value, the project's
+to a tangent (that key's tension; on a track of per-key values the other keys keep theirs), two
+selected keys' bias typed at once, keys box-selected and scaled and moved in value, the project's
 animation warped by a curve and motion-warped, each undone and redone; the wheel zooms the view
 about the pointer (ctrl: in value), a middle drag pans it, home and *Frame all* fit the curves again,
 none of it an undo step, and a key dragged at the zoom lands on the value under the pointer; the
@@ -119,17 +120,20 @@ def test_a_key_dragged_on_the_curve_moves_in_value_and_time_and_undoes(curves: P
 
 def test_a_dragged_handle_sets_the_tension_that_gives_its_key_that_tangent(curves: Path) -> None:
     before, after = _track(curves, "moved"), _track(curves, "handle")
-    _, out0 = key_tangents(before.times_s, before.values_rad, "catmull-rom")
+    inc0, out0 = key_tangents(before.times_s, before.values_rad, "catmull-rom")
     assert after.interpolation == "kochanek-bartels" and after.continuity == after.bias == 0.0
-    assert after.tension == pytest.approx(1 - SLOPE / out0[1], abs=1e-6)
-    _, out = key_tangents(after.times_s, after.values_rad, after.interpolation, tension=after.tension)
+    np.testing.assert_allclose(after.per_key("tension"), [0.0, 1 - SLOPE / out0[1], 0.0], atol=1e-6)  # key 3's alone
+    inc, out = key_tangents(after.times_s, after.values_rad, after.interpolation, tension=after.tension)
     assert out[1] == pytest.approx(SLOPE, rel=1e-6)
+    np.testing.assert_allclose([inc[[0, 2]], out[[0, 2]]], [inc0[[0, 2]], out0[[0, 2]]])  # the others' handles stay
     assert _track(curves, "handle-undone").interpolation == "catmull-rom"
 
 
 def test_continuity_turns_a_keys_in_handle_apart_from_its_out_handle(curves: Path) -> None:
     tensed, parted = _track(curves, "handle"), _track(curves, "continuity")
-    assert parted.tension == tensed.tension and parted.bias == 0.0 and -1.0 < parted.continuity < 0.0
+    np.testing.assert_array_equal(parted.per_key("tension"), tensed.per_key("tension"))
+    continuity = parted.per_key("continuity")
+    assert parted.bias == 0.0 and -1.0 < continuity[1] < 0.0 and continuity[0] == continuity[2] == 0.0
     inc, out = key_tangents(parted.times_s, parted.values_rad, parted.interpolation, tension=parted.tension,
                             continuity=parted.continuity)  # fmt: skip
     assert inc[1] == pytest.approx(0.0, abs=1e-6) and out[1] != pytest.approx(0.0)
@@ -178,6 +182,77 @@ def test_the_curve_views_labels_are_apart_and_its_widgets_listed(curves: Path) -
     inside = picture[y0:y1, x0:x1].astype(int)
     curve = np.all(np.abs(inside - [102, 217, 255]) < 30, axis=2)  # the curve's colour, drawn where the layout says
     assert curve.sum() > 200
+
+
+PER_KEY = {"tension": [0.2, -0.3, 0.4, 0.1, 0.0], "continuity": [0.1, 0.2, -0.2, 0.0, 0.3],
+           "bias": [-0.4, 0.0, 0.3, 0.2, 0.1]}  # fmt: skip  # the keys' own, before the session
+PER_KEY_VALUES = [0.0, 0.4, 0.1, 0.35, -0.1]  # radians at frames 0..4
+
+
+def _per_key_track() -> Track:
+    return Track(times_s=np.arange(5) / FPS, values_rad=np.array(PER_KEY_VALUES), interpolation="kochanek-bartels",
+                 **PER_KEY)  # type: ignore[arg-type]  # fmt: skip
+
+
+def _handle_target() -> tuple[float, float]:
+    """Where key 2's out handle is dragged: one frame on, along 0.6 times its tangent."""
+    track = _per_key_track()
+    _, out = key_tangents(track.times_s, track.values_rad, track.interpolation, **PER_KEY)  # type: ignore[arg-type]
+    return 3.0, math.degrees(PER_KEY_VALUES[2] + 0.6 * out[2] / FPS)
+
+
+@pytest.fixture(scope="module")
+def per_key(take: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A track whose keys have their own tension, continuity and bias: a handle dragged, then two keys'
+    bias typed at once, each undone and redone."""
+    folder = tmp_path_factory.mktemp("curves-per-key")
+    path = cli_project(folder, take, [], POSE)
+    project = projects.load(path)
+    section = section_of(project)
+    assert section.animation is not None
+    anim = replace(section.animation, dofs={**section.animation.dofs, DOF: _per_key_track()})
+    projects.save(with_section(project, replace(section, animation=anim)), path)
+    steps = [
+        {"frames": 2}, {"key": "f3"}, {"click": "Curves"}, {"click": "track"}, {"click": f"track {DOF}"},
+        _shot("before"),
+        {"drag_curve": {"from": "curve out 2", "to": list(_handle_target())}}, _shot("handle"), *UNDO,
+        _shot("handle-undone"), *REDO, _shot("handle-redone"),
+        {"click": "curve key 1"}, {"click": "curve key 3", "keys": ["left_shift"]}, *_typed("key bias", "0.75"),
+        _shot("typed"), *UNDO, _shot("typed-undone"), *REDO, _shot("typed-redone"),
+        {"close": True},
+    ]  # fmt: skip
+    launch(folder, steps, [], "grasp.project.json")
+    return folder
+
+
+def _per_key_json(folder: Path, shot: str) -> dict[str, Any]:
+    """The DOF's track as the layout file's project JSON holds it."""
+    return layout(folder, shot)["project"]["animation"]["keys"]["dofs"][DOF]  # type: ignore[no-any-return]
+
+
+def test_a_handle_dragged_sets_its_keys_tension_alone_and_undoes(per_key: Path) -> None:
+    before, after = _per_key_json(per_key, "before"), _per_key_json(per_key, "handle")
+    assert before["tension"] == PER_KEY["tension"] and before["bias"] == PER_KEY["bias"]
+    tension = after["tension"]
+    assert tension[:2] + tension[3:] == PER_KEY["tension"][:2] + PER_KEY["tension"][3:]  # the other keys' as they were
+    assert tension[2] == pytest.approx(1 - 0.6 * (1 - PER_KEY["tension"][2]), abs=1e-6)
+    assert (after["continuity"], after["bias"]) == (PER_KEY["continuity"], PER_KEY["bias"])
+    track = _track(per_key, "handle")
+    _, out = key_tangents(track.times_s, track.values_rad, track.interpolation, tension=track.tension,
+                          continuity=track.continuity, bias=track.bias)  # fmt: skip
+    _, out0 = key_tangents(track.times_s, track.values_rad, track.interpolation, **PER_KEY)  # type: ignore[arg-type]
+    assert out[2] == pytest.approx(0.6 * out0[2], rel=1e-6)
+    assert _per_key_json(per_key, "handle-undone") == before and _per_key_json(per_key, "handle-redone") == after
+
+
+def test_two_selected_keys_get_the_bias_typed_and_the_others_keep_theirs(per_key: Path) -> None:
+    handled, typed = _per_key_json(per_key, "handle-redone"), _per_key_json(per_key, "typed")
+    bias = PER_KEY["bias"]
+    assert typed["bias"] == [bias[0], 0.75, bias[2], 0.75, bias[4]]  # 0.75: exact in imgui's float32
+    assert (typed["tension"], typed["continuity"]) == (handled["tension"], handled["continuity"])
+    assert _per_key_json(per_key, "typed-undone") == handled and _per_key_json(per_key, "typed-redone") == typed
+    assert layout(per_key, "typed")["status"] == f"{DOF}: bias 0.75 at the keys at frames [1, 3]"
+    assert {"key tension", "key continuity", "key bias"} <= set(layout(per_key, "typed")["widgets"])
 
 
 @pytest.fixture(scope="module")

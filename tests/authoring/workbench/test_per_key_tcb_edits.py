@@ -1,9 +1,10 @@
 """The workbench's key edits keep each key's own tension, continuity and bias with it: keying, deleting,
 moving and scaling keys (per DOF and all at once), the curve view's drags, the fit's merge, a project
-exported and imported again."""
+exported and imported again; `authoring keyframes interpolate --frame` setting chosen keys' values."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import pytest
 
 from authoring import project as projects
 from authoring.animation.tracks import Animation, Track
+from authoring.cli import main
 from authoring.model.library import load_model
 from authoring.model.model import Pose
 from authoring.workbench import curve_edits, exchange, fit_action, posing
@@ -99,3 +101,30 @@ def test_a_project_exported_and_imported_keeps_each_keys_parameters(tmp_path: Pa
     back = exchange.import_file(projects.Project(source=project.source), path, "animation", written)
     assert _by_value(back) == _by_value(project)
     assert _by_value(projects.load(path)) == _by_value(project)
+
+
+def test_the_command_sets_chosen_keys_values_alone_and_refuses_them_without_kochanek_bartels(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    project = _project(6)
+    path = str(tmp_path / "p.project.json")
+    projects.save(project, path)
+    before = curve_edits.track_of(project, DOF)
+    capsys.readouterr()
+    args = ["keyframes", "interpolate", path, "--dof", DOF, "--kind", "kochanek-bartels"]
+    assert main([*args, "--frame", "4", "--frame", "12", "--bias", "0.25", "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    bias = before.per_key("bias")
+    bias[[1, 3]] = 0.25
+    assert printed["bias"] == bias.tolist() and printed["tension"] == before.per_key("tension").tolist()
+    after = curve_edits.track_of(projects.load(path), DOF)
+    np.testing.assert_array_equal(after.per_key("bias"), bias)
+    assert main([*args, "--tension", "0.5", "--json"]) == 0  # without --frame: every key's, as before
+    assert json.loads(capsys.readouterr().out)["tension"] == 0.5
+    assert (
+        main(["keyframes", "interpolate", path, "--dof", DOF, "--kind", "linear", "--frame", "4", "--bias", "0.1"]) == 1
+    )
+    err = capsys.readouterr().err.strip()
+    assert "per-key values need --kind kochanek-bartels" in err and "\n" not in err
+    assert main([*args, "--frame", "5", "--bias", "0.1"]) == 1  # not a keyed frame
+    assert "expected keyed frames" in capsys.readouterr().err
