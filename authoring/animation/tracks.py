@@ -90,7 +90,7 @@ class Track:
         object.__setattr__(self, "times_s", ts)
         object.__setattr__(self, "values_rad", v)
 
-    def per_key(self, name: str) -> Array:
+    def per_key(self, name: TCBParameter) -> Array:
         """`name` (one of `TCB`) at every key, `(K,)`."""
         return per_key(getattr(self, name), self.times_s.size, name)
 

@@ -27,7 +27,7 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui
 
-from authoring.animation.tracks import TCB, Track
+from authoring.animation.tracks import TCB, TCBParameter, Track
 from authoring.errors import AuthoringError
 from authoring.project import Project
 from authoring.workbench import curve_edits, warps
@@ -162,7 +162,7 @@ def _field(editor: Editor, name: str, label: str, setting: str, width: float, *,
 def _parameters_text(track: Track) -> str:
     """`t 0.5, c 0, b 0`; a parameter whose keys differ shows its range (`t -0.2..0.5`)."""
 
-    def one(name: str) -> str:
+    def one(name: TCBParameter) -> str:
         keys = track.per_key(name)
         return f"{keys[0]:.3g}" if isinstance(getattr(track, name), float) else f"{keys.min():.3g}..{keys.max():.3g}"
 
