@@ -4,10 +4,11 @@ the track "all" it draws every DOF track that moves, named, to look at (`curve_v
 
 A click on a key selects it (shift: adds it, or takes it out), with the timeline's selection; a drag
 on a key moves the selected keys (or that key) in value and by whole frames in time; a drag on a
-handle's end sets that key's tangent by the track's tension, continuity or bias (*handle sets*,
-`curve_edits.set_tangent`); a drag off the keys selects those in the box it draws (shift: adds
-them). *Offset values* moves the selected keys by the degrees given, *Scale values x* spreads them
-from their mean. *Warp by curve* and *Motion warp* warp the project's animation
+handle's end sets that key's tangent by its own tension, continuity or bias (*handle sets*,
+`curve_edits.set_tangent`; the other keys keep theirs); a drag off the keys selects those in the box
+it draws (shift: adds them). *Offset values* moves the selected keys by the degrees given, *Scale
+values x* spreads them from their mean; *key tension*, *key continuity* and *key bias* set the
+selected keys' own values, typed (`curve_edits.set_parameters`). *Warp by curve* and *Motion warp* warp the project's animation
 (`authoring.workbench.warps`) with the points typed. Geometry and hit-testing are
 `authoring.workbench.curve_view`, the edits `curve_edits`; every edit is one undo step, committed
 when the drag ends. Values are shown in degrees.
@@ -26,7 +27,7 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui
 
-from authoring.animation.tracks import Track
+from authoring.animation.tracks import TCB, TCBParameter, Track
 from authoring.errors import AuthoringError
 from authoring.project import Project
 from authoring.workbench import curve_edits, warps
@@ -158,11 +159,20 @@ def _field(editor: Editor, name: str, label: str, setting: str, width: float, *,
         _settings(editor, **{setting: typed})
 
 
+def _parameters_text(track: Track) -> str:
+    """`t 0.5, c 0, b 0`; a parameter whose keys differ shows its range (`t -0.2..0.5`)."""
+
+    def one(name: TCBParameter) -> str:
+        keys = track.per_key(name)
+        return f"{keys[0]:.3g}" if isinstance(getattr(track, name), float) else f"{keys.min():.3g}..{keys.max():.3g}"
+
+    return ", ".join(f"{name[0]} {one(name)}" for name in TCB)
+
+
 def _edits(editor: Editor, track: Track | None) -> None:
     items, state, dof = editor.layout.items, editor.state, editor.state.track
     settings, chosen = state.curves, state.selected
-    about = "no DOF track" if track is None else (
-        f"{dof}: {track.interpolation} (t {track.tension:g}, c {track.continuity:g}, b {track.bias:g})")  # fmt: skip
+    about = "no DOF track" if track is None else f"{dof}: {track.interpolation} ({_parameters_text(track)})"
     imgui.text(about)
     imgui.set_next_item_width(110)
     names = list(curve_edits.TANGENT_PARAMETERS)
@@ -185,6 +195,34 @@ def _edits(editor: Editor, track: Track | None) -> None:
     imgui.same_line()
     if button(items, "Frame all", enabled=settings.span is not None):
         _settings(editor, span=None)
+    _key_parameters(editor, track)
+
+
+def _key_parameters(editor: Editor, track: Track | None) -> None:
+    """The selected keys' tension, continuity and bias, each typed (then enter) for all of them at once;
+    a parameter on which they differ shows their mean (~). One undo step each."""
+    items, dof, anim = editor.layout.items, editor.state.track, section_of(editor.project).animation
+    keyed = [] if track is None or anim is None else key_frames(track, anim.fps).tolist()
+    index = [i for i, f in enumerate(keyed) if f in editor.state.selected]
+    cubic = track is not None and track.interpolation == "kochanek-bartels"
+    typed_one: tuple[str, float] | None = None
+    imgui.begin_disabled(not index)
+    for name in curve_edits.TANGENT_PARAMETERS:
+        values = track.per_key(name)[index] if track is not None and index and cubic else np.zeros(1)
+        fmt = "%.2f" if np.ptp(values) == 0 else "~%.2f"  # another kind than kochanek-bartels draws as all zero
+        imgui.set_next_item_width(70)
+        changed, typed = imgui.input_float(f"key {name}", float(np.mean(values)), 0.0, 0.0, fmt,
+                                           imgui.InputTextFlags_.enter_returns_true)  # fmt: skip
+        record(items, f"key {name}")
+        if changed and index:
+            typed_one = (name, typed)
+        imgui.same_line()
+    imgui.end_disabled()
+    imgui.new_line()
+    if typed_one is not None:
+        (what, value), frames = typed_one, [keyed[i] for i in index]
+        editor.commit(f"{dof}: {what} {value:g} at the keys at frames {frames}",
+                      lambda p: curve_edits.set_parameters(p, dof, frames, **{what: value}))  # fmt: skip
 
 
 def _warps(editor: Editor) -> None:
