@@ -9,6 +9,7 @@ AuthoringError
 ├── CatalogError       a catalog entry whose media cannot be probed, or a catalog command's bad input
 ├── MovieError         a recorded stereo movie that cannot be found, read or decoded
 ├── RenderError        a scene file, camera or render setting that cannot be rendered
+│   └── RenderStopped  a render stopped on request (`should_stop`) before its end: nothing written
 ├── BatchError         a batch spec that cannot be read, or a variant that cannot be built
 ├── AcquisitionError   a capture source that cannot be opened or read, or a recording that cannot be paired
 └── ExportError        frames or settings that cannot be written as a stimulus (authoring.export.errors)
@@ -27,6 +28,7 @@ __all__ = [
     "MovieError",
     "ProjectError",
     "RenderError",
+    "RenderStopped",
     "TrackingError",
 ]
 
@@ -65,6 +67,16 @@ class MovieError(AuthoringError):
 
 class RenderError(AuthoringError):
     """A scene, its cameras or its output settings that cannot be rendered; names file, key and what is allowed."""
+
+
+class RenderStopped(RenderError):
+    """A render asked to stop (its `should_stop` answered True) between two pairs: `drawn` of `total`
+    pairs were drawn, and nothing of it was written."""
+
+    def __init__(self, message: str, *, drawn: int, total: int) -> None:
+        super().__init__(message)
+        self.drawn = drawn
+        self.total = total
 
 
 class BatchError(AuthoringError):

@@ -17,15 +17,13 @@ from __future__ import annotations
 
 import argparse
 import signal
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from authoring.acquire.capture import CLOCKS, open_source
 from authoring.acquire.record import record
 from authoring.commands.demux import positive_fraction
+from authoring.commands.signals import stop_on_signals
 from authoring.errors import AcquisitionError
 from protocol.util.command_line import add_command, add_json_option, positive_int, print_result
 from protocol.util.progress import Progress
@@ -60,26 +58,12 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
-@contextmanager
-def _stop_on_interrupt() -> Iterator[threading.Event]:
-    """Ctrl-C ends the recording cleanly (what was recorded is kept) instead of abandoning it."""
-    stop = threading.Event()
-    if threading.current_thread() is not threading.main_thread():
-        yield stop
-        return
-    previous = signal.signal(signal.SIGINT, lambda _signum, _frame: stop.set())
-    try:
-        yield stop
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
 def run(args: argparse.Namespace) -> int:
     fps = positive_fraction(args.fps, "--fps", "a positive rate such as 25 or '30000/1001'")
     if args.seconds is not None and not args.seconds > 0:
         raise AcquisitionError(f"--seconds {args.seconds}: expected a positive duration")
     left, right = open_source(args.left, clock=args.clock), open_source(args.right, clock=args.clock)
-    with _stop_on_interrupt() as stop, Progress(args.pairs, f"record {args.id}", unit="pairs") as progress:
+    with stop_on_signals(signal.SIGINT) as stop, Progress(args.pairs, f"record {args.id}", unit="pairs") as progress:
         window = None
         if args.preview:
             from authoring.acquire.preview import PreviewWindow  # glfw only when asked for

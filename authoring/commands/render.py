@@ -4,7 +4,8 @@ The scene's actors (models with an animation or a fixed pose, and their material
 through its two cameras (the calibrated CAMERA.json pair, principal points and lens distortion
 included, or an off-axis display geometry), over a colour or the recorded movie frame for frame, and
 encoded as a stimulus (two-stream Matroska, manifest with checksums and provenance) that the presenter
-loads unchanged. Nothing is written unless the whole render succeeds.
+loads unchanged. Nothing is written unless the whole render succeeds: Ctrl-C or SIGTERM stops it
+between two pairs, removes what it had staged and exits 1 with one line saying what was stopped.
 
 Prints a summary (id, frames, eye size, fps, seconds, pairs per second, bytes); progress goes to
 stderr. `--preview OUT.png` writes a side-by-side picture of one frame (`--frame K`) instead, for a
@@ -14,6 +15,7 @@ quick look. `--example DIR` writes an example scene to start from (the default h
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -21,7 +23,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from authoring.errors import RenderError
+from authoring.commands.signals import Stop, stop_on_signals
+from authoring.errors import RenderError, RenderStopped
 from authoring.export.staging import sweep
 from authoring.render.example import write_example_scene
 from authoring.render.job import prepare
@@ -68,7 +71,13 @@ def _preview(args: argparse.Namespace) -> int:
     if not 0 <= args.frame < job.frame_count:
         raise RenderError(f"--frame {args.frame}: expected 0..{job.frame_count - 1} (the scene's frames)")
     background = open_background(job, args.catalog)
-    left, right = next(render_frames(job, args.frame, args.frame + 1, background=background))
+    with stop_on_signals(signal.SIGINT, signal.SIGTERM) as stop:
+        try:
+            left, right = next(
+                render_frames(job, args.frame, args.frame + 1, background=background, should_stop=stop.is_set)
+            )
+        except RenderStopped as exc:
+            raise _stopped(stop, exc, f"preview of frame {args.frame} {exc}: '{args.preview}' not written") from None
     picture = cv2.cvtColor(np.concatenate([left, right], axis=1), cv2.COLOR_RGB2BGR)
     ok, encoded = cv2.imencode(".png", picture)
     if not ok:
@@ -76,6 +85,11 @@ def _preview(args: argparse.Namespace) -> int:
     write_file(args.preview, encoded.tobytes(), "preview picture", error=RenderError)
     print_result(args, {"preview": str(args.preview), "frame": args.frame, "eye_size": list(job.eye_size)})
     return 0
+
+
+def _stopped(stop: Stop, exc: RenderStopped, what: str) -> RenderStopped:
+    """The one line a stopped render exits with (`what`), after the signal that stopped it."""
+    return RenderStopped(f"{stop.signal_name or 'stopped'}: {what}", drawn=exc.drawn, total=exc.total)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,10 +109,16 @@ def run(args: argparse.Namespace) -> int:
     frames = frame_range(job, args.frame_range)
     if (removed := sweep(args.catalog)) is not None:
         print(removed, file=sys.stderr)
-    with Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress:
-        result = render_stimulus(
-            job, catalog=args.catalog, stimulus_id=args.id, frames=frames, overwrite=args.overwrite,
-            progress=lambda done, total: progress.update(done - progress.done),
-        )  # fmt: skip
+    with (
+        stop_on_signals(signal.SIGINT, signal.SIGTERM) as stop,
+        Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress,
+    ):
+        try:
+            result = render_stimulus(
+                job, catalog=args.catalog, stimulus_id=args.id, frames=frames, overwrite=args.overwrite,
+                progress=lambda done, total: progress.update(done - progress.done), should_stop=stop.is_set,
+            )  # fmt: skip
+        except RenderStopped as exc:
+            raise _stopped(stop, exc, str(exc)) from None
     print_result(args, result.summary())
     return 0

@@ -6,6 +6,10 @@ queue; the calling thread encodes the pairs as they come (`authoring.export.writ
 Matroska, decoded-plane checksums, manifest, catalog entry, all staged and renamed into place only
 when complete). Any error in any thread stops the others and leaves nothing behind.
 
+A render may be stopped: `should_stop` (a callable, asked by the render thread before each pair and
+once more before the finished stimulus is put in place) answering True ends it with `RenderStopped`,
+which says how many pairs were drawn of how many; like any error, it leaves nothing in the catalog.
+
 The manifest's provenance names every input by content hash (scene, cameras, models, animations,
 poses, textures, background), the renderer, the tool version and the scene's `[variant]` table.
 """
@@ -23,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from authoring.errors import AuthoringError, RenderError
+from authoring.errors import AuthoringError, RenderError, RenderStopped
 from authoring.export import Encoding, WrittenStimulus, write_stimulus
 from authoring.media import StereoMovie, open_movie
 from authoring.render.gl import StereoRenderer, create_context
@@ -32,11 +36,14 @@ from authoring.threads import run_ahead
 from protocol.errors import StimulusFormatError
 from protocol.stimulus import ProvenanceValue, catalog_path, read_catalog
 
-__all__ = ["RenderResult", "file_sha256", "frame_range", "open_background", "render_frames", "render_stimulus"]
+__all__ = [
+    "RenderResult", "ShouldStop", "file_sha256", "frame_range", "open_background", "render_frames", "render_stimulus",
+]  # fmt: skip
 
 Frame = NDArray[np.uint8]
 QUEUE_PAIRS = 6
 Progress = Callable[[int, int], None]  # (pairs done, pairs in all)
+ShouldStop = Callable[[], bool]  # True: end the render between two pairs (`RenderStopped`)
 
 
 @dataclass(slots=True)
@@ -127,11 +134,14 @@ def render_frames(
     background: StereoMovie | None = None,
     stages: StageSeconds | None = None,
     renderer_name: list[str] | None = None,
+    should_stop: ShouldStop | None = None,
 ) -> Generator[tuple[Frame, Frame], None, None]:
     """The rendered pairs of frames `start` .. `stop - 1`, drawn in a render thread a few pairs ahead.
 
     The render thread owns its GL context from creation to release. `stages` gets the draw, read-back
     and background-wait seconds; `renderer_name` the GL renderer's name, once the context exists.
+    `should_stop` is asked before each pair is drawn; True raises `RenderStopped` (in the consumer,
+    after the pairs drawn before it).
     """
     stages = stages if stages is not None else StageSeconds()
 
@@ -143,7 +153,11 @@ def render_frames(
             renderer = StereoRenderer(ctx, job)
             if renderer_name is not None:
                 renderer_name.append(renderer.renderer_name)
-            for _, matrices in job.frame_matrices(start, stop):
+            for drawn, (_, matrices) in enumerate(job.frame_matrices(start, stop)):
+                if should_stop is not None and should_stop():
+                    raise RenderStopped(
+                        f"stopped after {drawn} of {stop - start} pairs", drawn=drawn, total=stop - start
+                    )
                 behind = None
                 if pairs is not None:
                     waited = time.perf_counter()
@@ -225,13 +239,15 @@ def render_stimulus(
     register: bool = True,
     extra_provenance: Mapping[str, ProvenanceValue] | None = None,
     before_commit: Callable[[], None] | None = None,
+    should_stop: ShouldStop | None = None,
 ) -> RenderResult:
     """Render frames A .. B - 1 (default all) of `job` into stimulus `stimulus_id` of `catalog`.
 
     `register=False` writes the stimulus into the catalog folder without adding it to `catalog.toml`
     (a batch's workers leave that to the one process that owns the catalog); `extra_provenance` is
     added to the manifest's provenance; `before_commit` may refuse, by raising, to put the finished
-    stimulus in place (`write_stimulus`).
+    stimulus in place (`write_stimulus`). `should_stop` is asked before each pair and before the
+    stimulus is put in place: True raises `RenderStopped`, and the catalog is as it was.
     """
     start, stop = frames or (0, job.frame_count)
     _check_target(catalog, stimulus_id, overwrite)
@@ -239,7 +255,9 @@ def render_stimulus(
     stages = StageSeconds()
     renderer: list[str] = []
     started = time.perf_counter()
-    pairs = render_frames(job, start, stop, background=background, stages=stages, renderer_name=renderer)
+    pairs = render_frames(
+        job, start, stop, background=background, stages=stages, renderer_name=renderer, should_stop=should_stop
+    )
     encoding = 0.0
     encoded_at = started
 
@@ -253,14 +271,24 @@ def render_stimulus(
                 progress(done, stop - start)
         encoded_at = time.perf_counter()  # what the writer does from here on is the checksum pass
 
+    def commit() -> None:  # the last moment a stop leaves nothing behind
+        if should_stop is not None and should_stop():
+            raise RenderStopped("stopped after all its pairs", drawn=stop - start, total=stop - start)
+        if before_commit is not None:
+            before_commit()
+
     lefts, rights = itertools.tee(counted())  # the writer takes the eyes in lockstep: tee holds one pair
     try:
         written = write_stimulus(
             catalog, stimulus_id, (pair[0] for pair in lefts), (pair[1] for pair in rights),
             fps=job.fps, encoding=Encoding(codec=job.scene.output.codec), display_aspect=job.display_aspect,
             provenance=lambda: provenance(job, start, stop, renderer[0] if renderer else "unknown") | dict(extra_provenance or {}),
-            overwrite=overwrite, catalog=catalog if register else None, before_commit=before_commit,
+            overwrite=overwrite, catalog=catalog if register else None, before_commit=commit,
         )  # fmt: skip
+    except RenderStopped as exc:
+        raise RenderStopped(
+            f"render of {stimulus_id!r} {exc}: nothing written to catalog '{catalog}'", drawn=exc.drawn, total=exc.total
+        ) from None
     finally:
         pairs.close()
     finished = time.perf_counter()

@@ -69,7 +69,8 @@ class Workbench:
 
     def idle(self, fits_done: int | None = None) -> bool:
         """The frame shown is decoded and drawn, and no render or fit runs (`fits_done`: or only fits
-        that have fitted that many frames, held there: `Script.fit_hold`): a script may go on."""
+        that have fitted that many frames, or renders that have drawn that many pairs, held there:
+        `Script.job_hold`): a script may go on."""
         editor = self.editor
         jobs = editor.jobs.values()
         held = fits_done is not None and all(not job.done and job.progress[0] >= fits_done for job in jobs)
@@ -88,7 +89,7 @@ class Workbench:
         if self.script is not None:
             events += self.script.events(self)
             for job in self.editor.jobs.values():
-                job.hold(self.script.fit_hold())
+                job.hold(self.script.job_hold())
         return events
 
     def run(self) -> int:

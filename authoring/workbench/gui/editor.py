@@ -244,14 +244,17 @@ class Editor:
         return self.layout.items[label]
 
     def close(self) -> None:
-        """Save, stop the fits (at their next frame boundary: what they fitted is dropped), wait for
-        them and the renders, and stop the decoder and the 6-DOF device (idempotent)."""
+        """Save, stop the fits (at their next frame boundary: what they fitted is dropped) and the
+        renders (before their next pair: nothing written), wait for them, and stop the decoder and
+        the 6-DOF device (idempotent)."""
         try:
             self.session.close()
         finally:
             for name, job in self.jobs.items():
                 if name in FIT_JOBS and not job.done:
                     logger.info("closing: the %s stops at its next frame boundary; what it fitted is dropped", name)
+                elif not job.done:
+                    logger.info("closing: the %s stops before its next pair; nothing of it is kept", name)
                 job.stop()
             for name, job in self.jobs.items():
                 if not job.wait(60.0):

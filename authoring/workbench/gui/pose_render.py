@@ -7,7 +7,7 @@ picture each eye shows is what `authoring render` would write for that pose and 
 
 `Job` runs a whole render (`authoring render --preview` or into a catalog, through the scene the
 project writes) or a hand fit in a thread, which owns its own offscreen context: the window never
-waits for it. A fit's job can be stopped at a frame boundary (`Job.stop`).
+waits for it. A fit's job can be stopped at a frame boundary, a render's between two pairs (`Job.stop`).
 """
 
 from __future__ import annotations
@@ -92,10 +92,11 @@ class Job:
     """`work(progress, should_stop)` run in a thread; `done`, `result` and `error` (a message) when it ends.
 
     `stop()` asks the work to end: `should_stop()` answers True from then on (a fit asks it before each
-    frame; a render never does, and runs to its end). `hold(n)` makes `should_stop()` wait, once it has
-    been asked `n` times, until `stop()` or `hold(None)`: a scripted session holds a fit at a frame
-    boundary so that a step can act on it there, whatever the machine's speed (`held`: held at the
-    first boundary until the window's first `hold`)."""
+    frame, a render before each pair; work that never asks runs to its end). `hold(n)` makes
+    `should_stop()` wait, once it has been asked `n` times, until `stop()` or `hold(None)`: a scripted
+    session holds a fit at a frame boundary (a render at a pair's) so that a step can act on it
+    there, whatever the machine's speed (`held`: held at the first boundary until the window's first
+    `hold`)."""
 
     def __init__(self, name: str, work: Callable[[Progress, ShouldStop], Any], *, held: bool = False) -> None:
         self.name = name

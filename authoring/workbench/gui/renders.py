@@ -4,6 +4,12 @@
 (`<project>.scene/`, `authoring.workbench.scene`) and run the renderer on it in a thread, as
 `authoring render SCENE.toml --preview` / `--catalog DIR --id ID` do. An export to an id the catalog
 lists already asks first: *Replace* renders over it (`--overwrite`), *Cancel* leaves it as it is.
+
+*Stop render* stops the render running before its next pair (`Job.stop`, which the render asks
+between pairs: `authoring.render.pipeline`); closing the window does the same. A stopped export
+writes nothing into the catalog (what it staged is removed; a stimulus it was replacing stays); a
+stopped preview (one pair) shows nothing new. The status line says how many pairs were drawn of how
+many, and that the render was stopped.
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ from typing import Any
 
 from imgui_bundle import imgui
 
-from authoring.errors import AuthoringError
+from authoring.errors import AuthoringError, RenderStopped
 from authoring.render.job import prepare
 from authoring.render.pipeline import open_background, render_frames, render_stimulus
 from authoring.render.scene import load_scene
@@ -44,27 +50,37 @@ def _scene(editor: Editor) -> Path | None:
 
 
 def _preview(scene: Path, frame: int) -> Callable[[Progress, ShouldStop], Any]:
-    """The work of `authoring render SCENE --preview`: frame `frame` over its movie frame (it runs to its end)."""
+    """The work of `authoring render SCENE --preview`: frame `frame` over its movie frame (or, stopped
+    before its pair was drawn, the `RenderStopped`)."""
 
     def work(progress: Progress, should_stop: ShouldStop) -> Any:
         job = prepare(load_scene(scene))
-        pairs = render_frames(job, frame, min(frame + 1, job.frame_count), background=open_background(job, None))
+        stop = min(frame + 1, job.frame_count)
+        pairs = render_frames(job, frame, stop, background=open_background(job, None), should_stop=should_stop)
         try:
-            return next(pairs)
+            pair = next(pairs)
+        except RenderStopped as exc:
+            return exc
         finally:
             pairs.close()
+        progress(1, 1)
+        return pair
 
     return work
 
 
 def _export(scene: Path, catalog: Path, stimulus_id: str, overwrite: bool) -> Callable[[Progress, ShouldStop], Any]:
-    """The work of `authoring render SCENE --catalog DIR --id ID [--overwrite]` (it runs to its end)."""
+    """The work of `authoring render SCENE --catalog DIR --id ID [--overwrite]`: its summary (or, stopped,
+    the `RenderStopped`: nothing written)."""
 
     def work(progress: Progress, should_stop: ShouldStop) -> Any:
         job = prepare(load_scene(scene))
-        return render_stimulus(
-            job, catalog=catalog, stimulus_id=stimulus_id, overwrite=overwrite, progress=progress
-        ).summary()
+        try:
+            result = render_stimulus(job, catalog=catalog, stimulus_id=stimulus_id, overwrite=overwrite,
+                                     progress=progress, should_stop=should_stop)  # fmt: skip
+        except RenderStopped as exc:
+            return exc
+        return result.summary()
 
     return work
 
@@ -81,14 +97,15 @@ def _listed(catalog: Path, stimulus_id: str) -> bool:
 
 def _start_export(editor: Editor, catalog: Path, overwrite: bool) -> None:
     if (scene := _scene(editor)) is not None:
-        editor.jobs["export"] = Job("export", _export(scene, catalog, editor.state.stimulus_id, overwrite))
+        editor.jobs["export"] = Job("export", _export(scene, catalog, editor.state.stimulus_id, overwrite),
+                                    held=editor.scripted)  # fmt: skip
 
 
 def draw(editor: Editor) -> None:
     items, state = editor.layout.items, editor.state
     busy = any(not job.done for job in editor.jobs.values())
     if button(items, "Render preview", enabled=not busy) and (scene := _scene(editor)) is not None:
-        editor.jobs["preview"] = Job("preview", _preview(scene, state.frame))
+        editor.jobs["preview"] = Job("preview", _preview(scene, state.frame), held=editor.scripted)
     imgui.same_line()
     if button(items, "Close preview", enabled=editor.preview is not None):
         editor.preview = None
@@ -120,12 +137,23 @@ def draw(editor: Editor) -> None:
         if button(items, "Cancel"):
             editor.set(confirm_export=False)
             editor.say(f"export cancelled: {state.stimulus_id!r} in {state.catalog} left as it was")
+    running = [job for name, job in editor.jobs.items() if name in RENDER_JOBS and not job.done]
+    imgui.same_line()
+    if button(items, "Stop render", enabled=any(not job.stopping for job in running)):
+        for job in running:
+            job.stop()
+        editor.say("stopping the render before its next pair")
     for name, job in [(n, j) for n, j in editor.jobs.items() if n in RENDER_JOBS]:
         if not job.done:
             done, total = job.progress
-            imgui.text(f"{name}: running {done}/{total}")
+            imgui.text(f"{name}: running {done}/{total}{' (stopping)' if job.stopping else ''}")
         elif job.error is not None:
             editor.say(f"{name}: {job.error}", error=True)
+            del editor.jobs[name]
+        elif isinstance(job.result, RenderStopped):
+            stopped = job.result
+            kept = "nothing shown" if name == "preview" else f"nothing written to {state.catalog}"
+            editor.say(f"{name} stopped: {stopped.drawn} of {stopped.total} pairs drawn; {kept}")
             del editor.jobs[name]
         else:
             if name == "preview":

@@ -16,6 +16,8 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
     {"click": "Stop fit", "after_fits": 1}                         a click while a fit runs, once it has fitted
                                                                    that many frames (held there until the click)
+    {"click": "Stop render", "after_pairs": 2}                     a click while a render runs, once it has drawn
+                                                                   that many pairs (held there until the click)
     {"drag": "r_index_flexion1", "to_fraction": 0.75}              drag a slider's grab along it (or, with
                                                                    "from_fraction", across any widget; "keys" held)
     {"key": "right_arrow", "keys": ["left_ctrl"]}                  a key (with modifiers held)
@@ -23,7 +25,8 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"screenshot": "calibration.png"}                              the window as drawn, into --screenshot-dir
                                                                    (and calibration.layout.json: panels, widgets, labels)
     {"frames": 3}                                                  let frames pass
-    {"close": true}                                                the window's close button ("after_fits" as for a click)
+    {"close": true}                                                the window's close button ("after_fits",
+                                                                   "after_pairs" as for a click)
 """
 
 from __future__ import annotations
@@ -42,11 +45,16 @@ from authoring.workbench.gui.events import KEYS, Char, CloseRequest, Event, Key,
 __all__ = ["STEP_OPTIONS", "Script", "ScriptTarget", "read_script"]
 
 STEP_OPTIONS: dict[str, set[str]] = {  # each kind of step and the options beside it (docs/workbench/README.md)
-    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys", "after_fits"},
+    "click_image": {"button", "keys"}, "drag_image": {"button", "keys"}, "scroll_image": {"dy"}, "click": {"keys", "after_fits", "after_pairs"},
     "drag_curve": {"button", "keys"}, "scroll_curve": {"dy", "keys"},
-    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(), "close": {"after_fits"},
+    "drag": {"to_fraction", "from_fraction", "keys"}, "key": {"keys"}, "text": set(), "screenshot": set(), "frames": set(),
+    "close": {"after_fits", "after_pairs"},
 }  # fmt: skip
 DRAG_STEPS = 4
+HOLDS = {
+    "after_fits": "frames fitted",
+    "after_pairs": "pairs drawn",
+}  # a step's hold of the job running: what it counts
 
 
 class ScriptTarget(Protocol):
@@ -75,11 +83,12 @@ class Script:
     done: int = 0
     current: dict[str, Any] | None = None  # the step whose events are pending
 
-    def fit_hold(self) -> int | None:
-        """The frames a running fit may fit before it waits (the step running or next acts on it
-        after that many, `after_fits`), or None: it runs on."""
+    def job_hold(self) -> int | None:
+        """The frames a running fit may fit (the pairs a render may draw) before it waits: the step
+        running or next acts on it after that many (`after_fits`, `after_pairs`); None: it runs on."""
         step = self.current if self.pending else (self.steps[0] if self.steps else None)
-        return None if step is None or "after_fits" not in step else int(step["after_fits"])
+        holds = [int(step[key]) for key in HOLDS if key in step] if step is not None else []
+        return holds[0] if holds else None
 
     @property
     def finished(self) -> bool:
@@ -88,7 +97,7 @@ class Script:
     def events(self, target: ScriptTarget) -> list[Event]:
         """This frame's injected events (none while the GUI is busy or the script is finished)."""
         if not self.pending:
-            if not self.steps or not target.idle(self.fit_hold()):
+            if not self.steps or not target.idle(self.job_hold()):
                 return []
             self.current = self.steps.popleft()
             self.pending.extend(self._expand(self.current, target))
@@ -172,9 +181,12 @@ def _check(step: Any, index: int, where: str) -> dict[str, Any]:
     if unknown:
         allowed = ", ".join(sorted(STEP_OPTIONS[kinds[0]])) or "nothing"
         raise AuthoringError(f"{here}: unknown key {unknown[0]!r} for a {kinds[0]} step (allowed beside it: {allowed})")
-    after = step.get("after_fits", 0)
-    if not isinstance(after, int) or isinstance(after, bool) or after < 0:
-        raise AuthoringError(f"{here}: after_fits = {after!r}: expected a number of frames fitted >= 0")
+    if len(holds := [key for key in HOLDS if key in step]) > 1:
+        raise AuthoringError(f"{here}: both {' and '.join(holds)}: expected one of them")
+    for key, counted in HOLDS.items():
+        after = step.get(key, 0)
+        if not isinstance(after, int) or isinstance(after, bool) or after < 0:
+            raise AuthoringError(f"{here}: {key} = {after!r}: expected a number of {counted} >= 0")
     for name in [*step.get("keys", []), *([step["key"]] if "key" in step else [])]:
         if name not in KEYS:
             raise AuthoringError(f"{here}: key {name!r}: expected a key name such as left_arrow, z, f1, left_ctrl")

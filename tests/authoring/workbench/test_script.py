@@ -82,15 +82,16 @@ def test_a_curve_drag_goes_between_points_of_the_curve_views_axes_or_from_a_widg
     assert [e.down for e in events if isinstance(e, MouseButton)] == [True, False, True, False]
 
 
-def test_a_step_after_fits_holds_a_running_fit_there_until_its_events_are_in(tmp_path: Path) -> None:
-    (tmp_path / "s.json").write_text(
-        json.dumps({"steps": [{"click": "Calibrate left", "after_fits": 2}, {"frames": 1}]})
-    )
+@pytest.mark.parametrize("hold", ["after_fits", "after_pairs"])
+def test_a_step_after_fits_or_pairs_holds_a_running_job_there_until_its_events_are_in(
+    tmp_path: Path, hold: str
+) -> None:
+    (tmp_path / "s.json").write_text(json.dumps({"steps": [{"click": "Calibrate left", hold: 2}, {"frames": 1}]}))
     script, target = read_script(tmp_path / "s.json"), _Target()
-    holds = [script.fit_hold()]
+    holds = [script.job_hold()]
     while not script.finished:
         script.events(target)
-        holds.append(script.fit_hold())
+        holds.append(script.job_hold())
     # held at 2 until the click's last frame is out (move, press, release, keys released), then free
     assert target.asked == [2, None] and holds == [2, 2, 2, 2, None, None]
 
@@ -101,6 +102,8 @@ def test_a_step_after_fits_holds_a_running_fit_there_until_its_events_are_in(tmp
     ([{"click": "x", "button": 1}], "unknown key 'button' for a click step"),
     ([{"click": "x", "after_fits": -1}], r"step 0: after_fits = -1: expected a number of frames fitted >= 0"),
     ([{"key": "z", "after_fits": 1}], "unknown key 'after_fits' for a key step"),
+    ([{"close": True, "after_pairs": 1.5}], r"step 0: after_pairs = 1.5: expected a number of pairs drawn >= 0"),
+    ([{"click": "x", "after_pairs": 1, "after_fits": 1}], "step 0: both after_fits and after_pairs: expected one"),
     ("nope", "expected"),
 ])  # fmt: skip
 def test_bad_scripts_are_refused_naming_the_step(tmp_path: Path, steps: Any, message: str) -> None:
@@ -126,5 +129,8 @@ def test_the_documented_format_is_what_the_reader_takes(tmp_path: Path) -> None:
     script = tmp_path / "session.json"
     script.write_text(json.dumps({"steps": examples}))
     assert len(read_script(script).steps) == len(examples)
-    shown = {kind: set(step) - {kind} for step in examples for kind in step if kind in STEP_OPTIONS}
+    shown: dict[str, set[str]] = {}  # each kind's options, over all its rows
+    for step in examples:
+        for kind in set(step) & set(STEP_OPTIONS):
+            shown.setdefault(kind, set()).update(set(step) - {kind})
     assert shown == {kind: set(options) for kind, options in STEP_OPTIONS.items()}
