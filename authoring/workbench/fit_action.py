@@ -17,7 +17,9 @@ marks of f), then frames f+1..f+k and f-1..f-k outward from it, each from the fi
 nearer f (`fit_frame` with the temporal prior and the features tracked from that neighbour; the
 old root keys there are what is being corrected, so they do not pull); `apply_fit` then replaces
 the keys and residuals of the frames re-fitted. A sweep that fails stops at that frame: the record
-marks it failed and keeps the frames fitted before it.
+marks it failed and keeps the frames fitted before it. Several corrected frames (`Correction`s) are
+re-fitted one after another by `refit_corrections`, and `apply_fits` brings them all in (one undo
+step in the window); where two neighbourhoods overlap, the later correction's re-fit is kept there.
 
 Both take `should_stop`, asked before each frame is fitted (the window's *Stop fit*): when it answers
 True the fit ends there (`HandTrack.stopped`), and `apply_fit` brings in the frames fitted so far
@@ -29,7 +31,7 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -62,8 +64,9 @@ from authoring.workbench.animation_section import section_of, with_section
 from authoring.workbench.fit_record import FitRecord
 from authoring.workbench.posing import pose_at
 
-__all__ = ["DEFAULT_NEIGHBOURS", "TOLERANCE_DEG", "TOLERANCE_MM", "FitInputs", "Progress", "ShouldStop", "apply_fit", "fit_inputs",
-           "fit_range", "merge_keys", "neighbours", "refit_around", "with_unsure_px"]  # fmt: skip
+__all__ = ["DEFAULT_NEIGHBOURS", "TOLERANCE_DEG", "TOLERANCE_MM", "Correction", "FitInputs", "Progress", "ShouldStop",
+           "apply_fit", "apply_fits", "fit_inputs", "fit_range", "merge_keys", "neighbours", "refit_around",
+           "refit_corrections", "with_unsure_px"]  # fmt: skip
 
 Progress = Callable[[int, int], None]
 ShouldStop = Callable[[], bool]
@@ -216,6 +219,34 @@ def refit_around(inputs: FitInputs, frame: int, pose: Pose, progress: Progress =
     return HandTrack(fits=tuple(fits[f] for f in sorted(fits)), error=error, stopped=stopped)
 
 
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class Correction:
+    """A frame the animator corrected (`pose`: as corrected), with the inputs of its neighbours' re-fit."""
+
+    inputs: FitInputs
+    frame: int
+    pose: Pose
+
+
+def refit_corrections(corrections: Sequence[Correction], progress: Progress = lambda done, total: None,
+                      should_stop: ShouldStop = lambda: False) -> list[tuple[FitInputs, HandTrack]]:  # fmt: skip
+    """`refit_around` each correction in turn (progress counted over all); one that stops or fails
+    ends the list there, with what it fitted."""
+    total = sum(len(c.inputs.frames) for c in corrections)
+    done, out = 0, []
+    for c in corrections:
+
+        def counted(d: int, _total: int, offset: int = done) -> None:
+            progress(offset + d, total)
+
+        track = refit_around(c.inputs, c.frame, c.pose, counted, should_stop)
+        out.append((c.inputs, track))
+        done += len(c.inputs.frames)
+        if track.stopped or track.error is not None:
+            break
+    return out
+
+
 def _merged_track(old: Track | None, new: Track | None, t0: float, t1: float) -> Track | None:
     """`old`'s keys outside [t0, t1] and `new`'s inside, in `old`'s interpolation."""
     times, values = [], []
@@ -281,6 +312,13 @@ def apply_fit(project: Project, inputs: FitInputs, track: HandTrack) -> Project:
                                tolerance_m=TOLERANCE_MM * 1e-3)  # fmt: skip
     animation = merge_keys(old, fitted, track.fits[0].frame, track.fits[-1].frame)
     return with_section(project, replace(section, animation=animation, fit=record))
+
+
+def apply_fits(project: Project, fits: Sequence[tuple[FitInputs, HandTrack]]) -> Project:
+    """`apply_fit` of each (inputs, track) in turn: a later one's keys and residuals over an earlier's."""
+    for inputs, track in fits:
+        project = apply_fit(project, inputs, track)
+    return project
 
 
 def neighbours(project: Project, frame: int, k: int) -> range:

@@ -5,9 +5,11 @@ the plate (the view without the hand; empty: the one the project's fit record na
 hand*, which runs `authoring.workbench.fit_action.fit_range` in a worker thread (a `Job`, as the
 render preview does): the window stays live and shows how many fits are done. *Re-fit
 neighbours* re-fits frames f-k..f+k (*k*) around the frame shown from the pose being edited there
-(after a tip or the wrist was dragged: `fit_action.refit_around`). What is missing for either is
+(after a tip or the wrist was dragged: `fit_action.refit_around`); with keys selected on the
+timeline, around each selected key's frame instead, from its keyed pose (the pose being edited at
+the frame shown), one after another (`fit_action.refit_corrections`). What is missing for either is
 said in the status line, and nothing starts. When the fit ends its keys and residuals come into
-the project in one commit (`fit_action.apply_fit`): undo takes both back. *Stop fit* stops the fit
+the project in one commit (`fit_action.apply_fits`): undo takes them all back. *Stop fit* stops the fit
 running at its next frame boundary (`Job.stop`); the frames fitted so far come into the project the
 same way, as one undo step (none fitted: nothing changes). Closing the window stops a fit too, and
 drops what it fitted (the project stays as it was before the fit).
@@ -29,47 +31,54 @@ from authoring.errors import AuthoringError
 from authoring.tracking.handfit import HandTrack
 from authoring.workbench import fit_action
 from authoring.workbench.animation_section import section_of
-from authoring.workbench.fit_action import FitInputs
+from authoring.workbench.fit_action import Correction, FitInputs
 from authoring.workbench.fit_record import DEFAULT_UNSURE_PX
 from authoring.workbench.gui.editor import FIT_JOBS, Editor
 from authoring.workbench.gui.pose_render import Job, Progress, ShouldStop
 from authoring.workbench.gui.widgets import button, colour, record, strip_area
+from authoring.workbench.posing import pose_at
 
 __all__ = ["panel", "strip"]
 
 CURVE = (0.35, 0.85, 0.45, 1.0)
 UNSURE = (1.0, 0.25, 0.25, 1.0)
-Work = Callable[[Progress, ShouldStop], tuple[str, FitInputs, HandTrack]]  # (what it did, inputs, fit)
+Fits = list[tuple[FitInputs, HandTrack]]
+Work = Callable[[Progress, ShouldStop], tuple[str, Fits]]  # (what it did, each fit with its inputs)
 
 
-def _start(editor: Editor, name: str, make: Callable[[], tuple[FitInputs, Work]]) -> None:
-    """Start job `name` from what `make` checks and returns; a refusal is the status line."""
+def _start(editor: Editor, name: str, make: Callable[[], tuple[list[range], Work]]) -> None:
+    """Start job `name` from what `make` checks and returns (the frames, the work); a refusal is the status line."""
     try:
-        inputs, work = make()
+        spans, work = make()
     except AuthoringError as exc:
         editor.say(str(exc), error=True)
         return
-    frames = inputs.frames
     editor.jobs[name] = Job(name, work, held=editor.scripted)  # a script holds it where a step acts on it
-    editor.say(f"{'fitting' if name == 'fit' else 're-fitting'} frames {frames.start}..{frames.stop - 1}")
+    frames = ", ".join(f"{f.start}..{f.stop - 1}" for f in spans)
+    editor.say(f"{'fitting' if name == 'fit' else 're-fitting'} frames {frames}")
 
 
-def _fit(editor: Editor) -> tuple[FitInputs, Work]:
+def _fit(editor: Editor) -> tuple[list[range], Work]:
     state = editor.state
     last = editor.frame_count - 1 if state.fit_to < 0 else state.fit_to
     inputs = fit_action.fit_inputs(editor.project, editor.session.path, editor.model, range(state.fit_from, last + 1),
                                    state.fit_plate or None)  # fmt: skip
-    return inputs, lambda progress, stop: ("fitted", inputs, fit_action.fit_range(inputs, progress, stop))
+    return [inputs.frames], lambda progress, stop: ("fitted", [(inputs, fit_action.fit_range(inputs, progress, stop))])
 
 
-def _refit(editor: Editor) -> tuple[FitInputs, Work]:
-    state, pose = editor.state, editor.pose
-    frames = fit_action.neighbours(editor.project, state.frame, state.refit_k)
-    inputs = fit_action.fit_inputs(editor.project, editor.session.path, editor.model, frames, state.fit_plate or None,
-                                   what="Re-fit neighbours", roots=False)  # fmt: skip
-    frame = state.frame
-    what = f"re-fitted around frame {frame}:"
-    return inputs, lambda progress, stop: (what, inputs, fit_action.refit_around(inputs, frame, pose, progress, stop))
+def _refit(editor: Editor) -> tuple[list[range], Work]:
+    state, project, model = editor.state, editor.project, editor.model
+    corrections = []
+    for frame in sorted(state.selected) or [state.frame]:  # the selected keys' frames, or the frame shown
+        frames = fit_action.neighbours(project, frame, state.refit_k)
+        inputs = fit_action.fit_inputs(project, editor.session.path, model, frames, state.fit_plate or None,
+                                       what="Re-fit neighbours", roots=False)  # fmt: skip
+        pose = editor.pose if frame == state.frame else pose_at(project, model, frame)
+        corrections.append(Correction(inputs=inputs, frame=frame, pose=pose))
+    around = ", ".join(str(c.frame) for c in corrections)
+    what = f"re-fitted around frame{'s' if len(corrections) > 1 else ''} {around}:"
+    spans = [c.inputs.frames for c in corrections]
+    return spans, lambda progress, stop: (what, fit_action.refit_corrections(corrections, progress, stop))
 
 
 def panel(editor: Editor) -> None:
@@ -119,17 +128,19 @@ def _finish(editor: Editor, name: str, job: Job) -> None:
         editor.say(f"{name}: {job.error}", error=True)
         return
     result: Any = job.result
-    what, inputs, track = result
-    fitted = [f.frame for f in track.fits]
-    if track.stopped and not fitted:
+    what, fits = result
+    fitted = sorted({f.frame for _, track in fits for f in track.fits})
+    stopped = any(track.stopped for _, track in fits)
+    error = next((track.error for _, track in fits if track.error is not None), None)
+    if stopped and not fitted:
         editor.say(f"{name} stopped before its first frame: the project is as it was")
         return
     label = f"{what} frames {fitted[0]}..{fitted[-1]}" if fitted else f"{name}: no frame fitted"
-    label += " (stopped)" if track.stopped else ""
-    editor.commit(label, lambda p: fit_action.apply_fit(p, inputs, track))
+    label += " (stopped)" if stopped else ""
+    editor.commit(label, lambda p: fit_action.apply_fits(p, fits))
     editor.load_pose()
-    if track.error is not None:
-        editor.say(f"{label}; stopped: {track.error}" if fitted else f"{name}: {track.error}", error=True)
+    if error is not None:
+        editor.say(f"{label}; stopped: {error}" if fitted else f"{name}: {error}", error=True)
 
 
 def strip(editor: Editor) -> None:

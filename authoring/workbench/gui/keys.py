@@ -59,8 +59,13 @@ def strip(editor: Editor) -> None:
     draw.add_line((x, low.y), (x, low.y + height), colour((0.3, 0.9, 1.0, 1.0)), 2.0)
     imgui.invisible_button("##keys", (max(width, 1.0), height))
     record(items, "key strip")
-    for f, tx in ticks.items():  # where each key's tick is, for scripts ("key 12")
-        items[f"key {f}"] = (tx - TICK_PICK_PX, low.y, tx + TICK_PICK_PX, low.y + height)
+    for f, tx in ticks.items():  # where each key's tick can be clicked, inside the strip, for scripts ("key 12")
+        items[f"key {f}"] = (
+            max(tx - TICK_PICK_PX, low.x),
+            low.y,
+            min(tx + TICK_PICK_PX, low.x + width - 1),
+            low.y + height,
+        )
     if width <= 0:
         return
     mouse_x, shift = editor.mouse[0], imgui.get_io().key_shift

@@ -155,3 +155,27 @@ def test_a_refit_stopped_after_the_corrected_frame_keeps_that_frame_alone(tmp_pa
     record = section_of(fit_action.apply_fit(project, inputs, track)).fit
     assert record is not None and list(record.residuals) == [1] and not record.failed
     assert fit_action.refit_around(inputs, 1, handtake.truth(1), should_stop=lambda: True).fits == ()
+
+
+def test_several_corrections_are_refitted_in_turn_and_a_stop_keeps_those_done(tmp_path: Path) -> None:
+    path = handtake.write(tmp_path, frames=3)
+    project, model = projects.load(path), handscene.hand()
+    corrections = [
+        fit_action.Correction(inputs=fit_action.fit_inputs(project, path, model, fit_action.neighbours(project, f, 0),
+                                                           "plate", what="Re-fit neighbours", roots=False),
+                              frame=f, pose=handtake.truth(f))
+        for f in (0, 2)
+    ]  # fmt: skip
+    seen: list[tuple[int, int]] = []
+    fits = fit_action.refit_corrections(corrections, lambda done, total: seen.append((done, total)))
+    assert [[f.frame for f in track.fits] for _, track in fits] == [[0], [2]] and seen[-1] == (2, 2)
+    both = fit_action.apply_fits(project, fits)
+    record = section_of(both).fit
+    assert record is not None and sorted(record.residuals) == [0, 2]
+    for frame in (0, 2):
+        pose = posing.pose_at(both, model, frame)
+        assert np.linalg.norm(handtake.tips(pose) - handtake.tips(handtake.truth(frame)), axis=1).max() < 0.008
+    first = fit_action.refit_corrections(corrections, *_stop_after(1))  # stopped before the second's frame
+    assert [(len(track.fits), track.stopped) for _, track in first] == [(1, False), (0, True)]
+    record = section_of(fit_action.apply_fits(project, first)).fit
+    assert record is not None and list(record.residuals) == [0]

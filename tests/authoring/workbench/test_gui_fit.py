@@ -2,7 +2,8 @@
 the status line; with one it runs in a worker and brings keys at the frames fitted and their
 residuals into the project (the layout's project JSON), drawn as the residual strip; undo takes
 them back and redo restores them; after the wrist is dragged at frame 1, *Re-fit neighbours* with
-k = 1 re-fits frames 0..2 from that pose (frame 3 is left as it was), one undo step too. *Stop fit*
+k = 1 re-fits frames 0..2 from that pose (frame 3 is left as it was), one undo step too; with the
+keys at frames 0 and 3 selected, it re-fits around each (0..1 and 2..3), one undo step again. *Stop fit*
 after the first frame fitted keeps that frame's keys and residual, as one undo step; closing the
 window during a fit stops it and leaves the project as it was before the fit."""
 
@@ -60,6 +61,8 @@ def fitted(tmp_path_factory: pytest.TempPathFactory) -> Path:
         *UNDO, _shot("undone"), *REDO, _shot("redone"),
         {"click": ">"}, {"drag_image": {"eye": "left", "from": wrist.tolist(), "to": (wrist + [3.0, 2.0]).tolist()}},
         *_typed("k", "1"), {"click": "Re-fit neighbours"}, _shot("refit"), *UNDO, _shot("refit-undone"),
+        {"click": "key 0"}, {"click": "key 3", "keys": ["left_shift"]}, {"click": "Re-fit neighbours"},
+        _shot("refit-keys"), *UNDO, _shot("refit-keys-undone"),
         *_typed("unsure px", "0.6"), _shot("unsure"),
         {"close": True},
     ]  # fmt: skip
@@ -106,6 +109,15 @@ def test_refit_neighbours_refits_around_the_dragged_frame_as_one_undo_step(fitte
     assert record is not None and sorted(record.residuals) == [0, 1, 2, 3] and record.residuals[3] == before[3]
     assert all(record.residuals[f] != before[f] for f in (0, 1, 2))
     assert layout(fitted, "refit-undone")["project"] == layout(fitted, "redone")["project"]
+
+
+def test_refit_neighbours_with_keys_selected_refits_around_each_as_one_undo_step(fitted: Path) -> None:
+    shot = layout(fitted, "refit-keys")
+    assert shot["status"] == "re-fitted around frames 0, 3: frames 0..3", shot["status"]
+    record = section_at(fitted, "refit-keys").fit
+    assert record is not None and sorted(record.residuals) == [0, 1, 2, 3] and not record.failed
+    assert shot["project"] != layout(fitted, "redone")["project"]
+    assert layout(fitted, "refit-keys-undone")["project"] == layout(fitted, "redone")["project"]
 
 
 def test_frames_over_the_unsure_level_are_marked_on_the_strip(fitted: Path) -> None:
