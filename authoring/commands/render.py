@@ -66,18 +66,17 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run)
 
 
-def _preview(args: argparse.Namespace) -> int:
+def _preview(args: argparse.Namespace, stop: Stop) -> int:
     job = prepare(load_scene(args.scene))
     if not 0 <= args.frame < job.frame_count:
         raise RenderError(f"--frame {args.frame}: expected 0..{job.frame_count - 1} (the scene's frames)")
     background = open_background(job, args.catalog)
-    with stop_on_signals(signal.SIGINT, signal.SIGTERM) as stop:
-        try:
-            left, right = next(
-                render_frames(job, args.frame, args.frame + 1, background=background, should_stop=stop.is_set)
-            )
-        except RenderStopped as exc:
-            raise _stopped(stop, exc, f"preview of frame {args.frame} {exc}: '{args.preview}' not written") from None
+    try:
+        left, right = next(
+            render_frames(job, args.frame, args.frame + 1, background=background, should_stop=stop.is_set)
+        )
+    except RenderStopped as exc:
+        raise _stopped(stop, exc, f"preview of frame {args.frame} {exc}: '{args.preview}' not written") from None
     picture = cv2.cvtColor(np.concatenate([left, right], axis=1), cv2.COLOR_RGB2BGR)
     ok, encoded = cv2.imencode(".png", picture)
     if not ok:
@@ -92,27 +91,14 @@ def _stopped(stop: Stop, exc: RenderStopped, what: str) -> RenderStopped:
     return RenderStopped(f"{stop.signal_name or 'stopped'}: {what}", drawn=exc.drawn, total=exc.total)
 
 
-def run(args: argparse.Namespace) -> int:
-    if args.example is not None:
-        if args.example_frames < 2:
-            raise RenderError(f"--example-frames {args.example_frames}: expected at least 2 frames")
-        scene = write_example_scene(args.example, frames=args.example_frames)
-        print_result(args, {"example": str(scene)})
-        return 0
-    if args.scene is None:
-        raise RenderError("expected SCENE.toml (or --example DIR to write one)")
-    if args.preview is not None:
-        return _preview(args)
+def _render(args: argparse.Namespace, stop: Stop) -> int:
     if args.catalog is None or args.id is None:
         raise RenderError("expected --catalog DIR and --id ID (or --preview OUT.png for a quick look)")
     job = prepare(load_scene(args.scene))
     frames = frame_range(job, args.frame_range)
     if (removed := sweep(args.catalog)) is not None:
         print(removed, file=sys.stderr)
-    with (
-        stop_on_signals(signal.SIGINT, signal.SIGTERM) as stop,
-        Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress,
-    ):
+    with Progress(frames[1] - frames[0], f"render {args.id}", unit="pairs") as progress:
         try:
             result = render_stimulus(
                 job, catalog=args.catalog, stimulus_id=args.id, frames=frames, overwrite=args.overwrite,
@@ -122,3 +108,17 @@ def run(args: argparse.Namespace) -> int:
             raise _stopped(stop, exc, str(exc)) from None
     print_result(args, result.summary())
     return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.example is not None:
+        if args.example_frames < 2:
+            raise RenderError(f"--example-frames {args.example_frames}: expected at least 2 frames")
+        scene = write_example_scene(args.example, frames=args.example_frames)
+        print_result(args, {"example": str(scene)})
+        return 0
+    if args.scene is None:
+        raise RenderError("expected SCENE.toml (or --example DIR to write one)")
+    # from here a signal stops the render before its next pair (its first, if it comes while the scene loads)
+    with stop_on_signals(signal.SIGINT, signal.SIGTERM) as stop:
+        return _preview(args, stop) if args.preview is not None else _render(args, stop)
