@@ -11,7 +11,9 @@ before the first redraw or line is due shows nothing, so quick runs and tests st
 passed in (`time.monotonic` by default), so a test drives it without sleeping. Only command-line code
 makes a `Progress`; library functions take a plain callback (`on_frame`) that a command wires to it.
 
-A line reads ``verify grasp-01: 120/500 frames (24%), 85.3 frames/s, 4 s left``.
+A line reads ``verify grasp-01: 120/500 frames (24%), 85.3 frames/s, 4 s left``. Its last line says
+``done in 6 s``, or ``ended after 6 s`` where the work ended short of its total (an error or a stop
+left the `with` block, or `close(ended=True)`).
 """
 
 from __future__ import annotations
@@ -75,6 +77,7 @@ class Progress:
         self._shown = False
         self._width = 0
         self._closed = False
+        self._ended = False  # closed short of the work's end (an error, a stop)
 
     def line(self) -> str:
         """The text of the progress line as it would be shown now."""
@@ -89,7 +92,9 @@ class Progress:
                 parts[0] += f" ({100 * min(self.done, total) // total}%)"
         if rate > 0:
             parts.append(f"{rate:.1f} {self.unit}/s")
-            if self._closed or (total is not None and self.done >= total):
+            if self._ended:
+                parts.append(f"ended after {format_seconds(elapsed)}")
+            elif self._closed or (total is not None and self.done >= total):
                 parts.append(f"done in {format_seconds(elapsed)}")
             elif total is not None:
                 parts.append(f"{format_seconds((total - self.done) / rate)} left")
@@ -107,11 +112,12 @@ class Progress:
             self._show()
             self._next = now + self._every_s
 
-    def close(self) -> None:
-        """Show the final line if anything was shown, and end the terminal line. Idempotent."""
+    def close(self, *, ended: bool = False) -> None:
+        """Show the final line if anything was shown, and end the terminal line (`ended`: the work
+        ended short of its end, and the line says so). Idempotent."""
         if self._closed:
             return
-        self._closed = True
+        self._closed, self._ended = True, ended
         if self._shown:
             self._show()
             if self._tty:
@@ -135,4 +141,4 @@ class Progress:
     def __exit__(
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
-        self.close()
+        self.close(ended=exc_type is not None)

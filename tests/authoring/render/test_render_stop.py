@@ -119,7 +119,9 @@ def test_the_command_stopped_by_a_signal_writes_nothing_and_says_so(tmp_path: Pa
         os.close(primary)
     assert child.returncode == 1 and out == b"", rest
     lines = [line for line in rest.replace("\r", "\n").splitlines() if "stopped" in line]
-    assert len(lines) == 1 and "Traceback" not in rest, rest
+    assert len(lines) == 1 and "Traceback" not in rest and "done in" not in rest, (
+        rest
+    )  # the progress line ends "ended after"
     assert f"{signum.name}: render of 'long' stopped after " in lines[0], lines[0]
     assert f"of 20000 pairs: nothing written to catalog '{catalog}'" in lines[0], lines[0]
     assert _contents(catalog) == {}  # no movie, no manifest, no catalog.toml, no staged temporaries

@@ -108,3 +108,11 @@ def test_refuses_a_negative_total() -> None:
 @pytest.mark.parametrize(("seconds", "text"), [(0.2, "1 s"), (59, "59 s"), (125, "2 min 05 s"), (3780, "1 h 03 min")])
 def test_format_seconds(seconds: float, text: str) -> None:
     assert format_seconds(seconds) == text
+
+
+def test_work_that_ends_in_an_error_or_a_stop_does_not_say_done() -> None:
+    clock, out = Clock(), io.StringIO()
+    with pytest.raises(KeyError), Progress(64, "render grasp", stream=out, clock=clock, tty=False, interval_s=1.0) as p:
+        run(p, clock, 16, 0.125)
+        raise KeyError("stopped")
+    assert out.getvalue().splitlines()[-1] == "render grasp: 16/64 frames (25%), 8.0 frames/s, ended after 2 s"
