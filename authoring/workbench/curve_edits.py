@@ -1,8 +1,13 @@
-"""The curve view's edits of one DOF track: keys moved in value (and time), scaled in value, and a
+"""The curve view's edits of one curve: keys moved in value (and time), scaled in value, and a
 key's handle dragged to a new tangent.
 
 Each is a pure function of a `Project` (like `authoring.workbench.posing`), so the window's undo
-history steps over it. Keys are named by their frames; values are radians.
+history steps over it. Keys are named by their frames; values are in the curve's stored unit:
+radians for a DOF's track, metres for one of the root position's axes (`root x`, `root y`, `root z`:
+`authoring.workbench.root_curves`). A root key moved in value changes that axis alone; moved in time
+it is the whole root key that moves, position and orientation together (`posing.move_keys` of the
+root). The root's orientation is not edited here, and its position has no per-key tension,
+continuity or bias: its handles are not dragged (`set_tangent`, `set_parameters` refuse it).
 
 A handle's tangent: the animation keeps a tension, continuity and bias per key (Kochanek-Bartels,
 `authoring.animation.tracks.Track`), so `set_tangent` gives the dragged key the value of one of them
@@ -30,6 +35,7 @@ from authoring.project import Project
 from authoring.workbench import posing
 from authoring.workbench.animation_section import section_of, with_section
 from authoring.workbench.curve_view import CurveFrame, HandleSide, Pick, key_frames
+from authoring.workbench.root_curves import ROOT_AXES, axis_track, owner
 
 __all__ = [
     "TANGENT_PARAMETERS",
@@ -48,8 +54,11 @@ TANGENT_PARAMETERS = TCB
 
 
 def track_of(project: Project, dof: str) -> Track:
-    """The project's track of `dof`; AnimationError naming the tracks there are."""
+    """The project's track of `dof` (or the root's axis of that name, of metres); AnimationError
+    naming the tracks there are."""
     anim = section_of(project).animation
+    if anim is not None and anim.root is not None and dof in ROOT_AXES:
+        return axis_track(anim.root, dof)
     if anim is None or dof not in anim.dofs:
         tracks = ", ".join(anim.dofs) if anim is not None and anim.dofs else "none"
         raise AnimationError(f"curve of {dof!r}: the animation has no such DOF track (tracks: {tracks})")
@@ -61,6 +70,11 @@ def _with_track(project: Project, dof: str, track: Track) -> Project:
     anim = section.animation
     if anim is None:  # track_of checked it
         raise AnimationError("the project has no keys yet (set one: authoring keyframes key)")
+    if dof in ROOT_AXES and anim.root is not None:  # only the axis's values change; its keys stay where they are
+        positions = anim.root.positions_m.copy()
+        positions[:, ROOT_AXES[dof]] = track.values_rad
+        return with_section(project, replace(section, animation=replace(anim, root=replace(anim.root,
+                            positions_m=positions))))  # fmt: skip
     return with_section(project, replace(section, animation=replace(anim, dofs={**anim.dofs, dof: track})))
 
 
@@ -87,10 +101,10 @@ def _with_values(project: Project, dof: str, index: NDArray[np.intp], values: ND
     return _with_track(project, dof, replace(track, values_rad=new))
 
 
-def offset_values(project: Project, dof: str, frames: Iterable[int], delta_rad: float) -> Project:
-    """The keys of `dof` at `frames` moved `delta_rad` in value."""
+def offset_values(project: Project, dof: str, frames: Iterable[int], delta: float) -> Project:
+    """The keys of `dof` at `frames` moved `delta` in value (radians; metres for a root axis)."""
     index = _indices(project, dof, frames)
-    return _with_values(project, dof, index, track_of(project, dof).values_rad[index] + delta_rad)
+    return _with_values(project, dof, index, track_of(project, dof).values_rad[index] + delta)
 
 
 def scale_values(project: Project, dof: str, frames: Iterable[int], factor: float) -> Project:
@@ -102,14 +116,15 @@ def scale_values(project: Project, dof: str, frames: Iterable[int], factor: floa
     return _with_values(project, dof, index, values.mean() + (values - values.mean()) * factor)
 
 
-def drag_keys(project: Project, dof: str, frames: Iterable[int], frame_offset: int, delta_rad: float) -> Project:
-    """The keys of `dof` at `frames` moved together: `delta_rad` in value and `frame_offset` frames in
-    time (`posing.move_keys`: AnimationError where one would land on a key that stays, or before frame 0)."""
+def drag_keys(project: Project, dof: str, frames: Iterable[int], frame_offset: int, delta: float) -> Project:
+    """The keys of `dof` at `frames` moved together: `delta` in value and `frame_offset` frames in
+    time (`posing.move_keys`, of the whole root key for a root axis: AnimationError where one would
+    land on a key that stays, or before frame 0)."""
     chosen = sorted(set(frames))
-    moved = offset_values(project, dof, chosen, delta_rad)
+    moved = offset_values(project, dof, chosen, delta)
     if frame_offset == 0:
         return moved
-    return posing.move_keys(moved, {f: f + frame_offset for f in chosen}, dof)
+    return posing.move_keys(moved, {f: f + frame_offset for f in chosen}, owner(dof))
 
 
 def _kochanek_bartels(track: Track) -> dict[str, NDArray[np.float64]]:
@@ -119,6 +134,9 @@ def _kochanek_bartels(track: Track) -> dict[str, NDArray[np.float64]]:
 
 
 def _with_parameters(project: Project, dof: str, params: dict[str, NDArray[np.float64]]) -> Project:
+    if dof in ROOT_AXES:
+        raise AnimationError(f"the keys of {dof!r}: the root's position has no tension, continuity or bias per key; "
+                             "expected a DOF track")  # fmt: skip
     track = track_of(project, dof)
     new = replace(track, interpolation="kochanek-bartels", tension=params["tension"],
                   continuity=params["continuity"], bias=params["bias"])  # fmt: skip

@@ -64,8 +64,8 @@ class Workbench:
     def item_rect(self, label: str) -> tuple[float, float, float, float]:
         return self.editor.item_rect(label)
 
-    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
-        return self.editor.curve_to_window(frame, value_deg)
+    def curve_to_window(self, frame: float, value: float) -> tuple[float, float]:
+        return self.editor.curve_to_window(frame, value)
 
     def idle(self, fits_done: int | None = None) -> bool:
         """The frame shown is decoded and drawn, and no render or fit runs (`fits_done`: or only fits

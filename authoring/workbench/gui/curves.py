@@ -21,21 +21,24 @@ What the view shows is the editor's view state (`CurveSettings.span`), not the p
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 
 import numpy as np
 from imgui_bundle import imgui
+from numpy.typing import NDArray
 
-from authoring.animation.tracks import TCB, TCBParameter, Track
+from authoring.animation.tracks import TCB, RootTrack, TCBParameter, Track
 from authoring.errors import AuthoringError
 from authoring.project import Project
 from authoring.workbench import curve_edits, warps
 from authoring.workbench.animation_section import section_of
 from authoring.workbench.curve_view import (
+    DEGREES,
     CurveDrag,
     CurveFrame,
     CurveSpan,
+    CurveUnit,
     handles,
     has_handles,
     key_frames,
@@ -49,6 +52,15 @@ from authoring.workbench.curve_view import (
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, choose, colour, record
 from authoring.workbench.labels import place_labels
+from authoring.workbench.root_curves import (
+    EULER_AXES,
+    ROOT_AXES,
+    ROOT_CURVES,
+    ROOT_ORIENTATION,
+    axis_track,
+    euler_curves,
+    unit_of,
+)
 from authoring.workbench.views import Rect
 
 __all__ = ["draw", "hovered", "toggle"]
@@ -88,14 +100,17 @@ def draw(editor: Editor) -> bool:
         editor.layout.panels.pop("curves", None)
         return False
     anim = section_of(editor.project).animation
-    dof = editor.state.track
-    track = None if anim is None else anim.dofs.get(dof)
+    name = editor.state.track
+    root = None if anim is None else anim.root
+    track = None if anim is None else _track(anim.dofs, root, name)
     _edits(editor, track)
     _warps(editor)
-    moving = {} if anim is None or track is not None else moving_tracks(anim.dofs)
-    if anim is None or (track is None and not moving):
+    moving = {} if anim is None or track is not None or name in ROOT_CURVES else moving_tracks(anim.dofs)
+    looking = name == ROOT_ORIENTATION and root is not None
+    if anim is None or (track is None and not moving and not looking):
         editor.curve_frame = None
-        imgui.text_wrapped("Choose a keyed DOF track on the timeline (track) to see its curve here.")
+        imgui.text_wrapped("Choose a keyed track on the timeline (track: a DOF, or the root's x, y, z or "
+                           "orientation) to see its curve here.")  # fmt: skip
         return True
     avail, origin = imgui.get_content_region_avail(), imgui.get_cursor_screen_pos()
     area = Rect(x=origin.x, y=origin.y, w=max(avail.x, 2 * AXIS_W), h=max(avail.y, 4 * AXIS_H))
@@ -103,27 +118,62 @@ def draw(editor: Editor) -> bool:
     editor.layout.panels["curves"] = area
     frames = max(editor.frame_count, anim.frame_count)
     imgui.invisible_button("##curves", (area.w, area.h))
+    if looking and root is not None:
+        _orientation(editor, area, root, anim.fps, frames, plot)
+        return True
     shown = list(moving.values()) if track is None else track
-    _navigate(editor, _view(editor, shown, anim.fps, frames, plot))
-    view = _view(editor, shown, anim.fps, frames, plot)
+    unit = unit_of(name)
+    _navigate(editor, _view(editor, shown, anim.fps, frames, plot, unit))
+    view = _view(editor, shown, anim.fps, frames, plot, unit)
     if track is None:  # every DOF that moves, to look at; choosing one of them edits it
         editor.curve_frame = view
-        _draw(editor, area, view, moving, "every DOF that moves (deg) over frames")
+        _draw(editor, area, view, _lines(view, moving), "every DOF that moves (deg) over frames")
         return True
     drag = editor.curve_drag
     frame = drag.frame if drag is not None else view
     editor.curve_frame = frame
-    edited = _interact(editor, dof, track, frame)
-    _draw(editor, area, frame, {dof: edited}, f"{dof} (deg) over frames")
+    edited = _interact(editor, name, track, frame)
+    _draw(editor, area, frame, edited, f"{name} ({unit.label}) over frames", dragged=name not in ROOT_AXES)
     return True
 
 
-def _view(editor: Editor, tracks: Track | list[Track], fps: float, frames: int, plot: Rect) -> CurveFrame:
-    """What the view shows: its span where zoomed or panned, else the curves fitted."""
+def _track(dofs: Mapping[str, Track], root: RootTrack | None, name: str) -> Track | None:
+    """The track the curve view edits: a DOF's, or a root axis's (metres); None for another choice."""
+    if name in ROOT_AXES:
+        return None if root is None else axis_track(root, name)
+    return dofs.get(name)
+
+
+def _fitted_or_span(editor: Editor, fitted: CurveFrame) -> CurveFrame:
+    """What the view shows: its span where zoomed or panned (in the fitted view's unit), else `fitted`."""
     span = editor.state.curves.span
-    if span is None:
-        return CurveFrame.around(tracks, fps=fps, frame_count=frames, rect=plot)
-    return CurveFrame.of(span, fps=fps, rect=plot)
+    if span is None or span.unit != fitted.unit:
+        return fitted
+    return CurveFrame.of(span, fps=fitted.fps, rect=fitted.rect)
+
+
+def _view(
+    editor: Editor, tracks: Track | list[Track], fps: float, frames: int, plot: Rect, unit: CurveUnit
+) -> CurveFrame:
+    """The view of `tracks`: its span, else the curves fitted."""
+    return _fitted_or_span(editor, CurveFrame.around(tracks, fps=fps, frame_count=frames, rect=plot, unit=unit))
+
+
+def _orientation(editor: Editor, area: Rect, root: RootTrack, fps: float, frames: int, plot: Rect) -> None:
+    """The root's orientation as its three Euler angles (`root_curves.euler_curves`), to look at:
+    zoomed and panned as any curve, its keys drawn but not picked."""
+    keyed_frames = key_frames(axis_track(root, "root x"), fps)
+    last = max(frames - 1, int(keyed_frames.max()), 1)
+    fitted = CurveFrame.fitting(euler_curves(root, fps=fps, last_frame=last)[1], last_frame=last, fps=fps, rect=plot,
+                                unit=DEGREES)  # fmt: skip
+    _navigate(editor, _fitted_or_span(editor, fitted))
+    view = _fitted_or_span(editor, fitted)
+    editor.curve_frame = view
+    sampled, angles = euler_curves(root, fps=fps, last_frame=max(view.last_frame, last), first_frame=view.first_frame)
+    keyed = np.isin(sampled, keyed_frames)
+    curves = [view.to_window(sampled, angles[:, k]) for k in range(3)]
+    lines = {f"{axis} ({EULER_AXES})": (xy, xy[keyed]) for axis, xy in zip(EULER_AXES, curves, strict=True)}
+    _draw(editor, area, view, lines, f"{ROOT_ORIENTATION} (deg, Euler {EULER_AXES}) over frames: to look at")
 
 
 def _navigate(editor: Editor, frame: CurveFrame) -> None:
@@ -172,7 +222,9 @@ def _parameters_text(track: Track) -> str:
 def _edits(editor: Editor, track: Track | None) -> None:
     items, state, dof = editor.layout.items, editor.state, editor.state.track
     settings, chosen = state.curves, state.selected
-    about = "no DOF track" if track is None else f"{dof}: {track.interpolation} ({_parameters_text(track)})"
+    about = "no track to edit" if track is None else f"{dof}: {track.interpolation} ({_parameters_text(track)})"
+    if track is not None and dof in ROOT_AXES:
+        about = f"{dof}: {track.interpolation} (the root's position: no tension, continuity or bias per key)"
     imgui.text(about)
     imgui.set_next_item_width(110)
     names = list(curve_edits.TANGENT_PARAMETERS)
@@ -180,11 +232,12 @@ def _edits(editor: Editor, track: Track | None) -> None:
     if k is not None:
         _settings(editor, handle_parameter=names[k])
     imgui.same_line()
-    _field(editor, "value offset", "deg##value_offset", "value_offset_deg", 80)
+    unit = unit_of(dof)
+    _field(editor, "value offset", f"{unit.label}##value_offset", "value_offset", 80)
     imgui.same_line()
     if button(items, "Offset values", enabled=track is not None and bool(chosen)):
-        delta = math.radians(settings.value_offset_deg)
-        editor.commit(f"moved {dof}'s keys at frames {list(chosen)} by {settings.value_offset_deg:g} deg",
+        delta = settings.value_offset / unit.per_stored
+        editor.commit(f"moved {dof}'s keys at frames {list(chosen)} by {settings.value_offset:g} {unit.label}",
                       lambda p: curve_edits.offset_values(p, dof, chosen, delta))  # fmt: skip
     imgui.same_line()
     _field(editor, "value scale", "##value_scale", "value_scale", 70)
@@ -206,7 +259,7 @@ def _key_parameters(editor: Editor, track: Track | None) -> None:
     index = [i for i, f in enumerate(keyed) if f in editor.state.selected]
     cubic = track is not None and track.interpolation == "kochanek-bartels"
     typed_one: tuple[str, float] | None = None
-    imgui.begin_disabled(not index)
+    imgui.begin_disabled(not index or dof in ROOT_AXES)  # the root's position has none per key
     for name in curve_edits.TANGENT_PARAMETERS:
         values = track.per_key(name)[index] if track is not None and index and cubic else np.zeros(1)
         fmt = "%.2f" if np.ptp(values) == 0 else "~%.2f"  # another kind than kochanek-bartels draws as all zero
@@ -255,7 +308,7 @@ def _interact(editor: Editor, dof: str, track: Track, frame: CurveFrame) -> Trac
     """Presses, drags and releases over the curve view; the track to draw (the drag's preview while one is under way)."""
     state, mouse, shift = editor.state, editor.mouse, imgui.get_io().key_shift
     if imgui.is_item_clicked(0):
-        grabbed = pick(frame, track, mouse)
+        grabbed = pick(frame, track, mouse, handles_too=dof not in ROOT_AXES)
         if grabbed is not None and grabbed.kind == "key" and shift:
             editor.set(selected=tuple(sorted(set(state.selected) ^ {grabbed.frame})))
             return track
@@ -305,27 +358,36 @@ def _commit(editor: Editor, dof: str, drag: CurveDrag, change: Edit) -> None:
         editor.set(selected=tuple(sorted(f + round(f1 - f0) for f in chosen)))
 
 
-def _draw(editor: Editor, area: Rect, frame: CurveFrame, tracks: dict[str, Track], title: str) -> None:
-    """The curves of `tracks` over the grid: one track with its keys and handles (to edit), or several
-    named by labels at their last keys (the overview of every DOF that moves)."""
+Lines = dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]  # name -> (M, 2) curve, (K, 2) keys, pixels
+
+
+def _lines(frame: CurveFrame, tracks: Mapping[str, Track]) -> Lines:
+    """Each track's curve and keys in window pixels (the overview of every DOF that moves)."""
+    return {
+        name: (frame.curve(t), frame.to_window(key_frames(t, frame.fps), t.values_rad)) for name, t in tracks.items()
+    }
+
+
+def _draw(editor: Editor, area: Rect, frame: CurveFrame, shown: Track | Lines, title: str, *,
+          dragged: bool = True) -> None:  # fmt: skip
+    """The curves over the grid: one track with its keys and handles (to edit; `dragged`: its
+    handles too), or several lines named by labels at their last keys, to look at."""
     draw, plot, items = imgui.get_window_draw_list(), frame.rect, editor.layout.items
     draw.add_rect_filled((area.x, area.y), (area.x + area.w, area.y + area.h), colour(COLOURS["back"]))
     texts = _grid(draw, frame)
     draw.push_clip_rect((plot.x, plot.y), (plot.x + plot.w, plot.y + plot.h), True)
     x = float(frame.to_window([editor.state.frame], [0.0])[0, 0])
     draw.add_line((x, plot.y), (x, plot.y + plot.h), colour(COLOURS["frame"]), 2.0)
-    one = len(tracks) == 1
-    for k, (name, track) in enumerate(tracks.items()):
-        rgba = COLOURS["curve"] if one else OVERVIEW[k % len(OVERVIEW)]
-        curve = frame.curve(track)
+    if isinstance(shown, Track):
+        curve = frame.curve(shown)
+        draw.add_polyline([imgui.ImVec2(float(a), float(b)) for a, b in curve], colour(COLOURS["curve"]), 2.0, 0)
+        _keys(editor, draw, frame, shown, dragged)
+    for k, (name, (curve, keys)) in enumerate(shown.items() if isinstance(shown, dict) else ()):
+        rgba = OVERVIEW[k % len(OVERVIEW)]
         draw.add_polyline([imgui.ImVec2(float(a), float(b)) for a, b in curve], colour(rgba), 2.0, 0)
-        keys = frame.to_window(key_frames(track, frame.fps), track.values_rad)
-        if one:
-            _keys(editor, draw, frame, track)
-        else:
-            for kx, ky in keys:
-                draw.add_rect_filled((kx - 2, ky - 2), (kx + 2, ky + 2), colour(rgba))
-            texts.append((name, (float(keys[-1, 0]), float(keys[-1, 1])), "name"))
+        for kx, ky in keys:
+            draw.add_rect_filled((kx - 2, ky - 2), (kx + 2, ky + 2), colour(rgba))
+        texts.append((name, (float(keys[-1, 0]), float(keys[-1, 1])), "name"))
     drag = editor.curve_drag
     if drag is not None and drag.grabbed is None:
         draw.add_rect(drag.start_xy, editor.mouse, colour(COLOURS["box"]))
@@ -335,8 +397,9 @@ def _draw(editor: Editor, area: Rect, frame: CurveFrame, tracks: dict[str, Track
     _labels(editor, draw, texts, area)
 
 
-def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Track) -> None:
-    """One track's keys (the selected ones red) and handles, each listed for scripts."""
+def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Track, dragged: bool) -> None:
+    """One track's keys (the selected ones red) and handles, each listed for scripts (the handles
+    only where `dragged`: the root position's are drawn, not dragged)."""
     items, area = editor.layout.items, editor.layout.panels["curves"]  # what the view's button covers
     frames = key_frames(track, frame.fps)
     keys = frame.to_window(frames, track.values_rad)
@@ -345,7 +408,7 @@ def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Trac
             for f, key, end in zip(frames, keys, ends, strict=True):
                 draw.add_line(tuple(key), tuple(end), colour(COLOURS["handle"]), 1.0)
                 draw.add_circle_filled(tuple(end), 3.0, colour(COLOURS["handle"]))
-                if area.contains(*end):  # zoomed or panned out of the view: not there to click
+                if dragged and area.contains(*end):  # zoomed or panned out of the view: not there to click
                     items[f"curve {side} {f}"] = (end[0] - KEY_PX, end[1] - KEY_PX, end[0] + KEY_PX, end[1] + KEY_PX)
     for f, (kx, ky) in zip(frames, keys, strict=True):
         rgba = COLOURS["selected" if int(f) in editor.state.selected else "key"]
@@ -355,13 +418,14 @@ def _keys(editor: Editor, draw: imgui.ImDrawList, frame: CurveFrame, track: Trac
 
 
 def _grid(draw: imgui.ImDrawList, frame: CurveFrame) -> list[tuple[str, tuple[float, float], str]]:
-    """Grid lines at round values and frames; their labels' texts and where each goes (left or under)."""
-    plot, texts = frame.rect, []
+    """Grid lines at round values (of the unit shown: degrees, millimetres) and frames; their labels'
+    texts and where each goes (left or under)."""
+    plot, texts, per = frame.rect, [], frame.unit.per_stored
     line_h = imgui.get_text_line_height()
-    low, high = math.degrees(frame.low_rad), math.degrees(frame.high_rad)
+    low, high = frame.low * per, frame.high * per
     step = nice_step((high - low) * (2.2 * line_h) / plot.h)
     for value in np.arange(math.ceil(low / step) * step, high, step):
-        y = float(frame.to_window([0.0], [math.radians(value)])[0, 1])
+        y = float(frame.to_window([0.0], [value / per])[0, 1])
         draw.add_line((plot.x, y), (plot.x + plot.w, y), colour(COLOURS["grid"]), 1.0)
         texts.append((f"{value:g}", (plot.x - 4.0, y), "value"))
     width = imgui.calc_text_size("0000").x

@@ -51,7 +51,7 @@ class CurveSettings:
     shown: bool = False
     span: CurveSpan | None = None
     handle_parameter: Literal["tension", "continuity", "bias"] = "tension"  # what a handle's drag sets
-    value_offset_deg: float = 5.0
+    value_offset: float = 5.0  # in the unit of the curve shown: degrees, or millimetres for a root axis
     value_scale: float = 2.0
     warp_curve: str = "0:0,0.2:0.04,0.4:0.2"  # NEW_S:OLD_S,... (authoring warp time --curve)
     warp_linear: bool = False
@@ -232,10 +232,11 @@ class Editor:
         x, y = view.to_window(panel, self.image_size, uv)[0]
         return float(x), float(y)
 
-    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
+    def curve_to_window(self, frame: float, value: float) -> tuple[float, float]:
+        """Where the curve view drew (frame, value in the unit it shows: degrees, millimetres)."""
         if self.curve_frame is None:
-            raise KeyError("the curve view was not drawn in the last frame (show it: Curves, and a DOF track)")
-        x, y = self.curve_frame.to_window([frame], [np.radians(value_deg)])[0]
+            raise KeyError("the curve view was not drawn in the last frame (show it: Curves, and a keyed track)")
+        x, y = self.curve_frame.to_window([frame], [value / self.curve_frame.unit.per_stored])[0]
         return float(x), float(y)
 
     def item_rect(self, label: str) -> tuple[float, float, float, float]:

@@ -1,7 +1,8 @@
 """The timeline's keys: the strip of a track's keys, selecting them, keying, and a track's interpolation.
 
 The strip shows the chosen track's keys (all tracks, the root, or any DOF of the model) as ticks on
-the movie's frames. A click on a tick selects that key (shift: adds it, or takes it out) without
+the movie's frames; the root's curves (`root x`, `root y`, `root z`, `root orientation`, drawn in the
+curve view) are the root's track here: their keys are the root's keys. A click on a tick selects that key (shift: adds it, or takes it out) without
 going to its frame; a click elsewhere goes to the frame under it and clears the selection; a shift-drag off the
 ticks selects the keys under the box it draws. *Delete key* and *Move key to* act on the selected
 keys (moved together, the first to the frame given), or on the key at the frame shown when none is
@@ -28,6 +29,7 @@ from authoring.workbench import posing
 from authoring.workbench.animation_section import ROOT, key_times, section_of
 from authoring.workbench.gui.editor import Editor
 from authoring.workbench.gui.widgets import button, choose, colour, record, strip_area
+from authoring.workbench.root_curves import ROOT_CURVES, owner
 
 __all__ = ["interpolation", "row", "strip"]
 
@@ -36,17 +38,15 @@ TICK_PICK_PX = 5.0
 
 def _frames(editor: Editor) -> list[int]:
     """The frames where the chosen track (or any, for "all") has a key."""
-    times = key_times(section_of(editor.project).animation)
-    shown = (
-        times.get(editor.state.track, ()) if editor.state.track != "all" else [t for ts in times.values() for t in ts]
-    )
+    times, track = key_times(section_of(editor.project).animation), owner(editor.state.track)
+    shown = times.get(track, ()) if track != "all" else [t for ts in times.values() for t in ts]
     fps = float(editor.cache.movie.info.fps)
     return sorted({round(t * fps) for t in shown})
 
 
 def strip(editor: Editor) -> None:
     items, state = editor.layout.items, editor.state
-    tracks = ["all", ROOT, *editor.model.dofs.names]
+    tracks = ["all", ROOT, *ROOT_CURVES, *editor.model.dofs.names]
     imgui.set_next_item_width(200)
     k = choose(items, "track", tracks, tracks.index(state.track) if state.track in tracks else 0)
     if k is not None:
@@ -93,7 +93,7 @@ def strip(editor: Editor) -> None:
 
 def row(editor: Editor) -> None:
     items, state = editor.layout.items, editor.state
-    dof = None if state.track == "all" else state.track
+    dof = None if state.track == "all" else owner(state.track)  # a root curve's keys are the root's
     at = list(state.selected) or [f for f in _frames(editor) if f == state.frame]
     if button(items, "Set key"):
         editor.commit(

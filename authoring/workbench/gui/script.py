@@ -9,10 +9,11 @@ Positions are resolved when a step starts, from what the GUI drew in the frame b
     {"click_image": {"eye": "left", "uv": [u, v]}, "button": 0}   a click at an image pixel
     {"drag_image": {"eye": "left", "from": [u, v], "to": [u, v]}, "button": 0, "keys": ["left_shift"]}
     {"scroll_image": {"eye": "left", "uv": [u, v]}, "dy": 1}      the wheel over an image pixel
-    {"scroll_curve": {"at": [frame, deg]}, "dy": 1, "keys": ["left_ctrl"]}  the wheel over a point of the curve view
-    {"drag_curve": {"from": [frame, deg], "to": [frame, deg]}, "keys": ["left_shift"]}
+    {"scroll_curve": {"at": [frame, value]}, "dy": 1, "keys": ["left_ctrl"]}  the wheel over a point of the curve view
+    {"drag_curve": {"from": [frame, value], "to": [frame, value]}, "keys": ["left_shift"]}
                                                                    a drag in the curve view between two points of
-                                                                   its axes ("from" may name a widget: "curve out 4")
+                                                                   its axes, values in the unit it shows (deg, mm)
+                                                                   ("from" may name a widget: "curve out 4")
     {"click": "Calibrate left", "keys": ["left_shift"]}           a click on the widget of this label
     {"click": "Stop fit", "after_fits": 1}                         a click while a fit runs, once it has fitted
                                                                    that many frames (held there until the click)
@@ -64,7 +65,7 @@ class ScriptTarget(Protocol):
 
     def item_rect(self, label: str) -> tuple[float, float, float, float]: ...
 
-    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]: ...
+    def curve_to_window(self, frame: float, value: float) -> tuple[float, float]: ...
 
     def idle(self, fits_done: int | None = None) -> bool:
         """Whether a step may start; `fits_done`: also while a fit runs that has fitted that many frames."""

@@ -60,7 +60,7 @@ def test_the_frame_maps_frames_and_values_to_pixels_and_back() -> None:
     track = _track(_project({0: 0.0, 4: 0.5, 8: -0.2}))
     frame = CurveFrame.around(track, fps=FPS, frame_count=FRAMES, rect=RECT)
     assert frame.last_frame == 8 > FRAMES - 1  # a key past the movie's frames is shown too
-    xy = frame.to_window([0, 8], [frame.low_rad, frame.high_rad])
+    xy = frame.to_window([0, 8], [frame.low, frame.high])
     np.testing.assert_allclose(xy, [[RECT.x, RECT.y + RECT.h], [RECT.x + RECT.w, RECT.y]])  # corners
     assert frame.to_data((float(xy[0, 0]) + 3 * frame.px_per_frame, 200.0))[0] == pytest.approx(3.0)
     assert frame.to_data(tuple(frame.to_window([4], [0.5])[0]))[1] == pytest.approx(0.5)
@@ -72,7 +72,7 @@ def test_a_frame_around_several_tracks_holds_them_all_and_only_moving_ones_are_o
     a = Track(times_s=np.array([0.0, 0.2]), values_rad=np.array([0.0, 1.0]))
     b = Track(times_s=np.array([0.0, 0.4]), values_rad=np.array([-0.5, -0.5]))
     frame = CurveFrame.around([a, b], fps=FPS, frame_count=FRAMES, rect=RECT)
-    assert frame.low_rad < -0.5 and frame.high_rad > 1.0 and frame.last_frame == 10  # b's last key, past the movie
+    assert frame.low < -0.5 and frame.high > 1.0 and frame.last_frame == 10  # b's last key, past the movie
     assert list(moving_tracks({"a": a, "b": b})) == ["a"]
 
 
@@ -259,11 +259,11 @@ def test_the_wheel_zooms_about_the_pointer_in_frames_or_in_values_and_a_drag_pan
     at = (float(frame.to_window([2.0], [0.0])[0, 0]), float(frame.to_window([0.0], [0.3])[0, 1]))
     wider = CurveFrame.of(zoom(frame, at, 2), fps=FPS, rect=RECT)
     assert wider.last_frame - wider.first_frame == pytest.approx(8 / ZOOM_PER_NOTCH**2)
-    assert (wider.low_rad, wider.high_rad) == (frame.low_rad, frame.high_rad)  # the values kept
+    assert (wider.low, wider.high) == (frame.low, frame.high)  # the values kept
     assert wider.to_data(at) == pytest.approx(frame.to_data(at))  # the pointer's frame and value stay under it
     assert wider.px_per_frame == pytest.approx(frame.px_per_frame * ZOOM_PER_NOTCH**2)
     taller = CurveFrame.of(zoom(frame, at, 1, values=True), fps=FPS, rect=RECT)
-    assert taller.high_rad - taller.low_rad == pytest.approx((frame.high_rad - frame.low_rad) / ZOOM_PER_NOTCH)
+    assert taller.high - taller.low == pytest.approx((frame.high - frame.low) / ZOOM_PER_NOTCH)
     assert (taller.first_frame, taller.last_frame) == (0.0, 8.0) and taller.to_data(at) == pytest.approx(
         frame.to_data(at)
     )
@@ -273,8 +273,8 @@ def test_the_wheel_zooms_about_the_pointer_in_frames_or_in_values_and_a_drag_pan
     assert deepest.last_frame - deepest.first_frame == pytest.approx(MIN_FRAMES)
     moved = CurveFrame.of(pan(wider, at, (at[0] + 30.0, at[1] - 20.0)), fps=FPS, rect=RECT)
     assert moved.to_data((at[0] + 30.0, at[1] - 20.0)) == pytest.approx(wider.to_data(at))  # dragged along
-    assert moved.px_per_frame == pytest.approx(wider.px_per_frame) and moved.px_per_rad == pytest.approx(
-        wider.px_per_rad
+    assert moved.px_per_frame == pytest.approx(wider.px_per_frame) and moved.px_per_value == pytest.approx(
+        wider.px_per_value
     )
     assert CurveFrame.of(frame.span, fps=FPS, rect=RECT) == frame and isinstance(frame.span, CurveSpan)
 

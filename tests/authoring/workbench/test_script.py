@@ -27,8 +27,8 @@ class _Target:
             raise KeyError(label)
         return (10.0, 20.0, 110.0, 40.0)
 
-    def curve_to_window(self, frame: float, value_deg: float) -> tuple[float, float]:
-        return (100 + 10 * frame, 300 - value_deg)
+    def curve_to_window(self, frame: float, value: float) -> tuple[float, float]:
+        return (100 + 10 * frame, 300 - value)
 
     def idle(self, fits_done: int | None = None) -> bool:
         self.asked.append(fits_done)
