@@ -1,6 +1,9 @@
 """The curve view (the toolbar's *Curves*, in place of the eye views): the timeline's DOF track as its
 curve over the frames, its keys as points and their tangent handles, and the window's warps. With
 the track "all" it draws every DOF track that moves, named, to look at (`curve_view.moving_tracks`).
+With `root x`, `root y` or `root z` it edits that axis of the root's position in millimetres, as a
+DOF's curve but with its handles drawn, not dragged (the root has no per-key tension, continuity or
+bias); with `root orientation` it draws the root's Euler angles, to look at (`root_curves`).
 
 A click on a key selects it (shift: adds it, or takes it out), with the timeline's selection; a drag
 on a key moves the selected keys (or that key) in value and by whole frames in time; a drag on a
@@ -11,7 +14,7 @@ values x* spreads them from their mean; *key tension*, *key continuity* and *key
 selected keys' own values, typed (`curve_edits.set_parameters`). *Warp by curve* and *Motion warp* warp the project's animation
 (`authoring.workbench.warps`) with the points typed. Geometry and hit-testing are
 `authoring.workbench.curve_view`, the edits `curve_edits`; every edit is one undo step, committed
-when the drag ends. Values are shown in degrees.
+when the drag ends. Values are shown in degrees (millimetres for a root axis: `root_curves.unit_of`).
 
 The wheel over the view zooms in frames about the pointer (ctrl: in value), a middle drag pans, and
 *Frame all* (or home, the pointer over the view) fits the curves again (`curve_view.zoom`, `.pan`).
