@@ -76,6 +76,7 @@ def test_root_y_is_drawn_in_millimetres_with_its_keys_to_drag_and_no_handles(roo
     assert values.min() < 0.0 and values.max() >= 10.0
     assert {"curve key 0", "curve key 2", "curve key 4"} <= set(shot["widgets"])
     assert not any(w.startswith(("curve in", "curve out")) for w in shot["widgets"])  # drawn, not dragged
+    assert {"key 2", "key 4"} <= set(shot["widgets"])  # the timeline's ticks: the root's keys (the DOFs' are at 0)
 
 
 def test_a_root_y_key_dragged_changes_its_y_alone_by_the_millimetres_dragged(root_curves: Path) -> None:
