@@ -38,14 +38,14 @@ from authoring.animation.tracks import Track
 from authoring.workbench.views import Rect
 
 __all__ = [
+    "DEGREES",
     "HANDLE_PX",
+    "MILLIMETRES",
     "PICK_PX",
     "CurveDrag",
     "CurveFrame",
     "CurveSpan",
     "CurveUnit",
-    "DEGREES",
-    "MILLIMETRES",
     "HandleSide",
     "Pick",
     "handles",
