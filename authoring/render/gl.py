@@ -172,6 +172,13 @@ class StereoRenderer:
         keep(self._post_vao)
         self._setup_post()
         self._actors = [self._upload_actor(actor) for actor in job.actors]
+        self._eyes = [_eye_constants(eye, job.scene.near_m, job.scene.far_m) for eye in job.eyes]
+        for program in self._programs.values():  # what no frame changes, set once (all programs exist by now)
+            _set(program, "node_matrices", 0)
+            _set(program, "albedo", 1)
+            _set(program, "light_direction", job.light_direction_world)
+            _set(program, "light_intensity", job.scene.light.intensity)
+            _set(program, "ambient", job.scene.light.ambient)
 
     def _setup_post(self) -> None:
         job, program = self.job, self._post_program
@@ -260,18 +267,12 @@ class StereoRenderer:
         if background is not None:  # eye by eye into its half: no side-by-side copy (3.3 ms CPU a pair, 1.1 this way)
             for index, eye_frame in enumerate(background):
                 self._background.write(np.ascontiguousarray(eye_frame), viewport=(index * width, 0, width, height))
-        boxes = [self._box(eye, matrices) for eye in job.eyes]
+        boxes = [self._box(eye, constants, matrices) for eye, constants in zip(job.eyes, self._eyes, strict=True)]
         self._draw_fbo.use()
         ctx.enable(moderngl.DEPTH_TEST)
-        for program in self._programs.values():
-            _set(program, "node_matrices", 0)
-            _set(program, "albedo", 1)
-            _set(program, "light_direction", job.light_direction_world)
-            _set(program, "light_intensity", job.scene.light.intensity)
-            _set(program, "ambient", job.scene.light.ambient)
         for gl, array in zip(self._actors, matrices, strict=True):
             gl.nodes.write(np.ascontiguousarray(array).tobytes())
-        for origin, eye, box in zip(self._regions, job.eyes, boxes, strict=True):
+        for origin, eye, constants, box in zip(self._regions, job.eyes, self._eyes, boxes, strict=True):
             if box is None:
                 continue  # nothing of the scene in this eye: its drawing is not read either
             # only the box around the actors is cleared, drawn and composited: llvmpipe pays for every
@@ -279,7 +280,7 @@ class StereoRenderer:
             self._draw_fbo.scissor = _gl_rect(origin, eye.render_size[1], box)
             self._draw_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             self._draw_fbo.viewport = (origin[0], origin[1], eye.render_size[0], eye.render_size[1])
-            self._draw_eye(eye)
+            self._draw_eye(constants)
         self._draw_fbo.scissor = None  # type: ignore[assignment]  # None: the whole framebuffer (stubs lack it)
         if self._software:  # llvmpipe would wait for the drawing the passes sample holding the GIL: wait here
             gil_free.finish(ctx)
@@ -321,14 +322,12 @@ class StereoRenderer:
         self.timings.read_s += time.perf_counter() - drawn
         return left, right
 
-    def _draw_eye(self, eye: EyeCamera) -> None:
-        ctx, job = self.ctx, self.job
-        view = eye.view().T.astype("f4").tobytes()
-        projection = eye.projection(job.scene.near_m, job.scene.far_m).T.astype("f4").tobytes()
+    def _draw_eye(self, eye: _EyeConstants) -> None:
+        ctx = self.ctx
         for program in self._programs.values():
-            _uniform(program, "view").write(view)
-            _uniform(program, "projection").write(projection)
-            _set(program, "camera_position", eye.camera.position)
+            _uniform(program, "view").write(eye.view)
+            _uniform(program, "projection").write(eye.projection)
+            _set(program, "camera_position", eye.position)
         for gl in self._actors:
             gl.nodes.use(0)
             for program, vao, group, mode in gl.draws:
@@ -345,11 +344,13 @@ class StereoRenderer:
                     ctx.disable(moderngl.CULL_FACE)
                 vao.render(moderngl.TRIANGLES, vertices=group.index_count, first=group.first_index)
 
-    def _box(self, eye: EyeCamera, matrices: list[NDArray[np.float32]]) -> tuple[int, int, int, int] | None:
+    def _box(
+        self, eye: EyeCamera, constants: _EyeConstants, matrices: list[NDArray[np.float32]]
+    ) -> tuple[int, int, int, int] | None:
         """The drawing's pixel box (v down) that holds every actor in this eye, or None."""
         ox, oy = eye.render_offset
         return screen_box(
-            [actor.geometry for actor in self.job.actors], matrices, eye.camera.R, np.asarray(eye.camera.position),
+            [actor.geometry for actor in self.job.actors], matrices, constants.rotation, constants.centre,
             (eye.fx, eye.fy, eye.cx + ox, eye.cy + oy), eye.render_size, self.job.scene.near_m,
         )  # fmt: skip
 
@@ -362,6 +363,29 @@ class StereoRenderer:
         for obj in reversed(self._objects):
             obj.release()
         self._objects.clear()
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _EyeConstants:
+    """What an eye's drawing needs every frame, computed once (the camera's rotation alone costs a
+    scipy conversion from Euler angles each time it is asked for)."""
+
+    view: bytes  # (4, 4) float32, column-major: the uniform as written
+    projection: bytes
+    position: tuple[float, float, float]
+    rotation: NDArray[np.float64]  # (3, 3) world to camera
+    centre: NDArray[np.float64]  # (3,) the camera centre, world
+
+
+def _eye_constants(eye: EyeCamera, near_m: float, far_m: float) -> _EyeConstants:
+    x, y, z = (float(c) for c in eye.camera.position)
+    return _EyeConstants(
+        view=eye.view().T.astype("f4").tobytes(),
+        projection=eye.projection(near_m, far_m).T.astype("f4").tobytes(),
+        position=(x, y, z),
+        rotation=np.asarray(eye.camera.R, dtype=np.float64),
+        centre=np.asarray(eye.camera.position, dtype=np.float64),
+    )
 
 
 def _bind_default_framebuffer(ctx: moderngl.Context) -> None:
