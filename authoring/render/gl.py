@@ -1,12 +1,15 @@
 """The stereo renderer: a `RenderJob`'s actors drawn offscreen (moderngl) through both eye cameras.
 
-Both eyes are drawn into one multisampled linear-light (RGBA16F) target, side by side, each through
-its own view and projection (principal point included, so a world point lands on the pixel its camera
-model predicts). A second pass makes the output: for every output pixel it averages the samples of its
-eye's drawing (with lens distortion: samples the resolved undistorted drawing where the distortion
-map says), lays the result over the background (a colour, or the recorded frame) in linear light and
-writes sRGB, the image's top row first. One read-back gives both eyes. The same code runs on llvmpipe
-(EGL, no display) and on a GPU driver.
+Both eyes are drawn into one multisampled 8-bit target (each sample the square root of linear light),
+side by side, each through its own view and projection (principal point included, so a world point
+lands on the pixel its camera model predicts), only inside the box that holds the actors in that eye.
+A second pass makes the output inside each box: for every pixel it averages the samples of its eye's
+drawing (with lens distortion: samples the resolved undistorted drawing where the distortion map
+says, over the whole eye), lays the result over the background (a colour, or the recorded frame) in
+linear light and writes sRGB, the image's top row first. Only the boxes are read back; every pixel
+outside them is the background as it is (the recorded frame's bytes, or the colour's), which is what
+the pass would have written there (an 8-bit sRGB value decoded and encoded again is the same value),
+without llvmpipe passing over it. The same code runs on llvmpipe (EGL, no display) and on a GPU driver.
 
 The renderer must be used from the thread that created its context (`create_context`).
 """
@@ -151,13 +154,6 @@ class StereoRenderer:
             vertex_shader=_shader("post.vert.glsl"), fragment_shader=defines + _shader("post.frag.glsl")
         )
         self._post_vao = ctx.vertex_array(self._post_program, [])
-        only_background = defines.replace("#define USE_MAP 1", "#define USE_MAP 0") + "#define ONLY_BACKGROUND 1\n"
-        self._background_program = ctx.program(
-            vertex_shader=_shader("post.vert.glsl"), fragment_shader=only_background + _shader("post.frag.glsl")
-        )
-        self._background_vao = ctx.vertex_array(self._background_program, [])
-        keep(self._background_program)
-        keep(self._background_vao)
         self._resolve_vao: moderngl.VertexArray | None = None
         if self._use_map:
             samples = f"#version 330\n#define SAMPLES {self._samples}\n"
@@ -171,6 +167,7 @@ class StereoRenderer:
         keep(self._post_program)
         keep(self._post_vao)
         self._setup_post()
+        self._background_rgb = self._encoded_background()
         self._actors = [self._upload_actor(actor) for actor in job.actors]
         self._eyes = [_eye_constants(eye, job.scene.near_m, job.scene.far_m) for eye in job.eyes]
         for program in self._programs.values():  # what no frame changes, set once (all programs exist by now)
@@ -188,11 +185,20 @@ class StereoRenderer:
         _uniform(program, "drawing").value = 0
         if self._use_map:
             _uniform(program, "distortion_map").value = 1
-        for target in (program, self._background_program):
-            if self._solid:
-                _uniform(target, "background_linear").value = self._background_linear
-            else:
-                _uniform(target, "background").value = 2
+        if self._solid:
+            _uniform(program, "background_linear").value = self._background_linear
+        else:
+            _uniform(program, "background").value = 2
+
+    def _encoded_background(self) -> NDArray[np.uint8]:
+        """The solid background's sRGB bytes as this GL encodes them (what a clear of the output writes)."""
+        self._out_fbo.use()
+        self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
+        self._out_fbo.clear(color=(*self._background_linear, 1.0), viewport=(0, 0, 1, 1))
+        self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+        pixel = np.empty(3, dtype=np.uint8)
+        self._out_fbo.read_into(pixel, viewport=(0, 0, 1, 1), components=3, alignment=1)
+        return pixel
 
     def _program(self, unlit: bool, texture_mode: int, skinning: int) -> moderngl.Program:
         """The actor program of one shading and skinning variant (compiled on first use)."""
@@ -264,10 +270,17 @@ class StereoRenderer:
         ctx, job = self.ctx, self.job
         started = time.perf_counter()
         width, height = job.eye_size
-        if background is not None:  # eye by eye into its half: no side-by-side copy (3.3 ms CPU a pair, 1.1 this way)
-            for index, eye_frame in enumerate(background):
-                self._background.write(np.ascontiguousarray(eye_frame), viewport=(index * width, 0, width, height))
+        if background is None and not self._solid:
+            raise RenderError(f"render: scene '{job.scene.path}' has a background movie: expected its frames")
         boxes = [self._box(eye, constants, matrices) for eye, constants in zip(job.eyes, self._eyes, strict=True)]
+        # the output boxes: what the composite writes and the read-back reads; the map may read the drawing
+        # anywhere, so with it an eye's box is the whole eye
+        shown = [None if box is None else (0, 0, width, height) if self._use_map else box for box in boxes]
+        if background is not None and not self._solid:  # each eye's rows of its box into its half (no copy)
+            for index, (eye_frame, box) in enumerate(zip(background, shown, strict=True)):
+                if box is not None:
+                    rows = np.ascontiguousarray(eye_frame[box[1] : box[3]])
+                    self._background.write(rows, viewport=(index * width, box[1], width, box[3] - box[1]))
         self._draw_fbo.use()
         ctx.enable(moderngl.DEPTH_TEST)
         for gl, array in zip(self._actors, matrices, strict=True):
@@ -297,30 +310,45 @@ class StereoRenderer:
         if not self._solid:
             self._background.use(2)
         self._out_fbo.use()
-        ctx.enable_direct(GL_FRAMEBUFFER_SRGB)  # the sRGB output encodes what the passes write
-        if self._solid:  # a clear costs llvmpipe far less than a pass; sRGB-encoded as the passes' output is
-            red, green, blue = self._background_linear
-            self._out_fbo.clear(color=(red, green, blue, 1.0))
-        else:
-            self._background_vao.render(moderngl.TRIANGLES, vertices=3)
-        for eye_index, box in enumerate(boxes):
-            if box is None:
-                continue
-            if self._use_map:  # the map may read the drawing anywhere: composite the whole eye
-                box = (0, 0, width, height)
-            self._out_fbo.scissor = (eye_index * width + box[0], box[1], box[2] - box[0], box[3] - box[1])
-            self._post_vao.render(moderngl.TRIANGLES, vertices=3)
+        ctx.enable_direct(GL_FRAMEBUFFER_SRGB)  # the sRGB output encodes what the pass writes
+        for eye_index, box in enumerate(shown):
+            if box is not None:
+                self._out_fbo.scissor = (eye_index * width + box[0], box[1], box[2] - box[0], box[3] - box[1])
+                self._post_vao.render(moderngl.TRIANGLES, vertices=3)
         self._out_fbo.scissor = None  # type: ignore[assignment]  # None: the whole framebuffer (stubs lack it)
         ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
         gil_free.finish(ctx)
         drawn = time.perf_counter()
-        left, right = (np.empty((height, width, 3), dtype=np.uint8) for _ in range(2))
-        for index, eye_frame in enumerate((left, right)):  # each eye read into its own array: no copies after
-            self._out_fbo.read_into(eye_frame, viewport=(index * width, 0, width, height), components=3, alignment=1)
+        left, right = (
+            self._read_eye(index, box, None if background is None or self._solid else background[index])
+            for index, box in enumerate(shown)
+        )
         self.timings.frames += 1
         self.timings.draw_s += drawn - started
         self.timings.read_s += time.perf_counter() - drawn
         return left, right
+
+    def _read_eye(self, index: int, box: tuple[int, int, int, int] | None, behind: Frame | None) -> Frame:
+        """Eye `index` of the output: its box read back, the background's own pixels around it."""
+        width, height = self.job.eye_size
+        if box == (0, 0, width, height):
+            frame = np.empty((height, width, 3), dtype=np.uint8)
+        elif behind is not None:
+            frame = np.array(behind, dtype=np.uint8, copy=True)
+        else:
+            frame = np.empty((height, width, 3), dtype=np.uint8)
+            frame[...] = self._background_rgb
+        if box is None:
+            return frame
+        u0, v0, u1, v1 = box
+        viewport = (index * width + u0, v0, u1 - u0, v1 - v0)
+        if u0 == 0 and u1 == width:  # whole rows are contiguous in the frame: read them in place
+            self._out_fbo.read_into(frame[v0:v1], viewport=viewport, components=3, alignment=1)
+        else:
+            patch = np.empty((v1 - v0, u1 - u0, 3), dtype=np.uint8)
+            self._out_fbo.read_into(patch, viewport=viewport, components=3, alignment=1)
+            frame[v0:v1, u0:u1] = patch
+        return frame
 
     def _draw_eye(self, eye: _EyeConstants) -> None:
         ctx = self.ctx

@@ -1,14 +1,9 @@
-// (#version and the SAMPLES / USE_MAP / BACKGROUND defines are prepended by authoring.render.gl;
-// ONLY_BACKGROUND 1 makes the pass that lays the background under pixels no actor reaches)
+// (#version and the SAMPLES / USE_MAP / BACKGROUND defines are prepended by authoring.render.gl)
 // Both eyes side by side in the output: each pixel takes its eye's drawing (the average of its samples,
 // squared back to linear light; or, with lens distortion, the resolved undistorted drawing sampled
 // where the map says), lays it over the background in linear light and writes sRGB. Output row 0 is
 // the image's top row.
-#ifndef ONLY_BACKGROUND
-#define ONLY_BACKGROUND 0
-#endif
-#if ONLY_BACKGROUND
-#elif USE_MAP
+#if USE_MAP
 uniform sampler2D drawing;
 uniform sampler2D distortion_map;  // (2W, H) RG32F: drawing pixel (u, v) of each output pixel, top-left origin
 #elif SAMPLES > 1
@@ -32,9 +27,7 @@ void main() {
     int eye = q.x >= eye_size.x ? 1 : 0;
     int u = q.x - eye * eye_size.x;
     int v = q.y;
-#if ONLY_BACKGROUND
-    vec4 c = vec4(0.0);
-#elif USE_MAP
+#if USE_MAP
     vec2 m = texelFetch(distortion_map, q, 0).xy;
     vec2 p = vec2(float(region_origin[eye].x) + m.x + 0.5, float(region_origin[eye].y + region_height[eye] - 1) - m.y + 0.5);
     vec4 c = texture(drawing, p / vec2(textureSize(drawing, 0)));

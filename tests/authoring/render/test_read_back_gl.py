@@ -1,8 +1,10 @@
-"""The renderer's uploads and read-backs, eye by eye: the recorded background is written into each
-eye's half of its texture and each eye is read back into its own array; what comes back is exactly
-the output texture's halves. A renderer made on a context after another was released there draws the
-same pairs and leaves no GL error (moderngl binds the last framebuffer again when it makes one).
-That each eye gets its own recorded frame is `test_render_gl`'s background test.
+"""The renderer's uploads and read-backs, eye by eye: the recorded background's rows of each eye's box
+are written into that eye's half of its texture and only the box is read back, into the eye's own
+array; what comes back is exactly the output texture's half inside the box and the background itself
+(the recorded frame, or the colour's sRGB bytes) outside it. A renderer made on a context after
+another was released there draws the same pairs and leaves no GL error (moderngl binds the last
+framebuffer again when it makes one). That each eye gets its own recorded frame is `test_render_gl`'s
+background test, that no seam shows at the box's edge its byte-for-byte test.
 """
 
 from __future__ import annotations
@@ -62,9 +64,15 @@ def _render_all(gl_ctx: Any, job: RenderJob) -> list[Pair]:
             pair = renderer.render(matrices, behind)  # the read-back before: the whole output, then its halves
             both = np.frombuffer(renderer._out_fbo.read(components=3, alignment=1), dtype=np.uint8)
             both = both.reshape(144, 768, 3)
-            for image, half in zip(pair, (both[:, :384], both[:, 384:]), strict=True):
+            colour = np.round(np.asarray(job.scene.output.background_rgb) * 255.0).astype(np.uint8)
+            for index, (image, half) in enumerate(zip(pair, (both[:, :384], both[:, 384:]), strict=True)):
                 assert image.shape == (144, 384, 3) and image.flags.c_contiguous and image.flags.owndata
-                assert np.array_equal(image, half)
+                u0, v0, u1, v1 = renderer._box(job.eyes[index], renderer._eyes[index], matrices)
+                assert 0 < (u1 - u0) * (v1 - v0) < 0.9 * 384 * 144  # the box is a part: both ways are read here
+                expected = np.empty_like(image)
+                expected[...] = behind[index] if behind is not None else colour
+                expected[v0:v1, u0:u1] = half[v0:v1, u0:u1]
+                assert np.array_equal(image, expected)
             pairs.append(pair)
         return pairs
     finally:

@@ -21,7 +21,7 @@ from authoring.export import write_stimulus
 from authoring.geometry.camera import Camera
 from authoring.render.example import example_cameras, write_example_scene
 from authoring.render.job import prepare
-from authoring.render.pipeline import render_frames, render_stimulus
+from authoring.render.pipeline import open_background, render_frames, render_stimulus
 from authoring.render.scene import load_scene
 from protocol.stimulus import read_catalog, read_entry_manifest
 from protocol.testpattern import decode_tag, iter_stereo_frames
@@ -168,6 +168,43 @@ def test_a_background_movie_is_drawn_behind_frame_for_frame(gl_ctx: Any, tmp_pat
             assert (tag.eye, tag.index) == (eye, k + 2)  # rendered frame k + 2 over recorded frame k + 2
         ball_px = job.eyes[0].project(ball[None])[0]
         assert left[int(ball_px[1]), int(ball_px[0])].min() > 200  # the white ball is drawn over the recording
+
+
+def test_around_the_actors_the_recorded_frame_shows_through_byte_for_byte(gl_ctx: Any, tmp_path: Path) -> None:
+    """Outside the actors' pixels every output pixel is the recorded frame's, both where the composite
+    pass lays the drawing over it (the box around the actors: sRGB decoded and encoded again) and where
+    the frame is copied as it is (outside the box), so no seam shows at the box's edge."""
+    v, u = np.mgrid[0:144, 0:384]
+    levels = np.stack([(u + 2 * v) % 256, (3 * u + 5 * v) % 256, (5 * u + 7 * v) % 256], axis=-1).astype(np.uint8)
+    frames = [np.ascontiguousarray(np.roll(levels, k, axis=1)) for k in range(2)]
+    recording = tmp_path / "recording"
+    write_stimulus(recording, "rec", frames, frames[::-1], fps=50, catalog=recording)
+    scene_dir = tmp_path / "scene"
+    scene_dir.mkdir()
+    left, right = _rig(False)
+    pixels = [(60.0, 30.0), (300.0, 110.0)]  # two spheres far apart, in both eyes: their box is most of each
+    scene, centres = _spheres_scene(scene_dir, left, pixels)
+    scene.write_text(
+        scene.read_text(encoding="utf-8").replace(
+            "background_rgb = [0.0, 0.0, 0.0]\n", 'background_stimulus = "rec"\nbackground_catalog = "../recording"\n'
+        ),
+        encoding="utf-8",
+    )
+    write_cameras(scene_dir, left, right)
+    job = prepare(load_scene(scene))
+    from authoring.media import open_movie
+
+    behind = next(open_movie("rec", catalog=recording).pairs())
+    rendered = next(render_frames(job, 0, 1, background=open_background(job, None)))
+    for image, recorded, camera in zip(rendered, behind, (left, right), strict=True):
+        spheres = camera.project(centres)
+        changed = np.argwhere((image != recorded).any(axis=2))[:, ::-1]  # (u, v) of every pixel not the frame's
+        near = np.linalg.norm(changed[:, None, :] - spheres[None], axis=2).min(axis=1)
+        assert len(changed) > 0 and near.max() <= 8.0, f"pixels {near.max():.1f} px from any sphere differ"
+        for uv in spheres:  # each sphere is drawn
+            assert np.linalg.norm(changed - uv, axis=1).min() <= 2.0
+        between = recorded[50:100, 100:250]  # inside the box, no sphere: (nearly) every level of every channel
+        assert all(len(np.unique(between[..., c])) >= 250 for c in range(3))
 
 
 def test_a_rendered_stimulus_loads_in_the_presenter_each_eye_its_own_view(gl_ctx: Any, tmp_path: Path) -> None:
