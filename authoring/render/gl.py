@@ -167,7 +167,10 @@ class StereoRenderer:
         keep(self._post_program)
         keep(self._post_vao)
         self._setup_post()
-        self._background_rgb = self._encoded_background()
+        # an eye of the solid background, copied whole per frame: numpy fills an array with a 3-byte pixel
+        # in 0.9-1.6 ms CPU an eye, copies one in 0.02
+        self._solid_eye = np.empty((height, width, 3), dtype=np.uint8)
+        self._solid_eye[...] = self._encoded_background()
         self._actors = [self._upload_actor(actor) for actor in job.actors]
         self._eyes = [_eye_constants(eye, job.scene.near_m, job.scene.far_m) for eye in job.eyes]
         for program in self._programs.values():  # what no frame changes, set once (all programs exist by now)
@@ -336,8 +339,7 @@ class StereoRenderer:
         elif behind is not None:
             frame = np.array(behind, dtype=np.uint8, copy=True)
         else:
-            frame = np.empty((height, width, 3), dtype=np.uint8)
-            frame[...] = self._background_rgb
+            frame = self._solid_eye.copy()
         if box is None:
             return frame
         u0, v0, u1, v1 = box
