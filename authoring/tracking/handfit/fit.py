@@ -14,7 +14,8 @@ The residuals, each divided by its standard deviation (`FitWeights`), stacked fo
   propagated from a click by Lucas-Kanade count, less, as well);
 - the prior: the pose vector minus the prediction from the frame before; the root minus the animator's
   root (at a keyframe; between keyframes, `between_keys` times looser, minus the animator's root keys
-  interpolated); and the DOFs minus their rest values (weak);
+  interpolated); the DOFs minus their rest values (weak); and each finger's last flexion minus
+  `DIP_PER_PIP` of its middle one (the joints' coupling);
 
 under a soft-L1 loss (an occluded point, a background speck, a lost feature weigh little), inside the
 joint limits (bounds). The Jacobian is forward differences of all pose parameters at once: one batched
@@ -43,6 +44,7 @@ Array = NDArray[np.float64]
 STEPS = (1e-3, 1e-3, 1e-3, 5e-4, 5e-4, 5e-4)  # rotation (rad), translation (m); DOFs use DOF_STEP_RAD
 DOF_STEP_RAD = 2e-3
 DIVERGED_M = 0.05
+DIP_PER_PIP = 2.0 / 3.0  # a finger's last joint bends about two thirds as far as its middle one
 REACH_PX, BAND_PX = 12.0, 1.5  # where the outline vertex of a contour point is looked for
 
 
@@ -61,6 +63,7 @@ class FitWeights:
     root_anchor_m: float = 0.002
     between_keys: float = 3.0  # the animator's root interpolated between keyframes: this many times looser
     rest_dof_rad: float = np.radians(90.0)
+    coupling_rad: float = np.radians(5.0)  # a finger's last flexion against DIP_PER_PIP of its middle one
     loss_scale: float = 3.0
     unsure_px: float = 2.5
 
@@ -203,6 +206,8 @@ class _Residuals:
         step = xs - d.prediction[None]
         parts += [step[:, :3] / w.prior_rotation_rad, step[:, 3:6] / w.prior_position_m, step[:, 6:] / w.prior_dof_rad,
                   (xs[:, 6:] - d.rest[None]) / w.rest_dof_rad]  # fmt: skip
+        dofs, coupled = xs[:, 6:], self.s.coupled
+        parts.append((dofs[:, coupled[:, 1]] - DIP_PER_PIP * dofs[:, coupled[:, 0]]) / w.coupling_rad)
         if d.root_anchor is not None:
             _, roots = self.s.unpack(xs, d.reference, d.held_rad)
             rot = np.einsum("ij,pkj->pik", d.root_anchor.rotation, roots[:, :3, :3])  # anchor @ root^T

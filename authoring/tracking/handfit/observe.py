@@ -1,12 +1,13 @@
 """What the fit sees of one frame: the hand's mask in each eye, by difference against a background plate.
 
 The plate is the same view without the hand (a take, or a still, recorded before the session). A pixel
-belongs to the hand where its largest channel difference from the plate is over half the hand's
-median difference (and over `MASK_THRESHOLD`, 0-255): the edge then falls where a pixel is half
-covered, whatever the contrast of skin and background in that eye (a fixed threshold would widen
-the mask more in the eye with more contrast, and so bias the depth). The mask is cleaned by an
-opening (specks of codec noise) and a closing (holes where the skin matches the background). From
-it: the distance outside (pixels to its edge, 0 inside), and up to `CONTOUR_POINTS` points spread
+belongs to the hand where its largest channel difference from the plate is over half the largest
+difference within `LOCAL_PX` of it (and over `MASK_THRESHOLD`, 0-255): the edge then falls where a
+pixel is half covered, whatever the contrast of skin and background there (a fixed threshold would
+widen the mask more where there is more contrast, and so bias the depth; one level for the whole
+hand, such as half its median difference, loses the skin over a background of nearly its colour).
+The mask is cleaned by an opening (specks of codec noise) and a closing (holes where the skin
+matches the background). From it: the distance outside (pixels to its edge, 0 inside), and up to `CONTOUR_POINTS` points spread
 along its outer edges with their outward normals.
 
 A plate of another size, or of another exposure (the median grey difference over the frame beyond
@@ -30,6 +31,7 @@ __all__ = ["EyeView", "TakeViews", "observe", "sample"]
 Array = NDArray[np.float64]
 Image = NDArray[np.uint8]
 MASK_THRESHOLD = 16
+LOCAL_PX = 2  # the neighbourhood (a square of 2 LOCAL_PX + 1) whose largest difference is a pixel's full contrast
 EXPOSURE_LIMIT = 8.0
 MIN_HAND_PIXELS = 50
 CONTOUR_POINTS = 120
@@ -87,9 +89,10 @@ def _hand_mask(frame: int, eye: str, diff: NDArray[np.int16]) -> NDArray[np.uint
             f"frame {frame} {eye} eye: the camera does not see the hand (fewer than {MIN_HAND_PIXELS} pixels "
             "differ from the plate): expected the hand in view of both cameras"
         )
-    # half the hand's own contrast against the plate: the edge where a pixel is half covered
-    level = max(float(MASK_THRESHOLD), 0.5 * float(np.median(diff[rough.astype(bool)])))
-    opened = cv2.morphologyEx((diff > level).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    # half the local contrast against the plate: the edge where a pixel is half covered
+    full = cv2.dilate(diff.astype(np.float32), np.ones((2 * LOCAL_PX + 1,) * 2, np.uint8))
+    hand = (diff > MASK_THRESHOLD) & (diff > 0.5 * full)
+    opened = cv2.morphologyEx(hand.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     return np.asarray(cv2.morphologyEx(opened, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)), dtype=np.uint8)
 
 

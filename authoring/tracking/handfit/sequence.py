@@ -4,9 +4,11 @@ The forward sweep starts at the first frame from the animator's pose and fits ea
 before (its prediction; the features tracked from it); the backward sweep starts from the forward
 sweep's last fit and runs back. At a keyframe both fits meet the animator's marks (and root, if given).
 Between two keyframes `a < b` the result at frame `f` blends the forward fit (anchored at `a`) and the
-backward one (anchored at `b`) by nearness: weight `(b - f) / (b - a)` for the forward one (the DOFs
-and position linearly, the rotation along the shortest arc). Before the first keyframe and after the
-last only one sweep is anchored, and that one is kept.
+backward one (anchored at `b`) by nearness and by how well each explains the images: the forward
+one's odds are `(b - f) / (f - a)` times `exp((r_b - r_f) / RESIDUAL_SCALE_PX)`, `r` each fit's
+silhouette residual (px), so that a sweep that has drifted from the hand, and shows it in its
+residual, counts little (the DOFs and position linearly, the rotation along the shortest arc).
+Before the first keyframe and after the last only one sweep is anchored, and that one is kept.
 
 A sweep that fails (a fit diverges, an eye loses the hand) stops there: `HandTrack.error` says where,
 and the fits made so far are kept. `should_stop`, asked before each frame is fitted (a frame boundary),
@@ -17,6 +19,7 @@ forward sweep's alone where the backward one had not started; blended where both
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -41,6 +44,7 @@ __all__ = ["EVALUATIONS", "KEY_EVALUATIONS", "HandTrack", "Keyframe", "frame_inp
 Array = NDArray[np.float64]
 Views = Callable[[int], tuple[EyeView, EyeView]]
 KEY_EVALUATIONS, EVALUATIONS = 20, 8  # least_squares evaluations at a keyframe, elsewhere
+RESIDUAL_SCALE_PX = 0.1  # a sweep's fit whose silhouette residual is this much lower counts e times more
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -128,6 +132,13 @@ def _sweep(surface: HandSurface, cameras: tuple[Camera, Camera], views: Views, o
     return fits, None, False
 
 
+def _forward_share(nearness: float, forward: FrameFit, backward: FrameFit) -> float:
+    """The forward fit's weight in the blend (see the module docstring): `nearness` in (0, 1) to its
+    keyframe, shifted towards the fit with the lower silhouette residual."""
+    odds = (1.0 - nearness) / nearness * math.exp((forward.residual_px - backward.residual_px) / RESIDUAL_SCALE_PX)
+    return 1.0 / (1.0 + odds)
+
+
 def _blend(a: FrameFit, b: FrameFit, w: float) -> FrameFit:
     """`w` of `a` and `1 - w` of `b`."""
     ra, rb = Rotation.from_matrix(a.world_from_model[:3, :3]), Rotation.from_matrix(b.world_from_model[:3, :3])
@@ -165,13 +176,14 @@ def track_hand(surface: HandSurface, cameras: tuple[Camera, Camera], views: View
             out.append(back)  # anchored by the keyframe after it
         else:
             a, b = marked[i - 1], marked[i]
-            out.append(_blend(fit, back, (b - fit.frame) / (b - a)))
+            out.append(_blend(fit, back, _forward_share((b - fit.frame) / (b - a), fit, back)))
     return HandTrack(fits=tuple(out), error=error, stopped=stopped)
 
 
 def start_dofs(surface: HandSurface, cameras: tuple[Camera, Camera], key: Keyframe, root: RootPose) -> Array:
     """DOFs to start from at a keyframe: the tips marked in both eyes triangulated, and the project's IK
-    solved for them at `root` (rest values for a hand with no tip marked in both eyes)."""
+    solved for them at `root` with the DOFs the fit holds (the wrist's) at rest, as the fit keeps them
+    (rest values for a hand with no tip marked in both eyes)."""
     model = surface.model
     uv: dict[int, dict[int, tuple[float, float]]] = {}
     for a in key.anchors:
@@ -181,4 +193,6 @@ def start_dofs(surface: HandSurface, cameras: tuple[Camera, Camera], key: Keyfra
         return model.dofs.rest()
     xyz = triangulate(*cameras, [uv[t][0] for t in both], [uv[t][1] for t in both]).xyz
     goals = {model.tips[t]: xyz[k] for k, t in enumerate(both)}
-    return solve(IKProblem(model, goals, world_from_model=root.matrix())).dofs_rad
+    # the wrist moved by the IK would stay so for the whole sweep, and the root answer for it
+    active = [model.dofs.names[j] for j in surface.fitted]
+    return solve(IKProblem(model, goals, world_from_model=root.matrix(), active=active)).dofs_rad

@@ -78,6 +78,14 @@ def _subset(skin: Skin, index: NDArray[np.int64]) -> Skin:
                 vertex_weights=skin.vertex_weights[index])  # fmt: skip
 
 
+def _coupled(fitted: tuple[str, ...]) -> NDArray[np.int64]:
+    """`(K, 2)` positions among the fitted DOFs of each finger's middle and last flexion
+    (`<finger>_flexion2`, `<finger>_flexion3`), the thumb's excepted (its joints move otherwise)."""
+    pairs = [(fitted.index(n), fitted.index(n.replace("flexion2", "flexion3"))) for n in fitted
+             if n.endswith("_flexion2") and "thumb" not in n and n.replace("flexion2", "flexion3") in fitted]  # fmt: skip
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
 class HandSurface:
     """Posing of a skinned hand's sampled vertices and tips from pose vectors (see the module docstring)."""
 
@@ -95,6 +103,8 @@ class HandSurface:
         self.lower = np.concatenate([np.full(6, -np.inf), lo[self.fitted]])
         self.upper = np.concatenate([np.full(6, np.inf), hi[self.fitted]])
         self.size = 6 + len(self.fitted)
+        fitted_names = tuple(names[j] for j in self.fitted)
+        self.coupled = _coupled(fitted_names)
         self.tip_nodes = [self.kinematics.node_names.index(t) for t in self.kinematics.tip_names]
 
     def vector(self, dofs_rad: Array) -> Array:

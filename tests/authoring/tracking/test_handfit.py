@@ -20,8 +20,10 @@ from authoring.tracking.handfit import (
     fits_to_animation,
     observe,
     reduce_track,
+    start_dofs,
     track_hand,
 )  # fmt: skip
+from authoring.tracking.handfit.sequence import RESIDUAL_SCALE_PX, _forward_share
 from tests.authoring.tracking import handscene
 
 FRAMES = 4
@@ -158,3 +160,52 @@ def test_should_stop_ends_the_track_at_a_frame_boundary_with_the_fits_made(scene
 
     before = track_hand(surface, cams, views, range(FRAMES), dofs[0], first, [], should_stop=never_started)
     assert before.stopped and before.fits == () and asked == [1]
+
+
+def test_the_blend_leans_towards_the_sweep_that_explains_the_images_better() -> None:
+    def fit(residual_px: float) -> FrameFit:
+        return FrameFit(frame=5, dofs_rad=np.zeros(3), world_from_model=np.eye(4), residual_px=residual_px,
+                        unsure=False, evaluations=1)  # fmt: skip
+
+    for nearness in (0.25, 0.5, 0.8):
+        assert _forward_share(nearness, fit(1.2), fit(1.2)) == pytest.approx(nearness)  # equal: nearness alone
+        better, worse = _forward_share(nearness, fit(1.0), fit(1.3)), _forward_share(nearness, fit(1.3), fit(1.0))
+        assert nearness < better < 1.0 and 0.0 < worse < nearness
+        assert better == pytest.approx(1.0 - _forward_share(1.0 - nearness, fit(1.3), fit(1.0)))  # symmetric
+    # a sweep 7 scales worse than the other counts under 1% even next to its own keyframe
+    assert _forward_share(0.8, fit(1.0 + 7 * RESIDUAL_SCALE_PX), fit(1.0)) < 0.01
+
+
+def test_the_mask_keeps_skin_over_a_background_of_nearly_its_colour() -> None:
+    # the plate: black on the left, nearly the skin's colour on the right; the hand: a skin bar across both
+    plate = np.zeros((60, 120, 3), dtype=np.uint8)
+    plate[:, 60:] = (200, 165, 140)
+    image = plate.copy()
+    image[20:40, 20:100] = (225, 180, 150)  # a difference of 225 over the black, 25 over the rest
+    mask = observe(0, "left", image, plate).mask
+    assert mask[20:40, 20:100].all()  # the low-contrast half too, where half the median (112) would cut it
+    outside = np.ones_like(mask)
+    outside[19:41, 19:101] = False
+    assert not mask[outside].any()  # and no wider than the bar on either side
+
+
+def test_a_keyframe_starts_from_the_ik_of_its_marks_with_the_wrist_at_rest(scene: dict) -> None:  # type: ignore[type-arg]
+    model, cams, dofs, roots = scene["model"], scene["cams"], scene["dofs"], scene["roots"]
+    surface = HandSurface(model)
+    tips = _tips(surface, dofs[2], roots[2])
+    anchors = tuple(Anchor(tip=t, eye=e, uv=tuple(cams[e].project(tips[t][None])[0])) for t in range(5) for e in (0, 1))
+    root = RootPose.from_matrix(roots[2])
+    start = start_dofs(surface, cams, Keyframe(frame=2, anchors=anchors, root=root), root)
+    held = np.setdiff1d(np.arange(len(model.dofs.names)), surface.fitted)
+    assert len(held) == 2 and np.array_equal(
+        start[held], model.dofs.rest()[held]
+    )  # the root turns the hand, not the wrist
+    assert np.linalg.norm(_tips(surface, start, roots[2]) - tips, axis=1).max() < 0.003  # the IK still meets the marks
+
+
+def test_the_coupling_prior_names_each_fingers_joints_and_not_the_thumbs(scene: dict) -> None:  # type: ignore[type-arg]
+    surface = HandSurface(scene["model"])
+    names = [surface.model.dofs.names[j] for j in surface.fitted]
+    pairs = [(names[a], names[b]) for a, b in surface.coupled]
+    fingers = ("index", "middle", "ring", "pinky")
+    assert pairs == [(f"r_{f}_flexion2", f"r_{f}_flexion3") for f in fingers]
