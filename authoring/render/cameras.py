@@ -29,7 +29,7 @@ from authoring.geometry import projection as pj
 from authoring.geometry.camera import Camera
 from authoring.render.scene import DisplayGeometry
 
-__all__ = ["EyeCamera", "display_cameras", "eye_camera", "scale_check"]
+__all__ = ["EyeCamera", "EyeConstants", "display_cameras", "eye_camera", "eye_constants", "scale_check"]
 
 Array = NDArray[np.float64]
 MAX_RENDER_GROWTH = 3.0  # a distorted eye's undistorted drawing may be at most this many times the eye size
@@ -181,3 +181,27 @@ def display_cameras(display: DisplayGeometry, eye_size: tuple[int, int], where: 
             )  # fmt: skip
         )
     return eyes[0], eyes[1]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EyeConstants:
+    """What an eye's drawing needs every frame, computed once (the camera's rotation alone costs a
+    scipy conversion from Euler angles each time it is asked for)."""
+
+    view: bytes  # (4, 4) float32, column-major: the uniform as written
+    projection: bytes
+    position: tuple[float, float, float]
+    rotation: NDArray[np.float64]  # (3, 3) world to camera
+    centre: NDArray[np.float64]  # (3,) the camera centre, world
+
+
+def eye_constants(eye: EyeCamera, near_m: float, far_m: float) -> EyeConstants:
+    """`eye`'s view, projection (between `near_m` and `far_m`), rotation and centre, for the renderer."""
+    x, y, z = (float(c) for c in eye.camera.position)
+    return EyeConstants(
+        view=eye.view().T.astype("f4").tobytes(),
+        projection=eye.projection(near_m, far_m).T.astype("f4").tobytes(),
+        position=(x, y, z),
+        rotation=np.asarray(eye.camera.R, dtype=np.float64),
+        centre=np.asarray(eye.camera.position, dtype=np.float64),
+    )

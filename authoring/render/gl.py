@@ -18,9 +18,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import cv2
 import moderngl
@@ -29,36 +28,24 @@ from numpy.typing import NDArray
 
 from authoring.errors import RenderError
 from authoring.render import gil_free
-from authoring.render.cameras import EyeCamera
+from authoring.render.cameras import EyeCamera, EyeConstants, eye_constants
+from authoring.render.gl_context import (
+    GL_FRAMEBUFFER_SRGB,
+    GL_SRGB8,
+    GL_SRGB8_ALPHA8,
+    bind_default_framebuffer,
+    create_context,
+    gl_rect,
+    set_uniform,
+    shader_source,
+    uniform,
+)
 from authoring.render.job import Actor, RenderJob
 from authoring.render.meshes import VERTEX_ATTRIBUTES, VERTEX_FORMAT, MaterialGroup, screen_box, srgb_to_linear
 
 __all__ = ["RenderTimings", "StereoRenderer", "create_context"]
 
 Frame = NDArray[np.uint8]
-GL_SRGB8 = 0x8C41
-GL_SRGB8_ALPHA8 = 0x8C43
-GL_FRAMEBUFFER_SRGB = 0x8DB9
-_APT = "apt-get install -y --no-install-recommends libegl1 libgl1 libgl1-mesa-dri"
-
-
-def create_context() -> moderngl.Context:
-    """A standalone EGL context (no display needed), or `RenderError` saying what is missing."""
-    try:
-        return moderngl.create_standalone_context(backend="egl", require=330)  # type: ignore[arg-type]  # stubs say dict
-    except Exception as exc:  # noqa: BLE001 - glcontext raises plain Exceptions whose text names the missing piece
-        text = str(exc)
-        if "libGL" in text or "libEGL" in text:
-            why = f"the OpenGL/EGL libraries are missing ({text}); install them: {_APT}"
-        elif "eglInitialize" in text or "0x3001" in text:
-            why = f"no Mesa driver answers EGL ({text}); install it: {_APT}"
-        else:
-            why = f"{text}; offscreen rendering needs EGL and OpenGL 3.3 ({_APT})"
-        raise RenderError(f"render: cannot create an offscreen OpenGL context: {why}") from exc
-
-
-def _shader(name: str) -> str:
-    return resources.files("authoring.render.shaders").joinpath(name).read_text(encoding="utf-8")
 
 
 @dataclass(slots=True)
@@ -80,17 +67,6 @@ class _ActorGL:
     draws: list[tuple[moderngl.Program, moderngl.VertexArray, MaterialGroup, int]] = field(default_factory=list)
 
 
-def _uniform(program: moderngl.Program, name: str) -> moderngl.Uniform:
-    """A uniform of `program` (moderngl types a member as any of uniform, block, attribute, varying)."""
-    return cast(moderngl.Uniform, program[name])
-
-
-def _set(program: moderngl.Program, name: str, value: Any) -> None:
-    """Set a uniform the program uses (a variant may have compiled it out)."""
-    if name in program:
-        _uniform(program, name).value = value
-
-
 class StereoRenderer:
     """Draws frames of one job; `render(matrices, background)` -> (left, right) sRGB (H, W, 3) uint8."""
 
@@ -110,7 +86,7 @@ class StereoRenderer:
         draw_size = (sizes[0][0] + sizes[1][0], max(sizes[0][1], sizes[1][1]))
         self._objects: list[Any] = []
         keep = self._objects.append
-        _bind_default_framebuffer(ctx)
+        bind_default_framebuffer(ctx)
         multisampled = self._samples > 1
         # 8-bit samples holding the square root of linear light (see actor.frag.glsl): cheaper than float
         # or sRGB targets on llvmpipe, which shades and stores every sample
@@ -151,16 +127,17 @@ class StereoRenderer:
             f"#define BACKGROUND {int(not self._solid)}\n"
         )
         self._post_program = ctx.program(
-            vertex_shader=_shader("post.vert.glsl"), fragment_shader=defines + _shader("post.frag.glsl")
+            vertex_shader=shader_source("post.vert.glsl"), fragment_shader=defines + shader_source("post.frag.glsl")
         )
         self._post_vao = ctx.vertex_array(self._post_program, [])
         self._resolve_vao: moderngl.VertexArray | None = None
         if self._use_map:
             samples = f"#version 330\n#define SAMPLES {self._samples}\n"
             resolve = ctx.program(
-                vertex_shader=_shader("post.vert.glsl"), fragment_shader=samples + _shader("resolve.frag.glsl")
+                vertex_shader=shader_source("post.vert.glsl"),
+                fragment_shader=samples + shader_source("resolve.frag.glsl"),
             )
-            _uniform(resolve, "drawing").value = 0
+            uniform(resolve, "drawing").value = 0
             self._resolve_vao = ctx.vertex_array(resolve, [])
             keep(resolve)
             keep(self._resolve_vao)
@@ -172,26 +149,26 @@ class StereoRenderer:
         self._solid_eye = np.empty((height, width, 3), dtype=np.uint8)
         self._solid_eye[...] = self._encoded_background()
         self._actors = [self._upload_actor(actor) for actor in job.actors]
-        self._eyes = [_eye_constants(eye, job.scene.near_m, job.scene.far_m) for eye in job.eyes]
+        self._eyes = [eye_constants(eye, job.scene.near_m, job.scene.far_m) for eye in job.eyes]
         for program in self._programs.values():  # what no frame changes, set once (all programs exist by now)
-            _set(program, "node_matrices", 0)
-            _set(program, "albedo", 1)
-            _set(program, "light_direction", job.light_direction_world)
-            _set(program, "light_intensity", job.scene.light.intensity)
-            _set(program, "ambient", job.scene.light.ambient)
+            set_uniform(program, "node_matrices", 0)
+            set_uniform(program, "albedo", 1)
+            set_uniform(program, "light_direction", job.light_direction_world)
+            set_uniform(program, "light_intensity", job.scene.light.intensity)
+            set_uniform(program, "ambient", job.scene.light.ambient)
 
     def _setup_post(self) -> None:
         job, program = self.job, self._post_program
-        _uniform(program, "eye_size").value = job.eye_size
-        _uniform(program, "region_origin").value = self._regions
-        _uniform(program, "region_height").value = [eye.render_size[1] for eye in job.eyes]
-        _uniform(program, "drawing").value = 0
+        uniform(program, "eye_size").value = job.eye_size
+        uniform(program, "region_origin").value = self._regions
+        uniform(program, "region_height").value = [eye.render_size[1] for eye in job.eyes]
+        uniform(program, "drawing").value = 0
         if self._use_map:
-            _uniform(program, "distortion_map").value = 1
+            uniform(program, "distortion_map").value = 1
         if self._solid:
-            _uniform(program, "background_linear").value = self._background_linear
+            uniform(program, "background_linear").value = self._background_linear
         else:
-            _uniform(program, "background").value = 2
+            uniform(program, "background").value = 2
 
     def _encoded_background(self) -> NDArray[np.uint8]:
         """The solid background's sRGB bytes as this GL encodes them (what a clear of the output writes)."""
@@ -208,8 +185,8 @@ class StereoRenderer:
         key = (unlit, texture_mode, skinning)
         if key not in self._programs:
             defines = f"#version 330\n#define UNLIT {int(unlit)}\n#define TEXTURE_MODE {texture_mode}\n"
-            vertex = f"#version 330\n#define SKINNING {skinning}\n" + _shader("actor.vert.glsl")
-            program = self.ctx.program(vertex_shader=vertex, fragment_shader=defines + _shader("actor.frag.glsl"))
+            vertex = f"#version 330\n#define SKINNING {skinning}\n" + shader_source("actor.vert.glsl")
+            program = self.ctx.program(vertex_shader=vertex, fragment_shader=defines + shader_source("actor.frag.glsl"))
             self._programs[key] = program
             self._objects.append(program)
         return self._programs[key]
@@ -293,7 +270,7 @@ class StereoRenderer:
                 continue  # nothing of the scene in this eye: its drawing is not read either
             # only the box around the actors is cleared, drawn and composited: llvmpipe pays for every
             # sample of every pixel it touches
-            self._draw_fbo.scissor = _gl_rect(origin, eye.render_size[1], box)
+            self._draw_fbo.scissor = gl_rect(origin, eye.render_size[1], box)
             self._draw_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             self._draw_fbo.viewport = (origin[0], origin[1], eye.render_size[0], eye.render_size[1])
             self._draw_eye(constants)
@@ -352,22 +329,22 @@ class StereoRenderer:
             frame[v0:v1, u0:u1] = patch
         return frame
 
-    def _draw_eye(self, eye: _EyeConstants) -> None:
+    def _draw_eye(self, eye: EyeConstants) -> None:
         ctx = self.ctx
         for program in self._programs.values():
-            _uniform(program, "view").write(eye.view)
-            _uniform(program, "projection").write(eye.projection)
-            _set(program, "camera_position", eye.position)
+            uniform(program, "view").write(eye.view)
+            uniform(program, "projection").write(eye.projection)
+            set_uniform(program, "camera_position", eye.position)
         for gl in self._actors:
             gl.nodes.use(0)
             for program, vao, group, mode in gl.draws:
                 material = group.material
-                _set(program, "base_linear", group.base_linear)
-                _set(program, "roughness", material.roughness)
-                _set(program, "metallic", material.metallic)
+                set_uniform(program, "base_linear", group.base_linear)
+                set_uniform(program, "roughness", material.roughness)
+                set_uniform(program, "metallic", material.metallic)
                 if mode:
                     gl.textures[_texture_key(group)].use(1)  # type: ignore[index]
-                    _set(program, "texture_repeat_per_m", 1.0 / material.texture_scale_m)
+                    set_uniform(program, "texture_repeat_per_m", 1.0 / material.texture_scale_m)
                 if group.closed:
                     ctx.enable(moderngl.CULL_FACE)
                 else:
@@ -375,7 +352,7 @@ class StereoRenderer:
                 vao.render(moderngl.TRIANGLES, vertices=group.index_count, first=group.first_index)
 
     def _box(
-        self, eye: EyeCamera, constants: _EyeConstants, matrices: list[NDArray[np.float32]]
+        self, eye: EyeCamera, constants: EyeConstants, matrices: list[NDArray[np.float32]]
     ) -> tuple[int, int, int, int] | None:
         """The drawing's pixel box (v down) that holds every actor in this eye, or None."""
         ox, oy = eye.render_offset
@@ -389,39 +366,10 @@ class StereoRenderer:
         return f"{self.ctx.info['GL_RENDERER']} ({self.ctx.info['GL_VERSION']})"
 
     def release(self) -> None:
-        _bind_default_framebuffer(self.ctx)
+        bind_default_framebuffer(self.ctx)
         for obj in reversed(self._objects):
             obj.release()
         self._objects.clear()
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class _EyeConstants:
-    """What an eye's drawing needs every frame, computed once (the camera's rotation alone costs a
-    scipy conversion from Euler angles each time it is asked for)."""
-
-    view: bytes  # (4, 4) float32, column-major: the uniform as written
-    projection: bytes
-    position: tuple[float, float, float]
-    rotation: NDArray[np.float64]  # (3, 3) world to camera
-    centre: NDArray[np.float64]  # (3,) the camera centre, world
-
-
-def _eye_constants(eye: EyeCamera, near_m: float, far_m: float) -> _EyeConstants:
-    x, y, z = (float(c) for c in eye.camera.position)
-    return _EyeConstants(
-        view=eye.view().T.astype("f4").tobytes(),
-        projection=eye.projection(near_m, far_m).T.astype("f4").tobytes(),
-        position=(x, y, z),
-        rotation=np.asarray(eye.camera.R, dtype=np.float64),
-        centre=np.asarray(eye.camera.position, dtype=np.float64),
-    )
-
-
-def _bind_default_framebuffer(ctx: moderngl.Context) -> None:
-    """Bind framebuffer 0. moderngl binds the framebuffer bound before again after making one: were that
-    one deleted since (a renderer's released), making a framebuffer would raise GL_INVALID_OPERATION."""
-    ctx.detect_framebuffer(0).use()
 
 
 def _texture_key(group: MaterialGroup) -> Path | int | None:
@@ -429,12 +377,6 @@ def _texture_key(group: MaterialGroup) -> Path | int | None:
     if group.material.texture is not None:
         return group.material.texture
     return None if group.image is None else id(group.image)
-
-
-def _gl_rect(origin: tuple[int, int], height: int, box: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
-    """A pixel box (u0, v0, u1, v1) with v down in an eye's region -> GL's (x, y, width, height), y up."""
-    u0, v0, u1, v1 = box
-    return (origin[0] + u0, origin[1] + height - v1, u1 - u0, v1 - v0)
 
 
 def _identity_map(eye_size: tuple[int, int]) -> NDArray[np.float32]:
